@@ -1,0 +1,75 @@
+"""A rigid disc wheel rolling without slipping on flat ground (paper §7.2).
+
+Contact point: the lowest point of the rim (the paper's d(eP . s_e)/d psi = 0, eq. 17), in closed
+form for a wheel of radius r, centre c and axle a on any body:
+
+    d = up - (up . a) a,     P = c - r d / |d|
+
+with ``up`` the vertical seen in the body's frame.  |d| = 0 (the wheel lying flat) is reported by
+the generated code as a singular state.  Three rows: the velocity of the material point at P is
+zero along the axes of F0 (so the multipliers are the ground's force on the wheel in F0, as in the
+paper), one of them holonomic: the height of P above the ground stays zero.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from .. import spatial as S
+
+SINGULAR_TOL = "1e-12"
+
+
+def _plane_axes(axis):
+    """Two axes (e1, e2) of the wheel plane with e1 x e2 = a, for a coordinate axis a."""
+    a = [sp.sympify(x) for x in axis]
+    if a == [0, 0, 1]:
+        return (1, 0, 0), (0, 1, 0)
+    if a == [0, 0, -1]:
+        return (0, 1, 0), (1, 0, 0)
+    if a == [1, 0, 0]:
+        return (0, 1, 0), (0, 0, 1)
+    if a == [-1, 0, 0]:
+        return (0, 0, 1), (0, 1, 0)
+    if a == [0, 1, 0]:
+        return (0, 0, 1), (1, 0, 0)
+    if a == [0, -1, 0]:
+        return (1, 0, 0), (0, 0, 1)
+    # general axle: any unit vector orthogonal to it, completed by the cross product
+    helper = (1, 0, 0) if abs(float(a[0])) < 0.9 else (0, 1, 0)
+    e1 = S.cross(helper, a)
+    n1 = sp.sqrt(S.dot(e1, e1))
+    e1 = S.scale(1 / n1, e1)
+    return e1, S.cross(a, e1)
+
+
+def build(scope, model, contact, states, height0):
+    st = states[contact.body]
+    name = contact.name
+    r, c, a = contact.data["radius"], tuple(contact.data["center"]), tuple(contact.data["axis"])
+    up = st.up
+    ua = scope.let(f"{name}_ua", S.dot(up, a))
+    d = scope.lets(f"{name}_d", S.sub(up, S.scale(ua, a)), "xyz")
+    d2 = scope.let(f"{name}_d2", S.dot(d, d))
+    scope.require_positive(d2 - sp.Float(SINGULAR_TOL), "MMS_ERR_CONTACT")
+    k = scope.let(f"{name}_k", r / sp.sqrt(d2))
+    P = scope.lets(f"{name}_P", S.sub(c, S.scale(k, d)), "xyz")
+    # rows: 0R_j (J_lin - P^ J_ang), column by column
+    N = model.n_velocities
+    rows = [[sp.Integer(0)] * N for _ in range(3)]
+    for col in range(N):
+        jv = tuple(st.jacobian[i][col] for i in range(3))
+        jw = tuple(st.jacobian[i][col] for i in range(3, 6))
+        if all(e == 0 for e in jv + jw):
+            continue
+        pv = S.matvec(st.R0, S.add(jv, S.cross(jw, P)))
+        for i in range(3):
+            rows[i][col] = scope.let(f"{name}_C{i}_{col}", pv[i])
+    V, W = st.twist
+    velocity = list(scope.lets(f"{name}_vP", S.matvec(st.R0, S.add(V, S.cross(W, P))), "xyz"))
+    height = scope.let(f"{name}_height", height0 + st.height + S.dot(up, P))
+    e1, e2 = _plane_axes(a)
+    rel = S.sub(P, c)
+    # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
+    angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
+    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in "xyz"], velocity=velocity,
+                holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P)

@@ -1,0 +1,403 @@
+"""From a checked model to the named symbolic outputs of every emitted function.
+
+``derive`` composes the stages of the paper: the forward and backward Newton-Euler recursions
+(free dynamics (9)), the contact models (constraints (10)), the reduction (11)-(16) with the
+reconstruction (14) on SE(3), the multipliers, the energy, the constraint residuals, the holonomic
+Jacobian used to project states back on the contact manifold, and the named outputs.  It knows
+trees, joints and contact models, never a particular vehicle.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from . import contacts as contact_models
+from . import newton_euler as ne
+from . import reduction as red
+from . import spatial as S
+from .model.schema import Model
+from .reference import Reference, quat_mul
+from .symbolic import Scope
+
+STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTACT": 3,
+          "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5}
+STATUS_DOC = {
+    "MMS_OK": "success",
+    "MMS_ERR_SINGULAR": "the block of the constraint matrix that gives the dependent velocities is singular "
+                        "(the chosen independent velocities cannot describe this state)",
+    "MMS_ERR_MASS": "the reduced inertia matrix H^T M H is not positive definite",
+    "MMS_ERR_CONTACT": "a contact point is undefined (a wheel lies flat on the ground)",
+    "MMS_ERR_NONFINITE": "an output is not finite (NaN or infinity in the inputs or parameters)",
+    "MMS_ERR_NEWTON": "the projection on the holonomic contact constraints did not converge",
+}
+FREE_COORDINATES = ("height", "pitch", "roll")
+
+
+@dataclass
+class Quantity:
+    name: str
+    unit: str = ""
+    doc: str = ""
+
+
+@dataclass
+class Function:
+    """One emitted function: its arguments and its outputs (argument name -> expressions)."""
+    name: str
+    doc: str
+    equation: str
+    args: list                       # input arrays: 'x', 'u', 'p'
+    outputs: list                    # [(arg name, size macro, [expr...], [Quantity...])]
+
+
+@dataclass
+class Dynamics:
+    model: Model
+    scope: Scope
+    states: list                     # Quantity per state entry
+    inputs: list
+    params: list
+    lambdas: list
+    holonomic: list
+    velocity_rows: list
+    outputs: list                    # Quantity per entry of <name>_outputs
+    independent: list                # indices into model.velocity_names
+    dependent: list
+    free_coordinates: list           # for the projection on the holonomic constraints
+    symbol_names: dict               # SymPy symbol -> C name of a model input
+    functions: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    nominal_state: list = field(default_factory=list)
+    pivots: tuple = ()
+    spin_free: list = field(default_factory=list)
+
+
+def quat_to_R(q):
+    w, x, y, z = q
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+
+
+def state_names(model: Model, independent_names) -> list[str]:
+    return (["quat_w", "quat_x", "quat_y", "quat_z", "pos_x", "pos_y", "pos_z"]
+            + list(model.coordinates) + list(independent_names))
+
+
+def sample_configuration(model: Model, ref: Reference):
+    """A generic configuration (fixed, deterministic): small roll, pitch and yaw, joints off nominal."""
+    n = model.n_joints
+    rng = np.random.default_rng(12345)
+    angles = 0.05 + 0.1 * rng.random(3)
+    R = _rotation_from_body_angles(model, angles)
+    r = np.array([model.nominal.get(c, 0.0) for c in model.coordinates]) + 0.1 + 0.2 * rng.random(n)
+    return R, r
+
+
+def _rotation_from_body_angles(model, angles):
+    """Ground-from-body rotation: yaw about up, roll about forward, pitch about left (small angles)."""
+    from .reference import axis_rot
+    up = np.array([float(c) for c in model.ground.up])
+    fwd = np.array([float(c) for c in model.ground.forward])
+    left = np.cross(up, fwd)
+    base = _base_rotation(model)
+    Rg = axis_rot(up, angles[0]) @ axis_rot(fwd, angles[1]) @ axis_rot(left, angles[2])
+    return Rg @ base
+
+
+def _base_rotation(model):
+    """Rotation taking the reference body's (up, forward) axes onto the ground's."""
+    gu, gf = (np.array([float(c) for c in model.ground.up]), np.array([float(c) for c in model.ground.forward]))
+    bu, bf = (np.array([float(c) for c in model.reference.up]), np.array([float(c) for c in model.reference.forward]))
+    G = np.column_stack([gu, gf, np.cross(gu, gf)])
+    B = np.column_stack([bu, bf, np.cross(bu, bf)])
+    return G @ B.T
+
+
+def choose_partition(model: Model, ref: Reference):
+    """Independent velocities (declared, or the columns left by a pivoted QR of C at a sample
+    configuration) and a static LU pivot order for the dependent block."""
+    R, r = sample_configuration(model, ref)
+    C = ref.constraint_matrix(R, r)
+    names = list(model.velocity_names)
+    if model.independent:
+        indep = [names.index(v) for v in model.independent]
+    else:
+        import scipy.linalg
+        _, _, perm = scipy.linalg.qr(C, pivoting=True)
+        dep = sorted(perm[:C.shape[0]])
+        indep = [i for i in range(len(names)) if i not in dep]
+    dep = [i for i in range(len(names)) if i not in indep]
+    CD = C[:, dep]
+    cond = np.linalg.cond(CD)
+    if not np.isfinite(cond) or cond > 1e10:
+        raise ValueError(f"the independent velocities {', '.join(names[i] for i in indep)} leave a singular "
+                         f"constraint block at a generic configuration (condition number {cond:.3g})")
+    return indep, dep, C
+
+
+def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
+    """Run the whole symbolic pipeline on ``model``."""
+    t0 = time.perf_counter()
+    timings = {}
+
+    def stage(name):
+        nonlocal t0
+        now = time.perf_counter()
+        timings[name] = now - t0
+        t0 = now
+        if progress:
+            progress(name, timings[name])
+
+    scope = Scope()
+    names = list(model.velocity_names)
+    ref = Reference(model)
+    indep, dep, C_sample = choose_partition(model, ref)
+    ref.independent = indep
+    indep_names = [names[i] for i in indep]
+    snames = state_names(model, indep_names)
+    sym = {nm: sp.Symbol(nm, real=True) for nm in snames}
+    symbol_names = {}
+    for nm in snames:
+        symbol_names[sym[nm]] = f"x_{nm}"
+    for p in model.parameters:
+        symbol_names[p.symbol] = f"p_{p.name}"
+    taus = {c: sp.Symbol(f"tau_{c}", real=True) for c in model.coordinates}
+    for c, s in taus.items():
+        symbol_names[s] = f"u_tau_{c}"
+    placeholders = {names[i]: sp.Symbol(f"v_{names[i]}", real=True) for i in dep}
+    for nm, s in placeholders.items():
+        symbol_names[s] = f"v_{nm}"
+    scope.reserve(symbol_names.values())
+    scope.reserve(s.name for s in symbol_names)
+    v = [sym[nm] if nm in sym else placeholders[nm] for nm in names]
+    q = [sym["quat_w"], sym["quat_x"], sym["quat_y"], sym["quat_z"]]
+    pos = [sym["pos_x"], sym["pos_y"], sym["pos_z"]]
+    coords = {c: sym[c] for c in model.coordinates}
+    stage("load")
+
+    # orientation of B0: the vertical seen in F0, sigma = eR0^T s_e (its rate is sigma x Omega0)
+    Re0 = quat_to_R(q)
+    up_e = tuple(model.ground.up)
+    sigma = []
+    for k, ax in enumerate("xyz"):
+        s_ = scope._fresh(f"up0_{ax}")
+        scope.defs[s_] = sp.expand(sum(Re0[i][k] * up_e[i] for i in range(3)))
+        sigma.append(s_)
+    height0 = scope.let("height0", S.dot(up_e, pos))
+    states = ne.forward(scope, model, coords, v, tuple(sigma), spin_free=spin_free)
+    free = ne.backward(scope, model, states, model.gravity)
+    stage("recursions")
+
+    # constraints (10) and the velocity of the contact points
+    kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
+    C = [row for k in kin for row in k.rows]
+    Cv = [e for k in kin for e in k.velocity]
+    m, N = len(C), len(names)
+    pattern = np.array([[C[r][c] != 0 for c in dep] for r in range(m)])
+    rows, cols = red.choose_pivots(C_sample[:, dep], pattern)
+    CD = [[C[r][c] for c in dep] for r in range(m)]
+    lu = red.lu_factor(scope, CD, rows, cols)
+    v_ind = [sym[nm] for nm in indep_names]
+    D, vD = red.velocity_split(scope, C, indep, dep, lu, v_ind)
+    for k, i in enumerate(dep):
+        scope.bind(placeholders[names[i]], vD[k])
+    # Cdot v: time derivative of the contact-point velocity with v frozen; r moves with rdot and
+    # the vertical with sigma x Omega0, so the contact point follows its motion over the rim
+    Omega0 = v[3:6]
+    seeds = {coords[c]: v[6 + k] for k, c in enumerate(model.coordinates)}
+    for k, s_ in enumerate(S.cross(sigma, Omega0)):
+        seeds[sigma[k]] = s_
+    Cdot_v = [scope.derivative(e, seeds, "t") for e in Cv]
+    stage("constraints")
+
+    tau = [sp.Integer(0)] * 6 + [taus[c] for c in model.coordinates]
+    reduced = red.reduce_dynamics(scope, free.M, free.F, tau, C, Cdot_v, indep, dep, lu, D, v)
+    # reconstruction (14): quaternion and position rates
+    qdot = [e / 2 for e in quat_mul(q, [0] + list(Omega0))]
+    posdot = S.matvec(Re0, v[0:3])
+    xdot = list(qdot) + list(posdot) + v[6:] + reduced.nu_dot
+    stage("reduction")
+
+    T, Vg = ne.energy(scope, model, states, model.gravity, height0)
+    holo = [h for k in kin for h in k.holonomic]
+
+    # holonomic Jacobian w.r.t. the free coordinates used by the projection
+    lat = _reference_axis(model, "left")
+    fwd = _reference_axis(model, "forward")
+    directions = {
+        "height": {pos[i]: up_e[i] for i in range(3)},
+        "pitch": {sigma[i]: e for i, e in enumerate(S.cross(sigma, lat))},
+        "roll": {sigma[i]: e for i, e in enumerate(S.cross(sigma, fwd))},
+    }
+    free_coords = _choose_free_coordinates(model, ref)
+    hjac = [[scope.derivative(h, directions[fc], fc) for fc in free_coords] for h in holo]
+
+    # named outputs: yaw, roll, pitch (Meijaard's convention), model outputs, contact angles
+    out_q, out_e = [], []
+    G = np.array([[float(c) for c in model.ground.forward], [-float(c) for c in model.ground.left],
+                  [-float(c) for c in model.ground.up]]).T
+    B = np.array([[float(c) for c in model.reference.forward], [-float(c) for c in model.reference.left],
+                  [-float(c) for c in model.reference.up]]).T
+    Rs = [[sum(sp.Integer(int(G[a][i])) * Re0[a][b] * sp.Integer(int(B[b][j])) for a in range(3) for b in range(3))
+           for j in range(3)] for i in range(3)]
+    Rs = [[scope.let(f"Rsae{i}{j}", Rs[i][j]) for j in range(3)] for i in range(3)]
+    out_e += [sp.atan2(-Rs[0][1], Rs[1][1]), sp.atan2(Rs[2][1], sp.sqrt(Rs[2][0] ** 2 + Rs[2][2] ** 2)),
+              sp.atan2(-Rs[2][0], Rs[2][2])]
+    out_q += [Quantity("yaw", "rad", "yaw of the reference body about the vertical, positive turning right"),
+              Quantity("roll", "rad", "roll about the yawed forward axis, positive leaning right"),
+              Quantity("pitch", "rad", "pitch about the rolled lateral axis, positive nose up")]
+    for o in model.outputs:
+        out_e.append(o.expr.xreplace(coords))
+        out_q.append(Quantity(o.name, o.unit, o.description))
+    for k in kin:
+        if k.angle is not None:
+            out_e.append(k.angle)
+            out_q.append(Quantity(k.angle_name, "rad", f"angle of the contact point on the rim of '{k.name}'"))
+    out_e += [S.dot(tuple(model.ground.forward), pos), S.dot(tuple(model.ground.left), pos)]
+    out_q += [Quantity("x", "m", "position of O0 along the ground's forward axis"),
+              Quantity("y", "m", "position of O0 along the ground's left axis")]
+    for i, nm in enumerate(names):
+        out_e.append(v[i])
+        out_q.append(Quantity(nm, "m/s" if i < 3 else "rad/s", "full velocity"))
+    stage("outputs")
+
+    quantities = _state_quantities(model, snames, indep_names)
+    dyn = Dynamics(
+        model=model, scope=scope, states=quantities,
+        inputs=[Quantity(f"tau_{c}", "N m", f"torque of joint {c}") for c in model.coordinates],
+        params=[Quantity(p.name, p.unit, p.description) for p in model.parameters],
+        lambdas=[Quantity(f"lambda{k + 1}", "N", f"ground force on '{lab.rsplit('_', 1)[0]}' along "
+                                                  f"the {lab.rsplit('_', 1)[1]} axis of F0")
+                 for k, lab in enumerate(lab for kk in kin for lab in kk.row_labels)],
+        holonomic=[Quantity(f"height_{k.name}", "m", f"height of the contact point of '{k.name}' above the ground")
+                   for k in kin],
+        velocity_rows=[Quantity(f"cv_{lab}", "m/s", "constraint velocity residual") for kk in kin for lab in kk.row_labels],
+        outputs=out_q, independent=indep, dependent=dep, free_coordinates=free_coords,
+        symbol_names=symbol_names, timings=timings, pivots=(rows, cols),
+        spin_free=[b.name for b, st in zip(model.bodies, states) if st.spin_free],
+    )
+    X, U, P = "x", "u", "p"
+    dyn.functions = {
+        "rhs": Function("rhs", "State derivative xdot = f(x, u, p): reduced dynamics and reconstruction",
+                        "eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates",
+                        [X, U, P], [("xdot", "NX", xdot, quantities)]),
+        "dynamics": Function("dynamics", "State derivative and the Lagrange multipliers of the contacts",
+                             "eqs. (13)-(16), (14) and lambda from (9)",
+                             [X, U, P], [("xdot", "NX", xdot, quantities),
+                                         ("lambda", "NLAMBDA", reduced.multipliers, dyn.lambdas)]),
+        "energy": Function("energy", "Kinetic, potential and total mechanical energy",
+                           "T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j)",
+                           [X, P], [("energy", "3", [T, Vg, T + Vg],
+                                     [Quantity("T", "J"), Quantity("V", "J"), Quantity("E", "J")])]),
+        "residuals": Function("residuals", "Holonomic (heights) and velocity (C v) constraint residuals",
+                              "eq. (10) and the heights of the contact points",
+                              [X, P], [("holonomic", "NHOL", holo, dyn.holonomic),
+                                       ("velocity", "NLAMBDA", Cv, dyn.velocity_rows)]),
+        "holonomic_jacobian": Function("holonomic_jacobian",
+                                       "Heights of the contact points and their derivatives with respect to "
+                                       "the free coordinates of the projection",
+                                       "d height / d (" + ", ".join(free_coords) + ")",
+                                       [X, P], [("holonomic", "NHOL", holo, dyn.holonomic),
+                                                ("jacobian", "NHOL_JAC", [e for row in hjac for e in row], [])]),
+        "outputs": Function("outputs", "Named outputs: attitude, model outputs, contact angles, position, velocities",
+                            "Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles",
+                            [X, P], [("y", "NY", out_e, out_q)]),
+    }
+    stage("assembly")
+    return dyn
+
+
+def _reference_axis(model, which):
+    return tuple(getattr(model.reference, which))
+
+
+def _choose_free_coordinates(model, ref: Reference):
+    """Which of (height, pitch, roll) the projection adjusts: greedily, while the holonomic Jacobian
+    at the nominal configuration gains rank."""
+    nh = len(model.contacts)
+    if nh == 0:
+        return []
+    x0 = nominal_state_guess(model, ref, {})
+    base = ref.heights(x0)
+    cols = []
+    chosen = []
+    eps = 1e-6
+    for fc in FREE_COORDINATES:
+        x1 = perturb(model, x0, fc, eps)
+        col = (ref.heights(x1) - base) / eps
+        trial = np.column_stack(cols + [col])
+        if np.linalg.matrix_rank(trial, tol=1e-8) > len(cols):
+            cols.append(col)
+            chosen.append(fc)
+        if len(chosen) == nh:
+            break
+    return chosen
+
+
+def perturb(model, x, coordinate, delta):
+    """Move a state along a free coordinate (height, or a body rotation about left/forward)."""
+    x = np.array(x, dtype=float)
+    if coordinate == "height":
+        x[4:7] += delta * np.array([float(c) for c in model.ground.up])
+        return x
+    axis = np.array([float(c) for c in (model.reference.left if coordinate == "pitch" else model.reference.forward)])
+    dq = np.concatenate([[math.cos(delta / 2)], math.sin(delta / 2) * axis])
+    x[:4] = quat_mul(x[:4], dq)
+    return x
+
+
+def nominal_state_guess(model, ref, values):
+    """Upright nominal configuration (reference axes on the ground's), before projection."""
+    from .reference import quat_to_R  # noqa: F401
+    R = _base_rotation(model)
+    q = rotation_to_quat(R)
+    n = model.n_joints
+    x = np.zeros(7 + n + (model.n_velocities - 3 * len(model.contacts)))
+    x[:4] = q
+    for k, c in enumerate(model.coordinates):
+        x[7 + k] = values.get(c, model.nominal.get(c, 0.0))
+    heights = ref.heights(x)
+    if len(heights):
+        x[4:7] -= np.array([float(c) for c in model.ground.up]) * float(np.mean(heights))
+    return x
+
+
+def rotation_to_quat(R):
+    R = np.asarray(R, float)
+    tr = np.trace(R)
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2]) * 2
+        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2]) * 2
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
+    q = np.array(q)
+    return q / np.linalg.norm(q) * (1 if q[0] >= 0 else -1)
+
+
+def _state_quantities(model, snames, indep_names):
+    out = [Quantity("quat_w", "", "orientation of B0: unit quaternion eR0 (scalar part)"),
+           Quantity("quat_x", "", "orientation of B0: quaternion x"),
+           Quantity("quat_y", "", "orientation of B0: quaternion y"),
+           Quantity("quat_z", "", "orientation of B0: quaternion z"),
+           Quantity("pos_x", "m", "position of O0 in the ground frame, x"),
+           Quantity("pos_y", "m", "position of O0 in the ground frame, y"),
+           Quantity("pos_z", "m", "position of O0 in the ground frame, z")]
+    for c in model.coordinates:
+        out.append(Quantity(c, "rad", "joint angle"))
+    names = list(model.velocity_names)
+    for nm in indep_names:
+        i = names.index(nm)
+        out.append(Quantity(nm, "m/s" if i < 3 else "rad/s", "independent velocity"))
+    return out

@@ -1,0 +1,507 @@
+"""Load a model file (YAML) into a checked :class:`~mmsgen.model.schema.Model`.
+
+Every problem is reported as a :class:`ModelError` carrying the file, line, column and field, so the
+CLI can print one line and exit with status 2.  Checks: the YAML itself, unknown and duplicate keys,
+the tree (a single root, known parents, no cycles), positive masses, symmetric positive definite
+inertias that satisfy the triangle inequality, orthonormal joint rotations, unit axes, contacts on
+known bodies, and the mobility condition m < 6 + n (paper §2).
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+import yaml
+
+from .expr import ExprError, parse_expr
+from .schema import Body, Contact, Frame, Joint, Model, Output, Parameter
+
+IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "int", "double",
+            "float", "const", "return", "if", "else", "for", "while", "static", "void", "struct",
+            "sizeof", "char", "long", "short", "signed", "unsigned", "auto", "register", "extern",
+            "inline", "restrict", "case", "switch", "default", "break", "continue", "goto", "do",
+            "enum", "union", "typedef", "volatile"}
+AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
+        "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
+CONTACT_TYPES = ("disc_wheel",)
+JOINT_TYPES = ("revolute",)
+
+
+class ModelError(Exception):
+    """A problem in a model file, located at file:line:column and a field path."""
+
+    def __init__(self, file: str, line: int | None, column: int | None, field: str, message: str):
+        self.file, self.line, self.column, self.field, self.message = file, line, column, field, message
+        super().__init__(str(self))
+
+    def __str__(self):
+        where = self.file
+        if self.line is not None:
+            where += f":{self.line}"
+            if self.column is not None:
+                where += f":{self.column}"
+        return f"{where}: {self.field}: {self.message}" if self.field else f"{where}: {self.message}"
+
+
+class _Doc:
+    """Plain data from YAML plus the source position of every node, addressed by a path."""
+
+    def __init__(self, file: str):
+        self.file = file
+        self.marks: dict[tuple, tuple[int, int]] = {}
+
+    def convert(self, node, path=()):
+        self.marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+        if isinstance(node, yaml.MappingNode):
+            out = {}
+            for key_node, value_node in node.value:
+                if not isinstance(key_node, yaml.ScalarNode):
+                    self.fail(path, "mapping keys must be plain names", key_node)
+                key = key_node.value
+                if key in out:
+                    self.fail(path + (key,), "duplicate key", key_node)
+                out[key] = self.convert(value_node, path + (key,))
+            return out
+        if isinstance(node, yaml.SequenceNode):
+            return [self.convert(v, path + (i,)) for i, v in enumerate(node.value)]
+        return yaml.SafeLoader.construct_object(_SCALAR_LOADER, node)
+
+    def where(self, path):
+        while path not in self.marks and path:
+            path = path[:-1]
+        return self.marks.get(path, (None, None))
+
+    def fail(self, path, message, node=None):
+        if node is not None:
+            line, col = node.start_mark.line + 1, node.start_mark.column + 1
+        else:
+            line, col = self.where(tuple(path))
+        raise ModelError(self.file, line, col, field_name(path), message)
+
+
+_SCALAR_LOADER = yaml.SafeLoader("")
+
+
+def field_name(path) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def read_yaml(path: str | Path) -> tuple[_Doc, object, bytes]:
+    """Parse a YAML file; return the position index, the data and the raw bytes."""
+    file = str(path)
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ModelError(file, None, None, "", f"cannot read file: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ModelError(file, None, None, "", "file is not UTF-8 text") from None
+    doc = _Doc(file)
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line, col = (mark.line + 1, mark.column + 1) if mark else (None, None)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ModelError(file, line, col, "", f"invalid YAML: {problem}") from None
+    except RecursionError:
+        raise ModelError(file, None, None, "", "invalid YAML: nested too deeply") from None
+    if node is None:
+        raise ModelError(file, 1, 1, "", "file is empty")
+    try:
+        data = doc.convert(node)
+    except RecursionError:
+        raise ModelError(file, None, None, "", "invalid YAML: nested too deeply") from None
+    except (yaml.YAMLError, ValueError, TypeError) as exc:
+        raise ModelError(file, None, None, "", f"invalid YAML value: {exc}") from None
+    return doc, data, raw
+
+
+class _Reader:
+    """Typed access to the YAML data with located errors."""
+
+    def __init__(self, doc: _Doc, symbols: dict):
+        self.doc = doc
+        self.symbols = symbols
+
+    def fail(self, path, message):
+        self.doc.fail(path, message)
+
+    def mapping(self, value, path, allowed, required=()):
+        if not isinstance(value, dict):
+            self.fail(path, f"expected a mapping, got {_kind(value)}")
+        for key in value:
+            if key not in allowed:
+                self.fail(tuple(path) + (key,), f"unknown field (expected one of: {', '.join(allowed)})")
+        for key in required:
+            if key not in value:
+                self.fail(path, f"missing required field '{key}'")
+        return value
+
+    def sequence(self, value, path, min_len=0, max_len=None):
+        if not isinstance(value, list):
+            self.fail(path, f"expected a list, got {_kind(value)}")
+        if len(value) < min_len:
+            self.fail(path, f"expected at least {min_len} entries")
+        if max_len is not None and len(value) > max_len:
+            self.fail(path, f"expected at most {max_len} entries")
+        return value
+
+    def name(self, value, path, what="name"):
+        if not isinstance(value, str) or not IDENT.match(value):
+            self.fail(path, f"{what} must be an identifier (letters, digits, _), got {value!r}")
+        if len(value) > 64:
+            self.fail(path, f"{what} is longer than 64 characters")
+        if value in RESERVED:
+            self.fail(path, f"'{value}' is a reserved name")
+        return value
+
+    def text(self, value, path):
+        if value is None:
+            return ""
+        if not isinstance(value, (str, int, float)) or isinstance(value, bool):
+            self.fail(path, f"expected text, got {_kind(value)}")
+        return str(value)
+
+    def expr(self, value, path):
+        if isinstance(value, bool) or value is None or isinstance(value, (list, dict)):
+            self.fail(path, f"expected a number or an expression, got {_kind(value)}")
+        if isinstance(value, float) and not math.isfinite(value):
+            self.fail(path, "number is not finite")
+        try:
+            return parse_expr(value, self.symbols)
+        except ExprError as exc:
+            self.fail(path, str(exc))
+
+    def vector(self, value, path):
+        if isinstance(value, str) and value.strip() in AXES:
+            return tuple(sp.Integer(c) for c in AXES[value.strip()])
+        self.sequence(value, path, 3, 3)
+        return tuple(self.expr(v, tuple(path) + (i,)) for i, v in enumerate(value))
+
+    def matrix(self, value, path):
+        self.sequence(value, path, 3, 3)
+        rows = []
+        for i, row in enumerate(value):
+            self.sequence(row, tuple(path) + (i,), 3, 3)
+            rows.append(tuple(self.expr(v, tuple(path) + (i, k)) for k, v in enumerate(row)))
+        return tuple(rows)
+
+
+def _kind(value):
+    if value is None:
+        return "nothing"
+    return {dict: "a mapping", list: "a list", str: "text", bool: "a boolean",
+            int: "a number", float: "a number"}.get(type(value), type(value).__name__)
+
+
+def _numeric(expr, values: dict) -> float:
+    val = complex(sp.N(expr.subs(values) if values else expr, 17))
+    if abs(val.imag) > 1e-12 * max(1.0, abs(val.real)):
+        raise ValueError("complex value")
+    return val.real
+
+
+def load_model(path: str | Path) -> Model:
+    """Read, parse and check a model file."""
+    doc, data, raw = read_yaml(path)
+    top_fields = ("name", "description", "parameters", "derived", "gravity", "ground", "reference",
+                  "bodies", "contacts", "independent_velocities", "speed", "outputs", "nominal")
+    symbols: dict[str, sp.Symbol] = {}
+    rd = _Reader(doc, symbols)
+    rd.mapping(data, (), top_fields, required=("name", "parameters", "bodies"))
+    name = rd.name(data["name"], ("name",), "model name")
+
+    # -- parameters ------------------------------------------------------------------------------
+    params_raw = rd.mapping(data["parameters"], ("parameters",), allowed=list(data["parameters"]) if isinstance(data["parameters"], dict) else ())
+    if len(params_raw) > 500:
+        rd.fail(("parameters",), "more than 500 parameters")
+    parameters = []
+    defaults: dict[sp.Symbol, sp.Expr] = {}
+    for pname, spec in params_raw.items():
+        ppath = ("parameters", pname)
+        rd.name(pname, ppath, "parameter name")
+        if isinstance(spec, dict):
+            rd.mapping(spec, ppath, ("value", "unit", "description"), required=("value",))
+            value_raw, unit, desc = spec["value"], rd.text(spec.get("unit"), ppath + ("unit",)), rd.text(spec.get("description"), ppath + ("description",))
+            vpath = ppath + ("value",)
+        else:
+            value_raw, unit, desc, vpath = spec, "", "", ppath
+        sym = sp.Symbol(pname, real=True)
+        value_expr = rd.expr(value_raw, vpath)
+        if value_expr.free_symbols:
+            rd.fail(vpath, "a parameter's default must be a number (use 'derived' for expressions)")
+        value = _numeric(value_expr, {})
+        if not math.isfinite(value) or abs(value) > 1e12:
+            rd.fail(vpath, f"default value {value} is not a finite number of sensible size")
+        parameters.append(Parameter(pname, sym, value, unit, desc))
+        symbols[pname] = sym
+        defaults[sym] = sp.Float(value, 17)
+
+    # -- derived quantities: expressions of parameters, substituted everywhere ---------------------
+    derived_raw = data.get("derived") or {}
+    if not isinstance(derived_raw, dict):
+        rd.fail(("derived",), f"expected a mapping, got {_kind(derived_raw)}")
+    for dname, spec in derived_raw.items():
+        dpath = ("derived", dname)
+        rd.name(dname, dpath, "derived name")
+        if dname in symbols:
+            rd.fail(dpath, f"'{dname}' is already defined")
+        if isinstance(spec, dict):
+            rd.mapping(spec, dpath, ("expr", "unit", "description"), required=("expr",))
+            spec, dpath = spec["expr"], dpath + ("expr",)
+        symbols[dname] = rd.expr(spec, dpath)
+
+    def num(expr, path, what):
+        try:
+            v = _numeric(expr, defaults)
+        except (ValueError, TypeError):
+            rd.fail(path, f"{what} does not evaluate to a real number with the default parameters")
+        if not math.isfinite(v):
+            rd.fail(path, f"{what} is not finite with the default parameters")
+        return v
+
+    # -- gravity and frames -------------------------------------------------------------------------
+    gravity = rd.expr(data.get("gravity", 9.81), ("gravity",))
+    g_val = num(gravity, ("gravity",), "gravity")
+    if g_val < 0:
+        rd.fail(("gravity",), "gravity is the magnitude g >= 0 acting along -up")
+
+    def frame(key, default_up="z", default_forward="x"):
+        spec = data.get(key) or {}
+        rd.mapping(spec, (key,), ("up", "forward"))
+        up = rd.vector(spec.get("up", default_up), (key, "up"))
+        fwd = rd.vector(spec.get("forward", default_forward), (key, "forward"))
+        upv = np.array([num(c, (key, "up"), "up") for c in up])
+        fv = np.array([num(c, (key, "forward"), "forward") for c in fwd])
+        if abs(np.linalg.norm(upv) - 1) > 1e-9 or abs(np.linalg.norm(fv) - 1) > 1e-9 or abs(upv @ fv) > 1e-9:
+            rd.fail((key,), "up and forward must be orthogonal unit vectors")
+        return Frame(up, fwd)
+
+    ground = frame("ground")
+    reference = frame("reference")
+
+    # -- bodies ----------------------------------------------------------------------------------------
+    bodies_raw = rd.sequence(data["bodies"], ("bodies",), 1, 200)
+    entries = []
+    seen_names, seen_coords = {}, {}
+    for k, braw in enumerate(bodies_raw):
+        bpath = ("bodies", k)
+        rd.mapping(braw, bpath, ("name", "parent", "joint", "mass", "com", "inertia", "velocity_names"),
+                   required=("name", "mass", "inertia"))
+        bname = rd.name(braw["name"], bpath + ("name",), "body name")
+        if bname in seen_names:
+            rd.fail(bpath + ("name",), f"duplicate body name '{bname}'")
+        seen_names[bname] = k
+        entries.append((k, bpath, braw, bname))
+    roots = [e for e in entries if e[2].get("parent") is None]
+    if len(roots) != 1:
+        where = roots[1][1] if len(roots) > 1 else ("bodies",)
+        rd.fail(where, f"exactly one body (the reference body B0) must have no parent, found {len(roots)}")
+    for k, bpath, braw, bname in entries:
+        parent = braw.get("parent")
+        if parent is not None:
+            if not isinstance(parent, str) or parent not in seen_names:
+                rd.fail(bpath + ("parent",), f"unknown parent body {parent!r} (bodies: {', '.join(seen_names)})")
+            if parent == bname:
+                rd.fail(bpath + ("parent",), "a body cannot be its own parent")
+    # topological order (paper: B0 first, then towards the tips; stable in file order)
+    order, placed = [], set()
+    remaining = list(entries)
+    while remaining:
+        progress = False
+        for e in list(remaining):
+            parent = e[2].get("parent")
+            if parent is None or parent in placed:
+                order.append(e)
+                placed.add(e[3])
+                remaining.remove(e)
+                progress = True
+        if not progress:
+            e = remaining[0]
+            rd.fail(e[1] + ("parent",), f"the parent links form a cycle through body '{e[3]}'")
+    index_of = {e[3]: i for i, e in enumerate(order)}
+
+    bodies = []
+    velocity_names: list[str] = []
+    coord_symbols = {}
+    for i, (k, bpath, braw, bname) in enumerate(order):
+        parent = braw.get("parent")
+        joint = None
+        if parent is None:
+            if "joint" in braw:
+                rd.fail(bpath + ("joint",), "the reference body has no joint (it moves freely on SE(3))")
+            vn = braw.get("velocity_names", ["V0x", "V0y", "V0z", "Omega0x", "Omega0y", "Omega0z"])
+            rd.sequence(vn, bpath + ("velocity_names",), 6, 6)
+            velocity_names[:0] = [rd.name(v, bpath + ("velocity_names", j), "velocity name") for j, v in enumerate(vn)]
+        else:
+            if "velocity_names" in braw:
+                rd.fail(bpath + ("velocity_names",), "only the reference body names its velocity components")
+            if "joint" not in braw:
+                rd.fail(bpath, "missing required field 'joint'")
+            joint = _joint(rd, braw["joint"], bpath + ("joint",), num)
+            for key, nm in (("coordinate", joint.coordinate), ("rate", joint.rate)):
+                if nm in seen_coords or nm in symbols or nm in seen_names:
+                    rd.fail(bpath + ("joint", key), f"name '{nm}' is already used")
+                seen_coords[nm] = True
+            velocity_names.append(joint.rate)
+            coord_symbols[joint.coordinate] = sp.Symbol(joint.coordinate, real=True)
+        mass = rd.expr(braw["mass"], bpath + ("mass",))
+        m_val = num(mass, bpath + ("mass",), "mass")
+        if not m_val > 0:
+            rd.fail(bpath + ("mass",), f"mass must be positive, got {m_val:g}")
+        com = rd.vector(braw.get("com", [0, 0, 0]), bpath + ("com",))
+        for j, c in enumerate(com):
+            num(c, bpath + ("com", j), "com")
+        inertia = rd.matrix(braw["inertia"], bpath + ("inertia",))
+        _check_inertia(rd, inertia, bpath + ("inertia",), num)
+        bodies.append(Body(bname, i, None if parent is None else index_of[parent], joint, mass, com, inertia))
+    if len(set(velocity_names)) != len(velocity_names):
+        rd.fail(("bodies",), "velocity names must be distinct")
+
+    # -- contacts ---------------------------------------------------------------------------------------
+    contacts = []
+    contacts_raw = data.get("contacts") or []
+    rd.sequence(contacts_raw, ("contacts",), 0, 100)
+    contact_names = set()
+    for k, craw in enumerate(contacts_raw):
+        cpath = ("contacts", k)
+        rd.mapping(craw, cpath, ("name", "type", "body", "radius", "center", "axis", "angle_name"),
+                   required=("name", "type", "body"))
+        cname = rd.name(craw["name"], cpath + ("name",), "contact name")
+        if cname in contact_names:
+            rd.fail(cpath + ("name",), f"duplicate contact name '{cname}'")
+        contact_names.add(cname)
+        ctype = craw["type"]
+        if ctype not in CONTACT_TYPES:
+            rd.fail(cpath + ("type",), f"unknown contact model {ctype!r} (known: {', '.join(CONTACT_TYPES)})")
+        cbody = craw["body"]
+        if not isinstance(cbody, str) or cbody not in index_of:
+            rd.fail(cpath + ("body",), f"unknown body {cbody!r} (bodies: {', '.join(index_of)})")
+        bi = index_of[cbody]
+        cdata = {}
+        if ctype == "disc_wheel":
+            if "radius" not in craw:
+                rd.fail(cpath, "missing required field 'radius'")
+            cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
+            if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
+                rd.fail(cpath + ("radius",), "radius must be positive")
+            cdata["center"] = rd.vector(craw.get("center", [0, 0, 0]), cpath + ("center",))
+            if "axis" in craw:
+                cdata["axis"] = rd.vector(craw["axis"], cpath + ("axis",))
+            else:  # default: the axle is the axis of the body's joint
+                cdata["axis"] = bodies[bi].joint.axis if bodies[bi].joint else (sp.Integer(0),) * 2 + (sp.Integer(1),)
+            av = np.array([num(c, cpath + ("axis",), "axis") for c in cdata["axis"]])
+            if abs(np.linalg.norm(av) - 1) > 1e-9:
+                rd.fail(cpath + ("axis",), "axis must be a unit vector")
+        angle = craw.get("angle_name", f"psi_{cname}")
+        rd.name(angle, cpath + ("angle_name",), "angle name")
+        contacts.append(Contact(cname, ctype, bi, cdata, angle))
+    n_rows = 3 * len(contacts)
+    if n_rows >= 6 + len(bodies) - 1 and contacts:
+        rd.fail(("contacts",), f"{n_rows} constraints leave no motion: the mobility condition m < 6 + n "
+                               f"= {6 + len(bodies) - 1} is violated")
+
+    # -- independent velocities, speed, outputs, nominal -------------------------------------------
+    independent = None
+    indep_raw = data.get("independent_velocities", "auto")
+    if indep_raw != "auto":
+        rd.sequence(indep_raw, ("independent_velocities",), 1)
+        independent = []
+        for j, v in enumerate(indep_raw):
+            if v not in velocity_names:
+                rd.fail(("independent_velocities", j), f"unknown velocity {v!r} (velocities: {', '.join(velocity_names)})")
+            if v in independent:
+                rd.fail(("independent_velocities", j), f"velocity {v!r} listed twice")
+            independent.append(v)
+        if len(independent) != len(velocity_names) - n_rows:
+            rd.fail(("independent_velocities",),
+                    f"{len(independent)} independent velocities given, but {len(velocity_names)} velocities "
+                    f"minus {n_rows} constraints leave {len(velocity_names) - n_rows}")
+        independent = tuple(independent)
+    speed = data.get("speed")
+    if speed is not None and speed not in velocity_names:
+        rd.fail(("speed",), f"unknown velocity {speed!r} (velocities: {', '.join(velocity_names)})")
+    if speed is not None and independent is not None and speed not in independent:
+        rd.fail(("speed",), f"the speed {speed!r} must be one of the independent velocities")
+
+    out_symbols = dict(symbols)
+    out_symbols.update(coord_symbols)
+    rd_out = _Reader(doc, out_symbols)
+    outputs = []
+    outputs_raw = data.get("outputs") or {}
+    rd.mapping(outputs_raw, ("outputs",), list(outputs_raw) if isinstance(outputs_raw, dict) else ())
+    for oname, spec in outputs_raw.items():
+        opath = ("outputs", oname)
+        rd.name(oname, opath, "output name")
+        if oname in velocity_names or oname in coord_symbols:
+            rd.fail(opath, f"'{oname}' is already a state name")
+        unit = desc = ""
+        if isinstance(spec, dict):
+            rd.mapping(spec, opath, ("expr", "unit", "description"), required=("expr",))
+            unit, desc = rd.text(spec.get("unit"), opath + ("unit",)), rd.text(spec.get("description"), opath + ("description",))
+            spec, opath = spec["expr"], opath + ("expr",)
+        outputs.append(Output(oname, rd_out.expr(spec, opath), unit, desc))
+
+    nominal = {}
+    nominal_raw = data.get("nominal") or {}
+    rd.mapping(nominal_raw, ("nominal",), list(coord_symbols))
+    for cname, v in nominal_raw.items():
+        nominal[cname] = num(rd.expr(v, ("nominal", cname)), ("nominal", cname), "nominal value")
+
+    return Model(
+        name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
+        description=rd.text(data.get("description"), ("description",)),
+        parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
+        gravity=gravity, ground=ground, reference=reference,
+        velocity_names=tuple(velocity_names), independent=independent, speed=speed,
+        outputs=tuple(outputs), nominal=nominal,
+    )
+
+
+def _joint(rd: _Reader, raw, path, num) -> Joint:
+    rd.mapping(raw, path, ("type", "coordinate", "rate", "origin", "rotation", "axis"),
+               required=("type", "coordinate"))
+    jtype = raw["type"]
+    if jtype not in JOINT_TYPES:
+        rd.fail(path + ("type",), f"unknown joint type {jtype!r} (known: {', '.join(JOINT_TYPES)})")
+    coord = rd.name(raw["coordinate"], path + ("coordinate",), "coordinate name")
+    rate = rd.name(raw.get("rate", coord + "dot"), path + ("rate",), "rate name")
+    origin = rd.vector(raw.get("origin", [0, 0, 0]), path + ("origin",))
+    for j, c in enumerate(origin):
+        num(c, path + ("origin", j), "origin")
+    rotation = rd.matrix(raw.get("rotation", [[1, 0, 0], [0, 1, 0], [0, 0, 1]]), path + ("rotation",))
+    R = np.array([[num(c, path + ("rotation",), "rotation") for c in row] for row in rotation])
+    if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or np.linalg.det(R) < 0:
+        rd.fail(path + ("rotation",), "rotation must be a proper orthonormal matrix (columns: the child's axes in the parent frame)")
+    axis = rd.vector(raw.get("axis", "z"), path + ("axis",))
+    av = np.array([num(c, path + ("axis",), "axis") for c in axis])
+    if abs(np.linalg.norm(av) - 1) > 1e-9:
+        rd.fail(path + ("axis",), "axis must be a unit vector")
+    return Joint(jtype, coord, rate, origin, rotation, axis)
+
+
+def _check_inertia(rd: _Reader, inertia, path, num):
+    I = np.array([[num(c, path + (i, k), "inertia") for k, c in enumerate(row)] for i, row in enumerate(inertia)])
+    if np.max(np.abs(I - I.T)) > 1e-12 * max(1.0, np.max(np.abs(I))):
+        rd.fail(path, "inertia tensor must be symmetric")
+    w = np.linalg.eigvalsh(I)
+    if not w[0] > 0:
+        rd.fail(path, f"inertia tensor must be positive definite (principal moments {', '.join(f'{v:g}' for v in w)})")
+    tol = 1e-12 * w[-1]
+    if w[0] + w[1] < w[2] - tol:
+        rd.fail(path, f"principal moments {', '.join(f'{v:g}' for v in w)} violate the triangle inequality "
+                      "(I1 + I2 >= I3)")
+    for i, row in enumerate(inertia):
+        for k, c in enumerate(row):
+            if not sp.simplify(c - inertia[k][i]) == 0:
+                rd.fail(path + (i, k), "inertia tensor must be symmetric for every parameter value")

@@ -1,0 +1,122 @@
+"""The typed, checked description of a mobile multibody system (paper §2).
+
+A :class:`Model` is what the loader produces from a YAML file and what the derivation consumes.
+Every geometric or inertial quantity is a SymPy expression of the model's named parameters, so one
+derivation serves every parameter value.  Bodies are stored in the paper's order: B0 first (the
+reference body), then towards the tips, each body after its parent.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+Vec3 = tuple  # three SymPy expressions
+Mat3 = tuple  # three rows of three SymPy expressions
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    symbol: sp.Symbol
+    default: float
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Joint:
+    """The joint j between a body and its parent: ``i g_j(r_j)`` of eq. (1).
+
+    ``origin`` is iP_j (the joint centre O_j in the parent frame), ``rotation`` the fixed part of
+    iR_j (columns: the child's axes at r_j = 0 in the parent frame) and ``axis`` the unit vector a_j
+    of the joint axis in the child frame.  A revolute joint turns about it: iR_j(r) = R0 Rot(a, r).
+    """
+    type: str                  # 'revolute'
+    coordinate: str            # name of r_j
+    rate: str                  # name of rdot_j
+    origin: Vec3
+    rotation: Mat3
+    axis: Vec3
+
+
+@dataclass(frozen=True)
+class Body:
+    name: str
+    index: int
+    parent: int | None          # index of the antecedent body a(j); None for B0
+    joint: Joint | None
+    mass: sp.Expr
+    com: Vec3                   # centre of mass in the body frame
+    inertia: Mat3               # inertia tensor at the centre of mass, body axes
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A persistent contact of a body with the ground, handled by the contact model ``type``."""
+    name: str
+    type: str
+    body: int
+    data: dict                  # contact-model specific fields (SymPy expressions)
+    angle_name: str             # name of the contact-angle output (e.g. psi2)
+
+
+@dataclass(frozen=True)
+class Output:
+    name: str
+    expr: sp.Expr
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Which axes of a frame are 'up' and 'forward' (unit vectors in that frame)."""
+    up: Vec3
+    forward: Vec3
+
+    @property
+    def left(self) -> Vec3:
+        u, f = self.up, self.forward
+        return (u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0])
+
+
+@dataclass(frozen=True)
+class Model:
+    name: str
+    source: str                         # path of the model file as given
+    source_hash: str                    # sha256 of the file's bytes
+    description: str
+    parameters: tuple[Parameter, ...]
+    bodies: tuple[Body, ...]
+    contacts: tuple[Contact, ...]
+    gravity: sp.Expr                    # magnitude g, acting along -up
+    ground: Frame                       # ground frame axes
+    reference: Frame                    # axes of B0 used for yaw/roll/pitch
+    velocity_names: tuple[str, ...]     # names of eta_0 components, then joint rates
+    independent: tuple[str, ...] | None  # declared independent velocities (None: automatic)
+    speed: str | None                   # the independent velocity that is the forward speed
+    outputs: tuple[Output, ...] = field(default_factory=tuple)
+    nominal: dict = field(default_factory=dict)   # nominal joint angles for linearisation
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.bodies) - 1
+
+    @property
+    def n_velocities(self) -> int:
+        return 6 + self.n_joints
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return tuple(b.joint.coordinate for b in self.bodies[1:])
+
+    @property
+    def parameter_symbols(self) -> tuple[sp.Symbol, ...]:
+        return tuple(p.symbol for p in self.parameters)
+
+    def defaults(self) -> dict[str, float]:
+        return {p.name: p.default for p in self.parameters}
+
+    def children(self, index: int) -> list[int]:
+        return [b.index for b in self.bodies if b.parent == index]

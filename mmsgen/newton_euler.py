@@ -1,0 +1,209 @@
+"""The Newton-Euler recursions of the paper (§3-§4, §6.1, Appendix A), symbolically.
+
+``forward`` runs from B0 to the tips: poses (1), twists (2), Jacobians (§6.2), the velocity-product
+accelerations zeta (5) accumulated into bias accelerations, and the vertical seen in every frame.
+``backward`` runs from the tips to B0: composite inertias, bias wrenches and the columns of the
+assembled inertia matrix, giving the free dynamics (9):
+
+    [M0+  M0+^T; M0+  m+] (eta0_dot, r_ddot) + (F0+, Q+) = (f0, tau)        (lambda = 0)
+
+Every quantity becomes a named symbol as it is produced (see :mod:`mmsgen.symbolic`).
+
+Axisymmetric leaf wheels (centre of mass on the joint axis, inertia invariant under rotation about
+it) are written in a frame that turns with the parent, not with the spin: the twist is still the
+wheel's, the momentum is constant in that frame, and the spin angle vanishes from every
+expression (pitfalls note 10).  The inertial wrench is then -ad_{eta_f}^T M eta with eta_f the
+frame's own twist, and zeta = 0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from . import spatial as S
+from .symbolic import Scope
+
+
+@dataclass
+class BodyState:
+    """What the forward recursion knows of body j, in its (kinematic) frame F_j."""
+    index: int
+    R: tuple            # iR_j (fixed part times the joint rotation), None for B0
+    P: tuple            # iP_j
+    R0: tuple           # 0R_j: the frame's axes in F0
+    twist: tuple        # eta_j = (V_j, Omega_j)
+    frame_twist: tuple  # twist of the frame itself (differs from eta_j for spin-free wheels)
+    bias_acc: tuple     # acceleration of F_j when eta0_dot = 0 and r_ddot = 0
+    jacobian: list      # 6 rows x N columns: eta_j = J_j v
+    up: tuple           # the vertical s_e seen in F_j
+    height: sp.Expr     # height of O_j above O_0 along the vertical
+    inertia: tuple      # (m, h, I_O) in F_j
+    spin_free: bool = False
+
+
+@dataclass
+class FreeDynamics:
+    """The free dynamics (9): M (N x N, symmetric) and the bias F (N), N = 6 + n."""
+    M: list
+    F: list
+    bodies: list = field(default_factory=list)
+
+
+def is_axisymmetric_leaf(model, body) -> bool:
+    """True when B_j may be written in a non-spinning frame: a leaf on a revolute joint about a
+    coordinate axis, centre of mass on that axis, inertia invariant under rotation about it."""
+    if body.joint is None or body.joint.type != "revolute" or model.children(body.index):
+        return False
+    axis = [sp.simplify(a) for a in body.joint.axis]
+    if sorted(axis, key=str) != sorted([0, 0, 1], key=str) and sorted(axis, key=str) != sorted([0, 0, -1], key=str):
+        return False
+    k = next(i for i in range(3) if axis[i] != 0)
+    others = [i for i in range(3) if i != k]
+    I = body.inertia
+    if any(sp.simplify(body.com[i]) != 0 for i in others):
+        return False
+    if any(sp.simplify(I[k][i]) != 0 for i in others) or sp.simplify(I[others[0]][others[1]]) != 0:
+        return False
+    return sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) == 0
+
+
+def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool = True) -> list[BodyState]:
+    """Forward recursion from B0 (eqs. 1, 2, 4, 5 and the Jacobians of §6.2).
+
+    ``q`` maps joint coordinates to symbols, ``v`` is the full velocity (eta0, rdot) as symbols,
+    ``up0`` the vertical seen in F0.
+    """
+    N = model.n_velocities
+    zero = sp.Integer(0)
+    I3 = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+    b0 = model.bodies[0]
+    twist0 = (tuple(v[0:3]), tuple(v[3:6]))
+    J0 = [[sp.Integer(1 if r == c else 0) for c in range(N)] for r in range(6)]
+    states = [BodyState(0, None, None, I3, twist0, twist0, ((zero,) * 3, (zero,) * 3), J0, tuple(up0), zero,
+                        _inertia(scope, 0, b0))]
+    for body in model.bodies[1:]:
+        j, par = body.index, states[body.parent]
+        joint = body.joint
+        col = 6 + j - 1
+        rdot = v[col]
+        a = tuple(joint.axis)
+        sf = spin_free and is_axisymmetric_leaf(model, body)
+        if sf:
+            R = tuple(tuple(row) for row in joint.rotation)
+        else:
+            r = q[joint.coordinate]
+            cr, sr = scope.let(f"c{j}", sp.cos(r)), scope.let(f"s{j}", sp.sin(r))
+            R = S.matmul(joint.rotation, S.axis_rotation(a, cr, sr))
+            R = tuple(scope.lets(f"b{j}_R{i}", row) for i, row in enumerate(R))
+        P = tuple(joint.origin)
+        R0 = tuple(scope.lets(f"b{j}_R0{i}", row) for i, row in enumerate(S.matmul(par.R0, R)))
+        # eq. (2): eta_j = Ad eta_i + rdot_j A_j
+        Vp, Wp = S.twist_to_child(R, P, par.twist)
+        Vp, Wp = scope.lets(f"b{j}_Vp", Vp, "xyz"), scope.lets(f"b{j}_Wp", Wp, "xyz")
+        twist = (Vp, scope.lets(f"b{j}_W", S.add(Wp, S.scale(rdot, a)), "xyz"))
+        frame_twist = (Vp, Wp) if sf else twist
+        # eqs. (4)-(5): bias acceleration kappa_j = Ad kappa_i + zeta_j
+        kv, kw = S.twist_to_child(R, P, par.bias_acc)
+        if not sf:
+            zv, zw = S.twist_cross_axis((Vp, Wp), a)
+            kv, kw = S.add(kv, S.scale(rdot, zv)), S.add(kw, S.scale(rdot, zw))
+        bias_acc = (scope.lets(f"b{j}_kv", kv, "xyz"), scope.lets(f"b{j}_kw", kw, "xyz"))
+        # Jacobian: J_j = Ad J_i + A_j e_j^T
+        J = [[zero] * N for _ in range(6)]
+        for c in range(N):
+            colv = (tuple(par.jacobian[r][c] for r in range(3)), tuple(par.jacobian[r][c] for r in range(3, 6)))
+            if all(e == 0 for e in colv[0] + colv[1]):
+                jv, jw = (zero,) * 3, (zero,) * 3
+            else:
+                jv, jw = S.twist_to_child(R, P, colv)
+            if c == col:
+                jw = S.add(jw, a)
+            for r in range(3):
+                J[r][c] = scope.let(f"b{j}_J{r}_{c}", jv[r])
+                J[r + 3][c] = scope.let(f"b{j}_J{r + 3}_{c}", jw[r])
+        up = scope.lets(f"b{j}_up", S.tmatvec(R, par.up), "xyz")
+        height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P))
+        states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
+                                _inertia(scope, j, body), sf))
+    return states
+
+
+def _inertia(scope, j, body):
+    m, h, I = S.inertia_at_origin(body.mass, body.com, body.inertia)
+    h = scope.lets(f"b{j}_h", h, "xyz")
+    I = tuple(tuple(scope.let(f"b{j}_I{min(r, c)}{max(r, c)}", I[r][c]) for c in range(3)) for r in range(3))
+    return (m, h, I)
+
+
+def gravity_wrench(inertia, up, g):
+    """f_ext,j of eq. (6): minus the weight's wrench about O_j, (m g up, g h x up)."""
+    m, h, _ = inertia
+    return (S.scale(m * g, up), S.scale(g, S.cross(h, up)))
+
+
+def backward(scope: Scope, model, states: list[BodyState], g) -> FreeDynamics:
+    """Backward recursion (eq. 6, Appendix A): composite inertias, bias wrenches, M and F of (9)."""
+    N = model.n_velocities
+    n = len(states)
+    comp = [st.inertia for st in states]
+    wrench = []
+    for st in states:
+        fin = S.bias_wrench_inertial(st.inertia, st.frame_twist, st.twist)
+        fa = S.inertia_times_twist(st.inertia, st.bias_acc)
+        fg = gravity_wrench(st.inertia, st.up, g)
+        w = (S.add(S.add(fin[0], fa[0]), fg[0]), S.add(S.add(fin[1], fa[1]), fg[1]))
+        wrench.append((scope.lets(f"b{st.index}_fv", w[0], "xyz"), scope.lets(f"b{st.index}_fw", w[1], "xyz")))
+    M = [[sp.Integer(0)] * N for _ in range(N)]
+    F = [sp.Integer(0)] * N
+    for j in range(n - 1, 0, -1):
+        st, body = states[j], model.bodies[j]
+        i = body.parent
+        col = 6 + j - 1
+        a = tuple(body.joint.axis)
+        m, h, I = comp[j]
+        # Q+_j: the bias wrench of the subtree projected on the joint axis
+        F[col] = scope.let(f"Q{j}", S.dot(a, wrench[j][1]))
+        # column of M for joint j: the subtree's wrench for a unit joint acceleration, carried up
+        w = (S.cross(a, h), S.matvec(I, a))
+        M[col][col] = scope.let(f"M{col}_{col}", S.dot(a, w[1]))
+        k = j
+        while k != 0:
+            stk = states[k]
+            w = S.wrench_to_parent(stk.R, stk.P, w)
+            w = (scope.lets(f"w{j}_{model.bodies[k].parent}v", w[0], "xyz"),
+                 scope.lets(f"w{j}_{model.bodies[k].parent}w", w[1], "xyz"))
+            k = model.bodies[k].parent
+            if k != 0:
+                ck = 6 + k - 1
+                M[ck][col] = M[col][ck] = scope.let(f"M{ck}_{col}", S.dot(tuple(model.bodies[k].joint.axis), w[1]))
+        for r in range(6):
+            M[r][col] = M[col][r] = (w[0] + w[1])[r]
+        # accumulate into the parent: composite inertia and bias wrench
+        ci = S.inertia_to_parent(st.R, st.P, comp[j])
+        ci = S.inertia_add(comp[i], ci)
+        comp[i] = (ci[0], scope.lets(f"c{i}_{j}_h", ci[1], "xyz"),
+                   tuple(tuple(scope.let(f"c{i}_{j}_I{min(r, c)}{max(r, c)}", ci[2][r][c]) for c in range(3))
+                         for r in range(3)))
+        wp = S.wrench_to_parent(st.R, st.P, wrench[j])
+        wrench[i] = (scope.lets(f"c{i}_{j}_fv", S.add(wrench[i][0], wp[0]), "xyz"),
+                     scope.lets(f"c{i}_{j}_fw", S.add(wrench[i][1], wp[1]), "xyz"))
+    m, h, I = comp[0]
+    hh = S.hat(h)
+    for r in range(3):
+        for c in range(3):
+            M[r][c] = m if r == c else sp.Integer(0)
+            M[r][c + 3] = -hh[r][c]
+            M[r + 3][c] = hh[r][c]
+            M[r + 3][c + 3] = I[r][c]
+    for r in range(6):
+        F[r] = (wrench[0][0] + wrench[0][1])[r]
+    return FreeDynamics(M, F, states)
+
+
+def energy(scope: Scope, model, states, g, height0):
+    """Kinetic and potential energy: sum 1/2 eta^T M eta and sum m g (height of G_j)."""
+    T = sum((S.kinetic_energy(st.inertia, st.twist) for st in states), sp.Integer(0))
+    V = sum((g * (st.inertia[0] * (height0 + st.height) + S.dot(st.inertia[1], st.up)) for st in states),
+            sp.Integer(0))
+    return scope.let("T", T), scope.let("V", V)

@@ -1,0 +1,213 @@
+"""Reduction of the free dynamics on the kernel of the contact constraints (paper §5, eqs. 9-16).
+
+The constraints (10) read C v = 0 with C = (A, B) and v = (eta0, rdot).  Instead of a symbolic SVD
+null space (which swells), the velocities are split into independent ones nu (declared in the model
+or chosen numerically) and dependent ones v_D, solved from the square block C_D:
+
+    v_D = D nu,   D = -C_D^{-1} C_I,       so  v = H nu  with  H = [1; D]  (eq. 11, permuted)
+
+and the acceleration-level constraint C a + Cdot v = 0 gives Hdot nu = [0; e] with
+e = -C_D^{-1} (Cdot v)  (eq. 12).  The reduced dynamics (13)-(16) are then
+
+    (H^T M H) nu_dot = -H^T (F + M Hdot nu - tau),
+
+and the Lagrange multipliers of (9) follow from the dependent rows of M a + F - tau = C^T lambda:
+lambda = C_D^{-T} (M a + F - tau)_D.
+
+C_D is factored once by a step-by-step LU with a fresh symbol per step and structural zeros skipped,
+with a static pivot order chosen at a sample configuration; the generated code checks every pivot
+and reports a singular block instead of dividing by zero.  H^T M H is solved by LDL^T.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from .symbolic import Scope
+
+PIVOT_TOL = sp.Float("1e-20")   # |pivot|^2 below this: singular constraint block
+
+
+@dataclass
+class LU:
+    """P_r C_D P_c = L U with unit lower L; ``inv`` are the reciprocal pivots."""
+    rows: list
+    cols: list
+    L: list
+    U: list
+    inv: list
+
+
+def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
+    """Static pivot order for a square block: threshold pivoting (|a| >= 0.5 max of the remaining
+    block) with the Markowitz count of the structural pattern as tie-break, so that the symbolic
+    factorisation stays sparse and well conditioned at the sample configuration."""
+    A = np.array(values, dtype=float)
+    pat = np.array(pattern, dtype=bool)
+    m = A.shape[0]
+    rows, cols = list(range(m)), list(range(m))
+    order_r, order_c = [], []
+    for _ in range(m):
+        sub = np.abs(A[np.ix_(rows, cols)])
+        big = sub.max()
+        if big == 0:
+            raise ValueError("the dependent constraint block is singular at the sample configuration")
+        best = None
+        for a, r in enumerate(rows):
+            for b, c in enumerate(cols):
+                if sub[a, b] >= 0.5 * big:
+                    mark = (pat[r, cols].sum() - 1) * (pat[rows, c].sum() - 1)
+                    key = (mark, -sub[a, b], r, c)
+                    if best is None or key < best[0]:
+                        best = (key, r, c)
+        _, r, c = best
+        order_r.append(r)
+        order_c.append(c)
+        rows.remove(r)
+        cols.remove(c)
+        for rr in rows:
+            if A[rr, c] != 0:
+                f = A[rr, c] / A[r, c]
+                A[rr, :] -= f * A[r, :]
+                pat[rr, :] |= pat[r, :]
+    return order_r, order_c
+
+
+def lu_factor(scope: Scope, C, rows, cols, name="lu") -> LU:
+    m = len(rows)
+    a = [[C[rows[i]][cols[j]] for j in range(m)] for i in range(m)]
+    L = [[sp.Integer(1 if i == j else 0) for j in range(m)] for i in range(m)]
+    inv = []
+    for k in range(m):
+        piv = a[k][k]
+        if piv == 0:
+            raise ValueError("structurally zero pivot in the dependent constraint block")
+        scope.require_positive(piv * piv - PIVOT_TOL, "MMS_ERR_SINGULAR")
+        inv.append(scope.let(f"{name}_inv{k}", 1 / piv))
+        for i in range(k + 1, m):
+            if a[i][k] == 0:
+                continue
+            L[i][k] = scope.let(f"{name}_L{i}_{k}", a[i][k] * inv[k])
+            for j in range(k + 1, m):
+                if a[k][j] != 0:
+                    a[i][j] = scope.let(f"{name}_a{i}_{j}_{k}", a[i][j] - L[i][k] * a[k][j])
+            a[i][k] = sp.Integer(0)
+    U = [[a[i][j] if j >= i else sp.Integer(0) for j in range(m)] for i in range(m)]
+    return LU(list(rows), list(cols), L, U, inv)
+
+
+def lu_solve(scope: Scope, lu: LU, b, name) -> list:
+    """x with C_D x = b."""
+    m = len(lu.rows)
+    y = []
+    for i in range(m):
+        s = b[lu.rows[i]] - sum((lu.L[i][k] * y[k] for k in range(i) if lu.L[i][k] != 0), sp.Integer(0))
+        y.append(scope.let(f"{name}_y{i}", s))
+    z = [sp.Integer(0)] * m
+    for i in reversed(range(m)):
+        s = y[i] - sum((lu.U[i][k] * z[k] for k in range(i + 1, m) if lu.U[i][k] != 0), sp.Integer(0))
+        z[i] = scope.let(f"{name}_z{i}", s * lu.inv[i])
+    x = [sp.Integer(0)] * m
+    for i in range(m):
+        x[lu.cols[i]] = z[i]
+    return x
+
+
+def lu_solve_transpose(scope: Scope, lu: LU, c, name) -> list:
+    """z with C_D^T z = c (for the multipliers)."""
+    m = len(lu.rows)
+    cp = [c[lu.cols[i]] for i in range(m)]
+    w = [sp.Integer(0)] * m
+    for i in range(m):       # U^T w = cp
+        s = cp[i] - sum((lu.U[k][i] * w[k] for k in range(i) if lu.U[k][i] != 0), sp.Integer(0))
+        w[i] = scope.let(f"{name}_w{i}", s * lu.inv[i])
+    u = [sp.Integer(0)] * m
+    for i in reversed(range(m)):   # L^T u = w
+        s = w[i] - sum((lu.L[k][i] * u[k] for k in range(i + 1, m) if lu.L[k][i] != 0), sp.Integer(0))
+        u[i] = scope.let(f"{name}_u{i}", s)
+    z = [sp.Integer(0)] * m
+    for i in range(m):
+        z[lu.rows[i]] = u[i]
+    return z
+
+
+def ldlt_solve(scope: Scope, A, b, name) -> list:
+    """x with A x = b for a symmetric positive definite A (the reduced inertia of eq. 15)."""
+    p = len(A)
+    L = [[sp.Integer(0)] * p for _ in range(p)]
+    D, Dinv = [], []
+    for j in range(p):
+        dj = A[j][j] - sum((L[j][k] ** 2 * D[k] for k in range(j)), sp.Integer(0))
+        D.append(scope.let(f"{name}_D{j}", dj))
+        scope.require_positive(D[j], "MMS_ERR_MASS")
+        Dinv.append(scope.let(f"{name}_Dinv{j}", 1 / D[j]))
+        for i in range(j + 1, p):
+            s = A[i][j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), sp.Integer(0))
+            L[i][j] = scope.let(f"{name}_L{i}_{j}", s * Dinv[j])
+    y = []
+    for i in range(p):
+        y.append(scope.let(f"{name}_y{i}", b[i] - sum((L[i][k] * y[k] for k in range(i)), sp.Integer(0))))
+    x = [sp.Integer(0)] * p
+    for i in reversed(range(p)):
+        s = y[i] * Dinv[i] - sum((L[k][i] * x[k] for k in range(i + 1, p)), sp.Integer(0))
+        x[i] = scope.let(f"{name}_x{i}", s)
+    return x
+
+
+@dataclass
+class Reduced:
+    v: list            # full velocity (independent symbols and solved dependent values)
+    nu_dot: list       # reduced accelerations (13)
+    acc: list          # full accelerations a = H nu_dot + Hdot nu
+    multipliers: list  # lambda of (9)
+    D: list            # H's dependent block (m x p)
+
+
+def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
+    """D = -C_D^{-1} C_I (H of eq. 11) and v_D = D nu."""
+    m, p = len(dependent), len(independent)
+    D = [[sp.Integer(0)] * p for _ in range(m)]
+    for c, ic in enumerate(independent):
+        col = [-C[r][ic] for r in range(m)]
+        if all(x == 0 for x in col):
+            continue
+        x = lu_solve(scope, lu, col, f"H{c}")
+        for r in range(m):
+            D[r][c] = x[r]
+    vD = [scope.let(f"vD{r}", sum((D[r][c] * v_ind[c] for c in range(p)), sp.Integer(0))) for r in range(m)]
+    return D, vD
+
+
+def reduce_dynamics(scope: Scope, M, F, tau, C, Cdot_v, independent, dependent, lu: LU, D, v):
+    """Eqs. (12)-(16) and the multipliers of (9)."""
+    N, m, p = len(M), len(dependent), len(independent)
+    # Hdot nu = [0; e], e = -C_D^{-1} Cdot v   (eq. 12 with the contact point moving on the rim)
+    e = lu_solve(scope, lu, [-x for x in Cdot_v], "Hd")
+    # X = M H (N x p), g = F - tau + M Hdot nu (N)
+    X = [[scope.let(f"MH{r}_{c}", M[r][independent[c]] + sum((M[r][dependent[k]] * D[k][c] for k in range(m)
+                                                             if D[k][c] != 0), sp.Integer(0)))
+          for c in range(p)] for r in range(N)]
+    g = [scope.let(f"g{r}", F[r] - tau[r] + sum((M[r][dependent[k]] * e[k] for k in range(m)), sp.Integer(0)))
+         for r in range(N)]
+    # eqs. (15), (16): H^T M H and H^T g
+    Mr = [[None] * p for _ in range(p)]
+    for a in range(p):
+        for b in range(a, p):
+            val = X[independent[a]][b] + sum((D[k][a] * X[dependent[k]][b] for k in range(m) if D[k][a] != 0),
+                                             sp.Integer(0))
+            Mr[a][b] = Mr[b][a] = scope.let(f"Mr{a}_{b}", val)
+    fr = [scope.let(f"fr{a}", g[independent[a]] + sum((D[k][a] * g[dependent[k]] for k in range(m) if D[k][a] != 0),
+                                                       sp.Integer(0))) for a in range(p)]
+    nu_dot = ldlt_solve(scope, Mr, [-x for x in fr], "nud")   # eq. (13)
+    acc = [sp.Integer(0)] * N
+    for a in range(p):
+        acc[independent[a]] = nu_dot[a]
+    for k in range(m):
+        acc[dependent[k]] = scope.let(f"aD{k}", e[k] + sum((D[k][a] * nu_dot[a] for a in range(p)), sp.Integer(0)))
+    # multipliers: (M a + g - M Hdot nu)_D = (M a + F - tau)_D = C_D^T lambda
+    res = [scope.let(f"res{k}", sum((M[r][c] * acc[c] for c in range(N) if M[r][c] != 0), sp.Integer(0))
+                     + F[r] - tau[r]) for k, r in enumerate(dependent)]
+    lam = lu_solve_transpose(scope, lu, res, "lam")
+    return Reduced(v, nu_dot, acc, [scope.let(f"lambda{k + 1}", x) for k, x in enumerate(lam)], D)

@@ -1,0 +1,241 @@
+"""An independent numerical implementation of the method, for checking the generated C.
+
+It shares nothing with the symbolic path but the model: every body is written in its own (spinning)
+frame, Jacobians are built from dense 6x6 adjoint matrices, the inertia matrix is sum J^T M J,
+the time derivatives Jdot v and Cdot v are taken by complex step along the motion, and the
+contact constraints are projected out with a numerical (SVD) null space as the paper's Matlab did
+(§6.3): a = N w + a_p with C a_p = -Cdot v, N^T M N w = N^T (tau - F - M a_p), and the multipliers
+solve C^T lambda = M a + F - tau in the least-squares sense.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import sympy as sp
+
+from .model.schema import Model
+
+CSTEP = 1e-30
+
+
+def _f(expr, subs) -> float:
+    return float(sp.sympify(expr).xreplace(subs).evalf(17)) if sp.sympify(expr).free_symbols else float(expr)
+
+
+def hat(v):
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]], dtype=v.dtype if hasattr(v, "dtype") else float)
+
+
+def axis_rot(a, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    A = hat(a.astype(complex) if np.iscomplexobj(angle) else a)
+    return np.eye(3) + s * A + (1 - c) * (A @ A)
+
+
+def adjoint(R, P):
+    """Ad of the pose (R, P): maps a twist in the moved frame to the reference frame."""
+    Ad = np.zeros((6, 6), dtype=np.result_type(R, P))
+    Ad[:3, :3] = R
+    Ad[:3, 3:] = hat(P) @ R
+    Ad[3:, 3:] = R
+    return Ad
+
+
+def quat_to_R(q):
+    w, x, y, z = q / math.sqrt(float(np.dot(q, q)))
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def quat_mul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+class Reference:
+    """The model evaluated numerically for one set of parameter values."""
+
+    def __init__(self, model: Model, params: dict | None = None, independent: list[str] | None = None):
+        self.model = model
+        values = model.defaults()
+        values.update(params or {})
+        subs = {p.symbol: sp.Float(values[p.name], 17) for p in model.parameters}
+        self.g = _f(model.gravity, subs)
+        self.up_e = np.array([_f(c, subs) for c in model.ground.up])
+        self.bodies = []
+        for b in model.bodies:
+            m = _f(b.mass, subs)
+            G = np.array([_f(c, subs) for c in b.com])
+            Ig = np.array([[_f(c, subs) for c in row] for row in b.inertia])
+            IO = Ig + m * (G @ G * np.eye(3) - np.outer(G, G))
+            Mb = np.zeros((6, 6))
+            Mb[:3, :3] = m * np.eye(3)
+            Mb[:3, 3:] = -m * hat(G)
+            Mb[3:, :3] = m * hat(G)
+            Mb[3:, 3:] = IO
+            entry = dict(mass=m, com=G, M=Mb, parent=b.parent)
+            if b.joint is not None:
+                entry.update(R0=np.array([[_f(c, subs) for c in row] for row in b.joint.rotation]),
+                             P=np.array([_f(c, subs) for c in b.joint.origin]),
+                             axis=np.array([_f(c, subs) for c in b.joint.axis]))
+            self.bodies.append(entry)
+        self.contacts = []
+        for c in model.contacts:
+            self.contacts.append(dict(body=c.body, radius=_f(c.data["radius"], subs),
+                                      center=np.array([_f(x, subs) for x in c.data["center"]]),
+                                      axis=np.array([_f(x, subs) for x in c.data["axis"]])))
+        self.N = model.n_velocities
+        self.m = 3 * len(self.contacts)
+        names = list(model.velocity_names)
+        indep = independent or model.independent
+        self.independent = [names.index(v) for v in indep] if indep else None
+
+    # -- kinematics in the spinning body frames -------------------------------------------------
+    def poses(self, r):
+        """0g_j = (0R_j, 0P_j) for every body."""
+        out = [(np.eye(3, dtype=np.result_type(r, float)), np.zeros(3, dtype=np.result_type(r, float)))]
+        for j, b in enumerate(self.bodies[1:], start=1):
+            Ri = b["R0"] @ axis_rot(b["axis"], r[j - 1])
+            Rp, Pp = out[b["parent"]]
+            out.append((Rp @ Ri, Pp + Rp @ b["P"]))
+        return out
+
+    def jacobians(self, r):
+        """J_j with eta_j = J_j (eta0, rdot), in F_j."""
+        poses = self.poses(r)
+        Js = []
+        for j, (R, P) in enumerate(poses):
+            J = np.zeros((6, self.N), dtype=np.result_type(r, float))
+            # twist of F0 seen in F_j: Ad(jg0) with jg0 = (0g_j)^-1
+            J[:, :6] = adjoint(R.T, -R.T @ P)
+            k = j
+            while k != 0:
+                Rk, Pk = poses[k]
+                Ajk = adjoint(R.T @ Rk, R.T @ (Pk - P))
+                J[:, 6 + k - 1] = Ajk @ np.concatenate([np.zeros(3), self.bodies[k]["axis"]])
+                k = self.bodies[k]["parent"]
+            Js.append(J)
+        return poses, Js
+
+    def contact_points(self, R_e0, r):
+        """Lowest point of each rim, in its body frame, and its height above O0 (F0 axes)."""
+        poses = self.poses(r)
+        sigma0 = R_e0.T @ self.up_e
+        out = []
+        for c in self.contacts:
+            R, P = poses[c["body"]]
+            up = R.T @ sigma0
+            a = c["axis"]
+            d = up - (up @ a) * a
+            Pc = c["center"] - c["radius"] * d / np.sqrt(d @ d)
+            out.append((c["body"], Pc, sigma0 @ (P + R @ Pc)))
+        return out
+
+    def constraint_matrix(self, R_e0, r):
+        """(A, B) of (10), rows in the axes of F0 (three per contact)."""
+        poses, Js = self.jacobians(r)
+        C = np.zeros((self.m, self.N), dtype=np.result_type(R_e0, r, float))
+        for k, (j, Pc, _) in enumerate(self.contact_points(R_e0, r)):
+            J = Js[j]
+            Vp = J[:3] - hat(Pc) @ J[3:]
+            C[3 * k:3 * k + 3] = poses[j][0] @ Vp
+        return C
+
+    # -- state handling -----------------------------------------------------------------------------
+    def split_state(self, x):
+        n = self.model.n_joints
+        q, pos, r, nu = x[:4], x[4:7], x[7:7 + n], x[7 + n:]
+        return q, pos, r, nu
+
+    def full_velocity(self, x):
+        q, pos, r, nu = self.split_state(x)
+        R = quat_to_R(np.asarray(q, float))
+        C = self.constraint_matrix(R, r)
+        S = np.zeros((len(self.independent), self.N))
+        for k, i in enumerate(self.independent):
+            S[k, i] = 1.0
+        return np.linalg.solve(np.vstack([C, S]), np.concatenate([np.zeros(self.m), nu]))
+
+    def _along_motion(self, R, r, v):
+        """Configuration moved by i*h along the motion, for complex-step time derivatives."""
+        Rc = R @ (np.eye(3) + 1j * CSTEP * hat(v[3:6]))
+        rc = r + 1j * CSTEP * v[6:]
+        return Rc, rc
+
+    def free_dynamics(self, R, r, v):
+        """M and F of (9) as sum over bodies of J^T (M J, M Jdot v + f_in + f_ext)."""
+        _, Js = self.jacobians(r)
+        Rc, rc = self._along_motion(R, r, v)
+        _, Jc = self.jacobians(rc)
+        sigma0 = R.T @ self.up_e
+        poses = self.poses(r)
+        M = np.zeros((self.N, self.N))
+        F = np.zeros(self.N)
+        for j, b in enumerate(self.bodies):
+            J = Js[j]
+            eta = J @ v
+            Jdv = (Jc[j] @ v).imag / CSTEP
+            Mb = b["M"]
+            V, W = eta[:3], eta[3:]
+            ad = np.zeros((6, 6))
+            ad[:3, :3] = hat(W)
+            ad[:3, 3:] = hat(V)
+            ad[3:, 3:] = hat(W)
+            sig = poses[j][0].T @ sigma0
+            fext = np.concatenate([b["mass"] * self.g * sig, b["mass"] * self.g * np.cross(b["com"], sig)])
+            M += J.T @ Mb @ J
+            F += J.T @ (Mb @ Jdv - ad.T @ Mb @ eta + fext)
+        return M, F
+
+    def accelerations(self, x, u):
+        """Full accelerations and multipliers by the SVD projection of (9) on the constraint kernel."""
+        q, pos, r, nu = self.split_state(x)
+        R = quat_to_R(np.asarray(q, float))
+        v = self.full_velocity(x)
+        M, F = self.free_dynamics(R, r, v)
+        C = self.constraint_matrix(R, r)
+        Rc, rc = self._along_motion(R, r, v)
+        Cdv = (self.constraint_matrix(Rc, rc) @ v).imag / CSTEP
+        tau = np.concatenate([np.zeros(6), np.asarray(u, float)])
+        _, s, Vt = np.linalg.svd(C)
+        rank = int((s > 1e-10 * s[0]).sum())
+        Nk = Vt[rank:].T
+        a_p = np.linalg.lstsq(C, -Cdv, rcond=None)[0]
+        w = np.linalg.solve(Nk.T @ M @ Nk, Nk.T @ (tau - F - M @ a_p))
+        a = Nk @ w + a_p
+        lam = np.linalg.lstsq(C.T, M @ a + F - tau, rcond=None)[0]
+        return v, a, lam
+
+    def rhs(self, x, u):
+        q, pos, r, nu = self.split_state(x)
+        v, a, lam = self.accelerations(x, u)
+        qn = np.asarray(q, float)
+        qdot = 0.5 * quat_mul(qn, np.concatenate([[0.0], v[3:6]]))
+        posdot = quat_to_R(qn) @ v[:3]
+        return np.concatenate([qdot, posdot, v[6:], a[self.independent]])
+
+    def multipliers(self, x, u):
+        return self.accelerations(x, u)[2]
+
+    def energy(self, x):
+        q, pos, r, nu = self.split_state(x)
+        R = quat_to_R(np.asarray(q, float))
+        v = self.full_velocity(x)
+        poses, Js = self.jacobians(r)
+        T = Vg = 0.0
+        sigma0 = R.T @ self.up_e
+        for j, b in enumerate(self.bodies):
+            eta = Js[j] @ v
+            T += 0.5 * eta @ b["M"] @ eta
+            Rj, Pj = poses[j]
+            Vg += b["mass"] * self.g * (self.up_e @ pos + sigma0 @ (Pj + Rj @ b["com"]))
+        return T, Vg
+
+    def heights(self, x):
+        q, pos, r, nu = self.split_state(x)
+        R = quat_to_R(np.asarray(q, float))
+        return np.array([self.up_e @ pos + h for _, _, h in self.contact_points(R, r)])

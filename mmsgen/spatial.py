@@ -1,0 +1,136 @@
+"""Spatial algebra on SE(3) (paper eqs. 1-3, 7-8), written once for any scalar type.
+
+Vectors are 3-tuples and matrices tuples of rows, so the same functions work on SymPy expressions,
+floats and complex numbers.  A twist is ``(V, Omega)`` and a wrench ``(F, N)``, both expressed in a
+body frame; a rigid-body inertia (eq. 7) is kept in its structured form ``(m, h, I)`` with
+``h = m * G`` the first moment and ``I`` the inertia about the frame origin, which is closed under
+the change of frame and under sums (composite bodies), and never needs a dense 6x6 product.
+
+Conventions: ``R = iR_j`` has the child's axes as columns in the parent frame and ``P = iP_j`` is
+the child's origin in the parent frame, so ``Ad_{jg_i}`` maps a parent twist into the child frame.
+"""
+from __future__ import annotations
+
+
+def add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale(k, a):
+    return (k * a[0], k * a[1], k * a[2])
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def matvec(M, v):
+    return tuple(M[i][0] * v[0] + M[i][1] * v[1] + M[i][2] * v[2] for i in range(3))
+
+
+def tmatvec(M, v):
+    """M^T v."""
+    return tuple(M[0][i] * v[0] + M[1][i] * v[1] + M[2][i] * v[2] for i in range(3))
+
+
+def matmul(A, B):
+    return tuple(tuple(sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)) for i in range(3))
+
+
+def transpose(A):
+    return tuple(tuple(A[j][i] for j in range(3)) for i in range(3))
+
+
+def hat(v):
+    """The skew matrix of eq. (3): hat(a) b = a x b."""
+    return ((0, -v[2], v[1]), (v[2], 0, -v[0]), (-v[1], v[0], 0))
+
+
+def axis_rotation(axis, c, s):
+    """Rotation by the angle of cosine ``c`` and sine ``s`` about the unit vector ``axis``."""
+    x, y, z = axis
+    k = 1 - c
+    return ((c + x * x * k, x * y * k - z * s, x * z * k + y * s),
+            (y * x * k + z * s, c + y * y * k, y * z * k - x * s),
+            (z * x * k - y * s, z * y * k + x * s, c + z * z * k))
+
+
+# -- twists (eq. 2-5) --------------------------------------------------------------------------------
+def twist_to_child(R, P, twist):
+    """Ad_{jg_i} eta_i: a parent twist seen at the child's origin in the child's axes (eq. 3)."""
+    V, W = twist
+    return (tmatvec(R, add(V, cross(W, P))), tmatvec(R, W))
+
+
+def twist_cross_axis(twist, axis):
+    """ad_{eta} (0, a) = (V x a, Omega x a): the velocity-product term zeta_j / rdot_j (eq. 5)."""
+    V, W = twist
+    return (cross(V, axis), cross(W, axis))
+
+
+# -- wrenches -------------------------------------------------------------------------------------------
+def wrench_to_parent(R, P, wrench):
+    """Ad_{jg_i}^T f_j: a child wrench moved to the parent's origin and axes."""
+    F, N = wrench
+    Fp = matvec(R, F)
+    return (Fp, add(cross(P, Fp), matvec(R, N)))
+
+
+# -- rigid-body inertia (eq. 7) ----------------------------------------------------------------------------
+def inertia_at_origin(mass, com, I_com):
+    """(m, h, I_O) from the mass, centre of mass and inertia at the centre of mass (parallel axes)."""
+    h = scale(mass, com)
+    c2 = dot(com, com)
+    I = tuple(tuple(I_com[i][j] + mass * ((c2 if i == j else 0) - com[i] * com[j]) for j in range(3))
+              for i in range(3))
+    return (mass, h, I)
+
+
+def inertia_times_twist(inertia, twist):
+    """M eta = (m V + Omega x h, h x V + I Omega): the momentum of eq. (7)."""
+    m, h, I = inertia
+    V, W = twist
+    return (add(scale(m, V), cross(W, h)), add(cross(h, V), matvec(I, W)))
+
+
+def inertia_to_parent(R, P, inertia):
+    """Ad^T M Ad without 6x6 products: (m, R h + m P, R I R^T - m P^P^ - P^ (Rh)^ - (Rh)^ P^)."""
+    m, h, I = inertia
+    hr = matvec(R, h)
+    RI = matmul(R, I)
+    Ir = tuple(tuple(sum(RI[i][k] * R[j][k] for k in range(3)) for j in range(3)) for i in range(3))
+    Ph, hh = hat(P), hat(hr)
+    PP = matmul(Ph, Ph)
+    cross_term = matmul(Ph, hh)
+    Inew = tuple(tuple(Ir[i][j] - m * PP[i][j] - cross_term[i][j] - cross_term[j][i] for j in range(3))
+                 for i in range(3))
+    return (m, add(hr, scale(m, P)), Inew)
+
+
+def inertia_add(a, b):
+    return (a[0] + b[0], add(a[1], b[1]), tuple(add(a[2][i], b[2][i]) for i in range(3)))
+
+
+def bias_wrench_inertial(inertia, frame_twist, twist):
+    """f_in = -ad_{eta_f}^T (M eta) (eq. 8), for a frame moving with ``frame_twist``.
+
+    For a body frame eta_f = eta and this is eq. (8); for an axisymmetric wheel written in a frame
+    that does not spin with it, eta_f is that frame's twist and M is constant in it.
+    """
+    Pm, L = inertia_times_twist(inertia, twist)
+    Vf, Wf = frame_twist
+    return (cross(Wf, Pm), add(cross(Vf, Pm), cross(Wf, L)))
+
+
+def kinetic_energy(inertia, twist):
+    """1/2 eta^T M eta."""
+    Pm, L = inertia_times_twist(inertia, twist)
+    return (dot(twist[0], Pm) + dot(twist[1], L)) / 2

@@ -1,0 +1,148 @@
+"""Intermediate quantities as named symbols, and derivatives through them.
+
+The recursions of the paper produce, body after body, rotations, twists, wrenches and inertias.
+Inlining them would make the expressions swell (PyDy's bicycle reached a million operations);
+instead every such quantity becomes a fresh symbol the moment it is produced (:meth:`Scope.let`),
+so each definition stays a few operations long and the emitted code reads in derivation order.
+
+Time derivatives (for Hdot nu, §5 eq. 12) and other directional derivatives are taken by forward
+mode through the same definitions (:meth:`Scope.derivative`): d t_k = sum_s (d e_k / d s) d s,
+memoised per symbol, so their cost grows linearly with the definitions, never with inlined size.
+"""
+from __future__ import annotations
+
+import itertools
+import re
+
+import sympy as sp
+
+_TRIVIAL_TYPES = (sp.Symbol, sp.Number, sp.NumberSymbol)
+
+
+def _is_trivial(expr: sp.Expr) -> bool:
+    if isinstance(expr, _TRIVIAL_TYPES):
+        return True
+    if isinstance(expr, sp.Mul) and len(expr.args) == 2:
+        a, b = expr.args
+        return isinstance(a, sp.Number) and isinstance(b, sp.Symbol) and a in (-1, sp.Integer(-1))
+    return False
+
+
+class Scope:
+    """An ordered set of definitions ``symbol = expression`` (a straight-line program)."""
+
+    def __init__(self):
+        self.defs: dict[sp.Symbol, sp.Expr] = {}
+        self.opaque: set[sp.Symbol] = set()       # bound values that derivatives must not enter
+        self.checks: list[tuple[sp.Expr, str]] = []  # (quantity that must be > 0, status name)
+        self._names: set[str] = set()
+        self._memo: dict[tuple, sp.Expr] = {}
+        self._counter = itertools.count()
+
+    # -- definitions ------------------------------------------------------------------------------
+    def _fresh(self, name: str) -> sp.Symbol:
+        base = re.sub(r"[^A-Za-z0-9_]", "_", name)
+        candidate = base
+        while candidate in self._names:
+            candidate = f"{base}_{next(self._counter)}"
+        self._names.add(candidate)
+        return sp.Symbol(candidate, real=True)
+
+    def reserve(self, names):
+        """Names used by inputs, so that no intermediate takes them."""
+        self._names.update(names)
+
+    def let(self, name: str, expr) -> sp.Expr:
+        """Name ``expr`` as a new intermediate, unless it is a number, a symbol or its negative."""
+        expr = sp.sympify(expr)
+        if _is_trivial(expr):
+            return expr
+        sym = self._fresh(name)
+        self.defs[sym] = expr
+        return sym
+
+    def lets(self, name: str, exprs, suffixes=None):
+        suffixes = suffixes or [str(i) for i in range(len(exprs))]
+        return tuple(self.let(f"{name}{s}", e) for s, e in zip(suffixes, exprs))
+
+    def bind(self, sym: sp.Symbol, expr) -> None:
+        """Give a placeholder symbol its value; derivatives treat it as a constant leaf."""
+        self.defs[sym] = sp.sympify(expr)
+        self.opaque.add(sym)
+        self._names.add(sym.name)
+
+    def require_positive(self, expr, status: str) -> None:
+        """The generated code returns ``status`` unless ``expr > 0`` (a guarded division)."""
+        self.checks.append((sp.sympify(expr), status))
+
+    # -- derivatives ---------------------------------------------------------------------------------
+    def derivative(self, expr, seeds: dict, tag: str) -> sp.Expr:
+        """Directional derivative of ``expr``: leaves move with ``seeds`` (symbol -> rate).
+
+        Intermediates are differentiated through their definitions (memoised under ``tag``),
+        opaque symbols and unseeded leaves are constants.
+        """
+        expr = sp.sympify(expr)
+        total = sp.Integer(0)
+        for s in sorted(expr.free_symbols, key=lambda s: s.name):
+            ds = self._rate(s, seeds, tag)
+            if ds != 0:
+                total += sp.diff(expr, s) * ds
+        return total
+
+    def _rate(self, s, seeds, tag):
+        if s in seeds:
+            return seeds[s]
+        if s not in self.defs or s in self.opaque:
+            return sp.Integer(0)
+        key = (tag, s)
+        if key not in self._memo:
+            self._memo[key] = self.let(f"d{tag}_{s.name}", self.derivative(self.defs[s], seeds, tag))
+        return self._memo[key]
+
+    # -- programs -------------------------------------------------------------------------------------
+    def program(self, outputs) -> list[tuple[sp.Symbol, sp.Expr]]:
+        """The definitions ``outputs`` need, in a dependency order (stable: definition order)."""
+        position = {s: k for k, s in enumerate(self.defs)}
+        needed, stack = set(), []
+        for e in outputs:
+            stack.extend(sp.sympify(e).free_symbols)
+        while stack:
+            s = stack.pop()
+            if s in self.defs and s not in needed:
+                needed.add(s)
+                stack.extend(self.defs[s].free_symbols)
+        order, done = [], set()
+
+        def visit(s):
+            # iterative DFS: emit dependencies first, in definition order
+            work = [(s, False)]
+            while work:
+                node, expanded = work.pop()
+                if node in done:
+                    continue
+                if expanded:
+                    done.add(node)
+                    order.append(node)
+                    continue
+                work.append((node, True))
+                deps = sorted((d for d in self.defs[node].free_symbols if d in needed and d not in done),
+                              key=position.__getitem__, reverse=True)
+                work.extend((d, False) for d in deps)
+
+        for s in sorted(needed, key=position.__getitem__):
+            visit(s)
+        return [(s, self.defs[s]) for s in order]
+
+    def checks_for(self, program) -> list[tuple[sp.Expr, str]]:
+        defined = {s for s, _ in program}
+        return [(e, st) for e, st in self.checks
+                if all(f in defined or f not in self.defs for f in e.free_symbols)]
+
+    def inline(self, expr):
+        """Fully substitute intermediates (for small expressions and tests only)."""
+        expr = sp.sympify(expr)
+        prog = self.program([expr])
+        for s, e in reversed(prog):
+            expr = expr.xreplace({s: e})
+        return expr
