@@ -73,7 +73,12 @@ class Scope:
 
     def require_positive(self, expr, status: str) -> None:
         """The generated code returns ``status`` unless ``expr > 0`` (a guarded division)."""
-        self.checks.append((sp.sympify(expr), status))
+        expr = sp.sympify(expr)
+        if expr.is_number:
+            if not expr > 0:
+                raise ValueError(f"a quantity that must be positive is the constant {expr}")
+            return
+        self.checks.append((expr, status))
 
     # -- derivatives ---------------------------------------------------------------------------------
     def derivative(self, expr, seeds: dict, tag: str) -> sp.Expr:

@@ -1,0 +1,322 @@
+"""The numpy-facing API: load, generate (cached), compile, simulate.
+
+    model = mmsgen.api.load("models/bicycle_benchmark.yaml")
+    gen = mmsgen.api.generate(model)              # C files + metadata, cached by content hash
+    cm = mmsgen.api.compile(gen)                  # cffi module wrapped for numpy
+    x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
+    run = cm.simulate(x0, t_end=10, dt=1e-3, stepper="rk4")
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .build import build, cache_dir
+from .model.loader import ModelError, load_model
+from .model.schema import Model
+
+PACKAGE = Path(__file__).resolve().parent
+TEMPLATES = PACKAGE.parent / "templates"
+
+
+class UsageError(Exception):
+    """A bad request from the user (unknown name, bad value): reported as one line, exit 2."""
+
+
+def load(path) -> Model:
+    return load_model(path)
+
+
+def generator_fingerprint() -> str:
+    """Hash of the generator's own code and templates: a cached derivation is reused only by the
+    generator that made it."""
+    h = hashlib.sha256(__version__.encode())
+    for root in (PACKAGE, TEMPLATES):
+        for f in sorted(root.rglob("*")):
+            if f.suffix in (".py", ".j2") and "__pycache__" not in f.parts:
+                h.update(str(f.relative_to(root)).encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@dataclass
+class Generated:
+    directory: Path
+    prefix: str
+    meta: dict
+
+    @property
+    def header(self) -> Path:
+        return self.directory / f"{self.prefix}.h"
+
+    @property
+    def source(self) -> Path:
+        return self.directory / f"{self.prefix}.c"
+
+
+def _meta(dyn, rendered, prefix) -> dict:
+    model = dyn.model
+    return {
+        "prefix": prefix, "model": model.name, "source_hash": model.source_hash, "version": __version__,
+        "sizes": dict(NX=len(dyn.states), NIN=len(dyn.inputs), NP=len(dyn.params), NLAMBDA=len(dyn.lambdas),
+                      NHOL=len(dyn.holonomic), NFREE=len(dyn.free_coordinates), NY=len(dyn.outputs),
+                      NQ=7 + model.n_joints, NV=len(dyn.independent)),
+        "states": [q.name for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
+        "params": [[p.name, p.default, p.unit] for p in model.parameters],
+        "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
+        "holonomic": [q.name for q in dyn.holonomic], "velocity_rows": [q.name for q in dyn.velocity_rows],
+        "outputs": [q.name for q in dyn.outputs],
+        "independent": [model.velocity_names[i] for i in dyn.independent],
+        "dependent": [model.velocity_names[i] for i in dyn.dependent],
+        "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
+        "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
+        "functions": [{"name": f.name, "args": f.args,
+                       "outputs": [(arg, len(exprs)) for arg, _, exprs, _ in f.outputs]}
+                      for f in dyn.functions.values()],
+        "ops": rendered.ops, "ops_before_cse": rendered.ops_before,
+        "timings": {**dyn.timings, **rendered.timings},
+        "ground_up": [float(c) for c in model.ground.up],
+        "reference_left": [float(c) for c in model.reference.left],
+        "reference_forward": [float(c) for c in model.reference.forward],
+    }
+
+
+def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
+             progress=None, use_cache=True) -> Generated:
+    """Derive and emit the C of ``model``; reuse a cached result of the same model and generator."""
+    from .codegen.emit import render, write
+    from .dynamics import derive
+    prefix = prefix or model.name
+    key = hashlib.sha256(json.dumps([model.source_hash, prefix, use_cse, spin_free, generator_fingerprint()])
+                         .encode()).hexdigest()[:20]
+    cached = cache_dir() / "generated" / key
+    if not (use_cache and (cached / "meta.json").exists()):
+        t0 = time.perf_counter()
+        dyn = derive(model, spin_free=spin_free, progress=progress)
+        rendered = render(dyn, prefix=prefix, use_cse=use_cse, progress=progress)
+        meta = _meta(dyn, rendered, prefix)
+        meta["timings"]["total"] = time.perf_counter() - t0
+        tmp = cached.with_name(key + f".tmp{os.getpid()}")
+        write(rendered, tmp, prefix)
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True))
+        if cached.exists():
+            shutil.rmtree(cached, ignore_errors=True)
+        try:
+            os.replace(tmp, cached)
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
+    elif progress:
+        progress("cached", 0.0)
+    meta = json.loads((cached / "meta.json").read_text())
+    directory = cached
+    if out_dir is not None:
+        directory = Path(out_dir)
+        directory.mkdir(parents=True, exist_ok=True)
+        for ext in ("h", "c"):
+            shutil.copy(cached / f"{prefix}.{ext}", directory / f"{prefix}.{ext}")
+    return Generated(directory, prefix, meta)
+
+
+STATUS_TEXT = {1: "singular constraint block (the independent velocities cannot describe this state)",
+               2: "reduced inertia matrix not positive definite", 3: "contact point undefined (wheel lying flat)",
+               4: "non-finite value", 5: "projection on the contact constraints did not converge"}
+
+
+class StatusError(RuntimeError):
+    def __init__(self, function, status):
+        self.status = status
+        super().__init__(f"{function} returned status {status}: {STATUS_TEXT.get(status, 'unknown')}")
+
+
+class CompiledModel:
+    """The generated C of one model, callable with numpy arrays."""
+
+    def __init__(self, gen: Generated, module, model: Model | None = None):
+        self.gen, self.meta, self.module = gen, gen.meta, module
+        self.ffi, self.lib = module.ffi, module.lib
+        self.model = model
+        self.prefix = gen.prefix
+        m = self.meta
+        self.nx, self.nin, self.np = m["sizes"]["NX"], m["sizes"]["NIN"], m["sizes"]["NP"]
+        self.states, self.outputs = m["states"], m["outputs"]
+        self.param_names = [p[0] for p in m["params"]]
+
+    # -- parameters and states ----------------------------------------------------------------------
+    def parameters(self, overrides: dict | None = None) -> np.ndarray:
+        p = np.zeros(self.np)
+        self._call("default_parameters", None, p)
+        for name, value in (overrides or {}).items():
+            if name not in self.param_names:
+                raise UsageError(f"unknown parameter '{name}' (parameters: {', '.join(self.param_names)})")
+            p[self.param_names.index(name)] = float(value)
+        return p
+
+    def _ptr(self, a, ctype="double[]"):
+        return self.ffi.from_buffer(ctype, a)
+
+    def _call(self, name, fn_args, *outs, check=True):
+        f = getattr(self.lib, f"{self.prefix}_{name}")
+        args = [self._ptr(np.ascontiguousarray(a, dtype=float)) for a in (fn_args or [])]
+        res = [self._ptr(o) for o in outs]
+        st = f(*args, *res)
+        if check and st:
+            raise StatusError(name, st)
+        return st
+
+    def rhs(self, x, u, p):
+        out = np.zeros(self.nx)
+        self._call("rhs", [x, u, p], out)
+        return out
+
+    def dynamics(self, x, u, p):
+        xd, lam = np.zeros(self.nx), np.zeros(self.meta["sizes"]["NLAMBDA"])
+        self._call("dynamics", [x, u, p], xd, lam)
+        return xd, lam
+
+    def energy(self, x, p):
+        e = np.zeros(3)
+        self._call("energy", [x, p], e)
+        return e
+
+    def residuals(self, x, p):
+        h, v = np.zeros(self.meta["sizes"]["NHOL"]), np.zeros(self.meta["sizes"]["NLAMBDA"])
+        self._call("residuals", [x, p], h, v)
+        return h, v
+
+    def named_outputs(self, x, p):
+        y = np.zeros(self.meta["sizes"]["NY"])
+        self._call("outputs", [x, p], y)
+        return y
+
+    def project(self, x, p):
+        out = np.zeros(self.nx)
+        self._call("project", [x, p], out)
+        return out
+
+    def state(self, **values) -> np.ndarray:
+        x = np.zeros(self.nx)
+        x[0] = 1.0
+        for k, v in values.items():
+            x[self.states.index(k)] = v
+        return x
+
+    def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
+        """A consistent state from independent velocities, joint angles and the reference body's x, y,
+        yaw and roll (Meijaard's convention); height and pitch follow from the contacts."""
+        from .dynamics import _base_rotation, rotation_to_quat
+        from .reference import axis_rot
+        values = dict(values or {})
+        p = self.parameters() if p is None else p
+        allowed = set(self.meta["independent"]) | set(self.meta["coordinates"]) | {"x", "y", "yaw", "roll", "pitch"}
+        for k in values:
+            if k not in allowed:
+                raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")
+        up = np.array(self.meta["ground_up"])
+        model = self.model
+        fwd = np.array([float(c) for c in model.ground.forward])
+        left = np.cross(up, fwd)
+        # Meijaard: R = Rz(yaw) Rx(roll) Ry(pitch) in (forward, right, down) axes
+        yaw, roll, pitch = values.get("yaw", 0.0), values.get("roll", 0.0), values.get("pitch", 0.0)
+        R = axis_rot(-up, yaw) @ axis_rot(fwd, roll) @ axis_rot(-left, pitch)
+        R = np.real(R) @ _base_rotation(model)
+        x = np.zeros(self.nx)
+        x[:4] = rotation_to_quat(R)
+        x[4:7] = values.get("x", 0.0) * fwd + values.get("y", 0.0) * left
+        for k, c in enumerate(self.meta["coordinates"]):
+            x[7 + k] = values.get(c, model.nominal.get(c, 0.0))
+        for nm in self.meta["independent"]:
+            x[self.states.index(nm)] = values.get(nm, 0.0)
+        h, _ = self.residuals(x, p)
+        if len(h):
+            x[4:7] -= up * float(np.mean(h))
+        return self.project(x, p)
+
+    # -- simulation ------------------------------------------------------------------------------------
+    def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True):
+        """Integrate with the emitted stepper; returns a dict of columns (t, state, energy, ...)."""
+        p = self.parameters() if p is None else np.asarray(p, float)
+        u = np.zeros(self.nin) if u is None else np.asarray(u, float)
+        steps = int(round(t_end / dt))
+        x = np.array(x0, dtype=float)
+        pref = self.prefix
+        step_rk4 = getattr(self.lib, f"{pref}_rk4_step")
+        step_abm = getattr(self.lib, f"{pref}_abm_step")
+        abm = self.ffi.new(f"{pref}_abm_state *")
+        getattr(self.lib, f"{pref}_abm_init")(abm)
+        if stepper not in ("rk4", "abm"):
+            raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
+        xs = np.zeros((steps + 1, self.nx))
+        xs[0] = x
+        xb, xnb = np.zeros(self.nx), np.zeros(self.nx)
+        px, pu, pp = self._ptr(xb), self._ptr(np.ascontiguousarray(u)), self._ptr(np.ascontiguousarray(p))
+        pn = self._ptr(xnb)
+        xb[:] = x
+        for k in range(steps):
+            st = step_rk4(px, pu, pp, dt, pn) if stepper == "rk4" else step_abm(abm, px, pu, pp, dt, pn)
+            if st:
+                raise StatusError(f"{stepper}_step at t = {k * dt:g}", st)
+            xb[:] = xnb
+            xs[k + 1] = xb
+        t = np.arange(steps + 1) * dt
+        if not record:
+            return {"t": t, "x": xs}
+        return self.record(t, xs, u, p)
+
+    def record(self, t, xs, u, p):
+        cols = {"t": t}
+        for i, nm in enumerate(self.states):
+            cols[nm] = xs[:, i]
+        E, H, V, L, Y = [], [], [], [], []
+        for x in xs:
+            E.append(self.energy(x, p))
+            h, v = self.residuals(x, p)
+            H.append(h)
+            V.append(v)
+            L.append(self.dynamics(x, u, p)[1])
+            Y.append(self.named_outputs(x, p))
+        E, H, V, L, Y = map(np.array, (E, H, V, L, Y))
+        cols["energy"] = E[:, 2]
+        cols["kinetic"] = E[:, 0]
+        cols["potential"] = E[:, 1]
+        for i, nm in enumerate(self.meta["holonomic"]):
+            cols[nm] = H[:, i]
+        for i, nm in enumerate(self.meta["velocity_rows"]):
+            cols[nm] = V[:, i]
+        for i, nm in enumerate(self.meta["lambdas"]):
+            cols[nm] = L[:, i]
+        for i, nm in enumerate(self.outputs):
+            if nm not in cols:
+                cols[nm] = Y[:, i]
+        return cols
+
+
+def compile(gen: Generated, model: Model | None = None) -> CompiledModel:  # noqa: A001 - the verb users expect
+    module = build(gen.directory, gen.meta)
+    return CompiledModel(gen, module, model)
+
+
+def open_model(path, progress=None) -> CompiledModel:
+    """Load, generate (cached) and compile a model file."""
+    model = load(path)
+    gen = generate(model, progress=progress)
+    return compile(gen, model)
+
+
+def write_csv(path, cols: dict):
+    names = list(cols)
+    data = np.column_stack([np.asarray(cols[n], float) for n in names])
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+
+
+__all__ = ["load", "generate", "compile", "open_model", "CompiledModel", "ModelError", "UsageError",
+           "StatusError", "write_csv", "math"]

@@ -1,0 +1,90 @@
+"""Common-subexpression elimination of a straight-line program, in a deterministic order.
+
+``sympy.cse`` runs once over all definitions and outputs of a function together.  Its result is
+merged with the program's own definitions by a depth-first emission in definition order, so every
+temporary appears just before its first use and the output is the same on every run and under any
+PYTHONHASHSEED (SymPy's own ordering is not guaranteed: sympy #19675, #19028).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+
+@dataclass
+class Program:
+    statements: list     # [(symbol, expression)] in emission order
+    outputs: list        # expressions of the outputs, in terms of the statements
+    checks: list         # [(expression that must be > 0, status name)]
+
+
+def count_ops(exprs) -> int:
+    """Additions, multiplications, divisions and function calls (negation and powers by small
+    integers count as the multiplications they print as)."""
+    return sum(_ops(sp.sympify(e)) for e in exprs)
+
+
+def _ops(e) -> int:
+    if e.is_Atom:
+        return 0
+    if isinstance(e, sp.Add):
+        return len(e.args) - 1 + sum(_ops(a) for a in e.args)
+    if isinstance(e, sp.Mul):
+        args = [a for a in e.args if a not in (sp.Integer(-1),)]
+        num = [a for a in args if not (isinstance(a, sp.Pow) and a.exp.is_negative)]
+        den = [a for a in args if isinstance(a, sp.Pow) and a.exp.is_negative]
+        total = max(len(num) - 1, 0) + sum(_ops(a) for a in num)
+        for d in den:
+            total += 1 + _ops(sp.Pow(d.base, -d.exp))
+        return total
+    if isinstance(e, sp.Pow):
+        if e.exp.is_Integer:
+            k = abs(int(e.exp))
+            return _ops(e.base) + (k - 1) + (1 if e.exp < 0 else 0)
+        if e.exp == sp.Rational(1, 2) or e.exp == -sp.Rational(1, 2):
+            return _ops(e.base) + 1 + (1 if e.exp < 0 else 0)
+        return _ops(e.base) + _ops(e.exp) + 1
+    return 1 + sum(_ops(a) for a in e.args)
+
+
+def optimise(program, outputs, checks, use_cse=True) -> Program:
+    """Apply CSE to ``program`` (from :meth:`Scope.program`), its outputs and its checks."""
+    symbols = [s for s, _ in program]
+    exprs = [e for _, e in program] + [sp.sympify(o) for o in outputs] + [c for c, _ in checks]
+    if use_cse:
+        taken = {s.name for s in symbols} | {s.name for e in exprs for s in sp.sympify(e).free_symbols}
+        temps = (sp.Symbol(f"t{k}", real=True) for k in range(10**7) if f"t{k}" not in taken)
+        replacements, reduced = sp.cse(exprs, symbols=temps, order="canonical", list=True)
+    else:
+        replacements, reduced = [], exprs
+    n = len(program)
+    defs = dict(zip(symbols, reduced[:n]))
+    defs.update(replacements)
+    emitted, order = set(), []
+
+    def emit(s):
+        stack = [(s, False)]
+        while stack:
+            node, ready = stack.pop()
+            if node in emitted:
+                continue
+            if ready:
+                emitted.add(node)
+                order.append((node, defs[node]))
+                continue
+            stack.append((node, True))
+            deps = sorted((d for d in defs[node].free_symbols if d in defs and d not in emitted),
+                          key=lambda d: d.name, reverse=True)
+            stack.extend((d, False) for d in deps)
+
+    for s in symbols:
+        emit(s)
+    tail = reduced[n:]
+    for e in tail:
+        for d in sorted(sp.sympify(e).free_symbols, key=lambda d: d.name):
+            if d in defs:
+                emit(d)
+    outs = tail[:len(outputs)]
+    chk = [(e, st) for e, (_, st) in zip(tail[len(outputs):], checks)]
+    return Program(order, outs, chk)

@@ -1,0 +1,167 @@
+"""Emit the C of a derived model: ``<name>.h`` and ``<name>.c`` from the Jinja2 templates.
+
+Every function is described once (:class:`~mmsgen.dynamics.Function`); the header's prototypes,
+size macros and index tables and the source's bodies are all rendered from that description, so
+they cannot disagree.  Output is deterministic to the byte: no dates, no paths, no hash order.
+"""
+from __future__ import annotations
+
+import os
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+import sympy as sp
+
+from .. import __version__
+from ..dynamics import STATUS, STATUS_DOC, Dynamics
+from .cse import count_ops, optimise
+from .printer import CPrinter
+
+TEMPLATES = Path(os.environ.get("MMSGEN_TEMPLATES", Path(__file__).resolve().parents[2] / "templates"))
+
+SECTIONS = [
+    (r"^up0_|^height0$", "orientation of B0: the vertical seen in F0, sigma = eR0^T s_e"),
+    (r"^c\d+$|^s\d+$|^b\d+_R\d", "joint rotations iR_j(r_j) (eq. 1)"),
+    (r"^b\d+_R0", "orientation of each frame in F0"),
+    (r"^b\d+_(Vp|Wp|W)", "twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2)"),
+    (r"^b\d+_k", "bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5)"),
+    (r"^b\d+_J", "Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2)"),
+    (r"^b\d+_(up|z)", "vertical and height of each frame"),
+    (r"^b\d+_(h|I)", "body inertias at the frame origins (eq. 7)"),
+    (r"^b\d+_f", "body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"),
+    (r"^(Q\d+|M\d+_\d+|w\d+_)", "backward recursion: joint bias forces Q+ and inertia columns (Appendix A)"),
+    (r"^c\d+_\d+_", "backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A)"),
+    (r"_(ua|d|d2|k|P)[xyz]?$", "contact points: lowest point of each rim (eq. 17)"),
+    (r"_C\d+_\d+$", "constraint rows (A, B) of eq. (10)"),
+    (r"_vP[xyz]$|_height$", "contact point velocities and heights"),
+    (r"^lu_", "LU factorisation of the dependent constraint block C_D"),
+    (r"^H\d+_|^vD\d+", "kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11)"),
+    (r"^dt_", "time derivatives along the motion, for Cdot v (eq. 12)"),
+    (r"^Hd_", "Hdot nu = -C_D^-1 Cdot v (eq. 12)"),
+    (r"^(MH|g)\d", "M H and F - tau + M Hdot nu"),
+    (r"^(Mr|fr)\d", "projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16)"),
+    (r"^nud_", "reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13)"),
+    (r"^(aD|res)\d|^lam", "Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)"),
+    (r"^(T|V)$", "energy"),
+    (r"^d(height|pitch|roll)_", "derivatives of the heights along the free coordinates"),
+    (r"^Rsae", "attitude in Meijaard's axes (x forward, y right, z down)"),
+]
+
+
+def section_of(name: str) -> str | None:
+    for pattern, text in SECTIONS:
+        if re.search(pattern, name):
+            return text
+    return None
+
+
+@dataclass
+class Rendered:
+    header: str
+    source: str
+    ops: dict            # function -> operation count after CSE
+    ops_before: dict     # function -> operation count before CSE
+    timings: dict
+
+
+def c_identifier_upper(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
+
+
+def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None) -> Rendered:
+    model = dyn.model
+    prefix = prefix or model.name
+    PREFIX = c_identifier_upper(prefix)
+    printer = CPrinter(dyn.symbol_names)
+    t0 = time.perf_counter()
+    functions, ops, ops_before = [], {}, {}
+    input_arrays = {
+        "x": [(f"x_{q.name}", i) for i, q in enumerate(dyn.states)],
+        "u": [(f"u_{q.name}", i) for i, q in enumerate(dyn.inputs)],
+        "p": [(f"p_{q.name}", i) for i, q in enumerate(dyn.params)],
+    }
+    for fn in dyn.functions.values():
+        outputs = [e for _, _, exprs, _ in fn.outputs for e in exprs]
+        prog = dyn.scope.program(outputs)
+        checks = dyn.scope.checks_for(prog)
+        ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
+        opt = optimise(prog, outputs, checks, use_cse=use_cse)
+        ops[fn.name] = count_ops([e for _, e in opt.statements] + opt.outputs)
+        used = set()
+        for _, e in opt.statements:
+            used |= {printer.doprint(s) for s in sp.sympify(e).free_symbols}
+        for e in list(opt.outputs) + [c for c, _ in opt.checks]:
+            used |= {printer.doprint(s) for s in sp.sympify(e).free_symbols}
+        aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in fn.args}
+        lines, last = [], None
+        for s, e in opt.statements:
+            sec = section_of(s.name)
+            if sec and sec != last:
+                lines.append(("comment", sec))
+                last = sec
+            lines.append(("let", printer.doprint(s), printer.doprint(e)))
+        assigns = []
+        k = 0
+        for arg, size, exprs, quantities in fn.outputs:
+            for i, _ in enumerate(exprs):
+                label = quantities[i].name if i < len(quantities) else ""
+                assigns.append((arg, i, printer.doprint(opt.outputs[k]), label))
+                k += 1
+        functions.append(dict(
+            name=fn.name, doc=fn.doc, equation=fn.equation, args=fn.args,
+            outputs=[(arg, size) for arg, size, _, _ in fn.outputs],
+            aliases=aliases, lines=lines,
+            checks=[(printer.doprint(c), st) for c, st in opt.checks],
+            assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
+        ))
+    t_cse = time.perf_counter() - t0
+    if progress:
+        progress("cse+printing", t_cse)
+
+    up = [float(c) for c in model.ground.up]
+    free = []
+    for fc in dyn.free_coordinates:
+        if fc == "height":
+            free.append(dict(kind="height", vec=up))
+        else:
+            axis = model.reference.left if fc == "pitch" else model.reference.forward
+            free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
+    sizes = dict(NX=len(dyn.states), NQ=7 + model.n_joints, NV=len(dyn.independent), NIN=len(dyn.inputs),
+                 NP=len(dyn.params), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
+                 NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
+                 NY=len(dyn.outputs))
+    ctx = dict(
+        prefix=prefix, PREFIX=PREFIX, model=model, source_name=Path(model.source).name,
+        source_hash=model.source_hash, version=__version__, sizes=sizes,
+        states=dyn.states, inputs=dyn.inputs, params=list(zip(dyn.params, model.parameters)),
+        lambdas=dyn.lambdas, holonomic=dyn.holonomic, outputs=dyn.outputs,
+        functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
+        free=free, independent=[model.velocity_names[i] for i in dyn.independent],
+        dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
+        total_ops=sum(ops.values()), ident=c_identifier_upper, double=_double_literal,
+        free_names=dyn.free_coordinates,
+    )
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+    header = env.get_template("model.h.j2").render(**ctx)
+    source = env.get_template("model.c.j2").render(**ctx)
+    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse})
+
+
+def _double_literal(value) -> str:
+    from .printer import _double
+    return _double(float(value))
+
+
+def write(rendered: Rendered, directory: str | Path, prefix: str) -> list[Path]:
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext, text in (("h", rendered.header), ("c", rendered.source)):
+        path = directory / f"{prefix}.{ext}"
+        path.write_text(text)
+        paths.append(path)
+    return paths
