@@ -27,7 +27,7 @@ import sympy as sp
 
 from .symbolic import Scope
 
-PIVOT_TOL = sp.Float("1e-20")   # |pivot|^2 below this: singular constraint block
+PIVOT_TOL = sp.Float("1e-18")   # |pivot|^2 below this (|pivot| < 1e-9): singular constraint block
 
 
 @dataclass

@@ -1,0 +1,186 @@
+"""Linearisation of the reduced dynamics about steady motion, eigenvalues and stability boundaries.
+
+The state is taken in a local chart of the configuration space SE(3) x T^n and the independent
+velocities: z = (theta, dp, dr, dnu) with the orientation R = R* exp(hat(theta)) (body-fixed
+rotation vector), the position p* + dp, the joints r* + dr and nu* + dnu.  In this chart the
+linearisation about steady straight running is time invariant (the dynamics do not depend on the
+position, the heading, or the spin of an axisymmetric wheel).
+
+Derivatives are 8th-order central differences of the compiled rhs.  Their truncation error is
+O(h^8) with h = 1e-2 (below 1e-15 here) and their rounding error about 1e-13 (machine epsilon times
+|f| times the stencil's sum of |weights| over h); ``tests/test_meijaard.py`` checks the step
+independence and the published eigenvalues to 1e-10.
+
+The holonomic constraints (contact heights) are eliminated through their Jacobian: dependent
+configuration coordinates (chosen by a column-pivoted QR) follow the independent ones, and
+coordinates on which nothing depends (zero columns: position, heading, wheel spins, then the
+forward speed) are deflated; each carries one zero eigenvalue.  What remains is the non-trivial
+block (for the bicycle: Meijaard's lean and steer, with their rates).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..reference import quat_mul
+
+STENCIL = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
+OFFSETS = np.arange(-4, 5)
+STEP = 1e-2
+
+
+@dataclass
+class Linearisation:
+    A: np.ndarray             # chart dynamics (12 + ... square)
+    H: np.ndarray             # holonomic Jacobian in the chart (configuration columns)
+    names: list               # chart coordinate names
+    reduced: np.ndarray       # the non-trivial block
+    reduced_names: list
+    removed: list             # coordinates deflated (each a zero eigenvalue)
+    dependent: list           # configuration coordinates fixed by the holonomic constraints
+
+
+def chart_names(cm) -> list:
+    return (["rot_x", "rot_y", "rot_z", "pos_x", "pos_y", "pos_z"] + list(cm.meta["coordinates"])
+            + list(cm.meta["independent"]))
+
+
+def retract(cm, x0, z):
+    x = np.array(x0, dtype=float)
+    th = z[:3]
+    a = math.sqrt(float(th @ th))
+    if a > 0:
+        dq = np.concatenate([[math.cos(a / 2)], math.sin(a / 2) * th / a])
+        x[:4] = quat_mul(x[:4], dq)
+    x[4:] += z[3:]
+    return x
+
+
+def chart_rate(cm, x, xdot):
+    """(Omega0, pdot, rdot, nudot) from the state derivative: Omega0 = 2 vec(conj(q) qdot)."""
+    q = x[:4]
+    qc = np.array([q[0], -q[1], -q[2], -q[3]])
+    w = 2 * quat_mul(qc, xdot[:4])[1:] / float(q @ q)
+    return np.concatenate([w, xdot[4:]])
+
+
+def linearise(cm, x0, u=None, p=None, step=STEP):
+    """A (chart dynamics) and H (heights) at the state x0, by 8th-order central differences."""
+    p = cm.parameters() if p is None else p
+    u = np.zeros(cm.nin) if u is None else u
+    n = cm.nx - 1
+    A = np.zeros((n, n))
+    nh = cm.meta["sizes"]["NHOL"]
+    H = np.zeros((nh, n))
+    f0 = chart_rate(cm, x0, cm.rhs(x0, u, p))
+    for j in range(n):
+        df, dh = np.zeros(n), np.zeros(nh)
+        for w, o in zip(STENCIL, OFFSETS):
+            if w == 0:
+                continue
+            z = np.zeros(n)
+            z[j] = o * step
+            xj = retract(cm, x0, z)
+            df += w * chart_rate(cm, xj, cm.rhs(xj, u, p))
+            dh += w * cm.residuals(xj, p)[0]
+        A[:, j] = df / step
+        H[:, j] = dh / step
+    # theta_dot = Omega + theta x Omega / 2 + O(theta^2): the chart's own term
+    W = f0[:3]
+    A[:3, :3] -= 0.5 * np.array([[0, -W[2], W[1]], [W[2], 0, -W[0]], [-W[1], W[0], 0]])
+    return A, H
+
+
+def reduce(A, H, names, n_config, tol=1e-9):
+    """Eliminate holonomic-dependent coordinates, then deflate ignorable ones."""
+    n = A.shape[0]
+    dep = []
+    if H.shape[0]:
+        _, _, perm = scipy.linalg.qr(H[:, :n_config], pivoting=True)
+        rank = np.linalg.matrix_rank(H[:, :n_config], tol=1e-8)
+        dep = sorted(perm[:rank])
+    ind = [i for i in range(n) if i not in dep]
+    T = np.zeros((n, len(ind)))
+    for k, i in enumerate(ind):
+        T[i, k] = 1.0
+    if dep:
+        Hd, Hi = H[:, dep], H[:, ind]
+        sol = -np.linalg.lstsq(Hd, Hi, rcond=None)[0]
+        for a, i in enumerate(dep):
+            T[i] = sol[a]
+    Ar = A[ind] @ T
+    keep = list(range(len(ind)))
+    removed = []
+    scale = max(np.max(np.abs(Ar)), 1.0)
+    changed = True
+    while changed:
+        changed = False
+        for k in list(keep):
+            col = Ar[np.ix_(keep, [k])]
+            if np.max(np.abs(col)) < tol * scale:
+                keep.remove(k)
+                removed.append(names[ind[k]])
+                changed = True
+    red = Ar[np.ix_(keep, keep)]
+    return red, [names[ind[k]] for k in keep], removed, [names[i] for i in dep]
+
+
+def steady_state(cm, speed, p=None, values=None):
+    """Upright straight-ahead motion at ``speed`` of the model's declared speed velocity."""
+    name = cm.meta["speed"]
+    if name is None:
+        raise ValueError("the model declares no 'speed' velocity")
+    vals = dict(values or {})
+    vals[name] = speed
+    return cm.initial_state(vals, p)
+
+
+def analyse(cm, speed, p=None) -> Linearisation:
+    p = cm.parameters() if p is None else p
+    x0 = steady_state(cm, speed, p)
+    A, H = linearise(cm, x0, p=p)
+    names = chart_names(cm)
+    n_config = 6 + len(cm.meta["coordinates"])
+    red, rnames, removed, dep = reduce(A, H, names, n_config)
+    return Linearisation(A, H, names, red, rnames, removed, dep)
+
+
+def eigenvalues(cm, speed, p=None) -> np.ndarray:
+    lin = analyse(cm, speed, p)
+    ev = np.linalg.eigvals(lin.reduced)
+    return ev[np.lexsort((ev.imag, ev.real))]
+
+
+def _growth(cm, speed, p):
+    return float(np.max(eigenvalues(cm, speed, p).real))
+
+
+def stability(cm, speeds, p=None):
+    """Eigenvalues on the grid, and the speeds where stability changes (by root finding)."""
+    p = cm.parameters() if p is None else p
+    evs = [eigenvalues(cm, v, p) for v in speeds]
+    g = [float(np.max(e.real)) for e in evs]
+    boundaries = []
+    for k in range(len(speeds) - 1):
+        a, b = speeds[k], speeds[k + 1]
+        if g[k] == 0.0:
+            continue
+        if g[k] * g[k + 1] < 0:
+            root = scipy.optimize.brentq(lambda v: _growth(cm, v, p), a, b, xtol=1e-15, rtol=1e-15, maxiter=200)
+            ev = eigenvalues(cm, root, p)
+            crit = ev[np.argmin(np.abs(ev.real))]
+            kind = "oscillatory" if abs(crit.imag) > 1e-6 else "real"
+            boundaries.append({"speed": root, "kind": kind})
+    ranges = []
+    edges = [speeds[0]] + [b["speed"] for b in boundaries] + [speeds[-1]]
+    for a, b in zip(edges[:-1], edges[1:]):
+        mid = 0.5 * (a + b)
+        if _growth(cm, mid, p) < 0:
+            ranges.append([a, b])
+    return evs, boundaries, ranges
+
+
+import scipy.optimize  # noqa: E402  (after the module's own definitions, for the root finder)

@@ -1,0 +1,249 @@
+"""The ``mmsgen`` command line: thin commands composing load -> generate -> compile -> analyse.
+
+Bad input never shows a traceback: model errors print ``file:line:column: field: message``, usage
+errors one line, both with exit status 2.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import click
+import numpy as np
+
+from . import __version__
+from .model.expr import ExprError, parse_expr
+from .model.loader import ModelError
+
+
+class Progress:
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+        self.t0 = time.perf_counter()
+
+    def __call__(self, stage, seconds):
+        if not self.quiet:
+            click.echo(f"  {stage:<14s} {seconds:7.2f} s", err=True)
+
+    def say(self, text):
+        if not self.quiet:
+            click.echo(text, err=True)
+
+
+def _value(text: str, what: str) -> float:
+    try:
+        return float(parse_expr(text, {}).evalf(17))
+    except (ExprError, TypeError, ValueError):
+        raise click.UsageError(f"{what}: '{text}' is not a number") from None
+
+
+def _assignments(items, what) -> dict:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise click.UsageError(f"{what} '{item}' must be NAME=VALUE")
+        name, value = item.split("=", 1)
+        out[name.strip()] = _value(value.strip(), f"{what} {name.strip()}")
+    return out
+
+
+def _range(text: str) -> list:
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise click.UsageError(f"--speeds '{text}' must be START:STOP:STEP")
+    a, b, s = (_value(x, "--speeds") for x in parts)
+    if not s > 0 or b < a or (b - a) / s > 100000:
+        raise click.UsageError(f"--speeds '{text}': need STEP > 0, STOP >= START and at most 100000 points")
+    n = int(np.floor((b - a) / s + 1e-9)) + 1
+    return [a + k * s for k in range(n)]
+
+
+def _open(model_path, quiet, p_items=()):
+    from . import api
+    prog = Progress(quiet)
+    model = api.load(model_path)
+    prog.say(f"mmsgen {__version__}: {model.name}")
+    gen = api.generate(model, progress=prog)
+    cm = api.compile(gen, model)
+    p = cm.parameters(_assignments(p_items, "-p"))
+    return model, cm, p
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="mmsgen")
+def cli():
+    """Symbolic dynamics of mobile multibody systems with persistent contacts, emitted as C."""
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the C files.")
+@click.option("--prefix", default=None, help="Name of the emitted files and prefix of every symbol (default: the model name).")
+@click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress output.")
+def generate(model_path, out_dir, prefix, no_cse, quiet):
+    """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
+    from . import api
+    from .codegen.emit import c_identifier_upper
+    if prefix is not None and (not prefix.isidentifier() or not prefix.isascii()):
+        raise click.UsageError(f"--prefix '{prefix}' must be a C identifier")
+    prog = Progress(quiet)
+    model = api.load(model_path)
+    prog.say(f"mmsgen {__version__}: generating {model.name}")
+    gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog)
+    ops = gen.meta["ops"]
+    prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
+             f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+def info(model_path):
+    """Bodies, joints, contacts, constraints and their rank, degrees of freedom, state layout."""
+    from .dynamics import choose_partition, sample_configuration, state_names
+    from .model.loader import load_model
+    from .reference import Reference
+    model = load_model(model_path)
+    ref = Reference(model)
+    indep, dep, C = choose_partition(model, ref)
+    rank = int(np.linalg.matrix_rank(C)) if C.size else 0
+    names = list(model.velocity_names)
+    echo = click.echo
+    echo(f"model {model.name}: {model.description}")
+    echo(f"  file {model.source} (sha256 {model.source_hash[:16]}...)")
+    echo(f"bodies ({len(model.bodies)}):")
+    for b in model.bodies:
+        if b.parent is None:
+            echo(f"  B{b.index} {b.name}: reference body, free on SE(3); velocity {', '.join(names[:6])}")
+        else:
+            j = b.joint
+            echo(f"  B{b.index} {b.name}: {j.type} joint '{j.coordinate}' on B{b.parent} "
+                 f"{model.bodies[b.parent].name}, axis {list(map(str, j.axis))}, rate '{j.rate}'")
+    echo(f"contacts ({len(model.contacts)}):")
+    for c in model.contacts:
+        echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, radius {c.data.get('radius')}, 3 rows")
+    m = C.shape[0]
+    echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
+         + ("" if rank == m else f" (redundant: {m - rank} rows dependent)"))
+    echo(f"degrees of freedom: {len(names)} velocities - {rank} constraints = {len(names) - rank}")
+    how = "declared" if model.independent else "chosen automatically (pivoted QR at a generic configuration)"
+    echo(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")
+    echo(f"dependent velocities: {', '.join(names[i] for i in dep)}")
+    if model.speed:
+        echo(f"forward speed: {model.speed}")
+    echo("state x:")
+    for k, nm in enumerate(state_names(model, [names[i] for i in indep])):
+        echo(f"  {k:3d} {nm}")
+    echo(f"parameters ({len(model.parameters)}):")
+    for p in model.parameters:
+        echo(f"  {p.name:10s} = {p.default!r:24s} {p.unit:8s} {p.description}")
+    del sample_configuration
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("--t-end", type=float, required=True, help="Duration (s).")
+@click.option("--dt", type=float, required=True, help="Fixed step (s).")
+@click.option("--stepper", type=click.Choice(["rk4", "abm"]), default="rk4", show_default=True,
+              help="rk4: classic Runge-Kutta; abm: Adams-Bashforth-Moulton predictor-corrector.")
+@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
+@click.option("-i", "initial", multiple=True, metavar="NAME=VALUE",
+              help="Initial independent velocity, joint angle, or x, y, yaw, roll of the reference body.")
+@click.option("-u", "inputs", multiple=True, metavar="NAME=VALUE", help="Constant joint torque (e.g. tau_r1=0.1).")
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="CSV file.")
+@click.option("--every", type=int, default=1, show_default=True, help="Write every k-th step.")
+@click.option("-q", "--quiet", is_flag=True)
+def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, quiet):
+    """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs)."""
+    from . import api
+    if not (dt > 0 and t_end > 0 and t_end / dt <= 1e7):
+        raise click.UsageError("need --dt > 0, --t-end > 0 and at most 1e7 steps")
+    if every < 1:
+        raise click.UsageError("--every must be at least 1")
+    model, cm, p = _open(model_path, quiet, params)
+    x0 = cm.initial_state(_assignments(initial, "-i"), p)
+    u = np.zeros(cm.nin)
+    for name, value in _assignments(inputs, "-u").items():
+        names = cm.meta["inputs"]
+        if name not in names:
+            raise api.UsageError(f"unknown input '{name}' (inputs: {', '.join(names)})")
+        u[names.index(name)] = value
+    t0 = time.perf_counter()
+    run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False)
+    elapsed = time.perf_counter() - t0
+    t, xs = run["t"][::every], run["x"][::every]
+    cols = cm.record(t, xs, u, p)
+    api.write_csv(out, cols)
+    if not quiet:
+        E = cols["energy"]
+        hol = max((np.max(np.abs(cols[h])) for h in cm.meta["holonomic"]), default=0.0)
+        click.echo(f"  simulated {t_end:g} s in {elapsed:.3f} s ({len(run['t']) - 1} {stepper} steps); "
+                   f"energy drift {(E.max() - E.min()) / max(abs(E[0]), 1e-300):.2e}, "
+                   f"max height residual {hol:.1e} m; wrote {out}", err=True)
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("--speeds", required=True, metavar="START:STOP:STEP", help="Speeds of the declared forward velocity.")
+@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("-q", "--quiet", is_flag=True)
+def eig(model_path, speeds, params, as_json, quiet):
+    """Eigenvalues of the linearised reduced dynamics about steady upright straight running."""
+    from .analysis import linear
+    grid = _range(speeds)
+    model, cm, p = _open(model_path, quiet or as_json, params)
+    if model.speed is None:
+        raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
+    evs, bounds, ranges = linear.stability(cm, grid, p)
+    if as_json:
+        click.echo(json.dumps({"speeds": grid,
+                               "eigenvalues": [[[float(e.real), float(e.imag)] for e in ev] for ev in evs],
+                               "stability_boundaries": bounds, "stable_ranges": ranges}))
+        return
+    click.echo(f"eigenvalues of the reduced linear dynamics ({model.speed} = speed):")
+    for v, ev in zip(grid, evs):
+        click.echo(f"  {v:8.4f}  " + "  ".join(f"{e.real:+.10f}{e.imag:+.10f}i" for e in ev))
+    for b in bounds:
+        click.echo(f"stability changes at {b['speed']:.14f} ({b['kind']})")
+    for a, b in ranges:
+        click.echo(f"stable for {a:.14f} < {model.speed} < {b:.14f}")
+
+
+def main(argv=None):
+    from .api import StatusError, UsageError
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv:
+        click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))
+        return
+    try:
+        cli.main(args=argv, prog_name="mmsgen", standalone_mode=False)
+    except ModelError as exc:
+        click.echo(f"mmsgen: {exc}", err=True)
+        sys.exit(2)
+    except (UsageError, click.UsageError, click.BadParameter) as exc:
+        msg = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
+        click.echo(f"mmsgen: error: {' '.join(msg.split())}", err=True)
+        sys.exit(2)
+    except click.ClickException as exc:
+        click.echo(f"mmsgen: error: {' '.join(exc.format_message().split())}", err=True)
+        sys.exit(2)
+    except StatusError as exc:
+        click.echo(f"mmsgen: {exc}", err=True)
+        sys.exit(3)
+    except click.exceptions.Abort:
+        sys.exit(1)
+    except (BrokenPipeError, KeyboardInterrupt):
+        sys.exit(1)
+    except Exception as exc:  # an internal error: one line, the traceback on request
+        if os.environ.get("MMSGEN_DEBUG"):
+            raise
+        click.echo(f"mmsgen: internal error: {type(exc).__name__}: {exc} (set MMSGEN_DEBUG=1 for the traceback)",
+                   err=True)
+        sys.exit(70)
+
+
+if __name__ == "__main__":
+    main()

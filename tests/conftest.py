@@ -1,0 +1,44 @@
+"""Shared fixtures: every shipped model is derived and compiled once per session (and cached on
+disk by content hash, so a second run reuses it)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mmsgen import api
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ROOT / "models"
+SHARED = ROOT.parent / "shared"
+REFERENCE = SHARED / "reference" / "meijaard2007.json"
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: takes more than a few seconds")
+
+
+@pytest.fixture(scope="session")
+def meijaard():
+    return json.loads(REFERENCE.read_text())
+
+
+_compiled = {}
+
+
+def compiled(stem):
+    if stem not in _compiled:
+        model = api.load(MODELS / f"{stem}.yaml")
+        _compiled[stem] = api.compile(api.generate(model), model)
+    return _compiled[stem]
+
+
+@pytest.fixture(scope="session")
+def bike():
+    return compiled("bicycle_benchmark")
+
+
+@pytest.fixture(scope="session")
+def paper_bike():
+    return compiled("bicycle_paper")

@@ -1,0 +1,70 @@
+"""The free bicycle of the paper's §7.3 (after Meijaard et al. 2007): V0y = 4.6 m/s, Omega0y = 0.5
+rad/s, no torques. Inside the self-stable range the weave decays, the speed settles, energy is
+conserved and the contacts stay on the ground."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+FREE = {"V0y": 4.6, "Omega0y": 0.5}
+
+
+def window(run, name, a, b):
+    t = run["t"]
+    return np.abs(run[name][(t >= a) & (t <= b)]).max()
+
+
+def drift(cm, run):
+    p = cm.parameters()
+    E = np.array([cm.energy(x, p)[2] for x in run["x"]])
+    return np.max(np.abs(E - E[0])) / abs(E[0])
+
+
+@pytest.fixture(scope="module")
+def runs(bike):
+    x0 = bike.initial_state(FREE)
+    return {"rk4": bike.simulate(x0, 10.0, 1e-3, "rk4"), "abm": bike.simulate(x0, 10.0, 5e-3, "abm")}
+
+
+@pytest.mark.parametrize("stepper", ["rk4", "abm"])
+def test_weave_decays_and_speed_settles(runs, stepper):
+    run = runs[stepper]
+    for name in ("Omega0y", "r1dot"):
+        early, middle, late = window(run, name, 0, 2), window(run, name, 4, 6), window(run, name, 8, 10)
+        assert early > 3 * middle > 9 * late, name
+        assert late < 0.06 * early
+    t, V = run["t"], run["V0y"]
+    tail = V[t >= 8]
+    assert tail.max() - tail.min() < 2e-4
+    assert tail.mean() > 4.6        # the energy of the weave goes into forward motion
+
+
+@pytest.mark.parametrize("stepper", ["rk4", "abm"])
+def test_energy_and_contacts(runs, stepper):
+    run = runs[stepper]
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-9
+    for name in ("height_front", "height_rear"):
+        assert np.max(np.abs(run[name])) < 1e-10
+    for name in ("cv_front_x", "cv_front_y", "cv_front_z", "cv_rear_x", "cv_rear_y", "cv_rear_z"):
+        assert np.max(np.abs(run[name])) < 1e-10
+
+
+@pytest.mark.parametrize("stepper, order", [("rk4", 4), ("abm", 5)])
+def test_energy_drift_converges_at_the_steppers_order(bike, stepper, order):
+    x0 = bike.initial_state(FREE)
+    drifts = [drift(bike, bike.simulate(x0, 10.0, dt, stepper, record=False)) for dt in (4e-3, 2e-3, 1e-3)]
+    rates = np.log2(np.array(drifts[:-1]) / np.array(drifts[1:]))
+    assert np.all(np.abs(rates - order) < 0.5), (drifts, rates)
+    if stepper == "rk4":
+        assert drifts[-1] < 1e-9
+
+
+def test_contact_angles_at_standing(runs, bike):
+    """The contact points sit below the hubs when the bicycle stands: psi2 = pi + lambda, psi3 = pi
+    (paper §7.3), and they return there as the weave dies out."""
+    lam = bike.parameters()[bike.param_names.index("lambda")]
+    run = runs["rk4"]
+    assert abs(run["psi2"][0] - (np.pi + lam)) < 1e-12 and abs(run["psi3"][0] - np.pi) < 1e-12
+    assert abs(run["psi2"][-1] - (np.pi + lam)) < 1e-3 and abs(run["psi3"][-1] - np.pi) < 1e-3
+    assert window({"t": run["t"], "d": run["psi2"] - np.pi - lam}, "d", 0, 3) > 1e-3

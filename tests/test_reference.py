@@ -1,0 +1,81 @@
+"""The generated C against the independent numeric reference (spinning body frames, dense adjoints,
+complex-step derivatives, SVD null space) at random admissible states of both bicycles."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mmsgen.reference import Reference
+
+
+def random_states(cm, rng, count):
+    for _ in range(count):
+        vals = {"yaw": rng.uniform(-np.pi, np.pi), "roll": rng.uniform(-0.6, 0.6), "r1": rng.uniform(-0.9, 0.9),
+                "r2": rng.uniform(-np.pi, np.pi), "r3": rng.uniform(-np.pi, np.pi),
+                "x": rng.normal() * 5, "y": rng.normal() * 5,
+                "V0y": rng.normal() * 4, "Omega0y": rng.normal(), "r1dot": rng.normal() * 2}
+        yield cm.initial_state(vals), rng.normal(size=cm.nin) * 5
+
+
+@pytest.mark.parametrize("which", ["bike", "paper_bike"])
+def test_c_agrees_with_reference(which, request):
+    cm = request.getfixturevalue(which)
+    ref = Reference(cm.model, independent=cm.meta["independent"])
+    p = cm.parameters()
+    rng = np.random.default_rng(2017)
+    worst_rhs = worst_lam = worst_e = 0.0
+    n = 0
+    for x, u in random_states(cm, rng, 1000):
+        xd, lam = cm.dynamics(x, u, p)
+        v, a, lam_ref = ref.accelerations(x, u)
+        xd_ref = ref.rhs(x, u)
+        worst_rhs = max(worst_rhs, np.max(np.abs(xd - xd_ref)) / max(1.0, np.max(np.abs(xd_ref))))
+        worst_lam = max(worst_lam, np.max(np.abs(lam - lam_ref)) / max(1.0, np.max(np.abs(lam_ref))))
+        T, V = ref.energy(x)
+        worst_e = max(worst_e, abs(cm.energy(x, p)[2] - (T + V)) / abs(T + V))
+        assert np.max(np.abs(cm.residuals(x, p)[0] - ref.heights(x))) < 1e-12
+        n += 1
+    assert n == 1000
+    assert worst_rhs < 1e-10 and worst_lam < 1e-10 and worst_e < 1e-12, (worst_rhs, worst_lam, worst_e)
+
+
+def test_c_matches_reference_off_the_manifold(bike):
+    """The dynamics are defined (and agree) for states that violate the holonomic constraints too,
+    so a linearisation may perturb them freely."""
+    ref = Reference(bike.model, independent=bike.meta["independent"])
+    p = bike.parameters()
+    x = bike.initial_state({"roll": 0.2, "r1": 0.3, "V0y": 3.0, "Omega0y": 0.2})
+    x[4] += 0.01
+    u = np.zeros(bike.nin)
+    assert np.max(np.abs(bike.rhs(x, u, p) - ref.rhs(x, u))) < 1e-10
+
+
+def test_singular_states_are_reported(bike):
+    """At steer ~ 1.6017 rad the block of the dependent velocities for (V0y, Omega0y, r1dot) is
+    singular while (A, B) keeps rank 6 (pitfalls note 7); a bicycle on its side has no lowest rim
+    point. The C returns a status there, never NaN, and is finite just beside the singular steer."""
+    import scipy.optimize
+    p = bike.parameters()
+    ref = Reference(bike.model, independent=bike.meta["independent"])
+    dep = [bike.model.velocity_names.index(v) for v in bike.meta["dependent"]]
+    x = bike.initial_state({})
+
+    def det(r1):
+        r = x[7:10].copy()
+        r[0] = r1
+        return np.linalg.det(ref.constraint_matrix(np.eye(3), r)[:, dep])
+
+    r1s = scipy.optimize.brentq(det, 1.55, 1.65, xtol=1e-15)
+    assert abs(r1s - 1.6017) < 1e-3
+    assert np.linalg.matrix_rank(ref.constraint_matrix(np.eye(3), np.array([r1s, 0, 0]))) == 6
+    out = np.zeros(bike.nx)
+    x[7] = r1s
+    assert bike._call("rhs", [x, np.zeros(3), p], out, check=False) == 1      # SINGULAR
+    for r1 in (r1s - 1e-3, r1s + 1e-3):
+        x[7] = r1
+        assert bike._call("rhs", [x, np.zeros(3), p], out, check=False) == 0
+        assert np.all(np.isfinite(out))
+    lying = bike.initial_state({})
+    c = np.cos(np.pi / 4)
+    lying[:4] = [c, 0.0, c, 0.0]           # rolled by 90 degrees about n0: the wheels lie flat
+    assert bike._call("rhs", [lying, np.zeros(3), p], out, check=False) == 3  # CONTACT
