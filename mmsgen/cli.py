@@ -62,12 +62,17 @@ def _range(text: str) -> list:
 
 def _open(model_path, quiet, p_items=()):
     from . import api
+    overrides = _assignments(p_items, "-p")
     prog = Progress(quiet)
     model = api.load(model_path)
+    unknown = [k for k in overrides if k not in {p.name for p in model.parameters}]
+    if unknown:
+        raise api.UsageError(f"unknown parameter '{unknown[0]}' (parameters: "
+                             f"{', '.join(p.name for p in model.parameters)})")
     prog.say(f"mmsgen {__version__}: {model.name}")
     gen = api.generate(model, progress=prog)
     cm = api.compile(gen, model)
-    p = cm.parameters(_assignments(p_items, "-p"))
+    p = cm.parameters(overrides)
     return model, cm, p
 
 

@@ -131,9 +131,11 @@ class _Builder(ast.NodeVisitor):
         raise ExprError(f"operator '{type(op).__name__}' is not allowed")
 
     def visit_Call(self, node):
-        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
-            name = getattr(node.func, "id", type(node.func).__name__)
-            raise ExprError(f"unknown function '{name}' (allowed: {', '.join(sorted(FUNCTIONS))})")
+        if not isinstance(node.func, ast.Name):
+            raise ExprError(f"calling '{ast.unparse(node.func)}' is not allowed "
+                            f"(functions: {', '.join(sorted(FUNCTIONS))})")
+        if node.func.id not in FUNCTIONS:
+            raise ExprError(f"unknown function '{node.func.id}' (functions: {', '.join(sorted(FUNCTIONS))})")
         if node.keywords:
             raise ExprError("keyword arguments are not allowed")
         args = [self.visit(a) for a in node.args]

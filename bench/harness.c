@@ -1,0 +1,85 @@
+/* Timing harness for a generated model: compile with
+ *   cc -O2 -DMODEL=<prefix> -I<dir> harness.c <dir>/<prefix>.c -lm
+ * and pass the initial state (NX numbers) on the command line. Prints one JSON object. */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define STR_(a) #a
+#define STR(a) STR_(a)
+#include STR(MODEL.h)
+
+#define F(name) CAT(MODEL, CAT(_, name))
+#define NX_ CAT(PFX, _NX)
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+#define REPEATS 9
+int main(int argc, char **argv)
+{
+    double x[NX_], xn[NX_], xd[NX_], u[CAT(PFX, _NIN)] = {0}, p[CAT(PFX, _NP)];
+    double t_rhs[REPEATS], t_rk4[REPEATS], t_sim_abm[REPEATS], t_sim_rk4[REPEATS], sink = 0.0;
+    int i, r, k, n_calls = 200000;
+    if (argc != NX_ + 1) { fprintf(stderr, "need %d state values\n", NX_); return 2; }
+    for (i = 0; i < NX_; ++i) x[i] = atof(argv[i + 1]);
+    F(default_parameters)(p);
+    for (r = 0; r < REPEATS; ++r) {
+        double t0 = now();
+        for (k = 0; k < n_calls; ++k) {
+            x[NX_ - 1] += 1e-12;   /* defeat hoisting */
+            F(rhs)(x, u, p, xd);
+            sink += xd[NX_ - 1];
+        }
+        t_rhs[r] = (now() - t0) / n_calls;
+        t0 = now();
+        for (k = 0; k < n_calls / 10; ++k) {
+            F(rk4_step)(x, u, p, 1e-6, xn);
+            sink += xn[NX_ - 1];
+        }
+        t_rk4[r] = (now() - t0) / (n_calls / 10);
+        {
+            double y[NX_];
+            F(abm_state) s;
+            for (i = 0; i < NX_; ++i) y[i] = x[i];
+            F(abm_init)(&s);
+            t0 = now();
+            for (k = 0; k < 1000; ++k) {          /* 5 s at dt = 5 ms */
+                if (F(abm_step)(&s, y, u, p, 0.005, y) != 0) { fprintf(stderr, "abm failed\n"); return 1; }
+            }
+            t_sim_abm[r] = now() - t0;
+            sink += y[0];
+            for (i = 0; i < NX_; ++i) y[i] = x[i];
+            t0 = now();
+            for (k = 0; k < 1000; ++k) {
+                if (F(rk4_step)(y, u, p, 0.005, y) != 0) { fprintf(stderr, "rk4 failed\n"); return 1; }
+            }
+            t_sim_rk4[r] = now() - t0;
+            sink += y[0];
+        }
+    }
+    qsort(t_rhs, REPEATS, sizeof(double), cmp);
+    qsort(t_rk4, REPEATS, sizeof(double), cmp);
+    qsort(t_sim_abm, REPEATS, sizeof(double), cmp);
+    qsort(t_sim_rk4, REPEATS, sizeof(double), cmp);
+    printf("{\"rhs_ns\": [%.3f, %.3f, %.3f], \"rk4_step_ns\": [%.3f, %.3f, %.3f], "
+           "\"sim5s_abm_ms\": [%.4f, %.4f, %.4f], \"sim5s_rk4_ms\": [%.4f, %.4f, %.4f], \"sink\": %g}\n",
+           1e9 * t_rhs[0], 1e9 * t_rhs[REPEATS / 2], 1e9 * t_rhs[REPEATS - 1],
+           1e9 * t_rk4[0], 1e9 * t_rk4[REPEATS / 2], 1e9 * t_rk4[REPEATS - 1],
+           1e3 * t_sim_abm[0], 1e3 * t_sim_abm[REPEATS / 2], 1e3 * t_sim_abm[REPEATS - 1],
+           1e3 * t_sim_rk4[0], 1e3 * t_sim_rk4[REPEATS / 2], 1e3 * t_sim_rk4[REPEATS - 1], sink);
+    return 0;
+}

@@ -1,0 +1,138 @@
+"""Bad input gets one line naming the file, the line and the field, exit status 2, no traceback."""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import MODELS, ROOT
+
+BIKE = (MODELS / "bicycle_benchmark.yaml").read_text()
+
+
+def mmsgen(*args):
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args)], capture_output=True, text=True,
+                         cwd=ROOT)
+    return res.returncode, res.stdout, res.stderr
+
+
+def mutate(tmp_path, old, new, count=1):
+    assert old in BIKE, old
+    path = tmp_path / "bad.yaml"
+    path.write_text(BIKE.replace(old, new, count))
+    return path
+
+
+def line_of(path, needle):
+    for k, line in enumerate(path.read_text().splitlines(), start=1):
+        if needle in line:
+            return k
+    raise AssertionError(needle)
+
+
+def check(code, err, path, field, line=None, words=()):
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    msg = lines[0]
+    assert str(path) in msg
+    m = re.search(re.escape(str(path)) + r":(\d+)", msg)
+    assert m, msg
+    if line is not None:
+        assert int(m.group(1)) == line, msg
+    assert field in msg, msg
+    for w in words:
+        assert w in msg, msg
+    return msg
+
+
+CASES = [
+    # (description, old text, new text, field, line needle (None: the replaced line), words)
+    ("unknown parent", "    parent: fork\n", "    parent: forks\n", "bodies[2].parent", "parent: forks", ["unknown parent"]),
+    ("missing mass", "    mass: mF\n", "", "bodies[2]", None, ["mass"]),
+    ("non-positive mass", "    mass: mF\n", "    mass: -mF\n", "bodies[2].mass", "mass: -mF", ["positive"]),
+    ("zero mass", "    mass: mR\n", "    mass: 0\n", "bodies[3].mass", "mass: 0", ["positive"]),
+    ("asymmetric inertia", "inertia: [[IFxx, 0, 0], [0, IFxx, 0], [0, 0, IFyy]]",
+     "inertia: [[IFxx, 0.01, 0], [0, IFxx, 0], [0, 0, IFyy]]", "bodies[2].inertia", "IFxx, 0.01", ["symmetric"]),
+    ("not positive definite", "inertia: [[IFxx, 0, 0], [0, IFxx, 0], [0, 0, IFyy]]",
+     "inertia: [[IFxx, 0, 0], [0, -IFxx, 0], [0, 0, IFyy]]", "bodies[2].inertia", "-IFxx", ["positive definite"]),
+    ("triangle inequality", "inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, IRyy]]",
+     "inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, 3*IRyy]]", "bodies[3].inertia", "3*IRyy", ["triangle"]),
+    ("contact on an unknown body", "body: front_wheel, radius: rF", "body: front_whel, radius: rF",
+     "contacts[0].body", "front_whel", ["unknown body"]),
+    ("unparseable expression", "origin: [fo, 0, 0]", "origin: [fo +* 2, 0, 0]", "bodies[2].joint.origin[0]",
+     "fo +* 2", ["cannot parse"]),
+    ("unknown name in an expression", "mass: mH\n", "mass: mass_of_fork\n", "bodies[1].mass", "mass_of_fork",
+     ["unknown name"]),
+    ("malicious expression", "mass: mH\n", "mass: \"__import__('os').system('true')\"\n", "bodies[1].mass",
+     "__import__", ["not allowed"]),
+    ("unknown field", "    com: [0, 0, 0]\n    inertia: [[IFxx", "    com: [0, 0, 0]\n    colour: red\n    inertia: [[IFxx",
+     "bodies[2].colour", "colour: red", ["unknown field"]),
+]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_bad_model(tmp_path, case):
+    _, old, new, field, needle, words = case
+    path = mutate(tmp_path, old, new)
+    line = line_of(path, needle) if needle else None
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, field, line, words)
+
+
+def test_invalid_yaml(tmp_path):
+    path = mutate(tmp_path, "  - name: fork", "  - name: fork\n   bad: [indent")
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "invalid YAML")
+
+
+def test_cycle(tmp_path):
+    text = BIKE.replace("    parent: frame\n    joint:\n      type: revolute\n      coordinate: r1",
+                        "    parent: front_wheel\n    joint:\n      type: revolute\n      coordinate: r1")
+    path = tmp_path / "cycle.yaml"
+    path.write_text(text)
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "parent", words=["cycle"])
+
+
+def test_two_roots(tmp_path):
+    path = mutate(tmp_path, "    parent: frame\n    joint:\n      type: revolute\n      coordinate: r3",
+                  "    joint:\n      type: revolute\n      coordinate: r3")
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "bodies", words=["no parent"])
+
+
+def test_too_many_constraints(tmp_path):
+    extra = "  - {name: skid, type: disc_wheel, body: frame, radius: 0.1, axis: z}\n"
+    path = tmp_path / "over.yaml"
+    path.write_text(BIKE.replace("\nindependent_velocities: [V0y, Omega0y, r1dot]\n", "\nindependent_velocities: auto\n")
+                    .replace("angle_name: psi3}\n", "angle_name: psi3}\n" + extra))
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "contacts", words=["mobility"])
+
+
+def test_unknown_parameter_override():
+    code, _, err = mmsgen("eig", MODELS / "bicycle_benchmark.yaml", "--speeds", "0:1:1", "-p", "wheelbase=1", "-q")
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "unknown parameter 'wheelbase'" in err
+
+
+def test_unknown_initial_value(tmp_path):
+    code, _, err = mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "0.01", "--dt", "0.001",
+                          "-i", "speed=3", "-o", tmp_path / "o.csv", "-q")
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "unknown initial value 'speed'" in err
+
+
+def test_bad_values_on_the_command_line(tmp_path):
+    for args in (["eig", MODELS / "bicycle_benchmark.yaml", "--speeds", "0:10"],
+                 ["eig", MODELS / "bicycle_benchmark.yaml", "--speeds", "0:10:1", "-p", "w=abc"],
+                 ["simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "1", "--dt", "-1", "-o", tmp_path / "o.csv"],
+                 ["info", tmp_path / "missing.yaml"],
+                 ["frobnicate"]):
+        code, _, err = mmsgen(*args)
+        assert code == 2, (args, err)
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
