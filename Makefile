@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 MODELS := $(wildcard models/*.yaml)
 
-.PHONY: all venv demo test bench generated clean
+.PHONY: all venv demo test bench generated check-generated toolchain cross firmware clean
 
 all: test
 
@@ -21,9 +21,33 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python -m mmsgen.demo out/demo
 
-## test: the whole suite
-test: $(STAMP)
+## test: the whole suite (installs the Cortex-M cross toolchain first when it is missing)
+test: $(STAMP) toolchain check-generated
 	$(BIN)/python -m pytest -q
+
+## toolchain: arm-none-eabi-gcc and newlib from Debian's packages, when missing (needs root, as in CI)
+toolchain:
+	@command -v arm-none-eabi-gcc >/dev/null 2>&1 || { \
+	  echo "installing gcc-arm-none-eabi (Debian) for the Cortex-M builds"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi >/dev/null \
+	  || echo "warning: could not install the cross toolchain; the Cortex-M tests will fail"; }
+
+## check-generated: generated/ is what `mmsgen generate` emits now (a diff and exit 1 otherwise)
+check-generated: $(STAMP)
+	@for m in $(MODELS); do \
+	  stem=$$(basename $$m .yaml); \
+	  $(BIN)/mmsgen check $$m generated/$$stem || exit 1; \
+	done
+
+## cross: build every shipped model for a Cortex-M4F (float and double); code size and stack use
+cross: $(STAMP) toolchain
+	$(BIN)/python -m mmsgen.firmware
+
+## firmware: build and run the example firmware loop on the host, and build it for Cortex-M
+firmware: $(STAMP) toolchain
+	$(MAKE) -C examples/firmware MMSGEN=$(CURDIR)/$(BIN)/mmsgen run arm
 
 ## bench: generation time, operation counts and C timings; writes bench/results.json
 bench: $(STAMP)

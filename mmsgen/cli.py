@@ -86,9 +86,11 @@ def cli():
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the C files.")
 @click.option("--prefix", default=None, help="Name of the emitted files and prefix of every symbol (default: the model name).")
+@click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True,
+              help="Real type of the emitted C; literals, math functions and tolerances follow it.")
 @click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress output.")
-def generate(model_path, out_dir, prefix, no_cse, quiet):
+def generate(model_path, out_dir, prefix, real, no_cse, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
     from . import api
     from .codegen.emit import c_identifier_upper
@@ -97,10 +99,40 @@ def generate(model_path, out_dir, prefix, no_cse, quiet):
     prog = Progress(quiet)
     model = api.load(model_path)
     prog.say(f"mmsgen {__version__}: generating {model.name}")
-    gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog)
+    gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real)
     ops = gen.meta["ops"]
     prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
              f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.argument("directory", metavar="DIR", type=click.Path(file_okay=False))
+@click.option("--prefix", default=None, help="Prefix the files were generated with (default: the model name).")
+@click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True)
+def check(model_path, directory, prefix, real):
+    """Exit 0 if DIR holds what `generate` emits now, 1 with a unified diff if not."""
+    import difflib
+    from pathlib import Path
+    from . import api
+    model = api.load(model_path)
+    gen = api.generate(model, prefix=prefix, real=real)
+    stale = False
+    for ext in ("h", "c"):
+        name = f"{gen.prefix}.{ext}"
+        fresh = (gen.directory / name).read_text()
+        target = Path(directory) / name
+        old = target.read_text() if target.exists() else ""
+        if old != fresh:
+            stale = True
+            diff = difflib.unified_diff(old.splitlines(True), fresh.splitlines(True), str(target),
+                                        f"mmsgen generate {model_path}")
+            sys.stdout.writelines(diff)
+    if stale:
+        click.echo(f"mmsgen: {directory} is stale; update with: mmsgen generate {model_path} -o {directory}"
+                   + (f" --prefix {prefix}" if prefix else "") + (" --real float" if real == "float" else ""), err=True)
+        sys.exit(1)
+    click.echo(f"{directory}: up to date with {model_path}", err=True)
 
 
 @cli.command()

@@ -24,7 +24,7 @@ from .reference import Reference, quat_mul
 from .symbolic import Scope
 
 STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTACT": 3,
-          "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5}
+          "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6}
 STATUS_DOC = {
     "MMS_OK": "success",
     "MMS_ERR_SINGULAR": "the block of the constraint matrix that gives the dependent velocities is singular "
@@ -33,6 +33,7 @@ STATUS_DOC = {
     "MMS_ERR_CONTACT": "a contact point is undefined (a wheel lies flat on the ground)",
     "MMS_ERR_NONFINITE": "an output is not finite (NaN or infinity in the inputs or parameters)",
     "MMS_ERR_NEWTON": "the projection on the holonomic contact constraints did not converge",
+    "MMS_ERR_STATE": "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
 }
 FREE_COORDINATES = ("height", "pitch", "roll")
 
@@ -189,6 +190,9 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
         scope.defs[s_] = sp.expand(sum(Re0[i][k] * up_e[i] for i in range(3)))
         sigma.append(s_)
     height0 = scope.let("height0", S.dot(up_e, pos))
+    qn2 = scope.let("quat_n2", sum(c * c for c in q))
+    scope.require_positive(qn2 - sp.Rational(1, 4), "MMS_ERR_STATE", everywhere=True)
+    scope.require_positive(4 - qn2, "MMS_ERR_STATE", everywhere=True)
     states = ne.forward(scope, model, coords, v, tuple(sigma), spin_free=spin_free)
     free = ne.backward(scope, model, states, model.gravity)
     stage("recursions")

@@ -26,8 +26,8 @@ import numpy as np
 import sympy as sp
 
 from .symbolic import Scope
+from .tolerances import TOL_PIVOT2
 
-PIVOT_TOL = sp.Float("1e-18")   # |pivot|^2 below this (|pivot| < 1e-9): singular constraint block
 
 
 @dataclass
@@ -84,7 +84,7 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu") -> LU:
         piv = a[k][k]
         if piv == 0:
             raise ValueError("structurally zero pivot in the dependent constraint block")
-        scope.require_positive(piv * piv - PIVOT_TOL, "MMS_ERR_SINGULAR")
+        scope.require_positive(piv * piv - TOL_PIVOT2, "MMS_ERR_SINGULAR")
         inv.append(scope.let(f"{name}_inv{k}", 1 / piv))
         for i in range(k + 1, m):
             if a[i][k] == 0:

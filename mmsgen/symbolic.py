@@ -35,6 +35,7 @@ class Scope:
         self.defs: dict[sp.Symbol, sp.Expr] = {}
         self.opaque: set[sp.Symbol] = set()       # bound values that derivatives must not enter
         self.checks: list[tuple[sp.Expr, str]] = []  # (quantity that must be > 0, status name)
+        self.global_checks: list[sp.Expr] = []        # checked by every function
         self._names: set[str] = set()
         self._memo: dict[tuple, sp.Expr] = {}
         self._counter = itertools.count()
@@ -71,14 +72,19 @@ class Scope:
         self.opaque.add(sym)
         self._names.add(sym.name)
 
-    def require_positive(self, expr, status: str) -> None:
-        """The generated code returns ``status`` unless ``expr > 0`` (a guarded division)."""
+    def require_positive(self, expr, status: str, everywhere: bool = False) -> None:
+        """The generated code returns ``status`` unless ``expr > 0`` (a guarded division).
+
+        ``everywhere``: checked by every function, whether or not it needs ``expr`` otherwise
+        (validity of the state itself)."""
         expr = sp.sympify(expr)
         if expr.is_number:
             if not expr > 0:
                 raise ValueError(f"a quantity that must be positive is the constant {expr}")
             return
         self.checks.append((expr, status))
+        if everywhere:
+            self.global_checks.append(expr)
 
     # -- derivatives ---------------------------------------------------------------------------------
     def derivative(self, expr, seeds: dict, tag: str) -> sp.Expr:

@@ -59,14 +59,14 @@ def test_strict_compile(stem, tmp_path):
 
 def test_generation_is_byte_identical_across_hash_seeds(tmp_path):
     outputs = []
-    for seed in ("0", "12345"):
+    for seed in ("0", "1", "12345"):
         env = dict(os.environ, PYTHONHASHSEED=seed, MMSGEN_CACHE=str(tmp_path / f"cache{seed}"))
         out = tmp_path / f"out{seed}"
         res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "generate", str(MODELS / "bicycle_benchmark.yaml"),
                               "-o", str(out), "-q"], env=env, capture_output=True, text=True, cwd=ROOT)
         assert res.returncode == 0, res.stderr
         outputs.append({p.name: p.read_bytes() for p in sorted(out.iterdir())})
-    assert outputs[0] == outputs[1]
+    assert outputs[0] == outputs[1] == outputs[2]
     assert set(outputs[0]) == {"bicycle_benchmark.c", "bicycle_benchmark.h"}
 
 

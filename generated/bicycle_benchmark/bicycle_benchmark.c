@@ -9,6 +9,72 @@
 
 typedef bicycle_benchmark_real real_t;
 
+/* Math functions and tolerances (double precision). Firmware may supply its own by defining
+ * these macros before compiling this file (e.g. -DBICYCLE_BENCHMARK_SIN=my_sin). */
+#ifndef BICYCLE_BENCHMARK_ACOS
+#define BICYCLE_BENCHMARK_ACOS acos
+#endif
+#ifndef BICYCLE_BENCHMARK_ASIN
+#define BICYCLE_BENCHMARK_ASIN asin
+#endif
+#ifndef BICYCLE_BENCHMARK_ATAN
+#define BICYCLE_BENCHMARK_ATAN atan
+#endif
+#ifndef BICYCLE_BENCHMARK_ATAN2
+#define BICYCLE_BENCHMARK_ATAN2 atan2
+#endif
+#ifndef BICYCLE_BENCHMARK_COS
+#define BICYCLE_BENCHMARK_COS cos
+#endif
+#ifndef BICYCLE_BENCHMARK_COSH
+#define BICYCLE_BENCHMARK_COSH cosh
+#endif
+#ifndef BICYCLE_BENCHMARK_EXP
+#define BICYCLE_BENCHMARK_EXP exp
+#endif
+#ifndef BICYCLE_BENCHMARK_FABS
+#define BICYCLE_BENCHMARK_FABS fabs
+#endif
+#ifndef BICYCLE_BENCHMARK_LOG
+#define BICYCLE_BENCHMARK_LOG log
+#endif
+#ifndef BICYCLE_BENCHMARK_POW
+#define BICYCLE_BENCHMARK_POW pow
+#endif
+#ifndef BICYCLE_BENCHMARK_SIN
+#define BICYCLE_BENCHMARK_SIN sin
+#endif
+#ifndef BICYCLE_BENCHMARK_SINH
+#define BICYCLE_BENCHMARK_SINH sinh
+#endif
+#ifndef BICYCLE_BENCHMARK_SQRT
+#define BICYCLE_BENCHMARK_SQRT sqrt
+#endif
+#ifndef BICYCLE_BENCHMARK_TAN
+#define BICYCLE_BENCHMARK_TAN tan
+#endif
+#ifndef BICYCLE_BENCHMARK_TANH
+#define BICYCLE_BENCHMARK_TANH tanh
+#endif
+#ifndef BICYCLE_BENCHMARK_TOL_CONTACT
+#define BICYCLE_BENCHMARK_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
+#endif
+#ifndef BICYCLE_BENCHMARK_TOL_PIVOT2
+#define BICYCLE_BENCHMARK_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#endif
+#ifndef BICYCLE_BENCHMARK_TOL_NEWTON
+#define BICYCLE_BENCHMARK_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
+#endif
+#ifndef BICYCLE_BENCHMARK_TOL_ACCEPT
+#define BICYCLE_BENCHMARK_TOL_ACCEPT 1e-09  /* contact height (m) the projection must reach */
+#endif
+#ifndef BICYCLE_BENCHMARK_TOL_QUAT
+#define BICYCLE_BENCHMARK_TOL_QUAT 1e-12  /* squared quaternion norm below which a state is rejected */
+#endif
+#ifndef BICYCLE_BENCHMARK_TOL_SOLVE
+#define BICYCLE_BENCHMARK_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
+#endif
+
 void bicycle_benchmark_default_parameters(real_t p[BICYCLE_BENCHMARK_NP])
 {
     p[BICYCLE_BENCHMARK_P_W] = 1.02;
@@ -41,7 +107,7 @@ void bicycle_benchmark_default_parameters(real_t p[BICYCLE_BENCHMARK_NP])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 2752 before CSE, 1450 after. */
+ * Operations: 2759 before CSE, 1455 after. */
 int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t p[BICYCLE_BENCHMARK_NP], real_t xdot[BICYCLE_BENCHMARK_NX])
 {
     const real_t x_quat_w = x[0];
@@ -81,138 +147,142 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t p_mF = p[23];
     const real_t p_IFxx = p[24];
     const real_t p_IFyy = p[25];
-    const real_t t0 = 2*(x_quat_y*x_quat_y);
-    const real_t t1 = 2*(x_quat_z*x_quat_z) - 1;
-    const real_t t2 = -t0 - t1;
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = 2*t0;
+    const real_t t2 = (x_quat_z*x_quat_z);
+    const real_t t3 = 2*t2 - 1;
+    const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = 2*x_quat_w;
-    const real_t t4 = x_quat_z*t3;
-    const real_t t5 = 2*x_quat_x*x_quat_y - t4;
-    const real_t up0_y = t5;
-    const real_t t6 = x_quat_y*t3;
-    const real_t t7 = 2*x_quat_x;
-    const real_t t8 = x_quat_z*t7 + t6;
-    const real_t up0_z = t8;
-    const real_t t9 = -p_rR - p_zB;
-    const real_t t10 = p_mB*t9;
+    const real_t up0_x = t4;
+    const real_t t5 = 2*x_quat_w;
+    const real_t t6 = x_quat_z*t5;
+    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t up0_y = t7;
+    const real_t t8 = x_quat_y*t5;
+    const real_t t9 = 2*x_quat_x;
+    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    const real_t t12 = -p_rR - p_zB;
+    const real_t t13 = p_mB*t12;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t10;
+    const real_t b0_hx = t13;
     const real_t b0_hy = p_mB*p_xB;
-    const real_t t11 = (p_xB*p_xB);
-    const real_t b0_I00 = p_IBzz + p_mB*t11;
-    const real_t t12 = -p_IBxz - t10*p_xB;
-    const real_t b0_I01 = t12;
-    const real_t b0_I01_0 = t12;
-    const real_t t13 = (t9*t9);
-    const real_t b0_I11 = p_IBxx + p_mB*t13;
-    const real_t b0_I22 = p_IByy + p_mB*(t11 + t13);
-    const real_t t14 = cos(x_r1);
+    const real_t t14 = (p_xB*p_xB);
+    const real_t b0_I00 = p_IBzz + p_mB*t14;
+    const real_t t15 = -p_IBxz - t13*p_xB;
+    const real_t b0_I01 = t15;
+    const real_t b0_I01_0 = t15;
+    const real_t t16 = (t12*t12);
+    const real_t b0_I11 = p_IBxx + p_mB*t16;
+    const real_t b0_I22 = p_IByy + p_mB*(t14 + t16);
+    const real_t t17 = BICYCLE_BENCHMARK_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = t14;
-    const real_t t15 = sin(x_r1);
-    const real_t s1 = t15;
-    const real_t t16 = sin(p_lambda);
-    const real_t b1_R00 = c1*t16;
-    const real_t b1_R01 = -s1*t16;
-    const real_t t17 = cos(p_lambda);
-    const real_t b1_R02 = t17;
-    const real_t b1_R10 = c1*t17;
-    const real_t b1_R11 = -s1*t17;
-    const real_t b1_R12 = -t16;
+    const real_t c1 = t17;
+    const real_t t18 = BICYCLE_BENCHMARK_SIN(x_r1);
+    const real_t s1 = t18;
+    const real_t t19 = BICYCLE_BENCHMARK_SIN(p_lambda);
+    const real_t b1_R00 = c1*t19;
+    const real_t b1_R01 = -s1*t19;
+    const real_t t20 = BICYCLE_BENCHMARK_COS(p_lambda);
+    const real_t b1_R02 = t20;
+    const real_t b1_R10 = c1*t20;
+    const real_t b1_R11 = -s1*t20;
+    const real_t b1_R12 = -t19;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/sqrt(rear_d2);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t18 = (b1_R01*b1_R01);
+    const real_t t21 = (b1_R01*b1_R01);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t18;
-    const real_t t19 = b1_R00*s1;
-    const real_t t20 = b1_R01*c1;
-    const real_t t21 = t19 + t20;
-    const real_t front_C2_0 = t21;
-    const real_t front_C0_2 = t21;
-    const real_t t22 = p_c*t16 + p_rF*t17;
-    const real_t t23 = p_c - t16*t22 + p_w;
+    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t21;
+    const real_t t22 = b1_R00*s1;
+    const real_t t23 = b1_R01*c1;
+    const real_t t24 = t22 + t23;
+    const real_t front_C2_0 = t24;
+    const real_t front_C0_2 = t24;
+    const real_t t25 = p_c*t19 + p_rF*t20;
+    const real_t t26 = p_c - t19*t25 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t23;
-    const real_t t24 = p_c*t17 - p_rF*t16;
-    const real_t t25 = -t24;
-    const real_t b2_J0_3 = -b1_R01*t25;
-    const real_t t26 = c1*t23;
-    const real_t b1_J1_3 = t26;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t25;
+    const real_t b1_J0_3 = s1*t26;
+    const real_t t27 = p_c*t20 - p_rF*t19;
+    const real_t t28 = -t27;
+    const real_t b2_J0_3 = -b1_R01*t28;
+    const real_t t29 = c1*t26;
+    const real_t b1_J1_3 = t29;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t28;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/sqrt(front_d2);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t27 = b1_R01*front_Px;
-    const real_t t28 = b1_J0_3 + t27;
-    const real_t t29 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t30 = b1_R02*front_Py;
-    const real_t t31 = b1_R00*front_Px;
-    const real_t t32 = b2_J2_3 + t30 - t31;
+    const real_t t30 = b1_R01*front_Px;
+    const real_t t31 = b1_J0_3 + t30;
+    const real_t t32 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t33 = b1_R02*front_Py;
+    const real_t t34 = b1_R00*front_Px;
+    const real_t t35 = b2_J2_3 + t33 - t34;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t28 + b1_R01*t32 + b1_R02*t29;
+    const real_t front_C0_3 = b1_R00*t31 + b1_R01*t35 + b1_R02*t32;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t t33 = (c1*c1);
-    const real_t t34 = (s1*s1);
+    const real_t t36 = (c1*c1);
+    const real_t t37 = (s1*s1);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = t33 + t34;
-    const real_t front_C2_3 = c1*t32 + s1*t28;
+    const real_t front_C2_2 = t36 + t37;
+    const real_t front_C2_3 = c1*t35 + s1*t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t35 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t35;
-    const real_t t36 = b1_R01*b1_R11;
-    const real_t t37 = b1_R00*b1_R10 + b1_R02*b1_R12 + t36;
+    const real_t t38 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t38;
+    const real_t t39 = b1_R01*b1_R11;
+    const real_t t40 = b1_R00*b1_R10 + b1_R02*b1_R12 + t39;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t37;
-    const real_t t38 = b1_R10*s1;
-    const real_t t39 = b1_R11*c1;
-    const real_t t40 = t38 + t39;
-    const real_t front_C1_2 = t40;
-    const real_t front_C1_3 = b1_R10*t28 + b1_R11*t32 + b1_R12*t29;
+    const real_t front_C1_0 = t40;
+    const real_t t41 = b1_R10*s1;
+    const real_t t42 = b1_R11*c1;
+    const real_t t43 = t41 + t42;
+    const real_t front_C1_2 = t43;
+    const real_t front_C1_3 = b1_R10*t31 + b1_R11*t35 + b1_R12*t32;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t41 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t41;
-    const real_t t42 = t17*t22;
-    const real_t t43 = p_rR - t42;
-    const real_t t44 = -t43;
-    const real_t t45 = -t23;
+    const real_t t44 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t44;
+    const real_t t45 = t20*t25;
+    const real_t t46 = p_rR - t45;
+    const real_t t47 = -t46;
+    const real_t t48 = -t26;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t45 + b1_R10*t44;
-    const real_t t46 = b1_R11*t44;
-    const real_t b1_J1_5 = b1_R01*t45 + t46;
-    const real_t b1_J2_5 = b1_R02*t45 + b1_R12*t44;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t25;
-    const real_t t47 = c1*front_Px;
-    const real_t t48 = b1_J0_5 + t47;
-    const real_t t49 = front_Px*s1;
-    const real_t t50 = b1_J1_5 - t49;
-    const real_t t51 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t48 + b1_R10*t47;
+    const real_t t49 = b1_R11*t47;
+    const real_t b1_J1_5 = b1_R01*t48 + t49;
+    const real_t b1_J2_5 = b1_R02*t48 + b1_R12*t47;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t28;
+    const real_t t50 = c1*front_Px;
+    const real_t t51 = b1_J0_5 + t50;
+    const real_t t52 = front_Px*s1;
+    const real_t t53 = b1_J1_5 - t52;
+    const real_t t54 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t48 + b1_R11*t50 + b1_R12*t51;
-    const real_t front_C2_5 = c1*t50 + s1*t48;
+    const real_t front_C1_5 = b1_R10*t51 + b1_R11*t53 + b1_R12*t54;
+    const real_t front_C2_5 = c1*t53 + s1*t51;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t41;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t44;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t48 + b1_R01*t50 + b1_R02*t51;
+    const real_t front_C0_5 = b1_R00*t51 + b1_R01*t53 + b1_R02*t54;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t35;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t38;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -220,20 +290,20 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t52 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t52;
-    const real_t t53 = -t30 + t31;
+    const real_t t55 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t55;
+    const real_t t56 = -t33 + t34;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t53;
-    const real_t front_C2_7 = t49;
+    const real_t front_C0_7 = t56;
+    const real_t front_C2_7 = t52;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t54 = b1_R10*front_Px;
-    const real_t t55 = b1_R12*front_Py;
-    const real_t t56 = t54 - t55;
+    const real_t t57 = b1_R10*front_Px;
+    const real_t t58 = b1_R12*front_Py;
+    const real_t t59 = t57 - t58;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t56;
+    const real_t front_C1_7 = t59;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -242,13 +312,13 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t37;
-    const real_t front_C2_1 = t40;
+    const real_t front_C0_1 = t40;
+    const real_t front_C2_1 = t43;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t t57 = (b1_R11*b1_R11);
+    const real_t t60 = (b1_R11*b1_R11);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t57;
+    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t60;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
@@ -257,22 +327,22 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t43;
-    const real_t b2_J0_4 = -b1_R11*t25;
-    const real_t b1_J1_4 = c1*t43;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t25;
-    const real_t t58 = b1_R11*front_Px;
-    const real_t t59 = b1_J0_4 + t58;
-    const real_t t60 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t61 = b2_J2_4 - t54 + t55;
+    const real_t b1_J0_4 = s1*t46;
+    const real_t b2_J0_4 = -b1_R11*t28;
+    const real_t b1_J1_4 = c1*t46;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t28;
+    const real_t t61 = b1_R11*front_Px;
+    const real_t t62 = b1_J0_4 + t61;
+    const real_t t63 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t64 = b2_J2_4 - t57 + t58;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t59 + b1_R01*t61 + b1_R02*t60;
-    const real_t front_C2_4 = c1*t61 + s1*t59;
+    const real_t front_C0_4 = b1_R00*t62 + b1_R01*t64 + b1_R02*t63;
+    const real_t front_C2_4 = c1*t64 + s1*t62;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t59 + b1_R11*t61 + b1_R12*t60;
+    const real_t front_C1_4 = b1_R10*t62 + b1_R11*t64 + b1_R12*t63;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -281,15 +351,15 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t25;
-    const real_t t62 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t28;
+    const real_t t65 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t62;
-    const real_t front_C2_6 = c1*t62;
+    const real_t front_C0_6 = b1_R01*t65;
+    const real_t front_C2_6 = c1*t65;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t62;
+    const real_t front_C1_6 = b1_R11*t65;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -302,7 +372,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t52;
+    const real_t H1_z0 = -H1_z1*rear_Py - t55;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -311,13 +381,13 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t63 = x_V0y + t44*v_Omega0z;
-    const real_t t64 = -t23*v_Omega0z + v_V0x;
-    const real_t t65 = -x_Omega0y*t44 + t23*v_Omega0x + v_V0z;
+    const real_t t66 = x_V0y + t47*v_Omega0z;
+    const real_t t67 = -t26*v_Omega0z + v_V0x;
+    const real_t t68 = -x_Omega0y*t47 + t26*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t64 + b1_R10*t63 + s1*t65;
-    const real_t b1_Vpy = b1_R01*t64 + b1_R11*t63 + c1*t65;
-    const real_t b1_Vpz = b1_R02*t64 + b1_R12*t63;
+    const real_t b1_Vpx = b1_R00*t67 + b1_R10*t66 + s1*t68;
+    const real_t b1_Vpy = b1_R01*t67 + b1_R11*t66 + c1*t68;
+    const real_t b1_Vpz = b1_R02*t67 + b1_R12*t66;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
@@ -329,89 +399,89 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     /* vertical and height of each frame */
     const real_t b1_upy = b1_R01*up0_x + b1_R11*up0_y + c1*up0_z;
-    const real_t t66 = -t42 - p_zH;
-    const real_t t67 = -t23 + p_xH;
-    const real_t t68 = t16*t66 + t17*t67;
-    const real_t t69 = p_mH*t68;
+    const real_t t69 = -t45 - p_zH;
+    const real_t t70 = -t26 + p_xH;
+    const real_t t71 = t19*t69 + t20*t70;
+    const real_t t72 = p_mH*t71;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t69;
-    const real_t t70 = -t16*t67 + t17*t66;
-    const real_t b1_hz = p_mH*t70;
-    const real_t t71 = (t17*t17);
-    const real_t t72 = (t16*t16);
-    const real_t t73 = t16*t17;
-    const real_t t74 = 2*p_IHxz*t73;
-    const real_t t75 = (t70*t70);
-    const real_t b1_I00 = p_IHxx*t71 + p_IHzz*t72 + p_mH*t75 - t74;
-    const real_t t76 = -p_IHxx*t73 + p_IHxz*(-t71 + t72) + p_IHzz*t16*t17 - t69*t70;
-    const real_t b1_I02 = t76;
-    const real_t t77 = (t68*t68);
-    const real_t b1_I11 = p_IHyy + p_mH*(t75 + t77);
-    const real_t b1_I02_1 = t76;
-    const real_t b1_I22 = p_IHxx*t72 + p_IHzz*t71 + p_mH*t77 + t74;
+    const real_t b1_hx = t72;
+    const real_t t73 = -t19*t70 + t20*t69;
+    const real_t b1_hz = p_mH*t73;
+    const real_t t74 = (t20*t20);
+    const real_t t75 = (t19*t19);
+    const real_t t76 = t19*t20;
+    const real_t t77 = 2*p_IHxz*t76;
+    const real_t t78 = (t73*t73);
+    const real_t b1_I00 = p_IHxx*t74 + p_IHzz*t75 + p_mH*t78 - t77;
+    const real_t t79 = -p_IHxx*t76 + p_IHxz*(-t74 + t75) + p_IHzz*t19*t20 - t72*t73;
+    const real_t b1_I02 = t79;
+    const real_t t80 = (t71*t71);
+    const real_t b1_I11 = p_IHyy + p_mH*(t78 + t80);
+    const real_t b1_I02_1 = t79;
+    const real_t b1_I22 = p_IHxx*t75 + p_IHzz*t74 + p_mH*t80 + t77;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t25;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t25;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t28;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t28;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = -b1_kwy*t25;
+    const real_t b2_kvx = -b1_kwy*t28;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t78 = p_g*p_mB;
-    const real_t t79 = x_V0y*p_mB + b0_hx*v_Omega0z;
-    const real_t t80 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z;
+    const real_t t81 = p_g*p_mB;
+    const real_t t82 = x_V0y*p_mB + b0_hx*v_Omega0z;
+    const real_t t83 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t80 + t78*up0_x - t79*v_Omega0z;
-    const real_t t81 = -b0_hy*v_Omega0z + p_mB*v_V0x;
-    const real_t b0_fvy = t78*up0_y - t80*v_Omega0x + t81*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t81 + t78*up0_z + t79*v_Omega0x;
-    const real_t t82 = p_g*up0_z;
-    const real_t t83 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t84 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t83 + x_V0y*t80 + b0_hy*t82 - t79*v_V0z - t84*v_Omega0z;
-    const real_t t85 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*t82 - t80*v_V0x + t81*v_V0z - t83*v_Omega0x + t85*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t85 - x_V0y*t81 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t79*v_V0x + t84*v_Omega0x;
-    const real_t t86 = p_g*p_mH;
-    const real_t t87 = b1_Vpz*p_mH - b1_Wpy*b1_hx;
-    const real_t t88 = b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx;
-    const real_t b1_fvx = b1_Wpy*t87 - b1_Wz*t88 + b1_hz*b1_kwy + b1_kvx*p_mH + b1_upx*t86;
-    const real_t t89 = b1_Vpx*p_mH + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t87 + b1_Wz*t89 - b1_hz*b1_kwx + b1_kvy*p_mH + b1_upy*t86;
-    const real_t b1_fvz = b1_Wpx*t88 - b1_Wpy*t89 - b1_hx*b1_kwy + b1_upz*t86;
-    const real_t t90 = b1_upy*p_g;
-    const real_t t91 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
-    const real_t t92 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
-    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t87 - b1_Vpz*t88 + b1_Wpy*t91 - b1_Wz*t92 - b1_hz*b1_kvy - b1_hz*t90;
-    const real_t t93 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t87 + b1_Vpz*t89 - b1_Wpx*t91 + b1_Wz*t93 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
-    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t88 - b1_Vpy*t89 + b1_Wpx*t92 - b1_Wpy*t93 + b1_hx*b1_kvy + b1_hx*t90;
-    const real_t t94 = b2_Vpz*p_mF;
-    const real_t t95 = p_g*p_mF;
-    const real_t t96 = b1_Wpy*p_mF;
-    const real_t b2_fvx = -b1_Vpx*t96 + b1_Wpx*t94 + b1_upz*t95 + b2_kvx*p_mF;
-    const real_t b2_fvy = -b1_Wz*t94 + b1_kvx*p_mF + b1_upx*t95 + b2_Vpx*t96;
-    const real_t b2_fvz = b1_Vpx*b1_Wz*p_mF - b1_Wpx*b2_Vpx*p_mF + b1_kvy*p_mF + p_mF*t90;
-    const real_t t97 = p_IFxx*b1_Wpy;
-    const real_t b2_fwx = p_IFyy*b1_Wpx*b2_Wz - b1_Wpx*t97;
-    const real_t b2_fwy = p_IFxx*b1_kwx - p_IFyy*b1_Wz*b2_Wz + b1_Wz*t97;
+    const real_t b0_fvx = x_Omega0y*t83 + t81*up0_x - t82*v_Omega0z;
+    const real_t t84 = -b0_hy*v_Omega0z + p_mB*v_V0x;
+    const real_t b0_fvy = t81*up0_y - t83*v_Omega0x + t84*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t84 + t81*up0_z + t82*v_Omega0x;
+    const real_t t85 = p_g*up0_z;
+    const real_t t86 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t87 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t86 + x_V0y*t83 + b0_hy*t85 - t82*v_V0z - t87*v_Omega0z;
+    const real_t t88 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -b0_hx*t85 - t83*v_V0x + t84*v_V0z - t86*v_Omega0x + t88*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t88 - x_V0y*t84 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t82*v_V0x + t87*v_Omega0x;
+    const real_t t89 = p_g*p_mH;
+    const real_t t90 = b1_Vpz*p_mH - b1_Wpy*b1_hx;
+    const real_t t91 = b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx;
+    const real_t b1_fvx = b1_Wpy*t90 - b1_Wz*t91 + b1_hz*b1_kwy + b1_kvx*p_mH + b1_upx*t89;
+    const real_t t92 = b1_Vpx*p_mH + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t90 + b1_Wz*t92 - b1_hz*b1_kwx + b1_kvy*p_mH + b1_upy*t89;
+    const real_t b1_fvz = b1_Wpx*t91 - b1_Wpy*t92 - b1_hx*b1_kwy + b1_upz*t89;
+    const real_t t93 = b1_upy*p_g;
+    const real_t t94 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
+    const real_t t95 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
+    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t90 - b1_Vpz*t91 + b1_Wpy*t94 - b1_Wz*t95 - b1_hz*b1_kvy - b1_hz*t93;
+    const real_t t96 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t90 + b1_Vpz*t92 - b1_Wpx*t94 + b1_Wz*t96 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
+    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t91 - b1_Vpy*t92 + b1_Wpx*t95 - b1_Wpy*t96 + b1_hx*b1_kvy + b1_hx*t93;
+    const real_t t97 = b2_Vpz*p_mF;
+    const real_t t98 = p_g*p_mF;
+    const real_t t99 = b1_Wpy*p_mF;
+    const real_t b2_fvx = -b1_Vpx*t99 + b1_Wpx*t97 + b1_upz*t98 + b2_kvx*p_mF;
+    const real_t b2_fvy = -b1_Wz*t97 + b1_kvx*p_mF + b1_upx*t98 + b2_Vpx*t99;
+    const real_t b2_fvz = b1_Vpx*b1_Wz*p_mF - b1_Wpx*b2_Vpx*p_mF + b1_kvy*p_mF + p_mF*t93;
+    const real_t t100 = p_IFxx*b1_Wpy;
+    const real_t b2_fwx = p_IFyy*b1_Wpx*b2_Wz - b1_Wpx*t100;
+    const real_t b2_fwy = p_IFxx*b1_kwx - p_IFyy*b1_Wz*b2_Wz + b1_Wz*t100;
     const real_t b2_fwz = p_IFyy*b1_kwy;
-    const real_t t100 = p_mR*v_Omega0z;
-    const real_t t98 = p_mR*v_V0z;
-    const real_t t99 = p_g*p_mR;
-    const real_t b3_fvx = x_Omega0y*t98 - x_V0y*t100 + t99*up0_x;
-    const real_t b3_fvy = t100*v_V0x - t98*v_Omega0x + t99*up0_y;
-    const real_t b3_fvz = -x_Omega0y*p_mR*v_V0x + x_V0y*p_mR*v_Omega0x + p_mR*t82;
-    const real_t t101 = p_IRxx*v_Omega0z;
-    const real_t b3_fwx = p_IRyy*x_Omega0y*b3_Wz - x_Omega0y*t101;
-    const real_t b3_fwy = -p_IRyy*b3_Wz*v_Omega0x + t101*v_Omega0x;
+    const real_t t101 = p_mR*v_V0z;
+    const real_t t102 = p_g*p_mR;
+    const real_t t103 = p_mR*v_Omega0z;
+    const real_t b3_fvx = x_Omega0y*t101 - x_V0y*t103 + t102*up0_x;
+    const real_t b3_fvy = -t101*v_Omega0x + t102*up0_y + t103*v_V0x;
+    const real_t b3_fvz = -x_Omega0y*p_mR*v_V0x + x_V0y*p_mR*v_Omega0x + p_mR*t85;
+    const real_t t104 = p_IRxx*v_Omega0z;
+    const real_t b3_fwx = p_IRyy*x_Omega0y*b3_Wz - x_Omega0y*t104;
+    const real_t b3_fwy = -p_IRyy*b3_Wz*v_Omega0x + t104*v_Omega0x;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c0_3_I00 = p_IRxx + b0_I00;
     const real_t c0_3_I11 = p_IRxx + b0_I11;
@@ -425,100 +495,100 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t w2_0wx = p_IFyy*b1_R01;
     const real_t w2_0wy = p_IFyy*b1_R11;
     const real_t w2_0wz = p_IFyy*c1;
-    const real_t t102 = p_mF*t25;
+    const real_t t105 = p_mF*t28;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c1_2_hx = b1_hx + t102;
+    const real_t c1_2_hx = b1_hx + t105;
     const real_t c1_2_I00 = p_IFxx + b1_I00;
-    const real_t t103 = -t102*t24;
-    const real_t c1_2_I11 = p_IFyy + b1_I11 + t103;
-    const real_t c1_2_I22 = p_IFxx + b1_I22 + t103;
+    const real_t t106 = -t105*t27;
+    const real_t c1_2_I11 = p_IFyy + b1_I11 + t106;
+    const real_t c1_2_I22 = p_IFxx + b1_I22 + t106;
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy - b2_fvx*t25 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*t25 + b2_fwx;
-    const real_t t104 = b1_R01*c1_2_hx;
+    const real_t c1_2_fwy = b1_fwy - b2_fvx*t28 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*t28 + b2_fwx;
+    const real_t t107 = b1_R01*c1_2_hx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = t104;
+    const real_t w1_0vx = t107;
     const real_t w1_0vy = b1_R11*c1_2_hx;
-    const real_t t105 = c1*c1_2_hx;
-    const real_t w1_0vz = t105;
-    const real_t t106 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
-    const real_t w1_0wx = c1_2_hx*t26 + t106;
-    const real_t t107 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
-    const real_t w1_0wy = -t105*t44 + t107;
-    const real_t t108 = b1_I02*s1;
-    const real_t w1_0wz = c1_2_hx*t46 - t104*t23 + t108;
-    const real_t t109 = p_mF + p_mH;
-    const real_t t110 = t109*t44;
-    const real_t t111 = b1_R00*c1_2_hx + b1_R02*b1_hz;
+    const real_t t108 = c1*c1_2_hx;
+    const real_t w1_0vz = t108;
+    const real_t t109 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
+    const real_t w1_0wx = c1_2_hx*t29 + t109;
+    const real_t t110 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
+    const real_t w1_0wy = -t108*t47 + t110;
+    const real_t t111 = b1_I02*s1;
+    const real_t w1_0wz = c1_2_hx*t49 - t107*t26 + t111;
+    const real_t t112 = p_mF + p_mH;
+    const real_t t113 = t112*t47;
+    const real_t t114 = b1_R00*c1_2_hx + b1_R02*b1_hz;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = b0_hx + t110 + t111;
-    const real_t t112 = t109*t23;
-    const real_t t113 = b1_R10*c1_2_hx + b1_R12*b1_hz;
-    const real_t c0_1_hy = b0_hy + t112 + t113;
-    const real_t t114 = c1_2_hx*s1;
-    const real_t c0_1_hz = t114;
-    const real_t t115 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
-    const real_t t116 = -t113;
-    const real_t c0_1_I00 = b1_R00*t115 + b1_R02*t106 + c0_3_I00 + c1_2_I11*t18 - t112*t45 - 2*t116*t23;
-    const real_t t117 = c1_2_I11*t36 - t111*t23 - t116*t43;
-    const real_t c0_1_I01 = b0_I01 + b1_R10*t115 + b1_R12*t106 - t110*t23 + t117;
-    const real_t t118 = c1_2_I11*t20 - t114*t44;
-    const real_t c0_1_I02 = s1*t115 + t118;
-    const real_t t119 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
-    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t119 + b1_R02*t107 - t109*t43*t45 + t117;
-    const real_t c0_1_I11 = b1_R10*t119 + b1_R12*t107 + c0_3_I11 + c1_2_I11*t57 - t110*t43 - 2*t111*t43;
-    const real_t t120 = c1_2_I11*t39 + t114*t45;
-    const real_t c0_1_I12 = s1*t119 + t120;
-    const real_t c0_1_I02_3 = b1_R02*t108 + c1_2_I00*t19 + t118;
-    const real_t c0_1_I12_4 = b1_R12*t108 + c1_2_I00*t38 + t120;
-    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t34 + c1_2_I11*t33 - t109*(t23*t45 + t43*t44) + 2*t111*t44 - 2*t113*t45;
-    const real_t t121 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
-    const real_t c0_1_fvx = c0_3_fvx + t121;
-    const real_t t122 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
-    const real_t c0_1_fvy = c0_3_fvy + t122;
-    const real_t t123 = c1*c1_2_fvy + c1_2_fvx*s1;
-    const real_t c0_1_fvz = c0_3_fvz + t123;
-    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t123*t23;
-    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t123*t44;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t121*t23 + t122*t44;
+    const real_t c0_1_hx = b0_hx + t113 + t114;
+    const real_t t115 = t112*t26;
+    const real_t t116 = b1_R10*c1_2_hx + b1_R12*b1_hz;
+    const real_t c0_1_hy = b0_hy + t115 + t116;
+    const real_t t117 = c1_2_hx*s1;
+    const real_t c0_1_hz = t117;
+    const real_t t118 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
+    const real_t t119 = -t116;
+    const real_t c0_1_I00 = b1_R00*t118 + b1_R02*t109 + c0_3_I00 + c1_2_I11*t21 - t115*t48 - 2*t119*t26;
+    const real_t t120 = c1_2_I11*t39 - t114*t26 - t119*t46;
+    const real_t c0_1_I01 = b0_I01 + b1_R10*t118 + b1_R12*t109 - t113*t26 + t120;
+    const real_t t121 = c1_2_I11*t23 - t117*t47;
+    const real_t c0_1_I02 = s1*t118 + t121;
+    const real_t t122 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
+    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t122 + b1_R02*t110 - t112*t46*t48 + t120;
+    const real_t c0_1_I11 = b1_R10*t122 + b1_R12*t110 + c0_3_I11 + c1_2_I11*t60 - t113*t46 - 2*t114*t46;
+    const real_t t123 = c1_2_I11*t42 + t117*t48;
+    const real_t c0_1_I12 = s1*t122 + t123;
+    const real_t c0_1_I02_3 = b1_R02*t111 + c1_2_I00*t22 + t121;
+    const real_t c0_1_I12_4 = b1_R12*t111 + c1_2_I00*t41 + t123;
+    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t37 + c1_2_I11*t36 - t112*(t26*t48 + t46*t47) + 2*t114*t47 - 2*t116*t48;
+    const real_t t124 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
+    const real_t c0_1_fvx = c0_3_fvx + t124;
+    const real_t t125 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
+    const real_t c0_1_fvy = c0_3_fvy + t125;
+    const real_t t126 = c1*c1_2_fvy + c1_2_fvx*s1;
+    const real_t c0_1_fvz = c0_3_fvz + t126;
+    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t126*t26;
+    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t126*t47;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t124*t26 + t125*t47;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_c1 = -x_r1dot*t15;
-    const real_t dt_b1_R00 = dt_c1*t16;
-    const real_t dt_s1 = x_r1dot*t14;
-    const real_t dt_b1_R01 = -dt_s1*t16;
-    const real_t dt_b1_R10 = dt_c1*t17;
-    const real_t dt_b1_Vpx = dt_b1_R00*t64 + dt_b1_R10*t63 + dt_s1*t65;
+    const real_t dt_c1 = -x_r1dot*t18;
+    const real_t dt_b1_R00 = dt_c1*t19;
+    const real_t dt_s1 = x_r1dot*t17;
+    const real_t dt_b1_R01 = -dt_s1*t19;
+    const real_t dt_b1_R10 = dt_c1*t20;
+    const real_t dt_b1_Vpx = dt_b1_R00*t67 + dt_b1_R10*t66 + dt_s1*t68;
     const real_t dt_b1_Wpx = x_Omega0y*dt_b1_R10 + dt_b1_R00*v_Omega0x + dt_s1*v_Omega0z;
-    const real_t dt_b1_R11 = -dt_s1*t17;
+    const real_t dt_b1_R11 = -dt_s1*t20;
     const real_t dt_b1_Wpy = x_Omega0y*dt_b1_R11 + dt_b1_R01*v_Omega0x + dt_c1*v_Omega0z;
-    const real_t dt_b2_Vpx = dt_b1_Wpy*t24;
-    const real_t dt_b1_Vpy = dt_b1_R01*t64 + dt_b1_R11*t63 + dt_c1*t65;
-    const real_t t124 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t125 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upz = b1_R02*t124 + b1_R12*t125;
-    const real_t dt_b1_upx = b1_R00*t124 + b1_R10*t125 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*t27;
+    const real_t dt_b1_Vpy = dt_b1_R01*t67 + dt_b1_R11*t66 + dt_c1*t68;
+    const real_t t127 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t128 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upz = b1_R02*t127 + b1_R12*t128;
+    const real_t dt_b1_upx = b1_R00*t127 + b1_R10*t128 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = -0.5*dt_front_d2*p_rF/pow(front_d2, 1.5);
+    const real_t dt_front_k = -0.5*dt_front_d2*p_rF/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    const real_t t126 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t127 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
+    const real_t t129 = b1_Vpx + b2_Wz*front_Px;
+    const real_t t130 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t126 + dt_b1_R01*t127 - dt_b1_Wpx*t27 + dt_b1_Wpy*t53 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
-    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t126 + dt_b1_R11*t127 - dt_b1_Wpx*t58 + dt_b1_Wpy*t56 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
-    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t47 + dt_b1_Wpy*t49 + dt_c1*t127 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t126;
+    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t129 + dt_b1_R01*t130 - dt_b1_Wpx*t30 + dt_b1_Wpy*t56 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
+    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t129 + dt_b1_R11*t130 - dt_b1_Wpx*t61 + dt_b1_Wpy*t59 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
+    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t50 + dt_b1_Wpy*t52 + dt_c1*t130 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t129;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_d2 = 2*t124*up0_x + 2*t125*up0_y;
-    const real_t dt_rear_k = -0.5*dt_rear_d2*p_rR/pow(rear_d2, 1.5);
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t125;
+    const real_t dt_rear_d2 = 2*t127*up0_x + 2*t128*up0_y;
+    const real_t dt_rear_k = -0.5*dt_rear_d2*p_rR/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t128;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t124;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t127;
     /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
@@ -533,45 +603,45 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*front_C2_0 - Hd_z3*front_C2_5 - Hd_z4*front_C2_7);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    const real_t t128 = p_mB + p_mR + t109;
+    const real_t t131 = p_mB + p_mR + t112;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*t128 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*t128 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*t128 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t128;
+    const real_t MH0_0 = H0_z2*t131 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*t131 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*t131 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t131;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*t128 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*t128 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*t128 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*t131 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*t131 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*t131 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t129 = H0_z5*p_IRyy;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t129;
-    const real_t t130 = H1_z5*p_IRyy;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t130;
-    const real_t t131 = H2_z5*p_IRyy;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t131 + w1_0wz;
+    const real_t t132 = H0_z5*p_IRyy;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t132;
+    const real_t t133 = H1_z5*p_IRyy;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t133;
+    const real_t t134 = H2_z5*p_IRyy;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t134 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_IFyy;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_IFyy + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_IFyy;
-    const real_t MH8_0 = H0_z3*p_IRyy + t129;
-    const real_t MH8_1 = H1_z3*p_IRyy + t130;
-    const real_t MH8_2 = H2_z3*p_IRyy + t131;
-    const real_t g0 = Hd_z2*t128 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t MH8_0 = H0_z3*p_IRyy + t132;
+    const real_t MH8_1 = H1_z3*p_IRyy + t133;
+    const real_t MH8_2 = H2_z3*p_IRyy + t134;
+    const real_t g0 = Hd_z2*t131 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*t128 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*t131 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t132 = Hd_z5*p_IRyy;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t132;
+    const real_t t135 = Hd_z5*p_IRyy;
+    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t135;
     const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
     const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_IFyy + b2_fwz - u_tau_r2;
-    const real_t g8 = Hd_z3*p_IRyy + t132 - u_tau_r3;
+    const real_t g8 = Hd_z3*p_IRyy + t135 - u_tau_r3;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
@@ -596,62 +666,64 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t133 = (0.5)*x_quat_y;
-    const real_t t134 = (0.5)*v_Omega0x;
-    const real_t t135 = (0.5)*x_quat_z;
-    const real_t t136 = (0.5)*x_Omega0y;
-    const real_t t137 = (0.5)*v_Omega0z;
-    const real_t t138 = x_quat_x*t3;
-    const real_t t139 = 2*(x_quat_x*x_quat_x);
+    const real_t t136 = (0.5)*x_quat_y;
+    const real_t t137 = (0.5)*v_Omega0x;
+    const real_t t138 = (0.5)*x_quat_z;
+    const real_t t139 = (0.5)*x_Omega0y;
+    const real_t t140 = (0.5)*v_Omega0z;
+    const real_t t141 = x_quat_x*t5;
+    const real_t t142 = 2*t11;
+    const real_t t143 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(t143 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t143 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
-    {
-        real_t out_[13];
-        int k_;
-        out_[0] = -x_Omega0y*t133 - x_quat_x*t134 - t135*v_Omega0z;  /* quat_w */
-        out_[1] = -x_Omega0y*t135 + x_quat_w*t134 + t133*v_Omega0z;  /* quat_x */
-        out_[2] = x_quat_w*t136 - x_quat_x*t137 + x_quat_z*t134;  /* quat_y */
-        out_[3] = x_quat_w*t137 + x_quat_x*t136 - t133*v_Omega0x;  /* quat_z */
-        out_[4] = x_V0y*t5 + t2*v_V0x + t8*v_V0z;  /* pos_x */
-        out_[5] = x_V0y*(-t1 - t139) + v_V0x*(x_quat_y*t7 + t4) + v_V0z*(2*x_quat_y*x_quat_z - t138);  /* pos_y */
-        out_[6] = x_V0y*(2*x_quat_y*x_quat_z + t138) + v_V0x*(2*x_quat_x*x_quat_z - t6) + v_V0z*(-t0 - t139 + 1);  /* pos_z */
-        out_[7] = x_r1dot;  /* r1 */
-        out_[8] = v_r2dot;  /* r2 */
-        out_[9] = v_r3dot;  /* r3 */
-        out_[10] = nud_x0;  /* V0y */
-        out_[11] = nud_x1;  /* Omega0y */
-        out_[12] = nud_x2;  /* r1dot */
-        for (k_ = 0; k_ < 13; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        }
-        xdot[0] = out_[0];
-        xdot[1] = out_[1];
-        xdot[2] = out_[2];
-        xdot[3] = out_[3];
-        xdot[4] = out_[4];
-        xdot[5] = out_[5];
-        xdot[6] = out_[6];
-        xdot[7] = out_[7];
-        xdot[8] = out_[8];
-        xdot[9] = out_[9];
-        xdot[10] = out_[10];
-        xdot[11] = out_[11];
-        xdot[12] = out_[12];
-    }
+    const real_t out0_ = -x_Omega0y*t136 - x_quat_x*t137 - t138*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t138 + x_quat_w*t137 + t136*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t139 - x_quat_x*t140 + x_quat_z*t137;  /* quat_y */
+    const real_t out3_ = x_quat_w*t140 + x_quat_x*t139 - t136*v_Omega0x;  /* quat_z */
+    const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
+    const real_t out5_ = x_V0y*(-t142 - t3) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t141);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t141) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t142 + 1);  /* pos_z */
+    const real_t out7_ = x_r1dot;  /* r1 */
+    const real_t out8_ = v_r2dot;  /* r2 */
+    const real_t out9_ = v_r3dot;  /* r3 */
+    const real_t out10_ = nud_x0;  /* V0y */
+    const real_t out11_ = nud_x1;  /* Omega0y */
+    const real_t out12_ = nud_x2;  /* r1dot */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+    xdot[0] = out0_;
+    xdot[1] = out1_;
+    xdot[2] = out2_;
+    xdot[3] = out3_;
+    xdot[4] = out4_;
+    xdot[5] = out5_;
+    xdot[6] = out6_;
+    xdot[7] = out7_;
+    xdot[8] = out8_;
+    xdot[9] = out9_;
+    xdot[10] = out10_;
+    xdot[11] = out11_;
+    xdot[12] = out12_;
     return BICYCLE_BENCHMARK_OK;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 2895 before CSE, 1584 after. */
+ * Operations: 2902 before CSE, 1589 after. */
 int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t p[BICYCLE_BENCHMARK_NP], real_t xdot[BICYCLE_BENCHMARK_NX], real_t lambda[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -691,138 +763,142 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t p_mF = p[23];
     const real_t p_IFxx = p[24];
     const real_t p_IFyy = p[25];
-    const real_t t0 = 2*(x_quat_y*x_quat_y);
-    const real_t t1 = 2*(x_quat_z*x_quat_z) - 1;
-    const real_t t2 = -t0 - t1;
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = 2*t0;
+    const real_t t2 = (x_quat_z*x_quat_z);
+    const real_t t3 = 2*t2 - 1;
+    const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = 2*x_quat_w;
-    const real_t t4 = x_quat_z*t3;
-    const real_t t5 = 2*x_quat_x*x_quat_y - t4;
-    const real_t up0_y = t5;
-    const real_t t6 = x_quat_y*t3;
-    const real_t t7 = 2*x_quat_x;
-    const real_t t8 = x_quat_z*t7 + t6;
-    const real_t up0_z = t8;
-    const real_t t9 = -p_rR - p_zB;
-    const real_t t10 = p_mB*t9;
+    const real_t up0_x = t4;
+    const real_t t5 = 2*x_quat_w;
+    const real_t t6 = x_quat_z*t5;
+    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t up0_y = t7;
+    const real_t t8 = x_quat_y*t5;
+    const real_t t9 = 2*x_quat_x;
+    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    const real_t t12 = -p_rR - p_zB;
+    const real_t t13 = p_mB*t12;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t10;
+    const real_t b0_hx = t13;
     const real_t b0_hy = p_mB*p_xB;
-    const real_t t11 = (p_xB*p_xB);
-    const real_t b0_I00 = p_IBzz + p_mB*t11;
-    const real_t t12 = -p_IBxz - t10*p_xB;
-    const real_t b0_I01 = t12;
-    const real_t b0_I01_0 = t12;
-    const real_t t13 = (t9*t9);
-    const real_t b0_I11 = p_IBxx + p_mB*t13;
-    const real_t b0_I22 = p_IByy + p_mB*(t11 + t13);
-    const real_t t14 = cos(x_r1);
+    const real_t t14 = (p_xB*p_xB);
+    const real_t b0_I00 = p_IBzz + p_mB*t14;
+    const real_t t15 = -p_IBxz - t13*p_xB;
+    const real_t b0_I01 = t15;
+    const real_t b0_I01_0 = t15;
+    const real_t t16 = (t12*t12);
+    const real_t b0_I11 = p_IBxx + p_mB*t16;
+    const real_t b0_I22 = p_IByy + p_mB*(t14 + t16);
+    const real_t t17 = BICYCLE_BENCHMARK_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = t14;
-    const real_t t15 = sin(x_r1);
-    const real_t s1 = t15;
-    const real_t t16 = sin(p_lambda);
-    const real_t b1_R00 = c1*t16;
-    const real_t b1_R01 = -s1*t16;
-    const real_t t17 = cos(p_lambda);
-    const real_t b1_R02 = t17;
-    const real_t b1_R10 = c1*t17;
-    const real_t b1_R11 = -s1*t17;
-    const real_t b1_R12 = -t16;
+    const real_t c1 = t17;
+    const real_t t18 = BICYCLE_BENCHMARK_SIN(x_r1);
+    const real_t s1 = t18;
+    const real_t t19 = BICYCLE_BENCHMARK_SIN(p_lambda);
+    const real_t b1_R00 = c1*t19;
+    const real_t b1_R01 = -s1*t19;
+    const real_t t20 = BICYCLE_BENCHMARK_COS(p_lambda);
+    const real_t b1_R02 = t20;
+    const real_t b1_R10 = c1*t20;
+    const real_t b1_R11 = -s1*t20;
+    const real_t b1_R12 = -t19;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/sqrt(rear_d2);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t18 = (b1_R01*b1_R01);
+    const real_t t21 = (b1_R01*b1_R01);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t18;
-    const real_t t19 = b1_R00*s1;
-    const real_t t20 = b1_R01*c1;
-    const real_t t21 = t19 + t20;
-    const real_t front_C2_0 = t21;
-    const real_t front_C0_2 = t21;
-    const real_t t22 = p_c*t16 + p_rF*t17;
-    const real_t t23 = p_c - t16*t22 + p_w;
+    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t21;
+    const real_t t22 = b1_R00*s1;
+    const real_t t23 = b1_R01*c1;
+    const real_t t24 = t22 + t23;
+    const real_t front_C2_0 = t24;
+    const real_t front_C0_2 = t24;
+    const real_t t25 = p_c*t19 + p_rF*t20;
+    const real_t t26 = p_c - t19*t25 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t23;
-    const real_t t24 = p_c*t17 - p_rF*t16;
-    const real_t t25 = -t24;
-    const real_t b2_J0_3 = -b1_R01*t25;
-    const real_t t26 = c1*t23;
-    const real_t b1_J1_3 = t26;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t25;
+    const real_t b1_J0_3 = s1*t26;
+    const real_t t27 = p_c*t20 - p_rF*t19;
+    const real_t t28 = -t27;
+    const real_t b2_J0_3 = -b1_R01*t28;
+    const real_t t29 = c1*t26;
+    const real_t b1_J1_3 = t29;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t28;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/sqrt(front_d2);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t27 = b1_R01*front_Px;
-    const real_t t28 = b1_J0_3 + t27;
-    const real_t t29 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t30 = b1_R02*front_Py;
-    const real_t t31 = b1_R00*front_Px;
-    const real_t t32 = b2_J2_3 + t30 - t31;
+    const real_t t30 = b1_R01*front_Px;
+    const real_t t31 = b1_J0_3 + t30;
+    const real_t t32 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t33 = b1_R02*front_Py;
+    const real_t t34 = b1_R00*front_Px;
+    const real_t t35 = b2_J2_3 + t33 - t34;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t28 + b1_R01*t32 + b1_R02*t29;
+    const real_t front_C0_3 = b1_R00*t31 + b1_R01*t35 + b1_R02*t32;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t t33 = (c1*c1);
-    const real_t t34 = (s1*s1);
+    const real_t t36 = (c1*c1);
+    const real_t t37 = (s1*s1);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = t33 + t34;
-    const real_t front_C2_3 = c1*t32 + s1*t28;
+    const real_t front_C2_2 = t36 + t37;
+    const real_t front_C2_3 = c1*t35 + s1*t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t35 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t35;
-    const real_t t36 = b1_R01*b1_R11;
-    const real_t t37 = b1_R00*b1_R10 + b1_R02*b1_R12 + t36;
+    const real_t t38 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t38;
+    const real_t t39 = b1_R01*b1_R11;
+    const real_t t40 = b1_R00*b1_R10 + b1_R02*b1_R12 + t39;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t37;
-    const real_t t38 = b1_R10*s1;
-    const real_t t39 = b1_R11*c1;
-    const real_t t40 = t38 + t39;
-    const real_t front_C1_2 = t40;
-    const real_t front_C1_3 = b1_R10*t28 + b1_R11*t32 + b1_R12*t29;
+    const real_t front_C1_0 = t40;
+    const real_t t41 = b1_R10*s1;
+    const real_t t42 = b1_R11*c1;
+    const real_t t43 = t41 + t42;
+    const real_t front_C1_2 = t43;
+    const real_t front_C1_3 = b1_R10*t31 + b1_R11*t35 + b1_R12*t32;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t41 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t41;
-    const real_t t42 = t17*t22;
-    const real_t t43 = p_rR - t42;
-    const real_t t44 = -t43;
-    const real_t t45 = -t23;
+    const real_t t44 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t44;
+    const real_t t45 = t20*t25;
+    const real_t t46 = p_rR - t45;
+    const real_t t47 = -t46;
+    const real_t t48 = -t26;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t45 + b1_R10*t44;
-    const real_t t46 = b1_R11*t44;
-    const real_t b1_J1_5 = b1_R01*t45 + t46;
-    const real_t b1_J2_5 = b1_R02*t45 + b1_R12*t44;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t25;
-    const real_t t47 = c1*front_Px;
-    const real_t t48 = b1_J0_5 + t47;
-    const real_t t49 = front_Px*s1;
-    const real_t t50 = b1_J1_5 - t49;
-    const real_t t51 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t48 + b1_R10*t47;
+    const real_t t49 = b1_R11*t47;
+    const real_t b1_J1_5 = b1_R01*t48 + t49;
+    const real_t b1_J2_5 = b1_R02*t48 + b1_R12*t47;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t28;
+    const real_t t50 = c1*front_Px;
+    const real_t t51 = b1_J0_5 + t50;
+    const real_t t52 = front_Px*s1;
+    const real_t t53 = b1_J1_5 - t52;
+    const real_t t54 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t48 + b1_R11*t50 + b1_R12*t51;
-    const real_t front_C2_5 = c1*t50 + s1*t48;
+    const real_t front_C1_5 = b1_R10*t51 + b1_R11*t53 + b1_R12*t54;
+    const real_t front_C2_5 = c1*t53 + s1*t51;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t41;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t44;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t48 + b1_R01*t50 + b1_R02*t51;
+    const real_t front_C0_5 = b1_R00*t51 + b1_R01*t53 + b1_R02*t54;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t35;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t38;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -830,20 +906,20 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t52 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t52;
-    const real_t t53 = -t30 + t31;
+    const real_t t55 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t55;
+    const real_t t56 = -t33 + t34;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t53;
-    const real_t front_C2_7 = t49;
+    const real_t front_C0_7 = t56;
+    const real_t front_C2_7 = t52;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t54 = b1_R10*front_Px;
-    const real_t t55 = b1_R12*front_Py;
-    const real_t t56 = t54 - t55;
+    const real_t t57 = b1_R10*front_Px;
+    const real_t t58 = b1_R12*front_Py;
+    const real_t t59 = t57 - t58;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t56;
+    const real_t front_C1_7 = t59;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -852,13 +928,13 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t37;
-    const real_t front_C2_1 = t40;
+    const real_t front_C0_1 = t40;
+    const real_t front_C2_1 = t43;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t t57 = (b1_R11*b1_R11);
+    const real_t t60 = (b1_R11*b1_R11);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t57;
+    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t60;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
@@ -867,22 +943,22 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t43;
-    const real_t b2_J0_4 = -b1_R11*t25;
-    const real_t b1_J1_4 = c1*t43;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t25;
-    const real_t t58 = b1_R11*front_Px;
-    const real_t t59 = b1_J0_4 + t58;
-    const real_t t60 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t61 = b2_J2_4 - t54 + t55;
+    const real_t b1_J0_4 = s1*t46;
+    const real_t b2_J0_4 = -b1_R11*t28;
+    const real_t b1_J1_4 = c1*t46;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t28;
+    const real_t t61 = b1_R11*front_Px;
+    const real_t t62 = b1_J0_4 + t61;
+    const real_t t63 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t64 = b2_J2_4 - t57 + t58;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t59 + b1_R01*t61 + b1_R02*t60;
-    const real_t front_C2_4 = c1*t61 + s1*t59;
+    const real_t front_C0_4 = b1_R00*t62 + b1_R01*t64 + b1_R02*t63;
+    const real_t front_C2_4 = c1*t64 + s1*t62;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t59 + b1_R11*t61 + b1_R12*t60;
+    const real_t front_C1_4 = b1_R10*t62 + b1_R11*t64 + b1_R12*t63;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -891,15 +967,15 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t25;
-    const real_t t62 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t28;
+    const real_t t65 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t62;
-    const real_t front_C2_6 = c1*t62;
+    const real_t front_C0_6 = b1_R01*t65;
+    const real_t front_C2_6 = c1*t65;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t62;
+    const real_t front_C1_6 = b1_R11*t65;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -912,7 +988,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t52;
+    const real_t H1_z0 = -H1_z1*rear_Py - t55;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -921,13 +997,13 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t63 = x_V0y + t44*v_Omega0z;
-    const real_t t64 = -t23*v_Omega0z + v_V0x;
-    const real_t t65 = -x_Omega0y*t44 + t23*v_Omega0x + v_V0z;
+    const real_t t66 = x_V0y + t47*v_Omega0z;
+    const real_t t67 = -t26*v_Omega0z + v_V0x;
+    const real_t t68 = -x_Omega0y*t47 + t26*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t64 + b1_R10*t63 + s1*t65;
-    const real_t b1_Vpy = b1_R01*t64 + b1_R11*t63 + c1*t65;
-    const real_t b1_Vpz = b1_R02*t64 + b1_R12*t63;
+    const real_t b1_Vpx = b1_R00*t67 + b1_R10*t66 + s1*t68;
+    const real_t b1_Vpy = b1_R01*t67 + b1_R11*t66 + c1*t68;
+    const real_t b1_Vpz = b1_R02*t67 + b1_R12*t66;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
@@ -939,89 +1015,89 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     /* vertical and height of each frame */
     const real_t b1_upy = b1_R01*up0_x + b1_R11*up0_y + c1*up0_z;
-    const real_t t66 = -t42 - p_zH;
-    const real_t t67 = -t23 + p_xH;
-    const real_t t68 = t16*t66 + t17*t67;
-    const real_t t69 = p_mH*t68;
+    const real_t t69 = -t45 - p_zH;
+    const real_t t70 = -t26 + p_xH;
+    const real_t t71 = t19*t69 + t20*t70;
+    const real_t t72 = p_mH*t71;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t69;
-    const real_t t70 = -t16*t67 + t17*t66;
-    const real_t b1_hz = p_mH*t70;
-    const real_t t71 = (t17*t17);
-    const real_t t72 = (t16*t16);
-    const real_t t73 = t16*t17;
-    const real_t t74 = 2*p_IHxz*t73;
-    const real_t t75 = (t70*t70);
-    const real_t b1_I00 = p_IHxx*t71 + p_IHzz*t72 + p_mH*t75 - t74;
-    const real_t t76 = -p_IHxx*t73 + p_IHxz*(-t71 + t72) + p_IHzz*t16*t17 - t69*t70;
-    const real_t b1_I02 = t76;
-    const real_t t77 = (t68*t68);
-    const real_t b1_I11 = p_IHyy + p_mH*(t75 + t77);
-    const real_t b1_I02_1 = t76;
-    const real_t b1_I22 = p_IHxx*t72 + p_IHzz*t71 + p_mH*t77 + t74;
+    const real_t b1_hx = t72;
+    const real_t t73 = -t19*t70 + t20*t69;
+    const real_t b1_hz = p_mH*t73;
+    const real_t t74 = (t20*t20);
+    const real_t t75 = (t19*t19);
+    const real_t t76 = t19*t20;
+    const real_t t77 = 2*p_IHxz*t76;
+    const real_t t78 = (t73*t73);
+    const real_t b1_I00 = p_IHxx*t74 + p_IHzz*t75 + p_mH*t78 - t77;
+    const real_t t79 = -p_IHxx*t76 + p_IHxz*(-t74 + t75) + p_IHzz*t19*t20 - t72*t73;
+    const real_t b1_I02 = t79;
+    const real_t t80 = (t71*t71);
+    const real_t b1_I11 = p_IHyy + p_mH*(t78 + t80);
+    const real_t b1_I02_1 = t79;
+    const real_t b1_I22 = p_IHxx*t75 + p_IHzz*t74 + p_mH*t80 + t77;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t25;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t25;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t28;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t28;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = -b1_kwy*t25;
+    const real_t b2_kvx = -b1_kwy*t28;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t78 = p_g*p_mB;
-    const real_t t79 = x_V0y*p_mB + b0_hx*v_Omega0z;
-    const real_t t80 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z;
+    const real_t t81 = p_g*p_mB;
+    const real_t t82 = x_V0y*p_mB + b0_hx*v_Omega0z;
+    const real_t t83 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t80 + t78*up0_x - t79*v_Omega0z;
-    const real_t t81 = -b0_hy*v_Omega0z + p_mB*v_V0x;
-    const real_t b0_fvy = t78*up0_y - t80*v_Omega0x + t81*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t81 + t78*up0_z + t79*v_Omega0x;
-    const real_t t82 = p_g*up0_z;
-    const real_t t83 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t84 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t83 + x_V0y*t80 + b0_hy*t82 - t79*v_V0z - t84*v_Omega0z;
-    const real_t t85 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*t82 - t80*v_V0x + t81*v_V0z - t83*v_Omega0x + t85*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t85 - x_V0y*t81 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t79*v_V0x + t84*v_Omega0x;
-    const real_t t86 = p_g*p_mH;
-    const real_t t87 = b1_Vpz*p_mH - b1_Wpy*b1_hx;
-    const real_t t88 = b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx;
-    const real_t b1_fvx = b1_Wpy*t87 - b1_Wz*t88 + b1_hz*b1_kwy + b1_kvx*p_mH + b1_upx*t86;
-    const real_t t89 = b1_Vpx*p_mH + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t87 + b1_Wz*t89 - b1_hz*b1_kwx + b1_kvy*p_mH + b1_upy*t86;
-    const real_t b1_fvz = b1_Wpx*t88 - b1_Wpy*t89 - b1_hx*b1_kwy + b1_upz*t86;
-    const real_t t90 = b1_upy*p_g;
-    const real_t t91 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
-    const real_t t92 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
-    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t87 - b1_Vpz*t88 + b1_Wpy*t91 - b1_Wz*t92 - b1_hz*b1_kvy - b1_hz*t90;
-    const real_t t93 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t87 + b1_Vpz*t89 - b1_Wpx*t91 + b1_Wz*t93 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
-    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t88 - b1_Vpy*t89 + b1_Wpx*t92 - b1_Wpy*t93 + b1_hx*b1_kvy + b1_hx*t90;
-    const real_t t94 = b2_Vpz*p_mF;
-    const real_t t95 = p_g*p_mF;
-    const real_t t96 = b1_Wpy*p_mF;
-    const real_t b2_fvx = -b1_Vpx*t96 + b1_Wpx*t94 + b1_upz*t95 + b2_kvx*p_mF;
-    const real_t b2_fvy = -b1_Wz*t94 + b1_kvx*p_mF + b1_upx*t95 + b2_Vpx*t96;
-    const real_t b2_fvz = b1_Vpx*b1_Wz*p_mF - b1_Wpx*b2_Vpx*p_mF + b1_kvy*p_mF + p_mF*t90;
-    const real_t t97 = p_IFxx*b1_Wpy;
-    const real_t b2_fwx = p_IFyy*b1_Wpx*b2_Wz - b1_Wpx*t97;
-    const real_t b2_fwy = p_IFxx*b1_kwx - p_IFyy*b1_Wz*b2_Wz + b1_Wz*t97;
+    const real_t b0_fvx = x_Omega0y*t83 + t81*up0_x - t82*v_Omega0z;
+    const real_t t84 = -b0_hy*v_Omega0z + p_mB*v_V0x;
+    const real_t b0_fvy = t81*up0_y - t83*v_Omega0x + t84*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t84 + t81*up0_z + t82*v_Omega0x;
+    const real_t t85 = p_g*up0_z;
+    const real_t t86 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t87 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t86 + x_V0y*t83 + b0_hy*t85 - t82*v_V0z - t87*v_Omega0z;
+    const real_t t88 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -b0_hx*t85 - t83*v_V0x + t84*v_V0z - t86*v_Omega0x + t88*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t88 - x_V0y*t84 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t82*v_V0x + t87*v_Omega0x;
+    const real_t t89 = p_g*p_mH;
+    const real_t t90 = b1_Vpz*p_mH - b1_Wpy*b1_hx;
+    const real_t t91 = b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx;
+    const real_t b1_fvx = b1_Wpy*t90 - b1_Wz*t91 + b1_hz*b1_kwy + b1_kvx*p_mH + b1_upx*t89;
+    const real_t t92 = b1_Vpx*p_mH + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t90 + b1_Wz*t92 - b1_hz*b1_kwx + b1_kvy*p_mH + b1_upy*t89;
+    const real_t b1_fvz = b1_Wpx*t91 - b1_Wpy*t92 - b1_hx*b1_kwy + b1_upz*t89;
+    const real_t t93 = b1_upy*p_g;
+    const real_t t94 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
+    const real_t t95 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
+    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t90 - b1_Vpz*t91 + b1_Wpy*t94 - b1_Wz*t95 - b1_hz*b1_kvy - b1_hz*t93;
+    const real_t t96 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t90 + b1_Vpz*t92 - b1_Wpx*t94 + b1_Wz*t96 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
+    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t91 - b1_Vpy*t92 + b1_Wpx*t95 - b1_Wpy*t96 + b1_hx*b1_kvy + b1_hx*t93;
+    const real_t t97 = b2_Vpz*p_mF;
+    const real_t t98 = p_g*p_mF;
+    const real_t t99 = b1_Wpy*p_mF;
+    const real_t b2_fvx = -b1_Vpx*t99 + b1_Wpx*t97 + b1_upz*t98 + b2_kvx*p_mF;
+    const real_t b2_fvy = -b1_Wz*t97 + b1_kvx*p_mF + b1_upx*t98 + b2_Vpx*t99;
+    const real_t b2_fvz = b1_Vpx*b1_Wz*p_mF - b1_Wpx*b2_Vpx*p_mF + b1_kvy*p_mF + p_mF*t93;
+    const real_t t100 = p_IFxx*b1_Wpy;
+    const real_t b2_fwx = p_IFyy*b1_Wpx*b2_Wz - b1_Wpx*t100;
+    const real_t b2_fwy = p_IFxx*b1_kwx - p_IFyy*b1_Wz*b2_Wz + b1_Wz*t100;
     const real_t b2_fwz = p_IFyy*b1_kwy;
-    const real_t t100 = p_mR*v_Omega0z;
-    const real_t t98 = p_mR*v_V0z;
-    const real_t t99 = p_g*p_mR;
-    const real_t b3_fvx = x_Omega0y*t98 - x_V0y*t100 + t99*up0_x;
-    const real_t b3_fvy = t100*v_V0x - t98*v_Omega0x + t99*up0_y;
-    const real_t b3_fvz = -x_Omega0y*p_mR*v_V0x + x_V0y*p_mR*v_Omega0x + p_mR*t82;
-    const real_t t101 = p_IRxx*v_Omega0z;
-    const real_t b3_fwx = p_IRyy*x_Omega0y*b3_Wz - x_Omega0y*t101;
-    const real_t b3_fwy = -p_IRyy*b3_Wz*v_Omega0x + t101*v_Omega0x;
+    const real_t t101 = p_mR*v_V0z;
+    const real_t t102 = p_g*p_mR;
+    const real_t t103 = p_mR*v_Omega0z;
+    const real_t b3_fvx = x_Omega0y*t101 - x_V0y*t103 + t102*up0_x;
+    const real_t b3_fvy = -t101*v_Omega0x + t102*up0_y + t103*v_V0x;
+    const real_t b3_fvz = -x_Omega0y*p_mR*v_V0x + x_V0y*p_mR*v_Omega0x + p_mR*t85;
+    const real_t t104 = p_IRxx*v_Omega0z;
+    const real_t b3_fwx = p_IRyy*x_Omega0y*b3_Wz - x_Omega0y*t104;
+    const real_t b3_fwy = -p_IRyy*b3_Wz*v_Omega0x + t104*v_Omega0x;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c0_3_I00 = p_IRxx + b0_I00;
     const real_t c0_3_I11 = p_IRxx + b0_I11;
@@ -1035,100 +1111,100 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t w2_0wx = p_IFyy*b1_R01;
     const real_t w2_0wy = p_IFyy*b1_R11;
     const real_t w2_0wz = p_IFyy*c1;
-    const real_t t102 = p_mF*t25;
+    const real_t t105 = p_mF*t28;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c1_2_hx = b1_hx + t102;
+    const real_t c1_2_hx = b1_hx + t105;
     const real_t c1_2_I00 = p_IFxx + b1_I00;
-    const real_t t103 = -t102*t24;
-    const real_t c1_2_I11 = p_IFyy + b1_I11 + t103;
-    const real_t c1_2_I22 = p_IFxx + b1_I22 + t103;
+    const real_t t106 = -t105*t27;
+    const real_t c1_2_I11 = p_IFyy + b1_I11 + t106;
+    const real_t c1_2_I22 = p_IFxx + b1_I22 + t106;
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy - b2_fvx*t25 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*t25 + b2_fwx;
-    const real_t t104 = b1_R01*c1_2_hx;
+    const real_t c1_2_fwy = b1_fwy - b2_fvx*t28 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*t28 + b2_fwx;
+    const real_t t107 = b1_R01*c1_2_hx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = t104;
+    const real_t w1_0vx = t107;
     const real_t w1_0vy = b1_R11*c1_2_hx;
-    const real_t t105 = c1*c1_2_hx;
-    const real_t w1_0vz = t105;
-    const real_t t106 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
-    const real_t w1_0wx = c1_2_hx*t26 + t106;
-    const real_t t107 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
-    const real_t w1_0wy = -t105*t44 + t107;
-    const real_t t108 = b1_I02*s1;
-    const real_t w1_0wz = c1_2_hx*t46 - t104*t23 + t108;
-    const real_t t109 = p_mF + p_mH;
-    const real_t t110 = t109*t44;
-    const real_t t111 = b1_R00*c1_2_hx + b1_R02*b1_hz;
+    const real_t t108 = c1*c1_2_hx;
+    const real_t w1_0vz = t108;
+    const real_t t109 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
+    const real_t w1_0wx = c1_2_hx*t29 + t109;
+    const real_t t110 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
+    const real_t w1_0wy = -t108*t47 + t110;
+    const real_t t111 = b1_I02*s1;
+    const real_t w1_0wz = c1_2_hx*t49 - t107*t26 + t111;
+    const real_t t112 = p_mF + p_mH;
+    const real_t t113 = t112*t47;
+    const real_t t114 = b1_R00*c1_2_hx + b1_R02*b1_hz;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = b0_hx + t110 + t111;
-    const real_t t112 = t109*t23;
-    const real_t t113 = b1_R10*c1_2_hx + b1_R12*b1_hz;
-    const real_t c0_1_hy = b0_hy + t112 + t113;
-    const real_t t114 = c1_2_hx*s1;
-    const real_t c0_1_hz = t114;
-    const real_t t115 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
-    const real_t t116 = -t113;
-    const real_t c0_1_I00 = b1_R00*t115 + b1_R02*t106 + c0_3_I00 + c1_2_I11*t18 - t112*t45 - 2*t116*t23;
-    const real_t t117 = c1_2_I11*t36 - t111*t23 - t116*t43;
-    const real_t c0_1_I01 = b0_I01 + b1_R10*t115 + b1_R12*t106 - t110*t23 + t117;
-    const real_t t118 = c1_2_I11*t20 - t114*t44;
-    const real_t c0_1_I02 = s1*t115 + t118;
-    const real_t t119 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
-    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t119 + b1_R02*t107 - t109*t43*t45 + t117;
-    const real_t c0_1_I11 = b1_R10*t119 + b1_R12*t107 + c0_3_I11 + c1_2_I11*t57 - t110*t43 - 2*t111*t43;
-    const real_t t120 = c1_2_I11*t39 + t114*t45;
-    const real_t c0_1_I12 = s1*t119 + t120;
-    const real_t c0_1_I02_3 = b1_R02*t108 + c1_2_I00*t19 + t118;
-    const real_t c0_1_I12_4 = b1_R12*t108 + c1_2_I00*t38 + t120;
-    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t34 + c1_2_I11*t33 - t109*(t23*t45 + t43*t44) + 2*t111*t44 - 2*t113*t45;
-    const real_t t121 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
-    const real_t c0_1_fvx = c0_3_fvx + t121;
-    const real_t t122 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
-    const real_t c0_1_fvy = c0_3_fvy + t122;
-    const real_t t123 = c1*c1_2_fvy + c1_2_fvx*s1;
-    const real_t c0_1_fvz = c0_3_fvz + t123;
-    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t123*t23;
-    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t123*t44;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t121*t23 + t122*t44;
+    const real_t c0_1_hx = b0_hx + t113 + t114;
+    const real_t t115 = t112*t26;
+    const real_t t116 = b1_R10*c1_2_hx + b1_R12*b1_hz;
+    const real_t c0_1_hy = b0_hy + t115 + t116;
+    const real_t t117 = c1_2_hx*s1;
+    const real_t c0_1_hz = t117;
+    const real_t t118 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
+    const real_t t119 = -t116;
+    const real_t c0_1_I00 = b1_R00*t118 + b1_R02*t109 + c0_3_I00 + c1_2_I11*t21 - t115*t48 - 2*t119*t26;
+    const real_t t120 = c1_2_I11*t39 - t114*t26 - t119*t46;
+    const real_t c0_1_I01 = b0_I01 + b1_R10*t118 + b1_R12*t109 - t113*t26 + t120;
+    const real_t t121 = c1_2_I11*t23 - t117*t47;
+    const real_t c0_1_I02 = s1*t118 + t121;
+    const real_t t122 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
+    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t122 + b1_R02*t110 - t112*t46*t48 + t120;
+    const real_t c0_1_I11 = b1_R10*t122 + b1_R12*t110 + c0_3_I11 + c1_2_I11*t60 - t113*t46 - 2*t114*t46;
+    const real_t t123 = c1_2_I11*t42 + t117*t48;
+    const real_t c0_1_I12 = s1*t122 + t123;
+    const real_t c0_1_I02_3 = b1_R02*t111 + c1_2_I00*t22 + t121;
+    const real_t c0_1_I12_4 = b1_R12*t111 + c1_2_I00*t41 + t123;
+    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t37 + c1_2_I11*t36 - t112*(t26*t48 + t46*t47) + 2*t114*t47 - 2*t116*t48;
+    const real_t t124 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
+    const real_t c0_1_fvx = c0_3_fvx + t124;
+    const real_t t125 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
+    const real_t c0_1_fvy = c0_3_fvy + t125;
+    const real_t t126 = c1*c1_2_fvy + c1_2_fvx*s1;
+    const real_t c0_1_fvz = c0_3_fvz + t126;
+    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t126*t26;
+    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t126*t47;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t124*t26 + t125*t47;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_c1 = -x_r1dot*t15;
-    const real_t dt_b1_R00 = dt_c1*t16;
-    const real_t dt_s1 = x_r1dot*t14;
-    const real_t dt_b1_R01 = -dt_s1*t16;
-    const real_t dt_b1_R10 = dt_c1*t17;
-    const real_t dt_b1_Vpx = dt_b1_R00*t64 + dt_b1_R10*t63 + dt_s1*t65;
+    const real_t dt_c1 = -x_r1dot*t18;
+    const real_t dt_b1_R00 = dt_c1*t19;
+    const real_t dt_s1 = x_r1dot*t17;
+    const real_t dt_b1_R01 = -dt_s1*t19;
+    const real_t dt_b1_R10 = dt_c1*t20;
+    const real_t dt_b1_Vpx = dt_b1_R00*t67 + dt_b1_R10*t66 + dt_s1*t68;
     const real_t dt_b1_Wpx = x_Omega0y*dt_b1_R10 + dt_b1_R00*v_Omega0x + dt_s1*v_Omega0z;
-    const real_t dt_b1_R11 = -dt_s1*t17;
+    const real_t dt_b1_R11 = -dt_s1*t20;
     const real_t dt_b1_Wpy = x_Omega0y*dt_b1_R11 + dt_b1_R01*v_Omega0x + dt_c1*v_Omega0z;
-    const real_t dt_b2_Vpx = dt_b1_Wpy*t24;
-    const real_t dt_b1_Vpy = dt_b1_R01*t64 + dt_b1_R11*t63 + dt_c1*t65;
-    const real_t t124 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t125 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upz = b1_R02*t124 + b1_R12*t125;
-    const real_t dt_b1_upx = b1_R00*t124 + b1_R10*t125 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*t27;
+    const real_t dt_b1_Vpy = dt_b1_R01*t67 + dt_b1_R11*t66 + dt_c1*t68;
+    const real_t t127 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t128 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upz = b1_R02*t127 + b1_R12*t128;
+    const real_t dt_b1_upx = b1_R00*t127 + b1_R10*t128 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = -0.5*dt_front_d2*p_rF/pow(front_d2, 1.5);
+    const real_t dt_front_k = -0.5*dt_front_d2*p_rF/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    const real_t t126 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t127 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
+    const real_t t129 = b1_Vpx + b2_Wz*front_Px;
+    const real_t t130 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t126 + dt_b1_R01*t127 - dt_b1_Wpx*t27 + dt_b1_Wpy*t53 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
-    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t126 + dt_b1_R11*t127 - dt_b1_Wpx*t58 + dt_b1_Wpy*t56 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
-    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t47 + dt_b1_Wpy*t49 + dt_c1*t127 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t126;
+    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t129 + dt_b1_R01*t130 - dt_b1_Wpx*t30 + dt_b1_Wpy*t56 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
+    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t129 + dt_b1_R11*t130 - dt_b1_Wpx*t61 + dt_b1_Wpy*t59 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
+    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t50 + dt_b1_Wpy*t52 + dt_c1*t130 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t129;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_d2 = 2*t124*up0_x + 2*t125*up0_y;
-    const real_t dt_rear_k = -0.5*dt_rear_d2*p_rR/pow(rear_d2, 1.5);
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t125;
+    const real_t dt_rear_d2 = 2*t127*up0_x + 2*t128*up0_y;
+    const real_t dt_rear_k = -0.5*dt_rear_d2*p_rR/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t128;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t124;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t127;
     /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
@@ -1143,47 +1219,47 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*front_C2_0 - Hd_z3*front_C2_5 - Hd_z4*front_C2_7);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    const real_t t128 = p_mB + p_mR + t109;
+    const real_t t131 = p_mB + p_mR + t112;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*t128 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*t128 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*t128 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t128;
+    const real_t MH0_0 = H0_z2*t131 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*t131 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*t131 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t131;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*t128 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*t128 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*t128 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*t131 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*t131 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*t131 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t129 = H0_z5*p_IRyy;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t129;
-    const real_t t130 = H1_z5*p_IRyy;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t130;
-    const real_t t131 = H2_z5*p_IRyy;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t131 + w1_0wz;
+    const real_t t132 = H0_z5*p_IRyy;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t132;
+    const real_t t133 = H1_z5*p_IRyy;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t133;
+    const real_t t134 = H2_z5*p_IRyy;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t134 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_IFyy;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_IFyy + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_IFyy;
-    const real_t MH8_0 = H0_z3*p_IRyy + t129;
-    const real_t MH8_1 = H1_z3*p_IRyy + t130;
-    const real_t MH8_2 = H2_z3*p_IRyy + t131;
-    const real_t g0 = Hd_z2*t128 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t MH8_0 = H0_z3*p_IRyy + t132;
+    const real_t MH8_1 = H1_z3*p_IRyy + t133;
+    const real_t MH8_2 = H2_z3*p_IRyy + t134;
+    const real_t g0 = Hd_z2*t131 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*t128 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*t131 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t132 = Hd_z5*p_IRyy;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t132;
+    const real_t t135 = Hd_z5*p_IRyy;
+    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t135;
     const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t t133 = b2_fwz - u_tau_r2;
-    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_IFyy + t133;
-    const real_t t134 = -u_tau_r3;
-    const real_t g8 = Hd_z3*p_IRyy + t132 + t134;
+    const real_t t136 = b2_fwz - u_tau_r2;
+    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_IFyy + t136;
+    const real_t t137 = -u_tau_r3;
+    const real_t g8 = Hd_z3*p_IRyy + t135 + t137;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
@@ -1215,92 +1291,95 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*t128 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
-    const real_t res1 = aD1*t128 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
+    const real_t res0 = aD0*t131 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
+    const real_t res1 = aD1*t131 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
     const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 + c0_1_fwx - c0_1_hz*nud_x0 + nud_x2*w1_0wx;
-    const real_t t135 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t135;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t133;
-    const real_t res5 = p_IRyy*aD3 + t134 + t135;
+    const real_t t138 = p_IRyy*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t138;
+    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t136;
+    const real_t res5 = p_IRyy*aD3 + t137 + t138;
     const real_t lam_w1 = lu_inv1*(-rear_Py*res1 + res2);
     const real_t lam_w2 = -front_C2_0*lam_w1 + res0;
-    const real_t t136 = lam_w2*rear_Py;
-    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t136);
+    const real_t t139 = lam_w2*rear_Py;
+    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t139);
     const real_t lam_w4 = lu_inv4*(-front_C2_7*lam_w1 - lam_w3*lu_a3_4_1 + res4);
-    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t136);
+    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t139);
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_a3_2_1 - lam_u4*lu_a4_2_1 + lam_w2;
     const real_t lam_u1 = -lam_u3*lu_L3_1 - lam_u4*lu_L4_1 + lam_w1;
     const real_t lam_u0 = -front_C0_2*lam_u3 - front_C1_2*lam_u4 - front_C2_2*lam_u1 + res1;
-    const real_t t137 = (0.5)*x_quat_y;
-    const real_t t138 = (0.5)*v_Omega0x;
-    const real_t t139 = (0.5)*x_quat_z;
-    const real_t t140 = (0.5)*x_Omega0y;
-    const real_t t141 = (0.5)*v_Omega0z;
-    const real_t t142 = x_quat_x*t3;
-    const real_t t143 = 2*(x_quat_x*x_quat_x);
+    const real_t t140 = (0.5)*x_quat_y;
+    const real_t t141 = (0.5)*v_Omega0x;
+    const real_t t142 = (0.5)*x_quat_z;
+    const real_t t143 = (0.5)*x_Omega0y;
+    const real_t t144 = (0.5)*v_Omega0z;
+    const real_t t145 = x_quat_x*t5;
+    const real_t t146 = 2*t11;
+    const real_t t147 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(t147 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t147 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
-    {
-        real_t out_[19];
-        int k_;
-        out_[0] = -x_Omega0y*t137 - x_quat_x*t138 - t139*v_Omega0z;  /* quat_w */
-        out_[1] = -x_Omega0y*t139 + x_quat_w*t138 + t137*v_Omega0z;  /* quat_x */
-        out_[2] = x_quat_w*t140 - x_quat_x*t141 + x_quat_z*t138;  /* quat_y */
-        out_[3] = x_quat_w*t141 + x_quat_x*t140 - t137*v_Omega0x;  /* quat_z */
-        out_[4] = x_V0y*t5 + t2*v_V0x + t8*v_V0z;  /* pos_x */
-        out_[5] = x_V0y*(-t1 - t143) + v_V0x*(x_quat_y*t7 + t4) + v_V0z*(2*x_quat_y*x_quat_z - t142);  /* pos_y */
-        out_[6] = x_V0y*(2*x_quat_y*x_quat_z + t142) + v_V0x*(2*x_quat_x*x_quat_z - t6) + v_V0z*(-t0 - t143 + 1);  /* pos_z */
-        out_[7] = x_r1dot;  /* r1 */
-        out_[8] = v_r2dot;  /* r2 */
-        out_[9] = v_r3dot;  /* r3 */
-        out_[10] = nud_x0;  /* V0y */
-        out_[11] = nud_x1;  /* Omega0y */
-        out_[12] = nud_x2;  /* r1dot */
-        out_[13] = lam_u3;  /* lambda1 */
-        out_[14] = lam_u4;  /* lambda2 */
-        out_[15] = lam_u1;  /* lambda3 */
-        out_[16] = lam_u2;  /* lambda4 */
-        out_[17] = lam_w5;  /* lambda5 */
-        out_[18] = lam_u0;  /* lambda6 */
-        for (k_ = 0; k_ < 19; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        }
-        xdot[0] = out_[0];
-        xdot[1] = out_[1];
-        xdot[2] = out_[2];
-        xdot[3] = out_[3];
-        xdot[4] = out_[4];
-        xdot[5] = out_[5];
-        xdot[6] = out_[6];
-        xdot[7] = out_[7];
-        xdot[8] = out_[8];
-        xdot[9] = out_[9];
-        xdot[10] = out_[10];
-        xdot[11] = out_[11];
-        xdot[12] = out_[12];
-        lambda[0] = out_[13];
-        lambda[1] = out_[14];
-        lambda[2] = out_[15];
-        lambda[3] = out_[16];
-        lambda[4] = out_[17];
-        lambda[5] = out_[18];
-    }
+    const real_t out0_ = -x_Omega0y*t140 - x_quat_x*t141 - t142*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t142 + x_quat_w*t141 + t140*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t143 - x_quat_x*t144 + x_quat_z*t141;  /* quat_y */
+    const real_t out3_ = x_quat_w*t144 + x_quat_x*t143 - t140*v_Omega0x;  /* quat_z */
+    const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
+    const real_t out5_ = x_V0y*(-t146 - t3) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t145);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t145) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t146 + 1);  /* pos_z */
+    const real_t out7_ = x_r1dot;  /* r1 */
+    const real_t out8_ = v_r2dot;  /* r2 */
+    const real_t out9_ = v_r3dot;  /* r3 */
+    const real_t out10_ = nud_x0;  /* V0y */
+    const real_t out11_ = nud_x1;  /* Omega0y */
+    const real_t out12_ = nud_x2;  /* r1dot */
+    const real_t out13_ = lam_u3;  /* lambda1 */
+    const real_t out14_ = lam_u4;  /* lambda2 */
+    const real_t out15_ = lam_u1;  /* lambda3 */
+    const real_t out16_ = lam_u2;  /* lambda4 */
+    const real_t out17_ = lam_w5;  /* lambda5 */
+    const real_t out18_ = lam_u0;  /* lambda6 */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
+out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+    xdot[0] = out0_;
+    xdot[1] = out1_;
+    xdot[2] = out2_;
+    xdot[3] = out3_;
+    xdot[4] = out4_;
+    xdot[5] = out5_;
+    xdot[6] = out6_;
+    xdot[7] = out7_;
+    xdot[8] = out8_;
+    xdot[9] = out9_;
+    xdot[10] = out10_;
+    xdot[11] = out11_;
+    xdot[12] = out12_;
+    lambda[0] = out13_;
+    lambda[1] = out14_;
+    lambda[2] = out15_;
+    lambda[3] = out16_;
+    lambda[4] = out17_;
+    lambda[5] = out18_;
     return BICYCLE_BENCHMARK_OK;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 1163 before CSE, 585 after. */
+ * Operations: 1170 before CSE, 591 after. */
 int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t p[BICYCLE_BENCHMARK_NP], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1338,115 +1417,118 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t p_mF = p[23];
     const real_t p_IFxx = p[24];
     const real_t p_IFyy = p[25];
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*(x_quat_y*x_quat_y) - 2*(x_quat_z*x_quat_z) + 1;
-    const real_t t0 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t0;
-    const real_t t1 = -p_rR - p_zB;
-    const real_t t2 = p_mB*t1;
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    const real_t t3 = -p_rR - p_zB;
+    const real_t t4 = p_mB*t3;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t2;
+    const real_t b0_hx = t4;
     const real_t b0_hy = p_mB*p_xB;
-    const real_t t3 = (p_xB*p_xB);
-    const real_t b0_I00 = p_IBzz + p_mB*t3;
-    const real_t t4 = -p_IBxz - t2*p_xB;
-    const real_t b0_I01 = t4;
-    const real_t b0_I01_0 = t4;
-    const real_t t5 = (t1*t1);
-    const real_t b0_I11 = p_IBxx + p_mB*t5;
-    const real_t b0_I22 = p_IByy + p_mB*(t3 + t5);
+    const real_t t5 = (p_xB*p_xB);
+    const real_t b0_I00 = p_IBzz + p_mB*t5;
+    const real_t t6 = -p_IBxz - t4*p_xB;
+    const real_t b0_I01 = t6;
+    const real_t b0_I01_0 = t6;
+    const real_t t7 = (t3*t3);
+    const real_t b0_I11 = p_IBxx + p_mB*t7;
+    const real_t b0_I22 = p_IByy + p_mB*(t5 + t7);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t6 = sin(p_lambda);
-    const real_t b1_R00 = c1*t6;
-    const real_t b1_R01 = -s1*t6;
-    const real_t t7 = cos(p_lambda);
-    const real_t b1_R02 = t7;
-    const real_t b1_R10 = c1*t7;
-    const real_t b1_R11 = -s1*t7;
-    const real_t b1_R12 = -t6;
+    const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
+    const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
+    const real_t t8 = BICYCLE_BENCHMARK_SIN(p_lambda);
+    const real_t b1_R00 = c1*t8;
+    const real_t b1_R01 = -s1*t8;
+    const real_t t9 = BICYCLE_BENCHMARK_COS(p_lambda);
+    const real_t b1_R02 = t9;
+    const real_t b1_R10 = c1*t9;
+    const real_t b1_R11 = -s1*t9;
+    const real_t b1_R12 = -t8;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/sqrt(rear_d2);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t8 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t8;
-    const real_t front_C0_2 = t8;
-    const real_t t9 = p_c*t6 + p_rF*t7;
-    const real_t t10 = p_c - t6*t9 + p_w;
+    const real_t t10 = b1_R00*s1 + b1_R01*c1;
+    const real_t front_C2_0 = t10;
+    const real_t front_C0_2 = t10;
+    const real_t t11 = p_c*t8 + p_rF*t9;
+    const real_t t12 = p_c - t11*t8 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t10;
-    const real_t t11 = -p_c*t7 + p_rF*t6;
-    const real_t b2_J0_3 = -b1_R01*t11;
-    const real_t b1_J1_3 = c1*t10;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t11;
+    const real_t b1_J0_3 = s1*t12;
+    const real_t t13 = -p_c*t9 + p_rF*t8;
+    const real_t b2_J0_3 = -b1_R01*t13;
+    const real_t b1_J1_3 = c1*t12;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t13;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/sqrt(front_d2);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t12 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t13 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t14 = b1_R02*front_Py;
-    const real_t t15 = b1_R00*front_Px;
-    const real_t t16 = b2_J2_3 + t14 - t15;
+    const real_t t14 = b1_J0_3 + b1_R01*front_Px;
+    const real_t t15 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t16 = b1_R02*front_Py;
+    const real_t t17 = b1_R00*front_Px;
+    const real_t t18 = b2_J2_3 + t16 - t17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t12 + b1_R01*t16 + b1_R02*t13;
+    const real_t front_C0_3 = b1_R00*t14 + b1_R01*t18 + b1_R02*t15;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t front_C2_3 = c1*t16 + s1*t12;
+    const real_t front_C2_3 = c1*t18 + s1*t14;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t17 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t17;
-    const real_t t18 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
+    const real_t t19 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t19;
+    const real_t t20 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t18;
-    const real_t t19 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C1_2 = t19;
-    const real_t front_C1_3 = b1_R10*t12 + b1_R11*t16 + b1_R12*t13;
+    const real_t front_C1_0 = t20;
+    const real_t t21 = b1_R10*s1 + b1_R11*c1;
+    const real_t front_C1_2 = t21;
+    const real_t front_C1_3 = b1_R10*t14 + b1_R11*t18 + b1_R12*t15;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t20 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t20;
-    const real_t t21 = t7*t9;
-    const real_t t22 = p_rR - t21;
-    const real_t t23 = -t22;
-    const real_t t24 = -t10;
+    const real_t t22 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t22;
+    const real_t t23 = t11*t9;
+    const real_t t24 = p_rR - t23;
+    const real_t t25 = -t24;
+    const real_t t26 = -t12;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t24 + b1_R10*t23;
-    const real_t b1_J1_5 = b1_R01*t24 + b1_R11*t23;
-    const real_t b1_J2_5 = b1_R02*t24 + b1_R12*t23;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t11;
-    const real_t t25 = b1_J0_5 + c1*front_Px;
-    const real_t t26 = front_Px*s1;
-    const real_t t27 = b1_J1_5 - t26;
-    const real_t t28 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t26 + b1_R10*t25;
+    const real_t b1_J1_5 = b1_R01*t26 + b1_R11*t25;
+    const real_t b1_J2_5 = b1_R02*t26 + b1_R12*t25;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t13;
+    const real_t t27 = b1_J0_5 + c1*front_Px;
+    const real_t t28 = front_Px*s1;
+    const real_t t29 = b1_J1_5 - t28;
+    const real_t t30 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t25 + b1_R11*t27 + b1_R12*t28;
-    const real_t front_C2_5 = c1*t27 + s1*t25;
+    const real_t front_C1_5 = b1_R10*t27 + b1_R11*t29 + b1_R12*t30;
+    const real_t front_C2_5 = c1*t29 + s1*t27;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t20;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t22;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t25 + b1_R01*t27 + b1_R02*t28;
+    const real_t front_C0_5 = b1_R00*t27 + b1_R01*t29 + b1_R02*t30;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t17;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t19;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -1454,18 +1536,18 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t29 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t29;
+    const real_t t31 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t31;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = -t14 + t15;
-    const real_t front_C2_7 = t26;
+    const real_t front_C0_7 = -t16 + t17;
+    const real_t front_C2_7 = t28;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t30 = b1_R10*front_Px;
-    const real_t t31 = b1_R12*front_Py;
+    const real_t t32 = b1_R10*front_Px;
+    const real_t t33 = b1_R12*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t30 - t31;
+    const real_t front_C1_7 = t32 - t33;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -1474,8 +1556,8 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t18;
-    const real_t front_C2_1 = t19;
+    const real_t front_C0_1 = t20;
+    const real_t front_C2_1 = t21;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
@@ -1488,21 +1570,21 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t22;
-    const real_t b2_J0_4 = -b1_R11*t11;
-    const real_t b1_J1_4 = c1*t22;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t11;
-    const real_t t32 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t33 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t34 = b2_J2_4 - t30 + t31;
+    const real_t b1_J0_4 = s1*t24;
+    const real_t b2_J0_4 = -b1_R11*t13;
+    const real_t b1_J1_4 = c1*t24;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t13;
+    const real_t t34 = b1_J0_4 + b1_R11*front_Px;
+    const real_t t35 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t36 = b2_J2_4 - t32 + t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t32 + b1_R01*t34 + b1_R02*t33;
-    const real_t front_C2_4 = c1*t34 + s1*t32;
+    const real_t front_C0_4 = b1_R00*t34 + b1_R01*t36 + b1_R02*t35;
+    const real_t front_C2_4 = c1*t36 + s1*t34;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t32 + b1_R11*t34 + b1_R12*t33;
+    const real_t front_C1_4 = b1_R10*t34 + b1_R11*t36 + b1_R12*t35;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -1511,15 +1593,15 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t11;
-    const real_t t35 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t13;
+    const real_t t37 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t35;
-    const real_t front_C2_6 = c1*t35;
+    const real_t front_C0_6 = b1_R01*t37;
+    const real_t front_C2_6 = c1*t37;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t35;
+    const real_t front_C1_6 = b1_R11*t37;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -1532,7 +1614,7 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t29;
+    const real_t H1_z0 = -H1_z1*rear_Py - t31;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -1541,87 +1623,86 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t36 = x_V0y + t23*v_Omega0z;
-    const real_t t37 = -t10*v_Omega0z + v_V0x;
-    const real_t t38 = -x_Omega0y*t23 + t10*v_Omega0x + v_V0z;
+    const real_t t38 = x_V0y + t25*v_Omega0z;
+    const real_t t39 = -t12*v_Omega0z + v_V0x;
+    const real_t t40 = -x_Omega0y*t25 + t12*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t37 + b1_R10*t36 + s1*t38;
-    const real_t b1_Vpy = b1_R01*t37 + b1_R11*t36 + c1*t38;
-    const real_t b1_Vpz = b1_R02*t37 + b1_R12*t36;
+    const real_t b1_Vpx = b1_R00*t39 + b1_R10*t38 + s1*t40;
+    const real_t b1_Vpy = b1_R01*t39 + b1_R11*t38 + c1*t40;
+    const real_t b1_Vpz = b1_R02*t39 + b1_R12*t38;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = t10*up0_y + t23*up0_x;
-    const real_t t39 = -t21 - p_zH;
-    const real_t t40 = -t10 + p_xH;
-    const real_t t41 = t39*t6 + t40*t7;
-    const real_t t42 = p_mH*t41;
+    const real_t b1_z = t12*up0_y + t25*up0_x;
+    const real_t t41 = -t23 - p_zH;
+    const real_t t42 = -t12 + p_xH;
+    const real_t t43 = t41*t8 + t42*t9;
+    const real_t t44 = p_mH*t43;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t42;
-    const real_t t43 = t39*t7 - t40*t6;
-    const real_t b1_hz = p_mH*t43;
-    const real_t t44 = (t7*t7);
-    const real_t t45 = (t6*t6);
-    const real_t t46 = t6*t7;
-    const real_t t47 = 2*p_IHxz*t46;
-    const real_t t48 = (t43*t43);
-    const real_t b1_I00 = p_IHxx*t44 + p_IHzz*t45 + p_mH*t48 - t47;
-    const real_t t49 = -p_IHxx*t46 + p_IHxz*(-t44 + t45) + p_IHzz*t6*t7 - t42*t43;
-    const real_t b1_I02 = t49;
-    const real_t t50 = (t41*t41);
-    const real_t b1_I11 = p_IHyy + p_mH*(t48 + t50);
-    const real_t b1_I02_1 = t49;
-    const real_t b1_I22 = p_IHxx*t45 + p_IHzz*t44 + p_mH*t50 + t47;
+    const real_t b1_hx = t44;
+    const real_t t45 = t41*t9 - t42*t8;
+    const real_t b1_hz = p_mH*t45;
+    const real_t t46 = (t9*t9);
+    const real_t t47 = (t8*t8);
+    const real_t t48 = t8*t9;
+    const real_t t49 = 2*p_IHxz*t48;
+    const real_t t50 = (t45*t45);
+    const real_t b1_I00 = p_IHxx*t46 + p_IHzz*t47 + p_mH*t50 - t49;
+    const real_t t51 = -p_IHxx*t48 + p_IHxz*(-t46 + t47) + p_IHzz*t8*t9 - t44*t45;
+    const real_t b1_I02 = t51;
+    const real_t t52 = (t43*t43);
+    const real_t b1_I11 = p_IHyy + p_mH*(t50 + t52);
+    const real_t b1_I02_1 = t51;
+    const real_t b1_I22 = p_IHxx*t47 + p_IHzz*t46 + p_mH*t52 + t49;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t11;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t11;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t13;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t13;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*t11 + b1_z;
+    const real_t b2_z = b1_upx*t13 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t51 = (0.5)*p_IFxx;
-    const real_t t52 = (0.5)*p_IRxx;
-    const real_t t53 = (0.5)*p_mR;
-    const real_t t54 = (0.5)*p_mF;
+    const real_t t53 = (0.5)*p_IFxx;
+    const real_t t54 = (0.5)*p_IRxx;
+    const real_t t55 = (0.5)*p_mR;
+    const real_t t56 = (0.5)*p_mF;
     /* energy */
-    const real_t T = (0.5)*p_IFyy*(b2_Wz*b2_Wz) + (0.5)*p_IRyy*(b3_Wz*b3_Wz) + (x_Omega0y*x_Omega0y)*t52 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*t53 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*t54 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*t51 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*t51 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*t54 + (b2_Vpz*b2_Vpz)*t54 + t52*(v_Omega0x*v_Omega0x) + t53*(v_V0x*v_V0x) + t53*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
+    const real_t T = (0.5)*p_IFyy*(b2_Wz*b2_Wz) + (0.5)*p_IRyy*(b3_Wz*b3_Wz) + (x_Omega0y*x_Omega0y)*t54 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*t55 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*t56 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*t53 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*t53 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*t56 + (b2_Vpz*b2_Vpz)*t56 + t54*(v_Omega0x*v_Omega0x) + t55*(v_V0x*v_V0x) + t55*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
     const real_t V = p_g*p_mF*(b2_z + x_pos_x) + p_g*p_mR*x_pos_x + p_g*(b0_hx*up0_x + b0_hy*up0_y + p_mB*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_mH*(b1_z + x_pos_x));
+    const real_t t57 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    {
-        real_t out_[3];
-        int k_;
-        out_[0] = T;  /* T */
-        out_[1] = V;  /* V */
-        out_[2] = T + V;  /* E */
-        for (k_ = 0; k_ < 3; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        }
-        energy[0] = out_[0];
-        energy[1] = out_[1];
-        energy[2] = out_[2];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(t57 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t57 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    const real_t out0_ = T;  /* T */
+    const real_t out1_ = V;  /* V */
+    const real_t out2_ = T + V;  /* E */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+    energy[0] = out0_;
+    energy[1] = out1_;
+    energy[2] = out2_;
     return BICYCLE_BENCHMARK_OK;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 727 before CSE, 417 after. */
+ * Operations: 734 before CSE, 423 after. */
 int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real_t p[BICYCLE_BENCHMARK_NP], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t velocity[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1638,101 +1719,104 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t p_lambda = p[2];
     const real_t p_rR = p[4];
     const real_t p_rF = p[22];
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*(x_quat_y*x_quat_y) - 2*(x_quat_z*x_quat_z) + 1;
-    const real_t t0 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t0;
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t1 = sin(p_lambda);
-    const real_t b1_R00 = c1*t1;
-    const real_t b1_R01 = -s1*t1;
-    const real_t t2 = cos(p_lambda);
-    const real_t b1_R02 = t2;
-    const real_t b1_R10 = c1*t2;
-    const real_t b1_R11 = -s1*t2;
-    const real_t b1_R12 = -t1;
+    const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
+    const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
+    const real_t t3 = BICYCLE_BENCHMARK_SIN(p_lambda);
+    const real_t b1_R00 = c1*t3;
+    const real_t b1_R01 = -s1*t3;
+    const real_t t4 = BICYCLE_BENCHMARK_COS(p_lambda);
+    const real_t b1_R02 = t4;
+    const real_t b1_R10 = c1*t4;
+    const real_t b1_R11 = -s1*t4;
+    const real_t b1_R12 = -t3;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/sqrt(rear_d2);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t3 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t3;
-    const real_t front_C0_2 = t3;
-    const real_t t4 = p_c*t1 + p_rF*t2;
-    const real_t t5 = p_c - t1*t4 + p_w;
+    const real_t t5 = b1_R00*s1 + b1_R01*c1;
+    const real_t front_C2_0 = t5;
+    const real_t front_C0_2 = t5;
+    const real_t t6 = p_c*t3 + p_rF*t4;
+    const real_t t7 = p_c - t3*t6 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t5;
-    const real_t t6 = -p_c*t2 + p_rF*t1;
-    const real_t b2_J0_3 = -b1_R01*t6;
-    const real_t b1_J1_3 = c1*t5;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t6;
+    const real_t b1_J0_3 = s1*t7;
+    const real_t t8 = -p_c*t4 + p_rF*t3;
+    const real_t b2_J0_3 = -b1_R01*t8;
+    const real_t b1_J1_3 = c1*t7;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t8;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/sqrt(front_d2);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t10 = b1_R00*front_Px;
-    const real_t t9 = b1_R02*front_Py;
-    const real_t t11 = b2_J2_3 - t10 + t9;
-    const real_t t7 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t8 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t10 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t11 = b1_R02*front_Py;
+    const real_t t12 = b1_R00*front_Px;
+    const real_t t13 = b2_J2_3 + t11 - t12;
+    const real_t t9 = b1_J0_3 + b1_R01*front_Px;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t7 + b1_R01*t11 + b1_R02*t8;
+    const real_t front_C0_3 = b1_R00*t9 + b1_R01*t13 + b1_R02*t10;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t front_C2_3 = c1*t11 + s1*t7;
+    const real_t front_C2_3 = c1*t13 + s1*t9;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t12 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t12;
-    const real_t t13 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
+    const real_t t14 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t14;
+    const real_t t15 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t13;
-    const real_t t14 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C1_2 = t14;
-    const real_t front_C1_3 = b1_R10*t7 + b1_R11*t11 + b1_R12*t8;
+    const real_t front_C1_0 = t15;
+    const real_t t16 = b1_R10*s1 + b1_R11*c1;
+    const real_t front_C1_2 = t16;
+    const real_t front_C1_3 = b1_R10*t9 + b1_R11*t13 + b1_R12*t10;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t15 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t15;
-    const real_t t16 = p_rR - t2*t4;
-    const real_t t17 = -t16;
-    const real_t t18 = -t5;
+    const real_t t17 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t17;
+    const real_t t18 = p_rR - t4*t6;
+    const real_t t19 = -t18;
+    const real_t t20 = -t7;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t18 + b1_R10*t17;
-    const real_t b1_J1_5 = b1_R01*t18 + b1_R11*t17;
-    const real_t b1_J2_5 = b1_R02*t18 + b1_R12*t17;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t6;
-    const real_t t19 = b1_J0_5 + c1*front_Px;
-    const real_t t20 = front_Px*s1;
-    const real_t t21 = b1_J1_5 - t20;
-    const real_t t22 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t20 + b1_R10*t19;
+    const real_t b1_J1_5 = b1_R01*t20 + b1_R11*t19;
+    const real_t b1_J2_5 = b1_R02*t20 + b1_R12*t19;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t8;
+    const real_t t21 = b1_J0_5 + c1*front_Px;
+    const real_t t22 = front_Px*s1;
+    const real_t t23 = b1_J1_5 - t22;
+    const real_t t24 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t19 + b1_R11*t21 + b1_R12*t22;
-    const real_t front_C2_5 = c1*t21 + s1*t19;
+    const real_t front_C1_5 = b1_R10*t21 + b1_R11*t23 + b1_R12*t24;
+    const real_t front_C2_5 = c1*t23 + s1*t21;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t15;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t19 + b1_R01*t21 + b1_R02*t22;
+    const real_t front_C0_5 = b1_R00*t21 + b1_R01*t23 + b1_R02*t24;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t12;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t14;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -1740,18 +1824,18 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t23 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t23;
+    const real_t t25 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t25;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t10 - t9;
-    const real_t front_C2_7 = t20;
+    const real_t front_C0_7 = -t11 + t12;
+    const real_t front_C2_7 = t22;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t24 = b1_R10*front_Px;
-    const real_t t25 = b1_R12*front_Py;
+    const real_t t26 = b1_R10*front_Px;
+    const real_t t27 = b1_R12*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t24 - t25;
+    const real_t front_C1_7 = t26 - t27;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -1760,8 +1844,8 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t13;
-    const real_t front_C2_1 = t14;
+    const real_t front_C0_1 = t15;
+    const real_t front_C2_1 = t16;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
@@ -1774,21 +1858,21 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t16;
-    const real_t b2_J0_4 = -b1_R11*t6;
-    const real_t b1_J1_4 = c1*t16;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t6;
-    const real_t t26 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t27 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t28 = b2_J2_4 - t24 + t25;
+    const real_t b1_J0_4 = s1*t18;
+    const real_t b2_J0_4 = -b1_R11*t8;
+    const real_t b1_J1_4 = c1*t18;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t8;
+    const real_t t28 = b1_J0_4 + b1_R11*front_Px;
+    const real_t t29 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t30 = b2_J2_4 - t26 + t27;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t26 + b1_R01*t28 + b1_R02*t27;
-    const real_t front_C2_4 = c1*t28 + s1*t26;
+    const real_t front_C0_4 = b1_R00*t28 + b1_R01*t30 + b1_R02*t29;
+    const real_t front_C2_4 = c1*t30 + s1*t28;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t26 + b1_R11*t28 + b1_R12*t27;
+    const real_t front_C1_4 = b1_R10*t28 + b1_R11*t30 + b1_R12*t29;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -1797,15 +1881,15 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t6;
-    const real_t t29 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t8;
+    const real_t t31 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t29;
-    const real_t front_C2_6 = c1*t29;
+    const real_t front_C0_6 = b1_R01*t31;
+    const real_t front_C2_6 = c1*t31;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t29;
+    const real_t front_C1_6 = b1_R11*t31;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -1818,7 +1902,7 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t23;
+    const real_t H1_z0 = -H1_z1*rear_Py - t25;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -1827,83 +1911,83 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t30 = x_V0y + t17*v_Omega0z;
-    const real_t t31 = -v_V0x;
-    const real_t t32 = -t31 - t5*v_Omega0z;
-    const real_t t33 = -x_Omega0y*t17 + t5*v_Omega0x + v_V0z;
+    const real_t t32 = x_V0y + t19*v_Omega0z;
+    const real_t t33 = -v_V0x;
+    const real_t t34 = -t33 - t7*v_Omega0z;
+    const real_t t35 = -x_Omega0y*t19 + t7*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t32 + b1_R10*t30 + s1*t33;
-    const real_t b1_Vpy = b1_R01*t32 + b1_R11*t30 + c1*t33;
-    const real_t b1_Vpz = b1_R02*t32 + b1_R12*t30;
+    const real_t b1_Vpx = b1_R00*t34 + b1_R10*t32 + s1*t35;
+    const real_t b1_Vpy = b1_R01*t34 + b1_R11*t32 + c1*t35;
+    const real_t b1_Vpz = b1_R02*t34 + b1_R12*t32;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = t17*up0_x + t5*up0_y;
+    const real_t b1_z = t19*up0_x + t7*up0_y;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t6;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t6;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t8;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*t6 + b1_z;
+    const real_t b2_z = b1_upx*t8 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t34 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t35 = b2_Vpx - b2_Wz*front_Py;
-    const real_t t36 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
+    const real_t t36 = b1_Vpx + b2_Wz*front_Px;
+    const real_t t37 = b2_Vpx - b2_Wz*front_Py;
+    const real_t t38 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t front_vPx = b1_R00*t34 + b1_R01*t36 + b1_R02*t35;
-    const real_t front_vPy = b1_R10*t34 + b1_R11*t36 + b1_R12*t35;
-    const real_t front_vPz = c1*t36 + s1*t34;
+    const real_t front_vPx = b1_R00*t36 + b1_R01*t38 + b1_R02*t37;
+    const real_t front_vPy = b1_R10*t36 + b1_R11*t38 + b1_R12*t37;
+    const real_t front_vPz = c1*t38 + s1*t36;
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
-    const real_t rear_vPx = -b3_Wz*rear_Py - t31;
+    const real_t rear_vPx = -b3_Wz*rear_Py - t33;
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
+    const real_t t39 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    {
-        real_t out_[8];
-        int k_;
-        out_[0] = front_height;  /* height_front */
-        out_[1] = rear_height;  /* height_rear */
-        out_[2] = front_vPx;  /* cv_front_x */
-        out_[3] = front_vPy;  /* cv_front_y */
-        out_[4] = front_vPz;  /* cv_front_z */
-        out_[5] = rear_vPx;  /* cv_rear_x */
-        out_[6] = rear_vPy;  /* cv_rear_y */
-        out_[7] = rear_vPz;  /* cv_rear_z */
-        for (k_ = 0; k_ < 8; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        }
-        holonomic[0] = out_[0];
-        holonomic[1] = out_[1];
-        velocity[0] = out_[2];
-        velocity[1] = out_[3];
-        velocity[2] = out_[4];
-        velocity[3] = out_[5];
-        velocity[4] = out_[6];
-        velocity[5] = out_[7];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(t39 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t39 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    const real_t out0_ = front_height;  /* height_front */
+    const real_t out1_ = rear_height;  /* height_rear */
+    const real_t out2_ = front_vPx;  /* cv_front_x */
+    const real_t out3_ = front_vPy;  /* cv_front_y */
+    const real_t out4_ = front_vPz;  /* cv_front_z */
+    const real_t out5_ = rear_vPx;  /* cv_rear_x */
+    const real_t out6_ = rear_vPy;  /* cv_rear_y */
+    const real_t out7_ = rear_vPz;  /* cv_rear_z */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+    holonomic[0] = out0_;
+    holonomic[1] = out1_;
+    velocity[0] = out2_;
+    velocity[1] = out3_;
+    velocity[2] = out4_;
+    velocity[3] = out5_;
+    velocity[4] = out6_;
+    velocity[5] = out7_;
     return BICYCLE_BENCHMARK_OK;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 147 before CSE, 109 after. */
+ * Operations: 154 before CSE, 115 after. */
 int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], const real_t p[BICYCLE_BENCHMARK_NP], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t jacobian[BICYCLE_BENCHMARK_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -1917,90 +2001,93 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t p_lambda = p[2];
     const real_t p_rR = p[4];
     const real_t p_rF = p[22];
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*(x_quat_y*x_quat_y) - 2*(x_quat_z*x_quat_z) + 1;
-    const real_t t0 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t0;
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t1 = sin(p_lambda);
-    const real_t b1_R00 = c1*t1;
-    const real_t t2 = cos(p_lambda);
-    const real_t b1_R02 = t2;
-    const real_t b1_R10 = c1*t2;
-    const real_t b1_R12 = -t1;
+    const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
+    const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
+    const real_t t3 = BICYCLE_BENCHMARK_SIN(p_lambda);
+    const real_t b1_R00 = c1*t3;
+    const real_t t4 = BICYCLE_BENCHMARK_COS(p_lambda);
+    const real_t b1_R02 = t4;
+    const real_t b1_R10 = c1*t4;
+    const real_t b1_R12 = -t3;
     /* vertical and height of each frame */
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t t3 = p_c*t1 + p_rF*t2;
-    const real_t t4 = -p_rR + t2*t3;
-    const real_t t5 = p_c - t1*t3 + p_w;
-    const real_t b1_z = t4*up0_x + t5*up0_y;
-    const real_t t6 = -p_c*t2 + p_rF*t1;
-    const real_t b2_z = b1_upx*t6 + b1_z;
+    const real_t t5 = p_c*t3 + p_rF*t4;
+    const real_t t6 = -p_rR + t4*t5;
+    const real_t t7 = p_c - t3*t5 + p_w;
+    const real_t b1_z = t6*up0_x + t7*up0_y;
+    const real_t t8 = -p_c*t4 + p_rF*t3;
+    const real_t b2_z = b1_upx*t8 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/sqrt(front_d2);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/sqrt(rear_d2);
-    const real_t t7 = rear_k*up0_x;
-    const real_t rear_Px = -t7;
-    const real_t t8 = -rear_k*up0_y;
-    const real_t rear_Py = t8;
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
+    const real_t t9 = rear_k*up0_x;
+    const real_t rear_Px = -t9;
+    const real_t t10 = -rear_k*up0_y;
+    const real_t rear_Py = t10;
     /* contact point velocities and heights */
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
     /* derivatives of the heights along the free coordinates */
     const real_t dpitch_b1_upx = b1_R00*up0_y - b1_R10*up0_x;
     const real_t dpitch_b1_upz = b1_R02*up0_y - b1_R12*up0_x;
-    const real_t dpitch_b1_z = t4*up0_y - t5*up0_x;
-    const real_t dpitch_b2_z = dpitch_b1_upx*t6 + dpitch_b1_z;
+    const real_t dpitch_b1_z = t6*up0_y - t7*up0_x;
+    const real_t dpitch_b2_z = dpitch_b1_upx*t8 + dpitch_b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = -0.5*dpitch_front_d2*p_rF/pow(front_d2, 1.5);
+    const real_t dpitch_front_k = -0.5*dpitch_front_d2*p_rF/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dpitch_rear_Px = t8;
-    const real_t dpitch_rear_Py = t7;
+    const real_t dpitch_rear_Px = t10;
+    const real_t dpitch_rear_Py = t9;
     /* contact point velocities and heights */
     const real_t dpitch_rear_height = dpitch_rear_Px*up0_x + dpitch_rear_Py*up0_y + rear_Px*up0_y - rear_Py*up0_x;
+    const real_t t11 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    {
-        real_t out_[6];
-        int k_;
-        out_[0] = front_height;  /* height_front */
-        out_[1] = rear_height;  /* height_rear */
-        out_[2] = 1;
-        out_[3] = dpitch_front_height;
-        out_[4] = 1;
-        out_[5] = dpitch_rear_height;
-        for (k_ = 0; k_ < 6; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        }
-        holonomic[0] = out_[0];
-        holonomic[1] = out_[1];
-        jacobian[0] = out_[2];
-        jacobian[1] = out_[3];
-        jacobian[2] = out_[4];
-        jacobian[3] = out_[5];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(t11 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t11 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    const real_t out0_ = front_height;  /* height_front */
+    const real_t out1_ = rear_height;  /* height_rear */
+    const real_t out2_ = 1;
+    const real_t out3_ = dpitch_front_height;
+    const real_t out4_ = 1;
+    const real_t out5_ = dpitch_rear_height;
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+    holonomic[0] = out0_;
+    holonomic[1] = out1_;
+    jacobian[0] = out2_;
+    jacobian[1] = out3_;
+    jacobian[2] = out4_;
+    jacobian[3] = out5_;
     return BICYCLE_BENCHMARK_OK;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 538 before CSE, 351 after. */
+ * Operations: 545 before CSE, 356 after. */
 int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t p[BICYCLE_BENCHMARK_NP], real_t y[BICYCLE_BENCHMARK_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2018,101 +2105,105 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t p_lambda = p[2];
     const real_t p_rR = p[4];
     const real_t p_rF = p[22];
-    const real_t t0 = 2*(x_quat_y*x_quat_y) - 1;
-    const real_t t1 = -2*(x_quat_z*x_quat_z) - t0;
+    const real_t t0 = (x_quat_z*x_quat_z);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t t2 = 2*t1 - 1;
+    const real_t t3 = -2*t0 - t2;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t t3 = -2*x_quat_x*x_quat_y + x_quat_z*t2;
-    const real_t up0_y = -t3;
-    const real_t t4 = 2*x_quat_x*x_quat_z + x_quat_y*t2;
-    const real_t up0_z = t4;
+    const real_t up0_x = t3;
+    const real_t t4 = 2*x_quat_w;
+    const real_t t5 = -2*x_quat_x*x_quat_y + x_quat_z*t4;
+    const real_t up0_y = -t5;
+    const real_t t6 = 2*x_quat_x*x_quat_z + x_quat_y*t4;
+    const real_t up0_z = t6;
+    const real_t t7 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t7;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t5 = sin(p_lambda);
-    const real_t b1_R00 = c1*t5;
-    const real_t b1_R01 = -s1*t5;
-    const real_t t6 = cos(p_lambda);
-    const real_t b1_R02 = t6;
-    const real_t b1_R10 = c1*t6;
-    const real_t b1_R11 = -s1*t6;
-    const real_t b1_R12 = -t5;
-    const real_t t7 = p_c*t5 + p_rF*t6;
-    const real_t t8 = p_c - t5*t7 + p_w;
+    const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
+    const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
+    const real_t t8 = BICYCLE_BENCHMARK_SIN(p_lambda);
+    const real_t b1_R00 = c1*t8;
+    const real_t b1_R01 = -s1*t8;
+    const real_t t9 = BICYCLE_BENCHMARK_COS(p_lambda);
+    const real_t b1_R02 = t9;
+    const real_t b1_R10 = c1*t9;
+    const real_t b1_R11 = -s1*t9;
+    const real_t b1_R12 = -t8;
+    const real_t t10 = p_c*t8 + p_rF*t9;
+    const real_t t11 = p_c - t10*t8 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t8;
-    const real_t b1_J1_3 = c1*t8;
-    const real_t t9 = p_rR - t6*t7;
-    const real_t b1_J0_4 = s1*t9;
-    const real_t b1_J1_4 = c1*t9;
-    const real_t t10 = -t9;
-    const real_t t11 = -t8;
-    const real_t b1_J0_5 = b1_R00*t11 + b1_R10*t10;
-    const real_t b1_J1_5 = b1_R01*t11 + b1_R11*t10;
-    const real_t b1_J2_5 = b1_R02*t11 + b1_R12*t10;
+    const real_t b1_J0_3 = s1*t11;
+    const real_t b1_J1_3 = c1*t11;
+    const real_t t12 = p_rR - t10*t9;
+    const real_t b1_J0_4 = s1*t12;
+    const real_t b1_J1_4 = c1*t12;
+    const real_t t13 = -t12;
+    const real_t t14 = -t11;
+    const real_t b1_J0_5 = b1_R00*t14 + b1_R10*t13;
+    const real_t b1_J1_5 = b1_R01*t14 + b1_R11*t13;
+    const real_t b1_J2_5 = b1_R02*t14 + b1_R12*t13;
     /* vertical and height of each frame */
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t t12 = -p_c*t6 + p_rF*t5;
+    const real_t t15 = -p_c*t9 + p_rF*t8;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_3 = -b1_R01*t12;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t12;
-    const real_t b2_J0_4 = -b1_R11*t12;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t12;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t12;
-    const real_t b2_J2_6 = t12;
+    const real_t b2_J0_3 = -b1_R01*t15;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t15;
+    const real_t b2_J0_4 = -b1_R11*t15;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t15;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t15;
+    const real_t b2_J2_6 = t15;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/sqrt(front_d2);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t13 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
-    const real_t front_C1_0 = t13;
-    const real_t t14 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t14;
-    const real_t front_C0_1 = t13;
+    const real_t t16 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
+    const real_t front_C1_0 = t16;
+    const real_t t17 = b1_R00*s1 + b1_R01*c1;
+    const real_t front_C2_0 = t17;
+    const real_t front_C0_1 = t16;
     const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R11*b1_R11) + (b1_R12*b1_R12);
-    const real_t t15 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C2_1 = t15;
-    const real_t front_C0_2 = t14;
-    const real_t front_C1_2 = t15;
+    const real_t t18 = b1_R10*s1 + b1_R11*c1;
+    const real_t front_C2_1 = t18;
+    const real_t front_C0_2 = t17;
+    const real_t front_C1_2 = t18;
     const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t t16 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t17 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t18 = b1_R02*front_Py;
-    const real_t t19 = b1_R00*front_Px;
-    const real_t t20 = b2_J2_3 + t18 - t19;
-    const real_t front_C0_3 = b1_R00*t16 + b1_R01*t20 + b1_R02*t17;
-    const real_t front_C1_3 = b1_R10*t16 + b1_R11*t20 + b1_R12*t17;
-    const real_t front_C2_3 = c1*t20 + s1*t16;
-    const real_t t21 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t22 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t23 = b1_R12*front_Py;
-    const real_t t24 = b1_R10*front_Px;
-    const real_t t25 = b2_J2_4 + t23 - t24;
-    const real_t front_C0_4 = b1_R00*t21 + b1_R01*t25 + b1_R02*t22;
-    const real_t front_C1_4 = b1_R10*t21 + b1_R11*t25 + b1_R12*t22;
-    const real_t front_C2_4 = c1*t25 + s1*t21;
-    const real_t t26 = b1_J0_5 + c1*front_Px;
-    const real_t t27 = front_Px*s1;
-    const real_t t28 = b1_J1_5 - t27;
-    const real_t t29 = b2_J0_5 - c1*front_Py;
-    const real_t front_C0_5 = b1_R00*t26 + b1_R01*t28 + b1_R02*t29;
-    const real_t front_C1_5 = b1_R10*t26 + b1_R11*t28 + b1_R12*t29;
-    const real_t front_C2_5 = c1*t28 + s1*t26;
-    const real_t t30 = b2_J2_6 + front_Py;
-    const real_t front_C0_6 = b1_R01*t30;
-    const real_t front_C1_6 = b1_R11*t30;
-    const real_t front_C2_6 = c1*t30;
-    const real_t front_C0_7 = -t18 + t19;
-    const real_t front_C1_7 = -t23 + t24;
-    const real_t front_C2_7 = t27;
+    const real_t t19 = b1_J0_3 + b1_R01*front_Px;
+    const real_t t20 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t21 = b1_R02*front_Py;
+    const real_t t22 = b1_R00*front_Px;
+    const real_t t23 = b2_J2_3 + t21 - t22;
+    const real_t front_C0_3 = b1_R00*t19 + b1_R01*t23 + b1_R02*t20;
+    const real_t front_C1_3 = b1_R10*t19 + b1_R11*t23 + b1_R12*t20;
+    const real_t front_C2_3 = c1*t23 + s1*t19;
+    const real_t t24 = b1_J0_4 + b1_R11*front_Px;
+    const real_t t25 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t26 = b1_R12*front_Py;
+    const real_t t27 = b1_R10*front_Px;
+    const real_t t28 = b2_J2_4 + t26 - t27;
+    const real_t front_C0_4 = b1_R00*t24 + b1_R01*t28 + b1_R02*t25;
+    const real_t front_C1_4 = b1_R10*t24 + b1_R11*t28 + b1_R12*t25;
+    const real_t front_C2_4 = c1*t28 + s1*t24;
+    const real_t t29 = b1_J0_5 + c1*front_Px;
+    const real_t t30 = front_Px*s1;
+    const real_t t31 = b1_J1_5 - t30;
+    const real_t t32 = b2_J0_5 - c1*front_Py;
+    const real_t front_C0_5 = b1_R00*t29 + b1_R01*t31 + b1_R02*t32;
+    const real_t front_C1_5 = b1_R10*t29 + b1_R11*t31 + b1_R12*t32;
+    const real_t front_C2_5 = c1*t31 + s1*t29;
+    const real_t t33 = b2_J2_6 + front_Py;
+    const real_t front_C0_6 = b1_R01*t33;
+    const real_t front_C1_6 = b1_R11*t33;
+    const real_t front_C2_6 = c1*t33;
+    const real_t front_C0_7 = -t21 + t22;
+    const real_t front_C1_7 = -t26 + t27;
+    const real_t front_C2_7 = t30;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/sqrt(rear_d2);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -2128,20 +2219,20 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t t31 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t31;
-    const real_t lu_a3_5_2 = t31;
-    const real_t t32 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t32;
-    const real_t lu_a4_5_2 = t32;
+    const real_t t34 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t34;
+    const real_t lu_a3_5_2 = t34;
+    const real_t t35 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t35;
+    const real_t lu_a4_5_2 = t35;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t33 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t33;
+    const real_t t36 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t36;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
@@ -2165,7 +2256,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t33;
+    const real_t H1_z0 = -H1_z1*rear_Py - t36;
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -2188,59 +2279,62 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t v_r2dot = vD4;
     const real_t v_r3dot = vD5;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = x_quat_x*t2 - 2*x_quat_y*x_quat_z;
-    const real_t Rsae11 = -2*(x_quat_x*x_quat_x) - t0;
-    const real_t Rsae20 = t3;
-    const real_t Rsae21 = t4;
-    const real_t Rsae22 = t1;
+    const real_t Rsae01 = x_quat_x*t4 - 2*x_quat_y*x_quat_z;
+    const real_t Rsae11 = -t2 - 2*t7;
+    const real_t Rsae20 = t5;
+    const real_t Rsae21 = t6;
+    const real_t Rsae22 = t3;
+    const real_t t37 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    {
-        real_t out_[17];
-        int k_;
-        out_[0] = atan2(-Rsae01, Rsae11);  /* yaw */
-        out_[1] = atan2(Rsae21, sqrt((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        out_[2] = atan2(-Rsae20, Rsae22);  /* pitch */
-        out_[3] = -x_r1;  /* steer */
-        out_[4] = atan2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
-        out_[5] = atan2(-rear_Py, t33) + 3.141592653589793;  /* psi3 */
-        out_[6] = x_pos_y;  /* x */
-        out_[7] = x_pos_z;  /* y */
-        out_[8] = v_V0x;  /* V0x */
-        out_[9] = x_V0y;  /* V0y */
-        out_[10] = v_V0z;  /* V0z */
-        out_[11] = v_Omega0x;  /* Omega0x */
-        out_[12] = x_Omega0y;  /* Omega0y */
-        out_[13] = v_Omega0z;  /* Omega0z */
-        out_[14] = x_r1dot;  /* r1dot */
-        out_[15] = v_r2dot;  /* r2dot */
-        out_[16] = v_r3dot;  /* r3dot */
-        for (k_ = 0; k_ < 17; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        }
-        y[0] = out_[0];
-        y[1] = out_[1];
-        y[2] = out_[2];
-        y[3] = out_[3];
-        y[4] = out_[4];
-        y[5] = out_[5];
-        y[6] = out_[6];
-        y[7] = out_[7];
-        y[8] = out_[8];
-        y[9] = out_[9];
-        y[10] = out_[10];
-        y[11] = out_[11];
-        y[12] = out_[12];
-        y[13] = out_[13];
-        y[14] = out_[14];
-        y[15] = out_[15];
-        y[16] = out_[16];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(t37 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t37 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    const real_t out0_ = BICYCLE_BENCHMARK_ATAN2(-Rsae01, Rsae11);  /* yaw */
+    const real_t out1_ = BICYCLE_BENCHMARK_ATAN2(Rsae21, BICYCLE_BENCHMARK_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+    const real_t out2_ = BICYCLE_BENCHMARK_ATAN2(-Rsae20, Rsae22);  /* pitch */
+    const real_t out3_ = -x_r1;  /* steer */
+    const real_t out4_ = BICYCLE_BENCHMARK_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
+    const real_t out5_ = BICYCLE_BENCHMARK_ATAN2(-rear_Py, t36) + 3.141592653589793;  /* psi3 */
+    const real_t out6_ = x_pos_y;  /* x */
+    const real_t out7_ = x_pos_z;  /* y */
+    const real_t out8_ = v_V0x;  /* V0x */
+    const real_t out9_ = x_V0y;  /* V0y */
+    const real_t out10_ = v_V0z;  /* V0z */
+    const real_t out11_ = v_Omega0x;  /* Omega0x */
+    const real_t out12_ = x_Omega0y;  /* Omega0y */
+    const real_t out13_ = v_Omega0z;  /* Omega0z */
+    const real_t out14_ = x_r1dot;  /* r1dot */
+    const real_t out15_ = v_r2dot;  /* r2dot */
+    const real_t out16_ = v_r3dot;  /* r3dot */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
+out16_ - out16_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+    y[0] = out0_;
+    y[1] = out1_;
+    y[2] = out2_;
+    y[3] = out3_;
+    y[4] = out4_;
+    y[5] = out5_;
+    y[6] = out6_;
+    y[7] = out7_;
+    y[8] = out8_;
+    y[9] = out9_;
+    y[10] = out10_;
+    y[11] = out11_;
+    y[12] = out12_;
+    y[13] = out13_;
+    y[14] = out14_;
+    y[15] = out15_;
+    y[16] = out16_;
     return BICYCLE_BENCHMARK_OK;
 }
 
@@ -2251,9 +2345,9 @@ static int bicycle_benchmark_solve_small(int n, real_t A[], real_t b[])
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (fabs(A[i * n + k]) > fabs(A[piv * n + k])) piv = i;
+            if (BICYCLE_BENCHMARK_FABS(A[i * n + k]) > BICYCLE_BENCHMARK_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(fabs(A[piv * n + k]) > 1e-300)) return 0;
+        if (!(BICYCLE_BENCHMARK_FABS(A[piv * n + k]) > BICYCLE_BENCHMARK_TOL_SOLVE)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2274,10 +2368,10 @@ static int bicycle_benchmark_solve_small(int n, real_t A[], real_t b[])
     return 1;
 }
 
-/* q <- q * (cos(a/2), sin(a/2) e): rotate B0 about its body axis e. */
+/* q <- q * (BICYCLE_BENCHMARK_COS(a/2), BICYCLE_BENCHMARK_SIN(a/2) e): rotate B0 about its body axis e. */
 static void bicycle_benchmark_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = cos(0.5 * angle), s = sin(0.5 * angle);
+    const real_t c = BICYCLE_BENCHMARK_COS(0.5 * angle), s = BICYCLE_BENCHMARK_SIN(0.5 * angle);
     const real_t w = q[0], x = q[1], y = q[2], z = q[3];
     const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
@@ -2289,17 +2383,20 @@ static void bicycle_benchmark_rotate_body(real_t q[4], const real_t e[3], real_t
 static void bicycle_benchmark_normalise(real_t x[BICYCLE_BENCHMARK_NX])
 {
     const real_t n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
-    const real_t k = 1.0 / sqrt(n2);
+    const real_t k = 1.0 / BICYCLE_BENCHMARK_SQRT(n2);
     x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
 }
 
 int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t p[BICYCLE_BENCHMARK_NP], real_t x_out[BICYCLE_BENCHMARK_NX])
 {
     int i, it;
-    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) x_out[i] = x[i];
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
+        if (!(x[i] - x[i] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+        x_out[i] = x[i];
+    }
     {
         const real_t n2 = x_out[0] * x_out[0] + x_out[1] * x_out[1] + x_out[2] * x_out[2] + x_out[3] * x_out[3];
-        if (!(n2 > 1e-12)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
+        if (!(n2 > BICYCLE_BENCHMARK_TOL_QUAT)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
     }
     bicycle_benchmark_normalise(x_out);
     for (it = 0; it < 12; ++it) {
@@ -2309,9 +2406,9 @@ int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
         int j, k, st = bicycle_benchmark_holonomic_jacobian(x_out, p, hol, jac);
         if (st != BICYCLE_BENCHMARK_OK) return st;
         for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) {
-            if (fabs(hol[i]) > worst) worst = fabs(hol[i]);
+            if (BICYCLE_BENCHMARK_FABS(hol[i]) > worst) worst = BICYCLE_BENCHMARK_FABS(hol[i]);
         }
-        if (worst < 1e-14) return BICYCLE_BENCHMARK_OK;
+        if (worst < BICYCLE_BENCHMARK_TOL_NEWTON) return BICYCLE_BENCHMARK_OK;
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_BENCHMARK_NFREE; ++j) {
             d[j] = 0.0;
@@ -2337,7 +2434,7 @@ int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
         int st = bicycle_benchmark_residuals(x_out, p, hol, vel);
         if (st != BICYCLE_BENCHMARK_OK) return st;
         for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) {
-            if (!(fabs(hol[i]) < 1e-9)) return BICYCLE_BENCHMARK_ERR_NEWTON;
+            if (!(BICYCLE_BENCHMARK_FABS(hol[i]) < BICYCLE_BENCHMARK_TOL_ACCEPT)) return BICYCLE_BENCHMARK_ERR_NEWTON;
         }
     }
     return BICYCLE_BENCHMARK_OK;
@@ -2361,10 +2458,7 @@ int bicycle_benchmark_rk4_step(const real_t x[BICYCLE_BENCHMARK_NX], const real_
 
 void bicycle_benchmark_abm_init(bicycle_benchmark_abm_state *s)
 {
-    int i, j;
-    for (j = 0; j < 4; ++j) {
-        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) s->f[j][i] = 0.0;
-    }
+    /* the history is read only where count says it was written */
     s->h = 0.0;
     s->count = 0;
 }

@@ -9,6 +9,72 @@
 
 typedef bicycle_paper_real real_t;
 
+/* Math functions and tolerances (double precision). Firmware may supply its own by defining
+ * these macros before compiling this file (e.g. -DBICYCLE_PAPER_SIN=my_sin). */
+#ifndef BICYCLE_PAPER_ACOS
+#define BICYCLE_PAPER_ACOS acos
+#endif
+#ifndef BICYCLE_PAPER_ASIN
+#define BICYCLE_PAPER_ASIN asin
+#endif
+#ifndef BICYCLE_PAPER_ATAN
+#define BICYCLE_PAPER_ATAN atan
+#endif
+#ifndef BICYCLE_PAPER_ATAN2
+#define BICYCLE_PAPER_ATAN2 atan2
+#endif
+#ifndef BICYCLE_PAPER_COS
+#define BICYCLE_PAPER_COS cos
+#endif
+#ifndef BICYCLE_PAPER_COSH
+#define BICYCLE_PAPER_COSH cosh
+#endif
+#ifndef BICYCLE_PAPER_EXP
+#define BICYCLE_PAPER_EXP exp
+#endif
+#ifndef BICYCLE_PAPER_FABS
+#define BICYCLE_PAPER_FABS fabs
+#endif
+#ifndef BICYCLE_PAPER_LOG
+#define BICYCLE_PAPER_LOG log
+#endif
+#ifndef BICYCLE_PAPER_POW
+#define BICYCLE_PAPER_POW pow
+#endif
+#ifndef BICYCLE_PAPER_SIN
+#define BICYCLE_PAPER_SIN sin
+#endif
+#ifndef BICYCLE_PAPER_SINH
+#define BICYCLE_PAPER_SINH sinh
+#endif
+#ifndef BICYCLE_PAPER_SQRT
+#define BICYCLE_PAPER_SQRT sqrt
+#endif
+#ifndef BICYCLE_PAPER_TAN
+#define BICYCLE_PAPER_TAN tan
+#endif
+#ifndef BICYCLE_PAPER_TANH
+#define BICYCLE_PAPER_TANH tanh
+#endif
+#ifndef BICYCLE_PAPER_TOL_CONTACT
+#define BICYCLE_PAPER_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
+#endif
+#ifndef BICYCLE_PAPER_TOL_PIVOT2
+#define BICYCLE_PAPER_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#endif
+#ifndef BICYCLE_PAPER_TOL_NEWTON
+#define BICYCLE_PAPER_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
+#endif
+#ifndef BICYCLE_PAPER_TOL_ACCEPT
+#define BICYCLE_PAPER_TOL_ACCEPT 1e-09  /* contact height (m) the projection must reach */
+#endif
+#ifndef BICYCLE_PAPER_TOL_QUAT
+#define BICYCLE_PAPER_TOL_QUAT 1e-12  /* squared quaternion norm below which a state is rejected */
+#endif
+#ifndef BICYCLE_PAPER_TOL_SOLVE
+#define BICYCLE_PAPER_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
+#endif
+
 void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 {
     p[BICYCLE_PAPER_P_W] = 1.02;
@@ -41,7 +107,7 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 2459 before CSE, 1421 after. */
+ * Operations: 2466 before CSE, 1426 after. */
 int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t p[BICYCLE_PAPER_NP], real_t xdot[BICYCLE_PAPER_NX])
 {
     const real_t x_quat_w = x[0];
@@ -81,136 +147,140 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t p_I2zz = p[23];
     const real_t p_I3xx = p[24];
     const real_t p_I3zz = p[25];
-    const real_t t0 = 2*(x_quat_y*x_quat_y);
-    const real_t t1 = 2*(x_quat_z*x_quat_z) - 1;
-    const real_t t2 = -t0 - t1;
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = 2*t0;
+    const real_t t2 = (x_quat_z*x_quat_z);
+    const real_t t3 = 2*t2 - 1;
+    const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = 2*x_quat_w;
-    const real_t t4 = x_quat_z*t3;
-    const real_t t5 = 2*x_quat_x*x_quat_y - t4;
-    const real_t up0_y = t5;
-    const real_t t6 = x_quat_y*t3;
-    const real_t t7 = 2*x_quat_x;
-    const real_t t8 = x_quat_z*t7 + t6;
-    const real_t up0_z = t8;
-    const real_t t9 = p_m0*p_x0;
+    const real_t up0_x = t4;
+    const real_t t5 = 2*x_quat_w;
+    const real_t t6 = x_quat_z*t5;
+    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t up0_y = t7;
+    const real_t t8 = x_quat_y*t5;
+    const real_t t9 = 2*x_quat_x;
+    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    const real_t t12 = p_m0*p_x0;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t9;
+    const real_t b0_hx = t12;
     const real_t b0_hy = p_m0*p_y0;
-    const real_t t10 = (p_y0*p_y0);
-    const real_t b0_I00 = p_I0xx + p_m0*t10;
-    const real_t t11 = p_I0xy - t9*p_y0;
-    const real_t b0_I01 = t11;
-    const real_t b0_I01_0 = t11;
-    const real_t t12 = (p_x0*p_x0);
-    const real_t b0_I11 = p_I0yy + p_m0*t12;
-    const real_t b0_I22 = p_I0zz + p_m0*(t10 + t12);
-    const real_t t13 = cos(x_r1);
+    const real_t t13 = (p_y0*p_y0);
+    const real_t b0_I00 = p_I0xx + p_m0*t13;
+    const real_t t14 = p_I0xy - t12*p_y0;
+    const real_t b0_I01 = t14;
+    const real_t b0_I01_0 = t14;
+    const real_t t15 = (p_x0*p_x0);
+    const real_t b0_I11 = p_I0yy + p_m0*t15;
+    const real_t b0_I22 = p_I0zz + p_m0*(t13 + t15);
+    const real_t t16 = BICYCLE_PAPER_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = t13;
-    const real_t t14 = sin(x_r1);
-    const real_t s1 = t14;
-    const real_t t15 = sin(p_theta);
-    const real_t b1_R00 = c1*t15;
-    const real_t b1_R01 = -s1*t15;
-    const real_t t16 = cos(p_theta);
-    const real_t b1_R02 = t16;
-    const real_t b1_R10 = c1*t16;
-    const real_t b1_R11 = -s1*t16;
-    const real_t b1_R12 = -t15;
+    const real_t c1 = t16;
+    const real_t t17 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t s1 = t17;
+    const real_t t18 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t b1_R00 = c1*t18;
+    const real_t b1_R01 = -s1*t18;
+    const real_t t19 = BICYCLE_PAPER_COS(p_theta);
+    const real_t b1_R02 = t19;
+    const real_t b1_R10 = c1*t19;
+    const real_t b1_R11 = -s1*t19;
+    const real_t b1_R12 = -t18;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_h3/sqrt(rear_d2);
+    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t17 = (b1_R01*b1_R01);
+    const real_t t20 = (b1_R01*b1_R01);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t17;
-    const real_t t18 = b1_R00*s1;
-    const real_t t19 = b1_R01*c1;
-    const real_t t20 = t18 + t19;
-    const real_t front_C2_0 = t20;
-    const real_t front_C0_2 = t20;
-    const real_t t21 = p_c*t15 + p_h2*t16;
-    const real_t t22 = p_c - t15*t21 + p_w;
+    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t20;
+    const real_t t21 = b1_R00*s1;
+    const real_t t22 = b1_R01*c1;
+    const real_t t23 = t21 + t22;
+    const real_t front_C2_0 = t23;
+    const real_t front_C0_2 = t23;
+    const real_t t24 = p_c*t18 + p_h2*t19;
+    const real_t t25 = p_c - t18*t24 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t22;
-    const real_t t23 = p_c*t16 - p_h2*t15;
-    const real_t t24 = -t23;
-    const real_t b2_J0_3 = -b1_R01*t24;
-    const real_t t25 = c1*t22;
-    const real_t b1_J1_3 = t25;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t24;
+    const real_t b1_J0_3 = s1*t25;
+    const real_t t26 = p_c*t19 - p_h2*t18;
+    const real_t t27 = -t26;
+    const real_t b2_J0_3 = -b1_R01*t27;
+    const real_t t28 = c1*t25;
+    const real_t b1_J1_3 = t28;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t27;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_h2/sqrt(front_d2);
+    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t26 = b1_R01*front_Px;
-    const real_t t27 = b1_J0_3 + t26;
-    const real_t t28 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t29 = b1_R02*front_Py;
-    const real_t t30 = b1_R00*front_Px;
-    const real_t t31 = b2_J2_3 + t29 - t30;
+    const real_t t29 = b1_R01*front_Px;
+    const real_t t30 = b1_J0_3 + t29;
+    const real_t t31 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t32 = b1_R02*front_Py;
+    const real_t t33 = b1_R00*front_Px;
+    const real_t t34 = b2_J2_3 + t32 - t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t27 + b1_R01*t31 + b1_R02*t28;
+    const real_t front_C0_3 = b1_R00*t30 + b1_R01*t34 + b1_R02*t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t t32 = (c1*c1);
-    const real_t t33 = (s1*s1);
+    const real_t t35 = (c1*c1);
+    const real_t t36 = (s1*s1);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = t32 + t33;
-    const real_t front_C2_3 = c1*t31 + s1*t27;
+    const real_t front_C2_2 = t35 + t36;
+    const real_t front_C2_3 = c1*t34 + s1*t30;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t34 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t34;
-    const real_t t35 = b1_R01*b1_R11;
-    const real_t t36 = b1_R00*b1_R10 + b1_R02*b1_R12 + t35;
+    const real_t t37 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t37;
+    const real_t t38 = b1_R01*b1_R11;
+    const real_t t39 = b1_R00*b1_R10 + b1_R02*b1_R12 + t38;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t36;
-    const real_t t37 = b1_R10*s1;
-    const real_t t38 = b1_R11*c1;
-    const real_t t39 = t37 + t38;
-    const real_t front_C1_2 = t39;
-    const real_t front_C1_3 = b1_R10*t27 + b1_R11*t31 + b1_R12*t28;
+    const real_t front_C1_0 = t39;
+    const real_t t40 = b1_R10*s1;
+    const real_t t41 = b1_R11*c1;
+    const real_t t42 = t40 + t41;
+    const real_t front_C1_2 = t42;
+    const real_t front_C1_3 = b1_R10*t30 + b1_R11*t34 + b1_R12*t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t40 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t40;
-    const real_t t41 = p_h3 - t16*t21;
-    const real_t t42 = -t41;
-    const real_t t43 = -t22;
+    const real_t t43 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t43;
+    const real_t t44 = p_h3 - t19*t24;
+    const real_t t45 = -t44;
+    const real_t t46 = -t25;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t43 + b1_R10*t42;
-    const real_t t44 = b1_R11*t42;
-    const real_t b1_J1_5 = b1_R01*t43 + t44;
-    const real_t b1_J2_5 = b1_R02*t43 + b1_R12*t42;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t24;
-    const real_t t45 = c1*front_Px;
-    const real_t t46 = b1_J0_5 + t45;
-    const real_t t47 = front_Px*s1;
-    const real_t t48 = b1_J1_5 - t47;
-    const real_t t49 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t46 + b1_R10*t45;
+    const real_t t47 = b1_R11*t45;
+    const real_t b1_J1_5 = b1_R01*t46 + t47;
+    const real_t b1_J2_5 = b1_R02*t46 + b1_R12*t45;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t27;
+    const real_t t48 = c1*front_Px;
+    const real_t t49 = b1_J0_5 + t48;
+    const real_t t50 = front_Px*s1;
+    const real_t t51 = b1_J1_5 - t50;
+    const real_t t52 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t46 + b1_R11*t48 + b1_R12*t49;
-    const real_t front_C2_5 = c1*t48 + s1*t46;
+    const real_t front_C1_5 = b1_R10*t49 + b1_R11*t51 + b1_R12*t52;
+    const real_t front_C2_5 = c1*t51 + s1*t49;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t40;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t43;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t46 + b1_R01*t48 + b1_R02*t49;
+    const real_t front_C0_5 = b1_R00*t49 + b1_R01*t51 + b1_R02*t52;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t34;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t37;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -218,20 +288,20 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t50 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t50;
-    const real_t t51 = -t29 + t30;
+    const real_t t53 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t53;
+    const real_t t54 = -t32 + t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t51;
-    const real_t front_C2_7 = t47;
+    const real_t front_C0_7 = t54;
+    const real_t front_C2_7 = t50;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t52 = b1_R10*front_Px;
-    const real_t t53 = b1_R12*front_Py;
-    const real_t t54 = t52 - t53;
+    const real_t t55 = b1_R10*front_Px;
+    const real_t t56 = b1_R12*front_Py;
+    const real_t t57 = t55 - t56;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t54;
+    const real_t front_C1_7 = t57;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -240,13 +310,13 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t36;
-    const real_t front_C2_1 = t39;
+    const real_t front_C0_1 = t39;
+    const real_t front_C2_1 = t42;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t t55 = (b1_R11*b1_R11);
+    const real_t t58 = (b1_R11*b1_R11);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t55;
+    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t58;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
@@ -255,22 +325,22 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t41;
-    const real_t b2_J0_4 = -b1_R11*t24;
-    const real_t b1_J1_4 = c1*t41;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t24;
-    const real_t t56 = b1_R11*front_Px;
-    const real_t t57 = b1_J0_4 + t56;
-    const real_t t58 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t59 = b2_J2_4 - t52 + t53;
+    const real_t b1_J0_4 = s1*t44;
+    const real_t b2_J0_4 = -b1_R11*t27;
+    const real_t b1_J1_4 = c1*t44;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t27;
+    const real_t t59 = b1_R11*front_Px;
+    const real_t t60 = b1_J0_4 + t59;
+    const real_t t61 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t62 = b2_J2_4 - t55 + t56;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t57 + b1_R01*t59 + b1_R02*t58;
-    const real_t front_C2_4 = c1*t59 + s1*t57;
+    const real_t front_C0_4 = b1_R00*t60 + b1_R01*t62 + b1_R02*t61;
+    const real_t front_C2_4 = c1*t62 + s1*t60;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t57 + b1_R11*t59 + b1_R12*t58;
+    const real_t front_C1_4 = b1_R10*t60 + b1_R11*t62 + b1_R12*t61;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -279,15 +349,15 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t24;
-    const real_t t60 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t27;
+    const real_t t63 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t60;
-    const real_t front_C2_6 = c1*t60;
+    const real_t front_C0_6 = b1_R01*t63;
+    const real_t front_C2_6 = c1*t63;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t60;
+    const real_t front_C1_6 = b1_R11*t63;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -300,7 +370,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t50;
+    const real_t H1_z0 = -H1_z1*rear_Py - t53;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -309,13 +379,13 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t61 = x_V0y + t42*v_Omega0z;
-    const real_t t62 = -t22*v_Omega0z + v_V0x;
-    const real_t t63 = -x_Omega0y*t42 + t22*v_Omega0x + v_V0z;
+    const real_t t64 = x_V0y + t45*v_Omega0z;
+    const real_t t65 = -t25*v_Omega0z + v_V0x;
+    const real_t t66 = -x_Omega0y*t45 + t25*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t62 + b1_R10*t61 + s1*t63;
-    const real_t b1_Vpy = b1_R01*t62 + b1_R11*t61 + c1*t63;
-    const real_t b1_Vpz = b1_R02*t62 + b1_R12*t61;
+    const real_t b1_Vpx = b1_R00*t65 + b1_R10*t64 + s1*t66;
+    const real_t b1_Vpy = b1_R01*t65 + b1_R11*t64 + c1*t66;
+    const real_t b1_Vpz = b1_R02*t65 + b1_R12*t64;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
@@ -327,81 +397,81 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     /* vertical and height of each frame */
     const real_t b1_upy = b1_R01*up0_x + b1_R11*up0_y + c1*up0_z;
-    const real_t t64 = p_m1*p_x1;
+    const real_t t67 = p_m1*p_x1;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t64;
+    const real_t b1_hx = t67;
     const real_t b1_hz = p_m1*p_z1;
-    const real_t t65 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t65;
-    const real_t t66 = p_I1zx - t64*p_z1;
-    const real_t b1_I02 = t66;
-    const real_t t67 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t65 + t67);
-    const real_t b1_I02_1 = t66;
-    const real_t b1_I22 = p_I1zz + p_m1*t67;
+    const real_t t68 = (p_z1*p_z1);
+    const real_t b1_I00 = p_I1xx + p_m1*t68;
+    const real_t t69 = p_I1zx - t67*p_z1;
+    const real_t b1_I02 = t69;
+    const real_t t70 = (p_x1*p_x1);
+    const real_t b1_I11 = p_I1yy + p_m1*(t68 + t70);
+    const real_t b1_I02_1 = t69;
+    const real_t b1_I22 = p_I1zz + p_m1*t70;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t24;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t24;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t27;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t27;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = -b1_kwy*t24;
+    const real_t b2_kvx = -b1_kwy*t27;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t68 = p_g*p_m0;
-    const real_t t69 = x_V0y*p_m0 + b0_hx*v_Omega0z;
-    const real_t t70 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
+    const real_t t71 = p_g*p_m0;
+    const real_t t72 = x_V0y*p_m0 + b0_hx*v_Omega0z;
+    const real_t t73 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t70 + t68*up0_x - t69*v_Omega0z;
-    const real_t t71 = -b0_hy*v_Omega0z + p_m0*v_V0x;
-    const real_t b0_fvy = t68*up0_y - t70*v_Omega0x + t71*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t71 + t68*up0_z + t69*v_Omega0x;
-    const real_t t72 = p_g*up0_z;
-    const real_t t73 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t74 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t73 + x_V0y*t70 + b0_hy*t72 - t69*v_V0z - t74*v_Omega0z;
-    const real_t t75 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*t72 - t70*v_V0x + t71*v_V0z - t73*v_Omega0x + t75*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t75 - x_V0y*t71 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t69*v_V0x + t74*v_Omega0x;
-    const real_t t76 = p_g*p_m1;
-    const real_t t77 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
-    const real_t t78 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
-    const real_t b1_fvx = b1_Wpy*t77 - b1_Wz*t78 + b1_hz*b1_kwy + b1_kvx*p_m1 + b1_upx*t76;
-    const real_t t79 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t77 + b1_Wz*t79 - b1_hz*b1_kwx + b1_kvy*p_m1 + b1_upy*t76;
-    const real_t b1_fvz = b1_Wpx*t78 - b1_Wpy*t79 - b1_hx*b1_kwy + b1_upz*t76;
-    const real_t t80 = b1_upy*p_g;
-    const real_t t81 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
-    const real_t t82 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
-    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t77 - b1_Vpz*t78 + b1_Wpy*t81 - b1_Wz*t82 - b1_hz*b1_kvy - b1_hz*t80;
-    const real_t t83 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t77 + b1_Vpz*t79 - b1_Wpx*t81 + b1_Wz*t83 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
-    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t78 - b1_Vpy*t79 + b1_Wpx*t82 - b1_Wpy*t83 + b1_hx*b1_kvy + b1_hx*t80;
-    const real_t t84 = b2_Vpz*p_m2;
-    const real_t t85 = p_g*p_m2;
-    const real_t t86 = b1_Wpy*p_m2;
-    const real_t b2_fvx = -b1_Vpx*t86 + b1_Wpx*t84 + b1_upz*t85 + b2_kvx*p_m2;
-    const real_t b2_fvy = -b1_Wz*t84 + b1_kvx*p_m2 + b1_upx*t85 + b2_Vpx*t86;
-    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2 + p_m2*t80;
-    const real_t t87 = p_I2xx*b1_Wpy;
-    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t87;
-    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t87;
+    const real_t b0_fvx = x_Omega0y*t73 + t71*up0_x - t72*v_Omega0z;
+    const real_t t74 = -b0_hy*v_Omega0z + p_m0*v_V0x;
+    const real_t b0_fvy = t71*up0_y - t73*v_Omega0x + t74*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t74 + t71*up0_z + t72*v_Omega0x;
+    const real_t t75 = p_g*up0_z;
+    const real_t t76 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t77 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t76 + x_V0y*t73 + b0_hy*t75 - t72*v_V0z - t77*v_Omega0z;
+    const real_t t78 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -b0_hx*t75 - t73*v_V0x + t74*v_V0z - t76*v_Omega0x + t78*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t78 - x_V0y*t74 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t72*v_V0x + t77*v_Omega0x;
+    const real_t t79 = p_g*p_m1;
+    const real_t t80 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
+    const real_t t81 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
+    const real_t b1_fvx = b1_Wpy*t80 - b1_Wz*t81 + b1_hz*b1_kwy + b1_kvx*p_m1 + b1_upx*t79;
+    const real_t t82 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t80 + b1_Wz*t82 - b1_hz*b1_kwx + b1_kvy*p_m1 + b1_upy*t79;
+    const real_t b1_fvz = b1_Wpx*t81 - b1_Wpy*t82 - b1_hx*b1_kwy + b1_upz*t79;
+    const real_t t83 = b1_upy*p_g;
+    const real_t t84 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
+    const real_t t85 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
+    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t80 - b1_Vpz*t81 + b1_Wpy*t84 - b1_Wz*t85 - b1_hz*b1_kvy - b1_hz*t83;
+    const real_t t86 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t80 + b1_Vpz*t82 - b1_Wpx*t84 + b1_Wz*t86 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
+    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t81 - b1_Vpy*t82 + b1_Wpx*t85 - b1_Wpy*t86 + b1_hx*b1_kvy + b1_hx*t83;
+    const real_t t87 = b2_Vpz*p_m2;
+    const real_t t88 = p_g*p_m2;
+    const real_t t89 = b1_Wpy*p_m2;
+    const real_t b2_fvx = -b1_Vpx*t89 + b1_Wpx*t87 + b1_upz*t88 + b2_kvx*p_m2;
+    const real_t b2_fvy = -b1_Wz*t87 + b1_kvx*p_m2 + b1_upx*t88 + b2_Vpx*t89;
+    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2 + p_m2*t83;
+    const real_t t90 = p_I2xx*b1_Wpy;
+    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t90;
+    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t90;
     const real_t b2_fwz = p_I2zz*b1_kwy;
-    const real_t t88 = p_m3*v_V0z;
-    const real_t t89 = p_g*p_m3;
-    const real_t t90 = p_m3*v_Omega0z;
-    const real_t b3_fvx = x_Omega0y*t88 - x_V0y*t90 + t89*up0_x;
-    const real_t b3_fvy = -t88*v_Omega0x + t89*up0_y + t90*v_V0x;
-    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + p_m3*t72;
-    const real_t t91 = p_I3xx*v_Omega0z;
-    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t91;
-    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t91*v_Omega0x;
+    const real_t t91 = p_m3*v_V0z;
+    const real_t t92 = p_g*p_m3;
+    const real_t t93 = p_m3*v_Omega0z;
+    const real_t b3_fvx = x_Omega0y*t91 - x_V0y*t93 + t92*up0_x;
+    const real_t b3_fvy = -t91*v_Omega0x + t92*up0_y + t93*v_V0x;
+    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + p_m3*t75;
+    const real_t t94 = p_I3xx*v_Omega0z;
+    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t94;
+    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t94*v_Omega0x;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c0_3_I00 = p_I3xx + b0_I00;
     const real_t c0_3_I11 = p_I3xx + b0_I11;
@@ -415,100 +485,100 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t w2_0wx = p_I2zz*b1_R01;
     const real_t w2_0wy = p_I2zz*b1_R11;
     const real_t w2_0wz = p_I2zz*c1;
-    const real_t t92 = p_m2*t24;
+    const real_t t95 = p_m2*t27;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c1_2_hx = b1_hx + t92;
+    const real_t c1_2_hx = b1_hx + t95;
     const real_t c1_2_I00 = p_I2xx + b1_I00;
-    const real_t t93 = -t23*t92;
-    const real_t c1_2_I11 = p_I2zz + b1_I11 + t93;
-    const real_t c1_2_I22 = p_I2xx + b1_I22 + t93;
+    const real_t t96 = -t26*t95;
+    const real_t c1_2_I11 = p_I2zz + b1_I11 + t96;
+    const real_t c1_2_I22 = p_I2xx + b1_I22 + t96;
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy - b2_fvx*t24 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*t24 + b2_fwx;
-    const real_t t94 = b1_R01*c1_2_hx;
+    const real_t c1_2_fwy = b1_fwy - b2_fvx*t27 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*t27 + b2_fwx;
+    const real_t t97 = b1_R01*c1_2_hx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = t94;
+    const real_t w1_0vx = t97;
     const real_t w1_0vy = b1_R11*c1_2_hx;
-    const real_t t95 = c1*c1_2_hx;
-    const real_t w1_0vz = t95;
-    const real_t t96 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
-    const real_t w1_0wx = c1_2_hx*t25 + t96;
-    const real_t t97 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
-    const real_t w1_0wy = -t42*t95 + t97;
-    const real_t t98 = b1_I02*s1;
-    const real_t w1_0wz = c1_2_hx*t44 - t22*t94 + t98;
-    const real_t t99 = p_m1 + p_m2;
-    const real_t t100 = t42*t99;
-    const real_t t101 = b1_R00*c1_2_hx + b1_R02*b1_hz;
+    const real_t t98 = c1*c1_2_hx;
+    const real_t w1_0vz = t98;
+    const real_t t99 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
+    const real_t w1_0wx = c1_2_hx*t28 + t99;
+    const real_t t100 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
+    const real_t w1_0wy = t100 - t45*t98;
+    const real_t t101 = b1_I02*s1;
+    const real_t w1_0wz = c1_2_hx*t47 + t101 - t25*t97;
+    const real_t t102 = p_m1 + p_m2;
+    const real_t t103 = t102*t45;
+    const real_t t104 = b1_R00*c1_2_hx + b1_R02*b1_hz;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = b0_hx + t100 + t101;
-    const real_t t102 = t22*t99;
-    const real_t t103 = b1_R10*c1_2_hx + b1_R12*b1_hz;
-    const real_t c0_1_hy = b0_hy + t102 + t103;
-    const real_t t104 = c1_2_hx*s1;
-    const real_t c0_1_hz = t104;
-    const real_t t105 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
-    const real_t t106 = -t103;
-    const real_t c0_1_I00 = b1_R00*t105 + b1_R02*t96 + c0_3_I00 + c1_2_I11*t17 - t102*t43 - 2*t106*t22;
-    const real_t t107 = c1_2_I11*t35 - t101*t22 - t106*t41;
-    const real_t c0_1_I01 = b0_I01 + b1_R10*t105 + b1_R12*t96 - t100*t22 + t107;
-    const real_t t108 = c1_2_I11*t19 - t104*t42;
-    const real_t c0_1_I02 = s1*t105 + t108;
-    const real_t t109 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
-    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t109 + b1_R02*t97 + t107 - t41*t43*t99;
-    const real_t c0_1_I11 = b1_R10*t109 + b1_R12*t97 + c0_3_I11 + c1_2_I11*t55 - t100*t41 - 2*t101*t41;
-    const real_t t110 = c1_2_I11*t38 + t104*t43;
-    const real_t c0_1_I12 = s1*t109 + t110;
-    const real_t c0_1_I02_3 = b1_R02*t98 + c1_2_I00*t18 + t108;
-    const real_t c0_1_I12_4 = b1_R12*t98 + c1_2_I00*t37 + t110;
-    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t33 + c1_2_I11*t32 + 2*t101*t42 - 2*t103*t43 - t99*(t22*t43 + t41*t42);
-    const real_t t111 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
-    const real_t c0_1_fvx = c0_3_fvx + t111;
-    const real_t t112 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
-    const real_t c0_1_fvy = c0_3_fvy + t112;
-    const real_t t113 = c1*c1_2_fvy + c1_2_fvx*s1;
-    const real_t c0_1_fvz = c0_3_fvz + t113;
-    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t113*t22;
-    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t113*t42;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t111*t22 + t112*t42;
+    const real_t c0_1_hx = b0_hx + t103 + t104;
+    const real_t t105 = t102*t25;
+    const real_t t106 = b1_R10*c1_2_hx + b1_R12*b1_hz;
+    const real_t c0_1_hy = b0_hy + t105 + t106;
+    const real_t t107 = c1_2_hx*s1;
+    const real_t c0_1_hz = t107;
+    const real_t t108 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
+    const real_t t109 = -t106;
+    const real_t c0_1_I00 = b1_R00*t108 + b1_R02*t99 + c0_3_I00 + c1_2_I11*t20 - t105*t46 - 2*t109*t25;
+    const real_t t110 = c1_2_I11*t38 - t104*t25 - t109*t44;
+    const real_t c0_1_I01 = b0_I01 + b1_R10*t108 + b1_R12*t99 - t103*t25 + t110;
+    const real_t t111 = c1_2_I11*t22 - t107*t45;
+    const real_t c0_1_I02 = s1*t108 + t111;
+    const real_t t112 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
+    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t112 + b1_R02*t100 - t102*t44*t46 + t110;
+    const real_t c0_1_I11 = b1_R10*t112 + b1_R12*t100 + c0_3_I11 + c1_2_I11*t58 - t103*t44 - 2*t104*t44;
+    const real_t t113 = c1_2_I11*t41 + t107*t46;
+    const real_t c0_1_I12 = s1*t112 + t113;
+    const real_t c0_1_I02_3 = b1_R02*t101 + c1_2_I00*t21 + t111;
+    const real_t c0_1_I12_4 = b1_R12*t101 + c1_2_I00*t40 + t113;
+    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t36 + c1_2_I11*t35 - t102*(t25*t46 + t44*t45) + 2*t104*t45 - 2*t106*t46;
+    const real_t t114 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
+    const real_t c0_1_fvx = c0_3_fvx + t114;
+    const real_t t115 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
+    const real_t c0_1_fvy = c0_3_fvy + t115;
+    const real_t t116 = c1*c1_2_fvy + c1_2_fvx*s1;
+    const real_t c0_1_fvz = c0_3_fvz + t116;
+    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t116*t25;
+    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t116*t45;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t114*t25 + t115*t45;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_c1 = -x_r1dot*t14;
-    const real_t dt_b1_R00 = dt_c1*t15;
-    const real_t dt_s1 = x_r1dot*t13;
-    const real_t dt_b1_R01 = -dt_s1*t15;
-    const real_t dt_b1_R10 = dt_c1*t16;
-    const real_t dt_b1_Vpx = dt_b1_R00*t62 + dt_b1_R10*t61 + dt_s1*t63;
+    const real_t dt_c1 = -x_r1dot*t17;
+    const real_t dt_b1_R00 = dt_c1*t18;
+    const real_t dt_s1 = x_r1dot*t16;
+    const real_t dt_b1_R01 = -dt_s1*t18;
+    const real_t dt_b1_R10 = dt_c1*t19;
+    const real_t dt_b1_Vpx = dt_b1_R00*t65 + dt_b1_R10*t64 + dt_s1*t66;
     const real_t dt_b1_Wpx = x_Omega0y*dt_b1_R10 + dt_b1_R00*v_Omega0x + dt_s1*v_Omega0z;
-    const real_t dt_b1_R11 = -dt_s1*t16;
+    const real_t dt_b1_R11 = -dt_s1*t19;
     const real_t dt_b1_Wpy = x_Omega0y*dt_b1_R11 + dt_b1_R01*v_Omega0x + dt_c1*v_Omega0z;
-    const real_t dt_b2_Vpx = dt_b1_Wpy*t23;
-    const real_t dt_b1_Vpy = dt_b1_R01*t62 + dt_b1_R11*t61 + dt_c1*t63;
-    const real_t t114 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t115 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upz = b1_R02*t114 + b1_R12*t115;
-    const real_t dt_b1_upx = b1_R00*t114 + b1_R10*t115 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*t26;
+    const real_t dt_b1_Vpy = dt_b1_R01*t65 + dt_b1_R11*t64 + dt_c1*t66;
+    const real_t t117 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t118 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upz = b1_R02*t117 + b1_R12*t118;
+    const real_t dt_b1_upx = b1_R00*t117 + b1_R10*t118 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = -0.5*dt_front_d2*p_h2/pow(front_d2, 1.5);
+    const real_t dt_front_k = -0.5*dt_front_d2*p_h2/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    const real_t t116 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t117 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
+    const real_t t119 = b1_Vpx + b2_Wz*front_Px;
+    const real_t t120 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t116 + dt_b1_R01*t117 - dt_b1_Wpx*t26 + dt_b1_Wpy*t51 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
-    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t116 + dt_b1_R11*t117 - dt_b1_Wpx*t56 + dt_b1_Wpy*t54 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
-    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t45 + dt_b1_Wpy*t47 + dt_c1*t117 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t116;
+    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t119 + dt_b1_R01*t120 - dt_b1_Wpx*t29 + dt_b1_Wpy*t54 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
+    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t119 + dt_b1_R11*t120 - dt_b1_Wpx*t59 + dt_b1_Wpy*t57 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
+    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t48 + dt_b1_Wpy*t50 + dt_c1*t120 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t119;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_d2 = 2*t114*up0_x + 2*t115*up0_y;
-    const real_t dt_rear_k = -0.5*dt_rear_d2*p_h3/pow(rear_d2, 1.5);
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t115;
+    const real_t dt_rear_d2 = 2*t117*up0_x + 2*t118*up0_y;
+    const real_t dt_rear_k = -0.5*dt_rear_d2*p_h3/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t118;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t114;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t117;
     /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
@@ -523,45 +593,45 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*front_C2_0 - Hd_z3*front_C2_5 - Hd_z4*front_C2_7);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    const real_t t118 = p_m0 + p_m3 + t99;
+    const real_t t121 = p_m0 + p_m3 + t102;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*t118 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*t118 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*t118 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t118;
+    const real_t MH0_0 = H0_z2*t121 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*t121 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*t121 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t121;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*t118 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*t118 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*t118 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*t121 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*t121 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*t121 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t119 = H0_z5*p_I3zz;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t119;
-    const real_t t120 = H1_z5*p_I3zz;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t120;
-    const real_t t121 = H2_z5*p_I3zz;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t121 + w1_0wz;
+    const real_t t122 = H0_z5*p_I3zz;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t122;
+    const real_t t123 = H1_z5*p_I3zz;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t123;
+    const real_t t124 = H2_z5*p_I3zz;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t124 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_I2zz;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_I2zz;
-    const real_t MH8_0 = H0_z3*p_I3zz + t119;
-    const real_t MH8_1 = H1_z3*p_I3zz + t120;
-    const real_t MH8_2 = H2_z3*p_I3zz + t121;
-    const real_t g0 = Hd_z2*t118 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t MH8_0 = H0_z3*p_I3zz + t122;
+    const real_t MH8_1 = H1_z3*p_I3zz + t123;
+    const real_t MH8_2 = H2_z3*p_I3zz + t124;
+    const real_t g0 = Hd_z2*t121 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*t118 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*t121 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t122 = Hd_z5*p_I3zz;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t122;
+    const real_t t125 = Hd_z5*p_I3zz;
+    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t125;
     const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
     const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + b2_fwz - u_tau_r2;
-    const real_t g8 = Hd_z3*p_I3zz + t122 - u_tau_r3;
+    const real_t g8 = Hd_z3*p_I3zz + t125 - u_tau_r3;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
@@ -586,62 +656,64 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t123 = (0.5)*x_quat_y;
-    const real_t t124 = (0.5)*v_Omega0x;
-    const real_t t125 = (0.5)*x_quat_z;
-    const real_t t126 = (0.5)*x_Omega0y;
-    const real_t t127 = (0.5)*v_Omega0z;
-    const real_t t128 = x_quat_x*t3;
-    const real_t t129 = 2*(x_quat_x*x_quat_x);
+    const real_t t126 = (0.5)*x_quat_y;
+    const real_t t127 = (0.5)*v_Omega0x;
+    const real_t t128 = (0.5)*x_quat_z;
+    const real_t t129 = (0.5)*x_Omega0y;
+    const real_t t130 = (0.5)*v_Omega0z;
+    const real_t t131 = x_quat_x*t5;
+    const real_t t132 = 2*t11;
+    const real_t t133 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(t133 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t133 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    {
-        real_t out_[13];
-        int k_;
-        out_[0] = -x_Omega0y*t123 - x_quat_x*t124 - t125*v_Omega0z;  /* quat_w */
-        out_[1] = -x_Omega0y*t125 + x_quat_w*t124 + t123*v_Omega0z;  /* quat_x */
-        out_[2] = x_quat_w*t126 - x_quat_x*t127 + x_quat_z*t124;  /* quat_y */
-        out_[3] = x_quat_w*t127 + x_quat_x*t126 - t123*v_Omega0x;  /* quat_z */
-        out_[4] = x_V0y*t5 + t2*v_V0x + t8*v_V0z;  /* pos_x */
-        out_[5] = x_V0y*(-t1 - t129) + v_V0x*(x_quat_y*t7 + t4) + v_V0z*(2*x_quat_y*x_quat_z - t128);  /* pos_y */
-        out_[6] = x_V0y*(2*x_quat_y*x_quat_z + t128) + v_V0x*(2*x_quat_x*x_quat_z - t6) + v_V0z*(-t0 - t129 + 1);  /* pos_z */
-        out_[7] = x_r1dot;  /* r1 */
-        out_[8] = v_r2dot;  /* r2 */
-        out_[9] = v_r3dot;  /* r3 */
-        out_[10] = nud_x0;  /* V0y */
-        out_[11] = nud_x1;  /* Omega0y */
-        out_[12] = nud_x2;  /* r1dot */
-        for (k_ = 0; k_ < 13; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        }
-        xdot[0] = out_[0];
-        xdot[1] = out_[1];
-        xdot[2] = out_[2];
-        xdot[3] = out_[3];
-        xdot[4] = out_[4];
-        xdot[5] = out_[5];
-        xdot[6] = out_[6];
-        xdot[7] = out_[7];
-        xdot[8] = out_[8];
-        xdot[9] = out_[9];
-        xdot[10] = out_[10];
-        xdot[11] = out_[11];
-        xdot[12] = out_[12];
-    }
+    const real_t out0_ = -x_Omega0y*t126 - x_quat_x*t127 - t128*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t128 + x_quat_w*t127 + t126*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t129 - x_quat_x*t130 + x_quat_z*t127;  /* quat_y */
+    const real_t out3_ = x_quat_w*t130 + x_quat_x*t129 - t126*v_Omega0x;  /* quat_z */
+    const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
+    const real_t out5_ = x_V0y*(-t132 - t3) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t131);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t131) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t132 + 1);  /* pos_z */
+    const real_t out7_ = x_r1dot;  /* r1 */
+    const real_t out8_ = v_r2dot;  /* r2 */
+    const real_t out9_ = v_r3dot;  /* r3 */
+    const real_t out10_ = nud_x0;  /* V0y */
+    const real_t out11_ = nud_x1;  /* Omega0y */
+    const real_t out12_ = nud_x2;  /* r1dot */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    xdot[0] = out0_;
+    xdot[1] = out1_;
+    xdot[2] = out2_;
+    xdot[3] = out3_;
+    xdot[4] = out4_;
+    xdot[5] = out5_;
+    xdot[6] = out6_;
+    xdot[7] = out7_;
+    xdot[8] = out8_;
+    xdot[9] = out9_;
+    xdot[10] = out10_;
+    xdot[11] = out11_;
+    xdot[12] = out12_;
     return BICYCLE_PAPER_OK;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 2602 before CSE, 1555 after. */
+ * Operations: 2609 before CSE, 1560 after. */
 int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t p[BICYCLE_PAPER_NP], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -681,136 +753,140 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t p_I2zz = p[23];
     const real_t p_I3xx = p[24];
     const real_t p_I3zz = p[25];
-    const real_t t0 = 2*(x_quat_y*x_quat_y);
-    const real_t t1 = 2*(x_quat_z*x_quat_z) - 1;
-    const real_t t2 = -t0 - t1;
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = 2*t0;
+    const real_t t2 = (x_quat_z*x_quat_z);
+    const real_t t3 = 2*t2 - 1;
+    const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = 2*x_quat_w;
-    const real_t t4 = x_quat_z*t3;
-    const real_t t5 = 2*x_quat_x*x_quat_y - t4;
-    const real_t up0_y = t5;
-    const real_t t6 = x_quat_y*t3;
-    const real_t t7 = 2*x_quat_x;
-    const real_t t8 = x_quat_z*t7 + t6;
-    const real_t up0_z = t8;
-    const real_t t9 = p_m0*p_x0;
+    const real_t up0_x = t4;
+    const real_t t5 = 2*x_quat_w;
+    const real_t t6 = x_quat_z*t5;
+    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t up0_y = t7;
+    const real_t t8 = x_quat_y*t5;
+    const real_t t9 = 2*x_quat_x;
+    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    const real_t t12 = p_m0*p_x0;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t9;
+    const real_t b0_hx = t12;
     const real_t b0_hy = p_m0*p_y0;
-    const real_t t10 = (p_y0*p_y0);
-    const real_t b0_I00 = p_I0xx + p_m0*t10;
-    const real_t t11 = p_I0xy - t9*p_y0;
-    const real_t b0_I01 = t11;
-    const real_t b0_I01_0 = t11;
-    const real_t t12 = (p_x0*p_x0);
-    const real_t b0_I11 = p_I0yy + p_m0*t12;
-    const real_t b0_I22 = p_I0zz + p_m0*(t10 + t12);
-    const real_t t13 = cos(x_r1);
+    const real_t t13 = (p_y0*p_y0);
+    const real_t b0_I00 = p_I0xx + p_m0*t13;
+    const real_t t14 = p_I0xy - t12*p_y0;
+    const real_t b0_I01 = t14;
+    const real_t b0_I01_0 = t14;
+    const real_t t15 = (p_x0*p_x0);
+    const real_t b0_I11 = p_I0yy + p_m0*t15;
+    const real_t b0_I22 = p_I0zz + p_m0*(t13 + t15);
+    const real_t t16 = BICYCLE_PAPER_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = t13;
-    const real_t t14 = sin(x_r1);
-    const real_t s1 = t14;
-    const real_t t15 = sin(p_theta);
-    const real_t b1_R00 = c1*t15;
-    const real_t b1_R01 = -s1*t15;
-    const real_t t16 = cos(p_theta);
-    const real_t b1_R02 = t16;
-    const real_t b1_R10 = c1*t16;
-    const real_t b1_R11 = -s1*t16;
-    const real_t b1_R12 = -t15;
+    const real_t c1 = t16;
+    const real_t t17 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t s1 = t17;
+    const real_t t18 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t b1_R00 = c1*t18;
+    const real_t b1_R01 = -s1*t18;
+    const real_t t19 = BICYCLE_PAPER_COS(p_theta);
+    const real_t b1_R02 = t19;
+    const real_t b1_R10 = c1*t19;
+    const real_t b1_R11 = -s1*t19;
+    const real_t b1_R12 = -t18;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_h3/sqrt(rear_d2);
+    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t17 = (b1_R01*b1_R01);
+    const real_t t20 = (b1_R01*b1_R01);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t17;
-    const real_t t18 = b1_R00*s1;
-    const real_t t19 = b1_R01*c1;
-    const real_t t20 = t18 + t19;
-    const real_t front_C2_0 = t20;
-    const real_t front_C0_2 = t20;
-    const real_t t21 = p_c*t15 + p_h2*t16;
-    const real_t t22 = p_c - t15*t21 + p_w;
+    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t20;
+    const real_t t21 = b1_R00*s1;
+    const real_t t22 = b1_R01*c1;
+    const real_t t23 = t21 + t22;
+    const real_t front_C2_0 = t23;
+    const real_t front_C0_2 = t23;
+    const real_t t24 = p_c*t18 + p_h2*t19;
+    const real_t t25 = p_c - t18*t24 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t22;
-    const real_t t23 = p_c*t16 - p_h2*t15;
-    const real_t t24 = -t23;
-    const real_t b2_J0_3 = -b1_R01*t24;
-    const real_t t25 = c1*t22;
-    const real_t b1_J1_3 = t25;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t24;
+    const real_t b1_J0_3 = s1*t25;
+    const real_t t26 = p_c*t19 - p_h2*t18;
+    const real_t t27 = -t26;
+    const real_t b2_J0_3 = -b1_R01*t27;
+    const real_t t28 = c1*t25;
+    const real_t b1_J1_3 = t28;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t27;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_h2/sqrt(front_d2);
+    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t26 = b1_R01*front_Px;
-    const real_t t27 = b1_J0_3 + t26;
-    const real_t t28 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t29 = b1_R02*front_Py;
-    const real_t t30 = b1_R00*front_Px;
-    const real_t t31 = b2_J2_3 + t29 - t30;
+    const real_t t29 = b1_R01*front_Px;
+    const real_t t30 = b1_J0_3 + t29;
+    const real_t t31 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t32 = b1_R02*front_Py;
+    const real_t t33 = b1_R00*front_Px;
+    const real_t t34 = b2_J2_3 + t32 - t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t27 + b1_R01*t31 + b1_R02*t28;
+    const real_t front_C0_3 = b1_R00*t30 + b1_R01*t34 + b1_R02*t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t t32 = (c1*c1);
-    const real_t t33 = (s1*s1);
+    const real_t t35 = (c1*c1);
+    const real_t t36 = (s1*s1);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = t32 + t33;
-    const real_t front_C2_3 = c1*t31 + s1*t27;
+    const real_t front_C2_2 = t35 + t36;
+    const real_t front_C2_3 = c1*t34 + s1*t30;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t34 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t34;
-    const real_t t35 = b1_R01*b1_R11;
-    const real_t t36 = b1_R00*b1_R10 + b1_R02*b1_R12 + t35;
+    const real_t t37 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t37;
+    const real_t t38 = b1_R01*b1_R11;
+    const real_t t39 = b1_R00*b1_R10 + b1_R02*b1_R12 + t38;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t36;
-    const real_t t37 = b1_R10*s1;
-    const real_t t38 = b1_R11*c1;
-    const real_t t39 = t37 + t38;
-    const real_t front_C1_2 = t39;
-    const real_t front_C1_3 = b1_R10*t27 + b1_R11*t31 + b1_R12*t28;
+    const real_t front_C1_0 = t39;
+    const real_t t40 = b1_R10*s1;
+    const real_t t41 = b1_R11*c1;
+    const real_t t42 = t40 + t41;
+    const real_t front_C1_2 = t42;
+    const real_t front_C1_3 = b1_R10*t30 + b1_R11*t34 + b1_R12*t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t40 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t40;
-    const real_t t41 = p_h3 - t16*t21;
-    const real_t t42 = -t41;
-    const real_t t43 = -t22;
+    const real_t t43 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t43;
+    const real_t t44 = p_h3 - t19*t24;
+    const real_t t45 = -t44;
+    const real_t t46 = -t25;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t43 + b1_R10*t42;
-    const real_t t44 = b1_R11*t42;
-    const real_t b1_J1_5 = b1_R01*t43 + t44;
-    const real_t b1_J2_5 = b1_R02*t43 + b1_R12*t42;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t24;
-    const real_t t45 = c1*front_Px;
-    const real_t t46 = b1_J0_5 + t45;
-    const real_t t47 = front_Px*s1;
-    const real_t t48 = b1_J1_5 - t47;
-    const real_t t49 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t46 + b1_R10*t45;
+    const real_t t47 = b1_R11*t45;
+    const real_t b1_J1_5 = b1_R01*t46 + t47;
+    const real_t b1_J2_5 = b1_R02*t46 + b1_R12*t45;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t27;
+    const real_t t48 = c1*front_Px;
+    const real_t t49 = b1_J0_5 + t48;
+    const real_t t50 = front_Px*s1;
+    const real_t t51 = b1_J1_5 - t50;
+    const real_t t52 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t46 + b1_R11*t48 + b1_R12*t49;
-    const real_t front_C2_5 = c1*t48 + s1*t46;
+    const real_t front_C1_5 = b1_R10*t49 + b1_R11*t51 + b1_R12*t52;
+    const real_t front_C2_5 = c1*t51 + s1*t49;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t40;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t43;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t46 + b1_R01*t48 + b1_R02*t49;
+    const real_t front_C0_5 = b1_R00*t49 + b1_R01*t51 + b1_R02*t52;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t34;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t37;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -818,20 +894,20 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t50 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t50;
-    const real_t t51 = -t29 + t30;
+    const real_t t53 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t53;
+    const real_t t54 = -t32 + t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t51;
-    const real_t front_C2_7 = t47;
+    const real_t front_C0_7 = t54;
+    const real_t front_C2_7 = t50;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t52 = b1_R10*front_Px;
-    const real_t t53 = b1_R12*front_Py;
-    const real_t t54 = t52 - t53;
+    const real_t t55 = b1_R10*front_Px;
+    const real_t t56 = b1_R12*front_Py;
+    const real_t t57 = t55 - t56;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t54;
+    const real_t front_C1_7 = t57;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -840,13 +916,13 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t36;
-    const real_t front_C2_1 = t39;
+    const real_t front_C0_1 = t39;
+    const real_t front_C2_1 = t42;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t t55 = (b1_R11*b1_R11);
+    const real_t t58 = (b1_R11*b1_R11);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t55;
+    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t58;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
@@ -855,22 +931,22 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t41;
-    const real_t b2_J0_4 = -b1_R11*t24;
-    const real_t b1_J1_4 = c1*t41;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t24;
-    const real_t t56 = b1_R11*front_Px;
-    const real_t t57 = b1_J0_4 + t56;
-    const real_t t58 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t59 = b2_J2_4 - t52 + t53;
+    const real_t b1_J0_4 = s1*t44;
+    const real_t b2_J0_4 = -b1_R11*t27;
+    const real_t b1_J1_4 = c1*t44;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t27;
+    const real_t t59 = b1_R11*front_Px;
+    const real_t t60 = b1_J0_4 + t59;
+    const real_t t61 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t62 = b2_J2_4 - t55 + t56;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t57 + b1_R01*t59 + b1_R02*t58;
-    const real_t front_C2_4 = c1*t59 + s1*t57;
+    const real_t front_C0_4 = b1_R00*t60 + b1_R01*t62 + b1_R02*t61;
+    const real_t front_C2_4 = c1*t62 + s1*t60;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t57 + b1_R11*t59 + b1_R12*t58;
+    const real_t front_C1_4 = b1_R10*t60 + b1_R11*t62 + b1_R12*t61;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -879,15 +955,15 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t24;
-    const real_t t60 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t27;
+    const real_t t63 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t60;
-    const real_t front_C2_6 = c1*t60;
+    const real_t front_C0_6 = b1_R01*t63;
+    const real_t front_C2_6 = c1*t63;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t60;
+    const real_t front_C1_6 = b1_R11*t63;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -900,7 +976,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t50;
+    const real_t H1_z0 = -H1_z1*rear_Py - t53;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -909,13 +985,13 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t61 = x_V0y + t42*v_Omega0z;
-    const real_t t62 = -t22*v_Omega0z + v_V0x;
-    const real_t t63 = -x_Omega0y*t42 + t22*v_Omega0x + v_V0z;
+    const real_t t64 = x_V0y + t45*v_Omega0z;
+    const real_t t65 = -t25*v_Omega0z + v_V0x;
+    const real_t t66 = -x_Omega0y*t45 + t25*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t62 + b1_R10*t61 + s1*t63;
-    const real_t b1_Vpy = b1_R01*t62 + b1_R11*t61 + c1*t63;
-    const real_t b1_Vpz = b1_R02*t62 + b1_R12*t61;
+    const real_t b1_Vpx = b1_R00*t65 + b1_R10*t64 + s1*t66;
+    const real_t b1_Vpy = b1_R01*t65 + b1_R11*t64 + c1*t66;
+    const real_t b1_Vpz = b1_R02*t65 + b1_R12*t64;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
@@ -927,81 +1003,81 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     /* vertical and height of each frame */
     const real_t b1_upy = b1_R01*up0_x + b1_R11*up0_y + c1*up0_z;
-    const real_t t64 = p_m1*p_x1;
+    const real_t t67 = p_m1*p_x1;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t64;
+    const real_t b1_hx = t67;
     const real_t b1_hz = p_m1*p_z1;
-    const real_t t65 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t65;
-    const real_t t66 = p_I1zx - t64*p_z1;
-    const real_t b1_I02 = t66;
-    const real_t t67 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t65 + t67);
-    const real_t b1_I02_1 = t66;
-    const real_t b1_I22 = p_I1zz + p_m1*t67;
+    const real_t t68 = (p_z1*p_z1);
+    const real_t b1_I00 = p_I1xx + p_m1*t68;
+    const real_t t69 = p_I1zx - t67*p_z1;
+    const real_t b1_I02 = t69;
+    const real_t t70 = (p_x1*p_x1);
+    const real_t b1_I11 = p_I1yy + p_m1*(t68 + t70);
+    const real_t b1_I02_1 = t69;
+    const real_t b1_I22 = p_I1zz + p_m1*t70;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t24;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t24;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t27;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t27;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = -b1_kwy*t24;
+    const real_t b2_kvx = -b1_kwy*t27;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t68 = p_g*p_m0;
-    const real_t t69 = x_V0y*p_m0 + b0_hx*v_Omega0z;
-    const real_t t70 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
+    const real_t t71 = p_g*p_m0;
+    const real_t t72 = x_V0y*p_m0 + b0_hx*v_Omega0z;
+    const real_t t73 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t70 + t68*up0_x - t69*v_Omega0z;
-    const real_t t71 = -b0_hy*v_Omega0z + p_m0*v_V0x;
-    const real_t b0_fvy = t68*up0_y - t70*v_Omega0x + t71*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t71 + t68*up0_z + t69*v_Omega0x;
-    const real_t t72 = p_g*up0_z;
-    const real_t t73 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t74 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t73 + x_V0y*t70 + b0_hy*t72 - t69*v_V0z - t74*v_Omega0z;
-    const real_t t75 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*t72 - t70*v_V0x + t71*v_V0z - t73*v_Omega0x + t75*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t75 - x_V0y*t71 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t69*v_V0x + t74*v_Omega0x;
-    const real_t t76 = p_g*p_m1;
-    const real_t t77 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
-    const real_t t78 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
-    const real_t b1_fvx = b1_Wpy*t77 - b1_Wz*t78 + b1_hz*b1_kwy + b1_kvx*p_m1 + b1_upx*t76;
-    const real_t t79 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t77 + b1_Wz*t79 - b1_hz*b1_kwx + b1_kvy*p_m1 + b1_upy*t76;
-    const real_t b1_fvz = b1_Wpx*t78 - b1_Wpy*t79 - b1_hx*b1_kwy + b1_upz*t76;
-    const real_t t80 = b1_upy*p_g;
-    const real_t t81 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
-    const real_t t82 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
-    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t77 - b1_Vpz*t78 + b1_Wpy*t81 - b1_Wz*t82 - b1_hz*b1_kvy - b1_hz*t80;
-    const real_t t83 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t77 + b1_Vpz*t79 - b1_Wpx*t81 + b1_Wz*t83 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
-    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t78 - b1_Vpy*t79 + b1_Wpx*t82 - b1_Wpy*t83 + b1_hx*b1_kvy + b1_hx*t80;
-    const real_t t84 = b2_Vpz*p_m2;
-    const real_t t85 = p_g*p_m2;
-    const real_t t86 = b1_Wpy*p_m2;
-    const real_t b2_fvx = -b1_Vpx*t86 + b1_Wpx*t84 + b1_upz*t85 + b2_kvx*p_m2;
-    const real_t b2_fvy = -b1_Wz*t84 + b1_kvx*p_m2 + b1_upx*t85 + b2_Vpx*t86;
-    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2 + p_m2*t80;
-    const real_t t87 = p_I2xx*b1_Wpy;
-    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t87;
-    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t87;
+    const real_t b0_fvx = x_Omega0y*t73 + t71*up0_x - t72*v_Omega0z;
+    const real_t t74 = -b0_hy*v_Omega0z + p_m0*v_V0x;
+    const real_t b0_fvy = t71*up0_y - t73*v_Omega0x + t74*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t74 + t71*up0_z + t72*v_Omega0x;
+    const real_t t75 = p_g*up0_z;
+    const real_t t76 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t77 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t76 + x_V0y*t73 + b0_hy*t75 - t72*v_V0z - t77*v_Omega0z;
+    const real_t t78 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -b0_hx*t75 - t73*v_V0x + t74*v_V0z - t76*v_Omega0x + t78*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t78 - x_V0y*t74 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t72*v_V0x + t77*v_Omega0x;
+    const real_t t79 = p_g*p_m1;
+    const real_t t80 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
+    const real_t t81 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
+    const real_t b1_fvx = b1_Wpy*t80 - b1_Wz*t81 + b1_hz*b1_kwy + b1_kvx*p_m1 + b1_upx*t79;
+    const real_t t82 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t80 + b1_Wz*t82 - b1_hz*b1_kwx + b1_kvy*p_m1 + b1_upy*t79;
+    const real_t b1_fvz = b1_Wpx*t81 - b1_Wpy*t82 - b1_hx*b1_kwy + b1_upz*t79;
+    const real_t t83 = b1_upy*p_g;
+    const real_t t84 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
+    const real_t t85 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
+    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t80 - b1_Vpz*t81 + b1_Wpy*t84 - b1_Wz*t85 - b1_hz*b1_kvy - b1_hz*t83;
+    const real_t t86 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t80 + b1_Vpz*t82 - b1_Wpx*t84 + b1_Wz*t86 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
+    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t81 - b1_Vpy*t82 + b1_Wpx*t85 - b1_Wpy*t86 + b1_hx*b1_kvy + b1_hx*t83;
+    const real_t t87 = b2_Vpz*p_m2;
+    const real_t t88 = p_g*p_m2;
+    const real_t t89 = b1_Wpy*p_m2;
+    const real_t b2_fvx = -b1_Vpx*t89 + b1_Wpx*t87 + b1_upz*t88 + b2_kvx*p_m2;
+    const real_t b2_fvy = -b1_Wz*t87 + b1_kvx*p_m2 + b1_upx*t88 + b2_Vpx*t89;
+    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2 + p_m2*t83;
+    const real_t t90 = p_I2xx*b1_Wpy;
+    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t90;
+    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t90;
     const real_t b2_fwz = p_I2zz*b1_kwy;
-    const real_t t88 = p_m3*v_V0z;
-    const real_t t89 = p_g*p_m3;
-    const real_t t90 = p_m3*v_Omega0z;
-    const real_t b3_fvx = x_Omega0y*t88 - x_V0y*t90 + t89*up0_x;
-    const real_t b3_fvy = -t88*v_Omega0x + t89*up0_y + t90*v_V0x;
-    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + p_m3*t72;
-    const real_t t91 = p_I3xx*v_Omega0z;
-    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t91;
-    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t91*v_Omega0x;
+    const real_t t91 = p_m3*v_V0z;
+    const real_t t92 = p_g*p_m3;
+    const real_t t93 = p_m3*v_Omega0z;
+    const real_t b3_fvx = x_Omega0y*t91 - x_V0y*t93 + t92*up0_x;
+    const real_t b3_fvy = -t91*v_Omega0x + t92*up0_y + t93*v_V0x;
+    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + p_m3*t75;
+    const real_t t94 = p_I3xx*v_Omega0z;
+    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t94;
+    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t94*v_Omega0x;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c0_3_I00 = p_I3xx + b0_I00;
     const real_t c0_3_I11 = p_I3xx + b0_I11;
@@ -1015,100 +1091,100 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t w2_0wx = p_I2zz*b1_R01;
     const real_t w2_0wy = p_I2zz*b1_R11;
     const real_t w2_0wz = p_I2zz*c1;
-    const real_t t92 = p_m2*t24;
+    const real_t t95 = p_m2*t27;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c1_2_hx = b1_hx + t92;
+    const real_t c1_2_hx = b1_hx + t95;
     const real_t c1_2_I00 = p_I2xx + b1_I00;
-    const real_t t93 = -t23*t92;
-    const real_t c1_2_I11 = p_I2zz + b1_I11 + t93;
-    const real_t c1_2_I22 = p_I2xx + b1_I22 + t93;
+    const real_t t96 = -t26*t95;
+    const real_t c1_2_I11 = p_I2zz + b1_I11 + t96;
+    const real_t c1_2_I22 = p_I2xx + b1_I22 + t96;
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy - b2_fvx*t24 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*t24 + b2_fwx;
-    const real_t t94 = b1_R01*c1_2_hx;
+    const real_t c1_2_fwy = b1_fwy - b2_fvx*t27 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*t27 + b2_fwx;
+    const real_t t97 = b1_R01*c1_2_hx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = t94;
+    const real_t w1_0vx = t97;
     const real_t w1_0vy = b1_R11*c1_2_hx;
-    const real_t t95 = c1*c1_2_hx;
-    const real_t w1_0vz = t95;
-    const real_t t96 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
-    const real_t w1_0wx = c1_2_hx*t25 + t96;
-    const real_t t97 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
-    const real_t w1_0wy = -t42*t95 + t97;
-    const real_t t98 = b1_I02*s1;
-    const real_t w1_0wz = c1_2_hx*t44 - t22*t94 + t98;
-    const real_t t99 = p_m1 + p_m2;
-    const real_t t100 = t42*t99;
-    const real_t t101 = b1_R00*c1_2_hx + b1_R02*b1_hz;
+    const real_t t98 = c1*c1_2_hx;
+    const real_t w1_0vz = t98;
+    const real_t t99 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
+    const real_t w1_0wx = c1_2_hx*t28 + t99;
+    const real_t t100 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
+    const real_t w1_0wy = t100 - t45*t98;
+    const real_t t101 = b1_I02*s1;
+    const real_t w1_0wz = c1_2_hx*t47 + t101 - t25*t97;
+    const real_t t102 = p_m1 + p_m2;
+    const real_t t103 = t102*t45;
+    const real_t t104 = b1_R00*c1_2_hx + b1_R02*b1_hz;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = b0_hx + t100 + t101;
-    const real_t t102 = t22*t99;
-    const real_t t103 = b1_R10*c1_2_hx + b1_R12*b1_hz;
-    const real_t c0_1_hy = b0_hy + t102 + t103;
-    const real_t t104 = c1_2_hx*s1;
-    const real_t c0_1_hz = t104;
-    const real_t t105 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
-    const real_t t106 = -t103;
-    const real_t c0_1_I00 = b1_R00*t105 + b1_R02*t96 + c0_3_I00 + c1_2_I11*t17 - t102*t43 - 2*t106*t22;
-    const real_t t107 = c1_2_I11*t35 - t101*t22 - t106*t41;
-    const real_t c0_1_I01 = b0_I01 + b1_R10*t105 + b1_R12*t96 - t100*t22 + t107;
-    const real_t t108 = c1_2_I11*t19 - t104*t42;
-    const real_t c0_1_I02 = s1*t105 + t108;
-    const real_t t109 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
-    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t109 + b1_R02*t97 + t107 - t41*t43*t99;
-    const real_t c0_1_I11 = b1_R10*t109 + b1_R12*t97 + c0_3_I11 + c1_2_I11*t55 - t100*t41 - 2*t101*t41;
-    const real_t t110 = c1_2_I11*t38 + t104*t43;
-    const real_t c0_1_I12 = s1*t109 + t110;
-    const real_t c0_1_I02_3 = b1_R02*t98 + c1_2_I00*t18 + t108;
-    const real_t c0_1_I12_4 = b1_R12*t98 + c1_2_I00*t37 + t110;
-    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t33 + c1_2_I11*t32 + 2*t101*t42 - 2*t103*t43 - t99*(t22*t43 + t41*t42);
-    const real_t t111 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
-    const real_t c0_1_fvx = c0_3_fvx + t111;
-    const real_t t112 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
-    const real_t c0_1_fvy = c0_3_fvy + t112;
-    const real_t t113 = c1*c1_2_fvy + c1_2_fvx*s1;
-    const real_t c0_1_fvz = c0_3_fvz + t113;
-    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t113*t22;
-    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t113*t42;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t111*t22 + t112*t42;
+    const real_t c0_1_hx = b0_hx + t103 + t104;
+    const real_t t105 = t102*t25;
+    const real_t t106 = b1_R10*c1_2_hx + b1_R12*b1_hz;
+    const real_t c0_1_hy = b0_hy + t105 + t106;
+    const real_t t107 = c1_2_hx*s1;
+    const real_t c0_1_hz = t107;
+    const real_t t108 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
+    const real_t t109 = -t106;
+    const real_t c0_1_I00 = b1_R00*t108 + b1_R02*t99 + c0_3_I00 + c1_2_I11*t20 - t105*t46 - 2*t109*t25;
+    const real_t t110 = c1_2_I11*t38 - t104*t25 - t109*t44;
+    const real_t c0_1_I01 = b0_I01 + b1_R10*t108 + b1_R12*t99 - t103*t25 + t110;
+    const real_t t111 = c1_2_I11*t22 - t107*t45;
+    const real_t c0_1_I02 = s1*t108 + t111;
+    const real_t t112 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
+    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t112 + b1_R02*t100 - t102*t44*t46 + t110;
+    const real_t c0_1_I11 = b1_R10*t112 + b1_R12*t100 + c0_3_I11 + c1_2_I11*t58 - t103*t44 - 2*t104*t44;
+    const real_t t113 = c1_2_I11*t41 + t107*t46;
+    const real_t c0_1_I12 = s1*t112 + t113;
+    const real_t c0_1_I02_3 = b1_R02*t101 + c1_2_I00*t21 + t111;
+    const real_t c0_1_I12_4 = b1_R12*t101 + c1_2_I00*t40 + t113;
+    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t36 + c1_2_I11*t35 - t102*(t25*t46 + t44*t45) + 2*t104*t45 - 2*t106*t46;
+    const real_t t114 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
+    const real_t c0_1_fvx = c0_3_fvx + t114;
+    const real_t t115 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
+    const real_t c0_1_fvy = c0_3_fvy + t115;
+    const real_t t116 = c1*c1_2_fvy + c1_2_fvx*s1;
+    const real_t c0_1_fvz = c0_3_fvz + t116;
+    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t116*t25;
+    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t116*t45;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t114*t25 + t115*t45;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_c1 = -x_r1dot*t14;
-    const real_t dt_b1_R00 = dt_c1*t15;
-    const real_t dt_s1 = x_r1dot*t13;
-    const real_t dt_b1_R01 = -dt_s1*t15;
-    const real_t dt_b1_R10 = dt_c1*t16;
-    const real_t dt_b1_Vpx = dt_b1_R00*t62 + dt_b1_R10*t61 + dt_s1*t63;
+    const real_t dt_c1 = -x_r1dot*t17;
+    const real_t dt_b1_R00 = dt_c1*t18;
+    const real_t dt_s1 = x_r1dot*t16;
+    const real_t dt_b1_R01 = -dt_s1*t18;
+    const real_t dt_b1_R10 = dt_c1*t19;
+    const real_t dt_b1_Vpx = dt_b1_R00*t65 + dt_b1_R10*t64 + dt_s1*t66;
     const real_t dt_b1_Wpx = x_Omega0y*dt_b1_R10 + dt_b1_R00*v_Omega0x + dt_s1*v_Omega0z;
-    const real_t dt_b1_R11 = -dt_s1*t16;
+    const real_t dt_b1_R11 = -dt_s1*t19;
     const real_t dt_b1_Wpy = x_Omega0y*dt_b1_R11 + dt_b1_R01*v_Omega0x + dt_c1*v_Omega0z;
-    const real_t dt_b2_Vpx = dt_b1_Wpy*t23;
-    const real_t dt_b1_Vpy = dt_b1_R01*t62 + dt_b1_R11*t61 + dt_c1*t63;
-    const real_t t114 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t115 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upz = b1_R02*t114 + b1_R12*t115;
-    const real_t dt_b1_upx = b1_R00*t114 + b1_R10*t115 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*t26;
+    const real_t dt_b1_Vpy = dt_b1_R01*t65 + dt_b1_R11*t64 + dt_c1*t66;
+    const real_t t117 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t118 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upz = b1_R02*t117 + b1_R12*t118;
+    const real_t dt_b1_upx = b1_R00*t117 + b1_R10*t118 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = -0.5*dt_front_d2*p_h2/pow(front_d2, 1.5);
+    const real_t dt_front_k = -0.5*dt_front_d2*p_h2/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    const real_t t116 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t117 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
+    const real_t t119 = b1_Vpx + b2_Wz*front_Px;
+    const real_t t120 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t116 + dt_b1_R01*t117 - dt_b1_Wpx*t26 + dt_b1_Wpy*t51 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
-    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t116 + dt_b1_R11*t117 - dt_b1_Wpx*t56 + dt_b1_Wpy*t54 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
-    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t45 + dt_b1_Wpy*t47 + dt_c1*t117 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t116;
+    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t119 + dt_b1_R01*t120 - dt_b1_Wpx*t29 + dt_b1_Wpy*t54 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
+    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t119 + dt_b1_R11*t120 - dt_b1_Wpx*t59 + dt_b1_Wpy*t57 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
+    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t48 + dt_b1_Wpy*t50 + dt_c1*t120 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t119;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_d2 = 2*t114*up0_x + 2*t115*up0_y;
-    const real_t dt_rear_k = -0.5*dt_rear_d2*p_h3/pow(rear_d2, 1.5);
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t115;
+    const real_t dt_rear_d2 = 2*t117*up0_x + 2*t118*up0_y;
+    const real_t dt_rear_k = -0.5*dt_rear_d2*p_h3/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t118;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t114;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t117;
     /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
@@ -1123,47 +1199,47 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*front_C2_0 - Hd_z3*front_C2_5 - Hd_z4*front_C2_7);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    const real_t t118 = p_m0 + p_m3 + t99;
+    const real_t t121 = p_m0 + p_m3 + t102;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*t118 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*t118 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*t118 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t118;
+    const real_t MH0_0 = H0_z2*t121 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*t121 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*t121 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t121;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*t118 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*t118 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*t118 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*t121 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*t121 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*t121 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t119 = H0_z5*p_I3zz;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t119;
-    const real_t t120 = H1_z5*p_I3zz;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t120;
-    const real_t t121 = H2_z5*p_I3zz;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t121 + w1_0wz;
+    const real_t t122 = H0_z5*p_I3zz;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t122;
+    const real_t t123 = H1_z5*p_I3zz;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t123;
+    const real_t t124 = H2_z5*p_I3zz;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t124 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_I2zz;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_I2zz;
-    const real_t MH8_0 = H0_z3*p_I3zz + t119;
-    const real_t MH8_1 = H1_z3*p_I3zz + t120;
-    const real_t MH8_2 = H2_z3*p_I3zz + t121;
-    const real_t g0 = Hd_z2*t118 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t MH8_0 = H0_z3*p_I3zz + t122;
+    const real_t MH8_1 = H1_z3*p_I3zz + t123;
+    const real_t MH8_2 = H2_z3*p_I3zz + t124;
+    const real_t g0 = Hd_z2*t121 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*t118 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*t121 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t122 = Hd_z5*p_I3zz;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t122;
+    const real_t t125 = Hd_z5*p_I3zz;
+    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t125;
     const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t t123 = b2_fwz - u_tau_r2;
-    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + t123;
-    const real_t t124 = -u_tau_r3;
-    const real_t g8 = Hd_z3*p_I3zz + t122 + t124;
+    const real_t t126 = b2_fwz - u_tau_r2;
+    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + t126;
+    const real_t t127 = -u_tau_r3;
+    const real_t g8 = Hd_z3*p_I3zz + t125 + t127;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
@@ -1195,92 +1271,95 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*t118 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
-    const real_t res1 = aD1*t118 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
+    const real_t res0 = aD0*t121 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
+    const real_t res1 = aD1*t121 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
     const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 + c0_1_fwx - c0_1_hz*nud_x0 + nud_x2*w1_0wx;
-    const real_t t125 = p_I3zz*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t125;
-    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t123;
-    const real_t res5 = p_I3zz*aD3 + t124 + t125;
+    const real_t t128 = p_I3zz*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t128;
+    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t126;
+    const real_t res5 = p_I3zz*aD3 + t127 + t128;
     const real_t lam_w1 = lu_inv1*(-rear_Py*res1 + res2);
     const real_t lam_w2 = -front_C2_0*lam_w1 + res0;
-    const real_t t126 = lam_w2*rear_Py;
-    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t126);
+    const real_t t129 = lam_w2*rear_Py;
+    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t129);
     const real_t lam_w4 = lu_inv4*(-front_C2_7*lam_w1 - lam_w3*lu_a3_4_1 + res4);
-    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t126);
+    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t129);
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_a3_2_1 - lam_u4*lu_a4_2_1 + lam_w2;
     const real_t lam_u1 = -lam_u3*lu_L3_1 - lam_u4*lu_L4_1 + lam_w1;
     const real_t lam_u0 = -front_C0_2*lam_u3 - front_C1_2*lam_u4 - front_C2_2*lam_u1 + res1;
-    const real_t t127 = (0.5)*x_quat_y;
-    const real_t t128 = (0.5)*v_Omega0x;
-    const real_t t129 = (0.5)*x_quat_z;
-    const real_t t130 = (0.5)*x_Omega0y;
-    const real_t t131 = (0.5)*v_Omega0z;
-    const real_t t132 = x_quat_x*t3;
-    const real_t t133 = 2*(x_quat_x*x_quat_x);
+    const real_t t130 = (0.5)*x_quat_y;
+    const real_t t131 = (0.5)*v_Omega0x;
+    const real_t t132 = (0.5)*x_quat_z;
+    const real_t t133 = (0.5)*x_Omega0y;
+    const real_t t134 = (0.5)*v_Omega0z;
+    const real_t t135 = x_quat_x*t5;
+    const real_t t136 = 2*t11;
+    const real_t t137 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(t137 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t137 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    {
-        real_t out_[19];
-        int k_;
-        out_[0] = -x_Omega0y*t127 - x_quat_x*t128 - t129*v_Omega0z;  /* quat_w */
-        out_[1] = -x_Omega0y*t129 + x_quat_w*t128 + t127*v_Omega0z;  /* quat_x */
-        out_[2] = x_quat_w*t130 - x_quat_x*t131 + x_quat_z*t128;  /* quat_y */
-        out_[3] = x_quat_w*t131 + x_quat_x*t130 - t127*v_Omega0x;  /* quat_z */
-        out_[4] = x_V0y*t5 + t2*v_V0x + t8*v_V0z;  /* pos_x */
-        out_[5] = x_V0y*(-t1 - t133) + v_V0x*(x_quat_y*t7 + t4) + v_V0z*(2*x_quat_y*x_quat_z - t132);  /* pos_y */
-        out_[6] = x_V0y*(2*x_quat_y*x_quat_z + t132) + v_V0x*(2*x_quat_x*x_quat_z - t6) + v_V0z*(-t0 - t133 + 1);  /* pos_z */
-        out_[7] = x_r1dot;  /* r1 */
-        out_[8] = v_r2dot;  /* r2 */
-        out_[9] = v_r3dot;  /* r3 */
-        out_[10] = nud_x0;  /* V0y */
-        out_[11] = nud_x1;  /* Omega0y */
-        out_[12] = nud_x2;  /* r1dot */
-        out_[13] = lam_u3;  /* lambda1 */
-        out_[14] = lam_u4;  /* lambda2 */
-        out_[15] = lam_u1;  /* lambda3 */
-        out_[16] = lam_u2;  /* lambda4 */
-        out_[17] = lam_w5;  /* lambda5 */
-        out_[18] = lam_u0;  /* lambda6 */
-        for (k_ = 0; k_ < 19; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        }
-        xdot[0] = out_[0];
-        xdot[1] = out_[1];
-        xdot[2] = out_[2];
-        xdot[3] = out_[3];
-        xdot[4] = out_[4];
-        xdot[5] = out_[5];
-        xdot[6] = out_[6];
-        xdot[7] = out_[7];
-        xdot[8] = out_[8];
-        xdot[9] = out_[9];
-        xdot[10] = out_[10];
-        xdot[11] = out_[11];
-        xdot[12] = out_[12];
-        lambda[0] = out_[13];
-        lambda[1] = out_[14];
-        lambda[2] = out_[15];
-        lambda[3] = out_[16];
-        lambda[4] = out_[17];
-        lambda[5] = out_[18];
-    }
+    const real_t out0_ = -x_Omega0y*t130 - x_quat_x*t131 - t132*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t132 + x_quat_w*t131 + t130*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t133 - x_quat_x*t134 + x_quat_z*t131;  /* quat_y */
+    const real_t out3_ = x_quat_w*t134 + x_quat_x*t133 - t130*v_Omega0x;  /* quat_z */
+    const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
+    const real_t out5_ = x_V0y*(-t136 - t3) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t135);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t135) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t136 + 1);  /* pos_z */
+    const real_t out7_ = x_r1dot;  /* r1 */
+    const real_t out8_ = v_r2dot;  /* r2 */
+    const real_t out9_ = v_r3dot;  /* r3 */
+    const real_t out10_ = nud_x0;  /* V0y */
+    const real_t out11_ = nud_x1;  /* Omega0y */
+    const real_t out12_ = nud_x2;  /* r1dot */
+    const real_t out13_ = lam_u3;  /* lambda1 */
+    const real_t out14_ = lam_u4;  /* lambda2 */
+    const real_t out15_ = lam_u1;  /* lambda3 */
+    const real_t out16_ = lam_u2;  /* lambda4 */
+    const real_t out17_ = lam_w5;  /* lambda5 */
+    const real_t out18_ = lam_u0;  /* lambda6 */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
+out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    xdot[0] = out0_;
+    xdot[1] = out1_;
+    xdot[2] = out2_;
+    xdot[3] = out3_;
+    xdot[4] = out4_;
+    xdot[5] = out5_;
+    xdot[6] = out6_;
+    xdot[7] = out7_;
+    xdot[8] = out8_;
+    xdot[9] = out9_;
+    xdot[10] = out10_;
+    xdot[11] = out11_;
+    xdot[12] = out12_;
+    lambda[0] = out13_;
+    lambda[1] = out14_;
+    lambda[2] = out15_;
+    lambda[3] = out16_;
+    lambda[4] = out17_;
+    lambda[5] = out18_;
     return BICYCLE_PAPER_OK;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 870 before CSE, 556 after. */
+ * Operations: 877 before CSE, 562 after. */
 int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1318,113 +1397,116 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t p_I2zz = p[23];
     const real_t p_I3xx = p[24];
     const real_t p_I3zz = p[25];
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*(x_quat_y*x_quat_y) - 2*(x_quat_z*x_quat_z) + 1;
-    const real_t t0 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t0;
-    const real_t t1 = p_m0*p_x0;
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    const real_t t3 = p_m0*p_x0;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t1;
+    const real_t b0_hx = t3;
     const real_t b0_hy = p_m0*p_y0;
-    const real_t t2 = (p_y0*p_y0);
-    const real_t b0_I00 = p_I0xx + p_m0*t2;
-    const real_t t3 = p_I0xy - t1*p_y0;
-    const real_t b0_I01 = t3;
-    const real_t b0_I01_0 = t3;
-    const real_t t4 = (p_x0*p_x0);
-    const real_t b0_I11 = p_I0yy + p_m0*t4;
-    const real_t b0_I22 = p_I0zz + p_m0*(t2 + t4);
+    const real_t t4 = (p_y0*p_y0);
+    const real_t b0_I00 = p_I0xx + p_m0*t4;
+    const real_t t5 = p_I0xy - t3*p_y0;
+    const real_t b0_I01 = t5;
+    const real_t b0_I01_0 = t5;
+    const real_t t6 = (p_x0*p_x0);
+    const real_t b0_I11 = p_I0yy + p_m0*t6;
+    const real_t b0_I22 = p_I0zz + p_m0*(t4 + t6);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t5 = sin(p_theta);
-    const real_t b1_R00 = c1*t5;
-    const real_t b1_R01 = -s1*t5;
-    const real_t t6 = cos(p_theta);
-    const real_t b1_R02 = t6;
-    const real_t b1_R10 = c1*t6;
-    const real_t b1_R11 = -s1*t6;
-    const real_t b1_R12 = -t5;
+    const real_t c1 = BICYCLE_PAPER_COS(x_r1);
+    const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t t7 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t b1_R00 = c1*t7;
+    const real_t b1_R01 = -s1*t7;
+    const real_t t8 = BICYCLE_PAPER_COS(p_theta);
+    const real_t b1_R02 = t8;
+    const real_t b1_R10 = c1*t8;
+    const real_t b1_R11 = -s1*t8;
+    const real_t b1_R12 = -t7;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_h3/sqrt(rear_d2);
+    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t7 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t7;
-    const real_t front_C0_2 = t7;
-    const real_t t8 = p_c*t5 + p_h2*t6;
-    const real_t t9 = p_c - t5*t8 + p_w;
+    const real_t t9 = b1_R00*s1 + b1_R01*c1;
+    const real_t front_C2_0 = t9;
+    const real_t front_C0_2 = t9;
+    const real_t t10 = p_c*t7 + p_h2*t8;
+    const real_t t11 = p_c - t10*t7 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t9;
-    const real_t t10 = -p_c*t6 + p_h2*t5;
-    const real_t b2_J0_3 = -b1_R01*t10;
-    const real_t b1_J1_3 = c1*t9;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t10;
+    const real_t b1_J0_3 = s1*t11;
+    const real_t t12 = -p_c*t8 + p_h2*t7;
+    const real_t b2_J0_3 = -b1_R01*t12;
+    const real_t b1_J1_3 = c1*t11;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t12;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_h2/sqrt(front_d2);
+    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t11 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t12 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t13 = b1_R02*front_Py;
-    const real_t t14 = b1_R00*front_Px;
-    const real_t t15 = b2_J2_3 + t13 - t14;
+    const real_t t13 = b1_J0_3 + b1_R01*front_Px;
+    const real_t t14 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t15 = b1_R02*front_Py;
+    const real_t t16 = b1_R00*front_Px;
+    const real_t t17 = b2_J2_3 + t15 - t16;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t11 + b1_R01*t15 + b1_R02*t12;
+    const real_t front_C0_3 = b1_R00*t13 + b1_R01*t17 + b1_R02*t14;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t front_C2_3 = c1*t15 + s1*t11;
+    const real_t front_C2_3 = c1*t17 + s1*t13;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t16 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t16;
-    const real_t t17 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
+    const real_t t18 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t18;
+    const real_t t19 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t17;
-    const real_t t18 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C1_2 = t18;
-    const real_t front_C1_3 = b1_R10*t11 + b1_R11*t15 + b1_R12*t12;
+    const real_t front_C1_0 = t19;
+    const real_t t20 = b1_R10*s1 + b1_R11*c1;
+    const real_t front_C1_2 = t20;
+    const real_t front_C1_3 = b1_R10*t13 + b1_R11*t17 + b1_R12*t14;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t19 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t19;
-    const real_t t20 = p_h3 - t6*t8;
-    const real_t t21 = -t20;
-    const real_t t22 = -t9;
+    const real_t t21 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t21;
+    const real_t t22 = p_h3 - t10*t8;
+    const real_t t23 = -t22;
+    const real_t t24 = -t11;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t22 + b1_R10*t21;
-    const real_t b1_J1_5 = b1_R01*t22 + b1_R11*t21;
-    const real_t b1_J2_5 = b1_R02*t22 + b1_R12*t21;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t10;
-    const real_t t23 = b1_J0_5 + c1*front_Px;
-    const real_t t24 = front_Px*s1;
-    const real_t t25 = b1_J1_5 - t24;
-    const real_t t26 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t24 + b1_R10*t23;
+    const real_t b1_J1_5 = b1_R01*t24 + b1_R11*t23;
+    const real_t b1_J2_5 = b1_R02*t24 + b1_R12*t23;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t12;
+    const real_t t25 = b1_J0_5 + c1*front_Px;
+    const real_t t26 = front_Px*s1;
+    const real_t t27 = b1_J1_5 - t26;
+    const real_t t28 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t23 + b1_R11*t25 + b1_R12*t26;
-    const real_t front_C2_5 = c1*t25 + s1*t23;
+    const real_t front_C1_5 = b1_R10*t25 + b1_R11*t27 + b1_R12*t28;
+    const real_t front_C2_5 = c1*t27 + s1*t25;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t19;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t21;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t23 + b1_R01*t25 + b1_R02*t26;
+    const real_t front_C0_5 = b1_R00*t25 + b1_R01*t27 + b1_R02*t28;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t16;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t18;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -1432,18 +1514,18 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t27 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t27;
+    const real_t t29 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t29;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = -t13 + t14;
-    const real_t front_C2_7 = t24;
+    const real_t front_C0_7 = -t15 + t16;
+    const real_t front_C2_7 = t26;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t28 = b1_R10*front_Px;
-    const real_t t29 = b1_R12*front_Py;
+    const real_t t30 = b1_R10*front_Px;
+    const real_t t31 = b1_R12*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t28 - t29;
+    const real_t front_C1_7 = t30 - t31;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -1452,8 +1534,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t17;
-    const real_t front_C2_1 = t18;
+    const real_t front_C0_1 = t19;
+    const real_t front_C2_1 = t20;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
@@ -1466,21 +1548,21 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t20;
-    const real_t b2_J0_4 = -b1_R11*t10;
-    const real_t b1_J1_4 = c1*t20;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t10;
-    const real_t t30 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t31 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t32 = b2_J2_4 - t28 + t29;
+    const real_t b1_J0_4 = s1*t22;
+    const real_t b2_J0_4 = -b1_R11*t12;
+    const real_t b1_J1_4 = c1*t22;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t12;
+    const real_t t32 = b1_J0_4 + b1_R11*front_Px;
+    const real_t t33 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t34 = b2_J2_4 - t30 + t31;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t30 + b1_R01*t32 + b1_R02*t31;
-    const real_t front_C2_4 = c1*t32 + s1*t30;
+    const real_t front_C0_4 = b1_R00*t32 + b1_R01*t34 + b1_R02*t33;
+    const real_t front_C2_4 = c1*t34 + s1*t32;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t30 + b1_R11*t32 + b1_R12*t31;
+    const real_t front_C1_4 = b1_R10*t32 + b1_R11*t34 + b1_R12*t33;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -1489,15 +1571,15 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t10;
-    const real_t t33 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t12;
+    const real_t t35 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t33;
-    const real_t front_C2_6 = c1*t33;
+    const real_t front_C0_6 = b1_R01*t35;
+    const real_t front_C2_6 = c1*t35;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t33;
+    const real_t front_C1_6 = b1_R11*t35;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -1510,7 +1592,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t27;
+    const real_t H1_z0 = -H1_z1*rear_Py - t29;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -1519,79 +1601,78 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t34 = x_V0y + t21*v_Omega0z;
-    const real_t t35 = -t9*v_Omega0z + v_V0x;
-    const real_t t36 = -x_Omega0y*t21 + t9*v_Omega0x + v_V0z;
+    const real_t t36 = x_V0y + t23*v_Omega0z;
+    const real_t t37 = -t11*v_Omega0z + v_V0x;
+    const real_t t38 = -x_Omega0y*t23 + t11*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t35 + b1_R10*t34 + s1*t36;
-    const real_t b1_Vpy = b1_R01*t35 + b1_R11*t34 + c1*t36;
-    const real_t b1_Vpz = b1_R02*t35 + b1_R12*t34;
+    const real_t b1_Vpx = b1_R00*t37 + b1_R10*t36 + s1*t38;
+    const real_t b1_Vpy = b1_R01*t37 + b1_R11*t36 + c1*t38;
+    const real_t b1_Vpz = b1_R02*t37 + b1_R12*t36;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = t21*up0_x + t9*up0_y;
-    const real_t t37 = p_m1*p_x1;
+    const real_t b1_z = t11*up0_y + t23*up0_x;
+    const real_t t39 = p_m1*p_x1;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t37;
+    const real_t b1_hx = t39;
     const real_t b1_hz = p_m1*p_z1;
-    const real_t t38 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t38;
-    const real_t t39 = p_I1zx - t37*p_z1;
-    const real_t b1_I02 = t39;
-    const real_t t40 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t38 + t40);
-    const real_t b1_I02_1 = t39;
-    const real_t b1_I22 = p_I1zz + p_m1*t40;
+    const real_t t40 = (p_z1*p_z1);
+    const real_t b1_I00 = p_I1xx + p_m1*t40;
+    const real_t t41 = p_I1zx - t39*p_z1;
+    const real_t b1_I02 = t41;
+    const real_t t42 = (p_x1*p_x1);
+    const real_t b1_I11 = p_I1yy + p_m1*(t40 + t42);
+    const real_t b1_I02_1 = t41;
+    const real_t b1_I22 = p_I1zz + p_m1*t42;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t10;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t10;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t12;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t12;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*t10 + b1_z;
+    const real_t b2_z = b1_upx*t12 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t41 = (0.5)*p_I2xx;
-    const real_t t42 = (0.5)*p_I3xx;
-    const real_t t43 = (0.5)*p_m3;
-    const real_t t44 = (0.5)*p_m2;
+    const real_t t43 = (0.5)*p_I2xx;
+    const real_t t44 = (0.5)*p_I3xx;
+    const real_t t45 = (0.5)*p_m3;
+    const real_t t46 = (0.5)*p_m2;
     /* energy */
-    const real_t T = (0.5)*p_I2zz*(b2_Wz*b2_Wz) + (0.5)*p_I3zz*(b3_Wz*b3_Wz) + (x_Omega0y*x_Omega0y)*t42 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*t43 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*t44 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*t41 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*t41 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*t44 + (b2_Vpz*b2_Vpz)*t44 + t42*(v_Omega0x*v_Omega0x) + t43*(v_V0x*v_V0x) + t43*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
+    const real_t T = (0.5)*p_I2zz*(b2_Wz*b2_Wz) + (0.5)*p_I3zz*(b3_Wz*b3_Wz) + (x_Omega0y*x_Omega0y)*t44 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*t45 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*t46 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*t43 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*t43 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*t46 + (b2_Vpz*b2_Vpz)*t46 + t44*(v_Omega0x*v_Omega0x) + t45*(v_V0x*v_V0x) + t45*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
     const real_t V = p_g*p_m2*(b2_z + x_pos_x) + p_g*p_m3*x_pos_x + p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x));
+    const real_t t47 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    {
-        real_t out_[3];
-        int k_;
-        out_[0] = T;  /* T */
-        out_[1] = V;  /* V */
-        out_[2] = T + V;  /* E */
-        for (k_ = 0; k_ < 3; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        }
-        energy[0] = out_[0];
-        energy[1] = out_[1];
-        energy[2] = out_[2];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(t47 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t47 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    const real_t out0_ = T;  /* T */
+    const real_t out1_ = V;  /* V */
+    const real_t out2_ = T + V;  /* E */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    energy[0] = out0_;
+    energy[1] = out1_;
+    energy[2] = out2_;
     return BICYCLE_PAPER_OK;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 727 before CSE, 417 after. */
+ * Operations: 734 before CSE, 423 after. */
 int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1608,101 +1689,104 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t p_theta = p[2];
     const real_t p_h2 = p[4];
     const real_t p_h3 = p[5];
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*(x_quat_y*x_quat_y) - 2*(x_quat_z*x_quat_z) + 1;
-    const real_t t0 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t0;
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t1 = sin(p_theta);
-    const real_t b1_R00 = c1*t1;
-    const real_t b1_R01 = -s1*t1;
-    const real_t t2 = cos(p_theta);
-    const real_t b1_R02 = t2;
-    const real_t b1_R10 = c1*t2;
-    const real_t b1_R11 = -s1*t2;
-    const real_t b1_R12 = -t1;
+    const real_t c1 = BICYCLE_PAPER_COS(x_r1);
+    const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t t3 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t b1_R00 = c1*t3;
+    const real_t b1_R01 = -s1*t3;
+    const real_t t4 = BICYCLE_PAPER_COS(p_theta);
+    const real_t b1_R02 = t4;
+    const real_t b1_R10 = c1*t4;
+    const real_t b1_R11 = -s1*t4;
+    const real_t b1_R12 = -t3;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_h3/sqrt(rear_d2);
+    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t3 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t3;
-    const real_t front_C0_2 = t3;
-    const real_t t4 = p_c*t1 + p_h2*t2;
-    const real_t t5 = p_c - t1*t4 + p_w;
+    const real_t t5 = b1_R00*s1 + b1_R01*c1;
+    const real_t front_C2_0 = t5;
+    const real_t front_C0_2 = t5;
+    const real_t t6 = p_c*t3 + p_h2*t4;
+    const real_t t7 = p_c - t3*t6 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t5;
-    const real_t t6 = -p_c*t2 + p_h2*t1;
-    const real_t b2_J0_3 = -b1_R01*t6;
-    const real_t b1_J1_3 = c1*t5;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t6;
+    const real_t b1_J0_3 = s1*t7;
+    const real_t t8 = -p_c*t4 + p_h2*t3;
+    const real_t b2_J0_3 = -b1_R01*t8;
+    const real_t b1_J1_3 = c1*t7;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t8;
     /* vertical and height of each frame */
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_h2/sqrt(front_d2);
+    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t10 = b1_R00*front_Px;
-    const real_t t9 = b1_R02*front_Py;
-    const real_t t11 = b2_J2_3 - t10 + t9;
-    const real_t t7 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t8 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t10 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t11 = b1_R02*front_Py;
+    const real_t t12 = b1_R00*front_Px;
+    const real_t t13 = b2_J2_3 + t11 - t12;
+    const real_t t9 = b1_J0_3 + b1_R01*front_Px;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t7 + b1_R01*t11 + b1_R02*t8;
+    const real_t front_C0_3 = b1_R00*t9 + b1_R01*t13 + b1_R02*t10;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t front_C2_3 = c1*t11 + s1*t7;
+    const real_t front_C2_3 = c1*t13 + s1*t9;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t12 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t12;
-    const real_t t13 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
+    const real_t t14 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t14;
+    const real_t t15 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t13;
-    const real_t t14 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C1_2 = t14;
-    const real_t front_C1_3 = b1_R10*t7 + b1_R11*t11 + b1_R12*t8;
+    const real_t front_C1_0 = t15;
+    const real_t t16 = b1_R10*s1 + b1_R11*c1;
+    const real_t front_C1_2 = t16;
+    const real_t front_C1_3 = b1_R10*t9 + b1_R11*t13 + b1_R12*t10;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t15 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t15;
-    const real_t t16 = p_h3 - t2*t4;
-    const real_t t17 = -t16;
-    const real_t t18 = -t5;
+    const real_t t17 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t17;
+    const real_t t18 = p_h3 - t4*t6;
+    const real_t t19 = -t18;
+    const real_t t20 = -t7;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t18 + b1_R10*t17;
-    const real_t b1_J1_5 = b1_R01*t18 + b1_R11*t17;
-    const real_t b1_J2_5 = b1_R02*t18 + b1_R12*t17;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t6;
-    const real_t t19 = b1_J0_5 + c1*front_Px;
-    const real_t t20 = front_Px*s1;
-    const real_t t21 = b1_J1_5 - t20;
-    const real_t t22 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J0_5 = b1_R00*t20 + b1_R10*t19;
+    const real_t b1_J1_5 = b1_R01*t20 + b1_R11*t19;
+    const real_t b1_J2_5 = b1_R02*t20 + b1_R12*t19;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t8;
+    const real_t t21 = b1_J0_5 + c1*front_Px;
+    const real_t t22 = front_Px*s1;
+    const real_t t23 = b1_J1_5 - t22;
+    const real_t t24 = b2_J0_5 - c1*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t19 + b1_R11*t21 + b1_R12*t22;
-    const real_t front_C2_5 = c1*t21 + s1*t19;
+    const real_t front_C1_5 = b1_R10*t21 + b1_R11*t23 + b1_R12*t24;
+    const real_t front_C2_5 = c1*t23 + s1*t21;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t15;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t19 + b1_R01*t21 + b1_R02*t22;
+    const real_t front_C0_5 = b1_R00*t21 + b1_R01*t23 + b1_R02*t24;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t12;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t14;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -1710,18 +1794,18 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t23 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t23;
+    const real_t t25 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t25;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t10 - t9;
-    const real_t front_C2_7 = t20;
+    const real_t front_C0_7 = -t11 + t12;
+    const real_t front_C2_7 = t22;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t24 = b1_R10*front_Px;
-    const real_t t25 = b1_R12*front_Py;
+    const real_t t26 = b1_R10*front_Px;
+    const real_t t27 = b1_R12*front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t24 - t25;
+    const real_t front_C1_7 = t26 - t27;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
@@ -1730,8 +1814,8 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t13;
-    const real_t front_C2_1 = t14;
+    const real_t front_C0_1 = t15;
+    const real_t front_C2_1 = t16;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
@@ -1744,21 +1828,21 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t16;
-    const real_t b2_J0_4 = -b1_R11*t6;
-    const real_t b1_J1_4 = c1*t16;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t6;
-    const real_t t26 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t27 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t28 = b2_J2_4 - t24 + t25;
+    const real_t b1_J0_4 = s1*t18;
+    const real_t b2_J0_4 = -b1_R11*t8;
+    const real_t b1_J1_4 = c1*t18;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t8;
+    const real_t t28 = b1_J0_4 + b1_R11*front_Px;
+    const real_t t29 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t30 = b2_J2_4 - t26 + t27;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t26 + b1_R01*t28 + b1_R02*t27;
-    const real_t front_C2_4 = c1*t28 + s1*t26;
+    const real_t front_C0_4 = b1_R00*t28 + b1_R01*t30 + b1_R02*t29;
+    const real_t front_C2_4 = c1*t30 + s1*t28;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t26 + b1_R11*t28 + b1_R12*t27;
+    const real_t front_C1_4 = b1_R10*t28 + b1_R11*t30 + b1_R12*t29;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
@@ -1767,15 +1851,15 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t6;
-    const real_t t29 = b2_J2_6 + front_Py;
+    const real_t b2_J2_6 = t8;
+    const real_t t31 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t29;
-    const real_t front_C2_6 = c1*t29;
+    const real_t front_C0_6 = b1_R01*t31;
+    const real_t front_C2_6 = c1*t31;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t29;
+    const real_t front_C1_6 = b1_R11*t31;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -1788,7 +1872,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t23;
+    const real_t H1_z0 = -H1_z1*rear_Py - t25;
     const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -1797,83 +1881,83 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t30 = x_V0y + t17*v_Omega0z;
-    const real_t t31 = -v_V0x;
-    const real_t t32 = -t31 - t5*v_Omega0z;
-    const real_t t33 = -x_Omega0y*t17 + t5*v_Omega0x + v_V0z;
+    const real_t t32 = x_V0y + t19*v_Omega0z;
+    const real_t t33 = -v_V0x;
+    const real_t t34 = -t33 - t7*v_Omega0z;
+    const real_t t35 = -x_Omega0y*t19 + t7*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t32 + b1_R10*t30 + s1*t33;
-    const real_t b1_Vpy = b1_R01*t32 + b1_R11*t30 + c1*t33;
-    const real_t b1_Vpz = b1_R02*t32 + b1_R12*t30;
+    const real_t b1_Vpx = b1_R00*t34 + b1_R10*t32 + s1*t35;
+    const real_t b1_Vpy = b1_R01*t34 + b1_R11*t32 + c1*t35;
+    const real_t b1_Vpz = b1_R02*t34 + b1_R12*t32;
     const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
     const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
     const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = t17*up0_x + t5*up0_y;
+    const real_t b1_z = t19*up0_x + t7*up0_y;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t6;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t6;
+    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t8;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*t6 + b1_z;
+    const real_t b2_z = b1_upx*t8 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t34 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t35 = b2_Vpx - b2_Wz*front_Py;
-    const real_t t36 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
+    const real_t t36 = b1_Vpx + b2_Wz*front_Px;
+    const real_t t37 = b2_Vpx - b2_Wz*front_Py;
+    const real_t t38 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t front_vPx = b1_R00*t34 + b1_R01*t36 + b1_R02*t35;
-    const real_t front_vPy = b1_R10*t34 + b1_R11*t36 + b1_R12*t35;
-    const real_t front_vPz = c1*t36 + s1*t34;
+    const real_t front_vPx = b1_R00*t36 + b1_R01*t38 + b1_R02*t37;
+    const real_t front_vPy = b1_R10*t36 + b1_R11*t38 + b1_R12*t37;
+    const real_t front_vPz = c1*t38 + s1*t36;
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
-    const real_t rear_vPx = -b3_Wz*rear_Py - t31;
+    const real_t rear_vPx = -b3_Wz*rear_Py - t33;
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
+    const real_t t39 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    {
-        real_t out_[8];
-        int k_;
-        out_[0] = front_height;  /* height_front */
-        out_[1] = rear_height;  /* height_rear */
-        out_[2] = front_vPx;  /* cv_front_x */
-        out_[3] = front_vPy;  /* cv_front_y */
-        out_[4] = front_vPz;  /* cv_front_z */
-        out_[5] = rear_vPx;  /* cv_rear_x */
-        out_[6] = rear_vPy;  /* cv_rear_y */
-        out_[7] = rear_vPz;  /* cv_rear_z */
-        for (k_ = 0; k_ < 8; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        }
-        holonomic[0] = out_[0];
-        holonomic[1] = out_[1];
-        velocity[0] = out_[2];
-        velocity[1] = out_[3];
-        velocity[2] = out_[4];
-        velocity[3] = out_[5];
-        velocity[4] = out_[6];
-        velocity[5] = out_[7];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(t39 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t39 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    const real_t out0_ = front_height;  /* height_front */
+    const real_t out1_ = rear_height;  /* height_rear */
+    const real_t out2_ = front_vPx;  /* cv_front_x */
+    const real_t out3_ = front_vPy;  /* cv_front_y */
+    const real_t out4_ = front_vPz;  /* cv_front_z */
+    const real_t out5_ = rear_vPx;  /* cv_rear_x */
+    const real_t out6_ = rear_vPy;  /* cv_rear_y */
+    const real_t out7_ = rear_vPz;  /* cv_rear_z */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    holonomic[0] = out0_;
+    holonomic[1] = out1_;
+    velocity[0] = out2_;
+    velocity[1] = out3_;
+    velocity[2] = out4_;
+    velocity[3] = out5_;
+    velocity[4] = out6_;
+    velocity[5] = out7_;
     return BICYCLE_PAPER_OK;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 147 before CSE, 109 after. */
+ * Operations: 154 before CSE, 115 after. */
 int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t holonomic[BICYCLE_PAPER_NHOL], real_t jacobian[BICYCLE_PAPER_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -1887,90 +1971,93 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t p_theta = p[2];
     const real_t p_h2 = p[4];
     const real_t p_h3 = p[5];
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*(x_quat_y*x_quat_y) - 2*(x_quat_z*x_quat_z) + 1;
-    const real_t t0 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t0;
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t1 = sin(p_theta);
-    const real_t b1_R00 = c1*t1;
-    const real_t t2 = cos(p_theta);
-    const real_t b1_R02 = t2;
-    const real_t b1_R10 = c1*t2;
-    const real_t b1_R12 = -t1;
+    const real_t c1 = BICYCLE_PAPER_COS(x_r1);
+    const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t t3 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t b1_R00 = c1*t3;
+    const real_t t4 = BICYCLE_PAPER_COS(p_theta);
+    const real_t b1_R02 = t4;
+    const real_t b1_R10 = c1*t4;
+    const real_t b1_R12 = -t3;
     /* vertical and height of each frame */
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t t3 = p_c*t1 + p_h2*t2;
-    const real_t t4 = -p_h3 + t2*t3;
-    const real_t t5 = p_c - t1*t3 + p_w;
-    const real_t b1_z = t4*up0_x + t5*up0_y;
-    const real_t t6 = -p_c*t2 + p_h2*t1;
-    const real_t b2_z = b1_upx*t6 + b1_z;
+    const real_t t5 = p_c*t3 + p_h2*t4;
+    const real_t t6 = -p_h3 + t4*t5;
+    const real_t t7 = p_c - t3*t5 + p_w;
+    const real_t b1_z = t6*up0_x + t7*up0_y;
+    const real_t t8 = -p_c*t4 + p_h2*t3;
+    const real_t b2_z = b1_upx*t8 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_h2/sqrt(front_d2);
+    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_h3/sqrt(rear_d2);
-    const real_t t7 = rear_k*up0_x;
-    const real_t rear_Px = -t7;
-    const real_t t8 = -rear_k*up0_y;
-    const real_t rear_Py = t8;
+    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t t9 = rear_k*up0_x;
+    const real_t rear_Px = -t9;
+    const real_t t10 = -rear_k*up0_y;
+    const real_t rear_Py = t10;
     /* contact point velocities and heights */
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
     /* derivatives of the heights along the free coordinates */
     const real_t dpitch_b1_upx = b1_R00*up0_y - b1_R10*up0_x;
     const real_t dpitch_b1_upz = b1_R02*up0_y - b1_R12*up0_x;
-    const real_t dpitch_b1_z = t4*up0_y - t5*up0_x;
-    const real_t dpitch_b2_z = dpitch_b1_upx*t6 + dpitch_b1_z;
+    const real_t dpitch_b1_z = t6*up0_y - t7*up0_x;
+    const real_t dpitch_b2_z = dpitch_b1_upx*t8 + dpitch_b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = -0.5*dpitch_front_d2*p_h2/pow(front_d2, 1.5);
+    const real_t dpitch_front_k = -0.5*dpitch_front_d2*p_h2/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dpitch_rear_Px = t8;
-    const real_t dpitch_rear_Py = t7;
+    const real_t dpitch_rear_Px = t10;
+    const real_t dpitch_rear_Py = t9;
     /* contact point velocities and heights */
     const real_t dpitch_rear_height = dpitch_rear_Px*up0_x + dpitch_rear_Py*up0_y + rear_Px*up0_y - rear_Py*up0_x;
+    const real_t t11 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    {
-        real_t out_[6];
-        int k_;
-        out_[0] = front_height;  /* height_front */
-        out_[1] = rear_height;  /* height_rear */
-        out_[2] = 1;
-        out_[3] = dpitch_front_height;
-        out_[4] = 1;
-        out_[5] = dpitch_rear_height;
-        for (k_ = 0; k_ < 6; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        }
-        holonomic[0] = out_[0];
-        holonomic[1] = out_[1];
-        jacobian[0] = out_[2];
-        jacobian[1] = out_[3];
-        jacobian[2] = out_[4];
-        jacobian[3] = out_[5];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(t11 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t11 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    const real_t out0_ = front_height;  /* height_front */
+    const real_t out1_ = rear_height;  /* height_rear */
+    const real_t out2_ = 1;
+    const real_t out3_ = dpitch_front_height;
+    const real_t out4_ = 1;
+    const real_t out5_ = dpitch_rear_height;
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    holonomic[0] = out0_;
+    holonomic[1] = out1_;
+    jacobian[0] = out2_;
+    jacobian[1] = out3_;
+    jacobian[2] = out4_;
+    jacobian[3] = out5_;
     return BICYCLE_PAPER_OK;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 538 before CSE, 351 after. */
+ * Operations: 545 before CSE, 356 after. */
 int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[0];
@@ -1988,101 +2075,105 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t p_theta = p[2];
     const real_t p_h2 = p[4];
     const real_t p_h3 = p[5];
-    const real_t t0 = 2*(x_quat_y*x_quat_y) - 1;
-    const real_t t1 = -2*(x_quat_z*x_quat_z) - t0;
+    const real_t t0 = (x_quat_z*x_quat_z);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t t2 = 2*t1 - 1;
+    const real_t t3 = -2*t0 - t2;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t t3 = -2*x_quat_x*x_quat_y + x_quat_z*t2;
-    const real_t up0_y = -t3;
-    const real_t t4 = 2*x_quat_x*x_quat_z + x_quat_y*t2;
-    const real_t up0_z = t4;
+    const real_t up0_x = t3;
+    const real_t t4 = 2*x_quat_w;
+    const real_t t5 = -2*x_quat_x*x_quat_y + x_quat_z*t4;
+    const real_t up0_y = -t5;
+    const real_t t6 = 2*x_quat_x*x_quat_z + x_quat_y*t4;
+    const real_t up0_z = t6;
+    const real_t t7 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t7;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = cos(x_r1);
-    const real_t s1 = sin(x_r1);
-    const real_t t5 = sin(p_theta);
-    const real_t b1_R00 = c1*t5;
-    const real_t b1_R01 = -s1*t5;
-    const real_t t6 = cos(p_theta);
-    const real_t b1_R02 = t6;
-    const real_t b1_R10 = c1*t6;
-    const real_t b1_R11 = -s1*t6;
-    const real_t b1_R12 = -t5;
-    const real_t t7 = p_c*t5 + p_h2*t6;
-    const real_t t8 = p_c - t5*t7 + p_w;
+    const real_t c1 = BICYCLE_PAPER_COS(x_r1);
+    const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t t8 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t b1_R00 = c1*t8;
+    const real_t b1_R01 = -s1*t8;
+    const real_t t9 = BICYCLE_PAPER_COS(p_theta);
+    const real_t b1_R02 = t9;
+    const real_t b1_R10 = c1*t9;
+    const real_t b1_R11 = -s1*t9;
+    const real_t b1_R12 = -t8;
+    const real_t t10 = p_c*t8 + p_h2*t9;
+    const real_t t11 = p_c - t10*t8 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t8;
-    const real_t b1_J1_3 = c1*t8;
-    const real_t t9 = p_h3 - t6*t7;
-    const real_t b1_J0_4 = s1*t9;
-    const real_t b1_J1_4 = c1*t9;
-    const real_t t10 = -t9;
-    const real_t t11 = -t8;
-    const real_t b1_J0_5 = b1_R00*t11 + b1_R10*t10;
-    const real_t b1_J1_5 = b1_R01*t11 + b1_R11*t10;
-    const real_t b1_J2_5 = b1_R02*t11 + b1_R12*t10;
+    const real_t b1_J0_3 = s1*t11;
+    const real_t b1_J1_3 = c1*t11;
+    const real_t t12 = p_h3 - t10*t9;
+    const real_t b1_J0_4 = s1*t12;
+    const real_t b1_J1_4 = c1*t12;
+    const real_t t13 = -t12;
+    const real_t t14 = -t11;
+    const real_t b1_J0_5 = b1_R00*t14 + b1_R10*t13;
+    const real_t b1_J1_5 = b1_R01*t14 + b1_R11*t13;
+    const real_t b1_J2_5 = b1_R02*t14 + b1_R12*t13;
     /* vertical and height of each frame */
     const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
     const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t t12 = -p_c*t6 + p_h2*t5;
+    const real_t t15 = -p_c*t9 + p_h2*t8;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_3 = -b1_R01*t12;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t12;
-    const real_t b2_J0_4 = -b1_R11*t12;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t12;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t12;
-    const real_t b2_J2_6 = t12;
+    const real_t b2_J0_3 = -b1_R01*t15;
+    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t15;
+    const real_t b2_J0_4 = -b1_R11*t15;
+    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t15;
+    const real_t b2_J0_5 = b1_J2_5 - c1*t15;
+    const real_t b2_J2_6 = t15;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_h2/sqrt(front_d2);
+    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t13 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
-    const real_t front_C1_0 = t13;
-    const real_t t14 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t14;
-    const real_t front_C0_1 = t13;
+    const real_t t16 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
+    const real_t front_C1_0 = t16;
+    const real_t t17 = b1_R00*s1 + b1_R01*c1;
+    const real_t front_C2_0 = t17;
+    const real_t front_C0_1 = t16;
     const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R11*b1_R11) + (b1_R12*b1_R12);
-    const real_t t15 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C2_1 = t15;
-    const real_t front_C0_2 = t14;
-    const real_t front_C1_2 = t15;
+    const real_t t18 = b1_R10*s1 + b1_R11*c1;
+    const real_t front_C2_1 = t18;
+    const real_t front_C0_2 = t17;
+    const real_t front_C1_2 = t18;
     const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t t16 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t17 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t18 = b1_R02*front_Py;
-    const real_t t19 = b1_R00*front_Px;
-    const real_t t20 = b2_J2_3 + t18 - t19;
-    const real_t front_C0_3 = b1_R00*t16 + b1_R01*t20 + b1_R02*t17;
-    const real_t front_C1_3 = b1_R10*t16 + b1_R11*t20 + b1_R12*t17;
-    const real_t front_C2_3 = c1*t20 + s1*t16;
-    const real_t t21 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t22 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t23 = b1_R12*front_Py;
-    const real_t t24 = b1_R10*front_Px;
-    const real_t t25 = b2_J2_4 + t23 - t24;
-    const real_t front_C0_4 = b1_R00*t21 + b1_R01*t25 + b1_R02*t22;
-    const real_t front_C1_4 = b1_R10*t21 + b1_R11*t25 + b1_R12*t22;
-    const real_t front_C2_4 = c1*t25 + s1*t21;
-    const real_t t26 = b1_J0_5 + c1*front_Px;
-    const real_t t27 = front_Px*s1;
-    const real_t t28 = b1_J1_5 - t27;
-    const real_t t29 = b2_J0_5 - c1*front_Py;
-    const real_t front_C0_5 = b1_R00*t26 + b1_R01*t28 + b1_R02*t29;
-    const real_t front_C1_5 = b1_R10*t26 + b1_R11*t28 + b1_R12*t29;
-    const real_t front_C2_5 = c1*t28 + s1*t26;
-    const real_t t30 = b2_J2_6 + front_Py;
-    const real_t front_C0_6 = b1_R01*t30;
-    const real_t front_C1_6 = b1_R11*t30;
-    const real_t front_C2_6 = c1*t30;
-    const real_t front_C0_7 = -t18 + t19;
-    const real_t front_C1_7 = -t23 + t24;
-    const real_t front_C2_7 = t27;
+    const real_t t19 = b1_J0_3 + b1_R01*front_Px;
+    const real_t t20 = -b1_R01*front_Py + b2_J0_3;
+    const real_t t21 = b1_R02*front_Py;
+    const real_t t22 = b1_R00*front_Px;
+    const real_t t23 = b2_J2_3 + t21 - t22;
+    const real_t front_C0_3 = b1_R00*t19 + b1_R01*t23 + b1_R02*t20;
+    const real_t front_C1_3 = b1_R10*t19 + b1_R11*t23 + b1_R12*t20;
+    const real_t front_C2_3 = c1*t23 + s1*t19;
+    const real_t t24 = b1_J0_4 + b1_R11*front_Px;
+    const real_t t25 = -b1_R11*front_Py + b2_J0_4;
+    const real_t t26 = b1_R12*front_Py;
+    const real_t t27 = b1_R10*front_Px;
+    const real_t t28 = b2_J2_4 + t26 - t27;
+    const real_t front_C0_4 = b1_R00*t24 + b1_R01*t28 + b1_R02*t25;
+    const real_t front_C1_4 = b1_R10*t24 + b1_R11*t28 + b1_R12*t25;
+    const real_t front_C2_4 = c1*t28 + s1*t24;
+    const real_t t29 = b1_J0_5 + c1*front_Px;
+    const real_t t30 = front_Px*s1;
+    const real_t t31 = b1_J1_5 - t30;
+    const real_t t32 = b2_J0_5 - c1*front_Py;
+    const real_t front_C0_5 = b1_R00*t29 + b1_R01*t31 + b1_R02*t32;
+    const real_t front_C1_5 = b1_R10*t29 + b1_R11*t31 + b1_R12*t32;
+    const real_t front_C2_5 = c1*t31 + s1*t29;
+    const real_t t33 = b2_J2_6 + front_Py;
+    const real_t front_C0_6 = b1_R01*t33;
+    const real_t front_C1_6 = b1_R11*t33;
+    const real_t front_C2_6 = c1*t33;
+    const real_t front_C0_7 = -t21 + t22;
+    const real_t front_C1_7 = -t26 + t27;
+    const real_t front_C2_7 = t30;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_h3/sqrt(rear_d2);
+    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -2098,20 +2189,20 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t t31 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t31;
-    const real_t lu_a3_5_2 = t31;
-    const real_t t32 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t32;
-    const real_t lu_a4_5_2 = t32;
+    const real_t t34 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t34;
+    const real_t lu_a3_5_2 = t34;
+    const real_t t35 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t35;
+    const real_t lu_a4_5_2 = t35;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t33 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t33;
+    const real_t t36 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t36;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
@@ -2135,7 +2226,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t33;
+    const real_t H1_z0 = -H1_z1*rear_Py - t36;
     const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -2158,59 +2249,62 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t v_r2dot = vD4;
     const real_t v_r3dot = vD5;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = x_quat_x*t2 - 2*x_quat_y*x_quat_z;
-    const real_t Rsae11 = -2*(x_quat_x*x_quat_x) - t0;
-    const real_t Rsae20 = t3;
-    const real_t Rsae21 = t4;
-    const real_t Rsae22 = t1;
+    const real_t Rsae01 = x_quat_x*t4 - 2*x_quat_y*x_quat_z;
+    const real_t Rsae11 = -t2 - 2*t7;
+    const real_t Rsae20 = t5;
+    const real_t Rsae21 = t6;
+    const real_t Rsae22 = t3;
+    const real_t t37 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(front_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(rear_d2 - 1e-12 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!((lu_a1_1_0*lu_a1_1_0) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a4_4_3*lu_a4_4_3) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!((lu_a5_5_4*lu_a5_5_4) - 1e-18 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    {
-        real_t out_[17];
-        int k_;
-        out_[0] = atan2(-Rsae01, Rsae11);  /* yaw */
-        out_[1] = atan2(Rsae21, sqrt((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        out_[2] = atan2(-Rsae20, Rsae22);  /* pitch */
-        out_[3] = -x_r1;  /* steer */
-        out_[4] = atan2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
-        out_[5] = atan2(-rear_Py, t33) + 3.141592653589793;  /* psi3 */
-        out_[6] = x_pos_y;  /* x */
-        out_[7] = x_pos_z;  /* y */
-        out_[8] = v_V0x;  /* V0x */
-        out_[9] = x_V0y;  /* V0y */
-        out_[10] = v_V0z;  /* V0z */
-        out_[11] = v_Omega0x;  /* Omega0x */
-        out_[12] = x_Omega0y;  /* Omega0y */
-        out_[13] = v_Omega0z;  /* Omega0z */
-        out_[14] = x_r1dot;  /* r1dot */
-        out_[15] = v_r2dot;  /* r2dot */
-        out_[16] = v_r3dot;  /* r3dot */
-        for (k_ = 0; k_ < 17; ++k_) {
-            if (!(out_[k_] - out_[k_] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        }
-        y[0] = out_[0];
-        y[1] = out_[1];
-        y[2] = out_[2];
-        y[3] = out_[3];
-        y[4] = out_[4];
-        y[5] = out_[5];
-        y[6] = out_[6];
-        y[7] = out_[7];
-        y[8] = out_[8];
-        y[9] = out_[9];
-        y[10] = out_[10];
-        y[11] = out_[11];
-        y[12] = out_[12];
-        y[13] = out_[13];
-        y[14] = out_[14];
-        y[15] = out_[15];
-        y[16] = out_[16];
-    }
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(t37 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t37 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    const real_t out0_ = BICYCLE_PAPER_ATAN2(-Rsae01, Rsae11);  /* yaw */
+    const real_t out1_ = BICYCLE_PAPER_ATAN2(Rsae21, BICYCLE_PAPER_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+    const real_t out2_ = BICYCLE_PAPER_ATAN2(-Rsae20, Rsae22);  /* pitch */
+    const real_t out3_ = -x_r1;  /* steer */
+    const real_t out4_ = BICYCLE_PAPER_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
+    const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, t36) + 3.141592653589793;  /* psi3 */
+    const real_t out6_ = x_pos_y;  /* x */
+    const real_t out7_ = x_pos_z;  /* y */
+    const real_t out8_ = v_V0x;  /* V0x */
+    const real_t out9_ = x_V0y;  /* V0y */
+    const real_t out10_ = v_V0z;  /* V0z */
+    const real_t out11_ = v_Omega0x;  /* Omega0x */
+    const real_t out12_ = x_Omega0y;  /* Omega0y */
+    const real_t out13_ = v_Omega0z;  /* Omega0z */
+    const real_t out14_ = x_r1dot;  /* r1dot */
+    const real_t out15_ = v_r2dot;  /* r2dot */
+    const real_t out16_ = v_r3dot;  /* r3dot */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
+out16_ - out16_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    y[0] = out0_;
+    y[1] = out1_;
+    y[2] = out2_;
+    y[3] = out3_;
+    y[4] = out4_;
+    y[5] = out5_;
+    y[6] = out6_;
+    y[7] = out7_;
+    y[8] = out8_;
+    y[9] = out9_;
+    y[10] = out10_;
+    y[11] = out11_;
+    y[12] = out12_;
+    y[13] = out13_;
+    y[14] = out14_;
+    y[15] = out15_;
+    y[16] = out16_;
     return BICYCLE_PAPER_OK;
 }
 
@@ -2221,9 +2315,9 @@ static int bicycle_paper_solve_small(int n, real_t A[], real_t b[])
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (fabs(A[i * n + k]) > fabs(A[piv * n + k])) piv = i;
+            if (BICYCLE_PAPER_FABS(A[i * n + k]) > BICYCLE_PAPER_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(fabs(A[piv * n + k]) > 1e-300)) return 0;
+        if (!(BICYCLE_PAPER_FABS(A[piv * n + k]) > BICYCLE_PAPER_TOL_SOLVE)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2244,10 +2338,10 @@ static int bicycle_paper_solve_small(int n, real_t A[], real_t b[])
     return 1;
 }
 
-/* q <- q * (cos(a/2), sin(a/2) e): rotate B0 about its body axis e. */
+/* q <- q * (BICYCLE_PAPER_COS(a/2), BICYCLE_PAPER_SIN(a/2) e): rotate B0 about its body axis e. */
 static void bicycle_paper_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = cos(0.5 * angle), s = sin(0.5 * angle);
+    const real_t c = BICYCLE_PAPER_COS(0.5 * angle), s = BICYCLE_PAPER_SIN(0.5 * angle);
     const real_t w = q[0], x = q[1], y = q[2], z = q[3];
     const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
@@ -2259,17 +2353,20 @@ static void bicycle_paper_rotate_body(real_t q[4], const real_t e[3], real_t ang
 static void bicycle_paper_normalise(real_t x[BICYCLE_PAPER_NX])
 {
     const real_t n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
-    const real_t k = 1.0 / sqrt(n2);
+    const real_t k = 1.0 / BICYCLE_PAPER_SQRT(n2);
     x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
 }
 
 int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t x_out[BICYCLE_PAPER_NX])
 {
     int i, it;
-    for (i = 0; i < BICYCLE_PAPER_NX; ++i) x_out[i] = x[i];
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
+        if (!(x[i] - x[i] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+        x_out[i] = x[i];
+    }
     {
         const real_t n2 = x_out[0] * x_out[0] + x_out[1] * x_out[1] + x_out[2] * x_out[2] + x_out[3] * x_out[3];
-        if (!(n2 > 1e-12)) return BICYCLE_PAPER_ERR_NONFINITE;
+        if (!(n2 > BICYCLE_PAPER_TOL_QUAT)) return BICYCLE_PAPER_ERR_NONFINITE;
     }
     bicycle_paper_normalise(x_out);
     for (it = 0; it < 12; ++it) {
@@ -2279,9 +2376,9 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
         int j, k, st = bicycle_paper_holonomic_jacobian(x_out, p, hol, jac);
         if (st != BICYCLE_PAPER_OK) return st;
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
-            if (fabs(hol[i]) > worst) worst = fabs(hol[i]);
+            if (BICYCLE_PAPER_FABS(hol[i]) > worst) worst = BICYCLE_PAPER_FABS(hol[i]);
         }
-        if (worst < 1e-14) return BICYCLE_PAPER_OK;
+        if (worst < BICYCLE_PAPER_TOL_NEWTON) return BICYCLE_PAPER_OK;
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_PAPER_NFREE; ++j) {
             d[j] = 0.0;
@@ -2307,7 +2404,7 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
         int st = bicycle_paper_residuals(x_out, p, hol, vel);
         if (st != BICYCLE_PAPER_OK) return st;
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
-            if (!(fabs(hol[i]) < 1e-9)) return BICYCLE_PAPER_ERR_NEWTON;
+            if (!(BICYCLE_PAPER_FABS(hol[i]) < BICYCLE_PAPER_TOL_ACCEPT)) return BICYCLE_PAPER_ERR_NEWTON;
         }
     }
     return BICYCLE_PAPER_OK;
@@ -2331,10 +2428,7 @@ int bicycle_paper_rk4_step(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
 
 void bicycle_paper_abm_init(bicycle_paper_abm_state *s)
 {
-    int i, j;
-    for (j = 0; j < 4; ++j) {
-        for (i = 0; i < BICYCLE_PAPER_NX; ++i) s->f[j][i] = 0.0;
-    }
+    /* the history is read only where count says it was written */
     s->h = 0.0;
     s->count = 0;
 }

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 4409.
+ * Total operations after CSE (all functions): 4442.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_PAPER_OK (0) or an error status, and writes its outputs only on success.
@@ -22,10 +22,9 @@
 extern "C" {
 #endif
 
-#ifndef BICYCLE_PAPER_REAL
-#define BICYCLE_PAPER_REAL double
-#endif
-typedef BICYCLE_PAPER_REAL bicycle_paper_real;
+/* The real type is fixed at generation (mmsgen generate --real double): literals and math functions
+ * follow it, so a float build never computes in double behind your back. */
+typedef double bicycle_paper_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
 #define BICYCLE_PAPER_NX 13          /* state: quaternion (4), position (3), joint angles, independent velocities */
@@ -46,6 +45,7 @@ typedef BICYCLE_PAPER_REAL bicycle_paper_real;
 #define BICYCLE_PAPER_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define BICYCLE_PAPER_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters) */
 #define BICYCLE_PAPER_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
+#define BICYCLE_PAPER_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 
 /* ---- state x[BICYCLE_PAPER_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -196,27 +196,27 @@ typedef BICYCLE_PAPER_REAL bicycle_paper_real;
 void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1421. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1426. */
 int bicycle_paper_rhs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real xdot[BICYCLE_PAPER_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1555. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1560. */
 int bicycle_paper_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 556. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 562. */
 int bicycle_paper_energy(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 417. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 423. */
 int bicycle_paper_residuals(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real velocity[BICYCLE_PAPER_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 109. */
+ * Implements d height / d (height, pitch). Operations after CSE: 115. */
 int bicycle_paper_holonomic_jacobian(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real jacobian[BICYCLE_PAPER_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 351. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 356. */
 int bicycle_paper_outputs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real y[BICYCLE_PAPER_NY]);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the

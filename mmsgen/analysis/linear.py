@@ -94,8 +94,9 @@ def linearise(cm, x0, u=None, p=None, step=STEP):
     return A, H
 
 
-def reduce(A, H, names, n_config, tol=1e-9):
-    """Eliminate holonomic-dependent coordinates, then deflate ignorable ones."""
+def reduce(A, H, names, n_config, tol=1e-9, B=None):
+    """Eliminate holonomic-dependent coordinates, then deflate ignorable ones (B: input matrix, rows
+    reduced alike)."""
     n = A.shape[0]
     dep = []
     if H.shape[0]:
@@ -125,7 +126,36 @@ def reduce(A, H, names, n_config, tol=1e-9):
                 removed.append(names[ind[k]])
                 changed = True
     red = Ar[np.ix_(keep, keep)]
+    if B is not None:
+        return red, [names[ind[k]] for k in keep], removed, [names[i] for i in dep], B[ind][keep]
     return red, [names[ind[k]] for k in keep], removed, [names[i] for i in dep]
+
+
+def input_matrix(cm, x0, p=None, step=STEP):
+    """d (chart rates) / d u by the same 8th-order differences."""
+    p = cm.parameters() if p is None else p
+    n = cm.nx - 1
+    B = np.zeros((n, cm.nin))
+    for j in range(cm.nin):
+        df = np.zeros(n)
+        for w, o in zip(STENCIL, OFFSETS):
+            if w:
+                u = np.zeros(cm.nin)
+                u[j] = o * step
+                df += w * chart_rate(cm, x0, cm.rhs(x0, u, p))
+        B[:, j] = df / step
+    return B
+
+
+def state_space(cm, speed, p=None):
+    """(A, B, state names, input names) of the non-trivial linear block about steady running."""
+    p = cm.parameters() if p is None else p
+    x0 = steady_state(cm, speed, p)
+    A, H = linearise(cm, x0, p=p)
+    B = input_matrix(cm, x0, p)
+    n_config = 6 + len(cm.meta["coordinates"])
+    red, names, _, _, Bred = reduce(A, H, chart_names(cm), n_config, B=B)
+    return red, Bred, names, list(cm.meta["inputs"])
 
 
 def steady_state(cm, speed, p=None, values=None):

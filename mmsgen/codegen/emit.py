@@ -17,8 +17,10 @@ import sympy as sp
 
 from .. import __version__
 from ..dynamics import STATUS, STATUS_DOC, Dynamics
+from ..tolerances import DOC as TOL_DOC
+from ..tolerances import TOL_CONTACT, TOL_PIVOT2, VALUES
 from .cse import count_ops, optimise
-from .printer import CPrinter
+from .printer import C_NAMES, CPrinter, _double
 
 TEMPLATES = Path(os.environ.get("MMSGEN_TEMPLATES", Path(__file__).resolve().parents[2] / "templates"))
 
@@ -71,11 +73,18 @@ def c_identifier_upper(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
 
 
-def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None) -> Rendered:
+def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None,
+           real: str = "double") -> Rendered:
+    if real not in VALUES:
+        raise ValueError(f"unknown real type {real!r} (double, float)")
     model = dyn.model
     prefix = prefix or model.name
     PREFIX = c_identifier_upper(prefix)
-    printer = CPrinter(dyn.symbol_names)
+    names = dict(dyn.symbol_names)
+    names[TOL_CONTACT] = f"{PREFIX}_TOL_CONTACT"
+    names[TOL_PIVOT2] = f"{PREFIX}_TOL_PIVOT2"
+    printer = CPrinter(names, real=real, macro_prefix=PREFIX)
+    suffix = "f" if real == "float" else ""
     t0 = time.perf_counter()
     functions, ops, ops_before = [], {}, {}
     input_arrays = {
@@ -85,7 +94,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     }
     for fn in dyn.functions.values():
         outputs = [e for _, _, exprs, _ in fn.outputs for e in exprs]
-        prog = dyn.scope.program(outputs)
+        prog = dyn.scope.program(outputs + dyn.scope.global_checks)
         checks = dyn.scope.checks_for(prog)
         ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
         opt = optimise(prog, outputs, checks, use_cse=use_cse)
@@ -142,7 +151,10 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(ops.values()), ident=c_identifier_upper, double=_double_literal,
-        free_names=dyn.free_coordinates,
+        free_names=dyn.free_coordinates, real=real,
+        L=lambda v: _double(float(v), suffix),
+        math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
+        tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
     )
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
@@ -152,7 +164,6 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
 
 
 def _double_literal(value) -> str:
-    from .printer import _double
     return _double(float(value))
 
 

@@ -13,23 +13,48 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 
-def _double(value: float) -> str:
+def _double(value: float, suffix: str = "") -> str:
     text = repr(float(value))
     if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
         text += ".0"
-    return text
+    return text + suffix
+
+
+MATH = {"sin": "SIN", "cos": "COS", "tan": "TAN", "asin": "ASIN", "acos": "ACOS", "atan": "ATAN",
+        "atan2": "ATAN2", "sqrt": "SQRT", "exp": "EXP", "log": "LOG", "Abs": "FABS", "fabs": "FABS",
+        "sinh": "SINH", "cosh": "COSH", "tanh": "TANH", "pow": "POW"}
+C_NAMES = {"SIN": "sin", "COS": "cos", "TAN": "tan", "ASIN": "asin", "ACOS": "acos", "ATAN": "atan",
+           "ATAN2": "atan2", "SQRT": "sqrt", "EXP": "exp", "LOG": "log", "FABS": "fabs", "SINH": "sinh",
+           "COSH": "cosh", "TANH": "tanh", "POW": "pow"}
 
 
 class CPrinter(C99CodePrinter):
-    def __init__(self, names: dict | None = None):
+    """``real`` is 'double' or 'float': literals and math functions follow it. Math functions print
+    as ``<PREFIX>_SIN(...)`` macros, which the header maps to sin/sinf unless firmware overrides them."""
+
+    def __init__(self, names: dict | None = None, real: str = "double", macro_prefix: str = "MM"):
         super().__init__()
         self.names = names or {}
+        self.suffix = "f" if real == "float" else ""
+        self.macro = macro_prefix
+
+    def math(self, name: str) -> str:
+        return f"{self.macro}_{MATH[name]}"
+
+    def _print_Function(self, expr):
+        name = type(expr).__name__
+        if name in MATH:
+            return f"{self.math(name)}({', '.join(self._print(a) for a in expr.args)})"
+        return super()._print_Function(expr)
+
+    def _print_Abs(self, expr):
+        return f"{self.math('fabs')}({self._print(expr.args[0])})"
 
     def _print_Symbol(self, expr):
         return self.names.get(expr, expr.name)
 
     def _print_Float(self, expr):
-        return _double(float(expr))
+        return _double(float(expr), self.suffix)
 
     def _print_Integer(self, expr):
         return str(int(expr))
@@ -37,29 +62,45 @@ class CPrinter(C99CodePrinter):
     def _print_Rational(self, expr):
         f = Fraction(int(expr.p), int(expr.q))
         if float(f) == f:
-            return _double(float(f))
-        return f"({_double(expr.p)}/{_double(expr.q)})"
+            return _double(float(f), self.suffix)
+        return f"({_double(expr.p, self.suffix)}/{_double(expr.q, self.suffix)})"
 
     def _print_Pi(self, expr):
-        return _double(math.pi)
+        return _double(math.pi, self.suffix)
 
     def _print_Exp1(self, expr):
-        return _double(math.e)
+        return _double(math.e, self.suffix)
 
     def _print_Pow(self, expr):
         base, exp = expr.base, expr.exp
         PREC = sp.printing.precedence.precedence(expr)
         b = self.parenthesize(base, PREC)
+        one = _double(1.0, self.suffix)
         if exp.is_Integer:
             k = int(exp)
             if k == 0:
-                return "1.0"
+                return one
             if 0 < k <= 6:
                 return "(" + "*".join([b] * k) + ")" if k > 1 else b
             if -6 <= k < 0:
-                return "(1.0/" + ("(" + "*".join([b] * -k) + ")" if k < -1 else b) + ")"
+                return f"({one}/" + ("(" + "*".join([b] * -k) + ")" if k < -1 else b) + ")"
         if exp == sp.Rational(1, 2):
-            return f"sqrt({self._print(base)})"
+            return f"{self.math('sqrt')}({self._print(base)})"
         if exp == -sp.Rational(1, 2):
-            return f"(1.0/sqrt({self._print(base)}))"
-        return f"pow({self._print(base)}, {self._print(exp)})"
+            return f"({one}/{self.math('sqrt')}({self._print(base)}))"
+        if exp.is_Rational and exp.q == 2 and abs(exp.p) <= 11:
+            # b^(n/2) = b^((n-1)/2) sqrt(b): products and one square root, never pow
+            k = (abs(int(exp.p)) - 1) // 2
+            root = f"{self.math('sqrt')}({self._print(base)})"
+            body = "*".join([b] * k + [root])
+            return f"({body})" if exp > 0 else f"({one}/({body}))"
+        return f"{self.math('pow')}({self._print(base)}, {self._print(exp)})"
+
+
+def _math_printer(self, expr):
+    return CPrinter._print_Function(self, expr)
+
+
+for _name in MATH:   # SymPy's C99 printer has its own _print_<function>: route them all through the macros
+    if _name not in ("Abs", "pow"):
+        setattr(CPrinter, f"_print_{_name}", _math_printer)

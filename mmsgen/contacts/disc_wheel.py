@@ -15,8 +15,8 @@ from __future__ import annotations
 import sympy as sp
 
 from .. import spatial as S
+from ..tolerances import TOL_CONTACT
 
-SINGULAR_TOL = "1e-12"
 
 
 def _plane_axes(axis):
@@ -50,7 +50,7 @@ def build(scope, model, contact, states, height0):
     ua = scope.let(f"{name}_ua", S.dot(up, a))
     d = scope.lets(f"{name}_d", S.sub(up, S.scale(ua, a)), "xyz")
     d2 = scope.let(f"{name}_d2", S.dot(d, d))
-    scope.require_positive(d2 - sp.Float(SINGULAR_TOL), "MMS_ERR_CONTACT")
+    scope.require_positive(d2 - TOL_CONTACT, "MMS_ERR_CONTACT")
     k = scope.let(f"{name}_k", r / sp.sqrt(d2))
     P = scope.lets(f"{name}_P", S.sub(c, S.scale(k, d)), "xyz")
     # rows: 0R_j (J_lin - P^ J_ang), column by column

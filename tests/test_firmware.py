@@ -1,0 +1,173 @@
+"""Firmware-grade C: Cortex-M4F builds in both precisions, libm-only objects, the example control
+loop on the host and the target, float against double, sanitised runs through singular states,
+several models in one program, and `mmsgen check` for CI diffs."""
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mmsgen import api, firmware
+
+from .conftest import MODELS, ROOT
+
+STEMS = sorted(p.stem for p in MODELS.glob("*.yaml"))
+HOST = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fno-tree-loop-distribute-patterns"]
+CDIR = Path(__file__).parent / "c"
+
+
+def need_toolchain():
+    if firmware.toolchain() is None:
+        if os.environ.get("MMSGEN_SKIP_CROSS"):
+            pytest.skip("MMSGEN_SKIP_CROSS is set and arm-none-eabi-gcc is missing")
+        pytest.fail("arm-none-eabi-gcc is missing: `make test` installs it (make toolchain)")
+
+
+def gen(stem, tmp, prefix, real="double"):
+    model = api.load(MODELS / f"{stem}.yaml")
+    return api.generate(model, out_dir=tmp, prefix=prefix, real=real)
+
+
+@pytest.mark.parametrize("stem", STEMS)
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_cortex_m4f_build(stem, real, tmp_path):
+    need_toolchain()
+    g = gen(stem, tmp_path, stem, real)
+    rep = firmware.cross_build(g.source, real, tmp_path)
+    assert rep["not_allowed"] == []
+    assert rep["data"] == 0 and rep["bss"] == 0          # no global or static mutable state
+    if real == "float":
+        assert all(u.endswith("f") for u in rep["undefined"]), rep["undefined"]
+    worst = max(s["worst"] for s in rep["stack"].values())
+    assert worst < (4096 if real == "float" else 8192), rep["stack"]
+
+
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_host_object_needs_only_libm(real, tmp_path):
+    g = gen("bicycle_benchmark", tmp_path, "bike", real)
+    obj = tmp_path / "bike.o"
+    extra = ["-Wdouble-promotion"] if real == "float" else []
+    res = subprocess.run(["cc", *HOST, *extra, "-c", str(g.source), "-o", str(obj)], capture_output=True, text=True)
+    assert res.returncode == 0 and not res.stderr, res.stderr
+    undefined = {l.split()[-1] for l in subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True).stdout.splitlines()}
+    assert undefined <= firmware.LIBM, undefined - firmware.LIBM
+
+
+def test_example_firmware_loop(tmp_path):
+    need_toolchain()
+    build = tmp_path / "fw"
+    mm = str(Path(sys.executable).with_name("mmsgen"))
+    res = subprocess.run(["make", "-C", str(ROOT / "examples" / "firmware"), f"MMSGEN={mm}", f"BUILD={build}", "run", "arm"],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "max |roll| over the last second" in res.stdout
+    assert (build / "loop.elf").exists()
+    # without the controller the same bicycle at 3 m/s falls over: the controller does the work
+    res = subprocess.run(["make", "-C", str(ROOT / "examples" / "firmware"), f"MMSGEN={mm}", f"BUILD={build}",
+                          str(build / "loop_open")], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert subprocess.run([str(build / "loop_open")], capture_output=True).returncode != 0
+
+
+def test_example_gains_are_current():
+    sys.path.insert(0, str(ROOT / "examples" / "firmware"))
+    try:
+        import design
+    finally:
+        sys.path.pop(0)
+    K, _, closed = design.gains()
+    text = (ROOT / "examples" / "firmware" / "gains.h").read_text()
+    committed = [float(re.search(rf"#define {n} ([-0-9.e]+)f", text).group(1))
+                 for n in ("K_ROLL", "K_STEER", "K_ROLL_RATE", "K_STEER_RATE")]
+    assert np.allclose(committed, K, rtol=1e-6), "gains.h is stale: run examples/firmware/design.py"
+    assert np.all(closed.real < 0)
+
+
+def build_c(tmp_path, source, gens, out, extra=()):
+    cmd = ["cc", *HOST, *extra, *(f"-I{g.directory}" for g in gens), str(source), *(str(g.source) for g in gens),
+           "-lm", "-o", str(out)]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0 and not res.stderr, res.stderr
+    return out
+
+
+FLOAT_BOUNDS = {"roll": 2e-6, "steer": 2e-6, "V0y": 2e-5, "height": 2e-6}   # 10x what was measured (README)
+
+
+def test_float_against_double_and_three_models_in_one_program(tmp_path, bike):
+    gens = [gen("bicycle_benchmark", tmp_path / "f", "bikef", "float"),
+            gen("bicycle_benchmark", tmp_path / "d", "biked", "double"),
+            gen("bicycle_paper", tmp_path / "p", "bikep", "double")]
+    exe = build_c(tmp_path, CDIR / "float_vs_double.c", gens, tmp_path / "fvd")
+    x0 = bike.initial_state({"V0y": 4.6, "Omega0y": 0.5})
+    res = subprocess.run([str(exe), *map(repr, map(float, x0))], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    droll, dsteer, dspeed, hmax = map(float, res.stdout.split())
+    assert droll < FLOAT_BOUNDS["roll"] and dsteer < FLOAT_BOUNDS["steer"] and dspeed < FLOAT_BOUNDS["V0y"]
+    assert hmax < FLOAT_BOUNDS["height"]
+    print(f"float vs double over 5 s: roll {droll:.2e} rad, steer {dsteer:.2e} rad, V0y {dspeed:.2e} m/s; "
+          f"float heights {hmax:.2e} m")
+
+
+def probes(cm):
+    """States near or at the singularities: lying down, steer at +-90 degrees and at the singular
+    partition, NaN, absurd speeds, a zero quaternion."""
+    out = []
+    base = cm.initial_state({"V0y": 3.0})
+    for roll in (np.pi / 2, -np.pi / 2, 1.5, 1.57):
+        x = base.copy()
+        x[:4] = [np.cos(roll / 2), 0, np.sin(roll / 2), 0]
+        out.append(x)
+    for r1 in (np.pi / 2, -np.pi / 2, 1.6017, 1.60171, 3.0):
+        x = base.copy()
+        x[7] = r1
+        out.append(x)
+    x = base.copy(); x[10] = np.nan; out.append(x)
+    x = base.copy(); x[11] = 1e300; out.append(x)
+    x = base.copy(); x[:4] = 0; out.append(x)
+    x = base.copy(); x[4] = np.inf; out.append(x)
+    return out
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_sanitised_runs(stem, tmp_path):
+    g = gen(stem, tmp_path, "san")
+    exe = build_c(tmp_path, CDIR / "sanitize.c", [g], tmp_path / "san",
+                  ["-DMODEL=san", "-DPFX=SAN", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+    model = api.load(MODELS / f"{stem}.yaml")
+    cm = api.compile(api.generate(model), model)
+    x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
+    stdin = "\n".join(" ".join(repr(float(v)) for v in x) for x in probes(cm)) + "\n"
+    res = subprocess.run([str(exe), *map(repr, map(float, x0))], input=stdin, capture_output=True, text=True,
+                         env=dict(os.environ, ASAN_OPTIONS="detect_leaks=1", UBSAN_OPTIONS="halt_on_error=1"))
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "runtime error" not in res.stderr and "AddressSanitizer" not in res.stderr
+    steps, n, errors, *hist = map(int, res.stdout.split())
+    assert steps == 100000 and n == len(probes(cm))
+    assert errors >= 5          # lying flat (2), a NaN velocity, an absurd speed, a zero quaternion
+    assert hist[3] >= 2 and hist[4] >= 2 and hist[6] >= 1   # contact, non-finite, invalid state
+
+
+def test_mmsgen_check_reports_a_hand_edit(tmp_path):
+    target = tmp_path / "gen"
+    shutil.copytree(ROOT / "generated" / "bicycle_benchmark", target)
+    mm = [sys.executable, "-m", "mmsgen.cli", "check", str(MODELS / "bicycle_benchmark.yaml"), str(target)]
+    assert subprocess.run(mm, capture_output=True, cwd=ROOT).returncode == 0
+    c = target / "bicycle_benchmark.c"
+    c.write_text(c.read_text().replace("p[BICYCLE_BENCHMARK_P_W] = 1.02;", "p[BICYCLE_BENCHMARK_P_W] = 1.03;"))
+    res = subprocess.run(mm, capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 1
+    assert "-    p[BICYCLE_BENCHMARK_P_W] = 1.03;" in res.stdout and "+    p[BICYCLE_BENCHMARK_P_W] = 1.02;" in res.stdout
+    assert "stale" in res.stderr
+    subprocess.run([sys.executable, "-m", "mmsgen.cli", "generate", str(MODELS / "bicycle_benchmark.yaml"), "-o",
+                    str(target), "-q"], check=True, cwd=ROOT)
+    assert subprocess.run(mm, capture_output=True, cwd=ROOT).returncode == 0
+    bad = subprocess.run([sys.executable, "-m", "mmsgen.cli", "check", str(tmp_path / "nope.yaml"), str(target)],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert bad.returncode == 2
