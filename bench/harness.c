@@ -31,12 +31,13 @@ static int cmp(const void *a, const void *b)
 #define REPEATS 9
 int main(int argc, char **argv)
 {
-    double x[NX_], xn[NX_], xd[NX_], u[CAT(PFX, _NIN)] = {0}, p[CAT(PFX, _NP)];
+    double x[NX_], xn[NX_], xd[NX_], u[CAT(PFX, _NIN)] = {0}, p0[CAT(PFX, _NP)], p[CAT(PFX, _NPW)];
     double t_rhs[REPEATS], t_rk4[REPEATS], t_sim_abm[REPEATS], t_sim_rk4[REPEATS], sink = 0.0;
     int i, r, k, n_calls = 200000;
     if (argc != NX_ + 1) { fprintf(stderr, "need %d state values\n", NX_); return 2; }
     for (i = 0; i < NX_; ++i) x[i] = atof(argv[i + 1]);
-    F(default_parameters)(p);
+    F(default_parameters)(p0);
+    if (F(prepare)(p0, p) != 0) return 3;
     for (r = 0; r < REPEATS; ++r) {
         double t0 = now();
         for (k = 0; k < n_calls; ++k) {

@@ -67,7 +67,8 @@ def _meta(dyn, rendered, prefix) -> dict:
     model = dyn.model
     return {
         "prefix": prefix, "model": model.name, "source_hash": model.source_hash, "version": __version__,
-        "sizes": dict(NX=len(dyn.states), NIN=len(dyn.inputs), NP=len(dyn.params), NLAMBDA=len(dyn.lambdas),
+        "sizes": dict(NX=len(dyn.states), NIN=len(dyn.inputs), NP=len(dyn.params), NPW=rendered.npw,
+                      NLAMBDA=len(dyn.lambdas),
                       NHOL=len(dyn.holonomic), NFREE=len(dyn.free_coordinates), NY=len(dyn.outputs),
                       NQ=7 + model.n_joints, NV=len(dyn.independent)),
         "states": [q.name for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
@@ -79,7 +80,8 @@ def _meta(dyn, rendered, prefix) -> dict:
         "dependent": [model.velocity_names[i] for i in dyn.dependent],
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
         "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
-        "functions": [{"name": f.name, "args": f.args,
+        "functions": [{"name": "prepare", "args": ["p"], "outputs": [("pw", rendered.npw)]}] +
+                     [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],
                        "outputs": [(arg, len(exprs)) for arg, _, exprs, _ in f.outputs]}
                       for f in dyn.functions.values()],
         "ops": rendered.ops, "ops_before_cse": rendered.ops_before,
@@ -151,21 +153,41 @@ class CompiledModel:
         self.nx, self.nin, self.np = m["sizes"]["NX"], m["sizes"]["NIN"], m["sizes"]["NP"]
         self.states, self.outputs = m["states"], m["outputs"]
         self.param_names = [p[0] for p in m["params"]]
+        self._workspaces = {}
 
     # -- parameters and states ----------------------------------------------------------------------
     def parameters(self, overrides: dict | None = None) -> np.ndarray:
         p = np.zeros(self.np)
-        self._call("default_parameters", None, p)
+        self._call_raw("default_parameters", None, p)
         for name, value in (overrides or {}).items():
             if name not in self.param_names:
                 raise UsageError(f"unknown parameter '{name}' (parameters: {', '.join(self.param_names)})")
             p[self.param_names.index(name)] = float(value)
         return p
 
+    def workspace(self, p) -> np.ndarray:
+        """The parameter workspace of <prefix>_prepare for the parameters p (cached per value)."""
+        p = np.ascontiguousarray(p, dtype=float)
+        key = p.tobytes()
+        pw = self._workspaces.get(key)
+        if pw is None:
+            pw = np.zeros(self.meta["sizes"]["NPW"])
+            self._call_raw("prepare", [p], pw)
+            if len(self._workspaces) > 64:
+                self._workspaces.clear()
+            self._workspaces[key] = pw
+        return pw
+
     def _ptr(self, a, ctype="double[]"):
         return self.ffi.from_buffer(ctype, a)
 
     def _call(self, name, fn_args, *outs, check=True):
+        """Call a model function; its last input is the parameter vector p (turned into pw)."""
+        if fn_args:
+            fn_args = list(fn_args[:-1]) + [self.workspace(fn_args[-1])]
+        return self._call_raw(name, fn_args, *outs, check=check)
+
+    def _call_raw(self, name, fn_args, *outs, check=True):
         f = getattr(self.lib, f"{self.prefix}_{name}")
         args = [self._ptr(np.ascontiguousarray(a, dtype=float)) for a in (fn_args or [])]
         res = [self._ptr(o) for o in outs]
@@ -259,7 +281,8 @@ class CompiledModel:
         xs = np.zeros((steps + 1, self.nx))
         xs[0] = x
         xb, xnb = np.zeros(self.nx), np.zeros(self.nx)
-        px, pu, pp = self._ptr(xb), self._ptr(np.ascontiguousarray(u)), self._ptr(np.ascontiguousarray(p))
+        pw = self.workspace(p)
+        px, pu, pp = self._ptr(xb), self._ptr(np.ascontiguousarray(u)), self._ptr(pw)
         pn = self._ptr(xnb)
         xb[:] = x
         for k in range(steps):

@@ -27,13 +27,13 @@ def cache_dir() -> Path:
 def cdef_for(meta: dict) -> str:
     """cffi declarations from the same description the header was rendered from."""
     p, s = meta["prefix"], meta["sizes"]
-    size = {"x": s["NX"], "u": s["NIN"], "p": s["NP"]}
+    size = {"x": s["NX"], "u": s["NIN"], "p": s["NP"], "pw": s["NPW"]}
     lines = [f"typedef double {p}_real;", f"void {p}_default_parameters(double p[{s['NP']}]);"]
     for f in meta["functions"]:
         args = [f"const double {a}[{size[a]}]" for a in f["args"]]
         args += [f"double {arg}[{n}]" for arg, n in f["outputs"]]
         lines.append(f"int {p}_{f['name']}({', '.join(args)});")
-    nx, nin, npar = s["NX"], s["NIN"], s["NP"]
+    nx, nin, npar = s["NX"], s["NIN"], s["NPW"]
     lines += [
         f"int {p}_project(const double x[{nx}], const double p[{npar}], double x_out[{nx}]);",
         f"int {p}_rk4_step(const double x[{nx}], const double u[{nin}], const double p[{npar}], double h, double x_next[{nx}]);",

@@ -193,8 +193,8 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
     qn2 = scope.let("quat_n2", sum(c * c for c in q))
     scope.require_positive(qn2 - sp.Rational(1, 4), "MMS_ERR_STATE", everywhere=True)
     scope.require_positive(4 - qn2, "MMS_ERR_STATE", everywhere=True)
-    states = ne.forward(scope, model, coords, v, tuple(sigma), spin_free=spin_free)
-    free = ne.backward(scope, model, states, model.gravity)
+    states = ne.forward(scope, model, coords, v, tuple(sigma), model.gravity, spin_free=spin_free)
+    free = ne.backward(scope, model, states)
     stage("recursions")
 
     # constraints (10) and the velocity of the contact points
@@ -221,6 +221,14 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
 
     tau = [sp.Integer(0)] * 6 + [taus[c] for c in model.coordinates]
     reduced = red.reduce_dynamics(scope, free.M, free.F, tau, C, Cdot_v, indep, dep, lu, D, v)
+    # multipliers in the axes of F0 (the paper's convention): each contact's rows -> F0
+    lambdas, k0 = [], 0
+    for k in kin:
+        n_rows = len(k.rows)
+        local = reduced.multipliers[k0:k0 + n_rows]
+        lambdas += list(S.matvec(k.to_reference, local)) if n_rows == 3 else local
+        k0 += n_rows
+    lambdas = [scope.let(f"lambdaF0_{i + 1}", e) for i, e in enumerate(lambdas)]
     # reconstruction (14): quaternion and position rates
     qdot = [e / 2 for e in quat_mul(q, [0] + list(Omega0))]
     posdot = S.matvec(Re0, v[0:3])
@@ -280,7 +288,8 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
                  for k, lab in enumerate(lab for kk in kin for lab in kk.row_labels)],
         holonomic=[Quantity(f"height_{k.name}", "m", f"height of the contact point of '{k.name}' above the ground")
                    for k in kin],
-        velocity_rows=[Quantity(f"cv_{lab}", "m/s", "constraint velocity residual") for kk in kin for lab in kk.row_labels],
+        velocity_rows=[Quantity(f"cv_{lab}", "m/s", "velocity of the contact material point, wheel frame axes")
+                       for kk in kin for lab in kk.row_labels],
         outputs=out_q, independent=indep, dependent=dep, free_coordinates=free_coords,
         symbol_names=symbol_names, timings=timings, pivots=(rows, cols),
         spin_free=[b.name for b, st in zip(model.bodies, states) if st.spin_free],
@@ -293,7 +302,7 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
         "dynamics": Function("dynamics", "State derivative and the Lagrange multipliers of the contacts",
                              "eqs. (13)-(16), (14) and lambda from (9)",
                              [X, U, P], [("xdot", "NX", xdot, quantities),
-                                         ("lambda", "NLAMBDA", reduced.multipliers, dyn.lambdas)]),
+                                         ("lambda", "NLAMBDA", lambdas, dyn.lambdas)]),
         "energy": Function("energy", "Kinetic, potential and total mechanical energy",
                            "T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j)",
                            [X, P], [("energy", "3", [T, Vg, T + Vg],
@@ -312,6 +321,11 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
                             "Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles",
                             [X, P], [("y", "NY", out_e, out_q)]),
     }
+    # every parameter-only subexpression gets a definition of its own (hoisted into <prefix>_prepare)
+    everything = [e for f in dyn.functions.values() for _, _, exprs, _ in f.outputs for e in exprs]
+    rewritten = iter(scope.hoist_constants(model.parameter_symbols, everything))
+    for f in dyn.functions.values():
+        f.outputs = [(arg, size, [next(rewritten) for _ in exprs], qs) for arg, size, exprs, qs in f.outputs]
     stage("assembly")
     return dyn
 

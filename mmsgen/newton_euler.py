@@ -34,7 +34,7 @@ class BodyState:
     R0: tuple           # 0R_j: the frame's axes in F0
     twist: tuple        # eta_j = (V_j, Omega_j)
     frame_twist: tuple  # twist of the frame itself (differs from eta_j for spin-free wheels)
-    bias_acc: tuple     # acceleration of F_j when eta0_dot = 0 and r_ddot = 0
+    bias_acc: tuple     # acceleration of F_j when eta0_dot = 0 and r_ddot = 0, plus g * up
     jacobian: list      # 6 rows x N columns: eta_j = J_j v
     up: tuple           # the vertical s_e seen in F_j
     height: sp.Expr     # height of O_j above O_0 along the vertical
@@ -68,11 +68,12 @@ def is_axisymmetric_leaf(model, body) -> bool:
     return sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) == 0
 
 
-def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool = True) -> list[BodyState]:
+def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: bool = True) -> list[BodyState]:
     """Forward recursion from B0 (eqs. 1, 2, 4, 5 and the Jacobians of §6.2).
 
     ``q`` maps joint coordinates to symbols, ``v`` is the full velocity (eta0, rdot) as symbols,
-    ``up0`` the vertical seen in F0.
+    ``up0`` the vertical seen in F0, ``g`` the gravity.  The bias acceleration kappa_j includes
+    gravity as an upward acceleration of the base.
     """
     N = model.n_velocities
     zero = sp.Integer(0)
@@ -80,7 +81,10 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
     b0 = model.bodies[0]
     twist0 = (tuple(v[0:3]), tuple(v[3:6]))
     J0 = [[sp.Integer(1 if r == c else 0) for c in range(N)] for r in range(6)]
-    states = [BodyState(0, None, None, I3, twist0, twist0, ((zero,) * 3, (zero,) * 3), J0, tuple(up0), zero,
+    # gravity enters as an upward acceleration g * up of the base (Featherstone): M_j kappa_j then
+    # holds f_ext,j of eq. (6) for every body, with no wrench of its own
+    acc0 = (tuple(scope.lets("b0_kv", S.scale(g, up0), "xyz")), (zero,) * 3)
+    states = [BodyState(0, None, None, I3, twist0, twist0, acc0, J0, tuple(up0), zero,
                         _inertia(scope, 0, b0))]
     for body in model.bodies[1:]:
         j, par = body.index, states[body.parent]
@@ -94,10 +98,10 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
         else:
             r = q[joint.coordinate]
             cr, sr = scope.let(f"c{j}", sp.cos(r)), scope.let(f"s{j}", sp.sin(r))
-            R = S.matmul(joint.rotation, S.axis_rotation(a, cr, sr))
-            R = tuple(scope.lets(f"b{j}_R{i}", row) for i, row in enumerate(R))
+            R = S.Factors(tuple(tuple(row) for row in joint.rotation), S.axis_rotation(a, cr, sr))
         P = tuple(joint.origin)
-        R0 = tuple(scope.lets(f"b{j}_R0{i}", row) for i, row in enumerate(S.matmul(par.R0, R)))
+        Rm = R.matrix() if isinstance(R, S.Factors) else R
+        R0 = tuple(scope.lets(f"b{j}_R0{i}", row) for i, row in enumerate(S.matmul(par.R0, Rm)))
         # eq. (2): eta_j = Ad eta_i + rdot_j A_j
         Vp, Wp = S.twist_to_child(R, P, par.twist)
         Vp, Wp = scope.lets(f"b{j}_Vp", Vp, "xyz"), scope.lets(f"b{j}_Wp", Wp, "xyz")
@@ -122,7 +126,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
             for r in range(3):
                 J[r][c] = scope.let(f"b{j}_J{r}_{c}", jv[r])
                 J[r + 3][c] = scope.let(f"b{j}_J{r + 3}_{c}", jw[r])
-        up = scope.lets(f"b{j}_up", S.tmatvec(R, par.up), "xyz")
+        up = scope.lets(f"b{j}_up", S.rot_t(R, par.up), "xyz")
         height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P))
         states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
                                 _inertia(scope, j, body), sf))
@@ -136,23 +140,17 @@ def _inertia(scope, j, body):
     return (m, h, I)
 
 
-def gravity_wrench(inertia, up, g):
-    """f_ext,j of eq. (6): minus the weight's wrench about O_j, (m g up, g h x up)."""
-    m, h, _ = inertia
-    return (S.scale(m * g, up), S.scale(g, S.cross(h, up)))
-
-
-def backward(scope: Scope, model, states: list[BodyState], g) -> FreeDynamics:
+def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
     """Backward recursion (eq. 6, Appendix A): composite inertias, bias wrenches, M and F of (9)."""
     N = model.n_velocities
     n = len(states)
     comp = [st.inertia for st in states]
     wrench = []
     for st in states:
+        # M_j kappa_j + f_in,j (+ f_ext,j, carried by kappa_j)
         fin = S.bias_wrench_inertial(st.inertia, st.frame_twist, st.twist)
         fa = S.inertia_times_twist(st.inertia, st.bias_acc)
-        fg = gravity_wrench(st.inertia, st.up, g)
-        w = (S.add(S.add(fin[0], fa[0]), fg[0]), S.add(S.add(fin[1], fa[1]), fg[1]))
+        w = (S.add(fin[0], fa[0]), S.add(fin[1], fa[1]))
         wrench.append((scope.lets(f"b{st.index}_fv", w[0], "xyz"), scope.lets(f"b{st.index}_fw", w[1], "xyz")))
     M = [[sp.Integer(0)] * N for _ in range(N)]
     F = [sp.Integer(0)] * N

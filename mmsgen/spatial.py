@@ -63,11 +63,53 @@ def axis_rotation(axis, c, s):
             (z * x * k - y * s, z * y * k + x * s, c + z * z * k))
 
 
+# -- rotations kept as products of factors ---------------------------------------------------------
+# A joint rotation iR_j = R0 Rot(a, r) is applied factor by factor: R0 is fixed (often sparse) and
+# Rot(a, r) about a coordinate axis touches two components, so the zeros of both survive.
+def rot(R, v):
+    """R v for a matrix or a tuple of factors (R1, R2, ...) meaning R1 R2 ..."""
+    if isinstance(R, Factors):
+        for f in reversed(R.factors):
+            v = matvec(f, v)
+        return v
+    return matvec(R, v)
+
+
+def rot_t(R, v):
+    """R^T v."""
+    if isinstance(R, Factors):
+        for f in R.factors:
+            v = tmatvec(f, v)
+        return v
+    return tmatvec(R, v)
+
+
+def rot_sym(R, I):
+    """R I R^T for a symmetric I, factor by factor."""
+    if isinstance(R, Factors):
+        for f in reversed(R.factors):
+            I = rot_sym(f, I)
+        return I
+    RI = matmul(R, I)
+    return tuple(tuple(sum(RI[i][k] * R[j][k] for k in range(3)) for j in range(3)) for i in range(3))
+
+
+class Factors:
+    def __init__(self, *factors):
+        self.factors = factors
+
+    def matrix(self):
+        M = self.factors[0]
+        for f in self.factors[1:]:
+            M = matmul(M, f)
+        return M
+
+
 # -- twists (eq. 2-5) --------------------------------------------------------------------------------
 def twist_to_child(R, P, twist):
     """Ad_{jg_i} eta_i: a parent twist seen at the child's origin in the child's axes (eq. 3)."""
     V, W = twist
-    return (tmatvec(R, add(V, cross(W, P))), tmatvec(R, W))
+    return (rot_t(R, add(V, cross(W, P))), rot_t(R, W))
 
 
 def twist_cross_axis(twist, axis):
@@ -80,8 +122,8 @@ def twist_cross_axis(twist, axis):
 def wrench_to_parent(R, P, wrench):
     """Ad_{jg_i}^T f_j: a child wrench moved to the parent's origin and axes."""
     F, N = wrench
-    Fp = matvec(R, F)
-    return (Fp, add(cross(P, Fp), matvec(R, N)))
+    Fp = rot(R, F)
+    return (Fp, add(cross(P, Fp), rot(R, N)))
 
 
 # -- rigid-body inertia (eq. 7) ----------------------------------------------------------------------------
@@ -104,9 +146,8 @@ def inertia_times_twist(inertia, twist):
 def inertia_to_parent(R, P, inertia):
     """Ad^T M Ad without 6x6 products: (m, R h + m P, R I R^T - m P^P^ - P^ (Rh)^ - (Rh)^ P^)."""
     m, h, I = inertia
-    hr = matvec(R, h)
-    RI = matmul(R, I)
-    Ir = tuple(tuple(sum(RI[i][k] * R[j][k] for k in range(3)) for j in range(3)) for i in range(3))
+    hr = rot(R, h)
+    Ir = rot_sym(R, I)
     Ph, hh = hat(P), hat(hr)
     PP = matmul(Ph, Ph)
     cross_term = matmul(Ph, hh)

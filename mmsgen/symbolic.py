@@ -112,14 +112,67 @@ class Scope:
         return self._memo[key]
 
     # -- programs -------------------------------------------------------------------------------------
-    def program(self, outputs) -> list[tuple[sp.Symbol, sp.Expr]]:
-        """The definitions ``outputs`` need, in a dependency order (stable: definition order)."""
+    def constant_defs(self, constants) -> set:
+        """Definitions that depend on nothing but ``constants`` (the parameters): hoistable."""
+        out = set()
+        for s, e in self.defs.items():   # definition order is a dependency order
+            if s not in self.opaque and all(f in constants or f in out for f in e.free_symbols):
+                out.add(s)
+        return out
+
+    def hoist_constants(self, constants, outputs):
+        """Give every maximal constant subexpression (free symbols all ``constants`` or constant
+        definitions) inside a non-constant definition or output a definition of its own, so that
+        it can be evaluated once per parameter set; the constant factors of a product or terms of a
+        sum are grouped.  Returns ``outputs`` rewritten."""
+        constants = set(constants)
+        const = self.constant_defs(constants)
+        memo: dict = {}
+
+        def is_const(e):
+            fs = e.free_symbols
+            return all(f in constants or f in const for f in fs)
+
+        def hoisted(e):
+            if _is_trivial(e) or e.is_Atom:
+                return e
+            if e not in memo:
+                sym = self.let("k", e)
+                memo[e] = sym
+                if isinstance(sym, sp.Symbol) and sym in self.defs:
+                    const.add(sym)
+            return memo[e]
+
+        def rewrite(e):
+            if e.is_Atom:
+                return e
+            if e.free_symbols and is_const(e):
+                return hoisted(e)
+            if isinstance(e, (sp.Add, sp.Mul)):
+                cargs = [a for a in e.args if is_const(a)]
+                others = [rewrite(a) for a in e.args if not is_const(a)]
+                if len([a for a in cargs if a.free_symbols]) and (len(cargs) >= 2 or not cargs[0].is_Atom):
+                    return e.func(hoisted(e.func(*cargs)), *others)
+                return e.func(*(cargs + others))
+            return e.func(*[rewrite(a) for a in e.args])
+
+        for sym in list(self.defs):
+            if sym in const or sym in self.opaque:
+                continue
+            self.defs[sym] = rewrite(self.defs[sym])
+        return [rewrite(sp.sympify(o)) for o in outputs]
+
+    def program(self, outputs, leaves=frozenset()) -> list[tuple[sp.Symbol, sp.Expr]]:
+        """The definitions ``outputs`` need, in a dependency order (stable: definition order).
+        Symbols in ``leaves`` are inputs of the program even if they have definitions."""
         position = {s: k for k, s in enumerate(self.defs)}
         needed, stack = set(), []
         for e in outputs:
             stack.extend(sp.sympify(e).free_symbols)
         while stack:
             s = stack.pop()
+            if s in leaves:
+                continue
             if s in self.defs and s not in needed:
                 needed.add(s)
                 stack.extend(self.defs[s].free_symbols)

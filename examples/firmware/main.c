@@ -22,6 +22,7 @@
 typedef struct {
     bike_real x[BIKE_NX];     /* the plant's state */
     bike_real p[BIKE_NP];     /* its parameters */
+    bike_real pw[BIKE_NPW];   /* and their workspace (bike_prepare) */
     bike_real u[BIKE_NIN];    /* torques currently applied */
 } plant_t;
 
@@ -33,7 +34,7 @@ typedef struct {
 static int sensor_read(const plant_t *plant, measurement_t *m)
 {
     bike_real y[BIKE_NY];
-    int st = bike_outputs(plant->x, plant->p, y);
+    int st = bike_outputs(plant->x, plant->pw, y);
     if (st != BIKE_OK) return st;
     m->roll = y[BIKE_Y_ROLL];
     m->steer_r1 = plant->x[BIKE_X_R1];
@@ -60,23 +61,24 @@ static bike_real steer_controller(const measurement_t *m)
 
 int main(void)
 {
-    plant_t plant = {{0}, {0}, {0}};
+    plant_t plant = {{0}, {0}, {0}, {0}};
     measurement_t m;
     bike_real worst_late_roll = 0.0f;
     int k, j, steps = (int)(DURATION / CONTROL_DT + 0.5f), st;
 
     bike_default_parameters(plant.p);
+    if ((st = bike_prepare(plant.p, plant.pw)) != BIKE_OK) return 10 + st;
     plant.x[BIKE_X_QUAT_W] = 1.0f;                 /* upright, heading along the ground's n axis */
     plant.x[BIKE_X_POS_X] = plant.p[BIKE_P_RR];    /* rear hub at its radius above the ground */
     plant.x[BIKE_X_V0Y] = DESIGN_SPEED;
     plant.x[BIKE_X_OMEGA0Y] = 0.3f;                /* a push sideways */
-    if ((st = bike_project(plant.x, plant.p, plant.x)) != BIKE_OK) return 10 + st;
+    if ((st = bike_project(plant.x, plant.pw, plant.x)) != BIKE_OK) return 10 + st;
 
     for (k = 0; k < steps; ++k) {
         if ((st = sensor_read(&plant, &m)) != BIKE_OK) return 10 + st;
         actuator_write(&plant, steer_controller(&m));
         for (j = 0; j < PLANT_SUBSTEPS; ++j) {
-            st = bike_rk4_step(plant.x, plant.u, plant.p, CONTROL_DT / PLANT_SUBSTEPS, plant.x);
+            st = bike_rk4_step(plant.x, plant.u, plant.pw, CONTROL_DT / PLANT_SUBSTEPS, plant.x);
             if (st != BIKE_OK) {
 #ifdef HOST
                 printf("plant stopped at t = %.2f s with status %d (roll %.3f rad)\n",

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 4529.
+ * Total operations after CSE (all functions): 3558.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success.
@@ -32,6 +32,7 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_NV 3          /* independent (reduced) velocities */
 #define BICYCLE_BENCHMARK_NIN 3         /* inputs: joint torques */
 #define BICYCLE_BENCHMARK_NP 26          /* parameters */
+#define BICYCLE_BENCHMARK_NPW 110         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_BENCHMARK_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_BENCHMARK_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_BENCHMARK_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -195,38 +196,46 @@ typedef double bicycle_benchmark_real;
 /* Fill p with the model's default parameter values. */
 void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP]);
 
+/* Usage: fill p (defaults above, then your values), call bicycle_benchmark_prepare(p, pw) once per parameter
+ * set, then pass pw to every other function. pw holds the parameters and every subexpression that
+ * depends on them alone, so the per-step functions never recompute them. */
+
+/* Parameter workspace: the parameters and every subexpression of them.
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 148. */
+int bicycle_benchmark_prepare(const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW]);
+
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1455. */
-int bicycle_benchmark_rhs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX]);
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1172. */
+int bicycle_benchmark_rhs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1589. */
-int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA]);
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1312. */
+int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 591. */
-int bicycle_benchmark_energy(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real energy[3]);
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 421. */
+int bicycle_benchmark_energy(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 423. */
-int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real velocity[BICYCLE_BENCHMARK_NLAMBDA]);
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 303. */
+int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real velocity[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 115. */
-int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
+ * Implements d height / d (height, pitch). Operations after CSE: 99. */
+int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 356. */
-int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 251. */
+int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
  * holonomic constraints (contact heights) over the free coordinates (height, pitch).
  * x_out may alias x. */
-int bicycle_benchmark_project(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real x_out[BICYCLE_BENCHMARK_NX]);
+int bicycle_benchmark_project(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real x_out[BICYCLE_BENCHMARK_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * bicycle_benchmark_project. x_next may alias x. */
-int bicycle_benchmark_rk4_step(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP],
+int bicycle_benchmark_rk4_step(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
                 bicycle_benchmark_real h, bicycle_benchmark_real x_next[BICYCLE_BENCHMARK_NX]);
 
 /* Predictor-corrector of the paper (section 7.3): 4th-order Adams-Bashforth predictor, 5th-order
@@ -243,7 +252,7 @@ void bicycle_benchmark_abm_init(bicycle_benchmark_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_benchmark_project. x_next may alias x. */
 int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN],
-                const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real h, bicycle_benchmark_real x_next[BICYCLE_BENCHMARK_NX]);
+                const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real h, bicycle_benchmark_real x_next[BICYCLE_BENCHMARK_NX]);
 
 #ifdef __cplusplus
 }

@@ -105,22 +105,11 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
     p[BICYCLE_PAPER_P_I3ZZ] = 0.12;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 2466 before CSE, 1426 after. */
-int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t p[BICYCLE_PAPER_NP], real_t xdot[BICYCLE_PAPER_NX])
+/* Parameter workspace: the parameters and every subexpression of them.
+ * Implements the parameter-only part of all functions, evaluated once per parameter set.
+ * Operations: 510 before CSE, 119 after. */
+int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_r1 = x[7];
-    const real_t x_V0y = x[10];
-    const real_t x_Omega0y = x[11];
-    const real_t x_r1dot = x[12];
-    const real_t u_tau_r1 = u[0];
-    const real_t u_tau_r2 = u[1];
-    const real_t u_tau_r3 = u[2];
     const real_t p_w = p[0];
     const real_t p_c = p[1];
     const real_t p_theta = p[2];
@@ -147,6 +136,488 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t p_I2zz = p[23];
     const real_t p_I3xx = p[24];
     const real_t p_I3zz = p[25];
+    const real_t t0 = p_m0*p_x0;
+    /* body inertias at the frame origins (eq. 7) */
+    const real_t b0_hx = t0;
+    const real_t b0_hy = p_m0*p_y0;
+    const real_t t1 = (p_y0*p_y0);
+    const real_t b0_I00 = p_I0xx + p_m0*t1;
+    const real_t t2 = p_I0xy - t0*p_y0;
+    const real_t b0_I01 = t2;
+    const real_t b0_I01_0 = t2;
+    const real_t t3 = (p_x0*p_x0);
+    const real_t b0_I11 = p_I0yy + p_m0*t3;
+    const real_t b0_I22 = p_I0zz + p_m0*(t1 + t3);
+    const real_t t4 = BICYCLE_PAPER_COS(p_theta);
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t b1_R002 = t4;
+    const real_t t5 = BICYCLE_PAPER_SIN(p_theta);
+    const real_t t6 = -t5;
+    const real_t b1_R012 = t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J2_0 = t4;
+    const real_t b1_J2_1 = t6;
+    const real_t b1_J5_3 = t4;
+    const real_t b1_J5_4 = t6;
+    const real_t t7 = p_c*t5 + p_h2*t4;
+    const real_t t10 = p_c - t5*t7 + p_w;
+    const real_t t11 = -t10;
+    const real_t t8 = p_h3 - t4*t7;
+    const real_t t9 = -t8;
+    const real_t b1_J2_5 = t11*t4 - t5*t9;
+    const real_t t12 = p_m1*p_x1;
+    /* body inertias at the frame origins (eq. 7) */
+    const real_t b1_hx = t12;
+    const real_t b1_hz = p_m1*p_z1;
+    const real_t t13 = (p_z1*p_z1);
+    const real_t b1_I00 = p_I1xx + p_m1*t13;
+    const real_t t14 = p_I1zx - t12*p_z1;
+    const real_t b1_I02 = t14;
+    const real_t t15 = (p_x1*p_x1);
+    const real_t b1_I11 = p_I1yy + p_m1*(t13 + t15);
+    const real_t b1_I02_1 = t14;
+    const real_t b1_I22 = p_I1zz + p_m1*t15;
+    const real_t t16 = p_c*t4 - p_h2*t5;
+    const real_t t17 = -t16;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J2_6 = t17;
+    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
+    const real_t c0_3_I00 = p_I3xx + b0_I00;
+    const real_t c0_3_I11 = p_I3xx + b0_I11;
+    const real_t c0_3_I22 = p_I3zz + b0_I22;
+    const real_t t18 = p_m2*t17;
+    const real_t c1_2_hx = b1_hx + t18;
+    const real_t c1_2_I00 = p_I2xx + b1_I00;
+    const real_t t19 = -t16*t18;
+    const real_t c1_2_I11 = p_I2zz + b1_I11 + t19;
+    const real_t c1_2_I22 = p_I2xx + b1_I22 + t19;
+    const real_t k = t5;
+    const real_t k_5 = t6;
+    const real_t k_6 = t4;
+    const real_t k_7 = -t4;
+    const real_t k_8 = t9;
+    const real_t k_9 = t11;
+    const real_t k_10 = t10;
+    const real_t k_11 = t8;
+    const real_t t20 = t4*t9;
+    const real_t t21 = t11*t5 + t20;
+    const real_t k_12 = t21;
+    const real_t k_13 = -t21;
+    const real_t k_14 = t16;
+    const real_t k_15 = t17;
+    const real_t k_16 = b1_J5_3*t17;
+    const real_t k_17 = b1_J5_4*t17;
+    const real_t k_18 = -p_I2zz*t5;
+    const real_t k_19 = -p_I2zz*t4;
+    const real_t t22 = c1_2_hx*t5;
+    const real_t k_20 = -t22;
+    const real_t t23 = c1_2_hx*t4;
+    const real_t k_21 = -t23;
+    const real_t t24 = b1_I02*t5;
+    const real_t k_22 = t24;
+    const real_t k_23 = c1_2_hx*t10;
+    const real_t k_24 = c1_2_I22*t4;
+    const real_t k_25 = b1_I02*t4;
+    const real_t k_26 = -c1_2_hx*t9;
+    const real_t k_27 = -c1_2_I22*t5;
+    const real_t k_28 = t10*t22;
+    const real_t k_29 = -c1_2_hx*t20;
+    const real_t k_30 = t22;
+    const real_t t25 = b1_hz*t4;
+    const real_t t26 = p_m1 + p_m2;
+    const real_t t27 = t26*t9;
+    const real_t k_31 = b0_hx + t25 + t27;
+    const real_t k_32 = t23;
+    const real_t t28 = b1_hz*t5;
+    const real_t t29 = -t28;
+    const real_t t30 = t10*t26;
+    const real_t k_33 = b0_hy + t29 + t30;
+    const real_t k_34 = b1_I02_1*t4;
+    const real_t k_35 = t28;
+    const real_t t31 = 2*p_c - 2*t5*t7 + 2*p_w;
+    const real_t k_36 = -t31;
+    const real_t k_37 = c0_3_I00 - t11*t30;
+    const real_t k_38 = t25;
+    const real_t k_39 = b0_I01 - t10*t27;
+    const real_t k_40 = -b1_I02_1*t5;
+    const real_t k_41 = b0_I01_0 - t11*t26*t8;
+    const real_t t32 = 2*p_h3 - 2*t4*t7;
+    const real_t k_42 = -t32;
+    const real_t k_43 = c0_3_I11 - t27*t8;
+    const real_t k_44 = c1_2_hx*t11;
+    const real_t k_45 = -t24;
+    const real_t k_46 = -t25;
+    const real_t k_47 = t32;
+    const real_t k_48 = t29;
+    const real_t k_49 = t31;
+    const real_t k_50 = c0_3_I22 - t26*(t10*t11 + t8*t9);
+    const real_t k_51 = -0.5*p_h2;
+    const real_t k_52 = -0.5*p_h3;
+    const real_t k_53 = p_m0 + p_m3 + t26;
+    const real_t k_54 = (0.5)*p_I2xx;
+    const real_t k_55 = (0.5)*p_I2zz;
+    const real_t k_56 = (0.5)*p_I3xx;
+    const real_t k_57 = (0.5)*p_I3zz;
+    const real_t k_58 = (0.5)*p_m2;
+    const real_t k_59 = (0.5)*p_m3;
+    const real_t k_60 = p_g*p_m2;
+    const real_t k_61 = p_g*p_m3;
+    const real_t t33 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    /* singular states are reported, never returned as NaN */
+    if (!(t33 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t33 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    const real_t out0_ = p_w;  /* w */
+    const real_t out1_ = p_c;  /* c */
+    const real_t out2_ = p_theta;  /* theta */
+    const real_t out3_ = p_g;  /* g */
+    const real_t out4_ = p_h2;  /* h2 */
+    const real_t out5_ = p_h3;  /* h3 */
+    const real_t out6_ = p_x0;  /* x0 */
+    const real_t out7_ = p_y0;  /* y0 */
+    const real_t out8_ = p_x1;  /* x1 */
+    const real_t out9_ = p_z1;  /* z1 */
+    const real_t out10_ = p_m0;  /* m0 */
+    const real_t out11_ = p_m1;  /* m1 */
+    const real_t out12_ = p_m2;  /* m2 */
+    const real_t out13_ = p_m3;  /* m3 */
+    const real_t out14_ = p_I0xx;  /* I0xx */
+    const real_t out15_ = p_I0yy;  /* I0yy */
+    const real_t out16_ = p_I0zz;  /* I0zz */
+    const real_t out17_ = p_I0xy;  /* I0xy */
+    const real_t out18_ = p_I1xx;  /* I1xx */
+    const real_t out19_ = p_I1yy;  /* I1yy */
+    const real_t out20_ = p_I1zz;  /* I1zz */
+    const real_t out21_ = p_I1zx;  /* I1zx */
+    const real_t out22_ = p_I2xx;  /* I2xx */
+    const real_t out23_ = p_I2zz;  /* I2zz */
+    const real_t out24_ = p_I3xx;  /* I3xx */
+    const real_t out25_ = p_I3zz;  /* I3zz */
+    const real_t out26_ = b0_hx;  /* b0_hx */
+    const real_t out27_ = b0_hy;  /* b0_hy */
+    const real_t out28_ = b0_I00;  /* b0_I00 */
+    const real_t out29_ = b0_I01;  /* b0_I01 */
+    const real_t out30_ = b0_I01_0;  /* b0_I01_0 */
+    const real_t out31_ = b0_I11;  /* b0_I11 */
+    const real_t out32_ = b0_I22;  /* b0_I22 */
+    const real_t out33_ = b1_R002;  /* b1_R002 */
+    const real_t out34_ = b1_R012;  /* b1_R012 */
+    const real_t out35_ = b1_J2_0;  /* b1_J2_0 */
+    const real_t out36_ = b1_J2_1;  /* b1_J2_1 */
+    const real_t out37_ = b1_J5_3;  /* b1_J5_3 */
+    const real_t out38_ = b1_J5_4;  /* b1_J5_4 */
+    const real_t out39_ = b1_J2_5;  /* b1_J2_5 */
+    const real_t out40_ = b1_hx;  /* b1_hx */
+    const real_t out41_ = b1_hz;  /* b1_hz */
+    const real_t out42_ = b1_I00;  /* b1_I00 */
+    const real_t out43_ = b1_I02;  /* b1_I02 */
+    const real_t out44_ = b1_I11;  /* b1_I11 */
+    const real_t out45_ = b1_I02_1;  /* b1_I02_1 */
+    const real_t out46_ = b1_I22;  /* b1_I22 */
+    const real_t out47_ = b2_J2_6;  /* b2_J2_6 */
+    const real_t out48_ = c1_2_hx;  /* c1_2_hx */
+    const real_t out49_ = c1_2_I00;  /* c1_2_I00 */
+    const real_t out50_ = c1_2_I11;  /* c1_2_I11 */
+    const real_t out51_ = c1_2_I22;  /* c1_2_I22 */
+    const real_t out52_ = k;  /* k */
+    const real_t out53_ = k_5;  /* k_5 */
+    const real_t out54_ = k_6;  /* k_6 */
+    const real_t out55_ = k_7;  /* k_7 */
+    const real_t out56_ = k_8;  /* k_8 */
+    const real_t out57_ = k_9;  /* k_9 */
+    const real_t out58_ = k_10;  /* k_10 */
+    const real_t out59_ = k_11;  /* k_11 */
+    const real_t out60_ = k_12;  /* k_12 */
+    const real_t out61_ = k_13;  /* k_13 */
+    const real_t out62_ = k_14;  /* k_14 */
+    const real_t out63_ = k_15;  /* k_15 */
+    const real_t out64_ = k_16;  /* k_16 */
+    const real_t out65_ = k_17;  /* k_17 */
+    const real_t out66_ = k_18;  /* k_18 */
+    const real_t out67_ = k_19;  /* k_19 */
+    const real_t out68_ = k_20;  /* k_20 */
+    const real_t out69_ = k_21;  /* k_21 */
+    const real_t out70_ = k_22;  /* k_22 */
+    const real_t out71_ = k_23;  /* k_23 */
+    const real_t out72_ = k_24;  /* k_24 */
+    const real_t out73_ = k_25;  /* k_25 */
+    const real_t out74_ = k_26;  /* k_26 */
+    const real_t out75_ = k_27;  /* k_27 */
+    const real_t out76_ = k_28;  /* k_28 */
+    const real_t out77_ = k_29;  /* k_29 */
+    const real_t out78_ = k_30;  /* k_30 */
+    const real_t out79_ = k_31;  /* k_31 */
+    const real_t out80_ = k_32;  /* k_32 */
+    const real_t out81_ = k_33;  /* k_33 */
+    const real_t out82_ = k_34;  /* k_34 */
+    const real_t out83_ = k_35;  /* k_35 */
+    const real_t out84_ = k_36;  /* k_36 */
+    const real_t out85_ = k_37;  /* k_37 */
+    const real_t out86_ = k_38;  /* k_38 */
+    const real_t out87_ = k_39;  /* k_39 */
+    const real_t out88_ = k_40;  /* k_40 */
+    const real_t out89_ = k_41;  /* k_41 */
+    const real_t out90_ = k_42;  /* k_42 */
+    const real_t out91_ = k_43;  /* k_43 */
+    const real_t out92_ = k_44;  /* k_44 */
+    const real_t out93_ = k_45;  /* k_45 */
+    const real_t out94_ = k_46;  /* k_46 */
+    const real_t out95_ = k_47;  /* k_47 */
+    const real_t out96_ = k_48;  /* k_48 */
+    const real_t out97_ = k_49;  /* k_49 */
+    const real_t out98_ = k_50;  /* k_50 */
+    const real_t out99_ = k_51;  /* k_51 */
+    const real_t out100_ = k_52;  /* k_52 */
+    const real_t out101_ = k_53;  /* k_53 */
+    const real_t out102_ = k_54;  /* k_54 */
+    const real_t out103_ = k_55;  /* k_55 */
+    const real_t out104_ = k_56;  /* k_56 */
+    const real_t out105_ = k_57;  /* k_57 */
+    const real_t out106_ = k_58;  /* k_58 */
+    const real_t out107_ = k_59;  /* k_59 */
+    const real_t out108_ = k_60;  /* k_60 */
+    const real_t out109_ = k_61;  /* k_61 */
+    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
+out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
+out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
+out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
+out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
+out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
+out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
+out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
+out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
+out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
+out40_ - out40_ == 0 && out41_ - out41_ == 0 && out42_ - out42_ == 0 && out43_ - out43_ == 0 &&
+out44_ - out44_ == 0 && out45_ - out45_ == 0 && out46_ - out46_ == 0 && out47_ - out47_ == 0 &&
+out48_ - out48_ == 0 && out49_ - out49_ == 0 && out50_ - out50_ == 0 && out51_ - out51_ == 0 &&
+out52_ - out52_ == 0 && out53_ - out53_ == 0 && out54_ - out54_ == 0 && out55_ - out55_ == 0 &&
+out56_ - out56_ == 0 && out57_ - out57_ == 0 && out58_ - out58_ == 0 && out59_ - out59_ == 0 &&
+out60_ - out60_ == 0 && out61_ - out61_ == 0 && out62_ - out62_ == 0 && out63_ - out63_ == 0 &&
+out64_ - out64_ == 0 && out65_ - out65_ == 0 && out66_ - out66_ == 0 && out67_ - out67_ == 0 &&
+out68_ - out68_ == 0 && out69_ - out69_ == 0 && out70_ - out70_ == 0 && out71_ - out71_ == 0 &&
+out72_ - out72_ == 0 && out73_ - out73_ == 0 && out74_ - out74_ == 0 && out75_ - out75_ == 0 &&
+out76_ - out76_ == 0 && out77_ - out77_ == 0 && out78_ - out78_ == 0 && out79_ - out79_ == 0 &&
+out80_ - out80_ == 0 && out81_ - out81_ == 0 && out82_ - out82_ == 0 && out83_ - out83_ == 0 &&
+out84_ - out84_ == 0 && out85_ - out85_ == 0 && out86_ - out86_ == 0 && out87_ - out87_ == 0 &&
+out88_ - out88_ == 0 && out89_ - out89_ == 0 && out90_ - out90_ == 0 && out91_ - out91_ == 0 &&
+out92_ - out92_ == 0 && out93_ - out93_ == 0 && out94_ - out94_ == 0 && out95_ - out95_ == 0 &&
+out96_ - out96_ == 0 && out97_ - out97_ == 0 && out98_ - out98_ == 0 && out99_ - out99_ == 0 &&
+out100_ - out100_ == 0 && out101_ - out101_ == 0 && out102_ - out102_ == 0 && out103_ - out103_ == 0 &&
+out104_ - out104_ == 0 && out105_ - out105_ == 0 && out106_ - out106_ == 0 && out107_ - out107_ == 0 &&
+out108_ - out108_ == 0 && out109_ - out109_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+    pw[0] = out0_;
+    pw[1] = out1_;
+    pw[2] = out2_;
+    pw[3] = out3_;
+    pw[4] = out4_;
+    pw[5] = out5_;
+    pw[6] = out6_;
+    pw[7] = out7_;
+    pw[8] = out8_;
+    pw[9] = out9_;
+    pw[10] = out10_;
+    pw[11] = out11_;
+    pw[12] = out12_;
+    pw[13] = out13_;
+    pw[14] = out14_;
+    pw[15] = out15_;
+    pw[16] = out16_;
+    pw[17] = out17_;
+    pw[18] = out18_;
+    pw[19] = out19_;
+    pw[20] = out20_;
+    pw[21] = out21_;
+    pw[22] = out22_;
+    pw[23] = out23_;
+    pw[24] = out24_;
+    pw[25] = out25_;
+    pw[26] = out26_;
+    pw[27] = out27_;
+    pw[28] = out28_;
+    pw[29] = out29_;
+    pw[30] = out30_;
+    pw[31] = out31_;
+    pw[32] = out32_;
+    pw[33] = out33_;
+    pw[34] = out34_;
+    pw[35] = out35_;
+    pw[36] = out36_;
+    pw[37] = out37_;
+    pw[38] = out38_;
+    pw[39] = out39_;
+    pw[40] = out40_;
+    pw[41] = out41_;
+    pw[42] = out42_;
+    pw[43] = out43_;
+    pw[44] = out44_;
+    pw[45] = out45_;
+    pw[46] = out46_;
+    pw[47] = out47_;
+    pw[48] = out48_;
+    pw[49] = out49_;
+    pw[50] = out50_;
+    pw[51] = out51_;
+    pw[52] = out52_;
+    pw[53] = out53_;
+    pw[54] = out54_;
+    pw[55] = out55_;
+    pw[56] = out56_;
+    pw[57] = out57_;
+    pw[58] = out58_;
+    pw[59] = out59_;
+    pw[60] = out60_;
+    pw[61] = out61_;
+    pw[62] = out62_;
+    pw[63] = out63_;
+    pw[64] = out64_;
+    pw[65] = out65_;
+    pw[66] = out66_;
+    pw[67] = out67_;
+    pw[68] = out68_;
+    pw[69] = out69_;
+    pw[70] = out70_;
+    pw[71] = out71_;
+    pw[72] = out72_;
+    pw[73] = out73_;
+    pw[74] = out74_;
+    pw[75] = out75_;
+    pw[76] = out76_;
+    pw[77] = out77_;
+    pw[78] = out78_;
+    pw[79] = out79_;
+    pw[80] = out80_;
+    pw[81] = out81_;
+    pw[82] = out82_;
+    pw[83] = out83_;
+    pw[84] = out84_;
+    pw[85] = out85_;
+    pw[86] = out86_;
+    pw[87] = out87_;
+    pw[88] = out88_;
+    pw[89] = out89_;
+    pw[90] = out90_;
+    pw[91] = out91_;
+    pw[92] = out92_;
+    pw[93] = out93_;
+    pw[94] = out94_;
+    pw[95] = out95_;
+    pw[96] = out96_;
+    pw[97] = out97_;
+    pw[98] = out98_;
+    pw[99] = out99_;
+    pw[100] = out100_;
+    pw[101] = out101_;
+    pw[102] = out102_;
+    pw[103] = out103_;
+    pw[104] = out104_;
+    pw[105] = out105_;
+    pw[106] = out106_;
+    pw[107] = out107_;
+    pw[108] = out108_;
+    pw[109] = out109_;
+    return BICYCLE_PAPER_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
+ * Operations: 1483 before CSE, 1172 after. */
+int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
+{
+    const real_t x_quat_w = x[0];
+    const real_t x_quat_x = x[1];
+    const real_t x_quat_y = x[2];
+    const real_t x_quat_z = x[3];
+    const real_t x_r1 = x[7];
+    const real_t x_V0y = x[10];
+    const real_t x_Omega0y = x[11];
+    const real_t x_r1dot = x[12];
+    const real_t u_tau_r1 = u[0];
+    const real_t u_tau_r2 = u[1];
+    const real_t u_tau_r3 = u[2];
+    const real_t p_g = pw[3];
+    const real_t p_h2 = pw[4];
+    const real_t p_h3 = pw[5];
+    const real_t p_m0 = pw[10];
+    const real_t p_m1 = pw[11];
+    const real_t p_m2 = pw[12];
+    const real_t p_m3 = pw[13];
+    const real_t p_I2xx = pw[22];
+    const real_t p_I2zz = pw[23];
+    const real_t p_I3xx = pw[24];
+    const real_t p_I3zz = pw[25];
+    const real_t b0_hx = pw[26];
+    const real_t b0_hy = pw[27];
+    const real_t b0_I00 = pw[28];
+    const real_t b0_I01 = pw[29];
+    const real_t b0_I01_0 = pw[30];
+    const real_t b0_I11 = pw[31];
+    const real_t b0_I22 = pw[32];
+    const real_t b1_J2_0 = pw[35];
+    const real_t b1_J2_1 = pw[36];
+    const real_t b1_J5_3 = pw[37];
+    const real_t b1_J5_4 = pw[38];
+    const real_t b1_J2_5 = pw[39];
+    const real_t b1_hx = pw[40];
+    const real_t b1_hz = pw[41];
+    const real_t b1_I00 = pw[42];
+    const real_t b1_I02 = pw[43];
+    const real_t b1_I11 = pw[44];
+    const real_t b1_I02_1 = pw[45];
+    const real_t b1_I22 = pw[46];
+    const real_t b2_J2_6 = pw[47];
+    const real_t c1_2_hx = pw[48];
+    const real_t c1_2_I00 = pw[49];
+    const real_t c1_2_I11 = pw[50];
+    const real_t c1_2_I22 = pw[51];
+    const real_t k = pw[52];
+    const real_t k_5 = pw[53];
+    const real_t k_6 = pw[54];
+    const real_t k_7 = pw[55];
+    const real_t k_8 = pw[56];
+    const real_t k_9 = pw[57];
+    const real_t k_10 = pw[58];
+    const real_t k_11 = pw[59];
+    const real_t k_12 = pw[60];
+    const real_t k_13 = pw[61];
+    const real_t k_14 = pw[62];
+    const real_t k_15 = pw[63];
+    const real_t k_16 = pw[64];
+    const real_t k_17 = pw[65];
+    const real_t k_18 = pw[66];
+    const real_t k_19 = pw[67];
+    const real_t k_20 = pw[68];
+    const real_t k_21 = pw[69];
+    const real_t k_22 = pw[70];
+    const real_t k_23 = pw[71];
+    const real_t k_24 = pw[72];
+    const real_t k_25 = pw[73];
+    const real_t k_26 = pw[74];
+    const real_t k_27 = pw[75];
+    const real_t k_28 = pw[76];
+    const real_t k_29 = pw[77];
+    const real_t k_30 = pw[78];
+    const real_t k_31 = pw[79];
+    const real_t k_32 = pw[80];
+    const real_t k_33 = pw[81];
+    const real_t k_34 = pw[82];
+    const real_t k_35 = pw[83];
+    const real_t k_36 = pw[84];
+    const real_t k_37 = pw[85];
+    const real_t k_38 = pw[86];
+    const real_t k_39 = pw[87];
+    const real_t k_40 = pw[88];
+    const real_t k_41 = pw[89];
+    const real_t k_42 = pw[90];
+    const real_t k_43 = pw[91];
+    const real_t k_44 = pw[92];
+    const real_t k_45 = pw[93];
+    const real_t k_46 = pw[94];
+    const real_t k_47 = pw[95];
+    const real_t k_48 = pw[96];
+    const real_t k_49 = pw[97];
+    const real_t k_50 = pw[98];
+    const real_t k_51 = pw[99];
+    const real_t k_52 = pw[100];
+    const real_t k_53 = pw[101];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -164,123 +635,79 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    const real_t t12 = p_m0*p_x0;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t12;
-    const real_t b0_hy = p_m0*p_y0;
-    const real_t t13 = (p_y0*p_y0);
-    const real_t b0_I00 = p_I0xx + p_m0*t13;
-    const real_t t14 = p_I0xy - t12*p_y0;
-    const real_t b0_I01 = t14;
-    const real_t b0_I01_0 = t14;
-    const real_t t15 = (p_x0*p_x0);
-    const real_t b0_I11 = p_I0yy + p_m0*t15;
-    const real_t b0_I22 = p_I0zz + p_m0*(t13 + t15);
-    const real_t t16 = BICYCLE_PAPER_COS(x_r1);
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b0_kvx = p_g*up0_x;
+    const real_t b0_kvy = p_g*up0_y;
+    const real_t b0_kvz = p_g*up0_z;
+    const real_t t12 = BICYCLE_PAPER_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = t16;
-    const real_t t17 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t s1 = t17;
-    const real_t t18 = BICYCLE_PAPER_SIN(p_theta);
-    const real_t b1_R00 = c1*t18;
-    const real_t b1_R01 = -s1*t18;
-    const real_t t19 = BICYCLE_PAPER_COS(p_theta);
-    const real_t b1_R02 = t19;
-    const real_t b1_R10 = c1*t19;
-    const real_t b1_R11 = -s1*t19;
-    const real_t b1_R12 = -t18;
+    const real_t c1 = t12;
+    const real_t t13 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t s1 = t13;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t20 = (b1_R01*b1_R01);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t20;
-    const real_t t21 = b1_R00*s1;
-    const real_t t22 = b1_R01*c1;
-    const real_t t23 = t21 + t22;
-    const real_t front_C2_0 = t23;
-    const real_t front_C0_2 = t23;
-    const real_t t24 = p_c*t18 + p_h2*t19;
-    const real_t t25 = p_c - t18*t24 + p_w;
+    const real_t t14 = k_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t25;
-    const real_t t26 = p_c*t19 - p_h2*t18;
-    const real_t t27 = -t26;
-    const real_t b2_J0_3 = -b1_R01*t27;
-    const real_t t28 = c1*t25;
-    const real_t b1_J1_3 = t28;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t27;
+    const real_t b1_J1_0 = t14;
+    const real_t b1_J4_3 = t14;
+    const real_t b2_J0_3 = b1_J4_3*k_14;
+    const real_t t15 = k*up0_x + k_6*up0_y;
     /* vertical and height of each frame */
-    const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
+    const real_t b1_upx = c1*t15 + s1*up0_z;
+    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t29 = b1_R01*front_Px;
-    const real_t t30 = b1_J0_3 + t29;
-    const real_t t31 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t32 = b1_R02*front_Py;
-    const real_t t33 = b1_R00*front_Px;
-    const real_t t34 = b2_J2_3 + t32 - t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t30 + b1_R01*t34 + b1_R02*t31;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t t35 = (c1*c1);
-    const real_t t36 = (s1*s1);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = t35 + t36;
-    const real_t front_C2_3 = c1*t34 + s1*t30;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t37 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t37;
-    const real_t t38 = b1_R01*b1_R11;
-    const real_t t39 = b1_R00*b1_R10 + b1_R02*b1_R12 + t38;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t39;
-    const real_t t40 = b1_R10*s1;
-    const real_t t41 = b1_R11*c1;
-    const real_t t42 = t40 + t41;
-    const real_t front_C1_2 = t42;
-    const real_t front_C1_3 = b1_R10*t30 + b1_R11*t34 + b1_R12*t31;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t43 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t43;
-    const real_t t44 = p_h3 - t19*t24;
-    const real_t t45 = -t44;
-    const real_t t46 = -t25;
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
+    const real_t t16 = c1*k;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t46 + b1_R10*t45;
-    const real_t t47 = b1_R11*t45;
-    const real_t b1_J1_5 = b1_R01*t46 + t47;
-    const real_t b1_J2_5 = b1_R02*t46 + b1_R12*t45;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t27;
-    const real_t t48 = c1*front_Px;
-    const real_t t49 = b1_J0_5 + t48;
-    const real_t t50 = front_Px*s1;
-    const real_t t51 = b1_J1_5 - t50;
-    const real_t t52 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J3_3 = t16;
+    const real_t b1_J1_3 = c1*k_10;
+    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t49 + b1_R11*t51 + b1_R12*t52;
-    const real_t front_C2_5 = c1*t51 + s1*t49;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_L3_1 = front_C0_3*lu_inv1;
+    const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
+    const real_t t17 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t17;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t16;
+    const real_t b1_J0_3 = k_10*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
+    const real_t t18 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t18;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_5 = c1*k_12;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_5 = k_13*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t43;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t18;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t49 + b1_R01*t51 + b1_R02*t52;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t37;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t17;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -288,90 +715,71 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t53 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t53;
-    const real_t t54 = -t32 + t33;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t54;
-    const real_t front_C2_7 = t50;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t55 = b1_R10*front_Px;
-    const real_t t56 = b1_R12*front_Py;
-    const real_t t57 = t55 - t56;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t57;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
+    const real_t t19 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t19;
+    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
+    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t39;
-    const real_t front_C2_1 = t42;
+    const real_t t20 = k_7*s1;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_1 = t20;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t t58 = (b1_R11*b1_R11);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t58;
+    const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
+    const real_t t21 = c1*k_6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_1 = t21;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
+    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t44;
-    const real_t b2_J0_4 = -b1_R11*t27;
-    const real_t b1_J1_4 = c1*t44;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t27;
-    const real_t t59 = b1_R11*front_Px;
-    const real_t t60 = b1_J0_4 + t59;
-    const real_t t61 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t62 = b2_J2_4 - t55 + t56;
+    const real_t b1_J4_4 = t20;
+    const real_t b2_J0_4 = b1_J4_4*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t60 + b1_R01*t62 + b1_R02*t61;
-    const real_t front_C2_4 = c1*t62 + s1*t60;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J3_4 = t21;
+    const real_t b1_J1_4 = c1*k_11;
+    const real_t b2_J2_4 = b1_J1_4 + k_17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t60 + b1_R11*t62 + b1_R12*t61;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
+    const real_t H1_y1 = -c1*rear_Px - front_C2_4;
+    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_4 = k_11*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t27;
-    const real_t t63 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t63;
-    const real_t front_C2_6 = c1*t63;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t63;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
+    const real_t H2_y3 = front_C2_6*lu_L3_1;
+    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_1 - H2_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t v_V0x = vD0;
-    const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
+    const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
-    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t53;
-    const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
+    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
+    const real_t H1_z0 = -H1_z1*rear_Py - t19;
+    const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
     const real_t v_V0z = vD1;
@@ -379,259 +787,233 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t64 = x_V0y + t45*v_Omega0z;
-    const real_t t65 = -t25*v_Omega0z + v_V0x;
-    const real_t t66 = -x_Omega0y*t45 + t25*v_Omega0x + v_V0z;
+    const real_t t22 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
+    const real_t t23 = k_9*v_Omega0z + v_V0x;
+    const real_t t24 = x_V0y + k_8*v_Omega0z;
+    const real_t t25 = k*t23 + k_6*t24;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t65 + b1_R10*t64 + s1*t66;
-    const real_t b1_Vpy = b1_R01*t65 + b1_R11*t64 + c1*t66;
-    const real_t b1_Vpz = b1_R02*t65 + b1_R12*t64;
-    const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
-    const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
-    const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
+    const real_t b1_Vpx = c1*t25 + s1*t22;
+    const real_t b1_Vpy = c1*t22 - s1*t25;
+    const real_t b1_Vpz = k_5*t24 + k_6*t23;
+    const real_t t26 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Wpx = c1*t26 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t26;
+    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    const real_t t27 = b0_kvx*k + b0_kvy*k_6;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b1_kvx = b1_Vpy*x_r1dot;
-    const real_t b1_kvy = -b1_Vpx*x_r1dot;
+    const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
+    const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
+    const real_t b1_kvz = b0_kvx*k_6 + b0_kvy*k_5;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    /* vertical and height of each frame */
-    const real_t b1_upy = b1_R01*up0_x + b1_R11*up0_y + c1*up0_z;
-    const real_t t67 = p_m1*p_x1;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t67;
-    const real_t b1_hz = p_m1*p_z1;
-    const real_t t68 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t68;
-    const real_t t69 = p_I1zx - t67*p_z1;
-    const real_t b1_I02 = t69;
-    const real_t t70 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t68 + t70);
-    const real_t b1_I02_1 = t69;
-    const real_t b1_I22 = p_I1zz + p_m1*t70;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t27;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t27;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = -b1_kwy*t27;
+    const real_t b2_kvx = b1_kvz + b1_kwy*k_14;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t71 = p_g*p_m0;
-    const real_t t72 = x_V0y*p_m0 + b0_hx*v_Omega0z;
-    const real_t t73 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
+    const real_t t28 = x_V0y*p_m0 + b0_hx*v_Omega0z;
+    const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t73 + t71*up0_x - t72*v_Omega0z;
-    const real_t t74 = -b0_hy*v_Omega0z + p_m0*v_V0x;
-    const real_t b0_fvy = t71*up0_y - t73*v_Omega0x + t74*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t74 + t71*up0_z + t72*v_Omega0x;
-    const real_t t75 = p_g*up0_z;
-    const real_t t76 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t77 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t76 + x_V0y*t73 + b0_hy*t75 - t72*v_V0z - t77*v_Omega0z;
-    const real_t t78 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*t75 - t73*v_V0x + t74*v_V0z - t76*v_Omega0x + t78*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t78 - x_V0y*t74 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t72*v_V0x + t77*v_Omega0x;
-    const real_t t79 = p_g*p_m1;
-    const real_t t80 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
-    const real_t t81 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
-    const real_t b1_fvx = b1_Wpy*t80 - b1_Wz*t81 + b1_hz*b1_kwy + b1_kvx*p_m1 + b1_upx*t79;
-    const real_t t82 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t80 + b1_Wz*t82 - b1_hz*b1_kwx + b1_kvy*p_m1 + b1_upy*t79;
-    const real_t b1_fvz = b1_Wpx*t81 - b1_Wpy*t82 - b1_hx*b1_kwy + b1_upz*t79;
-    const real_t t83 = b1_upy*p_g;
-    const real_t t84 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
-    const real_t t85 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
-    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t80 - b1_Vpz*t81 + b1_Wpy*t84 - b1_Wz*t85 - b1_hz*b1_kvy - b1_hz*t83;
-    const real_t t86 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t80 + b1_Vpz*t82 - b1_Wpx*t84 + b1_Wz*t86 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
-    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t81 - b1_Vpy*t82 + b1_Wpx*t85 - b1_Wpy*t86 + b1_hx*b1_kvy + b1_hx*t83;
-    const real_t t87 = b2_Vpz*p_m2;
-    const real_t t88 = p_g*p_m2;
-    const real_t t89 = b1_Wpy*p_m2;
-    const real_t b2_fvx = -b1_Vpx*t89 + b1_Wpx*t87 + b1_upz*t88 + b2_kvx*p_m2;
-    const real_t b2_fvy = -b1_Wz*t87 + b1_kvx*p_m2 + b1_upx*t88 + b2_Vpx*t89;
-    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2 + p_m2*t83;
-    const real_t t90 = p_I2xx*b1_Wpy;
-    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t90;
-    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t90;
+    const real_t b0_fvx = x_Omega0y*t29 + b0_kvx*p_m0 - t28*v_Omega0z;
+    const real_t t30 = -b0_hy*v_Omega0z + p_m0*v_V0x;
+    const real_t b0_fvy = b0_kvy*p_m0 - t29*v_Omega0x + t30*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t30 + b0_kvz*p_m0 + t28*v_Omega0x;
+    const real_t t31 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t32 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t31 + x_V0y*t29 + b0_hy*b0_kvz - t28*v_V0z - t32*v_Omega0z;
+    const real_t t33 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -b0_hx*b0_kvz - t29*v_V0x + t30*v_V0z - t31*v_Omega0x + t33*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t33 - x_V0y*t30 + b0_hx*b0_kvy - b0_hy*b0_kvx + t28*v_V0x + t32*v_Omega0x;
+    const real_t t34 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
+    const real_t t35 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
+    const real_t b1_fvx = b1_Wpy*t34 - b1_Wz*t35 + b1_hz*b1_kwy + b1_kvx*p_m1;
+    const real_t t36 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t34 + b1_Wz*t36 - b1_hz*b1_kwx + b1_kvy*p_m1;
+    const real_t b1_fvz = b1_Wpx*t35 - b1_Wpy*t36 - b1_hx*b1_kwy + b1_kvz*p_m1;
+    const real_t t37 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
+    const real_t t38 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
+    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t34 - b1_Vpz*t35 + b1_Wpy*t37 - b1_Wz*t38 - b1_hz*b1_kvy;
+    const real_t t39 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t34 + b1_Vpz*t36 - b1_Wpx*t37 + b1_Wz*t39 - b1_hx*b1_kvz + b1_hz*b1_kvx;
+    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t35 - b1_Vpy*t36 + b1_Wpx*t38 - b1_Wpy*t39 + b1_hx*b1_kvy;
+    const real_t t40 = b2_Vpz*p_m2;
+    const real_t t41 = b1_Wpy*p_m2;
+    const real_t b2_fvx = -b1_Vpx*t41 + b1_Wpx*t40 + b2_kvx*p_m2;
+    const real_t b2_fvy = -b1_Wz*t40 + b1_kvx*p_m2 + b2_Vpx*t41;
+    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2;
+    const real_t t42 = p_I2xx*b1_Wpy;
+    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t42;
+    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t42;
     const real_t b2_fwz = p_I2zz*b1_kwy;
-    const real_t t91 = p_m3*v_V0z;
-    const real_t t92 = p_g*p_m3;
-    const real_t t93 = p_m3*v_Omega0z;
-    const real_t b3_fvx = x_Omega0y*t91 - x_V0y*t93 + t92*up0_x;
-    const real_t b3_fvy = -t91*v_Omega0x + t92*up0_y + t93*v_V0x;
-    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + p_m3*t75;
-    const real_t t94 = p_I3xx*v_Omega0z;
-    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t94;
-    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t94*v_Omega0x;
+    const real_t t43 = p_m3*v_V0z;
+    const real_t t44 = p_m3*v_Omega0z;
+    const real_t b3_fvx = x_Omega0y*t43 - x_V0y*t44 + b0_kvx*p_m3;
+    const real_t b3_fvy = b0_kvy*p_m3 - t43*v_Omega0x + t44*v_V0x;
+    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + b0_kvz*p_m3;
+    const real_t t45 = p_I3xx*v_Omega0z;
+    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t45;
+    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t45*v_Omega0x;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_3_I00 = p_I3xx + b0_I00;
-    const real_t c0_3_I11 = p_I3xx + b0_I11;
-    const real_t c0_3_I22 = p_I3zz + b0_I22;
     const real_t c0_3_fvx = b0_fvx + b3_fvx;
     const real_t c0_3_fvy = b0_fvy + b3_fvy;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w2_0wx = p_I2zz*b1_R01;
-    const real_t w2_0wy = p_I2zz*b1_R11;
+    const real_t w2_0wx = k_18*s1;
+    const real_t w2_0wy = k_19*s1;
     const real_t w2_0wz = p_I2zz*c1;
-    const real_t t95 = p_m2*t27;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c1_2_hx = b1_hx + t95;
-    const real_t c1_2_I00 = p_I2xx + b1_I00;
-    const real_t t96 = -t26*t95;
-    const real_t c1_2_I11 = p_I2zz + b1_I11 + t96;
-    const real_t c1_2_I22 = p_I2xx + b1_I22 + t96;
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy - b2_fvx*t27 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*t27 + b2_fwx;
-    const real_t t97 = b1_R01*c1_2_hx;
+    const real_t c1_2_fwy = b1_fwy + b2_fvx*k_14 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*k_15 + b2_fwx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = t97;
-    const real_t w1_0vy = b1_R11*c1_2_hx;
-    const real_t t98 = c1*c1_2_hx;
-    const real_t w1_0vz = t98;
-    const real_t t99 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
-    const real_t w1_0wx = c1_2_hx*t28 + t99;
-    const real_t t100 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
-    const real_t w1_0wy = t100 - t45*t98;
-    const real_t t101 = b1_I02*s1;
-    const real_t w1_0wz = c1_2_hx*t47 + t101 - t25*t97;
-    const real_t t102 = p_m1 + p_m2;
-    const real_t t103 = t102*t45;
-    const real_t t104 = b1_R00*c1_2_hx + b1_R02*b1_hz;
+    const real_t w1_0vx = k_20*s1;
+    const real_t w1_0vy = k_21*s1;
+    const real_t w1_0vz = c1*c1_2_hx;
+    const real_t t46 = c1*k_22 + k_24;
+    const real_t w1_0wx = c1*k_23 + t46;
+    const real_t t47 = c1*k_25 + k_27;
+    const real_t w1_0wy = c1*k_26 + t47;
+    const real_t w1_0wz = b1_I02*s1 + k_28*s1 + k_29*s1;
+    const real_t t48 = c1*k_30;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = b0_hx + t103 + t104;
-    const real_t t105 = t102*t25;
-    const real_t t106 = b1_R10*c1_2_hx + b1_R12*b1_hz;
-    const real_t c0_1_hy = b0_hy + t105 + t106;
-    const real_t t107 = c1_2_hx*s1;
-    const real_t c0_1_hz = t107;
-    const real_t t108 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
-    const real_t t109 = -t106;
-    const real_t c0_1_I00 = b1_R00*t108 + b1_R02*t99 + c0_3_I00 + c1_2_I11*t20 - t105*t46 - 2*t109*t25;
-    const real_t t110 = c1_2_I11*t38 - t104*t25 - t109*t44;
-    const real_t c0_1_I01 = b0_I01 + b1_R10*t108 + b1_R12*t99 - t103*t25 + t110;
-    const real_t t111 = c1_2_I11*t22 - t107*t45;
-    const real_t c0_1_I02 = s1*t108 + t111;
-    const real_t t112 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
-    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t112 + b1_R02*t100 - t102*t44*t46 + t110;
-    const real_t c0_1_I11 = b1_R10*t112 + b1_R12*t100 + c0_3_I11 + c1_2_I11*t58 - t103*t44 - 2*t104*t44;
-    const real_t t113 = c1_2_I11*t41 + t107*t46;
-    const real_t c0_1_I12 = s1*t112 + t113;
-    const real_t c0_1_I02_3 = b1_R02*t101 + c1_2_I00*t21 + t111;
-    const real_t c0_1_I12_4 = b1_R12*t101 + c1_2_I00*t40 + t113;
-    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t36 + c1_2_I11*t35 - t102*(t25*t46 + t44*t45) + 2*t104*t45 - 2*t106*t46;
-    const real_t t114 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
-    const real_t c0_1_fvx = c0_3_fvx + t114;
-    const real_t t115 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
-    const real_t c0_1_fvy = c0_3_fvy + t115;
-    const real_t t116 = c1*c1_2_fvy + c1_2_fvx*s1;
-    const real_t c0_1_fvz = c0_3_fvz + t116;
-    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t116*t25;
-    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t116*t45;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t114*t25 + t115*t45;
+    const real_t c0_1_hx = k_31 + t48;
+    const real_t t49 = c1*k_32;
+    const real_t c0_1_hy = k_33 + t49;
+    const real_t c0_1_hz = c1_2_hx*s1;
+    const real_t t50 = c1*k_21 + k_35;
+    const real_t t51 = (c1*c1);
+    const real_t t52 = (s1*s1);
+    const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
+    const real_t t54 = c1*k_34 + k*t53;
+    const real_t c0_1_I00 = k*t54 + k_36*t50 + k_37 + k_6*t46;
+    const real_t t55 = k_38 + t48;
+    const real_t t56 = k_8*t50 + k_9*t55;
+    const real_t c0_1_I01 = k_39 + k_5*t46 + k_6*t54 + t56;
+    const real_t t57 = c1*s1;
+    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
+    const real_t t59 = k*t58 + k_26*s1;
+    const real_t c0_1_I02 = k_34*s1 + t59;
+    const real_t t60 = c1*k_40 + k_6*t53;
+    const real_t c0_1_I01_2 = k*t60 + k_41 + k_6*t47 + t56;
+    const real_t c0_1_I11 = k_42*t55 + k_43 + k_5*t47 + k_6*t60;
+    const real_t t61 = k_44*s1 + k_6*t58;
+    const real_t c0_1_I12 = k_40*s1 + t61;
+    const real_t c0_1_I02_3 = k_25*s1 + t59;
+    const real_t c0_1_I12_4 = k_45*s1 + t61;
+    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + k_47*(c1*k_20 + k_46) + k_49*(k_48 + t49) + k_50;
+    const real_t t62 = c1*c1_2_fvx - c1_2_fvy*s1;
+    const real_t t63 = c1_2_fvz*k_6 + k*t62;
+    const real_t c0_1_fvx = c0_3_fvx + t63;
+    const real_t t64 = c1_2_fvz*k_5 + k_6*t62;
+    const real_t c0_1_fvy = c0_3_fvy + t64;
+    const real_t t65 = c1*c1_2_fvy + c1_2_fvx*s1;
+    const real_t c0_1_fvz = c0_3_fvz + t65;
+    const real_t t66 = c1*c1_2_fwx - c1_2_fwy*s1;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*k_6 + k*t66 + k_10*t65;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*k_5 + k_11*t65 + k_6*t66;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 + k_8*t64 + k_9*t63;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_c1 = -x_r1dot*t17;
-    const real_t dt_b1_R00 = dt_c1*t18;
-    const real_t dt_s1 = x_r1dot*t16;
-    const real_t dt_b1_R01 = -dt_s1*t18;
-    const real_t dt_b1_R10 = dt_c1*t19;
-    const real_t dt_b1_Vpx = dt_b1_R00*t65 + dt_b1_R10*t64 + dt_s1*t66;
-    const real_t dt_b1_Wpx = x_Omega0y*dt_b1_R10 + dt_b1_R00*v_Omega0x + dt_s1*v_Omega0z;
-    const real_t dt_b1_R11 = -dt_s1*t19;
-    const real_t dt_b1_Wpy = x_Omega0y*dt_b1_R11 + dt_b1_R01*v_Omega0x + dt_c1*v_Omega0z;
-    const real_t dt_b2_Vpx = dt_b1_Wpy*t26;
-    const real_t dt_b1_Vpy = dt_b1_R01*t65 + dt_b1_R11*t64 + dt_c1*t66;
-    const real_t t117 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t118 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upz = b1_R02*t117 + b1_R12*t118;
-    const real_t dt_b1_upx = b1_R00*t117 + b1_R10*t118 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t dt_c1 = -x_r1dot*t13;
+    const real_t dt_s1 = x_r1dot*t12;
+    const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*k_7 + k_5*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*k_14;
+    const real_t t67 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t68 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upx = dt_c1*t15 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t16*t67 + t21*t68;
+    const real_t dt_b1_upz = k_5*t68 + k_6*t67;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = -0.5*dt_front_d2*p_h2/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
-    const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
+    const real_t dt_front_k = dt_front_d2*k_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    const real_t t119 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t120 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t119 + dt_b1_R01*t120 - dt_b1_Wpx*t29 + dt_b1_Wpy*t54 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
-    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t119 + dt_b1_R11*t120 - dt_b1_Wpx*t59 + dt_b1_Wpy*t57 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
-    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t48 + dt_b1_Wpy*t50 + dt_c1*t120 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t119;
+    const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_b1_Vpx = dt_c1*t25 + dt_s1*t22;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_d2 = 2*t117*up0_x + 2*t118*up0_y;
-    const real_t dt_rear_k = -0.5*dt_rear_d2*p_h3/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t118;
+    const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
+    /* contact point velocities and heights */
+    const real_t dt_front_vPy = b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
+    const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(k_5*t23 + k_7*t24);
+    /* contact point velocities and heights */
+    const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t dt_rear_d2 = 2*t67*up0_x + 2*t68*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*k_52/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t68;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t117;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t67;
     /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_front_vPz + dt_rear_vPz*front_C2_2;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - dt_front_vPx + dt_rear_vPx*lu_a3_2_1 + dt_rear_vPz*front_C0_2;
-    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y3*lu_L4_3 - dt_front_vPy + dt_rear_vPx*lu_a4_2_1 + dt_rear_vPz*front_C1_2;
+    const real_t Hd_y1 = c1*dt_rear_vPz - dt_front_vPz;
+    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - dt_front_vPx + dt_rear_vPx*lu_a3_2_1;
+    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y3*lu_L4_3 - dt_front_vPy + dt_rear_vPx*lu_a4_2_1 + dt_rear_vPz*s1;
     const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_rear_vPy;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_1 - Hd_z5*lu_a3_5_2);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
-    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*front_C2_0 - Hd_z3*front_C2_5 - Hd_z4*front_C2_7);
+    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    const real_t t121 = p_m0 + p_m3 + t102;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*t121 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*t121 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*t121 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t121;
+    const real_t MH0_0 = H0_z2*k_53 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*k_53 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*k_53 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + k_53;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*t121 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*t121 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*t121 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*k_53 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*k_53 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*k_53 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t122 = H0_z5*p_I3zz;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t122;
-    const real_t t123 = H1_z5*p_I3zz;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t123;
-    const real_t t124 = H2_z5*p_I3zz;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t124 + w1_0wz;
+    const real_t t69 = H0_z5*p_I3zz;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t69;
+    const real_t t70 = H1_z5*p_I3zz;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t70;
+    const real_t t71 = H2_z5*p_I3zz;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t71 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_I2zz;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_I2zz;
-    const real_t MH8_0 = H0_z3*p_I3zz + t122;
-    const real_t MH8_1 = H1_z3*p_I3zz + t123;
-    const real_t MH8_2 = H2_z3*p_I3zz + t124;
-    const real_t g0 = Hd_z2*t121 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t MH8_0 = H0_z3*p_I3zz + t69;
+    const real_t MH8_1 = H1_z3*p_I3zz + t70;
+    const real_t MH8_2 = H2_z3*p_I3zz + t71;
+    const real_t g0 = Hd_z2*k_53 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*t121 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*k_53 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t125 = Hd_z5*p_I3zz;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t125;
+    const real_t t72 = Hd_z5*p_I3zz;
+    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t72;
     const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
     const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + b2_fwz - u_tau_r2;
-    const real_t g8 = Hd_z3*p_I3zz + t125 - u_tau_r3;
+    const real_t g8 = Hd_z3*p_I3zz + t72 - u_tau_r3;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
@@ -656,35 +1038,35 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t126 = (0.5)*x_quat_y;
-    const real_t t127 = (0.5)*v_Omega0x;
-    const real_t t128 = (0.5)*x_quat_z;
-    const real_t t129 = (0.5)*x_Omega0y;
-    const real_t t130 = (0.5)*v_Omega0z;
-    const real_t t131 = x_quat_x*t5;
-    const real_t t132 = 2*t11;
-    const real_t t133 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t73 = (0.5)*x_quat_y;
+    const real_t t74 = (0.5)*v_Omega0x;
+    const real_t t75 = (0.5)*x_quat_z;
+    const real_t t76 = (0.5)*x_Omega0y;
+    const real_t t77 = (0.5)*v_Omega0z;
+    const real_t t78 = x_quat_x*t5;
+    const real_t t79 = 2*t11;
+    const real_t t80 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t133 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t80 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t133 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t80 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t126 - x_quat_x*t127 - t128*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t128 + x_quat_w*t127 + t126*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t129 - x_quat_x*t130 + x_quat_z*t127;  /* quat_y */
-    const real_t out3_ = x_quat_w*t130 + x_quat_x*t129 - t126*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t73 - x_quat_x*t74 - t75*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t75 + x_quat_w*t74 + t73*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t76 - x_quat_x*t77 + x_quat_z*t74;  /* quat_y */
+    const real_t out3_ = x_quat_w*t77 + x_quat_x*t76 - t73*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t132 - t3) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t131);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t131) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t132 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t79) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t78);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t78) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t79 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -713,8 +1095,8 @@ out12_ - out12_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 2609 before CSE, 1560 after. */
-int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t p[BICYCLE_PAPER_NP], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
+ * Operations: 1633 before CSE, 1312 after. */
+int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
     const real_t x_quat_x = x[1];
@@ -727,32 +1109,93 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t u_tau_r1 = u[0];
     const real_t u_tau_r2 = u[1];
     const real_t u_tau_r3 = u[2];
-    const real_t p_w = p[0];
-    const real_t p_c = p[1];
-    const real_t p_theta = p[2];
-    const real_t p_g = p[3];
-    const real_t p_h2 = p[4];
-    const real_t p_h3 = p[5];
-    const real_t p_x0 = p[6];
-    const real_t p_y0 = p[7];
-    const real_t p_x1 = p[8];
-    const real_t p_z1 = p[9];
-    const real_t p_m0 = p[10];
-    const real_t p_m1 = p[11];
-    const real_t p_m2 = p[12];
-    const real_t p_m3 = p[13];
-    const real_t p_I0xx = p[14];
-    const real_t p_I0yy = p[15];
-    const real_t p_I0zz = p[16];
-    const real_t p_I0xy = p[17];
-    const real_t p_I1xx = p[18];
-    const real_t p_I1yy = p[19];
-    const real_t p_I1zz = p[20];
-    const real_t p_I1zx = p[21];
-    const real_t p_I2xx = p[22];
-    const real_t p_I2zz = p[23];
-    const real_t p_I3xx = p[24];
-    const real_t p_I3zz = p[25];
+    const real_t p_g = pw[3];
+    const real_t p_h2 = pw[4];
+    const real_t p_h3 = pw[5];
+    const real_t p_m0 = pw[10];
+    const real_t p_m1 = pw[11];
+    const real_t p_m2 = pw[12];
+    const real_t p_m3 = pw[13];
+    const real_t p_I2xx = pw[22];
+    const real_t p_I2zz = pw[23];
+    const real_t p_I3xx = pw[24];
+    const real_t p_I3zz = pw[25];
+    const real_t b0_hx = pw[26];
+    const real_t b0_hy = pw[27];
+    const real_t b0_I00 = pw[28];
+    const real_t b0_I01 = pw[29];
+    const real_t b0_I01_0 = pw[30];
+    const real_t b0_I11 = pw[31];
+    const real_t b0_I22 = pw[32];
+    const real_t b1_R002 = pw[33];
+    const real_t b1_R012 = pw[34];
+    const real_t b1_J2_0 = pw[35];
+    const real_t b1_J2_1 = pw[36];
+    const real_t b1_J5_3 = pw[37];
+    const real_t b1_J5_4 = pw[38];
+    const real_t b1_J2_5 = pw[39];
+    const real_t b1_hx = pw[40];
+    const real_t b1_hz = pw[41];
+    const real_t b1_I00 = pw[42];
+    const real_t b1_I02 = pw[43];
+    const real_t b1_I11 = pw[44];
+    const real_t b1_I02_1 = pw[45];
+    const real_t b1_I22 = pw[46];
+    const real_t b2_J2_6 = pw[47];
+    const real_t c1_2_hx = pw[48];
+    const real_t c1_2_I00 = pw[49];
+    const real_t c1_2_I11 = pw[50];
+    const real_t c1_2_I22 = pw[51];
+    const real_t k = pw[52];
+    const real_t k_5 = pw[53];
+    const real_t k_6 = pw[54];
+    const real_t k_7 = pw[55];
+    const real_t k_8 = pw[56];
+    const real_t k_9 = pw[57];
+    const real_t k_10 = pw[58];
+    const real_t k_11 = pw[59];
+    const real_t k_12 = pw[60];
+    const real_t k_13 = pw[61];
+    const real_t k_14 = pw[62];
+    const real_t k_15 = pw[63];
+    const real_t k_16 = pw[64];
+    const real_t k_17 = pw[65];
+    const real_t k_18 = pw[66];
+    const real_t k_19 = pw[67];
+    const real_t k_20 = pw[68];
+    const real_t k_21 = pw[69];
+    const real_t k_22 = pw[70];
+    const real_t k_23 = pw[71];
+    const real_t k_24 = pw[72];
+    const real_t k_25 = pw[73];
+    const real_t k_26 = pw[74];
+    const real_t k_27 = pw[75];
+    const real_t k_28 = pw[76];
+    const real_t k_29 = pw[77];
+    const real_t k_30 = pw[78];
+    const real_t k_31 = pw[79];
+    const real_t k_32 = pw[80];
+    const real_t k_33 = pw[81];
+    const real_t k_34 = pw[82];
+    const real_t k_35 = pw[83];
+    const real_t k_36 = pw[84];
+    const real_t k_37 = pw[85];
+    const real_t k_38 = pw[86];
+    const real_t k_39 = pw[87];
+    const real_t k_40 = pw[88];
+    const real_t k_41 = pw[89];
+    const real_t k_42 = pw[90];
+    const real_t k_43 = pw[91];
+    const real_t k_44 = pw[92];
+    const real_t k_45 = pw[93];
+    const real_t k_46 = pw[94];
+    const real_t k_47 = pw[95];
+    const real_t k_48 = pw[96];
+    const real_t k_49 = pw[97];
+    const real_t k_50 = pw[98];
+    const real_t k_51 = pw[99];
+    const real_t k_52 = pw[100];
+    const real_t k_53 = pw[101];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -770,123 +1213,85 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    const real_t t12 = p_m0*p_x0;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t12;
-    const real_t b0_hy = p_m0*p_y0;
-    const real_t t13 = (p_y0*p_y0);
-    const real_t b0_I00 = p_I0xx + p_m0*t13;
-    const real_t t14 = p_I0xy - t12*p_y0;
-    const real_t b0_I01 = t14;
-    const real_t b0_I01_0 = t14;
-    const real_t t15 = (p_x0*p_x0);
-    const real_t b0_I11 = p_I0yy + p_m0*t15;
-    const real_t b0_I22 = p_I0zz + p_m0*(t13 + t15);
-    const real_t t16 = BICYCLE_PAPER_COS(x_r1);
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b0_kvx = p_g*up0_x;
+    const real_t b0_kvy = p_g*up0_y;
+    const real_t b0_kvz = p_g*up0_z;
+    const real_t t12 = BICYCLE_PAPER_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c1 = t16;
-    const real_t t17 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t s1 = t17;
-    const real_t t18 = BICYCLE_PAPER_SIN(p_theta);
-    const real_t b1_R00 = c1*t18;
-    const real_t b1_R01 = -s1*t18;
-    const real_t t19 = BICYCLE_PAPER_COS(p_theta);
-    const real_t b1_R02 = t19;
-    const real_t b1_R10 = c1*t19;
-    const real_t b1_R11 = -s1*t19;
-    const real_t b1_R12 = -t18;
+    const real_t c1 = t12;
+    const real_t t13 = BICYCLE_PAPER_SIN(x_r1);
+    const real_t s1 = t13;
+    const real_t t14 = c1*k;
+    const real_t b1_R000 = t14;
+    const real_t t15 = k_5*s1;
+    const real_t b1_R001 = t15;
+    const real_t t16 = c1*k_6;
+    const real_t b1_R010 = t16;
+    const real_t t17 = k_7*s1;
+    const real_t b1_R011 = t17;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t20 = (b1_R01*b1_R01);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R02*b1_R02) + t20;
-    const real_t t21 = b1_R00*s1;
-    const real_t t22 = b1_R01*c1;
-    const real_t t23 = t21 + t22;
-    const real_t front_C2_0 = t23;
-    const real_t front_C0_2 = t23;
-    const real_t t24 = p_c*t18 + p_h2*t19;
-    const real_t t25 = p_c - t18*t24 + p_w;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t25;
-    const real_t t26 = p_c*t19 - p_h2*t18;
-    const real_t t27 = -t26;
-    const real_t b2_J0_3 = -b1_R01*t27;
-    const real_t t28 = c1*t25;
-    const real_t b1_J1_3 = t28;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t27;
+    const real_t b1_J1_0 = t15;
+    const real_t b1_J4_3 = t15;
+    const real_t b2_J0_3 = b1_J4_3*k_14;
+    const real_t t18 = k*up0_x + k_6*up0_y;
     /* vertical and height of each frame */
-    const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
+    const real_t b1_upx = c1*t18 + s1*up0_z;
+    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t29 = b1_R01*front_Px;
-    const real_t t30 = b1_J0_3 + t29;
-    const real_t t31 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t32 = b1_R02*front_Py;
-    const real_t t33 = b1_R00*front_Px;
-    const real_t t34 = b2_J2_3 + t32 - t33;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t30 + b1_R01*t34 + b1_R02*t31;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t t35 = (c1*c1);
-    const real_t t36 = (s1*s1);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = t35 + t36;
-    const real_t front_C2_3 = c1*t34 + s1*t30;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t37 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t37;
-    const real_t t38 = b1_R01*b1_R11;
-    const real_t t39 = b1_R00*b1_R10 + b1_R02*b1_R12 + t38;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t39;
-    const real_t t40 = b1_R10*s1;
-    const real_t t41 = b1_R11*c1;
-    const real_t t42 = t40 + t41;
-    const real_t front_C1_2 = t42;
-    const real_t front_C1_3 = b1_R10*t30 + b1_R11*t34 + b1_R12*t31;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t43 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t43;
-    const real_t t44 = p_h3 - t19*t24;
-    const real_t t45 = -t44;
-    const real_t t46 = -t25;
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t46 + b1_R10*t45;
-    const real_t t47 = b1_R11*t45;
-    const real_t b1_J1_5 = b1_R01*t46 + t47;
-    const real_t b1_J2_5 = b1_R02*t46 + b1_R12*t45;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t27;
-    const real_t t48 = c1*front_Px;
-    const real_t t49 = b1_J0_5 + t48;
-    const real_t t50 = front_Px*s1;
-    const real_t t51 = b1_J1_5 - t50;
-    const real_t t52 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J3_3 = t14;
+    const real_t b1_J1_3 = c1*k_10;
+    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t49 + b1_R11*t51 + b1_R12*t52;
-    const real_t front_C2_5 = c1*t51 + s1*t49;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_L3_1 = front_C0_3*lu_inv1;
+    const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
+    const real_t t19 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t19;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t14;
+    const real_t b1_J0_3 = k_10*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
+    const real_t t20 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t20;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_5 = c1*k_12;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_5 = k_13*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t43;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t20;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t49 + b1_R01*t51 + b1_R02*t52;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t37;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t19;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -894,90 +1299,69 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t53 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t53;
-    const real_t t54 = -t32 + t33;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = t54;
-    const real_t front_C2_7 = t50;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t55 = b1_R10*front_Px;
-    const real_t t56 = b1_R12*front_Py;
-    const real_t t57 = t55 - t56;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t57;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
+    const real_t t21 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t21;
+    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
+    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t39;
-    const real_t front_C2_1 = t42;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_1 = t17;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t t58 = (b1_R11*b1_R11);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R12*b1_R12) + t58;
+    const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_1 = t16;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
+    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t44;
-    const real_t b2_J0_4 = -b1_R11*t27;
-    const real_t b1_J1_4 = c1*t44;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t27;
-    const real_t t59 = b1_R11*front_Px;
-    const real_t t60 = b1_J0_4 + t59;
-    const real_t t61 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t62 = b2_J2_4 - t55 + t56;
+    const real_t b1_J4_4 = t17;
+    const real_t b2_J0_4 = b1_J4_4*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t60 + b1_R01*t62 + b1_R02*t61;
-    const real_t front_C2_4 = c1*t62 + s1*t60;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J3_4 = t16;
+    const real_t b1_J1_4 = c1*k_11;
+    const real_t b2_J2_4 = b1_J1_4 + k_17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t60 + b1_R11*t62 + b1_R12*t61;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
+    const real_t H1_y1 = -c1*rear_Px - front_C2_4;
+    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_4 = k_11*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t27;
-    const real_t t63 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t63;
-    const real_t front_C2_6 = c1*t63;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t63;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
+    const real_t H2_y3 = front_C2_6*lu_L3_1;
+    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_1 - H2_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t v_V0x = vD0;
-    const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
+    const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
-    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t53;
-    const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
+    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
+    const real_t H1_z0 = -H1_z1*rear_Py - t21;
+    const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
     const real_t v_V0z = vD1;
@@ -985,261 +1369,235 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t64 = x_V0y + t45*v_Omega0z;
-    const real_t t65 = -t25*v_Omega0z + v_V0x;
-    const real_t t66 = -x_Omega0y*t45 + t25*v_Omega0x + v_V0z;
+    const real_t t22 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
+    const real_t t23 = k_9*v_Omega0z + v_V0x;
+    const real_t t24 = x_V0y + k_8*v_Omega0z;
+    const real_t t25 = k*t23 + k_6*t24;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t65 + b1_R10*t64 + s1*t66;
-    const real_t b1_Vpy = b1_R01*t65 + b1_R11*t64 + c1*t66;
-    const real_t b1_Vpz = b1_R02*t65 + b1_R12*t64;
-    const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
-    const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
-    const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
+    const real_t b1_Vpx = c1*t25 + s1*t22;
+    const real_t b1_Vpy = c1*t22 - s1*t25;
+    const real_t b1_Vpz = k_5*t24 + k_6*t23;
+    const real_t t26 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Wpx = c1*t26 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t26;
+    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    const real_t t27 = b0_kvx*k + b0_kvy*k_6;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b1_kvx = b1_Vpy*x_r1dot;
-    const real_t b1_kvy = -b1_Vpx*x_r1dot;
+    const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
+    const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
+    const real_t b1_kvz = b0_kvx*k_6 + b0_kvy*k_5;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    /* vertical and height of each frame */
-    const real_t b1_upy = b1_R01*up0_x + b1_R11*up0_y + c1*up0_z;
-    const real_t t67 = p_m1*p_x1;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t67;
-    const real_t b1_hz = p_m1*p_z1;
-    const real_t t68 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t68;
-    const real_t t69 = p_I1zx - t67*p_z1;
-    const real_t b1_I02 = t69;
-    const real_t t70 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t68 + t70);
-    const real_t b1_I02_1 = t69;
-    const real_t b1_I22 = p_I1zz + p_m1*t70;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t27;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t27;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = -b1_kwy*t27;
+    const real_t b2_kvx = b1_kvz + b1_kwy*k_14;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t71 = p_g*p_m0;
-    const real_t t72 = x_V0y*p_m0 + b0_hx*v_Omega0z;
-    const real_t t73 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
+    const real_t t28 = x_V0y*p_m0 + b0_hx*v_Omega0z;
+    const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t73 + t71*up0_x - t72*v_Omega0z;
-    const real_t t74 = -b0_hy*v_Omega0z + p_m0*v_V0x;
-    const real_t b0_fvy = t71*up0_y - t73*v_Omega0x + t74*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t74 + t71*up0_z + t72*v_Omega0x;
-    const real_t t75 = p_g*up0_z;
-    const real_t t76 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t77 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t76 + x_V0y*t73 + b0_hy*t75 - t72*v_V0z - t77*v_Omega0z;
-    const real_t t78 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*t75 - t73*v_V0x + t74*v_V0z - t76*v_Omega0x + t78*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t78 - x_V0y*t74 + p_g*(b0_hx*up0_y - b0_hy*up0_x) + t72*v_V0x + t77*v_Omega0x;
-    const real_t t79 = p_g*p_m1;
-    const real_t t80 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
-    const real_t t81 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
-    const real_t b1_fvx = b1_Wpy*t80 - b1_Wz*t81 + b1_hz*b1_kwy + b1_kvx*p_m1 + b1_upx*t79;
-    const real_t t82 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t80 + b1_Wz*t82 - b1_hz*b1_kwx + b1_kvy*p_m1 + b1_upy*t79;
-    const real_t b1_fvz = b1_Wpx*t81 - b1_Wpy*t82 - b1_hx*b1_kwy + b1_upz*t79;
-    const real_t t83 = b1_upy*p_g;
-    const real_t t84 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
-    const real_t t85 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
-    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t80 - b1_Vpz*t81 + b1_Wpy*t84 - b1_Wz*t85 - b1_hz*b1_kvy - b1_hz*t83;
-    const real_t t86 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t80 + b1_Vpz*t82 - b1_Wpx*t84 + b1_Wz*t86 + b1_hz*b1_kvx + p_g*(-b1_hx*b1_upz + b1_hz*b1_upx);
-    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t81 - b1_Vpy*t82 + b1_Wpx*t85 - b1_Wpy*t86 + b1_hx*b1_kvy + b1_hx*t83;
-    const real_t t87 = b2_Vpz*p_m2;
-    const real_t t88 = p_g*p_m2;
-    const real_t t89 = b1_Wpy*p_m2;
-    const real_t b2_fvx = -b1_Vpx*t89 + b1_Wpx*t87 + b1_upz*t88 + b2_kvx*p_m2;
-    const real_t b2_fvy = -b1_Wz*t87 + b1_kvx*p_m2 + b1_upx*t88 + b2_Vpx*t89;
-    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2 + p_m2*t83;
-    const real_t t90 = p_I2xx*b1_Wpy;
-    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t90;
-    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t90;
+    const real_t b0_fvx = x_Omega0y*t29 + b0_kvx*p_m0 - t28*v_Omega0z;
+    const real_t t30 = -b0_hy*v_Omega0z + p_m0*v_V0x;
+    const real_t b0_fvy = b0_kvy*p_m0 - t29*v_Omega0x + t30*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t30 + b0_kvz*p_m0 + t28*v_Omega0x;
+    const real_t t31 = x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t32 = x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t31 + x_V0y*t29 + b0_hy*b0_kvz - t28*v_V0z - t32*v_Omega0z;
+    const real_t t33 = x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -b0_hx*b0_kvz - t29*v_V0x + t30*v_V0z - t31*v_Omega0x + t33*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t33 - x_V0y*t30 + b0_hx*b0_kvy - b0_hy*b0_kvx + t28*v_V0x + t32*v_Omega0x;
+    const real_t t34 = b1_Vpz*p_m1 - b1_Wpy*b1_hx;
+    const real_t t35 = b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx;
+    const real_t b1_fvx = b1_Wpy*t34 - b1_Wz*t35 + b1_hz*b1_kwy + b1_kvx*p_m1;
+    const real_t t36 = b1_Vpx*p_m1 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t34 + b1_Wz*t36 - b1_hz*b1_kwx + b1_kvy*p_m1;
+    const real_t b1_fvz = b1_Wpx*t35 - b1_Wpy*t36 - b1_hx*b1_kwy + b1_kvz*p_m1;
+    const real_t t37 = b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx;
+    const real_t t38 = b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx;
+    const real_t b1_fwx = b1_I00*b1_kwx + b1_Vpy*t34 - b1_Vpz*t35 + b1_Wpy*t37 - b1_Wz*t38 - b1_hz*b1_kvy;
+    const real_t t39 = b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_I11*b1_kwy - b1_Vpx*t34 + b1_Vpz*t36 - b1_Wpx*t37 + b1_Wz*t39 - b1_hx*b1_kvz + b1_hz*b1_kvx;
+    const real_t b1_fwz = b1_I02_1*b1_kwx + b1_Vpx*t35 - b1_Vpy*t36 + b1_Wpx*t38 - b1_Wpy*t39 + b1_hx*b1_kvy;
+    const real_t t40 = b2_Vpz*p_m2;
+    const real_t t41 = b1_Wpy*p_m2;
+    const real_t b2_fvx = -b1_Vpx*t41 + b1_Wpx*t40 + b2_kvx*p_m2;
+    const real_t b2_fvy = -b1_Wz*t40 + b1_kvx*p_m2 + b2_Vpx*t41;
+    const real_t b2_fvz = b1_Vpx*b1_Wz*p_m2 - b1_Wpx*b2_Vpx*p_m2 + b1_kvy*p_m2;
+    const real_t t42 = p_I2xx*b1_Wpy;
+    const real_t b2_fwx = p_I2zz*b1_Wpx*b2_Wz - b1_Wpx*t42;
+    const real_t b2_fwy = p_I2xx*b1_kwx - p_I2zz*b1_Wz*b2_Wz + b1_Wz*t42;
     const real_t b2_fwz = p_I2zz*b1_kwy;
-    const real_t t91 = p_m3*v_V0z;
-    const real_t t92 = p_g*p_m3;
-    const real_t t93 = p_m3*v_Omega0z;
-    const real_t b3_fvx = x_Omega0y*t91 - x_V0y*t93 + t92*up0_x;
-    const real_t b3_fvy = -t91*v_Omega0x + t92*up0_y + t93*v_V0x;
-    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + p_m3*t75;
-    const real_t t94 = p_I3xx*v_Omega0z;
-    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t94;
-    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t94*v_Omega0x;
+    const real_t t43 = p_m3*v_V0z;
+    const real_t t44 = p_m3*v_Omega0z;
+    const real_t b3_fvx = x_Omega0y*t43 - x_V0y*t44 + b0_kvx*p_m3;
+    const real_t b3_fvy = b0_kvy*p_m3 - t43*v_Omega0x + t44*v_V0x;
+    const real_t b3_fvz = -x_Omega0y*p_m3*v_V0x + x_V0y*p_m3*v_Omega0x + b0_kvz*p_m3;
+    const real_t t45 = p_I3xx*v_Omega0z;
+    const real_t b3_fwx = p_I3zz*x_Omega0y*b3_Wz - x_Omega0y*t45;
+    const real_t b3_fwy = -p_I3zz*b3_Wz*v_Omega0x + t45*v_Omega0x;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_3_I00 = p_I3xx + b0_I00;
-    const real_t c0_3_I11 = p_I3xx + b0_I11;
-    const real_t c0_3_I22 = p_I3zz + b0_I22;
     const real_t c0_3_fvx = b0_fvx + b3_fvx;
     const real_t c0_3_fvy = b0_fvy + b3_fvy;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w2_0wx = p_I2zz*b1_R01;
-    const real_t w2_0wy = p_I2zz*b1_R11;
+    const real_t w2_0wx = k_18*s1;
+    const real_t w2_0wy = k_19*s1;
     const real_t w2_0wz = p_I2zz*c1;
-    const real_t t95 = p_m2*t27;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c1_2_hx = b1_hx + t95;
-    const real_t c1_2_I00 = p_I2xx + b1_I00;
-    const real_t t96 = -t26*t95;
-    const real_t c1_2_I11 = p_I2zz + b1_I11 + t96;
-    const real_t c1_2_I22 = p_I2xx + b1_I22 + t96;
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy - b2_fvx*t27 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*t27 + b2_fwx;
-    const real_t t97 = b1_R01*c1_2_hx;
+    const real_t c1_2_fwy = b1_fwy + b2_fvx*k_14 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*k_15 + b2_fwx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = t97;
-    const real_t w1_0vy = b1_R11*c1_2_hx;
-    const real_t t98 = c1*c1_2_hx;
-    const real_t w1_0vz = t98;
-    const real_t t99 = b1_I02*b1_R00 + b1_R02*c1_2_I22;
-    const real_t w1_0wx = c1_2_hx*t28 + t99;
-    const real_t t100 = b1_I02*b1_R10 + b1_R12*c1_2_I22;
-    const real_t w1_0wy = t100 - t45*t98;
-    const real_t t101 = b1_I02*s1;
-    const real_t w1_0wz = c1_2_hx*t47 + t101 - t25*t97;
-    const real_t t102 = p_m1 + p_m2;
-    const real_t t103 = t102*t45;
-    const real_t t104 = b1_R00*c1_2_hx + b1_R02*b1_hz;
+    const real_t w1_0vx = k_20*s1;
+    const real_t w1_0vy = k_21*s1;
+    const real_t w1_0vz = c1*c1_2_hx;
+    const real_t t46 = c1*k_22 + k_24;
+    const real_t w1_0wx = c1*k_23 + t46;
+    const real_t t47 = c1*k_25 + k_27;
+    const real_t w1_0wy = c1*k_26 + t47;
+    const real_t w1_0wz = b1_I02*s1 + k_28*s1 + k_29*s1;
+    const real_t t48 = c1*k_30;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = b0_hx + t103 + t104;
-    const real_t t105 = t102*t25;
-    const real_t t106 = b1_R10*c1_2_hx + b1_R12*b1_hz;
-    const real_t c0_1_hy = b0_hy + t105 + t106;
-    const real_t t107 = c1_2_hx*s1;
-    const real_t c0_1_hz = t107;
-    const real_t t108 = b1_I02_1*b1_R02 + b1_R00*c1_2_I00;
-    const real_t t109 = -t106;
-    const real_t c0_1_I00 = b1_R00*t108 + b1_R02*t99 + c0_3_I00 + c1_2_I11*t20 - t105*t46 - 2*t109*t25;
-    const real_t t110 = c1_2_I11*t38 - t104*t25 - t109*t44;
-    const real_t c0_1_I01 = b0_I01 + b1_R10*t108 + b1_R12*t99 - t103*t25 + t110;
-    const real_t t111 = c1_2_I11*t22 - t107*t45;
-    const real_t c0_1_I02 = s1*t108 + t111;
-    const real_t t112 = b1_I02_1*b1_R12 + b1_R10*c1_2_I00;
-    const real_t c0_1_I01_2 = b0_I01_0 + b1_R00*t112 + b1_R02*t100 - t102*t44*t46 + t110;
-    const real_t c0_1_I11 = b1_R10*t112 + b1_R12*t100 + c0_3_I11 + c1_2_I11*t58 - t103*t44 - 2*t104*t44;
-    const real_t t113 = c1_2_I11*t41 + t107*t46;
-    const real_t c0_1_I12 = s1*t112 + t113;
-    const real_t c0_1_I02_3 = b1_R02*t101 + c1_2_I00*t21 + t111;
-    const real_t c0_1_I12_4 = b1_R12*t101 + c1_2_I00*t40 + t113;
-    const real_t c0_1_I22 = c0_3_I22 + c1_2_I00*t36 + c1_2_I11*t35 - t102*(t25*t46 + t44*t45) + 2*t104*t45 - 2*t106*t46;
-    const real_t t114 = b1_R00*c1_2_fvx + b1_R01*c1_2_fvy + b1_R02*c1_2_fvz;
-    const real_t c0_1_fvx = c0_3_fvx + t114;
-    const real_t t115 = b1_R10*c1_2_fvx + b1_R11*c1_2_fvy + b1_R12*c1_2_fvz;
-    const real_t c0_1_fvy = c0_3_fvy + t115;
-    const real_t t116 = c1*c1_2_fvy + c1_2_fvx*s1;
-    const real_t c0_1_fvz = c0_3_fvz + t116;
-    const real_t c0_1_fwx = b1_R00*c1_2_fwx + b1_R01*c1_2_fwy + b1_R02*c1_2_fwz + c0_3_fwx + t116*t25;
-    const real_t c0_1_fwy = b1_R10*c1_2_fwx + b1_R11*c1_2_fwy + b1_R12*c1_2_fwz + c0_3_fwy - t116*t45;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 - t114*t25 + t115*t45;
+    const real_t c0_1_hx = k_31 + t48;
+    const real_t t49 = c1*k_32;
+    const real_t c0_1_hy = k_33 + t49;
+    const real_t c0_1_hz = c1_2_hx*s1;
+    const real_t t50 = c1*k_21 + k_35;
+    const real_t t51 = (c1*c1);
+    const real_t t52 = (s1*s1);
+    const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
+    const real_t t54 = c1*k_34 + k*t53;
+    const real_t c0_1_I00 = k*t54 + k_36*t50 + k_37 + k_6*t46;
+    const real_t t55 = k_38 + t48;
+    const real_t t56 = k_8*t50 + k_9*t55;
+    const real_t c0_1_I01 = k_39 + k_5*t46 + k_6*t54 + t56;
+    const real_t t57 = c1*s1;
+    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
+    const real_t t59 = k*t58 + k_26*s1;
+    const real_t c0_1_I02 = k_34*s1 + t59;
+    const real_t t60 = c1*k_40 + k_6*t53;
+    const real_t c0_1_I01_2 = k*t60 + k_41 + k_6*t47 + t56;
+    const real_t c0_1_I11 = k_42*t55 + k_43 + k_5*t47 + k_6*t60;
+    const real_t t61 = k_44*s1 + k_6*t58;
+    const real_t c0_1_I12 = k_40*s1 + t61;
+    const real_t c0_1_I02_3 = k_25*s1 + t59;
+    const real_t c0_1_I12_4 = k_45*s1 + t61;
+    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + k_47*(c1*k_20 + k_46) + k_49*(k_48 + t49) + k_50;
+    const real_t t62 = c1*c1_2_fvx - c1_2_fvy*s1;
+    const real_t t63 = c1_2_fvz*k_6 + k*t62;
+    const real_t c0_1_fvx = c0_3_fvx + t63;
+    const real_t t64 = c1_2_fvz*k_5 + k_6*t62;
+    const real_t c0_1_fvy = c0_3_fvy + t64;
+    const real_t t65 = c1*c1_2_fvy + c1_2_fvx*s1;
+    const real_t c0_1_fvz = c0_3_fvz + t65;
+    const real_t t66 = c1*c1_2_fwx - c1_2_fwy*s1;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*k_6 + k*t66 + k_10*t65;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*k_5 + k_11*t65 + k_6*t66;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 + k_8*t64 + k_9*t63;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_c1 = -x_r1dot*t17;
-    const real_t dt_b1_R00 = dt_c1*t18;
-    const real_t dt_s1 = x_r1dot*t16;
-    const real_t dt_b1_R01 = -dt_s1*t18;
-    const real_t dt_b1_R10 = dt_c1*t19;
-    const real_t dt_b1_Vpx = dt_b1_R00*t65 + dt_b1_R10*t64 + dt_s1*t66;
-    const real_t dt_b1_Wpx = x_Omega0y*dt_b1_R10 + dt_b1_R00*v_Omega0x + dt_s1*v_Omega0z;
-    const real_t dt_b1_R11 = -dt_s1*t19;
-    const real_t dt_b1_Wpy = x_Omega0y*dt_b1_R11 + dt_b1_R01*v_Omega0x + dt_c1*v_Omega0z;
-    const real_t dt_b2_Vpx = dt_b1_Wpy*t26;
-    const real_t dt_b1_Vpy = dt_b1_R01*t65 + dt_b1_R11*t64 + dt_c1*t66;
-    const real_t t117 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t118 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upz = b1_R02*t117 + b1_R12*t118;
-    const real_t dt_b1_upx = b1_R00*t117 + b1_R10*t118 + dt_b1_R00*up0_x + dt_b1_R10*up0_y + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t dt_c1 = -x_r1dot*t13;
+    const real_t dt_s1 = x_r1dot*t12;
+    const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*k_7 + k_5*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*k_14;
+    const real_t t67 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t68 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t14*t67 + t16*t68;
+    const real_t dt_b1_upz = k_5*t68 + k_6*t67;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = -0.5*dt_front_d2*p_h2/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
-    const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
+    const real_t dt_front_k = dt_front_d2*k_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    const real_t t119 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t120 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t dt_front_vPx = b1_R00*dt_b1_Vpx + b1_R01*dt_b1_Vpy + b1_R02*dt_b2_Vpx + dt_b1_R00*t119 + dt_b1_R01*t120 - dt_b1_Wpx*t29 + dt_b1_Wpy*t54 + dt_front_Px*(b1_R00*b2_Wz - b1_R01*b1_Wpx) + dt_front_Py*(b1_R01*b1_Wz - b1_R02*b2_Wz);
-    const real_t dt_front_vPy = b1_R10*dt_b1_Vpx + b1_R11*dt_b1_Vpy + b1_R12*dt_b2_Vpx + dt_b1_R10*t119 + dt_b1_R11*t120 - dt_b1_Wpx*t59 + dt_b1_Wpy*t57 + dt_front_Px*(b1_R10*b2_Wz - b1_R11*b1_Wpx) + dt_front_Py*(b1_R11*b1_Wz - b1_R12*b2_Wz);
-    const real_t dt_front_vPz = b1_Wz*c1*dt_front_Py + c1*dt_b1_Vpy + dt_b1_Vpx*s1 - dt_b1_Wpx*t48 + dt_b1_Wpy*t50 + dt_c1*t120 + dt_front_Px*(-b1_Wpx*c1 + b2_Wz*s1) + dt_s1*t119;
+    const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_b1_Vpx = dt_c1*t25 + dt_s1*t22;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_d2 = 2*t117*up0_x + 2*t118*up0_y;
-    const real_t dt_rear_k = -0.5*dt_rear_d2*p_h3/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t118;
+    const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
+    /* contact point velocities and heights */
+    const real_t dt_front_vPy = b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
+    const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(k_5*t23 + k_7*t24);
+    /* contact point velocities and heights */
+    const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t dt_rear_d2 = 2*t67*up0_x + 2*t68*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*k_52/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t68;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t117;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t67;
     /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_front_vPz + dt_rear_vPz*front_C2_2;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - dt_front_vPx + dt_rear_vPx*lu_a3_2_1 + dt_rear_vPz*front_C0_2;
-    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y3*lu_L4_3 - dt_front_vPy + dt_rear_vPx*lu_a4_2_1 + dt_rear_vPz*front_C1_2;
+    const real_t Hd_y1 = c1*dt_rear_vPz - dt_front_vPz;
+    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - dt_front_vPx + dt_rear_vPx*lu_a3_2_1;
+    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y3*lu_L4_3 - dt_front_vPy + dt_rear_vPx*lu_a4_2_1 + dt_rear_vPz*s1;
     const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_rear_vPy;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_1 - Hd_z5*lu_a3_5_2);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
-    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*front_C2_0 - Hd_z3*front_C2_5 - Hd_z4*front_C2_7);
+    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    const real_t t121 = p_m0 + p_m3 + t102;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*t121 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*t121 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*t121 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + t121;
+    const real_t MH0_0 = H0_z2*k_53 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*k_53 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*k_53 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + k_53;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*t121 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*t121 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*t121 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*k_53 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*k_53 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*k_53 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t122 = H0_z5*p_I3zz;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t122;
-    const real_t t123 = H1_z5*p_I3zz;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t123;
-    const real_t t124 = H2_z5*p_I3zz;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t124 + w1_0wz;
+    const real_t t69 = H0_z5*p_I3zz;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t69;
+    const real_t t70 = H1_z5*p_I3zz;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t70;
+    const real_t t71 = H2_z5*p_I3zz;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t71 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_I2zz;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_I2zz;
-    const real_t MH8_0 = H0_z3*p_I3zz + t122;
-    const real_t MH8_1 = H1_z3*p_I3zz + t123;
-    const real_t MH8_2 = H2_z3*p_I3zz + t124;
-    const real_t g0 = Hd_z2*t121 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t MH8_0 = H0_z3*p_I3zz + t69;
+    const real_t MH8_1 = H1_z3*p_I3zz + t70;
+    const real_t MH8_2 = H2_z3*p_I3zz + t71;
+    const real_t g0 = Hd_z2*k_53 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*t121 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*k_53 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t125 = Hd_z5*p_I3zz;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t125;
+    const real_t t72 = Hd_z5*p_I3zz;
+    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t72;
     const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t t126 = b2_fwz - u_tau_r2;
-    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + t126;
-    const real_t t127 = -u_tau_r3;
-    const real_t g8 = Hd_z3*p_I3zz + t125 + t127;
+    const real_t t73 = b2_fwz - u_tau_r2;
+    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + t73;
+    const real_t t74 = -u_tau_r3;
+    const real_t g8 = Hd_z3*p_I3zz + t72 + t74;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
@@ -1271,62 +1629,66 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*t121 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
-    const real_t res1 = aD1*t121 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
+    const real_t res0 = aD0*k_53 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
+    const real_t res1 = aD1*k_53 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
     const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 + c0_1_fwx - c0_1_hz*nud_x0 + nud_x2*w1_0wx;
-    const real_t t128 = p_I3zz*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t128;
-    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t126;
-    const real_t res5 = p_I3zz*aD3 + t127 + t128;
+    const real_t t75 = p_I3zz*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t75;
+    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
+    const real_t res5 = p_I3zz*aD3 + t74 + t75;
     const real_t lam_w1 = lu_inv1*(-rear_Py*res1 + res2);
-    const real_t lam_w2 = -front_C2_0*lam_w1 + res0;
-    const real_t t129 = lam_w2*rear_Py;
-    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t129);
-    const real_t lam_w4 = lu_inv4*(-front_C2_7*lam_w1 - lam_w3*lu_a3_4_1 + res4);
-    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t129);
+    const real_t lam_w2 = -b1_J1_0*lam_w1 + res0;
+    const real_t t76 = lam_w2*rear_Py;
+    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t76);
+    const real_t lam_w4 = lu_inv4*(front_Py*lam_w3 + res4);
+    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t76);
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_a3_2_1 - lam_u4*lu_a4_2_1 + lam_w2;
     const real_t lam_u1 = -lam_u3*lu_L3_1 - lam_u4*lu_L4_1 + lam_w1;
-    const real_t lam_u0 = -front_C0_2*lam_u3 - front_C1_2*lam_u4 - front_C2_2*lam_u1 + res1;
-    const real_t t130 = (0.5)*x_quat_y;
-    const real_t t131 = (0.5)*v_Omega0x;
-    const real_t t132 = (0.5)*x_quat_z;
-    const real_t t133 = (0.5)*x_Omega0y;
-    const real_t t134 = (0.5)*v_Omega0z;
-    const real_t t135 = x_quat_x*t5;
-    const real_t t136 = 2*t11;
-    const real_t t137 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t77 = c1*lam_u1 + lam_u4*s1;
+    const real_t lam_u0 = res1 - t77;
+    const real_t lambdaF0_1 = b1_R000*lam_u4 + b1_R001*lam_u1 + b1_R002*lam_u3;
+    const real_t lambdaF0_2 = b1_R010*lam_u4 + b1_R011*lam_u1 + b1_R012*lam_u3;
+    const real_t lambdaF0_3 = t77;
+    const real_t t78 = (0.5)*x_quat_y;
+    const real_t t79 = (0.5)*v_Omega0x;
+    const real_t t80 = (0.5)*x_quat_z;
+    const real_t t81 = (0.5)*x_Omega0y;
+    const real_t t82 = (0.5)*v_Omega0z;
+    const real_t t83 = x_quat_x*t5;
+    const real_t t84 = 2*t11;
+    const real_t t85 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t137 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t85 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t137 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t85 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t130 - x_quat_x*t131 - t132*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t132 + x_quat_w*t131 + t130*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t133 - x_quat_x*t134 + x_quat_z*t131;  /* quat_y */
-    const real_t out3_ = x_quat_w*t134 + x_quat_x*t133 - t130*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t78 - x_quat_x*t79 - t80*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t80 + x_quat_w*t79 + t78*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t81 - x_quat_x*t82 + x_quat_z*t79;  /* quat_y */
+    const real_t out3_ = x_quat_w*t82 + x_quat_x*t81 - t78*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t136 - t3) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t135);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t135) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t136 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t84) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t83);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t83) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t84 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
     const real_t out10_ = nud_x0;  /* V0y */
     const real_t out11_ = nud_x1;  /* Omega0y */
     const real_t out12_ = nud_x2;  /* r1dot */
-    const real_t out13_ = lam_u3;  /* lambda1 */
-    const real_t out14_ = lam_u4;  /* lambda2 */
-    const real_t out15_ = lam_u1;  /* lambda3 */
+    const real_t out13_ = lambdaF0_1;  /* lambda1 */
+    const real_t out14_ = lambdaF0_2;  /* lambda2 */
+    const real_t out15_ = lambdaF0_3;  /* lambda3 */
     const real_t out16_ = lam_u2;  /* lambda4 */
     const real_t out17_ = lam_w5;  /* lambda5 */
     const real_t out18_ = lam_u0;  /* lambda6 */
@@ -1359,8 +1721,8 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BI
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 877 before CSE, 562 after. */
-int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t energy[3])
+ * Operations: 447 before CSE, 421 after. */
+int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
     const real_t x_quat_x = x[1];
@@ -1371,32 +1733,53 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t x_V0y = x[10];
     const real_t x_Omega0y = x[11];
     const real_t x_r1dot = x[12];
-    const real_t p_w = p[0];
-    const real_t p_c = p[1];
-    const real_t p_theta = p[2];
-    const real_t p_g = p[3];
-    const real_t p_h2 = p[4];
-    const real_t p_h3 = p[5];
-    const real_t p_x0 = p[6];
-    const real_t p_y0 = p[7];
-    const real_t p_x1 = p[8];
-    const real_t p_z1 = p[9];
-    const real_t p_m0 = p[10];
-    const real_t p_m1 = p[11];
-    const real_t p_m2 = p[12];
-    const real_t p_m3 = p[13];
-    const real_t p_I0xx = p[14];
-    const real_t p_I0yy = p[15];
-    const real_t p_I0zz = p[16];
-    const real_t p_I0xy = p[17];
-    const real_t p_I1xx = p[18];
-    const real_t p_I1yy = p[19];
-    const real_t p_I1zz = p[20];
-    const real_t p_I1zx = p[21];
-    const real_t p_I2xx = p[22];
-    const real_t p_I2zz = p[23];
-    const real_t p_I3xx = p[24];
-    const real_t p_I3zz = p[25];
+    const real_t p_g = pw[3];
+    const real_t p_h2 = pw[4];
+    const real_t p_h3 = pw[5];
+    const real_t p_m0 = pw[10];
+    const real_t p_m1 = pw[11];
+    const real_t b0_hx = pw[26];
+    const real_t b0_hy = pw[27];
+    const real_t b0_I00 = pw[28];
+    const real_t b0_I01 = pw[29];
+    const real_t b0_I01_0 = pw[30];
+    const real_t b0_I11 = pw[31];
+    const real_t b0_I22 = pw[32];
+    const real_t b1_J2_0 = pw[35];
+    const real_t b1_J2_1 = pw[36];
+    const real_t b1_J5_3 = pw[37];
+    const real_t b1_J5_4 = pw[38];
+    const real_t b1_J2_5 = pw[39];
+    const real_t b1_hx = pw[40];
+    const real_t b1_hz = pw[41];
+    const real_t b1_I00 = pw[42];
+    const real_t b1_I02 = pw[43];
+    const real_t b1_I11 = pw[44];
+    const real_t b1_I02_1 = pw[45];
+    const real_t b1_I22 = pw[46];
+    const real_t b2_J2_6 = pw[47];
+    const real_t k = pw[52];
+    const real_t k_5 = pw[53];
+    const real_t k_6 = pw[54];
+    const real_t k_7 = pw[55];
+    const real_t k_8 = pw[56];
+    const real_t k_9 = pw[57];
+    const real_t k_10 = pw[58];
+    const real_t k_11 = pw[59];
+    const real_t k_12 = pw[60];
+    const real_t k_13 = pw[61];
+    const real_t k_14 = pw[62];
+    const real_t k_15 = pw[63];
+    const real_t k_16 = pw[64];
+    const real_t k_17 = pw[65];
+    const real_t k_54 = pw[102];
+    const real_t k_55 = pw[103];
+    const real_t k_56 = pw[104];
+    const real_t k_57 = pw[105];
+    const real_t k_58 = pw[106];
+    const real_t k_59 = pw[107];
+    const real_t k_60 = pw[108];
+    const real_t k_61 = pw[109];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1405,108 +1788,72 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    const real_t t3 = p_m0*p_x0;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t3;
-    const real_t b0_hy = p_m0*p_y0;
-    const real_t t4 = (p_y0*p_y0);
-    const real_t b0_I00 = p_I0xx + p_m0*t4;
-    const real_t t5 = p_I0xy - t3*p_y0;
-    const real_t b0_I01 = t5;
-    const real_t b0_I01_0 = t5;
-    const real_t t6 = (p_x0*p_x0);
-    const real_t b0_I11 = p_I0yy + p_m0*t6;
-    const real_t b0_I22 = p_I0zz + p_m0*(t4 + t6);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t7 = BICYCLE_PAPER_SIN(p_theta);
-    const real_t b1_R00 = c1*t7;
-    const real_t b1_R01 = -s1*t7;
-    const real_t t8 = BICYCLE_PAPER_COS(p_theta);
-    const real_t b1_R02 = t8;
-    const real_t b1_R10 = c1*t8;
-    const real_t b1_R11 = -s1*t8;
-    const real_t b1_R12 = -t7;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t9 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t9;
-    const real_t front_C0_2 = t9;
-    const real_t t10 = p_c*t7 + p_h2*t8;
-    const real_t t11 = p_c - t10*t7 + p_w;
+    const real_t t3 = k_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t11;
-    const real_t t12 = -p_c*t8 + p_h2*t7;
-    const real_t b2_J0_3 = -b1_R01*t12;
-    const real_t b1_J1_3 = c1*t11;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t12;
+    const real_t b1_J1_0 = t3;
+    const real_t b1_J4_3 = t3;
+    const real_t b2_J0_3 = b1_J4_3*k_14;
     /* vertical and height of each frame */
-    const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
+    const real_t b1_upx = c1*(k*up0_x + k_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t13 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t14 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t15 = b1_R02*front_Py;
-    const real_t t16 = b1_R00*front_Px;
-    const real_t t17 = b2_J2_3 + t15 - t16;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t13 + b1_R01*t17 + b1_R02*t14;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t front_C2_3 = c1*t17 + s1*t13;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t18 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t18;
-    const real_t t19 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t19;
-    const real_t t20 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C1_2 = t20;
-    const real_t front_C1_3 = b1_R10*t13 + b1_R11*t17 + b1_R12*t14;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t21 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t21;
-    const real_t t22 = p_h3 - t10*t8;
-    const real_t t23 = -t22;
-    const real_t t24 = -t11;
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
+    const real_t t4 = c1*k;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t24 + b1_R10*t23;
-    const real_t b1_J1_5 = b1_R01*t24 + b1_R11*t23;
-    const real_t b1_J2_5 = b1_R02*t24 + b1_R12*t23;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t12;
-    const real_t t25 = b1_J0_5 + c1*front_Px;
-    const real_t t26 = front_Px*s1;
-    const real_t t27 = b1_J1_5 - t26;
-    const real_t t28 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J3_3 = t4;
+    const real_t b1_J1_3 = c1*k_10;
+    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t25 + b1_R11*t27 + b1_R12*t28;
-    const real_t front_C2_5 = c1*t27 + s1*t25;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_L3_1 = front_C0_3*lu_inv1;
+    const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
+    const real_t t5 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t5;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t4;
+    const real_t b1_J0_3 = k_10*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
+    const real_t t6 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_5 = c1*k_12;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_5 = k_13*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t21;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t25 + b1_R01*t27 + b1_R02*t28;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t18;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t5;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -1514,86 +1861,71 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t29 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t29;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = -t15 + t16;
-    const real_t front_C2_7 = t26;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t30 = b1_R10*front_Px;
-    const real_t t31 = b1_R12*front_Py;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t30 - t31;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
+    const real_t t7 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t7;
+    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
+    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t19;
-    const real_t front_C2_1 = t20;
+    const real_t t8 = k_7*s1;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_1 = t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R11*b1_R11) + (b1_R12*b1_R12);
+    const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
+    const real_t t9 = c1*k_6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_1 = t9;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
+    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t22;
-    const real_t b2_J0_4 = -b1_R11*t12;
-    const real_t b1_J1_4 = c1*t22;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t12;
-    const real_t t32 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t33 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t34 = b2_J2_4 - t30 + t31;
+    const real_t b1_J4_4 = t8;
+    const real_t b2_J0_4 = b1_J4_4*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t32 + b1_R01*t34 + b1_R02*t33;
-    const real_t front_C2_4 = c1*t34 + s1*t32;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J3_4 = t9;
+    const real_t b1_J1_4 = c1*k_11;
+    const real_t b2_J2_4 = b1_J1_4 + k_17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t32 + b1_R11*t34 + b1_R12*t33;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
+    const real_t H1_y1 = -c1*rear_Px - front_C2_4;
+    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_4 = k_11*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t12;
-    const real_t t35 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t35;
-    const real_t front_C2_6 = c1*t35;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t35;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
+    const real_t H2_y3 = front_C2_6*lu_L3_1;
+    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_1 - H2_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t v_V0x = vD0;
-    const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
+    const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
-    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t29;
-    const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
+    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
+    const real_t H1_z0 = -H1_z1*rear_Py - t7;
+    const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
     const real_t v_V0z = vD1;
@@ -1601,62 +1933,48 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t36 = x_V0y + t23*v_Omega0z;
-    const real_t t37 = -t11*v_Omega0z + v_V0x;
-    const real_t t38 = -x_Omega0y*t23 + t11*v_Omega0x + v_V0z;
+    const real_t t10 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
+    const real_t t11 = k_9*v_Omega0z + v_V0x;
+    const real_t t12 = x_V0y + k_8*v_Omega0z;
+    const real_t t13 = k*t11 + k_6*t12;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t37 + b1_R10*t36 + s1*t38;
-    const real_t b1_Vpy = b1_R01*t37 + b1_R11*t36 + c1*t38;
-    const real_t b1_Vpz = b1_R02*t37 + b1_R12*t36;
-    const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
-    const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
-    const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
+    const real_t b1_Vpx = c1*t13 + s1*t10;
+    const real_t b1_Vpy = c1*t10 - s1*t13;
+    const real_t b1_Vpz = k_5*t12 + k_6*t11;
+    const real_t t14 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Wpx = c1*t14 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t14;
+    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = t11*up0_y + t23*up0_x;
-    const real_t t39 = p_m1*p_x1;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b1_hx = t39;
-    const real_t b1_hz = p_m1*p_z1;
-    const real_t t40 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t40;
-    const real_t t41 = p_I1zx - t39*p_z1;
-    const real_t b1_I02 = t41;
-    const real_t t42 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t40 + t42);
-    const real_t b1_I02_1 = t41;
-    const real_t b1_I22 = p_I1zz + p_m1*t42;
+    const real_t b1_z = k_10*up0_y + k_8*up0_x;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t12;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t12;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*t12 + b1_z;
+    const real_t b2_z = b1_upx*k_15 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t43 = (0.5)*p_I2xx;
-    const real_t t44 = (0.5)*p_I3xx;
-    const real_t t45 = (0.5)*p_m3;
-    const real_t t46 = (0.5)*p_m2;
     /* energy */
-    const real_t T = (0.5)*p_I2zz*(b2_Wz*b2_Wz) + (0.5)*p_I3zz*(b3_Wz*b3_Wz) + (x_Omega0y*x_Omega0y)*t44 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*t45 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*t46 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*t43 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*t43 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*t46 + (b2_Vpz*b2_Vpz)*t46 + t44*(v_Omega0x*v_Omega0x) + t45*(v_V0x*v_V0x) + t45*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
-    const real_t V = p_g*p_m2*(b2_z + x_pos_x) + p_g*p_m3*x_pos_x + p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x));
-    const real_t t47 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t T = (x_Omega0y*x_Omega0y)*k_56 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*k_59 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*k_58 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*k_54 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*k_54 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*k_58 + (b2_Vpz*b2_Vpz)*k_58 + (b2_Wz*b2_Wz)*k_55 + (b3_Wz*b3_Wz)*k_57 + k_56*(v_Omega0x*v_Omega0x) + k_59*(v_V0x*v_V0x) + k_59*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x)) + k_60*(b2_z + x_pos_x) + k_61*x_pos_x;
+    const real_t t15 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t47 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t47 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
@@ -1672,8 +1990,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCL
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 734 before CSE, 423 after. */
-int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
+ * Operations: 329 before CSE, 303 after. */
+int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
     const real_t x_quat_x = x[1];
@@ -1684,11 +2002,28 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t x_V0y = x[10];
     const real_t x_Omega0y = x[11];
     const real_t x_r1dot = x[12];
-    const real_t p_w = p[0];
-    const real_t p_c = p[1];
-    const real_t p_theta = p[2];
-    const real_t p_h2 = p[4];
-    const real_t p_h3 = p[5];
+    const real_t p_h2 = pw[4];
+    const real_t p_h3 = pw[5];
+    const real_t b1_J2_0 = pw[35];
+    const real_t b1_J2_1 = pw[36];
+    const real_t b1_J5_3 = pw[37];
+    const real_t b1_J5_4 = pw[38];
+    const real_t b1_J2_5 = pw[39];
+    const real_t b2_J2_6 = pw[47];
+    const real_t k = pw[52];
+    const real_t k_5 = pw[53];
+    const real_t k_6 = pw[54];
+    const real_t k_7 = pw[55];
+    const real_t k_8 = pw[56];
+    const real_t k_9 = pw[57];
+    const real_t k_10 = pw[58];
+    const real_t k_11 = pw[59];
+    const real_t k_12 = pw[60];
+    const real_t k_13 = pw[61];
+    const real_t k_14 = pw[62];
+    const real_t k_15 = pw[63];
+    const real_t k_16 = pw[64];
+    const real_t k_17 = pw[65];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1700,93 +2035,69 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t3 = BICYCLE_PAPER_SIN(p_theta);
-    const real_t b1_R00 = c1*t3;
-    const real_t b1_R01 = -s1*t3;
-    const real_t t4 = BICYCLE_PAPER_COS(p_theta);
-    const real_t b1_R02 = t4;
-    const real_t b1_R10 = c1*t4;
-    const real_t b1_R11 = -s1*t4;
-    const real_t b1_R12 = -t3;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t5 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t5;
-    const real_t front_C0_2 = t5;
-    const real_t t6 = p_c*t3 + p_h2*t4;
-    const real_t t7 = p_c - t3*t6 + p_w;
+    const real_t t3 = k_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t7;
-    const real_t t8 = -p_c*t4 + p_h2*t3;
-    const real_t b2_J0_3 = -b1_R01*t8;
-    const real_t b1_J1_3 = c1*t7;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t8;
+    const real_t b1_J1_0 = t3;
+    const real_t b1_J4_3 = t3;
+    const real_t b2_J0_3 = b1_J4_3*k_14;
     /* vertical and height of each frame */
-    const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
+    const real_t b1_upx = c1*(k*up0_x + k_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    const real_t t10 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t11 = b1_R02*front_Py;
-    const real_t t12 = b1_R00*front_Px;
-    const real_t t13 = b2_J2_3 + t11 - t12;
-    const real_t t9 = b1_J0_3 + b1_R01*front_Px;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_R00*t9 + b1_R01*t13 + b1_R02*t10;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t front_C2_3 = c1*t13 + s1*t9;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
-    const real_t t14 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_5_2 = t14;
-    const real_t t15 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_0 = t15;
-    const real_t t16 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C1_2 = t16;
-    const real_t front_C1_3 = b1_R10*t9 + b1_R11*t13 + b1_R12*t10;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
-    const real_t t17 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_5_2 = t17;
-    const real_t t18 = p_h3 - t4*t6;
-    const real_t t19 = -t18;
-    const real_t t20 = -t7;
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
+    const real_t t4 = c1*k;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = b1_R00*t20 + b1_R10*t19;
-    const real_t b1_J1_5 = b1_R01*t20 + b1_R11*t19;
-    const real_t b1_J2_5 = b1_R02*t20 + b1_R12*t19;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t8;
-    const real_t t21 = b1_J0_5 + c1*front_Px;
-    const real_t t22 = front_Px*s1;
-    const real_t t23 = b1_J1_5 - t22;
-    const real_t t24 = b2_J0_5 - c1*front_Py;
+    const real_t b1_J3_3 = t4;
+    const real_t b1_J1_3 = c1*k_10;
+    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_R10*t21 + b1_R11*t23 + b1_R12*t24;
-    const real_t front_C2_5 = c1*t23 + s1*t21;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_L3_1 = front_C0_3*lu_inv1;
+    const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
+    const real_t t5 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_5_2 = t5;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t4;
+    const real_t b1_J0_3 = k_10*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
+    const real_t t6 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_5_2 = t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_5 = c1*k_12;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_5 = k_13*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t17;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b1_R00*t21 + b1_R01*t23 + b1_R02*t24;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t14;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t5;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
@@ -1794,86 +2105,71 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t rear_Px = -rear_k*up0_x;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t t25 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t25;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_7 = -t11 + t12;
-    const real_t front_C2_7 = t22;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t26 = b1_R10*front_Px;
-    const real_t t27 = b1_R12*front_Py;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_7 = t26 - t27;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
+    const real_t t7 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t7;
+    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
+    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_1 = t15;
-    const real_t front_C2_1 = t16;
+    const real_t t8 = k_7*s1;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_1 = t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R11*b1_R11) + (b1_R12*b1_R12);
+    const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
+    const real_t t9 = c1*k_6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_1 = t9;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
+    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = s1*t18;
-    const real_t b2_J0_4 = -b1_R11*t8;
-    const real_t b1_J1_4 = c1*t18;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t8;
-    const real_t t28 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t29 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t30 = b2_J2_4 - t26 + t27;
+    const real_t b1_J4_4 = t8;
+    const real_t b2_J0_4 = b1_J4_4*k_14;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = b1_R00*t28 + b1_R01*t30 + b1_R02*t29;
-    const real_t front_C2_4 = c1*t30 + s1*t28;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J3_4 = t9;
+    const real_t b1_J1_4 = c1*k_11;
+    const real_t b2_J2_4 = b1_J1_4 + k_17;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_R10*t28 + b1_R11*t30 + b1_R12*t29;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
+    const real_t H1_y1 = -c1*rear_Px - front_C2_4;
+    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_4 = k_11*s1;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t8;
-    const real_t t31 = b2_J2_6 + front_Py;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_6 = b1_R01*t31;
-    const real_t front_C2_6 = c1*t31;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_6 = b1_R11*t31;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
+    const real_t H2_y3 = front_C2_6*lu_L3_1;
+    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_1 - H2_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t v_V0x = vD0;
-    const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
+    const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
-    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t25;
-    const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
+    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
+    const real_t H1_z0 = -H1_z1*rear_Py - t7;
+    const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
     const real_t v_V0z = vD1;
@@ -1881,56 +2177,54 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t p[BIC
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t32 = x_V0y + t19*v_Omega0z;
-    const real_t t33 = -v_V0x;
-    const real_t t34 = -t33 - t7*v_Omega0z;
-    const real_t t35 = -x_Omega0y*t19 + t7*v_Omega0x + v_V0z;
+    const real_t t10 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
+    const real_t t11 = k_9*v_Omega0z + v_V0x;
+    const real_t t12 = x_V0y + k_8*v_Omega0z;
+    const real_t t13 = k*t11 + k_6*t12;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = b1_R00*t34 + b1_R10*t32 + s1*t35;
-    const real_t b1_Vpy = b1_R01*t34 + b1_R11*t32 + c1*t35;
-    const real_t b1_Vpz = b1_R02*t34 + b1_R12*t32;
-    const real_t b1_Wpx = x_Omega0y*b1_R10 + b1_R00*v_Omega0x + s1*v_Omega0z;
-    const real_t b1_Wpy = x_Omega0y*b1_R11 + b1_R01*v_Omega0x + c1*v_Omega0z;
-    const real_t b1_Wpz = x_Omega0y*b1_R12 + b1_R02*v_Omega0x;
+    const real_t b1_Vpx = c1*t13 + s1*t10;
+    const real_t b1_Vpy = c1*t10 - s1*t13;
+    const real_t b1_Vpz = k_5*t12 + k_6*t11;
+    const real_t t14 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Wpx = c1*t14 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t14;
+    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = t19*up0_x + t7*up0_y;
+    const real_t b1_z = k_10*up0_y + k_8*up0_x;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz - b1_Wpy*t8;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*t8;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*t8 + b1_z;
+    const real_t b2_z = b1_upx*k_15 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    const real_t t36 = b1_Vpx + b2_Wz*front_Px;
-    const real_t t37 = b2_Vpx - b2_Wz*front_Py;
-    const real_t t38 = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     /* contact point velocities and heights */
-    const real_t front_vPx = b1_R00*t36 + b1_R01*t38 + b1_R02*t37;
-    const real_t front_vPy = b1_R10*t36 + b1_R11*t38 + b1_R12*t37;
-    const real_t front_vPz = c1*t38 + s1*t36;
+    const real_t front_vPx = b2_Vpx - b2_Wz*front_Py;
+    const real_t front_vPy = b1_Vpx + b2_Wz*front_Px;
+    const real_t front_vPz = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
-    const real_t rear_vPx = -b3_Wz*rear_Py - t33;
+    const real_t rear_vPx = -b3_Wz*rear_Py + v_V0x;
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
-    const real_t t39 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t15 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t39 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t39 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
@@ -1957,8 +2251,8 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ 
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 154 before CSE, 115 after. */
-int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t holonomic[BICYCLE_PAPER_NHOL], real_t jacobian[BICYCLE_PAPER_NHOL_JAC])
+ * Operations: 106 before CSE, 99 after. */
+int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t jacobian[BICYCLE_PAPER_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
     const real_t x_quat_x = x[1];
@@ -1966,11 +2260,17 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t x_quat_z = x[3];
     const real_t x_pos_x = x[4];
     const real_t x_r1 = x[7];
-    const real_t p_w = p[0];
-    const real_t p_c = p[1];
-    const real_t p_theta = p[2];
-    const real_t p_h2 = p[4];
-    const real_t p_h3 = p[5];
+    const real_t p_h2 = pw[4];
+    const real_t p_h3 = pw[5];
+    const real_t k = pw[52];
+    const real_t k_5 = pw[53];
+    const real_t k_6 = pw[54];
+    const real_t k_7 = pw[55];
+    const real_t k_8 = pw[56];
+    const real_t k_9 = pw[57];
+    const real_t k_10 = pw[58];
+    const real_t k_15 = pw[63];
+    const real_t k_51 = pw[99];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1982,21 +2282,12 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t3 = BICYCLE_PAPER_SIN(p_theta);
-    const real_t b1_R00 = c1*t3;
-    const real_t t4 = BICYCLE_PAPER_COS(p_theta);
-    const real_t b1_R02 = t4;
-    const real_t b1_R10 = c1*t4;
-    const real_t b1_R12 = -t3;
+    const real_t t3 = k*up0_x + k_6*up0_y;
     /* vertical and height of each frame */
-    const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
-    const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t t5 = p_c*t3 + p_h2*t4;
-    const real_t t6 = -p_h3 + t4*t5;
-    const real_t t7 = p_c - t3*t5 + p_w;
-    const real_t b1_z = t6*up0_x + t7*up0_y;
-    const real_t t8 = -p_c*t4 + p_h2*t3;
-    const real_t b2_z = b1_upx*t8 + b1_z;
+    const real_t b1_upx = c1*t3 + s1*up0_z;
+    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
+    const real_t b1_z = k_10*up0_y + k_8*up0_x;
+    const real_t b2_z = b1_upx*k_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
@@ -2007,37 +2298,37 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
-    const real_t t9 = rear_k*up0_x;
-    const real_t rear_Px = -t9;
-    const real_t t10 = -rear_k*up0_y;
-    const real_t rear_Py = t10;
+    const real_t t4 = rear_k*up0_x;
+    const real_t rear_Px = -t4;
+    const real_t t5 = -rear_k*up0_y;
+    const real_t rear_Py = t5;
     /* contact point velocities and heights */
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
     /* derivatives of the heights along the free coordinates */
-    const real_t dpitch_b1_upx = b1_R00*up0_y - b1_R10*up0_x;
-    const real_t dpitch_b1_upz = b1_R02*up0_y - b1_R12*up0_x;
-    const real_t dpitch_b1_z = t6*up0_y - t7*up0_x;
-    const real_t dpitch_b2_z = dpitch_b1_upx*t8 + dpitch_b1_z;
+    const real_t dpitch_b1_upx = c1*k*up0_y + c1*k_7*up0_x;
+    const real_t dpitch_b1_upz = t3;
+    const real_t dpitch_b1_z = k_8*up0_y + k_9*up0_x;
+    const real_t dpitch_b2_z = dpitch_b1_upx*k_15 + dpitch_b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = -0.5*dpitch_front_d2*p_h2/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*k_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t dpitch_rear_Px = t10;
-    const real_t dpitch_rear_Py = t9;
+    const real_t dpitch_rear_Px = t5;
+    const real_t dpitch_rear_Py = t4;
     /* contact point velocities and heights */
     const real_t dpitch_rear_height = dpitch_rear_Px*up0_x + dpitch_rear_Py*up0_y + rear_Px*up0_y - rear_Py*up0_x;
-    const real_t t11 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t6 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t11 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t11 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t6 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t6 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = 1;
@@ -2057,8 +2348,8 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 545 before CSE, 356 after. */
-int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t y[BICYCLE_PAPER_NY])
+ * Operations: 280 before CSE, 251 after. */
+int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[0];
     const real_t x_quat_x = x[1];
@@ -2070,11 +2361,25 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t x_V0y = x[10];
     const real_t x_Omega0y = x[11];
     const real_t x_r1dot = x[12];
-    const real_t p_w = p[0];
-    const real_t p_c = p[1];
-    const real_t p_theta = p[2];
-    const real_t p_h2 = p[4];
-    const real_t p_h3 = p[5];
+    const real_t p_h2 = pw[4];
+    const real_t p_h3 = pw[5];
+    const real_t b1_J2_0 = pw[35];
+    const real_t b1_J2_1 = pw[36];
+    const real_t b1_J5_3 = pw[37];
+    const real_t b1_J5_4 = pw[38];
+    const real_t b1_J2_5 = pw[39];
+    const real_t b2_J2_6 = pw[47];
+    const real_t k = pw[52];
+    const real_t k_5 = pw[53];
+    const real_t k_6 = pw[54];
+    const real_t k_7 = pw[55];
+    const real_t k_10 = pw[58];
+    const real_t k_11 = pw[59];
+    const real_t k_12 = pw[60];
+    const real_t k_13 = pw[61];
+    const real_t k_14 = pw[62];
+    const real_t k_16 = pw[64];
+    const real_t k_17 = pw[65];
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t t2 = 2*t1 - 1;
@@ -2091,150 +2396,111 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t8 = BICYCLE_PAPER_SIN(p_theta);
-    const real_t b1_R00 = c1*t8;
-    const real_t b1_R01 = -s1*t8;
-    const real_t t9 = BICYCLE_PAPER_COS(p_theta);
-    const real_t b1_R02 = t9;
-    const real_t b1_R10 = c1*t9;
-    const real_t b1_R11 = -s1*t9;
-    const real_t b1_R12 = -t8;
-    const real_t t10 = p_c*t8 + p_h2*t9;
-    const real_t t11 = p_c - t10*t8 + p_w;
+    const real_t t8 = c1*k;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_3 = s1*t11;
-    const real_t b1_J1_3 = c1*t11;
-    const real_t t12 = p_h3 - t10*t9;
-    const real_t b1_J0_4 = s1*t12;
-    const real_t b1_J1_4 = c1*t12;
-    const real_t t13 = -t12;
-    const real_t t14 = -t11;
-    const real_t b1_J0_5 = b1_R00*t14 + b1_R10*t13;
-    const real_t b1_J1_5 = b1_R01*t14 + b1_R11*t13;
-    const real_t b1_J2_5 = b1_R02*t14 + b1_R12*t13;
+    const real_t b1_J0_0 = t8;
+    const real_t t9 = k_5*s1;
+    const real_t b1_J1_0 = t9;
+    const real_t t10 = c1*k_6;
+    const real_t b1_J0_1 = t10;
+    const real_t t11 = k_7*s1;
+    const real_t b1_J1_1 = t11;
+    const real_t b1_J0_3 = k_10*s1;
+    const real_t b1_J3_3 = t8;
+    const real_t b1_J1_3 = c1*k_10;
+    const real_t b1_J4_3 = t9;
+    const real_t b1_J0_4 = k_11*s1;
+    const real_t b1_J3_4 = t10;
+    const real_t b1_J1_4 = c1*k_11;
+    const real_t b1_J4_4 = t11;
+    const real_t b1_J0_5 = c1*k_12;
+    const real_t b1_J1_5 = k_13*s1;
     /* vertical and height of each frame */
-    const real_t b1_upx = b1_R00*up0_x + b1_R10*up0_y + s1*up0_z;
-    const real_t b1_upz = b1_R02*up0_x + b1_R12*up0_y;
-    const real_t t15 = -p_c*t9 + p_h2*t8;
+    const real_t b1_upx = c1*(k*up0_x + k_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_3 = -b1_R01*t15;
-    const real_t b2_J2_3 = b1_J1_3 + b1_R02*t15;
-    const real_t b2_J0_4 = -b1_R11*t15;
-    const real_t b2_J2_4 = b1_J1_4 + b1_R12*t15;
-    const real_t b2_J0_5 = b1_J2_5 - c1*t15;
-    const real_t b2_J2_6 = t15;
+    const real_t b2_J0_3 = b1_J4_3*k_14;
+    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    const real_t b2_J0_4 = b1_J4_4*k_14;
+    const real_t b2_J2_4 = b1_J1_4 + k_17;
+    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_0 = (b1_R00*b1_R00) + (b1_R01*b1_R01) + (b1_R02*b1_R02);
-    const real_t t16 = b1_R00*b1_R10 + b1_R01*b1_R11 + b1_R02*b1_R12;
-    const real_t front_C1_0 = t16;
-    const real_t t17 = b1_R00*s1 + b1_R01*c1;
-    const real_t front_C2_0 = t17;
-    const real_t front_C0_1 = t16;
-    const real_t front_C1_1 = (b1_R10*b1_R10) + (b1_R11*b1_R11) + (b1_R12*b1_R12);
-    const real_t t18 = b1_R10*s1 + b1_R11*c1;
-    const real_t front_C2_1 = t18;
-    const real_t front_C0_2 = t17;
-    const real_t front_C1_2 = t18;
-    const real_t front_C2_2 = (c1*c1) + (s1*s1);
-    const real_t t19 = b1_J0_3 + b1_R01*front_Px;
-    const real_t t20 = -b1_R01*front_Py + b2_J0_3;
-    const real_t t21 = b1_R02*front_Py;
-    const real_t t22 = b1_R00*front_Px;
-    const real_t t23 = b2_J2_3 + t21 - t22;
-    const real_t front_C0_3 = b1_R00*t19 + b1_R01*t23 + b1_R02*t20;
-    const real_t front_C1_3 = b1_R10*t19 + b1_R11*t23 + b1_R12*t20;
-    const real_t front_C2_3 = c1*t23 + s1*t19;
-    const real_t t24 = b1_J0_4 + b1_R11*front_Px;
-    const real_t t25 = -b1_R11*front_Py + b2_J0_4;
-    const real_t t26 = b1_R12*front_Py;
-    const real_t t27 = b1_R10*front_Px;
-    const real_t t28 = b2_J2_4 + t26 - t27;
-    const real_t front_C0_4 = b1_R00*t24 + b1_R01*t28 + b1_R02*t25;
-    const real_t front_C1_4 = b1_R10*t24 + b1_R11*t28 + b1_R12*t25;
-    const real_t front_C2_4 = c1*t28 + s1*t24;
-    const real_t t29 = b1_J0_5 + c1*front_Px;
-    const real_t t30 = front_Px*s1;
-    const real_t t31 = b1_J1_5 - t30;
-    const real_t t32 = b2_J0_5 - c1*front_Py;
-    const real_t front_C0_5 = b1_R00*t29 + b1_R01*t31 + b1_R02*t32;
-    const real_t front_C1_5 = b1_R10*t29 + b1_R11*t31 + b1_R12*t32;
-    const real_t front_C2_5 = c1*t31 + s1*t29;
-    const real_t t33 = b2_J2_6 + front_Py;
-    const real_t front_C0_6 = b1_R01*t33;
-    const real_t front_C1_6 = b1_R11*t33;
-    const real_t front_C2_6 = c1*t33;
-    const real_t front_C0_7 = -t21 + t22;
-    const real_t front_C1_7 = -t26 + t27;
-    const real_t front_C2_7 = t30;
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = -front_C2_2*rear_Py + front_C2_3;
-    const real_t lu_a3_1_0 = -front_C0_2*rear_Py + front_C0_3;
-    const real_t lu_a4_1_0 = -front_C1_2*rear_Py + front_C1_3;
+    const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = front_C0_0 - front_C2_0*lu_L3_1;
+    const real_t lu_L3_1 = front_C0_3*lu_inv1;
+    const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
-    const real_t lu_a3_4_1 = front_C0_7 - front_C2_7*lu_L3_1;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = front_C1_0 - front_C2_0*lu_L4_1;
+    const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t lu_a4_4_1 = front_C1_7 - front_C2_7*lu_L4_1;
-    const real_t t34 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t34;
-    const real_t lu_a3_5_2 = t34;
-    const real_t t35 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t35;
-    const real_t lu_a4_5_2 = t35;
+    const real_t t12 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t12;
+    const real_t lu_a3_5_2 = t12;
+    const real_t t13 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t13;
+    const real_t lu_a4_5_2 = t13;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_1 + lu_a4_4_1;
+    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
     const real_t lu_L5_3 = lu_inv3*rear_Px;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_1;
-    const real_t t36 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t36;
+    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
+    const real_t t14 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t14;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = -front_C0_1 + front_C2_1*lu_L3_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - front_C1_1 + front_C2_1*lu_L4_1;
+    const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_1 - H0_z5*lu_a3_5_2);
+    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
-    const real_t H0_z1 = lu_inv1*(-H0_z2*front_C2_0 - H0_z3*front_C2_5 - H0_z4*front_C2_7 - front_C2_1);
+    const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
-    const real_t H1_y1 = -front_C2_2*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_2*rear_Px - front_C0_4;
-    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_2*rear_Px - front_C1_4;
+    const real_t H1_y1 = -c1*rear_Px - front_C2_4;
+    const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
+    const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_1 - H1_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*front_C2_0 - H1_z3*front_C2_5 - H1_z4*front_C2_7);
-    const real_t H1_z0 = -H1_z1*rear_Py - t36;
-    const real_t H2_y3 = -front_C0_6 + front_C2_6*lu_L3_1;
-    const real_t H2_y4 = -H2_y3*lu_L4_3 - front_C1_6 + front_C2_6*lu_L4_1;
+    const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
+    const real_t H1_z0 = -H1_z1*rear_Py - t14;
+    const real_t H2_y3 = front_C2_6*lu_L3_1;
+    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_1 - H2_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
-    const real_t H2_z1 = lu_inv1*(-H2_z2*front_C2_0 - H2_z3*front_C2_5 - H2_z4*front_C2_7 - front_C2_6);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -2254,15 +2520,15 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t Rsae20 = t5;
     const real_t Rsae21 = t6;
     const real_t Rsae22 = t3;
-    const real_t t37 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t15 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t37 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t37 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
@@ -2271,7 +2537,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     const real_t out2_ = BICYCLE_PAPER_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = -x_r1;  /* steer */
     const real_t out4_ = BICYCLE_PAPER_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
-    const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, t36) + 3.141592653589793;  /* psi3 */
+    const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, t14) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
     const real_t out8_ = v_V0x;  /* V0x */
@@ -2357,7 +2623,7 @@ static void bicycle_paper_normalise(real_t x[BICYCLE_PAPER_NX])
     x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
 }
 
-int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYCLE_PAPER_NP], real_t x_out[BICYCLE_PAPER_NX])
+int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t x_out[BICYCLE_PAPER_NX])
 {
     int i, it;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
@@ -2373,7 +2639,7 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
         real_t hol[BICYCLE_PAPER_NHOL], jac[BICYCLE_PAPER_NHOL_JAC];
         real_t A[BICYCLE_PAPER_NFREE * BICYCLE_PAPER_NFREE], d[BICYCLE_PAPER_NFREE];
         real_t worst = 0.0;
-        int j, k, st = bicycle_paper_holonomic_jacobian(x_out, p, hol, jac);
+        int j, k, st = bicycle_paper_holonomic_jacobian(x_out, pw, hol, jac);
         if (st != BICYCLE_PAPER_OK) return st;
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
             if (BICYCLE_PAPER_FABS(hol[i]) > worst) worst = BICYCLE_PAPER_FABS(hol[i]);
@@ -2401,7 +2667,7 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     }
     {
         real_t hol[BICYCLE_PAPER_NHOL], vel[BICYCLE_PAPER_NLAMBDA];
-        int st = bicycle_paper_residuals(x_out, p, hol, vel);
+        int st = bicycle_paper_residuals(x_out, pw, hol, vel);
         if (st != BICYCLE_PAPER_OK) return st;
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
             if (!(BICYCLE_PAPER_FABS(hol[i]) < BICYCLE_PAPER_TOL_ACCEPT)) return BICYCLE_PAPER_ERR_NEWTON;
@@ -2410,20 +2676,20 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t p[BICYC
     return BICYCLE_PAPER_OK;
 }
 
-int bicycle_paper_rk4_step(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t p[BICYCLE_PAPER_NP],
+int bicycle_paper_rk4_step(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW],
                 real_t h, real_t x_next[BICYCLE_PAPER_NX])
 {
     real_t k1[BICYCLE_PAPER_NX], k2[BICYCLE_PAPER_NX], k3[BICYCLE_PAPER_NX], k4[BICYCLE_PAPER_NX], xt[BICYCLE_PAPER_NX];
     int i, st;
-    if ((st = bicycle_paper_rhs(x, u, p, k1)) != BICYCLE_PAPER_OK) return st;
+    if ((st = bicycle_paper_rhs(x, u, pw, k1)) != BICYCLE_PAPER_OK) return st;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-    if ((st = bicycle_paper_rhs(xt, u, p, k2)) != BICYCLE_PAPER_OK) return st;
+    if ((st = bicycle_paper_rhs(xt, u, pw, k2)) != BICYCLE_PAPER_OK) return st;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-    if ((st = bicycle_paper_rhs(xt, u, p, k3)) != BICYCLE_PAPER_OK) return st;
+    if ((st = bicycle_paper_rhs(xt, u, pw, k3)) != BICYCLE_PAPER_OK) return st;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) xt[i] = x[i] + h * k3[i];
-    if ((st = bicycle_paper_rhs(xt, u, p, k4)) != BICYCLE_PAPER_OK) return st;
+    if ((st = bicycle_paper_rhs(xt, u, pw, k4)) != BICYCLE_PAPER_OK) return st;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    return bicycle_paper_project(xt, p, x_next);
+    return bicycle_paper_project(xt, pw, x_next);
 }
 
 void bicycle_paper_abm_init(bicycle_paper_abm_state *s)
@@ -2434,12 +2700,12 @@ void bicycle_paper_abm_init(bicycle_paper_abm_state *s)
 }
 
 int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
-                const real_t p[BICYCLE_PAPER_NP], real_t h, real_t x_next[BICYCLE_PAPER_NX])
+                const real_t pw[BICYCLE_PAPER_NPW], real_t h, real_t x_next[BICYCLE_PAPER_NX])
 {
     real_t fn[BICYCLE_PAPER_NX], xt[BICYCLE_PAPER_NX], fp[BICYCLE_PAPER_NX];
     int i, j, st;
     if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = bicycle_paper_rhs(x, u, p, fn)) != BICYCLE_PAPER_OK) return st;
+    if ((st = bicycle_paper_rhs(x, u, pw, fn)) != BICYCLE_PAPER_OK) return st;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
@@ -2447,16 +2713,16 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
     s->h = h;
     if (s->count < 3) {   /* start-up by RK4 */
         s->count += 1;
-        return bicycle_paper_rk4_step(x, u, p, h, x_next);
+        return bicycle_paper_rk4_step(x, u, pw, h, x_next);
     }
     /* P: Adams-Bashforth, 4th order */
     for (i = 0; i < BICYCLE_PAPER_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
     /* E */
-    if ((st = bicycle_paper_rhs(xt, u, p, fp)) != BICYCLE_PAPER_OK) return st;
+    if ((st = bicycle_paper_rhs(xt, u, pw, fp)) != BICYCLE_PAPER_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_PAPER_NX; ++i)
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
                                     - 19.0 * s->f[3][i]);
-    return bicycle_paper_project(xt, p, x_next);
+    return bicycle_paper_project(xt, pw, x_next);
 }

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 4442.
+ * Total operations after CSE (all functions): 3558.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_PAPER_OK (0) or an error status, and writes its outputs only on success.
@@ -32,6 +32,7 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_NV 3          /* independent (reduced) velocities */
 #define BICYCLE_PAPER_NIN 3         /* inputs: joint torques */
 #define BICYCLE_PAPER_NP 26          /* parameters */
+#define BICYCLE_PAPER_NPW 110         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_PAPER_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_PAPER_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_PAPER_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -195,38 +196,46 @@ typedef double bicycle_paper_real;
 /* Fill p with the model's default parameter values. */
 void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
 
+/* Usage: fill p (defaults above, then your values), call bicycle_paper_prepare(p, pw) once per parameter
+ * set, then pass pw to every other function. pw holds the parameters and every subexpression that
+ * depends on them alone, so the per-step functions never recompute them. */
+
+/* Parameter workspace: the parameters and every subexpression of them.
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 119. */
+int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW]);
+
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1426. */
-int bicycle_paper_rhs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real xdot[BICYCLE_PAPER_NX]);
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1172. */
+int bicycle_paper_rhs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1560. */
-int bicycle_paper_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA]);
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1312. */
+int bicycle_paper_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 562. */
-int bicycle_paper_energy(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real energy[3]);
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 421. */
+int bicycle_paper_energy(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 423. */
-int bicycle_paper_residuals(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real velocity[BICYCLE_PAPER_NLAMBDA]);
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 303. */
+int bicycle_paper_residuals(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real velocity[BICYCLE_PAPER_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 115. */
-int bicycle_paper_holonomic_jacobian(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real jacobian[BICYCLE_PAPER_NHOL_JAC]);
+ * Implements d height / d (height, pitch). Operations after CSE: 99. */
+int bicycle_paper_holonomic_jacobian(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real jacobian[BICYCLE_PAPER_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 356. */
-int bicycle_paper_outputs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real y[BICYCLE_PAPER_NY]);
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 251. */
+int bicycle_paper_outputs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real y[BICYCLE_PAPER_NY]);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
  * holonomic constraints (contact heights) over the free coordinates (height, pitch).
  * x_out may alias x. */
-int bicycle_paper_project(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real x_out[BICYCLE_PAPER_NX]);
+int bicycle_paper_project(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real x_out[BICYCLE_PAPER_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * bicycle_paper_project. x_next may alias x. */
-int bicycle_paper_rk4_step(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real p[BICYCLE_PAPER_NP],
+int bicycle_paper_rk4_step(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
                 bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX]);
 
 /* Predictor-corrector of the paper (section 7.3): 4th-order Adams-Bashforth predictor, 5th-order
@@ -243,7 +252,7 @@ void bicycle_paper_abm_init(bicycle_paper_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_paper_project. x_next may alias x. */
 int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN],
-                const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX]);
+                const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX]);
 
 #ifdef __cplusplus
 }

@@ -16,7 +16,7 @@ import jinja2
 import sympy as sp
 
 from .. import __version__
-from ..dynamics import STATUS, STATUS_DOC, Dynamics
+from ..dynamics import STATUS, STATUS_DOC, Dynamics, Function, Quantity
 from ..tolerances import DOC as TOL_DOC
 from ..tolerances import TOL_CONTACT, TOL_PIVOT2, VALUES
 from .cse import count_ops, optimise
@@ -67,6 +67,7 @@ class Rendered:
     ops: dict            # function -> operation count after CSE
     ops_before: dict     # function -> operation count before CSE
     timings: dict
+    npw: int = 0         # size of the parameter workspace
 
 
 def c_identifier_upper(name: str) -> str:
@@ -74,7 +75,7 @@ def c_identifier_upper(name: str) -> str:
 
 
 def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None,
-           real: str = "double") -> Rendered:
+           real: str = "double", hoist_parameters: bool = True) -> Rendered:
     if real not in VALUES:
         raise ValueError(f"unknown real type {real!r} (double, float)")
     model = dyn.model
@@ -86,32 +87,53 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     printer = CPrinter(names, real=real, macro_prefix=PREFIX)
     suffix = "f" if real == "float" else ""
     t0 = time.perf_counter()
-    functions, ops, ops_before = [], {}, {}
+    scope = dyn.scope
+    position = {sym: k for k, sym in enumerate(scope.defs)}
+    # parameter-only definitions are hoisted into <prefix>_prepare and read from the workspace pw
+    hoist = scope.constant_defs(set(model.parameter_symbols)) if hoist_parameters else set()
+    programs, frontier = {}, set()
+    for fn in dyn.functions.values():
+        outputs = [e for _, _, exprs, _ in fn.outputs for e in exprs]
+        prog = scope.program(outputs + scope.global_checks, leaves=hoist)
+        programs[fn.name] = (outputs, prog)
+        for e in [e for _, e in prog] + outputs + [c for c, _ in scope.checks_for(prog)]:
+            frontier |= {f for f in sp.sympify(e).free_symbols if f in hoist}
+    frontier = sorted(frontier, key=position.__getitem__)
+    params = list(model.parameter_symbols)
+    pw_names = [f"p_{q.name}" for q in dyn.params] + [printer.doprint(f) for f in frontier]
     input_arrays = {
         "x": [(f"x_{q.name}", i) for i, q in enumerate(dyn.states)],
         "u": [(f"u_{q.name}", i) for i, q in enumerate(dyn.inputs)],
         "p": [(f"p_{q.name}", i) for i, q in enumerate(dyn.params)],
+        "pw": [(nm, i) for i, nm in enumerate(pw_names)],
     }
-    for fn in dyn.functions.values():
-        outputs = [e for _, _, exprs, _ in fn.outputs for e in exprs]
-        prog = dyn.scope.program(outputs + dyn.scope.global_checks)
-        checks = dyn.scope.checks_for(prog)
+    prepare = Function("prepare", "Parameter workspace: the parameters and every subexpression of them",
+                       "the parameter-only part of all functions, evaluated once per parameter set",
+                       ["p"], [("pw", "NPW", params + frontier,
+                                [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in frontier])])
+    prepare_prog = scope.program(params + frontier)
+    programs["prepare"] = (params + frontier, prepare_prog)
+    functions, ops, ops_before = [], {}, {}
+    for fn in [prepare] + list(dyn.functions.values()):
+        args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
+        outputs, prog = programs[fn.name]
+        checks = scope.checks_for(prog)
         ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
         opt = optimise(prog, outputs, checks, use_cse=use_cse)
         ops[fn.name] = count_ops([e for _, e in opt.statements] + opt.outputs)
         used = set()
         for _, e in opt.statements:
-            used |= {printer.doprint(s) for s in sp.sympify(e).free_symbols}
+            used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
         for e in list(opt.outputs) + [c for c, _ in opt.checks]:
-            used |= {printer.doprint(s) for s in sp.sympify(e).free_symbols}
-        aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in fn.args}
+            used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
+        aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in args}
         lines, last = [], None
-        for s, e in opt.statements:
-            sec = section_of(s.name)
+        for sym, e in opt.statements:
+            sec = section_of(sym.name)
             if sec and sec != last:
                 lines.append(("comment", sec))
                 last = sec
-            lines.append(("let", printer.doprint(s), printer.doprint(e)))
+            lines.append(("let", printer.doprint(sym), printer.doprint(e)))
         assigns = []
         k = 0
         for arg, size, exprs, quantities in fn.outputs:
@@ -120,7 +142,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                 assigns.append((arg, i, printer.doprint(opt.outputs[k]), label))
                 k += 1
         functions.append(dict(
-            name=fn.name, doc=fn.doc, equation=fn.equation, args=fn.args,
+            name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
             outputs=[(arg, size) for arg, size, _, _ in fn.outputs],
             aliases=aliases, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
@@ -139,7 +161,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             axis = model.reference.left if fc == "pitch" else model.reference.forward
             free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
     sizes = dict(NX=len(dyn.states), NQ=7 + model.n_joints, NV=len(dyn.independent), NIN=len(dyn.inputs),
-                 NP=len(dyn.params), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
+                 NP=len(dyn.params), NPW=len(pw_names), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
                  NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
                  NY=len(dyn.outputs))
     ctx = dict(
@@ -150,7 +172,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
-        total_ops=sum(ops.values()), ident=c_identifier_upper, double=_double_literal,
+        total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, double=_double_literal,
         free_names=dyn.free_coordinates, real=real,
         L=lambda v: _double(float(v), suffix),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
@@ -160,7 +182,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
     header = env.get_template("model.h.j2").render(**ctx)
     source = env.get_template("model.c.j2").render(**ctx)
-    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse})
+    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names))
 
 
 def _double_literal(value) -> str:

@@ -18,6 +18,7 @@ class ContactKinematics:
     angle: object         # contact angle on the wheel (or None)
     angle_name: str
     point: tuple          # contact point in the body's kinematic frame
+    to_reference: tuple   # rotation from the frame of the rows to F0 (for the multipliers)
 
 
 MODELS = {"disc_wheel": disc_wheel.build}

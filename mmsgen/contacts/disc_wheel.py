@@ -8,7 +8,8 @@ form for a wheel of radius r, centre c and axle a on any body:
 with ``up`` the vertical seen in the body's frame.  |d| = 0 (the wheel lying flat) is reported by
 the generated code as a singular state.  Three rows: the velocity of the material point at P is
 zero along the axes of F0 (so the multipliers are the ground's force on the wheel in F0, as in the
-paper), one of them holonomic: the height of P above the ground stays zero.
+paper), one of them holonomic: the height of P above the ground stays zero.  The rows are built in
+the wheel's own frame (cheaper) and the multipliers rotated into F0 by ``to_reference``.
 """
 from __future__ import annotations
 
@@ -53,7 +54,8 @@ def build(scope, model, contact, states, height0):
     scope.require_positive(d2 - TOL_CONTACT, "MMS_ERR_CONTACT")
     k = scope.let(f"{name}_k", r / sp.sqrt(d2))
     P = scope.lets(f"{name}_P", S.sub(c, S.scale(k, d)), "xyz")
-    # rows: 0R_j (J_lin - P^ J_ang), column by column
+    # rows: J_lin - P^ J_ang, column by column, in the wheel's own (non-spinning) frame; they span the
+    # same constraints as the paper's rows in F0 (0R_j times these), at a fraction of the cost
     N = model.n_velocities
     rows = [[sp.Integer(0)] * N for _ in range(3)]
     for col in range(N):
@@ -61,15 +63,15 @@ def build(scope, model, contact, states, height0):
         jw = tuple(st.jacobian[i][col] for i in range(3, 6))
         if all(e == 0 for e in jv + jw):
             continue
-        pv = S.matvec(st.R0, S.add(jv, S.cross(jw, P)))
+        pv = S.add(jv, S.cross(jw, P))
         for i in range(3):
             rows[i][col] = scope.let(f"{name}_C{i}_{col}", pv[i])
     V, W = st.twist
-    velocity = list(scope.lets(f"{name}_vP", S.matvec(st.R0, S.add(V, S.cross(W, P))), "xyz"))
+    velocity = list(scope.lets(f"{name}_vP", S.add(V, S.cross(W, P)), "xyz"))
     height = scope.let(f"{name}_height", height0 + st.height + S.dot(up, P))
     e1, e2 = _plane_axes(a)
     rel = S.sub(P, c)
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
     return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in "xyz"], velocity=velocity,
-                holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P)
+                holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P, to_reference=st.R0)

@@ -12,16 +12,17 @@
 
 int main(int argc, char **argv)
 {
-    double xd[BIKED_NX], pd[BIKED_NP], ud[BIKED_NIN] = {0}, yd[BIKED_NY], hd[BIKED_NHOL], vd[BIKED_NLAMBDA];
-    float xf[BIKEF_NX], pf[BIKEF_NP], uf[BIKEF_NIN] = {0}, yf[BIKEF_NY], hf[BIKEF_NHOL], vf[BIKEF_NLAMBDA];
-    double pp[BIKEP_NP], xp[BIKEP_NX], dxp[BIKEP_NX], up[BIKEP_NIN] = {0};
+    double xd[BIKED_NX], pd0[BIKED_NP], pd[BIKED_NPW], ud[BIKED_NIN] = {0}, yd[BIKED_NY], hd[BIKED_NHOL], vd[BIKED_NLAMBDA];
+    float xf[BIKEF_NX], pf0[BIKEF_NP], pf[BIKEF_NPW], uf[BIKEF_NIN] = {0}, yf[BIKEF_NY], hf[BIKEF_NHOL], vf[BIKEF_NLAMBDA];
+    double pp0[BIKEP_NP], pp[BIKEP_NPW], xp[BIKEP_NX], dxp[BIKEP_NX], up[BIKEP_NIN] = {0};
     double droll = 0, dsteer = 0, dspeed = 0, hmax = 0;
     int i, k, st;
     if (argc != BIKED_NX + 1) return 2;
     for (i = 0; i < BIKED_NX; ++i) { xd[i] = atof(argv[i + 1]); xf[i] = (float)xd[i]; xp[i] = xd[i]; }
-    bikef_default_parameters(pf);
-    biked_default_parameters(pd);
-    bikep_default_parameters(pp);
+    bikef_default_parameters(pf0);
+    biked_default_parameters(pd0);
+    bikep_default_parameters(pp0);
+    if (bikef_prepare(pf0, pf) || biked_prepare(pd0, pd) || bikep_prepare(pp0, pp)) return 5;
     if (bikep_rhs(xp, up, pp, dxp) != BIKEP_OK) return 3;
     if (bikef_project(xf, pf, xf) != BIKEF_OK) return 4;
     for (k = 0; k < 1000; ++k) {          /* 5 s at dt = 5 ms, RK4 */

@@ -23,13 +23,14 @@ static int finite_all(const double *v, int n)
 
 int main(int argc, char **argv)
 {
-    double x[M(NX)], xn[M(NX)], xd[M(NX)], u[M(NIN)] = {0}, p[M(NP)], lam[M(NLAMBDA)], e[3], y[M(NY)];
+    double x[M(NX)], xn[M(NX)], xd[M(NX)], u[M(NIN)] = {0}, p0[M(NP)], p[M(NPW)], lam[M(NLAMBDA)], e[3], y[M(NY)];
     double hol[M(NHOL) + 1], vel[M(NLAMBDA)];
     int i, k, st, probes = 0, errors = 0, hist[8] = {0}, steps = 0;
     F(abm_state) s;
     if (argc != M(NX) + 1) return 2;
     for (i = 0; i < M(NX); ++i) x[i] = atof(argv[i + 1]);
-    F(default_parameters)(p);
+    F(default_parameters)(p0);
+    if (F(prepare)(p0, p) != M(OK)) return 6;
     F(abm_init)(&s);
     for (k = 0; k < 100000; ++k) {
         st = (k % 2) ? F(rk4_step)(x, u, p, 1e-3, xn) : F(abm_step)(&s, x, u, p, 1e-3, xn);
