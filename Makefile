@@ -49,9 +49,11 @@ cross: $(STAMP) toolchain
 firmware: $(STAMP) toolchain
 	$(MAKE) -C examples/firmware MMSGEN=$(CURDIR)/$(BIN)/mmsgen run arm
 
-## bench: generation time, operation counts and C timings; writes bench/results.json
+## bench: generation time, operation counts and C timings against the Kane's-method peer, then the
+## scaling benchmark; writes bench/results.json and bench/scaling.json
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
+	$(BIN)/python bench/scaling.py
 
 ## generated: rewrite the committed C of every shipped model (generated/<model>/)
 generated: $(STAMP)

@@ -73,9 +73,77 @@ def bench_model(path):
             "c": timing}
 
 
+def peer_state(cm, x):
+    """The peer's (q1, q2, q4, q5, u1..u6) for our state x, and our steer and roll accelerations.
+
+    Moore's coordinates (SymPy's test): q1 = -yaw, q2 = roll, q4 = -pitch, q5 = steer (Meijaard's
+    angles, z up in the peer), u = q' for those, u3/u6 the wheel rates relative to frame/fork."""
+    import numpy as np
+    p = cm.parameters()
+    u0 = np.zeros(cm.nin)
+    f = cm.rhs(x, u0, p)
+    iy = {n: cm.outputs.index(n) for n in ("yaw", "roll", "pitch", "steer", "r2dot", "r3dot")}
+
+    def y(z):
+        return cm.named_outputs(z, p)
+
+    def d4(fun, z, direction, eps):   # 4th-order central difference along a direction
+        return (-fun(z + 2 * eps * direction) + 8 * fun(z + eps * direction) - 8 * fun(z - eps * direction)
+                + fun(z - 2 * eps * direction)) / (12 * eps)
+
+    def ydot(z):
+        return d4(y, z, cm.rhs(z, u0, p), 1e-4)
+
+    y0, yd = y(x), ydot(x)
+    ydd = d4(ydot, x, f, 1e-3)
+    q = [-y0[iy["yaw"]], y0[iy["roll"]], -y0[iy["pitch"]], y0[iy["steer"]]]
+    u = [-yd[iy["yaw"]], yd[iy["roll"]], y0[iy["r3dot"]], -yd[iy["pitch"]], yd[iy["steer"]], y0[iy["r2dot"]]]
+    return q + u, {"steer_acc": ydd[iy["steer"]], "roll_acc": ydd[iy["roll"]]}
+
+
+def bench_peer(bike_cm):
+    import numpy as np
+    sys.path.insert(0, str(ROOT / "bench"))
+    import peer_kane
+    bench = json.loads((ROOT.parent / "shared" / "reference" / "meijaard2007.json").read_text())["parameters"]
+    with tempfile.TemporaryDirectory() as tmp:
+        c = Path(tmp) / "peer.c"
+        t0 = time.perf_counter()
+        info = peer_kane.generate(c)
+        t_gen = time.perf_counter() - t0
+        exe = Path(tmp) / "peer"
+        t0 = time.perf_counter()
+        subprocess.run([CC, "-O2", "-std=c99", "-c", str(c), "-o", str(Path(tmp) / "peer.o")], check=True)
+        info["timings_s"]["compile (gcc -O2)"] = time.perf_counter() - t0
+        subprocess.run([CC, "-O2", "-std=c99", str(ROOT / "bench" / "peer_harness.c"), str(Path(tmp) / "peer.o"),
+                        "-lm", "-o", str(exe)], check=True)
+        values = peer_kane.benchmark_values(bench)
+        x = bike_cm.initial_state({"V0y": 4.6, "Omega0y": 0.5, "roll": 0.1, "r1": 0.1, "r1dot": 0.2})
+        xp, ours = peer_state(bike_cm, x)
+        args = [repr(float(v)) for v in xp] + [repr(float(values[n])) for n in info["params"]]
+        timing = json.loads(subprocess.run([str(exe), *args], capture_output=True, text=True, check=True).stdout)
+    xdot = timing.pop("xdot")
+    agreement = {"state": {"roll": 0.1, "steer": -0.1, "V0y": 4.6, "Omega0y": 0.5, "r1dot": 0.2},
+                 "steer_acc_mmsgen": ours["steer_acc"], "steer_acc_peer": xdot[8],
+                 "roll_acc_mmsgen": ours["roll_acc"], "roll_acc_peer": xdot[5],
+                 "note": "mmsgen's accelerations of Meijaard's angles by 4th-order differences along the motion "
+                         "(accurate to about 1e-9); the peer's u5' and u2' directly"}
+    agreement["max_abs_diff"] = max(abs(agreement["steer_acc_mmsgen"] - agreement["steer_acc_peer"]),
+                                    abs(agreement["roll_acc_mmsgen"] - agreement["roll_acc_peer"]))
+    info["generation_s"] = t_gen
+    info["generation_and_compile_s"] = t_gen + info["timings_s"]["compile (gcc -O2)"]
+    info["c"] = timing
+    info["rhs_agreement"] = agreement
+    del np
+    return info
+
+
 def main():
     models = sorted((ROOT / "models").glob("*.yaml"))
     results = {"machine": machine(), "models": [bench_model(m) for m in models]}
+    model = api.load(ROOT / "models" / "bicycle_benchmark.yaml")
+    bike = api.compile(api.generate(model), model)
+    results["peer"] = bench_peer(bike)
     print(f"machine: {results['machine']['cpu']} ({results['machine']['cores']} cores), {results['machine']['cc']}")
     print(f"{'model':22s} {'gen+cc s':>9s} {'rhs ops':>8s} {'rhs ns':>8s} {'rk4 ns':>8s} {'5 s abm ms':>11s} {'5 s rk4 ms':>11s}")
     for r in results["models"]:
@@ -84,6 +152,26 @@ def main():
               f"{c['rhs_ns'][1]:8.1f} {c['rk4_step_ns'][1]:8.1f} {c['sim5s_abm_ms'][1]:11.3f} {c['sim5s_rk4_ms'][1]:11.3f}")
         print("    stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in r["stages_s"].items()))
         print("    ops after CSE: " + ", ".join(f"{k} {v}" for k, v in r["ops_after_cse"].items()))
+    peer = results["peer"]
+    ours = next(r for r in results["models"] if r["model"] == "bicycle_benchmark")
+    ratios = {
+        "rhs_ops_mmsgen_over_peer": ours["ops_after_cse"]["rhs"] / peer["ops_rhs"],
+        "rhs_ns_mmsgen_over_peer": ours["c"]["rhs_ns"][1] / peer["c"]["rhs_ns"][1],
+        "sim5s_rk4_mmsgen_over_peer": ours["c"]["sim5s_rk4_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
+        "generation_and_compile_mmsgen_over_peer": ours["generation_and_compile_s"] / peer["generation_and_compile_s"],
+    }
+    results["ratios"] = ratios
+    print()
+    print("peer (Kane's method, sympy.physics.mechanics, SymPy's test bicycle), same run:")
+    print("    stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in peer["timings_s"].items()))
+    print(f"    M and forcing after CSE {peer['ops_mass_forcing_after_cse']} ops ({peer['temporaries']} temporaries), "
+          f"rhs with the LU {peer['ops_rhs']} ops")
+    print(f"    rhs {peer['c']['rhs_ns'][1]:.1f} ns, RK4 step {peer['c']['rk4_step_ns'][1]:.1f} ns, "
+          f"5 s RK4 at 5 ms {peer['c']['sim5s_rk4_ms'][1]:.3f} ms")
+    a = peer["rhs_agreement"]
+    print(f"    agreement at a common state: steer acc {a['steer_acc_mmsgen']:.9f} vs {a['steer_acc_peer']:.9f}, "
+          f"roll acc {a['roll_acc_mmsgen']:.9f} vs {a['roll_acc_peer']:.9f}")
+    print("benchmark bicycle, mmsgen / peer: " + ", ".join(f"{k} {v:.3f}" for k, v in ratios.items()))
     out = ROOT / "bench" / "results.json"
     out.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")

@@ -93,20 +93,22 @@ def _meta(dyn, rendered, prefix) -> dict:
 
 
 def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
-             progress=None, use_cache=True, real: str = "double") -> Generated:
+             progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False) -> Generated:
     """Derive and emit the C of ``model``; reuse a cached result of the same model and generator."""
     from .codegen.emit import render, write
     from .dynamics import derive
     prefix = prefix or model.name
-    key = hashlib.sha256(json.dumps([model.source_hash, prefix, use_cse, spin_free, real, generator_fingerprint()])
+    key = hashlib.sha256(json.dumps([model.source_hash, prefix, use_cse, spin_free, real, fold_parameters,
+                                     generator_fingerprint()])
                          .encode()).hexdigest()[:20]
     cached = cache_dir() / "generated" / key
     if not (use_cache and (cached / "meta.json").exists()):
         t0 = time.perf_counter()
-        dyn = derive(model, spin_free=spin_free, progress=progress)
+        dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters)
         rendered = render(dyn, prefix=prefix, use_cse=use_cse, progress=progress, real=real)
         meta = _meta(dyn, rendered, prefix)
         meta["real"] = real
+        meta["fold_parameters"] = fold_parameters
         meta["timings"]["total"] = time.perf_counter() - t0
         tmp = cached.with_name(key + f".tmp{os.getpid()}")
         write(rendered, tmp, prefix)

@@ -88,9 +88,11 @@ def cli():
 @click.option("--prefix", default=None, help="Name of the emitted files and prefix of every symbol (default: the model name).")
 @click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True,
               help="Real type of the emitted C; literals, math functions and tolerances follow it.")
+@click.option("--fold-parameters", is_flag=True,
+              help="Bake the default parameter values into the C (firmware that never changes them); p is then ignored.")
 @click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress output.")
-def generate(model_path, out_dir, prefix, real, no_cse, quiet):
+def generate(model_path, out_dir, prefix, real, fold_parameters, no_cse, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
     from . import api
     from .codegen.emit import c_identifier_upper
@@ -99,7 +101,8 @@ def generate(model_path, out_dir, prefix, real, no_cse, quiet):
     prog = Progress(quiet)
     model = api.load(model_path)
     prog.say(f"mmsgen {__version__}: generating {model.name}")
-    gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real)
+    gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real,
+                       fold_parameters=fold_parameters)
     ops = gen.meta["ops"]
     prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
              f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")

@@ -141,7 +141,7 @@ def choose_partition(model: Model, ref: Reference):
     return indep, dep, C
 
 
-def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
+def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False) -> Dynamics:
     """Run the whole symbolic pipeline on ``model``."""
     t0 = time.perf_counter()
     timings = {}
@@ -203,7 +203,14 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
     Cv = [e for k in kin for e in k.velocity]
     m, N = len(C), len(names)
     pattern = np.array([[C[r][c] != 0 for c in dep] for r in range(m)])
-    rows, cols = red.choose_pivots(C_sample[:, dep], pattern)
+    # pivots from the symbolic block itself, evaluated at the sample configuration
+    R_s, r_s = sample_configuration(model, ref)
+    sigma_s = R_s.T @ np.array([float(c) for c in model.ground.up])
+    inputs = list(sigma) + [coords[c] for c in model.coordinates] + list(model.parameter_symbols)
+    flat = [C[r][c] for r in range(m) for c in dep]
+    values = list(sigma_s) + list(r_s) + [p.default for p in model.parameters]
+    CD_sample = np.array(scope.numeric(flat, inputs)(*values), dtype=float).reshape(m, len(dep))
+    rows, cols = red.choose_pivots(CD_sample, pattern)
     CD = [[C[r][c] for c in dep] for r in range(m)]
     lu = red.lu_factor(scope, CD, rows, cols)
     v_ind = [sym[nm] for nm in indep_names]
@@ -321,8 +328,19 @@ def derive(model: Model, spin_free: bool = True, progress=None) -> Dynamics:
                             "Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles",
                             [X, P], [("y", "NY", out_e, out_q)]),
     }
-    # every parameter-only subexpression gets a definition of its own (hoisted into <prefix>_prepare)
     everything = [e for f in dyn.functions.values() for _, _, exprs, _ in f.outputs for e in exprs]
+    if fold_parameters:
+        # bake the default values in (firmware that never changes them): constants fold into literals
+        values = {p.symbol: sp.Float(repr(p.default), 17) for p in model.parameters}
+        for sym in list(scope.defs):      # definition order: constants propagate forwards
+            e = scope.defs[sym].xreplace(values)
+            scope.defs[sym] = e
+            if e.is_Number and sym not in scope.opaque:
+                values[sym] = e
+        scope.checks = [(c.xreplace(values), st) for c, st in scope.checks]
+        scope.global_checks = [c.xreplace(values) for c in scope.global_checks]
+        everything = [sp.sympify(e).xreplace(values) for e in everything]
+    # every parameter-only subexpression gets a definition of its own (hoisted into <prefix>_prepare)
     rewritten = iter(scope.hoist_constants(model.parameter_symbols, everything))
     for f in dyn.functions.values():
         f.outputs = [(arg, size, [next(rewritten) for _ in exprs], qs) for arg, size, exprs, qs in f.outputs]

@@ -203,6 +203,24 @@ class Scope:
         return [(e, st) for e, st in self.checks
                 if all(f in defined or f not in self.defs for f in e.free_symbols)]
 
+    def numeric(self, outputs, inputs):
+        """A Python function of the ``inputs`` symbols computing ``outputs`` numerically through the
+        program (for choosing pivots at a sample point; not for production use)."""
+        from sympy.printing.pycode import PythonCodePrinter
+        printer = PythonCodePrinter({"fully_qualified_modules": True})
+        prog = self.program(outputs, leaves=set(inputs))
+        args = [f"a{k}" for k in range(len(inputs))]
+        names = {s: f"a{k}" for k, s in enumerate(inputs)}
+        names.update({s: f"v{k}" for k, (s, _) in enumerate(prog)})
+        def show(e):
+            return printer.doprint(sp.sympify(e).xreplace({s: sp.Symbol(n) for s, n in names.items()}))
+        lines = [f"def f({', '.join(args)}):", "    import math"]
+        lines += [f"    {names[s]} = {show(e)}" for s, e in prog]
+        lines.append("    return [" + ", ".join(show(o) for o in outputs) + "]")
+        ns: dict = {}
+        exec("\n".join(lines), ns)   # code generated here from SymPy expressions, never user text
+        return ns["f"]
+
     def inline(self, expr):
         """Fully substitute intermediates (for small expressions and tests only)."""
         expr = sp.sympify(expr)
