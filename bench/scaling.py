@@ -9,7 +9,6 @@ and the fitted growth exponents (log-log least squares).
 from __future__ import annotations
 
 import json
-import math
 import sys
 import tempfile
 import time
@@ -89,7 +88,6 @@ def main():
     out = ROOT / "bench" / "scaling.json"
     out.write_text(json.dumps({"rows": rows, "exponents": exps}, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")
-    del math
 
 
 if __name__ == "__main__":

@@ -252,6 +252,50 @@ def eig(model_path, speeds, params, as_json, quiet):
         click.echo(f"stable for {a:.14f} < {model.speed} < {b:.14f}")
 
 
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("--speed", type=float, required=True, help="Value of the declared forward velocity.")
+@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
+@click.option("--outputs", default="roll,steer", show_default=True,
+              help="Two named outputs for the restricted form (y, ydot).")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("-q", "--quiet", is_flag=True)
+def linearize(model_path, speed, params, outputs, as_json, quiet):
+    """State-space (A, B) of the reduced dynamics about steady upright straight running: in the
+    model's minimal coordinates, and restricted to two named outputs and their rates."""
+    from .analysis import linear
+    model, cm, p = _open(model_path, quiet or as_json, params)
+    if model.speed is None:
+        raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
+    A, B, names, inputs = linear.state_space(cm, speed, p)
+    result = {"speed": speed, "minimal": {"states": names, "inputs": inputs, "A": A.tolist(), "B": B.tolist()}}
+    outs = [o.strip() for o in outputs.split(",") if o.strip()]
+    unknown = [o for o in outs if o not in cm.outputs]
+    if unknown:
+        raise click.UsageError(f"unknown output '{unknown[0]}' (outputs: {', '.join(cm.outputs)})")
+    try:
+        Ar, Br, rn, _ = linear.restricted_state_space(cm, speed, p, outs)
+        result["restricted"] = {"states": rn, "inputs": inputs, "A": Ar.tolist(), "B": Br.tolist()}
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        result["restricted"] = None
+        if not as_json:
+            click.echo(f"(no restricted form: {exc})", err=True)
+    if as_json:
+        click.echo(json.dumps(result))
+        return
+    for key in ("minimal", "restricted"):
+        block = result[key]
+        if block is None:
+            continue
+        click.echo(f"{key} coordinates: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
+        click.echo("A =")
+        for row in block["A"]:
+            click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
+        click.echo("B =")
+        for row in block["B"]:
+            click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
+
+
 def main(argv=None):
     from .api import StatusError, UsageError
     argv = sys.argv[1:] if argv is None else list(argv)

@@ -212,8 +212,10 @@ class Scope:
         args = [f"a{k}" for k in range(len(inputs))]
         names = {s: f"a{k}" for k, s in enumerate(inputs)}
         names.update({s: f"v{k}" for k, (s, _) in enumerate(prog)})
+        rename = {s: sp.Symbol(n) for s, n in names.items()}
+
         def show(e):
-            return printer.doprint(sp.sympify(e).xreplace({s: sp.Symbol(n) for s, n in names.items()}))
+            return printer.doprint(sp.sympify(e).xreplace(rename))
         lines = [f"def f({', '.join(args)}):", "    import math"]
         lines += [f"    {names[s]} = {show(e)}" for s, e in prog]
         lines.append("    return [" + ", ".join(show(o) for o in outputs) + "]")

@@ -158,6 +158,46 @@ def state_space(cm, speed, p=None):
     return red, Bred, names, list(cm.meta["inputs"])
 
 
+def output_map(cm, speed, names, p=None, step=STEP):
+    """d(named outputs)/dz on the reduced chart coordinates (8th-order differences)."""
+    p = cm.parameters() if p is None else p
+    x0 = steady_state(cm, speed, p)
+    A, H = linearise(cm, x0, p=p)
+    n_config = 6 + len(cm.meta["coordinates"])
+    all_names = chart_names(cm)
+    red, rnames, removed, dep = reduce(A, H, all_names, n_config)
+    # the reduced coordinates as directions of the full chart (dependent ones follow the constraints)
+    n = A.shape[0]
+    ind = [i for i in range(n) if all_names[i] not in dep]
+    Hd, Hi = H[:, [all_names.index(d) for d in dep]], H[:, ind]
+    sol = -np.linalg.lstsq(Hd, Hi, rcond=None)[0] if dep else np.zeros((0, len(ind)))
+    idx = [cm.outputs.index(nm) for nm in names]
+    C = np.zeros((len(names), len(rnames)))
+    for k, nm in enumerate(rnames):
+        direction = np.zeros(n)
+        j = ind.index(all_names.index(nm))
+        direction[ind[j]] = 1.0
+        for a, d in enumerate(dep):
+            direction[all_names.index(d)] = sol[a, j]
+        dy = np.zeros(len(names))
+        for w, o in zip(STENCIL, OFFSETS):
+            if w:
+                dy += w * cm.named_outputs(retract(cm, x0, o * step * direction), p)[idx]
+        C[:, k] = dy / step
+    return C
+
+
+def restricted_state_space(cm, speed, p=None, outputs=("roll", "steer")):
+    """(A, B) in (y, ydot) for two named outputs y, e.g. Meijaard's (roll, steer, rates)."""
+    A, B, names, inputs = state_space(cm, speed, p)
+    C = output_map(cm, speed, list(outputs), p)
+    if A.shape[0] != 2 * len(outputs):
+        raise ValueError(f"the reduced block has {A.shape[0]} states, not {2 * len(outputs)}")
+    T = np.vstack([C, C @ A])
+    Ti = np.linalg.inv(T)
+    return T @ A @ Ti, T @ B, list(outputs) + [f"{o}_rate" for o in outputs], inputs
+
+
 def steady_state(cm, speed, p=None, values=None):
     """Upright straight-ahead motion at ``speed`` of the model's declared speed velocity."""
     name = cm.meta["speed"]

@@ -1,0 +1,41 @@
+"""`mmsgen linearize`: the (roll, steer) state-space model of the benchmark bicycle equals
+Meijaard's canonical form, A = [[0, I], [-M^-1 (g K0 + v^2 K2), -M^-1 v C1]], B = [0; M^-1]."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from mmsgen.cli import main
+
+from .conftest import MODELS
+
+
+def canonical(ref, v):
+    c = ref["canonical_matrices_published"]
+    M, C1, K0, K2 = (np.array(c[k]) for k in ("M", "C1", "K0", "K2"))
+    g = ref["parameters"]["g"]["value"]
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Mi @ (g * K0 + v ** 2 * K2), -Mi @ (v * C1)]])
+    B = np.vstack([np.zeros((2, 2)), Mi])
+    return A, B
+
+
+@pytest.mark.parametrize("v", [0.0, 1.0, 2.5, 4.29, 5.0, 6.0, 8.0, 10.0])
+def test_restricted_model_matches_meijaard(v, meijaard, capsys):
+    try:
+        main(["linearize", str(MODELS / "bicycle_benchmark.yaml"), "--speed", str(v), "--json"])
+    except SystemExit as exc:
+        assert exc.code in (0, None)
+    data = json.loads(capsys.readouterr().out)
+    r = data["restricted"]
+    assert r["states"] == ["roll", "steer", "roll_rate", "steer_rate"]
+    A, B = np.array(r["A"]), np.array(r["B"])
+    Am, Bm = canonical(meijaard, v)
+    # published matrices carry 14-16 digits
+    assert np.max(np.abs(A - Am)) < 1e-9
+    # Meijaard's steer torque is positive to the right: T_delta = -tau_r1 (r1 > 0 steers left)
+    steer_input = -B[:, r["inputs"].index("tau_r1")]
+    assert np.max(np.abs(steer_input - Bm[:, 1])) < 1e-9
+    assert np.array(data["minimal"]["A"]).shape == (4, 4)
