@@ -17,7 +17,8 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-## demo: generate, compile and simulate the benchmark bicycle; print a summary and write plots to out/demo
+## demo: generate, compile and simulate the benchmark bicycle, run the paper's two experiments
+## (scenarios/), print a summary beside the paper's numbers and write plots to out/demo
 demo: $(STAMP)
 	$(BIN)/python -m mmsgen.demo out/demo
 

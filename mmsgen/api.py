@@ -48,6 +48,17 @@ def generator_fingerprint() -> str:
     return h.hexdigest()[:16]
 
 
+def add_inputs_function(dyn, scenario):
+    """The scenario's input laws as the emitted function <prefix>_inputs(t, x, pw, u)."""
+    from .dynamics import Function
+    from .scenario import TIME, input_laws
+    laws = input_laws(scenario, dyn)
+    dyn.symbol_names[TIME] = "t"
+    dyn.functions["inputs"] = Function(
+        "inputs", f"Input laws of scenario '{scenario.name}' (joint torques as functions of t and the state)",
+        f"the laws of {Path(scenario.source).name}", ["t", "x", "p"], [("u", "NIN", laws, dyn.inputs)])
+
+
 @dataclass
 class Generated:
     directory: Path
@@ -80,6 +91,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "dependent": [model.velocity_names[i] for i in dyn.dependent],
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
         "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
+        "has_inputs": "inputs" in dyn.functions,
         "functions": [{"name": "prepare", "args": ["p"], "outputs": [("pw", rendered.npw)]}] +
                      [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],
                        "outputs": [(arg, len(exprs)) for arg, _, exprs, _ in f.outputs]}
@@ -93,18 +105,21 @@ def _meta(dyn, rendered, prefix) -> dict:
 
 
 def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
-             progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False) -> Generated:
+             progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False,
+             scenario=None) -> Generated:
     """Derive and emit the C of ``model``; reuse a cached result of the same model and generator."""
     from .codegen.emit import render, write
     from .dynamics import derive
     prefix = prefix or model.name
     key = hashlib.sha256(json.dumps([model.source_hash, prefix, use_cse, spin_free, real, fold_parameters,
-                                     generator_fingerprint()])
+                                     scenario.source_hash if scenario else None, generator_fingerprint()])
                          .encode()).hexdigest()[:20]
     cached = cache_dir() / "generated" / key
     if not (use_cache and (cached / "meta.json").exists()):
         t0 = time.perf_counter()
         dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters)
+        if scenario is not None:
+            add_inputs_function(dyn, scenario)
         rendered = render(dyn, prefix=prefix, use_cse=use_cse, progress=progress, real=real)
         meta = _meta(dyn, rendered, prefix)
         meta["real"] = real
@@ -298,17 +313,37 @@ class CompiledModel:
             return {"t": t, "x": xs}
         return self.record(t, xs, u, p)
 
+    def run_scenario(self, x0, t_end, dt, stepper="abm", p=None):
+        """Run the scenario's input laws and the stepper in C (<prefix>_simulate)."""
+        if not self.meta.get("has_inputs"):
+            raise UsageError("this module was generated without a scenario")
+        p = self.parameters() if p is None else np.asarray(p, float)
+        steps = int(round(t_end / dt))
+        xs = np.zeros((steps + 1, self.nx))
+        us = np.zeros((steps + 1, self.nin))
+        done = self.ffi.new("int *")
+        f = getattr(self.lib, f"{self.prefix}_simulate")
+        st = f(self._ptr(np.ascontiguousarray(x0, dtype=float)), self._ptr(self.workspace(p)), 0.0, dt, steps,
+               1 if stepper == "abm" else 0, self._ptr(xs), self._ptr(us), done)
+        if st:
+            raise StatusError(f"simulate at step {done[0]} (t = {done[0] * dt:g})", st)
+        return np.arange(steps + 1) * dt, xs, us
+
     def record(self, t, xs, u, p):
         cols = {"t": t}
         for i, nm in enumerate(self.states):
             cols[nm] = xs[:, i]
+        us = np.asarray(u, float)
+        us = np.broadcast_to(us, (len(xs), self.nin)) if us.ndim == 1 else us
+        for i, nm in enumerate(self.meta["inputs"]):
+            cols[nm] = us[:, i]
         E, H, V, L, Y = [], [], [], [], []
-        for x in xs:
+        for x, uk in zip(xs, us):
             E.append(self.energy(x, p))
             h, v = self.residuals(x, p)
             H.append(h)
             V.append(v)
-            L.append(self.dynamics(x, u, p)[1])
+            L.append(self.dynamics(x, uk, p)[1])
             Y.append(self.named_outputs(x, p))
         E, H, V, L, Y = map(np.array, (E, H, V, L, Y))
         cols["energy"] = E[:, 2]

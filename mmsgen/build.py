@@ -30,7 +30,7 @@ def cdef_for(meta: dict) -> str:
     size = {"x": s["NX"], "u": s["NIN"], "p": s["NP"], "pw": s["NPW"]}
     lines = [f"typedef double {p}_real;", f"void {p}_default_parameters(double p[{s['NP']}]);"]
     for f in meta["functions"]:
-        args = [f"const double {a}[{size[a]}]" for a in f["args"]]
+        args = ["double t" if a == "t" else f"const double {a}[{size[a]}]" for a in f["args"]]
         args += [f"double {arg}[{n}]" for arg, n in f["outputs"]]
         lines.append(f"int {p}_{f['name']}({', '.join(args)});")
     nx, nin, npar = s["NX"], s["NIN"], s["NPW"]
@@ -41,6 +41,9 @@ def cdef_for(meta: dict) -> str:
         f"void {p}_abm_init({p}_abm_state *s);",
         f"int {p}_abm_step({p}_abm_state *s, const double x[{nx}], const double u[{nin}], const double p[{npar}], double h, double x_next[{nx}]);",
     ]
+    if meta.get("has_inputs"):
+        lines.append(f"int {p}_simulate(const double x0[{nx}], const double pw[{npar}], double t0, double h, int steps, "
+                     "int stepper, double *xs, double *us, int *done);")
     return "\n".join(lines)
 
 

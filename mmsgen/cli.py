@@ -229,8 +229,10 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
 @click.option("--speeds", required=True, metavar="START:STOP:STEP", help="Speeds of the declared forward velocity.")
 @click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
+              help="Write real and imaginary parts against speed, the stable range shaded (PNG).")
 @click.option("-q", "--quiet", is_flag=True)
-def eig(model_path, speeds, params, as_json, quiet):
+def eig(model_path, speeds, params, as_json, plot_path, quiet):
     """Eigenvalues of the linearised reduced dynamics about steady upright straight running."""
     from .analysis import linear
     grid = _range(speeds)
@@ -238,6 +240,10 @@ def eig(model_path, speeds, params, as_json, quiet):
     if model.speed is None:
         raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
     evs, bounds, ranges = linear.stability(cm, grid, p)
+    if plot_path:
+        from .analysis import plots
+        plots.eigen_figure(grid, evs, ranges, plot_path, title=f"{model.name}: eigenvalues against speed",
+                           speed_name=model.speed)
     if as_json:
         click.echo(json.dumps({"speeds": grid,
                                "eigenvalues": [[[float(e.real), float(e.imag)] for e in ev] for ev in evs],
@@ -294,6 +300,59 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
         click.echo("B =")
         for row in block["B"]:
             click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
+
+
+@cli.command()
+@click.argument("scenario_path", metavar="SCENARIO.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the CSV and plots.")
+@click.option("--no-plots", is_flag=True, help="Write the CSV only.")
+@click.option("-q", "--quiet", is_flag=True)
+def run(scenario_path, out_dir, no_plots, quiet):
+    """Run a scenario entirely in C (input laws and stepper); write OUT/<name>.csv and its figures."""
+    from pathlib import Path
+    from . import api
+    from .analysis import plots
+    from .scenario import load_scenario
+    prog = Progress(quiet)
+    sc = load_scenario(scenario_path)
+    model = api.load(sc.model_path)
+    prog.say(f"mmsgen {__version__}: scenario {sc.name} on {model.name}")
+    gen = api.generate(model, scenario=sc, progress=prog)
+    cm = api.compile(gen, model)
+    p = cm.parameters(sc.parameters)
+    x0 = cm.initial_state(sc.initial, p)
+    t0 = time.perf_counter()
+    t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
+    elapsed = time.perf_counter() - t0
+    cols = cm.record(t, xs, us, p)
+    cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
+    out = Path(out_dir)
+    api.write_csv(out / f"{sc.name}.csv", cols)
+    files = []
+    if not no_plots:
+        standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
+        files = plots.run_figures(cols, out, title=sc.name, standing=standing)
+    prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
+             f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else ""))
+
+
+@cli.command()
+@click.argument("csv_path", metavar="OUT.csv", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
+              help="Directory for the figures (default: next to the CSV).")
+def plot(csv_path, out_dir):
+    """Draw the figures of a run from its CSV."""
+    from pathlib import Path
+    from .analysis import plots
+    try:
+        cols = plots.read_csv(csv_path)
+    except (ValueError, OSError) as exc:
+        raise click.UsageError(f"{csv_path}: not a run's CSV ({exc})") from None
+    if "t" not in cols:
+        raise click.UsageError(f"{csv_path}: not a run's CSV (no column 't')")
+    standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
+    files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing)
+    click.echo(f"wrote {len(files)} figures", err=True)
 
 
 def main(argv=None):

@@ -98,6 +98,54 @@ def main(argv=None):
           f"roll rate {run['Omega0y'][0]:.3f} -> {run['Omega0y'][-1]:.2e} rad/s")
     print(f"  relative energy drift {(E.max() - E.min()) / E[0]:.1e}; max contact height residual {hol:.1e} m")
     print(f"  plots and CSV in {out}/")
+    paper_table(out)
+
+
+def turn_figures(cols, t1=0.0, t4=2.0):
+    """The turn's curvature while the handlebar is turned (signed mean over [t1, t4] of the rear
+    contact's path: the brief countersteer at the start curves the other way) and the largest
+    forward migration of the front contact angle (psi2 decreasing moves the point forward)."""
+    t, x, y = cols["t"], cols["rear_x"], cols["rear_y"]
+    dx, dy = np.gradient(x, t), np.gradient(y, t)
+    ddx, ddy = np.gradient(dx, t), np.gradient(dy, t)
+    k = (dx * ddy - dy * ddx) / (dx ** 2 + dy ** 2) ** 1.5
+    m = (t >= t1) & (t <= t4)
+    return float(abs(np.mean(k[m]))), float(cols["psi2"][0] - cols["psi2"].min())
+
+
+def paper_table(out: Path):
+    """Run the paper's two experiments (scenarios/) in C and print them beside the paper's numbers."""
+    from .analysis import plots
+    from .scenario import load_scenario
+    rows = {}
+    for name in ("free_bicycle", "turn"):
+        sc = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
+        model = api.load(sc.model_path)
+        cm = api.compile(api.generate(model, scenario=sc), model)
+        p = cm.parameters(sc.parameters)
+        x0 = cm.initial_state(sc.initial, p)
+        t0 = time.perf_counter()
+        t, xs, us = cm.run_scenario(x0, 5.0, 0.005, "abm", p)
+        t5 = time.perf_counter() - t0
+        t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
+        cols = cm.record(t, xs, us, p)
+        cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
+        api.write_csv(out / name / f"{name}.csv", cols)
+        plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")})
+        rows[name] = (cols, t5)
+    free, t5 = rows["free_bicycle"]
+    turn, _ = rows["turn"]
+    kappa, migration = turn_figures(turn)
+    lam = api.load(ROOT / "models" / "bicycle_benchmark.yaml").defaults()["lambda"]
+    print()
+    print("  the paper's section 7.3 beside mmsgen (scenarios/free_bicycle.yaml, scenarios/turn.yaml):")
+    print(f"    free bicycle, final forward speed V0y : paper ~4.625 m/s      mmsgen {free['V0y'][-1]:.4f} m/s")
+    print(f"    standing contact angles psi2, psi3     : paper pi + theta, pi  mmsgen {free['psi2'][0]:.6f} "
+          f"(pi + lambda = {np.pi + lam:.6f}), {free['psi3'][0]:.6f}")
+    print(f"    turn curvature, handlebar turned        : paper ~0.067 1/m      mmsgen {kappa:.4f} 1/m (mean over 0-2 s)")
+    print(f"    forward migration of psi2 in the turn   : paper ~0.13 rad       mmsgen {migration:.4f} rad")
+    print(f"    5 s of simulation at dt = 5 ms          : paper 2.6 s (Matlab)  mmsgen {t5 * 1e3:.2f} ms (C, predictor-corrector)")
+    print(f"  runs and figures in {out}/free_bicycle/ and {out}/turn/")
 
 
 if __name__ == "__main__":

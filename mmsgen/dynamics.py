@@ -280,6 +280,11 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     out_e += [S.dot(tuple(model.ground.forward), pos), S.dot(tuple(model.ground.left), pos)]
     out_q += [Quantity("x", "m", "position of O0 along the ground's forward axis"),
               Quantity("y", "m", "position of O0 along the ground's left axis")]
+    for k in kin:   # contact points on the ground (for top views)
+        g = S.add(pos, S.matvec(Re0, k.point0))
+        out_e += [S.dot(tuple(model.ground.forward), g), S.dot(tuple(model.ground.left), g)]
+        out_q += [Quantity(f"{k.name}_x", "m", f"contact point of '{k.name}' along the ground's forward axis"),
+                  Quantity(f"{k.name}_y", "m", f"contact point of '{k.name}' along the ground's left axis")]
     for i, nm in enumerate(names):
         out_e.append(v[i])
         out_q.append(Quantity(nm, "m/s" if i < 3 else "rad/s", "full velocity"))

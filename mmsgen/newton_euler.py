@@ -40,6 +40,7 @@ class BodyState:
     height: sp.Expr     # height of O_j above O_0 along the vertical
     inertia: tuple      # (m, h, I_O) in F_j
     spin_free: bool = False
+    origin0: tuple = (0, 0, 0)   # O_j in F0
 
 
 @dataclass
@@ -128,8 +129,9 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
                 J[r + 3][c] = scope.let(f"b{j}_J{r + 3}_{c}", jw[r])
         up = scope.lets(f"b{j}_up", S.rot_t(R, par.up), "xyz")
         height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P))
+        origin0 = scope.lets(f"b{j}_O0", S.add(par.origin0, S.matvec(par.R0, P)), "xyz")
         states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
-                                _inertia(scope, j, body), sf))
+                                _inertia(scope, j, body), sf, origin0))
     return states
 
 

@@ -137,7 +137,7 @@ class Scope:
             if _is_trivial(e) or e.is_Atom:
                 return e
             if e not in memo:
-                sym = self.let("k", e)
+                sym = self.let("pc", e)
                 memo[e] = sym
                 if isinstance(sym, sp.Symbol) and sym in self.defs:
                     const.add(sym)

@@ -107,7 +107,7 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 510 before CSE, 119 after. */
+ * Operations: 527 before CSE, 119 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[0];
@@ -165,6 +165,8 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t t8 = p_h3 - t4*t7;
     const real_t t9 = -t8;
     const real_t b1_J2_5 = t11*t4 - t5*t9;
+    const real_t b1_O0x = t9;
+    const real_t b1_O0y = t10;
     const real_t t12 = p_m1*p_x1;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b1_hx = t12;
@@ -191,77 +193,77 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t t19 = -t16*t18;
     const real_t c1_2_I11 = p_I2zz + b1_I11 + t19;
     const real_t c1_2_I22 = p_I2xx + b1_I22 + t19;
-    const real_t k = t5;
-    const real_t k_5 = t6;
-    const real_t k_6 = t4;
-    const real_t k_7 = -t4;
-    const real_t k_8 = t9;
-    const real_t k_9 = t11;
-    const real_t k_10 = t10;
-    const real_t k_11 = t8;
+    const real_t pc = t5;
+    const real_t pc_5 = t6;
+    const real_t pc_6 = t4;
+    const real_t pc_7 = -t4;
+    const real_t pc_8 = t9;
+    const real_t pc_9 = t11;
+    const real_t pc_10 = t10;
+    const real_t pc_11 = t8;
     const real_t t20 = t4*t9;
     const real_t t21 = t11*t5 + t20;
-    const real_t k_12 = t21;
-    const real_t k_13 = -t21;
-    const real_t k_14 = t16;
-    const real_t k_15 = t17;
-    const real_t k_16 = b1_J5_3*t17;
-    const real_t k_17 = b1_J5_4*t17;
-    const real_t k_18 = -p_I2zz*t5;
-    const real_t k_19 = -p_I2zz*t4;
+    const real_t pc_12 = t21;
+    const real_t pc_13 = -t21;
+    const real_t pc_14 = t16;
+    const real_t pc_15 = t17;
+    const real_t pc_16 = b1_J5_3*t17;
+    const real_t pc_17 = b1_J5_4*t17;
+    const real_t pc_18 = -p_I2zz*t5;
+    const real_t pc_19 = -p_I2zz*t4;
     const real_t t22 = c1_2_hx*t5;
-    const real_t k_20 = -t22;
+    const real_t pc_20 = -t22;
     const real_t t23 = c1_2_hx*t4;
-    const real_t k_21 = -t23;
+    const real_t pc_21 = -t23;
     const real_t t24 = b1_I02*t5;
-    const real_t k_22 = t24;
-    const real_t k_23 = c1_2_hx*t10;
-    const real_t k_24 = c1_2_I22*t4;
-    const real_t k_25 = b1_I02*t4;
-    const real_t k_26 = -c1_2_hx*t9;
-    const real_t k_27 = -c1_2_I22*t5;
-    const real_t k_28 = t10*t22;
-    const real_t k_29 = -c1_2_hx*t20;
-    const real_t k_30 = t22;
+    const real_t pc_22 = t24;
+    const real_t pc_23 = c1_2_hx*t10;
+    const real_t pc_24 = c1_2_I22*t4;
+    const real_t pc_25 = b1_I02*t4;
+    const real_t pc_26 = -c1_2_hx*t9;
+    const real_t pc_27 = -c1_2_I22*t5;
+    const real_t pc_28 = t10*t22;
+    const real_t pc_29 = -c1_2_hx*t20;
+    const real_t pc_30 = t22;
     const real_t t25 = b1_hz*t4;
     const real_t t26 = p_m1 + p_m2;
     const real_t t27 = t26*t9;
-    const real_t k_31 = b0_hx + t25 + t27;
-    const real_t k_32 = t23;
+    const real_t pc_31 = b0_hx + t25 + t27;
+    const real_t pc_32 = t23;
     const real_t t28 = b1_hz*t5;
     const real_t t29 = -t28;
     const real_t t30 = t10*t26;
-    const real_t k_33 = b0_hy + t29 + t30;
-    const real_t k_34 = b1_I02_1*t4;
-    const real_t k_35 = t28;
+    const real_t pc_33 = b0_hy + t29 + t30;
+    const real_t pc_34 = b1_I02_1*t4;
+    const real_t pc_35 = t28;
     const real_t t31 = 2*p_c - 2*t5*t7 + 2*p_w;
-    const real_t k_36 = -t31;
-    const real_t k_37 = c0_3_I00 - t11*t30;
-    const real_t k_38 = t25;
-    const real_t k_39 = b0_I01 - t10*t27;
-    const real_t k_40 = -b1_I02_1*t5;
-    const real_t k_41 = b0_I01_0 - t11*t26*t8;
+    const real_t pc_36 = -t31;
+    const real_t pc_37 = c0_3_I00 - t11*t30;
+    const real_t pc_38 = t25;
+    const real_t pc_39 = b0_I01 - t10*t27;
+    const real_t pc_40 = -b1_I02_1*t5;
+    const real_t pc_41 = b0_I01_0 - t11*t26*t8;
     const real_t t32 = 2*p_h3 - 2*t4*t7;
-    const real_t k_42 = -t32;
-    const real_t k_43 = c0_3_I11 - t27*t8;
-    const real_t k_44 = c1_2_hx*t11;
-    const real_t k_45 = -t24;
-    const real_t k_46 = -t25;
-    const real_t k_47 = t32;
-    const real_t k_48 = t29;
-    const real_t k_49 = t31;
-    const real_t k_50 = c0_3_I22 - t26*(t10*t11 + t8*t9);
-    const real_t k_51 = -0.5*p_h2;
-    const real_t k_52 = -0.5*p_h3;
-    const real_t k_53 = p_m0 + p_m3 + t26;
-    const real_t k_54 = (0.5)*p_I2xx;
-    const real_t k_55 = (0.5)*p_I2zz;
-    const real_t k_56 = (0.5)*p_I3xx;
-    const real_t k_57 = (0.5)*p_I3zz;
-    const real_t k_58 = (0.5)*p_m2;
-    const real_t k_59 = (0.5)*p_m3;
-    const real_t k_60 = p_g*p_m2;
-    const real_t k_61 = p_g*p_m3;
+    const real_t pc_42 = -t32;
+    const real_t pc_43 = c0_3_I11 - t27*t8;
+    const real_t pc_44 = c1_2_hx*t11;
+    const real_t pc_45 = -t24;
+    const real_t pc_46 = -t25;
+    const real_t pc_47 = t32;
+    const real_t pc_48 = t29;
+    const real_t pc_49 = t31;
+    const real_t pc_50 = c0_3_I22 - t26*(t10*t11 + t8*t9);
+    const real_t pc_51 = -0.5*p_h2;
+    const real_t pc_52 = -0.5*p_h3;
+    const real_t pc_53 = p_m0 + p_m3 + t26;
+    const real_t pc_54 = (0.5)*p_I2xx;
+    const real_t pc_55 = (0.5)*p_I2zz;
+    const real_t pc_56 = (0.5)*p_I3xx;
+    const real_t pc_57 = (0.5)*p_I3zz;
+    const real_t pc_58 = (0.5)*p_m2;
+    const real_t pc_59 = (0.5)*p_m3;
+    const real_t pc_60 = p_g*p_m2;
+    const real_t pc_61 = p_g*p_m3;
     const real_t t33 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(t33 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
@@ -306,76 +308,78 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t out37_ = b1_J5_3;  /* b1_J5_3 */
     const real_t out38_ = b1_J5_4;  /* b1_J5_4 */
     const real_t out39_ = b1_J2_5;  /* b1_J2_5 */
-    const real_t out40_ = b1_hx;  /* b1_hx */
-    const real_t out41_ = b1_hz;  /* b1_hz */
-    const real_t out42_ = b1_I00;  /* b1_I00 */
-    const real_t out43_ = b1_I02;  /* b1_I02 */
-    const real_t out44_ = b1_I11;  /* b1_I11 */
-    const real_t out45_ = b1_I02_1;  /* b1_I02_1 */
-    const real_t out46_ = b1_I22;  /* b1_I22 */
-    const real_t out47_ = b2_J2_6;  /* b2_J2_6 */
-    const real_t out48_ = c1_2_hx;  /* c1_2_hx */
-    const real_t out49_ = c1_2_I00;  /* c1_2_I00 */
-    const real_t out50_ = c1_2_I11;  /* c1_2_I11 */
-    const real_t out51_ = c1_2_I22;  /* c1_2_I22 */
-    const real_t out52_ = k;  /* k */
-    const real_t out53_ = k_5;  /* k_5 */
-    const real_t out54_ = k_6;  /* k_6 */
-    const real_t out55_ = k_7;  /* k_7 */
-    const real_t out56_ = k_8;  /* k_8 */
-    const real_t out57_ = k_9;  /* k_9 */
-    const real_t out58_ = k_10;  /* k_10 */
-    const real_t out59_ = k_11;  /* k_11 */
-    const real_t out60_ = k_12;  /* k_12 */
-    const real_t out61_ = k_13;  /* k_13 */
-    const real_t out62_ = k_14;  /* k_14 */
-    const real_t out63_ = k_15;  /* k_15 */
-    const real_t out64_ = k_16;  /* k_16 */
-    const real_t out65_ = k_17;  /* k_17 */
-    const real_t out66_ = k_18;  /* k_18 */
-    const real_t out67_ = k_19;  /* k_19 */
-    const real_t out68_ = k_20;  /* k_20 */
-    const real_t out69_ = k_21;  /* k_21 */
-    const real_t out70_ = k_22;  /* k_22 */
-    const real_t out71_ = k_23;  /* k_23 */
-    const real_t out72_ = k_24;  /* k_24 */
-    const real_t out73_ = k_25;  /* k_25 */
-    const real_t out74_ = k_26;  /* k_26 */
-    const real_t out75_ = k_27;  /* k_27 */
-    const real_t out76_ = k_28;  /* k_28 */
-    const real_t out77_ = k_29;  /* k_29 */
-    const real_t out78_ = k_30;  /* k_30 */
-    const real_t out79_ = k_31;  /* k_31 */
-    const real_t out80_ = k_32;  /* k_32 */
-    const real_t out81_ = k_33;  /* k_33 */
-    const real_t out82_ = k_34;  /* k_34 */
-    const real_t out83_ = k_35;  /* k_35 */
-    const real_t out84_ = k_36;  /* k_36 */
-    const real_t out85_ = k_37;  /* k_37 */
-    const real_t out86_ = k_38;  /* k_38 */
-    const real_t out87_ = k_39;  /* k_39 */
-    const real_t out88_ = k_40;  /* k_40 */
-    const real_t out89_ = k_41;  /* k_41 */
-    const real_t out90_ = k_42;  /* k_42 */
-    const real_t out91_ = k_43;  /* k_43 */
-    const real_t out92_ = k_44;  /* k_44 */
-    const real_t out93_ = k_45;  /* k_45 */
-    const real_t out94_ = k_46;  /* k_46 */
-    const real_t out95_ = k_47;  /* k_47 */
-    const real_t out96_ = k_48;  /* k_48 */
-    const real_t out97_ = k_49;  /* k_49 */
-    const real_t out98_ = k_50;  /* k_50 */
-    const real_t out99_ = k_51;  /* k_51 */
-    const real_t out100_ = k_52;  /* k_52 */
-    const real_t out101_ = k_53;  /* k_53 */
-    const real_t out102_ = k_54;  /* k_54 */
-    const real_t out103_ = k_55;  /* k_55 */
-    const real_t out104_ = k_56;  /* k_56 */
-    const real_t out105_ = k_57;  /* k_57 */
-    const real_t out106_ = k_58;  /* k_58 */
-    const real_t out107_ = k_59;  /* k_59 */
-    const real_t out108_ = k_60;  /* k_60 */
-    const real_t out109_ = k_61;  /* k_61 */
+    const real_t out40_ = b1_O0x;  /* b1_O0x */
+    const real_t out41_ = b1_O0y;  /* b1_O0y */
+    const real_t out42_ = b1_hx;  /* b1_hx */
+    const real_t out43_ = b1_hz;  /* b1_hz */
+    const real_t out44_ = b1_I00;  /* b1_I00 */
+    const real_t out45_ = b1_I02;  /* b1_I02 */
+    const real_t out46_ = b1_I11;  /* b1_I11 */
+    const real_t out47_ = b1_I02_1;  /* b1_I02_1 */
+    const real_t out48_ = b1_I22;  /* b1_I22 */
+    const real_t out49_ = b2_J2_6;  /* b2_J2_6 */
+    const real_t out50_ = c1_2_hx;  /* c1_2_hx */
+    const real_t out51_ = c1_2_I00;  /* c1_2_I00 */
+    const real_t out52_ = c1_2_I11;  /* c1_2_I11 */
+    const real_t out53_ = c1_2_I22;  /* c1_2_I22 */
+    const real_t out54_ = pc;  /* pc */
+    const real_t out55_ = pc_5;  /* pc_5 */
+    const real_t out56_ = pc_6;  /* pc_6 */
+    const real_t out57_ = pc_7;  /* pc_7 */
+    const real_t out58_ = pc_8;  /* pc_8 */
+    const real_t out59_ = pc_9;  /* pc_9 */
+    const real_t out60_ = pc_10;  /* pc_10 */
+    const real_t out61_ = pc_11;  /* pc_11 */
+    const real_t out62_ = pc_12;  /* pc_12 */
+    const real_t out63_ = pc_13;  /* pc_13 */
+    const real_t out64_ = pc_14;  /* pc_14 */
+    const real_t out65_ = pc_15;  /* pc_15 */
+    const real_t out66_ = pc_16;  /* pc_16 */
+    const real_t out67_ = pc_17;  /* pc_17 */
+    const real_t out68_ = pc_18;  /* pc_18 */
+    const real_t out69_ = pc_19;  /* pc_19 */
+    const real_t out70_ = pc_20;  /* pc_20 */
+    const real_t out71_ = pc_21;  /* pc_21 */
+    const real_t out72_ = pc_22;  /* pc_22 */
+    const real_t out73_ = pc_23;  /* pc_23 */
+    const real_t out74_ = pc_24;  /* pc_24 */
+    const real_t out75_ = pc_25;  /* pc_25 */
+    const real_t out76_ = pc_26;  /* pc_26 */
+    const real_t out77_ = pc_27;  /* pc_27 */
+    const real_t out78_ = pc_28;  /* pc_28 */
+    const real_t out79_ = pc_29;  /* pc_29 */
+    const real_t out80_ = pc_30;  /* pc_30 */
+    const real_t out81_ = pc_31;  /* pc_31 */
+    const real_t out82_ = pc_32;  /* pc_32 */
+    const real_t out83_ = pc_33;  /* pc_33 */
+    const real_t out84_ = pc_34;  /* pc_34 */
+    const real_t out85_ = pc_35;  /* pc_35 */
+    const real_t out86_ = pc_36;  /* pc_36 */
+    const real_t out87_ = pc_37;  /* pc_37 */
+    const real_t out88_ = pc_38;  /* pc_38 */
+    const real_t out89_ = pc_39;  /* pc_39 */
+    const real_t out90_ = pc_40;  /* pc_40 */
+    const real_t out91_ = pc_41;  /* pc_41 */
+    const real_t out92_ = pc_42;  /* pc_42 */
+    const real_t out93_ = pc_43;  /* pc_43 */
+    const real_t out94_ = pc_44;  /* pc_44 */
+    const real_t out95_ = pc_45;  /* pc_45 */
+    const real_t out96_ = pc_46;  /* pc_46 */
+    const real_t out97_ = pc_47;  /* pc_47 */
+    const real_t out98_ = pc_48;  /* pc_48 */
+    const real_t out99_ = pc_49;  /* pc_49 */
+    const real_t out100_ = pc_50;  /* pc_50 */
+    const real_t out101_ = pc_51;  /* pc_51 */
+    const real_t out102_ = pc_52;  /* pc_52 */
+    const real_t out103_ = pc_53;  /* pc_53 */
+    const real_t out104_ = pc_54;  /* pc_54 */
+    const real_t out105_ = pc_55;  /* pc_55 */
+    const real_t out106_ = pc_56;  /* pc_56 */
+    const real_t out107_ = pc_57;  /* pc_57 */
+    const real_t out108_ = pc_58;  /* pc_58 */
+    const real_t out109_ = pc_59;  /* pc_59 */
+    const real_t out110_ = pc_60;  /* pc_60 */
+    const real_t out111_ = pc_61;  /* pc_61 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -403,7 +407,7 @@ out92_ - out92_ == 0 && out93_ - out93_ == 0 && out94_ - out94_ == 0 && out95_ -
 out96_ - out96_ == 0 && out97_ - out97_ == 0 && out98_ - out98_ == 0 && out99_ - out99_ == 0 &&
 out100_ - out100_ == 0 && out101_ - out101_ == 0 && out102_ - out102_ == 0 && out103_ - out103_ == 0 &&
 out104_ - out104_ == 0 && out105_ - out105_ == 0 && out106_ - out106_ == 0 && out107_ - out107_ == 0 &&
-out108_ - out108_ == 0 && out109_ - out109_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+out108_ - out108_ == 0 && out109_ - out109_ == 0 && out110_ - out110_ == 0 && out111_ - out111_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -514,6 +518,8 @@ out108_ - out108_ == 0 && out109_ - out109_ == 0)) return BICYCLE_PAPER_ERR_NONF
     pw[107] = out107_;
     pw[108] = out108_;
     pw[109] = out109_;
+    pw[110] = out110_;
+    pw[111] = out111_;
     return BICYCLE_PAPER_OK;
 }
 
@@ -556,68 +562,68 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t b1_J5_3 = pw[37];
     const real_t b1_J5_4 = pw[38];
     const real_t b1_J2_5 = pw[39];
-    const real_t b1_hx = pw[40];
-    const real_t b1_hz = pw[41];
-    const real_t b1_I00 = pw[42];
-    const real_t b1_I02 = pw[43];
-    const real_t b1_I11 = pw[44];
-    const real_t b1_I02_1 = pw[45];
-    const real_t b1_I22 = pw[46];
-    const real_t b2_J2_6 = pw[47];
-    const real_t c1_2_hx = pw[48];
-    const real_t c1_2_I00 = pw[49];
-    const real_t c1_2_I11 = pw[50];
-    const real_t c1_2_I22 = pw[51];
-    const real_t k = pw[52];
-    const real_t k_5 = pw[53];
-    const real_t k_6 = pw[54];
-    const real_t k_7 = pw[55];
-    const real_t k_8 = pw[56];
-    const real_t k_9 = pw[57];
-    const real_t k_10 = pw[58];
-    const real_t k_11 = pw[59];
-    const real_t k_12 = pw[60];
-    const real_t k_13 = pw[61];
-    const real_t k_14 = pw[62];
-    const real_t k_15 = pw[63];
-    const real_t k_16 = pw[64];
-    const real_t k_17 = pw[65];
-    const real_t k_18 = pw[66];
-    const real_t k_19 = pw[67];
-    const real_t k_20 = pw[68];
-    const real_t k_21 = pw[69];
-    const real_t k_22 = pw[70];
-    const real_t k_23 = pw[71];
-    const real_t k_24 = pw[72];
-    const real_t k_25 = pw[73];
-    const real_t k_26 = pw[74];
-    const real_t k_27 = pw[75];
-    const real_t k_28 = pw[76];
-    const real_t k_29 = pw[77];
-    const real_t k_30 = pw[78];
-    const real_t k_31 = pw[79];
-    const real_t k_32 = pw[80];
-    const real_t k_33 = pw[81];
-    const real_t k_34 = pw[82];
-    const real_t k_35 = pw[83];
-    const real_t k_36 = pw[84];
-    const real_t k_37 = pw[85];
-    const real_t k_38 = pw[86];
-    const real_t k_39 = pw[87];
-    const real_t k_40 = pw[88];
-    const real_t k_41 = pw[89];
-    const real_t k_42 = pw[90];
-    const real_t k_43 = pw[91];
-    const real_t k_44 = pw[92];
-    const real_t k_45 = pw[93];
-    const real_t k_46 = pw[94];
-    const real_t k_47 = pw[95];
-    const real_t k_48 = pw[96];
-    const real_t k_49 = pw[97];
-    const real_t k_50 = pw[98];
-    const real_t k_51 = pw[99];
-    const real_t k_52 = pw[100];
-    const real_t k_53 = pw[101];
+    const real_t b1_hx = pw[42];
+    const real_t b1_hz = pw[43];
+    const real_t b1_I00 = pw[44];
+    const real_t b1_I02 = pw[45];
+    const real_t b1_I11 = pw[46];
+    const real_t b1_I02_1 = pw[47];
+    const real_t b1_I22 = pw[48];
+    const real_t b2_J2_6 = pw[49];
+    const real_t c1_2_hx = pw[50];
+    const real_t c1_2_I00 = pw[51];
+    const real_t c1_2_I11 = pw[52];
+    const real_t c1_2_I22 = pw[53];
+    const real_t pc = pw[54];
+    const real_t pc_5 = pw[55];
+    const real_t pc_6 = pw[56];
+    const real_t pc_7 = pw[57];
+    const real_t pc_8 = pw[58];
+    const real_t pc_9 = pw[59];
+    const real_t pc_10 = pw[60];
+    const real_t pc_11 = pw[61];
+    const real_t pc_12 = pw[62];
+    const real_t pc_13 = pw[63];
+    const real_t pc_14 = pw[64];
+    const real_t pc_15 = pw[65];
+    const real_t pc_16 = pw[66];
+    const real_t pc_17 = pw[67];
+    const real_t pc_18 = pw[68];
+    const real_t pc_19 = pw[69];
+    const real_t pc_20 = pw[70];
+    const real_t pc_21 = pw[71];
+    const real_t pc_22 = pw[72];
+    const real_t pc_23 = pw[73];
+    const real_t pc_24 = pw[74];
+    const real_t pc_25 = pw[75];
+    const real_t pc_26 = pw[76];
+    const real_t pc_27 = pw[77];
+    const real_t pc_28 = pw[78];
+    const real_t pc_29 = pw[79];
+    const real_t pc_30 = pw[80];
+    const real_t pc_31 = pw[81];
+    const real_t pc_32 = pw[82];
+    const real_t pc_33 = pw[83];
+    const real_t pc_34 = pw[84];
+    const real_t pc_35 = pw[85];
+    const real_t pc_36 = pw[86];
+    const real_t pc_37 = pw[87];
+    const real_t pc_38 = pw[88];
+    const real_t pc_39 = pw[89];
+    const real_t pc_40 = pw[90];
+    const real_t pc_41 = pw[91];
+    const real_t pc_42 = pw[92];
+    const real_t pc_43 = pw[93];
+    const real_t pc_44 = pw[94];
+    const real_t pc_45 = pw[95];
+    const real_t pc_46 = pw[96];
+    const real_t pc_47 = pw[97];
+    const real_t pc_48 = pw[98];
+    const real_t pc_49 = pw[99];
+    const real_t pc_50 = pw[100];
+    const real_t pc_51 = pw[101];
+    const real_t pc_52 = pw[102];
+    const real_t pc_53 = pw[103];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -648,26 +654,26 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t14 = k_5*s1;
+    const real_t t14 = pc_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t14;
     const real_t b1_J4_3 = t14;
-    const real_t b2_J0_3 = b1_J4_3*k_14;
-    const real_t t15 = k*up0_x + k_6*up0_y;
+    const real_t b2_J0_3 = b1_J4_3*pc_14;
+    const real_t t15 = pc*up0_x + pc_6*up0_y;
     /* vertical and height of each frame */
     const real_t b1_upx = c1*t15 + s1*up0_z;
-    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t t16 = c1*k;
+    const real_t t16 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t16;
-    const real_t b1_J1_3 = c1*k_10;
-    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    const real_t b1_J1_3 = c1*pc_10;
+    const real_t b2_J2_3 = b1_J1_3 + pc_16;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
@@ -681,7 +687,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t lu_a3_5_2 = t17;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_0 = t16;
-    const real_t b1_J0_3 = k_10*s1;
+    const real_t b1_J0_3 = pc_10*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
     /* LU factorisation of the dependent constraint block C_D */
@@ -691,18 +697,18 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t t18 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t18;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*k_12;
+    const real_t b1_J0_5 = c1*pc_12;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = k_13*s1;
+    const real_t b1_J1_5 = pc_13*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t18;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -723,12 +729,12 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t20 = k_7*s1;
+    const real_t t20 = pc_7*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_1 = t20;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    const real_t t21 = c1*k_6;
+    const real_t t21 = c1*pc_6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_1 = t21;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -740,20 +746,20 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J4_4 = t20;
-    const real_t b2_J0_4 = b1_J4_4*k_14;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_4 = t21;
-    const real_t b1_J1_4 = c1*k_11;
-    const real_t b2_J2_4 = b1_J1_4 + k_17;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = k_11*s1;
+    const real_t b1_J0_4 = pc_11*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -787,36 +793,36 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t22 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
-    const real_t t23 = k_9*v_Omega0z + v_V0x;
-    const real_t t24 = x_V0y + k_8*v_Omega0z;
-    const real_t t25 = k*t23 + k_6*t24;
+    const real_t t22 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
+    const real_t t23 = pc_9*v_Omega0z + v_V0x;
+    const real_t t24 = x_V0y + pc_8*v_Omega0z;
+    const real_t t25 = pc*t23 + pc_6*t24;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = c1*t25 + s1*t22;
     const real_t b1_Vpy = c1*t22 - s1*t25;
-    const real_t b1_Vpz = k_5*t24 + k_6*t23;
-    const real_t t26 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Vpz = pc_5*t24 + pc_6*t23;
+    const real_t t26 = x_Omega0y*pc_6 + pc*v_Omega0x;
     const real_t b1_Wpx = c1*t26 + s1*v_Omega0z;
     const real_t b1_Wpy = c1*v_Omega0z - s1*t26;
-    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
+    const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    const real_t t27 = b0_kvx*k + b0_kvy*k_6;
+    const real_t t27 = b0_kvx*pc + b0_kvy*pc_6;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
     const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
-    const real_t b1_kvz = b0_kvx*k_6 + b0_kvy*k_5;
+    const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = b1_kvz + b1_kwy*k_14;
+    const real_t b2_kvx = b1_kvz + b1_kwy*pc_14;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
@@ -871,75 +877,75 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w2_0wx = k_18*s1;
-    const real_t w2_0wy = k_19*s1;
+    const real_t w2_0wx = pc_18*s1;
+    const real_t w2_0wy = pc_19*s1;
     const real_t w2_0wz = p_I2zz*c1;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy + b2_fvx*k_14 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*k_15 + b2_fwx;
+    const real_t c1_2_fwy = b1_fwy + b2_fvx*pc_14 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*pc_15 + b2_fwx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = k_20*s1;
-    const real_t w1_0vy = k_21*s1;
+    const real_t w1_0vx = pc_20*s1;
+    const real_t w1_0vy = pc_21*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t t46 = c1*k_22 + k_24;
-    const real_t w1_0wx = c1*k_23 + t46;
-    const real_t t47 = c1*k_25 + k_27;
-    const real_t w1_0wy = c1*k_26 + t47;
-    const real_t w1_0wz = b1_I02*s1 + k_28*s1 + k_29*s1;
-    const real_t t48 = c1*k_30;
+    const real_t t46 = c1*pc_22 + pc_24;
+    const real_t w1_0wx = c1*pc_23 + t46;
+    const real_t t47 = c1*pc_25 + pc_27;
+    const real_t w1_0wy = c1*pc_26 + t47;
+    const real_t w1_0wz = b1_I02*s1 + pc_28*s1 + pc_29*s1;
+    const real_t t48 = c1*pc_30;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = k_31 + t48;
-    const real_t t49 = c1*k_32;
-    const real_t c0_1_hy = k_33 + t49;
+    const real_t c0_1_hx = pc_31 + t48;
+    const real_t t49 = c1*pc_32;
+    const real_t c0_1_hy = pc_33 + t49;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t50 = c1*k_21 + k_35;
+    const real_t t50 = c1*pc_21 + pc_35;
     const real_t t51 = (c1*c1);
     const real_t t52 = (s1*s1);
     const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
-    const real_t t54 = c1*k_34 + k*t53;
-    const real_t c0_1_I00 = k*t54 + k_36*t50 + k_37 + k_6*t46;
-    const real_t t55 = k_38 + t48;
-    const real_t t56 = k_8*t50 + k_9*t55;
-    const real_t c0_1_I01 = k_39 + k_5*t46 + k_6*t54 + t56;
+    const real_t t54 = c1*pc_34 + pc*t53;
+    const real_t c0_1_I00 = pc*t54 + pc_36*t50 + pc_37 + pc_6*t46;
+    const real_t t55 = pc_38 + t48;
+    const real_t t56 = pc_8*t50 + pc_9*t55;
+    const real_t c0_1_I01 = pc_39 + pc_5*t46 + pc_6*t54 + t56;
     const real_t t57 = c1*s1;
     const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
-    const real_t t59 = k*t58 + k_26*s1;
-    const real_t c0_1_I02 = k_34*s1 + t59;
-    const real_t t60 = c1*k_40 + k_6*t53;
-    const real_t c0_1_I01_2 = k*t60 + k_41 + k_6*t47 + t56;
-    const real_t c0_1_I11 = k_42*t55 + k_43 + k_5*t47 + k_6*t60;
-    const real_t t61 = k_44*s1 + k_6*t58;
-    const real_t c0_1_I12 = k_40*s1 + t61;
-    const real_t c0_1_I02_3 = k_25*s1 + t59;
-    const real_t c0_1_I12_4 = k_45*s1 + t61;
-    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + k_47*(c1*k_20 + k_46) + k_49*(k_48 + t49) + k_50;
+    const real_t t59 = pc*t58 + pc_26*s1;
+    const real_t c0_1_I02 = pc_34*s1 + t59;
+    const real_t t60 = c1*pc_40 + pc_6*t53;
+    const real_t c0_1_I01_2 = pc*t60 + pc_41 + pc_6*t47 + t56;
+    const real_t c0_1_I11 = pc_42*t55 + pc_43 + pc_5*t47 + pc_6*t60;
+    const real_t t61 = pc_44*s1 + pc_6*t58;
+    const real_t c0_1_I12 = pc_40*s1 + t61;
+    const real_t c0_1_I02_3 = pc_25*s1 + t59;
+    const real_t c0_1_I12_4 = pc_45*s1 + t61;
+    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + pc_47*(c1*pc_20 + pc_46) + pc_49*(pc_48 + t49) + pc_50;
     const real_t t62 = c1*c1_2_fvx - c1_2_fvy*s1;
-    const real_t t63 = c1_2_fvz*k_6 + k*t62;
+    const real_t t63 = c1_2_fvz*pc_6 + pc*t62;
     const real_t c0_1_fvx = c0_3_fvx + t63;
-    const real_t t64 = c1_2_fvz*k_5 + k_6*t62;
+    const real_t t64 = c1_2_fvz*pc_5 + pc_6*t62;
     const real_t c0_1_fvy = c0_3_fvy + t64;
     const real_t t65 = c1*c1_2_fvy + c1_2_fvx*s1;
     const real_t c0_1_fvz = c0_3_fvz + t65;
     const real_t t66 = c1*c1_2_fwx - c1_2_fwy*s1;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*k_6 + k*t66 + k_10*t65;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*k_5 + k_11*t65 + k_6*t66;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 + k_8*t64 + k_9*t63;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t66 + pc_10*t65;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t65 + pc_6*t66;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 + pc_8*t64 + pc_9*t63;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_c1 = -x_r1dot*t13;
     const real_t dt_s1 = x_r1dot*t12;
-    const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*k_7 + k_5*v_Omega0x);
-    const real_t dt_b2_Vpx = dt_b1_Wpy*k_14;
+    const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*pc_7 + pc_5*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*pc_14;
     const real_t t67 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
     const real_t t68 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
     const real_t dt_b1_upx = dt_c1*t15 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t16*t67 + t21*t68;
-    const real_t dt_b1_upz = k_5*t68 + k_6*t67;
+    const real_t dt_b1_upz = pc_5*t68 + pc_6*t67;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = dt_front_d2*k_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
@@ -951,12 +957,12 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t dt_front_vPy = b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
-    const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(k_5*t23 + k_7*t24);
+    const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(pc_5*t23 + pc_7*t24);
     /* contact point velocities and heights */
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_rear_d2 = 2*t67*up0_x + 2*t68*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*k_52/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_k = dt_rear_d2*pc_52/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t68;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
@@ -977,15 +983,15 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*k_53 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*k_53 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*k_53 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + k_53;
+    const real_t MH0_0 = H0_z2*pc_53 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*pc_53 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*pc_53 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + pc_53;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*k_53 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*k_53 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*k_53 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_53 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_53 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_53 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
@@ -1004,9 +1010,9 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t MH8_0 = H0_z3*p_I3zz + t69;
     const real_t MH8_1 = H1_z3*p_I3zz + t70;
     const real_t MH8_2 = H2_z3*p_I3zz + t71;
-    const real_t g0 = Hd_z2*k_53 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t g0 = Hd_z2*pc_53 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*k_53 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*pc_53 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
     const real_t t72 = Hd_z5*p_I3zz;
@@ -1134,68 +1140,68 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t b1_J5_3 = pw[37];
     const real_t b1_J5_4 = pw[38];
     const real_t b1_J2_5 = pw[39];
-    const real_t b1_hx = pw[40];
-    const real_t b1_hz = pw[41];
-    const real_t b1_I00 = pw[42];
-    const real_t b1_I02 = pw[43];
-    const real_t b1_I11 = pw[44];
-    const real_t b1_I02_1 = pw[45];
-    const real_t b1_I22 = pw[46];
-    const real_t b2_J2_6 = pw[47];
-    const real_t c1_2_hx = pw[48];
-    const real_t c1_2_I00 = pw[49];
-    const real_t c1_2_I11 = pw[50];
-    const real_t c1_2_I22 = pw[51];
-    const real_t k = pw[52];
-    const real_t k_5 = pw[53];
-    const real_t k_6 = pw[54];
-    const real_t k_7 = pw[55];
-    const real_t k_8 = pw[56];
-    const real_t k_9 = pw[57];
-    const real_t k_10 = pw[58];
-    const real_t k_11 = pw[59];
-    const real_t k_12 = pw[60];
-    const real_t k_13 = pw[61];
-    const real_t k_14 = pw[62];
-    const real_t k_15 = pw[63];
-    const real_t k_16 = pw[64];
-    const real_t k_17 = pw[65];
-    const real_t k_18 = pw[66];
-    const real_t k_19 = pw[67];
-    const real_t k_20 = pw[68];
-    const real_t k_21 = pw[69];
-    const real_t k_22 = pw[70];
-    const real_t k_23 = pw[71];
-    const real_t k_24 = pw[72];
-    const real_t k_25 = pw[73];
-    const real_t k_26 = pw[74];
-    const real_t k_27 = pw[75];
-    const real_t k_28 = pw[76];
-    const real_t k_29 = pw[77];
-    const real_t k_30 = pw[78];
-    const real_t k_31 = pw[79];
-    const real_t k_32 = pw[80];
-    const real_t k_33 = pw[81];
-    const real_t k_34 = pw[82];
-    const real_t k_35 = pw[83];
-    const real_t k_36 = pw[84];
-    const real_t k_37 = pw[85];
-    const real_t k_38 = pw[86];
-    const real_t k_39 = pw[87];
-    const real_t k_40 = pw[88];
-    const real_t k_41 = pw[89];
-    const real_t k_42 = pw[90];
-    const real_t k_43 = pw[91];
-    const real_t k_44 = pw[92];
-    const real_t k_45 = pw[93];
-    const real_t k_46 = pw[94];
-    const real_t k_47 = pw[95];
-    const real_t k_48 = pw[96];
-    const real_t k_49 = pw[97];
-    const real_t k_50 = pw[98];
-    const real_t k_51 = pw[99];
-    const real_t k_52 = pw[100];
-    const real_t k_53 = pw[101];
+    const real_t b1_hx = pw[42];
+    const real_t b1_hz = pw[43];
+    const real_t b1_I00 = pw[44];
+    const real_t b1_I02 = pw[45];
+    const real_t b1_I11 = pw[46];
+    const real_t b1_I02_1 = pw[47];
+    const real_t b1_I22 = pw[48];
+    const real_t b2_J2_6 = pw[49];
+    const real_t c1_2_hx = pw[50];
+    const real_t c1_2_I00 = pw[51];
+    const real_t c1_2_I11 = pw[52];
+    const real_t c1_2_I22 = pw[53];
+    const real_t pc = pw[54];
+    const real_t pc_5 = pw[55];
+    const real_t pc_6 = pw[56];
+    const real_t pc_7 = pw[57];
+    const real_t pc_8 = pw[58];
+    const real_t pc_9 = pw[59];
+    const real_t pc_10 = pw[60];
+    const real_t pc_11 = pw[61];
+    const real_t pc_12 = pw[62];
+    const real_t pc_13 = pw[63];
+    const real_t pc_14 = pw[64];
+    const real_t pc_15 = pw[65];
+    const real_t pc_16 = pw[66];
+    const real_t pc_17 = pw[67];
+    const real_t pc_18 = pw[68];
+    const real_t pc_19 = pw[69];
+    const real_t pc_20 = pw[70];
+    const real_t pc_21 = pw[71];
+    const real_t pc_22 = pw[72];
+    const real_t pc_23 = pw[73];
+    const real_t pc_24 = pw[74];
+    const real_t pc_25 = pw[75];
+    const real_t pc_26 = pw[76];
+    const real_t pc_27 = pw[77];
+    const real_t pc_28 = pw[78];
+    const real_t pc_29 = pw[79];
+    const real_t pc_30 = pw[80];
+    const real_t pc_31 = pw[81];
+    const real_t pc_32 = pw[82];
+    const real_t pc_33 = pw[83];
+    const real_t pc_34 = pw[84];
+    const real_t pc_35 = pw[85];
+    const real_t pc_36 = pw[86];
+    const real_t pc_37 = pw[87];
+    const real_t pc_38 = pw[88];
+    const real_t pc_39 = pw[89];
+    const real_t pc_40 = pw[90];
+    const real_t pc_41 = pw[91];
+    const real_t pc_42 = pw[92];
+    const real_t pc_43 = pw[93];
+    const real_t pc_44 = pw[94];
+    const real_t pc_45 = pw[95];
+    const real_t pc_46 = pw[96];
+    const real_t pc_47 = pw[97];
+    const real_t pc_48 = pw[98];
+    const real_t pc_49 = pw[99];
+    const real_t pc_50 = pw[100];
+    const real_t pc_51 = pw[101];
+    const real_t pc_52 = pw[102];
+    const real_t pc_53 = pw[103];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1222,13 +1228,13 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t c1 = t12;
     const real_t t13 = BICYCLE_PAPER_SIN(x_r1);
     const real_t s1 = t13;
-    const real_t t14 = c1*k;
+    const real_t t14 = c1*pc;
     const real_t b1_R000 = t14;
-    const real_t t15 = k_5*s1;
+    const real_t t15 = pc_5*s1;
     const real_t b1_R001 = t15;
-    const real_t t16 = c1*k_6;
+    const real_t t16 = c1*pc_6;
     const real_t b1_R010 = t16;
-    const real_t t17 = k_7*s1;
+    const real_t t17 = pc_7*s1;
     const real_t b1_R011 = t17;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
@@ -1237,11 +1243,11 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t15;
     const real_t b1_J4_3 = t15;
-    const real_t b2_J0_3 = b1_J4_3*k_14;
-    const real_t t18 = k*up0_x + k_6*up0_y;
+    const real_t b2_J0_3 = b1_J4_3*pc_14;
+    const real_t t18 = pc*up0_x + pc_6*up0_y;
     /* vertical and height of each frame */
     const real_t b1_upx = c1*t18 + s1*up0_z;
-    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
@@ -1250,8 +1256,8 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t14;
-    const real_t b1_J1_3 = c1*k_10;
-    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    const real_t b1_J1_3 = c1*pc_10;
+    const real_t b2_J2_3 = b1_J1_3 + pc_16;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
@@ -1265,7 +1271,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t lu_a3_5_2 = t19;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_0 = t14;
-    const real_t b1_J0_3 = k_10*s1;
+    const real_t b1_J0_3 = pc_10*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1275,18 +1281,18 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t t20 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t20;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*k_12;
+    const real_t b1_J0_5 = c1*pc_12;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = k_13*s1;
+    const real_t b1_J1_5 = pc_13*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t20;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1322,20 +1328,20 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J4_4 = t17;
-    const real_t b2_J0_4 = b1_J4_4*k_14;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_4 = t16;
-    const real_t b1_J1_4 = c1*k_11;
-    const real_t b2_J2_4 = b1_J1_4 + k_17;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = k_11*s1;
+    const real_t b1_J0_4 = pc_11*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1369,36 +1375,36 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t22 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
-    const real_t t23 = k_9*v_Omega0z + v_V0x;
-    const real_t t24 = x_V0y + k_8*v_Omega0z;
-    const real_t t25 = k*t23 + k_6*t24;
+    const real_t t22 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
+    const real_t t23 = pc_9*v_Omega0z + v_V0x;
+    const real_t t24 = x_V0y + pc_8*v_Omega0z;
+    const real_t t25 = pc*t23 + pc_6*t24;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = c1*t25 + s1*t22;
     const real_t b1_Vpy = c1*t22 - s1*t25;
-    const real_t b1_Vpz = k_5*t24 + k_6*t23;
-    const real_t t26 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Vpz = pc_5*t24 + pc_6*t23;
+    const real_t t26 = x_Omega0y*pc_6 + pc*v_Omega0x;
     const real_t b1_Wpx = c1*t26 + s1*v_Omega0z;
     const real_t b1_Wpy = c1*v_Omega0z - s1*t26;
-    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
+    const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    const real_t t27 = b0_kvx*k + b0_kvy*k_6;
+    const real_t t27 = b0_kvx*pc + b0_kvy*pc_6;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
     const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
-    const real_t b1_kvz = b0_kvx*k_6 + b0_kvy*k_5;
+    const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b2_kvx = b1_kvz + b1_kwy*k_14;
+    const real_t b2_kvx = b1_kvz + b1_kwy*pc_14;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
@@ -1453,75 +1459,75 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w2_0wx = k_18*s1;
-    const real_t w2_0wy = k_19*s1;
+    const real_t w2_0wx = pc_18*s1;
+    const real_t w2_0wy = pc_19*s1;
     const real_t w2_0wz = p_I2zz*c1;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
-    const real_t c1_2_fwy = b1_fwy + b2_fvx*k_14 + b2_fwz;
-    const real_t c1_2_fwz = b1_fwz + b2_fvz*k_15 + b2_fwx;
+    const real_t c1_2_fwy = b1_fwy + b2_fvx*pc_14 + b2_fwz;
+    const real_t c1_2_fwz = b1_fwz + b2_fvz*pc_15 + b2_fwx;
     /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = k_20*s1;
-    const real_t w1_0vy = k_21*s1;
+    const real_t w1_0vx = pc_20*s1;
+    const real_t w1_0vy = pc_21*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t t46 = c1*k_22 + k_24;
-    const real_t w1_0wx = c1*k_23 + t46;
-    const real_t t47 = c1*k_25 + k_27;
-    const real_t w1_0wy = c1*k_26 + t47;
-    const real_t w1_0wz = b1_I02*s1 + k_28*s1 + k_29*s1;
-    const real_t t48 = c1*k_30;
+    const real_t t46 = c1*pc_22 + pc_24;
+    const real_t w1_0wx = c1*pc_23 + t46;
+    const real_t t47 = c1*pc_25 + pc_27;
+    const real_t w1_0wy = c1*pc_26 + t47;
+    const real_t w1_0wz = b1_I02*s1 + pc_28*s1 + pc_29*s1;
+    const real_t t48 = c1*pc_30;
     /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = k_31 + t48;
-    const real_t t49 = c1*k_32;
-    const real_t c0_1_hy = k_33 + t49;
+    const real_t c0_1_hx = pc_31 + t48;
+    const real_t t49 = c1*pc_32;
+    const real_t c0_1_hy = pc_33 + t49;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t50 = c1*k_21 + k_35;
+    const real_t t50 = c1*pc_21 + pc_35;
     const real_t t51 = (c1*c1);
     const real_t t52 = (s1*s1);
     const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
-    const real_t t54 = c1*k_34 + k*t53;
-    const real_t c0_1_I00 = k*t54 + k_36*t50 + k_37 + k_6*t46;
-    const real_t t55 = k_38 + t48;
-    const real_t t56 = k_8*t50 + k_9*t55;
-    const real_t c0_1_I01 = k_39 + k_5*t46 + k_6*t54 + t56;
+    const real_t t54 = c1*pc_34 + pc*t53;
+    const real_t c0_1_I00 = pc*t54 + pc_36*t50 + pc_37 + pc_6*t46;
+    const real_t t55 = pc_38 + t48;
+    const real_t t56 = pc_8*t50 + pc_9*t55;
+    const real_t c0_1_I01 = pc_39 + pc_5*t46 + pc_6*t54 + t56;
     const real_t t57 = c1*s1;
     const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
-    const real_t t59 = k*t58 + k_26*s1;
-    const real_t c0_1_I02 = k_34*s1 + t59;
-    const real_t t60 = c1*k_40 + k_6*t53;
-    const real_t c0_1_I01_2 = k*t60 + k_41 + k_6*t47 + t56;
-    const real_t c0_1_I11 = k_42*t55 + k_43 + k_5*t47 + k_6*t60;
-    const real_t t61 = k_44*s1 + k_6*t58;
-    const real_t c0_1_I12 = k_40*s1 + t61;
-    const real_t c0_1_I02_3 = k_25*s1 + t59;
-    const real_t c0_1_I12_4 = k_45*s1 + t61;
-    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + k_47*(c1*k_20 + k_46) + k_49*(k_48 + t49) + k_50;
+    const real_t t59 = pc*t58 + pc_26*s1;
+    const real_t c0_1_I02 = pc_34*s1 + t59;
+    const real_t t60 = c1*pc_40 + pc_6*t53;
+    const real_t c0_1_I01_2 = pc*t60 + pc_41 + pc_6*t47 + t56;
+    const real_t c0_1_I11 = pc_42*t55 + pc_43 + pc_5*t47 + pc_6*t60;
+    const real_t t61 = pc_44*s1 + pc_6*t58;
+    const real_t c0_1_I12 = pc_40*s1 + t61;
+    const real_t c0_1_I02_3 = pc_25*s1 + t59;
+    const real_t c0_1_I12_4 = pc_45*s1 + t61;
+    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + pc_47*(c1*pc_20 + pc_46) + pc_49*(pc_48 + t49) + pc_50;
     const real_t t62 = c1*c1_2_fvx - c1_2_fvy*s1;
-    const real_t t63 = c1_2_fvz*k_6 + k*t62;
+    const real_t t63 = c1_2_fvz*pc_6 + pc*t62;
     const real_t c0_1_fvx = c0_3_fvx + t63;
-    const real_t t64 = c1_2_fvz*k_5 + k_6*t62;
+    const real_t t64 = c1_2_fvz*pc_5 + pc_6*t62;
     const real_t c0_1_fvy = c0_3_fvy + t64;
     const real_t t65 = c1*c1_2_fvy + c1_2_fvx*s1;
     const real_t c0_1_fvz = c0_3_fvz + t65;
     const real_t t66 = c1*c1_2_fwx - c1_2_fwy*s1;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*k_6 + k*t66 + k_10*t65;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*k_5 + k_11*t65 + k_6*t66;
-    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 + k_8*t64 + k_9*t63;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t66 + pc_10*t65;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t65 + pc_6*t66;
+    const real_t c0_1_fwz = b0_fwz + c1*c1_2_fwy + c1_2_fwx*s1 + pc_8*t64 + pc_9*t63;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_c1 = -x_r1dot*t13;
     const real_t dt_s1 = x_r1dot*t12;
-    const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*k_7 + k_5*v_Omega0x);
-    const real_t dt_b2_Vpx = dt_b1_Wpy*k_14;
+    const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*pc_7 + pc_5*v_Omega0x);
+    const real_t dt_b2_Vpx = dt_b1_Wpy*pc_14;
     const real_t t67 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
     const real_t t68 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
     const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t14*t67 + t16*t68;
-    const real_t dt_b1_upz = k_5*t68 + k_6*t67;
+    const real_t dt_b1_upz = pc_5*t68 + pc_6*t67;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = dt_front_d2*k_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
     /* contact point velocities and heights */
     const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
@@ -1533,12 +1539,12 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t dt_front_vPy = b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
-    const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(k_5*t23 + k_7*t24);
+    const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(pc_5*t23 + pc_7*t24);
     /* contact point velocities and heights */
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_rear_d2 = 2*t67*up0_x + 2*t68*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*k_52/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_k = dt_rear_d2*pc_52/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t68;
     /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
@@ -1559,15 +1565,15 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*k_53 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*k_53 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*k_53 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + k_53;
+    const real_t MH0_0 = H0_z2*pc_53 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*pc_53 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*pc_53 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + pc_53;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*k_53 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*k_53 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*k_53 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_53 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_53 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_53 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
@@ -1586,9 +1592,9 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t MH8_0 = H0_z3*p_I3zz + t69;
     const real_t MH8_1 = H1_z3*p_I3zz + t70;
     const real_t MH8_2 = H2_z3*p_I3zz + t71;
-    const real_t g0 = Hd_z2*k_53 - Hd_z3*c0_1_hy + c0_1_fvx;
+    const real_t g0 = Hd_z2*pc_53 - Hd_z3*c0_1_hy + c0_1_fvx;
     const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*k_53 + Hd_z1*c0_1_hy + c0_1_fvz;
+    const real_t g2 = Hd_z0*pc_53 + Hd_z1*c0_1_hy + c0_1_fvz;
     const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
     const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
     const real_t t72 = Hd_z5*p_I3zz;
@@ -1629,8 +1635,8 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*k_53 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
-    const real_t res1 = aD1*k_53 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
+    const real_t res0 = aD0*pc_53 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
+    const real_t res1 = aD1*pc_53 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
     const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 + c0_1_fwx - c0_1_hz*nud_x0 + nud_x2*w1_0wx;
     const real_t t75 = p_I3zz*aD5;
     const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t75;
@@ -1750,36 +1756,36 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t b1_J5_3 = pw[37];
     const real_t b1_J5_4 = pw[38];
     const real_t b1_J2_5 = pw[39];
-    const real_t b1_hx = pw[40];
-    const real_t b1_hz = pw[41];
-    const real_t b1_I00 = pw[42];
-    const real_t b1_I02 = pw[43];
-    const real_t b1_I11 = pw[44];
-    const real_t b1_I02_1 = pw[45];
-    const real_t b1_I22 = pw[46];
-    const real_t b2_J2_6 = pw[47];
-    const real_t k = pw[52];
-    const real_t k_5 = pw[53];
-    const real_t k_6 = pw[54];
-    const real_t k_7 = pw[55];
-    const real_t k_8 = pw[56];
-    const real_t k_9 = pw[57];
-    const real_t k_10 = pw[58];
-    const real_t k_11 = pw[59];
-    const real_t k_12 = pw[60];
-    const real_t k_13 = pw[61];
-    const real_t k_14 = pw[62];
-    const real_t k_15 = pw[63];
-    const real_t k_16 = pw[64];
-    const real_t k_17 = pw[65];
-    const real_t k_54 = pw[102];
-    const real_t k_55 = pw[103];
-    const real_t k_56 = pw[104];
-    const real_t k_57 = pw[105];
-    const real_t k_58 = pw[106];
-    const real_t k_59 = pw[107];
-    const real_t k_60 = pw[108];
-    const real_t k_61 = pw[109];
+    const real_t b1_hx = pw[42];
+    const real_t b1_hz = pw[43];
+    const real_t b1_I00 = pw[44];
+    const real_t b1_I02 = pw[45];
+    const real_t b1_I11 = pw[46];
+    const real_t b1_I02_1 = pw[47];
+    const real_t b1_I22 = pw[48];
+    const real_t b2_J2_6 = pw[49];
+    const real_t pc = pw[54];
+    const real_t pc_5 = pw[55];
+    const real_t pc_6 = pw[56];
+    const real_t pc_7 = pw[57];
+    const real_t pc_8 = pw[58];
+    const real_t pc_9 = pw[59];
+    const real_t pc_10 = pw[60];
+    const real_t pc_11 = pw[61];
+    const real_t pc_12 = pw[62];
+    const real_t pc_13 = pw[63];
+    const real_t pc_14 = pw[64];
+    const real_t pc_15 = pw[65];
+    const real_t pc_16 = pw[66];
+    const real_t pc_17 = pw[67];
+    const real_t pc_54 = pw[104];
+    const real_t pc_55 = pw[105];
+    const real_t pc_56 = pw[106];
+    const real_t pc_57 = pw[107];
+    const real_t pc_58 = pw[108];
+    const real_t pc_59 = pw[109];
+    const real_t pc_60 = pw[110];
+    const real_t pc_61 = pw[111];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1795,25 +1801,25 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t3 = k_5*s1;
+    const real_t t3 = pc_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t3;
     const real_t b1_J4_3 = t3;
-    const real_t b2_J0_3 = b1_J4_3*k_14;
+    const real_t b2_J0_3 = b1_J4_3*pc_14;
     /* vertical and height of each frame */
-    const real_t b1_upx = c1*(k*up0_x + k_6*up0_y) + s1*up0_z;
-    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
+    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t t4 = c1*k;
+    const real_t t4 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t4;
-    const real_t b1_J1_3 = c1*k_10;
-    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    const real_t b1_J1_3 = c1*pc_10;
+    const real_t b2_J2_3 = b1_J1_3 + pc_16;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
@@ -1827,7 +1833,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t lu_a3_5_2 = t5;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_0 = t4;
-    const real_t b1_J0_3 = k_10*s1;
+    const real_t b1_J0_3 = pc_10*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1837,18 +1843,18 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t t6 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*k_12;
+    const real_t b1_J0_5 = c1*pc_12;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = k_13*s1;
+    const real_t b1_J1_5 = pc_13*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1869,12 +1875,12 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t8 = k_7*s1;
+    const real_t t8 = pc_7*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_1 = t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    const real_t t9 = c1*k_6;
+    const real_t t9 = c1*pc_6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_1 = t9;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1886,20 +1892,20 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J4_4 = t8;
-    const real_t b2_J0_4 = b1_J4_4*k_14;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_4 = t9;
-    const real_t b1_J1_4 = c1*k_11;
-    const real_t b2_J2_4 = b1_J1_4 + k_17;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = k_11*s1;
+    const real_t b1_J0_4 = pc_11*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1933,39 +1939,39 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t10 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
-    const real_t t11 = k_9*v_Omega0z + v_V0x;
-    const real_t t12 = x_V0y + k_8*v_Omega0z;
-    const real_t t13 = k*t11 + k_6*t12;
+    const real_t t10 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
+    const real_t t11 = pc_9*v_Omega0z + v_V0x;
+    const real_t t12 = x_V0y + pc_8*v_Omega0z;
+    const real_t t13 = pc*t11 + pc_6*t12;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = c1*t13 + s1*t10;
     const real_t b1_Vpy = c1*t10 - s1*t13;
-    const real_t b1_Vpz = k_5*t12 + k_6*t11;
-    const real_t t14 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Vpz = pc_5*t12 + pc_6*t11;
+    const real_t t14 = x_Omega0y*pc_6 + pc*v_Omega0x;
     const real_t b1_Wpx = c1*t14 + s1*v_Omega0z;
     const real_t b1_Wpy = c1*v_Omega0z - s1*t14;
-    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
+    const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = k_10*up0_y + k_8*up0_x;
+    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*k_15 + b1_z;
+    const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
-    const real_t T = (x_Omega0y*x_Omega0y)*k_56 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*k_59 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*k_58 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*k_54 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*k_54 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*k_58 + (b2_Vpz*b2_Vpz)*k_58 + (b2_Wz*b2_Wz)*k_55 + (b3_Wz*b3_Wz)*k_57 + k_56*(v_Omega0x*v_Omega0x) + k_59*(v_V0x*v_V0x) + k_59*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x)) + k_60*(b2_z + x_pos_x) + k_61*x_pos_x;
+    const real_t T = (x_Omega0y*x_Omega0y)*pc_56 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_59 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_58 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_54 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_54 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_58 + (b2_Vpz*b2_Vpz)*pc_58 + (b2_Wz*b2_Wz)*pc_55 + (b3_Wz*b3_Wz)*pc_57 + pc_56*(v_Omega0x*v_Omega0x) + pc_59*(v_V0x*v_V0x) + pc_59*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x)) + pc_60*(b2_z + x_pos_x) + pc_61*x_pos_x;
     const real_t t15 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
@@ -2009,21 +2015,21 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t b1_J5_3 = pw[37];
     const real_t b1_J5_4 = pw[38];
     const real_t b1_J2_5 = pw[39];
-    const real_t b2_J2_6 = pw[47];
-    const real_t k = pw[52];
-    const real_t k_5 = pw[53];
-    const real_t k_6 = pw[54];
-    const real_t k_7 = pw[55];
-    const real_t k_8 = pw[56];
-    const real_t k_9 = pw[57];
-    const real_t k_10 = pw[58];
-    const real_t k_11 = pw[59];
-    const real_t k_12 = pw[60];
-    const real_t k_13 = pw[61];
-    const real_t k_14 = pw[62];
-    const real_t k_15 = pw[63];
-    const real_t k_16 = pw[64];
-    const real_t k_17 = pw[65];
+    const real_t b2_J2_6 = pw[49];
+    const real_t pc = pw[54];
+    const real_t pc_5 = pw[55];
+    const real_t pc_6 = pw[56];
+    const real_t pc_7 = pw[57];
+    const real_t pc_8 = pw[58];
+    const real_t pc_9 = pw[59];
+    const real_t pc_10 = pw[60];
+    const real_t pc_11 = pw[61];
+    const real_t pc_12 = pw[62];
+    const real_t pc_13 = pw[63];
+    const real_t pc_14 = pw[64];
+    const real_t pc_15 = pw[65];
+    const real_t pc_16 = pw[66];
+    const real_t pc_17 = pw[67];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2039,25 +2045,25 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Py = -rear_k*up0_y;
-    const real_t t3 = k_5*s1;
+    const real_t t3 = pc_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t3;
     const real_t b1_J4_3 = t3;
-    const real_t b2_J0_3 = b1_J4_3*k_14;
+    const real_t b2_J0_3 = b1_J4_3*pc_14;
     /* vertical and height of each frame */
-    const real_t b1_upx = c1*(k*up0_x + k_6*up0_y) + s1*up0_z;
-    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
+    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t t4 = c1*k;
+    const real_t t4 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t4;
-    const real_t b1_J1_3 = c1*k_10;
-    const real_t b2_J2_3 = b1_J1_3 + k_16;
+    const real_t b1_J1_3 = c1*pc_10;
+    const real_t b2_J2_3 = b1_J1_3 + pc_16;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_Px = -b1_upz*front_k;
     /* constraint rows (A, B) of eq. (10) */
@@ -2071,7 +2077,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t lu_a3_5_2 = t5;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_0 = t4;
-    const real_t b1_J0_3 = k_10*s1;
+    const real_t b1_J0_3 = pc_10*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
     /* LU factorisation of the dependent constraint block C_D */
@@ -2081,18 +2087,18 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t t6 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*k_12;
+    const real_t b1_J0_5 = c1*pc_12;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = k_13*s1;
+    const real_t b1_J1_5 = pc_13*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -2113,12 +2119,12 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t8 = k_7*s1;
+    const real_t t8 = pc_7*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_1 = t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    const real_t t9 = c1*k_6;
+    const real_t t9 = c1*pc_6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_1 = t9;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -2130,20 +2136,20 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J4_4 = t8;
-    const real_t b2_J0_4 = b1_J4_4*k_14;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_4 = t9;
-    const real_t b1_J1_4 = c1*k_11;
-    const real_t b2_J2_4 = b1_J1_4 + k_17;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = k_11*s1;
+    const real_t b1_J0_4 = pc_11*s1;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -2177,31 +2183,31 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t v_Omega0z = vD3;
-    const real_t t10 = x_Omega0y*k_11 + k_10*v_Omega0x + v_V0z;
-    const real_t t11 = k_9*v_Omega0z + v_V0x;
-    const real_t t12 = x_V0y + k_8*v_Omega0z;
-    const real_t t13 = k*t11 + k_6*t12;
+    const real_t t10 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
+    const real_t t11 = pc_9*v_Omega0z + v_V0x;
+    const real_t t12 = x_V0y + pc_8*v_Omega0z;
+    const real_t t13 = pc*t11 + pc_6*t12;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = c1*t13 + s1*t10;
     const real_t b1_Vpy = c1*t10 - s1*t13;
-    const real_t b1_Vpz = k_5*t12 + k_6*t11;
-    const real_t t14 = x_Omega0y*k_6 + k*v_Omega0x;
+    const real_t b1_Vpz = pc_5*t12 + pc_6*t11;
+    const real_t t14 = x_Omega0y*pc_6 + pc*v_Omega0x;
     const real_t b1_Wpx = c1*t14 + s1*v_Omega0z;
     const real_t b1_Wpy = c1*v_Omega0z - s1*t14;
-    const real_t b1_Wpz = x_Omega0y*k_5 + k_6*v_Omega0x;
+    const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     /* vertical and height of each frame */
-    const real_t b1_z = k_10*up0_y + k_8*up0_x;
+    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*k_14;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*k_15;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*k_15 + b1_z;
+    const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
@@ -2262,15 +2268,15 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t x_r1 = x[7];
     const real_t p_h2 = pw[4];
     const real_t p_h3 = pw[5];
-    const real_t k = pw[52];
-    const real_t k_5 = pw[53];
-    const real_t k_6 = pw[54];
-    const real_t k_7 = pw[55];
-    const real_t k_8 = pw[56];
-    const real_t k_9 = pw[57];
-    const real_t k_10 = pw[58];
-    const real_t k_15 = pw[63];
-    const real_t k_51 = pw[99];
+    const real_t pc = pw[54];
+    const real_t pc_5 = pw[55];
+    const real_t pc_6 = pw[56];
+    const real_t pc_7 = pw[57];
+    const real_t pc_8 = pw[58];
+    const real_t pc_9 = pw[59];
+    const real_t pc_10 = pw[60];
+    const real_t pc_15 = pw[65];
+    const real_t pc_51 = pw[101];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2282,12 +2288,12 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t3 = k*up0_x + k_6*up0_y;
+    const real_t t3 = pc*up0_x + pc_6*up0_y;
     /* vertical and height of each frame */
     const real_t b1_upx = c1*t3 + s1*up0_z;
-    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
-    const real_t b1_z = k_10*up0_y + k_8*up0_x;
-    const real_t b2_z = b1_upx*k_15 + b1_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
+    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
+    const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
@@ -2305,13 +2311,13 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     /* contact point velocities and heights */
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
     /* derivatives of the heights along the free coordinates */
-    const real_t dpitch_b1_upx = c1*k*up0_y + c1*k_7*up0_x;
+    const real_t dpitch_b1_upx = c1*pc*up0_y + c1*pc_7*up0_x;
     const real_t dpitch_b1_upz = t3;
-    const real_t dpitch_b1_z = k_8*up0_y + k_9*up0_x;
-    const real_t dpitch_b2_z = dpitch_b1_upx*k_15 + dpitch_b1_z;
+    const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;
+    const real_t dpitch_b2_z = dpitch_b1_upx*pc_15 + dpitch_b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*k_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_51/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     /* contact point velocities and heights */
@@ -2348,7 +2354,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 280 before CSE, 251 after. */
+ * Operations: 380 before CSE, 294 after. */
 int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2363,67 +2369,81 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t x_r1dot = x[12];
     const real_t p_h2 = pw[4];
     const real_t p_h3 = pw[5];
+    const real_t b1_R002 = pw[33];
+    const real_t b1_R012 = pw[34];
     const real_t b1_J2_0 = pw[35];
     const real_t b1_J2_1 = pw[36];
     const real_t b1_J5_3 = pw[37];
     const real_t b1_J5_4 = pw[38];
     const real_t b1_J2_5 = pw[39];
-    const real_t b2_J2_6 = pw[47];
-    const real_t k = pw[52];
-    const real_t k_5 = pw[53];
-    const real_t k_6 = pw[54];
-    const real_t k_7 = pw[55];
-    const real_t k_10 = pw[58];
-    const real_t k_11 = pw[59];
-    const real_t k_12 = pw[60];
-    const real_t k_13 = pw[61];
-    const real_t k_14 = pw[62];
-    const real_t k_16 = pw[64];
-    const real_t k_17 = pw[65];
+    const real_t b1_O0x = pw[40];
+    const real_t b1_O0y = pw[41];
+    const real_t b2_J2_6 = pw[49];
+    const real_t pc = pw[54];
+    const real_t pc_5 = pw[55];
+    const real_t pc_6 = pw[56];
+    const real_t pc_7 = pw[57];
+    const real_t pc_10 = pw[60];
+    const real_t pc_11 = pw[61];
+    const real_t pc_12 = pw[62];
+    const real_t pc_13 = pw[63];
+    const real_t pc_14 = pw[64];
+    const real_t pc_15 = pw[65];
+    const real_t pc_16 = pw[66];
+    const real_t pc_17 = pw[67];
     const real_t t0 = (x_quat_z*x_quat_z);
-    const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t t2 = 2*t1 - 1;
-    const real_t t3 = -2*t0 - t2;
+    const real_t t1 = 2*t0;
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t t3 = 2*t2 - 1;
+    const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t3;
-    const real_t t4 = 2*x_quat_w;
-    const real_t t5 = -2*x_quat_x*x_quat_y + x_quat_z*t4;
-    const real_t up0_y = -t5;
-    const real_t t6 = 2*x_quat_x*x_quat_z + x_quat_y*t4;
-    const real_t up0_z = t6;
-    const real_t t7 = (x_quat_x*x_quat_x);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t7;
+    const real_t up0_x = t4;
+    const real_t t5 = 2*x_quat_w;
+    const real_t t6 = x_quat_z*t5;
+    const real_t t7 = -2*x_quat_x*x_quat_y + t6;
+    const real_t up0_y = -t7;
+    const real_t t8 = x_quat_y*t5;
+    const real_t t9 = 2*x_quat_x;
+    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t8 = c1*k;
+    const real_t t12 = c1*pc;
+    const real_t b1_R000 = t12;
+    const real_t t13 = c1*pc_6;
+    const real_t b1_R010 = t13;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_0 = t8;
-    const real_t t9 = k_5*s1;
-    const real_t b1_J1_0 = t9;
-    const real_t t10 = c1*k_6;
-    const real_t b1_J0_1 = t10;
-    const real_t t11 = k_7*s1;
-    const real_t b1_J1_1 = t11;
-    const real_t b1_J0_3 = k_10*s1;
-    const real_t b1_J3_3 = t8;
-    const real_t b1_J1_3 = c1*k_10;
-    const real_t b1_J4_3 = t9;
-    const real_t b1_J0_4 = k_11*s1;
-    const real_t b1_J3_4 = t10;
-    const real_t b1_J1_4 = c1*k_11;
-    const real_t b1_J4_4 = t11;
-    const real_t b1_J0_5 = c1*k_12;
-    const real_t b1_J1_5 = k_13*s1;
+    const real_t b1_J0_0 = t12;
+    const real_t t14 = pc_5*s1;
+    const real_t b1_J1_0 = t14;
+    const real_t b1_J0_1 = t13;
+    const real_t t15 = pc_7*s1;
+    const real_t b1_J1_1 = t15;
+    const real_t b1_J0_3 = pc_10*s1;
+    const real_t b1_J3_3 = t12;
+    const real_t b1_J1_3 = c1*pc_10;
+    const real_t b1_J4_3 = t14;
+    const real_t b1_J0_4 = pc_11*s1;
+    const real_t b1_J3_4 = t13;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b1_J4_4 = t15;
+    const real_t b1_J0_5 = c1*pc_12;
+    const real_t b1_J1_5 = pc_13*s1;
     /* vertical and height of each frame */
-    const real_t b1_upx = c1*(k*up0_x + k_6*up0_y) + s1*up0_z;
-    const real_t b1_upz = k_5*up0_y + k_6*up0_x;
+    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_3 = b1_J4_3*k_14;
-    const real_t b2_J2_3 = b1_J1_3 + k_16;
-    const real_t b2_J0_4 = b1_J4_4*k_14;
-    const real_t b2_J2_4 = b1_J1_4 + k_17;
-    const real_t b2_J0_5 = b1_J2_5 + c1*k_14;
+    const real_t b2_J0_3 = b1_J4_3*pc_14;
+    const real_t b2_J2_3 = b1_J1_3 + pc_16;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
+    const real_t b2_O0x = b1_O0x + b1_R000*pc_15;
+    const real_t b2_O0y = b1_O0y + b1_R010*pc_15;
+    const real_t b2_O0z = pc_15*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
@@ -2455,20 +2475,20 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t t12 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t12;
-    const real_t lu_a3_5_2 = t12;
-    const real_t t13 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t13;
-    const real_t lu_a4_5_2 = t13;
+    const real_t t16 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t16;
+    const real_t lu_a3_5_2 = t16;
+    const real_t t17 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t17;
+    const real_t lu_a4_5_2 = t17;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t t14 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t14;
+    const real_t t18 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t18;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
@@ -2492,7 +2512,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
-    const real_t H1_z0 = -H1_z1*rear_Py - t14;
+    const real_t H1_z0 = -H1_z1*rear_Py - t18;
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -2514,21 +2534,33 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t v_Omega0z = vD3;
     const real_t v_r2dot = vD4;
     const real_t v_r3dot = vD5;
+    const real_t t19 = x_quat_x*t5;
+    const real_t t20 = 2*x_quat_y*x_quat_z;
+    const real_t t21 = t19 - t20;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = x_quat_x*t4 - 2*x_quat_y*x_quat_z;
-    const real_t Rsae11 = -t2 - 2*t7;
-    const real_t Rsae20 = t5;
-    const real_t Rsae21 = t6;
-    const real_t Rsae22 = t3;
-    const real_t t15 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t Rsae01 = t21;
+    const real_t t22 = 2*t11;
+    const real_t t23 = -t22 - t3;
+    const real_t Rsae11 = t23;
+    const real_t Rsae20 = t7;
+    const real_t Rsae21 = t10;
+    const real_t Rsae22 = t4;
+    const real_t t24 = b2_O0z + front_Py*s1;
+    const real_t t25 = b1_R000*front_Py + b1_R002*front_Px + b2_O0x;
+    const real_t t26 = x_quat_y*t9 + t6;
+    const real_t t27 = b1_R010*front_Py + b1_R012*front_Px + b2_O0y;
+    const real_t t28 = -t1 - t22 + 1;
+    const real_t t29 = t19 + t20;
+    const real_t t30 = 2*x_quat_x*x_quat_z - t8;
+    const real_t t31 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t31 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t15 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t31 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
@@ -2537,23 +2569,28 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t out2_ = BICYCLE_PAPER_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = -x_r1;  /* steer */
     const real_t out4_ = BICYCLE_PAPER_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
-    const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, t14) + 3.141592653589793;  /* psi3 */
+    const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, t18) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
-    const real_t out8_ = v_V0x;  /* V0x */
-    const real_t out9_ = x_V0y;  /* V0y */
-    const real_t out10_ = v_V0z;  /* V0z */
-    const real_t out11_ = v_Omega0x;  /* Omega0x */
-    const real_t out12_ = x_Omega0y;  /* Omega0y */
-    const real_t out13_ = v_Omega0z;  /* Omega0z */
-    const real_t out14_ = x_r1dot;  /* r1dot */
-    const real_t out15_ = v_r2dot;  /* r2dot */
-    const real_t out16_ = v_r3dot;  /* r3dot */
+    const real_t out8_ = x_pos_y - t21*t24 + t25*t26 + t27*t28;  /* front_x */
+    const real_t out9_ = x_pos_z + t23*t24 + t25*t30 + t27*t29;  /* front_y */
+    const real_t out10_ = x_pos_y + rear_Px*t26 + rear_Py*t28;  /* rear_x */
+    const real_t out11_ = x_pos_z + rear_Px*t30 + rear_Py*t29;  /* rear_y */
+    const real_t out12_ = v_V0x;  /* V0x */
+    const real_t out13_ = x_V0y;  /* V0y */
+    const real_t out14_ = v_V0z;  /* V0z */
+    const real_t out15_ = v_Omega0x;  /* Omega0x */
+    const real_t out16_ = x_Omega0y;  /* Omega0y */
+    const real_t out17_ = v_Omega0z;  /* Omega0z */
+    const real_t out18_ = x_r1dot;  /* r1dot */
+    const real_t out19_ = v_r2dot;  /* r2dot */
+    const real_t out20_ = v_r3dot;  /* r3dot */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
 out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
+out20_ - out20_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;
@@ -2571,6 +2608,10 @@ out16_ - out16_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     y[14] = out14_;
     y[15] = out15_;
     y[16] = out16_;
+    y[17] = out17_;
+    y[18] = out18_;
+    y[19] = out19_;
+    y[20] = out20_;
     return BICYCLE_PAPER_OK;
 }
 

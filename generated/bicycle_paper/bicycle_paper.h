@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3558.
+ * Total operations after CSE (all functions): 3601.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_PAPER_OK (0) or an error status, and writes its outputs only on success.
@@ -32,12 +32,12 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_NV 3          /* independent (reduced) velocities */
 #define BICYCLE_PAPER_NIN 3         /* inputs: joint torques */
 #define BICYCLE_PAPER_NP 26          /* parameters */
-#define BICYCLE_PAPER_NPW 110         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_PAPER_NPW 112         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_PAPER_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_PAPER_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_PAPER_NFREE 2       /* free coordinates of the projection: height, pitch */
 #define BICYCLE_PAPER_NHOL_JAC 4    /* NHOL x NFREE, row major */
-#define BICYCLE_PAPER_NY 17          /* named outputs */
+#define BICYCLE_PAPER_NY 21          /* named outputs */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define BICYCLE_PAPER_OK 0  /* success */
@@ -165,15 +165,19 @@ typedef double bicycle_paper_real;
  *     5  psi3                 rad      angle of the contact point on the rim of 'rear'
  *     6  x                    m        position of O0 along the ground's forward axis
  *     7  y                    m        position of O0 along the ground's left axis
- *     8  V0x                  m/s      full velocity
- *     9  V0y                  m/s      full velocity
- *    10  V0z                  m/s      full velocity
- *    11  Omega0x              rad/s    full velocity
- *    12  Omega0y              rad/s    full velocity
- *    13  Omega0z              rad/s    full velocity
- *    14  r1dot                rad/s    full velocity
- *    15  r2dot                rad/s    full velocity
- *    16  r3dot                rad/s    full velocity
+ *     8  front_x              m        contact point of 'front' along the ground's forward axis
+ *     9  front_y              m        contact point of 'front' along the ground's left axis
+ *    10  rear_x               m        contact point of 'rear' along the ground's forward axis
+ *    11  rear_y               m        contact point of 'rear' along the ground's left axis
+ *    12  V0x                  m/s      full velocity
+ *    13  V0y                  m/s      full velocity
+ *    14  V0z                  m/s      full velocity
+ *    15  Omega0x              rad/s    full velocity
+ *    16  Omega0y              rad/s    full velocity
+ *    17  Omega0z              rad/s    full velocity
+ *    18  r1dot                rad/s    full velocity
+ *    19  r2dot                rad/s    full velocity
+ *    20  r3dot                rad/s    full velocity
  */
 #define BICYCLE_PAPER_Y_YAW 0
 #define BICYCLE_PAPER_Y_ROLL 1
@@ -183,15 +187,19 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_Y_PSI3 5
 #define BICYCLE_PAPER_Y_X 6
 #define BICYCLE_PAPER_Y_Y 7
-#define BICYCLE_PAPER_Y_V0X 8
-#define BICYCLE_PAPER_Y_V0Y 9
-#define BICYCLE_PAPER_Y_V0Z 10
-#define BICYCLE_PAPER_Y_OMEGA0X 11
-#define BICYCLE_PAPER_Y_OMEGA0Y 12
-#define BICYCLE_PAPER_Y_OMEGA0Z 13
-#define BICYCLE_PAPER_Y_R1DOT 14
-#define BICYCLE_PAPER_Y_R2DOT 15
-#define BICYCLE_PAPER_Y_R3DOT 16
+#define BICYCLE_PAPER_Y_FRONT_X 8
+#define BICYCLE_PAPER_Y_FRONT_Y 9
+#define BICYCLE_PAPER_Y_REAR_X 10
+#define BICYCLE_PAPER_Y_REAR_Y 11
+#define BICYCLE_PAPER_Y_V0X 12
+#define BICYCLE_PAPER_Y_V0Y 13
+#define BICYCLE_PAPER_Y_V0Z 14
+#define BICYCLE_PAPER_Y_OMEGA0X 15
+#define BICYCLE_PAPER_Y_OMEGA0Y 16
+#define BICYCLE_PAPER_Y_OMEGA0Z 17
+#define BICYCLE_PAPER_Y_R1DOT 18
+#define BICYCLE_PAPER_Y_R2DOT 19
+#define BICYCLE_PAPER_Y_R3DOT 20
 
 /* Fill p with the model's default parameter values. */
 void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
@@ -225,7 +233,7 @@ int bicycle_paper_residuals(const bicycle_paper_real x[BICYCLE_PAPER_NX], const 
 int bicycle_paper_holonomic_jacobian(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real jacobian[BICYCLE_PAPER_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 251. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 294. */
 int bicycle_paper_outputs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real y[BICYCLE_PAPER_NY]);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the

@@ -106,6 +106,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         "u": [(f"u_{q.name}", i) for i, q in enumerate(dyn.inputs)],
         "p": [(f"p_{q.name}", i) for i, q in enumerate(dyn.params)],
         "pw": [(nm, i) for i, nm in enumerate(pw_names)],
+        "t": [],
     }
     prepare = Function("prepare", "Parameter workspace: the parameters and every subexpression of them",
                        "the parameter-only part of all functions, evaluated once per parameter set",
@@ -173,7 +174,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, double=_double_literal,
-        free_names=dyn.free_coordinates, real=real,
+        free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
         L=lambda v: _double(float(v), suffix),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],

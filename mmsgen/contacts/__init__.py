@@ -19,6 +19,7 @@ class ContactKinematics:
     angle_name: str
     point: tuple          # contact point in the body's kinematic frame
     to_reference: tuple   # rotation from the frame of the rows to F0 (for the multipliers)
+    point0: tuple         # contact point in F0
 
 
 MODELS = {"disc_wheel": disc_wheel.build}

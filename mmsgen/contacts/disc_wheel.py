@@ -74,4 +74,5 @@ def build(scope, model, contact, states, height0):
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
     return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in "xyz"], velocity=velocity,
-                holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P, to_reference=st.R0)
+                holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P, to_reference=st.R0,
+                point0=S.add(st.origin0, S.matvec(st.R0, P)))

@@ -41,7 +41,7 @@ def _rename_keywords(text: str) -> str:
         raise ExprError(f"cannot parse '{text}': {exc}") from None
     out = []
     for tok in tokens:
-        if tok.type == tokenize.NAME and keyword.iskeyword(tok.string):
+        if tok.type == tokenize.NAME and keyword.iskeyword(tok.string) and tok.string not in ("and", "or", "not"):
             tok = tok._replace(string=_KW + tok.string)
         out.append(tok)
     return tokenize.untokenize(out)
@@ -73,8 +73,10 @@ def to_sympy_number(value) -> sp.Expr:
 
 
 class _Builder(ast.NodeVisitor):
-    def __init__(self, symbols: dict[str, sp.Symbol]):
+    def __init__(self, symbols: dict[str, sp.Symbol], functions: dict | None = None, conditions: bool = False):
         self.symbols = symbols
+        self.functions = functions or {}
+        self.conditions = conditions
         self.depth = 0
 
     def visit(self, node):
@@ -130,7 +132,34 @@ class _Builder(ast.NodeVisitor):
             return left ** right
         raise ExprError(f"operator '{type(op).__name__}' is not allowed")
 
+    def visit_Compare(self, node):
+        if not self.conditions:
+            raise ExprError("comparisons are only allowed in the conditions of a piecewise definition")
+        ops = {ast.Lt: sp.Lt, ast.LtE: sp.Le, ast.Gt: sp.Gt, ast.GtE: sp.Ge}
+        left, out = self.visit(node.left), []
+        for op, right_node in zip(node.ops, node.comparators):
+            if type(op) not in ops:
+                raise ExprError("only <, <=, > and >= compare")
+            right = self.visit(right_node)
+            out.append(ops[type(op)](left, right))
+            left = right
+        return sp.And(*out) if len(out) > 1 else out[0]
+
+    def visit_BoolOp(self, node):
+        if not self.conditions:
+            raise ExprError("'and'/'or' are only allowed in the conditions of a piecewise definition")
+        args = [self.visit(v) for v in node.values]
+        return sp.And(*args) if isinstance(node.op, ast.And) else sp.Or(*args)
+
     def visit_Call(self, node):
+        if isinstance(node.func, ast.Name) and node.func.id in self.functions:
+            if node.keywords:
+                raise ExprError("keyword arguments are not allowed")
+            fn = self.functions[node.func.id]
+            args = [self.visit(a) for a in node.args]
+            if len(args) != len(fn.variables):
+                raise ExprError(f"{node.func.id} takes {len(fn.variables)} arguments, got {len(args)}")
+            return fn(*args)
         if not isinstance(node.func, ast.Name):
             raise ExprError(f"calling '{ast.unparse(node.func)}' is not allowed "
                             f"(functions: {', '.join(sorted(FUNCTIONS))})")
@@ -145,8 +174,10 @@ class _Builder(ast.NodeVisitor):
             raise ExprError(f"bad call of {node.func.id}: {exc}") from None
 
 
-def parse_expr(text, symbols: dict[str, sp.Symbol]) -> sp.Expr:
-    """Parse ``text`` (a number or an expression string) into SymPy, names from ``symbols``."""
+def parse_expr(text, symbols: dict[str, sp.Symbol], functions: dict | None = None,
+               conditions: bool = False) -> sp.Expr:
+    """Parse ``text`` (a number or an expression string) into SymPy, names from ``symbols``;
+    ``functions`` are extra callables (sympy Lambdas), ``conditions`` allows comparisons."""
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         return _number(text)
     if not isinstance(text, str):
@@ -160,10 +191,12 @@ def parse_expr(text, symbols: dict[str, sp.Symbol]) -> sp.Expr:
     except (SyntaxError, ValueError) as exc:
         raise ExprError(f"cannot parse '{text}': {getattr(exc, 'msg', exc)}") from None
     try:
-        value = _Builder(symbols).visit(tree)
+        value = _Builder(symbols, functions, conditions).visit(tree)
     except RecursionError:
         raise ExprError("expression is nested too deeply") from None
     value = sp.sympify(value)
+    if isinstance(value, (sp.logic.boolalg.Boolean, sp.core.relational.Relational)):
+        return value
     if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
         raise ExprError(f"'{text}' is not finite")
     return value

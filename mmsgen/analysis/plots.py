@@ -1,0 +1,159 @@
+"""Figures of a run (the paper's Figs. 4-13) and of the eigenvalues against speed (Meijaard Fig. 3).
+
+Every figure is drawn from the columns of a run's CSV, so `mmsgen plot OUT.csv` redraws them.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def read_csv(path) -> dict:
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, k] for k, name in enumerate(header)}
+
+
+def contacts(cols) -> list:
+    return [c[len("height_"):] for c in cols if c.startswith("height_")]
+
+
+def quat_R(qw, qx, qy, qz):
+    return np.array([[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+                     [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+                     [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)]])
+
+
+def ground_forces(cols, up, forward) -> dict:
+    """Each contact's force in the ground frame: normal (along up), forward and left components."""
+    up, forward = np.asarray(up, float), np.asarray(forward, float)
+    left = np.cross(up, forward)
+    out = {}
+    names = contacts(cols)
+    n = len(cols["t"])
+    for k, name in enumerate(names):
+        F = np.zeros((n, 3))
+        for i in range(n):
+            R = quat_R(cols["quat_w"][i], cols["quat_x"][i], cols["quat_y"][i], cols["quat_z"][i])
+            lam = np.array([cols[f"lambda{3 * k + j + 1}"][i] for j in range(3)])
+            F[i] = R @ lam
+        out[f"N_{name}"], out[f"Fx_{name}"], out[f"Fy_{name}"] = F @ up, F @ forward, F @ left
+    return out
+
+
+def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
+    """Top view, rates, contact angles, normal forces and torques; returns the files written."""
+    plt = _plt()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = cols["t"]
+    names = contacts(cols)
+    files = []
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for name in names:
+        if f"{name}_x" in cols:
+            ax.plot(cols[f"{name}_x"], cols[f"{name}_y"], lw=1, label=f"{name} contact")
+    step = max(1, int(round(draw_every / (t[1] - t[0])))) if len(t) > 1 else 1
+    if len(names) >= 2 and f"{names[0]}_x" in cols:
+        for i in range(0, len(t), step):
+            xs = [cols[f"{n}_x"][i] for n in names]
+            ys = [cols[f"{n}_y"][i] for n in names]
+            ax.plot(xs, ys, "k-", lw=2.5, alpha=0.6)
+            ax.plot(xs[0], ys[0], "ko", ms=3)
+    ax.set_xlabel("x: ground forward axis (m)")
+    ax.set_ylabel("y: ground left axis (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best")
+    ax.set_title(f"{title}: top view, the vehicle drawn every {draw_every:g} s (paper Figs. 4, 9)")
+    fig.tight_layout()
+    files.append(out_dir / "top_view.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    rate_cols = [c for c in ("Omega0y", "V0y", "r1dot") if c in cols]
+    units = {"Omega0y": "rad/s", "V0y": "m/s", "r1dot": "rad/s"}
+    fig, axes = plt.subplots(len(rate_cols), 1, figsize=(8, 2.3 * len(rate_cols)), sharex=True, squeeze=False)
+    for ax, c in zip(axes[:, 0], rate_cols):
+        ax.plot(t, cols[c], label=c)
+        ax.set_ylabel(f"{c} ({units[c]})")
+        ax.legend(loc="upper right")
+    axes[-1, 0].set_xlabel("time t (s)")
+    fig.suptitle(f"{title}: roll rate, forward speed, steer rate (paper Figs. 5, 10)")
+    fig.tight_layout()
+    files.append(out_dir / "rates.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    psi = [c for c in cols if c.startswith("psi")]
+    if psi:
+        fig, axes = plt.subplots(len(psi), 1, figsize=(8, 2.6 * len(psi)), sharex=True, squeeze=False)
+        for ax, c in zip(axes[:, 0], psi):
+            ax.plot(t, cols[c], label=c)
+            ref = (standing or {}).get(c)
+            if ref is not None:
+                ax.axhline(ref, color="r", ls=":", label=f"standing value {ref:.4f}")
+            ax.set_ylabel(f"{c} (rad)")
+            ax.legend(loc="upper right")
+        axes[-1, 0].set_xlabel("time t (s)")
+        fig.suptitle(f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)")
+        fig.tight_layout()
+        files.append(out_dir / "contact_angles.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for k, name in enumerate(names):
+        ax.plot(t, cols[f"lambda{3 * k + 1}"], label=f"lambda{3 * k + 1}: {name}, along the x axis of F0 (up)")
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel("normal force (N)")
+    ax.legend(loc="best")
+    ax.set_title(f"{title}: normal contact forces (paper Fig. 8: lambda4, the rear wheel)")
+    fig.tight_layout()
+    files.append(out_dir / "normal_forces.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    taus = [c for c in cols if c.startswith("tau_") and np.any(cols[c] != 0)]
+    if taus:
+        fig, axes = plt.subplots(len(taus), 1, figsize=(8, 2.6 * len(taus)), sharex=True, squeeze=False)
+        for ax, c in zip(axes[:, 0], taus):
+            ax.plot(t, cols[c], label=c)
+            ax.set_ylabel(f"{c} (N m)")
+            ax.legend(loc="upper right")
+        axes[-1, 0].set_xlabel("time t (s)")
+        fig.suptitle(f"{title}: joint torques (paper Figs. 11, 12)")
+        fig.tight_layout()
+        files.append(out_dir / "torques.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+    return files
+
+
+def eigen_figure(speeds, evs, ranges, path, title="eigenvalues against speed", speed_name="speed"):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    E = np.array([list(ev) + [np.nan] * (max(len(e) for e in evs) - len(ev)) for ev in evs])
+    for k in range(E.shape[1]):
+        ax.plot(speeds, E[:, k].real, "k.", ms=3, label="real part" if k == 0 else None)
+        ax.plot(speeds, np.abs(E[:, k].imag), ".", color="C0", ms=3, label="|imaginary part|" if k == 0 else None)
+    for a, b in ranges:
+        ax.axvspan(a, b, color="C2", alpha=0.2, label=f"stable {a:.4f} < v < {b:.4f} m/s")
+    ax.axhline(0, color="grey", lw=0.5)
+    ax.set_ylim(-10, 10)
+    ax.set_xlabel(f"{speed_name} (m/s)")
+    ax.set_ylabel("eigenvalue (1/s)")
+    ax.legend(loc="lower left")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
