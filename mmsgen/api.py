@@ -106,18 +106,19 @@ def _meta(dyn, rendered, prefix) -> dict:
 
 def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
              progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False,
-             scenario=None) -> Generated:
+             scenario=None, jacobians: bool = False) -> Generated:
     """Derive and emit the C of ``model``; reuse a cached result of the same model and generator."""
     from .codegen.emit import render, write
     from .dynamics import derive
     prefix = prefix or model.name
     key = hashlib.sha256(json.dumps([model.source_hash, prefix, use_cse, spin_free, real, fold_parameters,
-                                     scenario.source_hash if scenario else None, generator_fingerprint()])
+                                     scenario.source_hash if scenario else None, jacobians, generator_fingerprint()])
                          .encode()).hexdigest()[:20]
     cached = cache_dir() / "generated" / key
     if not (use_cache and (cached / "meta.json").exists()):
         t0 = time.perf_counter()
-        dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters)
+        dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters,
+                     jacobians=jacobians)
         if scenario is not None:
             add_inputs_function(dyn, scenario)
         rendered = render(dyn, prefix=prefix, use_cse=use_cse, progress=progress, real=real)
@@ -222,6 +223,12 @@ class CompiledModel:
         xd, lam = np.zeros(self.nx), np.zeros(self.meta["sizes"]["NLAMBDA"])
         self._call("dynamics", [x, u, p], xd, lam)
         return xd, lam
+
+    def jacobian(self, x, u, p):
+        """(A, B) = (d xdot/dx, d xdot/du) from the emitted exact Jacobian (generate with jacobians=True)."""
+        A, B = np.zeros(self.nx * self.nx), np.zeros(self.nx * self.nin)
+        self._call("jacobian", [x, u, p], A, B)
+        return A.reshape(self.nx, self.nx), B.reshape(self.nx, self.nin)
 
     def energy(self, x, p):
         e = np.zeros(3)

@@ -90,9 +90,10 @@ def cli():
               help="Real type of the emitted C; literals, math functions and tolerances follow it.")
 @click.option("--fold-parameters", is_flag=True,
               help="Bake the default parameter values into the C (firmware that never changes them); p is then ignored.")
+@click.option("--jacobians", is_flag=True, help="Also emit <prefix>_jacobian: exact d xdot/dx and d xdot/du.")
 @click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress output.")
-def generate(model_path, out_dir, prefix, real, fold_parameters, no_cse, quiet):
+def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_cse, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
     from . import api
     from .codegen.emit import c_identifier_upper
@@ -102,7 +103,7 @@ def generate(model_path, out_dir, prefix, real, fold_parameters, no_cse, quiet):
     model = api.load(model_path)
     prog.say(f"mmsgen {__version__}: generating {model.name}")
     gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real,
-                       fold_parameters=fold_parameters)
+                       fold_parameters=fold_parameters, jacobians=jacobians)
     ops = gen.meta["ops"]
     prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
              f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")

@@ -141,7 +141,8 @@ def choose_partition(model: Model, ref: Reference):
     return indep, dep, C
 
 
-def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False) -> Dynamics:
+def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
+           jacobians: bool = False) -> Dynamics:
     """Run the whole symbolic pipeline on ``model``."""
     t0 = time.perf_counter()
     timings = {}
@@ -333,6 +334,23 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
                             "Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles",
                             [X, P], [("y", "NY", out_e, out_q)]),
     }
+    if jacobians:
+        # exact Jacobians of xdot by forward mode through every definition (one direction per state
+        # and input component), for on-board linearisation, LQR or an extended Kalman filter
+        state_syms = [sym[nm] for nm in snames]
+        xdot_now = dyn.functions["rhs"].outputs[0][2]
+        A, Bm = [], []
+        for k, s_ in enumerate(state_syms):
+            A.append([scope.derivative(e, {s_: sp.Integer(1)}, f"jx{k}", through_bound=True) for e in xdot_now])
+        for k, c in enumerate(model.coordinates):
+            Bm.append([scope.derivative(e, {taus[c]: sp.Integer(1)}, f"ju{k}", through_bound=True) for e in xdot_now])
+        nx, nin = len(state_syms), len(model.coordinates)
+        dyn.functions["jacobian"] = Function(
+            "jacobian", "Exact Jacobians of the state derivative: A = d xdot / d x, B = d xdot / d u (row major)",
+            "forward-mode differentiation of eqs. (13)-(16) and (14) through every intermediate",
+            [X, U, P], [("A", "NX * " + "NX", [A[c][r] for r in range(nx) for c in range(nx)], []),
+                        ("B", "NX * " + "NIN", [Bm[c][r] for r in range(nx) for c in range(nin)], [])])
+        stage("jacobians")
     everything = [e for f in dyn.functions.values() for _, _, exprs, _ in f.outputs for e in exprs]
     if fold_parameters:
         # bake the default values in (firmware that never changes them): constants fold into literals

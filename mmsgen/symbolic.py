@@ -87,7 +87,7 @@ class Scope:
             self.global_checks.append(expr)
 
     # -- derivatives ---------------------------------------------------------------------------------
-    def derivative(self, expr, seeds: dict, tag: str) -> sp.Expr:
+    def derivative(self, expr, seeds: dict, tag: str, through_bound: bool = False) -> sp.Expr:
         """Directional derivative of ``expr``: leaves move with ``seeds`` (symbol -> rate).
 
         Intermediates are differentiated through their definitions (memoised under ``tag``),
@@ -96,19 +96,21 @@ class Scope:
         expr = sp.sympify(expr)
         total = sp.Integer(0)
         for s in sorted(expr.free_symbols, key=lambda s: s.name):
-            ds = self._rate(s, seeds, tag)
+            ds = self._rate(s, seeds, tag, through_bound)
             if ds != 0:
                 total += sp.diff(expr, s) * ds
         return total
 
-    def _rate(self, s, seeds, tag):
+    def _rate(self, s, seeds, tag, through_bound=False):
+        """``through_bound``: differentiate bound placeholders through their values too (a full
+        Jacobian), instead of freezing them (the time derivative of C v with v held)."""
         if s in seeds:
             return seeds[s]
-        if s not in self.defs or s in self.opaque:
+        if s not in self.defs or (s in self.opaque and not through_bound):
             return sp.Integer(0)
         key = (tag, s)
         if key not in self._memo:
-            self._memo[key] = self.let(f"d{tag}_{s.name}", self.derivative(self.defs[s], seeds, tag))
+            self._memo[key] = self.let(f"d{tag}_{s.name}", self.derivative(self.defs[s], seeds, tag, through_bound))
         return self._memo[key]
 
     # -- programs -------------------------------------------------------------------------------------

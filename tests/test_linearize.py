@@ -39,3 +39,39 @@ def test_restricted_model_matches_meijaard(v, meijaard, capsys):
     steer_input = -B[:, r["inputs"].index("tau_r1")]
     assert np.max(np.abs(steer_input - Bm[:, 1])) < 1e-9
     assert np.array(data["minimal"]["A"]).shape == (4, 4)
+
+
+def test_exact_jacobians_match_high_order_differences(meijaard):
+    """<prefix>_jacobian (generated with --jacobians) against 8th-order central differences of the
+    rhs at 100 random states: 1e-8 relative (the differences themselves are good to ~1e-11)."""
+    from mmsgen import api
+    from mmsgen.analysis.linear import OFFSETS, STENCIL
+    model = api.load(MODELS / "bicycle_benchmark.yaml")
+    cm = api.compile(api.generate(model, jacobians=True, prefix="bike_jac"), model)
+    p = cm.parameters()
+    rng = np.random.default_rng(11)
+    h = 1e-3
+    worst = 0.0
+    for _ in range(100):
+        x = cm.initial_state({"V0y": rng.uniform(-6, 6), "Omega0y": rng.normal(), "roll": rng.uniform(-0.5, 0.5),
+                              "r1": rng.uniform(-0.8, 0.8), "r1dot": rng.normal(), "yaw": rng.uniform(-3, 3)})
+        u = rng.normal(size=cm.nin)
+        A, B = cm.jacobian(x, u, p)
+        Af, Bf = np.zeros_like(A), np.zeros_like(B)
+        for j in range(cm.nx + cm.nin):
+            d = np.zeros(cm.nx)
+            for w, o in zip(STENCIL, OFFSETS):
+                if w:
+                    xx, uu = x.copy(), u.copy()
+                    if j < cm.nx:
+                        xx[j] += o * h
+                    else:
+                        uu[j - cm.nx] += o * h
+                    d += w * cm.rhs(xx, uu, p)
+            if j < cm.nx:
+                Af[:, j] = d / h
+            else:
+                Bf[:, j - cm.nx] = d / h
+        scale = max(1.0, np.max(np.abs(Af)))
+        worst = max(worst, np.max(np.abs(A - Af)) / scale, np.max(np.abs(B - Bf)) / scale)
+    assert worst < 1e-8, worst

@@ -144,7 +144,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                 k += 1
         functions.append(dict(
             name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
-            outputs=[(arg, size) for arg, size, _, _ in fn.outputs],
+            outputs=[(arg, " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in (x.strip() for x in size.split("*"))))
+                     for arg, size, _, _ in fn.outputs],
             aliases=aliases, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
             assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
