@@ -1,10 +1,8 @@
 /* Timing harness for a generated model: compile with
  *   cc -O2 -DMODEL=<prefix> -I<dir> harness.c <dir>/<prefix>.c -lm
  * and pass the initial state (NX numbers) on the command line. Prints one JSON object. */
-#define _POSIX_C_SOURCE 199309L
+#include "timing.h"
 #include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
@@ -15,18 +13,6 @@
 #define F(name) CAT(MODEL, CAT(_, name))
 #define NX_ CAT(PFX, _NX)
 
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 #define REPEATS 9
 int main(int argc, char **argv)

@@ -1,24 +1,10 @@
 /* Timing harness for the Kane's-method peer (bench/peer_kane.py): argv = 10 state values then the
  * parameters. Prints one JSON object: rhs ns, RK4 step ns, 5 s at dt = 5 ms with RK4, and xdot. */
-#define _POSIX_C_SOURCE 199309L
+#include "timing.h"
 #include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
 
 int peer_rhs(const double x[10], const double p[], double xdot[10]);
 
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 static void rk4(const double x[10], const double *p, double h, double out[10])
 {

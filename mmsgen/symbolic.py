@@ -28,6 +28,27 @@ def _is_trivial(expr: sp.Expr) -> bool:
     return False
 
 
+def dependency_order(roots, deps_of, key, done=None) -> list:
+    """Depth-first emission order: each node after its dependencies, ties broken by ``key``
+    (iterative, so deep chains never hit the recursion limit). ``done`` may carry nodes already
+    emitted across calls."""
+    done = set() if done is None else done
+    order = []
+    for root in roots:
+        work = [(root, False)]
+        while work:
+            node, expanded = work.pop()
+            if node in done:
+                continue
+            if expanded:
+                done.add(node)
+                order.append(node)
+                continue
+            work.append((node, True))
+            work.extend((d, False) for d in sorted((d for d in deps_of(node) if d not in done), key=key, reverse=True))
+    return order
+
+
 class Scope:
     """An ordered set of definitions ``symbol = expression`` (a straight-line program)."""
 
@@ -178,26 +199,9 @@ class Scope:
             if s in self.defs and s not in needed:
                 needed.add(s)
                 stack.extend(self.defs[s].free_symbols)
-        order, done = [], set()
-
-        def visit(s):
-            # iterative DFS: emit dependencies first, in definition order
-            work = [(s, False)]
-            while work:
-                node, expanded = work.pop()
-                if node in done:
-                    continue
-                if expanded:
-                    done.add(node)
-                    order.append(node)
-                    continue
-                work.append((node, True))
-                deps = sorted((d for d in self.defs[node].free_symbols if d in needed and d not in done),
-                              key=position.__getitem__, reverse=True)
-                work.extend((d, False) for d in deps)
-
-        for s in sorted(needed, key=position.__getitem__):
-            visit(s)
+        order = dependency_order(sorted(needed, key=position.__getitem__),
+                                 lambda node: [d for d in self.defs[node].free_symbols if d in needed],
+                                 position.__getitem__)
         return [(s, self.defs[s]) for s in order]
 
     def checks_for(self, program) -> list[tuple[sp.Expr, str]]:

@@ -50,6 +50,23 @@ def ground_forces(cols, up, forward) -> dict:
     return out
 
 
+def _stacked(plt, t, cols, names, unit, path, title, references):
+    """One panel per column against time, a dotted reference line where one is given."""
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.6 * len(names)), sharex=True, squeeze=False)
+    for ax, c in zip(axes[:, 0], names):
+        ax.plot(t, cols[c], label=c)
+        if references.get(c) is not None:
+            ax.axhline(references[c], color="r", ls=":", label=f"standing value {references[c]:.4f}")
+        ax.set_ylabel(f"{c} ({unit})")
+        ax.legend(loc="upper right")
+    axes[-1, 0].set_xlabel("time t (s)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
     """Top view, rates, contact angles, normal forces and torques; returns the files written."""
     plt = _plt()
@@ -96,20 +113,9 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
 
     psi = [c for c in cols if c.startswith("psi")]
     if psi:
-        fig, axes = plt.subplots(len(psi), 1, figsize=(8, 2.6 * len(psi)), sharex=True, squeeze=False)
-        for ax, c in zip(axes[:, 0], psi):
-            ax.plot(t, cols[c], label=c)
-            ref = (standing or {}).get(c)
-            if ref is not None:
-                ax.axhline(ref, color="r", ls=":", label=f"standing value {ref:.4f}")
-            ax.set_ylabel(f"{c} (rad)")
-            ax.legend(loc="upper right")
-        axes[-1, 0].set_xlabel("time t (s)")
-        fig.suptitle(f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)")
-        fig.tight_layout()
-        files.append(out_dir / "contact_angles.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
+        files.append(_stacked(plt, t, cols, psi, "rad", out_dir / "contact_angles.png",
+                              f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)",
+                              standing or {}))
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for k, name in enumerate(names):
@@ -125,17 +131,8 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
 
     taus = [c for c in cols if c.startswith("tau_") and np.any(cols[c] != 0)]
     if taus:
-        fig, axes = plt.subplots(len(taus), 1, figsize=(8, 2.6 * len(taus)), sharex=True, squeeze=False)
-        for ax, c in zip(axes[:, 0], taus):
-            ax.plot(t, cols[c], label=c)
-            ax.set_ylabel(f"{c} (N m)")
-            ax.legend(loc="upper right")
-        axes[-1, 0].set_xlabel("time t (s)")
-        fig.suptitle(f"{title}: joint torques (paper Figs. 11, 12)")
-        fig.tight_layout()
-        files.append(out_dir / "torques.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
+        files.append(_stacked(plt, t, cols, taus, "N m", out_dir / "torques.png",
+                              f"{title}: joint torques (paper Figs. 11, 12)", {}))
     return files
 
 

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from ..symbolic import dependency_order
+
 
 @dataclass
 class Program:
@@ -61,30 +63,19 @@ def optimise(program, outputs, checks, use_cse=True) -> Program:
     n = len(program)
     defs = dict(zip(symbols, reduced[:n]))
     defs.update(replacements)
-    emitted, order = set(), []
+    def deps_of(node):
+        return [d for d in defs[node].free_symbols if d in defs]
 
-    def emit(s):
-        stack = [(s, False)]
-        while stack:
-            node, ready = stack.pop()
-            if node in emitted:
-                continue
-            if ready:
-                emitted.add(node)
-                order.append((node, defs[node]))
-                continue
-            stack.append((node, True))
-            deps = sorted((d for d in defs[node].free_symbols if d in defs and d not in emitted),
-                          key=lambda d: d.name, reverse=True)
-            stack.extend((d, False) for d in deps)
+    def by_name(d):
+        return d.name
 
-    for s in symbols:
-        emit(s)
+    emitted: set = set()
+    names = dependency_order(symbols, deps_of, by_name, emitted)
     tail = reduced[n:]
     for e in tail:
-        for d in sorted(sp.sympify(e).free_symbols, key=lambda d: d.name):
-            if d in defs:
-                emit(d)
+        names += dependency_order([d for d in sorted(sp.sympify(e).free_symbols, key=by_name) if d in defs],
+                                  deps_of, by_name, emitted)
+    order = [(s, defs[s]) for s in names]
     outs = tail[:len(outputs)]
     chk = [(e, st) for e, (_, st) in zip(tail[len(outputs):], checks)]
     return Program(order, outs, chk)
