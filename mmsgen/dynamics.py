@@ -281,11 +281,19 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     out_e += [S.dot(tuple(model.ground.forward), pos), S.dot(tuple(model.ground.left), pos)]
     out_q += [Quantity("x", "m", "position of O0 along the ground's forward axis"),
               Quantity("y", "m", "position of O0 along the ground's left axis")]
-    for k in kin:   # contact points on the ground (for top views)
+    for k, c in zip(kin, model.contacts):   # contact points on the ground (top views) and wheel headings
         g = S.add(pos, S.matvec(Re0, k.point0))
         out_e += [S.dot(tuple(model.ground.forward), g), S.dot(tuple(model.ground.left), g)]
         out_q += [Quantity(f"{k.name}_x", "m", f"contact point of '{k.name}' along the ground's forward axis"),
                   Quantity(f"{k.name}_y", "m", f"contact point of '{k.name}' along the ground's left axis")]
+        if "axis" in c.data:
+            axle = S.matvec(Re0, S.matvec(k.to_reference, tuple(c.data["axis"])))
+            head = S.cross(axle, up_e)            # rolling direction: horizontal, in the wheel plane
+            hx, hy = S.dot(tuple(model.ground.forward), head), S.dot(tuple(model.ground.left), head)
+            n = sp.sqrt(hx * hx + hy * hy)
+            out_e += [hx / n, hy / n]
+            out_q += [Quantity(f"{k.name}_hx", "", f"heading of '{k.name}' on the ground, forward component"),
+                      Quantity(f"{k.name}_hy", "", f"heading of '{k.name}' on the ground, left component")]
     for i, nm in enumerate(names):
         out_e.append(v[i])
         out_q.append(Quantity(nm, "m/s" if i < 3 else "rad/s", "full velocity"))

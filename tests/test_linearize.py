@@ -22,7 +22,7 @@ def canonical(ref, v):
     return A, B
 
 
-@pytest.mark.parametrize("v", [0.0, 1.0, 2.5, 4.29, 5.0, 6.0, 8.0, 10.0])
+@pytest.mark.parametrize("v", [float(v) for v in range(11)] + [2.5, 4.29, 6.02])
 def test_restricted_model_matches_meijaard(v, meijaard, capsys):
     try:
         main(["linearize", str(MODELS / "bicycle_benchmark.yaml"), "--speed", str(v), "--json"])

@@ -61,8 +61,17 @@ def test_run_writes_csv_and_figures(tmp_path):
                               "-q"], capture_output=True, text=True, cwd=ROOT)
         assert res.returncode == 0, res.stderr
         cols = read_csv(tmp_path / f"{name}.csv")
-        for col in ("t", "tau_r1", "tau_r3", "lambda4", "N_rear", "N_front", "psi2", "psi3", "front_x", "rear_y"):
+        for col in ("t", "tau_r1", "tau_r3", "lambda4", "N_rear", "N_front", "psi2", "psi3", "front_x", "rear_y",
+                    "Flong_front", "Flat_rear"):
             assert col in cols, col
+        # the three directions of a contact are orthonormal: the force keeps its length
+        for wheel in ("front", "rear"):
+            F2 = cols[f"N_{wheel}"] ** 2 + cols[f"Fx_{wheel}"] ** 2 + cols[f"Fy_{wheel}"] ** 2
+            G2 = cols[f"N_{wheel}"] ** 2 + cols[f"Flong_{wheel}"] ** 2 + cols[f"Flat_{wheel}"] ** 2
+            assert np.allclose(F2, G2, rtol=1e-9)
+        if name == "turn":
+            # driving the rear wheel shows up as a longitudinal force on it
+            assert np.max(np.abs(cols["Flong_rear"])) > 10
         for fig in ("top_view", "rates", "contact_angles", "normal_forces"):
             assert (tmp_path / f"{fig}.png").stat().st_size > 10000
     res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "plot", str(tmp_path / "turn.csv"), "-o", str(tmp_path / "re")],

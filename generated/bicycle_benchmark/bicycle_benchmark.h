@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3601.
+ * Total operations after CSE (all functions): 3625.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success.
@@ -37,7 +37,7 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_BENCHMARK_NFREE 2       /* free coordinates of the projection: height, pitch */
 #define BICYCLE_BENCHMARK_NHOL_JAC 4    /* NHOL x NFREE, row major */
-#define BICYCLE_BENCHMARK_NY 21          /* named outputs */
+#define BICYCLE_BENCHMARK_NY 25          /* named outputs */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define BICYCLE_BENCHMARK_OK 0  /* success */
@@ -167,17 +167,21 @@ typedef double bicycle_benchmark_real;
  *     7  y                    m        position of O0 along the ground's left axis
  *     8  front_x              m        contact point of 'front' along the ground's forward axis
  *     9  front_y              m        contact point of 'front' along the ground's left axis
- *    10  rear_x               m        contact point of 'rear' along the ground's forward axis
- *    11  rear_y               m        contact point of 'rear' along the ground's left axis
- *    12  V0x                  m/s      full velocity
- *    13  V0y                  m/s      full velocity
- *    14  V0z                  m/s      full velocity
- *    15  Omega0x              rad/s    full velocity
- *    16  Omega0y              rad/s    full velocity
- *    17  Omega0z              rad/s    full velocity
- *    18  r1dot                rad/s    full velocity
- *    19  r2dot                rad/s    full velocity
- *    20  r3dot                rad/s    full velocity
+ *    10  front_hx                      heading of 'front' on the ground, forward component
+ *    11  front_hy                      heading of 'front' on the ground, left component
+ *    12  rear_x               m        contact point of 'rear' along the ground's forward axis
+ *    13  rear_y               m        contact point of 'rear' along the ground's left axis
+ *    14  rear_hx                       heading of 'rear' on the ground, forward component
+ *    15  rear_hy                       heading of 'rear' on the ground, left component
+ *    16  V0x                  m/s      full velocity
+ *    17  V0y                  m/s      full velocity
+ *    18  V0z                  m/s      full velocity
+ *    19  Omega0x              rad/s    full velocity
+ *    20  Omega0y              rad/s    full velocity
+ *    21  Omega0z              rad/s    full velocity
+ *    22  r1dot                rad/s    full velocity
+ *    23  r2dot                rad/s    full velocity
+ *    24  r3dot                rad/s    full velocity
  */
 #define BICYCLE_BENCHMARK_Y_YAW 0
 #define BICYCLE_BENCHMARK_Y_ROLL 1
@@ -189,17 +193,21 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_Y_Y 7
 #define BICYCLE_BENCHMARK_Y_FRONT_X 8
 #define BICYCLE_BENCHMARK_Y_FRONT_Y 9
-#define BICYCLE_BENCHMARK_Y_REAR_X 10
-#define BICYCLE_BENCHMARK_Y_REAR_Y 11
-#define BICYCLE_BENCHMARK_Y_V0X 12
-#define BICYCLE_BENCHMARK_Y_V0Y 13
-#define BICYCLE_BENCHMARK_Y_V0Z 14
-#define BICYCLE_BENCHMARK_Y_OMEGA0X 15
-#define BICYCLE_BENCHMARK_Y_OMEGA0Y 16
-#define BICYCLE_BENCHMARK_Y_OMEGA0Z 17
-#define BICYCLE_BENCHMARK_Y_R1DOT 18
-#define BICYCLE_BENCHMARK_Y_R2DOT 19
-#define BICYCLE_BENCHMARK_Y_R3DOT 20
+#define BICYCLE_BENCHMARK_Y_FRONT_HX 10
+#define BICYCLE_BENCHMARK_Y_FRONT_HY 11
+#define BICYCLE_BENCHMARK_Y_REAR_X 12
+#define BICYCLE_BENCHMARK_Y_REAR_Y 13
+#define BICYCLE_BENCHMARK_Y_REAR_HX 14
+#define BICYCLE_BENCHMARK_Y_REAR_HY 15
+#define BICYCLE_BENCHMARK_Y_V0X 16
+#define BICYCLE_BENCHMARK_Y_V0Y 17
+#define BICYCLE_BENCHMARK_Y_V0Z 18
+#define BICYCLE_BENCHMARK_Y_OMEGA0X 19
+#define BICYCLE_BENCHMARK_Y_OMEGA0Y 20
+#define BICYCLE_BENCHMARK_Y_OMEGA0Z 21
+#define BICYCLE_BENCHMARK_Y_R1DOT 22
+#define BICYCLE_BENCHMARK_Y_R2DOT 23
+#define BICYCLE_BENCHMARK_Y_R3DOT 24
 
 /* Fill p with the model's default parameter values. */
 void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP]);
@@ -233,7 +241,7 @@ int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK
 int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 294. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 318. */
 int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the

@@ -2354,7 +2354,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 380 before CSE, 294 after. */
+ * Operations: 561 before CSE, 318 after. */
 int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2413,21 +2413,23 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
     const real_t t12 = c1*pc;
     const real_t b1_R000 = t12;
-    const real_t t13 = c1*pc_6;
-    const real_t b1_R010 = t13;
+    const real_t t13 = pc_5*s1;
+    const real_t b1_R001 = t13;
+    const real_t t14 = c1*pc_6;
+    const real_t b1_R010 = t14;
+    const real_t t15 = pc_7*s1;
+    const real_t b1_R011 = t15;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J0_0 = t12;
-    const real_t t14 = pc_5*s1;
-    const real_t b1_J1_0 = t14;
-    const real_t b1_J0_1 = t13;
-    const real_t t15 = pc_7*s1;
+    const real_t b1_J1_0 = t13;
+    const real_t b1_J0_1 = t14;
     const real_t b1_J1_1 = t15;
     const real_t b1_J0_3 = pc_10*s1;
     const real_t b1_J3_3 = t12;
     const real_t b1_J1_3 = c1*pc_10;
-    const real_t b1_J4_3 = t14;
+    const real_t b1_J4_3 = t13;
     const real_t b1_J0_4 = pc_11*s1;
-    const real_t b1_J3_4 = t13;
+    const real_t b1_J3_4 = t14;
     const real_t b1_J1_4 = c1*pc_11;
     const real_t b1_J4_4 = t15;
     const real_t b1_J0_5 = c1*pc_12;
@@ -2546,21 +2548,26 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
     const real_t t24 = b2_O0z + front_Py*s1;
-    const real_t t25 = b1_R000*front_Py + b1_R002*front_Px + b2_O0x;
-    const real_t t26 = x_quat_y*t9 + t6;
-    const real_t t27 = b1_R010*front_Py + b1_R012*front_Px + b2_O0y;
-    const real_t t28 = -t1 - t22 + 1;
-    const real_t t29 = t19 + t20;
-    const real_t t30 = 2*x_quat_x*x_quat_z - t8;
-    const real_t t31 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t25 = -t21;
+    const real_t t26 = b1_R000*front_Py + b1_R002*front_Px + b2_O0x;
+    const real_t t27 = x_quat_y*t9 + t6;
+    const real_t t28 = b1_R010*front_Py + b1_R012*front_Px + b2_O0y;
+    const real_t t29 = -t1 - t22 + 1;
+    const real_t t30 = t19 + t20;
+    const real_t t31 = 2*x_quat_x*x_quat_z - t8;
+    const real_t t32 = b1_R001*t31 + b1_R011*t30 + c1*t23;
+    const real_t t33 = -b1_R001*t27 - b1_R011*t29 - c1*t25;
+    const real_t t34 = (1.0/BICYCLE_PAPER_SQRT((t32*t32) + (t33*t33)));
+    const real_t t35 = (1.0/BICYCLE_PAPER_SQRT((t21*t21) + (t23*t23)));
+    const real_t t36 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t31 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t36 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t31 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t36 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
@@ -2572,25 +2579,30 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, t18) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
-    const real_t out8_ = x_pos_y - t21*t24 + t25*t26 + t27*t28;  /* front_x */
-    const real_t out9_ = x_pos_z + t23*t24 + t25*t30 + t27*t29;  /* front_y */
-    const real_t out10_ = x_pos_y + rear_Px*t26 + rear_Py*t28;  /* rear_x */
-    const real_t out11_ = x_pos_z + rear_Px*t30 + rear_Py*t29;  /* rear_y */
-    const real_t out12_ = v_V0x;  /* V0x */
-    const real_t out13_ = x_V0y;  /* V0y */
-    const real_t out14_ = v_V0z;  /* V0z */
-    const real_t out15_ = v_Omega0x;  /* Omega0x */
-    const real_t out16_ = x_Omega0y;  /* Omega0y */
-    const real_t out17_ = v_Omega0z;  /* Omega0z */
-    const real_t out18_ = x_r1dot;  /* r1dot */
-    const real_t out19_ = v_r2dot;  /* r2dot */
-    const real_t out20_ = v_r3dot;  /* r3dot */
+    const real_t out8_ = x_pos_y + t24*t25 + t26*t27 + t28*t29;  /* front_x */
+    const real_t out9_ = x_pos_z + t23*t24 + t26*t31 + t28*t30;  /* front_y */
+    const real_t out10_ = t32*t34;  /* front_hx */
+    const real_t out11_ = t33*t34;  /* front_hy */
+    const real_t out12_ = x_pos_y + rear_Px*t27 + rear_Py*t29;  /* rear_x */
+    const real_t out13_ = x_pos_z + rear_Px*t31 + rear_Py*t30;  /* rear_y */
+    const real_t out14_ = t23*t35;  /* rear_hx */
+    const real_t out15_ = t21*t35;  /* rear_hy */
+    const real_t out16_ = v_V0x;  /* V0x */
+    const real_t out17_ = x_V0y;  /* V0y */
+    const real_t out18_ = v_V0z;  /* V0z */
+    const real_t out19_ = v_Omega0x;  /* Omega0x */
+    const real_t out20_ = x_Omega0y;  /* Omega0y */
+    const real_t out21_ = v_Omega0z;  /* Omega0z */
+    const real_t out22_ = x_r1dot;  /* r1dot */
+    const real_t out23_ = v_r2dot;  /* r2dot */
+    const real_t out24_ = v_r3dot;  /* r3dot */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
 out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
 out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
+out24_ - out24_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;
@@ -2612,6 +2624,10 @@ out20_ - out20_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     y[18] = out18_;
     y[19] = out19_;
     y[20] = out20_;
+    y[21] = out21_;
+    y[22] = out22_;
+    y[23] = out23_;
+    y[24] = out24_;
     return BICYCLE_PAPER_OK;
 }
 

@@ -47,6 +47,11 @@ def ground_forces(cols, up, forward) -> dict:
             lam = np.array([cols[f"lambda{3 * k + j + 1}"][i] for j in range(3)])
             F[i] = R @ lam
         out[f"N_{name}"], out[f"Fx_{name}"], out[f"Fy_{name}"] = F @ up, F @ forward, F @ left
+        if f"{name}_hx" in cols:   # along the wheel's heading on the ground, and across it
+            head = np.outer(cols[f"{name}_hx"], forward) + np.outer(cols[f"{name}_hy"], left)
+            across = np.cross(up, head)
+            out[f"Flong_{name}"] = np.einsum("ij,ij->i", F, head)
+            out[f"Flat_{name}"] = np.einsum("ij,ij->i", F, across)
     return out
 
 
