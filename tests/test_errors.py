@@ -52,7 +52,7 @@ def check(code, err, path, field, line=None, words=()):
 CASES = [
     # (description, old text, new text, field, line needle (None: the replaced line), words)
     ("unknown parent", "    parent: fork\n", "    parent: forks\n", "bodies[2].parent", "parent: forks", ["unknown parent"]),
-    ("missing mass", "    mass: mF\n", "", "bodies[2]", None, ["mass"]),
+    ("missing mass", "    mass: mF\n", "", "bodies[2].mass", None, ["missing required field"]),
     ("non-positive mass", "    mass: mF\n", "    mass: -mF\n", "bodies[2].mass", "mass: -mF", ["positive"]),
     ("zero mass", "    mass: mR\n", "    mass: 0\n", "bodies[3].mass", "mass: 0", ["positive"]),
     ("asymmetric inertia", "inertia: [[IFxx, 0, 0], [0, IFxx, 0], [0, 0, IFyy]]",

@@ -144,7 +144,7 @@ class _Reader:
                 self.fail(tuple(path) + (key,), f"unknown field (expected one of: {', '.join(allowed)})")
         for key in required:
             if key not in value:
-                self.fail(path, f"missing required field '{key}'")
+                self.fail(tuple(path) + (key,), "missing required field")
         return value
 
     def sequence(self, value, path, min_len=0, max_len=None):
@@ -205,7 +205,14 @@ def _kind(value):
 
 
 def _numeric(expr, values: dict) -> float:
-    val = complex(sp.N(expr.subs(values) if values else expr, 17))
+    """The value of an expression of the parameters at ``values`` (exact-node replacement, then a
+    float evaluation: .subs is 100x slower and the loader evaluates every field)."""
+    expr = sp.sympify(expr)
+    if expr.free_symbols:
+        expr = expr.xreplace(values)
+        if expr.free_symbols:
+            raise ValueError("free symbols left")
+    val = complex(sp.N(expr, 17))
     if abs(val.imag) > 1e-12 * max(1.0, abs(val.real)):
         raise ValueError("complex value")
     return val.real
@@ -347,7 +354,7 @@ def load_model(path: str | Path) -> Model:
             if "velocity_names" in braw:
                 rd.fail(bpath + ("velocity_names",), "only the reference body names its velocity components")
             if "joint" not in braw:
-                rd.fail(bpath, "missing required field 'joint'")
+                rd.fail(bpath + ("joint",), "missing required field")
             joint = _joint(rd, braw["joint"], bpath + ("joint",), num)
             for key, nm in (("coordinate", joint.coordinate), ("rate", joint.rate)):
                 if nm in seen_coords or nm in symbols or nm in seen_names:
@@ -391,7 +398,7 @@ def load_model(path: str | Path) -> Model:
         cdata = {}
         if ctype == "disc_wheel":
             if "radius" not in craw:
-                rd.fail(cpath, "missing required field 'radius'")
+                rd.fail(cpath + ("radius",), "missing required field")
             cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
             if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
                 rd.fail(cpath + ("radius",), "radius must be positive")
@@ -502,6 +509,7 @@ def _check_inertia(rd: _Reader, inertia, path, num):
         rd.fail(path, f"principal moments {', '.join(f'{v:g}' for v in w)} violate the triangle inequality "
                       "(I1 + I2 >= I3)")
     for i, row in enumerate(inertia):
-        for k, c in enumerate(row):
-            if not sp.simplify(c - inertia[k][i]) == 0:
+        for k, c in enumerate(row[i + 1:], start=i + 1):
+            other = inertia[k][i]
+            if c != other and sp.simplify(c - other) != 0:
                 rd.fail(path + (i, k), "inertia tensor must be symmetric for every parameter value")
