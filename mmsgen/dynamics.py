@@ -202,7 +202,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
     C = [row for k in kin for row in k.rows]
     Cv = [e for k in kin for e in k.velocity]
-    m, N = len(C), len(names)
+    m = len(C)
     pattern = np.array([[C[r][c] != 0 for c in dep] for r in range(m)])
     # pivots from the symbolic block itself, evaluated at the sample configuration
     R_s, r_s = sample_configuration(model, ref)
@@ -420,7 +420,6 @@ def perturb(model, x, coordinate, delta):
 
 def nominal_state_guess(model, ref, values):
     """Upright nominal configuration (reference axes on the ground's), before projection."""
-    from .reference import quat_to_R  # noqa: F401
     R = _base_rotation(model)
     q = rotation_to_quat(R)
     n = model.n_joints

@@ -65,7 +65,7 @@ def mutated(draw):
             if len(bodies) >= 2:
                 bodies[0]["parent"] = bodies[-1].get("name")
         else:
-            parent[key] = draw(LEAVES)
+            parent[key] = copy.deepcopy(draw(LEAVES))   # st.just values are shared objects
     return base
 
 
@@ -77,7 +77,7 @@ def _alarm(signum, frame):
     raise Timeout()
 
 
-@settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(max_examples=1000, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=mutated())
 def test_mutated_models_load_or_fail_cleanly(tmp_path_factory, data):
     path = tmp_path_factory.mktemp("fuzz") / "model.yaml"

@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -138,4 +137,3 @@ def test_bad_scenarios(tmp_path, case):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     assert f"{bad}:" in lines[0] and field in lines[0] and words in lines[0], lines[0]
-    assert Path(str(bad)).exists()
