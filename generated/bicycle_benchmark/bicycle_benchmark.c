@@ -136,19 +136,6 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t p_mF = p[23];
     const real_t p_IFxx = p[24];
     const real_t p_IFyy = p[25];
-    const real_t t0 = -p_rR - p_zB;
-    const real_t t1 = p_mB*t0;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t1;
-    const real_t b0_hy = p_mB*p_xB;
-    const real_t t2 = (p_xB*p_xB);
-    const real_t b0_I00 = p_IBzz + p_mB*t2;
-    const real_t t3 = -p_IBxz - t1*p_xB;
-    const real_t b0_I01 = t3;
-    const real_t b0_I01_0 = t3;
-    const real_t t4 = (t0*t0);
-    const real_t b0_I11 = p_IBxx + p_mB*t4;
-    const real_t b0_I22 = p_IByy + p_mB*(t2 + t4);
     const real_t t5 = BICYCLE_BENCHMARK_COS(p_lambda);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t b1_R002 = t5;
@@ -167,13 +154,29 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t12 = p_c - t6*t8 + p_w;
     const real_t t13 = -t12;
     const real_t b1_J2_5 = -t11*t6 + t13*t5;
+    const real_t t26 = p_c*t5 - p_rF*t6;
+    const real_t t27 = -t26;
+    const real_t b2_J2_6 = t27;
+    /* vertical, height and origin of each frame */
     const real_t b1_O0x = t11;
     const real_t b1_O0y = t12;
+    const real_t t0 = -p_rR - p_zB;
+    const real_t t1 = p_mB*t0;
+    /* body inertias at the frame origins (eq. 7) */
+    const real_t b0_hx = t1;
+    const real_t b0_hy = p_mB*p_xB;
+    const real_t t2 = (p_xB*p_xB);
+    const real_t b0_I00 = p_IBzz + p_mB*t2;
+    const real_t t3 = -p_IBxz - t1*p_xB;
+    const real_t b0_I01 = t3;
+    const real_t b0_I01_0 = t3;
+    const real_t t4 = (t0*t0);
+    const real_t b0_I11 = p_IBxx + p_mB*t4;
+    const real_t b0_I22 = p_IByy + p_mB*(t2 + t4);
     const real_t t14 = -t9 - p_zH;
     const real_t t15 = -t12 + p_xH;
     const real_t t16 = t14*t6 + t15*t5;
     const real_t t17 = p_mH*t16;
-    /* body inertias at the frame origins (eq. 7) */
     const real_t b1_hx = t17;
     const real_t t18 = t14*t5 - t15*t6;
     const real_t b1_hz = p_mH*t18;
@@ -189,11 +192,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t b1_I11 = p_IHyy + p_mH*(t23 + t25);
     const real_t b1_I02_1 = t24;
     const real_t b1_I22 = p_IHxx*t20 + p_IHzz*t19 + p_mH*t25 + t22;
-    const real_t t26 = p_c*t5 - p_rF*t6;
-    const real_t t27 = -t26;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J2_6 = t27;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
+    /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = p_IRxx + b0_I00;
     const real_t c0_3_I11 = p_IRxx + b0_I11;
     const real_t c0_3_I22 = p_IRyy + b0_I22;
@@ -203,6 +202,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t29 = -t26*t28;
     const real_t c1_2_I11 = p_IFyy + b1_I11 + t29;
     const real_t c1_2_I22 = p_IFxx + b1_I22 + t29;
+    /* parameter-only subexpressions */
     const real_t pc = t6;
     const real_t pc_5 = t7;
     const real_t pc_6 = t5;
@@ -651,43 +651,98 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
     const real_t t12 = BICYCLE_BENCHMARK_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = t12;
     const real_t t13 = BICYCLE_BENCHMARK_SIN(x_r1);
     const real_t s1 = t13;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
-    const real_t rear_Py = -rear_k*up0_y;
     const real_t t14 = pc_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t14;
     const real_t b1_J4_3 = t14;
     const real_t b2_J0_3 = b1_J4_3*pc_14;
-    const real_t t15 = pc*up0_x + pc_6*up0_y;
-    /* vertical and height of each frame */
-    const real_t b1_upx = c1*t15 + s1*up0_z;
-    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t t16 = c1*pc;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t16;
     const real_t b1_J1_3 = c1*pc_10;
     const real_t b2_J2_3 = b1_J1_3 + pc_16;
+    const real_t b1_J0_0 = t16;
+    const real_t b1_J0_3 = pc_10*s1;
+    const real_t b1_J0_5 = c1*pc_12;
+    const real_t b1_J1_5 = pc_13*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
+    const real_t t20 = pc_7*s1;
+    const real_t b1_J1_1 = t20;
+    const real_t t21 = c1*pc_6;
+    const real_t b1_J0_1 = t21;
+    const real_t b1_J4_4 = t20;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
+    const real_t b1_J3_4 = t21;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
+    const real_t b1_J0_4 = pc_11*s1;
+    const real_t t15 = pc*up0_x + pc_6*up0_y;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*t15 + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
+    const real_t t46 = c1*pc_22 + pc_24;
+    const real_t t47 = c1*pc_25 + pc_27;
+    const real_t t48 = c1*pc_30;
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_1_hx = pc_31 + t48;
+    const real_t t49 = c1*pc_32;
+    const real_t c0_1_hy = pc_33 + t49;
+    const real_t c0_1_hz = c1_2_hx*s1;
+    const real_t t50 = c1*pc_21 + pc_35;
+    const real_t t51 = (c1*c1);
+    const real_t t52 = (s1*s1);
+    const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
+    const real_t t54 = c1*pc_34 + pc*t53;
+    const real_t c0_1_I00 = pc*t54 + pc_36*t50 + pc_37 + pc_6*t46;
+    const real_t t55 = pc_38 + t48;
+    const real_t t56 = pc_8*t50 + pc_9*t55;
+    const real_t c0_1_I01 = pc_39 + pc_5*t46 + pc_6*t54 + t56;
+    const real_t t57 = c1*s1;
+    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
+    const real_t t59 = pc*t58 + pc_26*s1;
+    const real_t c0_1_I02 = pc_34*s1 + t59;
+    const real_t t60 = c1*pc_40 + pc_6*t53;
+    const real_t c0_1_I01_2 = pc*t60 + pc_41 + pc_6*t47 + t56;
+    const real_t c0_1_I11 = pc_42*t55 + pc_43 + pc_5*t47 + pc_6*t60;
+    const real_t t61 = pc_44*s1 + pc_6*t58;
+    const real_t c0_1_I12 = pc_40*s1 + t61;
+    const real_t c0_1_I02_3 = pc_25*s1 + t59;
+    const real_t c0_1_I12_4 = pc_45*s1 + t61;
+    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + pc_47*(c1*pc_20 + pc_46) + pc_49*(pc_48 + t49) + pc_50;
+    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+    const real_t w2_0wx = pc_18*s1;
+    const real_t w2_0wy = pc_19*s1;
+    const real_t w2_0wz = p_IFyy*c1;
+    const real_t w1_0vx = pc_20*s1;
+    const real_t w1_0vy = pc_21*s1;
+    const real_t w1_0vz = c1*c1_2_hx;
+    const real_t w1_0wx = c1*pc_23 + t46;
+    const real_t w1_0wy = c1*pc_26 + t47;
+    const real_t w1_0wz = b1_I02*s1 + pc_28*s1 + pc_29*s1;
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
+    const real_t rear_Py = -rear_k*up0_y;
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
+    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t rear_Px = -rear_k*up0_x;
     /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
@@ -695,41 +750,18 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
     const real_t t17 = lu_a3_2_1*rear_Py;
     const real_t lu_a3_5_2 = t17;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_0 = t16;
-    const real_t b1_J0_3 = pc_10*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t t18 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t18;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*pc_12;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = pc_13*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t18;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
     const real_t lu_a3_3_2 = lu_a3_3_1 + t17;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Px = -rear_k*up0_x;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t t19 = -rear_Px;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t19;
@@ -739,49 +771,22 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t20 = pc_7*s1;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_1 = t20;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    const real_t t21 = c1*pc_6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_1 = t21;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J4_4 = t20;
-    const real_t b2_J0_4 = b1_J4_4*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_4 = t21;
-    const real_t b1_J1_4 = c1*pc_11;
-    const real_t b2_J2_4 = b1_J1_4 + pc_17;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = pc_11*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -790,7 +795,6 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t v_V0x = vD0;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
@@ -798,10 +802,13 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t v_V0z = vD1;
     const real_t vD2 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
+    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t v_V0x = vD0;
+    const real_t v_V0z = vD1;
+    const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
     const real_t t22 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
     const real_t t23 = pc_9*v_Omega0z + v_V0x;
@@ -816,28 +823,23 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t b1_Wpy = c1*v_Omega0z - s1*t26;
     const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
+    const real_t v_r2dot = vD4;
+    const real_t b2_Wz = b1_Wpy + v_r2dot;
+    const real_t v_r3dot = vD5;
+    const real_t b3_Wz = v_Omega0z + v_r3dot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
+    const real_t b0_kvx = p_g*up0_x;
+    const real_t b0_kvy = p_g*up0_y;
+    const real_t b0_kvz = p_g*up0_z;
     const real_t t27 = b0_kvx*pc + b0_kvy*pc_6;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
     const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
     const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b1_kvz + b1_kwy*pc_14;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0z + v_r3dot;
     const real_t t28 = x_V0y*p_mB + b0_hx*v_Omega0z;
     const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
@@ -880,59 +882,18 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t t45 = p_IRxx*v_Omega0z;
     const real_t b3_fwx = p_IRyy*x_Omega0y*b3_Wz - x_Omega0y*t45;
     const real_t b3_fwy = -p_IRyy*b3_Wz*v_Omega0x + t45*v_Omega0x;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
+    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + b3_fvx;
     const real_t c0_3_fvy = b0_fvy + b3_fvy;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
-    /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w2_0wx = pc_18*s1;
-    const real_t w2_0wy = pc_19*s1;
-    const real_t w2_0wz = p_IFyy*c1;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwy = b1_fwy + b2_fvx*pc_14 + b2_fwz;
     const real_t c1_2_fwz = b1_fwz + b2_fvz*pc_15 + b2_fwx;
-    /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = pc_20*s1;
-    const real_t w1_0vy = pc_21*s1;
-    const real_t w1_0vz = c1*c1_2_hx;
-    const real_t t46 = c1*pc_22 + pc_24;
-    const real_t w1_0wx = c1*pc_23 + t46;
-    const real_t t47 = c1*pc_25 + pc_27;
-    const real_t w1_0wy = c1*pc_26 + t47;
-    const real_t w1_0wz = b1_I02*s1 + pc_28*s1 + pc_29*s1;
-    const real_t t48 = c1*pc_30;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = pc_31 + t48;
-    const real_t t49 = c1*pc_32;
-    const real_t c0_1_hy = pc_33 + t49;
-    const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t50 = c1*pc_21 + pc_35;
-    const real_t t51 = (c1*c1);
-    const real_t t52 = (s1*s1);
-    const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
-    const real_t t54 = c1*pc_34 + pc*t53;
-    const real_t c0_1_I00 = pc*t54 + pc_36*t50 + pc_37 + pc_6*t46;
-    const real_t t55 = pc_38 + t48;
-    const real_t t56 = pc_8*t50 + pc_9*t55;
-    const real_t c0_1_I01 = pc_39 + pc_5*t46 + pc_6*t54 + t56;
-    const real_t t57 = c1*s1;
-    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
-    const real_t t59 = pc*t58 + pc_26*s1;
-    const real_t c0_1_I02 = pc_34*s1 + t59;
-    const real_t t60 = c1*pc_40 + pc_6*t53;
-    const real_t c0_1_I01_2 = pc*t60 + pc_41 + pc_6*t47 + t56;
-    const real_t c0_1_I11 = pc_42*t55 + pc_43 + pc_5*t47 + pc_6*t60;
-    const real_t t61 = pc_44*s1 + pc_6*t58;
-    const real_t c0_1_I12 = pc_40*s1 + t61;
-    const real_t c0_1_I02_3 = pc_25*s1 + t59;
-    const real_t c0_1_I12_4 = pc_45*s1 + t61;
-    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + pc_47*(c1*pc_20 + pc_46) + pc_49*(pc_48 + t49) + pc_50;
     const real_t t62 = c1*c1_2_fvx - c1_2_fvy*s1;
     const real_t t63 = c1_2_fvz*pc_6 + pc*t62;
     const real_t c0_1_fvx = c0_3_fvx + t63;
@@ -953,32 +914,21 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t t68 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
     const real_t dt_b1_upx = dt_c1*t15 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t16*t67 + t21*t68;
     const real_t dt_b1_upz = pc_5*t68 + pc_6*t67;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
     const real_t dt_front_k = dt_front_d2*pc_51/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    /* contact point velocities and heights */
     const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_b1_Vpx = dt_c1*t25 + dt_s1*t22;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
-    /* contact point velocities and heights */
     const real_t dt_front_vPy = b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
     const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(pc_5*t23 + pc_7*t24);
-    /* contact point velocities and heights */
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_rear_d2 = 2*t67*up0_x + 2*t68*up0_y;
     const real_t dt_rear_k = dt_rear_d2*pc_52/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t68;
-    /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t67;
-    /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1229,10 +1179,6 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
     const real_t t12 = BICYCLE_BENCHMARK_COS(x_r1);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = t12;
@@ -1246,32 +1192,89 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t b1_R010 = t16;
     const real_t t17 = pc_7*s1;
     const real_t b1_R011 = t17;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
-    const real_t rear_Py = -rear_k*up0_y;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t15;
     const real_t b1_J4_3 = t15;
     const real_t b2_J0_3 = b1_J4_3*pc_14;
-    const real_t t18 = pc*up0_x + pc_6*up0_y;
-    /* vertical and height of each frame */
-    const real_t b1_upx = c1*t18 + s1*up0_z;
-    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t14;
     const real_t b1_J1_3 = c1*pc_10;
     const real_t b2_J2_3 = b1_J1_3 + pc_16;
+    const real_t b1_J0_0 = t14;
+    const real_t b1_J0_3 = pc_10*s1;
+    const real_t b1_J0_5 = c1*pc_12;
+    const real_t b1_J1_5 = pc_13*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
+    const real_t b1_J1_1 = t17;
+    const real_t b1_J0_1 = t16;
+    const real_t b1_J4_4 = t17;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
+    const real_t b1_J3_4 = t16;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
+    const real_t b1_J0_4 = pc_11*s1;
+    const real_t t18 = pc*up0_x + pc_6*up0_y;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*t18 + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
+    const real_t t46 = c1*pc_22 + pc_24;
+    const real_t t47 = c1*pc_25 + pc_27;
+    const real_t t48 = c1*pc_30;
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_1_hx = pc_31 + t48;
+    const real_t t49 = c1*pc_32;
+    const real_t c0_1_hy = pc_33 + t49;
+    const real_t c0_1_hz = c1_2_hx*s1;
+    const real_t t50 = c1*pc_21 + pc_35;
+    const real_t t51 = (c1*c1);
+    const real_t t52 = (s1*s1);
+    const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
+    const real_t t54 = c1*pc_34 + pc*t53;
+    const real_t c0_1_I00 = pc*t54 + pc_36*t50 + pc_37 + pc_6*t46;
+    const real_t t55 = pc_38 + t48;
+    const real_t t56 = pc_8*t50 + pc_9*t55;
+    const real_t c0_1_I01 = pc_39 + pc_5*t46 + pc_6*t54 + t56;
+    const real_t t57 = c1*s1;
+    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
+    const real_t t59 = pc*t58 + pc_26*s1;
+    const real_t c0_1_I02 = pc_34*s1 + t59;
+    const real_t t60 = c1*pc_40 + pc_6*t53;
+    const real_t c0_1_I01_2 = pc*t60 + pc_41 + pc_6*t47 + t56;
+    const real_t c0_1_I11 = pc_42*t55 + pc_43 + pc_5*t47 + pc_6*t60;
+    const real_t t61 = pc_44*s1 + pc_6*t58;
+    const real_t c0_1_I12 = pc_40*s1 + t61;
+    const real_t c0_1_I02_3 = pc_25*s1 + t59;
+    const real_t c0_1_I12_4 = pc_45*s1 + t61;
+    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + pc_47*(c1*pc_20 + pc_46) + pc_49*(pc_48 + t49) + pc_50;
+    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+    const real_t w2_0wx = pc_18*s1;
+    const real_t w2_0wy = pc_19*s1;
+    const real_t w2_0wz = p_IFyy*c1;
+    const real_t w1_0vx = pc_20*s1;
+    const real_t w1_0vy = pc_21*s1;
+    const real_t w1_0vz = c1*c1_2_hx;
+    const real_t w1_0wx = c1*pc_23 + t46;
+    const real_t w1_0wy = c1*pc_26 + t47;
+    const real_t w1_0wz = b1_I02*s1 + pc_28*s1 + pc_29*s1;
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
+    const real_t rear_Py = -rear_k*up0_y;
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
+    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t rear_Px = -rear_k*up0_x;
     /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
@@ -1279,41 +1282,18 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
     const real_t t19 = lu_a3_2_1*rear_Py;
     const real_t lu_a3_5_2 = t19;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_0 = t14;
-    const real_t b1_J0_3 = pc_10*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t t20 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t20;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*pc_12;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = pc_13*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t20;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
     const real_t lu_a3_3_2 = lu_a3_3_1 + t19;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Px = -rear_k*up0_x;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t t21 = -rear_Px;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t21;
@@ -1323,47 +1303,22 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_1 = t17;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_1 = t16;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J4_4 = t17;
-    const real_t b2_J0_4 = b1_J4_4*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_4 = t16;
-    const real_t b1_J1_4 = c1*pc_11;
-    const real_t b2_J2_4 = b1_J1_4 + pc_17;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = pc_11*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -1372,7 +1327,6 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t v_V0x = vD0;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
@@ -1380,10 +1334,13 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t v_V0z = vD1;
     const real_t vD2 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
+    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t v_V0x = vD0;
+    const real_t v_V0z = vD1;
+    const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
     const real_t t22 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
     const real_t t23 = pc_9*v_Omega0z + v_V0x;
@@ -1398,28 +1355,23 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t b1_Wpy = c1*v_Omega0z - s1*t26;
     const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
+    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
+    const real_t v_r2dot = vD4;
+    const real_t b2_Wz = b1_Wpy + v_r2dot;
+    const real_t v_r3dot = vD5;
+    const real_t b3_Wz = v_Omega0z + v_r3dot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
+    const real_t b0_kvx = p_g*up0_x;
+    const real_t b0_kvy = p_g*up0_y;
+    const real_t b0_kvz = p_g*up0_z;
     const real_t t27 = b0_kvx*pc + b0_kvy*pc_6;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
     const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
     const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b1_kvz + b1_kwy*pc_14;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0z + v_r3dot;
     const real_t t28 = x_V0y*p_mB + b0_hx*v_Omega0z;
     const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
@@ -1462,59 +1414,18 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t t45 = p_IRxx*v_Omega0z;
     const real_t b3_fwx = p_IRyy*x_Omega0y*b3_Wz - x_Omega0y*t45;
     const real_t b3_fwy = -p_IRyy*b3_Wz*v_Omega0x + t45*v_Omega0x;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
+    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + b3_fvx;
     const real_t c0_3_fvy = b0_fvy + b3_fvy;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
-    /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w2_0wx = pc_18*s1;
-    const real_t w2_0wy = pc_19*s1;
-    const real_t w2_0wz = p_IFyy*c1;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
     const real_t c1_2_fvx = b1_fvx + b2_fvy;
     const real_t c1_2_fvy = b1_fvy + b2_fvz;
     const real_t c1_2_fvz = b1_fvz + b2_fvx;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwy = b1_fwy + b2_fvx*pc_14 + b2_fwz;
     const real_t c1_2_fwz = b1_fwz + b2_fvz*pc_15 + b2_fwx;
-    /* backward recursion: joint bias forces Q+ and inertia columns (Appendix A) */
-    const real_t w1_0vx = pc_20*s1;
-    const real_t w1_0vy = pc_21*s1;
-    const real_t w1_0vz = c1*c1_2_hx;
-    const real_t t46 = c1*pc_22 + pc_24;
-    const real_t w1_0wx = c1*pc_23 + t46;
-    const real_t t47 = c1*pc_25 + pc_27;
-    const real_t w1_0wy = c1*pc_26 + t47;
-    const real_t w1_0wz = b1_I02*s1 + pc_28*s1 + pc_29*s1;
-    const real_t t48 = c1*pc_30;
-    /* backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A) */
-    const real_t c0_1_hx = pc_31 + t48;
-    const real_t t49 = c1*pc_32;
-    const real_t c0_1_hy = pc_33 + t49;
-    const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t50 = c1*pc_21 + pc_35;
-    const real_t t51 = (c1*c1);
-    const real_t t52 = (s1*s1);
-    const real_t t53 = c1_2_I00*t51 + c1_2_I11*t52;
-    const real_t t54 = c1*pc_34 + pc*t53;
-    const real_t c0_1_I00 = pc*t54 + pc_36*t50 + pc_37 + pc_6*t46;
-    const real_t t55 = pc_38 + t48;
-    const real_t t56 = pc_8*t50 + pc_9*t55;
-    const real_t c0_1_I01 = pc_39 + pc_5*t46 + pc_6*t54 + t56;
-    const real_t t57 = c1*s1;
-    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
-    const real_t t59 = pc*t58 + pc_26*s1;
-    const real_t c0_1_I02 = pc_34*s1 + t59;
-    const real_t t60 = c1*pc_40 + pc_6*t53;
-    const real_t c0_1_I01_2 = pc*t60 + pc_41 + pc_6*t47 + t56;
-    const real_t c0_1_I11 = pc_42*t55 + pc_43 + pc_5*t47 + pc_6*t60;
-    const real_t t61 = pc_44*s1 + pc_6*t58;
-    const real_t c0_1_I12 = pc_40*s1 + t61;
-    const real_t c0_1_I02_3 = pc_25*s1 + t59;
-    const real_t c0_1_I12_4 = pc_45*s1 + t61;
-    const real_t c0_1_I22 = c1_2_I00*t52 + c1_2_I11*t51 + pc_47*(c1*pc_20 + pc_46) + pc_49*(pc_48 + t49) + pc_50;
     const real_t t62 = c1*c1_2_fvx - c1_2_fvy*s1;
     const real_t t63 = c1_2_fvz*pc_6 + pc*t62;
     const real_t c0_1_fvx = c0_3_fvx + t63;
@@ -1535,32 +1446,21 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t t68 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
     const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t14*t67 + t16*t68;
     const real_t dt_b1_upz = pc_5*t68 + pc_6*t67;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
     const real_t dt_front_k = dt_front_d2*pc_51/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
-    /* contact point velocities and heights */
     const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_b1_Vpx = dt_c1*t25 + dt_s1*t22;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_front_Px = -b1_upz*dt_front_k - dt_b1_upz*front_k;
-    /* contact point velocities and heights */
     const real_t dt_front_vPy = b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
     const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(pc_5*t23 + pc_7*t24);
-    /* contact point velocities and heights */
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_rear_d2 = 2*t67*up0_x + 2*t68*up0_y;
     const real_t dt_rear_k = dt_rear_d2*pc_52/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t68;
-    /* contact point velocities and heights */
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t67;
-    /* contact point velocities and heights */
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1807,33 +1707,55 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
-    const real_t rear_Py = -rear_k*up0_y;
     const real_t t3 = pc_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t3;
     const real_t b1_J4_3 = t3;
     const real_t b2_J0_3 = b1_J4_3*pc_14;
-    /* vertical and height of each frame */
-    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
-    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t t4 = c1*pc;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t4;
     const real_t b1_J1_3 = c1*pc_10;
     const real_t b2_J2_3 = b1_J1_3 + pc_16;
+    const real_t b1_J0_0 = t4;
+    const real_t b1_J0_3 = pc_10*s1;
+    const real_t b1_J0_5 = c1*pc_12;
+    const real_t b1_J1_5 = pc_13*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
+    const real_t t8 = pc_7*s1;
+    const real_t b1_J1_1 = t8;
+    const real_t t9 = c1*pc_6;
+    const real_t b1_J0_1 = t9;
+    const real_t b1_J4_4 = t8;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
+    const real_t b1_J3_4 = t9;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
+    const real_t b1_J0_4 = pc_11*s1;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
+    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
+    const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
+    const real_t rear_Py = -rear_k*up0_y;
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
+    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t rear_Px = -rear_k*up0_x;
     /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
@@ -1841,41 +1763,18 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
     const real_t t5 = lu_a3_2_1*rear_Py;
     const real_t lu_a3_5_2 = t5;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_0 = t4;
-    const real_t b1_J0_3 = pc_10*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t t6 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*pc_12;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = pc_13*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
     const real_t lu_a3_3_2 = lu_a3_3_1 + t5;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Px = -rear_k*up0_x;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t t7 = -rear_Px;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t7;
@@ -1885,49 +1784,22 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t8 = pc_7*s1;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_1 = t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    const real_t t9 = c1*pc_6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_1 = t9;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J4_4 = t8;
-    const real_t b2_J0_4 = b1_J4_4*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_4 = t9;
-    const real_t b1_J1_4 = c1*pc_11;
-    const real_t b2_J2_4 = b1_J1_4 + pc_17;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = pc_11*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -1936,7 +1808,6 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t v_V0x = vD0;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
@@ -1944,10 +1815,13 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t v_V0z = vD1;
     const real_t vD2 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
+    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t v_V0x = vD0;
+    const real_t v_V0z = vD1;
+    const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
     const real_t t10 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
     const real_t t11 = pc_9*v_Omega0z + v_V0x;
@@ -1962,22 +1836,11 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t b1_Wpy = c1*v_Omega0z - s1*t14;
     const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    /* vertical and height of each frame */
-    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*pc_15 + b1_z;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
     const real_t T = (x_Omega0y*x_Omega0y)*pc_56 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_59 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_58 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_54 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_54 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_58 + (b2_Vpz*b2_Vpz)*pc_58 + (b2_Wz*b2_Wz)*pc_55 + (b3_Wz*b3_Wz)*pc_57 + pc_56*(v_Omega0x*v_Omega0x) + pc_59*(v_V0x*v_V0x) + pc_59*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
@@ -2051,33 +1914,55 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
-    const real_t rear_Py = -rear_k*up0_y;
     const real_t t3 = pc_5*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J1_0 = t3;
     const real_t b1_J4_3 = t3;
     const real_t b2_J0_3 = b1_J4_3*pc_14;
-    /* vertical and height of each frame */
-    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
-    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t t4 = c1*pc;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b1_J3_3 = t4;
     const real_t b1_J1_3 = c1*pc_10;
     const real_t b2_J2_3 = b1_J1_3 + pc_16;
+    const real_t b1_J0_0 = t4;
+    const real_t b1_J0_3 = pc_10*s1;
+    const real_t b1_J0_5 = c1*pc_12;
+    const real_t b1_J1_5 = pc_13*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
+    const real_t t8 = pc_7*s1;
+    const real_t b1_J1_1 = t8;
+    const real_t t9 = c1*pc_6;
+    const real_t b1_J0_1 = t9;
+    const real_t b1_J4_4 = t8;
+    const real_t b2_J0_4 = b1_J4_4*pc_14;
+    const real_t b1_J3_4 = t9;
+    const real_t b1_J1_4 = c1*pc_11;
+    const real_t b2_J2_4 = b1_J1_4 + pc_17;
+    const real_t b1_J0_4 = pc_11*s1;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
+    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
+    const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
+    const real_t rear_Py = -rear_k*up0_y;
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
+    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t rear_Px = -rear_k*up0_x;
     /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
@@ -2085,41 +1970,18 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t lu_a3_2_1 = -b1_J1_0*lu_L3_1 + b1_J2_0;
     const real_t t5 = lu_a3_2_1*rear_Py;
     const real_t lu_a3_5_2 = t5;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_0 = t4;
-    const real_t b1_J0_3 = pc_10*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t t6 = lu_a4_2_1*rear_Py;
     const real_t lu_a4_5_2 = t6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_5 = c1*pc_12;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_5 = pc_13*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
     const real_t lu_a4_3_2 = lu_a4_3_1 + t6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_3_1 = front_C0_5 - front_C2_5*lu_L3_1;
     const real_t lu_a3_3_2 = lu_a3_3_1 + t5;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Px = -rear_k*up0_x;
-    /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t t7 = -rear_Px;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t7;
@@ -2129,49 +1991,22 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t8 = pc_7*s1;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_1 = t8;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J1_1*lu_L3_1 - b1_J2_1;
-    const real_t t9 = c1*pc_6;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_1 = t9;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - 1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J4_4 = t8;
-    const real_t b2_J0_4 = b1_J4_4*pc_14;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_4 = t9;
-    const real_t b1_J1_4 = c1*pc_11;
-    const real_t b2_J2_4 = b1_J1_4 + pc_17;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_4 = pc_11*s1;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -2180,7 +2015,6 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t v_V0x = vD0;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
@@ -2188,10 +2022,13 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t v_V0z = vD1;
     const real_t vD2 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t v_Omega0x = vD2;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
+    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t v_V0x = vD0;
+    const real_t v_V0z = vD1;
+    const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
     const real_t t10 = x_Omega0y*pc_11 + pc_10*v_Omega0x + v_V0z;
     const real_t t11 = pc_9*v_Omega0z + v_V0x;
@@ -2206,22 +2043,11 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t b1_Wpy = c1*v_Omega0z - s1*t14;
     const real_t b1_Wpz = x_Omega0y*pc_5 + pc_6*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    /* vertical and height of each frame */
-    const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_14;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_15;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* vertical and height of each frame */
-    const real_t b2_z = b1_upx*pc_15 + b1_z;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* contact point velocities and heights */
     const real_t front_vPx = b2_Vpx - b2_Wz*front_Py;
@@ -2299,7 +2125,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
     const real_t t3 = pc*up0_x + pc_6*up0_y;
-    /* vertical and height of each frame */
+    /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t3 + s1*up0_z;
     const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     const real_t b1_z = pc_10*up0_y + pc_8*up0_x;
@@ -2309,9 +2135,6 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
-    /* contact point velocities and heights */
-    const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t t4 = rear_k*up0_x;
@@ -2319,23 +2142,20 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t t5 = -rear_k*up0_y;
     const real_t rear_Py = t5;
     /* contact point velocities and heights */
+    const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
     /* derivatives of the heights along the free coordinates */
     const real_t dpitch_b1_upx = c1*pc*up0_y + c1*pc_7*up0_x;
     const real_t dpitch_b1_upz = t3;
     const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_15 + dpitch_b1_z;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
     const real_t dpitch_front_k = dpitch_front_d2*pc_51/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
-    /* contact point velocities and heights */
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
-    /* contact points: lowest point of each rim (eq. 17) */
     const real_t dpitch_rear_Px = t5;
     const real_t dpitch_rear_Py = t4;
-    /* contact point velocities and heights */
     const real_t dpitch_rear_height = dpitch_rear_Px*up0_x + dpitch_rear_Py*up0_y + rear_Px*up0_y - rear_Py*up0_x;
     const real_t t6 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
@@ -2444,15 +2264,14 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t b1_J4_4 = t15;
     const real_t b1_J0_5 = c1*pc_12;
     const real_t b1_J1_5 = pc_13*s1;
-    /* vertical and height of each frame */
-    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
-    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b2_J0_3 = b1_J4_3*pc_14;
     const real_t b2_J2_3 = b1_J1_3 + pc_16;
     const real_t b2_J0_4 = b1_J4_4*pc_14;
     const real_t b2_J2_4 = b1_J1_4 + pc_17;
     const real_t b2_J0_5 = b1_J2_5 + c1*pc_14;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*(pc*up0_x + pc_6*up0_y) + s1*up0_z;
+    const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     const real_t b2_O0x = b1_O0x + b1_R000*pc_15;
     const real_t b2_O0y = b1_O0y + b1_R010*pc_15;
     const real_t b2_O0z = pc_15*s1;
@@ -2461,6 +2280,10 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
+    const real_t rear_Px = -rear_k*up0_x;
+    const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
@@ -2472,11 +2295,6 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
-    const real_t rear_Px = -rear_k*up0_x;
-    const real_t rear_Py = -rear_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a1_1_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_a4_1_0 = front_C1_3 - rear_Py*s1;
@@ -2540,12 +2358,6 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t v_V0x = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD3;
-    const real_t v_r2dot = vD4;
-    const real_t v_r3dot = vD5;
     const real_t t19 = x_quat_x*t5;
     const real_t t20 = 2*x_quat_y*x_quat_z;
     const real_t t21 = t19 - t20;
@@ -2557,6 +2369,12 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
+    const real_t v_V0x = vD0;
+    const real_t v_V0z = vD1;
+    const real_t v_Omega0x = vD2;
+    const real_t v_Omega0z = vD3;
+    const real_t v_r2dot = vD4;
+    const real_t v_r3dot = vD5;
     const real_t t24 = b2_O0z + front_Py*s1;
     const real_t t25 = -t21;
     const real_t t26 = b1_R000*front_Py + b1_R002*front_Px + b2_O0x;

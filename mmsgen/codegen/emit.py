@@ -24,23 +24,24 @@ from .printer import C_NAMES, CPrinter, _double
 
 TEMPLATES = Path(os.environ.get("MMSGEN_TEMPLATES", Path(__file__).resolve().parents[2] / "templates"))
 
-SECTIONS = [
-    (r"^up0_|^height0$", "orientation of B0: the vertical seen in F0, sigma = eR0^T s_e"),
+SECTIONS = [   # in the order the data flows: configuration first, then velocities, then accelerations
+    (r"^up0_|^height0$|^quat_n2$", "orientation of B0: the vertical seen in F0, sigma = eR0^T s_e"),
     (r"^c\d+$|^s\d+$|^b\d+_R\d", "joint rotations iR_j(r_j) (eq. 1)"),
     (r"^b\d+_R0", "orientation of each frame in F0"),
-    (r"^b\d+_(Vp|Wp|W)", "twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2)"),
-    (r"^b\d+_k", "bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5)"),
     (r"^b\d+_J", "Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2)"),
-    (r"^b\d+_(up|z)", "vertical and height of each frame"),
+    (r"^b\d+_(up|z|O0)", "vertical, height and origin of each frame"),
     (r"^b\d+_(h|I)", "body inertias at the frame origins (eq. 7)"),
-    (r"^b\d+_f", "body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"),
-    (r"^(Q\d+|M\d+_\d+|w\d+_)", "backward recursion: joint bias forces Q+ and inertia columns (Appendix A)"),
-    (r"^c\d+_\d+_", "backward recursion: composite inertias M+ and bias wrenches F+ (Appendix A)"),
+    (r"^c\d+_\d+_(h|I)", "backward recursion: composite inertias M+ (Appendix A)"),
+    (r"^(M\d+_\d+|w\d+_)", "backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A)"),
     (r"_(ua|d|d2|k|P)[xyz]?$", "contact points: lowest point of each rim (eq. 17)"),
     (r"_C\d+_\d+$", "constraint rows (A, B) of eq. (10)"),
-    (r"_vP[xyz]$|_height$", "contact point velocities and heights"),
     (r"^lu_", "LU factorisation of the dependent constraint block C_D"),
     (r"^H\d+_|^vD\d+", "kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11)"),
+    (r"^b\d+_(Vp|Wp|W)", "twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2)"),
+    (r"^b\d+_k", "bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5)"),
+    (r"^b\d+_f", "body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"),
+    (r"^c\d+_\d+_f|^Q\d+", "backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A)"),
+    (r"_vP[xyz]$|_height$", "contact point velocities and heights"),
     (r"^dt_", "time derivatives along the motion, for Cdot v (eq. 12)"),
     (r"^Hd_", "Hdot nu = -C_D^-1 Cdot v (eq. 12)"),
     (r"^(MH|g)\d", "M H and F - tau + M Hdot nu"),
@@ -49,15 +50,62 @@ SECTIONS = [
     (r"^(aD|res)\d|^lam", "Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)"),
     (r"^(T|V)$", "energy"),
     (r"^d(height|pitch|roll)_", "derivatives of the heights along the free coordinates"),
+    (r"^dj[xu]\d+_", "Jacobians of the state derivative (forward mode)"),
     (r"^Rsae", "attitude in Meijaard's axes (x forward, y right, z down)"),
+    (r"^pc", "parameter-only subexpressions"),
 ]
 
 
-def section_of(name: str) -> str | None:
-    for pattern, text in SECTIONS:
+DERIVATIVE = re.compile(r"^d(t|height|pitch|roll|j[xu]\d+)_")   # names made by Scope.derivative
+
+
+def _section_rank(name: str) -> int | None:
+    """Index in SECTIONS of the quantity a name belongs to; a derivative belongs to its own section
+    whatever it differentiates."""
+    for k, (pattern, _) in enumerate(SECTIONS):
+        if DERIVATIVE.match(name) and not pattern.startswith("^d"):
+            continue
         if re.search(pattern, name):
-            return text
+            return k
     return None
+
+
+def section_of(name: str) -> str | None:
+    k = _section_rank(name)
+    return None if k is None else SECTIONS[k][1]
+
+
+def grouped(statements):
+    """The same statements in a dependency order that keeps each section of the derivation together
+    (Kahn's algorithm by (section rank, previous position)); CSE temporaries take the rank of their
+    first user, so the emitted C reads section by section, in the order of the paper."""
+    import heapq
+    index = {s: k for k, (s, _) in enumerate(statements)}
+    deps = {s: [d for d in e.free_symbols if d in index] for s, e in statements}
+    users = {s: [] for s, _ in statements}
+    for s, ds in deps.items():
+        for d in ds:
+            users[d].append(s)
+    rank = {}
+    for s, _ in reversed(statements):          # users come later: ranks flow backwards
+        r = _section_rank(s.name)
+        if r is None:
+            r = min((rank[u] for u in users[s]), default=len(SECTIONS))
+        rank[s] = r
+    missing = {s: len(ds) for s, ds in deps.items()}
+    heap = [(rank[s], index[s], s) for s, n in missing.items() if n == 0]
+    heapq.heapify(heap)
+    out = []
+    exprs = dict(statements)
+    while heap:
+        _, _, s = heapq.heappop(heap)
+        out.append((s, exprs[s]))
+        for u in users[s]:
+            missing[u] -= 1
+            if missing[u] == 0:
+                heapq.heappush(heap, (rank[u], index[u], u))
+    assert len(out) == len(statements)
+    return out
 
 
 @dataclass
@@ -129,7 +177,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
         aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in args}
         lines, last = [], None
-        for sym, e in opt.statements:
+        for sym, e in grouped(opt.statements):
             sec = section_of(sym.name)
             if sec and sec != last:
                 lines.append(("comment", sec))
