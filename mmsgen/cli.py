@@ -164,7 +164,9 @@ def info(model_path):
                  f"{model.bodies[b.parent].name}, axis {list(map(str, j.axis))}, rate '{j.rate}'")
     echo(f"contacts ({len(model.contacts)}):")
     for c in model.contacts:
-        echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, radius {c.data.get('radius')}, 3 rows")
+        from .model.loader import CONTACT_ROWS
+        detail = f"radius {c.data['radius']}" if "radius" in c.data else f"at {list(map(str, c.data['point']))}"
+        echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {CONTACT_ROWS[c.type]} rows")
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
          + ("" if rank == m else f" (redundant: {m - rank} rows dependent)"))

@@ -234,7 +234,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     for k in kin:
         n_rows = len(k.rows)
         local = reduced.multipliers[k0:k0 + n_rows]
-        lambdas += list(S.matvec(k.to_reference, local)) if n_rows == 3 else local
+        lambdas += list(S.matvec(k.to_reference, local)) if k.to_reference is not None else local
         k0 += n_rows
     lambdas = [scope.let(f"lambdaF0_{i + 1}", e) for i, e in enumerate(lambdas)]
     # reconstruction (14): quaternion and position rates
@@ -304,8 +304,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         model=model, scope=scope, states=quantities,
         inputs=[Quantity(f"tau_{c}", "N m", f"torque of joint {c}") for c in model.coordinates],
         params=[Quantity(p.name, p.unit, p.description) for p in model.parameters],
-        lambdas=[Quantity(f"lambda{k + 1}", "N", f"ground force on '{lab.rsplit('_', 1)[0]}' along "
-                                                  f"the {lab.rsplit('_', 1)[1]} axis of F0")
+        lambdas=[Quantity(f"lambda{k + 1}", "N", _lambda_doc(lab))
                  for k, lab in enumerate(lab for kk in kin for lab in kk.row_labels)],
         holonomic=[Quantity(f"height_{k.name}", "m", f"height of the contact point of '{k.name}' above the ground")
                    for k in kin],
@@ -379,6 +378,13 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     return dyn
 
 
+def _lambda_doc(label: str) -> str:
+    contact, direction = label.rsplit("_", 1)
+    if direction in ("x", "y", "z"):
+        return f"ground force on '{contact}' along the {direction} axis of F0"
+    return f"{direction} ground force on '{contact}'"
+
+
 def _reference_axis(model, which):
     return tuple(getattr(model.reference, which))
 
@@ -423,7 +429,8 @@ def nominal_state_guess(model, ref, values):
     R = _base_rotation(model)
     q = rotation_to_quat(R)
     n = model.n_joints
-    x = np.zeros(7 + n + (model.n_velocities - 3 * len(model.contacts)))
+    from .model.loader import CONTACT_ROWS
+    x = np.zeros(7 + n + (model.n_velocities - sum(CONTACT_ROWS[c.type] for c in model.contacts)))
     x[:4] = q
     for k, c in enumerate(model.coordinates):
         x[7 + k] = values.get(c, model.nominal.get(c, 0.0))

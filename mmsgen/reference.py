@@ -85,11 +85,12 @@ class Reference:
             self.bodies.append(entry)
         self.contacts = []
         for c in model.contacts:
-            self.contacts.append(dict(body=c.body, radius=_f(c.data["radius"], subs),
-                                      center=np.array([_f(x, subs) for x in c.data["center"]]),
-                                      axis=np.array([_f(x, subs) for x in c.data["axis"]])))
+            entry = dict(type=c.type, body=c.body)
+            for key, val in c.data.items():
+                entry[key] = np.array([_f(x, subs) for x in val]) if isinstance(val, tuple) else _f(val, subs)
+            self.contacts.append(entry)
         self.N = model.n_velocities
-        self.m = 3 * len(self.contacts)
+        self.m = sum({"disc_wheel": 3, "skate": 2, "point_support": 1}[c["type"]] for c in self.contacts)
         names = list(model.velocity_names)
         indep = independent or model.independent
         self.independent = [names.index(v) for v in indep] if indep else None
@@ -128,10 +129,13 @@ class Reference:
         out = []
         for c in self.contacts:
             R, P = poses[c["body"]]
-            up = R.T @ sigma0
-            a = c["axis"]
-            d = up - (up @ a) * a
-            Pc = c["center"] - c["radius"] * d / np.sqrt(d @ d)
+            if c["type"] == "disc_wheel":
+                up = R.T @ sigma0
+                a = c["axis"]
+                d = up - (up @ a) * a
+                Pc = c["center"] - c["radius"] * d / np.sqrt(d @ d)
+            else:   # a material point: skate or point support
+                Pc = c["point"]
             out.append((c["body"], Pc, sigma0 @ (P + R @ Pc)))
         return out
 
@@ -139,10 +143,22 @@ class Reference:
         """(A, B) of (10), rows in the axes of F0 (three per contact)."""
         poses, Js = self.jacobians(r)
         C = np.zeros((self.m, self.N), dtype=np.result_type(R_e0, r, float))
-        for k, (j, Pc, _) in enumerate(self.contact_points(R_e0, r)):
+        sigma0 = R_e0.T @ self.up_e
+        row = 0
+        for c, (j, Pc, _) in zip(self.contacts, self.contact_points(R_e0, r)):
             J = Js[j]
             Vp = J[:3] - hat(Pc) @ J[3:]
-            C[3 * k:3 * k + 3] = poses[j][0] @ Vp
+            if c["type"] == "disc_wheel":       # three rows along the axes of F0
+                dirs = poses[j][0]
+            else:                               # normal, and across the blade for a skate
+                up = poses[j][0].T @ sigma0
+                dirs = [up]
+                if c["type"] == "skate":
+                    lat = np.cross(up, c["direction"])
+                    dirs.append(lat / np.sqrt(lat @ lat))
+                dirs = np.array(dirs)
+            C[row:row + len(dirs)] = dirs @ Vp
+            row += len(dirs)
         return C
 
     # -- state handling -----------------------------------------------------------------------------

@@ -119,20 +119,28 @@ def probes(cm):
     """States near or at the singularities: lying down, steer at +-90 degrees and at the singular
     partition, NaN, absurd speeds, a zero quaternion."""
     out = []
-    base = cm.initial_state({"V0y": 3.0})
+    base = cm.initial_state(moving(cm))
     for roll in (np.pi / 2, -np.pi / 2, 1.5, 1.57):
         x = base.copy()
         x[:4] = [np.cos(roll / 2), 0, np.sin(roll / 2), 0]
         out.append(x)
-    for r1 in (np.pi / 2, -np.pi / 2, 1.6017, 1.60171, 3.0):
-        x = base.copy()
-        x[7] = r1
-        out.append(x)
-    x = base.copy(); x[10] = np.nan; out.append(x)
-    x = base.copy(); x[11] = 1e300; out.append(x)
+    if "r1" in cm.meta["coordinates"]:
+        for r1 in (np.pi / 2, -np.pi / 2, 1.6017, 1.60171, 3.0):
+            x = base.copy()
+            x[cm.states.index("r1")] = r1
+            out.append(x)
+    x = base.copy(); x[-1] = np.nan; out.append(x)
+    x = base.copy(); x[-2] = 1e300; out.append(x)
     x = base.copy(); x[:4] = 0; out.append(x)
     x = base.copy(); x[4] = np.inf; out.append(x)
     return out
+
+
+def moving(cm):
+    """Initial values that set the model moving: the speed, or the first independent velocities."""
+    if cm.meta["speed"]:
+        return {cm.meta["speed"]: 4.6} | ({"Omega0y": 0.5} if "Omega0y" in cm.meta["independent"] else {})
+    return {v: 1.0 for v in cm.meta["independent"][:2]}
 
 
 @pytest.mark.parametrize("stem", STEMS)
@@ -142,7 +150,7 @@ def test_sanitised_runs(stem, tmp_path):
                   ["-DMODEL=san", "-DPFX=SAN", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
     model = api.load(MODELS / f"{stem}.yaml")
     cm = api.compile(api.generate(model), model)
-    x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
+    x0 = cm.initial_state(moving(cm))
     stdin = "\n".join(" ".join(repr(float(v)) for v in x) for x in probes(cm)) + "\n"
     res = subprocess.run([str(exe), *map(repr, map(float, x0))], input=stdin, capture_output=True, text=True,
                          env=dict(os.environ, ASAN_OPTIONS="detect_leaks=1", UBSAN_OPTIONS="halt_on_error=1"))
@@ -150,8 +158,8 @@ def test_sanitised_runs(stem, tmp_path):
     assert "runtime error" not in res.stderr and "AddressSanitizer" not in res.stderr
     steps, n, errors, *hist = map(int, res.stdout.split())
     assert steps == 100000 and n == len(probes(cm))
-    assert errors >= 5          # lying flat (2), a NaN velocity, an absurd speed, a zero quaternion
-    assert hist[3] >= 2 and hist[4] >= 2 and hist[6] >= 1   # contact, non-finite, invalid state
+    assert errors >= 4          # lying flat (2), a NaN velocity, a zero quaternion (an absurd speed may stay finite)
+    assert hist[3] >= 2 and hist[4] >= 1 and hist[6] >= 1   # contact, non-finite, invalid state
 
 
 def test_mmsgen_check_reports_a_hand_edit(tmp_path):

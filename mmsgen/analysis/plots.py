@@ -40,6 +40,8 @@ def ground_forces(cols, up, forward) -> dict:
     out = {}
     names = contacts(cols)
     n = len(cols["t"])
+    if sum(1 for c in cols if c.startswith("lambda")) != 3 * len(names):
+        return out          # not all contacts are wheels with three rows
     for k, name in enumerate(names):
         F = np.zeros((n, 3))
         for i in range(n):
@@ -122,8 +124,9 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
                               f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)",
                               standing or {}))
 
+    wheels = sum(1 for c in cols if c.startswith("lambda")) == 3 * len(names)
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    for k, name in enumerate(names):
+    for k, name in enumerate(names if wheels else []):
         ax.plot(t, cols[f"lambda{3 * k + 1}"], label=f"lambda{3 * k + 1}: {name}, along the x axis of F0 (up)")
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("normal force (N)")

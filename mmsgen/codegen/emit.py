@@ -118,6 +118,14 @@ class Rendered:
     npw: int = 0         # size of the parameter workspace
 
 
+def declared_size(size: str, PREFIX: str, count: int) -> str:
+    """The size in an array declaration: the macros of ``size`` ('NX', 'NX * NIN', '3'), or 1 when
+    the array is empty (ISO C forbids zero-size arrays; the macro keeps the true count)."""
+    if count == 0:
+        return "1"
+    return " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in (x.strip() for x in size.split("*")))
+
+
 def c_identifier_upper(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
 
@@ -192,8 +200,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                 k += 1
         functions.append(dict(
             name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
-            outputs=[(arg, " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in (x.strip() for x in size.split("*"))))
-                     for arg, size, _, _ in fn.outputs],
+            outputs=[(arg, declared_size(size, PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
             aliases=aliases, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
             assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
@@ -224,6 +231,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, double=_double_literal,
         free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
+        dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         L=lambda v: _double(float(v), suffix),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],

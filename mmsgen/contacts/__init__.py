@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import disc_wheel
+from . import disc_wheel, point_support, skate
 
 
 @dataclass
@@ -22,7 +22,8 @@ class ContactKinematics:
     point0: tuple         # contact point in F0
 
 
-MODELS = {"disc_wheel": disc_wheel.build}
+MODELS = {"disc_wheel": disc_wheel.build, "skate": skate.build, "point_support": point_support.build}
+ROWS = {"disc_wheel": 3, "skate": 2, "point_support": 1}
 
 
 def build(scope, model, contact, states, height0):

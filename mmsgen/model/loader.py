@@ -28,7 +28,8 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "enum", "union", "typedef", "volatile"}
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
-CONTACT_TYPES = ("disc_wheel",)
+CONTACT_TYPES = ("disc_wheel", "skate", "point_support")
+CONTACT_ROWS = {"disc_wheel": 3, "skate": 2, "point_support": 1}
 JOINT_TYPES = ("revolute",)
 
 
@@ -382,8 +383,8 @@ def load_model(path: str | Path) -> Model:
     contact_names = set()
     for k, craw in enumerate(contacts_raw):
         cpath = ("contacts", k)
-        rd.mapping(craw, cpath, ("name", "type", "body", "radius", "center", "axis", "angle_name"),
-                   required=("name", "type", "body"))
+        rd.mapping(craw, cpath, ("name", "type", "body", "radius", "center", "axis", "point", "direction",
+                                 "angle_name"), required=("name", "type", "body"))
         cname = rd.name(craw["name"], cpath + ("name",), "contact name")
         if cname in contact_names:
             rd.fail(cpath + ("name",), f"duplicate contact name '{cname}'")
@@ -410,10 +411,24 @@ def load_model(path: str | Path) -> Model:
             av = np.array([num(c, cpath + ("axis",), "axis") for c in cdata["axis"]])
             if abs(np.linalg.norm(av) - 1) > 1e-9:
                 rd.fail(cpath + ("axis",), "axis must be a unit vector")
+        else:   # a material point of the body: skate or point support
+            for key in ("radius", "center", "axis"):
+                if key in craw:
+                    rd.fail(cpath + (key,), f"not a field of a {ctype} contact")
+            cdata["point"] = rd.vector(craw.get("point", [0, 0, 0]), cpath + ("point",))
+            if ctype == "skate":
+                if "direction" not in craw:
+                    rd.fail(cpath + ("direction",), "missing required field")
+                cdata["direction"] = rd.vector(craw["direction"], cpath + ("direction",))
+                dv = np.array([num(c, cpath + ("direction",), "direction") for c in cdata["direction"]])
+                if abs(np.linalg.norm(dv) - 1) > 1e-9:
+                    rd.fail(cpath + ("direction",), "direction must be a unit vector")
+            elif "direction" in craw:
+                rd.fail(cpath + ("direction",), "not a field of a point_support contact")
         angle = craw.get("angle_name", f"psi_{cname}")
         rd.name(angle, cpath + ("angle_name",), "angle name")
         contacts.append(Contact(cname, ctype, bi, cdata, angle))
-    n_rows = 3 * len(contacts)
+    n_rows = sum(CONTACT_ROWS[c.type] for c in contacts)
     if n_rows >= 6 + len(bodies) - 1 and contacts:
         rd.fail(("contacts",), f"{n_rows} constraints leave no motion: the mobility condition m < 6 + n "
                                f"= {6 + len(bodies) - 1} is violated")

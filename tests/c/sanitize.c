@@ -23,7 +23,7 @@ static int finite_all(const double *v, int n)
 
 int main(int argc, char **argv)
 {
-    double x[M(NX)], xn[M(NX)], xd[M(NX)], u[M(NIN)] = {0}, p0[M(NP)], p[M(NPW)], lam[M(NLAMBDA)], e[3], y[M(NY)];
+    double x[M(NX)], xn[M(NX)], xd[M(NX)], u[M(NIN) + 1] = {0}, p0[M(NP)], p[M(NPW)], lam[M(NLAMBDA)], e[3], y[M(NY)];
     double hol[M(NHOL) + 1], vel[M(NLAMBDA)];
     int i, k, st, probes = 0, errors = 0, hist[8] = {0}, steps = 0;
     F(abm_state) s;

@@ -1,0 +1,37 @@
+"""A frictionless point support: a point of a body that slides freely on the ground but does not
+penetrate it (one row, the normal; its multiplier is the normal force)."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .. import spatial as S
+
+
+def point_rows(scope, model, st, name, P, directions, height0):
+    """Rows d . (J_lin - P^ J_ang) of a material point P of body st, for each direction d in its
+    frame, its velocity along them, and its height above the ground."""
+    N = model.n_velocities
+    rows = [[sp.Integer(0)] * N for _ in directions]
+    for col in range(N):
+        jv = tuple(st.jacobian[i][col] for i in range(3))
+        jw = tuple(st.jacobian[i][col] for i in range(3, 6))
+        if all(e == 0 for e in jv + jw):
+            continue
+        pv = S.add(jv, S.cross(jw, P))
+        for r, d in enumerate(directions):
+            rows[r][col] = scope.let(f"{name}_C{r}_{col}", S.dot(d, pv))
+    V, W = st.twist
+    vP = S.add(V, S.cross(W, P))
+    velocity = [scope.let(f"{name}_vP{r}", S.dot(d, vP)) for r, d in enumerate(directions)]
+    height = scope.let(f"{name}_height", height0 + st.height + S.dot(st.up, P))
+    return rows, velocity, height
+
+
+def build(scope, model, contact, states, height0):
+    st = states[contact.body]
+    name = contact.name
+    P = tuple(contact.data["point"])
+    rows, velocity, height = point_rows(scope, model, st, name, P, [st.up], height0)
+    return dict(name=name, rows=rows, row_labels=[f"{name}_normal"], velocity=velocity, holonomic=[height],
+                angle=None, angle_name=contact.angle_name, point=P, to_reference=None,
+                point0=S.add(st.origin0, S.matvec(st.R0, P)))
