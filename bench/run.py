@@ -102,7 +102,6 @@ def peer_state(cm, x):
 
 
 def bench_peer(bike_cm):
-    import numpy as np
     sys.path.insert(0, str(ROOT / "bench"))
     import peer_kane
     bench = json.loads((ROOT.parent / "shared" / "reference" / "meijaard2007.json").read_text())["parameters"]
@@ -134,7 +133,6 @@ def bench_peer(bike_cm):
     info["generation_and_compile_s"] = t_gen + info["timings_s"]["compile (gcc -O2)"]
     info["c"] = timing
     info["rhs_agreement"] = agreement
-    del np
     return info
 
 

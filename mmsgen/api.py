@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import shutil
 import time
@@ -25,7 +24,6 @@ from .model.loader import ModelError, load_model
 from .model.schema import Model
 
 PACKAGE = Path(__file__).resolve().parent
-TEMPLATES = PACKAGE.parent / "templates"
 
 
 class UsageError(Exception):
@@ -39,6 +37,7 @@ def load(path) -> Model:
 def generator_fingerprint() -> str:
     """Hash of the generator's own code and templates: a cached derivation is reused only by the
     generator that made it."""
+    from .codegen.emit import TEMPLATES
     h = hashlib.sha256(__version__.encode())
     for root in (PACKAGE, TEMPLATES):
         for f in sorted(root.rglob("*")):
@@ -147,16 +146,15 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
     return Generated(directory, prefix, meta)
 
 
-STATUS_TEXT = {1: "singular constraint block (the independent velocities cannot describe this state)",
-               2: "reduced inertia matrix not positive definite", 3: "contact point undefined (wheel lying flat)",
-               4: "non-finite value", 5: "projection on the contact constraints did not converge",
-               6: "quaternion far from unit norm"}
+def _status_text():
+    from .dynamics import STATUS, STATUS_DOC
+    return {code: STATUS_DOC[name] for name, code in STATUS.items()}
 
 
 class StatusError(RuntimeError):
     def __init__(self, function, status):
         self.status = status
-        super().__init__(f"{function} returned status {status}: {STATUS_TEXT.get(status, 'unknown')}")
+        super().__init__(f"{function} returned status {status}: {_status_text().get(status, 'unknown')}")
 
 
 class CompiledModel:
@@ -380,7 +378,23 @@ def open_model(path, progress=None) -> CompiledModel:
     return compile(gen, model)
 
 
-def write_csv(path, cols: dict):
+def run_description(cm: CompiledModel) -> dict:
+    """What a run's CSV cannot say by itself: which columns are the model's velocities, and units."""
+    names = cm.meta["velocity_names"]
+    return {"model": cm.meta["model"], "velocities": list(cm.meta["independent"]),
+            "units": {v: "m/s" if names.index(v) < 3 else "rad/s" for v in names}}
+
+
+def read_run_description(csv_path) -> dict:
+    path = Path(csv_path).with_suffix(".json")
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def write_csv(path, cols: dict, description: dict | None = None):
+    """The columns as CSV; ``description`` (run_description) goes to a sidecar <name>.json."""
+    if description is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).with_suffix(".json").write_text(json.dumps(description, indent=1, sort_keys=True) + "\n")
     names = list(cols)
     data = np.column_stack([np.asarray(cols[n], float) for n in names])
     Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -388,4 +402,4 @@ def write_csv(path, cols: dict):
 
 
 __all__ = ["load", "generate", "compile", "open_model", "CompiledModel", "ModelError", "UsageError",
-           "StatusError", "write_csv", "math"]
+           "StatusError", "write_csv"]

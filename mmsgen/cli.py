@@ -143,7 +143,7 @@ def check(model_path, directory, prefix, real):
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 def info(model_path):
     """Bodies, joints, contacts, constraints and their rank, degrees of freedom, state layout."""
-    from .dynamics import choose_partition, sample_configuration, state_names
+    from .dynamics import choose_partition, state_names
     from .model.loader import load_model
     from .reference import Reference
     model = load_model(model_path)
@@ -182,7 +182,6 @@ def info(model_path):
     echo(f"parameters ({len(model.parameters)}):")
     for p in model.parameters:
         echo(f"  {p.name:10s} = {p.default!r:24s} {p.unit:8s} {p.description}")
-    del sample_configuration
 
 
 @cli.command()
@@ -218,7 +217,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     elapsed = time.perf_counter() - t0
     t, xs = run["t"][::every], run["x"][::every]
     cols = cm.record(t, xs, u, p)
-    api.write_csv(out, cols)
+    api.write_csv(out, cols, api.run_description(cm))
     if not quiet:
         E = cols["energy"]
         hol = max((np.max(np.abs(cols[h])) for h in cm.meta["holonomic"]), default=0.0)
@@ -265,8 +264,8 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("--speed", type=float, required=True, help="Value of the declared forward velocity.")
 @click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
-@click.option("--outputs", default="roll,steer", show_default=True,
-              help="Two named outputs for the restricted form (y, ydot).")
+@click.option("--outputs", default=None,
+              help="Two named outputs for the restricted form (y, ydot); default roll,steer when the model has them.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("-q", "--quiet", is_flag=True)
 def linearize(model_path, speed, params, outputs, as_json, quiet):
@@ -278,17 +277,21 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
         raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
     A, B, names, inputs = linear.state_space(cm, speed, p)
     result = {"speed": speed, "minimal": {"states": names, "inputs": inputs, "A": A.tolist(), "B": B.tolist()}}
-    outs = [o.strip() for o in outputs.split(",") if o.strip()]
-    unknown = [o for o in outs if o not in cm.outputs]
-    if unknown:
-        raise click.UsageError(f"unknown output '{unknown[0]}' (outputs: {', '.join(cm.outputs)})")
-    try:
-        Ar, Br, rn, _ = linear.restricted_state_space(cm, speed, p, outs)
-        result["restricted"] = {"states": rn, "inputs": inputs, "A": Ar.tolist(), "B": Br.tolist()}
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        result["restricted"] = None
-        if not as_json:
-            click.echo(f"(no restricted form: {exc})", err=True)
+    if outputs is None:
+        outs = ["roll", "steer"] if {"roll", "steer"} <= set(cm.outputs) else []
+    else:
+        outs = [o.strip() for o in outputs.split(",") if o.strip()]
+        unknown = [o for o in outs if o not in cm.outputs]
+        if unknown:
+            raise click.UsageError(f"unknown output '{unknown[0]}' (outputs: {', '.join(cm.outputs)})")
+    result["restricted"] = None
+    if outs:
+        try:
+            Ar, Br, rn, _ = linear.restricted_state_space(cm, speed, p, outs)
+            result["restricted"] = {"states": rn, "inputs": inputs, "A": Ar.tolist(), "B": Br.tolist()}
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            if not as_json:
+                click.echo(f"(no restricted form: {exc})", err=True)
     if as_json:
         click.echo(json.dumps(result))
         return
@@ -330,11 +333,13 @@ def run(scenario_path, out_dir, no_plots, quiet):
     cols = cm.record(t, xs, us, p)
     cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
     out = Path(out_dir)
-    api.write_csv(out / f"{sc.name}.csv", cols)
+    description = api.run_description(cm)
+    api.write_csv(out / f"{sc.name}.csv", cols, description)
     files = []
     if not no_plots:
         standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
-        files = plots.run_figures(cols, out, title=sc.name, standing=standing)
+        files = plots.run_figures(cols, out, title=sc.name, standing=standing, rates=description["velocities"],
+                                  units=description["units"])
     prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
              f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else ""))
 
@@ -353,8 +358,11 @@ def plot(csv_path, out_dir):
         raise click.UsageError(f"{csv_path}: not a run's CSV ({exc})") from None
     if "t" not in cols:
         raise click.UsageError(f"{csv_path}: not a run's CSV (no column 't')")
+    from . import api
     standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
-    files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing)
+    description = api.read_run_description(csv_path)
+    files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing,
+                              rates=description.get("velocities"), units=description.get("units"))
     click.echo(f"wrote {len(files)} figures", err=True)
 
 

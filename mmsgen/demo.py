@@ -130,8 +130,10 @@ def paper_table(out: Path):
         t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
         cols = cm.record(t, xs, us, p)
         cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
-        api.write_csv(out / name / f"{name}.csv", cols)
-        plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")})
+        description = api.run_description(cm)
+        api.write_csv(out / name / f"{name}.csv", cols, description)
+        plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
+                          rates=description["velocities"], units=description["units"])
         rows[name] = (cols, t5)
     free, t5 = rows["free_bicycle"]
     turn, _ = rows["turn"]

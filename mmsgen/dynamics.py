@@ -72,16 +72,8 @@ class Dynamics:
     symbol_names: dict               # SymPy symbol -> C name of a model input
     functions: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
-    nominal_state: list = field(default_factory=list)
-    pivots: tuple = ()
+
     spin_free: list = field(default_factory=list)
-
-
-def quat_to_R(q):
-    w, x, y, z = q
-    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
-            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
 
 
 def state_names(model: Model, independent_names) -> list[str]:
@@ -158,7 +150,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     names = list(model.velocity_names)
     ref = Reference(model)
-    indep, dep, C_sample = choose_partition(model, ref)
+    indep, dep, _ = choose_partition(model, ref)
     ref.independent = indep
     indep_names = [names[i] for i in indep]
     snames = state_names(model, indep_names)
@@ -183,7 +175,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     stage("load")
 
     # orientation of B0: the vertical seen in F0, sigma = eR0^T s_e (its rate is sigma x Omega0)
-    Re0 = quat_to_R(q)
+    Re0 = S.quat_to_R(q)
     up_e = tuple(model.ground.up)
     sigma = []
     for k, ax in enumerate("xyz"):
@@ -311,7 +303,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         velocity_rows=[Quantity(f"cv_{lab}", "m/s", "velocity of the contact material point, wheel frame axes")
                        for kk in kin for lab in kk.row_labels],
         outputs=out_q, independent=indep, dependent=dep, free_coordinates=free_coords,
-        symbol_names=symbol_names, timings=timings, pivots=(rows, cols),
+        symbol_names=symbol_names, timings=timings,
         spin_free=[b.name for b, st in zip(model.bodies, states) if st.spin_free],
     )
     X, U, P = "x", "u", "p"

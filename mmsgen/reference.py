@@ -14,6 +14,7 @@ import math
 import numpy as np
 import sympy as sp
 
+from . import spatial as S
 from .model.schema import Model
 
 CSTEP = 1e-30
@@ -43,10 +44,9 @@ def adjoint(R, P):
 
 
 def quat_to_R(q):
-    w, x, y, z = q / math.sqrt(float(np.dot(q, q)))
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    """The rotation of a (normalised) quaternion, as a numpy array."""
+    q = np.asarray(q, float)
+    return np.array(S.quat_to_R(q / math.sqrt(float(np.dot(q, q)))))
 
 
 def quat_mul(a, b):

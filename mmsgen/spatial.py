@@ -49,6 +49,14 @@ def transpose(A):
     return tuple(tuple(A[j][i] for j in range(3)) for i in range(3))
 
 
+def quat_to_R(q):
+    """Rotation matrix of the unit quaternion q = (w, x, y, z)."""
+    w, x, y, z = q
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+
+
 def hat(v):
     """The skew matrix of eq. (3): hat(a) b = a x b."""
     return ((0, -v[2], v[1]), (v[2], 0, -v[0]), (-v[1], v[0], 0))

@@ -737,13 +737,9 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    const real_t t12 = 0.25*up0_y;
-    const real_t t13 = x_pos_z + 0.5*up0_x;
-    /* contact point velocities and heights */
-    const real_t left_height = t12 + t13;
-    const real_t right_height = -t12 + t13;
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
+    /* contact point velocities and heights */
     const real_t blade_vP0 = x_V0x*up0_x + up0_y*v_V0y + up0_z*v_V0z;
     const real_t blade_vP1 = blade_latny*v_V0y + blade_latnz*v_V0z;
     const real_t v_Omega0x = vD2;
@@ -753,7 +749,11 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t t8 = 0.25*x_Omega0z;
     const real_t t9 = up0_y*(0.5*x_Omega0z + v_V0y);
     const real_t left_vP0 = t9 + up0_x*(x_V0x - t8) + up0_z*(t10 - t11 + v_V0z);
+    const real_t t12 = 0.25*up0_y;
+    const real_t t13 = x_pos_z + 0.5*up0_x;
+    const real_t left_height = t12 + t13;
     const real_t right_vP0 = t9 + up0_x*(x_V0x + t8) + up0_z*(-t10 - t11 + v_V0z);
+    const real_t right_height = -t12 + t13;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
 from ..reference import quat_mul
 
@@ -41,6 +42,9 @@ class Linearisation:
     reduced_names: list
     removed: list             # coordinates deflated (each a zero eigenvalue)
     dependent: list           # configuration coordinates fixed by the holonomic constraints
+    x0: object = None         # the steady state linearised about
+    B: object = None          # input matrix of the reduced block
+    basis: dict = None        # reduced coordinate -> its direction in the full chart
 
 
 def chart_names(cm) -> list:
@@ -149,53 +153,34 @@ def input_matrix(cm, x0, p=None, step=STEP):
 
 def state_space(cm, speed, p=None):
     """(A, B, state names, input names) of the non-trivial linear block about steady running."""
-    p = cm.parameters() if p is None else p
-    x0 = steady_state(cm, speed, p)
-    A, H = linearise(cm, x0, p=p)
-    B = input_matrix(cm, x0, p)
-    n_config = 6 + len(cm.meta["coordinates"])
-    red, names, _, _, Bred = reduce(A, H, chart_names(cm), n_config, B=B)
-    return red, Bred, names, list(cm.meta["inputs"])
+    lin = analyse(cm, speed, p, with_inputs=True)
+    return lin.reduced, lin.B, lin.reduced_names, list(cm.meta["inputs"])
 
 
-def output_map(cm, speed, names, p=None, step=STEP):
-    """d(named outputs)/dz on the reduced chart coordinates (8th-order differences)."""
+def output_map(cm, lin: Linearisation, names, p=None, step=STEP):
+    """d(named outputs)/dz on the reduced coordinates of ``lin`` (8th-order differences)."""
     p = cm.parameters() if p is None else p
-    x0 = steady_state(cm, speed, p)
-    A, H = linearise(cm, x0, p=p)
-    n_config = 6 + len(cm.meta["coordinates"])
-    all_names = chart_names(cm)
-    red, rnames, removed, dep = reduce(A, H, all_names, n_config)
-    # the reduced coordinates as directions of the full chart (dependent ones follow the constraints)
-    n = A.shape[0]
-    ind = [i for i in range(n) if all_names[i] not in dep]
-    Hd, Hi = H[:, [all_names.index(d) for d in dep]], H[:, ind]
-    sol = -np.linalg.lstsq(Hd, Hi, rcond=None)[0] if dep else np.zeros((0, len(ind)))
     idx = [cm.outputs.index(nm) for nm in names]
-    C = np.zeros((len(names), len(rnames)))
-    for k, nm in enumerate(rnames):
-        direction = np.zeros(n)
-        j = ind.index(all_names.index(nm))
-        direction[ind[j]] = 1.0
-        for a, d in enumerate(dep):
-            direction[all_names.index(d)] = sol[a, j]
+    C = np.zeros((len(names), len(lin.reduced_names)))
+    for k, nm in enumerate(lin.reduced_names):
         dy = np.zeros(len(names))
         for w, o in zip(STENCIL, OFFSETS):
             if w:
-                dy += w * cm.named_outputs(retract(cm, x0, o * step * direction), p)[idx]
+                dy += w * cm.named_outputs(retract(cm, lin.x0, o * step * lin.basis[nm]), p)[idx]
         C[:, k] = dy / step
     return C
 
 
 def restricted_state_space(cm, speed, p=None, outputs=("roll", "steer")):
     """(A, B) in (y, ydot) for two named outputs y, e.g. Meijaard's (roll, steer, rates)."""
-    A, B, names, inputs = state_space(cm, speed, p)
-    C = output_map(cm, speed, list(outputs), p)
+    lin = analyse(cm, speed, p, with_inputs=True)
+    A, B = lin.reduced, lin.B
     if A.shape[0] != 2 * len(outputs):
         raise ValueError(f"the reduced block has {A.shape[0]} states, not {2 * len(outputs)}")
+    C = output_map(cm, lin, list(outputs), p)
     T = np.vstack([C, C @ A])
     Ti = np.linalg.inv(T)
-    return T @ A @ Ti, T @ B, list(outputs) + [f"{o}_rate" for o in outputs], inputs
+    return T @ A @ Ti, T @ B, list(outputs) + [f"{o}_rate" for o in outputs], list(cm.meta["inputs"])
 
 
 def steady_state(cm, speed, p=None, values=None):
@@ -208,14 +193,28 @@ def steady_state(cm, speed, p=None, values=None):
     return cm.initial_state(vals, p)
 
 
-def analyse(cm, speed, p=None) -> Linearisation:
+def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
     p = cm.parameters() if p is None else p
     x0 = steady_state(cm, speed, p)
     A, H = linearise(cm, x0, p=p)
     names = chart_names(cm)
     n_config = 6 + len(cm.meta["coordinates"])
-    red, rnames, removed, dep = reduce(A, H, names, n_config)
-    return Linearisation(A, H, names, red, rnames, removed, dep)
+    B = input_matrix(cm, x0, p) if with_inputs else None
+    out = reduce(A, H, names, n_config, B=B)
+    red, rnames, removed, dep = out[:4]
+    # each reduced coordinate as a direction of the chart: dependent ones follow the constraints
+    n = A.shape[0]
+    ind = [i for i in range(n) if names[i] not in dep]
+    sol = -np.linalg.lstsq(H[:, [names.index(d) for d in dep]], H[:, ind], rcond=None)[0] if dep else None
+    basis = {}
+    for nm in rnames:
+        j = ind.index(names.index(nm))
+        direction = np.zeros(n)
+        direction[ind[j]] = 1.0
+        for a, d in enumerate(dep):
+            direction[names.index(d)] = sol[a, j]
+        basis[nm] = direction
+    return Linearisation(A, H, names, red, rnames, removed, dep, x0, out[4] if with_inputs else None, basis)
 
 
 def eigenvalues(cm, speed, p=None) -> np.ndarray:
@@ -252,5 +251,3 @@ def stability(cm, speeds, p=None):
             ranges.append([a, b])
     return evs, boundaries, ranges
 
-
-import scipy.optimize  # noqa: E402  (after the module's own definitions, for the root finder)

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..reference import quat_to_R
+
 
 def _plt():
     import matplotlib
@@ -27,12 +29,6 @@ def contacts(cols) -> list:
     return [c[len("height_"):] for c in cols if c.startswith("height_")]
 
 
-def quat_R(qw, qx, qy, qz):
-    return np.array([[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-                     [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
-                     [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)]])
-
-
 def ground_forces(cols, up, forward) -> dict:
     """Each contact's force in the ground frame: normal (along up), forward and left components."""
     up, forward = np.asarray(up, float), np.asarray(forward, float)
@@ -45,7 +41,7 @@ def ground_forces(cols, up, forward) -> dict:
     for k, name in enumerate(names):
         F = np.zeros((n, 3))
         for i in range(n):
-            R = quat_R(cols["quat_w"][i], cols["quat_x"][i], cols["quat_y"][i], cols["quat_z"][i])
+            R = quat_to_R([cols["quat_w"][i], cols["quat_x"][i], cols["quat_y"][i], cols["quat_z"][i]])
             lam = np.array([cols[f"lambda{3 * k + j + 1}"][i] for j in range(3)])
             F[i] = R @ lam
         out[f"N_{name}"], out[f"Fx_{name}"], out[f"Fy_{name}"] = F @ up, F @ forward, F @ left
@@ -58,24 +54,32 @@ def ground_forces(cols, up, forward) -> dict:
 
 
 def _stacked(plt, t, cols, names, unit, path, title, references):
-    """One panel per column against time, a dotted reference line where one is given."""
+    """One panel per column against time, a dotted reference line where one is given; ``unit`` is
+    one unit for all panels or a mapping per column."""
     fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.6 * len(names)), sharex=True, squeeze=False)
     for ax, c in zip(axes[:, 0], names):
         ax.plot(t, cols[c], label=c)
         if references.get(c) is not None:
             ax.axhline(references[c], color="r", ls=":", label=f"standing value {references[c]:.4f}")
-        ax.set_ylabel(f"{c} ({unit})")
+        ax.set_ylabel(f"{c} ({unit.get(c, '') if isinstance(unit, dict) else unit})")
         ax.legend(loc="upper right")
     axes[-1, 0].set_xlabel("time t (s)")
     fig.suptitle(title)
+    return _save(plt, fig, path)
+
+
+def _save(plt, fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
-    """Top view, rates, contact angles, normal forces and torques; returns the files written."""
+def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=None, units=None) -> list:
+    """Top view, rates, contact angles, normal forces and torques; returns the files written.
+
+    ``rates``: the velocity columns to plot against time (the model's independent velocities, as
+    written in the run's sidecar <name>.json), with their ``units``."""
     plt = _plt()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -99,24 +103,12 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")
     ax.set_title(f"{title}: top view, the vehicle drawn every {draw_every:g} s (paper Figs. 4, 9)")
-    fig.tight_layout()
-    files.append(out_dir / "top_view.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    files.append(_save(plt, fig, out_dir / "top_view.png"))
 
-    rate_cols = [c for c in ("Omega0y", "V0y", "r1dot") if c in cols]
-    units = {"Omega0y": "rad/s", "V0y": "m/s", "r1dot": "rad/s"}
-    fig, axes = plt.subplots(len(rate_cols), 1, figsize=(8, 2.3 * len(rate_cols)), sharex=True, squeeze=False)
-    for ax, c in zip(axes[:, 0], rate_cols):
-        ax.plot(t, cols[c], label=c)
-        ax.set_ylabel(f"{c} ({units[c]})")
-        ax.legend(loc="upper right")
-    axes[-1, 0].set_xlabel("time t (s)")
-    fig.suptitle(f"{title}: roll rate, forward speed, steer rate (paper Figs. 5, 10)")
-    fig.tight_layout()
-    files.append(out_dir / "rates.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    rate_cols = [c for c in (rates or []) if c in cols]
+    if rate_cols:
+        files.append(_stacked(plt, t, cols, rate_cols, units or {}, out_dir / "rates.png",
+                              f"{title}: the independent velocities (paper Figs. 5, 10)", {}))
 
     psi = [c for c in cols if c.startswith("psi")]
     if psi:
@@ -124,18 +116,16 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5) -> list:
                               f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)",
                               standing or {}))
 
-    wheels = sum(1 for c in cols if c.startswith("lambda")) == 3 * len(names)
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    for k, name in enumerate(names if wheels else []):
-        ax.plot(t, cols[f"lambda{3 * k + 1}"], label=f"lambda{3 * k + 1}: {name}, along the x axis of F0 (up)")
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel("normal force (N)")
-    ax.legend(loc="best")
-    ax.set_title(f"{title}: normal contact forces (paper Fig. 8: lambda4, the rear wheel)")
-    fig.tight_layout()
-    files.append(out_dir / "normal_forces.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    normals = [f"N_{n}" for n in names if f"N_{n}" in cols]
+    if normals:
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        for c in normals:
+            ax.plot(t, cols[c], label=f"{c[2:]}: along the ground normal")
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("normal force (N)")
+        ax.legend(loc="best")
+        ax.set_title(f"{title}: normal contact forces (paper Fig. 8: the rear wheel's, lambda4)")
+        files.append(_save(plt, fig, out_dir / "normal_forces.png"))
 
     taus = [c for c in cols if c.startswith("tau_") and np.any(cols[c] != 0)]
     if taus:
@@ -159,6 +149,4 @@ def eigen_figure(speeds, evs, ranges, path, title="eigenvalues against speed", s
     ax.set_ylabel("eigenvalue (1/s)")
     ax.legend(loc="lower left")
     ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(plt, fig, path)

@@ -41,7 +41,7 @@ SECTIONS = [   # in the order the data flows: configuration first, then velociti
     (r"^b\d+_k", "bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5)"),
     (r"^b\d+_f", "body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"),
     (r"^c\d+_\d+_f|^Q\d+", "backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A)"),
-    (r"_vP[xyz]$|_height$", "contact point velocities and heights"),
+    (r"_vP[xyz0-9]$|_height$", "contact point velocities and heights"),
     (r"^dt_", "time derivatives along the motion, for Cdot v (eq. 12)"),
     (r"^Hd_", "Hdot nu = -C_D^-1 Cdot v (eq. 12)"),
     (r"^(MH|g)\d", "M H and F - tau + M Hdot nu"),
@@ -229,7 +229,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
-        total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, double=_double_literal,
+        total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper,
+        double=lambda v: _double(float(v)),
         free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         L=lambda v: _double(float(v), suffix),
@@ -241,10 +242,6 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     header = env.get_template("model.h.j2").render(**ctx)
     source = env.get_template("model.c.j2").render(**ctx)
     return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names))
-
-
-def _double_literal(value) -> str:
-    return _double(float(value))
 
 
 def write(rendered: Rendered, directory: str | Path, prefix: str) -> list[Path]:

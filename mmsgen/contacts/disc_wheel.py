@@ -17,6 +17,7 @@ import sympy as sp
 
 from .. import spatial as S
 from ..tolerances import TOL_CONTACT
+from .point_support import point_rows
 
 
 
@@ -54,21 +55,10 @@ def build(scope, model, contact, states, height0):
     scope.require_positive(d2 - TOL_CONTACT, "MMS_ERR_CONTACT")
     k = scope.let(f"{name}_k", r / sp.sqrt(d2))
     P = scope.lets(f"{name}_P", S.sub(c, S.scale(k, d)), "xyz")
-    # rows: J_lin - P^ J_ang, column by column, in the wheel's own (non-spinning) frame; they span the
-    # same constraints as the paper's rows in F0 (0R_j times these), at a fraction of the cost
-    N = model.n_velocities
-    rows = [[sp.Integer(0)] * N for _ in range(3)]
-    for col in range(N):
-        jv = tuple(st.jacobian[i][col] for i in range(3))
-        jw = tuple(st.jacobian[i][col] for i in range(3, 6))
-        if all(e == 0 for e in jv + jw):
-            continue
-        pv = S.add(jv, S.cross(jw, P))
-        for i in range(3):
-            rows[i][col] = scope.let(f"{name}_C{i}_{col}", pv[i])
-    V, W = st.twist
-    velocity = list(scope.lets(f"{name}_vP", S.add(V, S.cross(W, P)), "xyz"))
-    height = scope.let(f"{name}_height", height0 + st.height + S.dot(up, P))
+    # rows: the three components of the contact point's velocity in the wheel's own (non-spinning)
+    # frame; they span the same constraints as the paper's rows in F0 (0R_j times these), cheaper
+    axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+    rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
     e1, e2 = _plane_axes(a)
     rel = S.sub(P, c)
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up

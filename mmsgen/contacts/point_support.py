@@ -7,9 +7,11 @@ import sympy as sp
 from .. import spatial as S
 
 
-def point_rows(scope, model, st, name, P, directions, height0):
+def point_rows(scope, model, st, name, P, directions, height0, suffixes=None):
     """Rows d . (J_lin - P^ J_ang) of a material point P of body st, for each direction d in its
-    frame, its velocity along them, and its height above the ground."""
+    frame, its velocity along them, and its height above the ground (``suffixes`` name the
+    velocity components: 0, 1, ... by default)."""
+    suffixes = suffixes or [str(r) for r in range(len(directions))]
     N = model.n_velocities
     rows = [[sp.Integer(0)] * N for _ in directions]
     for col in range(N):
@@ -22,7 +24,7 @@ def point_rows(scope, model, st, name, P, directions, height0):
             rows[r][col] = scope.let(f"{name}_C{r}_{col}", S.dot(d, pv))
     V, W = st.twist
     vP = S.add(V, S.cross(W, P))
-    velocity = [scope.let(f"{name}_vP{r}", S.dot(d, vP)) for r, d in enumerate(directions)]
+    velocity = [scope.let(f"{name}_vP{sfx}", S.dot(d, vP)) for sfx, d in zip(suffixes, directions)]
     height = scope.let(f"{name}_height", height0 + st.height + S.dot(st.up, P))
     return rows, velocity, height
 
