@@ -17,7 +17,7 @@
 #define REPEATS 9
 int main(int argc, char **argv)
 {
-    double x[NX_], xn[NX_], xd[NX_], u[CAT(PFX, _NIN)] = {0}, p0[CAT(PFX, _NP)], p[CAT(PFX, _NPW)];
+    double x[NX_], xn[NX_], xd[NX_], u[CAT(PFX, _NIN) + 1] = {0}, p0[CAT(PFX, _NP)], p[CAT(PFX, _NPW)];
     double t_rhs[REPEATS], t_rk4[REPEATS], t_sim_abm[REPEATS], t_sim_rk4[REPEATS], sink = 0.0;
     int i, r, k, n_calls = 200000;
     if (argc != NX_ + 1) { fprintf(stderr, "need %d state values\n", NX_); return 2; }
