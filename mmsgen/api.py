@@ -20,6 +20,7 @@ import numpy as np
 
 from . import __version__
 from .build import build, cache_dir
+from .codegen.emit import BATCHED
 from .model.loader import ModelError, load_model
 from .model.schema import Model
 
@@ -91,6 +92,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
         "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
         "has_inputs": "inputs" in dyn.functions,
+        "batched": [name for name in BATCHED if name in dyn.functions],
         "functions": [{"name": "prepare", "args": ["p"], "outputs": [("pw", rendered.npw)]}] +
                      [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],
                        "outputs": [(arg, len(exprs)) for arg, _, exprs, _ in f.outputs]}
@@ -211,6 +213,30 @@ class CompiledModel:
         if check and st:
             raise StatusError(name, st)
         return st
+
+    def batch(self, name, rows, pw):
+        """``<prefix>_<name>_batch`` over the rows of each input: ``rows`` holds one array per input
+        before pw, either (n, size) or one row (size,) shared by all; ``pw`` is one workspace (shared)
+        or (n, NPW). Returns (one (n, size) array per output, the (n,) status codes)."""
+        f = next(f for f in self.meta["functions"] if f["name"] == name)
+        if name not in self.meta.get("batched", ()):
+            raise UsageError(f"{name} has no batch entry point")
+        arrays = [np.ascontiguousarray(a, dtype=float) for a in list(rows) + [pw]]
+        n = max([len(a) for a in arrays if a.ndim == 2], default=1)
+        args = []
+        for a in arrays:
+            args += [self._ptr(a if a.size else np.zeros(1)), a.shape[1] if a.ndim == 2 else 0]
+        outs = [np.zeros((n, max(size, 1))) for _, size in f["outputs"]]
+        status = np.zeros(n, dtype=np.intc)
+        getattr(self.lib, f"{self.prefix}_{name}_batch")(n, *args, *[self._ptr(o) for o in outs],
+                                                          self.ffi.from_buffer("int[]", status))
+        return [o[:, :size] for o, (_, size) in zip(outs, f["outputs"])], status
+
+    def rhs_batch(self, X, u=None, p=None):
+        """State derivatives at the rows of X (one parameter vector p, inputs u shared or per row)."""
+        u = np.zeros(self.nin) if u is None else u
+        (xd,), status = self.batch("rhs", [X, u], self.workspace(self.parameters() if p is None else p))
+        return xd, status
 
     def rhs(self, x, u, p):
         out = np.zeros(self.nx)

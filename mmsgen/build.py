@@ -33,6 +33,11 @@ def cdef_for(meta: dict) -> str:
         args = ["double t" if a == "t" else f"const double {a}[{size[a]}]" for a in f["args"]]
         args += [f"double {arg}[{n}]" for arg, n in f["outputs"]]
         lines.append(f"int {p}_{f['name']}({', '.join(args)});")
+    for f in meta["functions"]:
+        if f["name"] in meta.get("batched", ()):
+            args = [f"const double *{a}, int {a}_stride" for a in f["args"]]
+            args += [f"double *{arg}" for arg, _ in f["outputs"]]
+            lines.append(f"int {p}_{f['name']}_batch(int n, {', '.join(args)}, int *status);")
     nx, nin, npar = s["NX"], s["NIN"], s["NPW"]
     lines += [
         f"int {p}_project(const double x[{nx}], const double p[{npar}], double x_out[{nx}]);",

@@ -244,6 +244,24 @@ int bicycle_paper_holonomic_jacobian(const bicycle_paper_real x[BICYCLE_PAPER_NX
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 318. */
 int bicycle_paper_outputs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real y[BICYCLE_PAPER_NY]);
 
+/* bicycle_paper_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
+ * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
+ * row k of each output (xdot) starts at k times its size and status[k] is that row's
+ * return value. Returns the number of rows that failed. */
+int bicycle_paper_rhs_batch(int n, const bicycle_paper_real *x, int x_stride, const bicycle_paper_real *u, int u_stride, const bicycle_paper_real *pw, int pw_stride, bicycle_paper_real *xdot, int *status);
+
+/* bicycle_paper_residuals over n points, for sweeps: row k of each input (x, pw) starts at
+ * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
+ * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
+ * return value. Returns the number of rows that failed. */
+int bicycle_paper_residuals_batch(int n, const bicycle_paper_real *x, int x_stride, const bicycle_paper_real *pw, int pw_stride, bicycle_paper_real *holonomic, bicycle_paper_real *velocity, int *status);
+
+/* bicycle_paper_outputs over n points, for sweeps: row k of each input (x, pw) starts at
+ * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
+ * row k of each output (y) starts at k times its size and status[k] is that row's
+ * return value. Returns the number of rows that failed. */
+int bicycle_paper_outputs_batch(int n, const bicycle_paper_real *x, int x_stride, const bicycle_paper_real *pw, int pw_stride, bicycle_paper_real *y, int *status);
+
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
  * holonomic constraints (contact heights) over the free coordinates (height, pitch).
  * x_out may alias x. */

@@ -986,6 +986,48 @@ out16_ - out16_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
+/* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
+ * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
+ * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
+int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+{
+    int k, failed = 0;
+    for (k = 0; k < n; ++k) {
+        const int st = chaplygin_sleigh_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * CHAPLYGIN_SLEIGH_NX);
+        status[k] = st;
+        failed += st != CHAPLYGIN_SLEIGH_OK;
+    }
+    return failed;
+}
+
+/* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
+ * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
+ * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
+int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+{
+    int k, failed = 0;
+    for (k = 0; k < n; ++k) {
+        const int st = chaplygin_sleigh_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * CHAPLYGIN_SLEIGH_NHOL, velocity + (long)k * CHAPLYGIN_SLEIGH_NLAMBDA);
+        status[k] = st;
+        failed += st != CHAPLYGIN_SLEIGH_OK;
+    }
+    return failed;
+}
+
+/* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
+ * stride of 0 shares one row); row k of each output (y) at k times its size, and
+ * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
+int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+{
+    int k, failed = 0;
+    for (k = 0; k < n; ++k) {
+        const int st = chaplygin_sleigh_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * CHAPLYGIN_SLEIGH_NY);
+        status[k] = st;
+        failed += st != CHAPLYGIN_SLEIGH_OK;
+    }
+    return failed;
+}
+
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
 static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[])
 {

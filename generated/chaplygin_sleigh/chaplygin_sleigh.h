@@ -174,6 +174,24 @@ int chaplygin_sleigh_holonomic_jacobian(const chaplygin_sleigh_real x[CHAPLYGIN_
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 114. */
 int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NY]);
 
+/* chaplygin_sleigh_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
+ * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
+ * row k of each output (xdot) starts at k times its size and status[k] is that row's
+ * return value. Returns the number of rows that failed. */
+int chaplygin_sleigh_rhs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *u, int u_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *xdot, int *status);
+
+/* chaplygin_sleigh_residuals over n points, for sweeps: row k of each input (x, pw) starts at
+ * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
+ * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
+ * return value. Returns the number of rows that failed. */
+int chaplygin_sleigh_residuals_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *holonomic, chaplygin_sleigh_real *velocity, int *status);
+
+/* chaplygin_sleigh_outputs over n points, for sweeps: row k of each input (x, pw) starts at
+ * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
+ * row k of each output (y) starts at k times its size and status[k] is that row's
+ * return value. Returns the number of rows that failed. */
+int chaplygin_sleigh_outputs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *y, int *status);
+
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
  * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll).
  * x_out may alias x. */

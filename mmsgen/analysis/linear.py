@@ -64,32 +64,60 @@ def retract(cm, x0, z):
 
 
 def chart_rate(cm, x, xdot):
-    """(Omega0, pdot, rdot, nudot) from the state derivative: Omega0 = 2 vec(conj(q) qdot)."""
-    q = x[:4]
-    qc = np.array([q[0], -q[1], -q[2], -q[3]])
-    w = 2 * quat_mul(qc, xdot[:4])[1:] / float(q @ q)
-    return np.concatenate([w, xdot[4:]])
+    """(Omega0, pdot, rdot, nudot) from the state derivative: Omega0 = 2 vec(conj(q) qdot); x and xdot
+    may be single states or stacks of them (rows)."""
+    x, xdot = np.asarray(x, float), np.asarray(xdot, float)
+    qc = x[..., :4] * np.array([1.0, -1.0, -1.0, -1.0])
+    w = 2 * quat_mul(qc, xdot[..., :4])[..., 1:] / np.sum(x[..., :4] ** 2, axis=-1, keepdims=True)
+    return np.concatenate([w, xdot[..., 4:]], axis=-1)
+
+
+def stencil_states(cm, x0, step=STEP):
+    """x0, then the states retract(x0, o * step * e_j) of every stencil tap o along every chart
+    coordinate j, in that order (rotations about B0's axes, then additive coordinates)."""
+    n = cm.nx - 1
+    offs = OFFSETS[STENCIL != 0] * step
+    X = np.tile(np.asarray(x0, float), (1 + n * len(offs), 1))
+    for j in range(n):
+        rows = slice(1 + j * len(offs), 1 + (j + 1) * len(offs))
+        if j < 3:
+            dq = np.zeros((len(offs), 4))
+            dq[:, 0] = np.cos(offs / 2)
+            dq[:, 1 + j] = np.sin(offs / 2)
+            X[rows, :4] = quat_mul(X[rows, :4], dq)
+        else:
+            X[rows, j + 1] += offs
+    return X
+
+
+def _batch_rates(cm, X, u, pw):
+    """Chart rates and holonomic residuals at the rows of X, in one call of each batch entry point."""
+    (xd,), st = cm.batch("rhs", [X, u], pw)
+    (hol, _), st_h = cm.batch("residuals", [X], pw)
+    bad = np.flatnonzero(st | st_h)
+    if len(bad):
+        from ..api import StatusError
+        raise StatusError("rhs_batch (linearisation stencil)", int((st | st_h)[bad[0]]))
+    return chart_rate(cm, X, xd), hol
 
 
 def linearise(cm, x0, u=None, p=None, step=STEP):
-    """A (chart dynamics) and H (heights) at the state x0, by 8th-order central differences."""
+    """A (chart dynamics) and H (heights) at the state x0, by 8th-order central differences; the
+    whole stencil is evaluated by one call of <prefix>_rhs_batch and one of <prefix>_residuals_batch."""
     p = cm.parameters() if p is None else p
     u = np.zeros(cm.nin) if u is None else u
     n = cm.nx - 1
+    taps = [(w, o) for w, o in zip(STENCIL, OFFSETS) if w != 0]
+    rates, hol = _batch_rates(cm, stencil_states(cm, x0, step), u, cm.workspace(p))
+    f0 = rates[0]
     A = np.zeros((n, n))
-    nh = cm.meta["sizes"]["NHOL"]
-    H = np.zeros((nh, n))
-    f0 = chart_rate(cm, x0, cm.rhs(x0, u, p))
+    H = np.zeros((hol.shape[1], n))
     for j in range(n):
-        df, dh = np.zeros(n), np.zeros(nh)
-        for w, o in zip(STENCIL, OFFSETS):
-            if w == 0:
-                continue
-            z = np.zeros(n)
-            z[j] = o * step
-            xj = retract(cm, x0, z)
-            df += w * chart_rate(cm, xj, cm.rhs(xj, u, p))
-            dh += w * cm.residuals(xj, p)[0]
+        rows = 1 + j * len(taps) + np.arange(len(taps))
+        df, dh = np.zeros(n), np.zeros(hol.shape[1])
+        for (w, _), r in zip(taps, rows):
+            df += w * rates[r]
+            dh += w * hol[r]
         A[:, j] = df / step
         H[:, j] = dh / step
     # theta_dot = Omega + theta x Omega / 2 + O(theta^2): the chart's own term

@@ -24,6 +24,8 @@ from .printer import C_NAMES, CPrinter, _double
 
 TEMPLATES = Path(os.environ.get("MMSGEN_TEMPLATES", Path(__file__).resolve().parents[2] / "templates"))
 
+BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
+
 SECTIONS = [   # in the order the data flows: configuration first, then velocities, then accelerations
     (r"^up0_|^height0$|^quat_n2$", "orientation of B0: the vertical seen in F0, sigma = eR0^T s_e"),
     (r"^c\d+$|^s\d+$|^b\d+_R\d", "joint rotations iR_j(r_j) (eq. 1)"),
@@ -231,7 +233,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper,
         double=lambda v: _double(float(v)),
-        free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
+        batched=BATCHED, free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         L=lambda v: _double(float(v), suffix),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
