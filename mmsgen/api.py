@@ -172,6 +172,7 @@ class CompiledModel:
         self.states, self.outputs = m["states"], m["outputs"]
         self.param_names = [p[0] for p in m["params"]]
         self._workspaces = {}
+        self.evaluations = 0     # rhs evaluations made through this object (rows, stepper stages)
 
     # -- parameters and states ----------------------------------------------------------------------
     def parameters(self, overrides: dict | None = None) -> np.ndarray:
@@ -230,6 +231,8 @@ class CompiledModel:
         status = np.zeros(n, dtype=np.intc)
         getattr(self.lib, f"{self.prefix}_{name}_batch")(n, *args, *[self._ptr(o) for o in outs],
                                                           self.ffi.from_buffer("int[]", status))
+        if name == "rhs":
+            self.evaluations += n
         return [o[:, :size] for o, (_, size) in zip(outs, f["outputs"])], status
 
     def rhs_batch(self, X, u=None, p=None):
@@ -240,6 +243,7 @@ class CompiledModel:
 
     def rhs(self, x, u, p):
         out = np.zeros(self.nx)
+        self.evaluations += 1
         self._call("rhs", [x, u, p], out)
         return out
 
@@ -313,32 +317,47 @@ class CompiledModel:
         return self.project(x, p)
 
     # -- simulation ------------------------------------------------------------------------------------
-    def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True):
-        """Integrate with the emitted stepper; returns a dict of columns (t, state, energy, ...)."""
+    def stepper(self, stepper="rk4", p=None, u=None):
+        """advance(x, h) -> the state one step of the emitted stepper later (a StatusError on a
+        singular state). The predictor-corrector's history lives in the returned closure."""
+        if stepper not in ("rk4", "abm"):
+            raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
         p = self.parameters() if p is None else np.asarray(p, float)
-        u = np.zeros(self.nin) if u is None else np.asarray(u, float)
-        steps = int(round(t_end / dt))
-        x = np.array(x0, dtype=float)
+        u = np.zeros(self.nin) if u is None else np.ascontiguousarray(u, dtype=float)
         pref = self.prefix
         step_rk4 = getattr(self.lib, f"{pref}_rk4_step")
         step_abm = getattr(self.lib, f"{pref}_abm_step")
         abm = self.ffi.new(f"{pref}_abm_state *")
         getattr(self.lib, f"{pref}_abm_init")(abm)
-        if stepper not in ("rk4", "abm"):
-            raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
-        xs = np.zeros((steps + 1, self.nx))
-        xs[0] = x
-        xb, xnb = np.zeros(self.nx), np.zeros(self.nx)
-        pw = self.workspace(p)
-        px, pu, pp = self._ptr(xb), self._ptr(np.ascontiguousarray(u)), self._ptr(pw)
-        pn = self._ptr(xnb)
-        xb[:] = x
-        for k in range(steps):
-            st = step_rk4(px, pu, pp, dt, pn) if stepper == "rk4" else step_abm(abm, px, pu, pp, dt, pn)
+        xb, xn = np.zeros(self.nx), np.zeros(self.nx)
+        px, pn, pu, pp = self._ptr(xb), self._ptr(xn), self._ptr(u), self._ptr(self.workspace(p))
+
+        def advance(x, h):
+            xb[:] = x
+            if stepper == "rk4":
+                st = step_rk4(px, pu, pp, h, pn)
+                self.evaluations += 4
+            else:
+                self.evaluations += 5 if abm.count < 3 or abm.h != h else 2
+                st = step_abm(abm, px, pu, pp, h, pn)
             if st:
-                raise StatusError(f"{stepper}_step at t = {k * dt:g}", st)
-            xb[:] = xnb
-            xs[k + 1] = xb
+                raise StatusError(f"{stepper}_step", st)
+            return xn.copy()
+        return advance
+
+    def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True):
+        """Integrate with the emitted stepper; returns a dict of columns (t, state, energy, ...)."""
+        p = self.parameters() if p is None else np.asarray(p, float)
+        u = np.zeros(self.nin) if u is None else np.asarray(u, float)
+        steps = int(round(t_end / dt))
+        advance = self.stepper(stepper, p, u)
+        xs = np.zeros((steps + 1, self.nx))
+        xs[0] = x0
+        for k in range(steps):
+            try:
+                xs[k + 1] = advance(xs[k], dt)
+            except StatusError as exc:
+                raise StatusError(f"{stepper}_step at t = {k * dt:g}", exc.status) from None
         t = np.arange(steps + 1) * dt
         if not record:
             return {"t": t, "x": xs}

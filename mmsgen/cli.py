@@ -14,7 +14,7 @@ import click
 import numpy as np
 
 from . import __version__
-from .model.expr import ExprError, parse_expr
+from .specs import assignments, value_range
 from .model.loader import ModelError
 
 
@@ -32,37 +32,9 @@ class Progress:
             click.echo(text, err=True)
 
 
-def _value(text: str, what: str) -> float:
-    try:
-        return float(parse_expr(text, {}).evalf(17))
-    except (ExprError, TypeError, ValueError):
-        raise click.UsageError(f"{what}: '{text}' is not a number") from None
-
-
-def _assignments(items, what) -> dict:
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise click.UsageError(f"{what} '{item}' must be NAME=VALUE")
-        name, value = item.split("=", 1)
-        out[name.strip()] = _value(value.strip(), f"{what} {name.strip()}")
-    return out
-
-
-def _range(text: str) -> list:
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise click.UsageError(f"--speeds '{text}' must be START:STOP:STEP")
-    a, b, s = (_value(x, "--speeds") for x in parts)
-    if not s > 0 or b < a or (b - a) / s > 100000:
-        raise click.UsageError(f"--speeds '{text}': need STEP > 0, STOP >= START and at most 100000 points")
-    n = int(np.floor((b - a) / s + 1e-9)) + 1
-    return [a + k * s for k in range(n)]
-
-
 def _open(model_path, quiet, p_items=()):
     from . import api
-    overrides = _assignments(p_items, "-p")
+    overrides = assignments(p_items, "-p")
     prog = Progress(quiet)
     model = api.load(model_path)
     unknown = [k for k in overrides if k not in {p.name for p in model.parameters}]
@@ -205,9 +177,9 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     if every < 1:
         raise click.UsageError("--every must be at least 1")
     model, cm, p = _open(model_path, quiet, params)
-    x0 = cm.initial_state(_assignments(initial, "-i"), p)
+    x0 = cm.initial_state(assignments(initial, "-i"), p)
     u = np.zeros(cm.nin)
-    for name, value in _assignments(inputs, "-u").items():
+    for name, value in assignments(inputs, "-u").items():
         names = cm.meta["inputs"]
         if name not in names:
             raise api.UsageError(f"unknown input '{name}' (inputs: {', '.join(names)})")
@@ -237,7 +209,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
 def eig(model_path, speeds, params, as_json, plot_path, quiet):
     """Eigenvalues of the linearised reduced dynamics about steady upright straight running."""
     from .analysis import linear
-    grid = _range(speeds)
+    grid = value_range(speeds, "--speeds")
     model, cm, p = _open(model_path, quiet or as_json, params)
     if model.speed is None:
         raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
@@ -364,6 +336,94 @@ def plot(csv_path, out_dir):
     files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing,
                               rates=description.get("velocities"), units=description.get("units"))
     click.echo(f"wrote {len(files)} figures", err=True)
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("--grid", "grid", multiple=True, metavar="NAME=START:STOP:STEP",
+              help="Sweep a parameter (repeat for a grid; the last varies fastest).")
+@click.option("--speeds", default=None, metavar="START:STOP:STEP",
+              help="Eigenvalue mode: the speeds of the declared forward velocity at every grid point.")
+@click.option("--init", "init", multiple=True, metavar="NAME=normal(mu,sigma)|uniform(a,b)",
+              help="Sample mode: draw this initial value per run (repeatable).")
+@click.option("--fixed", multiple=True, metavar="NAME=VALUE", help="Sample mode: an initial value held fixed.")
+@click.option("--samples", type=int, default=0, help="Sample mode: runs per grid point.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the samples' draws.")
+@click.option("--duration", type=float, default=5.0, show_default=True, help="Sample mode: length of each run (s).")
+@click.option("--dt", type=float, default=0.005, show_default=True, help="Sample mode: fixed step (s).")
+@click.option("--stepper", type=click.Choice(["rk4", "abm"]), default="rk4", show_default=True)
+@click.option("--bound", type=float, default=1.0, show_default=True,
+              help="Sample mode: a run falls when |bound output| exceeds this (rad for roll).")
+@click.option("--bound-output", default="roll", show_default=True, help="Sample mode: the named output bounded.")
+@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Hold a parameter at a value.")
+@click.option("--scheduler", default=None, metavar="ADDRESS", help="An existing Dask scheduler (tcp://host:port).")
+@click.option("--connect-timeout", type=float, default=10.0, show_default=True, help="Seconds to reach --scheduler.")
+@click.option("--workers", type=int, default=None, help="Worker processes of the LocalCluster (default: one per core).")
+@click.option("--serial", is_flag=True, help="Run in this process, without Dask.")
+@click.option("--batch", "batch_size", type=int, default=None, help="Points per task (default: 8 tasks per worker).")
+@click.option("-o", "--output", "out_path", required=True, type=click.Path(dir_okay=False),
+              help="The table: Parquet, or CSV when it ends in .csv (metadata then in a .json beside it).")
+@click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
+              help="Figure: stable-range width (or fraction upright) over one or two swept parameters.")
+@click.option("-q", "--quiet", is_flag=True)
+def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, stepper, bound, bound_output, params,
+          scheduler, connect_timeout, workers, serial, batch_size, out_path, plot_path, quiet):
+    """Eigenvalues over a parameter grid, or runs from sampled initial conditions, on Dask."""
+    from . import sweep as sw
+    from .specs import distribution, grid_axis
+    study = sw.Study(grid=[grid_axis(g) for g in grid], params=assignments(params, "-p"),
+                     speeds=value_range(speeds, "--speeds") if speeds else [],
+                     init=[distribution(i) for i in init], fixed=assignments(fixed, "--fixed"), samples=samples,
+                     seed=seed, duration=duration, step=dt, stepper=stepper, bound=bound, bound_output=bound_output)
+    if study.init and speeds:
+        raise click.UsageError("--speeds (eigenvalue mode) and --init (sample mode) exclude each other")
+    if serial and (scheduler or workers):
+        raise click.UsageError("--serial runs without Dask: drop --scheduler and --workers")
+    if scheduler and workers:
+        raise click.UsageError("--workers sizes a new LocalCluster: drop it with --scheduler")
+    if workers is not None and not 1 <= workers <= 256:
+        raise click.UsageError("--workers must be between 1 and 256")
+    if batch_size is not None and batch_size < 1:
+        raise click.UsageError("--batch must be at least 1")
+    if plot_path and len(study.grid) not in (1, 2):
+        raise click.UsageError("--plot needs one or two --grid parameters")
+    model, cm, _ = _open(model_path, quiet)
+    sw.check(study, cm)
+    spec = sw.ModelSpec.of(cm)
+    n_items = len(study.tasks())
+    what = "points" if study.mode == "eig" else "runs"
+    prog = Progress(quiet)
+    last = [0.0]
+
+    def progress(done, total):
+        now = time.perf_counter() - prog.t0
+        if done == total or now - last[0] > 1.0:
+            last[0] = now
+            prog.say(f"  sweep          {done}/{total} {what} ({100 * done / total:.0f} %), {now:.1f} s")
+    if serial:
+        outcome = sw.run_serial(spec, study, batch_size, progress)
+    else:
+        client = sw.connect(scheduler, workers, connect_timeout)
+        try:
+            outcome = sw.run_dask(spec, study, client, batch_size, progress)
+        finally:
+            cluster = client.cluster
+            client.close()
+            if cluster is not None and not scheduler:
+                cluster.close()
+    cols = sw.table(study, outcome)
+    path = sw.write_table(cols, sw.metadata(cm, study), out_path)
+    if plot_path:
+        from .analysis import plots
+        points, value = sw.per_point(cols, study)
+        label = "width of the stable speed range" if study.mode == "eig" else "fraction of runs that stayed up"
+        units = {name: unit for name, _, unit in cm.meta["params"]}
+        axes = [(f"{name} ({units[name]})" if units.get(name) else name, vals) for name, vals in study.grid]
+        plots.sweep_figure(axes, [value[pt] for pt in points], plot_path, label, title=model.name)
+    rate = outcome.evaluations / outcome.seconds if outcome.seconds > 0 else float("nan")
+    prog.say(f"  {n_items} {what} in {outcome.seconds:.2f} s on {outcome.workers} worker(s): "
+             f"{rate:,.0f} rhs evaluations/s; wrote {path} ({len(cols['point'])} rows)"
+             + (f" and {plot_path}" if plot_path else ""))
 
 
 def main(argv=None):

@@ -150,3 +150,34 @@ def eigen_figure(speeds, evs, ranges, path, title="eigenvalues against speed", s
     ax.legend(loc="lower left")
     ax.set_title(title)
     _save(plt, fig, path)
+
+
+def sweep_figure(axes, values, path, label, title=""):
+    """A sweep's value per grid point: a heat-map over two swept parameters, a curve over one.
+    ``axes`` is [(name, grid values)], ``values`` the values in grid-index order (last axis fastest)."""
+    plt = _plt()
+    v = np.array([np.nan if x is None else float(x) for x in values])
+    if len(axes) == 1:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        ax.plot(axes[0][1], v, "k.-")
+        ax.set_xlabel(axes[0][0])
+        ax.set_ylabel(label)
+    elif len(axes) == 2:
+        (xn, xv), (yn, yv) = axes
+        grid = v.reshape(len(xv), len(yv)).T          # rows: the second parameter
+        fig, ax = plt.subplots(figsize=(7, 5.5))
+
+        def edges(c):
+            c = np.asarray(c, float)
+            if len(c) == 1:
+                return np.array([c[0] - 0.5, c[0] + 0.5])
+            mid = 0.5 * (c[1:] + c[:-1])
+            return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+        mesh = ax.pcolormesh(edges(xv), edges(yv), np.ma.masked_invalid(grid), cmap="viridis", shading="flat")
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(xn)
+        ax.set_ylabel(yn)
+    else:
+        raise ValueError("a sweep figure needs one or two swept parameters")
+    ax.set_title(title)
+    return _save(plt, fig, path)

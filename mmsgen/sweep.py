@@ -1,0 +1,415 @@
+"""Design studies: a model's eigenvalues over a grid of parameters, or simulations from sampled
+initial conditions, in parallel on dask.distributed.
+
+The parameters are run-time inputs of the generated C, so a sweep never regenerates or recompiles:
+the client ships the emitted C (not a path) and each worker process builds its module once, from its
+own cache, then evaluates batches of points. Each task is a batch of points, so the scheduler's
+overhead stays small; results are put back in the order of the grid index, and every sample's
+random draws come from a generator seeded by (seed, point index, sample index). The table is
+therefore the same, serial or distributed, whatever the number of workers or the order in which
+tasks finish, and when a worker dies and Dask reruns its tasks.
+
+Tasks are plain functions of picklable arguments (``ModelSpec``, lists of points), so any
+executor runs them: ``run_serial`` in this process, ``run_dask`` on a LocalCluster or an existing
+scheduler.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .api import StatusError, UsageError
+from .specs import Distribution
+
+# -- what the workers receive ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """Everything a worker needs to evaluate the model, with no shared file system: the model file's
+    text (for initial states) and the emitted C with its description."""
+    key: str            # sha256 of all the rest
+    yaml_name: str
+    yaml_text: str
+    prefix: str
+    meta_json: str
+    c_text: str
+    h_text: str
+
+    @staticmethod
+    def of(cm) -> "ModelSpec":
+        src = Path(cm.model.source)
+        d, prefix = cm.gen.directory, cm.prefix
+        parts = dict(yaml_name=src.name, yaml_text=src.read_text(), prefix=prefix,
+                     meta_json=json.dumps(cm.meta, sort_keys=True),
+                     c_text=(d / f"{prefix}.c").read_text(), h_text=(d / f"{prefix}.h").read_text())
+        key = hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:20]
+        return ModelSpec(key=key, **parts)
+
+
+_MODULES: dict = {}      # per process: ModelSpec.key -> CompiledModel
+BUILDS = {"count": 0}    # modules made in this process (a worker makes one per model)
+
+
+def compiled(spec: ModelSpec):
+    """The compiled model of ``spec`` in this process, made on first use."""
+    cm = _MODULES.get(spec.key)
+    if cm is None:
+        from .api import CompiledModel, Generated
+        from .build import build, cache_dir
+        from .model.loader import load_model
+        directory = cache_dir() / "sweep" / spec.key
+        directory.mkdir(parents=True, exist_ok=True)
+        for name, text in ((spec.yaml_name, spec.yaml_text), (f"{spec.prefix}.c", spec.c_text),
+                           (f"{spec.prefix}.h", spec.h_text)):
+            path = directory / name
+            if not path.exists() or path.read_text() != text:
+                tmp = path.with_name(f"{name}.tmp{os.getpid()}")
+                tmp.write_text(text)
+                os.replace(tmp, path)
+        meta = json.loads(spec.meta_json)
+        model = load_model(directory / spec.yaml_name)
+        cm = CompiledModel(Generated(directory, spec.prefix, meta), build(directory, meta), model)
+        _MODULES[spec.key] = cm
+        BUILDS["count"] += 1
+    return cm
+
+
+# -- the study --------------------------------------------------------------------------------------
+
+
+@dataclass
+class Study:
+    """One sweep: a parameter grid (possibly empty: the defaults), and either speeds (eigenvalue
+    mode) or sampled initial conditions (sample mode)."""
+    grid: list                          # [(parameter, [values])], the last varying fastest
+    params: dict = field(default_factory=dict)      # parameters held fixed (the grid overrides them)
+    speeds: list = field(default_factory=list)
+    init: list = field(default_factory=list)        # [(initial value name, Distribution)]
+    fixed: dict = field(default_factory=dict)       # initial values held fixed in sample mode
+    samples: int = 0
+    seed: int = 0
+    duration: float = 5.0
+    step: float = 0.005
+    stepper: str = "rk4"
+    bound: float = 1.0                  # |bound_output| above this is a fall
+    bound_output: str = "roll"
+
+    @property
+    def mode(self) -> str:
+        return "samples" if self.init else "eig"
+
+    def points(self) -> list:
+        """(index, {parameter: value}) for every grid point, in grid-index order."""
+        names = [n for n, _ in self.grid]
+        combos = itertools.product(*[vals for _, vals in self.grid]) if self.grid else [()]
+        return [(i, {**self.params, **dict(zip(names, c))}) for i, c in enumerate(combos)]
+
+    def tasks(self) -> list:
+        """The units of work: a grid point (eig) or a (grid point, sample) pair."""
+        if self.mode == "eig":
+            return [(i, pars, None) for i, pars in self.points()]
+        return [(i, pars, k) for i, pars in self.points() for k in range(self.samples)]
+
+    def describe(self) -> dict:
+        return {"mode": self.mode, "grid": [[n, list(v)] for n, v in self.grid], "params": self.params,
+                "speeds": list(self.speeds),
+                "init": [[n, str(d)] for n, d in self.init], "fixed": self.fixed, "samples": self.samples,
+                "seed": self.seed, "duration": self.duration, "step": self.step, "stepper": self.stepper,
+                "bound": self.bound, "bound_output": self.bound_output}
+
+
+def check(study: Study, cm) -> None:
+    """Refuse a study the model cannot run, before any work is sent anywhere."""
+    for name in study.params:
+        if name not in cm.param_names:
+            raise UsageError(f"-p: unknown parameter '{name}' (parameters: {', '.join(cm.param_names)})")
+    for name, values in study.grid:
+        if name not in cm.param_names:
+            raise UsageError(f"--grid: unknown parameter '{name}' (parameters: {', '.join(cm.param_names)})")
+        if not values:
+            raise UsageError(f"--grid {name}: no values")
+    names = [n for n, _ in study.grid]
+    if len(set(names)) != len(names):
+        raise UsageError("--grid: a parameter is swept twice")
+    if study.mode == "eig":
+        if cm.meta["speed"] is None:
+            raise UsageError("the model declares no 'speed' velocity, so it has no eigenvalues against speed")
+        if not study.speeds:
+            raise UsageError("--speeds is needed without --init")
+        return
+    allowed = set(cm.meta["independent"]) | set(cm.meta["coordinates"]) | {"x", "y", "yaw", "roll", "pitch"}
+    for name in [n for n, _ in study.init] + list(study.fixed):
+        if name not in allowed:
+            raise UsageError(f"--init/--fixed: unknown initial value '{name}' (allowed: {', '.join(sorted(allowed))})")
+    if study.samples < 1:
+        raise UsageError("--samples must be at least 1 with --init")
+    if study.bound_output not in cm.outputs:
+        raise UsageError(f"--bound-output: unknown output '{study.bound_output}' (outputs: {', '.join(cm.outputs)})")
+    if not (study.duration > 0 and study.step > 0 and study.duration / study.step <= 1e7):
+        raise UsageError("--duration and --dt must be positive, with at most 1e7 steps")
+    if not study.bound > 0:
+        raise UsageError("--bound must be positive")
+
+
+def draw(study: Study, index: int, sample: int) -> dict:
+    """The initial values of one sample: fixed ones, then one draw of each distribution from a
+    generator seeded by (seed, point, sample), so a sample never depends on where it runs."""
+    rng = np.random.default_rng([study.seed, index, sample])
+    values = dict(study.fixed)
+    for name, dist in study.init:
+        values[name] = float(dist.sample(rng, 1)[0])
+    return values
+
+
+# -- the work of one task ---------------------------------------------------------------------------
+
+
+def eig_point(cm, index, pars, speeds) -> dict:
+    from .analysis import linear
+    p = cm.parameters(pars)
+    start = cm.evaluations
+    try:
+        evs, _bounds, ranges = linear.stability(cm, speeds, p)
+        error = ""
+    except (StatusError, ValueError, np.linalg.LinAlgError) as exc:
+        evs, ranges, error = [], [], " ".join(str(exc).split())
+    return {"index": index, "params": pars, "eigenvalues": [[(float(e.real), float(e.imag)) for e in ev] for ev in evs],
+            "ranges": ranges, "error": error, "evaluations": cm.evaluations - start}
+
+
+def simulate_sample(cm, study: Study, index, pars, sample) -> dict:
+    """A run from a sampled initial state, stopped at the first fall (|bound_output| > bound)."""
+    p = cm.parameters(pars)
+    values = draw(study, index, sample)
+    start = cm.evaluations
+    y_at = cm.outputs.index(study.bound_output)
+    speed = cm.meta["speed"]
+    out = {"index": index, "sample": sample, "params": pars, "values": values, "fall_time": None,
+           "max_abs": 0.0, "final_speed": None, "steps": 0, "error": ""}
+    try:
+        x = cm.initial_state(values, p)
+        steps = int(round(study.duration / study.step))
+        run = cm.stepper(study.stepper, p)
+        for k in range(steps + 1):
+            y = abs(float(cm.named_outputs(x, p)[y_at]))
+            out["max_abs"] = max(out["max_abs"], y)
+            if y > study.bound:
+                out["fall_time"] = k * study.step
+                break
+            if k < steps:
+                x = run(x, study.step)
+                out["steps"] = k + 1
+        if speed is not None:
+            out["final_speed"] = float(x[cm.states.index(speed)])
+    except (StatusError, UsageError) as exc:
+        out["error"] = " ".join(str(exc).split())
+    out["evaluations"] = cm.evaluations - start
+    return out
+
+
+def run_batch(spec: ModelSpec, study: Study, batch: list) -> list:
+    """A task: the points (or samples) of ``batch`` on this process's module."""
+    cm = compiled(spec)
+    if study.mode == "eig":
+        return [eig_point(cm, i, pars, study.speeds) for i, pars, _ in batch]
+    return [simulate_sample(cm, study, i, pars, k) for i, pars, k in batch]
+
+
+# -- executors --------------------------------------------------------------------------------------
+
+
+def batches(items: list, size: int) -> list:
+    return [items[k:k + size] for k in range(0, len(items), size)]
+
+
+def default_batch_size(n_items: int, workers: int) -> int:
+    """Enough tasks to balance the load (8 per worker), and no more."""
+    return max(1, math.ceil(n_items / (8 * max(workers, 1))))
+
+
+@dataclass
+class Outcome:
+    results: list             # one dict per point or sample, in grid-index order
+    seconds: float
+    workers: int
+    evaluations: int          # rhs rows evaluated (the linearisation stencils, the steppers' stages)
+
+
+def _ordered(results):
+    return sorted(results, key=lambda r: (r["index"], r.get("sample") or 0))
+
+
+def run_serial(spec: ModelSpec, study: Study, batch_size=None, progress=None) -> Outcome:
+    t0 = time.perf_counter()
+    items = study.tasks()
+    done, results = 0, []
+    for b in batches(items, batch_size or default_batch_size(len(items), 1)):
+        results += run_batch(spec, study, b)
+        done += len(b)
+        if progress:
+            progress(done, len(items))
+    return Outcome(_ordered(results), time.perf_counter() - t0, 1, sum(r["evaluations"] for r in results))
+
+
+def connect(scheduler=None, workers=None, timeout=10.0):
+    """A dask.distributed Client: to the scheduler at ``scheduler``, or to a new LocalCluster of
+    ``workers`` single-threaded processes (default: one per core)."""
+    try:
+        import logging
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise UsageError("mmsgen sweep needs dask.distributed: pip install 'mmsgen[sweep]'") from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout=f"{timeout}s")
+        except Exception as exc:  # distributed raises OSError, TimeoutError or ValueError by address
+            raise UsageError(f"--scheduler: cannot reach '{scheduler}' ({type(exc).__name__}: "
+                             f"{' '.join(str(exc).split())[:200]})") from None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    return Client(cluster)
+
+
+def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=None) -> Outcome:
+    """The study on a dask.distributed Client: one task per batch; the spec is sent once to every
+    worker. A task lost with its worker is rerun by the scheduler; the results are ordered by
+    grid index, so the table does not depend on which worker ran what."""
+    from distributed import as_completed
+    n_workers = max(len(client.scheduler_info().get("workers", {})), 1)
+    items = study.tasks()
+    t0 = time.perf_counter()
+    spec_f = client.scatter(spec, broadcast=True, hash=False)
+    parts = batches(items, batch_size or default_batch_size(len(items), n_workers))
+    futures = [client.submit(run_batch, spec_f, study, b, pure=False) for b in parts]
+    sizes = {f.key: len(b) for f, b in zip(futures, parts)}
+    done, results = 0, []
+    for fut in as_completed(futures):
+        results += fut.result()
+        done += sizes[fut.key]
+        if progress:
+            progress(done, len(items))
+    seen = {(r["index"], r.get("sample")) for r in results}
+    if len(seen) != len(results) or len(results) != len(items):
+        raise RuntimeError(f"sweep lost or duplicated work: {len(results)} results for {len(items)} items")
+    return Outcome(_ordered(results), time.perf_counter() - t0, n_workers,
+                   sum(r["evaluations"] for r in results))
+
+
+# -- the table --------------------------------------------------------------------------------------
+
+
+def table(study: Study, outcome: Outcome) -> dict:
+    """Tidy columns: one row per grid point and speed (eig), or per sample."""
+    names = [n for n, _ in study.grid]
+    cols: dict = {"point": []}
+    for n in names:
+        cols[n] = []
+    if study.mode == "eig":
+        n_ev = max((len(ev) for r in outcome.results for ev in r["eigenvalues"]), default=0)
+        extra = ["speed", "max_real", "stable"] + [f"ev{k}_{part}" for k in range(n_ev) for part in ("re", "im")]
+        extra += ["stable_from", "stable_to", "stable_width", "n_stable_ranges", "error"]
+        for c in extra:
+            cols[c] = []
+        for r in outcome.results:
+            ranges = r["ranges"]
+            for j, v in enumerate(study.speeds):
+                cols["point"].append(r["index"])
+                for n in names:
+                    cols[n].append(r["params"][n])
+                cols["speed"].append(v)
+                ev = r["eigenvalues"][j] if r["eigenvalues"] else []
+                cols["max_real"].append(max(e[0] for e in ev) if ev else None)
+                cols["stable"].append(bool(ev) and max(e[0] for e in ev) < 0)
+                for k in range(n_ev):
+                    cols[f"ev{k}_re"].append(ev[k][0] if k < len(ev) else None)
+                    cols[f"ev{k}_im"].append(ev[k][1] if k < len(ev) else None)
+                cols["stable_from"].append(ranges[0][0] if ranges else None)
+                cols["stable_to"].append(ranges[-1][1] if ranges else None)
+                cols["stable_width"].append(float(sum(b - a for a, b in ranges)) if not r["error"] else None)
+                cols["n_stable_ranges"].append(len(ranges))
+                cols["error"].append(r["error"])
+        return cols
+    init_names = [n for n, _ in study.init]
+    for c in ["sample"] + init_names + ["stayed_up", "fall_time", "max_abs_" + study.bound_output, "final_speed",
+                                        "steps", "error"]:
+        cols[c] = []
+    for r in outcome.results:
+        cols["point"].append(r["index"])
+        for n in names:
+            cols[n].append(r["params"][n])
+        cols["sample"].append(r["sample"])
+        for n in init_names:
+            cols[n].append(r["values"][n])
+        cols["stayed_up"].append(r["fall_time"] is None and not r["error"])
+        cols["fall_time"].append(r["fall_time"])
+        cols["max_abs_" + study.bound_output].append(r["max_abs"])
+        cols["final_speed"].append(r["final_speed"])
+        cols["steps"].append(r["steps"])
+        cols["error"].append(r["error"])
+    return cols
+
+
+def metadata(cm, study: Study) -> dict:
+    from .api import generator_fingerprint
+    return {"mmsgen_version": __version__, "generator": generator_fingerprint(), "model": cm.meta["model"],
+            "model_sha256": cm.meta["source_hash"], "study": json.dumps(study.describe(), sort_keys=True)}
+
+
+def write_table(cols: dict, meta: dict, path, fmt=None) -> Path:
+    """Parquet (with ``meta`` in the schema's metadata) or, for .csv or fmt='csv', CSV with ``meta``
+    in a sidecar <name>.json."""
+    import pyarrow as pa
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fmt = fmt or ("csv" if path.suffix.lower() == ".csv" else "parquet")
+    tbl = pa.table(cols).replace_schema_metadata({k: str(v) for k, v in meta.items()})
+    if fmt == "csv":
+        import pyarrow.csv as pacsv
+        pacsv.write_csv(tbl, path)
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")
+    else:
+        import pyarrow.parquet as pq
+        pq.write_table(tbl, path)
+    return path
+
+
+def read_table(path) -> tuple[dict, dict]:
+    """(columns as lists, metadata) of a sweep table written by ``write_table``."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        import pyarrow.csv as pacsv
+        tbl = pacsv.read_csv(path)
+        side = path.with_suffix(".json")
+        meta = json.loads(side.read_text()) if side.exists() else {}
+    else:
+        import pyarrow.parquet as pq
+        tbl = pq.read_table(path)
+        meta = {k.decode(): v.decode() for k, v in (tbl.schema.metadata or {}).items()}
+    return tbl.to_pydict(), meta
+
+
+def per_point(cols: dict, study: Study) -> tuple[list, dict]:
+    """One value per grid point for the figure: the width of the stable speed range (eig), or the
+    fraction of samples that stayed up (samples)."""
+    points = sorted(set(cols["point"]))
+    value = {}
+    if study.mode == "eig":
+        for pt, w in zip(cols["point"], cols["stable_width"]):
+            value[pt] = w
+    else:
+        ups: dict = {}
+        for pt, up in zip(cols["point"], cols["stayed_up"]):
+            ups.setdefault(pt, []).append(up)
+        value = {pt: float(np.mean(v)) for pt, v in ups.items()}
+    return points, value
