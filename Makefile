@@ -51,10 +51,11 @@ firmware: $(STAMP) toolchain
 	$(MAKE) -C examples/firmware MMSGEN=$(CURDIR)/$(BIN)/mmsgen run arm
 
 ## bench: generation time, operation counts and C timings against the Kane's-method peer, then the
-## scaling benchmark; writes bench/results.json and bench/scaling.json
+## scaling benchmark and the sweep throughput; writes bench/{results,scaling,sweep}.json
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/scaling.py
+	$(BIN)/python bench/sweep.py
 
 ## generated: rewrite the committed C of every shipped model (generated/<model>/)
 generated: $(STAMP)
