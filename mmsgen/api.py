@@ -92,6 +92,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
         "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
         "has_inputs": "inputs" in dyn.functions,
+        "redundant_rows": list(dyn.redundant),
         "batched": [name for name in BATCHED if name in dyn.functions],
         "functions": [{"name": "prepare", "args": ["p"], "outputs": [("pw", rendered.npw)]}] +
                      [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],

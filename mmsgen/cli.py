@@ -120,8 +120,8 @@ def info(model_path):
     from .reference import Reference
     model = load_model(model_path)
     ref = Reference(model)
-    indep, dep, C = choose_partition(model, ref)
-    rank = int(np.linalg.matrix_rank(C)) if C.size else 0
+    indep, dep, C, kept = choose_partition(model, ref)
+    rank = len(kept)
     names = list(model.velocity_names)
     echo = click.echo
     echo(f"model {model.name}: {model.description}")
@@ -141,7 +141,13 @@ def info(model_path):
         echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {CONTACT_ROWS[c.type]} rows")
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
-         + ("" if rank == m else f" (redundant: {m - rank} rows dependent)"))
+         + ("" if rank == m else f" (redundant: {m - rank} of them follow from the others)"))
+    if rank < m:
+        from .contacts import row_labels
+        labels = row_labels(model)
+        echo(f"  kept rows: {', '.join(labels[i] for i in kept)}")
+        echo(f"  dropped rows: {', '.join(labels[i] for i in range(m) if i not in kept)}; the multipliers of a "
+             "redundant set are not unique: lambda is the solution with zero on the dropped rows")
     echo(f"degrees of freedom: {len(names)} velocities - {rank} constraints = {len(names) - rank}")
     how = "declared" if model.independent else "chosen automatically (pivoted QR at a generic configuration)"
     echo(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")

@@ -74,6 +74,7 @@ class Dynamics:
     timings: dict = field(default_factory=dict)
 
     spin_free: list = field(default_factory=list)
+    redundant: list = field(default_factory=list)   # constraint rows dropped as dependent (their multipliers 0)
 
 
 def state_names(model: Model, independent_names) -> list[str]:
@@ -111,14 +112,34 @@ def _base_rotation(model):
     return G @ B.T
 
 
+def independent_rows(C: np.ndarray, tol: float = 1e-9) -> list:
+    """Rows of C kept when (A, B) loses rank (a cart on rigid axles has more rows than independent
+    constraints): the rank at a generic configuration, and the rows chosen by a pivoted QR of C^T,
+    in their original order. The others follow from them."""
+    import scipy.linalg
+    if not C.size:
+        return []
+    s = np.linalg.svd(C, compute_uv=False)
+    rank = int((s > tol * s[0]).sum())
+    if rank == C.shape[0]:
+        return list(range(C.shape[0]))
+    _, _, perm = scipy.linalg.qr(C.T, pivoting=True)
+    return sorted(int(i) for i in perm[:rank])
+
+
 def choose_partition(model: Model, ref: Reference):
     """Independent velocities (declared, or the columns left by a pivoted QR of C at a sample
-    configuration) and a static LU pivot order for the dependent block."""
+    configuration) and the kept constraint rows; returns (indep, dep, C, kept rows)."""
     R, r = sample_configuration(model, ref)
-    C = ref.constraint_matrix(R, r)
+    C_all = ref.constraint_matrix(R, r)
+    kept = independent_rows(C_all)
+    C = C_all[kept]
     names = list(model.velocity_names)
     if model.independent:
         indep = [names.index(v) for v in model.independent]
+        if len(indep) != len(names) - len(kept):
+            raise ValueError(f"{len(indep)} independent velocities declared, but {len(names)} velocities and "
+                             f"{len(kept)} independent constraints leave {len(names) - len(kept)}")
     else:
         import scipy.linalg
         _, _, perm = scipy.linalg.qr(C, pivoting=True)
@@ -126,11 +147,11 @@ def choose_partition(model: Model, ref: Reference):
         indep = [i for i in range(len(names)) if i not in dep]
     dep = [i for i in range(len(names)) if i not in indep]
     CD = C[:, dep]
-    cond = np.linalg.cond(CD)
+    cond = np.linalg.cond(CD) if CD.size else 1.0
     if not np.isfinite(cond) or cond > 1e10:
         raise ValueError(f"the independent velocities {', '.join(names[i] for i in indep)} leave a singular "
                          f"constraint block at a generic configuration (condition number {cond:.3g})")
-    return indep, dep, C
+    return indep, dep, C_all, kept
 
 
 def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
@@ -150,7 +171,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     names = list(model.velocity_names)
     ref = Reference(model)
-    indep, dep, _ = choose_partition(model, ref)
+    indep, dep, _, kept = choose_partition(model, ref)
     ref.independent = indep
     indep_names = [names[i] for i in indep]
     snames = state_names(model, indep_names)
@@ -192,8 +213,9 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
 
     # constraints (10) and the velocity of the contact points
     kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
-    C = [row for k in kin for row in k.rows]
+    C_all = [row for k in kin for row in k.rows]
     Cv = [e for k in kin for e in k.velocity]
+    C = [C_all[i] for i in kept]        # redundant rows dropped: they follow from the kept ones
     m = len(C)
     pattern = np.array([[C[r][c] != 0 for c in dep] for r in range(m)])
     # pivots from the symbolic block itself, evaluated at the sample configuration
@@ -216,16 +238,20 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     seeds = {coords[c]: v[6 + k] for k, c in enumerate(model.coordinates)}
     for k, s_ in enumerate(S.cross(sigma, Omega0)):
         seeds[sigma[k]] = s_
-    Cdot_v = [scope.derivative(e, seeds, "t") for e in Cv]
+    Cdot_v = [scope.derivative(Cv[i], seeds, "t") for i in kept]
     stage("constraints")
 
     tau = [sp.Integer(0)] * 6 + [taus[c] for c in model.coordinates]
     reduced = red.reduce_dynamics(scope, free.M, free.F, tau, C, Cdot_v, indep, dep, lu, D, v)
     # multipliers in the axes of F0 (the paper's convention): each contact's rows -> F0
+    # a dropped row's multiplier is 0: of the forces a redundant set allows, the one on the kept rows
+    multipliers = [sp.Integer(0)] * len(C_all)
+    for i, e in zip(kept, reduced.multipliers):
+        multipliers[i] = e
     lambdas, k0 = [], 0
     for k in kin:
         n_rows = len(k.rows)
-        local = reduced.multipliers[k0:k0 + n_rows]
+        local = multipliers[k0:k0 + n_rows]
         lambdas += list(S.matvec(k.to_reference, local)) if k.to_reference is not None else local
         k0 += n_rows
     lambdas = [scope.let(f"lambdaF0_{i + 1}", e) for i, e in enumerate(lambdas)]
@@ -305,6 +331,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         outputs=out_q, independent=indep, dependent=dep, free_coordinates=free_coords,
         symbol_names=symbol_names, timings=timings,
         spin_free=[b.name for b, st in zip(model.bodies, states) if st.spin_free],
+        redundant=[lab for i, lab in enumerate(lab for kk in kin for lab in kk.row_labels) if i not in kept],
     )
     X, U, P = "x", "u", "p"
     dyn.functions = {

@@ -106,12 +106,20 @@ def test_two_roots(tmp_path):
 
 
 def test_too_many_constraints(tmp_path):
-    extra = "  - {name: skid, type: disc_wheel, body: frame, radius: 0.1, axis: z}\n"
+    """Rows are counted, then ranked: a skid disc on the frame and one on the fork give 12 rows of
+    rank 9 (no motion left); the frame's skid alone gives 9 rows of rank 8 (one rear row follows
+    from the others), leaving 1 velocity, not the 3 declared."""
+    skid = "  - {name: skid, type: disc_wheel, body: frame, radius: 0.1, axis: z}\n"
+    skid2 = "  - {name: skid2, type: disc_wheel, body: fork, radius: 0.2, axis: z}\n"
+    auto = BIKE.replace("\nindependent_velocities: [V0y, Omega0y, r1dot]\n", "\nindependent_velocities: auto\n")
     path = tmp_path / "over.yaml"
-    path.write_text(BIKE.replace("\nindependent_velocities: [V0y, Omega0y, r1dot]\n", "\nindependent_velocities: auto\n")
-                    .replace("angle_name: psi3}\n", "angle_name: psi3}\n" + extra))
+    path.write_text(auto.replace("angle_name: psi3}\n", "angle_name: psi3}\n" + skid + skid2))
     code, _, err = mmsgen("info", path)
-    check(code, err, path, "contacts", words=["mobility"])
+    check(code, err, path, "contacts", words=["mobility", "12 constraint rows of rank 9"])
+    path = tmp_path / "over1.yaml"
+    path.write_text(BIKE.replace("angle_name: psi3}\n", "angle_name: psi3}\n" + skid))
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "independent_velocities", words=["9 constraint rows of rank 8 leave 1"])
 
 
 def test_unknown_parameter_override():

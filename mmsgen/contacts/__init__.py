@@ -23,7 +23,14 @@ class ContactKinematics:
 
 
 MODELS = {"disc_wheel": disc_wheel.build, "skate": skate.build, "point_support": point_support.build}
-ROWS = {"disc_wheel": 3, "skate": 2, "point_support": 1}
+ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in
+        (("disc_wheel", disc_wheel), ("skate", skate), ("point_support", point_support))}
+
+
+def row_labels(model) -> list:
+    """The label of every constraint row of the model, in row order."""
+    mods = {"disc_wheel": disc_wheel, "skate": skate, "point_support": point_support}
+    return [f"{c.name}_{s}" for c in model.contacts for s in mods[c.type].ROW_SUFFIXES]
 
 
 def build(scope, model, contact, states, height0):

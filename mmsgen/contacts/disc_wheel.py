@@ -20,6 +20,8 @@ from ..tolerances import TOL_CONTACT
 from .point_support import point_rows
 
 
+ROW_SUFFIXES = ("x", "y", "z")   # labels of the rows: <contact>_<suffix>
+
 
 def _plane_axes(axis):
     """Two axes (e1, e2) of the wheel plane with e1 x e2 = a, for a coordinate axis a."""
@@ -63,6 +65,6 @@ def build(scope, model, contact, states, height0):
     rel = S.sub(P, c)
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
-    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in "xyz"], velocity=velocity,
+    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,
                 holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P, to_reference=st.R0,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

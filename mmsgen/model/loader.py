@@ -429,9 +429,6 @@ def load_model(path: str | Path) -> Model:
         rd.name(angle, cpath + ("angle_name",), "angle name")
         contacts.append(Contact(cname, ctype, bi, cdata, angle))
     n_rows = sum(CONTACT_ROWS[c.type] for c in contacts)
-    if n_rows >= 6 + len(bodies) - 1 and contacts:
-        rd.fail(("contacts",), f"{n_rows} constraints leave no motion: the mobility condition m < 6 + n "
-                               f"= {6 + len(bodies) - 1} is violated")
 
     # -- independent velocities, speed, outputs, nominal -------------------------------------------
     independent = None
@@ -445,10 +442,6 @@ def load_model(path: str | Path) -> Model:
             if v in independent:
                 rd.fail(("independent_velocities", j), f"velocity {v!r} listed twice")
             independent.append(v)
-        if len(independent) != len(velocity_names) - n_rows:
-            rd.fail(("independent_velocities",),
-                    f"{len(independent)} independent velocities given, but {len(velocity_names)} velocities "
-                    f"minus {n_rows} constraints leave {len(velocity_names) - n_rows}")
         independent = tuple(independent)
     speed = data.get("speed")
     if speed is not None and speed not in velocity_names:
@@ -480,7 +473,7 @@ def load_model(path: str | Path) -> Model:
     for cname, v in nominal_raw.items():
         nominal[cname] = num(rd.expr(v, ("nominal", cname)), ("nominal", cname), "nominal value")
 
-    return Model(
+    model = Model(
         name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
         description=rd.text(data.get("description"), ("description",)),
         parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
@@ -488,6 +481,34 @@ def load_model(path: str | Path) -> Model:
         velocity_names=tuple(velocity_names), independent=independent, speed=speed,
         outputs=tuple(outputs), nominal=nominal,
     )
+    _check_mobility(rd, model, n_rows)
+    return model
+
+
+def _check_mobility(rd: _Reader, model: Model, n_rows: int):
+    """The constraints must leave motion (rank m' < 6 + n) and exactly as many independent
+    velocities as declared. The rows are counted first; only when they do not fit is the rank taken
+    at a generic configuration, since redundant rows (a cart on rigid axles) do not constrain."""
+    n_vel = len(model.velocity_names)
+    n_ind = None if model.independent is None else len(model.independent)
+    if n_rows < n_vel and n_ind in (None, n_vel - n_rows):
+        return
+    if not model.contacts:
+        return
+    rank = n_rows
+    try:
+        from ..dynamics import independent_rows, sample_configuration
+        from ..reference import Reference
+        ref = Reference(model)
+        rank = len(independent_rows(ref.constraint_matrix(*sample_configuration(model, ref))))
+    except (ValueError, ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
+        pass
+    what = f"{n_rows} constraint rows" + (f" of rank {rank}" if rank != n_rows else "")
+    if rank >= n_vel:
+        rd.fail(("contacts",), f"{what} leave no motion: the mobility condition m < 6 + n = {n_vel} is violated")
+    if n_ind is not None and n_ind != n_vel - rank:
+        rd.fail(("independent_velocities",), f"{n_ind} independent velocities given, but {n_vel} velocities "
+                                             f"minus {what} leave {n_vel - rank}")
 
 
 def _joint(rd: _Reader, raw, path, num) -> Joint:
