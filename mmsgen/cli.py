@@ -142,12 +142,11 @@ def info(model_path):
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
          + ("" if rank == m else f" (redundant: {m - rank} of them follow from the others)"))
-    if rank < m:
-        from .contacts import row_labels
-        labels = row_labels(model)
-        echo(f"  kept rows: {', '.join(labels[i] for i in kept)}")
-        echo(f"  dropped rows: {', '.join(labels[i] for i in range(m) if i not in kept)}; the multipliers of a "
-             "redundant set are not unique: lambda is the solution with zero on the dropped rows")
+    if rank < m:     # name the rows the emitted code drops (they are chosen on its own rows)
+        from .dynamics import derive
+        dropped = derive(model).redundant
+        echo(f"  dropped rows: {', '.join(dropped)}; the multipliers of a redundant set are not unique: "
+             "lambda is the solution with zero on the dropped rows")
     echo(f"degrees of freedom: {len(names)} velocities - {rank} constraints = {len(names) - rank}")
     how = "declared" if model.independent else "chosen automatically (pivoted QR at a generic configuration)"
     echo(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")

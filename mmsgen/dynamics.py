@@ -171,7 +171,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     names = list(model.velocity_names)
     ref = Reference(model)
-    indep, dep, _, kept = choose_partition(model, ref)
+    indep, dep, _, _ = choose_partition(model, ref)
     ref.independent = indep
     indep_names = [names[i] for i in indep]
     snames = state_names(model, indep_names)
@@ -215,17 +215,18 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
     C_all = [row for k in kin for row in k.rows]
     Cv = [e for k in kin for e in k.velocity]
-    C = [C_all[i] for i in kept]        # redundant rows dropped: they follow from the kept ones
-    m = len(C)
-    pattern = np.array([[C[r][c] != 0 for c in dep] for r in range(m)])
-    # pivots from the symbolic block itself, evaluated at the sample configuration
+    # the rows as emitted, at the sample configuration: which to keep, and the LU pivots
     R_s, r_s = sample_configuration(model, ref)
     sigma_s = R_s.T @ np.array([float(c) for c in model.ground.up])
     inputs = list(sigma) + [coords[c] for c in model.coordinates] + list(model.parameter_symbols)
-    flat = [C[r][c] for r in range(m) for c in dep]
     values = list(sigma_s) + list(r_s) + [p.default for p in model.parameters]
-    CD_sample = np.array(scope.numeric(flat, inputs)(*values), dtype=float).reshape(m, len(dep))
-    rows, cols = red.choose_pivots(CD_sample, pattern)
+    C_sample = np.array(scope.numeric([e for row in C_all for e in row], inputs)(*values),
+                        dtype=float).reshape(len(C_all), len(names))
+    kept = independent_rows(C_sample)
+    C = [C_all[i] for i in kept]        # redundant rows dropped: they follow from the kept ones
+    m = len(C)
+    pattern = np.array([[C[r][c] != 0 for c in dep] for r in range(m)])
+    rows, cols = red.choose_pivots(C_sample[np.ix_(kept, dep)], pattern)
     CD = [[C[r][c] for c in dep] for r in range(m)]
     lu = red.lu_factor(scope, CD, rows, cols)
     v_ind = [sym[nm] for nm in indep_names]

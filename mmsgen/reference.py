@@ -176,7 +176,8 @@ class Reference:
         S = np.zeros((len(self.independent), self.N))
         for k, i in enumerate(self.independent):
             S[k, i] = 1.0
-        return np.linalg.solve(np.vstack([C, S]), np.concatenate([np.zeros(self.m), nu]))
+        # least squares: exact for a consistent system, also when redundant rows make it tall
+        return np.linalg.lstsq(np.vstack([C, S]), np.concatenate([np.zeros(self.m), nu]), rcond=None)[0]
 
     def _along_motion(self, R, r, v):
         """Configuration moved by i*h along the motion, for complex-step time derivatives."""

@@ -212,12 +212,15 @@ def restricted_state_space(cm, speed, p=None, outputs=("roll", "steer")):
 
 
 def steady_state(cm, speed, p=None, values=None):
-    """Upright straight-ahead motion at ``speed`` of the model's declared speed velocity."""
+    """Upright straight-ahead motion at ``speed`` of the model's declared speed velocity (rest, for
+    a model that declares none)."""
     name = cm.meta["speed"]
-    if name is None:
-        raise ValueError("the model declares no 'speed' velocity")
     vals = dict(values or {})
-    vals[name] = speed
+    if name is None:
+        if speed != 0:
+            raise ValueError("the model declares no 'speed' velocity")
+    else:
+        vals[name] = speed
     return cm.initial_state(vals, p)
 
 

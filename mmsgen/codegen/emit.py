@@ -233,7 +233,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper,
         double=lambda v: _double(float(v)),
-        batched=BATCHED, free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
+        batched=BATCHED, redundant=dyn.redundant, free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         L=lambda v: _double(float(v), suffix),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],

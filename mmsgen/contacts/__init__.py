@@ -27,11 +27,5 @@ ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in
         (("disc_wheel", disc_wheel), ("skate", skate), ("point_support", point_support))}
 
 
-def row_labels(model) -> list:
-    """The label of every constraint row of the model, in row order."""
-    mods = {"disc_wheel": disc_wheel, "skate": skate, "point_support": point_support}
-    return [f"{c.name}_{s}" for c in model.contacts for s in mods[c.type].ROW_SUFFIXES]
-
-
 def build(scope, model, contact, states, height0):
     return ContactKinematics(**MODELS[contact.type](scope, model, contact, states, height0))
