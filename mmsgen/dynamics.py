@@ -449,8 +449,9 @@ def nominal_state_guess(model, ref, values):
     R = _base_rotation(model)
     q = rotation_to_quat(R)
     n = model.n_joints
-    from .model.loader import CONTACT_ROWS
-    x = np.zeros(7 + n + (model.n_velocities - sum(CONTACT_ROWS[c.type] for c in model.contacts)))
+    n_nu = len(ref.independent) if ref.independent is not None else \
+        model.n_velocities - len(independent_rows(ref.constraint_matrix(*sample_configuration(model, ref))))
+    x = np.zeros(7 + n + n_nu)
     x[:4] = q
     for k, c in enumerate(model.coordinates):
         x[7 + k] = values.get(c, model.nominal.get(c, 0.0))

@@ -1,0 +1,81 @@
+"""The four-wheeled cart on rigid axles (12 contact rows of rank 9) with a swinging load: the
+redundancy reported, energy and every row held over 10 s, two invariants derived by hand, and the
+C against the numeric reference.
+
+With x the cart's forward position and theta the load's swing (about the cart's left axis, so its
+mass centre is at x - L sin(theta)), the wheels turning by x/r, the reduced Lagrangian is
+
+    T = 1/2 a xdot^2 - mp L cos(theta) xdot thetadot + 1/2 (Ip + mp L^2) thetadot^2,
+    a = mc + mp + 4 mw + 4 Iwa / r^2,   V = -mp g L cos(theta) + const.
+
+x is cyclic, so p_x = a xdot - mp L cos(theta) thetadot is conserved; small swings have
+omega^2 = mp g L / (Ip + mp L^2 - (mp L)^2 / a)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mmsgen.analysis import linear
+from mmsgen.reference import Reference, quat_to_R
+
+from .conftest import MODELS, ROOT, compiled
+
+
+@pytest.fixture(scope="module")
+def cart():
+    return compiled("cart4")
+
+
+def test_info_reports_the_redundancy():
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", MODELS / "cart4.yaml"],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    assert "constraints: 12 rows, rank 9" in res.stdout and "redundant: 3" in res.stdout
+    assert "dropped rows: rl_y, rr_z, fr_z" in res.stdout and "not unique" in res.stdout
+    assert "11 velocities - 9 constraints = 2" in res.stdout
+
+
+def test_energy_momentum_and_constraints_over_10_s(cart):
+    par = cart.model.defaults()
+    p = cart.parameters()
+    run = cart.simulate(cart.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5}, p), 10.0, 1e-3, "rk4")
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+    a = par["mc"] + par["mp"] + 4 * par["mw"] + 4 * par["Iwa"] / par["r"] ** 2
+    px = a * run["V0x"] - par["mp"] * par["L"] * np.cos(run["rp"]) * run["rpdot"]
+    assert np.max(np.abs(px - px[0])) < 1e-9 * abs(px[0])
+    assert np.ptp(run["V0x"]) > 0.3                             # the load really drives the cart
+    for name in cart.meta["holonomic"] + cart.meta["velocity_rows"]:
+        assert np.max(np.abs(run[name])) < 1e-10, name         # dropped rows hold as well
+    assert np.max(np.abs(run["pitch"])) < 1e-12 and np.max(np.abs(run["roll"])) < 1e-12
+
+
+def test_small_swing_frequency(cart):
+    """Eigenvalues +-i omega of the linearisation at rest; 8th-order differences, 1e-8 relative."""
+    par = cart.model.defaults()
+    a = par["mc"] + par["mp"] + 4 * par["mw"] + 4 * par["Iwa"] / par["r"] ** 2
+    mL = par["mp"] * par["L"]
+    omega = np.sqrt(mL * par["g"] / (par["Ip"] + mL * par["L"] - mL ** 2 / a))
+    ev = linear.eigenvalues(cart, 0.0, cart.parameters())
+    assert len(ev) == 2 and np.max(np.abs(ev.real)) < 1e-8
+    assert np.allclose(np.sort(ev.imag), [-omega, omega], rtol=1e-8, atol=0)
+
+
+def test_c_agrees_with_reference(cart):
+    """At random states; the generalised constraint force C^T lambda is unique, lambda is not."""
+    ref = Reference(cart.model, independent=cart.meta["independent"])
+    p = cart.parameters()
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        x = cart.initial_state({"yaw": rng.uniform(-3, 3), "rp": rng.uniform(-2, 2), "V0x": 2 * rng.normal(),
+                                "rpdot": rng.normal(), **{c: rng.normal() for c in ("rRL", "rRR", "rFL", "rFR")}}, p)
+        u = rng.normal(size=cart.nin)
+        xd, lam = cart.dynamics(x, u, p)
+        xd_ref = ref.rhs(x, u)
+        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
+        C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:12])
+        f, f_ref = C.T @ lam, C.T @ ref.accelerations(x, u)[2]
+        assert np.max(np.abs(f - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
