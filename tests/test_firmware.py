@@ -116,14 +116,18 @@ def test_float_against_double_and_three_models_in_one_program(tmp_path, bike):
 
 
 def probes(cm):
-    """States near or at the singularities: lying down, steer at +-90 degrees and at the singular
-    partition, NaN, absurd speeds, a zero quaternion."""
+    """States near or at the singularities: rolled or pitched onto a side (a wheel lying flat, a
+    blade standing up), steer at +-90 degrees and at the singular partition, NaN, absurd speeds, a
+    zero quaternion."""
     out = []
     base = cm.initial_state(moving(cm))
-    for roll in (np.pi / 2, -np.pi / 2, 1.5, 1.57):
-        x = base.copy()
-        x[:4] = [np.cos(roll / 2), 0, np.sin(roll / 2), 0]
-        out.append(x)
+    fwd = np.array([float(c) for c in cm.model.ground.forward])
+    up = np.array([float(c) for c in cm.model.ground.up])
+    for axis in (fwd, np.cross(up, fwd)):
+        for angle in (np.pi / 2, -np.pi / 2, 1.5, 1.57):
+            x = base.copy()
+            x[:4] = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+            out.append(x)
     if "r1" in cm.meta["coordinates"]:
         for r1 in (np.pi / 2, -np.pi / 2, 1.6017, 1.60171, 3.0):
             x = base.copy()
