@@ -138,6 +138,8 @@ def info(model_path):
     for c in model.contacts:
         from .model.loader import CONTACT_ROWS
         detail = f"radius {c.data['radius']}" if "radius" in c.data else f"at {list(map(str, c.data['point']))}"
+        if "crown" in c.data:
+            detail += f", crown {c.data['crown']}"
         echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {CONTACT_ROWS[c.type]} rows")
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"

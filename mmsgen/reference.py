@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from . import spatial as S
+from .model.loader import CONTACT_ROWS
 from .model.schema import Model
 
 CSTEP = 1e-30
@@ -92,7 +93,7 @@ class Reference:
                 entry[key] = np.array([_f(x, subs) for x in val]) if isinstance(val, tuple) else _f(val, subs)
             self.contacts.append(entry)
         self.N = model.n_velocities
-        self.m = sum({"disc_wheel": 3, "skate": 2, "point_support": 1}[c["type"]] for c in self.contacts)
+        self.m = sum(CONTACT_ROWS[c["type"]] for c in self.contacts)
         names = list(model.velocity_names)
         indep = independent or model.independent
         self.independent = [names.index(v) for v in indep] if indep else None
@@ -131,11 +132,12 @@ class Reference:
         out = []
         for c in self.contacts:
             R, P = poses[c["body"]]
-            if c["type"] == "disc_wheel":
+            if c["type"] in ("disc_wheel", "toroidal_wheel"):
                 up = R.T @ sigma0
                 a = c["axis"]
                 d = up - (up @ a) * a
-                Pc = c["center"] - c["radius"] * d / np.sqrt(d @ d)
+                rho = c.get("crown", 0.0)      # torus: the crown circle's lowest point, then rho down
+                Pc = c["center"] - (c["radius"] - rho) * d / np.sqrt(d @ d) - rho * up
             else:   # a material point: skate or point support
                 Pc = c["point"]
             out.append((c["body"], Pc, sigma0 @ (P + R @ Pc)))
@@ -150,7 +152,7 @@ class Reference:
         for c, (j, Pc, _) in zip(self.contacts, self.contact_points(R_e0, r)):
             J = Js[j]
             Vp = J[:3] - hat(Pc) @ J[3:]
-            if c["type"] == "disc_wheel":       # three rows along the axes of F0
+            if c["type"] in ("disc_wheel", "toroidal_wheel"):   # three rows along the axes of F0
                 dirs = poses[j][0]
             else:                               # normal, and across the blade for a skate
                 up = poses[j][0].T @ sigma0

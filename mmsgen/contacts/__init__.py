@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import disc_wheel, point_support, skate
+from . import disc_wheel, point_support, skate, toroidal_wheel
 
 
 @dataclass
@@ -22,9 +22,10 @@ class ContactKinematics:
     point0: tuple         # contact point in F0
 
 
-MODELS = {"disc_wheel": disc_wheel.build, "skate": skate.build, "point_support": point_support.build}
-ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in
-        (("disc_wheel", disc_wheel), ("skate", skate), ("point_support", point_support))}
+_MODULES = {"disc_wheel": disc_wheel, "toroidal_wheel": toroidal_wheel, "skate": skate,
+            "point_support": point_support}
+MODELS = {name: mod.build for name, mod in _MODULES.items()}
+ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in _MODULES.items()}
 
 
 def build(scope, model, contact, states, height0):

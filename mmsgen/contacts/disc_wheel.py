@@ -47,6 +47,13 @@ def _plane_axes(axis):
 
 
 def build(scope, model, contact, states, height0):
+    return wheel(scope, model, contact, states, height0, crown=0)
+
+
+def wheel(scope, model, contact, states, height0, crown):
+    """The rows of a wheel whose tyre is a torus of crown radius ``crown`` (0: a knife edge) around
+    the rim circle of radius ``radius - crown``: its lowest point is P = c - (r - crown) d/|d| -
+    crown up, which the toroidal tyre moves across its crown as the wheel leans."""
     st = states[contact.body]
     name = contact.name
     r, c, a = contact.data["radius"], tuple(contact.data["center"]), tuple(contact.data["axis"])
@@ -55,14 +62,15 @@ def build(scope, model, contact, states, height0):
     d = scope.lets(f"{name}_d", S.sub(up, S.scale(ua, a)), "xyz")
     d2 = scope.let(f"{name}_d2", S.dot(d, d))
     scope.require_positive(d2 - TOL_CONTACT, "MMS_ERR_CONTACT")
-    k = scope.let(f"{name}_k", r / sp.sqrt(d2))
-    P = scope.lets(f"{name}_P", S.sub(c, S.scale(k, d)), "xyz")
+    k = scope.let(f"{name}_k", (r - crown) / sp.sqrt(d2))
+    rim = S.sub(c, S.scale(k, d))                    # the lowest point of the crown circle
+    P = scope.lets(f"{name}_P", S.sub(rim, S.scale(crown, up)), "xyz")
     # rows: the three components of the contact point's velocity in the wheel's own (non-spinning)
     # frame; they span the same constraints as the paper's rows in F0 (0R_j times these), cheaper
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
     rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
     e1, e2 = _plane_axes(a)
-    rel = S.sub(P, c)
+    rel = S.sub(rim, c)
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
     return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,

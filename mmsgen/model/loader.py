@@ -28,8 +28,9 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "enum", "union", "typedef", "volatile"}
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
-CONTACT_TYPES = ("disc_wheel", "skate", "point_support")
-CONTACT_ROWS = {"disc_wheel": 3, "skate": 2, "point_support": 1}
+CONTACT_TYPES = ("disc_wheel", "toroidal_wheel", "skate", "point_support")
+CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "skate": 2, "point_support": 1}
+WHEELS = ("disc_wheel", "toroidal_wheel")
 JOINT_TYPES = ("revolute",)
 
 
@@ -383,7 +384,7 @@ def load_model(path: str | Path) -> Model:
     contact_names = set()
     for k, craw in enumerate(contacts_raw):
         cpath = ("contacts", k)
-        rd.mapping(craw, cpath, ("name", "type", "body", "radius", "center", "axis", "point", "direction",
+        rd.mapping(craw, cpath, ("name", "type", "body", "radius", "crown", "center", "axis", "point", "direction",
                                  "angle_name"), required=("name", "type", "body"))
         cname = rd.name(craw["name"], cpath + ("name",), "contact name")
         if cname in contact_names:
@@ -397,12 +398,21 @@ def load_model(path: str | Path) -> Model:
             rd.fail(cpath + ("body",), f"unknown body {cbody!r} (bodies: {', '.join(index_of)})")
         bi = index_of[cbody]
         cdata = {}
-        if ctype == "disc_wheel":
+        if ctype in WHEELS:
             if "radius" not in craw:
                 rd.fail(cpath + ("radius",), "missing required field")
             cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
             if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
                 rd.fail(cpath + ("radius",), "radius must be positive")
+            if ctype == "toroidal_wheel":
+                if "crown" not in craw:
+                    rd.fail(cpath + ("crown",), "missing required field (the tyre's crown radius)")
+                cdata["crown"] = rd.expr(craw["crown"], cpath + ("crown",))
+                crown = num(cdata["crown"], cpath + ("crown",), "crown")
+                if not 0 <= crown < num(cdata["radius"], cpath + ("radius",), "radius"):
+                    rd.fail(cpath + ("crown",), "crown radius must be at least 0 and below the wheel radius")
+            elif "crown" in craw:
+                rd.fail(cpath + ("crown",), "not a field of a disc_wheel contact (use toroidal_wheel)")
             cdata["center"] = rd.vector(craw.get("center", [0, 0, 0]), cpath + ("center",))
             if "axis" in craw:
                 cdata["axis"] = rd.vector(craw["axis"], cpath + ("axis",))
@@ -412,7 +422,7 @@ def load_model(path: str | Path) -> Model:
             if abs(np.linalg.norm(av) - 1) > 1e-9:
                 rd.fail(cpath + ("axis",), "axis must be a unit vector")
         else:   # a material point of the body: skate or point support
-            for key in ("radius", "center", "axis"):
+            for key in ("radius", "crown", "center", "axis"):
                 if key in craw:
                     rd.fail(cpath + (key,), f"not a field of a {ctype} contact")
             cdata["point"] = rd.vector(craw.get("point", [0, 0, 0]), cpath + ("point",))
