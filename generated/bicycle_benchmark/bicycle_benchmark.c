@@ -2184,7 +2184,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINIT
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 565 before CSE, 318 after. */
+ * Operations: 561 before CSE, 318 after. */
 int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t y[BICYCLE_BENCHMARK_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2278,16 +2278,12 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
-    const real_t t16 = b1_upz*front_k;
-    const real_t front_Px = -t16;
-    const real_t t17 = b1_upx*front_k;
-    const real_t front_Py = -t17;
+    const real_t front_Px = -b1_upz*front_k;
+    const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
-    const real_t t18 = rear_k*up0_x;
-    const real_t rear_Px = -t18;
-    const real_t t19 = rear_k*up0_y;
-    const real_t rear_Py = -t19;
+    const real_t rear_Px = -rear_k*up0_x;
+    const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
@@ -2309,20 +2305,20 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_2_1 = b1_J0_0 - b1_J1_0*lu_L4_1;
     const real_t lu_a4_3_1 = front_C1_5 - front_C2_5*lu_L4_1;
-    const real_t t20 = lu_a3_2_1*rear_Py;
-    const real_t lu_a3_3_2 = lu_a3_3_1 + t20;
-    const real_t lu_a3_5_2 = t20;
-    const real_t t21 = lu_a4_2_1*rear_Py;
-    const real_t lu_a4_3_2 = lu_a4_3_1 + t21;
-    const real_t lu_a4_5_2 = t21;
+    const real_t t16 = lu_a3_2_1*rear_Py;
+    const real_t lu_a3_3_2 = lu_a3_3_1 + t16;
+    const real_t lu_a3_5_2 = t16;
+    const real_t t17 = lu_a4_2_1*rear_Py;
+    const real_t lu_a4_3_2 = lu_a4_3_1 + t17;
+    const real_t lu_a4_5_2 = t17;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
     const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
     const real_t lu_L5_3 = lu_inv3*rear_Px;
     const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t t22 = -rear_Px;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t22;
+    const real_t t18 = -rear_Px;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 - t18;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
@@ -2346,7 +2342,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
-    const real_t H1_z0 = -H1_z1*rear_Py - t22;
+    const real_t H1_z0 = -H1_z1*rear_Py - t18;
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
@@ -2362,14 +2358,14 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
     const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t t23 = x_quat_x*t5;
-    const real_t t24 = 2*x_quat_y*x_quat_z;
-    const real_t t25 = t23 - t24;
+    const real_t t19 = x_quat_x*t5;
+    const real_t t20 = 2*x_quat_y*x_quat_z;
+    const real_t t21 = t19 - t20;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t25;
-    const real_t t26 = 2*t11;
-    const real_t t27 = -t26 - t3;
-    const real_t Rsae11 = t27;
+    const real_t Rsae01 = t21;
+    const real_t t22 = 2*t11;
+    const real_t t23 = -t22 - t3;
+    const real_t Rsae11 = t23;
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
@@ -2379,27 +2375,27 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t v_Omega0z = vD3;
     const real_t v_r2dot = vD4;
     const real_t v_r3dot = vD5;
-    const real_t t28 = b2_O0z + front_Py*s1;
-    const real_t t29 = -t25;
-    const real_t t30 = b1_R000*front_Py + b1_R002*front_Px + b2_O0x;
-    const real_t t31 = x_quat_y*t9 + t6;
-    const real_t t32 = b1_R010*front_Py + b1_R012*front_Px + b2_O0y;
-    const real_t t33 = -t1 - t26 + 1;
-    const real_t t34 = t23 + t24;
-    const real_t t35 = 2*x_quat_x*x_quat_z - t8;
-    const real_t t36 = b1_R001*t35 + b1_R011*t34 + c1*t27;
-    const real_t t37 = -b1_R001*t31 - b1_R011*t33 - c1*t29;
-    const real_t t38 = (1.0/BICYCLE_BENCHMARK_SQRT((t36*t36) + (t37*t37)));
-    const real_t t39 = (1.0/BICYCLE_BENCHMARK_SQRT((t25*t25) + (t27*t27)));
-    const real_t t40 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
+    const real_t t24 = b2_O0z + front_Py*s1;
+    const real_t t25 = -t21;
+    const real_t t26 = b1_R000*front_Py + b1_R002*front_Px + b2_O0x;
+    const real_t t27 = x_quat_y*t9 + t6;
+    const real_t t28 = b1_R010*front_Py + b1_R012*front_Px + b2_O0y;
+    const real_t t29 = -t1 - t22 + 1;
+    const real_t t30 = t19 + t20;
+    const real_t t31 = 2*x_quat_x*x_quat_z - t8;
+    const real_t t32 = b1_R001*t31 + b1_R011*t30 + c1*t23;
+    const real_t t33 = -b1_R001*t27 - b1_R011*t29 - c1*t25;
+    const real_t t34 = (1.0/BICYCLE_BENCHMARK_SQRT((t32*t32) + (t33*t33)));
+    const real_t t35 = (1.0/BICYCLE_BENCHMARK_SQRT((t21*t21) + (t23*t23)));
+    const real_t t36 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(t40 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t36 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t40 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    if (!(t36 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
@@ -2407,18 +2403,18 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t out1_ = BICYCLE_BENCHMARK_ATAN2(Rsae21, BICYCLE_BENCHMARK_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = BICYCLE_BENCHMARK_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = -x_r1;  /* steer */
-    const real_t out4_ = BICYCLE_BENCHMARK_ATAN2(t17, t16) + 3.141592653589793;  /* psi2 */
-    const real_t out5_ = BICYCLE_BENCHMARK_ATAN2(t19, t18) + 3.141592653589793;  /* psi3 */
+    const real_t out4_ = BICYCLE_BENCHMARK_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
+    const real_t out5_ = BICYCLE_BENCHMARK_ATAN2(-rear_Py, t18) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
-    const real_t out8_ = x_pos_y + t28*t29 + t30*t31 + t32*t33;  /* front_x */
-    const real_t out9_ = x_pos_z + t27*t28 + t30*t35 + t32*t34;  /* front_y */
-    const real_t out10_ = t36*t38;  /* front_hx */
-    const real_t out11_ = t37*t38;  /* front_hy */
-    const real_t out12_ = x_pos_y + rear_Px*t31 + rear_Py*t33;  /* rear_x */
-    const real_t out13_ = x_pos_z + rear_Px*t35 + rear_Py*t34;  /* rear_y */
-    const real_t out14_ = t27*t39;  /* rear_hx */
-    const real_t out15_ = t25*t39;  /* rear_hy */
+    const real_t out8_ = x_pos_y + t24*t25 + t26*t27 + t28*t29;  /* front_x */
+    const real_t out9_ = x_pos_z + t23*t24 + t26*t31 + t28*t30;  /* front_y */
+    const real_t out10_ = t32*t34;  /* front_hx */
+    const real_t out11_ = t33*t34;  /* front_hy */
+    const real_t out12_ = x_pos_y + rear_Px*t27 + rear_Py*t29;  /* rear_x */
+    const real_t out13_ = x_pos_z + rear_Px*t31 + rear_Py*t30;  /* rear_y */
+    const real_t out14_ = t23*t35;  /* rear_hx */
+    const real_t out15_ = t21*t35;  /* rear_hy */
     const real_t out16_ = v_V0x;  /* V0x */
     const real_t out17_ = x_V0y;  /* V0y */
     const real_t out18_ = v_V0z;  /* V0z */

@@ -2264,7 +2264,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 640 before CSE, 372 after. */
+ * Operations: 644 before CSE, 376 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2362,17 +2362,17 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_51/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t t17 = b1_upz*front_k;
-    const real_t front_Px = -b1_upz*p_crF - t17;
-    const real_t t18 = b1_upx*front_k;
-    const real_t front_Py = -b1_upx*p_crF - t18;
+    const real_t t17 = b1_upz*p_crF;
+    const real_t front_Px = -b1_upz*front_k - t17;
+    const real_t t18 = b1_upx*p_crF;
+    const real_t front_Py = -b1_upx*front_k - t18;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_52/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t t19 = rear_k*up0_x;
-    const real_t rear_Px = -p_crR*up0_x - t19;
-    const real_t t20 = rear_k*up0_y;
-    const real_t rear_Py = -p_crR*up0_y - t20;
+    const real_t t19 = p_crR*up0_x;
+    const real_t rear_Px = -rear_k*up0_x - t19;
+    const real_t t20 = p_crR*up0_y;
+    const real_t rear_Py = -rear_k*up0_y - t20;
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
@@ -2499,8 +2499,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t out1_ = BICYCLE_TOROIDAL_ATAN2(Rsae21, BICYCLE_TOROIDAL_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = BICYCLE_TOROIDAL_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = -x_r1;  /* steer */
-    const real_t out4_ = BICYCLE_TOROIDAL_ATAN2(t18, t17) + 3.141592653589793;  /* psi2 */
-    const real_t out5_ = BICYCLE_TOROIDAL_ATAN2(t20, t19) + 3.141592653589793;  /* psi3 */
+    const real_t out4_ = BICYCLE_TOROIDAL_ATAN2(-front_Py - t18, -front_Px - t17) + 3.141592653589793;  /* psi2 */
+    const real_t out5_ = BICYCLE_TOROIDAL_ATAN2(-rear_Py - t20, -rear_Px - t19) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
     const real_t out8_ = x_pos_y + t30*t31 + t32*t33 + t34*t35;  /* front_x */

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3961.
+ * Total operations after CSE (all functions): 3965.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success.
@@ -245,7 +245,7 @@ int bicycle_toroidal_residuals(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX
 int bicycle_toroidal_holonomic_jacobian(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real holonomic[BICYCLE_TOROIDAL_NHOL], bicycle_toroidal_real jacobian[BICYCLE_TOROIDAL_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 372. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 376. */
 int bicycle_toroidal_outputs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real y[BICYCLE_TOROIDAL_NY]);
 
 /* bicycle_toroidal_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

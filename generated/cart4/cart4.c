@@ -2066,7 +2066,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ -
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 586 before CSE, 248 after. */
+ * Operations: 578 before CSE, 248 after. */
 int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2098,55 +2098,49 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t9;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t t10 = rl_k*up0_x;
-    const real_t rl_Px = -t10;
-    const real_t t11 = rl_k*up0_z;
-    const real_t rl_Py = t11;
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t9;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
-    const real_t t12 = rr_k*up0_x;
-    const real_t rr_Px = -t12;
-    const real_t t13 = rr_k*up0_z;
-    const real_t rr_Py = t13;
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t9;
     const real_t fl_k = p_r/CART4_SQRT(fl_d2);
-    const real_t t14 = fl_k*up0_x;
-    const real_t fl_Px = -t14;
-    const real_t t15 = fl_k*up0_z;
-    const real_t fl_Py = t15;
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t9;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
-    const real_t t17 = fr_k*up0_x;
-    const real_t fr_Px = -t17;
-    const real_t t18 = fr_k*up0_z;
-    const real_t fr_Py = t18;
-    const real_t t16 = fl_Px + p_wb;
+    const real_t fr_Px = -fr_k*up0_x;
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t10 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C1_4 = t16;
-    const real_t fl_C2_5 = t16;
-    const real_t t19 = fr_Px + p_wb;
-    const real_t fr_C1_4 = t19;
+    const real_t fl_C1_4 = t10;
+    const real_t fl_C2_5 = t10;
+    const real_t t11 = fr_Px + p_wb;
+    const real_t fr_C1_4 = t11;
+    const real_t t12 = -rl_Px;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = fl_C2_5 - rl_Px;
-    const real_t lu_a1_4_0 = fl_Py - rl_Py;
+    const real_t lu_a1_1_0 = fl_C2_5 + t12;
+    const real_t t13 = -rl_Py;
+    const real_t lu_a1_4_0 = fl_Py + t13;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t20 = p_d*lu_inv1;
-    const real_t t21 = -t20;
-    const real_t lu_L5_1 = t21;
+    const real_t t14 = p_d*lu_inv1;
+    const real_t t15 = -t14;
+    const real_t lu_L5_1 = t15;
     const real_t lu_a5_4_1 = -lu_L5_1*lu_a1_4_0;
-    const real_t lu_L6_1 = t20;
+    const real_t lu_L6_1 = t14;
     const real_t lu_a6_4_1 = -lu_L6_1*lu_a1_4_0;
-    const real_t lu_L7_1 = t21;
+    const real_t lu_L7_1 = t15;
     const real_t lu_a7_4_1 = -lu_L7_1*lu_a1_4_0;
-    const real_t lu_L8_1 = t20;
+    const real_t lu_L8_1 = t14;
     const real_t lu_a8_4_1 = -lu_L8_1*lu_a1_4_0;
-    const real_t t22 = -rr_Px;
-    const real_t lu_a3_3_2 = fl_C1_4 + t22;
-    const real_t lu_a4_3_2 = fr_C1_4 + t22;
+    const real_t t16 = -rr_Px;
+    const real_t lu_a3_3_2 = fl_C1_4 + t16;
+    const real_t lu_a4_3_2 = fr_C1_4 + t16;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2;
-    const real_t lu_a4_6_3 = lu_L4_3*rr_Px + t22;
+    const real_t lu_a4_6_3 = lu_L4_3*rr_Px + t16;
     const real_t lu_a4_7_3 = -fl_Px*lu_L4_3;
     const real_t lu_L5_3 = -lu_inv3*rl_Py;
     const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_2 + lu_a5_4_1;
@@ -2154,7 +2148,8 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t lu_a5_7_3 = -fl_Px*lu_L5_3;
     const real_t lu_L6_3 = -lu_inv3*rr_Py;
     const real_t lu_a6_4_3 = -lu_L6_3*lu_a3_4_2 + lu_a6_4_1;
-    const real_t lu_a6_6_3 = lu_L6_3*rr_Px - rr_Py;
+    const real_t t17 = -rr_Py;
+    const real_t lu_a6_6_3 = lu_L6_3*rr_Px + t17;
     const real_t lu_a6_7_3 = -fl_Px*lu_L6_3;
     const real_t lu_L7_3 = -fl_Py*lu_inv3;
     const real_t lu_a7_4_3 = -lu_L7_3*lu_a3_4_2 + lu_a7_4_1;
@@ -2214,18 +2209,18 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t vD6 = H0_z6*x_V0x;
     const real_t vD7 = H0_z7*x_V0x;
     const real_t vD8 = H0_z8*x_V0x;
-    const real_t t23 = 2*x_quat_z;
-    const real_t t24 = x_quat_w*t23;
-    const real_t t25 = x_quat_x*t0;
-    const real_t t26 = t24 - t25;
+    const real_t t18 = 2*x_quat_z;
+    const real_t t19 = x_quat_w*t18;
+    const real_t t20 = x_quat_x*t0;
+    const real_t t21 = t19 - t20;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t26;
-    const real_t t27 = 2*t8;
-    const real_t t28 = -t27 - t6;
-    const real_t Rsae11 = t28;
+    const real_t Rsae01 = t21;
+    const real_t t22 = 2*t8;
+    const real_t t23 = -t22 - t6;
+    const real_t Rsae11 = t23;
     const real_t Rsae20 = t2;
-    const real_t t29 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t29;
+    const real_t t24 = 2*x_quat_w*x_quat_x;
+    const real_t Rsae21 = x_quat_z*t0 + t24;
     const real_t Rsae22 = t7;
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
@@ -2236,20 +2231,20 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t v_rRRdot = vD6;
     const real_t v_rFLdot = vD7;
     const real_t v_rFRdot = vD8;
-    const real_t t30 = -t27 - t4 + 1;
-    const real_t t31 = x_quat_x*t23 + t1;
-    const real_t t32 = -p_d*t26;
-    const real_t t33 = x_pos_x + t32;
-    const real_t t34 = t24 + t25;
-    const real_t t35 = 2*x_quat_y*x_quat_z - t29;
-    const real_t t36 = p_d*t28;
-    const real_t t37 = x_pos_y + t36;
-    const real_t t38 = (1.0/CART4_SQRT((t26*t26) + (t28*t28)));
-    const real_t t39 = t28*t38;
-    const real_t t40 = t26*t38;
-    const real_t t41 = -x_pos_x + t32;
-    const real_t t42 = -x_pos_y + t36;
-    const real_t t43 = 1 - CART4_TOL_PIVOT2;
+    const real_t t25 = -t22 - t4 + 1;
+    const real_t t26 = x_quat_x*t18 + t1;
+    const real_t t27 = -p_d*t21;
+    const real_t t28 = x_pos_x + t27;
+    const real_t t29 = t19 + t20;
+    const real_t t30 = 2*x_quat_y*x_quat_z - t24;
+    const real_t t31 = p_d*t23;
+    const real_t t32 = x_pos_y + t31;
+    const real_t t33 = (1.0/CART4_SQRT((t21*t21) + (t23*t23)));
+    const real_t t34 = t23*t33;
+    const real_t t35 = t21*t33;
+    const real_t t36 = -x_pos_x + t27;
+    const real_t t37 = -x_pos_y + t31;
+    const real_t t38 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -2257,9 +2252,9 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t43 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t38 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t43 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t38 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
@@ -2269,28 +2264,28 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = CART4_ATAN2(-t11, t10) + 3.141592653589793;  /* psi_rl */
-    const real_t out4_ = CART4_ATAN2(-t13, t12) + 3.141592653589793;  /* psi_rr */
-    const real_t out5_ = CART4_ATAN2(-t15, t14) + 3.141592653589793;  /* psi_fl */
-    const real_t out6_ = CART4_ATAN2(-t18, t17) + 3.141592653589793;  /* psi_fr */
+    const real_t out3_ = CART4_ATAN2(t13, t12) + 3.141592653589793;  /* psi_rl */
+    const real_t out4_ = CART4_ATAN2(t17, t16) + 3.141592653589793;  /* psi_rr */
+    const real_t out5_ = CART4_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
+    const real_t out6_ = CART4_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
     const real_t out7_ = x_pos_x;  /* x */
     const real_t out8_ = x_pos_y;  /* y */
-    const real_t out9_ = rl_Px*t30 - rl_Py*t31 + t33;  /* rl_x */
-    const real_t out10_ = rl_Px*t34 - rl_Py*t35 + t37;  /* rl_y */
-    const real_t out11_ = t39;  /* rl_hx */
-    const real_t out12_ = t40;  /* rl_hy */
-    const real_t out13_ = rr_Px*t30 - rr_Py*t31 - t41;  /* rr_x */
-    const real_t out14_ = rr_Px*t34 - rr_Py*t35 - t42;  /* rr_y */
-    const real_t out15_ = t39;  /* rr_hx */
-    const real_t out16_ = t40;  /* rr_hy */
-    const real_t out17_ = -fl_Py*t31 + t16*t30 + t33;  /* fl_x */
-    const real_t out18_ = -fl_Py*t35 + t16*t34 + t37;  /* fl_y */
-    const real_t out19_ = t39;  /* fl_hx */
-    const real_t out20_ = t40;  /* fl_hy */
-    const real_t out21_ = -fr_Py*t31 + t19*t30 - t41;  /* fr_x */
-    const real_t out22_ = -fr_Py*t35 + t19*t34 - t42;  /* fr_y */
-    const real_t out23_ = t39;  /* fr_hx */
-    const real_t out24_ = t40;  /* fr_hy */
+    const real_t out9_ = rl_Px*t25 - rl_Py*t26 + t28;  /* rl_x */
+    const real_t out10_ = rl_Px*t29 - rl_Py*t30 + t32;  /* rl_y */
+    const real_t out11_ = t34;  /* rl_hx */
+    const real_t out12_ = t35;  /* rl_hy */
+    const real_t out13_ = rr_Px*t25 - rr_Py*t26 - t36;  /* rr_x */
+    const real_t out14_ = rr_Px*t29 - rr_Py*t30 - t37;  /* rr_y */
+    const real_t out15_ = t34;  /* rr_hx */
+    const real_t out16_ = t35;  /* rr_hy */
+    const real_t out17_ = -fl_Py*t26 + t10*t25 + t28;  /* fl_x */
+    const real_t out18_ = -fl_Py*t30 + t10*t29 + t32;  /* fl_y */
+    const real_t out19_ = t34;  /* fl_hx */
+    const real_t out20_ = t35;  /* fl_hy */
+    const real_t out21_ = -fr_Py*t26 + t11*t25 - t36;  /* fr_x */
+    const real_t out22_ = -fr_Py*t30 + t11*t29 - t37;  /* fr_y */
+    const real_t out23_ = t34;  /* fr_hx */
+    const real_t out24_ = t35;  /* fr_hy */
     const real_t out25_ = x_V0x;  /* V0x */
     const real_t out26_ = v_V0y;  /* V0y */
     const real_t out27_ = v_V0z;  /* V0z */

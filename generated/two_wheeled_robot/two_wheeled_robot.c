@@ -1085,7 +1085,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINIT
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 300 before CSE, 138 after. */
+ * Operations: 296 before CSE, 138 after. */
 int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t y[TWO_WHEELED_ROBOT_NY])
 {
     const real_t x_quat_w = x[0];
@@ -1118,27 +1118,25 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t9;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
-    const real_t t10 = left_k*up0_x;
-    const real_t left_Px = -t10;
-    const real_t t11 = left_k*up0_z;
-    const real_t left_Py = t11;
+    const real_t left_Px = -left_k*up0_x;
+    const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t9;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
-    const real_t t12 = right_k*up0_x;
-    const real_t right_Px = -t12;
-    const real_t t13 = right_k*up0_z;
-    const real_t right_Py = t13;
+    const real_t right_Px = -right_k*up0_x;
+    const real_t right_Py = right_k*up0_z;
+    const real_t t10 = -right_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_y4 = left_Px - right_Px;
+    const real_t H0_y2 = -left_Py - t10;
+    const real_t t11 = -right_Px;
+    const real_t H0_y4 = left_Px + t11;
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t14 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t14;
+    const real_t t12 = -left_Px;
+    const real_t H0_z3 = -H0_z4*p_d - t12;
     const real_t H0_z2 = H0_y2*lu_inv2;
     const real_t H0_z1 = H0_z2*p_d + left_Py;
     const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
     const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t14;
+    const real_t H1_z3 = -H1_z4*p_d - t12;
     const real_t H1_z2 = -left_Py*lu_inv2;
     const real_t H1_z1 = H1_z2*p_d + left_Py;
     const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
@@ -1152,57 +1150,57 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
     const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
     const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
-    const real_t t15 = 2*x_quat_z;
-    const real_t t16 = x_quat_w*t15;
-    const real_t t17 = x_quat_x*t0;
-    const real_t t18 = t16 - t17;
+    const real_t t13 = 2*x_quat_z;
+    const real_t t14 = x_quat_w*t13;
+    const real_t t15 = x_quat_x*t0;
+    const real_t t16 = t14 - t15;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t18;
-    const real_t t19 = 2*t8;
-    const real_t t20 = -t19 - t6;
-    const real_t Rsae11 = t20;
+    const real_t Rsae01 = t16;
+    const real_t t17 = 2*t8;
+    const real_t t18 = -t17 - t6;
+    const real_t Rsae11 = t18;
     const real_t Rsae20 = t2;
-    const real_t t21 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t21;
+    const real_t t19 = 2*x_quat_w*x_quat_x;
+    const real_t Rsae21 = x_quat_z*t0 + t19;
     const real_t Rsae22 = t7;
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
     const real_t v_Omega0z = vD4;
-    const real_t t22 = -p_d*t18;
-    const real_t t23 = x_quat_x*t15 + t1;
-    const real_t t24 = -t19 - t4 + 1;
-    const real_t t25 = t16 + t17;
-    const real_t t26 = 2*x_quat_y*x_quat_z - t21;
-    const real_t t27 = p_d*t20;
-    const real_t t28 = (1.0/TWO_WHEELED_ROBOT_SQRT((t18*t18) + (t20*t20)));
-    const real_t t29 = t20*t28;
-    const real_t t30 = t18*t28;
-    const real_t t31 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t20 = -p_d*t16;
+    const real_t t21 = x_quat_x*t13 + t1;
+    const real_t t22 = -t17 - t4 + 1;
+    const real_t t23 = t14 + t15;
+    const real_t t24 = 2*x_quat_y*x_quat_z - t19;
+    const real_t t25 = p_d*t18;
+    const real_t t26 = (1.0/TWO_WHEELED_ROBOT_SQRT((t16*t16) + (t18*t18)));
+    const real_t t27 = t18*t26;
+    const real_t t28 = t16*t26;
+    const real_t t29 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t31 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t31 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t31 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-t11, t10) + 3.141592653589793;  /* psi_left */
-    const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(-t13, t12) + 3.141592653589793;  /* psi_right */
+    const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, t12) + 3.141592653589793;  /* psi_left */
+    const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(t10, t11) + 3.141592653589793;  /* psi_right */
     const real_t out5_ = x_pos_x;  /* x */
     const real_t out6_ = x_pos_y;  /* y */
-    const real_t out7_ = left_Px*t24 - left_Py*t23 + x_pos_x + t22;  /* left_x */
-    const real_t out8_ = left_Px*t25 - left_Py*t26 + x_pos_y + t27;  /* left_y */
-    const real_t out9_ = t29;  /* left_hx */
-    const real_t out10_ = t30;  /* left_hy */
-    const real_t out11_ = x_pos_x + right_Px*t24 - right_Py*t23 - t22;  /* right_x */
-    const real_t out12_ = x_pos_y + right_Px*t25 - right_Py*t26 - t27;  /* right_y */
-    const real_t out13_ = t29;  /* right_hx */
-    const real_t out14_ = t30;  /* right_hy */
+    const real_t out7_ = left_Px*t22 - left_Py*t21 + x_pos_x + t20;  /* left_x */
+    const real_t out8_ = left_Px*t23 - left_Py*t24 + x_pos_y + t25;  /* left_y */
+    const real_t out9_ = t27;  /* left_hx */
+    const real_t out10_ = t28;  /* left_hy */
+    const real_t out11_ = x_pos_x + right_Px*t22 - right_Py*t21 - t20;  /* right_x */
+    const real_t out12_ = x_pos_y + right_Px*t23 - right_Py*t24 - t25;  /* right_y */
+    const real_t out13_ = t27;  /* right_hx */
+    const real_t out14_ = t28;  /* right_hy */
     const real_t out15_ = v_V0x;  /* V0x */
     const real_t out16_ = v_V0y;  /* V0y */
     const real_t out17_ = v_V0z;  /* V0z */

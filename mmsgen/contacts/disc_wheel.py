@@ -70,7 +70,7 @@ def wheel(scope, model, contact, states, height0, crown):
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
     rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
     e1, e2 = _plane_axes(a)
-    rel = S.sub(rim, c)
+    rel = S.sub(S.add(P, S.scale(crown, up)), c)     # P back up to the crown circle, relative to c
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
     return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,
