@@ -207,7 +207,18 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     qn2 = scope.let("quat_n2", sum(c * c for c in q))
     scope.require_positive(qn2 - sp.Rational(1, 4), "MMS_ERR_STATE", everywhere=True)
     scope.require_positive(4 - qn2, "MMS_ERR_STATE", everywhere=True)
-    states = ne.forward(scope, model, coords, v, tuple(sigma), model.gravity, spin_free=spin_free)
+    # on an incline, gravity leans towards the ground's forward axis: its F0 image phi joins sigma
+    incline, lift0, phi = model.ground.incline, None, None
+    if incline != 0:
+        fwd_e = tuple(model.ground.forward)
+        phi = []
+        for k, ax in enumerate("xyz"):
+            s_ = scope._fresh(f"fwd0_{ax}")
+            scope.defs[s_] = sp.expand(sum(Re0[i][k] * fwd_e[i] for i in range(3)))
+            phi.append(s_)
+        ca, sa = scope.let("incline_c", sp.cos(incline)), scope.let("incline_s", sp.sin(incline))
+        lift0 = tuple(scope.lets("lift0", [ca * sigma[k] - sa * phi[k] for k in range(3)], "xyz"))
+    states = ne.forward(scope, model, coords, v, tuple(sigma), model.gravity, spin_free=spin_free, lift0=lift0)
     free = ne.backward(scope, model, states)
     stage("recursions")
 
@@ -262,7 +273,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     xdot = list(qdot) + list(posdot) + v[6:] + reduced.nu_dot
     stage("reduction")
 
-    T, Vg = ne.energy(scope, model, states, model.gravity, height0)
+    T, Vg = ne.energy(scope, model, states, model.gravity, height0,
+                      None if phi is None else (incline, S.dot(tuple(model.ground.forward), pos), tuple(phi)))
     holo = [h for k in kin for h in k.holonomic]
 
     # holonomic Jacobian w.r.t. the free coordinates used by the projection

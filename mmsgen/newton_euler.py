@@ -69,12 +69,14 @@ def is_axisymmetric_leaf(model, body) -> bool:
     return sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) == 0
 
 
-def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: bool = True) -> list[BodyState]:
+def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: bool = True,
+            lift0: tuple | None = None) -> list[BodyState]:
     """Forward recursion from B0 (eqs. 1, 2, 4, 5 and the Jacobians of §6.2).
 
     ``q`` maps joint coordinates to symbols, ``v`` is the full velocity (eta0, rdot) as symbols,
     ``up0`` the vertical seen in F0, ``g`` the gravity.  The bias acceleration kappa_j includes
-    gravity as an upward acceleration of the base.
+    gravity as an upward acceleration of the base: g up0, or g lift0 on an incline (lift0 is then
+    -gravity/g seen in F0).
     """
     N = model.n_velocities
     zero = sp.Integer(0)
@@ -84,7 +86,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
     J0 = [[sp.Integer(1 if r == c else 0) for c in range(N)] for r in range(6)]
     # gravity enters as an upward acceleration g * up of the base (Featherstone): M_j kappa_j then
     # holds f_ext,j of eq. (6) for every body, with no wrench of its own
-    acc0 = (tuple(scope.lets("b0_kv", S.scale(g, up0), "xyz")), (zero,) * 3)
+    acc0 = (tuple(scope.lets("b0_kv", S.scale(g, up0 if lift0 is None else lift0), "xyz")), (zero,) * 3)
     states = [BodyState(0, None, None, I3, twist0, twist0, acc0, J0, tuple(up0), zero,
                         _inertia(scope, 0, b0))]
     for body in model.bodies[1:]:
@@ -201,9 +203,17 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
     return FreeDynamics(M, F, states)
 
 
-def energy(scope: Scope, model, states, g, height0):
-    """Kinetic and potential energy: sum 1/2 eta^T M eta and sum m g (height of G_j)."""
+def energy(scope: Scope, model, states, g, height0, incline=None):
+    """Kinetic and potential energy: sum 1/2 eta^T M eta and sum m g (height of G_j); on an incline
+    (``incline`` = (alpha, forward position of O0, forward axis seen in F0)) the potential is
+    m g (cos(alpha) height - sin(alpha) forward position) of each G_j."""
     T = sum((S.kinetic_energy(st.inertia, st.twist) for st in states), sp.Integer(0))
     V = sum((g * (st.inertia[0] * (height0 + st.height) + S.dot(st.inertia[1], st.up)) for st in states),
             sp.Integer(0))
+    if incline is not None:
+        alpha, fwd0, fwd_axis0 = incline
+        # forward position of G_j: that of O0, plus (origin_j + R0_j c_j) along the forward axis
+        Vf = sum((st.inertia[0] * (fwd0 + S.dot(fwd_axis0, st.origin0))
+                  + S.dot(fwd_axis0, S.matvec(st.R0, st.inertia[1])) for st in states), sp.Integer(0))
+        V = sp.cos(alpha) * V - sp.sin(alpha) * g * Vf
     return scope.let("T", T), scope.let("V", V)

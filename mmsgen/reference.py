@@ -69,6 +69,9 @@ class Reference:
         subs = {p.symbol: sp.Float(values[p.name], 17) for p in model.parameters}
         self.g = _f(model.gravity, subs)
         self.up_e = np.array([_f(c, subs) for c in model.ground.up])
+        self.fwd_e = np.array([_f(c, subs) for c in model.ground.forward])
+        alpha = _f(model.ground.incline, subs)
+        self.lift_e = math.cos(alpha) * self.up_e - math.sin(alpha) * self.fwd_e   # -gravity / g
         self.bodies = []
         for b in model.bodies:
             m = _f(b.mass, subs)
@@ -192,7 +195,7 @@ class Reference:
         _, Js = self.jacobians(r)
         Rc, rc = self._along_motion(R, r, v)
         _, Jc = self.jacobians(rc)
-        sigma0 = R.T @ self.up_e
+        lift0 = R.T @ self.lift_e          # -gravity / g in F0 (the vertical, unless on an incline)
         poses = self.poses(r)
         M = np.zeros((self.N, self.N))
         F = np.zeros(self.N)
@@ -206,7 +209,7 @@ class Reference:
             ad[:3, :3] = hat(W)
             ad[:3, 3:] = hat(V)
             ad[3:, 3:] = hat(W)
-            sig = poses[j][0].T @ sigma0
+            sig = poses[j][0].T @ lift0
             fext = np.concatenate([b["mass"] * self.g * sig, b["mass"] * self.g * np.cross(b["com"], sig)])
             M += J.T @ Mb @ J
             F += J.T @ (Mb @ Jdv - ad.T @ Mb @ eta + fext)
@@ -248,12 +251,12 @@ class Reference:
         v = self.full_velocity(x)
         poses, Js = self.jacobians(r)
         T = Vg = 0.0
-        sigma0 = R.T @ self.up_e
+        lift0 = R.T @ self.lift_e
         for j, b in enumerate(self.bodies):
             eta = Js[j] @ v
             T += 0.5 * eta @ b["M"] @ eta
             Rj, Pj = poses[j]
-            Vg += b["mass"] * self.g * (self.up_e @ pos + sigma0 @ (Pj + Rj @ b["com"]))
+            Vg += b["mass"] * self.g * (self.lift_e @ pos + lift0 @ (Pj + Rj @ b["com"]))
         return T, Vg
 
     def heights(self, x):

@@ -5,6 +5,7 @@
 # redundant (four vertical rows for three vertical freedoms, and two lateral rows per axle for
 # one), so mmsgen keeps 9 rows, names the dropped ones in `mmsgen info` and reports multipliers
 # that are not unique. Two velocities remain: the forward speed V0x and the swing rate rpdot.
+# The ground may be inclined (parameter slope): gravity then leans towards the forward axis.
 name: cart4
 description: Four-wheeled cart on rigid axles (redundant contacts) with a swinging load
 parameters:
@@ -26,8 +27,9 @@ parameters:
   L:   {value: 0.4,    unit: m,      description: load mass centre below its pivot}
   Ip:  {value: 0.05,   unit: kg m^2, description: load inertia about its mass centre (each axis)}
   g:   {value: 9.81,   unit: m/s^2,  description: gravity}
+  slope: {value: 0.0,  unit: rad,    description: incline of the ground (descending forward)}
 gravity: g
-ground: {up: z, forward: x}
+ground: {up: z, forward: x, incline: slope}   # gravity leans by slope towards +x
 reference: {up: z, forward: x}
 bodies:
   - name: cart

@@ -79,3 +79,38 @@ def test_c_agrees_with_reference(cart):
         C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:12])
         f, f_ref = C.T @ lam, C.T @ ref.accelerations(x, u)[2]
         assert np.max(np.abs(f - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
+
+
+def test_on_an_incline(cart):
+    """Gravity leaning by alpha towards +x: x stays cyclic in the kinetic energy, and gravity's
+    generalised force on it is M g sin(alpha) (M every mass), so p_x grows as M g sin(alpha) t
+    exactly; energy (with the incline's potential) is conserved; the C agrees with the reference."""
+    par = cart.model.defaults()
+    alpha = 0.1
+    p = cart.parameters({"slope": alpha})
+    run = cart.simulate(cart.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5}, p), 10.0, 1e-3, "rk4", p=p)
+    a = par["mc"] + par["mp"] + 4 * par["mw"] + 4 * par["Iwa"] / par["r"] ** 2
+    M = par["mc"] + par["mp"] + 4 * par["mw"]
+    px = a * run["V0x"] - par["mp"] * par["L"] * np.cos(run["rp"]) * run["rpdot"]
+    expected = px[0] + M * par["g"] * np.sin(alpha) * run["t"]
+    assert np.max(np.abs(px - expected)) < 1e-9 * np.max(np.abs(expected))
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) < 1e-9 * np.max(np.abs(run["kinetic"]))
+    assert run["V0x"][-1] > 9.0                                  # it really rolled downhill
+    ref = Reference(cart.model, params={"slope": alpha}, independent=cart.meta["independent"])
+    x = cart.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5, "yaw": 0.7}, p)
+    u = np.zeros(cart.nin)
+    assert np.max(np.abs(cart.rhs(x, u, p) - ref.rhs(x, u))) < 1e-12
+    assert abs(cart.energy(x, p)[2] - sum(ref.energy(x))) < 1e-11
+
+
+@pytest.mark.parametrize("ground, message", [
+    ("{up: z, forward: x, incline: 2}", "ground.incline: the incline must lie strictly between"),
+    ("{up: z, forward: x, slant: 0.1}", "ground.slant"),
+])
+def test_incline_errors(tmp_path, ground, message):
+    text = (MODELS / "cart4.yaml").read_text().replace("ground: {up: z, forward: x, incline: slope}", f"ground: {ground}")
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", path], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and message in res.stderr, res.stderr

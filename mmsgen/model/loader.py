@@ -287,14 +287,19 @@ def load_model(path: str | Path) -> Model:
 
     def frame(key, default_up="z", default_forward="x"):
         spec = data.get(key) or {}
-        rd.mapping(spec, (key,), ("up", "forward"))
+        rd.mapping(spec, (key,), ("up", "forward", "incline") if key == "ground" else ("up", "forward"))
         up = rd.vector(spec.get("up", default_up), (key, "up"))
         fwd = rd.vector(spec.get("forward", default_forward), (key, "forward"))
         upv = np.array([num(c, (key, "up"), "up") for c in up])
         fv = np.array([num(c, (key, "forward"), "forward") for c in fwd])
         if abs(np.linalg.norm(upv) - 1) > 1e-9 or abs(np.linalg.norm(fv) - 1) > 1e-9 or abs(upv @ fv) > 1e-9:
             rd.fail((key,), "up and forward must be orthogonal unit vectors")
-        return Frame(up, fwd)
+        incline = sp.Integer(0)
+        if "incline" in spec:
+            incline = rd.expr(spec["incline"], (key, "incline"))
+            if not abs(num(incline, (key, "incline"), "incline")) < math.pi / 2:
+                rd.fail((key, "incline"), "the incline must lie strictly between -pi/2 and pi/2 (rad)")
+        return Frame(up, fwd, incline)
 
     ground = frame("ground")
     reference = frame("reference")

@@ -71,9 +71,11 @@ class Output:
 
 @dataclass(frozen=True)
 class Frame:
-    """Which axes of a frame are 'up' and 'forward' (unit vectors in that frame)."""
+    """Which axes of a frame are 'up' and 'forward' (unit vectors in that frame). For the ground,
+    ``incline`` tilts gravity from -up towards +forward: the plane descends along forward."""
     up: Vec3
     forward: Vec3
+    incline: object = 0
 
     @property
     def left(self) -> Vec3:
