@@ -132,8 +132,10 @@ def info(model_path):
             echo(f"  B{b.index} {b.name}: reference body, free on SE(3); velocity {', '.join(names[:6])}")
         else:
             j = b.joint
+            passive = (f", spring {j.stiffness} about {j.rest}" if j.stiffness != 0 else "") + \
+                (f", damper {j.damping}" if j.damping != 0 else "")
             echo(f"  B{b.index} {b.name}: {j.type} joint '{j.coordinate}' on B{b.parent} "
-                 f"{model.bodies[b.parent].name}, axis {list(map(str, j.axis))}, rate '{j.rate}'")
+                 f"{model.bodies[b.parent].name}, axis {list(map(str, j.axis))}, rate '{j.rate}'{passive}")
     echo(f"contacts ({len(model.contacts)}):")
     for c in model.contacts:
         from .model.loader import CONTACT_ROWS

@@ -253,7 +253,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     Cdot_v = [scope.derivative(Cv[i], seeds, "t") for i in kept]
     stage("constraints")
 
-    tau = [sp.Integer(0)] * 6 + [taus[c] for c in model.coordinates]
+    passive = ne.passive_torques(model, coords, v[6:])      # joint springs and dampers
+    tau = [sp.Integer(0)] * 6 + [taus[c] + f for c, f in zip(model.coordinates, passive)]
     reduced = red.reduce_dynamics(scope, free.M, free.F, tau, C, Cdot_v, indep, dep, lu, D, v)
     # multipliers in the axes of F0 (the paper's convention): each contact's rows -> F0
     # a dropped row's multiplier is 0: of the forces a redundant set allows, the one on the kept rows
@@ -274,7 +275,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     stage("reduction")
 
     T, Vg = ne.energy(scope, model, states, model.gravity, height0,
-                      None if phi is None else (incline, S.dot(tuple(model.ground.forward), pos), tuple(phi)))
+                      None if phi is None else (incline, S.dot(tuple(model.ground.forward), pos), tuple(phi)),
+                      coords)
     holo = [h for k in kin for h in k.holonomic]
 
     # holonomic Jacobian w.r.t. the free coordinates used by the projection

@@ -56,6 +56,8 @@ def is_axisymmetric_leaf(model, body) -> bool:
     coordinate axis, centre of mass on that axis, inertia invariant under rotation about it."""
     if body.joint is None or body.joint.type != "revolute" or model.children(body.index):
         return False
+    if body.joint.stiffness != 0:       # a spring makes the angle itself matter
+        return False
     axis = [sp.simplify(a) for a in body.joint.axis]
     if sorted(axis, key=str) != sorted([0, 0, 1], key=str) and sorted(axis, key=str) != sorted([0, 0, -1], key=str):
         return False
@@ -203,7 +205,19 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
     return FreeDynamics(M, F, states)
 
 
-def energy(scope: Scope, model, states, g, height0, incline=None):
+def passive_torques(model, coords: dict, rates: list) -> list:
+    """Torque of each joint's spring and damper on its child: -k (r - r0) - c rdot."""
+    return [-b.joint.stiffness * (coords[b.joint.coordinate] - b.joint.rest) - b.joint.damping * rd
+            for b, rd in zip(model.bodies[1:], rates)]
+
+
+def spring_energy(model, coords: dict):
+    """Potential energy of the joint springs: sum 1/2 k (r - r0)^2."""
+    return sum((b.joint.stiffness * (coords[b.joint.coordinate] - b.joint.rest) ** 2 / 2 for b in model.bodies[1:]),
+               sp.Integer(0))
+
+
+def energy(scope: Scope, model, states, g, height0, incline=None, coords=None):
     """Kinetic and potential energy: sum 1/2 eta^T M eta and sum m g (height of G_j); on an incline
     (``incline`` = (alpha, forward position of O0, forward axis seen in F0)) the potential is
     m g (cos(alpha) height - sin(alpha) forward position) of each G_j."""
@@ -216,4 +230,6 @@ def energy(scope: Scope, model, states, g, height0, incline=None):
         Vf = sum((st.inertia[0] * (fwd0 + S.dot(fwd_axis0, st.origin0))
                   + S.dot(fwd_axis0, S.matvec(st.R0, st.inertia[1])) for st in states), sp.Integer(0))
         V = sp.cos(alpha) * V - sp.sin(alpha) * g * Vf
+    if coords is not None:
+        V = V + spring_energy(model, coords)
     return scope.let("T", T), scope.let("V", V)

@@ -87,7 +87,9 @@ class Reference:
             if b.joint is not None:
                 entry.update(R0=np.array([[_f(c, subs) for c in row] for row in b.joint.rotation]),
                              P=np.array([_f(c, subs) for c in b.joint.origin]),
-                             axis=np.array([_f(c, subs) for c in b.joint.axis]))
+                             axis=np.array([_f(c, subs) for c in b.joint.axis]),
+                             spring=(_f(b.joint.stiffness, subs), _f(b.joint.rest, subs)),
+                             damping=_f(b.joint.damping, subs))
             self.bodies.append(entry)
         self.contacts = []
         for c in model.contacts:
@@ -224,7 +226,7 @@ class Reference:
         C = self.constraint_matrix(R, r)
         Rc, rc = self._along_motion(R, r, v)
         Cdv = (self.constraint_matrix(Rc, rc) @ v).imag / CSTEP
-        tau = np.concatenate([np.zeros(6), np.asarray(u, float)])
+        tau = np.concatenate([np.zeros(6), np.asarray(u, float) + self.passive_torques(r, v[6:])])
         _, s, Vt = np.linalg.svd(C)
         rank = int((s > 1e-10 * s[0]).sum())
         Nk = Vt[rank:].T
@@ -233,6 +235,11 @@ class Reference:
         a = Nk @ w + a_p
         lam = np.linalg.lstsq(C.T, M @ a + F - tau, rcond=None)[0]
         return v, a, lam
+
+    def passive_torques(self, r, rdot):
+        """Joint springs and dampers: -k (r - r0) - c rdot on each child."""
+        return np.array([-b["spring"][0] * (r[j] - b["spring"][1]) - b["damping"] * rdot[j]
+                         for j, b in enumerate(self.bodies[1:])])
 
     def rhs(self, x, u):
         q, pos, r, nu = self.split_state(x)
@@ -257,6 +264,8 @@ class Reference:
             T += 0.5 * eta @ b["M"] @ eta
             Rj, Pj = poses[j]
             Vg += b["mass"] * self.g * (self.lift_e @ pos + lift0 @ (Pj + Rj @ b["com"]))
+        for j, b in enumerate(self.bodies[1:]):
+            Vg += 0.5 * b["spring"][0] * (r[j] - b["spring"][1]) ** 2
         return T, Vg
 
     def heights(self, x):

@@ -5,7 +5,8 @@
 # redundant (four vertical rows for three vertical freedoms, and two lateral rows per axle for
 # one), so mmsgen keeps 9 rows, names the dropped ones in `mmsgen info` and reports multipliers
 # that are not unique. Two velocities remain: the forward speed V0x and the swing rate rpdot.
-# The ground may be inclined (parameter slope): gravity then leans towards the forward axis.
+# The ground may be inclined (parameter slope): gravity then leans towards the forward axis. The
+# pivot carries a torsion spring (kp) and a damper (cp), both 0 by default.
 name: cart4
 description: Four-wheeled cart on rigid axles (redundant contacts) with a swinging load
 parameters:
@@ -28,6 +29,8 @@ parameters:
   Ip:  {value: 0.05,   unit: kg m^2, description: load inertia about its mass centre (each axis)}
   g:   {value: 9.81,   unit: m/s^2,  description: gravity}
   slope: {value: 0.0,  unit: rad,    description: incline of the ground (descending forward)}
+  kp:  {value: 0.0,    unit: N m/rad, description: torsion spring at the load's pivot}
+  cp:  {value: 0.0,    unit: N m s/rad, description: damper at the load's pivot}
 gravity: g
 ground: {up: z, forward: x, incline: slope}   # gravity leans by slope towards +x
 reference: {up: z, forward: x}
@@ -58,7 +61,8 @@ bodies:
     inertia: [[Iwd, 0, 0], [0, Iwd, 0], [0, 0, Iwa]]
   - name: load
     parent: cart
-    joint: {type: revolute, coordinate: rp, origin: [xp, 0, zp], rotation: [[1, 0, 0], [0, 0, 1], [0, -1, 0]], axis: z}
+    joint: {type: revolute, coordinate: rp, origin: [xp, 0, zp], rotation: [[1, 0, 0], [0, 0, 1], [0, -1, 0]], axis: z,
+            spring: {stiffness: kp, rest: 0}, damper: cp}
     mass: mp
     com: [0, L, 0]                  # in the load frame, whose y is the cart's -z: below the pivot
     inertia: [[Ip, 0, 0], [0, Ip, 0], [0, 0, Ip]]

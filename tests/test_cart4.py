@@ -114,3 +114,30 @@ def test_incline_errors(tmp_path, ground, message):
     path.write_text(text)
     res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", path], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and message in res.stderr, res.stderr
+
+
+def test_spring_and_damper_at_the_pivot(cart):
+    """A torsion spring k adds to gravity's stiffness: omega^2 = (mp g L + k) / (Ip + mp L^2 -
+    (mp L)^2 / a); with it alone the energy (with 1/2 k theta^2) is conserved; a damper c removes
+    exactly the integral of c thetadot^2 (Simpson's rule on the 1 ms samples, error ~1e-12)."""
+    import scipy.integrate
+    par = cart.model.defaults()
+    k, c = 30.0, 2.0
+    a = par["mc"] + par["mp"] + 4 * par["mw"] + 4 * par["Iwa"] / par["r"] ** 2
+    mL = par["mp"] * par["L"]
+    omega = np.sqrt((mL * par["g"] + k) / (par["Ip"] + mL * par["L"] - mL ** 2 / a))
+    p = cart.parameters({"kp": k})
+    ev = linear.eigenvalues(cart, 0.0, p)
+    assert np.allclose(np.sort(ev.imag), [-omega, omega], rtol=1e-8, atol=0)
+    run = cart.simulate(cart.initial_state({"V0x": 1.0, "rp": 0.6}, p), 10.0, 1e-3, "rk4", p=p)
+    assert np.ptp(run["energy"]) < 1e-9 * np.max(np.abs(run["energy"]))
+    p = cart.parameters({"kp": k, "cp": c})
+    run = cart.simulate(cart.initial_state({"V0x": 1.0, "rp": 0.6}, p), 10.0, 1e-3, "rk4", p=p)
+    dissipated = scipy.integrate.simpson(c * run["rpdot"] ** 2, x=run["t"])
+    drop = run["energy"][0] - run["energy"][-1]
+    assert drop > 5.0 and abs(drop - dissipated) < 1e-8 * dissipated
+    ref = Reference(cart.model, params={"kp": k, "cp": c}, independent=cart.meta["independent"])
+    x = cart.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5, "yaw": 0.7}, p)
+    u = np.zeros(cart.nin)
+    assert np.max(np.abs(cart.rhs(x, u, p) - ref.rhs(x, u))) < 1e-12
+    assert abs(cart.energy(x, p)[2] - sum(ref.energy(x))) < 1e-11

@@ -527,7 +527,7 @@ def _check_mobility(rd: _Reader, model: Model, n_rows: int):
 
 
 def _joint(rd: _Reader, raw, path, num) -> Joint:
-    rd.mapping(raw, path, ("type", "coordinate", "rate", "origin", "rotation", "axis"),
+    rd.mapping(raw, path, ("type", "coordinate", "rate", "origin", "rotation", "axis", "spring", "damper"),
                required=("type", "coordinate"))
     jtype = raw["type"]
     if jtype not in JOINT_TYPES:
@@ -545,7 +545,20 @@ def _joint(rd: _Reader, raw, path, num) -> Joint:
     av = np.array([num(c, path + ("axis",), "axis") for c in axis])
     if abs(np.linalg.norm(av) - 1) > 1e-9:
         rd.fail(path + ("axis",), "axis must be a unit vector")
-    return Joint(jtype, coord, rate, origin, rotation, axis)
+    stiffness, rest, damping = sp.Integer(0), sp.Integer(0), sp.Integer(0)
+    if "spring" in raw:
+        spath = path + ("spring",)
+        rd.mapping(raw["spring"], spath, ("stiffness", "rest"), required=("stiffness",))
+        stiffness = rd.expr(raw["spring"]["stiffness"], spath + ("stiffness",))
+        if not num(stiffness, spath + ("stiffness",), "stiffness") >= 0:
+            rd.fail(spath + ("stiffness",), "a spring's stiffness must be >= 0")
+        rest = rd.expr(raw["spring"].get("rest", 0), spath + ("rest",))
+        num(rest, spath + ("rest",), "rest angle")
+    if "damper" in raw:
+        damping = rd.expr(raw["damper"], path + ("damper",))
+        if not num(damping, path + ("damper",), "damping") >= 0:
+            rd.fail(path + ("damper",), "a damper's coefficient must be >= 0")
+    return Joint(jtype, coord, rate, origin, rotation, axis, stiffness, rest, damping)
 
 
 def _check_inertia(rd: _Reader, inertia, path, num):

@@ -38,6 +38,9 @@ class Joint:
     origin: Vec3
     rotation: Mat3
     axis: Vec3
+    stiffness: object = 0      # a spring: torque -stiffness (r - rest) on the child
+    rest: object = 0
+    damping: object = 0        # a damper: torque -damping rdot on the child
 
 
 @dataclass(frozen=True)
