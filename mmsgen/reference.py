@@ -143,6 +143,8 @@ class Reference:
                 d = up - (up @ a) * a
                 rho = c.get("crown", 0.0)      # torus: the crown circle's lowest point, then rho down
                 Pc = c["center"] - (c["radius"] - rho) * d / np.sqrt(d @ d) - rho * up
+            elif c["type"] == "sphere":
+                Pc = c["center"] - c["radius"] * (R.T @ sigma0)
             else:   # a material point: skate or point support
                 Pc = c["point"]
             out.append((c["body"], Pc, sigma0 @ (P + R @ Pc)))
@@ -157,7 +159,7 @@ class Reference:
         for c, (j, Pc, _) in zip(self.contacts, self.contact_points(R_e0, r)):
             J = Js[j]
             Vp = J[:3] - hat(Pc) @ J[3:]
-            if c["type"] in ("disc_wheel", "toroidal_wheel"):   # three rows along the axes of F0
+            if c["type"] in ("disc_wheel", "toroidal_wheel", "sphere"):   # three rows along the axes of F0
                 dirs = poses[j][0]
             else:                               # normal, and across the blade for a skate
                 up = poses[j][0].T @ sigma0

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import disc_wheel, point_support, skate, toroidal_wheel
+from . import disc_wheel, point_support, skate, sphere, toroidal_wheel
 
 
 @dataclass
@@ -22,7 +22,7 @@ class ContactKinematics:
     point0: tuple         # contact point in F0
 
 
-_MODULES = {"disc_wheel": disc_wheel, "toroidal_wheel": toroidal_wheel, "skate": skate,
+_MODULES = {"disc_wheel": disc_wheel, "toroidal_wheel": toroidal_wheel, "sphere": sphere, "skate": skate,
             "point_support": point_support}
 MODELS = {name: mod.build for name, mod in _MODULES.items()}
 ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in _MODULES.items()}

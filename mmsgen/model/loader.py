@@ -28,8 +28,8 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "enum", "union", "typedef", "volatile"}
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
-CONTACT_TYPES = ("disc_wheel", "toroidal_wheel", "skate", "point_support")
-CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "skate": 2, "point_support": 1}
+CONTACT_TYPES = ("disc_wheel", "toroidal_wheel", "sphere", "skate", "point_support")
+CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "sphere": 3, "skate": 2, "point_support": 1}
 WHEELS = ("disc_wheel", "toroidal_wheel")
 JOINT_TYPES = ("revolute",)
 
@@ -426,6 +426,16 @@ def load_model(path: str | Path) -> Model:
             av = np.array([num(c, cpath + ("axis",), "axis") for c in cdata["axis"]])
             if abs(np.linalg.norm(av) - 1) > 1e-9:
                 rd.fail(cpath + ("axis",), "axis must be a unit vector")
+        elif ctype == "sphere":
+            for key in ("crown", "axis", "point", "direction"):
+                if key in craw:
+                    rd.fail(cpath + (key,), "not a field of a sphere contact")
+            if "radius" not in craw:
+                rd.fail(cpath + ("radius",), "missing required field")
+            cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
+            if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
+                rd.fail(cpath + ("radius",), "radius must be positive")
+            cdata["center"] = rd.vector(craw.get("center", [0, 0, 0]), cpath + ("center",))
         else:   # a material point of the body: skate or point support
             for key in ("radius", "crown", "center", "axis"):
                 if key in craw:
