@@ -97,24 +97,33 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
         col = 6 + j - 1
         rdot = v[col]
         a = tuple(joint.axis)
+        prismatic = joint.type == "prismatic"
         sf = spin_free and is_axisymmetric_leaf(model, body)
+        P = tuple(joint.origin)
         if sf:
             R = tuple(tuple(row) for row in joint.rotation)
+        elif prismatic:        # iR_j = R0, iP_j(r) = P0 + r R0 a: the child slides along a
+            R = tuple(tuple(row) for row in joint.rotation)
+            P = scope.lets(f"b{j}_P", S.add(P, S.scale(q[joint.coordinate], S.matvec(R, a))), "xyz")
         else:
             r = q[joint.coordinate]
             cr, sr = scope.let(f"c{j}", sp.cos(r)), scope.let(f"s{j}", sp.sin(r))
             R = S.Factors(tuple(tuple(row) for row in joint.rotation), S.axis_rotation(a, cr, sr))
-        P = tuple(joint.origin)
         Rm = R.matrix() if isinstance(R, S.Factors) else R
         R0 = tuple(scope.lets(f"b{j}_R0{i}", row) for i, row in enumerate(S.matmul(par.R0, Rm)))
         # eq. (2): eta_j = Ad eta_i + rdot_j A_j
         Vp, Wp = S.twist_to_child(R, P, par.twist)
         Vp, Wp = scope.lets(f"b{j}_Vp", Vp, "xyz"), scope.lets(f"b{j}_Wp", Wp, "xyz")
-        twist = (Vp, scope.lets(f"b{j}_W", S.add(Wp, S.scale(rdot, a)), "xyz"))
+        if prismatic:          # eq. (2) with A_j = (a, 0)
+            twist = (scope.lets(f"b{j}_V", S.add(Vp, S.scale(rdot, a)), "xyz"), Wp)
+        else:                  # A_j = (0, a)
+            twist = (Vp, scope.lets(f"b{j}_W", S.add(Wp, S.scale(rdot, a)), "xyz"))
         frame_twist = (Vp, Wp) if sf else twist
-        # eqs. (4)-(5): bias acceleration kappa_j = Ad kappa_i + zeta_j
+        # eqs. (4)-(5): bias acceleration kappa_j = Ad kappa_i + zeta_j, zeta_j = ad_eta(A_j) rdot
         kv, kw = S.twist_to_child(R, P, par.bias_acc)
-        if not sf:
+        if prismatic:
+            kv = S.add(kv, S.scale(rdot, S.cross(Wp, a)))
+        elif not sf:
             zv, zw = S.twist_cross_axis((Vp, Wp), a)
             kv, kw = S.add(kv, S.scale(rdot, zv)), S.add(kw, S.scale(rdot, zw))
         bias_acc = (scope.lets(f"b{j}_kv", kv, "xyz"), scope.lets(f"b{j}_kw", kw, "xyz"))
@@ -126,7 +135,9 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
                 jv, jw = (zero,) * 3, (zero,) * 3
             else:
                 jv, jw = S.twist_to_child(R, P, colv)
-            if c == col:
+            if c == col and prismatic:
+                jv = S.add(jv, a)
+            elif c == col:
                 jw = S.add(jw, a)
             for r in range(3):
                 J[r][c] = scope.let(f"b{j}_J{r}_{c}", jv[r])
@@ -144,6 +155,11 @@ def _inertia(scope, j, body):
     h = scope.lets(f"b{j}_h", h, "xyz")
     I = tuple(tuple(scope.let(f"b{j}_I{min(r, c)}{max(r, c)}", I[r][c]) for c in range(3)) for r in range(3))
     return (m, h, I)
+
+
+def joint_component(joint, wrench):
+    """A_j^T f: the moment about the axis of a revolute joint, the force along a prismatic one."""
+    return S.dot(tuple(joint.axis), wrench[0] if joint.type == "prismatic" else wrench[1])
 
 
 def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
@@ -166,11 +182,14 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         col = 6 + j - 1
         a = tuple(body.joint.axis)
         m, h, I = comp[j]
-        # Q+_j: the bias wrench of the subtree projected on the joint axis
-        F[col] = scope.let(f"Q{j}", S.dot(a, wrench[j][1]))
+        # Q+_j: the bias wrench of the subtree projected on the joint's motion A_j
+        F[col] = scope.let(f"Q{j}", joint_component(body.joint, wrench[j]))
         # column of M for joint j: the subtree's wrench for a unit joint acceleration, carried up
-        w = (S.cross(a, h), S.matvec(I, a))
-        M[col][col] = scope.let(f"M{col}_{col}", S.dot(a, w[1]))
+        if body.joint.type == "prismatic":    # M+ (a, 0) = (m a, h x a)
+            w = (S.scale(m, a), S.cross(h, a))
+        else:                                 # M+ (0, a) = (a x h, I a)
+            w = (S.cross(a, h), S.matvec(I, a))
+        M[col][col] = scope.let(f"M{col}_{col}", joint_component(body.joint, w))
         k = j
         while k != 0:
             stk = states[k]
@@ -180,7 +199,7 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
             k = model.bodies[k].parent
             if k != 0:
                 ck = 6 + k - 1
-                M[ck][col] = M[col][ck] = scope.let(f"M{ck}_{col}", S.dot(tuple(model.bodies[k].joint.axis), w[1]))
+                M[ck][col] = M[col][ck] = scope.let(f"M{ck}_{col}", joint_component(model.bodies[k].joint, w))
         for r in range(6):
             M[r][col] = M[col][r] = (w[0] + w[1])[r]
         # accumulate into the parent: composite inertia and bias wrench

@@ -89,7 +89,7 @@ class Reference:
                              P=np.array([_f(c, subs) for c in b.joint.origin]),
                              axis=np.array([_f(c, subs) for c in b.joint.axis]),
                              spring=(_f(b.joint.stiffness, subs), _f(b.joint.rest, subs)),
-                             damping=_f(b.joint.damping, subs))
+                             damping=_f(b.joint.damping, subs), prismatic=b.joint.type == "prismatic")
             self.bodies.append(entry)
         self.contacts = []
         for c in model.contacts:
@@ -108,9 +108,11 @@ class Reference:
         """0g_j = (0R_j, 0P_j) for every body."""
         out = [(np.eye(3, dtype=np.result_type(r, float)), np.zeros(3, dtype=np.result_type(r, float)))]
         for j, b in enumerate(self.bodies[1:], start=1):
-            Ri = b["R0"] @ axis_rot(b["axis"], r[j - 1])
             Rp, Pp = out[b["parent"]]
-            out.append((Rp @ Ri, Pp + Rp @ b["P"]))
+            if b["prismatic"]:
+                out.append((Rp @ b["R0"], Pp + Rp @ (b["P"] + r[j - 1] * (b["R0"] @ b["axis"]))))
+            else:
+                out.append((Rp @ b["R0"] @ axis_rot(b["axis"], r[j - 1]), Pp + Rp @ b["P"]))
         return out
 
     def jacobians(self, r):
@@ -125,7 +127,9 @@ class Reference:
             while k != 0:
                 Rk, Pk = poses[k]
                 Ajk = adjoint(R.T @ Rk, R.T @ (Pk - P))
-                J[:, 6 + k - 1] = Ajk @ np.concatenate([np.zeros(3), self.bodies[k]["axis"]])
+                bk = self.bodies[k]
+                A = np.concatenate([bk["axis"], np.zeros(3)] if bk["prismatic"] else [np.zeros(3), bk["axis"]])
+                J[:, 6 + k - 1] = Ajk @ A
                 k = self.bodies[k]["parent"]
             Js.append(J)
         return poses, Js

@@ -31,7 +31,7 @@ AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
 CONTACT_TYPES = ("disc_wheel", "toroidal_wheel", "sphere", "skate", "point_support")
 CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "sphere": 3, "skate": 2, "point_support": 1}
 WHEELS = ("disc_wheel", "toroidal_wheel")
-JOINT_TYPES = ("revolute",)
+JOINT_TYPES = ("revolute", "prismatic")
 
 
 class ModelError(Exception):

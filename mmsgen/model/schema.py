@@ -32,7 +32,7 @@ class Joint:
     iR_j (columns: the child's axes at r_j = 0 in the parent frame) and ``axis`` the unit vector a_j
     of the joint axis in the child frame.  A revolute joint turns about it: iR_j(r) = R0 Rot(a, r).
     """
-    type: str                  # 'revolute'
+    type: str                  # 'revolute' (turns about axis) or 'prismatic' (slides along it)
     coordinate: str            # name of r_j
     rate: str                  # name of rdot_j
     origin: Vec3
