@@ -141,9 +141,11 @@ def probes(cm):
 
 
 def moving(cm):
-    """Initial values that set the model moving: the speed, or the first independent velocities."""
+    """Initial values that set the model moving: the speed, or the first independent velocities.
+    4.4 m/s is self-stable for every shipped bicycle (benchmark 4.29-6.02, paper 4.30-6.04,
+    toroidal tyres 3.94-4.56), so 1e5 steps stay upright."""
     if cm.meta["speed"]:
-        return {cm.meta["speed"]: 4.6} | ({"Omega0y": 0.5} if "Omega0y" in cm.meta["independent"] else {})
+        return {cm.meta["speed"]: 4.4} | ({"Omega0y": 0.5} if "Omega0y" in cm.meta["independent"] else {})
     return {v: 1.0 for v in cm.meta["independent"][:2]}
 
 
