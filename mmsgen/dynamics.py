@@ -83,13 +83,42 @@ def state_names(model: Model, independent_names) -> list[str]:
 
 
 def sample_configuration(model: Model, ref: Reference):
-    """A generic configuration (fixed, deterministic): small roll, pitch and yaw, joints off nominal."""
+    """A generic configuration (fixed, deterministic): small roll, pitch and yaw, joints off
+    nominal, then pitched and rolled onto the contacts (heights zero), since the rank of (A, B) on
+    the contact manifold is what counts (four supports of a board give four vertical rows of rank
+    three only when they all touch the ground)."""
     n = model.n_joints
     rng = np.random.default_rng(12345)
     angles = 0.05 + 0.1 * rng.random(3)
     R = _rotation_from_body_angles(model, angles)
     r = np.array([model.nominal.get(c, 0.0) for c in model.coordinates]) + 0.1 + 0.2 * rng.random(n)
-    return R, r
+    return _onto_contacts(model, ref, R, r), r
+
+
+def _onto_contacts(model, ref, R, r, iterations=30):
+    """R pitched and rolled (and O0 raised) by Gauss-Newton until every contact height is zero
+    (least squares: the minimum-norm correction when fewer heights than freedoms)."""
+    from .reference import axis_rot
+    if not model.contacts:
+        return R
+    up = np.array([float(c) for c in model.ground.up])
+    fwd = np.array([float(c) for c in model.ground.forward])
+    left = np.cross(up, fwd)
+
+    def moved(z):
+        return axis_rot(left, z[1]) @ axis_rot(fwd, z[2]) @ R
+
+    def heights(z):
+        return np.array([z[0] + h for _, _, h in ref.contact_points(moved(z), r)])
+    z = np.zeros(3)
+    z[0] = -np.mean(heights(z))
+    for _ in range(iterations):
+        h = heights(z)
+        if np.max(np.abs(h)) < 1e-13:
+            break
+        J = np.column_stack([(heights(z + 1e-7 * e) - heights(z - 1e-7 * e)) / 2e-7 for e in np.eye(3)])
+        z -= np.linalg.lstsq(J, h, rcond=None)[0]
+    return np.real(moved(z))
 
 
 def _rotation_from_body_angles(model, angles):

@@ -51,6 +51,19 @@ class FreeDynamics:
     bodies: list = field(default_factory=list)
 
 
+def _contact_is_axisymmetric(contact, axis) -> bool:
+    """A contact that looks the same after any turn of its body about ``axis``: a wheel on that
+    axle or a sphere, centred on the axis."""
+    if contact.type not in ("disc_wheel", "toroidal_wheel", "sphere"):
+        return False
+    a = [sp.simplify(x) for x in axis]
+    centre = [sp.simplify(x) for x in contact.data["center"]]
+    k = next(i for i in range(3) if a[i] != 0)
+    if any(centre[i] != 0 for i in range(3) if i != k):
+        return False
+    return contact.type == "sphere" or [sp.simplify(x) for x in contact.data["axis"]] == a
+
+
 def is_axisymmetric_leaf(model, body) -> bool:
     """True when B_j may be written in a non-spinning frame: a leaf on a revolute joint about a
     coordinate axis, centre of mass on that axis, inertia invariant under rotation about it."""
@@ -58,6 +71,8 @@ def is_axisymmetric_leaf(model, body) -> bool:
         return False
     if body.joint.stiffness != 0:       # a spring makes the angle itself matter
         return False
+    if not all(_contact_is_axisymmetric(c, body.joint.axis) for c in model.contacts if c.body == body.index):
+        return False                    # a skate or a point on it turns with it
     axis = [sp.simplify(a) for a in body.joint.axis]
     if sorted(axis, key=str) != sorted([0, 0, 1], key=str) and sorted(axis, key=str) != sorted([0, 0, -1], key=str):
         return False
