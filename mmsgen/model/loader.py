@@ -18,6 +18,7 @@ import sympy as sp
 import yaml
 
 from .expr import ExprError, parse_expr
+from .fixed import merge_fixed
 from .schema import Body, Contact, Frame, Joint, Model, Output, Parameter
 
 IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -31,7 +32,7 @@ AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
 CONTACT_TYPES = ("disc_wheel", "toroidal_wheel", "sphere", "skate", "point_support")
 CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "sphere": 3, "skate": 2, "point_support": 1}
 WHEELS = ("disc_wheel", "toroidal_wheel")
-JOINT_TYPES = ("revolute", "prismatic")
+JOINT_TYPES = ("revolute", "prismatic", "fixed")
 
 
 class ModelError(Exception):
@@ -363,12 +364,13 @@ def load_model(path: str | Path) -> Model:
             if "joint" not in braw:
                 rd.fail(bpath + ("joint",), "missing required field")
             joint = _joint(rd, braw["joint"], bpath + ("joint",), num)
-            for key, nm in (("coordinate", joint.coordinate), ("rate", joint.rate)):
+            for key, nm in (() if joint.type == "fixed" else (("coordinate", joint.coordinate), ("rate", joint.rate))):
                 if nm in seen_coords or nm in symbols or nm in seen_names:
                     rd.fail(bpath + ("joint", key), f"name '{nm}' is already used")
                 seen_coords[nm] = True
-            velocity_names.append(joint.rate)
-            coord_symbols[joint.coordinate] = sp.Symbol(joint.coordinate, real=True)
+            if joint.type != "fixed":
+                velocity_names.append(joint.rate)
+                coord_symbols[joint.coordinate] = sp.Symbol(joint.coordinate, real=True)
         mass = rd.expr(braw["mass"], bpath + ("mass",))
         m_val = num(mass, bpath + ("mass",), "mass")
         if not m_val > 0:
@@ -454,6 +456,7 @@ def load_model(path: str | Path) -> Model:
         rd.name(angle, cpath + ("angle_name",), "angle name")
         contacts.append(Contact(cname, ctype, bi, cdata, angle))
     n_rows = sum(CONTACT_ROWS[c.type] for c in contacts)
+    bodies, contacts = merge_fixed(bodies, contacts)
 
     # -- independent velocities, speed, outputs, nominal -------------------------------------------
     independent = None
@@ -537,11 +540,22 @@ def _check_mobility(rd: _Reader, model: Model, n_rows: int):
 
 
 def _joint(rd: _Reader, raw, path, num) -> Joint:
-    rd.mapping(raw, path, ("type", "coordinate", "rate", "origin", "rotation", "axis", "spring", "damper"),
-               required=("type", "coordinate"))
+    fixed = isinstance(raw, dict) and raw.get("type") == "fixed"
+    rd.mapping(raw, path, ("type", "origin", "rotation") if fixed else
+               ("type", "coordinate", "rate", "origin", "rotation", "axis", "spring", "damper"),
+               required=("type",) if fixed else ("type", "coordinate"))
     jtype = raw["type"]
     if jtype not in JOINT_TYPES:
         rd.fail(path + ("type",), f"unknown joint type {jtype!r} (known: {', '.join(JOINT_TYPES)})")
+    if fixed:           # welded to the parent: merged into it (model/fixed.py), no coordinate
+        origin = rd.vector(raw.get("origin", [0, 0, 0]), path + ("origin",))
+        for j, c in enumerate(origin):
+            num(c, path + ("origin", j), "origin")
+        rotation = rd.matrix(raw.get("rotation", [[1, 0, 0], [0, 1, 0], [0, 0, 1]]), path + ("rotation",))
+        R = np.array([[num(c, path + ("rotation",), "rotation") for c in row] for row in rotation])
+        if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or np.linalg.det(R) < 0:
+            rd.fail(path + ("rotation",), "rotation must be a proper orthonormal matrix")
+        return Joint("fixed", None, None, origin, rotation, (sp.Integer(0), sp.Integer(0), sp.Integer(1)))
     coord = rd.name(raw["coordinate"], path + ("coordinate",), "coordinate name")
     rate = rd.name(raw.get("rate", coord + "dot"), path + ("rate",), "rate name")
     origin = rd.vector(raw.get("origin", [0, 0, 0]), path + ("origin",))
