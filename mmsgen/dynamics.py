@@ -143,17 +143,21 @@ def _base_rotation(model):
 
 def independent_rows(C: np.ndarray, tol: float = 1e-9) -> list:
     """Rows of C kept when (A, B) loses rank (a cart on rigid axles has more rows than independent
-    constraints): the rank at a generic configuration, and the rows chosen by a pivoted QR of C^T,
-    in their original order. The others follow from them."""
-    import scipy.linalg
-    if not C.size:
-        return []
-    s = np.linalg.svd(C, compute_uv=False)
-    rank = int((s > tol * s[0]).sum())
-    if rank == C.shape[0]:
-        return list(range(C.shape[0]))
-    _, _, perm = scipy.linalg.qr(C.T, pivoting=True)
-    return sorted(int(i) for i in perm[:rank])
+    constraints): in file order, each row that does not follow from those kept before it (its
+    part orthogonal to them is above tol of its norm). The order, not rounding, decides which of
+    two equivalent rows goes, so the choice is the same on every machine."""
+    kept, basis = [], []
+    for i, row in enumerate(np.asarray(C, dtype=float)):
+        norm = float(np.linalg.norm(row))
+        r = row.copy()
+        for _ in range(2):                  # Gram-Schmidt, twice for orthogonality
+            for q in basis:
+                r -= (r @ q) * q
+        rn = float(np.linalg.norm(r))
+        if norm > 0 and rn > tol * norm:
+            kept.append(i)
+            basis.append(r / rn)
+    return kept
 
 
 def choose_partition(model: Model, ref: Reference):

@@ -49,17 +49,20 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
     m = A.shape[0]
     rows, cols = list(range(m)), list(range(m))
     order_r, order_c = [], []
+    # magnitudes are compared to 9 digits and near-zeros dropped, so that rounding (which differs
+    # between BLAS builds and machines) never decides a tie: the lowest index does
+    scale = max(float(np.abs(A).max()), np.finfo(float).tiny)
     for _ in range(m):
         sub = np.abs(A[np.ix_(rows, cols)])
         big = sub.max()
-        if big == 0:
+        if not big > 1e-12 * scale:
             raise ValueError("the dependent constraint block is singular at the sample configuration")
         best = None
         for a, r in enumerate(rows):
             for b, c in enumerate(cols):
-                if sub[a, b] >= 0.5 * big:
+                if sub[a, b] >= 0.5 * big * (1 - 1e-9):
                     mark = (pat[r, cols].sum() - 1) * (pat[rows, c].sum() - 1)
-                    key = (mark, -sub[a, b], r, c)
+                    key = (mark, -round(float(sub[a, b] / big), 9), r, c)
                     if best is None or key < best[0]:
                         best = (key, r, c)
         _, r, c = best
@@ -68,10 +71,11 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
         rows.remove(r)
         cols.remove(c)
         for rr in rows:
-            if A[rr, c] != 0:
+            if abs(A[rr, c]) > 1e-12 * scale:
                 f = A[rr, c] / A[r, c]
                 A[rr, :] -= f * A[r, :]
                 pat[rr, :] |= pat[r, :]
+            A[rr, c] = 0.0
     return order_r, order_c
 
 

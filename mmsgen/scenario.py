@@ -17,6 +17,7 @@ from pathlib import Path
 import sympy as sp
 
 from .model.expr import ExprError, parse_expr
+from .model import schemas
 from .model.loader import ModelError, _Reader, read_yaml
 
 TIME = sp.Symbol("t_time", real=True)
@@ -42,6 +43,7 @@ class Scenario:
 
 def load_scenario(path) -> Scenario:
     doc, data, raw = read_yaml(path)
+    schemas.check(doc, data, schemas.SCENARIO)
     rd = _Reader(doc, {})
     allowed = ("name", "description", "model", "parameters", "initial", "duration", "step", "stepper",
                "constants", "functions", "inputs")

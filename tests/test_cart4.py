@@ -34,7 +34,7 @@ def test_info_reports_the_redundancy():
                          capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0, res.stderr
     assert "constraints: 12 rows, rank 9" in res.stdout and "redundant: 3" in res.stdout
-    assert "dropped rows: rl_y, rr_z, fr_z" in res.stdout and "not unique" in res.stdout
+    assert "dropped rows: rr_z, fr_y, fr_z" in res.stdout and "not unique" in res.stdout
     assert "11 velocities - 9 constraints = 2" in res.stdout
 
 

@@ -147,7 +147,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFI
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 498 before CSE, 365 after. */
+ * Operations: 504 before CSE, 372 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -183,45 +183,47 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    const real_t t12 = (up0_z*up0_z);
+    const real_t blade_lat2 = t12 + (up0_y*up0_y);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t14 = 0.25*up0_z;
+    const real_t t13 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t14;
-    const real_t right_C0_3 = -t14;
-    const real_t t15 = -0.5*up0_z;
-    const real_t right_C0_4 = t15;
-    const real_t left_C0_4 = t15;
-    const real_t t16 = 0.25*up0_x;
-    const real_t left_C0_5 = -t16 + 0.5*up0_y;
-    const real_t right_C0_5 = t16 + 0.5*up0_y;
-    const real_t blade_latnz = -blade_k*up0_y;
+    const real_t left_C0_3 = t13;
+    const real_t right_C0_3 = -t13;
+    const real_t t14 = -0.5*up0_z;
+    const real_t right_C0_4 = t14;
+    const real_t left_C0_4 = t14;
+    const real_t t17 = 0.25*up0_x;
+    const real_t left_C0_5 = -t17 + 0.5*up0_y;
+    const real_t right_C0_5 = t17 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
+    const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/blade_latny);
-    const real_t t12 = lu_inv0*up0_y;
-    const real_t lu_L1_0 = t12;
-    const real_t t13 = -up0_z;
-    const real_t lu_a1_1_0 = -blade_latnz*lu_L1_0 - t13;
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_L1_0 = blade_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L3_0 = t12;
-    const real_t lu_a3_1_0 = -blade_latnz*lu_L3_0 - t13;
+    const real_t t15 = lu_inv0*up0_z;
+    const real_t lu_L3_0 = t15;
+    const real_t t16 = -up0_y;
+    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t16;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_L2_0 = t12;
-    const real_t lu_a2_1_0 = -blade_latnz*lu_L2_0 - t13;
+    const real_t lu_L2_0 = t15;
+    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t16;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_z1 = -lu_inv1*up0_x;
-    const real_t H0_z0 = -H0_z1*blade_latnz*lu_inv0;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD1 = H0_z1*x_V0x;
-    const real_t H0_y2 = lu_L2_1*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_1*up0_x - up0_x;
+    const real_t H0_y1 = lu_L1_0*up0_x;
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
+    const real_t vD1 = H0_z0*x_V0x;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
@@ -237,66 +239,66 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t17 = -b0_hx*v_Omega0y + p_m*v_V0z;
-    const real_t t18 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
+    const real_t t18 = -b0_hx*v_Omega0y + p_m*v_V0z;
+    const real_t t19 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = -x_Omega0z*t18 + b0_kvx*p_m + t17*v_Omega0y;
-    const real_t t19 = x_V0x*p_m + b0_hz*v_Omega0y;
-    const real_t b0_fvy = x_Omega0z*t19 + b0_kvy*p_m - t17*v_Omega0x;
-    const real_t b0_fvz = b0_kvz*p_m + t18*v_Omega0x - t19*v_Omega0y;
-    const real_t t20 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
-    const real_t t21 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = -x_Omega0z*t20 - b0_hz*b0_kvy + t17*v_V0y - t18*v_V0z + t21*v_Omega0y;
-    const real_t t22 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = x_Omega0z*t22 - x_V0x*t17 - b0_hx*b0_kvz + b0_hz*b0_kvx + t19*v_V0z - t21*v_Omega0x;
-    const real_t b0_fwz = x_V0x*t18 + b0_hx*b0_kvy - t19*v_V0y + t20*v_Omega0x - t22*v_Omega0y;
-    const real_t t23 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t24 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t25 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = -x_Omega0z*t19 + b0_kvx*p_m + t18*v_Omega0y;
+    const real_t t20 = x_V0x*p_m + b0_hz*v_Omega0y;
+    const real_t b0_fvy = x_Omega0z*t20 + b0_kvy*p_m - t18*v_Omega0x;
+    const real_t b0_fvz = b0_kvz*p_m + t19*v_Omega0x - t20*v_Omega0y;
+    const real_t t21 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
+    const real_t t22 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
+    const real_t b0_fwx = -x_Omega0z*t21 - b0_hz*b0_kvy + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
+    const real_t t23 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
+    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 - b0_hx*b0_kvz + b0_hz*b0_kvx + t20*v_V0z - t22*v_Omega0x;
+    const real_t b0_fwz = x_V0x*t19 + b0_hx*b0_kvy - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
+    const real_t t24 = x_Omega0z*up0_y - up0_z*v_Omega0y;
+    const real_t t25 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
+    const real_t t26 = up0_x*v_Omega0y - up0_y*v_Omega0x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t23 + t24*v_V0y + t25*v_V0z;
-    const real_t dt_blade_lat2 = 2*t24*up0_y + 2*t25*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t24 + t25*v_V0y + t26*v_V0z;
+    const real_t dt_blade_lat2 = 2*t25*up0_y + 2*t26*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t25 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t24 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t26 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t25 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t26 = 0.25*x_Omega0z;
-    const real_t t27 = t24*(0.5*x_Omega0z + v_V0y);
-    const real_t t28 = 0.25*v_Omega0x;
-    const real_t t29 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t23*(x_V0x - t26) + t25*(t28 - t29 + v_V0z) + t27;
-    const real_t dt_right_vP0 = t23*(x_V0x + t26) + t25*(-t28 - t29 + v_V0z) + t27;
+    const real_t t27 = 0.25*x_Omega0z;
+    const real_t t28 = t25*(0.5*x_Omega0z + v_V0y);
+    const real_t t29 = 0.25*v_Omega0x;
+    const real_t t30 = 0.5*v_Omega0y;
+    const real_t dt_left_vP0 = t24*(x_V0x - t27) + t26*(t29 - t30 + v_V0z) + t28;
+    const real_t dt_right_vP0 = t24*(x_V0x + t27) + t26*(-t29 - t30 + v_V0z) + t28;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_blade_vP0 + dt_blade_vP1*lu_L1_0;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP1*lu_L2_0 - dt_left_vP0;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_blade_vP1*lu_L3_0 - dt_right_vP0;
+    const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
+    const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP0*lu_L2_0 - dt_left_vP0;
+    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
     const real_t Hd_z3 = Hd_y3*lu_inv3;
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
     const real_t Hd_z1 = Hd_y1*lu_inv1;
-    const real_t Hd_z0 = lu_inv0*(-Hd_z1*blade_latnz - dt_blade_vP1);
+    const real_t Hd_z0 = lu_inv0*(-Hd_z1*up0_y - dt_blade_vP0);
     /* M H and F - tau + M Hdot nu */
     const real_t MH0_0 = H0_z2*b0_hz + p_m;
     const real_t MH0_1 = H1_z2*b0_hz;
-    const real_t MH1_0 = H0_z0*p_m - H0_z3*b0_hz;
+    const real_t MH1_0 = H0_z1*p_m - H0_z3*b0_hz;
     const real_t MH1_1 = -H1_z3*b0_hz + b0_hx;
-    const real_t MH2_0 = H0_z1*p_m - H0_z2*b0_hx;
+    const real_t MH2_0 = H0_z0*p_m - H0_z2*b0_hx;
     const real_t MH2_1 = -H1_z2*b0_hx;
-    const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*b0_I00;
+    const real_t MH3_0 = -H0_z1*b0_hz + H0_z3*b0_I00;
     const real_t MH3_1 = H1_z3*b0_I00 + b0_I02;
-    const real_t MH4_0 = -H0_z1*b0_hx + H0_z2*b0_I11 + b0_hz;
+    const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
     const real_t g0 = Hd_z2*b0_hz + b0_fvx;
-    const real_t g1 = Hd_z0*p_m - Hd_z3*b0_hz + b0_fvy;
-    const real_t g2 = Hd_z1*p_m - Hd_z2*b0_hx + b0_fvz;
-    const real_t g3 = -Hd_z0*b0_hz + Hd_z3*b0_I00 + b0_fwx;
-    const real_t g4 = -Hd_z1*b0_hx + Hd_z2*b0_I11 + b0_fwy;
-    const real_t g5 = Hd_z0*b0_hx + Hd_z3*b0_I02_0 + b0_fwz;
+    const real_t g1 = Hd_z1*p_m - Hd_z3*b0_hz + b0_fvy;
+    const real_t g2 = Hd_z0*p_m - Hd_z2*b0_hx + b0_fvz;
+    const real_t g3 = -Hd_z1*b0_hz + Hd_z3*b0_I00 + b0_fwx;
+    const real_t g4 = -Hd_z0*b0_hx + Hd_z2*b0_I11 + b0_fwy;
+    const real_t g5 = Hd_z1*b0_hx + Hd_z3*b0_I02_0 + b0_fwz;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH2_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH2_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
+    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
+    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g2 + H0_z2*g4 + H0_z3*g3 + g0;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + g0;
     const real_t fr1 = H1_z2*g4 + H1_z3*g3 + g5;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
@@ -306,27 +308,27 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t30 = (0.5)*x_Omega0z;
-    const real_t t31 = (0.5)*v_Omega0x;
-    const real_t t32 = (0.5)*v_Omega0y;
-    const real_t t33 = x_quat_z*t0;
-    const real_t t34 = 2*t11;
+    const real_t t31 = (0.5)*x_Omega0z;
+    const real_t t32 = (0.5)*v_Omega0x;
+    const real_t t33 = (0.5)*v_Omega0y;
+    const real_t t34 = x_quat_z*t0;
+    const real_t t35 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (blade_latny*blade_latny) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t31 - x_quat_y*t32 - x_quat_z*t30;  /* quat_w */
-    const real_t out1_ = x_quat_w*t31 + x_quat_y*t30 - x_quat_z*t32;  /* quat_x */
-    const real_t out2_ = x_quat_w*t32 - x_quat_x*t30 + x_quat_z*t31;  /* quat_y */
-    const real_t out3_ = x_quat_w*t30 + x_quat_x*t32 - x_quat_y*t31;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t34 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t33) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t33) + v_V0y*(-t34 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t32 - x_quat_y*t33 - x_quat_z*t31;  /* quat_w */
+    const real_t out1_ = x_quat_w*t32 + x_quat_y*t31 - x_quat_z*t33;  /* quat_x */
+    const real_t out2_ = x_quat_w*t33 - x_quat_x*t31 + x_quat_z*t32;  /* quat_y */
+    const real_t out3_ = x_quat_w*t31 + x_quat_x*t33 - x_quat_y*t32;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t35 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t34) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t34) + v_V0y*(-t35 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
@@ -347,7 +349,7 @@ out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 552 before CSE, 419 after. */
+ * Operations: 558 before CSE, 426 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -383,45 +385,47 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    const real_t t12 = (up0_z*up0_z);
+    const real_t blade_lat2 = t12 + (up0_y*up0_y);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t14 = 0.25*up0_z;
+    const real_t t13 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t14;
-    const real_t right_C0_3 = -t14;
-    const real_t t15 = -0.5*up0_z;
-    const real_t right_C0_4 = t15;
-    const real_t left_C0_4 = t15;
-    const real_t t16 = 0.25*up0_x;
-    const real_t left_C0_5 = -t16 + 0.5*up0_y;
-    const real_t right_C0_5 = t16 + 0.5*up0_y;
-    const real_t blade_latnz = -blade_k*up0_y;
+    const real_t left_C0_3 = t13;
+    const real_t right_C0_3 = -t13;
+    const real_t t14 = -0.5*up0_z;
+    const real_t right_C0_4 = t14;
+    const real_t left_C0_4 = t14;
+    const real_t t17 = 0.25*up0_x;
+    const real_t left_C0_5 = -t17 + 0.5*up0_y;
+    const real_t right_C0_5 = t17 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
+    const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/blade_latny);
-    const real_t t12 = lu_inv0*up0_y;
-    const real_t lu_L1_0 = t12;
-    const real_t t13 = -up0_z;
-    const real_t lu_a1_1_0 = -blade_latnz*lu_L1_0 - t13;
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_L1_0 = blade_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L3_0 = t12;
-    const real_t lu_a3_1_0 = -blade_latnz*lu_L3_0 - t13;
+    const real_t t15 = lu_inv0*up0_z;
+    const real_t lu_L3_0 = t15;
+    const real_t t16 = -up0_y;
+    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t16;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_L2_0 = t12;
-    const real_t lu_a2_1_0 = -blade_latnz*lu_L2_0 - t13;
+    const real_t lu_L2_0 = t15;
+    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t16;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_z1 = -lu_inv1*up0_x;
-    const real_t H0_z0 = -H0_z1*blade_latnz*lu_inv0;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD1 = H0_z1*x_V0x;
-    const real_t H0_y2 = lu_L2_1*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_1*up0_x - up0_x;
+    const real_t H0_y1 = lu_L1_0*up0_x;
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
+    const real_t vD1 = H0_z0*x_V0x;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
@@ -437,66 +441,66 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t17 = -b0_hx*v_Omega0y + p_m*v_V0z;
-    const real_t t18 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
+    const real_t t18 = -b0_hx*v_Omega0y + p_m*v_V0z;
+    const real_t t19 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = -x_Omega0z*t18 + b0_kvx*p_m + t17*v_Omega0y;
-    const real_t t19 = x_V0x*p_m + b0_hz*v_Omega0y;
-    const real_t b0_fvy = x_Omega0z*t19 + b0_kvy*p_m - t17*v_Omega0x;
-    const real_t b0_fvz = b0_kvz*p_m + t18*v_Omega0x - t19*v_Omega0y;
-    const real_t t20 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
-    const real_t t21 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = -x_Omega0z*t20 - b0_hz*b0_kvy + t17*v_V0y - t18*v_V0z + t21*v_Omega0y;
-    const real_t t22 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = x_Omega0z*t22 - x_V0x*t17 - b0_hx*b0_kvz + b0_hz*b0_kvx + t19*v_V0z - t21*v_Omega0x;
-    const real_t b0_fwz = x_V0x*t18 + b0_hx*b0_kvy - t19*v_V0y + t20*v_Omega0x - t22*v_Omega0y;
-    const real_t t23 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t24 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t25 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = -x_Omega0z*t19 + b0_kvx*p_m + t18*v_Omega0y;
+    const real_t t20 = x_V0x*p_m + b0_hz*v_Omega0y;
+    const real_t b0_fvy = x_Omega0z*t20 + b0_kvy*p_m - t18*v_Omega0x;
+    const real_t b0_fvz = b0_kvz*p_m + t19*v_Omega0x - t20*v_Omega0y;
+    const real_t t21 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
+    const real_t t22 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
+    const real_t b0_fwx = -x_Omega0z*t21 - b0_hz*b0_kvy + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
+    const real_t t23 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
+    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 - b0_hx*b0_kvz + b0_hz*b0_kvx + t20*v_V0z - t22*v_Omega0x;
+    const real_t b0_fwz = x_V0x*t19 + b0_hx*b0_kvy - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
+    const real_t t24 = x_Omega0z*up0_y - up0_z*v_Omega0y;
+    const real_t t25 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
+    const real_t t26 = up0_x*v_Omega0y - up0_y*v_Omega0x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t23 + t24*v_V0y + t25*v_V0z;
-    const real_t dt_blade_lat2 = 2*t24*up0_y + 2*t25*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t24 + t25*v_V0y + t26*v_V0z;
+    const real_t dt_blade_lat2 = 2*t25*up0_y + 2*t26*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t25 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t24 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t26 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t25 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t26 = 0.25*x_Omega0z;
-    const real_t t27 = t24*(0.5*x_Omega0z + v_V0y);
-    const real_t t28 = 0.25*v_Omega0x;
-    const real_t t29 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t23*(x_V0x - t26) + t25*(t28 - t29 + v_V0z) + t27;
-    const real_t dt_right_vP0 = t23*(x_V0x + t26) + t25*(-t28 - t29 + v_V0z) + t27;
+    const real_t t27 = 0.25*x_Omega0z;
+    const real_t t28 = t25*(0.5*x_Omega0z + v_V0y);
+    const real_t t29 = 0.25*v_Omega0x;
+    const real_t t30 = 0.5*v_Omega0y;
+    const real_t dt_left_vP0 = t24*(x_V0x - t27) + t26*(t29 - t30 + v_V0z) + t28;
+    const real_t dt_right_vP0 = t24*(x_V0x + t27) + t26*(-t29 - t30 + v_V0z) + t28;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_blade_vP0 + dt_blade_vP1*lu_L1_0;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP1*lu_L2_0 - dt_left_vP0;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_blade_vP1*lu_L3_0 - dt_right_vP0;
+    const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
+    const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP0*lu_L2_0 - dt_left_vP0;
+    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
     const real_t Hd_z3 = Hd_y3*lu_inv3;
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
     const real_t Hd_z1 = Hd_y1*lu_inv1;
-    const real_t Hd_z0 = lu_inv0*(-Hd_z1*blade_latnz - dt_blade_vP1);
+    const real_t Hd_z0 = lu_inv0*(-Hd_z1*up0_y - dt_blade_vP0);
     /* M H and F - tau + M Hdot nu */
     const real_t MH0_0 = H0_z2*b0_hz + p_m;
     const real_t MH0_1 = H1_z2*b0_hz;
-    const real_t MH1_0 = H0_z0*p_m - H0_z3*b0_hz;
+    const real_t MH1_0 = H0_z1*p_m - H0_z3*b0_hz;
     const real_t MH1_1 = -H1_z3*b0_hz + b0_hx;
-    const real_t MH2_0 = H0_z1*p_m - H0_z2*b0_hx;
+    const real_t MH2_0 = H0_z0*p_m - H0_z2*b0_hx;
     const real_t MH2_1 = -H1_z2*b0_hx;
-    const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*b0_I00;
+    const real_t MH3_0 = -H0_z1*b0_hz + H0_z3*b0_I00;
     const real_t MH3_1 = H1_z3*b0_I00 + b0_I02;
-    const real_t MH4_0 = -H0_z1*b0_hx + H0_z2*b0_I11 + b0_hz;
+    const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
     const real_t g0 = Hd_z2*b0_hz + b0_fvx;
-    const real_t g1 = Hd_z0*p_m - Hd_z3*b0_hz + b0_fvy;
-    const real_t g2 = Hd_z1*p_m - Hd_z2*b0_hx + b0_fvz;
-    const real_t g3 = -Hd_z0*b0_hz + Hd_z3*b0_I00 + b0_fwx;
-    const real_t g4 = -Hd_z1*b0_hx + Hd_z2*b0_I11 + b0_fwy;
-    const real_t g5 = Hd_z0*b0_hx + Hd_z3*b0_I02_0 + b0_fwz;
+    const real_t g1 = Hd_z1*p_m - Hd_z3*b0_hz + b0_fvy;
+    const real_t g2 = Hd_z0*p_m - Hd_z2*b0_hx + b0_fvz;
+    const real_t g3 = -Hd_z1*b0_hz + Hd_z3*b0_I00 + b0_fwx;
+    const real_t g4 = -Hd_z0*b0_hx + Hd_z2*b0_I11 + b0_fwy;
+    const real_t g5 = Hd_z1*b0_hx + Hd_z3*b0_I02_0 + b0_fwz;
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH2_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH2_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
+    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
+    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g2 + H0_z2*g4 + H0_z3*g3 + g0;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + g0;
     const real_t fr1 = H1_z2*g4 + H1_z3*g3 + g5;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
@@ -507,47 +511,47 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t aD0 = H0_z0*nud_x0 + Hd_z0;
-    const real_t aD1 = H0_z1*nud_x0 + Hd_z1;
+    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
+    const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
     const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
     const real_t res0 = aD0*p_m - aD2*b0_hz + b0_fvy + b0_hx*nud_x1;
     const real_t res1 = aD1*p_m - aD3*b0_hx + b0_fvz;
     const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + b0_fwx;
     const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_fwy + b0_hz*nud_x0;
-    const real_t lam_w0 = lu_inv0*res0;
-    const real_t lam_w1 = lu_inv1*(-blade_latnz*lam_w0 + res1);
+    const real_t lam_w0 = lu_inv0*res1;
+    const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
     const real_t lam_w2 = lu_inv2*res3;
     const real_t lam_w3 = lu_inv3*(-lam_w2*left_C0_3 + res2);
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
     const real_t lam_u1 = -lam_u2*lu_L2_1 + lam_w1 - lam_w3*lu_L3_1;
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 + lam_w0 - lam_w3*lu_L3_0;
-    const real_t t30 = (0.5)*x_Omega0z;
-    const real_t t31 = (0.5)*v_Omega0x;
-    const real_t t32 = (0.5)*v_Omega0y;
-    const real_t t33 = x_quat_z*t0;
-    const real_t t34 = 2*t11;
+    const real_t t31 = (0.5)*x_Omega0z;
+    const real_t t32 = (0.5)*v_Omega0x;
+    const real_t t33 = (0.5)*v_Omega0y;
+    const real_t t34 = x_quat_z*t0;
+    const real_t t35 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (blade_latny*blade_latny) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t31 - x_quat_y*t32 - x_quat_z*t30;  /* quat_w */
-    const real_t out1_ = x_quat_w*t31 + x_quat_y*t30 - x_quat_z*t32;  /* quat_x */
-    const real_t out2_ = x_quat_w*t32 - x_quat_x*t30 + x_quat_z*t31;  /* quat_y */
-    const real_t out3_ = x_quat_w*t30 + x_quat_x*t32 - x_quat_y*t31;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t34 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t33) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t33) + v_V0y*(-t34 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t32 - x_quat_y*t33 - x_quat_z*t31;  /* quat_w */
+    const real_t out1_ = x_quat_w*t32 + x_quat_y*t31 - x_quat_z*t33;  /* quat_x */
+    const real_t out2_ = x_quat_w*t33 - x_quat_x*t31 + x_quat_z*t32;  /* quat_y */
+    const real_t out3_ = x_quat_w*t31 + x_quat_x*t33 - x_quat_y*t32;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t35 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t34) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t34) + v_V0y*(-t35 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
-    const real_t out9_ = lam_u1;  /* lambda1 */
-    const real_t out10_ = lam_u0;  /* lambda2 */
+    const real_t out9_ = lam_u0;  /* lambda1 */
+    const real_t out10_ = lam_u1;  /* lambda2 */
     const real_t out11_ = lam_u2;  /* lambda3 */
     const real_t out12_ = lam_w3;  /* lambda4 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
@@ -572,7 +576,7 @@ out12_ - out12_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 135 before CSE, 127 after. */
+ * Operations: 141 before CSE, 134 after. */
 int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -599,31 +603,32 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    const real_t t3 = (up0_z*up0_z);
+    const real_t blade_lat2 = t3 + (up0_y*up0_y);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t3 = 0.25*up0_z;
+    const real_t t4 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t3;
-    const real_t t4 = -0.5*up0_z;
-    const real_t left_C0_4 = t4;
-    const real_t t5 = 0.25*up0_x;
-    const real_t left_C0_5 = -t5 + 0.5*up0_y;
-    const real_t right_C0_3 = -t3;
-    const real_t right_C0_4 = t4;
-    const real_t right_C0_5 = t5 + 0.5*up0_y;
+    const real_t left_C0_3 = t4;
+    const real_t t5 = -0.5*up0_z;
+    const real_t left_C0_4 = t5;
+    const real_t t6 = 0.25*up0_x;
+    const real_t left_C0_5 = -t6 + 0.5*up0_y;
+    const real_t right_C0_3 = -t4;
+    const real_t right_C0_4 = t5;
+    const real_t right_C0_5 = t6 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/blade_latny);
-    const real_t t6 = lu_inv0*up0_y;
-    const real_t lu_L1_0 = t6;
-    const real_t t7 = -up0_z;
-    const real_t lu_a1_1_0 = -blade_latnz*lu_L1_0 - t7;
-    const real_t lu_L2_0 = t6;
-    const real_t lu_a2_1_0 = -blade_latnz*lu_L2_0 - t7;
-    const real_t lu_L3_0 = t6;
-    const real_t lu_a3_1_0 = -blade_latnz*lu_L3_0 - t7;
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_L1_0 = blade_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    const real_t t7 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t7;
+    const real_t t8 = -up0_y;
+    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t8;
+    const real_t lu_L3_0 = t7;
+    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t8;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -632,17 +637,18 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = lu_L2_1*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_1*up0_x - up0_x;
+    const real_t H0_y1 = lu_L1_0*up0_x;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
-    const real_t H0_z1 = -lu_inv1*up0_x;
-    const real_t H0_z0 = -H0_z1*blade_latnz*lu_inv0;
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD1 = H0_z1*x_V0x;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD1 = H0_z0*x_V0x;
     const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
     const real_t v_V0y = vD0;
@@ -656,7 +662,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (blade_latny*blade_latny) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -672,7 +678,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 127 before CSE, 110 after. */
+ * Operations: 133 before CSE, 117 after. */
 int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t velocity[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -691,45 +697,47 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    const real_t t3 = (up0_z*up0_z);
+    const real_t blade_lat2 = t3 + (up0_y*up0_y);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t5 = 0.25*up0_z;
+    const real_t t4 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t5;
-    const real_t t6 = -0.5*up0_z;
-    const real_t left_C0_4 = t6;
-    const real_t t7 = 0.25*up0_x;
-    const real_t left_C0_5 = -t7 + 0.5*up0_y;
-    const real_t right_C0_3 = -t5;
-    const real_t right_C0_4 = t6;
-    const real_t right_C0_5 = t7 + 0.5*up0_y;
+    const real_t left_C0_3 = t4;
+    const real_t t5 = -0.5*up0_z;
+    const real_t left_C0_4 = t5;
+    const real_t t6 = 0.25*up0_x;
+    const real_t left_C0_5 = -t6 + 0.5*up0_y;
+    const real_t right_C0_3 = -t4;
+    const real_t right_C0_4 = t5;
+    const real_t right_C0_5 = t6 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/blade_latny);
-    const real_t t3 = lu_inv0*up0_y;
-    const real_t lu_L1_0 = t3;
-    const real_t t4 = -up0_z;
-    const real_t lu_a1_1_0 = -blade_latnz*lu_L1_0 - t4;
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_L1_0 = blade_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L3_0 = t3;
-    const real_t lu_a3_1_0 = -blade_latnz*lu_L3_0 - t4;
+    const real_t t7 = lu_inv0*up0_z;
+    const real_t lu_L3_0 = t7;
+    const real_t t8 = -up0_y;
+    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t8;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_L2_0 = t3;
-    const real_t lu_a2_1_0 = -blade_latnz*lu_L2_0 - t4;
+    const real_t lu_L2_0 = t7;
+    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t8;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_z1 = -lu_inv1*up0_x;
-    const real_t H0_z0 = -H0_z1*blade_latnz*lu_inv0;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD1 = H0_z1*x_V0x;
-    const real_t H0_y2 = lu_L2_1*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_1*up0_x - up0_x;
+    const real_t H0_y1 = lu_L1_0*up0_x;
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
+    const real_t vD1 = H0_z0*x_V0x;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
@@ -744,21 +752,21 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t blade_vP1 = blade_latny*v_V0y + blade_latnz*v_V0z;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t10 = 0.25*v_Omega0x;
-    const real_t t11 = 0.5*v_Omega0y;
-    const real_t t8 = 0.25*x_Omega0z;
-    const real_t t9 = up0_y*(0.5*x_Omega0z + v_V0y);
-    const real_t left_vP0 = t9 + up0_x*(x_V0x - t8) + up0_z*(t10 - t11 + v_V0z);
-    const real_t t12 = 0.25*up0_y;
-    const real_t t13 = x_pos_z + 0.5*up0_x;
-    const real_t left_height = t12 + t13;
-    const real_t right_vP0 = t9 + up0_x*(x_V0x + t8) + up0_z*(-t10 - t11 + v_V0z);
-    const real_t right_height = -t12 + t13;
+    const real_t t10 = up0_y*(0.5*x_Omega0z + v_V0y);
+    const real_t t11 = 0.25*v_Omega0x;
+    const real_t t12 = 0.5*v_Omega0y;
+    const real_t t9 = 0.25*x_Omega0z;
+    const real_t left_vP0 = t10 + up0_x*(x_V0x - t9) + up0_z*(t11 - t12 + v_V0z);
+    const real_t t13 = 0.25*up0_y;
+    const real_t t14 = x_pos_z + 0.5*up0_x;
+    const real_t left_height = t13 + t14;
+    const real_t right_vP0 = t10 + up0_x*(x_V0x + t9) + up0_z*(-t11 - t12 + v_V0z);
+    const real_t right_height = -t13 + t14;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (blade_latny*blade_latny) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -815,6 +823,7 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t out0_ = x_pos_z;  /* height_blade */
     const real_t out1_ = left_height;  /* height_left */
     const real_t out2_ = right_height;  /* height_right */
@@ -847,7 +856,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 171 before CSE, 114 after. */
+ * Operations: 177 before CSE, 121 after. */
 int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t y[CHAPLYGIN_SLEIGH_NY])
 {
     const real_t x_quat_w = x[0];
@@ -872,31 +881,32 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t up0_z = t6;
     const real_t t7 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t7;
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    const real_t t8 = (up0_z*up0_z);
+    const real_t blade_lat2 = t8 + (up0_y*up0_y);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t8 = 0.25*up0_z;
+    const real_t t9 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t8;
-    const real_t t9 = -0.5*up0_z;
-    const real_t left_C0_4 = t9;
-    const real_t t10 = 0.25*up0_x;
-    const real_t left_C0_5 = -t10 + 0.5*up0_y;
-    const real_t right_C0_3 = -t8;
-    const real_t right_C0_4 = t9;
-    const real_t right_C0_5 = t10 + 0.5*up0_y;
+    const real_t left_C0_3 = t9;
+    const real_t t10 = -0.5*up0_z;
+    const real_t left_C0_4 = t10;
+    const real_t t11 = 0.25*up0_x;
+    const real_t left_C0_5 = -t11 + 0.5*up0_y;
+    const real_t right_C0_3 = -t9;
+    const real_t right_C0_4 = t10;
+    const real_t right_C0_5 = t11 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/blade_latny);
-    const real_t t11 = lu_inv0*up0_y;
-    const real_t lu_L1_0 = t11;
-    const real_t t12 = -up0_z;
-    const real_t lu_a1_1_0 = -blade_latnz*lu_L1_0 - t12;
-    const real_t lu_L2_0 = t11;
-    const real_t lu_a2_1_0 = -blade_latnz*lu_L2_0 - t12;
-    const real_t lu_L3_0 = t11;
-    const real_t lu_a3_1_0 = -blade_latnz*lu_L3_0 - t12;
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_L1_0 = blade_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    const real_t t12 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t12;
+    const real_t t13 = -up0_y;
+    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t13;
+    const real_t lu_L3_0 = t12;
+    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t13;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -905,22 +915,23 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = lu_L2_1*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_1*up0_x - up0_x;
+    const real_t H0_y1 = lu_L1_0*up0_x;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
-    const real_t H0_z1 = -lu_inv1*up0_x;
-    const real_t H0_z0 = -H0_z1*blade_latnz*lu_inv0;
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD1 = H0_z1*x_V0x;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD1 = H0_z0*x_V0x;
     const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    const real_t t13 = x_quat_x*x_quat_y;
+    const real_t t14 = x_quat_x*x_quat_y;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = x_quat_z*t0 - 2*t13;
+    const real_t Rsae01 = x_quat_z*t0 - 2*t14;
     const real_t Rsae11 = -t5 - 2*t7;
     const real_t Rsae20 = t1;
     const real_t Rsae21 = t2;
@@ -929,18 +940,18 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t14 = 0.5*t13;
-    const real_t t15 = x_quat_w*x_quat_z;
-    const real_t t16 = 0.5*t15;
-    const real_t t17 = x_pos_x - 1.0*t3 - 1.0*t7 + 0.5;
-    const real_t t18 = 0.5*t4;
-    const real_t t19 = 0.5*t7;
-    const real_t t20 = x_pos_y + 1.0*t13 + 1.0*t15;
+    const real_t t15 = 0.5*t14;
+    const real_t t16 = x_quat_w*x_quat_z;
+    const real_t t17 = 0.5*t16;
+    const real_t t18 = x_pos_x - 1.0*t3 - 1.0*t7 + 0.5;
+    const real_t t19 = 0.5*t4;
+    const real_t t20 = 0.5*t7;
+    const real_t t21 = x_pos_y + 1.0*t14 + 1.0*t16;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (blade_latny*blade_latny) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -951,10 +962,10 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t out4_ = x_pos_y;  /* y */
     const real_t out5_ = x_pos_x;  /* blade_x */
     const real_t out6_ = x_pos_y;  /* blade_y */
-    const real_t out7_ = t14 - t16 + t17;  /* left_x */
-    const real_t out8_ = -t18 - t19 + t20 + 0.25;  /* left_y */
-    const real_t out9_ = -t14 + t16 + t17;  /* right_x */
-    const real_t out10_ = t18 + t19 + t20 - 0.25;  /* right_y */
+    const real_t out7_ = t15 - t17 + t18;  /* left_x */
+    const real_t out8_ = -t19 - t20 + t21 + 0.25;  /* left_y */
+    const real_t out9_ = -t15 + t17 + t18;  /* right_x */
+    const real_t out10_ = t19 + t20 + t21 - 0.25;  /* right_y */
     const real_t out11_ = x_V0x;  /* V0x */
     const real_t out12_ = v_V0y;  /* V0y */
     const real_t out13_ = v_V0z;  /* V0z */

@@ -259,7 +259,7 @@ out40_ - out40_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1212 before CSE, 991 after. */
+ * Operations: 1206 before CSE, 985 after. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     const real_t x_quat_w = x[0];
@@ -324,23 +324,23 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t s2 = t12;
     const real_t t14 = SNAKEBOARD_COS(x_phif);
     const real_t c2 = t14;
-    const real_t t16 = SNAKEBOARD_COS(x_phib);
-    const real_t c3 = t16;
-    const real_t t18 = SNAKEBOARD_SIN(x_phib);
-    const real_t s3 = t18;
+    const real_t t17 = SNAKEBOARD_COS(x_phib);
+    const real_t c3 = t17;
+    const real_t t19 = SNAKEBOARD_SIN(x_phib);
+    const real_t s3 = t19;
     const real_t t13 = p_hb*s2;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b2_J0_3 = t13;
     const real_t t15 = c2*p_hb;
     const real_t b2_J1_3 = t15;
-    const real_t t17 = c3*p_hb;
-    const real_t b3_J1_3 = t17;
-    const real_t t20 = p_hb*s3;
-    const real_t b3_J0_3 = t20;
+    const real_t t18 = c3*p_hb;
+    const real_t b3_J1_3 = t18;
+    const real_t t21 = p_hb*s3;
+    const real_t b3_J0_3 = t21;
     const real_t b2_J0_4 = -t15;
     const real_t b2_J1_4 = t13;
-    const real_t b3_J1_4 = t20;
-    const real_t b3_J0_4 = -t17;
+    const real_t b3_J1_4 = t21;
+    const real_t b3_J0_4 = -t18;
     const real_t b2_J0_5 = p_l*s2;
     const real_t b2_J1_5 = c2*p_l;
     const real_t b3_J1_5 = -c3*p_l;
@@ -359,58 +359,58 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t c0_2_I11 = c0_3_I11 + pc_4 + t56;
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
     const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-    const real_t t19 = (up0_z*up0_z);
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t19;
+    const real_t t20 = (up0_z*up0_z);
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t20;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t19;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t20;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    const real_t t16 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_3 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t16;
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    const real_t t21 = p_sw*up0_z;
-    const real_t t22 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_side_C0_3 = c3*t21 + t22;
-    const real_t front_skate_C0_1 = b2_upx*s2 + b2_upy*c2;
-    const real_t t24 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_side_C0_1 = t24;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t t23 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t23;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
     const real_t back_skate_C1_1 = back_skate_latny*c3;
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t25 = p_l*up0_z;
-    const real_t front_skate_C0_4 = b2_J0_4*b2_upx + b2_J1_4*b2_upy - t25;
+    const real_t t24 = p_l*up0_z;
+    const real_t t25 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t24 + t25;
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t t26 = b3_J0_4*b3_upx + b3_J1_4*b3_upy;
-    const real_t back_side_C0_4 = t26 + up0_z*(p_l + s3*p_sw);
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + b2_J1_5*b2_upy;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t24;
+    const real_t t26 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t26;
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t27 = b3_J1_5*b3_upy;
-    const real_t back_side_C0_5 = b3_upx*(b3_J0_5 - p_sw) + t27;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_skate_C0_0 = b2_upx*c2 - b2_upy*s2;
+    const real_t t27 = b2_upx*c2 - b2_upy*s2;
+    const real_t front_skate_C0_0 = t27;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t t28 = b3_upx*c3 - b3_upy*s3;
-    const real_t back_side_C0_0 = t28;
-    const real_t back_skate_C0_3 = t22;
-    const real_t back_skate_C0_1 = t24;
-    const real_t back_skate_C0_4 = t25 + t26;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + t27;
-    const real_t back_skate_C0_0 = t28;
-    const real_t back_side_C0_8 = -b3_upx*p_sw;
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t t28 = p_sw*up0_z;
+    const real_t front_side_C0_3 = c2*t28 + t16;
+    const real_t front_side_C0_1 = t23;
+    const real_t front_side_C0_4 = t25 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t26;
+    const real_t front_side_C0_0 = t27;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t t23 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t23;
-    const real_t lu_a2_4_0 = back_side_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_a2_1_0 = back_side_C0_1 - front_skate_C0_1*lu_L2_0;
+    const real_t t22 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t22;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
@@ -423,28 +423,28 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a2_2_0 = back_side_C0_4 - front_skate_C0_4*lu_L2_0;
+    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a2_3_0 = back_side_C0_5 - front_skate_C0_5*lu_L2_0;
+    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_0 = t23;
-    const real_t lu_a4_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_L4_0 = t22;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
     const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_a4_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
@@ -452,26 +452,24 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_side_C0_0 + front_skate_C0_0*lu_L2_0;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
     const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - back_skate_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H3_y3 = back_side_C0_8*lu_L3_2;
-    const real_t H3_y4 = -H3_y3*lu_L4_3 + back_side_C0_8*lu_L4_2;
-    const real_t H3_z4 = H3_y4*lu_inv4;
-    const real_t H3_z3 = lu_inv3*(H3_y3 - H3_z4*lu_a3_4_2);
-    const real_t vD4 = H0_z3*x_V0x + H3_z3*x_phibdot;
+    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H3_z2 = lu_inv2*(-H3_z3*lu_a2_3_1 - H3_z4*lu_a2_4_1 - back_side_C0_8);
-    const real_t H3_z1 = lu_inv1*(-H3_z2*lu_a1_2_0 - H3_z3*lu_a1_3_0 - H3_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H3_z1*x_phibdot;
-    const real_t vD2 = H0_z4*x_V0x + H3_z4*x_phibdot;
-    const real_t vD3 = H0_z2*x_V0x + H3_z2*x_phibdot;
+    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
+    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
+    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
+    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H3_z0 = lu_inv0*(-H3_z1*front_skate_C0_1 - H3_z2*front_skate_C0_4 - H3_z3*front_skate_C0_5 - H3_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H3_z0*x_phibdot;
+    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
+    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
     const real_t v_Omega0z = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_psidot + v_Omega0z;
@@ -584,33 +582,33 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t dt_b2_upx = c2*t60 + dt_c2*up0_x + dt_s2*up0_y + s2*t61;
     const real_t dt_b2_upy = c2*t61 + dt_c2*up0_y - dt_s2*up0_x - s2*t60;
     const real_t t62 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t dt_front_skate_vP0 = b2_Vpx*dt_b2_upx + b2_Vpy*dt_b2_upy + b2_Vpz*t62 + b2_upx*dt_b2_Vpx + b2_upy*dt_b2_Vpy;
-    const real_t t63 = 2*t62*up0_z;
-    const real_t dt_front_skate_lat2 = 2*b2_upy*dt_b2_upy + t63;
+    const real_t t63 = b2_Vpy*dt_b2_upy + b2_upx*dt_b2_Vpx + b2_upy*dt_b2_Vpy;
+    const real_t dt_front_skate_vP0 = b2_Vpx*dt_b2_upx + b2_Vpz*t62 + t63;
+    const real_t t64 = 2*t62*up0_z;
+    const real_t dt_front_skate_lat2 = 2*b2_upy*dt_b2_upy + t64;
     const real_t dt_front_skate_k = -0.5*dt_front_skate_lat2/(front_skate_lat2*SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t62;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - dt_b2_upy*front_skate_k;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + dt_b2_Vpy*front_skate_latny;
-    const real_t dt_c3 = -x_phibdot*t18;
-    const real_t dt_s3 = x_phibdot*t16;
+    const real_t dt_b2_Wpx = dt_c2*v_Omega0x + dt_s2*v_Omega0y;
+    const real_t dt_front_side_vP0 = dt_b2_Wpx*t28 + dt_b2_upx*(b2_Vpx - b2_Wz*p_sw) + t62*(b2_Vpz + b2_Wpx*p_sw) + t63;
+    const real_t dt_c3 = -x_phibdot*t19;
+    const real_t dt_s3 = x_phibdot*t17;
     const real_t dt_b3_Vpx = dt_c3*t29 + dt_s3*t34;
     const real_t dt_b3_Vpy = dt_c3*t34 + dt_s3*t59;
     const real_t dt_b3_upx = c3*t60 + dt_c3*up0_x + dt_s3*up0_y + s3*t61;
     const real_t dt_b3_upy = c3*t61 + dt_c3*up0_y - dt_s3*up0_x - s3*t60;
-    const real_t t64 = b3_Vpy*dt_b3_upy + b3_upx*dt_b3_Vpx + b3_upy*dt_b3_Vpy;
-    const real_t dt_back_skate_vP0 = b3_Vpx*dt_b3_upx + b3_Vpz*t62 + t64;
-    const real_t dt_back_skate_lat2 = 2*b3_upy*dt_b3_upy + t63;
+    const real_t dt_back_skate_vP0 = b3_Vpx*dt_b3_upx + b3_Vpy*dt_b3_upy + b3_Vpz*t62 + b3_upx*dt_b3_Vpx + b3_upy*dt_b3_Vpy;
+    const real_t dt_back_skate_lat2 = 2*b3_upy*dt_b3_upy + t64;
     const real_t dt_back_skate_k = -0.5*dt_back_skate_lat2/(back_skate_lat2*SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t dt_back_skate_latny = back_skate_k*t62 + dt_back_skate_k*up0_z;
     const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*dt_b3_upy;
     const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + back_skate_latny*dt_b3_Vpy;
-    const real_t dt_b3_Wpx = dt_c3*v_Omega0x + dt_s3*v_Omega0y;
-    const real_t dt_back_side_vP0 = dt_b3_Wpx*t21 + dt_b3_upx*(b3_Vpx - b3_Wz*p_sw) + t62*(b3_Vpz + b3_Wpx*p_sw) + t64;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = -dt_back_skate_vP1 + dt_front_skate_vP0*lu_L1_0;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 - dt_back_side_vP0 + dt_front_skate_vP0*lu_L2_0;
+    const real_t Hd_y2 = -Hd_y1*lu_L2_1 - dt_back_skate_vP0 + dt_front_skate_vP0*lu_L2_0;
     const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_front_skate_vP0*lu_L3_0 - dt_front_skate_vP1;
-    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 - dt_back_skate_vP0 + dt_front_skate_vP0*lu_L4_0;
+    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 - dt_front_side_vP0 + dt_front_skate_vP0*lu_L4_0;
     const real_t Hd_z4 = Hd_y4*lu_inv4;
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2);
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z4*lu_a2_4_1);
@@ -618,21 +616,20 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t Hd_z0 = lu_inv0*(-Hd_z1*front_skate_C0_1 - Hd_z2*front_skate_C0_4 - Hd_z3*front_skate_C0_5 - Hd_z4*front_skate_C0_3 - dt_front_skate_vP0);
     /* M H and F - tau + M Hdot nu */
     const real_t MH0_0 = H0_z2*c0_1_hz + pc_5;
-    const real_t MH0_3 = H3_z2*c0_1_hz;
+    const real_t MH0_2 = H2_z2*c0_1_hz;
     const real_t MH1_0 = H0_z1*pc_5 + H0_z3*c0_2_hx - H0_z4*c0_1_hz;
-    const real_t MH1_3 = H3_z1*pc_5 + H3_z3*c0_2_hx - H3_z4*c0_1_hz;
+    const real_t MH1_2 = H2_z1*pc_5 + H2_z3*c0_2_hx - H2_z4*c0_1_hz;
     const real_t MH2_0 = H0_z0*pc_5 - H0_z2*c0_2_hx;
-    const real_t MH2_3 = H3_z0*pc_5 - H3_z2*c0_2_hx;
+    const real_t MH2_2 = H2_z0*pc_5 - H2_z2*c0_2_hx;
     const real_t MH3_0 = -H0_z1*c0_1_hz + H0_z3*c0_2_I02 + H0_z4*c0_1_I00;
-    const real_t MH3_3 = -H3_z1*c0_1_hz + H3_z3*c0_2_I02 + H3_z4*c0_1_I00;
+    const real_t MH3_2 = -H2_z1*c0_1_hz + H2_z3*c0_2_I02 + H2_z4*c0_1_I00;
     const real_t MH4_0 = -H0_z0*c0_2_hx + H0_z2*c0_1_I11 + c0_1_hz;
-    const real_t MH4_3 = -H3_z0*c0_2_hx + H3_z2*c0_1_I11;
+    const real_t MH4_2 = -H2_z0*c0_2_hx + H2_z2*c0_1_I11;
     const real_t MH5_0 = H0_z1*c0_2_hx + H0_z3*c0_1_I22 + H0_z4*c0_2_I02_1;
-    const real_t MH5_3 = H3_z1*c0_2_hx + H3_z3*c0_1_I22 + H3_z4*c0_2_I02_1 + p_Jw;
-    const real_t MH6_3 = H3_z3*p_Jr;
-    const real_t t65 = H3_z3*p_Jw;
-    const real_t MH7_3 = t65;
-    const real_t MH8_3 = p_Jw + t65;
+    const real_t MH5_2 = H2_z1*c0_2_hx + H2_z3*c0_1_I22 + H2_z4*c0_2_I02_1 + p_Jw;
+    const real_t MH6_2 = H2_z3*p_Jr;
+    const real_t t65 = H2_z3*p_Jw;
+    const real_t MH7_2 = p_Jw + t65;
     const real_t g0 = Hd_z2*c0_1_hz + c0_1_fvx;
     const real_t g1 = Hd_z1*pc_5 + Hd_z3*c0_2_hx - Hd_z4*c0_1_hz + c0_1_fvy;
     const real_t g2 = Hd_z0*pc_5 - Hd_z2*c0_2_hx + c0_1_fvz;
@@ -646,11 +643,12 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z3*p_Jr;
-    const real_t Mr0_2 = H0_z3*p_Jw;
-    const real_t Mr0_3 = H0_z0*MH2_3 + H0_z1*MH1_3 + H0_z2*MH4_3 + H0_z3*MH5_3 + H0_z4*MH3_3 + MH0_3;
-    const real_t Mr3_3 = H3_z0*MH2_3 + H3_z1*MH1_3 + H3_z2*MH4_3 + H3_z3*MH5_3 + H3_z4*MH3_3 + MH8_3;
+    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
+    const real_t Mr0_3 = H0_z3*p_Jw;
+    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH1_2 + H2_z2*MH4_2 + H2_z3*MH5_2 + H2_z4*MH3_2 + MH7_2;
+    const real_t Mr2_3 = t65;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + g0;
-    const real_t fr3 = H3_z0*g2 + H3_z1*g1 + H3_z2*g4 + H3_z3*g5 + H3_z4*g3 + g8;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + g7;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -658,17 +656,17 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_0*(nud_L1_0*nud_L1_0);
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L2_0;
-    const real_t t67 = Mr0_0*nud_L3_0;
-    const real_t nud_L3_1 = nud_Dinv1*(MH6_3 - nud_L1_0*t67);
-    const real_t nud_D2 = p_Jw - Mr0_0*(nud_L2_0*nud_L2_0) - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t t67 = Mr0_0*nud_L2_0;
+    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t67);
+    const real_t nud_L3_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L3_0;
+    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_L3_2 = nud_Dinv2*(MH7_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L2_0*t67);
-    const real_t nud_D3 = -Mr0_0*(nud_L3_0*nud_L3_0) + Mr3_3 - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
+    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t67);
+    const real_t nud_D3 = p_Jw - Mr0_0*(nud_L3_0*nud_L3_0) - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - g6;
-    const real_t nud_y2 = fr0*nud_L2_0 - g7 - nud_L2_1*nud_y1;
-    const real_t nud_y3 = fr0*nud_L3_0 - fr3 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_y3 = fr0*nud_L3_0 - g8 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
     const real_t nud_x3 = nud_Dinv3*nud_y3;
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
@@ -685,7 +683,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t19 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t20 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
@@ -731,7 +729,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1311 before CSE, 1090 after. */
+ * Operations: 1305 before CSE, 1084 after. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -796,23 +794,23 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t s2 = t12;
     const real_t t14 = SNAKEBOARD_COS(x_phif);
     const real_t c2 = t14;
-    const real_t t16 = SNAKEBOARD_COS(x_phib);
-    const real_t c3 = t16;
-    const real_t t18 = SNAKEBOARD_SIN(x_phib);
-    const real_t s3 = t18;
+    const real_t t17 = SNAKEBOARD_COS(x_phib);
+    const real_t c3 = t17;
+    const real_t t19 = SNAKEBOARD_SIN(x_phib);
+    const real_t s3 = t19;
     const real_t t13 = p_hb*s2;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b2_J0_3 = t13;
     const real_t t15 = c2*p_hb;
     const real_t b2_J1_3 = t15;
-    const real_t t17 = c3*p_hb;
-    const real_t b3_J1_3 = t17;
-    const real_t t20 = p_hb*s3;
-    const real_t b3_J0_3 = t20;
+    const real_t t18 = c3*p_hb;
+    const real_t b3_J1_3 = t18;
+    const real_t t21 = p_hb*s3;
+    const real_t b3_J0_3 = t21;
     const real_t b2_J0_4 = -t15;
     const real_t b2_J1_4 = t13;
-    const real_t b3_J1_4 = t20;
-    const real_t b3_J0_4 = -t17;
+    const real_t b3_J1_4 = t21;
+    const real_t b3_J0_4 = -t18;
     const real_t b2_J0_5 = p_l*s2;
     const real_t b2_J1_5 = c2*p_l;
     const real_t b3_J1_5 = -c3*p_l;
@@ -831,58 +829,58 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t c0_2_I11 = c0_3_I11 + pc_4 + t56;
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
     const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-    const real_t t19 = (up0_z*up0_z);
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t19;
+    const real_t t20 = (up0_z*up0_z);
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t20;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t19;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t20;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    const real_t t16 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_3 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t16;
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    const real_t t21 = p_sw*up0_z;
-    const real_t t22 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_side_C0_3 = c3*t21 + t22;
-    const real_t front_skate_C0_1 = b2_upx*s2 + b2_upy*c2;
-    const real_t t24 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_side_C0_1 = t24;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t t23 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t23;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
     const real_t back_skate_C1_1 = back_skate_latny*c3;
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t25 = p_l*up0_z;
-    const real_t front_skate_C0_4 = b2_J0_4*b2_upx + b2_J1_4*b2_upy - t25;
+    const real_t t24 = p_l*up0_z;
+    const real_t t25 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t24 + t25;
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t t26 = b3_J0_4*b3_upx + b3_J1_4*b3_upy;
-    const real_t back_side_C0_4 = t26 + up0_z*(p_l + s3*p_sw);
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + b2_J1_5*b2_upy;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t24;
+    const real_t t26 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t26;
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t27 = b3_J1_5*b3_upy;
-    const real_t back_side_C0_5 = b3_upx*(b3_J0_5 - p_sw) + t27;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_skate_C0_0 = b2_upx*c2 - b2_upy*s2;
+    const real_t t27 = b2_upx*c2 - b2_upy*s2;
+    const real_t front_skate_C0_0 = t27;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t t28 = b3_upx*c3 - b3_upy*s3;
-    const real_t back_side_C0_0 = t28;
-    const real_t back_skate_C0_3 = t22;
-    const real_t back_skate_C0_1 = t24;
-    const real_t back_skate_C0_4 = t25 + t26;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + t27;
-    const real_t back_skate_C0_0 = t28;
-    const real_t back_side_C0_8 = -b3_upx*p_sw;
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t t28 = p_sw*up0_z;
+    const real_t front_side_C0_3 = c2*t28 + t16;
+    const real_t front_side_C0_1 = t23;
+    const real_t front_side_C0_4 = t25 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t26;
+    const real_t front_side_C0_0 = t27;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t t23 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t23;
-    const real_t lu_a2_4_0 = back_side_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_a2_1_0 = back_side_C0_1 - front_skate_C0_1*lu_L2_0;
+    const real_t t22 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t22;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
@@ -895,28 +893,28 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a2_2_0 = back_side_C0_4 - front_skate_C0_4*lu_L2_0;
+    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a2_3_0 = back_side_C0_5 - front_skate_C0_5*lu_L2_0;
+    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_0 = t23;
-    const real_t lu_a4_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_L4_0 = t22;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
     const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_a4_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
@@ -924,26 +922,24 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_side_C0_0 + front_skate_C0_0*lu_L2_0;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
     const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - back_skate_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H3_y3 = back_side_C0_8*lu_L3_2;
-    const real_t H3_y4 = -H3_y3*lu_L4_3 + back_side_C0_8*lu_L4_2;
-    const real_t H3_z4 = H3_y4*lu_inv4;
-    const real_t H3_z3 = lu_inv3*(H3_y3 - H3_z4*lu_a3_4_2);
-    const real_t vD4 = H0_z3*x_V0x + H3_z3*x_phibdot;
+    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H3_z2 = lu_inv2*(-H3_z3*lu_a2_3_1 - H3_z4*lu_a2_4_1 - back_side_C0_8);
-    const real_t H3_z1 = lu_inv1*(-H3_z2*lu_a1_2_0 - H3_z3*lu_a1_3_0 - H3_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H3_z1*x_phibdot;
-    const real_t vD2 = H0_z4*x_V0x + H3_z4*x_phibdot;
-    const real_t vD3 = H0_z2*x_V0x + H3_z2*x_phibdot;
+    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
+    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
+    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
+    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H3_z0 = lu_inv0*(-H3_z1*front_skate_C0_1 - H3_z2*front_skate_C0_4 - H3_z3*front_skate_C0_5 - H3_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H3_z0*x_phibdot;
+    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
+    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
     const real_t v_Omega0z = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_psidot + v_Omega0z;
@@ -1056,33 +1052,33 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t dt_b2_upx = c2*t60 + dt_c2*up0_x + dt_s2*up0_y + s2*t61;
     const real_t dt_b2_upy = c2*t61 + dt_c2*up0_y - dt_s2*up0_x - s2*t60;
     const real_t t62 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t dt_front_skate_vP0 = b2_Vpx*dt_b2_upx + b2_Vpy*dt_b2_upy + b2_Vpz*t62 + b2_upx*dt_b2_Vpx + b2_upy*dt_b2_Vpy;
-    const real_t t63 = 2*t62*up0_z;
-    const real_t dt_front_skate_lat2 = 2*b2_upy*dt_b2_upy + t63;
+    const real_t t63 = b2_Vpy*dt_b2_upy + b2_upx*dt_b2_Vpx + b2_upy*dt_b2_Vpy;
+    const real_t dt_front_skate_vP0 = b2_Vpx*dt_b2_upx + b2_Vpz*t62 + t63;
+    const real_t t64 = 2*t62*up0_z;
+    const real_t dt_front_skate_lat2 = 2*b2_upy*dt_b2_upy + t64;
     const real_t dt_front_skate_k = -0.5*dt_front_skate_lat2/(front_skate_lat2*SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t62;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - dt_b2_upy*front_skate_k;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + dt_b2_Vpy*front_skate_latny;
-    const real_t dt_c3 = -x_phibdot*t18;
-    const real_t dt_s3 = x_phibdot*t16;
+    const real_t dt_b2_Wpx = dt_c2*v_Omega0x + dt_s2*v_Omega0y;
+    const real_t dt_front_side_vP0 = dt_b2_Wpx*t28 + dt_b2_upx*(b2_Vpx - b2_Wz*p_sw) + t62*(b2_Vpz + b2_Wpx*p_sw) + t63;
+    const real_t dt_c3 = -x_phibdot*t19;
+    const real_t dt_s3 = x_phibdot*t17;
     const real_t dt_b3_Vpx = dt_c3*t29 + dt_s3*t34;
     const real_t dt_b3_Vpy = dt_c3*t34 + dt_s3*t59;
     const real_t dt_b3_upx = c3*t60 + dt_c3*up0_x + dt_s3*up0_y + s3*t61;
     const real_t dt_b3_upy = c3*t61 + dt_c3*up0_y - dt_s3*up0_x - s3*t60;
-    const real_t t64 = b3_Vpy*dt_b3_upy + b3_upx*dt_b3_Vpx + b3_upy*dt_b3_Vpy;
-    const real_t dt_back_skate_vP0 = b3_Vpx*dt_b3_upx + b3_Vpz*t62 + t64;
-    const real_t dt_back_skate_lat2 = 2*b3_upy*dt_b3_upy + t63;
+    const real_t dt_back_skate_vP0 = b3_Vpx*dt_b3_upx + b3_Vpy*dt_b3_upy + b3_Vpz*t62 + b3_upx*dt_b3_Vpx + b3_upy*dt_b3_Vpy;
+    const real_t dt_back_skate_lat2 = 2*b3_upy*dt_b3_upy + t64;
     const real_t dt_back_skate_k = -0.5*dt_back_skate_lat2/(back_skate_lat2*SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t dt_back_skate_latny = back_skate_k*t62 + dt_back_skate_k*up0_z;
     const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*dt_b3_upy;
     const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + back_skate_latny*dt_b3_Vpy;
-    const real_t dt_b3_Wpx = dt_c3*v_Omega0x + dt_s3*v_Omega0y;
-    const real_t dt_back_side_vP0 = dt_b3_Wpx*t21 + dt_b3_upx*(b3_Vpx - b3_Wz*p_sw) + t62*(b3_Vpz + b3_Wpx*p_sw) + t64;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = -dt_back_skate_vP1 + dt_front_skate_vP0*lu_L1_0;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 - dt_back_side_vP0 + dt_front_skate_vP0*lu_L2_0;
+    const real_t Hd_y2 = -Hd_y1*lu_L2_1 - dt_back_skate_vP0 + dt_front_skate_vP0*lu_L2_0;
     const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_front_skate_vP0*lu_L3_0 - dt_front_skate_vP1;
-    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 - dt_back_skate_vP0 + dt_front_skate_vP0*lu_L4_0;
+    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 - dt_front_side_vP0 + dt_front_skate_vP0*lu_L4_0;
     const real_t Hd_z4 = Hd_y4*lu_inv4;
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2);
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z4*lu_a2_4_1);
@@ -1090,21 +1086,20 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t Hd_z0 = lu_inv0*(-Hd_z1*front_skate_C0_1 - Hd_z2*front_skate_C0_4 - Hd_z3*front_skate_C0_5 - Hd_z4*front_skate_C0_3 - dt_front_skate_vP0);
     /* M H and F - tau + M Hdot nu */
     const real_t MH0_0 = H0_z2*c0_1_hz + pc_5;
-    const real_t MH0_3 = H3_z2*c0_1_hz;
+    const real_t MH0_2 = H2_z2*c0_1_hz;
     const real_t MH1_0 = H0_z1*pc_5 + H0_z3*c0_2_hx - H0_z4*c0_1_hz;
-    const real_t MH1_3 = H3_z1*pc_5 + H3_z3*c0_2_hx - H3_z4*c0_1_hz;
+    const real_t MH1_2 = H2_z1*pc_5 + H2_z3*c0_2_hx - H2_z4*c0_1_hz;
     const real_t MH2_0 = H0_z0*pc_5 - H0_z2*c0_2_hx;
-    const real_t MH2_3 = H3_z0*pc_5 - H3_z2*c0_2_hx;
+    const real_t MH2_2 = H2_z0*pc_5 - H2_z2*c0_2_hx;
     const real_t MH3_0 = -H0_z1*c0_1_hz + H0_z3*c0_2_I02 + H0_z4*c0_1_I00;
-    const real_t MH3_3 = -H3_z1*c0_1_hz + H3_z3*c0_2_I02 + H3_z4*c0_1_I00;
+    const real_t MH3_2 = -H2_z1*c0_1_hz + H2_z3*c0_2_I02 + H2_z4*c0_1_I00;
     const real_t MH4_0 = -H0_z0*c0_2_hx + H0_z2*c0_1_I11 + c0_1_hz;
-    const real_t MH4_3 = -H3_z0*c0_2_hx + H3_z2*c0_1_I11;
+    const real_t MH4_2 = -H2_z0*c0_2_hx + H2_z2*c0_1_I11;
     const real_t MH5_0 = H0_z1*c0_2_hx + H0_z3*c0_1_I22 + H0_z4*c0_2_I02_1;
-    const real_t MH5_3 = H3_z1*c0_2_hx + H3_z3*c0_1_I22 + H3_z4*c0_2_I02_1 + p_Jw;
-    const real_t MH6_3 = H3_z3*p_Jr;
-    const real_t t65 = H3_z3*p_Jw;
-    const real_t MH7_3 = t65;
-    const real_t MH8_3 = p_Jw + t65;
+    const real_t MH5_2 = H2_z1*c0_2_hx + H2_z3*c0_1_I22 + H2_z4*c0_2_I02_1 + p_Jw;
+    const real_t MH6_2 = H2_z3*p_Jr;
+    const real_t t65 = H2_z3*p_Jw;
+    const real_t MH7_2 = p_Jw + t65;
     const real_t g0 = Hd_z2*c0_1_hz + c0_1_fvx;
     const real_t g1 = Hd_z1*pc_5 + Hd_z3*c0_2_hx - Hd_z4*c0_1_hz + c0_1_fvy;
     const real_t g2 = Hd_z0*pc_5 - Hd_z2*c0_2_hx + c0_1_fvz;
@@ -1118,11 +1113,12 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z3*p_Jr;
-    const real_t Mr0_2 = H0_z3*p_Jw;
-    const real_t Mr0_3 = H0_z0*MH2_3 + H0_z1*MH1_3 + H0_z2*MH4_3 + H0_z3*MH5_3 + H0_z4*MH3_3 + MH0_3;
-    const real_t Mr3_3 = H3_z0*MH2_3 + H3_z1*MH1_3 + H3_z2*MH4_3 + H3_z3*MH5_3 + H3_z4*MH3_3 + MH8_3;
+    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
+    const real_t Mr0_3 = H0_z3*p_Jw;
+    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH1_2 + H2_z2*MH4_2 + H2_z3*MH5_2 + H2_z4*MH3_2 + MH7_2;
+    const real_t Mr2_3 = t65;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + g0;
-    const real_t fr3 = H3_z0*g2 + H3_z1*g1 + H3_z2*g4 + H3_z3*g5 + H3_z4*g3 + g8;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + g7;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1130,27 +1126,27 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_0*(nud_L1_0*nud_L1_0);
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L2_0;
-    const real_t t67 = Mr0_0*nud_L3_0;
-    const real_t nud_L3_1 = nud_Dinv1*(MH6_3 - nud_L1_0*t67);
-    const real_t nud_D2 = p_Jw - Mr0_0*(nud_L2_0*nud_L2_0) - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t t67 = Mr0_0*nud_L2_0;
+    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t67);
+    const real_t nud_L3_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L3_0;
+    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_L3_2 = nud_Dinv2*(MH7_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L2_0*t67);
-    const real_t nud_D3 = -Mr0_0*(nud_L3_0*nud_L3_0) + Mr3_3 - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
+    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t67);
+    const real_t nud_D3 = p_Jw - Mr0_0*(nud_L3_0*nud_L3_0) - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - g6;
-    const real_t nud_y2 = fr0*nud_L2_0 - g7 - nud_L2_1*nud_y1;
-    const real_t nud_y3 = fr0*nud_L3_0 - fr3 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_y3 = fr0*nud_L3_0 - g8 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
     const real_t nud_x3 = nud_Dinv3*nud_y3;
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t aD0 = H0_z1*nud_x0 + H3_z1*nud_x3 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + H3_z0*nud_x3 + Hd_z0;
-    const real_t aD2 = H0_z4*nud_x0 + H3_z4*nud_x3 + Hd_z4;
-    const real_t aD3 = H0_z2*nud_x0 + H3_z2*nud_x3 + Hd_z2;
-    const real_t aD4 = H0_z3*nud_x0 + H3_z3*nud_x3 + Hd_z3;
+    const real_t aD0 = H0_z1*nud_x0 + H2_z1*nud_x2 + Hd_z1;
+    const real_t aD1 = H0_z0*nud_x0 + H2_z0*nud_x2 + Hd_z0;
+    const real_t aD2 = H0_z4*nud_x0 + H2_z4*nud_x2 + Hd_z4;
+    const real_t aD3 = H0_z2*nud_x0 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD4 = H0_z3*nud_x0 + H2_z3*nud_x2 + Hd_z3;
     const real_t res0 = aD0*pc_5 - aD2*c0_1_hz + aD4*c0_2_hx + c0_1_fvy;
     const real_t res1 = aD1*pc_5 - aD3*c0_2_hx + c0_1_fvz;
     const real_t res2 = -aD0*c0_1_hz + aD2*c0_1_I00 + aD4*c0_2_I02 + c0_1_fwx;
@@ -1177,7 +1173,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t19 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t20 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
@@ -1202,10 +1198,10 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t out13_ = nud_x3;  /* phibdot */
     const real_t out14_ = lam_u0;  /* lambda1 */
     const real_t out15_ = lam_u3;  /* lambda2 */
-    const real_t out16_ = 0;  /* lambda3 */
-    const real_t out17_ = lam_w4;  /* lambda4 */
+    const real_t out16_ = lam_w4;  /* lambda3 */
+    const real_t out17_ = lam_u2;  /* lambda4 */
     const real_t out18_ = lam_u1;  /* lambda5 */
-    const real_t out19_ = lam_u2;  /* lambda6 */
+    const real_t out19_ = 0;  /* lambda6 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -1236,7 +1232,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ -
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 462 before CSE, 418 after. */
+ * Operations: 456 before CSE, 412 after. */
 int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1288,14 +1284,14 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t b2_J0_3 = t3;
     const real_t t4 = c2*p_hb;
     const real_t b2_J1_3 = t4;
-    const real_t t5 = c3*p_hb;
-    const real_t b3_J1_3 = t5;
-    const real_t t7 = p_hb*s3;
-    const real_t b3_J0_3 = t7;
+    const real_t t6 = c3*p_hb;
+    const real_t b3_J1_3 = t6;
+    const real_t t8 = p_hb*s3;
+    const real_t b3_J0_3 = t8;
     const real_t b2_J0_4 = -t4;
     const real_t b2_J1_4 = t3;
-    const real_t b3_J1_4 = t7;
-    const real_t b3_J0_4 = -t5;
+    const real_t b3_J1_4 = t8;
+    const real_t b3_J0_4 = -t6;
     const real_t b2_J0_5 = p_l*s2;
     const real_t b2_J1_5 = c2*p_l;
     const real_t b3_J1_5 = -c3*p_l;
@@ -1309,57 +1305,57 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t t21 = p_l*up0_x;
     const real_t b2_z = -t20 + t21;
     const real_t b3_z = -t20 - t21;
-    const real_t t6 = (up0_z*up0_z);
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t6;
+    const real_t t7 = (up0_z*up0_z);
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t6;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    const real_t t5 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_3 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t5;
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    const real_t t8 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_side_C0_3 = c3*p_sw*up0_z + t8;
-    const real_t front_skate_C0_1 = b2_upx*s2 + b2_upy*c2;
-    const real_t t10 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_side_C0_1 = t10;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t t10 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t10;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
     const real_t back_skate_C1_1 = back_skate_latny*c3;
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
     const real_t t11 = p_l*up0_z;
-    const real_t front_skate_C0_4 = b2_J0_4*b2_upx + b2_J1_4*b2_upy - t11;
+    const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t11 + t12;
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t t12 = b3_J0_4*b3_upx + b3_J1_4*b3_upy;
-    const real_t back_side_C0_4 = t12 + up0_z*(p_l + s3*p_sw);
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + b2_J1_5*b2_upy;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t11;
+    const real_t t13 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t13;
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t13 = b3_J1_5*b3_upy;
-    const real_t back_side_C0_5 = b3_upx*(b3_J0_5 - p_sw) + t13;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_skate_C0_0 = b2_upx*c2 - b2_upy*s2;
+    const real_t t14 = b2_upx*c2 - b2_upy*s2;
+    const real_t front_skate_C0_0 = t14;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t t14 = b3_upx*c3 - b3_upy*s3;
-    const real_t back_side_C0_0 = t14;
-    const real_t back_skate_C0_3 = t8;
-    const real_t back_skate_C0_1 = t10;
-    const real_t back_skate_C0_4 = t11 + t12;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + t13;
-    const real_t back_skate_C0_0 = t14;
-    const real_t back_side_C0_8 = -b3_upx*p_sw;
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t front_side_C0_3 = c2*p_sw*up0_z + t5;
+    const real_t front_side_C0_1 = t10;
+    const real_t front_side_C0_4 = t12 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t13;
+    const real_t front_side_C0_0 = t14;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
     const real_t t9 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t9;
-    const real_t lu_a2_4_0 = back_side_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_a2_1_0 = back_side_C0_1 - front_skate_C0_1*lu_L2_0;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
@@ -1372,28 +1368,28 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a2_2_0 = back_side_C0_4 - front_skate_C0_4*lu_L2_0;
+    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a2_3_0 = back_side_C0_5 - front_skate_C0_5*lu_L2_0;
+    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_0 = t9;
-    const real_t lu_a4_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
     const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_a4_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
@@ -1401,26 +1397,24 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_side_C0_0 + front_skate_C0_0*lu_L2_0;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
     const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - back_skate_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H3_y3 = back_side_C0_8*lu_L3_2;
-    const real_t H3_y4 = -H3_y3*lu_L4_3 + back_side_C0_8*lu_L4_2;
-    const real_t H3_z4 = H3_y4*lu_inv4;
-    const real_t H3_z3 = lu_inv3*(H3_y3 - H3_z4*lu_a3_4_2);
-    const real_t vD4 = H0_z3*x_V0x + H3_z3*x_phibdot;
+    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H3_z2 = lu_inv2*(-H3_z3*lu_a2_3_1 - H3_z4*lu_a2_4_1 - back_side_C0_8);
-    const real_t H3_z1 = lu_inv1*(-H3_z2*lu_a1_2_0 - H3_z3*lu_a1_3_0 - H3_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H3_z1*x_phibdot;
-    const real_t vD2 = H0_z4*x_V0x + H3_z4*x_phibdot;
-    const real_t vD3 = H0_z2*x_V0x + H3_z2*x_phibdot;
+    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
+    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
+    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
+    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H3_z0 = lu_inv0*(-H3_z1*front_skate_C0_1 - H3_z2*front_skate_C0_4 - H3_z3*front_skate_C0_5 - H3_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H3_z0*x_phibdot;
+    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
+    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
     const real_t v_Omega0z = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_psidot + v_Omega0z;
@@ -1455,7 +1449,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t6 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
@@ -1472,7 +1466,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 395 before CSE, 348 after. */
+ * Operations: 389 before CSE, 342 after. */
 int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t holonomic[SNAKEBOARD_NHOL], real_t velocity[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1506,17 +1500,17 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t b2_J0_4 = -t3;
     const real_t t4 = p_hb*s2;
     const real_t b2_J1_4 = t4;
-    const real_t t6 = p_hb*s3;
-    const real_t b3_J1_4 = t6;
+    const real_t t7 = p_hb*s3;
+    const real_t b3_J1_4 = t7;
     const real_t b2_J0_5 = p_l*s2;
     const real_t b2_J1_5 = c2*p_l;
     const real_t b3_J1_5 = -c3*p_l;
     const real_t b2_J0_3 = t4;
     const real_t b2_J1_3 = t3;
-    const real_t t8 = c3*p_hb;
-    const real_t b3_J1_3 = t8;
-    const real_t b3_J0_3 = t6;
-    const real_t b3_J0_4 = -t8;
+    const real_t t11 = c3*p_hb;
+    const real_t b3_J1_3 = t11;
+    const real_t b3_J0_3 = t7;
+    const real_t b3_J0_4 = -t11;
     const real_t b3_J0_5 = -p_l*s3;
     /* vertical, height and origin of each frame */
     const real_t b2_upx = c2*up0_x + s2*up0_y;
@@ -1527,49 +1521,49 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t t21 = p_l*up0_x;
     const real_t b2_z = -t20 + t21;
     const real_t b3_z = -t20 - t21;
-    const real_t t7 = (up0_z*up0_z);
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
+    const real_t t8 = (up0_z*up0_z);
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t8;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t8;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t5 = p_l*up0_z;
+    const real_t t6 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_4 = b2_J0_4*b2_upx + b2_J1_4*b2_upy - t5;
+    const real_t front_skate_C0_4 = -t5 + t6;
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + b2_J1_5*b2_upy;
+    const real_t t9 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t9;
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t front_skate_C0_3 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t10 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t10;
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t front_skate_C0_1 = b2_upx*s2 + b2_upy*c2;
+    const real_t t12 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t12;
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t front_skate_C0_0 = b2_upx*c2 - b2_upy*s2;
+    const real_t t13 = b2_upx*c2 - b2_upy*s2;
+    const real_t front_skate_C0_0 = t13;
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t t9 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_side_C0_3 = c3*p_sw*up0_z + t9;
-    const real_t t11 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_side_C0_1 = t11;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t t12 = b3_J0_4*b3_upx + b3_J1_4*b3_upy;
-    const real_t back_side_C0_4 = t12 + up0_z*(p_l + s3*p_sw);
-    const real_t back_skate_C0_3 = t9;
-    const real_t back_skate_C0_1 = t11;
-    const real_t back_skate_C0_4 = t12 + t5;
-    const real_t t13 = b3_J1_5*b3_upy;
-    const real_t back_side_C0_5 = b3_upx*(b3_J0_5 - p_sw) + t13;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + t13;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t5;
+    const real_t front_side_C0_3 = c2*p_sw*up0_z + t10;
+    const real_t front_side_C0_1 = t12;
+    const real_t front_side_C0_4 = t6 + up0_z*(-p_l + s2*p_sw);
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t9;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t t14 = b3_upx*c3 - b3_upy*s3;
-    const real_t back_skate_C0_0 = t14;
-    const real_t back_side_C0_0 = t14;
+    const real_t front_side_C0_0 = t13;
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t back_side_C0_8 = -b3_upx*p_sw;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
@@ -1578,10 +1572,10 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t10 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t10;
-    const real_t lu_a2_4_0 = back_side_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_a2_1_0 = back_side_C0_1 - front_skate_C0_1*lu_L2_0;
+    const real_t t14 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t14;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
     const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
@@ -1591,23 +1585,23 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
     const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a2_2_0 = back_side_C0_4 - front_skate_C0_4*lu_L2_0;
+    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
-    const real_t lu_L4_0 = t10;
-    const real_t lu_a4_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_L4_0 = t14;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
     const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_a2_3_0 = back_side_C0_5 - front_skate_C0_5*lu_L2_0;
+    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a4_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
@@ -1619,26 +1613,24 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_side_C0_0 + front_skate_C0_0*lu_L2_0;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
     const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - back_skate_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H3_y3 = back_side_C0_8*lu_L3_2;
-    const real_t H3_y4 = -H3_y3*lu_L4_3 + back_side_C0_8*lu_L4_2;
-    const real_t H3_z4 = H3_y4*lu_inv4;
-    const real_t H3_z3 = lu_inv3*(H3_y3 - H3_z4*lu_a3_4_2);
-    const real_t H3_z2 = lu_inv2*(-H3_z3*lu_a2_3_1 - H3_z4*lu_a2_4_1 - back_side_C0_8);
-    const real_t H3_z1 = lu_inv1*(-H3_z2*lu_a1_2_0 - H3_z3*lu_a1_3_0 - H3_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H3_z1*x_phibdot;
-    const real_t vD2 = H0_z4*x_V0x + H3_z4*x_phibdot;
-    const real_t vD3 = H0_z2*x_V0x + H3_z2*x_phibdot;
-    const real_t vD4 = H0_z3*x_V0x + H3_z3*x_phibdot;
+    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
+    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
+    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
+    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
+    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H3_z0 = lu_inv0*(-H3_z1*front_skate_C0_1 - H3_z2*front_skate_C0_4 - H3_z3*front_skate_C0_5 - H3_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H3_z0*x_phibdot;
+    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
+    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
@@ -1681,7 +1673,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t8 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
@@ -1815,7 +1807,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ -
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 491 before CSE, 328 after. */
+ * Operations: 485 before CSE, 322 after. */
 int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t y[SNAKEBOARD_NY])
 {
     const real_t x_quat_w = x[0];
@@ -1885,43 +1877,43 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t17 = b2_upx*c2 - b2_upy*s2;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_0 = b2_upx*c2 - b2_upy*s2;
+    const real_t front_skate_C0_0 = t17;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t front_skate_C0_1 = b2_upx*s2 + b2_upy*c2;
+    const real_t t18 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t18;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t front_skate_C0_3 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t19 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t19;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-    const real_t t17 = p_l*up0_z;
-    const real_t front_skate_C0_4 = b2_J0_4*b2_upx + b2_J1_4*b2_upy - t17;
+    const real_t t20 = p_l*up0_z;
+    const real_t t21 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t20 + t21;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + b2_J1_5*b2_upy;
+    const real_t t22 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t22;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+    const real_t front_side_C0_0 = t17;
+    const real_t front_side_C0_1 = t18;
+    const real_t t23 = c2*p_sw;
+    const real_t front_side_C0_3 = t19 + t23*up0_z;
+    const real_t t24 = p_l - s2*p_sw;
+    const real_t front_side_C0_4 = t21 - t24*up0_z;
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t22;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    const real_t t18 = b3_upx*c3 - b3_upy*s3;
-    const real_t back_skate_C0_0 = t18;
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t t19 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_skate_C0_1 = t19;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t t20 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_skate_C0_3 = t20;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t t21 = b3_J0_4*b3_upx + b3_J1_4*b3_upy;
-    const real_t back_skate_C0_4 = t17 + t21;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t20;
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t t22 = b3_J1_5*b3_upy;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + t22;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t back_side_C0_0 = t18;
-    const real_t back_side_C0_1 = t19;
-    const real_t t23 = c3*p_sw;
-    const real_t back_side_C0_3 = t20 + t23*up0_z;
-    const real_t t24 = p_l + s3*p_sw;
-    const real_t back_side_C0_4 = t21 + t24*up0_z;
-    const real_t back_side_C0_5 = b3_upx*(b3_J0_5 - p_sw) + t22;
-    const real_t back_side_C0_8 = -b3_upx*p_sw;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
@@ -1931,20 +1923,20 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
     const real_t t25 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t25;
-    const real_t lu_a2_1_0 = back_side_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_a2_2_0 = back_side_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_3_0 = back_side_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_4_0 = back_side_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
+    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
+    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
     const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
     const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
     const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
     const real_t lu_L4_0 = t25;
-    const real_t lu_a4_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_a4_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
@@ -1971,26 +1963,24 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_side_C0_0 + front_skate_C0_0*lu_L2_0;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
     const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - back_skate_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H3_y3 = back_side_C0_8*lu_L3_2;
-    const real_t H3_y4 = -H3_y3*lu_L4_3 + back_side_C0_8*lu_L4_2;
-    const real_t H3_z4 = H3_y4*lu_inv4;
-    const real_t H3_z3 = lu_inv3*(H3_y3 - H3_z4*lu_a3_4_2);
-    const real_t H3_z2 = lu_inv2*(-H3_z3*lu_a2_3_1 - H3_z4*lu_a2_4_1 - back_side_C0_8);
-    const real_t H3_z1 = lu_inv1*(-H3_z2*lu_a1_2_0 - H3_z3*lu_a1_3_0 - H3_z4*lu_a1_4_0);
-    const real_t H3_z0 = lu_inv0*(-H3_z1*front_skate_C0_1 - H3_z2*front_skate_C0_4 - H3_z3*front_skate_C0_5 - H3_z4*front_skate_C0_3);
-    const real_t vD0 = H0_z1*x_V0x + H3_z1*x_phibdot;
-    const real_t vD1 = H0_z0*x_V0x + H3_z0*x_phibdot;
-    const real_t vD2 = H0_z4*x_V0x + H3_z4*x_phibdot;
-    const real_t vD3 = H0_z2*x_V0x + H3_z2*x_phibdot;
-    const real_t vD4 = H0_z3*x_V0x + H3_z3*x_phibdot;
+    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
+    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
+    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
+    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
+    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
+    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
+    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
     const real_t t26 = x_quat_z*t0;
     const real_t t27 = 2*x_quat_x*x_quat_y;
     const real_t t28 = t26 - t27;
@@ -2015,10 +2005,9 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t t36 = p_l*t35;
     const real_t t37 = p_hb*(2*x_quat_y*x_quat_z - t3);
     const real_t t38 = x_pos_y - t37;
-    const real_t t39 = p_l - s2*p_sw;
-    const real_t t40 = -t28;
-    const real_t t41 = c2*p_sw;
-    const real_t t42 = -t24;
+    const real_t t39 = -t28;
+    const real_t t40 = -p_l - s3*p_sw;
+    const real_t t41 = c3*p_sw;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -2036,12 +2025,12 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t out4_ = x_pos_y;  /* y */
     const real_t out5_ = t32 + t34;  /* front_skate_x */
     const real_t out6_ = t36 + t38;  /* front_skate_y */
-    const real_t out7_ = t31*t39 + t34 + t40*t41;  /* front_side_x */
-    const real_t out8_ = t30*t41 + t35*t39 + t38;  /* front_side_y */
+    const real_t out7_ = t23*t39 + t24*t31 + t34;  /* front_side_x */
+    const real_t out8_ = t23*t30 + t24*t35 + t38;  /* front_side_y */
     const real_t out9_ = x_pos_x - t32 - t33;  /* back_skate_x */
     const real_t out10_ = x_pos_y - t36 - t37;  /* back_skate_y */
-    const real_t out11_ = t23*t40 + t31*t42 + t34;  /* back_side_x */
-    const real_t out12_ = t23*t30 + t35*t42 + t38;  /* back_side_y */
+    const real_t out11_ = t31*t40 + t34 + t39*t41;  /* back_side_x */
+    const real_t out12_ = t30*t41 + t35*t40 + t38;  /* back_side_y */
     const real_t out13_ = x_V0x;  /* V0x */
     const real_t out14_ = v_V0y;  /* V0y */
     const real_t out15_ = v_V0z;  /* V0z */

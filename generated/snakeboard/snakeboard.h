@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, psidot, phifdot, phibdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): rotor.
- * Total operations after CSE (all functions): 3232.
+ * Total operations after CSE (all functions): 3202.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * SNAKEBOARD_OK (0) or an error status, and writes its outputs only on success.
@@ -131,7 +131,7 @@ typedef double snakeboard_real;
  *     3  lambda4    N    normal ground force on 'back_skate'
  *     4  lambda5    N    lateral ground force on 'back_skate'
  *     5  lambda6    N    normal ground force on 'back_side'
- * Redundant contacts: the rows front_side_normal follow from the others and are dropped.
+ * Redundant contacts: the rows back_side_normal follow from the others and are dropped.
  * The multipliers are then not unique; these are the ones with zero on the dropped rows.
  */
 
@@ -201,19 +201,19 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 991. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 985. */
 int snakeboard_rhs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1090. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1084. */
 int snakeboard_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 418. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 412. */
 int snakeboard_energy(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 348. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 342. */
 int snakeboard_residuals(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real holonomic[SNAKEBOARD_NHOL], snakeboard_real velocity[SNAKEBOARD_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -221,7 +221,7 @@ int snakeboard_residuals(const snakeboard_real x[SNAKEBOARD_NX], const snakeboar
 int snakeboard_holonomic_jacobian(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real holonomic[SNAKEBOARD_NHOL], snakeboard_real jacobian[SNAKEBOARD_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 328. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 322. */
 int snakeboard_outputs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real y[SNAKEBOARD_NY]);
 
 /* snakeboard_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

@@ -18,6 +18,7 @@ import sympy as sp
 import yaml
 
 from .expr import ExprError, parse_expr
+from . import schemas
 from .fixed import merge_fixed
 from .schema import Body, Contact, Frame, Joint, Model, Output, Parameter
 
@@ -224,6 +225,7 @@ def _numeric(expr, values: dict) -> float:
 def load_model(path: str | Path) -> Model:
     """Read, parse and check a model file."""
     doc, data, raw = read_yaml(path)
+    schemas.check(doc, data, schemas.MODEL)
     top_fields = ("name", "description", "parameters", "derived", "gravity", "ground", "reference",
                   "bodies", "contacts", "independent_velocities", "speed", "outputs", "nominal")
     symbols: dict[str, sp.Symbol] = {}
@@ -250,7 +252,10 @@ def load_model(path: str | Path) -> Model:
         value_expr = rd.expr(value_raw, vpath)
         if value_expr.free_symbols:
             rd.fail(vpath, "a parameter's default must be a number (use 'derived' for expressions)")
-        value = _numeric(value_expr, {})
+        try:
+            value = _numeric(value_expr, {})
+        except (ValueError, TypeError):
+            rd.fail(vpath, "a parameter's default must be a real number")
         if not math.isfinite(value) or abs(value) > 1e12:
             rd.fail(vpath, f"default value {value} is not a finite number of sensible size")
         parameters.append(Parameter(pname, sym, value, unit, desc))
