@@ -187,6 +187,16 @@ def choose_partition(model: Model, ref: Reference):
     return indep, dep, C_all, kept
 
 
+def _ground_axis_in_F0(scope, Re0, axis_e, name) -> list:
+    """eR0^T axis_e as three symbols defined from the quaternion (their rates follow from Omega0)."""
+    out = []
+    for k, ax in enumerate("xyz"):
+        s_ = scope._fresh(f"{name}_{ax}")
+        scope.defs[s_] = sp.expand(sum(Re0[i][k] * axis_e[i] for i in range(3)))
+        out.append(s_)
+    return out
+
+
 def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
            jacobians: bool = False) -> Dynamics:
     """Run the whole symbolic pipeline on ``model``."""
@@ -231,11 +241,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     # orientation of B0: the vertical seen in F0, sigma = eR0^T s_e (its rate is sigma x Omega0)
     Re0 = S.quat_to_R(q)
     up_e = tuple(model.ground.up)
-    sigma = []
-    for k, ax in enumerate("xyz"):
-        s_ = scope._fresh(f"up0_{ax}")
-        scope.defs[s_] = sp.expand(sum(Re0[i][k] * up_e[i] for i in range(3)))
-        sigma.append(s_)
+    sigma = _ground_axis_in_F0(scope, Re0, up_e, "up0")
     height0 = scope.let("height0", S.dot(up_e, pos))
     qn2 = scope.let("quat_n2", sum(c * c for c in q))
     scope.require_positive(qn2 - sp.Rational(1, 4), "MMS_ERR_STATE", everywhere=True)
@@ -243,12 +249,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     # on an incline, gravity leans towards the ground's forward axis: its F0 image phi joins sigma
     incline, lift0, phi = model.ground.incline, None, None
     if incline != 0:
-        fwd_e = tuple(model.ground.forward)
-        phi = []
-        for k, ax in enumerate("xyz"):
-            s_ = scope._fresh(f"fwd0_{ax}")
-            scope.defs[s_] = sp.expand(sum(Re0[i][k] * fwd_e[i] for i in range(3)))
-            phi.append(s_)
+        phi = _ground_axis_in_F0(scope, Re0, tuple(model.ground.forward), "fwd0")
         ca, sa = scope.let("incline_c", sp.cos(incline)), scope.let("incline_s", sp.sin(incline))
         lift0 = tuple(scope.lets("lift0", [ca * sigma[k] - sa * phi[k] for k in range(3)], "xyz"))
     states = ne.forward(scope, model, coords, v, tuple(sigma), model.gravity, spin_free=spin_free, lift0=lift0)

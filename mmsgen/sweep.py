@@ -28,7 +28,6 @@ import numpy as np
 
 from . import __version__
 from .api import StatusError, UsageError
-from .specs import Distribution
 
 # -- what the workers receive ----------------------------------------------------------------------
 

@@ -3,6 +3,8 @@ disk by content hash, so a second run reuses it)."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -42,3 +44,11 @@ def bike():
 @pytest.fixture(scope="session")
 def paper_bike():
     return compiled("bicycle_paper")
+
+
+def mmsgen_info(path) -> str:
+    """What `mmsgen info` prints for a model file (it must succeed)."""
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", str(path)], capture_output=True, text=True,
+                         cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    return res.stdout

@@ -21,7 +21,7 @@ import pytest
 from mmsgen.analysis import linear
 from mmsgen.reference import Reference, quat_to_R
 
-from .conftest import MODELS, ROOT, compiled
+from .conftest import MODELS, ROOT, compiled, mmsgen_info
 
 
 @pytest.fixture(scope="module")
@@ -30,12 +30,10 @@ def cart():
 
 
 def test_info_reports_the_redundancy():
-    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", MODELS / "cart4.yaml"],
-                         capture_output=True, text=True, cwd=ROOT)
-    assert res.returncode == 0, res.stderr
-    assert "constraints: 12 rows, rank 9" in res.stdout and "redundant: 3" in res.stdout
-    assert "dropped rows: rr_z, fr_y, fr_z" in res.stdout and "not unique" in res.stdout
-    assert "11 velocities - 9 constraints = 2" in res.stdout
+    out = mmsgen_info(MODELS / "cart4.yaml")
+    assert "constraints: 12 rows, rank 9" in out and "redundant: 3" in out
+    assert "dropped rows: rr_z, fr_y, fr_z" in out and "not unique" in out
+    assert "11 velocities - 9 constraints = 2" in out
 
 
 def test_energy_momentum_and_constraints_over_10_s(cart):

@@ -17,8 +17,6 @@ Meijaard's pitch (nose up) is -theta, so in (pitch, pitch rate) the state matrix
 theta row of [a b; b c]^-1 [1/r; -1]."""
 from __future__ import annotations
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -26,7 +24,7 @@ import pytest
 from mmsgen.analysis import linear
 from mmsgen.reference import Reference
 
-from .conftest import MODELS, ROOT, compiled
+from .conftest import MODELS, compiled, mmsgen_info
 
 
 @pytest.fixture(scope="module")
@@ -94,8 +92,6 @@ def test_c_agrees_with_reference(robot):
 
 
 def test_info_names_the_redundant_row():
-    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", MODELS / "two_wheeled_robot.yaml"],
-                         capture_output=True, text=True, cwd=ROOT)
-    assert res.returncode == 0, res.stderr
-    assert "constraints: 6 rows, rank 5" in res.stdout and "dropped rows: right_z" in res.stdout
-    assert "not unique" in res.stdout and "8 velocities - 5 constraints = 3" in res.stdout
+    out = mmsgen_info(MODELS / "two_wheeled_robot.yaml")
+    assert "constraints: 6 rows, rank 5" in out and "dropped rows: right_z" in out
+    assert "not unique" in out and "8 velocities - 5 constraints = 3" in out

@@ -7,15 +7,13 @@ Kinematics: with the platforms turned by phi and -phi, their skates forbid the s
 board turns at Omega0z = V0x tan(phi) / l about the point where the two wheel axes cross."""
 from __future__ import annotations
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from mmsgen.reference import Reference
 
-from .conftest import MODELS, ROOT, compiled
+from .conftest import MODELS, compiled, mmsgen_info
 
 
 @pytest.fixture(scope="module")
@@ -24,10 +22,8 @@ def board():
 
 
 def test_info_reports_the_redundant_support():
-    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", MODELS / "snakeboard.yaml"],
-                         capture_output=True, text=True, cwd=ROOT)
-    assert res.returncode == 0, res.stderr
-    assert "constraints: 6 rows, rank 5" in res.stdout and "9 velocities - 5 constraints = 4" in res.stdout
+    out = mmsgen_info(MODELS / "snakeboard.yaml")
+    assert "constraints: 6 rows, rank 5" in out and "9 velocities - 5 constraints = 4" in out
 
 
 @pytest.mark.parametrize("phi", [0.2, -0.45])

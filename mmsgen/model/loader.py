@@ -552,17 +552,6 @@ def _joint(rd: _Reader, raw, path, num) -> Joint:
     jtype = raw["type"]
     if jtype not in JOINT_TYPES:
         rd.fail(path + ("type",), f"unknown joint type {jtype!r} (known: {', '.join(JOINT_TYPES)})")
-    if fixed:           # welded to the parent: merged into it (model/fixed.py), no coordinate
-        origin = rd.vector(raw.get("origin", [0, 0, 0]), path + ("origin",))
-        for j, c in enumerate(origin):
-            num(c, path + ("origin", j), "origin")
-        rotation = rd.matrix(raw.get("rotation", [[1, 0, 0], [0, 1, 0], [0, 0, 1]]), path + ("rotation",))
-        R = np.array([[num(c, path + ("rotation",), "rotation") for c in row] for row in rotation])
-        if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or np.linalg.det(R) < 0:
-            rd.fail(path + ("rotation",), "rotation must be a proper orthonormal matrix")
-        return Joint("fixed", None, None, origin, rotation, (sp.Integer(0), sp.Integer(0), sp.Integer(1)))
-    coord = rd.name(raw["coordinate"], path + ("coordinate",), "coordinate name")
-    rate = rd.name(raw.get("rate", coord + "dot"), path + ("rate",), "rate name")
     origin = rd.vector(raw.get("origin", [0, 0, 0]), path + ("origin",))
     for j, c in enumerate(origin):
         num(c, path + ("origin", j), "origin")
@@ -570,6 +559,10 @@ def _joint(rd: _Reader, raw, path, num) -> Joint:
     R = np.array([[num(c, path + ("rotation",), "rotation") for c in row] for row in rotation])
     if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or np.linalg.det(R) < 0:
         rd.fail(path + ("rotation",), "rotation must be a proper orthonormal matrix (columns: the child's axes in the parent frame)")
+    if fixed:           # welded to the parent: merged into it (model/fixed.py), no coordinate
+        return Joint("fixed", None, None, origin, rotation, (sp.Integer(0), sp.Integer(0), sp.Integer(1)))
+    coord = rd.name(raw["coordinate"], path + ("coordinate",), "coordinate name")
+    rate = rd.name(raw.get("rate", coord + "dot"), path + ("rate",), "rate name")
     axis = rd.vector(raw.get("axis", "z"), path + ("axis",))
     av = np.array([num(c, path + ("axis",), "axis") for c in axis])
     if abs(np.linalg.norm(av) - 1) > 1e-9:
