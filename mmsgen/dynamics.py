@@ -280,7 +280,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         scope.bind(placeholders[names[i]], vD[k])
     # Cdot v: time derivative of the contact-point velocity with v frozen; r moves with rdot and
     # the vertical with sigma x Omega0, so the contact point follows its motion over the rim
-    Omega0 = v[3:6]
+    Omega0 = states[0].frame_twist[1]      # the frame's rate: Omega0, less the spin of a non-spinning B0
     seeds = {coords[c]: v[6 + k] for k, c in enumerate(model.coordinates)}
     for k, s_ in enumerate(S.cross(sigma, Omega0)):
         seeds[sigma[k]] = s_

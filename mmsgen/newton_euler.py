@@ -64,6 +64,33 @@ def _contact_is_axisymmetric(contact, axis) -> bool:
     return contact.type == "sphere" or [sp.simplify(x) for x in contact.data["axis"]] == a
 
 
+def root_spin_axis(model):
+    """The axis k (0, 1, 2) about which B0 may be written in a non-spinning frame, or None: B0 alone
+    (no children), centre of mass on the coordinate axis of its contacts' wheels, inertia invariant
+    under rotation about it, and every contact on it a wheel on that axle or a sphere on it. Its
+    frame then turns with Omega0 minus the spin, and the spin angle never enters (a rolling disc,
+    a coin, a ball). A lone disc's spinning frame would make steady rolling unsteady in the state."""
+    b0 = model.bodies[0]
+    if model.children(0) or not model.contacts:
+        return None
+    axes = {tuple(sp.simplify(x) for x in c.data["axis"]) for c in model.contacts if "axis" in c.data}
+    if len(axes) != 1:
+        return None
+    a = list(next(iter(axes)))
+    if sorted(a, key=str) not in (sorted([0, 0, 1], key=str), sorted([0, 0, -1], key=str)):
+        return None
+    k = next(i for i in range(3) if a[i] != 0)
+    others = [i for i in range(3) if i != k]
+    I = b0.inertia
+    if any(sp.simplify(b0.com[i]) != 0 for i in others) or any(sp.simplify(I[k][i]) != 0 for i in others):
+        return None
+    if sp.simplify(I[others[0]][others[1]]) != 0 or sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) != 0:
+        return None
+    if not all(_contact_is_axisymmetric(c, a) for c in model.contacts):
+        return None
+    return k
+
+
 def is_axisymmetric_leaf(model, body) -> bool:
     """True when B_j may be written in a non-spinning frame: a leaf on a revolute joint about a
     coordinate axis, centre of mass on that axis, inertia invariant under rotation about it."""
@@ -104,8 +131,12 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
     # gravity enters as an upward acceleration g * up of the base (Featherstone): M_j kappa_j then
     # holds f_ext,j of eq. (6) for every body, with no wrench of its own
     acc0 = (tuple(scope.lets("b0_kv", S.scale(g, up0 if lift0 is None else lift0), "xyz")), (zero,) * 3)
-    states = [BodyState(0, None, None, I3, twist0, twist0, acc0, J0, tuple(up0), zero,
-                        _inertia(scope, 0, b0))]
+    k0 = root_spin_axis(model) if spin_free else None
+    frame0 = twist0
+    if k0 is not None:        # B0's frame does not spin about its axle: Omega0 minus its spin
+        frame0 = (twist0[0], tuple(zero if i == k0 else w for i, w in enumerate(twist0[1])))
+    states = [BodyState(0, None, None, I3, twist0, frame0, acc0, J0, tuple(up0), zero,
+                        _inertia(scope, 0, b0), k0 is not None)]
     for body in model.bodies[1:]:
         j, par = body.index, states[body.parent]
         joint = body.joint

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from mmsgen import api, firmware
+from mmsgen.reference import quat_mul
 
 from .conftest import MODELS, ROOT
 
@@ -125,8 +126,8 @@ def probes(cm):
     up = np.array([float(c) for c in cm.model.ground.up])
     for axis in (fwd, np.cross(up, fwd)):
         for angle in (np.pi / 2, -np.pi / 2, 1.5, 1.57):
-            x = base.copy()
-            x[:4] = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+            x = base.copy()      # the upright attitude turned about a ground axis
+            x[:4] = quat_mul(np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis]), base[:4])
             out.append(x)
     if "r1" in cm.meta["coordinates"]:
         for r1 in (np.pi / 2, -np.pi / 2, 1.6017, 1.60171, 3.0):
@@ -144,8 +145,15 @@ def moving(cm):
     """Initial values that set the model moving: the speed, or the first independent velocities.
     4.4 m/s is self-stable for every shipped bicycle (benchmark 4.29-6.02, paper 4.30-6.04,
     toroidal tyres 3.94-4.56), so 1e5 steps stay upright."""
-    if cm.meta["speed"]:
-        return {cm.meta["speed"]: 4.4} | ({"Omega0y": 0.5} if "Omega0y" in cm.meta["independent"] else {})
+    speed = cm.meta["speed"]
+    if speed:
+        value = 4.4
+        if cm.meta["velocity_names"].index(speed) >= 3:      # a spin: 4.4 m/s at the rolling radius
+            import sympy as sp
+            from mmsgen.model.loader import _numeric
+            value /= _numeric(cm.model.contacts[0].data["radius"], {q.symbol: sp.Float(q.default) for q in cm.model.parameters})
+        extra = {"Omega0y": 0.5} if "Omega0y" in cm.meta["independent"] and speed != "Omega0y" else {}
+        return {speed: value} | extra
     return {v: 1.0 for v in cm.meta["independent"][:2]}
 
 
