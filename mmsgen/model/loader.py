@@ -532,8 +532,9 @@ def _check_mobility(rd: _Reader, model: Model, n_rows: int):
     try:
         from ..dynamics import independent_rows, sample_configuration
         from ..reference import Reference
-        ref = Reference(model)
-        rank = len(independent_rows(ref.constraint_matrix(*sample_configuration(model, ref))))
+        with np.errstate(all="ignore"):     # absurd sizes give inf, then a rank: the checks below say so
+            ref = Reference(model)
+            rank = len(independent_rows(ref.constraint_matrix(*sample_configuration(model, ref))))
     except (ValueError, ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
         pass
     what = f"{n_rows} constraint rows" + (f" of rank {rank}" if rank != n_rows else "")
