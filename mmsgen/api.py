@@ -286,6 +286,11 @@ class CompiledModel:
             x[self.states.index(k)] = v
         return x
 
+    def initial_names(self) -> set:
+        """What an initial state may be given: independent velocities, joint angles, and the
+        reference body's x, y, yaw, roll and pitch."""
+        return set(self.meta["independent"]) | set(self.meta["coordinates"]) | {"x", "y", "yaw", "roll", "pitch"}
+
     def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
         """A consistent state from independent velocities, joint angles and the reference body's x, y,
         yaw and roll (Meijaard's convention); height and pitch follow from the contacts."""
@@ -293,7 +298,7 @@ class CompiledModel:
         from .reference import axis_rot
         values = dict(values or {})
         p = self.parameters() if p is None else p
-        allowed = set(self.meta["independent"]) | set(self.meta["coordinates"]) | {"x", "y", "yaw", "roll", "pitch"}
+        allowed = self.initial_names()
         for k in values:
             if k not in allowed:
                 raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")

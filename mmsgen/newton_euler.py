@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from . import contacts
 from . import spatial as S
 from .symbolic import Scope
 
@@ -51,66 +52,53 @@ class FreeDynamics:
     bodies: list = field(default_factory=list)
 
 
-def _contact_is_axisymmetric(contact, axis) -> bool:
-    """A contact that looks the same after any turn of its body about ``axis``: a wheel on that
-    axle or a sphere, centred on the axis."""
-    if contact.type not in ("disc_wheel", "toroidal_wheel", "sphere"):
-        return False
+def _coordinate_axis(axis):
+    """The index k of a coordinate axis +-e_k, or None."""
     a = [sp.simplify(x) for x in axis]
-    centre = [sp.simplify(x) for x in contact.data["center"]]
-    k = next(i for i in range(3) if a[i] != 0)
-    if any(centre[i] != 0 for i in range(3) if i != k):
-        return False
-    return contact.type == "sphere" or [sp.simplify(x) for x in contact.data["axis"]] == a
+    if sorted(a, key=str) not in (sorted([0, 0, 1], key=str), sorted([0, 0, -1], key=str)):
+        return None
+    return next(i for i in range(3) if a[i] != 0)
+
+
+def _axisymmetric_about(model, body, axis) -> int | None:
+    """k when ``body`` is unchanged by any turn about the coordinate axis ``axis`` = +-e_k: mass
+    centre on it, inertia invariant about it, and every contact on it round about it (a wheel on
+    that axle, a sphere on it: contacts.is_round); else None."""
+    k = _coordinate_axis(axis)
+    if k is None:
+        return None
+    others = [i for i in range(3) if i != k]
+    I = body.inertia
+    if any(sp.simplify(body.com[i]) != 0 for i in others) or any(sp.simplify(I[k][i]) != 0 for i in others):
+        return None
+    if sp.simplify(I[others[0]][others[1]]) != 0 or sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) != 0:
+        return None
+    if not all(contacts.is_round(c, axis) for c in model.contacts if c.body == body.index):
+        return None                     # a skate or a point on it turns with it
+    return k
 
 
 def root_spin_axis(model):
     """The axis k (0, 1, 2) about which B0 may be written in a non-spinning frame, or None: B0 alone
-    (no children), centre of mass on the coordinate axis of its contacts' wheels, inertia invariant
-    under rotation about it, and every contact on it a wheel on that axle or a sphere on it. Its
-    frame then turns with Omega0 minus the spin, and the spin angle never enters (a rolling disc,
-    a coin, a ball). A lone disc's spinning frame would make steady rolling unsteady in the state."""
-    b0 = model.bodies[0]
+    (no children), symmetric about the axle of its wheels. Its frame then turns with Omega0 minus
+    the spin, and the spin angle never enters (a rolling disc, a coin). A lone disc's spinning
+    frame would make steady rolling unsteady in the state."""
     if model.children(0) or not model.contacts:
         return None
     axes = {tuple(sp.simplify(x) for x in c.data["axis"]) for c in model.contacts if "axis" in c.data}
     if len(axes) != 1:
         return None
-    a = list(next(iter(axes)))
-    if sorted(a, key=str) not in (sorted([0, 0, 1], key=str), sorted([0, 0, -1], key=str)):
-        return None
-    k = next(i for i in range(3) if a[i] != 0)
-    others = [i for i in range(3) if i != k]
-    I = b0.inertia
-    if any(sp.simplify(b0.com[i]) != 0 for i in others) or any(sp.simplify(I[k][i]) != 0 for i in others):
-        return None
-    if sp.simplify(I[others[0]][others[1]]) != 0 or sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) != 0:
-        return None
-    if not all(_contact_is_axisymmetric(c, a) for c in model.contacts):
-        return None
-    return k
+    return _axisymmetric_about(model, model.bodies[0], next(iter(axes)))
 
 
 def is_axisymmetric_leaf(model, body) -> bool:
-    """True when B_j may be written in a non-spinning frame: a leaf on a revolute joint about a
-    coordinate axis, centre of mass on that axis, inertia invariant under rotation about it."""
+    """True when B_j may be written in a non-spinning frame: a leaf on a revolute joint (with no
+    spring: the angle would matter), symmetric about the joint's coordinate axis."""
     if body.joint is None or body.joint.type != "revolute" or model.children(body.index):
         return False
-    if body.joint.stiffness != 0:       # a spring makes the angle itself matter
+    if body.joint.stiffness != 0:
         return False
-    if not all(_contact_is_axisymmetric(c, body.joint.axis) for c in model.contacts if c.body == body.index):
-        return False                    # a skate or a point on it turns with it
-    axis = [sp.simplify(a) for a in body.joint.axis]
-    if sorted(axis, key=str) != sorted([0, 0, 1], key=str) and sorted(axis, key=str) != sorted([0, 0, -1], key=str):
-        return False
-    k = next(i for i in range(3) if axis[i] != 0)
-    others = [i for i in range(3) if i != k]
-    I = body.inertia
-    if any(sp.simplify(body.com[i]) != 0 for i in others):
-        return False
-    if any(sp.simplify(I[k][i]) != 0 for i in others) or sp.simplify(I[others[0]][others[1]]) != 0:
-        return False
-    return sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) == 0
+    return _axisymmetric_about(model, body, body.joint.axis) is not None
 
 
 def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: bool = True,

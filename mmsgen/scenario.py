@@ -45,20 +45,14 @@ def load_scenario(path) -> Scenario:
     doc, data, raw = read_yaml(path)
     schemas.check(doc, data, schemas.SCENARIO)
     rd = _Reader(doc, {})
-    allowed = ("name", "description", "model", "parameters", "initial", "duration", "step", "stepper",
-               "constants", "functions", "inputs")
-    rd.mapping(data, (), allowed, required=("name", "model", "duration", "step"))
     name = rd.name(data["name"], ("name",), "scenario name")
     model_path = data["model"]
-    if not isinstance(model_path, str):
-        rd.fail(("model",), "expected the path of a model file")
     model_path = (Path(path).parent / model_path).resolve()
     if not model_path.exists():
         rd.fail(("model",), f"model file {data['model']!r} not found (relative to the scenario)")
 
     def numbers(key):
         spec = data.get(key) or {}
-        rd.mapping(spec, (key,), list(spec) if isinstance(spec, dict) else ())
         out = {}
         for k, v in spec.items():
             e = rd.expr(v, (key, k))
@@ -77,26 +71,18 @@ def load_scenario(path) -> Scenario:
     if float(duration) / float(step) > 1e7:
         rd.fail(("step",), "more than 1e7 steps")
     stepper = data.get("stepper", "abm")
-    if stepper not in ("rk4", "abm"):
-        rd.fail(("stepper",), f"unknown stepper {stepper!r} (rk4, abm)")
     constants = numbers("constants")
     functions = {}
     fraw = data.get("functions") or {}
-    rd.mapping(fraw, ("functions",), list(fraw) if isinstance(fraw, dict) else ())
     for fname, spec in fraw.items():
         fpath = ("functions", fname)
         rd.name(fname, fpath, "function name")
-        rd.mapping(spec, fpath, ("args", "expr", "piecewise"), required=("args",))
-        args = rd.sequence(spec["args"], fpath + ("args",), 1, 8)
-        for k, a in enumerate(args):
-            if not isinstance(a, str) or not a.isidentifier() or len(a) > 64:
-                rd.fail(fpath + ("args", k), f"argument name must be an identifier, got {a!r}")
+        args = spec["args"]                  # shapes and names: schemas.SCENARIO
         if ("expr" in spec) == ("piecewise" in spec):
             rd.fail(fpath, "give exactly one of 'expr' and 'piecewise'")
         functions[fname] = (list(args), spec, fpath)
     laws = {}
     iraw = data.get("inputs") or {}
-    rd.mapping(iraw, ("inputs",), list(iraw) if isinstance(iraw, dict) else ())
     for iname, spec in iraw.items():
         laws[iname] = (spec, ("inputs", iname))
     return Scenario(name, str(path), hashlib.sha256(raw).hexdigest(), rd.text(data.get("description"), ("description",)),
@@ -111,19 +97,14 @@ def _definition(rd: _Reader, spec, path, symbols, functions):
     elif isinstance(spec, dict) and "expr" in spec:
         spec, path = spec["expr"], path + ("expr",)
     if isinstance(spec, list):
-        rd.sequence(spec, path, 1, 50)
         pieces = []
         for k, piece in enumerate(spec):
             ppath = path + (k,)
-            if not isinstance(piece, dict):
-                rd.fail(ppath, "a piece is {if: CONDITION, then: EXPR} or, last, {else: EXPR}")
             if "else" in piece:
-                rd.mapping(piece, ppath, ("else",))
                 if k != len(spec) - 1:
                     rd.fail(ppath, "'else' must be the last piece")
                 pieces.append((_expr(rd, piece["else"], ppath + ("else",), symbols, functions), True))
             else:
-                rd.mapping(piece, ppath, ("if", "then"), required=("if", "then"))
                 cond = _expr(rd, piece["if"], ppath + ("if",), symbols, functions, conditions=True)
                 if not isinstance(cond, (sp.logic.boolalg.Boolean, sp.core.relational.Relational)):
                     rd.fail(ppath + ("if",), "a condition must compare (<, <=, >, >=)")

@@ -146,7 +146,7 @@ def check(study: Study, cm) -> None:
         if not study.speeds:
             raise UsageError("--speeds is needed without --init")
         return
-    allowed = set(cm.meta["independent"]) | set(cm.meta["coordinates"]) | {"x", "y", "yaw", "roll", "pitch"}
+    allowed = cm.initial_names()
     for name in [n for n, _ in study.init] + list(study.fixed):
         if name not in allowed:
             raise UsageError(f"--init/--fixed: unknown initial value '{name}' (allowed: {', '.join(sorted(allowed))})")

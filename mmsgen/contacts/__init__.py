@@ -28,5 +28,16 @@ MODELS = {name: mod.build for name, mod in _MODULES.items()}
 ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in _MODULES.items()}
 
 
+def is_round(contact, axis) -> bool:
+    """A contact unchanged by any turn of its body about the coordinate axis ``axis``: its model
+    declares ROUND ('axle': a wheel on that axle, 'point': a sphere) and its centre is on the axis."""
+    import sympy as sp
+    kind = getattr(_MODULES[contact.type], "ROUND", None)
+    a = [sp.simplify(x) for x in axis]
+    if kind is None or any(sp.simplify(c) != 0 for c, ai in zip(contact.data["center"], a) if ai == 0):
+        return False
+    return kind == "point" or [sp.simplify(x) for x in contact.data["axis"]] == a
+
+
 def build(scope, model, contact, states, height0):
     return ContactKinematics(**MODELS[contact.type](scope, model, contact, states, height0))

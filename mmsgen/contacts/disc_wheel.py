@@ -21,6 +21,7 @@ from .point_support import point_rows
 
 
 ROW_SUFFIXES = ("x", "y", "z")   # labels of the rows: <contact>_<suffix>
+ROUND = "axle"                 # unchanged by turns about its axle (contacts.is_round)
 
 
 def _plane_axes(axis):

@@ -11,6 +11,7 @@ from .. import spatial as S
 from .point_support import point_rows
 
 ROW_SUFFIXES = ("x", "y", "z")   # labels of the rows: <contact>_<suffix>
+ROUND = "point"                 # unchanged by turns about its axle (contacts.is_round)
 
 
 def build(scope, model, contact, states, height0):

@@ -11,9 +11,9 @@ knife edge of radius r). Three rows, as for the disc wheel; rho = 0 gives the di
 """
 from __future__ import annotations
 
-from .disc_wheel import ROW_SUFFIXES, wheel
+from .disc_wheel import ROUND, ROW_SUFFIXES, wheel
 
-__all__ = ["ROW_SUFFIXES", "build"]
+__all__ = ["ROUND", "ROW_SUFFIXES", "build"]
 
 
 def build(scope, model, contact, states, height0):

@@ -30,10 +30,8 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "enum", "union", "typedef", "volatile"}
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
-CONTACT_TYPES = ("disc_wheel", "toroidal_wheel", "sphere", "skate", "point_support")
 CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "sphere": 3, "skate": 2, "point_support": 1}
 WHEELS = ("disc_wheel", "toroidal_wheel")
-JOINT_TYPES = ("revolute", "prismatic", "fixed")
 
 
 class ModelError(Exception):
@@ -140,15 +138,13 @@ class _Reader:
     def fail(self, path, message):
         self.doc.fail(path, message)
 
-    def mapping(self, value, path, allowed, required=()):
+    def mapping(self, value, path, allowed):
+        """Keys that the schema cannot know (e.g. the model's own coordinate names)."""
         if not isinstance(value, dict):
             self.fail(path, f"expected a mapping, got {_kind(value)}")
         for key in value:
             if key not in allowed:
                 self.fail(tuple(path) + (key,), f"unknown field (expected one of: {', '.join(allowed)})")
-        for key in required:
-            if key not in value:
-                self.fail(tuple(path) + (key,), "missing required field")
         return value
 
     def sequence(self, value, path, min_len=0, max_len=None):
@@ -226,24 +222,18 @@ def load_model(path: str | Path) -> Model:
     """Read, parse and check a model file."""
     doc, data, raw = read_yaml(path)
     schemas.check(doc, data, schemas.MODEL)
-    top_fields = ("name", "description", "parameters", "derived", "gravity", "ground", "reference",
-                  "bodies", "contacts", "independent_velocities", "speed", "outputs", "nominal")
     symbols: dict[str, sp.Symbol] = {}
     rd = _Reader(doc, symbols)
-    rd.mapping(data, (), top_fields, required=("name", "parameters", "bodies"))
     name = rd.name(data["name"], ("name",), "model name")
 
     # -- parameters ------------------------------------------------------------------------------
-    params_raw = rd.mapping(data["parameters"], ("parameters",), allowed=list(data["parameters"]) if isinstance(data["parameters"], dict) else ())
-    if len(params_raw) > 500:
-        rd.fail(("parameters",), "more than 500 parameters")
+    params_raw = data["parameters"]          # shapes, keys and sizes: schemas.MODEL
     parameters = []
     defaults: dict[sp.Symbol, sp.Expr] = {}
     for pname, spec in params_raw.items():
         ppath = ("parameters", pname)
         rd.name(pname, ppath, "parameter name")
         if isinstance(spec, dict):
-            rd.mapping(spec, ppath, ("value", "unit", "description"), required=("value",))
             value_raw, unit, desc = spec["value"], rd.text(spec.get("unit"), ppath + ("unit",)), rd.text(spec.get("description"), ppath + ("description",))
             vpath = ppath + ("value",)
         else:
@@ -264,15 +254,12 @@ def load_model(path: str | Path) -> Model:
 
     # -- derived quantities: expressions of parameters, substituted everywhere ---------------------
     derived_raw = data.get("derived") or {}
-    if not isinstance(derived_raw, dict):
-        rd.fail(("derived",), f"expected a mapping, got {_kind(derived_raw)}")
     for dname, spec in derived_raw.items():
         dpath = ("derived", dname)
         rd.name(dname, dpath, "derived name")
         if dname in symbols:
             rd.fail(dpath, f"'{dname}' is already defined")
         if isinstance(spec, dict):
-            rd.mapping(spec, dpath, ("expr", "unit", "description"), required=("expr",))
             spec, dpath = spec["expr"], dpath + ("expr",)
         symbols[dname] = rd.expr(spec, dpath)
 
@@ -293,7 +280,6 @@ def load_model(path: str | Path) -> Model:
 
     def frame(key, default_up="z", default_forward="x"):
         spec = data.get(key) or {}
-        rd.mapping(spec, (key,), ("up", "forward", "incline") if key == "ground" else ("up", "forward"))
         up = rd.vector(spec.get("up", default_up), (key, "up"))
         fwd = rd.vector(spec.get("forward", default_forward), (key, "forward"))
         upv = np.array([num(c, (key, "up"), "up") for c in up])
@@ -311,13 +297,11 @@ def load_model(path: str | Path) -> Model:
     reference = frame("reference")
 
     # -- bodies ----------------------------------------------------------------------------------------
-    bodies_raw = rd.sequence(data["bodies"], ("bodies",), 1, 200)
+    bodies_raw = data["bodies"]
     entries = []
     seen_names, seen_coords = {}, {}
     for k, braw in enumerate(bodies_raw):
         bpath = ("bodies", k)
-        rd.mapping(braw, bpath, ("name", "parent", "joint", "mass", "com", "inertia", "velocity_names"),
-                   required=("name", "mass", "inertia"))
         bname = rd.name(braw["name"], bpath + ("name",), "body name")
         if bname in seen_names:
             rd.fail(bpath + ("name",), f"duplicate body name '{bname}'")
@@ -361,7 +345,6 @@ def load_model(path: str | Path) -> Model:
             if "joint" in braw:
                 rd.fail(bpath + ("joint",), "the reference body has no joint (it moves freely on SE(3))")
             vn = braw.get("velocity_names", ["V0x", "V0y", "V0z", "Omega0x", "Omega0y", "Omega0z"])
-            rd.sequence(vn, bpath + ("velocity_names",), 6, 6)
             velocity_names[:0] = [rd.name(v, bpath + ("velocity_names", j), "velocity name") for j, v in enumerate(vn)]
         else:
             if "velocity_names" in braw:
@@ -392,40 +375,30 @@ def load_model(path: str | Path) -> Model:
     # -- contacts ---------------------------------------------------------------------------------------
     contacts = []
     contacts_raw = data.get("contacts") or []
-    rd.sequence(contacts_raw, ("contacts",), 0, 100)
     contact_names = set()
-    for k, craw in enumerate(contacts_raw):
+    for k, craw in enumerate(contacts_raw):     # which model takes which field: schemas.MODEL
         cpath = ("contacts", k)
-        rd.mapping(craw, cpath, ("name", "type", "body", "radius", "crown", "center", "axis", "point", "direction",
-                                 "angle_name"), required=("name", "type", "body"))
         cname = rd.name(craw["name"], cpath + ("name",), "contact name")
         if cname in contact_names:
             rd.fail(cpath + ("name",), f"duplicate contact name '{cname}'")
         contact_names.add(cname)
         ctype = craw["type"]
-        if ctype not in CONTACT_TYPES:
-            rd.fail(cpath + ("type",), f"unknown contact model {ctype!r} (known: {', '.join(CONTACT_TYPES)})")
         cbody = craw["body"]
-        if not isinstance(cbody, str) or cbody not in index_of:
+        if cbody not in index_of:
             rd.fail(cpath + ("body",), f"unknown body {cbody!r} (bodies: {', '.join(index_of)})")
         bi = index_of[cbody]
         cdata = {}
-        if ctype in WHEELS:
-            if "radius" not in craw:
-                rd.fail(cpath + ("radius",), "missing required field")
+        if "radius" in craw:        # wheels and spheres
             cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
             if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
                 rd.fail(cpath + ("radius",), "radius must be positive")
-            if ctype == "toroidal_wheel":
-                if "crown" not in craw:
-                    rd.fail(cpath + ("crown",), "missing required field (the tyre's crown radius)")
-                cdata["crown"] = rd.expr(craw["crown"], cpath + ("crown",))
-                crown = num(cdata["crown"], cpath + ("crown",), "crown")
-                if not 0 <= crown < num(cdata["radius"], cpath + ("radius",), "radius"):
-                    rd.fail(cpath + ("crown",), "crown radius must be at least 0 and below the wheel radius")
-            elif "crown" in craw:
-                rd.fail(cpath + ("crown",), "not a field of a disc_wheel contact (use toroidal_wheel)")
             cdata["center"] = rd.vector(craw.get("center", [0, 0, 0]), cpath + ("center",))
+        if "crown" in craw:         # a toroidal tyre
+            cdata["crown"] = rd.expr(craw["crown"], cpath + ("crown",))
+            crown = num(cdata["crown"], cpath + ("crown",), "crown")
+            if not 0 <= crown < num(cdata["radius"], cpath + ("radius",), "radius"):
+                rd.fail(cpath + ("crown",), "crown radius must be at least 0 and below the wheel radius")
+        if ctype in WHEELS:
             if "axis" in craw:
                 cdata["axis"] = rd.vector(craw["axis"], cpath + ("axis",))
             else:  # default: the axle is the axis of the body's joint
@@ -433,30 +406,13 @@ def load_model(path: str | Path) -> Model:
             av = np.array([num(c, cpath + ("axis",), "axis") for c in cdata["axis"]])
             if abs(np.linalg.norm(av) - 1) > 1e-9:
                 rd.fail(cpath + ("axis",), "axis must be a unit vector")
-        elif ctype == "sphere":
-            for key in ("crown", "axis", "point", "direction"):
-                if key in craw:
-                    rd.fail(cpath + (key,), "not a field of a sphere contact")
-            if "radius" not in craw:
-                rd.fail(cpath + ("radius",), "missing required field")
-            cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
-            if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
-                rd.fail(cpath + ("radius",), "radius must be positive")
-            cdata["center"] = rd.vector(craw.get("center", [0, 0, 0]), cpath + ("center",))
-        else:   # a material point of the body: skate or point support
-            for key in ("radius", "crown", "center", "axis"):
-                if key in craw:
-                    rd.fail(cpath + (key,), f"not a field of a {ctype} contact")
+        if ctype in ("skate", "point_support"):     # a material point of the body
             cdata["point"] = rd.vector(craw.get("point", [0, 0, 0]), cpath + ("point",))
-            if ctype == "skate":
-                if "direction" not in craw:
-                    rd.fail(cpath + ("direction",), "missing required field")
-                cdata["direction"] = rd.vector(craw["direction"], cpath + ("direction",))
-                dv = np.array([num(c, cpath + ("direction",), "direction") for c in cdata["direction"]])
-                if abs(np.linalg.norm(dv) - 1) > 1e-9:
-                    rd.fail(cpath + ("direction",), "direction must be a unit vector")
-            elif "direction" in craw:
-                rd.fail(cpath + ("direction",), "not a field of a point_support contact")
+        if ctype == "skate":
+            cdata["direction"] = rd.vector(craw["direction"], cpath + ("direction",))
+            dv = np.array([num(c, cpath + ("direction",), "direction") for c in cdata["direction"]])
+            if abs(np.linalg.norm(dv) - 1) > 1e-9:
+                rd.fail(cpath + ("direction",), "direction must be a unit vector")
         angle = craw.get("angle_name", f"psi_{cname}")
         rd.name(angle, cpath + ("angle_name",), "angle name")
         contacts.append(Contact(cname, ctype, bi, cdata, angle))
@@ -467,7 +423,6 @@ def load_model(path: str | Path) -> Model:
     independent = None
     indep_raw = data.get("independent_velocities", "auto")
     if indep_raw != "auto":
-        rd.sequence(indep_raw, ("independent_velocities",), 1)
         independent = []
         for j, v in enumerate(indep_raw):
             if v not in velocity_names:
@@ -487,7 +442,6 @@ def load_model(path: str | Path) -> Model:
     rd_out = _Reader(doc, out_symbols)
     outputs = []
     outputs_raw = data.get("outputs") or {}
-    rd.mapping(outputs_raw, ("outputs",), list(outputs_raw) if isinstance(outputs_raw, dict) else ())
     for oname, spec in outputs_raw.items():
         opath = ("outputs", oname)
         rd.name(oname, opath, "output name")
@@ -495,7 +449,6 @@ def load_model(path: str | Path) -> Model:
             rd.fail(opath, f"'{oname}' is already a state name")
         unit = desc = ""
         if isinstance(spec, dict):
-            rd.mapping(spec, opath, ("expr", "unit", "description"), required=("expr",))
             unit, desc = rd.text(spec.get("unit"), opath + ("unit",)), rd.text(spec.get("description"), opath + ("description",))
             spec, opath = spec["expr"], opath + ("expr",)
         outputs.append(Output(oname, rd_out.expr(spec, opath), unit, desc))
@@ -546,13 +499,7 @@ def _check_mobility(rd: _Reader, model: Model, n_rows: int):
 
 
 def _joint(rd: _Reader, raw, path, num) -> Joint:
-    fixed = isinstance(raw, dict) and raw.get("type") == "fixed"
-    rd.mapping(raw, path, ("type", "origin", "rotation") if fixed else
-               ("type", "coordinate", "rate", "origin", "rotation", "axis", "spring", "damper"),
-               required=("type",) if fixed else ("type", "coordinate"))
-    jtype = raw["type"]
-    if jtype not in JOINT_TYPES:
-        rd.fail(path + ("type",), f"unknown joint type {jtype!r} (known: {', '.join(JOINT_TYPES)})")
+    fixed = raw["type"] == "fixed"      # the fields of each joint type: schemas.JOINT
     origin = rd.vector(raw.get("origin", [0, 0, 0]), path + ("origin",))
     for j, c in enumerate(origin):
         num(c, path + ("origin", j), "origin")
@@ -571,7 +518,6 @@ def _joint(rd: _Reader, raw, path, num) -> Joint:
     stiffness, rest, damping = sp.Integer(0), sp.Integer(0), sp.Integer(0)
     if "spring" in raw:
         spath = path + ("spring",)
-        rd.mapping(raw["spring"], spath, ("stiffness", "rest"), required=("stiffness",))
         stiffness = rd.expr(raw["spring"]["stiffness"], spath + ("stiffness",))
         if not num(stiffness, spath + ("stiffness",), "stiffness") >= 0:
             rd.fail(spath + ("stiffness",), "a spring's stiffness must be >= 0")
@@ -581,7 +527,7 @@ def _joint(rd: _Reader, raw, path, num) -> Joint:
         damping = rd.expr(raw["damper"], path + ("damper",))
         if not num(damping, path + ("damper",), "damping") >= 0:
             rd.fail(path + ("damper",), "a damper's coefficient must be >= 0")
-    return Joint(jtype, coord, rate, origin, rotation, axis, stiffness, rest, damping)
+    return Joint(raw["type"], coord, rate, origin, rotation, axis, stiffness, rest, damping)
 
 
 def _check_inertia(rd: _Reader, inertia, path, num):
