@@ -317,7 +317,7 @@ class CompiledModel:
             x[7 + k] = values.get(c, model.nominal.get(c, 0.0))
         for nm in self.meta["independent"]:
             x[self.states.index(nm)] = values.get(nm, 0.0)
-        h, _ = self.residuals(x, p)
+        h = self.residuals(x, p)[0][:len(model.contacts)]      # contact heights (then the couplings)
         if len(h):
             x[4:7] -= up * float(np.mean(h))
         return self.project(x, p)

@@ -143,6 +143,11 @@ def info(model_path):
         if "crown" in c.data:
             detail += f", crown {c.data['crown']}"
         echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {CONTACT_ROWS[c.type]} rows")
+    if model.couplings:
+        echo(f"couplings ({len(model.couplings)}):")
+        for cp in model.couplings:
+            echo(f"  {cp.name}: {cp.expr} = 0, follower {cp.follower}, 1 row"
+                 + (f"; {cp.description}" if cp.description else ""))
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
          + ("" if rank == m else f" (redundant: {m - rank} of them follow from the others)"))

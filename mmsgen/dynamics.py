@@ -16,6 +16,7 @@ import numpy as np
 import sympy as sp
 
 from . import contacts as contact_models
+from . import couplings as coupling_models
 from . import newton_euler as ne
 from . import reduction as red
 from . import spatial as S
@@ -84,7 +85,8 @@ def state_names(model: Model, independent_names) -> list[str]:
 
 def sample_configuration(model: Model, ref: Reference):
     """A generic configuration (fixed, deterministic): small roll, pitch and yaw, joints off
-    nominal, then pitched and rolled onto the contacts (heights zero), since the rank of (A, B) on
+    nominal (the couplings' followers solved), then pitched and rolled onto the contacts (heights
+    zero), since the rank of (A, B) on
     the contact manifold is what counts (four supports of a board give four vertical rows of rank
     three only when they all touch the ground)."""
     n = model.n_joints
@@ -92,6 +94,7 @@ def sample_configuration(model: Model, ref: Reference):
     angles = 0.05 + 0.1 * rng.random(3)
     R = _rotation_from_body_angles(model, angles)
     r = np.array([model.nominal.get(c, 0.0) for c in model.coordinates]) + 0.1 + 0.2 * rng.random(n)
+    r = ref.onto_couplings(r)           # the couplings' followers solved first: the contacts depend on r
     return _onto_contacts(model, ref, R, r), r
 
 
@@ -258,6 +261,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
 
     # constraints (10) and the velocity of the contact points
     kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
+    kin += [contact_models.ContactKinematics(**coupling_models.build(scope, model, cp, coords, v))
+            for cp in model.couplings]
     C_all = [row for k in kin for row in k.rows]
     Cv = [e for k in kin for e in k.velocity]
     # the rows as emitted, at the sample configuration: which to keep, and the LU pivots
@@ -321,8 +326,10 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         "pitch": {sigma[i]: e for i, e in enumerate(S.cross(sigma, lat))},
         "roll": {sigma[i]: e for i, e in enumerate(S.cross(sigma, fwd))},
     }
+    directions.update({cp.follower: {coords[cp.follower]: sp.Integer(1)} for cp in model.couplings})
     free_coords = _choose_free_coordinates(model, ref)
-    hjac = [[scope.derivative(h, directions[fc], fc) for fc in free_coords] for h in holo]
+    tags = {fc: fc if fc in FREE_COORDINATES else f"free{7 + model.coordinates.index(fc)}" for fc in free_coords}
+    hjac = [[scope.derivative(h, directions[fc], tags[fc]) for fc in free_coords] for h in holo]
 
     # named outputs: yaw, roll, pitch (Meijaard's convention), model outputs, contact angles
     out_q, out_e = [], []
@@ -371,12 +378,10 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         model=model, scope=scope, states=quantities,
         inputs=[Quantity(f"tau_{c}", "N m", f"torque of joint {c}") for c in model.coordinates],
         params=[Quantity(p.name, p.unit, p.description) for p in model.parameters],
-        lambdas=[Quantity(f"lambda{k + 1}", "N", _lambda_doc(lab))
-                 for k, lab in enumerate(lab for kk in kin for lab in kk.row_labels)],
-        holonomic=[Quantity(f"height_{k.name}", "m", f"height of the contact point of '{k.name}' above the ground")
-                   for k in kin],
-        velocity_rows=[Quantity(f"cv_{lab}", "m/s", "velocity of the contact material point, wheel frame axes")
-                       for kk in kin for lab in kk.row_labels],
+        lambdas=[Quantity(f"lambda{k + 1}", *_lambda_doc(kk, lab))
+                 for k, (kk, lab) in enumerate((kk, lab) for kk in kin for lab in kk.row_labels)],
+        holonomic=[_holonomic_quantity(k) for k in kin],
+        velocity_rows=[_velocity_row_quantity(kk, lab) for kk in kin for lab in kk.row_labels],
         outputs=out_q, independent=indep, dependent=dep, free_coordinates=free_coords,
         symbol_names=symbol_names, timings=timings,
         spin_free=[b.name for b, st in zip(model.bodies, states) if st.spin_free],
@@ -446,11 +451,27 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     return dyn
 
 
-def _lambda_doc(label: str) -> str:
+def _lambda_doc(kin, label: str) -> tuple:
+    """(unit, description) of the multiplier of one row."""
     contact, direction = label.rsplit("_", 1)
+    if kin.kind == "coupling":
+        return "", (f"multiplier of the coupling '{contact}': the joints receive d phi / d r times it "
+                    "(a torque per unit of phi on a revolute joint)")
     if direction in ("x", "y", "z"):
-        return f"ground force on '{contact}' along the {direction} axis of F0"
-    return f"{direction} ground force on '{contact}'"
+        return "N", f"ground force on '{contact}' along the {direction} axis of F0"
+    return "N", f"{direction} ground force on '{contact}'"
+
+
+def _holonomic_quantity(kin) -> Quantity:
+    if kin.kind == "coupling":
+        return Quantity(f"phi_{kin.name}", "", f"residual of the coupling '{kin.name}' (phi = 0)")
+    return Quantity(f"height_{kin.name}", "m", f"height of the contact point of '{kin.name}' above the ground")
+
+
+def _velocity_row_quantity(kin, label) -> Quantity:
+    if kin.kind == "coupling":
+        return Quantity(f"cv_{label}", "", f"rate d phi / dt of the coupling '{kin.name}'")
+    return Quantity(f"cv_{label}", "m/s", "velocity of the contact material point, wheel frame axes")
 
 
 def _reference_axis(model, which):
@@ -458,9 +479,9 @@ def _reference_axis(model, which):
 
 
 def _choose_free_coordinates(model, ref: Reference):
-    """Which of (height, pitch, roll) the projection adjusts: greedily, while the holonomic Jacobian
-    at the nominal configuration gains rank."""
-    nh = len(model.contacts)
+    """Which of (height, pitch, roll) and the couplings' followers the projection adjusts: greedily,
+    while the holonomic Jacobian at the nominal configuration gains rank."""
+    nh = len(model.contacts) + len(model.couplings)
     if nh == 0:
         return []
     x0 = nominal_state_guess(model, ref, {})
@@ -468,7 +489,7 @@ def _choose_free_coordinates(model, ref: Reference):
     cols = []
     chosen = []
     eps = 1e-6
-    for fc in FREE_COORDINATES:
+    for fc in FREE_COORDINATES + tuple(cp.follower for cp in model.couplings):
         x1 = perturb(model, x0, fc, eps)
         col = (ref.heights(x1) - base) / eps
         trial = np.column_stack(cols + [col])
@@ -481,8 +502,12 @@ def _choose_free_coordinates(model, ref: Reference):
 
 
 def perturb(model, x, coordinate, delta):
-    """Move a state along a free coordinate (height, or a body rotation about left/forward)."""
+    """Move a state along a free coordinate (height, a body rotation about left/forward, or a joint
+    coordinate)."""
     x = np.array(x, dtype=float)
+    if coordinate in model.coordinates:
+        x[7 + list(model.coordinates).index(coordinate)] += delta
+        return x
     if coordinate == "height":
         x[4:7] += delta * np.array([float(c) for c in model.ground.up])
         return x
@@ -503,7 +528,7 @@ def nominal_state_guess(model, ref, values):
     x[:4] = q
     for k, c in enumerate(model.coordinates):
         x[7 + k] = values.get(c, model.nominal.get(c, 0.0))
-    heights = ref.heights(x)
+    heights = ref.contact_heights(x)
     if len(heights):
         x[4:7] -= np.array([float(c) for c in model.ground.up]) * float(np.mean(heights))
     return x

@@ -5,7 +5,8 @@ frame, Jacobians are built from dense 6x6 adjoint matrices, the inertia matrix i
 the time derivatives Jdot v and Cdot v are taken by complex step along the motion, and the
 contact constraints are projected out with a numerical (SVD) null space as the paper's Matlab did
 (§6.3): a = N w + a_p with C a_p = -Cdot v, N^T M N w = N^T (tau - F - M a_p), and the multipliers
-solve C^T lambda = M a + F - tau in the least-squares sense.
+solve C^T lambda = M a + F - tau in the least-squares sense. A coupling phi(r) = 0 adds the row
+d phi / d r (its gradient by SymPy, evaluated by NumPy) on the joint rates.
 """
 from __future__ import annotations
 
@@ -98,7 +99,16 @@ class Reference:
                 entry[key] = np.array([_f(x, subs) for x in val]) if isinstance(val, tuple) else _f(val, subs)
             self.contacts.append(entry)
         self.N = model.n_velocities
-        self.m = sum(CONTACT_ROWS[c["type"]] for c in self.contacts)
+        # couplings phi(r) = 0: phi and its gradient over the joint coordinates, as numpy functions
+        # (complex arguments allowed, for the complex-step derivatives)
+        r_syms = [sp.Symbol(c, real=True) for c in model.coordinates]
+        self.couplings = []
+        for cp in model.couplings:
+            phi = cp.expr.xreplace(subs)
+            self.couplings.append((sp.lambdify([r_syms], phi, "numpy"),
+                                   sp.lambdify([r_syms], [sp.diff(phi, s) for s in r_syms], "numpy"),
+                                   list(model.coordinates).index(cp.follower)))
+        self.m = sum(CONTACT_ROWS[c["type"]] for c in self.contacts) + len(self.couplings)
         names = list(model.velocity_names)
         indep = independent or model.independent
         self.independent = [names.index(v) for v in indep] if indep else None
@@ -174,7 +184,27 @@ class Reference:
                 dirs = np.array(dirs)
             C[row:row + len(dirs)] = dirs @ Vp
             row += len(dirs)
+        for _, grad, _ in self.couplings:        # (d phi / d r) rdot = 0
+            C[row, 6:] = np.asarray(grad(r), dtype=C.dtype)
+            row += 1
         return C
+
+    def coupling_residuals(self, r):
+        return np.array([phi(r) for phi, _, _ in self.couplings], dtype=np.result_type(r, float))
+
+    def onto_couplings(self, r, iterations=30):
+        """r with each coupling's follower solved (Newton) so that every phi(r) = 0."""
+        r = np.array(r, dtype=float)
+        if not self.couplings:
+            return r
+        idx = [k for _, _, k in self.couplings]
+        for _ in range(iterations):
+            h = self.coupling_residuals(r)
+            if np.max(np.abs(h)) < 1e-15:
+                break
+            J = np.array([np.asarray(grad(r), dtype=float) for _, grad, _ in self.couplings])[:, idx]
+            r[idx] -= np.linalg.solve(J, h)
+        return r
 
     # -- state handling -----------------------------------------------------------------------------
     def split_state(self, x):
@@ -274,7 +304,13 @@ class Reference:
             Vg += 0.5 * b["spring"][0] * (r[j] - b["spring"][1]) ** 2
         return T, Vg
 
-    def heights(self, x):
+    def contact_heights(self, x):
         q, pos, r, nu = self.split_state(x)
         R = quat_to_R(np.asarray(q, float))
         return np.array([self.up_e @ pos + h for _, _, h in self.contact_points(R, r)])
+
+    def heights(self, x):
+        """The holonomic residuals, as the generated code orders them: contact heights, then the
+        couplings' phi."""
+        r = self.split_state(x)[2]
+        return np.concatenate([self.contact_heights(x), self.coupling_residuals(np.asarray(r, float))])

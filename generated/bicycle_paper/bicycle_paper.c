@@ -2134,7 +2134,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     /* contact point velocities and heights */
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
-    /* derivatives of the heights along the free coordinates */
+    /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_b1_upx = c1*pc*up0_y + c1*pc_7*up0_x;
     const real_t dpitch_b1_upz = t3;
     const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;

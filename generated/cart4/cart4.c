@@ -2031,7 +2031,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
     const real_t fl_height = b3_z + fl_Px*up0_x - fl_Py*up0_z + x_pos_z;
     const real_t fr_height = b4_z + fr_Px*up0_x - fr_Py*up0_z + x_pos_z;
-    /* derivatives of the heights along the free coordinates */
+    /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_rl_Px = t6;
     const real_t dpitch_rl_Py = t5;
     const real_t dpitch_rl_height = dpitch_rl_Px*up0_x - dpitch_rl_Py*up0_z - rl_Px*up0_z - rl_Py*up0_x;

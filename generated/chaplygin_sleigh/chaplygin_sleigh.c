@@ -814,7 +814,7 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t left_height = t3 + t4;
     const real_t right_height = -t3 + t4;
     const real_t t5 = -0.5*up0_z;
-    /* derivatives of the heights along the free coordinates */
+    /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_left_height = t5;
     const real_t t6 = 0.25*up0_z;
     const real_t droll_left_height = t6;

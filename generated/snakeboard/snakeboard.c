@@ -1748,7 +1748,7 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t back_side_height = b3_upy*p_sw + t6;
     const real_t t7 = p_hb*up0_x;
     const real_t t8 = p_l*up0_z;
-    /* derivatives of the heights along the free coordinates */
+    /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_b2_z = -t7 - t8;
     const real_t t9 = p_hb*up0_y;
     const real_t droll_b2_z = t9;

@@ -1043,7 +1043,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t left_height = b1_z + left_Px*up0_x - left_Py*up0_z + x_pos_z;
     const real_t right_height = b2_z + x_pos_z + right_Px*up0_x - right_Py*up0_z;
     const real_t t5 = p_d*up0_z;
-    /* derivatives of the heights along the free coordinates */
+    /* derivatives of the holonomic residuals along the free coordinates */
     const real_t droll_b1_z = t5;
     const real_t t6 = -2*up0_y*up0_z;
     const real_t droll_left_d2 = t6;

@@ -44,6 +44,7 @@ SECTIONS = [   # in the order the data flows: configuration first, then velociti
     (r"^b\d+_f", "body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"),
     (r"^c\d+_\d+_f|^Q\d+", "backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A)"),
     (r"_vP[xyz0-9]$|_height$", "contact point velocities and heights"),
+    (r"_v?phi$", "couplings: their residuals phi(r) and rates (d phi / d r) rdot"),
     (r"^dt_", "time derivatives along the motion, for Cdot v (eq. 12)"),
     (r"^Hd_", "Hdot nu = -C_D^-1 Cdot v (eq. 12)"),
     (r"^(MH|g)\d", "M H and F - tau + M Hdot nu"),
@@ -51,14 +52,14 @@ SECTIONS = [   # in the order the data flows: configuration first, then velociti
     (r"^nud_", "reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13)"),
     (r"^(aD|res)\d|^lam", "Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)"),
     (r"^(T|V)$", "energy"),
-    (r"^d(height|pitch|roll)_", "derivatives of the heights along the free coordinates"),
+    (r"^d(height|pitch|roll|free\d+)_", "derivatives of the holonomic residuals along the free coordinates"),
     (r"^dj[xu]\d+_", "Jacobians of the state derivative (forward mode)"),
     (r"^Rsae", "attitude in Meijaard's axes (x forward, y right, z down)"),
     (r"^pc", "parameter-only subexpressions"),
 ]
 
 
-DERIVATIVE = re.compile(r"^d(t|height|pitch|roll|j[xu]\d+)_")   # names made by Scope.derivative
+DERIVATIVE = re.compile(r"^d(t|height|pitch|roll|free\d+|j[xu]\d+)_")   # names made by Scope.derivative
 
 
 def _section_rank(name: str) -> int | None:
@@ -214,7 +215,9 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     up = [float(c) for c in model.ground.up]
     free = []
     for fc in dyn.free_coordinates:
-        if fc == "height":
+        if fc in model.coordinates:         # a coupling's follower: a joint coordinate of the state
+            free.append(dict(kind="joint", name=fc, index=7 + list(model.coordinates).index(fc)))
+        elif fc == "height":
             free.append(dict(kind="height", vec=up))
         else:
             axis = model.reference.left if fc == "pitch" else model.reference.forward

@@ -20,6 +20,7 @@ class ContactKinematics:
     point: tuple          # contact point in the body's kinematic frame
     to_reference: tuple   # rotation from the frame of the rows to F0 (for the multipliers)
     point0: tuple         # contact point in F0
+    kind: str = "contact"  # or 'coupling' (mmsgen.couplings: a relation between joint coordinates)
 
 
 _MODULES = {"disc_wheel": disc_wheel, "toroidal_wheel": toroidal_wheel, "sphere": sphere, "skate": skate,

@@ -20,7 +20,7 @@ import yaml
 from .expr import ExprError, parse_expr
 from . import schemas
 from .fixed import merge_fixed
-from .schema import Body, Contact, Frame, Joint, Model, Output, Parameter
+from .schema import Body, Contact, Coupling, Frame, Joint, Model, Output, Parameter
 
 IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "int", "double",
@@ -459,16 +459,50 @@ def load_model(path: str | Path) -> Model:
     for cname, v in nominal_raw.items():
         nominal[cname] = num(rd.expr(v, ("nominal", cname)), ("nominal", cname), "nominal value")
 
+    couplings = _couplings(rd_out, data.get("couplings") or [], coord_symbols, contact_names, num, defaults, nominal)
+
     model = Model(
         name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
         description=rd.text(data.get("description"), ("description",)),
         parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
         gravity=gravity, ground=ground, reference=reference,
         velocity_names=tuple(velocity_names), independent=independent, speed=speed,
-        outputs=tuple(outputs), nominal=nominal,
+        outputs=tuple(outputs), nominal=nominal, couplings=couplings,
     )
-    _check_mobility(rd, model, n_rows)
+    _check_mobility(rd, model, n_rows + len(couplings))
     return model
+
+
+def _couplings(rd: _Reader, raw, coord_symbols, contact_names, num, defaults, nominal) -> tuple:
+    """The holonomic relations between joint coordinates: each names a coordinate of the model as
+    its follower, on which its constraint must depend (at the nominal configuration, so that the
+    projection can solve for it)."""
+    out, seen = [], set(contact_names)
+    for k, craw in enumerate(raw):
+        cpath = ("couplings", k)
+        cname = rd.name(craw["name"], cpath + ("name",), "coupling name")
+        if cname in seen:
+            rd.fail(cpath + ("name",), f"name '{cname}' is already used by a contact or coupling")
+        seen.add(cname)
+        follower = craw["follower"]
+        if follower not in coord_symbols:
+            rd.fail(cpath + ("follower",), f"unknown joint coordinate {follower!r} "
+                                           f"(coordinates: {', '.join(coord_symbols) or 'none'})")
+        if follower in {c.follower for c in out}:
+            rd.fail(cpath + ("follower",), f"coordinate '{follower}' already follows another coupling")
+        phi = rd.expr(craw["constraint"], cpath + ("constraint",))
+        if not phi.free_symbols & set(coord_symbols.values()):
+            rd.fail(cpath + ("constraint",), "the constraint must depend on joint coordinates")
+        at_nominal = {s: sp.Float(nominal.get(c, 0.0), 17) for c, s in coord_symbols.items()}
+        at_nominal.update(defaults)
+        slope = num(sp.diff(phi, coord_symbols[follower]).xreplace(at_nominal), cpath + ("constraint",),
+                    f"the derivative of the constraint with respect to '{follower}' at the nominal joint angles")
+        num(phi.xreplace(at_nominal), cpath + ("constraint",), "the constraint at the nominal joint angles")
+        if abs(slope) < 1e-9:
+            rd.fail(cpath + ("follower",), f"the constraint does not vary with '{follower}' at the nominal "
+                                           "configuration, so it cannot determine it")
+        out.append(Coupling(cname, follower, phi, rd.text(craw.get("description"), cpath + ("description",))))
+    return tuple(out)
 
 
 def _check_mobility(rd: _Reader, model: Model, n_rows: int):
@@ -488,7 +522,7 @@ def _check_mobility(rd: _Reader, model: Model, n_rows: int):
         with np.errstate(all="ignore"):     # absurd sizes give inf, then a rank: the checks below say so
             ref = Reference(model)
             rank = len(independent_rows(ref.constraint_matrix(*sample_configuration(model, ref))))
-    except (ValueError, ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
+    except (ValueError, TypeError, ZeroDivisionError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
         pass
     what = f"{n_rows} constraint rows" + (f" of rank {rank}" if rank != n_rows else "")
     if rank >= n_vel:

@@ -65,6 +65,18 @@ class Contact:
 
 
 @dataclass(frozen=True)
+class Coupling:
+    """A holonomic relation phi(r) = 0 between joint coordinates (a closed linkage such as an
+    Ackermann steering, or gears): its row d phi / d r . rdot = 0 joins the constraints (10), its
+    multiplier is the generalised force the linkage transmits, and the projection on the holonomic
+    constraints adjusts ``follower`` to keep phi at zero."""
+    name: str
+    follower: str               # the coordinate the relation determines
+    expr: sp.Expr               # phi, in the joint coordinates and the parameters
+    description: str = ""
+
+
+@dataclass(frozen=True)
 class Output:
     name: str
     expr: sp.Expr
@@ -103,6 +115,7 @@ class Model:
     speed: str | None                   # the independent velocity that is the forward speed
     outputs: tuple[Output, ...] = field(default_factory=tuple)
     nominal: dict = field(default_factory=dict)   # nominal joint angles for linearisation
+    couplings: tuple[Coupling, ...] = field(default_factory=tuple)
 
     @property
     def n_joints(self) -> int:

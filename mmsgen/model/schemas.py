@@ -69,6 +69,9 @@ CONTACT = {"type": "object", "required": ["name", "type", "body"],
                                               **fields}}}
                      for kind, (fields, required) in _CONTACT_FIELDS.items()]}
 
+COUPLING = {"type": "object", "additionalProperties": False, "required": ["name", "follower", "constraint"],
+            "properties": {"name": NAME, "follower": NAME, "constraint": EXPR, "description": TEXT}}
+
 MODEL = {
     "type": "object", "additionalProperties": False, "required": ["name", "parameters", "bodies"],
     "properties": {
@@ -78,6 +81,7 @@ MODEL = {
         "gravity": EXPR, "ground": GROUND, "reference": FRAME,
         "bodies": {"type": "array", "items": BODY, "minItems": 1, "maxItems": 200},
         "contacts": {"type": "array", "items": CONTACT, "maxItems": 100},
+        "couplings": {"type": "array", "items": COUPLING, "maxItems": 100},
         "independent_velocities": {"oneOf": [{"const": "auto"},
                                              {"type": "array", "items": NAME, "minItems": 1, "maxItems": 400}],
                                    "expected": "auto or a list of velocity names"},
