@@ -1,0 +1,171 @@
+"""The car with Ackermann steering: a coupling (the steering linkage) closes the tree, and the
+answers below are derived by hand, not by mmsgen.
+
+Geometry (wheel base wb, half track d, left steer angle dL > 0 turning left): Ackermann's
+condition puts every axle through one centre on the rear axle line, a distance
+
+    R = wb / tan(dL) + d
+
+to the left of the rear axle's middle O0; the right steer angle then satisfies
+cot(dR) - cot(dL) = 2 d / wb. With no slip, O0 moves at V0x on a circle of radius R, the chassis
+turns at Omega = V0x / R, and the rear wheels spin at (V0x -+ Omega d) / r.
+
+Steady turn: with no steering torque, a constant speed and steer angle are an exact motion. Every
+body's mass centre lies on its kingpin or in the chassis, so the ground's forces have no moment
+about the kingpins; the total ground force is then (M = mc + 4 mw + 2 mk, G the mass centre)
+
+    sum lambda = M (-Omega^2 (G - C)) + M g up,     C = (0, R, 0) in the chassis' axes,
+
+the centripetal force of the whole car, a check on the multipliers of a redundant set (each is
+not unique, their sum is).
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mmsgen.reference import Reference, quat_to_R
+
+from .conftest import MODELS, ROOT, compiled, mmsgen_info
+
+
+@pytest.fixture(scope="module")
+def car():
+    return compiled("car_ackermann")
+
+
+def test_info_reports_the_coupling_and_the_rank():
+    out = mmsgen_info(MODELS / "car_ackermann.yaml")
+    assert "couplings (1):" in out and "ackermann:" in out and "follower dFR" in out
+    assert "constraints: 13 rows, rank 10" in out and "not unique" in out
+    assert "12 velocities - 10 constraints = 2" in out
+
+
+def test_steady_turn_follows_ackermann_geometry(car):
+    """10 s at 5 m/s and dL = 0.3 rad, RK4 at 1 ms: the circle of radius R to 1e-12 m, the yaw
+    rate, the wheel spins and the right steer angle to rounding; the RK4 error of a uniform
+    rotation at Omega h = 5e-4 rad a step is below 1e-13 here."""
+    par = car.model.defaults()
+    wb, d, r = par["wb"], par["d"], par["r"]
+    v, dL = 5.0, 0.3
+    run = car.simulate(car.initial_state({"V0x": v, "dFL": dL}), 10.0, 1e-3, "rk4")
+    R = wb / np.tan(dL) + d
+    omega = v / R
+    assert np.max(np.abs(1 / np.tan(run["dFR"]) - 1 / np.tan(run["dFL"]) - 2 * d / wb)) < 1e-12
+    assert np.max(np.abs(np.hypot(run["x"], run["y"] - R) - R)) < 1e-12 * R
+    assert np.max(np.abs(run["V0x"] - v)) < 1e-12 and np.max(np.abs(run["dFL"] - dL)) < 1e-12
+    assert np.max(np.abs(run["Omega0z"] - omega)) < 1e-12
+    assert np.max(np.abs(run["rRLdot"] - (v - omega * d) / r)) < 1e-10
+    assert np.max(np.abs(run["rRRdot"] - (v + omega * d) / r)) < 1e-10
+    assert np.max(np.abs(run["V0y"])) < 1e-12
+    heading = np.unwrap(np.arctan2(run["rl_hy"], run["rl_hx"]))
+    assert np.max(np.abs(heading - omega * run["t"])) < 1e-9
+
+
+def test_steady_turn_ground_forces(car):
+    par = car.model.defaults()
+    p = car.parameters()
+    v, dL = 5.0, 0.3
+    x = car.initial_state({"V0x": v, "dFL": dL}, p)
+    xdot, lam = car.dynamics(x, np.zeros(car.nin), p)
+    M = par["mc"] + 4 * par["mw"] + 2 * par["mk"]
+    G = (par["mc"] * np.array([par["xc"], 0, par["zc"]])
+         + 2 * (par["mw"] + par["mk"]) * np.array([par["wb"], 0, 0])) / M
+    R = par["wb"] / np.tan(dL) + par["d"]
+    omega = v / R
+    expected = M * (-omega ** 2 * (G - np.array([0, R, 0])) * np.array([1, 1, 0]) + np.array([0, 0, par["g"]]))
+    total = lam[:12].reshape(4, 3).sum(axis=0)
+    assert np.max(np.abs(total - expected)) < 1e-9 * M * par["g"]
+    assert abs(lam[12]) < 1e-9                 # the linkage carries no torque in a steady turn
+    assert np.max(np.abs(xdot[car.states.index("V0x")])) < 1e-12
+
+
+def test_energy_and_every_constraint_over_10_s(car):
+    """A centring spring on the left kingpin makes the steering swing (and the path snake): energy,
+    with the spring's, is conserved to 1e-9 (RK4's error: 2.6e-10 at 1 ms, 16 times less at 0.5 ms)
+    and every row, the coupling's too, holds to 1e-10."""
+    p = car.parameters({"ks": 500.0})
+    run = car.simulate(car.initial_state({"V0x": 5.0, "dFL": 0.3, "dFLdot": -0.5}, p), 10.0, 1e-3, "rk4", p=p)
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+    assert np.min(run["dFL"]) < -0.2 and np.ptp(run["V0x"]) > 1e-3        # it really steers
+    for name in car.meta["holonomic"] + car.meta["velocity_rows"]:
+        assert np.max(np.abs(run[name])) < 1e-10, name
+    par = car.model.defaults()
+    cot = 1 / np.tan(run["dFR"]) - 1 / np.tan(run["dFL"])
+    away = np.abs(run["dFL"]) > 0.05                 # the cotangents are finite away from straight
+    assert np.max(np.abs(cot[away] - 2 * par["d"] / par["wb"])) < 1e-9
+
+
+def test_damper_dissipates_what_it_should(car):
+    """The energy lost is the integral of c dFLdot^2 (Simpson's rule on the samples): to 2e-8 at
+    0.5 ms, the error falling 16-fold per halving of the step (RK4's), so 1e-7 is the bound."""
+    import scipy.integrate
+    c = 20.0
+    p = car.parameters({"ks": 500.0, "cs": c})
+    run = car.simulate(car.initial_state({"V0x": 5.0, "dFL": 0.3}, p), 5.0, 5e-4, "rk4", p=p)
+    dissipated = scipy.integrate.simpson(c * run["dFLdot"] ** 2, x=run["t"])
+    drop = run["energy"][0] - run["energy"][-1]
+    assert drop > 10.0 and abs(drop - dissipated) < 1e-7 * dissipated
+
+
+def test_projection_restores_the_linkage(car):
+    """The projection moves the follower (dFR) only: a 1e-4 rad error is removed to rounding."""
+    p = car.parameters()
+    x = car.initial_state({"V0x": 5.0, "dFL": 0.3}, p)
+    k = car.states.index("dFR")
+    bad = x.copy()
+    bad[k] += 1e-4
+    fixed = car.project(bad, p)
+    assert np.max(np.abs(fixed - x)) < 1e-14
+    assert abs(car.residuals(fixed, p)[0][-1]) < 1e-15
+
+
+def test_c_agrees_with_reference(car):
+    """At random states; the generalised constraint force C^T lambda is unique, lambda is not."""
+    ref = Reference(car.model, independent=car.meta["independent"])
+    p = car.parameters()
+    rng = np.random.default_rng(7)
+    coords = list(car.meta["coordinates"])
+    for _ in range(50):
+        x = car.initial_state({"yaw": rng.uniform(-3, 3), "dFL": rng.uniform(-0.6, 0.6), "V0x": 3 * rng.normal(),
+                               "dFLdot": rng.normal(), **{c: rng.normal() for c in ("rRL", "rRR", "rFL", "rFR")}}, p)
+        assert np.max(np.abs(ref.heights(x))) < 1e-13
+        u = rng.normal(size=car.nin)
+        xd, lam = car.dynamics(x, u, p)
+        xd_ref = ref.rhs(x, u)
+        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
+        C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:7 + len(coords)])
+        f, f_ref = C.T @ lam, C.T @ ref.accelerations(x, u)[2]
+        assert np.max(np.abs(f - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
+        assert abs(car.energy(x, p)[2] - sum(ref.energy(x))) < 1e-9 * max(1.0, abs(sum(ref.energy(x))))
+
+
+CAR = (MODELS / "car_ackermann.yaml").read_text()
+
+
+@pytest.mark.parametrize("old, new, field, words", [
+    ("follower: dFR", "follower: dFX", "couplings[0].follower", "unknown joint coordinate 'dFX'"),
+    ("follower: dFR", "follower: rFL", "couplings[0].follower", "does not vary with 'rFL'"),
+    ("follower: dFR", "", "couplings[0].follower", "missing required field"),
+    ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: wb*sin(dFL - dFR) - __import__('os')",
+     "couplings[0].constraint", ""),
+    ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: wb + d", "couplings[0].constraint",
+     "must depend on joint coordinates"),
+    ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: log(dFR - dFL)", "couplings[0].constraint",
+     "at the nominal joint angles is not finite"),
+    ("  - name: ackermann", "  - name: fr", "couplings[0].name", "already used"),
+    ("    description: Ackermann", "    colour: red\n    description: Ackermann", "couplings[0].colour", "unknown field"),
+])
+def test_coupling_errors(tmp_path, old, new, field, words):
+    """Each bad coupling: one line naming the file and field, exit status 2."""
+    assert old in CAR
+    path = tmp_path / "bad.yaml"
+    path.write_text(CAR.replace(old, new))
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", path], capture_output=True, text=True, cwd=ROOT)
+    msg = res.stderr.strip()
+    assert res.returncode == 2 and len(msg.splitlines()) == 1 and "Traceback" not in msg, msg
+    assert msg.startswith(f"mmsgen: {path}:") and field in msg and words in msg, msg
