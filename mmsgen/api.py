@@ -91,6 +91,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "dependent": [model.velocity_names[i] for i in dyn.dependent],
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
         "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
+        "speed_scale": str(model.speed_scale),
         "has_inputs": "inputs" in dyn.functions,
         "redundant_rows": list(dyn.redundant),
         "batched": [name for name in BATCHED if name in dyn.functions],
@@ -184,6 +185,19 @@ class CompiledModel:
                 raise UsageError(f"unknown parameter '{name}' (parameters: {', '.join(self.param_names)})")
             p[self.param_names.index(name)] = float(value)
         return p
+
+    def speed_scale(self, p=None) -> float:
+        """k in 'forward speed = k x the speed velocity' (1 unless the model gives a scale, such as a
+        wheel radius), at the parameters p."""
+        text = self.meta.get("speed_scale", "1")
+        if text == "1":
+            return 1.0
+        import sympy as sp
+        from .model.expr import parse_expr
+        p = self.parameters() if p is None else p
+        symbols = {nm: sp.Symbol(nm, real=True) for nm in self.param_names}
+        values = {symbols[nm]: sp.Float(float(v), 17) for nm, v in zip(self.param_names, p)}
+        return float(parse_expr(text, symbols).xreplace(values))
 
     def workspace(self, p) -> np.ndarray:
         """The parameter workspace of <prefix>_prepare for the parameters p (cached per value)."""

@@ -54,6 +54,11 @@ def cli():
     """Symbolic dynamics of mobile multibody systems with persistent contacts, emitted as C."""
 
 
+def speed_label(model) -> str:
+    """The forward speed in the model's terms: its speed velocity, times the scale if one is given."""
+    return model.speed if model.speed_scale == 1 else f"{model.speed_scale}*{model.speed}"
+
+
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the C files.")
@@ -161,7 +166,7 @@ def info(model_path):
     echo(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")
     echo(f"dependent velocities: {', '.join(names[i] for i in dep)}")
     if model.speed:
-        echo(f"forward speed: {model.speed}")
+        echo(f"forward speed: {speed_label(model)}")
     echo("state x:")
     for k, nm in enumerate(state_names(model, [names[i] for i in indep])):
         echo(f"  {k:3d} {nm}")
@@ -214,7 +219,8 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.option("--speeds", required=True, metavar="START:STOP:STEP", help="Speeds of the declared forward velocity.")
+@click.option("--speeds", required=True, metavar="START:STOP:STEP",
+              help="Forward speeds: of the declared speed velocity, times its scale if the model gives one.")
 @click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
@@ -227,28 +233,32 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
     model, cm, p = _open(model_path, quiet or as_json, params)
     if model.speed is None:
         raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
-    evs, bounds, ranges = linear.stability(cm, grid, p)
+    evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
     if plot_path:
         from .analysis import plots
         plots.eigen_figure(grid, evs, ranges, plot_path, title=f"{model.name}: eigenvalues against speed",
-                           speed_name=model.speed)
+                           speed_name=speed_label(model))
     if as_json:
         click.echo(json.dumps({"speeds": grid,
                                "eigenvalues": [[[float(e.real), float(e.imag)] for e in ev] for ev in evs],
-                               "stability_boundaries": bounds, "stable_ranges": ranges}))
+                               "stability_boundaries": bounds, "stable_ranges": ranges,
+                               "neutral_ranges": neutral}))
         return
-    click.echo(f"eigenvalues of the reduced linear dynamics ({model.speed} = speed):")
+    click.echo(f"eigenvalues of the reduced linear dynamics (speed = {speed_label(model)}):")
     for v, ev in zip(grid, evs):
         click.echo(f"  {v:8.4f}  " + "  ".join(f"{e.real:+.10f}{e.imag:+.10f}i" for e in ev))
     for b in bounds:
-        click.echo(f"stability changes at {b['speed']:.14f} ({b['kind']})")
+        click.echo(f"stability changes at {b['speed']:.14f} ({b['kind']}; {b['above']} above)")
     for a, b in ranges:
-        click.echo(f"stable for {a:.14f} < {model.speed} < {b:.14f}")
+        click.echo(f"stable for {a:.14f} < {speed_label(model)} < {b:.14f}")
+    for a, b in neutral:
+        click.echo(f"neutral for {a:.14f} < {speed_label(model)} < {b:.14f} (every real part zero)")
 
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.option("--speed", type=float, required=True, help="Value of the declared forward velocity.")
+@click.option("--speed", type=float, required=True,
+              help="Forward speed: the declared speed velocity, times its scale if the model gives one.")
 @click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
 @click.option("--outputs", default=None,
               help="Two named outputs for the restricted form (y, ydot); default roll,steer when the model has them.")
@@ -357,7 +367,7 @@ def plot(csv_path, out_dir):
 @click.option("--grid", "grid", multiple=True, metavar="NAME=START:STOP:STEP",
               help="Sweep a parameter (repeat for a grid; the last varies fastest).")
 @click.option("--speeds", default=None, metavar="START:STOP:STEP",
-              help="Eigenvalue mode: the speeds of the declared forward velocity at every grid point.")
+              help="Eigenvalue mode: the forward speeds (as for eig) at every grid point.")
 @click.option("--init", "init", multiple=True, metavar="NAME=normal(mu,sigma)|uniform(a,b)",
               help="Sample mode: draw this initial value per run (repeatable).")
 @click.option("--fixed", multiple=True, metavar="NAME=VALUE", help="Sample mode: an initial value held fixed.")

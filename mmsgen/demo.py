@@ -77,7 +77,7 @@ def main(argv=None):
     cm = api.compile(gen, model)
     t_cc = time.perf_counter() - t1
     speeds = list(np.arange(0.0, 10.0001, 0.05))
-    evs, bounds, ranges = linear.stability(cm, speeds)
+    evs, bounds, ranges, _ = linear.stability(cm, speeds)
     x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
     t2 = time.perf_counter()
     raw = cm.simulate(x0, 10.0, 1e-3, "rk4", record=False)

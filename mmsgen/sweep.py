@@ -178,7 +178,7 @@ def eig_point(cm, index, pars, speeds) -> dict:
     p = cm.parameters(pars)
     start = cm.evaluations
     try:
-        evs, _bounds, ranges = linear.stability(cm, speeds, p)
+        evs, _bounds, ranges, _ = linear.stability(cm, speeds, p)
         error = ""
     except (StatusError, ValueError, np.linalg.LinAlgError) as exc:
         evs, ranges, error = [], [], " ".join(str(exc).split())
@@ -209,7 +209,7 @@ def simulate_sample(cm, study: Study, index, pars, sample) -> dict:
                 x = run(x, study.step)
                 out["steps"] = k + 1
         if speed is not None:
-            out["final_speed"] = float(x[cm.states.index(speed)])
+            out["final_speed"] = float(x[cm.states.index(speed)]) * cm.speed_scale(p)
     except (StatusError, UsageError) as exc:
         out["error"] = " ".join(str(exc).split())
     out["evaluations"] = cm.evaluations - start

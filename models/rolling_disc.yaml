@@ -4,8 +4,8 @@
 # the disc's angular velocity less its spin), so steady rolling is a steady state. The independent
 # velocities are the angular velocity's components: those of the centre's velocity follow from it
 # (V = -Omega x P) whatever the frame's turn about the axle, where taking V0y independent would make
-# the partition singular at a quarter turn. The speed is the spin Omega0z (the centre moves forward
-# at r Omega0z); upright rolling is stable above Omega0z = sqrt(g / (3 r)) (tests/test_disc.py).
+# the partition singular at a quarter turn. The forward speed of the centre is r Omega0z (speed
+# below, with its scale r): upright rolling is stable above v = sqrt(g r / 3) (tests/test_disc.py).
 name: rolling_disc
 description: Uniform thin disc rolling without slipping
 parameters:
@@ -22,4 +22,4 @@ bodies:
 contacts:
   - {name: rim, type: disc_wheel, body: disc, radius: r, axis: z, angle_name: psi}
 independent_velocities: [Omega0x, Omega0y, Omega0z]
-speed: Omega0z
+speed: {velocity: Omega0z, scale: r}   # the centre's forward speed is r Omega0z

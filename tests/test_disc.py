@@ -7,9 +7,13 @@ phi and the heading rate obey
 so besides a zero eigenvalue (the heading) there is a pair +-lambda with
 lambda^2 = (m g r - (A + m r^2) A w^2 / B) / (B + m r^2) = (4/5) (g/r - 3 v^2/r^2): unstable below
 the critical speed v_c = sqrt(g r / 3), oscillating above it. The disc is B0 itself, written in a
-non-spinning frame, so steady rolling is a steady state of the chart; its speed is the spin
-w = Omega0z = v / r."""
+non-spinning frame, so steady rolling is a steady state of the chart; its forward speed is
+declared as r Omega0z (the spin w = Omega0z = v / r)."""
 from __future__ import annotations
+
+import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -18,7 +22,7 @@ import scipy.optimize
 from mmsgen.analysis import linear
 from mmsgen.reference import Reference, quat_to_R
 
-from .conftest import compiled
+from .conftest import MODELS, ROOT, compiled
 
 
 @pytest.fixture(scope="module")
@@ -45,9 +49,25 @@ def test_linearisation_and_critical_speed(disc, overrides):
     p = disc.parameters(overrides)
     g, r = par["g"], par["r"]
     for w in (1.0, 3.0, 6.0, 10.0, 20.0):
-        assert abs(lambda2(disc, w, p) - 0.8 * (g / r - 3 * w * w)) < 1e-8 * g / r, w
-    wc = scipy.optimize.brentq(lambda w: lambda2(disc, w, p), 0.5, 30.0, xtol=1e-14)
-    assert abs(r * wc - np.sqrt(g * r / 3)) < 1e-8 * np.sqrt(g * r / 3)
+        assert abs(lambda2(disc, r * w, p) - 0.8 * (g / r - 3 * w * w)) < 1e-8 * g / r, w
+    vc = scipy.optimize.brentq(lambda v: lambda2(disc, v, p), 0.05, 3.0, xtol=1e-14)
+    assert abs(vc - np.sqrt(g * r / 3)) < 1e-8 * np.sqrt(g * r / 3)
+
+
+@pytest.mark.parametrize("overrides", [{}, {"r": 0.3, "m": 2.0}])
+def test_mmsgen_eig_finds_the_critical_speed(overrides):
+    """`mmsgen eig` on the forward speed r Omega0z: one boundary, at v_c = sqrt(g r / 3) to 1e-8,
+    unstable below (a real pair) and neutral above (an imaginary pair: the disc is conservative)."""
+    args = [a for k, v in overrides.items() for a in ("-p", f"{k}={v}")]
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "eig", MODELS / "rolling_disc.yaml",
+                          "--speeds", "0.2:2:0.2", "--json", *args], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    r, g = overrides.get("r", 0.1), 9.81
+    vc = np.sqrt(g * r / 3)
+    assert [b["above"] for b in out["stability_boundaries"]] == ["neutral"]
+    assert abs(out["stability_boundaries"][0]["speed"] - vc) < 1e-8 * vc
+    assert out["stable_ranges"] == [] and out["neutral_ranges"][0][1] == pytest.approx(2.0)
 
 
 def test_energy_and_constraints_over_10_s(disc):

@@ -51,6 +51,10 @@ def check(code, err, path, field, line=None, words=()):
 
 CASES = [
     # (description, old text, new text, field, line needle (None: the replaced line), words)
+    ("speed scale zero", "speed: V0y", "speed: {velocity: V0y, scale: 0}", "speed.scale", None, ["nonzero"]),
+    ("speed unknown velocity", "speed: V0y", "speed: {velocity: V0q, scale: 2}", "speed.velocity", None,
+     ["unknown velocity 'V0q'"]),
+    ("speed unknown field", "speed: V0y", "speed: {velocity: V0y, unit: m}", "speed", None, ["expected a velocity name"]),
     ("unknown parent", "    parent: fork\n", "    parent: forks\n", "bodies[2].parent", "parent: forks", ["unknown parent"]),
     ("missing mass", "    mass: mF\n", "", "bodies[2].mass", None, ["missing required field"]),
     ("non-positive mass", "    mass: mF\n", "    mass: -mF\n", "bodies[2].mass", "mass: -mF", ["positive"]),

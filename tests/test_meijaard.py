@@ -51,7 +51,7 @@ def test_difference_step_does_not_matter(bike, speed):
 
 def test_stable_range_matches_published_speeds(bike, meijaard):
     speeds = list(np.arange(0.0, 10.0001, 0.5))
-    _, bounds, ranges = linear.stability(bike, speeds)
+    _, bounds, ranges, _ = linear.stability(bike, speeds)
     vw = meijaard["speeds_published"]["weave_speed_vw"]["value"]
     vc = meijaard["speeds_published"]["capsize_speed_vc"]["value"]
     assert [b["kind"] for b in bounds] == ["oscillatory", "real"]

@@ -27,7 +27,7 @@ def test_zero_crown_is_the_knife_edge_bicycle(tyre, bike, meijaard):
         (xd, lam), (xd_b, lam_b) = tyre.dynamics(x, u, p0), bike.dynamics(x, u, pb)
         assert np.max(np.abs(xd - xd_b)) < 1e-12 * max(1.0, np.max(np.abs(xd_b)))
         assert np.max(np.abs(lam - lam_b)) < 1e-12 * max(1.0, np.max(np.abs(lam_b)))
-    _, bounds, _ = linear.stability(tyre, [4.0, 4.5, 6.5], p0)
+    _, bounds, _, _ = linear.stability(tyre, [4.0, 4.5, 6.5], p0)
     vw = meijaard["speeds_published"]["weave_speed_vw"]["value"]
     vc = meijaard["speeds_published"]["capsize_speed_vc"]["value"]
     assert abs(bounds[0]["speed"] - vw) < 1e-9 and abs(bounds[1]["speed"] - vc) < 1e-9

@@ -212,15 +212,15 @@ def restricted_state_space(cm, speed, p=None, outputs=("roll", "steer")):
 
 
 def steady_state(cm, speed, p=None, values=None):
-    """Upright straight-ahead motion at ``speed`` of the model's declared speed velocity (rest, for
-    a model that declares none)."""
+    """Upright straight-ahead motion at the forward ``speed``: the model's speed velocity is speed
+    over its scale (rest, for a model that declares none)."""
     name = cm.meta["speed"]
     vals = dict(values or {})
     if name is None:
         if speed != 0:
             raise ValueError("the model declares no 'speed' velocity")
     else:
-        vals[name] = speed
+        vals[name] = speed / cm.speed_scale(p)
     return cm.initial_state(vals, p)
 
 
@@ -258,27 +258,53 @@ def _growth(cm, speed, p):
     return float(np.max(eigenvalues(cm, speed, p).real))
 
 
+NEUTRAL = 1e-9     # |real part| below this (relative to the largest |eigenvalue|, at least 1) is zero
+
+
+def _status(ev) -> str:
+    """'unstable', 'stable', or 'neutral' (the largest real part zero: a conservative system's
+    oscillations, such as a rolling disc's above its critical speed)."""
+    g, scale = float(np.max(ev.real)), max(1.0, float(np.max(np.abs(ev))))
+    return "unstable" if g > NEUTRAL * scale else "stable" if g < -NEUTRAL * scale else "neutral"
+
+
+def _boundary(cm, a, b, sa, sb, p):
+    """The speed in (a, b) where the status changes from sa to sb: the root of the largest real
+    part where it changes sign (it crosses zero linearly), else bisection on the status (where a
+    real pair meets at zero and turns imaginary, the real part goes as sqrt(v_c - v), so the status
+    changes within 1e-15 of v_c)."""
+    if "neutral" not in (sa, sb):
+        return scipy.optimize.brentq(lambda v: _growth(cm, v, p), a, b, xtol=1e-15, rtol=1e-15, maxiter=200)
+    for _ in range(200):
+        m = 0.5 * (a + b)
+        if m in (a, b):
+            break
+        if _status(eigenvalues(cm, m, p)) == sa:
+            a = m
+        else:
+            b = m
+    return 0.5 * (a + b)
+
+
 def stability(cm, speeds, p=None):
-    """Eigenvalues on the grid, and the speeds where stability changes (by root finding)."""
+    """Eigenvalues on the grid, the speeds where stability changes (by root finding), the
+    (asymptotically) stable ranges and the neutral ones (every real part zero)."""
     p = cm.parameters() if p is None else p
     evs = [eigenvalues(cm, v, p) for v in speeds]
-    g = [float(np.max(e.real)) for e in evs]
+    status = [_status(e) for e in evs]
     boundaries = []
+    edges, sides = [speeds[0]], [status[0]]
     for k in range(len(speeds) - 1):
-        a, b = speeds[k], speeds[k + 1]
-        if g[k] == 0.0:
-            continue
-        if g[k] * g[k + 1] < 0:
-            root = scipy.optimize.brentq(lambda v: _growth(cm, v, p), a, b, xtol=1e-15, rtol=1e-15, maxiter=200)
+        if status[k] != status[k + 1]:
+            root = _boundary(cm, speeds[k], speeds[k + 1], status[k], status[k + 1], p)
             ev = eigenvalues(cm, root, p)
             crit = ev[np.argmin(np.abs(ev.real))]
             kind = "oscillatory" if abs(crit.imag) > 1e-6 else "real"
-            boundaries.append({"speed": root, "kind": kind})
-    ranges = []
-    edges = [speeds[0]] + [b["speed"] for b in boundaries] + [speeds[-1]]
-    for a, b in zip(edges[:-1], edges[1:]):
-        mid = 0.5 * (a + b)
-        if _growth(cm, mid, p) < 0:
-            ranges.append([a, b])
-    return evs, boundaries, ranges
+            boundaries.append({"speed": root, "kind": kind, "above": status[k + 1]})
+            edges.append(root)
+            sides.append(status[k + 1])
+    edges.append(speeds[-1])
+    ranges = [[a, b] for a, b, s_ in zip(edges[:-1], edges[1:], sides) if s_ == "stable"]
+    neutral = [[a, b] for a, b, s_ in zip(edges[:-1], edges[1:], sides) if s_ == "neutral"]
+    return evs, boundaries, ranges, neutral
 

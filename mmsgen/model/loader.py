@@ -431,11 +431,18 @@ def load_model(path: str | Path) -> Model:
                 rd.fail(("independent_velocities", j), f"velocity {v!r} listed twice")
             independent.append(v)
         independent = tuple(independent)
-    speed = data.get("speed")
+    speed, speed_scale, spath = data.get("speed"), sp.Integer(1), ("speed",)
+    if isinstance(speed, dict):         # {velocity: V, scale: k}: the forward speed is k V
+        if "scale" in speed:
+            speed_scale = rd.expr(speed["scale"], spath + ("scale",))
+            k = num(speed_scale, spath + ("scale",), "the speed's scale")
+            if k == 0 or abs(k) > 1e12:
+                rd.fail(spath + ("scale",), "the speed's scale must be a nonzero number of sensible size")
+        speed, spath = speed["velocity"], spath + ("velocity",)
     if speed is not None and speed not in velocity_names:
-        rd.fail(("speed",), f"unknown velocity {speed!r} (velocities: {', '.join(velocity_names)})")
+        rd.fail(spath, f"unknown velocity {speed!r} (velocities: {', '.join(velocity_names)})")
     if speed is not None and independent is not None and speed not in independent:
-        rd.fail(("speed",), f"the speed {speed!r} must be one of the independent velocities")
+        rd.fail(spath, f"the speed {speed!r} must be one of the independent velocities")
 
     out_symbols = dict(symbols)
     out_symbols.update(coord_symbols)
@@ -467,7 +474,7 @@ def load_model(path: str | Path) -> Model:
         parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
         gravity=gravity, ground=ground, reference=reference,
         velocity_names=tuple(velocity_names), independent=independent, speed=speed,
-        outputs=tuple(outputs), nominal=nominal, couplings=couplings,
+        outputs=tuple(outputs), nominal=nominal, couplings=couplings, speed_scale=speed_scale,
     )
     _check_mobility(rd, model, n_rows + len(couplings))
     return model

@@ -112,10 +112,11 @@ class Model:
     reference: Frame                    # axes of B0 used for yaw/roll/pitch
     velocity_names: tuple[str, ...]     # names of eta_0 components, then joint rates
     independent: tuple[str, ...] | None  # declared independent velocities (None: automatic)
-    speed: str | None                   # the independent velocity that is the forward speed
+    speed: str | None                   # the independent velocity that gives the forward speed
     outputs: tuple[Output, ...] = field(default_factory=tuple)
     nominal: dict = field(default_factory=dict)   # nominal joint angles for linearisation
     couplings: tuple[Coupling, ...] = field(default_factory=tuple)
+    speed_scale: object = 1                # forward speed = speed_scale * (the speed velocity)
 
     @property
     def n_joints(self) -> int:
