@@ -169,3 +169,31 @@ def test_coupling_errors(tmp_path, old, new, field, words):
     msg = res.stderr.strip()
     assert res.returncode == 2 and len(msg.splitlines()) == 1 and "Traceback" not in msg, msg
     assert msg.startswith(f"mmsgen: {path}:") and field in msg and words in msg, msg
+
+
+def test_locked_differential_carries_half_the_torque_difference(tmp_path):
+    """The two-wheeled robot with its wheels locked together by the coupling rR - rL = 0. By
+    symmetry the lock must equalise the wheels' net torques (no yaw: equal longitudinal ground
+    forces, since lateral ones act along the axle), so its multiplier is (tau_L - tau_R) / 2 (the
+    row is (-1, +1) on (rL, rR)); the yaw stays constant; the C agrees with the reference."""
+    from mmsgen import api
+    text = (MODELS / "two_wheeled_robot.yaml").read_text().replace(
+        "independent_velocities: [Omega0y, rLdot, rRdot]",
+        "independent_velocities: [Omega0y, rLdot]\ncouplings:\n  - {name: lock, follower: rR, constraint: rR - rL}")
+    path = tmp_path / "robot_locked.yaml"
+    path.write_text(text)
+    model = api.load(path)
+    cm = api.compile(api.generate(model), model)
+    p = cm.parameters()
+    ref = Reference(model, independent=cm.meta["independent"])
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        x = cm.initial_state({"rL": rng.normal(), "Omega0y": rng.normal(), "rLdot": 3 * rng.normal(),
+                              "yaw": rng.uniform(-3, 3), "pitch": 0.3 * rng.normal()}, p)
+        u = rng.normal(size=2)
+        xd, lam = cm.dynamics(x, u, p)
+        assert abs(lam[-1] - (u[0] - u[1]) / 2) < 1e-12
+        assert np.max(np.abs(xd - ref.rhs(x, u))) < 1e-10 * max(1.0, np.max(np.abs(xd)))
+    run = cm.simulate(cm.initial_state({"Omega0y": 0.4, "rLdot": 2.0, "yaw": 0.5}, p), 2.0, 1e-3, "rk4",
+                      u=np.array([0.5, -0.2]))
+    assert np.ptp(run["yaw"]) < 1e-12 and np.max(np.abs(run["phi_lock"])) < 1e-12
