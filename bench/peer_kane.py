@@ -5,7 +5,11 @@ own test (sympy/physics/mechanics/tests/test_kane3.py::test_bicycle, Moore's coo
 nonlinear, with every parameter a run-time input.  Pipeline, timed stage by stage:
 
   derivation   KanesMethod(...).kanes_equations -> mass matrix M (6x6 with the constraint rows) and
-               forcing f, the kinematic differential equations q' = u substituted
+               forcing f, the kinematic differential equations q' = u substituted. The dependent
+               speeds are solved by Cramer's rule (constraint_solver="CRAMER"), SymPy's documented
+               remedy for its default LU's zero divisions: with the LU, a pivot of the velocity
+               constraints vanishes on the holonomic manifold, so the expressions are 0/0 there and
+               the double C is off by 30% at a generic state (steer acceleration 10.51 for 13.53)
   CSE          sympy.cse of M and f together
   solve        u' = M^-1 f by an LU on the CSE'd entries (a fresh symbol per step, no pivoting:
                the diagonal pivots are checked at the benchmark state)
@@ -78,7 +82,7 @@ def derive():
     km = KanesMethod(N, q_ind=[q1, q2, q5], q_dependent=[q4],
                      configuration_constraints=[dot(WF_cont.pos_from(WR_cont), Y.z)],
                      u_ind=[u2, u3, u5], u_dependent=[u1, u4, u6], velocity_constraints=speed_constraints,
-                     kd_eqs=kd)
+                     kd_eqs=kd, constraint_solver="CRAMER")
     km.kanes_equations(bodies, forces)
     M = km.mass_matrix
     qs, us = [q1, q2, q4, q5], [u1, u2, u3, u4, u5, u6]

@@ -126,7 +126,7 @@ def bench_peer(bike_cm):
                  "steer_acc_mmsgen": ours["steer_acc"], "steer_acc_peer": xdot[8],
                  "roll_acc_mmsgen": ours["roll_acc"], "roll_acc_peer": xdot[5],
                  "note": "mmsgen's accelerations of Meijaard's angles by 4th-order differences along the motion "
-                         "(accurate to about 1e-9); the peer's u5' and u2' directly"}
+                         "(accurate to about 1e-9); the peer's u5' and u2' from its C directly"}
     agreement["max_abs_diff"] = max(abs(agreement["steer_acc_mmsgen"] - agreement["steer_acc_peer"]),
                                     abs(agreement["roll_acc_mmsgen"] - agreement["roll_acc_peer"]))
     info["generation_s"] = t_gen

@@ -38,9 +38,8 @@ def test_closed_form_solution(sleigh):
     assert np.max(np.abs(run["Omega0z"] - w)) < 1e-8
     E = run["energy"]
     assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
-    for h in ("height_blade", "height_left", "height_right"):
-        assert np.max(np.abs(run[h])) < 1e-10
-    assert np.max(np.abs(run["cv_blade_lateral"])) < 1e-10     # never slides across the blade
+    for name in sleigh.meta["holonomic"] + sleigh.meta["velocity_rows"]:
+        assert np.max(np.abs(run[name])) < 1e-10, name      # heights, no sliding across the blade
 
 
 def test_sleigh_c_agrees_with_reference(sleigh):
