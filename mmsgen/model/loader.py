@@ -165,6 +165,15 @@ class _Reader:
             self.fail(path, f"'{value}' is a reserved name")
         return value
 
+    def unique_name(self, value, path, seen: dict, what: str):
+        """A name not yet in ``seen`` (name -> what it names), which records it."""
+        name = self.name(value, path, f"{what} name")
+        if name in seen:
+            self.fail(path, f"duplicate {what} name '{name}'" if seen[name] == what
+                      else f"name '{name}' is already used by a {seen[name]}")
+        seen[name] = what
+        return name
+
     def text(self, value, path):
         if value is None:
             return ""
@@ -302,10 +311,7 @@ def load_model(path: str | Path) -> Model:
     seen_names, seen_coords = {}, {}
     for k, braw in enumerate(bodies_raw):
         bpath = ("bodies", k)
-        bname = rd.name(braw["name"], bpath + ("name",), "body name")
-        if bname in seen_names:
-            rd.fail(bpath + ("name",), f"duplicate body name '{bname}'")
-        seen_names[bname] = k
+        bname = rd.unique_name(braw["name"], bpath + ("name",), seen_names, "body")
         entries.append((k, bpath, braw, bname))
     roots = [e for e in entries if e[2].get("parent") is None]
     if len(roots) != 1:
@@ -375,13 +381,10 @@ def load_model(path: str | Path) -> Model:
     # -- contacts ---------------------------------------------------------------------------------------
     contacts = []
     contacts_raw = data.get("contacts") or []
-    contact_names = set()
+    constraint_names = {}                       # contacts and couplings share their row labels
     for k, craw in enumerate(contacts_raw):     # which model takes which field: schemas.MODEL
         cpath = ("contacts", k)
-        cname = rd.name(craw["name"], cpath + ("name",), "contact name")
-        if cname in contact_names:
-            rd.fail(cpath + ("name",), f"duplicate contact name '{cname}'")
-        contact_names.add(cname)
+        cname = rd.unique_name(craw["name"], cpath + ("name",), constraint_names, "contact")
         ctype = craw["type"]
         cbody = craw["body"]
         if cbody not in index_of:
@@ -466,7 +469,8 @@ def load_model(path: str | Path) -> Model:
     for cname, v in nominal_raw.items():
         nominal[cname] = num(rd.expr(v, ("nominal", cname)), ("nominal", cname), "nominal value")
 
-    couplings = _couplings(rd_out, data.get("couplings") or [], coord_symbols, contact_names, num, defaults, nominal)
+    couplings = _couplings(rd_out, data.get("couplings") or [], coord_symbols, constraint_names, num, defaults,
+                           nominal)
 
     model = Model(
         name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
@@ -480,17 +484,14 @@ def load_model(path: str | Path) -> Model:
     return model
 
 
-def _couplings(rd: _Reader, raw, coord_symbols, contact_names, num, defaults, nominal) -> tuple:
+def _couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defaults, nominal) -> tuple:
     """The holonomic relations between joint coordinates: each names a coordinate of the model as
     its follower, on which its constraint must depend (at the nominal configuration, so that the
     projection can solve for it)."""
-    out, seen = [], set(contact_names)
+    out = []
     for k, craw in enumerate(raw):
         cpath = ("couplings", k)
-        cname = rd.name(craw["name"], cpath + ("name",), "coupling name")
-        if cname in seen:
-            rd.fail(cpath + ("name",), f"name '{cname}' is already used by a contact or coupling")
-        seen.add(cname)
+        cname = rd.unique_name(craw["name"], cpath + ("name",), constraint_names, "coupling")
         follower = craw["follower"]
         if follower not in coord_symbols:
             rd.fail(cpath + ("follower",), f"unknown joint coordinate {follower!r} "
