@@ -114,12 +114,16 @@ def _onto_contacts(model, ref, R, r, iterations=30):
     def heights(z):
         return np.array([z[0] + h for _, _, h in ref.contact_points(moved(z), r)])
     z = np.zeros(3)
+    if not np.all(np.isfinite(heights(z))):
+        raise ValueError("a contact point is undefined at the generic configuration")
     z[0] = -np.mean(heights(z))
     for _ in range(iterations):
         h = heights(z)
         if np.max(np.abs(h)) < 1e-13:
             break
         J = np.column_stack([(heights(z + 1e-7 * e) - heights(z - 1e-7 * e)) / 2e-7 for e in np.eye(3)])
+        if not (np.all(np.isfinite(J)) and np.all(np.isfinite(h))):    # never NaN into LAPACK (it prints)
+            raise ValueError("a contact point is undefined near the generic configuration")
         z -= np.linalg.lstsq(J, h, rcond=None)[0]
     return np.real(moved(z))
 

@@ -60,6 +60,14 @@ def quat_mul(a, b):
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=-1)
 
 
+class CouplingError(ValueError):
+    """A coupling that cannot be solved for its follower at a configuration (``index``: which)."""
+
+    def __init__(self, index: int, what: str):
+        super().__init__(what)
+        self.index = index
+
+
 class Reference:
     """The model evaluated numerically for one set of parameter values."""
 
@@ -193,18 +201,27 @@ class Reference:
         return np.array([phi(r) for phi, _, _ in self.couplings], dtype=np.result_type(r, float))
 
     def onto_couplings(self, r, iterations=30):
-        """r with each coupling's follower solved (Newton) so that every phi(r) = 0."""
+        """r with each coupling's follower solved (Newton) so that every phi(r) = 0; a
+        CouplingError names the first coupling that is undefined or cannot be solved there."""
         r = np.array(r, dtype=float)
         if not self.couplings:
             return r
         idx = [k for _, _, k in self.couplings]
         for _ in range(iterations):
             h = self.coupling_residuals(r)
+            if not np.all(np.isfinite(h)):
+                raise CouplingError(int(np.flatnonzero(~np.isfinite(h))[0]), "is not defined")
             if np.max(np.abs(h)) < 1e-15:
-                break
+                return r
             J = np.array([np.asarray(grad(r), dtype=float) for _, grad, _ in self.couplings])[:, idx]
-            r[idx] -= np.linalg.solve(J, h)
-        return r
+            bad = np.flatnonzero(~np.all(np.isfinite(J), axis=1))
+            if len(bad):
+                raise CouplingError(int(bad[0]), "has no finite derivative")
+            try:
+                r[idx] -= np.linalg.solve(J, h)
+            except np.linalg.LinAlgError:
+                raise CouplingError(int(np.argmin(np.abs(np.diag(J)))), "does not vary with its follower") from None
+        raise CouplingError(int(np.argmax(np.abs(self.coupling_residuals(r)))), "cannot be solved for its follower")
 
     # -- state handling -----------------------------------------------------------------------------
     def split_state(self, x):

@@ -157,6 +157,8 @@ CAR = (MODELS / "car_ackermann.yaml").read_text()
      "must depend on joint coordinates"),
     ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: log(dFR - dFL)", "couplings[0].constraint",
      "at the nominal joint angles is not finite"),
+    ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: sqrt(0.05 - dFL) - dFR - sqrt(0.05)",
+     "couplings[0].constraint", "not defined at the generic configuration"),
     ("  - name: ackermann", "  - name: fr", "couplings[0].name", "already used"),
     ("    description: Ackermann", "    colour: red\n    description: Ackermann", "couplings[0].colour", "unknown field"),
 ])

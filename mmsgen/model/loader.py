@@ -480,8 +480,28 @@ def load_model(path: str | Path) -> Model:
         velocity_names=tuple(velocity_names), independent=independent, speed=speed,
         outputs=tuple(outputs), nominal=nominal, couplings=couplings, speed_scale=speed_scale,
     )
+    _check_couplings(rd, model)
     _check_mobility(rd, model, n_rows + len(couplings))
     return model
+
+
+def _check_couplings(rd: _Reader, model: Model):
+    """Each coupling must be solvable for its follower at the generic configuration where the rank
+    of the constraints is taken (every joint 0.1 to 0.3 off nominal)."""
+    if not model.couplings:
+        return
+    from ..dynamics import sample_configuration
+    from ..reference import CouplingError, Reference
+    try:
+        with np.errstate(all="ignore"):
+            sample_configuration(model, Reference(model))
+    except CouplingError as exc:
+        cp = model.couplings[exc.index]
+        rd.fail(("couplings", exc.index, "constraint"),
+                f"the constraint {exc} at the generic configuration where the rank is taken (each joint 0.1 to "
+                f"0.3 off nominal); '{cp.follower}' cannot follow it there")
+    except (ValueError, TypeError, ZeroDivisionError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
+        pass      # the mobility check says what is wrong with the contacts
 
 
 def _couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defaults, nominal) -> tuple:
