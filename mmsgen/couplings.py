@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from .contacts import ContactKinematics
+
 ROW_SUFFIXES = ("phi",)      # the row's label: <coupling>_phi
 
 
@@ -29,6 +31,6 @@ def build(scope, model, coupling, coords, v):
         if d != 0:
             row[6 + k] = scope.let(f"{name}_C0_{6 + k}", d)
     rate = scope.let(f"{name}_vphi", sum(c * vi for c, vi in zip(row, v) if c != 0))
-    return dict(name=name, rows=[row], row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=[rate],
-                holonomic=[scope.let(f"{name}_phi", phi)], angle=None, angle_name="", point=None,
-                to_reference=None, point0=None, kind="coupling")
+    return ContactKinematics(name=name, rows=[row], row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES],
+                             velocity=[rate], holonomic=[scope.let(f"{name}_phi", phi)], angle=None, angle_name="",
+                             point=None, to_reference=None, point0=None, kind="coupling")

@@ -86,9 +86,8 @@ def state_names(model: Model, independent_names) -> list[str]:
 def sample_configuration(model: Model, ref: Reference):
     """A generic configuration (fixed, deterministic): small roll, pitch and yaw, joints off
     nominal (the couplings' followers solved), then pitched and rolled onto the contacts (heights
-    zero), since the rank of (A, B) on
-    the contact manifold is what counts (four supports of a board give four vertical rows of rank
-    three only when they all touch the ground)."""
+    zero), since the rank of (A, B) on the contact manifold is what counts (four supports of a
+    board give four vertical rows of rank three only when they all touch the ground)."""
     n = model.n_joints
     rng = np.random.default_rng(12345)
     angles = 0.05 + 0.1 * rng.random(3)
@@ -265,8 +264,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
 
     # constraints (10) and the velocity of the contact points
     kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
-    kin += [contact_models.ContactKinematics(**coupling_models.build(scope, model, cp, coords, v))
-            for cp in model.couplings]
+    kin += [coupling_models.build(scope, model, cp, coords, v) for cp in model.couplings]
     C_all = [row for k in kin for row in k.rows]
     Cv = [e for k in kin for e in k.velocity]
     # the rows as emitted, at the sample configuration: which to keep, and the LU pivots

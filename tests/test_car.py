@@ -27,6 +27,7 @@ import sys
 import numpy as np
 import pytest
 
+from mmsgen.analysis import linear
 from mmsgen.reference import Reference, quat_to_R
 
 from .conftest import MODELS, ROOT, compiled, mmsgen_info
@@ -199,3 +200,24 @@ def test_locked_differential_carries_half_the_torque_difference(tmp_path):
     run = cm.simulate(cm.initial_state({"Omega0y": 0.4, "rLdot": 2.0, "yaw": 0.5}, p), 2.0, 1e-3, "rk4",
                       u=np.array([0.5, -0.2]))
     assert np.ptp(run["yaw"]) < 1e-12 and np.max(np.abs(run["phi_lock"])) < 1e-12
+
+
+@pytest.mark.parametrize("overrides", [{"ks": 500.0}, {"ks": 80.0, "wb": 2.0, "Ik": 0.3, "mc": 900.0, "Icz": 1200.0}])
+def test_steering_linearisation(car, overrides):
+    """Each knuckle with its wheel has its mass centre on its kingpin, through which the ground's
+    forces pass, so only the spring (and the linkage) turn it: I (delta'' + psi'') = torque, with
+    I = Ik + Iwd about the kingpin and the chassis yawing at psi' = v delta / wb to first order. The
+    linkage makes both steer angles equal at first order, so its torques cancel in the sum:
+
+        delta'' = -(ks / (2 I)) delta - (v / wb) delta' + tau_dFL / (2 I),
+
+    whatever the chassis' mass and inertia. 8th-order differences: 1e-8 relative."""
+    par = {**car.model.defaults(), **overrides}
+    p = car.parameters(overrides)
+    inertia = par["Ik"] + par["Iwd"]
+    for v in (0.5, 2.0, 5.0, 10.0):
+        A, B, names, inputs = linear.state_space(car, v, p)
+        assert names == ["dFL", "dFLdot"]
+        expected = np.array([[0.0, 1.0], [-par["ks"] / (2 * inertia), -v / par["wb"]]])
+        assert np.max(np.abs(A - expected)) < 1e-8 * np.max(np.abs(expected)), (v, A)
+        assert abs(B[1, inputs.index("tau_dFL")] - 1 / (2 * inertia)) < 1e-8 / inertia

@@ -126,15 +126,31 @@ def linearise(cm, x0, u=None, p=None, step=STEP):
     return A, H
 
 
-def reduce(A, H, names, n_config, tol=1e-9, B=None):
-    """Eliminate holonomic-dependent coordinates, then deflate ignorable ones (B: input matrix, rows
-    reduced alike)."""
+def dependent_coordinates(H, prefer=()):
+    """Configuration columns of H made dependent: those in ``prefer`` first (a coupling's follower
+    follows its leader), each while it adds rank, then the columns of a pivoted QR of what H has
+    left beyond them."""
+    rank = np.linalg.matrix_rank(H, tol=1e-8)
+    dep = []
+    for j in prefer:
+        if np.linalg.matrix_rank(H[:, dep + [j]], tol=1e-8) > len(dep):
+            dep.append(j)
+    rest = [j for j in range(H.shape[1]) if j not in dep]
+    R = H[:, rest]
+    if dep:      # the part of H's other columns that the preferred ones do not explain
+        Q = np.linalg.qr(H[:, dep])[0]
+        R = R - Q @ (Q.T @ R)
+    _, _, perm = scipy.linalg.qr(R, pivoting=True)
+    return sorted(dep + [rest[k] for k in perm[:rank - len(dep)]])
+
+
+def reduce(A, H, names, n_config, tol=1e-9, B=None, prefer=()):
+    """Eliminate holonomic-dependent coordinates (``prefer``: names to make dependent first), then
+    deflate ignorable ones (B: input matrix, rows reduced alike)."""
     n = A.shape[0]
     dep = []
     if H.shape[0]:
-        _, _, perm = scipy.linalg.qr(H[:, :n_config], pivoting=True)
-        rank = np.linalg.matrix_rank(H[:, :n_config], tol=1e-8)
-        dep = sorted(perm[:rank])
+        dep = dependent_coordinates(H[:, :n_config], [names.index(nm) for nm in prefer])
     ind = [i for i in range(n) if i not in dep]
     T = np.zeros((n, len(ind)))
     for k, i in enumerate(ind):
@@ -231,7 +247,8 @@ def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
     names = chart_names(cm)
     n_config = 6 + len(cm.meta["coordinates"])
     B = input_matrix(cm, x0, p) if with_inputs else None
-    out = reduce(A, H, names, n_config, B=B)
+    out = reduce(A, H, names, n_config, B=B, prefer=[fc for fc in cm.meta["free_coordinates"]
+                                                    if fc in cm.meta["coordinates"]])
     red, rnames, removed, dep = out[:4]
     # each reduced coordinate as a direction of the chart: dependent ones follow the constraints
     n = A.shape[0]

@@ -10,6 +10,8 @@ from . import disc_wheel, point_support, skate, sphere, toroidal_wheel
 
 @dataclass
 class ContactKinematics:
+    """The rows of one constraint as the reduction sees them: a contact's, or a coupling's
+    (``kind``, mmsgen.couplings), whose point fields are None."""
     name: str
     rows: list            # constraint rows (each N coefficients of the full velocity)
     row_labels: list      # e.g. ['front_s', 'front_n', 'front_a']
