@@ -57,7 +57,8 @@ def test_linearisation_and_critical_speed(disc, overrides):
 @pytest.mark.parametrize("overrides", [{}, {"r": 0.3, "m": 2.0}])
 def test_mmsgen_eig_finds_the_critical_speed(overrides):
     """`mmsgen eig` on the forward speed r Omega0z: one boundary, at v_c = sqrt(g r / 3) to 1e-8,
-    unstable below (a real pair) and neutral above (an imaginary pair: the disc is conservative)."""
+    unstable below (a real pair, so the boundary's kind is 'real') and neutral above (an imaginary
+    pair: the disc is conservative)."""
     args = [a for k, v in overrides.items() for a in ("-p", f"{k}={v}")]
     res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "eig", MODELS / "rolling_disc.yaml",
                           "--speeds", "0.2:2:0.2", "--json", *args], capture_output=True, text=True, cwd=ROOT)
@@ -65,7 +66,7 @@ def test_mmsgen_eig_finds_the_critical_speed(overrides):
     out = json.loads(res.stdout)
     r, g = overrides.get("r", 0.1), 9.81
     vc = np.sqrt(g * r / 3)
-    assert [b["above"] for b in out["stability_boundaries"]] == ["neutral"]
+    assert [(b["above"], b["kind"]) for b in out["stability_boundaries"]] == [("neutral", "real")]
     assert abs(out["stability_boundaries"][0]["speed"] - vc) < 1e-8 * vc
     assert out["stable_ranges"] == [] and out["neutral_ranges"][0][1] == pytest.approx(2.0)
 

@@ -314,8 +314,11 @@ def stability(cm, speeds, p=None):
     for k in range(len(speeds) - 1):
         if status[k] != status[k + 1]:
             root = _boundary(cm, speeds[k], speeds[k + 1], status[k], status[k + 1], p)
-            ev = eigenvalues(cm, root, p)
-            crit = ev[np.argmin(np.abs(ev.real))]
+            # the mode that turns unstable, seen just on its unstable side: a complex pair (weave)
+            # or a real eigenvalue (capsize; or a real pair that meets at zero, as a disc's does)
+            side = -1.0 if status[k] == "unstable" else 1.0 if status[k + 1] == "unstable" else 0.0
+            ev = eigenvalues(cm, root + side * 1e-6 * max(1.0, abs(root)), p)
+            crit = ev[np.argmax(ev.real)] if side else ev[np.argmin(np.abs(ev.real))]
             kind = "oscillatory" if abs(crit.imag) > 1e-6 else "real"
             boundaries.append({"speed": root, "kind": kind, "above": status[k + 1]})
             edges.append(root)
