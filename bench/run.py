@@ -70,6 +70,7 @@ def bench_model(path):
     timing = time_c(gen, x0)
     return {"model": model.name, "generation_s": t_gen, "generation_and_compile_s": t_gen + t_cc,
             "stages_s": stages, "ops_after_cse": gen.meta["ops"], "ops_before_cse": gen.meta["ops_before_cse"],
+            "rhs_ops_by_section": gen.meta["section_ops"]["rhs"],
             "c": timing}
 
 
@@ -152,6 +153,9 @@ def main():
         print("    ops after CSE: " + ", ".join(f"{k} {v}" for k, v in r["ops_after_cse"].items()))
     peer = results["peer"]
     ours = next(r for r in results["models"] if r["model"] == "bicycle_benchmark")
+    print("\nbicycle_benchmark rhs, operations after CSE by section of the derivation:")
+    for name, n in sorted(ours["rhs_ops_by_section"].items(), key=lambda kv: (-kv[1], kv[0])):
+        print(f"  {n:5d}  {name}")
     ratios = {
         "rhs_ops_mmsgen_over_peer": ours["ops_after_cse"]["rhs"] / peer["ops_rhs"],
         "rhs_ns_mmsgen_over_peer": ours["c"]["rhs_ns"][1] / peer["c"]["rhs_ns"][1],

@@ -99,7 +99,7 @@ def _meta(dyn, rendered, prefix) -> dict:
                      [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],
                        "outputs": [(arg, len(exprs)) for arg, _, exprs, _ in f.outputs]}
                       for f in dyn.functions.values()],
-        "ops": rendered.ops, "ops_before_cse": rendered.ops_before,
+        "ops": rendered.ops, "ops_before_cse": rendered.ops_before, "section_ops": rendered.section_ops,
         "timings": {**dyn.timings, **rendered.timings},
         "ground_up": [float(c) for c in model.ground.up],
         "reference_left": [float(c) for c in model.reference.left],

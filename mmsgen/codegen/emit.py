@@ -119,6 +119,7 @@ class Rendered:
     ops_before: dict     # function -> operation count before CSE
     timings: dict
     npw: int = 0         # size of the parameter workspace
+    section_ops: dict = None   # function -> {section of the derivation: operations after CSE}
 
 
 def declared_size(size: str, PREFIX: str, count: int) -> str:
@@ -173,7 +174,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                                 [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in frontier])])
     prepare_prog = scope.program(params + frontier)
     programs["prepare"] = (params + frontier, prepare_prog)
-    functions, ops, ops_before = [], {}, {}
+    functions, ops, ops_before, section_ops = [], {}, {}, {}
     for fn in [prepare] + list(dyn.functions.values()):
         args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
         outputs, prog = programs[fn.name]
@@ -188,12 +189,16 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
         aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in args}
         lines, last = [], None
+        by_section = section_ops.setdefault(fn.name, {})
         for sym, e in grouped(opt.statements):
             sec = section_of(sym.name)
             if sec and sec != last:
                 lines.append(("comment", sec))
                 last = sec
             lines.append(("let", printer.doprint(sym), printer.doprint(e)))
+            key = last or "inputs and first temporaries"
+            by_section[key] = by_section.get(key, 0) + count_ops([e])
+        by_section["outputs"] = count_ops(opt.outputs)
         assigns = []
         k = 0
         for arg, size, exprs, quantities in fn.outputs:
@@ -246,7 +251,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
     header = env.get_template("model.h.j2").render(**ctx)
     source = env.get_template("model.c.j2").render(**ctx)
-    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names))
+    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names), section_ops)
 
 
 def write(rendered: Rendered, directory: str | Path, prefix: str) -> list[Path]:
