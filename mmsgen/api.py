@@ -365,19 +365,39 @@ class CompiledModel:
             return xn.copy()
         return advance
 
+    def integrator(self, stepper="rk4", p=None, u=None):
+        """run(x, steps, h) -> (states, status): x and the states of up to ``steps`` steps of the
+        emitted stepper with constant inputs, in one call of <prefix>_integrate; on a status other
+        than OK the states stop at the last good one. The predictor-corrector's history carries
+        over from call to call (it lives in the returned closure)."""
+        if stepper not in ("rk4", "abm"):
+            raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
+        p = self.parameters() if p is None else np.asarray(p, float)
+        u = np.zeros(max(self.nin, 1)) if u is None else np.ascontiguousarray(u, dtype=float)
+        integrate = getattr(self.lib, f"{self.prefix}_integrate")
+        abm = self.ffi.new(f"{self.prefix}_abm_state *")
+        getattr(self.lib, f"{self.prefix}_abm_init")(abm)
+        pu, pp, done = self._ptr(u), self._ptr(self.workspace(p)), self.ffi.new("int *")
+
+        def run(x, steps, h):
+            xs = np.zeros((steps + 1, self.nx))
+            xs[0] = x
+            before = abm.count if abm.h == h else 0
+            st = integrate(abm, self._ptr(xs), pu, pp, h, steps, 1 if stepper == "abm" else 0, self._ptr(xs), done)
+            n = done[0]
+            startup = min(max(3 - before, 0), n)          # RK4 start-up steps of the predictor-corrector
+            self.evaluations += 4 * n if stepper == "rk4" else 5 * startup + 2 * (n - startup)
+            return xs[:n + 1], st
+        return run
+
     def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True):
-        """Integrate with the emitted stepper; returns a dict of columns (t, state, energy, ...)."""
+        """Integrate with the emitted stepper in C; returns a dict of columns (t, state, energy, ...)."""
         p = self.parameters() if p is None else np.asarray(p, float)
         u = np.zeros(self.nin) if u is None else np.asarray(u, float)
         steps = int(round(t_end / dt))
-        advance = self.stepper(stepper, p, u)
-        xs = np.zeros((steps + 1, self.nx))
-        xs[0] = x0
-        for k in range(steps):
-            try:
-                xs[k + 1] = advance(xs[k], dt)
-            except StatusError as exc:
-                raise StatusError(f"{stepper}_step at t = {k * dt:g}", exc.status) from None
+        xs, st = self.integrator(stepper, p, u)(np.asarray(x0, float), steps, dt)
+        if st:
+            raise StatusError(f"{stepper}_step at t = {(len(xs) - 1) * dt:g}", st)
         t = np.arange(steps + 1) * dt
         if not record:
             return {"t": t, "x": xs}

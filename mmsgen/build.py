@@ -45,6 +45,8 @@ def cdef_for(meta: dict) -> str:
         f"typedef struct {{ double f[4][{nx}]; double h; int count; }} {p}_abm_state;",
         f"void {p}_abm_init({p}_abm_state *s);",
         f"int {p}_abm_step({p}_abm_state *s, const double x[{nx}], const double u[{nin}], const double p[{npar}], double h, double x_next[{nx}]);",
+        f"int {p}_integrate({p}_abm_state *s, const double x0[{nx}], const double u[{nin}], const double pw[{npar}], double h, "
+        "int steps, int stepper, double *xs, int *done);",
     ]
     if meta.get("has_inputs"):
         lines.append(f"int {p}_simulate(const double x0[{nx}], const double pw[{npar}], double t0, double h, int steps, "

@@ -186,6 +186,9 @@ def eig_point(cm, index, pars, speeds) -> dict:
             "ranges": ranges, "error": error, "evaluations": cm.evaluations - start}
 
 
+SAMPLE_CHUNK = 250       # steps integrated in C between two checks of the bound
+
+
 def simulate_sample(cm, study: Study, index, pars, sample) -> dict:
     """A run from a sampled initial state, stopped at the first fall (|bound_output| > bound)."""
     p = cm.parameters(pars)
@@ -198,16 +201,37 @@ def simulate_sample(cm, study: Study, index, pars, sample) -> dict:
     try:
         x = cm.initial_state(values, p)
         steps = int(round(study.duration / study.step))
-        run = cm.stepper(study.stepper, p)
-        for k in range(steps + 1):
-            y = abs(float(cm.named_outputs(x, p)[y_at]))
-            out["max_abs"] = max(out["max_abs"], y)
-            if y > study.bound:
-                out["fall_time"] = k * study.step
+        run, pw = cm.integrator(study.stepper, p), cm.workspace(p)
+        states, base, status = x[None, :], 0, 0       # states[i]: the state after base + i steps
+        while True:
+            # check each new state in order, as a step-by-step loop would: its status, then the bound
+            n_ok = len(states)
+            if n_ok:
+                (y,), st = cm.batch("outputs", [states], pw)
+                bad = np.flatnonzero(st)
+                n_ok = int(bad[0]) if len(bad) else n_ok
+                y = np.abs(y[:n_ok, y_at])
+                fall = np.flatnonzero(y > study.bound)
+                seen = int(fall[0]) + 1 if len(fall) else n_ok
+                if seen:
+                    out["max_abs"] = max(out["max_abs"], float(np.max(y[:seen])))
+                if len(fall):
+                    out["fall_time"] = (base + int(fall[0])) * study.step
+                    out["steps"] = base + int(fall[0])
+                    x = states[fall[0]]
+                    break
+                if n_ok < len(states):
+                    out["steps"] = base + n_ok
+                    raise StatusError("outputs", int(st[n_ok]))
+                x = states[-1]
+            if status:                                # the step from x failed
+                raise StatusError(f"{study.stepper}_step", status)
+            last = base + len(states) - 1
+            if last == steps:
                 break
-            if k < steps:
-                x = run(x, study.step)
-                out["steps"] = k + 1
+            new, status = run(x, min(SAMPLE_CHUNK, steps - last), study.step)
+            out["steps"] = last + len(new) - 1
+            states, base = new[1:], last + 1
         if speed is not None:
             out["final_speed"] = float(x[cm.states.index(speed)]) * cm.speed_scale(p)
     except (StatusError, UsageError) as exc:

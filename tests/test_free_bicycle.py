@@ -68,3 +68,29 @@ def test_contact_angles_at_standing(runs, bike):
     assert abs(run["psi2"][0] - (np.pi + lam)) < 1e-12 and abs(run["psi3"][0] - np.pi) < 1e-12
     assert abs(run["psi2"][-1] - (np.pi + lam)) < 1e-3 and abs(run["psi3"][-1] - np.pi) < 1e-3
     assert window({"t": run["t"], "d": run["psi2"] - np.pi - lam}, "d", 0, 3) > 1e-3
+
+
+@pytest.mark.parametrize("stepper", ["rk4", "abm"])
+def test_integrate_in_chunks_is_the_step_by_step_stepper(bike, stepper):
+    """<prefix>_integrate in two calls (the predictor-corrector's history carried over) gives the
+    same states, to the bit, as <prefix>_rk4_step / _abm_step called once per step."""
+    x0 = bike.initial_state(FREE)
+    advance, xs = bike.stepper(stepper), [x0]
+    for _ in range(300):
+        xs.append(advance(xs[-1], 5e-3))
+    run = bike.integrator(stepper)
+    a, st_a = run(x0, 120, 5e-3)
+    b, st_b = run(a[-1], 180, 5e-3)
+    assert st_a == st_b == 0
+    np.testing.assert_array_equal(np.vstack([a, b[1:]]), np.array(xs))
+
+
+def test_integrate_stops_at_a_singular_state(bike):
+    """A state whose quaternion is far from unit norm: no step is taken, the status says why."""
+    from mmsgen.api import StatusError
+    x0 = bike.initial_state(FREE)
+    x0[:4] *= 3.0
+    states, status = bike.integrator("rk4")(x0, 10, 1e-3)
+    assert status == 6 and len(states) == 1           # MMS_ERR_STATE, before the first step
+    with pytest.raises(StatusError, match="at t = 0"):
+        bike.simulate(x0, 0.01, 1e-3)

@@ -2653,3 +2653,19 @@ int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BI
                                     - 19.0 * s->f[3][i]);
     return bicycle_benchmark_project(xt, pw, x_next);
 }
+
+int bicycle_benchmark_integrate(bicycle_benchmark_abm_state *s, const real_t x0[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN],
+                  const real_t pw[BICYCLE_BENCHMARK_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * BICYCLE_BENCHMARK_NX;
+        real_t *x_next = xs + (long)(k + 1) * BICYCLE_BENCHMARK_NX;
+        st = stepper ? bicycle_benchmark_abm_step(s, x, u, pw, h, x_next) : bicycle_benchmark_rk4_step(x, u, pw, h, x_next);
+        if (st != BICYCLE_BENCHMARK_OK) return st;
+        *done = k + 1;
+    }
+    return BICYCLE_BENCHMARK_OK;
+}

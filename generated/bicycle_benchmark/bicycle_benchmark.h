@@ -288,6 +288,13 @@ void bicycle_benchmark_abm_init(bicycle_benchmark_abm_state *s);
 int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN],
                 const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real h, bicycle_benchmark_real x_next[BICYCLE_BENCHMARK_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int bicycle_benchmark_integrate(bicycle_benchmark_abm_state *s, const bicycle_benchmark_real x0[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN],
+                  const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real h, int steps, int stepper, bicycle_benchmark_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

@@ -2643,3 +2643,19 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
                                     - 19.0 * s->f[3][i]);
     return bicycle_paper_project(xt, pw, x_next);
 }
+
+int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
+                  const real_t pw[BICYCLE_PAPER_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * BICYCLE_PAPER_NX;
+        real_t *x_next = xs + (long)(k + 1) * BICYCLE_PAPER_NX;
+        st = stepper ? bicycle_paper_abm_step(s, x, u, pw, h, x_next) : bicycle_paper_rk4_step(x, u, pw, h, x_next);
+        if (st != BICYCLE_PAPER_OK) return st;
+        *done = k + 1;
+    }
+    return BICYCLE_PAPER_OK;
+}

@@ -288,6 +288,13 @@ void bicycle_paper_abm_init(bicycle_paper_abm_state *s);
 int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN],
                 const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int bicycle_paper_integrate(bicycle_paper_abm_state *s, const bicycle_paper_real x0[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN],
+                  const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real h, int steps, int stepper, bicycle_paper_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

@@ -2749,3 +2749,19 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
                                     - 19.0 * s->f[3][i]);
     return bicycle_toroidal_project(xt, pw, x_next);
 }
+
+int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN],
+                  const real_t pw[BICYCLE_TOROIDAL_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * BICYCLE_TOROIDAL_NX;
+        real_t *x_next = xs + (long)(k + 1) * BICYCLE_TOROIDAL_NX;
+        st = stepper ? bicycle_toroidal_abm_step(s, x, u, pw, h, x_next) : bicycle_toroidal_rk4_step(x, u, pw, h, x_next);
+        if (st != BICYCLE_TOROIDAL_OK) return st;
+        *done = k + 1;
+    }
+    return BICYCLE_TOROIDAL_OK;
+}

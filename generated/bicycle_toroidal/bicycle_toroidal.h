@@ -292,6 +292,13 @@ void bicycle_toroidal_abm_init(bicycle_toroidal_abm_state *s);
 int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN],
                 const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real h, bicycle_toroidal_real x_next[BICYCLE_TOROIDAL_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const bicycle_toroidal_real x0[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN],
+                  const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real h, int steps, int stepper, bicycle_toroidal_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

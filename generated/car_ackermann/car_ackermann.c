@@ -3198,3 +3198,19 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
                                     - 19.0 * s->f[3][i]);
     return car_ackermann_project(xt, pw, x_next);
 }
+
+int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
+                  const real_t pw[CAR_ACKERMANN_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * CAR_ACKERMANN_NX;
+        real_t *x_next = xs + (long)(k + 1) * CAR_ACKERMANN_NX;
+        st = stepper ? car_ackermann_abm_step(s, x, u, pw, h, x_next) : car_ackermann_rk4_step(x, u, pw, h, x_next);
+        if (st != CAR_ACKERMANN_OK) return st;
+        *done = k + 1;
+    }
+    return CAR_ACKERMANN_OK;
+}

@@ -316,6 +316,13 @@ void car_ackermann_abm_init(car_ackermann_abm_state *s);
 int car_ackermann_abm_step(car_ackermann_abm_state *s, const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
                 const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, car_ackermann_real x_next[CAR_ACKERMANN_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int car_ackermann_integrate(car_ackermann_abm_state *s, const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
+                  const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, int steps, int stepper, car_ackermann_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

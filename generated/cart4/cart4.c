@@ -2600,3 +2600,19 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
                                     - 19.0 * s->f[3][i]);
     return cart4_project(xt, pw, x_next);
 }
+
+int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t u[CART4_NIN],
+                  const real_t pw[CART4_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < CART4_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * CART4_NX;
+        real_t *x_next = xs + (long)(k + 1) * CART4_NX;
+        st = stepper ? cart4_abm_step(s, x, u, pw, h, x_next) : cart4_rk4_step(x, u, pw, h, x_next);
+        if (st != CART4_OK) return st;
+        *done = k + 1;
+    }
+    return CART4_OK;
+}

@@ -316,6 +316,13 @@ void cart4_abm_init(cart4_abm_state *s);
 int cart4_abm_step(cart4_abm_state *s, const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN],
                 const cart4_real pw[CART4_NPW], cart4_real h, cart4_real x_next[CART4_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int cart4_integrate(cart4_abm_state *s, const cart4_real x0[CART4_NX], const cart4_real u[CART4_NIN],
+                  const cart4_real pw[CART4_NPW], cart4_real h, int steps, int stepper, cart4_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1196,3 +1196,19 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
                                     - 19.0 * s->f[3][i]);
     return chaplygin_sleigh_project(xt, pw, x_next);
 }
+
+int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
+                  const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * CHAPLYGIN_SLEIGH_NX;
+        real_t *x_next = xs + (long)(k + 1) * CHAPLYGIN_SLEIGH_NX;
+        st = stepper ? chaplygin_sleigh_abm_step(s, x, u, pw, h, x_next) : chaplygin_sleigh_rk4_step(x, u, pw, h, x_next);
+        if (st != CHAPLYGIN_SLEIGH_OK) return st;
+        *done = k + 1;
+    }
+    return CHAPLYGIN_SLEIGH_OK;
+}

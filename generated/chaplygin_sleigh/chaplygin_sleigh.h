@@ -218,6 +218,13 @@ void chaplygin_sleigh_abm_init(chaplygin_sleigh_abm_state *s);
 int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
                 const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x0[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
+                  const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, int steps, int stepper, chaplygin_sleigh_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

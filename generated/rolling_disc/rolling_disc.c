@@ -869,3 +869,19 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
                                     - 19.0 * s->f[3][i]);
     return rolling_disc_project(xt, pw, x_next);
 }
+
+int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DISC_NX], const real_t u[1],
+                  const real_t pw[ROLLING_DISC_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < ROLLING_DISC_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * ROLLING_DISC_NX;
+        real_t *x_next = xs + (long)(k + 1) * ROLLING_DISC_NX;
+        st = stepper ? rolling_disc_abm_step(s, x, u, pw, h, x_next) : rolling_disc_rk4_step(x, u, pw, h, x_next);
+        if (st != ROLLING_DISC_OK) return st;
+        *done = k + 1;
+    }
+    return ROLLING_DISC_OK;
+}

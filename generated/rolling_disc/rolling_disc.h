@@ -208,6 +208,13 @@ void rolling_disc_abm_init(rolling_disc_abm_state *s);
 int rolling_disc_abm_step(rolling_disc_abm_state *s, const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1],
                 const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real h, rolling_disc_real x_next[ROLLING_DISC_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int rolling_disc_integrate(rolling_disc_abm_state *s, const rolling_disc_real x0[ROLLING_DISC_NX], const rolling_disc_real u[1],
+                  const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real h, int steps, int stepper, rolling_disc_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

@@ -2270,3 +2270,19 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
                                     - 19.0 * s->f[3][i]);
     return snakeboard_project(xt, pw, x_next);
 }
+
+int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
+                  const real_t pw[SNAKEBOARD_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < SNAKEBOARD_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * SNAKEBOARD_NX;
+        real_t *x_next = xs + (long)(k + 1) * SNAKEBOARD_NX;
+        st = stepper ? snakeboard_abm_step(s, x, u, pw, h, x_next) : snakeboard_rk4_step(x, u, pw, h, x_next);
+        if (st != SNAKEBOARD_OK) return st;
+        *done = k + 1;
+    }
+    return SNAKEBOARD_OK;
+}

@@ -268,6 +268,13 @@ void snakeboard_abm_init(snakeboard_abm_state *s);
 int snakeboard_abm_step(snakeboard_abm_state *s, const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
                 const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, snakeboard_real x_next[SNAKEBOARD_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int snakeboard_integrate(snakeboard_abm_state *s, const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
+                  const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, int steps, int stepper, snakeboard_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1435,3 +1435,19 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
                                     - 19.0 * s->f[3][i]);
     return two_wheeled_robot_project(xt, pw, x_next);
 }
+
+int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
+                  const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+{
+    int i, k, st;
+    *done = 0;
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xs[i] = x0[i];
+    for (k = 0; k < steps; ++k) {
+        const real_t *x = xs + (long)k * TWO_WHEELED_ROBOT_NX;
+        real_t *x_next = xs + (long)(k + 1) * TWO_WHEELED_ROBOT_NX;
+        st = stepper ? two_wheeled_robot_abm_step(s, x, u, pw, h, x_next) : two_wheeled_robot_rk4_step(x, u, pw, h, x_next);
+        if (st != TWO_WHEELED_ROBOT_OK) return st;
+        *done = k + 1;
+    }
+    return TWO_WHEELED_ROBOT_OK;
+}

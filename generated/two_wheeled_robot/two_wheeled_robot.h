@@ -252,6 +252,13 @@ void two_wheeled_robot_abm_init(two_wheeled_robot_abm_state *s);
 int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
                 const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, two_wheeled_robot_real x_next[TWO_WHEELED_ROBOT_NX]);
 
+/* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
+ * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
+ * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x0[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
+                  const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, int steps, int stepper, two_wheeled_robot_real *xs, int *done);
+
 #ifdef __cplusplus
 }
 #endif
