@@ -300,10 +300,15 @@ class CompiledModel:
             x[self.states.index(k)] = v
         return x
 
+    def followers(self) -> list:
+        """The joint coordinates that couplings determine (the projection solves them)."""
+        return [fc for fc in self.meta["free_coordinates"] if fc in self.meta["coordinates"]]
+
     def initial_names(self) -> set:
-        """What an initial state may be given: independent velocities, joint angles, and the
-        reference body's x, y, yaw, roll and pitch."""
-        return set(self.meta["independent"]) | set(self.meta["coordinates"]) | {"x", "y", "yaw", "roll", "pitch"}
+        """What an initial state may be given: independent velocities, joint angles (but not a
+        coupling's follower), and the reference body's x, y, yaw, roll and pitch."""
+        return (set(self.meta["independent"]) | set(self.meta["coordinates"]) - set(self.followers())
+                | {"x", "y", "yaw", "roll", "pitch"})
 
     def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
         """A consistent state from independent velocities, joint angles and the reference body's x, y,
@@ -314,6 +319,9 @@ class CompiledModel:
         p = self.parameters() if p is None else p
         allowed = self.initial_names()
         for k in values:
+            if k in self.followers():
+                raise UsageError(f"'{k}' follows a coupling: it is solved from the other joint angles, so it "
+                                 "cannot be given")
             if k not in allowed:
                 raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")
         up = np.array(self.meta["ground_up"])

@@ -113,6 +113,13 @@ def test_damper_dissipates_what_it_should(car):
     assert drop > 10.0 and abs(drop - dissipated) < 1e-7 * dissipated
 
 
+def test_the_follower_cannot_be_given(car):
+    from mmsgen.api import UsageError
+    assert "dFR" not in car.initial_names() and "dFL" in car.initial_names()
+    with pytest.raises(UsageError, match="'dFR' follows a coupling"):
+        car.initial_state({"dFR": 0.2})
+
+
 def test_projection_restores_the_linkage(car):
     """The projection moves the follower (dFR) only: a 1e-4 rad error is removed to rounding."""
     p = car.parameters()
