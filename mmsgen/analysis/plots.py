@@ -94,10 +94,13 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=No
     step = max(1, int(round(draw_every / (t[1] - t[0])))) if len(t) > 1 else 1
     if len(names) >= 2 and f"{names[0]}_x" in cols:
         for i in range(0, len(t), step):
-            xs = [cols[f"{n}_x"][i] for n in names]
-            ys = [cols[f"{n}_y"][i] for n in names]
+            xs = np.array([cols[f"{n}_x"][i] for n in names])
+            ys = np.array([cols[f"{n}_y"][i] for n in names])
+            ax.plot(xs[0], ys[0], "ko", ms=3)              # the first contact, for the heading
+            if len(names) > 2:       # the support polygon: the contacts in turn around their centre
+                order = np.argsort(np.arctan2(ys - ys.mean(), xs - xs.mean()))
+                xs, ys = np.append(xs[order], xs[order[0]]), np.append(ys[order], ys[order[0]])
             ax.plot(xs, ys, "k-", lw=2.5, alpha=0.6)
-            ax.plot(xs[0], ys[0], "ko", ms=3)
     ax.set_xlabel("x: ground forward axis (m)")
     ax.set_ylabel("y: ground left axis (m)")
     ax.set_aspect("equal", adjustable="datalim")
