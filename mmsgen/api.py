@@ -175,6 +175,7 @@ class CompiledModel:
         self.param_names = [p[0] for p in m["params"]]
         self._workspaces = {}
         self.evaluations = 0     # rhs evaluations made through this object (rows, stepper stages)
+        self._scale_fn = None    # the speed's scale as a function of p (speed_scale), parsed once
 
     # -- parameters and states ----------------------------------------------------------------------
     def parameters(self, overrides: dict | None = None) -> np.ndarray:
@@ -192,12 +193,12 @@ class CompiledModel:
         text = self.meta.get("speed_scale", "1")
         if text == "1":
             return 1.0
-        import sympy as sp
-        from .model.expr import parse_expr
-        p = self.parameters() if p is None else p
-        symbols = {nm: sp.Symbol(nm, real=True) for nm in self.param_names}
-        values = {symbols[nm]: sp.Float(float(v), 17) for nm, v in zip(self.param_names, p)}
-        return float(parse_expr(text, symbols).xreplace(values))
+        if self._scale_fn is None:      # parsed once: eig calls this at every speed
+            import sympy as sp
+            from .model.expr import parse_expr
+            symbols = [sp.Symbol(nm, real=True) for nm in self.param_names]
+            self._scale_fn = sp.lambdify([symbols], parse_expr(text, dict(zip(self.param_names, symbols))), "math")
+        return float(self._scale_fn(list(map(float, self.parameters() if p is None else p))))
 
     def workspace(self, p) -> np.ndarray:
         """The parameter workspace of <prefix>_prepare for the parameters p (cached per value)."""
