@@ -346,34 +346,6 @@ class CompiledModel:
         return self.project(x, p)
 
     # -- simulation ------------------------------------------------------------------------------------
-    def stepper(self, stepper="rk4", p=None, u=None):
-        """advance(x, h) -> the state one step of the emitted stepper later (a StatusError on a
-        singular state). The predictor-corrector's history lives in the returned closure."""
-        if stepper not in ("rk4", "abm"):
-            raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
-        p = self.parameters() if p is None else np.asarray(p, float)
-        u = np.zeros(self.nin) if u is None else np.ascontiguousarray(u, dtype=float)
-        pref = self.prefix
-        step_rk4 = getattr(self.lib, f"{pref}_rk4_step")
-        step_abm = getattr(self.lib, f"{pref}_abm_step")
-        abm = self.ffi.new(f"{pref}_abm_state *")
-        getattr(self.lib, f"{pref}_abm_init")(abm)
-        xb, xn = np.zeros(self.nx), np.zeros(self.nx)
-        px, pn, pu, pp = self._ptr(xb), self._ptr(xn), self._ptr(u), self._ptr(self.workspace(p))
-
-        def advance(x, h):
-            xb[:] = x
-            if stepper == "rk4":
-                st = step_rk4(px, pu, pp, h, pn)
-                self.evaluations += 4
-            else:
-                self.evaluations += 5 if abm.count < 3 or abm.h != h else 2
-                st = step_abm(abm, px, pu, pp, h, pn)
-            if st:
-                raise StatusError(f"{stepper}_step", st)
-            return xn.copy()
-        return advance
-
     def integrator(self, stepper="rk4", p=None, u=None):
         """run(x, steps, h) -> (states, status): x and the states of up to ``steps`` steps of the
         emitted stepper with constant inputs, in one call of <prefix>_integrate; on a status other

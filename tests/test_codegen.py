@@ -118,3 +118,11 @@ def test_static_choices_do_not_depend_on_rounding():
         kept = independent_rows(C)
         for _ in range(20):
             assert independent_rows(C * (1 + 1e-13 * rng.normal(size=C.shape))) == kept, stem
+
+
+def test_operations_by_section_add_up(bike):
+    """make bench's per-section count of the rhs covers every emitted operation once."""
+    meta = bike.meta
+    for fn, sections in meta["section_ops"].items():
+        assert sum(sections.values()) == meta["ops"][fn], fn
+    assert meta["section_ops"]["rhs"]["body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"] > 0

@@ -75,9 +75,17 @@ def test_integrate_in_chunks_is_the_step_by_step_stepper(bike, stepper):
     """<prefix>_integrate in two calls (the predictor-corrector's history carried over) gives the
     same states, to the bit, as <prefix>_rk4_step / _abm_step called once per step."""
     x0 = bike.initial_state(FREE)
-    advance, xs = bike.stepper(stepper), [x0]
+    ffi, lib, pre = bike.ffi, bike.lib, bike.prefix
+    u, pw = np.zeros(bike.nin), bike.workspace(bike.parameters())
+    abm = ffi.new(f"{pre}_abm_state *")
+    getattr(lib, f"{pre}_abm_init")(abm)
+    xs = [x0]
     for _ in range(300):
-        xs.append(advance(xs[-1], 5e-3))
+        x, x_next = np.array(xs[-1]), np.zeros(bike.nx)
+        args = [ffi.from_buffer("double[]", a) for a in (x, u, pw)] + [5e-3, ffi.from_buffer("double[]", x_next)]
+        st = getattr(lib, f"{pre}_rk4_step")(*args) if stepper == "rk4" else getattr(lib, f"{pre}_abm_step")(abm, *args)
+        assert st == 0
+        xs.append(x_next)
     run = bike.integrator(stepper)
     a, st_a = run(x0, 120, 5e-3)
     b, st_b = run(a[-1], 180, 5e-3)

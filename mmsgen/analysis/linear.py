@@ -247,8 +247,7 @@ def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
     names = chart_names(cm)
     n_config = 6 + len(cm.meta["coordinates"])
     B = input_matrix(cm, x0, p) if with_inputs else None
-    out = reduce(A, H, names, n_config, B=B, prefer=[fc for fc in cm.meta["free_coordinates"]
-                                                    if fc in cm.meta["coordinates"]])
+    out = reduce(A, H, names, n_config, B=B, prefer=cm.followers())
     red, rnames, removed, dep = out[:4]
     # each reduced coordinate as a direction of the chart: dependent ones follow the constraints
     n = A.shape[0]
