@@ -42,6 +42,7 @@ class BodyState:
     inertia: tuple      # (m, h, I_O) in F_j
     spin_free: bool = False
     origin0: tuple = (0, 0, 0)   # O_j in F0
+    rate: sp.Expr = sp.Integer(0)  # rdot_j, the joint's rate
 
 
 @dataclass
@@ -180,7 +181,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
         height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P))
         origin0 = scope.lets(f"b{j}_O0", S.add(par.origin0, S.matvec(par.R0, P)), "xyz")
         states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
-                                _inertia(scope, j, body), sf, origin0))
+                                _inertia(scope, j, body), sf, origin0, rdot))
     return states
 
 
@@ -189,6 +190,40 @@ def _inertia(scope, j, body):
     h = scope.lets(f"b{j}_h", h, "xyz")
     I = tuple(tuple(scope.let(f"b{j}_I{min(r, c)}{max(r, c)}", I[r][c]) for c in range(3)) for r in range(3))
     return (m, h, I)
+
+
+def _rotor_split(scope, model, states):
+    """The inertias the body wrenches are computed with, and the rotors.
+
+    A rotor is an axisymmetric leaf written in a non-spinning frame (a wheel on its axle): its frame
+    is fixed to the parent, its twist is eta_f + rdot A with eta_f = Ad eta_i, and its bias
+    acceleration is Ad kappa_i. Its wrench M kappa - ad_{eta_f}^T M (eta_f + rdot A) (eq. 8) is
+    then that of a body rigidly fixed to the parent, plus the spin's share -rdot ad_{eta_f}^T M A.
+    The first part is the parent's, with the rotor's inertia Ad^T M Ad (constant: the frame does not
+    turn) added to the parent's: the two wrenches are summed anyway (Appendix A). Returns the
+    inertia per body (the parent's own plus its rotors') and the set of rotor indices."""
+    carried = [st.inertia for st in states]
+    rotors = set()
+    for st in states[1:]:
+        if not st.spin_free:
+            continue
+        i = model.bodies[st.index].parent
+        moved = S.inertia_to_parent(st.R, st.P, st.inertia)
+        m, h, I = S.inertia_add(carried[i], moved)
+        carried[i] = (m, scope.lets(f"b{i}_{st.index}_h", h, "xyz"),
+                      tuple(tuple(scope.let(f"b{i}_{st.index}_I{min(r, c)}{max(r, c)}", I[r][c]) for c in range(3))
+                            for r in range(3)))
+        rotors.add(st.index)
+    return carried, rotors
+
+
+def _rotor_wrench(scope, body, st):
+    """The spin's share of a rotor's wrench, -rdot ad_{eta_f}^T M A with A = (0, a): M A = (a x h,
+    I a) = (0, I_a a) for a mass centre on the axle, so the share is the gyroscopic torque
+    (0, rdot Omega_f x I a) alone. Its axial component is zero, and so is the axial component of
+    the inertial wrench of the rigid part: the joint force is a^T M kappa alone (see backward)."""
+    Ia = S.matvec(st.inertia[2], tuple(body.joint.axis))
+    return ((sp.Integer(0),) * 3, scope.lets(f"b{st.index}_fw", S.scale(st.rate, S.cross(st.frame_twist[1], Ia)), "xyz"))
 
 
 def joint_component(joint, wrench):
@@ -201,11 +236,15 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
     N = model.n_velocities
     n = len(states)
     comp = [st.inertia for st in states]
+    carried, rotors = _rotor_split(scope, model, states)
     wrench = []
     for st in states:
-        # M_j kappa_j + f_in,j (+ f_ext,j, carried by kappa_j)
-        fin = S.bias_wrench_inertial(st.inertia, st.frame_twist, st.twist)
-        fa = S.inertia_times_twist(st.inertia, st.bias_acc)
+        if st.index in rotors:      # only the spin's share: the rest moves with the parent
+            wrench.append(_rotor_wrench(scope, model.bodies[st.index], st))
+            continue
+        # M_j kappa_j + f_in,j (+ f_ext,j, carried by kappa_j), with the rotors it carries
+        fin = S.bias_wrench_inertial(carried[st.index], st.frame_twist, st.twist)
+        fa = S.inertia_times_twist(carried[st.index], st.bias_acc)
         w = (S.add(fin[0], fa[0]), S.add(fin[1], fa[1]))
         wrench.append((scope.lets(f"b{st.index}_fv", w[0], "xyz"), scope.lets(f"b{st.index}_fw", w[1], "xyz")))
     M = [[sp.Integer(0)] * N for _ in range(N)]
@@ -216,8 +255,10 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         col = 6 + j - 1
         a = tuple(body.joint.axis)
         m, h, I = comp[j]
-        # Q+_j: the bias wrench of the subtree projected on the joint's motion A_j
-        F[col] = scope.let(f"Q{j}", joint_component(body.joint, wrench[j]))
+        # Q+_j: the bias wrench of the subtree projected on the joint's motion A_j (a rotor's own:
+        # its axial inertia times the axial bias acceleration, see _rotor_wrench)
+        qj = wrench[j] if j not in rotors else S.inertia_times_twist(st.inertia, st.bias_acc)
+        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj))
         # column of M for joint j: the subtree's wrench for a unit joint acceleration, carried up
         if body.joint.type == "prismatic":    # M+ (a, 0) = (m a, h x a)
             w = (S.scale(m, a), S.cross(h, a))

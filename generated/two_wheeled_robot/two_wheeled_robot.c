@@ -92,7 +92,7 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 40 before CSE, 28 after. */
+ * Operations: 61 before CSE, 32 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[0];
@@ -112,36 +112,48 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t b0_I00 = p_Ibx + t0;
     const real_t b0_I11 = p_Iby + t0;
     const real_t t1 = p_d*p_mw;
-    /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_2_hy = -t1;
     const real_t t2 = p_Iwd + (p_d*p_d)*p_mw;
-    const real_t c0_2_I00 = b0_I00 + t2;
-    const real_t c0_2_I11 = p_Iwa + b0_I11;
-    const real_t c0_2_I22 = p_Ibz + t2;
+    const real_t t3 = b0_I00 + t2;
+    const real_t t4 = p_Iwa + b0_I11;
+    const real_t t5 = p_Ibz + t2;
+    const real_t t6 = -t1;
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_2_hy = t6;
+    const real_t c0_2_I00 = t3;
+    const real_t c0_2_I11 = t4;
+    const real_t c0_2_I22 = t5;
     const real_t c0_1_hy = c0_2_hy + t1;
     const real_t c0_1_I00 = c0_2_I00 + t2;
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
     const real_t c0_1_I22 = c0_2_I22 + t2;
-    const real_t t3 = 2*p_d;
+    const real_t t7 = 2*p_d;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_2_1 = t3;
+    const real_t lu_a2_2_1 = t7;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_a4_4_3 = t3;
+    const real_t lu_a4_4_3 = t7;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* parameter-only subexpressions */
-    const real_t pc = -0.5*p_r;
-    const real_t pc_0 = p_mb + 2*p_mw;
+    const real_t pc = p_mb + 2*p_mw;
+    const real_t pc_0 = -0.5*p_r;
     const real_t pc_1 = (0.5)*p_Ibz;
     const real_t pc_2 = (0.5)*p_Iwa;
     const real_t pc_3 = (0.5)*p_mb;
     const real_t pc_4 = (0.5)*p_mw;
     const real_t pc_5 = p_g*p_mw;
-    const real_t t4 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t b0_1_hy = t1;
+    const real_t b0_1_I00 = t3;
+    const real_t b0_1_I11 = t4;
+    const real_t b0_1_I22 = t5;
+    const real_t b0_2_hy = b0_1_hy + t6;
+    const real_t b0_2_I00 = b0_1_I00 + t2;
+    const real_t b0_2_I11 = p_Iwa + b0_1_I11;
+    const real_t b0_2_I22 = b0_1_I22 + t2;
+    const real_t t8 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(t4 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t4 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t8 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t8 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t4 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t8 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_l;  /* l */
@@ -157,26 +169,31 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t out11_ = b0_hz;  /* b0_hz */
     const real_t out12_ = b0_I00;  /* b0_I00 */
     const real_t out13_ = b0_I11;  /* b0_I11 */
-    const real_t out14_ = c0_1_hy;  /* c0_1_hy */
-    const real_t out15_ = c0_1_I00;  /* c0_1_I00 */
-    const real_t out16_ = c0_1_I11;  /* c0_1_I11 */
-    const real_t out17_ = c0_1_I22;  /* c0_1_I22 */
-    const real_t out18_ = lu_inv2;  /* lu_inv2 */
-    const real_t out19_ = lu_inv4;  /* lu_inv4 */
-    const real_t out20_ = pc;  /* pc */
-    const real_t out21_ = pc_0;  /* pc_0 */
-    const real_t out22_ = pc_1;  /* pc_1 */
-    const real_t out23_ = pc_2;  /* pc_2 */
-    const real_t out24_ = pc_3;  /* pc_3 */
-    const real_t out25_ = pc_4;  /* pc_4 */
-    const real_t out26_ = pc_5;  /* pc_5 */
+    const real_t out14_ = b0_2_hy;  /* b0_2_hy */
+    const real_t out15_ = b0_2_I00;  /* b0_2_I00 */
+    const real_t out16_ = b0_2_I11;  /* b0_2_I11 */
+    const real_t out17_ = b0_2_I22;  /* b0_2_I22 */
+    const real_t out18_ = c0_1_hy;  /* c0_1_hy */
+    const real_t out19_ = c0_1_I00;  /* c0_1_I00 */
+    const real_t out20_ = c0_1_I11;  /* c0_1_I11 */
+    const real_t out21_ = c0_1_I22;  /* c0_1_I22 */
+    const real_t out22_ = lu_inv2;  /* lu_inv2 */
+    const real_t out23_ = lu_inv4;  /* lu_inv4 */
+    const real_t out24_ = pc;  /* pc */
+    const real_t out25_ = pc_0;  /* pc_0 */
+    const real_t out26_ = pc_1;  /* pc_1 */
+    const real_t out27_ = pc_2;  /* pc_2 */
+    const real_t out28_ = pc_3;  /* pc_3 */
+    const real_t out29_ = pc_4;  /* pc_4 */
+    const real_t out30_ = pc_5;  /* pc_5 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
 out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
 out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
 out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
+out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -204,12 +221,16 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0)) return TW
     pw[24] = out24_;
     pw[25] = out25_;
     pw[26] = out26_;
+    pw[27] = out27_;
+    pw[28] = out28_;
+    pw[29] = out29_;
+    pw[30] = out30_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 634 before CSE, 520 after. */
+ * Operations: 586 before CSE, 473 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[0];
@@ -221,25 +242,23 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t x_rRdot = x[11];
     const real_t u_tau_rL = u[0];
     const real_t u_tau_rR = u[1];
-    const real_t p_mb = pw[0];
-    const real_t p_Ibz = pw[4];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t p_mw = pw[7];
-    const real_t p_Iwd = pw[8];
     const real_t p_Iwa = pw[9];
     const real_t p_g = pw[10];
     const real_t b0_hz = pw[11];
-    const real_t b0_I00 = pw[12];
-    const real_t b0_I11 = pw[13];
-    const real_t c0_1_hy = pw[14];
-    const real_t c0_1_I00 = pw[15];
-    const real_t c0_1_I11 = pw[16];
-    const real_t c0_1_I22 = pw[17];
-    const real_t lu_inv2 = pw[18];
-    const real_t lu_inv4 = pw[19];
-    const real_t pc = pw[20];
-    const real_t pc_0 = pw[21];
+    const real_t b0_2_hy = pw[14];
+    const real_t b0_2_I00 = pw[15];
+    const real_t b0_2_I11 = pw[16];
+    const real_t b0_2_I22 = pw[17];
+    const real_t c0_1_hy = pw[18];
+    const real_t c0_1_I00 = pw[19];
+    const real_t c0_1_I11 = pw[20];
+    const real_t c0_1_I22 = pw[21];
+    const real_t lu_inv2 = pw[22];
+    const real_t lu_inv4 = pw[23];
+    const real_t pc = pw[24];
+    const real_t pc_0 = pw[25];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -261,115 +280,88 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t12;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t12;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
-    const real_t right_Py = right_k*up0_z;
-    const real_t left_Px = -left_k*up0_x;
     const real_t right_Px = -right_k*up0_x;
+    const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t14 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t14;
+    const real_t H0_y2 = -left_Py + right_Py;
+    const real_t H0_z2 = H0_y2*lu_inv2;
+    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
     const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t14;
+    const real_t H1_z2 = -left_Py*lu_inv2;
+    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
     const real_t H2_z4 = -lu_inv4*right_Px;
+    const real_t H2_z2 = lu_inv2*right_Py;
+    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
+    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
+    const real_t t13 = -left_Px;
+    const real_t H0_z3 = -H0_z4*p_d - t13;
+    const real_t H1_z3 = -H1_z4*p_d - t13;
     const real_t H2_z3 = -H2_z4*p_d;
     const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
     const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    const real_t v_V0x = vD0;
-    const real_t v_Omega0z = vD4;
-    const real_t t13 = p_d*v_Omega0z;
+    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
+    const real_t H0_z1 = H0_z2*p_d + left_Py;
+    const real_t H1_z1 = H1_z2*p_d + left_Py;
+    const real_t H2_z1 = H2_z2*p_d;
+    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = -t13 + v_V0x;
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t t15 = p_d*v_Omega0x;
-    const real_t b1_Vpy = -t15 - v_V0z;
     const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Vpx = t13 + v_V0x;
-    const real_t b2_Vpy = t15 - v_V0z;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
     const real_t b0_kvx = p_g*up0_x;
     const real_t b0_kvy = p_g*up0_y;
     const real_t b0_kvz = p_g*up0_z;
     const real_t v_V0y = vD1;
-    const real_t t16 = p_mb*v_V0z;
-    const real_t t17 = -b0_hz*v_Omega0x + p_mb*v_V0y;
+    const real_t v_V0z = vD2;
+    const real_t v_Omega0x = vD3;
+    const real_t v_Omega0z = vD4;
+    const real_t t14 = b0_2_hy*v_Omega0x + pc*v_V0z;
+    const real_t t15 = -b0_hz*v_Omega0x + pc*v_V0y;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t16 + b0_kvx*p_mb - t17*v_Omega0z;
-    const real_t t18 = p_mb*v_V0x;
-    const real_t t19 = x_Omega0y*b0_hz + t18;
-    const real_t b0_fvy = b0_kvy*p_mb - t16*v_Omega0x + t19*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t19 + b0_kvz*p_mb + t17*v_Omega0x;
-    const real_t t20 = x_Omega0y*b0_I11 + b0_hz*v_V0x;
-    const real_t b0_fwx = p_Ibz*x_Omega0y*v_Omega0z - b0_hz*b0_kvy + p_mb*v_V0y*v_V0z - t17*v_V0z - t20*v_Omega0z;
-    const real_t t21 = b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = -p_Ibz*v_Omega0x*v_Omega0z + b0_hz*b0_kvx - t18*v_V0z + t19*v_V0z + t21*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t21 + t17*v_V0x - t19*v_V0y + t20*v_Omega0x;
-    const real_t t22 = x_Omega0y*p_mw;
-    const real_t t23 = p_mw*v_V0y;
-    const real_t t24 = -b0_kvx*p_mw + t23*v_Omega0z;
-    const real_t b1_fvx = -b1_Vpy*t22 - t24;
-    const real_t t25 = b0_kvz*p_mw + t23*v_Omega0x;
-    const real_t b1_fvy = x_Omega0y*b1_Vpx*p_mw - t25;
-    const real_t t26 = b0_kvy*p_mw;
-    const real_t t27 = p_mw*v_Omega0z;
-    const real_t t28 = p_mw*v_Omega0x;
-    const real_t b1_fvz = b1_Vpx*t27 + b1_Vpy*t28 + t26;
-    const real_t t29 = p_Iwa*b1_Wz;
-    const real_t t30 = -p_Iwd*x_Omega0y*v_Omega0z;
-    const real_t b1_fwx = -t29*v_Omega0z - t30;
-    const real_t t31 = -p_Iwd*x_Omega0y*v_Omega0x;
-    const real_t b1_fwy = -t29*v_Omega0x - t31;
-    const real_t b2_fvx = -b2_Vpy*t22 - t24;
-    const real_t b2_fvy = x_Omega0y*b2_Vpx*p_mw - t25;
-    const real_t b2_fvz = b2_Vpx*t27 + b2_Vpy*t28 + t26;
-    const real_t t32 = p_Iwa*b2_Wz;
-    const real_t b2_fwx = -t30 - t32*v_Omega0z;
-    const real_t b2_fwy = -t31 - t32*v_Omega0x;
+    const real_t b0_fvx = x_Omega0y*t14 + b0_kvx*pc - t15*v_Omega0z;
+    const real_t v_V0x = vD0;
+    const real_t t16 = x_Omega0y*b0_hz - b0_2_hy*v_Omega0z + pc*v_V0x;
+    const real_t b0_fvy = b0_kvy*pc - t14*v_Omega0x + t16*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t16 + b0_kvz*pc + t15*v_Omega0x;
+    const real_t t17 = b0_2_I22*v_Omega0z - b0_2_hy*v_V0x;
+    const real_t t18 = x_Omega0y*b0_2_I11 + b0_hz*v_V0x;
+    const real_t b0_fwx = x_Omega0y*t17 + b0_2_hy*b0_kvz - b0_hz*b0_kvy + t14*v_V0y - t15*v_V0z - t18*v_Omega0z;
+    const real_t t19 = b0_2_I00*v_Omega0x + b0_2_hy*v_V0z - b0_hz*v_V0y;
+    const real_t b0_fwy = b0_hz*b0_kvx - t14*v_V0x + t16*v_V0z - t17*v_Omega0x + t19*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t19 - b0_2_hy*b0_kvx + t15*v_V0x - t16*v_V0y + t18*v_Omega0x;
+    const real_t t20 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -t20*v_Omega0z;
+    const real_t b1_fwy = -t20*v_Omega0x;
+    const real_t t21 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -t21*v_Omega0z;
+    const real_t b2_fwy = -t21*v_Omega0x;
     /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
-    const real_t c0_2_fvx = b0_fvx + b2_fvx;
-    const real_t c0_2_fvy = b0_fvy + b2_fvz;
-    const real_t c0_2_fvz = b0_fvz - b2_fvy;
-    const real_t c0_2_fwx = b0_fwx + b2_fvy*p_d + b2_fwx;
-    const real_t c0_2_fwz = b0_fwz + b2_fvx*p_d - b2_fwy;
-    const real_t c0_1_fvx = b1_fvx + c0_2_fvx;
-    const real_t c0_1_fvy = b1_fvz + c0_2_fvy;
-    const real_t c0_1_fvz = -b1_fvy + c0_2_fvz;
-    const real_t c0_1_fwx = -b1_fvy*p_d + b1_fwx + c0_2_fwx;
-    const real_t c0_1_fwz = -b1_fvx*p_d - b1_fwy + c0_2_fwz;
-    const real_t t33 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t34 = x_Omega0y*up0_x - up0_y*v_Omega0x;
-    const real_t t35 = 2*t33*up0_x + 2*t34*up0_z;
+    const real_t c0_2_fwx = b0_fwx + b2_fwx;
+    const real_t c0_2_fwz = b0_fwz - b2_fwy;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+    const real_t t22 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t23 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t24 = 2*t22*up0_x + 2*t23*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t35;
-    const real_t dt_left_k = dt_left_d2*pc/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t34;
+    const real_t dt_left_d2 = t24;
+    const real_t dt_left_k = dt_left_d2*pc_0/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t23;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t33;
+    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t22;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = dt_left_Px*v_Omega0z + dt_left_Py*v_Omega0x;
-    const real_t dt_right_d2 = t35;
-    const real_t dt_right_k = dt_right_d2*pc/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t34;
+    const real_t dt_right_d2 = t24;
+    const real_t dt_right_k = dt_right_d2*pc_0/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t23;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t33;
+    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t22;
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
@@ -380,15 +372,15 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t Hd_z1 = Hd_z2*p_d - dt_left_vPx;
     const real_t Hd_z0 = -Hd_z2*left_Px - Hd_z4*left_Py - dt_left_vPz;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z1*pc_0 - H0_z2*c0_1_hy + b0_hz;
-    const real_t MH0_1 = H1_z1*pc_0 - H1_z2*c0_1_hy;
-    const real_t MH0_2 = H2_z1*pc_0 - H2_z2*c0_1_hy;
-    const real_t MH1_0 = H0_z0*pc_0 - H0_z4*b0_hz;
-    const real_t MH1_1 = H1_z0*pc_0 - H1_z4*b0_hz;
-    const real_t MH1_2 = H2_z0*pc_0 - H2_z4*b0_hz;
-    const real_t MH2_0 = H0_z3*pc_0 + H0_z4*c0_1_hy;
-    const real_t MH2_1 = H1_z3*pc_0 + H1_z4*c0_1_hy;
-    const real_t MH2_2 = H2_z3*pc_0 + H2_z4*c0_1_hy;
+    const real_t MH0_0 = H0_z1*pc - H0_z2*c0_1_hy + b0_hz;
+    const real_t MH0_1 = H1_z1*pc - H1_z2*c0_1_hy;
+    const real_t MH0_2 = H2_z1*pc - H2_z2*c0_1_hy;
+    const real_t MH1_0 = H0_z0*pc - H0_z4*b0_hz;
+    const real_t MH1_1 = H1_z0*pc - H1_z4*b0_hz;
+    const real_t MH1_2 = H2_z0*pc - H2_z4*b0_hz;
+    const real_t MH2_0 = H0_z3*pc + H0_z4*c0_1_hy;
+    const real_t MH2_1 = H1_z3*pc + H1_z4*c0_1_hy;
+    const real_t MH2_2 = H2_z3*pc + H2_z4*c0_1_hy;
     const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*c0_1_hy + H0_z4*c0_1_I00;
     const real_t MH3_1 = -H1_z0*b0_hz + H1_z3*c0_1_hy + H1_z4*c0_1_I00;
     const real_t MH3_2 = -H2_z0*b0_hz + H2_z3*c0_1_hy + H2_z4*c0_1_I00;
@@ -398,9 +390,9 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = Hd_z1*pc_0 - Hd_z2*c0_1_hy + c0_1_fvx;
-    const real_t g1 = Hd_z0*pc_0 - Hd_z4*b0_hz + c0_1_fvy;
-    const real_t g2 = Hd_z3*pc_0 + Hd_z4*c0_1_hy + c0_1_fvz;
+    const real_t g0 = Hd_z1*pc - Hd_z2*c0_1_hy + b0_fvx;
+    const real_t g1 = Hd_z0*pc - Hd_z4*b0_hz + b0_fvy;
+    const real_t g2 = Hd_z3*pc + Hd_z4*c0_1_hy + b0_fvz;
     const real_t g3 = -Hd_z0*b0_hz + Hd_z3*c0_1_hy + Hd_z4*c0_1_I00 + c0_1_fwx;
     const real_t g4 = Hd_z1*b0_hz + b0_fwy;
     const real_t g5 = -Hd_z1*c0_1_hy + Hd_z2*c0_1_I22 + c0_1_fwz;
@@ -428,31 +420,31 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t36 = (0.5)*x_quat_y;
-    const real_t t37 = (0.5)*v_Omega0x;
-    const real_t t38 = (0.5)*x_quat_z;
-    const real_t t39 = (0.5)*x_Omega0y;
-    const real_t t40 = (0.5)*v_Omega0z;
-    const real_t t41 = x_quat_z*t0;
-    const real_t t42 = 2*t11;
-    const real_t t43 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t25 = (0.5)*x_quat_y;
+    const real_t t26 = (0.5)*v_Omega0x;
+    const real_t t27 = (0.5)*x_quat_z;
+    const real_t t28 = (0.5)*x_Omega0y;
+    const real_t t29 = (0.5)*v_Omega0z;
+    const real_t t30 = x_quat_z*t0;
+    const real_t t31 = 2*t11;
+    const real_t t32 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t43 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t43 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t43 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t36 - x_quat_x*t37 - t38*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t38 + x_quat_w*t37 + t36*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t39 - x_quat_x*t40 + x_quat_z*t37;  /* quat_y */
-    const real_t out3_ = x_quat_w*t40 + x_quat_x*t39 - t36*v_Omega0x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t42 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t41) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t41) + v_V0y*(-t42 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_Omega0y*t25 - x_quat_x*t26 - t27*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t27 + x_quat_w*t26 + t25*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t28 - x_quat_x*t29 + x_quat_z*t26;  /* quat_y */
+    const real_t out3_ = x_quat_w*t29 + x_quat_x*t28 - t25*v_Omega0x;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t31 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t30) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t30) + v_V0y*(-t31 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
@@ -479,7 +471,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 700 before CSE, 586 after. */
+ * Operations: 652 before CSE, 539 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -491,25 +483,23 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t x_rRdot = x[11];
     const real_t u_tau_rL = u[0];
     const real_t u_tau_rR = u[1];
-    const real_t p_mb = pw[0];
-    const real_t p_Ibz = pw[4];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t p_mw = pw[7];
-    const real_t p_Iwd = pw[8];
     const real_t p_Iwa = pw[9];
     const real_t p_g = pw[10];
     const real_t b0_hz = pw[11];
-    const real_t b0_I00 = pw[12];
-    const real_t b0_I11 = pw[13];
-    const real_t c0_1_hy = pw[14];
-    const real_t c0_1_I00 = pw[15];
-    const real_t c0_1_I11 = pw[16];
-    const real_t c0_1_I22 = pw[17];
-    const real_t lu_inv2 = pw[18];
-    const real_t lu_inv4 = pw[19];
-    const real_t pc = pw[20];
-    const real_t pc_0 = pw[21];
+    const real_t b0_2_hy = pw[14];
+    const real_t b0_2_I00 = pw[15];
+    const real_t b0_2_I11 = pw[16];
+    const real_t b0_2_I22 = pw[17];
+    const real_t c0_1_hy = pw[18];
+    const real_t c0_1_I00 = pw[19];
+    const real_t c0_1_I11 = pw[20];
+    const real_t c0_1_I22 = pw[21];
+    const real_t lu_inv2 = pw[22];
+    const real_t lu_inv4 = pw[23];
+    const real_t pc = pw[24];
+    const real_t pc_0 = pw[25];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -531,115 +521,88 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t12;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t12;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
-    const real_t right_Py = right_k*up0_z;
-    const real_t left_Px = -left_k*up0_x;
     const real_t right_Px = -right_k*up0_x;
+    const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t14 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t14;
+    const real_t H0_y2 = -left_Py + right_Py;
+    const real_t H0_z2 = H0_y2*lu_inv2;
+    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
     const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t14;
+    const real_t H1_z2 = -left_Py*lu_inv2;
+    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
     const real_t H2_z4 = -lu_inv4*right_Px;
+    const real_t H2_z2 = lu_inv2*right_Py;
+    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
+    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
+    const real_t t13 = -left_Px;
+    const real_t H0_z3 = -H0_z4*p_d - t13;
+    const real_t H1_z3 = -H1_z4*p_d - t13;
     const real_t H2_z3 = -H2_z4*p_d;
     const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
     const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    const real_t v_V0x = vD0;
-    const real_t v_Omega0z = vD4;
-    const real_t t13 = p_d*v_Omega0z;
+    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
+    const real_t H0_z1 = H0_z2*p_d + left_Py;
+    const real_t H1_z1 = H1_z2*p_d + left_Py;
+    const real_t H2_z1 = H2_z2*p_d;
+    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = -t13 + v_V0x;
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t t15 = p_d*v_Omega0x;
-    const real_t b1_Vpy = -t15 - v_V0z;
     const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Vpx = t13 + v_V0x;
-    const real_t b2_Vpy = t15 - v_V0z;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
     const real_t b0_kvx = p_g*up0_x;
     const real_t b0_kvy = p_g*up0_y;
     const real_t b0_kvz = p_g*up0_z;
     const real_t v_V0y = vD1;
-    const real_t t16 = p_mb*v_V0z;
-    const real_t t17 = -b0_hz*v_Omega0x + p_mb*v_V0y;
+    const real_t v_V0z = vD2;
+    const real_t v_Omega0x = vD3;
+    const real_t v_Omega0z = vD4;
+    const real_t t14 = b0_2_hy*v_Omega0x + pc*v_V0z;
+    const real_t t15 = -b0_hz*v_Omega0x + pc*v_V0y;
     /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t16 + b0_kvx*p_mb - t17*v_Omega0z;
-    const real_t t18 = p_mb*v_V0x;
-    const real_t t19 = x_Omega0y*b0_hz + t18;
-    const real_t b0_fvy = b0_kvy*p_mb - t16*v_Omega0x + t19*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t19 + b0_kvz*p_mb + t17*v_Omega0x;
-    const real_t t20 = x_Omega0y*b0_I11 + b0_hz*v_V0x;
-    const real_t b0_fwx = p_Ibz*x_Omega0y*v_Omega0z - b0_hz*b0_kvy + p_mb*v_V0y*v_V0z - t17*v_V0z - t20*v_Omega0z;
-    const real_t t21 = b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = -p_Ibz*v_Omega0x*v_Omega0z + b0_hz*b0_kvx - t18*v_V0z + t19*v_V0z + t21*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t21 + t17*v_V0x - t19*v_V0y + t20*v_Omega0x;
-    const real_t t22 = x_Omega0y*p_mw;
-    const real_t t23 = p_mw*v_V0y;
-    const real_t t24 = -b0_kvx*p_mw + t23*v_Omega0z;
-    const real_t b1_fvx = -b1_Vpy*t22 - t24;
-    const real_t t25 = b0_kvz*p_mw + t23*v_Omega0x;
-    const real_t b1_fvy = x_Omega0y*b1_Vpx*p_mw - t25;
-    const real_t t26 = b0_kvy*p_mw;
-    const real_t t27 = p_mw*v_Omega0z;
-    const real_t t28 = p_mw*v_Omega0x;
-    const real_t b1_fvz = b1_Vpx*t27 + b1_Vpy*t28 + t26;
-    const real_t t29 = p_Iwa*b1_Wz;
-    const real_t t30 = -p_Iwd*x_Omega0y*v_Omega0z;
-    const real_t b1_fwx = -t29*v_Omega0z - t30;
-    const real_t t31 = -p_Iwd*x_Omega0y*v_Omega0x;
-    const real_t b1_fwy = -t29*v_Omega0x - t31;
-    const real_t b2_fvx = -b2_Vpy*t22 - t24;
-    const real_t b2_fvy = x_Omega0y*b2_Vpx*p_mw - t25;
-    const real_t b2_fvz = b2_Vpx*t27 + b2_Vpy*t28 + t26;
-    const real_t t32 = p_Iwa*b2_Wz;
-    const real_t b2_fwx = -t30 - t32*v_Omega0z;
-    const real_t b2_fwy = -t31 - t32*v_Omega0x;
+    const real_t b0_fvx = x_Omega0y*t14 + b0_kvx*pc - t15*v_Omega0z;
+    const real_t v_V0x = vD0;
+    const real_t t16 = x_Omega0y*b0_hz - b0_2_hy*v_Omega0z + pc*v_V0x;
+    const real_t b0_fvy = b0_kvy*pc - t14*v_Omega0x + t16*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t16 + b0_kvz*pc + t15*v_Omega0x;
+    const real_t t17 = b0_2_I22*v_Omega0z - b0_2_hy*v_V0x;
+    const real_t t18 = x_Omega0y*b0_2_I11 + b0_hz*v_V0x;
+    const real_t b0_fwx = x_Omega0y*t17 + b0_2_hy*b0_kvz - b0_hz*b0_kvy + t14*v_V0y - t15*v_V0z - t18*v_Omega0z;
+    const real_t t19 = b0_2_I00*v_Omega0x + b0_2_hy*v_V0z - b0_hz*v_V0y;
+    const real_t b0_fwy = b0_hz*b0_kvx - t14*v_V0x + t16*v_V0z - t17*v_Omega0x + t19*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t19 - b0_2_hy*b0_kvx + t15*v_V0x - t16*v_V0y + t18*v_Omega0x;
+    const real_t t20 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -t20*v_Omega0z;
+    const real_t b1_fwy = -t20*v_Omega0x;
+    const real_t t21 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -t21*v_Omega0z;
+    const real_t b2_fwy = -t21*v_Omega0x;
     /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
-    const real_t c0_2_fvx = b0_fvx + b2_fvx;
-    const real_t c0_2_fvy = b0_fvy + b2_fvz;
-    const real_t c0_2_fvz = b0_fvz - b2_fvy;
-    const real_t c0_2_fwx = b0_fwx + b2_fvy*p_d + b2_fwx;
-    const real_t c0_2_fwz = b0_fwz + b2_fvx*p_d - b2_fwy;
-    const real_t c0_1_fvx = b1_fvx + c0_2_fvx;
-    const real_t c0_1_fvy = b1_fvz + c0_2_fvy;
-    const real_t c0_1_fvz = -b1_fvy + c0_2_fvz;
-    const real_t c0_1_fwx = -b1_fvy*p_d + b1_fwx + c0_2_fwx;
-    const real_t c0_1_fwz = -b1_fvx*p_d - b1_fwy + c0_2_fwz;
-    const real_t t33 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t34 = x_Omega0y*up0_x - up0_y*v_Omega0x;
-    const real_t t35 = 2*t33*up0_x + 2*t34*up0_z;
+    const real_t c0_2_fwx = b0_fwx + b2_fwx;
+    const real_t c0_2_fwz = b0_fwz - b2_fwy;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+    const real_t t22 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t23 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t24 = 2*t22*up0_x + 2*t23*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t35;
-    const real_t dt_left_k = dt_left_d2*pc/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t34;
+    const real_t dt_left_d2 = t24;
+    const real_t dt_left_k = dt_left_d2*pc_0/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t23;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t33;
+    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t22;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = dt_left_Px*v_Omega0z + dt_left_Py*v_Omega0x;
-    const real_t dt_right_d2 = t35;
-    const real_t dt_right_k = dt_right_d2*pc/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t34;
+    const real_t dt_right_d2 = t24;
+    const real_t dt_right_k = dt_right_d2*pc_0/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t23;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t33;
+    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t22;
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
@@ -650,15 +613,15 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t Hd_z1 = Hd_z2*p_d - dt_left_vPx;
     const real_t Hd_z0 = -Hd_z2*left_Px - Hd_z4*left_Py - dt_left_vPz;
     /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z1*pc_0 - H0_z2*c0_1_hy + b0_hz;
-    const real_t MH0_1 = H1_z1*pc_0 - H1_z2*c0_1_hy;
-    const real_t MH0_2 = H2_z1*pc_0 - H2_z2*c0_1_hy;
-    const real_t MH1_0 = H0_z0*pc_0 - H0_z4*b0_hz;
-    const real_t MH1_1 = H1_z0*pc_0 - H1_z4*b0_hz;
-    const real_t MH1_2 = H2_z0*pc_0 - H2_z4*b0_hz;
-    const real_t MH2_0 = H0_z3*pc_0 + H0_z4*c0_1_hy;
-    const real_t MH2_1 = H1_z3*pc_0 + H1_z4*c0_1_hy;
-    const real_t MH2_2 = H2_z3*pc_0 + H2_z4*c0_1_hy;
+    const real_t MH0_0 = H0_z1*pc - H0_z2*c0_1_hy + b0_hz;
+    const real_t MH0_1 = H1_z1*pc - H1_z2*c0_1_hy;
+    const real_t MH0_2 = H2_z1*pc - H2_z2*c0_1_hy;
+    const real_t MH1_0 = H0_z0*pc - H0_z4*b0_hz;
+    const real_t MH1_1 = H1_z0*pc - H1_z4*b0_hz;
+    const real_t MH1_2 = H2_z0*pc - H2_z4*b0_hz;
+    const real_t MH2_0 = H0_z3*pc + H0_z4*c0_1_hy;
+    const real_t MH2_1 = H1_z3*pc + H1_z4*c0_1_hy;
+    const real_t MH2_2 = H2_z3*pc + H2_z4*c0_1_hy;
     const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*c0_1_hy + H0_z4*c0_1_I00;
     const real_t MH3_1 = -H1_z0*b0_hz + H1_z3*c0_1_hy + H1_z4*c0_1_I00;
     const real_t MH3_2 = -H2_z0*b0_hz + H2_z3*c0_1_hy + H2_z4*c0_1_I00;
@@ -668,9 +631,9 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = Hd_z1*pc_0 - Hd_z2*c0_1_hy + c0_1_fvx;
-    const real_t g1 = Hd_z0*pc_0 - Hd_z4*b0_hz + c0_1_fvy;
-    const real_t g2 = Hd_z3*pc_0 + Hd_z4*c0_1_hy + c0_1_fvz;
+    const real_t g0 = Hd_z1*pc - Hd_z2*c0_1_hy + b0_fvx;
+    const real_t g1 = Hd_z0*pc - Hd_z4*b0_hz + b0_fvy;
+    const real_t g2 = Hd_z3*pc + Hd_z4*c0_1_hy + b0_fvz;
     const real_t g3 = -Hd_z0*b0_hz + Hd_z3*c0_1_hy + Hd_z4*c0_1_I00 + c0_1_fwx;
     const real_t g4 = Hd_z1*b0_hz + b0_fwy;
     const real_t g5 = -Hd_z1*c0_1_hy + Hd_z2*c0_1_I22 + c0_1_fwz;
@@ -704,40 +667,40 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
-    const real_t res0 = aD0*pc_0 - aD4*c0_1_hy + b0_hz*nud_x0 + c0_1_fvx;
-    const real_t res1 = aD1*pc_0 - aD3*b0_hz + c0_1_fvy;
-    const real_t res2 = aD2*pc_0 + aD3*c0_1_hy + c0_1_fvz;
+    const real_t res0 = aD0*pc - aD4*c0_1_hy + b0_fvx + b0_hz*nud_x0;
+    const real_t res1 = aD1*pc - aD3*b0_hz + b0_fvy;
+    const real_t res2 = aD2*pc + aD3*c0_1_hy + b0_fvz;
     const real_t res3 = -aD1*b0_hz + aD2*c0_1_hy + aD3*c0_1_I00 + c0_1_fwx;
     const real_t res4 = -aD0*c0_1_hy + aD4*c0_1_I22 + c0_1_fwz;
     const real_t lam_w2 = lu_inv2*(p_d*res0 - left_Px*res1 + res4);
     const real_t lam_w4 = lu_inv4*(-p_d*res2 - left_Py*res1 + res3);
     const real_t lam_u3 = -lam_w4 - res2;
     const real_t lam_u1 = -lam_w2 + res0;
-    const real_t t36 = (0.5)*x_quat_y;
-    const real_t t37 = (0.5)*v_Omega0x;
-    const real_t t38 = (0.5)*x_quat_z;
-    const real_t t39 = (0.5)*x_Omega0y;
-    const real_t t40 = (0.5)*v_Omega0z;
-    const real_t t41 = x_quat_z*t0;
-    const real_t t42 = 2*t11;
-    const real_t t43 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t25 = (0.5)*x_quat_y;
+    const real_t t26 = (0.5)*v_Omega0x;
+    const real_t t27 = (0.5)*x_quat_z;
+    const real_t t28 = (0.5)*x_Omega0y;
+    const real_t t29 = (0.5)*v_Omega0z;
+    const real_t t30 = x_quat_z*t0;
+    const real_t t31 = 2*t11;
+    const real_t t32 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t43 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t43 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t43 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t36 - x_quat_x*t37 - t38*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t38 + x_quat_w*t37 + t36*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t39 - x_quat_x*t40 + x_quat_z*t37;  /* quat_y */
-    const real_t out3_ = x_quat_w*t40 + x_quat_x*t39 - t36*v_Omega0x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t42 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t41) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t41) + v_V0y*(-t42 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_Omega0y*t25 - x_quat_x*t26 - t27*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t27 + x_quat_w*t26 + t25*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t28 - x_quat_x*t29 + x_quat_z*t26;  /* quat_y */
+    const real_t out3_ = x_quat_w*t29 + x_quat_x*t28 - t25*v_Omega0x;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t31 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t30) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t30) + v_V0y*(-t31 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
@@ -798,13 +761,13 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b0_hz = pw[11];
     const real_t b0_I00 = pw[12];
     const real_t b0_I11 = pw[13];
-    const real_t lu_inv2 = pw[18];
-    const real_t lu_inv4 = pw[19];
-    const real_t pc_1 = pw[22];
-    const real_t pc_2 = pw[23];
-    const real_t pc_3 = pw[24];
-    const real_t pc_4 = pw[25];
-    const real_t pc_5 = pw[26];
+    const real_t lu_inv2 = pw[22];
+    const real_t lu_inv4 = pw[23];
+    const real_t pc_1 = pw[26];
+    const real_t pc_2 = pw[27];
+    const real_t pc_3 = pw[28];
+    const real_t pc_4 = pw[29];
+    const real_t pc_5 = pw[30];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -903,8 +866,8 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t x_rRdot = x[11];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t lu_inv2 = pw[18];
-    const real_t lu_inv4 = pw[19];
+    const real_t lu_inv2 = pw[22];
+    const real_t lu_inv4 = pw[23];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1016,7 +979,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[6];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t pc = pw[20];
+    const real_t pc_0 = pw[25];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1047,13 +1010,13 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_b1_z = t5;
     const real_t t6 = -2*up0_y*up0_z;
     const real_t droll_left_d2 = t6;
-    const real_t droll_left_k = droll_left_d2*pc/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t droll_left_k = droll_left_d2*pc_0/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t droll_left_Px = -droll_left_k*up0_x;
     const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
     const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
     const real_t droll_b2_z = -t5;
     const real_t droll_right_d2 = t6;
-    const real_t droll_right_k = droll_right_d2*pc/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t droll_right_k = droll_right_d2*pc_0/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
     const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
@@ -1099,8 +1062,8 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t x_rRdot = x[11];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t lu_inv2 = pw[18];
-    const real_t lu_inv4 = pw[19];
+    const real_t lu_inv2 = pw[22];
+    const real_t lu_inv4 = pw[23];
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
