@@ -43,6 +43,8 @@ class BodyState:
     spin_free: bool = False
     origin0: tuple = (0, 0, 0)   # O_j in F0
     rate: sp.Expr = sp.Integer(0)  # rdot_j, the joint's rate
+    lift: tuple = (0, 0, 0)  # the upward direction -gravity/g seen in F_j (the vertical, off an incline)
+    g: sp.Expr = sp.Integer(0)  # the gravity
 
 
 @dataclass
@@ -107,9 +109,10 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
     """Forward recursion from B0 (eqs. 1, 2, 4, 5 and the Jacobians of §6.2).
 
     ``q`` maps joint coordinates to symbols, ``v`` is the full velocity (eta0, rdot) as symbols,
-    ``up0`` the vertical seen in F0, ``g`` the gravity.  The bias acceleration kappa_j includes
-    gravity as an upward acceleration of the base: g up0, or g lift0 on an incline (lift0 is then
-    -gravity/g seen in F0).
+    ``up0`` the vertical seen in F0, ``g`` the gravity.  The bias acceleration kappa_j is the
+    velocity-product part alone. Gravity, an upward acceleration of the base (g up0, or g lift0 on
+    an incline, lift0 being -gravity/g seen in F0), is seen in every frame as ``lift`` and applied
+    to the composite bodies by :func:`backward`.
     """
     N = model.n_velocities
     zero = sp.Integer(0)
@@ -117,15 +120,15 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
     b0 = model.bodies[0]
     twist0 = (tuple(v[0:3]), tuple(v[3:6]))
     J0 = [[sp.Integer(1 if r == c else 0) for c in range(N)] for r in range(6)]
-    # gravity enters as an upward acceleration g * up of the base (Featherstone): M_j kappa_j then
-    # holds f_ext,j of eq. (6) for every body, with no wrench of its own
-    acc0 = (tuple(scope.lets("b0_kv", S.scale(g, up0 if lift0 is None else lift0), "xyz")), (zero,) * 3)
+    # gravity is an upward acceleration g * up of the base (Featherstone), the f_ext,j of eq. (6):
+    # being the same for the whole tree, it acts on composite bodies (backward), not body by body
+    acc0 = ((zero,) * 3, (zero,) * 3)
     k0 = root_spin_axis(model) if spin_free else None
     frame0 = twist0
     if k0 is not None:        # B0's frame does not spin about its axle: Omega0 minus its spin
         frame0 = (twist0[0], tuple(zero if i == k0 else w for i, w in enumerate(twist0[1])))
     states = [BodyState(0, None, None, I3, twist0, frame0, acc0, J0, tuple(up0), zero,
-                        _inertia(scope, 0, b0), k0 is not None)]
+                        _inertia(scope, 0, b0), k0 is not None, lift=tuple(up0 if lift0 is None else lift0), g=g)]
     for body in model.bodies[1:]:
         j, par = body.index, states[body.parent]
         joint = body.joint
@@ -180,8 +183,9 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
         up = scope.lets(f"b{j}_up", S.rot_t(R, par.up), "xyz")
         height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P))
         origin0 = scope.lets(f"b{j}_O0", S.add(par.origin0, S.matvec(par.R0, P)), "xyz")
+        lift = up if lift0 is None else scope.lets(f"b{j}_lift", S.rot_t(R, par.lift), "xyz")
         states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
-                                _inertia(scope, j, body), sf, origin0, rdot))
+                                _inertia(scope, j, body), sf, origin0, rdot, lift, g))
     return states
 
 
@@ -242,7 +246,7 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         if st.index in rotors:      # only the spin's share: the rest moves with the parent
             wrench.append(_rotor_wrench(scope, model.bodies[st.index], st))
             continue
-        # M_j kappa_j + f_in,j (+ f_ext,j, carried by kappa_j), with the rotors it carries
+        # M_j kappa_j + f_in,j, with the rotors it carries (f_ext,j, the weight, acts on the subtrees)
         fin = S.bias_wrench_inertial(carried[st.index], st.frame_twist, st.twist)
         fa = S.inertia_times_twist(carried[st.index], st.bias_acc)
         w = (S.add(fin[0], fa[0]), S.add(fin[1], fa[1]))
@@ -258,7 +262,9 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         # Q+_j: the bias wrench of the subtree projected on the joint's motion A_j (a rotor's own:
         # its axial inertia times the axial bias acceleration, see _rotor_wrench)
         qj = wrench[j] if j not in rotors else S.inertia_times_twist(st.inertia, st.bias_acc)
-        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj))
+        # and the weight of the subtree: its composite inertia times the upward acceleration
+        weight = S.inertia_times_twist(comp[j], (st.lift, (0, 0, 0)))
+        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj) + st.g * joint_component(body.joint, weight))
         # column of M for joint j: the subtree's wrench for a unit joint acceleration, carried up
         if body.joint.type == "prismatic":    # M+ (a, 0) = (m a, h x a)
             w = (S.scale(m, a), S.cross(h, a))
@@ -294,8 +300,9 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
             M[r][c + 3] = -hh[r][c]
             M[r + 3][c] = hh[r][c]
             M[r + 3][c + 3] = I[r][c]
+    weight = S.inertia_times_twist(comp[0], (S.scale(states[0].g, states[0].lift), (0, 0, 0)))
     for r in range(6):
-        F[r] = (wrench[0][0] + wrench[0][1])[r]
+        F[r] = (wrench[0][0] + wrench[0][1])[r] + (weight[0] + weight[1])[r]
     return FreeDynamics(M, F, states)
 
 

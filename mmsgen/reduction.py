@@ -189,21 +189,22 @@ def reduce_dynamics(scope: Scope, M, F, tau, C, Cdot_v, independent, dependent, 
     N, m, p = len(M), len(dependent), len(independent)
     # Hdot nu = [0; e], e = -C_D^{-1} Cdot v   (eq. 12 with the contact point moving on the rim)
     e = lu_solve(scope, lu, [-x for x in Cdot_v], "Hd")
-    # X = M H (N x p), g = F - tau + M Hdot nu (N)
+    # X = M H (N x p), g = F - tau (N)
     X = [[scope.let(f"MH{r}_{c}", M[r][independent[c]] + sum((M[r][dependent[k]] * D[k][c] for k in range(m)
                                                              if D[k][c] != 0), sp.Integer(0)))
           for c in range(p)] for r in range(N)]
-    g = [scope.let(f"g{r}", F[r] - tau[r] + sum((M[r][dependent[k]] * e[k] for k in range(m)), sp.Integer(0)))
-         for r in range(N)]
-    # eqs. (15), (16): H^T M H and H^T g
+    g = [scope.let(f"g{r}", F[r] - tau[r]) for r in range(N)]
+    # eqs. (15), (16): H^T M H and H^T (g + M Hdot nu)
     Mr = [[None] * p for _ in range(p)]
     for a in range(p):
         for b in range(a, p):
             val = X[independent[a]][b] + sum((D[k][a] * X[dependent[k]][b] for k in range(m) if D[k][a] != 0),
                                              sp.Integer(0))
             Mr[a][b] = Mr[b][a] = scope.let(f"Mr{a}_{b}", val)
+    # H^T M Hdot nu = (M H)^T [0; e]: the columns of M H already formed, not M times e again
     fr = [scope.let(f"fr{a}", g[independent[a]] + sum((D[k][a] * g[dependent[k]] for k in range(m) if D[k][a] != 0),
-                                                       sp.Integer(0))) for a in range(p)]
+                                                       sp.Integer(0))
+                    + sum((X[dependent[k]][a] * e[k] for k in range(m)), sp.Integer(0))) for a in range(p)]
     nu_dot = ldlt_solve(scope, Mr, [-x for x in fr], "nud")   # eq. (13)
     acc = [sp.Integer(0)] * N
     for a in range(p):

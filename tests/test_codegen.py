@@ -125,4 +125,4 @@ def test_operations_by_section_add_up(bike):
     meta = bike.meta
     for fn, sections in meta["section_ops"].items():
         assert sum(sections.values()) == meta["ops"][fn], fn
-    assert meta["section_ops"]["rhs"]["body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8)"] > 0
+    assert any(k.startswith("body wrenches") and v > 0 for k, v in meta["section_ops"]["rhs"].items())

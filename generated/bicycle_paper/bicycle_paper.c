@@ -107,7 +107,7 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 568 before CSE, 119 after. */
+ * Operations: 573 before CSE, 121 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[0];
@@ -184,13 +184,21 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t b1_I22 = p_I1zz + p_m1*t15;
     const real_t t18 = p_m2*t17;
     const real_t t19 = b1_hx + t18;
+    /* inertias of the bodies with the rotors they carry (eq. 7) */
+    const real_t b1_2_hx = t19;
     const real_t t20 = p_I2xx + b1_I00;
+    const real_t b1_2_I00 = t20;
     const real_t t21 = -t16*t18;
     const real_t t22 = p_I2zz + b1_I11 + t21;
+    const real_t b1_2_I11 = t22;
     const real_t t23 = p_I2xx + b1_I22 + t21;
+    const real_t b1_2_I22 = t23;
     const real_t t24 = p_I3xx + b0_I00;
+    const real_t b0_3_I00 = t24;
     const real_t t25 = p_I3xx + b0_I11;
+    const real_t b0_3_I11 = t25;
     const real_t t26 = p_I3zz + b0_I22;
+    const real_t b0_3_I22 = t26;
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = t24;
     const real_t c0_3_I11 = t25;
@@ -222,69 +230,65 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t pc_19 = t30;
     const real_t pc_20 = -p_I2zz*t5;
     const real_t pc_21 = -p_I2zz*t4;
+    const real_t pc_22 = c1_2_hx*p_g;
     const real_t t31 = c1_2_hx*t5;
-    const real_t pc_22 = -t31;
+    const real_t pc_23 = -t31;
     const real_t t32 = c1_2_hx*t4;
-    const real_t pc_23 = -t32;
+    const real_t pc_24 = -t32;
     const real_t t33 = b1_I02*t5;
-    const real_t pc_24 = t33;
-    const real_t pc_25 = c1_2_hx*t10;
-    const real_t pc_26 = c1_2_I22*t4;
-    const real_t pc_27 = b1_I02*t4;
-    const real_t pc_28 = -c1_2_hx*t9;
-    const real_t pc_29 = -c1_2_I22*t5;
-    const real_t pc_30 = t10*t31;
-    const real_t pc_31 = -c1_2_hx*t27;
-    const real_t pc_32 = t31;
+    const real_t pc_25 = t33;
+    const real_t pc_26 = c1_2_hx*t10;
+    const real_t pc_27 = c1_2_I22*t4;
+    const real_t pc_28 = b1_I02*t4;
+    const real_t pc_29 = -c1_2_hx*t9;
+    const real_t pc_30 = -c1_2_I22*t5;
+    const real_t pc_31 = t10*t31;
+    const real_t pc_32 = -c1_2_hx*t27;
+    const real_t pc_33 = t31;
     const real_t t34 = b1_hz*t4;
     const real_t t35 = t30*t9;
-    const real_t pc_33 = b0_hx + t34 + t35;
-    const real_t pc_34 = t32;
+    const real_t pc_34 = b0_hx + t34 + t35;
+    const real_t pc_35 = t32;
     const real_t t36 = b1_hz*t5;
     const real_t t37 = -t36;
     const real_t t38 = t10*t30;
-    const real_t pc_35 = b0_hy + t37 + t38;
-    const real_t pc_36 = b1_I02_1*t4;
-    const real_t pc_37 = t36;
+    const real_t pc_36 = b0_hy + t37 + t38;
+    const real_t pc_37 = b1_I02_1*t4;
+    const real_t pc_38 = t36;
     const real_t t39 = 2*p_c - 2*t5*t7 + 2*p_w;
-    const real_t pc_38 = -t39;
-    const real_t pc_39 = c0_3_I00 - t11*t38;
-    const real_t pc_40 = t34;
-    const real_t pc_41 = b0_I01 - t10*t35;
-    const real_t pc_42 = -b1_I02_1*t5;
-    const real_t pc_43 = b0_I01_0 - t11*t30*t8;
+    const real_t pc_39 = -t39;
+    const real_t pc_40 = c0_3_I00 - t11*t38;
+    const real_t pc_41 = t34;
+    const real_t pc_42 = b0_I01 - t10*t35;
+    const real_t pc_43 = -b1_I02_1*t5;
+    const real_t pc_44 = b0_I01_0 - t11*t30*t8;
     const real_t t40 = 2*p_h3 - 2*t4*t7;
-    const real_t pc_44 = -t40;
-    const real_t pc_45 = c0_3_I11 - t35*t8;
-    const real_t pc_46 = c1_2_hx*t11;
-    const real_t pc_47 = -t33;
-    const real_t pc_48 = -t34;
-    const real_t pc_49 = t40;
-    const real_t pc_50 = t37;
-    const real_t pc_51 = t39;
-    const real_t pc_52 = c0_3_I22 - t30*(t10*t11 + t8*t9);
-    const real_t pc_53 = -0.5*p_h2;
-    const real_t pc_54 = -0.5*p_h3;
-    const real_t pc_55 = t29 + t30;
-    const real_t pc_56 = (0.5)*p_I2xx;
-    const real_t pc_57 = (0.5)*p_I2zz;
-    const real_t pc_58 = (0.5)*p_I3xx;
-    const real_t pc_59 = (0.5)*p_I3zz;
-    const real_t pc_60 = (0.5)*p_m2;
-    const real_t pc_61 = (0.5)*p_m3;
-    const real_t pc_62 = p_g*p_m2;
-    const real_t pc_63 = p_g*p_m3;
-    const real_t b1_2_hx = t19;
-    const real_t b1_2_I00 = t20;
-    const real_t b1_2_I11 = t22;
-    const real_t b1_2_I22 = t23;
-    const real_t b0_3_I00 = t24;
-    const real_t b0_3_I11 = t25;
-    const real_t b0_3_I22 = t26;
-    const real_t t41 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t pc_45 = -t40;
+    const real_t pc_46 = c0_3_I11 - t35*t8;
+    const real_t pc_47 = c1_2_hx*t11;
+    const real_t pc_48 = -t33;
+    const real_t pc_49 = -t34;
+    const real_t pc_50 = t40;
+    const real_t pc_51 = t37;
+    const real_t pc_52 = t39;
+    const real_t pc_53 = c0_3_I22 - t30*(t10*t11 + t8*t9);
+    const real_t pc_54 = -0.5*p_h2;
+    const real_t pc_55 = -0.5*p_h3;
+    const real_t t41 = t29 + t30;
+    const real_t pc_56 = t41;
+    const real_t pc_57 = p_g*t41;
+    const real_t pc_58 = (0.5)*p_I2xx;
+    const real_t pc_59 = (0.5)*p_I2zz;
+    const real_t pc_60 = (0.5)*p_I3xx;
+    const real_t pc_61 = (0.5)*p_I3zz;
+    const real_t pc_62 = (0.5)*p_m2;
+    const real_t pc_63 = (0.5)*p_m3;
+    const real_t pc_64 = p_g*p_m2;
+    const real_t pc_65 = p_g*p_m3;
+    const real_t t42 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(t41 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t41 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t42 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t42 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_theta;  /* theta */
@@ -406,6 +410,8 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t out118_ = pc_61;  /* pc_61 */
     const real_t out119_ = pc_62;  /* pc_62 */
     const real_t out120_ = pc_63;  /* pc_63 */
+    const real_t out121_ = pc_64;  /* pc_64 */
+    const real_t out122_ = pc_65;  /* pc_65 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -436,7 +442,7 @@ out104_ - out104_ == 0 && out105_ - out105_ == 0 && out106_ - out106_ == 0 && ou
 out108_ - out108_ == 0 && out109_ - out109_ == 0 && out110_ - out110_ == 0 && out111_ - out111_ == 0 &&
 out112_ - out112_ == 0 && out113_ - out113_ == 0 && out114_ - out114_ == 0 && out115_ - out115_ == 0 &&
 out116_ - out116_ == 0 && out117_ - out117_ == 0 && out118_ - out118_ == 0 && out119_ - out119_ == 0 &&
-out120_ - out120_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
+out120_ - out120_ == 0 && out121_ - out121_ == 0 && out122_ - out122_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -558,12 +564,14 @@ out120_ - out120_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     pw[118] = out118_;
     pw[119] = out119_;
     pw[120] = out120_;
+    pw[121] = out121_;
+    pw[122] = out122_;
     return BICYCLE_PAPER_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1410 before CSE, 1103 after. */
+ * Operations: 1382 before CSE, 1074 after. */
 int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
     const real_t x_quat_w = x[0];
@@ -657,6 +665,8 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t pc_53 = pw[110];
     const real_t pc_54 = pw[111];
     const real_t pc_55 = pw[112];
+    const real_t pc_56 = pw[113];
+    const real_t pc_57 = pw[114];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -707,45 +717,46 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t15 + s1*up0_z;
     const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    const real_t t42 = c1*pc_24 + pc_26;
-    const real_t t43 = c1*pc_27 + pc_29;
-    const real_t t44 = c1*pc_32;
+    const real_t b1_upy = c1*up0_z - s1*t15;
+    const real_t t41 = c1*pc_25 + pc_27;
+    const real_t t42 = c1*pc_28 + pc_30;
+    const real_t t43 = c1*pc_33;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_1_hx = pc_33 + t44;
-    const real_t t45 = c1*pc_34;
-    const real_t c0_1_hy = pc_35 + t45;
+    const real_t c0_1_hx = pc_34 + t43;
+    const real_t t44 = c1*pc_35;
+    const real_t c0_1_hy = pc_36 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t46 = c1*pc_23 + pc_37;
-    const real_t t47 = (c1*c1);
-    const real_t t48 = (s1*s1);
-    const real_t t49 = c1_2_I00*t47 + c1_2_I11*t48;
-    const real_t t50 = c1*pc_36 + pc*t49;
-    const real_t c0_1_I00 = pc*t50 + pc_38*t46 + pc_39 + pc_6*t42;
-    const real_t t51 = pc_40 + t44;
-    const real_t t52 = pc_8*t46 + pc_9*t51;
-    const real_t c0_1_I01 = pc_41 + pc_5*t42 + pc_6*t50 + t52;
-    const real_t t53 = c1*s1;
-    const real_t t54 = c1_2_I00*t53 - c1_2_I11*t53;
-    const real_t t55 = pc*t54 + pc_28*s1;
-    const real_t c0_1_I02 = pc_36*s1 + t55;
-    const real_t t56 = c1*pc_42 + pc_6*t49;
-    const real_t c0_1_I01_2 = pc*t56 + pc_43 + pc_6*t43 + t52;
-    const real_t c0_1_I11 = pc_44*t51 + pc_45 + pc_5*t43 + pc_6*t56;
-    const real_t t57 = pc_46*s1 + pc_6*t54;
-    const real_t c0_1_I12 = pc_42*s1 + t57;
-    const real_t c0_1_I02_3 = pc_27*s1 + t55;
-    const real_t c0_1_I12_4 = pc_47*s1 + t57;
-    const real_t c0_1_I22 = c1_2_I00*t48 + c1_2_I11*t47 + pc_49*(c1*pc_22 + pc_48) + pc_51*(pc_50 + t45) + pc_52;
+    const real_t t45 = c1*pc_24 + pc_38;
+    const real_t t46 = (c1*c1);
+    const real_t t47 = (s1*s1);
+    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
+    const real_t t49 = c1*pc_37 + pc*t48;
+    const real_t c0_1_I00 = pc*t49 + pc_39*t45 + pc_40 + pc_6*t41;
+    const real_t t50 = pc_41 + t43;
+    const real_t t51 = pc_8*t45 + pc_9*t50;
+    const real_t c0_1_I01 = pc_42 + pc_5*t41 + pc_6*t49 + t51;
+    const real_t t52 = c1*s1;
+    const real_t t53 = c1_2_I00*t52 - c1_2_I11*t52;
+    const real_t t54 = pc*t53 + pc_29*s1;
+    const real_t c0_1_I02 = pc_37*s1 + t54;
+    const real_t t55 = c1*pc_43 + pc_6*t48;
+    const real_t c0_1_I01_2 = pc*t55 + pc_44 + pc_6*t42 + t51;
+    const real_t c0_1_I11 = pc_45*t50 + pc_46 + pc_5*t42 + pc_6*t55;
+    const real_t t56 = pc_47*s1 + pc_6*t53;
+    const real_t c0_1_I12 = pc_43*s1 + t56;
+    const real_t c0_1_I02_3 = pc_28*s1 + t54;
+    const real_t c0_1_I12_4 = pc_48*s1 + t56;
+    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_50*(c1*pc_23 + pc_49) + pc_52*(pc_51 + t44) + pc_53;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_20*s1;
     const real_t w2_0wy = pc_21*s1;
     const real_t w2_0wz = p_I2zz*c1;
-    const real_t w1_0vx = pc_22*s1;
-    const real_t w1_0vy = pc_23*s1;
+    const real_t w1_0vx = pc_23*s1;
+    const real_t w1_0vy = pc_24*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_25 + t42;
-    const real_t w1_0wy = c1*pc_28 + t43;
-    const real_t w1_0wz = b1_I02*s1 + pc_30*s1 + pc_31*s1;
+    const real_t w1_0wx = c1*pc_26 + t41;
+    const real_t w1_0wy = c1*pc_29 + t42;
+    const real_t w1_0wz = b1_I02*s1 + pc_31*s1 + pc_32*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
@@ -850,75 +861,71 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t t27 = b0_kvx*pc + b0_kvy*pc_6;
-    const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
-    const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
-    const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b1_kvx = b1_Vpy*x_r1dot;
+    const real_t b1_kvy = -b1_Vpx*x_r1dot;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    const real_t t28 = x_V0y*pc_18 + b0_hx*v_Omega0z;
-    const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t29 + b0_kvx*pc_18 - t28*v_Omega0z;
-    const real_t t30 = -b0_hy*v_Omega0z + pc_18*v_V0x;
-    const real_t b0_fvy = b0_kvy*pc_18 - t29*v_Omega0x + t30*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t30 + b0_kvz*pc_18 + t28*v_Omega0x;
-    const real_t t31 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t32 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t31 + x_V0y*t29 + b0_hy*b0_kvz - t28*v_V0z - t32*v_Omega0z;
-    const real_t t33 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*b0_kvz - t29*v_V0x + t30*v_V0z - t31*v_Omega0x + t33*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t33 - x_V0y*t30 + b0_hx*b0_kvy - b0_hy*b0_kvx + t28*v_V0x + t32*v_Omega0x;
-    const real_t t34 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
-    const real_t t35 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
-    const real_t b1_fvx = b1_Wpy*t34 - b1_Wz*t35 + b1_hz*b1_kwy + b1_kvx*pc_19;
-    const real_t t36 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t34 + b1_Wz*t36 - b1_hz*b1_kwx + b1_kvy*pc_19;
-    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t35 - b1_Wpy*t36 + b1_kvz*pc_19;
-    const real_t t37 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
-    const real_t t38 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
-    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t34 - b1_Vpz*t35 + b1_Wpy*t37 - b1_Wz*t38 - b1_hz*b1_kvy;
-    const real_t t39 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_2_hx*b1_kvz - b1_Vpx*t34 + b1_Vpz*t36 - b1_Wpx*t37 + b1_Wz*t39 + b1_hz*b1_kvx;
-    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t35 - b1_Vpy*t36 + b1_Wpx*t38 - b1_Wpy*t39;
-    const real_t t40 = p_I2zz*v_r2dot;
-    const real_t b2_fwx = b1_Wpx*t40;
-    const real_t b2_fwy = -b1_Wz*t40;
-    const real_t t41 = p_I3zz*v_r3dot;
-    const real_t b3_fwx = x_Omega0y*t41;
-    const real_t b3_fwy = -t41*v_Omega0x;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    const real_t t27 = x_V0y*pc_18 + b0_hx*v_Omega0z;
+    const real_t t28 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t28 - t27*v_Omega0z;
+    const real_t t29 = -b0_hy*v_Omega0z + pc_18*v_V0x;
+    const real_t b0_fvy = -t28*v_Omega0x + t29*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t29 + t27*v_Omega0x;
+    const real_t t30 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t31 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t30 + x_V0y*t28 - t27*v_V0z - t31*v_Omega0z;
+    const real_t t32 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -t28*v_V0x + t29*v_V0z - t30*v_Omega0x + t32*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t32 - x_V0y*t29 + t27*v_V0x + t31*v_Omega0x;
+    const real_t t33 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
+    const real_t t34 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
+    const real_t b1_fvx = b1_Wpy*t33 - b1_Wz*t34 + b1_hz*b1_kwy + b1_kvx*pc_19;
+    const real_t t35 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t33 + b1_Wz*t35 - b1_hz*b1_kwx + b1_kvy*pc_19;
+    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t34 - b1_Wpy*t35;
+    const real_t t36 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
+    const real_t t37 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
+    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t33 - b1_Vpz*t34 + b1_Wpy*t36 - b1_Wz*t37 - b1_hz*b1_kvy;
+    const real_t t38 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_Vpx*t33 + b1_Vpz*t35 - b1_Wpx*t36 + b1_Wz*t38 + b1_hz*b1_kvx;
+    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t34 - b1_Vpy*t35 + b1_Wpx*t37 - b1_Wpy*t38;
+    const real_t t39 = p_I2zz*v_r2dot;
+    const real_t b2_fwx = b1_Wpx*t39;
+    const real_t b2_fwy = -b1_Wz*t39;
+    const real_t t40 = p_I3zz*v_r3dot;
+    const real_t b3_fwx = x_Omega0y*t40;
+    const real_t b3_fwy = -t40*v_Omega0x;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     const real_t Q2 = p_I2zz*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t t58 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t59 = b1_fvz*pc_6 + pc*t58;
-    const real_t c0_1_fvx = b0_fvx + t59;
-    const real_t t60 = b1_fvz*pc_5 + pc_6*t58;
-    const real_t c0_1_fvy = b0_fvy + t60;
-    const real_t t61 = b1_fvx*s1 + b1_fvy*c1;
-    const real_t c0_1_fvz = b0_fvz + t61;
-    const real_t t62 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t62 + pc_10*t61;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t61 + pc_6*t62;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t60 + pc_9*t59;
+    const real_t Q1 = b1_upy*pc_22 + c1_2_fwz;
+    const real_t t57 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t58 = b1_fvz*pc_6 + pc*t57;
+    const real_t c0_1_fvx = b0_fvx + t58;
+    const real_t t59 = b1_fvz*pc_5 + pc_6*t57;
+    const real_t c0_1_fvy = b0_fvy + t59;
+    const real_t t60 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t60;
+    const real_t t61 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t61 + pc_10*t60;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t60 + pc_6*t61;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t59 + pc_9*t58;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_c1 = -x_r1dot*t13;
     const real_t dt_s1 = x_r1dot*t12;
     const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*pc_7 + pc_5*v_Omega0x);
     const real_t dt_b2_Vpx = dt_b1_Wpy*pc_14;
-    const real_t t63 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t64 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upx = dt_c1*t15 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t16*t63 + t21*t64;
-    const real_t dt_b1_upz = pc_5*t64 + pc_6*t63;
+    const real_t t62 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t63 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upx = dt_c1*t15 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t16*t62 + t21*t63;
+    const real_t dt_b1_upz = pc_5*t63 + pc_6*t62;
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = dt_front_d2*pc_53/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_54/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
     const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
     const real_t dt_b1_Vpx = dt_c1*t25 + dt_s1*t22;
@@ -927,11 +934,11 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
     const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(pc_5*t23 + pc_7*t24);
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
-    const real_t dt_rear_d2 = 2*t63*up0_x + 2*t64*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_54/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t64;
+    const real_t dt_rear_d2 = 2*t62*up0_x + 2*t63*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_55/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t63;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t63;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t62;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -945,54 +952,54 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*pc_55 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*pc_55 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*pc_55 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + pc_55;
+    /* M H and F - tau */
+    const real_t MH0_0 = H0_z2*pc_56 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*pc_56 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*pc_56 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + pc_56;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_55 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_55 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_55 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_56 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_56 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_56 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t65 = H0_z5*p_I3zz;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t65;
-    const real_t t66 = H1_z5*p_I3zz;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t66;
-    const real_t t67 = H2_z5*p_I3zz;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t67 + w1_0wz;
+    const real_t t64 = H0_z5*p_I3zz;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t64;
+    const real_t t65 = H1_z5*p_I3zz;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t65;
+    const real_t t66 = H2_z5*p_I3zz;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t66 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_I2zz;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_I2zz;
-    const real_t MH8_0 = H0_z3*p_I3zz + t65;
-    const real_t MH8_1 = H1_z3*p_I3zz + t66;
-    const real_t MH8_2 = H2_z3*p_I3zz + t67;
-    const real_t g0 = Hd_z2*pc_55 - Hd_z3*c0_1_hy + c0_1_fvx;
-    const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*pc_55 + Hd_z1*c0_1_hy + c0_1_fvz;
-    const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
-    const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t68 = Hd_z5*p_I3zz;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t68;
-    const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + Q2 - u_tau_r2;
-    const real_t g8 = Hd_z3*p_I3zz + t68 - u_tau_r3;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t MH8_0 = H0_z3*p_I3zz + t64;
+    const real_t MH8_1 = H1_z3*p_I3zz + t65;
+    const real_t MH8_2 = H2_z3*p_I3zz + t66;
+    const real_t g0 = c0_1_fvx + pc_57*up0_x;
+    const real_t g1 = c0_1_fvy + pc_57*up0_y;
+    const real_t g2 = c0_1_fvz + pc_57*up0_z;
+    const real_t t67 = p_g*up0_z;
+    const real_t t68 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
+    const real_t g5 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t g6 = Q1 - u_tau_r1;
+    const real_t g7 = Q2 - u_tau_r2;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH3_2 + H0_z2*MH0_2 + H0_z3*MH5_2 + H0_z4*MH7_2 + H0_z5*MH8_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH3_1 + H1_z2*MH0_1 + H1_z3*MH5_1 + H1_z4*MH7_1 + H1_z5*MH8_1 + MH4_1;
     const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH3_2 + H1_z2*MH0_2 + H1_z3*MH5_2 + H1_z4*MH7_2 + H1_z5*MH8_2 + MH4_2;
     const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH3_2 + H2_z2*MH0_2 + H2_z3*MH5_2 + H2_z4*MH7_2 + H2_z5*MH8_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g3 + H0_z2*g0 + H0_z3*g5 + H0_z4*g7 + H0_z5*g8 + g1;
-    const real_t fr1 = H1_z0*g2 + H1_z1*g3 + H1_z2*g0 + H1_z3*g5 + H1_z4*g7 + H1_z5*g8 + g4;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g3 + H2_z2*g0 + H2_z3*g5 + H2_z4*g7 + H2_z5*g8 + g6;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g3 + H0_z2*g0 + H0_z3*g5 + H0_z4*g7 - H0_z5*u_tau_r3 + Hd_z0*MH2_0 + Hd_z1*MH3_0 + Hd_z2*MH0_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + g1;
+    const real_t fr1 = H1_z0*g2 + H1_z1*g3 + H1_z2*g0 + H1_z3*g5 + H1_z4*g7 - H1_z5*u_tau_r3 + Hd_z0*MH2_1 + Hd_z1*MH3_1 + Hd_z2*MH0_1 + Hd_z3*MH5_1 + Hd_z4*MH7_1 + Hd_z5*MH8_1 + g4;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g3 + H2_z2*g0 + H2_z3*g5 + H2_z4*g7 - H2_z5*u_tau_r3 + Hd_z0*MH2_2 + Hd_z1*MH3_2 + Hd_z2*MH0_2 + Hd_z3*MH5_2 + Hd_z4*MH7_2 + Hd_z5*MH8_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1064,7 +1071,7 @@ out12_ - out12_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1560 before CSE, 1243 after. */
+ * Operations: 1548 before CSE, 1214 after. */
 int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1160,6 +1167,8 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t pc_53 = pw[110];
     const real_t pc_54 = pw[111];
     const real_t pc_55 = pw[112];
+    const real_t pc_56 = pw[113];
+    const real_t pc_57 = pw[114];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1214,45 +1223,46 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t18 + s1*up0_z;
     const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
-    const real_t t42 = c1*pc_24 + pc_26;
-    const real_t t43 = c1*pc_27 + pc_29;
-    const real_t t44 = c1*pc_32;
+    const real_t b1_upy = c1*up0_z - s1*t18;
+    const real_t t41 = c1*pc_25 + pc_27;
+    const real_t t42 = c1*pc_28 + pc_30;
+    const real_t t43 = c1*pc_33;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_1_hx = pc_33 + t44;
-    const real_t t45 = c1*pc_34;
-    const real_t c0_1_hy = pc_35 + t45;
+    const real_t c0_1_hx = pc_34 + t43;
+    const real_t t44 = c1*pc_35;
+    const real_t c0_1_hy = pc_36 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t46 = c1*pc_23 + pc_37;
-    const real_t t47 = (c1*c1);
-    const real_t t48 = (s1*s1);
-    const real_t t49 = c1_2_I00*t47 + c1_2_I11*t48;
-    const real_t t50 = c1*pc_36 + pc*t49;
-    const real_t c0_1_I00 = pc*t50 + pc_38*t46 + pc_39 + pc_6*t42;
-    const real_t t51 = pc_40 + t44;
-    const real_t t52 = pc_8*t46 + pc_9*t51;
-    const real_t c0_1_I01 = pc_41 + pc_5*t42 + pc_6*t50 + t52;
-    const real_t t53 = c1*s1;
-    const real_t t54 = c1_2_I00*t53 - c1_2_I11*t53;
-    const real_t t55 = pc*t54 + pc_28*s1;
-    const real_t c0_1_I02 = pc_36*s1 + t55;
-    const real_t t56 = c1*pc_42 + pc_6*t49;
-    const real_t c0_1_I01_2 = pc*t56 + pc_43 + pc_6*t43 + t52;
-    const real_t c0_1_I11 = pc_44*t51 + pc_45 + pc_5*t43 + pc_6*t56;
-    const real_t t57 = pc_46*s1 + pc_6*t54;
-    const real_t c0_1_I12 = pc_42*s1 + t57;
-    const real_t c0_1_I02_3 = pc_27*s1 + t55;
-    const real_t c0_1_I12_4 = pc_47*s1 + t57;
-    const real_t c0_1_I22 = c1_2_I00*t48 + c1_2_I11*t47 + pc_49*(c1*pc_22 + pc_48) + pc_51*(pc_50 + t45) + pc_52;
+    const real_t t45 = c1*pc_24 + pc_38;
+    const real_t t46 = (c1*c1);
+    const real_t t47 = (s1*s1);
+    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
+    const real_t t49 = c1*pc_37 + pc*t48;
+    const real_t c0_1_I00 = pc*t49 + pc_39*t45 + pc_40 + pc_6*t41;
+    const real_t t50 = pc_41 + t43;
+    const real_t t51 = pc_8*t45 + pc_9*t50;
+    const real_t c0_1_I01 = pc_42 + pc_5*t41 + pc_6*t49 + t51;
+    const real_t t52 = c1*s1;
+    const real_t t53 = c1_2_I00*t52 - c1_2_I11*t52;
+    const real_t t54 = pc*t53 + pc_29*s1;
+    const real_t c0_1_I02 = pc_37*s1 + t54;
+    const real_t t55 = c1*pc_43 + pc_6*t48;
+    const real_t c0_1_I01_2 = pc*t55 + pc_44 + pc_6*t42 + t51;
+    const real_t c0_1_I11 = pc_45*t50 + pc_46 + pc_5*t42 + pc_6*t55;
+    const real_t t56 = pc_47*s1 + pc_6*t53;
+    const real_t c0_1_I12 = pc_43*s1 + t56;
+    const real_t c0_1_I02_3 = pc_28*s1 + t54;
+    const real_t c0_1_I12_4 = pc_48*s1 + t56;
+    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_50*(c1*pc_23 + pc_49) + pc_52*(pc_51 + t44) + pc_53;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_20*s1;
     const real_t w2_0wy = pc_21*s1;
     const real_t w2_0wz = p_I2zz*c1;
-    const real_t w1_0vx = pc_22*s1;
-    const real_t w1_0vy = pc_23*s1;
+    const real_t w1_0vx = pc_23*s1;
+    const real_t w1_0vy = pc_24*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_25 + t42;
-    const real_t w1_0wy = c1*pc_28 + t43;
-    const real_t w1_0wz = b1_I02*s1 + pc_30*s1 + pc_31*s1;
+    const real_t w1_0wx = c1*pc_26 + t41;
+    const real_t w1_0wy = c1*pc_29 + t42;
+    const real_t w1_0wz = b1_I02*s1 + pc_31*s1 + pc_32*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
@@ -1357,75 +1367,71 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t t27 = b0_kvx*pc + b0_kvy*pc_6;
-    const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t27;
-    const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t27;
-    const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b1_kvx = b1_Vpy*x_r1dot;
+    const real_t b1_kvy = -b1_Vpx*x_r1dot;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    const real_t t28 = x_V0y*pc_18 + b0_hx*v_Omega0z;
-    const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t29 + b0_kvx*pc_18 - t28*v_Omega0z;
-    const real_t t30 = -b0_hy*v_Omega0z + pc_18*v_V0x;
-    const real_t b0_fvy = b0_kvy*pc_18 - t29*v_Omega0x + t30*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t30 + b0_kvz*pc_18 + t28*v_Omega0x;
-    const real_t t31 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t32 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t31 + x_V0y*t29 + b0_hy*b0_kvz - t28*v_V0z - t32*v_Omega0z;
-    const real_t t33 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*b0_kvz - t29*v_V0x + t30*v_V0z - t31*v_Omega0x + t33*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t33 - x_V0y*t30 + b0_hx*b0_kvy - b0_hy*b0_kvx + t28*v_V0x + t32*v_Omega0x;
-    const real_t t34 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
-    const real_t t35 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
-    const real_t b1_fvx = b1_Wpy*t34 - b1_Wz*t35 + b1_hz*b1_kwy + b1_kvx*pc_19;
-    const real_t t36 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t34 + b1_Wz*t36 - b1_hz*b1_kwx + b1_kvy*pc_19;
-    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t35 - b1_Wpy*t36 + b1_kvz*pc_19;
-    const real_t t37 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
-    const real_t t38 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
-    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t34 - b1_Vpz*t35 + b1_Wpy*t37 - b1_Wz*t38 - b1_hz*b1_kvy;
-    const real_t t39 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_2_hx*b1_kvz - b1_Vpx*t34 + b1_Vpz*t36 - b1_Wpx*t37 + b1_Wz*t39 + b1_hz*b1_kvx;
-    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t35 - b1_Vpy*t36 + b1_Wpx*t38 - b1_Wpy*t39;
-    const real_t t40 = p_I2zz*v_r2dot;
-    const real_t b2_fwx = b1_Wpx*t40;
-    const real_t b2_fwy = -b1_Wz*t40;
-    const real_t t41 = p_I3zz*v_r3dot;
-    const real_t b3_fwx = x_Omega0y*t41;
-    const real_t b3_fwy = -t41*v_Omega0x;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    const real_t t27 = x_V0y*pc_18 + b0_hx*v_Omega0z;
+    const real_t t28 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t28 - t27*v_Omega0z;
+    const real_t t29 = -b0_hy*v_Omega0z + pc_18*v_V0x;
+    const real_t b0_fvy = -t28*v_Omega0x + t29*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t29 + t27*v_Omega0x;
+    const real_t t30 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t31 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t30 + x_V0y*t28 - t27*v_V0z - t31*v_Omega0z;
+    const real_t t32 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -t28*v_V0x + t29*v_V0z - t30*v_Omega0x + t32*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t32 - x_V0y*t29 + t27*v_V0x + t31*v_Omega0x;
+    const real_t t33 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
+    const real_t t34 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
+    const real_t b1_fvx = b1_Wpy*t33 - b1_Wz*t34 + b1_hz*b1_kwy + b1_kvx*pc_19;
+    const real_t t35 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t33 + b1_Wz*t35 - b1_hz*b1_kwx + b1_kvy*pc_19;
+    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t34 - b1_Wpy*t35;
+    const real_t t36 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
+    const real_t t37 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
+    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t33 - b1_Vpz*t34 + b1_Wpy*t36 - b1_Wz*t37 - b1_hz*b1_kvy;
+    const real_t t38 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_Vpx*t33 + b1_Vpz*t35 - b1_Wpx*t36 + b1_Wz*t38 + b1_hz*b1_kvx;
+    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t34 - b1_Vpy*t35 + b1_Wpx*t37 - b1_Wpy*t38;
+    const real_t t39 = p_I2zz*v_r2dot;
+    const real_t b2_fwx = b1_Wpx*t39;
+    const real_t b2_fwy = -b1_Wz*t39;
+    const real_t t40 = p_I3zz*v_r3dot;
+    const real_t b3_fwx = x_Omega0y*t40;
+    const real_t b3_fwy = -t40*v_Omega0x;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     const real_t Q2 = p_I2zz*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t t58 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t59 = b1_fvz*pc_6 + pc*t58;
-    const real_t c0_1_fvx = b0_fvx + t59;
-    const real_t t60 = b1_fvz*pc_5 + pc_6*t58;
-    const real_t c0_1_fvy = b0_fvy + t60;
-    const real_t t61 = b1_fvx*s1 + b1_fvy*c1;
-    const real_t c0_1_fvz = b0_fvz + t61;
-    const real_t t62 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t62 + pc_10*t61;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t61 + pc_6*t62;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t60 + pc_9*t59;
+    const real_t Q1 = b1_upy*pc_22 + c1_2_fwz;
+    const real_t t57 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t58 = b1_fvz*pc_6 + pc*t57;
+    const real_t c0_1_fvx = b0_fvx + t58;
+    const real_t t59 = b1_fvz*pc_5 + pc_6*t57;
+    const real_t c0_1_fvy = b0_fvy + t59;
+    const real_t t60 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t60;
+    const real_t t61 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t61 + pc_10*t60;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t60 + pc_6*t61;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t59 + pc_9*t58;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_c1 = -x_r1dot*t13;
     const real_t dt_s1 = x_r1dot*t12;
     const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*pc_7 + pc_5*v_Omega0x);
     const real_t dt_b2_Vpx = dt_b1_Wpy*pc_14;
-    const real_t t63 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t64 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t14*t63 + t16*t64;
-    const real_t dt_b1_upz = pc_5*t64 + pc_6*t63;
+    const real_t t62 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t63 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*(x_Omega0y*up0_x - up0_y*v_Omega0x) + t14*t62 + t16*t63;
+    const real_t dt_b1_upz = pc_5*t63 + pc_6*t62;
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = dt_front_d2*pc_53/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_54/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - dt_b1_upx*front_k;
     const real_t dt_front_vPx = -b2_Wz*dt_front_Py - dt_b1_Wpy*front_Py + dt_b2_Vpx;
     const real_t dt_b1_Vpx = dt_c1*t25 + dt_s1*t22;
@@ -1434,11 +1440,11 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t dt_b1_Wpx = dt_c1*t26 + dt_s1*v_Omega0z;
     const real_t dt_b1_Vpy = dt_c1*t22 + dt_s1*(pc_5*t23 + pc_7*t24);
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
-    const real_t dt_rear_d2 = 2*t63*up0_x + 2*t64*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_54/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t64;
+    const real_t dt_rear_d2 = 2*t62*up0_x + 2*t63*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_55/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t63;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t63;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t62;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1452,56 +1458,59 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
-    /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z2*pc_55 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z2*pc_55 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*pc_55 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + pc_55;
+    /* M H and F - tau */
+    const real_t MH0_0 = H0_z2*pc_56 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z2*pc_56 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z2*pc_56 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z1*c0_1_hz + H0_z3*c0_1_hx + pc_56;
     const real_t MH1_1 = -H1_z1*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z1*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_55 + H0_z1*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_55 + H1_z1*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_55 + H2_z1*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_56 + H0_z1*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_56 + H1_z1*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_56 + H2_z1*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z1*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z1*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z1*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_I01_2 + H1_z2*c0_1_hz + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_I01_2 + H2_z2*c0_1_hz + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t65 = H0_z5*p_I3zz;
-    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t65;
-    const real_t t66 = H1_z5*p_I3zz;
-    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t66;
-    const real_t t67 = H2_z5*p_I3zz;
-    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t67 + w1_0wz;
+    const real_t t64 = H0_z5*p_I3zz;
+    const real_t MH5_0 = H0_z1*c0_1_I02_3 - H0_z2*c0_1_hy + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t64;
+    const real_t t65 = H1_z5*p_I3zz;
+    const real_t MH5_1 = H1_z1*c0_1_I02_3 - H1_z2*c0_1_hy + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t65;
+    const real_t t66 = H2_z5*p_I3zz;
+    const real_t MH5_2 = H2_z1*c0_1_I02_3 - H2_z2*c0_1_hy + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t66 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0wx + H2_z2*w1_0vx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z1*w2_0wx + H0_z3*w2_0wz + H0_z4*p_I2zz;
     const real_t MH7_1 = H1_z1*w2_0wx + H1_z3*w2_0wz + H1_z4*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z1*w2_0wx + H2_z3*w2_0wz + H2_z4*p_I2zz;
-    const real_t MH8_0 = H0_z3*p_I3zz + t65;
-    const real_t MH8_1 = H1_z3*p_I3zz + t66;
-    const real_t MH8_2 = H2_z3*p_I3zz + t67;
-    const real_t g0 = Hd_z2*pc_55 - Hd_z3*c0_1_hy + c0_1_fvx;
-    const real_t g1 = -Hd_z1*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*pc_55 + Hd_z1*c0_1_hy + c0_1_fvz;
-    const real_t g3 = Hd_z0*c0_1_hy + Hd_z1*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
-    const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_I01_2 + Hd_z2*c0_1_hz + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t68 = Hd_z5*p_I3zz;
-    const real_t g5 = Hd_z1*c0_1_I02_3 - Hd_z2*c0_1_hy + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t68;
-    const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0wx + Hd_z2*w1_0vx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t t69 = Q2 - u_tau_r2;
-    const real_t g7 = Hd_z1*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_I2zz + t69;
-    const real_t t70 = -u_tau_r3;
-    const real_t g8 = Hd_z3*p_I3zz + t68 + t70;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t MH8_0 = H0_z3*p_I3zz + t64;
+    const real_t MH8_1 = H1_z3*p_I3zz + t65;
+    const real_t MH8_2 = H2_z3*p_I3zz + t66;
+    const real_t t67 = c0_1_fvx + pc_57*up0_x;
+    const real_t g0 = t67;
+    const real_t g1 = c0_1_fvy + pc_57*up0_y;
+    const real_t t68 = c0_1_fvz + pc_57*up0_z;
+    const real_t g2 = t68;
+    const real_t t69 = p_g*up0_z;
+    const real_t t70 = c0_1_hz*p_g;
+    const real_t t71 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
+    const real_t g3 = t71;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
+    const real_t t72 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t g5 = t72;
+    const real_t g6 = Q1 - u_tau_r1;
+    const real_t t73 = Q2 - u_tau_r2;
+    const real_t g7 = t73;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH3_0 + H0_z2*MH0_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH3_1 + H0_z2*MH0_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH3_2 + H0_z2*MH0_2 + H0_z3*MH5_2 + H0_z4*MH7_2 + H0_z5*MH8_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH3_1 + H1_z2*MH0_1 + H1_z3*MH5_1 + H1_z4*MH7_1 + H1_z5*MH8_1 + MH4_1;
     const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH3_2 + H1_z2*MH0_2 + H1_z3*MH5_2 + H1_z4*MH7_2 + H1_z5*MH8_2 + MH4_2;
     const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH3_2 + H2_z2*MH0_2 + H2_z3*MH5_2 + H2_z4*MH7_2 + H2_z5*MH8_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g3 + H0_z2*g0 + H0_z3*g5 + H0_z4*g7 + H0_z5*g8 + g1;
-    const real_t fr1 = H1_z0*g2 + H1_z1*g3 + H1_z2*g0 + H1_z3*g5 + H1_z4*g7 + H1_z5*g8 + g4;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g3 + H2_z2*g0 + H2_z3*g5 + H2_z4*g7 + H2_z5*g8 + g6;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g3 + H0_z2*g0 + H0_z3*g5 + H0_z4*g7 - H0_z5*u_tau_r3 + Hd_z0*MH2_0 + Hd_z1*MH3_0 + Hd_z2*MH0_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + g1;
+    const real_t fr1 = H1_z0*g2 + H1_z1*g3 + H1_z2*g0 + H1_z3*g5 + H1_z4*g7 - H1_z5*u_tau_r3 + Hd_z0*MH2_1 + Hd_z1*MH3_1 + Hd_z2*MH0_1 + Hd_z3*MH5_1 + Hd_z4*MH7_1 + Hd_z5*MH8_1 + g4;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g3 + H2_z2*g0 + H2_z3*g5 + H2_z4*g7 - H2_z5*u_tau_r3 + Hd_z0*MH2_2 + Hd_z1*MH3_2 + Hd_z2*MH0_2 + Hd_z3*MH5_2 + Hd_z4*MH7_2 + Hd_z5*MH8_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1523,57 +1532,57 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*pc_55 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
-    const real_t res1 = aD1*pc_55 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 + c0_1_fwx - c0_1_hz*nud_x0 + nud_x2*w1_0wx;
-    const real_t t71 = p_I3zz*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t71;
-    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t69;
-    const real_t res5 = p_I3zz*aD3 + t70 + t71;
+    const real_t res0 = aD0*pc_56 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
+    const real_t res1 = aD1*pc_56 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t71;
+    const real_t t74 = p_I3zz*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t72 + t74;
+    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
+    const real_t res5 = p_I3zz*aD3 + t74 - u_tau_r3;
     const real_t lam_w1 = lu_inv1*(-rear_Py*res1 + res2);
     const real_t lam_w2 = -b1_J1_0*lam_w1 + res0;
-    const real_t t72 = lam_w2*rear_Py;
-    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t72);
+    const real_t t75 = lam_w2*rear_Py;
+    const real_t lam_w3 = lu_inv3*(-front_C2_5*lam_w1 + res3 + t75);
     const real_t lam_w4 = lu_inv4*(front_Py*lam_w3 + res4);
-    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t72);
+    const real_t lam_w5 = lu_inv5*(-lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + res5 + t75);
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_a3_2_1 - lam_u4*lu_a4_2_1 + lam_w2;
     const real_t lam_u1 = -lam_u3*lu_L3_1 - lam_u4*lu_L4_1 + lam_w1;
-    const real_t t73 = c1*lam_u1 + lam_u4*s1;
-    const real_t lam_u0 = res1 - t73;
+    const real_t t76 = c1*lam_u1 + lam_u4*s1;
+    const real_t lam_u0 = res1 - t76;
     const real_t lambdaF0_1 = b1_R000*lam_u4 + b1_R001*lam_u1 + b1_R002*lam_u3;
     const real_t lambdaF0_2 = b1_R010*lam_u4 + b1_R011*lam_u1 + b1_R012*lam_u3;
-    const real_t lambdaF0_3 = t73;
-    const real_t t74 = (0.5)*x_quat_y;
-    const real_t t75 = (0.5)*v_Omega0x;
-    const real_t t76 = (0.5)*x_quat_z;
-    const real_t t77 = (0.5)*x_Omega0y;
-    const real_t t78 = (0.5)*v_Omega0z;
-    const real_t t79 = x_quat_x*t5;
-    const real_t t80 = 2*t11;
-    const real_t t81 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t lambdaF0_3 = t76;
+    const real_t t77 = (0.5)*x_quat_y;
+    const real_t t78 = (0.5)*v_Omega0x;
+    const real_t t79 = (0.5)*x_quat_z;
+    const real_t t80 = (0.5)*x_Omega0y;
+    const real_t t81 = (0.5)*v_Omega0z;
+    const real_t t82 = x_quat_x*t5;
+    const real_t t83 = 2*t11;
+    const real_t t84 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(t81 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t84 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t81 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t84 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t74 - x_quat_x*t75 - t76*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t76 + x_quat_w*t75 + t74*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t77 - x_quat_x*t78 + x_quat_z*t75;  /* quat_y */
-    const real_t out3_ = x_quat_w*t78 + x_quat_x*t77 - t74*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t77 - x_quat_x*t78 - t79*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t79 + x_quat_w*t78 + t77*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t80 - x_quat_x*t81 + x_quat_z*t78;  /* quat_y */
+    const real_t out3_ = x_quat_w*t81 + x_quat_x*t80 - t77*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t80) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t79);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t79) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t80 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t83) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t82);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t82) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t83 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1666,14 +1675,14 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t pc_15 = pw[72];
     const real_t pc_16 = pw[73];
     const real_t pc_17 = pw[74];
-    const real_t pc_56 = pw[113];
-    const real_t pc_57 = pw[114];
     const real_t pc_58 = pw[115];
     const real_t pc_59 = pw[116];
     const real_t pc_60 = pw[117];
     const real_t pc_61 = pw[118];
     const real_t pc_62 = pw[119];
     const real_t pc_63 = pw[120];
+    const real_t pc_64 = pw[121];
+    const real_t pc_65 = pw[122];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1821,8 +1830,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
-    const real_t T = (x_Omega0y*x_Omega0y)*pc_58 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_61 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_60 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_56 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_56 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_60 + (b2_Vpz*b2_Vpz)*pc_60 + (b2_Wz*b2_Wz)*pc_57 + (b3_Wz*b3_Wz)*pc_59 + pc_58*(v_Omega0x*v_Omega0x) + pc_61*(v_V0x*v_V0x) + pc_61*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x)) + pc_62*(b2_z + x_pos_x) + pc_63*x_pos_x;
+    const real_t T = (x_Omega0y*x_Omega0y)*pc_60 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_63 + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_62 + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_58 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_58 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_62 + (b2_Vpz*b2_Vpz)*pc_62 + (b2_Wz*b2_Wz)*pc_59 + (b3_Wz*b3_Wz)*pc_61 + pc_60*(v_Omega0x*v_Omega0x) + pc_63*(v_V0x*v_V0x) + pc_63*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_m0*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_m1*(b1_z + x_pos_x)) + pc_64*(b2_z + x_pos_x) + pc_65*x_pos_x;
     const real_t t15 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
@@ -2090,7 +2099,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t pc_9 = pw[66];
     const real_t pc_10 = pw[67];
     const real_t pc_15 = pw[72];
-    const real_t pc_53 = pw[110];
+    const real_t pc_54 = pw[111];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2128,7 +2137,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_15 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_53/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_54/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;

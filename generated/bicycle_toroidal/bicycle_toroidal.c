@@ -109,7 +109,7 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 867 before CSE, 154 after. */
+ * Operations: 872 before CSE, 156 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[0];
@@ -198,13 +198,21 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t b1_I22 = p_IHxx*t20 + p_IHzz*t19 + p_mH*t25 + t22;
     const real_t t28 = p_mF*t27;
     const real_t t29 = b1_hx + t28;
+    /* inertias of the bodies with the rotors they carry (eq. 7) */
+    const real_t b1_2_hx = t29;
     const real_t t30 = p_IFxx + b1_I00;
+    const real_t b1_2_I00 = t30;
     const real_t t31 = -t26*t28;
     const real_t t32 = p_IFyy + b1_I11 + t31;
+    const real_t b1_2_I11 = t32;
     const real_t t33 = p_IFxx + b1_I22 + t31;
+    const real_t b1_2_I22 = t33;
     const real_t t34 = p_IRxx + b0_I00;
+    const real_t b0_3_I00 = t34;
     const real_t t35 = p_IRxx + b0_I11;
+    const real_t b0_3_I11 = t35;
     const real_t t36 = p_IRyy + b0_I22;
+    const real_t b0_3_I22 = t36;
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = t34;
     const real_t c0_3_I11 = t35;
@@ -236,71 +244,67 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_19 = t40;
     const real_t pc_20 = -p_IFyy*t6;
     const real_t pc_21 = -p_IFyy*t5;
+    const real_t pc_22 = c1_2_hx*p_g;
     const real_t t41 = c1_2_hx*t6;
-    const real_t pc_22 = -t41;
+    const real_t pc_23 = -t41;
     const real_t t42 = c1_2_hx*t5;
-    const real_t pc_23 = -t42;
+    const real_t pc_24 = -t42;
     const real_t t43 = b1_I02*t6;
-    const real_t pc_24 = t43;
-    const real_t pc_25 = c1_2_hx*t12;
-    const real_t pc_26 = c1_2_I22*t5;
-    const real_t pc_27 = b1_I02*t5;
-    const real_t pc_28 = -c1_2_hx*t11;
-    const real_t pc_29 = -c1_2_I22*t6;
-    const real_t pc_30 = t12*t41;
-    const real_t pc_31 = -c1_2_hx*t37;
-    const real_t pc_32 = t41;
+    const real_t pc_25 = t43;
+    const real_t pc_26 = c1_2_hx*t12;
+    const real_t pc_27 = c1_2_I22*t5;
+    const real_t pc_28 = b1_I02*t5;
+    const real_t pc_29 = -c1_2_hx*t11;
+    const real_t pc_30 = -c1_2_I22*t6;
+    const real_t pc_31 = t12*t41;
+    const real_t pc_32 = -c1_2_hx*t37;
+    const real_t pc_33 = t41;
     const real_t t44 = b1_hz*t5;
     const real_t t45 = t11*t40;
-    const real_t pc_33 = b0_hx + t44 + t45;
-    const real_t pc_34 = t42;
+    const real_t pc_34 = b0_hx + t44 + t45;
+    const real_t pc_35 = t42;
     const real_t t46 = b1_hz*t6;
     const real_t t47 = -t46;
     const real_t t48 = t12*t40;
-    const real_t pc_35 = b0_hy + t47 + t48;
-    const real_t pc_36 = b1_I02_1*t5;
-    const real_t pc_37 = t46;
+    const real_t pc_36 = b0_hy + t47 + t48;
+    const real_t pc_37 = b1_I02_1*t5;
+    const real_t pc_38 = t46;
     const real_t t49 = 2*p_c - 2*t6*t8 + 2*p_w;
-    const real_t pc_38 = -t49;
-    const real_t pc_39 = c0_3_I00 - t13*t48;
-    const real_t pc_40 = t44;
-    const real_t pc_41 = b0_I01 - t12*t45;
-    const real_t pc_42 = -b1_I02_1*t6;
-    const real_t pc_43 = b0_I01_0 - t10*t13*t40;
+    const real_t pc_39 = -t49;
+    const real_t pc_40 = c0_3_I00 - t13*t48;
+    const real_t pc_41 = t44;
+    const real_t pc_42 = b0_I01 - t12*t45;
+    const real_t pc_43 = -b1_I02_1*t6;
+    const real_t pc_44 = b0_I01_0 - t10*t13*t40;
     const real_t t50 = 2*p_rR - 2*t5*t8;
-    const real_t pc_44 = -t50;
-    const real_t pc_45 = c0_3_I11 - t10*t45;
-    const real_t pc_46 = c1_2_hx*t13;
-    const real_t pc_47 = -t43;
-    const real_t pc_48 = -t44;
-    const real_t pc_49 = t50;
-    const real_t pc_50 = t47;
-    const real_t pc_51 = t49;
-    const real_t pc_52 = c0_3_I22 - t40*(t10*t11 + t12*t13);
-    const real_t pc_53 = -p_crF + p_rF;
-    const real_t pc_54 = -p_crR + p_rR;
-    const real_t pc_55 = (0.5)*p_crF - 0.5*p_rF;
-    const real_t pc_56 = (0.5)*p_crR - 0.5*p_rR;
-    const real_t pc_57 = t39 + t40;
-    const real_t pc_58 = (0.5)*p_IFxx;
-    const real_t pc_59 = (0.5)*p_IFyy;
-    const real_t pc_60 = (0.5)*p_IRxx;
-    const real_t pc_61 = (0.5)*p_IRyy;
-    const real_t pc_62 = (0.5)*p_mF;
-    const real_t pc_63 = (0.5)*p_mR;
-    const real_t pc_64 = p_g*p_mF;
-    const real_t pc_65 = p_g*p_mR;
-    const real_t b1_2_hx = t29;
-    const real_t b1_2_I00 = t30;
-    const real_t b1_2_I11 = t32;
-    const real_t b1_2_I22 = t33;
-    const real_t b0_3_I00 = t34;
-    const real_t b0_3_I11 = t35;
-    const real_t b0_3_I22 = t36;
-    const real_t t51 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
+    const real_t pc_45 = -t50;
+    const real_t pc_46 = c0_3_I11 - t10*t45;
+    const real_t pc_47 = c1_2_hx*t13;
+    const real_t pc_48 = -t43;
+    const real_t pc_49 = -t44;
+    const real_t pc_50 = t50;
+    const real_t pc_51 = t47;
+    const real_t pc_52 = t49;
+    const real_t pc_53 = c0_3_I22 - t40*(t10*t11 + t12*t13);
+    const real_t pc_54 = -p_crF + p_rF;
+    const real_t pc_55 = -p_crR + p_rR;
+    const real_t pc_56 = (0.5)*p_crF - 0.5*p_rF;
+    const real_t pc_57 = (0.5)*p_crR - 0.5*p_rR;
+    const real_t t51 = t39 + t40;
+    const real_t pc_58 = t51;
+    const real_t pc_59 = p_g*t51;
+    const real_t pc_60 = (0.5)*p_IFxx;
+    const real_t pc_61 = (0.5)*p_IFyy;
+    const real_t pc_62 = (0.5)*p_IRxx;
+    const real_t pc_63 = (0.5)*p_IRyy;
+    const real_t pc_64 = (0.5)*p_mF;
+    const real_t pc_65 = (0.5)*p_mR;
+    const real_t pc_66 = p_g*p_mF;
+    const real_t pc_67 = p_g*p_mR;
+    const real_t t52 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(t51 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t51 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t52 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t52 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -426,6 +430,8 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t out122_ = pc_63;  /* pc_63 */
     const real_t out123_ = pc_64;  /* pc_64 */
     const real_t out124_ = pc_65;  /* pc_65 */
+    const real_t out125_ = pc_66;  /* pc_66 */
+    const real_t out126_ = pc_67;  /* pc_67 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -457,7 +463,7 @@ out108_ - out108_ == 0 && out109_ - out109_ == 0 && out110_ - out110_ == 0 && ou
 out112_ - out112_ == 0 && out113_ - out113_ == 0 && out114_ - out114_ == 0 && out115_ - out115_ == 0 &&
 out116_ - out116_ == 0 && out117_ - out117_ == 0 && out118_ - out118_ == 0 && out119_ - out119_ == 0 &&
 out120_ - out120_ == 0 && out121_ - out121_ == 0 && out122_ - out122_ == 0 && out123_ - out123_ == 0 &&
-out124_ - out124_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+out124_ - out124_ == 0 && out125_ - out125_ == 0 && out126_ - out126_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -583,12 +589,14 @@ out124_ - out124_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     pw[122] = out122_;
     pw[123] = out123_;
     pw[124] = out124_;
+    pw[125] = out125_;
+    pw[126] = out126_;
     return BICYCLE_TOROIDAL_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1504 before CSE, 1177 after. */
+ * Operations: 1470 before CSE, 1145 after. */
 int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[0];
@@ -684,6 +692,8 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t pc_55 = pw[114];
     const real_t pc_56 = pw[115];
     const real_t pc_57 = pw[116];
+    const real_t pc_58 = pw[117];
+    const real_t pc_59 = pw[118];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -735,51 +745,51 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t b1_upx = c1*t18 + s1*up0_z;
     const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     const real_t b1_upy = c1*up0_z - s1*t18;
-    const real_t t43 = c1*pc_24 + pc_26;
-    const real_t t44 = c1*pc_27 + pc_29;
-    const real_t t45 = c1*pc_32;
+    const real_t t42 = c1*pc_25 + pc_27;
+    const real_t t43 = c1*pc_28 + pc_30;
+    const real_t t44 = c1*pc_33;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_1_hx = pc_33 + t45;
-    const real_t t46 = c1*pc_34;
-    const real_t c0_1_hy = pc_35 + t46;
+    const real_t c0_1_hx = pc_34 + t44;
+    const real_t t45 = c1*pc_35;
+    const real_t c0_1_hy = pc_36 + t45;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t47 = c1*pc_23 + pc_37;
-    const real_t t48 = (c1*c1);
-    const real_t t49 = (s1*s1);
-    const real_t t50 = c1_2_I00*t48 + c1_2_I11*t49;
-    const real_t t51 = c1*pc_36 + pc*t50;
-    const real_t c0_1_I00 = pc*t51 + pc_38*t47 + pc_39 + pc_6*t43;
-    const real_t t52 = pc_40 + t45;
-    const real_t t53 = pc_8*t47 + pc_9*t52;
-    const real_t c0_1_I01 = pc_41 + pc_5*t43 + pc_6*t51 + t53;
-    const real_t t54 = c1*s1;
-    const real_t t55 = c1_2_I00*t54 - c1_2_I11*t54;
-    const real_t t56 = pc*t55 + pc_28*s1;
-    const real_t c0_1_I02 = pc_36*s1 + t56;
-    const real_t t57 = c1*pc_42 + pc_6*t50;
-    const real_t c0_1_I01_2 = pc*t57 + pc_43 + pc_6*t44 + t53;
-    const real_t c0_1_I11 = pc_44*t52 + pc_45 + pc_5*t44 + pc_6*t57;
-    const real_t t58 = pc_46*s1 + pc_6*t55;
-    const real_t c0_1_I12 = pc_42*s1 + t58;
-    const real_t c0_1_I02_3 = pc_27*s1 + t56;
-    const real_t c0_1_I12_4 = pc_47*s1 + t58;
-    const real_t c0_1_I22 = c1_2_I00*t49 + c1_2_I11*t48 + pc_49*(c1*pc_22 + pc_48) + pc_51*(pc_50 + t46) + pc_52;
+    const real_t t46 = c1*pc_24 + pc_38;
+    const real_t t47 = (c1*c1);
+    const real_t t48 = (s1*s1);
+    const real_t t49 = c1_2_I00*t47 + c1_2_I11*t48;
+    const real_t t50 = c1*pc_37 + pc*t49;
+    const real_t c0_1_I00 = pc*t50 + pc_39*t46 + pc_40 + pc_6*t42;
+    const real_t t51 = pc_41 + t44;
+    const real_t t52 = pc_8*t46 + pc_9*t51;
+    const real_t c0_1_I01 = pc_42 + pc_5*t42 + pc_6*t50 + t52;
+    const real_t t53 = c1*s1;
+    const real_t t54 = c1_2_I00*t53 - c1_2_I11*t53;
+    const real_t t55 = pc*t54 + pc_29*s1;
+    const real_t c0_1_I02 = pc_37*s1 + t55;
+    const real_t t56 = c1*pc_43 + pc_6*t49;
+    const real_t c0_1_I01_2 = pc*t56 + pc_44 + pc_6*t43 + t52;
+    const real_t c0_1_I11 = pc_45*t51 + pc_46 + pc_5*t43 + pc_6*t56;
+    const real_t t57 = pc_47*s1 + pc_6*t54;
+    const real_t c0_1_I12 = pc_43*s1 + t57;
+    const real_t c0_1_I02_3 = pc_28*s1 + t55;
+    const real_t c0_1_I12_4 = pc_48*s1 + t57;
+    const real_t c0_1_I22 = c1_2_I00*t48 + c1_2_I11*t47 + pc_50*(c1*pc_23 + pc_49) + pc_52*(pc_51 + t45) + pc_53;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_20*s1;
     const real_t w2_0wy = pc_21*s1;
     const real_t w2_0wz = p_IFyy*c1;
-    const real_t w1_0vx = pc_22*s1;
-    const real_t w1_0vy = pc_23*s1;
+    const real_t w1_0vx = pc_23*s1;
+    const real_t w1_0vy = pc_24*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_25 + t43;
-    const real_t w1_0wy = c1*pc_28 + t44;
-    const real_t w1_0wz = b1_I02*s1 + pc_30*s1 + pc_31*s1;
+    const real_t w1_0wx = c1*pc_26 + t42;
+    const real_t w1_0wy = c1*pc_29 + t43;
+    const real_t w1_0wz = b1_I02*s1 + pc_31*s1 + pc_32*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_54/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_k = pc_55/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = pc_53/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_k = pc_54/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
@@ -886,94 +896,90 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t t28 = b0_kvx*pc + b0_kvy*pc_6;
-    const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t28;
-    const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t28;
-    const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b1_kvx = b1_Vpy*x_r1dot;
+    const real_t b1_kvy = -b1_Vpx*x_r1dot;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    const real_t t29 = x_V0y*pc_18 + b0_hx*v_Omega0z;
-    const real_t t30 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t30 + b0_kvx*pc_18 - t29*v_Omega0z;
-    const real_t t31 = -b0_hy*v_Omega0z + pc_18*v_V0x;
-    const real_t b0_fvy = b0_kvy*pc_18 - t30*v_Omega0x + t31*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t31 + b0_kvz*pc_18 + t29*v_Omega0x;
-    const real_t t32 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t33 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t32 + x_V0y*t30 + b0_hy*b0_kvz - t29*v_V0z - t33*v_Omega0z;
-    const real_t t34 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*b0_kvz - t30*v_V0x + t31*v_V0z - t32*v_Omega0x + t34*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t34 - x_V0y*t31 + b0_hx*b0_kvy - b0_hy*b0_kvx + t29*v_V0x + t33*v_Omega0x;
-    const real_t t35 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
-    const real_t t36 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
-    const real_t b1_fvx = b1_Wpy*t35 - b1_Wz*t36 + b1_hz*b1_kwy + b1_kvx*pc_19;
-    const real_t t37 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t35 + b1_Wz*t37 - b1_hz*b1_kwx + b1_kvy*pc_19;
-    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t36 - b1_Wpy*t37 + b1_kvz*pc_19;
-    const real_t t38 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
-    const real_t t39 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
-    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t35 - b1_Vpz*t36 + b1_Wpy*t38 - b1_Wz*t39 - b1_hz*b1_kvy;
-    const real_t t40 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_2_hx*b1_kvz - b1_Vpx*t35 + b1_Vpz*t37 - b1_Wpx*t38 + b1_Wz*t40 + b1_hz*b1_kvx;
-    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t36 - b1_Vpy*t37 + b1_Wpx*t39 - b1_Wpy*t40;
-    const real_t t41 = p_IFyy*v_r2dot;
-    const real_t b2_fwx = b1_Wpx*t41;
-    const real_t b2_fwy = -b1_Wz*t41;
-    const real_t t42 = p_IRyy*v_r3dot;
-    const real_t b3_fwx = x_Omega0y*t42;
-    const real_t b3_fwy = -t42*v_Omega0x;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    const real_t t28 = x_V0y*pc_18 + b0_hx*v_Omega0z;
+    const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t29 - t28*v_Omega0z;
+    const real_t t30 = -b0_hy*v_Omega0z + pc_18*v_V0x;
+    const real_t b0_fvy = -t29*v_Omega0x + t30*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t30 + t28*v_Omega0x;
+    const real_t t31 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t32 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t31 + x_V0y*t29 - t28*v_V0z - t32*v_Omega0z;
+    const real_t t33 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -t29*v_V0x + t30*v_V0z - t31*v_Omega0x + t33*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t33 - x_V0y*t30 + t28*v_V0x + t32*v_Omega0x;
+    const real_t t34 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
+    const real_t t35 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
+    const real_t b1_fvx = b1_Wpy*t34 - b1_Wz*t35 + b1_hz*b1_kwy + b1_kvx*pc_19;
+    const real_t t36 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t34 + b1_Wz*t36 - b1_hz*b1_kwx + b1_kvy*pc_19;
+    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t35 - b1_Wpy*t36;
+    const real_t t37 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
+    const real_t t38 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
+    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t34 - b1_Vpz*t35 + b1_Wpy*t37 - b1_Wz*t38 - b1_hz*b1_kvy;
+    const real_t t39 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_Vpx*t34 + b1_Vpz*t36 - b1_Wpx*t37 + b1_Wz*t39 + b1_hz*b1_kvx;
+    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t35 - b1_Vpy*t36 + b1_Wpx*t38 - b1_Wpy*t39;
+    const real_t t40 = p_IFyy*v_r2dot;
+    const real_t b2_fwx = b1_Wpx*t40;
+    const real_t b2_fwy = -b1_Wz*t40;
+    const real_t t41 = p_IRyy*v_r3dot;
+    const real_t b3_fwx = x_Omega0y*t41;
+    const real_t b3_fwy = -t41*v_Omega0x;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     const real_t Q2 = p_IFyy*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t t59 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t60 = b1_fvz*pc_6 + pc*t59;
-    const real_t c0_1_fvx = b0_fvx + t60;
-    const real_t t61 = b1_fvz*pc_5 + pc_6*t59;
-    const real_t c0_1_fvy = b0_fvy + t61;
-    const real_t t62 = b1_fvx*s1 + b1_fvy*c1;
-    const real_t c0_1_fvz = b0_fvz + t62;
-    const real_t t63 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t63 + pc_10*t62;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t62 + pc_6*t63;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t61 + pc_9*t60;
+    const real_t Q1 = b1_upy*pc_22 + c1_2_fwz;
+    const real_t t58 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t59 = b1_fvz*pc_6 + pc*t58;
+    const real_t c0_1_fvx = b0_fvx + t59;
+    const real_t t60 = b1_fvz*pc_5 + pc_6*t58;
+    const real_t c0_1_fvy = b0_fvy + t60;
+    const real_t t61 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t61;
+    const real_t t62 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t62 + pc_10*t61;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t61 + pc_6*t62;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t60 + pc_9*t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_c1 = -x_r1dot*t13;
     const real_t dt_s1 = x_r1dot*t12;
     const real_t dt_b1_Wpx = dt_c1*t27 + dt_s1*v_Omega0z;
     const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*pc_7 + pc_5*v_Omega0x);
     const real_t dt_b2_Vpx = dt_b1_Wpy*pc_14;
-    const real_t t64 = x_Omega0y*up0_x - up0_y*v_Omega0x;
-    const real_t t65 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t66 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*t64 + t17*t65 + t22*t66;
-    const real_t dt_b1_upz = pc_5*t66 + pc_6*t65;
+    const real_t t63 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t64 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t65 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upx = dt_c1*t18 + dt_s1*up0_z + s1*t63 + t17*t64 + t22*t65;
+    const real_t dt_b1_upz = pc_5*t65 + pc_6*t64;
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = dt_front_d2*pc_55/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t67 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + dt_b1_upx*t67;
-    const real_t dt_b1_upy = c1*t64 + dt_c1*up0_z + dt_s1*(pc_5*up0_x + pc_7*up0_y) + t14*t65 + t21*t66;
+    const real_t dt_front_k = dt_front_d2*pc_56/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t66 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + dt_b1_upx*t66;
+    const real_t dt_b1_upy = c1*t63 + dt_c1*up0_z + dt_s1*(pc_5*up0_x + pc_7*up0_y) + t14*t64 + t21*t65;
     const real_t dt_front_Pz = -p_crF*dt_b1_upy;
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz - b2_Wz*dt_front_Py + dt_b1_Wpx*front_Pz - dt_b1_Wpy*front_Py + dt_b2_Vpx;
     const real_t dt_b1_Vpx = dt_c1*t26 + dt_s1*t23;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + dt_b1_upz*t67;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + dt_b1_upz*t66;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
     const real_t dt_b1_Vpy = dt_c1*t23 + dt_s1*(pc_5*t24 + pc_7*t25);
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
-    const real_t dt_rear_d2 = 2*t65*up0_x + 2*t66*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_56/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t68 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t66*t68;
-    const real_t dt_rear_Pz = -p_crR*t64;
+    const real_t dt_rear_d2 = 2*t64*up0_x + 2*t65*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_57/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t67 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t65*t67;
+    const real_t dt_rear_Pz = -p_crR*t63;
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t65*t68;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t64*t67;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px - dt_rear_Pz*v_Omega0x;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -987,54 +993,54 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z5*lu_a2_5_1);
     const real_t Hd_z1 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z0 = -Hd_z2*rear_Py - dt_rear_vPz;
-    /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z1*pc_57 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z1*pc_57 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z1*pc_57 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z2*c0_1_hz + H0_z3*c0_1_hx + pc_57;
+    /* M H and F - tau */
+    const real_t MH0_0 = H0_z1*pc_58 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z1*pc_58 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z1*pc_58 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z2*c0_1_hz + H0_z3*c0_1_hx + pc_58;
     const real_t MH1_1 = -H1_z2*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z2*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_57 + H0_z2*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_57 + H1_z2*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_57 + H2_z2*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_58 + H0_z2*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_58 + H1_z2*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_58 + H2_z2*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_hz + H1_z2*c0_1_I01_2 + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_hz + H2_z2*c0_1_I01_2 + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t69 = H0_z5*p_IRyy;
-    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I02_3 + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t69;
-    const real_t t70 = H1_z5*p_IRyy;
-    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I02_3 + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t70;
-    const real_t t71 = H2_z5*p_IRyy;
-    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I02_3 + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t71 + w1_0wz;
+    const real_t t68 = H0_z5*p_IRyy;
+    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I02_3 + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t68;
+    const real_t t69 = H1_z5*p_IRyy;
+    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I02_3 + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t69;
+    const real_t t70 = H2_z5*p_IRyy;
+    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I02_3 + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t70 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0vx + H2_z2*w1_0wx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z2*w2_0wx + H0_z3*w2_0wz + H0_z4*p_IFyy;
     const real_t MH7_1 = H1_z2*w2_0wx + H1_z3*w2_0wz + H1_z4*p_IFyy + w2_0wy;
     const real_t MH7_2 = H2_z2*w2_0wx + H2_z3*w2_0wz + H2_z4*p_IFyy;
-    const real_t MH8_0 = H0_z3*p_IRyy + t69;
-    const real_t MH8_1 = H1_z3*p_IRyy + t70;
-    const real_t MH8_2 = H2_z3*p_IRyy + t71;
-    const real_t g0 = Hd_z1*pc_57 - Hd_z3*c0_1_hy + c0_1_fvx;
-    const real_t g1 = -Hd_z2*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*pc_57 + Hd_z2*c0_1_hy + c0_1_fvz;
-    const real_t g3 = Hd_z0*c0_1_hy + Hd_z2*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
-    const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_hz + Hd_z2*c0_1_I01_2 + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t72 = Hd_z5*p_IRyy;
-    const real_t g5 = -Hd_z1*c0_1_hy + Hd_z2*c0_1_I02_3 + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t72;
-    const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0vx + Hd_z2*w1_0wx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t g7 = Hd_z2*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_IFyy + Q2 - u_tau_r2;
-    const real_t g8 = Hd_z3*p_IRyy + t72 - u_tau_r3;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t MH8_0 = H0_z3*p_IRyy + t68;
+    const real_t MH8_1 = H1_z3*p_IRyy + t69;
+    const real_t MH8_2 = H2_z3*p_IRyy + t70;
+    const real_t g0 = c0_1_fvx + pc_59*up0_x;
+    const real_t g1 = c0_1_fvy + pc_59*up0_y;
+    const real_t g2 = c0_1_fvz + pc_59*up0_z;
+    const real_t t71 = p_g*up0_z;
+    const real_t t72 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t71 - t72*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t71 + t72*up0_x;
+    const real_t g5 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t g6 = Q1 - u_tau_r1;
+    const real_t g7 = Q2 - u_tau_r2;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH0_0 + H0_z2*MH3_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH0_1 + H0_z2*MH3_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH0_2 + H0_z2*MH3_2 + H0_z3*MH5_2 + H0_z4*MH7_2 + H0_z5*MH8_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH0_1 + H1_z2*MH3_1 + H1_z3*MH5_1 + H1_z4*MH7_1 + H1_z5*MH8_1 + MH4_1;
     const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH0_2 + H1_z2*MH3_2 + H1_z3*MH5_2 + H1_z4*MH7_2 + H1_z5*MH8_2 + MH4_2;
     const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH0_2 + H2_z2*MH3_2 + H2_z3*MH5_2 + H2_z4*MH7_2 + H2_z5*MH8_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g0 + H0_z2*g3 + H0_z3*g5 + H0_z4*g7 + H0_z5*g8 + g1;
-    const real_t fr1 = H1_z0*g2 + H1_z1*g0 + H1_z2*g3 + H1_z3*g5 + H1_z4*g7 + H1_z5*g8 + g4;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g0 + H2_z2*g3 + H2_z3*g5 + H2_z4*g7 + H2_z5*g8 + g6;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g0 + H0_z2*g3 + H0_z3*g5 + H0_z4*g7 - H0_z5*u_tau_r3 + Hd_z0*MH2_0 + Hd_z1*MH0_0 + Hd_z2*MH3_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + g1;
+    const real_t fr1 = H1_z0*g2 + H1_z1*g0 + H1_z2*g3 + H1_z3*g5 + H1_z4*g7 - H1_z5*u_tau_r3 + Hd_z0*MH2_1 + Hd_z1*MH0_1 + Hd_z2*MH3_1 + Hd_z3*MH5_1 + Hd_z4*MH7_1 + Hd_z5*MH8_1 + g4;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g0 + H2_z2*g3 + H2_z3*g5 + H2_z4*g7 - H2_z5*u_tau_r3 + Hd_z0*MH2_2 + Hd_z1*MH0_2 + Hd_z2*MH3_2 + Hd_z3*MH5_2 + Hd_z4*MH7_2 + Hd_z5*MH8_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1106,7 +1112,7 @@ out12_ - out12_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1658 before CSE, 1322 after. */
+ * Operations: 1640 before CSE, 1290 after. */
 int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1204,6 +1210,8 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t pc_55 = pw[114];
     const real_t pc_56 = pw[115];
     const real_t pc_57 = pw[116];
+    const real_t pc_58 = pw[117];
+    const real_t pc_59 = pw[118];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1259,51 +1267,51 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t b1_upx = c1*t20 + s1*up0_z;
     const real_t b1_upz = pc_5*up0_y + pc_6*up0_x;
     const real_t b1_upy = c1*up0_z - s1*t20;
-    const real_t t43 = c1*pc_24 + pc_26;
-    const real_t t44 = c1*pc_27 + pc_29;
-    const real_t t45 = c1*pc_32;
+    const real_t t42 = c1*pc_25 + pc_27;
+    const real_t t43 = c1*pc_28 + pc_30;
+    const real_t t44 = c1*pc_33;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_1_hx = pc_33 + t45;
-    const real_t t46 = c1*pc_34;
-    const real_t c0_1_hy = pc_35 + t46;
+    const real_t c0_1_hx = pc_34 + t44;
+    const real_t t45 = c1*pc_35;
+    const real_t c0_1_hy = pc_36 + t45;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t47 = c1*pc_23 + pc_37;
-    const real_t t48 = (c1*c1);
-    const real_t t49 = (s1*s1);
-    const real_t t50 = c1_2_I00*t48 + c1_2_I11*t49;
-    const real_t t51 = c1*pc_36 + pc*t50;
-    const real_t c0_1_I00 = pc*t51 + pc_38*t47 + pc_39 + pc_6*t43;
-    const real_t t52 = pc_40 + t45;
-    const real_t t53 = pc_8*t47 + pc_9*t52;
-    const real_t c0_1_I01 = pc_41 + pc_5*t43 + pc_6*t51 + t53;
-    const real_t t54 = c1*s1;
-    const real_t t55 = c1_2_I00*t54 - c1_2_I11*t54;
-    const real_t t56 = pc*t55 + pc_28*s1;
-    const real_t c0_1_I02 = pc_36*s1 + t56;
-    const real_t t57 = c1*pc_42 + pc_6*t50;
-    const real_t c0_1_I01_2 = pc*t57 + pc_43 + pc_6*t44 + t53;
-    const real_t c0_1_I11 = pc_44*t52 + pc_45 + pc_5*t44 + pc_6*t57;
-    const real_t t58 = pc_46*s1 + pc_6*t55;
-    const real_t c0_1_I12 = pc_42*s1 + t58;
-    const real_t c0_1_I02_3 = pc_27*s1 + t56;
-    const real_t c0_1_I12_4 = pc_47*s1 + t58;
-    const real_t c0_1_I22 = c1_2_I00*t49 + c1_2_I11*t48 + pc_49*(c1*pc_22 + pc_48) + pc_51*(pc_50 + t46) + pc_52;
+    const real_t t46 = c1*pc_24 + pc_38;
+    const real_t t47 = (c1*c1);
+    const real_t t48 = (s1*s1);
+    const real_t t49 = c1_2_I00*t47 + c1_2_I11*t48;
+    const real_t t50 = c1*pc_37 + pc*t49;
+    const real_t c0_1_I00 = pc*t50 + pc_39*t46 + pc_40 + pc_6*t42;
+    const real_t t51 = pc_41 + t44;
+    const real_t t52 = pc_8*t46 + pc_9*t51;
+    const real_t c0_1_I01 = pc_42 + pc_5*t42 + pc_6*t50 + t52;
+    const real_t t53 = c1*s1;
+    const real_t t54 = c1_2_I00*t53 - c1_2_I11*t53;
+    const real_t t55 = pc*t54 + pc_29*s1;
+    const real_t c0_1_I02 = pc_37*s1 + t55;
+    const real_t t56 = c1*pc_43 + pc_6*t49;
+    const real_t c0_1_I01_2 = pc*t56 + pc_44 + pc_6*t43 + t52;
+    const real_t c0_1_I11 = pc_45*t51 + pc_46 + pc_5*t43 + pc_6*t56;
+    const real_t t57 = pc_47*s1 + pc_6*t54;
+    const real_t c0_1_I12 = pc_43*s1 + t57;
+    const real_t c0_1_I02_3 = pc_28*s1 + t55;
+    const real_t c0_1_I12_4 = pc_48*s1 + t57;
+    const real_t c0_1_I22 = c1_2_I00*t48 + c1_2_I11*t47 + pc_50*(c1*pc_23 + pc_49) + pc_52*(pc_51 + t45) + pc_53;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_20*s1;
     const real_t w2_0wy = pc_21*s1;
     const real_t w2_0wz = p_IFyy*c1;
-    const real_t w1_0vx = pc_22*s1;
-    const real_t w1_0vy = pc_23*s1;
+    const real_t w1_0vx = pc_23*s1;
+    const real_t w1_0vy = pc_24*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_25 + t43;
-    const real_t w1_0wy = c1*pc_28 + t44;
-    const real_t w1_0wz = b1_I02*s1 + pc_30*s1 + pc_31*s1;
+    const real_t w1_0wx = c1*pc_26 + t42;
+    const real_t w1_0wy = c1*pc_29 + t43;
+    const real_t w1_0wz = b1_I02*s1 + pc_31*s1 + pc_32*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_54/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_k = pc_55/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = pc_53/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_k = pc_54/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
@@ -1410,94 +1418,90 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t b2_Wz = b1_Wpy + v_r2dot;
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t t28 = b0_kvx*pc + b0_kvy*pc_6;
-    const real_t b1_kvx = b0_kvz*s1 + b1_Vpy*x_r1dot + c1*t28;
-    const real_t b1_kvy = b0_kvz*c1 - b1_Vpx*x_r1dot - s1*t28;
-    const real_t b1_kvz = b0_kvx*pc_6 + b0_kvy*pc_5;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b1_kvx = b1_Vpy*x_r1dot;
+    const real_t b1_kvy = -b1_Vpx*x_r1dot;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
-    const real_t t29 = x_V0y*pc_18 + b0_hx*v_Omega0z;
-    const real_t t30 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t30 + b0_kvx*pc_18 - t29*v_Omega0z;
-    const real_t t31 = -b0_hy*v_Omega0z + pc_18*v_V0x;
-    const real_t b0_fvy = b0_kvy*pc_18 - t30*v_Omega0x + t31*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t31 + b0_kvz*pc_18 + t29*v_Omega0x;
-    const real_t t32 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
-    const real_t t33 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
-    const real_t b0_fwx = x_Omega0y*t32 + x_V0y*t30 + b0_hy*b0_kvz - t29*v_V0z - t33*v_Omega0z;
-    const real_t t34 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
-    const real_t b0_fwy = -b0_hx*b0_kvz - t30*v_V0x + t31*v_V0z - t32*v_Omega0x + t34*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t34 - x_V0y*t31 + b0_hx*b0_kvy - b0_hy*b0_kvx + t29*v_V0x + t33*v_Omega0x;
-    const real_t t35 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
-    const real_t t36 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
-    const real_t b1_fvx = b1_Wpy*t35 - b1_Wz*t36 + b1_hz*b1_kwy + b1_kvx*pc_19;
-    const real_t t37 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
-    const real_t b1_fvy = -b1_Wpx*t35 + b1_Wz*t37 - b1_hz*b1_kwx + b1_kvy*pc_19;
-    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t36 - b1_Wpy*t37 + b1_kvz*pc_19;
-    const real_t t38 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
-    const real_t t39 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
-    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t35 - b1_Vpz*t36 + b1_Wpy*t38 - b1_Wz*t39 - b1_hz*b1_kvy;
-    const real_t t40 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
-    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_2_hx*b1_kvz - b1_Vpx*t35 + b1_Vpz*t37 - b1_Wpx*t38 + b1_Wz*t40 + b1_hz*b1_kvx;
-    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t36 - b1_Vpy*t37 + b1_Wpx*t39 - b1_Wpy*t40;
-    const real_t t41 = p_IFyy*v_r2dot;
-    const real_t b2_fwx = b1_Wpx*t41;
-    const real_t b2_fwy = -b1_Wz*t41;
-    const real_t t42 = p_IRyy*v_r3dot;
-    const real_t b3_fwx = x_Omega0y*t42;
-    const real_t b3_fwy = -t42*v_Omega0x;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    const real_t t28 = x_V0y*pc_18 + b0_hx*v_Omega0z;
+    const real_t t29 = -x_Omega0y*b0_hx + b0_hy*v_Omega0x + pc_18*v_V0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t29 - t28*v_Omega0z;
+    const real_t t30 = -b0_hy*v_Omega0z + pc_18*v_V0x;
+    const real_t b0_fvy = -t29*v_Omega0x + t30*v_Omega0z;
+    const real_t b0_fvz = -x_Omega0y*t30 + t28*v_Omega0x;
+    const real_t t31 = x_V0y*b0_hx + b0_3_I22*v_Omega0z - b0_hy*v_V0x;
+    const real_t t32 = x_Omega0y*b0_3_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z;
+    const real_t b0_fwx = x_Omega0y*t31 + x_V0y*t29 - t28*v_V0z - t32*v_Omega0z;
+    const real_t t33 = x_Omega0y*b0_I01 + b0_3_I00*v_Omega0x + b0_hy*v_V0z;
+    const real_t b0_fwy = -t29*v_V0x + t30*v_V0z - t31*v_Omega0x + t33*v_Omega0z;
+    const real_t b0_fwz = -x_Omega0y*t33 - x_V0y*t30 + t28*v_V0x + t32*v_Omega0x;
+    const real_t t34 = -b1_2_hx*b1_Wpy + b1_Vpz*pc_19;
+    const real_t t35 = b1_2_hx*b1_Wz + b1_Vpy*pc_19 - b1_Wpx*b1_hz;
+    const real_t b1_fvx = b1_Wpy*t34 - b1_Wz*t35 + b1_hz*b1_kwy + b1_kvx*pc_19;
+    const real_t t36 = b1_Vpx*pc_19 + b1_Wpy*b1_hz;
+    const real_t b1_fvy = -b1_Wpx*t34 + b1_Wz*t36 - b1_hz*b1_kwx + b1_kvy*pc_19;
+    const real_t b1_fvz = -b1_2_hx*b1_kwy + b1_Wpx*t35 - b1_Wpy*t36;
+    const real_t t37 = b1_2_I22*b1_Wz + b1_2_hx*b1_Vpy + b1_I02_1*b1_Wpx;
+    const real_t t38 = b1_2_I11*b1_Wpy - b1_2_hx*b1_Vpz + b1_Vpx*b1_hz;
+    const real_t b1_fwx = b1_2_I00*b1_kwx + b1_Vpy*t34 - b1_Vpz*t35 + b1_Wpy*t37 - b1_Wz*t38 - b1_hz*b1_kvy;
+    const real_t t39 = b1_2_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz;
+    const real_t b1_fwy = b1_2_I11*b1_kwy - b1_Vpx*t34 + b1_Vpz*t36 - b1_Wpx*t37 + b1_Wz*t39 + b1_hz*b1_kvx;
+    const real_t b1_fwz = b1_2_hx*b1_kvy + b1_I02_1*b1_kwx + b1_Vpx*t35 - b1_Vpy*t36 + b1_Wpx*t38 - b1_Wpy*t39;
+    const real_t t40 = p_IFyy*v_r2dot;
+    const real_t b2_fwx = b1_Wpx*t40;
+    const real_t b2_fwy = -b1_Wz*t40;
+    const real_t t41 = p_IRyy*v_r3dot;
+    const real_t b3_fwx = x_Omega0y*t41;
+    const real_t b3_fwy = -t41*v_Omega0x;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
     const real_t Q2 = p_IFyy*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t t59 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t60 = b1_fvz*pc_6 + pc*t59;
-    const real_t c0_1_fvx = b0_fvx + t60;
-    const real_t t61 = b1_fvz*pc_5 + pc_6*t59;
-    const real_t c0_1_fvy = b0_fvy + t61;
-    const real_t t62 = b1_fvx*s1 + b1_fvy*c1;
-    const real_t c0_1_fvz = b0_fvz + t62;
-    const real_t t63 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t63 + pc_10*t62;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t62 + pc_6*t63;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t61 + pc_9*t60;
+    const real_t Q1 = b1_upy*pc_22 + c1_2_fwz;
+    const real_t t58 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t59 = b1_fvz*pc_6 + pc*t58;
+    const real_t c0_1_fvx = b0_fvx + t59;
+    const real_t t60 = b1_fvz*pc_5 + pc_6*t58;
+    const real_t c0_1_fvy = b0_fvy + t60;
+    const real_t t61 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t61;
+    const real_t t62 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_6 + pc*t62 + pc_10*t61;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_5 + pc_11*t61 + pc_6*t62;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_8*t60 + pc_9*t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_c1 = -x_r1dot*t13;
     const real_t dt_s1 = x_r1dot*t12;
     const real_t dt_b1_Wpx = dt_c1*t27 + dt_s1*v_Omega0z;
     const real_t dt_b1_Wpy = dt_c1*v_Omega0z + dt_s1*(x_Omega0y*pc_7 + pc_5*v_Omega0x);
     const real_t dt_b2_Vpx = dt_b1_Wpy*pc_14;
-    const real_t t64 = x_Omega0y*up0_x - up0_y*v_Omega0x;
-    const real_t t65 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t66 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b1_upx = dt_c1*t20 + dt_s1*up0_z + s1*t64 + t14*t65 + t16*t66;
-    const real_t dt_b1_upz = pc_5*t66 + pc_6*t65;
+    const real_t t63 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t64 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t65 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b1_upx = dt_c1*t20 + dt_s1*up0_z + s1*t63 + t14*t64 + t16*t65;
+    const real_t dt_b1_upz = pc_5*t65 + pc_6*t64;
     const real_t dt_front_d2 = 2*b1_upx*dt_b1_upx + 2*b1_upz*dt_b1_upz;
-    const real_t dt_front_k = dt_front_d2*pc_55/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t67 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + dt_b1_upx*t67;
-    const real_t dt_b1_upy = c1*t64 + dt_c1*up0_z + dt_s1*(pc_5*up0_x + pc_7*up0_y) + t15*t65 + t17*t66;
+    const real_t dt_front_k = dt_front_d2*pc_56/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t66 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + dt_b1_upx*t66;
+    const real_t dt_b1_upy = c1*t63 + dt_c1*up0_z + dt_s1*(pc_5*up0_x + pc_7*up0_y) + t15*t64 + t17*t65;
     const real_t dt_front_Pz = -p_crF*dt_b1_upy;
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz - b2_Wz*dt_front_Py + dt_b1_Wpx*front_Pz - dt_b1_Wpy*front_Py + dt_b2_Vpx;
     const real_t dt_b1_Vpx = dt_c1*t26 + dt_s1*t23;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + dt_b1_upz*t67;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + dt_b1_upz*t66;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b2_Wz*dt_front_Px + dt_b1_Vpx + dt_b1_Wpy*front_Px;
     const real_t dt_b1_Vpy = dt_c1*t23 + dt_s1*(pc_5*t24 + pc_7*t25);
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + dt_b1_Vpy - dt_b1_Wpx*front_Px;
-    const real_t dt_rear_d2 = 2*t65*up0_x + 2*t66*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_56/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t68 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t66*t68;
-    const real_t dt_rear_Pz = -p_crR*t64;
+    const real_t dt_rear_d2 = 2*t64*up0_x + 2*t65*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_57/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t67 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t65*t67;
+    const real_t dt_rear_Pz = -p_crR*t63;
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t65*t68;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t64*t67;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px - dt_rear_Pz*v_Omega0x;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1511,56 +1515,59 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z5*lu_a2_5_1);
     const real_t Hd_z1 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
     const real_t Hd_z0 = -Hd_z2*rear_Py - dt_rear_vPz;
-    /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = H0_z1*pc_57 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z1*pc_57 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z1*pc_57 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z2*c0_1_hz + H0_z3*c0_1_hx + pc_57;
+    /* M H and F - tau */
+    const real_t MH0_0 = H0_z1*pc_58 - H0_z3*c0_1_hy;
+    const real_t MH0_1 = H1_z1*pc_58 - H1_z3*c0_1_hy + c0_1_hz;
+    const real_t MH0_2 = H2_z1*pc_58 - H2_z3*c0_1_hy + w1_0vx;
+    const real_t MH1_0 = -H0_z2*c0_1_hz + H0_z3*c0_1_hx + pc_58;
     const real_t MH1_1 = -H1_z2*c0_1_hz + H1_z3*c0_1_hx;
     const real_t MH1_2 = -H2_z2*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_57 + H0_z2*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_57 + H1_z2*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_57 + H2_z2*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_58 + H0_z2*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_58 + H1_z2*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_58 + H2_z2*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_hz + H1_z2*c0_1_I01_2 + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_hz + H2_z2*c0_1_I01_2 + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t69 = H0_z5*p_IRyy;
-    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I02_3 + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t69;
-    const real_t t70 = H1_z5*p_IRyy;
-    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I02_3 + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t70;
-    const real_t t71 = H2_z5*p_IRyy;
-    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I02_3 + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t71 + w1_0wz;
+    const real_t t68 = H0_z5*p_IRyy;
+    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I02_3 + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t68;
+    const real_t t69 = H1_z5*p_IRyy;
+    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I02_3 + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12_4 + t69;
+    const real_t t70 = H2_z5*p_IRyy;
+    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I02_3 + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t70 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0vx + H2_z2*w1_0wx + H2_z3*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z2*w2_0wx + H0_z3*w2_0wz + H0_z4*p_IFyy;
     const real_t MH7_1 = H1_z2*w2_0wx + H1_z3*w2_0wz + H1_z4*p_IFyy + w2_0wy;
     const real_t MH7_2 = H2_z2*w2_0wx + H2_z3*w2_0wz + H2_z4*p_IFyy;
-    const real_t MH8_0 = H0_z3*p_IRyy + t69;
-    const real_t MH8_1 = H1_z3*p_IRyy + t70;
-    const real_t MH8_2 = H2_z3*p_IRyy + t71;
-    const real_t g0 = Hd_z1*pc_57 - Hd_z3*c0_1_hy + c0_1_fvx;
-    const real_t g1 = -Hd_z2*c0_1_hz + Hd_z3*c0_1_hx + c0_1_fvy;
-    const real_t g2 = Hd_z0*pc_57 + Hd_z2*c0_1_hy + c0_1_fvz;
-    const real_t g3 = Hd_z0*c0_1_hy + Hd_z2*c0_1_I00 + Hd_z3*c0_1_I02 + Hd_z4*w2_0wx + c0_1_fwx;
-    const real_t g4 = -Hd_z0*c0_1_hx + Hd_z1*c0_1_hz + Hd_z2*c0_1_I01_2 + Hd_z3*c0_1_I12 + Hd_z4*w2_0wy + c0_1_fwy;
-    const real_t t72 = Hd_z5*p_IRyy;
-    const real_t g5 = -Hd_z1*c0_1_hy + Hd_z2*c0_1_I02_3 + Hd_z3*c0_1_I22 + Hd_z4*w2_0wz + c0_1_fwz + t72;
-    const real_t g6 = Hd_z0*w1_0vz + Hd_z1*w1_0vx + Hd_z2*w1_0wx + Hd_z3*w1_0wz + c1_2_fwz - u_tau_r1;
-    const real_t t73 = Q2 - u_tau_r2;
-    const real_t g7 = Hd_z2*w2_0wx + Hd_z3*w2_0wz + Hd_z4*p_IFyy + t73;
-    const real_t t74 = -u_tau_r3;
-    const real_t g8 = Hd_z3*p_IRyy + t72 + t74;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t MH8_0 = H0_z3*p_IRyy + t68;
+    const real_t MH8_1 = H1_z3*p_IRyy + t69;
+    const real_t MH8_2 = H2_z3*p_IRyy + t70;
+    const real_t t71 = c0_1_fvx + pc_59*up0_x;
+    const real_t g0 = t71;
+    const real_t g1 = c0_1_fvy + pc_59*up0_y;
+    const real_t t72 = c0_1_fvz + pc_59*up0_z;
+    const real_t g2 = t72;
+    const real_t t73 = p_g*up0_z;
+    const real_t t74 = c0_1_hz*p_g;
+    const real_t t75 = c0_1_fwx + c0_1_hy*t73 - t74*up0_y;
+    const real_t g3 = t75;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t73 + t74*up0_x;
+    const real_t t76 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t g5 = t76;
+    const real_t g6 = Q1 - u_tau_r1;
+    const real_t t77 = Q2 - u_tau_r2;
+    const real_t g7 = t77;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH0_0 + H0_z2*MH3_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH0_1 + H0_z2*MH3_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH0_2 + H0_z2*MH3_2 + H0_z3*MH5_2 + H0_z4*MH7_2 + H0_z5*MH8_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH0_1 + H1_z2*MH3_1 + H1_z3*MH5_1 + H1_z4*MH7_1 + H1_z5*MH8_1 + MH4_1;
     const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH0_2 + H1_z2*MH3_2 + H1_z3*MH5_2 + H1_z4*MH7_2 + H1_z5*MH8_2 + MH4_2;
     const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH0_2 + H2_z2*MH3_2 + H2_z3*MH5_2 + H2_z4*MH7_2 + H2_z5*MH8_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g0 + H0_z2*g3 + H0_z3*g5 + H0_z4*g7 + H0_z5*g8 + g1;
-    const real_t fr1 = H1_z0*g2 + H1_z1*g0 + H1_z2*g3 + H1_z3*g5 + H1_z4*g7 + H1_z5*g8 + g4;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g0 + H2_z2*g3 + H2_z3*g5 + H2_z4*g7 + H2_z5*g8 + g6;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g0 + H0_z2*g3 + H0_z3*g5 + H0_z4*g7 - H0_z5*u_tau_r3 + Hd_z0*MH2_0 + Hd_z1*MH0_0 + Hd_z2*MH3_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + g1;
+    const real_t fr1 = H1_z0*g2 + H1_z1*g0 + H1_z2*g3 + H1_z3*g5 + H1_z4*g7 - H1_z5*u_tau_r3 + Hd_z0*MH2_1 + Hd_z1*MH0_1 + Hd_z2*MH3_1 + Hd_z3*MH5_1 + Hd_z4*MH7_1 + Hd_z5*MH8_1 + g4;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g0 + H2_z2*g3 + H2_z3*g5 + H2_z4*g7 - H2_z5*u_tau_r3 + Hd_z0*MH2_2 + Hd_z1*MH0_2 + Hd_z2*MH3_2 + Hd_z3*MH5_2 + Hd_z4*MH7_2 + Hd_z5*MH8_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1582,13 +1589,13 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*pc_57 - aD3*c0_1_hy + c0_1_fvx + c0_1_hz*nud_x1 + nud_x2*w1_0vx;
-    const real_t res1 = aD1*pc_57 + aD2*c0_1_hy + c0_1_fvz - c0_1_hx*nud_x1 + nud_x2*w1_0vz;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 + c0_1_fwx - c0_1_hz*nud_x0 + nud_x2*w1_0wx;
-    const real_t t75 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_fwz + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t75;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
-    const real_t res5 = p_IRyy*aD3 + t74 + t75;
+    const real_t res0 = aD0*pc_58 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t71;
+    const real_t res1 = aD1*pc_58 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t72;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t75;
+    const real_t t78 = p_IRyy*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02_3 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12_4*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t76 + t78;
+    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t77;
+    const real_t res5 = p_IRyy*aD3 + t78 - u_tau_r3;
     const real_t lam_w2 = lu_inv2*(-rear_Py*res1 + res2);
     const real_t lam_w3 = lu_inv3*(-lam_w2*lu_a2_3_1 + rear_Py*res0 + res3);
     const real_t lam_w4 = lu_inv4*(front_Py*lam_w3 + res4);
@@ -1597,26 +1604,26 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_L3_2 - lam_u4*lu_L4_2 + lam_w2 - lam_w5*lu_L5_2;
     const real_t lam_u1 = -b1_J0_0*lam_u4 - b1_J1_0*lam_u2 - b1_J2_0*lam_u3 + res0;
-    const real_t t76 = c1*lam_u2 + lam_u4*s1;
-    const real_t lam_u0 = res1 - t76;
+    const real_t t79 = c1*lam_u2 + lam_u4*s1;
+    const real_t lam_u0 = res1 - t79;
     const real_t lambdaF0_1 = b1_R000*lam_u4 + b1_R001*lam_u2 + b1_R002*lam_u3;
     const real_t lambdaF0_2 = b1_R010*lam_u4 + b1_R011*lam_u2 + b1_R012*lam_u3;
-    const real_t lambdaF0_3 = t76;
-    const real_t t77 = (0.5)*x_quat_y;
-    const real_t t78 = (0.5)*v_Omega0x;
-    const real_t t79 = (0.5)*x_quat_z;
-    const real_t t80 = (0.5)*x_Omega0y;
-    const real_t t81 = (0.5)*v_Omega0z;
-    const real_t t82 = x_quat_x*t5;
-    const real_t t83 = 2*t11;
-    const real_t t84 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
+    const real_t lambdaF0_3 = t79;
+    const real_t t80 = (0.5)*x_quat_y;
+    const real_t t81 = (0.5)*v_Omega0x;
+    const real_t t82 = (0.5)*x_quat_z;
+    const real_t t83 = (0.5)*x_Omega0y;
+    const real_t t84 = (0.5)*v_Omega0z;
+    const real_t t85 = x_quat_x*t5;
+    const real_t t86 = 2*t11;
+    const real_t t87 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t84 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t84 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t87 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t87 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a2_2_0*lu_a2_2_0) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
@@ -1624,13 +1631,13 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t77 - x_quat_x*t78 - t79*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t79 + x_quat_w*t78 + t77*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t80 - x_quat_x*t81 + x_quat_z*t78;  /* quat_y */
-    const real_t out3_ = x_quat_w*t81 + x_quat_x*t80 - t77*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t80 - x_quat_x*t81 - t82*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t82 + x_quat_w*t81 + t80*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t83 - x_quat_x*t84 + x_quat_z*t81;  /* quat_y */
+    const real_t out3_ = x_quat_w*t84 + x_quat_x*t83 - t80*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t83) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t82);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t82) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t83 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t86) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t85);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t85) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t86 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1723,16 +1730,16 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_15 = pw[74];
     const real_t pc_16 = pw[75];
     const real_t pc_17 = pw[76];
-    const real_t pc_53 = pw[112];
     const real_t pc_54 = pw[113];
-    const real_t pc_58 = pw[117];
-    const real_t pc_59 = pw[118];
+    const real_t pc_55 = pw[114];
     const real_t pc_60 = pw[119];
     const real_t pc_61 = pw[120];
     const real_t pc_62 = pw[121];
     const real_t pc_63 = pw[122];
     const real_t pc_64 = pw[123];
     const real_t pc_65 = pw[124];
+    const real_t pc_66 = pw[125];
+    const real_t pc_67 = pw[126];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1777,10 +1784,10 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_54/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_k = pc_55/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = pc_53/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_k = pc_54/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
@@ -1890,8 +1897,8 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
-    const real_t T = (x_Omega0y*x_Omega0y)*pc_60 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_63 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_62 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_58 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_58 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_62 + (b2_Vpz*b2_Vpz)*pc_62 + (b2_Wz*b2_Wz)*pc_59 + (b3_Wz*b3_Wz)*pc_61 + pc_60*(v_Omega0x*v_Omega0x) + pc_63*(v_V0x*v_V0x) + pc_63*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_mB*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_mH*(b1_z + x_pos_x)) + pc_64*(b2_z + x_pos_x) + pc_65*x_pos_x;
+    const real_t T = (x_Omega0y*x_Omega0y)*pc_62 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_65 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_64 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_60 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_60 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_64 + (b2_Vpz*b2_Vpz)*pc_64 + (b2_Wz*b2_Wz)*pc_61 + (b3_Wz*b3_Wz)*pc_63 + pc_62*(v_Omega0x*v_Omega0x) + pc_65*(v_V0x*v_V0x) + pc_65*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_mB*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_mH*(b1_z + x_pos_x)) + pc_66*(b2_z + x_pos_x) + pc_67*x_pos_x;
     const real_t t17 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
@@ -1950,8 +1957,8 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t pc_15 = pw[74];
     const real_t pc_16 = pw[75];
     const real_t pc_17 = pw[76];
-    const real_t pc_53 = pw[112];
     const real_t pc_54 = pw[113];
+    const real_t pc_55 = pw[114];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1996,10 +2003,10 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_54/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_k = pc_55/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = pc_53/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_k = pc_54/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
@@ -2171,9 +2178,9 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t pc_9 = pw[68];
     const real_t pc_10 = pw[69];
     const real_t pc_15 = pw[74];
-    const real_t pc_53 = pw[112];
     const real_t pc_54 = pw[113];
     const real_t pc_55 = pw[114];
+    const real_t pc_56 = pw[115];
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2196,12 +2203,12 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t b2_z = b1_upx*pc_15 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = pc_53/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_k = pc_54/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
     const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_54/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_k = pc_55/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Px = -p_crR*up0_x - rear_k*up0_x;
     const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
     const real_t rear_Pz = -p_crR*up0_z;
@@ -2215,7 +2222,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_15 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_55/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_56/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t t6 = -p_crF - front_k;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k + dpitch_b1_upz*t6;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k + dpitch_b1_upx*t6;
@@ -2289,8 +2296,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t pc_15 = pw[74];
     const real_t pc_16 = pw[75];
     const real_t pc_17 = pw[76];
-    const real_t pc_53 = pw[112];
     const real_t pc_54 = pw[113];
+    const real_t pc_55 = pw[114];
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2349,14 +2356,14 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t b2_O0z = pc_15*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    const real_t front_k = pc_53/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_k = pc_54/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t t17 = b1_upz*p_crF;
     const real_t front_Px = -b1_upz*front_k - t17;
     const real_t t18 = b1_upx*p_crF;
     const real_t front_Py = -b1_upx*front_k - t18;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_54/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_k = pc_55/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t t19 = p_crR*up0_x;
     const real_t rear_Px = -rear_k*up0_x - t19;
     const real_t t20 = p_crR*up0_y;

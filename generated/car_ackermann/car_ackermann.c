@@ -98,7 +98,7 @@ void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 129 before CSE, 63 after. */
+ * Operations: 140 before CSE, 67 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[0];
@@ -131,11 +131,26 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t b0_I02_0 = t2;
     const real_t b0_I22 = p_Icz + p_mc*t3;
     const real_t t4 = p_d*p_mw;
+    /* inertias of the bodies with the rotors they carry (eq. 7) */
+    const real_t b0_1_hy = t4;
     const real_t t5 = (p_d*p_d);
     const real_t t6 = p_Iwd + p_mw*t5;
+    const real_t b0_1_I00 = b0_I00 + t6;
+    const real_t b0_1_I11 = p_Iwa + b0_I11;
+    const real_t b0_1_I22 = b0_I22 + t6;
     const real_t t7 = -t4;
+    const real_t b0_2_hy = b0_1_hy + t7;
+    const real_t b0_2_I00 = b0_1_I00 + t6;
+    const real_t b0_2_I11 = p_Iwa + b0_1_I11;
+    const real_t b0_2_I22 = b0_1_I22 + t6;
     const real_t t8 = p_Ik + p_Iwd;
+    const real_t b3_5_I00 = t8;
     const real_t t9 = p_Ik + p_Iwa;
+    const real_t b3_5_I11 = t9;
+    const real_t b3_5_I22 = t8;
+    const real_t b4_6_I00 = t8;
+    const real_t b4_6_I11 = t9;
+    const real_t b4_6_I22 = t8;
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c4_6_I00 = t8;
     const real_t c4_6_I11 = t9;
@@ -176,29 +191,26 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_12 = -t18;
     const real_t pc_13 = -0.5*p_r;
     const real_t pc_14 = t18;
-    const real_t pc_15 = p_mc + 2*p_mk + 4*p_mw;
-    const real_t pc_16 = (0.5)*p_Ik;
-    const real_t pc_17 = (0.5)*p_Iwa;
-    const real_t pc_18 = (0.5)*p_Iwd;
-    const real_t pc_19 = (0.5)*p_mk;
-    const real_t pc_20 = (0.5)*p_mw;
-    const real_t pc_21 = (0.5)*p_ks;
-    const real_t pc_22 = p_g*p_mk;
-    const real_t pc_23 = p_g*p_mw;
-    const real_t b0_1_hy = t4;
-    const real_t b0_1_I00 = b0_I00 + t6;
-    const real_t b0_1_I11 = p_Iwa + b0_I11;
-    const real_t b0_1_I22 = b0_I22 + t6;
-    const real_t b0_2_hy = b0_1_hy + t7;
-    const real_t b0_2_I00 = b0_1_I00 + t6;
-    const real_t b0_2_I11 = p_Iwa + b0_1_I11;
-    const real_t b0_2_I22 = b0_1_I22 + t6;
-    const real_t b3_5_I00 = t8;
-    const real_t b3_5_I11 = t9;
-    const real_t b3_5_I22 = t8;
-    const real_t b4_6_I00 = t8;
-    const real_t b4_6_I11 = t9;
-    const real_t b4_6_I22 = t8;
+    const real_t t19 = p_mc + 2*p_mk + 4*p_mw;
+    const real_t pc_15 = t19;
+    const real_t pc_16 = p_g*t19;
+    const real_t t20 = c0_1_hy*p_g;
+    const real_t pc_17 = t20;
+    const real_t t21 = b0_hz*p_g;
+    const real_t pc_18 = -t21;
+    const real_t pc_19 = t21;
+    const real_t t22 = c0_3_hx*p_g;
+    const real_t pc_20 = -t22;
+    const real_t pc_21 = t22;
+    const real_t pc_22 = -t20;
+    const real_t pc_23 = (0.5)*p_Ik;
+    const real_t pc_24 = (0.5)*p_Iwa;
+    const real_t pc_25 = (0.5)*p_Iwd;
+    const real_t pc_26 = (0.5)*p_mk;
+    const real_t pc_27 = (0.5)*p_mw;
+    const real_t pc_28 = (0.5)*p_ks;
+    const real_t pc_29 = p_g*p_mk;
+    const real_t pc_30 = p_g*p_mw;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -264,6 +276,13 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t out62_ = pc_21;  /* pc_21 */
     const real_t out63_ = pc_22;  /* pc_22 */
     const real_t out64_ = pc_23;  /* pc_23 */
+    const real_t out65_ = pc_24;  /* pc_24 */
+    const real_t out66_ = pc_25;  /* pc_25 */
+    const real_t out67_ = pc_26;  /* pc_26 */
+    const real_t out68_ = pc_27;  /* pc_27 */
+    const real_t out69_ = pc_28;  /* pc_28 */
+    const real_t out70_ = pc_29;  /* pc_29 */
+    const real_t out71_ = pc_30;  /* pc_30 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -280,7 +299,8 @@ out48_ - out48_ == 0 && out49_ - out49_ == 0 && out50_ - out50_ == 0 && out51_ -
 out52_ - out52_ == 0 && out53_ - out53_ == 0 && out54_ - out54_ == 0 && out55_ - out55_ == 0 &&
 out56_ - out56_ == 0 && out57_ - out57_ == 0 && out58_ - out58_ == 0 && out59_ - out59_ == 0 &&
 out60_ - out60_ == 0 && out61_ - out61_ == 0 && out62_ - out62_ == 0 && out63_ - out63_ == 0 &&
-out64_ - out64_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+out64_ - out64_ == 0 && out65_ - out65_ == 0 && out66_ - out66_ == 0 && out67_ - out67_ == 0 &&
+out68_ - out68_ == 0 && out69_ - out69_ == 0 && out70_ - out70_ == 0 && out71_ - out71_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -346,12 +366,19 @@ out64_ - out64_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     pw[62] = out62_;
     pw[63] = out63_;
     pw[64] = out64_;
+    pw[65] = out65_;
+    pw[66] = out66_;
+    pw[67] = out67_;
+    pw[68] = out68_;
+    pw[69] = out69_;
+    pw[70] = out70_;
+    pw[71] = out71_;
     return CAR_ACKERMANN_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1634 before CSE, 1361 after. */
+ * Operations: 1574 before CSE, 1306 after. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[0];
@@ -374,7 +401,6 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t p_Iwa = pw[11];
     const real_t p_ks = pw[14];
     const real_t p_cs = pw[15];
-    const real_t p_g = pw[16];
     const real_t b0_hx = pw[17];
     const real_t b0_hz = pw[18];
     const real_t b0_I02 = pw[20];
@@ -412,6 +438,13 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t pc_13 = pw[54];
     const real_t pc_14 = pw[55];
     const real_t pc_15 = pw[56];
+    const real_t pc_16 = pw[57];
+    const real_t pc_17 = pw[58];
+    const real_t pc_18 = pw[59];
+    const real_t pc_19 = pw[60];
+    const real_t pc_20 = pw[61];
+    const real_t pc_21 = pw[62];
+    const real_t pc_22 = pw[63];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -445,23 +478,23 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     /* vertical, height and origin of each frame */
     const real_t b3_upx = c3*up0_x + s3*up0_y;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t t46 = (c4*c4);
-    const real_t t47 = (s4*s4);
+    const real_t t45 = (c4*c4);
+    const real_t t46 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t46 + c4_6_I11*t47 + pc_5;
-    const real_t t48 = c4*s4;
-    const real_t t49 = c4_6_I00*t48 - c4_6_I11*t48 + pc_6;
-    const real_t c0_4_I01 = t49;
-    const real_t c0_4_I01_1 = t49;
-    const real_t c0_4_I11 = c4_6_I00*t47 + c4_6_I11*t46 + pc_7;
-    const real_t t52 = (c3*c3);
-    const real_t t53 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t52 + c3_5_I11*t53 + pc_8;
-    const real_t t54 = c3*s3;
-    const real_t t55 = c3_5_I00*t54 - c3_5_I11*t54 + pc_9;
-    const real_t c0_3_I01 = c0_4_I01 + t55;
-    const real_t c0_3_I01_2 = c0_4_I01_1 + t55;
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t53 + c3_5_I11*t52 + pc_10;
+    const real_t c0_4_I00 = c4_6_I00*t45 + c4_6_I11*t46 + pc_5;
+    const real_t t47 = c4*s4;
+    const real_t t48 = c4_6_I00*t47 - c4_6_I11*t47 + pc_6;
+    const real_t c0_4_I01 = t48;
+    const real_t c0_4_I01_1 = t48;
+    const real_t c0_4_I11 = c4_6_I00*t46 + c4_6_I11*t45 + pc_7;
+    const real_t t51 = (c3*c3);
+    const real_t t52 = (s3*s3);
+    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t51 + c3_5_I11*t52 + pc_8;
+    const real_t t53 = c3*s3;
+    const real_t t54 = c3_5_I00*t53 - c3_5_I11*t53 + pc_9;
+    const real_t c0_3_I01 = c0_4_I01 + t54;
+    const real_t c0_3_I01_2 = c0_4_I01_1 + t54;
+    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t52 + c3_5_I11*t51 + pc_10;
     const real_t c0_2_I00 = c0_3_I00 + pc_11;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
     const real_t c0_1_I00 = c0_2_I00 + pc_11;
@@ -698,31 +731,28 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t b5_Wz = b3_Wpy + v_rFLdot;
     const real_t v_rFRdot = vD9;
     const real_t b6_Wz = b4_Wpy + v_rFRdot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t b3_kvx = b0_kvx*c3 + b0_kvy*s3 + b3_Vpy*x_dFLdot;
-    const real_t b3_kvy = -b0_kvx*s3 + b0_kvy*c3 - b3_Vpx*x_dFLdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b3_kvx = b3_Vpy*x_dFLdot;
+    const real_t b3_kvy = -b3_Vpx*x_dFLdot;
     const real_t b3_kwx = b3_Wpy*x_dFLdot;
     const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-    const real_t b4_kvx = b0_kvx*c4 + b0_kvy*s4 + b4_Vpy*v_dFRdot;
-    const real_t b4_kvy = -b0_kvx*s4 + b0_kvy*c4 - b4_Vpx*v_dFRdot;
+    const real_t b4_kvx = b4_Vpy*v_dFRdot;
+    const real_t b4_kvy = -b4_Vpx*v_dFRdot;
     const real_t b4_kwx = b4_Wpy*v_dFRdot;
     const real_t b4_kwy = -b4_Wpx*v_dFRdot;
     const real_t t31 = b0_2_hy*v_Omega0x - b0_hx*v_Omega0y + pc*v_V0z;
     const real_t t32 = b0_hx*v_Omega0z - b0_hz*v_Omega0x + pc*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = b0_kvx*pc + t31*v_Omega0y - t32*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = t31*v_Omega0y - t32*v_Omega0z;
     const real_t t33 = x_V0x*pc - b0_2_hy*v_Omega0z + b0_hz*v_Omega0y;
-    const real_t b0_fvy = b0_kvy*pc - t31*v_Omega0x + t33*v_Omega0z;
-    const real_t b0_fvz = b0_kvz*pc + t32*v_Omega0x - t33*v_Omega0y;
+    const real_t b0_fvy = -t31*v_Omega0x + t33*v_Omega0z;
+    const real_t b0_fvz = t32*v_Omega0x - t33*v_Omega0y;
     const real_t t34 = x_V0x*b0_hz + b0_2_I11*v_Omega0y - b0_hx*v_V0z;
     const real_t t35 = -x_V0x*b0_2_hy + b0_2_I22*v_Omega0z + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = b0_2_hy*b0_kvz - b0_hz*b0_kvy + t31*v_V0y - t32*v_V0z - t34*v_Omega0z + t35*v_Omega0y;
+    const real_t b0_fwx = t31*v_V0y - t32*v_V0z - t34*v_Omega0z + t35*v_Omega0y;
     const real_t t36 = b0_2_I00*v_Omega0x + b0_2_hy*v_V0z + b0_I02*v_Omega0z - b0_hz*v_V0y;
-    const real_t b0_fwy = -x_V0x*t31 - b0_hx*b0_kvz + b0_hz*b0_kvx + t33*v_V0z - t35*v_Omega0x + t36*v_Omega0z;
-    const real_t b0_fwz = x_V0x*t32 - b0_2_hy*b0_kvx + b0_hx*b0_kvy - t33*v_V0y + t34*v_Omega0x - t36*v_Omega0y;
+    const real_t b0_fwy = -x_V0x*t31 + t33*v_V0z - t35*v_Omega0x + t36*v_Omega0z;
+    const real_t b0_fwz = x_V0x*t32 - t33*v_V0y + t34*v_Omega0x - t36*v_Omega0y;
     const real_t t37 = p_Iwa*v_rRLdot;
     const real_t b1_fwx = -t37*v_Omega0z;
     const real_t b1_fwy = -t37*v_Omega0x;
@@ -731,81 +761,80 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t b2_fwy = -t38*v_Omega0x;
     const real_t b3_fvx = b3_Vpy*b3_Wz*pc_4 + b3_Vpz*b3_Wpy*pc_3 + b3_kvx*pc_3;
     const real_t b3_fvy = b3_Vpx*b3_Wz*pc_3 + b3_Vpz*b3_Wpx*pc_4 + b3_kvy*pc_3;
-    const real_t t39 = b0_kvz*pc_3;
-    const real_t b3_fvz = b3_Vpx*b3_Wpy*pc_4 + b3_Vpy*b3_Wpx*pc_3 + t39;
-    const real_t t40 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx - b3_5_I11*t40 + b3_5_I22*t40;
-    const real_t t41 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I00*t41 + b3_5_I11*b3_kwy - b3_5_I22*t41;
+    const real_t b3_fvz = b3_Vpx*b3_Wpy*pc_4 + b3_Vpy*b3_Wpx*pc_3;
+    const real_t t39 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = b3_5_I00*b3_kwx - b3_5_I11*t39 + b3_5_I22*t39;
+    const real_t t40 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = b3_5_I00*t40 + b3_5_I11*b3_kwy - b3_5_I22*t40;
     const real_t b3_fwz = -b3_5_I00*b3_Wpx*b3_Wpy + b3_5_I11*b3_Wpx*b3_Wpy;
     const real_t b4_fvx = b4_Vpy*b4_Wz*pc_4 + b4_Vpz*b4_Wpy*pc_3 + b4_kvx*pc_3;
     const real_t b4_fvy = b4_Vpx*b4_Wz*pc_3 + b4_Vpz*b4_Wpx*pc_4 + b4_kvy*pc_3;
-    const real_t b4_fvz = b4_Vpx*b4_Wpy*pc_4 + b4_Vpy*b4_Wpx*pc_3 + t39;
-    const real_t t42 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx - b4_6_I11*t42 + b4_6_I22*t42;
-    const real_t t43 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I00*t43 + b4_6_I11*b4_kwy - b4_6_I22*t43;
+    const real_t b4_fvz = b4_Vpx*b4_Wpy*pc_4 + b4_Vpy*b4_Wpx*pc_3;
+    const real_t t41 = b4_Wpy*b4_Wz;
+    const real_t b4_fwx = b4_6_I00*b4_kwx - b4_6_I11*t41 + b4_6_I22*t41;
+    const real_t t42 = b4_Wpx*b4_Wz;
+    const real_t b4_fwy = b4_6_I00*t42 + b4_6_I11*b4_kwy - b4_6_I22*t42;
     const real_t b4_fwz = -b4_6_I00*b4_Wpx*b4_Wpy + b4_6_I11*b4_Wpx*b4_Wpy;
-    const real_t t44 = p_Iwa*v_rFLdot;
-    const real_t b5_fwx = -b3_Wz*t44;
-    const real_t b5_fwy = -b3_Wpx*t44;
-    const real_t t45 = p_Iwa*v_rFRdot;
-    const real_t b6_fwx = -b4_Wz*t45;
-    const real_t b6_fwy = -b4_Wpx*t45;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    const real_t t43 = p_Iwa*v_rFLdot;
+    const real_t b5_fwx = -b3_Wz*t43;
+    const real_t b5_fwy = -b3_Wpx*t43;
+    const real_t t44 = p_Iwa*v_rFRdot;
+    const real_t b6_fwx = -b4_Wz*t44;
+    const real_t b6_fwy = -b4_Wpx*t44;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q6 = p_Iwa*b4_kwy;
     const real_t c4_6_fwx = b4_fwx + b6_fwx;
     const real_t c4_6_fwz = b4_fwz - b6_fwy;
     const real_t Q5 = p_Iwa*b3_kwy;
     const real_t c3_5_fwx = b3_fwx + b5_fwx;
     const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t50 = b4_fvx*c4 - b4_fvy*s4;
-    const real_t c0_4_fvx = b0_fvx + t50;
-    const real_t t51 = b4_fvx*s4 + b4_fvy*c4;
-    const real_t c0_4_fvy = b0_fvy + t51;
+    const real_t t49 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t c0_4_fvx = b0_fvx + t49;
+    const real_t t50 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t c0_4_fvy = b0_fvy + t50;
     const real_t c0_4_fvz = b0_fvz + b4_fvz;
     const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
     const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t50 + t51*p_wb;
-    const real_t t56 = b3_fvx*c3 - b3_fvy*s3;
-    const real_t c0_3_fvx = c0_4_fvx + t56;
-    const real_t t57 = b3_fvx*s3 + b3_fvy*c3;
-    const real_t c0_3_fvy = c0_4_fvy + t57;
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t49 + t50*p_wb;
+    const real_t t55 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_3_fvx = c0_4_fvx + t55;
+    const real_t t56 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = c0_4_fvy + t56;
     const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
     const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
     const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t56 + t57*p_wb;
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t55 + t56*p_wb;
     const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t58 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t59 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t60 = 2*t59*up0_z;
-    const real_t t61 = 2*t58*up0_x + t60;
+    const real_t t57 = up0_y*v_Omega0z - up0_z*v_Omega0y;
+    const real_t t58 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t t59 = 2*t58*up0_z;
+    const real_t t60 = 2*t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t61;
+    const real_t dt_rl_d2 = t60;
     const real_t dt_rl_k = dt_rl_d2*pc_13/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t59;
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t58;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t61;
+    const real_t dt_rr_d2 = t60;
     const real_t dt_rr_k = dt_rr_d2*pc_13/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t59;
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t58;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_c3 = -x_dFLdot*t13;
     const real_t dt_s3 = x_dFLdot*t12;
     const real_t dt_b3_Vpx = dt_c3*t22 + dt_s3*t20;
     const real_t dt_b3_Wpy = dt_c3*v_Omega0y - dt_s3*v_Omega0x;
-    const real_t t62 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b3_upx = c3*t58 + dt_c3*up0_x + dt_s3*up0_y + s3*t62;
-    const real_t dt_fl_d2 = 2*b3_upx*dt_b3_upx + t60;
+    const real_t t61 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b3_upx = c3*t57 + dt_c3*up0_x + dt_s3*up0_y + s3*t61;
+    const real_t dt_fl_d2 = 2*b3_upx*dt_b3_upx + t59;
     const real_t dt_fl_k = dt_fl_d2*pc_13/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t59;
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = -b5_Wz*dt_fl_Py + dt_b3_Vpx - dt_b3_Wpy*fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - dt_b3_upx*fl_k;
     const real_t dt_fl_vPy = b5_Wz*dt_fl_Px + dt_b3_Wpy*fl_Px;
@@ -816,16 +845,16 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t dt_s4 = t25*v_dFRdot;
     const real_t dt_b4_Vpx = dt_c4*t27 + dt_s4*t20;
     const real_t dt_b4_Wpy = dt_c4*v_Omega0y - dt_s4*v_Omega0x;
-    const real_t dt_b4_upx = c4*t58 + dt_c4*up0_x + dt_s4*up0_y + s4*t62;
-    const real_t dt_fr_d2 = 2*b4_upx*dt_b4_upx + t60;
+    const real_t dt_b4_upx = c4*t57 + dt_c4*up0_x + dt_s4*up0_y + s4*t61;
+    const real_t dt_fr_d2 = 2*b4_upx*dt_b4_upx + t59;
     const real_t dt_fr_k = dt_fr_d2*pc_13/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t59;
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = -b6_Wz*dt_fr_Py + dt_b4_Vpx - dt_b4_Wpy*fr_Py;
-    const real_t t63 = p_wb*CAR_ACKERMANN_SIN(t29);
-    const real_t t64 = t25*t28 + t63;
-    const real_t t65 = pc_14*t13*t26 - t63;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t65 + t64*v_dFRdot;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t64 + t65*v_dFRdot;
+    const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t29);
+    const real_t t63 = t25*t28 + t62;
+    const real_t t64 = pc_14*t13*t26 - t62;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + t63*v_dFRdot;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + t64*v_dFRdot;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + dt_ackermann_C0_9*v_dFRdot;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = dt_fl_vPy*lu_L3_2 + dt_fl_vPz*lu_L3_1 - dt_rl_vPz;
@@ -845,7 +874,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t Hd_z2 = lu_inv2*(Hd_z4 - Hd_z5*fl_C1_3 - Hd_z9*fl_Px - dt_fl_vPy);
     const real_t Hd_z1 = lu_inv1*(-Hd_z2*fl_C2_4 - Hd_z3*c3 - Hd_z5*fl_C2_3 - dt_fl_vPz);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z2*b0_hz + pc_15;
     const real_t MH0_1 = -H1_z1*c0_1_hy + H1_z2*b0_hz;
     const real_t MH1_0 = H0_z1*c0_3_hx + H0_z3*pc_15 - H0_z5*b0_hz;
@@ -854,49 +883,44 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t MH2_1 = -H1_z2*c0_3_hx + H1_z4*pc_15 + H1_z5*c0_1_hy;
     const real_t MH3_0 = H0_z1*b0_I02 + H0_z2*c0_3_I01 - H0_z3*b0_hz + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z7*w6_0wx + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*b0_I02 + H1_z2*c0_3_I01 - H1_z3*b0_hz + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z7*w6_0wx + H1_z9*w5_0wx;
-    const real_t t66 = H0_z6*p_Iwa;
-    const real_t t67 = H0_z8*p_Iwa;
-    const real_t MH4_0 = H0_z2*c0_1_I11 - H0_z4*c0_3_hx + H0_z5*c0_3_I01_2 + H0_z7*w6_0wy + H0_z9*w5_0wy + b0_hz + t66 + t67;
-    const real_t t68 = H1_z6*p_Iwa;
-    const real_t t69 = H1_z8*p_Iwa;
-    const real_t MH4_1 = H1_z2*c0_1_I11 - H1_z4*c0_3_hx + H1_z5*c0_3_I01_2 + H1_z7*w6_0wy + H1_z9*w5_0wy + t68 + t69;
+    const real_t t65 = H0_z6*p_Iwa;
+    const real_t t66 = H0_z8*p_Iwa;
+    const real_t MH4_0 = H0_z2*c0_1_I11 - H0_z4*c0_3_hx + H0_z5*c0_3_I01_2 + H0_z7*w6_0wy + H0_z9*w5_0wy + b0_hz + t65 + t66;
+    const real_t t67 = H1_z6*p_Iwa;
+    const real_t t68 = H1_z8*p_Iwa;
+    const real_t MH4_1 = H1_z2*c0_1_I11 - H1_z4*c0_3_hx + H1_z5*c0_3_I01_2 + H1_z7*w6_0wy + H1_z9*w5_0wy + t67 + t68;
     const real_t MH5_0 = H0_z1*c0_1_I22 + H0_z3*c0_3_hx + H0_z5*b0_I02_0 - c0_1_hy;
-    const real_t t70 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z1*c0_1_I22 + H1_z3*c0_3_hx + H1_z5*b0_I02_0 + c3_5_I22 + t70;
-    const real_t t71 = H0_z2*p_Iwa;
-    const real_t MH6_0 = t67 + t71;
-    const real_t t72 = H1_z2*p_Iwa;
-    const real_t MH6_1 = t69 + t72;
-    const real_t MH7_0 = t66 + t71;
-    const real_t MH7_1 = t68 + t72;
+    const real_t t69 = H1_z0*c4_6_I22;
+    const real_t MH5_1 = H1_z1*c0_1_I22 + H1_z3*c0_3_hx + H1_z5*b0_I02_0 + c3_5_I22 + t69;
+    const real_t t70 = H0_z2*p_Iwa;
+    const real_t MH6_0 = t66 + t70;
+    const real_t t71 = H1_z2*p_Iwa;
+    const real_t MH6_1 = t68 + t71;
+    const real_t MH7_0 = t65 + t70;
+    const real_t MH7_1 = t67 + t71;
     const real_t MH8_1 = H1_z1*c3_5_I22 + c3_5_I22;
-    const real_t MH9_1 = H1_z1*c4_6_I22 + t70;
+    const real_t MH9_0 = H0_z1*c4_6_I22;
+    const real_t MH9_1 = H1_z1*c4_6_I22 + t69;
     const real_t MH10_0 = H0_z2*w5_0wy + H0_z5*w5_0wx + H0_z9*p_Iwa;
     const real_t MH10_1 = H1_z2*w5_0wy + H1_z5*w5_0wx + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z2*w6_0wy + H0_z5*w6_0wx + H0_z7*p_Iwa;
     const real_t MH11_1 = H1_z2*w6_0wy + H1_z5*w6_0wx + H1_z7*p_Iwa;
-    const real_t g0 = -Hd_z1*c0_1_hy + Hd_z2*b0_hz + c0_3_fvx;
-    const real_t g1 = Hd_z1*c0_3_hx + Hd_z3*pc_15 - Hd_z5*b0_hz + c0_3_fvy;
-    const real_t g2 = -Hd_z2*c0_3_hx + Hd_z4*pc_15 + Hd_z5*c0_1_hy + c0_3_fvz;
-    const real_t g3 = Hd_z1*b0_I02 + Hd_z2*c0_3_I01 - Hd_z3*b0_hz + Hd_z4*c0_1_hy + Hd_z5*c0_1_I00 + Hd_z7*w6_0wx + Hd_z9*w5_0wx + c0_1_fwx;
-    const real_t t73 = Hd_z6*p_Iwa;
-    const real_t t74 = Hd_z8*p_Iwa;
-    const real_t g4 = Hd_z2*c0_1_I11 - Hd_z4*c0_3_hx + Hd_z5*c0_3_I01_2 + Hd_z7*w6_0wy + Hd_z9*w5_0wy + c0_3_fwy + t73 + t74;
-    const real_t t75 = Hd_z0*c4_6_I22;
-    const real_t g5 = Hd_z1*c0_1_I22 + Hd_z3*c0_3_hx + Hd_z5*b0_I02_0 + c0_1_fwz + t75;
-    const real_t t76 = Hd_z2*p_Iwa;
-    const real_t g6 = t74 + t76 - u_tau_rRL;
-    const real_t g7 = t73 + t76 - u_tau_rRR;
-    const real_t g8 = Hd_z1*c3_5_I22 + c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
-    const real_t g9 = Hd_z1*c4_6_I22 + c4_6_fwz + t75 - u_tau_dFR;
-    const real_t g10 = Hd_z2*w5_0wy + Hd_z5*w5_0wx + Hd_z9*p_Iwa + Q5 - u_tau_rFL;
-    const real_t g11 = Hd_z2*w6_0wy + Hd_z5*w6_0wx + Hd_z7*p_Iwa + Q6 - u_tau_rFR;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = c0_3_fvx + pc_16*up0_x;
+    const real_t g1 = c0_3_fvy + pc_16*up0_y;
+    const real_t g2 = c0_3_fvz + pc_16*up0_z;
+    const real_t g3 = c0_1_fwx + pc_17*up0_z + pc_18*up0_y;
+    const real_t g4 = c0_3_fwy + pc_19*up0_x + pc_20*up0_z;
+    const real_t g5 = c0_1_fwz + pc_21*up0_y + pc_22*up0_x;
+    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t g9 = c4_6_fwz - u_tau_dFR;
+    const real_t g10 = Q5 - u_tau_rFL;
+    const real_t g11 = Q6 - u_tau_rFR;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z1*MH5_0 + H0_z2*MH4_0 + H0_z3*MH1_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH7_0 + H0_z7*MH11_0 + H0_z8*MH6_0 + H0_z9*MH10_0 + MH0_0;
     const real_t Mr0_1 = H0_z1*MH5_1 + H0_z2*MH4_1 + H0_z3*MH1_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH7_1 + H0_z7*MH11_1 + H0_z8*MH6_1 + H0_z9*MH10_1 + MH0_1;
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH5_1 + H1_z2*MH4_1 + H1_z3*MH1_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH7_1 + H1_z7*MH11_1 + H1_z8*MH6_1 + H1_z9*MH10_1 + MH8_1;
-    const real_t fr0 = H0_z1*g5 + H0_z2*g4 + H0_z3*g1 + H0_z4*g2 + H0_z5*g3 + H0_z6*g7 + H0_z7*g11 + H0_z8*g6 + H0_z9*g10 + g0;
-    const real_t fr1 = H1_z0*g9 + H1_z1*g5 + H1_z2*g4 + H1_z3*g1 + H1_z4*g2 + H1_z5*g3 + H1_z6*g7 + H1_z7*g11 + H1_z8*g6 + H1_z9*g10 + g8;
+    const real_t fr0 = H0_z1*g5 + H0_z2*g4 + H0_z3*g1 + H0_z4*g2 + H0_z5*g3 - H0_z6*u_tau_rRR + H0_z7*g11 - H0_z8*u_tau_rRL + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH5_0 + Hd_z2*MH4_0 + Hd_z3*MH1_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH7_0 + Hd_z7*MH11_0 + Hd_z8*MH6_0 + Hd_z9*MH10_0 + g0;
+    const real_t fr1 = H1_z0*g9 + H1_z1*g5 + H1_z2*g4 + H1_z3*g1 + H1_z4*g2 + H1_z5*g3 - H1_z6*u_tau_rRR + H1_z7*g11 - H1_z8*u_tau_rRL + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH5_1 + Hd_z2*MH4_1 + Hd_z3*MH1_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH7_1 + Hd_z7*MH11_1 + Hd_z8*MH6_1 + Hd_z9*MH10_1 + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -905,13 +929,13 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t77 = (0.5)*v_Omega0x;
-    const real_t t78 = (0.5)*x_quat_y;
-    const real_t t79 = (0.5)*x_quat_z;
-    const real_t t80 = (0.5)*x_quat_w;
-    const real_t t81 = (0.5)*x_quat_x;
-    const real_t t82 = x_quat_z*t0;
-    const real_t t83 = 2*t11;
+    const real_t t72 = (0.5)*v_Omega0x;
+    const real_t t73 = (0.5)*x_quat_y;
+    const real_t t74 = (0.5)*x_quat_z;
+    const real_t t75 = (0.5)*x_quat_w;
+    const real_t t76 = (0.5)*x_quat_x;
+    const real_t t77 = x_quat_z*t0;
+    const real_t t78 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
@@ -931,12 +955,12 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
     if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t77 - t78*v_Omega0y - t79*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t77 + t78*v_Omega0z - t79*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t77 + t80*v_Omega0y - t81*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t77 + t80*v_Omega0z + t81*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t83 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t82) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t82) + v_V0y*(-t7 - t83 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t72 - t73*v_Omega0y - t74*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t72 + t73*v_Omega0z - t74*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t72 + t75*v_Omega0y - t76*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t72 + t75*v_Omega0z + t76*v_Omega0y;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t78 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t77) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t77) + v_V0y*(-t7 - t78 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = v_rRLdot;  /* rRL */
     const real_t out8_ = v_rRRdot;  /* rRR */
@@ -970,7 +994,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0)) return CA
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1868 before CSE, 1588 after. */
+ * Operations: 1824 before CSE, 1533 after. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -993,7 +1017,6 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t p_Iwa = pw[11];
     const real_t p_ks = pw[14];
     const real_t p_cs = pw[15];
-    const real_t p_g = pw[16];
     const real_t b0_hx = pw[17];
     const real_t b0_hz = pw[18];
     const real_t b0_I02 = pw[20];
@@ -1031,6 +1054,13 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t pc_13 = pw[54];
     const real_t pc_14 = pw[55];
     const real_t pc_15 = pw[56];
+    const real_t pc_16 = pw[57];
+    const real_t pc_17 = pw[58];
+    const real_t pc_18 = pw[59];
+    const real_t pc_19 = pw[60];
+    const real_t pc_20 = pw[61];
+    const real_t pc_21 = pw[62];
+    const real_t pc_22 = pw[63];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -1064,23 +1094,23 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     /* vertical, height and origin of each frame */
     const real_t b3_upx = c3*up0_x + s3*up0_y;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t t46 = (c4*c4);
-    const real_t t47 = (s4*s4);
+    const real_t t45 = (c4*c4);
+    const real_t t46 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t46 + c4_6_I11*t47 + pc_5;
-    const real_t t48 = c4*s4;
-    const real_t t49 = c4_6_I00*t48 - c4_6_I11*t48 + pc_6;
-    const real_t c0_4_I01 = t49;
-    const real_t c0_4_I01_1 = t49;
-    const real_t c0_4_I11 = c4_6_I00*t47 + c4_6_I11*t46 + pc_7;
-    const real_t t52 = (c3*c3);
-    const real_t t53 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t52 + c3_5_I11*t53 + pc_8;
-    const real_t t54 = c3*s3;
-    const real_t t55 = c3_5_I00*t54 - c3_5_I11*t54 + pc_9;
-    const real_t c0_3_I01 = c0_4_I01 + t55;
-    const real_t c0_3_I01_2 = c0_4_I01_1 + t55;
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t53 + c3_5_I11*t52 + pc_10;
+    const real_t c0_4_I00 = c4_6_I00*t45 + c4_6_I11*t46 + pc_5;
+    const real_t t47 = c4*s4;
+    const real_t t48 = c4_6_I00*t47 - c4_6_I11*t47 + pc_6;
+    const real_t c0_4_I01 = t48;
+    const real_t c0_4_I01_1 = t48;
+    const real_t c0_4_I11 = c4_6_I00*t46 + c4_6_I11*t45 + pc_7;
+    const real_t t51 = (c3*c3);
+    const real_t t52 = (s3*s3);
+    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t51 + c3_5_I11*t52 + pc_8;
+    const real_t t53 = c3*s3;
+    const real_t t54 = c3_5_I00*t53 - c3_5_I11*t53 + pc_9;
+    const real_t c0_3_I01 = c0_4_I01 + t54;
+    const real_t c0_3_I01_2 = c0_4_I01_1 + t54;
+    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t52 + c3_5_I11*t51 + pc_10;
     const real_t c0_2_I00 = c0_3_I00 + pc_11;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
     const real_t c0_1_I00 = c0_2_I00 + pc_11;
@@ -1317,31 +1347,28 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t b5_Wz = b3_Wpy + v_rFLdot;
     const real_t v_rFRdot = vD9;
     const real_t b6_Wz = b4_Wpy + v_rFRdot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t b3_kvx = b0_kvx*c3 + b0_kvy*s3 + b3_Vpy*x_dFLdot;
-    const real_t b3_kvy = -b0_kvx*s3 + b0_kvy*c3 - b3_Vpx*x_dFLdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b3_kvx = b3_Vpy*x_dFLdot;
+    const real_t b3_kvy = -b3_Vpx*x_dFLdot;
     const real_t b3_kwx = b3_Wpy*x_dFLdot;
     const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-    const real_t b4_kvx = b0_kvx*c4 + b0_kvy*s4 + b4_Vpy*v_dFRdot;
-    const real_t b4_kvy = -b0_kvx*s4 + b0_kvy*c4 - b4_Vpx*v_dFRdot;
+    const real_t b4_kvx = b4_Vpy*v_dFRdot;
+    const real_t b4_kvy = -b4_Vpx*v_dFRdot;
     const real_t b4_kwx = b4_Wpy*v_dFRdot;
     const real_t b4_kwy = -b4_Wpx*v_dFRdot;
     const real_t t31 = b0_2_hy*v_Omega0x - b0_hx*v_Omega0y + pc*v_V0z;
     const real_t t32 = b0_hx*v_Omega0z - b0_hz*v_Omega0x + pc*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = b0_kvx*pc + t31*v_Omega0y - t32*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = t31*v_Omega0y - t32*v_Omega0z;
     const real_t t33 = x_V0x*pc - b0_2_hy*v_Omega0z + b0_hz*v_Omega0y;
-    const real_t b0_fvy = b0_kvy*pc - t31*v_Omega0x + t33*v_Omega0z;
-    const real_t b0_fvz = b0_kvz*pc + t32*v_Omega0x - t33*v_Omega0y;
+    const real_t b0_fvy = -t31*v_Omega0x + t33*v_Omega0z;
+    const real_t b0_fvz = t32*v_Omega0x - t33*v_Omega0y;
     const real_t t34 = x_V0x*b0_hz + b0_2_I11*v_Omega0y - b0_hx*v_V0z;
     const real_t t35 = -x_V0x*b0_2_hy + b0_2_I22*v_Omega0z + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = b0_2_hy*b0_kvz - b0_hz*b0_kvy + t31*v_V0y - t32*v_V0z - t34*v_Omega0z + t35*v_Omega0y;
+    const real_t b0_fwx = t31*v_V0y - t32*v_V0z - t34*v_Omega0z + t35*v_Omega0y;
     const real_t t36 = b0_2_I00*v_Omega0x + b0_2_hy*v_V0z + b0_I02*v_Omega0z - b0_hz*v_V0y;
-    const real_t b0_fwy = -x_V0x*t31 - b0_hx*b0_kvz + b0_hz*b0_kvx + t33*v_V0z - t35*v_Omega0x + t36*v_Omega0z;
-    const real_t b0_fwz = x_V0x*t32 - b0_2_hy*b0_kvx + b0_hx*b0_kvy - t33*v_V0y + t34*v_Omega0x - t36*v_Omega0y;
+    const real_t b0_fwy = -x_V0x*t31 + t33*v_V0z - t35*v_Omega0x + t36*v_Omega0z;
+    const real_t b0_fwz = x_V0x*t32 - t33*v_V0y + t34*v_Omega0x - t36*v_Omega0y;
     const real_t t37 = p_Iwa*v_rRLdot;
     const real_t b1_fwx = -t37*v_Omega0z;
     const real_t b1_fwy = -t37*v_Omega0x;
@@ -1350,81 +1377,80 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t b2_fwy = -t38*v_Omega0x;
     const real_t b3_fvx = b3_Vpy*b3_Wz*pc_4 + b3_Vpz*b3_Wpy*pc_3 + b3_kvx*pc_3;
     const real_t b3_fvy = b3_Vpx*b3_Wz*pc_3 + b3_Vpz*b3_Wpx*pc_4 + b3_kvy*pc_3;
-    const real_t t39 = b0_kvz*pc_3;
-    const real_t b3_fvz = b3_Vpx*b3_Wpy*pc_4 + b3_Vpy*b3_Wpx*pc_3 + t39;
-    const real_t t40 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx - b3_5_I11*t40 + b3_5_I22*t40;
-    const real_t t41 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I00*t41 + b3_5_I11*b3_kwy - b3_5_I22*t41;
+    const real_t b3_fvz = b3_Vpx*b3_Wpy*pc_4 + b3_Vpy*b3_Wpx*pc_3;
+    const real_t t39 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = b3_5_I00*b3_kwx - b3_5_I11*t39 + b3_5_I22*t39;
+    const real_t t40 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = b3_5_I00*t40 + b3_5_I11*b3_kwy - b3_5_I22*t40;
     const real_t b3_fwz = -b3_5_I00*b3_Wpx*b3_Wpy + b3_5_I11*b3_Wpx*b3_Wpy;
     const real_t b4_fvx = b4_Vpy*b4_Wz*pc_4 + b4_Vpz*b4_Wpy*pc_3 + b4_kvx*pc_3;
     const real_t b4_fvy = b4_Vpx*b4_Wz*pc_3 + b4_Vpz*b4_Wpx*pc_4 + b4_kvy*pc_3;
-    const real_t b4_fvz = b4_Vpx*b4_Wpy*pc_4 + b4_Vpy*b4_Wpx*pc_3 + t39;
-    const real_t t42 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx - b4_6_I11*t42 + b4_6_I22*t42;
-    const real_t t43 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I00*t43 + b4_6_I11*b4_kwy - b4_6_I22*t43;
+    const real_t b4_fvz = b4_Vpx*b4_Wpy*pc_4 + b4_Vpy*b4_Wpx*pc_3;
+    const real_t t41 = b4_Wpy*b4_Wz;
+    const real_t b4_fwx = b4_6_I00*b4_kwx - b4_6_I11*t41 + b4_6_I22*t41;
+    const real_t t42 = b4_Wpx*b4_Wz;
+    const real_t b4_fwy = b4_6_I00*t42 + b4_6_I11*b4_kwy - b4_6_I22*t42;
     const real_t b4_fwz = -b4_6_I00*b4_Wpx*b4_Wpy + b4_6_I11*b4_Wpx*b4_Wpy;
-    const real_t t44 = p_Iwa*v_rFLdot;
-    const real_t b5_fwx = -b3_Wz*t44;
-    const real_t b5_fwy = -b3_Wpx*t44;
-    const real_t t45 = p_Iwa*v_rFRdot;
-    const real_t b6_fwx = -b4_Wz*t45;
-    const real_t b6_fwy = -b4_Wpx*t45;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    const real_t t43 = p_Iwa*v_rFLdot;
+    const real_t b5_fwx = -b3_Wz*t43;
+    const real_t b5_fwy = -b3_Wpx*t43;
+    const real_t t44 = p_Iwa*v_rFRdot;
+    const real_t b6_fwx = -b4_Wz*t44;
+    const real_t b6_fwy = -b4_Wpx*t44;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q6 = p_Iwa*b4_kwy;
     const real_t c4_6_fwx = b4_fwx + b6_fwx;
     const real_t c4_6_fwz = b4_fwz - b6_fwy;
     const real_t Q5 = p_Iwa*b3_kwy;
     const real_t c3_5_fwx = b3_fwx + b5_fwx;
     const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t50 = b4_fvx*c4 - b4_fvy*s4;
-    const real_t c0_4_fvx = b0_fvx + t50;
-    const real_t t51 = b4_fvx*s4 + b4_fvy*c4;
-    const real_t c0_4_fvy = b0_fvy + t51;
+    const real_t t49 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t c0_4_fvx = b0_fvx + t49;
+    const real_t t50 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t c0_4_fvy = b0_fvy + t50;
     const real_t c0_4_fvz = b0_fvz + b4_fvz;
     const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
     const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t50 + t51*p_wb;
-    const real_t t56 = b3_fvx*c3 - b3_fvy*s3;
-    const real_t c0_3_fvx = c0_4_fvx + t56;
-    const real_t t57 = b3_fvx*s3 + b3_fvy*c3;
-    const real_t c0_3_fvy = c0_4_fvy + t57;
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t49 + t50*p_wb;
+    const real_t t55 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_3_fvx = c0_4_fvx + t55;
+    const real_t t56 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = c0_4_fvy + t56;
     const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
     const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
     const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t56 + t57*p_wb;
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t55 + t56*p_wb;
     const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t58 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t59 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t60 = 2*t59*up0_z;
-    const real_t t61 = 2*t58*up0_x + t60;
+    const real_t t57 = up0_y*v_Omega0z - up0_z*v_Omega0y;
+    const real_t t58 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t t59 = 2*t58*up0_z;
+    const real_t t60 = 2*t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t61;
+    const real_t dt_rl_d2 = t60;
     const real_t dt_rl_k = dt_rl_d2*pc_13/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t59;
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t58;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t61;
+    const real_t dt_rr_d2 = t60;
     const real_t dt_rr_k = dt_rr_d2*pc_13/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t59;
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t58;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_c3 = -x_dFLdot*t13;
     const real_t dt_s3 = x_dFLdot*t12;
     const real_t dt_b3_Vpx = dt_c3*t22 + dt_s3*t20;
     const real_t dt_b3_Wpy = dt_c3*v_Omega0y - dt_s3*v_Omega0x;
-    const real_t t62 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b3_upx = c3*t58 + dt_c3*up0_x + dt_s3*up0_y + s3*t62;
-    const real_t dt_fl_d2 = 2*b3_upx*dt_b3_upx + t60;
+    const real_t t61 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_b3_upx = c3*t57 + dt_c3*up0_x + dt_s3*up0_y + s3*t61;
+    const real_t dt_fl_d2 = 2*b3_upx*dt_b3_upx + t59;
     const real_t dt_fl_k = dt_fl_d2*pc_13/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t59;
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = -b5_Wz*dt_fl_Py + dt_b3_Vpx - dt_b3_Wpy*fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - dt_b3_upx*fl_k;
     const real_t dt_fl_vPy = b5_Wz*dt_fl_Px + dt_b3_Wpy*fl_Px;
@@ -1435,16 +1461,16 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t dt_s4 = t25*v_dFRdot;
     const real_t dt_b4_Vpx = dt_c4*t27 + dt_s4*t20;
     const real_t dt_b4_Wpy = dt_c4*v_Omega0y - dt_s4*v_Omega0x;
-    const real_t dt_b4_upx = c4*t58 + dt_c4*up0_x + dt_s4*up0_y + s4*t62;
-    const real_t dt_fr_d2 = 2*b4_upx*dt_b4_upx + t60;
+    const real_t dt_b4_upx = c4*t57 + dt_c4*up0_x + dt_s4*up0_y + s4*t61;
+    const real_t dt_fr_d2 = 2*b4_upx*dt_b4_upx + t59;
     const real_t dt_fr_k = dt_fr_d2*pc_13/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t59;
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = -b6_Wz*dt_fr_Py + dt_b4_Vpx - dt_b4_Wpy*fr_Py;
-    const real_t t63 = p_wb*CAR_ACKERMANN_SIN(t29);
-    const real_t t64 = t25*t28 + t63;
-    const real_t t65 = pc_14*t13*t26 - t63;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t65 + t64*v_dFRdot;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t64 + t65*v_dFRdot;
+    const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t29);
+    const real_t t63 = t25*t28 + t62;
+    const real_t t64 = pc_14*t13*t26 - t62;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + t63*v_dFRdot;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + t64*v_dFRdot;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + dt_ackermann_C0_9*v_dFRdot;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = dt_fl_vPy*lu_L3_2 + dt_fl_vPz*lu_L3_1 - dt_rl_vPz;
@@ -1464,7 +1490,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t Hd_z2 = lu_inv2*(Hd_z4 - Hd_z5*fl_C1_3 - Hd_z9*fl_Px - dt_fl_vPy);
     const real_t Hd_z1 = lu_inv1*(-Hd_z2*fl_C2_4 - Hd_z3*c3 - Hd_z5*fl_C2_3 - dt_fl_vPz);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z2*b0_hz + pc_15;
     const real_t MH0_1 = -H1_z1*c0_1_hy + H1_z2*b0_hz;
     const real_t MH1_0 = H0_z1*c0_3_hx + H0_z3*pc_15 - H0_z5*b0_hz;
@@ -1473,54 +1499,52 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t MH2_1 = -H1_z2*c0_3_hx + H1_z4*pc_15 + H1_z5*c0_1_hy;
     const real_t MH3_0 = H0_z1*b0_I02 + H0_z2*c0_3_I01 - H0_z3*b0_hz + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z7*w6_0wx + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*b0_I02 + H1_z2*c0_3_I01 - H1_z3*b0_hz + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z7*w6_0wx + H1_z9*w5_0wx;
-    const real_t t66 = H0_z6*p_Iwa;
-    const real_t t67 = H0_z8*p_Iwa;
-    const real_t MH4_0 = H0_z2*c0_1_I11 - H0_z4*c0_3_hx + H0_z5*c0_3_I01_2 + H0_z7*w6_0wy + H0_z9*w5_0wy + b0_hz + t66 + t67;
-    const real_t t68 = H1_z6*p_Iwa;
-    const real_t t69 = H1_z8*p_Iwa;
-    const real_t MH4_1 = H1_z2*c0_1_I11 - H1_z4*c0_3_hx + H1_z5*c0_3_I01_2 + H1_z7*w6_0wy + H1_z9*w5_0wy + t68 + t69;
+    const real_t t65 = H0_z6*p_Iwa;
+    const real_t t66 = H0_z8*p_Iwa;
+    const real_t MH4_0 = H0_z2*c0_1_I11 - H0_z4*c0_3_hx + H0_z5*c0_3_I01_2 + H0_z7*w6_0wy + H0_z9*w5_0wy + b0_hz + t65 + t66;
+    const real_t t67 = H1_z6*p_Iwa;
+    const real_t t68 = H1_z8*p_Iwa;
+    const real_t MH4_1 = H1_z2*c0_1_I11 - H1_z4*c0_3_hx + H1_z5*c0_3_I01_2 + H1_z7*w6_0wy + H1_z9*w5_0wy + t67 + t68;
     const real_t MH5_0 = H0_z1*c0_1_I22 + H0_z3*c0_3_hx + H0_z5*b0_I02_0 - c0_1_hy;
-    const real_t t70 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z1*c0_1_I22 + H1_z3*c0_3_hx + H1_z5*b0_I02_0 + c3_5_I22 + t70;
-    const real_t t71 = H0_z2*p_Iwa;
-    const real_t MH6_0 = t67 + t71;
-    const real_t t72 = H1_z2*p_Iwa;
-    const real_t MH6_1 = t69 + t72;
-    const real_t MH7_0 = t66 + t71;
-    const real_t MH7_1 = t68 + t72;
+    const real_t t69 = H1_z0*c4_6_I22;
+    const real_t MH5_1 = H1_z1*c0_1_I22 + H1_z3*c0_3_hx + H1_z5*b0_I02_0 + c3_5_I22 + t69;
+    const real_t t70 = H0_z2*p_Iwa;
+    const real_t MH6_0 = t66 + t70;
+    const real_t t71 = H1_z2*p_Iwa;
+    const real_t MH6_1 = t68 + t71;
+    const real_t MH7_0 = t65 + t70;
+    const real_t MH7_1 = t67 + t71;
     const real_t MH8_1 = H1_z1*c3_5_I22 + c3_5_I22;
-    const real_t MH9_1 = H1_z1*c4_6_I22 + t70;
+    const real_t MH9_0 = H0_z1*c4_6_I22;
+    const real_t MH9_1 = H1_z1*c4_6_I22 + t69;
     const real_t MH10_0 = H0_z2*w5_0wy + H0_z5*w5_0wx + H0_z9*p_Iwa;
     const real_t MH10_1 = H1_z2*w5_0wy + H1_z5*w5_0wx + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z2*w6_0wy + H0_z5*w6_0wx + H0_z7*p_Iwa;
     const real_t MH11_1 = H1_z2*w6_0wy + H1_z5*w6_0wx + H1_z7*p_Iwa;
-    const real_t g0 = -Hd_z1*c0_1_hy + Hd_z2*b0_hz + c0_3_fvx;
-    const real_t g1 = Hd_z1*c0_3_hx + Hd_z3*pc_15 - Hd_z5*b0_hz + c0_3_fvy;
-    const real_t g2 = -Hd_z2*c0_3_hx + Hd_z4*pc_15 + Hd_z5*c0_1_hy + c0_3_fvz;
-    const real_t g3 = Hd_z1*b0_I02 + Hd_z2*c0_3_I01 - Hd_z3*b0_hz + Hd_z4*c0_1_hy + Hd_z5*c0_1_I00 + Hd_z7*w6_0wx + Hd_z9*w5_0wx + c0_1_fwx;
-    const real_t t73 = Hd_z6*p_Iwa;
-    const real_t t74 = Hd_z8*p_Iwa;
-    const real_t g4 = Hd_z2*c0_1_I11 - Hd_z4*c0_3_hx + Hd_z5*c0_3_I01_2 + Hd_z7*w6_0wy + Hd_z9*w5_0wy + c0_3_fwy + t73 + t74;
-    const real_t t75 = Hd_z0*c4_6_I22;
-    const real_t g5 = Hd_z1*c0_1_I22 + Hd_z3*c0_3_hx + Hd_z5*b0_I02_0 + c0_1_fwz + t75;
-    const real_t t76 = -u_tau_rRL;
-    const real_t t77 = Hd_z2*p_Iwa;
-    const real_t g6 = t74 + t76 + t77;
-    const real_t t78 = -u_tau_rRR;
-    const real_t g7 = t73 + t77 + t78;
-    const real_t g8 = Hd_z1*c3_5_I22 + c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
-    const real_t t79 = c4_6_fwz - u_tau_dFR;
-    const real_t g9 = Hd_z1*c4_6_I22 + t75 + t79;
-    const real_t t80 = Q5 - u_tau_rFL;
-    const real_t g10 = Hd_z2*w5_0wy + Hd_z5*w5_0wx + Hd_z9*p_Iwa + t80;
-    const real_t t81 = Q6 - u_tau_rFR;
-    const real_t g11 = Hd_z2*w6_0wy + Hd_z5*w6_0wx + Hd_z7*p_Iwa + t81;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = c0_3_fvx + pc_16*up0_x;
+    const real_t t72 = c0_3_fvy + pc_16*up0_y;
+    const real_t g1 = t72;
+    const real_t t73 = c0_3_fvz + pc_16*up0_z;
+    const real_t g2 = t73;
+    const real_t t74 = c0_1_fwx + pc_17*up0_z + pc_18*up0_y;
+    const real_t g3 = t74;
+    const real_t t75 = c0_3_fwy + pc_19*up0_x + pc_20*up0_z;
+    const real_t g4 = t75;
+    const real_t t76 = c0_1_fwz + pc_21*up0_y + pc_22*up0_x;
+    const real_t g5 = t76;
+    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t t77 = c4_6_fwz - u_tau_dFR;
+    const real_t g9 = t77;
+    const real_t t78 = Q5 - u_tau_rFL;
+    const real_t g10 = t78;
+    const real_t t79 = Q6 - u_tau_rFR;
+    const real_t g11 = t79;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z1*MH5_0 + H0_z2*MH4_0 + H0_z3*MH1_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH7_0 + H0_z7*MH11_0 + H0_z8*MH6_0 + H0_z9*MH10_0 + MH0_0;
     const real_t Mr0_1 = H0_z1*MH5_1 + H0_z2*MH4_1 + H0_z3*MH1_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH7_1 + H0_z7*MH11_1 + H0_z8*MH6_1 + H0_z9*MH10_1 + MH0_1;
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH5_1 + H1_z2*MH4_1 + H1_z3*MH1_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH7_1 + H1_z7*MH11_1 + H1_z8*MH6_1 + H1_z9*MH10_1 + MH8_1;
-    const real_t fr0 = H0_z1*g5 + H0_z2*g4 + H0_z3*g1 + H0_z4*g2 + H0_z5*g3 + H0_z6*g7 + H0_z7*g11 + H0_z8*g6 + H0_z9*g10 + g0;
-    const real_t fr1 = H1_z0*g9 + H1_z1*g5 + H1_z2*g4 + H1_z3*g1 + H1_z4*g2 + H1_z5*g3 + H1_z6*g7 + H1_z7*g11 + H1_z8*g6 + H1_z9*g10 + g8;
+    const real_t fr0 = H0_z1*g5 + H0_z2*g4 + H0_z3*g1 + H0_z4*g2 + H0_z5*g3 - H0_z6*u_tau_rRR + H0_z7*g11 - H0_z8*u_tau_rRL + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH5_0 + Hd_z2*MH4_0 + Hd_z3*MH1_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH7_0 + Hd_z7*MH11_0 + Hd_z8*MH6_0 + Hd_z9*MH10_0 + g0;
+    const real_t fr1 = H1_z0*g9 + H1_z1*g5 + H1_z2*g4 + H1_z3*g1 + H1_z4*g2 + H1_z5*g3 - H1_z6*u_tau_rRR + H1_z7*g11 - H1_z8*u_tau_rRL + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH5_1 + Hd_z2*MH4_1 + Hd_z3*MH1_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH7_1 + Hd_z7*MH11_1 + Hd_z8*MH6_1 + Hd_z9*MH10_1 + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1540,20 +1564,20 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t aD7 = H1_z0*nud_x1 + Hd_z0;
     const real_t aD8 = H0_z9*nud_x0 + H1_z9*nud_x1 + Hd_z9;
     const real_t aD9 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
-    const real_t res0 = aD0*pc_15 - aD2*b0_hz + aD4*c0_3_hx + c0_3_fvy;
-    const real_t res1 = aD1*pc_15 + aD2*c0_1_hy - aD3*c0_3_hx + c0_3_fvz;
-    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + c0_1_fwx;
-    const real_t t82 = p_Iwa*aD5;
-    const real_t t83 = p_Iwa*aD6;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01_2 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + c0_3_fwy + t82 + t83;
-    const real_t t84 = aD7*c4_6_I22;
-    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02_0 + aD4*c0_1_I22 + c0_1_fwz - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t84;
-    const real_t t85 = p_Iwa*aD3;
-    const real_t res5 = t76 + t82 + t85;
-    const real_t res6 = t78 + t83 + t85;
-    const real_t res7 = aD4*c4_6_I22 + t79 + t84;
-    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t80;
-    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t81;
+    const real_t res0 = aD0*pc_15 - aD2*b0_hz + aD4*c0_3_hx + t72;
+    const real_t res1 = aD1*pc_15 + aD2*c0_1_hy - aD3*c0_3_hx + t73;
+    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t74;
+    const real_t t80 = p_Iwa*aD5;
+    const real_t t81 = p_Iwa*aD6;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01_2 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + t75 + t80 + t81;
+    const real_t t82 = aD7*c4_6_I22;
+    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02_0 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t76 + t82;
+    const real_t t83 = p_Iwa*aD3;
+    const real_t res5 = t80 + t83 - u_tau_rRL;
+    const real_t res6 = t81 + t83 - u_tau_rRR;
+    const real_t res7 = aD4*c4_6_I22 + t77 + t82;
+    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t78;
+    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t79;
     const real_t lam_w0 = lu_inv0*res7;
     const real_t lam_w1 = lu_inv1*res4;
     const real_t lam_w2 = lu_inv2*(-fl_C2_4*lam_w1 + res3);
@@ -1575,13 +1599,13 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t lambdaF0_8 = c3*lam_u1 + lam_w9*s3;
     const real_t lambdaF0_10 = c4*lam_w7;
     const real_t lambdaF0_11 = lam_w7*s4;
-    const real_t t86 = (0.5)*v_Omega0x;
-    const real_t t87 = (0.5)*x_quat_y;
-    const real_t t88 = (0.5)*x_quat_z;
-    const real_t t89 = (0.5)*x_quat_w;
-    const real_t t90 = (0.5)*x_quat_x;
-    const real_t t91 = x_quat_z*t0;
-    const real_t t92 = 2*t11;
+    const real_t t84 = (0.5)*v_Omega0x;
+    const real_t t85 = (0.5)*x_quat_y;
+    const real_t t86 = (0.5)*x_quat_z;
+    const real_t t87 = (0.5)*x_quat_w;
+    const real_t t88 = (0.5)*x_quat_x;
+    const real_t t89 = x_quat_z*t0;
+    const real_t t90 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
@@ -1601,12 +1625,12 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
     if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t86 - t87*v_Omega0y - t88*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t86 + t87*v_Omega0z - t88*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t86 + t89*v_Omega0y - t90*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t86 + t89*v_Omega0z + t90*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t9 - t92) + v_V0y*(2*x_quat_x*x_quat_y - t91) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t91) + v_V0y*(-t7 - t92 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t84 - t85*v_Omega0y - t86*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t84 + t85*v_Omega0z - t86*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t84 + t87*v_Omega0y - t88*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t84 + t87*v_Omega0z + t88*v_Omega0y;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t9 - t90) + v_V0y*(2*x_quat_x*x_quat_y - t89) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t89) + v_V0y*(-t7 - t90 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = v_rRLdot;  /* rRL */
     const real_t out8_ = v_rRRdot;  /* rRR */
@@ -1696,14 +1720,14 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t b0_I02_0 = pw[22];
     const real_t b0_I22 = pw[23];
     const real_t pc_12 = pw[53];
-    const real_t pc_16 = pw[57];
-    const real_t pc_17 = pw[58];
-    const real_t pc_18 = pw[59];
-    const real_t pc_19 = pw[60];
-    const real_t pc_20 = pw[61];
-    const real_t pc_21 = pw[62];
-    const real_t pc_22 = pw[63];
     const real_t pc_23 = pw[64];
+    const real_t pc_24 = pw[65];
+    const real_t pc_25 = pw[66];
+    const real_t pc_26 = pw[67];
+    const real_t pc_27 = pw[68];
+    const real_t pc_28 = pw[69];
+    const real_t pc_29 = pw[70];
+    const real_t pc_30 = pw[71];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1975,10 +1999,10 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t31 = (b4_Wpx*b4_Wpx);
     const real_t t32 = (b4_Wz*b4_Wz);
     /* energy */
-    const real_t T = p_Iwd*(v_Omega0x*v_Omega0x) + p_Iwd*(v_Omega0z*v_Omega0z) + (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (b1_Vpx*b1_Vpx)*pc_20 + (b1_Vpy*b1_Vpy)*pc_20 + (b1_Wz*b1_Wz)*pc_17 + (b2_Vpx*b2_Vpx)*pc_20 + (b2_Vpy*b2_Vpy)*pc_20 + (b2_Wz*b2_Wz)*pc_17 + (b3_Wpy*b3_Wpy)*pc_16 + (b4_Wpy*b4_Wpy)*pc_16 + (b5_Wz*b5_Wz)*pc_17 + (b6_Wz*b6_Wz)*pc_17 + p_mw*(v_V0y*v_V0y) + pc_16*t26 + pc_16*t27 + pc_16*t31 + pc_16*t32 + pc_18*t26 + pc_18*t27 + pc_18*t31 + pc_18*t32 + pc_19*t23 + pc_19*t24 + pc_19*t25 + pc_19*t28 + pc_19*t29 + pc_19*t30 + pc_20*t23 + pc_20*t24 + pc_20*t25 + pc_20*t28 + pc_20*t29 + pc_20*t30 + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
+    const real_t T = p_Iwd*(v_Omega0x*v_Omega0x) + p_Iwd*(v_Omega0z*v_Omega0z) + (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (b1_Vpx*b1_Vpx)*pc_27 + (b1_Vpy*b1_Vpy)*pc_27 + (b1_Wz*b1_Wz)*pc_24 + (b2_Vpx*b2_Vpx)*pc_27 + (b2_Vpy*b2_Vpy)*pc_27 + (b2_Wz*b2_Wz)*pc_24 + (b3_Wpy*b3_Wpy)*pc_23 + (b4_Wpy*b4_Wpy)*pc_23 + (b5_Wz*b5_Wz)*pc_24 + (b6_Wz*b6_Wz)*pc_24 + p_mw*(v_V0y*v_V0y) + pc_23*t26 + pc_23*t27 + pc_23*t31 + pc_23*t32 + pc_25*t26 + pc_25*t27 + pc_25*t31 + pc_25*t32 + pc_26*t23 + pc_26*t24 + pc_26*t25 + pc_26*t28 + pc_26*t29 + pc_26*t30 + pc_27*t23 + pc_27*t24 + pc_27*t25 + pc_27*t28 + pc_27*t29 + pc_27*t30 + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
     const real_t t33 = b3_z + x_pos_z;
     const real_t t34 = b4_z + x_pos_z;
-    const real_t V = (x_dFL*x_dFL)*pc_21 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_22*t33 + pc_22*t34 + pc_23*t33 + pc_23*t34 + pc_23*(b1_z + x_pos_z) + pc_23*(b2_z + x_pos_z);
+    const real_t V = (x_dFL*x_dFL)*pc_28 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_29*t33 + pc_29*t34 + pc_30*t33 + pc_30*t34 + pc_30*(b1_z + x_pos_z) + pc_30*(b2_z + x_pos_z);
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;

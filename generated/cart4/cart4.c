@@ -102,7 +102,7 @@ void cart4_default_parameters(real_t p[CART4_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 170 before CSE, 90 after. */
+ * Operations: 177 before CSE, 93 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[0];
@@ -143,9 +143,38 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t b5_I00 = t6;
     const real_t b5_I22 = t6;
     const real_t t7 = p_d*p_mw;
+    /* inertias of the bodies with the rotors they carry (eq. 7) */
+    const real_t b0_1_hy = t7;
+    const real_t t8 = (p_d*p_d);
+    const real_t t9 = p_Iwd + p_mw*t8;
+    const real_t b0_1_I00 = b0_I00 + t9;
+    const real_t b0_1_I11 = p_Iwa + b0_I11;
+    const real_t b0_1_I22 = b0_I22 + t9;
     const real_t t10 = -t7;
+    const real_t b0_2_hy = b0_1_hy + t10;
+    const real_t b0_2_I00 = b0_1_I00 + t9;
+    const real_t b0_2_I11 = p_Iwa + b0_1_I11;
+    const real_t b0_2_I22 = b0_1_I22 + t9;
+    const real_t t11 = p_mw*p_wb;
+    const real_t b0_3_hx = b0_hx + t11;
+    const real_t b0_3_hy = b0_2_hy + t7;
+    const real_t b0_3_I00 = b0_2_I00 + t9;
     const real_t t12 = t7*p_wb;
     const real_t t13 = -t12;
+    const real_t b0_3_I01 = t13;
+    const real_t b0_3_I01_1 = t13;
+    const real_t t14 = (p_wb*p_wb);
+    const real_t t15 = p_Iwa + p_mw*t14;
+    const real_t b0_3_I11 = b0_2_I11 + t15;
+    const real_t t16 = p_Iwd - p_mw*(-t14 - t8);
+    const real_t b0_3_I22 = b0_2_I22 + t16;
+    const real_t b0_4_hx = b0_3_hx + t11;
+    const real_t b0_4_hy = b0_3_hy + t10;
+    const real_t b0_4_I00 = b0_3_I00 + t9;
+    const real_t b0_4_I01 = b0_3_I01 + t12;
+    const real_t b0_4_I01_2 = b0_3_I01_1 + t12;
+    const real_t b0_4_I11 = b0_3_I11 + t15;
+    const real_t b0_4_I22 = b0_3_I22 + t16;
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_4_hy = t10;
     const real_t c0_4_I01 = t12;
@@ -160,77 +189,55 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t lu_inv4 = (1.0/lu_a4_4_2);
     const real_t t0 = CART4_COS(p_slope);
     const real_t t1 = CART4_SIN(p_slope);
-    const real_t t8 = (p_d*p_d);
-    const real_t t9 = p_Iwd + p_mw*t8;
-    const real_t t11 = p_mw*p_wb;
-    const real_t t14 = (p_wb*p_wb);
-    const real_t t15 = p_Iwa + p_mw*t14;
-    const real_t t16 = p_Iwd - p_mw*(-t14 - t8);
     const real_t t17 = p_mc + 4*p_mw;
     /* parameter-only subexpressions */
     const real_t pc = t17;
+    const real_t pc_6 = -b5_hy*p_g;
     const real_t t18 = b5_hy*p_zp;
-    const real_t pc_6 = -t18;
+    const real_t pc_7 = -t18;
     const real_t t19 = b5_hy*p_xp;
-    const real_t pc_7 = -t19;
+    const real_t pc_8 = -t19;
     const real_t t20 = p_mp*p_xp;
-    const real_t pc_8 = b0_hx + t20;
-    const real_t pc_9 = b0_hz + p_mp*p_zp;
-    const real_t pc_10 = -2*t18;
+    const real_t pc_9 = b0_hx + t20;
+    const real_t pc_10 = b0_hz + p_mp*p_zp;
+    const real_t pc_11 = -2*t18;
     const real_t t21 = (p_zp*p_zp);
-    const real_t pc_11 = b0_I00 + p_mp*t21;
-    const real_t pc_12 = t19;
-    const real_t pc_13 = t18;
+    const real_t pc_12 = b0_I00 + p_mp*t21;
+    const real_t pc_13 = t19;
+    const real_t pc_14 = t18;
     const real_t t22 = -t20*p_zp;
-    const real_t pc_14 = b0_I02 + t22;
-    const real_t pc_15 = -2*t19;
+    const real_t pc_15 = b0_I02 + t22;
+    const real_t pc_16 = -2*t19;
     const real_t t23 = (p_xp*p_xp);
-    const real_t pc_16 = b0_I11 + b5_I22 - p_mp*(-t21 - t23);
-    const real_t pc_17 = b0_I02_0 + t22;
-    const real_t pc_18 = b0_I22 + p_mp*t23;
-    const real_t pc_19 = t11;
-    const real_t pc_20 = t9;
-    const real_t pc_21 = t15;
-    const real_t pc_22 = t16;
-    const real_t pc_23 = -0.5*p_r;
-    const real_t pc_24 = p_mp + t17;
-    const real_t pc_25 = (0.5)*p_Ip;
-    const real_t pc_26 = (0.5)*p_Iwa;
-    const real_t pc_27 = (0.5)*p_mp;
-    const real_t pc_28 = (0.5)*p_mw;
-    const real_t pc_29 = 2*p_Iwd;
-    const real_t pc_30 = p_g*p_mw;
-    const real_t pc_31 = t0;
-    const real_t pc_32 = (0.5)*p_kp;
-    const real_t pc_33 = -p_g*t1;
+    const real_t pc_17 = b0_I11 + b5_I22 - p_mp*(-t21 - t23);
+    const real_t pc_18 = b0_I02_0 + t22;
+    const real_t pc_19 = b0_I22 + p_mp*t23;
+    const real_t pc_20 = t11;
+    const real_t pc_21 = t9;
+    const real_t pc_22 = t15;
+    const real_t pc_23 = t16;
+    const real_t pc_24 = -0.5*p_r;
+    const real_t t24 = p_mp + t17;
+    const real_t pc_25 = t24;
+    const real_t pc_26 = p_g*t24;
+    const real_t t25 = c0_1_hy*p_g;
+    const real_t pc_27 = t25;
+    const real_t pc_28 = -t25;
+    const real_t pc_29 = (0.5)*p_Ip;
+    const real_t pc_30 = (0.5)*p_Iwa;
+    const real_t pc_31 = (0.5)*p_mp;
+    const real_t pc_32 = (0.5)*p_mw;
+    const real_t pc_33 = 2*p_Iwd;
+    const real_t pc_34 = p_g*p_mw;
+    const real_t pc_35 = t0;
+    const real_t pc_36 = (0.5)*p_kp;
+    const real_t pc_37 = -p_g*t1;
     const real_t incline_c = t0;
     const real_t incline_s = t1;
-    const real_t b0_1_hy = t7;
-    const real_t b0_1_I00 = b0_I00 + t9;
-    const real_t b0_1_I11 = p_Iwa + b0_I11;
-    const real_t b0_1_I22 = b0_I22 + t9;
-    const real_t b0_2_hy = b0_1_hy + t10;
-    const real_t b0_2_I00 = b0_1_I00 + t9;
-    const real_t b0_2_I11 = p_Iwa + b0_1_I11;
-    const real_t b0_2_I22 = b0_1_I22 + t9;
-    const real_t b0_3_hx = b0_hx + t11;
-    const real_t b0_3_hy = b0_2_hy + t7;
-    const real_t b0_3_I00 = b0_2_I00 + t9;
-    const real_t b0_3_I01 = t13;
-    const real_t b0_3_I01_1 = t13;
-    const real_t b0_3_I11 = b0_2_I11 + t15;
-    const real_t b0_3_I22 = b0_2_I22 + t16;
-    const real_t b0_4_hx = b0_3_hx + t11;
-    const real_t b0_4_hy = b0_3_hy + t10;
-    const real_t b0_4_I00 = b0_3_I00 + t9;
-    const real_t b0_4_I01 = b0_3_I01 + t12;
-    const real_t b0_4_I01_2 = b0_3_I01_1 + t12;
-    const real_t b0_4_I11 = b0_3_I11 + t15;
-    const real_t b0_4_I22 = b0_3_I22 + t16;
-    const real_t t24 = 1 - CART4_TOL_PIVOT2;
+    const real_t t26 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(t24 > 0)) return CART4_ERR_SINGULAR;
-    if (!(t24 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t26 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t26 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a4_4_2*lu_a4_4_2) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
@@ -305,6 +312,10 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t out70_ = pc_31;  /* pc_31 */
     const real_t out71_ = pc_32;  /* pc_32 */
     const real_t out72_ = pc_33;  /* pc_33 */
+    const real_t out73_ = pc_34;  /* pc_34 */
+    const real_t out74_ = pc_35;  /* pc_35 */
+    const real_t out75_ = pc_36;  /* pc_36 */
+    const real_t out76_ = pc_37;  /* pc_37 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -323,7 +334,8 @@ out56_ - out56_ == 0 && out57_ - out57_ == 0 && out58_ - out58_ == 0 && out59_ -
 out60_ - out60_ == 0 && out61_ - out61_ == 0 && out62_ - out62_ == 0 && out63_ - out63_ == 0 &&
 out64_ - out64_ == 0 && out65_ - out65_ == 0 && out66_ - out66_ == 0 && out67_ - out67_ == 0 &&
 out68_ - out68_ == 0 && out69_ - out69_ == 0 && out70_ - out70_ == 0 && out71_ - out71_ == 0 &&
-out72_ - out72_ == 0)) return CART4_ERR_NONFINITE;
+out72_ - out72_ == 0 && out73_ - out73_ == 0 && out74_ - out74_ == 0 && out75_ - out75_ == 0 &&
+out76_ - out76_ == 0)) return CART4_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -397,12 +409,16 @@ out72_ - out72_ == 0)) return CART4_ERR_NONFINITE;
     pw[70] = out70_;
     pw[71] = out71_;
     pw[72] = out72_;
+    pw[73] = out73_;
+    pw[74] = out74_;
+    pw[75] = out75_;
+    pw[76] = out76_;
     return CART4_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1072 before CSE, 808 after. */
+ * Operations: 1022 before CSE, 763 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -467,6 +483,10 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t pc_22 = pw[61];
     const real_t pc_23 = pw[62];
     const real_t pc_24 = pw[63];
+    const real_t pc_25 = pw[64];
+    const real_t pc_26 = pw[65];
+    const real_t pc_27 = pw[66];
+    const real_t pc_28 = pw[67];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -487,40 +507,49 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
+    const real_t t12 = 2*t11;
+    const real_t t13 = -t12 - t9;
+    const real_t fwd0_x = t13;
+    const real_t t16 = x_quat_x*t4 + t1;
+    const real_t fwd0_z = t16;
+    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
+    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
+    /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
+    const real_t b5_liftx = c5*lift0x - lift0z*s5;
     const real_t t42 = b5_hy*c5;
     const real_t t43 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_5_hx = pc_8 - t43;
-    const real_t c0_5_hz = pc_9 - t42;
-    const real_t t44 = c5*pc_10;
+    const real_t c0_5_hx = pc_9 - t43;
+    const real_t c0_5_hz = pc_10 - t42;
+    const real_t t44 = c5*pc_11;
     const real_t t45 = (s5*s5);
     const real_t t46 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t45 + b5_I00*t46 + pc_11 + t44;
+    const real_t c0_5_I00 = p_Ip*t45 + b5_I00*t46 + pc_12 + t44;
     const real_t t47 = c5*s5;
-    const real_t t48 = p_Ip*t47 - b5_I00*t47 + c5*pc_12 + pc_13*s5;
-    const real_t c0_5_I02 = pc_14 + t48;
-    const real_t t49 = pc_15*s5;
-    const real_t c0_5_I11 = pc_16 + t44 + t49;
-    const real_t c0_5_I02_3 = pc_17 + t48;
-    const real_t c0_5_I22 = p_Ip*t46 + b5_I00*t45 + pc_18 + t49;
-    const real_t c0_4_hx = c0_5_hx + pc_19;
-    const real_t c0_4_I00 = c0_5_I00 + pc_20;
-    const real_t c0_4_I11 = c0_5_I11 + pc_21;
-    const real_t c0_4_I22 = c0_5_I22 + pc_22;
-    const real_t c0_3_hx = c0_4_hx + pc_19;
-    const real_t c0_3_I00 = c0_4_I00 + pc_20;
-    const real_t c0_3_I11 = c0_4_I11 + pc_21;
-    const real_t c0_3_I22 = c0_4_I22 + pc_22;
-    const real_t c0_2_I00 = c0_3_I00 + pc_20;
+    const real_t t48 = p_Ip*t47 - b5_I00*t47 + c5*pc_13 + pc_14*s5;
+    const real_t c0_5_I02 = pc_15 + t48;
+    const real_t t49 = pc_16*s5;
+    const real_t c0_5_I11 = pc_17 + t44 + t49;
+    const real_t c0_5_I02_3 = pc_18 + t48;
+    const real_t c0_5_I22 = p_Ip*t46 + b5_I00*t45 + pc_19 + t49;
+    const real_t c0_4_hx = c0_5_hx + pc_20;
+    const real_t c0_4_I00 = c0_5_I00 + pc_21;
+    const real_t c0_4_I11 = c0_5_I11 + pc_22;
+    const real_t c0_4_I22 = c0_5_I22 + pc_23;
+    const real_t c0_3_hx = c0_4_hx + pc_20;
+    const real_t c0_3_I00 = c0_4_I00 + pc_21;
+    const real_t c0_3_I11 = c0_4_I11 + pc_22;
+    const real_t c0_3_I22 = c0_4_I22 + pc_23;
+    const real_t c0_2_I00 = c0_3_I00 + pc_21;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-    const real_t c0_2_I22 = c0_3_I22 + pc_20;
-    const real_t c0_1_I00 = c0_2_I00 + pc_20;
+    const real_t c0_2_I22 = c0_3_I22 + pc_21;
+    const real_t c0_1_I00 = c0_2_I00 + pc_21;
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-    const real_t c0_1_I22 = c0_2_I22 + pc_20;
+    const real_t c0_1_I22 = c0_2_I22 + pc_21;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w5_0vx = -t42;
     const real_t w5_0vz = t43;
-    const real_t w5_0wy = b5_I22 + c5*pc_6 + pc_7*s5;
+    const real_t w5_0wy = b5_I22 + c5*pc_7 + pc_8*s5;
     const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
@@ -652,38 +681,24 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
     const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
     const real_t b5_Wz = x_rpdot + v_Omega0y;
-    const real_t t12 = 2*t11;
-    const real_t t13 = -t12 - t9;
-    const real_t fwd0_x = t13;
-    const real_t t14 = x_quat_z*t0;
-    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
-    const real_t fwd0_y = t15;
-    const real_t t16 = x_quat_x*t4 + t1;
-    const real_t fwd0_z = t16;
-    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
-    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
-    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*lift0x;
-    const real_t b0_kvy = p_g*lift0y;
-    const real_t b0_kvz = p_g*lift0z;
-    const real_t b5_kvx = b0_kvx*c5 - b0_kvz*s5 + b5_Vpy*x_rpdot;
-    const real_t b5_kvy = -b0_kvx*s5 - b0_kvz*c5 - b5_Vpx*x_rpdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b5_kvx = b5_Vpy*x_rpdot;
+    const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
     const real_t t26 = -b0_4_hx*v_Omega0y + b0_4_hy*v_Omega0x + pc*v_V0z;
     const real_t t27 = b0_4_hx*v_Omega0z - b0_hz*v_Omega0x + pc*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = b0_kvx*pc + t26*v_Omega0y - t27*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = t26*v_Omega0y - t27*v_Omega0z;
     const real_t t28 = x_V0x*pc - b0_4_hy*v_Omega0z + b0_hz*v_Omega0y;
-    const real_t b0_fvy = b0_kvy*pc - t26*v_Omega0x + t28*v_Omega0z;
-    const real_t b0_fvz = b0_kvz*pc + t27*v_Omega0x - t28*v_Omega0y;
+    const real_t b0_fvy = -t26*v_Omega0x + t28*v_Omega0z;
+    const real_t b0_fvz = t27*v_Omega0x - t28*v_Omega0y;
     const real_t t29 = -x_V0x*b0_4_hy + b0_4_I22*v_Omega0z + b0_4_hx*v_V0y + b0_I02_0*v_Omega0x;
     const real_t t30 = x_V0x*b0_hz + b0_4_I01_2*v_Omega0x + b0_4_I11*v_Omega0y - b0_4_hx*v_V0z;
-    const real_t b0_fwx = b0_4_hy*b0_kvz - b0_hz*b0_kvy + t26*v_V0y - t27*v_V0z + t29*v_Omega0y - t30*v_Omega0z;
+    const real_t b0_fwx = t26*v_V0y - t27*v_V0z + t29*v_Omega0y - t30*v_Omega0z;
     const real_t t31 = b0_4_I00*v_Omega0x + b0_4_I01*v_Omega0y + b0_4_hy*v_V0z + b0_I02*v_Omega0z - b0_hz*v_V0y;
-    const real_t b0_fwy = -x_V0x*t26 - b0_4_hx*b0_kvz + b0_hz*b0_kvx + t28*v_V0z - t29*v_Omega0x + t31*v_Omega0z;
-    const real_t b0_fwz = x_V0x*t27 + b0_4_hx*b0_kvy - b0_4_hy*b0_kvx - t28*v_V0y + t30*v_Omega0x - t31*v_Omega0y;
+    const real_t b0_fwy = -x_V0x*t26 + t28*v_V0z - t29*v_Omega0x + t31*v_Omega0z;
+    const real_t b0_fwz = x_V0x*t27 - t28*v_V0y + t30*v_Omega0x - t31*v_Omega0y;
     const real_t t32 = p_Iwa*v_rRLdot;
     const real_t b1_fwx = -t32*v_Omega0z;
     const real_t b1_fwy = -t32*v_Omega0x;
@@ -702,14 +717,15 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t b5_fvx = b5_Wpy*t38 - b5_Wz*t36 + b5_kvx*p_mp;
     const real_t t39 = b5_Vpx*p_mp - b5_Wz*b5_hy;
     const real_t b5_fvy = -b5_Wpx*t38 + b5_Wz*t39 + b5_kvy*p_mp;
-    const real_t b5_fvz = b0_kvy*p_mp + b5_Wpx*t36 - b5_Wpy*t39 + b5_hy*b5_kwx;
+    const real_t b5_fvz = b5_Wpx*t36 - b5_Wpy*t39 + b5_hy*b5_kwx;
     const real_t t40 = b5_I22*b5_Wz - b5_Vpx*b5_hy;
-    const real_t b5_fwx = -p_Ip*b5_Wpy*b5_Wz + b0_kvy*b5_hy + b5_I00*b5_kwx - b5_Vpy*t37 + b5_Vpy*t38 + b5_Wpy*t40;
+    const real_t b5_fwx = -p_Ip*b5_Wpy*b5_Wz + b5_I00*b5_kwx - b5_Vpy*t37 + b5_Vpy*t38 + b5_Wpy*t40;
     const real_t t41 = b5_I00*b5_Wpx + b5_Vpz*b5_hy;
     const real_t b5_fwy = p_Ip*b5_kwy - b5_Vpx*t38 + b5_Vpz*t39 - b5_Wpx*t40 + b5_Wz*t41;
     const real_t b5_fwz = p_Ip*b5_Wpx*b5_Wpy + b5_Vpx*b5_Vpy*p_mp - b5_Vpy*t39 - b5_Wpy*t41 - b5_hy*b5_kvx;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t Q5 = b5_fwz + b5_liftx*pc_6;
     const real_t t50 = b5_fvx*c5 - b5_fvy*s5;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
     const real_t c0_5_fvx = b0_fvx + t50;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
     const real_t t51 = b5_fvx*s5 + b5_fvy*c5;
@@ -730,27 +746,27 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_k = dt_rl_d2*pc_23/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_k = dt_rl_d2*pc_24/(rl_d2*CART4_SQRT(rl_d2));
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
     const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_k = dt_rr_d2*pc_23/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_k = dt_rr_d2*pc_24/(rr_d2*CART4_SQRT(rr_d2));
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_k = dt_fl_d2*pc_23/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_k = dt_fl_d2*pc_24/(fl_d2*CART4_SQRT(fl_d2));
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = dt_fl_Px*v_Omega0z + dt_fl_Py*v_Omega0x;
     const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_k = dt_fr_d2*pc_23/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_k = dt_fr_d2*pc_24/(fr_d2*CART4_SQRT(fr_d2));
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -772,10 +788,14 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t Hd_z2 = Hd_z3*rl_Px - Hd_z4*p_d + dt_rl_vPy + t56;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z4*lu_a1_4_0);
     const real_t Hd_z0 = -Hd_z1*rl_Px - Hd_z4*rl_Py - dt_rl_vPz;
-    /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z3*c0_5_hz + pc_24;
-    const real_t MH1_0 = H0_z0*pc_24 + H0_z1*c0_3_hx - H0_z4*c0_5_hz;
-    const real_t MH2_0 = H0_z2*pc_24 - H0_z3*c0_3_hx + H0_z4*c0_1_hy;
+    const real_t t14 = x_quat_z*t0;
+    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    const real_t fwd0_y = t15;
+    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
+    /* M H and F - tau */
+    const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z3*c0_5_hz + pc_25;
+    const real_t MH1_0 = H0_z0*pc_25 + H0_z1*c0_3_hx - H0_z4*c0_5_hz;
+    const real_t MH2_0 = H0_z2*pc_25 - H0_z3*c0_3_hx + H0_z4*c0_1_hy;
     const real_t MH3_0 = -H0_z0*c0_5_hz + H0_z1*c0_5_I02 + H0_z2*c0_1_hy + H0_z3*c0_3_I01 + H0_z4*c0_1_I00;
     const real_t t57 = H0_z5*p_Iwa;
     const real_t t58 = H0_z6*p_Iwa;
@@ -788,40 +808,34 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t MH7_0 = t57 + t61;
     const real_t MH8_0 = t60 + t61;
     const real_t MH9_0 = t58 + t61;
-    const real_t g0 = -Hd_z1*c0_1_hy + Hd_z3*c0_5_hz + c0_5_fvx;
-    const real_t g1 = Hd_z0*pc_24 + Hd_z1*c0_3_hx - Hd_z4*c0_5_hz + c0_5_fvy;
-    const real_t g2 = Hd_z2*pc_24 - Hd_z3*c0_3_hx + Hd_z4*c0_1_hy + c0_5_fvz;
-    const real_t g3 = -Hd_z0*c0_5_hz + Hd_z1*c0_5_I02 + Hd_z2*c0_1_hy + Hd_z3*c0_3_I01 + Hd_z4*c0_1_I00 + c0_1_fwx;
-    const real_t t62 = Hd_z5*p_Iwa;
-    const real_t t63 = Hd_z6*p_Iwa;
-    const real_t t64 = Hd_z7*p_Iwa;
-    const real_t t65 = Hd_z8*p_Iwa;
-    const real_t g4 = -Hd_z2*c0_3_hx + Hd_z3*c0_1_I11 + Hd_z4*c0_3_I01_5 + c0_5_fwy + t62 + t63 + t64 + t65;
-    const real_t g5 = Hd_z0*c0_3_hx + Hd_z1*c0_1_I22 + Hd_z4*c0_5_I02_3 + c0_1_fwz;
-    const real_t t66 = Hd_z3*p_Iwa;
-    const real_t g6 = t64 + t66 - u_tau_rRL;
-    const real_t g7 = t62 + t66 - u_tau_rRR;
-    const real_t g8 = t65 + t66 - u_tau_rFL;
-    const real_t g9 = t63 + t66 - u_tau_rFR;
-    const real_t g10 = Hd_z2*w5_0vz + Hd_z3*w5_0wy + b5_fwz + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = c0_5_fvx + lift0x*pc_26;
+    const real_t g1 = c0_5_fvy + lift0y*pc_26;
+    const real_t g2 = c0_5_fvz + lift0z*pc_26;
+    const real_t t62 = c0_5_hz*p_g;
+    const real_t g3 = c0_1_fwx - lift0y*t62 + lift0z*pc_27;
+    const real_t t63 = c0_3_hx*p_g;
+    const real_t g4 = c0_5_fwy + lift0x*t62 - lift0z*t63;
+    const real_t g5 = c0_1_fwz + lift0x*pc_28 + lift0y*t63;
+    const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH5_0 + H0_z2*MH2_0 + H0_z3*MH4_0 + H0_z4*MH3_0 + H0_z5*MH7_0 + H0_z6*MH9_0 + H0_z7*MH6_0 + H0_z8*MH8_0 + MH0_0;
     const real_t Mr0_1 = H0_z2*w5_0vz + H0_z3*w5_0wy + w5_0vx;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g5 + H0_z2*g2 + H0_z3*g4 + H0_z4*g3 + H0_z5*g7 + H0_z6*g9 + H0_z7*g6 + H0_z8*g8 + g0;
+    const real_t fr0 = H0_z0*g1 + H0_z1*g5 + H0_z2*g2 + H0_z3*g4 + H0_z4*g3 - H0_z5*u_tau_rRR - H0_z6*u_tau_rFR - H0_z7*u_tau_rRL - H0_z8*u_tau_rFL + Hd_z0*MH1_0 + Hd_z1*MH5_0 + Hd_z2*MH2_0 + Hd_z3*MH4_0 + Hd_z4*MH3_0 + Hd_z5*MH7_0 + Hd_z6*MH9_0 + Hd_z7*MH6_0 + Hd_z8*MH8_0 + g0;
+    const real_t fr1 = Hd_z2*w5_0vz + Hd_z3*w5_0wy + g10;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + b5_I22;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - g10;
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t67 = (0.5)*v_Omega0x;
-    const real_t t68 = (0.5)*x_quat_y;
-    const real_t t69 = (0.5)*x_quat_z;
-    const real_t t70 = (0.5)*x_quat_w;
-    const real_t t71 = (0.5)*x_quat_x;
-    const real_t t72 = 1 - CART4_TOL_PIVOT2;
+    const real_t t64 = (0.5)*v_Omega0x;
+    const real_t t65 = (0.5)*x_quat_y;
+    const real_t t66 = (0.5)*x_quat_z;
+    const real_t t67 = (0.5)*x_quat_w;
+    const real_t t68 = (0.5)*x_quat_x;
+    const real_t t69 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -829,9 +843,9 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t72 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t69 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t72 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t69 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
@@ -839,10 +853,10 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t67 - t68*v_Omega0y - t69*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t67 + t68*v_Omega0z - t69*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t67 + t70*v_Omega0y - t71*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t67 + t70*v_Omega0z + t71*v_Omega0y;  /* quat_z */
+    const real_t out0_ = -x_quat_x*t64 - t65*v_Omega0y - t66*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t64 + t65*v_Omega0z - t66*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t64 + t67*v_Omega0y - t68*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t64 + t67*v_Omega0z + t68*v_Omega0y;  /* quat_z */
     const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
     const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
@@ -876,7 +890,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1232 before CSE, 960 after. */
+ * Operations: 1202 before CSE, 915 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -941,6 +955,10 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t pc_22 = pw[61];
     const real_t pc_23 = pw[62];
     const real_t pc_24 = pw[63];
+    const real_t pc_25 = pw[64];
+    const real_t pc_26 = pw[65];
+    const real_t pc_27 = pw[66];
+    const real_t pc_28 = pw[67];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -961,40 +979,49 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
+    const real_t t12 = 2*t11;
+    const real_t t13 = -t12 - t9;
+    const real_t fwd0_x = t13;
+    const real_t t16 = x_quat_x*t4 + t1;
+    const real_t fwd0_z = t16;
+    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
+    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
+    /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
+    const real_t b5_liftx = c5*lift0x - lift0z*s5;
     const real_t t42 = b5_hy*c5;
     const real_t t43 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_5_hx = pc_8 - t43;
-    const real_t c0_5_hz = pc_9 - t42;
-    const real_t t44 = c5*pc_10;
+    const real_t c0_5_hx = pc_9 - t43;
+    const real_t c0_5_hz = pc_10 - t42;
+    const real_t t44 = c5*pc_11;
     const real_t t45 = (s5*s5);
     const real_t t46 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t45 + b5_I00*t46 + pc_11 + t44;
+    const real_t c0_5_I00 = p_Ip*t45 + b5_I00*t46 + pc_12 + t44;
     const real_t t47 = c5*s5;
-    const real_t t48 = p_Ip*t47 - b5_I00*t47 + c5*pc_12 + pc_13*s5;
-    const real_t c0_5_I02 = pc_14 + t48;
-    const real_t t49 = pc_15*s5;
-    const real_t c0_5_I11 = pc_16 + t44 + t49;
-    const real_t c0_5_I02_3 = pc_17 + t48;
-    const real_t c0_5_I22 = p_Ip*t46 + b5_I00*t45 + pc_18 + t49;
-    const real_t c0_4_hx = c0_5_hx + pc_19;
-    const real_t c0_4_I00 = c0_5_I00 + pc_20;
-    const real_t c0_4_I11 = c0_5_I11 + pc_21;
-    const real_t c0_4_I22 = c0_5_I22 + pc_22;
-    const real_t c0_3_hx = c0_4_hx + pc_19;
-    const real_t c0_3_I00 = c0_4_I00 + pc_20;
-    const real_t c0_3_I11 = c0_4_I11 + pc_21;
-    const real_t c0_3_I22 = c0_4_I22 + pc_22;
-    const real_t c0_2_I00 = c0_3_I00 + pc_20;
+    const real_t t48 = p_Ip*t47 - b5_I00*t47 + c5*pc_13 + pc_14*s5;
+    const real_t c0_5_I02 = pc_15 + t48;
+    const real_t t49 = pc_16*s5;
+    const real_t c0_5_I11 = pc_17 + t44 + t49;
+    const real_t c0_5_I02_3 = pc_18 + t48;
+    const real_t c0_5_I22 = p_Ip*t46 + b5_I00*t45 + pc_19 + t49;
+    const real_t c0_4_hx = c0_5_hx + pc_20;
+    const real_t c0_4_I00 = c0_5_I00 + pc_21;
+    const real_t c0_4_I11 = c0_5_I11 + pc_22;
+    const real_t c0_4_I22 = c0_5_I22 + pc_23;
+    const real_t c0_3_hx = c0_4_hx + pc_20;
+    const real_t c0_3_I00 = c0_4_I00 + pc_21;
+    const real_t c0_3_I11 = c0_4_I11 + pc_22;
+    const real_t c0_3_I22 = c0_4_I22 + pc_23;
+    const real_t c0_2_I00 = c0_3_I00 + pc_21;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-    const real_t c0_2_I22 = c0_3_I22 + pc_20;
-    const real_t c0_1_I00 = c0_2_I00 + pc_20;
+    const real_t c0_2_I22 = c0_3_I22 + pc_21;
+    const real_t c0_1_I00 = c0_2_I00 + pc_21;
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-    const real_t c0_1_I22 = c0_2_I22 + pc_20;
+    const real_t c0_1_I22 = c0_2_I22 + pc_21;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w5_0vx = -t42;
     const real_t w5_0vz = t43;
-    const real_t w5_0wy = b5_I22 + c5*pc_6 + pc_7*s5;
+    const real_t w5_0wy = b5_I22 + c5*pc_7 + pc_8*s5;
     const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
@@ -1126,38 +1153,24 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
     const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
     const real_t b5_Wz = x_rpdot + v_Omega0y;
-    const real_t t12 = 2*t11;
-    const real_t t13 = -t12 - t9;
-    const real_t fwd0_x = t13;
-    const real_t t14 = x_quat_z*t0;
-    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
-    const real_t fwd0_y = t15;
-    const real_t t16 = x_quat_x*t4 + t1;
-    const real_t fwd0_z = t16;
-    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
-    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
-    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*lift0x;
-    const real_t b0_kvy = p_g*lift0y;
-    const real_t b0_kvz = p_g*lift0z;
-    const real_t b5_kvx = b0_kvx*c5 - b0_kvz*s5 + b5_Vpy*x_rpdot;
-    const real_t b5_kvy = -b0_kvx*s5 - b0_kvz*c5 - b5_Vpx*x_rpdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b5_kvx = b5_Vpy*x_rpdot;
+    const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
     const real_t t26 = -b0_4_hx*v_Omega0y + b0_4_hy*v_Omega0x + pc*v_V0z;
     const real_t t27 = b0_4_hx*v_Omega0z - b0_hz*v_Omega0x + pc*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = b0_kvx*pc + t26*v_Omega0y - t27*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = t26*v_Omega0y - t27*v_Omega0z;
     const real_t t28 = x_V0x*pc - b0_4_hy*v_Omega0z + b0_hz*v_Omega0y;
-    const real_t b0_fvy = b0_kvy*pc - t26*v_Omega0x + t28*v_Omega0z;
-    const real_t b0_fvz = b0_kvz*pc + t27*v_Omega0x - t28*v_Omega0y;
+    const real_t b0_fvy = -t26*v_Omega0x + t28*v_Omega0z;
+    const real_t b0_fvz = t27*v_Omega0x - t28*v_Omega0y;
     const real_t t29 = -x_V0x*b0_4_hy + b0_4_I22*v_Omega0z + b0_4_hx*v_V0y + b0_I02_0*v_Omega0x;
     const real_t t30 = x_V0x*b0_hz + b0_4_I01_2*v_Omega0x + b0_4_I11*v_Omega0y - b0_4_hx*v_V0z;
-    const real_t b0_fwx = b0_4_hy*b0_kvz - b0_hz*b0_kvy + t26*v_V0y - t27*v_V0z + t29*v_Omega0y - t30*v_Omega0z;
+    const real_t b0_fwx = t26*v_V0y - t27*v_V0z + t29*v_Omega0y - t30*v_Omega0z;
     const real_t t31 = b0_4_I00*v_Omega0x + b0_4_I01*v_Omega0y + b0_4_hy*v_V0z + b0_I02*v_Omega0z - b0_hz*v_V0y;
-    const real_t b0_fwy = -x_V0x*t26 - b0_4_hx*b0_kvz + b0_hz*b0_kvx + t28*v_V0z - t29*v_Omega0x + t31*v_Omega0z;
-    const real_t b0_fwz = x_V0x*t27 + b0_4_hx*b0_kvy - b0_4_hy*b0_kvx - t28*v_V0y + t30*v_Omega0x - t31*v_Omega0y;
+    const real_t b0_fwy = -x_V0x*t26 + t28*v_V0z - t29*v_Omega0x + t31*v_Omega0z;
+    const real_t b0_fwz = x_V0x*t27 - t28*v_V0y + t30*v_Omega0x - t31*v_Omega0y;
     const real_t t32 = p_Iwa*v_rRLdot;
     const real_t b1_fwx = -t32*v_Omega0z;
     const real_t b1_fwy = -t32*v_Omega0x;
@@ -1176,14 +1189,15 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t b5_fvx = b5_Wpy*t38 - b5_Wz*t36 + b5_kvx*p_mp;
     const real_t t39 = b5_Vpx*p_mp - b5_Wz*b5_hy;
     const real_t b5_fvy = -b5_Wpx*t38 + b5_Wz*t39 + b5_kvy*p_mp;
-    const real_t b5_fvz = b0_kvy*p_mp + b5_Wpx*t36 - b5_Wpy*t39 + b5_hy*b5_kwx;
+    const real_t b5_fvz = b5_Wpx*t36 - b5_Wpy*t39 + b5_hy*b5_kwx;
     const real_t t40 = b5_I22*b5_Wz - b5_Vpx*b5_hy;
-    const real_t b5_fwx = -p_Ip*b5_Wpy*b5_Wz + b0_kvy*b5_hy + b5_I00*b5_kwx - b5_Vpy*t37 + b5_Vpy*t38 + b5_Wpy*t40;
+    const real_t b5_fwx = -p_Ip*b5_Wpy*b5_Wz + b5_I00*b5_kwx - b5_Vpy*t37 + b5_Vpy*t38 + b5_Wpy*t40;
     const real_t t41 = b5_I00*b5_Wpx + b5_Vpz*b5_hy;
     const real_t b5_fwy = p_Ip*b5_kwy - b5_Vpx*t38 + b5_Vpz*t39 - b5_Wpx*t40 + b5_Wz*t41;
     const real_t b5_fwz = p_Ip*b5_Wpx*b5_Wpy + b5_Vpx*b5_Vpy*p_mp - b5_Vpy*t39 - b5_Wpy*t41 - b5_hy*b5_kvx;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t Q5 = b5_fwz + b5_liftx*pc_6;
     const real_t t50 = b5_fvx*c5 - b5_fvy*s5;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
     const real_t c0_5_fvx = b0_fvx + t50;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
     const real_t t51 = b5_fvx*s5 + b5_fvy*c5;
@@ -1204,27 +1218,27 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_k = dt_rl_d2*pc_23/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_k = dt_rl_d2*pc_24/(rl_d2*CART4_SQRT(rl_d2));
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
     const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_k = dt_rr_d2*pc_23/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_k = dt_rr_d2*pc_24/(rr_d2*CART4_SQRT(rr_d2));
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_k = dt_fl_d2*pc_23/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_k = dt_fl_d2*pc_24/(fl_d2*CART4_SQRT(fl_d2));
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = dt_fl_Px*v_Omega0z + dt_fl_Py*v_Omega0x;
     const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_k = dt_fr_d2*pc_23/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_k = dt_fr_d2*pc_24/(fr_d2*CART4_SQRT(fr_d2));
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1246,10 +1260,14 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t Hd_z2 = Hd_z3*rl_Px - Hd_z4*p_d + dt_rl_vPy + t56;
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z4*lu_a1_4_0);
     const real_t Hd_z0 = -Hd_z1*rl_Px - Hd_z4*rl_Py - dt_rl_vPz;
-    /* M H and F - tau + M Hdot nu */
-    const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z3*c0_5_hz + pc_24;
-    const real_t MH1_0 = H0_z0*pc_24 + H0_z1*c0_3_hx - H0_z4*c0_5_hz;
-    const real_t MH2_0 = H0_z2*pc_24 - H0_z3*c0_3_hx + H0_z4*c0_1_hy;
+    const real_t t14 = x_quat_z*t0;
+    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    const real_t fwd0_y = t15;
+    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
+    /* M H and F - tau */
+    const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z3*c0_5_hz + pc_25;
+    const real_t MH1_0 = H0_z0*pc_25 + H0_z1*c0_3_hx - H0_z4*c0_5_hz;
+    const real_t MH2_0 = H0_z2*pc_25 - H0_z3*c0_3_hx + H0_z4*c0_1_hy;
     const real_t MH3_0 = -H0_z0*c0_5_hz + H0_z1*c0_5_I02 + H0_z2*c0_1_hy + H0_z3*c0_3_I01 + H0_z4*c0_1_I00;
     const real_t t57 = H0_z5*p_Iwa;
     const real_t t58 = H0_z6*p_Iwa;
@@ -1262,36 +1280,31 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t MH7_0 = t57 + t61;
     const real_t MH8_0 = t60 + t61;
     const real_t MH9_0 = t58 + t61;
-    const real_t g0 = -Hd_z1*c0_1_hy + Hd_z3*c0_5_hz + c0_5_fvx;
-    const real_t g1 = Hd_z0*pc_24 + Hd_z1*c0_3_hx - Hd_z4*c0_5_hz + c0_5_fvy;
-    const real_t g2 = Hd_z2*pc_24 - Hd_z3*c0_3_hx + Hd_z4*c0_1_hy + c0_5_fvz;
-    const real_t g3 = -Hd_z0*c0_5_hz + Hd_z1*c0_5_I02 + Hd_z2*c0_1_hy + Hd_z3*c0_3_I01 + Hd_z4*c0_1_I00 + c0_1_fwx;
-    const real_t t62 = Hd_z5*p_Iwa;
-    const real_t t63 = Hd_z6*p_Iwa;
-    const real_t t64 = Hd_z7*p_Iwa;
-    const real_t t65 = Hd_z8*p_Iwa;
-    const real_t g4 = -Hd_z2*c0_3_hx + Hd_z3*c0_1_I11 + Hd_z4*c0_3_I01_5 + c0_5_fwy + t62 + t63 + t64 + t65;
-    const real_t g5 = Hd_z0*c0_3_hx + Hd_z1*c0_1_I22 + Hd_z4*c0_5_I02_3 + c0_1_fwz;
-    const real_t t66 = -u_tau_rRL;
-    const real_t t67 = Hd_z3*p_Iwa;
-    const real_t g6 = t64 + t66 + t67;
-    const real_t t68 = -u_tau_rRR;
-    const real_t g7 = t62 + t67 + t68;
-    const real_t t69 = -u_tau_rFL;
-    const real_t g8 = t65 + t67 + t69;
-    const real_t t70 = -u_tau_rFR;
-    const real_t g9 = t63 + t67 + t70;
-    const real_t g10 = Hd_z2*w5_0vz + Hd_z3*w5_0wy + b5_fwz + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = c0_5_fvx + lift0x*pc_26;
+    const real_t t62 = c0_5_fvy + lift0y*pc_26;
+    const real_t g1 = t62;
+    const real_t t63 = c0_5_fvz + lift0z*pc_26;
+    const real_t g2 = t63;
+    const real_t t64 = c0_5_hz*p_g;
+    const real_t t65 = c0_1_fwx - lift0y*t64 + lift0z*pc_27;
+    const real_t g3 = t65;
+    const real_t t66 = c0_3_hx*p_g;
+    const real_t t67 = c0_5_fwy + lift0x*t64 - lift0z*t66;
+    const real_t g4 = t67;
+    const real_t t68 = c0_1_fwz + lift0x*pc_28 + lift0y*t66;
+    const real_t g5 = t68;
+    const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH5_0 + H0_z2*MH2_0 + H0_z3*MH4_0 + H0_z4*MH3_0 + H0_z5*MH7_0 + H0_z6*MH9_0 + H0_z7*MH6_0 + H0_z8*MH8_0 + MH0_0;
     const real_t Mr0_1 = H0_z2*w5_0vz + H0_z3*w5_0wy + w5_0vx;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g5 + H0_z2*g2 + H0_z3*g4 + H0_z4*g3 + H0_z5*g7 + H0_z6*g9 + H0_z7*g6 + H0_z8*g8 + g0;
+    const real_t fr0 = H0_z0*g1 + H0_z1*g5 + H0_z2*g2 + H0_z3*g4 + H0_z4*g3 - H0_z5*u_tau_rRR - H0_z6*u_tau_rFR - H0_z7*u_tau_rRL - H0_z8*u_tau_rFL + Hd_z0*MH1_0 + Hd_z1*MH5_0 + Hd_z2*MH2_0 + Hd_z3*MH4_0 + Hd_z4*MH3_0 + Hd_z5*MH7_0 + Hd_z6*MH9_0 + Hd_z7*MH6_0 + Hd_z8*MH8_0 + g0;
+    const real_t fr1 = Hd_z2*w5_0vz + Hd_z3*w5_0wy + g10;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + b5_I22;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - g10;
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
@@ -1304,27 +1317,27 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t aD6 = H0_z5*nud_x0 + Hd_z5;
     const real_t aD7 = H0_z8*nud_x0 + Hd_z8;
     const real_t aD8 = H0_z6*nud_x0 + Hd_z6;
-    const real_t res0 = aD0*pc_24 - aD2*c0_5_hz + aD4*c0_3_hx + c0_5_fvy;
-    const real_t res1 = aD1*pc_24 + aD2*c0_1_hy - aD3*c0_3_hx + c0_5_fvz + nud_x1*w5_0vz;
-    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + c0_1_fwx;
-    const real_t t71 = p_Iwa*aD5;
-    const real_t t72 = p_Iwa*aD6;
-    const real_t t73 = p_Iwa*aD7;
-    const real_t t74 = p_Iwa*aD8;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01_5 + aD3*c0_1_I11 + c0_5_fwy + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t71 + t72 + t73 + t74;
-    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02_3 + aD4*c0_1_I22 + c0_1_fwz - c0_1_hy*nud_x0;
-    const real_t t75 = p_Iwa*aD3;
-    const real_t res5 = t66 + t71 + t75;
-    const real_t res6 = t68 + t72 + t75;
-    const real_t res7 = t69 + t73 + t75;
-    const real_t res8 = t70 + t74 + t75;
+    const real_t res0 = aD0*pc_25 - aD2*c0_5_hz + aD4*c0_3_hx + t62;
+    const real_t res1 = aD1*pc_25 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t63;
+    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t65;
+    const real_t t69 = p_Iwa*aD5;
+    const real_t t70 = p_Iwa*aD6;
+    const real_t t71 = p_Iwa*aD7;
+    const real_t t72 = p_Iwa*aD8;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01_5 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t67 + t69 + t70 + t71 + t72;
+    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02_3 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t68;
+    const real_t t73 = p_Iwa*aD3;
+    const real_t res5 = t69 + t73 - u_tau_rRL;
+    const real_t res6 = t70 + t73 - u_tau_rRR;
+    const real_t res7 = t71 + t73 - u_tau_rFL;
+    const real_t res8 = t72 + t73 - u_tau_rFR;
     const real_t lam_w1 = lu_inv1*(-res0*rl_Px + res4);
-    const real_t t76 = res1*rl_Px;
-    const real_t lam_w3 = lu_inv3*(res3 + t76);
+    const real_t t74 = res1*rl_Px;
+    const real_t lam_w3 = lu_inv3*(res3 + t74);
     const real_t lam_w4 = lu_inv4*(-p_d*res1 - lam_w1*lu_a1_4_0 - res0*rl_Py + res2);
     const real_t lam_w5 = lu_inv5*(-lam_w4*rr_Px + res6);
     const real_t lam_w6 = lu_inv6*res8;
-    const real_t lam_w7 = lu_inv7*(lam_w3*rl_Px - lam_w4*lu_a4_7_3 - lam_w5*lu_a5_7_4 - lam_w6*lu_a6_7_5 + res5 + t76);
+    const real_t lam_w7 = lu_inv7*(lam_w3*rl_Px - lam_w4*lu_a4_7_3 - lam_w5*lu_a5_7_4 - lam_w6*lu_a6_7_5 + res5 + t74);
     const real_t lam_w8 = lu_inv8*(-fl_Px*lam_w3 - lam_w4*lu_a4_8_3 - lam_w5*lu_a5_8_4 - lam_w6*lu_a6_8_5 - lam_w7*lu_a7_8_5 + res7);
     const real_t lam_u7 = lam_w7 - lam_w8*lu_L8_7;
     const real_t lam_u5 = -lam_u7*lu_L7_5 + lam_w5 - lam_w6*lu_L6_5 - lam_w8*lu_L8_5;
@@ -1333,12 +1346,12 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lam_u2 = -lam_u3 - lam_u4 - res1;
     const real_t lam_u1 = -lam_u5*lu_L5_1 - lam_u7*lu_L7_1 + lam_w1 - lam_w6*lu_L6_1 - lam_w8*lu_L8_1;
     const real_t lam_u0 = -lam_u1 + res0;
-    const real_t t77 = (0.5)*v_Omega0x;
-    const real_t t78 = (0.5)*x_quat_y;
-    const real_t t79 = (0.5)*x_quat_z;
-    const real_t t80 = (0.5)*x_quat_w;
-    const real_t t81 = (0.5)*x_quat_x;
-    const real_t t82 = 1 - CART4_TOL_PIVOT2;
+    const real_t t75 = (0.5)*v_Omega0x;
+    const real_t t76 = (0.5)*x_quat_y;
+    const real_t t77 = (0.5)*x_quat_z;
+    const real_t t78 = (0.5)*x_quat_w;
+    const real_t t79 = (0.5)*x_quat_x;
+    const real_t t80 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -1346,9 +1359,9 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t82 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t80 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t82 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t80 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
@@ -1356,10 +1369,10 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t77 - t78*v_Omega0y - t79*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t77 + t78*v_Omega0z - t79*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t77 + t80*v_Omega0y - t81*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t77 + t80*v_Omega0z + t81*v_Omega0y;  /* quat_z */
+    const real_t out0_ = -x_quat_x*t75 - t76*v_Omega0y - t77*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t75 + t76*v_Omega0z - t77*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t75 + t78*v_Omega0y - t79*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t75 + t78*v_Omega0z + t79*v_Omega0y;  /* quat_z */
     const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
     const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
@@ -1452,15 +1465,15 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b5_I00 = pw[31];
     const real_t b5_I22 = pw[32];
     const real_t lu_inv4 = pw[43];
-    const real_t pc_25 = pw[64];
-    const real_t pc_26 = pw[65];
-    const real_t pc_27 = pw[66];
-    const real_t pc_28 = pw[67];
     const real_t pc_29 = pw[68];
     const real_t pc_30 = pw[69];
     const real_t pc_31 = pw[70];
     const real_t pc_32 = pw[71];
     const real_t pc_33 = pw[72];
+    const real_t pc_34 = pw[73];
+    const real_t pc_35 = pw[74];
+    const real_t pc_36 = pw[75];
+    const real_t pc_37 = pw[76];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1637,11 +1650,11 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
     const real_t fwd0_z = x_quat_x*t2 + t1;
     /* energy */
-    const real_t T = (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (b1_Vpx*b1_Vpx)*pc_28 + (b1_Vpy*b1_Vpy)*pc_28 + (b1_Wz*b1_Wz)*pc_26 + (b2_Vpx*b2_Vpx)*pc_28 + (b2_Vpy*b2_Vpy)*pc_28 + (b2_Wz*b2_Wz)*pc_26 + (b3_Vpx*b3_Vpx)*pc_28 + (b3_Vpy*b3_Vpy)*pc_28 + (b3_Vpz*b3_Vpz)*pc_28 + (b3_Wz*b3_Wz)*pc_26 + (b4_Vpx*b4_Vpx)*pc_28 + (b4_Vpy*b4_Vpy)*pc_28 + (b4_Vpz*b4_Vpz)*pc_28 + (b4_Wz*b4_Wz)*pc_26 + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_27 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_25 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + p_mw*(v_V0y*v_V0y) + pc_29*(v_Omega0x*v_Omega0x) + pc_29*(v_Omega0z*v_Omega0z) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
+    const real_t T = (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (b1_Vpx*b1_Vpx)*pc_32 + (b1_Vpy*b1_Vpy)*pc_32 + (b1_Wz*b1_Wz)*pc_30 + (b2_Vpx*b2_Vpx)*pc_32 + (b2_Vpy*b2_Vpy)*pc_32 + (b2_Wz*b2_Wz)*pc_30 + (b3_Vpx*b3_Vpx)*pc_32 + (b3_Vpy*b3_Vpy)*pc_32 + (b3_Vpz*b3_Vpz)*pc_32 + (b3_Wz*b3_Wz)*pc_30 + (b4_Vpx*b4_Vpx)*pc_32 + (b4_Vpy*b4_Vpy)*pc_32 + (b4_Vpz*b4_Vpz)*pc_32 + (b4_Wz*b4_Wz)*pc_30 + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_31 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_29 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + p_mw*(v_V0y*v_V0y) + pc_33*(v_Omega0x*v_Omega0x) + pc_33*(v_Omega0z*v_Omega0z) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
     const real_t t25 = p_d*fwd0_y;
     const real_t t26 = x_pos_x + t25;
     const real_t t27 = fwd0_x*p_wb;
-    const real_t V = pc_31*(p_g*(b5_hy*b5_upy + p_mp*(b5_z + x_pos_z)) + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_30*(b1_z + x_pos_z) + pc_30*(b2_z + x_pos_z) + pc_30*(b3_z + x_pos_z) + pc_30*(b4_z + x_pos_z)) + pc_32*(x_rp*x_rp) + pc_33*(b0_hx*fwd0_x + b0_hz*fwd0_z - b5_hy*c5*fwd0_z - b5_hy*fwd0_x*s5 + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*t26 + p_mw*(x_pos_x - t25) + p_mw*(t26 + t27) + p_mw*(x_pos_x - t25 + t27));
+    const real_t V = pc_35*(p_g*(b5_hy*b5_upy + p_mp*(b5_z + x_pos_z)) + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_34*(b1_z + x_pos_z) + pc_34*(b2_z + x_pos_z) + pc_34*(b3_z + x_pos_z) + pc_34*(b4_z + x_pos_z)) + pc_36*(x_rp*x_rp) + pc_37*(b0_hx*fwd0_x + b0_hz*fwd0_z - b5_hy*c5*fwd0_z - b5_hy*fwd0_x*s5 + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*t26 + p_mw*(x_pos_x - t25) + p_mw*(t26 + t27) + p_mw*(x_pos_x - t25 + t27));
     const real_t t28 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
@@ -1923,7 +1936,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_wb = pw[6];
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
-    const real_t pc_23 = pw[62];
+    const real_t pc_24 = pw[63];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1977,7 +1990,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t droll_b1_z = t13;
     const real_t t14 = -2*up0_y*up0_z;
     const real_t droll_rl_d2 = t14;
-    const real_t droll_rl_k = droll_rl_d2*pc_23/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t droll_rl_k = droll_rl_d2*pc_24/(rl_d2*CART4_SQRT(rl_d2));
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -1987,7 +2000,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
     const real_t droll_rr_d2 = t14;
-    const real_t droll_rr_k = droll_rr_d2*pc_23/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t droll_rr_k = droll_rr_d2*pc_24/(rr_d2*CART4_SQRT(rr_d2));
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -1998,7 +2011,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fl_height = dpitch_b3_z + dpitch_fl_Px*up0_x - dpitch_fl_Py*up0_z - fl_Px*up0_z - fl_Py*up0_x;
     const real_t droll_b3_z = t13;
     const real_t droll_fl_d2 = t14;
-    const real_t droll_fl_k = droll_fl_d2*pc_23/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t droll_fl_k = droll_fl_d2*pc_24/(fl_d2*CART4_SQRT(fl_d2));
     const real_t droll_fl_Px = -droll_fl_k*up0_x;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
     const real_t droll_fl_height = droll_b3_z + droll_fl_Px*up0_x - droll_fl_Py*up0_z + fl_Py*up0_y;
@@ -2008,7 +2021,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fr_height = dpitch_b4_z + dpitch_fr_Px*up0_x - dpitch_fr_Py*up0_z - fr_Px*up0_z - fr_Py*up0_x;
     const real_t droll_b4_z = t15;
     const real_t droll_fr_d2 = t14;
-    const real_t droll_fr_k = droll_fr_d2*pc_23/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t droll_fr_k = droll_fr_d2*pc_24/(fr_d2*CART4_SQRT(fr_d2));
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
     const real_t droll_fr_height = droll_b4_z + droll_fr_Px*up0_x - droll_fr_Py*up0_z + fr_Py*up0_y;

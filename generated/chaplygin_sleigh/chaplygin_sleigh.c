@@ -88,7 +88,7 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 17 before CSE, 12 after. */
+ * Operations: 22 before CSE, 15 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[0];
@@ -110,6 +110,14 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t b0_I11 = p_Iyy + p_m*(t1 + t3);
     const real_t b0_I02_0 = t2;
     const real_t b0_I22 = p_Izz + p_m*t3;
+    /* parameter-only subexpressions */
+    const real_t pc = p_g*p_m;
+    const real_t t4 = b0_hz*p_g;
+    const real_t pc_1 = -t4;
+    const real_t pc_2 = t4;
+    const real_t t5 = b0_hx*p_g;
+    const real_t pc_3 = -t5;
+    const real_t pc_4 = t5;
     const real_t out0_ = p_m;  /* m */
     const real_t out1_ = p_a;  /* a */
     const real_t out2_ = p_hc;  /* hc */
@@ -124,10 +132,16 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t out11_ = b0_I11;  /* b0_I11 */
     const real_t out12_ = b0_I02_0;  /* b0_I02_0 */
     const real_t out13_ = b0_I22;  /* b0_I22 */
+    const real_t out14_ = pc;  /* pc */
+    const real_t out15_ = pc_1;  /* pc_1 */
+    const real_t out16_ = pc_2;  /* pc_2 */
+    const real_t out17_ = pc_3;  /* pc_3 */
+    const real_t out18_ = pc_4;  /* pc_4 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
+out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -142,12 +156,17 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFI
     pw[11] = out11_;
     pw[12] = out12_;
     pw[13] = out13_;
+    pw[14] = out14_;
+    pw[15] = out15_;
+    pw[16] = out16_;
+    pw[17] = out17_;
+    pw[18] = out18_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 504 before CSE, 372 after. */
+ * Operations: 495 before CSE, 363 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -158,7 +177,6 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t x_Omega0z = x[8];
     (void)u;
     const real_t p_m = pw[0];
-    const real_t p_g = pw[6];
     const real_t b0_hx = pw[7];
     const real_t b0_hz = pw[8];
     const real_t b0_I00 = pw[9];
@@ -166,6 +184,11 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t b0_I11 = pw[11];
     const real_t b0_I02_0 = pw[12];
     const real_t b0_I22 = pw[13];
+    const real_t pc = pw[14];
+    const real_t pc_1 = pw[15];
+    const real_t pc_2 = pw[16];
+    const real_t pc_3 = pw[17];
+    const real_t pc_4 = pw[18];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -231,27 +254,23 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
     const real_t t18 = -b0_hx*v_Omega0y + p_m*v_V0z;
     const real_t t19 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = -x_Omega0z*t19 + b0_kvx*p_m + t18*v_Omega0y;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = -x_Omega0z*t19 + t18*v_Omega0y;
     const real_t t20 = x_V0x*p_m + b0_hz*v_Omega0y;
-    const real_t b0_fvy = x_Omega0z*t20 + b0_kvy*p_m - t18*v_Omega0x;
-    const real_t b0_fvz = b0_kvz*p_m + t19*v_Omega0x - t20*v_Omega0y;
+    const real_t b0_fvy = x_Omega0z*t20 - t18*v_Omega0x;
+    const real_t b0_fvz = t19*v_Omega0x - t20*v_Omega0y;
     const real_t t21 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
     const real_t t22 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = -x_Omega0z*t21 - b0_hz*b0_kvy + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
+    const real_t b0_fwx = -x_Omega0z*t21 + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
     const real_t t23 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 - b0_hx*b0_kvz + b0_hz*b0_kvx + t20*v_V0z - t22*v_Omega0x;
-    const real_t b0_fwz = x_V0x*t19 + b0_hx*b0_kvy - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
+    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 + t20*v_V0z - t22*v_Omega0x;
+    const real_t b0_fwz = x_V0x*t19 - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
     const real_t t24 = x_Omega0z*up0_y - up0_z*v_Omega0y;
     const real_t t25 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
     const real_t t26 = up0_x*v_Omega0y - up0_y*v_Omega0x;
@@ -276,7 +295,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
     const real_t Hd_z1 = Hd_y1*lu_inv1;
     const real_t Hd_z0 = lu_inv0*(-Hd_z1*up0_y - dt_blade_vP0);
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_0 = H0_z2*b0_hz + p_m;
     const real_t MH0_1 = H1_z2*b0_hz;
     const real_t MH1_0 = H0_z1*p_m - H0_z3*b0_hz;
@@ -288,18 +307,18 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
-    const real_t g0 = Hd_z2*b0_hz + b0_fvx;
-    const real_t g1 = Hd_z1*p_m - Hd_z3*b0_hz + b0_fvy;
-    const real_t g2 = Hd_z0*p_m - Hd_z2*b0_hx + b0_fvz;
-    const real_t g3 = -Hd_z1*b0_hz + Hd_z3*b0_I00 + b0_fwx;
-    const real_t g4 = -Hd_z0*b0_hx + Hd_z2*b0_I11 + b0_fwy;
-    const real_t g5 = Hd_z1*b0_hx + Hd_z3*b0_I02_0 + b0_fwz;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = b0_fvx + pc*up0_x;
+    const real_t g1 = b0_fvy + pc*up0_y;
+    const real_t g2 = b0_fvz + pc*up0_z;
+    const real_t g3 = b0_fwx + pc_1*up0_y;
+    const real_t g4 = b0_fwy + pc_2*up0_x + pc_3*up0_z;
+    const real_t g5 = b0_fwz + pc_4*up0_y;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + g0;
-    const real_t fr1 = H1_z2*g4 + H1_z3*g3 + g5;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
+    const real_t fr1 = H1_z2*g4 + H1_z3*g3 + Hd_z0*MH2_1 + Hd_z1*MH1_1 + Hd_z2*MH4_1 + Hd_z3*MH3_1 + g5;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -349,7 +368,7 @@ out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 558 before CSE, 426 after. */
+ * Operations: 559 before CSE, 417 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -360,7 +379,6 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t x_Omega0z = x[8];
     (void)u;
     const real_t p_m = pw[0];
-    const real_t p_g = pw[6];
     const real_t b0_hx = pw[7];
     const real_t b0_hz = pw[8];
     const real_t b0_I00 = pw[9];
@@ -368,6 +386,11 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t b0_I11 = pw[11];
     const real_t b0_I02_0 = pw[12];
     const real_t b0_I22 = pw[13];
+    const real_t pc = pw[14];
+    const real_t pc_1 = pw[15];
+    const real_t pc_2 = pw[16];
+    const real_t pc_3 = pw[17];
+    const real_t pc_4 = pw[18];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -433,27 +456,23 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
     const real_t t18 = -b0_hx*v_Omega0y + p_m*v_V0z;
     const real_t t19 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = -x_Omega0z*t19 + b0_kvx*p_m + t18*v_Omega0y;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = -x_Omega0z*t19 + t18*v_Omega0y;
     const real_t t20 = x_V0x*p_m + b0_hz*v_Omega0y;
-    const real_t b0_fvy = x_Omega0z*t20 + b0_kvy*p_m - t18*v_Omega0x;
-    const real_t b0_fvz = b0_kvz*p_m + t19*v_Omega0x - t20*v_Omega0y;
+    const real_t b0_fvy = x_Omega0z*t20 - t18*v_Omega0x;
+    const real_t b0_fvz = t19*v_Omega0x - t20*v_Omega0y;
     const real_t t21 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
     const real_t t22 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = -x_Omega0z*t21 - b0_hz*b0_kvy + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
+    const real_t b0_fwx = -x_Omega0z*t21 + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
     const real_t t23 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 - b0_hx*b0_kvz + b0_hz*b0_kvx + t20*v_V0z - t22*v_Omega0x;
-    const real_t b0_fwz = x_V0x*t19 + b0_hx*b0_kvy - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
+    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 + t20*v_V0z - t22*v_Omega0x;
+    const real_t b0_fwz = x_V0x*t19 - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
     const real_t t24 = x_Omega0z*up0_y - up0_z*v_Omega0y;
     const real_t t25 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
     const real_t t26 = up0_x*v_Omega0y - up0_y*v_Omega0x;
@@ -478,7 +497,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
     const real_t Hd_z1 = Hd_y1*lu_inv1;
     const real_t Hd_z0 = lu_inv0*(-Hd_z1*up0_y - dt_blade_vP0);
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_0 = H0_z2*b0_hz + p_m;
     const real_t MH0_1 = H1_z2*b0_hz;
     const real_t MH1_0 = H0_z1*p_m - H0_z3*b0_hz;
@@ -490,18 +509,22 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
-    const real_t g0 = Hd_z2*b0_hz + b0_fvx;
-    const real_t g1 = Hd_z1*p_m - Hd_z3*b0_hz + b0_fvy;
-    const real_t g2 = Hd_z0*p_m - Hd_z2*b0_hx + b0_fvz;
-    const real_t g3 = -Hd_z1*b0_hz + Hd_z3*b0_I00 + b0_fwx;
-    const real_t g4 = -Hd_z0*b0_hx + Hd_z2*b0_I11 + b0_fwy;
-    const real_t g5 = Hd_z1*b0_hx + Hd_z3*b0_I02_0 + b0_fwz;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = b0_fvx + pc*up0_x;
+    const real_t t31 = b0_fvy + pc*up0_y;
+    const real_t g1 = t31;
+    const real_t t32 = b0_fvz + pc*up0_z;
+    const real_t g2 = t32;
+    const real_t t33 = b0_fwx + pc_1*up0_y;
+    const real_t g3 = t33;
+    const real_t t34 = b0_fwy + pc_2*up0_x + pc_3*up0_z;
+    const real_t g4 = t34;
+    const real_t g5 = b0_fwz + pc_4*up0_y;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + g0;
-    const real_t fr1 = H1_z2*g4 + H1_z3*g3 + g5;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
+    const real_t fr1 = H1_z2*g4 + H1_z3*g3 + Hd_z0*MH2_1 + Hd_z1*MH1_1 + Hd_z2*MH4_1 + Hd_z3*MH3_1 + g5;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -515,10 +538,10 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
     const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
-    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_fvy + b0_hx*nud_x1;
-    const real_t res1 = aD1*p_m - aD3*b0_hx + b0_fvz;
-    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + b0_fwx;
-    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_fwy + b0_hz*nud_x0;
+    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t31;
+    const real_t res1 = aD1*p_m - aD3*b0_hx + t32;
+    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t33;
+    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t34;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
     const real_t lam_w2 = lu_inv2*res3;
@@ -526,11 +549,11 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
     const real_t lam_u1 = -lam_u2*lu_L2_1 + lam_w1 - lam_w3*lu_L3_1;
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 + lam_w0 - lam_w3*lu_L3_0;
-    const real_t t31 = (0.5)*x_Omega0z;
-    const real_t t32 = (0.5)*v_Omega0x;
-    const real_t t33 = (0.5)*v_Omega0y;
-    const real_t t34 = x_quat_z*t0;
-    const real_t t35 = 2*t11;
+    const real_t t35 = (0.5)*x_Omega0z;
+    const real_t t36 = (0.5)*v_Omega0x;
+    const real_t t37 = (0.5)*v_Omega0y;
+    const real_t t38 = x_quat_z*t0;
+    const real_t t39 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -541,12 +564,12 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t32 - x_quat_y*t33 - x_quat_z*t31;  /* quat_w */
-    const real_t out1_ = x_quat_w*t32 + x_quat_y*t31 - x_quat_z*t33;  /* quat_x */
-    const real_t out2_ = x_quat_w*t33 - x_quat_x*t31 + x_quat_z*t32;  /* quat_y */
-    const real_t out3_ = x_quat_w*t31 + x_quat_x*t33 - x_quat_y*t32;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t35 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t34) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t34) + v_V0y*(-t35 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t36 - x_quat_y*t37 - x_quat_z*t35;  /* quat_w */
+    const real_t out1_ = x_quat_w*t36 + x_quat_y*t35 - x_quat_z*t37;  /* quat_x */
+    const real_t out2_ = x_quat_w*t37 - x_quat_x*t35 + x_quat_z*t36;  /* quat_y */
+    const real_t out3_ = x_quat_w*t35 + x_quat_x*t37 - x_quat_y*t36;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t39 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t38) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t38) + v_V0y*(-t39 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */

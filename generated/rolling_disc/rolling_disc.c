@@ -99,11 +99,11 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t b0_I22 = t0*t2;
     /* parameter-only subexpressions */
     const real_t pc = -0.5*p_r;
-    const real_t pc_0 = (0.5)*b0_I00;
-    const real_t pc_1 = (0.5)*b0_I11;
-    const real_t pc_2 = (0.5)*b0_I22;
-    const real_t pc_3 = t2;
-    const real_t pc_4 = p_g*p_m;
+    const real_t pc_0 = p_g*p_m;
+    const real_t pc_1 = (0.5)*b0_I00;
+    const real_t pc_2 = (0.5)*b0_I11;
+    const real_t pc_3 = (0.5)*b0_I22;
+    const real_t pc_4 = t2;
     const real_t t3 = 1 - ROLLING_DISC_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(t3 > 0)) return ROLLING_DISC_ERR_SINGULAR;
@@ -141,7 +141,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 209 before CSE, 164 after. */
+ * Operations: 208 before CSE, 163 after. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     const real_t x_quat_w = x[0];
@@ -154,11 +154,11 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     (void)u;
     const real_t p_r = pw[0];
     const real_t p_m = pw[1];
-    const real_t p_g = pw[2];
     const real_t b0_I00 = pw[3];
     const real_t b0_I11 = pw[4];
     const real_t b0_I22 = pw[5];
     const real_t pc = pw[6];
+    const real_t pc_0 = pw[7];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -185,18 +185,14 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
     const real_t vD0 = x_Omega0z*rim_Py;
     const real_t vD1 = -x_Omega0z*rim_Px;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
     const real_t v_V0z = vD2;
     const real_t t12 = p_m*v_V0z;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t12 + b0_kvx*p_m;
-    const real_t b0_fvy = -x_Omega0x*t12 + b0_kvy*p_m;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t12;
+    const real_t b0_fvy = -x_Omega0x*t12;
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
-    const real_t b0_fvz = x_Omega0x*p_m*v_V0y - x_Omega0y*p_m*v_V0x + b0_kvz*p_m;
+    const real_t b0_fvz = x_Omega0x*p_m*v_V0y - x_Omega0y*p_m*v_V0x;
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -212,23 +208,23 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
     const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
     const real_t t16 = p_m*rim_Py;
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_2 = t16;
     const real_t t17 = p_m*rim_Px;
     const real_t MH1_2 = -t17;
     const real_t MH2_0 = -t16;
     const real_t MH2_1 = t17;
-    const real_t g0 = b0_fvx - dt_rim_vPx*p_m;
-    const real_t g1 = b0_fvy - dt_rim_vPy*p_m;
-    const real_t g2 = b0_fvz - dt_rim_vPz*p_m;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = b0_fvx + pc_0*up0_x;
+    const real_t g1 = b0_fvy + pc_0*up0_y;
+    const real_t g2 = b0_fvz + pc_0*up0_z;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
     const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
-    const real_t fr0 = b0_fwx - g2*rim_Py;
-    const real_t fr1 = b0_fwy + g2*rim_Px;
-    const real_t fr2 = b0_fwz + g0*rim_Py - g1*rim_Px;
+    const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
+    const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
+    const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -282,7 +278,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 223 before CSE, 178 after. */
+ * Operations: 228 before CSE, 177 after. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -295,11 +291,11 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     (void)u;
     const real_t p_r = pw[0];
     const real_t p_m = pw[1];
-    const real_t p_g = pw[2];
     const real_t b0_I00 = pw[3];
     const real_t b0_I11 = pw[4];
     const real_t b0_I22 = pw[5];
     const real_t pc = pw[6];
+    const real_t pc_0 = pw[7];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -326,18 +322,14 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
     const real_t vD0 = x_Omega0z*rim_Py;
     const real_t vD1 = -x_Omega0z*rim_Px;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
     const real_t v_V0z = vD2;
     const real_t t12 = p_m*v_V0z;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = x_Omega0y*t12 + b0_kvx*p_m;
-    const real_t b0_fvy = -x_Omega0x*t12 + b0_kvy*p_m;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t12;
+    const real_t b0_fvy = -x_Omega0x*t12;
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
-    const real_t b0_fvz = x_Omega0x*p_m*v_V0y - x_Omega0y*p_m*v_V0x + b0_kvz*p_m;
+    const real_t b0_fvz = x_Omega0x*p_m*v_V0y - x_Omega0y*p_m*v_V0x;
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -353,23 +345,26 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
     const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
     const real_t t16 = p_m*rim_Py;
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_2 = t16;
     const real_t t17 = p_m*rim_Px;
     const real_t MH1_2 = -t17;
     const real_t MH2_0 = -t16;
     const real_t MH2_1 = t17;
-    const real_t g0 = b0_fvx - dt_rim_vPx*p_m;
-    const real_t g1 = b0_fvy - dt_rim_vPy*p_m;
-    const real_t g2 = b0_fvz - dt_rim_vPz*p_m;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t t18 = b0_fvx + pc_0*up0_x;
+    const real_t g0 = t18;
+    const real_t t19 = b0_fvy + pc_0*up0_y;
+    const real_t g1 = t19;
+    const real_t t20 = b0_fvz + pc_0*up0_z;
+    const real_t g2 = t20;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
     const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
-    const real_t fr0 = b0_fwx - g2*rim_Py;
-    const real_t fr1 = b0_fwy + g2*rim_Px;
-    const real_t fr2 = b0_fwz + g0*rim_Py - g1*rim_Px;
+    const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
+    const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
+    const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -384,30 +379,30 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
     const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
     const real_t aD2 = -dt_rim_vPz - nud_x0*rim_Py + nud_x1*rim_Px;
-    const real_t res0 = aD0*p_m + b0_fvx;
-    const real_t res1 = aD1*p_m + b0_fvy;
-    const real_t res2 = aD2*p_m + b0_fvz;
-    const real_t t18 = (0.5)*x_Omega0x;
-    const real_t t19 = (0.5)*x_Omega0y;
-    const real_t t20 = x_quat_z*t0;
-    const real_t t21 = 2*t11;
-    const real_t t22 = 1 - ROLLING_DISC_TOL_PIVOT2;
+    const real_t res0 = aD0*p_m + t18;
+    const real_t res1 = aD1*p_m + t19;
+    const real_t res2 = aD2*p_m + t20;
+    const real_t t21 = (0.5)*x_Omega0x;
+    const real_t t22 = (0.5)*x_Omega0y;
+    const real_t t23 = x_quat_z*t0;
+    const real_t t24 = 2*t11;
+    const real_t t25 = 1 - ROLLING_DISC_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t22 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t22 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t22 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t25 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t25 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t25 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
     if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
     if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t18 - x_quat_y*t19;  /* quat_w */
-    const real_t out1_ = x_quat_w*t18 - x_quat_z*t19;  /* quat_x */
-    const real_t out2_ = x_quat_w*t19 + x_quat_z*t18;  /* quat_y */
-    const real_t out3_ = (0.5)*x_Omega0y*x_quat_x - x_quat_y*t18;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t21 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t20) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t20) + v_V0y*(-t21 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t21 - x_quat_y*t22;  /* quat_w */
+    const real_t out1_ = x_quat_w*t21 - x_quat_z*t22;  /* quat_x */
+    const real_t out2_ = x_quat_w*t22 + x_quat_z*t21;  /* quat_y */
+    const real_t out3_ = (0.5)*x_Omega0y*x_quat_x - x_quat_y*t21;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t24 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t23) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t23) + v_V0y*(-t24 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
@@ -472,8 +467,8 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;
     /* energy */
-    const real_t T = (x_Omega0x*x_Omega0x)*pc_0 + (x_Omega0y*x_Omega0y)*pc_1 + (x_Omega0z*x_Omega0z)*pc_2 + pc_3*(v_V0x*v_V0x) + pc_3*(v_V0y*v_V0y) + pc_3*(v_V0z*v_V0z);
-    const real_t V = pc_4*x_pos_z;
+    const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*(v_V0x*v_V0x) + pc_4*(v_V0y*v_V0y) + pc_4*(v_V0z*v_V0z);
+    const real_t V = pc_0*x_pos_z;
     const real_t t1 = 1 - ROLLING_DISC_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;

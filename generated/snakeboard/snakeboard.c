@@ -97,7 +97,7 @@ void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 67 before CSE, 42 after. */
+ * Operations: 75 before CSE, 45 after. */
 int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 {
     const real_t p_mb = p[0];
@@ -121,6 +121,10 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t t0 = p_Jrd + (p_hr*p_hr)*p_mr;
     const real_t b1_I00 = t0;
     const real_t b1_I11 = t0;
+    /* inertias of the bodies with the rotors they carry (eq. 7) */
+    const real_t b0_1_I00 = p_Ibx + b1_I00;
+    const real_t b0_1_I11 = p_Iby + b1_I11;
+    const real_t b0_1_I22 = p_Ibz + p_Jr;
     const real_t t1 = p_l*p_mw;
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_hx = -t1;
@@ -151,22 +155,27 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t pc_4 = p_Iby + t10;
     const real_t pc_5 = t9;
     const real_t pc_6 = t10;
-    const real_t pc_7 = 2*p_mw + t7;
-    const real_t pc_8 = (0.5)*p_Ibx;
-    const real_t pc_9 = (0.5)*p_Iby;
-    const real_t pc_10 = (0.5)*p_Ibz;
-    const real_t pc_11 = (0.5)*p_Jr;
-    const real_t pc_12 = (0.5)*p_Jw;
-    const real_t pc_13 = (0.5)*p_Jwd;
-    const real_t pc_14 = (0.5)*p_mb;
-    const real_t pc_15 = (0.5)*p_mr;
-    const real_t pc_16 = (0.5)*p_mw;
-    const real_t pc_17 = (0.5)*p_kw;
-    const real_t pc_18 = p_g*p_mb;
-    const real_t pc_19 = p_g*p_mw;
-    const real_t b0_1_I00 = p_Ibx + b1_I00;
-    const real_t b0_1_I11 = p_Iby + b1_I11;
-    const real_t b0_1_I22 = p_Ibz + p_Jr;
+    const real_t t11 = 2*p_mw + t7;
+    const real_t pc_7 = t11;
+    const real_t pc_8 = p_g*t11;
+    const real_t t12 = c0_1_hz*p_g;
+    const real_t pc_9 = -t12;
+    const real_t pc_10 = t12;
+    const real_t t13 = c0_2_hx*p_g;
+    const real_t pc_11 = -t13;
+    const real_t pc_12 = t13;
+    const real_t pc_13 = (0.5)*p_Ibx;
+    const real_t pc_14 = (0.5)*p_Iby;
+    const real_t pc_15 = (0.5)*p_Ibz;
+    const real_t pc_16 = (0.5)*p_Jr;
+    const real_t pc_17 = (0.5)*p_Jw;
+    const real_t pc_18 = (0.5)*p_Jwd;
+    const real_t pc_19 = (0.5)*p_mb;
+    const real_t pc_20 = (0.5)*p_mr;
+    const real_t pc_21 = (0.5)*p_mw;
+    const real_t pc_22 = (0.5)*p_kw;
+    const real_t pc_23 = p_g*p_mb;
+    const real_t pc_24 = p_g*p_mw;
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_Ibx;  /* Ibx */
     const real_t out2_ = p_Iby;  /* Iby */
@@ -213,6 +222,11 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t out43_ = pc_17;  /* pc_17 */
     const real_t out44_ = pc_18;  /* pc_18 */
     const real_t out45_ = pc_19;  /* pc_19 */
+    const real_t out46_ = pc_20;  /* pc_20 */
+    const real_t out47_ = pc_21;  /* pc_21 */
+    const real_t out48_ = pc_22;  /* pc_22 */
+    const real_t out49_ = pc_23;  /* pc_23 */
+    const real_t out50_ = pc_24;  /* pc_24 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -224,7 +238,8 @@ out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ -
 out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
 out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
 out40_ - out40_ == 0 && out41_ - out41_ == 0 && out42_ - out42_ == 0 && out43_ - out43_ == 0 &&
-out44_ - out44_ == 0 && out45_ - out45_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+out44_ - out44_ == 0 && out45_ - out45_ == 0 && out46_ - out46_ == 0 && out47_ - out47_ == 0 &&
+out48_ - out48_ == 0 && out49_ - out49_ == 0 && out50_ - out50_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -271,12 +286,17 @@ out44_ - out44_ == 0 && out45_ - out45_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     pw[43] = out43_;
     pw[44] = out44_;
     pw[45] = out45_;
+    pw[46] = out46_;
+    pw[47] = out47_;
+    pw[48] = out48_;
+    pw[49] = out49_;
+    pw[50] = out50_;
     return SNAKEBOARD_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1168 before CSE, 950 after. */
+ * Operations: 1139 before CSE, 922 after. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     const real_t x_quat_w = x[0];
@@ -300,7 +320,6 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t p_Jw = pw[12];
     const real_t p_sw = pw[13];
     const real_t p_kw = pw[14];
-    const real_t p_g = pw[15];
     const real_t b1_hz = pw[16];
     const real_t b1_I00 = pw[17];
     const real_t b1_I11 = pw[18];
@@ -319,6 +338,11 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t pc_5 = pw[31];
     const real_t pc_6 = pw[32];
     const real_t pc_7 = pw[33];
+    const real_t pc_8 = pw[34];
+    const real_t pc_9 = pw[35];
+    const real_t pc_10 = pw[36];
+    const real_t pc_11 = pw[37];
+    const real_t pc_12 = pw[38];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -511,39 +535,36 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
     const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
     const real_t b3_Wz = x_phibdot + v_Omega0z;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t b2_kvx = b0_kvx*c2 + b0_kvy*s2 + b2_Vpy*x_phifdot;
-    const real_t b2_kvy = -b0_kvx*s2 + b0_kvy*c2 - b2_Vpx*x_phifdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b2_kvx = b2_Vpy*x_phifdot;
+    const real_t b2_kvy = -b2_Vpx*x_phifdot;
     const real_t b2_kwx = b2_Wpy*x_phifdot;
     const real_t b2_kwy = -b2_Wpx*x_phifdot;
-    const real_t b3_kvx = b0_kvx*c3 + b0_kvy*s3 + b3_Vpy*x_phibdot;
-    const real_t b3_kvy = -b0_kvx*s3 + b0_kvy*c3 - b3_Vpx*x_phibdot;
+    const real_t b3_kvx = b3_Vpy*x_phibdot;
+    const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
     const real_t t35 = -b1_hz*v_Omega0x + pc*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = b0_kvx*pc + pc*v_Omega0y*v_V0z - t35*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc*v_Omega0y*v_V0z - t35*v_Omega0z;
     const real_t t36 = pc_2*v_V0z;
     const real_t t37 = x_V0x*pc + b1_hz*v_Omega0y;
-    const real_t b0_fvy = b0_kvy*pc + t36*v_Omega0x + t37*v_Omega0z;
-    const real_t b0_fvz = b0_kvz*pc + t35*v_Omega0x - t37*v_Omega0y;
-    const real_t t38 = x_V0x*b1_hz + b0_1_I11*v_Omega0y;
-    const real_t b0_fwx = b0_1_I22*v_Omega0y*v_Omega0z - b0_kvy*b1_hz + pc*v_V0y*v_V0z - t35*v_V0z - t38*v_Omega0z;
-    const real_t t39 = b0_1_I00*v_Omega0x - b1_hz*v_V0y;
-    const real_t b0_fwy = x_V0x*t36 - b0_1_I22*v_Omega0x*v_Omega0z + b0_kvx*b1_hz + t37*v_V0z + t39*v_Omega0z;
-    const real_t b0_fwz = x_V0x*t35 - t37*v_V0y + t38*v_Omega0x - t39*v_Omega0y;
-    const real_t t40 = p_Jr*x_psidot;
-    const real_t b1_fwx = t40*v_Omega0y;
-    const real_t b1_fwy = -t40*v_Omega0x;
-    const real_t t41 = b2_Vpz*p_mw;
-    const real_t t42 = b2_Wz*p_mw;
-    const real_t b2_fvx = -b2_Vpy*t42 + b2_Wpy*t41 + b2_kvx*p_mw;
-    const real_t b2_fvy = b2_Vpx*t42 - b2_Wpx*t41 + b2_kvy*p_mw;
-    const real_t t43 = b0_kvz*p_mw;
-    const real_t b2_fvz = -b2_Vpx*b2_Wpy*p_mw + b2_Vpy*b2_Wpx*p_mw + t43;
+    const real_t b0_fvy = t36*v_Omega0x + t37*v_Omega0z;
+    const real_t b0_fvz = t35*v_Omega0x - t37*v_Omega0y;
+    const real_t t38 = b0_1_I22*v_Omega0z;
+    const real_t t39 = x_V0x*b1_hz + b0_1_I11*v_Omega0y;
+    const real_t b0_fwx = pc*v_V0y*v_V0z - t35*v_V0z + t38*v_Omega0y - t39*v_Omega0z;
+    const real_t t40 = b0_1_I00*v_Omega0x - b1_hz*v_V0y;
+    const real_t b0_fwy = x_V0x*t36 + t37*v_V0z - t38*v_Omega0x + t40*v_Omega0z;
+    const real_t b0_fwz = x_V0x*t35 - t37*v_V0y + t39*v_Omega0x - t40*v_Omega0y;
+    const real_t t41 = p_Jr*x_psidot;
+    const real_t b1_fwx = t41*v_Omega0y;
+    const real_t b1_fwy = -t41*v_Omega0x;
+    const real_t t42 = b2_Vpz*p_mw;
+    const real_t t43 = b2_Wz*p_mw;
+    const real_t b2_fvx = -b2_Vpy*t43 + b2_Wpy*t42 + b2_kvx*p_mw;
+    const real_t b2_fvy = b2_Vpx*t43 - b2_Wpx*t42 + b2_kvy*p_mw;
+    const real_t b2_fvz = -b2_Vpx*b2_Wpy*p_mw + b2_Vpy*b2_Wpx*p_mw;
     const real_t t44 = b2_Wpy*b2_Wz;
     const real_t b2_fwx = p_Jw*t44 + p_Jwd*b2_kwx - p_Jwd*t44;
     const real_t t45 = b2_Wpx*b2_Wz;
@@ -552,13 +573,13 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t t47 = b3_Wz*p_mw;
     const real_t b3_fvx = -b3_Vpy*t47 + b3_Wpy*t46 + b3_kvx*p_mw;
     const real_t b3_fvy = b3_Vpx*t47 - b3_Wpx*t46 + b3_kvy*p_mw;
-    const real_t b3_fvz = -b3_Vpx*b3_Wpy*p_mw + b3_Vpy*b3_Wpx*p_mw + t43;
+    const real_t b3_fvz = -b3_Vpx*b3_Wpy*p_mw + b3_Vpy*b3_Wpx*p_mw;
     const real_t t48 = b3_Wpy*b3_Wz;
     const real_t b3_fwx = p_Jw*t48 + p_Jwd*b3_kwx - p_Jwd*t48;
     const real_t t49 = b3_Wpx*b3_Wz;
     const real_t b3_fwy = -p_Jw*t49 + p_Jwd*b3_kwy + p_Jwd*t49;
     const real_t t51 = b3_fvx*c3 - b3_fvy*s3;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t51;
     const real_t t52 = b3_fvx*s3 + b3_fvy*c3;
     const real_t c0_3_fvy = b0_fvy + t52;
@@ -619,7 +640,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z4*lu_a2_4_1);
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*lu_a1_2_0 - Hd_z3*lu_a1_3_0 - Hd_z4*lu_a1_4_0);
     const real_t Hd_z0 = lu_inv0*(-Hd_z1*front_skate_C0_1 - Hd_z2*front_skate_C0_4 - Hd_z3*front_skate_C0_5 - Hd_z4*front_skate_C0_3 - dt_front_skate_vP0);
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_0 = H0_z2*c0_1_hz + pc_7;
     const real_t MH0_2 = H2_z2*c0_1_hz;
     const real_t MH1_0 = H0_z1*pc_7 + H0_z3*c0_2_hx - H0_z4*c0_1_hz;
@@ -635,25 +656,25 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t MH6_2 = H2_z3*p_Jr;
     const real_t t62 = H2_z3*p_Jw;
     const real_t MH7_2 = p_Jw + t62;
-    const real_t g0 = Hd_z2*c0_1_hz + c0_2_fvx;
-    const real_t g1 = Hd_z1*pc_7 + Hd_z3*c0_2_hx - Hd_z4*c0_1_hz + c0_2_fvy;
-    const real_t g2 = Hd_z0*pc_7 - Hd_z2*c0_2_hx + c0_2_fvz;
-    const real_t g3 = -Hd_z1*c0_1_hz + Hd_z3*c0_2_I02 + Hd_z4*c0_1_I00 + c0_1_fwx;
-    const real_t g4 = -Hd_z0*c0_2_hx + Hd_z2*c0_1_I11 + c0_1_fwy;
-    const real_t g5 = Hd_z1*c0_2_hx + Hd_z3*c0_1_I22 + Hd_z4*c0_2_I02_1 + c0_2_fwz;
-    const real_t g6 = Hd_z3*p_Jr - u_tau_psi;
-    const real_t t63 = Hd_z3*p_Jw;
-    const real_t g7 = p_kw*x_phif + t63 - u_tau_phif;
-    const real_t g8 = p_kw*x_phib + t63 - u_tau_phib;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = c0_2_fvx + pc_8*up0_x;
+    const real_t g1 = c0_2_fvy + pc_8*up0_y;
+    const real_t g2 = c0_2_fvz + pc_8*up0_z;
+    const real_t g3 = c0_1_fwx + pc_9*up0_y;
+    const real_t g4 = c0_1_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g5 = c0_2_fwz + pc_12*up0_y;
+    const real_t g7 = p_kw*x_phif - u_tau_phif;
+    const real_t g8 = p_kw*x_phib - u_tau_phib;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
     const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH1_2 + H2_z2*MH4_2 + H2_z3*MH5_2 + H2_z4*MH3_2 + MH7_2;
     const real_t Mr2_3 = t62;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + g0;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + g7;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH5_0 + Hd_z4*MH3_0 + g0;
+    const real_t fr1 = Hd_z3*p_Jr - u_tau_psi;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + Hd_z0*MH2_2 + Hd_z1*MH1_2 + Hd_z2*MH4_2 + Hd_z3*MH5_2 + Hd_z4*MH3_2 + g7;
+    const real_t fr3 = Hd_z3*p_Jw + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -661,28 +682,28 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_0*(nud_L1_0*nud_L1_0);
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t t64 = Mr0_0*nud_L2_0;
-    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t64);
+    const real_t t63 = Mr0_0*nud_L2_0;
+    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t63);
     const real_t nud_L3_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L3_0;
     const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t64);
+    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t63);
     const real_t nud_D3 = p_Jw - Mr0_0*(nud_L3_0*nud_L3_0) - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
     const real_t nud_Dinv3 = (1.0/nud_D3);
-    const real_t nud_y1 = fr0*nud_L1_0 - g6;
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_y3 = fr0*nud_L3_0 - g8 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
+    const real_t nud_y3 = fr0*nud_L3_0 - fr3 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
     const real_t nud_x3 = nud_Dinv3*nud_y3;
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
-    const real_t t65 = (0.5)*v_Omega0x;
-    const real_t t66 = (0.5)*x_quat_y;
-    const real_t t67 = (0.5)*x_quat_z;
-    const real_t t68 = (0.5)*x_quat_w;
-    const real_t t69 = (0.5)*x_quat_x;
-    const real_t t70 = x_quat_z*t0;
-    const real_t t71 = 2*t11;
+    const real_t t64 = (0.5)*v_Omega0x;
+    const real_t t65 = (0.5)*x_quat_y;
+    const real_t t66 = (0.5)*x_quat_z;
+    const real_t t67 = (0.5)*x_quat_w;
+    const real_t t68 = (0.5)*x_quat_x;
+    const real_t t69 = x_quat_z*t0;
+    const real_t t70 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -697,12 +718,12 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t65 - t66*v_Omega0y - t67*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t65 + t66*v_Omega0z - t67*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t65 + t68*v_Omega0y - t69*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t65 + t68*v_Omega0z + t69*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t71 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t70) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t70) + v_V0y*(-t7 - t71 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t64 - t65*v_Omega0y - t66*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t64 + t65*v_Omega0z - t66*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t64 + t67*v_Omega0y - t68*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t64 + t67*v_Omega0z + t68*v_Omega0y;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t70 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t69) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t69) + v_V0y*(-t7 - t70 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
@@ -734,7 +755,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1267 before CSE, 1049 after. */
+ * Operations: 1250 before CSE, 1021 after. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -758,7 +779,6 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t p_Jw = pw[12];
     const real_t p_sw = pw[13];
     const real_t p_kw = pw[14];
-    const real_t p_g = pw[15];
     const real_t b1_hz = pw[16];
     const real_t b1_I00 = pw[17];
     const real_t b1_I11 = pw[18];
@@ -777,6 +797,11 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t pc_5 = pw[31];
     const real_t pc_6 = pw[32];
     const real_t pc_7 = pw[33];
+    const real_t pc_8 = pw[34];
+    const real_t pc_9 = pw[35];
+    const real_t pc_10 = pw[36];
+    const real_t pc_11 = pw[37];
+    const real_t pc_12 = pw[38];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -969,39 +994,36 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
     const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
     const real_t b3_Wz = x_phibdot + v_Omega0z;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j, gravity as an upward base acceleration (eqs. 4, 5) */
-    const real_t b0_kvx = p_g*up0_x;
-    const real_t b0_kvy = p_g*up0_y;
-    const real_t b0_kvz = p_g*up0_z;
-    const real_t b2_kvx = b0_kvx*c2 + b0_kvy*s2 + b2_Vpy*x_phifdot;
-    const real_t b2_kvy = -b0_kvx*s2 + b0_kvy*c2 - b2_Vpx*x_phifdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b2_kvx = b2_Vpy*x_phifdot;
+    const real_t b2_kvy = -b2_Vpx*x_phifdot;
     const real_t b2_kwx = b2_Wpy*x_phifdot;
     const real_t b2_kwy = -b2_Wpx*x_phifdot;
-    const real_t b3_kvx = b0_kvx*c3 + b0_kvy*s3 + b3_Vpy*x_phibdot;
-    const real_t b3_kvy = -b0_kvx*s3 + b0_kvy*c3 - b3_Vpx*x_phibdot;
+    const real_t b3_kvx = b3_Vpy*x_phibdot;
+    const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
     const real_t t35 = -b1_hz*v_Omega0x + pc*v_V0y;
-    /* body wrenches M_j kappa_j + f_in,j + f_ext,j (eqs. 6, 8) */
-    const real_t b0_fvx = b0_kvx*pc + pc*v_Omega0y*v_V0z - t35*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc*v_Omega0y*v_V0z - t35*v_Omega0z;
     const real_t t36 = pc_2*v_V0z;
     const real_t t37 = x_V0x*pc + b1_hz*v_Omega0y;
-    const real_t b0_fvy = b0_kvy*pc + t36*v_Omega0x + t37*v_Omega0z;
-    const real_t b0_fvz = b0_kvz*pc + t35*v_Omega0x - t37*v_Omega0y;
-    const real_t t38 = x_V0x*b1_hz + b0_1_I11*v_Omega0y;
-    const real_t b0_fwx = b0_1_I22*v_Omega0y*v_Omega0z - b0_kvy*b1_hz + pc*v_V0y*v_V0z - t35*v_V0z - t38*v_Omega0z;
-    const real_t t39 = b0_1_I00*v_Omega0x - b1_hz*v_V0y;
-    const real_t b0_fwy = x_V0x*t36 - b0_1_I22*v_Omega0x*v_Omega0z + b0_kvx*b1_hz + t37*v_V0z + t39*v_Omega0z;
-    const real_t b0_fwz = x_V0x*t35 - t37*v_V0y + t38*v_Omega0x - t39*v_Omega0y;
-    const real_t t40 = p_Jr*x_psidot;
-    const real_t b1_fwx = t40*v_Omega0y;
-    const real_t b1_fwy = -t40*v_Omega0x;
-    const real_t t41 = b2_Vpz*p_mw;
-    const real_t t42 = b2_Wz*p_mw;
-    const real_t b2_fvx = -b2_Vpy*t42 + b2_Wpy*t41 + b2_kvx*p_mw;
-    const real_t b2_fvy = b2_Vpx*t42 - b2_Wpx*t41 + b2_kvy*p_mw;
-    const real_t t43 = b0_kvz*p_mw;
-    const real_t b2_fvz = -b2_Vpx*b2_Wpy*p_mw + b2_Vpy*b2_Wpx*p_mw + t43;
+    const real_t b0_fvy = t36*v_Omega0x + t37*v_Omega0z;
+    const real_t b0_fvz = t35*v_Omega0x - t37*v_Omega0y;
+    const real_t t38 = b0_1_I22*v_Omega0z;
+    const real_t t39 = x_V0x*b1_hz + b0_1_I11*v_Omega0y;
+    const real_t b0_fwx = pc*v_V0y*v_V0z - t35*v_V0z + t38*v_Omega0y - t39*v_Omega0z;
+    const real_t t40 = b0_1_I00*v_Omega0x - b1_hz*v_V0y;
+    const real_t b0_fwy = x_V0x*t36 + t37*v_V0z - t38*v_Omega0x + t40*v_Omega0z;
+    const real_t b0_fwz = x_V0x*t35 - t37*v_V0y + t39*v_Omega0x - t40*v_Omega0y;
+    const real_t t41 = p_Jr*x_psidot;
+    const real_t b1_fwx = t41*v_Omega0y;
+    const real_t b1_fwy = -t41*v_Omega0x;
+    const real_t t42 = b2_Vpz*p_mw;
+    const real_t t43 = b2_Wz*p_mw;
+    const real_t b2_fvx = -b2_Vpy*t43 + b2_Wpy*t42 + b2_kvx*p_mw;
+    const real_t b2_fvy = b2_Vpx*t43 - b2_Wpx*t42 + b2_kvy*p_mw;
+    const real_t b2_fvz = -b2_Vpx*b2_Wpy*p_mw + b2_Vpy*b2_Wpx*p_mw;
     const real_t t44 = b2_Wpy*b2_Wz;
     const real_t b2_fwx = p_Jw*t44 + p_Jwd*b2_kwx - p_Jwd*t44;
     const real_t t45 = b2_Wpx*b2_Wz;
@@ -1010,13 +1032,13 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t t47 = b3_Wz*p_mw;
     const real_t b3_fvx = -b3_Vpy*t47 + b3_Wpy*t46 + b3_kvx*p_mw;
     const real_t b3_fvy = b3_Vpx*t47 - b3_Wpx*t46 + b3_kvy*p_mw;
-    const real_t b3_fvz = -b3_Vpx*b3_Wpy*p_mw + b3_Vpy*b3_Wpx*p_mw + t43;
+    const real_t b3_fvz = -b3_Vpx*b3_Wpy*p_mw + b3_Vpy*b3_Wpx*p_mw;
     const real_t t48 = b3_Wpy*b3_Wz;
     const real_t b3_fwx = p_Jw*t48 + p_Jwd*b3_kwx - p_Jwd*t48;
     const real_t t49 = b3_Wpx*b3_Wz;
     const real_t b3_fwy = -p_Jw*t49 + p_Jwd*b3_kwy + p_Jwd*t49;
     const real_t t51 = b3_fvx*c3 - b3_fvy*s3;
-    /* backward recursion: bias wrenches F+ and joint forces Q+ (Appendix A) */
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t51;
     const real_t t52 = b3_fvx*s3 + b3_fvy*c3;
     const real_t c0_3_fvy = b0_fvy + t52;
@@ -1077,7 +1099,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z4*lu_a2_4_1);
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*lu_a1_2_0 - Hd_z3*lu_a1_3_0 - Hd_z4*lu_a1_4_0);
     const real_t Hd_z0 = lu_inv0*(-Hd_z1*front_skate_C0_1 - Hd_z2*front_skate_C0_4 - Hd_z3*front_skate_C0_5 - Hd_z4*front_skate_C0_3 - dt_front_skate_vP0);
-    /* M H and F - tau + M Hdot nu */
+    /* M H and F - tau */
     const real_t MH0_0 = H0_z2*c0_1_hz + pc_7;
     const real_t MH0_2 = H2_z2*c0_1_hz;
     const real_t MH1_0 = H0_z1*pc_7 + H0_z3*c0_2_hx - H0_z4*c0_1_hz;
@@ -1093,25 +1115,30 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t MH6_2 = H2_z3*p_Jr;
     const real_t t62 = H2_z3*p_Jw;
     const real_t MH7_2 = p_Jw + t62;
-    const real_t g0 = Hd_z2*c0_1_hz + c0_2_fvx;
-    const real_t g1 = Hd_z1*pc_7 + Hd_z3*c0_2_hx - Hd_z4*c0_1_hz + c0_2_fvy;
-    const real_t g2 = Hd_z0*pc_7 - Hd_z2*c0_2_hx + c0_2_fvz;
-    const real_t g3 = -Hd_z1*c0_1_hz + Hd_z3*c0_2_I02 + Hd_z4*c0_1_I00 + c0_1_fwx;
-    const real_t g4 = -Hd_z0*c0_2_hx + Hd_z2*c0_1_I11 + c0_1_fwy;
-    const real_t g5 = Hd_z1*c0_2_hx + Hd_z3*c0_1_I22 + Hd_z4*c0_2_I02_1 + c0_2_fwz;
-    const real_t g6 = Hd_z3*p_Jr - u_tau_psi;
-    const real_t t63 = Hd_z3*p_Jw;
-    const real_t g7 = p_kw*x_phif + t63 - u_tau_phif;
-    const real_t g8 = p_kw*x_phib + t63 - u_tau_phib;
-    /* projection on the kernel: H^T M H and H^T (F + M Hdot nu - tau) (eqs. 15, 16) */
+    const real_t g0 = c0_2_fvx + pc_8*up0_x;
+    const real_t t63 = c0_2_fvy + pc_8*up0_y;
+    const real_t g1 = t63;
+    const real_t t64 = c0_2_fvz + pc_8*up0_z;
+    const real_t g2 = t64;
+    const real_t t65 = c0_1_fwx + pc_9*up0_y;
+    const real_t g3 = t65;
+    const real_t t66 = c0_1_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g4 = t66;
+    const real_t t67 = c0_2_fwz + pc_12*up0_y;
+    const real_t g5 = t67;
+    const real_t g7 = p_kw*x_phif - u_tau_phif;
+    const real_t g8 = p_kw*x_phib - u_tau_phib;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
     const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH1_2 + H2_z2*MH4_2 + H2_z3*MH5_2 + H2_z4*MH3_2 + MH7_2;
     const real_t Mr2_3 = t62;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + g0;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + g7;
+    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH5_0 + Hd_z4*MH3_0 + g0;
+    const real_t fr1 = Hd_z3*p_Jr - u_tau_psi;
+    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + Hd_z0*MH2_2 + Hd_z1*MH1_2 + Hd_z2*MH4_2 + Hd_z3*MH5_2 + Hd_z4*MH3_2 + g7;
+    const real_t fr3 = Hd_z3*p_Jw + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1119,17 +1146,17 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_0*(nud_L1_0*nud_L1_0);
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t t64 = Mr0_0*nud_L2_0;
-    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t64);
+    const real_t t68 = Mr0_0*nud_L2_0;
+    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t68);
     const real_t nud_L3_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L3_0;
     const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t64);
+    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t68);
     const real_t nud_D3 = p_Jw - Mr0_0*(nud_L3_0*nud_L3_0) - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
     const real_t nud_Dinv3 = (1.0/nud_D3);
-    const real_t nud_y1 = fr0*nud_L1_0 - g6;
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_y3 = fr0*nud_L3_0 - g8 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
+    const real_t nud_y3 = fr0*nud_L3_0 - fr3 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
     const real_t nud_x3 = nud_Dinv3*nud_y3;
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
@@ -1140,11 +1167,11 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t aD2 = H0_z4*nud_x0 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD3 = H0_z2*nud_x0 + H2_z2*nud_x2 + Hd_z2;
     const real_t aD4 = H0_z3*nud_x0 + H2_z3*nud_x2 + Hd_z3;
-    const real_t res0 = aD0*pc_7 - aD2*c0_1_hz + aD4*c0_2_hx + c0_2_fvy;
-    const real_t res1 = aD1*pc_7 - aD3*c0_2_hx + c0_2_fvz;
-    const real_t res2 = -aD0*c0_1_hz + aD2*c0_1_I00 + aD4*c0_2_I02 + c0_1_fwx;
-    const real_t res3 = -aD1*c0_2_hx + aD3*c0_1_I11 + c0_1_fwy + c0_1_hz*nud_x0;
-    const real_t res4 = p_Jr*nud_x1 + p_Jw*nud_x2 + p_Jw*nud_x3 + aD0*c0_2_hx + aD2*c0_2_I02_1 + aD4*c0_1_I22 + c0_2_fwz;
+    const real_t res0 = aD0*pc_7 - aD2*c0_1_hz + aD4*c0_2_hx + t63;
+    const real_t res1 = aD1*pc_7 - aD3*c0_2_hx + t64;
+    const real_t res2 = -aD0*c0_1_hz + aD2*c0_1_I00 + aD4*c0_2_I02 + t65;
+    const real_t res3 = -aD1*c0_2_hx + aD3*c0_1_I11 + c0_1_hz*nud_x0 + t66;
+    const real_t res4 = p_Jr*nud_x1 + p_Jw*nud_x2 + p_Jw*nud_x3 + aD0*c0_2_hx + aD2*c0_2_I02_1 + aD4*c0_1_I22 + t67;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-front_skate_C0_1*lam_w0 + res0);
     const real_t lam_w2 = lu_inv2*(-front_skate_C0_4*lam_w0 - lam_w1*lu_a1_2_0 + res3);
@@ -1154,13 +1181,13 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2 - lam_w4*lu_L4_2;
     const real_t lam_u1 = -lam_u2*lu_L2_1 - lam_u3*lu_L3_1 + lam_w1 - lam_w4*lu_L4_1;
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 - lam_u3*lu_L3_0 + lam_w0 - lam_w4*lu_L4_0;
-    const real_t t65 = (0.5)*v_Omega0x;
-    const real_t t66 = (0.5)*x_quat_y;
-    const real_t t67 = (0.5)*x_quat_z;
-    const real_t t68 = (0.5)*x_quat_w;
-    const real_t t69 = (0.5)*x_quat_x;
-    const real_t t70 = x_quat_z*t0;
-    const real_t t71 = 2*t11;
+    const real_t t69 = (0.5)*v_Omega0x;
+    const real_t t70 = (0.5)*x_quat_y;
+    const real_t t71 = (0.5)*x_quat_z;
+    const real_t t72 = (0.5)*x_quat_w;
+    const real_t t73 = (0.5)*x_quat_x;
+    const real_t t74 = x_quat_z*t0;
+    const real_t t75 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -1175,12 +1202,12 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t65 - t66*v_Omega0y - t67*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t65 + t66*v_Omega0z - t67*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t65 + t68*v_Omega0y - t69*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t65 + t68*v_Omega0z + t69*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t71 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t70) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t70) + v_V0y*(-t7 - t71 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t69 - t70*v_Omega0y - t71*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t69 + t70*v_Omega0z - t71*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t69 + t72*v_Omega0y - t73*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t69 + t72*v_Omega0z + t73*v_Omega0y;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t75 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t74) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t74) + v_V0y*(-t7 - t75 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
@@ -1247,11 +1274,6 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t b1_hz = pw[16];
     const real_t b1_I00 = pw[17];
     const real_t b1_I11 = pw[18];
-    const real_t pc_8 = pw[34];
-    const real_t pc_9 = pw[35];
-    const real_t pc_10 = pw[36];
-    const real_t pc_11 = pw[37];
-    const real_t pc_12 = pw[38];
     const real_t pc_13 = pw[39];
     const real_t pc_14 = pw[40];
     const real_t pc_15 = pw[41];
@@ -1259,6 +1281,11 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t pc_17 = pw[43];
     const real_t pc_18 = pw[44];
     const real_t pc_19 = pw[45];
+    const real_t pc_20 = pw[46];
+    const real_t pc_21 = pw[47];
+    const real_t pc_22 = pw[48];
+    const real_t pc_23 = pw[49];
+    const real_t pc_24 = pw[50];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1435,8 +1462,8 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t b3_Wz = x_phibdot + v_Omega0z;
     const real_t t23 = (v_V0z*v_V0z);
     /* energy */
-    const real_t T = (x_V0x*x_V0x)*pc_14 + (0.5)*x_V0x*(x_V0x*p_mr + b1_hz*v_Omega0y) + (b1_Wz*b1_Wz)*pc_11 + (b2_Vpx*b2_Vpx)*pc_16 + (b2_Vpy*b2_Vpy)*pc_16 + (b2_Vpz*b2_Vpz)*pc_16 + (b2_Wpx*b2_Wpx)*pc_13 + (b2_Wpy*b2_Wpy)*pc_13 + (b2_Wz*b2_Wz)*pc_12 + (b3_Vpx*b3_Vpx)*pc_16 + (b3_Vpy*b3_Vpy)*pc_16 + (b3_Vpz*b3_Vpz)*pc_16 + (b3_Wpx*b3_Wpx)*pc_13 + (b3_Wpy*b3_Wpy)*pc_13 + (b3_Wz*b3_Wz)*pc_12 + pc_10*(v_Omega0z*v_Omega0z) + pc_14*t23 + pc_14*(v_V0y*v_V0y) + pc_15*t23 + pc_8*(v_Omega0x*v_Omega0x) + pc_9*(v_Omega0y*v_Omega0y) + (0.5)*v_Omega0x*(b1_I00*v_Omega0x - b1_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b1_hz + b1_I11*v_Omega0y) + (0.5)*v_V0y*(-b1_hz*v_Omega0x + p_mr*v_V0y);
-    const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_17*(x_phib*x_phib) + pc_17*(x_phif*x_phif) + pc_18*x_pos_z + pc_19*(b2_z + x_pos_z) + pc_19*(b3_z + x_pos_z);
+    const real_t T = (x_V0x*x_V0x)*pc_19 + (0.5)*x_V0x*(x_V0x*p_mr + b1_hz*v_Omega0y) + (b1_Wz*b1_Wz)*pc_16 + (b2_Vpx*b2_Vpx)*pc_21 + (b2_Vpy*b2_Vpy)*pc_21 + (b2_Vpz*b2_Vpz)*pc_21 + (b2_Wpx*b2_Wpx)*pc_18 + (b2_Wpy*b2_Wpy)*pc_18 + (b2_Wz*b2_Wz)*pc_17 + (b3_Vpx*b3_Vpx)*pc_21 + (b3_Vpy*b3_Vpy)*pc_21 + (b3_Vpz*b3_Vpz)*pc_21 + (b3_Wpx*b3_Wpx)*pc_18 + (b3_Wpy*b3_Wpy)*pc_18 + (b3_Wz*b3_Wz)*pc_17 + pc_13*(v_Omega0x*v_Omega0x) + pc_14*(v_Omega0y*v_Omega0y) + pc_15*(v_Omega0z*v_Omega0z) + pc_19*t23 + pc_19*(v_V0y*v_V0y) + pc_20*t23 + (0.5)*v_Omega0x*(b1_I00*v_Omega0x - b1_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b1_hz + b1_I11*v_Omega0y) + (0.5)*v_V0y*(-b1_hz*v_Omega0x + p_mr*v_V0y);
+    const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_22*(x_phib*x_phib) + pc_22*(x_phif*x_phif) + pc_23*x_pos_z + pc_24*(b2_z + x_pos_z) + pc_24*(b3_z + x_pos_z);
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
