@@ -247,9 +247,12 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
             wrench.append(_rotor_wrench(scope, model.bodies[st.index], st))
             continue
         # M_j kappa_j + f_in,j, with the rotors it carries (f_ext,j, the weight, acts on the subtrees)
-        fin = S.bias_wrench_inertial(carried[st.index], st.frame_twist, st.twist)
-        fa = S.inertia_times_twist(carried[st.index], st.bias_acc)
-        w = (S.add(fin[0], fa[0]), S.add(fin[1], fa[1]))
+        if st.frame_twist is st.twist:
+            w = S.body_wrench(carried[st.index], st.twist, st.bias_acc)
+        else:                       # a lone wheel in a non-spinning frame (root_spin_axis)
+            fin = S.bias_wrench_inertial(carried[st.index], st.frame_twist, st.twist)
+            fa = S.inertia_times_twist(carried[st.index], st.bias_acc)
+            w = (S.add(fin[0], fa[0]), S.add(fin[1], fa[1]))
         wrench.append((scope.lets(f"b{st.index}_fv", w[0], "xyz"), scope.lets(f"b{st.index}_fw", w[1], "xyz")))
     M = [[sp.Integer(0)] * N for _ in range(N)]
     F = [sp.Integer(0)] * N

@@ -179,6 +179,29 @@ def bias_wrench_inertial(inertia, frame_twist, twist):
     return (cross(Wf, Pm), add(cross(Vf, Pm), cross(Wf, L)))
 
 
+def body_wrench(inertia, twist, bias_acc):
+    """M kappa - ad_eta^T M eta (eqs. 6, 8) of a body whose frame moves with it, written about
+    the mass centre c = h / m: with v_G = V + Omega x c the velocity of the centre,
+
+        f = m (kappa_v + kappa_w x c + Omega x v_G),   n_O = I_G kappa_w + Omega x I_G Omega + c x f,
+
+    I_G = I_O - m (|c|^2 1 - c c^T). Equal to the momentum form (M kappa plus
+    (Omega x p, V x p + Omega x L_O)) term by term, without its two cross products V x p and
+    h x V; c and I_G depend on the parameters alone."""
+    m, h, I = inertia
+    if m == 0:
+        return ((0, 0, 0), add(matvec(I, bias_acc[1]), cross(twist[1], matvec(I, twist[1]))))
+    c = scale(1 / m, h)
+    c2 = dot(c, c)
+    IG = tuple(tuple(I[i][j] - m * ((c2 if i == j else 0) - c[i] * c[j]) for j in range(3)) for i in range(3))
+    V, W = twist
+    kv, kw = bias_acc
+    vG = add(V, cross(W, c))
+    f = scale(m, add(add(kv, cross(kw, c)), cross(W, vG)))
+    n = add(add(matvec(IG, kw), cross(W, matvec(IG, W))), cross(c, f))
+    return f, n
+
+
 def kinetic_energy(inertia, twist):
     """1/2 eta^T M eta."""
     Pm, L = inertia_times_twist(inertia, twist)

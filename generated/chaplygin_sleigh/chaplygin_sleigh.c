@@ -88,7 +88,7 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 22 before CSE, 15 after. */
+ * Operations: 56 before CSE, 34 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[0];
@@ -110,14 +110,32 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t b0_I11 = p_Iyy + p_m*(t1 + t3);
     const real_t b0_I02_0 = t2;
     const real_t b0_I22 = p_Izz + p_m*t3;
+    const real_t t4 = (1.0/p_m);
+    const real_t t5 = b0_hx*t4;
     /* parameter-only subexpressions */
-    const real_t pc = p_g*p_m;
-    const real_t t4 = b0_hz*p_g;
-    const real_t pc_1 = -t4;
-    const real_t pc_2 = t4;
-    const real_t t5 = b0_hx*p_g;
-    const real_t pc_3 = -t5;
-    const real_t pc_4 = t5;
+    const real_t pc = -t5;
+    const real_t pc_1 = t5;
+    const real_t t6 = b0_hz*t4;
+    const real_t pc_2 = -t6;
+    const real_t pc_3 = t6;
+    const real_t t7 = (b0_hx*b0_hx);
+    const real_t pc_4 = b0_I22 - t4*t7;
+    const real_t t8 = b0_hz*t5;
+    const real_t pc_5 = b0_I02_0 + t8;
+    const real_t t10 = (b0_hz*b0_hz);
+    const real_t t9 = (1.0/(p_m*p_m));
+    const real_t t11 = b0_I11 - p_m*(t10*t9 + t7*t9);
+    const real_t pc_6 = -t11;
+    const real_t pc_7 = b0_I02 + t8;
+    const real_t pc_8 = b0_I00 - t10*t4;
+    const real_t pc_9 = t11;
+    const real_t pc_10 = p_g*p_m;
+    const real_t t12 = b0_hz*p_g;
+    const real_t pc_11 = -t12;
+    const real_t pc_12 = t12;
+    const real_t t13 = b0_hx*p_g;
+    const real_t pc_13 = -t13;
+    const real_t pc_14 = t13;
     const real_t out0_ = p_m;  /* m */
     const real_t out1_ = p_a;  /* a */
     const real_t out2_ = p_hc;  /* hc */
@@ -137,11 +155,24 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t out16_ = pc_2;  /* pc_2 */
     const real_t out17_ = pc_3;  /* pc_3 */
     const real_t out18_ = pc_4;  /* pc_4 */
+    const real_t out19_ = pc_5;  /* pc_5 */
+    const real_t out20_ = pc_6;  /* pc_6 */
+    const real_t out21_ = pc_7;  /* pc_7 */
+    const real_t out22_ = pc_8;  /* pc_8 */
+    const real_t out23_ = pc_9;  /* pc_9 */
+    const real_t out24_ = pc_10;  /* pc_10 */
+    const real_t out25_ = pc_11;  /* pc_11 */
+    const real_t out26_ = pc_12;  /* pc_12 */
+    const real_t out27_ = pc_13;  /* pc_13 */
+    const real_t out28_ = pc_14;  /* pc_14 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
 out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
+out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
+out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
+out28_ - out28_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -161,12 +192,22 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return CH
     pw[16] = out16_;
     pw[17] = out17_;
     pw[18] = out18_;
+    pw[19] = out19_;
+    pw[20] = out20_;
+    pw[21] = out21_;
+    pw[22] = out22_;
+    pw[23] = out23_;
+    pw[24] = out24_;
+    pw[25] = out25_;
+    pw[26] = out26_;
+    pw[27] = out27_;
+    pw[28] = out28_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 495 before CSE, 363 after. */
+ * Operations: 482 before CSE, 352 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -189,6 +230,16 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t pc_2 = pw[16];
     const real_t pc_3 = pw[17];
     const real_t pc_4 = pw[18];
+    const real_t pc_5 = pw[19];
+    const real_t pc_6 = pw[20];
+    const real_t pc_7 = pw[21];
+    const real_t pc_8 = pw[22];
+    const real_t pc_9 = pw[23];
+    const real_t pc_10 = pw[24];
+    const real_t pc_11 = pw[25];
+    const real_t pc_12 = pw[26];
+    const real_t pc_13 = pw[27];
+    const real_t pc_14 = pw[28];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -258,35 +309,37 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t18 = -b0_hx*v_Omega0y + p_m*v_V0z;
-    const real_t t19 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
+    const real_t t18 = pc*v_Omega0y + v_V0z;
+    const real_t t19 = x_Omega0z*pc_1 + pc_2*v_Omega0x + v_V0y;
+    const real_t t20 = -x_Omega0z*t19 + t18*v_Omega0y;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = -x_Omega0z*t19 + t18*v_Omega0y;
-    const real_t t20 = x_V0x*p_m + b0_hz*v_Omega0y;
-    const real_t b0_fvy = x_Omega0z*t20 - t18*v_Omega0x;
-    const real_t b0_fvz = t19*v_Omega0x - t20*v_Omega0y;
-    const real_t t21 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
-    const real_t t22 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = -x_Omega0z*t21 + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
-    const real_t t23 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 + t20*v_V0z - t22*v_Omega0x;
-    const real_t b0_fwz = x_V0x*t19 - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
-    const real_t t24 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t25 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t26 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = p_m*t20;
+    const real_t t21 = x_V0x + pc_3*v_Omega0y;
+    const real_t t22 = x_Omega0z*t21 - t18*v_Omega0x;
+    const real_t b0_fvy = p_m*t22;
+    const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
+    const real_t b0_fvz = p_m*t23;
+    const real_t t24 = x_Omega0z*pc_4 + pc_5*v_Omega0x;
+    const real_t b0_fwx = x_Omega0z*pc_6*v_Omega0y - b0_hz*t22 + t24*v_Omega0y;
+    const real_t t25 = x_Omega0z*pc_7 + pc_8*v_Omega0x;
+    const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
+    const real_t b0_fwz = b0_hx*t22 + pc_9*v_Omega0x*v_Omega0y - t25*v_Omega0y;
+    const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
+    const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
+    const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t24 + t25*v_V0y + t26*v_V0z;
-    const real_t dt_blade_lat2 = 2*t25*up0_y + 2*t26*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t26 + t27*v_V0y + t28*v_V0z;
+    const real_t dt_blade_lat2 = 2*t27*up0_y + 2*t28*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t26 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t25 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t28 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t27 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t27 = 0.25*x_Omega0z;
-    const real_t t28 = t25*(0.5*x_Omega0z + v_V0y);
-    const real_t t29 = 0.25*v_Omega0x;
-    const real_t t30 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t24*(x_V0x - t27) + t26*(t29 - t30 + v_V0z) + t28;
-    const real_t dt_right_vP0 = t24*(x_V0x + t27) + t26*(-t29 - t30 + v_V0z) + t28;
+    const real_t t29 = 0.25*x_Omega0z;
+    const real_t t30 = t27*(0.5*x_Omega0z + v_V0y);
+    const real_t t31 = 0.25*v_Omega0x;
+    const real_t t32 = 0.5*v_Omega0y;
+    const real_t dt_left_vP0 = t26*(x_V0x - t29) + t28*(t31 - t32 + v_V0z) + t30;
+    const real_t dt_right_vP0 = t26*(x_V0x + t29) + t28*(-t31 - t32 + v_V0z) + t30;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
     const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP0*lu_L2_0 - dt_left_vP0;
@@ -307,12 +360,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
-    const real_t g0 = b0_fvx + pc*up0_x;
-    const real_t g1 = b0_fvy + pc*up0_y;
-    const real_t g2 = b0_fvz + pc*up0_z;
-    const real_t g3 = b0_fwx + pc_1*up0_y;
-    const real_t g4 = b0_fwy + pc_2*up0_x + pc_3*up0_z;
-    const real_t g5 = b0_fwz + pc_4*up0_y;
+    const real_t g0 = b0_fvx + pc_10*up0_x;
+    const real_t g1 = b0_fvy + pc_10*up0_y;
+    const real_t g2 = b0_fvz + pc_10*up0_z;
+    const real_t g3 = b0_fwx + pc_11*up0_y;
+    const real_t g4 = b0_fwy + pc_12*up0_x + pc_13*up0_z;
+    const real_t g5 = b0_fwz + pc_14*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
@@ -327,11 +380,11 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t31 = (0.5)*x_Omega0z;
-    const real_t t32 = (0.5)*v_Omega0x;
-    const real_t t33 = (0.5)*v_Omega0y;
-    const real_t t34 = x_quat_z*t0;
-    const real_t t35 = 2*t11;
+    const real_t t33 = (0.5)*x_Omega0z;
+    const real_t t34 = (0.5)*v_Omega0x;
+    const real_t t35 = (0.5)*v_Omega0y;
+    const real_t t36 = x_quat_z*t0;
+    const real_t t37 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -342,12 +395,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t32 - x_quat_y*t33 - x_quat_z*t31;  /* quat_w */
-    const real_t out1_ = x_quat_w*t32 + x_quat_y*t31 - x_quat_z*t33;  /* quat_x */
-    const real_t out2_ = x_quat_w*t33 - x_quat_x*t31 + x_quat_z*t32;  /* quat_y */
-    const real_t out3_ = x_quat_w*t31 + x_quat_x*t33 - x_quat_y*t32;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t35 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t34) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t34) + v_V0y*(-t35 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t34 - x_quat_y*t35 - x_quat_z*t33;  /* quat_w */
+    const real_t out1_ = x_quat_w*t34 + x_quat_y*t33 - x_quat_z*t35;  /* quat_x */
+    const real_t out2_ = x_quat_w*t35 - x_quat_x*t33 + x_quat_z*t34;  /* quat_y */
+    const real_t out3_ = x_quat_w*t33 + x_quat_x*t35 - x_quat_y*t34;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t37 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t36) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t36) + v_V0y*(-t37 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
@@ -368,7 +421,7 @@ out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 559 before CSE, 417 after. */
+ * Operations: 546 before CSE, 406 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -391,6 +444,16 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t pc_2 = pw[16];
     const real_t pc_3 = pw[17];
     const real_t pc_4 = pw[18];
+    const real_t pc_5 = pw[19];
+    const real_t pc_6 = pw[20];
+    const real_t pc_7 = pw[21];
+    const real_t pc_8 = pw[22];
+    const real_t pc_9 = pw[23];
+    const real_t pc_10 = pw[24];
+    const real_t pc_11 = pw[25];
+    const real_t pc_12 = pw[26];
+    const real_t pc_13 = pw[27];
+    const real_t pc_14 = pw[28];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -460,35 +523,37 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t18 = -b0_hx*v_Omega0y + p_m*v_V0z;
-    const real_t t19 = x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y;
+    const real_t t18 = pc*v_Omega0y + v_V0z;
+    const real_t t19 = x_Omega0z*pc_1 + pc_2*v_Omega0x + v_V0y;
+    const real_t t20 = -x_Omega0z*t19 + t18*v_Omega0y;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = -x_Omega0z*t19 + t18*v_Omega0y;
-    const real_t t20 = x_V0x*p_m + b0_hz*v_Omega0y;
-    const real_t b0_fvy = x_Omega0z*t20 - t18*v_Omega0x;
-    const real_t b0_fvz = t19*v_Omega0x - t20*v_Omega0y;
-    const real_t t21 = x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z;
-    const real_t t22 = x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y;
-    const real_t b0_fwx = -x_Omega0z*t21 + t18*v_V0y - t19*v_V0z + t22*v_Omega0y;
-    const real_t t23 = x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y;
-    const real_t b0_fwy = x_Omega0z*t23 - x_V0x*t18 + t20*v_V0z - t22*v_Omega0x;
-    const real_t b0_fwz = x_V0x*t19 - t20*v_V0y + t21*v_Omega0x - t23*v_Omega0y;
-    const real_t t24 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t25 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t26 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = p_m*t20;
+    const real_t t21 = x_V0x + pc_3*v_Omega0y;
+    const real_t t22 = x_Omega0z*t21 - t18*v_Omega0x;
+    const real_t b0_fvy = p_m*t22;
+    const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
+    const real_t b0_fvz = p_m*t23;
+    const real_t t24 = x_Omega0z*pc_4 + pc_5*v_Omega0x;
+    const real_t b0_fwx = x_Omega0z*pc_6*v_Omega0y - b0_hz*t22 + t24*v_Omega0y;
+    const real_t t25 = x_Omega0z*pc_7 + pc_8*v_Omega0x;
+    const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
+    const real_t b0_fwz = b0_hx*t22 + pc_9*v_Omega0x*v_Omega0y - t25*v_Omega0y;
+    const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
+    const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
+    const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t24 + t25*v_V0y + t26*v_V0z;
-    const real_t dt_blade_lat2 = 2*t25*up0_y + 2*t26*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t26 + t27*v_V0y + t28*v_V0z;
+    const real_t dt_blade_lat2 = 2*t27*up0_y + 2*t28*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t26 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t25 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t28 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t27 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t27 = 0.25*x_Omega0z;
-    const real_t t28 = t25*(0.5*x_Omega0z + v_V0y);
-    const real_t t29 = 0.25*v_Omega0x;
-    const real_t t30 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t24*(x_V0x - t27) + t26*(t29 - t30 + v_V0z) + t28;
-    const real_t dt_right_vP0 = t24*(x_V0x + t27) + t26*(-t29 - t30 + v_V0z) + t28;
+    const real_t t29 = 0.25*x_Omega0z;
+    const real_t t30 = t27*(0.5*x_Omega0z + v_V0y);
+    const real_t t31 = 0.25*v_Omega0x;
+    const real_t t32 = 0.5*v_Omega0y;
+    const real_t dt_left_vP0 = t26*(x_V0x - t29) + t28*(t31 - t32 + v_V0z) + t30;
+    const real_t dt_right_vP0 = t26*(x_V0x + t29) + t28*(-t31 - t32 + v_V0z) + t30;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
     const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP0*lu_L2_0 - dt_left_vP0;
@@ -509,16 +574,16 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
-    const real_t g0 = b0_fvx + pc*up0_x;
-    const real_t t31 = b0_fvy + pc*up0_y;
-    const real_t g1 = t31;
-    const real_t t32 = b0_fvz + pc*up0_z;
-    const real_t g2 = t32;
-    const real_t t33 = b0_fwx + pc_1*up0_y;
-    const real_t g3 = t33;
-    const real_t t34 = b0_fwy + pc_2*up0_x + pc_3*up0_z;
-    const real_t g4 = t34;
-    const real_t g5 = b0_fwz + pc_4*up0_y;
+    const real_t g0 = b0_fvx + pc_10*up0_x;
+    const real_t t33 = b0_fvy + pc_10*up0_y;
+    const real_t g1 = t33;
+    const real_t t34 = b0_fvz + pc_10*up0_z;
+    const real_t g2 = t34;
+    const real_t t35 = b0_fwx + pc_11*up0_y;
+    const real_t g3 = t35;
+    const real_t t36 = b0_fwy + pc_12*up0_x + pc_13*up0_z;
+    const real_t g4 = t36;
+    const real_t g5 = b0_fwz + pc_14*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
@@ -538,10 +603,10 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
     const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
-    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t31;
-    const real_t res1 = aD1*p_m - aD3*b0_hx + t32;
-    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t33;
-    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t34;
+    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t33;
+    const real_t res1 = aD1*p_m - aD3*b0_hx + t34;
+    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t35;
+    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t36;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
     const real_t lam_w2 = lu_inv2*res3;
@@ -549,11 +614,11 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
     const real_t lam_u1 = -lam_u2*lu_L2_1 + lam_w1 - lam_w3*lu_L3_1;
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 + lam_w0 - lam_w3*lu_L3_0;
-    const real_t t35 = (0.5)*x_Omega0z;
-    const real_t t36 = (0.5)*v_Omega0x;
-    const real_t t37 = (0.5)*v_Omega0y;
-    const real_t t38 = x_quat_z*t0;
-    const real_t t39 = 2*t11;
+    const real_t t37 = (0.5)*x_Omega0z;
+    const real_t t38 = (0.5)*v_Omega0x;
+    const real_t t39 = (0.5)*v_Omega0y;
+    const real_t t40 = x_quat_z*t0;
+    const real_t t41 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -564,12 +629,12 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t36 - x_quat_y*t37 - x_quat_z*t35;  /* quat_w */
-    const real_t out1_ = x_quat_w*t36 + x_quat_y*t35 - x_quat_z*t37;  /* quat_x */
-    const real_t out2_ = x_quat_w*t37 - x_quat_x*t35 + x_quat_z*t36;  /* quat_y */
-    const real_t out3_ = x_quat_w*t35 + x_quat_x*t37 - x_quat_y*t36;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t39 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t38) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t38) + v_V0y*(-t39 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t38 - x_quat_y*t39 - x_quat_z*t37;  /* quat_w */
+    const real_t out1_ = x_quat_w*t38 + x_quat_y*t37 - x_quat_z*t39;  /* quat_x */
+    const real_t out2_ = x_quat_w*t39 - x_quat_x*t37 + x_quat_z*t38;  /* quat_y */
+    const real_t out3_ = x_quat_w*t37 + x_quat_x*t39 - x_quat_y*t38;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t41 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t40) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t40) + v_V0y*(-t41 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */

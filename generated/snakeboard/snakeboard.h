@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, psidot, phifdot, phibdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): rotor.
- * Total operations after CSE (all functions): 3076.
+ * Total operations after CSE (all functions): 3036.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * SNAKEBOARD_OK (0) or an error status, and writes its outputs only on success.
@@ -32,7 +32,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_NV 4          /* independent (reduced) velocities */
 #define SNAKEBOARD_NIN 3         /* inputs: joint torques */
 #define SNAKEBOARD_NP 16          /* parameters */
-#define SNAKEBOARD_NPW 51         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define SNAKEBOARD_NPW 54         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define SNAKEBOARD_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define SNAKEBOARD_NHOL 4        /* holonomic constraints (contact heights) */
 #define SNAKEBOARD_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -197,15 +197,15 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 45. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 51. */
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 922. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 902. */
 int snakeboard_rhs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1021. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1001. */
 int snakeboard_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.

@@ -92,7 +92,7 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 68 before CSE, 35 after. */
+ * Operations: 124 before CSE, 52 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[0];
@@ -142,27 +142,43 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t lu_a4_4_3 = t7;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t t8 = p_mb + 2*p_mw;
+    const real_t t9 = (1.0/t8);
+    const real_t t10 = b0_2_hy*t9;
     /* parameter-only subexpressions */
-    const real_t pc = t8;
-    const real_t pc_0 = -0.5*p_r;
-    const real_t pc_1 = p_g*t8;
-    const real_t t9 = c0_1_hy*p_g;
-    const real_t pc_2 = t9;
-    const real_t t10 = b0_hz*p_g;
+    const real_t pc = t10;
+    const real_t t11 = b0_hz*t9;
+    const real_t pc_0 = -t11;
+    const real_t pc_1 = t8;
+    const real_t pc_2 = t11;
     const real_t pc_3 = -t10;
-    const real_t pc_4 = t10;
-    const real_t pc_5 = -t9;
-    const real_t pc_6 = (0.5)*p_Ibz;
-    const real_t pc_7 = (0.5)*p_Iwa;
-    const real_t pc_8 = (0.5)*p_mb;
-    const real_t pc_9 = (0.5)*p_mw;
-    const real_t pc_10 = p_g*p_mw;
-    const real_t t11 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t12 = (b0_2_hy*b0_2_hy);
+    const real_t pc_4 = b0_2_I22 - t12*t9;
+    const real_t pc_5 = b0_hz*t10;
+    const real_t t13 = (b0_hz*b0_hz);
+    const real_t pc_6 = b0_2_I11 - t13*t9;
+    const real_t t14 = (1.0/(t8*t8));
+    const real_t t15 = b0_2_I00 - t8*(t12*t14 + t13*t14);
+    const real_t pc_7 = t15;
+    const real_t pc_8 = -t15;
+    const real_t pc_9 = -0.5*p_r;
+    const real_t pc_10 = p_g*t8;
+    const real_t t16 = c0_1_hy*p_g;
+    const real_t pc_11 = t16;
+    const real_t t17 = b0_hz*p_g;
+    const real_t pc_12 = -t17;
+    const real_t pc_13 = t17;
+    const real_t pc_14 = -t16;
+    const real_t pc_15 = (0.5)*p_Ibz;
+    const real_t pc_16 = (0.5)*p_Iwa;
+    const real_t pc_17 = (0.5)*p_mb;
+    const real_t pc_18 = (0.5)*p_mw;
+    const real_t pc_19 = p_g*p_mw;
+    const real_t t18 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(t11 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t11 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t18 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t18 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t11 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t18 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_l;  /* l */
@@ -179,27 +195,33 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t out12_ = b0_I00;  /* b0_I00 */
     const real_t out13_ = b0_I11;  /* b0_I11 */
     const real_t out14_ = b0_2_hy;  /* b0_2_hy */
-    const real_t out15_ = b0_2_I00;  /* b0_2_I00 */
-    const real_t out16_ = b0_2_I11;  /* b0_2_I11 */
-    const real_t out17_ = b0_2_I22;  /* b0_2_I22 */
-    const real_t out18_ = c0_1_hy;  /* c0_1_hy */
-    const real_t out19_ = c0_1_I00;  /* c0_1_I00 */
-    const real_t out20_ = c0_1_I11;  /* c0_1_I11 */
-    const real_t out21_ = c0_1_I22;  /* c0_1_I22 */
-    const real_t out22_ = lu_inv2;  /* lu_inv2 */
-    const real_t out23_ = lu_inv4;  /* lu_inv4 */
-    const real_t out24_ = pc;  /* pc */
-    const real_t out25_ = pc_0;  /* pc_0 */
-    const real_t out26_ = pc_1;  /* pc_1 */
-    const real_t out27_ = pc_2;  /* pc_2 */
-    const real_t out28_ = pc_3;  /* pc_3 */
-    const real_t out29_ = pc_4;  /* pc_4 */
-    const real_t out30_ = pc_5;  /* pc_5 */
-    const real_t out31_ = pc_6;  /* pc_6 */
-    const real_t out32_ = pc_7;  /* pc_7 */
-    const real_t out33_ = pc_8;  /* pc_8 */
-    const real_t out34_ = pc_9;  /* pc_9 */
-    const real_t out35_ = pc_10;  /* pc_10 */
+    const real_t out15_ = c0_1_hy;  /* c0_1_hy */
+    const real_t out16_ = c0_1_I00;  /* c0_1_I00 */
+    const real_t out17_ = c0_1_I11;  /* c0_1_I11 */
+    const real_t out18_ = c0_1_I22;  /* c0_1_I22 */
+    const real_t out19_ = lu_inv2;  /* lu_inv2 */
+    const real_t out20_ = lu_inv4;  /* lu_inv4 */
+    const real_t out21_ = pc;  /* pc */
+    const real_t out22_ = pc_0;  /* pc_0 */
+    const real_t out23_ = pc_1;  /* pc_1 */
+    const real_t out24_ = pc_2;  /* pc_2 */
+    const real_t out25_ = pc_3;  /* pc_3 */
+    const real_t out26_ = pc_4;  /* pc_4 */
+    const real_t out27_ = pc_5;  /* pc_5 */
+    const real_t out28_ = pc_6;  /* pc_6 */
+    const real_t out29_ = pc_7;  /* pc_7 */
+    const real_t out30_ = pc_8;  /* pc_8 */
+    const real_t out31_ = pc_9;  /* pc_9 */
+    const real_t out32_ = pc_10;  /* pc_10 */
+    const real_t out33_ = pc_11;  /* pc_11 */
+    const real_t out34_ = pc_12;  /* pc_12 */
+    const real_t out35_ = pc_13;  /* pc_13 */
+    const real_t out36_ = pc_14;  /* pc_14 */
+    const real_t out37_ = pc_15;  /* pc_15 */
+    const real_t out38_ = pc_16;  /* pc_16 */
+    const real_t out39_ = pc_17;  /* pc_17 */
+    const real_t out40_ = pc_18;  /* pc_18 */
+    const real_t out41_ = pc_19;  /* pc_19 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -208,7 +230,9 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ -
 out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
 out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
 out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
-out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
+out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
+out40_ - out40_ == 0 && out41_ - out41_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -245,12 +269,18 @@ out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ -
     pw[33] = out33_;
     pw[34] = out34_;
     pw[35] = out35_;
+    pw[36] = out36_;
+    pw[37] = out37_;
+    pw[38] = out38_;
+    pw[39] = out39_;
+    pw[40] = out40_;
+    pw[41] = out41_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 589 before CSE, 476 after. */
+ * Operations: 584 before CSE, 469 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[0];
@@ -267,22 +297,28 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t p_Iwa = pw[9];
     const real_t b0_hz = pw[11];
     const real_t b0_2_hy = pw[14];
-    const real_t b0_2_I00 = pw[15];
-    const real_t b0_2_I11 = pw[16];
-    const real_t b0_2_I22 = pw[17];
-    const real_t c0_1_hy = pw[18];
-    const real_t c0_1_I00 = pw[19];
-    const real_t c0_1_I11 = pw[20];
-    const real_t c0_1_I22 = pw[21];
-    const real_t lu_inv2 = pw[22];
-    const real_t lu_inv4 = pw[23];
-    const real_t pc = pw[24];
-    const real_t pc_0 = pw[25];
-    const real_t pc_1 = pw[26];
-    const real_t pc_2 = pw[27];
-    const real_t pc_3 = pw[28];
-    const real_t pc_4 = pw[29];
-    const real_t pc_5 = pw[30];
+    const real_t c0_1_hy = pw[15];
+    const real_t c0_1_I00 = pw[16];
+    const real_t c0_1_I11 = pw[17];
+    const real_t c0_1_I22 = pw[18];
+    const real_t lu_inv2 = pw[19];
+    const real_t lu_inv4 = pw[20];
+    const real_t pc = pw[21];
+    const real_t pc_0 = pw[22];
+    const real_t pc_1 = pw[23];
+    const real_t pc_2 = pw[24];
+    const real_t pc_3 = pw[25];
+    const real_t pc_4 = pw[26];
+    const real_t pc_5 = pw[27];
+    const real_t pc_6 = pw[28];
+    const real_t pc_7 = pw[29];
+    const real_t pc_8 = pw[30];
+    const real_t pc_9 = pw[31];
+    const real_t pc_10 = pw[32];
+    const real_t pc_11 = pw[33];
+    const real_t pc_12 = pw[34];
+    const real_t pc_13 = pw[35];
+    const real_t pc_14 = pw[36];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -341,47 +377,49 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
     const real_t v_Omega0z = vD4;
-    const real_t t14 = b0_2_hy*v_Omega0x + pc*v_V0z;
-    const real_t t15 = -b0_hz*v_Omega0x + pc*v_V0y;
+    const real_t t14 = pc*v_Omega0x + v_V0z;
+    const real_t t15 = pc_0*v_Omega0x + v_V0y;
+    const real_t t16 = x_Omega0y*t14 - t15*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = x_Omega0y*t14 - t15*v_Omega0z;
+    const real_t b0_fvx = pc_1*t16;
     const real_t v_V0x = vD0;
-    const real_t t16 = x_Omega0y*b0_hz - b0_2_hy*v_Omega0z + pc*v_V0x;
-    const real_t b0_fvy = -t14*v_Omega0x + t16*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t16 + t15*v_Omega0x;
-    const real_t t17 = b0_2_I22*v_Omega0z - b0_2_hy*v_V0x;
-    const real_t t18 = x_Omega0y*b0_2_I11 + b0_hz*v_V0x;
-    const real_t b0_fwx = x_Omega0y*t17 + t14*v_V0y - t15*v_V0z - t18*v_Omega0z;
-    const real_t t19 = b0_2_I00*v_Omega0x + b0_2_hy*v_V0z - b0_hz*v_V0y;
-    const real_t b0_fwy = -t14*v_V0x + t16*v_V0z - t17*v_Omega0x + t19*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t19 + t15*v_V0x - t16*v_V0y + t18*v_Omega0x;
-    const real_t t20 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -t20*v_Omega0z;
-    const real_t b1_fwy = -t20*v_Omega0x;
-    const real_t t21 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -t21*v_Omega0z;
-    const real_t b2_fwy = -t21*v_Omega0x;
+    const real_t t17 = x_Omega0y*pc_2 + pc_3*v_Omega0z + v_V0x;
+    const real_t t18 = -t14*v_Omega0x + t17*v_Omega0z;
+    const real_t b0_fvy = pc_1*t18;
+    const real_t t19 = -x_Omega0y*t17 + t15*v_Omega0x;
+    const real_t b0_fvz = pc_1*t19;
+    const real_t t20 = x_Omega0y*pc_5 + pc_4*v_Omega0z;
+    const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0z;
+    const real_t b0_fwx = x_Omega0y*t20 + b0_2_hy*t19 - b0_hz*t18 - t21*v_Omega0z;
+    const real_t b0_fwy = b0_hz*t16 + pc_7*v_Omega0x*v_Omega0z - t20*v_Omega0x;
+    const real_t b0_fwz = x_Omega0y*pc_8*v_Omega0x - b0_2_hy*t16 + t21*v_Omega0x;
+    const real_t t22 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -t22*v_Omega0z;
+    const real_t b1_fwy = -t22*v_Omega0x;
+    const real_t t23 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -t23*v_Omega0z;
+    const real_t b2_fwy = -t23*v_Omega0x;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_2_fwx = b0_fwx + b2_fwx;
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t22 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t23 = x_Omega0y*up0_x - up0_y*v_Omega0x;
-    const real_t t24 = 2*t22*up0_x + 2*t23*up0_z;
+    const real_t t24 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t25 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t24;
-    const real_t dt_left_k = dt_left_d2*pc_0/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t23;
+    const real_t dt_left_d2 = t26;
+    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t22;
+    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = dt_left_Px*v_Omega0z + dt_left_Py*v_Omega0x;
-    const real_t dt_right_d2 = t24;
-    const real_t dt_right_k = dt_right_d2*pc_0/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t23;
+    const real_t dt_right_d2 = t26;
+    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t22;
+    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
@@ -392,15 +430,15 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t Hd_z1 = Hd_z2*p_d - dt_left_vPx;
     const real_t Hd_z0 = -Hd_z2*left_Px - Hd_z4*left_Py - dt_left_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z1*pc - H0_z2*c0_1_hy + b0_hz;
-    const real_t MH0_1 = H1_z1*pc - H1_z2*c0_1_hy;
-    const real_t MH0_2 = H2_z1*pc - H2_z2*c0_1_hy;
-    const real_t MH1_0 = H0_z0*pc - H0_z4*b0_hz;
-    const real_t MH1_1 = H1_z0*pc - H1_z4*b0_hz;
-    const real_t MH1_2 = H2_z0*pc - H2_z4*b0_hz;
-    const real_t MH2_0 = H0_z3*pc + H0_z4*c0_1_hy;
-    const real_t MH2_1 = H1_z3*pc + H1_z4*c0_1_hy;
-    const real_t MH2_2 = H2_z3*pc + H2_z4*c0_1_hy;
+    const real_t MH0_0 = H0_z1*pc_1 - H0_z2*c0_1_hy + b0_hz;
+    const real_t MH0_1 = H1_z1*pc_1 - H1_z2*c0_1_hy;
+    const real_t MH0_2 = H2_z1*pc_1 - H2_z2*c0_1_hy;
+    const real_t MH1_0 = H0_z0*pc_1 - H0_z4*b0_hz;
+    const real_t MH1_1 = H1_z0*pc_1 - H1_z4*b0_hz;
+    const real_t MH1_2 = H2_z0*pc_1 - H2_z4*b0_hz;
+    const real_t MH2_0 = H0_z3*pc_1 + H0_z4*c0_1_hy;
+    const real_t MH2_1 = H1_z3*pc_1 + H1_z4*c0_1_hy;
+    const real_t MH2_2 = H2_z3*pc_1 + H2_z4*c0_1_hy;
     const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*c0_1_hy + H0_z4*c0_1_I00;
     const real_t MH3_1 = -H1_z0*b0_hz + H1_z3*c0_1_hy + H1_z4*c0_1_I00;
     const real_t MH3_2 = -H2_z0*b0_hz + H2_z3*c0_1_hy + H2_z4*c0_1_I00;
@@ -410,12 +448,12 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = b0_fvx + pc_1*up0_x;
-    const real_t g1 = b0_fvy + pc_1*up0_y;
-    const real_t g2 = b0_fvz + pc_1*up0_z;
-    const real_t g3 = c0_1_fwx + pc_2*up0_z + pc_3*up0_y;
-    const real_t g4 = b0_fwy + pc_4*up0_x;
-    const real_t g5 = c0_1_fwz + pc_5*up0_x;
+    const real_t g0 = b0_fvx + pc_10*up0_x;
+    const real_t g1 = b0_fvy + pc_10*up0_y;
+    const real_t g2 = b0_fvz + pc_10*up0_z;
+    const real_t g3 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
+    const real_t g4 = b0_fwy + pc_13*up0_x;
+    const real_t g5 = c0_1_fwz + pc_14*up0_x;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
     const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
@@ -440,31 +478,31 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t25 = (0.5)*x_quat_y;
-    const real_t t26 = (0.5)*v_Omega0x;
-    const real_t t27 = (0.5)*x_quat_z;
-    const real_t t28 = (0.5)*x_Omega0y;
-    const real_t t29 = (0.5)*v_Omega0z;
-    const real_t t30 = x_quat_z*t0;
-    const real_t t31 = 2*t11;
-    const real_t t32 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t27 = (0.5)*x_quat_y;
+    const real_t t28 = (0.5)*v_Omega0x;
+    const real_t t29 = (0.5)*x_quat_z;
+    const real_t t30 = (0.5)*x_Omega0y;
+    const real_t t31 = (0.5)*v_Omega0z;
+    const real_t t32 = x_quat_z*t0;
+    const real_t t33 = 2*t11;
+    const real_t t34 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t32 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t25 - x_quat_x*t26 - t27*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t27 + x_quat_w*t26 + t25*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t28 - x_quat_x*t29 + x_quat_z*t26;  /* quat_y */
-    const real_t out3_ = x_quat_w*t29 + x_quat_x*t28 - t25*v_Omega0x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t31 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t30) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t30) + v_V0y*(-t31 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_Omega0y*t27 - x_quat_x*t28 - t29*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t29 + x_quat_w*t28 + t27*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t30 - x_quat_x*t31 + x_quat_z*t28;  /* quat_y */
+    const real_t out3_ = x_quat_w*t31 + x_quat_x*t30 - t27*v_Omega0x;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t33 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t32) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t32) + v_V0y*(-t33 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
@@ -491,7 +529,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 667 before CSE, 542 after. */
+ * Operations: 662 before CSE, 535 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -508,22 +546,28 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t p_Iwa = pw[9];
     const real_t b0_hz = pw[11];
     const real_t b0_2_hy = pw[14];
-    const real_t b0_2_I00 = pw[15];
-    const real_t b0_2_I11 = pw[16];
-    const real_t b0_2_I22 = pw[17];
-    const real_t c0_1_hy = pw[18];
-    const real_t c0_1_I00 = pw[19];
-    const real_t c0_1_I11 = pw[20];
-    const real_t c0_1_I22 = pw[21];
-    const real_t lu_inv2 = pw[22];
-    const real_t lu_inv4 = pw[23];
-    const real_t pc = pw[24];
-    const real_t pc_0 = pw[25];
-    const real_t pc_1 = pw[26];
-    const real_t pc_2 = pw[27];
-    const real_t pc_3 = pw[28];
-    const real_t pc_4 = pw[29];
-    const real_t pc_5 = pw[30];
+    const real_t c0_1_hy = pw[15];
+    const real_t c0_1_I00 = pw[16];
+    const real_t c0_1_I11 = pw[17];
+    const real_t c0_1_I22 = pw[18];
+    const real_t lu_inv2 = pw[19];
+    const real_t lu_inv4 = pw[20];
+    const real_t pc = pw[21];
+    const real_t pc_0 = pw[22];
+    const real_t pc_1 = pw[23];
+    const real_t pc_2 = pw[24];
+    const real_t pc_3 = pw[25];
+    const real_t pc_4 = pw[26];
+    const real_t pc_5 = pw[27];
+    const real_t pc_6 = pw[28];
+    const real_t pc_7 = pw[29];
+    const real_t pc_8 = pw[30];
+    const real_t pc_9 = pw[31];
+    const real_t pc_10 = pw[32];
+    const real_t pc_11 = pw[33];
+    const real_t pc_12 = pw[34];
+    const real_t pc_13 = pw[35];
+    const real_t pc_14 = pw[36];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -582,47 +626,49 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
     const real_t v_Omega0z = vD4;
-    const real_t t14 = b0_2_hy*v_Omega0x + pc*v_V0z;
-    const real_t t15 = -b0_hz*v_Omega0x + pc*v_V0y;
+    const real_t t14 = pc*v_Omega0x + v_V0z;
+    const real_t t15 = pc_0*v_Omega0x + v_V0y;
+    const real_t t16 = x_Omega0y*t14 - t15*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = x_Omega0y*t14 - t15*v_Omega0z;
+    const real_t b0_fvx = pc_1*t16;
     const real_t v_V0x = vD0;
-    const real_t t16 = x_Omega0y*b0_hz - b0_2_hy*v_Omega0z + pc*v_V0x;
-    const real_t b0_fvy = -t14*v_Omega0x + t16*v_Omega0z;
-    const real_t b0_fvz = -x_Omega0y*t16 + t15*v_Omega0x;
-    const real_t t17 = b0_2_I22*v_Omega0z - b0_2_hy*v_V0x;
-    const real_t t18 = x_Omega0y*b0_2_I11 + b0_hz*v_V0x;
-    const real_t b0_fwx = x_Omega0y*t17 + t14*v_V0y - t15*v_V0z - t18*v_Omega0z;
-    const real_t t19 = b0_2_I00*v_Omega0x + b0_2_hy*v_V0z - b0_hz*v_V0y;
-    const real_t b0_fwy = -t14*v_V0x + t16*v_V0z - t17*v_Omega0x + t19*v_Omega0z;
-    const real_t b0_fwz = -x_Omega0y*t19 + t15*v_V0x - t16*v_V0y + t18*v_Omega0x;
-    const real_t t20 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -t20*v_Omega0z;
-    const real_t b1_fwy = -t20*v_Omega0x;
-    const real_t t21 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -t21*v_Omega0z;
-    const real_t b2_fwy = -t21*v_Omega0x;
+    const real_t t17 = x_Omega0y*pc_2 + pc_3*v_Omega0z + v_V0x;
+    const real_t t18 = -t14*v_Omega0x + t17*v_Omega0z;
+    const real_t b0_fvy = pc_1*t18;
+    const real_t t19 = -x_Omega0y*t17 + t15*v_Omega0x;
+    const real_t b0_fvz = pc_1*t19;
+    const real_t t20 = x_Omega0y*pc_5 + pc_4*v_Omega0z;
+    const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0z;
+    const real_t b0_fwx = x_Omega0y*t20 + b0_2_hy*t19 - b0_hz*t18 - t21*v_Omega0z;
+    const real_t b0_fwy = b0_hz*t16 + pc_7*v_Omega0x*v_Omega0z - t20*v_Omega0x;
+    const real_t b0_fwz = x_Omega0y*pc_8*v_Omega0x - b0_2_hy*t16 + t21*v_Omega0x;
+    const real_t t22 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -t22*v_Omega0z;
+    const real_t b1_fwy = -t22*v_Omega0x;
+    const real_t t23 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -t23*v_Omega0z;
+    const real_t b2_fwy = -t23*v_Omega0x;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_2_fwx = b0_fwx + b2_fwx;
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t22 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t23 = x_Omega0y*up0_x - up0_y*v_Omega0x;
-    const real_t t24 = 2*t22*up0_x + 2*t23*up0_z;
+    const real_t t24 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t25 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t24;
-    const real_t dt_left_k = dt_left_d2*pc_0/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t23;
+    const real_t dt_left_d2 = t26;
+    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t22;
+    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = dt_left_Px*v_Omega0z + dt_left_Py*v_Omega0x;
-    const real_t dt_right_d2 = t24;
-    const real_t dt_right_k = dt_right_d2*pc_0/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t23;
+    const real_t dt_right_d2 = t26;
+    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t22;
+    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
@@ -633,15 +679,15 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t Hd_z1 = Hd_z2*p_d - dt_left_vPx;
     const real_t Hd_z0 = -Hd_z2*left_Px - Hd_z4*left_Py - dt_left_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z1*pc - H0_z2*c0_1_hy + b0_hz;
-    const real_t MH0_1 = H1_z1*pc - H1_z2*c0_1_hy;
-    const real_t MH0_2 = H2_z1*pc - H2_z2*c0_1_hy;
-    const real_t MH1_0 = H0_z0*pc - H0_z4*b0_hz;
-    const real_t MH1_1 = H1_z0*pc - H1_z4*b0_hz;
-    const real_t MH1_2 = H2_z0*pc - H2_z4*b0_hz;
-    const real_t MH2_0 = H0_z3*pc + H0_z4*c0_1_hy;
-    const real_t MH2_1 = H1_z3*pc + H1_z4*c0_1_hy;
-    const real_t MH2_2 = H2_z3*pc + H2_z4*c0_1_hy;
+    const real_t MH0_0 = H0_z1*pc_1 - H0_z2*c0_1_hy + b0_hz;
+    const real_t MH0_1 = H1_z1*pc_1 - H1_z2*c0_1_hy;
+    const real_t MH0_2 = H2_z1*pc_1 - H2_z2*c0_1_hy;
+    const real_t MH1_0 = H0_z0*pc_1 - H0_z4*b0_hz;
+    const real_t MH1_1 = H1_z0*pc_1 - H1_z4*b0_hz;
+    const real_t MH1_2 = H2_z0*pc_1 - H2_z4*b0_hz;
+    const real_t MH2_0 = H0_z3*pc_1 + H0_z4*c0_1_hy;
+    const real_t MH2_1 = H1_z3*pc_1 + H1_z4*c0_1_hy;
+    const real_t MH2_2 = H2_z3*pc_1 + H2_z4*c0_1_hy;
     const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*c0_1_hy + H0_z4*c0_1_I00;
     const real_t MH3_1 = -H1_z0*b0_hz + H1_z3*c0_1_hy + H1_z4*c0_1_I00;
     const real_t MH3_2 = -H2_z0*b0_hz + H2_z3*c0_1_hy + H2_z4*c0_1_I00;
@@ -651,17 +697,17 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t t25 = b0_fvx + pc_1*up0_x;
-    const real_t g0 = t25;
-    const real_t t26 = b0_fvy + pc_1*up0_y;
-    const real_t g1 = t26;
-    const real_t t27 = b0_fvz + pc_1*up0_z;
-    const real_t g2 = t27;
-    const real_t t28 = c0_1_fwx + pc_2*up0_z + pc_3*up0_y;
-    const real_t g3 = t28;
-    const real_t g4 = b0_fwy + pc_4*up0_x;
-    const real_t t29 = c0_1_fwz + pc_5*up0_x;
-    const real_t g5 = t29;
+    const real_t t27 = b0_fvx + pc_10*up0_x;
+    const real_t g0 = t27;
+    const real_t t28 = b0_fvy + pc_10*up0_y;
+    const real_t g1 = t28;
+    const real_t t29 = b0_fvz + pc_10*up0_z;
+    const real_t g2 = t29;
+    const real_t t30 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
+    const real_t g3 = t30;
+    const real_t g4 = b0_fwy + pc_13*up0_x;
+    const real_t t31 = c0_1_fwz + pc_14*up0_x;
+    const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
     const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
@@ -692,40 +738,40 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
-    const real_t res0 = aD0*pc - aD4*c0_1_hy + b0_hz*nud_x0 + t25;
-    const real_t res1 = aD1*pc - aD3*b0_hz + t26;
-    const real_t res2 = aD2*pc + aD3*c0_1_hy + t27;
-    const real_t res3 = -aD1*b0_hz + aD2*c0_1_hy + aD3*c0_1_I00 + t28;
-    const real_t res4 = -aD0*c0_1_hy + aD4*c0_1_I22 + t29;
+    const real_t res0 = aD0*pc_1 - aD4*c0_1_hy + b0_hz*nud_x0 + t27;
+    const real_t res1 = aD1*pc_1 - aD3*b0_hz + t28;
+    const real_t res2 = aD2*pc_1 + aD3*c0_1_hy + t29;
+    const real_t res3 = -aD1*b0_hz + aD2*c0_1_hy + aD3*c0_1_I00 + t30;
+    const real_t res4 = -aD0*c0_1_hy + aD4*c0_1_I22 + t31;
     const real_t lam_w2 = lu_inv2*(p_d*res0 - left_Px*res1 + res4);
     const real_t lam_w4 = lu_inv4*(-p_d*res2 - left_Py*res1 + res3);
     const real_t lam_u3 = -lam_w4 - res2;
     const real_t lam_u1 = -lam_w2 + res0;
-    const real_t t30 = (0.5)*x_quat_y;
-    const real_t t31 = (0.5)*v_Omega0x;
-    const real_t t32 = (0.5)*x_quat_z;
-    const real_t t33 = (0.5)*x_Omega0y;
-    const real_t t34 = (0.5)*v_Omega0z;
-    const real_t t35 = x_quat_z*t0;
-    const real_t t36 = 2*t11;
-    const real_t t37 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t32 = (0.5)*x_quat_y;
+    const real_t t33 = (0.5)*v_Omega0x;
+    const real_t t34 = (0.5)*x_quat_z;
+    const real_t t35 = (0.5)*x_Omega0y;
+    const real_t t36 = (0.5)*v_Omega0z;
+    const real_t t37 = x_quat_z*t0;
+    const real_t t38 = 2*t11;
+    const real_t t39 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t37 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t37 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t37 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t39 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t39 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t39 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t30 - x_quat_x*t31 - t32*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t32 + x_quat_w*t31 + t30*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t33 - x_quat_x*t34 + x_quat_z*t31;  /* quat_y */
-    const real_t out3_ = x_quat_w*t34 + x_quat_x*t33 - t30*v_Omega0x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t36 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t35) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t35) + v_V0y*(-t36 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_Omega0y*t32 - x_quat_x*t33 - t34*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t34 + x_quat_w*t33 + t32*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t35 - x_quat_x*t36 + x_quat_z*t33;  /* quat_y */
+    const real_t out3_ = x_quat_w*t36 + x_quat_x*t35 - t32*v_Omega0x;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t38 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t37) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t37) + v_V0y*(-t38 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
@@ -786,13 +832,13 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b0_hz = pw[11];
     const real_t b0_I00 = pw[12];
     const real_t b0_I11 = pw[13];
-    const real_t lu_inv2 = pw[22];
-    const real_t lu_inv4 = pw[23];
-    const real_t pc_6 = pw[31];
-    const real_t pc_7 = pw[32];
-    const real_t pc_8 = pw[33];
-    const real_t pc_9 = pw[34];
-    const real_t pc_10 = pw[35];
+    const real_t lu_inv2 = pw[19];
+    const real_t lu_inv4 = pw[20];
+    const real_t pc_15 = pw[37];
+    const real_t pc_16 = pw[38];
+    const real_t pc_17 = pw[39];
+    const real_t pc_18 = pw[40];
+    const real_t pc_19 = pw[41];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -855,8 +901,8 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t v_V0y = vD1;
     const real_t t8 = (v_Omega0z*v_Omega0z);
     /* energy */
-    const real_t T = p_Iwd*t8 + p_Iwd*(v_Omega0x*v_Omega0x) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_hz*v_V0x) + (b1_Vpx*b1_Vpx)*pc_9 + (b1_Vpy*b1_Vpy)*pc_9 + (b1_Wz*b1_Wz)*pc_7 + (b2_Vpx*b2_Vpx)*pc_9 + (b2_Vpy*b2_Vpy)*pc_9 + (b2_Wz*b2_Wz)*pc_7 + p_mw*(v_V0y*v_V0y) + pc_6*t8 + pc_8*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_V0x*(x_Omega0y*b0_hz + p_mb*v_V0x) + (0.5)*v_V0y*(-b0_hz*v_Omega0x + p_mb*v_V0y);
-    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_10*(b1_z + x_pos_z) + pc_10*(b2_z + x_pos_z);
+    const real_t T = p_Iwd*t8 + p_Iwd*(v_Omega0x*v_Omega0x) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_hz*v_V0x) + (b1_Vpx*b1_Vpx)*pc_18 + (b1_Vpy*b1_Vpy)*pc_18 + (b1_Wz*b1_Wz)*pc_16 + (b2_Vpx*b2_Vpx)*pc_18 + (b2_Vpy*b2_Vpy)*pc_18 + (b2_Wz*b2_Wz)*pc_16 + p_mw*(v_V0y*v_V0y) + pc_15*t8 + pc_17*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_V0x*(x_Omega0y*b0_hz + p_mb*v_V0x) + (0.5)*v_V0y*(-b0_hz*v_Omega0x + p_mb*v_V0y);
+    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + x_pos_z) + pc_19*(b2_z + x_pos_z);
     const real_t t9 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
@@ -891,8 +937,8 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t x_rRdot = x[11];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t lu_inv2 = pw[22];
-    const real_t lu_inv4 = pw[23];
+    const real_t lu_inv2 = pw[19];
+    const real_t lu_inv4 = pw[20];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1004,7 +1050,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[6];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t pc_0 = pw[25];
+    const real_t pc_9 = pw[31];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1035,13 +1081,13 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_b1_z = t5;
     const real_t t6 = -2*up0_y*up0_z;
     const real_t droll_left_d2 = t6;
-    const real_t droll_left_k = droll_left_d2*pc_0/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t droll_left_k = droll_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t droll_left_Px = -droll_left_k*up0_x;
     const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
     const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
     const real_t droll_b2_z = -t5;
     const real_t droll_right_d2 = t6;
-    const real_t droll_right_k = droll_right_d2*pc_0/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t droll_right_k = droll_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
     const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
@@ -1087,8 +1133,8 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t x_rRdot = x[11];
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
-    const real_t lu_inv2 = pw[22];
-    const real_t lu_inv4 = pw[23];
+    const real_t lu_inv2 = pw[19];
+    const real_t lu_inv4 = pw[20];
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
