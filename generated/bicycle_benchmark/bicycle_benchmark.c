@@ -107,7 +107,7 @@ void bicycle_benchmark_default_parameters(real_t p[BICYCLE_BENCHMARK_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 962 before CSE, 188 after. */
+ * Operations: 962 before CSE, 186 after. */
 int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BICYCLE_BENCHMARK_NPW])
 {
     const real_t p_w = p[0];
@@ -249,7 +249,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t pc_24 = b0_I01_0 + t44;
     const real_t t45 = (1.0/(t39*t39));
     const real_t t46 = (b0_hy*b0_hy);
-    const real_t t47 = b0_3_I22 - t39*(t43*t45 + t45*t46);
+    const real_t t47 = b0_3_I22 - t39*t45*(t43 + t46);
     const real_t pc_25 = t47;
     const real_t pc_26 = b0_I01 + t44;
     const real_t pc_27 = b0_3_I00 - t40*t46;
@@ -270,7 +270,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t54 = (b1_hz*b1_hz);
     const real_t pc_36 = b1_2_I00 - t49*t54;
     const real_t t55 = (1.0/(t48*t48));
-    const real_t t56 = b1_2_I11 - t48*(t53*t55 + t54*t55);
+    const real_t t56 = b1_2_I11 - t48*t55*(t53 + t54);
     const real_t pc_37 = -t56;
     const real_t pc_38 = b1_I02 + t52;
     const real_t pc_39 = t56;
@@ -649,7 +649,7 @@ out136_ - out136_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1359 before CSE, 1044 after. */
+ * Operations: 1359 before CSE, 1032 after. */
 int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX])
 {
     const real_t x_quat_w = x[0];
@@ -825,7 +825,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t t55 = pc_8*t49 + pc_9*t54;
     const real_t c0_1_I01 = pc_5*t45 + pc_6*t53 + pc_62 + t55;
     const real_t t56 = c1*s1;
-    const real_t t57 = c1_2_I00*t56 - c1_2_I11*t56;
+    const real_t t57 = t56*(c1_2_I00 - c1_2_I11);
     const real_t t58 = pc*t57 + pc_49*s1;
     const real_t c0_1_I02 = pc_57*s1 + t58;
     const real_t t59 = c1*pc_63 + pc_6*t52;
@@ -845,7 +845,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t w1_0vz = c1*c1_2_hx;
     const real_t w1_0wx = c1*pc_46 + t45;
     const real_t w1_0wy = c1*pc_49 + t46;
-    const real_t w1_0wz = b1_I02*s1 + pc_51*s1 + pc_52*s1;
+    const real_t w1_0wz = s1*(b1_I02 + pc_51 + pc_52);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
@@ -901,7 +901,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z2 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
@@ -909,14 +909,14 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
+    const real_t H1_z2 = rear_Py*(H1_z3 + H1_z5);
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z2 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
@@ -966,9 +966,9 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t t32 = -x_Omega0y*t30 + t27*v_Omega0x;
     const real_t b0_fvz = pc_21*t32;
     const real_t t33 = x_Omega0y*pc_23 + pc_24*v_Omega0x;
-    const real_t b0_fwx = x_Omega0y*pc_25*v_Omega0z + b0_hy*t32 - t33*v_Omega0z;
+    const real_t b0_fwx = b0_hy*t32 + v_Omega0z*(x_Omega0y*pc_25 - t33);
     const real_t t34 = x_Omega0y*pc_26 + pc_27*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t32 + pc_28*v_Omega0x*v_Omega0z + t34*v_Omega0z;
+    const real_t b0_fwy = -b0_hx*t32 + v_Omega0z*(pc_28*v_Omega0x + t34);
     const real_t b0_fwz = -x_Omega0y*t34 + b0_hx*t31 - b0_hy*t29 + t33*v_Omega0x;
     const real_t t35 = b1_Vpz + b1_Wpy*pc_29;
     const real_t t36 = b1_Vpy + b1_Wpx*pc_31 + b1_Wz*pc_30;
@@ -980,10 +980,10 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t t40 = b1_Wpx*t36 - b1_Wpy*t38 + b1_kwy*pc_29;
     const real_t b1_fvz = pc_33*t40;
     const real_t t41 = b1_Wpx*pc_34 + b1_Wz*pc_35;
-    const real_t b1_fwx = b1_Wpy*b1_Wz*pc_37 + b1_Wpy*t41 - b1_hz*t39 + b1_kwx*pc_36;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_37 + t41) - b1_hz*t39 + b1_kwx*pc_36;
     const real_t t42 = b1_Wpx*pc_36 + b1_Wz*pc_38;
     const real_t b1_fwy = -b1_2_hx*t40 - b1_Wpx*t41 + b1_Wz*t42 + b1_hz*t37 + b1_kwy*pc_39;
-    const real_t b1_fwz = b1_2_hx*t39 + b1_Wpx*b1_Wpy*pc_39 - b1_Wpy*t42 + b1_kwx*pc_34;
+    const real_t b1_fwz = b1_2_hx*t39 + b1_Wpy*(b1_Wpx*pc_39 - t42) + b1_kwx*pc_34;
     const real_t t43 = p_IFyy*v_r2dot;
     const real_t b2_fwx = b1_Wpx*t43;
     const real_t b2_fwy = -b1_Wz*t43;
@@ -1042,7 +1042,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
-    const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
+    const real_t Hd_z2 = -dt_rear_vPx + rear_Py*(Hd_z3 + Hd_z5);
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
@@ -1080,7 +1080,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t t72 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t71 - t72*up0_y;
     const real_t g4 = c0_1_fwy - c0_1_hx*t71 + t72*up0_x;
-    const real_t g5 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
@@ -1164,7 +1164,7 @@ out12_ - out12_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1525 before CSE, 1184 after. */
+ * Operations: 1525 before CSE, 1172 after. */
 int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX], real_t lambda[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1346,7 +1346,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t t55 = pc_8*t49 + pc_9*t54;
     const real_t c0_1_I01 = pc_5*t45 + pc_6*t53 + pc_62 + t55;
     const real_t t56 = c1*s1;
-    const real_t t57 = c1_2_I00*t56 - c1_2_I11*t56;
+    const real_t t57 = t56*(c1_2_I00 - c1_2_I11);
     const real_t t58 = pc*t57 + pc_49*s1;
     const real_t c0_1_I02 = pc_57*s1 + t58;
     const real_t t59 = c1*pc_63 + pc_6*t52;
@@ -1366,7 +1366,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t w1_0vz = c1*c1_2_hx;
     const real_t w1_0wx = c1*pc_46 + t45;
     const real_t w1_0wy = c1*pc_49 + t46;
-    const real_t w1_0wz = b1_I02*s1 + pc_51*s1 + pc_52*s1;
+    const real_t w1_0wz = s1*(b1_I02 + pc_51 + pc_52);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
@@ -1422,7 +1422,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z2 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
@@ -1430,14 +1430,14 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
+    const real_t H1_z2 = rear_Py*(H1_z3 + H1_z5);
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z2 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
@@ -1487,9 +1487,9 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t t32 = -x_Omega0y*t30 + t27*v_Omega0x;
     const real_t b0_fvz = pc_21*t32;
     const real_t t33 = x_Omega0y*pc_23 + pc_24*v_Omega0x;
-    const real_t b0_fwx = x_Omega0y*pc_25*v_Omega0z + b0_hy*t32 - t33*v_Omega0z;
+    const real_t b0_fwx = b0_hy*t32 + v_Omega0z*(x_Omega0y*pc_25 - t33);
     const real_t t34 = x_Omega0y*pc_26 + pc_27*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t32 + pc_28*v_Omega0x*v_Omega0z + t34*v_Omega0z;
+    const real_t b0_fwy = -b0_hx*t32 + v_Omega0z*(pc_28*v_Omega0x + t34);
     const real_t b0_fwz = -x_Omega0y*t34 + b0_hx*t31 - b0_hy*t29 + t33*v_Omega0x;
     const real_t t35 = b1_Vpz + b1_Wpy*pc_29;
     const real_t t36 = b1_Vpy + b1_Wpx*pc_31 + b1_Wz*pc_30;
@@ -1501,10 +1501,10 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t t40 = b1_Wpx*t36 - b1_Wpy*t38 + b1_kwy*pc_29;
     const real_t b1_fvz = pc_33*t40;
     const real_t t41 = b1_Wpx*pc_34 + b1_Wz*pc_35;
-    const real_t b1_fwx = b1_Wpy*b1_Wz*pc_37 + b1_Wpy*t41 - b1_hz*t39 + b1_kwx*pc_36;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_37 + t41) - b1_hz*t39 + b1_kwx*pc_36;
     const real_t t42 = b1_Wpx*pc_36 + b1_Wz*pc_38;
     const real_t b1_fwy = -b1_2_hx*t40 - b1_Wpx*t41 + b1_Wz*t42 + b1_hz*t37 + b1_kwy*pc_39;
-    const real_t b1_fwz = b1_2_hx*t39 + b1_Wpx*b1_Wpy*pc_39 - b1_Wpy*t42 + b1_kwx*pc_34;
+    const real_t b1_fwz = b1_2_hx*t39 + b1_Wpy*(b1_Wpx*pc_39 - t42) + b1_kwx*pc_34;
     const real_t t43 = p_IFyy*v_r2dot;
     const real_t b2_fwx = b1_Wpx*t43;
     const real_t b2_fwy = -b1_Wz*t43;
@@ -1563,7 +1563,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
-    const real_t Hd_z2 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
+    const real_t Hd_z2 = -dt_rear_vPx + rear_Py*(Hd_z3 + Hd_z5);
     const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*b1_J1_0 - Hd_z3*front_C2_5);
     const real_t Hd_z0 = -Hd_z1*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
@@ -1604,7 +1604,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t t75 = c0_1_fwx + c0_1_hy*t73 - t74*up0_y;
     const real_t g3 = t75;
     const real_t g4 = c0_1_fwy - c0_1_hx*t73 + t74*up0_x;
-    const real_t t76 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t t76 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g5 = t76;
     const real_t g6 = Q1 - u_tau_r1;
     const real_t t77 = Q2 - u_tau_r2;
@@ -1732,7 +1732,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BI
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 447 before CSE, 421 after. */
+ * Operations: 447 before CSE, 411 after. */
 int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1886,7 +1886,7 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z2 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
@@ -1894,14 +1894,14 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
+    const real_t H1_z2 = rear_Py*(H1_z3 + H1_z5);
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z2 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
@@ -1938,8 +1938,8 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
-    const real_t T = (x_Omega0y*x_Omega0y)*pc_80 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_83 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_82 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_78 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_78 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_82 + (b2_Vpz*b2_Vpz)*pc_82 + (b2_Wz*b2_Wz)*pc_79 + (b3_Wz*b3_Wz)*pc_81 + pc_80*(v_Omega0x*v_Omega0x) + pc_83*(v_V0x*v_V0x) + pc_83*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_mB*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_mH*(b1_z + x_pos_x)) + pc_84*(b2_z + x_pos_x) + pc_85*x_pos_x;
+    const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_79 + (b3_Wz*b3_Wz)*pc_81 + pc_78*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_80*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_82*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_83*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_84*(b2_z + x_pos_x) + pc_85*x_pos_x;
     const real_t t15 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
@@ -1964,7 +1964,7 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 329 before CSE, 303 after. */
+ * Operations: 329 before CSE, 300 after. */
 int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t velocity[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -2093,7 +2093,7 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z2 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y1*lu_L3_1 - front_C0_4;
     const real_t H1_y4 = -H1_y1*lu_L4_1 - H1_y3*lu_L4_3 - front_C1_4 - rear_Px*s1;
@@ -2101,14 +2101,14 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
+    const real_t H1_z2 = rear_Py*(H1_z3 + H1_z5);
     const real_t H2_y3 = front_C2_6*lu_L3_1;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_1;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z2 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
@@ -2188,7 +2188,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ 
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 106 before CSE, 99 after. */
+ * Operations: 106 before CSE, 96 after. */
 int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t jacobian[BICYCLE_BENCHMARK_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2240,7 +2240,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t front_height = b1_upx*front_Py + b1_upz*front_Px + b2_z + x_pos_x;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
     /* derivatives of the holonomic residuals along the free coordinates */
-    const real_t dpitch_b1_upx = c1*pc*up0_y + c1*pc_7*up0_x;
+    const real_t dpitch_b1_upx = c1*(pc*up0_y + pc_7*up0_x);
     const real_t dpitch_b1_upz = t3;
     const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_15 + dpitch_b1_z;
@@ -2251,7 +2251,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
     const real_t dpitch_rear_Px = t5;
     const real_t dpitch_rear_Py = t4;
-    const real_t dpitch_rear_height = dpitch_rear_Px*up0_x + dpitch_rear_Py*up0_y + rear_Px*up0_y - rear_Py*up0_x;
+    const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
     const real_t t6 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
@@ -2279,7 +2279,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINIT
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 561 before CSE, 318 after. */
+ * Operations: 561 before CSE, 315 after. */
 int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t y[BICYCLE_BENCHMARK_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2425,7 +2425,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z2 = rear_Py*(H0_z3 + H0_z5);
     const real_t H0_z1 = lu_inv1*(-H0_z2*b1_J1_0 - H0_z3*front_C2_5 - b1_J1_1);
     const real_t H0_z0 = -H0_z1*rear_Py;
     const real_t H1_y1 = -c1*rear_Px - front_C2_4;
@@ -2435,7 +2435,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = H1_z3*rear_Py + H1_z5*rear_Py;
+    const real_t H1_z2 = rear_Py*(H1_z3 + H1_z5);
     const real_t H1_z1 = lu_inv1*(H1_y1 - H1_z2*b1_J1_0 - H1_z3*front_C2_5);
     const real_t H1_z0 = -H1_z1*rear_Py - t18;
     const real_t H2_y3 = front_C2_6*lu_L3_1;
@@ -2444,7 +2444,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z2 = rear_Py*(H2_z3 + H2_z5);
     const real_t H2_z1 = lu_inv1*(-H2_z2*b1_J1_0 - H2_z3*front_C2_5 - front_C2_6);
     const real_t H2_z0 = -H2_z1*rear_Py;
     const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;

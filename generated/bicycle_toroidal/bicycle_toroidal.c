@@ -109,7 +109,7 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 968 before CSE, 194 after. */
+ * Operations: 968 before CSE, 192 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[0];
@@ -253,7 +253,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_24 = b0_I01_0 + t44;
     const real_t t45 = (1.0/(t39*t39));
     const real_t t46 = (b0_hy*b0_hy);
-    const real_t t47 = b0_3_I22 - t39*(t43*t45 + t45*t46);
+    const real_t t47 = b0_3_I22 - t39*t45*(t43 + t46);
     const real_t pc_25 = t47;
     const real_t pc_26 = b0_I01 + t44;
     const real_t pc_27 = b0_3_I00 - t40*t46;
@@ -274,7 +274,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t54 = (b1_hz*b1_hz);
     const real_t pc_36 = b1_2_I00 - t49*t54;
     const real_t t55 = (1.0/(t48*t48));
-    const real_t t56 = b1_2_I11 - t48*(t53*t55 + t54*t55);
+    const real_t t56 = b1_2_I11 - t48*t55*(t53 + t54);
     const real_t pc_37 = -t56;
     const real_t pc_38 = b1_I02 + t52;
     const real_t pc_39 = t56;
@@ -664,7 +664,7 @@ out140_ - out140_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1447 before CSE, 1115 after. */
+ * Operations: 1447 before CSE, 1099 after. */
 int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[0];
@@ -842,7 +842,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t56 = pc_8*t50 + pc_9*t55;
     const real_t c0_1_I01 = pc_5*t46 + pc_6*t54 + pc_62 + t56;
     const real_t t57 = c1*s1;
-    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
+    const real_t t58 = t57*(c1_2_I00 - c1_2_I11);
     const real_t t59 = pc*t58 + pc_49*s1;
     const real_t c0_1_I02 = pc_57*s1 + t59;
     const real_t t60 = c1*pc_63 + pc_6*t53;
@@ -862,17 +862,17 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t w1_0vz = c1*c1_2_hx;
     const real_t w1_0wx = c1*pc_46 + t46;
     const real_t w1_0wy = c1*pc_49 + t47;
-    const real_t w1_0wz = b1_I02*s1 + pc_51*s1 + pc_52*s1;
+    const real_t w1_0wz = s1*(b1_I02 + pc_51 + pc_52);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_75/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_74/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
-    const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
-    const real_t rear_Px = -p_crR*up0_x - rear_k*up0_x;
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
@@ -926,7 +926,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
     const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
@@ -934,14 +934,14 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = H1_z3*rear_Py + H1_z5*rear_Py - rear_Pz;
+    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
     const real_t H2_y3 = front_C2_6*lu_L3_2;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
     const real_t H0_z0 = -H0_z2*rear_Py;
@@ -991,9 +991,9 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t33 = -x_Omega0y*t31 + t28*v_Omega0x;
     const real_t b0_fvz = pc_21*t33;
     const real_t t34 = x_Omega0y*pc_23 + pc_24*v_Omega0x;
-    const real_t b0_fwx = x_Omega0y*pc_25*v_Omega0z + b0_hy*t33 - t34*v_Omega0z;
+    const real_t b0_fwx = b0_hy*t33 + v_Omega0z*(x_Omega0y*pc_25 - t34);
     const real_t t35 = x_Omega0y*pc_26 + pc_27*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t33 + pc_28*v_Omega0x*v_Omega0z + t35*v_Omega0z;
+    const real_t b0_fwy = -b0_hx*t33 + v_Omega0z*(pc_28*v_Omega0x + t35);
     const real_t b0_fwz = -x_Omega0y*t35 + b0_hx*t32 - b0_hy*t30 + t34*v_Omega0x;
     const real_t t36 = b1_Vpz + b1_Wpy*pc_29;
     const real_t t37 = b1_Vpy + b1_Wpx*pc_31 + b1_Wz*pc_30;
@@ -1005,10 +1005,10 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t41 = b1_Wpx*t37 - b1_Wpy*t39 + b1_kwy*pc_29;
     const real_t b1_fvz = pc_33*t41;
     const real_t t42 = b1_Wpx*pc_34 + b1_Wz*pc_35;
-    const real_t b1_fwx = b1_Wpy*b1_Wz*pc_37 + b1_Wpy*t42 - b1_hz*t40 + b1_kwx*pc_36;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_37 + t42) - b1_hz*t40 + b1_kwx*pc_36;
     const real_t t43 = b1_Wpx*pc_36 + b1_Wz*pc_38;
     const real_t b1_fwy = -b1_2_hx*t41 - b1_Wpx*t42 + b1_Wz*t43 + b1_hz*t38 + b1_kwy*pc_39;
-    const real_t b1_fwz = b1_2_hx*t40 + b1_Wpx*b1_Wpy*pc_39 - b1_Wpy*t43 + b1_kwx*pc_34;
+    const real_t b1_fwz = b1_2_hx*t40 + b1_Wpy*(b1_Wpx*pc_39 - t43) + b1_kwx*pc_34;
     const real_t t44 = p_IFyy*v_r2dot;
     const real_t b2_fwx = b1_Wpx*t44;
     const real_t b2_fwy = -b1_Wz*t44;
@@ -1074,7 +1074,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z5*lu_a2_5_1);
-    const real_t Hd_z1 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
+    const real_t Hd_z1 = -dt_rear_vPx + rear_Py*(Hd_z3 + Hd_z5);
     const real_t Hd_z0 = -Hd_z2*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
     const real_t MH0_0 = H0_z1*pc_78 - H0_z3*c0_1_hy;
@@ -1111,7 +1111,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t76 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t75 - t76*up0_y;
     const real_t g4 = c0_1_fwy - c0_1_hx*t75 + t76*up0_x;
-    const real_t g5 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
@@ -1195,7 +1195,7 @@ out12_ - out12_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1617 before CSE, 1260 after. */
+ * Operations: 1617 before CSE, 1244 after. */
 int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1379,7 +1379,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t56 = pc_8*t50 + pc_9*t55;
     const real_t c0_1_I01 = pc_5*t46 + pc_6*t54 + pc_62 + t56;
     const real_t t57 = c1*s1;
-    const real_t t58 = c1_2_I00*t57 - c1_2_I11*t57;
+    const real_t t58 = t57*(c1_2_I00 - c1_2_I11);
     const real_t t59 = pc*t58 + pc_49*s1;
     const real_t c0_1_I02 = pc_57*s1 + t59;
     const real_t t60 = c1*pc_63 + pc_6*t53;
@@ -1399,17 +1399,17 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t w1_0vz = c1*c1_2_hx;
     const real_t w1_0wx = c1*pc_46 + t46;
     const real_t w1_0wy = c1*pc_49 + t47;
-    const real_t w1_0wz = b1_I02*s1 + pc_51*s1 + pc_52*s1;
+    const real_t w1_0wz = s1*(b1_I02 + pc_51 + pc_52);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_75/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_74/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
-    const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
-    const real_t rear_Px = -p_crR*up0_x - rear_k*up0_x;
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
@@ -1463,7 +1463,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
     const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
@@ -1471,14 +1471,14 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = H1_z3*rear_Py + H1_z5*rear_Py - rear_Pz;
+    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
     const real_t H2_y3 = front_C2_6*lu_L3_2;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
     const real_t H0_z0 = -H0_z2*rear_Py;
@@ -1528,9 +1528,9 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t33 = -x_Omega0y*t31 + t28*v_Omega0x;
     const real_t b0_fvz = pc_21*t33;
     const real_t t34 = x_Omega0y*pc_23 + pc_24*v_Omega0x;
-    const real_t b0_fwx = x_Omega0y*pc_25*v_Omega0z + b0_hy*t33 - t34*v_Omega0z;
+    const real_t b0_fwx = b0_hy*t33 + v_Omega0z*(x_Omega0y*pc_25 - t34);
     const real_t t35 = x_Omega0y*pc_26 + pc_27*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t33 + pc_28*v_Omega0x*v_Omega0z + t35*v_Omega0z;
+    const real_t b0_fwy = -b0_hx*t33 + v_Omega0z*(pc_28*v_Omega0x + t35);
     const real_t b0_fwz = -x_Omega0y*t35 + b0_hx*t32 - b0_hy*t30 + t34*v_Omega0x;
     const real_t t36 = b1_Vpz + b1_Wpy*pc_29;
     const real_t t37 = b1_Vpy + b1_Wpx*pc_31 + b1_Wz*pc_30;
@@ -1542,10 +1542,10 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t41 = b1_Wpx*t37 - b1_Wpy*t39 + b1_kwy*pc_29;
     const real_t b1_fvz = pc_33*t41;
     const real_t t42 = b1_Wpx*pc_34 + b1_Wz*pc_35;
-    const real_t b1_fwx = b1_Wpy*b1_Wz*pc_37 + b1_Wpy*t42 - b1_hz*t40 + b1_kwx*pc_36;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_37 + t42) - b1_hz*t40 + b1_kwx*pc_36;
     const real_t t43 = b1_Wpx*pc_36 + b1_Wz*pc_38;
     const real_t b1_fwy = -b1_2_hx*t41 - b1_Wpx*t42 + b1_Wz*t43 + b1_hz*t38 + b1_kwy*pc_39;
-    const real_t b1_fwz = b1_2_hx*t40 + b1_Wpx*b1_Wpy*pc_39 - b1_Wpy*t43 + b1_kwx*pc_34;
+    const real_t b1_fwz = b1_2_hx*t40 + b1_Wpy*(b1_Wpx*pc_39 - t43) + b1_kwx*pc_34;
     const real_t t44 = p_IFyy*v_r2dot;
     const real_t b2_fwx = b1_Wpx*t44;
     const real_t b2_fwy = -b1_Wz*t44;
@@ -1611,7 +1611,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z5*lu_a2_5_1);
-    const real_t Hd_z1 = Hd_z3*rear_Py + Hd_z5*rear_Py - dt_rear_vPx;
+    const real_t Hd_z1 = -dt_rear_vPx + rear_Py*(Hd_z3 + Hd_z5);
     const real_t Hd_z0 = -Hd_z2*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
     const real_t MH0_0 = H0_z1*pc_78 - H0_z3*c0_1_hy;
@@ -1651,7 +1651,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t79 = c0_1_fwx + c0_1_hy*t77 - t78*up0_y;
     const real_t g3 = t79;
     const real_t g4 = c0_1_fwy - c0_1_hx*t77 + t78*up0_x;
-    const real_t t80 = c0_1_fwz + c0_1_hx*p_g*up0_y - c0_1_hy*p_g*up0_x;
+    const real_t t80 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g5 = t80;
     const real_t g6 = Q1 - u_tau_r1;
     const real_t t81 = Q2 - u_tau_r2;
@@ -1777,7 +1777,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BI
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 495 before CSE, 465 after. */
+ * Operations: 495 before CSE, 451 after. */
 int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1883,13 +1883,13 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_75/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_74/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
-    const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
-    const real_t rear_Px = -p_crR*up0_x - rear_k*up0_x;
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
@@ -1943,7 +1943,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
     const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
@@ -1951,14 +1951,14 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = H1_z3*rear_Py + H1_z5*rear_Py - rear_Pz;
+    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
     const real_t H2_y3 = front_C2_6*lu_L3_2;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
     const real_t H0_z0 = -H0_z2*rear_Py;
@@ -1995,8 +1995,8 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t v_r3dot = vD5;
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
-    const real_t T = (x_Omega0y*x_Omega0y)*pc_82 + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (x_V0y*x_V0y)*pc_85 + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (b1_Vpx*b1_Vpx)*pc_84 + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (b1_Wpx*b1_Wpx)*pc_80 + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (b1_Wz*b1_Wz)*pc_80 + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Vpx*b2_Vpx)*pc_84 + (b2_Vpz*b2_Vpz)*pc_84 + (b2_Wz*b2_Wz)*pc_81 + (b3_Wz*b3_Wz)*pc_83 + pc_82*(v_Omega0x*v_Omega0x) + pc_85*(v_V0x*v_V0x) + pc_85*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + p_mB*x_pos_x) + p_g*(b1_hx*b1_upx + b1_hz*b1_upz + p_mH*(b1_z + x_pos_x)) + pc_86*(b2_z + x_pos_x) + pc_87*x_pos_x;
+    const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01_0*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02_1*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_81 + (b3_Wz*b3_Wz)*pc_83 + pc_80*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_82*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_84*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_85*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_86*(b2_z + x_pos_x) + pc_87*x_pos_x;
     const real_t t17 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
@@ -2021,7 +2021,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 389 before CSE, 359 after. */
+ * Operations: 389 before CSE, 352 after. */
 int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t velocity[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -2102,13 +2102,13 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_75/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_74/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
-    const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
-    const real_t rear_Px = -p_crR*up0_x - rear_k*up0_x;
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
@@ -2162,7 +2162,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
     const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
     const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
@@ -2170,14 +2170,14 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = H1_z3*rear_Py + H1_z5*rear_Py - rear_Pz;
+    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
     const real_t H2_y3 = front_C2_6*lu_L3_2;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
     const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
     const real_t H0_z0 = -H0_z2*rear_Py;
@@ -2257,7 +2257,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ 
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 140 before CSE, 128 after. */
+ * Operations: 140 before CSE, 120 after. */
 int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t jacobian[BICYCLE_TOROIDAL_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2302,20 +2302,20 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_74/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Px = -b1_upz*p_crF - b1_upz*front_k;
-    const real_t front_Py = -b1_upx*p_crF - b1_upx*front_k;
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_75/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Px = -p_crR*up0_x - rear_k*up0_x;
-    const real_t rear_Py = -p_crR*up0_y - rear_k*up0_y;
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* contact point velocities and heights */
     const real_t front_height = b1_upx*front_Py + b1_upy*front_Pz + b1_upz*front_Px + b2_z + x_pos_x;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
     /* derivatives of the holonomic residuals along the free coordinates */
-    const real_t dpitch_b1_upx = c1*pc*up0_y + c1*pc_7*up0_x;
-    const real_t dpitch_b1_upy = s1*t4 + s1*t5;
+    const real_t dpitch_b1_upx = c1*(pc*up0_y + pc_7*up0_x);
+    const real_t dpitch_b1_upy = s1*(t4 + t5);
     const real_t dpitch_b1_upz = t3;
     const real_t dpitch_b1_z = pc_8*up0_y + pc_9*up0_x;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_15 + dpitch_b1_z;
@@ -2329,7 +2329,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t t7 = -p_crR - rear_k;
     const real_t dpitch_rear_Px = t7*up0_y;
     const real_t dpitch_rear_Py = -t7*up0_x;
-    const real_t dpitch_rear_height = dpitch_rear_Px*up0_x + dpitch_rear_Py*up0_y + rear_Px*up0_y - rear_Py*up0_x;
+    const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
     const real_t t8 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
@@ -2357,7 +2357,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 644 before CSE, 376 after. */
+ * Operations: 644 before CSE, 373 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2520,7 +2520,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
     const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
-    const real_t H0_z1 = H0_z3*rear_Py + H0_z5*rear_Py;
+    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
     const real_t H0_z0 = -H0_z2*rear_Py;
     const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
     const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
@@ -2530,7 +2530,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
     const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*lu_a2_3_1 - H1_z5*lu_a2_5_1);
-    const real_t H1_z1 = H1_z3*rear_Py + H1_z5*rear_Py - rear_Pz;
+    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
     const real_t H1_z0 = -H1_z2*rear_Py - t24;
     const real_t H2_y3 = front_C2_6*lu_L3_2;
     const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
@@ -2539,7 +2539,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
     const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z5*lu_a2_5_1 - front_C2_6);
-    const real_t H2_z1 = H2_z3*rear_Py + H2_z5*rear_Py;
+    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
     const real_t H2_z0 = -H2_z2*rear_Py;
     const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;

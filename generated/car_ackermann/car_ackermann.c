@@ -421,7 +421,7 @@ out80_ - out80_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1589 before CSE, 1292 after. */
+ * Operations: 1589 before CSE, 1282 after. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[0];
@@ -535,7 +535,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_4_I00 = c4_6_I00*t48 + c4_6_I11*t49 + pc_17;
     const real_t t50 = c4*s4;
-    const real_t t51 = c4_6_I00*t50 - c4_6_I11*t50 + pc_18;
+    const real_t t51 = pc_18 + t50*(c4_6_I00 - c4_6_I11);
     const real_t c0_4_I01 = t51;
     const real_t c0_4_I01_1 = t51;
     const real_t c0_4_I11 = c4_6_I00*t49 + c4_6_I11*t48 + pc_19;
@@ -543,7 +543,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t t55 = (s3*s3);
     const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t54 + c3_5_I11*t55 + pc_20;
     const real_t t56 = c3*s3;
-    const real_t t57 = c3_5_I00*t56 - c3_5_I11*t56 + pc_21;
+    const real_t t57 = pc_21 + t56*(c3_5_I00 - c3_5_I11);
     const real_t c0_3_I01 = c0_4_I01 + t57;
     const real_t c0_3_I01_2 = c0_4_I01_1 + t57;
     const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t55 + c3_5_I11*t54 + pc_22;
@@ -818,18 +818,18 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t b3_fvy = pc_16*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = pc_16*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
     const real_t t42 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx - b3_5_I11*t42 + b3_5_I22*t42;
+    const real_t b3_fwx = b3_5_I00*b3_kwx + t42*(-b3_5_I11 + b3_5_I22);
     const real_t t43 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I00*t43 + b3_5_I11*b3_kwy - b3_5_I22*t43;
-    const real_t b3_fwz = -b3_5_I00*b3_Wpx*b3_Wpy + b3_5_I11*b3_Wpx*b3_Wpy;
+    const real_t b3_fwy = b3_5_I11*b3_kwy + t43*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
     const real_t b4_fvx = pc_16*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
     const real_t b4_fvy = pc_16*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
     const real_t b4_fvz = pc_16*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
     const real_t t44 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx - b4_6_I11*t44 + b4_6_I22*t44;
+    const real_t b4_fwx = b4_6_I00*b4_kwx + t44*(-b4_6_I11 + b4_6_I22);
     const real_t t45 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I00*t45 + b4_6_I11*b4_kwy - b4_6_I22*t45;
-    const real_t b4_fwz = -b4_6_I00*b4_Wpx*b4_Wpy + b4_6_I11*b4_Wpx*b4_Wpy;
+    const real_t b4_fwy = b4_6_I11*b4_kwy + t45*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
     const real_t t46 = p_Iwa*v_rFLdot;
     const real_t b5_fwx = -b3_Wz*t46;
     const real_t b5_fwy = -b3_Wpx*t46;
@@ -1049,7 +1049,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0)) return CA
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1839 before CSE, 1519 after. */
+ * Operations: 1839 before CSE, 1509 after. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1163,7 +1163,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_4_I00 = c4_6_I00*t48 + c4_6_I11*t49 + pc_17;
     const real_t t50 = c4*s4;
-    const real_t t51 = c4_6_I00*t50 - c4_6_I11*t50 + pc_18;
+    const real_t t51 = pc_18 + t50*(c4_6_I00 - c4_6_I11);
     const real_t c0_4_I01 = t51;
     const real_t c0_4_I01_1 = t51;
     const real_t c0_4_I11 = c4_6_I00*t49 + c4_6_I11*t48 + pc_19;
@@ -1171,7 +1171,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t t55 = (s3*s3);
     const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t54 + c3_5_I11*t55 + pc_20;
     const real_t t56 = c3*s3;
-    const real_t t57 = c3_5_I00*t56 - c3_5_I11*t56 + pc_21;
+    const real_t t57 = pc_21 + t56*(c3_5_I00 - c3_5_I11);
     const real_t c0_3_I01 = c0_4_I01 + t57;
     const real_t c0_3_I01_2 = c0_4_I01_1 + t57;
     const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t55 + c3_5_I11*t54 + pc_22;
@@ -1446,18 +1446,18 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t b3_fvy = pc_16*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = pc_16*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
     const real_t t42 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx - b3_5_I11*t42 + b3_5_I22*t42;
+    const real_t b3_fwx = b3_5_I00*b3_kwx + t42*(-b3_5_I11 + b3_5_I22);
     const real_t t43 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I00*t43 + b3_5_I11*b3_kwy - b3_5_I22*t43;
-    const real_t b3_fwz = -b3_5_I00*b3_Wpx*b3_Wpy + b3_5_I11*b3_Wpx*b3_Wpy;
+    const real_t b3_fwy = b3_5_I11*b3_kwy + t43*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
     const real_t b4_fvx = pc_16*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
     const real_t b4_fvy = pc_16*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
     const real_t b4_fvz = pc_16*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
     const real_t t44 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx - b4_6_I11*t44 + b4_6_I22*t44;
+    const real_t b4_fwx = b4_6_I00*b4_kwx + t44*(-b4_6_I11 + b4_6_I22);
     const real_t t45 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I00*t45 + b4_6_I11*b4_kwy - b4_6_I22*t45;
-    const real_t b4_fwz = -b4_6_I00*b4_Wpx*b4_Wpy + b4_6_I11*b4_Wpx*b4_Wpy;
+    const real_t b4_fwy = b4_6_I11*b4_kwy + t45*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
     const real_t t46 = p_Iwa*v_rFLdot;
     const real_t b5_fwx = -b3_Wz*t46;
     const real_t b5_fwy = -b3_Wpx*t46;
@@ -1760,7 +1760,7 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ -
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 674 before CSE, 620 after. */
+ * Operations: 674 before CSE, 590 after. */
 int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -2066,10 +2066,10 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t31 = (b4_Wpx*b4_Wpx);
     const real_t t32 = (b4_Wz*b4_Wz);
     /* energy */
-    const real_t T = p_Iwd*(v_Omega0x*v_Omega0x) + p_Iwd*(v_Omega0z*v_Omega0z) + (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (b1_Vpx*b1_Vpx)*pc_39 + (b1_Vpy*b1_Vpy)*pc_39 + (b1_Wz*b1_Wz)*pc_36 + (b2_Vpx*b2_Vpx)*pc_39 + (b2_Vpy*b2_Vpy)*pc_39 + (b2_Wz*b2_Wz)*pc_36 + (b3_Wpy*b3_Wpy)*pc_35 + (b4_Wpy*b4_Wpy)*pc_35 + (b5_Wz*b5_Wz)*pc_36 + (b6_Wz*b6_Wz)*pc_36 + p_mw*(v_V0y*v_V0y) + pc_35*t26 + pc_35*t27 + pc_35*t31 + pc_35*t32 + pc_37*t26 + pc_37*t27 + pc_37*t31 + pc_37*t32 + pc_38*t23 + pc_38*t24 + pc_38*t25 + pc_38*t28 + pc_38*t29 + pc_38*t30 + pc_39*t23 + pc_39*t24 + pc_39*t25 + pc_39*t28 + pc_39*t29 + pc_39*t30 + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
+    const real_t T = p_Iwd*((v_Omega0x*v_Omega0x) + (v_Omega0z*v_Omega0z)) + (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + p_mw*(v_V0y*v_V0y) + pc_35*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t26 + t27 + t31 + t32) + pc_36*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_37*(t26 + t27 + t31 + t32) + pc_38*(t23 + t24 + t25 + t28 + t29 + t30) + pc_39*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t23 + t24 + t25 + t28 + t29 + t30) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
     const real_t t33 = b3_z + x_pos_z;
     const real_t t34 = b4_z + x_pos_z;
-    const real_t V = (x_dFL*x_dFL)*pc_40 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_41*t33 + pc_41*t34 + pc_42*t33 + pc_42*t34 + pc_42*(b1_z + x_pos_z) + pc_42*(b2_z + x_pos_z);
+    const real_t V = (x_dFL*x_dFL)*pc_40 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_41*(t33 + t34) + pc_42*(b1_z + b2_z + 2*x_pos_z + t33 + t34);
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
@@ -2461,7 +2461,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0)) return CAR_ACKERMANN_ERR_NONFINIT
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll, dFR).
- * Operations: 270 before CSE, 225 after. */
+ * Operations: 270 before CSE, 221 after. */
 int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t jacobian[CAR_ACKERMANN_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2535,7 +2535,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_rl_Px = t10;
     const real_t dpitch_rl_Py = t9;
-    const real_t dpitch_rl_height = dpitch_rl_Px*up0_x - dpitch_rl_Py*up0_z - rl_Px*up0_z - rl_Py*up0_x;
+    const real_t dpitch_rl_height = up0_x*(dpitch_rl_Px - rl_Py) + up0_z*(-dpitch_rl_Py - rl_Px);
     const real_t t15 = p_d*up0_z;
     const real_t droll_b1_z = t15;
     const real_t t16 = 2*up0_z;
@@ -2547,7 +2547,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
     const real_t dpitch_rr_Px = t12;
     const real_t dpitch_rr_Py = t11;
-    const real_t dpitch_rr_height = dpitch_rr_Px*up0_x - dpitch_rr_Py*up0_z - rr_Px*up0_z - rr_Py*up0_x;
+    const real_t dpitch_rr_height = up0_x*(dpitch_rr_Px - rr_Py) + up0_z*(-dpitch_rr_Py - rr_Px);
     const real_t t18 = -t15;
     const real_t droll_b2_z = t18;
     const real_t droll_rr_d2 = t17;

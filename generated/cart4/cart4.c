@@ -486,7 +486,7 @@ out88_ - out88_ == 0 && out89_ - out89_ == 0 && out90_ - out90_ == 0 && out91_ -
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1015 before CSE, 737 after. */
+ * Operations: 1015 before CSE, 733 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -607,7 +607,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t t50 = (c5*c5);
     const real_t c0_5_I00 = p_Ip*t49 + b5_I00*t50 + pc_32 + t48;
     const real_t t51 = c5*s5;
-    const real_t t52 = p_Ip*t51 - b5_I00*t51 + c5*pc_33 + pc_34*s5;
+    const real_t t52 = c5*pc_33 + pc_34*s5 + t51*(p_Ip - b5_I00);
     const real_t c0_5_I02 = pc_35 + t52;
     const real_t t53 = pc_36*s5;
     const real_t c0_5_I11 = pc_37 + t48 + t53;
@@ -803,11 +803,11 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t t42 = b5_Vpy*b5_Wpx - b5_Wpy*t41 + b5_kwx*pc_20;
     const real_t b5_fvz = p_mp*t42;
     const real_t t43 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = -p_Ip*t43 + b5_hy*t42 + b5_kwx*pc_22 + pc_23*t43;
+    const real_t b5_fwx = b5_hy*t42 + b5_kwx*pc_22 + t43*(-p_Ip + pc_23);
     const real_t t44 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + pc_22*t44 + pc_24*t44;
+    const real_t b5_fwy = p_Ip*b5_kwy + t44*(pc_22 + pc_24);
     const real_t t45 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = p_Ip*t45 - b5_hy*t40 + pc_25*t45;
+    const real_t b5_fwz = -b5_hy*t40 + t45*(p_Ip + pc_25);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q5 = b5_fwz + b5_liftx*pc_26;
     const real_t t54 = b5_fvx*c5 - b5_fvy*s5;
@@ -975,7 +975,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1195 before CSE, 889 after. */
+ * Operations: 1195 before CSE, 885 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1096,7 +1096,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t t50 = (c5*c5);
     const real_t c0_5_I00 = p_Ip*t49 + b5_I00*t50 + pc_32 + t48;
     const real_t t51 = c5*s5;
-    const real_t t52 = p_Ip*t51 - b5_I00*t51 + c5*pc_33 + pc_34*s5;
+    const real_t t52 = c5*pc_33 + pc_34*s5 + t51*(p_Ip - b5_I00);
     const real_t c0_5_I02 = pc_35 + t52;
     const real_t t53 = pc_36*s5;
     const real_t c0_5_I11 = pc_37 + t48 + t53;
@@ -1292,11 +1292,11 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t t42 = b5_Vpy*b5_Wpx - b5_Wpy*t41 + b5_kwx*pc_20;
     const real_t b5_fvz = p_mp*t42;
     const real_t t43 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = -p_Ip*t43 + b5_hy*t42 + b5_kwx*pc_22 + pc_23*t43;
+    const real_t b5_fwx = b5_hy*t42 + b5_kwx*pc_22 + t43*(-p_Ip + pc_23);
     const real_t t44 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + pc_22*t44 + pc_24*t44;
+    const real_t b5_fwy = p_Ip*b5_kwy + t44*(pc_22 + pc_24);
     const real_t t45 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = p_Ip*t45 - b5_hy*t40 + pc_25*t45;
+    const real_t b5_fwz = -b5_hy*t40 + t45*(p_Ip + pc_25);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q5 = b5_fwz + b5_liftx*pc_26;
     const real_t t54 = b5_fvx*c5 - b5_fvy*s5;
@@ -1535,7 +1535,7 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0)) return CART4_ERR_NONFINITE;
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 456 before CSE, 408 after. */
+ * Operations: 456 before CSE, 385 after. */
 int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1752,11 +1752,11 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
     const real_t fwd0_z = x_quat_x*t2 + t1;
     /* energy */
-    const real_t T = (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (b1_Vpx*b1_Vpx)*pc_52 + (b1_Vpy*b1_Vpy)*pc_52 + (b1_Wz*b1_Wz)*pc_50 + (b2_Vpx*b2_Vpx)*pc_52 + (b2_Vpy*b2_Vpy)*pc_52 + (b2_Wz*b2_Wz)*pc_50 + (b3_Vpx*b3_Vpx)*pc_52 + (b3_Vpy*b3_Vpy)*pc_52 + (b3_Vpz*b3_Vpz)*pc_52 + (b3_Wz*b3_Wz)*pc_50 + (b4_Vpx*b4_Vpx)*pc_52 + (b4_Vpy*b4_Vpy)*pc_52 + (b4_Vpz*b4_Vpz)*pc_52 + (b4_Wz*b4_Wz)*pc_50 + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_51 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_49 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + p_mw*(v_V0y*v_V0y) + pc_53*(v_Omega0x*v_Omega0x) + pc_53*(v_Omega0z*v_Omega0z) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
+    const real_t T = (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_51 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_49 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + p_mw*(v_V0y*v_V0y) + pc_50*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_52*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_53*((v_Omega0x*v_Omega0x) + (v_Omega0z*v_Omega0z)) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02_0*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
     const real_t t25 = p_d*fwd0_y;
     const real_t t26 = x_pos_x + t25;
     const real_t t27 = fwd0_x*p_wb;
-    const real_t V = pc_55*(p_g*(b5_hy*b5_upy + p_mp*(b5_z + x_pos_z)) + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_54*(b1_z + x_pos_z) + pc_54*(b2_z + x_pos_z) + pc_54*(b3_z + x_pos_z) + pc_54*(b4_z + x_pos_z)) + pc_56*(x_rp*x_rp) + pc_57*(b0_hx*fwd0_x + b0_hz*fwd0_z - b5_hy*c5*fwd0_z - b5_hy*fwd0_x*s5 + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*t26 + p_mw*(x_pos_x - t25) + p_mw*(t26 + t27) + p_mw*(x_pos_x - t25 + t27));
+    const real_t V = pc_55*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_54*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_56*(x_rp*x_rp) + pc_57*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t25 + 2*t26 + 2*t27));
     const real_t t28 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
@@ -2027,7 +2027,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ -
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
- * Operations: 183 before CSE, 151 after. */
+ * Operations: 183 before CSE, 143 after. */
 int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t jacobian[CART4_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2087,7 +2087,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_rl_Px = t6;
     const real_t dpitch_rl_Py = t5;
-    const real_t dpitch_rl_height = dpitch_rl_Px*up0_x - dpitch_rl_Py*up0_z - rl_Px*up0_z - rl_Py*up0_x;
+    const real_t dpitch_rl_height = up0_x*(dpitch_rl_Px - rl_Py) + up0_z*(-dpitch_rl_Py - rl_Px);
     const real_t t13 = p_d*up0_z;
     const real_t droll_b1_z = t13;
     const real_t t14 = -2*up0_y*up0_z;
@@ -2098,7 +2098,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
     const real_t dpitch_rr_Px = t8;
     const real_t dpitch_rr_Py = t7;
-    const real_t dpitch_rr_height = dpitch_rr_Px*up0_x - dpitch_rr_Py*up0_z - rr_Px*up0_z - rr_Py*up0_x;
+    const real_t dpitch_rr_height = up0_x*(dpitch_rr_Px - rr_Py) + up0_z*(-dpitch_rr_Py - rr_Px);
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
     const real_t droll_rr_d2 = t14;
@@ -2110,7 +2110,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_b3_z = t16;
     const real_t dpitch_fl_Px = t10;
     const real_t dpitch_fl_Py = t9;
-    const real_t dpitch_fl_height = dpitch_b3_z + dpitch_fl_Px*up0_x - dpitch_fl_Py*up0_z - fl_Px*up0_z - fl_Py*up0_x;
+    const real_t dpitch_fl_height = dpitch_b3_z + up0_x*(dpitch_fl_Px - fl_Py) + up0_z*(-dpitch_fl_Py - fl_Px);
     const real_t droll_b3_z = t13;
     const real_t droll_fl_d2 = t14;
     const real_t droll_fl_k = droll_fl_d2*pc_44/(fl_d2*CART4_SQRT(fl_d2));
@@ -2120,7 +2120,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_b4_z = t16;
     const real_t dpitch_fr_Px = t12;
     const real_t dpitch_fr_Py = t11;
-    const real_t dpitch_fr_height = dpitch_b4_z + dpitch_fr_Px*up0_x - dpitch_fr_Py*up0_z - fr_Px*up0_z - fr_Py*up0_x;
+    const real_t dpitch_fr_height = dpitch_b4_z + up0_x*(dpitch_fr_Px - fr_Py) + up0_z*(-dpitch_fr_Py - fr_Px);
     const real_t droll_b4_z = t15;
     const real_t droll_fr_d2 = t14;
     const real_t droll_fr_k = droll_fr_d2*pc_44/(fr_d2*CART4_SQRT(fr_d2));

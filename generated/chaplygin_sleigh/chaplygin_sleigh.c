@@ -88,7 +88,7 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 56 before CSE, 34 after. */
+ * Operations: 56 before CSE, 33 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[0];
@@ -124,7 +124,7 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t pc_5 = b0_I02_0 + t8;
     const real_t t10 = (b0_hz*b0_hz);
     const real_t t9 = (1.0/(p_m*p_m));
-    const real_t t11 = b0_I11 - p_m*(t10*t9 + t7*t9);
+    const real_t t11 = b0_I11 - p_m*t9*(t10 + t7);
     const real_t pc_6 = -t11;
     const real_t pc_7 = b0_I02 + t8;
     const real_t pc_8 = b0_I00 - t10*t4;
@@ -207,7 +207,7 @@ out28_ - out28_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 482 before CSE, 352 after. */
+ * Operations: 482 before CSE, 350 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -320,10 +320,10 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
     const real_t b0_fvz = p_m*t23;
     const real_t t24 = x_Omega0z*pc_4 + pc_5*v_Omega0x;
-    const real_t b0_fwx = x_Omega0z*pc_6*v_Omega0y - b0_hz*t22 + t24*v_Omega0y;
+    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_6 + t24);
     const real_t t25 = x_Omega0z*pc_7 + pc_8*v_Omega0x;
     const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t22 + pc_9*v_Omega0x*v_Omega0y - t25*v_Omega0y;
+    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_9*v_Omega0x - t25);
     const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
     const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
     const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
@@ -421,7 +421,7 @@ out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 546 before CSE, 406 after. */
+ * Operations: 546 before CSE, 404 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -534,10 +534,10 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
     const real_t b0_fvz = p_m*t23;
     const real_t t24 = x_Omega0z*pc_4 + pc_5*v_Omega0x;
-    const real_t b0_fwx = x_Omega0z*pc_6*v_Omega0y - b0_hz*t22 + t24*v_Omega0y;
+    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_6 + t24);
     const real_t t25 = x_Omega0z*pc_7 + pc_8*v_Omega0x;
     const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t22 + pc_9*v_Omega0x*v_Omega0y - t25*v_Omega0y;
+    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_9*v_Omega0x - t25);
     const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
     const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
     const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;

@@ -141,7 +141,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 208 before CSE, 163 after. */
+ * Operations: 208 before CSE, 159 after. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     const real_t x_quat_w = x[0];
@@ -192,14 +192,14 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t b0_fvy = -x_Omega0x*t12;
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
-    const real_t b0_fvz = x_Omega0x*p_m*v_V0y - x_Omega0y*p_m*v_V0x;
+    const real_t b0_fvz = p_m*(x_Omega0x*v_V0y - x_Omega0y*v_V0x);
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
-    const real_t b0_fwz = -x_Omega0x*x_Omega0y*b0_I00 + x_Omega0x*x_Omega0y*b0_I11;
+    const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
     const real_t t14 = 2*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_d2 = x_Omega0x*t14*up0_y - x_Omega0y*t14*up0_x;
+    const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
     const real_t dt_rim_k = dt_rim_d2*pc/(rim_d2*ROLLING_DISC_SQRT(rim_d2));
     const real_t t15 = rim_k*up0_z;
     const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
@@ -278,7 +278,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 228 before CSE, 177 after. */
+ * Operations: 228 before CSE, 173 after. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -329,14 +329,14 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t b0_fvy = -x_Omega0x*t12;
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
-    const real_t b0_fvz = x_Omega0x*p_m*v_V0y - x_Omega0y*p_m*v_V0x;
+    const real_t b0_fvz = p_m*(x_Omega0x*v_V0y - x_Omega0y*v_V0x);
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
-    const real_t b0_fwz = -x_Omega0x*x_Omega0y*b0_I00 + x_Omega0x*x_Omega0y*b0_I11;
+    const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
     const real_t t14 = 2*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_d2 = x_Omega0x*t14*up0_y - x_Omega0y*t14*up0_x;
+    const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
     const real_t dt_rim_k = dt_rim_d2*pc/(rim_d2*ROLLING_DISC_SQRT(rim_d2));
     const real_t t15 = rim_k*up0_z;
     const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
@@ -432,7 +432,7 @@ out12_ - out12_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 48 before CSE, 48 after. */
+ * Operations: 48 before CSE, 46 after. */
 int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -467,7 +467,7 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;
     /* energy */
-    const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*(v_V0x*v_V0x) + pc_4*(v_V0y*v_V0y) + pc_4*(v_V0z*v_V0z);
+    const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*((v_V0x*v_V0x) + (v_V0y*v_V0y) + (v_V0z*v_V0z));
     const real_t V = pc_0*x_pos_z;
     const real_t t1 = 1 - ROLLING_DISC_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */

@@ -313,7 +313,7 @@ out52_ - out52_ == 0 && out53_ - out53_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1106 before CSE, 902 after. */
+ * Operations: 1106 before CSE, 893 after. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     const real_t x_quat_w = x[0];
@@ -411,11 +411,11 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t b2_upy = c2*up0_y - s2*up0_x;
     const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t47 = p_Jwd*(c3*c3) + p_Jwd*(s3*s3);
+    const real_t t47 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = pc_8 + t47;
     const real_t c0_3_I11 = pc_9 + t47;
-    const real_t t50 = p_Jwd*(c2*c2) + p_Jwd*(s2*s2);
+    const real_t t50 = p_Jwd*((c2*c2) + (s2*s2));
     const real_t c0_2_I00 = c0_3_I00 + pc_10 + t50;
     const real_t c0_2_I11 = c0_3_I11 + pc_11 + t50;
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
@@ -573,11 +573,11 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t b0_fvy = pc_2*t38;
     const real_t b0_fvz = pc_2*(t35*v_Omega0x - t37*v_Omega0y);
     const real_t t39 = v_Omega0y*v_Omega0z;
-    const real_t b0_fwx = b0_1_I22*t39 - b1_hz*t38 + pc_4*t39;
+    const real_t b0_fwx = -b1_hz*t38 + t39*(b0_1_I22 + pc_4);
     const real_t t40 = v_Omega0x*v_Omega0z;
-    const real_t b0_fwy = -b0_1_I22*t40 + b1_hz*t36 + pc_5*t40;
+    const real_t b0_fwy = b1_hz*t36 + t40*(-b0_1_I22 + pc_5);
     const real_t t41 = v_Omega0x*v_Omega0y;
-    const real_t b0_fwz = pc_6*t41 + pc_7*t41;
+    const real_t b0_fwz = t41*(pc_6 + pc_7);
     const real_t t42 = p_Jr*x_psidot;
     const real_t b1_fwx = t42*v_Omega0y;
     const real_t b1_fwy = -t42*v_Omega0x;
@@ -585,16 +585,16 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
     const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
     const real_t t43 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t43 + p_Jwd*b2_kwx - p_Jwd*t43;
+    const real_t b2_fwx = p_Jw*t43 + p_Jwd*(b2_kwx - t43);
     const real_t t44 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t44 + p_Jwd*b2_kwy + p_Jwd*t44;
+    const real_t b2_fwy = -p_Jw*t44 + p_Jwd*(b2_kwy + t44);
     const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
     const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
     const real_t t45 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t45 + p_Jwd*b3_kwx - p_Jwd*t45;
+    const real_t b3_fwx = p_Jw*t45 + p_Jwd*(b3_kwx - t45);
     const real_t t46 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t46 + p_Jwd*b3_kwy + p_Jwd*t46;
+    const real_t b3_fwy = -p_Jw*t46 + p_Jwd*(b3_kwy + t46);
     const real_t t48 = b3_fvx*c3 - b3_fvy*s3;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t48;
@@ -772,7 +772,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1217 before CSE, 1001 after. */
+ * Operations: 1217 before CSE, 991 after. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -870,11 +870,11 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t b2_upy = c2*up0_y - s2*up0_x;
     const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t47 = p_Jwd*(c3*c3) + p_Jwd*(s3*s3);
+    const real_t t47 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = pc_8 + t47;
     const real_t c0_3_I11 = pc_9 + t47;
-    const real_t t50 = p_Jwd*(c2*c2) + p_Jwd*(s2*s2);
+    const real_t t50 = p_Jwd*((c2*c2) + (s2*s2));
     const real_t c0_2_I00 = c0_3_I00 + pc_10 + t50;
     const real_t c0_2_I11 = c0_3_I11 + pc_11 + t50;
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
@@ -1032,11 +1032,11 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t b0_fvy = pc_2*t38;
     const real_t b0_fvz = pc_2*(t35*v_Omega0x - t37*v_Omega0y);
     const real_t t39 = v_Omega0y*v_Omega0z;
-    const real_t b0_fwx = b0_1_I22*t39 - b1_hz*t38 + pc_4*t39;
+    const real_t b0_fwx = -b1_hz*t38 + t39*(b0_1_I22 + pc_4);
     const real_t t40 = v_Omega0x*v_Omega0z;
-    const real_t b0_fwy = -b0_1_I22*t40 + b1_hz*t36 + pc_5*t40;
+    const real_t b0_fwy = b1_hz*t36 + t40*(-b0_1_I22 + pc_5);
     const real_t t41 = v_Omega0x*v_Omega0y;
-    const real_t b0_fwz = pc_6*t41 + pc_7*t41;
+    const real_t b0_fwz = t41*(pc_6 + pc_7);
     const real_t t42 = p_Jr*x_psidot;
     const real_t b1_fwx = t42*v_Omega0y;
     const real_t b1_fwy = -t42*v_Omega0x;
@@ -1044,16 +1044,16 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
     const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
     const real_t t43 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t43 + p_Jwd*b2_kwx - p_Jwd*t43;
+    const real_t b2_fwx = p_Jw*t43 + p_Jwd*(b2_kwx - t43);
     const real_t t44 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t44 + p_Jwd*b2_kwy + p_Jwd*t44;
+    const real_t b2_fwy = -p_Jw*t44 + p_Jwd*(b2_kwy + t44);
     const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
     const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
     const real_t t45 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t45 + p_Jwd*b3_kwx - p_Jwd*t45;
+    const real_t b3_fwx = p_Jw*t45 + p_Jwd*(b3_kwx - t45);
     const real_t t46 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t46 + p_Jwd*b3_kwy + p_Jwd*t46;
+    const real_t b3_fwy = -p_Jw*t46 + p_Jwd*(b3_kwy + t46);
     const real_t t48 = b3_fvx*c3 - b3_fvy*s3;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t48;
@@ -1188,7 +1188,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t res1 = aD1*pc_12 - aD3*c0_2_hx + t61;
     const real_t res2 = -aD0*c0_1_hz + aD2*c0_1_I00 + aD4*c0_2_I02 + t62;
     const real_t res3 = -aD1*c0_2_hx + aD3*c0_1_I11 + c0_1_hz*nud_x0 + t63;
-    const real_t res4 = p_Jr*nud_x1 + p_Jw*nud_x2 + p_Jw*nud_x3 + aD0*c0_2_hx + aD2*c0_2_I02_1 + aD4*c0_1_I22 + t64;
+    const real_t res4 = p_Jr*nud_x1 + p_Jw*(nud_x2 + nud_x3) + aD0*c0_2_hx + aD2*c0_2_I02_1 + aD4*c0_1_I22 + t64;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-front_skate_C0_1*lam_w0 + res0);
     const real_t lam_w2 = lu_inv2*(-front_skate_C0_4*lam_w0 - lam_w1*lu_a1_2_0 + res3);
@@ -1269,7 +1269,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ -
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 456 before CSE, 412 after. */
+ * Operations: 456 before CSE, 399 after. */
 int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1479,8 +1479,8 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t b3_Wz = x_phibdot + v_Omega0z;
     const real_t t23 = (v_V0z*v_V0z);
     /* energy */
-    const real_t T = (x_V0x*x_V0x)*pc_24 + (0.5)*x_V0x*(x_V0x*p_mr + b1_hz*v_Omega0y) + (b1_Wz*b1_Wz)*pc_21 + (b2_Vpx*b2_Vpx)*pc_26 + (b2_Vpy*b2_Vpy)*pc_26 + (b2_Vpz*b2_Vpz)*pc_26 + (b2_Wpx*b2_Wpx)*pc_23 + (b2_Wpy*b2_Wpy)*pc_23 + (b2_Wz*b2_Wz)*pc_22 + (b3_Vpx*b3_Vpx)*pc_26 + (b3_Vpy*b3_Vpy)*pc_26 + (b3_Vpz*b3_Vpz)*pc_26 + (b3_Wpx*b3_Wpx)*pc_23 + (b3_Wpy*b3_Wpy)*pc_23 + (b3_Wz*b3_Wz)*pc_22 + pc_18*(v_Omega0x*v_Omega0x) + pc_19*(v_Omega0y*v_Omega0y) + pc_20*(v_Omega0z*v_Omega0z) + pc_24*t23 + pc_24*(v_V0y*v_V0y) + pc_25*t23 + (0.5)*v_Omega0x*(b1_I00*v_Omega0x - b1_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b1_hz + b1_I11*v_Omega0y) + (0.5)*v_V0y*(-b1_hz*v_Omega0x + p_mr*v_V0y);
-    const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_27*(x_phib*x_phib) + pc_27*(x_phif*x_phif) + pc_28*x_pos_z + pc_29*(b2_z + x_pos_z) + pc_29*(b3_z + x_pos_z);
+    const real_t T = (0.5)*x_V0x*(x_V0x*p_mr + b1_hz*v_Omega0y) + (b1_Wz*b1_Wz)*pc_21 + pc_18*(v_Omega0x*v_Omega0x) + pc_19*(v_Omega0y*v_Omega0y) + pc_20*(v_Omega0z*v_Omega0z) + pc_22*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz)) + pc_23*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy)) + pc_24*((x_V0x*x_V0x) + t23 + (v_V0y*v_V0y)) + pc_25*t23 + pc_26*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz)) + (0.5)*v_Omega0x*(b1_I00*v_Omega0x - b1_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b1_hz + b1_I11*v_Omega0y) + (0.5)*v_V0y*(-b1_hz*v_Omega0x + p_mr*v_V0y);
+    const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_27*((x_phib*x_phib) + (x_phif*x_phif)) + pc_28*x_pos_z + pc_29*(b2_z + b3_z + 2*x_pos_z);
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;

@@ -92,7 +92,7 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 124 before CSE, 52 after. */
+ * Operations: 124 before CSE, 51 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[0];
@@ -157,7 +157,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t13 = (b0_hz*b0_hz);
     const real_t pc_6 = b0_2_I11 - t13*t9;
     const real_t t14 = (1.0/(t8*t8));
-    const real_t t15 = b0_2_I00 - t8*(t12*t14 + t13*t14);
+    const real_t t15 = b0_2_I00 - t14*t8*(t12 + t13);
     const real_t pc_7 = t15;
     const real_t pc_8 = -t15;
     const real_t pc_9 = -0.5*p_r;
@@ -280,7 +280,7 @@ out40_ - out40_ == 0 && out41_ - out41_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONF
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 584 before CSE, 469 after. */
+ * Operations: 584 before CSE, 467 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[0];
@@ -391,8 +391,8 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t t20 = x_Omega0y*pc_5 + pc_4*v_Omega0z;
     const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0z;
     const real_t b0_fwx = x_Omega0y*t20 + b0_2_hy*t19 - b0_hz*t18 - t21*v_Omega0z;
-    const real_t b0_fwy = b0_hz*t16 + pc_7*v_Omega0x*v_Omega0z - t20*v_Omega0x;
-    const real_t b0_fwz = x_Omega0y*pc_8*v_Omega0x - b0_2_hy*t16 + t21*v_Omega0x;
+    const real_t b0_fwy = b0_hz*t16 + v_Omega0x*(pc_7*v_Omega0z - t20);
+    const real_t b0_fwz = -b0_2_hy*t16 + v_Omega0x*(x_Omega0y*pc_8 + t21);
     const real_t t22 = p_Iwa*x_rLdot;
     const real_t b1_fwx = -t22*v_Omega0z;
     const real_t b1_fwy = -t22*v_Omega0x;
@@ -529,7 +529,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 662 before CSE, 535 after. */
+ * Operations: 662 before CSE, 533 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -640,8 +640,8 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t t20 = x_Omega0y*pc_5 + pc_4*v_Omega0z;
     const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0z;
     const real_t b0_fwx = x_Omega0y*t20 + b0_2_hy*t19 - b0_hz*t18 - t21*v_Omega0z;
-    const real_t b0_fwy = b0_hz*t16 + pc_7*v_Omega0x*v_Omega0z - t20*v_Omega0x;
-    const real_t b0_fwz = x_Omega0y*pc_8*v_Omega0x - b0_2_hy*t16 + t21*v_Omega0x;
+    const real_t b0_fwy = b0_hz*t16 + v_Omega0x*(pc_7*v_Omega0z - t20);
+    const real_t b0_fwz = -b0_2_hy*t16 + v_Omega0x*(x_Omega0y*pc_8 + t21);
     const real_t t22 = p_Iwa*x_rLdot;
     const real_t b1_fwx = -t22*v_Omega0z;
     const real_t b1_fwy = -t22*v_Omega0x;
@@ -812,7 +812,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONF
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 168 before CSE, 159 after. */
+ * Operations: 168 before CSE, 153 after. */
 int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -901,8 +901,8 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t v_V0y = vD1;
     const real_t t8 = (v_Omega0z*v_Omega0z);
     /* energy */
-    const real_t T = p_Iwd*t8 + p_Iwd*(v_Omega0x*v_Omega0x) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_hz*v_V0x) + (b1_Vpx*b1_Vpx)*pc_18 + (b1_Vpy*b1_Vpy)*pc_18 + (b1_Wz*b1_Wz)*pc_16 + (b2_Vpx*b2_Vpx)*pc_18 + (b2_Vpy*b2_Vpy)*pc_18 + (b2_Wz*b2_Wz)*pc_16 + p_mw*(v_V0y*v_V0y) + pc_15*t8 + pc_17*(v_V0z*v_V0z) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_V0x*(x_Omega0y*b0_hz + p_mb*v_V0x) + (0.5)*v_V0y*(-b0_hz*v_Omega0x + p_mb*v_V0y);
-    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + x_pos_z) + pc_19*(b2_z + x_pos_z);
+    const real_t T = p_Iwd*(t8 + (v_Omega0x*v_Omega0x)) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_hz*v_V0x) + p_mw*(v_V0y*v_V0y) + pc_15*t8 + pc_16*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_17*(v_V0z*v_V0z) + pc_18*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_V0x*(x_Omega0y*b0_hz + p_mb*v_V0x) + (0.5)*v_V0y*(-b0_hz*v_Omega0x + p_mb*v_V0y);
+    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + b2_z + 2*x_pos_z);
     const real_t t9 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;

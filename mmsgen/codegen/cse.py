@@ -50,6 +50,45 @@ def _ops(e) -> int:
     return 1 + sum(_ops(a) for a in e.args)
 
 
+def collect_factors(e):
+    """a b + a c + d -> a (b + c) + d, greedily: in each sum, the symbol that most terms share
+    (ties by name, so the result is the same on every run) is taken out of those terms while
+    two or more share one; each such grouping of k terms saves k - 1 products."""
+    if e.is_Atom:
+        return e
+    e = e.func(*[collect_factors(a) for a in e.args]) if not isinstance(e, sp.Add) else e
+    if not isinstance(e, sp.Add):
+        return e
+    terms = [collect_factors(a) for a in e.args]
+    counts = {}
+    for t in terms:
+        for f in _symbol_factors(t):
+            counts[f] = counts.get(f, 0) + 1
+    best = sorted((f for f, n in counts.items() if n >= 2), key=lambda f: (-counts[f], f.name))
+    if not best:
+        return sp.Add(*terms, evaluate=False) if len(terms) > 1 else terms[0]
+    f = best[0]
+    inner = [t for t in terms if f in _symbol_factors(t)]
+    rest = [t for t in terms if f not in _symbol_factors(t)]
+    grouped = sp.Mul(f, collect_factors(sp.Add(*[t / f for t in inner])), evaluate=False)
+    return collect_factors(sp.Add(grouped, *rest, evaluate=False)) if rest else grouped
+
+
+def _factored(e):
+    """e with its common factors collected, where that saves operations."""
+    f = collect_factors(e)
+    return f if _ops(f) < _ops(e) else e
+
+
+def _symbol_factors(t):
+    """The symbols that divide the term t exactly once (a product's plain symbol factors)."""
+    if t.is_Symbol:
+        return {t}
+    if isinstance(t, sp.Mul):
+        return {a for a in t.args if a.is_Symbol}
+    return set()
+
+
 def optimise(program, outputs, checks, use_cse=True) -> Program:
     """Apply CSE to ``program`` (from :meth:`Scope.program`), its outputs and its checks."""
     symbols = [s for s, _ in program]
@@ -75,7 +114,7 @@ def optimise(program, outputs, checks, use_cse=True) -> Program:
     for e in tail:
         names += dependency_order([d for d in sorted(sp.sympify(e).free_symbols, key=by_name) if d in defs],
                                   deps_of, by_name, emitted)
-    order = [(s, defs[s]) for s in names]
-    outs = tail[:len(outputs)]
+    order = [(s, _factored(defs[s])) for s in names]
+    outs = [_factored(sp.sympify(e)) for e in tail[:len(outputs)]]
     chk = [(e, st) for e, (_, st) in zip(tail[len(outputs):], checks)]
     return Program(order, outs, chk)
