@@ -291,6 +291,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     seeds = {coords[c]: v[6 + k] for k, c in enumerate(model.coordinates)}
     for k, s_ in enumerate(S.cross(sigma, Omega0)):
         seeds[sigma[k]] = s_
+    for s_, rate in ne.motion_rates(states).items():      # kappa_j and the verticals' rates, reused
+        seeds.setdefault(s_, rate)
     Cdot_v = [scope.derivative(Cv[i], seeds, "t") for i in kept]
     stage("constraints")
 

@@ -189,6 +189,23 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
     return states
 
 
+def motion_rates(states) -> dict:
+    """Rates along the motion, with the velocities held, of what the forward recursion named:
+    the twist of each frame changes by its bias acceleration (kappa_j = Jdot_j v, eqs. 4-5, in the
+    frame's own axes, as the twist is), and the vertical seen in a frame by up_j x Omega_j (it is
+    fixed in the ground). Seeds for the time derivative of C v (eq. 12): it then reuses kappa
+    instead of differentiating every rotation again. B0's twist is the velocity itself (held)."""
+    rates = {}
+    for st in states[1:]:
+        pairs = list(zip(st.twist[0] + st.frame_twist[0], st.bias_acc[0] * 2))
+        pairs += list(zip(st.twist[1] + st.frame_twist[1], st.bias_acc[1] * 2))
+        pairs += list(zip(st.up, S.cross(st.up, st.frame_twist[1])))
+        for sym, rate in pairs:
+            if isinstance(sym, sp.Symbol) and sym not in rates:
+                rates[sym] = rate
+    return rates
+
+
 def _inertia(scope, j, body):
     m, h, I = S.inertia_at_origin(body.mass, body.com, body.inertia)
     h = scope.lets(f"b{j}_h", h, "xyz")

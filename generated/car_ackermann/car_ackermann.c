@@ -421,7 +421,7 @@ out80_ - out80_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1589 before CSE, 1282 after. */
+ * Operations: 1540 before CSE, 1255 after. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[0];
@@ -529,7 +529,9 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t b4_J0_5 = c4*p_d + s4*p_wb;
     /* vertical, height and origin of each frame */
     const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b4_upy = c4*up0_y - s4*up0_x;
     const real_t t48 = (c4*c4);
     const real_t t49 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
@@ -881,30 +883,18 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t60;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_c3 = -x_dFLdot*t13;
-    const real_t dt_s3 = x_dFLdot*t12;
-    const real_t dt_b3_Vpx = dt_c3*t22 + dt_s3*t20;
-    const real_t dt_b3_Wpy = dt_c3*v_Omega0y - dt_s3*v_Omega0x;
-    const real_t t64 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b3_upx = c3*t60 + dt_c3*up0_x + dt_s3*up0_y + s3*t64;
-    const real_t dt_fl_d2 = 2*b3_upx*dt_b3_upx + t62;
+    const real_t t64 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t64 + t62;
     const real_t dt_fl_k = dt_fl_d2*pc_25/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t61;
-    const real_t dt_fl_vPx = -b5_Wz*dt_fl_Py + dt_b3_Vpx - dt_b3_Wpy*fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - dt_b3_upx*fl_k;
-    const real_t dt_fl_vPy = b5_Wz*dt_fl_Px + dt_b3_Wpy*fl_Px;
-    const real_t dt_b3_Vpy = dt_c3*t20 - dt_s3*t22;
-    const real_t dt_b3_Wpx = dt_c3*v_Omega0x + dt_s3*v_Omega0y;
-    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + dt_b3_Vpy + dt_b3_Wpx*fl_Py;
-    const real_t dt_c4 = -t26*v_dFRdot;
-    const real_t dt_s4 = t25*v_dFRdot;
-    const real_t dt_b4_Vpx = dt_c4*t27 + dt_s4*t20;
-    const real_t dt_b4_Wpy = dt_c4*v_Omega0y - dt_s4*v_Omega0x;
-    const real_t dt_b4_upx = c4*t60 + dt_c4*up0_x + dt_s4*up0_y + s4*t64;
-    const real_t dt_fr_d2 = 2*b4_upx*dt_b4_upx + t62;
+    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t64;
+    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
+    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t62;
     const real_t dt_fr_k = dt_fr_d2*pc_25/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t61;
-    const real_t dt_fr_vPx = -b6_Wz*dt_fr_Py + dt_b4_Vpx - dt_b4_Wpy*fr_Py;
+    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
     const real_t t65 = p_wb*CAR_ACKERMANN_SIN(t29);
     const real_t t66 = t25*t28 + t65;
     const real_t t67 = pc_26*t13*t26 - t65;
@@ -1049,7 +1039,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0)) return CA
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1839 before CSE, 1509 after. */
+ * Operations: 1790 before CSE, 1482 after. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1157,7 +1147,9 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t b4_J0_5 = c4*p_d + s4*p_wb;
     /* vertical, height and origin of each frame */
     const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b4_upy = c4*up0_y - s4*up0_x;
     const real_t t48 = (c4*c4);
     const real_t t49 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
@@ -1509,30 +1501,18 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t60;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_c3 = -x_dFLdot*t13;
-    const real_t dt_s3 = x_dFLdot*t12;
-    const real_t dt_b3_Vpx = dt_c3*t22 + dt_s3*t20;
-    const real_t dt_b3_Wpy = dt_c3*v_Omega0y - dt_s3*v_Omega0x;
-    const real_t t64 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_b3_upx = c3*t60 + dt_c3*up0_x + dt_s3*up0_y + s3*t64;
-    const real_t dt_fl_d2 = 2*b3_upx*dt_b3_upx + t62;
+    const real_t t64 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t64 + t62;
     const real_t dt_fl_k = dt_fl_d2*pc_25/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t61;
-    const real_t dt_fl_vPx = -b5_Wz*dt_fl_Py + dt_b3_Vpx - dt_b3_Wpy*fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - dt_b3_upx*fl_k;
-    const real_t dt_fl_vPy = b5_Wz*dt_fl_Px + dt_b3_Wpy*fl_Px;
-    const real_t dt_b3_Vpy = dt_c3*t20 - dt_s3*t22;
-    const real_t dt_b3_Wpx = dt_c3*v_Omega0x + dt_s3*v_Omega0y;
-    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + dt_b3_Vpy + dt_b3_Wpx*fl_Py;
-    const real_t dt_c4 = -t26*v_dFRdot;
-    const real_t dt_s4 = t25*v_dFRdot;
-    const real_t dt_b4_Vpx = dt_c4*t27 + dt_s4*t20;
-    const real_t dt_b4_Wpy = dt_c4*v_Omega0y - dt_s4*v_Omega0x;
-    const real_t dt_b4_upx = c4*t60 + dt_c4*up0_x + dt_s4*up0_y + s4*t64;
-    const real_t dt_fr_d2 = 2*b4_upx*dt_b4_upx + t62;
+    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t64;
+    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
+    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t62;
     const real_t dt_fr_k = dt_fr_d2*pc_25/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t61;
-    const real_t dt_fr_vPx = -b6_Wz*dt_fr_Py + dt_b4_Vpx - dt_b4_Wpy*fr_Py;
+    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
     const real_t t65 = p_wb*CAR_ACKERMANN_SIN(t29);
     const real_t t66 = t25*t28 + t65;
     const real_t t67 = pc_26*t13*t26 - t65;
