@@ -208,9 +208,14 @@ def motion_rates(states) -> dict:
 
 def _inertia(scope, j, body):
     m, h, I = S.inertia_at_origin(body.mass, body.com, body.inertia)
-    h = scope.lets(f"b{j}_h", h, "xyz")
-    I = tuple(tuple(scope.let(f"b{j}_I{min(r, c)}{max(r, c)}", I[r][c]) for c in range(3)) for r in range(3))
-    return (m, h, I)
+    return (m, scope.lets(f"b{j}_h", h, "xyz"), _symmetric(scope, f"b{j}_I", I))
+
+
+def _symmetric(scope, name, I):
+    """A symmetric 3x3 matrix as six symbols, I_rc = I_cr: the entries below the diagonal are those
+    above it, not the same value computed again in another order."""
+    upper = {(r, c): scope.let(f"{name}{r}{c}", I[r][c]) for r in range(3) for c in range(r, 3)}
+    return tuple(tuple(upper[min(r, c), max(r, c)] for c in range(3)) for r in range(3))
 
 
 def _rotor_split(scope, model, states):
@@ -231,9 +236,7 @@ def _rotor_split(scope, model, states):
         i = model.bodies[st.index].parent
         moved = S.inertia_to_parent(st.R, st.P, st.inertia)
         m, h, I = S.inertia_add(carried[i], moved)
-        carried[i] = (m, scope.lets(f"b{i}_{st.index}_h", h, "xyz"),
-                      tuple(tuple(scope.let(f"b{i}_{st.index}_I{min(r, c)}{max(r, c)}", I[r][c]) for c in range(3))
-                            for r in range(3)))
+        carried[i] = (m, scope.lets(f"b{i}_{st.index}_h", h, "xyz"), _symmetric(scope, f"b{i}_{st.index}_I", I))
         rotors.add(st.index)
     return carried, rotors
 
@@ -306,9 +309,7 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         # accumulate into the parent: composite inertia and bias wrench
         ci = S.inertia_to_parent(st.R, st.P, comp[j])
         ci = S.inertia_add(comp[i], ci)
-        comp[i] = (ci[0], scope.lets(f"c{i}_{j}_h", ci[1], "xyz"),
-                   tuple(tuple(scope.let(f"c{i}_{j}_I{min(r, c)}{max(r, c)}", ci[2][r][c]) for c in range(3))
-                         for r in range(3)))
+        comp[i] = (ci[0], scope.lets(f"c{i}_{j}_h", ci[1], "xyz"), _symmetric(scope, f"c{i}_{j}_I", ci[2]))
         wp = S.wrench_to_parent(st.R, st.P, wrench[j])
         wrench[i] = (scope.lets(f"c{i}_{j}_fv", S.add(wrench[i][0], wp[0]), "xyz"),
                      scope.lets(f"c{i}_{j}_fw", S.add(wrench[i][1], wp[1]), "xyz"))

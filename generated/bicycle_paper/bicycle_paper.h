@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3268.
+ * Total operations after CSE (all functions): 3244.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_PAPER_OK (0) or an error status, and writes its outputs only on success.
@@ -32,7 +32,7 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_NV 3          /* independent (reduced) velocities */
 #define BICYCLE_PAPER_NIN 3         /* inputs: joint torques */
 #define BICYCLE_PAPER_NP 26          /* parameters */
-#define BICYCLE_PAPER_NPW 137         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_PAPER_NPW 130         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_PAPER_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_PAPER_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_PAPER_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -217,15 +217,15 @@ void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 157. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 150. */
 int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1003. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 991. */
 int bicycle_paper_rhs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1143. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1131. */
 int bicycle_paper_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.

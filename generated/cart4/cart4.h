@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2622.
+ * Total operations after CSE (all functions): 2620.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success.
@@ -32,7 +32,7 @@ typedef double cart4_real;
 #define CART4_NV 2          /* independent (reduced) velocities */
 #define CART4_NIN 5         /* inputs: joint torques */
 #define CART4_NP 21          /* parameters */
-#define CART4_NPW 92         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CART4_NPW 87         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CART4_NLAMBDA 12     /* constraint rows = Lagrange multipliers */
 #define CART4_NHOL 4        /* holonomic constraints (contact heights) */
 #define CART4_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -245,15 +245,15 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 127. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 122. */
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 733. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 732. */
 int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 885. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 884. */
 int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.

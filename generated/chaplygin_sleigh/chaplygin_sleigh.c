@@ -88,7 +88,7 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 56 before CSE, 33 after. */
+ * Operations: 51 before CSE, 32 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[0];
@@ -104,38 +104,34 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t b0_hz = p_hc*p_m;
     const real_t t1 = (p_hc*p_hc);
     const real_t b0_I00 = p_Ixx + p_m*t1;
-    const real_t t2 = -p_hc*t0;
-    const real_t b0_I02 = t2;
-    const real_t t3 = (p_a*p_a);
-    const real_t b0_I11 = p_Iyy + p_m*(t1 + t3);
-    const real_t b0_I02_0 = t2;
-    const real_t b0_I22 = p_Izz + p_m*t3;
-    const real_t t4 = (1.0/p_m);
-    const real_t t5 = b0_hx*t4;
+    const real_t b0_I02 = -p_hc*t0;
+    const real_t t2 = (p_a*p_a);
+    const real_t b0_I11 = p_Iyy + p_m*(t1 + t2);
+    const real_t b0_I22 = p_Izz + p_m*t2;
+    const real_t t3 = (1.0/p_m);
+    const real_t t4 = b0_hx*t3;
     /* parameter-only subexpressions */
-    const real_t pc = -t5;
-    const real_t pc_1 = t5;
-    const real_t t6 = b0_hz*t4;
-    const real_t pc_2 = -t6;
-    const real_t pc_3 = t6;
-    const real_t t7 = (b0_hx*b0_hx);
-    const real_t pc_4 = b0_I22 - t4*t7;
-    const real_t t8 = b0_hz*t5;
-    const real_t pc_5 = b0_I02_0 + t8;
-    const real_t t10 = (b0_hz*b0_hz);
-    const real_t t9 = (1.0/(p_m*p_m));
-    const real_t t11 = b0_I11 - p_m*t9*(t10 + t7);
-    const real_t pc_6 = -t11;
-    const real_t pc_7 = b0_I02 + t8;
-    const real_t pc_8 = b0_I00 - t10*t4;
-    const real_t pc_9 = t11;
-    const real_t pc_10 = p_g*p_m;
-    const real_t t12 = b0_hz*p_g;
-    const real_t pc_11 = -t12;
-    const real_t pc_12 = t12;
-    const real_t t13 = b0_hx*p_g;
-    const real_t pc_13 = -t13;
-    const real_t pc_14 = t13;
+    const real_t pc = -t4;
+    const real_t pc_0 = t4;
+    const real_t t5 = b0_hz*t3;
+    const real_t pc_1 = -t5;
+    const real_t pc_2 = t5;
+    const real_t t6 = (b0_hx*b0_hx);
+    const real_t pc_3 = b0_I22 - t3*t6;
+    const real_t pc_4 = b0_I02 + b0_hz*t4;
+    const real_t t7 = (1.0/(p_m*p_m));
+    const real_t t8 = (b0_hz*b0_hz);
+    const real_t t9 = b0_I11 - p_m*t7*(t6 + t8);
+    const real_t pc_5 = -t9;
+    const real_t pc_6 = b0_I00 - t3*t8;
+    const real_t pc_7 = t9;
+    const real_t pc_8 = p_g*p_m;
+    const real_t t10 = b0_hz*p_g;
+    const real_t pc_9 = -t10;
+    const real_t pc_10 = t10;
+    const real_t t11 = b0_hx*p_g;
+    const real_t pc_11 = -t11;
+    const real_t pc_12 = t11;
     const real_t out0_ = p_m;  /* m */
     const real_t out1_ = p_a;  /* a */
     const real_t out2_ = p_hc;  /* hc */
@@ -148,9 +144,9 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t out9_ = b0_I00;  /* b0_I00 */
     const real_t out10_ = b0_I02;  /* b0_I02 */
     const real_t out11_ = b0_I11;  /* b0_I11 */
-    const real_t out12_ = b0_I02_0;  /* b0_I02_0 */
-    const real_t out13_ = b0_I22;  /* b0_I22 */
-    const real_t out14_ = pc;  /* pc */
+    const real_t out12_ = b0_I22;  /* b0_I22 */
+    const real_t out13_ = pc;  /* pc */
+    const real_t out14_ = pc_0;  /* pc_0 */
     const real_t out15_ = pc_1;  /* pc_1 */
     const real_t out16_ = pc_2;  /* pc_2 */
     const real_t out17_ = pc_3;  /* pc_3 */
@@ -163,16 +159,13 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t out24_ = pc_10;  /* pc_10 */
     const real_t out25_ = pc_11;  /* pc_11 */
     const real_t out26_ = pc_12;  /* pc_12 */
-    const real_t out27_ = pc_13;  /* pc_13 */
-    const real_t out28_ = pc_14;  /* pc_14 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
 out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
 out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
 out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
-out28_ - out28_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -200,8 +193,6 @@ out28_ - out28_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     pw[24] = out24_;
     pw[25] = out25_;
     pw[26] = out26_;
-    pw[27] = out27_;
-    pw[28] = out28_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -223,9 +214,9 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t b0_I00 = pw[9];
     const real_t b0_I02 = pw[10];
     const real_t b0_I11 = pw[11];
-    const real_t b0_I02_0 = pw[12];
-    const real_t b0_I22 = pw[13];
-    const real_t pc = pw[14];
+    const real_t b0_I22 = pw[12];
+    const real_t pc = pw[13];
+    const real_t pc_0 = pw[14];
     const real_t pc_1 = pw[15];
     const real_t pc_2 = pw[16];
     const real_t pc_3 = pw[17];
@@ -238,8 +229,6 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t pc_10 = pw[24];
     const real_t pc_11 = pw[25];
     const real_t pc_12 = pw[26];
-    const real_t pc_13 = pw[27];
-    const real_t pc_14 = pw[28];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -310,20 +299,20 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
     const real_t t18 = pc*v_Omega0y + v_V0z;
-    const real_t t19 = x_Omega0z*pc_1 + pc_2*v_Omega0x + v_V0y;
+    const real_t t19 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
     const real_t t20 = -x_Omega0z*t19 + t18*v_Omega0y;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = p_m*t20;
-    const real_t t21 = x_V0x + pc_3*v_Omega0y;
+    const real_t t21 = x_V0x + pc_2*v_Omega0y;
     const real_t t22 = x_Omega0z*t21 - t18*v_Omega0x;
     const real_t b0_fvy = p_m*t22;
     const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
     const real_t b0_fvz = p_m*t23;
-    const real_t t24 = x_Omega0z*pc_4 + pc_5*v_Omega0x;
-    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_6 + t24);
-    const real_t t25 = x_Omega0z*pc_7 + pc_8*v_Omega0x;
+    const real_t t24 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
+    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_5 + t24);
+    const real_t t25 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
     const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_9*v_Omega0x - t25);
+    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_7*v_Omega0x - t25);
     const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
     const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
     const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
@@ -359,13 +348,13 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t MH3_1 = H1_z3*b0_I00 + b0_I02;
     const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
-    const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
-    const real_t g0 = b0_fvx + pc_10*up0_x;
-    const real_t g1 = b0_fvy + pc_10*up0_y;
-    const real_t g2 = b0_fvz + pc_10*up0_z;
-    const real_t g3 = b0_fwx + pc_11*up0_y;
-    const real_t g4 = b0_fwy + pc_12*up0_x + pc_13*up0_z;
-    const real_t g5 = b0_fwz + pc_14*up0_y;
+    const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
+    const real_t g0 = b0_fvx + pc_8*up0_x;
+    const real_t g1 = b0_fvy + pc_8*up0_y;
+    const real_t g2 = b0_fvz + pc_8*up0_z;
+    const real_t g3 = b0_fwx + pc_9*up0_y;
+    const real_t g4 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
@@ -437,9 +426,9 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t b0_I00 = pw[9];
     const real_t b0_I02 = pw[10];
     const real_t b0_I11 = pw[11];
-    const real_t b0_I02_0 = pw[12];
-    const real_t b0_I22 = pw[13];
-    const real_t pc = pw[14];
+    const real_t b0_I22 = pw[12];
+    const real_t pc = pw[13];
+    const real_t pc_0 = pw[14];
     const real_t pc_1 = pw[15];
     const real_t pc_2 = pw[16];
     const real_t pc_3 = pw[17];
@@ -452,8 +441,6 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t pc_10 = pw[24];
     const real_t pc_11 = pw[25];
     const real_t pc_12 = pw[26];
-    const real_t pc_13 = pw[27];
-    const real_t pc_14 = pw[28];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -524,20 +511,20 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
     const real_t t18 = pc*v_Omega0y + v_V0z;
-    const real_t t19 = x_Omega0z*pc_1 + pc_2*v_Omega0x + v_V0y;
+    const real_t t19 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
     const real_t t20 = -x_Omega0z*t19 + t18*v_Omega0y;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = p_m*t20;
-    const real_t t21 = x_V0x + pc_3*v_Omega0y;
+    const real_t t21 = x_V0x + pc_2*v_Omega0y;
     const real_t t22 = x_Omega0z*t21 - t18*v_Omega0x;
     const real_t b0_fvy = p_m*t22;
     const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
     const real_t b0_fvz = p_m*t23;
-    const real_t t24 = x_Omega0z*pc_4 + pc_5*v_Omega0x;
-    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_6 + t24);
-    const real_t t25 = x_Omega0z*pc_7 + pc_8*v_Omega0x;
+    const real_t t24 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
+    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_5 + t24);
+    const real_t t25 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
     const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_9*v_Omega0x - t25);
+    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_7*v_Omega0x - t25);
     const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
     const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
     const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
@@ -573,17 +560,17 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t MH3_1 = H1_z3*b0_I00 + b0_I02;
     const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
-    const real_t MH5_1 = H1_z3*b0_I02_0 + b0_I22;
-    const real_t g0 = b0_fvx + pc_10*up0_x;
-    const real_t t33 = b0_fvy + pc_10*up0_y;
+    const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
+    const real_t g0 = b0_fvx + pc_8*up0_x;
+    const real_t t33 = b0_fvy + pc_8*up0_y;
     const real_t g1 = t33;
-    const real_t t34 = b0_fvz + pc_10*up0_z;
+    const real_t t34 = b0_fvz + pc_8*up0_z;
     const real_t g2 = t34;
-    const real_t t35 = b0_fwx + pc_11*up0_y;
+    const real_t t35 = b0_fwx + pc_9*up0_y;
     const real_t g3 = t35;
-    const real_t t36 = b0_fwy + pc_12*up0_x + pc_13*up0_z;
+    const real_t t36 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
     const real_t g4 = t36;
-    const real_t g5 = b0_fwz + pc_14*up0_y;
+    const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
@@ -681,8 +668,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t b0_I00 = pw[9];
     const real_t b0_I02 = pw[10];
     const real_t b0_I11 = pw[11];
-    const real_t b0_I02_0 = pw[12];
-    const real_t b0_I22 = pw[13];
+    const real_t b0_I22 = pw[12];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -744,7 +730,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
     /* energy */
-    const real_t T = (0.5)*x_Omega0z*(x_Omega0z*b0_I22 + b0_I02_0*v_Omega0x + b0_hx*v_V0y) + (0.5)*x_V0x*(x_V0x*p_m + b0_hz*v_Omega0y) + (0.5)*v_Omega0x*(x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_V0y*(x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_m*v_V0z);
+    const real_t T = (0.5)*x_Omega0z*(x_Omega0z*b0_I22 + b0_I02*v_Omega0x + b0_hx*v_V0y) + (0.5)*x_V0x*(x_V0x*p_m + b0_hz*v_Omega0y) + (0.5)*v_Omega0x*(x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_V0y*(x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_m*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hz*up0_z + p_m*x_pos_z);
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;

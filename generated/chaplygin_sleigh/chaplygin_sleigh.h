@@ -31,7 +31,7 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_NV 2          /* independent (reduced) velocities */
 #define CHAPLYGIN_SLEIGH_NIN 0         /* inputs: joint torques */
 #define CHAPLYGIN_SLEIGH_NP 7          /* parameters */
-#define CHAPLYGIN_SLEIGH_NPW 29         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CHAPLYGIN_SLEIGH_NPW 27         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CHAPLYGIN_SLEIGH_NLAMBDA 4     /* constraint rows = Lagrange multipliers */
 #define CHAPLYGIN_SLEIGH_NHOL 3        /* holonomic constraints (contact heights) */
 #define CHAPLYGIN_SLEIGH_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -147,7 +147,7 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 33. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 32. */
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

@@ -32,7 +32,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_NV 4          /* independent (reduced) velocities */
 #define SNAKEBOARD_NIN 3         /* inputs: joint torques */
 #define SNAKEBOARD_NP 16          /* parameters */
-#define SNAKEBOARD_NPW 54         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define SNAKEBOARD_NPW 53         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define SNAKEBOARD_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define SNAKEBOARD_NHOL 4        /* holonomic constraints (contact heights) */
 #define SNAKEBOARD_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -197,7 +197,7 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 51. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 50. */
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
