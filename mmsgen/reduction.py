@@ -40,10 +40,15 @@ class LU:
     inv: list
 
 
+PIVOT_THRESHOLD = 0.1   # u of threshold pivoting: the usual default of sparse LU codes (MA48, UMFPACK)
+
+
 def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
-    """Static pivot order for a square block: threshold pivoting (|a| >= 0.5 max of the remaining
-    block) with the Markowitz count of the structural pattern as tie-break, so that the symbolic
-    factorisation stays sparse and well conditioned at the sample configuration."""
+    """Static pivot order for a square block: among the entries within PIVOT_THRESHOLD of the
+    largest of the remaining block (each step's growth stays below 1 + 1/u), the one of least
+    Markowitz count in the structural pattern, so that the symbolic factorisation stays sparse and
+    well conditioned at the sample configuration. A wheel's contact row is then eliminated with
+    its own velocities, whose coefficients (the radius, 1) are smaller than the other wheels'."""
     A = np.array(values, dtype=float)
     pat = np.array(pattern, dtype=bool)
     m = A.shape[0]
@@ -60,7 +65,7 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
         best = None
         for a, r in enumerate(rows):
             for b, c in enumerate(cols):
-                if sub[a, b] >= 0.5 * big * (1 - 1e-9):
+                if sub[a, b] >= PIVOT_THRESHOLD * big * (1 - 1e-9):
                     mark = (pat[r, cols].sum() - 1) * (pat[rows, c].sum() - 1)
                     key = (mark, -round(float(sub[a, b] / big), 9), r, c)
                     if best is None or key < best[0]:

@@ -109,7 +109,7 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 866 before CSE, 185 after. */
+ * Operations: 866 before CSE, 184 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[0];
@@ -326,10 +326,8 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_75 = (0.5)*p_mR;
     const real_t pc_76 = p_g*p_mF;
     const real_t pc_77 = p_g*p_mR;
-    const real_t t64 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(t64 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t64 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -637,7 +635,7 @@ out132_ - out132_ == 0 && out133_ - out133_ == 0)) return BICYCLE_TOROIDAL_ERR_N
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1321 before CSE, 1052 after. */
+ * Operations: 1297 before CSE, 1034 after. */
 int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[0];
@@ -761,58 +759,58 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t12 = pc_0*s1;
+    const real_t t12 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t12;
-    const real_t t15 = c1*pc;
-    const real_t b1_J3_3 = t15;
-    const real_t b1_J4_3 = t12;
+    const real_t b1_J3_3 = t12;
+    const real_t t13 = pc_0*s1;
+    const real_t b1_J4_3 = t13;
     const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J0_0 = t12;
+    const real_t t15 = c1*pc_1;
+    const real_t b1_J0_1 = t15;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J0_0 = t15;
-    const real_t b1_J0_3 = pc_5*s1;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t19 = pc_2*s1;
-    const real_t b1_J1_1 = t19;
-    const real_t t20 = c1*pc_1;
-    const real_t b1_J0_1 = t20;
-    const real_t b1_J3_4 = t20;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b1_J4_4 = t19;
+    const real_t b1_J1_0 = t13;
+    const real_t t16 = pc_2*s1;
+    const real_t b1_J1_1 = t16;
+    const real_t b1_J3_4 = t15;
+    const real_t b1_J4_4 = t16;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t16 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t t14 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t16 + s1*up0_z;
+    const real_t b1_upx = c1*t14 + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t16;
-    const real_t t44 = c1*pc_38 + pc_40;
-    const real_t t45 = c1*pc_41;
-    const real_t t46 = pc_43 + t45;
-    const real_t t47 = c1*pc_46;
+    const real_t b1_upy = c1*up0_z - s1*t14;
+    const real_t t40 = c1*pc_38 + pc_40;
+    const real_t t41 = c1*pc_41;
+    const real_t t42 = pc_43 + t41;
+    const real_t t43 = c1*pc_46;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_1_hx = pc_47 + t47;
-    const real_t t48 = c1*pc_48;
-    const real_t c0_1_hy = pc_49 + t48;
+    const real_t c0_1_hx = pc_47 + t43;
+    const real_t t44 = c1*pc_48;
+    const real_t c0_1_hy = pc_49 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t49 = c1*pc_37 + pc_50;
-    const real_t t50 = (c1*c1);
-    const real_t t51 = (s1*s1);
-    const real_t t52 = c1_2_I00*t50 + c1_2_I11*t51;
-    const real_t t53 = pc*t52 + t45;
-    const real_t c0_1_I00 = pc*t53 + pc_1*t44 + pc_51*t49 + pc_52;
-    const real_t t54 = pc_53 + t47;
-    const real_t c0_1_I01 = pc_0*t44 + pc_1*t53 + pc_3*t49 + pc_4*t54 + pc_54;
-    const real_t t55 = c1*s1;
-    const real_t t56 = t55*(c1_2_I00 - c1_2_I11);
-    const real_t c0_1_I02 = pc*t56 + s1*(pc_41 + pc_42);
-    const real_t c0_1_I11 = pc_0*t46 + pc_1*(c1*pc_55 + pc_1*t52) + pc_56*t54 + pc_57;
-    const real_t c0_1_I12 = pc_1*t56 + s1*(pc_55 + pc_58);
-    const real_t c0_1_I22 = c1_2_I00*t51 + c1_2_I11*t50 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t48) + pc_63;
+    const real_t t45 = c1*pc_37 + pc_50;
+    const real_t t46 = (c1*c1);
+    const real_t t47 = (s1*s1);
+    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
+    const real_t t49 = pc*t48 + t41;
+    const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
+    const real_t t50 = pc_53 + t43;
+    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t45 + pc_4*t50 + pc_54;
+    const real_t t51 = c1*s1;
+    const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
+    const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
+    const real_t c0_1_I11 = pc_0*t42 + pc_1*(c1*pc_55 + pc_1*t48) + pc_56*t50 + pc_57;
+    const real_t c0_1_I12 = pc_1*t52 + s1*(pc_55 + pc_58);
+    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t44) + pc_63;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_33*s1;
     const real_t w2_0wy = pc_34*s1;
@@ -820,115 +818,104 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t w1_0vx = pc_36*s1;
     const real_t w1_0vy = pc_37*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_39 + t44;
-    const real_t w1_0wy = c1*pc_42 + t46;
+    const real_t w1_0wx = c1*pc_39 + t40;
+    const real_t w1_0wy = c1*pc_42 + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
-    const real_t t13 = b1_J1_0*rear_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_1 = t13;
-    const real_t t14 = b1_J2_0*rear_Py;
-    const real_t lu_a3_5_1 = t14;
-    const real_t lu_a2_2_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_inv2 = (1.0/lu_a2_2_0);
-    const real_t lu_L3_2 = front_C0_3*lu_inv2;
-    const real_t lu_a3_5_2 = -lu_L3_2*lu_a2_5_1 + lu_a3_5_1;
-    const real_t t17 = b1_J0_0*rear_Py;
-    const real_t lu_a4_5_1 = t17;
-    const real_t lu_a4_2_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_L4_2 = lu_a4_2_0*lu_inv2;
-    const real_t lu_a4_5_2 = -lu_L4_2*lu_a2_5_1 + lu_a4_5_1;
-    const real_t lu_a2_3_1 = front_C2_5 + t13;
-    const real_t lu_a4_3_1 = front_C1_5 + t17;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a3_3_1 = front_C0_5 + t14;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t lu_L4_1 = -lu_inv1*rear_Py;
+    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_inv2 = (1.0/front_Px);
+    const real_t lu_L3_2 = -front_Py*lu_inv2;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    const real_t lu_L5_2 = -lu_inv2*rear_Pz;
-    const real_t t18 = -rear_Px;
-    const real_t lu_a5_5_2 = -lu_L5_2*lu_a2_5_1 - t18;
-    const real_t lu_a5_3_2 = -lu_L5_2*lu_a2_3_1 - t18;
-    const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_2;
-    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
+    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
+    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_L5_3 = front_C2_5*lu_inv3;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J1_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_2;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 + b1_J1_1*lu_L5_2 - 1;
+    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
-    const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
-    const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
-    const real_t H1_y5 = -H1_y2*lu_L5_2 - H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
+    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
+    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
+    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
-    const real_t H2_y3 = front_C2_6*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
+    const real_t H2_y3 = -front_Pz*lu_L3_2;
+    const real_t H2_y4 = -H2_y3*lu_L4_3;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
-    const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
-    const real_t H0_z0 = -H0_z2*rear_Py;
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*lu_a2_3_1 - H1_z5*lu_a2_5_1);
-    const real_t H1_z0 = -H1_z2*rear_Py - t18;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z5*lu_a2_5_1 - front_C2_6);
-    const real_t H2_z0 = -H2_z2*rear_Py;
+    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t H0_z0 = -H0_z5*rear_Py;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H2_z0 = -H2_z5*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
+    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
+    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t22 = pc_4*v_Omega0z + v_V0x;
-    const real_t t23 = x_V0y + pc_3*v_Omega0z;
-    const real_t t24 = pc*t22 + pc_1*t23;
+    const real_t t17 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t18 = pc_4*v_Omega0z + v_V0x;
+    const real_t t19 = x_V0y + pc_3*v_Omega0z;
+    const real_t t20 = pc*t18 + pc_1*t19;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t24 + s1*t21;
-    const real_t b1_Vpy = c1*t21 - s1*t24;
-    const real_t b1_Vpz = pc_0*t23 + pc_1*t22;
-    const real_t t25 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t25 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t25;
+    const real_t b1_Vpx = c1*t20 + s1*t17;
+    const real_t b1_Vpy = c1*t17 - s1*t20;
+    const real_t b1_Vpz = pc_0*t19 + pc_1*t18;
+    const real_t t21 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t21 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t v_r2dot = vD4;
@@ -941,41 +928,41 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t26 = x_V0y + pc_15*v_Omega0z;
-    const real_t t27 = x_Omega0y*pc_14 + pc_13*v_Omega0x + v_V0z;
-    const real_t t28 = x_Omega0y*t27 - t26*v_Omega0z;
+    const real_t t22 = x_V0y + pc_15*v_Omega0z;
+    const real_t t23 = x_Omega0y*pc_14 + pc_13*v_Omega0x + v_V0z;
+    const real_t t24 = x_Omega0y*t23 - t22*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_16*t28;
-    const real_t t29 = pc_17*v_Omega0z + v_V0x;
-    const real_t t30 = -t27*v_Omega0x + t29*v_Omega0z;
-    const real_t b0_fvy = pc_16*t30;
-    const real_t t31 = -x_Omega0y*t29 + t26*v_Omega0x;
-    const real_t b0_fvz = pc_16*t31;
-    const real_t t32 = x_Omega0y*pc_18 + pc_19*v_Omega0x;
-    const real_t b0_fwx = b0_hy*t31 + v_Omega0z*(x_Omega0y*pc_20 - t32);
-    const real_t t33 = x_Omega0y*pc_19 + pc_21*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t31 + v_Omega0z*(pc_22*v_Omega0x + t33);
-    const real_t b0_fwz = -x_Omega0y*t33 + b0_hx*t30 - b0_hy*t28 + t32*v_Omega0x;
-    const real_t t34 = b1_Vpz + b1_Wpy*pc_23;
-    const real_t t35 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
-    const real_t t36 = b1_Wpy*t34 - b1_Wz*t35 + b1_kvx + b1_kwy*pc_26;
-    const real_t b1_fvx = pc_27*t36;
-    const real_t t37 = b1_Vpx + b1_Wpy*pc_26;
-    const real_t t38 = -b1_Wpx*t34 + b1_Wz*t37 + b1_kvy + b1_kwx*pc_25;
-    const real_t b1_fvy = pc_27*t38;
-    const real_t t39 = b1_Wpx*t35 - b1_Wpy*t37 + b1_kwy*pc_23;
-    const real_t b1_fvz = pc_27*t39;
-    const real_t t40 = b1_Wpx*pc_28 + b1_Wz*pc_29;
-    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t40) - b1_hz*t38 + b1_kwx*pc_30;
-    const real_t t41 = b1_Wpx*pc_30 + b1_Wz*pc_28;
-    const real_t b1_fwy = -b1_2_hx*t39 - b1_Wpx*t40 + b1_Wz*t41 + b1_hz*t36 + b1_kwy*pc_32;
-    const real_t b1_fwz = b1_2_hx*t38 + b1_Wpy*(b1_Wpx*pc_32 - t41) + b1_kwx*pc_28;
-    const real_t t42 = p_IFyy*v_r2dot;
-    const real_t b2_fwx = b1_Wpx*t42;
-    const real_t b2_fwy = -b1_Wz*t42;
-    const real_t t43 = p_IRyy*v_r3dot;
-    const real_t b3_fwx = x_Omega0y*t43;
-    const real_t b3_fwy = -t43*v_Omega0x;
+    const real_t b0_fvx = pc_16*t24;
+    const real_t t25 = pc_17*v_Omega0z + v_V0x;
+    const real_t t26 = -t23*v_Omega0x + t25*v_Omega0z;
+    const real_t b0_fvy = pc_16*t26;
+    const real_t t27 = -x_Omega0y*t25 + t22*v_Omega0x;
+    const real_t b0_fvz = pc_16*t27;
+    const real_t t28 = x_Omega0y*pc_18 + pc_19*v_Omega0x;
+    const real_t b0_fwx = b0_hy*t27 + v_Omega0z*(x_Omega0y*pc_20 - t28);
+    const real_t t29 = x_Omega0y*pc_19 + pc_21*v_Omega0x;
+    const real_t b0_fwy = -b0_hx*t27 + v_Omega0z*(pc_22*v_Omega0x + t29);
+    const real_t b0_fwz = -x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24 + t28*v_Omega0x;
+    const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
+    const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
+    const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
+    const real_t b1_fvx = pc_27*t32;
+    const real_t t33 = b1_Vpx + b1_Wpy*pc_26;
+    const real_t t34 = -b1_Wpx*t30 + b1_Wz*t33 + b1_kvy + b1_kwx*pc_25;
+    const real_t b1_fvy = pc_27*t34;
+    const real_t t35 = b1_Wpx*t31 - b1_Wpy*t33 + b1_kwy*pc_23;
+    const real_t b1_fvz = pc_27*t35;
+    const real_t t36 = b1_Wpx*pc_28 + b1_Wz*pc_29;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t36) - b1_hz*t34 + b1_kwx*pc_30;
+    const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
+    const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
+    const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
+    const real_t t38 = p_IFyy*v_r2dot;
+    const real_t b2_fwx = b1_Wpx*t38;
+    const real_t b2_fwy = -b1_Wz*t38;
+    const real_t t39 = p_IRyy*v_r3dot;
+    const real_t b3_fwx = x_Omega0y*t39;
+    const real_t b3_fwy = -t39*v_Omega0x;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
@@ -983,99 +970,99 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
     const real_t Q1 = b1_upy*pc_35 + c1_2_fwz;
-    const real_t t57 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t58 = b1_fvz*pc_1 + pc*t57;
-    const real_t c0_1_fvx = b0_fvx + t58;
-    const real_t t59 = b1_fvz*pc_0 + pc_1*t57;
-    const real_t c0_1_fvy = b0_fvy + t59;
-    const real_t t60 = b1_fvx*s1 + b1_fvy*c1;
-    const real_t c0_1_fvz = b0_fvz + t60;
-    const real_t t61 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t61 + pc_5*t60;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t61 + pc_6*t60;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t59 + pc_4*t58;
-    const real_t t62 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t63 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t53 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t54 = b1_fvz*pc_1 + pc*t53;
+    const real_t c0_1_fvx = b0_fvx + t54;
+    const real_t t55 = b1_fvz*pc_0 + pc_1*t53;
+    const real_t c0_1_fvy = b0_fvy + t55;
+    const real_t t56 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t56;
+    const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t55 + pc_4*t54;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t62 + 2*b1_upz*t63;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
     const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t64 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t62*t64;
+    const real_t t60 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t63*t64;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t65 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t66 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_rear_d2 = 2*t65*up0_x + 2*t66*up0_y;
+    const real_t t61 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t62 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
     const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t67 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t66*t67;
+    const real_t t63 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(x_Omega0y*up0_x - up0_y*v_Omega0x);
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t65*t67;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px - dt_rear_Pz*v_Omega0x;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y2 = b1_J1_0*dt_rear_vPx + c1*dt_rear_vPz - dt_front_vPz;
-    const real_t Hd_y3 = -Hd_y2*lu_L3_2 + b1_J2_0*dt_rear_vPx - dt_front_vPx;
-    const real_t Hd_y4 = -Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 + b1_J0_0*dt_rear_vPx - dt_front_vPy + dt_rear_vPz*s1;
-    const real_t Hd_y5 = -Hd_y2*lu_L5_2 - Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_rear_vPy;
+    const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
+    const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
+    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rear_vPx + dt_rear_vPy*lu_L4_1;
+    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 + c1*dt_rear_vPz - dt_front_vPz;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z5*lu_a2_5_1);
-    const real_t Hd_z1 = -dt_rear_vPx + rear_Py*(Hd_z3 + Hd_z5);
-    const real_t Hd_z0 = -Hd_z2*rear_Py - dt_rear_vPz;
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2 - Hd_z5*lu_a3_5_2);
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*front_C1_5 - Hd_z4*b1_J0_0 - Hd_z5*lu_a2_5_0);
+    const real_t Hd_z1 = lu_inv1*(-Hd_z3*rear_Px + Hd_z5*rear_Pz - dt_rear_vPy);
+    const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z1*pc_68 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z1*pc_68 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z1*pc_68 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z2*c0_1_hz + H0_z3*c0_1_hx + pc_68;
-    const real_t MH1_1 = -H1_z2*c0_1_hz + H1_z3*c0_1_hx;
-    const real_t MH1_2 = -H2_z2*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_68 + H0_z2*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_68 + H1_z2*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_68 + H2_z2*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
-    const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
-    const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
-    const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_hz + H1_z2*c0_1_I01 + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
-    const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_hz + H2_z2*c0_1_I01 + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t68 = H0_z5*p_IRyy;
-    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I02 + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t68;
-    const real_t t69 = H1_z5*p_IRyy;
-    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I02 + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12 + t69;
-    const real_t t70 = H2_z5*p_IRyy;
-    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I02 + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t70 + w1_0wz;
-    const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0vx + H2_z2*w1_0wx + H2_z3*w1_0wz + c1_2_I22;
-    const real_t MH7_0 = H0_z2*w2_0wx + H0_z3*w2_0wz + H0_z4*p_IFyy;
-    const real_t MH7_1 = H1_z2*w2_0wx + H1_z3*w2_0wz + H1_z4*p_IFyy + w2_0wy;
-    const real_t MH7_2 = H2_z2*w2_0wx + H2_z3*w2_0wz + H2_z4*p_IFyy;
-    const real_t MH8_0 = H0_z3*p_IRyy + t68;
-    const real_t MH8_1 = H1_z3*p_IRyy + t69;
-    const real_t MH8_2 = H2_z3*p_IRyy + t70;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
+    const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
+    const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
+    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
+    const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
+    const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
+    const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
+    const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
+    const real_t t64 = H0_z1*p_IRyy;
+    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
+    const real_t t65 = H1_z1*p_IRyy;
+    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
+    const real_t t66 = H2_z1*p_IRyy;
+    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
+    const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
+    const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
+    const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
+    const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
+    const real_t MH8_0 = H0_z3*p_IRyy + t64;
+    const real_t MH8_1 = H1_z3*p_IRyy + t65;
+    const real_t MH8_2 = H2_z3*p_IRyy + t66;
     const real_t g0 = c0_1_fvx + pc_69*up0_x;
     const real_t g1 = c0_1_fvy + pc_69*up0_y;
     const real_t g2 = c0_1_fvz + pc_69*up0_z;
-    const real_t t71 = p_g*up0_z;
-    const real_t t72 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t71 - t72*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t71 + t72*up0_x;
+    const real_t t67 = p_g*up0_z;
+    const real_t t68 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
     const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH0_0 + H0_z2*MH3_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
-    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH0_1 + H0_z2*MH3_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
-    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH0_2 + H0_z2*MH3_2 + H0_z3*MH5_2 + H0_z4*MH7_2 + H0_z5*MH8_2 + MH1_2;
-    const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH0_1 + H1_z2*MH3_1 + H1_z3*MH5_1 + H1_z4*MH7_1 + H1_z5*MH8_1 + MH4_1;
-    const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH0_2 + H1_z2*MH3_2 + H1_z3*MH5_2 + H1_z4*MH7_2 + H1_z5*MH8_2 + MH4_2;
-    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH0_2 + H2_z2*MH3_2 + H2_z3*MH5_2 + H2_z4*MH7_2 + H2_z5*MH8_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g0 + H0_z2*g3 + H0_z3*g5 + H0_z4*g7 - H0_z5*u_tau_r3 + Hd_z0*MH2_0 + Hd_z1*MH0_0 + Hd_z2*MH3_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + g1;
-    const real_t fr1 = H1_z0*g2 + H1_z1*g0 + H1_z2*g3 + H1_z3*g5 + H1_z4*g7 - H1_z5*u_tau_r3 + Hd_z0*MH2_1 + Hd_z1*MH0_1 + Hd_z2*MH3_1 + Hd_z3*MH5_1 + Hd_z4*MH7_1 + Hd_z5*MH8_1 + g4;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g0 + H2_z2*g3 + H2_z3*g5 + H2_z4*g7 - H2_z5*u_tau_r3 + Hd_z0*MH2_2 + Hd_z1*MH0_2 + Hd_z2*MH3_2 + Hd_z3*MH5_2 + Hd_z4*MH7_2 + Hd_z5*MH8_2 + g6;
+    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
+    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
+    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
+    const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
+    const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH8_2 + H1_z2*MH7_2 + H1_z3*MH5_2 + H1_z4*MH0_2 + H1_z5*MH3_2 + MH4_2;
+    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH8_2 + H2_z2*MH7_2 + H2_z3*MH5_2 + H2_z4*MH0_2 + H2_z5*MH3_2 + MH6_2;
+    const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
+    const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
+    const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1090,35 +1077,34 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t73 = (0.5)*x_quat_y;
-    const real_t t74 = (0.5)*v_Omega0x;
-    const real_t t75 = (0.5)*x_quat_z;
-    const real_t t76 = (0.5)*x_Omega0y;
-    const real_t t77 = (0.5)*v_Omega0z;
-    const real_t t78 = x_quat_x*t5;
-    const real_t t79 = 2*t11;
-    const real_t t80 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
+    const real_t t69 = (0.5)*x_quat_y;
+    const real_t t70 = (0.5)*v_Omega0x;
+    const real_t t71 = (0.5)*x_quat_z;
+    const real_t t72 = (0.5)*x_Omega0y;
+    const real_t t73 = (0.5)*v_Omega0z;
+    const real_t t74 = x_quat_x*t5;
+    const real_t t75 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t80 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t80 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a2_2_0*lu_a2_2_0) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t73 - x_quat_x*t74 - t75*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t75 + x_quat_w*t74 + t73*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t76 - x_quat_x*t77 + x_quat_z*t74;  /* quat_y */
-    const real_t out3_ = x_quat_w*t77 + x_quat_x*t76 - t73*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t69 - x_quat_x*t70 - t71*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t71 + x_quat_w*t70 + t69*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t72 - x_quat_x*t73 + x_quat_z*t70;  /* quat_y */
+    const real_t out3_ = x_quat_w*t73 + x_quat_x*t72 - t69*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t79) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t78);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t78) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t79 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t75) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t74);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t74) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t75 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1147,7 +1133,7 @@ out12_ - out12_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1491 before CSE, 1197 after. */
+ * Operations: 1462 before CSE, 1174 after. */
 int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1282,53 +1268,53 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t15 = pc_2*s1;
     const real_t b1_R011 = t15;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t13;
     const real_t b1_J3_3 = t12;
     const real_t b1_J4_3 = t13;
     const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J0_0 = t12;
+    const real_t b1_J0_1 = t14;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J0_0 = t12;
-    const real_t b1_J0_3 = pc_5*s1;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J1_0 = t13;
     const real_t b1_J1_1 = t15;
-    const real_t b1_J0_1 = t14;
     const real_t b1_J3_4 = t14;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
     const real_t b1_J4_4 = t15;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t18 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t t16 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t18 + s1*up0_z;
+    const real_t b1_upx = c1*t16 + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t18;
-    const real_t t44 = c1*pc_38 + pc_40;
-    const real_t t45 = c1*pc_41;
-    const real_t t46 = pc_43 + t45;
-    const real_t t47 = c1*pc_46;
+    const real_t b1_upy = c1*up0_z - s1*t16;
+    const real_t t40 = c1*pc_38 + pc_40;
+    const real_t t41 = c1*pc_41;
+    const real_t t42 = pc_43 + t41;
+    const real_t t43 = c1*pc_46;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_1_hx = pc_47 + t47;
-    const real_t t48 = c1*pc_48;
-    const real_t c0_1_hy = pc_49 + t48;
+    const real_t c0_1_hx = pc_47 + t43;
+    const real_t t44 = c1*pc_48;
+    const real_t c0_1_hy = pc_49 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t49 = c1*pc_37 + pc_50;
-    const real_t t50 = (c1*c1);
-    const real_t t51 = (s1*s1);
-    const real_t t52 = c1_2_I00*t50 + c1_2_I11*t51;
-    const real_t t53 = pc*t52 + t45;
-    const real_t c0_1_I00 = pc*t53 + pc_1*t44 + pc_51*t49 + pc_52;
-    const real_t t54 = pc_53 + t47;
-    const real_t c0_1_I01 = pc_0*t44 + pc_1*t53 + pc_3*t49 + pc_4*t54 + pc_54;
-    const real_t t55 = c1*s1;
-    const real_t t56 = t55*(c1_2_I00 - c1_2_I11);
-    const real_t c0_1_I02 = pc*t56 + s1*(pc_41 + pc_42);
-    const real_t c0_1_I11 = pc_0*t46 + pc_1*(c1*pc_55 + pc_1*t52) + pc_56*t54 + pc_57;
-    const real_t c0_1_I12 = pc_1*t56 + s1*(pc_55 + pc_58);
-    const real_t c0_1_I22 = c1_2_I00*t51 + c1_2_I11*t50 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t48) + pc_63;
+    const real_t t45 = c1*pc_37 + pc_50;
+    const real_t t46 = (c1*c1);
+    const real_t t47 = (s1*s1);
+    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
+    const real_t t49 = pc*t48 + t41;
+    const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
+    const real_t t50 = pc_53 + t43;
+    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t45 + pc_4*t50 + pc_54;
+    const real_t t51 = c1*s1;
+    const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
+    const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
+    const real_t c0_1_I11 = pc_0*t42 + pc_1*(c1*pc_55 + pc_1*t48) + pc_56*t50 + pc_57;
+    const real_t c0_1_I12 = pc_1*t52 + s1*(pc_55 + pc_58);
+    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t44) + pc_63;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_33*s1;
     const real_t w2_0wy = pc_34*s1;
@@ -1336,115 +1322,104 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t w1_0vx = pc_36*s1;
     const real_t w1_0vy = pc_37*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_39 + t44;
-    const real_t w1_0wy = c1*pc_42 + t46;
+    const real_t w1_0wx = c1*pc_39 + t40;
+    const real_t w1_0wy = c1*pc_42 + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
-    const real_t t16 = b1_J1_0*rear_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_1 = t16;
-    const real_t t17 = b1_J2_0*rear_Py;
-    const real_t lu_a3_5_1 = t17;
-    const real_t lu_a2_2_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_inv2 = (1.0/lu_a2_2_0);
-    const real_t lu_L3_2 = front_C0_3*lu_inv2;
-    const real_t lu_a3_5_2 = -lu_L3_2*lu_a2_5_1 + lu_a3_5_1;
-    const real_t t19 = b1_J0_0*rear_Py;
-    const real_t lu_a4_5_1 = t19;
-    const real_t lu_a4_2_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_L4_2 = lu_a4_2_0*lu_inv2;
-    const real_t lu_a4_5_2 = -lu_L4_2*lu_a2_5_1 + lu_a4_5_1;
-    const real_t lu_a2_3_1 = front_C2_5 + t16;
-    const real_t lu_a4_3_1 = front_C1_5 + t19;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a3_3_1 = front_C0_5 + t17;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t lu_L4_1 = -lu_inv1*rear_Py;
+    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_inv2 = (1.0/front_Px);
+    const real_t lu_L3_2 = -front_Py*lu_inv2;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    const real_t lu_L5_2 = -lu_inv2*rear_Pz;
-    const real_t t20 = -rear_Px;
-    const real_t lu_a5_5_2 = -lu_L5_2*lu_a2_5_1 - t20;
-    const real_t lu_a5_3_2 = -lu_L5_2*lu_a2_3_1 - t20;
-    const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_2;
-    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
+    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
+    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_L5_3 = front_C2_5*lu_inv3;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J1_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_2;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 + b1_J1_1*lu_L5_2 - 1;
+    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
-    const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
-    const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
-    const real_t H1_y5 = -H1_y2*lu_L5_2 - H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
+    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
+    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
+    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
-    const real_t H2_y3 = front_C2_6*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
+    const real_t H2_y3 = -front_Pz*lu_L3_2;
+    const real_t H2_y4 = -H2_y3*lu_L4_3;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
-    const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
-    const real_t H0_z0 = -H0_z2*rear_Py;
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*lu_a2_3_1 - H1_z5*lu_a2_5_1);
-    const real_t H1_z0 = -H1_z2*rear_Py - t20;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z5*lu_a2_5_1 - front_C2_6);
-    const real_t H2_z0 = -H2_z2*rear_Py;
+    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t H0_z0 = -H0_z5*rear_Py;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H2_z0 = -H2_z5*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
+    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
+    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t22 = pc_4*v_Omega0z + v_V0x;
-    const real_t t23 = x_V0y + pc_3*v_Omega0z;
-    const real_t t24 = pc*t22 + pc_1*t23;
+    const real_t t17 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t18 = pc_4*v_Omega0z + v_V0x;
+    const real_t t19 = x_V0y + pc_3*v_Omega0z;
+    const real_t t20 = pc*t18 + pc_1*t19;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t24 + s1*t21;
-    const real_t b1_Vpy = c1*t21 - s1*t24;
-    const real_t b1_Vpz = pc_0*t23 + pc_1*t22;
-    const real_t t25 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t25 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t25;
+    const real_t b1_Vpx = c1*t20 + s1*t17;
+    const real_t b1_Vpy = c1*t17 - s1*t20;
+    const real_t b1_Vpz = pc_0*t19 + pc_1*t18;
+    const real_t t21 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t21 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t v_r2dot = vD4;
@@ -1457,41 +1432,41 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t26 = x_V0y + pc_15*v_Omega0z;
-    const real_t t27 = x_Omega0y*pc_14 + pc_13*v_Omega0x + v_V0z;
-    const real_t t28 = x_Omega0y*t27 - t26*v_Omega0z;
+    const real_t t22 = x_V0y + pc_15*v_Omega0z;
+    const real_t t23 = x_Omega0y*pc_14 + pc_13*v_Omega0x + v_V0z;
+    const real_t t24 = x_Omega0y*t23 - t22*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_16*t28;
-    const real_t t29 = pc_17*v_Omega0z + v_V0x;
-    const real_t t30 = -t27*v_Omega0x + t29*v_Omega0z;
-    const real_t b0_fvy = pc_16*t30;
-    const real_t t31 = -x_Omega0y*t29 + t26*v_Omega0x;
-    const real_t b0_fvz = pc_16*t31;
-    const real_t t32 = x_Omega0y*pc_18 + pc_19*v_Omega0x;
-    const real_t b0_fwx = b0_hy*t31 + v_Omega0z*(x_Omega0y*pc_20 - t32);
-    const real_t t33 = x_Omega0y*pc_19 + pc_21*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t31 + v_Omega0z*(pc_22*v_Omega0x + t33);
-    const real_t b0_fwz = -x_Omega0y*t33 + b0_hx*t30 - b0_hy*t28 + t32*v_Omega0x;
-    const real_t t34 = b1_Vpz + b1_Wpy*pc_23;
-    const real_t t35 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
-    const real_t t36 = b1_Wpy*t34 - b1_Wz*t35 + b1_kvx + b1_kwy*pc_26;
-    const real_t b1_fvx = pc_27*t36;
-    const real_t t37 = b1_Vpx + b1_Wpy*pc_26;
-    const real_t t38 = -b1_Wpx*t34 + b1_Wz*t37 + b1_kvy + b1_kwx*pc_25;
-    const real_t b1_fvy = pc_27*t38;
-    const real_t t39 = b1_Wpx*t35 - b1_Wpy*t37 + b1_kwy*pc_23;
-    const real_t b1_fvz = pc_27*t39;
-    const real_t t40 = b1_Wpx*pc_28 + b1_Wz*pc_29;
-    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t40) - b1_hz*t38 + b1_kwx*pc_30;
-    const real_t t41 = b1_Wpx*pc_30 + b1_Wz*pc_28;
-    const real_t b1_fwy = -b1_2_hx*t39 - b1_Wpx*t40 + b1_Wz*t41 + b1_hz*t36 + b1_kwy*pc_32;
-    const real_t b1_fwz = b1_2_hx*t38 + b1_Wpy*(b1_Wpx*pc_32 - t41) + b1_kwx*pc_28;
-    const real_t t42 = p_IFyy*v_r2dot;
-    const real_t b2_fwx = b1_Wpx*t42;
-    const real_t b2_fwy = -b1_Wz*t42;
-    const real_t t43 = p_IRyy*v_r3dot;
-    const real_t b3_fwx = x_Omega0y*t43;
-    const real_t b3_fwy = -t43*v_Omega0x;
+    const real_t b0_fvx = pc_16*t24;
+    const real_t t25 = pc_17*v_Omega0z + v_V0x;
+    const real_t t26 = -t23*v_Omega0x + t25*v_Omega0z;
+    const real_t b0_fvy = pc_16*t26;
+    const real_t t27 = -x_Omega0y*t25 + t22*v_Omega0x;
+    const real_t b0_fvz = pc_16*t27;
+    const real_t t28 = x_Omega0y*pc_18 + pc_19*v_Omega0x;
+    const real_t b0_fwx = b0_hy*t27 + v_Omega0z*(x_Omega0y*pc_20 - t28);
+    const real_t t29 = x_Omega0y*pc_19 + pc_21*v_Omega0x;
+    const real_t b0_fwy = -b0_hx*t27 + v_Omega0z*(pc_22*v_Omega0x + t29);
+    const real_t b0_fwz = -x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24 + t28*v_Omega0x;
+    const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
+    const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
+    const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
+    const real_t b1_fvx = pc_27*t32;
+    const real_t t33 = b1_Vpx + b1_Wpy*pc_26;
+    const real_t t34 = -b1_Wpx*t30 + b1_Wz*t33 + b1_kvy + b1_kwx*pc_25;
+    const real_t b1_fvy = pc_27*t34;
+    const real_t t35 = b1_Wpx*t31 - b1_Wpy*t33 + b1_kwy*pc_23;
+    const real_t b1_fvz = pc_27*t35;
+    const real_t t36 = b1_Wpx*pc_28 + b1_Wz*pc_29;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t36) - b1_hz*t34 + b1_kwx*pc_30;
+    const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
+    const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
+    const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
+    const real_t t38 = p_IFyy*v_r2dot;
+    const real_t b2_fwx = b1_Wpx*t38;
+    const real_t b2_fwy = -b1_Wz*t38;
+    const real_t t39 = p_IRyy*v_r3dot;
+    const real_t b3_fwx = x_Omega0y*t39;
+    const real_t b3_fwy = -t39*v_Omega0x;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
@@ -1499,104 +1474,104 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
     const real_t Q1 = b1_upy*pc_35 + c1_2_fwz;
-    const real_t t57 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t58 = b1_fvz*pc_1 + pc*t57;
-    const real_t c0_1_fvx = b0_fvx + t58;
-    const real_t t59 = b1_fvz*pc_0 + pc_1*t57;
-    const real_t c0_1_fvy = b0_fvy + t59;
-    const real_t t60 = b1_fvx*s1 + b1_fvy*c1;
-    const real_t c0_1_fvz = b0_fvz + t60;
-    const real_t t61 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t61 + pc_5*t60;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t61 + pc_6*t60;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t59 + pc_4*t58;
-    const real_t t62 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t63 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t53 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t54 = b1_fvz*pc_1 + pc*t53;
+    const real_t c0_1_fvx = b0_fvx + t54;
+    const real_t t55 = b1_fvz*pc_0 + pc_1*t53;
+    const real_t c0_1_fvy = b0_fvy + t55;
+    const real_t t56 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t56;
+    const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t55 + pc_4*t54;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t62 + 2*b1_upz*t63;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
     const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t64 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t62*t64;
+    const real_t t60 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t63*t64;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t65 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t66 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_rear_d2 = 2*t65*up0_x + 2*t66*up0_y;
+    const real_t t61 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
+    const real_t t62 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
+    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
     const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t67 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t66*t67;
+    const real_t t63 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(x_Omega0y*up0_x - up0_y*v_Omega0x);
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t65*t67;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px - dt_rear_Pz*v_Omega0x;
     const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y2 = b1_J1_0*dt_rear_vPx + c1*dt_rear_vPz - dt_front_vPz;
-    const real_t Hd_y3 = -Hd_y2*lu_L3_2 + b1_J2_0*dt_rear_vPx - dt_front_vPx;
-    const real_t Hd_y4 = -Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 + b1_J0_0*dt_rear_vPx - dt_front_vPy + dt_rear_vPz*s1;
-    const real_t Hd_y5 = -Hd_y2*lu_L5_2 - Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_rear_vPy;
+    const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
+    const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
+    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rear_vPx + dt_rear_vPy*lu_L4_1;
+    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 + c1*dt_rear_vPz - dt_front_vPz;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 + Hd_z4*front_Py - Hd_z5*lu_a3_5_2);
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z5*lu_a2_5_1);
-    const real_t Hd_z1 = -dt_rear_vPx + rear_Py*(Hd_z3 + Hd_z5);
-    const real_t Hd_z0 = -Hd_z2*rear_Py - dt_rear_vPz;
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2 - Hd_z5*lu_a3_5_2);
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*front_C1_5 - Hd_z4*b1_J0_0 - Hd_z5*lu_a2_5_0);
+    const real_t Hd_z1 = lu_inv1*(-Hd_z3*rear_Px + Hd_z5*rear_Pz - dt_rear_vPy);
+    const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z1*pc_68 - H0_z3*c0_1_hy;
-    const real_t MH0_1 = H1_z1*pc_68 - H1_z3*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z1*pc_68 - H2_z3*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z2*c0_1_hz + H0_z3*c0_1_hx + pc_68;
-    const real_t MH1_1 = -H1_z2*c0_1_hz + H1_z3*c0_1_hx;
-    const real_t MH1_2 = -H2_z2*c0_1_hz + H2_z3*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_68 + H0_z2*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_68 + H1_z2*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_68 + H2_z2*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*c0_1_I00 + H0_z3*c0_1_I02 + H0_z4*w2_0wx - c0_1_hz;
-    const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*c0_1_I00 + H1_z3*c0_1_I02 + H1_z4*w2_0wx + c0_1_I01;
-    const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*c0_1_I00 + H2_z3*c0_1_I02 + H2_z4*w2_0wx + w1_0wx;
-    const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z1*c0_1_hz + H1_z2*c0_1_I01 + H1_z3*c0_1_I12 + H1_z4*w2_0wy + c0_1_I11;
-    const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z1*c0_1_hz + H2_z2*c0_1_I01 + H2_z3*c0_1_I12 + H2_z4*w2_0wy + w1_0wy;
-    const real_t t68 = H0_z5*p_IRyy;
-    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I02 + H0_z3*c0_1_I22 + H0_z4*w2_0wz + c0_1_hx + t68;
-    const real_t t69 = H1_z5*p_IRyy;
-    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I02 + H1_z3*c0_1_I22 + H1_z4*w2_0wz + c0_1_I12 + t69;
-    const real_t t70 = H2_z5*p_IRyy;
-    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I02 + H2_z3*c0_1_I22 + H2_z4*w2_0wz + t70 + w1_0wz;
-    const real_t MH6_2 = H2_z0*w1_0vz + H2_z1*w1_0vx + H2_z2*w1_0wx + H2_z3*w1_0wz + c1_2_I22;
-    const real_t MH7_0 = H0_z2*w2_0wx + H0_z3*w2_0wz + H0_z4*p_IFyy;
-    const real_t MH7_1 = H1_z2*w2_0wx + H1_z3*w2_0wz + H1_z4*p_IFyy + w2_0wy;
-    const real_t MH7_2 = H2_z2*w2_0wx + H2_z3*w2_0wz + H2_z4*p_IFyy;
-    const real_t MH8_0 = H0_z3*p_IRyy + t68;
-    const real_t MH8_1 = H1_z3*p_IRyy + t69;
-    const real_t MH8_2 = H2_z3*p_IRyy + t70;
-    const real_t t71 = c0_1_fvx + pc_69*up0_x;
-    const real_t g0 = t71;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
+    const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
+    const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
+    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
+    const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
+    const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
+    const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
+    const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
+    const real_t t64 = H0_z1*p_IRyy;
+    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
+    const real_t t65 = H1_z1*p_IRyy;
+    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
+    const real_t t66 = H2_z1*p_IRyy;
+    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
+    const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
+    const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
+    const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
+    const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
+    const real_t MH8_0 = H0_z3*p_IRyy + t64;
+    const real_t MH8_1 = H1_z3*p_IRyy + t65;
+    const real_t MH8_2 = H2_z3*p_IRyy + t66;
+    const real_t t67 = c0_1_fvx + pc_69*up0_x;
+    const real_t g0 = t67;
     const real_t g1 = c0_1_fvy + pc_69*up0_y;
-    const real_t t72 = c0_1_fvz + pc_69*up0_z;
-    const real_t g2 = t72;
-    const real_t t73 = p_g*up0_z;
-    const real_t t74 = c0_1_hz*p_g;
-    const real_t t75 = c0_1_fwx + c0_1_hy*t73 - t74*up0_y;
-    const real_t g3 = t75;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t73 + t74*up0_x;
-    const real_t t76 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
-    const real_t g5 = t76;
+    const real_t t68 = c0_1_fvz + pc_69*up0_z;
+    const real_t g2 = t68;
+    const real_t t69 = p_g*up0_z;
+    const real_t t70 = c0_1_hz*p_g;
+    const real_t t71 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
+    const real_t g3 = t71;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
+    const real_t t72 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g5 = t72;
     const real_t g6 = Q1 - u_tau_r1;
-    const real_t t77 = Q2 - u_tau_r2;
-    const real_t g7 = t77;
+    const real_t t73 = Q2 - u_tau_r2;
+    const real_t g7 = t73;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH0_0 + H0_z2*MH3_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + MH1_0;
-    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH0_1 + H0_z2*MH3_1 + H0_z3*MH5_1 + H0_z4*MH7_1 + H0_z5*MH8_1 + MH1_1;
-    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH0_2 + H0_z2*MH3_2 + H0_z3*MH5_2 + H0_z4*MH7_2 + H0_z5*MH8_2 + MH1_2;
-    const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH0_1 + H1_z2*MH3_1 + H1_z3*MH5_1 + H1_z4*MH7_1 + H1_z5*MH8_1 + MH4_1;
-    const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH0_2 + H1_z2*MH3_2 + H1_z3*MH5_2 + H1_z4*MH7_2 + H1_z5*MH8_2 + MH4_2;
-    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH0_2 + H2_z2*MH3_2 + H2_z3*MH5_2 + H2_z4*MH7_2 + H2_z5*MH8_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g0 + H0_z2*g3 + H0_z3*g5 + H0_z4*g7 - H0_z5*u_tau_r3 + Hd_z0*MH2_0 + Hd_z1*MH0_0 + Hd_z2*MH3_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + g1;
-    const real_t fr1 = H1_z0*g2 + H1_z1*g0 + H1_z2*g3 + H1_z3*g5 + H1_z4*g7 - H1_z5*u_tau_r3 + Hd_z0*MH2_1 + Hd_z1*MH0_1 + Hd_z2*MH3_1 + Hd_z3*MH5_1 + Hd_z4*MH7_1 + Hd_z5*MH8_1 + g4;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g0 + H2_z2*g3 + H2_z3*g5 + H2_z4*g7 - H2_z5*u_tau_r3 + Hd_z0*MH2_2 + Hd_z1*MH0_2 + Hd_z2*MH3_2 + Hd_z3*MH5_2 + Hd_z4*MH7_2 + Hd_z5*MH8_2 + g6;
+    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
+    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
+    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
+    const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
+    const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH8_2 + H1_z2*MH7_2 + H1_z3*MH5_2 + H1_z4*MH0_2 + H1_z5*MH3_2 + MH4_2;
+    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH8_2 + H2_z2*MH7_2 + H2_z3*MH5_2 + H2_z4*MH0_2 + H2_z5*MH3_2 + MH6_2;
+    const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
+    const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
+    const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1612,61 +1587,61 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
+    const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t aD4 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD5 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t res0 = aD0*pc_68 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t71;
-    const real_t res1 = aD1*pc_68 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t72;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t75;
-    const real_t t78 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t76 + t78;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t77;
-    const real_t res5 = p_IRyy*aD3 + t78 - u_tau_r3;
-    const real_t lam_w2 = lu_inv2*(-rear_Py*res1 + res2);
-    const real_t lam_w3 = lu_inv3*(-lam_w2*lu_a2_3_1 + rear_Py*res0 + res3);
-    const real_t lam_w4 = lu_inv4*(front_Py*lam_w3 + res4);
-    const real_t lam_w5 = lu_inv5*(-lam_w2*lu_a2_5_1 - lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 + rear_Py*res0 + res5);
+    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD5 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
+    const real_t res0 = aD0*pc_68 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
+    const real_t res1 = aD1*pc_68 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t71;
+    const real_t t74 = p_IRyy*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t72 + t74;
+    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
+    const real_t res5 = p_IRyy*aD3 + t74 - u_tau_r3;
+    const real_t lam_w1 = lu_inv1*res5;
+    const real_t lam_w2 = lu_inv2*res4;
+    const real_t lam_w3 = lu_inv3*(-front_C1_5*lam_w2 - lam_w1*rear_Px + res3);
+    const real_t lam_w4 = lu_inv4*(-b1_J0_0*lam_w2 - lam_w3*lu_a3_4_2 + res0);
+    const real_t lam_w5 = lu_inv5*(lam_w1*rear_Pz - lam_w2*lu_a2_5_0 - lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 - rear_Py*res1 + res2);
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
-    const real_t lam_u2 = -lam_u3*lu_L3_2 - lam_u4*lu_L4_2 + lam_w2 - lam_w5*lu_L5_2;
-    const real_t lam_u1 = -b1_J0_0*lam_u4 - b1_J1_0*lam_u2 - b1_J2_0*lam_u3 + res0;
-    const real_t t79 = c1*lam_u2 + lam_u4*s1;
-    const real_t lam_u0 = res1 - t79;
-    const real_t lambdaF0_1 = b1_R000*lam_u4 + b1_R001*lam_u2 + b1_R002*lam_u3;
-    const real_t lambdaF0_2 = b1_R010*lam_u4 + b1_R011*lam_u2 + b1_R012*lam_u3;
-    const real_t lambdaF0_3 = t79;
-    const real_t t80 = (0.5)*x_quat_y;
-    const real_t t81 = (0.5)*v_Omega0x;
-    const real_t t82 = (0.5)*x_quat_z;
-    const real_t t83 = (0.5)*x_Omega0y;
-    const real_t t84 = (0.5)*v_Omega0z;
-    const real_t t85 = x_quat_x*t5;
-    const real_t t86 = 2*t11;
-    const real_t t87 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
+    const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2;
+    const real_t lam_u1 = -lam_u4*lu_L4_1 + lam_w1;
+    const real_t t75 = c1*lam_w5 + lam_u2*s1;
+    const real_t lam_u0 = res1 - t75;
+    const real_t lambdaF0_1 = b1_R000*lam_u2 + b1_R001*lam_w5 + b1_R002*lam_u3;
+    const real_t lambdaF0_2 = b1_R010*lam_u2 + b1_R011*lam_w5 + b1_R012*lam_u3;
+    const real_t lambdaF0_3 = t75;
+    const real_t t76 = (0.5)*x_quat_y;
+    const real_t t77 = (0.5)*v_Omega0x;
+    const real_t t78 = (0.5)*x_quat_z;
+    const real_t t79 = (0.5)*x_Omega0y;
+    const real_t t80 = (0.5)*v_Omega0z;
+    const real_t t81 = x_quat_x*t5;
+    const real_t t82 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t87 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t87 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a2_2_0*lu_a2_2_0) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t80 - x_quat_x*t81 - t82*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t82 + x_quat_w*t81 + t80*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t83 - x_quat_x*t84 + x_quat_z*t81;  /* quat_y */
-    const real_t out3_ = x_quat_w*t84 + x_quat_x*t83 - t80*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t76 - x_quat_x*t77 - t78*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t78 + x_quat_w*t77 + t76*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t79 - x_quat_x*t80 + x_quat_z*t77;  /* quat_y */
+    const real_t out3_ = x_quat_w*t80 + x_quat_x*t79 - t76*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t86) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t85);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t85) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t86 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t82) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t81);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t81) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t82 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1676,8 +1651,8 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t out13_ = lambdaF0_1;  /* lambda1 */
     const real_t out14_ = lambdaF0_2;  /* lambda2 */
     const real_t out15_ = lambdaF0_3;  /* lambda3 */
-    const real_t out16_ = lam_u1;  /* lambda4 */
-    const real_t out17_ = lam_w5;  /* lambda5 */
+    const real_t out16_ = lam_u4;  /* lambda4 */
+    const real_t out17_ = lam_u1;  /* lambda5 */
     const real_t out18_ = lam_u0;  /* lambda6 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
@@ -1708,7 +1683,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BI
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 495 before CSE, 451 after. */
+ * Operations: 476 before CSE, 437 after. */
 int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1778,143 +1753,132 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = pc_0*s1;
+    const real_t t3 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t3;
-    const real_t t6 = c1*pc;
-    const real_t b1_J3_3 = t6;
-    const real_t b1_J4_3 = t3;
+    const real_t b1_J3_3 = t3;
+    const real_t t4 = pc_0*s1;
+    const real_t b1_J4_3 = t4;
     const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J0_0 = t3;
+    const real_t t6 = c1*pc_1;
+    const real_t b1_J0_1 = t6;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J0_0 = t6;
-    const real_t b1_J0_3 = pc_5*s1;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t10 = pc_2*s1;
-    const real_t b1_J1_1 = t10;
-    const real_t t11 = c1*pc_1;
-    const real_t b1_J0_1 = t11;
-    const real_t b1_J3_4 = t11;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b1_J4_4 = t10;
+    const real_t b1_J1_0 = t4;
+    const real_t t7 = pc_2*s1;
+    const real_t b1_J1_1 = t7;
+    const real_t b1_J3_4 = t6;
+    const real_t b1_J4_4 = t7;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t7 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t t5 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t7 + s1*up0_z;
+    const real_t b1_upx = c1*t5 + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t7;
+    const real_t b1_upy = c1*up0_z - s1*t5;
     const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
-    const real_t t4 = b1_J1_0*rear_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_1 = t4;
-    const real_t t5 = b1_J2_0*rear_Py;
-    const real_t lu_a3_5_1 = t5;
-    const real_t lu_a2_2_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_inv2 = (1.0/lu_a2_2_0);
-    const real_t lu_L3_2 = front_C0_3*lu_inv2;
-    const real_t lu_a3_5_2 = -lu_L3_2*lu_a2_5_1 + lu_a3_5_1;
-    const real_t t8 = b1_J0_0*rear_Py;
-    const real_t lu_a4_5_1 = t8;
-    const real_t lu_a4_2_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_L4_2 = lu_a4_2_0*lu_inv2;
-    const real_t lu_a4_5_2 = -lu_L4_2*lu_a2_5_1 + lu_a4_5_1;
-    const real_t lu_a2_3_1 = front_C2_5 + t4;
-    const real_t lu_a4_3_1 = front_C1_5 + t8;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a3_3_1 = front_C0_5 + t5;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t lu_L4_1 = -lu_inv1*rear_Py;
+    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_inv2 = (1.0/front_Px);
+    const real_t lu_L3_2 = -front_Py*lu_inv2;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    const real_t lu_L5_2 = -lu_inv2*rear_Pz;
-    const real_t t9 = -rear_Px;
-    const real_t lu_a5_5_2 = -lu_L5_2*lu_a2_5_1 - t9;
-    const real_t lu_a5_3_2 = -lu_L5_2*lu_a2_3_1 - t9;
-    const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_2;
-    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
+    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
+    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_L5_3 = front_C2_5*lu_inv3;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J1_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_2;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 + b1_J1_1*lu_L5_2 - 1;
+    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
-    const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
-    const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
-    const real_t H1_y5 = -H1_y2*lu_L5_2 - H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
+    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
+    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
+    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
-    const real_t H2_y3 = front_C2_6*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
+    const real_t H2_y3 = -front_Pz*lu_L3_2;
+    const real_t H2_y4 = -H2_y3*lu_L4_3;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
-    const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
-    const real_t H0_z0 = -H0_z2*rear_Py;
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*lu_a2_3_1 - H1_z5*lu_a2_5_1);
-    const real_t H1_z0 = -H1_z2*rear_Py - t9;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z5*lu_a2_5_1 - front_C2_6);
-    const real_t H2_z0 = -H2_z2*rear_Py;
+    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t H0_z0 = -H0_z5*rear_Py;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H2_z0 = -H2_z5*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
+    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
+    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t12 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t13 = pc_4*v_Omega0z + v_V0x;
-    const real_t t14 = x_V0y + pc_3*v_Omega0z;
-    const real_t t15 = pc*t13 + pc_1*t14;
+    const real_t t10 = x_V0y + pc_3*v_Omega0z;
+    const real_t t9 = pc_4*v_Omega0z + v_V0x;
+    const real_t t11 = pc*t9 + pc_1*t10;
+    const real_t t8 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t15 + s1*t12;
-    const real_t b1_Vpy = c1*t12 - s1*t15;
-    const real_t b1_Vpz = pc_0*t14 + pc_1*t13;
-    const real_t t16 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t16 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t16;
+    const real_t b1_Vpx = c1*t11 + s1*t8;
+    const real_t b1_Vpy = c1*t8 - s1*t11;
+    const real_t b1_Vpz = pc_0*t10 + pc_1*t9;
+    const real_t t12 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t12 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t12;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
@@ -1926,15 +1890,14 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_76*(b2_z + x_pos_x) + pc_77*x_pos_x;
-    const real_t t17 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t17 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t17 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a2_2_0*lu_a2_2_0) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
@@ -1950,7 +1913,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 389 before CSE, 352 after. */
+ * Operations: 370 before CSE, 338 after. */
 int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t velocity[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1997,143 +1960,132 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = pc_0*s1;
+    const real_t t3 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t3;
-    const real_t t6 = c1*pc;
-    const real_t b1_J3_3 = t6;
-    const real_t b1_J4_3 = t3;
+    const real_t b1_J3_3 = t3;
+    const real_t t4 = pc_0*s1;
+    const real_t b1_J4_3 = t4;
     const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J0_0 = t3;
+    const real_t t6 = c1*pc_1;
+    const real_t b1_J0_1 = t6;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J0_0 = t6;
-    const real_t b1_J0_3 = pc_5*s1;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t10 = pc_2*s1;
-    const real_t b1_J1_1 = t10;
-    const real_t t11 = c1*pc_1;
-    const real_t b1_J0_1 = t11;
-    const real_t b1_J3_4 = t11;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b1_J4_4 = t10;
+    const real_t b1_J1_0 = t4;
+    const real_t t7 = pc_2*s1;
+    const real_t b1_J1_1 = t7;
+    const real_t b1_J3_4 = t6;
+    const real_t b1_J4_4 = t7;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t7 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t t5 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t7 + s1*up0_z;
+    const real_t b1_upx = c1*t5 + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t7;
+    const real_t b1_upy = c1*up0_z - s1*t5;
     const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
-    const real_t t4 = b1_J1_0*rear_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_1 = t4;
-    const real_t t5 = b1_J2_0*rear_Py;
-    const real_t lu_a3_5_1 = t5;
-    const real_t lu_a2_2_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_inv2 = (1.0/lu_a2_2_0);
-    const real_t lu_L3_2 = front_C0_3*lu_inv2;
-    const real_t lu_a3_5_2 = -lu_L3_2*lu_a2_5_1 + lu_a3_5_1;
-    const real_t t8 = b1_J0_0*rear_Py;
-    const real_t lu_a4_5_1 = t8;
-    const real_t lu_a4_2_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_L4_2 = lu_a4_2_0*lu_inv2;
-    const real_t lu_a4_5_2 = -lu_L4_2*lu_a2_5_1 + lu_a4_5_1;
-    const real_t lu_a2_3_1 = front_C2_5 + t4;
-    const real_t lu_a4_3_1 = front_C1_5 + t8;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a3_3_1 = front_C0_5 + t5;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t lu_L4_1 = -lu_inv1*rear_Py;
+    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_inv2 = (1.0/front_Px);
+    const real_t lu_L3_2 = -front_Py*lu_inv2;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    const real_t lu_L5_2 = -lu_inv2*rear_Pz;
-    const real_t t9 = -rear_Px;
-    const real_t lu_a5_5_2 = -lu_L5_2*lu_a2_5_1 - t9;
-    const real_t lu_a5_3_2 = -lu_L5_2*lu_a2_3_1 - t9;
-    const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_2;
-    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
+    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
+    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_L5_3 = front_C2_5*lu_inv3;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J1_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_2;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 + b1_J1_1*lu_L5_2 - 1;
+    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
-    const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
-    const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
-    const real_t H1_y5 = -H1_y2*lu_L5_2 - H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
+    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
+    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
+    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
-    const real_t H2_y3 = front_C2_6*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
+    const real_t H2_y3 = -front_Pz*lu_L3_2;
+    const real_t H2_y4 = -H2_y3*lu_L4_3;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
-    const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
-    const real_t H0_z0 = -H0_z2*rear_Py;
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*lu_a2_3_1 - H1_z5*lu_a2_5_1);
-    const real_t H1_z0 = -H1_z2*rear_Py - t9;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z5*lu_a2_5_1 - front_C2_6);
-    const real_t H2_z0 = -H2_z2*rear_Py;
+    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t H0_z0 = -H0_z5*rear_Py;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H2_z0 = -H2_z5*rear_Py;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
+    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
+    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t12 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t13 = pc_4*v_Omega0z + v_V0x;
-    const real_t t14 = x_V0y + pc_3*v_Omega0z;
-    const real_t t15 = pc*t13 + pc_1*t14;
+    const real_t t10 = x_V0y + pc_3*v_Omega0z;
+    const real_t t9 = pc_4*v_Omega0z + v_V0x;
+    const real_t t11 = pc*t9 + pc_1*t10;
+    const real_t t8 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t15 + s1*t12;
-    const real_t b1_Vpy = c1*t12 - s1*t15;
-    const real_t b1_Vpz = pc_0*t14 + pc_1*t13;
-    const real_t t16 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t16 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t16;
+    const real_t b1_Vpx = c1*t11 + s1*t8;
+    const real_t b1_Vpy = c1*t8 - s1*t11;
+    const real_t b1_Vpz = pc_0*t10 + pc_1*t9;
+    const real_t t12 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t12 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t12;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
@@ -2151,15 +2103,14 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px - rear_Pz*v_Omega0x;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
-    const real_t t17 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t17 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t17 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a2_2_0*lu_a2_2_0) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
@@ -2186,7 +2137,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ 
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 140 before CSE, 120 after. */
+ * Operations: 140 before CSE, 119 after. */
 int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t jacobian[BICYCLE_TOROIDAL_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2259,14 +2210,14 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_rear_Px = t7*up0_y;
     const real_t dpitch_rear_Py = -t7*up0_x;
     const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
-    const real_t t8 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = 1;
@@ -2286,7 +2237,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 644 before CSE, 373 after. */
+ * Operations: 625 before CSE, 359 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2408,82 +2359,71 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_2_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_a4_2_0 = front_C1_3 - rear_Py*s1;
-    const real_t t21 = b1_J1_0*rear_Py;
-    const real_t lu_a2_3_1 = front_C2_5 + t21;
-    const real_t lu_a2_5_1 = t21;
-    const real_t t22 = b1_J2_0*rear_Py;
-    const real_t lu_a3_3_1 = front_C0_5 + t22;
-    const real_t lu_a3_5_1 = t22;
-    const real_t t23 = b1_J0_0*rear_Py;
-    const real_t lu_a4_3_1 = front_C1_5 + t23;
-    const real_t lu_a4_5_1 = t23;
-    const real_t lu_inv2 = (1.0/lu_a2_2_0);
-    const real_t lu_L3_2 = front_C0_3*lu_inv2;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    const real_t lu_a3_5_2 = -lu_L3_2*lu_a2_5_1 + lu_a3_5_1;
-    const real_t lu_L4_2 = lu_a4_2_0*lu_inv2;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a4_5_2 = -lu_L4_2*lu_a2_5_1 + lu_a4_5_1;
-    const real_t lu_L5_2 = -lu_inv2*rear_Pz;
-    const real_t t24 = -rear_Px;
-    const real_t lu_a5_3_2 = -lu_L5_2*lu_a2_3_1 - t24;
-    const real_t lu_a5_5_2 = -lu_L5_2*lu_a2_5_1 - t24;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t lu_L4_1 = -lu_inv1*rear_Py;
+    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
+    const real_t lu_inv2 = (1.0/front_Px);
+    const real_t lu_L3_2 = -front_Py*lu_inv2;
+    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = front_Px + front_Py*lu_L4_3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_2;
-    const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-    const real_t lu_a5_4_3 = front_Py*lu_L5_3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_2;
+    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
+    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
+    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
+    const real_t lu_L5_3 = front_C2_5*lu_inv3;
+    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J1_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J0_1 + b1_J1_1*lu_L4_2;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 + b1_J1_1*lu_L5_2 - 1;
+    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
+    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
-    const real_t H0_z3 = lu_inv3*(H0_y3 + H0_z4*front_Py - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = lu_inv2*(-H0_z3*lu_a2_3_1 - H0_z5*lu_a2_5_1 - b1_J1_1);
-    const real_t H0_z1 = rear_Py*(H0_z3 + H0_z5);
-    const real_t H0_z0 = -H0_z2*rear_Py;
-    const real_t H1_y2 = b1_J1_0*rear_Pz - c1*rear_Px - front_C2_4;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 + b1_J2_0*rear_Pz - front_C0_4;
-    const real_t H1_y4 = -H1_y2*lu_L4_2 - H1_y3*lu_L4_3 + b1_J0_0*rear_Pz - front_C1_4 - rear_Px*s1;
-    const real_t H1_y5 = -H1_y2*lu_L5_2 - H1_y3*lu_L5_3 - H1_y4*lu_L5_4;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
+    const real_t H0_z0 = -H0_z5*rear_Py;
+    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
+    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
+    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
-    const real_t H1_z3 = lu_inv3*(H1_y3 + H1_z4*front_Py - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*lu_a2_3_1 - H1_z5*lu_a2_5_1);
-    const real_t H1_z1 = rear_Py*(H1_z3 + H1_z5) - rear_Pz;
-    const real_t H1_z0 = -H1_z2*rear_Py - t24;
-    const real_t H2_y3 = front_C2_6*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3 + front_C2_6*lu_L4_2 + front_Pz;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 + front_C2_6*lu_L5_2;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H2_y3 = -front_Pz*lu_L3_2;
+    const real_t H2_y4 = -H2_y3*lu_L4_3;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
-    const real_t H2_z3 = lu_inv3*(H2_y3 + H2_z4*front_Py - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z5*lu_a2_5_1 - front_C2_6);
-    const real_t H2_z1 = rear_Py*(H2_z3 + H2_z5);
-    const real_t H2_z0 = -H2_z2*rear_Py;
-    const real_t vD0 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
+    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
+    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t H2_z0 = -H2_z5*rear_Py;
+    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD5 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t t25 = x_quat_x*t5;
-    const real_t t26 = 2*x_quat_y*x_quat_z;
-    const real_t t27 = t25 - t26;
+    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    const real_t t21 = x_quat_x*t5;
+    const real_t t22 = 2*x_quat_y*x_quat_z;
+    const real_t t23 = t21 - t22;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t27;
-    const real_t t28 = 2*t11;
-    const real_t t29 = -t28 - t3;
-    const real_t Rsae11 = t29;
+    const real_t Rsae01 = t23;
+    const real_t t24 = 2*t11;
+    const real_t t25 = -t24 - t3;
+    const real_t Rsae11 = t25;
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
@@ -2493,27 +2433,26 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t v_Omega0z = vD3;
     const real_t v_r2dot = vD4;
     const real_t v_r3dot = vD5;
-    const real_t t30 = b2_O0z + c1*front_Pz + front_Py*s1;
-    const real_t t31 = -t27;
-    const real_t t32 = x_quat_y*t9 + t6;
-    const real_t t33 = b1_R000*front_Py + b1_R001*front_Pz + b1_R002*front_Px + b2_O0x;
-    const real_t t34 = b1_R010*front_Py + b1_R011*front_Pz + b1_R012*front_Px + b2_O0y;
-    const real_t t35 = -t1 - t28 + 1;
-    const real_t t36 = t25 + t26;
-    const real_t t37 = 2*x_quat_x*x_quat_z - t8;
-    const real_t t38 = b1_R001*t37 + b1_R011*t36 + c1*t29;
-    const real_t t39 = -b1_R001*t32 - b1_R011*t35 - c1*t31;
-    const real_t t40 = (1.0/BICYCLE_TOROIDAL_SQRT((t38*t38) + (t39*t39)));
-    const real_t t41 = (1.0/BICYCLE_TOROIDAL_SQRT((t27*t27) + (t29*t29)));
-    const real_t t42 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
+    const real_t t26 = b2_O0z + c1*front_Pz + front_Py*s1;
+    const real_t t27 = -t23;
+    const real_t t28 = x_quat_y*t9 + t6;
+    const real_t t29 = b1_R000*front_Py + b1_R001*front_Pz + b1_R002*front_Px + b2_O0x;
+    const real_t t30 = b1_R010*front_Py + b1_R011*front_Pz + b1_R012*front_Px + b2_O0y;
+    const real_t t31 = -t1 - t24 + 1;
+    const real_t t32 = t21 + t22;
+    const real_t t33 = 2*x_quat_x*x_quat_z - t8;
+    const real_t t34 = b1_R001*t33 + b1_R011*t32 + c1*t25;
+    const real_t t35 = -b1_R001*t28 - b1_R011*t31 - c1*t27;
+    const real_t t36 = (1.0/BICYCLE_TOROIDAL_SQRT((t34*t34) + (t35*t35)));
+    const real_t t37 = (1.0/BICYCLE_TOROIDAL_SQRT((t23*t23) + (t25*t25)));
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t42 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t42 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a2_2_0*lu_a2_2_0) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
@@ -2525,14 +2464,14 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t out5_ = BICYCLE_TOROIDAL_ATAN2(-rear_Py - t20, -rear_Px - t19) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
-    const real_t out8_ = x_pos_y + t30*t31 + t32*t33 + t34*t35;  /* front_x */
-    const real_t out9_ = x_pos_z + t29*t30 + t33*t37 + t34*t36;  /* front_y */
-    const real_t out10_ = t38*t40;  /* front_hx */
-    const real_t out11_ = t39*t40;  /* front_hy */
-    const real_t out12_ = x_pos_y + rear_Px*t32 + rear_Py*t35 + rear_Pz*t31;  /* rear_x */
-    const real_t out13_ = x_pos_z + rear_Px*t37 + rear_Py*t36 + rear_Pz*t29;  /* rear_y */
-    const real_t out14_ = t29*t41;  /* rear_hx */
-    const real_t out15_ = t27*t41;  /* rear_hy */
+    const real_t out8_ = x_pos_y + t26*t27 + t28*t29 + t30*t31;  /* front_x */
+    const real_t out9_ = x_pos_z + t25*t26 + t29*t33 + t30*t32;  /* front_y */
+    const real_t out10_ = t34*t36;  /* front_hx */
+    const real_t out11_ = t35*t36;  /* front_hy */
+    const real_t out12_ = x_pos_y + rear_Px*t28 + rear_Py*t31 + rear_Pz*t27;  /* rear_x */
+    const real_t out13_ = x_pos_z + rear_Px*t33 + rear_Py*t32 + rear_Pz*t25;  /* rear_y */
+    const real_t out14_ = t25*t37;  /* rear_hx */
+    const real_t out15_ = t23*t37;  /* rear_hy */
     const real_t out16_ = v_V0x;  /* V0x */
     const real_t out17_ = x_V0y;  /* V0y */
     const real_t out18_ = v_V0z;  /* V0z */

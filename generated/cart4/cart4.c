@@ -102,7 +102,7 @@ void cart4_default_parameters(real_t p[CART4_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 253 before CSE, 122 after. */
+ * Operations: 251 before CSE, 120 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[0];
@@ -178,9 +178,6 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t c0_3_I01 = c0_4_I01 + t12;
     const real_t c0_2_hy = c0_3_hy + t9;
     const real_t c0_1_hy = c0_2_hy + t6;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a4_4_2 = 2*p_d;
-    const real_t lu_inv4 = (1.0/lu_a4_4_2);
     const real_t t0 = CART4_COS(p_slope);
     const real_t t1 = CART4_SIN(p_slope);
     const real_t t16 = p_mc + 4*p_mw;
@@ -261,7 +258,6 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     /* singular states are reported, never returned as NaN */
     if (!(t37 > 0)) return CART4_ERR_SINGULAR;
     if (!(t37 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a4_4_2*lu_a4_4_2) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -298,57 +294,56 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t out33_ = b0_4_hy;  /* b0_4_hy */
     const real_t out34_ = c0_3_I01;  /* c0_3_I01 */
     const real_t out35_ = c0_1_hy;  /* c0_1_hy */
-    const real_t out36_ = lu_inv4;  /* lu_inv4 */
-    const real_t out37_ = pc;  /* pc */
-    const real_t out38_ = pc_0;  /* pc_0 */
-    const real_t out39_ = pc_1;  /* pc_1 */
-    const real_t out40_ = pc_2;  /* pc_2 */
-    const real_t out41_ = pc_3;  /* pc_3 */
-    const real_t out42_ = pc_4;  /* pc_4 */
-    const real_t out43_ = pc_5;  /* pc_5 */
-    const real_t out44_ = pc_6;  /* pc_6 */
-    const real_t out45_ = pc_7;  /* pc_7 */
-    const real_t out46_ = pc_8;  /* pc_8 */
-    const real_t out47_ = pc_9;  /* pc_9 */
-    const real_t out48_ = pc_10;  /* pc_10 */
-    const real_t out49_ = pc_11;  /* pc_11 */
-    const real_t out50_ = pc_12;  /* pc_12 */
-    const real_t out51_ = pc_13;  /* pc_13 */
-    const real_t out52_ = pc_14;  /* pc_14 */
-    const real_t out53_ = pc_15;  /* pc_15 */
-    const real_t out54_ = pc_16;  /* pc_16 */
-    const real_t out55_ = pc_17;  /* pc_17 */
-    const real_t out56_ = pc_18;  /* pc_18 */
-    const real_t out57_ = pc_19;  /* pc_19 */
-    const real_t out58_ = pc_20;  /* pc_20 */
-    const real_t out59_ = pc_21;  /* pc_21 */
-    const real_t out60_ = pc_22;  /* pc_22 */
-    const real_t out61_ = pc_23;  /* pc_23 */
-    const real_t out62_ = pc_24;  /* pc_24 */
-    const real_t out63_ = pc_25;  /* pc_25 */
-    const real_t out64_ = pc_26;  /* pc_26 */
-    const real_t out65_ = pc_27;  /* pc_27 */
-    const real_t out66_ = pc_28;  /* pc_28 */
-    const real_t out67_ = pc_29;  /* pc_29 */
-    const real_t out68_ = pc_30;  /* pc_30 */
-    const real_t out69_ = pc_31;  /* pc_31 */
-    const real_t out70_ = pc_32;  /* pc_32 */
-    const real_t out71_ = pc_33;  /* pc_33 */
-    const real_t out72_ = pc_34;  /* pc_34 */
-    const real_t out73_ = pc_35;  /* pc_35 */
-    const real_t out74_ = pc_36;  /* pc_36 */
-    const real_t out75_ = pc_37;  /* pc_37 */
-    const real_t out76_ = pc_38;  /* pc_38 */
-    const real_t out77_ = pc_39;  /* pc_39 */
-    const real_t out78_ = pc_40;  /* pc_40 */
-    const real_t out79_ = pc_41;  /* pc_41 */
-    const real_t out80_ = pc_42;  /* pc_42 */
-    const real_t out81_ = pc_43;  /* pc_43 */
-    const real_t out82_ = pc_44;  /* pc_44 */
-    const real_t out83_ = pc_45;  /* pc_45 */
-    const real_t out84_ = pc_46;  /* pc_46 */
-    const real_t out85_ = pc_47;  /* pc_47 */
-    const real_t out86_ = pc_48;  /* pc_48 */
+    const real_t out36_ = pc;  /* pc */
+    const real_t out37_ = pc_0;  /* pc_0 */
+    const real_t out38_ = pc_1;  /* pc_1 */
+    const real_t out39_ = pc_2;  /* pc_2 */
+    const real_t out40_ = pc_3;  /* pc_3 */
+    const real_t out41_ = pc_4;  /* pc_4 */
+    const real_t out42_ = pc_5;  /* pc_5 */
+    const real_t out43_ = pc_6;  /* pc_6 */
+    const real_t out44_ = pc_7;  /* pc_7 */
+    const real_t out45_ = pc_8;  /* pc_8 */
+    const real_t out46_ = pc_9;  /* pc_9 */
+    const real_t out47_ = pc_10;  /* pc_10 */
+    const real_t out48_ = pc_11;  /* pc_11 */
+    const real_t out49_ = pc_12;  /* pc_12 */
+    const real_t out50_ = pc_13;  /* pc_13 */
+    const real_t out51_ = pc_14;  /* pc_14 */
+    const real_t out52_ = pc_15;  /* pc_15 */
+    const real_t out53_ = pc_16;  /* pc_16 */
+    const real_t out54_ = pc_17;  /* pc_17 */
+    const real_t out55_ = pc_18;  /* pc_18 */
+    const real_t out56_ = pc_19;  /* pc_19 */
+    const real_t out57_ = pc_20;  /* pc_20 */
+    const real_t out58_ = pc_21;  /* pc_21 */
+    const real_t out59_ = pc_22;  /* pc_22 */
+    const real_t out60_ = pc_23;  /* pc_23 */
+    const real_t out61_ = pc_24;  /* pc_24 */
+    const real_t out62_ = pc_25;  /* pc_25 */
+    const real_t out63_ = pc_26;  /* pc_26 */
+    const real_t out64_ = pc_27;  /* pc_27 */
+    const real_t out65_ = pc_28;  /* pc_28 */
+    const real_t out66_ = pc_29;  /* pc_29 */
+    const real_t out67_ = pc_30;  /* pc_30 */
+    const real_t out68_ = pc_31;  /* pc_31 */
+    const real_t out69_ = pc_32;  /* pc_32 */
+    const real_t out70_ = pc_33;  /* pc_33 */
+    const real_t out71_ = pc_34;  /* pc_34 */
+    const real_t out72_ = pc_35;  /* pc_35 */
+    const real_t out73_ = pc_36;  /* pc_36 */
+    const real_t out74_ = pc_37;  /* pc_37 */
+    const real_t out75_ = pc_38;  /* pc_38 */
+    const real_t out76_ = pc_39;  /* pc_39 */
+    const real_t out77_ = pc_40;  /* pc_40 */
+    const real_t out78_ = pc_41;  /* pc_41 */
+    const real_t out79_ = pc_42;  /* pc_42 */
+    const real_t out80_ = pc_43;  /* pc_43 */
+    const real_t out81_ = pc_44;  /* pc_44 */
+    const real_t out82_ = pc_45;  /* pc_45 */
+    const real_t out83_ = pc_46;  /* pc_46 */
+    const real_t out84_ = pc_47;  /* pc_47 */
+    const real_t out85_ = pc_48;  /* pc_48 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
 out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
 out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
@@ -370,7 +365,7 @@ out68_ - out68_ == 0 && out69_ - out69_ == 0 && out70_ - out70_ == 0 && out71_ -
 out72_ - out72_ == 0 && out73_ - out73_ == 0 && out74_ - out74_ == 0 && out75_ - out75_ == 0 &&
 out76_ - out76_ == 0 && out77_ - out77_ == 0 && out78_ - out78_ == 0 && out79_ - out79_ == 0 &&
 out80_ - out80_ == 0 && out81_ - out81_ == 0 && out82_ - out82_ == 0 && out83_ - out83_ == 0 &&
-out84_ - out84_ == 0 && out85_ - out85_ == 0 && out86_ - out86_ == 0)) return CART4_ERR_NONFINITE;
+out84_ - out84_ == 0 && out85_ - out85_ == 0)) return CART4_ERR_NONFINITE;
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -457,13 +452,12 @@ out84_ - out84_ == 0 && out85_ - out85_ == 0 && out86_ - out86_ == 0)) return CA
     pw[83] = out83_;
     pw[84] = out84_;
     pw[85] = out85_;
-    pw[86] = out86_;
     return CART4_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1005 before CSE, 732 after. */
+ * Operations: 937 before CSE, 666 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -499,48 +493,47 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t b0_4_hy = pw[33];
     const real_t c0_3_I01 = pw[34];
     const real_t c0_1_hy = pw[35];
-    const real_t lu_inv4 = pw[36];
-    const real_t pc = pw[37];
-    const real_t pc_0 = pw[38];
-    const real_t pc_1 = pw[39];
-    const real_t pc_2 = pw[40];
-    const real_t pc_3 = pw[41];
-    const real_t pc_4 = pw[42];
-    const real_t pc_5 = pw[43];
-    const real_t pc_6 = pw[44];
-    const real_t pc_7 = pw[45];
-    const real_t pc_8 = pw[46];
-    const real_t pc_9 = pw[47];
-    const real_t pc_10 = pw[48];
-    const real_t pc_11 = pw[49];
-    const real_t pc_12 = pw[50];
-    const real_t pc_13 = pw[51];
-    const real_t pc_14 = pw[52];
-    const real_t pc_15 = pw[53];
-    const real_t pc_16 = pw[54];
-    const real_t pc_17 = pw[55];
-    const real_t pc_18 = pw[56];
-    const real_t pc_19 = pw[57];
-    const real_t pc_20 = pw[58];
-    const real_t pc_21 = pw[59];
-    const real_t pc_22 = pw[60];
-    const real_t pc_23 = pw[61];
-    const real_t pc_24 = pw[62];
-    const real_t pc_25 = pw[63];
-    const real_t pc_26 = pw[64];
-    const real_t pc_27 = pw[65];
-    const real_t pc_28 = pw[66];
-    const real_t pc_29 = pw[67];
-    const real_t pc_30 = pw[68];
-    const real_t pc_31 = pw[69];
-    const real_t pc_32 = pw[70];
-    const real_t pc_33 = pw[71];
-    const real_t pc_34 = pw[72];
-    const real_t pc_35 = pw[73];
-    const real_t pc_36 = pw[74];
-    const real_t pc_37 = pw[75];
-    const real_t pc_38 = pw[76];
-    const real_t pc_39 = pw[77];
+    const real_t pc = pw[36];
+    const real_t pc_0 = pw[37];
+    const real_t pc_1 = pw[38];
+    const real_t pc_2 = pw[39];
+    const real_t pc_3 = pw[40];
+    const real_t pc_4 = pw[41];
+    const real_t pc_5 = pw[42];
+    const real_t pc_6 = pw[43];
+    const real_t pc_7 = pw[44];
+    const real_t pc_8 = pw[45];
+    const real_t pc_9 = pw[46];
+    const real_t pc_10 = pw[47];
+    const real_t pc_11 = pw[48];
+    const real_t pc_12 = pw[49];
+    const real_t pc_13 = pw[50];
+    const real_t pc_14 = pw[51];
+    const real_t pc_15 = pw[52];
+    const real_t pc_16 = pw[53];
+    const real_t pc_17 = pw[54];
+    const real_t pc_18 = pw[55];
+    const real_t pc_19 = pw[56];
+    const real_t pc_20 = pw[57];
+    const real_t pc_21 = pw[58];
+    const real_t pc_22 = pw[59];
+    const real_t pc_23 = pw[60];
+    const real_t pc_24 = pw[61];
+    const real_t pc_25 = pw[62];
+    const real_t pc_26 = pw[63];
+    const real_t pc_27 = pw[64];
+    const real_t pc_28 = pw[65];
+    const real_t pc_29 = pw[66];
+    const real_t pc_30 = pw[67];
+    const real_t pc_31 = pw[68];
+    const real_t pc_32 = pw[69];
+    const real_t pc_33 = pw[70];
+    const real_t pc_34 = pw[71];
+    const real_t pc_35 = pw[72];
+    const real_t pc_36 = pw[73];
+    const real_t pc_37 = pw[74];
+    const real_t pc_38 = pw[75];
+    const real_t pc_39 = pw[76];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -570,20 +563,20 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
     const real_t b5_liftx = c5*lift0x - lift0z*s5;
-    const real_t t46 = b5_hy*c5;
-    const real_t t47 = b5_hy*s5;
+    const real_t t43 = b5_hy*c5;
+    const real_t t44 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_5_hx = pc_21 - t47;
-    const real_t c0_5_hz = pc_22 - t46;
-    const real_t t48 = c5*pc_23;
-    const real_t t49 = (s5*s5);
-    const real_t t50 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t49 + b5_I00*t50 + pc_24 + t48;
-    const real_t t51 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t51*(p_Ip - b5_I00);
-    const real_t t52 = pc_28*s5;
-    const real_t c0_5_I11 = pc_29 + t48 + t52;
-    const real_t c0_5_I22 = p_Ip*t50 + b5_I00*t49 + pc_30 + t52;
+    const real_t c0_5_hx = pc_21 - t44;
+    const real_t c0_5_hz = pc_22 - t43;
+    const real_t t45 = c5*pc_23;
+    const real_t t46 = (s5*s5);
+    const real_t t47 = (c5*c5);
+    const real_t c0_5_I00 = p_Ip*t46 + b5_I00*t47 + pc_24 + t45;
+    const real_t t48 = c5*s5;
+    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t48*(p_Ip - b5_I00);
+    const real_t t49 = pc_28*s5;
+    const real_t c0_5_I11 = pc_29 + t45 + t49;
+    const real_t c0_5_I22 = p_Ip*t47 + b5_I00*t46 + pc_30 + t49;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -599,118 +592,84 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
     const real_t c0_1_I22 = c0_2_I22 + pc_32;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-    const real_t w5_0vx = -t46;
-    const real_t w5_0vz = t47;
+    const real_t w5_0vx = -t43;
+    const real_t w5_0vz = t44;
     const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
     const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
     const real_t fl_d2 = t17;
     const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t rl_Px = -rl_k*up0_x;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t rr_d2 = t17;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t17;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     const real_t t18 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C1_4 = t18;
     const real_t fl_C2_5 = t18;
-    const real_t t19 = -rl_Px;
+    const real_t fl_C1_4 = t18;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_3_2 = fl_C1_4 + t19;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_a4_3_2 = -rl_Px + rr_Px;
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_8_3 = -fl_Px*lu_L4_3;
-    const real_t lu_L5_3 = -lu_inv3*rr_Py;
-    const real_t lu_a5_8_3 = -fl_Px*lu_L5_3;
-    const real_t t20 = -rl_Py;
-    const real_t lu_a1_4_0 = fl_Py + t20;
-    const real_t lu_a1_1_0 = fl_C2_5 + t19;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t21 = p_d*lu_inv1;
-    const real_t lu_L5_1 = t21;
-    const real_t lu_a5_4_1 = -lu_L5_1*lu_a1_4_0;
-    const real_t lu_L5_4 = lu_a5_4_1*lu_inv4;
-    const real_t lu_a5_8_4 = -lu_L5_4*lu_a4_8_3 + lu_a5_8_3;
-    const real_t lu_L7_3 = -lu_inv3*rl_Py;
-    const real_t lu_a7_8_3 = -fl_Px*lu_L7_3;
-    const real_t t22 = -t21;
-    const real_t lu_L7_1 = t22;
-    const real_t lu_a7_4_1 = -lu_L7_1*lu_a1_4_0;
-    const real_t lu_L7_4 = lu_a7_4_1*lu_inv4;
-    const real_t lu_a7_8_4 = -lu_L7_4*lu_a4_8_3 + lu_a7_8_3;
-    const real_t lu_a7_5_4 = -lu_L7_4*rr_Px;
-    const real_t lu_a5_5_4 = -lu_L5_4*rr_Px - rr_Py;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_L7_5 = lu_a7_5_4*lu_inv5;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + lu_a7_8_4;
-    const real_t lu_L8_3 = -fl_Py*lu_inv3;
-    const real_t lu_a8_8_3 = -fl_Px*lu_L8_3 - fl_Py;
-    const real_t lu_L8_1 = t22;
-    const real_t lu_a8_4_1 = -lu_L8_1*lu_a1_4_0;
-    const real_t lu_L8_4 = lu_a8_4_1*lu_inv4;
-    const real_t lu_a8_8_4 = -lu_L8_4*lu_a4_8_3 + lu_a8_8_3;
-    const real_t lu_a8_5_4 = -lu_L8_4*rr_Px;
-    const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
-    const real_t lu_a8_8_5 = -lu_L8_5*lu_a5_8_4 + lu_a8_8_4;
-    const real_t lu_a4_7_3 = lu_L4_3*rl_Px + t19;
-    const real_t lu_a5_7_3 = lu_L5_3*rl_Px;
-    const real_t lu_a5_7_4 = -lu_L5_4*lu_a4_7_3 + lu_a5_7_3;
-    const real_t lu_a8_7_3 = lu_L8_3*rl_Px;
-    const real_t lu_a8_7_4 = -lu_L8_4*lu_a4_7_3 + lu_a8_7_3;
-    const real_t lu_a8_7_5 = -lu_L8_5*lu_a5_7_4 + lu_a8_7_4;
-    const real_t lu_a7_7_3 = lu_L7_3*rl_Px + t20;
-    const real_t lu_a7_7_4 = -lu_L7_4*lu_a4_7_3 + lu_a7_7_3;
-    const real_t lu_a7_7_5 = -lu_L7_5*lu_a5_7_4 + lu_a7_7_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L8_7 = lu_a8_7_5*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_5 + lu_a8_8_5;
+    const real_t lu_a3_8_1 = fl_Py - rl_Py;
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_L6_2 = lu_inv2*rl_Px;
+    const real_t lu_a6_3_2 = p_d*lu_L6_2;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
+    const real_t t19 = p_d*lu_inv3;
+    const real_t lu_L5_3 = -t19;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
+    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_L4_3 = t19;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_L8_4 = lu_inv4*rr_Px;
+    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
+    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
+    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L6_3 = -fr_Py*lu_inv3;
-    const real_t lu_a6_7_3 = lu_L6_3*rl_Px;
-    const real_t lu_L6_1 = t21;
-    const real_t lu_a6_4_1 = -lu_L6_1*lu_a1_4_0;
-    const real_t lu_L6_4 = lu_a6_4_1*lu_inv4;
-    const real_t lu_a6_7_4 = -lu_L6_4*lu_a4_7_3 + lu_a6_7_3;
-    const real_t lu_a6_5_4 = -lu_L6_4*rr_Px;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_7_5 = -lu_L6_5*lu_a5_7_4 + lu_a6_7_4;
-    const real_t lu_a6_8_3 = -fl_Px*lu_L6_3;
-    const real_t lu_a6_8_4 = -lu_L6_4*lu_a4_8_3 + lu_a6_8_3;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 + lu_a6_8_4;
-    const real_t lu_inv6 = -1/fr_Py;
+    const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = lu_L7_5 - 1;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 + lu_L8_5 - 1;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_5);
-    const real_t t23 = H0_z7*rl_Px;
-    const real_t H0_z3 = lu_inv3*(-H0_z8*fl_Px + t23);
-    const real_t vD3 = H0_z3*x_V0x;
-    const real_t vD5 = H0_z7*x_V0x;
-    const real_t H0_z5 = lu_inv5*(-H0_z7*lu_a5_7_4 - H0_z8*lu_a5_8_4 - 1);
-    const real_t vD6 = H0_z5*x_V0x;
-    const real_t vD7 = H0_z8*x_V0x;
-    const real_t H0_y6 = lu_L6_5 - 1;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z7*lu_a6_7_5 - H0_z8*lu_a6_8_5);
-    const real_t vD8 = H0_z6*x_V0x;
-    const real_t H0_z4 = lu_inv4*(-H0_z5*rr_Px - H0_z7*lu_a4_7_3 - H0_z8*lu_a4_8_3);
-    const real_t H0_z2 = H0_z3*rl_Px - H0_z4*p_d + t23;
-    const real_t vD1 = H0_z2*x_V0x;
-    const real_t H0_z1 = -H0_z4*lu_a1_4_0*lu_inv1;
-    const real_t H0_z0 = -H0_z1*rl_Px - H0_z4*rl_Py;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD2 = H0_z4*x_V0x;
-    const real_t vD4 = H0_z1*x_V0x;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
+    const real_t vD3 = H0_z7*x_V0x;
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t t20 = H0_z3*p_d;
+    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t20 - 1);
+    const real_t vD5 = H0_z2*x_V0x;
+    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t vD6 = H0_z4*x_V0x;
+    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t vD7 = H0_z5*x_V0x;
+    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t20 - 1);
+    const real_t vD8 = H0_z0*x_V0x;
+    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t vD1 = H0_z6*x_V0x;
+    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD2 = H0_z8*x_V0x;
+    const real_t vD4 = H0_z3*x_V0x;
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
@@ -722,10 +681,10 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t v_rFRdot = vD8;
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
     const real_t v_V0z = vD1;
-    const real_t t24 = x_V0x + v_Omega0y*p_zp;
-    const real_t t25 = v_Omega0y*p_xp - v_V0z;
-    const real_t b5_Vpx = c5*t24 + s5*t25;
-    const real_t b5_Vpy = c5*t25 - s5*t24;
+    const real_t t21 = x_V0x + v_Omega0y*p_zp;
+    const real_t t22 = v_Omega0y*p_xp - v_V0z;
+    const real_t b5_Vpx = c5*t21 + s5*t22;
+    const real_t b5_Vpy = c5*t22 - s5*t21;
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD4;
@@ -738,56 +697,56 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t26 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
-    const real_t t27 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
-    const real_t t28 = t26*v_Omega0y - t27*v_Omega0z;
+    const real_t t23 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
+    const real_t t24 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
+    const real_t t25 = t23*v_Omega0y - t24*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_3*t28;
-    const real_t t29 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
-    const real_t t30 = -t26*v_Omega0x + t29*v_Omega0z;
-    const real_t b0_fvy = pc_3*t30;
-    const real_t t31 = t27*v_Omega0x - t29*v_Omega0y;
-    const real_t b0_fvz = pc_3*t31;
-    const real_t t32 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
-    const real_t t33 = pc_10*v_Omega0y + pc_8*v_Omega0z + pc_9*v_Omega0x;
-    const real_t b0_fwx = b0_4_hy*t31 - b0_hz*t30 + t32*v_Omega0y - t33*v_Omega0z;
-    const real_t t34 = pc_11*v_Omega0x + pc_6*v_Omega0z + pc_9*v_Omega0y;
-    const real_t b0_fwy = -b0_4_hx*t31 + b0_hz*t28 - t32*v_Omega0x + t34*v_Omega0z;
-    const real_t b0_fwz = b0_4_hx*t30 - b0_4_hy*t28 + t33*v_Omega0x - t34*v_Omega0y;
-    const real_t t35 = p_Iwa*v_rRLdot;
-    const real_t b1_fwx = -t35*v_Omega0z;
-    const real_t b1_fwy = -t35*v_Omega0x;
-    const real_t t36 = p_Iwa*v_rRRdot;
-    const real_t b2_fwx = -t36*v_Omega0z;
-    const real_t b2_fwy = -t36*v_Omega0x;
-    const real_t t37 = p_Iwa*v_rFLdot;
-    const real_t b3_fwx = -t37*v_Omega0z;
-    const real_t b3_fwy = -t37*v_Omega0x;
-    const real_t t38 = p_Iwa*v_rFRdot;
-    const real_t b4_fwx = -t38*v_Omega0z;
-    const real_t b4_fwy = -t38*v_Omega0x;
-    const real_t t39 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t40 = -b5_Vpy*b5_Wz + b5_Wpy*t39 + b5_kvx;
-    const real_t b5_fvx = p_mp*t40;
-    const real_t t41 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t39 + b5_Wz*t41 + b5_kvy);
-    const real_t t42 = b5_Vpy*b5_Wpx - b5_Wpy*t41 + b5_kwx*pc_12;
-    const real_t b5_fvz = p_mp*t42;
-    const real_t t43 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t42 + b5_kwx*pc_14 + t43*(-p_Ip + pc_15);
-    const real_t t44 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t44*(pc_14 + pc_16);
-    const real_t t45 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t40 + t45*(p_Ip + pc_17);
+    const real_t b0_fvx = pc_3*t25;
+    const real_t t26 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
+    const real_t t27 = -t23*v_Omega0x + t26*v_Omega0z;
+    const real_t b0_fvy = pc_3*t27;
+    const real_t t28 = t24*v_Omega0x - t26*v_Omega0y;
+    const real_t b0_fvz = pc_3*t28;
+    const real_t t29 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
+    const real_t t30 = pc_10*v_Omega0y + pc_8*v_Omega0z + pc_9*v_Omega0x;
+    const real_t b0_fwx = b0_4_hy*t28 - b0_hz*t27 + t29*v_Omega0y - t30*v_Omega0z;
+    const real_t t31 = pc_11*v_Omega0x + pc_6*v_Omega0z + pc_9*v_Omega0y;
+    const real_t b0_fwy = -b0_4_hx*t28 + b0_hz*t25 - t29*v_Omega0x + t31*v_Omega0z;
+    const real_t b0_fwz = b0_4_hx*t27 - b0_4_hy*t25 + t30*v_Omega0x - t31*v_Omega0y;
+    const real_t t32 = p_Iwa*v_rRLdot;
+    const real_t b1_fwx = -t32*v_Omega0z;
+    const real_t b1_fwy = -t32*v_Omega0x;
+    const real_t t33 = p_Iwa*v_rRRdot;
+    const real_t b2_fwx = -t33*v_Omega0z;
+    const real_t b2_fwy = -t33*v_Omega0x;
+    const real_t t34 = p_Iwa*v_rFLdot;
+    const real_t b3_fwx = -t34*v_Omega0z;
+    const real_t b3_fwy = -t34*v_Omega0x;
+    const real_t t35 = p_Iwa*v_rFRdot;
+    const real_t b4_fwx = -t35*v_Omega0z;
+    const real_t b4_fwy = -t35*v_Omega0x;
+    const real_t t36 = b5_Vpz + b5_Wpx*pc_12;
+    const real_t t37 = -b5_Vpy*b5_Wz + b5_Wpy*t36 + b5_kvx;
+    const real_t b5_fvx = p_mp*t37;
+    const real_t t38 = b5_Vpx + b5_Wz*pc_13;
+    const real_t b5_fvy = p_mp*(-b5_Wpx*t36 + b5_Wz*t38 + b5_kvy);
+    const real_t t39 = b5_Vpy*b5_Wpx - b5_Wpy*t38 + b5_kwx*pc_12;
+    const real_t b5_fvz = p_mp*t39;
+    const real_t t40 = b5_Wpy*b5_Wz;
+    const real_t b5_fwx = b5_hy*t39 + b5_kwx*pc_14 + t40*(-p_Ip + pc_15);
+    const real_t t41 = b5_Wpx*b5_Wz;
+    const real_t b5_fwy = p_Ip*b5_kwy + t41*(pc_14 + pc_16);
+    const real_t t42 = b5_Wpx*b5_Wpy;
+    const real_t b5_fwz = -b5_hy*t37 + t42*(p_Ip + pc_17);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t53 = b5_fvx*c5 - b5_fvy*s5;
-    const real_t c0_5_fvx = b0_fvx + t53;
+    const real_t t50 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t c0_5_fvx = b0_fvx + t50;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t54 = b5_fvx*s5 + b5_fvy*c5;
-    const real_t c0_5_fvz = b0_fvz - t54;
+    const real_t t51 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t c0_5_fvz = b0_fvz - t51;
     const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t53*p_zp + t54*p_xp;
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + t50*p_zp + t51*p_xp;
     const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
@@ -797,87 +756,85 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t55 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t56 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t57 = 2*t55*up0_x + 2*t56*up0_z;
+    const real_t t52 = up0_y*v_Omega0z - up0_z*v_Omega0y;
+    const real_t t53 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t57;
+    const real_t dt_rl_d2 = t54;
     const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t56;
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t55;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t57;
+    const real_t dt_rr_d2 = t54;
     const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t56;
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t55;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t57;
+    const real_t dt_fl_d2 = t54;
     const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t56;
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t55;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = dt_fl_Px*v_Omega0z + dt_fl_Py*v_Omega0x;
-    const real_t dt_fr_d2 = t57;
+    const real_t dt_fr_d2 = t54;
     const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t56;
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_fl_vPz + dt_rl_vPz;
-    const real_t t58 = -dt_rl_vPy;
-    const real_t Hd_y3 = -dt_fl_vPy - t58;
-    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rr_vPy - t58;
-    const real_t Hd_y5 = -Hd_y1*lu_L5_1 - Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_rr_vPx;
-    const real_t Hd_y6 = -Hd_y1*lu_L6_1 - Hd_y3*lu_L6_3 - Hd_y4*lu_L6_4 - Hd_y5*lu_L6_5 - dt_fr_vPx;
-    const real_t Hd_y7 = -Hd_y1*lu_L7_1 - Hd_y3*lu_L7_3 - Hd_y4*lu_L7_4 - Hd_y5*lu_L7_5 - dt_rl_vPx;
-    const real_t Hd_y8 = -Hd_y1*lu_L8_1 - Hd_y3*lu_L8_3 - Hd_y4*lu_L8_4 - Hd_y5*lu_L8_5 - Hd_y7*lu_L8_7 - dt_fl_vPx;
+    const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
+    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rr_vPx;
+    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - dt_fl_vPx;
+    const real_t Hd_y6 = -Hd_y3*lu_L6_3 + dt_rl_vPx*lu_L6_2 - dt_rl_vPy;
+    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - Hd_y6 - dt_fl_vPy;
+    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - Hd_y7*lu_L8_7 - dt_rr_vPy;
     const real_t Hd_z8 = Hd_y8*lu_inv8;
-    const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_5);
-    const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z7*lu_a6_7_5 - Hd_z8*lu_a6_8_5);
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z7*lu_a5_7_4 - Hd_z8*lu_a5_8_4);
-    const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*rr_Px - Hd_z7*lu_a4_7_3 - Hd_z8*lu_a4_8_3);
-    const real_t t59 = Hd_z7*rl_Px;
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*fl_Px + t59);
-    const real_t Hd_z2 = Hd_z3*rl_Px - Hd_z4*p_d + dt_rl_vPy + t59;
-    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z4*lu_a1_4_0);
-    const real_t Hd_z0 = -Hd_z1*rl_Px - Hd_z4*rl_Py - dt_rl_vPz;
+    const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_6);
+    const real_t Hd_z6 = -Hd_y6 + Hd_z7*lu_a6_7_2 + Hd_z8*lu_a6_8_3;
+    const real_t Hd_z5 = lu_inv5*(Hd_y5 + Hd_z7*fl_Py - Hd_z8*lu_a5_8_3);
+    const real_t Hd_z4 = lu_inv4*(Hd_y4 + Hd_z7*rr_Py - Hd_z8*lu_a4_8_3);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
+    const real_t t55 = Hd_z3*p_d;
+    const real_t Hd_z2 = lu_inv2*(Hd_z7*rl_Py - dt_rl_vPx + t55);
+    const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
+    const real_t Hd_z0 = lu_inv0*(Hd_z7*fr_Py - dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z3*c0_5_hz + pc_36;
-    const real_t MH1_0 = H0_z0*pc_36 + H0_z1*c0_3_hx - H0_z4*c0_5_hz;
-    const real_t MH2_0 = H0_z2*pc_36 - H0_z3*c0_3_hx + H0_z4*c0_1_hy;
-    const real_t MH3_0 = -H0_z0*c0_5_hz + H0_z1*c0_5_I02 + H0_z2*c0_1_hy + H0_z3*c0_3_I01 + H0_z4*c0_1_I00;
-    const real_t t60 = H0_z5*p_Iwa;
-    const real_t t61 = H0_z6*p_Iwa;
-    const real_t t62 = H0_z7*p_Iwa;
-    const real_t t63 = H0_z8*p_Iwa;
-    const real_t MH4_0 = -H0_z2*c0_3_hx + H0_z3*c0_1_I11 + H0_z4*c0_3_I01 + c0_5_hz + t60 + t61 + t62 + t63;
-    const real_t MH5_0 = H0_z0*c0_3_hx + H0_z1*c0_1_I22 + H0_z4*c0_5_I02 - c0_1_hy;
-    const real_t t64 = H0_z3*p_Iwa;
-    const real_t MH6_0 = t62 + t64;
-    const real_t MH7_0 = t60 + t64;
-    const real_t MH8_0 = t63 + t64;
-    const real_t MH9_0 = t61 + t64;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
+    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
+    const real_t t56 = H0_z0*p_Iwa;
+    const real_t t57 = H0_z2*p_Iwa;
+    const real_t t58 = H0_z4*p_Iwa;
+    const real_t t59 = H0_z5*p_Iwa;
+    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
+    const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
+    const real_t t60 = H0_z7*p_Iwa;
+    const real_t MH6_0 = t57 + t60;
+    const real_t MH7_0 = t58 + t60;
+    const real_t MH8_0 = t59 + t60;
+    const real_t MH9_0 = t56 + t60;
     const real_t g0 = c0_5_fvx + lift0x*pc_37;
     const real_t g1 = c0_5_fvy + lift0y*pc_37;
     const real_t g2 = c0_5_fvz + lift0z*pc_37;
-    const real_t t65 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t65 + lift0z*pc_38;
-    const real_t t66 = c0_3_hx*p_g;
-    const real_t g4 = c0_5_fwy + lift0x*t65 - lift0z*t66;
-    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t66;
+    const real_t t61 = c0_5_hz*p_g;
+    const real_t g3 = c0_1_fwx - lift0y*t61 + lift0z*pc_38;
+    const real_t t62 = c0_3_hx*p_g;
+    const real_t g4 = c0_5_fwy + lift0x*t61 - lift0z*t62;
+    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t62;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH5_0 + H0_z2*MH2_0 + H0_z3*MH4_0 + H0_z4*MH3_0 + H0_z5*MH7_0 + H0_z6*MH9_0 + H0_z7*MH6_0 + H0_z8*MH8_0 + MH0_0;
-    const real_t Mr0_1 = H0_z2*w5_0vz + H0_z3*w5_0wy + w5_0vx;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g5 + H0_z2*g2 + H0_z3*g4 + H0_z4*g3 - H0_z5*u_tau_rRR - H0_z6*u_tau_rFR - H0_z7*u_tau_rRL - H0_z8*u_tau_rFL + Hd_z0*MH1_0 + Hd_z1*MH5_0 + Hd_z2*MH2_0 + Hd_z3*MH4_0 + Hd_z4*MH3_0 + Hd_z5*MH7_0 + Hd_z6*MH9_0 + Hd_z7*MH6_0 + Hd_z8*MH8_0 + g0;
-    const real_t fr1 = Hd_z2*w5_0vz + Hd_z3*w5_0wy + g10;
+    const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
+    const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
+    const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
+    const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -886,12 +843,12 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t67 = (0.5)*v_Omega0x;
-    const real_t t68 = (0.5)*x_quat_y;
-    const real_t t69 = (0.5)*x_quat_z;
-    const real_t t70 = (0.5)*x_quat_w;
-    const real_t t71 = (0.5)*x_quat_x;
-    const real_t t72 = 1 - CART4_TOL_PIVOT2;
+    const real_t t63 = (0.5)*v_Omega0x;
+    const real_t t64 = (0.5)*x_quat_y;
+    const real_t t65 = (0.5)*x_quat_z;
+    const real_t t66 = (0.5)*x_quat_w;
+    const real_t t67 = (0.5)*x_quat_x;
+    const real_t t68 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -899,20 +856,21 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t72 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t72 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t68 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t68 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t67 - t68*v_Omega0y - t69*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t67 + t68*v_Omega0z - t69*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t67 + t70*v_Omega0y - t71*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t67 + t70*v_Omega0z + t71*v_Omega0y;  /* quat_z */
+    const real_t out0_ = -x_quat_x*t63 - t64*v_Omega0y - t65*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t63 + t64*v_Omega0z - t65*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t63 + t66*v_Omega0y - t67*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t63 + t66*v_Omega0z + t67*v_Omega0y;  /* quat_z */
     const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
     const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
@@ -946,7 +904,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1185 before CSE, 884 after. */
+ * Operations: 1093 before CSE, 794 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -982,48 +940,47 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t b0_4_hy = pw[33];
     const real_t c0_3_I01 = pw[34];
     const real_t c0_1_hy = pw[35];
-    const real_t lu_inv4 = pw[36];
-    const real_t pc = pw[37];
-    const real_t pc_0 = pw[38];
-    const real_t pc_1 = pw[39];
-    const real_t pc_2 = pw[40];
-    const real_t pc_3 = pw[41];
-    const real_t pc_4 = pw[42];
-    const real_t pc_5 = pw[43];
-    const real_t pc_6 = pw[44];
-    const real_t pc_7 = pw[45];
-    const real_t pc_8 = pw[46];
-    const real_t pc_9 = pw[47];
-    const real_t pc_10 = pw[48];
-    const real_t pc_11 = pw[49];
-    const real_t pc_12 = pw[50];
-    const real_t pc_13 = pw[51];
-    const real_t pc_14 = pw[52];
-    const real_t pc_15 = pw[53];
-    const real_t pc_16 = pw[54];
-    const real_t pc_17 = pw[55];
-    const real_t pc_18 = pw[56];
-    const real_t pc_19 = pw[57];
-    const real_t pc_20 = pw[58];
-    const real_t pc_21 = pw[59];
-    const real_t pc_22 = pw[60];
-    const real_t pc_23 = pw[61];
-    const real_t pc_24 = pw[62];
-    const real_t pc_25 = pw[63];
-    const real_t pc_26 = pw[64];
-    const real_t pc_27 = pw[65];
-    const real_t pc_28 = pw[66];
-    const real_t pc_29 = pw[67];
-    const real_t pc_30 = pw[68];
-    const real_t pc_31 = pw[69];
-    const real_t pc_32 = pw[70];
-    const real_t pc_33 = pw[71];
-    const real_t pc_34 = pw[72];
-    const real_t pc_35 = pw[73];
-    const real_t pc_36 = pw[74];
-    const real_t pc_37 = pw[75];
-    const real_t pc_38 = pw[76];
-    const real_t pc_39 = pw[77];
+    const real_t pc = pw[36];
+    const real_t pc_0 = pw[37];
+    const real_t pc_1 = pw[38];
+    const real_t pc_2 = pw[39];
+    const real_t pc_3 = pw[40];
+    const real_t pc_4 = pw[41];
+    const real_t pc_5 = pw[42];
+    const real_t pc_6 = pw[43];
+    const real_t pc_7 = pw[44];
+    const real_t pc_8 = pw[45];
+    const real_t pc_9 = pw[46];
+    const real_t pc_10 = pw[47];
+    const real_t pc_11 = pw[48];
+    const real_t pc_12 = pw[49];
+    const real_t pc_13 = pw[50];
+    const real_t pc_14 = pw[51];
+    const real_t pc_15 = pw[52];
+    const real_t pc_16 = pw[53];
+    const real_t pc_17 = pw[54];
+    const real_t pc_18 = pw[55];
+    const real_t pc_19 = pw[56];
+    const real_t pc_20 = pw[57];
+    const real_t pc_21 = pw[58];
+    const real_t pc_22 = pw[59];
+    const real_t pc_23 = pw[60];
+    const real_t pc_24 = pw[61];
+    const real_t pc_25 = pw[62];
+    const real_t pc_26 = pw[63];
+    const real_t pc_27 = pw[64];
+    const real_t pc_28 = pw[65];
+    const real_t pc_29 = pw[66];
+    const real_t pc_30 = pw[67];
+    const real_t pc_31 = pw[68];
+    const real_t pc_32 = pw[69];
+    const real_t pc_33 = pw[70];
+    const real_t pc_34 = pw[71];
+    const real_t pc_35 = pw[72];
+    const real_t pc_36 = pw[73];
+    const real_t pc_37 = pw[74];
+    const real_t pc_38 = pw[75];
+    const real_t pc_39 = pw[76];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -1053,20 +1010,20 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
     const real_t b5_liftx = c5*lift0x - lift0z*s5;
-    const real_t t46 = b5_hy*c5;
-    const real_t t47 = b5_hy*s5;
+    const real_t t43 = b5_hy*c5;
+    const real_t t44 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_5_hx = pc_21 - t47;
-    const real_t c0_5_hz = pc_22 - t46;
-    const real_t t48 = c5*pc_23;
-    const real_t t49 = (s5*s5);
-    const real_t t50 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t49 + b5_I00*t50 + pc_24 + t48;
-    const real_t t51 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t51*(p_Ip - b5_I00);
-    const real_t t52 = pc_28*s5;
-    const real_t c0_5_I11 = pc_29 + t48 + t52;
-    const real_t c0_5_I22 = p_Ip*t50 + b5_I00*t49 + pc_30 + t52;
+    const real_t c0_5_hx = pc_21 - t44;
+    const real_t c0_5_hz = pc_22 - t43;
+    const real_t t45 = c5*pc_23;
+    const real_t t46 = (s5*s5);
+    const real_t t47 = (c5*c5);
+    const real_t c0_5_I00 = p_Ip*t46 + b5_I00*t47 + pc_24 + t45;
+    const real_t t48 = c5*s5;
+    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t48*(p_Ip - b5_I00);
+    const real_t t49 = pc_28*s5;
+    const real_t c0_5_I11 = pc_29 + t45 + t49;
+    const real_t c0_5_I22 = p_Ip*t47 + b5_I00*t46 + pc_30 + t49;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -1082,118 +1039,84 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
     const real_t c0_1_I22 = c0_2_I22 + pc_32;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-    const real_t w5_0vx = -t46;
-    const real_t w5_0vz = t47;
+    const real_t w5_0vx = -t43;
+    const real_t w5_0vz = t44;
     const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
     const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
     const real_t fl_d2 = t17;
     const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t rl_Px = -rl_k*up0_x;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t rr_d2 = t17;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t17;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     const real_t t18 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C1_4 = t18;
     const real_t fl_C2_5 = t18;
-    const real_t t19 = -rl_Px;
+    const real_t fl_C1_4 = t18;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_3_2 = fl_C1_4 + t19;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_a4_3_2 = -rl_Px + rr_Px;
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_8_3 = -fl_Px*lu_L4_3;
-    const real_t lu_L5_3 = -lu_inv3*rr_Py;
-    const real_t lu_a5_8_3 = -fl_Px*lu_L5_3;
-    const real_t t20 = -rl_Py;
-    const real_t lu_a1_4_0 = fl_Py + t20;
-    const real_t lu_a1_1_0 = fl_C2_5 + t19;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t21 = p_d*lu_inv1;
-    const real_t lu_L5_1 = t21;
-    const real_t lu_a5_4_1 = -lu_L5_1*lu_a1_4_0;
-    const real_t lu_L5_4 = lu_a5_4_1*lu_inv4;
-    const real_t lu_a5_8_4 = -lu_L5_4*lu_a4_8_3 + lu_a5_8_3;
-    const real_t lu_L7_3 = -lu_inv3*rl_Py;
-    const real_t lu_a7_8_3 = -fl_Px*lu_L7_3;
-    const real_t t22 = -t21;
-    const real_t lu_L7_1 = t22;
-    const real_t lu_a7_4_1 = -lu_L7_1*lu_a1_4_0;
-    const real_t lu_L7_4 = lu_a7_4_1*lu_inv4;
-    const real_t lu_a7_8_4 = -lu_L7_4*lu_a4_8_3 + lu_a7_8_3;
-    const real_t lu_a7_5_4 = -lu_L7_4*rr_Px;
-    const real_t lu_a5_5_4 = -lu_L5_4*rr_Px - rr_Py;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_L7_5 = lu_a7_5_4*lu_inv5;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + lu_a7_8_4;
-    const real_t lu_L8_3 = -fl_Py*lu_inv3;
-    const real_t lu_a8_8_3 = -fl_Px*lu_L8_3 - fl_Py;
-    const real_t lu_L8_1 = t22;
-    const real_t lu_a8_4_1 = -lu_L8_1*lu_a1_4_0;
-    const real_t lu_L8_4 = lu_a8_4_1*lu_inv4;
-    const real_t lu_a8_8_4 = -lu_L8_4*lu_a4_8_3 + lu_a8_8_3;
-    const real_t lu_a8_5_4 = -lu_L8_4*rr_Px;
-    const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
-    const real_t lu_a8_8_5 = -lu_L8_5*lu_a5_8_4 + lu_a8_8_4;
-    const real_t lu_a4_7_3 = lu_L4_3*rl_Px + t19;
-    const real_t lu_a5_7_3 = lu_L5_3*rl_Px;
-    const real_t lu_a5_7_4 = -lu_L5_4*lu_a4_7_3 + lu_a5_7_3;
-    const real_t lu_a8_7_3 = lu_L8_3*rl_Px;
-    const real_t lu_a8_7_4 = -lu_L8_4*lu_a4_7_3 + lu_a8_7_3;
-    const real_t lu_a8_7_5 = -lu_L8_5*lu_a5_7_4 + lu_a8_7_4;
-    const real_t lu_a7_7_3 = lu_L7_3*rl_Px + t20;
-    const real_t lu_a7_7_4 = -lu_L7_4*lu_a4_7_3 + lu_a7_7_3;
-    const real_t lu_a7_7_5 = -lu_L7_5*lu_a5_7_4 + lu_a7_7_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L8_7 = lu_a8_7_5*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_5 + lu_a8_8_5;
+    const real_t lu_a3_8_1 = fl_Py - rl_Py;
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_L6_2 = lu_inv2*rl_Px;
+    const real_t lu_a6_3_2 = p_d*lu_L6_2;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
+    const real_t t19 = p_d*lu_inv3;
+    const real_t lu_L5_3 = -t19;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
+    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_L4_3 = t19;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_L8_4 = lu_inv4*rr_Px;
+    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
+    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
+    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L6_3 = -fr_Py*lu_inv3;
-    const real_t lu_a6_7_3 = lu_L6_3*rl_Px;
-    const real_t lu_L6_1 = t21;
-    const real_t lu_a6_4_1 = -lu_L6_1*lu_a1_4_0;
-    const real_t lu_L6_4 = lu_a6_4_1*lu_inv4;
-    const real_t lu_a6_7_4 = -lu_L6_4*lu_a4_7_3 + lu_a6_7_3;
-    const real_t lu_a6_5_4 = -lu_L6_4*rr_Px;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_7_5 = -lu_L6_5*lu_a5_7_4 + lu_a6_7_4;
-    const real_t lu_a6_8_3 = -fl_Px*lu_L6_3;
-    const real_t lu_a6_8_4 = -lu_L6_4*lu_a4_8_3 + lu_a6_8_3;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 + lu_a6_8_4;
-    const real_t lu_inv6 = -1/fr_Py;
+    const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = lu_L7_5 - 1;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 + lu_L8_5 - 1;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_5);
-    const real_t t23 = H0_z7*rl_Px;
-    const real_t H0_z3 = lu_inv3*(-H0_z8*fl_Px + t23);
-    const real_t vD3 = H0_z3*x_V0x;
-    const real_t vD5 = H0_z7*x_V0x;
-    const real_t H0_z5 = lu_inv5*(-H0_z7*lu_a5_7_4 - H0_z8*lu_a5_8_4 - 1);
-    const real_t vD6 = H0_z5*x_V0x;
-    const real_t vD7 = H0_z8*x_V0x;
-    const real_t H0_y6 = lu_L6_5 - 1;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z7*lu_a6_7_5 - H0_z8*lu_a6_8_5);
-    const real_t vD8 = H0_z6*x_V0x;
-    const real_t H0_z4 = lu_inv4*(-H0_z5*rr_Px - H0_z7*lu_a4_7_3 - H0_z8*lu_a4_8_3);
-    const real_t H0_z2 = H0_z3*rl_Px - H0_z4*p_d + t23;
-    const real_t vD1 = H0_z2*x_V0x;
-    const real_t H0_z1 = -H0_z4*lu_a1_4_0*lu_inv1;
-    const real_t H0_z0 = -H0_z1*rl_Px - H0_z4*rl_Py;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD2 = H0_z4*x_V0x;
-    const real_t vD4 = H0_z1*x_V0x;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
+    const real_t vD3 = H0_z7*x_V0x;
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t t20 = H0_z3*p_d;
+    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t20 - 1);
+    const real_t vD5 = H0_z2*x_V0x;
+    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t vD6 = H0_z4*x_V0x;
+    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t vD7 = H0_z5*x_V0x;
+    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t20 - 1);
+    const real_t vD8 = H0_z0*x_V0x;
+    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t vD1 = H0_z6*x_V0x;
+    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD2 = H0_z8*x_V0x;
+    const real_t vD4 = H0_z3*x_V0x;
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
@@ -1205,10 +1128,10 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t v_rFRdot = vD8;
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
     const real_t v_V0z = vD1;
-    const real_t t24 = x_V0x + v_Omega0y*p_zp;
-    const real_t t25 = v_Omega0y*p_xp - v_V0z;
-    const real_t b5_Vpx = c5*t24 + s5*t25;
-    const real_t b5_Vpy = c5*t25 - s5*t24;
+    const real_t t21 = x_V0x + v_Omega0y*p_zp;
+    const real_t t22 = v_Omega0y*p_xp - v_V0z;
+    const real_t b5_Vpx = c5*t21 + s5*t22;
+    const real_t b5_Vpy = c5*t22 - s5*t21;
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD4;
@@ -1221,56 +1144,56 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t26 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
-    const real_t t27 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
-    const real_t t28 = t26*v_Omega0y - t27*v_Omega0z;
+    const real_t t23 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
+    const real_t t24 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
+    const real_t t25 = t23*v_Omega0y - t24*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_3*t28;
-    const real_t t29 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
-    const real_t t30 = -t26*v_Omega0x + t29*v_Omega0z;
-    const real_t b0_fvy = pc_3*t30;
-    const real_t t31 = t27*v_Omega0x - t29*v_Omega0y;
-    const real_t b0_fvz = pc_3*t31;
-    const real_t t32 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
-    const real_t t33 = pc_10*v_Omega0y + pc_8*v_Omega0z + pc_9*v_Omega0x;
-    const real_t b0_fwx = b0_4_hy*t31 - b0_hz*t30 + t32*v_Omega0y - t33*v_Omega0z;
-    const real_t t34 = pc_11*v_Omega0x + pc_6*v_Omega0z + pc_9*v_Omega0y;
-    const real_t b0_fwy = -b0_4_hx*t31 + b0_hz*t28 - t32*v_Omega0x + t34*v_Omega0z;
-    const real_t b0_fwz = b0_4_hx*t30 - b0_4_hy*t28 + t33*v_Omega0x - t34*v_Omega0y;
-    const real_t t35 = p_Iwa*v_rRLdot;
-    const real_t b1_fwx = -t35*v_Omega0z;
-    const real_t b1_fwy = -t35*v_Omega0x;
-    const real_t t36 = p_Iwa*v_rRRdot;
-    const real_t b2_fwx = -t36*v_Omega0z;
-    const real_t b2_fwy = -t36*v_Omega0x;
-    const real_t t37 = p_Iwa*v_rFLdot;
-    const real_t b3_fwx = -t37*v_Omega0z;
-    const real_t b3_fwy = -t37*v_Omega0x;
-    const real_t t38 = p_Iwa*v_rFRdot;
-    const real_t b4_fwx = -t38*v_Omega0z;
-    const real_t b4_fwy = -t38*v_Omega0x;
-    const real_t t39 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t40 = -b5_Vpy*b5_Wz + b5_Wpy*t39 + b5_kvx;
-    const real_t b5_fvx = p_mp*t40;
-    const real_t t41 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t39 + b5_Wz*t41 + b5_kvy);
-    const real_t t42 = b5_Vpy*b5_Wpx - b5_Wpy*t41 + b5_kwx*pc_12;
-    const real_t b5_fvz = p_mp*t42;
-    const real_t t43 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t42 + b5_kwx*pc_14 + t43*(-p_Ip + pc_15);
-    const real_t t44 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t44*(pc_14 + pc_16);
-    const real_t t45 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t40 + t45*(p_Ip + pc_17);
+    const real_t b0_fvx = pc_3*t25;
+    const real_t t26 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
+    const real_t t27 = -t23*v_Omega0x + t26*v_Omega0z;
+    const real_t b0_fvy = pc_3*t27;
+    const real_t t28 = t24*v_Omega0x - t26*v_Omega0y;
+    const real_t b0_fvz = pc_3*t28;
+    const real_t t29 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
+    const real_t t30 = pc_10*v_Omega0y + pc_8*v_Omega0z + pc_9*v_Omega0x;
+    const real_t b0_fwx = b0_4_hy*t28 - b0_hz*t27 + t29*v_Omega0y - t30*v_Omega0z;
+    const real_t t31 = pc_11*v_Omega0x + pc_6*v_Omega0z + pc_9*v_Omega0y;
+    const real_t b0_fwy = -b0_4_hx*t28 + b0_hz*t25 - t29*v_Omega0x + t31*v_Omega0z;
+    const real_t b0_fwz = b0_4_hx*t27 - b0_4_hy*t25 + t30*v_Omega0x - t31*v_Omega0y;
+    const real_t t32 = p_Iwa*v_rRLdot;
+    const real_t b1_fwx = -t32*v_Omega0z;
+    const real_t b1_fwy = -t32*v_Omega0x;
+    const real_t t33 = p_Iwa*v_rRRdot;
+    const real_t b2_fwx = -t33*v_Omega0z;
+    const real_t b2_fwy = -t33*v_Omega0x;
+    const real_t t34 = p_Iwa*v_rFLdot;
+    const real_t b3_fwx = -t34*v_Omega0z;
+    const real_t b3_fwy = -t34*v_Omega0x;
+    const real_t t35 = p_Iwa*v_rFRdot;
+    const real_t b4_fwx = -t35*v_Omega0z;
+    const real_t b4_fwy = -t35*v_Omega0x;
+    const real_t t36 = b5_Vpz + b5_Wpx*pc_12;
+    const real_t t37 = -b5_Vpy*b5_Wz + b5_Wpy*t36 + b5_kvx;
+    const real_t b5_fvx = p_mp*t37;
+    const real_t t38 = b5_Vpx + b5_Wz*pc_13;
+    const real_t b5_fvy = p_mp*(-b5_Wpx*t36 + b5_Wz*t38 + b5_kvy);
+    const real_t t39 = b5_Vpy*b5_Wpx - b5_Wpy*t38 + b5_kwx*pc_12;
+    const real_t b5_fvz = p_mp*t39;
+    const real_t t40 = b5_Wpy*b5_Wz;
+    const real_t b5_fwx = b5_hy*t39 + b5_kwx*pc_14 + t40*(-p_Ip + pc_15);
+    const real_t t41 = b5_Wpx*b5_Wz;
+    const real_t b5_fwy = p_Ip*b5_kwy + t41*(pc_14 + pc_16);
+    const real_t t42 = b5_Wpx*b5_Wpy;
+    const real_t b5_fwz = -b5_hy*t37 + t42*(p_Ip + pc_17);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t53 = b5_fvx*c5 - b5_fvy*s5;
-    const real_t c0_5_fvx = b0_fvx + t53;
+    const real_t t50 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t c0_5_fvx = b0_fvx + t50;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t54 = b5_fvx*s5 + b5_fvy*c5;
-    const real_t c0_5_fvz = b0_fvz - t54;
+    const real_t t51 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t c0_5_fvz = b0_fvz - t51;
     const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t53*p_zp + t54*p_xp;
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + t50*p_zp + t51*p_xp;
     const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
@@ -1280,92 +1203,90 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t55 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t56 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t57 = 2*t55*up0_x + 2*t56*up0_z;
+    const real_t t52 = up0_y*v_Omega0z - up0_z*v_Omega0y;
+    const real_t t53 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t57;
+    const real_t dt_rl_d2 = t54;
     const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t56;
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t55;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t57;
+    const real_t dt_rr_d2 = t54;
     const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t56;
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t55;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t57;
+    const real_t dt_fl_d2 = t54;
     const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t56;
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t55;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = dt_fl_Px*v_Omega0z + dt_fl_Py*v_Omega0x;
-    const real_t dt_fr_d2 = t57;
+    const real_t dt_fr_d2 = t54;
     const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t56;
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_fl_vPz + dt_rl_vPz;
-    const real_t t58 = -dt_rl_vPy;
-    const real_t Hd_y3 = -dt_fl_vPy - t58;
-    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rr_vPy - t58;
-    const real_t Hd_y5 = -Hd_y1*lu_L5_1 - Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_rr_vPx;
-    const real_t Hd_y6 = -Hd_y1*lu_L6_1 - Hd_y3*lu_L6_3 - Hd_y4*lu_L6_4 - Hd_y5*lu_L6_5 - dt_fr_vPx;
-    const real_t Hd_y7 = -Hd_y1*lu_L7_1 - Hd_y3*lu_L7_3 - Hd_y4*lu_L7_4 - Hd_y5*lu_L7_5 - dt_rl_vPx;
-    const real_t Hd_y8 = -Hd_y1*lu_L8_1 - Hd_y3*lu_L8_3 - Hd_y4*lu_L8_4 - Hd_y5*lu_L8_5 - Hd_y7*lu_L8_7 - dt_fl_vPx;
+    const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
+    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rr_vPx;
+    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - dt_fl_vPx;
+    const real_t Hd_y6 = -Hd_y3*lu_L6_3 + dt_rl_vPx*lu_L6_2 - dt_rl_vPy;
+    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - Hd_y6 - dt_fl_vPy;
+    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - Hd_y7*lu_L8_7 - dt_rr_vPy;
     const real_t Hd_z8 = Hd_y8*lu_inv8;
-    const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_5);
-    const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z7*lu_a6_7_5 - Hd_z8*lu_a6_8_5);
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z7*lu_a5_7_4 - Hd_z8*lu_a5_8_4);
-    const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*rr_Px - Hd_z7*lu_a4_7_3 - Hd_z8*lu_a4_8_3);
-    const real_t t59 = Hd_z7*rl_Px;
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*fl_Px + t59);
-    const real_t Hd_z2 = Hd_z3*rl_Px - Hd_z4*p_d + dt_rl_vPy + t59;
-    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z4*lu_a1_4_0);
-    const real_t Hd_z0 = -Hd_z1*rl_Px - Hd_z4*rl_Py - dt_rl_vPz;
+    const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_6);
+    const real_t Hd_z6 = -Hd_y6 + Hd_z7*lu_a6_7_2 + Hd_z8*lu_a6_8_3;
+    const real_t Hd_z5 = lu_inv5*(Hd_y5 + Hd_z7*fl_Py - Hd_z8*lu_a5_8_3);
+    const real_t Hd_z4 = lu_inv4*(Hd_y4 + Hd_z7*rr_Py - Hd_z8*lu_a4_8_3);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
+    const real_t t55 = Hd_z3*p_d;
+    const real_t Hd_z2 = lu_inv2*(Hd_z7*rl_Py - dt_rl_vPx + t55);
+    const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
+    const real_t Hd_z0 = lu_inv0*(Hd_z7*fr_Py - dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z1*c0_1_hy + H0_z3*c0_5_hz + pc_36;
-    const real_t MH1_0 = H0_z0*pc_36 + H0_z1*c0_3_hx - H0_z4*c0_5_hz;
-    const real_t MH2_0 = H0_z2*pc_36 - H0_z3*c0_3_hx + H0_z4*c0_1_hy;
-    const real_t MH3_0 = -H0_z0*c0_5_hz + H0_z1*c0_5_I02 + H0_z2*c0_1_hy + H0_z3*c0_3_I01 + H0_z4*c0_1_I00;
-    const real_t t60 = H0_z5*p_Iwa;
-    const real_t t61 = H0_z6*p_Iwa;
-    const real_t t62 = H0_z7*p_Iwa;
-    const real_t t63 = H0_z8*p_Iwa;
-    const real_t MH4_0 = -H0_z2*c0_3_hx + H0_z3*c0_1_I11 + H0_z4*c0_3_I01 + c0_5_hz + t60 + t61 + t62 + t63;
-    const real_t MH5_0 = H0_z0*c0_3_hx + H0_z1*c0_1_I22 + H0_z4*c0_5_I02 - c0_1_hy;
-    const real_t t64 = H0_z3*p_Iwa;
-    const real_t MH6_0 = t62 + t64;
-    const real_t MH7_0 = t60 + t64;
-    const real_t MH8_0 = t63 + t64;
-    const real_t MH9_0 = t61 + t64;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
+    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
+    const real_t t56 = H0_z0*p_Iwa;
+    const real_t t57 = H0_z2*p_Iwa;
+    const real_t t58 = H0_z4*p_Iwa;
+    const real_t t59 = H0_z5*p_Iwa;
+    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
+    const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
+    const real_t t60 = H0_z7*p_Iwa;
+    const real_t MH6_0 = t57 + t60;
+    const real_t MH7_0 = t58 + t60;
+    const real_t MH8_0 = t59 + t60;
+    const real_t MH9_0 = t56 + t60;
     const real_t g0 = c0_5_fvx + lift0x*pc_37;
-    const real_t t65 = c0_5_fvy + lift0y*pc_37;
-    const real_t g1 = t65;
-    const real_t t66 = c0_5_fvz + lift0z*pc_37;
-    const real_t g2 = t66;
-    const real_t t67 = c0_5_hz*p_g;
-    const real_t t68 = c0_1_fwx - lift0y*t67 + lift0z*pc_38;
-    const real_t g3 = t68;
-    const real_t t69 = c0_3_hx*p_g;
-    const real_t t70 = c0_5_fwy + lift0x*t67 - lift0z*t69;
-    const real_t g4 = t70;
-    const real_t t71 = c0_1_fwz + lift0x*pc_39 + lift0y*t69;
-    const real_t g5 = t71;
+    const real_t t61 = c0_5_fvy + lift0y*pc_37;
+    const real_t g1 = t61;
+    const real_t t62 = c0_5_fvz + lift0z*pc_37;
+    const real_t g2 = t62;
+    const real_t t63 = c0_5_hz*p_g;
+    const real_t t64 = c0_1_fwx - lift0y*t63 + lift0z*pc_38;
+    const real_t g3 = t64;
+    const real_t t65 = c0_3_hx*p_g;
+    const real_t t66 = c0_5_fwy + lift0x*t63 - lift0z*t65;
+    const real_t g4 = t66;
+    const real_t t67 = c0_1_fwz + lift0x*pc_39 + lift0y*t65;
+    const real_t g5 = t67;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH5_0 + H0_z2*MH2_0 + H0_z3*MH4_0 + H0_z4*MH3_0 + H0_z5*MH7_0 + H0_z6*MH9_0 + H0_z7*MH6_0 + H0_z8*MH8_0 + MH0_0;
-    const real_t Mr0_1 = H0_z2*w5_0vz + H0_z3*w5_0wy + w5_0vx;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g5 + H0_z2*g2 + H0_z3*g4 + H0_z4*g3 - H0_z5*u_tau_rRR - H0_z6*u_tau_rFR - H0_z7*u_tau_rRL - H0_z8*u_tau_rFL + Hd_z0*MH1_0 + Hd_z1*MH5_0 + Hd_z2*MH2_0 + Hd_z3*MH4_0 + Hd_z4*MH3_0 + Hd_z5*MH7_0 + Hd_z6*MH9_0 + Hd_z7*MH6_0 + Hd_z8*MH8_0 + g0;
-    const real_t fr1 = Hd_z2*w5_0vz + Hd_z3*w5_0wy + g10;
+    const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
+    const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
+    const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
+    const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1375,50 +1296,49 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t aD0 = H0_z0*nud_x0 + Hd_z0;
-    const real_t aD1 = H0_z2*nud_x0 + Hd_z2;
-    const real_t aD2 = H0_z4*nud_x0 + Hd_z4;
-    const real_t aD3 = H0_z3*nud_x0 + Hd_z3;
-    const real_t aD4 = H0_z1*nud_x0 + Hd_z1;
-    const real_t aD5 = H0_z7*nud_x0 + Hd_z7;
-    const real_t aD6 = H0_z5*nud_x0 + Hd_z5;
-    const real_t aD7 = H0_z8*nud_x0 + Hd_z8;
-    const real_t aD8 = H0_z6*nud_x0 + Hd_z6;
-    const real_t res0 = aD0*pc_36 - aD2*c0_5_hz + aD4*c0_3_hx + t65;
-    const real_t res1 = aD1*pc_36 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t66;
-    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t68;
-    const real_t t72 = p_Iwa*aD5;
-    const real_t t73 = p_Iwa*aD6;
-    const real_t t74 = p_Iwa*aD7;
-    const real_t t75 = p_Iwa*aD8;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t70 + t72 + t73 + t74 + t75;
-    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t71;
-    const real_t t76 = p_Iwa*aD3;
-    const real_t res5 = t72 + t76 - u_tau_rRL;
-    const real_t res6 = t73 + t76 - u_tau_rRR;
-    const real_t res7 = t74 + t76 - u_tau_rFL;
-    const real_t res8 = t75 + t76 - u_tau_rFR;
-    const real_t lam_w1 = lu_inv1*(-res0*rl_Px + res4);
-    const real_t t77 = res1*rl_Px;
-    const real_t lam_w3 = lu_inv3*(res3 + t77);
-    const real_t lam_w4 = lu_inv4*(-p_d*res1 - lam_w1*lu_a1_4_0 - res0*rl_Py + res2);
-    const real_t lam_w5 = lu_inv5*(-lam_w4*rr_Px + res6);
-    const real_t lam_w6 = lu_inv6*res8;
-    const real_t lam_w7 = lu_inv7*(lam_w3*rl_Px - lam_w4*lu_a4_7_3 - lam_w5*lu_a5_7_4 - lam_w6*lu_a6_7_5 + res5 + t77);
-    const real_t lam_w8 = lu_inv8*(-fl_Px*lam_w3 - lam_w4*lu_a4_8_3 - lam_w5*lu_a5_8_4 - lam_w6*lu_a6_8_5 - lam_w7*lu_a7_8_5 + res7);
+    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
+    const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
+    const real_t aD2 = H0_z8*nud_x0 + Hd_z8;
+    const real_t aD3 = H0_z7*nud_x0 + Hd_z7;
+    const real_t aD4 = H0_z3*nud_x0 + Hd_z3;
+    const real_t aD5 = H0_z2*nud_x0 + Hd_z2;
+    const real_t aD6 = H0_z4*nud_x0 + Hd_z4;
+    const real_t aD7 = H0_z5*nud_x0 + Hd_z5;
+    const real_t aD8 = H0_z0*nud_x0 + Hd_z0;
+    const real_t res0 = aD0*pc_36 - aD2*c0_5_hz + aD4*c0_3_hx + t61;
+    const real_t res1 = aD1*pc_36 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t62;
+    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t64;
+    const real_t t68 = p_Iwa*aD5;
+    const real_t t69 = p_Iwa*aD6;
+    const real_t t70 = p_Iwa*aD7;
+    const real_t t71 = p_Iwa*aD8;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t66 + t68 + t69 + t70 + t71;
+    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t67;
+    const real_t t72 = p_Iwa*aD3;
+    const real_t res5 = t68 + t72 - u_tau_rRL;
+    const real_t res6 = t69 + t72 - u_tau_rRR;
+    const real_t res7 = t70 + t72 - u_tau_rFL;
+    const real_t res8 = t71 + t72 - u_tau_rFR;
+    const real_t lam_w0 = lu_inv0*res8;
+    const real_t lam_w2 = lu_inv2*res5;
+    const real_t lam_w3 = lu_inv3*(p_d*(-lam_w0 + lam_w2) - res0*rl_Px + res4);
+    const real_t lam_w4 = lu_inv4*res6;
+    const real_t lam_w5 = lu_inv5*res7;
+    const real_t lam_w7 = lu_inv7*(fl_Py*lam_w5 + fr_Py*lam_w0 + lam_w2*rl_Py + lam_w4*rr_Py + lu_a6_7_2*res1 + res3);
+    const real_t lam_w8 = lu_inv8*(-lam_w3*lu_a3_8_1 - lam_w4*lu_a4_8_3 - lam_w5*lu_a5_8_3 - lam_w7*lu_a7_8_6 + lu_a6_8_3*res1 - res0*rl_Py + res2);
     const real_t lam_u7 = lam_w7 - lam_w8*lu_L8_7;
-    const real_t lam_u5 = -lam_u7*lu_L7_5 + lam_w5 - lam_w6*lu_L6_5 - lam_w8*lu_L8_5;
-    const real_t lam_u4 = -lam_u5*lu_L5_4 - lam_u7*lu_L7_4 + lam_w4 - lam_w6*lu_L6_4 - lam_w8*lu_L8_4;
-    const real_t lam_u3 = -lam_u4*lu_L4_3 - lam_u5*lu_L5_3 - lam_u7*lu_L7_3 + lam_w3 - lam_w6*lu_L6_3 - lam_w8*lu_L8_3;
-    const real_t lam_u2 = -lam_u3 - lam_u4 - res1;
-    const real_t lam_u1 = -lam_u5*lu_L5_1 - lam_u7*lu_L7_1 + lam_w1 - lam_w6*lu_L6_1 - lam_w8*lu_L8_1;
-    const real_t lam_u0 = -lam_u1 + res0;
-    const real_t t78 = (0.5)*v_Omega0x;
-    const real_t t79 = (0.5)*x_quat_y;
-    const real_t t80 = (0.5)*x_quat_z;
-    const real_t t81 = (0.5)*x_quat_w;
-    const real_t t82 = (0.5)*x_quat_x;
-    const real_t t83 = 1 - CART4_TOL_PIVOT2;
+    const real_t lam_u6 = -lam_u7 - lam_w8 - res1;
+    const real_t lam_u5 = -lam_u7*lu_L7_5 + lam_w5;
+    const real_t lam_u4 = lam_w4 - lam_w8*lu_L8_4;
+    const real_t lam_u3 = -lam_u4*lu_L4_3 - lam_u5*lu_L5_3 - lam_u6*lu_L6_3 + lam_w3;
+    const real_t lam_u2 = -lam_u6*lu_L6_2 + lam_w2;
+    const real_t lam_u1 = -lam_u3 + res0;
+    const real_t t73 = (0.5)*v_Omega0x;
+    const real_t t74 = (0.5)*x_quat_y;
+    const real_t t75 = (0.5)*x_quat_z;
+    const real_t t76 = (0.5)*x_quat_w;
+    const real_t t77 = (0.5)*x_quat_x;
+    const real_t t78 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -1426,20 +1346,21 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t83 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t83 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t78 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t78 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t78 - t79*v_Omega0y - t80*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t78 + t79*v_Omega0z - t80*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t78 + t81*v_Omega0y - t82*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t78 + t81*v_Omega0z + t82*v_Omega0y;  /* quat_z */
+    const real_t out0_ = -x_quat_x*t73 - t74*v_Omega0y - t75*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t73 + t74*v_Omega0z - t75*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t73 + t76*v_Omega0y - t77*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t73 + t76*v_Omega0z + t77*v_Omega0y;  /* quat_z */
     const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
     const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
@@ -1450,16 +1371,16 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t out11_ = x_rpdot;  /* rp */
     const real_t out12_ = nud_x0;  /* V0x */
     const real_t out13_ = nud_x1;  /* rpdot */
-    const real_t out14_ = lam_u7;  /* lambda1 */
-    const real_t out15_ = lam_u0;  /* lambda2 */
-    const real_t out16_ = -lam_u2;  /* lambda3 */
-    const real_t out17_ = lam_u5;  /* lambda4 */
+    const real_t out14_ = lam_u2;  /* lambda1 */
+    const real_t out15_ = lam_u1;  /* lambda2 */
+    const real_t out16_ = -lam_u6;  /* lambda3 */
+    const real_t out17_ = lam_u4;  /* lambda4 */
     const real_t out18_ = 0;  /* lambda5 */
-    const real_t out19_ = -lam_u4;  /* lambda6 */
-    const real_t out20_ = lam_w8;  /* lambda7 */
-    const real_t out21_ = lam_u1;  /* lambda8 */
-    const real_t out22_ = -lam_u3;  /* lambda9 */
-    const real_t out23_ = lam_w6;  /* lambda10 */
+    const real_t out19_ = -lam_w8;  /* lambda6 */
+    const real_t out20_ = lam_u5;  /* lambda7 */
+    const real_t out21_ = lam_u3;  /* lambda8 */
+    const real_t out22_ = -lam_u7;  /* lambda9 */
+    const real_t out23_ = lam_w0;  /* lambda10 */
     const real_t out24_ = 0;  /* lambda11 */
     const real_t out25_ = 0;  /* lambda12 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
@@ -1500,7 +1421,7 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0)) return CART4_ERR_NONFINITE;
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 456 before CSE, 385 after. */
+ * Operations: 412 before CSE, 343 after. */
 int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1530,16 +1451,15 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b5_hy = pw[29];
     const real_t b5_I00 = pw[30];
     const real_t b5_I22 = pw[31];
-    const real_t lu_inv4 = pw[36];
-    const real_t pc_40 = pw[78];
-    const real_t pc_41 = pw[79];
-    const real_t pc_42 = pw[80];
-    const real_t pc_43 = pw[81];
-    const real_t pc_44 = pw[82];
-    const real_t pc_45 = pw[83];
-    const real_t pc_46 = pw[84];
-    const real_t pc_47 = pw[85];
-    const real_t pc_48 = pw[86];
+    const real_t pc_40 = pw[77];
+    const real_t pc_41 = pw[78];
+    const real_t pc_42 = pw[79];
+    const real_t pc_43 = pw[80];
+    const real_t pc_44 = pw[81];
+    const real_t pc_45 = pw[82];
+    const real_t pc_46 = pw[83];
+    const real_t pc_47 = pw[84];
+    const real_t pc_48 = pw[85];
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1555,12 +1475,12 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
-    const real_t t18 = p_d*up0_y;
+    const real_t t15 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_z = t18;
-    const real_t b2_z = -t18;
-    const real_t b3_z = t18 + up0_x*p_wb;
-    const real_t b4_z = -t18 + up0_x*p_wb;
+    const real_t b1_z = t15;
+    const real_t b2_z = -t15;
+    const real_t b3_z = t15 + up0_x*p_wb;
+    const real_t b4_z = -t15 + up0_x*p_wb;
     const real_t b5_upy = -c5*up0_z - s5*up0_x;
     const real_t b5_z = up0_x*p_xp + up0_z*p_zp;
     const real_t t7 = (up0_x*up0_x) + (up0_z*up0_z);
@@ -1580,134 +1500,100 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t fr_d2 = t7;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
-    const real_t t9 = fl_Px + p_wb;
+    const real_t t8 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_5 = t9;
-    const real_t fl_C1_4 = t9;
-    const real_t t8 = -rl_Py;
+    const real_t fl_C2_5 = t8;
+    const real_t fl_C1_4 = t8;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_4_0 = fl_Py + t8;
-    const real_t t10 = -rl_Px;
-    const real_t lu_a1_1_0 = fl_C2_5 + t10;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_a4_3_2 = -rl_Px + rr_Px;
-    const real_t lu_a3_3_2 = fl_C1_4 + t10;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_7_3 = lu_L4_3*rl_Px + t10;
-    const real_t lu_a4_8_3 = -fl_Px*lu_L4_3;
-    const real_t lu_L5_3 = -lu_inv3*rr_Py;
-    const real_t lu_a5_8_3 = -fl_Px*lu_L5_3;
-    const real_t t11 = p_d*lu_inv1;
-    const real_t lu_L5_1 = t11;
-    const real_t lu_a5_4_1 = -lu_L5_1*lu_a1_4_0;
-    const real_t lu_L5_4 = lu_a5_4_1*lu_inv4;
-    const real_t lu_a5_8_4 = -lu_L5_4*lu_a4_8_3 + lu_a5_8_3;
-    const real_t lu_L7_3 = -lu_inv3*rl_Py;
-    const real_t lu_a7_8_3 = -fl_Px*lu_L7_3;
-    const real_t t12 = -t11;
-    const real_t lu_L7_1 = t12;
-    const real_t lu_a7_4_1 = -lu_L7_1*lu_a1_4_0;
-    const real_t lu_L7_4 = lu_a7_4_1*lu_inv4;
-    const real_t lu_a7_8_4 = -lu_L7_4*lu_a4_8_3 + lu_a7_8_3;
-    const real_t lu_a7_5_4 = -lu_L7_4*rr_Px;
-    const real_t lu_a5_5_4 = -lu_L5_4*rr_Px - rr_Py;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_L7_5 = lu_a7_5_4*lu_inv5;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + lu_a7_8_4;
-    const real_t lu_L8_3 = -fl_Py*lu_inv3;
-    const real_t lu_a8_8_3 = -fl_Px*lu_L8_3 - fl_Py;
-    const real_t lu_L8_1 = t12;
-    const real_t lu_a8_4_1 = -lu_L8_1*lu_a1_4_0;
-    const real_t lu_L8_4 = lu_a8_4_1*lu_inv4;
-    const real_t lu_a8_8_4 = -lu_L8_4*lu_a4_8_3 + lu_a8_8_3;
-    const real_t lu_a8_5_4 = -lu_L8_4*rr_Px;
-    const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
-    const real_t lu_a8_8_5 = -lu_L8_5*lu_a5_8_4 + lu_a8_8_4;
-    const real_t lu_a5_7_3 = lu_L5_3*rl_Px;
-    const real_t lu_a5_7_4 = -lu_L5_4*lu_a4_7_3 + lu_a5_7_3;
-    const real_t lu_a8_7_3 = lu_L8_3*rl_Px;
-    const real_t lu_a8_7_4 = -lu_L8_4*lu_a4_7_3 + lu_a8_7_3;
-    const real_t lu_a8_7_5 = -lu_L8_5*lu_a5_7_4 + lu_a8_7_4;
-    const real_t lu_a7_7_3 = lu_L7_3*rl_Px + t8;
-    const real_t lu_a7_7_4 = -lu_L7_4*lu_a4_7_3 + lu_a7_7_3;
-    const real_t lu_a7_7_5 = -lu_L7_5*lu_a5_7_4 + lu_a7_7_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L8_7 = lu_a8_7_5*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_5 + lu_a8_8_5;
+    const real_t lu_a3_8_1 = fl_Py - rl_Py;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_L6_2 = lu_inv2*rl_Px;
+    const real_t lu_a6_3_2 = p_d*lu_L6_2;
+    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
+    const real_t t9 = p_d*lu_inv3;
+    const real_t lu_L5_3 = -t9;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+    const real_t lu_L4_3 = t9;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_L8_4 = lu_inv4*rr_Px;
+    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
+    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
+    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
+    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
+    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L6_3 = -fr_Py*lu_inv3;
-    const real_t lu_a6_7_3 = lu_L6_3*rl_Px;
-    const real_t lu_L6_1 = t11;
-    const real_t lu_a6_4_1 = -lu_L6_1*lu_a1_4_0;
-    const real_t lu_L6_4 = lu_a6_4_1*lu_inv4;
-    const real_t lu_a6_7_4 = -lu_L6_4*lu_a4_7_3 + lu_a6_7_3;
-    const real_t lu_a6_5_4 = -lu_L6_4*rr_Px;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_7_5 = -lu_L6_5*lu_a5_7_4 + lu_a6_7_4;
-    const real_t lu_a6_8_3 = -fl_Px*lu_L6_3;
-    const real_t lu_a6_8_4 = -lu_L6_4*lu_a4_8_3 + lu_a6_8_3;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 + lu_a6_8_4;
-    const real_t lu_inv6 = -1/fr_Py;
+    const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = lu_L7_5 - 1;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 + lu_L8_5 - 1;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_5);
-    const real_t H0_z5 = lu_inv5*(-H0_z7*lu_a5_7_4 - H0_z8*lu_a5_8_4 - 1);
-    const real_t H0_z4 = lu_inv4*(-H0_z5*rr_Px - H0_z7*lu_a4_7_3 - H0_z8*lu_a4_8_3);
-    const real_t H0_z1 = -H0_z4*lu_a1_4_0*lu_inv1;
-    const real_t vD4 = H0_z1*x_V0x;
-    const real_t t15 = H0_z7*rl_Px;
-    const real_t H0_z3 = lu_inv3*(-H0_z8*fl_Px + t15);
-    const real_t H0_z2 = H0_z3*rl_Px - H0_z4*p_d + t15;
-    const real_t vD1 = H0_z2*x_V0x;
-    const real_t vD2 = H0_z4*x_V0x;
-    const real_t vD3 = H0_z3*x_V0x;
-    const real_t vD5 = H0_z7*x_V0x;
-    const real_t vD6 = H0_z5*x_V0x;
-    const real_t H0_z0 = -H0_z1*rl_Px - H0_z4*rl_Py;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD7 = H0_z8*x_V0x;
-    const real_t H0_y6 = lu_L6_5 - 1;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z7*lu_a6_7_5 - H0_z8*lu_a6_8_5);
-    const real_t vD8 = H0_z6*x_V0x;
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t vD4 = H0_z3*x_V0x;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
+    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t vD1 = H0_z6*x_V0x;
+    const real_t vD2 = H0_z8*x_V0x;
+    const real_t vD3 = H0_z7*x_V0x;
+    const real_t t14 = H0_z3*p_d;
+    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t14 - 1);
+    const real_t vD5 = H0_z2*x_V0x;
+    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t vD6 = H0_z4*x_V0x;
+    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t vD7 = H0_z5*x_V0x;
+    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t14 - 1);
+    const real_t vD8 = H0_z0*x_V0x;
     const real_t v_Omega0z = vD4;
-    const real_t t13 = p_d*v_Omega0z;
-    const real_t t14 = x_V0x - t13;
+    const real_t t10 = p_d*v_Omega0z;
+    const real_t t11 = x_V0x - t10;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = t14;
+    const real_t b1_Vpx = t11;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
-    const real_t t16 = p_d*v_Omega0x;
-    const real_t t17 = t16 + v_V0z;
-    const real_t b1_Vpy = -t17;
+    const real_t t12 = p_d*v_Omega0x;
+    const real_t t13 = t12 + v_V0z;
+    const real_t b1_Vpy = -t13;
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    const real_t t19 = x_V0x + t13;
-    const real_t b2_Vpx = t19;
-    const real_t t20 = -v_V0z;
-    const real_t t21 = t16 + t20;
-    const real_t b2_Vpy = t21;
+    const real_t t16 = x_V0x + t10;
+    const real_t b2_Vpx = t16;
+    const real_t t17 = -v_V0z;
+    const real_t t18 = t12 + t17;
+    const real_t b2_Vpy = t18;
     const real_t v_rRRdot = vD6;
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    const real_t b3_Vpx = t14;
-    const real_t b3_Vpy = -t17 + v_Omega0y*p_wb;
+    const real_t b3_Vpx = t11;
+    const real_t b3_Vpy = -t13 + v_Omega0y*p_wb;
     const real_t v_V0y = vD0;
-    const real_t t22 = v_Omega0z*p_wb + v_V0y;
-    const real_t b3_Vpz = t22;
+    const real_t t19 = v_Omega0z*p_wb + v_V0y;
+    const real_t b3_Vpz = t19;
     const real_t v_rFLdot = vD7;
     const real_t b3_Wz = v_Omega0y + v_rFLdot;
-    const real_t b4_Vpx = t19;
-    const real_t b4_Vpy = t21 + v_Omega0y*p_wb;
-    const real_t b4_Vpz = t22;
+    const real_t b4_Vpx = t16;
+    const real_t b4_Vpy = t18 + v_Omega0y*p_wb;
+    const real_t b4_Vpz = t19;
     const real_t v_rFRdot = vD8;
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
-    const real_t t23 = x_V0x + v_Omega0y*p_zp;
-    const real_t t24 = t20 + v_Omega0y*p_xp;
-    const real_t b5_Vpx = c5*t23 + s5*t24;
-    const real_t b5_Vpy = c5*t24 - s5*t23;
+    const real_t t20 = x_V0x + v_Omega0y*p_zp;
+    const real_t t21 = t17 + v_Omega0y*p_xp;
+    const real_t b5_Vpx = c5*t20 + s5*t21;
+    const real_t b5_Vpy = c5*t21 - s5*t20;
     const real_t b5_Vpz = -v_Omega0x*p_zp + v_Omega0z*p_xp + v_V0y;
     const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
     const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
@@ -1717,11 +1603,11 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t fwd0_z = x_quat_x*t2 + t1;
     /* energy */
     const real_t T = (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_42 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_40 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + p_mw*(v_V0y*v_V0y) + pc_41*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_43*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_44*((v_Omega0x*v_Omega0x) + (v_Omega0z*v_Omega0z)) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
-    const real_t t25 = p_d*fwd0_y;
-    const real_t t26 = x_pos_x + t25;
-    const real_t t27 = fwd0_x*p_wb;
-    const real_t V = pc_46*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_45*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_47*(x_rp*x_rp) + pc_48*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t25 + 2*t26 + 2*t27));
-    const real_t t28 = 1 - CART4_TOL_PIVOT2;
+    const real_t t22 = p_d*fwd0_y;
+    const real_t t23 = x_pos_x + t22;
+    const real_t t24 = fwd0_x*p_wb;
+    const real_t V = pc_46*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_45*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_47*(x_rp*x_rp) + pc_48*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t22 + 2*t23 + 2*t24));
+    const real_t t25 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -1729,13 +1615,14 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t28 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t28 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t25 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t25 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
@@ -1749,7 +1636,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 268 before CSE, 237 after. */
+ * Operations: 224 before CSE, 195 after. */
 int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t velocity[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1761,7 +1648,6 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t p_wb = pw[6];
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
-    const real_t lu_inv4 = pw[36];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1770,12 +1656,12 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    const real_t t14 = p_d*up0_y;
+    const real_t t11 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_z = t14;
-    const real_t b2_z = -t14;
-    const real_t b3_z = t14 + up0_x*p_wb;
-    const real_t b4_z = -t14 + up0_x*p_wb;
+    const real_t b1_z = t11;
+    const real_t b2_z = -t11;
+    const real_t b3_z = t11 + up0_x*p_wb;
+    const real_t b4_z = -t11 + up0_x*p_wb;
     const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t3;
@@ -1794,127 +1680,93 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     const real_t fr_Px = -fr_k*up0_x;
-    const real_t t5 = fl_Px + p_wb;
+    const real_t t4 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_5 = t5;
-    const real_t fl_C1_4 = t5;
-    const real_t t4 = -rl_Py;
+    const real_t fl_C2_5 = t4;
+    const real_t fl_C1_4 = t4;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_4_0 = fl_Py + t4;
-    const real_t t6 = -rl_Px;
-    const real_t lu_a1_1_0 = fl_C2_5 + t6;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_a4_3_2 = -rl_Px + rr_Px;
-    const real_t lu_a3_3_2 = fl_C1_4 + t6;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_7_3 = lu_L4_3*rl_Px + t6;
-    const real_t lu_a4_8_3 = -fl_Px*lu_L4_3;
-    const real_t lu_L5_3 = -lu_inv3*rr_Py;
-    const real_t lu_a5_8_3 = -fl_Px*lu_L5_3;
-    const real_t t7 = p_d*lu_inv1;
-    const real_t lu_L5_1 = t7;
-    const real_t lu_a5_4_1 = -lu_L5_1*lu_a1_4_0;
-    const real_t lu_L5_4 = lu_a5_4_1*lu_inv4;
-    const real_t lu_a5_8_4 = -lu_L5_4*lu_a4_8_3 + lu_a5_8_3;
-    const real_t lu_L7_3 = -lu_inv3*rl_Py;
-    const real_t lu_a7_8_3 = -fl_Px*lu_L7_3;
-    const real_t t8 = -t7;
-    const real_t lu_L7_1 = t8;
-    const real_t lu_a7_4_1 = -lu_L7_1*lu_a1_4_0;
-    const real_t lu_L7_4 = lu_a7_4_1*lu_inv4;
-    const real_t lu_a7_8_4 = -lu_L7_4*lu_a4_8_3 + lu_a7_8_3;
-    const real_t lu_a7_5_4 = -lu_L7_4*rr_Px;
-    const real_t lu_a5_5_4 = -lu_L5_4*rr_Px - rr_Py;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_L7_5 = lu_a7_5_4*lu_inv5;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + lu_a7_8_4;
-    const real_t lu_L8_3 = -fl_Py*lu_inv3;
-    const real_t lu_a8_8_3 = -fl_Px*lu_L8_3 - fl_Py;
-    const real_t lu_L8_1 = t8;
-    const real_t lu_a8_4_1 = -lu_L8_1*lu_a1_4_0;
-    const real_t lu_L8_4 = lu_a8_4_1*lu_inv4;
-    const real_t lu_a8_8_4 = -lu_L8_4*lu_a4_8_3 + lu_a8_8_3;
-    const real_t lu_a8_5_4 = -lu_L8_4*rr_Px;
-    const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
-    const real_t lu_a8_8_5 = -lu_L8_5*lu_a5_8_4 + lu_a8_8_4;
-    const real_t lu_a5_7_3 = lu_L5_3*rl_Px;
-    const real_t lu_a5_7_4 = -lu_L5_4*lu_a4_7_3 + lu_a5_7_3;
-    const real_t lu_a8_7_3 = lu_L8_3*rl_Px;
-    const real_t lu_a8_7_4 = -lu_L8_4*lu_a4_7_3 + lu_a8_7_3;
-    const real_t lu_a8_7_5 = -lu_L8_5*lu_a5_7_4 + lu_a8_7_4;
-    const real_t lu_a7_7_3 = lu_L7_3*rl_Px + t4;
-    const real_t lu_a7_7_4 = -lu_L7_4*lu_a4_7_3 + lu_a7_7_3;
-    const real_t lu_a7_7_5 = -lu_L7_5*lu_a5_7_4 + lu_a7_7_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L8_7 = lu_a8_7_5*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_5 + lu_a8_8_5;
+    const real_t lu_a3_8_1 = fl_Py - rl_Py;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_L6_2 = lu_inv2*rl_Px;
+    const real_t lu_a6_3_2 = p_d*lu_L6_2;
+    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
+    const real_t t5 = p_d*lu_inv3;
+    const real_t lu_L5_3 = -t5;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+    const real_t lu_L4_3 = t5;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_L8_4 = lu_inv4*rr_Px;
+    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
+    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
+    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
+    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
+    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L6_3 = -fr_Py*lu_inv3;
-    const real_t lu_a6_7_3 = lu_L6_3*rl_Px;
-    const real_t lu_L6_1 = t7;
-    const real_t lu_a6_4_1 = -lu_L6_1*lu_a1_4_0;
-    const real_t lu_L6_4 = lu_a6_4_1*lu_inv4;
-    const real_t lu_a6_7_4 = -lu_L6_4*lu_a4_7_3 + lu_a6_7_3;
-    const real_t lu_a6_5_4 = -lu_L6_4*rr_Px;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_7_5 = -lu_L6_5*lu_a5_7_4 + lu_a6_7_4;
-    const real_t lu_a6_8_3 = -fl_Px*lu_L6_3;
-    const real_t lu_a6_8_4 = -lu_L6_4*lu_a4_8_3 + lu_a6_8_3;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 + lu_a6_8_4;
-    const real_t lu_inv6 = -1/fr_Py;
+    const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = lu_L7_5 - 1;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 + lu_L8_5 - 1;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_5);
-    const real_t H0_z5 = lu_inv5*(-H0_z7*lu_a5_7_4 - H0_z8*lu_a5_8_4 - 1);
-    const real_t H0_z4 = lu_inv4*(-H0_z5*rr_Px - H0_z7*lu_a4_7_3 - H0_z8*lu_a4_8_3);
-    const real_t H0_z1 = -H0_z4*lu_a1_4_0*lu_inv1;
-    const real_t vD4 = H0_z1*x_V0x;
-    const real_t t11 = H0_z7*rl_Px;
-    const real_t H0_z3 = lu_inv3*(-H0_z8*fl_Px + t11);
-    const real_t H0_z2 = H0_z3*rl_Px - H0_z4*p_d + t11;
-    const real_t vD1 = H0_z2*x_V0x;
-    const real_t vD2 = H0_z4*x_V0x;
-    const real_t vD3 = H0_z3*x_V0x;
-    const real_t vD5 = H0_z7*x_V0x;
-    const real_t vD6 = H0_z5*x_V0x;
-    const real_t H0_z0 = -H0_z1*rl_Px - H0_z4*rl_Py;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD7 = H0_z8*x_V0x;
-    const real_t H0_y6 = lu_L6_5 - 1;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z7*lu_a6_7_5 - H0_z8*lu_a6_8_5);
-    const real_t vD8 = H0_z6*x_V0x;
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t vD4 = H0_z3*x_V0x;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
+    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t vD1 = H0_z6*x_V0x;
+    const real_t vD2 = H0_z8*x_V0x;
+    const real_t vD3 = H0_z7*x_V0x;
+    const real_t t10 = H0_z3*p_d;
+    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t10 - 1);
+    const real_t vD5 = H0_z2*x_V0x;
+    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t vD6 = H0_z4*x_V0x;
+    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t vD7 = H0_z5*x_V0x;
+    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t10 - 1);
+    const real_t vD8 = H0_z0*x_V0x;
     const real_t v_Omega0z = vD4;
-    const real_t t9 = p_d*v_Omega0z;
-    const real_t t10 = x_V0x - t9;
+    const real_t t6 = p_d*v_Omega0z;
+    const real_t t7 = x_V0x - t6;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = t10;
+    const real_t b1_Vpx = t7;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
-    const real_t t12 = p_d*v_Omega0x;
-    const real_t t13 = t12 + v_V0z;
-    const real_t b1_Vpy = -t13;
+    const real_t t8 = p_d*v_Omega0x;
+    const real_t t9 = t8 + v_V0z;
+    const real_t b1_Vpy = -t9;
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    const real_t t15 = x_V0x + t9;
-    const real_t b2_Vpx = t15;
-    const real_t t16 = t12 - v_V0z;
-    const real_t b2_Vpy = t16;
+    const real_t t12 = x_V0x + t6;
+    const real_t b2_Vpx = t12;
+    const real_t t13 = t8 - v_V0z;
+    const real_t b2_Vpy = t13;
     const real_t v_rRRdot = vD6;
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    const real_t b3_Vpx = t10;
-    const real_t b3_Vpy = -t13 + v_Omega0y*p_wb;
+    const real_t b3_Vpx = t7;
+    const real_t b3_Vpy = -t9 + v_Omega0y*p_wb;
     const real_t v_V0y = vD0;
-    const real_t t17 = v_Omega0z*p_wb + v_V0y;
-    const real_t b3_Vpz = t17;
+    const real_t t14 = v_Omega0z*p_wb + v_V0y;
+    const real_t b3_Vpz = t14;
     const real_t v_rFLdot = vD7;
     const real_t b3_Wz = v_Omega0y + v_rFLdot;
-    const real_t b4_Vpx = t15;
-    const real_t b4_Vpy = t16 + v_Omega0y*p_wb;
-    const real_t b4_Vpz = t17;
+    const real_t b4_Vpx = t12;
+    const real_t b4_Vpy = t13 + v_Omega0y*p_wb;
+    const real_t b4_Vpz = t14;
     const real_t v_rFRdot = vD8;
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
     /* contact point velocities and heights */
@@ -1934,7 +1786,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t fr_vPy = b4_Vpy + b4_Wz*fr_Px;
     const real_t fr_vPz = b4_Vpz + fr_Px*v_Omega0z + fr_Py*v_Omega0x;
     const real_t fr_height = b4_z + fr_Px*up0_x - fr_Py*up0_z + x_pos_z;
-    const real_t t18 = 1 - CART4_TOL_PIVOT2;
+    const real_t t15 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -1942,13 +1794,14 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t18 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t18 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t15 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t15 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
@@ -2002,7 +1855,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_wb = pw[6];
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
-    const real_t pc_35 = pw[73];
+    const real_t pc_35 = pw[72];
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -2099,9 +1952,12 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t17 > 0)) return CART4_ERR_SINGULAR;
-    if (!(t17 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t17 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t17 > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -2143,7 +1999,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ -
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 569 before CSE, 239 after. */
+ * Operations: 525 before CSE, 197 after. */
 int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2157,7 +2013,6 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t p_wb = pw[6];
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
-    const real_t lu_inv4 = pw[36];
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
@@ -2193,107 +2048,74 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t10;
     const real_t fl_C2_5 = t10;
-    const real_t t11 = -rl_Px;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a1_1_0 = fl_C2_5 + t11;
+    const real_t lu_inv0 = -1/fr_Py;
+    const real_t t11 = -rl_Px;
+    const real_t lu_a3_3_1 = fl_C2_5 + t11;
     const real_t t12 = -rl_Py;
-    const real_t lu_a1_4_0 = fl_Py + t12;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t13 = p_d*lu_inv1;
-    const real_t lu_L5_1 = t13;
-    const real_t lu_a5_4_1 = -lu_L5_1*lu_a1_4_0;
-    const real_t lu_L6_1 = t13;
-    const real_t lu_a6_4_1 = -lu_L6_1*lu_a1_4_0;
-    const real_t t14 = -t13;
-    const real_t lu_L7_1 = t14;
-    const real_t lu_a7_4_1 = -lu_L7_1*lu_a1_4_0;
-    const real_t lu_L8_1 = t14;
-    const real_t lu_a8_4_1 = -lu_L8_1*lu_a1_4_0;
-    const real_t lu_a3_3_2 = fl_C1_4 + t11;
-    const real_t t15 = -rr_Px;
-    const real_t lu_a4_3_2 = -rl_Px - t15;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_7_3 = lu_L4_3*rl_Px + t11;
-    const real_t lu_a4_8_3 = -fl_Px*lu_L4_3;
-    const real_t lu_L5_3 = -lu_inv3*rr_Py;
-    const real_t lu_a5_7_3 = lu_L5_3*rl_Px;
-    const real_t lu_a5_8_3 = -fl_Px*lu_L5_3;
-    const real_t lu_L6_3 = -fr_Py*lu_inv3;
-    const real_t lu_a6_7_3 = lu_L6_3*rl_Px;
-    const real_t lu_a6_8_3 = -fl_Px*lu_L6_3;
-    const real_t lu_L7_3 = -lu_inv3*rl_Py;
-    const real_t lu_a7_7_3 = lu_L7_3*rl_Px + t12;
-    const real_t lu_a7_8_3 = -fl_Px*lu_L7_3;
-    const real_t lu_L8_3 = -fl_Py*lu_inv3;
-    const real_t lu_a8_7_3 = lu_L8_3*rl_Px;
-    const real_t lu_a8_8_3 = -fl_Px*lu_L8_3 - fl_Py;
-    const real_t lu_L5_4 = lu_a5_4_1*lu_inv4;
-    const real_t lu_a5_5_4 = -lu_L5_4*rr_Px - rr_Py;
-    const real_t lu_a5_7_4 = -lu_L5_4*lu_a4_7_3 + lu_a5_7_3;
-    const real_t lu_a5_8_4 = -lu_L5_4*lu_a4_8_3 + lu_a5_8_3;
-    const real_t lu_L6_4 = lu_a6_4_1*lu_inv4;
-    const real_t lu_a6_5_4 = -lu_L6_4*rr_Px;
-    const real_t lu_a6_7_4 = -lu_L6_4*lu_a4_7_3 + lu_a6_7_3;
-    const real_t lu_a6_8_4 = -lu_L6_4*lu_a4_8_3 + lu_a6_8_3;
-    const real_t lu_L7_4 = lu_a7_4_1*lu_inv4;
-    const real_t lu_a7_5_4 = -lu_L7_4*rr_Px;
-    const real_t lu_a7_7_4 = -lu_L7_4*lu_a4_7_3 + lu_a7_7_3;
-    const real_t lu_a7_8_4 = -lu_L7_4*lu_a4_8_3 + lu_a7_8_3;
-    const real_t lu_L8_4 = lu_a8_4_1*lu_inv4;
-    const real_t lu_a8_5_4 = -lu_L8_4*rr_Px;
-    const real_t lu_a8_7_4 = -lu_L8_4*lu_a4_7_3 + lu_a8_7_3;
-    const real_t lu_a8_8_4 = -lu_L8_4*lu_a4_8_3 + lu_a8_8_3;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_7_5 = -lu_L6_5*lu_a5_7_4 + lu_a6_7_4;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 + lu_a6_8_4;
-    const real_t lu_L7_5 = lu_a7_5_4*lu_inv5;
-    const real_t lu_a7_7_5 = -lu_L7_5*lu_a5_7_4 + lu_a7_7_4;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + lu_a7_8_4;
-    const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
-    const real_t lu_a8_7_5 = -lu_L8_5*lu_a5_7_4 + lu_a8_7_4;
-    const real_t lu_a8_8_5 = -lu_L8_5*lu_a5_8_4 + lu_a8_8_4;
-    const real_t lu_inv6 = -1/fr_Py;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L8_7 = lu_a8_7_5*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_5 + lu_a8_8_5;
+    const real_t lu_a3_8_1 = fl_Py + t12;
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_L6_2 = lu_inv2*rl_Px;
+    const real_t lu_a6_3_2 = p_d*lu_L6_2;
+    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
+    const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t t13 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t13;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_L5_3 = -t13;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
+    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_L8_4 = lu_inv4*rr_Px;
+    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
+    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
+    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y6 = lu_L6_5 - 1;
-    const real_t H0_y7 = lu_L7_5 - 1;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 + lu_L8_5 - 1;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_5);
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z7*lu_a6_7_5 - H0_z8*lu_a6_8_5);
-    const real_t H0_z5 = lu_inv5*(-H0_z7*lu_a5_7_4 - H0_z8*lu_a5_8_4 - 1);
-    const real_t H0_z4 = lu_inv4*(-H0_z5*rr_Px - H0_z7*lu_a4_7_3 - H0_z8*lu_a4_8_3);
-    const real_t t16 = H0_z7*rl_Px;
-    const real_t H0_z3 = lu_inv3*(-H0_z8*fl_Px + t16);
-    const real_t H0_z2 = H0_z3*rl_Px - H0_z4*p_d + t16;
-    const real_t H0_z1 = -H0_z4*lu_a1_4_0*lu_inv1;
-    const real_t H0_z0 = -H0_z1*rl_Px - H0_z4*rl_Py;
-    const real_t vD0 = H0_z0*x_V0x;
-    const real_t vD1 = H0_z2*x_V0x;
-    const real_t vD2 = H0_z4*x_V0x;
-    const real_t vD3 = H0_z3*x_V0x;
-    const real_t vD4 = H0_z1*x_V0x;
-    const real_t vD5 = H0_z7*x_V0x;
-    const real_t vD6 = H0_z5*x_V0x;
-    const real_t vD7 = H0_z8*x_V0x;
-    const real_t vD8 = H0_z6*x_V0x;
-    const real_t t17 = 2*x_quat_z;
-    const real_t t18 = x_quat_w*t17;
-    const real_t t19 = x_quat_x*t0;
-    const real_t t20 = t18 - t19;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
+    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t t14 = H0_z3*p_d;
+    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t14 - 1);
+    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
+    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t14 - 1);
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD1 = H0_z6*x_V0x;
+    const real_t vD2 = H0_z8*x_V0x;
+    const real_t vD3 = H0_z7*x_V0x;
+    const real_t vD4 = H0_z3*x_V0x;
+    const real_t vD5 = H0_z2*x_V0x;
+    const real_t vD6 = H0_z4*x_V0x;
+    const real_t vD7 = H0_z5*x_V0x;
+    const real_t vD8 = H0_z0*x_V0x;
+    const real_t t15 = 2*x_quat_z;
+    const real_t t16 = x_quat_w*t15;
+    const real_t t17 = x_quat_x*t0;
+    const real_t t18 = t16 - t17;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t20;
-    const real_t t21 = 2*t8;
-    const real_t t22 = -t21 - t6;
-    const real_t Rsae11 = t22;
+    const real_t Rsae01 = t18;
+    const real_t t19 = 2*t8;
+    const real_t t20 = -t19 - t6;
+    const real_t Rsae11 = t20;
     const real_t Rsae20 = t2;
-    const real_t t23 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t23;
+    const real_t t21 = 2*x_quat_w*x_quat_x;
+    const real_t Rsae21 = x_quat_z*t0 + t21;
     const real_t Rsae22 = t7;
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
@@ -2304,21 +2126,21 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t v_rRRdot = vD6;
     const real_t v_rFLdot = vD7;
     const real_t v_rFRdot = vD8;
-    const real_t t24 = -t21 - t4 + 1;
-    const real_t t25 = x_quat_x*t17 + t1;
-    const real_t t26 = -p_d*t20;
-    const real_t t27 = x_pos_x + t26;
-    const real_t t28 = t18 + t19;
-    const real_t t29 = 2*x_quat_y*x_quat_z - t23;
-    const real_t t30 = p_d*t22;
-    const real_t t31 = x_pos_y + t30;
-    const real_t t32 = (1.0/CART4_SQRT((t20*t20) + (t22*t22)));
-    const real_t t33 = t22*t32;
-    const real_t t34 = t20*t32;
-    const real_t t35 = -x_pos_x + t26;
-    const real_t t36 = -x_pos_y + t30;
-    const real_t t37 = fr_Px + p_wb;
-    const real_t t38 = 1 - CART4_TOL_PIVOT2;
+    const real_t t22 = -t19 - t4 + 1;
+    const real_t t23 = x_quat_x*t15 + t1;
+    const real_t t24 = -p_d*t18;
+    const real_t t25 = x_pos_x + t24;
+    const real_t t26 = t16 + t17;
+    const real_t t27 = 2*x_quat_y*x_quat_z - t21;
+    const real_t t28 = p_d*t20;
+    const real_t t29 = x_pos_y + t28;
+    const real_t t30 = (1.0/CART4_SQRT((t18*t18) + (t20*t20)));
+    const real_t t31 = t20*t30;
+    const real_t t32 = t18*t30;
+    const real_t t33 = -x_pos_x + t24;
+    const real_t t34 = -x_pos_y + t28;
+    const real_t t35 = fr_Px + p_wb;
+    const real_t t36 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -2326,39 +2148,40 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(t38 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t38 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t36 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(t36 > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = CART4_ATAN2(t12, t11) + 3.141592653589793;  /* psi_rl */
-    const real_t out4_ = CART4_ATAN2(-rr_Py, t15) + 3.141592653589793;  /* psi_rr */
+    const real_t out4_ = CART4_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
     const real_t out5_ = CART4_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
     const real_t out6_ = CART4_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
     const real_t out7_ = x_pos_x;  /* x */
     const real_t out8_ = x_pos_y;  /* y */
-    const real_t out9_ = rl_Px*t24 - rl_Py*t25 + t27;  /* rl_x */
-    const real_t out10_ = rl_Px*t28 - rl_Py*t29 + t31;  /* rl_y */
-    const real_t out11_ = t33;  /* rl_hx */
-    const real_t out12_ = t34;  /* rl_hy */
-    const real_t out13_ = rr_Px*t24 - rr_Py*t25 - t35;  /* rr_x */
-    const real_t out14_ = rr_Px*t28 - rr_Py*t29 - t36;  /* rr_y */
-    const real_t out15_ = t33;  /* rr_hx */
-    const real_t out16_ = t34;  /* rr_hy */
-    const real_t out17_ = -fl_Py*t25 + t10*t24 + t27;  /* fl_x */
-    const real_t out18_ = -fl_Py*t29 + t10*t28 + t31;  /* fl_y */
-    const real_t out19_ = t33;  /* fl_hx */
-    const real_t out20_ = t34;  /* fl_hy */
-    const real_t out21_ = -fr_Py*t25 + t24*t37 - t35;  /* fr_x */
-    const real_t out22_ = -fr_Py*t29 + t28*t37 - t36;  /* fr_y */
-    const real_t out23_ = t33;  /* fr_hx */
-    const real_t out24_ = t34;  /* fr_hy */
+    const real_t out9_ = rl_Px*t22 - rl_Py*t23 + t25;  /* rl_x */
+    const real_t out10_ = rl_Px*t26 - rl_Py*t27 + t29;  /* rl_y */
+    const real_t out11_ = t31;  /* rl_hx */
+    const real_t out12_ = t32;  /* rl_hy */
+    const real_t out13_ = rr_Px*t22 - rr_Py*t23 - t33;  /* rr_x */
+    const real_t out14_ = rr_Px*t26 - rr_Py*t27 - t34;  /* rr_y */
+    const real_t out15_ = t31;  /* rr_hx */
+    const real_t out16_ = t32;  /* rr_hy */
+    const real_t out17_ = -fl_Py*t23 + t10*t22 + t25;  /* fl_x */
+    const real_t out18_ = -fl_Py*t27 + t10*t26 + t29;  /* fl_y */
+    const real_t out19_ = t31;  /* fl_hx */
+    const real_t out20_ = t32;  /* fl_hy */
+    const real_t out21_ = -fr_Py*t23 + t22*t35 - t33;  /* fr_x */
+    const real_t out22_ = -fr_Py*t27 + t26*t35 - t34;  /* fr_y */
+    const real_t out23_ = t31;  /* fr_hx */
+    const real_t out24_ = t32;  /* fr_hy */
     const real_t out25_ = x_V0x;  /* V0x */
     const real_t out26_ = v_V0y;  /* V0y */
     const real_t out27_ = v_V0z;  /* V0z */
