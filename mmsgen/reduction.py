@@ -100,11 +100,28 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu") -> LU:
                 continue
             L[i][k] = scope.let(f"{name}_L{i}_{k}", a[i][k] * inv[k])
             for j in range(k + 1, m):
-                if a[k][j] != 0:
+                if a[k][j] == 0:
+                    continue
+                if _cancels(a[i][j], a[i][k] * a[k][j], piv):
+                    a[i][j] = sp.Integer(0)     # the rows are proportional there: no fill
+                else:
                     a[i][j] = scope.let(f"{name}_a{i}_{j}_{k}", a[i][j] - L[i][k] * a[k][j])
             a[i][k] = sp.Integer(0)
     U = [[a[i][j] if j >= i else sp.Integer(0) for j in range(m)] for i in range(m)]
     return LU(list(rows), list(cols), L, U, inv)
+
+
+def _cancels(x, y, piv) -> bool:
+    """x - y / piv is exactly zero (in the symbols the entries are written with)? The reciprocal
+    of a pivot is a symbol of its own, so an exact cancellation, such as two contact rows of one
+    wheel sharing the factor (Omega_z + rdot), would otherwise survive as a rounding-level entry."""
+    return sp.expand(x * piv - y) == 0
+
+
+def _unit_ratio(u, piv):
+    """u / piv when it is a number (an entry of U equal to its row's pivot, up to a constant)."""
+    q = sp.cancel(u / piv)
+    return q if q.is_Number else None
 
 
 def lu_solve(scope: Scope, lu: LU, b, name) -> list:
@@ -116,8 +133,12 @@ def lu_solve(scope: Scope, lu: LU, b, name) -> list:
         y.append(scope.let(f"{name}_y{i}", s))
     z = [sp.Integer(0)] * m
     for i in reversed(range(m)):
-        s = y[i] - sum((lu.U[i][k] * z[k] for k in range(i + 1, m) if lu.U[i][k] != 0), sp.Integer(0))
-        z[i] = scope.let(f"{name}_z{i}", s * lu.inv[i])
+        piv = lu.U[i][i]
+        terms = [k for k in range(i + 1, m) if lu.U[i][k] != 0]
+        ratio = {k: _unit_ratio(lu.U[i][k], piv) for k in terms}
+        s = y[i] - sum((lu.U[i][k] * z[k] for k in terms if ratio[k] is None), sp.Integer(0))
+        z[i] = scope.let(f"{name}_z{i}", s * lu.inv[i] - sum((ratio[k] * z[k] for k in terms if ratio[k] is not None),
+                                                           sp.Integer(0)))
     x = [sp.Integer(0)] * m
     for i in range(m):
         x[lu.cols[i]] = z[i]

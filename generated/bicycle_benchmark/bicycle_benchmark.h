@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3084.
+ * Total operations after CSE (all functions): 2858.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success.
@@ -221,19 +221,19 @@ void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCH
 int bicycle_benchmark_prepare(const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 957. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 884. */
 int bicycle_benchmark_rhs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1092. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1011. */
 int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 382. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 358. */
 int bicycle_benchmark_energy(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 271. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 247. */
 int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real velocity[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -241,7 +241,7 @@ int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK
 int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 286. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 262. */
 int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
 /* bicycle_benchmark_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

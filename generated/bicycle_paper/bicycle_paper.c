@@ -612,7 +612,7 @@ out128_ - out128_ == 0 && out129_ - out129_ == 0)) return BICYCLE_PAPER_ERR_NONF
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1214 before CSE, 957 after. */
+ * Operations: 1145 before CSE, 884 after. */
 int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
     const real_t x_quat_w = x[0];
@@ -734,34 +734,34 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t13 = pc_0*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t13;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J4_3 = t13;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t t14 = c1*pc;
-    const real_t b1_J3_3 = t14;
+    const real_t t13 = c1*pc;
+    const real_t b1_J3_3 = t13;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t t14 = pc_0*s1;
+    const real_t b1_J1_0 = t14;
     const real_t t15 = pc_2*s1;
     const real_t b1_J1_1 = t15;
-    const real_t b1_J0_0 = t14;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J4_3 = t14;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
     const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J0_0 = t13;
     const real_t t16 = c1*pc_1;
     const real_t b1_J0_1 = t16;
-    const real_t b1_J4_4 = t15;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J3_4 = t16;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t15;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t12 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t12 + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t t12 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_upx = c1*t12 + s1*up0_z;
     const real_t b1_upy = c1*up0_z - s1*t12;
     const real_t t41 = c1*pc_38 + pc_40;
     const real_t t42 = c1*pc_41;
@@ -803,86 +803,77 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
-    const real_t lu_a2_4_0 = -lu_L2_0*rear_Px - rear_Py;
-    const real_t lu_a3_4_2 = -b1_J1_0*lu_a2_4_0 + front_C2_5;
-    const real_t lu_a4_4_2 = -b1_J2_0*lu_a2_4_0 + front_C0_5;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_4_2 = -b1_J0_0*lu_a2_4_0 + front_C1_5;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_2 + lu_a5_4_2;
+    const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t vD0 = x_V0y*lu_L2_0;
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J0_0*lu_L2_0 - b1_J0_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 + H0_z5*front_Py);
-    const real_t H0_z2 = -H0_z4*lu_a2_4_0 + lu_L2_0;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*front_C2_5);
+    const real_t H0_z1 = -H0_z3*rear_Py;
     const real_t H1_y3 = -c1*rear_Px - front_C2_4;
     const real_t H1_y4 = -H1_y3*lu_L4_3 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - front_C1_4 - rear_Px*s1;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 + H1_z5*front_Py);
-    const real_t H1_z2 = -H1_z4*lu_a2_4_0;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*front_C2_5);
+    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
     const real_t H2_y4 = front_C2_6*lu_L4_3;
     const real_t H2_y5 = -H2_y4*lu_L5_4 + front_C2_6*lu_L5_3;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 + H2_z5*front_Py);
-    const real_t H2_z2 = -H2_z4*lu_a2_4_0;
-    const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z1 = -H0_z3*rear_Py;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2);
-    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
-    const real_t H2_z3 = lu_inv3*(-H2_z4*lu_a3_4_2 - front_C2_6);
+    const real_t H2_z3 = lu_inv3*(-H2_z4*front_C2_5 - front_C2_6);
     const real_t H2_z1 = -H2_z3*rear_Py;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t t17 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t17;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z0 = lu_inv0*(-H0_z4*rear_Px - 1);
-    const real_t t22 = lu_inv0*rear_Px;
-    const real_t H1_z0 = -H1_z4*t22;
-    const real_t H2_z0 = -H2_z4*t22;
-    const real_t vD5 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
+    const real_t H0_z0 = -H0_z4 - lu_inv0;
+    const real_t vD5 = H0_z0*x_V0y - t17;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t17 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t18 = pc_4*v_Omega0z + v_V0x;
-    const real_t t19 = x_V0y + pc_3*v_Omega0z;
-    const real_t t20 = pc*t18 + pc_1*t19;
+    const real_t t18 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t19 = pc_4*v_Omega0z + v_V0x;
+    const real_t t20 = x_V0y + pc_3*v_Omega0z;
+    const real_t t21 = pc*t19 + pc_1*t20;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t20 + s1*t17;
-    const real_t b1_Vpy = c1*t17 - s1*t20;
-    const real_t b1_Vpz = pc_0*t19 + pc_1*t18;
-    const real_t t21 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t21 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
+    const real_t b1_Vpx = c1*t21 + s1*t18;
+    const real_t b1_Vpy = c1*t18 - s1*t21;
+    const real_t b1_Vpz = pc_0*t20 + pc_1*t19;
+    const real_t t22 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t22 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t22;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t v_r2dot = vD4;
@@ -974,58 +965,54 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t Hd_y5 = -Hd_y2*b1_J0_0 - Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_front_vPy + dt_rear_vPz*s1;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 + Hd_z5*front_Py);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2);
-    const real_t Hd_z2 = Hd_y2 - Hd_z4*lu_a2_4_0;
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*front_C2_5);
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
-    const real_t Hd_z0 = lu_inv0*(-Hd_z4*rear_Px - dt_rear_vPy);
+    const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z2*pc_66 - H0_z4*c0_1_hy;
-    const real_t MH0_1 = H1_z2*pc_66 - H1_z4*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*pc_66 - H2_z4*c0_1_hy + w1_0vx;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t t63 = -c0_1_hz;
+    const real_t MH0_1 = -H1_z4*c0_1_hy - t63;
+    const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
     const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
     const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
     const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
     const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx - c0_1_hz;
+    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t63;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
-    const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z2*c0_1_hz + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
-    const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z2*c0_1_hz + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
-    const real_t t63 = H0_z0*p_I3zz;
-    const real_t MH5_0 = -H0_z2*c0_1_hy + H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx + t63;
-    const real_t t64 = H1_z0*p_I3zz;
-    const real_t MH5_1 = -H1_z2*c0_1_hy + H1_z3*c0_1_I02 + H1_z4*c0_1_I22 + H1_z5*w2_0wz + c0_1_I12 + t64;
-    const real_t t65 = H2_z0*p_I3zz;
-    const real_t MH5_2 = -H2_z2*c0_1_hy + H2_z3*c0_1_I02 + H2_z4*c0_1_I22 + H2_z5*w2_0wz + t65 + w1_0wz;
-    const real_t MH6_2 = H2_z1*w1_0vz + H2_z2*w1_0vx + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
+    const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
+    const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
+    const real_t t64 = H0_z0*p_I3zz;
+    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t64;
+    const real_t MH5_1 = H1_z3*c0_1_I02 + H1_z4*(-p_I3zz + c0_1_I22) + H1_z5*w2_0wz + c0_1_I12;
+    const real_t MH5_2 = H2_z3*c0_1_I02 + H2_z4*(-p_I3zz + c0_1_I22) + H2_z5*w2_0wz + w1_0wz;
+    const real_t MH6_2 = H2_z1*w1_0vz + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z3*w2_0wx + H0_z4*w2_0wz + H0_z5*p_I2zz;
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_I2zz;
-    const real_t MH8_0 = H0_z4*p_I3zz + t63;
-    const real_t MH8_1 = H1_z4*p_I3zz + t64;
-    const real_t MH8_2 = H2_z4*p_I3zz + t65;
+    const real_t MH8_0 = H0_z4*p_I3zz + t64;
     const real_t g0 = c0_1_fvx + pc_67*up0_x;
     const real_t g1 = c0_1_fvy + pc_67*up0_y;
     const real_t g2 = c0_1_fvz + pc_67*up0_z;
-    const real_t t66 = p_g*up0_z;
-    const real_t t67 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t66 - t67*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t66 + t67*up0_x;
+    const real_t t65 = p_g*up0_z;
+    const real_t t66 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t65 - t66*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t65 + t66*up0_x;
     const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z2*MH0_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH1_0;
-    const real_t Mr0_1 = H0_z0*MH8_1 + H0_z1*MH2_1 + H0_z2*MH0_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH1_1;
-    const real_t Mr0_2 = H0_z0*MH8_2 + H0_z1*MH2_2 + H0_z2*MH0_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH1_2;
-    const real_t Mr1_1 = H1_z0*MH8_1 + H1_z1*MH2_1 + H1_z2*MH0_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
-    const real_t Mr1_2 = H1_z0*MH8_2 + H1_z1*MH2_2 + H1_z2*MH0_2 + H1_z3*MH3_2 + H1_z4*MH5_2 + H1_z5*MH7_2 + MH4_2;
-    const real_t Mr2_2 = H2_z0*MH8_2 + H2_z1*MH2_2 + H2_z2*MH0_2 + H2_z3*MH3_2 + H2_z4*MH5_2 + H2_z5*MH7_2 + MH6_2;
-    const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z2*g0 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z2*MH0_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g1;
-    const real_t fr1 = -H1_z0*u_tau_r3 + H1_z1*g2 + H1_z2*g0 + H1_z3*g3 + H1_z4*g5 + H1_z5*g7 + Hd_z0*MH8_1 + Hd_z1*MH2_1 + Hd_z2*MH0_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
-    const real_t fr2 = -H2_z0*u_tau_r3 + H2_z1*g2 + H2_z2*g0 + H2_z3*g3 + H2_z4*g5 + H2_z5*g7 + Hd_z0*MH8_2 + Hd_z1*MH2_2 + Hd_z2*MH0_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
+    const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
+    const real_t Mr0_1 = H0_z1*MH2_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH0_1*lu_L2_0 + MH1_1;
+    const real_t Mr0_2 = H0_z1*MH2_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH0_2*lu_L2_0 + MH1_2;
+    const real_t Mr1_1 = H1_z1*MH2_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
+    const real_t Mr1_2 = H1_z1*MH2_2 + H1_z3*MH3_2 + H1_z4*MH5_2 + H1_z5*MH7_2 + MH4_2;
+    const real_t Mr2_2 = H2_z1*MH2_2 + H2_z3*MH3_2 + H2_z4*MH5_2 + H2_z5*MH7_2 + MH6_2;
+    const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_y2*MH0_0 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g0*lu_L2_0 + g1;
+    const real_t fr1 = H1_z1*g2 + H1_z3*g3 + H1_z4*(g5 + u_tau_r3) + H1_z5*g7 + Hd_y2*MH0_1 + Hd_z1*MH2_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
+    const real_t fr2 = H2_z1*g2 + H2_z3*g3 + H2_z4*(g5 + u_tau_r3) + H2_z5*g7 + Hd_y2*MH0_2 + Hd_z1*MH2_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1040,35 +1027,35 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t68 = (0.5)*x_quat_y;
-    const real_t t69 = (0.5)*v_Omega0x;
-    const real_t t70 = (0.5)*x_quat_z;
-    const real_t t71 = (0.5)*x_Omega0y;
-    const real_t t72 = (0.5)*v_Omega0z;
-    const real_t t73 = x_quat_x*t5;
-    const real_t t74 = 2*t11;
-    const real_t t75 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t67 = (0.5)*x_quat_y;
+    const real_t t68 = (0.5)*v_Omega0x;
+    const real_t t69 = (0.5)*x_quat_z;
+    const real_t t70 = (0.5)*x_Omega0y;
+    const real_t t71 = (0.5)*v_Omega0z;
+    const real_t t72 = x_quat_x*t5;
+    const real_t t73 = 2*t11;
+    const real_t t74 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t75 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t75 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t74 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t74 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t68 - x_quat_x*t69 - t70*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t70 + x_quat_w*t69 + t68*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t71 - x_quat_x*t72 + x_quat_z*t69;  /* quat_y */
-    const real_t out3_ = x_quat_w*t72 + x_quat_x*t71 - t68*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t67 - x_quat_x*t68 - t69*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t69 + x_quat_w*t68 + t67*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t70 - x_quat_x*t71 + x_quat_z*t68;  /* quat_y */
+    const real_t out3_ = x_quat_w*t71 + x_quat_x*t70 - t67*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t74) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t73);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t73) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t74 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t73) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t72);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t72) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t73 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1097,7 +1084,7 @@ out12_ - out12_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1374 before CSE, 1092 after. */
+ * Operations: 1299 before CSE, 1011 after. */
 int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1230,29 +1217,29 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t t15 = pc_2*s1;
     const real_t b1_R011 = t15;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t13;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J4_3 = t13;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
     const real_t b1_J3_3 = t12;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t b1_J1_0 = t13;
     const real_t b1_J1_1 = t15;
-    const real_t b1_J0_0 = t12;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J4_3 = t13;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
     const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J0_0 = t12;
     const real_t b1_J0_1 = t14;
-    const real_t b1_J4_4 = t15;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J3_4 = t14;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t15;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t16 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t16 + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t t16 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_upx = c1*t16 + s1*up0_z;
     const real_t b1_upy = c1*up0_z - s1*t16;
     const real_t t41 = c1*pc_38 + pc_40;
     const real_t t42 = c1*pc_41;
@@ -1294,86 +1281,77 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
-    const real_t lu_a2_4_0 = -lu_L2_0*rear_Px - rear_Py;
-    const real_t lu_a3_4_2 = -b1_J1_0*lu_a2_4_0 + front_C2_5;
-    const real_t lu_a4_4_2 = -b1_J2_0*lu_a2_4_0 + front_C0_5;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_4_2 = -b1_J0_0*lu_a2_4_0 + front_C1_5;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_2 + lu_a5_4_2;
+    const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t vD0 = x_V0y*lu_L2_0;
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J0_0*lu_L2_0 - b1_J0_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 + H0_z5*front_Py);
-    const real_t H0_z2 = -H0_z4*lu_a2_4_0 + lu_L2_0;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*front_C2_5);
+    const real_t H0_z1 = -H0_z3*rear_Py;
     const real_t H1_y3 = -c1*rear_Px - front_C2_4;
     const real_t H1_y4 = -H1_y3*lu_L4_3 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - front_C1_4 - rear_Px*s1;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 + H1_z5*front_Py);
-    const real_t H1_z2 = -H1_z4*lu_a2_4_0;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*front_C2_5);
+    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
     const real_t H2_y4 = front_C2_6*lu_L4_3;
     const real_t H2_y5 = -H2_y4*lu_L5_4 + front_C2_6*lu_L5_3;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 + H2_z5*front_Py);
-    const real_t H2_z2 = -H2_z4*lu_a2_4_0;
-    const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z1 = -H0_z3*rear_Py;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2);
-    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
-    const real_t H2_z3 = lu_inv3*(-H2_z4*lu_a3_4_2 - front_C2_6);
+    const real_t H2_z3 = lu_inv3*(-H2_z4*front_C2_5 - front_C2_6);
     const real_t H2_z1 = -H2_z3*rear_Py;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t t17 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t17;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z0 = lu_inv0*(-H0_z4*rear_Px - 1);
-    const real_t t22 = lu_inv0*rear_Px;
-    const real_t H1_z0 = -H1_z4*t22;
-    const real_t H2_z0 = -H2_z4*t22;
-    const real_t vD5 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
+    const real_t H0_z0 = -H0_z4 - lu_inv0;
+    const real_t vD5 = H0_z0*x_V0y - t17;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t17 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t18 = pc_4*v_Omega0z + v_V0x;
-    const real_t t19 = x_V0y + pc_3*v_Omega0z;
-    const real_t t20 = pc*t18 + pc_1*t19;
+    const real_t t18 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t19 = pc_4*v_Omega0z + v_V0x;
+    const real_t t20 = x_V0y + pc_3*v_Omega0z;
+    const real_t t21 = pc*t19 + pc_1*t20;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t20 + s1*t17;
-    const real_t b1_Vpy = c1*t17 - s1*t20;
-    const real_t b1_Vpz = pc_0*t19 + pc_1*t18;
-    const real_t t21 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t21 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
+    const real_t b1_Vpx = c1*t21 + s1*t18;
+    const real_t b1_Vpy = c1*t18 - s1*t21;
+    const real_t b1_Vpz = pc_0*t20 + pc_1*t19;
+    const real_t t22 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t22 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t22;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t v_r2dot = vD4;
@@ -1465,63 +1443,59 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t Hd_y5 = -Hd_y2*b1_J0_0 - Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 - dt_front_vPy + dt_rear_vPz*s1;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
     const real_t Hd_z4 = lu_inv4*(Hd_y4 + Hd_z5*front_Py);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2);
-    const real_t Hd_z2 = Hd_y2 - Hd_z4*lu_a2_4_0;
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*front_C2_5);
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
-    const real_t Hd_z0 = lu_inv0*(-Hd_z4*rear_Px - dt_rear_vPy);
+    const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z2*pc_66 - H0_z4*c0_1_hy;
-    const real_t MH0_1 = H1_z2*pc_66 - H1_z4*c0_1_hy + c0_1_hz;
-    const real_t MH0_2 = H2_z2*pc_66 - H2_z4*c0_1_hy + w1_0vx;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t t63 = -c0_1_hz;
+    const real_t MH0_1 = -H1_z4*c0_1_hy - t63;
+    const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
     const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
     const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
     const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
     const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx - c0_1_hz;
+    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t63;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
-    const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z2*c0_1_hz + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
-    const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z2*c0_1_hz + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
-    const real_t t63 = H0_z0*p_I3zz;
-    const real_t MH5_0 = -H0_z2*c0_1_hy + H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx + t63;
-    const real_t t64 = H1_z0*p_I3zz;
-    const real_t MH5_1 = -H1_z2*c0_1_hy + H1_z3*c0_1_I02 + H1_z4*c0_1_I22 + H1_z5*w2_0wz + c0_1_I12 + t64;
-    const real_t t65 = H2_z0*p_I3zz;
-    const real_t MH5_2 = -H2_z2*c0_1_hy + H2_z3*c0_1_I02 + H2_z4*c0_1_I22 + H2_z5*w2_0wz + t65 + w1_0wz;
-    const real_t MH6_2 = H2_z1*w1_0vz + H2_z2*w1_0vx + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
+    const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
+    const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
+    const real_t t64 = H0_z0*p_I3zz;
+    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t64;
+    const real_t MH5_1 = H1_z3*c0_1_I02 + H1_z4*(-p_I3zz + c0_1_I22) + H1_z5*w2_0wz + c0_1_I12;
+    const real_t MH5_2 = H2_z3*c0_1_I02 + H2_z4*(-p_I3zz + c0_1_I22) + H2_z5*w2_0wz + w1_0wz;
+    const real_t MH6_2 = H2_z1*w1_0vz + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z3*w2_0wx + H0_z4*w2_0wz + H0_z5*p_I2zz;
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_I2zz;
-    const real_t MH8_0 = H0_z4*p_I3zz + t63;
-    const real_t MH8_1 = H1_z4*p_I3zz + t64;
-    const real_t MH8_2 = H2_z4*p_I3zz + t65;
-    const real_t t66 = c0_1_fvx + pc_67*up0_x;
-    const real_t g0 = t66;
+    const real_t MH8_0 = H0_z4*p_I3zz + t64;
+    const real_t t65 = c0_1_fvx + pc_67*up0_x;
+    const real_t g0 = t65;
     const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t t67 = c0_1_fvz + pc_67*up0_z;
-    const real_t g2 = t67;
-    const real_t t68 = p_g*up0_z;
-    const real_t t69 = c0_1_hz*p_g;
-    const real_t t70 = c0_1_fwx + c0_1_hy*t68 - t69*up0_y;
-    const real_t g3 = t70;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t68 + t69*up0_x;
-    const real_t t71 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
-    const real_t g5 = t71;
+    const real_t t66 = c0_1_fvz + pc_67*up0_z;
+    const real_t g2 = t66;
+    const real_t t67 = p_g*up0_z;
+    const real_t t68 = c0_1_hz*p_g;
+    const real_t t69 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
+    const real_t g3 = t69;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
+    const real_t t70 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g5 = t70;
     const real_t g6 = Q1 - u_tau_r1;
-    const real_t t72 = Q2 - u_tau_r2;
-    const real_t g7 = t72;
+    const real_t t71 = Q2 - u_tau_r2;
+    const real_t g7 = t71;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z2*MH0_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH1_0;
-    const real_t Mr0_1 = H0_z0*MH8_1 + H0_z1*MH2_1 + H0_z2*MH0_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH1_1;
-    const real_t Mr0_2 = H0_z0*MH8_2 + H0_z1*MH2_2 + H0_z2*MH0_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH1_2;
-    const real_t Mr1_1 = H1_z0*MH8_1 + H1_z1*MH2_1 + H1_z2*MH0_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
-    const real_t Mr1_2 = H1_z0*MH8_2 + H1_z1*MH2_2 + H1_z2*MH0_2 + H1_z3*MH3_2 + H1_z4*MH5_2 + H1_z5*MH7_2 + MH4_2;
-    const real_t Mr2_2 = H2_z0*MH8_2 + H2_z1*MH2_2 + H2_z2*MH0_2 + H2_z3*MH3_2 + H2_z4*MH5_2 + H2_z5*MH7_2 + MH6_2;
-    const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z2*g0 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z2*MH0_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g1;
-    const real_t fr1 = -H1_z0*u_tau_r3 + H1_z1*g2 + H1_z2*g0 + H1_z3*g3 + H1_z4*g5 + H1_z5*g7 + Hd_z0*MH8_1 + Hd_z1*MH2_1 + Hd_z2*MH0_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
-    const real_t fr2 = -H2_z0*u_tau_r3 + H2_z1*g2 + H2_z2*g0 + H2_z3*g3 + H2_z4*g5 + H2_z5*g7 + Hd_z0*MH8_2 + Hd_z1*MH2_2 + Hd_z2*MH0_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
+    const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
+    const real_t Mr0_1 = H0_z1*MH2_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH0_1*lu_L2_0 + MH1_1;
+    const real_t Mr0_2 = H0_z1*MH2_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH0_2*lu_L2_0 + MH1_2;
+    const real_t Mr1_1 = H1_z1*MH2_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
+    const real_t Mr1_2 = H1_z1*MH2_2 + H1_z3*MH3_2 + H1_z4*MH5_2 + H1_z5*MH7_2 + MH4_2;
+    const real_t Mr2_2 = H2_z1*MH2_2 + H2_z3*MH3_2 + H2_z4*MH5_2 + H2_z5*MH7_2 + MH6_2;
+    const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_y2*MH0_0 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g0*lu_L2_0 + g1;
+    const real_t fr1 = H1_z1*g2 + H1_z3*g3 + H1_z4*(g5 + u_tau_r3) + H1_z5*g7 + Hd_y2*MH0_1 + Hd_z1*MH2_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
+    const real_t fr2 = H2_z1*g2 + H2_z3*g3 + H2_z4*(g5 + u_tau_r3) + H2_z5*g7 + Hd_y2*MH0_2 + Hd_z1*MH2_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
@@ -1537,61 +1511,63 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t aD0 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
+    const real_t t72 = H1_z4*nud_x1;
+    const real_t t73 = H2_z4*nud_x2;
+    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t72 + t73;
     const real_t aD4 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD5 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
-    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t66;
-    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t67;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t70;
-    const real_t t73 = p_I3zz*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t71 + t73;
-    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t72;
-    const real_t res5 = p_I3zz*aD3 + t73 - u_tau_r3;
+    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t72 - t73;
+    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t65;
+    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t66;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t69;
+    const real_t t74 = p_I3zz*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t70 + t74;
+    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t71;
+    const real_t res5 = p_I3zz*aD3 + t74 - u_tau_r3;
     const real_t lam_w0 = lu_inv0*res5;
     const real_t lam_w3 = lu_inv3*(-rear_Py*res1 + res2);
-    const real_t lam_w4 = lu_inv4*(-lam_w0*rear_Px - lam_w3*lu_a3_4_2 - lu_a2_4_0*res0 + res3);
+    const real_t lam_w4 = lu_inv4*(-front_C2_5*lam_w3 - lam_w0*rear_Px + res3);
     const real_t lam_w5 = lu_inv5*(front_Py*lam_w4 + res4);
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -b1_J0_0*lam_w5 - b1_J1_0*lam_u3 - b1_J2_0*lam_u4 + res0;
-    const real_t t74 = c1*lam_u3 + lam_w5*s1;
-    const real_t lam_u1 = res1 - t74;
+    const real_t t75 = c1*lam_u3 + lam_w5*s1;
+    const real_t lam_u1 = res1 - t75;
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0;
     const real_t lambdaF0_1 = b1_R000*lam_w5 + b1_R001*lam_u3 + b1_R002*lam_u4;
     const real_t lambdaF0_2 = b1_R010*lam_w5 + b1_R011*lam_u3 + b1_R012*lam_u4;
-    const real_t lambdaF0_3 = t74;
-    const real_t t75 = (0.5)*x_quat_y;
-    const real_t t76 = (0.5)*v_Omega0x;
-    const real_t t77 = (0.5)*x_quat_z;
-    const real_t t78 = (0.5)*x_Omega0y;
-    const real_t t79 = (0.5)*v_Omega0z;
-    const real_t t80 = x_quat_x*t5;
-    const real_t t81 = 2*t11;
-    const real_t t82 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t lambdaF0_3 = t75;
+    const real_t t76 = (0.5)*x_quat_y;
+    const real_t t77 = (0.5)*v_Omega0x;
+    const real_t t78 = (0.5)*x_quat_z;
+    const real_t t79 = (0.5)*x_Omega0y;
+    const real_t t80 = (0.5)*v_Omega0z;
+    const real_t t81 = x_quat_x*t5;
+    const real_t t82 = 2*t11;
+    const real_t t83 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t82 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t82 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t83 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t83 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t75 - x_quat_x*t76 - t77*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t77 + x_quat_w*t76 + t75*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t78 - x_quat_x*t79 + x_quat_z*t76;  /* quat_y */
-    const real_t out3_ = x_quat_w*t79 + x_quat_x*t78 - t75*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -x_Omega0y*t76 - x_quat_x*t77 - t78*v_Omega0z;  /* quat_w */
+    const real_t out1_ = -x_Omega0y*t78 + x_quat_w*t77 + t76*v_Omega0z;  /* quat_x */
+    const real_t out2_ = x_quat_w*t79 - x_quat_x*t80 + x_quat_z*t77;  /* quat_y */
+    const real_t out3_ = x_quat_w*t80 + x_quat_x*t79 - t76*v_Omega0x;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t81) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t80);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t80) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t81 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t82) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t81);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t81) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t82 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1633,7 +1609,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BI
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 414 before CSE, 382 after. */
+ * Operations: 392 before CSE, 358 after. */
 int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1701,33 +1677,33 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t3 = pc_0*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t3;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J4_3 = t3;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t t4 = c1*pc;
-    const real_t b1_J3_3 = t4;
+    const real_t t3 = c1*pc;
+    const real_t b1_J3_3 = t3;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t t4 = pc_0*s1;
+    const real_t b1_J1_0 = t4;
     const real_t t5 = pc_2*s1;
     const real_t b1_J1_1 = t5;
-    const real_t b1_J0_0 = t4;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J4_3 = t4;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
     const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J0_0 = t3;
     const real_t t6 = c1*pc_1;
     const real_t b1_J0_1 = t6;
-    const real_t b1_J4_4 = t5;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J3_4 = t6;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t5;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*(pc*up0_x + pc_1*up0_y) + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t b1_upx = c1*(pc*up0_x + pc_1*up0_y) + s1*up0_z;
     const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
@@ -1737,86 +1713,77 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
-    const real_t lu_a2_4_0 = -lu_L2_0*rear_Px - rear_Py;
-    const real_t lu_a3_4_2 = -b1_J1_0*lu_a2_4_0 + front_C2_5;
-    const real_t lu_a4_4_2 = -b1_J2_0*lu_a2_4_0 + front_C0_5;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_4_2 = -b1_J0_0*lu_a2_4_0 + front_C1_5;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_2 + lu_a5_4_2;
+    const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t vD0 = x_V0y*lu_L2_0;
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J0_0*lu_L2_0 - b1_J0_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 + H0_z5*front_Py);
-    const real_t H0_z2 = -H0_z4*lu_a2_4_0 + lu_L2_0;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*front_C2_5);
+    const real_t H0_z1 = -H0_z3*rear_Py;
     const real_t H1_y3 = -c1*rear_Px - front_C2_4;
     const real_t H1_y4 = -H1_y3*lu_L4_3 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - front_C1_4 - rear_Px*s1;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 + H1_z5*front_Py);
-    const real_t H1_z2 = -H1_z4*lu_a2_4_0;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*front_C2_5);
+    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
     const real_t H2_y4 = front_C2_6*lu_L4_3;
     const real_t H2_y5 = -H2_y4*lu_L5_4 + front_C2_6*lu_L5_3;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 + H2_z5*front_Py);
-    const real_t H2_z2 = -H2_z4*lu_a2_4_0;
-    const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z1 = -H0_z3*rear_Py;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2);
-    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
-    const real_t H2_z3 = lu_inv3*(-H2_z4*lu_a3_4_2 - front_C2_6);
+    const real_t H2_z3 = lu_inv3*(-H2_z4*front_C2_5 - front_C2_6);
     const real_t H2_z1 = -H2_z3*rear_Py;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t t7 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t7;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z0 = lu_inv0*(-H0_z4*rear_Px - 1);
-    const real_t t12 = lu_inv0*rear_Px;
-    const real_t H1_z0 = -H1_z4*t12;
-    const real_t H2_z0 = -H2_z4*t12;
-    const real_t vD5 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
+    const real_t H0_z0 = -H0_z4 - lu_inv0;
+    const real_t vD5 = H0_z0*x_V0y - t7;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t8 = pc_4*v_Omega0z + v_V0x;
-    const real_t t9 = x_V0y + pc_3*v_Omega0z;
-    const real_t t10 = pc*t8 + pc_1*t9;
-    const real_t t7 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t10 = x_V0y + pc_3*v_Omega0z;
+    const real_t t9 = pc_4*v_Omega0z + v_V0x;
+    const real_t t11 = pc*t9 + pc_1*t10;
+    const real_t t8 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t10 + s1*t7;
-    const real_t b1_Vpy = c1*t7 - s1*t10;
-    const real_t b1_Vpz = pc_0*t9 + pc_1*t8;
-    const real_t t11 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t11 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t11;
+    const real_t b1_Vpx = c1*t11 + s1*t8;
+    const real_t b1_Vpy = c1*t8 - s1*t11;
+    const real_t b1_Vpz = pc_0*t10 + pc_1*t9;
+    const real_t t12 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t12 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t12;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
@@ -1852,7 +1819,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 296 before CSE, 271 after. */
+ * Operations: 274 before CSE, 247 after. */
 int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1897,33 +1864,33 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-    const real_t t3 = pc_0*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t3;
     const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J4_3 = t3;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t t4 = c1*pc;
-    const real_t b1_J3_3 = t4;
+    const real_t t3 = c1*pc;
+    const real_t b1_J3_3 = t3;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t t4 = pc_0*s1;
+    const real_t b1_J1_0 = t4;
     const real_t t5 = pc_2*s1;
     const real_t b1_J1_1 = t5;
-    const real_t b1_J0_0 = t4;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J4_3 = t4;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
     const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J0_0 = t3;
     const real_t t6 = c1*pc_1;
     const real_t b1_J0_1 = t6;
-    const real_t b1_J4_4 = t5;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J3_4 = t6;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t5;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*(pc*up0_x + pc_1*up0_y) + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t b1_upx = c1*(pc*up0_x + pc_1*up0_y) + s1*up0_z;
     const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
@@ -1933,86 +1900,77 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
-    const real_t front_Py = -b1_upx*front_k;
     const real_t front_Px = -b1_upz*front_k;
+    const real_t front_Py = -b1_upx*front_k;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py;
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px;
-    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_4 = -b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
-    const real_t lu_a2_4_0 = -lu_L2_0*rear_Px - rear_Py;
-    const real_t lu_a3_4_2 = -b1_J1_0*lu_a2_4_0 + front_C2_5;
-    const real_t lu_a4_4_2 = -b1_J2_0*lu_a2_4_0 + front_C0_5;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_4_2 = -b1_J0_0*lu_a2_4_0 + front_C1_5;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_2 + lu_a5_4_2;
+    const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t vD0 = x_V0y*lu_L2_0;
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J0_0*lu_L2_0 - b1_J0_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 + H0_z5*front_Py);
-    const real_t H0_z2 = -H0_z4*lu_a2_4_0 + lu_L2_0;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*front_C2_5);
+    const real_t H0_z1 = -H0_z3*rear_Py;
     const real_t H1_y3 = -c1*rear_Px - front_C2_4;
     const real_t H1_y4 = -H1_y3*lu_L4_3 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - front_C1_4 - rear_Px*s1;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 + H1_z5*front_Py);
-    const real_t H1_z2 = -H1_z4*lu_a2_4_0;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*front_C2_5);
+    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
     const real_t H2_y4 = front_C2_6*lu_L4_3;
     const real_t H2_y5 = -H2_y4*lu_L5_4 + front_C2_6*lu_L5_3;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 + H2_z5*front_Py);
-    const real_t H2_z2 = -H2_z4*lu_a2_4_0;
-    const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z1 = -H0_z3*rear_Py;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2);
-    const real_t H1_z1 = -H1_z3*rear_Py + rear_Px;
-    const real_t H2_z3 = lu_inv3*(-H2_z4*lu_a3_4_2 - front_C2_6);
+    const real_t H2_z3 = lu_inv3*(-H2_z4*front_C2_5 - front_C2_6);
     const real_t H2_z1 = -H2_z3*rear_Py;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t t7 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t7;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z0 = lu_inv0*(-H0_z4*rear_Px - 1);
-    const real_t t12 = lu_inv0*rear_Px;
-    const real_t H1_z0 = -H1_z4*t12;
-    const real_t H2_z0 = -H2_z4*t12;
-    const real_t vD5 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
+    const real_t H0_z0 = -H0_z4 - lu_inv0;
+    const real_t vD5 = H0_z0*x_V0y - t7;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD3;
-    const real_t t8 = pc_4*v_Omega0z + v_V0x;
-    const real_t t9 = x_V0y + pc_3*v_Omega0z;
-    const real_t t10 = pc*t8 + pc_1*t9;
-    const real_t t7 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t10 = x_V0y + pc_3*v_Omega0z;
+    const real_t t9 = pc_4*v_Omega0z + v_V0x;
+    const real_t t11 = pc*t9 + pc_1*t10;
+    const real_t t8 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t10 + s1*t7;
-    const real_t b1_Vpy = c1*t7 - s1*t10;
-    const real_t b1_Vpz = pc_0*t9 + pc_1*t8;
-    const real_t t11 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t11 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t11;
+    const real_t b1_Vpx = c1*t11 + s1*t8;
+    const real_t b1_Vpy = c1*t8 - s1*t11;
+    const real_t b1_Vpz = pc_0*t10 + pc_1*t9;
+    const real_t t12 = x_Omega0y*pc_1 + pc*v_Omega0x;
+    const real_t b1_Wpx = c1*t12 + s1*v_Omega0z;
+    const real_t b1_Wpy = c1*v_Omega0z - s1*t12;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
@@ -2157,7 +2115,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 528 before CSE, 286 after. */
+ * Operations: 506 before CSE, 262 after. */
 int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2271,17 +2229,13 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
-    const real_t lu_a2_4_0 = -lu_L2_0*rear_Px - rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a3_4_2 = -b1_J1_0*lu_a2_4_0 + front_C2_5;
-    const real_t lu_a4_4_2 = -b1_J2_0*lu_a2_4_0 + front_C0_5;
-    const real_t lu_a5_4_2 = -b1_J0_0*lu_a2_4_0 + front_C1_5;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-    const real_t lu_a5_4_3 = -lu_L5_3*lu_a3_4_2 + lu_a5_4_2;
+    const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
@@ -2292,35 +2246,30 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J0_0*lu_L2_0 - b1_J0_1;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = lu_inv4*(H0_y4 + H0_z5*front_Py);
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z2 = -H0_z4*lu_a2_4_0 + lu_L2_0;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*front_C2_5);
     const real_t H0_z1 = -H0_z3*rear_Py;
-    const real_t H0_z0 = lu_inv0*(-H0_z4*rear_Px - 1);
+    const real_t H0_z0 = -H0_z4 - lu_inv0;
     const real_t H1_y3 = -c1*rear_Px - front_C2_4;
     const real_t H1_y4 = -H1_y3*lu_L4_3 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - front_C1_4 - rear_Px*s1;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = lu_inv4*(H1_y4 + H1_z5*front_Py);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2);
-    const real_t H1_z2 = -H1_z4*lu_a2_4_0;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*front_C2_5);
     const real_t t16 = -rear_Px;
     const real_t H1_z1 = -H1_z3*rear_Py - t16;
-    const real_t t17 = lu_inv0*rear_Px;
-    const real_t H1_z0 = -H1_z4*t17;
     const real_t H2_y4 = front_C2_6*lu_L4_3;
     const real_t H2_y5 = -H2_y4*lu_L5_4 + front_C2_6*lu_L5_3;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = lu_inv4*(H2_y4 + H2_z5*front_Py);
-    const real_t H2_z3 = lu_inv3*(-H2_z4*lu_a3_4_2 - front_C2_6);
-    const real_t H2_z2 = -H2_z4*lu_a2_4_0;
+    const real_t H2_z3 = lu_inv3*(-H2_z4*front_C2_5 - front_C2_6);
     const real_t H2_z1 = -H2_z3*rear_Py;
-    const real_t H2_z0 = -H2_z4*t17;
-    const real_t vD0 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD0 = x_V0y*lu_L2_0;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t t17 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t17;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t vD5 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
+    const real_t vD5 = H0_z0*x_V0y - t17;
     const real_t t18 = x_quat_x*t5;
     const real_t t19 = 2*x_quat_y*x_quat_z;
     const real_t t20 = t18 - t19;

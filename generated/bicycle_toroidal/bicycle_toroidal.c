@@ -109,7 +109,7 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 866 before CSE, 184 after. */
+ * Operations: 866 before CSE, 185 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[0];
@@ -326,8 +326,10 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_75 = (0.5)*p_mR;
     const real_t pc_76 = p_g*p_mF;
     const real_t pc_77 = p_g*p_mR;
+    const real_t t64 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t64 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t64 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -635,7 +637,7 @@ out132_ - out132_ == 0 && out133_ - out133_ == 0)) return BICYCLE_TOROIDAL_ERR_N
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1297 before CSE, 1034 after. */
+ * Operations: 1270 before CSE, 1008 after. */
 int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[0];
@@ -759,30 +761,30 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t12 = c1*pc;
+    const real_t t12 = pc_0*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_3 = t12;
-    const real_t t13 = pc_0*s1;
-    const real_t b1_J4_3 = t13;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J1_0 = t12;
+    const real_t t13 = c1*pc;
+    const real_t b1_J0_0 = t13;
+    const real_t b1_J1_5 = pc_8*s1;
     const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J0_0 = t12;
-    const real_t t15 = c1*pc_1;
-    const real_t b1_J0_1 = t15;
+    const real_t b1_J3_3 = t13;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J1_0 = t13;
-    const real_t t16 = pc_2*s1;
-    const real_t b1_J1_1 = t16;
-    const real_t b1_J3_4 = t15;
-    const real_t b1_J4_4 = t16;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b1_J0_4 = pc_6*s1;
+    const real_t b1_J4_3 = t12;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t t15 = pc_2*s1;
+    const real_t b1_J1_1 = t15;
+    const real_t t16 = c1*pc_1;
+    const real_t b1_J0_1 = t16;
+    const real_t b1_J3_4 = t16;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t15;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b1_J0_4 = pc_6*s1;
     const real_t t14 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t14 + s1*up0_z;
@@ -822,67 +824,58 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t w1_0wy = c1*pc_42 + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
-    const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-    const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
+    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
+    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
+    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
     const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
@@ -897,9 +890,9 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
     const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
-    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
@@ -1007,13 +1000,13 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
     const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
-    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rear_vPx + dt_rear_vPy*lu_L4_1;
-    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 + c1*dt_rear_vPz - dt_front_vPz;
+    const real_t Hd_y4 = -dt_rear_vPx + dt_rear_vPy*lu_L4_1;
+    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_a5_4_3 + c1*dt_rear_vPz - dt_front_vPz;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
-    const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
+    const real_t Hd_z4 = Hd_y4 - Hd_z5*lu_a4_5_1;
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2 - Hd_z5*lu_a3_5_2);
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*front_C1_5 - Hd_z4*b1_J0_0 - Hd_z5*lu_a2_5_0);
-    const real_t Hd_z1 = lu_inv1*(-Hd_z3*rear_Px + Hd_z5*rear_Pz - dt_rear_vPy);
+    const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
     const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
@@ -1084,16 +1077,17 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t73 = (0.5)*v_Omega0z;
     const real_t t74 = x_quat_x*t5;
     const real_t t75 = 2*t11;
+    const real_t t76 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t76 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t76 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
@@ -1133,7 +1127,7 @@ out12_ - out12_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1462 before CSE, 1174 after. */
+ * Operations: 1432 before CSE, 1145 after. */
 int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1268,25 +1262,25 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t15 = pc_2*s1;
     const real_t b1_R011 = t15;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J1_0 = t13;
+    const real_t b1_J0_0 = t12;
+    const real_t b1_J1_5 = pc_8*s1;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t b1_J0_5 = c1*pc_7;
     const real_t b1_J3_3 = t12;
+    const real_t b1_J1_3 = c1*pc_5;
+    const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b1_J4_3 = t13;
     const real_t b2_J0_3 = b1_J4_3*pc_9;
     const real_t b1_J0_3 = pc_5*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J0_0 = t12;
-    const real_t b1_J0_1 = t14;
-    const real_t b1_J1_3 = c1*pc_5;
-    const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J1_0 = t13;
     const real_t b1_J1_1 = t15;
+    const real_t b1_J0_1 = t14;
     const real_t b1_J3_4 = t14;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
     const real_t b1_J4_4 = t15;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
     const real_t t16 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t16 + s1*up0_z;
@@ -1326,67 +1320,58 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t w1_0wy = c1*pc_42 + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
-    const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-    const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
+    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
+    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
+    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
     const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
@@ -1401,9 +1386,9 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
     const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
-    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
@@ -1511,13 +1496,13 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
     const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
-    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rear_vPx + dt_rear_vPy*lu_L4_1;
-    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_L5_4 + c1*dt_rear_vPz - dt_front_vPz;
+    const real_t Hd_y4 = -dt_rear_vPx + dt_rear_vPy*lu_L4_1;
+    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_a5_4_3 + c1*dt_rear_vPz - dt_front_vPz;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
-    const real_t Hd_z4 = lu_inv4*(Hd_y4 - Hd_z5*lu_a4_5_3);
+    const real_t Hd_z4 = Hd_y4 - Hd_z5*lu_a4_5_1;
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2 - Hd_z5*lu_a3_5_2);
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*front_C1_5 - Hd_z4*b1_J0_0 - Hd_z5*lu_a2_5_0);
-    const real_t Hd_z1 = lu_inv1*(-Hd_z3*rear_Px + Hd_z5*rear_Pz - dt_rear_vPy);
+    const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
     const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
@@ -1603,10 +1588,10 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t lam_w1 = lu_inv1*res5;
     const real_t lam_w2 = lu_inv2*res4;
     const real_t lam_w3 = lu_inv3*(-front_C1_5*lam_w2 - lam_w1*rear_Px + res3);
-    const real_t lam_w4 = lu_inv4*(-b1_J0_0*lam_w2 - lam_w3*lu_a3_4_2 + res0);
-    const real_t lam_w5 = lu_inv5*(lam_w1*rear_Pz - lam_w2*lu_a2_5_0 - lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_3 - rear_Py*res1 + res2);
-    const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
-    const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
+    const real_t lam_w4 = -b1_J0_0*lam_w2 - lam_w3*lu_a3_4_2 + res0;
+    const real_t lam_w5 = lu_inv5*(lam_w1*rear_Pz - lam_w2*lu_a2_5_0 - lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_1 - rear_Py*res1 + res2);
+    const real_t lam_u4 = lam_w4 - lam_w5*lu_a5_4_3;
+    const real_t lam_u3 = lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2;
     const real_t lam_u1 = -lam_u4*lu_L4_1 + lam_w1;
     const real_t t75 = c1*lam_w5 + lam_u2*s1;
@@ -1621,16 +1606,17 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t80 = (0.5)*v_Omega0z;
     const real_t t81 = x_quat_x*t5;
     const real_t t82 = 2*t11;
+    const real_t t83 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t83 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t83 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
@@ -1683,7 +1669,7 @@ out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BI
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 476 before CSE, 437 after. */
+ * Operations: 453 before CSE, 415 after. */
 int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1753,30 +1739,30 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = c1*pc;
+    const real_t t3 = pc_0*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_3 = t3;
-    const real_t t4 = pc_0*s1;
-    const real_t b1_J4_3 = t4;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J1_0 = t3;
+    const real_t t4 = c1*pc;
+    const real_t b1_J0_0 = t4;
+    const real_t b1_J1_5 = pc_8*s1;
     const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J0_0 = t3;
-    const real_t t6 = c1*pc_1;
-    const real_t b1_J0_1 = t6;
+    const real_t b1_J3_3 = t4;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J1_0 = t4;
-    const real_t t7 = pc_2*s1;
-    const real_t b1_J1_1 = t7;
-    const real_t b1_J3_4 = t6;
-    const real_t b1_J4_4 = t7;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b1_J0_4 = pc_6*s1;
+    const real_t b1_J4_3 = t3;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t t6 = pc_2*s1;
+    const real_t b1_J1_1 = t6;
+    const real_t t7 = c1*pc_1;
+    const real_t b1_J0_1 = t7;
+    const real_t b1_J3_4 = t7;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t6;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b1_J0_4 = pc_6*s1;
     const real_t t5 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t5 + s1*up0_z;
@@ -1785,67 +1771,58 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
-    const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-    const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
+    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
+    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
+    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
     const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
@@ -1860,9 +1837,9 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
     const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
-    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
@@ -1890,16 +1867,17 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_76*(b2_z + x_pos_x) + pc_77*x_pos_x;
+    const real_t t13 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
@@ -1913,7 +1891,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 370 before CSE, 338 after. */
+ * Operations: 347 before CSE, 316 after. */
 int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t velocity[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1960,30 +1938,30 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = c1*pc;
+    const real_t t3 = pc_0*s1;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J3_3 = t3;
-    const real_t t4 = pc_0*s1;
-    const real_t b1_J4_3 = t4;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J1_0 = t3;
+    const real_t t4 = c1*pc;
+    const real_t b1_J0_0 = t4;
+    const real_t b1_J1_5 = pc_8*s1;
     const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
     const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J0_0 = t3;
-    const real_t t6 = c1*pc_1;
-    const real_t b1_J0_1 = t6;
+    const real_t b1_J3_3 = t4;
     const real_t b1_J1_3 = c1*pc_5;
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b1_J1_0 = t4;
-    const real_t t7 = pc_2*s1;
-    const real_t b1_J1_1 = t7;
-    const real_t b1_J3_4 = t6;
-    const real_t b1_J4_4 = t7;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b1_J0_4 = pc_6*s1;
+    const real_t b1_J4_3 = t3;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t t6 = pc_2*s1;
+    const real_t b1_J1_1 = t6;
+    const real_t t7 = c1*pc_1;
+    const real_t b1_J0_1 = t7;
+    const real_t b1_J3_4 = t7;
     const real_t b1_J1_4 = c1*pc_6;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b1_J4_4 = t6;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b1_J0_4 = pc_6*s1;
     const real_t t5 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_upx = c1*t5 + s1*up0_z;
@@ -1992,67 +1970,58 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
-    const real_t front_Pz = -b1_upy*p_crF;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
     const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
     const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-    const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
+    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
+    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
+    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
     const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
@@ -2067,9 +2036,9 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
     const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
-    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
@@ -2103,16 +2072,17 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px - rear_Pz*v_Omega0x;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
+    const real_t t13 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
@@ -2137,7 +2107,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ 
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 140 before CSE, 119 after. */
+ * Operations: 140 before CSE, 120 after. */
 int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t jacobian[BICYCLE_TOROIDAL_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2210,14 +2180,16 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_rear_Px = t7*up0_y;
     const real_t dpitch_rear_Py = -t7*up0_x;
     const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
+    const real_t t8 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = 1;
@@ -2237,7 +2209,7 @@ out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 625 before CSE, 359 after. */
+ * Operations: 602 before CSE, 337 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2363,7 +2335,6 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
-    const real_t lu_a4_3_1 = -lu_L4_1*rear_Px - rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
@@ -2371,44 +2342,36 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_1*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + 1;
-    const real_t lu_a4_5_3 = -lu_L4_3*lu_a3_5_2 + lu_a4_5_1;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-    const real_t lu_a5_5_4 = -lu_L5_4*lu_a4_5_3 + lu_a5_5_3;
+    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y4 = -H0_y3*lu_L4_3 + lu_L4_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - H0_y4*lu_L5_4 - b1_J1_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = lu_inv4*(H0_y4 - H0_z5*lu_a4_5_3);
+    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
     const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H0_z1 = lu_inv1*(-H0_z3*rear_Px + H0_z5*rear_Pz - 1);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
     const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y4 = -H1_y3*lu_L4_3 - rear_Pz;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - H1_y4*lu_L5_4 - c1*rear_Px - front_C2_4;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = lu_inv4*(H1_y4 - H1_z5*lu_a4_5_3);
+    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
     const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
     const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H1_z1 = lu_inv1*(-H1_z3*rear_Px + H1_z5*rear_Pz);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y4 = -H2_y3*lu_L4_3;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - H2_y4*lu_L5_4 - front_C2_6;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = lu_inv4*(H2_y4 - H2_z5*lu_a4_5_3);
+    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
     const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t H2_z1 = lu_inv1*(-H2_z3*rear_Px + H2_z5*rear_Pz);
+    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t H2_z0 = -H2_z5*rear_Py;
     const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
     const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
@@ -2445,16 +2408,17 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t t35 = -b1_R001*t28 - b1_R011*t31 - c1*t27;
     const real_t t36 = (1.0/BICYCLE_TOROIDAL_SQRT((t34*t34) + (t35*t35)));
     const real_t t37 = (1.0/BICYCLE_TOROIDAL_SQRT((t23*t23) + (t25*t25)));
+    const real_t t38 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(1 - BICYCLE_TOROIDAL_TOL_PIVOT2 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t38 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(t38 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = BICYCLE_TOROIDAL_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = BICYCLE_TOROIDAL_ATAN2(Rsae21, BICYCLE_TOROIDAL_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */

@@ -457,7 +457,7 @@ out84_ - out84_ == 0 && out85_ - out85_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 937 before CSE, 666 after. */
+ * Operations: 912 before CSE, 641 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -632,39 +632,33 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
-    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_L4_3 = t19;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
-    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
-    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
+    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
     const real_t vD3 = H0_z7*x_V0x;
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t t20 = H0_z3*p_d;
-    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t20 - 1);
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t20 - 1);
     const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t vD6 = H0_z4*x_V0x;
-    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t20 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t20 - 1);
     const real_t vD8 = H0_z0*x_V0x;
-    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
     const real_t vD0 = H0_z1*x_V0x;
@@ -790,17 +784,17 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t Hd_y5 = -Hd_y3*lu_L5_3 - dt_fl_vPx;
     const real_t Hd_y6 = -Hd_y3*lu_L6_3 + dt_rl_vPx*lu_L6_2 - dt_rl_vPy;
     const real_t Hd_y7 = -Hd_y5*lu_L7_5 - Hd_y6 - dt_fl_vPy;
-    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - Hd_y7*lu_L8_7 - dt_rr_vPy;
+    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - dt_rr_vPy;
     const real_t Hd_z8 = Hd_y8*lu_inv8;
     const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_6);
-    const real_t Hd_z6 = -Hd_y6 + Hd_z7*lu_a6_7_2 + Hd_z8*lu_a6_8_3;
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 + Hd_z7*fl_Py - Hd_z8*lu_a5_8_3);
-    const real_t Hd_z4 = lu_inv4*(Hd_y4 + Hd_z7*rr_Py - Hd_z8*lu_a4_8_3);
+    const real_t Hd_z6 = -Hd_y6 + Hd_z8*lu_a6_8_3;
+    const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
+    const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
     const real_t t55 = Hd_z3*p_d;
-    const real_t Hd_z2 = lu_inv2*(Hd_z7*rl_Py - dt_rl_vPx + t55);
+    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
     const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = lu_inv0*(Hd_z7*fr_Py - dt_fr_vPx - t55);
+    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     const real_t fwd0_y = t15;
@@ -863,8 +857,8 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(t68 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
     const real_t out0_ = -x_quat_x*t63 - t64*v_Omega0y - t65*v_Omega0z;  /* quat_w */
@@ -904,7 +898,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1093 before CSE, 794 after. */
+ * Operations: 1064 before CSE, 765 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1079,39 +1073,33 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
-    const real_t lu_inv7 = (1.0/lu_a7_7_6);
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_L4_3 = t19;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
-    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
-    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
+    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
     const real_t vD3 = H0_z7*x_V0x;
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t t20 = H0_z3*p_d;
-    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t20 - 1);
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t20 - 1);
     const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t vD6 = H0_z4*x_V0x;
-    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t20 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t20 - 1);
     const real_t vD8 = H0_z0*x_V0x;
-    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
     const real_t vD0 = H0_z1*x_V0x;
@@ -1237,17 +1225,17 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t Hd_y5 = -Hd_y3*lu_L5_3 - dt_fl_vPx;
     const real_t Hd_y6 = -Hd_y3*lu_L6_3 + dt_rl_vPx*lu_L6_2 - dt_rl_vPy;
     const real_t Hd_y7 = -Hd_y5*lu_L7_5 - Hd_y6 - dt_fl_vPy;
-    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - Hd_y7*lu_L8_7 - dt_rr_vPy;
+    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - dt_rr_vPy;
     const real_t Hd_z8 = Hd_y8*lu_inv8;
     const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_6);
-    const real_t Hd_z6 = -Hd_y6 + Hd_z7*lu_a6_7_2 + Hd_z8*lu_a6_8_3;
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 + Hd_z7*fl_Py - Hd_z8*lu_a5_8_3);
-    const real_t Hd_z4 = lu_inv4*(Hd_y4 + Hd_z7*rr_Py - Hd_z8*lu_a4_8_3);
+    const real_t Hd_z6 = -Hd_y6 + Hd_z8*lu_a6_8_3;
+    const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
+    const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
     const real_t t55 = Hd_z3*p_d;
-    const real_t Hd_z2 = lu_inv2*(Hd_z7*rl_Py - dt_rl_vPx + t55);
+    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
     const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = lu_inv0*(Hd_z7*fr_Py - dt_fr_vPx - t55);
+    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     const real_t fwd0_y = t15;
@@ -1324,11 +1312,10 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lam_w3 = lu_inv3*(p_d*(-lam_w0 + lam_w2) - res0*rl_Px + res4);
     const real_t lam_w4 = lu_inv4*res6;
     const real_t lam_w5 = lu_inv5*res7;
-    const real_t lam_w7 = lu_inv7*(fl_Py*lam_w5 + fr_Py*lam_w0 + lam_w2*rl_Py + lam_w4*rr_Py + lu_a6_7_2*res1 + res3);
+    const real_t lam_w7 = lu_inv7*(fl_Py*lam_w5 + fr_Py*lam_w0 + lam_w2*rl_Py + lam_w4*rr_Py + res3);
     const real_t lam_w8 = lu_inv8*(-lam_w3*lu_a3_8_1 - lam_w4*lu_a4_8_3 - lam_w5*lu_a5_8_3 - lam_w7*lu_a7_8_6 + lu_a6_8_3*res1 - res0*rl_Py + res2);
-    const real_t lam_u7 = lam_w7 - lam_w8*lu_L8_7;
-    const real_t lam_u6 = -lam_u7 - lam_w8 - res1;
-    const real_t lam_u5 = -lam_u7*lu_L7_5 + lam_w5;
+    const real_t lam_u6 = -lam_w7 - lam_w8 - res1;
+    const real_t lam_u5 = lam_w5 - lam_w7*lu_L7_5;
     const real_t lam_u4 = lam_w4 - lam_w8*lu_L8_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 - lam_u5*lu_L5_3 - lam_u6*lu_L6_3 + lam_w3;
     const real_t lam_u2 = -lam_u6*lu_L6_2 + lam_w2;
@@ -1353,8 +1340,8 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(t78 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
     const real_t out0_ = -x_quat_x*t73 - t74*v_Omega0y - t75*v_Omega0z;  /* quat_w */
@@ -1379,7 +1366,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t out19_ = -lam_w8;  /* lambda6 */
     const real_t out20_ = lam_u5;  /* lambda7 */
     const real_t out21_ = lam_u3;  /* lambda8 */
-    const real_t out22_ = -lam_u7;  /* lambda9 */
+    const real_t out22_ = -lam_w7;  /* lambda9 */
     const real_t out23_ = lam_w0;  /* lambda10 */
     const real_t out24_ = 0;  /* lambda11 */
     const real_t out25_ = 0;  /* lambda12 */
@@ -1421,7 +1408,7 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0)) return CART4_ERR_NONFINITE;
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 412 before CSE, 343 after. */
+ * Operations: 395 before CSE, 326 after. */
 int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1514,49 +1501,43 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
     const real_t t9 = p_d*lu_inv3;
-    const real_t lu_L5_3 = -t9;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_L4_3 = t9;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
-    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
-    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
+    const real_t lu_L5_3 = -t9;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
-    const real_t lu_inv7 = (1.0/lu_a7_7_6);
-    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
+    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t vD4 = H0_z3*x_V0x;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
     const real_t vD3 = H0_z7*x_V0x;
     const real_t t14 = H0_z3*p_d;
-    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t14 - 1);
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t14 - 1);
     const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t vD6 = H0_z4*x_V0x;
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
     const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t14 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t14 - 1);
     const real_t vD8 = H0_z0*x_V0x;
     const real_t v_Omega0z = vD4;
     const real_t t10 = p_d*v_Omega0z;
@@ -1622,8 +1603,8 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(t25 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1636,7 +1617,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 224 before CSE, 195 after. */
+ * Operations: 207 before CSE, 178 after. */
 int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t velocity[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1694,49 +1675,43 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
     const real_t t5 = p_d*lu_inv3;
-    const real_t lu_L5_3 = -t5;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_L4_3 = t5;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
-    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
-    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
+    const real_t lu_L5_3 = -t5;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
-    const real_t lu_inv7 = (1.0/lu_a7_7_6);
-    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
+    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t vD4 = H0_z3*x_V0x;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
     const real_t vD3 = H0_z7*x_V0x;
     const real_t t10 = H0_z3*p_d;
-    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t10 - 1);
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t10 - 1);
     const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t vD6 = H0_z4*x_V0x;
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
     const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t10 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t10 - 1);
     const real_t vD8 = H0_z0*x_V0x;
     const real_t v_Omega0z = vD4;
     const real_t t6 = p_d*v_Omega0z;
@@ -1801,8 +1776,8 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(t15 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -1999,7 +1974,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ -
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 525 before CSE, 197 after. */
+ * Operations: 508 before CSE, 180 after. */
 int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2057,7 +2032,6 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t lu_inv2 = -1/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
-    const real_t lu_a6_7_2 = lu_L6_2*rl_Py + rl_Px;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t t13 = p_d*lu_inv3;
     const real_t lu_L4_3 = t13;
@@ -2068,33 +2042,28 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_7_4 = lu_L8_4*rr_Py + rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_inv5 = -1/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_7_6 = -lu_a6_7_2 + lu_a7_7_5;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a8_7_6 = -lu_a6_7_2 + lu_a8_7_4;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_6);
-    const real_t lu_L8_7 = lu_a8_7_6*lu_inv7;
-    const real_t lu_a8_8_7 = -lu_L8_7*lu_a7_8_6 + lu_a8_8_6;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_y8 = -H0_y7*lu_L8_7 - lu_L6_2 + lu_L8_4;
+    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z7*lu_a6_7_2 + H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t H0_z5 = lu_inv5*(H0_z7*fl_Py - H0_z8*lu_a5_8_3 - 1);
-    const real_t H0_z4 = lu_inv4*(H0_z7*rr_Py - H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t t14 = H0_z3*p_d;
-    const real_t H0_z2 = lu_inv2*(H0_z7*rl_Py + t14 - 1);
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t14 - 1);
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = lu_inv0*(H0_z7*fr_Py - t14 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t14 - 1);
     const real_t vD0 = H0_z1*x_V0x;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
@@ -2155,8 +2124,8 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(t36 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_6*lu_a7_7_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */

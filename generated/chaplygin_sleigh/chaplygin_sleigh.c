@@ -198,7 +198,7 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0)) return CH
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 482 before CSE, 350 after. */
+ * Operations: 468 before CSE, 336 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -257,9 +257,9 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t t14 = -0.5*up0_z;
     const real_t right_C0_4 = t14;
     const real_t left_C0_4 = t14;
-    const real_t t17 = 0.25*up0_x;
-    const real_t left_C0_5 = -t17 + 0.5*up0_y;
-    const real_t right_C0_5 = t17 + 0.5*up0_y;
+    const real_t t16 = 0.25*up0_x;
+    const real_t left_C0_5 = -t16 + 0.5*up0_y;
+    const real_t right_C0_5 = t16 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -273,20 +273,15 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t t15 = lu_inv0*up0_z;
     const real_t lu_L3_0 = t15;
-    const real_t t16 = -up0_y;
-    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t16;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_L2_0 = t15;
-    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t16;
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
     const real_t H0_z1 = H0_y1*lu_inv1;
     const real_t vD0 = H0_z1*x_V0x;
     const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t vD1 = H0_z0*x_V0x;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
@@ -298,41 +293,41 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t18 = pc*v_Omega0y + v_V0z;
-    const real_t t19 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
-    const real_t t20 = -x_Omega0z*t19 + t18*v_Omega0y;
+    const real_t t17 = pc*v_Omega0y + v_V0z;
+    const real_t t18 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
+    const real_t t19 = -x_Omega0z*t18 + t17*v_Omega0y;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t20;
-    const real_t t21 = x_V0x + pc_2*v_Omega0y;
-    const real_t t22 = x_Omega0z*t21 - t18*v_Omega0x;
-    const real_t b0_fvy = p_m*t22;
-    const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
-    const real_t b0_fvz = p_m*t23;
-    const real_t t24 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
-    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_5 + t24);
-    const real_t t25 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
-    const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_7*v_Omega0x - t25);
-    const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = p_m*t19;
+    const real_t t20 = x_V0x + pc_2*v_Omega0y;
+    const real_t t21 = x_Omega0z*t20 - t17*v_Omega0x;
+    const real_t b0_fvy = p_m*t21;
+    const real_t t22 = t18*v_Omega0x - t20*v_Omega0y;
+    const real_t b0_fvz = p_m*t22;
+    const real_t t23 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
+    const real_t b0_fwx = -b0_hz*t21 + v_Omega0y*(x_Omega0z*pc_5 + t23);
+    const real_t t24 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
+    const real_t b0_fwy = x_Omega0z*t24 - b0_hx*t22 + b0_hz*t19 - t23*v_Omega0x;
+    const real_t b0_fwz = b0_hx*t21 + v_Omega0y*(pc_7*v_Omega0x - t24);
+    const real_t t25 = x_Omega0z*up0_y - up0_z*v_Omega0y;
+    const real_t t26 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
+    const real_t t27 = up0_x*v_Omega0y - up0_y*v_Omega0x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t26 + t27*v_V0y + t28*v_V0z;
-    const real_t dt_blade_lat2 = 2*t27*up0_y + 2*t28*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t25 + t26*v_V0y + t27*v_V0z;
+    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t28 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t27 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t29 = 0.25*x_Omega0z;
-    const real_t t30 = t27*(0.5*x_Omega0z + v_V0y);
-    const real_t t31 = 0.25*v_Omega0x;
-    const real_t t32 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t26*(x_V0x - t29) + t28*(t31 - t32 + v_V0z) + t30;
-    const real_t dt_right_vP0 = t26*(x_V0x + t29) + t28*(-t31 - t32 + v_V0z) + t30;
+    const real_t t28 = 0.25*x_Omega0z;
+    const real_t t29 = t26*(0.5*x_Omega0z + v_V0y);
+    const real_t t30 = 0.25*v_Omega0x;
+    const real_t t31 = 0.5*v_Omega0y;
+    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(t30 - t31 + v_V0z) + t29;
+    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(-t30 - t31 + v_V0z) + t29;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP0*lu_L2_0 - dt_left_vP0;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
+    const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
+    const real_t Hd_y3 = -Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
     const real_t Hd_z3 = Hd_y3*lu_inv3;
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
     const real_t Hd_z1 = Hd_y1*lu_inv1;
@@ -369,11 +364,11 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t33 = (0.5)*x_Omega0z;
-    const real_t t34 = (0.5)*v_Omega0x;
-    const real_t t35 = (0.5)*v_Omega0y;
-    const real_t t36 = x_quat_z*t0;
-    const real_t t37 = 2*t11;
+    const real_t t32 = (0.5)*x_Omega0z;
+    const real_t t33 = (0.5)*v_Omega0x;
+    const real_t t34 = (0.5)*v_Omega0y;
+    const real_t t35 = x_quat_z*t0;
+    const real_t t36 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -384,12 +379,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t34 - x_quat_y*t35 - x_quat_z*t33;  /* quat_w */
-    const real_t out1_ = x_quat_w*t34 + x_quat_y*t33 - x_quat_z*t35;  /* quat_x */
-    const real_t out2_ = x_quat_w*t35 - x_quat_x*t33 + x_quat_z*t34;  /* quat_y */
-    const real_t out3_ = x_quat_w*t33 + x_quat_x*t35 - x_quat_y*t34;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t37 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t36) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t36) + v_V0y*(-t37 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t33 - x_quat_y*t34 - x_quat_z*t32;  /* quat_w */
+    const real_t out1_ = x_quat_w*t33 + x_quat_y*t32 - x_quat_z*t34;  /* quat_x */
+    const real_t out2_ = x_quat_w*t34 - x_quat_x*t32 + x_quat_z*t33;  /* quat_y */
+    const real_t out3_ = x_quat_w*t32 + x_quat_x*t34 - x_quat_y*t33;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t36 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t35) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t35) + v_V0y*(-t36 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
@@ -410,7 +405,7 @@ out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 546 before CSE, 404 after. */
+ * Operations: 528 before CSE, 386 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -469,9 +464,9 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t t14 = -0.5*up0_z;
     const real_t right_C0_4 = t14;
     const real_t left_C0_4 = t14;
-    const real_t t17 = 0.25*up0_x;
-    const real_t left_C0_5 = -t17 + 0.5*up0_y;
-    const real_t right_C0_5 = t17 + 0.5*up0_y;
+    const real_t t16 = 0.25*up0_x;
+    const real_t left_C0_5 = -t16 + 0.5*up0_y;
+    const real_t right_C0_5 = t16 + 0.5*up0_y;
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -485,20 +480,15 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t t15 = lu_inv0*up0_z;
     const real_t lu_L3_0 = t15;
-    const real_t t16 = -up0_y;
-    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t16;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_L2_0 = t15;
-    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t16;
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
     const real_t H0_z1 = H0_y1*lu_inv1;
     const real_t vD0 = H0_z1*x_V0x;
     const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t vD1 = H0_z0*x_V0x;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
@@ -510,41 +500,41 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t18 = pc*v_Omega0y + v_V0z;
-    const real_t t19 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
-    const real_t t20 = -x_Omega0z*t19 + t18*v_Omega0y;
+    const real_t t17 = pc*v_Omega0y + v_V0z;
+    const real_t t18 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
+    const real_t t19 = -x_Omega0z*t18 + t17*v_Omega0y;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t20;
-    const real_t t21 = x_V0x + pc_2*v_Omega0y;
-    const real_t t22 = x_Omega0z*t21 - t18*v_Omega0x;
-    const real_t b0_fvy = p_m*t22;
-    const real_t t23 = t19*v_Omega0x - t21*v_Omega0y;
-    const real_t b0_fvz = p_m*t23;
-    const real_t t24 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
-    const real_t b0_fwx = -b0_hz*t22 + v_Omega0y*(x_Omega0z*pc_5 + t24);
-    const real_t t25 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
-    const real_t b0_fwy = x_Omega0z*t25 - b0_hx*t23 + b0_hz*t20 - t24*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t22 + v_Omega0y*(pc_7*v_Omega0x - t25);
-    const real_t t26 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t27 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t28 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = p_m*t19;
+    const real_t t20 = x_V0x + pc_2*v_Omega0y;
+    const real_t t21 = x_Omega0z*t20 - t17*v_Omega0x;
+    const real_t b0_fvy = p_m*t21;
+    const real_t t22 = t18*v_Omega0x - t20*v_Omega0y;
+    const real_t b0_fvz = p_m*t22;
+    const real_t t23 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
+    const real_t b0_fwx = -b0_hz*t21 + v_Omega0y*(x_Omega0z*pc_5 + t23);
+    const real_t t24 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
+    const real_t b0_fwy = x_Omega0z*t24 - b0_hx*t22 + b0_hz*t19 - t23*v_Omega0x;
+    const real_t b0_fwz = b0_hx*t21 + v_Omega0y*(pc_7*v_Omega0x - t24);
+    const real_t t25 = x_Omega0z*up0_y - up0_z*v_Omega0y;
+    const real_t t26 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
+    const real_t t27 = up0_x*v_Omega0y - up0_y*v_Omega0x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t26 + t27*v_V0y + t28*v_V0z;
-    const real_t dt_blade_lat2 = 2*t27*up0_y + 2*t28*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t25 + t26*v_V0y + t27*v_V0z;
+    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t28 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t27 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t29 = 0.25*x_Omega0z;
-    const real_t t30 = t27*(0.5*x_Omega0z + v_V0y);
-    const real_t t31 = 0.25*v_Omega0x;
-    const real_t t32 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t26*(x_V0x - t29) + t28*(t31 - t32 + v_V0z) + t30;
-    const real_t dt_right_vP0 = t26*(x_V0x + t29) + t28*(-t31 - t32 + v_V0z) + t30;
+    const real_t t28 = 0.25*x_Omega0z;
+    const real_t t29 = t26*(0.5*x_Omega0z + v_V0y);
+    const real_t t30 = 0.25*v_Omega0x;
+    const real_t t31 = 0.5*v_Omega0y;
+    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(t30 - t31 + v_V0z) + t29;
+    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(-t30 - t31 + v_V0z) + t29;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 + dt_blade_vP0*lu_L2_0 - dt_left_vP0;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
+    const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
+    const real_t Hd_y3 = -Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
     const real_t Hd_z3 = Hd_y3*lu_inv3;
     const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
     const real_t Hd_z1 = Hd_y1*lu_inv1;
@@ -562,14 +552,14 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
     const real_t g0 = b0_fvx + pc_8*up0_x;
-    const real_t t33 = b0_fvy + pc_8*up0_y;
-    const real_t g1 = t33;
-    const real_t t34 = b0_fvz + pc_8*up0_z;
-    const real_t g2 = t34;
-    const real_t t35 = b0_fwx + pc_9*up0_y;
-    const real_t g3 = t35;
-    const real_t t36 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
-    const real_t g4 = t36;
+    const real_t t32 = b0_fvy + pc_8*up0_y;
+    const real_t g1 = t32;
+    const real_t t33 = b0_fvz + pc_8*up0_z;
+    const real_t g2 = t33;
+    const real_t t34 = b0_fwx + pc_9*up0_y;
+    const real_t g3 = t34;
+    const real_t t35 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g4 = t35;
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
@@ -590,22 +580,21 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
     const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
-    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t33;
-    const real_t res1 = aD1*p_m - aD3*b0_hx + t34;
-    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t35;
-    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t36;
+    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t32;
+    const real_t res1 = aD1*p_m - aD3*b0_hx + t33;
+    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t34;
+    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t35;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
     const real_t lam_w2 = lu_inv2*res3;
     const real_t lam_w3 = lu_inv3*(-lam_w2*left_C0_3 + res2);
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
-    const real_t lam_u1 = -lam_u2*lu_L2_1 + lam_w1 - lam_w3*lu_L3_1;
-    const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 + lam_w0 - lam_w3*lu_L3_0;
-    const real_t t37 = (0.5)*x_Omega0z;
-    const real_t t38 = (0.5)*v_Omega0x;
-    const real_t t39 = (0.5)*v_Omega0y;
-    const real_t t40 = x_quat_z*t0;
-    const real_t t41 = 2*t11;
+    const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0 - lam_w1*lu_L1_0 - lam_w3*lu_L3_0;
+    const real_t t36 = (0.5)*x_Omega0z;
+    const real_t t37 = (0.5)*v_Omega0x;
+    const real_t t38 = (0.5)*v_Omega0y;
+    const real_t t39 = x_quat_z*t0;
+    const real_t t40 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -616,17 +605,17 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t38 - x_quat_y*t39 - x_quat_z*t37;  /* quat_w */
-    const real_t out1_ = x_quat_w*t38 + x_quat_y*t37 - x_quat_z*t39;  /* quat_x */
-    const real_t out2_ = x_quat_w*t39 - x_quat_x*t37 + x_quat_z*t38;  /* quat_y */
-    const real_t out3_ = x_quat_w*t37 + x_quat_x*t39 - x_quat_y*t38;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t41 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t40) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t40) + v_V0y*(-t41 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t37 - x_quat_y*t38 - x_quat_z*t36;  /* quat_w */
+    const real_t out1_ = x_quat_w*t37 + x_quat_y*t36 - x_quat_z*t38;  /* quat_x */
+    const real_t out2_ = x_quat_w*t38 - x_quat_x*t36 + x_quat_z*t37;  /* quat_y */
+    const real_t out3_ = x_quat_w*t36 + x_quat_x*t38 - x_quat_y*t37;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t40 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t39) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t39) + v_V0y*(-t40 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
     const real_t out9_ = lam_u0;  /* lambda1 */
-    const real_t out10_ = lam_u1;  /* lambda2 */
+    const real_t out10_ = lam_w1;  /* lambda2 */
     const real_t out11_ = lam_u2;  /* lambda3 */
     const real_t out12_ = lam_w3;  /* lambda4 */
     if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
@@ -651,7 +640,7 @@ out12_ - out12_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 141 before CSE, 134 after. */
+ * Operations: 131 before CSE, 124 after. */
 int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -699,21 +688,16 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
     const real_t t7 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t7;
-    const real_t t8 = -up0_y;
-    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t8;
     const real_t lu_L3_0 = t7;
-    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t8;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H0_z1 = H0_y1*lu_inv1;
@@ -752,7 +736,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 133 before CSE, 117 after. */
+ * Operations: 123 before CSE, 107 after. */
 int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t velocity[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -798,20 +782,15 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t t7 = lu_inv0*up0_z;
     const real_t lu_L3_0 = t7;
-    const real_t t8 = -up0_y;
-    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t8;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_L2_0 = t7;
-    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t8;
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
     const real_t H0_z1 = H0_y1*lu_inv1;
     const real_t vD0 = H0_z1*x_V0x;
     const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t vD1 = H0_z0*x_V0x;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
@@ -826,16 +805,16 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t blade_vP1 = blade_latny*v_V0y + blade_latnz*v_V0z;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t10 = up0_y*(0.5*x_Omega0z + v_V0y);
-    const real_t t11 = 0.25*v_Omega0x;
-    const real_t t12 = 0.5*v_Omega0y;
-    const real_t t9 = 0.25*x_Omega0z;
-    const real_t left_vP0 = t10 + up0_x*(x_V0x - t9) + up0_z*(t11 - t12 + v_V0z);
-    const real_t t13 = 0.25*up0_y;
-    const real_t t14 = x_pos_z + 0.5*up0_x;
-    const real_t left_height = t13 + t14;
-    const real_t right_vP0 = t10 + up0_x*(x_V0x + t9) + up0_z*(-t11 - t12 + v_V0z);
-    const real_t right_height = -t13 + t14;
+    const real_t t10 = 0.25*v_Omega0x;
+    const real_t t11 = 0.5*v_Omega0y;
+    const real_t t8 = 0.25*x_Omega0z;
+    const real_t t9 = up0_y*(0.5*x_Omega0z + v_V0y);
+    const real_t left_vP0 = t9 + up0_x*(x_V0x - t8) + up0_z*(t10 - t11 + v_V0z);
+    const real_t t12 = 0.25*up0_y;
+    const real_t t13 = x_pos_z + 0.5*up0_x;
+    const real_t left_height = t12 + t13;
+    const real_t right_vP0 = t9 + up0_x*(x_V0x + t8) + up0_z*(-t10 - t11 + v_V0z);
+    const real_t right_height = -t12 + t13;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -930,7 +909,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 177 before CSE, 121 after. */
+ * Operations: 167 before CSE, 111 after. */
 int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t y[CHAPLYGIN_SLEIGH_NY])
 {
     const real_t x_quat_w = x[0];
@@ -977,21 +956,16 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
     const real_t t12 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t12;
-    const real_t t13 = -up0_y;
-    const real_t lu_a2_1_0 = -lu_L2_0*up0_y - t13;
     const real_t lu_L3_0 = t12;
-    const real_t lu_a3_1_0 = -lu_L3_0*up0_y - t13;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 + lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H0_z1 = H0_y1*lu_inv1;
@@ -1003,9 +977,9 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t vD1 = H0_z0*x_V0x;
     const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    const real_t t14 = x_quat_x*x_quat_y;
+    const real_t t13 = x_quat_x*x_quat_y;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = x_quat_z*t0 - 2*t14;
+    const real_t Rsae01 = x_quat_z*t0 - 2*t13;
     const real_t Rsae11 = -t5 - 2*t7;
     const real_t Rsae20 = t1;
     const real_t Rsae21 = t2;
@@ -1014,13 +988,13 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
-    const real_t t15 = 0.5*t14;
-    const real_t t16 = x_quat_w*x_quat_z;
-    const real_t t17 = 0.5*t16;
-    const real_t t18 = x_pos_x - 1.0*t3 - 1.0*t7 + 0.5;
-    const real_t t19 = 0.5*t4;
-    const real_t t20 = 0.5*t7;
-    const real_t t21 = x_pos_y + 1.0*t14 + 1.0*t16;
+    const real_t t14 = 0.5*t13;
+    const real_t t15 = x_quat_w*x_quat_z;
+    const real_t t16 = 0.5*t15;
+    const real_t t17 = x_pos_x - 1.0*t3 - 1.0*t7 + 0.5;
+    const real_t t18 = 0.5*t4;
+    const real_t t19 = 0.5*t7;
+    const real_t t20 = x_pos_y + 1.0*t13 + 1.0*t15;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -1036,10 +1010,10 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t out4_ = x_pos_y;  /* y */
     const real_t out5_ = x_pos_x;  /* blade_x */
     const real_t out6_ = x_pos_y;  /* blade_y */
-    const real_t out7_ = t15 - t17 + t18;  /* left_x */
-    const real_t out8_ = -t19 - t20 + t21 + 0.25;  /* left_y */
-    const real_t out9_ = -t15 + t17 + t18;  /* right_x */
-    const real_t out10_ = t19 + t20 + t21 - 0.25;  /* right_y */
+    const real_t out7_ = t14 - t16 + t17;  /* left_x */
+    const real_t out8_ = -t18 - t19 + t20 + 0.25;  /* left_y */
+    const real_t out9_ = -t14 + t16 + t17;  /* right_x */
+    const real_t out10_ = t18 + t19 + t20 - 0.25;  /* right_y */
     const real_t out11_ = x_V0x;  /* V0x */
     const real_t out12_ = v_V0y;  /* V0y */
     const real_t out13_ = v_V0z;  /* V0z */

@@ -9,7 +9,7 @@
  * Newton-Euler free dynamics (9), contact constraints (10), reduced dynamics (13)-(16) on the kernel
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, Omega0z; dependent: V0y, V0z, Omega0x, Omega0y.
- * Total operations after CSE (all functions): 1153.
+ * Total operations after CSE (all functions): 1091.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success.
@@ -151,19 +151,19 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 350. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 336. */
 int chaplygin_sleigh_rhs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 404. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 386. */
 int chaplygin_sleigh_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 134. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 124. */
 int chaplygin_sleigh_energy(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 117. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 107. */
 int chaplygin_sleigh_residuals(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real holonomic[CHAPLYGIN_SLEIGH_NHOL], chaplygin_sleigh_real velocity[CHAPLYGIN_SLEIGH_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -171,7 +171,7 @@ int chaplygin_sleigh_residuals(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX
 int chaplygin_sleigh_holonomic_jacobian(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real holonomic[CHAPLYGIN_SLEIGH_NHOL], chaplygin_sleigh_real jacobian[CHAPLYGIN_SLEIGH_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 121. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 111. */
 int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NY]);
 
 /* chaplygin_sleigh_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
