@@ -167,15 +167,16 @@ def ldlt_solve(scope: Scope, A, b, name) -> list:
     """x with A x = b for a symmetric positive definite A (the reduced inertia of eq. 15)."""
     p = len(A)
     L = [[sp.Integer(0)] * p for _ in range(p)]
+    E = [[sp.Integer(0)] * p for _ in range(p)]     # E_ij = L_ij D_j, kept (Crout): no D_k products
     D, Dinv = [], []
     for j in range(p):
-        dj = A[j][j] - sum((L[j][k] ** 2 * D[k] for k in range(j)), sp.Integer(0))
+        dj = A[j][j] - sum((E[j][k] * L[j][k] for k in range(j)), sp.Integer(0))
         D.append(scope.let(f"{name}_D{j}", dj))
         scope.require_positive(D[j], "MMS_ERR_MASS")
         Dinv.append(scope.let(f"{name}_Dinv{j}", 1 / D[j]))
         for i in range(j + 1, p):
-            s = A[i][j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), sp.Integer(0))
-            L[i][j] = scope.let(f"{name}_L{i}_{j}", s * Dinv[j])
+            E[i][j] = scope.let(f"{name}_E{i}_{j}", A[i][j] - sum((E[i][k] * L[j][k] for k in range(j)), sp.Integer(0)))
+            L[i][j] = scope.let(f"{name}_L{i}_{j}", E[i][j] * Dinv[j])
     y = []
     for i in range(p):
         y.append(scope.let(f"{name}_y{i}", b[i] - sum((L[i][k] * y[k] for k in range(i)), sp.Integer(0))))

@@ -622,7 +622,7 @@ out128_ - out128_ == 0 && out129_ - out129_ == 0)) return BICYCLE_BENCHMARK_ERR_
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1145 before CSE, 884 after. */
+ * Operations: 1141 before CSE, 880 after. */
 int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX])
 {
     const real_t x_quat_w = x[0];
@@ -1027,10 +1027,11 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = nud_Dinv1*(-Mr0_0*nud_L1_0*nud_L2_0 + Mr1_2);
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1094,7 +1095,7 @@ out12_ - out12_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1299 before CSE, 1011 after. */
+ * Operations: 1295 before CSE, 1007 after. */
 int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX], real_t lambda[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1510,10 +1511,11 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = nud_Dinv1*(-Mr0_0*nud_L1_0*nud_L2_0 + Mr1_2);
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;

@@ -637,7 +637,7 @@ out132_ - out132_ == 0 && out133_ - out133_ == 0)) return BICYCLE_TOROIDAL_ERR_N
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1270 before CSE, 1008 after. */
+ * Operations: 1266 before CSE, 1004 after. */
 int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[0];
@@ -1060,10 +1060,11 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = nud_Dinv1*(-Mr0_0*nud_L1_0*nud_L2_0 + Mr1_2);
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1127,7 +1128,7 @@ out12_ - out12_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1432 before CSE, 1145 after. */
+ * Operations: 1428 before CSE, 1141 after. */
 int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1561,10 +1562,11 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = nud_Dinv1*(-Mr0_0*nud_L1_0*nud_L2_0 + Mr1_2);
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;

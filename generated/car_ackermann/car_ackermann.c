@@ -422,7 +422,7 @@ out76_ - out76_ == 0 && out77_ - out77_ == 0 && out78_ - out78_ == 0 && out79_ -
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1294 before CSE, 1021 after. */
+ * Operations: 1293 before CSE, 1020 after. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[0];
@@ -875,7 +875,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -945,7 +945,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0)) return CA
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1499 before CSE, 1198 after. */
+ * Operations: 1498 before CSE, 1197 after. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1406,7 +1406,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;

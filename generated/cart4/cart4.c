@@ -457,7 +457,7 @@ out84_ - out84_ == 0 && out85_ - out85_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 912 before CSE, 641 after. */
+ * Operations: 911 before CSE, 640 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -832,7 +832,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + b5_I22;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -898,7 +898,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return CART4_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1064 before CSE, 765 after. */
+ * Operations: 1063 before CSE, 764 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1278,7 +1278,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + b5_I22;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;

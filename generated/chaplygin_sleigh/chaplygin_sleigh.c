@@ -198,7 +198,7 @@ out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0)) return CH
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 468 before CSE, 336 after. */
+ * Operations: 467 before CSE, 335 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -359,7 +359,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -405,7 +405,7 @@ out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 528 before CSE, 386 after. */
+ * Operations: 527 before CSE, 385 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -570,7 +570,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;

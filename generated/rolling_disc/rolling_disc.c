@@ -141,7 +141,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 208 before CSE, 159 after. */
+ * Operations: 207 before CSE, 158 after. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     const real_t x_quat_w = x[0];
@@ -228,7 +228,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
@@ -278,7 +278,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 228 before CSE, 173 after. */
+ * Operations: 227 before CSE, 172 after. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -368,7 +368,7 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;

@@ -308,7 +308,7 @@ out52_ - out52_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1037 before CSE, 852 after. */
+ * Operations: 1027 before CSE, 843 after. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     const real_t x_quat_w = x[0];
@@ -674,15 +674,17 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-    const real_t nud_D1 = p_Jr - Mr0_0*(nud_L1_0*nud_L1_0);
+    const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t t56 = Mr0_0*nud_L2_0;
-    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t56);
-    const real_t nud_L3_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L3_0;
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
+    const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t56);
-    const real_t nud_D3 = p_Jw - Mr0_0*(nud_L3_0*nud_L3_0) - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
+    const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
+    const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
+    const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -691,13 +693,13 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
-    const real_t t57 = (0.5)*v_Omega0x;
-    const real_t t58 = (0.5)*x_quat_y;
-    const real_t t59 = (0.5)*x_quat_z;
-    const real_t t60 = (0.5)*x_quat_w;
-    const real_t t61 = (0.5)*x_quat_x;
-    const real_t t62 = x_quat_z*t0;
-    const real_t t63 = 2*t11;
+    const real_t t56 = (0.5)*v_Omega0x;
+    const real_t t57 = (0.5)*x_quat_y;
+    const real_t t58 = (0.5)*x_quat_z;
+    const real_t t59 = (0.5)*x_quat_w;
+    const real_t t60 = (0.5)*x_quat_x;
+    const real_t t61 = x_quat_z*t0;
+    const real_t t62 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -712,12 +714,12 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t57 - t58*v_Omega0y - t59*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t57 + t58*v_Omega0z - t59*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t57 + t60*v_Omega0y - t61*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t57 + t60*v_Omega0z + t61*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t63 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t62) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t62) + v_V0y*(-t63 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t56 - t57*v_Omega0y - t58*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t56 + t57*v_Omega0z - t58*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t56 + t59*v_Omega0y - t60*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t56 + t59*v_Omega0z + t60*v_Omega0y;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t62 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t61) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t61) + v_V0y*(-t62 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
@@ -749,7 +751,7 @@ out12_ - out12_ == 0 && out13_ - out13_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1148 before CSE, 950 after. */
+ * Operations: 1138 before CSE, 941 after. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1120,15 +1122,17 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-    const real_t nud_D1 = p_Jr - Mr0_0*(nud_L1_0*nud_L1_0);
+    const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t t61 = Mr0_0*nud_L2_0;
-    const real_t nud_L2_1 = nud_Dinv1*(MH6_2 - nud_L1_0*t61);
-    const real_t nud_L3_1 = -Mr0_0*nud_Dinv1*nud_L1_0*nud_L3_0;
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
+    const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_L3_2 = nud_Dinv2*(Mr2_3 - nud_D1*nud_L2_1*nud_L3_1 - nud_L3_0*t61);
-    const real_t nud_D3 = p_Jw - Mr0_0*(nud_L3_0*nud_L3_0) - nud_D1*(nud_L3_1*nud_L3_1) - nud_D2*(nud_L3_2*nud_L3_2);
+    const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
+    const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
+    const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1157,13 +1161,13 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2 - lam_w4*lu_L4_2;
     const real_t lam_u1 = -lam_u2*lu_L2_1 - lam_u3*lu_L3_1 + lam_w1 - lam_w4*lu_L4_1;
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 - lam_u3*lu_L3_0 + lam_w0 - lam_w4*lu_L4_0;
-    const real_t t62 = (0.5)*v_Omega0x;
-    const real_t t63 = (0.5)*x_quat_y;
-    const real_t t64 = (0.5)*x_quat_z;
-    const real_t t65 = (0.5)*x_quat_w;
-    const real_t t66 = (0.5)*x_quat_x;
-    const real_t t67 = x_quat_z*t0;
-    const real_t t68 = 2*t11;
+    const real_t t61 = (0.5)*v_Omega0x;
+    const real_t t62 = (0.5)*x_quat_y;
+    const real_t t63 = (0.5)*x_quat_z;
+    const real_t t64 = (0.5)*x_quat_w;
+    const real_t t65 = (0.5)*x_quat_x;
+    const real_t t66 = x_quat_z*t0;
+    const real_t t67 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -1178,12 +1182,12 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t62 - t63*v_Omega0y - t64*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t62 + t63*v_Omega0z - t64*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t62 + t65*v_Omega0y - t66*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t62 + t65*v_Omega0z + t66*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t68 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t67) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t67) + v_V0y*(-t68 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -x_quat_x*t61 - t62*v_Omega0y - t63*v_Omega0z;  /* quat_w */
+    const real_t out1_ = x_quat_w*t61 + t62*v_Omega0z - t63*v_Omega0y;  /* quat_x */
+    const real_t out2_ = x_quat_z*t61 + t64*v_Omega0y - t65*v_Omega0z;  /* quat_y */
+    const real_t out3_ = -x_quat_y*t61 + t64*v_Omega0z + t65*v_Omega0y;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t67 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t66) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t66) + v_V0y*(-t67 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */

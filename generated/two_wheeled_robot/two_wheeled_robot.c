@@ -280,7 +280,7 @@ out40_ - out40_ == 0 && out41_ - out41_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONF
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 584 before CSE, 467 after. */
+ * Operations: 580 before CSE, 463 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[0];
@@ -468,10 +468,11 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = nud_Dinv1*(-Mr0_0*nud_L1_0*nud_L2_0 + Mr1_2);
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -529,7 +530,7 @@ out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 662 before CSE, 533 after. */
+ * Operations: 658 before CSE, 529 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -722,10 +723,11 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_0*(nud_L1_0*nud_L1_0) + Mr1_1;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_L2_1 = nud_Dinv1*(-Mr0_0*nud_L1_0*nud_L2_0 + Mr1_2);
-    const real_t nud_D2 = -Mr0_0*(nud_L2_0*nud_L2_0) + Mr2_2 - nud_D1*(nud_L2_1*nud_L2_1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
