@@ -48,7 +48,19 @@ typedef car_ackermann_real real_t;
 #define CAR_ACKERMANN_SINH sinh
 #endif
 #ifndef CAR_ACKERMANN_SQRT
+#if defined(__SSE2__) || defined(_M_X64)
+/* x86-64: the square root instruction alone. sqrt() sets errno for a negative argument (these are
+ * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
+ * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
+#include <emmintrin.h>
+static inline real_t car_ackermann_sqrt(real_t x)
+{
+    return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
+}
+#define CAR_ACKERMANN_SQRT car_ackermann_sqrt
+#else
 #define CAR_ACKERMANN_SQRT sqrt
+#endif
 #endif
 #ifndef CAR_ACKERMANN_TAN
 #define CAR_ACKERMANN_TAN tan

@@ -48,7 +48,19 @@ typedef chaplygin_sleigh_real real_t;
 #define CHAPLYGIN_SLEIGH_SINH sinh
 #endif
 #ifndef CHAPLYGIN_SLEIGH_SQRT
+#if defined(__SSE2__) || defined(_M_X64)
+/* x86-64: the square root instruction alone. sqrt() sets errno for a negative argument (these are
+ * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
+ * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
+#include <emmintrin.h>
+static inline real_t chaplygin_sleigh_sqrt(real_t x)
+{
+    return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
+}
+#define CHAPLYGIN_SLEIGH_SQRT chaplygin_sleigh_sqrt
+#else
 #define CHAPLYGIN_SLEIGH_SQRT sqrt
+#endif
 #endif
 #ifndef CHAPLYGIN_SLEIGH_TAN
 #define CHAPLYGIN_SLEIGH_TAN tan

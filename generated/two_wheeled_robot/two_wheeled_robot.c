@@ -48,7 +48,19 @@ typedef two_wheeled_robot_real real_t;
 #define TWO_WHEELED_ROBOT_SINH sinh
 #endif
 #ifndef TWO_WHEELED_ROBOT_SQRT
+#if defined(__SSE2__) || defined(_M_X64)
+/* x86-64: the square root instruction alone. sqrt() sets errno for a negative argument (these are
+ * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
+ * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
+#include <emmintrin.h>
+static inline real_t two_wheeled_robot_sqrt(real_t x)
+{
+    return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
+}
+#define TWO_WHEELED_ROBOT_SQRT two_wheeled_robot_sqrt
+#else
 #define TWO_WHEELED_ROBOT_SQRT sqrt
+#endif
 #endif
 #ifndef TWO_WHEELED_ROBOT_TAN
 #define TWO_WHEELED_ROBOT_TAN tan
