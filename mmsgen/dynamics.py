@@ -32,7 +32,8 @@ STATUS_DOC = {
                         "(the chosen independent velocities cannot describe this state)",
     "MMS_ERR_MASS": "the reduced inertia matrix H^T M H is not positive definite",
     "MMS_ERR_CONTACT": "a contact point is undefined (a wheel lies flat on the ground)",
-    "MMS_ERR_NONFINITE": "an output is not finite (NaN or infinity in the inputs or parameters)",
+    "MMS_ERR_NONFINITE": "an output is not finite (NaN or infinity in the inputs or parameters; the outputs are "
+                         "tested through their sum, so outputs near the overflow threshold count too)",
     "MMS_ERR_NEWTON": "the projection on the holonomic contact constraints did not converge",
     "MMS_ERR_STATE": "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
 }

@@ -476,40 +476,27 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t out131_ = pc_75;  /* pc_75 */
     const real_t out132_ = pc_76;  /* pc_76 */
     const real_t out133_ = pc_77;  /* pc_77 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
-out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
-out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
-out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
-out40_ - out40_ == 0 && out41_ - out41_ == 0 && out42_ - out42_ == 0 && out43_ - out43_ == 0 &&
-out44_ - out44_ == 0 && out45_ - out45_ == 0 && out46_ - out46_ == 0 && out47_ - out47_ == 0 &&
-out48_ - out48_ == 0 && out49_ - out49_ == 0 && out50_ - out50_ == 0 && out51_ - out51_ == 0 &&
-out52_ - out52_ == 0 && out53_ - out53_ == 0 && out54_ - out54_ == 0 && out55_ - out55_ == 0 &&
-out56_ - out56_ == 0 && out57_ - out57_ == 0 && out58_ - out58_ == 0 && out59_ - out59_ == 0 &&
-out60_ - out60_ == 0 && out61_ - out61_ == 0 && out62_ - out62_ == 0 && out63_ - out63_ == 0 &&
-out64_ - out64_ == 0 && out65_ - out65_ == 0 && out66_ - out66_ == 0 && out67_ - out67_ == 0 &&
-out68_ - out68_ == 0 && out69_ - out69_ == 0 && out70_ - out70_ == 0 && out71_ - out71_ == 0 &&
-out72_ - out72_ == 0 && out73_ - out73_ == 0 && out74_ - out74_ == 0 && out75_ - out75_ == 0 &&
-out76_ - out76_ == 0 && out77_ - out77_ == 0 && out78_ - out78_ == 0 && out79_ - out79_ == 0 &&
-out80_ - out80_ == 0 && out81_ - out81_ == 0 && out82_ - out82_ == 0 && out83_ - out83_ == 0 &&
-out84_ - out84_ == 0 && out85_ - out85_ == 0 && out86_ - out86_ == 0 && out87_ - out87_ == 0 &&
-out88_ - out88_ == 0 && out89_ - out89_ == 0 && out90_ - out90_ == 0 && out91_ - out91_ == 0 &&
-out92_ - out92_ == 0 && out93_ - out93_ == 0 && out94_ - out94_ == 0 && out95_ - out95_ == 0 &&
-out96_ - out96_ == 0 && out97_ - out97_ == 0 && out98_ - out98_ == 0 && out99_ - out99_ == 0 &&
-out100_ - out100_ == 0 && out101_ - out101_ == 0 && out102_ - out102_ == 0 && out103_ - out103_ == 0 &&
-out104_ - out104_ == 0 && out105_ - out105_ == 0 && out106_ - out106_ == 0 && out107_ - out107_ == 0 &&
-out108_ - out108_ == 0 && out109_ - out109_ == 0 && out110_ - out110_ == 0 && out111_ - out111_ == 0 &&
-out112_ - out112_ == 0 && out113_ - out113_ == 0 && out114_ - out114_ == 0 && out115_ - out115_ == 0 &&
-out116_ - out116_ == 0 && out117_ - out117_ == 0 && out118_ - out118_ == 0 && out119_ - out119_ == 0 &&
-out120_ - out120_ == 0 && out121_ - out121_ == 0 && out122_ - out122_ == 0 && out123_ - out123_ == 0 &&
-out124_ - out124_ == 0 && out125_ - out125_ == 0 && out126_ - out126_ == 0 && out127_ - out127_ == 0 &&
-out128_ - out128_ == 0 && out129_ - out129_ == 0 && out130_ - out130_ == 0 && out131_ - out131_ == 0 &&
-out132_ - out132_ == 0 && out133_ - out133_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
+            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
+            out40_ + out41_ + out42_ + out43_ + out44_ + out45_ + out46_ + out47_ +
+            out48_ + out49_ + out50_ + out51_ + out52_ + out53_ + out54_ + out55_ +
+            out56_ + out57_ + out58_ + out59_ + out60_ + out61_ + out62_ + out63_ +
+            out64_ + out65_ + out66_ + out67_ + out68_ + out69_ + out70_ + out71_ +
+            out72_ + out73_ + out74_ + out75_ + out76_ + out77_ + out78_ + out79_ +
+            out80_ + out81_ + out82_ + out83_ + out84_ + out85_ + out86_ + out87_ +
+            out88_ + out89_ + out90_ + out91_ + out92_ + out93_ + out94_ + out95_ +
+            out96_ + out97_ + out98_ + out99_ + out100_ + out101_ + out102_ + out103_ +
+            out104_ + out105_ + out106_ + out107_ + out108_ + out109_ + out110_ + out111_ +
+            out112_ + out113_ + out114_ + out115_ + out116_ + out117_ + out118_ + out119_ +
+            out120_ + out121_ + out122_ + out123_ + out124_ + out125_ + out126_ + out127_ +
+            out128_ + out129_ + out130_ + out131_ + out132_ + out133_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -1118,10 +1105,12 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t out10_ = nud_x0;  /* V0y */
     const real_t out11_ = nud_x1;  /* Omega0y */
     const real_t out12_ = nud_x2;  /* r1dot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -1654,11 +1643,13 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t out16_ = lam_u4;  /* lambda4 */
     const real_t out17_ = lam_u1;  /* lambda5 */
     const real_t out18_ = lam_u0;  /* lambda6 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -1896,7 +1887,11 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     energy[0] = out0_;
     energy[1] = out1_;
     energy[2] = out2_;
@@ -2106,8 +2101,11 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t out5_ = rear_vPx;  /* cv_rear_x */
     const real_t out6_ = rear_vPy;  /* cv_rear_y */
     const real_t out7_ = rear_vPz;  /* cv_rear_z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     velocity[0] = out2_;
@@ -2210,8 +2208,11 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t out3_ = dpitch_front_height;
     const real_t out4_ = 1;
     const real_t out5_ = dpitch_rear_height;
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     jacobian[0] = out2_;
@@ -2459,13 +2460,14 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t out22_ = x_r1dot;  /* r1dot */
     const real_t out23_ = v_r2dot;  /* r2dot */
     const real_t out24_ = v_r3dot;  /* r3dot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_;
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;

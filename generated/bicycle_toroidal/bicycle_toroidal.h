@@ -44,7 +44,7 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
 #define BICYCLE_TOROIDAL_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
 #define BICYCLE_TOROIDAL_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
-#define BICYCLE_TOROIDAL_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters) */
+#define BICYCLE_TOROIDAL_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define BICYCLE_TOROIDAL_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define BICYCLE_TOROIDAL_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 

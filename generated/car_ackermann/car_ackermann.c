@@ -329,26 +329,20 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t out77_ = pc_36;  /* pc_36 */
     const real_t out78_ = pc_37;  /* pc_37 */
     const real_t out79_ = pc_38;  /* pc_38 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
-out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
-out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
-out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
-out40_ - out40_ == 0 && out41_ - out41_ == 0 && out42_ - out42_ == 0 && out43_ - out43_ == 0 &&
-out44_ - out44_ == 0 && out45_ - out45_ == 0 && out46_ - out46_ == 0 && out47_ - out47_ == 0 &&
-out48_ - out48_ == 0 && out49_ - out49_ == 0 && out50_ - out50_ == 0 && out51_ - out51_ == 0 &&
-out52_ - out52_ == 0 && out53_ - out53_ == 0 && out54_ - out54_ == 0 && out55_ - out55_ == 0 &&
-out56_ - out56_ == 0 && out57_ - out57_ == 0 && out58_ - out58_ == 0 && out59_ - out59_ == 0 &&
-out60_ - out60_ == 0 && out61_ - out61_ == 0 && out62_ - out62_ == 0 && out63_ - out63_ == 0 &&
-out64_ - out64_ == 0 && out65_ - out65_ == 0 && out66_ - out66_ == 0 && out67_ - out67_ == 0 &&
-out68_ - out68_ == 0 && out69_ - out69_ == 0 && out70_ - out70_ == 0 && out71_ - out71_ == 0 &&
-out72_ - out72_ == 0 && out73_ - out73_ == 0 && out74_ - out74_ == 0 && out75_ - out75_ == 0 &&
-out76_ - out76_ == 0 && out77_ - out77_ == 0 && out78_ - out78_ == 0 && out79_ - out79_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
+            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
+            out40_ + out41_ + out42_ + out43_ + out44_ + out45_ + out46_ + out47_ +
+            out48_ + out49_ + out50_ + out51_ + out52_ + out53_ + out54_ + out55_ +
+            out56_ + out57_ + out58_ + out59_ + out60_ + out61_ + out62_ + out63_ +
+            out64_ + out65_ + out66_ + out67_ + out68_ + out69_ + out70_ + out71_ +
+            out72_ + out73_ + out74_ + out75_ + out76_ + out77_ + out78_ + out79_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -933,10 +927,12 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t out12_ = v_rFRdot;  /* rFR */
     const real_t out13_ = nud_x0;  /* V0x */
     const real_t out14_ = nud_x1;  /* dFLdot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -1524,13 +1520,14 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t out25_ = lambdaF0_11;  /* lambda11 */
     const real_t out26_ = 0;  /* lambda12 */
     const real_t out27_ = lam_w0;  /* lambda13 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_ + out27_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -1804,7 +1801,11 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     energy[0] = out0_;
     energy[1] = out1_;
     energy[2] = out2_;
@@ -2058,11 +2059,13 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t out15_ = fr_vPy;  /* cv_fr_y */
     const real_t out16_ = fr_vPz;  /* cv_fr_z */
     const real_t out17_ = ackermann_vphi;  /* cv_ackermann_phi */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     holonomic[2] = out2_;
@@ -2261,13 +2264,14 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t out22_ = 0;
     const real_t out23_ = 0;
     const real_t out24_ = dfree10_ackermann_phi;
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     holonomic[2] = out2_;
@@ -2548,16 +2552,15 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t out34_ = v_dFRdot;  /* dFRdot */
     const real_t out35_ = v_rFLdot;  /* rFLdot */
     const real_t out36_ = v_rFRdot;  /* rFRdot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
-out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
-out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
-out36_ - out36_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
+            out32_ + out33_ + out34_ + out35_ + out36_;
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;

@@ -171,13 +171,14 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t out24_ = pc_10;  /* pc_10 */
     const real_t out25_ = pc_11;  /* pc_11 */
     const real_t out26_ = pc_12;  /* pc_12 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -400,9 +401,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -630,10 +634,12 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t out10_ = lam_w1;  /* lambda2 */
     const real_t out11_ = lam_u2;  /* lambda3 */
     const real_t out12_ = lam_w3;  /* lambda4 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -739,7 +745,11 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     energy[0] = out0_;
     energy[1] = out1_;
     energy[2] = out2_;
@@ -842,8 +852,11 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t out4_ = blade_vP1;  /* cv_blade_lateral */
     const real_t out5_ = left_vP0;  /* cv_left_normal */
     const real_t out6_ = right_vP0;  /* cv_right_normal */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     holonomic[2] = out2_;
@@ -901,9 +914,12 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t out9_ = 1;
     const real_t out10_ = dpitch_right_height;
     const real_t out11_ = droll_right_height;
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     holonomic[2] = out2_;
@@ -1032,11 +1048,13 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t out14_ = v_Omega0x;  /* Omega0x */
     const real_t out15_ = v_Omega0y;  /* Omega0y */
     const real_t out16_ = x_Omega0z;  /* Omega0z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_;
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;

@@ -133,9 +133,12 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t out9_ = pc_2;  /* pc_2 */
     const real_t out10_ = pc_3;  /* pc_3 */
     const real_t out11_ = pc_4;  /* pc_4 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -272,9 +275,12 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
     const real_t out9_ = nud_x2;  /* Omega0z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -422,10 +428,12 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t out10_ = res0;  /* lambda1 */
     const real_t out11_ = res1;  /* lambda2 */
     const real_t out12_ = res2;  /* lambda3 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -492,7 +500,11 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     energy[0] = out0_;
     energy[1] = out1_;
     energy[2] = out2_;
@@ -550,7 +562,11 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t out1_ = rim_vPx;  /* cv_rim_x */
     const real_t out2_ = rim_vPy;  /* cv_rim_y */
     const real_t out3_ = rim_vPz;  /* cv_rim_z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     velocity[0] = out1_;
     velocity[1] = out2_;
@@ -591,7 +607,11 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     const real_t out0_ = rim_height;  /* height_rim */
     const real_t out1_ = 1;
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     jacobian[0] = out1_;
     return ROLLING_DISC_OK;
@@ -676,10 +696,12 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t out13_ = x_Omega0x;  /* Omega0x */
     const real_t out14_ = x_Omega0y;  /* Omega0y */
     const real_t out15_ = x_Omega0z;  /* Omega0z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;

@@ -248,20 +248,17 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t out50_ = pc_25;  /* pc_25 */
     const real_t out51_ = pc_26;  /* pc_26 */
     const real_t out52_ = pc_27;  /* pc_27 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
-out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
-out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
-out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
-out40_ - out40_ == 0 && out41_ - out41_ == 0 && out42_ - out42_ == 0 && out43_ - out43_ == 0 &&
-out44_ - out44_ == 0 && out45_ - out45_ == 0 && out46_ - out46_ == 0 && out47_ - out47_ == 0 &&
-out48_ - out48_ == 0 && out49_ - out49_ == 0 && out50_ - out50_ == 0 && out51_ - out51_ == 0 &&
-out52_ - out52_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
+            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
+            out40_ + out41_ + out42_ + out43_ + out44_ + out45_ + out46_ + out47_ +
+            out48_ + out49_ + out50_ + out51_ + out52_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -740,10 +737,12 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t out11_ = nud_x1;  /* psidot */
     const real_t out12_ = nud_x2;  /* phifdot */
     const real_t out13_ = nud_x3;  /* phibdot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -1214,11 +1213,13 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t out17_ = lam_u2;  /* lambda4 */
     const real_t out18_ = lam_u1;  /* lambda5 */
     const real_t out19_ = 0;  /* lambda6 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -1469,7 +1470,11 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     energy[0] = out0_;
     energy[1] = out1_;
     energy[2] = out2_;
@@ -1700,9 +1705,12 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t out7_ = back_skate_vP0;  /* cv_back_skate_normal */
     const real_t out8_ = back_skate_vP1;  /* cv_back_skate_lateral */
     const real_t out9_ = back_side_vP0;  /* cv_back_side_normal */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     holonomic[2] = out2_;
@@ -1794,10 +1802,12 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t out13_ = 1;
     const real_t out14_ = dpitch_back_side_height;
     const real_t out15_ = droll_back_side_height;
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     holonomic[2] = out2_;
@@ -2052,12 +2062,13 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t out19_ = x_psidot;  /* psidot */
     const real_t out20_ = x_phifdot;  /* phifdot */
     const real_t out21_ = x_phibdot;  /* phibdot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;

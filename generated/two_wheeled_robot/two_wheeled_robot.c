@@ -234,17 +234,16 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t out39_ = pc_17;  /* pc_17 */
     const real_t out40_ = pc_18;  /* pc_18 */
     const real_t out41_ = pc_19;  /* pc_19 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0 && out23_ - out23_ == 0 &&
-out24_ - out24_ == 0 && out25_ - out25_ == 0 && out26_ - out26_ == 0 && out27_ - out27_ == 0 &&
-out28_ - out28_ == 0 && out29_ - out29_ == 0 && out30_ - out30_ == 0 && out31_ - out31_ == 0 &&
-out32_ - out32_ == 0 && out33_ - out33_ == 0 && out34_ - out34_ == 0 && out35_ - out35_ == 0 &&
-out36_ - out36_ == 0 && out37_ - out37_ == 0 && out38_ - out38_ == 0 && out39_ - out39_ == 0 &&
-out40_ - out40_ == 0 && out41_ - out41_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
+            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
+            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
+            out40_ + out41_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     pw[0] = out0_;
     pw[1] = out1_;
     pw[2] = out2_;
@@ -522,9 +521,12 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t out9_ = nud_x0;  /* Omega0y */
     const real_t out10_ = nud_x1;  /* rLdot */
     const real_t out11_ = nud_x2;  /* rRdot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -798,11 +800,13 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t out15_ = lam_w2;  /* lambda4 */
     const real_t out16_ = 0;  /* lambda5 */
     const real_t out17_ = -lam_w4;  /* lambda6 */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     xdot[0] = out0_;
     xdot[1] = out1_;
     xdot[2] = out2_;
@@ -929,7 +933,11 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     energy[0] = out0_;
     energy[1] = out1_;
     energy[2] = out2_;
@@ -1039,8 +1047,11 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t out5_ = right_vPx;  /* cv_right_x */
     const real_t out6_ = right_vPy;  /* cv_right_y */
     const real_t out7_ = right_vPz;  /* cv_right_z */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     velocity[0] = out2_;
@@ -1120,8 +1131,11 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t out3_ = droll_left_height;
     const real_t out4_ = 1;
     const real_t out5_ = droll_right_height;
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     holonomic[0] = out0_;
     holonomic[1] = out1_;
     jacobian[0] = out2_;
@@ -1257,12 +1271,13 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t out20_ = v_Omega0z;  /* Omega0z */
     const real_t out21_ = x_rLdot;  /* rLdot */
     const real_t out22_ = x_rRdot;  /* rRdot */
-    if (!(out0_ - out0_ == 0 && out1_ - out1_ == 0 && out2_ - out2_ == 0 && out3_ - out3_ == 0 &&
-out4_ - out4_ == 0 && out5_ - out5_ == 0 && out6_ - out6_ == 0 && out7_ - out7_ == 0 &&
-out8_ - out8_ == 0 && out9_ - out9_ == 0 && out10_ - out10_ == 0 && out11_ - out11_ == 0 &&
-out12_ - out12_ == 0 && out13_ - out13_ == 0 && out14_ - out14_ == 0 && out15_ - out15_ == 0 &&
-out16_ - out16_ == 0 && out17_ - out17_ == 0 && out18_ - out18_ == 0 && out19_ - out19_ == 0 &&
-out20_ - out20_ == 0 && out21_ - out21_ == 0 && out22_ - out22_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
+            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
+            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
     y[0] = out0_;
     y[1] = out1_;
     y[2] = out2_;
