@@ -71,7 +71,7 @@ def bench_model(path):
     return {"model": model.name, "generation_s": t_gen, "generation_and_compile_s": t_gen + t_cc,
             "stages_s": stages, "ops_after_cse": gen.meta["ops"], "ops_before_cse": gen.meta["ops_before_cse"],
             "rhs_ops_by_section": gen.meta["section_ops"]["rhs"],
-            "c": timing}
+            "c": timing, "generated": gen}
 
 
 def peer_state(cm, x):
@@ -102,6 +102,9 @@ def peer_state(cm, x):
     return q + u, {"steer_acc": ydd[iy["steer"]], "roll_acc": ydd[iy["roll"]]}
 
 
+COMMON_STATE = {"V0y": 4.6, "Omega0y": 0.5, "roll": 0.1, "r1": 0.1, "r1dot": 0.2}   # both bicycles, side by side
+
+
 def bench_peer(bike_cm):
     sys.path.insert(0, str(ROOT / "bench"))
     import peer_kane
@@ -118,7 +121,7 @@ def bench_peer(bike_cm):
         subprocess.run([CC, "-O2", "-std=c99", str(ROOT / "bench" / "peer_harness.c"), str(Path(tmp) / "peer.o"),
                         "-lm", "-o", str(exe)], check=True)
         values = peer_kane.benchmark_values(bench)
-        x = bike_cm.initial_state({"V0y": 4.6, "Omega0y": 0.5, "roll": 0.1, "r1": 0.1, "r1dot": 0.2})
+        x = bike_cm.initial_state(COMMON_STATE)
         xp, ours = peer_state(bike_cm, x)
         args = [repr(float(v)) for v in xp] + [repr(float(values[n])) for n in info["params"]]
         timing = json.loads(subprocess.run([str(exe), *args], capture_output=True, text=True, check=True).stdout)
@@ -153,13 +156,21 @@ def main():
         print("    ops after CSE: " + ", ".join(f"{k} {v}" for k, v in r["ops_after_cse"].items()))
     peer = results["peer"]
     ours = next(r for r in results["models"] if r["model"] == "bicycle_benchmark")
+    # the side-by-side timings start both bicycles from the same state (the peer's harness's)
+    ours["c_common_state"] = time_c(ours["generated"], bike.initial_state(COMMON_STATE))
+    for r in results["models"]:
+        r.pop("generated")
     print("\nbicycle_benchmark rhs, operations after CSE by section of the derivation:")
     for name, n in sorted(ours["rhs_ops_by_section"].items(), key=lambda kv: (-kv[1], kv[0])):
         print(f"  {n:5d}  {name}")
+    side = ours["c_common_state"]
     ratios = {
         "rhs_ops_mmsgen_over_peer": ours["ops_after_cse"]["rhs"] / peer["ops_rhs"],
-        "rhs_ns_mmsgen_over_peer": ours["c"]["rhs_ns"][1] / peer["c"]["rhs_ns"][1],
-        "sim5s_rk4_mmsgen_over_peer": ours["c"]["sim5s_rk4_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
+        "rhs_ns_mmsgen_over_peer": side["rhs_ns"][1] / peer["c"]["rhs_ns"][1],
+        "rk4_step_ns_mmsgen_over_peer": side["rk4_step_ns"][1] / peer["c"]["rk4_step_ns"][1],
+        "sim5s_rk4_same_loop_mmsgen_over_peer": side["sim5s_rk4_plain_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
+        "sim5s_rk4_projected_mmsgen_over_peer": side["sim5s_rk4_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
+        "sim5s_abm_projected_mmsgen_over_peer_rk4": side["sim5s_abm_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
         "generation_and_compile_mmsgen_over_peer": ours["generation_and_compile_s"] / peer["generation_and_compile_s"],
     }
     results["ratios"] = ratios
@@ -170,6 +181,9 @@ def main():
           f"rhs with the LU {peer['ops_rhs']} ops")
     print(f"    rhs {peer['c']['rhs_ns'][1]:.1f} ns, RK4 step {peer['c']['rk4_step_ns'][1]:.1f} ns, "
           f"5 s RK4 at 5 ms {peer['c']['sim5s_rk4_ms'][1]:.3f} ms")
+    print(f"mmsgen bicycle from the same state: rhs {side['rhs_ns'][1]:.1f} ns, RK4 step (projected) "
+          f"{side['rk4_step_ns'][1]:.1f} ns, 5 s at 5 ms: RK4 in the peer's loop {side['sim5s_rk4_plain_ms'][1]:.3f} ms, "
+          f"projected RK4 {side['sim5s_rk4_ms'][1]:.3f} ms, projected predictor-corrector {side['sim5s_abm_ms'][1]:.3f} ms")
     a = peer["rhs_agreement"]
     print(f"    agreement at a common state: steer acc {a['steer_acc_mmsgen']:.9f} vs {a['steer_acc_peer']:.9f}, "
           f"roll acc {a['roll_acc_mmsgen']:.9f} vs {a['roll_acc_peer']:.9f}")

@@ -313,7 +313,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         k0 += n_rows
     lambdas = [scope.let(f"lambdaF0_{i + 1}", e) for i, e in enumerate(lambdas)]
     # reconstruction (14): quaternion and position rates
-    qdot = [e / 2 for e in quat_mul(q, [0] + list(Omega0))]
+    half = scope.lets("half_Omega0", [w / 2 for w in Omega0], "xyz")   # exact: halving rounds nothing
+    qdot = list(quat_mul(q, [0] + list(half)))
     posdot = S.matvec(Re0, v[0:3])
     xdot = list(qdot) + list(posdot) + v[6:] + reduced.nu_dot
     stage("reduction")

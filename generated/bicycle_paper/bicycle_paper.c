@@ -612,7 +612,7 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1141 before CSE, 880 after. */
+ * Operations: 1132 before CSE, 878 after. */
 int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
     const real_t x_quat_w = x[0];
@@ -1028,35 +1028,34 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t67 = (0.5)*x_quat_y;
-    const real_t t68 = (0.5)*v_Omega0x;
-    const real_t t69 = (0.5)*x_quat_z;
-    const real_t t70 = (0.5)*x_Omega0y;
-    const real_t t71 = (0.5)*v_Omega0z;
-    const real_t t72 = x_quat_x*t5;
-    const real_t t73 = 2*t11;
-    const real_t t74 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t t67 = x_quat_x*t5;
+    const real_t t68 = 2*t11;
+    const real_t t69 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t74 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t74 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t69 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t69 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t67 - x_quat_x*t68 - t69*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t69 + x_quat_w*t68 + t67*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t70 - x_quat_x*t71 + x_quat_z*t68;  /* quat_y */
-    const real_t out3_ = x_quat_w*t71 + x_quat_x*t70 - t67*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t73) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t72);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t72) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t73 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t68) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t67);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t67) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t68 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */
@@ -1087,7 +1086,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1295 before CSE, 1007 after. */
+ * Operations: 1286 before CSE, 1005 after. */
 int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1514,6 +1513,10 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
@@ -1543,35 +1546,30 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t lambdaF0_1 = b1_R000*lam_w5 + b1_R001*lam_u3 + b1_R002*lam_u4;
     const real_t lambdaF0_2 = b1_R010*lam_w5 + b1_R011*lam_u3 + b1_R012*lam_u4;
     const real_t lambdaF0_3 = t75;
-    const real_t t76 = (0.5)*x_quat_y;
-    const real_t t77 = (0.5)*v_Omega0x;
-    const real_t t78 = (0.5)*x_quat_z;
-    const real_t t79 = (0.5)*x_Omega0y;
-    const real_t t80 = (0.5)*v_Omega0z;
-    const real_t t81 = x_quat_x*t5;
-    const real_t t82 = 2*t11;
-    const real_t t83 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
+    const real_t t76 = x_quat_x*t5;
+    const real_t t77 = 2*t11;
+    const real_t t78 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t83 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t83 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t78 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    if (!(t78 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t76 - x_quat_x*t77 - t78*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t78 + x_quat_w*t77 + t76*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t79 - x_quat_x*t80 + x_quat_z*t77;  /* quat_y */
-    const real_t out3_ = x_quat_w*t80 + x_quat_x*t79 - t76*v_Omega0x;  /* quat_z */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t82) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t81);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t81) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t82 + 1);  /* pos_z */
+    const real_t out5_ = x_V0y*(-t3 - t77) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t76);  /* pos_y */
+    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t76) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t77 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = v_r2dot;  /* r2 */
     const real_t out9_ = v_r3dot;  /* r3 */

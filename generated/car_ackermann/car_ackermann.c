@@ -428,7 +428,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1293 before CSE, 1020 after. */
+ * Operations: 1284 before CSE, 1018 after. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[0];
@@ -886,14 +886,13 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t73 = (0.5)*v_Omega0x;
-    const real_t t74 = (0.5)*x_quat_y;
-    const real_t t75 = (0.5)*x_quat_z;
-    const real_t t76 = (0.5)*x_quat_w;
-    const real_t t77 = (0.5)*x_quat_x;
-    const real_t t78 = x_quat_z*t0;
-    const real_t t79 = 2*t11;
-    const real_t t80 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t t73 = x_quat_z*t0;
+    const real_t t74 = 2*t11;
+    const real_t t75 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
@@ -905,19 +904,19 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t80 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(t75 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t80 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(t75 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
     if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t73 - t74*v_Omega0y - t75*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t73 + t74*v_Omega0z - t75*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t73 + t76*v_Omega0y - t77*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t73 + t76*v_Omega0z + t77*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t79 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t78) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t78) + v_V0y*(-t7 - t79 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t74 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t73) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t73) + v_V0y*(-t7 - t74 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = v_rRLdot;  /* rRL */
     const real_t out8_ = v_rRRdot;  /* rRR */
@@ -953,7 +952,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1498 before CSE, 1197 after. */
+ * Operations: 1489 before CSE, 1195 after. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1419,6 +1418,10 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
     const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
@@ -1466,14 +1469,9 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t lambdaF0_8 = t86;
     const real_t lambdaF0_10 = c4*lam_w1;
     const real_t lambdaF0_11 = t85;
-    const real_t t87 = (0.5)*v_Omega0x;
-    const real_t t88 = (0.5)*x_quat_y;
-    const real_t t89 = (0.5)*x_quat_z;
-    const real_t t90 = (0.5)*x_quat_w;
-    const real_t t91 = (0.5)*x_quat_x;
-    const real_t t92 = x_quat_z*t0;
-    const real_t t93 = 2*t11;
-    const real_t t94 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
+    const real_t t87 = x_quat_z*t0;
+    const real_t t88 = 2*t11;
+    const real_t t89 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
@@ -1485,19 +1483,19 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t94 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(t89 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t94 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(t89 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
     if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t87 - t88*v_Omega0y - t89*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t87 + t88*v_Omega0z - t89*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t87 + t90*v_Omega0y - t91*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t87 + t90*v_Omega0z + t91*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t9 - t93) + v_V0y*(2*x_quat_x*x_quat_y - t92) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t92) + v_V0y*(-t7 - t93 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t88 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t87) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t87) + v_V0y*(-t7 - t88 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = v_rRLdot;  /* rRL */
     const real_t out8_ = v_rRRdot;  /* rRR */

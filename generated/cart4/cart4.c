@@ -462,7 +462,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 911 before CSE, 640 after. */
+ * Operations: 902 before CSE, 638 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -842,12 +842,11 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t63 = (0.5)*v_Omega0x;
-    const real_t t64 = (0.5)*x_quat_y;
-    const real_t t65 = (0.5)*x_quat_z;
-    const real_t t66 = (0.5)*x_quat_w;
-    const real_t t67 = (0.5)*x_quat_x;
-    const real_t t68 = 1 - CART4_TOL_PIVOT2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t t63 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -856,20 +855,20 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t68 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t63 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t68 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t63 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t63 - t64*v_Omega0y - t65*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t63 + t64*v_Omega0z - t65*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t63 + t66*v_Omega0y - t67*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t63 + t66*v_Omega0z + t67*v_Omega0y;  /* quat_z */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
     const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
@@ -905,7 +904,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1063 before CSE, 764 after. */
+ * Operations: 1054 before CSE, 762 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1290,6 +1289,10 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
@@ -1327,12 +1330,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lam_u3 = -lam_u4*lu_L4_3 - lam_u5*lu_L5_3 - lam_u6*lu_L6_3 + lam_w3;
     const real_t lam_u2 = -lam_u6*lu_L6_2 + lam_w2;
     const real_t lam_u1 = -lam_u3 + res0;
-    const real_t t73 = (0.5)*v_Omega0x;
-    const real_t t74 = (0.5)*x_quat_y;
-    const real_t t75 = (0.5)*x_quat_z;
-    const real_t t76 = (0.5)*x_quat_w;
-    const real_t t77 = (0.5)*x_quat_x;
-    const real_t t78 = 1 - CART4_TOL_PIVOT2;
+    const real_t t73 = 1 - CART4_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
@@ -1341,20 +1339,20 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t78 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t73 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t78 > 0)) return CART4_ERR_SINGULAR;
+    if (!(t73 > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     if (!(nud_D1 > 0)) return CART4_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t73 - t74*v_Omega0y - t75*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t73 + t74*v_Omega0z - t75*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t73 + t76*v_Omega0y - t77*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t73 + t76*v_Omega0z + t77*v_Omega0y;  /* quat_z */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
     const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */

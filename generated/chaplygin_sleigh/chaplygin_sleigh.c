@@ -211,7 +211,7 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 467 before CSE, 335 after. */
+ * Operations: 458 before CSE, 335 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[0];
@@ -377,11 +377,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t32 = (0.5)*x_Omega0z;
-    const real_t t33 = (0.5)*v_Omega0x;
-    const real_t t34 = (0.5)*v_Omega0y;
-    const real_t t35 = x_quat_z*t0;
-    const real_t t36 = 2*t11;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t32 = x_quat_z*t0;
+    const real_t t33 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -392,12 +393,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t33 - x_quat_y*t34 - x_quat_z*t32;  /* quat_w */
-    const real_t out1_ = x_quat_w*t33 + x_quat_y*t32 - x_quat_z*t34;  /* quat_x */
-    const real_t out2_ = x_quat_w*t34 - x_quat_x*t32 + x_quat_z*t33;  /* quat_y */
-    const real_t out3_ = x_quat_w*t32 + x_quat_x*t34 - x_quat_y*t33;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t36 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t35) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t35) + v_V0y*(-t36 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t33 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t32) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + v_V0y*(-t33 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
@@ -421,7 +422,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 527 before CSE, 385 after. */
+ * Operations: 518 before CSE, 385 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -591,6 +592,10 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
@@ -606,11 +611,8 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t lam_w3 = lu_inv3*(-lam_w2*left_C0_3 + res2);
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0 - lam_w1*lu_L1_0 - lam_w3*lu_L3_0;
-    const real_t t36 = (0.5)*x_Omega0z;
-    const real_t t37 = (0.5)*v_Omega0x;
-    const real_t t38 = (0.5)*v_Omega0y;
-    const real_t t39 = x_quat_z*t0;
-    const real_t t40 = 2*t11;
+    const real_t t36 = x_quat_z*t0;
+    const real_t t37 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
@@ -621,12 +623,12 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t37 - x_quat_y*t38 - x_quat_z*t36;  /* quat_w */
-    const real_t out1_ = x_quat_w*t37 + x_quat_y*t36 - x_quat_z*t38;  /* quat_x */
-    const real_t out2_ = x_quat_w*t38 - x_quat_x*t36 + x_quat_z*t37;  /* quat_y */
-    const real_t out3_ = x_quat_w*t36 + x_quat_x*t38 - x_quat_y*t37;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t40 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t39) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t39) + v_V0y*(-t40 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t37 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t36) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t36) + v_V0y*(-t37 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */

@@ -156,7 +156,7 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 207 before CSE, 158 after. */
+ * Operations: 201 before CSE, 157 after. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     const real_t x_quat_w = x[0];
@@ -250,27 +250,28 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t nud_x2 = -fr2*nud_Dinv2;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    const real_t t18 = (0.5)*x_Omega0x;
-    const real_t t19 = (0.5)*x_Omega0y;
-    const real_t t20 = x_quat_z*t0;
-    const real_t t21 = 2*t11;
-    const real_t t22 = 1 - ROLLING_DISC_TOL_PIVOT2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t t18 = x_quat_z*t0;
+    const real_t t19 = 2*t11;
+    const real_t t20 = 1 - ROLLING_DISC_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t22 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t22 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t22 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t20 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t20 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t20 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
     if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
     if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t18 - x_quat_y*t19;  /* quat_w */
-    const real_t out1_ = x_quat_w*t18 - x_quat_z*t19;  /* quat_x */
-    const real_t out2_ = x_quat_w*t19 + x_quat_z*t18;  /* quat_y */
-    const real_t out3_ = (0.5)*x_Omega0y*x_quat_x - x_quat_y*t18;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t21 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t20) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t20) + v_V0y*(-t21 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t19 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t18) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t18) + v_V0y*(-t19 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
@@ -296,7 +297,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 227 before CSE, 172 after. */
+ * Operations: 221 before CSE, 171 after. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -393,6 +394,9 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t nud_x2 = -fr2*nud_Dinv2;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
     const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
@@ -400,27 +404,25 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t res0 = aD0*p_m + t18;
     const real_t res1 = aD1*p_m + t19;
     const real_t res2 = aD2*p_m + t20;
-    const real_t t21 = (0.5)*x_Omega0x;
-    const real_t t22 = (0.5)*x_Omega0y;
-    const real_t t23 = x_quat_z*t0;
-    const real_t t24 = 2*t11;
-    const real_t t25 = 1 - ROLLING_DISC_TOL_PIVOT2;
+    const real_t t21 = x_quat_z*t0;
+    const real_t t22 = 2*t11;
+    const real_t t23 = 1 - ROLLING_DISC_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t25 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t25 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t25 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t23 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t23 > 0)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!(t23 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
     if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
     if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t21 - x_quat_y*t22;  /* quat_w */
-    const real_t out1_ = x_quat_w*t21 - x_quat_z*t22;  /* quat_x */
-    const real_t out2_ = x_quat_w*t22 + x_quat_z*t21;  /* quat_y */
-    const real_t out3_ = (0.5)*x_Omega0y*x_quat_x - x_quat_y*t21;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t24 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t23) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t23) + v_V0y*(-t24 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t22 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t21) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t21) + v_V0y*(-t22 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */

@@ -317,7 +317,7 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1027 before CSE, 843 after. */
+ * Operations: 1018 before CSE, 841 after. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     const real_t x_quat_w = x[0];
@@ -702,13 +702,12 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
-    const real_t t56 = (0.5)*v_Omega0x;
-    const real_t t57 = (0.5)*x_quat_y;
-    const real_t t58 = (0.5)*x_quat_z;
-    const real_t t59 = (0.5)*x_quat_w;
-    const real_t t60 = (0.5)*x_quat_x;
-    const real_t t61 = x_quat_z*t0;
-    const real_t t62 = 2*t11;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t t56 = x_quat_z*t0;
+    const real_t t57 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -723,12 +722,12 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t56 - t57*v_Omega0y - t58*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t56 + t57*v_Omega0z - t58*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t56 + t59*v_Omega0y - t60*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t56 + t59*v_Omega0z + t60*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t62 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t61) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t61) + v_V0y*(-t62 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t57 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t56) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t56) + v_V0y*(-t57 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
@@ -762,7 +761,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1138 before CSE, 941 after. */
+ * Operations: 1129 before CSE, 939 after. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1152,6 +1151,10 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = H0_z1*nud_x0 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H2_z0*nud_x2 + Hd_z0;
@@ -1172,13 +1175,8 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2 - lam_w4*lu_L4_2;
     const real_t lam_u1 = -lam_u2*lu_L2_1 - lam_u3*lu_L3_1 + lam_w1 - lam_w4*lu_L4_1;
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 - lam_u3*lu_L3_0 + lam_w0 - lam_w4*lu_L4_0;
-    const real_t t61 = (0.5)*v_Omega0x;
-    const real_t t62 = (0.5)*x_quat_y;
-    const real_t t63 = (0.5)*x_quat_z;
-    const real_t t64 = (0.5)*x_quat_w;
-    const real_t t65 = (0.5)*x_quat_x;
-    const real_t t66 = x_quat_z*t0;
-    const real_t t67 = 2*t11;
+    const real_t t61 = x_quat_z*t0;
+    const real_t t62 = 2*t11;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
@@ -1193,12 +1191,12 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
-    const real_t out0_ = -x_quat_x*t61 - t62*v_Omega0y - t63*v_Omega0z;  /* quat_w */
-    const real_t out1_ = x_quat_w*t61 + t62*v_Omega0z - t63*v_Omega0y;  /* quat_x */
-    const real_t out2_ = x_quat_z*t61 + t64*v_Omega0y - t65*v_Omega0z;  /* quat_y */
-    const real_t out3_ = -x_quat_y*t61 + t64*v_Omega0z + t65*v_Omega0y;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t67 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t66) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t66) + v_V0y*(-t67 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t62 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t61) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t61) + v_V0y*(-t62 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */

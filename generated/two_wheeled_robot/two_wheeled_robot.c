@@ -291,7 +291,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 580 before CSE, 463 after. */
+ * Operations: 571 before CSE, 461 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[0];
@@ -490,31 +490,30 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    const real_t t27 = (0.5)*x_quat_y;
-    const real_t t28 = (0.5)*v_Omega0x;
-    const real_t t29 = (0.5)*x_quat_z;
-    const real_t t30 = (0.5)*x_Omega0y;
-    const real_t t31 = (0.5)*v_Omega0z;
-    const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2*t11;
-    const real_t t34 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t t27 = x_quat_z*t0;
+    const real_t t28 = 2*t11;
+    const real_t t29 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t27 - x_quat_x*t28 - t29*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t29 + x_quat_w*t28 + t27*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t30 - x_quat_x*t31 + x_quat_z*t28;  /* quat_y */
-    const real_t out3_ = x_quat_w*t31 + x_quat_x*t30 - t27*v_Omega0x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t33 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t32) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t32) + v_V0y*(-t33 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t28 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t27) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t27) + v_V0y*(-t28 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
@@ -544,7 +543,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 658 before CSE, 529 after. */
+ * Operations: 649 before CSE, 527 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -748,6 +747,10 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*v_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -763,31 +766,26 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t lam_w4 = lu_inv4*(-p_d*res2 - left_Py*res1 + res3);
     const real_t lam_u3 = -lam_w4 - res2;
     const real_t lam_u1 = -lam_w2 + res0;
-    const real_t t32 = (0.5)*x_quat_y;
-    const real_t t33 = (0.5)*v_Omega0x;
-    const real_t t34 = (0.5)*x_quat_z;
-    const real_t t35 = (0.5)*x_Omega0y;
-    const real_t t36 = (0.5)*v_Omega0z;
-    const real_t t37 = x_quat_z*t0;
-    const real_t t38 = 2*t11;
-    const real_t t39 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
+    const real_t t32 = x_quat_z*t0;
+    const real_t t33 = 2*t11;
+    const real_t t34 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
     /* singular states are reported, never returned as NaN */
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t39 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t39 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t39 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    const real_t out0_ = -x_Omega0y*t32 - x_quat_x*t33 - t34*v_Omega0z;  /* quat_w */
-    const real_t out1_ = -x_Omega0y*t34 + x_quat_w*t33 + t32*v_Omega0z;  /* quat_x */
-    const real_t out2_ = x_quat_w*t35 - x_quat_x*t36 + x_quat_z*t33;  /* quat_y */
-    const real_t out3_ = x_quat_w*t36 + x_quat_x*t35 - t32*v_Omega0x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t38 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t37) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t37) + v_V0y*(-t38 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = v_V0x*(-t33 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t32) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t32) + v_V0y*(-t33 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */

@@ -52,6 +52,7 @@ SECTIONS = [   # in the order the data flows: configuration first, then velociti
     (r"^(MH|g)\d", "M H and F - tau"),
     (r"^(Mr|fr)\d", "projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16)"),
     (r"^nud_", "reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13)"),
+    (r"^half_Omega0", "reconstruction (14): half the rotation rate, for the quaternion's rate"),
     (r"^(aD|res)\d|^lam", "Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)"),
     (r"^(T|V)$", "energy"),
     (r"^d(height|pitch|roll|free\d+)_", "derivatives of the holonomic residuals along the free coordinates"),
