@@ -14,6 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -36,14 +38,22 @@ def machine():
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "cc": cc}
 
 
+def build_harness(gen, exe):
+    cmd = [CC, "-O2", "-std=c99", f"-DMODEL={gen.prefix}", f"-DPFX={c_identifier_upper(gen.prefix)}",
+           f"-I{gen.directory}", str(ROOT / "bench" / "harness.c"), str(gen.source), "-lm", "-o", str(exe)]
+    subprocess.run(cmd, check=True)
+
+
+def run_harness(exe, args):
+    return json.loads(subprocess.run([str(exe), *[repr(float(v)) for v in args]], check=True,
+                                     capture_output=True, text=True).stdout)
+
+
 def time_c(gen, x0):
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "harness"
-        cmd = [CC, "-O2", "-std=c99", f"-DMODEL={gen.prefix}", f"-DPFX={c_identifier_upper(gen.prefix)}",
-               f"-I{gen.directory}", str(ROOT / "bench" / "harness.c"), str(gen.source), "-lm", "-o", str(exe)]
-        subprocess.run(cmd, check=True)
-        out = subprocess.run([str(exe), *[repr(float(v)) for v in x0]], check=True, capture_output=True, text=True)
-        return json.loads(out.stdout)
+        build_harness(gen, exe)
+        return run_harness(exe, x0)
 
 
 def bench_model(path):
@@ -105,7 +115,10 @@ def peer_state(cm, x):
 COMMON_STATE = {"V0y": 4.6, "Omega0y": 0.5, "roll": 0.1, "r1": 0.1, "r1dot": 0.2}   # both bicycles, side by side
 
 
-def bench_peer(bike_cm):
+ROUNDS = 5   # the two bicycles are timed in turn, so that a change of load on the machine hits both
+
+
+def bench_peer(bike_cm, bike_gen):
     sys.path.insert(0, str(ROOT / "bench"))
     import peer_kane
     bench = json.loads((ROOT.parent / "shared" / "reference" / "meijaard2007.json").read_text())["parameters"]
@@ -123,9 +136,16 @@ def bench_peer(bike_cm):
         values = peer_kane.benchmark_values(bench)
         x = bike_cm.initial_state(COMMON_STATE)
         xp, ours = peer_state(bike_cm, x)
-        args = [repr(float(v)) for v in xp] + [repr(float(values[n])) for n in info["params"]]
-        timing = json.loads(subprocess.run([str(exe), *args], capture_output=True, text=True, check=True).stdout)
+        args = list(xp) + [values[n] for n in info["params"]]
+        ours_exe = Path(tmp) / "ours"
+        build_harness(bike_gen, ours_exe)
+        rounds = []
+        for _ in range(ROUNDS):
+            rounds.append({"mmsgen": run_harness(ours_exe, x), "peer": run_harness(exe, args)})
+    timing = rounds[len(rounds) // 2]["peer"]
     xdot = timing.pop("xdot")
+    for r in rounds:
+        r["peer"].pop("xdot", None)
     agreement = {"state": {"roll": 0.1, "steer": -0.1, "V0y": 4.6, "Omega0y": 0.5, "r1dot": 0.2},
                  "steer_acc_mmsgen": ours["steer_acc"], "steer_acc_peer": xdot[8],
                  "roll_acc_mmsgen": ours["roll_acc"], "roll_acc_peer": xdot[5],
@@ -137,15 +157,34 @@ def bench_peer(bike_cm):
     info["generation_and_compile_s"] = t_gen + info["timings_s"]["compile (gcc -O2)"]
     info["c"] = timing
     info["rhs_agreement"] = agreement
+    info["side_by_side_rounds"] = rounds
     return info
+
+
+def side_by_side(rounds):
+    """Medians over the rounds of each figure, and of the per-round ratios mmsgen / peer."""
+    def med(values):
+        return float(np.median(values))
+    ours = {k: med([r["mmsgen"][k][1] for r in rounds]) for k in
+            ("rhs_ns", "rk4_step_ns", "sim5s_rk4_plain_ms", "sim5s_rk4_ms", "sim5s_abm_ms")}
+    peer = {k: med([r["peer"][k][1] for r in rounds]) for k in ("rhs_ns", "rk4_step_ns", "sim5s_rk4_ms")}
+    def ratio(a, b):
+        values = [r["mmsgen"][a][1] / r["peer"][b][1] for r in rounds]
+        return {"median": med(values), "min": min(values), "max": max(values)}
+    ratios = {"rhs_ns": ratio("rhs_ns", "rhs_ns"), "rk4_step_ns": ratio("rk4_step_ns", "rk4_step_ns"),
+              "sim5s_rk4_same_loop": ratio("sim5s_rk4_plain_ms", "sim5s_rk4_ms"),
+              "sim5s_rk4_projected": ratio("sim5s_rk4_ms", "sim5s_rk4_ms"),
+              "sim5s_abm_projected_against_peer_rk4": ratio("sim5s_abm_ms", "sim5s_rk4_ms")}
+    return ours, peer, ratios
 
 
 def main():
     models = sorted((ROOT / "models").glob("*.yaml"))
     results = {"machine": machine(), "models": [bench_model(m) for m in models]}
     model = api.load(ROOT / "models" / "bicycle_benchmark.yaml")
-    bike = api.compile(api.generate(model), model)
-    results["peer"] = bench_peer(bike)
+    bike_gen = api.generate(model)
+    bike = api.compile(bike_gen, model)
+    results["peer"] = bench_peer(bike, bike_gen)
     print(f"machine: {results['machine']['cpu']} ({results['machine']['cores']} cores), {results['machine']['cc']}")
     print(f"{'model':22s} {'gen+cc s':>9s} {'rhs ops':>8s} {'rhs ns':>8s} {'rk4 ns':>8s} {'5 s abm ms':>11s} {'5 s rk4 ms':>11s}")
     for r in results["models"]:
@@ -156,21 +195,22 @@ def main():
         print("    ops after CSE: " + ", ".join(f"{k} {v}" for k, v in r["ops_after_cse"].items()))
     peer = results["peer"]
     ours = next(r for r in results["models"] if r["model"] == "bicycle_benchmark")
-    # the side-by-side timings start both bicycles from the same state (the peer's harness's)
-    ours["c_common_state"] = time_c(ours["generated"], bike.initial_state(COMMON_STATE))
+    # the side-by-side timings start both bicycles from the same state, in alternating rounds
+    side, peer_side, timed = side_by_side(peer.pop("side_by_side_rounds"))
+    results["side_by_side"] = {"state": COMMON_STATE, "rounds": ROUNDS, "mmsgen": side, "peer": peer_side,
+                               "ratios_mmsgen_over_peer": timed}
     for r in results["models"]:
         r.pop("generated")
     print("\nbicycle_benchmark rhs, operations after CSE by section of the derivation:")
     for name, n in sorted(ours["rhs_ops_by_section"].items(), key=lambda kv: (-kv[1], kv[0])):
         print(f"  {n:5d}  {name}")
-    side = ours["c_common_state"]
     ratios = {
         "rhs_ops_mmsgen_over_peer": ours["ops_after_cse"]["rhs"] / peer["ops_rhs"],
-        "rhs_ns_mmsgen_over_peer": side["rhs_ns"][1] / peer["c"]["rhs_ns"][1],
-        "rk4_step_ns_mmsgen_over_peer": side["rk4_step_ns"][1] / peer["c"]["rk4_step_ns"][1],
-        "sim5s_rk4_same_loop_mmsgen_over_peer": side["sim5s_rk4_plain_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
-        "sim5s_rk4_projected_mmsgen_over_peer": side["sim5s_rk4_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
-        "sim5s_abm_projected_mmsgen_over_peer_rk4": side["sim5s_abm_ms"][1] / peer["c"]["sim5s_rk4_ms"][1],
+        "rhs_ns_mmsgen_over_peer": timed["rhs_ns"]["median"],
+        "rk4_step_ns_mmsgen_over_peer": timed["rk4_step_ns"]["median"],
+        "sim5s_rk4_same_loop_mmsgen_over_peer": timed["sim5s_rk4_same_loop"]["median"],
+        "sim5s_rk4_projected_mmsgen_over_peer": timed["sim5s_rk4_projected"]["median"],
+        "sim5s_abm_projected_mmsgen_over_peer_rk4": timed["sim5s_abm_projected_against_peer_rk4"]["median"],
         "generation_and_compile_mmsgen_over_peer": ours["generation_and_compile_s"] / peer["generation_and_compile_s"],
     }
     results["ratios"] = ratios
@@ -181,9 +221,13 @@ def main():
           f"rhs with the LU {peer['ops_rhs']} ops")
     print(f"    rhs {peer['c']['rhs_ns'][1]:.1f} ns, RK4 step {peer['c']['rk4_step_ns'][1]:.1f} ns, "
           f"5 s RK4 at 5 ms {peer['c']['sim5s_rk4_ms'][1]:.3f} ms")
-    print(f"mmsgen bicycle from the same state: rhs {side['rhs_ns'][1]:.1f} ns, RK4 step (projected) "
-          f"{side['rk4_step_ns'][1]:.1f} ns, 5 s at 5 ms: RK4 in the peer's loop {side['sim5s_rk4_plain_ms'][1]:.3f} ms, "
-          f"projected RK4 {side['sim5s_rk4_ms'][1]:.3f} ms, projected predictor-corrector {side['sim5s_abm_ms'][1]:.3f} ms")
+    print(f"side by side from the same state, medians of {ROUNDS} alternating rounds: peer rhs "
+          f"{peer_side['rhs_ns']:.1f} ns, RK4 step {peer_side['rk4_step_ns']:.1f} ns, 5 s RK4 {peer_side['sim5s_rk4_ms']:.3f} ms;")
+    print(f"    mmsgen rhs {side['rhs_ns']:.1f} ns, RK4 step (projected) {side['rk4_step_ns']:.1f} ns, 5 s at 5 ms: "
+          f"RK4 in the peer's loop {side['sim5s_rk4_plain_ms']:.3f} ms, projected RK4 {side['sim5s_rk4_ms']:.3f} ms, "
+          f"projected predictor-corrector {side['sim5s_abm_ms']:.3f} ms")
+    for k, v in timed.items():
+        print(f"    {k}: mmsgen / peer {v['median']:.3f} (rounds {v['min']:.3f} to {v['max']:.3f})")
     a = peer["rhs_agreement"]
     print(f"    agreement at a common state: steer acc {a['steer_acc_mmsgen']:.9f} vs {a['steer_acc_peer']:.9f}, "
           f"roll acc {a['roll_acc_mmsgen']:.9f} vs {a['roll_acc_peer']:.9f}")
