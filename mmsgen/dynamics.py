@@ -259,7 +259,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         phi = _ground_axis_in_F0(scope, Re0, tuple(model.ground.forward), "fwd0")
         ca, sa = scope.let("incline_c", sp.cos(incline)), scope.let("incline_s", sp.sin(incline))
         lift0 = tuple(scope.lets("lift0", [ca * sigma[k] - sa * phi[k] for k in range(3)], "xyz"))
-    states = ne.forward(scope, model, coords, v, tuple(sigma), model.gravity, spin_free=spin_free, lift0=lift0)
+    states = ne.forward(scope, model, coords, v, tuple(sigma), spin_free=spin_free, lift0=lift0)
     free = ne.backward(scope, model, states)
     stage("recursions")
 

@@ -44,7 +44,6 @@ class BodyState:
     origin0: tuple = (0, 0, 0)   # O_j in F0
     rate: sp.Expr = sp.Integer(0)  # rdot_j, the joint's rate
     lift: tuple = (0, 0, 0)  # the upward direction -gravity/g seen in F_j (the vertical, off an incline)
-    g: sp.Expr = sp.Integer(0)  # the gravity
 
 
 @dataclass
@@ -104,12 +103,12 @@ def is_axisymmetric_leaf(model, body) -> bool:
     return _axisymmetric_about(model, body, body.joint.axis) is not None
 
 
-def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: bool = True,
+def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool = True,
             lift0: tuple | None = None) -> list[BodyState]:
     """Forward recursion from B0 (eqs. 1, 2, 4, 5 and the Jacobians of §6.2).
 
     ``q`` maps joint coordinates to symbols, ``v`` is the full velocity (eta0, rdot) as symbols,
-    ``up0`` the vertical seen in F0, ``g`` the gravity.  The bias acceleration kappa_j is the
+    ``up0`` the vertical seen in F0.  The bias acceleration kappa_j is the
     velocity-product part alone. Gravity, an upward acceleration of the base (g up0, or g lift0 on
     an incline, lift0 being -gravity/g seen in F0), is seen in every frame as ``lift`` and applied
     to the composite bodies by :func:`backward`.
@@ -128,7 +127,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
     if k0 is not None:        # B0's frame does not spin about its axle: Omega0 minus its spin
         frame0 = (twist0[0], tuple(zero if i == k0 else w for i, w in enumerate(twist0[1])))
     states = [BodyState(0, None, None, I3, twist0, frame0, acc0, J0, tuple(up0), zero,
-                        _inertia(scope, 0, b0), k0 is not None, lift=tuple(up0 if lift0 is None else lift0), g=g)]
+                        _inertia(scope, 0, b0), k0 is not None, lift=tuple(up0 if lift0 is None else lift0))]
     for body in model.bodies[1:]:
         j, par = body.index, states[body.parent]
         joint = body.joint
@@ -185,7 +184,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, g, spin_free: boo
         origin0 = scope.lets(f"b{j}_O0", S.add(par.origin0, S.matvec(par.R0, P)), "xyz")
         lift = up if lift0 is None else scope.lets(f"b{j}_lift", S.rot_t(R, par.lift), "xyz")
         states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
-                                _inertia(scope, j, body), sf, origin0, rdot, lift, g))
+                                _inertia(scope, j, body), sf, origin0, rdot, lift))
     return states
 
 
@@ -196,7 +195,7 @@ def motion_rates(states) -> dict:
     fixed in the ground). Seeds for the time derivative of C v (eq. 12): it then reuses kappa
     instead of differentiating every rotation again. B0's twist is the velocity itself (held)."""
     rates = {}
-    for st in states[1:]:
+    for st in states[1:]:      # the frame's and the body's twist change alike (rdot is held)
         pairs = list(zip(st.twist[0] + st.frame_twist[0], st.bias_acc[0] * 2))
         pairs += list(zip(st.twist[1] + st.frame_twist[1], st.bias_acc[1] * 2))
         pairs += list(zip(st.up, S.cross(st.up, st.frame_twist[1])))
@@ -287,7 +286,7 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         qj = wrench[j] if j not in rotors else S.inertia_times_twist(st.inertia, st.bias_acc)
         # and the weight of the subtree: its composite inertia times the upward acceleration
         weight = S.inertia_times_twist(comp[j], (st.lift, (0, 0, 0)))
-        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj) + st.g * joint_component(body.joint, weight))
+        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj) + model.gravity * joint_component(body.joint, weight))
         # column of M for joint j: the subtree's wrench for a unit joint acceleration, carried up
         if body.joint.type == "prismatic":    # M+ (a, 0) = (m a, h x a)
             w = (S.scale(m, a), S.cross(h, a))
@@ -321,7 +320,7 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
             M[r][c + 3] = -hh[r][c]
             M[r + 3][c] = hh[r][c]
             M[r + 3][c + 3] = I[r][c]
-    weight = S.inertia_times_twist(comp[0], (S.scale(states[0].g, states[0].lift), (0, 0, 0)))
+    weight = S.inertia_times_twist(comp[0], (S.scale(model.gravity, states[0].lift), (0, 0, 0)))
     for r in range(6):
         F[r] = (wrench[0][0] + wrench[0][1])[r] + (weight[0] + weight[1])[r]
     return FreeDynamics(M, F, states)

@@ -151,8 +151,11 @@ def lu_solve_transpose(scope: Scope, lu: LU, c, name) -> list:
     cp = [c[lu.cols[i]] for i in range(m)]
     w = [sp.Integer(0)] * m
     for i in range(m):       # U^T w = cp
-        s = cp[i] - sum((lu.U[k][i] * w[k] for k in range(i) if lu.U[k][i] != 0), sp.Integer(0))
-        w[i] = scope.let(f"{name}_w{i}", s * lu.inv[i])
+        terms = [k for k in range(i) if lu.U[k][i] != 0]
+        ratio = {k: _unit_ratio(lu.U[k][i], lu.U[i][i]) for k in terms}
+        s = cp[i] - sum((lu.U[k][i] * w[k] for k in terms if ratio[k] is None), sp.Integer(0))
+        w[i] = scope.let(f"{name}_w{i}", s * lu.inv[i] - sum((ratio[k] * w[k] for k in terms if ratio[k] is not None),
+                                                           sp.Integer(0)))
     u = [sp.Integer(0)] * m
     for i in reversed(range(m)):   # L^T u = w
         s = w[i] - sum((lu.L[k][i] * u[k] for k in range(i + 1, m) if lu.L[k][i] != 0), sp.Integer(0))

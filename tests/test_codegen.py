@@ -126,3 +126,47 @@ def test_operations_by_section_add_up(bike):
     for fn, sections in meta["section_ops"].items():
         assert sum(sections.values()) == meta["ops"][fn], fn
     assert any(k.startswith("body wrenches") and v > 0 for k, v in meta["section_ops"]["rhs"].items())
+
+
+def test_collected_factors_keep_the_value_and_never_cost_more():
+    """The factor collection after CSE rewrites sums of products; at random points the rewritten
+    expressions equal the originals, and their operation count is never higher."""
+    import sympy as sp
+    from mmsgen.codegen.cse import _factored, _ops
+    rng = np.random.default_rng(7)
+    syms = sp.symbols("a b c d e f", real=True)
+    for _ in range(200):
+        terms = []
+        for _ in range(int(rng.integers(2, 7))):
+            k = int(rng.integers(1, 4))
+            factors = [syms[int(i)] for i in rng.integers(0, len(syms), k)]
+            terms.append(float(rng.choice([-2.0, -1.0, 1.0, 0.5])) * sp.Mul(*factors))
+        e = sp.Add(*terms)
+        f = _factored(e)
+        assert _ops(f) <= _ops(e)
+        point = {s: float(v) for s, v in zip(syms, rng.normal(size=len(syms)))}
+        assert abs(float(f.subs(point)) - float(e.subs(point))) <= 1e-12 * (1 + abs(float(e.subs(point))))
+
+
+def test_lu_keeps_exact_cancellations_exact():
+    """Two rows that share a factor (a wheel's Omega_z + rdot): after eliminating the first, the
+    second row's entry in that factor's other column is exactly zero, and the symbolic solve equals
+    numpy's at random values."""
+    import sympy as sp
+    from mmsgen import reduction as red
+    from mmsgen.symbolic import Scope
+    px, py, q, r_, s_ = sp.symbols("px py q r s", real=True)
+    # unknowns (x0, x1, x2); rows: px (x1 + x2) + q x0, -py (x1 + x2) + x0, r x0 + s x1 + x2
+    C = [[q, px, px], [1, -py, -py], [r_, s_, 1]]
+    scope = Scope()
+    lu = red.lu_factor(scope, C, [0, 1, 2], [2, 0, 1])   # x2 first, through px
+    assert lu.U[1][2] == 0                                # -py - (-py / px) px: no fill entry
+    b = [sp.Symbol(f"b{i}", real=True) for i in range(3)]
+    x = red.lu_solve(scope, lu, b, "t")
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        vals = dict(zip((px, py, q, r_, s_), rng.normal(size=5)))
+        bv = rng.normal(size=3)
+        num = scope.numeric(x, [px, py, q, r_, s_] + b)(*vals.values(), *bv)
+        A = np.array([[float(sp.sympify(c).subs(vals)) for c in row] for row in C])
+        assert np.allclose(num, np.linalg.solve(A, bv), rtol=1e-9, atol=1e-9)
