@@ -93,7 +93,8 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu") -> LU:
         piv = a[k][k]
         if piv == 0:
             raise ValueError("structurally zero pivot in the dependent constraint block")
-        scope.require_positive(piv * piv - TOL_PIVOT2, "MMS_ERR_SINGULAR")
+        if not piv.is_number:           # a constant pivot (a unit coefficient) is never singular
+            scope.require_positive(piv * piv - TOL_PIVOT2, "MMS_ERR_SINGULAR")
         inv.append(scope.let(f"{name}_inv{k}", 1 / piv))
         for i in range(k + 1, m):
             if a[i][k] == 0:

@@ -119,7 +119,7 @@ void bicycle_benchmark_default_parameters(real_t p[BICYCLE_BENCHMARK_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 860 before CSE, 179 after. */
+ * Operations: 860 before CSE, 178 after. */
 int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BICYCLE_BENCHMARK_NPW])
 {
     const real_t p_w = p[0];
@@ -332,10 +332,6 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t pc_73 = (0.5)*p_mR;
     const real_t pc_74 = p_g*p_mF;
     const real_t pc_75 = p_g*p_mR;
-    const real_t t64 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t64 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t64 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -622,7 +618,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1132 before CSE, 878 after. */
+ * Operations: 1132 before CSE, 877 after. */
 int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX])
 {
     const real_t x_quat_w = x[0];
@@ -724,6 +720,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t pc_65 = pw[119];
     const real_t pc_66 = pw[120];
     const real_t pc_67 = pw[121];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -741,6 +738,8 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -812,6 +811,9 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -830,15 +832,18 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1015,6 +1020,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
+    if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t Mr0_1 = H0_z1*MH2_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH0_1*lu_L2_0 + MH1_1;
     const real_t Mr0_2 = H0_z1*MH2_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH0_2*lu_L2_0 + MH1_2;
     const real_t Mr1_1 = H1_z1*MH2_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
@@ -1028,10 +1034,12 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1044,21 +1052,6 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
     const real_t half_Omega0z = (0.5)*v_Omega0z;
     const real_t t67 = x_quat_x*t5;
     const real_t t68 = 2*t11;
-    const real_t t69 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t69 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t69 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
-    if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
-    if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1096,7 +1089,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1286 before CSE, 1005 after. */
+ * Operations: 1286 before CSE, 1004 after. */
 int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX], real_t lambda[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1200,6 +1193,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t pc_65 = pw[119];
     const real_t pc_66 = pw[120];
     const real_t pc_67 = pw[121];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1217,6 +1211,8 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -1292,6 +1288,9 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -1310,15 +1309,18 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1500,6 +1502,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t g7 = t71;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
+    if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t Mr0_1 = H0_z1*MH2_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH0_1*lu_L2_0 + MH1_1;
     const real_t Mr0_2 = H0_z1*MH2_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH0_2*lu_L2_0 + MH1_2;
     const real_t Mr1_1 = H1_z1*MH2_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
@@ -1513,10 +1516,12 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1558,21 +1563,6 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     const real_t lambdaF0_3 = t75;
     const real_t t76 = x_quat_x*t5;
     const real_t t77 = 2*t11;
-    const real_t t78 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t78 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t78 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
-    if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
-    if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1623,7 +1613,7 @@ int bicycle_benchmark_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], const real_
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 392 before CSE, 358 after. */
+ * Operations: 392 before CSE, 357 after. */
 int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1680,6 +1670,7 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t pc_73 = pw[127];
     const real_t pc_74 = pw[128];
     const real_t pc_75 = pw[129];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1688,6 +1679,8 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -1726,6 +1719,9 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -1744,15 +1740,18 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1809,18 +1808,6 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
-    const real_t t13 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1837,7 +1824,7 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 274 before CSE, 247 after. */
+ * Operations: 274 before CSE, 246 after. */
 int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t velocity[BICYCLE_BENCHMARK_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1871,6 +1858,7 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t pc_10 = pw[64];
     const real_t pc_11 = pw[65];
     const real_t pc_12 = pw[66];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1879,6 +1867,8 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -1917,6 +1907,9 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -1935,15 +1928,18 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -2006,18 +2002,6 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
-    const real_t t13 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = front_vPx;  /* cv_front_x */
@@ -2044,7 +2028,7 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 106 before CSE, 96 after. */
+ * Operations: 106 before CSE, 95 after. */
 int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t jacobian[BICYCLE_BENCHMARK_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2064,6 +2048,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t pc_5 = pw[59];
     const real_t pc_10 = pw[64];
     const real_t pc_64 = pw[118];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2072,6 +2057,8 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2083,13 +2070,16 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t t4 = rear_k*up0_x;
     const real_t rear_Px = -t4;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t t5 = -rear_k*up0_y;
     const real_t rear_Py = t5;
     /* contact point velocities and heights */
@@ -2108,15 +2098,6 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t dpitch_rear_Px = t5;
     const real_t dpitch_rear_Py = t4;
     const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
-    const real_t t6 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t6 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t6 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = 1;
@@ -2139,7 +2120,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 506 before CSE, 262 after. */
+ * Operations: 506 before CSE, 261 after. */
 int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t y[BICYCLE_BENCHMARK_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2176,6 +2157,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t pc_10 = pw[64];
     const real_t pc_11 = pw[65];
     const real_t pc_12 = pw[66];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2193,6 +2175,8 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2232,12 +2216,15 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t front_k = p_rF/BICYCLE_BENCHMARK_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -2254,15 +2241,18 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
@@ -2323,18 +2313,6 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t t32 = -b1_R001*t26 - b1_R011*t28 - c1*t24;
     const real_t t33 = (1.0/BICYCLE_BENCHMARK_SQRT((t31*t31) + (t32*t32)));
     const real_t t34 = (1.0/BICYCLE_BENCHMARK_SQRT((t20*t20) + (t22*t22)));
-    const real_t t35 = 1 - BICYCLE_BENCHMARK_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_BENCHMARK_ERR_STATE;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t35 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(t35 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
-    if (!(-BICYCLE_BENCHMARK_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t out0_ = BICYCLE_BENCHMARK_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = BICYCLE_BENCHMARK_ATAN2(Rsae21, BICYCLE_BENCHMARK_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = BICYCLE_BENCHMARK_ATAN2(-Rsae20, Rsae22);  /* pitch */

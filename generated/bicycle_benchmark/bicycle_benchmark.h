@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 2846.
+ * Total operations after CSE (all functions): 2840.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success.
@@ -217,31 +217,31 @@ void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCH
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 179. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 178. */
 int bicycle_benchmark_prepare(const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 878. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 877. */
 int bicycle_benchmark_rhs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1005. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1004. */
 int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 358. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 357. */
 int bicycle_benchmark_energy(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 247. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 246. */
 int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real velocity[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 96. */
+ * Implements d height / d (height, pitch). Operations after CSE: 95. */
 int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 262. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 261. */
 int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
 /* bicycle_benchmark_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

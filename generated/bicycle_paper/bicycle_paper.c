@@ -119,7 +119,7 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 630 before CSE, 150 after. */
+ * Operations: 630 before CSE, 149 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[0];
@@ -322,10 +322,6 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t pc_73 = (0.5)*p_m3;
     const real_t pc_74 = p_g*p_m2;
     const real_t pc_75 = p_g*p_m3;
-    const real_t t54 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t54 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t54 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_theta;  /* theta */
@@ -612,7 +608,7 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1132 before CSE, 878 after. */
+ * Operations: 1132 before CSE, 877 after. */
 int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
     const real_t x_quat_w = x[0];
@@ -714,6 +710,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t pc_65 = pw[119];
     const real_t pc_66 = pw[120];
     const real_t pc_67 = pw[121];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -731,6 +728,8 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -802,6 +801,9 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -820,15 +822,18 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1005,6 +1010,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
+    if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t Mr0_1 = H0_z1*MH2_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH0_1*lu_L2_0 + MH1_1;
     const real_t Mr0_2 = H0_z1*MH2_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH0_2*lu_L2_0 + MH1_2;
     const real_t Mr1_1 = H1_z1*MH2_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
@@ -1018,10 +1024,12 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1034,21 +1042,6 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t half_Omega0z = (0.5)*v_Omega0z;
     const real_t t67 = x_quat_x*t5;
     const real_t t68 = 2*t11;
-    const real_t t69 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t69 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t69 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1086,7 +1079,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1286 before CSE, 1005 after. */
+ * Operations: 1286 before CSE, 1004 after. */
 int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1190,6 +1183,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t pc_65 = pw[119];
     const real_t pc_66 = pw[120];
     const real_t pc_67 = pw[121];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1207,6 +1201,8 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -1282,6 +1278,9 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -1300,15 +1299,18 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1490,6 +1492,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t g7 = t71;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
+    if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t Mr0_1 = H0_z1*MH2_1 + H0_z3*MH3_1 + H0_z4*MH5_1 + H0_z5*MH7_1 + MH0_1*lu_L2_0 + MH1_1;
     const real_t Mr0_2 = H0_z1*MH2_2 + H0_z3*MH3_2 + H0_z4*MH5_2 + H0_z5*MH7_2 + MH0_2*lu_L2_0 + MH1_2;
     const real_t Mr1_1 = H1_z1*MH2_1 + H1_z3*MH3_1 + H1_z4*MH5_1 + H1_z5*MH7_1 + MH4_1;
@@ -1503,10 +1506,12 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1548,21 +1553,6 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t lambdaF0_3 = t75;
     const real_t t76 = x_quat_x*t5;
     const real_t t77 = 2*t11;
-    const real_t t78 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t78 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t78 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    if (!(nud_D1 > 0)) return BICYCLE_PAPER_ERR_MASS;
-    if (!(nud_D2 > 0)) return BICYCLE_PAPER_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1613,7 +1603,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 392 before CSE, 358 after. */
+ * Operations: 392 before CSE, 357 after. */
 int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1670,6 +1660,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t pc_73 = pw[127];
     const real_t pc_74 = pw[128];
     const real_t pc_75 = pw[129];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1678,6 +1669,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -1716,6 +1709,9 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -1734,15 +1730,18 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1799,18 +1798,6 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_m0*x_pos_x + p_m1*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
-    const real_t t13 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1827,7 +1814,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 274 before CSE, 247 after. */
+ * Operations: 274 before CSE, 246 after. */
 int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1861,6 +1848,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t pc_10 = pw[64];
     const real_t pc_11 = pw[65];
     const real_t pc_12 = pw[66];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1869,6 +1857,8 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -1907,6 +1897,9 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t rear_Py = -rear_k*up0_y;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
@@ -1925,15 +1918,18 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_V0y*lu_L2_0;
@@ -1996,18 +1992,6 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y;
-    const real_t t13 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = front_vPx;  /* cv_front_x */
@@ -2034,7 +2018,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 106 before CSE, 96 after. */
+ * Operations: 106 before CSE, 95 after. */
 int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t jacobian[BICYCLE_PAPER_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2054,6 +2038,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t pc_5 = pw[59];
     const real_t pc_10 = pw[64];
     const real_t pc_64 = pw[118];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2062,6 +2047,8 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2073,13 +2060,16 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t t4 = rear_k*up0_x;
     const real_t rear_Px = -t4;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t t5 = -rear_k*up0_y;
     const real_t rear_Py = t5;
     /* contact point velocities and heights */
@@ -2098,15 +2088,6 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t dpitch_rear_Px = t5;
     const real_t dpitch_rear_Py = t4;
     const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
-    const real_t t6 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t6 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t6 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = 1;
@@ -2129,7 +2110,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 506 before CSE, 262 after. */
+ * Operations: 506 before CSE, 261 after. */
 int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2166,6 +2147,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t pc_10 = pw[64];
     const real_t pc_11 = pw[65];
     const real_t pc_12 = pw[66];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2183,6 +2165,8 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2222,12 +2206,15 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -2244,15 +2231,18 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
+    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
@@ -2313,18 +2303,6 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t t32 = -b1_R001*t26 - b1_R011*t28 - c1*t24;
     const real_t t33 = (1.0/BICYCLE_PAPER_SQRT((t31*t31) + (t32*t32)));
     const real_t t34 = (1.0/BICYCLE_PAPER_SQRT((t20*t20) + (t22*t22)));
-    const real_t t35 = 1 - BICYCLE_PAPER_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_PAPER_ERR_STATE;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t35 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(t35 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
-    if (!(-BICYCLE_PAPER_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t out0_ = BICYCLE_PAPER_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = BICYCLE_PAPER_ATAN2(Rsae21, BICYCLE_PAPER_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = BICYCLE_PAPER_ATAN2(-Rsae20, Rsae22);  /* pitch */

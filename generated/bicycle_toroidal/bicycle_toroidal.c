@@ -121,7 +121,7 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 866 before CSE, 185 after. */
+ * Operations: 866 before CSE, 184 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[0];
@@ -338,10 +338,6 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_75 = (0.5)*p_mR;
     const real_t pc_76 = p_g*p_mF;
     const real_t pc_77 = p_g*p_mR;
-    const real_t t64 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t64 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t64 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -636,7 +632,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1257 before CSE, 1002 after. */
+ * Operations: 1257 before CSE, 1001 after. */
 int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[0];
@@ -740,6 +736,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t pc_67 = pw[123];
     const real_t pc_68 = pw[124];
     const real_t pc_69 = pw[125];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -757,6 +754,8 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -829,9 +828,13 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
@@ -852,6 +855,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
@@ -860,6 +864,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
@@ -1047,6 +1052,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
+    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
@@ -1060,10 +1066,12 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1076,21 +1084,6 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t half_Omega0z = (0.5)*v_Omega0z;
     const real_t t69 = x_quat_x*t5;
     const real_t t70 = 2*t11;
-    const real_t t71 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t71 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t71 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1128,7 +1121,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1419 before CSE, 1139 after. */
+ * Operations: 1419 before CSE, 1138 after. */
 int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1234,6 +1227,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t pc_67 = pw[123];
     const real_t pc_68 = pw[124];
     const real_t pc_69 = pw[125];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1251,6 +1245,8 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -1327,9 +1323,13 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
@@ -1350,6 +1350,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
@@ -1358,6 +1359,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
@@ -1550,6 +1552,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t g7 = t73;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
+    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
@@ -1563,10 +1566,12 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1607,21 +1612,6 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t lambdaF0_3 = t75;
     const real_t t76 = x_quat_x*t5;
     const real_t t77 = 2*t11;
-    const real_t t78 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t78 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t78 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1672,7 +1662,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 453 before CSE, 415 after. */
+ * Operations: 453 before CSE, 414 after. */
 int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1731,6 +1721,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_75 = pw[131];
     const real_t pc_76 = pw[132];
     const real_t pc_77 = pw[133];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1739,6 +1730,8 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -1780,9 +1773,13 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
@@ -1803,6 +1800,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
@@ -1811,6 +1809,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
@@ -1870,18 +1869,6 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_76*(b2_z + x_pos_x) + pc_77*x_pos_x;
-    const real_t t13 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1898,7 +1885,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 347 before CSE, 316 after. */
+ * Operations: 347 before CSE, 315 after. */
 int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t velocity[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1934,6 +1921,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t pc_12 = pw[68];
     const real_t pc_64 = pw[120];
     const real_t pc_65 = pw[121];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1942,6 +1930,8 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -1983,9 +1973,13 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_Pz = -b1_upy*p_crF;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
@@ -2006,6 +2000,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
@@ -2014,6 +2009,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
@@ -2079,18 +2075,6 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t rear_vPy = x_V0y + b3_Wz*rear_Px - rear_Pz*v_Omega0x;
     const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
-    const real_t t13 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t13 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = front_vPx;  /* cv_front_x */
@@ -2117,7 +2101,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 140 before CSE, 120 after. */
+ * Operations: 140 before CSE, 119 after. */
 int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t jacobian[BICYCLE_TOROIDAL_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2139,6 +2123,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t pc_64 = pw[120];
     const real_t pc_65 = pw[121];
     const real_t pc_66 = pw[122];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2147,6 +2132,8 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
     const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2161,13 +2148,17 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* contact point velocities and heights */
@@ -2190,16 +2181,6 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_rear_Px = t7*up0_y;
     const real_t dpitch_rear_Py = -t7*up0_x;
     const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
-    const real_t t8 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = 1;
@@ -2222,7 +2203,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 602 before CSE, 337 after. */
+ * Operations: 602 before CSE, 336 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2261,6 +2242,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t pc_12 = pw[68];
     const real_t pc_64 = pw[120];
     const real_t pc_65 = pw[121];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2278,6 +2260,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2319,6 +2303,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
     const real_t t17 = b1_upz*p_crF;
     const real_t front_Px = -b1_upz*front_k - t17;
@@ -2326,9 +2311,12 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t front_Py = -b1_upx*front_k - t18;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t t19 = p_crR*up0_x;
     const real_t rear_Px = -rear_k*up0_x - t19;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t t20 = p_crR*up0_y;
     const real_t rear_Py = -rear_k*up0_y - t20;
     const real_t rear_Pz = -p_crR*up0_z;
@@ -2352,6 +2340,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
@@ -2359,6 +2348,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
+    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
@@ -2421,18 +2411,6 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t t35 = -b1_R001*t28 - b1_R011*t31 - c1*t27;
     const real_t t36 = (1.0/BICYCLE_TOROIDAL_SQRT((t34*t34) + (t35*t35)));
     const real_t t37 = (1.0/BICYCLE_TOROIDAL_SQRT((t23*t23) + (t25*t25)));
-    const real_t t38 = 1 - BICYCLE_TOROIDAL_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(t38 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(t38 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t out0_ = BICYCLE_TOROIDAL_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = BICYCLE_TOROIDAL_ATAN2(Rsae21, BICYCLE_TOROIDAL_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = BICYCLE_TOROIDAL_ATAN2(-Rsae20, Rsae22);  /* pitch */

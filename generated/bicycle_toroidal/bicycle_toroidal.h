@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3329.
+ * Total operations after CSE (all functions): 3323.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success.
@@ -221,31 +221,31 @@ void bicycle_toroidal_default_parameters(bicycle_toroidal_real p[BICYCLE_TOROIDA
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 185. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 184. */
 int bicycle_toroidal_prepare(const bicycle_toroidal_real p[BICYCLE_TOROIDAL_NP], bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1002. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1001. */
 int bicycle_toroidal_rhs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1139. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1138. */
 int bicycle_toroidal_dynamics(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX], bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 415. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 414. */
 int bicycle_toroidal_energy(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 316. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 315. */
 int bicycle_toroidal_residuals(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real holonomic[BICYCLE_TOROIDAL_NHOL], bicycle_toroidal_real velocity[BICYCLE_TOROIDAL_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 120. */
+ * Implements d height / d (height, pitch). Operations after CSE: 119. */
 int bicycle_toroidal_holonomic_jacobian(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real holonomic[BICYCLE_TOROIDAL_NHOL], bicycle_toroidal_real jacobian[BICYCLE_TOROIDAL_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 337. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 336. */
 int bicycle_toroidal_outputs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real y[BICYCLE_TOROIDAL_NY]);
 
 /* bicycle_toroidal_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

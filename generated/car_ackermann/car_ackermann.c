@@ -110,7 +110,7 @@ void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 215 before CSE, 94 after. */
+ * Operations: 215 before CSE, 93 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[0];
@@ -130,6 +130,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t p_ks = p[14];
     const real_t p_cs = p[15];
     const real_t p_g = p[16];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -186,6 +187,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t t14 = 2*p_d;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a5_5_4 = t14;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     const real_t t15 = p_mc + 2*p_mw;
     const real_t t16 = (1.0/t15);
@@ -244,11 +246,6 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_36 = (0.5)*p_ks;
     const real_t pc_37 = p_g*p_mk;
     const real_t pc_38 = p_g*p_mw;
-    const real_t t31 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t31 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t31 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -428,7 +425,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1284 before CSE, 1018 after. */
+ * Operations: 1284 before CSE, 1017 after. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[0];
@@ -503,6 +500,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t pc_28 = pw[69];
     const real_t pc_29 = pw[70];
     const real_t pc_30 = pw[71];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -520,6 +518,8 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -567,15 +567,19 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t t15 = t14 + (up0_x*up0_x);
     const real_t rl_d2 = t15;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t15;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t14;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -593,6 +597,11 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t t29 = p_wb*CAR_ACKERMANN_COS(t28);
     const real_t ackermann_C0_8 = t25*t27 + t29;
     const real_t ackermann_C0_9 = pc_20*t13*t24 - t29;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -621,9 +630,11 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1/fr_Py;
@@ -874,6 +885,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t g11 = Q6 - u_tau_rFR;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
     const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
@@ -882,6 +894,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -892,25 +905,6 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t half_Omega0z = (0.5)*v_Omega0z;
     const real_t t73 = x_quat_z*t0;
     const real_t t74 = 2*t11;
-    const real_t t75 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t75 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t75 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -952,7 +946,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1489 before CSE, 1195 after. */
+ * Operations: 1489 before CSE, 1194 after. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1027,6 +1021,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t pc_28 = pw[69];
     const real_t pc_29 = pw[70];
     const real_t pc_30 = pw[71];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -1044,6 +1039,8 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -1091,15 +1088,19 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t t15 = t14 + (up0_x*up0_x);
     const real_t rl_d2 = t15;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t15;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t14;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -1117,6 +1118,11 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t t29 = p_wb*CAR_ACKERMANN_COS(t28);
     const real_t ackermann_C0_8 = t25*t27 + t29;
     const real_t ackermann_C0_9 = pc_20*t13*t24 - t29;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1145,9 +1151,11 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1/fr_Py;
@@ -1406,6 +1414,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t g11 = t80;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
     const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
@@ -1414,6 +1423,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -1471,25 +1481,6 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t lambdaF0_11 = t85;
     const real_t t87 = x_quat_z*t0;
     const real_t t88 = 2*t11;
-    const real_t t89 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t89 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t89 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1559,7 +1550,7 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 488 before CSE, 405 after. */
+ * Operations: 488 before CSE, 404 after. */
 int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1594,6 +1585,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t pc_36 = pw[77];
     const real_t pc_37 = pw[78];
     const real_t pc_38 = pw[79];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1602,6 +1594,8 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
     const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t3;
@@ -1631,14 +1625,18 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t fl_Py = fl_k*up0_z;
     const real_t t7 = t5 + (up0_x*up0_x);
     const real_t rl_d2 = t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t5;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     const real_t t6 = fl_Py*s3;
@@ -1654,6 +1652,11 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t21 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
     const real_t ackermann_C0_8 = pc_20*t20*t3 + t21;
     const real_t ackermann_C0_9 = pc_20*t19*t4 - t21;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1676,6 +1679,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_6 = fl_C0_4*lu_inv6;
     const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
@@ -1685,6 +1689,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1/fr_Py;
@@ -1779,23 +1784,6 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t32 = b3_z + x_pos_z;
     const real_t t33 = b4_z + x_pos_z;
     const real_t V = (x_dFL*x_dFL)*pc_36 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_37*(t32 + t33) + pc_38*(b1_z + b2_z + 2*x_pos_z + t32 + t33);
-    const real_t t34 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t34 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t34 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1812,7 +1800,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 382 before CSE, 337 after. */
+ * Operations: 382 before CSE, 336 after. */
 int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t velocity[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1829,6 +1817,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t p_r = pw[8];
     const real_t lu_inv5 = pw[39];
     const real_t pc_20 = pw[61];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1837,6 +1826,8 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
     const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t3;
@@ -1866,14 +1857,18 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t fl_Py = fl_k*up0_z;
     const real_t t7 = t5 + (up0_x*up0_x);
     const real_t rl_d2 = t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t5;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
     const real_t fr_Px = -b4_upx*fr_k;
@@ -1892,6 +1887,11 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t t23 = p_wb*CAR_ACKERMANN_COS(t22);
     const real_t ackermann_C0_8 = t21*t3 + t23;
     const real_t ackermann_C0_9 = pc_20*t19*t4 - t23;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1914,6 +1914,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_6 = fl_C0_4*lu_inv6;
     const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
@@ -1923,6 +1924,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1/fr_Py;
@@ -2022,23 +2024,6 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     /* couplings: their residuals phi(r) and rates (d phi / d r) rdot */
     const real_t ackermann_vphi = ackermann_C0_8*x_dFLdot + ackermann_C0_9*v_dFRdot;
     const real_t ackermann_phi = t21*t4 + p_wb*CAR_ACKERMANN_SIN(t22);
-    const real_t t24 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t24 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t24 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -2087,7 +2072,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll, dFR).
- * Operations: 270 before CSE, 222 after. */
+ * Operations: 270 before CSE, 221 after. */
 int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t jacobian[CAR_ACKERMANN_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -2102,6 +2087,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t p_r = pw[8];
     const real_t pc_20 = pw[61];
     const real_t pc_21 = pw[62];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -2110,6 +2096,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
@@ -2130,25 +2118,32 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t t9 = rl_k*up0_x;
     const real_t rl_Px = -t9;
     const real_t t10 = rl_k*up0_z;
     const real_t rl_Py = t10;
     const real_t rr_d2 = t8;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t t11 = rr_k*up0_x;
     const real_t rr_Px = -t11;
     const real_t t12 = rr_k*up0_z;
     const real_t rr_Py = t12;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     /* contact point velocities and heights */
     const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
@@ -2224,19 +2219,6 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dfree10_fr_Py = dfree10_fr_k*up0_z;
     const real_t dfree10_fr_height = b4_upx*dfree10_fr_Px + dfree10_b4_upx*fr_Px - dfree10_fr_Py*up0_z;
     const real_t dfree10_ackermann_phi = t13*t5 - p_wb*CAR_ACKERMANN_COS(t14);
-    const real_t t25 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t25 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t25 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -2300,7 +2282,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 757 before CSE, 344 after. */
+ * Operations: 757 before CSE, 343 after. */
 int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t y[CAR_ACKERMANN_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2318,6 +2300,7 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t p_r = pw[8];
     const real_t lu_inv5 = pw[39];
     const real_t pc_20 = pw[61];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
@@ -2335,6 +2318,8 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -2355,18 +2340,22 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t t17 = t16 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t17;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t16;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t16;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
@@ -2387,6 +2376,11 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t t22 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
     const real_t ackermann_C0_8 = pc_20*t12*t15 + t22;
     const real_t ackermann_C0_9 = pc_20*t13*t14 - t22;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1/fr_Py;
@@ -2415,10 +2409,12 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
     const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
@@ -2496,23 +2492,6 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t t45 = c4*t29 - s4*t34;
     const real_t t46 = -c4*t30 + s4*t33;
     const real_t t47 = (1.0/CAR_ACKERMANN_SQRT((t45*t45) + (t46*t46)));
-    const real_t t48 = 1 - CAR_ACKERMANN_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t48 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(t48 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t out0_ = CAR_ACKERMANN_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CAR_ACKERMANN_ATAN2(Rsae21, CAR_ACKERMANN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CAR_ACKERMANN_ATAN2(-Rsae20, Rsae22);  /* pitch */

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, dFLdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, dFRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 3521.
+ * Total operations after CSE (all functions): 3515.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success.
@@ -245,31 +245,31 @@ void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 94. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 93. */
 int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1018. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1017. */
 int car_ackermann_rhs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1195. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1194. */
 int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 405. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 404. */
 int car_ackermann_energy(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 337. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 336. */
 int car_ackermann_residuals(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real velocity[CAR_ACKERMANN_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch, roll, dFR). Operations after CSE: 222. */
+ * Implements d height / d (height, pitch, roll, dFR). Operations after CSE: 221. */
 int car_ackermann_holonomic_jacobian(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real jacobian[CAR_ACKERMANN_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 344. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 343. */
 int car_ackermann_outputs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real y[CAR_ACKERMANN_NY]);
 
 /* car_ackermann_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

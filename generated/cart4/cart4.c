@@ -114,7 +114,7 @@ void cart4_default_parameters(real_t p[CART4_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 251 before CSE, 120 after. */
+ * Operations: 251 before CSE, 119 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[0];
@@ -266,10 +266,6 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_48 = -p_g*t1;
     const real_t incline_c = t0;
     const real_t incline_s = t1;
-    const real_t t37 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t37 > 0)) return CART4_ERR_SINGULAR;
-    if (!(t37 > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -462,7 +458,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 902 before CSE, 638 after. */
+ * Operations: 902 before CSE, 637 after. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[0];
@@ -539,6 +535,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t pc_37 = pw[74];
     const real_t pc_38 = pw[75];
     const real_t pc_39 = pw[76];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -556,6 +553,8 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -603,6 +602,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
     const real_t rl_Py = rl_k*up0_z;
     const real_t fl_d2 = t17;
@@ -611,12 +611,17 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t rl_Px = -rl_k*up0_x;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t rr_d2 = t17;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fr_d2 = t17;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t t18 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C2_5 = t18;
@@ -627,6 +632,9 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
@@ -638,6 +646,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_L4_3 = t19;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
@@ -645,6 +654,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -831,6 +841,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
@@ -838,6 +849,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
+    if (!(nud_D1 > 0)) return CART4_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -846,25 +858,6 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t half_Omega0x = (0.5)*v_Omega0x;
     const real_t half_Omega0y = (0.5)*v_Omega0y;
     const real_t half_Omega0z = (0.5)*v_Omega0z;
-    const real_t t63 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t63 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t63 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
-    if (!(nud_D1 > 0)) return CART4_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -904,7 +897,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1054 before CSE, 762 after. */
+ * Operations: 1054 before CSE, 761 after. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -981,6 +974,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t pc_37 = pw[74];
     const real_t pc_38 = pw[75];
     const real_t pc_39 = pw[76];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -998,6 +992,8 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -1045,6 +1041,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
     const real_t rl_Py = rl_k*up0_z;
     const real_t fl_d2 = t17;
@@ -1053,12 +1050,17 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t rl_Px = -rl_k*up0_x;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t rr_d2 = t17;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fr_d2 = t17;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t t18 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C2_5 = t18;
@@ -1069,6 +1071,9 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
@@ -1080,6 +1085,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_L4_3 = t19;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
@@ -1087,6 +1093,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1278,6 +1285,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
@@ -1285,6 +1293,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
+    if (!(nud_D1 > 0)) return CART4_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -1330,25 +1339,6 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lam_u3 = -lam_u4*lu_L4_3 - lam_u5*lu_L5_3 - lam_u6*lu_L6_3 + lam_w3;
     const real_t lam_u2 = -lam_u6*lu_L6_2 + lam_w2;
     const real_t lam_u1 = -lam_u3 + res0;
-    const real_t t73 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t73 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t73 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
-    if (!(nud_D1 > 0)) return CART4_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1414,7 +1404,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 395 before CSE, 326 after. */
+ * Operations: 395 before CSE, 325 after. */
 int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -1453,6 +1443,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t pc_46 = pw[83];
     const real_t pc_47 = pw[84];
     const real_t pc_48 = pw[85];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1465,6 +1456,8 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t up0_z = -2*t3 - t5;
     const real_t t6 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -1479,6 +1472,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t t7 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t7;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
     const real_t rl_Py = rl_k*up0_z;
     const real_t fl_d2 = t7;
@@ -1487,12 +1481,17 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t rl_Px = -rl_k*up0_x;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t rr_d2 = t7;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fr_d2 = t7;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t t8 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C2_5 = t8;
@@ -1500,6 +1499,9 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_inv2 = -1/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
@@ -1521,6 +1523,8 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1594,23 +1598,6 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t t23 = x_pos_x + t22;
     const real_t t24 = fwd0_x*p_wb;
     const real_t V = pc_46*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_45*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_47*(x_rp*x_rp) + pc_48*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t22 + 2*t23 + 2*t24));
-    const real_t t25 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t25 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t25 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1627,7 +1614,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 207 before CSE, 178 after. */
+ * Operations: 207 before CSE, 177 after. */
 int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t velocity[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -1639,6 +1626,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t p_wb = pw[6];
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1647,6 +1635,8 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
     const real_t t11 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t11;
@@ -1656,6 +1646,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t3;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
     const real_t rl_Py = rl_k*up0_z;
     const real_t fl_d2 = t3;
@@ -1664,12 +1655,17 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t rl_Px = -rl_k*up0_x;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t rr_d2 = t3;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fr_d2 = t3;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t fr_Px = -fr_k*up0_x;
     const real_t t4 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
@@ -1678,6 +1674,9 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_inv2 = -1/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
@@ -1699,6 +1698,8 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv0 = -1/fr_Py;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1771,23 +1772,6 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t fr_vPy = b4_Vpy + b4_Wz*fr_Px;
     const real_t fr_vPz = b4_Vpz + fr_Px*v_Omega0z + fr_Py*v_Omega0x;
     const real_t fr_height = b4_z + fr_Px*up0_x - fr_Py*up0_z + x_pos_z;
-    const real_t t15 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t15 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t15 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -1831,7 +1815,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
- * Operations: 183 before CSE, 143 after. */
+ * Operations: 183 before CSE, 142 after. */
 int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t jacobian[CART4_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -1843,6 +1827,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
     const real_t pc_35 = pw[72];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1851,6 +1836,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
     const real_t t3 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
@@ -1860,29 +1847,37 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t4;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
     const real_t t5 = rl_k*up0_x;
     const real_t rl_Px = -t5;
     const real_t t6 = rl_k*up0_z;
     const real_t rl_Py = t6;
     const real_t rr_d2 = t4;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t t7 = rr_k*up0_x;
     const real_t rr_Px = -t7;
     const real_t t8 = rr_k*up0_z;
     const real_t rr_Py = t8;
     const real_t fl_d2 = t4;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fl_k = p_r/CART4_SQRT(fl_d2);
     const real_t t9 = fl_k*up0_x;
     const real_t fl_Px = -t9;
     const real_t t10 = fl_k*up0_z;
     const real_t fl_Py = t10;
     const real_t fr_d2 = t4;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t t11 = fr_k*up0_x;
     const real_t fr_Px = -t11;
     const real_t t12 = fr_k*up0_z;
     const real_t fr_Py = t12;
+    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     /* contact point velocities and heights */
     const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
@@ -1931,20 +1926,6 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
     const real_t droll_fr_height = droll_b4_z + droll_fr_Px*up0_x - droll_fr_Py*up0_z + fr_Py*up0_y;
-    const real_t t17 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t17 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t17 > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -1988,7 +1969,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 508 before CSE, 180 after. */
+ * Operations: 508 before CSE, 179 after. */
 int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
 {
     const real_t x_quat_w = x[0];
@@ -2002,6 +1983,7 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t p_wb = pw[6];
     const real_t p_d = pw[7];
     const real_t p_r = pw[8];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
@@ -2015,24 +1997,32 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t up0_z = t7;
     const real_t t8 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
     const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t9;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t9;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t9;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fl_k = p_r/CART4_SQRT(fl_d2);
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t9;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Px = -fr_k*up0_x;
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t t10 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t10;
@@ -2041,6 +2031,9 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t lu_inv0 = -1/fr_Py;
     const real_t t11 = -rl_Px;
     const real_t lu_a3_3_1 = fl_C2_5 + t11;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t t12 = -rl_Py;
     const real_t lu_a3_8_1 = fl_Py + t12;
     const real_t lu_inv2 = -1/rl_Py;
@@ -2060,9 +2053,11 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t lu_inv5 = -1/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -2123,23 +2118,6 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t t33 = -x_pos_x + t24;
     const real_t t34 = -x_pos_y + t28;
     const real_t t35 = fr_Px + p_wb;
-    const real_t t36 = 1 - CART4_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t36 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(t36 > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
     const real_t out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */

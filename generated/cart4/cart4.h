@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2227.
+ * Total operations after CSE (all functions): 2221.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success.
@@ -245,31 +245,31 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 120. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 119. */
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 638. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 637. */
 int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 762. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 761. */
 int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 326. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 325. */
 int cart4_energy(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 178. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 177. */
 int cart4_residuals(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real velocity[CART4_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch, roll). Operations after CSE: 143. */
+ * Implements d height / d (height, pitch, roll). Operations after CSE: 142. */
 int cart4_holonomic_jacobian(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real jacobian[CART4_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 180. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 179. */
 int cart4_outputs(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real y[CART4_NY]);
 
 /* cart4_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

@@ -242,6 +242,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t pc_10 = pw[24];
     const real_t pc_11 = pw[25];
     const real_t pc_12 = pw[26];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -259,8 +260,12 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t12 = (up0_z*up0_z);
     const real_t blade_lat2 = t12 + (up0_y*up0_y);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t13 = 0.25*up0_z;
@@ -279,10 +284,13 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t t15 = lu_inv0*up0_z;
     const real_t lu_L3_0 = t15;
@@ -365,6 +373,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
@@ -373,6 +382,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -383,16 +393,6 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t32 = x_quat_z*t0;
     const real_t t33 = 2*t11;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -453,6 +453,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t pc_10 = pw[24];
     const real_t pc_11 = pw[25];
     const real_t pc_12 = pw[26];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -470,8 +471,12 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t12 = (up0_z*up0_z);
     const real_t blade_lat2 = t12 + (up0_y*up0_y);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t13 = 0.25*up0_z;
@@ -490,10 +495,13 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t t15 = lu_inv0*up0_z;
     const real_t lu_L3_0 = t15;
@@ -580,6 +588,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
@@ -588,6 +597,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -613,16 +623,6 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0 - lam_w1*lu_L1_0 - lam_w3*lu_L3_0;
     const real_t t36 = x_quat_z*t0;
     const real_t t37 = 2*t11;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -678,6 +678,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t b0_I02 = pw[10];
     const real_t b0_I11 = pw[11];
     const real_t b0_I22 = pw[12];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -686,8 +687,12 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t3 = (up0_z*up0_z);
     const real_t blade_lat2 = t3 + (up0_y*up0_y);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t4 = 0.25*up0_z;
@@ -706,6 +711,8 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t t7 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t7;
     const real_t lu_L3_0 = t7;
@@ -713,6 +720,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
@@ -736,14 +744,6 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     /* energy */
     const real_t T = (0.5)*x_Omega0z*(x_Omega0z*b0_I22 + b0_I02*v_Omega0x + b0_hx*v_V0y) + (0.5)*x_V0x*(x_V0x*p_m + b0_hz*v_Omega0y) + (0.5)*v_Omega0x*(x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_V0y*(x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_m*v_V0z);
     const real_t V = p_g*(b0_hx*up0_x + b0_hz*up0_z + p_m*x_pos_z);
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -771,6 +771,7 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t x_V0x = x[7];
     const real_t x_Omega0z = x[8];
     (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -779,8 +780,12 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t3 = (up0_z*up0_z);
     const real_t blade_lat2 = t3 + (up0_y*up0_y);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t4 = 0.25*up0_z;
@@ -799,10 +804,13 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t t7 = lu_inv0*up0_z;
     const real_t lu_L3_0 = t7;
@@ -839,14 +847,6 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t left_height = t12 + t13;
     const real_t right_vP0 = t9 + up0_x*(x_V0x + t8) + up0_z*(-t10 - t11 + v_V0z);
     const real_t right_height = -t12 + t13;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t out0_ = x_pos_z;  /* height_blade */
     const real_t out1_ = left_height;  /* height_left */
     const real_t out2_ = right_height;  /* height_right */
@@ -880,6 +880,7 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t x_quat_z = x[3];
     const real_t x_pos_z = x[6];
     (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -888,6 +889,9 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t t3 = 0.25*up0_y;
     const real_t t4 = x_pos_z + 0.5*up0_x;
     /* contact point velocities and heights */
@@ -900,10 +904,6 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t droll_left_height = t6;
     const real_t dpitch_right_height = t5;
     const real_t droll_right_height = -t6;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t out0_ = x_pos_z;  /* height_blade */
     const real_t out1_ = left_height;  /* height_left */
     const real_t out2_ = right_height;  /* height_right */
@@ -951,6 +951,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t x_V0x = x[7];
     const real_t x_Omega0z = x[8];
     (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = -2*x_quat_x*x_quat_z + x_quat_y*t0;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -964,8 +965,12 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t up0_z = t6;
     const real_t t7 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t7;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t8 = (up0_z*up0_z);
     const real_t blade_lat2 = t8 + (up0_y*up0_y);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t9 = 0.25*up0_z;
@@ -984,6 +989,8 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t t12 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t12;
     const real_t lu_L3_0 = t12;
@@ -991,6 +998,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
@@ -1025,14 +1033,6 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t t18 = 0.5*t4;
     const real_t t19 = 0.5*t7;
     const real_t t20 = x_pos_y + 1.0*t13 + 1.0*t15;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */

@@ -96,7 +96,7 @@ void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 15 before CSE, 11 after. */
+ * Operations: 15 before CSE, 10 after. */
 int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC_NPW])
 {
     const real_t p_r = p[0];
@@ -116,11 +116,6 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t pc_2 = (0.5)*b0_I11;
     const real_t pc_3 = (0.5)*b0_I22;
     const real_t pc_4 = t2;
-    const real_t t3 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t3 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t3 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t3 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     const real_t out0_ = p_r;  /* r */
     const real_t out1_ = p_m;  /* m */
     const real_t out2_ = p_g;  /* g */
@@ -156,7 +151,7 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 201 before CSE, 157 after. */
+ * Operations: 201 before CSE, 156 after. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     const real_t x_quat_w = x[0];
@@ -174,6 +169,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t b0_I22 = pw[5];
     const real_t pc = pw[6];
     const real_t pc_0 = pw[7];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -191,8 +187,11 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
@@ -234,6 +233,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t g2 = b0_fvz + pc_0*up0_z;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
+    if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
     const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
@@ -244,6 +244,8 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
+    if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
@@ -255,17 +257,6 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t t18 = x_quat_z*t0;
     const real_t t19 = 2*t11;
-    const real_t t20 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t20 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t20 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t20 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
@@ -297,7 +288,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 221 before CSE, 171 after. */
+ * Operations: 221 before CSE, 170 after. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -315,6 +306,7 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t b0_I22 = pw[5];
     const real_t pc = pw[6];
     const real_t pc_0 = pw[7];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -332,8 +324,11 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
@@ -378,6 +373,7 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t g2 = t20;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
+    if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
     const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
@@ -388,6 +384,8 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
+    if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
@@ -406,17 +404,6 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t res2 = aD2*p_m + t20;
     const real_t t21 = x_quat_z*t0;
     const real_t t22 = 2*t11;
-    const real_t t23 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t23 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t23 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t23 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
@@ -454,7 +441,7 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 48 before CSE, 46 after. */
+ * Operations: 48 before CSE, 45 after. */
 int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -471,13 +458,17 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t pc_2 = pw[9];
     const real_t pc_3 = pw[10];
     const real_t pc_4 = pw[11];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
     const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
@@ -491,14 +482,6 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     /* energy */
     const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*((v_V0x*v_V0x) + (v_V0y*v_V0y) + (v_V0z*v_V0z));
     const real_t V = pc_0*x_pos_z;
-    const real_t t1 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -515,7 +498,7 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 41 before CSE, 36 after. */
+ * Operations: 41 before CSE, 35 after. */
 int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t velocity[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -527,13 +510,17 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t x_Omega0y = x[8];
     const real_t x_Omega0z = x[9];
     const real_t p_r = pw[0];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
     const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
@@ -552,14 +539,6 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t v_V0z = vD2;
     const real_t rim_vPz = t3 + v_V0z;
     const real_t rim_height = x_pos_z + rim_Px*up0_x + rim_Py*up0_y;
-    const real_t t4 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t4 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t4 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t4 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     const real_t out0_ = rim_height;  /* height_rim */
     const real_t out1_ = rim_vPx;  /* cv_rim_x */
     const real_t out2_ = rim_vPy;  /* cv_rim_y */
@@ -578,7 +557,7 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height).
- * Operations: 28 before CSE, 28 after. */
+ * Operations: 28 before CSE, 27 after. */
 int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t jacobian[ROLLING_DISC_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -587,26 +566,22 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     const real_t x_quat_z = x[3];
     const real_t x_pos_z = x[6];
     const real_t p_r = pw[0];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
     const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     /* contact point velocities and heights */
     const real_t rim_height = x_pos_z + rim_Px*up0_x + rim_Py*up0_y;
-    const real_t t1 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t1 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     const real_t out0_ = rim_height;  /* height_rim */
     const real_t out1_ = 1;
     {
@@ -621,7 +596,7 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 134 before CSE, 69 after. */
+ * Operations: 134 before CSE, 68 after. */
 int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t y[ROLLING_DISC_NY])
 {
     const real_t x_quat_w = x[0];
@@ -634,6 +609,7 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t x_Omega0y = x[8];
     const real_t x_Omega0z = x[9];
     const real_t p_r = pw[0];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_z;
@@ -649,8 +625,11 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t8 = (x_quat_x*x_quat_x);
     const real_t t9 = (x_quat_y*x_quat_y);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
@@ -674,14 +653,6 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t15 = x_quat_z*t0;
     const real_t t16 = 2*t10;
     const real_t t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
-    const real_t t18 = 1 - ROLLING_DISC_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    if (!(t18 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t18 > 0)) return ROLLING_DISC_ERR_SINGULAR;
-    if (!(t18 > 0)) return ROLLING_DISC_ERR_SINGULAR;
     const real_t out0_ = ROLLING_DISC_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = ROLLING_DISC_ATAN2(Rsae21, ROLLING_DISC_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = ROLLING_DISC_ATAN2(-Rsae20, Rsae22);  /* pitch */

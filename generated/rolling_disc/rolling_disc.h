@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0x, Omega0y, Omega0z; dependent: V0x, V0y, V0z.
  * Written in non-spinning frames (axisymmetric wheels): disc.
- * Total operations after CSE (all functions): 507.
+ * Total operations after CSE (all functions): 501.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * ROLLING_DISC_OK (0) or an error status, and writes its outputs only on success.
@@ -137,31 +137,31 @@ void rolling_disc_default_parameters(rolling_disc_real p[ROLLING_DISC_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 11. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 10. */
 int rolling_disc_prepare(const rolling_disc_real p[ROLLING_DISC_NP], rolling_disc_real pw[ROLLING_DISC_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 157. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 156. */
 int rolling_disc_rhs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 171. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 170. */
 int rolling_disc_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 46. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 45. */
 int rolling_disc_energy(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 36. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 35. */
 int rolling_disc_residuals(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real velocity[ROLLING_DISC_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height). Operations after CSE: 28. */
+ * Implements d height / d (height). Operations after CSE: 27. */
 int rolling_disc_holonomic_jacobian(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real jacobian[ROLLING_DISC_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 69. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 68. */
 int rolling_disc_outputs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real y[ROLLING_DISC_NY]);
 
 /* rolling_disc_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

@@ -366,6 +366,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t pc_13 = pw[38];
     const real_t pc_14 = pw[39];
     const real_t pc_15 = pw[40];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -383,6 +384,8 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -424,6 +427,9 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t17;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t14 = p_l*up0_z;
     const real_t t15 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
@@ -470,6 +476,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t t23 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t23;
@@ -486,6 +493,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
@@ -506,9 +514,11 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
@@ -669,6 +679,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t g8 = p_kw*x_phib - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
@@ -684,16 +695,19 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
+    if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
     const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
+    if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -708,20 +722,6 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t half_Omega0z = (0.5)*v_Omega0z;
     const real_t t56 = x_quat_z*t0;
     const real_t t57 = 2*t11;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return SNAKEBOARD_ERR_MASS;
-    if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
-    if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
-    if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -810,6 +810,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t pc_13 = pw[38];
     const real_t pc_14 = pw[39];
     const real_t pc_15 = pw[40];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -827,6 +828,8 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -868,6 +871,9 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t17;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t14 = p_l*up0_z;
     const real_t t15 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
@@ -914,6 +920,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t t23 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t23;
@@ -930,6 +937,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
@@ -950,9 +958,11 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
@@ -1118,6 +1128,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t g8 = p_kw*x_phib - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
@@ -1133,16 +1144,19 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
+    if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
     const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
+    if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1177,20 +1191,6 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 - lam_u3*lu_L3_0 + lam_w0 - lam_w4*lu_L4_0;
     const real_t t61 = x_quat_z*t0;
     const real_t t62 = 2*t11;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return SNAKEBOARD_ERR_MASS;
-    if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
-    if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
-    if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1277,6 +1277,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t pc_25 = pw[50];
     const real_t pc_26 = pw[51];
     const real_t pc_27 = pw[52];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1285,6 +1286,8 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c2 = SNAKEBOARD_COS(x_phif);
@@ -1321,6 +1324,9 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t5 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
@@ -1368,6 +1374,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
     const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
@@ -1381,6 +1388,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
@@ -1390,6 +1398,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_0 = t9;
     const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
@@ -1405,6 +1414,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
@@ -1455,16 +1465,6 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     /* energy */
     const real_t T = (0.5)*x_V0x*(x_V0x*p_mr + b1_hz*v_Omega0y) + (b1_Wz*b1_Wz)*pc_19 + pc_16*(v_Omega0x*v_Omega0x) + pc_17*(v_Omega0y*v_Omega0y) + pc_18*(v_Omega0z*v_Omega0z) + pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz)) + pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy)) + pc_22*((x_V0x*x_V0x) + t23 + (v_V0y*v_V0y)) + pc_23*t23 + pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz)) + (0.5)*v_Omega0x*(b1_I00*v_Omega0x - b1_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b1_hz + b1_I11*v_Omega0y) + (0.5)*v_V0y*(-b1_hz*v_Omega0x + p_mr*v_V0y);
     const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_25*((x_phib*x_phib) + (x_phif*x_phif)) + pc_26*x_pos_z + pc_27*(b2_z + b3_z + 2*x_pos_z);
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1497,6 +1497,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t p_l = pw[4];
     const real_t p_hb = pw[5];
     const real_t p_sw = pw[13];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1505,6 +1506,8 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1541,6 +1544,9 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t8;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t8 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t5 = p_l*up0_z;
     const real_t t6 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
@@ -1586,6 +1592,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t t14 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t14;
@@ -1602,6 +1609,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
@@ -1622,9 +1630,11 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
@@ -1683,16 +1693,6 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t back_skate_height = t26;
     const real_t back_side_vP0 = b3_upx*(b3_Vpx - b3_Wz*p_sw) + t25 + up0_z*(b3_Vpz + b3_Wpx*p_sw);
     const real_t back_side_height = b3_upy*p_sw + t26;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t8 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t out0_ = front_skate_height;  /* height_front_skate */
     const real_t out1_ = front_side_height;  /* height_front_side */
     const real_t out2_ = back_skate_height;  /* height_back_skate */
@@ -1737,6 +1737,7 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t p_l = pw[4];
     const real_t p_hb = pw[5];
     const real_t p_sw = pw[13];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1745,6 +1746,9 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1780,10 +1784,6 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t dpitch_back_side_height = dpitch_b3_upy*p_sw + dpitch_b3_z;
     const real_t droll_b3_upy = c3*up0_z;
     const real_t droll_back_side_height = droll_b3_upy*p_sw + droll_b3_z;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t out0_ = front_skate_height;  /* height_front_skate */
     const real_t out1_ = front_side_height;  /* height_front_side */
     const real_t out2_ = back_skate_height;  /* height_back_skate */
@@ -1845,6 +1845,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t p_l = pw[4];
     const real_t p_hb = pw[5];
     const real_t p_sw = pw[13];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
@@ -1862,6 +1863,8 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1891,9 +1894,12 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t t16 = (up0_z*up0_z);
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t16;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t16;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + t16 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
@@ -1938,6 +1944,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
@@ -1960,6 +1967,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -1973,6 +1981,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
@@ -1980,6 +1989,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
@@ -2028,16 +2038,6 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t t39 = -t28;
     const real_t t40 = -p_l - s3*p_sw;
     const real_t t41 = c3*p_sw;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t16 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t out0_ = SNAKEBOARD_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = SNAKEBOARD_ATAN2(Rsae21, SNAKEBOARD_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = SNAKEBOARD_ATAN2(-Rsae20, Rsae22);  /* pitch */

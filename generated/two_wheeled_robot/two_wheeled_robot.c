@@ -104,7 +104,7 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 124 before CSE, 51 after. */
+ * Operations: 124 before CSE, 50 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[0];
@@ -118,6 +118,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t p_Iwd = p[8];
     const real_t p_Iwa = p[9];
     const real_t p_g = p[10];
+    /* singular states are reported as soon as they show, never returned as NaN */
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hz = p_l*p_mb;
     const real_t t0 = (p_l*p_l)*p_mb;
@@ -150,8 +151,10 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t7 = 2*p_d;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a2_2_1 = t7;
+    if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_a4_4_3 = t7;
+    if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t t8 = p_mb + 2*p_mw;
     const real_t t9 = (1.0/t8);
@@ -185,13 +188,6 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t pc_17 = (0.5)*p_mb;
     const real_t pc_18 = (0.5)*p_mw;
     const real_t pc_19 = p_g*p_mw;
-    const real_t t18 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(t18 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t18 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t18 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_l;  /* l */
     const real_t out2_ = p_Ibx;  /* Ibx */
@@ -291,7 +287,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 571 before CSE, 461 after. */
+ * Operations: 571 before CSE, 460 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[0];
@@ -330,6 +326,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t pc_12 = pw[34];
     const real_t pc_13 = pw[35];
     const real_t pc_14 = pw[36];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -347,13 +344,17 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     const real_t t12 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t12;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t12;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
@@ -467,6 +468,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t g5 = c0_1_fwz + pc_14*up0_x;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
+    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
     const real_t Mr0_2 = H0_z0*MH1_2 + H0_z1*MH0_2 + H0_z2*MH5_2 + H0_z3*MH2_2 + H0_z4*MH3_2 + MH4_2;
     const real_t Mr1_1 = H1_z0*MH1_1 + H1_z1*MH0_1 + H1_z2*MH5_1 + H1_z3*MH2_1 + H1_z4*MH3_1 + p_Iwa;
@@ -480,10 +482,12 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -496,18 +500,6 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t half_Omega0z = (0.5)*v_Omega0z;
     const real_t t27 = x_quat_z*t0;
     const real_t t28 = 2*t11;
-    const real_t t29 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -543,7 +535,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 649 before CSE, 527 after. */
+ * Operations: 649 before CSE, 526 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -582,6 +574,7 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t pc_12 = pw[34];
     const real_t pc_13 = pw[35];
     const real_t pc_14 = pw[36];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2*x_quat_x*x_quat_z - t1;
@@ -599,13 +592,17 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     const real_t t12 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t12;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t12;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
@@ -724,6 +721,7 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
+    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
     const real_t Mr0_2 = H0_z0*MH1_2 + H0_z1*MH0_2 + H0_z2*MH5_2 + H0_z3*MH2_2 + H0_z4*MH3_2 + MH4_2;
     const real_t Mr1_1 = H1_z0*MH1_1 + H1_z1*MH0_1 + H1_z2*MH5_1 + H1_z3*MH2_1 + H1_z4*MH3_1 + p_Iwa;
@@ -737,10 +735,12 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -768,18 +768,6 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t lam_u1 = -lam_w2 + res0;
     const real_t t32 = x_quat_z*t0;
     const real_t t33 = 2*t11;
-    const real_t t34 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t34 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -828,7 +816,7 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 168 before CSE, 153 after. */
+ * Operations: 168 before CSE, 152 after. */
 int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[0];
@@ -855,6 +843,7 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t pc_17 = pw[39];
     const real_t pc_18 = pw[40];
     const real_t pc_19 = pw[41];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -863,6 +852,8 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t7;
@@ -870,9 +861,11 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t3;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t3;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Py = right_k*up0_z;
     const real_t left_Px = -left_k*up0_x;
@@ -919,15 +912,6 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     /* energy */
     const real_t T = p_Iwd*(t8 + (v_Omega0x*v_Omega0x)) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_hz*v_V0x) + p_mw*(v_V0y*v_V0y) + pc_15*t8 + pc_16*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_17*(v_V0z*v_V0z) + pc_18*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_V0x*(x_Omega0y*b0_hz + p_mb*v_V0x) + (0.5)*v_V0y*(-b0_hz*v_Omega0x + p_mb*v_V0y);
     const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + b2_z + 2*x_pos_z);
-    const real_t t9 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t9 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t9 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t9 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -944,7 +928,7 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 127 before CSE, 119 after. */
+ * Operations: 127 before CSE, 118 after. */
 int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t velocity[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[0];
@@ -959,6 +943,7 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t p_r = pw[6];
     const real_t lu_inv2 = pw[19];
     const real_t lu_inv4 = pw[20];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -967,6 +952,8 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t7;
@@ -974,9 +961,11 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t3;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t3;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Py = right_k*up0_z;
     const real_t left_Px = -left_k*up0_x;
@@ -1028,15 +1017,6 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t right_vPy = b2_Vpy + b2_Wz*right_Px;
     const real_t right_vPz = right_Px*v_Omega0z + right_Py*v_Omega0x + v_V0y;
     const real_t right_height = b2_z + x_pos_z + right_Px*up0_x - right_Py*up0_z;
-    const real_t t8 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t8 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t8 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t8 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = left_height;  /* height_left */
     const real_t out1_ = right_height;  /* height_right */
     const real_t out2_ = left_vPx;  /* cv_left_x */
@@ -1063,7 +1043,7 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, roll).
- * Operations: 81 before CSE, 72 after. */
+ * Operations: 81 before CSE, 71 after. */
 int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t jacobian[TWO_WHEELED_ROBOT_NHOL_JAC])
 {
     const real_t x_quat_w = x[0];
@@ -1074,6 +1054,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t p_d = pw[5];
     const real_t p_r = pw[6];
     const real_t pc_9 = pw[31];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
@@ -1082,6 +1063,8 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -2*t1 - 2*t2 + 1;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     const real_t t3 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
@@ -1089,10 +1072,12 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t4;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t4;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
@@ -1114,15 +1099,6 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
     const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
-    const real_t t7 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t7 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t7 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t7 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = left_height;  /* height_left */
     const real_t out1_ = right_height;  /* height_right */
     const real_t out2_ = 1;
@@ -1145,7 +1121,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 296 before CSE, 138 after. */
+ * Operations: 296 before CSE, 137 after. */
 int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t y[TWO_WHEELED_ROBOT_NY])
 {
     const real_t x_quat_w = x[0];
@@ -1161,6 +1137,7 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t p_r = pw[6];
     const real_t lu_inv2 = pw[19];
     const real_t lu_inv4 = pw[20];
+    /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -2*x_quat_x*x_quat_z + t1;
@@ -1174,13 +1151,17 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t up0_z = t7;
     const real_t t8 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t9;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t9;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
@@ -1237,15 +1218,6 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t t26 = (1.0/TWO_WHEELED_ROBOT_SQRT((t16*t16) + (t18*t18)));
     const real_t t27 = t18*t26;
     const real_t t28 = t16*t26;
-    const real_t t29 = 1 - TWO_WHEELED_ROBOT_TOL_PIVOT2;
-    /* singular states are reported, never returned as NaN */
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(t29 > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0y, rLdot, rRdot; dependent: V0x, V0y, V0z, Omega0x, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): wheel_left, wheel_right.
- * Total operations after CSE (all functions): 1470.
+ * Total operations after CSE (all functions): 1464.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success.
@@ -181,31 +181,31 @@ void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_R
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 51. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 50. */
 int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 461. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 460. */
 int two_wheeled_robot_rhs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 527. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 526. */
 int two_wheeled_robot_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 153. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 152. */
 int two_wheeled_robot_energy(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 119. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 118. */
 int two_wheeled_robot_residuals(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real velocity[TWO_WHEELED_ROBOT_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, roll). Operations after CSE: 72. */
+ * Implements d height / d (height, roll). Operations after CSE: 71. */
 int two_wheeled_robot_holonomic_jacobian(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real jacobian[TWO_WHEELED_ROBOT_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 138. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 137. */
 int two_wheeled_robot_outputs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NY]);
 
 /* two_wheeled_robot_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

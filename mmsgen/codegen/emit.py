@@ -125,6 +125,22 @@ class Rendered:
     section_ops: dict = None   # function -> {section of the derivation: operations after CSE}
 
 
+def _checks_by_position(statements, checks) -> dict:
+    """Each check under the last of the emitted ``statements`` it reads (None: it reads inputs only),
+    and never before the check listed ahead of it: a singular state returns as soon as its cause is
+    computed, with the same status as when every check came at the end (a wheel lying flat is a
+    contact error, though the pivots it makes vanish are computed first)."""
+    position = {sym: k for k, (sym, _) in enumerate(statements)}
+    out: dict = {}
+    floor = -1
+    for cond, status in checks:
+        reads = [position[f] for f in sp.sympify(cond).free_symbols if f in position]
+        floor = max([floor] + reads)
+        at = statements[floor][0] if floor >= 0 else None
+        out.setdefault(at, []).append((cond, status))
+    return out
+
+
 def declared_size(size: str, PREFIX: str, count: int) -> str:
     """The size in an array declaration: the macros of ``size`` ('NX', 'NX * NIN', '3'), or 1 when
     the array is empty (ISO C forbids zero-size arrays; the macro keeps the true count)."""
@@ -193,12 +209,17 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in args}
         lines, last = [], None
         by_section = section_ops.setdefault(fn.name, {})
-        for sym, e in grouped(opt.statements):
+        emitted = list(grouped(opt.statements))
+        checks_after = _checks_by_position(emitted, opt.checks)
+        lines += [("check", printer.doprint(c), st) for c, st in checks_after.get(None, [])]
+        for sym, e in emitted:
             sec = section_of(sym.name)
             if sec and sec != last:
                 lines.append(("comment", sec))
                 last = sec
             lines.append(("let", printer.doprint(sym), printer.doprint(e)))
+            # a check right after what it tests: nothing stays live to the end for it
+            lines += [("check", printer.doprint(c), st) for c, st in checks_after.get(sym, [])]
             key = last or "inputs and first temporaries"
             by_section[key] = by_section.get(key, 0) + count_ops([e])
         by_section["outputs"] = count_ops(opt.outputs)
