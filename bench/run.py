@@ -219,7 +219,7 @@ def main():
     print("    stages: " + ", ".join(f"{k} {v:.2f} s" for k, v in peer["timings_s"].items()))
     print(f"    M and forcing after CSE {peer['ops_mass_forcing_after_cse']} ops ({peer['temporaries']} temporaries), "
           f"rhs with the LU {peer['ops_rhs']} ops")
-    print(f"    rhs {peer['c']['rhs_ns'][1]:.1f} ns, RK4 step {peer['c']['rk4_step_ns'][1]:.1f} ns, "
+    print(f"    one round: rhs {peer['c']['rhs_ns'][1]:.1f} ns, RK4 step {peer['c']['rk4_step_ns'][1]:.1f} ns, "
           f"5 s RK4 at 5 ms {peer['c']['sim5s_rk4_ms'][1]:.3f} ms")
     print(f"side by side from the same state, medians of {ROUNDS} alternating rounds: peer rhs "
           f"{peer_side['rhs_ns']:.1f} ns, RK4 step {peer_side['rk4_step_ns']:.1f} ns, 5 s RK4 {peer_side['sim5s_rk4_ms']:.3f} ms;")

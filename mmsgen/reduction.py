@@ -125,6 +125,16 @@ def _unit_ratio(u, piv):
     return q if q.is_Number else None
 
 
+def _divide_out(lu: LU, i, rhs, known):
+    """(rhs - sum u z) / U_ii over the (u, z) of ``known``, a substitution step of either
+    triangular solve: a coefficient equal to the pivot up to a constant is taken as that constant
+    instead of being multiplied by the reciprocal."""
+    known = [(u, z) for u, z in known if u != 0]
+    ratio = [_unit_ratio(u, lu.U[i][i]) for u, _ in known]
+    rest = rhs - sum((u * z for (u, z), q in zip(known, ratio) if q is None), sp.Integer(0))
+    return rest * lu.inv[i] - sum((q * z for (_, z), q in zip(known, ratio) if q is not None), sp.Integer(0))
+
+
 def lu_solve(scope: Scope, lu: LU, b, name) -> list:
     """x with C_D x = b."""
     m = len(lu.rows)
@@ -134,12 +144,7 @@ def lu_solve(scope: Scope, lu: LU, b, name) -> list:
         y.append(scope.let(f"{name}_y{i}", s))
     z = [sp.Integer(0)] * m
     for i in reversed(range(m)):
-        piv = lu.U[i][i]
-        terms = [k for k in range(i + 1, m) if lu.U[i][k] != 0]
-        ratio = {k: _unit_ratio(lu.U[i][k], piv) for k in terms}
-        s = y[i] - sum((lu.U[i][k] * z[k] for k in terms if ratio[k] is None), sp.Integer(0))
-        z[i] = scope.let(f"{name}_z{i}", s * lu.inv[i] - sum((ratio[k] * z[k] for k in terms if ratio[k] is not None),
-                                                           sp.Integer(0)))
+        z[i] = scope.let(f"{name}_z{i}", _divide_out(lu, i, y[i], [(lu.U[i][k], z[k]) for k in range(i + 1, m)]))
     x = [sp.Integer(0)] * m
     for i in range(m):
         x[lu.cols[i]] = z[i]
@@ -152,11 +157,7 @@ def lu_solve_transpose(scope: Scope, lu: LU, c, name) -> list:
     cp = [c[lu.cols[i]] for i in range(m)]
     w = [sp.Integer(0)] * m
     for i in range(m):       # U^T w = cp
-        terms = [k for k in range(i) if lu.U[k][i] != 0]
-        ratio = {k: _unit_ratio(lu.U[k][i], lu.U[i][i]) for k in terms}
-        s = cp[i] - sum((lu.U[k][i] * w[k] for k in terms if ratio[k] is None), sp.Integer(0))
-        w[i] = scope.let(f"{name}_w{i}", s * lu.inv[i] - sum((ratio[k] * w[k] for k in terms if ratio[k] is not None),
-                                                           sp.Integer(0)))
+        w[i] = scope.let(f"{name}_w{i}", _divide_out(lu, i, cp[i], [(lu.U[k][i], w[k]) for k in range(i)]))
     u = [sp.Integer(0)] * m
     for i in reversed(range(m)):   # L^T u = w
         s = w[i] - sum((lu.L[k][i] * u[k] for k in range(i + 1, m) if lu.L[k][i] != 0), sp.Integer(0))

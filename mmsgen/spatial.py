@@ -188,9 +188,7 @@ def body_wrench(inertia, twist, bias_acc):
     I_G = I_O - m (|c|^2 1 - c c^T). Equal to the momentum form (M kappa plus
     (Omega x p, V x p + Omega x L_O)) term by term, without its two cross products V x p and
     h x V; c and I_G depend on the parameters alone."""
-    m, h, I = inertia
-    if m == 0:
-        return ((0, 0, 0), add(matvec(I, bias_acc[1]), cross(twist[1], matvec(I, twist[1]))))
+    m, h, I = inertia                  # m > 0: the loader requires positive masses
     c = scale(1 / m, h)
     c2 = dot(c, c)
     IG = tuple(tuple(I[i][j] - m * ((c2 if i == j else 0) - c[i] * c[j]) for j in range(3)) for i in range(3))
