@@ -328,16 +328,15 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t out79_ = pc_38;  /* pc_38 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
-            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
-            out40_ + out41_ + out42_ + out43_ + out44_ + out45_ + out46_ + out47_ +
-            out48_ + out49_ + out50_ + out51_ + out52_ + out53_ + out54_ + out55_ +
-            out56_ + out57_ + out58_ + out59_ + out60_ + out61_ + out62_ + out63_ +
-            out64_ + out65_ + out66_ + out67_ + out68_ + out69_ + out70_ + out71_ +
-            out72_ + out73_ + out74_ + out75_ + out76_ + out77_ + out78_ + out79_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))));
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     pw[0] = out0_;
@@ -922,8 +921,8 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t out14_ = nud_x1;  /* dFLdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + out14_));
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -1511,10 +1510,9 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t out27_ = lam_w0;  /* lambda13 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_ + out27_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)));
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -2044,9 +2042,8 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t out17_ = ackermann_vphi;  /* cv_ackermann_phi */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -2246,10 +2243,9 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t out24_ = dfree10_ackermann_phi;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -2531,11 +2527,10 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t out36_ = v_rFRdot;  /* rFRdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
-            out32_ + out33_ + out34_ + out35_ + out36_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + out36_);
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     y[0] = out0_;

@@ -354,17 +354,16 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t out85_ = pc_48;  /* pc_48 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
-            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
-            out40_ + out41_ + out42_ + out43_ + out44_ + out45_ + out46_ + out47_ +
-            out48_ + out49_ + out50_ + out51_ + out52_ + out53_ + out54_ + out55_ +
-            out56_ + out57_ + out58_ + out59_ + out60_ + out61_ + out62_ + out63_ +
-            out64_ + out65_ + out66_ + out67_ + out68_ + out69_ + out70_ + out71_ +
-            out72_ + out73_ + out74_ + out75_ + out76_ + out77_ + out78_ + out79_ +
-            out80_ + out81_ + out82_ + out83_ + out84_ + out85_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_)));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     pw[0] = out0_;
@@ -874,8 +873,8 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t out13_ = nud_x1;  /* rpdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -1367,10 +1366,9 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t out25_ = 0;  /* lambda12 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -1790,8 +1788,8 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t out15_ = fr_vPz;  /* cv_fr_z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -1944,8 +1942,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t out15_ = droll_fr_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -2156,11 +2154,10 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t out35_ = x_rpdot;  /* rpdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
-            out32_ + out33_ + out34_ + out35_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     y[0] = out0_;

@@ -173,10 +173,9 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t out26_ = pc_12;  /* pc_12 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     pw[0] = out0_;
@@ -404,8 +403,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t out8_ = nud_x1;  /* Omega0z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -638,8 +636,8 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t out12_ = lam_w3;  /* lambda4 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + out12_);
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -856,7 +854,7 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t out6_ = right_vP0;  /* cv_right_normal */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -918,8 +916,8 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t out11_ = droll_right_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_));
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -1052,9 +1050,8 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t out16_ = x_Omega0z;  /* Omega0z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     y[0] = out0_;

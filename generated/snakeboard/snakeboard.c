@@ -250,13 +250,12 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t out52_ = pc_27;  /* pc_27 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_ + out22_ + out23_ +
-            out24_ + out25_ + out26_ + out27_ + out28_ + out29_ + out30_ + out31_ +
-            out32_ + out33_ + out34_ + out35_ + out36_ + out37_ + out38_ + out39_ +
-            out40_ + out41_ + out42_ + out43_ + out44_ + out45_ + out46_ + out47_ +
-            out48_ + out49_ + out50_ + out51_ + out52_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + out52_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     pw[0] = out0_;
@@ -738,8 +737,8 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t out13_ = nud_x3;  /* phibdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -1213,9 +1212,9 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t out19_ = 0;  /* lambda6 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     xdot[0] = out0_;
@@ -1705,8 +1704,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t out9_ = back_side_vP0;  /* cv_back_side_normal */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -1802,8 +1800,8 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t out15_ = droll_back_side_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     holonomic[0] = out0_;
@@ -2062,9 +2060,9 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t out21_ = x_phibdot;  /* phibdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_ + out3_ + out4_ + out5_ + out6_ + out7_ +
-            out8_ + out9_ + out10_ + out11_ + out12_ + out13_ + out14_ + out15_ +
-            out16_ + out17_ + out18_ + out19_ + out20_ + out21_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     y[0] = out0_;

@@ -6,6 +6,7 @@ they cannot disagree.  Output is deterministic to the byte: no dates, no paths, 
 """
 from __future__ import annotations
 
+import heapq
 import os
 import re
 import time
@@ -85,7 +86,6 @@ def grouped(statements):
     """The same statements in a dependency order that keeps each section of the derivation together
     (Kahn's algorithm by (section rank, previous position)); CSE temporaries take the rank of their
     first user, so the emitted C reads section by section, in the order of the paper."""
-    import heapq
     index = {s: k for k, (s, _) in enumerate(statements)}
     deps = {s: [d for d in e.free_symbols if d in index] for s, e in statements}
     users = {s: [] for s, _ in statements}
@@ -139,6 +139,20 @@ def _checks_by_position(statements, checks) -> dict:
         at = statements[floor][0] if floor >= 0 else None
         out.setdefault(at, []).append((cond, status))
     return out
+
+
+def finiteness_sum(n_outputs: int) -> str:
+    """The sum whose finiteness tests every output at once, as a C expression over out<k>_: pairwise,
+    out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + ..., so that the test
+    waits on about log2(n) dependent additions after the last output rather than n - 1 (C adds
+    left to right, so only a sum on the right is parenthesised). Summed left to right, the test
+    cost the bicycle's rhs about 10 ns a call, 4% of a simulation step."""
+    level = [(f"out{k}_", False) for k in range(n_outputs)] or [("0", False)]
+    while len(level) > 1:
+        pairs = [(f"{a} + ({b})" if b_sum else f"{a} + {b}", True)
+                 for (a, _), (b, b_sum) in zip(level[0::2], level[1::2])]
+        level = pairs + level[len(pairs) * 2:]
+    return level[0][0]
 
 
 def declared_size(size: str, PREFIX: str, count: int) -> str:
@@ -236,6 +250,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             aliases=aliases, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
             assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
+            check_sum=finiteness_sum(len(opt.outputs)),
         ))
     t_cse = time.perf_counter() - t0
     if progress:
