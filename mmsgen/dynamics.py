@@ -77,6 +77,7 @@ class Dynamics:
 
     spin_free: list = field(default_factory=list)
     redundant: list = field(default_factory=list)   # constraint rows dropped as dependent (their multipliers 0)
+    folded: bool = False             # parameters baked in: the workspace is printed as literals
 
 
 def state_names(model: Model, independent_names) -> list[str]:
@@ -439,8 +440,13 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         stage("jacobians")
     everything = [e for f in dyn.functions.values() for _, _, exprs, _ in f.outputs for e in exprs]
     if fold_parameters:
-        # bake the default values in (firmware that never changes them): constants fold into literals
-        values = {p.symbol: sp.Float(repr(p.default), 17) for p in model.parameters}
+        # bake the default values in (firmware that never changes them). The values that cancel
+        # terms (0, 1, -1) are substituted here, so those terms vanish and constants propagate
+        # forwards; every other value stays a symbol through hoisting and CSE, and emit.render
+        # prints each workspace entry as its literal. Substituting all values distributed each
+        # number over the sums it multiplies (bicycle rhs 895 operations against 877).
+        values = {p.symbol: sp.Integer(int(p.default)) for p in model.parameters
+                  if float(p.default) in (0.0, 1.0, -1.0)}
         for sym in list(scope.defs):      # definition order: constants propagate forwards
             e = scope.defs[sym].xreplace(values)
             scope.defs[sym] = e
@@ -449,6 +455,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         scope.checks = [(c.xreplace(values), st) for c, st in scope.checks]
         scope.global_checks = [c.xreplace(values) for c in scope.global_checks]
         everything = [sp.sympify(e).xreplace(values) for e in everything]
+        dyn.folded = True
     # every parameter-only subexpression gets a definition of its own (hoisted into <prefix>_prepare)
     rewritten = iter(scope.hoist_constants(model.parameter_symbols, everything))
     for f in dyn.functions.values():

@@ -82,13 +82,16 @@ def test_header_documents_every_index():
 
 
 def test_fold_parameters_matches_runtime_parameters(bike):
-    """--fold-parameters bakes the defaults in; the dynamics are the same to rounding."""
+    """--fold-parameters bakes the defaults in; the dynamics are the same to rounding, and the rhs
+    costs no more operations than with parameters at run time."""
     import numpy as np
     model = api.load(MODELS / "bicycle_benchmark.yaml")
     folded = api.compile(api.generate(model, fold_parameters=True, prefix="bike_folded"), model)
     src = folded.gen.source.read_text()
     rhs = src[src.index("int bike_folded_rhs("):src.index("int bike_folded_dynamics(")]
     assert "= pw[" not in rhs and "(void)pw;" in rhs      # the rhs reads no parameter at all
+    # the values are printed where the workspace was read: folding never costs an operation
+    assert folded.gen.meta["ops"]["rhs"] <= bike.gen.meta["ops"]["rhs"]
     rng = np.random.default_rng(5)
     for _ in range(50):
         x = bike.initial_state({"V0y": rng.normal() * 3, "Omega0y": rng.normal(), "roll": rng.uniform(-0.5, 0.5),

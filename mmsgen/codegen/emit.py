@@ -141,6 +141,22 @@ def _checks_by_position(statements, checks) -> dict:
     return out
 
 
+def _workspace_values(dyn: Dynamics, hoist: set, entries: list, printer) -> dict:
+    """C name -> literal of each parameter-workspace entry at the parameters' default values, for
+    --fold-parameters: each entry evaluated exactly from its definition, then rounded once."""
+    values = {q.symbol: sp.Float(repr(q.default), 30) for q in dyn.model.parameters}
+    for sym, e in dyn.scope.defs.items():         # definition order is a dependency order
+        if sym in hoist:
+            values[sym] = sp.sympify(e).xreplace(values).evalf(30)
+    out = {}
+    for e in entries:
+        v = values[e] if e in values else sp.sympify(e).xreplace(values).evalf(30)
+        if not v.is_Number:
+            raise ValueError(f"workspace entry {e} has no numeric value at the defaults: {v}")
+        out[printer.doprint(e)] = printer.doprint(sp.Float(v, 17))
+    return out
+
+
 def finiteness_sum(n_outputs: int) -> str:
     """The sum whose finiteness tests every output at once, as a C expression over out<k>_: pairwise,
     out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + ..., so that the test
@@ -194,6 +210,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     frontier = sorted(frontier, key=position.__getitem__)
     params = list(model.parameter_symbols)
     pw_names = [f"p_{q.name}" for q in dyn.params] + [printer.doprint(f) for f in frontier]
+    literals = _workspace_values(dyn, hoist, params + frontier, printer) if dyn.folded else {}
     input_arrays = {
         "x": [(f"x_{q.name}", i) for i, q in enumerate(dyn.states)],
         "u": [(f"u_{q.name}", i) for i, q in enumerate(dyn.inputs)],
@@ -222,6 +239,10 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
         aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in args}
         lines, last = [], None
+        baked = []
+        if literals and fn.name != "prepare":       # --fold-parameters: the workspace as literals
+            baked = [(nm, literals[nm]) for nm, _ in aliases.get("pw", [])]
+            aliases["pw"] = []
         by_section = section_ops.setdefault(fn.name, {})
         emitted = list(grouped(opt.statements))
         checks_after = _checks_by_position(emitted, opt.checks)
@@ -247,7 +268,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         functions.append(dict(
             name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
             outputs=[(arg, declared_size(size, PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
-            aliases=aliases, lines=lines,
+            aliases=aliases, literals=baked, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
             assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
             check_sum=finiteness_sum(len(opt.outputs)),
