@@ -162,7 +162,7 @@ def finiteness_sum(n_outputs: int) -> str:
     out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + ..., so that the test
     waits on about log2(n) dependent additions after the last output rather than n - 1 (C adds
     left to right, so only a sum on the right is parenthesised). Summed left to right, the test
-    cost the bicycle's rhs about 10 ns a call, 4% of a simulation step."""
+    cost the bicycle's rhs about 9 ns a call, 3% of a simulation step."""
     level = [(f"out{k}_", False) for k in range(n_outputs)] or [("0", False)]
     while len(level) > 1:
         pairs = [(f"{a} + ({b})" if b_sum else f"{a} + {b}", True)
