@@ -173,3 +173,23 @@ def test_lu_keeps_exact_cancellations_exact():
         num = scope.numeric(x, [px, py, q, r_, s_] + b)(*vals.values(), *bv)
         A = np.array([[float(sp.sympify(c).subs(vals)) for c in row] for row in C])
         assert np.allclose(num, np.linalg.solve(A, bv), rtol=1e-9, atol=1e-9)
+
+
+def test_finiteness_sum_covers_every_output_once_in_a_shallow_tree():
+    """The single finiteness test is only as good as its sum: every output exactly once, and the
+    additions paired so that their depth grows as log2(n) (C99 guarantees 63 nested parentheses)."""
+    import math
+    import re
+
+    from mmsgen.codegen.emit import finiteness_sum
+    for n in list(range(1, 20)) + [64, 100, 137]:
+        expr = finiteness_sum(n)
+        assert sorted(int(k) for k in re.findall(r"out(\d+)_", expr)) == list(range(n))
+        assert expr.count("+") == n - 1
+        depth = deepest = 0
+        for ch in expr:
+            depth += {"(": 1, ")": -1}.get(ch, 0)
+            deepest = max(deepest, depth)
+        assert depth == 0 and deepest <= math.ceil(math.log2(n)), (n, expr)
+        values = [float(k + 1) for k in range(n)]
+        assert eval(re.sub(r"out(\d+)_", r"values[\1]", expr)) == sum(values)
