@@ -193,3 +193,21 @@ def test_finiteness_sum_covers_every_output_once_in_a_shallow_tree():
         assert depth == 0 and deepest <= math.ceil(math.log2(n)), (n, expr)
         values = [float(k + 1) for k in range(n)]
         assert eval(re.sub(r"out(\d+)_", r"values[\1]", expr)) == sum(values)
+
+
+def test_fold_parameters_cancels_the_terms_of_zero_and_unit_values():
+    """cart4 has parameters whose defaults are 0 or 1: folded, the terms they cancel vanish (fewer
+    operations than at run time) and the state derivative stays the same to rounding."""
+    from .conftest import compiled
+    runtime = compiled("cart4")
+    model = api.load(MODELS / "cart4.yaml")
+    folded = api.compile(api.generate(model, fold_parameters=True, prefix="cart4_folded"), model)
+    assert folded.gen.meta["ops"]["rhs"] < runtime.gen.meta["ops"]["rhs"]
+    rng = np.random.default_rng(8)
+    x0 = runtime.initial_state({v: 1.0 for v in runtime.meta["independent"][:2]})
+    for _ in range(20):
+        x = x0.copy()
+        x[7 + model.n_joints:] += rng.normal(size=len(x) - 7 - model.n_joints)
+        u = rng.normal(size=runtime.nin)
+        a, b = folded.rhs(x, u, folded.parameters()), runtime.rhs(x, u, runtime.parameters())
+        assert np.max(np.abs(a - b)) <= 1e-12 * max(1.0, np.max(np.abs(b)))
