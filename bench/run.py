@@ -146,7 +146,8 @@ def bench_peer(bike_cm, bike_gen):
     xdot = timing.pop("xdot")
     for r in rounds:
         r["peer"].pop("xdot", None)
-    agreement = {"state": {"roll": 0.1, "steer": -0.1, "V0y": 4.6, "Omega0y": 0.5, "r1dot": 0.2},
+    agreement = {"state": {"roll": COMMON_STATE["roll"], "steer": -COMMON_STATE["r1"],   # Meijaard's sign
+                           **{k: COMMON_STATE[k] for k in ("V0y", "Omega0y", "r1dot")}},
                  "steer_acc_mmsgen": ours["steer_acc"], "steer_acc_peer": xdot[8],
                  "roll_acc_mmsgen": ours["roll_acc"], "roll_acc_peer": xdot[5],
                  "note": "mmsgen's accelerations of Meijaard's angles by 4th-order differences along the motion "

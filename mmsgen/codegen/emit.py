@@ -148,13 +148,8 @@ def _workspace_values(dyn: Dynamics, hoist: set, entries: list, printer) -> dict
     for sym, e in dyn.scope.defs.items():         # definition order is a dependency order
         if sym in hoist:
             values[sym] = sp.sympify(e).xreplace(values).evalf(30)
-    out = {}
-    for e in entries:
-        v = values[e] if e in values else sp.sympify(e).xreplace(values).evalf(30)
-        if not v.is_Number:
-            raise ValueError(f"workspace entry {e} has no numeric value at the defaults: {v}")
-        out[printer.doprint(e)] = printer.doprint(sp.Float(v, 17))
-    return out
+    # every entry is a parameter or a hoisted definition, so a number now
+    return {printer.doprint(e): printer.doprint(sp.Float(values[e], 17)) for e in entries}
 
 
 def finiteness_sum(n_outputs: int) -> str:
