@@ -160,7 +160,7 @@ def pivot_rows(repl, m_entries, n, qs, us, params):
     import json
     from pathlib import Path
     import numpy as np
-    bench = json.loads((Path(__file__).resolve().parents[2] / "shared" / "reference" / "meijaard2007.json")
+    bench = json.loads((Path(__file__).resolve().parents[1] / "tests" / "data" / "meijaard2007.json")
                        .read_text())["parameters"]
     values = {sp.Symbol(k): sp.Float(v, 17) for k, v in benchmark_values(bench).items()}
     values.update({sp.Symbol(k): sp.Float(v, 17) for k, v in sample_state().items()})

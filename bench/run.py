@@ -121,7 +121,7 @@ ROUNDS = 5   # the two bicycles are timed in turn, so that a change of load on t
 def bench_peer(bike_cm, bike_gen):
     sys.path.insert(0, str(ROOT / "bench"))
     import peer_kane
-    bench = json.loads((ROOT.parent / "shared" / "reference" / "meijaard2007.json").read_text())["parameters"]
+    bench = json.loads((ROOT / "tests" / "data" / "meijaard2007.json").read_text())["parameters"]
     with tempfile.TemporaryDirectory() as tmp:
         c = Path(tmp) / "peer.c"
         t0 = time.perf_counter()

@@ -13,8 +13,8 @@ from mmsgen import api
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
-SHARED = ROOT.parent / "shared"
-REFERENCE = SHARED / "reference" / "meijaard2007.json"
+DATA = ROOT / "tests" / "data"               # everything the tests read is in the repository
+REFERENCE = DATA / "meijaard2007.json"
 
 
 def pytest_configure(config):

@@ -23,7 +23,20 @@ from ..tolerances import TOL_CONTACT, TOL_PIVOT2, VALUES
 from .cse import count_ops, optimise
 from .printer import C_NAMES, CPrinter, _double
 
-TEMPLATES = Path(os.environ.get("MMSGEN_TEMPLATES", Path(__file__).resolve().parents[2] / "templates"))
+
+
+def templates_dir() -> Path:
+    """The Jinja2 templates: ``$MMSGEN_TEMPLATES``, else those shipped inside the installed package
+    (a wheel maps the repository's top-level ``templates/`` to ``mmsgen/templates``), else the
+    source tree's ``templates/`` (an editable install or a checkout)."""
+    if "MMSGEN_TEMPLATES" in os.environ:
+        return Path(os.environ["MMSGEN_TEMPLATES"])
+    package = Path(__file__).resolve().parents[1]
+    shipped = package / "templates"
+    return shipped if (shipped / "model.c.j2").is_file() else package.parent / "templates"
+
+
+TEMPLATES = templates_dir()
 
 BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
 
