@@ -32,7 +32,13 @@ class UsageError(Exception):
 
 
 def load(path) -> Model:
-    return load_model(path)
+    """Read and check a model file: the loader's checks, then the mobility condition (the
+    constraints' rank at a generic configuration must leave motion and the declared independent
+    velocities). A bad file raises ModelError, located at file, line and field."""
+    from .partition import check_mobility
+    model = load_model(path)
+    check_mobility(model)
+    return model
 
 
 def generator_fingerprint() -> str:
@@ -314,8 +320,7 @@ class CompiledModel:
     def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
         """A consistent state from independent velocities, joint angles and the reference body's x, y,
         yaw and roll (Meijaard's convention); height and pitch follow from the contacts."""
-        from .dynamics import _base_rotation, rotation_to_quat
-        from .reference import axis_rot
+        from .rotations import axis_rot, frame_rotation, rotation_to_quat
         values = dict(values or {})
         p = self.parameters() if p is None else p
         allowed = self.initial_names()
@@ -332,7 +337,7 @@ class CompiledModel:
         # Meijaard: R = Rz(yaw) Rx(roll) Ry(pitch) in (forward, right, down) axes
         yaw, roll, pitch = values.get("yaw", 0.0), values.get("roll", 0.0), values.get("pitch", 0.0)
         R = axis_rot(-up, yaw) @ axis_rot(fwd, roll) @ axis_rot(-left, pitch)
-        R = np.real(R) @ _base_rotation(model)
+        R = np.real(R) @ frame_rotation(model.reference, model.ground)
         x = np.zeros(self.nx)
         x[:4] = rotation_to_quat(R)
         x[4:7] = values.get("x", 0.0) * fwd + values.get("y", 0.0) * left

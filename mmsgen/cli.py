@@ -120,13 +120,12 @@ def check(model_path, directory, prefix, real):
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 def info(model_path):
     """Bodies, joints, contacts, constraints and their rank, degrees of freedom, state layout."""
-    from .dynamics import choose_partition, state_names
-    from .model.loader import load_model
-    from .reference import Reference
-    model = load_model(model_path)
-    ref = Reference(model)
-    indep, dep, C, kept = choose_partition(model, ref)
-    rank = len(kept)
+    from . import api, partition
+    from .contacts import n_rows
+    from .dynamics import state_names
+    model = api.load(model_path)
+    part = partition.choose(model)
+    indep, dep, C, rank = part.independent, part.dependent, part.rows, part.rank
     names = list(model.velocity_names)
     echo = click.echo
     echo(f"model {model.name}: {model.description}")
@@ -143,11 +142,10 @@ def info(model_path):
                  f"{model.bodies[b.parent].name}, axis {list(map(str, j.axis))}, rate '{j.rate}'{passive}")
     echo(f"contacts ({len(model.contacts)}):")
     for c in model.contacts:
-        from .model.loader import CONTACT_ROWS
         detail = f"radius {c.data['radius']}" if "radius" in c.data else f"at {list(map(str, c.data['point']))}"
         if "crown" in c.data:
             detail += f", crown {c.data['crown']}"
-        echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {CONTACT_ROWS[c.type]} rows")
+        echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {n_rows(c.type)} rows")
     if model.couplings:
         echo(f"couplings ({len(model.couplings)}):")
         for cp in model.couplings:
@@ -156,9 +154,8 @@ def info(model_path):
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
          + ("" if rank == m else f" (redundant: {m - rank} of them follow from the others)"))
-    if rank < m:     # name the rows the emitted code drops (they are chosen on its own rows)
-        from .dynamics import derive
-        dropped = derive(model).redundant
+    if rank < m:     # name the rows the emitted code drops
+        dropped = part.redundant
         echo(f"  dropped rows: {', '.join(dropped)}; the multipliers of a redundant set are not unique: "
              "lambda is the solution with zero on the dropped rows")
     echo(f"degrees of freedom: {len(names)} velocities - {rank} constraints = {len(names) - rank}")

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .contacts import ContactKinematics
+from .contacts.kinematics import ContactKinematics
 
 ROW_SUFFIXES = ("phi",)      # the row's label: <coupling>_phi
 
@@ -33,4 +33,4 @@ def build(scope, model, coupling, coords, v):
     rate = scope.let(f"{name}_vphi", sum(c * vi for c, vi in zip(row, v) if c != 0))
     return ContactKinematics(name=name, rows=[row], row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES],
                              velocity=[rate], holonomic=[scope.let(f"{name}_phi", phi)], angle=None, angle_name="",
-                             point=None, to_reference=None, point0=None, kind="coupling")
+                             to_reference=None, point0=None, kind="coupling")

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from . import contacts
+from .contacts.kinematics import is_round
 from . import spatial as S
 from .symbolic import Scope
 
@@ -75,7 +75,7 @@ def _axisymmetric_about(model, body, axis) -> int | None:
         return None
     if sp.simplify(I[others[0]][others[1]]) != 0 or sp.simplify(I[others[0]][others[0]] - I[others[1]][others[1]]) != 0:
         return None
-    if not all(contacts.is_round(c, axis) for c in model.contacts if c.body == body.index):
+    if not all(is_round(c, axis) for c in model.contacts if c.body == body.index):
         return None                     # a skate or a point on it turns with it
     return k
 
@@ -101,6 +101,57 @@ def is_axisymmetric_leaf(model, body) -> bool:
     if body.joint.stiffness != 0:
         return False
     return _axisymmetric_about(model, body, body.joint.axis) is not None
+
+
+@dataclass
+class BaseFrame:
+    """The reference body B0 seen from the ground (paper §3): its quaternion eR0 and position, the
+    vertical seen in F0 (sigma = eR0^T s_e, the forward recursion's input), the height of O0, and
+    on an incline the direction -gravity/g seen in F0 (``lift0``) with the forward axis (``phi``)."""
+    q: list
+    pos: list
+    Re0: tuple
+    sigma: tuple
+    height0: sp.Expr
+    incline: object = 0
+    phi: tuple | None = None
+    lift0: tuple | None = None
+
+
+def ground_axis_in_F0(scope: Scope, Re0, axis_e, name) -> tuple:
+    """eR0^T axis_e as three symbols defined from the quaternion (their rates follow from Omega0)."""
+    out = []
+    for k, ax in enumerate("xyz"):
+        s_ = scope._fresh(f"{name}_{ax}")
+        scope.defs[s_] = sp.expand(sum(Re0[i][k] * axis_e[i] for i in range(3)))
+        out.append(s_)
+    return tuple(out)
+
+
+def base_frame(scope: Scope, model, q: list, pos: list) -> BaseFrame:
+    """The orientation of B0 from its quaternion, with the state's validity (|q|^2 in (1/4, 4))
+    checked by every emitted function."""
+    Re0 = S.quat_to_R(q)
+    up_e = tuple(model.ground.up)
+    sigma = ground_axis_in_F0(scope, Re0, up_e, "up0")
+    height0 = scope.let("height0", S.dot(up_e, pos))
+    qn2 = scope.let("quat_n2", sum(c * c for c in q))
+    scope.require_positive(qn2 - sp.Rational(1, 4), "MMS_ERR_STATE", everywhere=True)
+    scope.require_positive(4 - qn2, "MMS_ERR_STATE", everywhere=True)
+    base = BaseFrame(q, pos, Re0, sigma, height0)
+    incline = model.ground.incline
+    if incline != 0:      # gravity leans towards the ground's forward axis: its F0 image phi joins sigma
+        base.incline = incline
+        base.phi = ground_axis_in_F0(scope, Re0, tuple(model.ground.forward), "fwd0")
+        ca, sa = scope.let("incline_c", sp.cos(incline)), scope.let("incline_s", sp.sin(incline))
+        base.lift0 = tuple(scope.lets("lift0", [ca * sigma[k] - sa * base.phi[k] for k in range(3)], "xyz"))
+    return base
+
+
+def free_dynamics(scope: Scope, model, base: BaseFrame, coords: dict, v: list, spin_free: bool = True) -> FreeDynamics:
+    """The free dynamics (9): the forward recursion from B0 to the tips, then the backward one."""
+    states = forward(scope, model, coords, v, base.sigma, spin_free=spin_free, lift0=base.lift0)
+    return backward(scope, model, states)
 
 
 def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool = True,
@@ -203,6 +254,18 @@ def motion_rates(states) -> dict:
             if isinstance(sym, sp.Symbol) and sym not in rates:
                 rates[sym] = rate
     return rates
+
+
+def configuration_rates(states, sigma, coords: dict, v: list, Omega0) -> dict:
+    """The rate of every configuration symbol along the motion, with the velocities held: each joint
+    coordinate moves with its rate, the vertical seen in F0 with sigma x Omega0, and what the
+    forward recursion named with :func:`motion_rates`. The seeds of Cdot v (eq. 12)."""
+    seeds = {c: v[6 + k] for k, c in enumerate(coords.values())}
+    for k, rate in enumerate(S.cross(sigma, Omega0)):
+        seeds[sigma[k]] = rate
+    for s_, rate in motion_rates(states).items():      # kappa_j and the verticals' rates, reused
+        seeds.setdefault(s_, rate)
+    return seeds
 
 
 def _inertia(scope, j, body):

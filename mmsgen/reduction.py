@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from . import spatial as S
 from .symbolic import Scope
 from .tolerances import TOL_PIVOT2
 
@@ -194,11 +195,9 @@ def ldlt_solve(scope: Scope, A, b, name) -> list:
 
 @dataclass
 class Reduced:
-    v: list            # full velocity (independent symbols and solved dependent values)
+    """The reduced model: the reduced accelerations nu_dot (13) and the multipliers of the kept rows (9)."""
     nu_dot: list       # reduced accelerations (13)
-    acc: list          # full accelerations a = H nu_dot + Hdot nu
-    multipliers: list  # lambda of (9)
-    D: list            # H's dependent block (m x p)
+    multipliers: list  # lambda of (9), one per kept row
 
 
 def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
@@ -216,8 +215,8 @@ def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
     return D, vD
 
 
-def reduce_dynamics(scope: Scope, M, F, tau, C, Cdot_v, independent, dependent, lu: LU, D, v):
-    """Eqs. (12)-(16) and the multipliers of (9)."""
+def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu: LU, D):
+    """Eqs. (12)-(16) and the multipliers of (9): (nu_dot, lambda)."""
     N, m, p = len(M), len(dependent), len(independent)
     # Hdot nu = [0; e], e = -C_D^{-1} Cdot v   (eq. 12 with the contact point moving on the rim)
     e = lu_solve(scope, lu, [-x for x in Cdot_v], "Hd")
@@ -247,4 +246,30 @@ def reduce_dynamics(scope: Scope, M, F, tau, C, Cdot_v, independent, dependent, 
     res = [scope.let(f"res{k}", sum((M[r][c] * acc[c] for c in range(N) if M[r][c] != 0), sp.Integer(0))
                      + F[r] - tau[r]) for k, r in enumerate(dependent)]
     lam = lu_solve_transpose(scope, lu, res, "lam")
-    return Reduced(v, nu_dot, acc, [scope.let(f"lambda{k + 1}", x) for k, x in enumerate(lam)], D)
+    return nu_dot, [scope.let(f"lambda{k + 1}", x) for k, x in enumerate(lam)]
+
+
+def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols: list, seeds: dict,
+                     tau: list) -> Reduced:
+    """§5 on the kept rows of (10): C_D factored with the partition's pivots, v_D = D nu (11) bound
+    to the placeholders the recursions used for the dependent velocities, Cdot v by forward mode
+    along the motion (``seeds``: the rate of every configuration symbol, so the contact point
+    follows its motion over the rim), then (12)-(16) and the multipliers."""
+    indep, dep = part.independent, part.dependent
+    C = [cons.rows[i] for i in part.kept]       # redundant rows dropped: they follow from the kept ones
+    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots)
+    D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
+    for placeholder, value in zip(dependent_symbols, vD):
+        scope.bind(placeholder, value)
+    Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t") for i in part.kept]
+    nu_dot, multipliers = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
+    return Reduced(nu_dot, multipliers)
+
+
+def reconstruction(scope: Scope, base, Omega0, v: list, nu_dot: list) -> list:
+    """The state derivative: eq. (14) on SE(3), quaternion rate q (0, Omega0)/2 and position rate
+    eR0 V0, then the joint rates and the reduced accelerations."""
+    half = scope.lets("half_Omega0", [w / 2 for w in Omega0], "xyz")   # exact: halving rounds nothing
+    qdot = list(S.quat_mul(base.q, [0] + list(half)))
+    posdot = S.matvec(base.Re0, v[0:3])
+    return qdot + list(posdot) + v[6:] + nu_dot

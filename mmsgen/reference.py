@@ -1,6 +1,9 @@
 """An independent numerical implementation of the method, for checking the generated C.
 
-It shares nothing with the symbolic path but the model: every body is written in its own (spinning)
+It shares nothing with the symbolic path but the model and the contact registry's declarations
+(plain data: which point of a contact touches the ground, along which directions its rows run):
+it imports nothing of the derivation, not even its spatial algebra, and nothing of the derivation
+imports it (tests/test_layout.py reads the imports to hold both rules). every body is written in its own (spinning)
 frame, Jacobians are built from dense 6x6 adjoint matrices, the inertia matrix is sum J^T M J,
 the time derivatives Jdot v and Cdot v are taken by complex step along the motion, and the
 contact constraints are projected out with a numerical (SVD) null space as the paper's Matlab did
@@ -15,8 +18,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from . import spatial as S
-from .model.loader import CONTACT_ROWS
+from .contacts import CONTACT_TYPES
 from .model.schema import Model
 
 CSTEP = 1e-30
@@ -46,9 +48,12 @@ def adjoint(R, P):
 
 
 def quat_to_R(q):
-    """The rotation of a (normalised) quaternion, as a numpy array."""
-    q = np.asarray(q, float)
-    return np.array(S.quat_to_R(q / math.sqrt(float(np.dot(q, q)))))
+    """The rotation of a quaternion (normalised first), as a numpy array: the matrix of
+    v -> q v q* written as q's left and right multiplication matrices."""
+    w, x, y, z = np.asarray(q, float) / math.sqrt(float(np.dot(q, q)))
+    left = np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])      # q p
+    right = np.array([[w, x, y, z], [-x, w, -z, y], [-y, z, w, -x], [-z, -y, x, w]])     # p q*
+    return (left @ right)[1:, 1:]
 
 
 def quat_mul(a, b):
@@ -102,7 +107,8 @@ class Reference:
             self.bodies.append(entry)
         self.contacts = []
         for c in model.contacts:
-            entry = dict(type=c.type, body=c.body)
+            t = CONTACT_TYPES[c.type]
+            entry = dict(type=c.type, body=c.body, touch=t.touch, directions=t.directions)
             for key, val in c.data.items():
                 entry[key] = np.array([_f(x, subs) for x in val]) if isinstance(val, tuple) else _f(val, subs)
             self.contacts.append(entry)
@@ -116,7 +122,7 @@ class Reference:
             self.couplings.append((sp.lambdify([r_syms], phi, "numpy"),
                                    sp.lambdify([r_syms], [sp.diff(phi, s) for s in r_syms], "numpy"),
                                    list(model.coordinates).index(cp.follower)))
-        self.m = sum(CONTACT_ROWS[c["type"]] for c in self.contacts) + len(self.couplings)
+        self.m = sum(len(CONTACT_TYPES[c["type"]].rows) for c in self.contacts) + len(self.couplings)
         names = list(model.velocity_names)
         indep = independent or model.independent
         self.independent = [names.index(v) for v in indep] if indep else None
@@ -159,13 +165,13 @@ class Reference:
         out = []
         for c in self.contacts:
             R, P = poses[c["body"]]
-            if c["type"] in ("disc_wheel", "toroidal_wheel"):
+            if c["touch"] == "rim":
                 up = R.T @ sigma0
                 a = c["axis"]
                 d = up - (up @ a) * a
                 rho = c.get("crown", 0.0)      # torus: the crown circle's lowest point, then rho down
                 Pc = c["center"] - (c["radius"] - rho) * d / np.sqrt(d @ d) - rho * up
-            elif c["type"] == "sphere":
+            elif c["touch"] == "sphere":
                 Pc = c["center"] - c["radius"] * (R.T @ sigma0)
             else:   # a material point: skate or point support
                 Pc = c["point"]
@@ -181,15 +187,17 @@ class Reference:
         for c, (j, Pc, _) in zip(self.contacts, self.contact_points(R_e0, r)):
             J = Js[j]
             Vp = J[:3] - hat(Pc) @ J[3:]
-            if c["type"] in ("disc_wheel", "toroidal_wheel", "sphere"):   # three rows along the axes of F0
-                dirs = poses[j][0]
-            else:                               # normal, and across the blade for a skate
-                up = poses[j][0].T @ sigma0
-                dirs = [up]
-                if c["type"] == "skate":
+            up = poses[j][0].T @ sigma0
+            dirs = []
+            for d in c["directions"]:
+                if d == "axes":                 # three rows along the axes of F0
+                    dirs += list(poses[j][0])
+                elif d == "normal":
+                    dirs.append(up)
+                else:                           # across the blade
                     lat = np.cross(up, c["direction"])
                     dirs.append(lat / np.sqrt(lat @ lat))
-                dirs = np.array(dirs)
+            dirs = np.array(dirs)
             C[row:row + len(dirs)] = dirs @ Vp
             row += len(dirs)
         for _, grad, _ in self.couplings:        # (d phi / d r) rdot = 0

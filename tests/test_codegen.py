@@ -106,9 +106,8 @@ def test_static_choices_do_not_depend_on_rounding():
     configuration; equal candidates (symmetric supports, equivalent rows) must be decided by their
     index, not by the last bits, which differ between BLAS builds: perturbing every value by
     1e-13 relative changes nothing."""
-    from mmsgen.dynamics import independent_rows, sample_configuration
+    from mmsgen.partition import independent_rows, kinematics, sample_configuration
     from mmsgen.reduction import choose_pivots
-    from mmsgen.reference import Reference
     rng = np.random.default_rng(0)
     tie = np.array([[1.0, 1.0, 0.0], [1.0, -1.0, 1.0], [0.0, 1.0, 1.0]])
     base = choose_pivots(tie, tie != 0)
@@ -116,8 +115,8 @@ def test_static_choices_do_not_depend_on_rounding():
         assert choose_pivots(tie * (1 + 1e-13 * rng.normal(size=tie.shape)), tie != 0) == base
     for stem in ("cart4", "two_wheeled_robot", "snakeboard", "chaplygin_sleigh"):
         model = api.load(MODELS / f"{stem}.yaml")
-        ref = Reference(model)
-        C = ref.constraint_matrix(*sample_configuration(model, ref))
+        kin = kinematics(model)
+        C = kin.rows_at(*sample_configuration(model, kin))
         kept = independent_rows(C)
         for _ in range(20):
             assert independent_rows(C * (1 + 1e-13 * rng.normal(size=C.shape))) == kept, stem

@@ -31,3 +31,101 @@ def test_nothing_reads_outside_the_repository():
             if OUTSIDE.search(line):
                 offenders.append(f"{path.relative_to(ROOT)}:{k}: {line.strip()}")
     assert not offenders, "\n".join(offenders)
+
+
+# -- imports -------------------------------------------------------------------------------------
+PACKAGE = ROOT / "mmsgen"
+# the numeric reference may read the model's data and the contact registry's declarations (plain
+# data), nothing of the derivation it checks
+REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.contacts"}
+# the derivation and the loader: what must never import the reference
+DERIVATION = ("mmsgen.dynamics", "mmsgen.partition", "mmsgen.newton_euler", "mmsgen.reduction", "mmsgen.constraints",
+              "mmsgen.couplings", "mmsgen.spatial", "mmsgen.symbolic", "mmsgen.rotations", "mmsgen.tolerances",
+              "mmsgen.contacts", "mmsgen.codegen", "mmsgen.model")
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in PACKAGE.rglob("*.py")}
+
+
+def imported(name: str, path: Path) -> set:
+    """Every mmsgen module that ``name`` imports, at the top or inside a function, with the packages
+    that importing it runs (importing a.b.c runs a/__init__ and a/b/__init__)."""
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[:len(package.split(".")) - (node.level - 1)]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            targets = [f"{module}.{a.name}" if f"{module}.{a.name}" in MODULES else module for a in node.names]
+        else:
+            continue
+        for t in targets:
+            parts = t.split(".")
+            out |= {".".join(parts[:k]) for k in range(1, len(parts) + 1) if ".".join(parts[:k]) in MODULES}
+    return out - {name}
+
+
+GRAPH = {name: imported(name, path) for name, path in MODULES.items()}
+
+
+def reachable(start: str) -> set:
+    seen, stack = set(), [start]
+    while stack:
+        for m in GRAPH[stack.pop()]:
+            if m not in seen:
+                seen.add(m)
+                stack.append(m)
+    return seen
+
+
+def in_derivation(name: str) -> bool:
+    return any(name == d or name.startswith(d + ".") for d in DERIVATION)
+
+
+def test_the_reference_imports_nothing_of_the_derivation():
+    """mmsgen.reference checks the generated C; a mistake shared with the derivation (even in the
+    spatial algebra) would pass unseen, so everything it imports, directly or not, is model data."""
+    assert reachable("mmsgen.reference") <= REFERENCE_MAY_IMPORT, \
+        sorted(reachable("mmsgen.reference") - REFERENCE_MAY_IMPORT)
+
+
+def test_nothing_of_the_derivation_or_the_loader_imports_the_reference():
+    """The reference checks instead of deciding: the partition, the sample configuration and the
+    loader's checks evaluate the symbolic rows themselves."""
+    users = sorted(m for m in GRAPH if in_derivation(m) and "mmsgen.reference" in reachable(m))
+    assert not users, users
+
+
+def test_no_circle_of_imports():
+    """Function-level imports included: a circle hidden by them is a circle all the same."""
+    def cycle_from(start):
+        stack = [(start, [start])]
+        while stack:
+            node, path = stack.pop()
+            for m in GRAPH[node]:
+                if m == start:
+                    return path + [m]
+                if m not in path and m.startswith("mmsgen"):
+                    stack.append((m, path + [m]))
+        return None
+    circles = [c for c in (cycle_from(m) for m in sorted(GRAPH) if m != "mmsgen") if c and "mmsgen" not in c[1:-1]]
+    assert not circles, " -> ".join(circles[0])
+
+
+def test_the_rules_can_fail():
+    """The graph is read right: the derivation imports what it evidently does, and an import
+    inside a function (cli's commands import the stages they run) counts."""
+    assert "mmsgen.newton_euler" in reachable("mmsgen.dynamics")
+    assert "mmsgen.contacts.disc_wheel" in reachable("mmsgen.partition")
+    assert "mmsgen.partition" in GRAPH["mmsgen.cli"]       # imported in the body of `info` only
+    assert "mmsgen.contacts" in GRAPH["mmsgen.reference"]

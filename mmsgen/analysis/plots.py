@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..reference import quat_to_R
+from ..rotations import quat_to_R
 
 
 def _plt():

@@ -1,46 +1,63 @@
-"""Contact models (paper §6.2): each gives, for one contact, its constraint rows of (A, B) in (10),
-the velocity of the contact material point (whose time derivative gives Cdot v), its holonomic
-residuals and its contact angle.  The reduction never knows which model produced a row."""
+"""The registry of contact models (paper §6.2): each contact model is declared once, here, and the
+JSON Schema, the loader, the symbolic rows and the numeric reference all take what they need from
+its declaration:
+
+- ``fields``: the fields of its entry in a model file and their kind (the schema's types, the
+  loader's checks and defaults: a positive length, a point, a unit axle or direction),
+- ``rows``: the labels of its constraint rows (<contact>_<label>), hence their number,
+- ``touch`` and ``directions``: the geometry the numeric reference evaluates (which point touches
+  the ground, along which directions its velocity is constrained),
+- ``round``: its symmetry (a wheel is unchanged by turns about its axle),
+- ``module``: the module of :mod:`mmsgen.contacts` that writes its symbolic rows
+  (:mod:`mmsgen.contacts.kinematics` dispatches to it).
+
+This module is plain data and imports nothing, so the numeric reference can read it without
+depending on the derivation it checks.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import disc_wheel, point_support, skate, sphere, toroidal_wheel
+# kinds of field: what the schema accepts and what the loader checks
+LENGTH = "length"        # a positive expression (a radius)
+CROWN = "crown"          # an expression in [0, radius) (a tyre's crown radius)
+POINT = "point"          # a point of the body (default: its origin)
+AXLE = "axle"            # a unit vector (default: the axis of the body's joint)
+UNIT = "unit"            # a unit vector (required)
 
 
-@dataclass
-class ContactKinematics:
-    """The rows of one constraint as the reduction sees them: a contact's, or a coupling's
-    (``kind``, mmsgen.couplings), whose point fields are None."""
+@dataclass(frozen=True)
+class ContactType:
     name: str
-    rows: list            # constraint rows (each N coefficients of the full velocity)
-    row_labels: list      # e.g. ['front_s', 'front_n', 'front_a']
-    velocity: list        # C_k(q) v for the rows, as expressions of the full velocity symbols
-    holonomic: list       # residuals that must stay zero (heights above the ground)
-    angle: object         # contact angle on the wheel (or None)
-    angle_name: str
-    point: tuple          # contact point in the body's kinematic frame
-    to_reference: tuple   # rotation from the frame of the rows to F0 (for the multipliers)
-    point0: tuple         # contact point in F0
-    kind: str = "contact"  # or 'coupling' (mmsgen.couplings: a relation between joint coordinates)
+    doc: str
+    fields: dict             # field name -> kind (in the order the loader reads them)
+    required: tuple          # fields that must be given
+    rows: tuple              # labels of the constraint rows
+    touch: str               # 'rim': lowest point of a torus (crown 0: of a circle); 'sphere'; 'material'
+    directions: tuple        # of the rows: ('axes',) the three axes; else 'normal' and/or 'lateral'
+    module: str              # mmsgen.contacts.<module> writes the symbolic rows
+    round: str | None = None  # 'axle': unchanged by turns about its axle; 'point': about any axis
 
 
-_MODULES = {"disc_wheel": disc_wheel, "toroidal_wheel": toroidal_wheel, "sphere": sphere, "skate": skate,
-            "point_support": point_support}
-MODELS = {name: mod.build for name, mod in _MODULES.items()}
-ROWS = {name: len(mod.ROW_SUFFIXES) for name, mod in _MODULES.items()}
+CONTACT_TYPES = {t.name: t for t in (
+    ContactType("disc_wheel", "a knife-edge wheel rolling without slipping",
+                {"radius": LENGTH, "center": POINT, "axis": AXLE}, ("radius",),
+                ("x", "y", "z"), "rim", ("axes",), "disc_wheel", round="axle"),
+    ContactType("toroidal_wheel", "a wheel with a toroidal tyre rolling without slipping",
+                {"radius": LENGTH, "crown": CROWN, "center": POINT, "axis": AXLE}, ("radius", "crown"),
+                ("x", "y", "z"), "rim", ("axes",), "toroidal_wheel", round="axle"),
+    ContactType("sphere", "a sphere rolling without slipping (a ball wheel, a foot)",
+                {"radius": LENGTH, "center": POINT}, ("radius",),
+                ("x", "y", "z"), "sphere", ("axes",), "sphere", round="point"),
+    ContactType("skate", "a knife edge: slides along its blade, not across it",
+                {"point": POINT, "direction": UNIT}, ("direction",),
+                ("normal", "lateral"), "material", ("normal", "lateral"), "skate"),
+    ContactType("point_support", "a frictionless point support: slides freely, never penetrates",
+                {"point": POINT}, (),
+                ("normal",), "material", ("normal",), "point_support"),
+)}
 
 
-def is_round(contact, axis) -> bool:
-    """A contact unchanged by any turn of its body about the coordinate axis ``axis``: its model
-    declares ROUND ('axle': a wheel on that axle, 'point': a sphere) and its centre is on the axis."""
-    import sympy as sp
-    kind = getattr(_MODULES[contact.type], "ROUND", None)
-    a = [sp.simplify(x) for x in axis]
-    if kind is None or any(sp.simplify(c) != 0 for c, ai in zip(contact.data["center"], a) if ai == 0):
-        return False
-    return kind == "point" or [sp.simplify(x) for x in contact.data["axis"]] == a
-
-
-def build(scope, model, contact, states, height0):
-    return ContactKinematics(**MODELS[contact.type](scope, model, contact, states, height0))
+def n_rows(contact_type: str) -> int:
+    """How many constraint rows a contact of this type adds to (10)."""
+    return len(CONTACT_TYPES[contact_type].rows)

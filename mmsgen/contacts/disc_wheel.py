@@ -20,8 +20,6 @@ from ..tolerances import TOL_CONTACT
 from .point_support import point_rows
 
 
-ROW_SUFFIXES = ("x", "y", "z")   # labels of the rows: <contact>_<suffix>
-ROUND = "axle"                 # unchanged by turns about its axle (contacts.is_round)
 
 
 def _plane_axes(axis):
@@ -74,6 +72,6 @@ def wheel(scope, model, contact, states, height0, crown):
     rel = S.sub(S.add(P, S.scale(crown, up)), c)     # P back up to the crown circle, relative to c
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
-    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,
-                holonomic=[height], angle=angle, angle_name=contact.angle_name, point=P, to_reference=st.R0,
+    return dict(name=name, rows=rows, velocity=velocity,
+                holonomic=[height], angle=angle, angle_name=contact.angle_name, to_reference=st.R0,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

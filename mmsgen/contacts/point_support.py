@@ -7,7 +7,6 @@ import sympy as sp
 from .. import spatial as S
 
 
-ROW_SUFFIXES = ("normal",)   # labels of the rows: <contact>_<suffix>
 
 
 def point_rows(scope, model, st, name, P, directions, height0, suffixes=None):
@@ -37,7 +36,7 @@ def build(scope, model, contact, states, height0):
     name = contact.name
     P = tuple(contact.data["point"])
     rows, velocity, height = point_rows(scope, model, st, name, P, [st.up], height0)
-    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,
+    return dict(name=name, rows=rows, velocity=velocity,
                 holonomic=[height],
-                angle=None, angle_name=contact.angle_name, point=P, to_reference=None,
+                angle=None, angle_name=contact.angle_name, to_reference=None,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

@@ -15,7 +15,6 @@ from ..tolerances import TOL_CONTACT
 from .point_support import point_rows
 
 
-ROW_SUFFIXES = ("normal", "lateral")   # labels of the rows: <contact>_<suffix>
 
 def build(scope, model, contact, states, height0):
     st = states[contact.body]
@@ -28,6 +27,6 @@ def build(scope, model, contact, states, height0):
     k = scope.let(f"{name}_k", 1 / sp.sqrt(n2))
     lat = scope.lets(f"{name}_latn", S.scale(k, lat), "xyz")
     rows, velocity, height = point_rows(scope, model, st, name, P, [up, lat], height0)
-    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,
-                holonomic=[height], angle=None, angle_name=contact.angle_name, point=P, to_reference=None,
+    return dict(name=name, rows=rows, velocity=velocity,
+                holonomic=[height], angle=None, angle_name=contact.angle_name, to_reference=None,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

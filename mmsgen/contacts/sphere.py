@@ -10,8 +10,6 @@ from __future__ import annotations
 from .. import spatial as S
 from .point_support import point_rows
 
-ROW_SUFFIXES = ("x", "y", "z")   # labels of the rows: <contact>_<suffix>
-ROUND = "point"                 # unchanged by turns about its axle (contacts.is_round)
 
 
 def build(scope, model, contact, states, height0):
@@ -21,6 +19,6 @@ def build(scope, model, contact, states, height0):
     P = scope.lets(f"{name}_P", S.sub(c, S.scale(r, st.up)), "xyz")
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
     rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
-    return dict(name=name, rows=rows, row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES], velocity=velocity,
-                holonomic=[height], angle=None, angle_name=contact.angle_name, point=P, to_reference=st.R0,
+    return dict(name=name, rows=rows, velocity=velocity,
+                holonomic=[height], angle=None, angle_name=contact.angle_name, to_reference=st.R0,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

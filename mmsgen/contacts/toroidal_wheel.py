@@ -11,9 +11,7 @@ knife edge of radius r). Three rows, as for the disc wheel; rho = 0 gives the di
 """
 from __future__ import annotations
 
-from .disc_wheel import ROUND, ROW_SUFFIXES, wheel
-
-__all__ = ["ROUND", "ROW_SUFFIXES", "build"]
+from .disc_wheel import wheel
 
 
 def build(scope, model, contact, states, height0):

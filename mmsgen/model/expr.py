@@ -65,13 +65,6 @@ def _number(value):
     raise ExprError(f"unsupported literal {value!r}")
 
 
-def to_sympy_number(value) -> sp.Expr:
-    """A YAML number as an exact SymPy number (floats keep their shortest decimal form)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ExprError(f"expected a number, got {value!r}")
-    return _number(value)
-
-
 class _Builder(ast.NodeVisitor):
     def __init__(self, symbols: dict[str, sp.Symbol], functions: dict | None = None, conditions: bool = False):
         self.symbols = symbols

@@ -4,23 +4,30 @@ Every problem is reported as a :class:`ModelError` carrying the file, line, colu
 CLI can print one line and exit with status 2.  Checks: the YAML itself, unknown and duplicate keys,
 the tree (a single root, known parents, no cycles), positive masses, symmetric positive definite
 inertias that satisfy the triangle inequality, orthonormal joint rotations, unit axes, contacts on
-known bodies, and the mobility condition m < 6 + n (paper §2).
+known bodies. The mobility condition m < 6 + n (paper §2) needs the constraints' rank, so the
+partition checks it (:func:`mmsgen.partition.check_mobility`).
 """
 from __future__ import annotations
 
 import hashlib
 import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import sympy as sp
 import yaml
 
-from .expr import ExprError, parse_expr
+from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
 from . import schemas
+from .configuration import CouplingError, generic_joint_angles
+from .errors import ModelError, field_name
+from .expr import ExprError, parse_expr
 from .fixed import merge_fixed
 from .schema import Body, Contact, Coupling, Frame, Joint, Model, Output, Parameter
+
+__all__ = ["ModelError", "load_model", "read_yaml"]
 
 IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "int", "double",
@@ -30,24 +37,6 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "enum", "union", "typedef", "volatile"}
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
-CONTACT_ROWS = {"disc_wheel": 3, "toroidal_wheel": 3, "sphere": 3, "skate": 2, "point_support": 1}
-WHEELS = ("disc_wheel", "toroidal_wheel")
-
-
-class ModelError(Exception):
-    """A problem in a model file, located at file:line:column and a field path."""
-
-    def __init__(self, file: str, line: int | None, column: int | None, field: str, message: str):
-        self.file, self.line, self.column, self.field, self.message = file, line, column, field, message
-        super().__init__(str(self))
-
-    def __str__(self):
-        where = self.file
-        if self.line is not None:
-            where += f":{self.line}"
-            if self.column is not None:
-                where += f":{self.column}"
-        return f"{where}: {self.field}: {self.message}" if self.field else f"{where}: {self.message}"
 
 
 class _Doc:
@@ -87,13 +76,6 @@ class _Doc:
 
 
 _SCALAR_LOADER = yaml.SafeLoader("")
-
-
-def field_name(path) -> str:
-    out = ""
-    for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
 
 
 def read_yaml(path: str | Path) -> tuple[_Doc, object, bytes]:
@@ -228,23 +210,51 @@ def _numeric(expr, values: dict) -> float:
 
 
 def load_model(path: str | Path) -> Model:
-    """Read, parse and check a model file."""
+    """Read, parse and check a model file, one section of the file after the other. The checks that
+    need the constraints' rank (the mobility condition) are the partition's
+    (:func:`mmsgen.partition.check_mobility`, which :func:`mmsgen.api.load` runs)."""
     doc, data, raw = read_yaml(path)
     schemas.check(doc, data, schemas.MODEL)
-    symbols: dict[str, sp.Symbol] = {}
-    rd = _Reader(doc, symbols)
+    rd = _Reader(doc, {})
     name = rd.name(data["name"], ("name",), "model name")
+    parameters, defaults = read_parameters(rd, data)
+    read_derived(rd, data)
+    num = _evaluator(rd, defaults)
+    gravity = read_gravity(rd, data, num)
+    ground, reference = read_frame(rd, data, "ground", num), read_frame(rd, data, "reference", num)
+    tree = read_bodies(rd, data, num)
+    constraint_names = {}                       # contacts and couplings share their row labels
+    contacts = read_contacts(rd, data, tree, num, constraint_names)
+    bodies, contacts = merge_fixed(tree.bodies, contacts)
+    independent = read_independent(rd, data, tree.velocity_names)
+    speed, speed_scale = read_speed(rd, data, tree.velocity_names, independent, num)
+    rd_out = _Reader(doc, {**rd.symbols, **tree.coordinates})     # outputs and couplings may use the joints
+    outputs = read_outputs(rd_out, data, tree)
+    nominal = read_nominal(rd, data, tree, num)
+    couplings = read_couplings(rd_out, data.get("couplings") or [], tree.coordinates, constraint_names, num,
+                               defaults, nominal)
+    model = Model(
+        name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
+        description=rd.text(data.get("description"), ("description",)),
+        parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
+        gravity=gravity, ground=ground, reference=reference,
+        velocity_names=tuple(tree.velocity_names), independent=independent, speed=speed,
+        outputs=tuple(outputs), nominal=nominal, couplings=couplings, speed_scale=speed_scale,
+        locations=dict(doc.marks),
+    )
+    check_couplings_solvable(rd, model)
+    return model
 
-    # -- parameters ------------------------------------------------------------------------------
-    params_raw = data["parameters"]          # shapes, keys and sizes: schemas.MODEL
-    parameters = []
-    defaults: dict[sp.Symbol, sp.Expr] = {}
-    for pname, spec in params_raw.items():
+
+def read_parameters(rd: _Reader, data) -> tuple[list, dict]:
+    """The named parameters with their default values (numbers; expressions go in 'derived')."""
+    parameters, defaults = [], {}
+    for pname, spec in data["parameters"].items():          # shapes, keys and sizes: schemas.MODEL
         ppath = ("parameters", pname)
         rd.name(pname, ppath, "parameter name")
         if isinstance(spec, dict):
-            value_raw, unit, desc = spec["value"], rd.text(spec.get("unit"), ppath + ("unit",)), rd.text(spec.get("description"), ppath + ("description",))
-            vpath = ppath + ("value",)
+            value_raw, vpath = spec["value"], ppath + ("value",)
+            unit, desc = rd.text(spec.get("unit"), ppath + ("unit",)), rd.text(spec.get("description"), ppath + ("description",))
         else:
             value_raw, unit, desc, vpath = spec, "", "", ppath
         sym = sp.Symbol(pname, real=True)
@@ -258,20 +268,25 @@ def load_model(path: str | Path) -> Model:
         if not math.isfinite(value) or abs(value) > 1e12:
             rd.fail(vpath, f"default value {value} is not a finite number of sensible size")
         parameters.append(Parameter(pname, sym, value, unit, desc))
-        symbols[pname] = sym
+        rd.symbols[pname] = sym
         defaults[sym] = sp.Float(value, 17)
+    return parameters, defaults
 
-    # -- derived quantities: expressions of parameters, substituted everywhere ---------------------
-    derived_raw = data.get("derived") or {}
-    for dname, spec in derived_raw.items():
+
+def read_derived(rd: _Reader, data) -> None:
+    """Derived quantities: expressions of the parameters, substituted wherever they are named."""
+    for dname, spec in (data.get("derived") or {}).items():
         dpath = ("derived", dname)
         rd.name(dname, dpath, "derived name")
-        if dname in symbols:
+        if dname in rd.symbols:
             rd.fail(dpath, f"'{dname}' is already defined")
         if isinstance(spec, dict):
             spec, dpath = spec["expr"], dpath + ("expr",)
-        symbols[dname] = rd.expr(spec, dpath)
+        rd.symbols[dname] = rd.expr(spec, dpath)
 
+
+def _evaluator(rd: _Reader, defaults: dict):
+    """num(expr, path, what): the value of an expression at the default parameters, or a located error."""
     def num(expr, path, what):
         try:
             v = _numeric(expr, defaults)
@@ -280,70 +295,51 @@ def load_model(path: str | Path) -> Model:
         if not math.isfinite(v):
             rd.fail(path, f"{what} is not finite with the default parameters")
         return v
+    return num
 
-    # -- gravity and frames -------------------------------------------------------------------------
+
+def read_gravity(rd: _Reader, data, num):
     gravity = rd.expr(data.get("gravity", 9.81), ("gravity",))
-    g_val = num(gravity, ("gravity",), "gravity")
-    if g_val < 0:
+    if num(gravity, ("gravity",), "gravity") < 0:
         rd.fail(("gravity",), "gravity is the magnitude g >= 0 acting along -up")
+    return gravity
 
-    def frame(key, default_up="z", default_forward="x"):
-        spec = data.get(key) or {}
-        up = rd.vector(spec.get("up", default_up), (key, "up"))
-        fwd = rd.vector(spec.get("forward", default_forward), (key, "forward"))
-        upv = np.array([num(c, (key, "up"), "up") for c in up])
-        fv = np.array([num(c, (key, "forward"), "forward") for c in fwd])
-        if abs(np.linalg.norm(upv) - 1) > 1e-9 or abs(np.linalg.norm(fv) - 1) > 1e-9 or abs(upv @ fv) > 1e-9:
-            rd.fail((key,), "up and forward must be orthogonal unit vectors")
-        incline = sp.Integer(0)
-        if "incline" in spec:
-            incline = rd.expr(spec["incline"], (key, "incline"))
-            if not abs(num(incline, (key, "incline"), "incline")) < math.pi / 2:
-                rd.fail((key, "incline"), "the incline must lie strictly between -pi/2 and pi/2 (rad)")
-        return Frame(up, fwd, incline)
 
-    ground = frame("ground")
-    reference = frame("reference")
+def read_frame(rd: _Reader, data, key, num, default_up="z", default_forward="x") -> Frame:
+    """The up and forward axes of the ground or of the reference body (and the ground's incline)."""
+    spec = data.get(key) or {}
+    up = rd.vector(spec.get("up", default_up), (key, "up"))
+    fwd = rd.vector(spec.get("forward", default_forward), (key, "forward"))
+    upv = np.array([num(c, (key, "up"), "up") for c in up])
+    fv = np.array([num(c, (key, "forward"), "forward") for c in fwd])
+    if abs(np.linalg.norm(upv) - 1) > 1e-9 or abs(np.linalg.norm(fv) - 1) > 1e-9 or abs(upv @ fv) > 1e-9:
+        rd.fail((key,), "up and forward must be orthogonal unit vectors")
+    incline = sp.Integer(0)
+    if "incline" in spec:
+        incline = rd.expr(spec["incline"], (key, "incline"))
+        if not abs(num(incline, (key, "incline"), "incline")) < math.pi / 2:
+            rd.fail((key, "incline"), "the incline must lie strictly between -pi/2 and pi/2 (rad)")
+    return Frame(up, fwd, incline)
 
-    # -- bodies ----------------------------------------------------------------------------------------
-    bodies_raw = data["bodies"]
-    entries = []
-    seen_names, seen_coords = {}, {}
-    for k, braw in enumerate(bodies_raw):
-        bpath = ("bodies", k)
-        bname = rd.unique_name(braw["name"], bpath + ("name",), seen_names, "body")
-        entries.append((k, bpath, braw, bname))
-    roots = [e for e in entries if e[2].get("parent") is None]
-    if len(roots) != 1:
-        where = roots[1][1] if len(roots) > 1 else ("bodies",)
-        rd.fail(where, f"exactly one body (the reference body B0) must have no parent, found {len(roots)}")
-    for k, bpath, braw, bname in entries:
-        parent = braw.get("parent")
-        if parent is not None:
-            if not isinstance(parent, str) or parent not in seen_names:
-                rd.fail(bpath + ("parent",), f"unknown parent body {parent!r} (bodies: {', '.join(seen_names)})")
-            if parent == bname:
-                rd.fail(bpath + ("parent",), "a body cannot be its own parent")
-    # topological order (paper: B0 first, then towards the tips; stable in file order)
-    order, placed = [], set()
-    remaining = list(entries)
-    while remaining:
-        progress = False
-        for e in list(remaining):
-            parent = e[2].get("parent")
-            if parent is None or parent in placed:
-                order.append(e)
-                placed.add(e[3])
-                remaining.remove(e)
-                progress = True
-        if not progress:
-            e = remaining[0]
-            rd.fail(e[1] + ("parent",), f"the parent links form a cycle through body '{e[3]}'")
+
+@dataclass
+class _Tree:
+    """The bodies in the paper's order (B0 first, each after its parent), with their names."""
+    bodies: list
+    index_of: dict          # body name -> index
+    velocity_names: list    # eta0's components, then each moving joint's rate
+    coordinates: dict       # joint coordinate name -> symbol
+
+
+def read_bodies(rd: _Reader, data, num) -> _Tree:
+    """The tree: one root (B0), known parents, no cycle; then each body's joint, mass, centre of
+    mass and inertia, checked."""
+    seen_names = {}
+    entries = [(k, ("bodies", k), braw, rd.unique_name(braw["name"], ("bodies", k, "name"), seen_names, "body"))
+               for k, braw in enumerate(data["bodies"])]
+    order = _tree_order(rd, entries, seen_names)
     index_of = {e[3]: i for i, e in enumerate(order)}
-
-    bodies = []
-    velocity_names: list[str] = []
-    coord_symbols = {}
+    bodies, velocity_names, coordinates, seen_coords = [], [], {}, {}
     for i, (k, bpath, braw, bname) in enumerate(order):
         parent = braw.get("parent")
         joint = None
@@ -359,12 +355,12 @@ def load_model(path: str | Path) -> Model:
                 rd.fail(bpath + ("joint",), "missing required field")
             joint = _joint(rd, braw["joint"], bpath + ("joint",), num)
             for key, nm in (() if joint.type == "fixed" else (("coordinate", joint.coordinate), ("rate", joint.rate))):
-                if nm in seen_coords or nm in symbols or nm in seen_names:
+                if nm in seen_coords or nm in rd.symbols or nm in seen_names:
                     rd.fail(bpath + ("joint", key), f"name '{nm}' is already used")
                 seen_coords[nm] = True
             if joint.type != "fixed":
                 velocity_names.append(joint.rate)
-                coord_symbols[joint.coordinate] = sp.Symbol(joint.coordinate, real=True)
+                coordinates[joint.coordinate] = sp.Symbol(joint.coordinate, real=True)
         mass = rd.expr(braw["mass"], bpath + ("mass",))
         m_val = num(mass, bpath + ("mass",), "mass")
         if not m_val > 0:
@@ -377,65 +373,104 @@ def load_model(path: str | Path) -> Model:
         bodies.append(Body(bname, i, None if parent is None else index_of[parent], joint, mass, com, inertia))
     if len(set(velocity_names)) != len(velocity_names):
         rd.fail(("bodies",), "velocity names must be distinct")
+    return _Tree(bodies, index_of, velocity_names, coordinates)
 
-    # -- contacts ---------------------------------------------------------------------------------------
+
+def _tree_order(rd: _Reader, entries, seen_names) -> list:
+    """The bodies' entries in topological order (B0 first, then towards the tips; stable in file order)."""
+    roots = [e for e in entries if e[2].get("parent") is None]
+    if len(roots) != 1:
+        where = roots[1][1] if len(roots) > 1 else ("bodies",)
+        rd.fail(where, f"exactly one body (the reference body B0) must have no parent, found {len(roots)}")
+    for k, bpath, braw, bname in entries:
+        parent = braw.get("parent")
+        if parent is not None:
+            if not isinstance(parent, str) or parent not in seen_names:
+                rd.fail(bpath + ("parent",), f"unknown parent body {parent!r} (bodies: {', '.join(seen_names)})")
+            if parent == bname:
+                rd.fail(bpath + ("parent",), "a body cannot be its own parent")
+    order, placed = [], set()
+    remaining = list(entries)
+    while remaining:
+        progress = False
+        for e in list(remaining):
+            parent = e[2].get("parent")
+            if parent is None or parent in placed:
+                order.append(e)
+                placed.add(e[3])
+                remaining.remove(e)
+                progress = True
+        if not progress:
+            e = remaining[0]
+            rd.fail(e[1] + ("parent",), f"the parent links form a cycle through body '{e[3]}'")
+    return order
+
+
+def read_contacts(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -> list:
+    """The contacts: each on a known body, its fields read and checked by the kind its contact
+    model declares (mmsgen.contacts.CONTACT_TYPES)."""
     contacts = []
-    contacts_raw = data.get("contacts") or []
-    constraint_names = {}                       # contacts and couplings share their row labels
-    for k, craw in enumerate(contacts_raw):     # which model takes which field: schemas.MODEL
+    for k, craw in enumerate(data.get("contacts") or []):
         cpath = ("contacts", k)
         cname = rd.unique_name(craw["name"], cpath + ("name",), constraint_names, "contact")
-        ctype = craw["type"]
         cbody = craw["body"]
-        if cbody not in index_of:
-            rd.fail(cpath + ("body",), f"unknown body {cbody!r} (bodies: {', '.join(index_of)})")
-        bi = index_of[cbody]
+        if cbody not in tree.index_of:
+            rd.fail(cpath + ("body",), f"unknown body {cbody!r} (bodies: {', '.join(tree.index_of)})")
+        bi = tree.index_of[cbody]
         cdata = {}
-        if "radius" in craw:        # wheels and spheres
-            cdata["radius"] = rd.expr(craw["radius"], cpath + ("radius",))
-            if not num(cdata["radius"], cpath + ("radius",), "radius") > 0:
-                rd.fail(cpath + ("radius",), "radius must be positive")
-            cdata["center"] = rd.vector(craw.get("center", [0, 0, 0]), cpath + ("center",))
-        if "crown" in craw:         # a toroidal tyre
-            cdata["crown"] = rd.expr(craw["crown"], cpath + ("crown",))
-            crown = num(cdata["crown"], cpath + ("crown",), "crown")
-            if not 0 <= crown < num(cdata["radius"], cpath + ("radius",), "radius"):
-                rd.fail(cpath + ("crown",), "crown radius must be at least 0 and below the wheel radius")
-        if ctype in WHEELS:
-            if "axis" in craw:
-                cdata["axis"] = rd.vector(craw["axis"], cpath + ("axis",))
-            else:  # default: the axle is the axis of the body's joint
-                cdata["axis"] = bodies[bi].joint.axis if bodies[bi].joint else (sp.Integer(0),) * 2 + (sp.Integer(1),)
-            av = np.array([num(c, cpath + ("axis",), "axis") for c in cdata["axis"]])
-            if abs(np.linalg.norm(av) - 1) > 1e-9:
-                rd.fail(cpath + ("axis",), "axis must be a unit vector")
-        if ctype in ("skate", "point_support"):     # a material point of the body
-            cdata["point"] = rd.vector(craw.get("point", [0, 0, 0]), cpath + ("point",))
-        if ctype == "skate":
-            cdata["direction"] = rd.vector(craw["direction"], cpath + ("direction",))
-            dv = np.array([num(c, cpath + ("direction",), "direction") for c in cdata["direction"]])
-            if abs(np.linalg.norm(dv) - 1) > 1e-9:
-                rd.fail(cpath + ("direction",), "direction must be a unit vector")
+        for fname, kind in CONTACT_TYPES[craw["type"]].fields.items():
+            value = _contact_field(rd, craw, cpath + (fname,), fname, kind, cdata, tree.bodies[bi], num)
+            if value is not None:
+                cdata[fname] = value
         angle = craw.get("angle_name", f"psi_{cname}")
         rd.name(angle, cpath + ("angle_name",), "angle name")
-        contacts.append(Contact(cname, ctype, bi, cdata, angle))
-    n_rows = sum(CONTACT_ROWS[c.type] for c in contacts)
-    bodies, contacts = merge_fixed(bodies, contacts)
+        contacts.append(Contact(cname, craw["type"], bi, cdata, angle))
+    return contacts
 
-    # -- independent velocities, speed, outputs, nominal -------------------------------------------
-    independent = None
-    indep_raw = data.get("independent_velocities", "auto")
-    if indep_raw != "auto":
-        independent = []
-        for j, v in enumerate(indep_raw):
-            if v not in velocity_names:
-                rd.fail(("independent_velocities", j), f"unknown velocity {v!r} (velocities: {', '.join(velocity_names)})")
-            if v in independent:
-                rd.fail(("independent_velocities", j), f"velocity {v!r} listed twice")
-            independent.append(v)
-        independent = tuple(independent)
+
+def _contact_field(rd: _Reader, craw, path, fname, kind, cdata, body, num):
+    """One field of a contact, by its declared kind (None: absent and without a default)."""
+    if kind == LENGTH:
+        value = rd.expr(craw[fname], path)
+        if not num(value, path, fname) > 0:
+            rd.fail(path, f"{fname} must be positive")
+        return value
+    if kind == CROWN:                 # a toroidal tyre's crown radius, below the wheel's
+        value = rd.expr(craw[fname], path)
+        crown = num(value, path, "crown")
+        if not 0 <= crown < num(cdata["radius"], path[:-1] + ("radius",), "radius"):
+            rd.fail(path, "crown radius must be at least 0 and below the wheel radius")
+        return value
+    if kind == POINT:
+        return rd.vector(craw.get(fname, [0, 0, 0]), path)
+    if kind == AXLE and fname not in craw:        # default: the axle is the axis of the body's joint
+        return body.joint.axis if body.joint else (sp.Integer(0),) * 2 + (sp.Integer(1),)
+    value = rd.vector(craw[fname], path)          # AXLE given, or UNIT (required by the schema)
+    v = np.array([num(c, path, fname) for c in value])
+    if abs(np.linalg.norm(v) - 1) > 1e-9:
+        rd.fail(path, f"{fname} must be a unit vector")
+    return value
+
+
+def read_independent(rd: _Reader, data, velocity_names) -> tuple | None:
+    """The declared independent velocities (None: 'auto', chosen by the partition)."""
+    raw = data.get("independent_velocities", "auto")
+    if raw == "auto":
+        return None
+    independent = []
+    for j, v in enumerate(raw):
+        if v not in velocity_names:
+            rd.fail(("independent_velocities", j), f"unknown velocity {v!r} (velocities: {', '.join(velocity_names)})")
+        if v in independent:
+            rd.fail(("independent_velocities", j), f"velocity {v!r} listed twice")
+        independent.append(v)
+    return tuple(independent)
+
+
+def read_speed(rd: _Reader, data, velocity_names, independent, num) -> tuple:
+    """The velocity that gives the forward speed, and its scale ({velocity: V, scale: k}: k V)."""
     speed, speed_scale, spath = data.get("speed"), sp.Integer(1), ("speed",)
-    if isinstance(speed, dict):         # {velocity: V, scale: k}: the forward speed is k V
+    if isinstance(speed, dict):
         if "scale" in speed:
             speed_scale = rd.expr(speed["scale"], spath + ("scale",))
             k = num(speed_scale, spath + ("scale",), "the speed's scale")
@@ -446,65 +481,50 @@ def load_model(path: str | Path) -> Model:
         rd.fail(spath, f"unknown velocity {speed!r} (velocities: {', '.join(velocity_names)})")
     if speed is not None and independent is not None and speed not in independent:
         rd.fail(spath, f"the speed {speed!r} must be one of the independent velocities")
+    return speed, speed_scale
 
-    out_symbols = dict(symbols)
-    out_symbols.update(coord_symbols)
-    rd_out = _Reader(doc, out_symbols)
+
+def read_outputs(rd: _Reader, data, tree: _Tree) -> list:
+    """Named outputs: expressions of the parameters and the joint coordinates."""
     outputs = []
-    outputs_raw = data.get("outputs") or {}
-    for oname, spec in outputs_raw.items():
+    for oname, spec in (data.get("outputs") or {}).items():
         opath = ("outputs", oname)
         rd.name(oname, opath, "output name")
-        if oname in velocity_names or oname in coord_symbols:
+        if oname in tree.velocity_names or oname in tree.coordinates:
             rd.fail(opath, f"'{oname}' is already a state name")
         unit = desc = ""
         if isinstance(spec, dict):
             unit, desc = rd.text(spec.get("unit"), opath + ("unit",)), rd.text(spec.get("description"), opath + ("description",))
             spec, opath = spec["expr"], opath + ("expr",)
-        outputs.append(Output(oname, rd_out.expr(spec, opath), unit, desc))
-
-    nominal = {}
-    nominal_raw = data.get("nominal") or {}
-    rd.mapping(nominal_raw, ("nominal",), list(coord_symbols))
-    for cname, v in nominal_raw.items():
-        nominal[cname] = num(rd.expr(v, ("nominal", cname)), ("nominal", cname), "nominal value")
-
-    couplings = _couplings(rd_out, data.get("couplings") or [], coord_symbols, constraint_names, num, defaults,
-                           nominal)
-
-    model = Model(
-        name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
-        description=rd.text(data.get("description"), ("description",)),
-        parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
-        gravity=gravity, ground=ground, reference=reference,
-        velocity_names=tuple(velocity_names), independent=independent, speed=speed,
-        outputs=tuple(outputs), nominal=nominal, couplings=couplings, speed_scale=speed_scale,
-    )
-    _check_couplings(rd, model)
-    _check_mobility(rd, model, n_rows + len(couplings))
-    return model
+        outputs.append(Output(oname, rd.expr(spec, opath), unit, desc))
+    return outputs
 
 
-def _check_couplings(rd: _Reader, model: Model):
+def read_nominal(rd: _Reader, data, tree: _Tree, num) -> dict:
+    """Nominal joint angles (linearisation, initial states); 0 for those not given."""
+    raw = data.get("nominal") or {}
+    rd.mapping(raw, ("nominal",), list(tree.coordinates))
+    return {c: num(rd.expr(v, ("nominal", c)), ("nominal", c), "nominal value") for c, v in raw.items()}
+
+
+def check_couplings_solvable(rd: _Reader, model: Model):
     """Each coupling must be solvable for its follower at the generic configuration where the rank
     of the constraints is taken (every joint 0.1 to 0.3 off nominal)."""
     if not model.couplings:
         return
-    from ..dynamics import sample_configuration
-    from ..reference import CouplingError, Reference
     try:
         with np.errstate(all="ignore"):
-            sample_configuration(model, Reference(model))
+            generic_joint_angles(model)
     except CouplingError as exc:
         cp = model.couplings[exc.index]
         rd.fail(("couplings", exc.index, "constraint"),
                 f"the constraint {exc} at the generic configuration where the rank is taken (each joint 0.1 to "
                 f"0.3 off nominal); '{cp.follower}' cannot follow it there")
     except (ValueError, TypeError, ZeroDivisionError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
-        pass      # the mobility check says what is wrong with the contacts
+        pass      # the partition's checks say what is wrong
 
 
-def _couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defaults, nominal) -> tuple:
+def read_couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defaults, nominal) -> tuple:
     """The holonomic relations between joint coordinates: each names a coordinate of the model as
     its follower, on which its constraint must depend (at the nominal configuration, so that the
     projection can solve for it)."""
@@ -531,33 +551,6 @@ def _couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defaults,
                                            "configuration, so it cannot determine it")
         out.append(Coupling(cname, follower, phi, rd.text(craw.get("description"), cpath + ("description",))))
     return tuple(out)
-
-
-def _check_mobility(rd: _Reader, model: Model, n_rows: int):
-    """The constraints must leave motion (rank m' < 6 + n) and exactly as many independent
-    velocities as declared. The rows are counted first; only when they do not fit is the rank taken
-    at a generic configuration, since redundant rows (a cart on rigid axles) do not constrain."""
-    n_vel = len(model.velocity_names)
-    n_ind = None if model.independent is None else len(model.independent)
-    if n_rows < n_vel and n_ind in (None, n_vel - n_rows):
-        return
-    if not model.contacts:
-        return
-    rank = n_rows
-    try:
-        from ..dynamics import independent_rows, sample_configuration
-        from ..reference import Reference
-        with np.errstate(all="ignore"):     # absurd sizes give inf, then a rank: the checks below say so
-            ref = Reference(model)
-            rank = len(independent_rows(ref.constraint_matrix(*sample_configuration(model, ref))))
-    except (ValueError, TypeError, ZeroDivisionError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
-        pass
-    what = f"{n_rows} constraint rows" + (f" of rank {rank}" if rank != n_rows else "")
-    if rank >= n_vel:
-        rd.fail(("contacts",), f"{what} leave no motion: the mobility condition m < 6 + n = {n_vel} is violated")
-    if n_ind is not None and n_ind != n_vel - rank:
-        rd.fail(("independent_velocities",), f"{n_ind} independent velocities given, but {n_vel} velocities "
-                                             f"minus {what} leave {n_vel - rank}")
 
 
 def _joint(rd: _Reader, raw, path, num) -> Joint:

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from .errors import ModelError, field_name
+
 Vec3 = tuple  # three SymPy expressions
 Mat3 = tuple  # three rows of three SymPy expressions
 
@@ -117,6 +119,15 @@ class Model:
     nominal: dict = field(default_factory=dict)   # nominal joint angles for linearisation
     couplings: tuple[Coupling, ...] = field(default_factory=tuple)
     speed_scale: object = 1                # forward speed = speed_scale * (the speed velocity)
+    locations: dict = field(default_factory=dict, compare=False, repr=False)   # field path -> (line, column)
+
+    def error(self, path: tuple, message: str) -> ModelError:
+        """A ModelError located at the field ``path`` of the model file (or its nearest parent)."""
+        at = tuple(path)
+        while at not in self.locations and at:
+            at = at[:-1]
+        line, column = self.locations.get(at, (None, None))
+        return ModelError(self.source, line, column, field_name(path), message)
 
     @property
     def n_joints(self) -> int:

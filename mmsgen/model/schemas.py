@@ -10,6 +10,8 @@ from __future__ import annotations
 from jsonschema import Draft202012Validator
 from jsonschema.exceptions import best_match
 
+from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT, UNIT
+
 NAME = {"type": "string", "pattern": r"^[A-Za-z_][A-Za-z0-9_]*$", "maxLength": 64,
         "expected": "an identifier (letters, digits, _)"}
 EXPR = {"type": ["number", "string"], "expected": "a number or an expression"}
@@ -54,12 +56,10 @@ BODY = {"type": "object", "additionalProperties": False, "required": ["name", "m
                        "inertia": MATRIX,
                        "velocity_names": {"type": "array", "items": NAME, "minItems": 6, "maxItems": 6}}}
 
-_CONTACT_FIELDS = {      # per contact model: its fields besides name, type, body and angle_name
-    "disc_wheel": ({"radius": EXPR, "center": VECTOR, "axis": VECTOR}, ["radius"]),
-    "toroidal_wheel": ({"radius": EXPR, "crown": EXPR, "center": VECTOR, "axis": VECTOR}, ["radius", "crown"]),
-    "sphere": ({"radius": EXPR, "center": VECTOR}, ["radius"]),
-    "skate": ({"point": VECTOR, "direction": VECTOR}, ["direction"]),
-    "point_support": ({"point": VECTOR}, []),
+_FIELD_SCHEMA = {LENGTH: EXPR, CROWN: EXPR, POINT: VECTOR, AXLE: VECTOR, UNIT: VECTOR}
+_CONTACT_FIELDS = {      # per contact model (its declaration): its fields besides name, type, body, angle_name
+    name: ({f: _FIELD_SCHEMA[kind] for f, kind in t.fields.items()}, list(t.required))
+    for name, t in CONTACT_TYPES.items()
 }
 CONTACT = {"type": "object", "required": ["name", "type", "body"],
            "properties": {"type": {"enum": list(_CONTACT_FIELDS)}},

@@ -1,0 +1,41 @@
+"""The state layout, named once.
+
+    x = (eR0 as a unit quaternion (w, x, y, z) | position of O0 in the ground | joint coordinates r | independent velocities nu)
+         0 ... 3                              | 4 ... 6                    | 7 ... 7+n-1         | 7+n ...
+
+The emitted header names every entry (<PREFIX>_X_<NAME>) and the emitted C reads and writes the
+state through those macros only; Python code that handles states numerically takes the offsets
+from here.
+"""
+from __future__ import annotations
+
+QUATERNION = ("quat_w", "quat_x", "quat_y", "quat_z")
+POSITION = ("pos_x", "pos_y", "pos_z")
+QUAT = slice(0, 4)                 # the orientation of B0
+POS = slice(4, 7)                  # the position of O0
+FIRST_JOINT = 7                    # the joint coordinates follow
+
+
+def state_names(coordinates, independent_names) -> list[str]:
+    """The names of the state's entries, in order."""
+    return list(QUATERNION) + list(POSITION) + list(coordinates) + list(independent_names)
+
+
+def joints(n_joints: int) -> slice:
+    """The joint coordinates r of a model with ``n_joints`` joints."""
+    return slice(FIRST_JOINT, FIRST_JOINT + n_joints)
+
+
+def velocities(n_joints: int) -> slice:
+    """The independent velocities nu."""
+    return slice(FIRST_JOINT + n_joints, None)
+
+
+def joint_index(coordinates, coordinate: str) -> int:
+    """Where the joint coordinate ``coordinate`` sits in the state."""
+    return FIRST_JOINT + list(coordinates).index(coordinate)
+
+
+def n_configuration(n_joints: int) -> int:
+    """The configuration part of the state: quaternion, position, joint coordinates."""
+    return FIRST_JOINT + n_joints

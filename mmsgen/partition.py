@@ -1,0 +1,278 @@
+"""Partition of the velocities and rank of the constraints (paper §5, eq. (11)).
+
+The reduction splits the full velocity v = (eta_0, rdot) into independent velocities nu and
+dependent ones v_D = -C_D^-1 C_I nu, where C = (A, B) are the constraint rows of (10). Which rows
+are redundant (a cart on rigid axles has more rows than independent constraints), which velocities
+can be independent, in which order the LU of C_D pivots, and which free coordinates the projection
+on the holonomic constraints adjusts are all decided here, once, at a generic configuration on the
+contact manifold (:mod:`mmsgen.model.configuration`).
+
+The decision is taken on the *symbolic rows themselves*, evaluated numerically: a kinematic pass
+(the forward recursion and the contact and coupling rows, the same stages the derivation runs)
+builds them in a scope of its own, so the partition never depends on the numeric reference that
+exists to check the result (:mod:`mmsgen.reference`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import sympy as sp
+
+from . import newton_euler as ne
+from .constraints import constraint_rows
+from .contacts import n_rows
+from .model.configuration import generic_angles, onto_couplings
+from .model.schema import Model
+from .reduction import choose_pivots
+from .rotations import axis_rot, frame_rotation, quat_mul, rotation_to_quat, vector
+from .symbolic import Scope
+
+FREE_COORDINATES = ("height", "pitch", "roll")
+RANK_TOL = 1e-9            # a row depends on those before it when its new part is below this of its norm
+COND_MAX = 1e10            # the dependent block must be well conditioned at the generic configuration
+
+
+@dataclass
+class Partition:
+    """The structure of the reduction, decided at a generic configuration."""
+    independent: list          # indices into model.velocity_names
+    dependent: list
+    kept: list                 # rows of (A, B) kept; the others follow from them (their multipliers 0)
+    rows: np.ndarray           # every row of (A, B) as emitted, at the generic configuration
+    pivots: tuple              # (rows, columns) of the LU of C_D, indices into kept and dependent
+    free_coordinates: list     # what the projection on the holonomic constraints adjusts
+    labels: list               # of every row: <contact>_<row label>
+
+    @property
+    def rank(self) -> int:
+        return len(self.kept)
+
+    @property
+    def redundant(self) -> list:
+        """The labels of the rows dropped as following from the kept ones."""
+        return [lab for i, lab in enumerate(self.labels) if i not in self.kept]
+
+
+@dataclass
+class Kinematics:
+    """The symbolic rows and holonomic residuals of a model, with numeric functions of them."""
+    model: Model
+    rows: list                 # every constraint row (N coefficients each), contacts then couplings
+    pattern: np.ndarray        # structural non-zeros of the rows
+    labels: list               # of every row
+    rows_at: object            # (R_e0, r) -> the rows at that configuration (numpy, m x N)
+    heights_at: object         # (R_e0, r) -> the contact heights above O0
+    residuals_of: object       # state x -> the holonomic residuals (heights, then couplings' phi)
+
+
+def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
+    """The forward recursion (eqs. 1, 2) and the constraint rows (10) in a scope of their own, with
+    numeric functions of the configuration at the parameters' default values."""
+    scope = Scope()
+    N = model.n_velocities
+    q = [sp.Symbol(f"q{k}", real=True) for k in range(4)]
+    pos = [sp.Symbol(f"pos{k}", real=True) for k in range(3)]
+    coords = {c: sp.Symbol(c, real=True) for c in model.coordinates}
+    v = [sp.Symbol(f"v{k}", real=True) for k in range(N)]
+    base = ne.base_frame(scope, model, q, pos)
+    sigma = base.sigma
+    states = ne.forward(scope, model, coords, v, sigma, spin_free=spin_free)
+    cons = constraint_rows(scope, model, states, base.height0, coords, v)
+    rows, holonomic = cons.rows, cons.holonomic
+    params = list(model.parameter_symbols)
+    defaults = [p.default for p in model.parameters]
+    r_syms = [coords[c] for c in model.coordinates]
+    rows_f = scope.numeric([e for row in rows for e in row], list(sigma) + r_syms + params)
+    heights_f = scope.numeric(holonomic[:len(model.contacts)], list(sigma) + r_syms + params + pos)
+    residuals_f = scope.numeric(holonomic, q + pos + r_syms + params)
+    up = vector(model.ground.up)
+    n = model.n_joints
+
+    def rows_at(R, r):
+        return np.array(rows_f(*(R.T @ up), *r, *defaults), dtype=float).reshape(len(rows), N)
+
+    def heights_at(R, r):
+        return np.array(heights_f(*(R.T @ up), *r, *defaults, 0.0, 0.0, 0.0), dtype=float)
+
+    def residuals_of(x):
+        x = np.asarray(x, dtype=float)
+        return np.array(residuals_f(*x[:7], *x[7:7 + n], *defaults), dtype=float)
+    pattern = np.array([[e != 0 for e in row] for row in rows], dtype=bool).reshape(len(rows), N)
+    return Kinematics(model, rows, pattern, cons.labels, rows_at, heights_at, residuals_of)
+
+
+def sample_configuration(model: Model, kin: Kinematics):
+    """The generic configuration (R_e0, r): small roll, pitch and yaw, joints off nominal (the
+    couplings' followers solved), then pitched and rolled onto the contacts (heights zero), since
+    the rank of (A, B) on the contact manifold is what counts (four supports of a board give four
+    vertical rows of rank three only when they all touch the ground)."""
+    angles, r = generic_angles(model)
+    r = onto_couplings(model, r)
+    up, fwd = vector(model.ground.up), vector(model.ground.forward)
+    left = np.cross(up, fwd)
+    R = axis_rot(up, angles[0]) @ axis_rot(fwd, angles[1]) @ axis_rot(left, angles[2]) \
+        @ frame_rotation(model.reference, model.ground)
+    return onto_contacts(model, kin, R, r), r
+
+
+def onto_contacts(model, kin: Kinematics, R, r, iterations=30):
+    """R pitched and rolled (and O0 raised) by Gauss-Newton until every contact height is zero
+    (least squares: the minimum-norm correction when fewer heights than freedoms)."""
+    if not model.contacts:
+        return R
+    up, fwd = vector(model.ground.up), vector(model.ground.forward)
+    left = np.cross(up, fwd)
+
+    def moved(z):
+        return axis_rot(left, z[1]) @ axis_rot(fwd, z[2]) @ R
+
+    def heights(z):
+        return z[0] + kin.heights_at(moved(z), r)
+    z = np.zeros(3)
+    if not np.all(np.isfinite(heights(z))):
+        raise ValueError("a contact point is undefined at the generic configuration")
+    z[0] = -np.mean(heights(z))
+    for _ in range(iterations):
+        h = heights(z)
+        if np.max(np.abs(h)) < 1e-13:
+            break
+        J = np.column_stack([(heights(z + 1e-7 * e) - heights(z - 1e-7 * e)) / 2e-7 for e in np.eye(3)])
+        if not (np.all(np.isfinite(J)) and np.all(np.isfinite(h))):    # never NaN into LAPACK (it prints)
+            raise ValueError("a contact point is undefined near the generic configuration")
+        z -= np.linalg.lstsq(J, h, rcond=None)[0]
+    return moved(z)
+
+
+def independent_rows(C: np.ndarray, tol: float = RANK_TOL) -> list:
+    """Rows of C kept when (A, B) loses rank: in file order, each row that does not follow from
+    those kept before it (its part orthogonal to them is above tol of its norm). The order, not
+    rounding, decides which of two equivalent rows goes, so the choice is the same on every machine."""
+    kept, basis = [], []
+    for i, row in enumerate(np.asarray(C, dtype=float)):
+        norm = float(np.linalg.norm(row))
+        rest = row.copy()
+        for _ in range(2):                  # Gram-Schmidt, twice for orthogonality
+            for b in basis:
+                rest -= (rest @ b) * b
+        rn = float(np.linalg.norm(rest))
+        if norm > 0 and rn > tol * norm:
+            kept.append(i)
+            basis.append(rest / rn)
+    return kept
+
+
+def rank_at_generic(model: Model, kin: Kinematics | None = None) -> tuple[int, np.ndarray]:
+    """The rank of (A, B) at the generic configuration, and the rows there."""
+    kin = kin or kinematics(model)
+    C = kin.rows_at(*sample_configuration(model, kin))
+    return len(independent_rows(C)), C
+
+
+def check_mobility(model: Model) -> None:
+    """The constraints must leave motion (rank m' < 6 + n, paper §2) and exactly as many independent
+    velocities as declared; a located ModelError otherwise. The rows are counted first; only when
+    they do not fit is the rank taken at the generic configuration, since redundant rows (a cart on
+    rigid axles) do not constrain."""
+    m = sum(n_rows(c.type) for c in model.contacts) + len(model.couplings)
+    n_vel = model.n_velocities
+    n_ind = None if model.independent is None else len(model.independent)
+    if (m < n_vel and n_ind in (None, n_vel - m)) or not model.contacts:
+        return
+    rank = m
+    try:
+        with np.errstate(all="ignore"):     # absurd sizes give inf, then a rank: the checks below say so
+            rank, _ = rank_at_generic(model)
+    except (ValueError, TypeError, ZeroDivisionError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
+        pass
+    what = f"{m} constraint rows" + (f" of rank {rank}" if rank != m else "")
+    if rank >= n_vel:
+        raise model.error(("contacts",), f"{what} leave no motion: the mobility condition m < 6 + n = {n_vel} "
+                                         "is violated")
+    if n_ind is not None and n_ind != n_vel - rank:
+        raise model.error(("independent_velocities",), f"{n_ind} independent velocities given, but {n_vel} "
+                                                       f"velocities minus {what} leave {n_vel - rank}")
+
+
+def velocity_split(model: Model, C: np.ndarray) -> tuple[list, list]:
+    """Independent velocities (declared, or the columns left by a pivoted QR of the kept rows) and
+    the dependent ones, as indices into model.velocity_names."""
+    names = list(model.velocity_names)
+    if model.independent:
+        indep = [names.index(v) for v in model.independent]
+        if len(indep) != len(names) - C.shape[0]:
+            raise ValueError(f"{len(indep)} independent velocities declared, but {len(names)} velocities and "
+                             f"{C.shape[0]} independent constraints leave {len(names) - C.shape[0]}")
+    else:
+        _, _, perm = scipy.linalg.qr(C, pivoting=True)
+        dep = sorted(perm[:C.shape[0]])
+        indep = [i for i in range(len(names)) if i not in dep]
+    dep = [i for i in range(len(names)) if i not in indep]
+    CD = C[:, dep]
+    cond = np.linalg.cond(CD) if CD.size else 1.0
+    if not np.isfinite(cond) or cond > COND_MAX:
+        raise ValueError(f"the independent velocities {', '.join(names[i] for i in indep)} leave a singular "
+                         f"constraint block at a generic configuration (condition number {cond:.3g})")
+    return indep, dep
+
+
+def choose(model: Model, spin_free: bool = True) -> Partition:
+    """The partition of ``model``: kept rows, independent and dependent velocities, the LU's pivots
+    and the projection's free coordinates."""
+    kin = kinematics(model, spin_free)
+    C_all = kin.rows_at(*sample_configuration(model, kin))
+    kept = independent_rows(C_all)
+    indep, dep = velocity_split(model, C_all[kept])
+    pivots = choose_pivots(C_all[np.ix_(kept, dep)], kin.pattern[np.ix_(kept, dep)])
+    return Partition(indep, dep, kept, C_all, pivots, free_coordinates(model, kin), kin.labels)
+
+
+def free_coordinates(model: Model, kin: Kinematics) -> list:
+    """Which of (height, pitch, roll) and the couplings' followers the projection adjusts: greedily,
+    while the holonomic Jacobian at the nominal configuration gains rank."""
+    nh = len(model.contacts) + len(model.couplings)
+    if nh == 0:
+        return []
+    x0 = nominal_configuration(model, kin)
+    base = kin.residuals_of(x0)
+    cols, chosen = [], []
+    eps = 1e-6
+    for fc in FREE_COORDINATES + tuple(cp.follower for cp in model.couplings):
+        col = (kin.residuals_of(perturb(model, x0, fc, eps)) - base) / eps
+        if np.linalg.matrix_rank(np.column_stack(cols + [col]), tol=1e-8) > len(cols):
+            cols.append(col)
+            chosen.append(fc)
+        if len(chosen) == nh:
+            break
+    return chosen
+
+
+def nominal_configuration(model: Model, kin: Kinematics) -> np.ndarray:
+    """(quaternion, position, joint coordinates) upright at the nominal joint angles, O0 lowered
+    by the mean contact height (not projected)."""
+    x = np.zeros(7 + model.n_joints)
+    x[:4] = rotation_to_quat(frame_rotation(model.reference, model.ground))
+    for k, c in enumerate(model.coordinates):
+        x[7 + k] = model.nominal.get(c, 0.0)
+    heights = kin.residuals_of(x)[:len(model.contacts)]
+    if len(heights):
+        x[4:7] -= vector(model.ground.up) * float(np.mean(heights))
+    return x
+
+
+def perturb(model: Model, x, coordinate: str, delta: float) -> np.ndarray:
+    """Move a configuration along a free coordinate (height, a turn of the reference body about its
+    left or forward axis, or a joint coordinate)."""
+    x = np.array(x, dtype=float)
+    if coordinate in model.coordinates:
+        x[7 + list(model.coordinates).index(coordinate)] += delta
+        return x
+    if coordinate == "height":
+        x[4:7] += delta * vector(model.ground.up)
+        return x
+    axis = vector(model.reference.left if coordinate == "pitch" else model.reference.forward)
+    dq = np.concatenate([[math.cos(delta / 2)], math.sin(delta / 2) * axis])
+    x[:4] = quat_mul(x[:4], dq)
+    return x
