@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from . import layout
 from .build import build, cache_dir
 from .codegen.emit import BATCHED
 from .model.loader import ModelError, load_model
@@ -87,7 +88,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "sizes": dict(NX=len(dyn.states), NIN=len(dyn.inputs), NP=len(dyn.params), NPW=rendered.npw,
                       NLAMBDA=len(dyn.lambdas),
                       NHOL=len(dyn.holonomic), NFREE=len(dyn.free_coordinates), NY=len(dyn.outputs),
-                      NQ=7 + model.n_joints, NV=len(dyn.independent)),
+                      NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent)),
         "states": [q.name for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
         "params": [[p.name, p.default, p.unit] for p in model.parameters],
         "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
@@ -302,7 +303,7 @@ class CompiledModel:
 
     def state(self, **values) -> np.ndarray:
         x = np.zeros(self.nx)
-        x[0] = 1.0
+        x[layout.QUAT.start] = 1.0           # the identity quaternion
         for k, v in values.items():
             x[self.states.index(k)] = v
         return x
@@ -339,15 +340,15 @@ class CompiledModel:
         R = axis_rot(-up, yaw) @ axis_rot(fwd, roll) @ axis_rot(-left, pitch)
         R = np.real(R) @ frame_rotation(model.reference, model.ground)
         x = np.zeros(self.nx)
-        x[:4] = rotation_to_quat(R)
-        x[4:7] = values.get("x", 0.0) * fwd + values.get("y", 0.0) * left
+        x[layout.QUAT] = rotation_to_quat(R)
+        x[layout.POS] = values.get("x", 0.0) * fwd + values.get("y", 0.0) * left
         for k, c in enumerate(self.meta["coordinates"]):
-            x[7 + k] = values.get(c, model.nominal.get(c, 0.0))
+            x[layout.FIRST_JOINT + k] = values.get(c, model.nominal.get(c, 0.0))
         for nm in self.meta["independent"]:
             x[self.states.index(nm)] = values.get(nm, 0.0)
         h = self.residuals(x, p)[0][:len(model.contacts)]      # contact heights (then the couplings)
         if len(h):
-            x[4:7] -= up * float(np.mean(h))
+            x[layout.POS] -= up * float(np.mean(h))
         return self.project(x, p)
 
     # -- simulation ------------------------------------------------------------------------------------

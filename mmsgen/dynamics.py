@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from . import layout
 from . import newton_euler as ne
 from . import partition as partition_stage
 from . import reduction as red
@@ -85,9 +86,8 @@ class Dynamics:
 
 
 def state_names(model: Model, independent_names) -> list[str]:
-    """The state layout: quaternion (4), position of O0 (3), joint coordinates, independent velocities."""
-    return (["quat_w", "quat_x", "quat_y", "quat_z", "pos_x", "pos_y", "pos_z"]
-            + list(model.coordinates) + list(independent_names))
+    """The state layout (mmsgen.layout): quaternion, position of O0, joint coordinates, independent velocities."""
+    return layout.state_names(model.coordinates, independent_names)
 
 
 @dataclass
@@ -118,8 +118,8 @@ def symbols(model: Model, part: Partition) -> Symbols:
         c_names[s] = f"v_{nm}"
     v = [sym[nm] if nm in sym else placeholders[nm] for nm in names]
     return Symbols(sym, c_names, taus, v, [placeholders[names[i]] for i in part.dependent],
-                   {c: sym[c] for c in model.coordinates}, [sym[k] for k in ("quat_w", "quat_x", "quat_y", "quat_z")],
-                   [sym[k] for k in ("pos_x", "pos_y", "pos_z")])
+                   {c: sym[c] for c in model.coordinates}, [sym[k] for k in layout.QUATERNION],
+                   [sym[k] for k in layout.POSITION])
 
 
 class _Clock:
@@ -201,7 +201,8 @@ def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> li
         "roll": {sigma[i]: e for i, e in enumerate(S.cross(sigma, tuple(model.reference.forward)))},
     }
     directions.update({cp.follower: {coords[cp.follower]: sp.Integer(1)} for cp in model.couplings})
-    tags = {fc: fc if fc in FREE_COORDINATES else f"free{7 + model.coordinates.index(fc)}" for fc in free_coords}
+    tags = {fc: fc if fc in FREE_COORDINATES else f"free{layout.joint_index(model.coordinates, fc)}"
+            for fc in free_coords}
     return [[scope.derivative(h, directions[fc], tags[fc]) for fc in free_coords] for h in holonomic]
 
 

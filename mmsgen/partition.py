@@ -22,6 +22,7 @@ import scipy.linalg
 import sympy as sp
 
 from . import newton_euler as ne
+from .layout import POS, QUAT, joint_index, joints, n_configuration
 from .constraints import constraint_rows
 from .contacts import n_rows
 from .model.configuration import generic_angles, onto_couplings
@@ -99,7 +100,7 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
 
     def residuals_of(x):
         x = np.asarray(x, dtype=float)
-        return np.array(residuals_f(*x[:7], *x[7:7 + n], *defaults), dtype=float)
+        return np.array(residuals_f(*x[QUAT], *x[POS], *x[joints(n)], *defaults), dtype=float)
     pattern = np.array([[e != 0 for e in row] for row in rows], dtype=bool).reshape(len(rows), N)
     return Kinematics(model, rows, pattern, cons.labels, rows_at, heights_at, residuals_of)
 
@@ -252,13 +253,13 @@ def free_coordinates(model: Model, kin: Kinematics) -> list:
 def nominal_configuration(model: Model, kin: Kinematics) -> np.ndarray:
     """(quaternion, position, joint coordinates) upright at the nominal joint angles, O0 lowered
     by the mean contact height (not projected)."""
-    x = np.zeros(7 + model.n_joints)
-    x[:4] = rotation_to_quat(frame_rotation(model.reference, model.ground))
-    for k, c in enumerate(model.coordinates):
-        x[7 + k] = model.nominal.get(c, 0.0)
+    x = np.zeros(n_configuration(model.n_joints))
+    x[QUAT] = rotation_to_quat(frame_rotation(model.reference, model.ground))
+    for c in model.coordinates:
+        x[joint_index(model.coordinates, c)] = model.nominal.get(c, 0.0)
     heights = kin.residuals_of(x)[:len(model.contacts)]
     if len(heights):
-        x[4:7] -= vector(model.ground.up) * float(np.mean(heights))
+        x[POS] -= vector(model.ground.up) * float(np.mean(heights))
     return x
 
 
@@ -267,12 +268,12 @@ def perturb(model: Model, x, coordinate: str, delta: float) -> np.ndarray:
     left or forward axis, or a joint coordinate)."""
     x = np.array(x, dtype=float)
     if coordinate in model.coordinates:
-        x[7 + list(model.coordinates).index(coordinate)] += delta
+        x[joint_index(model.coordinates, coordinate)] += delta
         return x
     if coordinate == "height":
-        x[4:7] += delta * vector(model.ground.up)
+        x[POS] += delta * vector(model.ground.up)
         return x
     axis = vector(model.reference.left if coordinate == "pitch" else model.reference.forward)
     dq = np.concatenate([[math.cos(delta / 2)], math.sin(delta / 2) * axis])
-    x[:4] = quat_mul(x[:4], dq)
+    x[QUAT] = quat_mul(x[QUAT], dq)
     return x

@@ -19,6 +19,7 @@ import numpy as np
 import sympy as sp
 
 from .contacts import CONTACT_TYPES
+from .layout import POS, QUAT, joints, velocities
 from .model.schema import Model
 
 CSTEP = 1e-30
@@ -234,8 +235,7 @@ class Reference:
     # -- state handling -----------------------------------------------------------------------------
     def split_state(self, x):
         n = self.model.n_joints
-        q, pos, r, nu = x[:4], x[4:7], x[7:7 + n], x[7 + n:]
-        return q, pos, r, nu
+        return x[QUAT], x[POS], x[joints(n)], x[velocities(n)]
 
     def full_velocity(self, x):
         q, pos, r, nu = self.split_state(x)

@@ -37,10 +37,12 @@ def test_nothing_reads_outside_the_repository():
 PACKAGE = ROOT / "mmsgen"
 # the numeric reference may read the model's data and the contact registry's declarations (plain
 # data), nothing of the derivation it checks
-REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.contacts"}
+REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.contacts",
+                        "mmsgen.layout"}
 # the derivation and the loader: what must never import the reference
 DERIVATION = ("mmsgen.dynamics", "mmsgen.partition", "mmsgen.newton_euler", "mmsgen.reduction", "mmsgen.constraints",
               "mmsgen.couplings", "mmsgen.spatial", "mmsgen.symbolic", "mmsgen.rotations", "mmsgen.tolerances",
+              "mmsgen.layout",
               "mmsgen.contacts", "mmsgen.codegen", "mmsgen.model")
 
 

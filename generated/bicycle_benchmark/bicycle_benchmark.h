@@ -150,11 +150,168 @@ typedef double bicycle_benchmark_real;
  *     4  lambda5    N    ground force on 'rear' along the y axis of F0
  *     5  lambda6    N    ground force on 'rear' along the z axis of F0
  */
+#define BICYCLE_BENCHMARK_LAMBDA_FRONT_X 0
+#define BICYCLE_BENCHMARK_LAMBDA_FRONT_Y 1
+#define BICYCLE_BENCHMARK_LAMBDA_FRONT_Z 2
+#define BICYCLE_BENCHMARK_LAMBDA_REAR_X 3
+#define BICYCLE_BENCHMARK_LAMBDA_REAR_Y 4
+#define BICYCLE_BENCHMARK_LAMBDA_REAR_Z 5
+
+/* ---- velocity residuals C v [BICYCLE_BENCHMARK_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define BICYCLE_BENCHMARK_CV_FRONT_X 0
+#define BICYCLE_BENCHMARK_CV_FRONT_Y 1
+#define BICYCLE_BENCHMARK_CV_FRONT_Z 2
+#define BICYCLE_BENCHMARK_CV_REAR_X 3
+#define BICYCLE_BENCHMARK_CV_REAR_Y 4
+#define BICYCLE_BENCHMARK_CV_REAR_Z 5
 
 /* ---- holonomic residuals [BICYCLE_BENCHMARK_NHOL] --------------------------------------------------
  *     0  height_front         m    height of the contact point of 'front' above the ground
  *     1  height_rear          m    height of the contact point of 'rear' above the ground
  */
+#define BICYCLE_BENCHMARK_HOL_HEIGHT_FRONT 0
+#define BICYCLE_BENCHMARK_HOL_HEIGHT_REAR 1
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define BICYCLE_BENCHMARK_ENERGY_T 0    /* kinetic energy (J) */
+#define BICYCLE_BENCHMARK_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define BICYCLE_BENCHMARK_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[BICYCLE_BENCHMARK_NPW], filled by bicycle_benchmark_prepare -----------------------
+ * Entries 0 to BICYCLE_BENCHMARK_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with bicycle_benchmark_prepare only.
+ */
+#define BICYCLE_BENCHMARK_PW_P_W 0  /* the parameter w */
+#define BICYCLE_BENCHMARK_PW_P_C 1  /* the parameter c */
+#define BICYCLE_BENCHMARK_PW_P_LAMBDA 2  /* the parameter lambda */
+#define BICYCLE_BENCHMARK_PW_P_G 3  /* the parameter g */
+#define BICYCLE_BENCHMARK_PW_P_RR 4  /* the parameter rR */
+#define BICYCLE_BENCHMARK_PW_P_MR 5  /* the parameter mR */
+#define BICYCLE_BENCHMARK_PW_P_IRXX 6  /* the parameter IRxx */
+#define BICYCLE_BENCHMARK_PW_P_IRYY 7  /* the parameter IRyy */
+#define BICYCLE_BENCHMARK_PW_P_XB 8  /* the parameter xB */
+#define BICYCLE_BENCHMARK_PW_P_ZB 9  /* the parameter zB */
+#define BICYCLE_BENCHMARK_PW_P_MB 10  /* the parameter mB */
+#define BICYCLE_BENCHMARK_PW_P_IBXX 11  /* the parameter IBxx */
+#define BICYCLE_BENCHMARK_PW_P_IBYY 12  /* the parameter IByy */
+#define BICYCLE_BENCHMARK_PW_P_IBZZ 13  /* the parameter IBzz */
+#define BICYCLE_BENCHMARK_PW_P_IBXZ 14  /* the parameter IBxz */
+#define BICYCLE_BENCHMARK_PW_P_XH 15  /* the parameter xH */
+#define BICYCLE_BENCHMARK_PW_P_ZH 16  /* the parameter zH */
+#define BICYCLE_BENCHMARK_PW_P_MH 17  /* the parameter mH */
+#define BICYCLE_BENCHMARK_PW_P_IHXX 18  /* the parameter IHxx */
+#define BICYCLE_BENCHMARK_PW_P_IHYY 19  /* the parameter IHyy */
+#define BICYCLE_BENCHMARK_PW_P_IHZZ 20  /* the parameter IHzz */
+#define BICYCLE_BENCHMARK_PW_P_IHXZ 21  /* the parameter IHxz */
+#define BICYCLE_BENCHMARK_PW_P_RF 22  /* the parameter rF */
+#define BICYCLE_BENCHMARK_PW_P_MF 23  /* the parameter mF */
+#define BICYCLE_BENCHMARK_PW_P_IFXX 24  /* the parameter IFxx */
+#define BICYCLE_BENCHMARK_PW_P_IFYY 25  /* the parameter IFyy */
+#define BICYCLE_BENCHMARK_PW_B0_HX 26
+#define BICYCLE_BENCHMARK_PW_B0_HY 27
+#define BICYCLE_BENCHMARK_PW_B0_I00 28
+#define BICYCLE_BENCHMARK_PW_B0_I01 29
+#define BICYCLE_BENCHMARK_PW_B0_I11 30
+#define BICYCLE_BENCHMARK_PW_B0_I22 31
+#define BICYCLE_BENCHMARK_PW_B1_R002 32
+#define BICYCLE_BENCHMARK_PW_B1_R012 33
+#define BICYCLE_BENCHMARK_PW_B1_J2_0 34
+#define BICYCLE_BENCHMARK_PW_B1_J2_1 35
+#define BICYCLE_BENCHMARK_PW_B1_J5_3 36
+#define BICYCLE_BENCHMARK_PW_B1_J5_4 37
+#define BICYCLE_BENCHMARK_PW_B1_J2_5 38
+#define BICYCLE_BENCHMARK_PW_B1_O0X 39
+#define BICYCLE_BENCHMARK_PW_B1_O0Y 40
+#define BICYCLE_BENCHMARK_PW_B1_HX 41
+#define BICYCLE_BENCHMARK_PW_B1_HZ 42
+#define BICYCLE_BENCHMARK_PW_B1_I00 43
+#define BICYCLE_BENCHMARK_PW_B1_I02 44
+#define BICYCLE_BENCHMARK_PW_B1_I11 45
+#define BICYCLE_BENCHMARK_PW_B1_I22 46
+#define BICYCLE_BENCHMARK_PW_B2_J2_6 47
+#define BICYCLE_BENCHMARK_PW_B1_2_HX 48
+#define BICYCLE_BENCHMARK_PW_C1_2_HX 49
+#define BICYCLE_BENCHMARK_PW_C1_2_I00 50
+#define BICYCLE_BENCHMARK_PW_C1_2_I11 51
+#define BICYCLE_BENCHMARK_PW_C1_2_I22 52
+#define BICYCLE_BENCHMARK_PW_PC 53
+#define BICYCLE_BENCHMARK_PW_PC_0 54
+#define BICYCLE_BENCHMARK_PW_PC_1 55
+#define BICYCLE_BENCHMARK_PW_PC_2 56
+#define BICYCLE_BENCHMARK_PW_PC_3 57
+#define BICYCLE_BENCHMARK_PW_PC_4 58
+#define BICYCLE_BENCHMARK_PW_PC_5 59
+#define BICYCLE_BENCHMARK_PW_PC_6 60
+#define BICYCLE_BENCHMARK_PW_PC_7 61
+#define BICYCLE_BENCHMARK_PW_PC_8 62
+#define BICYCLE_BENCHMARK_PW_PC_9 63
+#define BICYCLE_BENCHMARK_PW_PC_10 64
+#define BICYCLE_BENCHMARK_PW_PC_11 65
+#define BICYCLE_BENCHMARK_PW_PC_12 66
+#define BICYCLE_BENCHMARK_PW_PC_13 67
+#define BICYCLE_BENCHMARK_PW_PC_14 68
+#define BICYCLE_BENCHMARK_PW_PC_15 69
+#define BICYCLE_BENCHMARK_PW_PC_16 70
+#define BICYCLE_BENCHMARK_PW_PC_17 71
+#define BICYCLE_BENCHMARK_PW_PC_18 72
+#define BICYCLE_BENCHMARK_PW_PC_19 73
+#define BICYCLE_BENCHMARK_PW_PC_20 74
+#define BICYCLE_BENCHMARK_PW_PC_21 75
+#define BICYCLE_BENCHMARK_PW_PC_22 76
+#define BICYCLE_BENCHMARK_PW_PC_23 77
+#define BICYCLE_BENCHMARK_PW_PC_24 78
+#define BICYCLE_BENCHMARK_PW_PC_25 79
+#define BICYCLE_BENCHMARK_PW_PC_26 80
+#define BICYCLE_BENCHMARK_PW_PC_27 81
+#define BICYCLE_BENCHMARK_PW_PC_28 82
+#define BICYCLE_BENCHMARK_PW_PC_29 83
+#define BICYCLE_BENCHMARK_PW_PC_30 84
+#define BICYCLE_BENCHMARK_PW_PC_31 85
+#define BICYCLE_BENCHMARK_PW_PC_32 86
+#define BICYCLE_BENCHMARK_PW_PC_33 87
+#define BICYCLE_BENCHMARK_PW_PC_34 88
+#define BICYCLE_BENCHMARK_PW_PC_35 89
+#define BICYCLE_BENCHMARK_PW_PC_36 90
+#define BICYCLE_BENCHMARK_PW_PC_37 91
+#define BICYCLE_BENCHMARK_PW_PC_38 92
+#define BICYCLE_BENCHMARK_PW_PC_39 93
+#define BICYCLE_BENCHMARK_PW_PC_40 94
+#define BICYCLE_BENCHMARK_PW_PC_41 95
+#define BICYCLE_BENCHMARK_PW_PC_42 96
+#define BICYCLE_BENCHMARK_PW_PC_43 97
+#define BICYCLE_BENCHMARK_PW_PC_44 98
+#define BICYCLE_BENCHMARK_PW_PC_45 99
+#define BICYCLE_BENCHMARK_PW_PC_46 100
+#define BICYCLE_BENCHMARK_PW_PC_47 101
+#define BICYCLE_BENCHMARK_PW_PC_48 102
+#define BICYCLE_BENCHMARK_PW_PC_49 103
+#define BICYCLE_BENCHMARK_PW_PC_50 104
+#define BICYCLE_BENCHMARK_PW_PC_51 105
+#define BICYCLE_BENCHMARK_PW_PC_52 106
+#define BICYCLE_BENCHMARK_PW_PC_53 107
+#define BICYCLE_BENCHMARK_PW_PC_54 108
+#define BICYCLE_BENCHMARK_PW_PC_55 109
+#define BICYCLE_BENCHMARK_PW_PC_56 110
+#define BICYCLE_BENCHMARK_PW_PC_57 111
+#define BICYCLE_BENCHMARK_PW_PC_58 112
+#define BICYCLE_BENCHMARK_PW_PC_59 113
+#define BICYCLE_BENCHMARK_PW_PC_60 114
+#define BICYCLE_BENCHMARK_PW_PC_61 115
+#define BICYCLE_BENCHMARK_PW_PC_62 116
+#define BICYCLE_BENCHMARK_PW_PC_63 117
+#define BICYCLE_BENCHMARK_PW_PC_64 118
+#define BICYCLE_BENCHMARK_PW_PC_65 119
+#define BICYCLE_BENCHMARK_PW_PC_66 120
+#define BICYCLE_BENCHMARK_PW_PC_67 121
+#define BICYCLE_BENCHMARK_PW_PC_68 122
+#define BICYCLE_BENCHMARK_PW_PC_69 123
+#define BICYCLE_BENCHMARK_PW_PC_70 124
+#define BICYCLE_BENCHMARK_PW_PC_71 125
+#define BICYCLE_BENCHMARK_PW_PC_72 126
+#define BICYCLE_BENCHMARK_PW_PC_73 127
+#define BICYCLE_BENCHMARK_PW_PC_74 128
+#define BICYCLE_BENCHMARK_PW_PC_75 129
 
 /* ---- named outputs y[BICYCLE_BENCHMARK_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

@@ -151,6 +151,34 @@ typedef double car_ackermann_real;
  * Redundant contacts: the rows rr_z, fr_y, fr_z follow from the others and are dropped.
  * The multipliers are then not unique; these are the ones with zero on the dropped rows.
  */
+#define CAR_ACKERMANN_LAMBDA_RL_X 0
+#define CAR_ACKERMANN_LAMBDA_RL_Y 1
+#define CAR_ACKERMANN_LAMBDA_RL_Z 2
+#define CAR_ACKERMANN_LAMBDA_RR_X 3
+#define CAR_ACKERMANN_LAMBDA_RR_Y 4
+#define CAR_ACKERMANN_LAMBDA_RR_Z 5
+#define CAR_ACKERMANN_LAMBDA_FL_X 6
+#define CAR_ACKERMANN_LAMBDA_FL_Y 7
+#define CAR_ACKERMANN_LAMBDA_FL_Z 8
+#define CAR_ACKERMANN_LAMBDA_FR_X 9
+#define CAR_ACKERMANN_LAMBDA_FR_Y 10
+#define CAR_ACKERMANN_LAMBDA_FR_Z 11
+#define CAR_ACKERMANN_LAMBDA_ACKERMANN_PHI 12
+
+/* ---- velocity residuals C v [CAR_ACKERMANN_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define CAR_ACKERMANN_CV_RL_X 0
+#define CAR_ACKERMANN_CV_RL_Y 1
+#define CAR_ACKERMANN_CV_RL_Z 2
+#define CAR_ACKERMANN_CV_RR_X 3
+#define CAR_ACKERMANN_CV_RR_Y 4
+#define CAR_ACKERMANN_CV_RR_Z 5
+#define CAR_ACKERMANN_CV_FL_X 6
+#define CAR_ACKERMANN_CV_FL_Y 7
+#define CAR_ACKERMANN_CV_FL_Z 8
+#define CAR_ACKERMANN_CV_FR_X 9
+#define CAR_ACKERMANN_CV_FR_Y 10
+#define CAR_ACKERMANN_CV_FR_Z 11
+#define CAR_ACKERMANN_CV_ACKERMANN_PHI 12
 
 /* ---- holonomic residuals [CAR_ACKERMANN_NHOL] --------------------------------------------------
  *     0  height_rl            m    height of the contact point of 'rl' above the ground
@@ -159,6 +187,102 @@ typedef double car_ackermann_real;
  *     3  height_fr            m    height of the contact point of 'fr' above the ground
  *     4  phi_ackermann             residual of the coupling 'ackermann' (phi = 0)
  */
+#define CAR_ACKERMANN_HOL_HEIGHT_RL 0
+#define CAR_ACKERMANN_HOL_HEIGHT_RR 1
+#define CAR_ACKERMANN_HOL_HEIGHT_FL 2
+#define CAR_ACKERMANN_HOL_HEIGHT_FR 3
+#define CAR_ACKERMANN_HOL_PHI_ACKERMANN 4
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define CAR_ACKERMANN_ENERGY_T 0    /* kinetic energy (J) */
+#define CAR_ACKERMANN_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define CAR_ACKERMANN_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[CAR_ACKERMANN_NPW], filled by car_ackermann_prepare -----------------------
+ * Entries 0 to CAR_ACKERMANN_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with car_ackermann_prepare only.
+ */
+#define CAR_ACKERMANN_PW_P_MC 0  /* the parameter mc */
+#define CAR_ACKERMANN_PW_P_XC 1  /* the parameter xc */
+#define CAR_ACKERMANN_PW_P_ZC 2  /* the parameter zc */
+#define CAR_ACKERMANN_PW_P_ICX 3  /* the parameter Icx */
+#define CAR_ACKERMANN_PW_P_ICY 4  /* the parameter Icy */
+#define CAR_ACKERMANN_PW_P_ICZ 5  /* the parameter Icz */
+#define CAR_ACKERMANN_PW_P_WB 6  /* the parameter wb */
+#define CAR_ACKERMANN_PW_P_D 7  /* the parameter d */
+#define CAR_ACKERMANN_PW_P_R 8  /* the parameter r */
+#define CAR_ACKERMANN_PW_P_MW 9  /* the parameter mw */
+#define CAR_ACKERMANN_PW_P_IWD 10  /* the parameter Iwd */
+#define CAR_ACKERMANN_PW_P_IWA 11  /* the parameter Iwa */
+#define CAR_ACKERMANN_PW_P_MK 12  /* the parameter mk */
+#define CAR_ACKERMANN_PW_P_IK 13  /* the parameter Ik */
+#define CAR_ACKERMANN_PW_P_KS 14  /* the parameter ks */
+#define CAR_ACKERMANN_PW_P_CS 15  /* the parameter cs */
+#define CAR_ACKERMANN_PW_P_G 16  /* the parameter g */
+#define CAR_ACKERMANN_PW_B0_HX 17
+#define CAR_ACKERMANN_PW_B0_HZ 18
+#define CAR_ACKERMANN_PW_B0_I00 19
+#define CAR_ACKERMANN_PW_B0_I02 20
+#define CAR_ACKERMANN_PW_B0_I11 21
+#define CAR_ACKERMANN_PW_B0_I22 22
+#define CAR_ACKERMANN_PW_B0_2_HY 23
+#define CAR_ACKERMANN_PW_B3_5_I00 24
+#define CAR_ACKERMANN_PW_B3_5_I11 25
+#define CAR_ACKERMANN_PW_B3_5_I22 26
+#define CAR_ACKERMANN_PW_B4_6_I00 27
+#define CAR_ACKERMANN_PW_B4_6_I11 28
+#define CAR_ACKERMANN_PW_B4_6_I22 29
+#define CAR_ACKERMANN_PW_C4_6_I00 30
+#define CAR_ACKERMANN_PW_C4_6_I11 31
+#define CAR_ACKERMANN_PW_C4_6_I22 32
+#define CAR_ACKERMANN_PW_C3_5_I00 33
+#define CAR_ACKERMANN_PW_C3_5_I11 34
+#define CAR_ACKERMANN_PW_C3_5_I22 35
+#define CAR_ACKERMANN_PW_C0_3_HX 36
+#define CAR_ACKERMANN_PW_C0_1_HY 37
+#define CAR_ACKERMANN_PW_C0_1_I22 38
+#define CAR_ACKERMANN_PW_LU_INV5 39
+#define CAR_ACKERMANN_PW_PC 40
+#define CAR_ACKERMANN_PW_PC_0 41
+#define CAR_ACKERMANN_PW_PC_1 42
+#define CAR_ACKERMANN_PW_PC_2 43
+#define CAR_ACKERMANN_PW_PC_3 44
+#define CAR_ACKERMANN_PW_PC_4 45
+#define CAR_ACKERMANN_PW_PC_5 46
+#define CAR_ACKERMANN_PW_PC_6 47
+#define CAR_ACKERMANN_PW_PC_7 48
+#define CAR_ACKERMANN_PW_PC_8 49
+#define CAR_ACKERMANN_PW_PC_9 50
+#define CAR_ACKERMANN_PW_PC_10 51
+#define CAR_ACKERMANN_PW_PC_11 52
+#define CAR_ACKERMANN_PW_PC_12 53
+#define CAR_ACKERMANN_PW_PC_13 54
+#define CAR_ACKERMANN_PW_PC_14 55
+#define CAR_ACKERMANN_PW_PC_15 56
+#define CAR_ACKERMANN_PW_PC_16 57
+#define CAR_ACKERMANN_PW_PC_17 58
+#define CAR_ACKERMANN_PW_PC_18 59
+#define CAR_ACKERMANN_PW_PC_19 60
+#define CAR_ACKERMANN_PW_PC_20 61
+#define CAR_ACKERMANN_PW_PC_21 62
+#define CAR_ACKERMANN_PW_PC_22 63
+#define CAR_ACKERMANN_PW_PC_23 64
+#define CAR_ACKERMANN_PW_PC_24 65
+#define CAR_ACKERMANN_PW_PC_25 66
+#define CAR_ACKERMANN_PW_PC_26 67
+#define CAR_ACKERMANN_PW_PC_27 68
+#define CAR_ACKERMANN_PW_PC_28 69
+#define CAR_ACKERMANN_PW_PC_29 70
+#define CAR_ACKERMANN_PW_PC_30 71
+#define CAR_ACKERMANN_PW_PC_31 72
+#define CAR_ACKERMANN_PW_PC_32 73
+#define CAR_ACKERMANN_PW_PC_33 74
+#define CAR_ACKERMANN_PW_PC_34 75
+#define CAR_ACKERMANN_PW_PC_35 76
+#define CAR_ACKERMANN_PW_PC_36 77
+#define CAR_ACKERMANN_PW_PC_37 78
+#define CAR_ACKERMANN_PW_PC_38 79
 
 /* ---- named outputs y[CAR_ACKERMANN_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

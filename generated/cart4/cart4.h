@@ -154,6 +154,32 @@ typedef double cart4_real;
  * Redundant contacts: the rows rr_z, fr_y, fr_z follow from the others and are dropped.
  * The multipliers are then not unique; these are the ones with zero on the dropped rows.
  */
+#define CART4_LAMBDA_RL_X 0
+#define CART4_LAMBDA_RL_Y 1
+#define CART4_LAMBDA_RL_Z 2
+#define CART4_LAMBDA_RR_X 3
+#define CART4_LAMBDA_RR_Y 4
+#define CART4_LAMBDA_RR_Z 5
+#define CART4_LAMBDA_FL_X 6
+#define CART4_LAMBDA_FL_Y 7
+#define CART4_LAMBDA_FL_Z 8
+#define CART4_LAMBDA_FR_X 9
+#define CART4_LAMBDA_FR_Y 10
+#define CART4_LAMBDA_FR_Z 11
+
+/* ---- velocity residuals C v [CART4_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define CART4_CV_RL_X 0
+#define CART4_CV_RL_Y 1
+#define CART4_CV_RL_Z 2
+#define CART4_CV_RR_X 3
+#define CART4_CV_RR_Y 4
+#define CART4_CV_RR_Z 5
+#define CART4_CV_FL_X 6
+#define CART4_CV_FL_Y 7
+#define CART4_CV_FL_Z 8
+#define CART4_CV_FR_X 9
+#define CART4_CV_FR_Y 10
+#define CART4_CV_FR_Z 11
 
 /* ---- holonomic residuals [CART4_NHOL] --------------------------------------------------
  *     0  height_rl            m    height of the contact point of 'rl' above the ground
@@ -161,6 +187,107 @@ typedef double cart4_real;
  *     2  height_fl            m    height of the contact point of 'fl' above the ground
  *     3  height_fr            m    height of the contact point of 'fr' above the ground
  */
+#define CART4_HOL_HEIGHT_RL 0
+#define CART4_HOL_HEIGHT_RR 1
+#define CART4_HOL_HEIGHT_FL 2
+#define CART4_HOL_HEIGHT_FR 3
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define CART4_ENERGY_T 0    /* kinetic energy (J) */
+#define CART4_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define CART4_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[CART4_NPW], filled by cart4_prepare -----------------------
+ * Entries 0 to CART4_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with cart4_prepare only.
+ */
+#define CART4_PW_P_MC 0  /* the parameter mc */
+#define CART4_PW_P_XC 1  /* the parameter xc */
+#define CART4_PW_P_ZC 2  /* the parameter zc */
+#define CART4_PW_P_ICX 3  /* the parameter Icx */
+#define CART4_PW_P_ICY 4  /* the parameter Icy */
+#define CART4_PW_P_ICZ 5  /* the parameter Icz */
+#define CART4_PW_P_WB 6  /* the parameter wb */
+#define CART4_PW_P_D 7  /* the parameter d */
+#define CART4_PW_P_R 8  /* the parameter r */
+#define CART4_PW_P_MW 9  /* the parameter mw */
+#define CART4_PW_P_IWD 10  /* the parameter Iwd */
+#define CART4_PW_P_IWA 11  /* the parameter Iwa */
+#define CART4_PW_P_XP 12  /* the parameter xp */
+#define CART4_PW_P_ZP 13  /* the parameter zp */
+#define CART4_PW_P_MP 14  /* the parameter mp */
+#define CART4_PW_P_L 15  /* the parameter L */
+#define CART4_PW_P_IP 16  /* the parameter Ip */
+#define CART4_PW_P_G 17  /* the parameter g */
+#define CART4_PW_P_SLOPE 18  /* the parameter slope */
+#define CART4_PW_P_KP 19  /* the parameter kp */
+#define CART4_PW_P_CP 20  /* the parameter cp */
+#define CART4_PW_INCLINE_C 21
+#define CART4_PW_INCLINE_S 22
+#define CART4_PW_B0_HX 23
+#define CART4_PW_B0_HZ 24
+#define CART4_PW_B0_I00 25
+#define CART4_PW_B0_I02 26
+#define CART4_PW_B0_I11 27
+#define CART4_PW_B0_I22 28
+#define CART4_PW_B5_HY 29
+#define CART4_PW_B5_I00 30
+#define CART4_PW_B5_I22 31
+#define CART4_PW_B0_4_HX 32
+#define CART4_PW_B0_4_HY 33
+#define CART4_PW_C0_3_I01 34
+#define CART4_PW_C0_1_HY 35
+#define CART4_PW_PC 36
+#define CART4_PW_PC_0 37
+#define CART4_PW_PC_1 38
+#define CART4_PW_PC_2 39
+#define CART4_PW_PC_3 40
+#define CART4_PW_PC_4 41
+#define CART4_PW_PC_5 42
+#define CART4_PW_PC_6 43
+#define CART4_PW_PC_7 44
+#define CART4_PW_PC_8 45
+#define CART4_PW_PC_9 46
+#define CART4_PW_PC_10 47
+#define CART4_PW_PC_11 48
+#define CART4_PW_PC_12 49
+#define CART4_PW_PC_13 50
+#define CART4_PW_PC_14 51
+#define CART4_PW_PC_15 52
+#define CART4_PW_PC_16 53
+#define CART4_PW_PC_17 54
+#define CART4_PW_PC_18 55
+#define CART4_PW_PC_19 56
+#define CART4_PW_PC_20 57
+#define CART4_PW_PC_21 58
+#define CART4_PW_PC_22 59
+#define CART4_PW_PC_23 60
+#define CART4_PW_PC_24 61
+#define CART4_PW_PC_25 62
+#define CART4_PW_PC_26 63
+#define CART4_PW_PC_27 64
+#define CART4_PW_PC_28 65
+#define CART4_PW_PC_29 66
+#define CART4_PW_PC_30 67
+#define CART4_PW_PC_31 68
+#define CART4_PW_PC_32 69
+#define CART4_PW_PC_33 70
+#define CART4_PW_PC_34 71
+#define CART4_PW_PC_35 72
+#define CART4_PW_PC_36 73
+#define CART4_PW_PC_37 74
+#define CART4_PW_PC_38 75
+#define CART4_PW_PC_39 76
+#define CART4_PW_PC_40 77
+#define CART4_PW_PC_41 78
+#define CART4_PW_PC_42 79
+#define CART4_PW_PC_43 80
+#define CART4_PW_PC_44 81
+#define CART4_PW_PC_45 82
+#define CART4_PW_PC_46 83
+#define CART4_PW_PC_47 84
+#define CART4_PW_PC_48 85
 
 /* ---- named outputs y[CART4_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

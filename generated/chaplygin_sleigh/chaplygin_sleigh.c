@@ -103,13 +103,13 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
  * Operations: 51 before CSE, 32 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
-    const real_t p_m = p[0];
-    const real_t p_a = p[1];
-    const real_t p_hc = p[2];
-    const real_t p_Izz = p[3];
-    const real_t p_Ixx = p[4];
-    const real_t p_Iyy = p[5];
-    const real_t p_g = p[6];
+    const real_t p_m = p[CHAPLYGIN_SLEIGH_P_M];
+    const real_t p_a = p[CHAPLYGIN_SLEIGH_P_A];
+    const real_t p_hc = p[CHAPLYGIN_SLEIGH_P_HC];
+    const real_t p_Izz = p[CHAPLYGIN_SLEIGH_P_IZZ];
+    const real_t p_Ixx = p[CHAPLYGIN_SLEIGH_P_IXX];
+    const real_t p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
+    const real_t p_g = p[CHAPLYGIN_SLEIGH_P_G];
     const real_t t0 = p_a*p_m;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -178,33 +178,33 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    pw[0] = out0_;
-    pw[1] = out1_;
-    pw[2] = out2_;
-    pw[3] = out3_;
-    pw[4] = out4_;
-    pw[5] = out5_;
-    pw[6] = out6_;
-    pw[7] = out7_;
-    pw[8] = out8_;
-    pw[9] = out9_;
-    pw[10] = out10_;
-    pw[11] = out11_;
-    pw[12] = out12_;
-    pw[13] = out13_;
-    pw[14] = out14_;
-    pw[15] = out15_;
-    pw[16] = out16_;
-    pw[17] = out17_;
-    pw[18] = out18_;
-    pw[19] = out19_;
-    pw[20] = out20_;
-    pw[21] = out21_;
-    pw[22] = out22_;
-    pw[23] = out23_;
-    pw[24] = out24_;
-    pw[25] = out25_;
-    pw[26] = out26_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_M] = out0_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_A] = out1_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_HC] = out2_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_IZZ] = out3_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_IXX] = out4_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_IYY] = out5_;
+    pw[CHAPLYGIN_SLEIGH_PW_P_G] = out6_;
+    pw[CHAPLYGIN_SLEIGH_PW_B0_HX] = out7_;
+    pw[CHAPLYGIN_SLEIGH_PW_B0_HZ] = out8_;
+    pw[CHAPLYGIN_SLEIGH_PW_B0_I00] = out9_;
+    pw[CHAPLYGIN_SLEIGH_PW_B0_I02] = out10_;
+    pw[CHAPLYGIN_SLEIGH_PW_B0_I11] = out11_;
+    pw[CHAPLYGIN_SLEIGH_PW_B0_I22] = out12_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC] = out13_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_0] = out14_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_1] = out15_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_2] = out16_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_3] = out17_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_4] = out18_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_5] = out19_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_6] = out20_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_7] = out21_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_8] = out22_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_9] = out23_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_10] = out24_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_11] = out25_;
+    pw[CHAPLYGIN_SLEIGH_PW_PC_12] = out26_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -213,34 +213,34 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
  * Operations: 458 before CSE, 335 after. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_V0x = x[7];
-    const real_t x_Omega0z = x[8];
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)u;
-    const real_t p_m = pw[0];
-    const real_t b0_hx = pw[7];
-    const real_t b0_hz = pw[8];
-    const real_t b0_I00 = pw[9];
-    const real_t b0_I02 = pw[10];
-    const real_t b0_I11 = pw[11];
-    const real_t b0_I22 = pw[12];
-    const real_t pc = pw[13];
-    const real_t pc_0 = pw[14];
-    const real_t pc_1 = pw[15];
-    const real_t pc_2 = pw[16];
-    const real_t pc_3 = pw[17];
-    const real_t pc_4 = pw[18];
-    const real_t pc_5 = pw[19];
-    const real_t pc_6 = pw[20];
-    const real_t pc_7 = pw[21];
-    const real_t pc_8 = pw[22];
-    const real_t pc_9 = pw[23];
-    const real_t pc_10 = pw[24];
-    const real_t pc_11 = pw[25];
-    const real_t pc_12 = pw[26];
+    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -406,15 +406,15 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
+    xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
+    xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
+    xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
+    xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
+    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -423,34 +423,34 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
  * Operations: 518 before CSE, 385 after. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_V0x = x[7];
-    const real_t x_Omega0z = x[8];
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)u;
-    const real_t p_m = pw[0];
-    const real_t b0_hx = pw[7];
-    const real_t b0_hz = pw[8];
-    const real_t b0_I00 = pw[9];
-    const real_t b0_I02 = pw[10];
-    const real_t b0_I11 = pw[11];
-    const real_t b0_I22 = pw[12];
-    const real_t pc = pw[13];
-    const real_t pc_0 = pw[14];
-    const real_t pc_1 = pw[15];
-    const real_t pc_2 = pw[16];
-    const real_t pc_3 = pw[17];
-    const real_t pc_4 = pw[18];
-    const real_t pc_5 = pw[19];
-    const real_t pc_6 = pw[20];
-    const real_t pc_7 = pw[21];
-    const real_t pc_8 = pw[22];
-    const real_t pc_9 = pw[23];
-    const real_t pc_10 = pw[24];
-    const real_t pc_11 = pw[25];
-    const real_t pc_12 = pw[26];
+    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -640,19 +640,19 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
             (out10_ + out11_) + out12_);
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    lambda[0] = out9_;
-    lambda[1] = out10_;
-    lambda[2] = out11_;
-    lambda[3] = out12_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
+    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
+    xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
+    xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
+    xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
+    xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
+    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out9_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out10_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out11_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out12_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -661,21 +661,21 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
  * Operations: 131 before CSE, 124 after. */
 int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t energy[3])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_V0x = x[7];
-    const real_t x_Omega0z = x[8];
-    const real_t p_m = pw[0];
-    const real_t p_g = pw[6];
-    const real_t b0_hx = pw[7];
-    const real_t b0_hz = pw[8];
-    const real_t b0_I00 = pw[9];
-    const real_t b0_I02 = pw[10];
-    const real_t b0_I11 = pw[11];
-    const real_t b0_I22 = pw[12];
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const real_t p_g = pw[CHAPLYGIN_SLEIGH_PW_P_G];
+    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -750,9 +750,9 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    energy[0] = out0_;
-    energy[1] = out1_;
-    energy[2] = out2_;
+    energy[CHAPLYGIN_SLEIGH_ENERGY_T] = out0_;
+    energy[CHAPLYGIN_SLEIGH_ENERGY_V] = out1_;
+    energy[CHAPLYGIN_SLEIGH_ENERGY_E] = out2_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -761,13 +761,13 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
  * Operations: 123 before CSE, 107 after. */
 int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t velocity[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_V0x = x[7];
-    const real_t x_Omega0z = x[8];
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -857,13 +857,13 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    holonomic[1] = out1_;
-    holonomic[2] = out2_;
-    velocity[0] = out3_;
-    velocity[1] = out4_;
-    velocity[2] = out5_;
-    velocity[3] = out6_;
+    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
+    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
+    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT] = out2_;
+    velocity[CHAPLYGIN_SLEIGH_CV_BLADE_NORMAL] = out3_;
+    velocity[CHAPLYGIN_SLEIGH_CV_BLADE_LATERAL] = out4_;
+    velocity[CHAPLYGIN_SLEIGH_CV_LEFT_NORMAL] = out5_;
+    velocity[CHAPLYGIN_SLEIGH_CV_RIGHT_NORMAL] = out6_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -872,11 +872,11 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
  * Operations: 35 before CSE, 27 after. */
 int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t jacobian[CHAPLYGIN_SLEIGH_NHOL_JAC])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -920,9 +920,9 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
             (out10_ + out11_));
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    holonomic[1] = out1_;
-    holonomic[2] = out2_;
+    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
+    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
+    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT] = out2_;
     jacobian[0] = out3_;
     jacobian[1] = out4_;
     jacobian[2] = out5_;
@@ -940,14 +940,14 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
  * Operations: 167 before CSE, 111 after. */
 int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t y[CHAPLYGIN_SLEIGH_NY])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_x = x[4];
-    const real_t x_pos_y = x[5];
-    const real_t x_V0x = x[7];
-    const real_t x_Omega0z = x[8];
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_pos_x = x[CHAPLYGIN_SLEIGH_X_POS_X];
+    const real_t x_pos_y = x[CHAPLYGIN_SLEIGH_X_POS_Y];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -1054,23 +1054,23 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    y[0] = out0_;
-    y[1] = out1_;
-    y[2] = out2_;
-    y[3] = out3_;
-    y[4] = out4_;
-    y[5] = out5_;
-    y[6] = out6_;
-    y[7] = out7_;
-    y[8] = out8_;
-    y[9] = out9_;
-    y[10] = out10_;
-    y[11] = out11_;
-    y[12] = out12_;
-    y[13] = out13_;
-    y[14] = out14_;
-    y[15] = out15_;
-    y[16] = out16_;
+    y[CHAPLYGIN_SLEIGH_Y_YAW] = out0_;
+    y[CHAPLYGIN_SLEIGH_Y_ROLL] = out1_;
+    y[CHAPLYGIN_SLEIGH_Y_PITCH] = out2_;
+    y[CHAPLYGIN_SLEIGH_Y_X] = out3_;
+    y[CHAPLYGIN_SLEIGH_Y_Y] = out4_;
+    y[CHAPLYGIN_SLEIGH_Y_BLADE_X] = out5_;
+    y[CHAPLYGIN_SLEIGH_Y_BLADE_Y] = out6_;
+    y[CHAPLYGIN_SLEIGH_Y_LEFT_X] = out7_;
+    y[CHAPLYGIN_SLEIGH_Y_LEFT_Y] = out8_;
+    y[CHAPLYGIN_SLEIGH_Y_RIGHT_X] = out9_;
+    y[CHAPLYGIN_SLEIGH_Y_RIGHT_Y] = out10_;
+    y[CHAPLYGIN_SLEIGH_Y_V0X] = out11_;
+    y[CHAPLYGIN_SLEIGH_Y_V0Y] = out12_;
+    y[CHAPLYGIN_SLEIGH_Y_V0Z] = out13_;
+    y[CHAPLYGIN_SLEIGH_Y_OMEGA0X] = out14_;
+    y[CHAPLYGIN_SLEIGH_Y_OMEGA0Y] = out15_;
+    y[CHAPLYGIN_SLEIGH_Y_OMEGA0Z] = out16_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1146,7 +1146,8 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[])
     return 1;
 }
 
-/* q <- q * (CHAPLYGIN_SLEIGH_COS(a/2), CHAPLYGIN_SLEIGH_SIN(a/2) e): rotate B0 about its body axis e. */
+/* q <- q * (CHAPLYGIN_SLEIGH_COS(a/2), CHAPLYGIN_SLEIGH_SIN(a/2) e): rotate B0 about its body axis e. q is the
+ * state's quaternion (w, x, y, z), CHAPLYGIN_SLEIGH_X_QUAT_W to CHAPLYGIN_SLEIGH_X_QUAT_Z, which are 0 to 3. */
 static void chaplygin_sleigh_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
     const real_t c = CHAPLYGIN_SLEIGH_COS(0.5 * angle), s = CHAPLYGIN_SLEIGH_SIN(0.5 * angle);
@@ -1160,9 +1161,9 @@ static void chaplygin_sleigh_rotate_body(real_t q[4], const real_t e[3], real_t 
 
 static void chaplygin_sleigh_normalise(real_t x[CHAPLYGIN_SLEIGH_NX])
 {
-    const real_t n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
+    const real_t n2 = x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W] + x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X] + x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y] + x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     const real_t k = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
-    x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
+    x[CHAPLYGIN_SLEIGH_X_QUAT_W] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_X] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_Y] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_Z] *= k;
 }
 
 int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
@@ -1173,7 +1174,8 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         x_out[i] = x[i];
     }
     {
-        const real_t n2 = x_out[0] * x_out[0] + x_out[1] * x_out[1] + x_out[2] * x_out[2] + x_out[3] * x_out[3];
+        const real_t n2 = x_out[CHAPLYGIN_SLEIGH_X_QUAT_W] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_W] + x_out[CHAPLYGIN_SLEIGH_X_QUAT_X] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_X]
+                          + x_out[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_Y] + x_out[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_Z];
         if (!(n2 > CHAPLYGIN_SLEIGH_TOL_QUAT)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     chaplygin_sleigh_normalise(x_out);
@@ -1198,9 +1200,9 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
             }
         }
         if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_NFREE, A, d)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
-        x_out[4] += d[0] * 0.0;
-        x_out[5] += d[0] * 0.0;
-        x_out[6] += d[0] * 1.0;
+        x_out[CHAPLYGIN_SLEIGH_X_POS_X] += d[0] * 0.0;
+        x_out[CHAPLYGIN_SLEIGH_X_POS_Y] += d[0] * 0.0;
+        x_out[CHAPLYGIN_SLEIGH_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
             chaplygin_sleigh_rotate_body(x_out, axis, d[1]);

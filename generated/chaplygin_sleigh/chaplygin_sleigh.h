@@ -95,12 +95,63 @@ typedef double chaplygin_sleigh_real;
  *     2  lambda3    N    normal ground force on 'left'
  *     3  lambda4    N    normal ground force on 'right'
  */
+#define CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL 0
+#define CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL 1
+#define CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL 2
+#define CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL 3
+
+/* ---- velocity residuals C v [CHAPLYGIN_SLEIGH_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define CHAPLYGIN_SLEIGH_CV_BLADE_NORMAL 0
+#define CHAPLYGIN_SLEIGH_CV_BLADE_LATERAL 1
+#define CHAPLYGIN_SLEIGH_CV_LEFT_NORMAL 2
+#define CHAPLYGIN_SLEIGH_CV_RIGHT_NORMAL 3
 
 /* ---- holonomic residuals [CHAPLYGIN_SLEIGH_NHOL] --------------------------------------------------
  *     0  height_blade         m    height of the contact point of 'blade' above the ground
  *     1  height_left          m    height of the contact point of 'left' above the ground
  *     2  height_right         m    height of the contact point of 'right' above the ground
  */
+#define CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE 0
+#define CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT 1
+#define CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT 2
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define CHAPLYGIN_SLEIGH_ENERGY_T 0    /* kinetic energy (J) */
+#define CHAPLYGIN_SLEIGH_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define CHAPLYGIN_SLEIGH_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[CHAPLYGIN_SLEIGH_NPW], filled by chaplygin_sleigh_prepare -----------------------
+ * Entries 0 to CHAPLYGIN_SLEIGH_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with chaplygin_sleigh_prepare only.
+ */
+#define CHAPLYGIN_SLEIGH_PW_P_M 0  /* the parameter m */
+#define CHAPLYGIN_SLEIGH_PW_P_A 1  /* the parameter a */
+#define CHAPLYGIN_SLEIGH_PW_P_HC 2  /* the parameter hc */
+#define CHAPLYGIN_SLEIGH_PW_P_IZZ 3  /* the parameter Izz */
+#define CHAPLYGIN_SLEIGH_PW_P_IXX 4  /* the parameter Ixx */
+#define CHAPLYGIN_SLEIGH_PW_P_IYY 5  /* the parameter Iyy */
+#define CHAPLYGIN_SLEIGH_PW_P_G 6  /* the parameter g */
+#define CHAPLYGIN_SLEIGH_PW_B0_HX 7
+#define CHAPLYGIN_SLEIGH_PW_B0_HZ 8
+#define CHAPLYGIN_SLEIGH_PW_B0_I00 9
+#define CHAPLYGIN_SLEIGH_PW_B0_I02 10
+#define CHAPLYGIN_SLEIGH_PW_B0_I11 11
+#define CHAPLYGIN_SLEIGH_PW_B0_I22 12
+#define CHAPLYGIN_SLEIGH_PW_PC 13
+#define CHAPLYGIN_SLEIGH_PW_PC_0 14
+#define CHAPLYGIN_SLEIGH_PW_PC_1 15
+#define CHAPLYGIN_SLEIGH_PW_PC_2 16
+#define CHAPLYGIN_SLEIGH_PW_PC_3 17
+#define CHAPLYGIN_SLEIGH_PW_PC_4 18
+#define CHAPLYGIN_SLEIGH_PW_PC_5 19
+#define CHAPLYGIN_SLEIGH_PW_PC_6 20
+#define CHAPLYGIN_SLEIGH_PW_PC_7 21
+#define CHAPLYGIN_SLEIGH_PW_PC_8 22
+#define CHAPLYGIN_SLEIGH_PW_PC_9 23
+#define CHAPLYGIN_SLEIGH_PW_PC_10 24
+#define CHAPLYGIN_SLEIGH_PW_PC_11 25
+#define CHAPLYGIN_SLEIGH_PW_PC_12 26
 
 /* ---- named outputs y[CHAPLYGIN_SLEIGH_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

@@ -99,9 +99,9 @@ void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
  * Operations: 15 before CSE, 10 after. */
 int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC_NPW])
 {
-    const real_t p_r = p[0];
-    const real_t p_m = p[1];
-    const real_t p_g = p[2];
+    const real_t p_r = p[ROLLING_DISC_P_R];
+    const real_t p_m = p[ROLLING_DISC_P_M];
+    const real_t p_g = p[ROLLING_DISC_P_G];
     const real_t t0 = (p_r*p_r);
     const real_t t1 = (0.25)*p_m*t0;
     /* body inertias at the frame origins (eq. 7) */
@@ -134,18 +134,18 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
             (out10_ + out11_));
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    pw[0] = out0_;
-    pw[1] = out1_;
-    pw[2] = out2_;
-    pw[3] = out3_;
-    pw[4] = out4_;
-    pw[5] = out5_;
-    pw[6] = out6_;
-    pw[7] = out7_;
-    pw[8] = out8_;
-    pw[9] = out9_;
-    pw[10] = out10_;
-    pw[11] = out11_;
+    pw[ROLLING_DISC_PW_P_R] = out0_;
+    pw[ROLLING_DISC_PW_P_M] = out1_;
+    pw[ROLLING_DISC_PW_P_G] = out2_;
+    pw[ROLLING_DISC_PW_B0_I00] = out3_;
+    pw[ROLLING_DISC_PW_B0_I11] = out4_;
+    pw[ROLLING_DISC_PW_B0_I22] = out5_;
+    pw[ROLLING_DISC_PW_PC] = out6_;
+    pw[ROLLING_DISC_PW_PC_0] = out7_;
+    pw[ROLLING_DISC_PW_PC_1] = out8_;
+    pw[ROLLING_DISC_PW_PC_2] = out9_;
+    pw[ROLLING_DISC_PW_PC_3] = out10_;
+    pw[ROLLING_DISC_PW_PC_4] = out11_;
     return ROLLING_DISC_OK;
 }
 
@@ -154,21 +154,21 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
  * Operations: 201 before CSE, 156 after. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_Omega0x = x[7];
-    const real_t x_Omega0y = x[8];
-    const real_t x_Omega0z = x[9];
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
     (void)u;
-    const real_t p_r = pw[0];
-    const real_t p_m = pw[1];
-    const real_t b0_I00 = pw[3];
-    const real_t b0_I11 = pw[4];
-    const real_t b0_I22 = pw[5];
-    const real_t pc = pw[6];
-    const real_t pc_0 = pw[7];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
+    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -272,16 +272,16 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    xdot[9] = out9_;
+    xdot[ROLLING_DISC_X_QUAT_W] = out0_;
+    xdot[ROLLING_DISC_X_QUAT_X] = out1_;
+    xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
+    xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
+    xdot[ROLLING_DISC_X_POS_X] = out4_;
+    xdot[ROLLING_DISC_X_POS_Y] = out5_;
+    xdot[ROLLING_DISC_X_POS_Z] = out6_;
+    xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
+    xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
+    xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
     return ROLLING_DISC_OK;
 }
 
@@ -290,21 +290,21 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
  * Operations: 221 before CSE, 170 after. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_Omega0x = x[7];
-    const real_t x_Omega0y = x[8];
-    const real_t x_Omega0z = x[9];
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
     (void)u;
-    const real_t p_r = pw[0];
-    const real_t p_m = pw[1];
-    const real_t b0_I00 = pw[3];
-    const real_t b0_I11 = pw[4];
-    const real_t b0_I22 = pw[5];
-    const real_t pc = pw[6];
-    const real_t pc_0 = pw[7];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
+    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -422,19 +422,19 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
             (out10_ + out11_) + out12_);
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    xdot[9] = out9_;
-    lambda[0] = out10_;
-    lambda[1] = out11_;
-    lambda[2] = out12_;
+    xdot[ROLLING_DISC_X_QUAT_W] = out0_;
+    xdot[ROLLING_DISC_X_QUAT_X] = out1_;
+    xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
+    xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
+    xdot[ROLLING_DISC_X_POS_X] = out4_;
+    xdot[ROLLING_DISC_X_POS_Y] = out5_;
+    xdot[ROLLING_DISC_X_POS_Z] = out6_;
+    xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
+    xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
+    xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
+    lambda[ROLLING_DISC_LAMBDA_RIM_X] = out10_;
+    lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out11_;
+    lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out12_;
     return ROLLING_DISC_OK;
 }
 
@@ -443,20 +443,20 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
  * Operations: 48 before CSE, 45 after. */
 int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t energy[3])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_Omega0x = x[7];
-    const real_t x_Omega0y = x[8];
-    const real_t x_Omega0z = x[9];
-    const real_t p_r = pw[0];
-    const real_t pc_0 = pw[7];
-    const real_t pc_1 = pw[8];
-    const real_t pc_2 = pw[9];
-    const real_t pc_3 = pw[10];
-    const real_t pc_4 = pw[11];
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
+    const real_t pc_1 = pw[ROLLING_DISC_PW_PC_1];
+    const real_t pc_2 = pw[ROLLING_DISC_PW_PC_2];
+    const real_t pc_3 = pw[ROLLING_DISC_PW_PC_3];
+    const real_t pc_4 = pw[ROLLING_DISC_PW_PC_4];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -489,9 +489,9 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    energy[0] = out0_;
-    energy[1] = out1_;
-    energy[2] = out2_;
+    energy[ROLLING_DISC_ENERGY_T] = out0_;
+    energy[ROLLING_DISC_ENERGY_V] = out1_;
+    energy[ROLLING_DISC_ENERGY_E] = out2_;
     return ROLLING_DISC_OK;
 }
 
@@ -500,15 +500,15 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
  * Operations: 41 before CSE, 35 after. */
 int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t velocity[ROLLING_DISC_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_Omega0x = x[7];
-    const real_t x_Omega0y = x[8];
-    const real_t x_Omega0z = x[9];
-    const real_t p_r = pw[0];
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -547,10 +547,10 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    velocity[0] = out1_;
-    velocity[1] = out2_;
-    velocity[2] = out3_;
+    holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
+    velocity[ROLLING_DISC_CV_RIM_X] = out1_;
+    velocity[ROLLING_DISC_CV_RIM_Y] = out2_;
+    velocity[ROLLING_DISC_CV_RIM_Z] = out3_;
     return ROLLING_DISC_OK;
 }
 
@@ -559,12 +559,12 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
  * Operations: 28 before CSE, 27 after. */
 int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t jacobian[ROLLING_DISC_NHOL_JAC])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t p_r = pw[0];
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -588,7 +588,7 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
         const real_t sum_ = out0_ + out1_;
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
+    holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
     jacobian[0] = out1_;
     return ROLLING_DISC_OK;
 }
@@ -598,16 +598,16 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
  * Operations: 134 before CSE, 68 after. */
 int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t y[ROLLING_DISC_NY])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_x = x[4];
-    const real_t x_pos_y = x[5];
-    const real_t x_Omega0x = x[7];
-    const real_t x_Omega0y = x[8];
-    const real_t x_Omega0z = x[9];
-    const real_t p_r = pw[0];
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_pos_x = x[ROLLING_DISC_X_POS_X];
+    const real_t x_pos_y = x[ROLLING_DISC_X_POS_Y];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -674,22 +674,22 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    y[0] = out0_;
-    y[1] = out1_;
-    y[2] = out2_;
-    y[3] = out3_;
-    y[4] = out4_;
-    y[5] = out5_;
-    y[6] = out6_;
-    y[7] = out7_;
-    y[8] = out8_;
-    y[9] = out9_;
-    y[10] = out10_;
-    y[11] = out11_;
-    y[12] = out12_;
-    y[13] = out13_;
-    y[14] = out14_;
-    y[15] = out15_;
+    y[ROLLING_DISC_Y_YAW] = out0_;
+    y[ROLLING_DISC_Y_ROLL] = out1_;
+    y[ROLLING_DISC_Y_PITCH] = out2_;
+    y[ROLLING_DISC_Y_PSI] = out3_;
+    y[ROLLING_DISC_Y_X] = out4_;
+    y[ROLLING_DISC_Y_Y] = out5_;
+    y[ROLLING_DISC_Y_RIM_X] = out6_;
+    y[ROLLING_DISC_Y_RIM_Y] = out7_;
+    y[ROLLING_DISC_Y_RIM_HX] = out8_;
+    y[ROLLING_DISC_Y_RIM_HY] = out9_;
+    y[ROLLING_DISC_Y_V0X] = out10_;
+    y[ROLLING_DISC_Y_V0Y] = out11_;
+    y[ROLLING_DISC_Y_V0Z] = out12_;
+    y[ROLLING_DISC_Y_OMEGA0X] = out13_;
+    y[ROLLING_DISC_Y_OMEGA0Y] = out14_;
+    y[ROLLING_DISC_Y_OMEGA0Z] = out15_;
     return ROLLING_DISC_OK;
 }
 
@@ -767,9 +767,9 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[])
 
 static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
 {
-    const real_t n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
+    const real_t n2 = x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W] + x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X] + x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y] + x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z];
     const real_t k = 1.0 / ROLLING_DISC_SQRT(n2);
-    x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
+    x[ROLLING_DISC_X_QUAT_W] *= k; x[ROLLING_DISC_X_QUAT_X] *= k; x[ROLLING_DISC_X_QUAT_Y] *= k; x[ROLLING_DISC_X_QUAT_Z] *= k;
 }
 
 int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
@@ -780,7 +780,8 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         x_out[i] = x[i];
     }
     {
-        const real_t n2 = x_out[0] * x_out[0] + x_out[1] * x_out[1] + x_out[2] * x_out[2] + x_out[3] * x_out[3];
+        const real_t n2 = x_out[ROLLING_DISC_X_QUAT_W] * x_out[ROLLING_DISC_X_QUAT_W] + x_out[ROLLING_DISC_X_QUAT_X] * x_out[ROLLING_DISC_X_QUAT_X]
+                          + x_out[ROLLING_DISC_X_QUAT_Y] * x_out[ROLLING_DISC_X_QUAT_Y] + x_out[ROLLING_DISC_X_QUAT_Z] * x_out[ROLLING_DISC_X_QUAT_Z];
         if (!(n2 > ROLLING_DISC_TOL_QUAT)) return ROLLING_DISC_ERR_NONFINITE;
     }
     rolling_disc_normalise(x_out);
@@ -805,9 +806,9 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
             }
         }
         if (!rolling_disc_solve_small(ROLLING_DISC_NFREE, A, d)) return ROLLING_DISC_ERR_NEWTON;
-        x_out[4] += d[0] * 0.0;
-        x_out[5] += d[0] * 0.0;
-        x_out[6] += d[0] * 1.0;
+        x_out[ROLLING_DISC_X_POS_X] += d[0] * 0.0;
+        x_out[ROLLING_DISC_X_POS_Y] += d[0] * 0.0;
+        x_out[ROLLING_DISC_X_POS_Z] += d[0] * 1.0;
     }
     {
         real_t hol[ROLLING_DISC_NHOL], vel[ROLLING_DISC_NLAMBDA];

@@ -89,10 +89,42 @@ typedef double rolling_disc_real;
  *     1  lambda2    N    ground force on 'rim' along the y axis of F0
  *     2  lambda3    N    ground force on 'rim' along the z axis of F0
  */
+#define ROLLING_DISC_LAMBDA_RIM_X 0
+#define ROLLING_DISC_LAMBDA_RIM_Y 1
+#define ROLLING_DISC_LAMBDA_RIM_Z 2
+
+/* ---- velocity residuals C v [ROLLING_DISC_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define ROLLING_DISC_CV_RIM_X 0
+#define ROLLING_DISC_CV_RIM_Y 1
+#define ROLLING_DISC_CV_RIM_Z 2
 
 /* ---- holonomic residuals [ROLLING_DISC_NHOL] --------------------------------------------------
  *     0  height_rim           m    height of the contact point of 'rim' above the ground
  */
+#define ROLLING_DISC_HOL_HEIGHT_RIM 0
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define ROLLING_DISC_ENERGY_T 0    /* kinetic energy (J) */
+#define ROLLING_DISC_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define ROLLING_DISC_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[ROLLING_DISC_NPW], filled by rolling_disc_prepare -----------------------
+ * Entries 0 to ROLLING_DISC_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with rolling_disc_prepare only.
+ */
+#define ROLLING_DISC_PW_P_R 0  /* the parameter r */
+#define ROLLING_DISC_PW_P_M 1  /* the parameter m */
+#define ROLLING_DISC_PW_P_G 2  /* the parameter g */
+#define ROLLING_DISC_PW_B0_I00 3
+#define ROLLING_DISC_PW_B0_I11 4
+#define ROLLING_DISC_PW_B0_I22 5
+#define ROLLING_DISC_PW_PC 6
+#define ROLLING_DISC_PW_PC_0 7
+#define ROLLING_DISC_PW_PC_1 8
+#define ROLLING_DISC_PW_PC_2 9
+#define ROLLING_DISC_PW_PC_3 10
+#define ROLLING_DISC_PW_PC_4 11
 
 /* ---- named outputs y[ROLLING_DISC_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

@@ -112,22 +112,22 @@ void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
  * Operations: 89 before CSE, 50 after. */
 int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 {
-    const real_t p_mb = p[0];
-    const real_t p_Ibx = p[1];
-    const real_t p_Iby = p[2];
-    const real_t p_Ibz = p[3];
-    const real_t p_l = p[4];
-    const real_t p_hb = p[5];
-    const real_t p_mr = p[6];
-    const real_t p_hr = p[7];
-    const real_t p_Jrd = p[8];
-    const real_t p_Jr = p[9];
-    const real_t p_mw = p[10];
-    const real_t p_Jwd = p[11];
-    const real_t p_Jw = p[12];
-    const real_t p_sw = p[13];
-    const real_t p_kw = p[14];
-    const real_t p_g = p[15];
+    const real_t p_mb = p[SNAKEBOARD_P_MB];
+    const real_t p_Ibx = p[SNAKEBOARD_P_IBX];
+    const real_t p_Iby = p[SNAKEBOARD_P_IBY];
+    const real_t p_Ibz = p[SNAKEBOARD_P_IBZ];
+    const real_t p_l = p[SNAKEBOARD_P_L];
+    const real_t p_hb = p[SNAKEBOARD_P_HB];
+    const real_t p_mr = p[SNAKEBOARD_P_MR];
+    const real_t p_hr = p[SNAKEBOARD_P_HR];
+    const real_t p_Jrd = p[SNAKEBOARD_P_JRD];
+    const real_t p_Jr = p[SNAKEBOARD_P_JR];
+    const real_t p_mw = p[SNAKEBOARD_P_MW];
+    const real_t p_Jwd = p[SNAKEBOARD_P_JWD];
+    const real_t p_Jw = p[SNAKEBOARD_P_JW];
+    const real_t p_sw = p[SNAKEBOARD_P_SW];
+    const real_t p_kw = p[SNAKEBOARD_P_KW];
+    const real_t p_g = p[SNAKEBOARD_P_G];
     /* body inertias at the frame origins (eq. 7) */
     const real_t b1_hz = p_hr*p_mr;
     const real_t t0 = p_Jrd + (p_hr*p_hr)*p_mr;
@@ -258,59 +258,59 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + out52_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    pw[0] = out0_;
-    pw[1] = out1_;
-    pw[2] = out2_;
-    pw[3] = out3_;
-    pw[4] = out4_;
-    pw[5] = out5_;
-    pw[6] = out6_;
-    pw[7] = out7_;
-    pw[8] = out8_;
-    pw[9] = out9_;
-    pw[10] = out10_;
-    pw[11] = out11_;
-    pw[12] = out12_;
-    pw[13] = out13_;
-    pw[14] = out14_;
-    pw[15] = out15_;
-    pw[16] = out16_;
-    pw[17] = out17_;
-    pw[18] = out18_;
-    pw[19] = out19_;
-    pw[20] = out20_;
-    pw[21] = out21_;
-    pw[22] = out22_;
-    pw[23] = out23_;
-    pw[24] = out24_;
-    pw[25] = out25_;
-    pw[26] = out26_;
-    pw[27] = out27_;
-    pw[28] = out28_;
-    pw[29] = out29_;
-    pw[30] = out30_;
-    pw[31] = out31_;
-    pw[32] = out32_;
-    pw[33] = out33_;
-    pw[34] = out34_;
-    pw[35] = out35_;
-    pw[36] = out36_;
-    pw[37] = out37_;
-    pw[38] = out38_;
-    pw[39] = out39_;
-    pw[40] = out40_;
-    pw[41] = out41_;
-    pw[42] = out42_;
-    pw[43] = out43_;
-    pw[44] = out44_;
-    pw[45] = out45_;
-    pw[46] = out46_;
-    pw[47] = out47_;
-    pw[48] = out48_;
-    pw[49] = out49_;
-    pw[50] = out50_;
-    pw[51] = out51_;
-    pw[52] = out52_;
+    pw[SNAKEBOARD_PW_P_MB] = out0_;
+    pw[SNAKEBOARD_PW_P_IBX] = out1_;
+    pw[SNAKEBOARD_PW_P_IBY] = out2_;
+    pw[SNAKEBOARD_PW_P_IBZ] = out3_;
+    pw[SNAKEBOARD_PW_P_L] = out4_;
+    pw[SNAKEBOARD_PW_P_HB] = out5_;
+    pw[SNAKEBOARD_PW_P_MR] = out6_;
+    pw[SNAKEBOARD_PW_P_HR] = out7_;
+    pw[SNAKEBOARD_PW_P_JRD] = out8_;
+    pw[SNAKEBOARD_PW_P_JR] = out9_;
+    pw[SNAKEBOARD_PW_P_MW] = out10_;
+    pw[SNAKEBOARD_PW_P_JWD] = out11_;
+    pw[SNAKEBOARD_PW_P_JW] = out12_;
+    pw[SNAKEBOARD_PW_P_SW] = out13_;
+    pw[SNAKEBOARD_PW_P_KW] = out14_;
+    pw[SNAKEBOARD_PW_P_G] = out15_;
+    pw[SNAKEBOARD_PW_B1_HZ] = out16_;
+    pw[SNAKEBOARD_PW_B1_I00] = out17_;
+    pw[SNAKEBOARD_PW_B1_I11] = out18_;
+    pw[SNAKEBOARD_PW_B0_1_I22] = out19_;
+    pw[SNAKEBOARD_PW_C0_2_HX] = out20_;
+    pw[SNAKEBOARD_PW_C0_2_I02] = out21_;
+    pw[SNAKEBOARD_PW_C0_1_HZ] = out22_;
+    pw[SNAKEBOARD_PW_C0_1_I22] = out23_;
+    pw[SNAKEBOARD_PW_PC] = out24_;
+    pw[SNAKEBOARD_PW_PC_0] = out25_;
+    pw[SNAKEBOARD_PW_PC_1] = out26_;
+    pw[SNAKEBOARD_PW_PC_2] = out27_;
+    pw[SNAKEBOARD_PW_PC_3] = out28_;
+    pw[SNAKEBOARD_PW_PC_4] = out29_;
+    pw[SNAKEBOARD_PW_PC_5] = out30_;
+    pw[SNAKEBOARD_PW_PC_6] = out31_;
+    pw[SNAKEBOARD_PW_PC_7] = out32_;
+    pw[SNAKEBOARD_PW_PC_8] = out33_;
+    pw[SNAKEBOARD_PW_PC_9] = out34_;
+    pw[SNAKEBOARD_PW_PC_10] = out35_;
+    pw[SNAKEBOARD_PW_PC_11] = out36_;
+    pw[SNAKEBOARD_PW_PC_12] = out37_;
+    pw[SNAKEBOARD_PW_PC_13] = out38_;
+    pw[SNAKEBOARD_PW_PC_14] = out39_;
+    pw[SNAKEBOARD_PW_PC_15] = out40_;
+    pw[SNAKEBOARD_PW_PC_16] = out41_;
+    pw[SNAKEBOARD_PW_PC_17] = out42_;
+    pw[SNAKEBOARD_PW_PC_18] = out43_;
+    pw[SNAKEBOARD_PW_PC_19] = out44_;
+    pw[SNAKEBOARD_PW_PC_20] = out45_;
+    pw[SNAKEBOARD_PW_PC_21] = out46_;
+    pw[SNAKEBOARD_PW_PC_22] = out47_;
+    pw[SNAKEBOARD_PW_PC_23] = out48_;
+    pw[SNAKEBOARD_PW_PC_24] = out49_;
+    pw[SNAKEBOARD_PW_PC_25] = out50_;
+    pw[SNAKEBOARD_PW_PC_26] = out51_;
+    pw[SNAKEBOARD_PW_PC_27] = out52_;
     return SNAKEBOARD_OK;
 }
 
@@ -319,52 +319,52 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
  * Operations: 1018 before CSE, 841 after. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_phif = x[8];
-    const real_t x_phib = x[9];
-    const real_t x_V0x = x[10];
-    const real_t x_psidot = x[11];
-    const real_t x_phifdot = x[12];
-    const real_t x_phibdot = x[13];
-    const real_t u_tau_psi = u[0];
-    const real_t u_tau_phif = u[1];
-    const real_t u_tau_phib = u[2];
-    const real_t p_l = pw[4];
-    const real_t p_hb = pw[5];
-    const real_t p_Jr = pw[9];
-    const real_t p_mw = pw[10];
-    const real_t p_Jwd = pw[11];
-    const real_t p_Jw = pw[12];
-    const real_t p_sw = pw[13];
-    const real_t p_kw = pw[14];
-    const real_t b1_hz = pw[16];
-    const real_t b1_I00 = pw[17];
-    const real_t b1_I11 = pw[18];
-    const real_t b0_1_I22 = pw[19];
-    const real_t c0_2_hx = pw[20];
-    const real_t c0_2_I02 = pw[21];
-    const real_t c0_1_hz = pw[22];
-    const real_t c0_1_I22 = pw[23];
-    const real_t pc = pw[24];
-    const real_t pc_0 = pw[25];
-    const real_t pc_1 = pw[26];
-    const real_t pc_2 = pw[27];
-    const real_t pc_3 = pw[28];
-    const real_t pc_4 = pw[29];
-    const real_t pc_5 = pw[30];
-    const real_t pc_6 = pw[31];
-    const real_t pc_7 = pw[32];
-    const real_t pc_8 = pw[33];
-    const real_t pc_9 = pw[34];
-    const real_t pc_10 = pw[35];
-    const real_t pc_11 = pw[36];
-    const real_t pc_12 = pw[37];
-    const real_t pc_13 = pw[38];
-    const real_t pc_14 = pw[39];
-    const real_t pc_15 = pw[40];
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
+    const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
+    const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t pc = pw[SNAKEBOARD_PW_PC];
+    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -741,20 +741,20 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
             (out10_ + out11_) + (out12_ + out13_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    xdot[9] = out9_;
-    xdot[10] = out10_;
-    xdot[11] = out11_;
-    xdot[12] = out12_;
-    xdot[13] = out13_;
+    xdot[SNAKEBOARD_X_QUAT_W] = out0_;
+    xdot[SNAKEBOARD_X_QUAT_X] = out1_;
+    xdot[SNAKEBOARD_X_QUAT_Y] = out2_;
+    xdot[SNAKEBOARD_X_QUAT_Z] = out3_;
+    xdot[SNAKEBOARD_X_POS_X] = out4_;
+    xdot[SNAKEBOARD_X_POS_Y] = out5_;
+    xdot[SNAKEBOARD_X_POS_Z] = out6_;
+    xdot[SNAKEBOARD_X_PSI] = out7_;
+    xdot[SNAKEBOARD_X_PHIF] = out8_;
+    xdot[SNAKEBOARD_X_PHIB] = out9_;
+    xdot[SNAKEBOARD_X_V0X] = out10_;
+    xdot[SNAKEBOARD_X_PSIDOT] = out11_;
+    xdot[SNAKEBOARD_X_PHIFDOT] = out12_;
+    xdot[SNAKEBOARD_X_PHIBDOT] = out13_;
     return SNAKEBOARD_OK;
 }
 
@@ -763,52 +763,52 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
  * Operations: 1129 before CSE, 939 after. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_phif = x[8];
-    const real_t x_phib = x[9];
-    const real_t x_V0x = x[10];
-    const real_t x_psidot = x[11];
-    const real_t x_phifdot = x[12];
-    const real_t x_phibdot = x[13];
-    const real_t u_tau_psi = u[0];
-    const real_t u_tau_phif = u[1];
-    const real_t u_tau_phib = u[2];
-    const real_t p_l = pw[4];
-    const real_t p_hb = pw[5];
-    const real_t p_Jr = pw[9];
-    const real_t p_mw = pw[10];
-    const real_t p_Jwd = pw[11];
-    const real_t p_Jw = pw[12];
-    const real_t p_sw = pw[13];
-    const real_t p_kw = pw[14];
-    const real_t b1_hz = pw[16];
-    const real_t b1_I00 = pw[17];
-    const real_t b1_I11 = pw[18];
-    const real_t b0_1_I22 = pw[19];
-    const real_t c0_2_hx = pw[20];
-    const real_t c0_2_I02 = pw[21];
-    const real_t c0_1_hz = pw[22];
-    const real_t c0_1_I22 = pw[23];
-    const real_t pc = pw[24];
-    const real_t pc_0 = pw[25];
-    const real_t pc_1 = pw[26];
-    const real_t pc_2 = pw[27];
-    const real_t pc_3 = pw[28];
-    const real_t pc_4 = pw[29];
-    const real_t pc_5 = pw[30];
-    const real_t pc_6 = pw[31];
-    const real_t pc_7 = pw[32];
-    const real_t pc_8 = pw[33];
-    const real_t pc_9 = pw[34];
-    const real_t pc_10 = pw[35];
-    const real_t pc_11 = pw[36];
-    const real_t pc_12 = pw[37];
-    const real_t pc_13 = pw[38];
-    const real_t pc_14 = pw[39];
-    const real_t pc_15 = pw[40];
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
+    const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
+    const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t pc = pw[SNAKEBOARD_PW_PC];
+    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1217,26 +1217,26 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
             out19_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    xdot[9] = out9_;
-    xdot[10] = out10_;
-    xdot[11] = out11_;
-    xdot[12] = out12_;
-    xdot[13] = out13_;
-    lambda[0] = out14_;
-    lambda[1] = out15_;
-    lambda[2] = out16_;
-    lambda[3] = out17_;
-    lambda[4] = out18_;
-    lambda[5] = out19_;
+    xdot[SNAKEBOARD_X_QUAT_W] = out0_;
+    xdot[SNAKEBOARD_X_QUAT_X] = out1_;
+    xdot[SNAKEBOARD_X_QUAT_Y] = out2_;
+    xdot[SNAKEBOARD_X_QUAT_Z] = out3_;
+    xdot[SNAKEBOARD_X_POS_X] = out4_;
+    xdot[SNAKEBOARD_X_POS_Y] = out5_;
+    xdot[SNAKEBOARD_X_POS_Z] = out6_;
+    xdot[SNAKEBOARD_X_PSI] = out7_;
+    xdot[SNAKEBOARD_X_PHIF] = out8_;
+    xdot[SNAKEBOARD_X_PHIB] = out9_;
+    xdot[SNAKEBOARD_X_V0X] = out10_;
+    xdot[SNAKEBOARD_X_PSIDOT] = out11_;
+    xdot[SNAKEBOARD_X_PHIFDOT] = out12_;
+    xdot[SNAKEBOARD_X_PHIBDOT] = out13_;
+    lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL] = out14_;
+    lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL] = out15_;
+    lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL] = out16_;
+    lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL] = out17_;
+    lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL] = out18_;
+    lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL] = out19_;
     return SNAKEBOARD_OK;
 }
 
@@ -1245,37 +1245,37 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
  * Operations: 456 before CSE, 399 after. */
 int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t energy[3])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_phif = x[8];
-    const real_t x_phib = x[9];
-    const real_t x_V0x = x[10];
-    const real_t x_psidot = x[11];
-    const real_t x_phifdot = x[12];
-    const real_t x_phibdot = x[13];
-    const real_t p_l = pw[4];
-    const real_t p_hb = pw[5];
-    const real_t p_mr = pw[6];
-    const real_t p_sw = pw[13];
-    const real_t p_g = pw[15];
-    const real_t b1_hz = pw[16];
-    const real_t b1_I00 = pw[17];
-    const real_t b1_I11 = pw[18];
-    const real_t pc_16 = pw[41];
-    const real_t pc_17 = pw[42];
-    const real_t pc_18 = pw[43];
-    const real_t pc_19 = pw[44];
-    const real_t pc_20 = pw[45];
-    const real_t pc_21 = pw[46];
-    const real_t pc_22 = pw[47];
-    const real_t pc_23 = pw[48];
-    const real_t pc_24 = pw[49];
-    const real_t pc_25 = pw[50];
-    const real_t pc_26 = pw[51];
-    const real_t pc_27 = pw[52];
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_pos_z = x[SNAKEBOARD_X_POS_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_mr = pw[SNAKEBOARD_PW_P_MR];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t p_g = pw[SNAKEBOARD_PW_P_G];
+    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const real_t pc_16 = pw[SNAKEBOARD_PW_PC_16];
+    const real_t pc_17 = pw[SNAKEBOARD_PW_PC_17];
+    const real_t pc_18 = pw[SNAKEBOARD_PW_PC_18];
+    const real_t pc_19 = pw[SNAKEBOARD_PW_PC_19];
+    const real_t pc_20 = pw[SNAKEBOARD_PW_PC_20];
+    const real_t pc_21 = pw[SNAKEBOARD_PW_PC_21];
+    const real_t pc_22 = pw[SNAKEBOARD_PW_PC_22];
+    const real_t pc_23 = pw[SNAKEBOARD_PW_PC_23];
+    const real_t pc_24 = pw[SNAKEBOARD_PW_PC_24];
+    const real_t pc_25 = pw[SNAKEBOARD_PW_PC_25];
+    const real_t pc_26 = pw[SNAKEBOARD_PW_PC_26];
+    const real_t pc_27 = pw[SNAKEBOARD_PW_PC_27];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1472,9 +1472,9 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    energy[0] = out0_;
-    energy[1] = out1_;
-    energy[2] = out2_;
+    energy[SNAKEBOARD_ENERGY_T] = out0_;
+    energy[SNAKEBOARD_ENERGY_V] = out1_;
+    energy[SNAKEBOARD_ENERGY_E] = out2_;
     return SNAKEBOARD_OK;
 }
 
@@ -1483,19 +1483,19 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
  * Operations: 389 before CSE, 342 after. */
 int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t holonomic[SNAKEBOARD_NHOL], real_t velocity[SNAKEBOARD_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_phif = x[8];
-    const real_t x_phib = x[9];
-    const real_t x_V0x = x[10];
-    const real_t x_phifdot = x[12];
-    const real_t x_phibdot = x[13];
-    const real_t p_l = pw[4];
-    const real_t p_hb = pw[5];
-    const real_t p_sw = pw[13];
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_pos_z = x[SNAKEBOARD_X_POS_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1707,16 +1707,16 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    holonomic[1] = out1_;
-    holonomic[2] = out2_;
-    holonomic[3] = out3_;
-    velocity[0] = out4_;
-    velocity[1] = out5_;
-    velocity[2] = out6_;
-    velocity[3] = out7_;
-    velocity[4] = out8_;
-    velocity[5] = out9_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_BACK_SKATE] = out2_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_BACK_SIDE] = out3_;
+    velocity[SNAKEBOARD_CV_FRONT_SKATE_NORMAL] = out4_;
+    velocity[SNAKEBOARD_CV_FRONT_SKATE_LATERAL] = out5_;
+    velocity[SNAKEBOARD_CV_FRONT_SIDE_NORMAL] = out6_;
+    velocity[SNAKEBOARD_CV_BACK_SKATE_NORMAL] = out7_;
+    velocity[SNAKEBOARD_CV_BACK_SKATE_LATERAL] = out8_;
+    velocity[SNAKEBOARD_CV_BACK_SIDE_NORMAL] = out9_;
     return SNAKEBOARD_OK;
 }
 
@@ -1725,16 +1725,16 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
  * Operations: 67 before CSE, 57 after. */
 int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t holonomic[SNAKEBOARD_NHOL], real_t jacobian[SNAKEBOARD_NHOL_JAC])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_phif = x[8];
-    const real_t x_phib = x[9];
-    const real_t p_l = pw[4];
-    const real_t p_hb = pw[5];
-    const real_t p_sw = pw[13];
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_pos_z = x[SNAKEBOARD_X_POS_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1804,10 +1804,10 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    holonomic[1] = out1_;
-    holonomic[2] = out2_;
-    holonomic[3] = out3_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_BACK_SKATE] = out2_;
+    holonomic[SNAKEBOARD_HOL_HEIGHT_BACK_SIDE] = out3_;
     jacobian[0] = out4_;
     jacobian[1] = out5_;
     jacobian[2] = out6_;
@@ -1828,21 +1828,21 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
  * Operations: 485 before CSE, 322 after. */
 int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t y[SNAKEBOARD_NY])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_x = x[4];
-    const real_t x_pos_y = x[5];
-    const real_t x_phif = x[8];
-    const real_t x_phib = x[9];
-    const real_t x_V0x = x[10];
-    const real_t x_psidot = x[11];
-    const real_t x_phifdot = x[12];
-    const real_t x_phibdot = x[13];
-    const real_t p_l = pw[4];
-    const real_t p_hb = pw[5];
-    const real_t p_sw = pw[13];
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_pos_x = x[SNAKEBOARD_X_POS_X];
+    const real_t x_pos_y = x[SNAKEBOARD_X_POS_Y];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -2065,28 +2065,28 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
             out19_) + (out20_ + out21_));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    y[0] = out0_;
-    y[1] = out1_;
-    y[2] = out2_;
-    y[3] = out3_;
-    y[4] = out4_;
-    y[5] = out5_;
-    y[6] = out6_;
-    y[7] = out7_;
-    y[8] = out8_;
-    y[9] = out9_;
-    y[10] = out10_;
-    y[11] = out11_;
-    y[12] = out12_;
-    y[13] = out13_;
-    y[14] = out14_;
-    y[15] = out15_;
-    y[16] = out16_;
-    y[17] = out17_;
-    y[18] = out18_;
-    y[19] = out19_;
-    y[20] = out20_;
-    y[21] = out21_;
+    y[SNAKEBOARD_Y_YAW] = out0_;
+    y[SNAKEBOARD_Y_ROLL] = out1_;
+    y[SNAKEBOARD_Y_PITCH] = out2_;
+    y[SNAKEBOARD_Y_X] = out3_;
+    y[SNAKEBOARD_Y_Y] = out4_;
+    y[SNAKEBOARD_Y_FRONT_SKATE_X] = out5_;
+    y[SNAKEBOARD_Y_FRONT_SKATE_Y] = out6_;
+    y[SNAKEBOARD_Y_FRONT_SIDE_X] = out7_;
+    y[SNAKEBOARD_Y_FRONT_SIDE_Y] = out8_;
+    y[SNAKEBOARD_Y_BACK_SKATE_X] = out9_;
+    y[SNAKEBOARD_Y_BACK_SKATE_Y] = out10_;
+    y[SNAKEBOARD_Y_BACK_SIDE_X] = out11_;
+    y[SNAKEBOARD_Y_BACK_SIDE_Y] = out12_;
+    y[SNAKEBOARD_Y_V0X] = out13_;
+    y[SNAKEBOARD_Y_V0Y] = out14_;
+    y[SNAKEBOARD_Y_V0Z] = out15_;
+    y[SNAKEBOARD_Y_OMEGA0X] = out16_;
+    y[SNAKEBOARD_Y_OMEGA0Y] = out17_;
+    y[SNAKEBOARD_Y_OMEGA0Z] = out18_;
+    y[SNAKEBOARD_Y_PSIDOT] = out19_;
+    y[SNAKEBOARD_Y_PHIFDOT] = out20_;
+    y[SNAKEBOARD_Y_PHIBDOT] = out21_;
     return SNAKEBOARD_OK;
 }
 
@@ -2162,7 +2162,8 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[])
     return 1;
 }
 
-/* q <- q * (SNAKEBOARD_COS(a/2), SNAKEBOARD_SIN(a/2) e): rotate B0 about its body axis e. */
+/* q <- q * (SNAKEBOARD_COS(a/2), SNAKEBOARD_SIN(a/2) e): rotate B0 about its body axis e. q is the
+ * state's quaternion (w, x, y, z), SNAKEBOARD_X_QUAT_W to SNAKEBOARD_X_QUAT_Z, which are 0 to 3. */
 static void snakeboard_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
     const real_t c = SNAKEBOARD_COS(0.5 * angle), s = SNAKEBOARD_SIN(0.5 * angle);
@@ -2176,9 +2177,9 @@ static void snakeboard_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 
 static void snakeboard_normalise(real_t x[SNAKEBOARD_NX])
 {
-    const real_t n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
+    const real_t n2 = x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W] + x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X] + x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y] + x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z];
     const real_t k = 1.0 / SNAKEBOARD_SQRT(n2);
-    x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
+    x[SNAKEBOARD_X_QUAT_W] *= k; x[SNAKEBOARD_X_QUAT_X] *= k; x[SNAKEBOARD_X_QUAT_Y] *= k; x[SNAKEBOARD_X_QUAT_Z] *= k;
 }
 
 int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
@@ -2189,7 +2190,8 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         x_out[i] = x[i];
     }
     {
-        const real_t n2 = x_out[0] * x_out[0] + x_out[1] * x_out[1] + x_out[2] * x_out[2] + x_out[3] * x_out[3];
+        const real_t n2 = x_out[SNAKEBOARD_X_QUAT_W] * x_out[SNAKEBOARD_X_QUAT_W] + x_out[SNAKEBOARD_X_QUAT_X] * x_out[SNAKEBOARD_X_QUAT_X]
+                          + x_out[SNAKEBOARD_X_QUAT_Y] * x_out[SNAKEBOARD_X_QUAT_Y] + x_out[SNAKEBOARD_X_QUAT_Z] * x_out[SNAKEBOARD_X_QUAT_Z];
         if (!(n2 > SNAKEBOARD_TOL_QUAT)) return SNAKEBOARD_ERR_NONFINITE;
     }
     snakeboard_normalise(x_out);
@@ -2214,9 +2216,9 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
             }
         }
         if (!snakeboard_solve_small(SNAKEBOARD_NFREE, A, d)) return SNAKEBOARD_ERR_NEWTON;
-        x_out[4] += d[0] * 0.0;
-        x_out[5] += d[0] * 0.0;
-        x_out[6] += d[0] * 1.0;
+        x_out[SNAKEBOARD_X_POS_X] += d[0] * 0.0;
+        x_out[SNAKEBOARD_X_POS_Y] += d[0] * 0.0;
+        x_out[SNAKEBOARD_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
             snakeboard_rotate_body(x_out, axis, d[1]);

@@ -134,6 +134,20 @@ typedef double snakeboard_real;
  * Redundant contacts: the rows back_side_normal follow from the others and are dropped.
  * The multipliers are then not unique; these are the ones with zero on the dropped rows.
  */
+#define SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL 0
+#define SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL 1
+#define SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL 2
+#define SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL 3
+#define SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL 4
+#define SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL 5
+
+/* ---- velocity residuals C v [SNAKEBOARD_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define SNAKEBOARD_CV_FRONT_SKATE_NORMAL 0
+#define SNAKEBOARD_CV_FRONT_SKATE_LATERAL 1
+#define SNAKEBOARD_CV_FRONT_SIDE_NORMAL 2
+#define SNAKEBOARD_CV_BACK_SKATE_NORMAL 3
+#define SNAKEBOARD_CV_BACK_SKATE_LATERAL 4
+#define SNAKEBOARD_CV_BACK_SIDE_NORMAL 5
 
 /* ---- holonomic residuals [SNAKEBOARD_NHOL] --------------------------------------------------
  *     0  height_front_skate   m    height of the contact point of 'front_skate' above the ground
@@ -141,6 +155,74 @@ typedef double snakeboard_real;
  *     2  height_back_skate    m    height of the contact point of 'back_skate' above the ground
  *     3  height_back_side     m    height of the contact point of 'back_side' above the ground
  */
+#define SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE 0
+#define SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE 1
+#define SNAKEBOARD_HOL_HEIGHT_BACK_SKATE 2
+#define SNAKEBOARD_HOL_HEIGHT_BACK_SIDE 3
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define SNAKEBOARD_ENERGY_T 0    /* kinetic energy (J) */
+#define SNAKEBOARD_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define SNAKEBOARD_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[SNAKEBOARD_NPW], filled by snakeboard_prepare -----------------------
+ * Entries 0 to SNAKEBOARD_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with snakeboard_prepare only.
+ */
+#define SNAKEBOARD_PW_P_MB 0  /* the parameter mb */
+#define SNAKEBOARD_PW_P_IBX 1  /* the parameter Ibx */
+#define SNAKEBOARD_PW_P_IBY 2  /* the parameter Iby */
+#define SNAKEBOARD_PW_P_IBZ 3  /* the parameter Ibz */
+#define SNAKEBOARD_PW_P_L 4  /* the parameter l */
+#define SNAKEBOARD_PW_P_HB 5  /* the parameter hb */
+#define SNAKEBOARD_PW_P_MR 6  /* the parameter mr */
+#define SNAKEBOARD_PW_P_HR 7  /* the parameter hr */
+#define SNAKEBOARD_PW_P_JRD 8  /* the parameter Jrd */
+#define SNAKEBOARD_PW_P_JR 9  /* the parameter Jr */
+#define SNAKEBOARD_PW_P_MW 10  /* the parameter mw */
+#define SNAKEBOARD_PW_P_JWD 11  /* the parameter Jwd */
+#define SNAKEBOARD_PW_P_JW 12  /* the parameter Jw */
+#define SNAKEBOARD_PW_P_SW 13  /* the parameter sw */
+#define SNAKEBOARD_PW_P_KW 14  /* the parameter kw */
+#define SNAKEBOARD_PW_P_G 15  /* the parameter g */
+#define SNAKEBOARD_PW_B1_HZ 16
+#define SNAKEBOARD_PW_B1_I00 17
+#define SNAKEBOARD_PW_B1_I11 18
+#define SNAKEBOARD_PW_B0_1_I22 19
+#define SNAKEBOARD_PW_C0_2_HX 20
+#define SNAKEBOARD_PW_C0_2_I02 21
+#define SNAKEBOARD_PW_C0_1_HZ 22
+#define SNAKEBOARD_PW_C0_1_I22 23
+#define SNAKEBOARD_PW_PC 24
+#define SNAKEBOARD_PW_PC_0 25
+#define SNAKEBOARD_PW_PC_1 26
+#define SNAKEBOARD_PW_PC_2 27
+#define SNAKEBOARD_PW_PC_3 28
+#define SNAKEBOARD_PW_PC_4 29
+#define SNAKEBOARD_PW_PC_5 30
+#define SNAKEBOARD_PW_PC_6 31
+#define SNAKEBOARD_PW_PC_7 32
+#define SNAKEBOARD_PW_PC_8 33
+#define SNAKEBOARD_PW_PC_9 34
+#define SNAKEBOARD_PW_PC_10 35
+#define SNAKEBOARD_PW_PC_11 36
+#define SNAKEBOARD_PW_PC_12 37
+#define SNAKEBOARD_PW_PC_13 38
+#define SNAKEBOARD_PW_PC_14 39
+#define SNAKEBOARD_PW_PC_15 40
+#define SNAKEBOARD_PW_PC_16 41
+#define SNAKEBOARD_PW_PC_17 42
+#define SNAKEBOARD_PW_PC_18 43
+#define SNAKEBOARD_PW_PC_19 44
+#define SNAKEBOARD_PW_PC_20 45
+#define SNAKEBOARD_PW_PC_21 46
+#define SNAKEBOARD_PW_PC_22 47
+#define SNAKEBOARD_PW_PC_23 48
+#define SNAKEBOARD_PW_PC_24 49
+#define SNAKEBOARD_PW_PC_25 50
+#define SNAKEBOARD_PW_PC_26 51
+#define SNAKEBOARD_PW_PC_27 52
 
 /* ---- named outputs y[SNAKEBOARD_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

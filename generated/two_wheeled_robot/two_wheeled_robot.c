@@ -107,17 +107,17 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
  * Operations: 124 before CSE, 50 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
-    const real_t p_mb = p[0];
-    const real_t p_l = p[1];
-    const real_t p_Ibx = p[2];
-    const real_t p_Iby = p[3];
-    const real_t p_Ibz = p[4];
-    const real_t p_d = p[5];
-    const real_t p_r = p[6];
-    const real_t p_mw = p[7];
-    const real_t p_Iwd = p[8];
-    const real_t p_Iwa = p[9];
-    const real_t p_g = p[10];
+    const real_t p_mb = p[TWO_WHEELED_ROBOT_P_MB];
+    const real_t p_l = p[TWO_WHEELED_ROBOT_P_L];
+    const real_t p_Ibx = p[TWO_WHEELED_ROBOT_P_IBX];
+    const real_t p_Iby = p[TWO_WHEELED_ROBOT_P_IBY];
+    const real_t p_Ibz = p[TWO_WHEELED_ROBOT_P_IBZ];
+    const real_t p_d = p[TWO_WHEELED_ROBOT_P_D];
+    const real_t p_r = p[TWO_WHEELED_ROBOT_P_R];
+    const real_t p_mw = p[TWO_WHEELED_ROBOT_P_MW];
+    const real_t p_Iwd = p[TWO_WHEELED_ROBOT_P_IWD];
+    const real_t p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
+    const real_t p_g = p[TWO_WHEELED_ROBOT_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hz = p_l*p_mb;
@@ -239,48 +239,48 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
             out37_ + (out38_ + out39_)) + (out40_ + out41_));
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    pw[0] = out0_;
-    pw[1] = out1_;
-    pw[2] = out2_;
-    pw[3] = out3_;
-    pw[4] = out4_;
-    pw[5] = out5_;
-    pw[6] = out6_;
-    pw[7] = out7_;
-    pw[8] = out8_;
-    pw[9] = out9_;
-    pw[10] = out10_;
-    pw[11] = out11_;
-    pw[12] = out12_;
-    pw[13] = out13_;
-    pw[14] = out14_;
-    pw[15] = out15_;
-    pw[16] = out16_;
-    pw[17] = out17_;
-    pw[18] = out18_;
-    pw[19] = out19_;
-    pw[20] = out20_;
-    pw[21] = out21_;
-    pw[22] = out22_;
-    pw[23] = out23_;
-    pw[24] = out24_;
-    pw[25] = out25_;
-    pw[26] = out26_;
-    pw[27] = out27_;
-    pw[28] = out28_;
-    pw[29] = out29_;
-    pw[30] = out30_;
-    pw[31] = out31_;
-    pw[32] = out32_;
-    pw[33] = out33_;
-    pw[34] = out34_;
-    pw[35] = out35_;
-    pw[36] = out36_;
-    pw[37] = out37_;
-    pw[38] = out38_;
-    pw[39] = out39_;
-    pw[40] = out40_;
-    pw[41] = out41_;
+    pw[TWO_WHEELED_ROBOT_PW_P_MB] = out0_;
+    pw[TWO_WHEELED_ROBOT_PW_P_L] = out1_;
+    pw[TWO_WHEELED_ROBOT_PW_P_IBX] = out2_;
+    pw[TWO_WHEELED_ROBOT_PW_P_IBY] = out3_;
+    pw[TWO_WHEELED_ROBOT_PW_P_IBZ] = out4_;
+    pw[TWO_WHEELED_ROBOT_PW_P_D] = out5_;
+    pw[TWO_WHEELED_ROBOT_PW_P_R] = out6_;
+    pw[TWO_WHEELED_ROBOT_PW_P_MW] = out7_;
+    pw[TWO_WHEELED_ROBOT_PW_P_IWD] = out8_;
+    pw[TWO_WHEELED_ROBOT_PW_P_IWA] = out9_;
+    pw[TWO_WHEELED_ROBOT_PW_P_G] = out10_;
+    pw[TWO_WHEELED_ROBOT_PW_B0_HZ] = out11_;
+    pw[TWO_WHEELED_ROBOT_PW_B0_I00] = out12_;
+    pw[TWO_WHEELED_ROBOT_PW_B0_I11] = out13_;
+    pw[TWO_WHEELED_ROBOT_PW_B0_2_HY] = out14_;
+    pw[TWO_WHEELED_ROBOT_PW_C0_1_HY] = out15_;
+    pw[TWO_WHEELED_ROBOT_PW_C0_1_I00] = out16_;
+    pw[TWO_WHEELED_ROBOT_PW_C0_1_I11] = out17_;
+    pw[TWO_WHEELED_ROBOT_PW_C0_1_I22] = out18_;
+    pw[TWO_WHEELED_ROBOT_PW_LU_INV2] = out19_;
+    pw[TWO_WHEELED_ROBOT_PW_LU_INV4] = out20_;
+    pw[TWO_WHEELED_ROBOT_PW_PC] = out21_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_0] = out22_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_1] = out23_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_2] = out24_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_3] = out25_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_4] = out26_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_5] = out27_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_6] = out28_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_7] = out29_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_8] = out30_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_9] = out31_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_10] = out32_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_11] = out33_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_12] = out34_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_13] = out35_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_14] = out36_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_15] = out37_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_19] = out41_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -289,42 +289,42 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
  * Operations: 571 before CSE, 460 after. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_Omega0y = x[9];
-    const real_t x_rLdot = x[10];
-    const real_t x_rRdot = x[11];
-    const real_t u_tau_rL = u[0];
-    const real_t u_tau_rR = u[1];
-    const real_t p_d = pw[5];
-    const real_t p_r = pw[6];
-    const real_t p_Iwa = pw[9];
-    const real_t b0_hz = pw[11];
-    const real_t b0_2_hy = pw[14];
-    const real_t c0_1_hy = pw[15];
-    const real_t c0_1_I00 = pw[16];
-    const real_t c0_1_I11 = pw[17];
-    const real_t c0_1_I22 = pw[18];
-    const real_t lu_inv2 = pw[19];
-    const real_t lu_inv4 = pw[20];
-    const real_t pc = pw[21];
-    const real_t pc_0 = pw[22];
-    const real_t pc_1 = pw[23];
-    const real_t pc_2 = pw[24];
-    const real_t pc_3 = pw[25];
-    const real_t pc_4 = pw[26];
-    const real_t pc_5 = pw[27];
-    const real_t pc_6 = pw[28];
-    const real_t pc_7 = pw[29];
-    const real_t pc_8 = pw[30];
-    const real_t pc_9 = pw[31];
-    const real_t pc_10 = pw[32];
-    const real_t pc_11 = pw[33];
-    const real_t pc_12 = pw[34];
-    const real_t pc_13 = pw[35];
-    const real_t pc_14 = pw[36];
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
+    const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -517,18 +517,18 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
             (out10_ + out11_));
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    xdot[9] = out9_;
-    xdot[10] = out10_;
-    xdot[11] = out11_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
+    xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
+    xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
+    xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
+    xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
+    xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
+    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
+    xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
+    xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -537,42 +537,42 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
  * Operations: 649 before CSE, 526 after. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_Omega0y = x[9];
-    const real_t x_rLdot = x[10];
-    const real_t x_rRdot = x[11];
-    const real_t u_tau_rL = u[0];
-    const real_t u_tau_rR = u[1];
-    const real_t p_d = pw[5];
-    const real_t p_r = pw[6];
-    const real_t p_Iwa = pw[9];
-    const real_t b0_hz = pw[11];
-    const real_t b0_2_hy = pw[14];
-    const real_t c0_1_hy = pw[15];
-    const real_t c0_1_I00 = pw[16];
-    const real_t c0_1_I11 = pw[17];
-    const real_t c0_1_I22 = pw[18];
-    const real_t lu_inv2 = pw[19];
-    const real_t lu_inv4 = pw[20];
-    const real_t pc = pw[21];
-    const real_t pc_0 = pw[22];
-    const real_t pc_1 = pw[23];
-    const real_t pc_2 = pw[24];
-    const real_t pc_3 = pw[25];
-    const real_t pc_4 = pw[26];
-    const real_t pc_5 = pw[27];
-    const real_t pc_6 = pw[28];
-    const real_t pc_7 = pw[29];
-    const real_t pc_8 = pw[30];
-    const real_t pc_9 = pw[31];
-    const real_t pc_10 = pw[32];
-    const real_t pc_11 = pw[33];
-    const real_t pc_12 = pw[34];
-    const real_t pc_13 = pw[35];
-    const real_t pc_14 = pw[36];
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
+    const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -791,24 +791,24 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    xdot[0] = out0_;
-    xdot[1] = out1_;
-    xdot[2] = out2_;
-    xdot[3] = out3_;
-    xdot[4] = out4_;
-    xdot[5] = out5_;
-    xdot[6] = out6_;
-    xdot[7] = out7_;
-    xdot[8] = out8_;
-    xdot[9] = out9_;
-    xdot[10] = out10_;
-    xdot[11] = out11_;
-    lambda[0] = out12_;
-    lambda[1] = out13_;
-    lambda[2] = out14_;
-    lambda[3] = out15_;
-    lambda[4] = out16_;
-    lambda[5] = out17_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
+    xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
+    xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
+    xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
+    xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
+    xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
+    xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
+    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
+    xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
+    xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out12_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out13_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out14_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out15_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out16_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out17_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -817,30 +817,30 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
  * Operations: 168 before CSE, 152 after. */
 int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t energy[3])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_Omega0y = x[9];
-    const real_t x_rLdot = x[10];
-    const real_t x_rRdot = x[11];
-    const real_t p_mb = pw[0];
-    const real_t p_d = pw[5];
-    const real_t p_r = pw[6];
-    const real_t p_mw = pw[7];
-    const real_t p_Iwd = pw[8];
-    const real_t p_g = pw[10];
-    const real_t b0_hz = pw[11];
-    const real_t b0_I00 = pw[12];
-    const real_t b0_I11 = pw[13];
-    const real_t lu_inv2 = pw[19];
-    const real_t lu_inv4 = pw[20];
-    const real_t pc_15 = pw[37];
-    const real_t pc_16 = pw[38];
-    const real_t pc_17 = pw[39];
-    const real_t pc_18 = pw[40];
-    const real_t pc_19 = pw[41];
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t p_mb = pw[TWO_WHEELED_ROBOT_PW_P_MB];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t p_mw = pw[TWO_WHEELED_ROBOT_PW_P_MW];
+    const real_t p_Iwd = pw[TWO_WHEELED_ROBOT_PW_P_IWD];
+    const real_t p_g = pw[TWO_WHEELED_ROBOT_PW_P_G];
+    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const real_t b0_I00 = pw[TWO_WHEELED_ROBOT_PW_B0_I00];
+    const real_t b0_I11 = pw[TWO_WHEELED_ROBOT_PW_B0_I11];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
+    const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
+    const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
+    const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
+    const real_t pc_19 = pw[TWO_WHEELED_ROBOT_PW_PC_19];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -918,9 +918,9 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    energy[0] = out0_;
-    energy[1] = out1_;
-    energy[2] = out2_;
+    energy[TWO_WHEELED_ROBOT_ENERGY_T] = out0_;
+    energy[TWO_WHEELED_ROBOT_ENERGY_V] = out1_;
+    energy[TWO_WHEELED_ROBOT_ENERGY_E] = out2_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -929,18 +929,18 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
  * Operations: 127 before CSE, 118 after. */
 int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t velocity[TWO_WHEELED_ROBOT_NLAMBDA])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t x_Omega0y = x[9];
-    const real_t x_rLdot = x[10];
-    const real_t x_rRdot = x[11];
-    const real_t p_d = pw[5];
-    const real_t p_r = pw[6];
-    const real_t lu_inv2 = pw[19];
-    const real_t lu_inv4 = pw[20];
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1028,14 +1028,14 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    holonomic[1] = out1_;
-    velocity[0] = out2_;
-    velocity[1] = out3_;
-    velocity[2] = out4_;
-    velocity[3] = out5_;
-    velocity[4] = out6_;
-    velocity[5] = out7_;
+    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
+    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
+    velocity[TWO_WHEELED_ROBOT_CV_LEFT_X] = out2_;
+    velocity[TWO_WHEELED_ROBOT_CV_LEFT_Y] = out3_;
+    velocity[TWO_WHEELED_ROBOT_CV_LEFT_Z] = out4_;
+    velocity[TWO_WHEELED_ROBOT_CV_RIGHT_X] = out5_;
+    velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Y] = out6_;
+    velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Z] = out7_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -1044,14 +1044,14 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
  * Operations: 81 before CSE, 71 after. */
 int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t jacobian[TWO_WHEELED_ROBOT_NHOL_JAC])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_z = x[6];
-    const real_t p_d = pw[5];
-    const real_t p_r = pw[6];
-    const real_t pc_9 = pw[31];
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1108,8 +1108,8 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    holonomic[0] = out0_;
-    holonomic[1] = out1_;
+    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
+    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
     jacobian[0] = out2_;
     jacobian[1] = out3_;
     jacobian[2] = out4_;
@@ -1122,19 +1122,19 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
  * Operations: 296 before CSE, 137 after. */
 int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t y[TWO_WHEELED_ROBOT_NY])
 {
-    const real_t x_quat_w = x[0];
-    const real_t x_quat_x = x[1];
-    const real_t x_quat_y = x[2];
-    const real_t x_quat_z = x[3];
-    const real_t x_pos_x = x[4];
-    const real_t x_pos_y = x[5];
-    const real_t x_Omega0y = x[9];
-    const real_t x_rLdot = x[10];
-    const real_t x_rRdot = x[11];
-    const real_t p_d = pw[5];
-    const real_t p_r = pw[6];
-    const real_t lu_inv2 = pw[19];
-    const real_t lu_inv4 = pw[20];
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_pos_x = x[TWO_WHEELED_ROBOT_X_POS_X];
+    const real_t x_pos_y = x[TWO_WHEELED_ROBOT_X_POS_Y];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
@@ -1246,29 +1246,29 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
             out19_) + (out20_ + out21_ + out22_));
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    y[0] = out0_;
-    y[1] = out1_;
-    y[2] = out2_;
-    y[3] = out3_;
-    y[4] = out4_;
-    y[5] = out5_;
-    y[6] = out6_;
-    y[7] = out7_;
-    y[8] = out8_;
-    y[9] = out9_;
-    y[10] = out10_;
-    y[11] = out11_;
-    y[12] = out12_;
-    y[13] = out13_;
-    y[14] = out14_;
-    y[15] = out15_;
-    y[16] = out16_;
-    y[17] = out17_;
-    y[18] = out18_;
-    y[19] = out19_;
-    y[20] = out20_;
-    y[21] = out21_;
-    y[22] = out22_;
+    y[TWO_WHEELED_ROBOT_Y_YAW] = out0_;
+    y[TWO_WHEELED_ROBOT_Y_ROLL] = out1_;
+    y[TWO_WHEELED_ROBOT_Y_PITCH] = out2_;
+    y[TWO_WHEELED_ROBOT_Y_PSI_LEFT] = out3_;
+    y[TWO_WHEELED_ROBOT_Y_PSI_RIGHT] = out4_;
+    y[TWO_WHEELED_ROBOT_Y_X] = out5_;
+    y[TWO_WHEELED_ROBOT_Y_Y] = out6_;
+    y[TWO_WHEELED_ROBOT_Y_LEFT_X] = out7_;
+    y[TWO_WHEELED_ROBOT_Y_LEFT_Y] = out8_;
+    y[TWO_WHEELED_ROBOT_Y_LEFT_HX] = out9_;
+    y[TWO_WHEELED_ROBOT_Y_LEFT_HY] = out10_;
+    y[TWO_WHEELED_ROBOT_Y_RIGHT_X] = out11_;
+    y[TWO_WHEELED_ROBOT_Y_RIGHT_Y] = out12_;
+    y[TWO_WHEELED_ROBOT_Y_RIGHT_HX] = out13_;
+    y[TWO_WHEELED_ROBOT_Y_RIGHT_HY] = out14_;
+    y[TWO_WHEELED_ROBOT_Y_V0X] = out15_;
+    y[TWO_WHEELED_ROBOT_Y_V0Y] = out16_;
+    y[TWO_WHEELED_ROBOT_Y_V0Z] = out17_;
+    y[TWO_WHEELED_ROBOT_Y_OMEGA0X] = out18_;
+    y[TWO_WHEELED_ROBOT_Y_OMEGA0Y] = out19_;
+    y[TWO_WHEELED_ROBOT_Y_OMEGA0Z] = out20_;
+    y[TWO_WHEELED_ROBOT_Y_RLDOT] = out21_;
+    y[TWO_WHEELED_ROBOT_Y_RRDOT] = out22_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -1344,7 +1344,8 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[])
     return 1;
 }
 
-/* q <- q * (TWO_WHEELED_ROBOT_COS(a/2), TWO_WHEELED_ROBOT_SIN(a/2) e): rotate B0 about its body axis e. */
+/* q <- q * (TWO_WHEELED_ROBOT_COS(a/2), TWO_WHEELED_ROBOT_SIN(a/2) e): rotate B0 about its body axis e. q is the
+ * state's quaternion (w, x, y, z), TWO_WHEELED_ROBOT_X_QUAT_W to TWO_WHEELED_ROBOT_X_QUAT_Z, which are 0 to 3. */
 static void two_wheeled_robot_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
     const real_t c = TWO_WHEELED_ROBOT_COS(0.5 * angle), s = TWO_WHEELED_ROBOT_SIN(0.5 * angle);
@@ -1358,9 +1359,9 @@ static void two_wheeled_robot_rotate_body(real_t q[4], const real_t e[3], real_t
 
 static void two_wheeled_robot_normalise(real_t x[TWO_WHEELED_ROBOT_NX])
 {
-    const real_t n2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
+    const real_t n2 = x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W] + x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X] + x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y] + x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z];
     const real_t k = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
-    x[0] *= k; x[1] *= k; x[2] *= k; x[3] *= k;
+    x[TWO_WHEELED_ROBOT_X_QUAT_W] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_X] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_Y] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_Z] *= k;
 }
 
 int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
@@ -1371,7 +1372,8 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         x_out[i] = x[i];
     }
     {
-        const real_t n2 = x_out[0] * x_out[0] + x_out[1] * x_out[1] + x_out[2] * x_out[2] + x_out[3] * x_out[3];
+        const real_t n2 = x_out[TWO_WHEELED_ROBOT_X_QUAT_W] * x_out[TWO_WHEELED_ROBOT_X_QUAT_W] + x_out[TWO_WHEELED_ROBOT_X_QUAT_X] * x_out[TWO_WHEELED_ROBOT_X_QUAT_X]
+                          + x_out[TWO_WHEELED_ROBOT_X_QUAT_Y] * x_out[TWO_WHEELED_ROBOT_X_QUAT_Y] + x_out[TWO_WHEELED_ROBOT_X_QUAT_Z] * x_out[TWO_WHEELED_ROBOT_X_QUAT_Z];
         if (!(n2 > TWO_WHEELED_ROBOT_TOL_QUAT)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
     two_wheeled_robot_normalise(x_out);
@@ -1396,9 +1398,9 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
             }
         }
         if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_NFREE, A, d)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
-        x_out[4] += d[0] * 0.0;
-        x_out[5] += d[0] * 0.0;
-        x_out[6] += d[0] * 1.0;
+        x_out[TWO_WHEELED_ROBOT_X_POS_X] += d[0] * 0.0;
+        x_out[TWO_WHEELED_ROBOT_X_POS_Y] += d[0] * 0.0;
+        x_out[TWO_WHEELED_ROBOT_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
             two_wheeled_robot_rotate_body(x_out, axis, d[1]);

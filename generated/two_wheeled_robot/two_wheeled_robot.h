@@ -118,11 +118,80 @@ typedef double two_wheeled_robot_real;
  * Redundant contacts: the rows right_z follow from the others and are dropped.
  * The multipliers are then not unique; these are the ones with zero on the dropped rows.
  */
+#define TWO_WHEELED_ROBOT_LAMBDA_LEFT_X 0
+#define TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y 1
+#define TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z 2
+#define TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X 3
+#define TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y 4
+#define TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z 5
+
+/* ---- velocity residuals C v [TWO_WHEELED_ROBOT_NLAMBDA] (eq. 10), one per constraint row, as lambda ---- */
+#define TWO_WHEELED_ROBOT_CV_LEFT_X 0
+#define TWO_WHEELED_ROBOT_CV_LEFT_Y 1
+#define TWO_WHEELED_ROBOT_CV_LEFT_Z 2
+#define TWO_WHEELED_ROBOT_CV_RIGHT_X 3
+#define TWO_WHEELED_ROBOT_CV_RIGHT_Y 4
+#define TWO_WHEELED_ROBOT_CV_RIGHT_Z 5
 
 /* ---- holonomic residuals [TWO_WHEELED_ROBOT_NHOL] --------------------------------------------------
  *     0  height_left          m    height of the contact point of 'left' above the ground
  *     1  height_right         m    height of the contact point of 'right' above the ground
  */
+#define TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT 0
+#define TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT 1
+
+/* ---- energy[3] ---------------------------------------------------------------------------------- */
+#define TWO_WHEELED_ROBOT_ENERGY_T 0    /* kinetic energy (J) */
+#define TWO_WHEELED_ROBOT_ENERGY_V 1    /* potential energy: gravity and joint springs (J) */
+#define TWO_WHEELED_ROBOT_ENERGY_E 2    /* total mechanical energy T + V (J) */
+
+/* ---- parameter workspace pw[TWO_WHEELED_ROBOT_NPW], filled by two_wheeled_robot_prepare -----------------------
+ * Entries 0 to TWO_WHEELED_ROBOT_NP - 1 are the parameters, in the order of p; the others are the
+ * subexpressions of the parameters alone (pc_k) that the other functions read instead of
+ * recomputing them. Treat pw as opaque: fill it with two_wheeled_robot_prepare only.
+ */
+#define TWO_WHEELED_ROBOT_PW_P_MB 0  /* the parameter mb */
+#define TWO_WHEELED_ROBOT_PW_P_L 1  /* the parameter l */
+#define TWO_WHEELED_ROBOT_PW_P_IBX 2  /* the parameter Ibx */
+#define TWO_WHEELED_ROBOT_PW_P_IBY 3  /* the parameter Iby */
+#define TWO_WHEELED_ROBOT_PW_P_IBZ 4  /* the parameter Ibz */
+#define TWO_WHEELED_ROBOT_PW_P_D 5  /* the parameter d */
+#define TWO_WHEELED_ROBOT_PW_P_R 6  /* the parameter r */
+#define TWO_WHEELED_ROBOT_PW_P_MW 7  /* the parameter mw */
+#define TWO_WHEELED_ROBOT_PW_P_IWD 8  /* the parameter Iwd */
+#define TWO_WHEELED_ROBOT_PW_P_IWA 9  /* the parameter Iwa */
+#define TWO_WHEELED_ROBOT_PW_P_G 10  /* the parameter g */
+#define TWO_WHEELED_ROBOT_PW_B0_HZ 11
+#define TWO_WHEELED_ROBOT_PW_B0_I00 12
+#define TWO_WHEELED_ROBOT_PW_B0_I11 13
+#define TWO_WHEELED_ROBOT_PW_B0_2_HY 14
+#define TWO_WHEELED_ROBOT_PW_C0_1_HY 15
+#define TWO_WHEELED_ROBOT_PW_C0_1_I00 16
+#define TWO_WHEELED_ROBOT_PW_C0_1_I11 17
+#define TWO_WHEELED_ROBOT_PW_C0_1_I22 18
+#define TWO_WHEELED_ROBOT_PW_LU_INV2 19
+#define TWO_WHEELED_ROBOT_PW_LU_INV4 20
+#define TWO_WHEELED_ROBOT_PW_PC 21
+#define TWO_WHEELED_ROBOT_PW_PC_0 22
+#define TWO_WHEELED_ROBOT_PW_PC_1 23
+#define TWO_WHEELED_ROBOT_PW_PC_2 24
+#define TWO_WHEELED_ROBOT_PW_PC_3 25
+#define TWO_WHEELED_ROBOT_PW_PC_4 26
+#define TWO_WHEELED_ROBOT_PW_PC_5 27
+#define TWO_WHEELED_ROBOT_PW_PC_6 28
+#define TWO_WHEELED_ROBOT_PW_PC_7 29
+#define TWO_WHEELED_ROBOT_PW_PC_8 30
+#define TWO_WHEELED_ROBOT_PW_PC_9 31
+#define TWO_WHEELED_ROBOT_PW_PC_10 32
+#define TWO_WHEELED_ROBOT_PW_PC_11 33
+#define TWO_WHEELED_ROBOT_PW_PC_12 34
+#define TWO_WHEELED_ROBOT_PW_PC_13 35
+#define TWO_WHEELED_ROBOT_PW_PC_14 36
+#define TWO_WHEELED_ROBOT_PW_PC_15 37
+#define TWO_WHEELED_ROBOT_PW_PC_16 38
+#define TWO_WHEELED_ROBOT_PW_PC_17 39
+#define TWO_WHEELED_ROBOT_PW_PC_18 40
+#define TWO_WHEELED_ROBOT_PW_PC_19 41
 
 /* ---- named outputs y[TWO_WHEELED_ROBOT_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

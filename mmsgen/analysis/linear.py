@@ -27,6 +27,7 @@ import scipy.linalg
 import scipy.optimize
 
 from ..rotations import quat_mul
+from ..layout import POS, QUAT
 
 STENCIL = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 OFFSETS = np.arange(-4, 5)
@@ -58,8 +59,8 @@ def retract(cm, x0, z):
     a = math.sqrt(float(th @ th))
     if a > 0:
         dq = np.concatenate([[math.cos(a / 2)], math.sin(a / 2) * th / a])
-        x[:4] = quat_mul(x[:4], dq)
-    x[4:] += z[3:]
+        x[QUAT] = quat_mul(x[QUAT], dq)
+    x[POS.start:] += z[3:]
     return x
 
 
@@ -67,9 +68,9 @@ def chart_rate(cm, x, xdot):
     """(Omega0, pdot, rdot, nudot) from the state derivative: Omega0 = 2 vec(conj(q) qdot); x and xdot
     may be single states or stacks of them (rows)."""
     x, xdot = np.asarray(x, float), np.asarray(xdot, float)
-    qc = x[..., :4] * np.array([1.0, -1.0, -1.0, -1.0])
-    w = 2 * quat_mul(qc, xdot[..., :4])[..., 1:] / np.sum(x[..., :4] ** 2, axis=-1, keepdims=True)
-    return np.concatenate([w, xdot[..., 4:]], axis=-1)
+    qc = x[..., QUAT] * np.array([1.0, -1.0, -1.0, -1.0])
+    w = 2 * quat_mul(qc, xdot[..., QUAT])[..., 1:] / np.sum(x[..., QUAT] ** 2, axis=-1, keepdims=True)
+    return np.concatenate([w, xdot[..., POS.start:]], axis=-1)
 
 
 def stencil_states(cm, x0, step=STEP):
@@ -84,7 +85,7 @@ def stencil_states(cm, x0, step=STEP):
             dq = np.zeros((len(offs), 4))
             dq[:, 0] = np.cos(offs / 2)
             dq[:, 1 + j] = np.sin(offs / 2)
-            X[rows, :4] = quat_mul(X[rows, :4], dq)
+            X[rows, QUAT] = quat_mul(X[rows, QUAT], dq)
         else:
             X[rows, j + 1] += offs
     return X

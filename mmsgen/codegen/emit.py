@@ -17,6 +17,7 @@ import jinja2
 import sympy as sp
 
 from .. import __version__
+from .. import layout
 from ..dynamics import STATUS, STATUS_DOC, Dynamics, Function, Quantity
 from ..tolerances import DOC as TOL_DOC
 from ..tolerances import TOL_CONTACT, TOL_PIVOT2, VALUES
@@ -191,6 +192,33 @@ def c_identifier_upper(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
 
 
+def index_macros(dyn: Dynamics, PREFIX: str, pw_names: list) -> dict:
+    """The header's index macro of every entry of each array the emitted functions read or write,
+    by argument name: the state x (and its derivative xdot), inputs u, parameters p, the parameter
+    workspace pw, multipliers lambda, velocity residuals, holonomic residuals, outputs y and energy.
+    Arrays without one (the row-major Jacobians) are indexed by number. Two entries whose names
+    differ only in case would get one macro: refused here, with their names."""
+    ident = c_identifier_upper
+    rows = [q.name[len("cv_"):] for q in dyn.velocity_rows]
+    state = [f"{PREFIX}_X_{ident(q.name)}" for q in dyn.states]
+    index = {
+        "x": state, "xdot": state,
+        "u": [f"{PREFIX}_U_{ident(q.name)}" for q in dyn.inputs],
+        "p": [f"{PREFIX}_P_{ident(q.name)}" for q in dyn.params],
+        "pw": [f"{PREFIX}_PW_{ident(nm)}" for nm in pw_names],
+        "lambda": [f"{PREFIX}_LAMBDA_{ident(r)}" for r in rows],
+        "velocity": [f"{PREFIX}_CV_{ident(r)}" for r in rows],
+        "holonomic": [f"{PREFIX}_HOL_{ident(q.name)}" for q in dyn.holonomic],
+        "y": [f"{PREFIX}_Y_{ident(q.name)}" for q in dyn.outputs],
+        "energy": [f"{PREFIX}_ENERGY_{k}" for k in ("T", "V", "E")],
+    }
+    for arr, macros in index.items():
+        if len(set(macros)) != len(macros):
+            twice = sorted({m for m in macros if macros.count(m) > 1})
+            raise ValueError(f"names that differ only in case give one C macro: {', '.join(twice)}")
+    return index
+
+
 def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None,
            real: str = "double", hoist_parameters: bool = True) -> Rendered:
     if real not in VALUES:
@@ -219,13 +247,11 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     params = list(model.parameter_symbols)
     pw_names = [f"p_{q.name}" for q in dyn.params] + [printer.doprint(f) for f in frontier]
     literals = _workspace_values(dyn, hoist, params + frontier, printer) if dyn.folded else {}
-    input_arrays = {
-        "x": [(f"x_{q.name}", i) for i, q in enumerate(dyn.states)],
-        "u": [(f"u_{q.name}", i) for i, q in enumerate(dyn.inputs)],
-        "p": [(f"p_{q.name}", i) for i, q in enumerate(dyn.params)],
-        "pw": [(nm, i) for i, nm in enumerate(pw_names)],
-        "t": [],
-    }
+    index = index_macros(dyn, PREFIX, pw_names)
+    input_arrays = {arr: [(nm, index[arr][i]) for i, nm in enumerate(names_)] for arr, names_ in (
+        ("x", [f"x_{q.name}" for q in dyn.states]), ("u", [f"u_{q.name}" for q in dyn.inputs]),
+        ("p", [f"p_{q.name}" for q in dyn.params]), ("pw", pw_names))}
+    input_arrays["t"] = []
     prepare = Function("prepare", "Parameter workspace: the parameters and every subexpression of them",
                        "the parameter-only part of all functions, evaluated once per parameter set",
                        ["p"], [("pw", "NPW", params + frontier,
@@ -271,7 +297,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         for arg, size, exprs, quantities in fn.outputs:
             for i, _ in enumerate(exprs):
                 label = quantities[i].name if i < len(quantities) else ""
-                assigns.append((arg, i, printer.doprint(opt.outputs[k]), label))
+                at = index[arg][i] if arg in index else str(i)
+                assigns.append((arg, at, printer.doprint(opt.outputs[k]), label))
                 k += 1
         functions.append(dict(
             name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
@@ -289,13 +316,13 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     free = []
     for fc in dyn.free_coordinates:
         if fc in model.coordinates:         # a coupling's follower: a joint coordinate of the state
-            free.append(dict(kind="joint", name=fc, index=7 + list(model.coordinates).index(fc)))
+            free.append(dict(kind="joint", name=fc, index=f"{PREFIX}_X_{c_identifier_upper(fc)}"))
         elif fc == "height":
             free.append(dict(kind="height", vec=up))
         else:
             axis = model.reference.left if fc == "pitch" else model.reference.forward
             free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
-    sizes = dict(NX=len(dyn.states), NQ=7 + model.n_joints, NV=len(dyn.independent), NIN=len(dyn.inputs),
+    sizes = dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent), NIN=len(dyn.inputs),
                  NP=len(dyn.params), NPW=len(pw_names), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
                  NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
                  NY=len(dyn.outputs))
@@ -307,7 +334,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
-        total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper,
+        total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, index=index,
+        workspace=list(zip(pw_names, index["pw"])), n_params=len(dyn.params),
         double=lambda v: _double(float(v)),
         batched=BATCHED, redundant=dyn.redundant, free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
