@@ -183,6 +183,9 @@ class CompiledModel:
         self._workspaces = {}
         self.evaluations = 0     # rhs evaluations made through this object (rows, stepper stages)
         self._scale_fn = None    # the speed's scale as a function of p (speed_scale), parsed once
+        # the C's real type (mmsgen generate --real): arrays cross in it, results come back as float64
+        self.real = m.get("real", "double")
+        self.dtype = np.dtype(np.float32 if self.real == "float" else np.float64)
 
     # -- parameters and states ----------------------------------------------------------------------
     def parameters(self, overrides: dict | None = None) -> np.ndarray:
@@ -220,8 +223,12 @@ class CompiledModel:
             self._workspaces[key] = pw
         return pw
 
-    def _ptr(self, a, ctype="double[]"):
-        return self.ffi.from_buffer(ctype, a)
+    def _ptr(self, a, ctype=None):
+        return self.ffi.from_buffer(ctype or f"{self.real}[]", a)
+
+    def _real(self, a) -> np.ndarray:
+        """``a`` as a contiguous array of the C's real type (no copy when it already is one)."""
+        return np.ascontiguousarray(a, dtype=self.dtype)
 
     def _call(self, name, fn_args, *outs, check=True):
         """Call a model function; its last input is the parameter vector p (turned into pw)."""
@@ -231,9 +238,12 @@ class CompiledModel:
 
     def _call_raw(self, name, fn_args, *outs, check=True):
         f = getattr(self.lib, f"{self.prefix}_{name}")
-        args = [self._ptr(np.ascontiguousarray(a, dtype=float)) for a in (fn_args or [])]
-        res = [self._ptr(o) for o in outs]
-        st = f(*args, *res)
+        args = [self._ptr(self._real(a)) for a in (fn_args or [])]
+        real_outs = [o if o.dtype == self.dtype else np.zeros(o.shape, self.dtype) for o in outs]
+        st = f(*args, *[self._ptr(o) for o in real_outs])
+        for o, r in zip(outs, real_outs):
+            if r is not o:
+                o[...] = r
         if check and st:
             raise StatusError(name, st)
         return st
@@ -245,18 +255,18 @@ class CompiledModel:
         f = next(f for f in self.meta["functions"] if f["name"] == name)
         if name not in self.meta.get("batched", ()):
             raise UsageError(f"{name} has no batch entry point")
-        arrays = [np.ascontiguousarray(a, dtype=float) for a in list(rows) + [pw]]
+        arrays = [self._real(a) for a in list(rows) + [pw]]
         n = max([len(a) for a in arrays if a.ndim == 2], default=1)
         args = []
         for a in arrays:
-            args += [self._ptr(a if a.size else np.zeros(1)), a.shape[1] if a.ndim == 2 else 0]
-        outs = [np.zeros((n, max(size, 1))) for _, size in f["outputs"]]
+            args += [self._ptr(a if a.size else np.zeros(1, self.dtype)), a.shape[1] if a.ndim == 2 else 0]
+        outs = [np.zeros((n, max(size, 1)), self.dtype) for _, size in f["outputs"]]
         status = np.zeros(n, dtype=np.intc)
         getattr(self.lib, f"{self.prefix}_{name}_batch")(n, *args, *[self._ptr(o) for o in outs],
                                                           self.ffi.from_buffer("int[]", status))
         if name == "rhs":
             self.evaluations += n
-        return [o[:, :size] for o, (_, size) in zip(outs, f["outputs"])], status
+        return [o[:, :size].astype(float) for o, (_, size) in zip(outs, f["outputs"])], status
 
     def rhs_batch(self, X, u=None, p=None):
         """State derivatives at the rows of X (one parameter vector p, inputs u shared or per row)."""
@@ -360,21 +370,22 @@ class CompiledModel:
         if stepper not in ("rk4", "abm"):
             raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
         p = self.parameters() if p is None else np.asarray(p, float)
-        u = np.zeros(max(self.nin, 1)) if u is None else np.ascontiguousarray(u, dtype=float)
+        u = self._real(np.zeros(max(self.nin, 1)) if u is None else u)
+        pw = self._real(self.workspace(p))
         integrate = getattr(self.lib, f"{self.prefix}_integrate")
         abm = self.ffi.new(f"{self.prefix}_abm_state *")
         getattr(self.lib, f"{self.prefix}_abm_init")(abm)
-        pu, pp, done = self._ptr(u), self._ptr(self.workspace(p)), self.ffi.new("int *")
+        pu, pp, done = self._ptr(u), self._ptr(pw), self.ffi.new("int *")
 
         def run(x, steps, h):
-            xs = np.zeros((steps + 1, self.nx))
+            xs = np.zeros((steps + 1, self.nx), self.dtype)
             xs[0] = x
             before = abm.count if abm.h == h else 0
             st = integrate(abm, self._ptr(xs), pu, pp, h, steps, 1 if stepper == "abm" else 0, self._ptr(xs), done)
             n = done[0]
             startup = min(max(3 - before, 0), n)          # RK4 start-up steps of the predictor-corrector
             self.evaluations += 4 * n if stepper == "rk4" else 5 * startup + 2 * (n - startup)
-            return xs[:n + 1], st
+            return xs[:n + 1].astype(float), st
         return run
 
     def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True):
@@ -396,15 +407,15 @@ class CompiledModel:
             raise UsageError("this module was generated without a scenario")
         p = self.parameters() if p is None else np.asarray(p, float)
         steps = int(round(t_end / dt))
-        xs = np.zeros((steps + 1, self.nx))
-        us = np.zeros((steps + 1, self.nin))
+        xs = np.zeros((steps + 1, self.nx), self.dtype)
+        us = np.zeros((steps + 1, self.nin), self.dtype)
         done = self.ffi.new("int *")
         f = getattr(self.lib, f"{self.prefix}_simulate")
-        st = f(self._ptr(np.ascontiguousarray(x0, dtype=float)), self._ptr(self.workspace(p)), 0.0, dt, steps,
+        st = f(self._ptr(self._real(x0)), self._ptr(self._real(self.workspace(p))), 0.0, dt, steps,
                1 if stepper == "abm" else 0, self._ptr(xs), self._ptr(us), done)
         if st:
             raise StatusError(f"simulate at step {done[0]} (t = {done[0] * dt:g})", st)
-        return np.arange(steps + 1) * dt, xs, us
+        return np.arange(steps + 1) * dt, xs.astype(float), us.astype(float)
 
     def record(self, t, xs, u, p):
         cols = {"t": t}

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -24,34 +26,33 @@ def cache_dir() -> Path:
     return path
 
 
-def cdef_for(meta: dict) -> str:
-    """cffi declarations from the same description the header was rendered from."""
-    p, s = meta["prefix"], meta["sizes"]
-    size = {"x": s["NX"], "u": s["NIN"], "p": s["NP"], "pw": s["NPW"]}
-    lines = [f"typedef double {p}_real;", f"void {p}_default_parameters(double p[{s['NP']}]);"]
-    for f in meta["functions"]:
-        args = ["double t" if a == "t" else f"const double {a}[{size[a]}]" for a in f["args"]]
-        args += [f"double {arg}[{n}]" for arg, n in f["outputs"]]
-        lines.append(f"int {p}_{f['name']}({', '.join(args)});")
-    for f in meta["functions"]:
-        if f["name"] in meta.get("batched", ()):
-            args = [f"const double *{a}, int {a}_stride" for a in f["args"]]
-            args += [f"double *{arg}" for arg, _ in f["outputs"]]
-            lines.append(f"int {p}_{f['name']}_batch(int n, {', '.join(args)}, int *status);")
-    nx, nin, npar = s["NX"], s["NIN"], s["NPW"]
-    lines += [
-        f"int {p}_project(const double x[{nx}], const double p[{npar}], double x_out[{nx}]);",
-        f"int {p}_rk4_step(const double x[{nx}], const double u[{nin}], const double p[{npar}], double h, double x_next[{nx}]);",
-        f"typedef struct {{ double f[4][{nx}]; double h; int count; }} {p}_abm_state;",
-        f"void {p}_abm_init({p}_abm_state *s);",
-        f"int {p}_abm_step({p}_abm_state *s, const double x[{nx}], const double u[{nin}], const double p[{npar}], double h, double x_next[{nx}]);",
-        f"int {p}_integrate({p}_abm_state *s, const double x0[{nx}], const double u[{nin}], const double pw[{npar}], double h, "
-        "int steps, int stepper, double *xs, int *done);",
-    ]
-    if meta.get("has_inputs"):
-        lines.append(f"int {p}_simulate(const double x0[{nx}], const double pw[{npar}], double t0, double h, int steps, "
-                     "int stepper, double *xs, double *us, int *done);")
-    return "\n".join(lines)
+def cdef_from_header(header: str) -> str:
+    """The cffi declarations of an emitted header, read from the header itself, so they cannot
+    disagree with it for either real type: comments and preprocessor lines go, the C++ guard's
+    ``extern "C"`` block with them, and each integer macro (``#define <PREFIX>_NX 13``) is replaced
+    by its value where a declaration uses it (products such as ``NX * NIN`` evaluated)."""
+    text = re.sub(r"/\*.*?\*/", " ", header, flags=re.S)
+    macros, kept, skipping = {}, [], []
+    for line in text.splitlines():
+        s = line.strip()
+        if s.startswith("#"):
+            directive = s[1:].split()
+            word = directive[0] if directive else ""
+            if word in ("if", "ifdef", "ifndef"):
+                skipping.append(word == "ifdef" and directive[1:] == ["__cplusplus"])
+            elif word == "endif":
+                skipping.pop()
+            elif word == "define" and len(directive) == 3 and re.fullmatch(r"-?\d+", directive[2]):
+                macros[directive[1]] = directive[2]
+            continue
+        if not any(skipping):
+            kept.append(line)
+    body = "\n".join(kept)
+    if macros:
+        body = re.sub(r"\b(" + "|".join(map(re.escape, macros)) + r")\b", lambda m: macros[m[1]], body)
+    body = re.sub(r"\[\s*(\d+(?:\s*\*\s*\d+)+)\s*\]",
+                  lambda m: f"[{math.prod(int(f) for f in m[1].split('*'))}]", body)
+    return "\n".join(line for line in body.splitlines() if line.strip())
 
 
 def build(c_dir: str | Path, meta: dict, extra_flags=(), quiet=True):
@@ -60,7 +61,8 @@ def build(c_dir: str | Path, meta: dict, extra_flags=(), quiet=True):
     prefix = meta["prefix"]
     src, hdr = (c_dir / f"{prefix}.c").read_bytes(), (c_dir / f"{prefix}.h").read_bytes()
     flags = CFLAGS + list(extra_flags)
-    key = hashlib.sha256(src + b"\0" + hdr + b"\0" + " ".join(flags).encode() + cdef_for(meta).encode()
+    cdef = cdef_from_header(hdr.decode())
+    key = hashlib.sha256(src + b"\0" + hdr + b"\0" + " ".join(flags).encode() + cdef.encode()
                          + sys.version.encode()).hexdigest()[:16]
     name = f"_mmsgen_{prefix}_{key}"
     target = cache_dir() / "modules" / key
@@ -71,7 +73,7 @@ def build(c_dir: str | Path, meta: dict, extra_flags=(), quiet=True):
             shutil.copy(c_dir / f"{prefix}.c", work / f"{prefix}.c")
             shutil.copy(c_dir / f"{prefix}.h", work / f"{prefix}.h")
             ffi = cffi.FFI()
-            ffi.cdef(cdef_for(meta))
+            ffi.cdef(cdef)
             ffi.set_source(name, f'#include "{prefix}.h"', sources=[str(work / f"{prefix}.c")],
                            include_dirs=[str(work)], extra_compile_args=flags, libraries=["m"])
             if quiet:

@@ -28,8 +28,9 @@ import numpy as np
 import pytest
 
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference, quat_to_R
+from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
 from .conftest import MODELS, ROOT, compiled, mmsgen_info
 
 
@@ -137,19 +138,15 @@ def test_c_agrees_with_reference(car):
     ref = Reference(car.model, independent=car.meta["independent"])
     p = car.parameters()
     rng = np.random.default_rng(7)
-    coords = list(car.meta["coordinates"])
-    for _ in range(50):
-        x = car.initial_state({"yaw": rng.uniform(-3, 3), "dFL": rng.uniform(-0.6, 0.6), "V0x": 3 * rng.normal(),
-                               "dFLdot": rng.normal(), **{c: rng.normal() for c in ("rRL", "rRR", "rFL", "rFR")}}, p)
-        assert np.max(np.abs(ref.heights(x))) < 1e-13
-        u = rng.normal(size=car.nin)
-        xd, lam = car.dynamics(x, u, p)
-        xd_ref = ref.rhs(x, u)
-        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
-        C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:7 + len(coords)])
-        f, f_ref = C.T @ lam, C.T @ ref.accelerations(x, u)[2]
-        assert np.max(np.abs(f - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
-        assert abs(car.energy(x, p)[2] - sum(ref.energy(x))) < 1e-9 * max(1.0, abs(sum(ref.energy(x))))
+
+    def states():
+        for _ in range(50):
+            x = car.initial_state({"yaw": rng.uniform(-3, 3), "dFL": rng.uniform(-0.6, 0.6), "V0x": 3 * rng.normal(),
+                                   "dFLdot": rng.normal(), **{c: rng.normal() for c in ("rRL", "rRR", "rFL", "rFR")}},
+                                  p)
+            assert np.max(np.abs(ref.heights(x))) < 1e-13           # on the manifold, by the reference too
+            yield x, rng.normal(size=car.nin)
+    assert_agrees_with_reference(car, states(), multipliers=None, forces=1e-9, energy=1e-9)
 
 
 CAR = (MODELS / "car_ackermann.yaml").read_text()
@@ -195,15 +192,15 @@ def test_locked_differential_carries_half_the_torque_difference(tmp_path):
     model = api.load(path)
     cm = api.compile(api.generate(model), model)
     p = cm.parameters()
-    ref = Reference(model, independent=cm.meta["independent"])
     rng = np.random.default_rng(3)
+    states = []
     for _ in range(10):
         x = cm.initial_state({"rL": rng.normal(), "Omega0y": rng.normal(), "rLdot": 3 * rng.normal(),
                               "yaw": rng.uniform(-3, 3), "pitch": 0.3 * rng.normal()}, p)
         u = rng.normal(size=2)
-        xd, lam = cm.dynamics(x, u, p)
-        assert abs(lam[-1] - (u[0] - u[1]) / 2) < 1e-12
-        assert np.max(np.abs(xd - ref.rhs(x, u))) < 1e-10 * max(1.0, np.max(np.abs(xd)))
+        assert abs(cm.dynamics(x, u, p)[1][-1] - (u[0] - u[1]) / 2) < 1e-12
+        states.append((x, u))
+    assert_agrees_with_reference(cm, states, multipliers=None, forces=1e-9)
     run = cm.simulate(cm.initial_state({"Omega0y": 0.4, "rLdot": 2.0, "yaw": 0.5}, p), 2.0, 1e-3, "rk4",
                       u=np.array([0.5, -0.2]))
     assert np.ptp(run["yaw"]) < 1e-12 and np.max(np.abs(run["phi_lock"])) < 1e-12

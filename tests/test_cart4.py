@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference, quat_to_R
 
+from .agreement import assert_agrees_with_reference
 from .conftest import MODELS, ROOT, compiled, mmsgen_info
 
 
@@ -64,19 +64,12 @@ def test_small_swing_frequency(cart):
 
 def test_c_agrees_with_reference(cart):
     """At random states; the generalised constraint force C^T lambda is unique, lambda is not."""
-    ref = Reference(cart.model, independent=cart.meta["independent"])
     p = cart.parameters()
     rng = np.random.default_rng(5)
-    for _ in range(100):
-        x = cart.initial_state({"yaw": rng.uniform(-3, 3), "rp": rng.uniform(-2, 2), "V0x": 2 * rng.normal(),
-                                "rpdot": rng.normal(), **{c: rng.normal() for c in ("rRL", "rRR", "rFL", "rFR")}}, p)
-        u = rng.normal(size=cart.nin)
-        xd, lam = cart.dynamics(x, u, p)
-        xd_ref = ref.rhs(x, u)
-        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
-        C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:12])
-        f, f_ref = C.T @ lam, C.T @ ref.accelerations(x, u)[2]
-        assert np.max(np.abs(f - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
+    states = [(cart.initial_state({"yaw": rng.uniform(-3, 3), "rp": rng.uniform(-2, 2), "V0x": 2 * rng.normal(),
+                                   "rpdot": rng.normal(), **{c: rng.normal() for c in ("rRL", "rRR", "rFL", "rFR")}},
+                                  p), rng.normal(size=cart.nin)) for _ in range(100)]
+    assert_agrees_with_reference(cart, states, multipliers=None, forces=1e-9)
 
 
 def test_on_an_incline(cart):
@@ -95,11 +88,9 @@ def test_on_an_incline(cart):
     E = run["energy"]
     assert np.max(np.abs(E - E[0])) < 1e-9 * np.max(np.abs(run["kinetic"]))
     assert run["V0x"][-1] > 9.0                                  # it really rolled downhill
-    ref = Reference(cart.model, params={"slope": alpha}, independent=cart.meta["independent"])
     x = cart.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5, "yaw": 0.7}, p)
-    u = np.zeros(cart.nin)
-    assert np.max(np.abs(cart.rhs(x, u, p) - ref.rhs(x, u))) < 1e-12
-    assert abs(cart.energy(x, p)[2] - sum(ref.energy(x))) < 1e-11
+    assert_agrees_with_reference(cart, [(x, np.zeros(cart.nin))], params={"slope": alpha}, rhs=1e-12,
+                                 multipliers=None, forces=1e-9, energy=1e-11)
 
 
 @pytest.mark.parametrize("ground, message", [
@@ -134,8 +125,6 @@ def test_spring_and_damper_at_the_pivot(cart):
     dissipated = scipy.integrate.simpson(c * run["rpdot"] ** 2, x=run["t"])
     drop = run["energy"][0] - run["energy"][-1]
     assert drop > 5.0 and abs(drop - dissipated) < 1e-8 * dissipated
-    ref = Reference(cart.model, params={"kp": k, "cp": c}, independent=cart.meta["independent"])
     x = cart.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5, "yaw": 0.7}, p)
-    u = np.zeros(cart.nin)
-    assert np.max(np.abs(cart.rhs(x, u, p) - ref.rhs(x, u))) < 1e-12
-    assert abs(cart.energy(x, p)[2] - sum(ref.energy(x))) < 1e-11
+    assert_agrees_with_reference(cart, [(x, np.zeros(cart.nin))], params={"kp": k, "cp": c}, rhs=1e-12,
+                                 multipliers=None, forces=1e-9, energy=1e-11)

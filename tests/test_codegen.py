@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from mmsgen import api
+from mmsgen.codegen.emit import c_identifier_upper
 
 from .conftest import MODELS, ROOT
 
@@ -210,3 +212,50 @@ def test_fold_parameters_cancels_the_terms_of_zero_and_unit_values():
         u = rng.normal(size=runtime.nin)
         a, b = folded.rhs(x, u, folded.parameters()), runtime.rhs(x, u, runtime.parameters())
         assert np.max(np.abs(a - b)) <= 1e-12 * max(1.0, np.max(np.abs(b)))
+
+
+def test_cffi_declarations_are_the_headers_for_both_real_types(bike):
+    """The cffi declarations are read from the emitted header itself: every prototype the header
+    declares is declared, in the header's real type; a float build loads and runs through the same
+    numpy API as the double one and agrees with it to float precision."""
+    from mmsgen.build import cdef_from_header
+    for real in ("double", "float"):
+        gen = api.generate(bike.model, real=real)
+        header = gen.header.read_text()
+        cdef = cdef_from_header(header)
+        assert f"typedef {real} {gen.prefix}_real;" in cdef
+        declared = set(re.findall(rf"\b({gen.prefix}_\w+)\(", re.sub(r"/\*.*?\*/", "", header, flags=re.S)))
+        assert declared and declared == set(re.findall(rf"\b({gen.prefix}_\w+)\(", cdef))
+        assert "#" not in cdef and "extern" not in cdef
+    single = api.compile(api.generate(bike.model, real="float"), bike.model)
+    assert single.dtype == np.float32 and single.ffi.sizeof(f"{single.prefix}_real") == 4
+    p = bike.parameters()
+    x = bike.initial_state({"V0y": 4.6, "Omega0y": 0.5, "roll": 0.1, "r1": 0.2}, p)
+    u = np.array([0.0, 0.3, 0.0])
+    a, b = single.rhs(x, u, p), bike.rhs(x, u, p)
+    assert np.max(np.abs(a - b)) / np.max(np.abs(b)) < 1e-4
+    assert np.max(np.abs(a - b)) > 0                      # it really computed in float
+    run_f = single.simulate(x, 1.0, 1e-3, "rk4", p=p, record=False)["x"]
+    run_d = bike.simulate(x, 1.0, 1e-3, "rk4", p=p, record=False)["x"]
+    assert np.max(np.abs(run_f[-1] - run_d[-1])) < 1e-3
+    (xd,), status = single.batch("rhs", [np.stack([x, x]), u], single.workspace(p))
+    assert not status.any() and np.allclose(xd[0], a, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_c_indexes_arrays_through_the_headers_macros(stem):
+    """The emitted .c reads and writes x, u, p, pw and every named output through the header's
+    index macros, never by a literal index, and every such macro is defined in the header (its
+    comment there says what the entry is)."""
+    c = (ROOT / "generated" / stem / f"{stem}.c").read_text()
+    h = (ROOT / "generated" / stem / f"{stem}.h").read_text()
+    code = re.sub(r"/\*.*?\*/", "", c, flags=re.S)
+    arrays = r"\b(x|u|p|pw|xdot|lambda|y|holonomic|velocity|energy|x_out|x_next|xs)"
+    literal = [m.group(0) for m in re.finditer(arrays + r"\[\s*\d+\s*\]", code)
+               if not re.search(r"(real_t|_real)\s+\w+\[\s*\d+\s*\]\s*$", code[max(0, m.start() - 40):m.end()])]
+    assert not literal, literal[:5]
+    prefix = c_identifier_upper(stem)
+    used = set(re.findall(rf"\[({prefix}_(?:X|U|P|PW|LAMBDA|CV|HOL|Y|ENERGY)_\w+)\]", code))
+    assert used
+    defined = set(re.findall(rf"#define ({prefix}_\w+) ", h))
+    assert used <= defined, sorted(used - defined)[:5]

@@ -11,8 +11,8 @@ import pytest
 
 from mmsgen import api
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
 from .conftest import MODELS
 
 PIVOT = "    joint: {type: revolute, coordinate: rp, origin: [xp, 0, zp], rotation: [[1, 0, 0], [0, 0, 1], [0, -1, 0]], axis: z,"
@@ -52,12 +52,8 @@ def test_energy_momentum_and_reference(slider):
     assert np.ptp(px) < 1e-10 * abs(px[0]) and np.ptp(run["rp"]) > 0.05
     for name in slider.meta["holonomic"] + slider.meta["velocity_rows"]:
         assert np.max(np.abs(run[name])) < 1e-10, name
-    ref = Reference(slider.model, params={"kp": k}, independent=slider.meta["independent"])
     rng = np.random.default_rng(9)
-    for _ in range(50):
-        x = slider.initial_state({"yaw": rng.uniform(-3, 3), "rp": 0.2 * rng.normal(), "V0x": rng.normal(),
-                                  "rpdot": rng.normal()}, p)
-        u = rng.normal(size=slider.nin)
-        xd_ref = ref.rhs(x, u)
-        assert np.max(np.abs(slider.rhs(x, u, p) - xd_ref)) < 1e-11 * max(1.0, np.max(np.abs(xd_ref)))
-        assert abs(slider.energy(x, p)[2] - sum(ref.energy(x))) < 1e-11 * max(1.0, abs(sum(ref.energy(x))))
+    states = [(slider.initial_state({"yaw": rng.uniform(-3, 3), "rp": 0.2 * rng.normal(), "V0x": rng.normal(),
+                                     "rpdot": rng.normal()}, p), rng.normal(size=slider.nin)) for _ in range(50)]
+    assert_agrees_with_reference(slider, states, params={"kp": k}, rhs=1e-11, multipliers=None, forces=1e-9,
+                                 energy=1e-11)

@@ -7,6 +7,8 @@ import pytest
 
 from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
+
 
 def random_states(cm, rng, count):
     for _ in range(count):
@@ -20,23 +22,8 @@ def random_states(cm, rng, count):
 @pytest.mark.parametrize("which", ["bike", "paper_bike"])
 def test_c_agrees_with_reference(which, request):
     cm = request.getfixturevalue(which)
-    ref = Reference(cm.model, independent=cm.meta["independent"])
-    p = cm.parameters()
-    rng = np.random.default_rng(2017)
-    worst_rhs = worst_lam = worst_e = 0.0
-    n = 0
-    for x, u in random_states(cm, rng, 1000):
-        xd, lam = cm.dynamics(x, u, p)
-        v, a, lam_ref = ref.accelerations(x, u)
-        xd_ref = ref.rhs(x, u)
-        worst_rhs = max(worst_rhs, np.max(np.abs(xd - xd_ref)) / max(1.0, np.max(np.abs(xd_ref))))
-        worst_lam = max(worst_lam, np.max(np.abs(lam - lam_ref)) / max(1.0, np.max(np.abs(lam_ref))))
-        T, V = ref.energy(x)
-        worst_e = max(worst_e, abs(cm.energy(x, p)[2] - (T + V)) / abs(T + V))
-        assert np.max(np.abs(cm.residuals(x, p)[0] - ref.heights(x))) < 1e-12
-        n += 1
-    assert n == 1000
-    assert worst_rhs < 1e-10 and worst_lam < 1e-10 and worst_e < 1e-12, (worst_rhs, worst_lam, worst_e)
+    worst = assert_agrees_with_reference(cm, random_states(cm, np.random.default_rng(2017), 1000), energy=1e-12)
+    assert worst["states"] == 1000
 
 
 def test_c_matches_reference_off_the_manifold(bike):
@@ -79,3 +66,20 @@ def test_singular_states_are_reported(bike):
     c = np.cos(np.pi / 4)
     lying[:4] = [c, 0.0, c, 0.0]           # rolled by 90 degrees about n0: the wheels lie flat
     assert bike._call("rhs", [lying, np.zeros(3), p], out, check=False) == 3  # CONTACT
+
+
+def test_the_agreement_check_can_fail(bike):
+    """The shared check notices a disagreement far below any physical effect: the C's state
+    derivative off by 1e-8 in one entry fails it."""
+    class Off:
+        def __getattr__(self, name):
+            return getattr(bike, name)
+
+        def dynamics(self, x, u, p):
+            xd, lam = bike.dynamics(x, u, p)
+            xd[-1] += 1e-8
+            return xd, lam
+    states = list(random_states(bike, np.random.default_rng(1), 3))
+    assert_agrees_with_reference(bike, states)
+    with pytest.raises(AssertionError, match="rhs"):
+        assert_agrees_with_reference(Off(), states)

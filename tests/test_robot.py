@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
 from .conftest import MODELS, compiled, mmsgen_info
 
 
@@ -72,23 +72,12 @@ def test_energy_and_constraints_over_10_s(robot):
 def test_c_agrees_with_reference(robot):
     """rhs, energy and heights at random states; the multipliers of the redundant set are not
     unique, so the test compares what is: the generalised constraint force C^T lambda."""
-    ref = Reference(robot.model, independent=robot.meta["independent"])
     p = robot.parameters()
     rng = np.random.default_rng(11)
-    for _ in range(200):
-        x = robot.initial_state({"yaw": rng.uniform(-3, 3), "pitch": rng.uniform(-1.5, 1.5), "rL": rng.normal(),
-                                 "rR": rng.normal(), "Omega0y": rng.normal(), "rLdot": 3 * rng.normal(),
-                                 "rRdot": 3 * rng.normal()}, p)
-        u = rng.normal(size=robot.nin)
-        xd, lam = robot.dynamics(x, u, p)
-        xd_ref = ref.rhs(x, u)
-        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
-        _, _, lam_ref = ref.accelerations(x, u)
-        from mmsgen.reference import quat_to_R
-        C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:9])
-        f, f_ref = C.T @ lam, C.T @ lam_ref
-        assert np.max(np.abs(f - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
-        assert abs(robot.energy(x, p)[2] - sum(ref.energy(x))) < 1e-11 * max(1.0, abs(sum(ref.energy(x))))
+    states = [(robot.initial_state({"yaw": rng.uniform(-3, 3), "pitch": rng.uniform(-1.5, 1.5), "rL": rng.normal(),
+                                    "rR": rng.normal(), "Omega0y": rng.normal(), "rLdot": 3 * rng.normal(),
+                                    "rRdot": 3 * rng.normal()}, p), rng.normal(size=robot.nin)) for _ in range(200)]
+    assert_agrees_with_reference(robot, states, multipliers=None, forces=1e-9, energy=1e-11)
 
 
 def test_info_names_the_redundant_row():

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
 from .conftest import compiled
 
 
@@ -43,13 +43,7 @@ def test_closed_form_solution(sleigh):
 
 
 def test_sleigh_c_agrees_with_reference(sleigh):
-    ref = Reference(sleigh.model, independent=sleigh.meta["independent"])
-    p = sleigh.parameters()
     rng = np.random.default_rng(3)
-    for _ in range(200):
-        x = sleigh.initial_state({"V0x": rng.normal(), "Omega0z": rng.normal() * 2, "yaw": rng.uniform(-3, 3),
-                                  "x": rng.normal(), "y": rng.normal()})
-        u = np.zeros(sleigh.nin)
-        xd, lam = sleigh.dynamics(x, u, p)
-        assert np.max(np.abs(xd - ref.rhs(x, u))) < 1e-12 * max(1, np.max(np.abs(xd)))
-        assert np.max(np.abs(lam - ref.multipliers(x, u))) < 1e-10
+    states = [(sleigh.initial_state({"V0x": rng.normal(), "Omega0z": rng.normal() * 2, "yaw": rng.uniform(-3, 3),
+                                     "x": rng.normal(), "y": rng.normal()}), np.zeros(sleigh.nin)) for _ in range(200)]
+    assert_agrees_with_reference(sleigh, states, rhs=1e-12, multipliers=1e-10)

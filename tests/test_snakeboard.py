@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
 from .conftest import MODELS, compiled, mmsgen_info
 
 
@@ -52,18 +52,10 @@ def test_energy_and_constraints_over_10_s(board):
 
 def test_c_agrees_with_reference(board):
     """At random states; C^T lambda is compared, the multipliers of the redundant set not being unique."""
-    from mmsgen.reference import quat_to_R
-    ref = Reference(board.model, independent=board.meta["independent"])
     p = board.parameters()
     rng = np.random.default_rng(12)
-    for _ in range(100):
-        x = board.initial_state({"yaw": rng.uniform(-3, 3), "phif": rng.uniform(-1, 1), "phib": rng.uniform(-1, 1),
-                                 "psi": rng.normal(), "V0x": rng.normal(), "psidot": rng.normal(),
-                                 "phifdot": rng.normal(), "phibdot": rng.normal()}, p)
-        u = rng.normal(size=board.nin)
-        xd, lam = board.dynamics(x, u, p)
-        xd_ref = ref.rhs(x, u)
-        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
-        C = ref.constraint_matrix(quat_to_R(x[:4]), x[7:10])
-        f_ref = C.T @ ref.accelerations(x, u)[2]
-        assert np.max(np.abs(C.T @ lam - f_ref)) < 1e-9 * max(1.0, np.max(np.abs(f_ref)))
+    states = [(board.initial_state({"yaw": rng.uniform(-3, 3), "phif": rng.uniform(-1, 1), "phib": rng.uniform(-1, 1),
+                                    "psi": rng.normal(), "V0x": rng.normal(), "psidot": rng.normal(),
+                                    "phifdot": rng.normal(), "phibdot": rng.normal()}, p), rng.normal(size=board.nin))
+              for _ in range(100)]
+    assert_agrees_with_reference(board, states, multipliers=None, forces=1e-9)

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from mmsgen import api
-from mmsgen.reference import Reference
+
+from .agreement import assert_agrees_with_reference
 
 BALL = Path(__file__).parent / "models" / "rolling_ball.yaml"
 
@@ -45,13 +46,9 @@ def test_centre_accelerates_at_five_sevenths_g_sin_slope(ball, spin):
 
 
 def test_c_agrees_with_reference(ball):
-    ref = Reference(ball.model, independent=ball.meta["independent"])
     p = ball.parameters()
     rng = np.random.default_rng(4)
-    for _ in range(100):
-        x = ball.initial_state({"yaw": rng.uniform(-3, 3), "roll": rng.uniform(-3, 3), "pitch": rng.uniform(-1.5, 1.5),
-                                "Omega0x": rng.normal(), "Omega0y": rng.normal(), "Omega0z": rng.normal()}, p)
-        xd, lam = ball.dynamics(x, np.zeros(max(ball.nin, 1)), p)
-        _, _, lam_ref = ref.accelerations(x, np.zeros(ball.nin))
-        assert np.max(np.abs(xd - ref.rhs(x, np.zeros(ball.nin)))) < 1e-11
-        assert np.max(np.abs(lam - lam_ref)) < 1e-10 * max(1.0, np.max(np.abs(lam_ref)))
+    states = [(ball.initial_state({"yaw": rng.uniform(-3, 3), "roll": rng.uniform(-3, 3), "pitch": rng.uniform(-1.5, 1.5),
+                                   "Omega0x": rng.normal(), "Omega0y": rng.normal(), "Omega0z": rng.normal()}, p),
+               np.zeros(ball.nin)) for _ in range(100)]
+    assert_agrees_with_reference(ball, states, rhs=1e-11)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference
 
+from .agreement import assert_agrees_with_reference
 from .conftest import compiled
 from .test_reference import random_states
 
@@ -48,16 +48,7 @@ def test_contact_point_moves_across_the_crown(tyre, roll):
 
 
 def test_c_agrees_with_reference(tyre):
-    ref = Reference(tyre.model, independent=tyre.meta["independent"])
-    p = tyre.parameters()
-    rng = np.random.default_rng(8)
-    for x, u in random_states(tyre, rng, 300):
-        xd, lam = tyre.dynamics(x, u, p)
-        _, _, lam_ref = ref.accelerations(x, u)
-        xd_ref = ref.rhs(x, u)
-        assert np.max(np.abs(xd - xd_ref)) < 1e-10 * max(1.0, np.max(np.abs(xd_ref)))
-        assert np.max(np.abs(lam - lam_ref)) < 1e-10 * max(1.0, np.max(np.abs(lam_ref)))
-        assert np.max(np.abs(tyre.residuals(x, p)[0] - ref.heights(x))) < 1e-12
+    assert_agrees_with_reference(tyre, random_states(tyre, np.random.default_rng(8), 300))
 
 
 def test_energy_and_constraints_over_10_s(tyre):
