@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from . import couplings as coupling_models
+from . import equations as EQ
 from . import spatial as S
 from .contacts import kinematics as contact_models
 
@@ -46,4 +47,4 @@ def multipliers_in_F0(scope, cons: Constraints, kept: list, multipliers: list) -
         local = per_row[k0:k0 + len(k.rows)]
         lambdas += list(S.matvec(k.to_reference, local)) if k.to_reference is not None else local
         k0 += len(k.rows)
-    return [scope.let(f"lambdaF0_{i + 1}", e) for i, e in enumerate(lambdas)]
+    return [scope.let(f"lambdaF0_{i + 1}", e, EQ.MULTIPLIERS) for i, e in enumerate(lambdas)]

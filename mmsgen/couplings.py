@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from . import equations as EQ
 from .contacts.kinematics import ContactKinematics
 
 ROW_SUFFIXES = ("phi",)      # the row's label: <coupling>_phi
@@ -29,8 +30,8 @@ def build(scope, model, coupling, coords, v):
     for k, c in enumerate(model.coordinates):
         d = sp.diff(phi, coords[c])
         if d != 0:
-            row[6 + k] = scope.let(f"{name}_C0_{6 + k}", d)
-    rate = scope.let(f"{name}_vphi", sum(c * vi for c, vi in zip(row, v) if c != 0))
+            row[6 + k] = scope.let(f"{name}_C0_{6 + k}", d, EQ.CONSTRAINT_ROWS)
+    rate = scope.let(f"{name}_vphi", sum(c * vi for c, vi in zip(row, v) if c != 0), EQ.COUPLINGS)
     return ContactKinematics(name=name, rows=[row], row_labels=[f"{name}_{s}" for s in ROW_SUFFIXES],
-                             velocity=[rate], holonomic=[scope.let(f"{name}_phi", phi)], angle=None, angle_name="",
+                             velocity=[rate], holonomic=[scope.let(f"{name}_phi", phi, EQ.COUPLINGS)], angle=None, angle_name="",
                              to_reference=None, point0=None, kind="coupling")

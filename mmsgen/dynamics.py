@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from . import equations as EQ
 from . import layout
 from . import newton_euler as ne
 from . import partition as partition_stage
@@ -203,7 +204,8 @@ def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> li
     directions.update({cp.follower: {coords[cp.follower]: sp.Integer(1)} for cp in model.couplings})
     tags = {fc: fc if fc in FREE_COORDINATES else f"free{layout.joint_index(model.coordinates, fc)}"
             for fc in free_coords}
-    return [[scope.derivative(h, directions[fc], tags[fc]) for fc in free_coords] for h in holonomic]
+    return [[scope.derivative(h, directions[fc], tags[fc], eq=EQ.HOLONOMIC_DERIVATIVES) for fc in free_coords]
+            for h in holonomic]
 
 
 def named_outputs(scope, model, base, cons: Constraints, sy: Symbols) -> tuple[list, list]:
@@ -218,7 +220,7 @@ def named_outputs(scope, model, base, cons: Constraints, sy: Symbols) -> tuple[l
                   [-float(c) for c in model.reference.up]]).T
     Rs = [[sum(sp.Integer(int(G[a][i])) * Re0[a][b] * sp.Integer(int(B[b][j])) for a in range(3) for b in range(3))
            for j in range(3)] for i in range(3)]
-    Rs = [[scope.let(f"Rsae{i}{j}", Rs[i][j]) for j in range(3)] for i in range(3)]
+    Rs = [[scope.let(f"Rsae{i}{j}", Rs[i][j], EQ.ATTITUDE) for j in range(3)] for i in range(3)]
     out_e += [sp.atan2(-Rs[0][1], Rs[1][1]), sp.atan2(Rs[2][1], sp.sqrt(Rs[2][0] ** 2 + Rs[2][2] ** 2)),
               sp.atan2(-Rs[2][0], Rs[2][2])]
     out_q += [Quantity("yaw", "rad", "yaw of the reference body about the vertical, positive turning right"),
@@ -292,9 +294,10 @@ def add_state_jacobians(dyn: Dynamics, sy: Symbols) -> None:
     model, scope = dyn.model, dyn.scope
     state_syms = [sy.state[q.name] for q in dyn.states]
     xdot = dyn.functions["rhs"].outputs[0][2]
-    A = [[scope.derivative(e, {s_: sp.Integer(1)}, f"jx{k}", through_bound=True) for e in xdot]
+    A = [[scope.derivative(e, {s_: sp.Integer(1)}, f"jx{k}", through_bound=True, eq=EQ.STATE_JACOBIANS) for e in xdot]
          for k, s_ in enumerate(state_syms)]
-    Bm = [[scope.derivative(e, {sy.taus[c]: sp.Integer(1)}, f"ju{k}", through_bound=True) for e in xdot]
+    Bm = [[scope.derivative(e, {sy.taus[c]: sp.Integer(1)}, f"ju{k}", through_bound=True, eq=EQ.STATE_JACOBIANS)
+           for e in xdot]
           for k, c in enumerate(model.coordinates)]
     nx, nin = len(state_syms), len(model.coordinates)
     dyn.functions["jacobian"] = Function(
@@ -329,7 +332,7 @@ def fold_default_parameters(dyn: Dynamics) -> None:
 def hoist_parameter_expressions(dyn: Dynamics) -> None:
     """Every parameter-only subexpression gets a definition of its own (hoisted into <prefix>_prepare)."""
     everything = [e for f in dyn.functions.values() for _, _, exprs, _ in f.outputs for e in exprs]
-    rewritten = iter(dyn.scope.hoist_constants(dyn.model.parameter_symbols, everything))
+    rewritten = iter(dyn.scope.hoist_constants(dyn.model.parameter_symbols, everything, EQ.PARAMETERS))
     for f in dyn.functions.values():
         f.outputs = [(arg, size, [next(rewritten) for _ in exprs], qs) for arg, size, exprs, qs in f.outputs]
 

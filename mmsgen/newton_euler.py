@@ -23,6 +23,7 @@ import sympy as sp
 
 from .contacts.kinematics import is_round
 from . import spatial as S
+from . import equations as EQ
 from .symbolic import Scope
 
 
@@ -118,13 +119,11 @@ class BaseFrame:
     lift0: tuple | None = None
 
 
-def ground_axis_in_F0(scope: Scope, Re0, axis_e, name) -> tuple:
+def ground_axis_in_F0(scope: Scope, Re0, axis_e, name, eq=EQ.ORIENTATION) -> tuple:
     """eR0^T axis_e as three symbols defined from the quaternion (their rates follow from Omega0)."""
     out = []
     for k, ax in enumerate("xyz"):
-        s_ = scope._fresh(f"{name}_{ax}")
-        scope.defs[s_] = sp.expand(sum(Re0[i][k] * axis_e[i] for i in range(3)))
-        out.append(s_)
+        out.append(scope.define(f"{name}_{ax}", sp.expand(sum(Re0[i][k] * axis_e[i] for i in range(3))), eq))
     return tuple(out)
 
 
@@ -134,17 +133,17 @@ def base_frame(scope: Scope, model, q: list, pos: list) -> BaseFrame:
     Re0 = S.quat_to_R(q)
     up_e = tuple(model.ground.up)
     sigma = ground_axis_in_F0(scope, Re0, up_e, "up0")
-    height0 = scope.let("height0", S.dot(up_e, pos))
-    qn2 = scope.let("quat_n2", sum(c * c for c in q))
+    height0 = scope.let("height0", S.dot(up_e, pos), EQ.ORIENTATION)
+    qn2 = scope.let("quat_n2", sum(c * c for c in q), EQ.ORIENTATION)
     scope.require_positive(qn2 - sp.Rational(1, 4), "MMS_ERR_STATE", everywhere=True)
     scope.require_positive(4 - qn2, "MMS_ERR_STATE", everywhere=True)
     base = BaseFrame(q, pos, Re0, sigma, height0)
     incline = model.ground.incline
     if incline != 0:      # gravity leans towards the ground's forward axis: its F0 image phi joins sigma
         base.incline = incline
-        base.phi = ground_axis_in_F0(scope, Re0, tuple(model.ground.forward), "fwd0")
-        ca, sa = scope.let("incline_c", sp.cos(incline)), scope.let("incline_s", sp.sin(incline))
-        base.lift0 = tuple(scope.lets("lift0", [ca * sigma[k] - sa * base.phi[k] for k in range(3)], "xyz"))
+        base.phi = ground_axis_in_F0(scope, Re0, tuple(model.ground.forward), "fwd0", EQ.INCLINE)
+        ca, sa = scope.let("incline_c", sp.cos(incline), EQ.INCLINE), scope.let("incline_s", sp.sin(incline), EQ.INCLINE)
+        base.lift0 = tuple(scope.lets("lift0", [ca * sigma[k] - sa * base.phi[k] for k in range(3)], "xyz", EQ.INCLINE))
     return base
 
 
@@ -192,20 +191,21 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
             R = tuple(tuple(row) for row in joint.rotation)
         elif prismatic:        # iR_j = R0, iP_j(r) = P0 + r R0 a: the child slides along a
             R = tuple(tuple(row) for row in joint.rotation)
-            P = scope.lets(f"b{j}_P", S.add(P, S.scale(q[joint.coordinate], S.matvec(R, a))), "xyz")
+            P = scope.lets(f"b{j}_P", S.add(P, S.scale(q[joint.coordinate], S.matvec(R, a))), "xyz",
+                           EQ.JOINT_TRANSLATIONS)
         else:
             r = q[joint.coordinate]
-            cr, sr = scope.let(f"c{j}", sp.cos(r)), scope.let(f"s{j}", sp.sin(r))
+            cr, sr = scope.let(f"c{j}", sp.cos(r), EQ.JOINT_ROTATIONS), scope.let(f"s{j}", sp.sin(r), EQ.JOINT_ROTATIONS)
             R = S.Factors(tuple(tuple(row) for row in joint.rotation), S.axis_rotation(a, cr, sr))
         Rm = R.matrix() if isinstance(R, S.Factors) else R
-        R0 = tuple(scope.lets(f"b{j}_R0{i}", row) for i, row in enumerate(S.matmul(par.R0, Rm)))
+        R0 = tuple(scope.lets(f"b{j}_R0{i}", row, eq=EQ.FRAME_ORIENTATIONS) for i, row in enumerate(S.matmul(par.R0, Rm)))
         # eq. (2): eta_j = Ad eta_i + rdot_j A_j
         Vp, Wp = S.twist_to_child(R, P, par.twist)
-        Vp, Wp = scope.lets(f"b{j}_Vp", Vp, "xyz"), scope.lets(f"b{j}_Wp", Wp, "xyz")
+        Vp, Wp = scope.lets(f"b{j}_Vp", Vp, "xyz", EQ.TWISTS), scope.lets(f"b{j}_Wp", Wp, "xyz", EQ.TWISTS)
         if prismatic:          # eq. (2) with A_j = (a, 0)
-            twist = (scope.lets(f"b{j}_V", S.add(Vp, S.scale(rdot, a)), "xyz"), Wp)
+            twist = (scope.lets(f"b{j}_V", S.add(Vp, S.scale(rdot, a)), "xyz", EQ.TWISTS), Wp)
         else:                  # A_j = (0, a)
-            twist = (Vp, scope.lets(f"b{j}_W", S.add(Wp, S.scale(rdot, a)), "xyz"))
+            twist = (Vp, scope.lets(f"b{j}_W", S.add(Wp, S.scale(rdot, a)), "xyz", EQ.TWISTS))
         frame_twist = (Vp, Wp) if sf else twist
         # eqs. (4)-(5): bias acceleration kappa_j = Ad kappa_i + zeta_j, zeta_j = ad_eta(A_j) rdot
         kv, kw = S.twist_to_child(R, P, par.bias_acc)
@@ -214,7 +214,8 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
         elif not sf:
             zv, zw = S.twist_cross_axis((Vp, Wp), a)
             kv, kw = S.add(kv, S.scale(rdot, zv)), S.add(kw, S.scale(rdot, zw))
-        bias_acc = (scope.lets(f"b{j}_kv", kv, "xyz"), scope.lets(f"b{j}_kw", kw, "xyz"))
+        bias_acc = (scope.lets(f"b{j}_kv", kv, "xyz", EQ.BIAS_ACCELERATIONS),
+                    scope.lets(f"b{j}_kw", kw, "xyz", EQ.BIAS_ACCELERATIONS))
         # Jacobian: J_j = Ad J_i + A_j e_j^T
         J = [[zero] * N for _ in range(6)]
         for c in range(N):
@@ -228,12 +229,12 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
             elif c == col:
                 jw = S.add(jw, a)
             for r in range(3):
-                J[r][c] = scope.let(f"b{j}_J{r}_{c}", jv[r])
-                J[r + 3][c] = scope.let(f"b{j}_J{r + 3}_{c}", jw[r])
-        up = scope.lets(f"b{j}_up", S.rot_t(R, par.up), "xyz")
-        height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P))
-        origin0 = scope.lets(f"b{j}_O0", S.add(par.origin0, S.matvec(par.R0, P)), "xyz")
-        lift = up if lift0 is None else scope.lets(f"b{j}_lift", S.rot_t(R, par.lift), "xyz")
+                J[r][c] = scope.let(f"b{j}_J{r}_{c}", jv[r], EQ.JACOBIANS)
+                J[r + 3][c] = scope.let(f"b{j}_J{r + 3}_{c}", jw[r], EQ.JACOBIANS)
+        up = scope.lets(f"b{j}_up", S.rot_t(R, par.up), "xyz", EQ.FRAMES)
+        height = scope.let(f"b{j}_z", par.height + S.dot(par.up, P), EQ.FRAMES)
+        origin0 = scope.lets(f"b{j}_O0", S.add(par.origin0, S.matvec(par.R0, P)), "xyz", EQ.FRAMES)
+        lift = up if lift0 is None else scope.lets(f"b{j}_lift", S.rot_t(R, par.lift), "xyz", EQ.LIFT)
         states.append(BodyState(j, R, P, R0, twist, frame_twist, bias_acc, J, up, height,
                                 _inertia(scope, j, body), sf, origin0, rdot, lift))
     return states
@@ -270,13 +271,13 @@ def configuration_rates(states, sigma, coords: dict, v: list, Omega0) -> dict:
 
 def _inertia(scope, j, body):
     m, h, I = S.inertia_at_origin(body.mass, body.com, body.inertia)
-    return (m, scope.lets(f"b{j}_h", h, "xyz"), _symmetric(scope, f"b{j}_I", I))
+    return (m, scope.lets(f"b{j}_h", h, "xyz", EQ.INERTIAS), _symmetric(scope, f"b{j}_I", I, EQ.INERTIAS))
 
 
-def _symmetric(scope, name, I):
+def _symmetric(scope, name, I, eq):
     """A symmetric 3x3 matrix as six symbols, I_rc = I_cr: the entries below the diagonal are those
     above it, not the same value computed again in another order."""
-    upper = {(r, c): scope.let(f"{name}{r}{c}", I[r][c]) for r in range(3) for c in range(r, 3)}
+    upper = {(r, c): scope.let(f"{name}{r}{c}", I[r][c], eq) for r in range(3) for c in range(r, 3)}
     return tuple(tuple(upper[min(r, c), max(r, c)] for c in range(3)) for r in range(3))
 
 
@@ -298,7 +299,8 @@ def _rotor_split(scope, model, states):
         i = model.bodies[st.index].parent
         moved = S.inertia_to_parent(st.R, st.P, st.inertia)
         m, h, I = S.inertia_add(carried[i], moved)
-        carried[i] = (m, scope.lets(f"b{i}_{st.index}_h", h, "xyz"), _symmetric(scope, f"b{i}_{st.index}_I", I))
+        carried[i] = (m, scope.lets(f"b{i}_{st.index}_h", h, "xyz", EQ.ROTOR_INERTIAS),
+                      _symmetric(scope, f"b{i}_{st.index}_I", I, EQ.ROTOR_INERTIAS))
         rotors.add(st.index)
     return carried, rotors
 
@@ -309,7 +311,8 @@ def _rotor_wrench(scope, body, st):
     (0, rdot Omega_f x I a) alone. Its axial component is zero, and so is the axial component of
     the inertial wrench of the rigid part: the joint force is a^T M kappa alone (see backward)."""
     Ia = S.matvec(st.inertia[2], tuple(body.joint.axis))
-    return ((sp.Integer(0),) * 3, scope.lets(f"b{st.index}_fw", S.scale(st.rate, S.cross(st.frame_twist[1], Ia)), "xyz"))
+    return ((sp.Integer(0),) * 3, scope.lets(f"b{st.index}_fw", S.scale(st.rate, S.cross(st.frame_twist[1], Ia)), "xyz",
+                                            EQ.BODY_WRENCHES))
 
 
 def joint_component(joint, wrench):
@@ -335,7 +338,8 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
             fin = S.bias_wrench_inertial(carried[st.index], st.frame_twist, st.twist)
             fa = S.inertia_times_twist(carried[st.index], st.bias_acc)
             w = (S.add(fin[0], fa[0]), S.add(fin[1], fa[1]))
-        wrench.append((scope.lets(f"b{st.index}_fv", w[0], "xyz"), scope.lets(f"b{st.index}_fw", w[1], "xyz")))
+        wrench.append((scope.lets(f"b{st.index}_fv", w[0], "xyz", EQ.BODY_WRENCHES),
+                       scope.lets(f"b{st.index}_fw", w[1], "xyz", EQ.BODY_WRENCHES)))
     M = [[sp.Integer(0)] * N for _ in range(N)]
     F = [sp.Integer(0)] * N
     for j in range(n - 1, 0, -1):
@@ -349,32 +353,35 @@ def backward(scope: Scope, model, states: list[BodyState]) -> FreeDynamics:
         qj = wrench[j] if j not in rotors else S.inertia_times_twist(st.inertia, st.bias_acc)
         # and the weight of the subtree: its composite inertia times the upward acceleration
         weight = S.inertia_times_twist(comp[j], (st.lift, (0, 0, 0)))
-        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj) + model.gravity * joint_component(body.joint, weight))
+        F[col] = scope.let(f"Q{j}", joint_component(body.joint, qj) + model.gravity * joint_component(body.joint, weight),
+                           EQ.COMPOSITE_WRENCHES)
         # column of M for joint j: the subtree's wrench for a unit joint acceleration, carried up
         if body.joint.type == "prismatic":    # M+ (a, 0) = (m a, h x a)
             w = (S.scale(m, a), S.cross(h, a))
         else:                                 # M+ (0, a) = (a x h, I a)
             w = (S.cross(a, h), S.matvec(I, a))
-        M[col][col] = scope.let(f"M{col}_{col}", joint_component(body.joint, w))
+        M[col][col] = scope.let(f"M{col}_{col}", joint_component(body.joint, w), EQ.INERTIA_COLUMNS)
         k = j
         while k != 0:
             stk = states[k]
             w = S.wrench_to_parent(stk.R, stk.P, w)
-            w = (scope.lets(f"w{j}_{model.bodies[k].parent}v", w[0], "xyz"),
-                 scope.lets(f"w{j}_{model.bodies[k].parent}w", w[1], "xyz"))
+            w = (scope.lets(f"w{j}_{model.bodies[k].parent}v", w[0], "xyz", EQ.INERTIA_COLUMNS),
+                 scope.lets(f"w{j}_{model.bodies[k].parent}w", w[1], "xyz", EQ.INERTIA_COLUMNS))
             k = model.bodies[k].parent
             if k != 0:
                 ck = 6 + k - 1
-                M[ck][col] = M[col][ck] = scope.let(f"M{ck}_{col}", joint_component(model.bodies[k].joint, w))
+                M[ck][col] = M[col][ck] = scope.let(f"M{ck}_{col}", joint_component(model.bodies[k].joint, w),
+                                                    EQ.INERTIA_COLUMNS)
         for r in range(6):
             M[r][col] = M[col][r] = (w[0] + w[1])[r]
         # accumulate into the parent: composite inertia and bias wrench
         ci = S.inertia_to_parent(st.R, st.P, comp[j])
         ci = S.inertia_add(comp[i], ci)
-        comp[i] = (ci[0], scope.lets(f"c{i}_{j}_h", ci[1], "xyz"), _symmetric(scope, f"c{i}_{j}_I", ci[2]))
+        comp[i] = (ci[0], scope.lets(f"c{i}_{j}_h", ci[1], "xyz", EQ.COMPOSITE_INERTIAS),
+                   _symmetric(scope, f"c{i}_{j}_I", ci[2], EQ.COMPOSITE_INERTIAS))
         wp = S.wrench_to_parent(st.R, st.P, wrench[j])
-        wrench[i] = (scope.lets(f"c{i}_{j}_fv", S.add(wrench[i][0], wp[0]), "xyz"),
-                     scope.lets(f"c{i}_{j}_fw", S.add(wrench[i][1], wp[1]), "xyz"))
+        wrench[i] = (scope.lets(f"c{i}_{j}_fv", S.add(wrench[i][0], wp[0]), "xyz", EQ.COMPOSITE_WRENCHES),
+                     scope.lets(f"c{i}_{j}_fw", S.add(wrench[i][1], wp[1]), "xyz", EQ.COMPOSITE_WRENCHES))
     m, h, I = comp[0]
     hh = S.hat(h)
     for r in range(3):
@@ -416,4 +423,4 @@ def energy(scope: Scope, model, states, g, height0, incline=None, coords=None):
         V = sp.cos(alpha) * V - sp.sin(alpha) * g * Vf
     if coords is not None:
         V = V + spring_energy(model, coords)
-    return scope.let("T", T), scope.let("V", V)
+    return scope.let("T", T, EQ.ENERGY), scope.let("V", V, EQ.ENERGY)

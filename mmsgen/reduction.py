@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from . import equations as EQ
 from . import spatial as S
 from .symbolic import Scope
 from .tolerances import TOL_PIVOT2
@@ -85,7 +86,7 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
     return order_r, order_c
 
 
-def lu_factor(scope: Scope, C, rows, cols, name="lu") -> LU:
+def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU) -> LU:
     m = len(rows)
     a = [[C[rows[i]][cols[j]] for j in range(m)] for i in range(m)]
     L = [[sp.Integer(1 if i == j else 0) for j in range(m)] for i in range(m)]
@@ -96,18 +97,18 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu") -> LU:
             raise ValueError("structurally zero pivot in the dependent constraint block")
         if not piv.is_number:           # a constant pivot (a unit coefficient) is never singular
             scope.require_positive(piv * piv - TOL_PIVOT2, "MMS_ERR_SINGULAR")
-        inv.append(scope.let(f"{name}_inv{k}", 1 / piv))
+        inv.append(scope.let(f"{name}_inv{k}", 1 / piv, eq))
         for i in range(k + 1, m):
             if a[i][k] == 0:
                 continue
-            L[i][k] = scope.let(f"{name}_L{i}_{k}", a[i][k] * inv[k])
+            L[i][k] = scope.let(f"{name}_L{i}_{k}", a[i][k] * inv[k], eq)
             for j in range(k + 1, m):
                 if a[k][j] == 0:
                     continue
                 if _cancels(a[i][j], a[i][k] * a[k][j], piv):
                     a[i][j] = sp.Integer(0)     # the rows are proportional there: no fill
                 else:
-                    a[i][j] = scope.let(f"{name}_a{i}_{j}_{k}", a[i][j] - L[i][k] * a[k][j])
+                    a[i][j] = scope.let(f"{name}_a{i}_{j}_{k}", a[i][j] - L[i][k] * a[k][j], eq)
             a[i][k] = sp.Integer(0)
     U = [[a[i][j] if j >= i else sp.Integer(0) for j in range(m)] for i in range(m)]
     return LU(list(rows), list(cols), L, U, inv)
@@ -136,40 +137,40 @@ def _divide_out(lu: LU, i, rhs, known):
     return rest * lu.inv[i] - sum((q * z for (_, z), q in zip(known, ratio) if q is not None), sp.Integer(0))
 
 
-def lu_solve(scope: Scope, lu: LU, b, name) -> list:
+def lu_solve(scope: Scope, lu: LU, b, name, eq=None) -> list:
     """x with C_D x = b."""
     m = len(lu.rows)
     y = []
     for i in range(m):
         s = b[lu.rows[i]] - sum((lu.L[i][k] * y[k] for k in range(i) if lu.L[i][k] != 0), sp.Integer(0))
-        y.append(scope.let(f"{name}_y{i}", s))
+        y.append(scope.let(f"{name}_y{i}", s, eq))
     z = [sp.Integer(0)] * m
     for i in reversed(range(m)):
-        z[i] = scope.let(f"{name}_z{i}", _divide_out(lu, i, y[i], [(lu.U[i][k], z[k]) for k in range(i + 1, m)]))
+        z[i] = scope.let(f"{name}_z{i}", _divide_out(lu, i, y[i], [(lu.U[i][k], z[k]) for k in range(i + 1, m)]), eq)
     x = [sp.Integer(0)] * m
     for i in range(m):
         x[lu.cols[i]] = z[i]
     return x
 
 
-def lu_solve_transpose(scope: Scope, lu: LU, c, name) -> list:
+def lu_solve_transpose(scope: Scope, lu: LU, c, name, eq=None) -> list:
     """z with C_D^T z = c (for the multipliers)."""
     m = len(lu.rows)
     cp = [c[lu.cols[i]] for i in range(m)]
     w = [sp.Integer(0)] * m
     for i in range(m):       # U^T w = cp
-        w[i] = scope.let(f"{name}_w{i}", _divide_out(lu, i, cp[i], [(lu.U[k][i], w[k]) for k in range(i)]))
+        w[i] = scope.let(f"{name}_w{i}", _divide_out(lu, i, cp[i], [(lu.U[k][i], w[k]) for k in range(i)]), eq)
     u = [sp.Integer(0)] * m
     for i in reversed(range(m)):   # L^T u = w
         s = w[i] - sum((lu.L[k][i] * u[k] for k in range(i + 1, m) if lu.L[k][i] != 0), sp.Integer(0))
-        u[i] = scope.let(f"{name}_u{i}", s)
+        u[i] = scope.let(f"{name}_u{i}", s, eq)
     z = [sp.Integer(0)] * m
     for i in range(m):
         z[lu.rows[i]] = u[i]
     return z
 
 
-def ldlt_solve(scope: Scope, A, b, name) -> list:
+def ldlt_solve(scope: Scope, A, b, name, eq=None) -> list:
     """x with A x = b for a symmetric positive definite A (the reduced inertia of eq. 15)."""
     p = len(A)
     L = [[sp.Integer(0)] * p for _ in range(p)]
@@ -177,19 +178,20 @@ def ldlt_solve(scope: Scope, A, b, name) -> list:
     D, Dinv = [], []
     for j in range(p):
         dj = A[j][j] - sum((E[j][k] * L[j][k] for k in range(j)), sp.Integer(0))
-        D.append(scope.let(f"{name}_D{j}", dj))
+        D.append(scope.let(f"{name}_D{j}", dj, eq))
         scope.require_positive(D[j], "MMS_ERR_MASS")
-        Dinv.append(scope.let(f"{name}_Dinv{j}", 1 / D[j]))
+        Dinv.append(scope.let(f"{name}_Dinv{j}", 1 / D[j], eq))
         for i in range(j + 1, p):
-            E[i][j] = scope.let(f"{name}_E{i}_{j}", A[i][j] - sum((E[i][k] * L[j][k] for k in range(j)), sp.Integer(0)))
-            L[i][j] = scope.let(f"{name}_L{i}_{j}", E[i][j] * Dinv[j])
+            E[i][j] = scope.let(f"{name}_E{i}_{j}", A[i][j] - sum((E[i][k] * L[j][k] for k in range(j)), sp.Integer(0)),
+                                eq)
+            L[i][j] = scope.let(f"{name}_L{i}_{j}", E[i][j] * Dinv[j], eq)
     y = []
     for i in range(p):
-        y.append(scope.let(f"{name}_y{i}", b[i] - sum((L[i][k] * y[k] for k in range(i)), sp.Integer(0))))
+        y.append(scope.let(f"{name}_y{i}", b[i] - sum((L[i][k] * y[k] for k in range(i)), sp.Integer(0)), eq))
     x = [sp.Integer(0)] * p
     for i in reversed(range(p)):
         s = y[i] * Dinv[i] - sum((L[k][i] * x[k] for k in range(i + 1, p)), sp.Integer(0))
-        x[i] = scope.let(f"{name}_x{i}", s)
+        x[i] = scope.let(f"{name}_x{i}", s, eq)
     return x
 
 
@@ -208,10 +210,10 @@ def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
         col = [-C[r][ic] for r in range(m)]
         if all(x == 0 for x in col):
             continue
-        x = lu_solve(scope, lu, col, f"H{c}")
+        x = lu_solve(scope, lu, col, f"H{c}", EQ.KERNEL)
         for r in range(m):
             D[r][c] = x[r]
-    vD = [scope.let(f"vD{r}", sum((D[r][c] * v_ind[c] for c in range(p)), sp.Integer(0))) for r in range(m)]
+    vD = [scope.let(f"vD{r}", sum((D[r][c] * v_ind[c] for c in range(p)), sp.Integer(0)), EQ.KERNEL) for r in range(m)]
     return D, vD
 
 
@@ -219,34 +221,35 @@ def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu:
     """Eqs. (12)-(16) and the multipliers of (9): (nu_dot, lambda)."""
     N, m, p = len(M), len(dependent), len(independent)
     # Hdot nu = [0; e], e = -C_D^{-1} Cdot v   (eq. 12 with the contact point moving on the rim)
-    e = lu_solve(scope, lu, [-x for x in Cdot_v], "Hd")
+    e = lu_solve(scope, lu, [-x for x in Cdot_v], "Hd", EQ.HDOT)
     # X = M H (N x p), g = F - tau (N)
     X = [[scope.let(f"MH{r}_{c}", M[r][independent[c]] + sum((M[r][dependent[k]] * D[k][c] for k in range(m)
-                                                             if D[k][c] != 0), sp.Integer(0)))
+                                                             if D[k][c] != 0), sp.Integer(0)), EQ.MH)
           for c in range(p)] for r in range(N)]
-    g = [scope.let(f"g{r}", F[r] - tau[r]) for r in range(N)]
+    g = [scope.let(f"g{r}", F[r] - tau[r], EQ.MH) for r in range(N)]
     # eqs. (15), (16): H^T M H and H^T (g + M Hdot nu)
     Mr = [[None] * p for _ in range(p)]
     for a in range(p):
         for b in range(a, p):
             val = X[independent[a]][b] + sum((D[k][a] * X[dependent[k]][b] for k in range(m) if D[k][a] != 0),
                                              sp.Integer(0))
-            Mr[a][b] = Mr[b][a] = scope.let(f"Mr{a}_{b}", val)
+            Mr[a][b] = Mr[b][a] = scope.let(f"Mr{a}_{b}", val, EQ.PROJECTION)
     # H^T M Hdot nu = (M H)^T [0; e]: the columns of M H already formed, not M times e again
     fr = [scope.let(f"fr{a}", g[independent[a]] + sum((D[k][a] * g[dependent[k]] for k in range(m) if D[k][a] != 0),
                                                        sp.Integer(0))
-                    + sum((X[dependent[k]][a] * e[k] for k in range(m)), sp.Integer(0))) for a in range(p)]
-    nu_dot = ldlt_solve(scope, Mr, [-x for x in fr], "nud")   # eq. (13)
+                    + sum((X[dependent[k]][a] * e[k] for k in range(m)), sp.Integer(0)), EQ.PROJECTION) for a in range(p)]
+    nu_dot = ldlt_solve(scope, Mr, [-x for x in fr], "nud", EQ.REDUCED)   # eq. (13)
     acc = [sp.Integer(0)] * N
     for a in range(p):
         acc[independent[a]] = nu_dot[a]
     for k in range(m):
-        acc[dependent[k]] = scope.let(f"aD{k}", e[k] + sum((D[k][a] * nu_dot[a] for a in range(p)), sp.Integer(0)))
+        acc[dependent[k]] = scope.let(f"aD{k}", e[k] + sum((D[k][a] * nu_dot[a] for a in range(p)), sp.Integer(0)),
+                                      EQ.MULTIPLIERS)
     # multipliers: (M a + g - M Hdot nu)_D = (M a + F - tau)_D = C_D^T lambda
     res = [scope.let(f"res{k}", sum((M[r][c] * acc[c] for c in range(N) if M[r][c] != 0), sp.Integer(0))
-                     + F[r] - tau[r]) for k, r in enumerate(dependent)]
-    lam = lu_solve_transpose(scope, lu, res, "lam")
-    return nu_dot, [scope.let(f"lambda{k + 1}", x) for k, x in enumerate(lam)]
+                     + F[r] - tau[r], EQ.MULTIPLIERS) for k, r in enumerate(dependent)]
+    lam = lu_solve_transpose(scope, lu, res, "lam", EQ.MULTIPLIERS)
+    return nu_dot, [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS) for k, x in enumerate(lam)]
 
 
 def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols: list, seeds: dict,
@@ -260,8 +263,8 @@ def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols:
     lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots)
     D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
     for placeholder, value in zip(dependent_symbols, vD):
-        scope.bind(placeholder, value)
-    Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t") for i in part.kept]
+        scope.bind(placeholder, value, EQ.DEPENDENT_VELOCITIES)
+    Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
     nu_dot, multipliers = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
     return Reduced(nu_dot, multipliers)
 
@@ -269,7 +272,7 @@ def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols:
 def reconstruction(scope: Scope, base, Omega0, v: list, nu_dot: list) -> list:
     """The state derivative: eq. (14) on SE(3), quaternion rate q (0, Omega0)/2 and position rate
     eR0 V0, then the joint rates and the reduced accelerations."""
-    half = scope.lets("half_Omega0", [w / 2 for w in Omega0], "xyz")   # exact: halving rounds nothing
+    half = scope.lets("half_Omega0", [w / 2 for w in Omega0], "xyz", EQ.RECONSTRUCTION)   # exact: halving rounds nothing
     qdot = list(S.quat_mul(base.q, [0] + list(half)))
     posdot = S.matvec(base.Re0, v[0:3])
     return qdot + list(posdot) + v[6:] + nu_dot

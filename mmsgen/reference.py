@@ -48,30 +48,24 @@ def adjoint(R, P):
     return Ad
 
 
+def _left(q) -> np.ndarray:
+    """The matrix of p -> q p (Hamilton product, quaternions as (w, x, y, z))."""
+    w, x, y, z = q
+    return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+
+
 def quat_to_R(q):
     """The rotation of a quaternion (normalised first), as a numpy array: the matrix of
-    v -> q v q* written as q's left and right multiplication matrices."""
-    w, x, y, z = np.asarray(q, float) / math.sqrt(float(np.dot(q, q)))
-    left = np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])      # q p
-    right = np.array([[w, x, y, z], [-x, w, -z, y], [-y, z, w, -x], [-z, -y, x, w]])     # p q*
-    return (left @ right)[1:, 1:]
+    v -> q v q*, i.e. q's left multiplication after q*'s right multiplication."""
+    q = np.asarray(q, float) / math.sqrt(float(np.dot(q, q)))
+    w, x, y, z = q
+    right_conj = np.array([[w, x, y, z], [-x, w, -z, y], [-y, z, w, -x], [-z, -y, x, w]])     # p -> p q*
+    return (_left(q) @ right_conj)[1:, 1:]
 
 
 def quat_mul(a, b):
-    """Hamilton product of quaternions (w, x, y, z), or of stacks of them along the last axis."""
-    a, b = np.asarray(a), np.asarray(b)
-    w1, x1, y1, z1 = (a[..., i] for i in range(4))
-    w2, x2, y2, z2 = (b[..., i] for i in range(4))
-    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=-1)
-
-
-class CouplingError(ValueError):
-    """A coupling that cannot be solved for its follower at a configuration (``index``: which)."""
-
-    def __init__(self, index: int, what: str):
-        super().__init__(what)
-        self.index = index
+    """Hamilton product a b, as a's left-multiplication matrix applied to b."""
+    return _left(np.asarray(a)) @ np.asarray(b)
 
 
 class Reference:
@@ -208,29 +202,6 @@ class Reference:
 
     def coupling_residuals(self, r):
         return np.array([phi(r) for phi, _, _ in self.couplings], dtype=np.result_type(r, float))
-
-    def onto_couplings(self, r, iterations=30):
-        """r with each coupling's follower solved (Newton) so that every phi(r) = 0; a
-        CouplingError names the first coupling that is undefined or cannot be solved there."""
-        r = np.array(r, dtype=float)
-        if not self.couplings:
-            return r
-        idx = [k for _, _, k in self.couplings]
-        for _ in range(iterations):
-            h = self.coupling_residuals(r)
-            if not np.all(np.isfinite(h)):
-                raise CouplingError(int(np.flatnonzero(~np.isfinite(h))[0]), "is not defined")
-            if np.max(np.abs(h)) < 1e-15:
-                return r
-            J = np.array([np.asarray(grad(r), dtype=float) for _, grad, _ in self.couplings])[:, idx]
-            bad = np.flatnonzero(~np.all(np.isfinite(J), axis=1))
-            if len(bad):
-                raise CouplingError(int(bad[0]), "has no finite derivative")
-            try:
-                r[idx] -= np.linalg.solve(J, h)
-            except np.linalg.LinAlgError:
-                raise CouplingError(int(np.argmin(np.abs(np.diag(J)))), "does not vary with its follower") from None
-        raise CouplingError(int(np.argmax(np.abs(self.coupling_residuals(r)))), "cannot be solved for its follower")
 
     # -- state handling -----------------------------------------------------------------------------
     def split_state(self, x):

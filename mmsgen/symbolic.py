@@ -57,6 +57,7 @@ class Scope:
         self.opaque: set[sp.Symbol] = set()       # bound values that derivatives must not enter
         self.checks: list[tuple[sp.Expr, str]] = []  # (quantity that must be > 0, status name)
         self.global_checks: list[sp.Expr] = []        # checked by every function
+        self.equations: dict[sp.Symbol, object] = {}  # the equation tag of each definition (mmsgen.equations)
         self._names: set[str] = set()
         self._memo: dict[tuple, sp.Expr] = {}
         self._counter = itertools.count()
@@ -74,24 +75,33 @@ class Scope:
         """Names used by inputs, so that no intermediate takes them."""
         self._names.update(names)
 
-    def let(self, name: str, expr) -> sp.Expr:
-        """Name ``expr`` as a new intermediate, unless it is a number, a symbol or its negative."""
+    def let(self, name: str, expr, eq=None) -> sp.Expr:
+        """Name ``expr`` as a new intermediate, unless it is a number, a symbol or its negative;
+        ``eq`` is the equation it implements (a tag of :mod:`mmsgen.equations`)."""
         expr = sp.sympify(expr)
         if _is_trivial(expr):
             return expr
+        return self.define(name, expr, eq)
+
+    def define(self, name: str, expr, eq=None) -> sp.Symbol:
+        """Name ``expr`` as a new intermediate, whatever it is."""
         sym = self._fresh(name)
-        self.defs[sym] = expr
+        self.defs[sym] = sp.sympify(expr)
+        if eq is not None:
+            self.equations[sym] = eq
         return sym
 
-    def lets(self, name: str, exprs, suffixes=None):
+    def lets(self, name: str, exprs, suffixes=None, eq=None):
         suffixes = suffixes or [str(i) for i in range(len(exprs))]
-        return tuple(self.let(f"{name}{s}", e) for s, e in zip(suffixes, exprs))
+        return tuple(self.let(f"{name}{s}", e, eq) for s, e in zip(suffixes, exprs))
 
-    def bind(self, sym: sp.Symbol, expr) -> None:
+    def bind(self, sym: sp.Symbol, expr, eq=None) -> None:
         """Give a placeholder symbol its value; derivatives treat it as a constant leaf."""
         self.defs[sym] = sp.sympify(expr)
         self.opaque.add(sym)
         self._names.add(sym.name)
+        if eq is not None:
+            self.equations[sym] = eq
 
     def require_positive(self, expr, status: str, everywhere: bool = False) -> None:
         """The generated code returns ``status`` unless ``expr > 0`` (a guarded division).
@@ -108,21 +118,22 @@ class Scope:
             self.global_checks.append(expr)
 
     # -- derivatives ---------------------------------------------------------------------------------
-    def derivative(self, expr, seeds: dict, tag: str, through_bound: bool = False) -> sp.Expr:
+    def derivative(self, expr, seeds: dict, tag: str, through_bound: bool = False, eq=None) -> sp.Expr:
         """Directional derivative of ``expr``: leaves move with ``seeds`` (symbol -> rate).
 
-        Intermediates are differentiated through their definitions (memoised under ``tag``),
-        opaque symbols and unseeded leaves are constants.
+        Intermediates are differentiated through their definitions (memoised under ``tag``; the
+        derivatives are named d<tag>_<name> and implement ``eq``), opaque symbols and unseeded
+        leaves are constants.
         """
         expr = sp.sympify(expr)
         total = sp.Integer(0)
         for s in sorted(expr.free_symbols, key=lambda s: s.name):
-            ds = self._rate(s, seeds, tag, through_bound)
+            ds = self._rate(s, seeds, tag, through_bound, eq)
             if ds != 0:
                 total += sp.diff(expr, s) * ds
         return total
 
-    def _rate(self, s, seeds, tag, through_bound=False):
+    def _rate(self, s, seeds, tag, through_bound=False, eq=None):
         """``through_bound``: differentiate bound placeholders through their values too (a full
         Jacobian), instead of freezing them (the time derivative of C v with v held)."""
         if s in seeds:
@@ -131,7 +142,8 @@ class Scope:
             return sp.Integer(0)
         key = (tag, s)
         if key not in self._memo:
-            self._memo[key] = self.let(f"d{tag}_{s.name}", self.derivative(self.defs[s], seeds, tag, through_bound))
+            self._memo[key] = self.let(f"d{tag}_{s.name}", self.derivative(self.defs[s], seeds, tag, through_bound, eq),
+                                       eq)
         return self._memo[key]
 
     # -- programs -------------------------------------------------------------------------------------
@@ -143,7 +155,7 @@ class Scope:
                 out.add(s)
         return out
 
-    def hoist_constants(self, constants, outputs):
+    def hoist_constants(self, constants, outputs, eq=None):
         """Give every maximal constant subexpression (free symbols all ``constants`` or constant
         definitions) inside a non-constant definition or output a definition of its own, so that
         it can be evaluated once per parameter set; the constant factors of a product or terms of a
@@ -160,7 +172,7 @@ class Scope:
             if _is_trivial(e) or e.is_Atom:
                 return e
             if e not in memo:
-                sym = self.let("pc", e)
+                sym = self.let("pc", e, eq)
                 memo[e] = sym
                 if isinstance(sym, sp.Symbol) and sym in self.defs:
                     const.add(sym)

@@ -149,7 +149,7 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t p_I3xx = p[BICYCLE_PAPER_P_I3XX];
     const real_t p_I3zz = p[BICYCLE_PAPER_P_I3ZZ];
     const real_t t3 = BICYCLE_PAPER_COS(p_theta);
-    /* joint rotations iR_j(r_j) (eq. 1) */
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t3;
     const real_t t4 = BICYCLE_PAPER_SIN(p_theta);
     const real_t t5 = -t4;
@@ -862,6 +862,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t H0_z0 = -H0_z4 - lu_inv0;
     const real_t vD5 = H0_z0*x_V0y - t17;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -879,9 +880,13 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
     const real_t b1_Wpy = c1*v_Omega0z - s1*t22;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b1_Vpy*x_r1dot;
@@ -1205,6 +1210,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
     const real_t t12 = c1*pc;
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R000 = t12;
     const real_t t13 = pc_0*s1;
     const real_t b1_R001 = t13;
@@ -1339,6 +1345,7 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t H0_z0 = -H0_z4 - lu_inv0;
     const real_t vD5 = H0_z0*x_V0y - t17;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -1356,9 +1363,13 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     const real_t b1_Wpy = c1*v_Omega0z - s1*t22;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b1_Vpy*x_r1dot;
@@ -1769,6 +1780,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t H0_z0 = -H0_z4 - lu_inv0;
     const real_t vD5 = H0_z0*x_V0y - t7;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -1788,9 +1800,13 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_m0 + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_m0*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_m0*v_V0z);
@@ -1957,6 +1973,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
     const real_t H0_z0 = -H0_z4 - lu_inv0;
     const real_t vD5 = H0_z0*x_V0y - t7;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -1976,9 +1993,13 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* contact point velocities and heights */
     const real_t front_vPx = b2_Vpx - b2_Wz*front_Py;
@@ -2168,6 +2189,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
     const real_t t12 = c1*pc;
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R000 = t12;
     const real_t t13 = pc_0*s1;
     const real_t b1_R001 = t13;
@@ -2282,6 +2304,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;

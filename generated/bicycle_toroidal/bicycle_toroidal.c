@@ -153,7 +153,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t p_crR = p[BICYCLE_TOROIDAL_P_CRR];
     const real_t p_crF = p[BICYCLE_TOROIDAL_P_CRF];
     const real_t t4 = BICYCLE_TOROIDAL_COS(p_lambda);
-    /* joint rotations iR_j(r_j) (eq. 1) */
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t4;
     const real_t t5 = BICYCLE_TOROIDAL_SIN(p_lambda);
     const real_t t6 = -t5;
@@ -897,6 +897,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -914,9 +915,13 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b1_Vpy*x_r1dot;
@@ -1250,6 +1255,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
     const real_t t12 = c1*pc;
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R000 = t12;
     const real_t t13 = pc_0*s1;
     const real_t b1_R001 = t13;
@@ -1392,6 +1398,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -1409,9 +1416,13 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
     const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b1_Vpy*x_r1dot;
@@ -1841,6 +1852,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -1860,9 +1872,13 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* energy */
     const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
@@ -2041,6 +2057,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
     const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -2060,9 +2077,13 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r2dot = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = b1_Wpy + v_r2dot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_r3dot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0z + v_r3dot;
     /* contact point velocities and heights */
     const real_t front_vPx = b1_Wpx*front_Pz + b2_Vpx - b2_Wz*front_Py;
@@ -2264,6 +2285,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
     const real_t t12 = c1*pc;
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R000 = t12;
     const real_t t13 = pc_0*s1;
     const real_t b1_R001 = t13;
@@ -2391,6 +2413,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;

@@ -674,23 +674,30 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
     const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0z = vD4;
     const real_t t19 = v_Omega0z*p_wb + v_V0y;
     const real_t t20 = p_d*v_Omega0z;
     const real_t t21 = x_V0x - t20;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpx = c3*t21 + s3*t19;
     const real_t b3_Vpy = c3*t19 - s3*t21;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t t22 = p_d*v_Omega0x;
     const real_t t23 = v_Omega0y*p_wb;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpz = t22 - t23 + v_V0z;
     const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
     const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
@@ -701,11 +708,17 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t b4_Vpz = -t22 - t23 + v_V0z;
     const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
     const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_dFRdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0z + v_dFRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Wz = b3_Wpy + v_rFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD9;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b6_Wz = b4_Wpy + v_rFRdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b3_kvx = b3_Vpy*x_dFLdot;
@@ -1195,23 +1208,30 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
     const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0z = vD4;
     const real_t t19 = v_Omega0z*p_wb + v_V0y;
     const real_t t20 = p_d*v_Omega0z;
     const real_t t21 = x_V0x - t20;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpx = c3*t21 + s3*t19;
     const real_t b3_Vpy = c3*t19 - s3*t21;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t t22 = p_d*v_Omega0x;
     const real_t t23 = v_Omega0y*p_wb;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpz = t22 - t23 + v_V0z;
     const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
     const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
@@ -1222,11 +1242,17 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t b4_Vpz = -t22 - t23 + v_V0z;
     const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
     const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_dFRdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0z + v_dFRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Wz = b3_Wpy + v_rFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD9;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b6_Wz = b4_Wpy + v_rFRdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b3_kvx = b3_Vpy*x_dFLdot;
@@ -1728,27 +1754,36 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
     const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0z = vD4;
     const real_t t9 = p_d*v_Omega0z;
     const real_t t10 = x_V0x - t9;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = t10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t t11 = p_d*v_Omega0x;
     const real_t t12 = t11 + v_V0z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpy = -t12;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
     const real_t t15 = x_V0x + t9;
     const real_t b2_Vpx = t15;
     const real_t t16 = t11 - v_V0z;
     const real_t b2_Vpy = t16;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t t17 = v_Omega0z*p_wb + v_V0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpx = c3*t10 + s3*t17;
     const real_t b3_Vpy = c3*t17 - s3*t10;
     const real_t t18 = v_Omega0y*p_wb;
@@ -1761,11 +1796,17 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t b4_Vpz = -t16 - t18;
     const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
     const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_dFRdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0z + v_dFRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Wz = b3_Wpy + v_rFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD9;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b6_Wz = b4_Wpy + v_rFRdot;
     const real_t t22 = (b3_Vpx*b3_Vpx);
     const real_t t23 = (b3_Vpy*b3_Vpy);
@@ -1963,27 +2004,36 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
     const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0z = vD4;
     const real_t t9 = p_d*v_Omega0z;
     const real_t t10 = x_V0x - t9;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = t10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t t11 = p_d*v_Omega0x;
     const real_t t12 = t11 + v_V0z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpy = -t12;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
     const real_t t15 = x_V0x + t9;
     const real_t b2_Vpx = t15;
     const real_t t16 = t11 - v_V0z;
     const real_t b2_Vpy = t16;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t t17 = v_Omega0z*p_wb + v_V0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpx = c3*t10 + s3*t17;
     const real_t b3_Vpy = c3*t17 - s3*t10;
     const real_t t18 = v_Omega0y*p_wb;
@@ -1996,11 +2046,17 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t b4_Vpz = -t16 - t18;
     const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
     const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_dFRdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0z + v_dFRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Wz = b3_Wpy + v_rFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD9;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b6_Wz = b4_Wpy + v_rFRdot;
     /* contact point velocities and heights */
     const real_t rl_vPx = b1_Vpx - b1_Wz*rl_Py;
@@ -2460,6 +2516,7 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t Rsae20 = t2;
     const real_t Rsae21 = t5;
     const real_t Rsae22 = t10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;

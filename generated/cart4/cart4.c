@@ -264,6 +264,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_46 = t0;
     const real_t pc_47 = (0.5)*p_kp;
     const real_t pc_48 = -p_g*t1;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t incline_c = t0;
     const real_t incline_s = t1;
     const real_t out0_ = p_mc;  /* mc */
@@ -559,6 +560,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t s5 = CART4_SIN(x_rp);
     const real_t t12 = 2*t11;
     const real_t t13 = -t12 - t9;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = t13;
     const real_t t16 = x_quat_x*t4 + t1;
     const real_t fwd0_z = t16;
@@ -678,24 +680,35 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t vD0 = H0_z1*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
     const real_t vD4 = H0_z3*x_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0y + v_rFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t t21 = x_V0x + v_Omega0y*p_zp;
     const real_t t22 = v_Omega0y*p_xp - v_V0z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Vpx = c5*t21 + s5*t22;
     const real_t b5_Vpy = c5*t22 - s5*t21;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Vpz = -v_Omega0x*p_zp + v_Omega0z*p_xp + v_V0y;
     const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
     const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
@@ -811,6 +824,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
@@ -998,6 +1012,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t s5 = CART4_SIN(x_rp);
     const real_t t12 = 2*t11;
     const real_t t13 = -t12 - t9;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = t13;
     const real_t t16 = x_quat_x*t4 + t1;
     const real_t fwd0_z = t16;
@@ -1117,24 +1132,35 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t vD0 = H0_z1*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
     const real_t vD4 = H0_z3*x_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0y + v_rFLdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t t21 = x_V0x + v_Omega0y*p_zp;
     const real_t t22 = v_Omega0y*p_xp - v_V0z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Vpx = c5*t21 + s5*t22;
     const real_t b5_Vpy = c5*t22 - s5*t21;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0z = vD4;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b5_Vpz = -v_Omega0x*p_zp + v_Omega0z*p_xp + v_V0y;
     const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
     const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
@@ -1250,6 +1276,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
@@ -1547,37 +1574,50 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t vD7 = H0_z5*x_V0x;
     const real_t H0_z0 = -H0_z7 + lu_inv0*(-t14 - 1);
     const real_t vD8 = H0_z0*x_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0z = vD4;
     const real_t t10 = p_d*v_Omega0z;
     const real_t t11 = x_V0x - t10;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = t11;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t t12 = p_d*v_Omega0x;
     const real_t t13 = t12 + v_V0z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpy = -t13;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
     const real_t t16 = x_V0x + t10;
     const real_t b2_Vpx = t16;
     const real_t t17 = -v_V0z;
     const real_t t18 = t12 + t17;
     const real_t b2_Vpy = t18;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
     const real_t b3_Vpx = t11;
     const real_t b3_Vpy = -t13 + v_Omega0y*p_wb;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t t19 = v_Omega0z*p_wb + v_V0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpz = t19;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0y + v_rFLdot;
     const real_t b4_Vpx = t16;
     const real_t b4_Vpy = t18 + v_Omega0y*p_wb;
     const real_t b4_Vpz = t19;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
     const real_t t20 = x_V0x + v_Omega0y*p_zp;
     const real_t t21 = t17 + v_Omega0y*p_xp;
@@ -1587,6 +1627,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
     const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
     const real_t b5_Wz = x_rpdot + v_Omega0y;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = -t5 - 2*t6;
     const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
     const real_t fwd0_z = x_quat_x*t2 + t1;
@@ -1722,36 +1763,49 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t vD7 = H0_z5*x_V0x;
     const real_t H0_z0 = -H0_z7 + lu_inv0*(-t10 - 1);
     const real_t vD8 = H0_z0*x_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0z = vD4;
     const real_t t6 = p_d*v_Omega0z;
     const real_t t7 = x_V0x - t6;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = t7;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
     const real_t t8 = p_d*v_Omega0x;
     const real_t t9 = t8 + v_V0z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpy = -t9;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0y = vD3;
     const real_t v_rRLdot = vD5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = v_Omega0y + v_rRLdot;
     const real_t t12 = x_V0x + t6;
     const real_t b2_Vpx = t12;
     const real_t t13 = t8 - v_V0z;
     const real_t b2_Vpy = t13;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rRRdot = vD6;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Wz = v_Omega0y + v_rRRdot;
     const real_t b3_Vpx = t7;
     const real_t b3_Vpy = -t9 + v_Omega0y*p_wb;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t t14 = v_Omega0z*p_wb + v_V0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Vpz = t14;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFLdot = vD7;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b3_Wz = v_Omega0y + v_rFLdot;
     const real_t b4_Vpx = t12;
     const real_t b4_Vpy = t13 + v_Omega0y*p_wb;
     const real_t b4_Vpz = t14;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_rFRdot = vD8;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b4_Wz = v_Omega0y + v_rFRdot;
     /* contact point velocities and heights */
     const real_t rl_vPx = b1_Vpx - b1_Wz*rl_Py;
@@ -2093,6 +2147,7 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t t21 = 2*x_quat_w*x_quat_x;
     const real_t Rsae21 = x_quat_z*t0 + t21;
     const real_t Rsae22 = t7;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;

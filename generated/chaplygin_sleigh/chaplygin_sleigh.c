@@ -262,6 +262,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t12 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t12 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -277,6 +278,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t t16 = 0.25*up0_x;
     const real_t left_C0_5 = -t16 + 0.5*up0_y;
     const real_t right_C0_5 = t16 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -309,6 +311,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -472,6 +475,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t12 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t12 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -487,6 +491,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t t16 = 0.25*up0_x;
     const real_t left_C0_5 = -t16 + 0.5*up0_y;
     const real_t right_C0_5 = t16 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -519,6 +524,7 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -688,6 +694,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t3 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t3 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -703,6 +710,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t right_C0_3 = -t4;
     const real_t right_C0_4 = t5;
     const real_t right_C0_5 = t6 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -735,6 +743,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t vD1 = H0_z0*x_V0x;
     const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;
@@ -781,6 +790,7 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t3 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t3 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -796,6 +806,7 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t right_C0_3 = -t4;
     const real_t right_C0_4 = t5;
     const real_t right_C0_5 = t6 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -828,17 +839,20 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     /* contact point velocities and heights */
     const real_t blade_vP0 = x_V0x*up0_x + up0_y*v_V0y + up0_z*v_V0z;
     const real_t blade_vP1 = blade_latny*v_V0y + blade_latnz*v_V0z;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
     const real_t t10 = 0.25*v_Omega0x;
     const real_t t11 = 0.5*v_Omega0y;
     const real_t t8 = 0.25*x_Omega0z;
     const real_t t9 = up0_y*(0.5*x_Omega0z + v_V0y);
+    /* contact point velocities and heights */
     const real_t left_vP0 = t9 + up0_x*(x_V0x - t8) + up0_z*(t10 - t11 + v_V0z);
     const real_t t12 = 0.25*up0_y;
     const real_t t13 = x_pos_z + 0.5*up0_x;
@@ -966,6 +980,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t8 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t8 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
@@ -981,6 +996,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t right_C0_3 = -t9;
     const real_t right_C0_4 = t10;
     const real_t right_C0_5 = t11 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
@@ -1020,6 +1036,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t Rsae20 = t1;
     const real_t Rsae21 = t2;
     const real_t Rsae22 = t6;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;

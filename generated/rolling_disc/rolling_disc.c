@@ -199,13 +199,16 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
     const real_t vD0 = x_Omega0z*rim_Py;
     const real_t vD1 = -x_Omega0z*rim_Px;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD2;
     const real_t t12 = p_m*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvz = p_m*(x_Omega0x*v_V0y - x_Omega0y*v_V0x);
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
@@ -335,13 +338,16 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
     const real_t vD0 = x_Omega0z*rim_Py;
     const real_t vD1 = -x_Omega0z*rim_Px;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD2;
     const real_t t12 = p_m*v_V0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvz = p_m*(x_Omega0x*v_V0y - x_Omega0y*v_V0x);
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
@@ -475,6 +481,7 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t vD0 = x_Omega0z*rim_Py;
     const real_t vD1 = -x_Omega0z*rim_Px;
     const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;
@@ -530,12 +537,17 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t vD1 = -t2;
     const real_t t3 = x_Omega0x*rim_Py - x_Omega0y*rim_Px;
     const real_t vD2 = -t3;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     /* contact point velocities and heights */
     const real_t rim_vPx = -t1 + v_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD1;
+    /* contact point velocities and heights */
     const real_t rim_vPy = t2 + v_V0y;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD2;
+    /* contact point velocities and heights */
     const real_t rim_vPz = t3 + v_V0z;
     const real_t rim_height = x_pos_z + rim_Px*up0_x + rim_Py*up0_y;
     const real_t out0_ = rim_height;  /* height_rim */
@@ -646,6 +658,7 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t14 = 2*t9 - 1;
     const real_t Rsae21 = -t13 - t14;
     const real_t Rsae22 = t4;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;

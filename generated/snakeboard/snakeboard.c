@@ -422,20 +422,25 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
     const real_t c0_1_I11 = b1_I11 + c0_2_I11;
     const real_t t17 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t17;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t17;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t14 = p_l*up0_z;
     const real_t t15 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_4 = -t14 + t15;
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
     const real_t t18 = b2_J1_5*b2_upy;
     const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t18;
@@ -451,9 +456,13 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
     const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
     const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_1 = c2*front_skate_latny;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
     const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t14;
@@ -539,6 +548,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
     const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
@@ -550,8 +560,10 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpx = c2*t25 + s2*t28;
     const real_t b2_Vpy = c2*t28 - s2*t25;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t t29 = p_l*v_Omega0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpz = -t29 + v_V0z;
     const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
     const real_t b2_Wpy = c2*v_Omega0y - s2*v_Omega0x;
@@ -866,20 +878,25 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
     const real_t c0_1_I11 = b1_I11 + c0_2_I11;
     const real_t t17 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t17;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t17;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t14 = p_l*up0_z;
     const real_t t15 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_4 = -t14 + t15;
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
     const real_t t18 = b2_J1_5*b2_upy;
     const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t18;
@@ -895,9 +912,13 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
     const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
     const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_1 = c2*front_skate_latny;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
     const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t14;
@@ -983,6 +1004,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
     const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
@@ -994,8 +1016,10 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpx = c2*t25 + s2*t28;
     const real_t b2_Vpy = c2*t28 - s2*t25;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t t29 = p_l*v_Omega0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpz = -t29 + v_V0z;
     const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
     const real_t b2_Wpy = c2*v_Omega0y - s2*v_Omega0x;
@@ -1319,28 +1343,39 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t b2_z = -t20 + t21;
     const real_t b3_z = -t20 - t21;
     const real_t t7 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t5 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_3 = t5;
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
     const real_t t10 = b2_upx*s2 + b2_upy*c2;
     const real_t front_skate_C0_1 = t10;
     const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
     const real_t back_skate_C1_1 = back_skate_latny*c3;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_1 = c2*front_skate_latny;
     const real_t t11 = p_l*up0_z;
     const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
@@ -1435,9 +1470,11 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
     const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_Omega0z = vD4;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_psidot + v_Omega0z;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
@@ -1445,10 +1482,13 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t t16 = p_l*v_Omega0z;
     const real_t t17 = p_hb*v_Omega0x + v_V0y;
     const real_t t18 = t16 + t17;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpx = c2*t15 + s2*t18;
     const real_t b2_Vpy = c2*t18 - s2*t15;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t t19 = p_l*v_Omega0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpz = -t19 + v_V0z;
     const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
     const real_t b2_Wpy = c2*v_Omega0y - s2*v_Omega0x;
@@ -1539,20 +1579,25 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t b2_z = -t20 + t21;
     const real_t b3_z = -t20 - t21;
     const real_t t8 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t8;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t8;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + t8 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     const real_t t5 = p_l*up0_z;
     const real_t t6 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_4 = -t5 + t6;
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
     const real_t t9 = b2_J1_5*b2_upy;
     const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t9;
@@ -1568,9 +1613,13 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
     const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
     const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C1_1 = c2*front_skate_latny;
     const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
     const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t5;
@@ -1655,6 +1704,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
     const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_Omega0x = vD2;
     const real_t v_Omega0y = vD3;
@@ -1666,8 +1716,10 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpx = c2*t15 + s2*t18;
     const real_t b2_Vpy = c2*t18 - s2*t15;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD1;
     const real_t t19 = p_l*v_Omega0y;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b2_Vpz = -t19 + v_V0z;
     const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
     const real_t b2_Wz = x_phifdot + v_Omega0z;
@@ -1891,14 +1943,18 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t b3_upx = c3*up0_x + s3*up0_y;
     const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t t16 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t16;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t16;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     if (!(-SNAKEBOARD_TOL_PIVOT2 + t16 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
     const real_t t17 = b2_upx*c2 - b2_upy*s2;
@@ -1926,8 +1982,10 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t front_side_C0_4 = t21 - t24*up0_z;
     const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t22;
     const real_t front_side_C0_7 = -b2_upx*p_sw;
+    /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
     const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
     const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
@@ -2020,6 +2078,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t Rsae20 = t2;
     const real_t Rsae21 = t5;
     const real_t Rsae22 = t10;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD0;
     const real_t v_V0z = vD1;
     const real_t v_Omega0x = vD2;

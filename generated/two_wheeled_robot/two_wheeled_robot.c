@@ -384,6 +384,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
@@ -393,9 +394,11 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t t16 = x_Omega0y*t14 - t15*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_1*t16;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t t17 = x_Omega0y*pc_2 + pc_3*v_Omega0z + v_V0x;
     const real_t t18 = -t14*v_Omega0x + t17*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvy = pc_1*t18;
     const real_t t19 = -x_Omega0y*t17 + t15*v_Omega0x;
     const real_t b0_fvz = pc_1*t19;
@@ -632,6 +635,7 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
@@ -641,9 +645,11 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t t16 = x_Omega0y*t14 - t15*v_Omega0z;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_1*t16;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t t17 = x_Omega0y*pc_2 + pc_3*v_Omega0z + v_V0x;
     const real_t t18 = -t14*v_Omega0x + t17*v_Omega0z;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvy = pc_1*t18;
     const real_t t19 = -x_Omega0y*t17 + t15*v_Omega0x;
     const real_t b0_fvz = pc_1*t19;
@@ -892,19 +898,23 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
     const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
     const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_Omega0z = vD4;
     const real_t t4 = p_d*v_Omega0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = -t4 + v_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
     const real_t t6 = p_d*v_Omega0x;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpy = -t6 - v_V0z;
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Vpx = t4 + v_V0x;
     const real_t b2_Vpy = t6 - v_V0z;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD1;
     const real_t t8 = (v_Omega0z*v_Omega0z);
     /* energy */
@@ -992,14 +1002,17 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
     const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
     const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_Omega0z = vD4;
     const real_t t4 = p_d*v_Omega0z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpx = -t4 + v_V0x;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0z = vD2;
     const real_t v_Omega0x = vD3;
     const real_t t6 = p_d*v_Omega0x;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Vpy = -t6 - v_V0z;
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Vpx = t4 + v_V0x;
@@ -1008,7 +1021,9 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     /* contact point velocities and heights */
     const real_t left_vPx = b1_Vpx - b1_Wz*left_Py;
     const real_t left_vPy = b1_Vpy + b1_Wz*left_Px;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0y = vD1;
+    /* contact point velocities and heights */
     const real_t left_vPz = left_Px*v_Omega0z + left_Py*v_Omega0x + v_V0y;
     const real_t left_height = b1_z + left_Px*up0_x - left_Py*up0_z + x_pos_z;
     const real_t right_vPx = b2_Vpx - b2_Wz*right_Py;
@@ -1202,6 +1217,7 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t t19 = 2*x_quat_w*x_quat_x;
     const real_t Rsae21 = x_quat_z*t0 + t19;
     const real_t Rsae22 = t7;
+    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
     const real_t v_V0x = vD0;
     const real_t v_V0y = vD1;
     const real_t v_V0z = vD2;

@@ -41,76 +41,24 @@ TEMPLATES = templates_dir()
 
 BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
 
-SECTIONS = [   # in the order the data flows: configuration first, then velocities, then accelerations
-    (r"^up0_|^height0$|^quat_n2$", "orientation of B0: the vertical seen in F0, sigma = eR0^T s_e"),
-    (r"^c\d+$|^s\d+$|^b\d+_R\d", "joint rotations iR_j(r_j) (eq. 1)"),
-    (r"^b\d+_R0", "orientation of each frame in F0"),
-    (r"^b\d+_J", "Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2)"),
-    (r"^b\d+_(up|z|O0)", "vertical, height and origin of each frame"),
-    (r"^b\d+_lift", "the upward direction -gravity/g on an incline, seen in each frame (eq. 6)"),
-    (r"^b\d+_(h|I)", "body inertias at the frame origins (eq. 7)"),
-    (r"^b\d+_\d+_(h|I)", "inertias of the bodies with the rotors they carry (eq. 7)"),
-    (r"^c\d+_\d+_(h|I)", "backward recursion: composite inertias M+ (Appendix A)"),
-    (r"^(M\d+_\d+|w\d+_)", "backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A)"),
-    (r"_(ua|d|d2|k|P)[xyz]?$", "contact points: lowest point of each rim (eq. 17)"),
-    (r"_C\d+_\d+$", "constraint rows (A, B) of eq. (10)"),
-    (r"^lu_", "LU factorisation of the dependent constraint block C_D"),
-    (r"^H\d+_|^vD\d+", "kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11)"),
-    (r"^b\d+_(Vp|Wp|W)", "twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2)"),
-    (r"^b\d+_k", "bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5)"),
-    (r"^b\d+_f", "body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque"),
-    (r"^c\d+_\d+_f|^Q\d+", "backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A)"),
-    (r"_vP[xyz0-9]$|_height$", "contact point velocities and heights"),
-    (r"_v?phi$", "couplings: their residuals phi(r) and rates (d phi / d r) rdot"),
-    (r"^dt_", "time derivatives along the motion, for Cdot v (eq. 12)"),
-    (r"^Hd_", "Hdot nu = -C_D^-1 Cdot v (eq. 12)"),
-    (r"^(MH|g)\d", "M H and F - tau"),
-    (r"^(Mr|fr)\d", "projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16)"),
-    (r"^nud_", "reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13)"),
-    (r"^half_Omega0", "reconstruction (14): half the rotation rate, for the quaternion's rate"),
-    (r"^(aD|res)\d|^lam", "Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)"),
-    (r"^(T|V)$", "energy"),
-    (r"^d(height|pitch|roll|free\d+)_", "derivatives of the holonomic residuals along the free coordinates"),
-    (r"^dj[xu]\d+_", "Jacobians of the state derivative (forward mode)"),
-    (r"^Rsae", "attitude in Meijaard's axes (x forward, y right, z down)"),
-    (r"^pc", "parameter-only subexpressions"),
-]
-
-
-DERIVATIVE = re.compile(r"^d(t|height|pitch|roll|free\d+|j[xu]\d+)_")   # names made by Scope.derivative
-
-
-def _section_rank(name: str) -> int | None:
-    """Index in SECTIONS of the quantity a name belongs to; a derivative belongs to its own section
-    whatever it differentiates."""
-    for k, (pattern, _) in enumerate(SECTIONS):
-        if DERIVATIVE.match(name) and not pattern.startswith("^d"):
-            continue
-        if re.search(pattern, name):
-            return k
-    return None
-
-
-def section_of(name: str) -> str | None:
-    k = _section_rank(name)
-    return None if k is None else SECTIONS[k][1]
-
-
-def grouped(statements):
-    """The same statements in a dependency order that keeps each section of the derivation together
-    (Kahn's algorithm by (section rank, previous position)); CSE temporaries take the rank of their
-    first user, so the emitted C reads section by section, in the order of the paper."""
+def grouped(statements, equations: dict):
+    """The same statements in a dependency order that keeps each equation of the derivation
+    together: Kahn's algorithm by (phase of the statement's equation tag, previous position);
+    a statement without a phase (CSE temporaries, helpers) takes the phase of its first user, so
+    the emitted C reads equation by equation, in the order of the data flow (mmsgen.equations)."""
     index = {s: k for k, (s, _) in enumerate(statements)}
     deps = {s: [d for d in e.free_symbols if d in index] for s, e in statements}
     users = {s: [] for s, _ in statements}
     for s, ds in deps.items():
         for d in ds:
             users[d].append(s)
+    last = 1 + max((eq.phase for eq in equations.values() if eq.phase is not None), default=0)
     rank = {}
     for s, _ in reversed(statements):          # users come later: ranks flow backwards
-        r = _section_rank(s.name)
+        eq = equations.get(s)
+        r = eq.phase if eq is not None else None
         if r is None:
-            r = min((rank[u] for u in users[s]), default=len(SECTIONS))
+            r = min((rank[u] for u in users[s]), default=last)
         rank[s] = r
     missing = {s: len(ds) for s, ds in deps.items()}
     heap = [(rank[s], index[s], s) for s, n in missing.items() if n == 0]
@@ -278,11 +226,12 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             baked = [(nm, literals[nm]) for nm, _ in aliases.get("pw", [])]
             aliases["pw"] = []
         by_section = section_ops.setdefault(fn.name, {})
-        emitted = list(grouped(opt.statements))
+        emitted = list(grouped(opt.statements, scope.equations))
         checks_after = _checks_by_position(emitted, opt.checks)
         lines += [("check", printer.doprint(c), st) for c, st in checks_after.get(None, [])]
         for sym, e in emitted:
-            sec = section_of(sym.name)
+            eq = scope.equations.get(sym)
+            sec = eq.comment if eq is not None else None
             if sec and sec != last:
                 lines.append(("comment", sec))
                 last = sec

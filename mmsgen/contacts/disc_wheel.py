@@ -16,6 +16,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .. import spatial as S
+from .. import equations as EQ
 from ..tolerances import TOL_CONTACT
 from .point_support import point_rows
 
@@ -57,13 +58,13 @@ def wheel(scope, model, contact, states, height0, crown):
     name = contact.name
     r, c, a = contact.data["radius"], tuple(contact.data["center"]), tuple(contact.data["axis"])
     up = st.up
-    ua = scope.let(f"{name}_ua", S.dot(up, a))
-    d = scope.lets(f"{name}_d", S.sub(up, S.scale(ua, a)), "xyz")
-    d2 = scope.let(f"{name}_d2", S.dot(d, d))
+    ua = scope.let(f"{name}_ua", S.dot(up, a), EQ.CONTACT_POINTS)
+    d = scope.lets(f"{name}_d", S.sub(up, S.scale(ua, a)), "xyz", EQ.CONTACT_POINTS)
+    d2 = scope.let(f"{name}_d2", S.dot(d, d), EQ.CONTACT_POINTS)
     scope.require_positive(d2 - TOL_CONTACT, "MMS_ERR_CONTACT")
-    k = scope.let(f"{name}_k", (r - crown) / sp.sqrt(d2))
+    k = scope.let(f"{name}_k", (r - crown) / sp.sqrt(d2), EQ.CONTACT_POINTS)
     rim = S.sub(c, S.scale(k, d))                    # the lowest point of the crown circle
-    P = scope.lets(f"{name}_P", S.sub(rim, S.scale(crown, up)), "xyz")
+    P = scope.lets(f"{name}_P", S.sub(rim, S.scale(crown, up)), "xyz", EQ.CONTACT_POINTS)
     # rows: the three components of the contact point's velocity in the wheel's own (non-spinning)
     # frame; they span the same constraints as the paper's rows in F0 (0R_j times these), cheaper
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))

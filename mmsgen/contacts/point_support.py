@@ -5,6 +5,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .. import spatial as S
+from .. import equations as EQ
 
 
 
@@ -23,11 +24,11 @@ def point_rows(scope, model, st, name, P, directions, height0, suffixes=None):
             continue
         pv = S.add(jv, S.cross(jw, P))
         for r, d in enumerate(directions):
-            rows[r][col] = scope.let(f"{name}_C{r}_{col}", S.dot(d, pv))
+            rows[r][col] = scope.let(f"{name}_C{r}_{col}", S.dot(d, pv), EQ.CONSTRAINT_ROWS)
     V, W = st.twist
     vP = S.add(V, S.cross(W, P))
-    velocity = [scope.let(f"{name}_vP{sfx}", S.dot(d, vP)) for sfx, d in zip(suffixes, directions)]
-    height = scope.let(f"{name}_height", height0 + st.height + S.dot(st.up, P))
+    velocity = [scope.let(f"{name}_vP{sfx}", S.dot(d, vP), EQ.CONTACT_VELOCITIES) for sfx, d in zip(suffixes, directions)]
+    height = scope.let(f"{name}_height", height0 + st.height + S.dot(st.up, P), EQ.CONTACT_VELOCITIES)
     return rows, velocity, height
 
 

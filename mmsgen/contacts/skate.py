@@ -11,6 +11,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .. import spatial as S
+from .. import equations as EQ
 from ..tolerances import TOL_CONTACT
 from .point_support import point_rows
 
@@ -21,11 +22,11 @@ def build(scope, model, contact, states, height0):
     name = contact.name
     P, b = tuple(contact.data["point"]), tuple(contact.data["direction"])
     up = st.up
-    lat = scope.lets(f"{name}_lat", S.cross(up, b), "xyz")
-    n2 = scope.let(f"{name}_lat2", S.dot(lat, lat))
+    lat = scope.lets(f"{name}_lat", S.cross(up, b), "xyz", EQ.BLADE_DIRECTIONS)
+    n2 = scope.let(f"{name}_lat2", S.dot(lat, lat), EQ.BLADE_DIRECTIONS)
     scope.require_positive(n2 - TOL_CONTACT, "MMS_ERR_CONTACT")
-    k = scope.let(f"{name}_k", 1 / sp.sqrt(n2))
-    lat = scope.lets(f"{name}_latn", S.scale(k, lat), "xyz")
+    k = scope.let(f"{name}_k", 1 / sp.sqrt(n2), EQ.CONTACT_POINTS)
+    lat = scope.lets(f"{name}_latn", S.scale(k, lat), "xyz", EQ.BLADE_DIRECTIONS)
     rows, velocity, height = point_rows(scope, model, st, name, P, [up, lat], height0)
     return dict(name=name, rows=rows, velocity=velocity,
                 holonomic=[height], angle=None, angle_name=contact.angle_name, to_reference=None,

@@ -8,6 +8,7 @@ into F0 as for a wheel); one holonomic residual, the height of P above the groun
 from __future__ import annotations
 
 from .. import spatial as S
+from .. import equations as EQ
 from .point_support import point_rows
 
 
@@ -16,7 +17,7 @@ def build(scope, model, contact, states, height0):
     st = states[contact.body]
     name = contact.name
     r, c = contact.data["radius"], tuple(contact.data["center"])
-    P = scope.lets(f"{name}_P", S.sub(c, S.scale(r, st.up)), "xyz")
+    P = scope.lets(f"{name}_P", S.sub(c, S.scale(r, st.up)), "xyz", EQ.CONTACT_POINTS)
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
     rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
     return dict(name=name, rows=rows, velocity=velocity,
