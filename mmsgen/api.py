@@ -42,6 +42,28 @@ def load(path) -> Model:
     return model
 
 
+def check_parameters(model: Model, values: dict) -> None:
+    """Parameter values (name -> number, e.g. from ``-p``) checked as the loader checks the file's
+    own defaults: a UsageError for an unknown name or a value that is not a finite number, the
+    loader's located ModelError (with the values named) for one that is not physical (a
+    non-positive mass or radius, an inertia that is not positive definite or breaks the triangle
+    inequality, negative gravity)."""
+    import math
+    known = {p.name for p in model.parameters}
+    for name, value in values.items():
+        if name not in known:
+            raise UsageError(f"unknown parameter '{name}' (parameters: {', '.join(p.name for p in model.parameters)})")
+        if not math.isfinite(float(value)):
+            raise UsageError(f"parameter '{name}' = {value}: not finite")
+    if not values:
+        return
+    try:
+        load_model(model.source, parameters=values)
+    except ModelError as exc:
+        given = ", ".join(f"{k}={v:g}" for k, v in values.items())
+        raise ModelError(exc.file, exc.line, exc.column, exc.field, f"{exc.message} (with {given})") from None
+
+
 def generator_fingerprint() -> str:
     """Hash of the generator's own code and templates: a cached derivation is reused only by the
     generator that made it."""
@@ -162,10 +184,72 @@ def _status_text():
     return {code: STATUS_DOC[name] for name, code in STATUS.items()}
 
 
+def status_text(status: int) -> str:
+    return _status_text().get(status, f"unknown status {status}")
+
+
 class StatusError(RuntimeError):
-    def __init__(self, function, status):
+    """A status other than OK from the emitted code (the CLI exits 3)."""
+
+    def __init__(self, function, status=None, message=None):
+        if status is None:           # StatusError(status, message=...)
+            function, status = None, function
         self.status = status
-        super().__init__(f"{function} returned status {status}: {_status_text().get(status, 'unknown')}")
+        super().__init__(message or f"{function} returned status {status}: {status_text(status)}")
+
+
+class RunFailed(StatusError):
+    """A simulation that stopped at a step the emitted code refused: ``t`` and ``xs`` hold the
+    steps that succeeded (the initial state first), ``status`` why the next one failed."""
+
+    def __init__(self, function, status, t, xs):
+        super().__init__(function, status)
+        self.t, self.xs = t, xs
+
+
+def steps_for(t_end: float, dt: float) -> int:
+    """The number of fixed steps of ``dt`` that end exactly at ``t_end``; a UsageError when dt does
+    not divide it (a run never ends anywhere but where it was asked to)."""
+    n = t_end / dt
+    k = int(round(n))
+    if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
+        k = max(int(np.ceil(n)), 1)
+        raise UsageError(f"--dt {dt:g} does not divide --t-end {t_end:g} ({n:.4g} steps): the run would not end "
+                         f"at {t_end:g} s; use for example --dt {t_end / k:.6g} ({k} steps)")
+    return k
+
+
+def input_work(cm, cols: dict, u, p) -> np.ndarray:
+    """The work done since t = 0 by the joint torques u and the joint dampers (which only take
+    energy out), sum_j int (u_j - c_j rdot_j) rdot_j dt, by cumulative Simpson's rule over the
+    recorded samples: the balance E(t) - E(0) - W(t) is then zero up to the stepper's error."""
+    from scipy.integrate import cumulative_simpson
+    import sympy as sp
+    t = np.asarray(cols["t"], float)
+    model = cm.model
+    values = {q.symbol: sp.Float(float(v), 17) for q, v in zip(model.parameters, p)}
+    us = np.broadcast_to(np.asarray(u, float), (len(t), cm.nin)) if np.ndim(u) == 1 else np.asarray(u, float)
+    power = np.zeros(len(t))
+    for k, b in enumerate(model.bodies[1:]):
+        rate = np.asarray(cols[b.joint.rate], float)
+        c = float(sp.sympify(b.joint.damping).xreplace(values))
+        power += (us[:, k] - c * rate) * rate
+    if len(t) < 3:
+        return np.concatenate([[0.0], np.cumsum(np.diff(t) * (power[1:] + power[:-1]) / 2)])
+    return cumulative_simpson(power, x=t, initial=0.0)
+
+
+def describe_state(cm, x, p) -> str:
+    """Where a state is, in the user's terms: the reference body's roll and pitch, and the joint
+    coordinates."""
+    y = dict(zip(cm.outputs, cm.named_outputs(x, p))) if cm._call("outputs", [x, p],
+                                                                  np.zeros(cm.meta["sizes"]["NY"]),
+                                                                  check=False) == 0 else {}
+    parts = [f"{k} {y[k]:.3g} rad" for k in ("roll", "pitch") if k in y]
+    n = cm.model.n_joints
+    parts += [f"{c} {v:.3g}" for c, v in zip(cm.meta["coordinates"], x[7:7 + n])]
+    fallen = " (it has fallen: roll beyond 1 rad)" if abs(y.get("roll", 0.0)) > 1.0 else ""
+    return ", ".join(parts) + fallen
 
 
 class CompiledModel:
@@ -328,6 +412,27 @@ class CompiledModel:
         return (set(self.meta["independent"]) | set(self.meta["coordinates"]) - set(self.followers())
                 | {"x", "y", "yaw", "roll", "pitch"})
 
+    def initial_adjustments(self, values: dict, x, p=None) -> list[str]:
+        """What ``initial_state`` did not take as given, in the user's terms: an attitude outside
+        its range (yaw and pitch in (-pi, pi], roll in [-pi/2, pi/2]) read back as another angle,
+        or a value the projection on the contacts changed (a pitch or height the contacts fix)."""
+        p = self.parameters() if p is None else p
+        y = dict(zip(self.outputs, self.named_outputs(x, p)))
+        got = {**y, **{nm: x[self.states.index(nm)] for nm in self.states}}
+        out = []
+        for name, value in values.items():
+            if name not in got:
+                continue
+            used = float(got[name])
+            limit = np.pi / 2 if name == "roll" else np.pi
+            if name in ("yaw", "roll", "pitch") and not -limit < value <= limit:
+                out.append(f"{name}={value:g} is outside its range ({'[-pi/2, pi/2]' if name == 'roll' else '(-pi, pi]'}):"
+                           f" the same attitude has {name} = {used:.6g} rad")
+                continue
+            if abs(value - used) > 1e-9 * max(1.0, abs(value)):
+                out.append(f"{name}={value:g} was changed by the projection on the contacts: {name} = {used:.6g}")
+        return out
+
     def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
         """A consistent state from independent velocities, joint angles and the reference body's x, y,
         yaw and roll (Meijaard's convention); height and pitch follow from the contacts."""
@@ -392,10 +497,11 @@ class CompiledModel:
         """Integrate with the emitted stepper in C; returns a dict of columns (t, state, energy, ...)."""
         p = self.parameters() if p is None else np.asarray(p, float)
         u = np.zeros(self.nin) if u is None else np.asarray(u, float)
-        steps = int(round(t_end / dt))
+        steps = steps_for(t_end, dt)
         xs, st = self.integrator(stepper, p, u)(np.asarray(x0, float), steps, dt)
         if st:
-            raise StatusError(f"{stepper}_step at t = {(len(xs) - 1) * dt:g}", st)
+            raise RunFailed(f"{stepper}_step from t = {(len(xs) - 1) * dt:g} s", st,
+                            np.arange(len(xs)) * dt, xs)
         t = np.arange(steps + 1) * dt
         if not record:
             return {"t": t, "x": xs}
@@ -485,4 +591,4 @@ def write_csv(path, cols: dict, description: dict | None = None):
 
 
 __all__ = ["load", "generate", "compile", "open_model", "CompiledModel", "ModelError", "UsageError",
-           "StatusError", "write_csv"]
+           "StatusError", "RunFailed", "write_csv"]

@@ -37,10 +37,7 @@ def _open(model_path, quiet, p_items=()):
     overrides = assignments(p_items, "-p")
     prog = Progress(quiet)
     model = api.load(model_path)
-    unknown = [k for k in overrides if k not in {p.name for p in model.parameters}]
-    if unknown:
-        raise api.UsageError(f"unknown parameter '{unknown[0]}' (parameters: "
-                             f"{', '.join(p.name for p in model.parameters)})")
+    api.check_parameters(model, overrides)       # as the loader checks the file's own values
     prog.say(f"mmsgen {__version__}: {model.name}")
     gen = api.generate(model, progress=prog)
     cm = api.compile(gen, model)
@@ -192,8 +189,12 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         raise click.UsageError("need --dt > 0, --t-end > 0 and at most 1e7 steps")
     if every < 1:
         raise click.UsageError("--every must be at least 1")
+    api.steps_for(t_end, dt)
     model, cm, p = _open(model_path, quiet, params)
-    x0 = cm.initial_state(assignments(initial, "-i"), p)
+    given = assignments(initial, "-i")
+    x0 = cm.initial_state(given, p)
+    for warning in cm.initial_adjustments(given, x0, p):      # never a value silently not taken
+        click.echo(f"mmsgen: warning: -i {warning}", err=True)
     u = np.zeros(cm.nin)
     for name, value in assignments(inputs, "-u").items():
         names = cm.meta["inputs"]
@@ -201,17 +202,25 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
             raise api.UsageError(f"unknown input '{name}' (inputs: {', '.join(names)})")
         u[names.index(name)] = value
     t0 = time.perf_counter()
-    run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False)
+    try:
+        run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False)
+    except api.RunFailed as exc:      # the steps before the failure are written, and the cause named
+        api.write_csv(out, cm.record(exc.t[::every], exc.xs[::every], u, p), api.run_description(cm))
+        raise api.StatusError(exc.status, message=(
+            f"the {stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status)}; there "
+            f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}")) from None
     elapsed = time.perf_counter() - t0
     t, xs = run["t"][::every], run["x"][::every]
     cols = cm.record(t, xs, u, p)
     api.write_csv(out, cols, api.run_description(cm))
     if not quiet:
         E = cols["energy"]
+        W = api.input_work(cm, cols, u, p)
         hol = max((np.max(np.abs(cols[h])) for h in cm.meta["holonomic"]), default=0.0)
+        balance = np.max(np.abs(E - E[0] - W)) / max(abs(E[0]), np.max(np.abs(W)), 1e-300)
+        what = "energy drift" if not np.any(W) else "energy balance |E - E0 - work of torques and dampers|"
         click.echo(f"  simulated {t_end:g} s in {elapsed:.3f} s ({len(run['t']) - 1} {stepper} steps); "
-                   f"energy drift {(E.max() - E.min()) / max(abs(E[0]), 1e-300):.2e}, "
-                   f"max height residual {hol:.1e} m; wrote {out}", err=True)
+                   f"{what} {balance:.2e}, max height residual {hol:.1e} m; wrote {out}", err=True)
 
 
 @cli.command()

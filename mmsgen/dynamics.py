@@ -27,12 +27,14 @@ from . import partition as partition_stage
 from . import reduction as red
 from . import spatial as S
 from .constraints import Constraints, constraint_rows, multipliers_in_F0
+from .model import validity
 from .model.schema import Model
 from .partition import FREE_COORDINATES, Partition
 from .symbolic import Scope
 
 STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTACT": 3,
-          "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6}
+          "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6, "MMS_ERR_ARGUMENT": 7,
+          "MMS_ERR_PARAMETER": 8}
 STATUS_DOC = {
     "MMS_OK": "success",
     "MMS_ERR_SINGULAR": "the block of the constraint matrix that gives the dependent velocities is singular "
@@ -43,6 +45,11 @@ STATUS_DOC = {
                          "tested through their sum, so outputs near the overflow threshold count too)",
     "MMS_ERR_NEWTON": "the projection on the holonomic contact constraints did not converge",
     "MMS_ERR_STATE": "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
+    "MMS_ERR_ARGUMENT": "an argument outside its documented range (a stepper other than 0 or 1, a negative step "
+                        "count, a step or time that is not finite); nothing was computed",
+    "MMS_ERR_PARAMETER": "the parameters are not physical (a mass, radius or principal inertia that is not "
+                         "positive, an inertia that breaks the triangle inequality, negative gravity, spring or "
+                         "damping): the loader's checks, made by prepare for every parameter set",
 }
 
 
@@ -146,6 +153,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     scope.reserve(sy.names.values())
     scope.reserve(s.name for s in sy.names)
+    for expr in dict.fromkeys(c.expr for c in validity.conditions(model)):   # prepare refuses what the loader would
+        scope.require_positive(expr, "MMS_ERR_PARAMETER", prepare=True)
     clock("load")
     base = ne.base_frame(scope, model, sy.q, sy.pos)
     free = ne.free_dynamics(scope, model, base, sy.coords, sy.v, spin_free)

@@ -57,6 +57,7 @@ class Scope:
         self.opaque: set[sp.Symbol] = set()       # bound values that derivatives must not enter
         self.checks: list[tuple[sp.Expr, str]] = []  # (quantity that must be > 0, status name)
         self.global_checks: list[sp.Expr] = []        # checked by every function
+        self.prepare_checks: list[tuple[sp.Expr, str]] = []  # of the parameters alone: checked by prepare only
         self.equations: dict[sp.Symbol, object] = {}  # the equation tag of each definition (mmsgen.equations)
         self._names: set[str] = set()
         self._memo: dict[tuple, sp.Expr] = {}
@@ -103,15 +104,19 @@ class Scope:
         if eq is not None:
             self.equations[sym] = eq
 
-    def require_positive(self, expr, status: str, everywhere: bool = False) -> None:
+    def require_positive(self, expr, status: str, everywhere: bool = False, prepare: bool = False) -> None:
         """The generated code returns ``status`` unless ``expr > 0`` (a guarded division).
 
         ``everywhere``: checked by every function, whether or not it needs ``expr`` otherwise
-        (validity of the state itself)."""
+        (validity of the state itself). ``prepare``: a condition on the parameters alone, checked
+        once per parameter set by <prefix>_prepare."""
         expr = sp.sympify(expr)
         if expr.is_number:
             if not expr > 0:
                 raise ValueError(f"a quantity that must be positive is the constant {expr}")
+            return
+        if prepare:
+            self.prepare_checks.append((expr, status))
             return
         self.checks.append((expr, status))
         if everywhere:

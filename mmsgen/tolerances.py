@@ -7,12 +7,13 @@ import sympy as sp
 
 TOL_CONTACT = sp.Symbol("TOL_CONTACT", positive=True)   # |d|^2 of a rim: below it the wheel lies flat
 TOL_PIVOT2 = sp.Symbol("TOL_PIVOT2", positive=True)     # pivot^2 of the constraint block: singular below
+TOL_PARAMETER = sp.Symbol("TOL_PARAMETER", positive=True)  # what rounding may leave of a parameter equality
 
 VALUES = {
     "double": {"TOL_CONTACT": 1e-12, "TOL_PIVOT2": 1e-18, "TOL_NEWTON": 1e-14, "TOL_ACCEPT": 1e-9,
-               "TOL_QUAT": 1e-12, "TOL_SOLVE": 1e-300},
+               "TOL_QUAT": 1e-12, "TOL_SOLVE": 1e-300, "TOL_PARAMETER": 1e-12},
     "float": {"TOL_CONTACT": 1e-6, "TOL_PIVOT2": 1e-10, "TOL_NEWTON": 2e-7, "TOL_ACCEPT": 1e-4,
-              "TOL_QUAT": 1e-6, "TOL_SOLVE": 1e-30},
+              "TOL_QUAT": 1e-6, "TOL_SOLVE": 1e-30, "TOL_PARAMETER": 1e-5},
 }
 DOC = {
     "TOL_CONTACT": "squared in-plane length of the vertical in a wheel frame below which the wheel lies flat",
@@ -21,4 +22,5 @@ DOC = {
     "TOL_ACCEPT": "contact height (m) the projection must reach",
     "TOL_QUAT": "squared quaternion norm below which a state is rejected",
     "TOL_SOLVE": "pivot magnitude below which the small projection system is singular",
+    "TOL_PARAMETER": "relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3)",
 }

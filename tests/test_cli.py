@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import re
 import subprocess
 import sys
 
@@ -68,3 +69,67 @@ def test_meijaard_sign_conventions(bike):
     assert forward[2] < -0.19        # heading towards the right
     y = bike.named_outputs(x, bike.parameters())
     assert abs(y[bike.outputs.index("yaw")] - 0.2) < 1e-12
+
+
+def _mmsgen(*args):
+    import subprocess
+    import sys
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args)], capture_output=True, text=True,
+                         cwd=ROOT)
+    return res.returncode, res.stdout, res.stderr
+
+
+def test_a_run_ends_at_t_end_or_is_refused(tmp_path):
+    """--t-end 1 --dt 0.3 would stop at 0.9 s: refused, with a step that divides it proposed."""
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "1", "--dt", "0.3", "-o",
+                           tmp_path / "o.csv", "-q")
+    assert code == 2 and "does not divide" in err and "--dt 0.25" in err and len(err.strip().splitlines()) == 1
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "0.3", "--dt", "0.1", "-o",
+                           tmp_path / "o.csv", "-q")
+    assert code == 0, err                      # 0.3 / 0.1 is 2.9999999999999996 steps: divides
+
+
+def test_a_failed_run_keeps_its_good_steps_and_says_why(tmp_path):
+    """A slow bicycle falls: the run fails, exit 3, and the CSV holds every step before the failure,
+    the message naming the time, the cause and where the vehicle was."""
+    out = tmp_path / "fall.csv"
+    out.write_text("stale\n")                  # a CSV of an earlier run is replaced, not left in place
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "6", "--dt", "0.001",
+                           "-i", "V0y=0.5", "-i", "Omega0y=0.05", "-o", out, "-q")
+    assert code == 3 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    m = re.search(r"step from t = ([0-9.]+) s failed: .*; there roll .* rad.*; wrote the (\d+) steps before it", err)
+    assert m, err
+    t_fail, n = float(m[1]), int(m[2])
+    rows = out.read_text().splitlines()
+    assert len(rows) == n + 2                  # header, the initial state, n steps
+    assert abs(float(rows[-1].split(",")[0]) - t_fail) < 1e-12
+
+
+def test_the_energy_line_is_a_balance_with_the_work_of_the_torques(tmp_path):
+    """With a steering torque the energy changes by the work it does: E - E0 - int tau rdot dt stays
+    at the stepper's error, and the summary says it is a balance."""
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "2", "--dt", "0.001",
+                           "-i", "V0y=4.6", "-u", "tau_r1=0.2", "-o", tmp_path / "t.csv")
+    assert code == 0, err
+    m = re.search(r"energy balance \|E - E0 - work of torques and dampers\| ([0-9.e+-]+)", err)
+    assert m and float(m[1]) < 1e-8, err
+    import numpy as np
+    cols = np.genfromtxt(tmp_path / "t.csv", delimiter=",", names=True)
+    assert np.ptp(cols["energy"]) > 1e-3         # the torque did work: a drift alone would be meaningless
+
+
+def test_initial_values_not_taken_as_given_are_named(tmp_path):
+    """-i roll=10 is an attitude outside roll's range, read back as another roll; -i pitch=0.3 is
+    undone by the projection on the contacts (both wheels touch the ground): each gets a warning
+    naming the value used; a value taken as given gets none."""
+    def warnings(*given):
+        args = [a for g in given for a in ("-i", g)]
+        code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "0.01", "--dt", "0.001",
+                               *args, "-i", "V0y=4", "-o", tmp_path / "w.csv", "-q")
+        assert code == 0, err
+        return [line for line in err.splitlines() if "warning" in line]
+    (roll,) = warnings("roll=10")
+    assert "roll=10 is outside its range" in roll and "roll = -0.575222" in roll
+    (pitch,) = warnings("pitch=0.3")
+    assert "pitch=0.3 was changed by the projection" in pitch
+    assert warnings("roll=0.2", "r1=0.1") == []

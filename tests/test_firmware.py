@@ -193,3 +193,29 @@ def test_mmsgen_check_reports_a_hand_edit(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "mmsgen.cli", "check", str(tmp_path / "nope.yaml"), str(target)],
                          capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("stem", STEMS)
+def test_c_contract(stem, real, tmp_path):
+    """Under ASan and UBSan, for every function of every shipped model in both real types: a call
+    that fails (a NaN, a zero or huge quaternion, a wheel lying flat, a singular steer) returns an
+    error status and leaves its outputs as they were; prepare refuses a NaN parameter; a failed
+    predictor-corrector step leaves its history, so the next good step is bit for bit an
+    undisturbed run's; integrate refuses stepper 7, a negative step count and a NaN step."""
+    g = gen(stem, tmp_path, "con", real)
+    exe = build_c(tmp_path, CDIR / "contract.c", [g], tmp_path / "con",
+                  ["-DMODEL=con", "-DPFX=CON", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+    model = api.load(MODELS / f"{stem}.yaml")
+    cm = api.compile(api.generate(model), model)
+    x0 = cm.initial_state(moving(cm))
+    bad = probes(cm)
+    big = x0.copy()
+    big[:4] *= 3.0                                   # |q|^2 = 9: not a rotation
+    bad.append(big)
+    stdin = "\n".join(" ".join(repr(float(v)) for v in x) for x in bad) + "\n"
+    res = subprocess.run([str(exe), *map(repr, map(float, x0))], input=stdin, capture_output=True, text=True,
+                         env=dict(os.environ, ASAN_OPTIONS="detect_leaks=1", UBSAN_OPTIONS="halt_on_error=1"))
+    assert res.returncode == 0, res.stdout + res.stderr
+    n, checked = map(int, res.stdout.split())
+    assert n == len(bad) and checked >= 10 * len(bad) // 2, res.stdout

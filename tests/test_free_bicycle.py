@@ -100,5 +100,6 @@ def test_integrate_stops_at_a_singular_state(bike):
     x0[:4] *= 3.0
     states, status = bike.integrator("rk4")(x0, 10, 1e-3)
     assert status == 6 and len(states) == 1           # MMS_ERR_STATE, before the first step
-    with pytest.raises(StatusError, match="at t = 0"):
+    with pytest.raises(StatusError, match="from t = 0 s") as err:
         bike.simulate(x0, 0.01, 1e-3)
+    assert len(err.value.t) == 1 and np.array_equal(err.value.xs[0], x0)    # the run so far: its start

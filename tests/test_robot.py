@@ -40,7 +40,7 @@ def pendulum_on_wheels(par):
     return np.array([[0.0, 1.0], [k, 0.0]]), np.array([[0.0, 0.0], [-e, -e]])
 
 
-@pytest.mark.parametrize("overrides", [{}, {"l": 0.7, "mw": 3.0, "r": 0.25, "Iwa": 0.09}])
+@pytest.mark.parametrize("overrides", [{}, {"l": 0.7, "mw": 3.0, "r": 0.25, "Iwa": 0.09, "Iwd": 0.05}])
 def test_pitch_linearisation_is_the_hand_derived_pendulum(robot, overrides):
     """8th-order differences of the C: truncation below 1e-12 here, rounding about 1e-13 of the
     entries (|k| ~ 40); 1e-8 relative leaves four orders of margin."""

@@ -86,6 +86,9 @@ static inline real_t bicycle_benchmark_sqrt(real_t x)
 #ifndef BICYCLE_BENCHMARK_TOL_SOLVE
 #define BICYCLE_BENCHMARK_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef BICYCLE_BENCHMARK_TOL_PARAMETER
+#define BICYCLE_BENCHMARK_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void bicycle_benchmark_default_parameters(real_t p[BICYCLE_BENCHMARK_NP])
 {
@@ -119,7 +122,7 @@ void bicycle_benchmark_default_parameters(real_t p[BICYCLE_BENCHMARK_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 860 before CSE, 178 after. */
+ * Operations: 860 before CSE, 293 after. */
 int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BICYCLE_BENCHMARK_NPW])
 {
     const real_t p_w = p[BICYCLE_BENCHMARK_P_W];
@@ -148,6 +151,9 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t p_mF = p[BICYCLE_BENCHMARK_P_MF];
     const real_t p_IFxx = p[BICYCLE_BENCHMARK_P_IFXX];
     const real_t p_IFyy = p[BICYCLE_BENCHMARK_P_IFYY];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_mB > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IBzz > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     const real_t t4 = BICYCLE_BENCHMARK_COS(p_lambda);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t4;
@@ -166,9 +172,9 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t11 = p_c - t5*t7 + p_w;
     const real_t t12 = -t11;
     const real_t b1_J2_5 = -t10*t5 + t12*t4;
-    const real_t t24 = p_c*t4 - p_rF*t5;
-    const real_t t25 = -t24;
-    const real_t b2_J2_6 = t25;
+    const real_t t35 = p_c*t4 - p_rF*t5;
+    const real_t t36 = -t35;
+    const real_t b2_J2_6 = t36;
     /* vertical, height and origin of each frame */
     const real_t b1_O0x = t10;
     const real_t b1_O0y = t11;
@@ -190,41 +196,52 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t b1_hx = t16;
     const real_t t17 = t13*t4 - t14*t5;
     const real_t b1_hz = p_mH*t17;
-    const real_t t18 = (t4*t4);
-    const real_t t19 = (t5*t5);
-    const real_t t20 = t4*t5;
-    const real_t t21 = 2*p_IHxz*t20;
-    const real_t t22 = (t17*t17);
-    const real_t b1_I00 = p_IHxx*t18 + p_IHzz*t19 + p_mH*t22 - t21;
-    const real_t b1_I02 = -p_IHxx*t20 + p_IHxz*(-t18 + t19) + p_IHzz*t4*t5 - t16*t17;
-    const real_t t23 = (t15*t15);
-    const real_t b1_I11 = p_IHyy + p_mH*(t22 + t23);
-    const real_t b1_I22 = p_IHxx*t19 + p_IHzz*t18 + p_mH*t23 + t21;
-    const real_t t26 = p_mF*t25;
-    const real_t t27 = b1_hx + t26;
+    const real_t t18 = (t17*t17);
+    const real_t t19 = t4*t5;
+    const real_t t20 = 2*p_IHxz*t19;
+    const real_t t21 = -t20;
+    const real_t t22 = (t4*t4);
+    const real_t t23 = p_IHxx*t22;
+    const real_t t24 = (t5*t5);
+    const real_t t25 = p_IHzz*t24;
+    const real_t t26 = t23 + t25;
+    const real_t t27 = t21 + t26;
+    const real_t b1_I00 = p_mH*t18 + t27;
+    const real_t t28 = p_IHxx*t19;
+    const real_t t29 = p_IHzz*t19;
+    const real_t t30 = p_IHxz*(-t22 + t24);
+    const real_t b1_I02 = -t16*t17 - t28 + t29 + t30;
+    const real_t t31 = (t15*t15);
+    const real_t b1_I11 = p_IHyy + p_mH*(t18 + t31);
+    const real_t t32 = p_IHxx*t24;
+    const real_t t33 = p_IHzz*t22;
+    const real_t t34 = t32 + t33;
+    const real_t b1_I22 = p_mH*t31 + t20 + t34;
+    const real_t t37 = p_mF*t36;
+    const real_t t38 = b1_hx + t37;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
-    const real_t b1_2_hx = t27;
-    const real_t t28 = p_IFxx + b1_I00;
-    const real_t b1_2_I00 = t28;
-    const real_t t29 = -t24*t26;
-    const real_t t30 = p_IFyy + b1_I11 + t29;
-    const real_t b1_2_I11 = t30;
-    const real_t t31 = p_IFxx + b1_I22 + t29;
-    const real_t b1_2_I22 = t31;
-    const real_t t32 = p_IRxx + b0_I00;
-    const real_t b0_3_I00 = t32;
-    const real_t t33 = p_IRxx + b0_I11;
-    const real_t b0_3_I11 = t33;
-    const real_t t34 = p_IRyy + b0_I22;
-    const real_t b0_3_I22 = t34;
+    const real_t b1_2_hx = t38;
+    const real_t t39 = p_IFxx + b1_I00;
+    const real_t b1_2_I00 = t39;
+    const real_t t40 = -t35*t37;
+    const real_t t41 = p_IFyy + b1_I11 + t40;
+    const real_t b1_2_I11 = t41;
+    const real_t t42 = p_IFxx + b1_I22 + t40;
+    const real_t b1_2_I22 = t42;
+    const real_t t43 = p_IRxx + b0_I00;
+    const real_t b0_3_I00 = t43;
+    const real_t t44 = p_IRxx + b0_I11;
+    const real_t b0_3_I11 = t44;
+    const real_t t45 = p_IRyy + b0_I22;
+    const real_t b0_3_I22 = t45;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = t32;
-    const real_t c0_3_I11 = t33;
-    const real_t c0_3_I22 = t34;
-    const real_t c1_2_hx = t27;
-    const real_t c1_2_I00 = t28;
-    const real_t c1_2_I11 = t30;
-    const real_t c1_2_I22 = t31;
+    const real_t c0_3_I00 = t43;
+    const real_t c0_3_I11 = t44;
+    const real_t c0_3_I22 = t45;
+    const real_t c1_2_hx = t38;
+    const real_t c1_2_I00 = t39;
+    const real_t c1_2_I11 = t41;
+    const real_t c1_2_I22 = t42;
     /* parameter-only subexpressions */
     const real_t pc = t5;
     const real_t pc_0 = t6;
@@ -234,104 +251,234 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t pc_4 = t12;
     const real_t pc_5 = t11;
     const real_t pc_6 = t9;
-    const real_t t35 = t10*t4;
-    const real_t t36 = t12*t5 + t35;
-    const real_t pc_7 = t36;
-    const real_t pc_8 = -t36;
-    const real_t pc_9 = t24;
-    const real_t pc_10 = t25;
-    const real_t pc_11 = b1_J5_3*t25;
-    const real_t pc_12 = b1_J5_4*t25;
-    const real_t t37 = p_mB + p_mR;
-    const real_t t38 = (1.0/t37);
-    const real_t t39 = b0_hy*t38;
-    const real_t pc_13 = t39;
-    const real_t t40 = b0_hx*t38;
-    const real_t pc_14 = -t40;
-    const real_t pc_15 = t40;
-    const real_t pc_16 = t37;
-    const real_t pc_17 = -t39;
-    const real_t t41 = (b0_hx*b0_hx);
-    const real_t pc_18 = b0_3_I11 - t38*t41;
-    const real_t pc_19 = b0_I01 + b0_hx*t39;
-    const real_t t42 = (1.0/(t37*t37));
-    const real_t t43 = (b0_hy*b0_hy);
-    const real_t t44 = b0_3_I22 - t37*t42*(t41 + t43);
-    const real_t pc_20 = t44;
-    const real_t pc_21 = b0_3_I00 - t38*t43;
-    const real_t pc_22 = -t44;
-    const real_t t45 = p_mF + p_mH;
-    const real_t t46 = (1.0/t45);
-    const real_t t47 = b1_2_hx*t46;
-    const real_t pc_23 = -t47;
-    const real_t pc_24 = t47;
-    const real_t t48 = b1_hz*t46;
-    const real_t pc_25 = -t48;
-    const real_t pc_26 = t48;
-    const real_t pc_27 = t45;
-    const real_t pc_28 = b1_I02 + b1_hz*t47;
-    const real_t t49 = (b1_2_hx*b1_2_hx);
-    const real_t pc_29 = b1_2_I22 - t46*t49;
-    const real_t t50 = (b1_hz*b1_hz);
-    const real_t pc_30 = b1_2_I00 - t46*t50;
-    const real_t t51 = (1.0/(t45*t45));
-    const real_t t52 = b1_2_I11 - t45*t51*(t49 + t50);
-    const real_t pc_31 = -t52;
-    const real_t pc_32 = t52;
+    const real_t t46 = t10*t4;
+    const real_t t47 = t12*t5 + t46;
+    const real_t pc_7 = t47;
+    const real_t pc_8 = -t47;
+    const real_t pc_9 = t35;
+    const real_t pc_10 = t36;
+    const real_t pc_11 = b1_J5_3*t36;
+    const real_t pc_12 = b1_J5_4*t36;
+    const real_t t48 = p_mB + p_mR;
+    const real_t t49 = (1.0/t48);
+    const real_t t50 = b0_hy*t49;
+    const real_t pc_13 = t50;
+    const real_t t51 = b0_hx*t49;
+    const real_t pc_14 = -t51;
+    const real_t pc_15 = t51;
+    const real_t pc_16 = t48;
+    const real_t pc_17 = -t50;
+    const real_t t52 = (b0_hx*b0_hx);
+    const real_t pc_18 = b0_3_I11 - t49*t52;
+    const real_t pc_19 = b0_I01 + b0_hx*t50;
+    const real_t t53 = (1.0/(t48*t48));
+    const real_t t54 = (b0_hy*b0_hy);
+    const real_t t55 = b0_3_I22 - t48*t53*(t52 + t54);
+    const real_t pc_20 = t55;
+    const real_t pc_21 = b0_3_I00 - t49*t54;
+    const real_t pc_22 = -t55;
+    const real_t t56 = p_mF + p_mH;
+    const real_t t57 = (1.0/t56);
+    const real_t t58 = b1_2_hx*t57;
+    const real_t pc_23 = -t58;
+    const real_t pc_24 = t58;
+    const real_t t59 = b1_hz*t57;
+    const real_t pc_25 = -t59;
+    const real_t pc_26 = t59;
+    const real_t pc_27 = t56;
+    const real_t pc_28 = b1_I02 + b1_hz*t58;
+    const real_t t60 = (b1_2_hx*b1_2_hx);
+    const real_t pc_29 = b1_2_I22 - t57*t60;
+    const real_t t61 = (b1_hz*b1_hz);
+    const real_t pc_30 = b1_2_I00 - t57*t61;
+    const real_t t62 = (1.0/(t56*t56));
+    const real_t t63 = b1_2_I11 - t56*t62*(t60 + t61);
+    const real_t pc_31 = -t63;
+    const real_t pc_32 = t63;
     const real_t pc_33 = -p_IFyy*t5;
     const real_t pc_34 = -p_IFyy*t4;
     const real_t pc_35 = c1_2_hx*p_g;
-    const real_t t53 = c1_2_hx*t5;
-    const real_t pc_36 = -t53;
-    const real_t t54 = c1_2_hx*t4;
-    const real_t pc_37 = -t54;
-    const real_t t55 = b1_I02*t5;
-    const real_t pc_38 = t55;
+    const real_t t64 = c1_2_hx*t5;
+    const real_t pc_36 = -t64;
+    const real_t t65 = c1_2_hx*t4;
+    const real_t pc_37 = -t65;
+    const real_t t66 = b1_I02*t5;
+    const real_t pc_38 = t66;
     const real_t pc_39 = c1_2_hx*t11;
     const real_t pc_40 = c1_2_I22*t4;
     const real_t pc_41 = b1_I02*t4;
     const real_t pc_42 = -c1_2_hx*t10;
     const real_t pc_43 = -c1_2_I22*t5;
-    const real_t pc_44 = t11*t53;
-    const real_t pc_45 = -c1_2_hx*t35;
-    const real_t pc_46 = t53;
-    const real_t t56 = b1_hz*t4;
-    const real_t t57 = t10*t45;
-    const real_t pc_47 = b0_hx + t56 + t57;
-    const real_t pc_48 = t54;
-    const real_t t58 = b1_hz*t5;
-    const real_t t59 = -t58;
-    const real_t t60 = t11*t45;
-    const real_t pc_49 = b0_hy + t59 + t60;
-    const real_t pc_50 = t58;
-    const real_t t61 = 2*p_c - 2*t5*t7 + 2*p_w;
-    const real_t pc_51 = -t61;
-    const real_t pc_52 = c0_3_I00 - t12*t60;
-    const real_t pc_53 = t56;
-    const real_t pc_54 = b0_I01 - t11*t57;
-    const real_t pc_55 = -t55;
-    const real_t t62 = 2*p_rR - 2*t4*t7;
-    const real_t pc_56 = -t62;
-    const real_t pc_57 = c0_3_I11 - t57*t9;
+    const real_t pc_44 = t11*t64;
+    const real_t pc_45 = -c1_2_hx*t46;
+    const real_t pc_46 = t64;
+    const real_t t67 = b1_hz*t4;
+    const real_t t68 = t10*t56;
+    const real_t pc_47 = b0_hx + t67 + t68;
+    const real_t pc_48 = t65;
+    const real_t t69 = b1_hz*t5;
+    const real_t t70 = -t69;
+    const real_t t71 = t11*t56;
+    const real_t pc_49 = b0_hy + t70 + t71;
+    const real_t pc_50 = t69;
+    const real_t t72 = 2*p_c - 2*t5*t7 + 2*p_w;
+    const real_t pc_51 = -t72;
+    const real_t pc_52 = c0_3_I00 - t12*t71;
+    const real_t pc_53 = t67;
+    const real_t pc_54 = b0_I01 - t11*t68;
+    const real_t pc_55 = -t66;
+    const real_t t73 = 2*p_rR - 2*t4*t7;
+    const real_t pc_56 = -t73;
+    const real_t pc_57 = c0_3_I11 - t68*t9;
     const real_t pc_58 = c1_2_hx*t12;
-    const real_t pc_59 = -t56;
-    const real_t pc_60 = t62;
-    const real_t pc_61 = t59;
-    const real_t pc_62 = t61;
-    const real_t pc_63 = c0_3_I22 - t45*(t10*t9 + t11*t12);
+    const real_t pc_59 = -t67;
+    const real_t pc_60 = t73;
+    const real_t pc_61 = t70;
+    const real_t pc_62 = t72;
+    const real_t pc_63 = c0_3_I22 - t56*(t10*t9 + t11*t12);
     const real_t pc_64 = -0.5*p_rF;
     const real_t pc_65 = -0.5*p_rR;
-    const real_t t63 = t37 + t45;
-    const real_t pc_66 = t63;
-    const real_t pc_67 = p_g*t63;
+    const real_t t74 = t48 + t56;
+    const real_t pc_66 = t74;
+    const real_t pc_67 = p_g*t74;
     const real_t pc_68 = (0.5)*p_IFxx;
-    const real_t pc_69 = (0.5)*p_IFyy;
+    const real_t t75 = (0.5)*p_IFyy;
+    const real_t pc_69 = t75;
     const real_t pc_70 = (0.5)*p_IRxx;
-    const real_t pc_71 = (0.5)*p_IRyy;
+    const real_t t76 = (0.5)*p_IRyy;
+    const real_t pc_71 = t76;
     const real_t pc_72 = (0.5)*p_mF;
     const real_t pc_73 = (0.5)*p_mR;
     const real_t pc_74 = p_g*p_mF;
     const real_t pc_75 = p_g*p_mR;
+    const real_t t77 = p_IBxx*p_IBzz;
+    const real_t t78 = (p_IBxz*p_IBxz);
+    const real_t t79 = -t78;
+    if (!(t77 + t79 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t80 = p_IByy*t77;
+    const real_t t81 = p_IByy*t78;
+    if (!(t80 - t81 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t82 = p_IBxx + p_IByy + p_IBzz;
+    const real_t t83 = BICYCLE_BENCHMARK_TOL_PARAMETER*t82;
+    const real_t t84 = (0.5)*p_IBxx;
+    const real_t t85 = (0.5)*p_IByy;
+    const real_t t86 = (0.5)*p_IBzz;
+    const real_t t87 = t84 + t85 - t86;
+    if (!(t83 + t87 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t88 = -t84 + t85 + t86;
+    if (!(t83 + t88 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t89 = t84 - t85 + t86;
+    if (!(t83 + t89 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t90 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t82*t82);
+    if (!(t79 + t87*t88 + t90 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t87*t89 + t90 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t88*t89 + t90 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t91 = (p_IByy*p_IByy);
+    const real_t t92 = (0.125)*p_IBxx;
+    const real_t t93 = (p_IBzz*p_IBzz);
+    const real_t t94 = (p_IBxx*p_IBxx);
+    const real_t t95 = (0.125)*p_IByy;
+    const real_t t96 = (0.125)*p_IBzz;
+    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t82*t82*t82) - t78*t84 - t78*t86 - 0.25*t80 + (0.5)*t81 + t91*t92 + t91*t96 + t92*t93 + t93*t95 + t94*t95 + t94*t96 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_mH > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t27 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IHyy*t27 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t97 = p_IHxx*p_IHzz;
+    const real_t t98 = (t5*t5*t5*t5);
+    const real_t t99 = p_IHyy*t98;
+    const real_t t100 = t97*t99;
+    const real_t t101 = (t4*t4*t4*t4);
+    const real_t t102 = p_IHyy*t101;
+    const real_t t103 = t102*t97;
+    const real_t t104 = (p_IHxz*p_IHxz);
+    const real_t t105 = p_IHyy*t104;
+    const real_t t106 = t23*t25;
+    const real_t t107 = t22*t24;
+    const real_t t108 = t105*t107;
+    if (!(2*p_IHyy*t106 + t100 - t101*t105 + t103 - t105*t98 - 2*t108 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t109 = p_IHyy + t26 + t34;
+    const real_t t110 = BICYCLE_BENCHMARK_TOL_PARAMETER*t109;
+    const real_t t111 = (0.5)*p_IHyy;
+    const real_t t112 = (0.5)*t32;
+    const real_t t113 = (0.5)*t33;
+    const real_t t114 = t112 + t113;
+    const real_t t115 = (0.5)*t23;
+    const real_t t116 = (0.5)*t25;
+    const real_t t117 = -t115 - t116 + t20;
+    const real_t t118 = t111 + t114 + t117;
+    if (!(t110 + t118 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t119 = t115 + t116;
+    const real_t t120 = -t111 + t114;
+    const real_t t121 = t119 + t120;
+    if (!(t110 + t121 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t110 + t111 - t112 - t113 + t119 + t21 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t122 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t109*t109);
+    if (!(t118*t121 + t122 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t123 = -t117 - t120;
+    if (!(t118*t123 + t122 - ((t28 - t29 - t30)*(t28 - t29 - t30)) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t121*t123 + t122 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t124 = (t5*t5*t5*t5*t5*t5);
+    const real_t t125 = (p_IHxx*p_IHxx*p_IHxx);
+    const real_t t126 = (0.125)*t125;
+    const real_t t127 = (t4*t4*t4*t4*t4*t4);
+    const real_t t128 = (p_IHzz*p_IHzz*p_IHzz);
+    const real_t t129 = (0.125)*t128;
+    const real_t t130 = (0.5)*t104;
+    const real_t t131 = t124*t130;
+    const real_t t132 = p_IHxx*t127;
+    const real_t t133 = (0.125)*(p_IHyy*p_IHyy);
+    const real_t t134 = (p_IHzz*p_IHzz);
+    const real_t t135 = (0.125)*t134;
+    const real_t t136 = (p_IHxx*p_IHxx);
+    const real_t t137 = (0.125)*t136;
+    const real_t t138 = p_IHzz*t127;
+    const real_t t139 = t104*t111;
+    const real_t t140 = (0.375)*t125;
+    const real_t t141 = t101*t24;
+    const real_t t142 = t22*t98;
+    const real_t t143 = (0.375)*t128;
+    const real_t t144 = (1.5)*t104;
+    const real_t t145 = t101*t144;
+    const real_t t146 = t23*t98;
+    const real_t t147 = (0.375)*t134;
+    const real_t t148 = (0.25)*p_IHyy*t107;
+    const real_t t149 = (0.375)*t136;
+    const real_t t150 = t33*t98;
+    if (!(p_IHxx*t124*t135 - p_IHxx*t131 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t124*t137 - p_IHzz*t131 + BICYCLE_BENCHMARK_TOL_PARAMETER*(t109*t109*t109) - 0.25*t100 + t101*t139 + t101*t147*t32 + t101*t149*t25 + t102*t135 + t102*t137 - 0.25*t103 - t106*t111 + t108 - t124*t126 - t124*t129 - t126*t127 - t127*t129 - t130*t132 - t130*t138 + t132*t135 + t133*t23 + t133*t25 + t133*t32 + t133*t33 + t134*t148 + t135*t99 + t136*t148 + t137*t138 + t137*t99 + t139*t98 - t140*t141 - t140*t142 - t141*t143 - t142*t143 - t144*t146 - t144*t150 - t145*t25 - t145*t32 + t146*t147 + t149*t150 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(BICYCLE_BENCHMARK_TOL_PARAMETER > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_mF > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IFxx > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t151 = (p_IFxx*p_IFxx);
+    if (!(t151 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IFyy*t151 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t152 = 2*p_IFxx + p_IFyy;
+    const real_t t153 = BICYCLE_BENCHMARK_TOL_PARAMETER*t152;
+    if (!(t153 + t75 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t154 = p_IFxx - t75;
+    if (!(t153 + t154 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t155 = (0.25)*(p_IFyy*p_IFyy);
+    const real_t t156 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t152*t152);
+    if (!(t155 + t156 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t154*t75 + t156 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IFxx*t155 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t152*t152*t152) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_mR > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IRxx > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t157 = (p_IRxx*p_IRxx);
+    if (!(t157 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IRyy*t157 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t158 = 2*p_IRxx + p_IRyy;
+    const real_t t159 = BICYCLE_BENCHMARK_TOL_PARAMETER*t158;
+    if (!(t159 + t76 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t160 = p_IRxx - t76;
+    if (!(t159 + t160 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t161 = (0.25)*(p_IRyy*p_IRyy);
+    const real_t t162 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t158*t158);
+    if (!(t161 + t162 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t160*t76 + t162 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IRxx*t161 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t158*t158*t158) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_rF > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_rR > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(BICYCLE_BENCHMARK_TOL_PARAMETER + p_g > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -2487,27 +2634,31 @@ static void bicycle_benchmark_normalise(real_t x[BICYCLE_BENCHMARK_NX])
 
 int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t x_out[BICYCLE_BENCHMARK_NX])
 {
-    int i, it;
+    real_t xw[BICYCLE_BENCHMARK_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[BICYCLE_BENCHMARK_X_QUAT_W] * x_out[BICYCLE_BENCHMARK_X_QUAT_W] + x_out[BICYCLE_BENCHMARK_X_QUAT_X] * x_out[BICYCLE_BENCHMARK_X_QUAT_X]
-                          + x_out[BICYCLE_BENCHMARK_X_QUAT_Y] * x_out[BICYCLE_BENCHMARK_X_QUAT_Y] + x_out[BICYCLE_BENCHMARK_X_QUAT_Z] * x_out[BICYCLE_BENCHMARK_X_QUAT_Z];
+        const real_t n2 = xw[BICYCLE_BENCHMARK_X_QUAT_W] * xw[BICYCLE_BENCHMARK_X_QUAT_W] + xw[BICYCLE_BENCHMARK_X_QUAT_X] * xw[BICYCLE_BENCHMARK_X_QUAT_X]
+                          + xw[BICYCLE_BENCHMARK_X_QUAT_Y] * xw[BICYCLE_BENCHMARK_X_QUAT_Y] + xw[BICYCLE_BENCHMARK_X_QUAT_Z] * xw[BICYCLE_BENCHMARK_X_QUAT_Z];
         if (!(n2 > BICYCLE_BENCHMARK_TOL_QUAT)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
     }
-    bicycle_benchmark_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    bicycle_benchmark_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[BICYCLE_BENCHMARK_NHOL], jac[BICYCLE_BENCHMARK_NHOL_JAC];
         real_t A[BICYCLE_BENCHMARK_NFREE * BICYCLE_BENCHMARK_NFREE], d[BICYCLE_BENCHMARK_NFREE];
         real_t worst = 0.0;
-        int j, k, st = bicycle_benchmark_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = bicycle_benchmark_holonomic_jacobian(xw, pw, hol, jac);
         if (st != BICYCLE_BENCHMARK_OK) return st;
         for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) {
             if (BICYCLE_BENCHMARK_FABS(hol[i]) > worst) worst = BICYCLE_BENCHMARK_FABS(hol[i]);
         }
-        if (worst < BICYCLE_BENCHMARK_TOL_NEWTON) return BICYCLE_BENCHMARK_OK;
+        if (worst < BICYCLE_BENCHMARK_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_BENCHMARK_NFREE; ++j) {
             d[j] = 0.0;
@@ -2519,23 +2670,24 @@ int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
             }
         }
         if (!bicycle_benchmark_solve_small(BICYCLE_BENCHMARK_NFREE, A, d)) return BICYCLE_BENCHMARK_ERR_NEWTON;
-        x_out[BICYCLE_BENCHMARK_X_POS_X] += d[0] * 1.0;
-        x_out[BICYCLE_BENCHMARK_X_POS_Y] += d[0] * 0.0;
-        x_out[BICYCLE_BENCHMARK_X_POS_Z] += d[0] * 0.0;
+        xw[BICYCLE_BENCHMARK_X_POS_X] += d[0] * 1.0;
+        xw[BICYCLE_BENCHMARK_X_POS_Y] += d[0] * 0.0;
+        xw[BICYCLE_BENCHMARK_X_POS_Z] += d[0] * 0.0;
         {
             static const real_t axis[3] = { 0.0, 0.0, 1.0 };  /* pitch */
-            bicycle_benchmark_rotate_body(x_out, axis, d[1]);
-            bicycle_benchmark_normalise(x_out);
+            bicycle_benchmark_rotate_body(xw, axis, d[1]);
+            bicycle_benchmark_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[BICYCLE_BENCHMARK_NHOL], vel[BICYCLE_BENCHMARK_NLAMBDA];
-        int st = bicycle_benchmark_residuals(x_out, pw, hol, vel);
+        int st = bicycle_benchmark_residuals(xw, pw, hol, vel);
         if (st != BICYCLE_BENCHMARK_OK) return st;
         for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) {
             if (!(BICYCLE_BENCHMARK_FABS(hol[i]) < BICYCLE_BENCHMARK_TOL_ACCEPT)) return BICYCLE_BENCHMARK_ERR_NEWTON;
         }
     }
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) x_out[i] = xw[i];
     return BICYCLE_BENCHMARK_OK;
 }
 
@@ -2562,32 +2714,43 @@ void bicycle_benchmark_abm_init(bicycle_benchmark_abm_state *s)
     s->count = 0;
 }
 
-int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN],
-                const real_t pw[BICYCLE_BENCHMARK_NPW], real_t h, real_t x_next[BICYCLE_BENCHMARK_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void bicycle_benchmark_abm_push(bicycle_benchmark_abm_state *s, const real_t fn[BICYCLE_BENCHMARK_NX], real_t h, int count)
 {
-    real_t fn[BICYCLE_BENCHMARK_NX], xt[BICYCLE_BENCHMARK_NX], fp[BICYCLE_BENCHMARK_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = bicycle_benchmark_rhs(x, u, pw, fn)) != BICYCLE_BENCHMARK_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return bicycle_benchmark_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN],
+                const real_t pw[BICYCLE_BENCHMARK_NPW], real_t h, real_t x_next[BICYCLE_BENCHMARK_NX])
+{
+    real_t fn[BICYCLE_BENCHMARK_NX], xt[BICYCLE_BENCHMARK_NX], fp[BICYCLE_BENCHMARK_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = bicycle_benchmark_rhs(x, u, pw, fn)) != BICYCLE_BENCHMARK_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = bicycle_benchmark_rk4_step(x, u, pw, h, x_next)) != BICYCLE_BENCHMARK_OK) return st;
+        bicycle_benchmark_abm_push(s, fn, h, count + 1);
+        return BICYCLE_BENCHMARK_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = bicycle_benchmark_rhs(xt, u, pw, fp)) != BICYCLE_BENCHMARK_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return bicycle_benchmark_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = bicycle_benchmark_project(xt, pw, x_next)) != BICYCLE_BENCHMARK_OK) return st;
+    bicycle_benchmark_abm_push(s, fn, h, count);
+    return BICYCLE_BENCHMARK_OK;
 }
 
 int bicycle_benchmark_integrate(bicycle_benchmark_abm_state *s, const real_t x0[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN],
@@ -2595,6 +2758,7 @@ int bicycle_benchmark_integrate(bicycle_benchmark_abm_state *s, const real_t x0[
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return BICYCLE_BENCHMARK_ERR_ARGUMENT;
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * BICYCLE_BENCHMARK_NX;

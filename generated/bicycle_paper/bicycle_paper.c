@@ -86,6 +86,9 @@ static inline real_t bicycle_paper_sqrt(real_t x)
 #ifndef BICYCLE_PAPER_TOL_SOLVE
 #define BICYCLE_PAPER_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef BICYCLE_PAPER_TOL_PARAMETER
+#define BICYCLE_PAPER_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 {
@@ -119,7 +122,7 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 630 before CSE, 149 after. */
+ * Operations: 630 before CSE, 215 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[BICYCLE_PAPER_P_W];
@@ -148,6 +151,9 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t p_I2zz = p[BICYCLE_PAPER_P_I2ZZ];
     const real_t p_I3xx = p[BICYCLE_PAPER_P_I3XX];
     const real_t p_I3zz = p[BICYCLE_PAPER_P_I3ZZ];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_m0 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I0xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     const real_t t3 = BICYCLE_PAPER_COS(p_theta);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t3;
@@ -315,13 +321,108 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t pc_66 = t53;
     const real_t pc_67 = p_g*t53;
     const real_t pc_68 = (0.5)*p_I2xx;
-    const real_t pc_69 = (0.5)*p_I2zz;
+    const real_t t54 = (0.5)*p_I2zz;
+    const real_t pc_69 = t54;
     const real_t pc_70 = (0.5)*p_I3xx;
-    const real_t pc_71 = (0.5)*p_I3zz;
+    const real_t t55 = (0.5)*p_I3zz;
+    const real_t pc_71 = t55;
     const real_t pc_72 = (0.5)*p_m2;
     const real_t pc_73 = (0.5)*p_m3;
     const real_t pc_74 = p_g*p_m2;
     const real_t pc_75 = p_g*p_m3;
+    const real_t t56 = p_I0xx*p_I0yy;
+    const real_t t57 = (p_I0xy*p_I0xy);
+    const real_t t58 = -t57;
+    if (!(t56 + t58 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t59 = p_I0zz*t56;
+    const real_t t60 = p_I0zz*t57;
+    if (!(t59 - t60 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t61 = p_I0xx + p_I0yy + p_I0zz;
+    const real_t t62 = BICYCLE_PAPER_TOL_PARAMETER*t61;
+    const real_t t63 = (0.5)*p_I0xx;
+    const real_t t64 = (0.5)*p_I0yy;
+    const real_t t65 = (0.5)*p_I0zz;
+    const real_t t66 = -t63 + t64 + t65;
+    if (!(t62 + t66 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t67 = t63 - t64 + t65;
+    if (!(t62 + t67 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t68 = t63 + t64 - t65;
+    if (!(t62 + t68 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t69 = BICYCLE_PAPER_TOL_PARAMETER*(t61*t61);
+    if (!(t58 + t66*t67 + t69 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t66*t68 + t69 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t67*t68 + t69 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t70 = (p_I0yy*p_I0yy);
+    const real_t t71 = (0.125)*p_I0xx;
+    const real_t t72 = (p_I0zz*p_I0zz);
+    const real_t t73 = (p_I0xx*p_I0xx);
+    const real_t t74 = (0.125)*p_I0yy;
+    const real_t t75 = (0.125)*p_I0zz;
+    if (!(-0.125*(p_I0xx*p_I0xx*p_I0xx) - 0.125*(p_I0yy*p_I0yy*p_I0yy) - 0.125*(p_I0zz*p_I0zz*p_I0zz) + BICYCLE_PAPER_TOL_PARAMETER*(t61*t61*t61) - t57*t63 - t57*t64 - 0.25*t59 + (0.5)*t60 + t70*t71 + t70*t75 + t71*t72 + t72*t74 + t73*t74 + t73*t75 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_m1 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I1xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t76 = p_I1xx*p_I1yy;
+    if (!(t76 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t77 = p_I1zz*t76;
+    const real_t t78 = (p_I1zx*p_I1zx);
+    const real_t t79 = p_I1yy*t78;
+    if (!(t77 - t79 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t80 = p_I1xx + p_I1yy + p_I1zz;
+    const real_t t81 = BICYCLE_PAPER_TOL_PARAMETER*t80;
+    const real_t t82 = (0.5)*p_I1xx;
+    const real_t t83 = (0.5)*p_I1yy;
+    const real_t t84 = (0.5)*p_I1zz;
+    const real_t t85 = -t82 + t83 + t84;
+    if (!(t81 + t85 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t86 = t82 - t83 + t84;
+    if (!(t81 + t86 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t87 = t82 + t83 - t84;
+    if (!(t81 + t87 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t88 = BICYCLE_PAPER_TOL_PARAMETER*(t80*t80);
+    if (!(t85*t86 + t88 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(-t78 + t85*t87 + t88 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t86*t87 + t88 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t89 = (p_I1yy*p_I1yy);
+    const real_t t90 = (0.125)*p_I1xx;
+    const real_t t91 = (p_I1zz*p_I1zz);
+    const real_t t92 = (p_I1xx*p_I1xx);
+    const real_t t93 = (0.125)*p_I1yy;
+    const real_t t94 = (0.125)*p_I1zz;
+    if (!(-0.125*(p_I1xx*p_I1xx*p_I1xx) - 0.125*(p_I1yy*p_I1yy*p_I1yy) - 0.125*(p_I1zz*p_I1zz*p_I1zz) + BICYCLE_PAPER_TOL_PARAMETER*(t80*t80*t80) - 0.25*t77 - t78*t82 - t78*t84 + (0.5)*t79 + t89*t90 + t89*t94 + t90*t91 + t91*t93 + t92*t93 + t92*t94 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(BICYCLE_PAPER_TOL_PARAMETER > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_m2 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I2xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t95 = (p_I2xx*p_I2xx);
+    if (!(t95 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I2zz*t95 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t96 = 2*p_I2xx + p_I2zz;
+    const real_t t97 = BICYCLE_PAPER_TOL_PARAMETER*t96;
+    if (!(t54 + t97 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t98 = p_I2xx - t54;
+    if (!(t97 + t98 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t100 = BICYCLE_PAPER_TOL_PARAMETER*(t96*t96);
+    const real_t t99 = (0.25)*(p_I2zz*p_I2zz);
+    if (!(t100 + t99 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t100 + t54*t98 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I2xx*t99 - 0.125*(p_I2zz*p_I2zz*p_I2zz) + BICYCLE_PAPER_TOL_PARAMETER*(t96*t96*t96) > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_m3 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I3xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t101 = (p_I3xx*p_I3xx);
+    if (!(t101 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I3zz*t101 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t102 = 2*p_I3xx + p_I3zz;
+    const real_t t103 = BICYCLE_PAPER_TOL_PARAMETER*t102;
+    if (!(t103 + t55 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t104 = p_I3xx - t55;
+    if (!(t103 + t104 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t105 = (0.25)*(p_I3zz*p_I3zz);
+    const real_t t106 = BICYCLE_PAPER_TOL_PARAMETER*(t102*t102);
+    if (!(t105 + t106 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t104*t55 + t106 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I3xx*t105 - 0.125*(p_I3zz*p_I3zz*p_I3zz) + BICYCLE_PAPER_TOL_PARAMETER*(t102*t102*t102) > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_h2 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_h3 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(BICYCLE_PAPER_TOL_PARAMETER + p_g > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_theta;  /* theta */
@@ -2477,27 +2578,31 @@ static void bicycle_paper_normalise(real_t x[BICYCLE_PAPER_NX])
 
 int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t x_out[BICYCLE_PAPER_NX])
 {
-    int i, it;
+    real_t xw[BICYCLE_PAPER_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[BICYCLE_PAPER_X_QUAT_W] * x_out[BICYCLE_PAPER_X_QUAT_W] + x_out[BICYCLE_PAPER_X_QUAT_X] * x_out[BICYCLE_PAPER_X_QUAT_X]
-                          + x_out[BICYCLE_PAPER_X_QUAT_Y] * x_out[BICYCLE_PAPER_X_QUAT_Y] + x_out[BICYCLE_PAPER_X_QUAT_Z] * x_out[BICYCLE_PAPER_X_QUAT_Z];
+        const real_t n2 = xw[BICYCLE_PAPER_X_QUAT_W] * xw[BICYCLE_PAPER_X_QUAT_W] + xw[BICYCLE_PAPER_X_QUAT_X] * xw[BICYCLE_PAPER_X_QUAT_X]
+                          + xw[BICYCLE_PAPER_X_QUAT_Y] * xw[BICYCLE_PAPER_X_QUAT_Y] + xw[BICYCLE_PAPER_X_QUAT_Z] * xw[BICYCLE_PAPER_X_QUAT_Z];
         if (!(n2 > BICYCLE_PAPER_TOL_QUAT)) return BICYCLE_PAPER_ERR_NONFINITE;
     }
-    bicycle_paper_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    bicycle_paper_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[BICYCLE_PAPER_NHOL], jac[BICYCLE_PAPER_NHOL_JAC];
         real_t A[BICYCLE_PAPER_NFREE * BICYCLE_PAPER_NFREE], d[BICYCLE_PAPER_NFREE];
         real_t worst = 0.0;
-        int j, k, st = bicycle_paper_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = bicycle_paper_holonomic_jacobian(xw, pw, hol, jac);
         if (st != BICYCLE_PAPER_OK) return st;
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
             if (BICYCLE_PAPER_FABS(hol[i]) > worst) worst = BICYCLE_PAPER_FABS(hol[i]);
         }
-        if (worst < BICYCLE_PAPER_TOL_NEWTON) return BICYCLE_PAPER_OK;
+        if (worst < BICYCLE_PAPER_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_PAPER_NFREE; ++j) {
             d[j] = 0.0;
@@ -2509,23 +2614,24 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
             }
         }
         if (!bicycle_paper_solve_small(BICYCLE_PAPER_NFREE, A, d)) return BICYCLE_PAPER_ERR_NEWTON;
-        x_out[BICYCLE_PAPER_X_POS_X] += d[0] * 1.0;
-        x_out[BICYCLE_PAPER_X_POS_Y] += d[0] * 0.0;
-        x_out[BICYCLE_PAPER_X_POS_Z] += d[0] * 0.0;
+        xw[BICYCLE_PAPER_X_POS_X] += d[0] * 1.0;
+        xw[BICYCLE_PAPER_X_POS_Y] += d[0] * 0.0;
+        xw[BICYCLE_PAPER_X_POS_Z] += d[0] * 0.0;
         {
             static const real_t axis[3] = { 0.0, 0.0, 1.0 };  /* pitch */
-            bicycle_paper_rotate_body(x_out, axis, d[1]);
-            bicycle_paper_normalise(x_out);
+            bicycle_paper_rotate_body(xw, axis, d[1]);
+            bicycle_paper_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[BICYCLE_PAPER_NHOL], vel[BICYCLE_PAPER_NLAMBDA];
-        int st = bicycle_paper_residuals(x_out, pw, hol, vel);
+        int st = bicycle_paper_residuals(xw, pw, hol, vel);
         if (st != BICYCLE_PAPER_OK) return st;
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
             if (!(BICYCLE_PAPER_FABS(hol[i]) < BICYCLE_PAPER_TOL_ACCEPT)) return BICYCLE_PAPER_ERR_NEWTON;
         }
     }
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) x_out[i] = xw[i];
     return BICYCLE_PAPER_OK;
 }
 
@@ -2552,32 +2658,43 @@ void bicycle_paper_abm_init(bicycle_paper_abm_state *s)
     s->count = 0;
 }
 
-int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
-                const real_t pw[BICYCLE_PAPER_NPW], real_t h, real_t x_next[BICYCLE_PAPER_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void bicycle_paper_abm_push(bicycle_paper_abm_state *s, const real_t fn[BICYCLE_PAPER_NX], real_t h, int count)
 {
-    real_t fn[BICYCLE_PAPER_NX], xt[BICYCLE_PAPER_NX], fp[BICYCLE_PAPER_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = bicycle_paper_rhs(x, u, pw, fn)) != BICYCLE_PAPER_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return bicycle_paper_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
+                const real_t pw[BICYCLE_PAPER_NPW], real_t h, real_t x_next[BICYCLE_PAPER_NX])
+{
+    real_t fn[BICYCLE_PAPER_NX], xt[BICYCLE_PAPER_NX], fp[BICYCLE_PAPER_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = bicycle_paper_rhs(x, u, pw, fn)) != BICYCLE_PAPER_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = bicycle_paper_rk4_step(x, u, pw, h, x_next)) != BICYCLE_PAPER_OK) return st;
+        bicycle_paper_abm_push(s, fn, h, count + 1);
+        return BICYCLE_PAPER_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_PAPER_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = bicycle_paper_rhs(xt, u, pw, fp)) != BICYCLE_PAPER_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_PAPER_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return bicycle_paper_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = bicycle_paper_project(xt, pw, x_next)) != BICYCLE_PAPER_OK) return st;
+    bicycle_paper_abm_push(s, fn, h, count);
+    return BICYCLE_PAPER_OK;
 }
 
 int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
@@ -2585,6 +2702,7 @@ int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return BICYCLE_PAPER_ERR_ARGUMENT;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * BICYCLE_PAPER_NX;

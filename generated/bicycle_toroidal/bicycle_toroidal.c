@@ -86,6 +86,9 @@ static inline real_t bicycle_toroidal_sqrt(real_t x)
 #ifndef BICYCLE_TOROIDAL_TOL_SOLVE
 #define BICYCLE_TOROIDAL_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef BICYCLE_TOROIDAL_TOL_PARAMETER
+#define BICYCLE_TOROIDAL_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 {
@@ -121,7 +124,7 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 866 before CSE, 184 after. */
+ * Operations: 866 before CSE, 299 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[BICYCLE_TOROIDAL_P_W];
@@ -152,6 +155,9 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t p_IFyy = p[BICYCLE_TOROIDAL_P_IFYY];
     const real_t p_crR = p[BICYCLE_TOROIDAL_P_CRR];
     const real_t p_crF = p[BICYCLE_TOROIDAL_P_CRF];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_mB > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IBzz > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     const real_t t4 = BICYCLE_TOROIDAL_COS(p_lambda);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t4;
@@ -170,9 +176,9 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t11 = p_c - t5*t7 + p_w;
     const real_t t12 = -t11;
     const real_t b1_J2_5 = -t10*t5 + t12*t4;
-    const real_t t24 = p_c*t4 - p_rF*t5;
-    const real_t t25 = -t24;
-    const real_t b2_J2_6 = t25;
+    const real_t t35 = p_c*t4 - p_rF*t5;
+    const real_t t36 = -t35;
+    const real_t b2_J2_6 = t36;
     /* vertical, height and origin of each frame */
     const real_t b1_O0x = t10;
     const real_t b1_O0y = t11;
@@ -194,41 +200,52 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t b1_hx = t16;
     const real_t t17 = t13*t4 - t14*t5;
     const real_t b1_hz = p_mH*t17;
-    const real_t t18 = (t4*t4);
-    const real_t t19 = (t5*t5);
-    const real_t t20 = t4*t5;
-    const real_t t21 = 2*p_IHxz*t20;
-    const real_t t22 = (t17*t17);
-    const real_t b1_I00 = p_IHxx*t18 + p_IHzz*t19 + p_mH*t22 - t21;
-    const real_t b1_I02 = -p_IHxx*t20 + p_IHxz*(-t18 + t19) + p_IHzz*t4*t5 - t16*t17;
-    const real_t t23 = (t15*t15);
-    const real_t b1_I11 = p_IHyy + p_mH*(t22 + t23);
-    const real_t b1_I22 = p_IHxx*t19 + p_IHzz*t18 + p_mH*t23 + t21;
-    const real_t t26 = p_mF*t25;
-    const real_t t27 = b1_hx + t26;
+    const real_t t18 = (t17*t17);
+    const real_t t19 = t4*t5;
+    const real_t t20 = 2*p_IHxz*t19;
+    const real_t t21 = -t20;
+    const real_t t22 = (t4*t4);
+    const real_t t23 = p_IHxx*t22;
+    const real_t t24 = (t5*t5);
+    const real_t t25 = p_IHzz*t24;
+    const real_t t26 = t23 + t25;
+    const real_t t27 = t21 + t26;
+    const real_t b1_I00 = p_mH*t18 + t27;
+    const real_t t28 = p_IHxx*t19;
+    const real_t t29 = p_IHzz*t19;
+    const real_t t30 = p_IHxz*(-t22 + t24);
+    const real_t b1_I02 = -t16*t17 - t28 + t29 + t30;
+    const real_t t31 = (t15*t15);
+    const real_t b1_I11 = p_IHyy + p_mH*(t18 + t31);
+    const real_t t32 = p_IHxx*t24;
+    const real_t t33 = p_IHzz*t22;
+    const real_t t34 = t32 + t33;
+    const real_t b1_I22 = p_mH*t31 + t20 + t34;
+    const real_t t37 = p_mF*t36;
+    const real_t t38 = b1_hx + t37;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
-    const real_t b1_2_hx = t27;
-    const real_t t28 = p_IFxx + b1_I00;
-    const real_t b1_2_I00 = t28;
-    const real_t t29 = -t24*t26;
-    const real_t t30 = p_IFyy + b1_I11 + t29;
-    const real_t b1_2_I11 = t30;
-    const real_t t31 = p_IFxx + b1_I22 + t29;
-    const real_t b1_2_I22 = t31;
-    const real_t t32 = p_IRxx + b0_I00;
-    const real_t b0_3_I00 = t32;
-    const real_t t33 = p_IRxx + b0_I11;
-    const real_t b0_3_I11 = t33;
-    const real_t t34 = p_IRyy + b0_I22;
-    const real_t b0_3_I22 = t34;
+    const real_t b1_2_hx = t38;
+    const real_t t39 = p_IFxx + b1_I00;
+    const real_t b1_2_I00 = t39;
+    const real_t t40 = -t35*t37;
+    const real_t t41 = p_IFyy + b1_I11 + t40;
+    const real_t b1_2_I11 = t41;
+    const real_t t42 = p_IFxx + b1_I22 + t40;
+    const real_t b1_2_I22 = t42;
+    const real_t t43 = p_IRxx + b0_I00;
+    const real_t b0_3_I00 = t43;
+    const real_t t44 = p_IRxx + b0_I11;
+    const real_t b0_3_I11 = t44;
+    const real_t t45 = p_IRyy + b0_I22;
+    const real_t b0_3_I22 = t45;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = t32;
-    const real_t c0_3_I11 = t33;
-    const real_t c0_3_I22 = t34;
-    const real_t c1_2_hx = t27;
-    const real_t c1_2_I00 = t28;
-    const real_t c1_2_I11 = t30;
-    const real_t c1_2_I22 = t31;
+    const real_t c0_3_I00 = t43;
+    const real_t c0_3_I11 = t44;
+    const real_t c0_3_I22 = t45;
+    const real_t c1_2_hx = t38;
+    const real_t c1_2_I00 = t39;
+    const real_t c1_2_I11 = t41;
+    const real_t c1_2_I22 = t42;
     /* parameter-only subexpressions */
     const real_t pc = t5;
     const real_t pc_0 = t6;
@@ -238,106 +255,242 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_4 = t12;
     const real_t pc_5 = t11;
     const real_t pc_6 = t9;
-    const real_t t35 = t10*t4;
-    const real_t t36 = t12*t5 + t35;
-    const real_t pc_7 = t36;
-    const real_t pc_8 = -t36;
-    const real_t pc_9 = t24;
-    const real_t pc_10 = t25;
-    const real_t pc_11 = b1_J5_3*t25;
-    const real_t pc_12 = b1_J5_4*t25;
-    const real_t t37 = p_mB + p_mR;
-    const real_t t38 = (1.0/t37);
-    const real_t t39 = b0_hy*t38;
-    const real_t pc_13 = t39;
-    const real_t t40 = b0_hx*t38;
-    const real_t pc_14 = -t40;
-    const real_t pc_15 = t40;
-    const real_t pc_16 = t37;
-    const real_t pc_17 = -t39;
-    const real_t t41 = (b0_hx*b0_hx);
-    const real_t pc_18 = b0_3_I11 - t38*t41;
-    const real_t pc_19 = b0_I01 + b0_hx*t39;
-    const real_t t42 = (1.0/(t37*t37));
-    const real_t t43 = (b0_hy*b0_hy);
-    const real_t t44 = b0_3_I22 - t37*t42*(t41 + t43);
-    const real_t pc_20 = t44;
-    const real_t pc_21 = b0_3_I00 - t38*t43;
-    const real_t pc_22 = -t44;
-    const real_t t45 = p_mF + p_mH;
-    const real_t t46 = (1.0/t45);
-    const real_t t47 = b1_2_hx*t46;
-    const real_t pc_23 = -t47;
-    const real_t pc_24 = t47;
-    const real_t t48 = b1_hz*t46;
-    const real_t pc_25 = -t48;
-    const real_t pc_26 = t48;
-    const real_t pc_27 = t45;
-    const real_t pc_28 = b1_I02 + b1_hz*t47;
-    const real_t t49 = (b1_2_hx*b1_2_hx);
-    const real_t pc_29 = b1_2_I22 - t46*t49;
-    const real_t t50 = (b1_hz*b1_hz);
-    const real_t pc_30 = b1_2_I00 - t46*t50;
-    const real_t t51 = (1.0/(t45*t45));
-    const real_t t52 = b1_2_I11 - t45*t51*(t49 + t50);
-    const real_t pc_31 = -t52;
-    const real_t pc_32 = t52;
+    const real_t t46 = t10*t4;
+    const real_t t47 = t12*t5 + t46;
+    const real_t pc_7 = t47;
+    const real_t pc_8 = -t47;
+    const real_t pc_9 = t35;
+    const real_t pc_10 = t36;
+    const real_t pc_11 = b1_J5_3*t36;
+    const real_t pc_12 = b1_J5_4*t36;
+    const real_t t48 = p_mB + p_mR;
+    const real_t t49 = (1.0/t48);
+    const real_t t50 = b0_hy*t49;
+    const real_t pc_13 = t50;
+    const real_t t51 = b0_hx*t49;
+    const real_t pc_14 = -t51;
+    const real_t pc_15 = t51;
+    const real_t pc_16 = t48;
+    const real_t pc_17 = -t50;
+    const real_t t52 = (b0_hx*b0_hx);
+    const real_t pc_18 = b0_3_I11 - t49*t52;
+    const real_t pc_19 = b0_I01 + b0_hx*t50;
+    const real_t t53 = (1.0/(t48*t48));
+    const real_t t54 = (b0_hy*b0_hy);
+    const real_t t55 = b0_3_I22 - t48*t53*(t52 + t54);
+    const real_t pc_20 = t55;
+    const real_t pc_21 = b0_3_I00 - t49*t54;
+    const real_t pc_22 = -t55;
+    const real_t t56 = p_mF + p_mH;
+    const real_t t57 = (1.0/t56);
+    const real_t t58 = b1_2_hx*t57;
+    const real_t pc_23 = -t58;
+    const real_t pc_24 = t58;
+    const real_t t59 = b1_hz*t57;
+    const real_t pc_25 = -t59;
+    const real_t pc_26 = t59;
+    const real_t pc_27 = t56;
+    const real_t pc_28 = b1_I02 + b1_hz*t58;
+    const real_t t60 = (b1_2_hx*b1_2_hx);
+    const real_t pc_29 = b1_2_I22 - t57*t60;
+    const real_t t61 = (b1_hz*b1_hz);
+    const real_t pc_30 = b1_2_I00 - t57*t61;
+    const real_t t62 = (1.0/(t56*t56));
+    const real_t t63 = b1_2_I11 - t56*t62*(t60 + t61);
+    const real_t pc_31 = -t63;
+    const real_t pc_32 = t63;
     const real_t pc_33 = -p_IFyy*t5;
     const real_t pc_34 = -p_IFyy*t4;
     const real_t pc_35 = c1_2_hx*p_g;
-    const real_t t53 = c1_2_hx*t5;
-    const real_t pc_36 = -t53;
-    const real_t t54 = c1_2_hx*t4;
-    const real_t pc_37 = -t54;
-    const real_t t55 = b1_I02*t5;
-    const real_t pc_38 = t55;
+    const real_t t64 = c1_2_hx*t5;
+    const real_t pc_36 = -t64;
+    const real_t t65 = c1_2_hx*t4;
+    const real_t pc_37 = -t65;
+    const real_t t66 = b1_I02*t5;
+    const real_t pc_38 = t66;
     const real_t pc_39 = c1_2_hx*t11;
     const real_t pc_40 = c1_2_I22*t4;
     const real_t pc_41 = b1_I02*t4;
     const real_t pc_42 = -c1_2_hx*t10;
     const real_t pc_43 = -c1_2_I22*t5;
-    const real_t pc_44 = t11*t53;
-    const real_t pc_45 = -c1_2_hx*t35;
-    const real_t pc_46 = t53;
-    const real_t t56 = b1_hz*t4;
-    const real_t t57 = t10*t45;
-    const real_t pc_47 = b0_hx + t56 + t57;
-    const real_t pc_48 = t54;
-    const real_t t58 = b1_hz*t5;
-    const real_t t59 = -t58;
-    const real_t t60 = t11*t45;
-    const real_t pc_49 = b0_hy + t59 + t60;
-    const real_t pc_50 = t58;
-    const real_t t61 = 2*p_c - 2*t5*t7 + 2*p_w;
-    const real_t pc_51 = -t61;
-    const real_t pc_52 = c0_3_I00 - t12*t60;
-    const real_t pc_53 = t56;
-    const real_t pc_54 = b0_I01 - t11*t57;
-    const real_t pc_55 = -t55;
-    const real_t t62 = 2*p_rR - 2*t4*t7;
-    const real_t pc_56 = -t62;
-    const real_t pc_57 = c0_3_I11 - t57*t9;
+    const real_t pc_44 = t11*t64;
+    const real_t pc_45 = -c1_2_hx*t46;
+    const real_t pc_46 = t64;
+    const real_t t67 = b1_hz*t4;
+    const real_t t68 = t10*t56;
+    const real_t pc_47 = b0_hx + t67 + t68;
+    const real_t pc_48 = t65;
+    const real_t t69 = b1_hz*t5;
+    const real_t t70 = -t69;
+    const real_t t71 = t11*t56;
+    const real_t pc_49 = b0_hy + t70 + t71;
+    const real_t pc_50 = t69;
+    const real_t t72 = 2*p_c - 2*t5*t7 + 2*p_w;
+    const real_t pc_51 = -t72;
+    const real_t pc_52 = c0_3_I00 - t12*t71;
+    const real_t pc_53 = t67;
+    const real_t pc_54 = b0_I01 - t11*t68;
+    const real_t pc_55 = -t66;
+    const real_t t73 = 2*p_rR - 2*t4*t7;
+    const real_t pc_56 = -t73;
+    const real_t pc_57 = c0_3_I11 - t68*t9;
     const real_t pc_58 = c1_2_hx*t12;
-    const real_t pc_59 = -t56;
-    const real_t pc_60 = t62;
-    const real_t pc_61 = t59;
-    const real_t pc_62 = t61;
-    const real_t pc_63 = c0_3_I22 - t45*(t10*t9 + t11*t12);
-    const real_t pc_64 = -p_crF + p_rF;
-    const real_t pc_65 = -p_crR + p_rR;
+    const real_t pc_59 = -t67;
+    const real_t pc_60 = t73;
+    const real_t pc_61 = t70;
+    const real_t pc_62 = t72;
+    const real_t pc_63 = c0_3_I22 - t56*(t10*t9 + t11*t12);
+    const real_t t74 = -p_crF + p_rF;
+    const real_t pc_64 = t74;
+    const real_t t75 = -p_crR + p_rR;
+    const real_t pc_65 = t75;
     const real_t pc_66 = (0.5)*p_crF - 0.5*p_rF;
     const real_t pc_67 = (0.5)*p_crR - 0.5*p_rR;
-    const real_t t63 = t37 + t45;
-    const real_t pc_68 = t63;
-    const real_t pc_69 = p_g*t63;
+    const real_t t76 = t48 + t56;
+    const real_t pc_68 = t76;
+    const real_t pc_69 = p_g*t76;
     const real_t pc_70 = (0.5)*p_IFxx;
-    const real_t pc_71 = (0.5)*p_IFyy;
+    const real_t t77 = (0.5)*p_IFyy;
+    const real_t pc_71 = t77;
     const real_t pc_72 = (0.5)*p_IRxx;
-    const real_t pc_73 = (0.5)*p_IRyy;
+    const real_t t78 = (0.5)*p_IRyy;
+    const real_t pc_73 = t78;
     const real_t pc_74 = (0.5)*p_mF;
     const real_t pc_75 = (0.5)*p_mR;
     const real_t pc_76 = p_g*p_mF;
     const real_t pc_77 = p_g*p_mR;
+    const real_t t79 = p_IBxx*p_IBzz;
+    const real_t t80 = (p_IBxz*p_IBxz);
+    const real_t t81 = -t80;
+    if (!(t79 + t81 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t82 = p_IByy*t79;
+    const real_t t83 = p_IByy*t80;
+    if (!(t82 - t83 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t84 = p_IBxx + p_IByy + p_IBzz;
+    const real_t t85 = BICYCLE_TOROIDAL_TOL_PARAMETER*t84;
+    const real_t t86 = (0.5)*p_IBxx;
+    const real_t t87 = (0.5)*p_IByy;
+    const real_t t88 = (0.5)*p_IBzz;
+    const real_t t89 = t86 + t87 - t88;
+    if (!(t85 + t89 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t90 = -t86 + t87 + t88;
+    if (!(t85 + t90 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t91 = t86 - t87 + t88;
+    if (!(t85 + t91 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t92 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t84*t84);
+    if (!(t81 + t89*t90 + t92 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t89*t91 + t92 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t90*t91 + t92 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t93 = (p_IByy*p_IByy);
+    const real_t t94 = (0.125)*p_IBxx;
+    const real_t t95 = (p_IBzz*p_IBzz);
+    const real_t t96 = (p_IBxx*p_IBxx);
+    const real_t t97 = (0.125)*p_IByy;
+    const real_t t98 = (0.125)*p_IBzz;
+    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t84*t84*t84) - t80*t86 - t80*t88 - 0.25*t82 + (0.5)*t83 + t93*t94 + t93*t98 + t94*t95 + t95*t97 + t96*t97 + t96*t98 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_mH > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t27 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IHyy*t27 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t100 = (t5*t5*t5*t5);
+    const real_t t101 = p_IHyy*t100;
+    const real_t t99 = p_IHxx*p_IHzz;
+    const real_t t102 = t101*t99;
+    const real_t t103 = (t4*t4*t4*t4);
+    const real_t t104 = p_IHyy*t103;
+    const real_t t105 = t104*t99;
+    const real_t t106 = (p_IHxz*p_IHxz);
+    const real_t t107 = p_IHyy*t106;
+    const real_t t108 = t23*t25;
+    const real_t t109 = t22*t24;
+    const real_t t110 = t107*t109;
+    if (!(2*p_IHyy*t108 - t100*t107 + t102 - t103*t107 + t105 - 2*t110 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t111 = p_IHyy + t26 + t34;
+    const real_t t112 = BICYCLE_TOROIDAL_TOL_PARAMETER*t111;
+    const real_t t113 = (0.5)*p_IHyy;
+    const real_t t114 = (0.5)*t32;
+    const real_t t115 = (0.5)*t33;
+    const real_t t116 = t114 + t115;
+    const real_t t117 = (0.5)*t23;
+    const real_t t118 = (0.5)*t25;
+    const real_t t119 = -t117 - t118 + t20;
+    const real_t t120 = t113 + t116 + t119;
+    if (!(t112 + t120 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t121 = t117 + t118;
+    const real_t t122 = -t113 + t116;
+    const real_t t123 = t121 + t122;
+    if (!(t112 + t123 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t112 + t113 - t114 - t115 + t121 + t21 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t124 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t111*t111);
+    if (!(t120*t123 + t124 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t125 = -t119 - t122;
+    if (!(t120*t125 + t124 - ((t28 - t29 - t30)*(t28 - t29 - t30)) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t123*t125 + t124 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t126 = (t5*t5*t5*t5*t5*t5);
+    const real_t t127 = (p_IHxx*p_IHxx*p_IHxx);
+    const real_t t128 = (0.125)*t127;
+    const real_t t129 = (t4*t4*t4*t4*t4*t4);
+    const real_t t130 = (p_IHzz*p_IHzz*p_IHzz);
+    const real_t t131 = (0.125)*t130;
+    const real_t t132 = (0.5)*t106;
+    const real_t t133 = t126*t132;
+    const real_t t134 = p_IHxx*t129;
+    const real_t t135 = (0.125)*(p_IHyy*p_IHyy);
+    const real_t t136 = (p_IHzz*p_IHzz);
+    const real_t t137 = (0.125)*t136;
+    const real_t t138 = (p_IHxx*p_IHxx);
+    const real_t t139 = (0.125)*t138;
+    const real_t t140 = p_IHzz*t129;
+    const real_t t141 = t106*t113;
+    const real_t t142 = (0.375)*t127;
+    const real_t t143 = t103*t24;
+    const real_t t144 = t100*t22;
+    const real_t t145 = (0.375)*t130;
+    const real_t t146 = (1.5)*t106;
+    const real_t t147 = t103*t146;
+    const real_t t148 = t100*t23;
+    const real_t t149 = (0.375)*t136;
+    const real_t t150 = (0.25)*p_IHyy*t109;
+    const real_t t151 = (0.375)*t138;
+    const real_t t152 = t100*t33;
+    if (!(p_IHxx*t126*t137 - p_IHxx*t133 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t126*t139 - p_IHzz*t133 + BICYCLE_TOROIDAL_TOL_PARAMETER*(t111*t111*t111) + t100*t141 + t101*t137 + t101*t139 - 0.25*t102 + t103*t141 + t103*t149*t32 + t103*t151*t25 + t104*t137 + t104*t139 - 0.25*t105 - t108*t113 + t110 - t126*t128 - t126*t131 - t128*t129 - t129*t131 - t132*t134 - t132*t140 + t134*t137 + t135*t23 + t135*t25 + t135*t32 + t135*t33 + t136*t150 + t138*t150 + t139*t140 - t142*t143 - t142*t144 - t143*t145 - t144*t145 - t146*t148 - t146*t152 - t147*t25 - t147*t32 + t148*t149 + t151*t152 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_mF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IFxx > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t153 = (p_IFxx*p_IFxx);
+    if (!(t153 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IFyy*t153 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t154 = 2*p_IFxx + p_IFyy;
+    const real_t t155 = BICYCLE_TOROIDAL_TOL_PARAMETER*t154;
+    if (!(t155 + t77 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t156 = p_IFxx - t77;
+    if (!(t155 + t156 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t157 = (0.25)*(p_IFyy*p_IFyy);
+    const real_t t158 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t154*t154);
+    if (!(t157 + t158 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t156*t77 + t158 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IFxx*t157 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t154*t154*t154) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_mR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IRxx > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t159 = (p_IRxx*p_IRxx);
+    if (!(t159 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IRyy*t159 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t160 = 2*p_IRxx + p_IRyy;
+    const real_t t161 = BICYCLE_TOROIDAL_TOL_PARAMETER*t160;
+    if (!(t161 + t78 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t162 = p_IRxx - t78;
+    if (!(t161 + t162 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t163 = (0.25)*(p_IRyy*p_IRyy);
+    const real_t t164 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t160*t160);
+    if (!(t163 + t164 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t162*t78 + t164 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IRxx*t163 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t160*t160*t160) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_rF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER*p_rF + p_crF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t74 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_rR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR + p_crR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t75 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER + p_g > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -2586,27 +2739,31 @@ static void bicycle_toroidal_normalise(real_t x[BICYCLE_TOROIDAL_NX])
 
 int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t x_out[BICYCLE_TOROIDAL_NX])
 {
-    int i, it;
+    real_t xw[BICYCLE_TOROIDAL_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[BICYCLE_TOROIDAL_X_QUAT_W] * x_out[BICYCLE_TOROIDAL_X_QUAT_W] + x_out[BICYCLE_TOROIDAL_X_QUAT_X] * x_out[BICYCLE_TOROIDAL_X_QUAT_X]
-                          + x_out[BICYCLE_TOROIDAL_X_QUAT_Y] * x_out[BICYCLE_TOROIDAL_X_QUAT_Y] + x_out[BICYCLE_TOROIDAL_X_QUAT_Z] * x_out[BICYCLE_TOROIDAL_X_QUAT_Z];
+        const real_t n2 = xw[BICYCLE_TOROIDAL_X_QUAT_W] * xw[BICYCLE_TOROIDAL_X_QUAT_W] + xw[BICYCLE_TOROIDAL_X_QUAT_X] * xw[BICYCLE_TOROIDAL_X_QUAT_X]
+                          + xw[BICYCLE_TOROIDAL_X_QUAT_Y] * xw[BICYCLE_TOROIDAL_X_QUAT_Y] + xw[BICYCLE_TOROIDAL_X_QUAT_Z] * xw[BICYCLE_TOROIDAL_X_QUAT_Z];
         if (!(n2 > BICYCLE_TOROIDAL_TOL_QUAT)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     }
-    bicycle_toroidal_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    bicycle_toroidal_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[BICYCLE_TOROIDAL_NHOL], jac[BICYCLE_TOROIDAL_NHOL_JAC];
         real_t A[BICYCLE_TOROIDAL_NFREE * BICYCLE_TOROIDAL_NFREE], d[BICYCLE_TOROIDAL_NFREE];
         real_t worst = 0.0;
-        int j, k, st = bicycle_toroidal_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = bicycle_toroidal_holonomic_jacobian(xw, pw, hol, jac);
         if (st != BICYCLE_TOROIDAL_OK) return st;
         for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) {
             if (BICYCLE_TOROIDAL_FABS(hol[i]) > worst) worst = BICYCLE_TOROIDAL_FABS(hol[i]);
         }
-        if (worst < BICYCLE_TOROIDAL_TOL_NEWTON) return BICYCLE_TOROIDAL_OK;
+        if (worst < BICYCLE_TOROIDAL_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_TOROIDAL_NFREE; ++j) {
             d[j] = 0.0;
@@ -2618,23 +2775,24 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
             }
         }
         if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_NFREE, A, d)) return BICYCLE_TOROIDAL_ERR_NEWTON;
-        x_out[BICYCLE_TOROIDAL_X_POS_X] += d[0] * 1.0;
-        x_out[BICYCLE_TOROIDAL_X_POS_Y] += d[0] * 0.0;
-        x_out[BICYCLE_TOROIDAL_X_POS_Z] += d[0] * 0.0;
+        xw[BICYCLE_TOROIDAL_X_POS_X] += d[0] * 1.0;
+        xw[BICYCLE_TOROIDAL_X_POS_Y] += d[0] * 0.0;
+        xw[BICYCLE_TOROIDAL_X_POS_Z] += d[0] * 0.0;
         {
             static const real_t axis[3] = { 0.0, 0.0, 1.0 };  /* pitch */
-            bicycle_toroidal_rotate_body(x_out, axis, d[1]);
-            bicycle_toroidal_normalise(x_out);
+            bicycle_toroidal_rotate_body(xw, axis, d[1]);
+            bicycle_toroidal_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[BICYCLE_TOROIDAL_NHOL], vel[BICYCLE_TOROIDAL_NLAMBDA];
-        int st = bicycle_toroidal_residuals(x_out, pw, hol, vel);
+        int st = bicycle_toroidal_residuals(xw, pw, hol, vel);
         if (st != BICYCLE_TOROIDAL_OK) return st;
         for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) {
             if (!(BICYCLE_TOROIDAL_FABS(hol[i]) < BICYCLE_TOROIDAL_TOL_ACCEPT)) return BICYCLE_TOROIDAL_ERR_NEWTON;
         }
     }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) x_out[i] = xw[i];
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -2661,32 +2819,43 @@ void bicycle_toroidal_abm_init(bicycle_toroidal_abm_state *s)
     s->count = 0;
 }
 
-int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN],
-                const real_t pw[BICYCLE_TOROIDAL_NPW], real_t h, real_t x_next[BICYCLE_TOROIDAL_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void bicycle_toroidal_abm_push(bicycle_toroidal_abm_state *s, const real_t fn[BICYCLE_TOROIDAL_NX], real_t h, int count)
 {
-    real_t fn[BICYCLE_TOROIDAL_NX], xt[BICYCLE_TOROIDAL_NX], fp[BICYCLE_TOROIDAL_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = bicycle_toroidal_rhs(x, u, pw, fn)) != BICYCLE_TOROIDAL_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return bicycle_toroidal_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN],
+                const real_t pw[BICYCLE_TOROIDAL_NPW], real_t h, real_t x_next[BICYCLE_TOROIDAL_NX])
+{
+    real_t fn[BICYCLE_TOROIDAL_NX], xt[BICYCLE_TOROIDAL_NX], fp[BICYCLE_TOROIDAL_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = bicycle_toroidal_rhs(x, u, pw, fn)) != BICYCLE_TOROIDAL_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = bicycle_toroidal_rk4_step(x, u, pw, h, x_next)) != BICYCLE_TOROIDAL_OK) return st;
+        bicycle_toroidal_abm_push(s, fn, h, count + 1);
+        return BICYCLE_TOROIDAL_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = bicycle_toroidal_rhs(xt, u, pw, fp)) != BICYCLE_TOROIDAL_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return bicycle_toroidal_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = bicycle_toroidal_project(xt, pw, x_next)) != BICYCLE_TOROIDAL_OK) return st;
+    bicycle_toroidal_abm_push(s, fn, h, count);
+    return BICYCLE_TOROIDAL_OK;
 }
 
 int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN],
@@ -2694,6 +2863,7 @@ int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BI
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return BICYCLE_TOROIDAL_ERR_ARGUMENT;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * BICYCLE_TOROIDAL_NX;

@@ -13,7 +13,9 @@
  * Total operations after CSE (all functions): 3323.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
- * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success.
+ * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
+ * corrector step leaves its history as it was; bicycle_toroidal_integrate and bicycle_toroidal_simulate keep the
+ * states of the steps that succeeded, and *done says how many).
  */
 #ifndef BICYCLE_TOROIDAL_H
 #define BICYCLE_TOROIDAL_H
@@ -47,6 +49,8 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define BICYCLE_TOROIDAL_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define BICYCLE_TOROIDAL_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
+#define BICYCLE_TOROIDAL_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
+#define BICYCLE_TOROIDAL_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
 
 /* ---- state x[BICYCLE_TOROIDAL_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -382,7 +386,7 @@ void bicycle_toroidal_default_parameters(bicycle_toroidal_real p[BICYCLE_TOROIDA
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 184. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 299. */
 int bicycle_toroidal_prepare(const bicycle_toroidal_real p[BICYCLE_TOROIDAL_NP], bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -449,14 +453,16 @@ typedef struct {
 /* Reset the history (call before the first step and after any jump of the state). */
 void bicycle_toroidal_abm_init(bicycle_toroidal_abm_state *s);
 
-/* One step of the predictor-corrector, followed by bicycle_toroidal_project. x_next may alias x. */
+/* One step of the predictor-corrector, followed by bicycle_toroidal_project. x_next may alias x. On an
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
 int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN],
                 const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real h, bicycle_toroidal_real x_next[BICYCLE_TOROIDAL_NX]);
 
 /* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
- * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
+ * BICYCLE_TOROIDAL_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const bicycle_toroidal_real x0[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN],
                   const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real h, int steps, int stepper, bicycle_toroidal_real *xs, int *done);
 

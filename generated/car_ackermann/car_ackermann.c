@@ -86,6 +86,9 @@ static inline real_t car_ackermann_sqrt(real_t x)
 #ifndef CAR_ACKERMANN_TOL_SOLVE
 #define CAR_ACKERMANN_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef CAR_ACKERMANN_TOL_PARAMETER
+#define CAR_ACKERMANN_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
 {
@@ -110,7 +113,7 @@ void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 215 before CSE, 93 after. */
+ * Operations: 215 before CSE, 126 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[CAR_ACKERMANN_P_MC];
@@ -188,6 +191,8 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a5_5_4 = t14;
     if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(p_mc > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Icx > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     const real_t t15 = p_mc + 2*p_mw;
     const real_t t16 = (1.0/t15);
@@ -238,14 +243,70 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_28 = -t30;
     const real_t pc_29 = t30;
     const real_t pc_30 = -t28;
-    const real_t pc_31 = (0.5)*p_Ik;
-    const real_t pc_32 = (0.5)*p_Iwa;
+    const real_t t31 = (0.5)*p_Ik;
+    const real_t pc_31 = t31;
+    const real_t t32 = (0.5)*p_Iwa;
+    const real_t pc_32 = t32;
     const real_t pc_33 = (0.5)*p_Iwd;
     const real_t pc_34 = (0.5)*p_mk;
     const real_t pc_35 = (0.5)*p_mw;
     const real_t pc_36 = (0.5)*p_ks;
     const real_t pc_37 = p_g*p_mk;
     const real_t pc_38 = p_g*p_mw;
+    const real_t t33 = p_Icx*p_Icy;
+    if (!(t33 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t34 = p_Icz*t33;
+    if (!(t34 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t35 = p_Icx + p_Icy + p_Icz;
+    const real_t t36 = CAR_ACKERMANN_TOL_PARAMETER*t35;
+    const real_t t37 = (0.5)*p_Icx;
+    const real_t t38 = (0.5)*p_Icy;
+    const real_t t39 = (0.5)*p_Icz;
+    const real_t t40 = -t37 + t38 + t39;
+    if (!(t36 + t40 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t41 = t37 - t38 + t39;
+    if (!(t36 + t41 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t42 = t37 + t38 - t39;
+    if (!(t36 + t42 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t43 = CAR_ACKERMANN_TOL_PARAMETER*(t35*t35);
+    if (!(t40*t41 + t43 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(t40*t42 + t43 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(t41*t42 + t43 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t44 = (p_Icy*p_Icy);
+    const real_t t45 = (0.125)*p_Icx;
+    const real_t t46 = (p_Icz*p_Icz);
+    const real_t t47 = (p_Icx*p_Icx);
+    const real_t t48 = (0.125)*p_Icy;
+    const real_t t49 = (0.125)*p_Icz;
+    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CAR_ACKERMANN_TOL_PARAMETER*(t35*t35*t35) - 0.25*t34 + t44*t45 + t44*t49 + t45*t46 + t46*t48 + t47*t48 + t47*t49 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_mw > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Iwd > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t50 = (p_Iwd*p_Iwd);
+    if (!(t50 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Iwa*t50 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t51 = p_Iwa + 2*p_Iwd;
+    const real_t t52 = CAR_ACKERMANN_TOL_PARAMETER*t51;
+    if (!(t32 + t52 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Iwd - t32 + t52 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t53 = (0.25)*(p_Iwa*p_Iwa);
+    const real_t t54 = CAR_ACKERMANN_TOL_PARAMETER*(t51*t51);
+    if (!(t53 + t54 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(t32*(p_Iwd - t32) + t54 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t53 + CAR_ACKERMANN_TOL_PARAMETER*(t51*t51*t51) > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(CAR_ACKERMANN_TOL_PARAMETER > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_mk > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Ik > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t55 = (p_Ik*p_Ik);
+    if (!(t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t56 = (p_Ik*p_Ik*p_Ik);
+    if (!(t56 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(3*p_Ik*CAR_ACKERMANN_TOL_PARAMETER + t31 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(9*CAR_ACKERMANN_TOL_PARAMETER*t55 + (0.25)*t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(27*CAR_ACKERMANN_TOL_PARAMETER*t56 + (0.125)*t56 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(CAR_ACKERMANN_TOL_PARAMETER + p_ks > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(CAR_ACKERMANN_TOL_PARAMETER + p_cs > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_r > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(CAR_ACKERMANN_TOL_PARAMETER + p_g > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -2724,27 +2785,31 @@ static void car_ackermann_normalise(real_t x[CAR_ACKERMANN_NX])
 
 int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
 {
-    int i, it;
+    real_t xw[CAR_ACKERMANN_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[CAR_ACKERMANN_X_QUAT_W] * x_out[CAR_ACKERMANN_X_QUAT_W] + x_out[CAR_ACKERMANN_X_QUAT_X] * x_out[CAR_ACKERMANN_X_QUAT_X]
-                          + x_out[CAR_ACKERMANN_X_QUAT_Y] * x_out[CAR_ACKERMANN_X_QUAT_Y] + x_out[CAR_ACKERMANN_X_QUAT_Z] * x_out[CAR_ACKERMANN_X_QUAT_Z];
+        const real_t n2 = xw[CAR_ACKERMANN_X_QUAT_W] * xw[CAR_ACKERMANN_X_QUAT_W] + xw[CAR_ACKERMANN_X_QUAT_X] * xw[CAR_ACKERMANN_X_QUAT_X]
+                          + xw[CAR_ACKERMANN_X_QUAT_Y] * xw[CAR_ACKERMANN_X_QUAT_Y] + xw[CAR_ACKERMANN_X_QUAT_Z] * xw[CAR_ACKERMANN_X_QUAT_Z];
         if (!(n2 > CAR_ACKERMANN_TOL_QUAT)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
-    car_ackermann_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    car_ackermann_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[CAR_ACKERMANN_NHOL], jac[CAR_ACKERMANN_NHOL_JAC];
         real_t A[CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE], d[CAR_ACKERMANN_NFREE];
         real_t worst = 0.0;
-        int j, k, st = car_ackermann_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = car_ackermann_holonomic_jacobian(xw, pw, hol, jac);
         if (st != CAR_ACKERMANN_OK) return st;
         for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
             if (CAR_ACKERMANN_FABS(hol[i]) > worst) worst = CAR_ACKERMANN_FABS(hol[i]);
         }
-        if (worst < CAR_ACKERMANN_TOL_NEWTON) return CAR_ACKERMANN_OK;
+        if (worst < CAR_ACKERMANN_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CAR_ACKERMANN_NFREE; ++j) {
             d[j] = 0.0;
@@ -2756,29 +2821,30 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
             }
         }
         if (!car_ackermann_solve_small(CAR_ACKERMANN_NFREE, A, d)) return CAR_ACKERMANN_ERR_NEWTON;
-        x_out[CAR_ACKERMANN_X_POS_X] += d[0] * 0.0;
-        x_out[CAR_ACKERMANN_X_POS_Y] += d[0] * 0.0;
-        x_out[CAR_ACKERMANN_X_POS_Z] += d[0] * 1.0;
+        xw[CAR_ACKERMANN_X_POS_X] += d[0] * 0.0;
+        xw[CAR_ACKERMANN_X_POS_Y] += d[0] * 0.0;
+        xw[CAR_ACKERMANN_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
-            car_ackermann_rotate_body(x_out, axis, d[1]);
-            car_ackermann_normalise(x_out);
+            car_ackermann_rotate_body(xw, axis, d[1]);
+            car_ackermann_normalise(xw);
         }
         {
             static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
-            car_ackermann_rotate_body(x_out, axis, d[2]);
-            car_ackermann_normalise(x_out);
+            car_ackermann_rotate_body(xw, axis, d[2]);
+            car_ackermann_normalise(xw);
         }
-        x_out[CAR_ACKERMANN_X_DFR] += d[3];   /* dFR, follower of a coupling */
+        xw[CAR_ACKERMANN_X_DFR] += d[3];   /* dFR, follower of a coupling */
     }
-    {
+    if (!converged) {
         real_t hol[CAR_ACKERMANN_NHOL], vel[CAR_ACKERMANN_NLAMBDA];
-        int st = car_ackermann_residuals(x_out, pw, hol, vel);
+        int st = car_ackermann_residuals(xw, pw, hol, vel);
         if (st != CAR_ACKERMANN_OK) return st;
         for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
             if (!(CAR_ACKERMANN_FABS(hol[i]) < CAR_ACKERMANN_TOL_ACCEPT)) return CAR_ACKERMANN_ERR_NEWTON;
         }
     }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) x_out[i] = xw[i];
     return CAR_ACKERMANN_OK;
 }
 
@@ -2805,32 +2871,43 @@ void car_ackermann_abm_init(car_ackermann_abm_state *s)
     s->count = 0;
 }
 
-int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
-                const real_t pw[CAR_ACKERMANN_NPW], real_t h, real_t x_next[CAR_ACKERMANN_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void car_ackermann_abm_push(car_ackermann_abm_state *s, const real_t fn[CAR_ACKERMANN_NX], real_t h, int count)
 {
-    real_t fn[CAR_ACKERMANN_NX], xt[CAR_ACKERMANN_NX], fp[CAR_ACKERMANN_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = car_ackermann_rhs(x, u, pw, fn)) != CAR_ACKERMANN_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return car_ackermann_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
+                const real_t pw[CAR_ACKERMANN_NPW], real_t h, real_t x_next[CAR_ACKERMANN_NX])
+{
+    real_t fn[CAR_ACKERMANN_NX], xt[CAR_ACKERMANN_NX], fp[CAR_ACKERMANN_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = car_ackermann_rhs(x, u, pw, fn)) != CAR_ACKERMANN_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = car_ackermann_rk4_step(x, u, pw, h, x_next)) != CAR_ACKERMANN_OK) return st;
+        car_ackermann_abm_push(s, fn, h, count + 1);
+        return CAR_ACKERMANN_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CAR_ACKERMANN_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = car_ackermann_rhs(xt, u, pw, fp)) != CAR_ACKERMANN_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < CAR_ACKERMANN_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return car_ackermann_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = car_ackermann_project(xt, pw, x_next)) != CAR_ACKERMANN_OK) return st;
+    car_ackermann_abm_push(s, fn, h, count);
+    return CAR_ACKERMANN_OK;
 }
 
 int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
@@ -2838,6 +2915,7 @@ int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKE
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return CAR_ACKERMANN_ERR_ARGUMENT;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * CAR_ACKERMANN_NX;

@@ -13,7 +13,9 @@
  * Total operations after CSE (all functions): 3515.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
- * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success.
+ * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
+ * corrector step leaves its history as it was; car_ackermann_integrate and car_ackermann_simulate keep the
+ * states of the steps that succeeded, and *done says how many).
  */
 #ifndef CAR_ACKERMANN_H
 #define CAR_ACKERMANN_H
@@ -47,6 +49,8 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define CAR_ACKERMANN_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define CAR_ACKERMANN_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
+#define CAR_ACKERMANN_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
+#define CAR_ACKERMANN_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
 
 /* ---- state x[CAR_ACKERMANN_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -369,7 +373,7 @@ void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 93. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 126. */
 int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -436,14 +440,16 @@ typedef struct {
 /* Reset the history (call before the first step and after any jump of the state). */
 void car_ackermann_abm_init(car_ackermann_abm_state *s);
 
-/* One step of the predictor-corrector, followed by car_ackermann_project. x_next may alias x. */
+/* One step of the predictor-corrector, followed by car_ackermann_project. x_next may alias x. On an
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
 int car_ackermann_abm_step(car_ackermann_abm_state *s, const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
                 const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, car_ackermann_real x_next[CAR_ACKERMANN_NX]);
 
 /* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
- * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
+ * CAR_ACKERMANN_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int car_ackermann_integrate(car_ackermann_abm_state *s, const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
                   const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, int steps, int stepper, car_ackermann_real *xs, int *done);
 

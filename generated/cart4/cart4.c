@@ -86,6 +86,9 @@ static inline real_t cart4_sqrt(real_t x)
 #ifndef CART4_TOL_SOLVE
 #define CART4_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef CART4_TOL_PARAMETER
+#define CART4_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void cart4_default_parameters(real_t p[CART4_NP])
 {
@@ -114,7 +117,7 @@ void cart4_default_parameters(real_t p[CART4_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 251 before CSE, 119 after. */
+ * Operations: 251 before CSE, 151 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[CART4_P_MC];
@@ -138,6 +141,9 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t p_slope = p[CART4_P_SLOPE];
     const real_t p_kp = p[CART4_P_KP];
     const real_t p_cp = p[CART4_P_CP];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_mc > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Icx > 0)) return CART4_ERR_PARAMETER;
     const real_t t2 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t2;
@@ -255,11 +261,14 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t t36 = c0_1_hy*p_g;
     const real_t pc_38 = t36;
     const real_t pc_39 = -t36;
-    const real_t pc_40 = (0.5)*p_Ip;
-    const real_t pc_41 = (0.5)*p_Iwa;
+    const real_t t37 = (0.5)*p_Ip;
+    const real_t pc_40 = t37;
+    const real_t t38 = (0.5)*p_Iwa;
+    const real_t pc_41 = t38;
     const real_t pc_42 = (0.5)*p_mp;
     const real_t pc_43 = (0.5)*p_mw;
-    const real_t pc_44 = 2*p_Iwd;
+    const real_t t39 = 2*p_Iwd;
+    const real_t pc_44 = t39;
     const real_t pc_45 = p_g*p_mw;
     const real_t pc_46 = t0;
     const real_t pc_47 = (0.5)*p_kp;
@@ -267,6 +276,61 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t incline_c = t0;
     const real_t incline_s = t1;
+    const real_t t40 = p_Icx*p_Icy;
+    if (!(t40 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t41 = p_Icz*t40;
+    if (!(t41 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t42 = p_Icx + p_Icy + p_Icz;
+    const real_t t43 = CART4_TOL_PARAMETER*t42;
+    const real_t t44 = (0.5)*p_Icx;
+    const real_t t45 = (0.5)*p_Icy;
+    const real_t t46 = (0.5)*p_Icz;
+    const real_t t47 = -t44 + t45 + t46;
+    if (!(t43 + t47 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t48 = t44 - t45 + t46;
+    if (!(t43 + t48 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t49 = t44 + t45 - t46;
+    if (!(t43 + t49 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t50 = CART4_TOL_PARAMETER*(t42*t42);
+    if (!(t47*t48 + t50 > 0)) return CART4_ERR_PARAMETER;
+    if (!(t47*t49 + t50 > 0)) return CART4_ERR_PARAMETER;
+    if (!(t48*t49 + t50 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t51 = (p_Icy*p_Icy);
+    const real_t t52 = (0.125)*p_Icx;
+    const real_t t53 = (p_Icz*p_Icz);
+    const real_t t54 = (p_Icx*p_Icx);
+    const real_t t55 = (0.125)*p_Icy;
+    const real_t t56 = (0.125)*p_Icz;
+    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CART4_TOL_PARAMETER*(t42*t42*t42) - 0.25*t41 + t51*t52 + t51*t56 + t52*t53 + t53*t55 + t54*t55 + t54*t56 > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_mw > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Iwd > 0)) return CART4_ERR_PARAMETER;
+    const real_t t57 = (p_Iwd*p_Iwd);
+    if (!(t57 > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Iwa*t57 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t58 = p_Iwa + t39;
+    const real_t t59 = CART4_TOL_PARAMETER*t58;
+    if (!(t38 + t59 > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Iwd - t38 + t59 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t60 = (0.25)*(p_Iwa*p_Iwa);
+    const real_t t61 = CART4_TOL_PARAMETER*(t58*t58);
+    if (!(t60 + t61 > 0)) return CART4_ERR_PARAMETER;
+    if (!(t38*(p_Iwd - t38) + t61 > 0)) return CART4_ERR_PARAMETER;
+    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t60 + CART4_TOL_PARAMETER*(t58*t58*t58) > 0)) return CART4_ERR_PARAMETER;
+    if (!(CART4_TOL_PARAMETER > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_mp > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Ip > 0)) return CART4_ERR_PARAMETER;
+    const real_t t62 = (p_Ip*p_Ip);
+    if (!(t62 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t63 = (p_Ip*p_Ip*p_Ip);
+    if (!(t63 > 0)) return CART4_ERR_PARAMETER;
+    if (!(3*p_Ip*CART4_TOL_PARAMETER + t37 > 0)) return CART4_ERR_PARAMETER;
+    if (!(9*CART4_TOL_PARAMETER*t62 + (0.25)*t62 > 0)) return CART4_ERR_PARAMETER;
+    if (!(27*CART4_TOL_PARAMETER*t63 + (0.125)*t63 > 0)) return CART4_ERR_PARAMETER;
+    if (!(CART4_TOL_PARAMETER + p_kp > 0)) return CART4_ERR_PARAMETER;
+    if (!(CART4_TOL_PARAMETER + p_cp > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_r > 0)) return CART4_ERR_PARAMETER;
+    if (!(CART4_TOL_PARAMETER + p_g > 0)) return CART4_ERR_PARAMETER;
+    if (!(t0 > 0)) return CART4_ERR_PARAMETER;
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -2348,27 +2412,31 @@ static void cart4_normalise(real_t x[CART4_NX])
 
 int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
 {
-    int i, it;
+    real_t xw[CART4_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < CART4_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return CART4_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[CART4_X_QUAT_W] * x_out[CART4_X_QUAT_W] + x_out[CART4_X_QUAT_X] * x_out[CART4_X_QUAT_X]
-                          + x_out[CART4_X_QUAT_Y] * x_out[CART4_X_QUAT_Y] + x_out[CART4_X_QUAT_Z] * x_out[CART4_X_QUAT_Z];
+        const real_t n2 = xw[CART4_X_QUAT_W] * xw[CART4_X_QUAT_W] + xw[CART4_X_QUAT_X] * xw[CART4_X_QUAT_X]
+                          + xw[CART4_X_QUAT_Y] * xw[CART4_X_QUAT_Y] + xw[CART4_X_QUAT_Z] * xw[CART4_X_QUAT_Z];
         if (!(n2 > CART4_TOL_QUAT)) return CART4_ERR_NONFINITE;
     }
-    cart4_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    cart4_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[CART4_NHOL], jac[CART4_NHOL_JAC];
         real_t A[CART4_NFREE * CART4_NFREE], d[CART4_NFREE];
         real_t worst = 0.0;
-        int j, k, st = cart4_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = cart4_holonomic_jacobian(xw, pw, hol, jac);
         if (st != CART4_OK) return st;
         for (i = 0; i < CART4_NHOL; ++i) {
             if (CART4_FABS(hol[i]) > worst) worst = CART4_FABS(hol[i]);
         }
-        if (worst < CART4_TOL_NEWTON) return CART4_OK;
+        if (worst < CART4_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CART4_NFREE; ++j) {
             d[j] = 0.0;
@@ -2380,28 +2448,29 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
             }
         }
         if (!cart4_solve_small(CART4_NFREE, A, d)) return CART4_ERR_NEWTON;
-        x_out[CART4_X_POS_X] += d[0] * 0.0;
-        x_out[CART4_X_POS_Y] += d[0] * 0.0;
-        x_out[CART4_X_POS_Z] += d[0] * 1.0;
+        xw[CART4_X_POS_X] += d[0] * 0.0;
+        xw[CART4_X_POS_Y] += d[0] * 0.0;
+        xw[CART4_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
-            cart4_rotate_body(x_out, axis, d[1]);
-            cart4_normalise(x_out);
+            cart4_rotate_body(xw, axis, d[1]);
+            cart4_normalise(xw);
         }
         {
             static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
-            cart4_rotate_body(x_out, axis, d[2]);
-            cart4_normalise(x_out);
+            cart4_rotate_body(xw, axis, d[2]);
+            cart4_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[CART4_NHOL], vel[CART4_NLAMBDA];
-        int st = cart4_residuals(x_out, pw, hol, vel);
+        int st = cart4_residuals(xw, pw, hol, vel);
         if (st != CART4_OK) return st;
         for (i = 0; i < CART4_NHOL; ++i) {
             if (!(CART4_FABS(hol[i]) < CART4_TOL_ACCEPT)) return CART4_ERR_NEWTON;
         }
     }
+    for (i = 0; i < CART4_NX; ++i) x_out[i] = xw[i];
     return CART4_OK;
 }
 
@@ -2428,32 +2497,43 @@ void cart4_abm_init(cart4_abm_state *s)
     s->count = 0;
 }
 
-int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[CART4_NIN],
-                const real_t pw[CART4_NPW], real_t h, real_t x_next[CART4_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void cart4_abm_push(cart4_abm_state *s, const real_t fn[CART4_NX], real_t h, int count)
 {
-    real_t fn[CART4_NX], xt[CART4_NX], fp[CART4_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = cart4_rhs(x, u, pw, fn)) != CART4_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < CART4_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < CART4_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return cart4_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[CART4_NIN],
+                const real_t pw[CART4_NPW], real_t h, real_t x_next[CART4_NX])
+{
+    real_t fn[CART4_NX], xt[CART4_NX], fp[CART4_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = cart4_rhs(x, u, pw, fn)) != CART4_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = cart4_rk4_step(x, u, pw, h, x_next)) != CART4_OK) return st;
+        cart4_abm_push(s, fn, h, count + 1);
+        return CART4_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CART4_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = cart4_rhs(xt, u, pw, fp)) != CART4_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < CART4_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return cart4_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = cart4_project(xt, pw, x_next)) != CART4_OK) return st;
+    cart4_abm_push(s, fn, h, count);
+    return CART4_OK;
 }
 
 int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t u[CART4_NIN],
@@ -2461,6 +2541,7 @@ int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t 
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return CART4_ERR_ARGUMENT;
     for (i = 0; i < CART4_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * CART4_NX;

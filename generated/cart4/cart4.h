@@ -13,7 +13,9 @@
  * Total operations after CSE (all functions): 2221.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
- * CART4_OK (0) or an error status, and writes its outputs only on success.
+ * CART4_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
+ * corrector step leaves its history as it was; cart4_integrate and cart4_simulate keep the
+ * states of the steps that succeeded, and *done says how many).
  */
 #ifndef CART4_H
 #define CART4_H
@@ -47,6 +49,8 @@ typedef double cart4_real;
 #define CART4_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define CART4_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define CART4_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
+#define CART4_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
+#define CART4_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
 
 /* ---- state x[CART4_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -372,7 +376,7 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 119. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 151. */
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -439,14 +443,16 @@ typedef struct {
 /* Reset the history (call before the first step and after any jump of the state). */
 void cart4_abm_init(cart4_abm_state *s);
 
-/* One step of the predictor-corrector, followed by cart4_project. x_next may alias x. */
+/* One step of the predictor-corrector, followed by cart4_project. x_next may alias x. On an
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
 int cart4_abm_step(cart4_abm_state *s, const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN],
                 const cart4_real pw[CART4_NPW], cart4_real h, cart4_real x_next[CART4_NX]);
 
 /* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
- * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
+ * CART4_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int cart4_integrate(cart4_abm_state *s, const cart4_real x0[CART4_NX], const cart4_real u[CART4_NIN],
                   const cart4_real pw[CART4_NPW], cart4_real h, int steps, int stepper, cart4_real *xs, int *done);
 

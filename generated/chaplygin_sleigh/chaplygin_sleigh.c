@@ -86,6 +86,9 @@ static inline real_t chaplygin_sleigh_sqrt(real_t x)
 #ifndef CHAPLYGIN_SLEIGH_TOL_SOLVE
 #define CHAPLYGIN_SLEIGH_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef CHAPLYGIN_SLEIGH_TOL_PARAMETER
+#define CHAPLYGIN_SLEIGH_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 {
@@ -100,7 +103,7 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 51 before CSE, 32 after. */
+ * Operations: 51 before CSE, 54 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[CHAPLYGIN_SLEIGH_P_M];
@@ -110,6 +113,9 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t p_Ixx = p[CHAPLYGIN_SLEIGH_P_IXX];
     const real_t p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
     const real_t p_g = p[CHAPLYGIN_SLEIGH_P_G];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_m > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!(p_Ixx > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
     const real_t t0 = p_a*p_m;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -144,6 +150,33 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t t11 = b0_hx*p_g;
     const real_t pc_11 = -t11;
     const real_t pc_12 = t11;
+    const real_t t12 = p_Ixx*p_Iyy;
+    if (!(t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    const real_t t13 = p_Izz*t12;
+    if (!(t13 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    const real_t t14 = p_Ixx + p_Iyy + p_Izz;
+    const real_t t15 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t14;
+    const real_t t16 = (0.5)*p_Ixx;
+    const real_t t17 = (0.5)*p_Iyy;
+    const real_t t18 = (0.5)*p_Izz;
+    const real_t t19 = -t16 + t17 + t18;
+    if (!(t15 + t19 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    const real_t t20 = t16 - t17 + t18;
+    if (!(t15 + t20 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    const real_t t21 = t16 + t17 - t18;
+    if (!(t15 + t21 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    const real_t t22 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14);
+    if (!(t19*t20 + t22 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!(t19*t21 + t22 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!(t20*t21 + t22 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    const real_t t23 = (p_Iyy*p_Iyy);
+    const real_t t24 = (0.125)*p_Ixx;
+    const real_t t25 = (p_Izz*p_Izz);
+    const real_t t26 = (p_Ixx*p_Ixx);
+    const real_t t27 = (0.125)*p_Iyy;
+    const real_t t28 = (0.125)*p_Izz;
+    if (!(-0.125*(p_Ixx*p_Ixx*p_Ixx) - 0.125*(p_Iyy*p_Iyy*p_Iyy) - 0.125*(p_Izz*p_Izz*p_Izz) + CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14) - 0.25*t13 + t23*t24 + t23*t28 + t24*t25 + t25*t27 + t26*t27 + t26*t28 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!(CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
     const real_t out0_ = p_m;  /* m */
     const real_t out1_ = p_a;  /* a */
     const real_t out2_ = p_hc;  /* hc */
@@ -1185,27 +1218,31 @@ static void chaplygin_sleigh_normalise(real_t x[CHAPLYGIN_SLEIGH_NX])
 
 int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
 {
-    int i, it;
+    real_t xw[CHAPLYGIN_SLEIGH_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[CHAPLYGIN_SLEIGH_X_QUAT_W] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_W] + x_out[CHAPLYGIN_SLEIGH_X_QUAT_X] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_X]
-                          + x_out[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_Y] + x_out[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x_out[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+        const real_t n2 = xw[CHAPLYGIN_SLEIGH_X_QUAT_W] * xw[CHAPLYGIN_SLEIGH_X_QUAT_W] + xw[CHAPLYGIN_SLEIGH_X_QUAT_X] * xw[CHAPLYGIN_SLEIGH_X_QUAT_X]
+                          + xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] + xw[CHAPLYGIN_SLEIGH_X_QUAT_Z] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Z];
         if (!(n2 > CHAPLYGIN_SLEIGH_TOL_QUAT)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
-    chaplygin_sleigh_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    chaplygin_sleigh_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[CHAPLYGIN_SLEIGH_NHOL], jac[CHAPLYGIN_SLEIGH_NHOL_JAC];
         real_t A[CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE], d[CHAPLYGIN_SLEIGH_NFREE];
         real_t worst = 0.0;
-        int j, k, st = chaplygin_sleigh_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = chaplygin_sleigh_holonomic_jacobian(xw, pw, hol, jac);
         if (st != CHAPLYGIN_SLEIGH_OK) return st;
         for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
             if (CHAPLYGIN_SLEIGH_FABS(hol[i]) > worst) worst = CHAPLYGIN_SLEIGH_FABS(hol[i]);
         }
-        if (worst < CHAPLYGIN_SLEIGH_TOL_NEWTON) return CHAPLYGIN_SLEIGH_OK;
+        if (worst < CHAPLYGIN_SLEIGH_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CHAPLYGIN_SLEIGH_NFREE; ++j) {
             d[j] = 0.0;
@@ -1217,28 +1254,29 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
             }
         }
         if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_NFREE, A, d)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
-        x_out[CHAPLYGIN_SLEIGH_X_POS_X] += d[0] * 0.0;
-        x_out[CHAPLYGIN_SLEIGH_X_POS_Y] += d[0] * 0.0;
-        x_out[CHAPLYGIN_SLEIGH_X_POS_Z] += d[0] * 1.0;
+        xw[CHAPLYGIN_SLEIGH_X_POS_X] += d[0] * 0.0;
+        xw[CHAPLYGIN_SLEIGH_X_POS_Y] += d[0] * 0.0;
+        xw[CHAPLYGIN_SLEIGH_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
-            chaplygin_sleigh_rotate_body(x_out, axis, d[1]);
-            chaplygin_sleigh_normalise(x_out);
+            chaplygin_sleigh_rotate_body(xw, axis, d[1]);
+            chaplygin_sleigh_normalise(xw);
         }
         {
             static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
-            chaplygin_sleigh_rotate_body(x_out, axis, d[2]);
-            chaplygin_sleigh_normalise(x_out);
+            chaplygin_sleigh_rotate_body(xw, axis, d[2]);
+            chaplygin_sleigh_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[CHAPLYGIN_SLEIGH_NHOL], vel[CHAPLYGIN_SLEIGH_NLAMBDA];
-        int st = chaplygin_sleigh_residuals(x_out, pw, hol, vel);
+        int st = chaplygin_sleigh_residuals(xw, pw, hol, vel);
         if (st != CHAPLYGIN_SLEIGH_OK) return st;
         for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
             if (!(CHAPLYGIN_SLEIGH_FABS(hol[i]) < CHAPLYGIN_SLEIGH_TOL_ACCEPT)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
         }
     }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) x_out[i] = xw[i];
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1265,32 +1303,43 @@ void chaplygin_sleigh_abm_init(chaplygin_sleigh_abm_state *s)
     s->count = 0;
 }
 
-int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
-                const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, real_t x_next[CHAPLYGIN_SLEIGH_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void chaplygin_sleigh_abm_push(chaplygin_sleigh_abm_state *s, const real_t fn[CHAPLYGIN_SLEIGH_NX], real_t h, int count)
 {
-    real_t fn[CHAPLYGIN_SLEIGH_NX], xt[CHAPLYGIN_SLEIGH_NX], fp[CHAPLYGIN_SLEIGH_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = chaplygin_sleigh_rhs(x, u, pw, fn)) != CHAPLYGIN_SLEIGH_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return chaplygin_sleigh_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
+                const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, real_t x_next[CHAPLYGIN_SLEIGH_NX])
+{
+    real_t fn[CHAPLYGIN_SLEIGH_NX], xt[CHAPLYGIN_SLEIGH_NX], fp[CHAPLYGIN_SLEIGH_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = chaplygin_sleigh_rhs(x, u, pw, fn)) != CHAPLYGIN_SLEIGH_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = chaplygin_sleigh_rk4_step(x, u, pw, h, x_next)) != CHAPLYGIN_SLEIGH_OK) return st;
+        chaplygin_sleigh_abm_push(s, fn, h, count + 1);
+        return CHAPLYGIN_SLEIGH_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = chaplygin_sleigh_rhs(xt, u, pw, fp)) != CHAPLYGIN_SLEIGH_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return chaplygin_sleigh_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = chaplygin_sleigh_project(xt, pw, x_next)) != CHAPLYGIN_SLEIGH_OK) return st;
+    chaplygin_sleigh_abm_push(s, fn, h, count);
+    return CHAPLYGIN_SLEIGH_OK;
 }
 
 int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
@@ -1298,6 +1347,7 @@ int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CH
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * CHAPLYGIN_SLEIGH_NX;

@@ -12,7 +12,9 @@
  * Total operations after CSE (all functions): 1089.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
- * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success.
+ * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
+ * corrector step leaves its history as it was; chaplygin_sleigh_integrate and chaplygin_sleigh_simulate keep the
+ * states of the steps that succeeded, and *done says how many).
  */
 #ifndef CHAPLYGIN_SLEIGH_H
 #define CHAPLYGIN_SLEIGH_H
@@ -46,6 +48,8 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define CHAPLYGIN_SLEIGH_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define CHAPLYGIN_SLEIGH_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
+#define CHAPLYGIN_SLEIGH_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
+#define CHAPLYGIN_SLEIGH_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
 
 /* ---- state x[CHAPLYGIN_SLEIGH_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -198,7 +202,7 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 32. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 54. */
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -265,14 +269,16 @@ typedef struct {
 /* Reset the history (call before the first step and after any jump of the state). */
 void chaplygin_sleigh_abm_init(chaplygin_sleigh_abm_state *s);
 
-/* One step of the predictor-corrector, followed by chaplygin_sleigh_project. x_next may alias x. */
+/* One step of the predictor-corrector, followed by chaplygin_sleigh_project. x_next may alias x. On an
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
 int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
                 const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX]);
 
 /* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
- * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x0[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
                   const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, int steps, int stepper, chaplygin_sleigh_real *xs, int *done);
 

@@ -86,6 +86,9 @@ static inline real_t rolling_disc_sqrt(real_t x)
 #ifndef ROLLING_DISC_TOL_SOLVE
 #define ROLLING_DISC_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef ROLLING_DISC_TOL_PARAMETER
+#define ROLLING_DISC_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
 {
@@ -96,26 +99,44 @@ void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 15 before CSE, 10 after. */
+ * Operations: 15 before CSE, 26 after. */
 int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC_NPW])
 {
     const real_t p_r = p[ROLLING_DISC_P_R];
     const real_t p_m = p[ROLLING_DISC_P_M];
     const real_t p_g = p[ROLLING_DISC_P_G];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_m > 0)) return ROLLING_DISC_ERR_PARAMETER;
     const real_t t0 = (p_r*p_r);
-    const real_t t1 = (0.25)*p_m*t0;
+    const real_t t1 = p_m*t0;
+    const real_t t2 = (0.25)*t1;
+    if (!(t2 > 0)) return ROLLING_DISC_ERR_PARAMETER;
     /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_I00 = t1;
-    const real_t b0_I11 = t1;
-    const real_t t2 = (0.5)*p_m;
-    const real_t b0_I22 = t0*t2;
+    const real_t b0_I00 = t2;
+    const real_t b0_I11 = t2;
+    const real_t t3 = (0.5)*p_m;
+    const real_t b0_I22 = t0*t3;
     /* parameter-only subexpressions */
     const real_t pc = -0.5*p_r;
     const real_t pc_0 = p_g*p_m;
     const real_t pc_1 = (0.5)*b0_I00;
     const real_t pc_2 = (0.5)*b0_I11;
     const real_t pc_3 = (0.5)*b0_I22;
-    const real_t pc_4 = t2;
+    const real_t pc_4 = t3;
+    const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
+    const real_t t5 = (0.0625)*t4;
+    if (!(t5 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    const real_t t6 = (p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r);
+    if (!((0.03125)*t6 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    const real_t t7 = ROLLING_DISC_TOL_PARAMETER*t1;
+    if (!(t2 + t7 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!(t7 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    const real_t t8 = ROLLING_DISC_TOL_PARAMETER*t4;
+    if (!(t5 + t8 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!(t8 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!(ROLLING_DISC_TOL_PARAMETER*t6 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!(p_r > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!(ROLLING_DISC_TOL_PARAMETER + p_g > 0)) return ROLLING_DISC_ERR_PARAMETER;
     const real_t out0_ = p_r;  /* r */
     const real_t out1_ = p_m;  /* m */
     const real_t out2_ = p_g;  /* g */
@@ -787,27 +808,31 @@ static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
 
 int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
 {
-    int i, it;
+    real_t xw[ROLLING_DISC_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return ROLLING_DISC_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[ROLLING_DISC_X_QUAT_W] * x_out[ROLLING_DISC_X_QUAT_W] + x_out[ROLLING_DISC_X_QUAT_X] * x_out[ROLLING_DISC_X_QUAT_X]
-                          + x_out[ROLLING_DISC_X_QUAT_Y] * x_out[ROLLING_DISC_X_QUAT_Y] + x_out[ROLLING_DISC_X_QUAT_Z] * x_out[ROLLING_DISC_X_QUAT_Z];
+        const real_t n2 = xw[ROLLING_DISC_X_QUAT_W] * xw[ROLLING_DISC_X_QUAT_W] + xw[ROLLING_DISC_X_QUAT_X] * xw[ROLLING_DISC_X_QUAT_X]
+                          + xw[ROLLING_DISC_X_QUAT_Y] * xw[ROLLING_DISC_X_QUAT_Y] + xw[ROLLING_DISC_X_QUAT_Z] * xw[ROLLING_DISC_X_QUAT_Z];
         if (!(n2 > ROLLING_DISC_TOL_QUAT)) return ROLLING_DISC_ERR_NONFINITE;
     }
-    rolling_disc_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    rolling_disc_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[ROLLING_DISC_NHOL], jac[ROLLING_DISC_NHOL_JAC];
         real_t A[ROLLING_DISC_NFREE * ROLLING_DISC_NFREE], d[ROLLING_DISC_NFREE];
         real_t worst = 0.0;
-        int j, k, st = rolling_disc_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = rolling_disc_holonomic_jacobian(xw, pw, hol, jac);
         if (st != ROLLING_DISC_OK) return st;
         for (i = 0; i < ROLLING_DISC_NHOL; ++i) {
             if (ROLLING_DISC_FABS(hol[i]) > worst) worst = ROLLING_DISC_FABS(hol[i]);
         }
-        if (worst < ROLLING_DISC_TOL_NEWTON) return ROLLING_DISC_OK;
+        if (worst < ROLLING_DISC_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < ROLLING_DISC_NFREE; ++j) {
             d[j] = 0.0;
@@ -819,18 +844,19 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
             }
         }
         if (!rolling_disc_solve_small(ROLLING_DISC_NFREE, A, d)) return ROLLING_DISC_ERR_NEWTON;
-        x_out[ROLLING_DISC_X_POS_X] += d[0] * 0.0;
-        x_out[ROLLING_DISC_X_POS_Y] += d[0] * 0.0;
-        x_out[ROLLING_DISC_X_POS_Z] += d[0] * 1.0;
+        xw[ROLLING_DISC_X_POS_X] += d[0] * 0.0;
+        xw[ROLLING_DISC_X_POS_Y] += d[0] * 0.0;
+        xw[ROLLING_DISC_X_POS_Z] += d[0] * 1.0;
     }
-    {
+    if (!converged) {
         real_t hol[ROLLING_DISC_NHOL], vel[ROLLING_DISC_NLAMBDA];
-        int st = rolling_disc_residuals(x_out, pw, hol, vel);
+        int st = rolling_disc_residuals(xw, pw, hol, vel);
         if (st != ROLLING_DISC_OK) return st;
         for (i = 0; i < ROLLING_DISC_NHOL; ++i) {
             if (!(ROLLING_DISC_FABS(hol[i]) < ROLLING_DISC_TOL_ACCEPT)) return ROLLING_DISC_ERR_NEWTON;
         }
     }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) x_out[i] = xw[i];
     return ROLLING_DISC_OK;
 }
 
@@ -857,32 +883,43 @@ void rolling_disc_abm_init(rolling_disc_abm_state *s)
     s->count = 0;
 }
 
-int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC_NX], const real_t u[1],
-                const real_t pw[ROLLING_DISC_NPW], real_t h, real_t x_next[ROLLING_DISC_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void rolling_disc_abm_push(rolling_disc_abm_state *s, const real_t fn[ROLLING_DISC_NX], real_t h, int count)
 {
-    real_t fn[ROLLING_DISC_NX], xt[ROLLING_DISC_NX], fp[ROLLING_DISC_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = rolling_disc_rhs(x, u, pw, fn)) != ROLLING_DISC_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < ROLLING_DISC_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return rolling_disc_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC_NX], const real_t u[1],
+                const real_t pw[ROLLING_DISC_NPW], real_t h, real_t x_next[ROLLING_DISC_NX])
+{
+    real_t fn[ROLLING_DISC_NX], xt[ROLLING_DISC_NX], fp[ROLLING_DISC_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = rolling_disc_rhs(x, u, pw, fn)) != ROLLING_DISC_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = rolling_disc_rk4_step(x, u, pw, h, x_next)) != ROLLING_DISC_OK) return st;
+        rolling_disc_abm_push(s, fn, h, count + 1);
+        return ROLLING_DISC_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < ROLLING_DISC_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = rolling_disc_rhs(xt, u, pw, fp)) != ROLLING_DISC_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < ROLLING_DISC_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return rolling_disc_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = rolling_disc_project(xt, pw, x_next)) != ROLLING_DISC_OK) return st;
+    rolling_disc_abm_push(s, fn, h, count);
+    return ROLLING_DISC_OK;
 }
 
 int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DISC_NX], const real_t u[1],
@@ -890,6 +927,7 @@ int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DI
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return ROLLING_DISC_ERR_ARGUMENT;
     for (i = 0; i < ROLLING_DISC_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * ROLLING_DISC_NX;

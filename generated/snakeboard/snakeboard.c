@@ -86,6 +86,9 @@ static inline real_t snakeboard_sqrt(real_t x)
 #ifndef SNAKEBOARD_TOL_SOLVE
 #define SNAKEBOARD_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef SNAKEBOARD_TOL_PARAMETER
+#define SNAKEBOARD_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
 {
@@ -109,7 +112,7 @@ void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 89 before CSE, 50 after. */
+ * Operations: 89 before CSE, 85 after. */
 int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 {
     const real_t p_mb = p[SNAKEBOARD_P_MB];
@@ -128,6 +131,9 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t p_sw = p[SNAKEBOARD_P_SW];
     const real_t p_kw = p[SNAKEBOARD_P_KW];
     const real_t p_g = p[SNAKEBOARD_P_G];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_mb > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Ibx > 0)) return SNAKEBOARD_ERR_PARAMETER;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b1_hz = p_hr*p_mr;
     const real_t t0 = p_Jrd + (p_hr*p_hr)*p_mr;
@@ -183,11 +189,16 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t t17 = c0_2_hx*p_g;
     const real_t pc_14 = -t17;
     const real_t pc_15 = t17;
-    const real_t pc_16 = (0.5)*p_Ibx;
-    const real_t pc_17 = (0.5)*p_Iby;
-    const real_t pc_18 = (0.5)*p_Ibz;
-    const real_t pc_19 = (0.5)*p_Jr;
-    const real_t pc_20 = (0.5)*p_Jw;
+    const real_t t18 = (0.5)*p_Ibx;
+    const real_t pc_16 = t18;
+    const real_t t19 = (0.5)*p_Iby;
+    const real_t pc_17 = t19;
+    const real_t t20 = (0.5)*p_Ibz;
+    const real_t pc_18 = t20;
+    const real_t t21 = (0.5)*p_Jr;
+    const real_t pc_19 = t21;
+    const real_t t22 = (0.5)*p_Jw;
+    const real_t pc_20 = t22;
     const real_t pc_21 = (0.5)*p_Jwd;
     const real_t pc_22 = (0.5)*p_mb;
     const real_t pc_23 = (0.5)*p_mr;
@@ -195,6 +206,60 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t pc_25 = (0.5)*p_kw;
     const real_t pc_26 = p_g*p_mb;
     const real_t pc_27 = p_g*p_mw;
+    const real_t t23 = p_Ibx*p_Iby;
+    if (!(t23 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t24 = p_Ibz*t23;
+    if (!(t24 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t25 = p_Ibx + p_Iby + p_Ibz;
+    const real_t t26 = SNAKEBOARD_TOL_PARAMETER*t25;
+    const real_t t27 = -t18 + t19 + t20;
+    if (!(t26 + t27 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t28 = t18 - t19 + t20;
+    if (!(t26 + t28 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t29 = t18 + t19 - t20;
+    if (!(t26 + t29 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t30 = SNAKEBOARD_TOL_PARAMETER*(t25*t25);
+    if (!(t27*t28 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t27*t29 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t28*t29 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t31 = (p_Iby*p_Iby);
+    const real_t t32 = (0.125)*p_Ibx;
+    const real_t t33 = (p_Ibz*p_Ibz);
+    const real_t t34 = (p_Ibx*p_Ibx);
+    const real_t t35 = (0.125)*p_Iby;
+    const real_t t36 = (0.125)*p_Ibz;
+    if (!(-0.125*(p_Ibx*p_Ibx*p_Ibx) - 0.125*(p_Iby*p_Iby*p_Iby) - 0.125*(p_Ibz*p_Ibz*p_Ibz) + SNAKEBOARD_TOL_PARAMETER*(t25*t25*t25) - 0.25*t24 + t31*t32 + t31*t36 + t32*t33 + t33*t35 + t34*t35 + t34*t36 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_mr > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jrd > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t37 = (p_Jrd*p_Jrd);
+    if (!(t37 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jr*t37 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t38 = p_Jr + 2*p_Jrd;
+    const real_t t39 = SNAKEBOARD_TOL_PARAMETER*t38;
+    if (!(t21 + t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jrd - t21 + t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t40 = (0.25)*(p_Jr*p_Jr);
+    const real_t t41 = SNAKEBOARD_TOL_PARAMETER*(t38*t38);
+    if (!(t40 + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t21*(p_Jrd - t21) + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(-0.125*(p_Jr*p_Jr*p_Jr) + p_Jrd*t40 + SNAKEBOARD_TOL_PARAMETER*(t38*t38*t38) > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(SNAKEBOARD_TOL_PARAMETER > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_mw > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jwd > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t42 = (p_Jwd*p_Jwd);
+    if (!(t42 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jw*t42 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t43 = p_Jw + 2*p_Jwd;
+    const real_t t44 = SNAKEBOARD_TOL_PARAMETER*t43;
+    if (!(t22 + t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jwd - t22 + t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t45 = (0.25)*(p_Jw*p_Jw);
+    const real_t t46 = SNAKEBOARD_TOL_PARAMETER*(t43*t43);
+    if (!(t45 + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t22*(p_Jwd - t22) + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(-0.125*(p_Jw*p_Jw*p_Jw) + p_Jwd*t45 + SNAKEBOARD_TOL_PARAMETER*(t43*t43*t43) > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(SNAKEBOARD_TOL_PARAMETER + p_kw > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(SNAKEBOARD_TOL_PARAMETER + p_g > 0)) return SNAKEBOARD_ERR_PARAMETER;
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_Ibx;  /* Ibx */
     const real_t out2_ = p_Iby;  /* Iby */
@@ -2243,27 +2308,31 @@ static void snakeboard_normalise(real_t x[SNAKEBOARD_NX])
 
 int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
 {
-    int i, it;
+    real_t xw[SNAKEBOARD_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return SNAKEBOARD_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[SNAKEBOARD_X_QUAT_W] * x_out[SNAKEBOARD_X_QUAT_W] + x_out[SNAKEBOARD_X_QUAT_X] * x_out[SNAKEBOARD_X_QUAT_X]
-                          + x_out[SNAKEBOARD_X_QUAT_Y] * x_out[SNAKEBOARD_X_QUAT_Y] + x_out[SNAKEBOARD_X_QUAT_Z] * x_out[SNAKEBOARD_X_QUAT_Z];
+        const real_t n2 = xw[SNAKEBOARD_X_QUAT_W] * xw[SNAKEBOARD_X_QUAT_W] + xw[SNAKEBOARD_X_QUAT_X] * xw[SNAKEBOARD_X_QUAT_X]
+                          + xw[SNAKEBOARD_X_QUAT_Y] * xw[SNAKEBOARD_X_QUAT_Y] + xw[SNAKEBOARD_X_QUAT_Z] * xw[SNAKEBOARD_X_QUAT_Z];
         if (!(n2 > SNAKEBOARD_TOL_QUAT)) return SNAKEBOARD_ERR_NONFINITE;
     }
-    snakeboard_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    snakeboard_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[SNAKEBOARD_NHOL], jac[SNAKEBOARD_NHOL_JAC];
         real_t A[SNAKEBOARD_NFREE * SNAKEBOARD_NFREE], d[SNAKEBOARD_NFREE];
         real_t worst = 0.0;
-        int j, k, st = snakeboard_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = snakeboard_holonomic_jacobian(xw, pw, hol, jac);
         if (st != SNAKEBOARD_OK) return st;
         for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
             if (SNAKEBOARD_FABS(hol[i]) > worst) worst = SNAKEBOARD_FABS(hol[i]);
         }
-        if (worst < SNAKEBOARD_TOL_NEWTON) return SNAKEBOARD_OK;
+        if (worst < SNAKEBOARD_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < SNAKEBOARD_NFREE; ++j) {
             d[j] = 0.0;
@@ -2275,28 +2344,29 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
             }
         }
         if (!snakeboard_solve_small(SNAKEBOARD_NFREE, A, d)) return SNAKEBOARD_ERR_NEWTON;
-        x_out[SNAKEBOARD_X_POS_X] += d[0] * 0.0;
-        x_out[SNAKEBOARD_X_POS_Y] += d[0] * 0.0;
-        x_out[SNAKEBOARD_X_POS_Z] += d[0] * 1.0;
+        xw[SNAKEBOARD_X_POS_X] += d[0] * 0.0;
+        xw[SNAKEBOARD_X_POS_Y] += d[0] * 0.0;
+        xw[SNAKEBOARD_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
-            snakeboard_rotate_body(x_out, axis, d[1]);
-            snakeboard_normalise(x_out);
+            snakeboard_rotate_body(xw, axis, d[1]);
+            snakeboard_normalise(xw);
         }
         {
             static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
-            snakeboard_rotate_body(x_out, axis, d[2]);
-            snakeboard_normalise(x_out);
+            snakeboard_rotate_body(xw, axis, d[2]);
+            snakeboard_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[SNAKEBOARD_NHOL], vel[SNAKEBOARD_NLAMBDA];
-        int st = snakeboard_residuals(x_out, pw, hol, vel);
+        int st = snakeboard_residuals(xw, pw, hol, vel);
         if (st != SNAKEBOARD_OK) return st;
         for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
             if (!(SNAKEBOARD_FABS(hol[i]) < SNAKEBOARD_TOL_ACCEPT)) return SNAKEBOARD_ERR_NEWTON;
         }
     }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) x_out[i] = xw[i];
     return SNAKEBOARD_OK;
 }
 
@@ -2323,32 +2393,43 @@ void snakeboard_abm_init(snakeboard_abm_state *s)
     s->count = 0;
 }
 
-int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
-                const real_t pw[SNAKEBOARD_NPW], real_t h, real_t x_next[SNAKEBOARD_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void snakeboard_abm_push(snakeboard_abm_state *s, const real_t fn[SNAKEBOARD_NX], real_t h, int count)
 {
-    real_t fn[SNAKEBOARD_NX], xt[SNAKEBOARD_NX], fp[SNAKEBOARD_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = snakeboard_rhs(x, u, pw, fn)) != SNAKEBOARD_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < SNAKEBOARD_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < SNAKEBOARD_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return snakeboard_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
+                const real_t pw[SNAKEBOARD_NPW], real_t h, real_t x_next[SNAKEBOARD_NX])
+{
+    real_t fn[SNAKEBOARD_NX], xt[SNAKEBOARD_NX], fp[SNAKEBOARD_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = snakeboard_rhs(x, u, pw, fn)) != SNAKEBOARD_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = snakeboard_rk4_step(x, u, pw, h, x_next)) != SNAKEBOARD_OK) return st;
+        snakeboard_abm_push(s, fn, h, count + 1);
+        return SNAKEBOARD_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < SNAKEBOARD_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = snakeboard_rhs(xt, u, pw, fp)) != SNAKEBOARD_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < SNAKEBOARD_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return snakeboard_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = snakeboard_project(xt, pw, x_next)) != SNAKEBOARD_OK) return st;
+    snakeboard_abm_push(s, fn, h, count);
+    return SNAKEBOARD_OK;
 }
 
 int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
@@ -2356,6 +2437,7 @@ int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX]
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return SNAKEBOARD_ERR_ARGUMENT;
     for (i = 0; i < SNAKEBOARD_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * SNAKEBOARD_NX;

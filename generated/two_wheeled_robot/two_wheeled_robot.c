@@ -86,6 +86,9 @@ static inline real_t two_wheeled_robot_sqrt(real_t x)
 #ifndef TWO_WHEELED_ROBOT_TOL_SOLVE
 #define TWO_WHEELED_ROBOT_TOL_SOLVE 1e-300  /* pivot magnitude below which the small projection system is singular */
 #endif
+#ifndef TWO_WHEELED_ROBOT_TOL_PARAMETER
+#define TWO_WHEELED_ROBOT_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
+#endif
 
 void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 {
@@ -104,7 +107,7 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 124 before CSE, 50 after. */
+ * Operations: 124 before CSE, 79 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[TWO_WHEELED_ROBOT_P_MB];
@@ -155,6 +158,8 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_a4_4_3 = t7;
     if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!(p_mb > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_Ibx > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t t8 = p_mb + 2*p_mw;
     const real_t t9 = (1.0/t8);
@@ -183,11 +188,55 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t pc_12 = -t17;
     const real_t pc_13 = t17;
     const real_t pc_14 = -t16;
-    const real_t pc_15 = (0.5)*p_Ibz;
-    const real_t pc_16 = (0.5)*p_Iwa;
+    const real_t t18 = (0.5)*p_Ibz;
+    const real_t pc_15 = t18;
+    const real_t t19 = (0.5)*p_Iwa;
+    const real_t pc_16 = t19;
     const real_t pc_17 = (0.5)*p_mb;
     const real_t pc_18 = (0.5)*p_mw;
     const real_t pc_19 = p_g*p_mw;
+    const real_t t20 = p_Ibx*p_Iby;
+    if (!(t20 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t21 = p_Ibz*t20;
+    if (!(t21 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t22 = p_Ibx + p_Iby + p_Ibz;
+    const real_t t23 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t22;
+    const real_t t24 = (0.5)*p_Ibx;
+    const real_t t25 = (0.5)*p_Iby;
+    const real_t t26 = t18 - t24 + t25;
+    if (!(t23 + t26 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t27 = t18 + t24 - t25;
+    if (!(t23 + t27 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t28 = -t18 + t24 + t25;
+    if (!(t23 + t28 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t29 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22);
+    if (!(t26*t27 + t29 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(t26*t28 + t29 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(t27*t28 + t29 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t30 = (p_Iby*p_Iby);
+    const real_t t31 = (0.125)*p_Ibx;
+    const real_t t32 = (p_Ibz*p_Ibz);
+    const real_t t33 = (p_Ibx*p_Ibx);
+    const real_t t34 = (0.125)*p_Iby;
+    const real_t t35 = (0.125)*p_Ibz;
+    if (!(-0.125*(p_Ibx*p_Ibx*p_Ibx) - 0.125*(p_Iby*p_Iby*p_Iby) - 0.125*(p_Ibz*p_Ibz*p_Ibz) + TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22) - 0.25*t21 + t30*t31 + t30*t35 + t31*t32 + t32*t34 + t33*t34 + t33*t35 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_mw > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_Iwd > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t36 = (p_Iwd*p_Iwd);
+    if (!(t36 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_Iwa*t36 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t37 = p_Iwa + 2*p_Iwd;
+    const real_t t38 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t37;
+    if (!(t19 + t38 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_Iwd - t19 + t38 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    const real_t t39 = (0.25)*(p_Iwa*p_Iwa);
+    const real_t t40 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37);
+    if (!(t39 + t40 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(t19*(p_Iwd - t19) + t40 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t39 + TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37) > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(TWO_WHEELED_ROBOT_TOL_PARAMETER > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_r > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_l;  /* l */
     const real_t out2_ = p_Ibx;  /* Ibx */
@@ -1382,27 +1431,31 @@ static void two_wheeled_robot_normalise(real_t x[TWO_WHEELED_ROBOT_NX])
 
 int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
 {
-    int i, it;
+    real_t xw[TWO_WHEELED_ROBOT_NX];     /* the state being projected: x_out is written only on success */
+    int i, it, converged = 0;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
         if (!(x[i] - x[i] == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
-        x_out[i] = x[i];
+        xw[i] = x[i];
     }
     {
-        const real_t n2 = x_out[TWO_WHEELED_ROBOT_X_QUAT_W] * x_out[TWO_WHEELED_ROBOT_X_QUAT_W] + x_out[TWO_WHEELED_ROBOT_X_QUAT_X] * x_out[TWO_WHEELED_ROBOT_X_QUAT_X]
-                          + x_out[TWO_WHEELED_ROBOT_X_QUAT_Y] * x_out[TWO_WHEELED_ROBOT_X_QUAT_Y] + x_out[TWO_WHEELED_ROBOT_X_QUAT_Z] * x_out[TWO_WHEELED_ROBOT_X_QUAT_Z];
+        const real_t n2 = xw[TWO_WHEELED_ROBOT_X_QUAT_W] * xw[TWO_WHEELED_ROBOT_X_QUAT_W] + xw[TWO_WHEELED_ROBOT_X_QUAT_X] * xw[TWO_WHEELED_ROBOT_X_QUAT_X]
+                          + xw[TWO_WHEELED_ROBOT_X_QUAT_Y] * xw[TWO_WHEELED_ROBOT_X_QUAT_Y] + xw[TWO_WHEELED_ROBOT_X_QUAT_Z] * xw[TWO_WHEELED_ROBOT_X_QUAT_Z];
         if (!(n2 > TWO_WHEELED_ROBOT_TOL_QUAT)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
-    two_wheeled_robot_normalise(x_out);
-    for (it = 0; it < 12; ++it) {
+    two_wheeled_robot_normalise(xw);
+    for (it = 0; it < 12 && !converged; ++it) {
         real_t hol[TWO_WHEELED_ROBOT_NHOL], jac[TWO_WHEELED_ROBOT_NHOL_JAC];
         real_t A[TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE], d[TWO_WHEELED_ROBOT_NFREE];
         real_t worst = 0.0;
-        int j, k, st = two_wheeled_robot_holonomic_jacobian(x_out, pw, hol, jac);
+        int j, k, st = two_wheeled_robot_holonomic_jacobian(xw, pw, hol, jac);
         if (st != TWO_WHEELED_ROBOT_OK) return st;
         for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
             if (TWO_WHEELED_ROBOT_FABS(hol[i]) > worst) worst = TWO_WHEELED_ROBOT_FABS(hol[i]);
         }
-        if (worst < TWO_WHEELED_ROBOT_TOL_NEWTON) return TWO_WHEELED_ROBOT_OK;
+        if (worst < TWO_WHEELED_ROBOT_TOL_NEWTON) {
+            converged = 1;
+            break;
+        }
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < TWO_WHEELED_ROBOT_NFREE; ++j) {
             d[j] = 0.0;
@@ -1414,23 +1467,24 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
             }
         }
         if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_NFREE, A, d)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
-        x_out[TWO_WHEELED_ROBOT_X_POS_X] += d[0] * 0.0;
-        x_out[TWO_WHEELED_ROBOT_X_POS_Y] += d[0] * 0.0;
-        x_out[TWO_WHEELED_ROBOT_X_POS_Z] += d[0] * 1.0;
+        xw[TWO_WHEELED_ROBOT_X_POS_X] += d[0] * 0.0;
+        xw[TWO_WHEELED_ROBOT_X_POS_Y] += d[0] * 0.0;
+        xw[TWO_WHEELED_ROBOT_X_POS_Z] += d[0] * 1.0;
         {
             static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
-            two_wheeled_robot_rotate_body(x_out, axis, d[1]);
-            two_wheeled_robot_normalise(x_out);
+            two_wheeled_robot_rotate_body(xw, axis, d[1]);
+            two_wheeled_robot_normalise(xw);
         }
     }
-    {
+    if (!converged) {
         real_t hol[TWO_WHEELED_ROBOT_NHOL], vel[TWO_WHEELED_ROBOT_NLAMBDA];
-        int st = two_wheeled_robot_residuals(x_out, pw, hol, vel);
+        int st = two_wheeled_robot_residuals(xw, pw, hol, vel);
         if (st != TWO_WHEELED_ROBOT_OK) return st;
         for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
             if (!(TWO_WHEELED_ROBOT_FABS(hol[i]) < TWO_WHEELED_ROBOT_TOL_ACCEPT)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
         }
     }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) x_out[i] = xw[i];
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -1457,32 +1511,43 @@ void two_wheeled_robot_abm_init(two_wheeled_robot_abm_state *s)
     s->count = 0;
 }
 
-int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
-                const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, real_t x_next[TWO_WHEELED_ROBOT_NX])
+/* Record f(x_n) as the newest entry of the history (after a successful step only). */
+static void two_wheeled_robot_abm_push(two_wheeled_robot_abm_state *s, const real_t fn[TWO_WHEELED_ROBOT_NX], real_t h, int count)
 {
-    real_t fn[TWO_WHEELED_ROBOT_NX], xt[TWO_WHEELED_ROBOT_NX], fp[TWO_WHEELED_ROBOT_NX];
-    int i, j, st;
-    if (s->count > 0 && s->h != h) s->count = 0;   /* a new step size restarts the history */
-    if ((st = two_wheeled_robot_rhs(x, u, pw, fn)) != TWO_WHEELED_ROBOT_OK) return st;
+    int i, j;
     for (j = 3; j > 0; --j) {
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) s->f[j][i] = s->f[j - 1][i];
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) s->f[0][i] = fn[i];
     s->h = h;
-    if (s->count < 3) {   /* start-up by RK4 */
-        s->count += 1;
-        return two_wheeled_robot_rk4_step(x, u, pw, h, x_next);
+    s->count = count;
+}
+
+int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
+                const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, real_t x_next[TWO_WHEELED_ROBOT_NX])
+{
+    real_t fn[TWO_WHEELED_ROBOT_NX], xt[TWO_WHEELED_ROBOT_NX], fp[TWO_WHEELED_ROBOT_NX];
+    int i, st;
+    /* a new step size restarts the history; s itself changes only when the step succeeds */
+    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    if ((st = two_wheeled_robot_rhs(x, u, pw, fn)) != TWO_WHEELED_ROBOT_OK) return st;
+    if (count < 3) {   /* start-up by RK4 */
+        if ((st = two_wheeled_robot_rk4_step(x, u, pw, h, x_next)) != TWO_WHEELED_ROBOT_OK) return st;
+        two_wheeled_robot_abm_push(s, fn, h, count + 1);
+        return TWO_WHEELED_ROBOT_OK;
     }
-    /* P: Adams-Bashforth, 4th order */
+    /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
-        xt[i] = x[i] + h / 24.0 * (55.0 * s->f[0][i] - 59.0 * s->f[1][i] + 37.0 * s->f[2][i] - 9.0 * s->f[3][i]);
+        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
     /* E */
     if ((st = two_wheeled_robot_rhs(xt, u, pw, fp)) != TWO_WHEELED_ROBOT_OK) return st;
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * s->f[0][i] - 264.0 * s->f[1][i] + 106.0 * s->f[2][i]
-                                    - 19.0 * s->f[3][i]);
-    return two_wheeled_robot_project(xt, pw, x_next);
+        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
+                                    - 19.0 * s->f[2][i]);
+    if ((st = two_wheeled_robot_project(xt, pw, x_next)) != TWO_WHEELED_ROBOT_OK) return st;
+    two_wheeled_robot_abm_push(s, fn, h, count);
+    return TWO_WHEELED_ROBOT_OK;
 }
 
 int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
@@ -1490,6 +1555,7 @@ int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[
 {
     int i, k, st;
     *done = 0;
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xs[i] = x0[i];
     for (k = 0; k < steps; ++k) {
         const real_t *x = xs + (long)k * TWO_WHEELED_ROBOT_NX;

@@ -13,7 +13,9 @@
  * Total operations after CSE (all functions): 1464.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
- * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success.
+ * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
+ * corrector step leaves its history as it was; two_wheeled_robot_integrate and two_wheeled_robot_simulate keep the
+ * states of the steps that succeeded, and *done says how many).
  */
 #ifndef TWO_WHEELED_ROBOT_H
 #define TWO_WHEELED_ROBOT_H
@@ -47,6 +49,8 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define TWO_WHEELED_ROBOT_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define TWO_WHEELED_ROBOT_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
+#define TWO_WHEELED_ROBOT_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
+#define TWO_WHEELED_ROBOT_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
 
 /* ---- state x[TWO_WHEELED_ROBOT_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -250,7 +254,7 @@ void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_R
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 50. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 79. */
 int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -317,14 +321,16 @@ typedef struct {
 /* Reset the history (call before the first step and after any jump of the state). */
 void two_wheeled_robot_abm_init(two_wheeled_robot_abm_state *s);
 
-/* One step of the predictor-corrector, followed by two_wheeled_robot_project. x_next may alias x. */
+/* One step of the predictor-corrector, followed by two_wheeled_robot_project. x_next may alias x. On an
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
 int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
                 const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, two_wheeled_robot_real x_next[TWO_WHEELED_ROBOT_NX]);
 
 /* Integrate steps fixed steps of h with constant inputs u (stepper 0: RK4, 1: the predictor-
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
- * each step's; *done counts the steps taken, so a status other than OK tells where it stopped. */
+ * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x0[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
                   const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, int steps, int stepper, two_wheeled_robot_real *xs, int *done);
 

@@ -20,7 +20,7 @@ from .. import __version__
 from .. import layout
 from ..dynamics import STATUS, STATUS_DOC, Dynamics, Function, Quantity
 from ..tolerances import DOC as TOL_DOC
-from ..tolerances import TOL_CONTACT, TOL_PIVOT2, VALUES
+from ..tolerances import TOL_CONTACT, TOL_PARAMETER, TOL_PIVOT2, VALUES
 from .cse import count_ops, optimise
 from .printer import C_NAMES, CPrinter, _double
 
@@ -176,6 +176,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     PREFIX = c_identifier_upper(prefix)
     names = dict(dyn.symbol_names)
     names[TOL_CONTACT] = f"{PREFIX}_TOL_CONTACT"
+    names[TOL_PARAMETER] = f"{PREFIX}_TOL_PARAMETER"
     names[TOL_PIVOT2] = f"{PREFIX}_TOL_PIVOT2"
     printer = CPrinter(names, real=real, macro_prefix=PREFIX)
     suffix = "f" if real == "float" else ""
@@ -210,7 +211,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     for fn in [prepare] + list(dyn.functions.values()):
         args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
         outputs, prog = programs[fn.name]
-        checks = scope.checks_for(prog)
+        checks = scope.checks_for(prog) + (scope.prepare_checks if fn.name == "prepare" else [])
         ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
         opt = optimise(prog, outputs, checks, use_cse=use_cse)
         ops[fn.name] = count_ops([e for _, e in opt.statements] + opt.outputs)

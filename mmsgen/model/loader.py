@@ -209,15 +209,18 @@ def _numeric(expr, values: dict) -> float:
     return val.real
 
 
-def load_model(path: str | Path) -> Model:
+def load_model(path: str | Path, parameters: dict | None = None) -> Model:
     """Read, parse and check a model file, one section of the file after the other. The checks that
     need the constraints' rank (the mobility condition) are the partition's
-    (:func:`mmsgen.partition.check_mobility`, which :func:`mmsgen.api.load` runs)."""
+    (:func:`mmsgen.partition.check_mobility`, which :func:`mmsgen.api.load` runs).
+
+    ``parameters`` (name -> number) replace the file's default values before any check, so other
+    values (``-p`` on the command line) are checked exactly as the file's own are."""
     doc, data, raw = read_yaml(path)
     schemas.check(doc, data, schemas.MODEL)
     rd = _Reader(doc, {})
     name = rd.name(data["name"], ("name",), "model name")
-    parameters, defaults = read_parameters(rd, data)
+    parameters, defaults = read_parameters(rd, data, parameters or {})
     read_derived(rd, data)
     num = _evaluator(rd, defaults)
     gravity = read_gravity(rd, data, num)
@@ -246,8 +249,9 @@ def load_model(path: str | Path) -> Model:
     return model
 
 
-def read_parameters(rd: _Reader, data) -> tuple[list, dict]:
-    """The named parameters with their default values (numbers; expressions go in 'derived')."""
+def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
+    """The named parameters with their default values (numbers; expressions go in 'derived'), or
+    the values of ``overrides`` where it names them."""
     parameters, defaults = [], {}
     for pname, spec in data["parameters"].items():          # shapes, keys and sizes: schemas.MODEL
         ppath = ("parameters", pname)
@@ -267,6 +271,7 @@ def read_parameters(rd: _Reader, data) -> tuple[list, dict]:
             rd.fail(vpath, "a parameter's default must be a real number")
         if not math.isfinite(value) or abs(value) > 1e12:
             rd.fail(vpath, f"default value {value} is not a finite number of sensible size")
+        value = float(overrides.get(pname, value))
         parameters.append(Parameter(pname, sym, value, unit, desc))
         rd.symbols[pname] = sym
         defaults[sym] = sp.Float(value, 17)

@@ -25,7 +25,7 @@ int main(int argc, char **argv)
 {
     double x[M(NX)], xn[M(NX)], xd[M(NX)], u[M(NIN) + 1] = {0}, p0[M(NP)], p[M(NPW)], lam[M(NLAMBDA)], e[3], y[M(NY)];
     double hol[M(NHOL) + 1], vel[M(NLAMBDA)];
-    int i, k, st, probes = 0, errors = 0, hist[8] = {0}, steps = 0;
+    int i, k, st, probes = 0, errors = 0, hist[16] = {0}, steps = 0;
     F(abm_state) s;
     if (argc != M(NX) + 1) return 2;
     for (i = 0; i < M(NX); ++i) x[i] = atof(argv[i + 1]);
@@ -45,7 +45,7 @@ int main(int argc, char **argv)
         if (got != M(NX)) break;
         probes++;
         st = F(dynamics)(x, u, p, xd, lam);
-        hist[st & 7]++;
+        hist[st & 15]++;
         if (st == M(OK) && (!finite_all(xd, M(NX)) || !finite_all(lam, M(NLAMBDA)))) bad = 1;
         st = F(rhs)(x, u, p, xd);
         if (st == M(OK) && !finite_all(xd, M(NX))) bad = 1;

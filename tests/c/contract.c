@@ -1,0 +1,127 @@
+/* The C contract of one generated model (compile with -fsanitize=address,undefined -DMODEL=<prefix>
+ * -DPFX=<PREFIX>): every function, called where it must fail, returns an error status and leaves every
+ * output as it was; a failed predictor-corrector step leaves its history as it was, so the next good
+ * step is bit for bit the one an undisturbed run takes; the multi-step entry points refuse a bad
+ * stepper, step count or step. argv: a good state (NX numbers). stdin: states to fail on (NX numbers
+ * a line). Prints the number of failing calls checked; exits non-zero at the first breach. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define STR_(a) #a
+#define STR(a) STR_(a)
+#include STR(MODEL.h)
+#define F(name) CAT(MODEL, CAT(_, name))
+#define M(name) CAT(PFX, CAT(_, name))
+#define N(x) ((int)(sizeof(x) / sizeof((x)[0])))
+
+typedef F(real) real;
+static const real SENTINEL = (real)-12345.25;
+static long checked = 0;
+
+static void fill(real *v, int n) { int i; for (i = 0; i < n; ++i) v[i] = SENTINEL; }
+
+static void untouched(const char *what, int st, const real *v, int n)
+{
+    int i;
+    if (st == M(OK)) return;
+    checked++;
+    for (i = 0; i < n; ++i) {
+        if (v[i] != SENTINEL) { fprintf(stderr, "%s: status %d but output %d written\n", what, st, i); exit(10); }
+    }
+}
+
+static int same(const void *a, const void *b, size_t n) { return memcmp(a, b, n) == 0; }
+
+int main(int argc, char **argv)
+{
+    real good[M(NX)], bad[M(NX)], u[M(NIN) + 1] = {0}, p0[M(NP)], p[M(NPW)], pbad[M(NP)], pw2[M(NPW)];
+    real xd[M(NX)], lam[M(NLAMBDA)], e[3], y[M(NY)], hol[M(NHOL) + 1], vel[M(NLAMBDA)], jac[M(NHOL_JAC) + 1];
+    real xn[M(NX)], xs[3 * M(NX)], rows[2 * M(NX)], outs[2 * M(NX)];
+    int status[2], i, k, st, done, probes = 0;
+    F(abm_state) s, before, undisturbed;
+    if (argc != M(NX) + 1) return 2;
+    for (i = 0; i < M(NX); ++i) good[i] = (real)atof(argv[i + 1]);
+    F(default_parameters)(p0);
+    if (F(prepare)(p0, p) != M(OK)) return 6;
+
+    /* prepare: a parameter that is not a number */
+    for (i = 0; i < M(NP); ++i) pbad[i] = p0[i];
+    if (M(NP) > 0) {
+        pbad[0] = (real)NAN;
+        fill(pw2, M(NPW));
+        st = F(prepare)(pbad, pw2);
+        if (st == M(OK)) { fprintf(stderr, "prepare accepted a NaN parameter\n"); return 11; }
+        untouched("prepare", st, pw2, M(NPW));
+    }
+
+    /* the multi-step entry points refuse bad arguments and write nothing */
+    F(abm_init)(&s);
+    fill(xs, N(xs));
+    st = F(integrate)(&s, good, u, p, (real)1e-3, 2, 7, xs, &done);
+    if (st != M(ERR_ARGUMENT) || done != 0) { fprintf(stderr, "integrate took stepper 7 (%d)\n", st); return 12; }
+    untouched("integrate(stepper 7)", st, xs, N(xs));
+    st = F(integrate)(&s, good, u, p, (real)1e-3, -1, 0, xs, &done);
+    if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "integrate took steps = -1 (%d)\n", st); return 12; }
+    untouched("integrate(steps -1)", st, xs, N(xs));
+    st = F(integrate)(&s, good, u, p, (real)NAN, 2, 0, xs, &done);
+    if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "integrate took h = NaN (%d)\n", st); return 12; }
+    untouched("integrate(h NaN)", st, xs, N(xs));
+
+    /* a warm predictor-corrector history, and the next good step of an undisturbed run */
+    F(abm_init)(&s);
+    for (k = 0; k < 6; ++k) {
+        if (F(abm_step)(&s, good, u, p, (real)1e-3, good) != M(OK)) { fprintf(stderr, "warm-up failed\n"); return 7; }
+    }
+    undisturbed = s;
+    {
+        real x_und[M(NX)];
+        if (F(abm_step)(&undisturbed, good, u, p, (real)1e-3, x_und) != M(OK)) return 7;
+
+        for (;;) {
+            int got = 0;
+            for (i = 0; i < M(NX); ++i) {
+                double v;
+                got += scanf("%lf", &v);
+                bad[i] = (real)v;
+            }
+            if (got != M(NX)) break;
+            probes++;
+            fill(xd, M(NX)); untouched("rhs", F(rhs)(bad, u, p, xd), xd, M(NX));
+            fill(xd, M(NX)); fill(lam, M(NLAMBDA));
+            st = F(dynamics)(bad, u, p, xd, lam);
+            untouched("dynamics xdot", st, xd, M(NX)); untouched("dynamics lambda", st, lam, M(NLAMBDA));
+            fill(e, 3); untouched("energy", F(energy)(bad, p, e), e, 3);
+            fill(y, M(NY)); untouched("outputs", F(outputs)(bad, p, y), y, M(NY));
+            fill(hol, N(hol)); fill(vel, M(NLAMBDA));
+            st = F(residuals)(bad, p, hol, vel);
+            untouched("residuals holonomic", st, hol, N(hol)); untouched("residuals velocity", st, vel, M(NLAMBDA));
+            fill(hol, N(hol)); fill(jac, N(jac));
+            st = F(holonomic_jacobian)(bad, p, hol, jac);
+            untouched("holonomic_jacobian", st, hol, N(hol)); untouched("holonomic_jacobian J", st, jac, N(jac));
+            fill(xn, M(NX)); untouched("project", F(project)(bad, p, xn), xn, M(NX));
+            fill(xn, M(NX)); untouched("rk4_step", F(rk4_step)(bad, u, p, (real)1e-3, xn), xn, M(NX));
+            /* a failed predictor-corrector step: neither x_next nor the history changes */
+            before = s;
+            fill(xn, M(NX));
+            st = F(abm_step)(&s, bad, u, p, (real)1e-3, xn);
+            untouched("abm_step", st, xn, M(NX));
+            if (st != M(OK) && !same(&s, &before, sizeof s)) { fprintf(stderr, "abm_step changed its history\n"); return 13; }
+            if (st == M(OK)) s = before;       /* this probe happened to be admissible: forget it */
+            /* a batch with one failing row: that row untouched, the other computed */
+            for (i = 0; i < M(NX); ++i) { rows[i] = bad[i]; rows[M(NX) + i] = good[i]; }
+            fill(outs, N(outs));
+            F(rhs_batch)(2, rows, M(NX), u, 0, p, 0, outs, status);
+            untouched("rhs_batch row 0", status[0], outs, M(NX));
+            if (status[1] != M(OK) || outs[M(NX)] == SENTINEL) { fprintf(stderr, "rhs_batch lost the good row\n"); return 14; }
+        }
+        /* after every failed step, the next good one is exactly the undisturbed run's */
+        if (F(abm_step)(&s, good, u, p, (real)1e-3, xn) != M(OK)) return 7;
+        if (!same(xn, x_und, sizeof xn)) { fprintf(stderr, "a failed abm_step changed the next step\n"); return 15; }
+    }
+    printf("%d %ld\n", probes, checked);
+    return 0;
+}

@@ -1,0 +1,96 @@
+"""Parameters checked at run time as the loader checks them: <prefix>_prepare returns
+MMS_ERR_PARAMETER for a parameter set that is not physical, and `-p` gets the loader's own
+located one-line message with exit status 2. The verdict on inertias is checked against an
+independent computation: numpy's eigenvalues of each body's inertia tensor."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from mmsgen import api
+from mmsgen.dynamics import STATUS
+
+from .conftest import MODELS, ROOT
+
+PARAMETER = STATUS["MMS_ERR_PARAMETER"]
+BAD = {"mR": -2.1, "rR": -0.3, "IRyy": -0.12, "g": -9.81, "mB": 0.0, "IBxz": 20.0, "IBzz": 30.0}
+
+
+def prepare_status(cm, p) -> int:
+    pw = np.zeros(cm.meta["sizes"]["NPW"])
+    return cm._call_raw("prepare", [p], pw, check=False)
+
+
+def test_the_defaults_pass(bike):
+    assert prepare_status(bike, bike.parameters()) == 0
+
+
+@pytest.mark.parametrize("name,value", sorted(BAD.items()))
+def test_prepare_refuses_what_the_loader_refuses(bike, name, value):
+    """A negative mass, radius or inertia, negative gravity, a zero mass, a product of inertia that
+    leaves the tensor indefinite (IBxz = 20) and a moment larger than the other two together (IBzz = 30)."""
+    assert prepare_status(bike, bike.parameters({name: value})) == PARAMETER
+    with pytest.raises(api.ModelError) as err:
+        api.check_parameters(bike.model, {name: value})
+    assert f"with {name}={value:g}" in str(err.value)
+
+
+def _inertias(model, values):
+    subs = {p.symbol: sp.Float(values[p.name], 17) for p in model.parameters}
+    for b in model.bodies:
+        yield np.array([[float(sp.sympify(c).xreplace(subs)) for c in row] for row in b.inertia]), \
+            float(sp.sympify(b.mass).xreplace(subs))
+
+
+def physical(model, values) -> bool:
+    """Independently: positive masses, and inertias whose eigenvalues are positive and satisfy
+    I1 + I2 >= I3 (with the loader's relative tolerance)."""
+    for I, m in _inertias(model, values):
+        w = np.linalg.eigvalsh(I)
+        if not (m > 0 and w[0] > 0 and w[0] + w[1] >= w[2] - 1e-12 * w[2]):
+            return False
+    return True
+
+
+def test_inertia_verdicts_agree_with_eigenvalues(bike):
+    """1,000 random rear-frame and fork inertias around the benchmark's, about half of them not
+    physical: prepare's verdict (principal minors) equals the eigenvalues'."""
+    rng = np.random.default_rng(42)
+    base = bike.model.defaults()
+    names = ["IBxx", "IByy", "IBzz", "IBxz", "IHxx", "IHyy", "IHzz", "IHxz"]
+    agree = bad = 0
+    for _ in range(1000):
+        values = dict(base)
+        for n in names:     # the fork's moments are 10% from the triangle inequality's bound: perturbed less
+            spread = 0.4 if n.startswith("IB") else 0.06
+            values[n] = base[n] * (rng.uniform(1 - spread, 1 + spread) if not n.endswith("xz") else rng.uniform(-2, 2))
+        expected = physical(bike.model, values)
+        got = prepare_status(bike, bike.parameters({n: values[n] for n in names}))
+        assert got in (0, PARAMETER)
+        agree += (got == 0) == expected
+        bad += not expected
+    assert agree == 1000 and 200 < bad < 800, (agree, bad)
+
+
+def mmsgen(*args):
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args)], capture_output=True, text=True,
+                         cwd=ROOT)
+    return res.returncode, res.stdout, res.stderr
+
+
+def test_minus_p_gets_the_loaders_message(tmp_path):
+    path = MODELS / "bicycle_benchmark.yaml"
+    code, _, err = mmsgen("simulate", path, "--t-end", "0.01", "--dt", "0.001", "-p", "mR=-2.1", "-o",
+                          tmp_path / "o.csv", "-q")
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "bicycle_benchmark.yaml:" in err and ".mass" in err and "mass must be positive" in err
+    assert "with mR=-2.1" in err
+    assert not (tmp_path / "o.csv").exists()
+    code, _, err = mmsgen("eig", path, "--speeds", "0:1:1", "-p", "IBzz=30", "-q")
+    assert code == 2 and "triangle inequality" in err and "with IBzz=30" in err
+    code, _, err = mmsgen("eig", path, "--speeds", "0:1:1", "-p", "g=-9.81", "-q")
+    assert code == 2 and "gravity" in err
