@@ -259,6 +259,7 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
         click.echo(f"stable for {a:.14f} < {speed_label(model)} < {b:.14f}")
     for a, b in neutral:
         click.echo(f"neutral for {a:.14f} < {speed_label(model)} < {b:.14f} (every real part zero)")
+    click.echo(linear.stability_summary(grid, evs, bounds, ranges, neutral, speed_label(model)))
 
 
 @cli.command()
@@ -302,6 +303,10 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
         if block is None:
             continue
         click.echo(f"{key} coordinates: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
+        if not block["states"]:
+            click.echo("  (none: every coordinate is a deflated one -- position, heading, spins, speed -- so about "
+                       "this steady motion the linear dynamics have no non-trivial mode; A and B are empty)")
+            continue
         click.echo("A =")
         for row in block["A"]:
             click.echo("  " + " ".join(f"{v:+.10e}" for v in row))

@@ -7,9 +7,10 @@ import json
 import numpy as np
 import pytest
 
+from mmsgen.analysis import linear
 from mmsgen.cli import main
 
-from .conftest import MODELS
+from .conftest import MODELS, ROOT, compiled
 
 
 def canonical(ref, v):
@@ -75,3 +76,47 @@ def test_exact_jacobians_match_high_order_differences(meijaard):
         scale = max(1.0, np.max(np.abs(Af)))
         worst = max(worst, np.max(np.abs(A - Af)) / scale, np.max(np.abs(B - Bf)) / scale)
     assert worst < 1e-8, worst
+
+
+@pytest.mark.parametrize("stem,trail,grid,dense", [
+    ("bicycle_benchmark", 0.005, (0.0, 10.0, 1.0), (2.5, 4.0)),
+    ("bicycle_paper", 0.005, (0.0, 10.0, 0.5), (2.2, 3.2)),
+])
+def test_stable_windows_narrower_than_the_grid_are_found(stem, trail, grid, dense):
+    """With a short trail the self-stable window shrinks (0.31 and 0.14 m/s here) and falls between
+    two grid points where the bicycle is unstable -- by weave below it, by capsize above -- so the
+    overall status is 'unstable' at both: the search follows each mode and finds the window, with
+    the boundaries a dense grid (on which the window spans many points) gives."""
+    cm = compiled(stem)
+    p = cm.parameters({"c": trail})
+    a, b, step = grid
+    speeds = list(np.arange(a, b + step / 2, step))
+    _, bounds, ranges, _ = linear.stability(cm, speeds, p)
+    _, _, dense_ranges, _ = linear.stability(cm, list(np.arange(dense[0], dense[1], 0.01)), p)
+    assert len(dense_ranges) == 1 and dense_ranges[0][1] - dense_ranges[0][0] < step / 2
+    lo, hi = dense_ranges[0]
+    assert any(s < lo and hi < s + step for s in speeds)           # the window lies between two grid points
+    assert len(ranges) == 1, ranges
+    assert abs(ranges[0][0] - lo) < 1e-9 and abs(ranges[0][1] - hi) < 1e-9, (ranges, dense_ranges)
+    assert [bd["kind"] for bd in bounds] == ["oscillatory", "real"]
+
+
+def test_models_without_a_lean_mode_get_clean_output(tmp_path):
+    """A differential-drive robot on a caster (two wheels and a point support): at speed 0 its
+    reduced block is empty. eig and linearize say so, with a summary line, never an internal error."""
+    import subprocess
+    import sys
+    text = (MODELS / "two_wheeled_robot.yaml").read_text()
+    text = text.replace("com: [0, 0, l]", "com: [0.1, 0, l]").replace(
+        "  - {name: right, type: disc_wheel, body: wheel_right, radius: r}\n",
+        "  - {name: right, type: disc_wheel, body: wheel_right, radius: r}\n"
+        "  - {name: caster, type: point_support, body: body, point: [0.3, 0, -r]}\n").replace(
+        "independent_velocities: [Omega0y, rLdot, rRdot]", "independent_velocities: [rLdot, rRdot]\n"
+        "speed: {velocity: rLdot, scale: r}")
+    path = tmp_path / "caster.yaml"
+    path.write_text(text)
+    for args in (["eig", path, "--speeds", "0:2:0.5"], ["linearize", path, "--speed", "0"]):
+        res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args), "-q"], capture_output=True,
+                             text=True, cwd=ROOT)
+        assert res.returncode == 0 and "internal error" not in res.stderr, res.stderr
+        assert "summary:" in res.stdout or "none: every coordinate is a deflated one" in res.stdout, res.stdout

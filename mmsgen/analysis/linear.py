@@ -272,7 +272,8 @@ def eigenvalues(cm, speed, p=None) -> np.ndarray:
 
 
 def _growth(cm, speed, p):
-    return float(np.max(eigenvalues(cm, speed, p).real))
+    ev = eigenvalues(cm, speed, p)
+    return float(np.max(ev.real)) if len(ev) else 0.0
 
 
 NEUTRAL = 1e-9     # |real part| below this (relative to the largest |eigenvalue|, at least 1) is zero
@@ -280,7 +281,10 @@ NEUTRAL = 1e-9     # |real part| below this (relative to the largest |eigenvalue
 
 def _status(ev) -> str:
     """'unstable', 'stable', or 'neutral' (the largest real part zero: a conservative system's
-    oscillations, such as a rolling disc's above its critical speed)."""
+    oscillations, such as a rolling disc's above its critical speed; and a model whose reduced
+    block is empty: every mode a deflated zero eigenvalue)."""
+    if len(ev) == 0:
+        return "neutral"
     g, scale = float(np.max(ev.real)), max(1.0, float(np.max(np.abs(ev))))
     return "unstable" if g > NEUTRAL * scale else "stable" if g < -NEUTRAL * scale else "neutral"
 
@@ -303,11 +307,65 @@ def _boundary(cm, a, b, sa, sb, p):
     return 0.5 * (a + b)
 
 
+def _matched(ea, eb):
+    """The eigenvalues eb reordered to follow ea (the assignment of least total distance)."""
+    from scipy.optimize import linear_sum_assignment
+    cost = np.abs(ea[:, None] - eb[None, :])
+    _, cols = linear_sum_assignment(cost)
+    return eb[cols]
+
+
+def _sign(values, scale):
+    return np.where(values > NEUTRAL * scale, 1, np.where(values < -NEUTRAL * scale, -1, 0))
+
+
+def _mode_crossings(cm, a, b, ea, eb, p):
+    """The speeds in (a, b) where a single mode's real part changes sign: each mode followed from a
+    to b by its nearest eigenvalue to the straight line between its two ends, its crossing found by
+    Brent's method on that real part."""
+    eb = _matched(ea, eb)
+    scale = max(1.0, float(np.max(np.abs(ea))), float(np.max(np.abs(eb))))
+    sa, sb = _sign(ea.real, scale), _sign(eb.real, scale)
+    out = []
+    for i in np.flatnonzero(sa != sb):
+        def real_part(v, i=i):
+            guess = ea[i] + (v - a) / (b - a) * (eb[i] - ea[i])
+            ev = eigenvalues(cm, v, p)
+            return float(ev[np.argmin(np.abs(ev - guess))].real)
+        fa, fb = real_part(a), real_part(b)
+        if fa * fb < 0:
+            out.append(scipy.optimize.brentq(real_part, a, b, xtol=1e-12, rtol=1e-14, maxiter=200))
+        else:
+            out.append(0.5 * (a + b))
+    return sorted(set(out))
+
+
+def refined_grid(cm, speeds, evs, p):
+    """The speeds and their eigenvalues, with a point added between every two successive crossings
+    of single modes inside a grid interval: where one mode turns stable and another unstable
+    between two unstable grid points, the stable window between them (narrower than the grid) has
+    a point of its own, so its boundaries are found."""
+    grid, out = [speeds[0]], [evs[0]]
+    for k in range(len(speeds) - 1):
+        a, b = speeds[k], speeds[k + 1]
+        crossings = _mode_crossings(cm, a, b, evs[k], evs[k + 1], p) if len(evs[k]) else []
+        for c0, c1 in zip(crossings[:-1], crossings[1:]):
+            m = 0.5 * (c0 + c1)
+            if a < m < b:
+                grid.append(m)
+                out.append(eigenvalues(cm, m, p))
+        grid.append(b)
+        out.append(evs[k + 1])
+    return grid, out
+
+
 def stability(cm, speeds, p=None):
     """Eigenvalues on the grid, the speeds where stability changes (by root finding), the
     (asymptotically) stable ranges and the neutral ones (every real part zero)."""
     p = cm.parameters() if p is None else p
     evs = [eigenvalues(cm, v, p) for v in speeds]
+    grid_evs = evs
+    speeds, evs = refined_grid(cm, list(speeds), evs, p)
     status = [_status(e) for e in evs]
     boundaries = []
     edges, sides = [speeds[0]], [status[0]]
@@ -326,5 +384,22 @@ def stability(cm, speeds, p=None):
     edges.append(speeds[-1])
     ranges = [[a, b] for a, b, s_ in zip(edges[:-1], edges[1:], sides) if s_ == "stable"]
     neutral = [[a, b] for a, b, s_ in zip(edges[:-1], edges[1:], sides) if s_ == "neutral"]
-    return evs, boundaries, ranges, neutral
+    return grid_evs, boundaries, ranges, neutral
 
+
+
+def stability_summary(speeds, evs, boundaries, ranges, neutral, label: str) -> str:
+    """One line that says what the grid found, whatever it found."""
+    a, b = speeds[0], speeds[-1]
+    if all(len(e) == 0 for e in evs):
+        return (f"summary: no non-trivial mode for {a:g} <= {label} <= {b:g}: every eigenvalue is a deflated zero "
+                "(the steady motion is neutral)")
+    if ranges:
+        width = sum(hi - lo for lo, hi in ranges)
+        return (f"summary: stable on {len(ranges)} range(s) of {label} between {a:g} and {b:g} "
+                f"({width:.6g} in all); {len(boundaries)} change(s) of stability")
+    if neutral and not boundaries:
+        return f"summary: neutral (every real part zero) for {a:g} <= {label} <= {b:g}"
+    if not boundaries and _status(evs[0]) == "unstable":
+        return f"summary: unstable at every speed for {a:g} <= {label} <= {b:g} (no stable range)"
+    return f"summary: no stable range for {a:g} <= {label} <= {b:g}; {len(boundaries)} change(s) of stability"
