@@ -493,12 +493,34 @@ class CompiledModel:
             return xs[:n + 1].astype(float), st
         return run
 
-    def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True):
-        """Integrate with the emitted stepper in C; returns a dict of columns (t, state, energy, ...)."""
+    def adaptive(self, x0, t_end, dt_out, rtol, atol=None, u=None, p=None, h0=0.0):
+        """Error-controlled integration (<prefix>_adaptive, Dormand-Prince 5(4) with dense output):
+        (states every dt_out from 0 to t_end, status, (accepted, rejected, rhs evaluations)); on a
+        status other than OK the states stop at the last output written."""
+        p = self.parameters() if p is None else np.asarray(p, float)
+        u = self._real(np.zeros(max(self.nin, 1)) if u is None else u)
+        n = steps_for(t_end, dt_out)
+        xs = np.zeros((n + 1, self.nx), self.dtype)
+        h = self.ffi.new(f"{self.real} *", h0)
+        done, stats = self.ffi.new("int *"), self.ffi.new("long[3]")
+        st = getattr(self.lib, f"{self.prefix}_adaptive")(
+            self._ptr(self._real(x0)), self._ptr(u), self._ptr(self._real(self.workspace(p))), 0.0, dt_out, n,
+            rtol, rtol if atol is None else atol, h, self._ptr(xs), done, stats)
+        self.evaluations += int(stats[2])
+        return xs[:done[0] + 1].astype(float), st, (int(stats[0]), int(stats[1]), int(stats[2]))
+
+    def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True, rtol=None, atol=None):
+        """Integrate with the emitted stepper in C; returns a dict of columns (t, state, energy, ...).
+        With ``rtol`` (and ``atol``, default rtol) the error-controlled integrator runs and ``dt`` is
+        the output interval; otherwise ``stepper`` takes fixed steps of ``dt``."""
         p = self.parameters() if p is None else np.asarray(p, float)
         u = np.zeros(self.nin) if u is None else np.asarray(u, float)
         steps = steps_for(t_end, dt)
-        xs, st = self.integrator(stepper, p, u)(np.asarray(x0, float), steps, dt)
+        if rtol is not None:
+            xs, st, self.last_stats = self.adaptive(x0, t_end, dt, rtol, atol, u, p)
+            stepper = "adaptive"
+        else:
+            xs, st = self.integrator(stepper, p, u)(np.asarray(x0, float), steps, dt)
         if st:
             raise RunFailed(f"{stepper}_step from t = {(len(xs) - 1) * dt:g} s", st,
                             np.arange(len(xs)) * dt, xs)

@@ -181,8 +181,12 @@ def info(model_path):
 @click.option("-u", "inputs", multiple=True, metavar="NAME=VALUE", help="Constant joint torque (e.g. tau_r1=0.1).")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="CSV file.")
 @click.option("--every", type=int, default=1, show_default=True, help="Write every k-th step.")
+@click.option("--rtol", type=float, default=None,
+              help="Error-controlled integration (Dormand-Prince 5(4)) to this relative tolerance; --dt is "
+                   "then the output interval and --stepper is not used.")
+@click.option("--atol", type=float, default=None, help="Absolute tolerance with --rtol (default: --rtol).")
 @click.option("-q", "--quiet", is_flag=True)
-def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, quiet):
+def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, rtol, atol, quiet):
     """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs)."""
     from . import api
     if not (dt > 0 and t_end > 0 and t_end / dt <= 1e7):
@@ -190,6 +194,8 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     if every < 1:
         raise click.UsageError("--every must be at least 1")
     api.steps_for(t_end, dt)
+    if rtol is not None and not (0 < rtol < 1) or atol is not None and (rtol is None or not atol >= 0):
+        raise click.UsageError("--rtol must lie in (0, 1), and --atol (with --rtol) must be >= 0")
     model, cm, p = _open(model_path, quiet, params)
     given = assignments(initial, "-i")
     x0 = cm.initial_state(given, p)
@@ -203,11 +209,11 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         u[names.index(name)] = value
     t0 = time.perf_counter()
     try:
-        run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False)
+        run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False, rtol=rtol, atol=atol)
     except api.RunFailed as exc:      # the steps before the failure are written, and the cause named
         api.write_csv(out, cm.record(exc.t[::every], exc.xs[::every], u, p), api.run_description(cm))
         raise api.StatusError(exc.status, message=(
-            f"the {stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status)}; there "
+            f"the {'adaptive' if rtol is not None else stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status)}; there "
             f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}")) from None
     elapsed = time.perf_counter() - t0
     t, xs = run["t"][::every], run["x"][::every]
@@ -219,7 +225,9 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         hol = max((np.max(np.abs(cols[h])) for h in cm.meta["holonomic"]), default=0.0)
         balance = np.max(np.abs(E - E[0] - W)) / max(abs(E[0]), np.max(np.abs(W)), 1e-300)
         what = "energy drift" if not np.any(W) else "energy balance |E - E0 - work of torques and dampers|"
-        click.echo(f"  simulated {t_end:g} s in {elapsed:.3f} s ({len(run['t']) - 1} {stepper} steps); "
+        steps = (f"{cm.last_stats[0]} adaptive steps, {cm.last_stats[1]} rejected, rtol {rtol:g}" if rtol is not None
+                 else f"{len(run['t']) - 1} {stepper} steps")
+        click.echo(f"  simulated {t_end:g} s in {elapsed:.3f} s ({steps}); "
                    f"{what} {balance:.2e}, max height residual {hol:.1e} m; wrote {out}", err=True)
 
 

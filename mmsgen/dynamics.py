@@ -34,7 +34,7 @@ from .symbolic import Scope
 
 STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTACT": 3,
           "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6, "MMS_ERR_ARGUMENT": 7,
-          "MMS_ERR_PARAMETER": 8}
+          "MMS_ERR_PARAMETER": 8, "MMS_ERR_STEPSIZE": 9}
 STATUS_DOC = {
     "MMS_OK": "success",
     "MMS_ERR_SINGULAR": "the block of the constraint matrix that gives the dependent velocities is singular "
@@ -50,6 +50,8 @@ STATUS_DOC = {
     "MMS_ERR_PARAMETER": "the parameters are not physical (a mass, radius or principal inertia that is not "
                          "positive, an inertia that breaks the triangle inequality, negative gravity, spring or "
                          "damping): the loader's checks, made by prepare for every parameter set",
+    "MMS_ERR_STEPSIZE": "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked "
+                        "(the motion is too fast or singular there for that accuracy)",
 }
 
 

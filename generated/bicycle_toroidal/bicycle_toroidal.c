@@ -89,6 +89,9 @@ static inline real_t bicycle_toroidal_sqrt(real_t x)
 #ifndef BICYCLE_TOROIDAL_TOL_PARAMETER
 #define BICYCLE_TOROIDAL_TOL_PARAMETER 1e-12  /* relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3) */
 #endif
+#ifndef BICYCLE_TOROIDAL_TOL_STEP
+#define BICYCLE_TOROIDAL_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
+#endif
 
 void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
 {
@@ -2871,6 +2874,139 @@ int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BI
         st = stepper ? bicycle_toroidal_abm_step(s, x, u, pw, h, x_next) : bicycle_toroidal_rk4_step(x, u, pw, h, x_next);
         if (st != BICYCLE_TOROIDAL_OK) return st;
         *done = k + 1;
+    }
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
+ * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
+static real_t bicycle_toroidal_error_norm(const real_t e[BICYCLE_TOROIDAL_NX], const real_t x[BICYCLE_TOROIDAL_NX],
+                                      const real_t y[BICYCLE_TOROIDAL_NX], real_t rtol, real_t atol)
+{
+    real_t s = 0.0;
+    int i;
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
+        const real_t ax = BICYCLE_TOROIDAL_FABS(x[i]), ay = BICYCLE_TOROIDAL_FABS(y[i]);
+        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        /* no scale (atol 0 and x_i 0): any error there is too large */
+        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        s += r * r;
+    }
+    return BICYCLE_TOROIDAL_SQRT(s / (real_t)BICYCLE_TOROIDAL_NX);
+}
+
+int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
+                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
+                 real_t *xs, int *done, long stats[3])
+{
+    /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
+     * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
+    static const real_t A21 = 0.2;
+    static const real_t A31 = 0.075, A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
+                        A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
+                        E6 = 0.0419047619047619, E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
+                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
+                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
+    real_t x[BICYCLE_TOROIDAL_NX], y[BICYCLE_TOROIDAL_NX], k1[BICYCLE_TOROIDAL_NX], k2[BICYCLE_TOROIDAL_NX], k3[BICYCLE_TOROIDAL_NX];
+    real_t k4[BICYCLE_TOROIDAL_NX], k5[BICYCLE_TOROIDAL_NX], k6[BICYCLE_TOROIDAL_NX], k7[BICYCLE_TOROIDAL_NX], xt[BICYCLE_TOROIDAL_NX];
+    real_t r5[BICYCLE_TOROIDAL_NX];
+    real_t t, hh, t_end;
+    int i, st, next = 1;
+    *done = 0;
+    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
+        || !(*h >= 0) || !(*h - *h == 0)) return BICYCLE_TOROIDAL_ERR_ARGUMENT;
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) x[i] = xs[i] = x0[i];
+    if ((st = bicycle_toroidal_rhs(x, u, pw, k1)) != BICYCLE_TOROIDAL_OK) return st;
+    stats[0] = stats[1] = 0;
+    stats[2] = 1;
+    t = t0;
+    t_end = t0 + (real_t)n_out * dt_out;
+    hh = *h > 0 ? *h : dt_out;
+    if (hh > dt_out) hh = dt_out;
+    if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
+        real_t d0 = 0.0, d1 = 0.0;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
+            const real_t sc = atol + rtol * BICYCLE_TOROIDAL_FABS(x[i]);
+            d0 += (x[i] / sc) * (x[i] / sc);
+            d1 += (k1[i] / sc) * (k1[i] / sc);
+        }
+        if (d0 > 1e-10 && d1 > 1e-10) {
+            const real_t h0 = 0.01 * BICYCLE_TOROIDAL_SQRT(d0 / d1);
+            if (h0 < hh) hh = h0;
+        }
+    }
+    while (next <= n_out) {
+        real_t err;
+        const real_t left = t_end - t;
+        int last = 0;
+        if (hh >= left) {
+            hh = left;
+            last = 1;
+        }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
+        if ((st = bicycle_toroidal_rhs(xt, u, pw, k2)) != BICYCLE_TOROIDAL_OK) return st;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
+        if ((st = bicycle_toroidal_rhs(xt, u, pw, k3)) != BICYCLE_TOROIDAL_OK) return st;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        if ((st = bicycle_toroidal_rhs(xt, u, pw, k4)) != BICYCLE_TOROIDAL_OK) return st;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        if ((st = bicycle_toroidal_rhs(xt, u, pw, k5)) != BICYCLE_TOROIDAL_OK) return st;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        if ((st = bicycle_toroidal_rhs(xt, u, pw, k6)) != BICYCLE_TOROIDAL_OK) return st;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+        if ((st = bicycle_toroidal_rhs(y, u, pw, k7)) != BICYCLE_TOROIDAL_OK) return st;
+        stats[2] += 6;
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        err = bicycle_toroidal_error_norm(xt, x, y, rtol, atol);
+        if (!(err - err == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (err <= 1.0) {
+            /* accepted: the outputs inside the step from the continuous extension, each projected */
+            for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            while (next <= n_out) {
+                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                real_t th, th1;
+                if (!last && t_out > t + hh) break;
+                th = (t_out - t) / hh;
+                th1 = 1.0 - th;
+                for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
+                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                }
+                if ((st = bicycle_toroidal_project(xt, pw, xs + (long)next * BICYCLE_TOROIDAL_NX)) != BICYCLE_TOROIDAL_OK) return st;
+                *done = next;
+                next += 1;
+            }
+            if ((st = bicycle_toroidal_project(y, pw, x)) != BICYCLE_TOROIDAL_OK) return st;
+            t = last ? t_end : t + hh;
+            stats[0] += 1;
+            if (next <= n_out) {
+                if ((st = bicycle_toroidal_rhs(x, u, pw, k1)) != BICYCLE_TOROIDAL_OK) return st;
+                stats[2] += 1;
+            }
+        } else {
+            stats[1] += 1;
+        }
+        {
+            /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
+             * this one (at most 1 after a rejection) */
+            real_t f = err > 0.0 ? 0.9 * BICYCLE_TOROIDAL_POW(err, -0.2) : 5.0;
+            if (f > 5.0) f = 5.0;
+            if (f < 0.2) f = 0.2;
+            if (err > 1.0 && f > 1.0) f = 1.0;
+            if (!last || err > 1.0) hh *= f;
+            *h = hh;
+        }
+        if (!(hh > BICYCLE_TOROIDAL_TOL_STEP * (BICYCLE_TOROIDAL_FABS(t) > 1.0 ? BICYCLE_TOROIDAL_FABS(t) : 1.0))) return BICYCLE_TOROIDAL_ERR_STEPSIZE;
     }
     return BICYCLE_TOROIDAL_OK;
 }

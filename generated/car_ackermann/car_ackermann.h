@@ -51,6 +51,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define CAR_ACKERMANN_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define CAR_ACKERMANN_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define CAR_ACKERMANN_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[CAR_ACKERMANN_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -452,6 +453,19 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const car_ackermann_real 
  * CAR_ACKERMANN_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int car_ackermann_integrate(car_ackermann_abm_state *s, const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
                   const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, int steps, int stepper, car_ackermann_real *xs, int *done);
+
+/* Integrate with error control: Dormand-Prince 5(4) with step-size control (each step's local error,
+ * in the weighted RMS norm of atol + rtol |x|, at most 1), each accepted step projected on the
+ * contacts, and n_out states every dt_out from t0 by the method's continuous extension (dense
+ * output of order 4, each projected too): xs holds (n_out + 1) * NX states, x0 first, so the run
+ * ends at t0 + n_out dt_out exactly. *h is the first step to try (0: chosen from the scales of x
+ * and its rate) and, on return, the step the controller would take next; *done counts the outputs
+ * written; stats = (accepted steps, rejected steps, rhs evaluations). CAR_ACKERMANN_ERR_STEPSIZE when the
+ * step needed falls below CAR_ACKERMANN_TOL_STEP max(1, |t|); CAR_ACKERMANN_ERR_ARGUMENT for n_out < 0,
+ * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+int car_ackermann_adaptive(const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                 car_ackermann_real t0, car_ackermann_real dt_out, int n_out, car_ackermann_real rtol, car_ackermann_real atol,
+                 car_ackermann_real *h, car_ackermann_real *xs, int *done, long stats[3]);
 
 #ifdef __cplusplus
 }

@@ -51,6 +51,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define SNAKEBOARD_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define SNAKEBOARD_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define SNAKEBOARD_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[SNAKEBOARD_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -362,6 +363,19 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const snakeboard_real x[SNAKEBO
  * SNAKEBOARD_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
 int snakeboard_integrate(snakeboard_abm_state *s, const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
                   const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, int steps, int stepper, snakeboard_real *xs, int *done);
+
+/* Integrate with error control: Dormand-Prince 5(4) with step-size control (each step's local error,
+ * in the weighted RMS norm of atol + rtol |x|, at most 1), each accepted step projected on the
+ * contacts, and n_out states every dt_out from t0 by the method's continuous extension (dense
+ * output of order 4, each projected too): xs holds (n_out + 1) * NX states, x0 first, so the run
+ * ends at t0 + n_out dt_out exactly. *h is the first step to try (0: chosen from the scales of x
+ * and its rate) and, on return, the step the controller would take next; *done counts the outputs
+ * written; stats = (accepted steps, rejected steps, rhs evaluations). SNAKEBOARD_ERR_STEPSIZE when the
+ * step needed falls below SNAKEBOARD_TOL_STEP max(1, |t|); SNAKEBOARD_ERR_ARGUMENT for n_out < 0,
+ * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+int snakeboard_adaptive(const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                 snakeboard_real t0, snakeboard_real dt_out, int n_out, snakeboard_real rtol, snakeboard_real atol,
+                 snakeboard_real *h, snakeboard_real *xs, int *done, long stats[3]);
 
 #ifdef __cplusplus
 }
