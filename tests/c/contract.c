@@ -9,13 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define STR_(a) #a
-#define STR(a) STR_(a)
-#include STR(MODEL.h)
-#define F(name) CAT(MODEL, CAT(_, name))
-#define M(name) CAT(PFX, CAT(_, name))
+#include "model.h"
 #define N(x) ((int)(sizeof(x) / sizeof((x)[0])))
 
 typedef F(real) real;

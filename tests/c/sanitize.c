@@ -6,13 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define STR_(a) #a
-#define STR(a) STR_(a)
-#include STR(MODEL.h)
-#define F(name) CAT(MODEL, CAT(_, name))
-#define M(name) CAT(PFX, CAT(_, name))
+#include "model.h"
 
 static int finite_all(const double *v, int n)
 {
