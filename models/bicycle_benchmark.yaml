@@ -8,7 +8,7 @@
 # spin about their a axis.
 #
 # Every number is an expression of the benchmark's own parameters (Meijaard 2007, Table 1;
-# ../shared/reference/meijaard2007.json), never a rounded value.
+# tests/data/meijaard2007.json), never a rounded value.
 name: bicycle_benchmark
 description: Meijaard et al. (2007) benchmark bicycle in the frames of Mauny, Porez & Boyer (2017)
 

@@ -14,7 +14,7 @@
 # spin about their a axis.
 #
 # Every number is an expression of the benchmark's own parameters (Meijaard 2007, Table 1;
-# ../shared/reference/meijaard2007.json), never a rounded value.
+# tests/data/meijaard2007.json), never a rounded value.
 name: bicycle_toroidal
 description: Meijaard et al. (2007) benchmark bicycle with toroidal tyres
 

@@ -21,10 +21,12 @@ OUTSIDE = re.compile(r"""parents\[(?:[2-9])\]|\.\./shared|["']shared["']\s*/|ROO
 
 
 def test_nothing_reads_outside_the_repository():
-    """A clone alone must pass make test and run make bench: no code, Makefile or CI script names a
-    path beside the repository (the benchmark's data is in tests/data, with its source)."""
+    """A clone alone must pass make test and run make bench: no code, Makefile, CI script, model,
+    template or document names a path beside the repository (the benchmark's data is in tests/data,
+    with its source)."""
     offenders = []
-    for path in tracked("*.py", "Makefile", "*.mk", ".ci/run", "*.sh", "*.toml"):
+    for path in tracked("*.py", "Makefile", "*.mk", ".ci/run", "*.sh", "*.toml", "*.yaml", "*.md", "*.c", "*.h",
+                        "*.j2"):
         if path == Path(__file__):
             continue
         for k, line in enumerate(path.read_text().splitlines(), 1):
