@@ -191,9 +191,7 @@ def status_text(status: int) -> str:
 class StatusError(RuntimeError):
     """A status other than OK from the emitted code (the CLI exits 3)."""
 
-    def __init__(self, function, status=None, message=None):
-        if status is None:           # StatusError(status, message=...)
-            function, status = None, function
+    def __init__(self, function, status, message=None):
         self.status = status
         super().__init__(message or f"{function} returned status {status}: {status_text(status)}")
 
@@ -242,9 +240,10 @@ def input_work(cm, cols: dict, u, p) -> np.ndarray:
 def describe_state(cm, x, p) -> str:
     """Where a state is, in the user's terms: the reference body's roll and pitch, and the joint
     coordinates."""
-    y = dict(zip(cm.outputs, cm.named_outputs(x, p))) if cm._call("outputs", [x, p],
-                                                                  np.zeros(cm.meta["sizes"]["NY"]),
-                                                                  check=False) == 0 else {}
+    try:
+        y = dict(zip(cm.outputs, cm.named_outputs(x, p)))
+    except StatusError:
+        y = {}
     parts = [f"{k} {y[k]:.3g} rad" for k in ("roll", "pitch") if k in y]
     n = cm.model.n_joints
     parts += [f"{c} {v:.3g}" for c, v in zip(cm.meta["coordinates"], x[7:7 + n])]

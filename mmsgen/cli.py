@@ -212,7 +212,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False, rtol=rtol, atol=atol)
     except api.RunFailed as exc:      # the steps before the failure are written, and the cause named
         api.write_csv(out, cm.record(exc.t[::every], exc.xs[::every], u, p), api.run_description(cm))
-        raise api.StatusError(exc.status, message=(
+        raise api.StatusError("simulate", exc.status, message=(
             f"the {'adaptive' if rtol is not None else stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status)}; there "
             f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}")) from None
     elapsed = time.perf_counter() - t0

@@ -155,7 +155,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     scope.reserve(sy.names.values())
     scope.reserve(s.name for s in sy.names)
-    for expr in dict.fromkeys(c.expr for c in validity.conditions(model)):   # prepare refuses what the loader would
+    for expr in validity.conditions(model):         # prepare refuses what the loader would
         scope.require_positive(expr, "MMS_ERR_PARAMETER", prepare=True)
     clock("load")
     base = ne.base_frame(scope, model, sy.q, sy.pos)

@@ -59,9 +59,7 @@ class Partition:
 
 @dataclass
 class Kinematics:
-    """The symbolic rows and holonomic residuals of a model, with numeric functions of them."""
-    model: Model
-    rows: list                 # every constraint row (N coefficients each), contacts then couplings
+    """Numeric functions of a model's symbolic constraint rows and holonomic residuals."""
     pattern: np.ndarray        # structural non-zeros of the rows
     labels: list               # of every row
     rows_at: object            # (R_e0, r) -> the rows at that configuration (numpy, m x N)
@@ -102,7 +100,7 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
         x = np.asarray(x, dtype=float)
         return np.array(residuals_f(*x[QUAT], *x[POS], *x[joints(n)], *defaults), dtype=float)
     pattern = np.array([[e != 0 for e in row] for row in rows], dtype=bool).reshape(len(rows), N)
-    return Kinematics(model, rows, pattern, cons.labels, rows_at, heights_at, residuals_of)
+    return Kinematics(pattern, cons.labels, rows_at, heights_at, residuals_of)
 
 
 def sample_configuration(model: Model, kin: Kinematics):

@@ -79,3 +79,12 @@ def test_cli_rtol(tmp_path):
     assert "adaptive steps" in res.stderr and "rtol 1e-09" in res.stderr
     rows = (tmp_path / "a.csv").read_text().splitlines()
     assert len(rows) == 202 and abs(float(rows[-1].split(",")[0]) - 2.0) < 1e-12
+
+
+def test_no_sliver_step_at_the_end(sleigh):
+    """A step that ends within the step floor of t-end takes the run to t-end: a first step of
+    dt - 1e-16 used to leave a 1e-16 step that finished the run and then reported
+    MMS_ERR_STEPSIZE with every output written."""
+    x0 = sleigh.initial_state({"V0x": 0.0, "Omega0z": 0.0})      # at rest: the controller grows the step
+    xs, st, (accepted, _, _) = sleigh.adaptive(x0, 0.1, 0.1, 1e-8, h0=0.1 - 1e-16)
+    assert st == 0 and len(xs) == 2 and accepted == 1

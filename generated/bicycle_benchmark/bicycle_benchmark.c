@@ -2839,8 +2839,9 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = BICYCLE_BENCHMARK_TOL_STEP * (BICYCLE_BENCHMARK_FABS(t) > 1.0 ? BICYCLE_BENCHMARK_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -2901,7 +2902,7 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > BICYCLE_BENCHMARK_TOL_STEP * (BICYCLE_BENCHMARK_FABS(t) > 1.0 ? BICYCLE_BENCHMARK_FABS(t) : 1.0))) return BICYCLE_BENCHMARK_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return BICYCLE_BENCHMARK_ERR_STEPSIZE;
     }
     return BICYCLE_BENCHMARK_OK;
 }

@@ -2783,8 +2783,9 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = BICYCLE_PAPER_TOL_STEP * (BICYCLE_PAPER_FABS(t) > 1.0 ? BICYCLE_PAPER_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -2845,7 +2846,7 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > BICYCLE_PAPER_TOL_STEP * (BICYCLE_PAPER_FABS(t) > 1.0 ? BICYCLE_PAPER_FABS(t) : 1.0))) return BICYCLE_PAPER_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return BICYCLE_PAPER_ERR_STEPSIZE;
     }
     return BICYCLE_PAPER_OK;
 }

@@ -2944,8 +2944,9 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = BICYCLE_TOROIDAL_TOL_STEP * (BICYCLE_TOROIDAL_FABS(t) > 1.0 ? BICYCLE_TOROIDAL_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -3006,7 +3007,7 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > BICYCLE_TOROIDAL_TOL_STEP * (BICYCLE_TOROIDAL_FABS(t) > 1.0 ? BICYCLE_TOROIDAL_FABS(t) : 1.0))) return BICYCLE_TOROIDAL_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return BICYCLE_TOROIDAL_ERR_STEPSIZE;
     }
     return BICYCLE_TOROIDAL_OK;
 }

@@ -2996,8 +2996,9 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = CAR_ACKERMANN_TOL_STEP * (CAR_ACKERMANN_FABS(t) > 1.0 ? CAR_ACKERMANN_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -3058,7 +3059,7 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > CAR_ACKERMANN_TOL_STEP * (CAR_ACKERMANN_FABS(t) > 1.0 ? CAR_ACKERMANN_FABS(t) : 1.0))) return CAR_ACKERMANN_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return CAR_ACKERMANN_ERR_STEPSIZE;
     }
     return CAR_ACKERMANN_OK;
 }

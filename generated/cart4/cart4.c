@@ -2622,8 +2622,9 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = CART4_TOL_STEP * (CART4_FABS(t) > 1.0 ? CART4_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -2684,7 +2685,7 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > CART4_TOL_STEP * (CART4_FABS(t) > 1.0 ? CART4_FABS(t) : 1.0))) return CART4_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return CART4_ERR_STEPSIZE;
     }
     return CART4_OK;
 }

@@ -1428,8 +1428,9 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = CHAPLYGIN_SLEIGH_TOL_STEP * (CHAPLYGIN_SLEIGH_FABS(t) > 1.0 ? CHAPLYGIN_SLEIGH_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -1490,7 +1491,7 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > CHAPLYGIN_SLEIGH_TOL_STEP * (CHAPLYGIN_SLEIGH_FABS(t) > 1.0 ? CHAPLYGIN_SLEIGH_FABS(t) : 1.0))) return CHAPLYGIN_SLEIGH_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return CHAPLYGIN_SLEIGH_ERR_STEPSIZE;
     }
     return CHAPLYGIN_SLEIGH_OK;
 }

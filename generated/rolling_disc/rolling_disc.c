@@ -1008,8 +1008,9 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = ROLLING_DISC_TOL_STEP * (ROLLING_DISC_FABS(t) > 1.0 ? ROLLING_DISC_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -1070,7 +1071,7 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > ROLLING_DISC_TOL_STEP * (ROLLING_DISC_FABS(t) > 1.0 ? ROLLING_DISC_FABS(t) : 1.0))) return ROLLING_DISC_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return ROLLING_DISC_ERR_STEPSIZE;
     }
     return ROLLING_DISC_OK;
 }

@@ -2518,8 +2518,9 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = SNAKEBOARD_TOL_STEP * (SNAKEBOARD_FABS(t) > 1.0 ? SNAKEBOARD_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -2580,7 +2581,7 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > SNAKEBOARD_TOL_STEP * (SNAKEBOARD_FABS(t) > 1.0 ? SNAKEBOARD_FABS(t) : 1.0))) return SNAKEBOARD_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return SNAKEBOARD_ERR_STEPSIZE;
     }
     return SNAKEBOARD_OK;
 }

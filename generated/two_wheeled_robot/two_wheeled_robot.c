@@ -1636,8 +1636,9 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
+        const real_t floor = TWO_WHEELED_ROBOT_TOL_STEP * (TWO_WHEELED_ROBOT_FABS(t) > 1.0 ? TWO_WHEELED_ROBOT_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left) {
+        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
@@ -1698,7 +1699,7 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
             if (!last || err > 1.0) hh *= f;
             *h = hh;
         }
-        if (!(hh > TWO_WHEELED_ROBOT_TOL_STEP * (TWO_WHEELED_ROBOT_FABS(t) > 1.0 ? TWO_WHEELED_ROBOT_FABS(t) : 1.0))) return TWO_WHEELED_ROBOT_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) return TWO_WHEELED_ROBOT_ERR_STEPSIZE;
     }
     return TWO_WHEELED_ROBOT_OK;
 }

@@ -327,13 +327,12 @@ def _mode_crossings(cm, a, b, ea, eb, p):
     scale = max(1.0, float(np.max(np.abs(ea))), float(np.max(np.abs(eb))))
     sa, sb = _sign(ea.real, scale), _sign(eb.real, scale)
     out = []
-    for i in np.flatnonzero(sa != sb):
+    for i in np.flatnonzero(sa != sb):          # the ends are ea[i] and eb[i], matched
         def real_part(v, i=i):
             guess = ea[i] + (v - a) / (b - a) * (eb[i] - ea[i])
             ev = eigenvalues(cm, v, p)
             return float(ev[np.argmin(np.abs(ev - guess))].real)
-        fa, fb = real_part(a), real_part(b)
-        if fa * fb < 0:
+        if ea[i].real * eb[i].real < 0:
             out.append(scipy.optimize.brentq(real_part, a, b, xtol=1e-12, rtol=1e-14, maxiter=200))
         else:
             out.append(0.5 * (a + b))
