@@ -110,7 +110,8 @@ def _meta(dyn, rendered, prefix) -> dict:
         "sizes": dict(NX=len(dyn.states), NIN=len(dyn.inputs), NP=len(dyn.params), NPW=rendered.npw,
                       NLAMBDA=len(dyn.lambdas),
                       NHOL=len(dyn.holonomic), NFREE=len(dyn.free_coordinates), NY=len(dyn.outputs),
-                      NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent)),
+                      NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
+                      ND=len(dyn.dependent)),
         "states": [q.name for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
         "params": [[p.name, p.default, p.unit] for p in model.parameters],
         "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
@@ -390,9 +391,28 @@ class CompiledModel:
         return y
 
     def project(self, x, p):
+        """x on the contact manifold: heights, then the least change of the whole velocity."""
         out = np.zeros(self.nx)
         self._call("project", [x, p], out)
         return out
+
+    def complete(self, x, p):
+        """x with the dependent velocities that its independent ones give (eq. 11)."""
+        out = np.zeros(self.nx)
+        self._call("complete", [x, p], out)
+        return out
+
+    @property
+    def independent_slice(self) -> slice:
+        return layout.velocities(self.model_joints, self.meta["sizes"]["NV"])
+
+    @property
+    def dependent_slice(self) -> slice:
+        return layout.dependent_velocities(self.model_joints, self.meta["sizes"]["NV"])
+
+    @property
+    def model_joints(self) -> int:
+        return len(self.meta["coordinates"])
 
     def state(self, **values) -> np.ndarray:
         x = np.zeros(self.nx)
@@ -463,7 +483,17 @@ class CompiledModel:
         h = self.residuals(x, p)[0][:len(model.contacts)]      # contact heights (then the couplings)
         if len(h):
             x[layout.POS] -= up * float(np.mean(h))
-        return self.project(x, p)
+        nu = x[self.independent_slice].copy()
+        x = self.project(x, p)
+        x[self.independent_slice] = nu          # the velocities given are kept: v_D follows from them
+        try:
+            return self.complete(x, p)
+        except StatusError as e:
+            if e.status != 1:
+                raise
+            raise UsageError("the independent velocities " + ", ".join(self.meta["independent"]) + " do not "
+                             "determine the motion at this configuration (the block of the constraints that "
+                             "gives the others from them is singular here): start a little away from it") from None
 
     # -- simulation ------------------------------------------------------------------------------------
     def integrator(self, stepper="rk4", p=None, u=None):

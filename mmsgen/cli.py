@@ -161,8 +161,8 @@ def info(model_path):
     echo(f"dependent velocities: {', '.join(names[i] for i in dep)}")
     if model.speed:
         echo(f"forward speed: {speed_label(model)}")
-    echo("state x:")
-    for k, nm in enumerate(state_names(model, [names[i] for i in indep])):
+    echo("state x (the dependent velocities last: they follow from the independent ones):")
+    for k, nm in enumerate(state_names(model, [names[i] for i in indep], [names[i] for i in dep])):
         echo(f"  {k:3d} {nm}")
     echo(f"parameters ({len(model.parameters)}):")
     for p in model.parameters:

@@ -48,3 +48,20 @@ def multipliers_in_F0(scope, cons: Constraints, kept: list, multipliers: list) -
         lambdas += list(S.matvec(k.to_reference, local)) if k.to_reference is not None else local
         k0 += len(k.rows)
     return [scope.let(f"lambdaF0_{i + 1}", e, EQ.MULTIPLIERS) for i, e in enumerate(lambdas)]
+
+
+def multiplier_map(cons: Constraints, kept: list) -> list:
+    """T with lambda = T mu: the multipliers per row in the axes of F0 (as multipliers_in_F0 gives
+    them) from the multipliers mu of the kept rows, for the solve of (9)-(10) that needs no chart."""
+    T = [[sp.Integer(0)] * len(kept) for _ in cons.rows]
+    k0 = 0
+    for k in cons.kin:
+        n = len(k.rows)
+        for a in range(n):
+            for b in range(n):
+                if k0 + b not in kept:
+                    continue
+                coef = k.to_reference[a][b] if k.to_reference is not None else sp.Integer(int(a == b))
+                T[k0 + a][kept.index(k0 + b)] = sp.sympify(coef)
+        k0 += n
+    return T

@@ -26,7 +26,7 @@ from . import newton_euler as ne
 from . import partition as partition_stage
 from . import reduction as red
 from . import spatial as S
-from .constraints import Constraints, constraint_rows, multipliers_in_F0
+from .constraints import Constraints, constraint_rows, multiplier_map, multipliers_in_F0
 from .model import validity
 from .model.schema import Model
 from .partition import FREE_COORDINATES, Partition
@@ -37,9 +37,11 @@ STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTAC
           "MMS_ERR_PARAMETER": 8, "MMS_ERR_STEPSIZE": 9}
 STATUS_DOC = {
     "MMS_OK": "success",
-    "MMS_ERR_SINGULAR": "the block of the constraint matrix that gives the dependent velocities is singular "
-                        "(the chosen independent velocities cannot describe this state)",
-    "MMS_ERR_MASS": "the reduced inertia matrix H^T M H is not positive definite",
+    "MMS_ERR_SINGULAR": "the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on "
+                        "their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and "
+                        "<prefix>_jacobian also: the independent velocities do not determine the dependent ones "
+                        "at this configuration (the block C_D is near singular there)",
+    "MMS_ERR_MASS": "the inertia matrix M of (9) is not positive definite (a body without mass or inertia)",
     "MMS_ERR_CONTACT": "a contact point is undefined (a wheel lies flat on the ground)",
     "MMS_ERR_NONFINITE": "an output is not finite (NaN or infinity in the inputs or parameters; the outputs are "
                          "tested through their sum, so outputs near the overflow threshold count too)",
@@ -70,6 +72,7 @@ class Function:
     equation: str
     args: list                       # input arrays: 'x', 'u', 'p'
     outputs: list                    # [(arg name, size macro, [expr...], [Quantity...])]
+    internal: bool = False           # static in the C file: called by the template's own functions
 
 
 @dataclass
@@ -95,19 +98,20 @@ class Dynamics:
     folded: bool = False             # parameters baked in: the workspace is printed as literals
 
 
-def state_names(model: Model, independent_names) -> list[str]:
-    """The state layout (mmsgen.layout): quaternion, position of O0, joint coordinates, independent velocities."""
-    return layout.state_names(model.coordinates, independent_names)
+def state_names(model: Model, independent_names, dependent_names=()) -> list[str]:
+    """The state layout (mmsgen.layout): quaternion, position of O0, joint coordinates, independent
+    velocities, dependent velocities."""
+    return layout.state_names(model.coordinates, independent_names, dependent_names)
 
 
 @dataclass
 class Symbols:
     """The inputs of the emitted functions as SymPy symbols, with their C names."""
     state: dict          # state name -> symbol
-    names: dict          # symbol -> C name (x_*, u_tau_*, p_*, and v_* for the dependent velocities)
+    names: dict          # symbol -> C name (x_*, u_tau_*, p_*)
     taus: dict           # joint coordinate -> torque symbol
-    v: list              # the full velocity (eta0, rdot): state symbols, placeholders for v_D
-    dependent: list      # the placeholders of the dependent velocities, bound to v_D = D nu
+    v: list              # the full velocity (eta0, rdot): state symbols, all of them
+    dependent: list      # the state symbols of the dependent velocities
     coords: dict         # joint coordinate -> symbol
     q: list              # quaternion
     pos: list            # position of O0
@@ -115,7 +119,7 @@ class Symbols:
 
 def symbols(model: Model, part: Partition) -> Symbols:
     names = list(model.velocity_names)
-    snames = state_names(model, [names[i] for i in part.independent])
+    snames = state_names(model, [names[i] for i in part.independent], [names[i] for i in part.dependent])
     sym = {nm: sp.Symbol(nm, real=True) for nm in snames}
     c_names = {sym[nm]: f"x_{nm}" for nm in snames}
     for p in model.parameters:
@@ -123,11 +127,8 @@ def symbols(model: Model, part: Partition) -> Symbols:
     taus = {c: sp.Symbol(f"tau_{c}", real=True) for c in model.coordinates}
     for c, s in taus.items():
         c_names[s] = f"u_tau_{c}"
-    placeholders = {names[i]: sp.Symbol(f"v_{names[i]}", real=True) for i in part.dependent}
-    for nm, s in placeholders.items():
-        c_names[s] = f"v_{nm}"
-    v = [sym[nm] if nm in sym else placeholders[nm] for nm in names]
-    return Symbols(sym, c_names, taus, v, [placeholders[names[i]] for i in part.dependent],
+    v = [sym[nm] for nm in names]
+    return Symbols(sym, c_names, taus, v, [sym[names[i]] for i in part.dependent],
                    {c: sym[c] for c in model.coordinates}, [sym[k] for k in layout.QUATERNION],
                    [sym[k] for k in layout.POSITION])
 
@@ -169,7 +170,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     reduced = red.reduced_dynamics(scope, free, cons, part, sy.v, sy.dependent,
                                    ne.configuration_rates(free.bodies, base.sigma, sy.coords, sy.v, Omega0), tau)
     lambdas = multipliers_in_F0(scope, cons, part.kept, reduced.multipliers)
-    xdot = red.reconstruction(scope, base, Omega0, sy.v, reduced.nu_dot)
+    xdot = red.reconstruction(scope, base, Omega0, sy.v, reduced.nu_dot) + reduced.dependent_acc
     clock("reduction")
     T, Vg = ne.energy(scope, model, free.bodies, model.gravity, base.height0,
                       None if base.phi is None else (base.incline, S.dot(tuple(model.ground.forward), sy.pos),
@@ -178,7 +179,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     out_e, out_q = named_outputs(scope, model, base, cons, sy)
     clock("outputs")
     dyn = Dynamics(
-        model=model, scope=scope, states=_state_quantities(model, [model.velocity_names[i] for i in part.independent]),
+        model=model, scope=scope, states=_state_quantities(model, [model.velocity_names[i] for i in part.independent],
+                                                           [model.velocity_names[i] for i in part.dependent]),
         inputs=[Quantity(f"tau_{c}", "N m", f"torque of joint {c}") for c in model.coordinates],
         params=[Quantity(p.name, p.unit, p.description) for p in model.parameters],
         lambdas=[Quantity(f"lambda{k + 1}", *_lambda_doc(kk, lab))
@@ -191,6 +193,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         redundant=part.redundant,
     )
     dyn.functions = emitted_functions(dyn, xdot, lambdas, (T, Vg), cons, hjac, out_e)
+    dyn.functions.update(unreduced_functions(dyn, xdot, reduced, multiplier_map(cons, part.kept)))
     if jacobians:
         add_state_jacobians(dyn, sy)
         clock("jacobians")
@@ -299,6 +302,37 @@ def emitted_functions(dyn: Dynamics, xdot, lambdas, energy, cons: Constraints, h
     }
 
 
+def unreduced_functions(dyn: Dynamics, xdot, reduced: red.Reduced, lam_map) -> dict:
+    """What the emitted C needs besides the reduced dynamics: the completion v_D = D nu of a state
+    given by nu (eq. 11), the kept rows C of (10) (the projection of a velocity on their kernel), and
+    the constrained system (9)-(10) itself, M a + F - tau = C^T lambda with C a = -Cdot v, from
+    which <prefix>_rhs and <prefix>_dynamics get a and lambda where the chart nu leaves them (a block
+    C_D near singularity). Internal: the template's own functions call them."""
+    n_conf = layout.n_configuration(dyn.model.n_joints)
+    N, m = len(reduced.M), len(reduced.C)
+    if m == 0:
+        return {}
+    q = []
+    return {
+        "velocity_completion": Function(
+            "velocity_completion", "The dependent velocities that the independent ones give (eq. 11)",
+            "v_D = -C_D^-1 C_I nu (eq. 11)", ["x", "p"], [("vD", "ND", reduced.completion, q)], internal=True),
+        "constraint_matrix": Function(
+            "constraint_matrix", "The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL)",
+            "eq. (10)", ["x", "p"], [("C", "ND * NVEL", [e for row in reduced.C for e in row], q)], internal=True),
+        "motion_terms": Function(
+            "motion_terms", "The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates",
+            "eqs. (9), (10), (12) and (14)", ["x", "u", "p"],
+            [("M", "NVEL * NVEL", [e for row in reduced.M for e in row], q), ("g", "NVEL", reduced.g, q),
+             ("C", "ND * NVEL", [e for row in reduced.C for e in row], q), ("cdv", "ND", reduced.Cdot_v, q),
+             ("rates", "NQ", xdot[:n_conf], q)], internal=True),
+        "multiplier_map": Function(
+            "multiplier_map", "The map T from the kept rows' multipliers to lambda (per row, F0's axes)",
+            "lambda = T mu", ["x", "p"], [("T", "NLAMBDA * ND", [e for row in lam_map for e in row], q)],
+            internal=True),
+    }
+
+
 def add_state_jacobians(dyn: Dynamics, sy: Symbols) -> None:
     """Exact Jacobians of xdot by forward mode through every definition (one direction per state
     and input component), for on-board linearisation, LQR or an extended Kalman filter."""
@@ -334,6 +368,7 @@ def fold_default_parameters(dyn: Dynamics) -> None:
             values[s_] = e
     scope.checks = [(c.xreplace(values), st) for c, st in scope.checks]
     scope.global_checks = [c.xreplace(values) for c in scope.global_checks]
+    scope.guarded = [(c.xreplace(values), g) for c, g in scope.guarded]
     for f in dyn.functions.values():
         f.outputs = [(arg, size, [sp.sympify(e).xreplace(values) for e in exprs], qs)
                      for arg, size, exprs, qs in f.outputs]
@@ -371,7 +406,7 @@ def _velocity_row_quantity(kin, label) -> Quantity:
     return Quantity(f"cv_{label}", "m/s", "velocity of the contact material point, wheel frame axes")
 
 
-def _state_quantities(model, indep_names):
+def _state_quantities(model, indep_names, dep_names=()):
     out = [Quantity("quat_w", "", "orientation of B0: unit quaternion eR0 (scalar part)"),
            Quantity("quat_x", "", "orientation of B0: quaternion x"),
            Quantity("quat_y", "", "orientation of B0: quaternion y"),
@@ -385,4 +420,8 @@ def _state_quantities(model, indep_names):
     for nm in indep_names:
         i = names.index(nm)
         out.append(Quantity(nm, "m/s" if i < 3 else "rad/s", "independent velocity"))
+    for nm in dep_names:
+        i = names.index(nm)
+        out.append(Quantity(nm, "m/s" if i < 3 else "rad/s",
+                            "dependent velocity: follows from the independent ones through the contacts (eq. 11)"))
     return out

@@ -28,7 +28,7 @@ import sympy as sp
 from . import equations as EQ
 from . import spatial as S
 from .symbolic import Scope
-from .tolerances import TOL_PIVOT2
+from .tolerances import TOL_CHART2
 
 
 
@@ -86,18 +86,29 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
     return order_r, order_c
 
 
-def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU) -> LU:
+def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU, full_rows=None) -> LU:
+    """P_r C P_c = L U of the square block C (static pivot order ``rows``, ``cols``). Each pivot that
+    is not a constant is tested against the norm of its row of ``full_rows`` (the whole constraint
+    row, C_I's part included: a row of C_D that vanishes entirely is as singular as a small pivot)."""
     m = len(rows)
     a = [[C[rows[i]][cols[j]] for j in range(m)] for i in range(m)]
     L = [[sp.Integer(1 if i == j else 0) for j in range(m)] for i in range(m)]
+    full = [full_rows[r] for r in rows] if full_rows is not None else a
+    row_norm2 = [sum((e * e for e in row if e != 0), sp.Integer(0)) for row in full]
     inv = []
     for k in range(m):
         piv = a[k][k]
         if piv == 0:
             raise ValueError("structurally zero pivot in the dependent constraint block")
         if not piv.is_number:           # a constant pivot (a unit coefficient) is never singular
-            scope.require_positive(piv * piv - TOL_PIVOT2, "MMS_ERR_SINGULAR")
-        inv.append(scope.let(f"{name}_inv{k}", 1 / piv, eq))
+            # relative: the pivot against its row of C_D, so that the test means the same in any
+            # units; below it the chart nu is left for the constrained system itself (MMS_ERR_SINGULAR
+            # here asks the caller for that fallback)
+            inv.append(scope.let(f"{name}_inv{k}", 1 / piv, eq))
+            scope.guard(piv * piv - TOL_CHART2 * scope.let(f"{name}_row{k}", row_norm2[k], eq),
+                        "MMS_ERR_SINGULAR", inv[-1])
+        else:
+            inv.append(scope.let(f"{name}_inv{k}", 1 / piv, eq))
         for i in range(k + 1, m):
             if a[i][k] == 0:
                 continue
@@ -197,9 +208,17 @@ def ldlt_solve(scope: Scope, A, b, name, eq=None) -> list:
 
 @dataclass
 class Reduced:
-    """The reduced model: the reduced accelerations nu_dot (13) and the multipliers of the kept rows (9)."""
+    """The reduced model: the reduced accelerations nu_dot (13), the dependent ones, the multipliers
+    of the kept rows (9), and what the constrained system (9)-(10) is made of, for the solve that
+    needs no chart."""
     nu_dot: list       # reduced accelerations (13)
+    dependent_acc: list  # v_D dot = e + D nu_dot (the derivative of eq. 11)
     multipliers: list  # lambda of (9), one per kept row
+    completion: list   # v_D = D nu (11): the dependent velocities that the state's nu gives
+    C: list            # the kept rows of (A, B)
+    Cdot_v: list       # Cdot v (12)
+    M: list            # the mass matrix of (9)
+    g: list            # F - tau of (9)
 
 
 def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
@@ -244,29 +263,28 @@ def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu:
         acc[independent[a]] = nu_dot[a]
     for k in range(m):
         acc[dependent[k]] = scope.let(f"aD{k}", e[k] + sum((D[k][a] * nu_dot[a] for a in range(p)), sp.Integer(0)),
-                                      EQ.MULTIPLIERS)
+                                      EQ.DEPENDENT_ACCELERATIONS)
     # multipliers: (M a + g - M Hdot nu)_D = (M a + F - tau)_D = C_D^T lambda
     res = [scope.let(f"res{k}", sum((M[r][c] * acc[c] for c in range(N) if M[r][c] != 0), sp.Integer(0))
                      + F[r] - tau[r], EQ.MULTIPLIERS) for k, r in enumerate(dependent)]
     lam = lu_solve_transpose(scope, lu, res, "lam", EQ.MULTIPLIERS)
-    return nu_dot, [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS) for k, x in enumerate(lam)]
+    return nu_dot, [acc[r] for r in dependent], [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS)
+                                                  for k, x in enumerate(lam)], g
 
 
 def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols: list, seeds: dict,
                      tau: list) -> Reduced:
-    """§5 on the kept rows of (10): C_D factored with the partition's pivots, v_D = D nu (11) bound
-    to the placeholders the recursions used for the dependent velocities, Cdot v by forward mode
-    along the motion (``seeds``: the rate of every configuration symbol, so the contact point
-    follows its motion over the rim), then (12)-(16) and the multipliers."""
+    """§5 on the kept rows of (10): C_D factored with the partition's pivots, D = -C_D^-1 C_I (11),
+    Cdot v by forward mode along the motion (``seeds``: the rate of every configuration symbol, so
+    the contact point follows its motion over the rim), then (12)-(16) and the multipliers. The
+    velocity v is the state's, whole: v_D = D nu is only the completion of a state given by nu."""
     indep, dep = part.independent, part.dependent
     C = [cons.rows[i] for i in part.kept]       # redundant rows dropped: they follow from the kept ones
-    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots)
+    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots, full_rows=C)
     D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
-    for placeholder, value in zip(dependent_symbols, vD):
-        scope.bind(placeholder, value, EQ.DEPENDENT_VELOCITIES)
     Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
-    nu_dot, multipliers = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
-    return Reduced(nu_dot, multipliers)
+    nu_dot, dep_acc, multipliers, g = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
+    return Reduced(nu_dot, dep_acc, multipliers, vD, C, Cdot_v, free.M, g)
 
 
 def reconstruction(scope: Scope, base, Omega0, v: list, nu_dot: list) -> list:

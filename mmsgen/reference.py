@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from .contacts import CONTACT_TYPES
-from .layout import POS, QUAT, joints, velocities
+from .layout import POS, QUAT, dependent_velocities, joints, velocities
 from .model.schema import Model
 
 CSTEP = 1e-30
@@ -121,6 +121,7 @@ class Reference:
         names = list(model.velocity_names)
         indep = independent or model.independent
         self.independent = [names.index(v) for v in indep] if indep else None
+        self.dependent = None if indep is None else [i for i in range(self.N) if i not in self.independent]
 
     # -- kinematics in the spinning body frames -------------------------------------------------
     def poses(self, r):
@@ -206,9 +207,24 @@ class Reference:
     # -- state handling -----------------------------------------------------------------------------
     def split_state(self, x):
         n = self.model.n_joints
-        return x[QUAT], x[POS], x[joints(n)], x[velocities(n)]
+        return x[QUAT], x[POS], x[joints(n)], x[velocities(n, len(self.independent))]
+
+    def state_velocity(self, x):
+        """The whole velocity v the state carries: nu, then the dependent velocities."""
+        n, p = self.model.n_joints, len(self.independent)
+        v = np.zeros(self.N, dtype=np.result_type(x, float))
+        v[self.independent] = x[velocities(n, p)]
+        v[self.dependent] = x[dependent_velocities(n, p)]
+        return v
+
+    def completed(self, x):
+        """x with its dependent velocities those that the contacts give for its nu (eq. 11)."""
+        y = np.array(x, dtype=float)
+        y[dependent_velocities(self.model.n_joints, len(self.independent))] = self.full_velocity(x)[self.dependent]
+        return y
 
     def full_velocity(self, x):
+        """The velocity v of the contacts' kernel whose independent part is the state's nu."""
         q, pos, r, nu = self.split_state(x)
         R = quat_to_R(np.asarray(q, float))
         C = self.constraint_matrix(R, r)
@@ -253,7 +269,7 @@ class Reference:
         """Full accelerations and multipliers by the SVD projection of (9) on the constraint kernel."""
         q, pos, r, nu = self.split_state(x)
         R = quat_to_R(np.asarray(q, float))
-        v = self.full_velocity(x)
+        v = self.state_velocity(x)
         M, F = self.free_dynamics(R, r, v)
         C = self.constraint_matrix(R, r)
         Rc, rc = self._along_motion(R, r, v)
@@ -279,7 +295,7 @@ class Reference:
         qn = np.asarray(q, float)
         qdot = 0.5 * quat_mul(qn, np.concatenate([[0.0], v[3:6]]))
         posdot = quat_to_R(qn) @ v[:3]
-        return np.concatenate([qdot, posdot, v[6:], a[self.independent]])
+        return np.concatenate([qdot, posdot, v[6:], a[self.independent], a[self.dependent]])
 
     def multipliers(self, x, u):
         return self.accelerations(x, u)[2]
@@ -287,7 +303,7 @@ class Reference:
     def energy(self, x):
         q, pos, r, nu = self.split_state(x)
         R = quat_to_R(np.asarray(q, float))
-        v = self.full_velocity(x)
+        v = self.state_velocity(x)
         poses, Js = self.jacobians(r)
         T = Vg = 0.0
         lift0 = R.T @ self.lift_e

@@ -58,6 +58,7 @@ class Scope:
         self.checks: list[tuple[sp.Expr, str]] = []  # (quantity that must be > 0, status name)
         self.global_checks: list[sp.Expr] = []        # checked by every function
         self.prepare_checks: list[tuple[sp.Expr, str]] = []  # of the parameters alone: checked by prepare only
+        self.guarded: list[tuple[sp.Expr, sp.Symbol]] = []   # (check, the quantity it must accompany)
         self.equations: dict[sp.Symbol, object] = {}  # the equation tag of each definition (mmsgen.equations)
         self._names: set[str] = set()
         self._memo: dict[tuple, sp.Expr] = {}
@@ -202,20 +203,29 @@ class Scope:
             self.defs[sym] = rewrite(self.defs[sym])
         return [rewrite(sp.sympify(o)) for o in outputs]
 
-    def program(self, outputs, leaves=frozenset()) -> list[tuple[sp.Symbol, sp.Expr]]:
+    def program(self, outputs, leaves=frozenset(), guards=True) -> list[tuple[sp.Symbol, sp.Expr]]:
         """The definitions ``outputs`` need, in a dependency order (stable: definition order).
-        Symbols in ``leaves`` are inputs of the program even if they have definitions."""
+        Symbols in ``leaves`` are inputs of the program even if they have definitions. ``guards``:
+        with what the guarding checks of the needed quantities read (not for the parameters' own
+        program, where a parameter-only pivot is a value and its run-time test does not belong)."""
         position = {s: k for k, s in enumerate(self.defs)}
         needed, stack = set(), []
         for e in outputs:
             stack.extend(sp.sympify(e).free_symbols)
+        pending = list(self.guarded) if guards else []
         while stack:
-            s = stack.pop()
-            if s in leaves:
-                continue
-            if s in self.defs and s not in needed:
-                needed.add(s)
-                stack.extend(self.defs[s].free_symbols)
+            while stack:
+                s = stack.pop()
+                if s in leaves:
+                    continue
+                if s in self.defs and s not in needed:
+                    needed.add(s)
+                    stack.extend(self.defs[s].free_symbols)
+            # a check guarding a needed quantity brings what it reads (a pivot's row norm)
+            for e, guard in list(pending):
+                if guard in needed:
+                    pending.remove((e, guard))
+                    stack.extend(e.free_symbols)
         order = dependency_order(sorted(needed, key=position.__getitem__),
                                  lambda node: [d for d in self.defs[node].free_symbols if d in needed],
                                  position.__getitem__)
@@ -225,6 +235,13 @@ class Scope:
         defined = {s for s, _ in program}
         return [(e, st) for e, st in self.checks
                 if all(f in defined or f not in self.defs for f in e.free_symbols)]
+
+    def guard(self, expr, status: str, guarded: sp.Symbol) -> None:
+        """require_positive for a test that must run wherever ``guarded`` is computed, even if
+        nothing else there needs what the test reads (a pivot against its row's norm)."""
+        self.require_positive(expr, status)
+        if not sp.sympify(expr).is_number:
+            self.guarded.append((sp.sympify(expr), guarded))
 
     def numeric(self, outputs, inputs):
         """A Python function of the ``inputs`` symbols computing ``outputs`` numerically through the

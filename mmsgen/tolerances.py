@@ -6,18 +6,21 @@ float build gets tolerances a float can meet.
 import sympy as sp
 
 TOL_CONTACT = sp.Symbol("TOL_CONTACT", positive=True)   # |d|^2 of a rim: below it the wheel lies flat
-TOL_PIVOT2 = sp.Symbol("TOL_PIVOT2", positive=True)     # pivot^2 of the constraint block: singular below
+TOL_CHART2 = sp.Symbol("TOL_CHART2", positive=True)     # (pivot / its row's norm)^2 of C_D: the chart is left below
 TOL_PARAMETER = sp.Symbol("TOL_PARAMETER", positive=True)  # what rounding may leave of a parameter equality
 
 VALUES = {
-    "double": {"TOL_CONTACT": 1e-12, "TOL_PIVOT2": 1e-18, "TOL_NEWTON": 1e-14, "TOL_ACCEPT": 1e-9,
+    "double": {"TOL_CONTACT": 1e-12, "TOL_CHART2": 1e-6, "TOL_RANK": 1e-11, "TOL_NEWTON": 1e-14, "TOL_ACCEPT": 1e-9,
                "TOL_QUAT": 1e-12, "TOL_SOLVE": 1e-300, "TOL_PARAMETER": 1e-12, "TOL_STEP": 1e-14},
-    "float": {"TOL_CONTACT": 1e-6, "TOL_PIVOT2": 1e-10, "TOL_NEWTON": 2e-7, "TOL_ACCEPT": 1e-4,
+    "float": {"TOL_CONTACT": 1e-6, "TOL_CHART2": 1e-4, "TOL_RANK": 1e-5, "TOL_NEWTON": 2e-7, "TOL_ACCEPT": 1e-4,
               "TOL_QUAT": 1e-6, "TOL_SOLVE": 1e-30, "TOL_PARAMETER": 1e-5, "TOL_STEP": 1e-6},
 }
 DOC = {
     "TOL_CONTACT": "squared in-plane length of the vertical in a wheel frame below which the wheel lies flat",
-    "TOL_PIVOT2": "squared pivot of the dependent constraint block below which it is reported singular",
+    "TOL_CHART2": "squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics "
+                  "are solved without it, by the constrained system (9)-(10) itself",
+    "TOL_RANK": "pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the "
+                "contacts lose rank or the inertia vanishes on their kernel)",
     "TOL_NEWTON": "contact height (m) at which the projection stops iterating",
     "TOL_ACCEPT": "contact height (m) the projection must reach",
     "TOL_QUAT": "squared quaternion norm below which a state is rejected",

@@ -100,7 +100,7 @@ def test_c_agrees_with_reference(disc):
         a_frame[:3] += np.cross(spin, v[:3])
         a_frame[3:6] += np.cross(spin, v[3:6])
         expected = [a_frame[names.index(nm)] for nm in disc.meta["independent"]]
-        assert np.max(np.abs(xd[-3:] - expected)) < 1e-10 * max(1.0, np.max(np.abs(expected)))
+        assert np.max(np.abs(xd[disc.independent_slice] - expected)) < 1e-10 * max(1.0, np.max(np.abs(expected)))
         assert np.max(np.abs(xd[4:7] - quat_to_R(x[:4]) @ v[:3])) < 1e-12 * max(1.0, np.max(np.abs(v)))
 
 

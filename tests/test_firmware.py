@@ -199,7 +199,7 @@ def test_mmsgen_check_reports_a_hand_edit(tmp_path):
 @pytest.mark.parametrize("stem", STEMS)
 def test_c_contract(stem, real, tmp_path):
     """Under ASan and UBSan, for every function of every shipped model in both real types: a call
-    that fails (a NaN, a zero or huge quaternion, a wheel lying flat, a singular steer) returns an
+    that fails (a NaN, a zero or huge quaternion, a wheel lying flat, nu at the singular steer) returns an
     error status and leaves its outputs as they were; prepare refuses a NaN parameter; a failed
     predictor-corrector step leaves its history, so the next good step is bit for bit an
     undisturbed run's; integrate refuses stepper 7, a negative step count and a NaN step."""
@@ -218,4 +218,6 @@ def test_c_contract(stem, real, tmp_path):
                          env=dict(os.environ, ASAN_OPTIONS="detect_leaks=1", UBSAN_OPTIONS="halt_on_error=1"))
     assert res.returncode == 0, res.stdout + res.stderr
     n, checked = map(int, res.stdout.split())
-    assert n == len(bad) and checked >= 10 * len(bad) // 2, res.stdout
+    # most probes fail most functions (the singular partition's steer no longer fails rhs or the
+    # steppers: the mechanics is regular there, only complete refuses)
+    assert n == len(bad) and checked >= 4 * len(bad), res.stdout

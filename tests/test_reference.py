@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mmsgen.reference import Reference
+from mmsgen.reference import Reference, quat_to_R
 
 from .agreement import assert_agrees_with_reference
 
@@ -39,13 +39,16 @@ def test_c_matches_reference_off_the_manifold(bike):
 
 def test_singular_states_are_reported(bike):
     """At steer ~ 1.6017 rad the block of the dependent velocities for (V0y, Omega0y, r1dot) is
-    singular while (A, B) keeps rank 6 (pitfalls note 7); a bicycle on its side has no lowest rim
-    point. The C returns a status there, never NaN, and is finite just beside the singular steer."""
+    singular while (A, B) keeps rank 6 (pitfalls note 7): nothing in the mechanics is singular, so
+    rhs and dynamics are OK there and agree with the reference (which projects on the kernel by an
+    SVD, no block to invert), at the singular steer itself and beside it; only completing a state
+    from nu, which nu cannot do there, says SINGULAR. A bicycle on its side has no lowest rim point:
+    CONTACT."""
     import scipy.optimize
     p = bike.parameters()
     ref = Reference(bike.model, independent=bike.meta["independent"])
     dep = [bike.model.velocity_names.index(v) for v in bike.meta["dependent"]]
-    x = bike.initial_state({})
+    x = bike.initial_state({"V0y": 1.0, "Omega0y": 0.3, "r1dot": -0.5})
 
     def det(r1):
         r = x[7:10].copy()
@@ -56,12 +59,21 @@ def test_singular_states_are_reported(bike):
     assert abs(r1s - 1.6017) < 1e-3
     assert np.linalg.matrix_rank(ref.constraint_matrix(np.eye(3), np.array([r1s, 0, 0]))) == 6
     out = np.zeros(bike.nx)
-    x[7] = r1s
-    assert bike._call("rhs", [x, np.zeros(3), p], out, check=False) == 1      # SINGULAR
-    for r1 in (r1s - 1e-3, r1s + 1e-3):
-        x[7] = r1
-        assert bike._call("rhs", [x, np.zeros(3), p], out, check=False) == 0
+    for r1 in (r1s, r1s - 1e-3, r1s + 1e-3, r1s + 1e-9):
+        y = x.copy()
+        y[7] = r1
+        # a velocity on the kernel there (off it, the ways of writing Cdot v differ by terms in C v):
+        # x's, less its part across the kernel
+        C = ref.constraint_matrix(quat_to_R(y[:4]), y[7:10])
+        v = ref.state_velocity(y)
+        v -= np.linalg.pinv(C) @ (C @ v)
+        y[bike.independent_slice], y[bike.dependent_slice] = v[ref.independent], v[ref.dependent]
+        assert bike._call("rhs", [y, np.zeros(3), p], out, check=False) == 0
         assert np.all(np.isfinite(out))
+        assert np.abs(out - ref.rhs(y, np.zeros(3))).max() < 1e-9 * max(1.0, np.abs(out).max())
+    y = x.copy()
+    y[7] = r1s
+    assert bike._call("complete", [y, p], out, check=False) == 1      # SINGULAR: nu does not fix v_D
     lying = bike.initial_state({})
     c = np.cos(np.pi / 4)
     lying[:4] = [c, 0.0, c, 0.0]           # rolled by 90 degrees about n0: the wheels lie flat

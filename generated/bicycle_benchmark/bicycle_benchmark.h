@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 2840.
+ * Total operations after CSE (all functions): 3290.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -29,12 +29,14 @@ extern "C" {
 typedef double bicycle_benchmark_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define BICYCLE_BENCHMARK_NX 13          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define BICYCLE_BENCHMARK_NX 19          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define BICYCLE_BENCHMARK_NQ 10          /* configuration part of the state */
-#define BICYCLE_BENCHMARK_NV 3          /* independent (reduced) velocities */
+#define BICYCLE_BENCHMARK_NV 3          /* independent (reduced) velocities nu */
+#define BICYCLE_BENCHMARK_ND 6          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define BICYCLE_BENCHMARK_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define BICYCLE_BENCHMARK_NIN 3         /* inputs: joint torques */
 #define BICYCLE_BENCHMARK_NP 26          /* parameters */
-#define BICYCLE_BENCHMARK_NPW 130         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_BENCHMARK_NPW 131         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_BENCHMARK_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_BENCHMARK_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_BENCHMARK_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -43,8 +45,8 @@ typedef double bicycle_benchmark_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define BICYCLE_BENCHMARK_OK 0  /* success */
-#define BICYCLE_BENCHMARK_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define BICYCLE_BENCHMARK_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define BICYCLE_BENCHMARK_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define BICYCLE_BENCHMARK_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define BICYCLE_BENCHMARK_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define BICYCLE_BENCHMARK_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define BICYCLE_BENCHMARK_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -68,6 +70,12 @@ typedef double bicycle_benchmark_real;
  *    10  V0y                  m/s      independent velocity
  *    11  Omega0y              rad/s    independent velocity
  *    12  r1dot                rad/s    independent velocity
+ *    13  V0x                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    14  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    15  Omega0x              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    16  Omega0z              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    17  r2dot                rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    18  r3dot                rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define BICYCLE_BENCHMARK_X_QUAT_W 0
 #define BICYCLE_BENCHMARK_X_QUAT_X 1
@@ -82,6 +90,12 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_X_V0Y 10
 #define BICYCLE_BENCHMARK_X_OMEGA0Y 11
 #define BICYCLE_BENCHMARK_X_R1DOT 12
+#define BICYCLE_BENCHMARK_X_V0X 13
+#define BICYCLE_BENCHMARK_X_V0Z 14
+#define BICYCLE_BENCHMARK_X_OMEGA0X 15
+#define BICYCLE_BENCHMARK_X_OMEGA0Z 16
+#define BICYCLE_BENCHMARK_X_R2DOT 17
+#define BICYCLE_BENCHMARK_X_R3DOT 18
 
 /* ---- inputs u[BICYCLE_BENCHMARK_NIN] ----------------------------------------------------------------
  *     0  tau_r1               N m      torque of joint r1
@@ -317,6 +331,7 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_PW_PC_73 127
 #define BICYCLE_BENCHMARK_PW_PC_74 128
 #define BICYCLE_BENCHMARK_PW_PC_75 129
+#define BICYCLE_BENCHMARK_PW_PC_76 130
 
 /* ---- named outputs y[BICYCLE_BENCHMARK_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -379,23 +394,27 @@ void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCH
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 293. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 296. */
 int bicycle_benchmark_prepare(const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 877. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 919. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int bicycle_benchmark_rhs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1004. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1016. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 357. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 211. */
 int bicycle_benchmark_energy(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 246. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 114. */
 int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real velocity[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -403,7 +422,7 @@ int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK
 int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 261. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 133. */
 int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
 /* bicycle_benchmark_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -425,9 +444,18 @@ int bicycle_benchmark_residuals_batch(int n, const bicycle_benchmark_real *x, in
 int bicycle_benchmark_outputs_batch(int n, const bicycle_benchmark_real *x, int x_stride, const bicycle_benchmark_real *pw, int pw_stride, bicycle_benchmark_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights) over the free coordinates (height, pitch).
- * x_out may alias x. */
+ * holonomic constraints (contact heights) over the free coordinates (height, pitch),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int bicycle_benchmark_project(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real x_out[BICYCLE_BENCHMARK_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * BICYCLE_BENCHMARK_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int bicycle_benchmark_complete(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real x_out[BICYCLE_BENCHMARK_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * bicycle_benchmark_project. x_next may alias x. */

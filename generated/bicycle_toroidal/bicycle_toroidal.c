@@ -71,8 +71,11 @@ static inline real_t bicycle_toroidal_sqrt(real_t x)
 #ifndef BICYCLE_TOROIDAL_TOL_CONTACT
 #define BICYCLE_TOROIDAL_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef BICYCLE_TOROIDAL_TOL_PIVOT2
-#define BICYCLE_TOROIDAL_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef BICYCLE_TOROIDAL_TOL_CHART2
+#define BICYCLE_TOROIDAL_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef BICYCLE_TOROIDAL_TOL_RANK
+#define BICYCLE_TOROIDAL_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef BICYCLE_TOROIDAL_TOL_NEWTON
 #define BICYCLE_TOROIDAL_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -125,9 +128,19 @@ void bicycle_toroidal_default_parameters(real_t p[BICYCLE_TOROIDAL_NP])
     p[BICYCLE_TOROIDAL_P_CRF] = 0.02;
 }
 
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int bicycle_toroidal_independent_[BICYCLE_TOROIDAL_NV] = { 1, 4, 6 };
+static const int bicycle_toroidal_dependent_[BICYCLE_TOROIDAL_ND] = { 0, 2, 3, 5, 7, 8 };
+
+static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
+                 real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define BICYCLE_TOROIDAL_LEAVE_CHART_ (-1)
+
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 866 before CSE, 299 after. */
+ * Operations: 869 before CSE, 302 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[BICYCLE_TOROIDAL_P_W];
@@ -254,8 +267,8 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_0 = t6;
     const real_t pc_1 = t4;
     const real_t pc_2 = -t4;
-    const real_t pc_3 = t10;
-    const real_t pc_4 = t12;
+    const real_t pc_3 = t12;
+    const real_t pc_4 = t10;
     const real_t pc_5 = t11;
     const real_t pc_6 = t9;
     const real_t t46 = t10*t4;
@@ -275,9 +288,9 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_15 = t51;
     const real_t pc_16 = t48;
     const real_t pc_17 = -t50;
+    const real_t pc_18 = b0_I01 + b0_hx*t50;
     const real_t t52 = (b0_hx*b0_hx);
-    const real_t pc_18 = b0_3_I11 - t49*t52;
-    const real_t pc_19 = b0_I01 + b0_hx*t50;
+    const real_t pc_19 = b0_3_I11 - t49*t52;
     const real_t t53 = (1.0/(t48*t48));
     const real_t t54 = (b0_hy*b0_hy);
     const real_t t55 = b0_3_I22 - t48*t53*(t52 + t54);
@@ -347,21 +360,22 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_64 = t74;
     const real_t t75 = -p_crR + p_rR;
     const real_t pc_65 = t75;
-    const real_t pc_66 = (0.5)*p_crF - 0.5*p_rF;
-    const real_t pc_67 = (0.5)*p_crR - 0.5*p_rR;
+    const real_t pc_66 = (b1_J2_0*b1_J2_0) + (b1_J2_1*b1_J2_1);
+    const real_t pc_67 = (0.5)*p_crF - 0.5*p_rF;
+    const real_t pc_68 = (0.5)*p_crR - 0.5*p_rR;
     const real_t t76 = t48 + t56;
-    const real_t pc_68 = t76;
-    const real_t pc_69 = p_g*t76;
-    const real_t pc_70 = (0.5)*p_IFxx;
+    const real_t pc_69 = t76;
+    const real_t pc_70 = p_g*t76;
+    const real_t pc_71 = (0.5)*p_IFxx;
     const real_t t77 = (0.5)*p_IFyy;
-    const real_t pc_71 = t77;
-    const real_t pc_72 = (0.5)*p_IRxx;
+    const real_t pc_72 = t77;
+    const real_t pc_73 = (0.5)*p_IRxx;
     const real_t t78 = (0.5)*p_IRyy;
-    const real_t pc_73 = t78;
-    const real_t pc_74 = (0.5)*p_mF;
-    const real_t pc_75 = (0.5)*p_mR;
-    const real_t pc_76 = p_g*p_mF;
-    const real_t pc_77 = p_g*p_mR;
+    const real_t pc_74 = t78;
+    const real_t pc_75 = (0.5)*p_mF;
+    const real_t pc_76 = (0.5)*p_mR;
+    const real_t pc_77 = p_g*p_mF;
+    const real_t pc_78 = p_g*p_mR;
     const real_t t79 = p_IBxx*p_IBzz;
     const real_t t80 = (p_IBxz*p_IBxz);
     const real_t t81 = -t80;
@@ -628,6 +642,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t out131_ = pc_75;  /* pc_75 */
     const real_t out132_ = pc_76;  /* pc_76 */
     const real_t out133_ = pc_77;  /* pc_77 */
+    const real_t out134_ = pc_78;  /* pc_78 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -645,7 +660,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
-            (out132_ + out133_));
+            (out132_ + out133_ + out134_));
         if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     }
     pw[BICYCLE_TOROIDAL_PW_P_W] = out0_;
@@ -782,13 +797,15 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     pw[BICYCLE_TOROIDAL_PW_PC_75] = out131_;
     pw[BICYCLE_TOROIDAL_PW_PC_76] = out132_;
     pw[BICYCLE_TOROIDAL_PW_PC_77] = out133_;
+    pw[BICYCLE_TOROIDAL_PW_PC_78] = out134_;
     return BICYCLE_TOROIDAL_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1257 before CSE, 1001 after. */
-int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
+ * Operations: 1304 before CSE, 1046 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
+static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_TOROIDAL_X_QUAT_X];
@@ -798,6 +815,12 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
     const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
     const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_TOROIDAL_X_V0X];
+    const real_t x_V0z = x[BICYCLE_TOROIDAL_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_TOROIDAL_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_TOROIDAL_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_TOROIDAL_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_TOROIDAL_X_R3DOT];
     const real_t u_tau_r1 = u[BICYCLE_TOROIDAL_U_TAU_R1];
     const real_t u_tau_r2 = u[BICYCLE_TOROIDAL_U_TAU_R2];
     const real_t u_tau_r3 = u[BICYCLE_TOROIDAL_U_TAU_R3];
@@ -891,6 +914,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
+    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -914,35 +938,35 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t12 = pc_0*s1;
+    const real_t t17 = c1*pc;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t12;
-    const real_t t13 = c1*pc;
-    const real_t b1_J0_0 = t13;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J3_3 = t13;
-    const real_t b1_J1_3 = c1*pc_5;
-    const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J4_3 = t12;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b1_J0_0 = t17;
+    const real_t t18 = pc_0*s1;
+    const real_t b1_J1_0 = t18;
+    const real_t t19 = c1*pc_1;
+    const real_t b1_J0_1 = t19;
+    const real_t t20 = pc_2*s1;
+    const real_t b1_J1_1 = t20;
     const real_t b1_J0_3 = pc_5*s1;
-    const real_t t15 = pc_2*s1;
-    const real_t b1_J1_1 = t15;
-    const real_t t16 = c1*pc_1;
-    const real_t b1_J0_1 = t16;
-    const real_t b1_J3_4 = t16;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b1_J4_4 = t15;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b1_J3_3 = t17;
+    const real_t b1_J1_3 = c1*pc_5;
+    const real_t b1_J4_3 = t18;
     const real_t b1_J0_4 = pc_6*s1;
-    const real_t t14 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_J3_4 = t19;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b1_J4_4 = t20;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J1_5 = pc_8*s1;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t t21 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t14 + s1*up0_z;
+    const real_t b1_upx = c1*t21 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t21;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t14;
     const real_t t40 = c1*pc_38 + pc_40;
     const real_t t41 = c1*pc_41;
     const real_t t42 = pc_43 + t41;
@@ -959,7 +983,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t49 = pc*t48 + t41;
     const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
     const real_t t50 = pc_53 + t43;
-    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t45 + pc_4*t50 + pc_54;
+    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t50 + pc_4*t45 + pc_54;
     const real_t t51 = c1*s1;
     const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
     const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
@@ -977,129 +1001,118 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t w1_0wy = c1*pc_42 + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = up0_y*(-p_crR - rear_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t t58 = (rear_Px*rear_Px);
+    const real_t lu_row1 = (rear_Pz*rear_Pz) + 2*t58 + 1;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + t58 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
+    const real_t t59 = (front_Px*front_Px);
+    const real_t lu_row2 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Pz*front_Pz) + t47 + t59;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + t59 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_66;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
+    const real_t lu_row5 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
-    const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
     const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
-    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD3;
-    const real_t t17 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t18 = pc_4*v_Omega0z + v_V0x;
-    const real_t t19 = x_V0y + pc_3*v_Omega0z;
-    const real_t t20 = pc*t18 + pc_1*t19;
+    const real_t H2_z0 = -H2_z5*rear_Py;
+    const real_t t12 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
+    const real_t t13 = x_Omega0z*pc_3 + x_V0x;
+    const real_t t14 = x_Omega0z*pc_4 + x_V0y;
+    const real_t t15 = pc*t13 + pc_1*t14;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t20 + s1*t17;
-    const real_t b1_Vpy = c1*t17 - s1*t20;
-    const real_t b1_Vpz = pc_0*t19 + pc_1*t18;
-    const real_t t21 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t21 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
-    const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
+    const real_t b1_Vpx = c1*t15 + s1*t12;
+    const real_t b1_Vpy = c1*t12 - s1*t15;
+    const real_t b1_Vpz = pc_0*t14 + pc_1*t13;
+    const real_t t16 = x_Omega0x*pc + x_Omega0y*pc_1;
+    const real_t b1_Wpx = x_Omega0z*s1 + c1*t16;
+    const real_t b1_Wpy = x_Omega0z*c1 - s1*t16;
+    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0z + v_r3dot;
+    const real_t b2_Wz = b1_Wpy + x_r2dot;
+    const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b1_Vpy*x_r1dot;
     const real_t b1_kvy = -b1_Vpx*x_r1dot;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t22 = x_V0y + pc_15*v_Omega0z;
-    const real_t t23 = x_Omega0y*pc_14 + pc_13*v_Omega0x + v_V0z;
-    const real_t t24 = x_Omega0y*t23 - t22*v_Omega0z;
+    const real_t t22 = x_Omega0z*pc_15 + x_V0y;
+    const real_t t23 = x_Omega0x*pc_13 + x_Omega0y*pc_14 + x_V0z;
+    const real_t t24 = x_Omega0y*t23 - x_Omega0z*t22;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_16*t24;
-    const real_t t25 = pc_17*v_Omega0z + v_V0x;
-    const real_t t26 = -t23*v_Omega0x + t25*v_Omega0z;
+    const real_t t25 = x_Omega0z*pc_17 + x_V0x;
+    const real_t t26 = -x_Omega0x*t23 + x_Omega0z*t25;
     const real_t b0_fvy = pc_16*t26;
-    const real_t t27 = -x_Omega0y*t25 + t22*v_Omega0x;
+    const real_t t27 = x_Omega0x*t22 - x_Omega0y*t25;
     const real_t b0_fvz = pc_16*t27;
-    const real_t t28 = x_Omega0y*pc_18 + pc_19*v_Omega0x;
-    const real_t b0_fwx = b0_hy*t27 + v_Omega0z*(x_Omega0y*pc_20 - t28);
-    const real_t t29 = x_Omega0y*pc_19 + pc_21*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t27 + v_Omega0z*(pc_22*v_Omega0x + t29);
-    const real_t b0_fwz = -x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24 + t28*v_Omega0x;
+    const real_t t28 = x_Omega0x*pc_18 + x_Omega0y*pc_19;
+    const real_t b0_fwx = x_Omega0z*(x_Omega0y*pc_20 - t28) + b0_hy*t27;
+    const real_t t29 = x_Omega0x*pc_21 + x_Omega0y*pc_18;
+    const real_t b0_fwy = x_Omega0z*(x_Omega0x*pc_22 + t29) - b0_hx*t27;
+    const real_t b0_fwz = x_Omega0x*t28 - x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24;
     const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
     const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
     const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
@@ -1114,12 +1127,12 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
     const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
     const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
-    const real_t t38 = p_IFyy*v_r2dot;
+    const real_t t38 = p_IFyy*x_r2dot;
     const real_t b2_fwx = b1_Wpx*t38;
     const real_t b2_fwy = -b1_Wz*t38;
-    const real_t t39 = p_IRyy*v_r3dot;
+    const real_t t39 = p_IRyy*x_r3dot;
     const real_t b3_fwx = x_Omega0y*t39;
-    const real_t b3_fwy = -t39*v_Omega0x;
+    const real_t b3_fwy = -x_Omega0x*t39;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
@@ -1137,30 +1150,30 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t55 + pc_4*t54;
-    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
+    const real_t t60 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t61 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t60 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
+    const real_t dt_front_d2 = 2*b1_upx*t60 + 2*b1_upz*t61;
+    const real_t dt_front_k = dt_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t62 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t60*t62;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t61*t62;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t62 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t63 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
-    const real_t dt_rear_Pz = -p_crR*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t t63 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t64 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t63*up0_x + 2*t64*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_68/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t65 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t64*t65;
+    const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
-    const real_t dt_rear_vPy = b3_Wz*dt_rear_Px - dt_rear_Pz*v_Omega0x;
-    const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t63*t65;
+    const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
+    const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
     const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
@@ -1173,46 +1186,46 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_69;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_69 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_69 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_69;
     const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
     const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_69 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_69 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_69 + H2_z5*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
-    const real_t t64 = H0_z1*p_IRyy;
-    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
-    const real_t t65 = H1_z1*p_IRyy;
-    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
-    const real_t t66 = H2_z1*p_IRyy;
-    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
+    const real_t t66 = H0_z1*p_IRyy;
+    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t66;
+    const real_t t67 = H1_z1*p_IRyy;
+    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t67;
+    const real_t t68 = H2_z1*p_IRyy;
+    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t68 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
     const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
     const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
     const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
-    const real_t MH8_0 = H0_z3*p_IRyy + t64;
-    const real_t MH8_1 = H1_z3*p_IRyy + t65;
-    const real_t MH8_2 = H2_z3*p_IRyy + t66;
-    const real_t g0 = c0_1_fvx + pc_69*up0_x;
-    const real_t g1 = c0_1_fvy + pc_69*up0_y;
-    const real_t g2 = c0_1_fvz + pc_69*up0_z;
-    const real_t t67 = p_g*up0_z;
-    const real_t t68 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
+    const real_t MH8_0 = H0_z3*p_IRyy + t66;
+    const real_t MH8_1 = H1_z3*p_IRyy + t67;
+    const real_t MH8_2 = H2_z3*p_IRyy + t68;
+    const real_t g0 = c0_1_fvx + pc_70*up0_x;
+    const real_t g1 = c0_1_fvy + pc_70*up0_y;
+    const real_t g2 = c0_1_fvz + pc_70*up0_z;
+    const real_t t69 = p_g*up0_z;
+    const real_t t70 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
     const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
-    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
@@ -1226,41 +1239,54 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
+    const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
+    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
+    const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
+    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD5 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    const real_t t69 = x_quat_x*t5;
-    const real_t t70 = 2*t11;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t71 = x_quat_x*t5;
+    const real_t t72 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t70) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t69);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t69) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t70 + 1);  /* pos_z */
+    const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t72) + x_V0z*(2*x_quat_y*x_quat_z - t71);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t71) + x_V0z*(-t1 - t72 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
-    const real_t out8_ = v_r2dot;  /* r2 */
-    const real_t out9_ = v_r3dot;  /* r3 */
+    const real_t out8_ = x_r2dot;  /* r2 */
+    const real_t out9_ = x_r3dot;  /* r3 */
     const real_t out10_ = nud_x0;  /* V0y */
     const real_t out11_ = nud_x1;  /* Omega0y */
     const real_t out12_ = nud_x2;  /* r1dot */
+    const real_t out13_ = aD0;  /* V0x */
+    const real_t out14_ = aD1;  /* V0z */
+    const real_t out15_ = aD2;  /* Omega0x */
+    const real_t out16_ = aD3;  /* Omega0z */
+    const real_t out17_ = aD4;  /* r2dot */
+    const real_t out18_ = aD5;  /* r3dot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + out12_);
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
         if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     }
     xdot[BICYCLE_TOROIDAL_X_QUAT_W] = out0_;
@@ -1276,13 +1302,27 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
     xdot[BICYCLE_TOROIDAL_X_V0Y] = out10_;
     xdot[BICYCLE_TOROIDAL_X_OMEGA0Y] = out11_;
     xdot[BICYCLE_TOROIDAL_X_R1DOT] = out12_;
+    xdot[BICYCLE_TOROIDAL_X_V0X] = out13_;
+    xdot[BICYCLE_TOROIDAL_X_V0Z] = out14_;
+    xdot[BICYCLE_TOROIDAL_X_OMEGA0X] = out15_;
+    xdot[BICYCLE_TOROIDAL_X_OMEGA0Z] = out16_;
+    xdot[BICYCLE_TOROIDAL_X_R2DOT] = out17_;
+    xdot[BICYCLE_TOROIDAL_X_R3DOT] = out18_;
     return BICYCLE_TOROIDAL_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
+{
+    const int st = bicycle_toroidal_rhs_chart(x, u, pw, xdot);
+    return st == BICYCLE_TOROIDAL_LEAVE_CHART_ ? bicycle_toroidal_unreduced(x, u, pw, xdot, 0) : st;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1419 before CSE, 1138 after. */
-int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
+ * Operations: 1430 before CSE, 1147 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
+static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_TOROIDAL_X_QUAT_X];
@@ -1292,6 +1332,12 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
     const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
     const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_TOROIDAL_X_V0X];
+    const real_t x_V0z = x[BICYCLE_TOROIDAL_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_TOROIDAL_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_TOROIDAL_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_TOROIDAL_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_TOROIDAL_X_R3DOT];
     const real_t u_tau_r1 = u[BICYCLE_TOROIDAL_U_TAU_R1];
     const real_t u_tau_r2 = u[BICYCLE_TOROIDAL_U_TAU_R2];
     const real_t u_tau_r3 = u[BICYCLE_TOROIDAL_U_TAU_R3];
@@ -1387,6 +1433,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
+    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1420,30 +1467,30 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t15 = pc_2*s1;
     const real_t b1_R011 = t15;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t13;
     const real_t b1_J0_0 = t12;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J1_0 = t13;
+    const real_t b1_J0_1 = t14;
+    const real_t b1_J1_1 = t15;
+    const real_t b1_J0_3 = pc_5*s1;
     const real_t b1_J3_3 = t12;
     const real_t b1_J1_3 = c1*pc_5;
-    const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b1_J4_3 = t13;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b1_J0_3 = pc_5*s1;
-    const real_t b1_J1_1 = t15;
-    const real_t b1_J0_1 = t14;
+    const real_t b1_J0_4 = pc_6*s1;
     const real_t b1_J3_4 = t14;
     const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
     const real_t b1_J4_4 = t15;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J1_5 = pc_8*s1;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b1_J0_4 = pc_6*s1;
-    const real_t t16 = pc*up0_x + pc_1*up0_y;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t t21 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t16 + s1*up0_z;
+    const real_t b1_upx = c1*t21 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t21;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t16;
     const real_t t40 = c1*pc_38 + pc_40;
     const real_t t41 = c1*pc_41;
     const real_t t42 = pc_43 + t41;
@@ -1460,7 +1507,7 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t49 = pc*t48 + t41;
     const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
     const real_t t50 = pc_53 + t43;
-    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t45 + pc_4*t50 + pc_54;
+    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t50 + pc_4*t45 + pc_54;
     const real_t t51 = c1*s1;
     const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
     const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
@@ -1478,129 +1525,118 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t w1_0wy = c1*pc_42 + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = up0_y*(-p_crR - rear_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
     const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
     const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
     const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t t58 = (rear_Px*rear_Px);
+    const real_t lu_row1 = (rear_Pz*rear_Pz) + 2*t58 + 1;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + t58 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
+    const real_t t59 = (front_Px*front_Px);
+    const real_t lu_row2 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Pz*front_Pz) + t47 + t59;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + t59 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_66;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
+    const real_t lu_row5 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
     const real_t H0_z5 = H0_y5*lu_inv5;
     const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H0_z0 = -H0_z5*rear_Py;
     const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
     const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
     const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
     const real_t H1_z5 = H1_y5*lu_inv5;
     const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
     const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
-    const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
     const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
     const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
     const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
-    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD3;
-    const real_t t17 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
-    const real_t t18 = pc_4*v_Omega0z + v_V0x;
-    const real_t t19 = x_V0y + pc_3*v_Omega0z;
-    const real_t t20 = pc*t18 + pc_1*t19;
+    const real_t H2_z0 = -H2_z5*rear_Py;
+    const real_t t16 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
+    const real_t t17 = x_Omega0z*pc_3 + x_V0x;
+    const real_t t18 = x_Omega0z*pc_4 + x_V0y;
+    const real_t t19 = pc*t17 + pc_1*t18;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t20 + s1*t17;
-    const real_t b1_Vpy = c1*t17 - s1*t20;
-    const real_t b1_Vpz = pc_0*t19 + pc_1*t18;
-    const real_t t21 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t21 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t21;
-    const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
+    const real_t b1_Vpx = c1*t19 + s1*t16;
+    const real_t b1_Vpy = c1*t16 - s1*t19;
+    const real_t b1_Vpz = pc_0*t18 + pc_1*t17;
+    const real_t t20 = x_Omega0x*pc + x_Omega0y*pc_1;
+    const real_t b1_Wpx = x_Omega0z*s1 + c1*t20;
+    const real_t b1_Wpy = x_Omega0z*c1 - s1*t20;
+    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0z + v_r3dot;
+    const real_t b2_Wz = b1_Wpy + x_r2dot;
+    const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b1_kvx = b1_Vpy*x_r1dot;
     const real_t b1_kvy = -b1_Vpx*x_r1dot;
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t22 = x_V0y + pc_15*v_Omega0z;
-    const real_t t23 = x_Omega0y*pc_14 + pc_13*v_Omega0x + v_V0z;
-    const real_t t24 = x_Omega0y*t23 - t22*v_Omega0z;
+    const real_t t22 = x_Omega0z*pc_15 + x_V0y;
+    const real_t t23 = x_Omega0x*pc_13 + x_Omega0y*pc_14 + x_V0z;
+    const real_t t24 = x_Omega0y*t23 - x_Omega0z*t22;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_16*t24;
-    const real_t t25 = pc_17*v_Omega0z + v_V0x;
-    const real_t t26 = -t23*v_Omega0x + t25*v_Omega0z;
+    const real_t t25 = x_Omega0z*pc_17 + x_V0x;
+    const real_t t26 = -x_Omega0x*t23 + x_Omega0z*t25;
     const real_t b0_fvy = pc_16*t26;
-    const real_t t27 = -x_Omega0y*t25 + t22*v_Omega0x;
+    const real_t t27 = x_Omega0x*t22 - x_Omega0y*t25;
     const real_t b0_fvz = pc_16*t27;
-    const real_t t28 = x_Omega0y*pc_18 + pc_19*v_Omega0x;
-    const real_t b0_fwx = b0_hy*t27 + v_Omega0z*(x_Omega0y*pc_20 - t28);
-    const real_t t29 = x_Omega0y*pc_19 + pc_21*v_Omega0x;
-    const real_t b0_fwy = -b0_hx*t27 + v_Omega0z*(pc_22*v_Omega0x + t29);
-    const real_t b0_fwz = -x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24 + t28*v_Omega0x;
+    const real_t t28 = x_Omega0x*pc_18 + x_Omega0y*pc_19;
+    const real_t b0_fwx = x_Omega0z*(x_Omega0y*pc_20 - t28) + b0_hy*t27;
+    const real_t t29 = x_Omega0x*pc_21 + x_Omega0y*pc_18;
+    const real_t b0_fwy = x_Omega0z*(x_Omega0x*pc_22 + t29) - b0_hx*t27;
+    const real_t b0_fwz = x_Omega0x*t28 - x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24;
     const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
     const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
     const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
@@ -1615,12 +1651,12 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
     const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
     const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
-    const real_t t38 = p_IFyy*v_r2dot;
+    const real_t t38 = p_IFyy*x_r2dot;
     const real_t b2_fwx = b1_Wpx*t38;
     const real_t b2_fwy = -b1_Wz*t38;
-    const real_t t39 = p_IRyy*v_r3dot;
+    const real_t t39 = p_IRyy*x_r3dot;
     const real_t b3_fwx = x_Omega0y*t39;
-    const real_t b3_fwy = -t39*v_Omega0x;
+    const real_t b3_fwy = -x_Omega0x*t39;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fwx = b0_fwx + b3_fwx;
     const real_t c0_3_fwy = b0_fwy + b3_fwy;
@@ -1638,30 +1674,30 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t55 + pc_4*t54;
-    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
+    const real_t t60 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t61 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t60 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
+    const real_t dt_front_d2 = 2*b1_upx*t60 + 2*b1_upz*t61;
+    const real_t dt_front_k = dt_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t62 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t60*t62;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t61*t62;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t62 = -up0_x*v_Omega0z + up0_z*v_Omega0x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t63 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
-    const real_t dt_rear_Pz = -p_crR*(x_Omega0y*up0_x - up0_y*v_Omega0x);
+    const real_t t63 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t64 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t63*up0_x + 2*t64*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_68/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t65 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t64*t65;
+    const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
-    const real_t dt_rear_vPy = b3_Wz*dt_rear_Px - dt_rear_Pz*v_Omega0x;
-    const real_t dt_rear_vPz = -x_Omega0y*dt_rear_Px + dt_rear_Py*v_Omega0x;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t63*t65;
+    const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
+    const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
     const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
@@ -1674,51 +1710,51 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_69;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_69 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_69 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_69;
     const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
     const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_69 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_69 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_69 + H2_z5*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
-    const real_t t64 = H0_z1*p_IRyy;
-    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
-    const real_t t65 = H1_z1*p_IRyy;
-    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
-    const real_t t66 = H2_z1*p_IRyy;
-    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
+    const real_t t66 = H0_z1*p_IRyy;
+    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t66;
+    const real_t t67 = H1_z1*p_IRyy;
+    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t67;
+    const real_t t68 = H2_z1*p_IRyy;
+    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t68 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
     const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
     const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
     const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
-    const real_t MH8_0 = H0_z3*p_IRyy + t64;
-    const real_t MH8_1 = H1_z3*p_IRyy + t65;
-    const real_t MH8_2 = H2_z3*p_IRyy + t66;
-    const real_t t67 = c0_1_fvx + pc_69*up0_x;
-    const real_t g0 = t67;
-    const real_t g1 = c0_1_fvy + pc_69*up0_y;
-    const real_t t68 = c0_1_fvz + pc_69*up0_z;
-    const real_t g2 = t68;
-    const real_t t69 = p_g*up0_z;
-    const real_t t70 = c0_1_hz*p_g;
-    const real_t t71 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
-    const real_t g3 = t71;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
-    const real_t t72 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
-    const real_t g5 = t72;
+    const real_t MH8_0 = H0_z3*p_IRyy + t66;
+    const real_t MH8_1 = H1_z3*p_IRyy + t67;
+    const real_t MH8_2 = H2_z3*p_IRyy + t68;
+    const real_t t69 = c0_1_fvx + pc_70*up0_x;
+    const real_t g0 = t69;
+    const real_t g1 = c0_1_fvy + pc_70*up0_y;
+    const real_t t70 = c0_1_fvz + pc_70*up0_z;
+    const real_t g2 = t70;
+    const real_t t71 = p_g*up0_z;
+    const real_t t72 = c0_1_hz*p_g;
+    const real_t t73 = c0_1_fwx + c0_1_hy*t71 - t72*up0_y;
+    const real_t g3 = t73;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t71 + t72*up0_x;
+    const real_t t74 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g5 = t74;
     const real_t g6 = Q1 - u_tau_r1;
-    const real_t t73 = Q2 - u_tau_r2;
-    const real_t g7 = t73;
+    const real_t t75 = Q2 - u_tau_r2;
+    const real_t g7 = t75;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
-    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
     const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
@@ -1732,36 +1768,37 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
     const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
     const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
     const real_t aD5 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
-    const real_t res0 = aD0*pc_68 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
-    const real_t res1 = aD1*pc_68 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t71;
-    const real_t t74 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t72 + t74;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
-    const real_t res5 = p_IRyy*aD3 + t74 - u_tau_r3;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    const real_t res0 = aD0*pc_69 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t69;
+    const real_t res1 = aD1*pc_69 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t70;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t73;
+    const real_t t76 = p_IRyy*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t74 + t76;
+    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t75;
+    const real_t res5 = p_IRyy*aD3 + t76 - u_tau_r3;
     const real_t lam_w1 = lu_inv1*res5;
     const real_t lam_w2 = lu_inv2*res4;
     const real_t lam_w3 = lu_inv3*(-front_C1_5*lam_w2 - lam_w1*rear_Px + res3);
@@ -1771,36 +1808,43 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     const real_t lam_u3 = lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2;
     const real_t lam_u1 = -lam_u4*lu_L4_1 + lam_w1;
-    const real_t t75 = c1*lam_w5 + lam_u2*s1;
-    const real_t lam_u0 = res1 - t75;
+    const real_t t77 = c1*lam_w5 + lam_u2*s1;
+    const real_t lam_u0 = res1 - t77;
     const real_t lambdaF0_1 = b1_R000*lam_u2 + b1_R001*lam_w5 + b1_R002*lam_u3;
     const real_t lambdaF0_2 = b1_R010*lam_u2 + b1_R011*lam_w5 + b1_R012*lam_u3;
-    const real_t lambdaF0_3 = t75;
-    const real_t t76 = x_quat_x*t5;
-    const real_t t77 = 2*t11;
+    const real_t lambdaF0_3 = t77;
+    const real_t t78 = x_quat_x*t5;
+    const real_t t79 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0y*t7 + t10*v_V0z + t4*v_V0x;  /* pos_x */
-    const real_t out5_ = x_V0y*(-t3 - t77) + v_V0x*(x_quat_y*t9 + t6) + v_V0z*(2*x_quat_y*x_quat_z - t76);  /* pos_y */
-    const real_t out6_ = x_V0y*(2*x_quat_y*x_quat_z + t76) + v_V0x*(2*x_quat_x*x_quat_z - t8) + v_V0z*(-t1 - t77 + 1);  /* pos_z */
+    const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t79) + x_V0z*(2*x_quat_y*x_quat_z - t78);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t78) + x_V0z*(-t1 - t79 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
-    const real_t out8_ = v_r2dot;  /* r2 */
-    const real_t out9_ = v_r3dot;  /* r3 */
+    const real_t out8_ = x_r2dot;  /* r2 */
+    const real_t out9_ = x_r3dot;  /* r3 */
     const real_t out10_ = nud_x0;  /* V0y */
     const real_t out11_ = nud_x1;  /* Omega0y */
     const real_t out12_ = nud_x2;  /* r1dot */
-    const real_t out13_ = lambdaF0_1;  /* lambda1 */
-    const real_t out14_ = lambdaF0_2;  /* lambda2 */
-    const real_t out15_ = lambdaF0_3;  /* lambda3 */
-    const real_t out16_ = lam_u4;  /* lambda4 */
-    const real_t out17_ = lam_u1;  /* lambda5 */
-    const real_t out18_ = lam_u0;  /* lambda6 */
+    const real_t out13_ = aD0;  /* V0x */
+    const real_t out14_ = aD1;  /* V0z */
+    const real_t out15_ = aD2;  /* Omega0x */
+    const real_t out16_ = aD3;  /* Omega0z */
+    const real_t out17_ = aD4;  /* r2dot */
+    const real_t out18_ = aD5;  /* r3dot */
+    const real_t out19_ = lambdaF0_1;  /* lambda1 */
+    const real_t out20_ = lambdaF0_2;  /* lambda2 */
+    const real_t out21_ = lambdaF0_3;  /* lambda3 */
+    const real_t out22_ = lam_u4;  /* lambda4 */
+    const real_t out23_ = lam_u1;  /* lambda5 */
+    const real_t out24_ = lam_u0;  /* lambda6 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     }
     xdot[BICYCLE_TOROIDAL_X_QUAT_W] = out0_;
@@ -1816,18 +1860,31 @@ int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     xdot[BICYCLE_TOROIDAL_X_V0Y] = out10_;
     xdot[BICYCLE_TOROIDAL_X_OMEGA0Y] = out11_;
     xdot[BICYCLE_TOROIDAL_X_R1DOT] = out12_;
-    lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_X] = out13_;
-    lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Y] = out14_;
-    lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Z] = out15_;
-    lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_X] = out16_;
-    lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Y] = out17_;
-    lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Z] = out18_;
+    xdot[BICYCLE_TOROIDAL_X_V0X] = out13_;
+    xdot[BICYCLE_TOROIDAL_X_V0Z] = out14_;
+    xdot[BICYCLE_TOROIDAL_X_OMEGA0X] = out15_;
+    xdot[BICYCLE_TOROIDAL_X_OMEGA0Z] = out16_;
+    xdot[BICYCLE_TOROIDAL_X_R2DOT] = out17_;
+    xdot[BICYCLE_TOROIDAL_X_R3DOT] = out18_;
+    lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_X] = out19_;
+    lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Y] = out20_;
+    lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Z] = out21_;
+    lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_X] = out22_;
+    lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Y] = out23_;
+    lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Z] = out24_;
     return BICYCLE_TOROIDAL_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int bicycle_toroidal_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
+{
+    const int st = bicycle_toroidal_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == BICYCLE_TOROIDAL_LEAVE_CHART_ ? bicycle_toroidal_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 453 before CSE, 414 after. */
+ * Operations: 239 before CSE, 211 after. */
 int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -1839,46 +1896,36 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
     const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
     const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_TOROIDAL_X_V0X];
+    const real_t x_V0z = x[BICYCLE_TOROIDAL_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_TOROIDAL_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_TOROIDAL_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_TOROIDAL_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_TOROIDAL_X_R3DOT];
     const real_t p_g = pw[BICYCLE_TOROIDAL_PW_P_G];
     const real_t p_mB = pw[BICYCLE_TOROIDAL_PW_P_MB];
     const real_t p_mH = pw[BICYCLE_TOROIDAL_PW_P_MH];
-    const real_t p_crR = pw[BICYCLE_TOROIDAL_PW_P_CRR];
-    const real_t p_crF = pw[BICYCLE_TOROIDAL_PW_P_CRF];
     const real_t b0_hx = pw[BICYCLE_TOROIDAL_PW_B0_HX];
     const real_t b0_hy = pw[BICYCLE_TOROIDAL_PW_B0_HY];
     const real_t b0_I00 = pw[BICYCLE_TOROIDAL_PW_B0_I00];
     const real_t b0_I01 = pw[BICYCLE_TOROIDAL_PW_B0_I01];
     const real_t b0_I11 = pw[BICYCLE_TOROIDAL_PW_B0_I11];
     const real_t b0_I22 = pw[BICYCLE_TOROIDAL_PW_B0_I22];
-    const real_t b1_J2_0 = pw[BICYCLE_TOROIDAL_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_TOROIDAL_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_TOROIDAL_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
     const real_t b1_hx = pw[BICYCLE_TOROIDAL_PW_B1_HX];
     const real_t b1_hz = pw[BICYCLE_TOROIDAL_PW_B1_HZ];
     const real_t b1_I00 = pw[BICYCLE_TOROIDAL_PW_B1_I00];
     const real_t b1_I02 = pw[BICYCLE_TOROIDAL_PW_B1_I02];
     const real_t b1_I11 = pw[BICYCLE_TOROIDAL_PW_B1_I11];
     const real_t b1_I22 = pw[BICYCLE_TOROIDAL_PW_B1_I22];
-    const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
     const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
     const real_t pc_3 = pw[BICYCLE_TOROIDAL_PW_PC_3];
     const real_t pc_4 = pw[BICYCLE_TOROIDAL_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_TOROIDAL_PW_PC_5];
     const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_TOROIDAL_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_TOROIDAL_PW_PC_8];
     const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_TOROIDAL_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
-    const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
-    const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     const real_t pc_71 = pw[BICYCLE_TOROIDAL_PW_PC_71];
     const real_t pc_72 = pw[BICYCLE_TOROIDAL_PW_PC_72];
     const real_t pc_73 = pw[BICYCLE_TOROIDAL_PW_PC_73];
@@ -1886,6 +1933,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_75 = pw[BICYCLE_TOROIDAL_PW_PC_75];
     const real_t pc_76 = pw[BICYCLE_TOROIDAL_PW_PC_76];
     const real_t pc_77 = pw[BICYCLE_TOROIDAL_PW_PC_77];
+    const real_t pc_78 = pw[BICYCLE_TOROIDAL_PW_PC_78];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -1900,145 +1948,31 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = pc_0*s1;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t3;
-    const real_t t4 = c1*pc;
-    const real_t b1_J0_0 = t4;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J3_3 = t4;
-    const real_t b1_J1_3 = c1*pc_5;
-    const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J4_3 = t3;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b1_J0_3 = pc_5*s1;
-    const real_t t6 = pc_2*s1;
-    const real_t b1_J1_1 = t6;
-    const real_t t7 = c1*pc_1;
-    const real_t b1_J0_1 = t7;
-    const real_t b1_J3_4 = t7;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b1_J4_4 = t6;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b1_J0_4 = pc_6*s1;
-    const real_t t5 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t5 + s1*up0_z;
+    const real_t b1_upx = c1*(pc*up0_x + pc_1*up0_y) + s1*up0_z;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t5;
-    const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
+    const real_t b1_z = pc_4*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = up0_y*(-p_crR - rear_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
-    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = b1_upx*(-p_crF - front_k);
-    const real_t front_Px = b1_upz*(-p_crF - front_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t front_Pz = -b1_upy*p_crF;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv1 = (1.0/rear_Px);
-    const real_t lu_L4_1 = -lu_inv1*rear_Py;
-    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_inv2 = (1.0/front_Px);
-    const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
-    const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
-    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
-    const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
-    const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
-    const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
-    const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
-    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
-    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD3;
-    const real_t t10 = x_V0y + pc_3*v_Omega0z;
-    const real_t t9 = pc_4*v_Omega0z + v_V0x;
-    const real_t t11 = pc*t9 + pc_1*t10;
-    const real_t t8 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t t3 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
+    const real_t t4 = x_Omega0z*pc_3 + x_V0x;
+    const real_t t5 = x_Omega0z*pc_4 + x_V0y;
+    const real_t t6 = pc*t4 + pc_1*t5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t11 + s1*t8;
-    const real_t b1_Vpy = c1*t8 - s1*t11;
-    const real_t b1_Vpz = pc_0*t10 + pc_1*t9;
-    const real_t t12 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t12 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t12;
-    const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
+    const real_t b1_Vpx = c1*t6 + s1*t3;
+    const real_t b1_Vpy = c1*t3 - s1*t6;
+    const real_t b1_Vpz = pc_0*t5 + pc_1*t4;
+    const real_t t7 = x_Omega0x*pc + x_Omega0y*pc_1;
+    const real_t b1_Wpx = x_Omega0z*s1 + c1*t7;
+    const real_t b1_Wpy = x_Omega0z*c1 - s1*t7;
+    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0z + v_r3dot;
+    const real_t b2_Wz = b1_Wpy + x_r2dot;
+    const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_I01*v_Omega0x - b0_hx*v_V0z) + (0.5)*x_V0y*(x_V0y*p_mB + b0_hx*v_Omega0z) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0y*x_Omega0y) + (v_Omega0x*v_Omega0x)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0y*x_V0y) + (v_V0x*v_V0x) + (v_V0z*v_V0z)) + (0.5)*v_Omega0x*(x_Omega0y*b0_I01 + b0_I00*v_Omega0x + b0_hy*v_V0z) + (0.5)*v_Omega0z*(x_V0y*b0_hx + b0_I22*v_Omega0z - b0_hy*v_V0x) + (0.5)*v_V0x*(-b0_hy*v_Omega0z + p_mB*v_V0x) + (0.5)*v_V0z*(-x_Omega0y*b0_hx + b0_hy*v_Omega0x + p_mB*v_V0z);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_76*(b2_z + x_pos_x) + pc_77*x_pos_x;
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_72 + (b3_Wz*b3_Wz)*pc_74 + pc_71*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_73*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_75*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_76*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_77*(b2_z + x_pos_x) + pc_78*x_pos_x;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -2055,7 +1989,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 347 before CSE, 315 after. */
+ * Operations: 163 before CSE, 135 after. */
 int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t velocity[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2067,28 +2001,23 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
     const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
     const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_TOROIDAL_X_V0X];
+    const real_t x_V0z = x[BICYCLE_TOROIDAL_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_TOROIDAL_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_TOROIDAL_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_TOROIDAL_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_TOROIDAL_X_R3DOT];
     const real_t p_crR = pw[BICYCLE_TOROIDAL_PW_P_CRR];
     const real_t p_crF = pw[BICYCLE_TOROIDAL_PW_P_CRF];
-    const real_t b1_J2_0 = pw[BICYCLE_TOROIDAL_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_TOROIDAL_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_TOROIDAL_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
-    const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
     const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
     const real_t pc_3 = pw[BICYCLE_TOROIDAL_PW_PC_3];
     const real_t pc_4 = pw[BICYCLE_TOROIDAL_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_TOROIDAL_PW_PC_5];
     const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_TOROIDAL_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_TOROIDAL_PW_PC_8];
     const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_TOROIDAL_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     /* singular states are reported as soon as they show, never returned as NaN */
@@ -2105,150 +2034,51 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = pc_0*s1;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J1_0 = t3;
-    const real_t t4 = c1*pc;
-    const real_t b1_J0_0 = t4;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J3_3 = t4;
-    const real_t b1_J1_3 = c1*pc_5;
-    const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b1_J4_3 = t3;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b1_J0_3 = pc_5*s1;
-    const real_t t6 = pc_2*s1;
-    const real_t b1_J1_1 = t6;
-    const real_t t7 = c1*pc_1;
-    const real_t b1_J0_1 = t7;
-    const real_t b1_J3_4 = t7;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b1_J4_4 = t6;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b1_J0_4 = pc_6*s1;
-    const real_t t5 = pc*up0_x + pc_1*up0_y;
+    const real_t t8 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t5 + s1*up0_z;
+    const real_t b1_upx = c1*t8 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t8;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_upy = c1*up0_z - s1*t5;
-    const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
+    const real_t b1_z = pc_4*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t rear_Py = up0_y*(-p_crR - rear_k);
-    const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    const real_t rear_Pz = -p_crR*up0_z;
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Px = b1_upz*(-p_crF - front_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv1 = (1.0/rear_Px);
-    const real_t lu_L4_1 = -lu_inv1*rear_Py;
-    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_inv2 = (1.0/front_Px);
-    const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
-    const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
-    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
-    const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
-    const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
-    const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
-    const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
-    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
-    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD3;
-    const real_t t10 = x_V0y + pc_3*v_Omega0z;
-    const real_t t9 = pc_4*v_Omega0z + v_V0x;
-    const real_t t11 = pc*t9 + pc_1*t10;
-    const real_t t8 = x_Omega0y*pc_6 + pc_5*v_Omega0x + v_V0z;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
+    const real_t t3 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
+    const real_t t4 = x_Omega0z*pc_3 + x_V0x;
+    const real_t t5 = x_Omega0z*pc_4 + x_V0y;
+    const real_t t6 = pc*t4 + pc_1*t5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t11 + s1*t8;
-    const real_t b1_Vpy = c1*t8 - s1*t11;
-    const real_t b1_Vpz = pc_0*t10 + pc_1*t9;
-    const real_t t12 = x_Omega0y*pc_1 + pc*v_Omega0x;
-    const real_t b1_Wpx = c1*t12 + s1*v_Omega0z;
-    const real_t b1_Wpy = c1*v_Omega0z - s1*t12;
-    const real_t b1_Wpz = x_Omega0y*pc_0 + pc_1*v_Omega0x;
+    const real_t b1_Vpx = c1*t6 + s1*t3;
+    const real_t b1_Vpy = c1*t3 - s1*t6;
+    const real_t b1_Vpz = pc_0*t5 + pc_1*t4;
+    const real_t t7 = x_Omega0x*pc + x_Omega0y*pc_1;
+    const real_t b1_Wpx = x_Omega0z*s1 + c1*t7;
+    const real_t b1_Wpy = x_Omega0z*c1 - s1*t7;
+    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
     const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r2dot = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = b1_Wpy + v_r2dot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_r3dot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0z + v_r3dot;
+    const real_t b2_Wz = b1_Wpy + x_r2dot;
+    const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* contact point velocities and heights */
     const real_t front_vPx = b1_Wpx*front_Pz + b2_Vpx - b2_Wz*front_Py;
     const real_t front_vPy = b1_Vpx - b1_Wz*front_Pz + b2_Wz*front_Px;
     const real_t front_vPz = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
     const real_t front_height = b1_upx*front_Py + b1_upy*front_Pz + b1_upz*front_Px + b2_z + x_pos_x;
-    const real_t rear_vPx = x_Omega0y*rear_Pz - b3_Wz*rear_Py + v_V0x;
-    const real_t rear_vPy = x_V0y + b3_Wz*rear_Px - rear_Pz*v_Omega0x;
-    const real_t rear_vPz = -x_Omega0y*rear_Px + rear_Py*v_Omega0x + v_V0z;
+    const real_t rear_vPx = x_Omega0y*rear_Pz + x_V0x - b3_Wz*rear_Py;
+    const real_t rear_vPy = -x_Omega0x*rear_Pz + x_V0y + b3_Wz*rear_Px;
+    const real_t rear_vPz = x_Omega0x*rear_Py - x_Omega0y*rear_Px + x_V0z;
     const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
@@ -2297,7 +2127,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
+    const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2319,7 +2149,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t t4 = pc_0*up0_y;
     const real_t t5 = pc_1*up0_x;
     const real_t b1_upz = t4 + t5;
-    const real_t b1_z = pc_3*up0_x + pc_5*up0_y;
+    const real_t b1_z = pc_4*up0_x + pc_5*up0_y;
     const real_t b2_z = b1_upx*pc_10 + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
@@ -2332,8 +2162,6 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* contact point velocities and heights */
@@ -2343,10 +2171,10 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_b1_upx = c1*(pc*up0_y + pc_2*up0_x);
     const real_t dpitch_b1_upy = s1*(t4 + t5);
     const real_t dpitch_b1_upz = t3;
-    const real_t dpitch_b1_z = pc_3*up0_y + pc_4*up0_x;
+    const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t t6 = -p_crF - front_k;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k + dpitch_b1_upz*t6;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k + dpitch_b1_upx*t6;
@@ -2378,7 +2206,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 602 before CSE, 336 after. */
+ * Operations: 418 before CSE, 160 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2391,30 +2219,23 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
     const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
     const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_TOROIDAL_X_V0X];
+    const real_t x_V0z = x[BICYCLE_TOROIDAL_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_TOROIDAL_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_TOROIDAL_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_TOROIDAL_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_TOROIDAL_X_R3DOT];
     const real_t p_crR = pw[BICYCLE_TOROIDAL_PW_P_CRR];
     const real_t p_crF = pw[BICYCLE_TOROIDAL_PW_P_CRF];
     const real_t b1_R002 = pw[BICYCLE_TOROIDAL_PW_B1_R002];
     const real_t b1_R012 = pw[BICYCLE_TOROIDAL_PW_B1_R012];
-    const real_t b1_J2_0 = pw[BICYCLE_TOROIDAL_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_TOROIDAL_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_TOROIDAL_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
     const real_t b1_O0x = pw[BICYCLE_TOROIDAL_PW_B1_O0X];
     const real_t b1_O0y = pw[BICYCLE_TOROIDAL_PW_B1_O0Y];
-    const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
     const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
     const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
-    const real_t pc_5 = pw[BICYCLE_TOROIDAL_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_TOROIDAL_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_TOROIDAL_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_TOROIDAL_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     /* singular states are reported as soon as they show, never returned as NaN */
@@ -2440,39 +2261,15 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t12 = c1*pc;
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
-    const real_t b1_R000 = t12;
-    const real_t t13 = pc_0*s1;
-    const real_t b1_R001 = t13;
-    const real_t t14 = c1*pc_1;
-    const real_t b1_R010 = t14;
-    const real_t t15 = pc_2*s1;
-    const real_t b1_R011 = t15;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b1_J0_0 = t12;
-    const real_t b1_J1_0 = t13;
-    const real_t b1_J0_1 = t14;
-    const real_t b1_J1_1 = t15;
-    const real_t b1_J0_3 = pc_5*s1;
-    const real_t b1_J3_3 = t12;
-    const real_t b1_J1_3 = c1*pc_5;
-    const real_t b1_J4_3 = t13;
-    const real_t b1_J0_4 = pc_6*s1;
-    const real_t b1_J3_4 = t14;
-    const real_t b1_J1_4 = c1*pc_6;
-    const real_t b1_J4_4 = t15;
-    const real_t b1_J0_5 = c1*pc_7;
-    const real_t b1_J1_5 = pc_8*s1;
-    const real_t b2_J0_3 = b1_J4_3*pc_9;
-    const real_t b2_J2_3 = b1_J1_3 + pc_11;
-    const real_t b2_J0_4 = b1_J4_4*pc_9;
-    const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t16 = pc*up0_x + pc_1*up0_y;
+    const real_t b1_R000 = c1*pc;
+    const real_t b1_R001 = pc_0*s1;
+    const real_t b1_R010 = c1*pc_1;
+    const real_t b1_R011 = pc_2*s1;
+    const real_t t12 = pc*up0_x + pc_1*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t16 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t16;
+    const real_t b1_upx = c1*t12 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t12;
     const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
     const real_t b2_O0x = b1_O0x + b1_R000*pc_10;
     const real_t b2_O0y = b1_O0y + b1_R010*pc_10;
@@ -2481,138 +2278,67 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
-    const real_t t17 = b1_upz*p_crF;
-    const real_t front_Px = -b1_upz*front_k - t17;
-    const real_t t18 = b1_upx*p_crF;
-    const real_t front_Py = -b1_upx*front_k - t18;
+    const real_t t13 = b1_upz*p_crF;
+    const real_t front_Px = -b1_upz*front_k - t13;
+    const real_t t14 = b1_upx*p_crF;
+    const real_t front_Py = -b1_upx*front_k - t14;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
-    const real_t t19 = p_crR*up0_x;
-    const real_t rear_Px = -rear_k*up0_x - t19;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t t20 = p_crR*up0_y;
-    const real_t rear_Py = -rear_k*up0_y - t20;
+    const real_t t15 = p_crR*up0_x;
+    const real_t rear_Px = -rear_k*up0_x - t15;
+    const real_t t16 = p_crR*up0_y;
+    const real_t rear_Py = -rear_k*up0_y - t16;
     const real_t rear_Pz = -p_crR*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
-    const real_t front_C2_6 = b2_J2_6 + front_Py;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
-    const real_t lu_inv1 = (1.0/rear_Px);
-    const real_t lu_L4_1 = -lu_inv1*rear_Py;
-    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
-    const real_t lu_inv2 = (1.0/front_Px);
-    const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
-    const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
-    const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
-    const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
-    const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
-    const real_t H2_z5 = H2_y5*lu_inv5;
-    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
-    const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
-    const real_t t21 = x_quat_x*t5;
-    const real_t t22 = 2*x_quat_y*x_quat_z;
-    const real_t t23 = t21 - t22;
+    const real_t t17 = x_quat_x*t5;
+    const real_t t18 = 2*x_quat_y*x_quat_z;
+    const real_t t19 = t17 - t18;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t23;
-    const real_t t24 = 2*t11;
-    const real_t t25 = -t24 - t3;
-    const real_t Rsae11 = t25;
+    const real_t Rsae01 = t19;
+    const real_t t20 = 2*t11;
+    const real_t t21 = -t20 - t3;
+    const real_t Rsae11 = t21;
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD3;
-    const real_t v_r2dot = vD4;
-    const real_t v_r3dot = vD5;
-    const real_t t26 = b2_O0z + c1*front_Pz + front_Py*s1;
-    const real_t t27 = -t23;
-    const real_t t28 = x_quat_y*t9 + t6;
-    const real_t t29 = b1_R000*front_Py + b1_R001*front_Pz + b1_R002*front_Px + b2_O0x;
-    const real_t t30 = b1_R010*front_Py + b1_R011*front_Pz + b1_R012*front_Px + b2_O0y;
-    const real_t t31 = -t1 - t24 + 1;
-    const real_t t32 = t21 + t22;
-    const real_t t33 = 2*x_quat_x*x_quat_z - t8;
-    const real_t t34 = b1_R001*t33 + b1_R011*t32 + c1*t25;
-    const real_t t35 = -b1_R001*t28 - b1_R011*t31 - c1*t27;
-    const real_t t36 = (1.0/BICYCLE_TOROIDAL_SQRT((t34*t34) + (t35*t35)));
-    const real_t t37 = (1.0/BICYCLE_TOROIDAL_SQRT((t23*t23) + (t25*t25)));
+    const real_t t22 = b2_O0z + c1*front_Pz + front_Py*s1;
+    const real_t t23 = -t19;
+    const real_t t24 = x_quat_y*t9 + t6;
+    const real_t t25 = b1_R000*front_Py + b1_R001*front_Pz + b1_R002*front_Px + b2_O0x;
+    const real_t t26 = b1_R010*front_Py + b1_R011*front_Pz + b1_R012*front_Px + b2_O0y;
+    const real_t t27 = -t1 - t20 + 1;
+    const real_t t28 = t17 + t18;
+    const real_t t29 = 2*x_quat_x*x_quat_z - t8;
+    const real_t t30 = b1_R001*t29 + b1_R011*t28 + c1*t21;
+    const real_t t31 = -b1_R001*t24 - b1_R011*t27 - c1*t23;
+    const real_t t32 = (1.0/BICYCLE_TOROIDAL_SQRT((t30*t30) + (t31*t31)));
+    const real_t t33 = (1.0/BICYCLE_TOROIDAL_SQRT((t19*t19) + (t21*t21)));
     const real_t out0_ = BICYCLE_TOROIDAL_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = BICYCLE_TOROIDAL_ATAN2(Rsae21, BICYCLE_TOROIDAL_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = BICYCLE_TOROIDAL_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = -x_r1;  /* steer */
-    const real_t out4_ = BICYCLE_TOROIDAL_ATAN2(-front_Py - t18, -front_Px - t17) + 3.141592653589793;  /* psi2 */
-    const real_t out5_ = BICYCLE_TOROIDAL_ATAN2(-rear_Py - t20, -rear_Px - t19) + 3.141592653589793;  /* psi3 */
+    const real_t out4_ = BICYCLE_TOROIDAL_ATAN2(-front_Py - t14, -front_Px - t13) + 3.141592653589793;  /* psi2 */
+    const real_t out5_ = BICYCLE_TOROIDAL_ATAN2(-rear_Py - t16, -rear_Px - t15) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
-    const real_t out8_ = x_pos_y + t26*t27 + t28*t29 + t30*t31;  /* front_x */
-    const real_t out9_ = x_pos_z + t25*t26 + t29*t33 + t30*t32;  /* front_y */
-    const real_t out10_ = t34*t36;  /* front_hx */
-    const real_t out11_ = t35*t36;  /* front_hy */
-    const real_t out12_ = x_pos_y + rear_Px*t28 + rear_Py*t31 + rear_Pz*t27;  /* rear_x */
-    const real_t out13_ = x_pos_z + rear_Px*t33 + rear_Py*t32 + rear_Pz*t25;  /* rear_y */
-    const real_t out14_ = t25*t37;  /* rear_hx */
-    const real_t out15_ = t23*t37;  /* rear_hy */
-    const real_t out16_ = v_V0x;  /* V0x */
+    const real_t out8_ = x_pos_y + t22*t23 + t24*t25 + t26*t27;  /* front_x */
+    const real_t out9_ = x_pos_z + t21*t22 + t25*t29 + t26*t28;  /* front_y */
+    const real_t out10_ = t30*t32;  /* front_hx */
+    const real_t out11_ = t31*t32;  /* front_hy */
+    const real_t out12_ = x_pos_y + rear_Px*t24 + rear_Py*t27 + rear_Pz*t23;  /* rear_x */
+    const real_t out13_ = x_pos_z + rear_Px*t29 + rear_Py*t28 + rear_Pz*t21;  /* rear_y */
+    const real_t out14_ = t21*t33;  /* rear_hx */
+    const real_t out15_ = t19*t33;  /* rear_hy */
+    const real_t out16_ = x_V0x;  /* V0x */
     const real_t out17_ = x_V0y;  /* V0y */
-    const real_t out18_ = v_V0z;  /* V0z */
-    const real_t out19_ = v_Omega0x;  /* Omega0x */
+    const real_t out18_ = x_V0z;  /* V0z */
+    const real_t out19_ = x_Omega0x;  /* Omega0x */
     const real_t out20_ = x_Omega0y;  /* Omega0y */
-    const real_t out21_ = v_Omega0z;  /* Omega0z */
+    const real_t out21_ = x_Omega0z;  /* Omega0z */
     const real_t out22_ = x_r1dot;  /* r1dot */
-    const real_t out23_ = v_r2dot;  /* r2dot */
-    const real_t out24_ = v_r3dot;  /* r3dot */
+    const real_t out23_ = x_r2dot;  /* r2dot */
+    const real_t out24_ = x_r3dot;  /* r3dot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -2645,6 +2371,1204 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     y[BICYCLE_TOROIDAL_Y_R1DOT] = out22_;
     y[BICYCLE_TOROIDAL_Y_R2DOT] = out23_;
     y[BICYCLE_TOROIDAL_Y_R3DOT] = out24_;
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 289 before CSE, 275 after. */
+static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t vD[BICYCLE_TOROIDAL_ND])
+{
+    const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_TOROIDAL_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_TOROIDAL_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_TOROIDAL_X_QUAT_Z];
+    const real_t x_r1 = x[BICYCLE_TOROIDAL_X_R1];
+    const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
+    const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
+    const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t p_crR = pw[BICYCLE_TOROIDAL_PW_P_CRR];
+    const real_t p_crF = pw[BICYCLE_TOROIDAL_PW_P_CRF];
+    const real_t b1_J2_0 = pw[BICYCLE_TOROIDAL_PW_B1_J2_0];
+    const real_t b1_J2_1 = pw[BICYCLE_TOROIDAL_PW_B1_J2_1];
+    const real_t b1_J5_3 = pw[BICYCLE_TOROIDAL_PW_B1_J5_3];
+    const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
+    const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
+    const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
+    const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
+    const real_t pc_5 = pw[BICYCLE_TOROIDAL_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_TOROIDAL_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_TOROIDAL_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
+    const real_t pc_11 = pw[BICYCLE_TOROIDAL_PW_PC_11];
+    const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
+    const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
+    const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
+    const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
+    const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
+    const real_t t3 = c1*pc;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t3;
+    const real_t t4 = pc_0*s1;
+    const real_t b1_J1_0 = t4;
+    const real_t t5 = c1*pc_1;
+    const real_t b1_J0_1 = t5;
+    const real_t t6 = pc_2*s1;
+    const real_t b1_J1_1 = t6;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J3_3 = t3;
+    const real_t b1_J1_3 = c1*pc_5;
+    const real_t b1_J4_3 = t4;
+    const real_t b1_J0_4 = pc_6*s1;
+    const real_t b1_J3_4 = t5;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b1_J4_4 = t6;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J1_5 = pc_8*s1;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t t7 = pc*up0_x + pc_1*up0_y;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*t7 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t7;
+    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
+    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_inv1 = (1.0/rear_Px);
+    const real_t t8 = (rear_Px*rear_Px);
+    const real_t lu_row1 = (rear_Pz*rear_Pz) + 2*t8 + 1;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_L4_1 = -lu_inv1*rear_Py;
+    const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
+    const real_t lu_inv2 = (1.0/front_Px);
+    const real_t t9 = (front_Px*front_Px);
+    const real_t lu_row2 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Pz*front_Pz) + (s1*s1) + t9;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + t9 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_L3_2 = -front_Py*lu_inv2;
+    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_66;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_L5_3 = front_C2_5*lu_inv3;
+    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
+    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
+    const real_t lu_row5 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (c1*c1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6);
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
+    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
+    const real_t H0_z5 = H0_y5*lu_inv5;
+    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
+    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
+    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H0_z0 = -H0_z5*rear_Py;
+    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
+    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
+    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
+    const real_t H1_z5 = H1_y5*lu_inv5;
+    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
+    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
+    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
+    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H2_y3 = -front_Pz*lu_L3_2;
+    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
+    const real_t H2_z5 = H2_y5*lu_inv5;
+    const real_t H2_z4 = -H2_z5*lu_a4_5_1;
+    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
+    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
+    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
+    const real_t H2_z0 = -H2_z5*rear_Py;
+    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
+    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
+    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
+    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
+    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    const real_t out3_ = vD3;
+    const real_t out4_ = vD4;
+    const real_t out5_ = vD5;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    vD[3] = out3_;
+    vD[4] = out4_;
+    vD[5] = out5_;
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 117 before CSE, 103 after. */
+static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL])
+{
+    const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_TOROIDAL_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_TOROIDAL_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_TOROIDAL_X_QUAT_Z];
+    const real_t x_r1 = x[BICYCLE_TOROIDAL_X_R1];
+    const real_t p_crR = pw[BICYCLE_TOROIDAL_PW_P_CRR];
+    const real_t p_crF = pw[BICYCLE_TOROIDAL_PW_P_CRF];
+    const real_t b1_J2_0 = pw[BICYCLE_TOROIDAL_PW_B1_J2_0];
+    const real_t b1_J2_1 = pw[BICYCLE_TOROIDAL_PW_B1_J2_1];
+    const real_t b1_J5_3 = pw[BICYCLE_TOROIDAL_PW_B1_J5_3];
+    const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
+    const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
+    const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
+    const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
+    const real_t pc_5 = pw[BICYCLE_TOROIDAL_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_TOROIDAL_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_TOROIDAL_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
+    const real_t pc_11 = pw[BICYCLE_TOROIDAL_PW_PC_11];
+    const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
+    const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
+    const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = (x_quat_z*x_quat_z);
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = -2*t0 - 2*t1 + 1;
+    const real_t t2 = 2*x_quat_w;
+    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
+    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
+    const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
+    const real_t t3 = c1*pc;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t3;
+    const real_t t4 = pc_0*s1;
+    const real_t b1_J1_0 = t4;
+    const real_t t5 = c1*pc_1;
+    const real_t b1_J0_1 = t5;
+    const real_t t6 = pc_2*s1;
+    const real_t b1_J1_1 = t6;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J3_3 = t3;
+    const real_t b1_J1_3 = c1*pc_5;
+    const real_t b1_J4_3 = t4;
+    const real_t b1_J0_4 = pc_6*s1;
+    const real_t b1_J3_4 = t5;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b1_J4_4 = t6;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J1_5 = pc_8*s1;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t t7 = pc*up0_x + pc_1*up0_y;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*t7 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t7;
+    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
+    const real_t t8 = -rear_Py;
+    const real_t out0_ = b1_J2_0;
+    const real_t out1_ = b1_J2_1;
+    const real_t out2_ = 0;
+    const real_t out3_ = front_C0_3;
+    const real_t out4_ = front_C0_4;
+    const real_t out5_ = front_C0_5;
+    const real_t out6_ = 0;
+    const real_t out7_ = -front_Py;
+    const real_t out8_ = 0;
+    const real_t out9_ = b1_J0_0;
+    const real_t out10_ = b1_J0_1;
+    const real_t out11_ = s1;
+    const real_t out12_ = front_C1_3;
+    const real_t out13_ = front_C1_4;
+    const real_t out14_ = front_C1_5;
+    const real_t out15_ = -front_Pz;
+    const real_t out16_ = front_Px;
+    const real_t out17_ = 0;
+    const real_t out18_ = b1_J1_0;
+    const real_t out19_ = b1_J1_1;
+    const real_t out20_ = c1;
+    const real_t out21_ = front_C2_3;
+    const real_t out22_ = front_C2_4;
+    const real_t out23_ = front_C2_5;
+    const real_t out24_ = front_C2_6;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 1;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = rear_Pz;
+    const real_t out32_ = t8;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = t8;
+    const real_t out36_ = 0;
+    const real_t out37_ = 1;
+    const real_t out38_ = 0;
+    const real_t out39_ = -rear_Pz;
+    const real_t out40_ = 0;
+    const real_t out41_ = rear_Px;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = rear_Px;
+    const real_t out45_ = 0;
+    const real_t out46_ = 0;
+    const real_t out47_ = 1;
+    const real_t out48_ = rear_Py;
+    const real_t out49_ = -rear_Px;
+    const real_t out50_ = 0;
+    const real_t out51_ = 0;
+    const real_t out52_ = 0;
+    const real_t out53_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_)));
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    C[18] = out18_;
+    C[19] = out19_;
+    C[20] = out20_;
+    C[21] = out21_;
+    C[22] = out22_;
+    C[23] = out23_;
+    C[24] = out24_;
+    C[25] = out25_;
+    C[26] = out26_;
+    C[27] = out27_;
+    C[28] = out28_;
+    C[29] = out29_;
+    C[30] = out30_;
+    C[31] = out31_;
+    C[32] = out32_;
+    C[33] = out33_;
+    C[34] = out34_;
+    C[35] = out35_;
+    C[36] = out36_;
+    C[37] = out37_;
+    C[38] = out38_;
+    C[39] = out39_;
+    C[40] = out40_;
+    C[41] = out41_;
+    C[42] = out42_;
+    C[43] = out43_;
+    C[44] = out44_;
+    C[45] = out45_;
+    C[46] = out46_;
+    C[47] = out47_;
+    C[48] = out48_;
+    C[49] = out49_;
+    C[50] = out50_;
+    C[51] = out51_;
+    C[52] = out52_;
+    C[53] = out53_;
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 780 before CSE, 527 after. */
+static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t M[BICYCLE_TOROIDAL_NVEL * BICYCLE_TOROIDAL_NVEL], real_t g[BICYCLE_TOROIDAL_NVEL], real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], real_t cdv[BICYCLE_TOROIDAL_ND], real_t rates[BICYCLE_TOROIDAL_NQ])
+{
+    const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_TOROIDAL_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_TOROIDAL_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_TOROIDAL_X_QUAT_Z];
+    const real_t x_r1 = x[BICYCLE_TOROIDAL_X_R1];
+    const real_t x_V0y = x[BICYCLE_TOROIDAL_X_V0Y];
+    const real_t x_Omega0y = x[BICYCLE_TOROIDAL_X_OMEGA0Y];
+    const real_t x_r1dot = x[BICYCLE_TOROIDAL_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_TOROIDAL_X_V0X];
+    const real_t x_V0z = x[BICYCLE_TOROIDAL_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_TOROIDAL_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_TOROIDAL_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_TOROIDAL_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_TOROIDAL_X_R3DOT];
+    const real_t u_tau_r1 = u[BICYCLE_TOROIDAL_U_TAU_R1];
+    const real_t u_tau_r2 = u[BICYCLE_TOROIDAL_U_TAU_R2];
+    const real_t u_tau_r3 = u[BICYCLE_TOROIDAL_U_TAU_R3];
+    const real_t p_g = pw[BICYCLE_TOROIDAL_PW_P_G];
+    const real_t p_IRyy = pw[BICYCLE_TOROIDAL_PW_P_IRYY];
+    const real_t p_IFyy = pw[BICYCLE_TOROIDAL_PW_P_IFYY];
+    const real_t p_crR = pw[BICYCLE_TOROIDAL_PW_P_CRR];
+    const real_t p_crF = pw[BICYCLE_TOROIDAL_PW_P_CRF];
+    const real_t b0_hx = pw[BICYCLE_TOROIDAL_PW_B0_HX];
+    const real_t b0_hy = pw[BICYCLE_TOROIDAL_PW_B0_HY];
+    const real_t b1_J2_0 = pw[BICYCLE_TOROIDAL_PW_B1_J2_0];
+    const real_t b1_J2_1 = pw[BICYCLE_TOROIDAL_PW_B1_J2_1];
+    const real_t b1_J5_3 = pw[BICYCLE_TOROIDAL_PW_B1_J5_3];
+    const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
+    const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
+    const real_t b1_hz = pw[BICYCLE_TOROIDAL_PW_B1_HZ];
+    const real_t b1_I02 = pw[BICYCLE_TOROIDAL_PW_B1_I02];
+    const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
+    const real_t b1_2_hx = pw[BICYCLE_TOROIDAL_PW_B1_2_HX];
+    const real_t c1_2_hx = pw[BICYCLE_TOROIDAL_PW_C1_2_HX];
+    const real_t c1_2_I00 = pw[BICYCLE_TOROIDAL_PW_C1_2_I00];
+    const real_t c1_2_I11 = pw[BICYCLE_TOROIDAL_PW_C1_2_I11];
+    const real_t c1_2_I22 = pw[BICYCLE_TOROIDAL_PW_C1_2_I22];
+    const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
+    const real_t pc_3 = pw[BICYCLE_TOROIDAL_PW_PC_3];
+    const real_t pc_4 = pw[BICYCLE_TOROIDAL_PW_PC_4];
+    const real_t pc_5 = pw[BICYCLE_TOROIDAL_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_TOROIDAL_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_TOROIDAL_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
+    const real_t pc_11 = pw[BICYCLE_TOROIDAL_PW_PC_11];
+    const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
+    const real_t pc_13 = pw[BICYCLE_TOROIDAL_PW_PC_13];
+    const real_t pc_14 = pw[BICYCLE_TOROIDAL_PW_PC_14];
+    const real_t pc_15 = pw[BICYCLE_TOROIDAL_PW_PC_15];
+    const real_t pc_16 = pw[BICYCLE_TOROIDAL_PW_PC_16];
+    const real_t pc_17 = pw[BICYCLE_TOROIDAL_PW_PC_17];
+    const real_t pc_18 = pw[BICYCLE_TOROIDAL_PW_PC_18];
+    const real_t pc_19 = pw[BICYCLE_TOROIDAL_PW_PC_19];
+    const real_t pc_20 = pw[BICYCLE_TOROIDAL_PW_PC_20];
+    const real_t pc_21 = pw[BICYCLE_TOROIDAL_PW_PC_21];
+    const real_t pc_22 = pw[BICYCLE_TOROIDAL_PW_PC_22];
+    const real_t pc_23 = pw[BICYCLE_TOROIDAL_PW_PC_23];
+    const real_t pc_24 = pw[BICYCLE_TOROIDAL_PW_PC_24];
+    const real_t pc_25 = pw[BICYCLE_TOROIDAL_PW_PC_25];
+    const real_t pc_26 = pw[BICYCLE_TOROIDAL_PW_PC_26];
+    const real_t pc_27 = pw[BICYCLE_TOROIDAL_PW_PC_27];
+    const real_t pc_28 = pw[BICYCLE_TOROIDAL_PW_PC_28];
+    const real_t pc_29 = pw[BICYCLE_TOROIDAL_PW_PC_29];
+    const real_t pc_30 = pw[BICYCLE_TOROIDAL_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_TOROIDAL_PW_PC_31];
+    const real_t pc_32 = pw[BICYCLE_TOROIDAL_PW_PC_32];
+    const real_t pc_33 = pw[BICYCLE_TOROIDAL_PW_PC_33];
+    const real_t pc_34 = pw[BICYCLE_TOROIDAL_PW_PC_34];
+    const real_t pc_35 = pw[BICYCLE_TOROIDAL_PW_PC_35];
+    const real_t pc_36 = pw[BICYCLE_TOROIDAL_PW_PC_36];
+    const real_t pc_37 = pw[BICYCLE_TOROIDAL_PW_PC_37];
+    const real_t pc_38 = pw[BICYCLE_TOROIDAL_PW_PC_38];
+    const real_t pc_39 = pw[BICYCLE_TOROIDAL_PW_PC_39];
+    const real_t pc_40 = pw[BICYCLE_TOROIDAL_PW_PC_40];
+    const real_t pc_41 = pw[BICYCLE_TOROIDAL_PW_PC_41];
+    const real_t pc_42 = pw[BICYCLE_TOROIDAL_PW_PC_42];
+    const real_t pc_43 = pw[BICYCLE_TOROIDAL_PW_PC_43];
+    const real_t pc_44 = pw[BICYCLE_TOROIDAL_PW_PC_44];
+    const real_t pc_45 = pw[BICYCLE_TOROIDAL_PW_PC_45];
+    const real_t pc_46 = pw[BICYCLE_TOROIDAL_PW_PC_46];
+    const real_t pc_47 = pw[BICYCLE_TOROIDAL_PW_PC_47];
+    const real_t pc_48 = pw[BICYCLE_TOROIDAL_PW_PC_48];
+    const real_t pc_49 = pw[BICYCLE_TOROIDAL_PW_PC_49];
+    const real_t pc_50 = pw[BICYCLE_TOROIDAL_PW_PC_50];
+    const real_t pc_51 = pw[BICYCLE_TOROIDAL_PW_PC_51];
+    const real_t pc_52 = pw[BICYCLE_TOROIDAL_PW_PC_52];
+    const real_t pc_53 = pw[BICYCLE_TOROIDAL_PW_PC_53];
+    const real_t pc_54 = pw[BICYCLE_TOROIDAL_PW_PC_54];
+    const real_t pc_55 = pw[BICYCLE_TOROIDAL_PW_PC_55];
+    const real_t pc_56 = pw[BICYCLE_TOROIDAL_PW_PC_56];
+    const real_t pc_57 = pw[BICYCLE_TOROIDAL_PW_PC_57];
+    const real_t pc_58 = pw[BICYCLE_TOROIDAL_PW_PC_58];
+    const real_t pc_59 = pw[BICYCLE_TOROIDAL_PW_PC_59];
+    const real_t pc_60 = pw[BICYCLE_TOROIDAL_PW_PC_60];
+    const real_t pc_61 = pw[BICYCLE_TOROIDAL_PW_PC_61];
+    const real_t pc_62 = pw[BICYCLE_TOROIDAL_PW_PC_62];
+    const real_t pc_63 = pw[BICYCLE_TOROIDAL_PW_PC_63];
+    const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
+    const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
+    const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
+    const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
+    const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
+    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = (x_quat_y*x_quat_y);
+    const real_t t1 = 2*t0;
+    const real_t t2 = (x_quat_z*x_quat_z);
+    const real_t t3 = 2*t2 - 1;
+    const real_t t4 = -t1 - t3;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t4;
+    const real_t t5 = 2*x_quat_w;
+    const real_t t6 = x_quat_z*t5;
+    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t up0_y = t7;
+    const real_t t8 = x_quat_y*t5;
+    const real_t t9 = 2*x_quat_x;
+    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_x*x_quat_x);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
+    const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
+    const real_t t17 = c1*pc;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b1_J0_0 = t17;
+    const real_t t18 = pc_0*s1;
+    const real_t b1_J1_0 = t18;
+    const real_t t19 = c1*pc_1;
+    const real_t b1_J0_1 = t19;
+    const real_t t20 = pc_2*s1;
+    const real_t b1_J1_1 = t20;
+    const real_t b1_J0_3 = pc_5*s1;
+    const real_t b1_J3_3 = t17;
+    const real_t b1_J1_3 = c1*pc_5;
+    const real_t b1_J4_3 = t18;
+    const real_t b1_J0_4 = pc_6*s1;
+    const real_t b1_J3_4 = t19;
+    const real_t b1_J1_4 = c1*pc_6;
+    const real_t b1_J4_4 = t20;
+    const real_t b1_J0_5 = c1*pc_7;
+    const real_t b1_J1_5 = pc_8*s1;
+    const real_t b2_J0_3 = b1_J4_3*pc_9;
+    const real_t b2_J2_3 = b1_J1_3 + pc_11;
+    const real_t b2_J0_4 = b1_J4_4*pc_9;
+    const real_t b2_J2_4 = b1_J1_4 + pc_12;
+    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
+    const real_t t21 = pc*up0_x + pc_1*up0_y;
+    /* vertical, height and origin of each frame */
+    const real_t b1_upx = c1*t21 + s1*up0_z;
+    const real_t b1_upy = c1*up0_z - s1*t21;
+    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t t40 = c1*pc_38 + pc_40;
+    const real_t t41 = c1*pc_41;
+    const real_t t42 = pc_43 + t41;
+    const real_t t43 = c1*pc_46;
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_1_hx = pc_47 + t43;
+    const real_t t44 = c1*pc_48;
+    const real_t c0_1_hy = pc_49 + t44;
+    const real_t c0_1_hz = c1_2_hx*s1;
+    const real_t t45 = c1*pc_37 + pc_50;
+    const real_t t46 = (c1*c1);
+    const real_t t47 = (s1*s1);
+    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
+    const real_t t49 = pc*t48 + t41;
+    const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
+    const real_t t50 = pc_53 + t43;
+    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t50 + pc_4*t45 + pc_54;
+    const real_t t51 = c1*s1;
+    const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
+    const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
+    const real_t c0_1_I11 = pc_0*t42 + pc_1*(c1*pc_55 + pc_1*t48) + pc_56*t50 + pc_57;
+    const real_t c0_1_I12 = pc_1*t52 + s1*(pc_55 + pc_58);
+    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t44) + pc_63;
+    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+    const real_t w2_0wx = pc_33*s1;
+    const real_t w2_0wy = pc_34*s1;
+    const real_t w2_0wz = p_IFyy*c1;
+    const real_t w1_0vx = pc_36*s1;
+    const real_t w1_0vy = pc_37*s1;
+    const real_t w1_0vz = c1*c1_2_hx;
+    const real_t w1_0wx = c1*pc_39 + t40;
+    const real_t w1_0wy = c1*pc_42 + t42;
+    const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_Px = b1_upz*(-p_crF - front_k);
+    const real_t front_Py = b1_upx*(-p_crF - front_k);
+    const real_t front_Pz = -b1_upy*p_crF;
+    const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    const real_t rear_Py = up0_y*(-p_crR - rear_k);
+    const real_t rear_Pz = -p_crR*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
+    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
+    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
+    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
+    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
+    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C2_6 = b2_J2_6 + front_Py;
+    const real_t t12 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
+    const real_t t13 = x_Omega0z*pc_3 + x_V0x;
+    const real_t t14 = x_Omega0z*pc_4 + x_V0y;
+    const real_t t15 = pc*t13 + pc_1*t14;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b1_Vpx = c1*t15 + s1*t12;
+    const real_t b1_Vpy = c1*t12 - s1*t15;
+    const real_t b1_Vpz = pc_0*t14 + pc_1*t13;
+    const real_t t16 = x_Omega0x*pc + x_Omega0y*pc_1;
+    const real_t b1_Wpx = x_Omega0z*s1 + c1*t16;
+    const real_t b1_Wpy = x_Omega0z*c1 - s1*t16;
+    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
+    const real_t b1_Wz = b1_Wpz + x_r1dot;
+    const real_t b2_Wz = b1_Wpy + x_r2dot;
+    const real_t b3_Wz = x_Omega0z + x_r3dot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b1_kvx = b1_Vpy*x_r1dot;
+    const real_t b1_kvy = -b1_Vpx*x_r1dot;
+    const real_t b1_kwx = b1_Wpy*x_r1dot;
+    const real_t b1_kwy = -b1_Wpx*x_r1dot;
+    const real_t b2_kvx = b1_kwy*pc_9;
+    const real_t t22 = x_Omega0z*pc_15 + x_V0y;
+    const real_t t23 = x_Omega0x*pc_13 + x_Omega0y*pc_14 + x_V0z;
+    const real_t t24 = x_Omega0y*t23 - x_Omega0z*t22;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc_16*t24;
+    const real_t t25 = x_Omega0z*pc_17 + x_V0x;
+    const real_t t26 = -x_Omega0x*t23 + x_Omega0z*t25;
+    const real_t b0_fvy = pc_16*t26;
+    const real_t t27 = x_Omega0x*t22 - x_Omega0y*t25;
+    const real_t b0_fvz = pc_16*t27;
+    const real_t t28 = x_Omega0x*pc_18 + x_Omega0y*pc_19;
+    const real_t b0_fwx = x_Omega0z*(x_Omega0y*pc_20 - t28) + b0_hy*t27;
+    const real_t t29 = x_Omega0x*pc_21 + x_Omega0y*pc_18;
+    const real_t b0_fwy = x_Omega0z*(x_Omega0x*pc_22 + t29) - b0_hx*t27;
+    const real_t b0_fwz = x_Omega0x*t28 - x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24;
+    const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
+    const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
+    const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
+    const real_t b1_fvx = pc_27*t32;
+    const real_t t33 = b1_Vpx + b1_Wpy*pc_26;
+    const real_t t34 = -b1_Wpx*t30 + b1_Wz*t33 + b1_kvy + b1_kwx*pc_25;
+    const real_t b1_fvy = pc_27*t34;
+    const real_t t35 = b1_Wpx*t31 - b1_Wpy*t33 + b1_kwy*pc_23;
+    const real_t b1_fvz = pc_27*t35;
+    const real_t t36 = b1_Wpx*pc_28 + b1_Wz*pc_29;
+    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t36) - b1_hz*t34 + b1_kwx*pc_30;
+    const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
+    const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
+    const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
+    const real_t t38 = p_IFyy*x_r2dot;
+    const real_t b2_fwx = b1_Wpx*t38;
+    const real_t b2_fwy = -b1_Wz*t38;
+    const real_t t39 = p_IRyy*x_r3dot;
+    const real_t b3_fwx = x_Omega0y*t39;
+    const real_t b3_fwy = -x_Omega0x*t39;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t c0_3_fwx = b0_fwx + b3_fwx;
+    const real_t c0_3_fwy = b0_fwy + b3_fwy;
+    const real_t Q2 = p_IFyy*b1_kwy;
+    const real_t c1_2_fwx = b1_fwx + b2_fwy;
+    const real_t c1_2_fwz = b1_fwz + b2_fwx;
+    const real_t Q1 = b1_upy*pc_35 + c1_2_fwz;
+    const real_t t53 = b1_fvx*c1 - b1_fvy*s1;
+    const real_t t54 = b1_fvz*pc_1 + pc*t53;
+    const real_t c0_1_fvx = b0_fvx + t54;
+    const real_t t55 = b1_fvz*pc_0 + pc_1*t53;
+    const real_t c0_1_fvy = b0_fvy + t55;
+    const real_t t56 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t c0_1_fvz = b0_fvz + t56;
+    const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
+    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
+    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
+    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t60 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
+    const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
+    const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
+    const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
+    const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
+    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_68/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t63 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
+    const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
+    const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
+    const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
+    const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
+    /* M H and F - tau */
+    const real_t g0 = c0_1_fvx + pc_70*up0_x;
+    const real_t g1 = c0_1_fvy + pc_70*up0_y;
+    const real_t g2 = c0_1_fvz + pc_70*up0_z;
+    const real_t t64 = p_g*up0_z;
+    const real_t t65 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t64 + t65*up0_x;
+    const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g6 = Q1 - u_tau_r1;
+    const real_t g7 = Q2 - u_tau_r2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t66 = -c0_1_hy;
+    const real_t t67 = -c0_1_hz;
+    const real_t t68 = -c0_1_hx;
+    const real_t t69 = -rear_Py;
+    const real_t t70 = x_quat_x*t5;
+    const real_t t71 = 2*t11;
+    const real_t out0_ = pc_69;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = c0_1_hz;
+    const real_t out5_ = t66;
+    const real_t out6_ = w1_0vx;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = pc_69;
+    const real_t out11_ = 0;
+    const real_t out12_ = t67;
+    const real_t out13_ = 0;
+    const real_t out14_ = c0_1_hx;
+    const real_t out15_ = w1_0vy;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = pc_69;
+    const real_t out21_ = c0_1_hy;
+    const real_t out22_ = t68;
+    const real_t out23_ = 0;
+    const real_t out24_ = w1_0vz;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = t67;
+    const real_t out29_ = c0_1_hy;
+    const real_t out30_ = c0_1_I00;
+    const real_t out31_ = c0_1_I01;
+    const real_t out32_ = c0_1_I02;
+    const real_t out33_ = w1_0wx;
+    const real_t out34_ = w2_0wx;
+    const real_t out35_ = 0;
+    const real_t out36_ = c0_1_hz;
+    const real_t out37_ = 0;
+    const real_t out38_ = t68;
+    const real_t out39_ = c0_1_I01;
+    const real_t out40_ = c0_1_I11;
+    const real_t out41_ = c0_1_I12;
+    const real_t out42_ = w1_0wy;
+    const real_t out43_ = w2_0wy;
+    const real_t out44_ = 0;
+    const real_t out45_ = t66;
+    const real_t out46_ = c0_1_hx;
+    const real_t out47_ = 0;
+    const real_t out48_ = c0_1_I02;
+    const real_t out49_ = c0_1_I12;
+    const real_t out50_ = c0_1_I22;
+    const real_t out51_ = w1_0wz;
+    const real_t out52_ = w2_0wz;
+    const real_t out53_ = p_IRyy;
+    const real_t out54_ = w1_0vx;
+    const real_t out55_ = w1_0vy;
+    const real_t out56_ = w1_0vz;
+    const real_t out57_ = w1_0wx;
+    const real_t out58_ = w1_0wy;
+    const real_t out59_ = w1_0wz;
+    const real_t out60_ = c1_2_I22;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = 0;
+    const real_t out64_ = 0;
+    const real_t out65_ = 0;
+    const real_t out66_ = w2_0wx;
+    const real_t out67_ = w2_0wy;
+    const real_t out68_ = w2_0wz;
+    const real_t out69_ = 0;
+    const real_t out70_ = p_IFyy;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = 0;
+    const real_t out76_ = 0;
+    const real_t out77_ = p_IRyy;
+    const real_t out78_ = 0;
+    const real_t out79_ = 0;
+    const real_t out80_ = p_IRyy;
+    const real_t out81_ = g0;
+    const real_t out82_ = g1;
+    const real_t out83_ = g2;
+    const real_t out84_ = g3;
+    const real_t out85_ = g4;
+    const real_t out86_ = g5;
+    const real_t out87_ = g6;
+    const real_t out88_ = g7;
+    const real_t out89_ = -u_tau_r3;
+    const real_t out90_ = b1_J2_0;
+    const real_t out91_ = b1_J2_1;
+    const real_t out92_ = 0;
+    const real_t out93_ = front_C0_3;
+    const real_t out94_ = front_C0_4;
+    const real_t out95_ = front_C0_5;
+    const real_t out96_ = 0;
+    const real_t out97_ = -front_Py;
+    const real_t out98_ = 0;
+    const real_t out99_ = b1_J0_0;
+    const real_t out100_ = b1_J0_1;
+    const real_t out101_ = s1;
+    const real_t out102_ = front_C1_3;
+    const real_t out103_ = front_C1_4;
+    const real_t out104_ = front_C1_5;
+    const real_t out105_ = -front_Pz;
+    const real_t out106_ = front_Px;
+    const real_t out107_ = 0;
+    const real_t out108_ = b1_J1_0;
+    const real_t out109_ = b1_J1_1;
+    const real_t out110_ = c1;
+    const real_t out111_ = front_C2_3;
+    const real_t out112_ = front_C2_4;
+    const real_t out113_ = front_C2_5;
+    const real_t out114_ = front_C2_6;
+    const real_t out115_ = 0;
+    const real_t out116_ = 0;
+    const real_t out117_ = 1;
+    const real_t out118_ = 0;
+    const real_t out119_ = 0;
+    const real_t out120_ = 0;
+    const real_t out121_ = rear_Pz;
+    const real_t out122_ = t69;
+    const real_t out123_ = 0;
+    const real_t out124_ = 0;
+    const real_t out125_ = t69;
+    const real_t out126_ = 0;
+    const real_t out127_ = 1;
+    const real_t out128_ = 0;
+    const real_t out129_ = -rear_Pz;
+    const real_t out130_ = 0;
+    const real_t out131_ = rear_Px;
+    const real_t out132_ = 0;
+    const real_t out133_ = 0;
+    const real_t out134_ = rear_Px;
+    const real_t out135_ = 0;
+    const real_t out136_ = 0;
+    const real_t out137_ = 1;
+    const real_t out138_ = rear_Py;
+    const real_t out139_ = -rear_Px;
+    const real_t out140_ = 0;
+    const real_t out141_ = 0;
+    const real_t out142_ = 0;
+    const real_t out143_ = 0;
+    const real_t out144_ = dt_front_vPx;
+    const real_t out145_ = dt_front_vPy;
+    const real_t out146_ = dt_front_vPz;
+    const real_t out147_ = dt_rear_vPx;
+    const real_t out148_ = dt_rear_vPy;
+    const real_t out149_ = dt_rear_vPz;
+    const real_t out150_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
+    const real_t out151_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
+    const real_t out152_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
+    const real_t out153_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
+    const real_t out154_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;
+    const real_t out155_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t71) + x_V0z*(2*x_quat_y*x_quat_z - t70);
+    const real_t out156_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t70) + x_V0z*(-t1 - t71 + 1);
+    const real_t out157_ = x_r1dot;
+    const real_t out158_ = x_r2dot;
+    const real_t out159_ = x_r3dot;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
+            (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_ + (out138_ + out139_) +
+            (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
+            (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
+            (out156_ + out157_ + (out158_ + out159_)))));
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    M[36] = out36_;
+    M[37] = out37_;
+    M[38] = out38_;
+    M[39] = out39_;
+    M[40] = out40_;
+    M[41] = out41_;
+    M[42] = out42_;
+    M[43] = out43_;
+    M[44] = out44_;
+    M[45] = out45_;
+    M[46] = out46_;
+    M[47] = out47_;
+    M[48] = out48_;
+    M[49] = out49_;
+    M[50] = out50_;
+    M[51] = out51_;
+    M[52] = out52_;
+    M[53] = out53_;
+    M[54] = out54_;
+    M[55] = out55_;
+    M[56] = out56_;
+    M[57] = out57_;
+    M[58] = out58_;
+    M[59] = out59_;
+    M[60] = out60_;
+    M[61] = out61_;
+    M[62] = out62_;
+    M[63] = out63_;
+    M[64] = out64_;
+    M[65] = out65_;
+    M[66] = out66_;
+    M[67] = out67_;
+    M[68] = out68_;
+    M[69] = out69_;
+    M[70] = out70_;
+    M[71] = out71_;
+    M[72] = out72_;
+    M[73] = out73_;
+    M[74] = out74_;
+    M[75] = out75_;
+    M[76] = out76_;
+    M[77] = out77_;
+    M[78] = out78_;
+    M[79] = out79_;
+    M[80] = out80_;
+    g[0] = out81_;
+    g[1] = out82_;
+    g[2] = out83_;
+    g[3] = out84_;
+    g[4] = out85_;
+    g[5] = out86_;
+    g[6] = out87_;
+    g[7] = out88_;
+    g[8] = out89_;
+    C[0] = out90_;
+    C[1] = out91_;
+    C[2] = out92_;
+    C[3] = out93_;
+    C[4] = out94_;
+    C[5] = out95_;
+    C[6] = out96_;
+    C[7] = out97_;
+    C[8] = out98_;
+    C[9] = out99_;
+    C[10] = out100_;
+    C[11] = out101_;
+    C[12] = out102_;
+    C[13] = out103_;
+    C[14] = out104_;
+    C[15] = out105_;
+    C[16] = out106_;
+    C[17] = out107_;
+    C[18] = out108_;
+    C[19] = out109_;
+    C[20] = out110_;
+    C[21] = out111_;
+    C[22] = out112_;
+    C[23] = out113_;
+    C[24] = out114_;
+    C[25] = out115_;
+    C[26] = out116_;
+    C[27] = out117_;
+    C[28] = out118_;
+    C[29] = out119_;
+    C[30] = out120_;
+    C[31] = out121_;
+    C[32] = out122_;
+    C[33] = out123_;
+    C[34] = out124_;
+    C[35] = out125_;
+    C[36] = out126_;
+    C[37] = out127_;
+    C[38] = out128_;
+    C[39] = out129_;
+    C[40] = out130_;
+    C[41] = out131_;
+    C[42] = out132_;
+    C[43] = out133_;
+    C[44] = out134_;
+    C[45] = out135_;
+    C[46] = out136_;
+    C[47] = out137_;
+    C[48] = out138_;
+    C[49] = out139_;
+    C[50] = out140_;
+    C[51] = out141_;
+    C[52] = out142_;
+    C[53] = out143_;
+    cdv[0] = out144_;
+    cdv[1] = out145_;
+    cdv[2] = out146_;
+    cdv[3] = out147_;
+    cdv[4] = out148_;
+    cdv[5] = out149_;
+    rates[0] = out150_;
+    rates[1] = out151_;
+    rates[2] = out152_;
+    rates[3] = out153_;
+    rates[4] = out154_;
+    rates[5] = out155_;
+    rates[6] = out156_;
+    rates[7] = out157_;
+    rates[8] = out158_;
+    rates[9] = out159_;
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 13 before CSE, 13 after. */
+static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t T[BICYCLE_TOROIDAL_NLAMBDA * BICYCLE_TOROIDAL_ND])
+{
+    const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_TOROIDAL_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_TOROIDAL_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_TOROIDAL_X_QUAT_Z];
+    const real_t x_r1 = x[BICYCLE_TOROIDAL_X_R1];
+    const real_t b1_R002 = pw[BICYCLE_TOROIDAL_PW_B1_R002];
+    const real_t b1_R012 = pw[BICYCLE_TOROIDAL_PW_B1_R012];
+    const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
+    const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
+    /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
+    const real_t b1_R000 = c1*pc;
+    const real_t b1_R001 = pc_0*s1;
+    const real_t b1_R010 = c1*pc_1;
+    const real_t b1_R011 = pc_2*s1;
+    const real_t out0_ = b1_R002;
+    const real_t out1_ = b1_R000;
+    const real_t out2_ = b1_R001;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = b1_R012;
+    const real_t out7_ = b1_R010;
+    const real_t out8_ = b1_R011;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 0;
+    const real_t out13_ = s1;
+    const real_t out14_ = c1;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 1;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = 1;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 1;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
+        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
+    T[9] = out9_;
+    T[10] = out10_;
+    T[11] = out11_;
+    T[12] = out12_;
+    T[13] = out13_;
+    T[14] = out14_;
+    T[15] = out15_;
+    T[16] = out16_;
+    T[17] = out17_;
+    T[18] = out18_;
+    T[19] = out19_;
+    T[20] = out20_;
+    T[21] = out21_;
+    T[22] = out22_;
+    T[23] = out23_;
+    T[24] = out24_;
+    T[25] = out25_;
+    T[26] = out26_;
+    T[27] = out27_;
+    T[28] = out28_;
+    T[29] = out29_;
+    T[30] = out30_;
+    T[31] = out31_;
+    T[32] = out32_;
+    T[33] = out33_;
+    T[34] = out34_;
+    T[35] = out35_;
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -2690,8 +3614,9 @@ int bicycle_toroidal_outputs_batch(int n, const real_t *x, int x_stride, const r
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -2699,7 +3624,7 @@ static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (BICYCLE_TOROIDAL_FABS(A[i * n + k]) > BICYCLE_TOROIDAL_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(BICYCLE_TOROIDAL_FABS(A[piv * n + k]) > BICYCLE_TOROIDAL_TOL_SOLVE)) return 0;
+        if (!(BICYCLE_TOROIDAL_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2718,6 +3643,172 @@ static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int bicycle_toroidal_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = BICYCLE_TOROIDAL_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of bicycle_toroidal_cholesky. */
+static void bicycle_toroidal_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
+                 real_t out[BICYCLE_TOROIDAL_NX], real_t mu[BICYCLE_TOROIDAL_ND])
+{
+    real_t M[BICYCLE_TOROIDAL_NVEL * BICYCLE_TOROIDAL_NVEL], g[BICYCLE_TOROIDAL_NVEL], C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], cdv[BICYCLE_TOROIDAL_ND], rates[BICYCLE_TOROIDAL_NQ];
+    real_t S[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_ND], s[BICYCLE_TOROIDAL_NVEL + BICYCLE_TOROIDAL_ND], a0[BICYCLE_TOROIDAL_NVEL], z[BICYCLE_TOROIDAL_NVEL], m[BICYCLE_TOROIDAL_ND];
+    int i, j, k, st;
+    if ((st = bicycle_toroidal_motion_terms(x, u, pw, M, g, C, cdv, rates)) != BICYCLE_TOROIDAL_OK) return st;
+    for (i = 0; i < BICYCLE_TOROIDAL_NVEL; ++i) {
+        if (!(M[i * BICYCLE_TOROIDAL_NVEL + i] > 0.0)) return BICYCLE_TOROIDAL_ERR_MASS;
+        s[i] = 1.0 / BICYCLE_TOROIDAL_SQRT(M[i * BICYCLE_TOROIDAL_NVEL + i]);
+    }
+    for (i = 0; i < BICYCLE_TOROIDAL_NVEL; ++i) {
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) M[i * BICYCLE_TOROIDAL_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {
+            C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[j];
+            n2 += C[k * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+        s[BICYCLE_TOROIDAL_NVEL + k] = 1.0 / BICYCLE_TOROIDAL_SQRT(n2);
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[BICYCLE_TOROIDAL_NVEL + k];
+        m[k] = -s[BICYCLE_TOROIDAL_NVEL + k] * cdv[k];
+    }
+    if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_NVEL, M, BICYCLE_TOROIDAL_TOL_RANK)) return BICYCLE_TOROIDAL_ERR_MASS;
+    bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, a0);
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) z[j] = C[k * BICYCLE_TOROIDAL_NVEL + j];
+        bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, z);
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) e += C[i * BICYCLE_TOROIDAL_NVEL + j] * z[j];
+            S[i * BICYCLE_TOROIDAL_ND + k] = e;
+        }
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) m[k] -= C[k * BICYCLE_TOROIDAL_NVEL + j] * a0[j];
+    }
+    if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_ND, S, BICYCLE_TOROIDAL_TOL_RANK)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_ND, S, m);
+    for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) z[j] += C[k * BICYCLE_TOROIDAL_NVEL + j] * m[k];
+    }
+    bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, z);
+    for (i = 0; i < BICYCLE_TOROIDAL_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) {
+        const int c = bicycle_toroidal_independent_[k];
+        out[BICYCLE_TOROIDAL_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
+        const int c = bicycle_toroidal_dependent_[k];
+        out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) mu[k] = s[BICYCLE_TOROIDAL_NVEL + k] * m[k];
+    }
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* xdot (and lambda, unless 0) from bicycle_toroidal_unreduced_solve, written only if all are finite. */
+static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
+                 real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
+{
+    real_t out[BICYCLE_TOROIDAL_NX], mu[BICYCLE_TOROIDAL_ND], lam[BICYCLE_TOROIDAL_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = bicycle_toroidal_unreduced_solve(x, u, pw, out, mu)) != BICYCLE_TOROIDAL_OK) return st;
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[BICYCLE_TOROIDAL_NLAMBDA * BICYCLE_TOROIDAL_ND];
+        if ((st = bicycle_toroidal_multiplier_map(x, pw, T)) != BICYCLE_TOROIDAL_OK) return st;
+        for (i = 0; i < BICYCLE_TOROIDAL_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) lam[i] += T[i * BICYCLE_TOROIDAL_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < BICYCLE_TOROIDAL_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return BICYCLE_TOROIDAL_OK;
+}
+
+int bicycle_toroidal_complete(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t x_out[BICYCLE_TOROIDAL_NX])
+{
+    real_t vD[BICYCLE_TOROIDAL_ND];
+    int i, st;
+    if ((st = bicycle_toroidal_velocity_completion(x, pw, vD)) != BICYCLE_TOROIDAL_OK) return st;
+    for (i = 0; i < BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) x_out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i];
+    return BICYCLE_TOROIDAL_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int bicycle_toroidal_project_velocity(real_t xw[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW])
+{
+    real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], v[BICYCLE_TOROIDAL_NVEL], y[BICYCLE_TOROIDAL_ND], A[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = bicycle_toroidal_constraint_matrix(xw, pw, C)) != BICYCLE_TOROIDAL_OK) return st;
+    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) v[bicycle_toroidal_independent_[k]] = xw[BICYCLE_TOROIDAL_NQ + k];
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) v[bicycle_toroidal_dependent_[k]] = xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k];
+    for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) y[i] += C[i * BICYCLE_TOROIDAL_NVEL + j] * v[j];
+        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
+            A[i * BICYCLE_TOROIDAL_ND + k] = 0.0;
+            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) A[i * BICYCLE_TOROIDAL_ND + k] += C[i * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j];
+        }
+        if (A[i * BICYCLE_TOROIDAL_ND + i] > scale) scale = A[i * BICYCLE_TOROIDAL_ND + i];
+    }
+    if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_ND, A, y, BICYCLE_TOROIDAL_TOL_RANK * scale)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) v[j] -= C[i * BICYCLE_TOROIDAL_NVEL + j] * y[i];
+    }
+    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) xw[BICYCLE_TOROIDAL_NQ + k] = v[bicycle_toroidal_independent_[k]];
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = v[bicycle_toroidal_dependent_[k]];
+    return BICYCLE_TOROIDAL_OK;
 }
 
 /* q <- q * (BICYCLE_TOROIDAL_COS(a/2), BICYCLE_TOROIDAL_SIN(a/2) e): rotate B0 about its body axis e. q is the
@@ -2777,7 +3868,7 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
                     A[j * BICYCLE_TOROIDAL_NFREE + k] += jac[i * BICYCLE_TOROIDAL_NFREE + j] * jac[i * BICYCLE_TOROIDAL_NFREE + k];
             }
         }
-        if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_NFREE, A, d)) return BICYCLE_TOROIDAL_ERR_NEWTON;
+        if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_NFREE, A, d, BICYCLE_TOROIDAL_TOL_SOLVE)) return BICYCLE_TOROIDAL_ERR_NEWTON;
         xw[BICYCLE_TOROIDAL_X_POS_X] += d[0] * 1.0;
         xw[BICYCLE_TOROIDAL_X_POS_Y] += d[0] * 0.0;
         xw[BICYCLE_TOROIDAL_X_POS_Z] += d[0] * 0.0;
@@ -2795,8 +3886,33 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
             if (!(BICYCLE_TOROIDAL_FABS(hol[i]) < BICYCLE_TOROIDAL_TOL_ACCEPT)) return BICYCLE_TOROIDAL_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[BICYCLE_TOROIDAL_ND];
+        int st = bicycle_toroidal_velocity_completion(xw, pw, vD);
+        if (st == BICYCLE_TOROIDAL_OK) {
+            for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i];
+        } else if (st == BICYCLE_TOROIDAL_ERR_SINGULAR) {
+            if ((st = bicycle_toroidal_project_velocity(xw, pw)) != BICYCLE_TOROIDAL_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) x_out[i] = xw[i];
     return BICYCLE_TOROIDAL_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void bicycle_toroidal_stage(real_t xt[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW])
+{
+    real_t vD[BICYCLE_TOROIDAL_ND];
+    int i;
+    if (bicycle_toroidal_velocity_completion(xt, pw, vD) == BICYCLE_TOROIDAL_OK) {
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) xt[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i];
+    }
 }
 
 int bicycle_toroidal_rk4_step(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
@@ -2806,10 +3922,13 @@ int bicycle_toroidal_rk4_step(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     int i, st;
     if ((st = bicycle_toroidal_rhs(x, u, pw, k1)) != BICYCLE_TOROIDAL_OK) return st;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    bicycle_toroidal_stage(xt, pw);
     if ((st = bicycle_toroidal_rhs(xt, u, pw, k2)) != BICYCLE_TOROIDAL_OK) return st;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    bicycle_toroidal_stage(xt, pw);
     if ((st = bicycle_toroidal_rhs(xt, u, pw, k3)) != BICYCLE_TOROIDAL_OK) return st;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + h * k3[i];
+    bicycle_toroidal_stage(xt, pw);
     if ((st = bicycle_toroidal_rhs(xt, u, pw, k4)) != BICYCLE_TOROIDAL_OK) return st;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return bicycle_toroidal_project(xt, pw, x_next);
@@ -2850,6 +3969,7 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    bicycle_toroidal_stage(xt, pw);
     /* E */
     if ((st = bicycle_toroidal_rhs(xt, u, pw, fp)) != BICYCLE_TOROIDAL_OK) return st;
     /* C: Adams-Moulton, 5th order */

@@ -71,8 +71,11 @@ static inline real_t car_ackermann_sqrt(real_t x)
 #ifndef CAR_ACKERMANN_TOL_CONTACT
 #define CAR_ACKERMANN_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef CAR_ACKERMANN_TOL_PIVOT2
-#define CAR_ACKERMANN_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef CAR_ACKERMANN_TOL_CHART2
+#define CAR_ACKERMANN_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef CAR_ACKERMANN_TOL_RANK
+#define CAR_ACKERMANN_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef CAR_ACKERMANN_TOL_NEWTON
 #define CAR_ACKERMANN_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -114,9 +117,19 @@ void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
     p[CAR_ACKERMANN_P_G] = 9.81;
 }
 
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int car_ackermann_independent_[CAR_ACKERMANN_NV] = { 0, 8 };
+static const int car_ackermann_dependent_[CAR_ACKERMANN_ND] = { 1, 2, 3, 4, 5, 6, 7, 9, 10, 11 };
+
+static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
+                 real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define CAR_ACKERMANN_LEAVE_CHART_ (-1)
+
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 215 before CSE, 126 after. */
+ * Operations: 217 before CSE, 127 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[CAR_ACKERMANN_P_MC];
@@ -137,6 +150,8 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t p_cs = p[CAR_ACKERMANN_P_CS];
     const real_t p_g = p[CAR_ACKERMANN_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_mc > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Icx > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     const real_t t0 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -193,9 +208,6 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t t14 = 2*p_d;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a5_5_4 = t14;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a5_5_4*lu_a5_5_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(p_mc > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Icx > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     const real_t t15 = p_mc + 2*p_mw;
     const real_t t16 = (1.0/t15);
@@ -232,30 +244,31 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_18 = t26;
     const real_t pc_19 = t5;
     const real_t pc_20 = -t14;
-    const real_t pc_21 = -0.5*p_r;
-    const real_t pc_22 = t14;
+    const real_t pc_21 = t4 + 1;
+    const real_t pc_22 = -0.5*p_r;
+    const real_t pc_23 = t14;
     const real_t t27 = p_mc + 2*p_mk + 4*p_mw;
-    const real_t pc_23 = t27;
-    const real_t pc_24 = p_g*t27;
+    const real_t pc_24 = t27;
+    const real_t pc_25 = p_g*t27;
     const real_t t28 = c0_1_hy*p_g;
-    const real_t pc_25 = t28;
+    const real_t pc_26 = t28;
     const real_t t29 = b0_hz*p_g;
-    const real_t pc_26 = -t29;
-    const real_t pc_27 = t29;
+    const real_t pc_27 = -t29;
+    const real_t pc_28 = t29;
     const real_t t30 = c0_3_hx*p_g;
-    const real_t pc_28 = -t30;
-    const real_t pc_29 = t30;
-    const real_t pc_30 = -t28;
+    const real_t pc_29 = -t30;
+    const real_t pc_30 = t30;
+    const real_t pc_31 = -t28;
     const real_t t31 = (0.5)*p_Ik;
-    const real_t pc_31 = t31;
+    const real_t pc_32 = t31;
     const real_t t32 = (0.5)*p_Iwa;
-    const real_t pc_32 = t32;
-    const real_t pc_33 = (0.5)*p_Iwd;
-    const real_t pc_34 = (0.5)*p_mk;
-    const real_t pc_35 = (0.5)*p_mw;
-    const real_t pc_36 = (0.5)*p_ks;
-    const real_t pc_37 = p_g*p_mk;
-    const real_t pc_38 = p_g*p_mw;
+    const real_t pc_33 = t32;
+    const real_t pc_34 = (0.5)*p_Iwd;
+    const real_t pc_35 = (0.5)*p_mk;
+    const real_t pc_36 = (0.5)*p_mw;
+    const real_t pc_37 = (0.5)*p_ks;
+    const real_t pc_38 = p_g*p_mk;
+    const real_t pc_39 = p_g*p_mw;
     const real_t t33 = p_Icx*p_Icy;
     if (!(t33 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     const real_t t34 = p_Icz*t33;
@@ -390,6 +403,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t out77_ = pc_36;  /* pc_36 */
     const real_t out78_ = pc_37;  /* pc_37 */
     const real_t out79_ = pc_38;  /* pc_38 */
+    const real_t out80_ = pc_39;  /* pc_39 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -400,7 +414,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
-            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))));
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + out80_);
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     pw[CAR_ACKERMANN_PW_P_MC] = out0_;
@@ -483,13 +497,15 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     pw[CAR_ACKERMANN_PW_PC_36] = out77_;
     pw[CAR_ACKERMANN_PW_PC_37] = out78_;
     pw[CAR_ACKERMANN_PW_PC_38] = out79_;
+    pw[CAR_ACKERMANN_PW_PC_39] = out80_;
     return CAR_ACKERMANN_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1284 before CSE, 1017 after. */
-int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
+ * Operations: 1342 before CSE, 1067 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
+static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
     const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
@@ -499,6 +515,16 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
     const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
     const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
     const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
     const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
     const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
@@ -563,6 +589,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
+    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -588,10 +615,10 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t c3 = t12;
     const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
     const real_t s3 = t13;
-    const real_t t24 = CAR_ACKERMANN_COS(x_dFR);
-    const real_t c4 = t24;
-    const real_t t25 = CAR_ACKERMANN_SIN(x_dFR);
-    const real_t s4 = t25;
+    const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t c4 = t19;
+    const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t s4 = t20;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
     const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
     const real_t b3_J1_5 = c3*p_wb + p_d*s3;
@@ -601,19 +628,19 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
     const real_t b4_upy = c4*up0_y - s4*up0_x;
-    const real_t t47 = (c4*c4);
-    const real_t t48 = (s4*s4);
+    const real_t t39 = (c4*c4);
+    const real_t t40 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t47 + c4_6_I11*t48 + pc_13;
-    const real_t t49 = c4*s4;
-    const real_t c0_4_I01 = pc_14 + t49*(c4_6_I00 - c4_6_I11);
-    const real_t c0_4_I11 = c4_6_I00*t48 + c4_6_I11*t47 + pc_15;
-    const real_t t52 = (c3*c3);
-    const real_t t53 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t52 + c3_5_I11*t53 + pc_16;
-    const real_t t54 = c3*s3;
-    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t54*(c3_5_I00 - c3_5_I11);
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t53 + c3_5_I11*t52 + pc_18;
+    const real_t c0_4_I00 = c4_6_I00*t39 + c4_6_I11*t40 + pc_13;
+    const real_t t41 = c4*s4;
+    const real_t c0_4_I01 = pc_14 + t41*(c4_6_I00 - c4_6_I11);
+    const real_t c0_4_I11 = c4_6_I00*t40 + c4_6_I11*t39 + pc_15;
+    const real_t t44 = (c3*c3);
+    const real_t t45 = (s3*s3);
+    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t44 + c3_5_I11*t45 + pc_16;
+    const real_t t46 = c3*s3;
+    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t46*(c3_5_I00 - c3_5_I11);
+    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t45 + c3_5_I11*t44 + pc_18;
     const real_t c0_2_I00 = c0_3_I00 + pc_19;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
     const real_t c0_1_I00 = c0_2_I00 + pc_19;
@@ -623,84 +650,98 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t w6_0wy = p_Iwa*c4;
     const real_t w5_0wx = -p_Iwa*s3;
     const real_t w5_0wy = p_Iwa*c3;
-    const real_t t14 = (up0_z*up0_z);
+    const real_t t49 = (up0_z*up0_z);
+    const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t fl_d2 = (b3_upx*b3_upx) + t14;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
-    const real_t fl_Px = -b3_upx*fl_k;
-    const real_t t15 = t14 + (up0_x*up0_x);
-    const real_t rl_d2 = t15;
+    const real_t rl_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
-    const real_t rr_d2 = t15;
+    const real_t rr_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t49;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
-    const real_t fr_d2 = (b4_upx*b4_upx) + t14;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C0_3 = t51;
     const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t t52 = c3*fl_Py;
+    const real_t fl_C2_3 = t52;
+    const real_t fl_C0_4 = -t52;
     const real_t fl_C1_4 = c3*fl_Px + p_wb;
-    const real_t t16 = fl_Py*s3;
-    const real_t fl_C2_4 = t16;
-    const real_t t17 = c3*fl_Py;
-    const real_t fl_C0_4 = -t17;
-    const real_t fl_C0_3 = t16;
+    const real_t fl_C2_4 = t51;
     const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-    const real_t fl_C2_3 = t17;
-    const real_t t27 = pc_20*t12;
-    const real_t t28 = x_dFL - x_dFR;
-    const real_t t29 = p_wb*CAR_ACKERMANN_COS(t28);
-    const real_t ackermann_C0_8 = t25*t27 + t29;
-    const real_t ackermann_C0_9 = pc_20*t13*t24 - t29;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
+    const real_t t53 = pc_20*t12;
+    const real_t t54 = x_dFL - x_dFR;
+    const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
+    const real_t ackermann_C0_8 = t20*t53 + t55;
+    const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
     /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = (1.0/ackermann_C0_9);
+    const real_t t56 = (ackermann_C0_9*ackermann_C0_9);
+    const real_t lu_row0 = (ackermann_C0_8*ackermann_C0_8) + t56;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + t56 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_inv1 = -1/fr_Py;
+    const real_t t57 = (fr_Py*fr_Py);
+    const real_t lu_row1 = (b4_J0_5*b4_J0_5) + (fr_C0_3*fr_C0_3) + (fr_C0_4*fr_C0_4) + t39 + t40 + t57;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + t57 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_inv2 = -1/rl_Py;
+    const real_t t58 = (rl_Py*rl_Py);
+    const real_t lu_row2 = pc_21 + 2*t58;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + t58 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
     const real_t lu_inv3 = -1/rr_Py;
+    const real_t t59 = (rr_Py*rr_Py);
+    const real_t lu_row3 = pc_21 + 2*t59;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + t59 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
     const real_t lu_a6_5_4 = p_d + fl_C1_3;
     const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
     const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
-    const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
     const real_t lu_L7_5 = lu_inv5*rl_Py;
     const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
-    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_L8_5 = fl_C2_3*lu_inv5;
     const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
+    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
+    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
+    const real_t lu_inv6 = (1.0/fl_C1_4);
+    const real_t t60 = (fl_C1_4*fl_C1_4);
+    const real_t t61 = (fl_Px*fl_Px);
+    const real_t lu_row6 = (fl_C1_3*fl_C1_3) + t60 + t61 + 1;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + t60 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
+    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
+    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
+    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
+    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t t62 = t44 + t45;
+    const real_t lu_row8 = (fl_C2_3*fl_C2_3) + (fl_C2_4*fl_C2_4) + (fl_C2_5*fl_C2_5) + t61 + t62;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
+    const real_t lu_row9 = (b3_J0_5*b3_J0_5) + (fl_C0_3*fl_C0_3) + (fl_C0_4*fl_C0_4) + (fl_Py*fl_Py) + t62;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
     const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
@@ -709,134 +750,101 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
     const real_t H0_z9 = H0_y9*lu_inv9;
     const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
+    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
     const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
+    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
+    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t t63 = H0_z8*p_d;
+    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t63 - 1);
+    const real_t H0_z2 = -H0_z6 + lu_inv2*(t63 - 1);
+    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
     const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
-    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
-    const real_t t18 = H0_z8*p_d;
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t18 - 1);
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t18 - 1);
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
     const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
-    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
     const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
     const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
-    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
-    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-    const real_t vD7 = H1_z0*x_dFLdot;
-    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
+    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
+    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
     const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
-    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
+    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0z = vD4;
-    const real_t t19 = v_Omega0z*p_wb + v_V0y;
-    const real_t t20 = p_d*v_Omega0z;
-    const real_t t21 = x_V0x - t20;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpx = c3*t21 + s3*t19;
-    const real_t b3_Vpy = c3*t19 - s3*t21;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t t22 = p_d*v_Omega0x;
-    const real_t t23 = v_Omega0y*p_wb;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpz = t22 - t23 + v_V0z;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_dFLdot + v_Omega0z;
-    const real_t t26 = x_V0x + t20;
-    const real_t b4_Vpx = c4*t26 + s4*t19;
-    const real_t b4_Vpy = c4*t19 - s4*t26;
-    const real_t b4_Vpz = -t22 - t23 + v_V0z;
-    const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
-    const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_dFRdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0z + v_dFRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Wz = b3_Wpy + v_rFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD9;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b6_Wz = b4_Wpy + v_rFRdot;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t t14 = x_Omega0z*p_wb + x_V0y;
+    const real_t t15 = x_Omega0z*p_d;
+    const real_t t16 = x_V0x - t15;
+    const real_t b3_Vpx = c3*t16 + s3*t14;
+    const real_t b3_Vpy = c3*t14 - s3*t16;
+    const real_t t17 = x_Omega0x*p_d;
+    const real_t t18 = x_Omega0y*p_wb;
+    const real_t b3_Vpz = x_V0z + t17 - t18;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_dFLdot;
+    const real_t t21 = x_V0x + t15;
+    const real_t b4_Vpx = c4*t21 + s4*t14;
+    const real_t b4_Vpy = c4*t14 - s4*t21;
+    const real_t b4_Vpz = x_V0z - t17 - t18;
+    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
+    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wz = x_Omega0z + x_dFRdot;
+    const real_t b5_Wz = b3_Wpy + x_rFLdot;
+    const real_t b6_Wz = b4_Wpy + x_rFRdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b3_kvx = b3_Vpy*x_dFLdot;
     const real_t b3_kvy = -b3_Vpx*x_dFLdot;
     const real_t b3_kwx = b3_Wpy*x_dFLdot;
     const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-    const real_t b4_kvx = b4_Vpy*v_dFRdot;
-    const real_t b4_kvy = -b4_Vpx*v_dFRdot;
-    const real_t b4_kwx = b4_Wpy*v_dFRdot;
-    const real_t b4_kwy = -b4_Wpx*v_dFRdot;
-    const real_t t30 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
-    const real_t t31 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
-    const real_t t32 = t30*v_Omega0y - t31*v_Omega0z;
+    const real_t b4_kvx = b4_Vpy*x_dFRdot;
+    const real_t b4_kvy = -b4_Vpx*x_dFRdot;
+    const real_t b4_kwx = b4_Wpy*x_dFRdot;
+    const real_t b4_kwy = -b4_Wpx*x_dFRdot;
+    const real_t t22 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
+    const real_t t23 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
+    const real_t t24 = x_Omega0y*t22 - x_Omega0z*t23;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_3*t32;
-    const real_t t33 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
-    const real_t t34 = -t30*v_Omega0x + t33*v_Omega0z;
-    const real_t b0_fvy = pc_3*t34;
-    const real_t t35 = t31*v_Omega0x - t33*v_Omega0y;
-    const real_t b0_fvz = pc_3*t35;
-    const real_t t36 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
-    const real_t t37 = pc_10*v_Omega0x + pc_8*v_Omega0z + pc_9*v_Omega0y;
-    const real_t b0_fwx = b0_2_hy*t35 - b0_hz*t34 + t36*v_Omega0y - t37*v_Omega0z;
-    const real_t t38 = pc_10*v_Omega0y + pc_11*v_Omega0x + pc_6*v_Omega0z;
-    const real_t b0_fwy = -b0_hx*t35 + b0_hz*t32 - t36*v_Omega0x + t38*v_Omega0z;
-    const real_t b0_fwz = -b0_2_hy*t32 + b0_hx*t34 + t37*v_Omega0x - t38*v_Omega0y;
-    const real_t t39 = p_Iwa*v_rRLdot;
-    const real_t b1_fwx = -t39*v_Omega0z;
-    const real_t b1_fwy = -t39*v_Omega0x;
-    const real_t t40 = p_Iwa*v_rRRdot;
-    const real_t b2_fwx = -t40*v_Omega0z;
-    const real_t b2_fwy = -t40*v_Omega0x;
+    const real_t b0_fvx = pc_3*t24;
+    const real_t t25 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
+    const real_t t26 = -x_Omega0x*t22 + x_Omega0z*t25;
+    const real_t b0_fvy = pc_3*t26;
+    const real_t t27 = x_Omega0x*t23 - x_Omega0y*t25;
+    const real_t b0_fvz = pc_3*t27;
+    const real_t t28 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
+    const real_t t29 = x_Omega0x*pc_10 + x_Omega0y*pc_9 + x_Omega0z*pc_8;
+    const real_t b0_fwx = x_Omega0y*t28 - x_Omega0z*t29 + b0_2_hy*t27 - b0_hz*t26;
+    const real_t t30 = x_Omega0x*pc_11 + x_Omega0y*pc_10 + x_Omega0z*pc_6;
+    const real_t b0_fwy = -x_Omega0x*t28 + x_Omega0z*t30 - b0_hx*t27 + b0_hz*t24;
+    const real_t b0_fwz = x_Omega0x*t29 - x_Omega0y*t30 - b0_2_hy*t24 + b0_hx*t26;
+    const real_t t31 = p_Iwa*x_rRLdot;
+    const real_t b1_fwx = -x_Omega0z*t31;
+    const real_t b1_fwy = -x_Omega0x*t31;
+    const real_t t32 = p_Iwa*x_rRRdot;
+    const real_t b2_fwx = -x_Omega0z*t32;
+    const real_t b2_fwy = -x_Omega0x*t32;
     const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
     const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
-    const real_t t41 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx + t41*(-b3_5_I11 + b3_5_I22);
-    const real_t t42 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I11*b3_kwy + t42*(b3_5_I00 - b3_5_I22);
+    const real_t t33 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = b3_5_I00*b3_kwx + t33*(-b3_5_I11 + b3_5_I22);
+    const real_t t34 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = b3_5_I11*b3_kwy + t34*(b3_5_I00 - b3_5_I22);
     const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
     const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
     const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
     const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
-    const real_t t43 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx + t43*(-b4_6_I11 + b4_6_I22);
-    const real_t t44 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I11*b4_kwy + t44*(b4_6_I00 - b4_6_I22);
+    const real_t t35 = b4_Wpy*b4_Wz;
+    const real_t b4_fwx = b4_6_I00*b4_kwx + t35*(-b4_6_I11 + b4_6_I22);
+    const real_t t36 = b4_Wpx*b4_Wz;
+    const real_t b4_fwy = b4_6_I11*b4_kwy + t36*(b4_6_I00 - b4_6_I22);
     const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
-    const real_t t45 = p_Iwa*v_rFLdot;
-    const real_t b5_fwx = -b3_Wz*t45;
-    const real_t b5_fwy = -b3_Wpx*t45;
-    const real_t t46 = p_Iwa*v_rFRdot;
-    const real_t b6_fwx = -b4_Wz*t46;
-    const real_t b6_fwy = -b4_Wpx*t46;
+    const real_t t37 = p_Iwa*x_rFLdot;
+    const real_t b5_fwx = -b3_Wz*t37;
+    const real_t b5_fwy = -b3_Wpx*t37;
+    const real_t t38 = p_Iwa*x_rFRdot;
+    const real_t b6_fwx = -b4_Wz*t38;
+    const real_t b6_fwy = -b4_Wpx*t38;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q6 = p_Iwa*b4_kwy;
     const real_t c4_6_fwx = b4_fwx + b6_fwx;
@@ -844,62 +852,62 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t Q5 = p_Iwa*b3_kwy;
     const real_t c3_5_fwx = b3_fwx + b5_fwx;
     const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t50 = b4_fvx*c4 - b4_fvy*s4;
-    const real_t c0_4_fvx = b0_fvx + t50;
-    const real_t t51 = b4_fvx*s4 + b4_fvy*c4;
-    const real_t c0_4_fvy = b0_fvy + t51;
+    const real_t t42 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t c0_4_fvx = b0_fvx + t42;
+    const real_t t43 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t c0_4_fvy = b0_fvy + t43;
     const real_t c0_4_fvz = b0_fvz + b4_fvz;
     const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
     const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t50 + t51*p_wb;
-    const real_t t55 = b3_fvx*c3 - b3_fvy*s3;
-    const real_t c0_3_fvx = c0_4_fvx + t55;
-    const real_t t56 = b3_fvx*s3 + b3_fvy*c3;
-    const real_t c0_3_fvy = c0_4_fvy + t56;
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t42 + t43*p_wb;
+    const real_t t47 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_3_fvx = c0_4_fvx + t47;
+    const real_t t48 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = c0_4_fvy + t48;
     const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
     const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
     const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t55 + t56*p_wb;
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t47 + t48*p_wb;
     const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t57 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t58 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t59 = 2*t58*up0_z;
-    const real_t t60 = 2*t57*up0_x + t59;
+    const real_t t64 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t65 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t66 = 2*t65*up0_z;
+    const real_t t67 = 2*t64*up0_x + t66;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t60;
-    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
+    const real_t dt_rl_d2 = t67;
+    const real_t dt_rl_k = dt_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t65;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t64;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t60;
-    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
+    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rr_d2 = t67;
+    const real_t dt_rr_k = dt_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t65;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t64;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
-    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
+    const real_t t68 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t68 + t66;
+    const real_t dt_fl_k = dt_fl_d2*pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t65;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t68;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
-    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t66;
+    const real_t dt_fr_k = dt_fr_d2*pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t65;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
-    const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t28);
-    const real_t t63 = t24*t27 + t62;
-    const real_t t64 = pc_22*t13*t25 - t62;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + t63*v_dFRdot;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + t64*v_dFRdot;
-    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + dt_ackermann_C0_9*v_dFRdot;
+    const real_t t69 = p_wb*CAR_ACKERMANN_SIN(t54);
+    const real_t t70 = t19*t53 + t69;
+    const real_t t71 = pc_23*t13*t20 - t69;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t71 + x_dFRdot*t70;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t70 + x_dFRdot*t71;
+    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
     const real_t Hd_y5 = -Hd_y4 + dt_rr_vPx*lu_L5_3 - dt_rr_vPy;
@@ -913,55 +921,55 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
     const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
     const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
-    const real_t t65 = Hd_z8*p_d;
-    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t65);
-    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t65);
+    const real_t t72 = Hd_z8*p_d;
+    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t72);
+    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t72);
     const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_23;
+    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_24;
     const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_23 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_23 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_23 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_23 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
+    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_24 + H0_z8*c0_3_hx;
+    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_24 + H1_z8*c0_3_hx;
+    const real_t MH2_0 = H0_z4*pc_24 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
+    const real_t MH2_1 = H1_z4*pc_24 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
     const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
-    const real_t t66 = H0_z2*p_Iwa;
-    const real_t t67 = H0_z3*p_Iwa;
-    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t66 + t67;
-    const real_t t68 = H1_z2*p_Iwa;
-    const real_t t69 = H1_z3*p_Iwa;
-    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t68 + t69;
+    const real_t t73 = H0_z2*p_Iwa;
+    const real_t t74 = H0_z3*p_Iwa;
+    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t73 + t74;
+    const real_t t75 = H1_z2*p_Iwa;
+    const real_t t76 = H1_z3*p_Iwa;
+    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t75 + t76;
     const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
-    const real_t t70 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t70;
-    const real_t t71 = H0_z6*p_Iwa;
-    const real_t MH6_0 = t66 + t71;
-    const real_t t72 = H1_z6*p_Iwa;
-    const real_t MH6_1 = t68 + t72;
-    const real_t MH7_0 = t67 + t71;
-    const real_t MH7_1 = t69 + t72;
+    const real_t t77 = H1_z0*c4_6_I22;
+    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t77;
+    const real_t t78 = H0_z6*p_Iwa;
+    const real_t MH6_0 = t73 + t78;
+    const real_t t79 = H1_z6*p_Iwa;
+    const real_t MH6_1 = t75 + t79;
+    const real_t MH7_0 = t74 + t78;
+    const real_t MH7_1 = t76 + t79;
     const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
     const real_t MH9_0 = H0_z8*c4_6_I22;
-    const real_t MH9_1 = H1_z8*c4_6_I22 + t70;
+    const real_t MH9_1 = H1_z8*c4_6_I22 + t77;
     const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
     const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
     const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_24*up0_x;
-    const real_t g1 = c0_3_fvy + pc_24*up0_y;
-    const real_t g2 = c0_3_fvz + pc_24*up0_z;
-    const real_t g3 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
-    const real_t g4 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
-    const real_t g5 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
+    const real_t g0 = c0_3_fvx + pc_25*up0_x;
+    const real_t g1 = c0_3_fvy + pc_25*up0_y;
+    const real_t g2 = c0_3_fvz + pc_25*up0_z;
+    const real_t g3 = c0_1_fwx + pc_26*up0_z + pc_27*up0_y;
+    const real_t g4 = c0_3_fwy + pc_28*up0_x + pc_29*up0_z;
+    const real_t g5 = c0_1_fwz + pc_30*up0_y + pc_31*up0_x;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
     const real_t g11 = Q6 - u_tau_rFR;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
+    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
@@ -970,558 +978,12 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
+    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    const real_t t73 = x_quat_z*t0;
-    const real_t t74 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t74 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t73) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t73) + v_V0y*(-t7 - t74 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
-    const real_t out7_ = v_rRLdot;  /* rRL */
-    const real_t out8_ = v_rRRdot;  /* rRR */
-    const real_t out9_ = x_dFLdot;  /* dFL */
-    const real_t out10_ = v_dFRdot;  /* dFR */
-    const real_t out11_ = v_rFLdot;  /* rFL */
-    const real_t out12_ = v_rFRdot;  /* rFR */
-    const real_t out13_ = nud_x0;  /* V0x */
-    const real_t out14_ = nud_x1;  /* dFLdot */
-    {
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + out14_));
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
-    }
-    xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
-    xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
-    xdot[CAR_ACKERMANN_X_QUAT_Y] = out2_;
-    xdot[CAR_ACKERMANN_X_QUAT_Z] = out3_;
-    xdot[CAR_ACKERMANN_X_POS_X] = out4_;
-    xdot[CAR_ACKERMANN_X_POS_Y] = out5_;
-    xdot[CAR_ACKERMANN_X_POS_Z] = out6_;
-    xdot[CAR_ACKERMANN_X_RRL] = out7_;
-    xdot[CAR_ACKERMANN_X_RRR] = out8_;
-    xdot[CAR_ACKERMANN_X_DFL] = out9_;
-    xdot[CAR_ACKERMANN_X_DFR] = out10_;
-    xdot[CAR_ACKERMANN_X_RFL] = out11_;
-    xdot[CAR_ACKERMANN_X_RFR] = out12_;
-    xdot[CAR_ACKERMANN_X_V0X] = out13_;
-    xdot[CAR_ACKERMANN_X_DFLDOT] = out14_;
-    return CAR_ACKERMANN_OK;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1489 before CSE, 1194 after. */
-int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
-{
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
-    const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
-    const real_t u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
-    const real_t u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
-    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
-    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
-    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
-    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
-    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
-    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
-    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
-    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
-    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
-    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
-    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
-    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
-    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
-    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
-    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
-    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
-    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
-    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
-    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
-    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
-    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
-    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
-    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
-    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
-    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
-    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
-    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
-    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
-    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
-    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
-    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
-    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
-    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
-    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
-    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
-    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
-    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
-    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
-    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
-    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
-    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
-    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
-    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
-    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
-    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
-    /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c3 = t12;
-    const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
-    const real_t s3 = t13;
-    const real_t t24 = CAR_ACKERMANN_COS(x_dFR);
-    const real_t c4 = t24;
-    const real_t t25 = CAR_ACKERMANN_SIN(x_dFR);
-    const real_t s4 = t25;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
-    /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_upy = c4*up0_y - s4*up0_x;
-    const real_t t47 = (c4*c4);
-    const real_t t48 = (s4*s4);
-    /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t47 + c4_6_I11*t48 + pc_13;
-    const real_t t49 = c4*s4;
-    const real_t c0_4_I01 = pc_14 + t49*(c4_6_I00 - c4_6_I11);
-    const real_t c0_4_I11 = c4_6_I00*t48 + c4_6_I11*t47 + pc_15;
-    const real_t t52 = (c3*c3);
-    const real_t t53 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t52 + c3_5_I11*t53 + pc_16;
-    const real_t t54 = c3*s3;
-    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t54*(c3_5_I00 - c3_5_I11);
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t53 + c3_5_I11*t52 + pc_18;
-    const real_t c0_2_I00 = c0_3_I00 + pc_19;
-    const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-    const real_t c0_1_I00 = c0_2_I00 + pc_19;
-    const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-    const real_t w6_0wx = -p_Iwa*s4;
-    const real_t w6_0wy = p_Iwa*c4;
-    const real_t w5_0wx = -p_Iwa*s3;
-    const real_t w5_0wy = p_Iwa*c3;
-    const real_t t14 = (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t fl_d2 = (b3_upx*b3_upx) + t14;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
-    const real_t fl_Px = -b3_upx*fl_k;
-    const real_t t15 = t14 + (up0_x*up0_x);
-    const real_t rl_d2 = t15;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
-    const real_t rl_Px = -rl_k*up0_x;
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t rr_d2 = t15;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
-    const real_t rr_Px = -rr_k*up0_x;
-    const real_t rr_Py = rr_k*up0_z;
-    const real_t fl_Py = fl_k*up0_z;
-    const real_t fr_d2 = (b4_upx*b4_upx) + t14;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
-    const real_t fr_Py = fr_k*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
-    const real_t t16 = fl_Py*s3;
-    const real_t fl_C2_4 = t16;
-    const real_t t17 = c3*fl_Py;
-    const real_t fl_C0_4 = -t17;
-    const real_t fl_C0_3 = t16;
-    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-    const real_t fl_C2_3 = t17;
-    const real_t t27 = pc_20*t12;
-    const real_t t28 = x_dFL - x_dFR;
-    const real_t t29 = p_wb*CAR_ACKERMANN_COS(t28);
-    const real_t ackermann_C0_8 = t25*t27 + t29;
-    const real_t ackermann_C0_9 = pc_20*t13*t24 - t29;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t fr_C0_3 = fr_Py*s4;
-    const real_t fr_C0_4 = -c4*fr_Py;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L4_2 = lu_inv2*rl_Px;
-    const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
-    const real_t lu_L5_3 = lu_inv3*rr_Px;
-    const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-    const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-    const real_t lu_a6_5_4 = p_d + fl_C1_3;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
-    const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
-    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
-    const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
-    const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
-    const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H1_y9 = fl_Px*lu_L9_8;
-    const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
-    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
-    const real_t t18 = H0_z8*p_d;
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t18 - 1);
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t18 - 1);
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
-    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
-    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
-    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-    const real_t vD7 = H1_z0*x_dFLdot;
-    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
-    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0z = vD4;
-    const real_t t19 = v_Omega0z*p_wb + v_V0y;
-    const real_t t20 = p_d*v_Omega0z;
-    const real_t t21 = x_V0x - t20;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpx = c3*t21 + s3*t19;
-    const real_t b3_Vpy = c3*t19 - s3*t21;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t t22 = p_d*v_Omega0x;
-    const real_t t23 = v_Omega0y*p_wb;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpz = t22 - t23 + v_V0z;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_dFLdot + v_Omega0z;
-    const real_t t26 = x_V0x + t20;
-    const real_t b4_Vpx = c4*t26 + s4*t19;
-    const real_t b4_Vpy = c4*t19 - s4*t26;
-    const real_t b4_Vpz = -t22 - t23 + v_V0z;
-    const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
-    const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_dFRdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0z + v_dFRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Wz = b3_Wpy + v_rFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD9;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b6_Wz = b4_Wpy + v_rFRdot;
-    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-    const real_t b3_kvx = b3_Vpy*x_dFLdot;
-    const real_t b3_kvy = -b3_Vpx*x_dFLdot;
-    const real_t b3_kwx = b3_Wpy*x_dFLdot;
-    const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-    const real_t b4_kvx = b4_Vpy*v_dFRdot;
-    const real_t b4_kvy = -b4_Vpx*v_dFRdot;
-    const real_t b4_kwx = b4_Wpy*v_dFRdot;
-    const real_t b4_kwy = -b4_Wpx*v_dFRdot;
-    const real_t t30 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
-    const real_t t31 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
-    const real_t t32 = t30*v_Omega0y - t31*v_Omega0z;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_3*t32;
-    const real_t t33 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
-    const real_t t34 = -t30*v_Omega0x + t33*v_Omega0z;
-    const real_t b0_fvy = pc_3*t34;
-    const real_t t35 = t31*v_Omega0x - t33*v_Omega0y;
-    const real_t b0_fvz = pc_3*t35;
-    const real_t t36 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
-    const real_t t37 = pc_10*v_Omega0x + pc_8*v_Omega0z + pc_9*v_Omega0y;
-    const real_t b0_fwx = b0_2_hy*t35 - b0_hz*t34 + t36*v_Omega0y - t37*v_Omega0z;
-    const real_t t38 = pc_10*v_Omega0y + pc_11*v_Omega0x + pc_6*v_Omega0z;
-    const real_t b0_fwy = -b0_hx*t35 + b0_hz*t32 - t36*v_Omega0x + t38*v_Omega0z;
-    const real_t b0_fwz = -b0_2_hy*t32 + b0_hx*t34 + t37*v_Omega0x - t38*v_Omega0y;
-    const real_t t39 = p_Iwa*v_rRLdot;
-    const real_t b1_fwx = -t39*v_Omega0z;
-    const real_t b1_fwy = -t39*v_Omega0x;
-    const real_t t40 = p_Iwa*v_rRRdot;
-    const real_t b2_fwx = -t40*v_Omega0z;
-    const real_t b2_fwy = -t40*v_Omega0x;
-    const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
-    const real_t t41 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx + t41*(-b3_5_I11 + b3_5_I22);
-    const real_t t42 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I11*b3_kwy + t42*(b3_5_I00 - b3_5_I22);
-    const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-    const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
-    const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
-    const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
-    const real_t t43 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx + t43*(-b4_6_I11 + b4_6_I22);
-    const real_t t44 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I11*b4_kwy + t44*(b4_6_I00 - b4_6_I22);
-    const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
-    const real_t t45 = p_Iwa*v_rFLdot;
-    const real_t b5_fwx = -b3_Wz*t45;
-    const real_t b5_fwy = -b3_Wpx*t45;
-    const real_t t46 = p_Iwa*v_rFRdot;
-    const real_t b6_fwx = -b4_Wz*t46;
-    const real_t b6_fwy = -b4_Wpx*t46;
-    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t Q6 = p_Iwa*b4_kwy;
-    const real_t c4_6_fwx = b4_fwx + b6_fwx;
-    const real_t c4_6_fwz = b4_fwz - b6_fwy;
-    const real_t Q5 = p_Iwa*b3_kwy;
-    const real_t c3_5_fwx = b3_fwx + b5_fwx;
-    const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t50 = b4_fvx*c4 - b4_fvy*s4;
-    const real_t c0_4_fvx = b0_fvx + t50;
-    const real_t t51 = b4_fvx*s4 + b4_fvy*c4;
-    const real_t c0_4_fvy = b0_fvy + t51;
-    const real_t c0_4_fvz = b0_fvz + b4_fvz;
-    const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
-    const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t50 + t51*p_wb;
-    const real_t t55 = b3_fvx*c3 - b3_fvy*s3;
-    const real_t c0_3_fvx = c0_4_fvx + t55;
-    const real_t t56 = b3_fvx*s3 + b3_fvy*c3;
-    const real_t c0_3_fvy = c0_4_fvy + t56;
-    const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-    const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
-    const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t55 + t56*p_wb;
-    const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-    const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t57 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t58 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t59 = 2*t58*up0_z;
-    const real_t t60 = 2*t57*up0_x + t59;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t60;
-    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
-    const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
-    const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t60;
-    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
-    const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
-    const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
-    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
-    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
-    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
-    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
-    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
-    const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t28);
-    const real_t t63 = t24*t27 + t62;
-    const real_t t64 = pc_22*t13*t25 - t62;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + t63*v_dFRdot;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + t64*v_dFRdot;
-    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + dt_ackermann_C0_9*v_dFRdot;
-    /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
-    const real_t Hd_y5 = -Hd_y4 + dt_rr_vPx*lu_L5_3 - dt_rr_vPy;
-    const real_t Hd_y6 = -Hd_y4 - Hd_y5*lu_L6_5 - dt_fl_vPy;
-    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - dt_rl_vPz;
-    const real_t Hd_y8 = -Hd_y5*lu_L8_5 - Hd_y6*lu_L8_6 - Hd_y7*c3 - dt_fl_vPz;
-    const real_t Hd_y9 = -Hd_y5*lu_L9_5 - Hd_y6*lu_L9_6 - Hd_y7*s3 - Hd_y8*lu_L9_8 - dt_fl_vPx;
-    const real_t Hd_z9 = Hd_y9*lu_inv9;
-    const real_t Hd_z8 = lu_inv8*(Hd_y8 - Hd_z9*lu_a8_9_6);
-    const real_t Hd_z7 = Hd_y7 - Hd_z8*lu_a7_8_5;
-    const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
-    const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
-    const real_t t65 = Hd_z8*p_d;
-    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t65);
-    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t65);
-    const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
-    const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
-    /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_23;
-    const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_23 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_23 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_23 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_23 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
-    const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
-    const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
-    const real_t t66 = H0_z2*p_Iwa;
-    const real_t t67 = H0_z3*p_Iwa;
-    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t66 + t67;
-    const real_t t68 = H1_z2*p_Iwa;
-    const real_t t69 = H1_z3*p_Iwa;
-    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t68 + t69;
-    const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
-    const real_t t70 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t70;
-    const real_t t71 = H0_z6*p_Iwa;
-    const real_t MH6_0 = t66 + t71;
-    const real_t t72 = H1_z6*p_Iwa;
-    const real_t MH6_1 = t68 + t72;
-    const real_t MH7_0 = t67 + t71;
-    const real_t MH7_1 = t69 + t72;
-    const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
-    const real_t MH9_0 = H0_z8*c4_6_I22;
-    const real_t MH9_1 = H1_z8*c4_6_I22 + t70;
-    const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
-    const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
-    const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
-    const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_24*up0_x;
-    const real_t t73 = c0_3_fvy + pc_24*up0_y;
-    const real_t g1 = t73;
-    const real_t t74 = c0_3_fvz + pc_24*up0_z;
-    const real_t g2 = t74;
-    const real_t t75 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
-    const real_t g3 = t75;
-    const real_t t76 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
-    const real_t g4 = t76;
-    const real_t t77 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
-    const real_t g5 = t77;
-    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
-    const real_t t78 = c4_6_fwz - u_tau_dFR;
-    const real_t g9 = t78;
-    const real_t t79 = Q5 - u_tau_rFL;
-    const real_t g10 = t79;
-    const real_t t80 = Q6 - u_tau_rFR;
-    const real_t g11 = t80;
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
-    const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
-    const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
-    const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_ERR_MASS;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
     const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
     const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + Hd_z5;
@@ -1532,77 +994,42 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     const real_t aD7 = H1_z0*nud_x1 + Hd_z0;
     const real_t aD8 = H0_z9*nud_x0 + H1_z9*nud_x1 + Hd_z9;
     const real_t aD9 = H0_z1*nud_x0 + H1_z1*nud_x1 + Hd_z1;
-    const real_t res0 = aD0*pc_23 - aD2*b0_hz + aD4*c0_3_hx + t73;
-    const real_t res1 = aD1*pc_23 + aD2*c0_1_hy - aD3*c0_3_hx + t74;
-    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t75;
-    const real_t t81 = p_Iwa*aD5;
-    const real_t t82 = p_Iwa*aD6;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + t76 + t81 + t82;
-    const real_t t83 = aD7*c4_6_I22;
-    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t77 + t83;
-    const real_t t84 = p_Iwa*aD3;
-    const real_t res5 = t81 + t84 - u_tau_rRL;
-    const real_t res6 = t82 + t84 - u_tau_rRR;
-    const real_t res7 = aD4*c4_6_I22 + t78 + t83;
-    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t79;
-    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t80;
-    const real_t lam_w0 = lu_inv0*res7;
-    const real_t lam_w1 = lu_inv1*res9;
-    const real_t lam_w2 = lu_inv2*res5;
-    const real_t lam_w3 = lu_inv3*res6;
-    const real_t lam_w5 = lu_inv5*(-p_d*res1 - fr_C0_3*lam_w1 + res2);
-    const real_t lam_w6 = lu_inv6*(-fr_C0_4*lam_w1 + lam_w2*rl_Py + lam_w3*rr_Py + res3);
-    const real_t t85 = lam_w1*s4;
-    const real_t lam_w7 = res0 - t85;
-    const real_t lam_w8 = lu_inv8*(-b4_J0_5*lam_w1 + p_d*(lam_w2 - lam_w3) - lam_w5*lu_a5_8_4 - lam_w6*lu_a6_8_5 - lam_w7*lu_a7_8_5 + lu_a4_8_2*res1 + res4);
-    const real_t lam_w9 = lu_inv9*(-fl_Px*lam_w6 - lam_w8*lu_a8_9_6 + res8);
-    const real_t lam_u8 = lam_w8 - lam_w9*lu_L9_8;
-    const real_t t86 = c3*lam_u8 + lam_w9*s3;
-    const real_t lam_u7 = lam_w7 - t86;
-    const real_t lam_u6 = -lam_u8*lu_L8_6 + lam_w6 - lam_w9*lu_L9_6;
-    const real_t lam_u5 = -lam_u6*lu_L6_5 - lam_u7*lu_L7_5 - lam_u8*lu_L8_5 + lam_w5 - lam_w9*lu_L9_5;
-    const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
-    const real_t lam_u3 = -lam_u5*lu_L5_3 + lam_w3;
-    const real_t lam_u2 = -lam_u4*lu_L4_2 + lam_w2;
-    const real_t lambdaF0_7 = c3*lam_w9 - lam_u8*s3;
-    const real_t lambdaF0_8 = t86;
-    const real_t lambdaF0_10 = c4*lam_w1;
-    const real_t lambdaF0_11 = t85;
-    const real_t t87 = x_quat_z*t0;
-    const real_t t88 = 2*t11;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t80 = x_quat_z*t0;
+    const real_t t81 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t88 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t87) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t87) + v_V0y*(-t7 - t88 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
-    const real_t out7_ = v_rRLdot;  /* rRL */
-    const real_t out8_ = v_rRRdot;  /* rRR */
+    const real_t out4_ = x_V0x*(-t81 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t80) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t80) + x_V0y*(-t7 - t81 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t out7_ = x_rRLdot;  /* rRL */
+    const real_t out8_ = x_rRRdot;  /* rRR */
     const real_t out9_ = x_dFLdot;  /* dFL */
-    const real_t out10_ = v_dFRdot;  /* dFR */
-    const real_t out11_ = v_rFLdot;  /* rFL */
-    const real_t out12_ = v_rFRdot;  /* rFR */
+    const real_t out10_ = x_dFRdot;  /* dFR */
+    const real_t out11_ = x_rFLdot;  /* rFL */
+    const real_t out12_ = x_rFRdot;  /* rFR */
     const real_t out13_ = nud_x0;  /* V0x */
     const real_t out14_ = nud_x1;  /* dFLdot */
-    const real_t out15_ = lam_u2;  /* lambda1 */
-    const real_t out16_ = lam_u7;  /* lambda2 */
-    const real_t out17_ = -lam_u4;  /* lambda3 */
-    const real_t out18_ = lam_u3;  /* lambda4 */
-    const real_t out19_ = 0;  /* lambda5 */
-    const real_t out20_ = -lam_u5;  /* lambda6 */
-    const real_t out21_ = lambdaF0_7;  /* lambda7 */
-    const real_t out22_ = lambdaF0_8;  /* lambda8 */
-    const real_t out23_ = -lam_u6;  /* lambda9 */
-    const real_t out24_ = lambdaF0_10;  /* lambda10 */
-    const real_t out25_ = lambdaF0_11;  /* lambda11 */
-    const real_t out26_ = 0;  /* lambda12 */
-    const real_t out27_ = lam_w0;  /* lambda13 */
+    const real_t out15_ = aD0;  /* V0y */
+    const real_t out16_ = aD1;  /* V0z */
+    const real_t out17_ = aD2;  /* Omega0x */
+    const real_t out18_ = aD3;  /* Omega0y */
+    const real_t out19_ = aD4;  /* Omega0z */
+    const real_t out20_ = aD5;  /* rRLdot */
+    const real_t out21_ = aD6;  /* rRRdot */
+    const real_t out22_ = aD7;  /* dFRdot */
+    const real_t out23_ = aD8;  /* rFLdot */
+    const real_t out24_ = aD9;  /* rFRdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)));
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
@@ -1620,25 +1047,668 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     xdot[CAR_ACKERMANN_X_RFR] = out12_;
     xdot[CAR_ACKERMANN_X_V0X] = out13_;
     xdot[CAR_ACKERMANN_X_DFLDOT] = out14_;
-    lambda[CAR_ACKERMANN_LAMBDA_RL_X] = out15_;
-    lambda[CAR_ACKERMANN_LAMBDA_RL_Y] = out16_;
-    lambda[CAR_ACKERMANN_LAMBDA_RL_Z] = out17_;
-    lambda[CAR_ACKERMANN_LAMBDA_RR_X] = out18_;
-    lambda[CAR_ACKERMANN_LAMBDA_RR_Y] = out19_;
-    lambda[CAR_ACKERMANN_LAMBDA_RR_Z] = out20_;
-    lambda[CAR_ACKERMANN_LAMBDA_FL_X] = out21_;
-    lambda[CAR_ACKERMANN_LAMBDA_FL_Y] = out22_;
-    lambda[CAR_ACKERMANN_LAMBDA_FL_Z] = out23_;
-    lambda[CAR_ACKERMANN_LAMBDA_FR_X] = out24_;
-    lambda[CAR_ACKERMANN_LAMBDA_FR_Y] = out25_;
-    lambda[CAR_ACKERMANN_LAMBDA_FR_Z] = out26_;
-    lambda[CAR_ACKERMANN_LAMBDA_ACKERMANN_PHI] = out27_;
+    xdot[CAR_ACKERMANN_X_V0Y] = out15_;
+    xdot[CAR_ACKERMANN_X_V0Z] = out16_;
+    xdot[CAR_ACKERMANN_X_OMEGA0X] = out17_;
+    xdot[CAR_ACKERMANN_X_OMEGA0Y] = out18_;
+    xdot[CAR_ACKERMANN_X_OMEGA0Z] = out19_;
+    xdot[CAR_ACKERMANN_X_RRLDOT] = out20_;
+    xdot[CAR_ACKERMANN_X_RRRDOT] = out21_;
+    xdot[CAR_ACKERMANN_X_DFRDOT] = out22_;
+    xdot[CAR_ACKERMANN_X_RFLDOT] = out23_;
+    xdot[CAR_ACKERMANN_X_RFRDOT] = out24_;
     return CAR_ACKERMANN_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
+{
+    const int st = car_ackermann_rhs_chart(x, u, pw, xdot);
+    return st == CAR_ACKERMANN_LEAVE_CHART_ ? car_ackermann_unreduced(x, u, pw, xdot, 0) : st;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts.
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 1509 before CSE, 1206 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
+static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
+    const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
+    const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
+    const real_t u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
+    const real_t u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
+    const real_t u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
+    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
+    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
+    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
+    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
+    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
+    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
+    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
+    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
+    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
+    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
+    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
+    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
+    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
+    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
+    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
+    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
+    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
+    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
+    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
+    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
+    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
+    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
+    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
+    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
+    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
+    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
+    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
+    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
+    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
+    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
+    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
+    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c3 = t12;
+    const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t s3 = t13;
+    const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t c4 = t19;
+    const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t s4 = t20;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
+    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
+    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    /* vertical, height and origin of each frame */
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b4_upy = c4*up0_y - s4*up0_x;
+    const real_t t39 = (c4*c4);
+    const real_t t40 = (s4*s4);
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_4_I00 = c4_6_I00*t39 + c4_6_I11*t40 + pc_13;
+    const real_t t41 = c4*s4;
+    const real_t c0_4_I01 = pc_14 + t41*(c4_6_I00 - c4_6_I11);
+    const real_t c0_4_I11 = c4_6_I00*t40 + c4_6_I11*t39 + pc_15;
+    const real_t t44 = (c3*c3);
+    const real_t t45 = (s3*s3);
+    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t44 + c3_5_I11*t45 + pc_16;
+    const real_t t46 = c3*s3;
+    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t46*(c3_5_I00 - c3_5_I11);
+    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t45 + c3_5_I11*t44 + pc_18;
+    const real_t c0_2_I00 = c0_3_I00 + pc_19;
+    const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+    const real_t c0_1_I00 = c0_2_I00 + pc_19;
+    const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+    const real_t w6_0wx = -p_Iwa*s4;
+    const real_t w6_0wy = p_Iwa*c4;
+    const real_t w5_0wx = -p_Iwa*s3;
+    const real_t w5_0wy = p_Iwa*c3;
+    const real_t t49 = (up0_z*up0_z);
+    const real_t t50 = t49 + (up0_x*up0_x);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t50;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t50;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t49;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_Px = -b3_upx*fl_k;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t49;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t51 = fl_Py*s3;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C0_3 = t51;
+    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t t52 = c3*fl_Py;
+    const real_t fl_C2_3 = t52;
+    const real_t fl_C0_4 = -t52;
+    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C2_4 = t51;
+    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
+    const real_t fr_C0_3 = fr_Py*s4;
+    const real_t fr_C0_4 = -c4*fr_Py;
+    const real_t t53 = pc_20*t12;
+    const real_t t54 = x_dFL - x_dFR;
+    const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
+    const real_t ackermann_C0_8 = t20*t53 + t55;
+    const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = (1.0/ackermann_C0_9);
+    const real_t t56 = (ackermann_C0_9*ackermann_C0_9);
+    const real_t lu_row0 = (ackermann_C0_8*ackermann_C0_8) + t56;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + t56 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_inv1 = -1/fr_Py;
+    const real_t t57 = (fr_Py*fr_Py);
+    const real_t lu_row1 = (b4_J0_5*b4_J0_5) + (fr_C0_3*fr_C0_3) + (fr_C0_4*fr_C0_4) + t39 + t40 + t57;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + t57 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t t58 = (rl_Py*rl_Py);
+    const real_t lu_row2 = pc_21 + 2*t58;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + t58 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_L4_2 = lu_inv2*rl_Px;
+    const real_t lu_a4_8_2 = p_d*lu_L4_2;
+    const real_t lu_inv3 = -1/rr_Py;
+    const real_t t59 = (rr_Py*rr_Py);
+    const real_t lu_row3 = pc_21 + 2*t59;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + t59 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_L5_3 = lu_inv3*rr_Px;
+    const real_t lu_a5_8_3 = -p_d*lu_L5_3;
+    const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+    const real_t lu_a6_5_4 = p_d + fl_C1_3;
+    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
+    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
+    const real_t lu_L7_5 = lu_inv5*rl_Py;
+    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
+    const real_t lu_L8_5 = fl_C2_3*lu_inv5;
+    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
+    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
+    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
+    const real_t lu_inv6 = (1.0/fl_C1_4);
+    const real_t t60 = (fl_C1_4*fl_C1_4);
+    const real_t t61 = (fl_Px*fl_Px);
+    const real_t lu_row6 = (fl_C1_3*fl_C1_3) + t60 + t61 + 1;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + t60 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
+    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
+    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
+    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
+    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
+    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
+    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
+    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t t62 = t44 + t45;
+    const real_t lu_row8 = (fl_C2_3*fl_C2_3) + (fl_C2_4*fl_C2_4) + (fl_C2_5*fl_C2_5) + t61 + t62;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
+    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    const real_t lu_inv9 = (1.0/lu_a9_9_8);
+    const real_t lu_row9 = (b3_J0_5*b3_J0_5) + (fl_C0_3*fl_C0_3) + (fl_C0_4*fl_C0_4) + (fl_Py*fl_Py) + t62;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
+    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
+    const real_t H0_y7 = -H0_y5*lu_L7_5;
+    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
+    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
+    const real_t H0_z9 = H0_y9*lu_inv9;
+    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
+    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
+    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
+    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
+    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t t63 = H0_z8*p_d;
+    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t63 - 1);
+    const real_t H0_z2 = -H0_z6 + lu_inv2*(t63 - 1);
+    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
+    const real_t H1_y9 = fl_Px*lu_L9_8;
+    const real_t H1_z9 = H1_y9*lu_inv9;
+    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
+    const real_t H1_z7 = -H1_z8*lu_a7_8_5;
+    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
+    const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
+    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
+    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
+    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
+    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t t14 = x_Omega0z*p_wb + x_V0y;
+    const real_t t15 = x_Omega0z*p_d;
+    const real_t t16 = x_V0x - t15;
+    const real_t b3_Vpx = c3*t16 + s3*t14;
+    const real_t b3_Vpy = c3*t14 - s3*t16;
+    const real_t t17 = x_Omega0x*p_d;
+    const real_t t18 = x_Omega0y*p_wb;
+    const real_t b3_Vpz = x_V0z + t17 - t18;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_dFLdot;
+    const real_t t21 = x_V0x + t15;
+    const real_t b4_Vpx = c4*t21 + s4*t14;
+    const real_t b4_Vpy = c4*t14 - s4*t21;
+    const real_t b4_Vpz = x_V0z - t17 - t18;
+    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
+    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wz = x_Omega0z + x_dFRdot;
+    const real_t b5_Wz = b3_Wpy + x_rFLdot;
+    const real_t b6_Wz = b4_Wpy + x_rFRdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b3_kvx = b3_Vpy*x_dFLdot;
+    const real_t b3_kvy = -b3_Vpx*x_dFLdot;
+    const real_t b3_kwx = b3_Wpy*x_dFLdot;
+    const real_t b3_kwy = -b3_Wpx*x_dFLdot;
+    const real_t b4_kvx = b4_Vpy*x_dFRdot;
+    const real_t b4_kvy = -b4_Vpx*x_dFRdot;
+    const real_t b4_kwx = b4_Wpy*x_dFRdot;
+    const real_t b4_kwy = -b4_Wpx*x_dFRdot;
+    const real_t t22 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
+    const real_t t23 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
+    const real_t t24 = x_Omega0y*t22 - x_Omega0z*t23;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc_3*t24;
+    const real_t t25 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
+    const real_t t26 = -x_Omega0x*t22 + x_Omega0z*t25;
+    const real_t b0_fvy = pc_3*t26;
+    const real_t t27 = x_Omega0x*t23 - x_Omega0y*t25;
+    const real_t b0_fvz = pc_3*t27;
+    const real_t t28 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
+    const real_t t29 = x_Omega0x*pc_10 + x_Omega0y*pc_9 + x_Omega0z*pc_8;
+    const real_t b0_fwx = x_Omega0y*t28 - x_Omega0z*t29 + b0_2_hy*t27 - b0_hz*t26;
+    const real_t t30 = x_Omega0x*pc_11 + x_Omega0y*pc_10 + x_Omega0z*pc_6;
+    const real_t b0_fwy = -x_Omega0x*t28 + x_Omega0z*t30 - b0_hx*t27 + b0_hz*t24;
+    const real_t b0_fwz = x_Omega0x*t29 - x_Omega0y*t30 - b0_2_hy*t24 + b0_hx*t26;
+    const real_t t31 = p_Iwa*x_rRLdot;
+    const real_t b1_fwx = -x_Omega0z*t31;
+    const real_t b1_fwy = -x_Omega0x*t31;
+    const real_t t32 = p_Iwa*x_rRRdot;
+    const real_t b2_fwx = -x_Omega0z*t32;
+    const real_t b2_fwy = -x_Omega0x*t32;
+    const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
+    const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
+    const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t t33 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = b3_5_I00*b3_kwx + t33*(-b3_5_I11 + b3_5_I22);
+    const real_t t34 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = b3_5_I11*b3_kwy + t34*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
+    const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
+    const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
+    const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
+    const real_t t35 = b4_Wpy*b4_Wz;
+    const real_t b4_fwx = b4_6_I00*b4_kwx + t35*(-b4_6_I11 + b4_6_I22);
+    const real_t t36 = b4_Wpx*b4_Wz;
+    const real_t b4_fwy = b4_6_I11*b4_kwy + t36*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
+    const real_t t37 = p_Iwa*x_rFLdot;
+    const real_t b5_fwx = -b3_Wz*t37;
+    const real_t b5_fwy = -b3_Wpx*t37;
+    const real_t t38 = p_Iwa*x_rFRdot;
+    const real_t b6_fwx = -b4_Wz*t38;
+    const real_t b6_fwy = -b4_Wpx*t38;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t Q6 = p_Iwa*b4_kwy;
+    const real_t c4_6_fwx = b4_fwx + b6_fwx;
+    const real_t c4_6_fwz = b4_fwz - b6_fwy;
+    const real_t Q5 = p_Iwa*b3_kwy;
+    const real_t c3_5_fwx = b3_fwx + b5_fwx;
+    const real_t c3_5_fwz = b3_fwz - b5_fwy;
+    const real_t t42 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t c0_4_fvx = b0_fvx + t42;
+    const real_t t43 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t c0_4_fvy = b0_fvy + t43;
+    const real_t c0_4_fvz = b0_fvz + b4_fvz;
+    const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
+    const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t42 + t43*p_wb;
+    const real_t t47 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_3_fvx = c0_4_fvx + t47;
+    const real_t t48 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = c0_4_fvy + t48;
+    const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
+    const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
+    const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t47 + t48*p_wb;
+    const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
+    const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+    const real_t t64 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t65 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t66 = 2*t65*up0_z;
+    const real_t t67 = 2*t64*up0_x + t66;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_rl_d2 = t67;
+    const real_t dt_rl_k = dt_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t65;
+    const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t64;
+    const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
+    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rr_d2 = t67;
+    const real_t dt_rr_k = dt_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t65;
+    const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t64;
+    const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
+    const real_t t68 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t68 + t66;
+    const real_t dt_fl_k = dt_fl_d2*pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t65;
+    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t68;
+    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
+    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t66;
+    const real_t dt_fr_k = dt_fr_d2*pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t65;
+    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
+    const real_t t69 = p_wb*CAR_ACKERMANN_SIN(t54);
+    const real_t t70 = t19*t53 + t69;
+    const real_t t71 = pc_23*t13*t20 - t69;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t71 + x_dFRdot*t70;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t70 + x_dFRdot*t71;
+    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
+    /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+    const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
+    const real_t Hd_y5 = -Hd_y4 + dt_rr_vPx*lu_L5_3 - dt_rr_vPy;
+    const real_t Hd_y6 = -Hd_y4 - Hd_y5*lu_L6_5 - dt_fl_vPy;
+    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - dt_rl_vPz;
+    const real_t Hd_y8 = -Hd_y5*lu_L8_5 - Hd_y6*lu_L8_6 - Hd_y7*c3 - dt_fl_vPz;
+    const real_t Hd_y9 = -Hd_y5*lu_L9_5 - Hd_y6*lu_L9_6 - Hd_y7*s3 - Hd_y8*lu_L9_8 - dt_fl_vPx;
+    const real_t Hd_z9 = Hd_y9*lu_inv9;
+    const real_t Hd_z8 = lu_inv8*(Hd_y8 - Hd_z9*lu_a8_9_6);
+    const real_t Hd_z7 = Hd_y7 - Hd_z8*lu_a7_8_5;
+    const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
+    const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
+    const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
+    const real_t t72 = Hd_z8*p_d;
+    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t72);
+    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t72);
+    const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
+    const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
+    /* M H and F - tau */
+    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_24;
+    const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
+    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_24 + H0_z8*c0_3_hx;
+    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_24 + H1_z8*c0_3_hx;
+    const real_t MH2_0 = H0_z4*pc_24 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
+    const real_t MH2_1 = H1_z4*pc_24 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
+    const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
+    const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
+    const real_t t73 = H0_z2*p_Iwa;
+    const real_t t74 = H0_z3*p_Iwa;
+    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t73 + t74;
+    const real_t t75 = H1_z2*p_Iwa;
+    const real_t t76 = H1_z3*p_Iwa;
+    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t75 + t76;
+    const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
+    const real_t t77 = H1_z0*c4_6_I22;
+    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t77;
+    const real_t t78 = H0_z6*p_Iwa;
+    const real_t MH6_0 = t73 + t78;
+    const real_t t79 = H1_z6*p_Iwa;
+    const real_t MH6_1 = t75 + t79;
+    const real_t MH7_0 = t74 + t78;
+    const real_t MH7_1 = t76 + t79;
+    const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
+    const real_t MH9_0 = H0_z8*c4_6_I22;
+    const real_t MH9_1 = H1_z8*c4_6_I22 + t77;
+    const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
+    const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
+    const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
+    const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
+    const real_t g0 = c0_3_fvx + pc_25*up0_x;
+    const real_t t80 = c0_3_fvy + pc_25*up0_y;
+    const real_t g1 = t80;
+    const real_t t81 = c0_3_fvz + pc_25*up0_z;
+    const real_t g2 = t81;
+    const real_t t82 = c0_1_fwx + pc_26*up0_z + pc_27*up0_y;
+    const real_t g3 = t82;
+    const real_t t83 = c0_3_fwy + pc_28*up0_x + pc_29*up0_z;
+    const real_t g4 = t83;
+    const real_t t84 = c0_1_fwz + pc_30*up0_y + pc_31*up0_x;
+    const real_t g5 = t84;
+    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t t85 = c4_6_fwz - u_tau_dFR;
+    const real_t g9 = t85;
+    const real_t t86 = Q5 - u_tau_rFL;
+    const real_t g10 = t86;
+    const real_t t87 = Q6 - u_tau_rFR;
+    const real_t g11 = t87;
+    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+    const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
+    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
+    const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
+    const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
+    const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
+    const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
+    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + Hd_z5;
+    const real_t aD3 = H0_z6*nud_x0 + H1_z6*nud_x1 + Hd_z6;
+    const real_t aD4 = H0_z8*nud_x0 + H1_z8*nud_x1 + Hd_z8;
+    const real_t aD5 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
+    const real_t aD6 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
+    const real_t aD7 = H1_z0*nud_x1 + Hd_z0;
+    const real_t aD8 = H0_z9*nud_x0 + H1_z9*nud_x1 + Hd_z9;
+    const real_t aD9 = H0_z1*nud_x0 + H1_z1*nud_x1 + Hd_z1;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    const real_t res0 = aD0*pc_24 - aD2*b0_hz + aD4*c0_3_hx + t80;
+    const real_t res1 = aD1*pc_24 + aD2*c0_1_hy - aD3*c0_3_hx + t81;
+    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t82;
+    const real_t t88 = p_Iwa*aD5;
+    const real_t t89 = p_Iwa*aD6;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + t83 + t88 + t89;
+    const real_t t90 = aD7*c4_6_I22;
+    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t84 + t90;
+    const real_t t91 = p_Iwa*aD3;
+    const real_t res5 = t88 + t91 - u_tau_rRL;
+    const real_t res6 = t89 + t91 - u_tau_rRR;
+    const real_t res7 = aD4*c4_6_I22 + t85 + t90;
+    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t86;
+    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t87;
+    const real_t lam_w0 = lu_inv0*res7;
+    const real_t lam_w1 = lu_inv1*res9;
+    const real_t lam_w2 = lu_inv2*res5;
+    const real_t lam_w3 = lu_inv3*res6;
+    const real_t lam_w5 = lu_inv5*(-p_d*res1 - fr_C0_3*lam_w1 + res2);
+    const real_t lam_w6 = lu_inv6*(-fr_C0_4*lam_w1 + lam_w2*rl_Py + lam_w3*rr_Py + res3);
+    const real_t t92 = lam_w1*s4;
+    const real_t lam_w7 = res0 - t92;
+    const real_t lam_w8 = lu_inv8*(-b4_J0_5*lam_w1 + p_d*(lam_w2 - lam_w3) - lam_w5*lu_a5_8_4 - lam_w6*lu_a6_8_5 - lam_w7*lu_a7_8_5 + lu_a4_8_2*res1 + res4);
+    const real_t lam_w9 = lu_inv9*(-fl_Px*lam_w6 - lam_w8*lu_a8_9_6 + res8);
+    const real_t lam_u8 = lam_w8 - lam_w9*lu_L9_8;
+    const real_t t93 = c3*lam_u8 + lam_w9*s3;
+    const real_t lam_u7 = lam_w7 - t93;
+    const real_t lam_u6 = -lam_u8*lu_L8_6 + lam_w6 - lam_w9*lu_L9_6;
+    const real_t lam_u5 = -lam_u6*lu_L6_5 - lam_u7*lu_L7_5 - lam_u8*lu_L8_5 + lam_w5 - lam_w9*lu_L9_5;
+    const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
+    const real_t lam_u3 = -lam_u5*lu_L5_3 + lam_w3;
+    const real_t lam_u2 = -lam_u4*lu_L4_2 + lam_w2;
+    const real_t lambdaF0_7 = c3*lam_w9 - lam_u8*s3;
+    const real_t lambdaF0_8 = t93;
+    const real_t lambdaF0_10 = c4*lam_w1;
+    const real_t lambdaF0_11 = t92;
+    const real_t t94 = x_quat_z*t0;
+    const real_t t95 = 2*t11;
+    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
+    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
+    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
+    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
+    const real_t out4_ = x_V0x*(-t9 - t95) + x_V0y*(2*x_quat_x*x_quat_y - t94) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t94) + x_V0y*(-t7 - t95 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t out7_ = x_rRLdot;  /* rRL */
+    const real_t out8_ = x_rRRdot;  /* rRR */
+    const real_t out9_ = x_dFLdot;  /* dFL */
+    const real_t out10_ = x_dFRdot;  /* dFR */
+    const real_t out11_ = x_rFLdot;  /* rFL */
+    const real_t out12_ = x_rFRdot;  /* rFR */
+    const real_t out13_ = nud_x0;  /* V0x */
+    const real_t out14_ = nud_x1;  /* dFLdot */
+    const real_t out15_ = aD0;  /* V0y */
+    const real_t out16_ = aD1;  /* V0z */
+    const real_t out17_ = aD2;  /* Omega0x */
+    const real_t out18_ = aD3;  /* Omega0y */
+    const real_t out19_ = aD4;  /* Omega0z */
+    const real_t out20_ = aD5;  /* rRLdot */
+    const real_t out21_ = aD6;  /* rRRdot */
+    const real_t out22_ = aD7;  /* dFRdot */
+    const real_t out23_ = aD8;  /* rFLdot */
+    const real_t out24_ = aD9;  /* rFRdot */
+    const real_t out25_ = lam_u2;  /* lambda1 */
+    const real_t out26_ = lam_u7;  /* lambda2 */
+    const real_t out27_ = -lam_u4;  /* lambda3 */
+    const real_t out28_ = lam_u3;  /* lambda4 */
+    const real_t out29_ = 0;  /* lambda5 */
+    const real_t out30_ = -lam_u5;  /* lambda6 */
+    const real_t out31_ = lambdaF0_7;  /* lambda7 */
+    const real_t out32_ = lambdaF0_8;  /* lambda8 */
+    const real_t out33_ = -lam_u6;  /* lambda9 */
+    const real_t out34_ = lambdaF0_10;  /* lambda10 */
+    const real_t out35_ = lambdaF0_11;  /* lambda11 */
+    const real_t out36_ = 0;  /* lambda12 */
+    const real_t out37_ = lam_w0;  /* lambda13 */
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_));
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
+    xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
+    xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
+    xdot[CAR_ACKERMANN_X_QUAT_Y] = out2_;
+    xdot[CAR_ACKERMANN_X_QUAT_Z] = out3_;
+    xdot[CAR_ACKERMANN_X_POS_X] = out4_;
+    xdot[CAR_ACKERMANN_X_POS_Y] = out5_;
+    xdot[CAR_ACKERMANN_X_POS_Z] = out6_;
+    xdot[CAR_ACKERMANN_X_RRL] = out7_;
+    xdot[CAR_ACKERMANN_X_RRR] = out8_;
+    xdot[CAR_ACKERMANN_X_DFL] = out9_;
+    xdot[CAR_ACKERMANN_X_DFR] = out10_;
+    xdot[CAR_ACKERMANN_X_RFL] = out11_;
+    xdot[CAR_ACKERMANN_X_RFR] = out12_;
+    xdot[CAR_ACKERMANN_X_V0X] = out13_;
+    xdot[CAR_ACKERMANN_X_DFLDOT] = out14_;
+    xdot[CAR_ACKERMANN_X_V0Y] = out15_;
+    xdot[CAR_ACKERMANN_X_V0Z] = out16_;
+    xdot[CAR_ACKERMANN_X_OMEGA0X] = out17_;
+    xdot[CAR_ACKERMANN_X_OMEGA0Y] = out18_;
+    xdot[CAR_ACKERMANN_X_OMEGA0Z] = out19_;
+    xdot[CAR_ACKERMANN_X_RRLDOT] = out20_;
+    xdot[CAR_ACKERMANN_X_RRRDOT] = out21_;
+    xdot[CAR_ACKERMANN_X_DFRDOT] = out22_;
+    xdot[CAR_ACKERMANN_X_RFLDOT] = out23_;
+    xdot[CAR_ACKERMANN_X_RFRDOT] = out24_;
+    lambda[CAR_ACKERMANN_LAMBDA_RL_X] = out25_;
+    lambda[CAR_ACKERMANN_LAMBDA_RL_Y] = out26_;
+    lambda[CAR_ACKERMANN_LAMBDA_RL_Z] = out27_;
+    lambda[CAR_ACKERMANN_LAMBDA_RR_X] = out28_;
+    lambda[CAR_ACKERMANN_LAMBDA_RR_Y] = out29_;
+    lambda[CAR_ACKERMANN_LAMBDA_RR_Z] = out30_;
+    lambda[CAR_ACKERMANN_LAMBDA_FL_X] = out31_;
+    lambda[CAR_ACKERMANN_LAMBDA_FL_Y] = out32_;
+    lambda[CAR_ACKERMANN_LAMBDA_FL_Z] = out33_;
+    lambda[CAR_ACKERMANN_LAMBDA_FR_X] = out34_;
+    lambda[CAR_ACKERMANN_LAMBDA_FR_Y] = out35_;
+    lambda[CAR_ACKERMANN_LAMBDA_FR_Z] = out36_;
+    lambda[CAR_ACKERMANN_LAMBDA_ACKERMANN_PHI] = out37_;
+    return CAR_ACKERMANN_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
+{
+    const int st = car_ackermann_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == CAR_ACKERMANN_LEAVE_CHART_ ? car_ackermann_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 488 before CSE, 404 after. */
+ * Operations: 267 before CSE, 198 after. */
 int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -1650,10 +1720,19 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
     const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
     const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
     const real_t p_mc = pw[CAR_ACKERMANN_PW_P_MC];
     const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t p_mw = pw[CAR_ACKERMANN_PW_P_MW];
     const real_t p_Iwd = pw[CAR_ACKERMANN_PW_P_IWD];
     const real_t p_g = pw[CAR_ACKERMANN_PW_P_G];
@@ -1663,9 +1742,6 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
     const real_t b0_I11 = pw[CAR_ACKERMANN_PW_B0_I11];
     const real_t b0_I22 = pw[CAR_ACKERMANN_PW_B0_I22];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     const real_t pc_32 = pw[CAR_ACKERMANN_PW_PC_32];
     const real_t pc_33 = pw[CAR_ACKERMANN_PW_PC_33];
     const real_t pc_34 = pw[CAR_ACKERMANN_PW_PC_34];
@@ -1673,6 +1749,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
     const real_t pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
     const real_t pc_38 = pw[CAR_ACKERMANN_PW_PC_38];
+    const real_t pc_39 = pw[CAR_ACKERMANN_PW_PC_39];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1684,209 +1761,61 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c3 = t3;
-    const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-    const real_t s3 = t4;
-    const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
-    const real_t c4 = t19;
-    const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
-    const real_t s4 = t20;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
+    const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t14 = p_d*up0_y;
-    const real_t b1_z = t14;
-    const real_t b2_z = -t14;
-    const real_t b3_z = t14 + up0_x*p_wb;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_z = -t14 + up0_x*p_wb;
-    const real_t t5 = (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t fl_d2 = (b3_upx*b3_upx) + t5;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
-    const real_t fl_Px = -b3_upx*fl_k;
-    const real_t fl_Py = fl_k*up0_z;
-    const real_t t7 = t5 + (up0_x*up0_x);
-    const real_t rl_d2 = t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
-    const real_t rl_Px = -rl_k*up0_x;
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t rr_d2 = t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
-    const real_t rr_Px = -rr_k*up0_x;
-    const real_t rr_Py = rr_k*up0_z;
-    const real_t fr_d2 = (b4_upx*b4_upx) + t5;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
-    const real_t fr_Py = fr_k*up0_z;
-    const real_t t6 = fl_Py*s3;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_4 = t6;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
-    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-    const real_t t8 = c3*fl_Py;
-    const real_t fl_C2_3 = t8;
-    const real_t fl_C0_4 = -t8;
-    const real_t fl_C0_3 = t6;
-    const real_t t21 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-    const real_t ackermann_C0_8 = pc_20*t20*t3 + t21;
-    const real_t ackermann_C0_9 = pc_20*t19*t4 - t21;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t fr_C0_3 = fr_Py*s4;
-    const real_t fr_C0_4 = -c4*fr_Py;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L4_2 = lu_inv2*rl_Px;
-    const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
-    const real_t lu_L5_3 = lu_inv3*rr_Px;
-    const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-    const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-    const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
-    const real_t lu_a6_5_4 = p_d + fl_C1_3;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
-    const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
-    const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
-    const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
-    const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H1_y9 = fl_Px*lu_L9_8;
-    const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
-    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
-    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
-    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
-    const real_t t13 = H0_z8*p_d;
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t13 - 1);
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t13 - 1);
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
-    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-    const real_t vD7 = H1_z0*x_dFLdot;
-    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
-    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0z = vD4;
-    const real_t t9 = p_d*v_Omega0z;
-    const real_t t10 = x_V0x - t9;
+    const real_t b1_z = t7;
+    const real_t b2_z = -t7;
+    const real_t b3_z = t7 + up0_x*p_wb;
+    const real_t b4_z = -t7 + up0_x*p_wb;
+    const real_t t3 = x_Omega0z*p_d;
+    const real_t t4 = x_V0x - t3;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = t10;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t t11 = p_d*v_Omega0x;
-    const real_t t12 = t11 + v_V0z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpy = -t12;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    const real_t t15 = x_V0x + t9;
-    const real_t b2_Vpx = t15;
-    const real_t t16 = t11 - v_V0z;
-    const real_t b2_Vpy = t16;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t t17 = v_Omega0z*p_wb + v_V0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpx = c3*t10 + s3*t17;
-    const real_t b3_Vpy = c3*t17 - s3*t10;
-    const real_t t18 = v_Omega0y*p_wb;
-    const real_t b3_Vpz = t12 - t18;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_dFLdot + v_Omega0z;
-    const real_t b4_Vpx = c4*t15 + s4*t17;
-    const real_t b4_Vpy = c4*t17 - s4*t15;
-    const real_t b4_Vpz = -t16 - t18;
-    const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
-    const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_dFRdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0z + v_dFRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Wz = b3_Wpy + v_rFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD9;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b6_Wz = b4_Wpy + v_rFRdot;
-    const real_t t22 = (b3_Vpx*b3_Vpx);
-    const real_t t23 = (b3_Vpy*b3_Vpy);
-    const real_t t24 = (b3_Vpz*b3_Vpz);
-    const real_t t25 = (b3_Wpx*b3_Wpx);
-    const real_t t26 = (b3_Wz*b3_Wz);
-    const real_t t27 = (b4_Vpx*b4_Vpx);
-    const real_t t28 = (b4_Vpy*b4_Vpy);
-    const real_t t29 = (b4_Vpz*b4_Vpz);
-    const real_t t30 = (b4_Wpx*b4_Wpx);
-    const real_t t31 = (b4_Wz*b4_Wz);
+    const real_t b1_Vpx = t4;
+    const real_t t5 = x_Omega0x*p_d;
+    const real_t t6 = x_V0z + t5;
+    const real_t b1_Vpy = -t6;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t t8 = x_V0x + t3;
+    const real_t b2_Vpx = t8;
+    const real_t t9 = -x_V0z + t5;
+    const real_t b2_Vpy = t9;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t t10 = x_Omega0z*p_wb + x_V0y;
+    const real_t b3_Vpx = c3*t4 + s3*t10;
+    const real_t b3_Vpy = c3*t10 - s3*t4;
+    const real_t t11 = x_Omega0y*p_wb;
+    const real_t b3_Vpz = -t11 + t6;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_dFLdot;
+    const real_t b4_Vpx = c4*t8 + s4*t10;
+    const real_t b4_Vpy = c4*t10 - s4*t8;
+    const real_t b4_Vpz = -t11 - t9;
+    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
+    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wz = x_Omega0z + x_dFRdot;
+    const real_t b5_Wz = b3_Wpy + x_rFLdot;
+    const real_t b6_Wz = b4_Wpy + x_rFRdot;
+    const real_t t12 = (b3_Vpx*b3_Vpx);
+    const real_t t13 = (b3_Vpy*b3_Vpy);
+    const real_t t14 = (b3_Vpz*b3_Vpz);
+    const real_t t15 = (b3_Wpx*b3_Wpx);
+    const real_t t16 = (b3_Wz*b3_Wz);
+    const real_t t17 = (b4_Vpx*b4_Vpx);
+    const real_t t18 = (b4_Vpy*b4_Vpy);
+    const real_t t19 = (b4_Vpz*b4_Vpz);
+    const real_t t20 = (b4_Wpx*b4_Wpx);
+    const real_t t21 = (b4_Wz*b4_Wz);
     /* energy */
-    const real_t T = p_Iwd*((v_Omega0x*v_Omega0x) + (v_Omega0z*v_Omega0z)) + (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + p_mw*(v_V0y*v_V0y) + pc_31*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t25 + t26 + t30 + t31) + pc_32*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_33*(t25 + t26 + t30 + t31) + pc_34*(t22 + t23 + t24 + t27 + t28 + t29) + pc_35*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t22 + t23 + t24 + t27 + t28 + t29) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
-    const real_t t32 = b3_z + x_pos_z;
-    const real_t t33 = b4_z + x_pos_z;
-    const real_t V = (x_dFL*x_dFL)*pc_36 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_37*(t32 + t33) + pc_38*(b1_z + b2_z + 2*x_pos_z + t32 + t33);
+    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + pc_32*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21) + pc_33*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_34*(t15 + t16 + t20 + t21) + pc_35*(t12 + t13 + t14 + t17 + t18 + t19) + pc_36*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19);
+    const real_t t22 = b3_z + x_pos_z;
+    const real_t t23 = b4_z + x_pos_z;
+    const real_t V = (x_dFL*x_dFL)*pc_37 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_38*(t22 + t23) + pc_39*(b1_z + b2_z + 2*x_pos_z + t22 + t23);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1903,7 +1832,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 382 before CSE, 336 after. */
+ * Operations: 210 before CSE, 167 after. */
 int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t velocity[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -1915,10 +1844,19 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
     const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
     const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
     const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -1931,205 +1869,89 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+    const real_t t10 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c3 = t3;
-    const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-    const real_t s3 = t4;
-    const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
-    const real_t c4 = t19;
-    const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
-    const real_t s4 = t20;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t c3 = t10;
+    const real_t t11 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t s3 = t11;
+    const real_t t14 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t c4 = t14;
+    const real_t t15 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t s4 = t15;
+    const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
+    const real_t b1_z = t7;
+    const real_t b2_z = -t7;
     const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t14 = p_d*up0_y;
-    const real_t b1_z = t14;
-    const real_t b2_z = -t14;
-    const real_t b3_z = t14 + up0_x*p_wb;
+    const real_t b3_z = t7 + up0_x*p_wb;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_z = -t14 + up0_x*p_wb;
-    const real_t t5 = (up0_z*up0_z);
+    const real_t b4_z = -t7 + up0_x*p_wb;
+    const real_t t16 = (up0_z*up0_z);
+    const real_t t17 = t16 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t fl_d2 = (b3_upx*b3_upx) + t5;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
-    const real_t fl_Px = -b3_upx*fl_k;
-    const real_t fl_Py = fl_k*up0_z;
-    const real_t t7 = t5 + (up0_x*up0_x);
-    const real_t rl_d2 = t7;
+    const real_t rl_d2 = t17;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
-    const real_t rr_d2 = t7;
+    const real_t rr_d2 = t17;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t fr_d2 = (b4_upx*b4_upx) + t5;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t16;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_Px = -b3_upx*fl_k;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t16;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
-    const real_t fr_Py = fr_k*up0_z;
     const real_t fr_Px = -b4_upx*fr_k;
-    const real_t t6 = fl_Py*s3;
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t18 = pc_20*t15;
+    const real_t t19 = x_dFL - x_dFR;
+    const real_t t20 = p_wb*CAR_ACKERMANN_COS(t19);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_4 = t6;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
-    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-    const real_t t8 = c3*fl_Py;
-    const real_t fl_C2_3 = t8;
-    const real_t fl_C0_4 = -t8;
-    const real_t fl_C0_3 = t6;
-    const real_t t21 = pc_20*t20;
-    const real_t t22 = x_dFL - x_dFR;
-    const real_t t23 = p_wb*CAR_ACKERMANN_COS(t22);
-    const real_t ackermann_C0_8 = t21*t3 + t23;
-    const real_t ackermann_C0_9 = pc_20*t19*t4 - t23;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t fr_C0_3 = fr_Py*s4;
-    const real_t fr_C0_4 = -c4*fr_Py;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L4_2 = lu_inv2*rl_Px;
-    const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
-    const real_t lu_L5_3 = lu_inv3*rr_Px;
-    const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-    const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-    const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
-    const real_t lu_a6_5_4 = p_d + fl_C1_3;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
-    const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
-    const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
-    const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
-    const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H1_y9 = fl_Px*lu_L9_8;
-    const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
-    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
-    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
-    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
-    const real_t t13 = H0_z8*p_d;
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t13 - 1);
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t13 - 1);
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
-    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-    const real_t vD7 = H1_z0*x_dFLdot;
-    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
-    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0z = vD4;
-    const real_t t9 = p_d*v_Omega0z;
-    const real_t t10 = x_V0x - t9;
+    const real_t ackermann_C0_8 = t10*t18 + t20;
+    const real_t ackermann_C0_9 = pc_20*t11*t14 - t20;
+    const real_t t3 = x_Omega0z*p_d;
+    const real_t t4 = x_V0x - t3;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = t10;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t t11 = p_d*v_Omega0x;
-    const real_t t12 = t11 + v_V0z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpy = -t12;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    const real_t t15 = x_V0x + t9;
-    const real_t b2_Vpx = t15;
-    const real_t t16 = t11 - v_V0z;
-    const real_t b2_Vpy = t16;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t t17 = v_Omega0z*p_wb + v_V0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpx = c3*t10 + s3*t17;
-    const real_t b3_Vpy = c3*t17 - s3*t10;
-    const real_t t18 = v_Omega0y*p_wb;
-    const real_t b3_Vpz = t12 - t18;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_dFLdot + v_Omega0z;
-    const real_t b4_Vpx = c4*t15 + s4*t17;
-    const real_t b4_Vpy = c4*t17 - s4*t15;
-    const real_t b4_Vpz = -t16 - t18;
-    const real_t b4_Wpx = c4*v_Omega0x + s4*v_Omega0y;
-    const real_t b4_Wpy = c4*v_Omega0y - s4*v_Omega0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_dFRdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0z + v_dFRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Wz = b3_Wpy + v_rFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD9;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b6_Wz = b4_Wpy + v_rFRdot;
+    const real_t b1_Vpx = t4;
+    const real_t t5 = x_Omega0x*p_d;
+    const real_t t6 = x_V0z + t5;
+    const real_t b1_Vpy = -t6;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t t8 = x_V0x + t3;
+    const real_t b2_Vpx = t8;
+    const real_t t9 = -x_V0z + t5;
+    const real_t b2_Vpy = t9;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t t12 = x_Omega0z*p_wb + x_V0y;
+    const real_t b3_Vpx = c3*t4 + s3*t12;
+    const real_t b3_Vpy = c3*t12 - s3*t4;
+    const real_t t13 = x_Omega0y*p_wb;
+    const real_t b3_Vpz = -t13 + t6;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_dFLdot;
+    const real_t b4_Vpx = c4*t8 + s4*t12;
+    const real_t b4_Vpy = c4*t12 - s4*t8;
+    const real_t b4_Vpz = -t13 - t9;
+    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
+    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wz = x_Omega0z + x_dFRdot;
+    const real_t b5_Wz = b3_Wpy + x_rFLdot;
+    const real_t b6_Wz = b4_Wpy + x_rFRdot;
     /* contact point velocities and heights */
     const real_t rl_vPx = b1_Vpx - b1_Wz*rl_Py;
     const real_t rl_vPy = b1_Vpy + b1_Wz*rl_Px;
-    const real_t rl_vPz = rl_Px*v_Omega0z + rl_Py*v_Omega0x + v_V0y;
+    const real_t rl_vPz = x_Omega0x*rl_Py + x_Omega0z*rl_Px + x_V0y;
     const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
     const real_t rr_vPx = b2_Vpx - b2_Wz*rr_Py;
     const real_t rr_vPy = b2_Vpy + b2_Wz*rr_Px;
-    const real_t rr_vPz = rr_Px*v_Omega0z + rr_Py*v_Omega0x + v_V0y;
+    const real_t rr_vPz = x_Omega0x*rr_Py + x_Omega0z*rr_Px + x_V0y;
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
     const real_t fl_vPx = b3_Vpx - b5_Wz*fl_Py;
     const real_t fl_vPy = -b3_Vpz + b5_Wz*fl_Px;
@@ -2140,8 +1962,8 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t fr_vPz = b4_Vpy + b4_Wpx*fr_Py + b4_Wz*fr_Px;
     const real_t fr_height = b4_upx*fr_Px + b4_z - fr_Py*up0_z + x_pos_z;
     /* couplings: their residuals phi(r) and rates (d phi / d r) rdot */
-    const real_t ackermann_vphi = ackermann_C0_8*x_dFLdot + ackermann_C0_9*v_dFRdot;
-    const real_t ackermann_phi = t21*t4 + p_wb*CAR_ACKERMANN_SIN(t22);
+    const real_t ackermann_vphi = ackermann_C0_8*x_dFLdot + ackermann_C0_9*x_dFRdot;
+    const real_t ackermann_phi = t11*t18 + p_wb*CAR_ACKERMANN_SIN(t19);
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -2203,7 +2025,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2258,9 +2080,6 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     /* contact point velocities and heights */
     const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
@@ -2279,7 +2098,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t16 = 2*up0_z;
     const real_t t17 = -t16*up0_y;
     const real_t droll_rl_d2 = t17;
-    const real_t droll_rl_k = droll_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t droll_rl_k = droll_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -2289,7 +2108,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t18 = -t15;
     const real_t droll_b2_z = t18;
     const real_t droll_rr_d2 = t17;
-    const real_t droll_rr_k = droll_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t droll_rr_k = droll_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -2299,7 +2118,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t20 = 2*b3_upx;
     const real_t t21 = t16*up0_x;
     const real_t dpitch_fl_d2 = dpitch_b3_upx*t20 + t21;
-    const real_t t22 = pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t t22 = pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
     const real_t dpitch_fl_k = dpitch_fl_d2*t22;
     const real_t dpitch_fl_Px = -b3_upx*dpitch_fl_k - dpitch_b3_upx*fl_k;
     const real_t dpitch_fl_Py = dpitch_fl_k*up0_z + fl_k*up0_x;
@@ -2315,7 +2134,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dpitch_b4_z = t19;
     const real_t t23 = 2*b4_upx;
     const real_t dpitch_fr_d2 = dpitch_b4_upx*t23 + t21;
-    const real_t t24 = pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t t24 = pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
     const real_t dpitch_fr_k = dpitch_fr_d2*t24;
     const real_t dpitch_fr_Px = -b4_upx*dpitch_fr_k - dpitch_b4_upx*fr_k;
     const real_t dpitch_fr_Py = dpitch_fr_k*up0_z + fr_k*up0_x;
@@ -2398,7 +2217,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 757 before CSE, 343 after. */
+ * Operations: 569 before CSE, 169 after. */
 int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t y[CAR_ACKERMANN_NY])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2411,11 +2230,19 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
     const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
     const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
     const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -2436,216 +2263,105 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
     if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t c3 = t12;
-    const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
-    const real_t s3 = t13;
-    const real_t t14 = CAR_ACKERMANN_COS(x_dFR);
-    const real_t c4 = t14;
-    const real_t t15 = CAR_ACKERMANN_SIN(x_dFR);
-    const real_t s4 = t15;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
+    const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
     /* vertical, height and origin of each frame */
     const real_t b3_upx = c3*up0_x + s3*up0_y;
     const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t t16 = (up0_z*up0_z);
-    const real_t t17 = t16 + (up0_x*up0_x);
+    const real_t t12 = (up0_z*up0_z);
+    const real_t t13 = t12 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rl_d2 = t17;
+    const real_t rl_d2 = t13;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
-    const real_t rr_d2 = t17;
+    const real_t rr_d2 = t13;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t fl_d2 = (b3_upx*b3_upx) + t16;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t12;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
-    const real_t fr_d2 = (b4_upx*b4_upx) + t16;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t12;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
     const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
-    const real_t t18 = fl_Py*s3;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C0_3 = t18;
-    const real_t t19 = p_d + fl_Px*s3;
-    const real_t fl_C1_3 = -t19;
-    const real_t t20 = c3*fl_Py;
-    const real_t fl_C2_3 = t20;
-    const real_t fl_C0_4 = -t20;
-    const real_t t21 = c3*fl_Px + p_wb;
-    const real_t fl_C1_4 = t21;
-    const real_t fl_C2_4 = t18;
-    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-    const real_t fr_C0_3 = fr_Py*s4;
-    const real_t fr_C0_4 = -c4*fr_Py;
-    const real_t t22 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-    const real_t ackermann_C0_8 = pc_20*t12*t15 + t22;
-    const real_t ackermann_C0_9 = pc_20*t13*t14 - t22;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L4_2 = lu_inv2*rl_Px;
-    const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
-    const real_t lu_L5_3 = lu_inv3*rr_Px;
-    const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-    const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-    const real_t lu_a6_5_4 = p_d + fl_C1_3;
-    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
-    const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t t23 = -rl_Px;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 - t23;
-    const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
-    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
-    const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
-    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
-    const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_PIVOT2 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
-    const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
-    const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t t24 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t24 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t24 - 1);
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
-    const real_t H1_y9 = fl_Px*lu_L9_8;
-    const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
-    const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
-    const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
-    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
-    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
-    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
-    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
-    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
-    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
-    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
-    const real_t vD7 = H1_z0*x_dFLdot;
-    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
-    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
-    const real_t t25 = x_quat_z*t0;
-    const real_t t26 = 2*x_quat_x*x_quat_y;
-    const real_t t27 = t25 - t26;
+    const real_t t14 = x_quat_z*t0;
+    const real_t t15 = 2*x_quat_x*x_quat_y;
+    const real_t t16 = t14 - t15;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t27;
-    const real_t t28 = 2*t11;
-    const real_t t29 = -t28 - t9;
-    const real_t Rsae11 = t29;
+    const real_t Rsae01 = t16;
+    const real_t t17 = 2*t11;
+    const real_t t18 = -t17 - t9;
+    const real_t Rsae11 = t18;
     const real_t Rsae20 = t2;
     const real_t Rsae21 = t5;
     const real_t Rsae22 = t10;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t v_rRLdot = vD5;
-    const real_t v_rRRdot = vD6;
-    const real_t v_dFRdot = vD7;
-    const real_t v_rFLdot = vD8;
-    const real_t v_rFRdot = vD9;
-    const real_t t30 = -t27;
-    const real_t t31 = p_d*t30;
-    const real_t t32 = x_quat_x*t4 + t1;
-    const real_t t33 = -t28 - t7 + 1;
-    const real_t t34 = t25 + t26;
-    const real_t t35 = 2*x_quat_y*x_quat_z - t3;
-    const real_t t36 = p_d*t29;
-    const real_t t37 = (1.0/CAR_ACKERMANN_SQRT((t27*t27) + (t29*t29)));
-    const real_t t38 = t29*t37;
-    const real_t t39 = t27*t37;
-    const real_t t40 = c3*t29 - s3*t34;
-    const real_t t41 = -c3*t30 + s3*t33;
-    const real_t t42 = (1.0/CAR_ACKERMANN_SQRT((t40*t40) + (t41*t41)));
-    const real_t t43 = -p_d + fr_Px*s4;
-    const real_t t44 = c4*fr_Px + p_wb;
-    const real_t t45 = c4*t29 - s4*t34;
-    const real_t t46 = -c4*t30 + s4*t33;
-    const real_t t47 = (1.0/CAR_ACKERMANN_SQRT((t45*t45) + (t46*t46)));
+    const real_t t19 = -t16;
+    const real_t t20 = p_d*t19;
+    const real_t t21 = x_quat_x*t4 + t1;
+    const real_t t22 = -t17 - t7 + 1;
+    const real_t t23 = t14 + t15;
+    const real_t t24 = 2*x_quat_y*x_quat_z - t3;
+    const real_t t25 = p_d*t18;
+    const real_t t26 = (1.0/CAR_ACKERMANN_SQRT((t16*t16) + (t18*t18)));
+    const real_t t27 = t18*t26;
+    const real_t t28 = t16*t26;
+    const real_t t29 = p_d + fl_Px*s3;
+    const real_t t30 = c3*fl_Px + p_wb;
+    const real_t t31 = c3*t18 - s3*t23;
+    const real_t t32 = -c3*t19 + s3*t22;
+    const real_t t33 = (1.0/CAR_ACKERMANN_SQRT((t31*t31) + (t32*t32)));
+    const real_t t34 = -p_d + fr_Px*s4;
+    const real_t t35 = c4*fr_Px + p_wb;
+    const real_t t36 = c4*t18 - s4*t23;
+    const real_t t37 = -c4*t19 + s4*t22;
+    const real_t t38 = (1.0/CAR_ACKERMANN_SQRT((t36*t36) + (t37*t37)));
     const real_t out0_ = CAR_ACKERMANN_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CAR_ACKERMANN_ATAN2(Rsae21, CAR_ACKERMANN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CAR_ACKERMANN_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = CAR_ACKERMANN_ATAN2(-rl_Py, t23) + 3.141592653589793;  /* psi_rl */
+    const real_t out3_ = CAR_ACKERMANN_ATAN2(-rl_Py, -rl_Px) + 3.141592653589793;  /* psi_rl */
     const real_t out4_ = CAR_ACKERMANN_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
     const real_t out5_ = CAR_ACKERMANN_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
     const real_t out6_ = CAR_ACKERMANN_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
     const real_t out7_ = x_pos_x;  /* x */
     const real_t out8_ = x_pos_y;  /* y */
-    const real_t out9_ = x_pos_x + rl_Px*t33 - rl_Py*t32 + t31;  /* rl_x */
-    const real_t out10_ = x_pos_y + rl_Px*t34 - rl_Py*t35 + t36;  /* rl_y */
-    const real_t out11_ = t38;  /* rl_hx */
-    const real_t out12_ = t39;  /* rl_hy */
-    const real_t out13_ = x_pos_x + rr_Px*t33 - rr_Py*t32 - t31;  /* rr_x */
-    const real_t out14_ = x_pos_y + rr_Px*t34 - rr_Py*t35 - t36;  /* rr_y */
-    const real_t out15_ = t38;  /* rr_hx */
-    const real_t out16_ = t39;  /* rr_hy */
-    const real_t out17_ = -fl_Py*t32 + x_pos_x + t19*t30 + t21*t33;  /* fl_x */
-    const real_t out18_ = -fl_Py*t35 + x_pos_y + t19*t29 + t21*t34;  /* fl_y */
-    const real_t out19_ = t40*t42;  /* fl_hx */
-    const real_t out20_ = t41*t42;  /* fl_hy */
-    const real_t out21_ = -fr_Py*t32 + x_pos_x + t30*t43 + t33*t44;  /* fr_x */
-    const real_t out22_ = -fr_Py*t35 + x_pos_y + t29*t43 + t34*t44;  /* fr_y */
-    const real_t out23_ = t45*t47;  /* fr_hx */
-    const real_t out24_ = t46*t47;  /* fr_hy */
+    const real_t out9_ = x_pos_x + rl_Px*t22 - rl_Py*t21 + t20;  /* rl_x */
+    const real_t out10_ = x_pos_y + rl_Px*t23 - rl_Py*t24 + t25;  /* rl_y */
+    const real_t out11_ = t27;  /* rl_hx */
+    const real_t out12_ = t28;  /* rl_hy */
+    const real_t out13_ = x_pos_x + rr_Px*t22 - rr_Py*t21 - t20;  /* rr_x */
+    const real_t out14_ = x_pos_y + rr_Px*t23 - rr_Py*t24 - t25;  /* rr_y */
+    const real_t out15_ = t27;  /* rr_hx */
+    const real_t out16_ = t28;  /* rr_hy */
+    const real_t out17_ = -fl_Py*t21 + x_pos_x + t19*t29 + t22*t30;  /* fl_x */
+    const real_t out18_ = -fl_Py*t24 + x_pos_y + t18*t29 + t23*t30;  /* fl_y */
+    const real_t out19_ = t31*t33;  /* fl_hx */
+    const real_t out20_ = t32*t33;  /* fl_hy */
+    const real_t out21_ = -fr_Py*t21 + x_pos_x + t19*t34 + t22*t35;  /* fr_x */
+    const real_t out22_ = -fr_Py*t24 + x_pos_y + t18*t34 + t23*t35;  /* fr_y */
+    const real_t out23_ = t36*t38;  /* fr_hx */
+    const real_t out24_ = t37*t38;  /* fr_hy */
     const real_t out25_ = x_V0x;  /* V0x */
-    const real_t out26_ = v_V0y;  /* V0y */
-    const real_t out27_ = v_V0z;  /* V0z */
-    const real_t out28_ = v_Omega0x;  /* Omega0x */
-    const real_t out29_ = v_Omega0y;  /* Omega0y */
-    const real_t out30_ = v_Omega0z;  /* Omega0z */
-    const real_t out31_ = v_rRLdot;  /* rRLdot */
-    const real_t out32_ = v_rRRdot;  /* rRRdot */
+    const real_t out26_ = x_V0y;  /* V0y */
+    const real_t out27_ = x_V0z;  /* V0z */
+    const real_t out28_ = x_Omega0x;  /* Omega0x */
+    const real_t out29_ = x_Omega0y;  /* Omega0y */
+    const real_t out30_ = x_Omega0z;  /* Omega0z */
+    const real_t out31_ = x_rRLdot;  /* rRLdot */
+    const real_t out32_ = x_rRRdot;  /* rRRdot */
     const real_t out33_ = x_dFLdot;  /* dFLdot */
-    const real_t out34_ = v_dFRdot;  /* dFRdot */
-    const real_t out35_ = v_rFLdot;  /* rFLdot */
-    const real_t out36_ = v_rFRdot;  /* rFRdot */
+    const real_t out34_ = x_dFRdot;  /* dFRdot */
+    const real_t out35_ = x_rFLdot;  /* rFLdot */
+    const real_t out36_ = x_rFRdot;  /* rFRdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -2694,6 +2410,1842 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     return CAR_ACKERMANN_OK;
 }
 
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 296 before CSE, 274 after. */
+static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t vD[CAR_ACKERMANN_ND])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t t1 = (x_quat_x*x_quat_x);
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c3 = t3;
+    const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t s3 = t4;
+    const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t c4 = t5;
+    const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t s4 = t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
+    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
+    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    /* vertical, height and origin of each frame */
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t t7 = (up0_z*up0_z);
+    const real_t t8 = t7 + (up0_x*up0_x);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t8;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t8;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_Px = -b3_upx*fl_k;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t9 = fl_Py*s3;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C0_3 = t9;
+    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t t10 = c3*fl_Py;
+    const real_t fl_C2_3 = t10;
+    const real_t fl_C0_4 = -t10;
+    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C2_4 = t9;
+    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
+    const real_t fr_C0_3 = fr_Py*s4;
+    const real_t fr_C0_4 = -c4*fr_Py;
+    const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
+    const real_t ackermann_C0_8 = pc_20*t3*t6 + t11;
+    const real_t ackermann_C0_9 = pc_20*t4*t5 - t11;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = (1.0/ackermann_C0_9);
+    const real_t t12 = (ackermann_C0_9*ackermann_C0_9);
+    const real_t lu_row0 = (ackermann_C0_8*ackermann_C0_8) + t12;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + t12 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_inv1 = -1/fr_Py;
+    const real_t t13 = (fr_Py*fr_Py);
+    const real_t lu_row1 = (b4_J0_5*b4_J0_5) + (c4*c4) + (fr_C0_3*fr_C0_3) + (fr_C0_4*fr_C0_4) + (s4*s4) + t13;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + t13 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t t14 = (rl_Py*rl_Py);
+    const real_t lu_row2 = pc_21 + 2*t14;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + t14 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_L4_2 = lu_inv2*rl_Px;
+    const real_t lu_a4_8_2 = p_d*lu_L4_2;
+    const real_t lu_inv3 = -1/rr_Py;
+    const real_t t15 = (rr_Py*rr_Py);
+    const real_t lu_row3 = pc_21 + 2*t15;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + t15 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_L5_3 = lu_inv3*rr_Px;
+    const real_t lu_a5_8_3 = -p_d*lu_L5_3;
+    const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+    const real_t lu_a6_5_4 = p_d + fl_C1_3;
+    const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
+    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
+    const real_t lu_L7_5 = lu_inv5*rl_Py;
+    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
+    const real_t lu_L8_5 = fl_C2_3*lu_inv5;
+    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
+    const real_t lu_L9_5 = fl_C0_3*lu_inv5;
+    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
+    const real_t lu_inv6 = (1.0/fl_C1_4);
+    const real_t t16 = (fl_C1_4*fl_C1_4);
+    const real_t t17 = (fl_Px*fl_Px);
+    const real_t lu_row6 = (fl_C1_3*fl_C1_3) + t16 + t17 + 1;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + t16 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_L8_6 = fl_C2_4*lu_inv6;
+    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
+    const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
+    const real_t lu_L9_6 = fl_C0_4*lu_inv6;
+    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
+    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
+    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
+    const real_t lu_inv8 = (1.0/lu_a8_8_7);
+    const real_t t18 = (c3*c3) + (s3*s3);
+    const real_t lu_row8 = (fl_C2_3*fl_C2_3) + (fl_C2_4*fl_C2_4) + (fl_C2_5*fl_C2_5) + t17 + t18;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
+    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
+    const real_t lu_inv9 = (1.0/lu_a9_9_8);
+    const real_t lu_row9 = (b3_J0_5*b3_J0_5) + (fl_C0_3*fl_C0_3) + (fl_C0_4*fl_C0_4) + (fl_Py*fl_Py) + t18;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
+    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
+    const real_t H0_y7 = -H0_y5*lu_L7_5;
+    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
+    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
+    const real_t H0_z9 = H0_y9*lu_inv9;
+    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
+    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
+    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
+    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
+    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t t19 = H0_z8*p_d;
+    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t19 - 1);
+    const real_t H0_z2 = -H0_z6 + lu_inv2*(t19 - 1);
+    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
+    const real_t H1_y9 = fl_Px*lu_L9_8;
+    const real_t H1_z9 = H1_y9*lu_inv9;
+    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
+    const real_t H1_z7 = -H1_z8*lu_a7_8_5;
+    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
+    const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
+    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
+    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
+    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
+    const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
+    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
+    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
+    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
+    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
+    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
+    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
+    const real_t vD7 = H1_z0*x_dFLdot;
+    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
+    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    const real_t out3_ = vD3;
+    const real_t out4_ = vD4;
+    const real_t out5_ = vD5;
+    const real_t out6_ = vD6;
+    const real_t out7_ = vD7;
+    const real_t out8_ = vD8;
+    const real_t out9_ = vD9;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    vD[3] = out3_;
+    vD[4] = out4_;
+    vD[5] = out5_;
+    vD[6] = out6_;
+    vD[7] = out7_;
+    vD[8] = out8_;
+    vD[9] = out9_;
+    return CAR_ACKERMANN_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 96 before CSE, 79 after. */
+static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t t1 = (x_quat_x*x_quat_x);
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c3 = t3;
+    const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t s3 = t4;
+    const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t c4 = t5;
+    const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t s4 = t6;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
+    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
+    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    /* vertical, height and origin of each frame */
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t t7 = (up0_z*up0_z);
+    const real_t t8 = t7 + (up0_x*up0_x);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t8;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t8;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_Px = -b3_upx*fl_k;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t7;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t9 = fl_Py*s3;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C0_3 = t9;
+    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t t10 = c3*fl_Py;
+    const real_t fl_C2_3 = t10;
+    const real_t fl_C0_4 = -t10;
+    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C2_4 = t9;
+    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
+    const real_t fr_C0_3 = fr_Py*s4;
+    const real_t fr_C0_4 = -c4*fr_Py;
+    const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
+    const real_t ackermann_C0_8 = pc_20*t3*t6 + t11;
+    const real_t ackermann_C0_9 = pc_20*t4*t5 - t11;
+    const real_t t12 = -rl_Py;
+    const real_t t13 = -p_d;
+    const real_t t14 = -rr_Py;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = t12;
+    const real_t out5_ = t13;
+    const real_t out6_ = t12;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = -1;
+    const real_t out15_ = t13;
+    const real_t out16_ = rl_Px;
+    const real_t out17_ = 0;
+    const real_t out18_ = rl_Px;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 1;
+    const real_t out26_ = 0;
+    const real_t out27_ = rl_Py;
+    const real_t out28_ = 0;
+    const real_t out29_ = rl_Px;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = 1;
+    const real_t out37_ = 0;
+    const real_t out38_ = 0;
+    const real_t out39_ = 0;
+    const real_t out40_ = t14;
+    const real_t out41_ = p_d;
+    const real_t out42_ = 0;
+    const real_t out43_ = t14;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = 0;
+    const real_t out47_ = 0;
+    const real_t out48_ = 0;
+    const real_t out49_ = 0;
+    const real_t out50_ = -1;
+    const real_t out51_ = p_d;
+    const real_t out52_ = rr_Px;
+    const real_t out53_ = 0;
+    const real_t out54_ = 0;
+    const real_t out55_ = rr_Px;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = 0;
+    const real_t out59_ = 0;
+    const real_t out60_ = c3;
+    const real_t out61_ = s3;
+    const real_t out62_ = 0;
+    const real_t out63_ = fl_C0_3;
+    const real_t out64_ = fl_C0_4;
+    const real_t out65_ = b3_J0_5;
+    const real_t out66_ = 0;
+    const real_t out67_ = 0;
+    const real_t out68_ = 0;
+    const real_t out69_ = 0;
+    const real_t out70_ = -fl_Py;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = -1;
+    const real_t out75_ = fl_C1_3;
+    const real_t out76_ = fl_C1_4;
+    const real_t out77_ = 0;
+    const real_t out78_ = 0;
+    const real_t out79_ = 0;
+    const real_t out80_ = 0;
+    const real_t out81_ = 0;
+    const real_t out82_ = fl_Px;
+    const real_t out83_ = 0;
+    const real_t out84_ = -s3;
+    const real_t out85_ = c3;
+    const real_t out86_ = 0;
+    const real_t out87_ = fl_C2_3;
+    const real_t out88_ = fl_C2_4;
+    const real_t out89_ = fl_C2_5;
+    const real_t out90_ = 0;
+    const real_t out91_ = 0;
+    const real_t out92_ = fl_Px;
+    const real_t out93_ = 0;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = c4;
+    const real_t out97_ = s4;
+    const real_t out98_ = 0;
+    const real_t out99_ = fr_C0_3;
+    const real_t out100_ = fr_C0_4;
+    const real_t out101_ = b4_J0_5;
+    const real_t out102_ = 0;
+    const real_t out103_ = 0;
+    const real_t out104_ = 0;
+    const real_t out105_ = 0;
+    const real_t out106_ = 0;
+    const real_t out107_ = -fr_Py;
+    const real_t out108_ = 0;
+    const real_t out109_ = 0;
+    const real_t out110_ = 0;
+    const real_t out111_ = 0;
+    const real_t out112_ = 0;
+    const real_t out113_ = 0;
+    const real_t out114_ = 0;
+    const real_t out115_ = 0;
+    const real_t out116_ = ackermann_C0_8;
+    const real_t out117_ = ackermann_C0_9;
+    const real_t out118_ = 0;
+    const real_t out119_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)))));
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    C[18] = out18_;
+    C[19] = out19_;
+    C[20] = out20_;
+    C[21] = out21_;
+    C[22] = out22_;
+    C[23] = out23_;
+    C[24] = out24_;
+    C[25] = out25_;
+    C[26] = out26_;
+    C[27] = out27_;
+    C[28] = out28_;
+    C[29] = out29_;
+    C[30] = out30_;
+    C[31] = out31_;
+    C[32] = out32_;
+    C[33] = out33_;
+    C[34] = out34_;
+    C[35] = out35_;
+    C[36] = out36_;
+    C[37] = out37_;
+    C[38] = out38_;
+    C[39] = out39_;
+    C[40] = out40_;
+    C[41] = out41_;
+    C[42] = out42_;
+    C[43] = out43_;
+    C[44] = out44_;
+    C[45] = out45_;
+    C[46] = out46_;
+    C[47] = out47_;
+    C[48] = out48_;
+    C[49] = out49_;
+    C[50] = out50_;
+    C[51] = out51_;
+    C[52] = out52_;
+    C[53] = out53_;
+    C[54] = out54_;
+    C[55] = out55_;
+    C[56] = out56_;
+    C[57] = out57_;
+    C[58] = out58_;
+    C[59] = out59_;
+    C[60] = out60_;
+    C[61] = out61_;
+    C[62] = out62_;
+    C[63] = out63_;
+    C[64] = out64_;
+    C[65] = out65_;
+    C[66] = out66_;
+    C[67] = out67_;
+    C[68] = out68_;
+    C[69] = out69_;
+    C[70] = out70_;
+    C[71] = out71_;
+    C[72] = out72_;
+    C[73] = out73_;
+    C[74] = out74_;
+    C[75] = out75_;
+    C[76] = out76_;
+    C[77] = out77_;
+    C[78] = out78_;
+    C[79] = out79_;
+    C[80] = out80_;
+    C[81] = out81_;
+    C[82] = out82_;
+    C[83] = out83_;
+    C[84] = out84_;
+    C[85] = out85_;
+    C[86] = out86_;
+    C[87] = out87_;
+    C[88] = out88_;
+    C[89] = out89_;
+    C[90] = out90_;
+    C[91] = out91_;
+    C[92] = out92_;
+    C[93] = out93_;
+    C[94] = out94_;
+    C[95] = out95_;
+    C[96] = out96_;
+    C[97] = out97_;
+    C[98] = out98_;
+    C[99] = out99_;
+    C[100] = out100_;
+    C[101] = out101_;
+    C[102] = out102_;
+    C[103] = out103_;
+    C[104] = out104_;
+    C[105] = out105_;
+    C[106] = out106_;
+    C[107] = out107_;
+    C[108] = out108_;
+    C[109] = out109_;
+    C[110] = out110_;
+    C[111] = out111_;
+    C[112] = out112_;
+    C[113] = out113_;
+    C[114] = out114_;
+    C[115] = out115_;
+    C[116] = out116_;
+    C[117] = out117_;
+    C[118] = out118_;
+    C[119] = out119_;
+    return CAR_ACKERMANN_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 795 before CSE, 537 after. */
+static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], real_t g[CAR_ACKERMANN_NVEL], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], real_t cdv[CAR_ACKERMANN_ND], real_t rates[CAR_ACKERMANN_NQ])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
+    const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
+    const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
+    const real_t u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
+    const real_t u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
+    const real_t u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
+    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
+    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
+    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
+    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
+    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
+    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
+    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
+    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
+    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
+    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
+    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
+    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
+    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
+    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
+    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
+    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
+    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
+    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
+    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
+    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
+    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
+    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
+    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
+    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
+    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
+    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
+    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
+    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
+    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
+    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
+    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
+    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c3 = t12;
+    const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t s3 = t13;
+    const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t c4 = t19;
+    const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t s4 = t20;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
+    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
+    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    /* vertical, height and origin of each frame */
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b4_upy = c4*up0_y - s4*up0_x;
+    const real_t t39 = (c4*c4);
+    const real_t t40 = (s4*s4);
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_4_I00 = c4_6_I00*t39 + c4_6_I11*t40 + pc_13;
+    const real_t t41 = c4*s4;
+    const real_t c0_4_I01 = pc_14 + t41*(c4_6_I00 - c4_6_I11);
+    const real_t c0_4_I11 = c4_6_I00*t40 + c4_6_I11*t39 + pc_15;
+    const real_t t44 = (c3*c3);
+    const real_t t45 = (s3*s3);
+    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t44 + c3_5_I11*t45 + pc_16;
+    const real_t t46 = c3*s3;
+    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t46*(c3_5_I00 - c3_5_I11);
+    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t45 + c3_5_I11*t44 + pc_18;
+    const real_t c0_2_I00 = c0_3_I00 + pc_19;
+    const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+    const real_t c0_1_I00 = c0_2_I00 + pc_19;
+    const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+    const real_t w6_0wx = -p_Iwa*s4;
+    const real_t w6_0wy = p_Iwa*c4;
+    const real_t w5_0wx = -p_Iwa*s3;
+    const real_t w5_0wy = p_Iwa*c3;
+    const real_t t49 = (up0_z*up0_z);
+    const real_t t50 = t49 + (up0_x*up0_x);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t50;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t50;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = (b3_upx*b3_upx) + t49;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_Px = -b3_upx*fl_k;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = (b4_upx*b4_upx) + t49;
+    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t51 = fl_Py*s3;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C0_3 = t51;
+    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t t52 = c3*fl_Py;
+    const real_t fl_C2_3 = t52;
+    const real_t fl_C0_4 = -t52;
+    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C2_4 = t51;
+    const real_t fl_C2_5 = b3_J1_5 + fl_Px;
+    const real_t fr_C0_3 = fr_Py*s4;
+    const real_t fr_C0_4 = -c4*fr_Py;
+    const real_t t53 = pc_20*t12;
+    const real_t t54 = x_dFL - x_dFR;
+    const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
+    const real_t ackermann_C0_8 = t20*t53 + t55;
+    const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t t14 = x_Omega0z*p_wb + x_V0y;
+    const real_t t15 = x_Omega0z*p_d;
+    const real_t t16 = x_V0x - t15;
+    const real_t b3_Vpx = c3*t16 + s3*t14;
+    const real_t b3_Vpy = c3*t14 - s3*t16;
+    const real_t t17 = x_Omega0x*p_d;
+    const real_t t18 = x_Omega0y*p_wb;
+    const real_t b3_Vpz = x_V0z + t17 - t18;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_dFLdot;
+    const real_t t21 = x_V0x + t15;
+    const real_t b4_Vpx = c4*t21 + s4*t14;
+    const real_t b4_Vpy = c4*t14 - s4*t21;
+    const real_t b4_Vpz = x_V0z - t17 - t18;
+    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
+    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wz = x_Omega0z + x_dFRdot;
+    const real_t b5_Wz = b3_Wpy + x_rFLdot;
+    const real_t b6_Wz = b4_Wpy + x_rFRdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b3_kvx = b3_Vpy*x_dFLdot;
+    const real_t b3_kvy = -b3_Vpx*x_dFLdot;
+    const real_t b3_kwx = b3_Wpy*x_dFLdot;
+    const real_t b3_kwy = -b3_Wpx*x_dFLdot;
+    const real_t b4_kvx = b4_Vpy*x_dFRdot;
+    const real_t b4_kvy = -b4_Vpx*x_dFRdot;
+    const real_t b4_kwx = b4_Wpy*x_dFRdot;
+    const real_t b4_kwy = -b4_Wpx*x_dFRdot;
+    const real_t t22 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
+    const real_t t23 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
+    const real_t t24 = x_Omega0y*t22 - x_Omega0z*t23;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc_3*t24;
+    const real_t t25 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
+    const real_t t26 = -x_Omega0x*t22 + x_Omega0z*t25;
+    const real_t b0_fvy = pc_3*t26;
+    const real_t t27 = x_Omega0x*t23 - x_Omega0y*t25;
+    const real_t b0_fvz = pc_3*t27;
+    const real_t t28 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
+    const real_t t29 = x_Omega0x*pc_10 + x_Omega0y*pc_9 + x_Omega0z*pc_8;
+    const real_t b0_fwx = x_Omega0y*t28 - x_Omega0z*t29 + b0_2_hy*t27 - b0_hz*t26;
+    const real_t t30 = x_Omega0x*pc_11 + x_Omega0y*pc_10 + x_Omega0z*pc_6;
+    const real_t b0_fwy = -x_Omega0x*t28 + x_Omega0z*t30 - b0_hx*t27 + b0_hz*t24;
+    const real_t b0_fwz = x_Omega0x*t29 - x_Omega0y*t30 - b0_2_hy*t24 + b0_hx*t26;
+    const real_t t31 = p_Iwa*x_rRLdot;
+    const real_t b1_fwx = -x_Omega0z*t31;
+    const real_t b1_fwy = -x_Omega0x*t31;
+    const real_t t32 = p_Iwa*x_rRRdot;
+    const real_t b2_fwx = -x_Omega0z*t32;
+    const real_t b2_fwy = -x_Omega0x*t32;
+    const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
+    const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
+    const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t t33 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = b3_5_I00*b3_kwx + t33*(-b3_5_I11 + b3_5_I22);
+    const real_t t34 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = b3_5_I11*b3_kwy + t34*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
+    const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
+    const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
+    const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
+    const real_t t35 = b4_Wpy*b4_Wz;
+    const real_t b4_fwx = b4_6_I00*b4_kwx + t35*(-b4_6_I11 + b4_6_I22);
+    const real_t t36 = b4_Wpx*b4_Wz;
+    const real_t b4_fwy = b4_6_I11*b4_kwy + t36*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
+    const real_t t37 = p_Iwa*x_rFLdot;
+    const real_t b5_fwx = -b3_Wz*t37;
+    const real_t b5_fwy = -b3_Wpx*t37;
+    const real_t t38 = p_Iwa*x_rFRdot;
+    const real_t b6_fwx = -b4_Wz*t38;
+    const real_t b6_fwy = -b4_Wpx*t38;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t Q6 = p_Iwa*b4_kwy;
+    const real_t c4_6_fwx = b4_fwx + b6_fwx;
+    const real_t c4_6_fwz = b4_fwz - b6_fwy;
+    const real_t Q5 = p_Iwa*b3_kwy;
+    const real_t c3_5_fwx = b3_fwx + b5_fwx;
+    const real_t c3_5_fwz = b3_fwz - b5_fwy;
+    const real_t t42 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t c0_4_fvx = b0_fvx + t42;
+    const real_t t43 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t c0_4_fvy = b0_fvy + t43;
+    const real_t c0_4_fvz = b0_fvz + b4_fvz;
+    const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
+    const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t42 + t43*p_wb;
+    const real_t t47 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_3_fvx = c0_4_fvx + t47;
+    const real_t t48 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = c0_4_fvy + t48;
+    const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
+    const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
+    const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t47 + t48*p_wb;
+    const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
+    const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+    const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t58 = 2*t57*up0_z;
+    const real_t t59 = 2*t56*up0_x + t58;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_rl_d2 = t59;
+    const real_t dt_rl_k = dt_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
+    const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
+    const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
+    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rr_d2 = t59;
+    const real_t dt_rr_k = dt_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
+    const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
+    const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
+    const real_t t60 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t60 + t58;
+    const real_t dt_fl_k = dt_fl_d2*pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
+    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t60;
+    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
+    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t58;
+    const real_t dt_fr_k = dt_fr_d2*pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
+    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
+    const real_t t61 = p_wb*CAR_ACKERMANN_SIN(t54);
+    const real_t t62 = t19*t53 + t61;
+    const real_t t63 = pc_23*t13*t20 - t61;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t63 + x_dFRdot*t62;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t62 + x_dFRdot*t63;
+    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
+    /* M H and F - tau */
+    const real_t g0 = c0_3_fvx + pc_25*up0_x;
+    const real_t g1 = c0_3_fvy + pc_25*up0_y;
+    const real_t g2 = c0_3_fvz + pc_25*up0_z;
+    const real_t g3 = c0_1_fwx + pc_26*up0_z + pc_27*up0_y;
+    const real_t g4 = c0_3_fwy + pc_28*up0_x + pc_29*up0_z;
+    const real_t g5 = c0_1_fwz + pc_30*up0_y + pc_31*up0_x;
+    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t g9 = c4_6_fwz - u_tau_dFR;
+    const real_t g10 = Q5 - u_tau_rFL;
+    const real_t g11 = Q6 - u_tau_rFR;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t64 = -c0_1_hy;
+    const real_t t65 = -b0_hz;
+    const real_t t66 = -c0_3_hx;
+    const real_t t67 = -rl_Py;
+    const real_t t68 = -p_d;
+    const real_t t69 = -rr_Py;
+    const real_t t70 = x_quat_z*t0;
+    const real_t t71 = 2*t11;
+    const real_t out0_ = pc_24;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = b0_hz;
+    const real_t out5_ = t64;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 0;
+    const real_t out13_ = pc_24;
+    const real_t out14_ = 0;
+    const real_t out15_ = t65;
+    const real_t out16_ = 0;
+    const real_t out17_ = c0_3_hx;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = pc_24;
+    const real_t out27_ = c0_1_hy;
+    const real_t out28_ = t66;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = 0;
+    const real_t out37_ = t65;
+    const real_t out38_ = c0_1_hy;
+    const real_t out39_ = c0_1_I00;
+    const real_t out40_ = c0_3_I01;
+    const real_t out41_ = b0_I02;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = w5_0wx;
+    const real_t out47_ = w6_0wx;
+    const real_t out48_ = b0_hz;
+    const real_t out49_ = 0;
+    const real_t out50_ = t66;
+    const real_t out51_ = c0_3_I01;
+    const real_t out52_ = c0_1_I11;
+    const real_t out53_ = 0;
+    const real_t out54_ = p_Iwa;
+    const real_t out55_ = p_Iwa;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = w5_0wy;
+    const real_t out59_ = w6_0wy;
+    const real_t out60_ = t64;
+    const real_t out61_ = c0_3_hx;
+    const real_t out62_ = 0;
+    const real_t out63_ = b0_I02;
+    const real_t out64_ = 0;
+    const real_t out65_ = c0_1_I22;
+    const real_t out66_ = 0;
+    const real_t out67_ = 0;
+    const real_t out68_ = c3_5_I22;
+    const real_t out69_ = c4_6_I22;
+    const real_t out70_ = 0;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = 0;
+    const real_t out76_ = p_Iwa;
+    const real_t out77_ = 0;
+    const real_t out78_ = p_Iwa;
+    const real_t out79_ = 0;
+    const real_t out80_ = 0;
+    const real_t out81_ = 0;
+    const real_t out82_ = 0;
+    const real_t out83_ = 0;
+    const real_t out84_ = 0;
+    const real_t out85_ = 0;
+    const real_t out86_ = 0;
+    const real_t out87_ = 0;
+    const real_t out88_ = p_Iwa;
+    const real_t out89_ = 0;
+    const real_t out90_ = 0;
+    const real_t out91_ = p_Iwa;
+    const real_t out92_ = 0;
+    const real_t out93_ = 0;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = 0;
+    const real_t out97_ = 0;
+    const real_t out98_ = 0;
+    const real_t out99_ = 0;
+    const real_t out100_ = 0;
+    const real_t out101_ = c3_5_I22;
+    const real_t out102_ = 0;
+    const real_t out103_ = 0;
+    const real_t out104_ = c3_5_I22;
+    const real_t out105_ = 0;
+    const real_t out106_ = 0;
+    const real_t out107_ = 0;
+    const real_t out108_ = 0;
+    const real_t out109_ = 0;
+    const real_t out110_ = 0;
+    const real_t out111_ = 0;
+    const real_t out112_ = 0;
+    const real_t out113_ = c4_6_I22;
+    const real_t out114_ = 0;
+    const real_t out115_ = 0;
+    const real_t out116_ = 0;
+    const real_t out117_ = c4_6_I22;
+    const real_t out118_ = 0;
+    const real_t out119_ = 0;
+    const real_t out120_ = 0;
+    const real_t out121_ = 0;
+    const real_t out122_ = 0;
+    const real_t out123_ = w5_0wx;
+    const real_t out124_ = w5_0wy;
+    const real_t out125_ = 0;
+    const real_t out126_ = 0;
+    const real_t out127_ = 0;
+    const real_t out128_ = 0;
+    const real_t out129_ = 0;
+    const real_t out130_ = p_Iwa;
+    const real_t out131_ = 0;
+    const real_t out132_ = 0;
+    const real_t out133_ = 0;
+    const real_t out134_ = 0;
+    const real_t out135_ = w6_0wx;
+    const real_t out136_ = w6_0wy;
+    const real_t out137_ = 0;
+    const real_t out138_ = 0;
+    const real_t out139_ = 0;
+    const real_t out140_ = 0;
+    const real_t out141_ = 0;
+    const real_t out142_ = 0;
+    const real_t out143_ = p_Iwa;
+    const real_t out144_ = g0;
+    const real_t out145_ = g1;
+    const real_t out146_ = g2;
+    const real_t out147_ = g3;
+    const real_t out148_ = g4;
+    const real_t out149_ = g5;
+    const real_t out150_ = -u_tau_rRL;
+    const real_t out151_ = -u_tau_rRR;
+    const real_t out152_ = g8;
+    const real_t out153_ = g9;
+    const real_t out154_ = g10;
+    const real_t out155_ = g11;
+    const real_t out156_ = 1;
+    const real_t out157_ = 0;
+    const real_t out158_ = 0;
+    const real_t out159_ = 0;
+    const real_t out160_ = t67;
+    const real_t out161_ = t68;
+    const real_t out162_ = t67;
+    const real_t out163_ = 0;
+    const real_t out164_ = 0;
+    const real_t out165_ = 0;
+    const real_t out166_ = 0;
+    const real_t out167_ = 0;
+    const real_t out168_ = 0;
+    const real_t out169_ = 0;
+    const real_t out170_ = -1;
+    const real_t out171_ = t68;
+    const real_t out172_ = rl_Px;
+    const real_t out173_ = 0;
+    const real_t out174_ = rl_Px;
+    const real_t out175_ = 0;
+    const real_t out176_ = 0;
+    const real_t out177_ = 0;
+    const real_t out178_ = 0;
+    const real_t out179_ = 0;
+    const real_t out180_ = 0;
+    const real_t out181_ = 1;
+    const real_t out182_ = 0;
+    const real_t out183_ = rl_Py;
+    const real_t out184_ = 0;
+    const real_t out185_ = rl_Px;
+    const real_t out186_ = 0;
+    const real_t out187_ = 0;
+    const real_t out188_ = 0;
+    const real_t out189_ = 0;
+    const real_t out190_ = 0;
+    const real_t out191_ = 0;
+    const real_t out192_ = 1;
+    const real_t out193_ = 0;
+    const real_t out194_ = 0;
+    const real_t out195_ = 0;
+    const real_t out196_ = t69;
+    const real_t out197_ = p_d;
+    const real_t out198_ = 0;
+    const real_t out199_ = t69;
+    const real_t out200_ = 0;
+    const real_t out201_ = 0;
+    const real_t out202_ = 0;
+    const real_t out203_ = 0;
+    const real_t out204_ = 0;
+    const real_t out205_ = 0;
+    const real_t out206_ = -1;
+    const real_t out207_ = p_d;
+    const real_t out208_ = rr_Px;
+    const real_t out209_ = 0;
+    const real_t out210_ = 0;
+    const real_t out211_ = rr_Px;
+    const real_t out212_ = 0;
+    const real_t out213_ = 0;
+    const real_t out214_ = 0;
+    const real_t out215_ = 0;
+    const real_t out216_ = c3;
+    const real_t out217_ = s3;
+    const real_t out218_ = 0;
+    const real_t out219_ = fl_C0_3;
+    const real_t out220_ = fl_C0_4;
+    const real_t out221_ = b3_J0_5;
+    const real_t out222_ = 0;
+    const real_t out223_ = 0;
+    const real_t out224_ = 0;
+    const real_t out225_ = 0;
+    const real_t out226_ = -fl_Py;
+    const real_t out227_ = 0;
+    const real_t out228_ = 0;
+    const real_t out229_ = 0;
+    const real_t out230_ = -1;
+    const real_t out231_ = fl_C1_3;
+    const real_t out232_ = fl_C1_4;
+    const real_t out233_ = 0;
+    const real_t out234_ = 0;
+    const real_t out235_ = 0;
+    const real_t out236_ = 0;
+    const real_t out237_ = 0;
+    const real_t out238_ = fl_Px;
+    const real_t out239_ = 0;
+    const real_t out240_ = -s3;
+    const real_t out241_ = c3;
+    const real_t out242_ = 0;
+    const real_t out243_ = fl_C2_3;
+    const real_t out244_ = fl_C2_4;
+    const real_t out245_ = fl_C2_5;
+    const real_t out246_ = 0;
+    const real_t out247_ = 0;
+    const real_t out248_ = fl_Px;
+    const real_t out249_ = 0;
+    const real_t out250_ = 0;
+    const real_t out251_ = 0;
+    const real_t out252_ = c4;
+    const real_t out253_ = s4;
+    const real_t out254_ = 0;
+    const real_t out255_ = fr_C0_3;
+    const real_t out256_ = fr_C0_4;
+    const real_t out257_ = b4_J0_5;
+    const real_t out258_ = 0;
+    const real_t out259_ = 0;
+    const real_t out260_ = 0;
+    const real_t out261_ = 0;
+    const real_t out262_ = 0;
+    const real_t out263_ = -fr_Py;
+    const real_t out264_ = 0;
+    const real_t out265_ = 0;
+    const real_t out266_ = 0;
+    const real_t out267_ = 0;
+    const real_t out268_ = 0;
+    const real_t out269_ = 0;
+    const real_t out270_ = 0;
+    const real_t out271_ = 0;
+    const real_t out272_ = ackermann_C0_8;
+    const real_t out273_ = ackermann_C0_9;
+    const real_t out274_ = 0;
+    const real_t out275_ = 0;
+    const real_t out276_ = dt_rl_vPx;
+    const real_t out277_ = dt_rl_vPy;
+    const real_t out278_ = dt_rl_vPz;
+    const real_t out279_ = dt_rr_vPx;
+    const real_t out280_ = dt_rr_vPy;
+    const real_t out281_ = dt_fl_vPx;
+    const real_t out282_ = dt_fl_vPy;
+    const real_t out283_ = dt_fl_vPz;
+    const real_t out284_ = dt_fr_vPx;
+    const real_t out285_ = dt_ackermann_vphi;
+    const real_t out286_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
+    const real_t out287_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
+    const real_t out288_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
+    const real_t out289_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
+    const real_t out290_ = x_V0x*(-t71 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t70) + x_V0z*(x_quat_x*t4 + t1);
+    const real_t out291_ = x_V0x*(2*x_quat_x*x_quat_y + t70) + x_V0y*(-t7 - t71 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
+    const real_t out292_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out293_ = x_rRLdot;
+    const real_t out294_ = x_rRRdot;
+    const real_t out295_ = x_dFLdot;
+    const real_t out296_ = x_dFRdot;
+    const real_t out297_ = x_rFLdot;
+    const real_t out298_ = x_rFRdot;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
+            (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_ + (out138_ + out139_) +
+            (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
+            (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
+            (out156_ + out157_ + (out158_ + out159_)))) + (out160_ + out161_ + (out162_ + out163_) +
+            (out164_ + out165_ + (out166_ + out167_)) + (out168_ + out169_ + (out170_ + out171_) +
+            (out172_ + out173_ + (out174_ + out175_))) + (out176_ + out177_ + (out178_ + out179_) +
+            (out180_ + out181_ + (out182_ + out183_)) + (out184_ + out185_ + (out186_ + out187_) +
+            (out188_ + out189_ + (out190_ + out191_))))) + (out192_ + out193_ + (out194_ + out195_) +
+            (out196_ + out197_ + (out198_ + out199_)) + (out200_ + out201_ + (out202_ + out203_) +
+            (out204_ + out205_ + (out206_ + out207_))) + (out208_ + out209_ + (out210_ + out211_) +
+            (out212_ + out213_ + (out214_ + out215_)) + (out216_ + out217_ + (out218_ + out219_) +
+            (out220_ + out221_ + (out222_ + out223_)))) + (out224_ + out225_ + (out226_ + out227_) +
+            (out228_ + out229_ + (out230_ + out231_)) + (out232_ + out233_ + (out234_ + out235_) +
+            (out236_ + out237_ + (out238_ + out239_))) + (out240_ + out241_ + (out242_ + out243_) +
+            (out244_ + out245_ + (out246_ + out247_)) + (out248_ + out249_ + (out250_ + out251_) +
+            (out252_ + out253_ + (out254_ + out255_))))))) + (out256_ + out257_ + (out258_ + out259_) +
+            (out260_ + out261_ + (out262_ + out263_)) + (out264_ + out265_ + (out266_ + out267_) +
+            (out268_ + out269_ + (out270_ + out271_))) + (out272_ + out273_ + (out274_ + out275_) +
+            (out276_ + out277_ + (out278_ + out279_)) + (out280_ + out281_ + (out282_ + out283_) +
+            (out284_ + out285_ + (out286_ + out287_)))) + (out288_ + out289_ + (out290_ + out291_) +
+            (out292_ + out293_ + (out294_ + out295_)) + (out296_ + out297_ + out298_)));
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    M[36] = out36_;
+    M[37] = out37_;
+    M[38] = out38_;
+    M[39] = out39_;
+    M[40] = out40_;
+    M[41] = out41_;
+    M[42] = out42_;
+    M[43] = out43_;
+    M[44] = out44_;
+    M[45] = out45_;
+    M[46] = out46_;
+    M[47] = out47_;
+    M[48] = out48_;
+    M[49] = out49_;
+    M[50] = out50_;
+    M[51] = out51_;
+    M[52] = out52_;
+    M[53] = out53_;
+    M[54] = out54_;
+    M[55] = out55_;
+    M[56] = out56_;
+    M[57] = out57_;
+    M[58] = out58_;
+    M[59] = out59_;
+    M[60] = out60_;
+    M[61] = out61_;
+    M[62] = out62_;
+    M[63] = out63_;
+    M[64] = out64_;
+    M[65] = out65_;
+    M[66] = out66_;
+    M[67] = out67_;
+    M[68] = out68_;
+    M[69] = out69_;
+    M[70] = out70_;
+    M[71] = out71_;
+    M[72] = out72_;
+    M[73] = out73_;
+    M[74] = out74_;
+    M[75] = out75_;
+    M[76] = out76_;
+    M[77] = out77_;
+    M[78] = out78_;
+    M[79] = out79_;
+    M[80] = out80_;
+    M[81] = out81_;
+    M[82] = out82_;
+    M[83] = out83_;
+    M[84] = out84_;
+    M[85] = out85_;
+    M[86] = out86_;
+    M[87] = out87_;
+    M[88] = out88_;
+    M[89] = out89_;
+    M[90] = out90_;
+    M[91] = out91_;
+    M[92] = out92_;
+    M[93] = out93_;
+    M[94] = out94_;
+    M[95] = out95_;
+    M[96] = out96_;
+    M[97] = out97_;
+    M[98] = out98_;
+    M[99] = out99_;
+    M[100] = out100_;
+    M[101] = out101_;
+    M[102] = out102_;
+    M[103] = out103_;
+    M[104] = out104_;
+    M[105] = out105_;
+    M[106] = out106_;
+    M[107] = out107_;
+    M[108] = out108_;
+    M[109] = out109_;
+    M[110] = out110_;
+    M[111] = out111_;
+    M[112] = out112_;
+    M[113] = out113_;
+    M[114] = out114_;
+    M[115] = out115_;
+    M[116] = out116_;
+    M[117] = out117_;
+    M[118] = out118_;
+    M[119] = out119_;
+    M[120] = out120_;
+    M[121] = out121_;
+    M[122] = out122_;
+    M[123] = out123_;
+    M[124] = out124_;
+    M[125] = out125_;
+    M[126] = out126_;
+    M[127] = out127_;
+    M[128] = out128_;
+    M[129] = out129_;
+    M[130] = out130_;
+    M[131] = out131_;
+    M[132] = out132_;
+    M[133] = out133_;
+    M[134] = out134_;
+    M[135] = out135_;
+    M[136] = out136_;
+    M[137] = out137_;
+    M[138] = out138_;
+    M[139] = out139_;
+    M[140] = out140_;
+    M[141] = out141_;
+    M[142] = out142_;
+    M[143] = out143_;
+    g[0] = out144_;
+    g[1] = out145_;
+    g[2] = out146_;
+    g[3] = out147_;
+    g[4] = out148_;
+    g[5] = out149_;
+    g[6] = out150_;
+    g[7] = out151_;
+    g[8] = out152_;
+    g[9] = out153_;
+    g[10] = out154_;
+    g[11] = out155_;
+    C[0] = out156_;
+    C[1] = out157_;
+    C[2] = out158_;
+    C[3] = out159_;
+    C[4] = out160_;
+    C[5] = out161_;
+    C[6] = out162_;
+    C[7] = out163_;
+    C[8] = out164_;
+    C[9] = out165_;
+    C[10] = out166_;
+    C[11] = out167_;
+    C[12] = out168_;
+    C[13] = out169_;
+    C[14] = out170_;
+    C[15] = out171_;
+    C[16] = out172_;
+    C[17] = out173_;
+    C[18] = out174_;
+    C[19] = out175_;
+    C[20] = out176_;
+    C[21] = out177_;
+    C[22] = out178_;
+    C[23] = out179_;
+    C[24] = out180_;
+    C[25] = out181_;
+    C[26] = out182_;
+    C[27] = out183_;
+    C[28] = out184_;
+    C[29] = out185_;
+    C[30] = out186_;
+    C[31] = out187_;
+    C[32] = out188_;
+    C[33] = out189_;
+    C[34] = out190_;
+    C[35] = out191_;
+    C[36] = out192_;
+    C[37] = out193_;
+    C[38] = out194_;
+    C[39] = out195_;
+    C[40] = out196_;
+    C[41] = out197_;
+    C[42] = out198_;
+    C[43] = out199_;
+    C[44] = out200_;
+    C[45] = out201_;
+    C[46] = out202_;
+    C[47] = out203_;
+    C[48] = out204_;
+    C[49] = out205_;
+    C[50] = out206_;
+    C[51] = out207_;
+    C[52] = out208_;
+    C[53] = out209_;
+    C[54] = out210_;
+    C[55] = out211_;
+    C[56] = out212_;
+    C[57] = out213_;
+    C[58] = out214_;
+    C[59] = out215_;
+    C[60] = out216_;
+    C[61] = out217_;
+    C[62] = out218_;
+    C[63] = out219_;
+    C[64] = out220_;
+    C[65] = out221_;
+    C[66] = out222_;
+    C[67] = out223_;
+    C[68] = out224_;
+    C[69] = out225_;
+    C[70] = out226_;
+    C[71] = out227_;
+    C[72] = out228_;
+    C[73] = out229_;
+    C[74] = out230_;
+    C[75] = out231_;
+    C[76] = out232_;
+    C[77] = out233_;
+    C[78] = out234_;
+    C[79] = out235_;
+    C[80] = out236_;
+    C[81] = out237_;
+    C[82] = out238_;
+    C[83] = out239_;
+    C[84] = out240_;
+    C[85] = out241_;
+    C[86] = out242_;
+    C[87] = out243_;
+    C[88] = out244_;
+    C[89] = out245_;
+    C[90] = out246_;
+    C[91] = out247_;
+    C[92] = out248_;
+    C[93] = out249_;
+    C[94] = out250_;
+    C[95] = out251_;
+    C[96] = out252_;
+    C[97] = out253_;
+    C[98] = out254_;
+    C[99] = out255_;
+    C[100] = out256_;
+    C[101] = out257_;
+    C[102] = out258_;
+    C[103] = out259_;
+    C[104] = out260_;
+    C[105] = out261_;
+    C[106] = out262_;
+    C[107] = out263_;
+    C[108] = out264_;
+    C[109] = out265_;
+    C[110] = out266_;
+    C[111] = out267_;
+    C[112] = out268_;
+    C[113] = out269_;
+    C[114] = out270_;
+    C[115] = out271_;
+    C[116] = out272_;
+    C[117] = out273_;
+    C[118] = out274_;
+    C[119] = out275_;
+    cdv[0] = out276_;
+    cdv[1] = out277_;
+    cdv[2] = out278_;
+    cdv[3] = out279_;
+    cdv[4] = out280_;
+    cdv[5] = out281_;
+    cdv[6] = out282_;
+    cdv[7] = out283_;
+    cdv[8] = out284_;
+    cdv[9] = out285_;
+    rates[0] = out286_;
+    rates[1] = out287_;
+    rates[2] = out288_;
+    rates[3] = out289_;
+    rates[4] = out290_;
+    rates[5] = out291_;
+    rates[6] = out292_;
+    rates[7] = out293_;
+    rates[8] = out294_;
+    rates[9] = out295_;
+    rates[10] = out296_;
+    rates[11] = out297_;
+    rates[12] = out298_;
+    return CAR_ACKERMANN_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 11 before CSE, 11 after. */
+static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
+    const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
+    const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
+    const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 1;
+    const real_t out13_ = 0;
+    const real_t out14_ = 0;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = -1;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 1;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = 0;
+    const real_t out37_ = 0;
+    const real_t out38_ = 0;
+    const real_t out39_ = 0;
+    const real_t out40_ = 0;
+    const real_t out41_ = 0;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = 0;
+    const real_t out47_ = 0;
+    const real_t out48_ = 0;
+    const real_t out49_ = 0;
+    const real_t out50_ = 0;
+    const real_t out51_ = 0;
+    const real_t out52_ = 0;
+    const real_t out53_ = 0;
+    const real_t out54_ = -1;
+    const real_t out55_ = 0;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = 0;
+    const real_t out59_ = 0;
+    const real_t out60_ = 0;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = 0;
+    const real_t out64_ = 0;
+    const real_t out65_ = c3;
+    const real_t out66_ = 0;
+    const real_t out67_ = -s3;
+    const real_t out68_ = 0;
+    const real_t out69_ = 0;
+    const real_t out70_ = 0;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = s3;
+    const real_t out76_ = 0;
+    const real_t out77_ = c3;
+    const real_t out78_ = 0;
+    const real_t out79_ = 0;
+    const real_t out80_ = 0;
+    const real_t out81_ = 0;
+    const real_t out82_ = 0;
+    const real_t out83_ = 0;
+    const real_t out84_ = 0;
+    const real_t out85_ = 0;
+    const real_t out86_ = -1;
+    const real_t out87_ = 0;
+    const real_t out88_ = 0;
+    const real_t out89_ = 0;
+    const real_t out90_ = 0;
+    const real_t out91_ = 0;
+    const real_t out92_ = 0;
+    const real_t out93_ = 0;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = 0;
+    const real_t out97_ = 0;
+    const real_t out98_ = c4;
+    const real_t out99_ = 0;
+    const real_t out100_ = 0;
+    const real_t out101_ = 0;
+    const real_t out102_ = 0;
+    const real_t out103_ = 0;
+    const real_t out104_ = 0;
+    const real_t out105_ = 0;
+    const real_t out106_ = 0;
+    const real_t out107_ = 0;
+    const real_t out108_ = s4;
+    const real_t out109_ = 0;
+    const real_t out110_ = 0;
+    const real_t out111_ = 0;
+    const real_t out112_ = 0;
+    const real_t out113_ = 0;
+    const real_t out114_ = 0;
+    const real_t out115_ = 0;
+    const real_t out116_ = 0;
+    const real_t out117_ = 0;
+    const real_t out118_ = 0;
+    const real_t out119_ = 0;
+    const real_t out120_ = 0;
+    const real_t out121_ = 0;
+    const real_t out122_ = 0;
+    const real_t out123_ = 0;
+    const real_t out124_ = 0;
+    const real_t out125_ = 0;
+    const real_t out126_ = 0;
+    const real_t out127_ = 0;
+    const real_t out128_ = 0;
+    const real_t out129_ = 1;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_);
+        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
+    T[9] = out9_;
+    T[10] = out10_;
+    T[11] = out11_;
+    T[12] = out12_;
+    T[13] = out13_;
+    T[14] = out14_;
+    T[15] = out15_;
+    T[16] = out16_;
+    T[17] = out17_;
+    T[18] = out18_;
+    T[19] = out19_;
+    T[20] = out20_;
+    T[21] = out21_;
+    T[22] = out22_;
+    T[23] = out23_;
+    T[24] = out24_;
+    T[25] = out25_;
+    T[26] = out26_;
+    T[27] = out27_;
+    T[28] = out28_;
+    T[29] = out29_;
+    T[30] = out30_;
+    T[31] = out31_;
+    T[32] = out32_;
+    T[33] = out33_;
+    T[34] = out34_;
+    T[35] = out35_;
+    T[36] = out36_;
+    T[37] = out37_;
+    T[38] = out38_;
+    T[39] = out39_;
+    T[40] = out40_;
+    T[41] = out41_;
+    T[42] = out42_;
+    T[43] = out43_;
+    T[44] = out44_;
+    T[45] = out45_;
+    T[46] = out46_;
+    T[47] = out47_;
+    T[48] = out48_;
+    T[49] = out49_;
+    T[50] = out50_;
+    T[51] = out51_;
+    T[52] = out52_;
+    T[53] = out53_;
+    T[54] = out54_;
+    T[55] = out55_;
+    T[56] = out56_;
+    T[57] = out57_;
+    T[58] = out58_;
+    T[59] = out59_;
+    T[60] = out60_;
+    T[61] = out61_;
+    T[62] = out62_;
+    T[63] = out63_;
+    T[64] = out64_;
+    T[65] = out65_;
+    T[66] = out66_;
+    T[67] = out67_;
+    T[68] = out68_;
+    T[69] = out69_;
+    T[70] = out70_;
+    T[71] = out71_;
+    T[72] = out72_;
+    T[73] = out73_;
+    T[74] = out74_;
+    T[75] = out75_;
+    T[76] = out76_;
+    T[77] = out77_;
+    T[78] = out78_;
+    T[79] = out79_;
+    T[80] = out80_;
+    T[81] = out81_;
+    T[82] = out82_;
+    T[83] = out83_;
+    T[84] = out84_;
+    T[85] = out85_;
+    T[86] = out86_;
+    T[87] = out87_;
+    T[88] = out88_;
+    T[89] = out89_;
+    T[90] = out90_;
+    T[91] = out91_;
+    T[92] = out92_;
+    T[93] = out93_;
+    T[94] = out94_;
+    T[95] = out95_;
+    T[96] = out96_;
+    T[97] = out97_;
+    T[98] = out98_;
+    T[99] = out99_;
+    T[100] = out100_;
+    T[101] = out101_;
+    T[102] = out102_;
+    T[103] = out103_;
+    T[104] = out104_;
+    T[105] = out105_;
+    T[106] = out106_;
+    T[107] = out107_;
+    T[108] = out108_;
+    T[109] = out109_;
+    T[110] = out110_;
+    T[111] = out111_;
+    T[112] = out112_;
+    T[113] = out113_;
+    T[114] = out114_;
+    T[115] = out115_;
+    T[116] = out116_;
+    T[117] = out117_;
+    T[118] = out118_;
+    T[119] = out119_;
+    T[120] = out120_;
+    T[121] = out121_;
+    T[122] = out122_;
+    T[123] = out123_;
+    T[124] = out124_;
+    T[125] = out125_;
+    T[126] = out126_;
+    T[127] = out127_;
+    T[128] = out128_;
+    T[129] = out129_;
+    return CAR_ACKERMANN_OK;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
@@ -2736,8 +4288,9 @@ int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int car_ackermann_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -2745,7 +4298,7 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (CAR_ACKERMANN_FABS(A[i * n + k]) > CAR_ACKERMANN_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(CAR_ACKERMANN_FABS(A[piv * n + k]) > CAR_ACKERMANN_TOL_SOLVE)) return 0;
+        if (!(CAR_ACKERMANN_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2764,6 +4317,172 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int car_ackermann_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = CAR_ACKERMANN_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of car_ackermann_cholesky. */
+static void car_ackermann_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
+                 real_t out[CAR_ACKERMANN_NX], real_t mu[CAR_ACKERMANN_ND])
+{
+    real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], g[CAR_ACKERMANN_NVEL], C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], cdv[CAR_ACKERMANN_ND], rates[CAR_ACKERMANN_NQ];
+    real_t S[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND], s[CAR_ACKERMANN_NVEL + CAR_ACKERMANN_ND], a0[CAR_ACKERMANN_NVEL], z[CAR_ACKERMANN_NVEL], m[CAR_ACKERMANN_ND];
+    int i, j, k, st;
+    if ((st = car_ackermann_motion_terms(x, u, pw, M, g, C, cdv, rates)) != CAR_ACKERMANN_OK) return st;
+    for (i = 0; i < CAR_ACKERMANN_NVEL; ++i) {
+        if (!(M[i * CAR_ACKERMANN_NVEL + i] > 0.0)) return CAR_ACKERMANN_ERR_MASS;
+        s[i] = 1.0 / CAR_ACKERMANN_SQRT(M[i * CAR_ACKERMANN_NVEL + i]);
+    }
+    for (i = 0; i < CAR_ACKERMANN_NVEL; ++i) {
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) M[i * CAR_ACKERMANN_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {
+            C[k * CAR_ACKERMANN_NVEL + j] *= s[j];
+            n2 += C[k * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return CAR_ACKERMANN_ERR_SINGULAR;
+        s[CAR_ACKERMANN_NVEL + k] = 1.0 / CAR_ACKERMANN_SQRT(n2);
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) C[k * CAR_ACKERMANN_NVEL + j] *= s[CAR_ACKERMANN_NVEL + k];
+        m[k] = -s[CAR_ACKERMANN_NVEL + k] * cdv[k];
+    }
+    if (!car_ackermann_cholesky(CAR_ACKERMANN_NVEL, M, CAR_ACKERMANN_TOL_RANK)) return CAR_ACKERMANN_ERR_MASS;
+    car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, a0);
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) z[j] = C[k * CAR_ACKERMANN_NVEL + j];
+        car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) e += C[i * CAR_ACKERMANN_NVEL + j] * z[j];
+            S[i * CAR_ACKERMANN_ND + k] = e;
+        }
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) m[k] -= C[k * CAR_ACKERMANN_NVEL + j] * a0[j];
+    }
+    if (!car_ackermann_cholesky(CAR_ACKERMANN_ND, S, CAR_ACKERMANN_TOL_RANK)) return CAR_ACKERMANN_ERR_SINGULAR;
+    car_ackermann_cholesky_solve(CAR_ACKERMANN_ND, S, m);
+    for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < CAR_ACKERMANN_ND; ++k) z[j] += C[k * CAR_ACKERMANN_NVEL + j] * m[k];
+    }
+    car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
+    for (i = 0; i < CAR_ACKERMANN_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < CAR_ACKERMANN_NV; ++k) {
+        const int c = car_ackermann_independent_[k];
+        out[CAR_ACKERMANN_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
+        const int c = car_ackermann_dependent_[k];
+        out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < CAR_ACKERMANN_ND; ++k) mu[k] = s[CAR_ACKERMANN_NVEL + k] * m[k];
+    }
+    return CAR_ACKERMANN_OK;
+}
+
+/* xdot (and lambda, unless 0) from car_ackermann_unreduced_solve, written only if all are finite. */
+static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
+                 real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
+{
+    real_t out[CAR_ACKERMANN_NX], mu[CAR_ACKERMANN_ND], lam[CAR_ACKERMANN_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = car_ackermann_unreduced_solve(x, u, pw, out, mu)) != CAR_ACKERMANN_OK) return st;
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND];
+        if ((st = car_ackermann_multiplier_map(x, pw, T)) != CAR_ACKERMANN_OK) return st;
+        for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < CAR_ACKERMANN_ND; ++k) lam[i] += T[i * CAR_ACKERMANN_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return CAR_ACKERMANN_OK;
+}
+
+int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
+{
+    real_t vD[CAR_ACKERMANN_ND];
+    int i, st;
+    if ((st = car_ackermann_velocity_completion(x, pw, vD)) != CAR_ACKERMANN_OK) return st;
+    for (i = 0; i < CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < CAR_ACKERMANN_ND; ++i) x_out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i];
+    return CAR_ACKERMANN_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int car_ackermann_project_velocity(real_t xw[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW])
+{
+    real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], v[CAR_ACKERMANN_NVEL], y[CAR_ACKERMANN_ND], A[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = car_ackermann_constraint_matrix(xw, pw, C)) != CAR_ACKERMANN_OK) return st;
+    for (k = 0; k < CAR_ACKERMANN_NV; ++k) v[car_ackermann_independent_[k]] = xw[CAR_ACKERMANN_NQ + k];
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) v[car_ackermann_dependent_[k]] = xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k];
+    for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) y[i] += C[i * CAR_ACKERMANN_NVEL + j] * v[j];
+        for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
+            A[i * CAR_ACKERMANN_ND + k] = 0.0;
+            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) A[i * CAR_ACKERMANN_ND + k] += C[i * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j];
+        }
+        if (A[i * CAR_ACKERMANN_ND + i] > scale) scale = A[i * CAR_ACKERMANN_ND + i];
+    }
+    if (!car_ackermann_solve_small(CAR_ACKERMANN_ND, A, y, CAR_ACKERMANN_TOL_RANK * scale)) return CAR_ACKERMANN_ERR_SINGULAR;
+    for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) v[j] -= C[i * CAR_ACKERMANN_NVEL + j] * y[i];
+    }
+    for (k = 0; k < CAR_ACKERMANN_NV; ++k) xw[CAR_ACKERMANN_NQ + k] = v[car_ackermann_independent_[k]];
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = v[car_ackermann_dependent_[k]];
+    return CAR_ACKERMANN_OK;
 }
 
 /* q <- q * (CAR_ACKERMANN_COS(a/2), CAR_ACKERMANN_SIN(a/2) e): rotate B0 about its body axis e. q is the
@@ -2823,7 +4542,7 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
                     A[j * CAR_ACKERMANN_NFREE + k] += jac[i * CAR_ACKERMANN_NFREE + j] * jac[i * CAR_ACKERMANN_NFREE + k];
             }
         }
-        if (!car_ackermann_solve_small(CAR_ACKERMANN_NFREE, A, d)) return CAR_ACKERMANN_ERR_NEWTON;
+        if (!car_ackermann_solve_small(CAR_ACKERMANN_NFREE, A, d, CAR_ACKERMANN_TOL_SOLVE)) return CAR_ACKERMANN_ERR_NEWTON;
         xw[CAR_ACKERMANN_X_POS_X] += d[0] * 0.0;
         xw[CAR_ACKERMANN_X_POS_Y] += d[0] * 0.0;
         xw[CAR_ACKERMANN_X_POS_Z] += d[0] * 1.0;
@@ -2847,8 +4566,33 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
             if (!(CAR_ACKERMANN_FABS(hol[i]) < CAR_ACKERMANN_TOL_ACCEPT)) return CAR_ACKERMANN_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[CAR_ACKERMANN_ND];
+        int st = car_ackermann_velocity_completion(xw, pw, vD);
+        if (st == CAR_ACKERMANN_OK) {
+            for (i = 0; i < CAR_ACKERMANN_ND; ++i) xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i];
+        } else if (st == CAR_ACKERMANN_ERR_SINGULAR) {
+            if ((st = car_ackermann_project_velocity(xw, pw)) != CAR_ACKERMANN_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) x_out[i] = xw[i];
     return CAR_ACKERMANN_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void car_ackermann_stage(real_t xt[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW])
+{
+    real_t vD[CAR_ACKERMANN_ND];
+    int i;
+    if (car_ackermann_velocity_completion(xt, pw, vD) == CAR_ACKERMANN_OK) {
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) xt[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i];
+    }
 }
 
 int car_ackermann_rk4_step(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
@@ -2858,10 +4602,13 @@ int car_ackermann_rk4_step(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     int i, st;
     if ((st = car_ackermann_rhs(x, u, pw, k1)) != CAR_ACKERMANN_OK) return st;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    car_ackermann_stage(xt, pw);
     if ((st = car_ackermann_rhs(xt, u, pw, k2)) != CAR_ACKERMANN_OK) return st;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    car_ackermann_stage(xt, pw);
     if ((st = car_ackermann_rhs(xt, u, pw, k3)) != CAR_ACKERMANN_OK) return st;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + h * k3[i];
+    car_ackermann_stage(xt, pw);
     if ((st = car_ackermann_rhs(xt, u, pw, k4)) != CAR_ACKERMANN_OK) return st;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return car_ackermann_project(xt, pw, x_next);
@@ -2902,6 +4649,7 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CAR_ACKERMANN_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    car_ackermann_stage(xt, pw);
     /* E */
     if ((st = car_ackermann_rhs(xt, u, pw, fp)) != CAR_ACKERMANN_OK) return st;
     /* C: Adams-Moulton, 5th order */

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, dFLdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, dFRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 3515.
+ * Total operations after CSE (all functions): 3929.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -29,12 +29,14 @@ extern "C" {
 typedef double car_ackermann_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define CAR_ACKERMANN_NX 15          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define CAR_ACKERMANN_NX 25          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define CAR_ACKERMANN_NQ 13          /* configuration part of the state */
-#define CAR_ACKERMANN_NV 2          /* independent (reduced) velocities */
+#define CAR_ACKERMANN_NV 2          /* independent (reduced) velocities nu */
+#define CAR_ACKERMANN_ND 10          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define CAR_ACKERMANN_NVEL 12        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CAR_ACKERMANN_NIN 6         /* inputs: joint torques */
 #define CAR_ACKERMANN_NP 17          /* parameters */
-#define CAR_ACKERMANN_NPW 80         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CAR_ACKERMANN_NPW 81         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CAR_ACKERMANN_NLAMBDA 13     /* constraint rows = Lagrange multipliers */
 #define CAR_ACKERMANN_NHOL 5        /* holonomic constraints (contact heights, couplings) */
 #define CAR_ACKERMANN_NFREE 4       /* free coordinates of the projection: height, pitch, roll, dFR */
@@ -43,8 +45,8 @@ typedef double car_ackermann_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CAR_ACKERMANN_OK 0  /* success */
-#define CAR_ACKERMANN_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define CAR_ACKERMANN_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define CAR_ACKERMANN_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define CAR_ACKERMANN_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define CAR_ACKERMANN_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define CAR_ACKERMANN_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define CAR_ACKERMANN_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -70,6 +72,16 @@ typedef double car_ackermann_real;
  *    12  rFR                  rad      joint angle
  *    13  V0x                  m/s      independent velocity
  *    14  dFLdot               rad/s    independent velocity
+ *    15  V0y                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    16  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    17  Omega0x              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    18  Omega0y              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    19  Omega0z              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    20  rRLdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    21  rRRdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    22  dFRdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    23  rFLdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    24  rFRdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define CAR_ACKERMANN_X_QUAT_W 0
 #define CAR_ACKERMANN_X_QUAT_X 1
@@ -86,6 +98,16 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_X_RFR 12
 #define CAR_ACKERMANN_X_V0X 13
 #define CAR_ACKERMANN_X_DFLDOT 14
+#define CAR_ACKERMANN_X_V0Y 15
+#define CAR_ACKERMANN_X_V0Z 16
+#define CAR_ACKERMANN_X_OMEGA0X 17
+#define CAR_ACKERMANN_X_OMEGA0Y 18
+#define CAR_ACKERMANN_X_OMEGA0Z 19
+#define CAR_ACKERMANN_X_RRLDOT 20
+#define CAR_ACKERMANN_X_RRRDOT 21
+#define CAR_ACKERMANN_X_DFRDOT 22
+#define CAR_ACKERMANN_X_RFLDOT 23
+#define CAR_ACKERMANN_X_RFRDOT 24
 
 /* ---- inputs u[CAR_ACKERMANN_NIN] ----------------------------------------------------------------
  *     0  tau_rRL              N m      torque of joint rRL
@@ -288,6 +310,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_PW_PC_36 77
 #define CAR_ACKERMANN_PW_PC_37 78
 #define CAR_ACKERMANN_PW_PC_38 79
+#define CAR_ACKERMANN_PW_PC_39 80
 
 /* ---- named outputs y[CAR_ACKERMANN_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -374,23 +397,27 @@ void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 126. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 127. */
 int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1017. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1067. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int car_ackermann_rhs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1194. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1206. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 404. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 198. */
 int car_ackermann_energy(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 336. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 167. */
 int car_ackermann_residuals(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real velocity[CAR_ACKERMANN_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -398,7 +425,7 @@ int car_ackermann_residuals(const car_ackermann_real x[CAR_ACKERMANN_NX], const 
 int car_ackermann_holonomic_jacobian(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real jacobian[CAR_ACKERMANN_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 343. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 169. */
 int car_ackermann_outputs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real y[CAR_ACKERMANN_NY]);
 
 /* car_ackermann_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -420,9 +447,18 @@ int car_ackermann_residuals_batch(int n, const car_ackermann_real *x, int x_stri
 int car_ackermann_outputs_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights, couplings) over the free coordinates (height, pitch, roll, dFR).
- * x_out may alias x. */
+ * holonomic constraints (contact heights, couplings) over the free coordinates (height, pitch, roll, dFR),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int car_ackermann_project(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * CAR_ACKERMANN_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int car_ackermann_complete(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * car_ackermann_project. x_next may alias x. */

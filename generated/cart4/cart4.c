@@ -71,8 +71,11 @@ static inline real_t cart4_sqrt(real_t x)
 #ifndef CART4_TOL_CONTACT
 #define CART4_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef CART4_TOL_PIVOT2
-#define CART4_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef CART4_TOL_CHART2
+#define CART4_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef CART4_TOL_RANK
+#define CART4_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef CART4_TOL_NEWTON
 #define CART4_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -118,9 +121,19 @@ void cart4_default_parameters(real_t p[CART4_NP])
     p[CART4_P_CP] = 0.0;
 }
 
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int cart4_independent_[CART4_NV] = { 0, 10 };
+static const int cart4_dependent_[CART4_ND] = { 1, 2, 3, 4, 5, 6, 7, 8, 9 };
+
+static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
+                 real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define CART4_LEAVE_CHART_ (-1)
+
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 251 before CSE, 151 after. */
+ * Operations: 253 before CSE, 152 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[CART4_P_MC];
@@ -257,25 +270,26 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_32 = t8;
     const real_t pc_33 = t14;
     const real_t pc_34 = t15;
-    const real_t pc_35 = -0.5*p_r;
+    const real_t pc_35 = t7 + 1;
+    const real_t pc_36 = -0.5*p_r;
     const real_t t35 = p_mp + t16;
-    const real_t pc_36 = t35;
-    const real_t pc_37 = p_g*t35;
+    const real_t pc_37 = t35;
+    const real_t pc_38 = p_g*t35;
     const real_t t36 = c0_1_hy*p_g;
-    const real_t pc_38 = t36;
-    const real_t pc_39 = -t36;
+    const real_t pc_39 = t36;
+    const real_t pc_40 = -t36;
     const real_t t37 = (0.5)*p_Ip;
-    const real_t pc_40 = t37;
+    const real_t pc_41 = t37;
     const real_t t38 = (0.5)*p_Iwa;
-    const real_t pc_41 = t38;
-    const real_t pc_42 = (0.5)*p_mp;
-    const real_t pc_43 = (0.5)*p_mw;
+    const real_t pc_42 = t38;
+    const real_t pc_43 = (0.5)*p_mp;
+    const real_t pc_44 = (0.5)*p_mw;
     const real_t t39 = 2*p_Iwd;
-    const real_t pc_44 = t39;
-    const real_t pc_45 = p_g*p_mw;
-    const real_t pc_46 = t0;
-    const real_t pc_47 = (0.5)*p_kp;
-    const real_t pc_48 = -p_g*t1;
+    const real_t pc_45 = t39;
+    const real_t pc_46 = p_g*p_mw;
+    const real_t pc_47 = t0;
+    const real_t pc_48 = (0.5)*p_kp;
+    const real_t pc_49 = -p_g*t1;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t incline_c = t0;
     const real_t incline_s = t1;
@@ -420,6 +434,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t out83_ = pc_46;  /* pc_46 */
     const real_t out84_ = pc_47;  /* pc_47 */
     const real_t out85_ = pc_48;  /* pc_48 */
+    const real_t out86_ = pc_49;  /* pc_49 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -431,7 +446,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
-            (out82_ + out83_) + (out84_ + out85_)));
+            (out82_ + out83_) + (out84_ + out85_ + out86_)));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     pw[CART4_PW_P_MC] = out0_;
@@ -520,13 +535,15 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     pw[CART4_PW_PC_46] = out83_;
     pw[CART4_PW_PC_47] = out84_;
     pw[CART4_PW_PC_48] = out85_;
+    pw[CART4_PW_PC_49] = out86_;
     return CART4_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 902 before CSE, 637 after. */
-int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
+ * Operations: 934 before CSE, 668 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
+static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
     const real_t x_quat_x = x[CART4_X_QUAT_X];
@@ -535,6 +552,15 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t x_rp = x[CART4_X_RP];
     const real_t x_V0x = x[CART4_X_V0X];
     const real_t x_rpdot = x[CART4_X_RPDOT];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
     const real_t u_tau_rRL = u[CART4_U_TAU_RRL];
     const real_t u_tau_rRR = u[CART4_U_TAU_RRR];
     const real_t u_tau_rFL = u[CART4_U_TAU_RFL];
@@ -602,6 +628,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     const real_t pc_39 = pw[CART4_PW_PC_39];
+    const real_t pc_40 = pw[CART4_PW_PC_40];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -635,20 +662,20 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
     const real_t b5_liftx = c5*lift0x - lift0z*s5;
-    const real_t t43 = b5_hy*c5;
-    const real_t t44 = b5_hy*s5;
+    const real_t t39 = b5_hy*c5;
+    const real_t t40 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_5_hx = pc_21 - t44;
-    const real_t c0_5_hz = pc_22 - t43;
-    const real_t t45 = c5*pc_23;
-    const real_t t46 = (s5*s5);
-    const real_t t47 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t46 + b5_I00*t47 + pc_24 + t45;
-    const real_t t48 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t48*(p_Ip - b5_I00);
-    const real_t t49 = pc_28*s5;
-    const real_t c0_5_I11 = pc_29 + t45 + t49;
-    const real_t c0_5_I22 = p_Ip*t47 + b5_I00*t46 + pc_30 + t49;
+    const real_t c0_5_hx = pc_21 - t40;
+    const real_t c0_5_hz = pc_22 - t39;
+    const real_t t41 = c5*pc_23;
+    const real_t t42 = (s5*s5);
+    const real_t t43 = (c5*c5);
+    const real_t c0_5_I00 = p_Ip*t42 + b5_I00*t43 + pc_24 + t41;
+    const real_t t44 = c5*s5;
+    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t44*(p_Ip - b5_I00);
+    const real_t t45 = pc_28*s5;
+    const real_t c0_5_I11 = pc_29 + t41 + t45;
+    const real_t c0_5_I22 = p_Ip*t43 + b5_I00*t42 + pc_30 + t45;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -664,177 +691,159 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
     const real_t c0_1_I22 = c0_2_I22 + pc_32;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-    const real_t w5_0vx = -t43;
-    const real_t w5_0vz = t44;
+    const real_t w5_0vx = -t39;
+    const real_t w5_0vz = t40;
     const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
-    const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
+    const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rl_d2 = t17;
+    const real_t rl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t fl_d2 = t17;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
-    const real_t fl_Py = fl_k*up0_z;
     const real_t rl_Px = -rl_k*up0_x;
-    const real_t fl_Px = -fl_k*up0_x;
-    const real_t rr_d2 = t17;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t fr_d2 = t17;
+    const real_t fl_d2 = t48;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t t18 = fl_Px + p_wb;
+    const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_5 = t18;
-    const real_t fl_C1_4 = t18;
+    const real_t fl_C1_4 = t49;
+    const real_t fl_C2_5 = t49;
     /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = -1/fr_Py;
+    const real_t t50 = (fr_Py*fr_Py);
+    const real_t lu_row0 = pc_35 + 2*t50;
+    if (!(-CART4_TOL_CHART2*lu_row0 + t50 > 0)) return CART4_LEAVE_CHART_;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1/rl_Py;
+    const real_t t51 = (rl_Py*rl_Py);
+    const real_t lu_row2 = pc_35 + 2*t51;
+    if (!(-CART4_TOL_CHART2*lu_row2 + t51 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
-    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t t52 = (fl_Py*fl_Py);
+    const real_t lu_row3 = (fl_C2_5*fl_C2_5) + t52 + 1;
+    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
+    const real_t t53 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t53;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_L5_3 = -t53;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t t19 = p_d*lu_inv3;
-    const real_t lu_L5_3 = -t19;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L4_3 = t19;
-    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
+    const real_t t54 = (rr_Py*rr_Py);
+    const real_t lu_row4 = pc_35 + 2*t54;
+    if (!(-CART4_TOL_CHART2*lu_row4 + t54 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_row5 = pc_35 + 2*t52;
+    if (!(-CART4_TOL_CHART2*lu_row5 + t52 > 0)) return CART4_LEAVE_CHART_;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_row7 = (fl_C1_4*fl_C1_4) + (fl_Px*fl_Px) + pc_35;
+    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_inv0 = -1/fr_Py;
+    const real_t lu_row8 = pc_35 + 2*(rr_Px*rr_Px);
+    if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t vD3 = H0_z7*x_V0x;
-    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t t20 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t20 - 1);
-    const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
-    const real_t vD6 = H0_z4*x_V0x;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t20 - 1);
-    const real_t vD8 = H0_z0*x_V0x;
     const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t vD1 = H0_z6*x_V0x;
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t t55 = H0_z3*p_d;
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t55 - 1);
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t vD2 = H0_z8*x_V0x;
-    const real_t vD4 = H0_z3*x_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t55 - 1);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0y + v_rFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0y + v_rFRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t t21 = x_V0x + v_Omega0y*p_zp;
-    const real_t t22 = v_Omega0y*p_xp - v_V0z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Vpx = c5*t21 + s5*t22;
-    const real_t b5_Vpy = c5*t22 - s5*t21;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Vpz = -v_Omega0x*p_zp + v_Omega0z*p_xp + v_V0y;
-    const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
-    const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
-    const real_t b5_Wz = x_rpdot + v_Omega0y;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t b3_Wz = x_Omega0y + x_rFLdot;
+    const real_t b4_Wz = x_Omega0y + x_rFRdot;
+    const real_t t17 = x_Omega0y*p_zp + x_V0x;
+    const real_t t18 = x_Omega0y*p_xp - x_V0z;
+    const real_t b5_Vpx = c5*t17 + s5*t18;
+    const real_t b5_Vpy = c5*t18 - s5*t17;
+    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
+    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
+    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b5_kvx = b5_Vpy*x_rpdot;
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t23 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
-    const real_t t24 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
-    const real_t t25 = t23*v_Omega0y - t24*v_Omega0z;
+    const real_t t19 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
+    const real_t t20 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
+    const real_t t21 = x_Omega0y*t19 - x_Omega0z*t20;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_3*t25;
-    const real_t t26 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
-    const real_t t27 = -t23*v_Omega0x + t26*v_Omega0z;
-    const real_t b0_fvy = pc_3*t27;
-    const real_t t28 = t24*v_Omega0x - t26*v_Omega0y;
-    const real_t b0_fvz = pc_3*t28;
-    const real_t t29 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
-    const real_t t30 = pc_10*v_Omega0y + pc_8*v_Omega0z + pc_9*v_Omega0x;
-    const real_t b0_fwx = b0_4_hy*t28 - b0_hz*t27 + t29*v_Omega0y - t30*v_Omega0z;
-    const real_t t31 = pc_11*v_Omega0x + pc_6*v_Omega0z + pc_9*v_Omega0y;
-    const real_t b0_fwy = -b0_4_hx*t28 + b0_hz*t25 - t29*v_Omega0x + t31*v_Omega0z;
-    const real_t b0_fwz = b0_4_hx*t27 - b0_4_hy*t25 + t30*v_Omega0x - t31*v_Omega0y;
-    const real_t t32 = p_Iwa*v_rRLdot;
-    const real_t b1_fwx = -t32*v_Omega0z;
-    const real_t b1_fwy = -t32*v_Omega0x;
-    const real_t t33 = p_Iwa*v_rRRdot;
-    const real_t b2_fwx = -t33*v_Omega0z;
-    const real_t b2_fwy = -t33*v_Omega0x;
-    const real_t t34 = p_Iwa*v_rFLdot;
-    const real_t b3_fwx = -t34*v_Omega0z;
-    const real_t b3_fwy = -t34*v_Omega0x;
-    const real_t t35 = p_Iwa*v_rFRdot;
-    const real_t b4_fwx = -t35*v_Omega0z;
-    const real_t b4_fwy = -t35*v_Omega0x;
-    const real_t t36 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t37 = -b5_Vpy*b5_Wz + b5_Wpy*t36 + b5_kvx;
-    const real_t b5_fvx = p_mp*t37;
-    const real_t t38 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t36 + b5_Wz*t38 + b5_kvy);
-    const real_t t39 = b5_Vpy*b5_Wpx - b5_Wpy*t38 + b5_kwx*pc_12;
-    const real_t b5_fvz = p_mp*t39;
-    const real_t t40 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t39 + b5_kwx*pc_14 + t40*(-p_Ip + pc_15);
-    const real_t t41 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t41*(pc_14 + pc_16);
-    const real_t t42 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t37 + t42*(p_Ip + pc_17);
+    const real_t b0_fvx = pc_3*t21;
+    const real_t t22 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
+    const real_t t23 = -x_Omega0x*t19 + x_Omega0z*t22;
+    const real_t b0_fvy = pc_3*t23;
+    const real_t t24 = x_Omega0x*t20 - x_Omega0y*t22;
+    const real_t b0_fvz = pc_3*t24;
+    const real_t t25 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
+    const real_t t26 = x_Omega0x*pc_9 + x_Omega0y*pc_10 + x_Omega0z*pc_8;
+    const real_t b0_fwx = x_Omega0y*t25 - x_Omega0z*t26 + b0_4_hy*t24 - b0_hz*t23;
+    const real_t t27 = x_Omega0x*pc_11 + x_Omega0y*pc_9 + x_Omega0z*pc_6;
+    const real_t b0_fwy = -x_Omega0x*t25 + x_Omega0z*t27 - b0_4_hx*t24 + b0_hz*t21;
+    const real_t b0_fwz = x_Omega0x*t26 - x_Omega0y*t27 + b0_4_hx*t23 - b0_4_hy*t21;
+    const real_t t28 = p_Iwa*x_rRLdot;
+    const real_t b1_fwx = -x_Omega0z*t28;
+    const real_t b1_fwy = -x_Omega0x*t28;
+    const real_t t29 = p_Iwa*x_rRRdot;
+    const real_t b2_fwx = -x_Omega0z*t29;
+    const real_t b2_fwy = -x_Omega0x*t29;
+    const real_t t30 = p_Iwa*x_rFLdot;
+    const real_t b3_fwx = -x_Omega0z*t30;
+    const real_t b3_fwy = -x_Omega0x*t30;
+    const real_t t31 = p_Iwa*x_rFRdot;
+    const real_t b4_fwx = -x_Omega0z*t31;
+    const real_t b4_fwy = -x_Omega0x*t31;
+    const real_t t32 = b5_Vpz + b5_Wpx*pc_12;
+    const real_t t33 = -b5_Vpy*b5_Wz + b5_Wpy*t32 + b5_kvx;
+    const real_t b5_fvx = p_mp*t33;
+    const real_t t34 = b5_Vpx + b5_Wz*pc_13;
+    const real_t b5_fvy = p_mp*(-b5_Wpx*t32 + b5_Wz*t34 + b5_kvy);
+    const real_t t35 = b5_Vpy*b5_Wpx - b5_Wpy*t34 + b5_kwx*pc_12;
+    const real_t b5_fvz = p_mp*t35;
+    const real_t t36 = b5_Wpy*b5_Wz;
+    const real_t b5_fwx = b5_hy*t35 + b5_kwx*pc_14 + t36*(-p_Ip + pc_15);
+    const real_t t37 = b5_Wpx*b5_Wz;
+    const real_t b5_fwy = p_Ip*b5_kwy + t37*(pc_14 + pc_16);
+    const real_t t38 = b5_Wpx*b5_Wpy;
+    const real_t b5_fwz = -b5_hy*t33 + t38*(p_Ip + pc_17);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t50 = b5_fvx*c5 - b5_fvy*s5;
-    const real_t c0_5_fvx = b0_fvx + t50;
+    const real_t t46 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t c0_5_fvx = b0_fvx + t46;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t51 = b5_fvx*s5 + b5_fvy*c5;
-    const real_t c0_5_fvz = b0_fvz - t51;
+    const real_t t47 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t c0_5_fvz = b0_fvz - t47;
     const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t50*p_zp + t51*p_xp;
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + t46*p_zp + t47*p_xp;
     const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
@@ -844,33 +853,33 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t52 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t53 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
+    const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t58 = 2*t56*up0_x + 2*t57*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
+    const real_t dt_rl_d2 = t58;
+    const real_t dt_rl_k = dt_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
+    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rr_d2 = t58;
+    const real_t dt_rr_k = dt_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
+    const real_t dt_fl_d2 = t58;
+    const real_t dt_fl_k = dt_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t56;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = dt_fl_Px*v_Omega0z + dt_fl_Py*v_Omega0x;
-    const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
+    const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
+    const real_t dt_fr_d2 = t58;
+    const real_t dt_fr_k = dt_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
@@ -885,43 +894,43 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
     const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
-    const real_t t55 = Hd_z3*p_d;
-    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
+    const real_t t59 = Hd_z3*p_d;
+    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t59);
     const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
+    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t59);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
-    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_37;
+    const real_t MH1_0 = H0_z1*pc_37 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_37 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
     const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
-    const real_t t56 = H0_z0*p_Iwa;
-    const real_t t57 = H0_z2*p_Iwa;
-    const real_t t58 = H0_z4*p_Iwa;
-    const real_t t59 = H0_z5*p_Iwa;
-    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
+    const real_t t60 = H0_z0*p_Iwa;
+    const real_t t61 = H0_z2*p_Iwa;
+    const real_t t62 = H0_z4*p_Iwa;
+    const real_t t63 = H0_z5*p_Iwa;
+    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t60 + t61 + t62 + t63;
     const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
-    const real_t t60 = H0_z7*p_Iwa;
-    const real_t MH6_0 = t57 + t60;
-    const real_t MH7_0 = t58 + t60;
-    const real_t MH8_0 = t59 + t60;
-    const real_t MH9_0 = t56 + t60;
-    const real_t g0 = c0_5_fvx + lift0x*pc_37;
-    const real_t g1 = c0_5_fvy + lift0y*pc_37;
-    const real_t g2 = c0_5_fvz + lift0z*pc_37;
-    const real_t t61 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t61 + lift0z*pc_38;
-    const real_t t62 = c0_3_hx*p_g;
-    const real_t g4 = c0_5_fwy + lift0x*t61 - lift0z*t62;
-    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t62;
+    const real_t t64 = H0_z7*p_Iwa;
+    const real_t MH6_0 = t61 + t64;
+    const real_t MH7_0 = t62 + t64;
+    const real_t MH8_0 = t63 + t64;
+    const real_t MH9_0 = t60 + t64;
+    const real_t g0 = c0_5_fvx + lift0x*pc_38;
+    const real_t g1 = c0_5_fvy + lift0y*pc_38;
+    const real_t g2 = c0_5_fvz + lift0z*pc_38;
+    const real_t t65 = c0_5_hz*p_g;
+    const real_t g3 = c0_1_fwx - lift0y*t65 + lift0z*pc_39;
+    const real_t t66 = c0_3_hx*p_g;
+    const real_t g4 = c0_5_fwy + lift0x*t65 - lift0z*t66;
+    const real_t g5 = c0_1_fwz + lift0x*pc_40 + lift0y*t66;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
+    if (!(Mr0_0 > 0)) return CART4_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
@@ -929,33 +938,53 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
-    if (!(nud_D1 > 0)) return CART4_ERR_MASS;
+    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
+    const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
+    const real_t aD2 = H0_z8*nud_x0 + Hd_z8;
+    const real_t aD3 = H0_z7*nud_x0 + Hd_z7;
+    const real_t aD4 = H0_z3*nud_x0 + Hd_z3;
+    const real_t aD5 = H0_z2*nud_x0 + Hd_z2;
+    const real_t aD6 = H0_z4*nud_x0 + Hd_z4;
+    const real_t aD7 = H0_z5*nud_x0 + Hd_z5;
+    const real_t aD8 = H0_z0*nud_x0 + Hd_z0;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
-    const real_t out7_ = v_rRLdot;  /* rRL */
-    const real_t out8_ = v_rRRdot;  /* rRR */
-    const real_t out9_ = v_rFLdot;  /* rFL */
-    const real_t out10_ = v_rFRdot;  /* rFR */
+    const real_t out4_ = x_V0x*t13 + x_V0y*t15 + x_V0z*t16;  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + x_V0y*(-t12 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t out7_ = x_rRLdot;  /* rRL */
+    const real_t out8_ = x_rRRdot;  /* rRR */
+    const real_t out9_ = x_rFLdot;  /* rFL */
+    const real_t out10_ = x_rFRdot;  /* rFR */
     const real_t out11_ = x_rpdot;  /* rp */
     const real_t out12_ = nud_x0;  /* V0x */
     const real_t out13_ = nud_x1;  /* rpdot */
+    const real_t out14_ = aD0;  /* V0y */
+    const real_t out15_ = aD1;  /* V0z */
+    const real_t out16_ = aD2;  /* Omega0x */
+    const real_t out17_ = aD3;  /* Omega0y */
+    const real_t out18_ = aD4;  /* Omega0z */
+    const real_t out19_ = aD5;  /* rRLdot */
+    const real_t out20_ = aD6;  /* rRRdot */
+    const real_t out21_ = aD7;  /* rFLdot */
+    const real_t out22_ = aD8;  /* rFRdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + out22_));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     xdot[CART4_X_QUAT_W] = out0_;
@@ -972,13 +1001,30 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
     xdot[CART4_X_RP] = out11_;
     xdot[CART4_X_V0X] = out12_;
     xdot[CART4_X_RPDOT] = out13_;
+    xdot[CART4_X_V0Y] = out14_;
+    xdot[CART4_X_V0Z] = out15_;
+    xdot[CART4_X_OMEGA0X] = out16_;
+    xdot[CART4_X_OMEGA0Y] = out17_;
+    xdot[CART4_X_OMEGA0Z] = out18_;
+    xdot[CART4_X_RRLDOT] = out19_;
+    xdot[CART4_X_RRRDOT] = out20_;
+    xdot[CART4_X_RFLDOT] = out21_;
+    xdot[CART4_X_RFRDOT] = out22_;
     return CART4_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
+{
+    const int st = cart4_rhs_chart(x, u, pw, xdot);
+    return st == CART4_LEAVE_CHART_ ? cart4_unreduced(x, u, pw, xdot, 0) : st;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1054 before CSE, 761 after. */
-int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
+ * Operations: 1068 before CSE, 774 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
+static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
     const real_t x_quat_x = x[CART4_X_QUAT_X];
@@ -987,6 +1033,15 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t x_rp = x[CART4_X_RP];
     const real_t x_V0x = x[CART4_X_V0X];
     const real_t x_rpdot = x[CART4_X_RPDOT];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
     const real_t u_tau_rRL = u[CART4_U_TAU_RRL];
     const real_t u_tau_rRR = u[CART4_U_TAU_RRR];
     const real_t u_tau_rFL = u[CART4_U_TAU_RFL];
@@ -1054,6 +1109,7 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     const real_t pc_39 = pw[CART4_PW_PC_39];
+    const real_t pc_40 = pw[CART4_PW_PC_40];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1087,20 +1143,20 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
     const real_t b5_liftx = c5*lift0x - lift0z*s5;
-    const real_t t43 = b5_hy*c5;
-    const real_t t44 = b5_hy*s5;
+    const real_t t39 = b5_hy*c5;
+    const real_t t40 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_5_hx = pc_21 - t44;
-    const real_t c0_5_hz = pc_22 - t43;
-    const real_t t45 = c5*pc_23;
-    const real_t t46 = (s5*s5);
-    const real_t t47 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t46 + b5_I00*t47 + pc_24 + t45;
-    const real_t t48 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t48*(p_Ip - b5_I00);
-    const real_t t49 = pc_28*s5;
-    const real_t c0_5_I11 = pc_29 + t45 + t49;
-    const real_t c0_5_I22 = p_Ip*t47 + b5_I00*t46 + pc_30 + t49;
+    const real_t c0_5_hx = pc_21 - t40;
+    const real_t c0_5_hz = pc_22 - t39;
+    const real_t t41 = c5*pc_23;
+    const real_t t42 = (s5*s5);
+    const real_t t43 = (c5*c5);
+    const real_t c0_5_I00 = p_Ip*t42 + b5_I00*t43 + pc_24 + t41;
+    const real_t t44 = c5*s5;
+    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t44*(p_Ip - b5_I00);
+    const real_t t45 = pc_28*s5;
+    const real_t c0_5_I11 = pc_29 + t41 + t45;
+    const real_t c0_5_I22 = p_Ip*t43 + b5_I00*t42 + pc_30 + t45;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -1116,177 +1172,159 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
     const real_t c0_1_I22 = c0_2_I22 + pc_32;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-    const real_t w5_0vx = -t43;
-    const real_t w5_0vz = t44;
+    const real_t w5_0vx = -t39;
+    const real_t w5_0vz = t40;
     const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
-    const real_t t17 = (up0_x*up0_x) + (up0_z*up0_z);
+    const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rl_d2 = t17;
+    const real_t rl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t fl_d2 = t17;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
-    const real_t fl_Py = fl_k*up0_z;
     const real_t rl_Px = -rl_k*up0_x;
-    const real_t fl_Px = -fl_k*up0_x;
-    const real_t rr_d2 = t17;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t fr_d2 = t17;
+    const real_t fl_d2 = t48;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t t18 = fl_Px + p_wb;
+    const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_5 = t18;
-    const real_t fl_C1_4 = t18;
+    const real_t fl_C1_4 = t49;
+    const real_t fl_C2_5 = t49;
     /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = -1/fr_Py;
+    const real_t t50 = (fr_Py*fr_Py);
+    const real_t lu_row0 = pc_35 + 2*t50;
+    if (!(-CART4_TOL_CHART2*lu_row0 + t50 > 0)) return CART4_LEAVE_CHART_;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1/rl_Py;
+    const real_t t51 = (rl_Py*rl_Py);
+    const real_t lu_row2 = pc_35 + 2*t51;
+    if (!(-CART4_TOL_CHART2*lu_row2 + t51 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
-    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t t52 = (fl_Py*fl_Py);
+    const real_t lu_row3 = (fl_C2_5*fl_C2_5) + t52 + 1;
+    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
+    const real_t t53 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t53;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_L5_3 = -t53;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t t19 = p_d*lu_inv3;
-    const real_t lu_L5_3 = -t19;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_L4_3 = t19;
-    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
+    const real_t t54 = (rr_Py*rr_Py);
+    const real_t lu_row4 = pc_35 + 2*t54;
+    if (!(-CART4_TOL_CHART2*lu_row4 + t54 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_row5 = pc_35 + 2*t52;
+    if (!(-CART4_TOL_CHART2*lu_row5 + t52 > 0)) return CART4_LEAVE_CHART_;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_row7 = (fl_C1_4*fl_C1_4) + (fl_Px*fl_Px) + pc_35;
+    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_inv0 = -1/fr_Py;
+    const real_t lu_row8 = pc_35 + 2*(rr_Px*rr_Px);
+    if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
     const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t vD3 = H0_z7*x_V0x;
-    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t t20 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t20 - 1);
-    const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
-    const real_t vD6 = H0_z4*x_V0x;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t20 - 1);
-    const real_t vD8 = H0_z0*x_V0x;
     const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t vD1 = H0_z6*x_V0x;
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t t55 = H0_z3*p_d;
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t55 - 1);
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t vD2 = H0_z8*x_V0x;
-    const real_t vD4 = H0_z3*x_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t55 - 1);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0y + v_rFLdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0y + v_rFRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t t21 = x_V0x + v_Omega0y*p_zp;
-    const real_t t22 = v_Omega0y*p_xp - v_V0z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Vpx = c5*t21 + s5*t22;
-    const real_t b5_Vpy = c5*t22 - s5*t21;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0z = vD4;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b5_Vpz = -v_Omega0x*p_zp + v_Omega0z*p_xp + v_V0y;
-    const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
-    const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
-    const real_t b5_Wz = x_rpdot + v_Omega0y;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t b3_Wz = x_Omega0y + x_rFLdot;
+    const real_t b4_Wz = x_Omega0y + x_rFRdot;
+    const real_t t17 = x_Omega0y*p_zp + x_V0x;
+    const real_t t18 = x_Omega0y*p_xp - x_V0z;
+    const real_t b5_Vpx = c5*t17 + s5*t18;
+    const real_t b5_Vpy = c5*t18 - s5*t17;
+    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
+    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
+    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b5_kvx = b5_Vpy*x_rpdot;
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t23 = pc*v_Omega0x + pc_0*v_Omega0y + v_V0z;
-    const real_t t24 = pc_1*v_Omega0z + pc_2*v_Omega0x + v_V0y;
-    const real_t t25 = t23*v_Omega0y - t24*v_Omega0z;
+    const real_t t19 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
+    const real_t t20 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
+    const real_t t21 = x_Omega0y*t19 - x_Omega0z*t20;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_3*t25;
-    const real_t t26 = x_V0x + pc_4*v_Omega0y + pc_5*v_Omega0z;
-    const real_t t27 = -t23*v_Omega0x + t26*v_Omega0z;
-    const real_t b0_fvy = pc_3*t27;
-    const real_t t28 = t24*v_Omega0x - t26*v_Omega0y;
-    const real_t b0_fvz = pc_3*t28;
-    const real_t t29 = pc_6*v_Omega0x + pc_7*v_Omega0z + pc_8*v_Omega0y;
-    const real_t t30 = pc_10*v_Omega0y + pc_8*v_Omega0z + pc_9*v_Omega0x;
-    const real_t b0_fwx = b0_4_hy*t28 - b0_hz*t27 + t29*v_Omega0y - t30*v_Omega0z;
-    const real_t t31 = pc_11*v_Omega0x + pc_6*v_Omega0z + pc_9*v_Omega0y;
-    const real_t b0_fwy = -b0_4_hx*t28 + b0_hz*t25 - t29*v_Omega0x + t31*v_Omega0z;
-    const real_t b0_fwz = b0_4_hx*t27 - b0_4_hy*t25 + t30*v_Omega0x - t31*v_Omega0y;
-    const real_t t32 = p_Iwa*v_rRLdot;
-    const real_t b1_fwx = -t32*v_Omega0z;
-    const real_t b1_fwy = -t32*v_Omega0x;
-    const real_t t33 = p_Iwa*v_rRRdot;
-    const real_t b2_fwx = -t33*v_Omega0z;
-    const real_t b2_fwy = -t33*v_Omega0x;
-    const real_t t34 = p_Iwa*v_rFLdot;
-    const real_t b3_fwx = -t34*v_Omega0z;
-    const real_t b3_fwy = -t34*v_Omega0x;
-    const real_t t35 = p_Iwa*v_rFRdot;
-    const real_t b4_fwx = -t35*v_Omega0z;
-    const real_t b4_fwy = -t35*v_Omega0x;
-    const real_t t36 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t37 = -b5_Vpy*b5_Wz + b5_Wpy*t36 + b5_kvx;
-    const real_t b5_fvx = p_mp*t37;
-    const real_t t38 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t36 + b5_Wz*t38 + b5_kvy);
-    const real_t t39 = b5_Vpy*b5_Wpx - b5_Wpy*t38 + b5_kwx*pc_12;
-    const real_t b5_fvz = p_mp*t39;
-    const real_t t40 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t39 + b5_kwx*pc_14 + t40*(-p_Ip + pc_15);
-    const real_t t41 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t41*(pc_14 + pc_16);
-    const real_t t42 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t37 + t42*(p_Ip + pc_17);
+    const real_t b0_fvx = pc_3*t21;
+    const real_t t22 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
+    const real_t t23 = -x_Omega0x*t19 + x_Omega0z*t22;
+    const real_t b0_fvy = pc_3*t23;
+    const real_t t24 = x_Omega0x*t20 - x_Omega0y*t22;
+    const real_t b0_fvz = pc_3*t24;
+    const real_t t25 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
+    const real_t t26 = x_Omega0x*pc_9 + x_Omega0y*pc_10 + x_Omega0z*pc_8;
+    const real_t b0_fwx = x_Omega0y*t25 - x_Omega0z*t26 + b0_4_hy*t24 - b0_hz*t23;
+    const real_t t27 = x_Omega0x*pc_11 + x_Omega0y*pc_9 + x_Omega0z*pc_6;
+    const real_t b0_fwy = -x_Omega0x*t25 + x_Omega0z*t27 - b0_4_hx*t24 + b0_hz*t21;
+    const real_t b0_fwz = x_Omega0x*t26 - x_Omega0y*t27 + b0_4_hx*t23 - b0_4_hy*t21;
+    const real_t t28 = p_Iwa*x_rRLdot;
+    const real_t b1_fwx = -x_Omega0z*t28;
+    const real_t b1_fwy = -x_Omega0x*t28;
+    const real_t t29 = p_Iwa*x_rRRdot;
+    const real_t b2_fwx = -x_Omega0z*t29;
+    const real_t b2_fwy = -x_Omega0x*t29;
+    const real_t t30 = p_Iwa*x_rFLdot;
+    const real_t b3_fwx = -x_Omega0z*t30;
+    const real_t b3_fwy = -x_Omega0x*t30;
+    const real_t t31 = p_Iwa*x_rFRdot;
+    const real_t b4_fwx = -x_Omega0z*t31;
+    const real_t b4_fwy = -x_Omega0x*t31;
+    const real_t t32 = b5_Vpz + b5_Wpx*pc_12;
+    const real_t t33 = -b5_Vpy*b5_Wz + b5_Wpy*t32 + b5_kvx;
+    const real_t b5_fvx = p_mp*t33;
+    const real_t t34 = b5_Vpx + b5_Wz*pc_13;
+    const real_t b5_fvy = p_mp*(-b5_Wpx*t32 + b5_Wz*t34 + b5_kvy);
+    const real_t t35 = b5_Vpy*b5_Wpx - b5_Wpy*t34 + b5_kwx*pc_12;
+    const real_t b5_fvz = p_mp*t35;
+    const real_t t36 = b5_Wpy*b5_Wz;
+    const real_t b5_fwx = b5_hy*t35 + b5_kwx*pc_14 + t36*(-p_Ip + pc_15);
+    const real_t t37 = b5_Wpx*b5_Wz;
+    const real_t b5_fwy = p_Ip*b5_kwy + t37*(pc_14 + pc_16);
+    const real_t t38 = b5_Wpx*b5_Wpy;
+    const real_t b5_fwz = -b5_hy*t33 + t38*(p_Ip + pc_17);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t50 = b5_fvx*c5 - b5_fvy*s5;
-    const real_t c0_5_fvx = b0_fvx + t50;
+    const real_t t46 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t c0_5_fvx = b0_fvx + t46;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t51 = b5_fvx*s5 + b5_fvy*c5;
-    const real_t c0_5_fvz = b0_fvz - t51;
+    const real_t t47 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t c0_5_fvz = b0_fvz - t47;
     const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t50*p_zp + t51*p_xp;
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + t46*p_zp + t47*p_xp;
     const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
@@ -1296,33 +1334,33 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t52 = up0_y*v_Omega0z - up0_z*v_Omega0y;
-    const real_t t53 = up0_x*v_Omega0y - up0_y*v_Omega0x;
-    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
+    const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t58 = 2*t56*up0_x + 2*t57*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
+    const real_t dt_rl_d2 = t58;
+    const real_t dt_rl_k = dt_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = dt_rl_Px*v_Omega0z + dt_rl_Py*v_Omega0x;
-    const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
+    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rr_d2 = t58;
+    const real_t dt_rr_k = dt_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
+    const real_t dt_fl_d2 = t58;
+    const real_t dt_fl_k = dt_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t56;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = dt_fl_Px*v_Omega0z + dt_fl_Py*v_Omega0x;
-    const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
+    const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
+    const real_t dt_fr_d2 = t58;
+    const real_t dt_fr_k = dt_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
@@ -1337,48 +1375,48 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
     const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
-    const real_t t55 = Hd_z3*p_d;
-    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
+    const real_t t59 = Hd_z3*p_d;
+    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t59);
     const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
+    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t59);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
-    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_37;
+    const real_t MH1_0 = H0_z1*pc_37 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_37 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
     const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
-    const real_t t56 = H0_z0*p_Iwa;
-    const real_t t57 = H0_z2*p_Iwa;
-    const real_t t58 = H0_z4*p_Iwa;
-    const real_t t59 = H0_z5*p_Iwa;
-    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
+    const real_t t60 = H0_z0*p_Iwa;
+    const real_t t61 = H0_z2*p_Iwa;
+    const real_t t62 = H0_z4*p_Iwa;
+    const real_t t63 = H0_z5*p_Iwa;
+    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t60 + t61 + t62 + t63;
     const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
-    const real_t t60 = H0_z7*p_Iwa;
-    const real_t MH6_0 = t57 + t60;
-    const real_t MH7_0 = t58 + t60;
-    const real_t MH8_0 = t59 + t60;
-    const real_t MH9_0 = t56 + t60;
-    const real_t g0 = c0_5_fvx + lift0x*pc_37;
-    const real_t t61 = c0_5_fvy + lift0y*pc_37;
-    const real_t g1 = t61;
-    const real_t t62 = c0_5_fvz + lift0z*pc_37;
-    const real_t g2 = t62;
-    const real_t t63 = c0_5_hz*p_g;
-    const real_t t64 = c0_1_fwx - lift0y*t63 + lift0z*pc_38;
-    const real_t g3 = t64;
-    const real_t t65 = c0_3_hx*p_g;
-    const real_t t66 = c0_5_fwy + lift0x*t63 - lift0z*t65;
-    const real_t g4 = t66;
-    const real_t t67 = c0_1_fwz + lift0x*pc_39 + lift0y*t65;
-    const real_t g5 = t67;
+    const real_t t64 = H0_z7*p_Iwa;
+    const real_t MH6_0 = t61 + t64;
+    const real_t MH7_0 = t62 + t64;
+    const real_t MH8_0 = t63 + t64;
+    const real_t MH9_0 = t60 + t64;
+    const real_t g0 = c0_5_fvx + lift0x*pc_38;
+    const real_t t65 = c0_5_fvy + lift0y*pc_38;
+    const real_t g1 = t65;
+    const real_t t66 = c0_5_fvz + lift0z*pc_38;
+    const real_t g2 = t66;
+    const real_t t67 = c0_5_hz*p_g;
+    const real_t t68 = c0_1_fwx - lift0y*t67 + lift0z*pc_39;
+    const real_t g3 = t68;
+    const real_t t69 = c0_3_hx*p_g;
+    const real_t t70 = c0_5_fwy + lift0x*t67 - lift0z*t69;
+    const real_t g4 = t70;
+    const real_t t71 = c0_1_fwz + lift0x*pc_40 + lift0y*t69;
+    const real_t g5 = t71;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CART4_ERR_MASS;
+    if (!(Mr0_0 > 0)) return CART4_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
@@ -1386,16 +1424,12 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
-    if (!(nud_D1 > 0)) return CART4_ERR_MASS;
+    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
     const real_t aD2 = H0_z8*nud_x0 + Hd_z8;
@@ -1405,20 +1439,25 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t aD6 = H0_z4*nud_x0 + Hd_z4;
     const real_t aD7 = H0_z5*nud_x0 + Hd_z5;
     const real_t aD8 = H0_z0*nud_x0 + Hd_z0;
-    const real_t res0 = aD0*pc_36 - aD2*c0_5_hz + aD4*c0_3_hx + t61;
-    const real_t res1 = aD1*pc_36 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t62;
-    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t64;
-    const real_t t68 = p_Iwa*aD5;
-    const real_t t69 = p_Iwa*aD6;
-    const real_t t70 = p_Iwa*aD7;
-    const real_t t71 = p_Iwa*aD8;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t66 + t68 + t69 + t70 + t71;
-    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t67;
-    const real_t t72 = p_Iwa*aD3;
-    const real_t res5 = t68 + t72 - u_tau_rRL;
-    const real_t res6 = t69 + t72 - u_tau_rRR;
-    const real_t res7 = t70 + t72 - u_tau_rFL;
-    const real_t res8 = t71 + t72 - u_tau_rFR;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    const real_t res0 = aD0*pc_37 - aD2*c0_5_hz + aD4*c0_3_hx + t65;
+    const real_t res1 = aD1*pc_37 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t66;
+    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t68;
+    const real_t t72 = p_Iwa*aD5;
+    const real_t t73 = p_Iwa*aD6;
+    const real_t t74 = p_Iwa*aD7;
+    const real_t t75 = p_Iwa*aD8;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t70 + t72 + t73 + t74 + t75;
+    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t71;
+    const real_t t76 = p_Iwa*aD3;
+    const real_t res5 = t72 + t76 - u_tau_rRL;
+    const real_t res6 = t73 + t76 - u_tau_rRR;
+    const real_t res7 = t74 + t76 - u_tau_rFL;
+    const real_t res8 = t75 + t76 - u_tau_rFR;
     const real_t lam_w0 = lu_inv0*res8;
     const real_t lam_w2 = lu_inv2*res5;
     const real_t lam_w3 = lu_inv3*(p_d*(-lam_w0 + lam_w2) - res0*rl_Px + res4);
@@ -1436,33 +1475,43 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*t13 + t15*v_V0y + t16*v_V0z;  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + v_V0y*(-t12 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
-    const real_t out7_ = v_rRLdot;  /* rRL */
-    const real_t out8_ = v_rRRdot;  /* rRR */
-    const real_t out9_ = v_rFLdot;  /* rFL */
-    const real_t out10_ = v_rFRdot;  /* rFR */
+    const real_t out4_ = x_V0x*t13 + x_V0y*t15 + x_V0z*t16;  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + x_V0y*(-t12 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t out7_ = x_rRLdot;  /* rRL */
+    const real_t out8_ = x_rRRdot;  /* rRR */
+    const real_t out9_ = x_rFLdot;  /* rFL */
+    const real_t out10_ = x_rFRdot;  /* rFR */
     const real_t out11_ = x_rpdot;  /* rp */
     const real_t out12_ = nud_x0;  /* V0x */
     const real_t out13_ = nud_x1;  /* rpdot */
-    const real_t out14_ = lam_u2;  /* lambda1 */
-    const real_t out15_ = lam_u1;  /* lambda2 */
-    const real_t out16_ = -lam_u6;  /* lambda3 */
-    const real_t out17_ = lam_u4;  /* lambda4 */
-    const real_t out18_ = 0;  /* lambda5 */
-    const real_t out19_ = -lam_w8;  /* lambda6 */
-    const real_t out20_ = lam_u5;  /* lambda7 */
-    const real_t out21_ = lam_u3;  /* lambda8 */
-    const real_t out22_ = -lam_w7;  /* lambda9 */
-    const real_t out23_ = lam_w0;  /* lambda10 */
-    const real_t out24_ = 0;  /* lambda11 */
-    const real_t out25_ = 0;  /* lambda12 */
+    const real_t out14_ = aD0;  /* V0y */
+    const real_t out15_ = aD1;  /* V0z */
+    const real_t out16_ = aD2;  /* Omega0x */
+    const real_t out17_ = aD3;  /* Omega0y */
+    const real_t out18_ = aD4;  /* Omega0z */
+    const real_t out19_ = aD5;  /* rRLdot */
+    const real_t out20_ = aD6;  /* rRRdot */
+    const real_t out21_ = aD7;  /* rFLdot */
+    const real_t out22_ = aD8;  /* rFRdot */
+    const real_t out23_ = lam_u2;  /* lambda1 */
+    const real_t out24_ = lam_u1;  /* lambda2 */
+    const real_t out25_ = -lam_u6;  /* lambda3 */
+    const real_t out26_ = lam_u4;  /* lambda4 */
+    const real_t out27_ = 0;  /* lambda5 */
+    const real_t out28_ = -lam_w8;  /* lambda6 */
+    const real_t out29_ = lam_u5;  /* lambda7 */
+    const real_t out30_ = lam_u3;  /* lambda8 */
+    const real_t out31_ = -lam_w7;  /* lambda9 */
+    const real_t out32_ = lam_w0;  /* lambda10 */
+    const real_t out33_ = 0;  /* lambda11 */
+    const real_t out34_ = 0;  /* lambda12 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_));
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + out34_);
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     xdot[CART4_X_QUAT_W] = out0_;
@@ -1479,24 +1528,40 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     xdot[CART4_X_RP] = out11_;
     xdot[CART4_X_V0X] = out12_;
     xdot[CART4_X_RPDOT] = out13_;
-    lambda[CART4_LAMBDA_RL_X] = out14_;
-    lambda[CART4_LAMBDA_RL_Y] = out15_;
-    lambda[CART4_LAMBDA_RL_Z] = out16_;
-    lambda[CART4_LAMBDA_RR_X] = out17_;
-    lambda[CART4_LAMBDA_RR_Y] = out18_;
-    lambda[CART4_LAMBDA_RR_Z] = out19_;
-    lambda[CART4_LAMBDA_FL_X] = out20_;
-    lambda[CART4_LAMBDA_FL_Y] = out21_;
-    lambda[CART4_LAMBDA_FL_Z] = out22_;
-    lambda[CART4_LAMBDA_FR_X] = out23_;
-    lambda[CART4_LAMBDA_FR_Y] = out24_;
-    lambda[CART4_LAMBDA_FR_Z] = out25_;
+    xdot[CART4_X_V0Y] = out14_;
+    xdot[CART4_X_V0Z] = out15_;
+    xdot[CART4_X_OMEGA0X] = out16_;
+    xdot[CART4_X_OMEGA0Y] = out17_;
+    xdot[CART4_X_OMEGA0Z] = out18_;
+    xdot[CART4_X_RRLDOT] = out19_;
+    xdot[CART4_X_RRRDOT] = out20_;
+    xdot[CART4_X_RFLDOT] = out21_;
+    xdot[CART4_X_RFRDOT] = out22_;
+    lambda[CART4_LAMBDA_RL_X] = out23_;
+    lambda[CART4_LAMBDA_RL_Y] = out24_;
+    lambda[CART4_LAMBDA_RL_Z] = out25_;
+    lambda[CART4_LAMBDA_RR_X] = out26_;
+    lambda[CART4_LAMBDA_RR_Y] = out27_;
+    lambda[CART4_LAMBDA_RR_Z] = out28_;
+    lambda[CART4_LAMBDA_FL_X] = out29_;
+    lambda[CART4_LAMBDA_FL_Y] = out30_;
+    lambda[CART4_LAMBDA_FL_Z] = out31_;
+    lambda[CART4_LAMBDA_FR_X] = out32_;
+    lambda[CART4_LAMBDA_FR_Y] = out33_;
+    lambda[CART4_LAMBDA_FR_Z] = out34_;
     return CART4_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
+{
+    const int st = cart4_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == CART4_LEAVE_CHART_ ? cart4_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 395 before CSE, 325 after. */
+ * Operations: 300 before CSE, 242 after. */
 int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -1508,10 +1573,18 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t x_rp = x[CART4_X_RP];
     const real_t x_V0x = x[CART4_X_V0X];
     const real_t x_rpdot = x[CART4_X_RPDOT];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
     const real_t p_mc = pw[CART4_PW_P_MC];
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
     const real_t p_mw = pw[CART4_PW_P_MW];
     const real_t p_xp = pw[CART4_PW_P_XP];
     const real_t p_zp = pw[CART4_PW_P_ZP];
@@ -1526,7 +1599,6 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b5_hy = pw[CART4_PW_B5_HY];
     const real_t b5_I00 = pw[CART4_PW_B5_I00];
     const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t pc_40 = pw[CART4_PW_PC_40];
     const real_t pc_41 = pw[CART4_PW_PC_41];
     const real_t pc_42 = pw[CART4_PW_PC_42];
     const real_t pc_43 = pw[CART4_PW_PC_43];
@@ -1535,6 +1607,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t pc_46 = pw[CART4_PW_PC_46];
     const real_t pc_47 = pw[CART4_PW_PC_47];
     const real_t pc_48 = pw[CART4_PW_PC_48];
+    const real_t pc_49 = pw[CART4_PW_PC_49];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1553,157 +1626,55 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
-    const real_t t15 = p_d*up0_y;
+    const real_t t11 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_z = t15;
-    const real_t b2_z = -t15;
-    const real_t b3_z = t15 + up0_x*p_wb;
-    const real_t b4_z = -t15 + up0_x*p_wb;
+    const real_t b1_z = t11;
+    const real_t b2_z = -t11;
+    const real_t b3_z = t11 + up0_x*p_wb;
+    const real_t b4_z = -t11 + up0_x*p_wb;
     const real_t b5_upy = -c5*up0_z - s5*up0_x;
     const real_t b5_z = up0_x*p_xp + up0_z*p_zp;
-    const real_t t7 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rl_d2 = t7;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t fl_d2 = t7;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
-    const real_t fl_Py = fl_k*up0_z;
-    const real_t rl_Px = -rl_k*up0_x;
-    const real_t fl_Px = -fl_k*up0_x;
-    const real_t rr_d2 = t7;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
-    const real_t rr_Px = -rr_k*up0_x;
-    const real_t rr_Py = rr_k*up0_z;
-    const real_t fr_d2 = t7;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
-    const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t t8 = fl_Px + p_wb;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_5 = t8;
-    const real_t fl_C1_4 = t8;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_8_1 = fl_Py - rl_Py;
-    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L6_2 = lu_inv2*rl_Px;
-    const real_t lu_a6_3_2 = p_d*lu_L6_2;
-    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t t9 = p_d*lu_inv3;
-    const real_t lu_L4_3 = t9;
-    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-    const real_t lu_inv4 = -1/rr_Py;
-    const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
-    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_L5_3 = -t9;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_inv0 = -1/fr_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-    const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t vD4 = H0_z3*x_V0x;
-    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t vD1 = H0_z6*x_V0x;
-    const real_t vD2 = H0_z8*x_V0x;
-    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t vD3 = H0_z7*x_V0x;
-    const real_t t14 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t14 - 1);
-    const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
-    const real_t vD6 = H0_z4*x_V0x;
-    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t14 - 1);
-    const real_t vD8 = H0_z0*x_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0z = vD4;
-    const real_t t10 = p_d*v_Omega0z;
-    const real_t t11 = x_V0x - t10;
+    const real_t t7 = x_Omega0z*p_d;
+    const real_t t8 = x_V0x - t7;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = t11;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t t12 = p_d*v_Omega0x;
-    const real_t t13 = t12 + v_V0z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpy = -t13;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    const real_t t16 = x_V0x + t10;
-    const real_t b2_Vpx = t16;
-    const real_t t17 = -v_V0z;
-    const real_t t18 = t12 + t17;
-    const real_t b2_Vpy = t18;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    const real_t b3_Vpx = t11;
-    const real_t b3_Vpy = -t13 + v_Omega0y*p_wb;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t t19 = v_Omega0z*p_wb + v_V0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpz = t19;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0y + v_rFLdot;
-    const real_t b4_Vpx = t16;
-    const real_t b4_Vpy = t18 + v_Omega0y*p_wb;
-    const real_t b4_Vpz = t19;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0y + v_rFRdot;
-    const real_t t20 = x_V0x + v_Omega0y*p_zp;
-    const real_t t21 = t17 + v_Omega0y*p_xp;
-    const real_t b5_Vpx = c5*t20 + s5*t21;
-    const real_t b5_Vpy = c5*t21 - s5*t20;
-    const real_t b5_Vpz = -v_Omega0x*p_zp + v_Omega0z*p_xp + v_V0y;
-    const real_t b5_Wpx = c5*v_Omega0x - s5*v_Omega0z;
-    const real_t b5_Wpy = -c5*v_Omega0z - s5*v_Omega0x;
-    const real_t b5_Wz = x_rpdot + v_Omega0y;
+    const real_t b1_Vpx = t8;
+    const real_t t9 = x_Omega0x*p_d;
+    const real_t t10 = x_V0z + t9;
+    const real_t b1_Vpy = -t10;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t t12 = x_V0x + t7;
+    const real_t b2_Vpx = t12;
+    const real_t t13 = -x_V0z;
+    const real_t t14 = t13 + t9;
+    const real_t b2_Vpy = t14;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t b3_Vpx = t8;
+    const real_t b3_Vpy = x_Omega0y*p_wb - t10;
+    const real_t t15 = x_Omega0z*p_wb + x_V0y;
+    const real_t b3_Vpz = t15;
+    const real_t b3_Wz = x_Omega0y + x_rFLdot;
+    const real_t b4_Vpx = t12;
+    const real_t b4_Vpy = x_Omega0y*p_wb + t14;
+    const real_t b4_Vpz = t15;
+    const real_t b4_Wz = x_Omega0y + x_rFRdot;
+    const real_t t16 = x_Omega0y*p_zp + x_V0x;
+    const real_t t17 = x_Omega0y*p_xp + t13;
+    const real_t b5_Vpx = c5*t16 + s5*t17;
+    const real_t b5_Vpy = c5*t17 - s5*t16;
+    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
+    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
+    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = -t5 - 2*t6;
     const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
     const real_t fwd0_z = x_quat_x*t2 + t1;
     /* energy */
-    const real_t T = (0.5)*x_V0x*(x_V0x*p_mc + b0_hz*v_Omega0y) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_42 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_40 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + p_mw*(v_V0y*v_V0y) + pc_41*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_43*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_44*((v_Omega0x*v_Omega0x) + (v_Omega0z*v_Omega0z)) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x + b0_I02*v_Omega0z - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_Omega0z*(b0_I02*v_Omega0x + b0_I22*v_Omega0z + b0_hx*v_V0y) + (0.5)*v_V0y*(b0_hx*v_Omega0z - b0_hz*v_Omega0x + p_mc*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_mc*v_V0z);
-    const real_t t22 = p_d*fwd0_y;
-    const real_t t23 = x_pos_x + t22;
-    const real_t t24 = fwd0_x*p_wb;
-    const real_t V = pc_46*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_45*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_47*(x_rp*x_rp) + pc_48*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t22 + 2*t23 + 2*t24));
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_43 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_41 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + pc_42*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_44*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_45*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z));
+    const real_t t18 = p_d*fwd0_y;
+    const real_t t19 = x_pos_x + t18;
+    const real_t t20 = fwd0_x*p_wb;
+    const real_t V = pc_47*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_46*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_48*(x_rp*x_rp) + pc_49*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t18 + 2*t19 + 2*t20));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1720,7 +1691,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 207 before CSE, 177 after. */
+ * Operations: 139 before CSE, 112 after. */
 int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t velocity[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -1729,6 +1700,15 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t x_quat_z = x[CART4_X_QUAT_Z];
     const real_t x_pos_z = x[CART4_X_POS_Z];
     const real_t x_V0x = x[CART4_X_V0X];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
@@ -1743,153 +1723,72 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    const real_t t11 = p_d*up0_y;
+    const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_z = t11;
-    const real_t b2_z = -t11;
-    const real_t b3_z = t11 + up0_x*p_wb;
-    const real_t b4_z = -t11 + up0_x*p_wb;
-    const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
+    const real_t b1_z = t7;
+    const real_t b2_z = -t7;
+    const real_t b3_z = t7 + up0_x*p_wb;
+    const real_t b4_z = -t7 + up0_x*p_wb;
+    const real_t t11 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rl_d2 = t3;
+    const real_t rl_d2 = t11;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rl_k = p_r/CART4_SQRT(rl_d2);
-    const real_t rl_Py = rl_k*up0_z;
-    const real_t fl_d2 = t3;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
-    const real_t fl_Py = fl_k*up0_z;
     const real_t rl_Px = -rl_k*up0_x;
-    const real_t fl_Px = -fl_k*up0_x;
-    const real_t rr_d2 = t3;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t11;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t rr_k = p_r/CART4_SQRT(rr_d2);
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
-    const real_t fr_d2 = t3;
+    const real_t fl_d2 = t11;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = t11;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
-    const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t fr_Px = -fr_k*up0_x;
-    const real_t t4 = fl_Px + p_wb;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C2_5 = t4;
-    const real_t fl_C1_4 = t4;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a3_8_1 = fl_Py - rl_Py;
-    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L6_2 = lu_inv2*rl_Px;
-    const real_t lu_a6_3_2 = p_d*lu_L6_2;
-    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t t5 = p_d*lu_inv3;
-    const real_t lu_L4_3 = t5;
-    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-    const real_t lu_inv4 = -1/rr_Py;
-    const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
-    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_L5_3 = -t5;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_inv0 = -1/fr_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-    const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t vD4 = H0_z3*x_V0x;
-    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t vD1 = H0_z6*x_V0x;
-    const real_t vD2 = H0_z8*x_V0x;
-    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t vD3 = H0_z7*x_V0x;
-    const real_t t10 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t10 - 1);
-    const real_t vD5 = H0_z2*x_V0x;
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
-    const real_t vD6 = H0_z4*x_V0x;
-    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t vD7 = H0_z5*x_V0x;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t10 - 1);
-    const real_t vD8 = H0_z0*x_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0z = vD4;
-    const real_t t6 = p_d*v_Omega0z;
-    const real_t t7 = x_V0x - t6;
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t3 = x_Omega0z*p_d;
+    const real_t t4 = x_V0x - t3;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = t7;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t t8 = p_d*v_Omega0x;
-    const real_t t9 = t8 + v_V0z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpy = -t9;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0y = vD3;
-    const real_t v_rRLdot = vD5;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = v_Omega0y + v_rRLdot;
-    const real_t t12 = x_V0x + t6;
-    const real_t b2_Vpx = t12;
-    const real_t t13 = t8 - v_V0z;
-    const real_t b2_Vpy = t13;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rRRdot = vD6;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Wz = v_Omega0y + v_rRRdot;
-    const real_t b3_Vpx = t7;
-    const real_t b3_Vpy = -t9 + v_Omega0y*p_wb;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t t14 = v_Omega0z*p_wb + v_V0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Vpz = t14;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFLdot = vD7;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b3_Wz = v_Omega0y + v_rFLdot;
-    const real_t b4_Vpx = t12;
-    const real_t b4_Vpy = t13 + v_Omega0y*p_wb;
-    const real_t b4_Vpz = t14;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_rFRdot = vD8;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b4_Wz = v_Omega0y + v_rFRdot;
+    const real_t b1_Vpx = t4;
+    const real_t t5 = x_Omega0x*p_d;
+    const real_t t6 = x_V0z + t5;
+    const real_t b1_Vpy = -t6;
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t t8 = x_V0x + t3;
+    const real_t b2_Vpx = t8;
+    const real_t t9 = -x_V0z + t5;
+    const real_t b2_Vpy = t9;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t b3_Vpx = t4;
+    const real_t b3_Vpy = x_Omega0y*p_wb - t6;
+    const real_t t10 = x_Omega0z*p_wb + x_V0y;
+    const real_t b3_Vpz = t10;
+    const real_t b3_Wz = x_Omega0y + x_rFLdot;
+    const real_t b4_Vpx = t8;
+    const real_t b4_Vpy = x_Omega0y*p_wb + t9;
+    const real_t b4_Vpz = t10;
+    const real_t b4_Wz = x_Omega0y + x_rFRdot;
     /* contact point velocities and heights */
     const real_t rl_vPx = b1_Vpx - b1_Wz*rl_Py;
     const real_t rl_vPy = b1_Vpy + b1_Wz*rl_Px;
-    const real_t rl_vPz = rl_Px*v_Omega0z + rl_Py*v_Omega0x + v_V0y;
+    const real_t rl_vPz = x_Omega0x*rl_Py + x_Omega0z*rl_Px + x_V0y;
     const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
     const real_t rr_vPx = b2_Vpx - b2_Wz*rr_Py;
     const real_t rr_vPy = b2_Vpy + b2_Wz*rr_Px;
-    const real_t rr_vPz = rr_Px*v_Omega0z + rr_Py*v_Omega0x + v_V0y;
+    const real_t rr_vPz = x_Omega0x*rr_Py + x_Omega0z*rr_Px + x_V0y;
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
     const real_t fl_vPx = b3_Vpx - b3_Wz*fl_Py;
     const real_t fl_vPy = b3_Vpy + b3_Wz*fl_Px;
-    const real_t fl_vPz = b3_Vpz + fl_Px*v_Omega0z + fl_Py*v_Omega0x;
+    const real_t fl_vPz = x_Omega0x*fl_Py + x_Omega0z*fl_Px + b3_Vpz;
     const real_t fl_height = b3_z + fl_Px*up0_x - fl_Py*up0_z + x_pos_z;
     const real_t fr_vPx = b4_Vpx - b4_Wz*fr_Py;
     const real_t fr_vPy = b4_Vpy + b4_Wz*fr_Px;
-    const real_t fr_vPz = b4_Vpz + fr_Px*v_Omega0z + fr_Py*v_Omega0x;
+    const real_t fr_vPz = x_Omega0x*fr_Py + x_Omega0z*fr_Px + b4_Vpz;
     const real_t fr_height = b4_z + fr_Px*up0_x - fr_Py*up0_z + x_pos_z;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
@@ -1945,7 +1844,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
+    const real_t pc_36 = pw[CART4_PW_PC_36];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1993,10 +1892,6 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t fr_Px = -t11;
     const real_t t12 = fr_k*up0_z;
     const real_t fr_Py = t12;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     /* contact point velocities and heights */
     const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
     const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
@@ -2010,7 +1905,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t droll_b1_z = t13;
     const real_t t14 = -2*up0_y*up0_z;
     const real_t droll_rl_d2 = t14;
-    const real_t droll_rl_k = droll_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t droll_rl_k = droll_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -2020,7 +1915,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
     const real_t droll_rr_d2 = t14;
-    const real_t droll_rr_k = droll_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t droll_rr_k = droll_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -2031,7 +1926,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fl_height = dpitch_b3_z + up0_x*(dpitch_fl_Px - fl_Py) + up0_z*(-dpitch_fl_Py - fl_Px);
     const real_t droll_b3_z = t13;
     const real_t droll_fl_d2 = t14;
-    const real_t droll_fl_k = droll_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t droll_fl_k = droll_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
     const real_t droll_fl_Px = -droll_fl_k*up0_x;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
     const real_t droll_fl_height = droll_b3_z + droll_fl_Px*up0_x - droll_fl_Py*up0_z + fl_Py*up0_y;
@@ -2041,7 +1936,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fr_height = dpitch_b4_z + up0_x*(dpitch_fr_Px - fr_Py) + up0_z*(-dpitch_fr_Py - fr_Px);
     const real_t droll_b4_z = t15;
     const real_t droll_fr_d2 = t14;
-    const real_t droll_fr_k = droll_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t droll_fr_k = droll_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
     const real_t droll_fr_height = droll_b4_z + droll_fr_Px*up0_x - droll_fr_Py*up0_z + fr_Py*up0_y;
@@ -2088,7 +1983,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 508 before CSE, 179 after. */
+ * Operations: 440 before CSE, 115 after. */
 int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2099,6 +1994,15 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t x_pos_y = x[CART4_X_POS_Y];
     const real_t x_V0x = x[CART4_X_V0X];
     const real_t x_rpdot = x[CART4_X_RPDOT];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
@@ -2140,139 +2044,69 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Px = -fr_k*up0_x;
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_PIVOT2 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t t10 = fl_Px + p_wb;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t fl_C1_4 = t10;
-    const real_t fl_C2_5 = t10;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = -1/fr_Py;
-    const real_t t11 = -rl_Px;
-    const real_t lu_a3_3_1 = fl_C2_5 + t11;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_PIVOT2 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
-    const real_t t12 = -rl_Py;
-    const real_t lu_a3_8_1 = fl_Py + t12;
-    const real_t lu_inv2 = -1/rl_Py;
-    const real_t lu_L6_2 = lu_inv2*rl_Px;
-    const real_t lu_a6_3_2 = p_d*lu_L6_2;
-    const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t t13 = p_d*lu_inv3;
-    const real_t lu_L4_3 = t13;
-    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-    const real_t lu_L5_3 = -t13;
-    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t lu_inv4 = -1/rr_Py;
-    const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
-    const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
-    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!(-CART4_TOL_PIVOT2 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-    const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
-    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t t14 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t14 - 1);
-    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t14 - 1);
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t vD1 = H0_z6*x_V0x;
-    const real_t vD2 = H0_z8*x_V0x;
-    const real_t vD3 = H0_z7*x_V0x;
-    const real_t vD4 = H0_z3*x_V0x;
-    const real_t vD5 = H0_z2*x_V0x;
-    const real_t vD6 = H0_z4*x_V0x;
-    const real_t vD7 = H0_z5*x_V0x;
-    const real_t vD8 = H0_z0*x_V0x;
-    const real_t t15 = 2*x_quat_z;
-    const real_t t16 = x_quat_w*t15;
-    const real_t t17 = x_quat_x*t0;
-    const real_t t18 = t16 - t17;
+    const real_t t10 = 2*x_quat_z;
+    const real_t t11 = x_quat_w*t10;
+    const real_t t12 = x_quat_x*t0;
+    const real_t t13 = t11 - t12;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t18;
-    const real_t t19 = 2*t8;
-    const real_t t20 = -t19 - t6;
-    const real_t Rsae11 = t20;
+    const real_t Rsae01 = t13;
+    const real_t t14 = 2*t8;
+    const real_t t15 = -t14 - t6;
+    const real_t Rsae11 = t15;
     const real_t Rsae20 = t2;
-    const real_t t21 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t21;
+    const real_t t16 = 2*x_quat_w*x_quat_x;
+    const real_t Rsae21 = x_quat_z*t0 + t16;
     const real_t Rsae22 = t7;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t v_rRLdot = vD5;
-    const real_t v_rRRdot = vD6;
-    const real_t v_rFLdot = vD7;
-    const real_t v_rFRdot = vD8;
-    const real_t t22 = -t19 - t4 + 1;
-    const real_t t23 = x_quat_x*t15 + t1;
-    const real_t t24 = -p_d*t18;
-    const real_t t25 = x_pos_x + t24;
-    const real_t t26 = t16 + t17;
-    const real_t t27 = 2*x_quat_y*x_quat_z - t21;
-    const real_t t28 = p_d*t20;
-    const real_t t29 = x_pos_y + t28;
-    const real_t t30 = (1.0/CART4_SQRT((t18*t18) + (t20*t20)));
-    const real_t t31 = t20*t30;
-    const real_t t32 = t18*t30;
-    const real_t t33 = -x_pos_x + t24;
-    const real_t t34 = -x_pos_y + t28;
-    const real_t t35 = fr_Px + p_wb;
+    const real_t t17 = -t14 - t4 + 1;
+    const real_t t18 = x_quat_x*t10 + t1;
+    const real_t t19 = -p_d*t13;
+    const real_t t20 = x_pos_x + t19;
+    const real_t t21 = t11 + t12;
+    const real_t t22 = 2*x_quat_y*x_quat_z - t16;
+    const real_t t23 = p_d*t15;
+    const real_t t24 = x_pos_y + t23;
+    const real_t t25 = (1.0/CART4_SQRT((t13*t13) + (t15*t15)));
+    const real_t t26 = t15*t25;
+    const real_t t27 = t13*t25;
+    const real_t t28 = -x_pos_x + t19;
+    const real_t t29 = -x_pos_y + t23;
+    const real_t t30 = fl_Px + p_wb;
+    const real_t t31 = fr_Px + p_wb;
     const real_t out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = CART4_ATAN2(t12, t11) + 3.141592653589793;  /* psi_rl */
+    const real_t out3_ = CART4_ATAN2(-rl_Py, -rl_Px) + 3.141592653589793;  /* psi_rl */
     const real_t out4_ = CART4_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
     const real_t out5_ = CART4_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
     const real_t out6_ = CART4_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
     const real_t out7_ = x_pos_x;  /* x */
     const real_t out8_ = x_pos_y;  /* y */
-    const real_t out9_ = rl_Px*t22 - rl_Py*t23 + t25;  /* rl_x */
-    const real_t out10_ = rl_Px*t26 - rl_Py*t27 + t29;  /* rl_y */
-    const real_t out11_ = t31;  /* rl_hx */
-    const real_t out12_ = t32;  /* rl_hy */
-    const real_t out13_ = rr_Px*t22 - rr_Py*t23 - t33;  /* rr_x */
-    const real_t out14_ = rr_Px*t26 - rr_Py*t27 - t34;  /* rr_y */
-    const real_t out15_ = t31;  /* rr_hx */
-    const real_t out16_ = t32;  /* rr_hy */
-    const real_t out17_ = -fl_Py*t23 + t10*t22 + t25;  /* fl_x */
-    const real_t out18_ = -fl_Py*t27 + t10*t26 + t29;  /* fl_y */
-    const real_t out19_ = t31;  /* fl_hx */
-    const real_t out20_ = t32;  /* fl_hy */
-    const real_t out21_ = -fr_Py*t23 + t22*t35 - t33;  /* fr_x */
-    const real_t out22_ = -fr_Py*t27 + t26*t35 - t34;  /* fr_y */
-    const real_t out23_ = t31;  /* fr_hx */
-    const real_t out24_ = t32;  /* fr_hy */
+    const real_t out9_ = rl_Px*t17 - rl_Py*t18 + t20;  /* rl_x */
+    const real_t out10_ = rl_Px*t21 - rl_Py*t22 + t24;  /* rl_y */
+    const real_t out11_ = t26;  /* rl_hx */
+    const real_t out12_ = t27;  /* rl_hy */
+    const real_t out13_ = rr_Px*t17 - rr_Py*t18 - t28;  /* rr_x */
+    const real_t out14_ = rr_Px*t21 - rr_Py*t22 - t29;  /* rr_y */
+    const real_t out15_ = t26;  /* rr_hx */
+    const real_t out16_ = t27;  /* rr_hy */
+    const real_t out17_ = -fl_Py*t18 + t17*t30 + t20;  /* fl_x */
+    const real_t out18_ = -fl_Py*t22 + t21*t30 + t24;  /* fl_y */
+    const real_t out19_ = t26;  /* fl_hx */
+    const real_t out20_ = t27;  /* fl_hy */
+    const real_t out21_ = -fr_Py*t18 + t17*t31 - t28;  /* fr_x */
+    const real_t out22_ = -fr_Py*t22 + t21*t31 - t29;  /* fr_y */
+    const real_t out23_ = t26;  /* fr_hx */
+    const real_t out24_ = t27;  /* fr_hy */
     const real_t out25_ = x_V0x;  /* V0x */
-    const real_t out26_ = v_V0y;  /* V0y */
-    const real_t out27_ = v_V0z;  /* V0z */
-    const real_t out28_ = v_Omega0x;  /* Omega0x */
-    const real_t out29_ = v_Omega0y;  /* Omega0y */
-    const real_t out30_ = v_Omega0z;  /* Omega0z */
-    const real_t out31_ = v_rRLdot;  /* rRLdot */
-    const real_t out32_ = v_rRRdot;  /* rRRdot */
-    const real_t out33_ = v_rFLdot;  /* rFLdot */
-    const real_t out34_ = v_rFRdot;  /* rFRdot */
+    const real_t out26_ = x_V0y;  /* V0y */
+    const real_t out27_ = x_V0z;  /* V0z */
+    const real_t out28_ = x_Omega0x;  /* Omega0x */
+    const real_t out29_ = x_Omega0y;  /* Omega0y */
+    const real_t out30_ = x_Omega0z;  /* Omega0z */
+    const real_t out31_ = x_rRLdot;  /* rRLdot */
+    const real_t out32_ = x_rRRdot;  /* rRRdot */
+    const real_t out33_ = x_rFLdot;  /* rFLdot */
+    const real_t out34_ = x_rFRdot;  /* rFRdot */
     const real_t out35_ = x_rpdot;  /* rpdot */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
@@ -2321,6 +2155,1514 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     return CART4_OK;
 }
 
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 136 before CSE, 121 after. */
+static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t vD[CART4_ND])
+{
+    const real_t x_quat_w = x[CART4_X_QUAT_W];
+    const real_t x_quat_x = x[CART4_X_QUAT_X];
+    const real_t x_quat_y = x[CART4_X_QUAT_Y];
+    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    const real_t x_V0x = x[CART4_X_V0X];
+    const real_t p_wb = pw[CART4_PW_P_WB];
+    const real_t p_d = pw[CART4_PW_P_D];
+    const real_t p_r = pw[CART4_PW_P_R];
+    const real_t pc_35 = pw[CART4_PW_PC_35];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t3 = fl_Px + p_wb;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C1_4 = t3;
+    const real_t fl_C2_5 = t3;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = -1/fr_Py;
+    const real_t t4 = (fr_Py*fr_Py);
+    const real_t lu_row0 = pc_35 + 2*t4;
+    if (!(-CART4_TOL_CHART2*lu_row0 + t4 > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    const real_t lu_a3_8_1 = fl_Py - rl_Py;
+    const real_t lu_inv2 = -1/rl_Py;
+    const real_t t5 = (rl_Py*rl_Py);
+    const real_t lu_row2 = pc_35 + 2*t5;
+    if (!(-CART4_TOL_CHART2*lu_row2 + t5 > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_L6_2 = lu_inv2*rl_Px;
+    const real_t lu_a6_3_2 = p_d*lu_L6_2;
+    const real_t lu_inv3 = (1.0/lu_a3_3_1);
+    const real_t t6 = (fl_Py*fl_Py);
+    const real_t lu_row3 = (fl_C2_5*fl_C2_5) + t6 + 1;
+    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    const real_t t7 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t7;
+    const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+    const real_t lu_L5_3 = -t7;
+    const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+    const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
+    const real_t lu_inv4 = -1/rr_Py;
+    const real_t t8 = (rr_Py*rr_Py);
+    const real_t lu_row4 = pc_35 + 2*t8;
+    if (!(-CART4_TOL_CHART2*lu_row4 + t8 > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_L8_4 = lu_inv4*rr_Px;
+    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
+    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_row5 = pc_35 + 2*t6;
+    if (!(-CART4_TOL_CHART2*lu_row5 + t6 > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_L7_5 = fl_Px*lu_inv5;
+    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+    const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_row7 = (fl_C1_4*fl_C1_4) + (fl_Px*fl_Px) + pc_35;
+    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
+    const real_t lu_row8 = pc_35 + 2*(rr_Px*rr_Px);
+    if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+    const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
+    const real_t H0_z8 = H0_y8*lu_inv8;
+    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
+    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
+    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
+    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+    const real_t t9 = H0_z3*p_d;
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t9 - 1);
+    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t9 - 1);
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD1 = H0_z6*x_V0x;
+    const real_t vD2 = H0_z8*x_V0x;
+    const real_t vD3 = H0_z7*x_V0x;
+    const real_t vD4 = H0_z3*x_V0x;
+    const real_t vD5 = H0_z2*x_V0x;
+    const real_t vD6 = H0_z4*x_V0x;
+    const real_t vD7 = H0_z5*x_V0x;
+    const real_t vD8 = H0_z0*x_V0x;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    const real_t out3_ = vD3;
+    const real_t out4_ = vD4;
+    const real_t out5_ = vD5;
+    const real_t out6_ = vD6;
+    const real_t out7_ = vD7;
+    const real_t out8_ = vD8;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    vD[3] = out3_;
+    vD[4] = out4_;
+    vD[5] = out5_;
+    vD[6] = out6_;
+    vD[7] = out7_;
+    vD[8] = out8_;
+    return CART4_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 47 before CSE, 35 after. */
+static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t C[CART4_ND * CART4_NVEL])
+{
+    const real_t x_quat_w = x[CART4_X_QUAT_W];
+    const real_t x_quat_x = x[CART4_X_QUAT_X];
+    const real_t x_quat_y = x[CART4_X_QUAT_Y];
+    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    const real_t p_wb = pw[CART4_PW_P_WB];
+    const real_t p_d = pw[CART4_PW_P_D];
+    const real_t p_r = pw[CART4_PW_P_R];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = t2;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t3 = fl_Px + p_wb;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C1_4 = t3;
+    const real_t fl_C2_5 = t3;
+    const real_t t4 = -rl_Py;
+    const real_t t5 = -p_d;
+    const real_t t6 = -rr_Py;
+    const real_t t7 = -fl_Py;
+    const real_t t8 = -fr_Py;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = t4;
+    const real_t out5_ = t5;
+    const real_t out6_ = t4;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 0;
+    const real_t out13_ = -1;
+    const real_t out14_ = t5;
+    const real_t out15_ = rl_Px;
+    const real_t out16_ = 0;
+    const real_t out17_ = rl_Px;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 1;
+    const real_t out24_ = 0;
+    const real_t out25_ = rl_Py;
+    const real_t out26_ = 0;
+    const real_t out27_ = rl_Px;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 1;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = 0;
+    const real_t out37_ = t6;
+    const real_t out38_ = p_d;
+    const real_t out39_ = 0;
+    const real_t out40_ = t6;
+    const real_t out41_ = 0;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = -1;
+    const real_t out47_ = p_d;
+    const real_t out48_ = rr_Px;
+    const real_t out49_ = 0;
+    const real_t out50_ = 0;
+    const real_t out51_ = rr_Px;
+    const real_t out52_ = 0;
+    const real_t out53_ = 0;
+    const real_t out54_ = 0;
+    const real_t out55_ = 1;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = 0;
+    const real_t out59_ = t7;
+    const real_t out60_ = t5;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = t7;
+    const real_t out64_ = 0;
+    const real_t out65_ = 0;
+    const real_t out66_ = 0;
+    const real_t out67_ = 0;
+    const real_t out68_ = -1;
+    const real_t out69_ = t5;
+    const real_t out70_ = fl_C1_4;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = fl_Px;
+    const real_t out75_ = 0;
+    const real_t out76_ = 0;
+    const real_t out77_ = 0;
+    const real_t out78_ = 1;
+    const real_t out79_ = 0;
+    const real_t out80_ = fl_Py;
+    const real_t out81_ = 0;
+    const real_t out82_ = fl_C2_5;
+    const real_t out83_ = 0;
+    const real_t out84_ = 0;
+    const real_t out85_ = 0;
+    const real_t out86_ = 0;
+    const real_t out87_ = 0;
+    const real_t out88_ = 1;
+    const real_t out89_ = 0;
+    const real_t out90_ = 0;
+    const real_t out91_ = 0;
+    const real_t out92_ = t8;
+    const real_t out93_ = p_d;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = 0;
+    const real_t out97_ = t8;
+    const real_t out98_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + out98_));
+        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    C[18] = out18_;
+    C[19] = out19_;
+    C[20] = out20_;
+    C[21] = out21_;
+    C[22] = out22_;
+    C[23] = out23_;
+    C[24] = out24_;
+    C[25] = out25_;
+    C[26] = out26_;
+    C[27] = out27_;
+    C[28] = out28_;
+    C[29] = out29_;
+    C[30] = out30_;
+    C[31] = out31_;
+    C[32] = out32_;
+    C[33] = out33_;
+    C[34] = out34_;
+    C[35] = out35_;
+    C[36] = out36_;
+    C[37] = out37_;
+    C[38] = out38_;
+    C[39] = out39_;
+    C[40] = out40_;
+    C[41] = out41_;
+    C[42] = out42_;
+    C[43] = out43_;
+    C[44] = out44_;
+    C[45] = out45_;
+    C[46] = out46_;
+    C[47] = out47_;
+    C[48] = out48_;
+    C[49] = out49_;
+    C[50] = out50_;
+    C[51] = out51_;
+    C[52] = out52_;
+    C[53] = out53_;
+    C[54] = out54_;
+    C[55] = out55_;
+    C[56] = out56_;
+    C[57] = out57_;
+    C[58] = out58_;
+    C[59] = out59_;
+    C[60] = out60_;
+    C[61] = out61_;
+    C[62] = out62_;
+    C[63] = out63_;
+    C[64] = out64_;
+    C[65] = out65_;
+    C[66] = out66_;
+    C[67] = out67_;
+    C[68] = out68_;
+    C[69] = out69_;
+    C[70] = out70_;
+    C[71] = out71_;
+    C[72] = out72_;
+    C[73] = out73_;
+    C[74] = out74_;
+    C[75] = out75_;
+    C[76] = out76_;
+    C[77] = out77_;
+    C[78] = out78_;
+    C[79] = out79_;
+    C[80] = out80_;
+    C[81] = out81_;
+    C[82] = out82_;
+    C[83] = out83_;
+    C[84] = out84_;
+    C[85] = out85_;
+    C[86] = out86_;
+    C[87] = out87_;
+    C[88] = out88_;
+    C[89] = out89_;
+    C[90] = out90_;
+    C[91] = out91_;
+    C[92] = out92_;
+    C[93] = out93_;
+    C[94] = out94_;
+    C[95] = out95_;
+    C[96] = out96_;
+    C[97] = out97_;
+    C[98] = out98_;
+    return CART4_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 664 before CSE, 409 after. */
+static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t M[CART4_NVEL * CART4_NVEL], real_t g[CART4_NVEL], real_t C[CART4_ND * CART4_NVEL], real_t cdv[CART4_ND], real_t rates[CART4_NQ])
+{
+    const real_t x_quat_w = x[CART4_X_QUAT_W];
+    const real_t x_quat_x = x[CART4_X_QUAT_X];
+    const real_t x_quat_y = x[CART4_X_QUAT_Y];
+    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    const real_t x_rp = x[CART4_X_RP];
+    const real_t x_V0x = x[CART4_X_V0X];
+    const real_t x_rpdot = x[CART4_X_RPDOT];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
+    const real_t u_tau_rRL = u[CART4_U_TAU_RRL];
+    const real_t u_tau_rRR = u[CART4_U_TAU_RRR];
+    const real_t u_tau_rFL = u[CART4_U_TAU_RFL];
+    const real_t u_tau_rFR = u[CART4_U_TAU_RFR];
+    const real_t u_tau_rp = u[CART4_U_TAU_RP];
+    const real_t p_wb = pw[CART4_PW_P_WB];
+    const real_t p_d = pw[CART4_PW_P_D];
+    const real_t p_r = pw[CART4_PW_P_R];
+    const real_t p_Iwa = pw[CART4_PW_P_IWA];
+    const real_t p_xp = pw[CART4_PW_P_XP];
+    const real_t p_zp = pw[CART4_PW_P_ZP];
+    const real_t p_mp = pw[CART4_PW_P_MP];
+    const real_t p_Ip = pw[CART4_PW_P_IP];
+    const real_t p_g = pw[CART4_PW_P_G];
+    const real_t p_kp = pw[CART4_PW_P_KP];
+    const real_t p_cp = pw[CART4_PW_P_CP];
+    const real_t incline_c = pw[CART4_PW_INCLINE_C];
+    const real_t incline_s = pw[CART4_PW_INCLINE_S];
+    const real_t b0_hz = pw[CART4_PW_B0_HZ];
+    const real_t b5_hy = pw[CART4_PW_B5_HY];
+    const real_t b5_I00 = pw[CART4_PW_B5_I00];
+    const real_t b5_I22 = pw[CART4_PW_B5_I22];
+    const real_t b0_4_hx = pw[CART4_PW_B0_4_HX];
+    const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
+    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const real_t pc = pw[CART4_PW_PC];
+    const real_t pc_0 = pw[CART4_PW_PC_0];
+    const real_t pc_1 = pw[CART4_PW_PC_1];
+    const real_t pc_2 = pw[CART4_PW_PC_2];
+    const real_t pc_3 = pw[CART4_PW_PC_3];
+    const real_t pc_4 = pw[CART4_PW_PC_4];
+    const real_t pc_5 = pw[CART4_PW_PC_5];
+    const real_t pc_6 = pw[CART4_PW_PC_6];
+    const real_t pc_7 = pw[CART4_PW_PC_7];
+    const real_t pc_8 = pw[CART4_PW_PC_8];
+    const real_t pc_9 = pw[CART4_PW_PC_9];
+    const real_t pc_10 = pw[CART4_PW_PC_10];
+    const real_t pc_11 = pw[CART4_PW_PC_11];
+    const real_t pc_12 = pw[CART4_PW_PC_12];
+    const real_t pc_13 = pw[CART4_PW_PC_13];
+    const real_t pc_14 = pw[CART4_PW_PC_14];
+    const real_t pc_15 = pw[CART4_PW_PC_15];
+    const real_t pc_16 = pw[CART4_PW_PC_16];
+    const real_t pc_17 = pw[CART4_PW_PC_17];
+    const real_t pc_18 = pw[CART4_PW_PC_18];
+    const real_t pc_19 = pw[CART4_PW_PC_19];
+    const real_t pc_20 = pw[CART4_PW_PC_20];
+    const real_t pc_21 = pw[CART4_PW_PC_21];
+    const real_t pc_22 = pw[CART4_PW_PC_22];
+    const real_t pc_23 = pw[CART4_PW_PC_23];
+    const real_t pc_24 = pw[CART4_PW_PC_24];
+    const real_t pc_25 = pw[CART4_PW_PC_25];
+    const real_t pc_26 = pw[CART4_PW_PC_26];
+    const real_t pc_27 = pw[CART4_PW_PC_27];
+    const real_t pc_28 = pw[CART4_PW_PC_28];
+    const real_t pc_29 = pw[CART4_PW_PC_29];
+    const real_t pc_30 = pw[CART4_PW_PC_30];
+    const real_t pc_31 = pw[CART4_PW_PC_31];
+    const real_t pc_32 = pw[CART4_PW_PC_32];
+    const real_t pc_33 = pw[CART4_PW_PC_33];
+    const real_t pc_34 = pw[CART4_PW_PC_34];
+    const real_t pc_36 = pw[CART4_PW_PC_36];
+    const real_t pc_37 = pw[CART4_PW_PC_37];
+    const real_t pc_38 = pw[CART4_PW_PC_38];
+    const real_t pc_39 = pw[CART4_PW_PC_39];
+    const real_t pc_40 = pw[CART4_PW_PC_40];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c5 = CART4_COS(x_rp);
+    const real_t s5 = CART4_SIN(x_rp);
+    const real_t t12 = 2*t11;
+    const real_t t13 = -t12 - t9;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
+    const real_t fwd0_x = t13;
+    const real_t t16 = x_quat_x*t4 + t1;
+    const real_t fwd0_z = t16;
+    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
+    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
+    /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
+    const real_t b5_liftx = c5*lift0x - lift0z*s5;
+    const real_t t39 = b5_hy*c5;
+    const real_t t40 = b5_hy*s5;
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_5_hx = pc_21 - t40;
+    const real_t c0_5_hz = pc_22 - t39;
+    const real_t t41 = c5*pc_23;
+    const real_t t42 = (s5*s5);
+    const real_t t43 = (c5*c5);
+    const real_t c0_5_I00 = p_Ip*t42 + b5_I00*t43 + pc_24 + t41;
+    const real_t t44 = c5*s5;
+    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t44*(p_Ip - b5_I00);
+    const real_t t45 = pc_28*s5;
+    const real_t c0_5_I11 = pc_29 + t41 + t45;
+    const real_t c0_5_I22 = p_Ip*t43 + b5_I00*t42 + pc_30 + t45;
+    const real_t c0_4_hx = c0_5_hx + pc_31;
+    const real_t c0_4_I00 = c0_5_I00 + pc_32;
+    const real_t c0_4_I11 = c0_5_I11 + pc_33;
+    const real_t c0_4_I22 = c0_5_I22 + pc_34;
+    const real_t c0_3_hx = c0_4_hx + pc_31;
+    const real_t c0_3_I00 = c0_4_I00 + pc_32;
+    const real_t c0_3_I11 = c0_4_I11 + pc_33;
+    const real_t c0_3_I22 = c0_4_I22 + pc_34;
+    const real_t c0_2_I00 = c0_3_I00 + pc_32;
+    const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+    const real_t c0_2_I22 = c0_3_I22 + pc_32;
+    const real_t c0_1_I00 = c0_2_I00 + pc_32;
+    const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+    const real_t c0_1_I22 = c0_2_I22 + pc_32;
+    /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+    const real_t w5_0vx = -t39;
+    const real_t w5_0vz = t40;
+    const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
+    const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rl_d2 = t48;
+    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_Px = -rl_k*up0_x;
+    const real_t rl_Py = rl_k*up0_z;
+    const real_t rr_d2 = t48;
+    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_Px = -rr_k*up0_x;
+    const real_t rr_Py = rr_k*up0_z;
+    const real_t fl_d2 = t48;
+    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_Px = -fl_k*up0_x;
+    const real_t fl_Py = fl_k*up0_z;
+    const real_t fr_d2 = t48;
+    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_Py = fr_k*up0_z;
+    const real_t t49 = fl_Px + p_wb;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t fl_C1_4 = t49;
+    const real_t fl_C2_5 = t49;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b1_Wz = x_Omega0y + x_rRLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRRdot;
+    const real_t b3_Wz = x_Omega0y + x_rFLdot;
+    const real_t b4_Wz = x_Omega0y + x_rFRdot;
+    const real_t t17 = x_Omega0y*p_zp + x_V0x;
+    const real_t t18 = x_Omega0y*p_xp - x_V0z;
+    const real_t b5_Vpx = c5*t17 + s5*t18;
+    const real_t b5_Vpy = c5*t18 - s5*t17;
+    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
+    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
+    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t b5_Wz = x_Omega0y + x_rpdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b5_kvx = b5_Vpy*x_rpdot;
+    const real_t b5_kvy = -b5_Vpx*x_rpdot;
+    const real_t b5_kwx = b5_Wpy*x_rpdot;
+    const real_t b5_kwy = -b5_Wpx*x_rpdot;
+    const real_t t19 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
+    const real_t t20 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
+    const real_t t21 = x_Omega0y*t19 - x_Omega0z*t20;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc_3*t21;
+    const real_t t22 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
+    const real_t t23 = -x_Omega0x*t19 + x_Omega0z*t22;
+    const real_t b0_fvy = pc_3*t23;
+    const real_t t24 = x_Omega0x*t20 - x_Omega0y*t22;
+    const real_t b0_fvz = pc_3*t24;
+    const real_t t25 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
+    const real_t t26 = x_Omega0x*pc_9 + x_Omega0y*pc_10 + x_Omega0z*pc_8;
+    const real_t b0_fwx = x_Omega0y*t25 - x_Omega0z*t26 + b0_4_hy*t24 - b0_hz*t23;
+    const real_t t27 = x_Omega0x*pc_11 + x_Omega0y*pc_9 + x_Omega0z*pc_6;
+    const real_t b0_fwy = -x_Omega0x*t25 + x_Omega0z*t27 - b0_4_hx*t24 + b0_hz*t21;
+    const real_t b0_fwz = x_Omega0x*t26 - x_Omega0y*t27 + b0_4_hx*t23 - b0_4_hy*t21;
+    const real_t t28 = p_Iwa*x_rRLdot;
+    const real_t b1_fwx = -x_Omega0z*t28;
+    const real_t b1_fwy = -x_Omega0x*t28;
+    const real_t t29 = p_Iwa*x_rRRdot;
+    const real_t b2_fwx = -x_Omega0z*t29;
+    const real_t b2_fwy = -x_Omega0x*t29;
+    const real_t t30 = p_Iwa*x_rFLdot;
+    const real_t b3_fwx = -x_Omega0z*t30;
+    const real_t b3_fwy = -x_Omega0x*t30;
+    const real_t t31 = p_Iwa*x_rFRdot;
+    const real_t b4_fwx = -x_Omega0z*t31;
+    const real_t b4_fwy = -x_Omega0x*t31;
+    const real_t t32 = b5_Vpz + b5_Wpx*pc_12;
+    const real_t t33 = -b5_Vpy*b5_Wz + b5_Wpy*t32 + b5_kvx;
+    const real_t b5_fvx = p_mp*t33;
+    const real_t t34 = b5_Vpx + b5_Wz*pc_13;
+    const real_t b5_fvy = p_mp*(-b5_Wpx*t32 + b5_Wz*t34 + b5_kvy);
+    const real_t t35 = b5_Vpy*b5_Wpx - b5_Wpy*t34 + b5_kwx*pc_12;
+    const real_t b5_fvz = p_mp*t35;
+    const real_t t36 = b5_Wpy*b5_Wz;
+    const real_t b5_fwx = b5_hy*t35 + b5_kwx*pc_14 + t36*(-p_Ip + pc_15);
+    const real_t t37 = b5_Wpx*b5_Wz;
+    const real_t b5_fwy = p_Ip*b5_kwy + t37*(pc_14 + pc_16);
+    const real_t t38 = b5_Wpx*b5_Wpy;
+    const real_t b5_fwz = -b5_hy*t33 + t38*(p_Ip + pc_17);
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t Q5 = b5_fwz + b5_liftx*pc_18;
+    const real_t t46 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t c0_5_fvx = b0_fvx + t46;
+    const real_t c0_5_fvy = b0_fvy + b5_fvz;
+    const real_t t47 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t c0_5_fvz = b0_fvz - t47;
+    const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + t46*p_zp + t47*p_xp;
+    const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
+    const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
+    const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
+    const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
+    const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
+    const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
+    const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+    const real_t t50 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t51 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t52 = 2*t50*up0_x + 2*t51*up0_z;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_rl_d2 = t52;
+    const real_t dt_rl_k = dt_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t51;
+    const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t50;
+    const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
+    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rr_d2 = t52;
+    const real_t dt_rr_k = dt_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t51;
+    const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t50;
+    const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
+    const real_t dt_fl_d2 = t52;
+    const real_t dt_fl_k = dt_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t51;
+    const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t50;
+    const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
+    const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
+    const real_t dt_fr_d2 = t52;
+    const real_t dt_fr_k = dt_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t51;
+    const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
+    const real_t t14 = x_quat_z*t0;
+    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
+    const real_t fwd0_y = t15;
+    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
+    /* M H and F - tau */
+    const real_t g0 = c0_5_fvx + lift0x*pc_38;
+    const real_t g1 = c0_5_fvy + lift0y*pc_38;
+    const real_t g2 = c0_5_fvz + lift0z*pc_38;
+    const real_t t53 = c0_5_hz*p_g;
+    const real_t g3 = c0_1_fwx - lift0y*t53 + lift0z*pc_39;
+    const real_t t54 = c0_3_hx*p_g;
+    const real_t g4 = c0_5_fwy + lift0x*t53 - lift0z*t54;
+    const real_t g5 = c0_1_fwz + lift0x*pc_40 + lift0y*t54;
+    const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t55 = -c0_1_hy;
+    const real_t t56 = -c0_5_hz;
+    const real_t t57 = -c0_3_hx;
+    const real_t t58 = -rl_Py;
+    const real_t t59 = -p_d;
+    const real_t t60 = -rr_Py;
+    const real_t t61 = -fl_Py;
+    const real_t t62 = -fr_Py;
+    const real_t out0_ = pc_37;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = c0_5_hz;
+    const real_t out5_ = t55;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = w5_0vx;
+    const real_t out11_ = 0;
+    const real_t out12_ = pc_37;
+    const real_t out13_ = 0;
+    const real_t out14_ = t56;
+    const real_t out15_ = 0;
+    const real_t out16_ = c0_3_hx;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = pc_37;
+    const real_t out25_ = c0_1_hy;
+    const real_t out26_ = t57;
+    const real_t out27_ = 0;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = w5_0vz;
+    const real_t out33_ = 0;
+    const real_t out34_ = t56;
+    const real_t out35_ = c0_1_hy;
+    const real_t out36_ = c0_1_I00;
+    const real_t out37_ = c0_3_I01;
+    const real_t out38_ = c0_5_I02;
+    const real_t out39_ = 0;
+    const real_t out40_ = 0;
+    const real_t out41_ = 0;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = c0_5_hz;
+    const real_t out45_ = 0;
+    const real_t out46_ = t57;
+    const real_t out47_ = c0_3_I01;
+    const real_t out48_ = c0_1_I11;
+    const real_t out49_ = 0;
+    const real_t out50_ = p_Iwa;
+    const real_t out51_ = p_Iwa;
+    const real_t out52_ = p_Iwa;
+    const real_t out53_ = p_Iwa;
+    const real_t out54_ = w5_0wy;
+    const real_t out55_ = t55;
+    const real_t out56_ = c0_3_hx;
+    const real_t out57_ = 0;
+    const real_t out58_ = c0_5_I02;
+    const real_t out59_ = 0;
+    const real_t out60_ = c0_1_I22;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = 0;
+    const real_t out64_ = 0;
+    const real_t out65_ = 0;
+    const real_t out66_ = 0;
+    const real_t out67_ = 0;
+    const real_t out68_ = 0;
+    const real_t out69_ = 0;
+    const real_t out70_ = p_Iwa;
+    const real_t out71_ = 0;
+    const real_t out72_ = p_Iwa;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = 0;
+    const real_t out76_ = 0;
+    const real_t out77_ = 0;
+    const real_t out78_ = 0;
+    const real_t out79_ = 0;
+    const real_t out80_ = 0;
+    const real_t out81_ = p_Iwa;
+    const real_t out82_ = 0;
+    const real_t out83_ = 0;
+    const real_t out84_ = p_Iwa;
+    const real_t out85_ = 0;
+    const real_t out86_ = 0;
+    const real_t out87_ = 0;
+    const real_t out88_ = 0;
+    const real_t out89_ = 0;
+    const real_t out90_ = 0;
+    const real_t out91_ = 0;
+    const real_t out92_ = p_Iwa;
+    const real_t out93_ = 0;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = p_Iwa;
+    const real_t out97_ = 0;
+    const real_t out98_ = 0;
+    const real_t out99_ = 0;
+    const real_t out100_ = 0;
+    const real_t out101_ = 0;
+    const real_t out102_ = 0;
+    const real_t out103_ = p_Iwa;
+    const real_t out104_ = 0;
+    const real_t out105_ = 0;
+    const real_t out106_ = 0;
+    const real_t out107_ = 0;
+    const real_t out108_ = p_Iwa;
+    const real_t out109_ = 0;
+    const real_t out110_ = w5_0vx;
+    const real_t out111_ = 0;
+    const real_t out112_ = w5_0vz;
+    const real_t out113_ = 0;
+    const real_t out114_ = w5_0wy;
+    const real_t out115_ = 0;
+    const real_t out116_ = 0;
+    const real_t out117_ = 0;
+    const real_t out118_ = 0;
+    const real_t out119_ = 0;
+    const real_t out120_ = b5_I22;
+    const real_t out121_ = g0;
+    const real_t out122_ = g1;
+    const real_t out123_ = g2;
+    const real_t out124_ = g3;
+    const real_t out125_ = g4;
+    const real_t out126_ = g5;
+    const real_t out127_ = -u_tau_rRL;
+    const real_t out128_ = -u_tau_rRR;
+    const real_t out129_ = -u_tau_rFL;
+    const real_t out130_ = -u_tau_rFR;
+    const real_t out131_ = g10;
+    const real_t out132_ = 1;
+    const real_t out133_ = 0;
+    const real_t out134_ = 0;
+    const real_t out135_ = 0;
+    const real_t out136_ = t58;
+    const real_t out137_ = t59;
+    const real_t out138_ = t58;
+    const real_t out139_ = 0;
+    const real_t out140_ = 0;
+    const real_t out141_ = 0;
+    const real_t out142_ = 0;
+    const real_t out143_ = 0;
+    const real_t out144_ = 0;
+    const real_t out145_ = -1;
+    const real_t out146_ = t59;
+    const real_t out147_ = rl_Px;
+    const real_t out148_ = 0;
+    const real_t out149_ = rl_Px;
+    const real_t out150_ = 0;
+    const real_t out151_ = 0;
+    const real_t out152_ = 0;
+    const real_t out153_ = 0;
+    const real_t out154_ = 0;
+    const real_t out155_ = 1;
+    const real_t out156_ = 0;
+    const real_t out157_ = rl_Py;
+    const real_t out158_ = 0;
+    const real_t out159_ = rl_Px;
+    const real_t out160_ = 0;
+    const real_t out161_ = 0;
+    const real_t out162_ = 0;
+    const real_t out163_ = 0;
+    const real_t out164_ = 0;
+    const real_t out165_ = 1;
+    const real_t out166_ = 0;
+    const real_t out167_ = 0;
+    const real_t out168_ = 0;
+    const real_t out169_ = t60;
+    const real_t out170_ = p_d;
+    const real_t out171_ = 0;
+    const real_t out172_ = t60;
+    const real_t out173_ = 0;
+    const real_t out174_ = 0;
+    const real_t out175_ = 0;
+    const real_t out176_ = 0;
+    const real_t out177_ = 0;
+    const real_t out178_ = -1;
+    const real_t out179_ = p_d;
+    const real_t out180_ = rr_Px;
+    const real_t out181_ = 0;
+    const real_t out182_ = 0;
+    const real_t out183_ = rr_Px;
+    const real_t out184_ = 0;
+    const real_t out185_ = 0;
+    const real_t out186_ = 0;
+    const real_t out187_ = 1;
+    const real_t out188_ = 0;
+    const real_t out189_ = 0;
+    const real_t out190_ = 0;
+    const real_t out191_ = t61;
+    const real_t out192_ = t59;
+    const real_t out193_ = 0;
+    const real_t out194_ = 0;
+    const real_t out195_ = t61;
+    const real_t out196_ = 0;
+    const real_t out197_ = 0;
+    const real_t out198_ = 0;
+    const real_t out199_ = 0;
+    const real_t out200_ = -1;
+    const real_t out201_ = t59;
+    const real_t out202_ = fl_C1_4;
+    const real_t out203_ = 0;
+    const real_t out204_ = 0;
+    const real_t out205_ = 0;
+    const real_t out206_ = fl_Px;
+    const real_t out207_ = 0;
+    const real_t out208_ = 0;
+    const real_t out209_ = 0;
+    const real_t out210_ = 1;
+    const real_t out211_ = 0;
+    const real_t out212_ = fl_Py;
+    const real_t out213_ = 0;
+    const real_t out214_ = fl_C2_5;
+    const real_t out215_ = 0;
+    const real_t out216_ = 0;
+    const real_t out217_ = 0;
+    const real_t out218_ = 0;
+    const real_t out219_ = 0;
+    const real_t out220_ = 1;
+    const real_t out221_ = 0;
+    const real_t out222_ = 0;
+    const real_t out223_ = 0;
+    const real_t out224_ = t62;
+    const real_t out225_ = p_d;
+    const real_t out226_ = 0;
+    const real_t out227_ = 0;
+    const real_t out228_ = 0;
+    const real_t out229_ = t62;
+    const real_t out230_ = 0;
+    const real_t out231_ = dt_rl_vPx;
+    const real_t out232_ = dt_rl_vPy;
+    const real_t out233_ = dt_rl_vPz;
+    const real_t out234_ = dt_rr_vPx;
+    const real_t out235_ = dt_rr_vPy;
+    const real_t out236_ = dt_fl_vPx;
+    const real_t out237_ = dt_fl_vPy;
+    const real_t out238_ = dt_fl_vPz;
+    const real_t out239_ = dt_fr_vPx;
+    const real_t out240_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
+    const real_t out241_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
+    const real_t out242_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
+    const real_t out243_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
+    const real_t out244_ = x_V0x*t13 + x_V0y*t15 + x_V0z*t16;
+    const real_t out245_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + x_V0y*(-t12 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
+    const real_t out246_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out247_ = x_rRLdot;
+    const real_t out248_ = x_rRRdot;
+    const real_t out249_ = x_rFLdot;
+    const real_t out250_ = x_rFRdot;
+    const real_t out251_ = x_rpdot;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
+            (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_ + (out138_ + out139_) +
+            (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
+            (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
+            (out156_ + out157_ + (out158_ + out159_)))) + (out160_ + out161_ + (out162_ + out163_) +
+            (out164_ + out165_ + (out166_ + out167_)) + (out168_ + out169_ + (out170_ + out171_) +
+            (out172_ + out173_ + (out174_ + out175_))) + (out176_ + out177_ + (out178_ + out179_) +
+            (out180_ + out181_ + (out182_ + out183_)) + (out184_ + out185_ + (out186_ + out187_) +
+            (out188_ + out189_ + (out190_ + out191_))))) + (out192_ + out193_ + (out194_ + out195_) +
+            (out196_ + out197_ + (out198_ + out199_)) + (out200_ + out201_ + (out202_ + out203_) +
+            (out204_ + out205_ + (out206_ + out207_))) + (out208_ + out209_ + (out210_ + out211_) +
+            (out212_ + out213_ + (out214_ + out215_)) + (out216_ + out217_ + (out218_ + out219_) +
+            (out220_ + out221_ + (out222_ + out223_)))) + (out224_ + out225_ + (out226_ + out227_) +
+            (out228_ + out229_ + (out230_ + out231_)) + (out232_ + out233_ + (out234_ + out235_) +
+            (out236_ + out237_ + (out238_ + out239_))) + (out240_ + out241_ + (out242_ + out243_) +
+            (out244_ + out245_ + (out246_ + out247_)) + (out248_ + out249_ + (out250_ + out251_))))));
+        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    M[36] = out36_;
+    M[37] = out37_;
+    M[38] = out38_;
+    M[39] = out39_;
+    M[40] = out40_;
+    M[41] = out41_;
+    M[42] = out42_;
+    M[43] = out43_;
+    M[44] = out44_;
+    M[45] = out45_;
+    M[46] = out46_;
+    M[47] = out47_;
+    M[48] = out48_;
+    M[49] = out49_;
+    M[50] = out50_;
+    M[51] = out51_;
+    M[52] = out52_;
+    M[53] = out53_;
+    M[54] = out54_;
+    M[55] = out55_;
+    M[56] = out56_;
+    M[57] = out57_;
+    M[58] = out58_;
+    M[59] = out59_;
+    M[60] = out60_;
+    M[61] = out61_;
+    M[62] = out62_;
+    M[63] = out63_;
+    M[64] = out64_;
+    M[65] = out65_;
+    M[66] = out66_;
+    M[67] = out67_;
+    M[68] = out68_;
+    M[69] = out69_;
+    M[70] = out70_;
+    M[71] = out71_;
+    M[72] = out72_;
+    M[73] = out73_;
+    M[74] = out74_;
+    M[75] = out75_;
+    M[76] = out76_;
+    M[77] = out77_;
+    M[78] = out78_;
+    M[79] = out79_;
+    M[80] = out80_;
+    M[81] = out81_;
+    M[82] = out82_;
+    M[83] = out83_;
+    M[84] = out84_;
+    M[85] = out85_;
+    M[86] = out86_;
+    M[87] = out87_;
+    M[88] = out88_;
+    M[89] = out89_;
+    M[90] = out90_;
+    M[91] = out91_;
+    M[92] = out92_;
+    M[93] = out93_;
+    M[94] = out94_;
+    M[95] = out95_;
+    M[96] = out96_;
+    M[97] = out97_;
+    M[98] = out98_;
+    M[99] = out99_;
+    M[100] = out100_;
+    M[101] = out101_;
+    M[102] = out102_;
+    M[103] = out103_;
+    M[104] = out104_;
+    M[105] = out105_;
+    M[106] = out106_;
+    M[107] = out107_;
+    M[108] = out108_;
+    M[109] = out109_;
+    M[110] = out110_;
+    M[111] = out111_;
+    M[112] = out112_;
+    M[113] = out113_;
+    M[114] = out114_;
+    M[115] = out115_;
+    M[116] = out116_;
+    M[117] = out117_;
+    M[118] = out118_;
+    M[119] = out119_;
+    M[120] = out120_;
+    g[0] = out121_;
+    g[1] = out122_;
+    g[2] = out123_;
+    g[3] = out124_;
+    g[4] = out125_;
+    g[5] = out126_;
+    g[6] = out127_;
+    g[7] = out128_;
+    g[8] = out129_;
+    g[9] = out130_;
+    g[10] = out131_;
+    C[0] = out132_;
+    C[1] = out133_;
+    C[2] = out134_;
+    C[3] = out135_;
+    C[4] = out136_;
+    C[5] = out137_;
+    C[6] = out138_;
+    C[7] = out139_;
+    C[8] = out140_;
+    C[9] = out141_;
+    C[10] = out142_;
+    C[11] = out143_;
+    C[12] = out144_;
+    C[13] = out145_;
+    C[14] = out146_;
+    C[15] = out147_;
+    C[16] = out148_;
+    C[17] = out149_;
+    C[18] = out150_;
+    C[19] = out151_;
+    C[20] = out152_;
+    C[21] = out153_;
+    C[22] = out154_;
+    C[23] = out155_;
+    C[24] = out156_;
+    C[25] = out157_;
+    C[26] = out158_;
+    C[27] = out159_;
+    C[28] = out160_;
+    C[29] = out161_;
+    C[30] = out162_;
+    C[31] = out163_;
+    C[32] = out164_;
+    C[33] = out165_;
+    C[34] = out166_;
+    C[35] = out167_;
+    C[36] = out168_;
+    C[37] = out169_;
+    C[38] = out170_;
+    C[39] = out171_;
+    C[40] = out172_;
+    C[41] = out173_;
+    C[42] = out174_;
+    C[43] = out175_;
+    C[44] = out176_;
+    C[45] = out177_;
+    C[46] = out178_;
+    C[47] = out179_;
+    C[48] = out180_;
+    C[49] = out181_;
+    C[50] = out182_;
+    C[51] = out183_;
+    C[52] = out184_;
+    C[53] = out185_;
+    C[54] = out186_;
+    C[55] = out187_;
+    C[56] = out188_;
+    C[57] = out189_;
+    C[58] = out190_;
+    C[59] = out191_;
+    C[60] = out192_;
+    C[61] = out193_;
+    C[62] = out194_;
+    C[63] = out195_;
+    C[64] = out196_;
+    C[65] = out197_;
+    C[66] = out198_;
+    C[67] = out199_;
+    C[68] = out200_;
+    C[69] = out201_;
+    C[70] = out202_;
+    C[71] = out203_;
+    C[72] = out204_;
+    C[73] = out205_;
+    C[74] = out206_;
+    C[75] = out207_;
+    C[76] = out208_;
+    C[77] = out209_;
+    C[78] = out210_;
+    C[79] = out211_;
+    C[80] = out212_;
+    C[81] = out213_;
+    C[82] = out214_;
+    C[83] = out215_;
+    C[84] = out216_;
+    C[85] = out217_;
+    C[86] = out218_;
+    C[87] = out219_;
+    C[88] = out220_;
+    C[89] = out221_;
+    C[90] = out222_;
+    C[91] = out223_;
+    C[92] = out224_;
+    C[93] = out225_;
+    C[94] = out226_;
+    C[95] = out227_;
+    C[96] = out228_;
+    C[97] = out229_;
+    C[98] = out230_;
+    cdv[0] = out231_;
+    cdv[1] = out232_;
+    cdv[2] = out233_;
+    cdv[3] = out234_;
+    cdv[4] = out235_;
+    cdv[5] = out236_;
+    cdv[6] = out237_;
+    cdv[7] = out238_;
+    cdv[8] = out239_;
+    rates[0] = out240_;
+    rates[1] = out241_;
+    rates[2] = out242_;
+    rates[3] = out243_;
+    rates[4] = out244_;
+    rates[5] = out245_;
+    rates[6] = out246_;
+    rates[7] = out247_;
+    rates[8] = out248_;
+    rates[9] = out249_;
+    rates[10] = out250_;
+    rates[11] = out251_;
+    return CART4_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 7 before CSE, 7 after. */
+static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t T[CART4_NLAMBDA * CART4_ND])
+{
+    const real_t x_quat_w = x[CART4_X_QUAT_W];
+    const real_t x_quat_x = x[CART4_X_QUAT_X];
+    const real_t x_quat_y = x[CART4_X_QUAT_Y];
+    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 1;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = 0;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = -1;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    const real_t out30_ = 1;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = 0;
+    const real_t out37_ = 0;
+    const real_t out38_ = 0;
+    const real_t out39_ = 0;
+    const real_t out40_ = 0;
+    const real_t out41_ = 0;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = 0;
+    const real_t out47_ = 0;
+    const real_t out48_ = 0;
+    const real_t out49_ = -1;
+    const real_t out50_ = 0;
+    const real_t out51_ = 0;
+    const real_t out52_ = 0;
+    const real_t out53_ = 0;
+    const real_t out54_ = 0;
+    const real_t out55_ = 0;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = 0;
+    const real_t out59_ = 1;
+    const real_t out60_ = 0;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = 0;
+    const real_t out64_ = 0;
+    const real_t out65_ = 0;
+    const real_t out66_ = 0;
+    const real_t out67_ = 0;
+    const real_t out68_ = 0;
+    const real_t out69_ = 0;
+    const real_t out70_ = 1;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = 0;
+    const real_t out76_ = 0;
+    const real_t out77_ = 0;
+    const real_t out78_ = -1;
+    const real_t out79_ = 0;
+    const real_t out80_ = 0;
+    const real_t out81_ = 0;
+    const real_t out82_ = 0;
+    const real_t out83_ = 0;
+    const real_t out84_ = 0;
+    const real_t out85_ = 0;
+    const real_t out86_ = 0;
+    const real_t out87_ = 0;
+    const real_t out88_ = 0;
+    const real_t out89_ = 1;
+    const real_t out90_ = 0;
+    const real_t out91_ = 0;
+    const real_t out92_ = 0;
+    const real_t out93_ = 0;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = 0;
+    const real_t out97_ = 0;
+    const real_t out98_ = 0;
+    const real_t out99_ = 0;
+    const real_t out100_ = 0;
+    const real_t out101_ = 0;
+    const real_t out102_ = 0;
+    const real_t out103_ = 0;
+    const real_t out104_ = 0;
+    const real_t out105_ = 0;
+    const real_t out106_ = 0;
+    const real_t out107_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_))));
+        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
+    T[9] = out9_;
+    T[10] = out10_;
+    T[11] = out11_;
+    T[12] = out12_;
+    T[13] = out13_;
+    T[14] = out14_;
+    T[15] = out15_;
+    T[16] = out16_;
+    T[17] = out17_;
+    T[18] = out18_;
+    T[19] = out19_;
+    T[20] = out20_;
+    T[21] = out21_;
+    T[22] = out22_;
+    T[23] = out23_;
+    T[24] = out24_;
+    T[25] = out25_;
+    T[26] = out26_;
+    T[27] = out27_;
+    T[28] = out28_;
+    T[29] = out29_;
+    T[30] = out30_;
+    T[31] = out31_;
+    T[32] = out32_;
+    T[33] = out33_;
+    T[34] = out34_;
+    T[35] = out35_;
+    T[36] = out36_;
+    T[37] = out37_;
+    T[38] = out38_;
+    T[39] = out39_;
+    T[40] = out40_;
+    T[41] = out41_;
+    T[42] = out42_;
+    T[43] = out43_;
+    T[44] = out44_;
+    T[45] = out45_;
+    T[46] = out46_;
+    T[47] = out47_;
+    T[48] = out48_;
+    T[49] = out49_;
+    T[50] = out50_;
+    T[51] = out51_;
+    T[52] = out52_;
+    T[53] = out53_;
+    T[54] = out54_;
+    T[55] = out55_;
+    T[56] = out56_;
+    T[57] = out57_;
+    T[58] = out58_;
+    T[59] = out59_;
+    T[60] = out60_;
+    T[61] = out61_;
+    T[62] = out62_;
+    T[63] = out63_;
+    T[64] = out64_;
+    T[65] = out65_;
+    T[66] = out66_;
+    T[67] = out67_;
+    T[68] = out68_;
+    T[69] = out69_;
+    T[70] = out70_;
+    T[71] = out71_;
+    T[72] = out72_;
+    T[73] = out73_;
+    T[74] = out74_;
+    T[75] = out75_;
+    T[76] = out76_;
+    T[77] = out77_;
+    T[78] = out78_;
+    T[79] = out79_;
+    T[80] = out80_;
+    T[81] = out81_;
+    T[82] = out82_;
+    T[83] = out83_;
+    T[84] = out84_;
+    T[85] = out85_;
+    T[86] = out86_;
+    T[87] = out87_;
+    T[88] = out88_;
+    T[89] = out89_;
+    T[90] = out90_;
+    T[91] = out91_;
+    T[92] = out92_;
+    T[93] = out93_;
+    T[94] = out94_;
+    T[95] = out95_;
+    T[96] = out96_;
+    T[97] = out97_;
+    T[98] = out98_;
+    T[99] = out99_;
+    T[100] = out100_;
+    T[101] = out101_;
+    T[102] = out102_;
+    T[103] = out103_;
+    T[104] = out104_;
+    T[105] = out105_;
+    T[106] = out106_;
+    T[107] = out107_;
+    return CART4_OK;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
@@ -2363,8 +3705,9 @@ int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, 
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int cart4_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -2372,7 +3715,7 @@ static int cart4_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (CART4_FABS(A[i * n + k]) > CART4_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(CART4_FABS(A[piv * n + k]) > CART4_TOL_SOLVE)) return 0;
+        if (!(CART4_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2391,6 +3734,172 @@ static int cart4_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int cart4_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = CART4_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of cart4_cholesky. */
+static void cart4_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
+                 real_t out[CART4_NX], real_t mu[CART4_ND])
+{
+    real_t M[CART4_NVEL * CART4_NVEL], g[CART4_NVEL], C[CART4_ND * CART4_NVEL], cdv[CART4_ND], rates[CART4_NQ];
+    real_t S[CART4_ND * CART4_ND], s[CART4_NVEL + CART4_ND], a0[CART4_NVEL], z[CART4_NVEL], m[CART4_ND];
+    int i, j, k, st;
+    if ((st = cart4_motion_terms(x, u, pw, M, g, C, cdv, rates)) != CART4_OK) return st;
+    for (i = 0; i < CART4_NVEL; ++i) {
+        if (!(M[i * CART4_NVEL + i] > 0.0)) return CART4_ERR_MASS;
+        s[i] = 1.0 / CART4_SQRT(M[i * CART4_NVEL + i]);
+    }
+    for (i = 0; i < CART4_NVEL; ++i) {
+        for (j = 0; j < CART4_NVEL; ++j) M[i * CART4_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < CART4_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < CART4_NVEL; ++j) {
+            C[k * CART4_NVEL + j] *= s[j];
+            n2 += C[k * CART4_NVEL + j] * C[k * CART4_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return CART4_ERR_SINGULAR;
+        s[CART4_NVEL + k] = 1.0 / CART4_SQRT(n2);
+        for (j = 0; j < CART4_NVEL; ++j) C[k * CART4_NVEL + j] *= s[CART4_NVEL + k];
+        m[k] = -s[CART4_NVEL + k] * cdv[k];
+    }
+    if (!cart4_cholesky(CART4_NVEL, M, CART4_TOL_RANK)) return CART4_ERR_MASS;
+    cart4_cholesky_solve(CART4_NVEL, M, a0);
+    for (k = 0; k < CART4_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < CART4_NVEL; ++j) z[j] = C[k * CART4_NVEL + j];
+        cart4_cholesky_solve(CART4_NVEL, M, z);
+        for (i = 0; i < CART4_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < CART4_NVEL; ++j) e += C[i * CART4_NVEL + j] * z[j];
+            S[i * CART4_ND + k] = e;
+        }
+        for (j = 0; j < CART4_NVEL; ++j) m[k] -= C[k * CART4_NVEL + j] * a0[j];
+    }
+    if (!cart4_cholesky(CART4_ND, S, CART4_TOL_RANK)) return CART4_ERR_SINGULAR;
+    cart4_cholesky_solve(CART4_ND, S, m);
+    for (j = 0; j < CART4_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < CART4_ND; ++k) z[j] += C[k * CART4_NVEL + j] * m[k];
+    }
+    cart4_cholesky_solve(CART4_NVEL, M, z);
+    for (i = 0; i < CART4_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < CART4_NV; ++k) {
+        const int c = cart4_independent_[k];
+        out[CART4_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < CART4_ND; ++k) {
+        const int c = cart4_dependent_[k];
+        out[CART4_NQ + CART4_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < CART4_ND; ++k) mu[k] = s[CART4_NVEL + k] * m[k];
+    }
+    return CART4_OK;
+}
+
+/* xdot (and lambda, unless 0) from cart4_unreduced_solve, written only if all are finite. */
+static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
+                 real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
+{
+    real_t out[CART4_NX], mu[CART4_ND], lam[CART4_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = cart4_unreduced_solve(x, u, pw, out, mu)) != CART4_OK) return st;
+    for (i = 0; i < CART4_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[CART4_NLAMBDA * CART4_ND];
+        if ((st = cart4_multiplier_map(x, pw, T)) != CART4_OK) return st;
+        for (i = 0; i < CART4_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < CART4_ND; ++k) lam[i] += T[i * CART4_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return CART4_ERR_NONFINITE;
+    for (i = 0; i < CART4_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < CART4_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return CART4_OK;
+}
+
+int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
+{
+    real_t vD[CART4_ND];
+    int i, st;
+    if ((st = cart4_velocity_completion(x, pw, vD)) != CART4_OK) return st;
+    for (i = 0; i < CART4_NQ + CART4_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < CART4_ND; ++i) x_out[CART4_NQ + CART4_NV + i] = vD[i];
+    return CART4_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int cart4_project_velocity(real_t xw[CART4_NX], const real_t pw[CART4_NPW])
+{
+    real_t C[CART4_ND * CART4_NVEL], v[CART4_NVEL], y[CART4_ND], A[CART4_ND * CART4_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = cart4_constraint_matrix(xw, pw, C)) != CART4_OK) return st;
+    for (k = 0; k < CART4_NV; ++k) v[cart4_independent_[k]] = xw[CART4_NQ + k];
+    for (k = 0; k < CART4_ND; ++k) v[cart4_dependent_[k]] = xw[CART4_NQ + CART4_NV + k];
+    for (i = 0; i < CART4_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < CART4_NVEL; ++j) y[i] += C[i * CART4_NVEL + j] * v[j];
+        for (k = 0; k < CART4_ND; ++k) {
+            A[i * CART4_ND + k] = 0.0;
+            for (j = 0; j < CART4_NVEL; ++j) A[i * CART4_ND + k] += C[i * CART4_NVEL + j] * C[k * CART4_NVEL + j];
+        }
+        if (A[i * CART4_ND + i] > scale) scale = A[i * CART4_ND + i];
+    }
+    if (!cart4_solve_small(CART4_ND, A, y, CART4_TOL_RANK * scale)) return CART4_ERR_SINGULAR;
+    for (j = 0; j < CART4_NVEL; ++j) {
+        for (i = 0; i < CART4_ND; ++i) v[j] -= C[i * CART4_NVEL + j] * y[i];
+    }
+    for (k = 0; k < CART4_NV; ++k) xw[CART4_NQ + k] = v[cart4_independent_[k]];
+    for (k = 0; k < CART4_ND; ++k) xw[CART4_NQ + CART4_NV + k] = v[cart4_dependent_[k]];
+    return CART4_OK;
 }
 
 /* q <- q * (CART4_COS(a/2), CART4_SIN(a/2) e): rotate B0 about its body axis e. q is the
@@ -2450,7 +3959,7 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
                     A[j * CART4_NFREE + k] += jac[i * CART4_NFREE + j] * jac[i * CART4_NFREE + k];
             }
         }
-        if (!cart4_solve_small(CART4_NFREE, A, d)) return CART4_ERR_NEWTON;
+        if (!cart4_solve_small(CART4_NFREE, A, d, CART4_TOL_SOLVE)) return CART4_ERR_NEWTON;
         xw[CART4_X_POS_X] += d[0] * 0.0;
         xw[CART4_X_POS_Y] += d[0] * 0.0;
         xw[CART4_X_POS_Z] += d[0] * 1.0;
@@ -2473,8 +3982,33 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
             if (!(CART4_FABS(hol[i]) < CART4_TOL_ACCEPT)) return CART4_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[CART4_ND];
+        int st = cart4_velocity_completion(xw, pw, vD);
+        if (st == CART4_OK) {
+            for (i = 0; i < CART4_ND; ++i) xw[CART4_NQ + CART4_NV + i] = vD[i];
+        } else if (st == CART4_ERR_SINGULAR) {
+            if ((st = cart4_project_velocity(xw, pw)) != CART4_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < CART4_NX; ++i) x_out[i] = xw[i];
     return CART4_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void cart4_stage(real_t xt[CART4_NX], const real_t pw[CART4_NPW])
+{
+    real_t vD[CART4_ND];
+    int i;
+    if (cart4_velocity_completion(xt, pw, vD) == CART4_OK) {
+        for (i = 0; i < CART4_ND; ++i) xt[CART4_NQ + CART4_NV + i] = vD[i];
+    }
 }
 
 int cart4_rk4_step(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
@@ -2484,10 +4018,13 @@ int cart4_rk4_step(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     int i, st;
     if ((st = cart4_rhs(x, u, pw, k1)) != CART4_OK) return st;
     for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    cart4_stage(xt, pw);
     if ((st = cart4_rhs(xt, u, pw, k2)) != CART4_OK) return st;
     for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    cart4_stage(xt, pw);
     if ((st = cart4_rhs(xt, u, pw, k3)) != CART4_OK) return st;
     for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + h * k3[i];
+    cart4_stage(xt, pw);
     if ((st = cart4_rhs(xt, u, pw, k4)) != CART4_OK) return st;
     for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return cart4_project(xt, pw, x_next);
@@ -2528,6 +4065,7 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CART4_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    cart4_stage(xt, pw);
     /* E */
     if ((st = cart4_rhs(xt, u, pw, fp)) != CART4_OK) return st;
     /* C: Adams-Moulton, 5th order */

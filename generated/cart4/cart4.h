@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2221.
+ * Total operations after CSE (all functions): 2625.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -29,12 +29,14 @@ extern "C" {
 typedef double cart4_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define CART4_NX 14          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define CART4_NX 23          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define CART4_NQ 12          /* configuration part of the state */
-#define CART4_NV 2          /* independent (reduced) velocities */
+#define CART4_NV 2          /* independent (reduced) velocities nu */
+#define CART4_ND 9          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define CART4_NVEL 11        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CART4_NIN 5         /* inputs: joint torques */
 #define CART4_NP 21          /* parameters */
-#define CART4_NPW 86         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CART4_NPW 87         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CART4_NLAMBDA 12     /* constraint rows = Lagrange multipliers */
 #define CART4_NHOL 4        /* holonomic constraints (contact heights) */
 #define CART4_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -43,8 +45,8 @@ typedef double cart4_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CART4_OK 0  /* success */
-#define CART4_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define CART4_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define CART4_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define CART4_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define CART4_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define CART4_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define CART4_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -69,6 +71,15 @@ typedef double cart4_real;
  *    11  rp                   rad      joint angle
  *    12  V0x                  m/s      independent velocity
  *    13  rpdot                rad/s    independent velocity
+ *    14  V0y                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    15  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    16  Omega0x              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    17  Omega0y              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    18  Omega0z              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    19  rRLdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    20  rRRdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    21  rFLdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    22  rFRdot               rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define CART4_X_QUAT_W 0
 #define CART4_X_QUAT_X 1
@@ -84,6 +95,15 @@ typedef double cart4_real;
 #define CART4_X_RP 11
 #define CART4_X_V0X 12
 #define CART4_X_RPDOT 13
+#define CART4_X_V0Y 14
+#define CART4_X_V0Z 15
+#define CART4_X_OMEGA0X 16
+#define CART4_X_OMEGA0Y 17
+#define CART4_X_OMEGA0Z 18
+#define CART4_X_RRLDOT 19
+#define CART4_X_RRRDOT 20
+#define CART4_X_RFLDOT 21
+#define CART4_X_RFRDOT 22
 
 /* ---- inputs u[CART4_NIN] ----------------------------------------------------------------
  *     0  tau_rRL              N m      torque of joint rRL
@@ -293,6 +313,7 @@ typedef double cart4_real;
 #define CART4_PW_PC_46 83
 #define CART4_PW_PC_47 84
 #define CART4_PW_PC_48 85
+#define CART4_PW_PC_49 86
 
 /* ---- named outputs y[CART4_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -377,23 +398,27 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 151. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 152. */
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 637. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 668. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 761. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 774. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 325. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 242. */
 int cart4_energy(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 177. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 112. */
 int cart4_residuals(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real velocity[CART4_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -401,7 +426,7 @@ int cart4_residuals(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW]
 int cart4_holonomic_jacobian(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real jacobian[CART4_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 179. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 115. */
 int cart4_outputs(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real y[CART4_NY]);
 
 /* cart4_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -423,9 +448,18 @@ int cart4_residuals_batch(int n, const cart4_real *x, int x_stride, const cart4_
 int cart4_outputs_batch(int n, const cart4_real *x, int x_stride, const cart4_real *pw, int pw_stride, cart4_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll).
- * x_out may alias x. */
+ * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int cart4_project(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * CART4_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int cart4_complete(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * cart4_project. x_next may alias x. */

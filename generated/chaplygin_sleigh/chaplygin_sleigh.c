@@ -71,8 +71,11 @@ static inline real_t chaplygin_sleigh_sqrt(real_t x)
 #ifndef CHAPLYGIN_SLEIGH_TOL_CONTACT
 #define CHAPLYGIN_SLEIGH_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef CHAPLYGIN_SLEIGH_TOL_PIVOT2
-#define CHAPLYGIN_SLEIGH_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef CHAPLYGIN_SLEIGH_TOL_CHART2
+#define CHAPLYGIN_SLEIGH_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef CHAPLYGIN_SLEIGH_TOL_RANK
+#define CHAPLYGIN_SLEIGH_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef CHAPLYGIN_SLEIGH_TOL_NEWTON
 #define CHAPLYGIN_SLEIGH_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -103,6 +106,16 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
     p[CHAPLYGIN_SLEIGH_P_IYY] = 0.04;
     p[CHAPLYGIN_SLEIGH_P_G] = 9.81;
 }
+
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int chaplygin_sleigh_independent_[CHAPLYGIN_SLEIGH_NV] = { 0, 5 };
+static const int chaplygin_sleigh_dependent_[CHAPLYGIN_SLEIGH_ND] = { 1, 2, 3, 4 };
+
+static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
+                 real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define CHAPLYGIN_SLEIGH_LEAVE_CHART_ (-1)
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
@@ -137,9 +150,9 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t t5 = b0_hz*t3;
     const real_t pc_1 = -t5;
     const real_t pc_2 = t5;
+    const real_t pc_3 = b0_I02 + b0_hz*t4;
     const real_t t6 = (b0_hx*b0_hx);
-    const real_t pc_3 = b0_I22 - t3*t6;
-    const real_t pc_4 = b0_I02 + b0_hz*t4;
+    const real_t pc_4 = b0_I22 - t3*t6;
     const real_t t7 = (1.0/(p_m*p_m));
     const real_t t8 = (b0_hz*b0_hz);
     const real_t t9 = b0_I11 - p_m*t7*(t6 + t8);
@@ -246,8 +259,9 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 458 before CSE, 335 after. */
-int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
+ * Operations: 492 before CSE, 356 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
+static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
     const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
@@ -255,6 +269,10 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)u;
     const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
     const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
@@ -297,92 +315,90 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t t12 = (up0_z*up0_z);
+    const real_t t20 = (up0_z*up0_z);
+    const real_t t21 = t20 + (up0_y*up0_y);
     /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t12 + (up0_y*up0_y);
+    const real_t blade_lat2 = t21;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t13 = 0.25*up0_z;
+    const real_t t22 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t13;
-    const real_t right_C0_3 = -t13;
-    const real_t t14 = -0.5*up0_z;
-    const real_t right_C0_4 = t14;
-    const real_t left_C0_4 = t14;
-    const real_t t16 = 0.25*up0_x;
-    const real_t left_C0_5 = -t16 + 0.5*up0_y;
-    const real_t right_C0_5 = t16 + 0.5*up0_y;
+    const real_t left_C0_3 = t22;
+    const real_t t23 = -0.5*up0_z;
+    const real_t left_C0_4 = t23;
+    const real_t t24 = 0.25*up0_x;
+    const real_t left_C0_5 = -t24 + 0.5*up0_y;
+    const real_t right_C0_3 = -t22;
+    const real_t right_C0_4 = t23;
+    const real_t right_C0_5 = t24 + 0.5*up0_y;
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
+    const real_t t25 = t21 + (up0_x*up0_x);
+    const real_t lu_row0 = t25;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row0 + t20 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    const real_t t26 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t26;
+    const real_t lu_L3_0 = t26;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_row1 = (blade_latny*blade_latny) + (blade_latnz*blade_latnz);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_inv2 = (1.0/left_C0_4);
+    const real_t t27 = (left_C0_4*left_C0_4);
+    const real_t lu_row2 = (left_C0_3*left_C0_3) + (left_C0_5*left_C0_5) + t25 + t27;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row2 + t27 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t t15 = lu_inv0*up0_z;
-    const real_t lu_L3_0 = t15;
-    const real_t lu_L2_0 = t15;
+    const real_t lu_row3 = (right_C0_3*right_C0_3) + (right_C0_4*right_C0_4) + (right_C0_5*right_C0_5) + t25;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t vD1 = H0_z0*x_V0x;
     const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
     const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
+    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t t17 = pc*v_Omega0y + v_V0z;
-    const real_t t18 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
-    const real_t t19 = -x_Omega0z*t18 + t17*v_Omega0y;
+    const real_t t12 = x_Omega0y*pc + x_V0z;
+    const real_t t13 = x_Omega0x*pc_1 + x_Omega0z*pc_0 + x_V0y;
+    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t19;
-    const real_t t20 = x_V0x + pc_2*v_Omega0y;
-    const real_t t21 = x_Omega0z*t20 - t17*v_Omega0x;
-    const real_t b0_fvy = p_m*t21;
-    const real_t t22 = t18*v_Omega0x - t20*v_Omega0y;
-    const real_t b0_fvz = p_m*t22;
-    const real_t t23 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
-    const real_t b0_fwx = -b0_hz*t21 + v_Omega0y*(x_Omega0z*pc_5 + t23);
-    const real_t t24 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
-    const real_t b0_fwy = x_Omega0z*t24 - b0_hx*t22 + b0_hz*t19 - t23*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t21 + v_Omega0y*(pc_7*v_Omega0x - t24);
-    const real_t t25 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t26 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t27 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = p_m*t14;
+    const real_t t15 = x_Omega0y*pc_2 + x_V0x;
+    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t b0_fvy = p_m*t16;
+    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t b0_fvz = p_m*t17;
+    const real_t t18 = x_Omega0x*pc_3 + x_Omega0z*pc_4;
+    const real_t b0_fwx = x_Omega0y*(x_Omega0z*pc_5 + t18) - b0_hz*t16;
+    const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
+    const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
+    const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
+    const real_t t28 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t29 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t t30 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t25 + t26*v_V0y + t27*v_V0z;
-    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t28 + x_V0y*t29 + x_V0z*t30;
+    const real_t dt_blade_lat2 = 2*t29*up0_y + 2*t30*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
-    const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t28 = 0.25*x_Omega0z;
-    const real_t t29 = t26*(0.5*x_Omega0z + v_V0y);
-    const real_t t30 = 0.25*v_Omega0x;
-    const real_t t31 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(t30 - t31 + v_V0z) + t29;
-    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(-t30 - t31 + v_V0z) + t29;
+    const real_t dt_blade_latny = blade_k*t30 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t29 - dt_blade_k*up0_y;
+    const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
+    const real_t t31 = 0.25*x_Omega0z;
+    const real_t t32 = t29*(0.5*x_Omega0z + x_V0y);
+    const real_t t33 = 0.25*x_Omega0x;
+    const real_t t34 = 0.5*x_Omega0y;
+    const real_t dt_left_vP0 = t28*(x_V0x - t31) + t30*(x_V0z + t33 - t34) + t32;
+    const real_t dt_right_vP0 = t28*(x_V0x + t31) + t30*(x_V0z - t33 - t34) + t32;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
     const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
@@ -411,7 +427,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
@@ -420,29 +436,39 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
+    const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
+    const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
+    const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2*t11;
+    const real_t t35 = x_quat_z*t0;
+    const real_t t36 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t33 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t32) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + v_V0y*(-t33 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t36 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t35) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t35) + x_V0y*(-t36 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
+    const real_t out9_ = aD0;  /* V0y */
+    const real_t out10_ = aD1;  /* V0z */
+    const real_t out11_ = aD2;  /* Omega0x */
+    const real_t out12_ = aD3;  /* Omega0y */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + out12_);
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
@@ -454,13 +480,25 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
     xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
     xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
     xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
+    xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
+    xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
+    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
+    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
     return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
+{
+    const int st = chaplygin_sleigh_rhs_chart(x, u, pw, xdot);
+    return st == CHAPLYGIN_SLEIGH_LEAVE_CHART_ ? chaplygin_sleigh_unreduced(x, u, pw, xdot, 0) : st;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 518 before CSE, 385 after. */
-int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
+ * Operations: 540 before CSE, 394 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
+static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
     const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
@@ -468,6 +506,10 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)u;
     const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
     const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
@@ -510,92 +552,90 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t t12 = (up0_z*up0_z);
+    const real_t t20 = (up0_z*up0_z);
+    const real_t t21 = t20 + (up0_y*up0_y);
     /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t12 + (up0_y*up0_y);
+    const real_t blade_lat2 = t21;
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t13 = 0.25*up0_z;
+    const real_t t22 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t13;
-    const real_t right_C0_3 = -t13;
-    const real_t t14 = -0.5*up0_z;
-    const real_t right_C0_4 = t14;
-    const real_t left_C0_4 = t14;
-    const real_t t16 = 0.25*up0_x;
-    const real_t left_C0_5 = -t16 + 0.5*up0_y;
-    const real_t right_C0_5 = t16 + 0.5*up0_y;
+    const real_t left_C0_3 = t22;
+    const real_t t23 = -0.5*up0_z;
+    const real_t left_C0_4 = t23;
+    const real_t t24 = 0.25*up0_x;
+    const real_t left_C0_5 = -t24 + 0.5*up0_y;
+    const real_t right_C0_3 = -t22;
+    const real_t right_C0_4 = t23;
+    const real_t right_C0_5 = t24 + 0.5*up0_y;
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
+    const real_t t25 = t21 + (up0_x*up0_x);
+    const real_t lu_row0 = t25;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row0 + t20 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    const real_t t26 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t26;
+    const real_t lu_L3_0 = t26;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_row1 = (blade_latny*blade_latny) + (blade_latnz*blade_latnz);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_inv2 = (1.0/left_C0_4);
+    const real_t t27 = (left_C0_4*left_C0_4);
+    const real_t lu_row2 = (left_C0_3*left_C0_3) + (left_C0_5*left_C0_5) + t25 + t27;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row2 + t27 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t t15 = lu_inv0*up0_z;
-    const real_t lu_L3_0 = t15;
-    const real_t lu_L2_0 = t15;
+    const real_t lu_row3 = (right_C0_3*right_C0_3) + (right_C0_4*right_C0_4) + (right_C0_5*right_C0_5) + t25;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t vD1 = H0_z0*x_V0x;
     const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
     const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
+    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
     const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
     const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t t17 = pc*v_Omega0y + v_V0z;
-    const real_t t18 = x_Omega0z*pc_0 + pc_1*v_Omega0x + v_V0y;
-    const real_t t19 = -x_Omega0z*t18 + t17*v_Omega0y;
+    const real_t t12 = x_Omega0y*pc + x_V0z;
+    const real_t t13 = x_Omega0x*pc_1 + x_Omega0z*pc_0 + x_V0y;
+    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t19;
-    const real_t t20 = x_V0x + pc_2*v_Omega0y;
-    const real_t t21 = x_Omega0z*t20 - t17*v_Omega0x;
-    const real_t b0_fvy = p_m*t21;
-    const real_t t22 = t18*v_Omega0x - t20*v_Omega0y;
-    const real_t b0_fvz = p_m*t22;
-    const real_t t23 = x_Omega0z*pc_3 + pc_4*v_Omega0x;
-    const real_t b0_fwx = -b0_hz*t21 + v_Omega0y*(x_Omega0z*pc_5 + t23);
-    const real_t t24 = x_Omega0z*pc_4 + pc_6*v_Omega0x;
-    const real_t b0_fwy = x_Omega0z*t24 - b0_hx*t22 + b0_hz*t19 - t23*v_Omega0x;
-    const real_t b0_fwz = b0_hx*t21 + v_Omega0y*(pc_7*v_Omega0x - t24);
-    const real_t t25 = x_Omega0z*up0_y - up0_z*v_Omega0y;
-    const real_t t26 = -x_Omega0z*up0_x + up0_z*v_Omega0x;
-    const real_t t27 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t b0_fvx = p_m*t14;
+    const real_t t15 = x_Omega0y*pc_2 + x_V0x;
+    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t b0_fvy = p_m*t16;
+    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t b0_fvz = p_m*t17;
+    const real_t t18 = x_Omega0x*pc_3 + x_Omega0z*pc_4;
+    const real_t b0_fwx = x_Omega0y*(x_Omega0z*pc_5 + t18) - b0_hz*t16;
+    const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
+    const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
+    const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
+    const real_t t28 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t29 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t t30 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t25 + t26*v_V0y + t27*v_V0z;
-    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t28 + x_V0y*t29 + x_V0z*t30;
+    const real_t dt_blade_lat2 = 2*t29*up0_y + 2*t30*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
-    const real_t dt_blade_vP1 = dt_blade_latny*v_V0y + dt_blade_latnz*v_V0z;
-    const real_t t28 = 0.25*x_Omega0z;
-    const real_t t29 = t26*(0.5*x_Omega0z + v_V0y);
-    const real_t t30 = 0.25*v_Omega0x;
-    const real_t t31 = 0.5*v_Omega0y;
-    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(t30 - t31 + v_V0z) + t29;
-    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(-t30 - t31 + v_V0z) + t29;
+    const real_t dt_blade_latny = blade_k*t30 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t29 - dt_blade_k*up0_y;
+    const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
+    const real_t t31 = 0.25*x_Omega0z;
+    const real_t t32 = t29*(0.5*x_Omega0z + x_V0y);
+    const real_t t33 = 0.25*x_Omega0x;
+    const real_t t34 = 0.5*x_Omega0y;
+    const real_t dt_left_vP0 = t28*(x_V0x - t31) + t30*(x_V0z + t33 - t34) + t32;
+    const real_t dt_right_vP0 = t28*(x_V0x + t31) + t30*(x_V0z - t33 - t34) + t32;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
     const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
@@ -617,18 +657,18 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
     const real_t g0 = b0_fvx + pc_8*up0_x;
-    const real_t t32 = b0_fvy + pc_8*up0_y;
-    const real_t g1 = t32;
-    const real_t t33 = b0_fvz + pc_8*up0_z;
-    const real_t g2 = t33;
-    const real_t t34 = b0_fwx + pc_9*up0_y;
-    const real_t g3 = t34;
-    const real_t t35 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
-    const real_t g4 = t35;
+    const real_t t35 = b0_fvy + pc_8*up0_y;
+    const real_t g1 = t35;
+    const real_t t36 = b0_fvz + pc_8*up0_z;
+    const real_t g2 = t36;
+    const real_t t37 = b0_fwx + pc_9*up0_y;
+    const real_t g3 = t37;
+    const real_t t38 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g4 = t38;
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
@@ -637,49 +677,54 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
     const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
-    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t32;
-    const real_t res1 = aD1*p_m - aD3*b0_hx + t33;
-    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t34;
-    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t35;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t35;
+    const real_t res1 = aD1*p_m - aD3*b0_hx + t36;
+    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t37;
+    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t38;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
     const real_t lam_w2 = lu_inv2*res3;
     const real_t lam_w3 = lu_inv3*(-lam_w2*left_C0_3 + res2);
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0 - lam_w1*lu_L1_0 - lam_w3*lu_L3_0;
-    const real_t t36 = x_quat_z*t0;
-    const real_t t37 = 2*t11;
+    const real_t t39 = x_quat_z*t0;
+    const real_t t40 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t37 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t36) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t36) + v_V0y*(-t37 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t40 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t39) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t39) + x_V0y*(-t40 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
-    const real_t out9_ = lam_u0;  /* lambda1 */
-    const real_t out10_ = lam_w1;  /* lambda2 */
-    const real_t out11_ = lam_u2;  /* lambda3 */
-    const real_t out12_ = lam_w3;  /* lambda4 */
+    const real_t out9_ = aD0;  /* V0y */
+    const real_t out10_ = aD1;  /* V0z */
+    const real_t out11_ = aD2;  /* Omega0x */
+    const real_t out12_ = aD3;  /* Omega0y */
+    const real_t out13_ = lam_u0;  /* lambda1 */
+    const real_t out14_ = lam_w1;  /* lambda2 */
+    const real_t out15_ = lam_u2;  /* lambda3 */
+    const real_t out16_ = lam_w3;  /* lambda4 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + out12_);
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
     }
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
@@ -691,16 +736,27 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
     xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
     xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out9_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out10_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out11_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out12_;
+    xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
+    xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
+    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
+    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out13_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out15_;
+    lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out16_;
     return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
+{
+    const int st = chaplygin_sleigh_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == CHAPLYGIN_SLEIGH_LEAVE_CHART_ ? chaplygin_sleigh_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 131 before CSE, 124 after. */
+ * Operations: 68 before CSE, 66 after. */
 int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -710,6 +766,10 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
     const real_t p_g = pw[CHAPLYGIN_SLEIGH_PW_P_G];
     const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
@@ -719,73 +779,16 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
     const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t t3 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t3 + (up0_y*up0_y);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t4 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t4;
-    const real_t t5 = -0.5*up0_z;
-    const real_t left_C0_4 = t5;
-    const real_t t6 = 0.25*up0_x;
-    const real_t left_C0_5 = -t6 + 0.5*up0_y;
-    const real_t right_C0_3 = -t4;
-    const real_t right_C0_4 = t5;
-    const real_t right_C0_5 = t6 + 0.5*up0_y;
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    const real_t t7 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t7;
-    const real_t lu_L3_0 = t7;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
-    const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
-    const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t vD1 = H0_z0*x_V0x;
-    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
-    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
     /* energy */
-    const real_t T = (0.5)*x_Omega0z*(x_Omega0z*b0_I22 + b0_I02*v_Omega0x + b0_hx*v_V0y) + (0.5)*x_V0x*(x_V0x*p_m + b0_hz*v_Omega0y) + (0.5)*v_Omega0x*(x_Omega0z*b0_I02 + b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b0_hz + b0_I11*v_Omega0y - b0_hx*v_V0z) + (0.5)*v_V0y*(x_Omega0z*b0_hx - b0_hz*v_Omega0x + p_m*v_V0y) + (0.5)*v_V0z*(-b0_hx*v_Omega0y + p_m*v_V0z);
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_m) + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_m) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_m);
     const real_t V = p_g*(b0_hx*up0_x + b0_hz*up0_z + p_m*x_pos_z);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
@@ -803,7 +806,7 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 123 before CSE, 107 after. */
+ * Operations: 72 before CSE, 60 after. */
 int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t velocity[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -813,6 +816,10 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -825,76 +832,27 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t t3 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t3 + (up0_y*up0_y);
+    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t4 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t4;
-    const real_t t5 = -0.5*up0_z;
-    const real_t left_C0_4 = t5;
-    const real_t t6 = 0.25*up0_x;
-    const real_t left_C0_5 = -t6 + 0.5*up0_y;
-    const real_t right_C0_3 = -t4;
-    const real_t right_C0_4 = t5;
-    const real_t right_C0_5 = t6 + 0.5*up0_y;
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t t7 = lu_inv0*up0_z;
-    const real_t lu_L3_0 = t7;
-    const real_t lu_L2_0 = t7;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t vD1 = H0_z0*x_V0x;
-    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
-    const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
-    const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
-    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
     /* contact point velocities and heights */
-    const real_t blade_vP0 = x_V0x*up0_x + up0_y*v_V0y + up0_z*v_V0z;
-    const real_t blade_vP1 = blade_latny*v_V0y + blade_latnz*v_V0z;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t t10 = 0.25*v_Omega0x;
-    const real_t t11 = 0.5*v_Omega0y;
-    const real_t t8 = 0.25*x_Omega0z;
-    const real_t t9 = up0_y*(0.5*x_Omega0z + v_V0y);
-    /* contact point velocities and heights */
-    const real_t left_vP0 = t9 + up0_x*(x_V0x - t8) + up0_z*(t10 - t11 + v_V0z);
-    const real_t t12 = 0.25*up0_y;
-    const real_t t13 = x_pos_z + 0.5*up0_x;
-    const real_t left_height = t12 + t13;
-    const real_t right_vP0 = t9 + up0_x*(x_V0x + t8) + up0_z*(-t10 - t11 + v_V0z);
-    const real_t right_height = -t12 + t13;
+    const real_t blade_vP0 = x_V0x*up0_x + x_V0y*up0_y + x_V0z*up0_z;
+    const real_t blade_vP1 = x_V0y*blade_latny + x_V0z*blade_latnz;
+    const real_t t3 = 0.25*x_Omega0z;
+    const real_t t4 = up0_y*(0.5*x_Omega0z + x_V0y);
+    const real_t t5 = 0.25*x_Omega0x;
+    const real_t t6 = 0.5*x_Omega0y;
+    const real_t left_vP0 = t4 + up0_x*(x_V0x - t3) + up0_z*(x_V0z + t5 - t6);
+    const real_t t7 = 0.25*up0_y;
+    const real_t t8 = x_pos_z + 0.5*up0_x;
+    const real_t left_height = t7 + t8;
+    const real_t right_vP0 = t4 + up0_x*(x_V0x + t3) + up0_z*(x_V0z - t5 - t6);
+    const real_t right_height = -t7 + t8;
     const real_t out0_ = x_pos_z;  /* height_blade */
     const real_t out1_ = left_height;  /* height_left */
     const real_t out2_ = right_height;  /* height_right */
@@ -939,7 +897,6 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t t3 = 0.25*up0_y;
     const real_t t4 = x_pos_z + 0.5*up0_x;
     /* contact point velocities and heights */
@@ -987,7 +944,7 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 167 before CSE, 111 after. */
+ * Operations: 93 before CSE, 57 after. */
 int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t y[CHAPLYGIN_SLEIGH_NY])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -998,92 +955,36 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t x_pos_y = x[CHAPLYGIN_SLEIGH_X_POS_Y];
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
-    const real_t t1 = -2*x_quat_x*x_quat_z + x_quat_y*t0;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t t2 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -t1;
-    const real_t t2 = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
-    const real_t up0_y = t2;
-    const real_t t3 = (x_quat_y*x_quat_y);
-    const real_t t4 = (x_quat_x*x_quat_x);
-    const real_t t5 = 2*t4 - 1;
-    const real_t t6 = -2*t3 - t5;
-    const real_t up0_z = t6;
-    const real_t t7 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t7;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t t8 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t8 + (up0_y*up0_y);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t9 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t9;
-    const real_t t10 = -0.5*up0_z;
-    const real_t left_C0_4 = t10;
-    const real_t t11 = 0.25*up0_x;
-    const real_t left_C0_5 = -t11 + 0.5*up0_y;
-    const real_t right_C0_3 = -t9;
-    const real_t right_C0_4 = t10;
-    const real_t right_C0_5 = t11 + 0.5*up0_y;
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (left_C0_4*left_C0_4) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    const real_t t12 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t12;
-    const real_t lu_L3_0 = t12;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
-    const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
-    const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t vD1 = H0_z0*x_V0x;
-    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
-    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
-    const real_t t13 = x_quat_x*x_quat_y;
+    const real_t t3 = 2*x_quat_w;
+    const real_t t4 = 2*x_quat_x;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = x_quat_z*t0 - 2*t13;
-    const real_t Rsae11 = -t5 - 2*t7;
-    const real_t Rsae20 = t1;
-    const real_t Rsae21 = t2;
-    const real_t Rsae22 = t6;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t t14 = 0.5*t13;
-    const real_t t15 = x_quat_w*x_quat_z;
-    const real_t t16 = 0.5*t15;
-    const real_t t17 = x_pos_x - 1.0*t3 - 1.0*t7 + 0.5;
-    const real_t t18 = 0.5*t4;
-    const real_t t19 = 0.5*t7;
-    const real_t t20 = x_pos_y + 1.0*t13 + 1.0*t15;
+    const real_t Rsae01 = -x_quat_y*t4 + x_quat_z*t3;
+    const real_t t5 = 2*t0 - 1;
+    const real_t Rsae11 = -2*t2 - t5;
+    const real_t Rsae20 = x_quat_y*t3 - x_quat_z*t4;
+    const real_t Rsae21 = x_quat_w*t4 + 2*x_quat_y*x_quat_z;
+    const real_t Rsae22 = -2*t1 - t5;
+    const real_t t10 = x_pos_x - 1.0*t1 - 1.0*t2 + 0.5;
+    const real_t t6 = x_quat_x*x_quat_y;
+    const real_t t7 = 0.5*t6;
+    const real_t t8 = x_quat_w*x_quat_z;
+    const real_t t9 = 0.5*t8;
+    const real_t t11 = 0.5*t0;
+    const real_t t12 = 0.5*t2;
+    const real_t t13 = x_pos_y + 1.0*t6 + 1.0*t8;
     const real_t out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */
@@ -1091,15 +992,15 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t out4_ = x_pos_y;  /* y */
     const real_t out5_ = x_pos_x;  /* blade_x */
     const real_t out6_ = x_pos_y;  /* blade_y */
-    const real_t out7_ = t14 - t16 + t17;  /* left_x */
-    const real_t out8_ = -t18 - t19 + t20 + 0.25;  /* left_y */
-    const real_t out9_ = -t14 + t16 + t17;  /* right_x */
-    const real_t out10_ = t18 + t19 + t20 - 0.25;  /* right_y */
+    const real_t out7_ = t10 + t7 - t9;  /* left_x */
+    const real_t out8_ = -t11 - t12 + t13 + 0.25;  /* left_y */
+    const real_t out9_ = t10 - t7 + t9;  /* right_x */
+    const real_t out10_ = t11 + t12 + t13 - 0.25;  /* right_y */
     const real_t out11_ = x_V0x;  /* V0x */
-    const real_t out12_ = v_V0y;  /* V0y */
-    const real_t out13_ = v_V0z;  /* V0z */
-    const real_t out14_ = v_Omega0x;  /* Omega0x */
-    const real_t out15_ = v_Omega0y;  /* Omega0y */
+    const real_t out12_ = x_V0y;  /* V0y */
+    const real_t out13_ = x_V0z;  /* V0z */
+    const real_t out14_ = x_Omega0x;  /* Omega0x */
+    const real_t out15_ = x_Omega0y;  /* Omega0y */
     const real_t out16_ = x_Omega0z;  /* Omega0z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
@@ -1124,6 +1025,546 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     y[CHAPLYGIN_SLEIGH_Y_OMEGA0X] = out14_;
     y[CHAPLYGIN_SLEIGH_Y_OMEGA0Y] = out15_;
     y[CHAPLYGIN_SLEIGH_Y_OMEGA0Z] = out16_;
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 111 before CSE, 91 after. */
+static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t vD[CHAPLYGIN_SLEIGH_ND])
+{
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t t1 = (x_quat_x*x_quat_x);
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    const real_t t3 = (up0_z*up0_z);
+    const real_t t4 = t3 + (up0_y*up0_y);
+    /* contact points: the horizontal direction across each blade */
+    const real_t blade_lat2 = t4;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+    const real_t t5 = 0.25*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t left_C0_3 = t5;
+    const real_t t6 = -0.5*up0_z;
+    const real_t left_C0_4 = t6;
+    const real_t t7 = 0.25*up0_x;
+    const real_t left_C0_5 = -t7 + 0.5*up0_y;
+    const real_t right_C0_3 = -t5;
+    const real_t right_C0_4 = t6;
+    const real_t right_C0_5 = t7 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
+    const real_t blade_latny = blade_k*up0_z;
+    const real_t blade_latnz = -blade_k*up0_y;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t t8 = t4 + (up0_x*up0_x);
+    const real_t lu_row0 = t8;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row0 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    const real_t lu_L1_0 = blade_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    const real_t t9 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t9;
+    const real_t lu_L3_0 = t9;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_row1 = (blade_latny*blade_latny) + (blade_latnz*blade_latnz);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    const real_t lu_inv2 = (1.0/left_C0_4);
+    const real_t t10 = (left_C0_4*left_C0_4);
+    const real_t lu_row2 = (left_C0_3*left_C0_3) + (left_C0_5*left_C0_5) + t10 + t8;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row2 + t10 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    const real_t lu_L3_2 = lu_inv2*right_C0_4;
+    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (right_C0_3*right_C0_3) + (right_C0_4*right_C0_4) + (right_C0_5*right_C0_5) + t8;
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y1 = lu_L1_0*up0_x;
+    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
+    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_z3 = H0_y3*lu_inv3;
+    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
+    const real_t H0_z1 = H0_y1*lu_inv1;
+    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
+    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
+    const real_t H1_z3 = H1_y3*lu_inv3;
+    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
+    const real_t vD0 = H0_z1*x_V0x;
+    const real_t vD1 = H0_z0*x_V0x;
+    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
+    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    const real_t out3_ = vD3;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    vD[3] = out3_;
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 40 before CSE, 34 after. */
+static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL])
+{
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t t1 = (x_quat_x*x_quat_x);
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    /* contact points: the horizontal direction across each blade */
+    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+    const real_t t3 = 0.25*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t left_C0_3 = t3;
+    const real_t t4 = -0.5*up0_z;
+    const real_t left_C0_4 = t4;
+    const real_t t5 = 0.25*up0_x;
+    const real_t left_C0_5 = -t5 + 0.5*up0_y;
+    const real_t right_C0_3 = -t3;
+    const real_t right_C0_4 = t4;
+    const real_t right_C0_5 = t5 + 0.5*up0_y;
+    /* contact points: the horizontal direction across each blade */
+    const real_t blade_latny = blade_k*up0_z;
+    const real_t blade_latnz = -blade_k*up0_y;
+    const real_t out0_ = up0_x;
+    const real_t out1_ = up0_y;
+    const real_t out2_ = up0_z;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = blade_latny;
+    const real_t out8_ = blade_latnz;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = up0_x;
+    const real_t out13_ = up0_y;
+    const real_t out14_ = up0_z;
+    const real_t out15_ = left_C0_3;
+    const real_t out16_ = left_C0_4;
+    const real_t out17_ = left_C0_5;
+    const real_t out18_ = up0_x;
+    const real_t out19_ = up0_y;
+    const real_t out20_ = up0_z;
+    const real_t out21_ = right_C0_3;
+    const real_t out22_ = right_C0_4;
+    const real_t out23_ = right_C0_5;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)));
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    C[18] = out18_;
+    C[19] = out19_;
+    C[20] = out20_;
+    C[21] = out21_;
+    C[22] = out22_;
+    C[23] = out23_;
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 318 before CSE, 196 after. */
+static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL], real_t g[CHAPLYGIN_SLEIGH_NVEL], real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], real_t cdv[CHAPLYGIN_SLEIGH_ND], real_t rates[CHAPLYGIN_SLEIGH_NQ])
+{
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    (void)u;
+    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    /* contact points: the horizontal direction across each blade */
+    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+    const real_t t20 = 0.25*up0_z;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t left_C0_3 = t20;
+    const real_t t21 = -0.5*up0_z;
+    const real_t left_C0_4 = t21;
+    const real_t t22 = 0.25*up0_x;
+    const real_t left_C0_5 = -t22 + 0.5*up0_y;
+    const real_t right_C0_3 = -t20;
+    const real_t right_C0_4 = t21;
+    const real_t right_C0_5 = t22 + 0.5*up0_y;
+    const real_t t12 = x_Omega0y*pc + x_V0z;
+    const real_t t13 = x_Omega0x*pc_1 + x_Omega0z*pc_0 + x_V0y;
+    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = p_m*t14;
+    const real_t t15 = x_Omega0y*pc_2 + x_V0x;
+    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t b0_fvy = p_m*t16;
+    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t b0_fvz = p_m*t17;
+    const real_t t18 = x_Omega0x*pc_3 + x_Omega0z*pc_4;
+    const real_t b0_fwx = x_Omega0y*(x_Omega0z*pc_5 + t18) - b0_hz*t16;
+    const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
+    const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
+    const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
+    const real_t t23 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t24 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_blade_vP0 = x_V0x*t23 + x_V0y*t24 + x_V0z*t25;
+    const real_t dt_blade_lat2 = 2*t24*up0_y + 2*t25*up0_z;
+    const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+    const real_t dt_blade_latny = blade_k*t25 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t24 - dt_blade_k*up0_y;
+    const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
+    const real_t t26 = 0.25*x_Omega0z;
+    const real_t t27 = t24*(0.5*x_Omega0z + x_V0y);
+    const real_t t28 = 0.25*x_Omega0x;
+    const real_t t29 = 0.5*x_Omega0y;
+    const real_t dt_left_vP0 = t23*(x_V0x - t26) + t25*(x_V0z + t28 - t29) + t27;
+    const real_t dt_right_vP0 = t23*(x_V0x + t26) + t25*(x_V0z - t28 - t29) + t27;
+    /* M H and F - tau */
+    const real_t g0 = b0_fvx + pc_8*up0_x;
+    const real_t g1 = b0_fvy + pc_8*up0_y;
+    const real_t g2 = b0_fvz + pc_8*up0_z;
+    const real_t g3 = b0_fwx + pc_9*up0_y;
+    const real_t g4 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g5 = b0_fwz + pc_12*up0_y;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* contact points: the horizontal direction across each blade */
+    const real_t blade_latny = blade_k*up0_z;
+    const real_t blade_latnz = -blade_k*up0_y;
+    const real_t t30 = -b0_hz;
+    const real_t t31 = -b0_hx;
+    const real_t t32 = x_quat_z*t0;
+    const real_t t33 = 2*t11;
+    const real_t out0_ = p_m;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = b0_hz;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = p_m;
+    const real_t out8_ = 0;
+    const real_t out9_ = t30;
+    const real_t out10_ = 0;
+    const real_t out11_ = b0_hx;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = p_m;
+    const real_t out15_ = 0;
+    const real_t out16_ = t31;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = t30;
+    const real_t out20_ = 0;
+    const real_t out21_ = b0_I00;
+    const real_t out22_ = 0;
+    const real_t out23_ = b0_I02;
+    const real_t out24_ = b0_hz;
+    const real_t out25_ = 0;
+    const real_t out26_ = t31;
+    const real_t out27_ = 0;
+    const real_t out28_ = b0_I11;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = b0_hx;
+    const real_t out32_ = 0;
+    const real_t out33_ = b0_I02;
+    const real_t out34_ = 0;
+    const real_t out35_ = b0_I22;
+    const real_t out36_ = g0;
+    const real_t out37_ = g1;
+    const real_t out38_ = g2;
+    const real_t out39_ = g3;
+    const real_t out40_ = g4;
+    const real_t out41_ = g5;
+    const real_t out42_ = up0_x;
+    const real_t out43_ = up0_y;
+    const real_t out44_ = up0_z;
+    const real_t out45_ = 0;
+    const real_t out46_ = 0;
+    const real_t out47_ = 0;
+    const real_t out48_ = 0;
+    const real_t out49_ = blade_latny;
+    const real_t out50_ = blade_latnz;
+    const real_t out51_ = 0;
+    const real_t out52_ = 0;
+    const real_t out53_ = 0;
+    const real_t out54_ = up0_x;
+    const real_t out55_ = up0_y;
+    const real_t out56_ = up0_z;
+    const real_t out57_ = left_C0_3;
+    const real_t out58_ = left_C0_4;
+    const real_t out59_ = left_C0_5;
+    const real_t out60_ = up0_x;
+    const real_t out61_ = up0_y;
+    const real_t out62_ = up0_z;
+    const real_t out63_ = right_C0_3;
+    const real_t out64_ = right_C0_4;
+    const real_t out65_ = right_C0_5;
+    const real_t out66_ = dt_blade_vP0;
+    const real_t out67_ = dt_blade_vP1;
+    const real_t out68_ = dt_left_vP0;
+    const real_t out69_ = dt_right_vP0;
+    const real_t out70_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
+    const real_t out71_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
+    const real_t out72_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
+    const real_t out73_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
+    const real_t out74_ = x_V0x*(-t33 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t32) + x_V0z*(x_quat_x*t4 + t1);
+    const real_t out75_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + x_V0y*(-t33 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
+    const real_t out76_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + out76_));
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    g[0] = out36_;
+    g[1] = out37_;
+    g[2] = out38_;
+    g[3] = out39_;
+    g[4] = out40_;
+    g[5] = out41_;
+    C[0] = out42_;
+    C[1] = out43_;
+    C[2] = out44_;
+    C[3] = out45_;
+    C[4] = out46_;
+    C[5] = out47_;
+    C[6] = out48_;
+    C[7] = out49_;
+    C[8] = out50_;
+    C[9] = out51_;
+    C[10] = out52_;
+    C[11] = out53_;
+    C[12] = out54_;
+    C[13] = out55_;
+    C[14] = out56_;
+    C[15] = out57_;
+    C[16] = out58_;
+    C[17] = out59_;
+    C[18] = out60_;
+    C[19] = out61_;
+    C[20] = out62_;
+    C[21] = out63_;
+    C[22] = out64_;
+    C[23] = out65_;
+    cdv[0] = out66_;
+    cdv[1] = out67_;
+    cdv[2] = out68_;
+    cdv[3] = out69_;
+    rates[0] = out70_;
+    rates[1] = out71_;
+    rates[2] = out72_;
+    rates[3] = out73_;
+    rates[4] = out74_;
+    rates[5] = out75_;
+    rates[6] = out76_;
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 7 before CSE, 7 after. */
+static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND])
+{
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 1;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 1;
+    const real_t out11_ = 0;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = 0;
+    const real_t out15_ = 1;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
+        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
+    T[9] = out9_;
+    T[10] = out10_;
+    T[11] = out11_;
+    T[12] = out12_;
+    T[13] = out13_;
+    T[14] = out14_;
+    T[15] = out15_;
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1169,8 +1610,9 @@ int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const r
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -1178,7 +1620,7 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (CHAPLYGIN_SLEIGH_FABS(A[i * n + k]) > CHAPLYGIN_SLEIGH_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(CHAPLYGIN_SLEIGH_FABS(A[piv * n + k]) > CHAPLYGIN_SLEIGH_TOL_SOLVE)) return 0;
+        if (!(CHAPLYGIN_SLEIGH_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -1197,6 +1639,172 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int chaplygin_sleigh_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = CHAPLYGIN_SLEIGH_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of chaplygin_sleigh_cholesky. */
+static void chaplygin_sleigh_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
+                 real_t out[CHAPLYGIN_SLEIGH_NX], real_t mu[CHAPLYGIN_SLEIGH_ND])
+{
+    real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL], g[CHAPLYGIN_SLEIGH_NVEL], C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], cdv[CHAPLYGIN_SLEIGH_ND], rates[CHAPLYGIN_SLEIGH_NQ];
+    real_t S[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND], s[CHAPLYGIN_SLEIGH_NVEL + CHAPLYGIN_SLEIGH_ND], a0[CHAPLYGIN_SLEIGH_NVEL], z[CHAPLYGIN_SLEIGH_NVEL], m[CHAPLYGIN_SLEIGH_ND];
+    int i, j, k, st;
+    if ((st = chaplygin_sleigh_motion_terms(x, u, pw, M, g, C, cdv, rates)) != CHAPLYGIN_SLEIGH_OK) return st;
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NVEL; ++i) {
+        if (!(M[i * CHAPLYGIN_SLEIGH_NVEL + i] > 0.0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+        s[i] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(M[i * CHAPLYGIN_SLEIGH_NVEL + i]);
+    }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NVEL; ++i) {
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) M[i * CHAPLYGIN_SLEIGH_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {
+            C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[j];
+            n2 += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+        s[CHAPLYGIN_SLEIGH_NVEL + k] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[CHAPLYGIN_SLEIGH_NVEL + k];
+        m[k] = -s[CHAPLYGIN_SLEIGH_NVEL + k] * cdv[k];
+    }
+    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_NVEL, M, CHAPLYGIN_SLEIGH_TOL_RANK)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+    chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, a0);
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) z[j] = C[k * CHAPLYGIN_SLEIGH_NVEL + j];
+        chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) e += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * z[j];
+            S[i * CHAPLYGIN_SLEIGH_ND + k] = e;
+        }
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) m[k] -= C[k * CHAPLYGIN_SLEIGH_NVEL + j] * a0[j];
+    }
+    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_ND, S, CHAPLYGIN_SLEIGH_TOL_RANK)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_ND, S, m);
+    for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) z[j] += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * m[k];
+    }
+    chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) {
+        const int c = chaplygin_sleigh_independent_[k];
+        out[CHAPLYGIN_SLEIGH_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
+        const int c = chaplygin_sleigh_dependent_[k];
+        out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) mu[k] = s[CHAPLYGIN_SLEIGH_NVEL + k] * m[k];
+    }
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* xdot (and lambda, unless 0) from chaplygin_sleigh_unreduced_solve, written only if all are finite. */
+static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
+                 real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
+{
+    real_t out[CHAPLYGIN_SLEIGH_NX], mu[CHAPLYGIN_SLEIGH_ND], lam[CHAPLYGIN_SLEIGH_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = chaplygin_sleigh_unreduced_solve(x, u, pw, out, mu)) != CHAPLYGIN_SLEIGH_OK) return st;
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND];
+        if ((st = chaplygin_sleigh_multiplier_map(x, pw, T)) != CHAPLYGIN_SLEIGH_OK) return st;
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) lam[i] += T[i * CHAPLYGIN_SLEIGH_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
+{
+    real_t vD[CHAPLYGIN_SLEIGH_ND];
+    int i, st;
+    if ((st = chaplygin_sleigh_velocity_completion(x, pw, vD)) != CHAPLYGIN_SLEIGH_OK) return st;
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) x_out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i];
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int chaplygin_sleigh_project_velocity(real_t xw[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW])
+{
+    real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], v[CHAPLYGIN_SLEIGH_NVEL], y[CHAPLYGIN_SLEIGH_ND], A[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = chaplygin_sleigh_constraint_matrix(xw, pw, C)) != CHAPLYGIN_SLEIGH_OK) return st;
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) v[chaplygin_sleigh_independent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + k];
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) v[chaplygin_sleigh_dependent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k];
+    for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) y[i] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * v[j];
+        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
+            A[i * CHAPLYGIN_SLEIGH_ND + k] = 0.0;
+            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) A[i * CHAPLYGIN_SLEIGH_ND + k] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j];
+        }
+        if (A[i * CHAPLYGIN_SLEIGH_ND + i] > scale) scale = A[i * CHAPLYGIN_SLEIGH_ND + i];
+    }
+    if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_ND, A, y, CHAPLYGIN_SLEIGH_TOL_RANK * scale)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) v[j] -= C[i * CHAPLYGIN_SLEIGH_NVEL + j] * y[i];
+    }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) xw[CHAPLYGIN_SLEIGH_NQ + k] = v[chaplygin_sleigh_independent_[k]];
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = v[chaplygin_sleigh_dependent_[k]];
+    return CHAPLYGIN_SLEIGH_OK;
 }
 
 /* q <- q * (CHAPLYGIN_SLEIGH_COS(a/2), CHAPLYGIN_SLEIGH_SIN(a/2) e): rotate B0 about its body axis e. q is the
@@ -1256,7 +1864,7 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
                     A[j * CHAPLYGIN_SLEIGH_NFREE + k] += jac[i * CHAPLYGIN_SLEIGH_NFREE + j] * jac[i * CHAPLYGIN_SLEIGH_NFREE + k];
             }
         }
-        if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_NFREE, A, d)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
+        if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_NFREE, A, d, CHAPLYGIN_SLEIGH_TOL_SOLVE)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
         xw[CHAPLYGIN_SLEIGH_X_POS_X] += d[0] * 0.0;
         xw[CHAPLYGIN_SLEIGH_X_POS_Y] += d[0] * 0.0;
         xw[CHAPLYGIN_SLEIGH_X_POS_Z] += d[0] * 1.0;
@@ -1279,8 +1887,33 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
             if (!(CHAPLYGIN_SLEIGH_FABS(hol[i]) < CHAPLYGIN_SLEIGH_TOL_ACCEPT)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[CHAPLYGIN_SLEIGH_ND];
+        int st = chaplygin_sleigh_velocity_completion(xw, pw, vD);
+        if (st == CHAPLYGIN_SLEIGH_OK) {
+            for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i];
+        } else if (st == CHAPLYGIN_SLEIGH_ERR_SINGULAR) {
+            if ((st = chaplygin_sleigh_project_velocity(xw, pw)) != CHAPLYGIN_SLEIGH_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) x_out[i] = xw[i];
     return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void chaplygin_sleigh_stage(real_t xt[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW])
+{
+    real_t vD[CHAPLYGIN_SLEIGH_ND];
+    int i;
+    if (chaplygin_sleigh_velocity_completion(xt, pw, vD) == CHAPLYGIN_SLEIGH_OK) {
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) xt[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i];
+    }
 }
 
 int chaplygin_sleigh_rk4_step(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
@@ -1290,10 +1923,13 @@ int chaplygin_sleigh_rk4_step(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     int i, st;
     if ((st = chaplygin_sleigh_rhs(x, u, pw, k1)) != CHAPLYGIN_SLEIGH_OK) return st;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    chaplygin_sleigh_stage(xt, pw);
     if ((st = chaplygin_sleigh_rhs(xt, u, pw, k2)) != CHAPLYGIN_SLEIGH_OK) return st;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    chaplygin_sleigh_stage(xt, pw);
     if ((st = chaplygin_sleigh_rhs(xt, u, pw, k3)) != CHAPLYGIN_SLEIGH_OK) return st;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + h * k3[i];
+    chaplygin_sleigh_stage(xt, pw);
     if ((st = chaplygin_sleigh_rhs(xt, u, pw, k4)) != CHAPLYGIN_SLEIGH_OK) return st;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return chaplygin_sleigh_project(xt, pw, x_next);
@@ -1334,6 +1970,7 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    chaplygin_sleigh_stage(xt, pw);
     /* E */
     if ((st = chaplygin_sleigh_rhs(xt, u, pw, fp)) != CHAPLYGIN_SLEIGH_OK) return st;
     /* C: Adams-Moulton, 5th order */

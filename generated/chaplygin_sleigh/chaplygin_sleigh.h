@@ -9,7 +9,7 @@
  * Newton-Euler free dynamics (9), contact constraints (10), reduced dynamics (13)-(16) on the kernel
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, Omega0z; dependent: V0y, V0z, Omega0x, Omega0y.
- * Total operations after CSE (all functions): 1089.
+ * Total operations after CSE (all functions): 1288.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -28,9 +28,11 @@ extern "C" {
 typedef double chaplygin_sleigh_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define CHAPLYGIN_SLEIGH_NX 9          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define CHAPLYGIN_SLEIGH_NX 13          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define CHAPLYGIN_SLEIGH_NQ 7          /* configuration part of the state */
-#define CHAPLYGIN_SLEIGH_NV 2          /* independent (reduced) velocities */
+#define CHAPLYGIN_SLEIGH_NV 2          /* independent (reduced) velocities nu */
+#define CHAPLYGIN_SLEIGH_ND 4          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define CHAPLYGIN_SLEIGH_NVEL 6        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CHAPLYGIN_SLEIGH_NIN 0         /* inputs: joint torques */
 #define CHAPLYGIN_SLEIGH_NP 7          /* parameters */
 #define CHAPLYGIN_SLEIGH_NPW 27         /* parameter workspace: the parameters, then their hoisted subexpressions */
@@ -42,8 +44,8 @@ typedef double chaplygin_sleigh_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CHAPLYGIN_SLEIGH_OK 0  /* success */
-#define CHAPLYGIN_SLEIGH_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define CHAPLYGIN_SLEIGH_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define CHAPLYGIN_SLEIGH_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define CHAPLYGIN_SLEIGH_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define CHAPLYGIN_SLEIGH_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define CHAPLYGIN_SLEIGH_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define CHAPLYGIN_SLEIGH_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -63,6 +65,10 @@ typedef double chaplygin_sleigh_real;
  *     6  pos_z                m        position of O0 in the ground frame, z
  *     7  V0x                  m/s      independent velocity
  *     8  Omega0z              rad/s    independent velocity
+ *     9  V0y                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    10  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    11  Omega0x              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    12  Omega0y              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define CHAPLYGIN_SLEIGH_X_QUAT_W 0
 #define CHAPLYGIN_SLEIGH_X_QUAT_X 1
@@ -73,6 +79,10 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_X_POS_Z 6
 #define CHAPLYGIN_SLEIGH_X_V0X 7
 #define CHAPLYGIN_SLEIGH_X_OMEGA0Z 8
+#define CHAPLYGIN_SLEIGH_X_V0Y 9
+#define CHAPLYGIN_SLEIGH_X_V0Z 10
+#define CHAPLYGIN_SLEIGH_X_OMEGA0X 11
+#define CHAPLYGIN_SLEIGH_X_OMEGA0Y 12
 
 /* ---- inputs u[1] ----------------------------------------------------------------
  */
@@ -207,19 +217,23 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 335. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 356. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int chaplygin_sleigh_rhs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 385. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 394. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int chaplygin_sleigh_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 124. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 66. */
 int chaplygin_sleigh_energy(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 107. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 60. */
 int chaplygin_sleigh_residuals(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real holonomic[CHAPLYGIN_SLEIGH_NHOL], chaplygin_sleigh_real velocity[CHAPLYGIN_SLEIGH_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -227,7 +241,7 @@ int chaplygin_sleigh_residuals(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX
 int chaplygin_sleigh_holonomic_jacobian(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real holonomic[CHAPLYGIN_SLEIGH_NHOL], chaplygin_sleigh_real jacobian[CHAPLYGIN_SLEIGH_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 111. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 57. */
 int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NY]);
 
 /* chaplygin_sleigh_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -249,9 +263,18 @@ int chaplygin_sleigh_residuals_batch(int n, const chaplygin_sleigh_real *x, int 
 int chaplygin_sleigh_outputs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll).
- * x_out may alias x. */
+ * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int chaplygin_sleigh_project(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * CHAPLYGIN_SLEIGH_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int chaplygin_sleigh_complete(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * chaplygin_sleigh_project. x_next may alias x. */

@@ -71,8 +71,11 @@ static inline real_t rolling_disc_sqrt(real_t x)
 #ifndef ROLLING_DISC_TOL_CONTACT
 #define ROLLING_DISC_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef ROLLING_DISC_TOL_PIVOT2
-#define ROLLING_DISC_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef ROLLING_DISC_TOL_CHART2
+#define ROLLING_DISC_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef ROLLING_DISC_TOL_RANK
+#define ROLLING_DISC_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef ROLLING_DISC_TOL_NEWTON
 #define ROLLING_DISC_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -99,6 +102,16 @@ void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
     p[ROLLING_DISC_P_M] = 0.5;
     p[ROLLING_DISC_P_G] = 9.81;
 }
+
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int rolling_disc_independent_[ROLLING_DISC_NV] = { 3, 4, 5 };
+static const int rolling_disc_dependent_[ROLLING_DISC_ND] = { 0, 1, 2 };
+
+static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
+                 real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define ROLLING_DISC_LEAVE_CHART_ (-1)
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
@@ -175,8 +188,9 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 201 before CSE, 156 after. */
-int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
+ * Operations: 204 before CSE, 159 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
+static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
     const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
@@ -185,6 +199,9 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     (void)u;
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     const real_t p_m = pw[ROLLING_DISC_PW_P_M];
@@ -219,21 +236,11 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
-    const real_t vD0 = x_Omega0z*rim_Py;
-    const real_t vD1 = -x_Omega0z*rim_Px;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD2;
-    const real_t t12 = p_m*v_V0z;
+    const real_t t12 = x_V0z*p_m;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0y = vD1;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvz = p_m*(x_Omega0x*v_V0y - x_Omega0y*v_V0x);
+    const real_t b0_fvz = p_m*(x_Omega0x*x_V0y - x_Omega0y*x_V0x);
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -260,7 +267,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t g2 = b0_fvz + pc_0*up0_z;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
-    if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
+    if (!(Mr0_0 > 0)) return ROLLING_DISC_LEAVE_CHART_;
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
     const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
@@ -271,14 +278,18 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
+    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x2 = -fr2*nud_Dinv2;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
+    const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
+    const real_t aD2 = -dt_rim_vPz - nud_x0*rim_Py + nud_x1*rim_Px;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
@@ -288,15 +299,19 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t19 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t18) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t18) + v_V0y*(-t19 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t19 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t18) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t18) + x_V0y*(-t19 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
     const real_t out9_ = nud_x2;  /* Omega0z */
+    const real_t out10_ = aD0;  /* V0x */
+    const real_t out11_ = aD1;  /* V0y */
+    const real_t out12_ = aD2;  /* V0z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + out12_);
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
     xdot[ROLLING_DISC_X_QUAT_W] = out0_;
@@ -309,13 +324,24 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
     xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
     xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
     xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
+    xdot[ROLLING_DISC_X_V0X] = out10_;
+    xdot[ROLLING_DISC_X_V0Y] = out11_;
+    xdot[ROLLING_DISC_X_V0Z] = out12_;
     return ROLLING_DISC_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
+{
+    const int st = rolling_disc_rhs_chart(x, u, pw, xdot);
+    return st == ROLLING_DISC_LEAVE_CHART_ ? rolling_disc_unreduced(x, u, pw, xdot, 0) : st;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 221 before CSE, 170 after. */
-int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
+ * Operations: 216 before CSE, 165 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
+static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
     const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
@@ -324,6 +350,9 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     (void)u;
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     const real_t p_m = pw[ROLLING_DISC_PW_P_M];
@@ -358,21 +387,11 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
-    const real_t vD0 = x_Omega0z*rim_Py;
-    const real_t vD1 = -x_Omega0z*rim_Px;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD2;
-    const real_t t12 = p_m*v_V0z;
+    const real_t t12 = x_V0z*p_m;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0y = vD1;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvz = p_m*(x_Omega0x*v_V0y - x_Omega0y*v_V0x);
+    const real_t b0_fvz = p_m*(x_Omega0x*x_V0y - x_Omega0y*x_V0x);
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -402,7 +421,7 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t g2 = t20;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
-    if (!(Mr0_0 > 0)) return ROLLING_DISC_ERR_MASS;
+    if (!(Mr0_0 > 0)) return ROLLING_DISC_LEAVE_CHART_;
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
     const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
@@ -413,21 +432,22 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_ERR_MASS;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_ERR_MASS;
+    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x2 = -fr2*nud_Dinv2;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
+    const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
+    const real_t aD2 = -dt_rim_vPz - nud_x0*rim_Py + nud_x1*rim_Px;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
-    const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
-    const real_t aD2 = -dt_rim_vPz - nud_x0*rim_Py + nud_x1*rim_Px;
     const real_t res0 = aD0*p_m + t18;
     const real_t res1 = aD1*p_m + t19;
     const real_t res2 = aD2*p_m + t20;
@@ -437,19 +457,22 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t22 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t21) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t21) + v_V0y*(-t22 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t22 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t21) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t21) + x_V0y*(-t22 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
     const real_t out9_ = nud_x2;  /* Omega0z */
-    const real_t out10_ = res0;  /* lambda1 */
-    const real_t out11_ = res1;  /* lambda2 */
-    const real_t out12_ = res2;  /* lambda3 */
+    const real_t out10_ = aD0;  /* V0x */
+    const real_t out11_ = aD1;  /* V0y */
+    const real_t out12_ = aD2;  /* V0z */
+    const real_t out13_ = res0;  /* lambda1 */
+    const real_t out14_ = res1;  /* lambda2 */
+    const real_t out15_ = res2;  /* lambda3 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + out12_);
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
     xdot[ROLLING_DISC_X_QUAT_W] = out0_;
@@ -462,15 +485,25 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
     xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
     xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
-    lambda[ROLLING_DISC_LAMBDA_RIM_X] = out10_;
-    lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out11_;
-    lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out12_;
+    xdot[ROLLING_DISC_X_V0X] = out10_;
+    xdot[ROLLING_DISC_X_V0Y] = out11_;
+    xdot[ROLLING_DISC_X_V0Z] = out12_;
+    lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
+    lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
+    lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out15_;
     return ROLLING_DISC_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
+{
+    const int st = rolling_disc_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == ROLLING_DISC_LEAVE_CHART_ ? rolling_disc_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 48 before CSE, 45 after. */
+ * Operations: 26 before CSE, 24 after. */
 int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -481,36 +514,21 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     const real_t pc_1 = pw[ROLLING_DISC_PW_PC_1];
     const real_t pc_2 = pw[ROLLING_DISC_PW_PC_2];
     const real_t pc_3 = pw[ROLLING_DISC_PW_PC_3];
     const real_t pc_4 = pw[ROLLING_DISC_PW_PC_4];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
     if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD0 = x_Omega0z*rim_Py;
-    const real_t vD1 = -x_Omega0z*rim_Px;
-    const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0y = vD1;
-    const real_t v_V0z = vD2;
     /* energy */
-    const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*((v_V0x*v_V0x) + (v_V0y*v_V0y) + (v_V0z*v_V0z));
+    const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
     const real_t V = pc_0*x_pos_z;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
@@ -528,7 +546,7 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 41 before CSE, 35 after. */
+ * Operations: 36 before CSE, 35 after. */
 int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t velocity[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -539,6 +557,9 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -554,25 +575,10 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
-    const real_t t1 = x_Omega0z*rim_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD0 = t1;
-    const real_t t2 = x_Omega0z*rim_Px;
-    const real_t vD1 = -t2;
-    const real_t t3 = x_Omega0x*rim_Py - x_Omega0y*rim_Px;
-    const real_t vD2 = -t3;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
     /* contact point velocities and heights */
-    const real_t rim_vPx = -t1 + v_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD1;
-    /* contact point velocities and heights */
-    const real_t rim_vPy = t2 + v_V0y;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD2;
-    /* contact point velocities and heights */
-    const real_t rim_vPz = t3 + v_V0z;
+    const real_t rim_vPx = -x_Omega0z*rim_Py + x_V0x;
+    const real_t rim_vPy = x_Omega0z*rim_Px + x_V0y;
+    const real_t rim_vPz = x_Omega0x*rim_Py - x_Omega0y*rim_Px + x_V0z;
     const real_t rim_height = x_pos_z + rim_Px*up0_x + rim_Py*up0_y;
     const real_t out0_ = rim_height;  /* height_rim */
     const real_t out1_ = rim_vPx;  /* cv_rim_x */
@@ -631,7 +637,7 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 134 before CSE, 68 after. */
+ * Operations: 129 before CSE, 63 after. */
 int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t y[ROLLING_DISC_NY])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -643,6 +649,9 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
@@ -668,10 +677,6 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD0 = x_Omega0z*rim_Py;
-    const real_t vD1 = -x_Omega0z*rim_Px;
-    const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
     const real_t t11 = -t1 - t3;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
     const real_t Rsae01 = t11;
@@ -682,10 +687,6 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t14 = 2*t9 - 1;
     const real_t Rsae21 = -t13 - t14;
     const real_t Rsae22 = t4;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0y = vD1;
-    const real_t v_V0z = vD2;
     const real_t t15 = x_quat_z*t0;
     const real_t t16 = 2*t10;
     const real_t t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
@@ -699,9 +700,9 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t out7_ = x_pos_y + rim_Px*(2*x_quat_x*x_quat_y + t15) + rim_Py*(-t13 - t16 + 1);  /* rim_y */
     const real_t out8_ = t12*t17;  /* rim_hx */
     const real_t out9_ = t11*t17;  /* rim_hy */
-    const real_t out10_ = v_V0x;  /* V0x */
-    const real_t out11_ = v_V0y;  /* V0y */
-    const real_t out12_ = v_V0z;  /* V0z */
+    const real_t out10_ = x_V0x;  /* V0x */
+    const real_t out11_ = x_V0y;  /* V0y */
+    const real_t out12_ = x_V0z;  /* V0z */
     const real_t out13_ = x_Omega0x;  /* Omega0x */
     const real_t out14_ = x_Omega0y;  /* Omega0y */
     const real_t out15_ = x_Omega0z;  /* Omega0z */
@@ -727,6 +728,393 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     y[ROLLING_DISC_Y_OMEGA0X] = out13_;
     y[ROLLING_DISC_Y_OMEGA0Y] = out14_;
     y[ROLLING_DISC_Y_OMEGA0Z] = out15_;
+    return ROLLING_DISC_OK;
+}
+
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 29 before CSE, 28 after. */
+static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t vD[ROLLING_DISC_ND])
+{
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_Px = -rim_k*up0_x;
+    const real_t rim_Py = -rim_k*up0_y;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t vD0 = x_Omega0z*rim_Py;
+    const real_t vD1 = -x_Omega0z*rim_Px;
+    const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    return ROLLING_DISC_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 24 before CSE, 23 after. */
+static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL])
+{
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_Px = -rim_k*up0_x;
+    const real_t rim_Py = -rim_k*up0_y;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = -rim_Py;
+    const real_t out6_ = 0;
+    const real_t out7_ = 1;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = rim_Px;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = 1;
+    const real_t out15_ = rim_Py;
+    const real_t out16_ = -rim_Px;
+    const real_t out17_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    return ROLLING_DISC_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 154 before CSE, 111 after. */
+static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], real_t g[ROLLING_DISC_NVEL], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], real_t cdv[ROLLING_DISC_ND], real_t rates[ROLLING_DISC_NQ])
+{
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
+    (void)u;
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
+    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_Px = -rim_k*up0_x;
+    const real_t rim_Py = -rim_k*up0_y;
+    const real_t t12 = x_V0z*p_m;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = x_Omega0y*t12;
+    const real_t b0_fvy = -x_Omega0x*t12;
+    const real_t b0_fvz = p_m*(x_Omega0x*x_V0y - x_Omega0y*x_V0x);
+    const real_t t13 = x_Omega0z*b0_I22;
+    const real_t b0_fwx = x_Omega0y*t13;
+    const real_t b0_fwy = -x_Omega0x*t13;
+    const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+    const real_t t14 = 2*up0_z;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
+    const real_t dt_rim_k = dt_rim_d2*pc/(rim_d2*ROLLING_DISC_SQRT(rim_d2));
+    const real_t t15 = rim_k*up0_z;
+    const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
+    const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+    const real_t dt_rim_Px = x_Omega0y*t15 - dt_rim_k*up0_x;
+    const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
+    const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
+    /* M H and F - tau */
+    const real_t g0 = b0_fvx + pc_0*up0_x;
+    const real_t g1 = b0_fvy + pc_0*up0_y;
+    const real_t g2 = b0_fvz + pc_0*up0_z;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t t16 = x_quat_z*t0;
+    const real_t t17 = 2*t11;
+    const real_t out0_ = p_m;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = p_m;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = p_m;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = b0_I00;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = b0_I11;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = 0;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = b0_I22;
+    const real_t out36_ = g0;
+    const real_t out37_ = g1;
+    const real_t out38_ = g2;
+    const real_t out39_ = b0_fwx;
+    const real_t out40_ = b0_fwy;
+    const real_t out41_ = b0_fwz;
+    const real_t out42_ = 1;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = 0;
+    const real_t out47_ = -rim_Py;
+    const real_t out48_ = 0;
+    const real_t out49_ = 1;
+    const real_t out50_ = 0;
+    const real_t out51_ = 0;
+    const real_t out52_ = 0;
+    const real_t out53_ = rim_Px;
+    const real_t out54_ = 0;
+    const real_t out55_ = 0;
+    const real_t out56_ = 1;
+    const real_t out57_ = rim_Py;
+    const real_t out58_ = -rim_Px;
+    const real_t out59_ = 0;
+    const real_t out60_ = dt_rim_vPx;
+    const real_t out61_ = dt_rim_vPy;
+    const real_t out62_ = dt_rim_vPz;
+    const real_t out63_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;
+    const real_t out64_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;
+    const real_t out65_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;
+    const real_t out66_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;
+    const real_t out67_ = x_V0x*(-t17 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t16) + x_V0z*(x_quat_x*t4 + t1);
+    const real_t out68_ = x_V0x*(2*x_quat_x*x_quat_y + t16) + x_V0y*(-t17 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
+    const real_t out69_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_));
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    g[0] = out36_;
+    g[1] = out37_;
+    g[2] = out38_;
+    g[3] = out39_;
+    g[4] = out40_;
+    g[5] = out41_;
+    C[0] = out42_;
+    C[1] = out43_;
+    C[2] = out44_;
+    C[3] = out45_;
+    C[4] = out46_;
+    C[5] = out47_;
+    C[6] = out48_;
+    C[7] = out49_;
+    C[8] = out50_;
+    C[9] = out51_;
+    C[10] = out52_;
+    C[11] = out53_;
+    C[12] = out54_;
+    C[13] = out55_;
+    C[14] = out56_;
+    C[15] = out57_;
+    C[16] = out58_;
+    C[17] = out59_;
+    cdv[0] = out60_;
+    cdv[1] = out61_;
+    cdv[2] = out62_;
+    rates[0] = out63_;
+    rates[1] = out64_;
+    rates[2] = out65_;
+    rates[3] = out66_;
+    rates[4] = out67_;
+    rates[5] = out68_;
+    rates[6] = out69_;
+    return ROLLING_DISC_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 7 before CSE, 7 after. */
+static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND])
+{
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 1;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 1;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
     return ROLLING_DISC_OK;
 }
 
@@ -772,8 +1160,9 @@ int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int rolling_disc_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -781,7 +1170,7 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (ROLLING_DISC_FABS(A[i * n + k]) > ROLLING_DISC_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(ROLLING_DISC_FABS(A[piv * n + k]) > ROLLING_DISC_TOL_SOLVE)) return 0;
+        if (!(ROLLING_DISC_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -800,6 +1189,172 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int rolling_disc_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = ROLLING_DISC_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of rolling_disc_cholesky. */
+static void rolling_disc_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
+                 real_t out[ROLLING_DISC_NX], real_t mu[ROLLING_DISC_ND])
+{
+    real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], g[ROLLING_DISC_NVEL], C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], cdv[ROLLING_DISC_ND], rates[ROLLING_DISC_NQ];
+    real_t S[ROLLING_DISC_ND * ROLLING_DISC_ND], s[ROLLING_DISC_NVEL + ROLLING_DISC_ND], a0[ROLLING_DISC_NVEL], z[ROLLING_DISC_NVEL], m[ROLLING_DISC_ND];
+    int i, j, k, st;
+    if ((st = rolling_disc_motion_terms(x, u, pw, M, g, C, cdv, rates)) != ROLLING_DISC_OK) return st;
+    for (i = 0; i < ROLLING_DISC_NVEL; ++i) {
+        if (!(M[i * ROLLING_DISC_NVEL + i] > 0.0)) return ROLLING_DISC_ERR_MASS;
+        s[i] = 1.0 / ROLLING_DISC_SQRT(M[i * ROLLING_DISC_NVEL + i]);
+    }
+    for (i = 0; i < ROLLING_DISC_NVEL; ++i) {
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) M[i * ROLLING_DISC_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < ROLLING_DISC_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) {
+            C[k * ROLLING_DISC_NVEL + j] *= s[j];
+            n2 += C[k * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return ROLLING_DISC_ERR_SINGULAR;
+        s[ROLLING_DISC_NVEL + k] = 1.0 / ROLLING_DISC_SQRT(n2);
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) C[k * ROLLING_DISC_NVEL + j] *= s[ROLLING_DISC_NVEL + k];
+        m[k] = -s[ROLLING_DISC_NVEL + k] * cdv[k];
+    }
+    if (!rolling_disc_cholesky(ROLLING_DISC_NVEL, M, ROLLING_DISC_TOL_RANK)) return ROLLING_DISC_ERR_MASS;
+    rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, a0);
+    for (k = 0; k < ROLLING_DISC_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) z[j] = C[k * ROLLING_DISC_NVEL + j];
+        rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
+        for (i = 0; i < ROLLING_DISC_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < ROLLING_DISC_NVEL; ++j) e += C[i * ROLLING_DISC_NVEL + j] * z[j];
+            S[i * ROLLING_DISC_ND + k] = e;
+        }
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) m[k] -= C[k * ROLLING_DISC_NVEL + j] * a0[j];
+    }
+    if (!rolling_disc_cholesky(ROLLING_DISC_ND, S, ROLLING_DISC_TOL_RANK)) return ROLLING_DISC_ERR_SINGULAR;
+    rolling_disc_cholesky_solve(ROLLING_DISC_ND, S, m);
+    for (j = 0; j < ROLLING_DISC_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < ROLLING_DISC_ND; ++k) z[j] += C[k * ROLLING_DISC_NVEL + j] * m[k];
+    }
+    rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
+    for (i = 0; i < ROLLING_DISC_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < ROLLING_DISC_NV; ++k) {
+        const int c = rolling_disc_independent_[k];
+        out[ROLLING_DISC_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < ROLLING_DISC_ND; ++k) {
+        const int c = rolling_disc_dependent_[k];
+        out[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < ROLLING_DISC_ND; ++k) mu[k] = s[ROLLING_DISC_NVEL + k] * m[k];
+    }
+    return ROLLING_DISC_OK;
+}
+
+/* xdot (and lambda, unless 0) from rolling_disc_unreduced_solve, written only if all are finite. */
+static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
+                 real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
+{
+    real_t out[ROLLING_DISC_NX], mu[ROLLING_DISC_ND], lam[ROLLING_DISC_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = rolling_disc_unreduced_solve(x, u, pw, out, mu)) != ROLLING_DISC_OK) return st;
+    for (i = 0; i < ROLLING_DISC_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND];
+        if ((st = rolling_disc_multiplier_map(x, pw, T)) != ROLLING_DISC_OK) return st;
+        for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < ROLLING_DISC_ND; ++k) lam[i] += T[i * ROLLING_DISC_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return ROLLING_DISC_ERR_NONFINITE;
+    for (i = 0; i < ROLLING_DISC_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return ROLLING_DISC_OK;
+}
+
+int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
+{
+    real_t vD[ROLLING_DISC_ND];
+    int i, st;
+    if ((st = rolling_disc_velocity_completion(x, pw, vD)) != ROLLING_DISC_OK) return st;
+    for (i = 0; i < ROLLING_DISC_NQ + ROLLING_DISC_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < ROLLING_DISC_ND; ++i) x_out[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i];
+    return ROLLING_DISC_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int rolling_disc_project_velocity(real_t xw[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW])
+{
+    real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], v[ROLLING_DISC_NVEL], y[ROLLING_DISC_ND], A[ROLLING_DISC_ND * ROLLING_DISC_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = rolling_disc_constraint_matrix(xw, pw, C)) != ROLLING_DISC_OK) return st;
+    for (k = 0; k < ROLLING_DISC_NV; ++k) v[rolling_disc_independent_[k]] = xw[ROLLING_DISC_NQ + k];
+    for (k = 0; k < ROLLING_DISC_ND; ++k) v[rolling_disc_dependent_[k]] = xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k];
+    for (i = 0; i < ROLLING_DISC_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) y[i] += C[i * ROLLING_DISC_NVEL + j] * v[j];
+        for (k = 0; k < ROLLING_DISC_ND; ++k) {
+            A[i * ROLLING_DISC_ND + k] = 0.0;
+            for (j = 0; j < ROLLING_DISC_NVEL; ++j) A[i * ROLLING_DISC_ND + k] += C[i * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j];
+        }
+        if (A[i * ROLLING_DISC_ND + i] > scale) scale = A[i * ROLLING_DISC_ND + i];
+    }
+    if (!rolling_disc_solve_small(ROLLING_DISC_ND, A, y, ROLLING_DISC_TOL_RANK * scale)) return ROLLING_DISC_ERR_SINGULAR;
+    for (j = 0; j < ROLLING_DISC_NVEL; ++j) {
+        for (i = 0; i < ROLLING_DISC_ND; ++i) v[j] -= C[i * ROLLING_DISC_NVEL + j] * y[i];
+    }
+    for (k = 0; k < ROLLING_DISC_NV; ++k) xw[ROLLING_DISC_NQ + k] = v[rolling_disc_independent_[k]];
+    for (k = 0; k < ROLLING_DISC_ND; ++k) xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = v[rolling_disc_dependent_[k]];
+    return ROLLING_DISC_OK;
 }
 
 static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
@@ -846,7 +1401,7 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
                     A[j * ROLLING_DISC_NFREE + k] += jac[i * ROLLING_DISC_NFREE + j] * jac[i * ROLLING_DISC_NFREE + k];
             }
         }
-        if (!rolling_disc_solve_small(ROLLING_DISC_NFREE, A, d)) return ROLLING_DISC_ERR_NEWTON;
+        if (!rolling_disc_solve_small(ROLLING_DISC_NFREE, A, d, ROLLING_DISC_TOL_SOLVE)) return ROLLING_DISC_ERR_NEWTON;
         xw[ROLLING_DISC_X_POS_X] += d[0] * 0.0;
         xw[ROLLING_DISC_X_POS_Y] += d[0] * 0.0;
         xw[ROLLING_DISC_X_POS_Z] += d[0] * 1.0;
@@ -859,8 +1414,33 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
             if (!(ROLLING_DISC_FABS(hol[i]) < ROLLING_DISC_TOL_ACCEPT)) return ROLLING_DISC_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[ROLLING_DISC_ND];
+        int st = rolling_disc_velocity_completion(xw, pw, vD);
+        if (st == ROLLING_DISC_OK) {
+            for (i = 0; i < ROLLING_DISC_ND; ++i) xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i];
+        } else if (st == ROLLING_DISC_ERR_SINGULAR) {
+            if ((st = rolling_disc_project_velocity(xw, pw)) != ROLLING_DISC_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < ROLLING_DISC_NX; ++i) x_out[i] = xw[i];
     return ROLLING_DISC_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void rolling_disc_stage(real_t xt[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW])
+{
+    real_t vD[ROLLING_DISC_ND];
+    int i;
+    if (rolling_disc_velocity_completion(xt, pw, vD) == ROLLING_DISC_OK) {
+        for (i = 0; i < ROLLING_DISC_ND; ++i) xt[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i];
+    }
 }
 
 int rolling_disc_rk4_step(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
@@ -870,10 +1450,13 @@ int rolling_disc_rk4_step(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     int i, st;
     if ((st = rolling_disc_rhs(x, u, pw, k1)) != ROLLING_DISC_OK) return st;
     for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    rolling_disc_stage(xt, pw);
     if ((st = rolling_disc_rhs(xt, u, pw, k2)) != ROLLING_DISC_OK) return st;
     for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    rolling_disc_stage(xt, pw);
     if ((st = rolling_disc_rhs(xt, u, pw, k3)) != ROLLING_DISC_OK) return st;
     for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + h * k3[i];
+    rolling_disc_stage(xt, pw);
     if ((st = rolling_disc_rhs(xt, u, pw, k4)) != ROLLING_DISC_OK) return st;
     for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return rolling_disc_project(xt, pw, x_next);
@@ -914,6 +1497,7 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < ROLLING_DISC_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    rolling_disc_stage(xt, pw);
     /* E */
     if ((st = rolling_disc_rhs(xt, u, pw, fp)) != ROLLING_DISC_OK) return st;
     /* C: Adams-Moulton, 5th order */

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0x, Omega0y, Omega0z; dependent: V0x, V0y, V0z.
  * Written in non-spinning frames (axisymmetric wheels): disc.
- * Total operations after CSE (all functions): 501.
+ * Total operations after CSE (all functions): 642.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * ROLLING_DISC_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -29,9 +29,11 @@ extern "C" {
 typedef double rolling_disc_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define ROLLING_DISC_NX 10          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define ROLLING_DISC_NX 13          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define ROLLING_DISC_NQ 7          /* configuration part of the state */
-#define ROLLING_DISC_NV 3          /* independent (reduced) velocities */
+#define ROLLING_DISC_NV 3          /* independent (reduced) velocities nu */
+#define ROLLING_DISC_ND 3          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define ROLLING_DISC_NVEL 6        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define ROLLING_DISC_NIN 0         /* inputs: joint torques */
 #define ROLLING_DISC_NP 3          /* parameters */
 #define ROLLING_DISC_NPW 12         /* parameter workspace: the parameters, then their hoisted subexpressions */
@@ -43,8 +45,8 @@ typedef double rolling_disc_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define ROLLING_DISC_OK 0  /* success */
-#define ROLLING_DISC_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define ROLLING_DISC_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define ROLLING_DISC_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define ROLLING_DISC_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define ROLLING_DISC_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define ROLLING_DISC_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define ROLLING_DISC_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -65,6 +67,9 @@ typedef double rolling_disc_real;
  *     7  Omega0x              rad/s    independent velocity
  *     8  Omega0y              rad/s    independent velocity
  *     9  Omega0z              rad/s    independent velocity
+ *    10  V0x                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    11  V0y                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    12  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define ROLLING_DISC_X_QUAT_W 0
 #define ROLLING_DISC_X_QUAT_X 1
@@ -76,6 +81,9 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_X_OMEGA0X 7
 #define ROLLING_DISC_X_OMEGA0Y 8
 #define ROLLING_DISC_X_OMEGA0Z 9
+#define ROLLING_DISC_X_V0X 10
+#define ROLLING_DISC_X_V0Y 11
+#define ROLLING_DISC_X_V0Z 12
 
 /* ---- inputs u[1] ----------------------------------------------------------------
  */
@@ -178,15 +186,19 @@ void rolling_disc_default_parameters(rolling_disc_real p[ROLLING_DISC_NP]);
 int rolling_disc_prepare(const rolling_disc_real p[ROLLING_DISC_NP], rolling_disc_real pw[ROLLING_DISC_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 156. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 159. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int rolling_disc_rhs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 170. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 165. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int rolling_disc_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 45. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 24. */
 int rolling_disc_energy(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -198,7 +210,7 @@ int rolling_disc_residuals(const rolling_disc_real x[ROLLING_DISC_NX], const rol
 int rolling_disc_holonomic_jacobian(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real jacobian[ROLLING_DISC_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 68. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 63. */
 int rolling_disc_outputs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real y[ROLLING_DISC_NY]);
 
 /* rolling_disc_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -220,9 +232,18 @@ int rolling_disc_residuals_batch(int n, const rolling_disc_real *x, int x_stride
 int rolling_disc_outputs_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights) over the free coordinates (height).
- * x_out may alias x. */
+ * holonomic constraints (contact heights) over the free coordinates (height),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int rolling_disc_project(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * ROLLING_DISC_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int rolling_disc_complete(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * rolling_disc_project. x_next may alias x. */

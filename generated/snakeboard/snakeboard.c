@@ -71,8 +71,11 @@ static inline real_t snakeboard_sqrt(real_t x)
 #ifndef SNAKEBOARD_TOL_CONTACT
 #define SNAKEBOARD_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef SNAKEBOARD_TOL_PIVOT2
-#define SNAKEBOARD_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef SNAKEBOARD_TOL_CHART2
+#define SNAKEBOARD_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef SNAKEBOARD_TOL_RANK
+#define SNAKEBOARD_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef SNAKEBOARD_TOL_NEWTON
 #define SNAKEBOARD_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -112,6 +115,16 @@ void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
     p[SNAKEBOARD_P_KW] = 5.0;
     p[SNAKEBOARD_P_G] = 9.81;
 }
+
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int snakeboard_independent_[SNAKEBOARD_NV] = { 0, 6, 7, 8 };
+static const int snakeboard_dependent_[SNAKEBOARD_ND] = { 1, 2, 3, 4, 5 };
+
+static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
+                 real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define SNAKEBOARD_LEAVE_CHART_ (-1)
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
@@ -384,8 +397,9 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1018 before CSE, 841 after. */
-int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
+ * Operations: 1080 before CSE, 900 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
+static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
     const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
@@ -397,6 +411,11 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
     const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
     const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
     const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
     const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
     const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
@@ -456,146 +475,148 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
-    const real_t s3 = SNAKEBOARD_SIN(x_phib);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
-    const real_t t12 = c2*p_hb;
+    const real_t s3 = SNAKEBOARD_SIN(x_phib);
+    const real_t t17 = p_hb*s2;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_4 = -t12;
-    const real_t t13 = p_hb*s2;
-    const real_t b2_J1_4 = t13;
-    const real_t t16 = p_hb*s3;
-    const real_t b3_J1_4 = t16;
+    const real_t b2_J0_3 = t17;
+    const real_t t18 = c2*p_hb;
+    const real_t b2_J1_3 = t18;
+    const real_t b2_J0_4 = -t18;
+    const real_t b2_J1_4 = t17;
     const real_t b2_J0_5 = p_l*s2;
     const real_t b2_J1_5 = c2*p_l;
-    const real_t b3_J1_5 = -c3*p_l;
-    const real_t b2_J0_3 = t13;
-    const real_t b2_J1_3 = t12;
-    const real_t t20 = c3*p_hb;
-    const real_t b3_J1_3 = t20;
-    const real_t b3_J0_3 = t16;
-    const real_t b3_J0_4 = -t20;
+    const real_t t20 = p_hb*s3;
+    const real_t b3_J0_3 = t20;
+    const real_t t21 = c3*p_hb;
+    const real_t b3_J1_3 = t21;
+    const real_t b3_J0_4 = -t21;
+    const real_t b3_J1_4 = t20;
     const real_t b3_J0_5 = -p_l*s3;
+    const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
     const real_t b2_upx = c2*up0_x + s2*up0_y;
     const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t43 = p_Jwd*((c3*c3) + (s3*s3));
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = pc_6 + t43;
-    const real_t c0_3_I11 = pc_7 + t43;
-    const real_t t46 = p_Jwd*((c2*c2) + (s2*s2));
-    const real_t c0_2_I00 = c0_3_I00 + pc_8 + t46;
-    const real_t c0_2_I11 = c0_3_I11 + pc_9 + t46;
+    const real_t c0_3_I00 = pc_6 + t34;
+    const real_t c0_3_I11 = pc_7 + t34;
+    const real_t t37 = p_Jwd*((c2*c2) + (s2*s2));
+    const real_t c0_2_I00 = c0_3_I00 + pc_8 + t37;
+    const real_t c0_2_I11 = c0_3_I11 + pc_9 + t37;
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
     const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-    const real_t t17 = (up0_z*up0_z);
+    const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t17;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t17;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
-    const real_t t14 = p_l*up0_z;
-    const real_t t15 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_latny = front_skate_k*up0_z;
+    const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t41 = b2_upx*c2 - b2_upy*s2;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_4 = -t14 + t15;
+    const real_t front_skate_C0_0 = t41;
+    const real_t front_skate_C1_0 = -front_skate_latny*s2;
+    const real_t t42 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t42;
+    const real_t front_skate_C1_1 = c2*front_skate_latny;
+    const real_t t43 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t43;
+    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    const real_t t44 = p_l*up0_z;
+    const real_t t45 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t44 + t45;
+    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t t46 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t46;
+    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+    const real_t front_side_C0_0 = t41;
+    const real_t front_side_C0_1 = t42;
+    const real_t t47 = p_sw*up0_z;
+    const real_t front_side_C0_3 = c2*t47 + t43;
+    const real_t front_side_C0_4 = t45 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t46;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t t18 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t18;
-    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t19 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
-    const real_t front_skate_C0_3 = t19;
-    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t t21 = b2_upx*s2 + b2_upy*c2;
-    const real_t front_skate_C0_1 = t21;
-    const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t t22 = b2_upx*c2 - b2_upy*s2;
-    const real_t front_skate_C0_0 = t22;
-    const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latny = front_skate_k*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t14;
-    const real_t t24 = p_sw*up0_z;
-    const real_t front_side_C0_3 = c2*t24 + t19;
-    const real_t front_side_C0_1 = t21;
-    const real_t front_side_C0_4 = t15 + up0_z*(-p_l + s2*p_sw);
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t18;
-    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_side_C0_0 = t22;
     const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
-    const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t front_side_C0_7 = -b2_upx*p_sw;
+    const real_t back_skate_C1_0 = -back_skate_latny*s3;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C1_1 = back_skate_latny*c3;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t44;
+    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_row0 = (front_skate_C0_0*front_skate_C0_0) + (front_skate_C0_1*front_skate_C0_1) + (front_skate_C0_3*front_skate_C0_3) + (front_skate_C0_4*front_skate_C0_4) + (front_skate_C0_5*front_skate_C0_5) + t40;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t23 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t23;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t t48 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t48;
     const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
-    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
-    const real_t lu_L4_0 = t23;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
+    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
+    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
+    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
+    const real_t lu_L4_0 = t48;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_row1 = (back_skate_C1_0*back_skate_C1_0) + (back_skate_C1_1*back_skate_C1_1) + (back_skate_C1_3*back_skate_C1_3) + (back_skate_C1_4*back_skate_C1_4) + (back_skate_C1_5*back_skate_C1_5) + (back_skate_latnz*back_skate_latnz);
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
+    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
+    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
+    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
+    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
+    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
+    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
+    const real_t lu_inv2 = (1.0/lu_a2_2_1);
+    const real_t lu_row2 = (back_skate_C0_0*back_skate_C0_0) + (back_skate_C0_1*back_skate_C0_1) + (back_skate_C0_3*back_skate_C0_3) + (back_skate_C0_4*back_skate_C0_4) + (back_skate_C0_5*back_skate_C0_5) + t40;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
+    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
+    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
+    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (front_skate_C1_0*front_skate_C1_0) + (front_skate_C1_1*front_skate_C1_1) + (front_skate_C1_3*front_skate_C1_3) + (front_skate_C1_4*front_skate_C1_4) + (front_skate_C1_5*front_skate_C1_5) + (front_skate_latnz*front_skate_latnz);
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_row4 = (front_side_C0_0*front_side_C0_0) + (front_side_C0_1*front_side_C0_1) + (front_side_C0_3*front_side_C0_3) + (front_side_C0_4*front_side_C0_4) + (front_side_C0_5*front_side_C0_5) + (front_side_C0_7*front_side_C0_7) + t40;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
     const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
@@ -605,44 +626,31 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
+    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z4 = -front_side_C0_7*lu_inv4;
     const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
     const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
     const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
-    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
-    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
-    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t25 = x_V0x - p_hb*v_Omega0y;
-    const real_t t26 = p_l*v_Omega0z;
-    const real_t t27 = p_hb*v_Omega0x + v_V0y;
-    const real_t t28 = t26 + t27;
+    const real_t t12 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t13 = x_Omega0z*p_l;
+    const real_t t14 = x_Omega0x*p_hb + x_V0y;
+    const real_t t15 = t13 + t14;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t25 + s2*t28;
-    const real_t b2_Vpy = c2*t28 - s2*t25;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t t29 = p_l*v_Omega0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpz = -t29 + v_V0z;
-    const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
-    const real_t b2_Wpy = c2*v_Omega0y - s2*v_Omega0x;
-    const real_t b2_Wz = x_phifdot + v_Omega0z;
-    const real_t t30 = -t26 + t27;
-    const real_t b3_Vpx = c3*t25 + s3*t30;
-    const real_t b3_Vpy = c3*t30 - s3*t25;
-    const real_t b3_Vpz = t29 + v_V0z;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_phibdot + v_Omega0z;
+    const real_t b2_Vpx = c2*t12 + s2*t15;
+    const real_t b2_Vpy = c2*t15 - s2*t12;
+    const real_t t16 = x_Omega0y*p_l;
+    const real_t b2_Vpz = x_V0z - t16;
+    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
+    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wz = x_Omega0z + x_phifdot;
+    const real_t t19 = -t13 + t14;
+    const real_t b3_Vpx = c3*t12 + s3*t19;
+    const real_t b3_Vpy = c3*t19 - s3*t12;
+    const real_t b3_Vpz = x_V0z + t16;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_phibdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b2_Vpy*x_phifdot;
     const real_t b2_kvy = -b2_Vpx*x_phifdot;
@@ -652,58 +660,58 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
-    const real_t t31 = pc*v_Omega0x + v_V0y;
-    const real_t t32 = -t31*v_Omega0z + v_Omega0y*v_V0z;
+    const real_t t22 = x_Omega0x*pc + x_V0y;
+    const real_t t23 = x_Omega0y*x_V0z - x_Omega0z*t22;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_0*t32;
-    const real_t t33 = x_V0x + pc_1*v_Omega0y;
-    const real_t t34 = t33*v_Omega0z - v_Omega0x*v_V0z;
-    const real_t b0_fvy = pc_0*t34;
-    const real_t b0_fvz = pc_0*(t31*v_Omega0x - t33*v_Omega0y);
-    const real_t t35 = v_Omega0y*v_Omega0z;
-    const real_t b0_fwx = -b1_hz*t34 + t35*(b0_1_I22 + pc_2);
-    const real_t t36 = v_Omega0x*v_Omega0z;
-    const real_t b0_fwy = b1_hz*t32 + t36*(-b0_1_I22 + pc_3);
-    const real_t t37 = v_Omega0x*v_Omega0y;
-    const real_t b0_fwz = t37*(pc_4 + pc_5);
-    const real_t t38 = p_Jr*x_psidot;
-    const real_t b1_fwx = t38*v_Omega0y;
-    const real_t b1_fwy = -t38*v_Omega0x;
+    const real_t b0_fvx = pc_0*t23;
+    const real_t t24 = x_Omega0y*pc_1 + x_V0x;
+    const real_t t25 = -x_Omega0x*x_V0z + x_Omega0z*t24;
+    const real_t b0_fvy = pc_0*t25;
+    const real_t b0_fvz = pc_0*(x_Omega0x*t22 - x_Omega0y*t24);
+    const real_t t26 = x_Omega0y*x_Omega0z;
+    const real_t b0_fwx = -b1_hz*t25 + t26*(b0_1_I22 + pc_2);
+    const real_t t27 = x_Omega0x*x_Omega0z;
+    const real_t b0_fwy = b1_hz*t23 + t27*(-b0_1_I22 + pc_3);
+    const real_t t28 = x_Omega0x*x_Omega0y;
+    const real_t b0_fwz = t28*(pc_4 + pc_5);
+    const real_t t29 = p_Jr*x_psidot;
+    const real_t b1_fwx = x_Omega0y*t29;
+    const real_t b1_fwy = -x_Omega0x*t29;
     const real_t b2_fvx = p_mw*(-b2_Vpy*b2_Wz + b2_Vpz*b2_Wpy + b2_kvx);
     const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
     const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
-    const real_t t39 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t39 + p_Jwd*(b2_kwx - t39);
-    const real_t t40 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t40 + p_Jwd*(b2_kwy + t40);
+    const real_t t30 = b2_Wpy*b2_Wz;
+    const real_t b2_fwx = p_Jw*t30 + p_Jwd*(b2_kwx - t30);
+    const real_t t31 = b2_Wpx*b2_Wz;
+    const real_t b2_fwy = -p_Jw*t31 + p_Jwd*(b2_kwy + t31);
     const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
     const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
-    const real_t t41 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t41 + p_Jwd*(b3_kwx - t41);
-    const real_t t42 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t42 + p_Jwd*(b3_kwy + t42);
-    const real_t t44 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t t32 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = p_Jw*t32 + p_Jwd*(b3_kwx - t32);
+    const real_t t33 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = -p_Jw*t33 + p_Jwd*(b3_kwy + t33);
+    const real_t t35 = b3_fvx*c3 - b3_fvy*s3;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t c0_3_fvx = b0_fvx + t44;
-    const real_t t45 = b3_fvx*s3 + b3_fvy*c3;
-    const real_t c0_3_fvy = b0_fvy + t45;
+    const real_t c0_3_fvx = b0_fvx + t35;
+    const real_t t36 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = b0_fvy + t36;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
-    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t45;
-    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t44;
-    const real_t c0_3_fwz = b0_fwz - p_l*t45;
-    const real_t t47 = b2_fvx*c2 - b2_fvy*s2;
-    const real_t c0_2_fvx = c0_3_fvx + t47;
-    const real_t t48 = b2_fvx*s2 + b2_fvy*c2;
-    const real_t c0_2_fvy = c0_3_fvy + t48;
+    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t36;
+    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t35;
+    const real_t c0_3_fwz = b0_fwz - p_l*t36;
+    const real_t t38 = b2_fvx*c2 - b2_fvy*s2;
+    const real_t c0_2_fvx = c0_3_fvx + t38;
+    const real_t t39 = b2_fvx*s2 + b2_fvy*c2;
+    const real_t c0_2_fvy = c0_3_fvy + t39;
     const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t48;
-    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t47;
-    const real_t c0_2_fwz = c0_3_fwz + p_l*t48;
+    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t39;
+    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t38;
+    const real_t c0_2_fwz = c0_3_fwz + p_l*t39;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
     const real_t t49 = -b2_Wpy*up0_z + b2_Wz*b2_upy;
-    const real_t t50 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t t50 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     const real_t t51 = b2_Wpx*up0_z - b2_Wz*b2_upx;
     const real_t t52 = b2_Vpy*t51 + b2_kvx*b2_upx + b2_kvy*b2_upy;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
@@ -714,7 +722,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t50;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t51;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
-    const real_t dt_front_side_vP0 = b2_kwx*t24 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
+    const real_t dt_front_side_vP0 = b2_kwx*t47 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
     const real_t t54 = b3_Wpx*up0_z - b3_Wz*b3_upx;
     const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t54 + b3_Vpz*t50 + b3_kvx*b3_upx + b3_kvy*b3_upy;
     const real_t dt_back_skate_lat2 = 2*b3_upy*t54 + t53;
@@ -758,7 +766,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t g8 = p_kw*x_phib - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(Mr0_0 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
@@ -774,19 +782,19 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
-    if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(nud_D1 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(nud_D2 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
     const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
-    if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(nud_D3 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -795,19 +803,25 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = H0_z1*nud_x0 + H2_z1*nud_x2 + Hd_z1;
+    const real_t aD1 = H0_z0*nud_x0 + H2_z0*nud_x2 + Hd_z0;
+    const real_t aD2 = H0_z4*nud_x0 + H2_z4*nud_x2 + Hd_z4;
+    const real_t aD3 = H0_z2*nud_x0 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD4 = H0_z3*nud_x0 + H2_z3*nud_x2 + Hd_z3;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t56 = x_quat_z*t0;
     const real_t t57 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t57 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t56) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t56) + v_V0y*(-t57 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t57 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t56) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t56) + x_V0y*(-t57 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
     const real_t out9_ = x_phibdot;  /* phib */
@@ -815,10 +829,15 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     const real_t out11_ = nud_x1;  /* psidot */
     const real_t out12_ = nud_x2;  /* phifdot */
     const real_t out13_ = nud_x3;  /* phibdot */
+    const real_t out14_ = aD0;  /* V0y */
+    const real_t out15_ = aD1;  /* V0z */
+    const real_t out16_ = aD2;  /* Omega0x */
+    const real_t out17_ = aD3;  /* Omega0y */
+    const real_t out18_ = aD4;  /* Omega0z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     xdot[SNAKEBOARD_X_QUAT_W] = out0_;
@@ -835,13 +854,26 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
     xdot[SNAKEBOARD_X_PSIDOT] = out11_;
     xdot[SNAKEBOARD_X_PHIFDOT] = out12_;
     xdot[SNAKEBOARD_X_PHIBDOT] = out13_;
+    xdot[SNAKEBOARD_X_V0Y] = out14_;
+    xdot[SNAKEBOARD_X_V0Z] = out15_;
+    xdot[SNAKEBOARD_X_OMEGA0X] = out16_;
+    xdot[SNAKEBOARD_X_OMEGA0Y] = out17_;
+    xdot[SNAKEBOARD_X_OMEGA0Z] = out18_;
     return SNAKEBOARD_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
+{
+    const int st = snakeboard_rhs_chart(x, u, pw, xdot);
+    return st == SNAKEBOARD_LEAVE_CHART_ ? snakeboard_unreduced(x, u, pw, xdot, 0) : st;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1129 before CSE, 939 after. */
-int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
+ * Operations: 1171 before CSE, 978 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
+static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
     const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
@@ -853,6 +885,11 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
     const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
     const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
     const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
     const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
     const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
@@ -912,146 +949,148 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
-    const real_t s3 = SNAKEBOARD_SIN(x_phib);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
-    const real_t t12 = c2*p_hb;
+    const real_t s3 = SNAKEBOARD_SIN(x_phib);
+    const real_t t17 = p_hb*s2;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_4 = -t12;
-    const real_t t13 = p_hb*s2;
-    const real_t b2_J1_4 = t13;
-    const real_t t16 = p_hb*s3;
-    const real_t b3_J1_4 = t16;
+    const real_t b2_J0_3 = t17;
+    const real_t t18 = c2*p_hb;
+    const real_t b2_J1_3 = t18;
+    const real_t b2_J0_4 = -t18;
+    const real_t b2_J1_4 = t17;
     const real_t b2_J0_5 = p_l*s2;
     const real_t b2_J1_5 = c2*p_l;
-    const real_t b3_J1_5 = -c3*p_l;
-    const real_t b2_J0_3 = t13;
-    const real_t b2_J1_3 = t12;
-    const real_t t20 = c3*p_hb;
-    const real_t b3_J1_3 = t20;
-    const real_t b3_J0_3 = t16;
-    const real_t b3_J0_4 = -t20;
+    const real_t t20 = p_hb*s3;
+    const real_t b3_J0_3 = t20;
+    const real_t t21 = c3*p_hb;
+    const real_t b3_J1_3 = t21;
+    const real_t b3_J0_4 = -t21;
+    const real_t b3_J1_4 = t20;
     const real_t b3_J0_5 = -p_l*s3;
+    const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
     const real_t b2_upx = c2*up0_x + s2*up0_y;
     const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
     const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t43 = p_Jwd*((c3*c3) + (s3*s3));
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = pc_6 + t43;
-    const real_t c0_3_I11 = pc_7 + t43;
-    const real_t t46 = p_Jwd*((c2*c2) + (s2*s2));
-    const real_t c0_2_I00 = c0_3_I00 + pc_8 + t46;
-    const real_t c0_2_I11 = c0_3_I11 + pc_9 + t46;
+    const real_t c0_3_I00 = pc_6 + t34;
+    const real_t c0_3_I11 = pc_7 + t34;
+    const real_t t37 = p_Jwd*((c2*c2) + (s2*s2));
+    const real_t c0_2_I00 = c0_3_I00 + pc_8 + t37;
+    const real_t c0_2_I11 = c0_3_I11 + pc_9 + t37;
     const real_t c0_1_I00 = b1_I00 + c0_2_I00;
     const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-    const real_t t17 = (up0_z*up0_z);
+    const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t17;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t17;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t17 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
-    const real_t t14 = p_l*up0_z;
-    const real_t t15 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_latny = front_skate_k*up0_z;
+    const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t41 = b2_upx*c2 - b2_upy*s2;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_4 = -t14 + t15;
+    const real_t front_skate_C0_0 = t41;
+    const real_t front_skate_C1_0 = -front_skate_latny*s2;
+    const real_t t42 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t42;
+    const real_t front_skate_C1_1 = c2*front_skate_latny;
+    const real_t t43 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t43;
+    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    const real_t t44 = p_l*up0_z;
+    const real_t t45 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t44 + t45;
+    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t t46 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t46;
+    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+    const real_t front_side_C0_0 = t41;
+    const real_t front_side_C0_1 = t42;
+    const real_t t47 = p_sw*up0_z;
+    const real_t front_side_C0_3 = c2*t47 + t43;
+    const real_t front_side_C0_4 = t45 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t46;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t t18 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t18;
-    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t19 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
-    const real_t front_skate_C0_3 = t19;
-    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t t21 = b2_upx*s2 + b2_upy*c2;
-    const real_t front_skate_C0_1 = t21;
-    const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t t22 = b2_upx*c2 - b2_upy*s2;
-    const real_t front_skate_C0_0 = t22;
-    const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latny = front_skate_k*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t14;
-    const real_t t24 = p_sw*up0_z;
-    const real_t front_side_C0_3 = c2*t24 + t19;
-    const real_t front_side_C0_1 = t21;
-    const real_t front_side_C0_4 = t15 + up0_z*(-p_l + s2*p_sw);
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t18;
-    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_side_C0_0 = t22;
     const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
-    const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t front_side_C0_7 = -b2_upx*p_sw;
+    const real_t back_skate_C1_0 = -back_skate_latny*s3;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C1_1 = back_skate_latny*c3;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t44;
+    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_row0 = (front_skate_C0_0*front_skate_C0_0) + (front_skate_C0_1*front_skate_C0_1) + (front_skate_C0_3*front_skate_C0_3) + (front_skate_C0_4*front_skate_C0_4) + (front_skate_C0_5*front_skate_C0_5) + t40;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t23 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t23;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t t48 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t48;
     const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
-    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
-    const real_t lu_L4_0 = t23;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
+    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
+    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
     const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
+    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
+    const real_t lu_L4_0 = t48;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_row1 = (back_skate_C1_0*back_skate_C1_0) + (back_skate_C1_1*back_skate_C1_1) + (back_skate_C1_3*back_skate_C1_3) + (back_skate_C1_4*back_skate_C1_4) + (back_skate_C1_5*back_skate_C1_5) + (back_skate_latnz*back_skate_latnz);
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
+    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
+    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
+    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
+    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
     const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
+    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
+    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
+    const real_t lu_inv2 = (1.0/lu_a2_2_1);
+    const real_t lu_row2 = (back_skate_C0_0*back_skate_C0_0) + (back_skate_C0_1*back_skate_C0_1) + (back_skate_C0_3*back_skate_C0_3) + (back_skate_C0_4*back_skate_C0_4) + (back_skate_C0_5*back_skate_C0_5) + t40;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
+    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
+    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
+    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (front_skate_C1_0*front_skate_C1_0) + (front_skate_C1_1*front_skate_C1_1) + (front_skate_C1_3*front_skate_C1_3) + (front_skate_C1_4*front_skate_C1_4) + (front_skate_C1_5*front_skate_C1_5) + (front_skate_latnz*front_skate_latnz);
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_row4 = (front_side_C0_0*front_side_C0_0) + (front_side_C0_1*front_side_C0_1) + (front_side_C0_3*front_side_C0_3) + (front_side_C0_4*front_side_C0_4) + (front_side_C0_5*front_side_C0_5) + (front_side_C0_7*front_side_C0_7) + t40;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
     const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
@@ -1061,44 +1100,31 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
     const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
     const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
+    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z4 = -front_side_C0_7*lu_inv4;
     const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
     const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
     const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
-    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
-    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
-    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
     const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t25 = x_V0x - p_hb*v_Omega0y;
-    const real_t t26 = p_l*v_Omega0z;
-    const real_t t27 = p_hb*v_Omega0x + v_V0y;
-    const real_t t28 = t26 + t27;
+    const real_t t12 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t13 = x_Omega0z*p_l;
+    const real_t t14 = x_Omega0x*p_hb + x_V0y;
+    const real_t t15 = t13 + t14;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t25 + s2*t28;
-    const real_t b2_Vpy = c2*t28 - s2*t25;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t t29 = p_l*v_Omega0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpz = -t29 + v_V0z;
-    const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
-    const real_t b2_Wpy = c2*v_Omega0y - s2*v_Omega0x;
-    const real_t b2_Wz = x_phifdot + v_Omega0z;
-    const real_t t30 = -t26 + t27;
-    const real_t b3_Vpx = c3*t25 + s3*t30;
-    const real_t b3_Vpy = c3*t30 - s3*t25;
-    const real_t b3_Vpz = t29 + v_V0z;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_phibdot + v_Omega0z;
+    const real_t b2_Vpx = c2*t12 + s2*t15;
+    const real_t b2_Vpy = c2*t15 - s2*t12;
+    const real_t t16 = x_Omega0y*p_l;
+    const real_t b2_Vpz = x_V0z - t16;
+    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
+    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wz = x_Omega0z + x_phifdot;
+    const real_t t19 = -t13 + t14;
+    const real_t b3_Vpx = c3*t12 + s3*t19;
+    const real_t b3_Vpy = c3*t19 - s3*t12;
+    const real_t b3_Vpz = x_V0z + t16;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_phibdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b2_Vpy*x_phifdot;
     const real_t b2_kvy = -b2_Vpx*x_phifdot;
@@ -1108,58 +1134,58 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
-    const real_t t31 = pc*v_Omega0x + v_V0y;
-    const real_t t32 = -t31*v_Omega0z + v_Omega0y*v_V0z;
+    const real_t t22 = x_Omega0x*pc + x_V0y;
+    const real_t t23 = x_Omega0y*x_V0z - x_Omega0z*t22;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_0*t32;
-    const real_t t33 = x_V0x + pc_1*v_Omega0y;
-    const real_t t34 = t33*v_Omega0z - v_Omega0x*v_V0z;
-    const real_t b0_fvy = pc_0*t34;
-    const real_t b0_fvz = pc_0*(t31*v_Omega0x - t33*v_Omega0y);
-    const real_t t35 = v_Omega0y*v_Omega0z;
-    const real_t b0_fwx = -b1_hz*t34 + t35*(b0_1_I22 + pc_2);
-    const real_t t36 = v_Omega0x*v_Omega0z;
-    const real_t b0_fwy = b1_hz*t32 + t36*(-b0_1_I22 + pc_3);
-    const real_t t37 = v_Omega0x*v_Omega0y;
-    const real_t b0_fwz = t37*(pc_4 + pc_5);
-    const real_t t38 = p_Jr*x_psidot;
-    const real_t b1_fwx = t38*v_Omega0y;
-    const real_t b1_fwy = -t38*v_Omega0x;
+    const real_t b0_fvx = pc_0*t23;
+    const real_t t24 = x_Omega0y*pc_1 + x_V0x;
+    const real_t t25 = -x_Omega0x*x_V0z + x_Omega0z*t24;
+    const real_t b0_fvy = pc_0*t25;
+    const real_t b0_fvz = pc_0*(x_Omega0x*t22 - x_Omega0y*t24);
+    const real_t t26 = x_Omega0y*x_Omega0z;
+    const real_t b0_fwx = -b1_hz*t25 + t26*(b0_1_I22 + pc_2);
+    const real_t t27 = x_Omega0x*x_Omega0z;
+    const real_t b0_fwy = b1_hz*t23 + t27*(-b0_1_I22 + pc_3);
+    const real_t t28 = x_Omega0x*x_Omega0y;
+    const real_t b0_fwz = t28*(pc_4 + pc_5);
+    const real_t t29 = p_Jr*x_psidot;
+    const real_t b1_fwx = x_Omega0y*t29;
+    const real_t b1_fwy = -x_Omega0x*t29;
     const real_t b2_fvx = p_mw*(-b2_Vpy*b2_Wz + b2_Vpz*b2_Wpy + b2_kvx);
     const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
     const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
-    const real_t t39 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t39 + p_Jwd*(b2_kwx - t39);
-    const real_t t40 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t40 + p_Jwd*(b2_kwy + t40);
+    const real_t t30 = b2_Wpy*b2_Wz;
+    const real_t b2_fwx = p_Jw*t30 + p_Jwd*(b2_kwx - t30);
+    const real_t t31 = b2_Wpx*b2_Wz;
+    const real_t b2_fwy = -p_Jw*t31 + p_Jwd*(b2_kwy + t31);
     const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
     const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
     const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
-    const real_t t41 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t41 + p_Jwd*(b3_kwx - t41);
-    const real_t t42 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t42 + p_Jwd*(b3_kwy + t42);
-    const real_t t44 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t t32 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = p_Jw*t32 + p_Jwd*(b3_kwx - t32);
+    const real_t t33 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = -p_Jw*t33 + p_Jwd*(b3_kwy + t33);
+    const real_t t35 = b3_fvx*c3 - b3_fvy*s3;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t c0_3_fvx = b0_fvx + t44;
-    const real_t t45 = b3_fvx*s3 + b3_fvy*c3;
-    const real_t c0_3_fvy = b0_fvy + t45;
+    const real_t c0_3_fvx = b0_fvx + t35;
+    const real_t t36 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = b0_fvy + t36;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
-    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t45;
-    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t44;
-    const real_t c0_3_fwz = b0_fwz - p_l*t45;
-    const real_t t47 = b2_fvx*c2 - b2_fvy*s2;
-    const real_t c0_2_fvx = c0_3_fvx + t47;
-    const real_t t48 = b2_fvx*s2 + b2_fvy*c2;
-    const real_t c0_2_fvy = c0_3_fvy + t48;
+    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t36;
+    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t35;
+    const real_t c0_3_fwz = b0_fwz - p_l*t36;
+    const real_t t38 = b2_fvx*c2 - b2_fvy*s2;
+    const real_t c0_2_fvx = c0_3_fvx + t38;
+    const real_t t39 = b2_fvx*s2 + b2_fvy*c2;
+    const real_t c0_2_fvy = c0_3_fvy + t39;
     const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t48;
-    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t47;
-    const real_t c0_2_fwz = c0_3_fwz + p_l*t48;
+    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t39;
+    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t38;
+    const real_t c0_2_fwz = c0_3_fwz + p_l*t39;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
     const real_t t49 = -b2_Wpy*up0_z + b2_Wz*b2_upy;
-    const real_t t50 = up0_x*v_Omega0y - up0_y*v_Omega0x;
+    const real_t t50 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     const real_t t51 = b2_Wpx*up0_z - b2_Wz*b2_upx;
     const real_t t52 = b2_Vpy*t51 + b2_kvx*b2_upx + b2_kvy*b2_upy;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
@@ -1170,7 +1196,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t50;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t51;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
-    const real_t dt_front_side_vP0 = b2_kwx*t24 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
+    const real_t dt_front_side_vP0 = b2_kwx*t47 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
     const real_t t54 = b3_Wpx*up0_z - b3_Wz*b3_upx;
     const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t54 + b3_Vpz*t50 + b3_kvx*b3_upx + b3_kvy*b3_upy;
     const real_t dt_back_skate_lat2 = 2*b3_upy*t54 + t53;
@@ -1219,7 +1245,7 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t g8 = p_kw*x_phib - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(Mr0_0 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
@@ -1235,19 +1261,19 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
-    if (!(nud_D1 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(nud_D1 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(nud_D2 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
     const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
-    if (!(nud_D3 > 0)) return SNAKEBOARD_ERR_MASS;
+    if (!(nud_D3 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
@@ -1256,16 +1282,17 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*v_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H2_z0*nud_x2 + Hd_z0;
     const real_t aD2 = H0_z4*nud_x0 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD3 = H0_z2*nud_x0 + H2_z2*nud_x2 + Hd_z2;
     const real_t aD4 = H0_z3*nud_x0 + H2_z3*nud_x2 + Hd_z3;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t res0 = aD0*pc_10 - aD2*c0_1_hz + aD4*c0_2_hx + t56;
     const real_t res1 = aD1*pc_10 - aD3*c0_2_hx + t57;
     const real_t res2 = -aD0*c0_1_hz + aD2*c0_1_I00 + aD4*c0_2_I02 + t58;
@@ -1286,9 +1313,9 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t62 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t61) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t61) + v_V0y*(-t62 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + t10*v_V0z + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t62 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t61) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t61) + x_V0y*(-t62 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
     const real_t out9_ = x_phibdot;  /* phib */
@@ -1296,17 +1323,22 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     const real_t out11_ = nud_x1;  /* psidot */
     const real_t out12_ = nud_x2;  /* phifdot */
     const real_t out13_ = nud_x3;  /* phibdot */
-    const real_t out14_ = lam_u0;  /* lambda1 */
-    const real_t out15_ = lam_u3;  /* lambda2 */
-    const real_t out16_ = lam_w4;  /* lambda3 */
-    const real_t out17_ = lam_u2;  /* lambda4 */
-    const real_t out18_ = lam_u1;  /* lambda5 */
-    const real_t out19_ = 0;  /* lambda6 */
+    const real_t out14_ = aD0;  /* V0y */
+    const real_t out15_ = aD1;  /* V0z */
+    const real_t out16_ = aD2;  /* Omega0x */
+    const real_t out17_ = aD3;  /* Omega0y */
+    const real_t out18_ = aD4;  /* Omega0z */
+    const real_t out19_ = lam_u0;  /* lambda1 */
+    const real_t out20_ = lam_u3;  /* lambda2 */
+    const real_t out21_ = lam_w4;  /* lambda3 */
+    const real_t out22_ = lam_u2;  /* lambda4 */
+    const real_t out23_ = lam_u1;  /* lambda5 */
+    const real_t out24_ = 0;  /* lambda6 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_));
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     xdot[SNAKEBOARD_X_QUAT_W] = out0_;
@@ -1323,18 +1355,30 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     xdot[SNAKEBOARD_X_PSIDOT] = out11_;
     xdot[SNAKEBOARD_X_PHIFDOT] = out12_;
     xdot[SNAKEBOARD_X_PHIBDOT] = out13_;
-    lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL] = out14_;
-    lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL] = out15_;
-    lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL] = out16_;
-    lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL] = out17_;
-    lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL] = out18_;
-    lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL] = out19_;
+    xdot[SNAKEBOARD_X_V0Y] = out14_;
+    xdot[SNAKEBOARD_X_V0Z] = out15_;
+    xdot[SNAKEBOARD_X_OMEGA0X] = out16_;
+    xdot[SNAKEBOARD_X_OMEGA0Y] = out17_;
+    xdot[SNAKEBOARD_X_OMEGA0Z] = out18_;
+    lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL] = out19_;
+    lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL] = out20_;
+    lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL] = out21_;
+    lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL] = out22_;
+    lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL] = out23_;
+    lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL] = out24_;
     return SNAKEBOARD_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
+{
+    const int st = snakeboard_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == SNAKEBOARD_LEAVE_CHART_ ? snakeboard_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 456 before CSE, 399 after. */
+ * Operations: 185 before CSE, 149 after. */
 int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
@@ -1348,10 +1392,14 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
     const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
     const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_mr = pw[SNAKEBOARD_PW_P_MR];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     const real_t p_g = pw[SNAKEBOARD_PW_P_G];
     const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
     const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
@@ -1369,208 +1417,47 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t pc_26 = pw[SNAKEBOARD_PW_PC_26];
     const real_t pc_27 = pw[SNAKEBOARD_PW_PC_27];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
-    const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c2 = SNAKEBOARD_COS(x_phif);
+    const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
     const real_t s3 = SNAKEBOARD_SIN(x_phib);
-    const real_t t3 = p_hb*s2;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_3 = t3;
-    const real_t t4 = c2*p_hb;
-    const real_t b2_J1_3 = t4;
-    const real_t t6 = c3*p_hb;
-    const real_t b3_J1_3 = t6;
-    const real_t t8 = p_hb*s3;
-    const real_t b3_J0_3 = t8;
-    const real_t b2_J0_4 = -t4;
-    const real_t b2_J1_4 = t3;
-    const real_t b3_J1_4 = t8;
-    const real_t b3_J0_4 = -t6;
-    const real_t b2_J0_5 = p_l*s2;
-    const real_t b2_J1_5 = c2*p_l;
-    const real_t b3_J1_5 = -c3*p_l;
-    const real_t b3_J0_5 = -p_l*s3;
+    const real_t t7 = p_hb*up0_z;
+    const real_t t8 = p_l*up0_x;
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t20 = p_hb*up0_z;
-    const real_t t21 = p_l*up0_x;
-    const real_t b2_z = -t20 + t21;
-    const real_t b3_z = -t20 - t21;
-    const real_t t7 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
-    const real_t t5 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_3 = t5;
-    /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_latny = back_skate_k*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t t10 = b2_upx*s2 + b2_upy*c2;
-    const real_t front_skate_C0_1 = t10;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_skate_C1_1 = back_skate_latny*c3;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latny = front_skate_k*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t11 = p_l*up0_z;
-    const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
-    const real_t front_skate_C0_4 = -t11 + t12;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t11;
-    const real_t t13 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t13;
-    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
-    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t t14 = b2_upx*c2 - b2_upy*s2;
-    const real_t front_skate_C0_0 = t14;
-    const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
-    const real_t front_side_C0_3 = c2*p_sw*up0_z + t5;
-    const real_t front_side_C0_1 = t10;
-    const real_t front_side_C0_4 = t12 + up0_z*(-p_l + s2*p_sw);
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t13;
-    const real_t front_side_C0_0 = t14;
-    const real_t front_side_C0_7 = -b2_upx*p_sw;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t t9 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t9;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
-    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
-    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
-    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
-    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_0 = t9;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
-    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
-    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
-    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
-    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_Omega0z = vD4;
+    const real_t b2_z = -t7 + t8;
+    const real_t b3_z = -t7 - t8;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = x_psidot + v_Omega0z;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t t15 = x_V0x - p_hb*v_Omega0y;
-    const real_t t16 = p_l*v_Omega0z;
-    const real_t t17 = p_hb*v_Omega0x + v_V0y;
-    const real_t t18 = t16 + t17;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t15 + s2*t18;
-    const real_t b2_Vpy = c2*t18 - s2*t15;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t t19 = p_l*v_Omega0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpz = -t19 + v_V0z;
-    const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
-    const real_t b2_Wpy = c2*v_Omega0y - s2*v_Omega0x;
-    const real_t b2_Wz = x_phifdot + v_Omega0z;
-    const real_t t22 = -t16 + t17;
-    const real_t b3_Vpx = c3*t15 + s3*t22;
-    const real_t b3_Vpy = c3*t22 - s3*t15;
-    const real_t b3_Vpz = t19 + v_V0z;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wpy = c3*v_Omega0y - s3*v_Omega0x;
-    const real_t b3_Wz = x_phibdot + v_Omega0z;
-    const real_t t23 = (v_V0z*v_V0z);
+    const real_t b1_Wz = x_Omega0z + x_psidot;
+    const real_t t2 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t3 = x_Omega0z*p_l;
+    const real_t t4 = x_Omega0x*p_hb + x_V0y;
+    const real_t t5 = t3 + t4;
+    const real_t b2_Vpx = c2*t2 + s2*t5;
+    const real_t b2_Vpy = c2*t5 - s2*t2;
+    const real_t t6 = x_Omega0y*p_l;
+    const real_t b2_Vpz = x_V0z - t6;
+    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
+    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wz = x_Omega0z + x_phifdot;
+    const real_t t9 = -t3 + t4;
+    const real_t b3_Vpx = c3*t2 + s3*t9;
+    const real_t b3_Vpy = c3*t9 - s3*t2;
+    const real_t b3_Vpz = x_V0z + t6;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_phibdot;
+    const real_t t10 = (x_V0z*x_V0z);
     /* energy */
-    const real_t T = (0.5)*x_V0x*(x_V0x*p_mr + b1_hz*v_Omega0y) + (b1_Wz*b1_Wz)*pc_19 + pc_16*(v_Omega0x*v_Omega0x) + pc_17*(v_Omega0y*v_Omega0y) + pc_18*(v_Omega0z*v_Omega0z) + pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz)) + pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy)) + pc_22*((x_V0x*x_V0x) + t23 + (v_V0y*v_V0y)) + pc_23*t23 + pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz)) + (0.5)*v_Omega0x*(b1_I00*v_Omega0x - b1_hz*v_V0y) + (0.5)*v_Omega0y*(x_V0x*b1_hz + b1_I11*v_Omega0y) + (0.5)*v_V0y*(-b1_hz*v_Omega0x + p_mr*v_V0y);
+    const real_t T = (x_Omega0x*x_Omega0x)*pc_16 + (0.5)*x_Omega0x*(x_Omega0x*b1_I00 - x_V0y*b1_hz) + (x_Omega0y*x_Omega0y)*pc_17 + (0.5)*x_Omega0y*(x_Omega0y*b1_I11 + x_V0x*b1_hz) + (x_Omega0z*x_Omega0z)*pc_18 + (0.5)*x_V0x*(x_Omega0y*b1_hz + x_V0x*p_mr) + (0.5)*x_V0y*(-x_Omega0x*b1_hz + x_V0y*p_mr) + (b1_Wz*b1_Wz)*pc_19 + pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz)) + pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy)) + pc_22*((x_V0x*x_V0x) + (x_V0y*x_V0y) + t10) + pc_23*t10 + pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz));
     const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_25*((x_phib*x_phib) + (x_phif*x_phif)) + pc_26*x_pos_z + pc_27*(b2_z + b3_z + 2*x_pos_z);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
@@ -1588,7 +1475,7 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 389 before CSE, 342 after. */
+ * Operations: 149 before CSE, 121 after. */
 int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t holonomic[SNAKEBOARD_NHOL], real_t velocity[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
@@ -1601,6 +1488,11 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t x_V0x = x[SNAKEBOARD_X_V0X];
     const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
     const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
@@ -1618,200 +1510,67 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
-    const real_t s3 = SNAKEBOARD_SIN(x_phib);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
-    const real_t t3 = c2*p_hb;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_4 = -t3;
-    const real_t t4 = p_hb*s2;
-    const real_t b2_J1_4 = t4;
-    const real_t t7 = p_hb*s3;
-    const real_t b3_J1_4 = t7;
-    const real_t b2_J0_5 = p_l*s2;
-    const real_t b2_J1_5 = c2*p_l;
-    const real_t b3_J1_5 = -c3*p_l;
-    const real_t b2_J0_3 = t4;
-    const real_t b2_J1_3 = t3;
-    const real_t t11 = c3*p_hb;
-    const real_t b3_J1_3 = t11;
-    const real_t b3_J0_3 = t7;
-    const real_t b3_J0_4 = -t11;
-    const real_t b3_J0_5 = -p_l*s3;
+    const real_t s3 = SNAKEBOARD_SIN(x_phib);
     /* vertical, height and origin of each frame */
     const real_t b2_upx = c2*up0_x + s2*up0_y;
     const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t t8 = p_hb*up0_z;
+    const real_t t9 = p_l*up0_x;
+    const real_t b2_z = -t8 + t9;
     const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t t20 = p_hb*up0_z;
-    const real_t t21 = p_l*up0_x;
-    const real_t b2_z = -t20 + t21;
-    const real_t b3_z = -t20 - t21;
-    const real_t t8 = (up0_z*up0_z);
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b3_z = -t8 - t9;
+    const real_t t11 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t8;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t8;
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t11;
     if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t8 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
-    const real_t t5 = p_l*up0_z;
-    const real_t t6 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_4 = -t5 + t6;
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t11;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    const real_t t3 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t4 = x_Omega0z*p_l;
+    const real_t t5 = x_Omega0x*p_hb + x_V0y;
+    const real_t t6 = t4 + t5;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b2_Vpx = c2*t3 + s2*t6;
+    const real_t b2_Vpy = c2*t6 - s2*t3;
+    const real_t t7 = x_Omega0y*p_l;
+    const real_t b2_Vpz = x_V0z - t7;
+    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
+    const real_t b2_Wz = x_Omega0z + x_phifdot;
+    const real_t t10 = -t4 + t5;
+    const real_t b3_Vpx = c3*t3 + s3*t10;
+    const real_t b3_Vpy = c3*t10 - s3*t3;
+    const real_t b3_Vpz = x_V0z + t7;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wz = x_Omega0z + x_phibdot;
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_latny = front_skate_k*up0_z;
+    const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t12 = b2_Vpy*b2_upy;
+    /* contact point velocities and heights */
+    const real_t front_skate_vP0 = b2_Vpx*b2_upx + b2_Vpz*up0_z + t12;
+    const real_t front_skate_vP1 = b2_Vpy*front_skate_latny + b2_Vpz*front_skate_latnz;
+    const real_t t13 = b2_z + x_pos_z;
+    const real_t front_skate_height = t13;
+    const real_t front_side_vP0 = b2_upx*(b2_Vpx - b2_Wz*p_sw) + t12 + up0_z*(b2_Vpz + b2_Wpx*p_sw);
+    const real_t front_side_height = b2_upy*p_sw + t13;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t t9 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t9;
-    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t10 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
-    const real_t front_skate_C0_3 = t10;
-    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t t12 = b2_upx*s2 + b2_upy*c2;
-    const real_t front_skate_C0_1 = t12;
-    const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t t13 = b2_upx*c2 - b2_upy*s2;
-    const real_t front_skate_C0_0 = t13;
-    const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latny = front_skate_k*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t5;
-    const real_t front_side_C0_3 = c2*p_sw*up0_z + t10;
-    const real_t front_side_C0_1 = t12;
-    const real_t front_side_C0_4 = t6 + up0_z*(-p_l + s2*p_sw);
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t9;
-    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_side_C0_0 = t13;
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
-    const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t front_side_C0_7 = -b2_upx*p_sw;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
-    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t t14 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t14;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
-    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
-    const real_t lu_L4_0 = t14;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
-    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
-    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
-    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
-    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
-    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
-    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t15 = x_V0x - p_hb*v_Omega0y;
-    const real_t t16 = p_l*v_Omega0z;
-    const real_t t17 = p_hb*v_Omega0x + v_V0y;
-    const real_t t18 = t16 + t17;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t15 + s2*t18;
-    const real_t b2_Vpy = c2*t18 - s2*t15;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD1;
-    const real_t t19 = p_l*v_Omega0y;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpz = -t19 + v_V0z;
-    const real_t b2_Wpx = c2*v_Omega0x + s2*v_Omega0y;
-    const real_t b2_Wz = x_phifdot + v_Omega0z;
-    const real_t t22 = -t16 + t17;
-    const real_t b3_Vpx = c3*t15 + s3*t22;
-    const real_t b3_Vpy = c3*t22 - s3*t15;
-    const real_t b3_Vpz = t19 + v_V0z;
-    const real_t b3_Wpx = c3*v_Omega0x + s3*v_Omega0y;
-    const real_t b3_Wz = x_phibdot + v_Omega0z;
-    const real_t t23 = b2_Vpy*b2_upy;
+    const real_t t14 = b3_Vpy*b3_upy;
     /* contact point velocities and heights */
-    const real_t front_skate_vP0 = b2_Vpx*b2_upx + b2_Vpz*up0_z + t23;
-    const real_t front_skate_vP1 = b2_Vpy*front_skate_latny + b2_Vpz*front_skate_latnz;
-    const real_t t24 = b2_z + x_pos_z;
-    const real_t front_skate_height = t24;
-    const real_t front_side_vP0 = b2_upx*(b2_Vpx - b2_Wz*p_sw) + t23 + up0_z*(b2_Vpz + b2_Wpx*p_sw);
-    const real_t front_side_height = b2_upy*p_sw + t24;
-    const real_t t25 = b3_Vpy*b3_upy;
-    const real_t back_skate_vP0 = b3_Vpx*b3_upx + b3_Vpz*up0_z + t25;
+    const real_t back_skate_vP0 = b3_Vpx*b3_upx + b3_Vpz*up0_z + t14;
     const real_t back_skate_vP1 = b3_Vpy*back_skate_latny + b3_Vpz*back_skate_latnz;
-    const real_t t26 = b3_z + x_pos_z;
-    const real_t back_skate_height = t26;
-    const real_t back_side_vP0 = b3_upx*(b3_Vpx - b3_Wz*p_sw) + t25 + up0_z*(b3_Vpz + b3_Wpx*p_sw);
-    const real_t back_side_height = b3_upy*p_sw + t26;
+    const real_t t15 = b3_z + x_pos_z;
+    const real_t back_skate_height = t15;
+    const real_t back_side_vP0 = b3_upx*(b3_Vpx - b3_Wz*p_sw) + t14 + up0_z*(b3_Vpz + b3_Wpx*p_sw);
+    const real_t back_side_height = b3_upy*p_sw + t15;
     const real_t out0_ = front_skate_height;  /* height_front_skate */
     const real_t out1_ = front_side_height;  /* height_front_side */
     const real_t out2_ = back_skate_height;  /* height_back_skate */
@@ -1866,7 +1625,6 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (up0_z*up0_z) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1945,7 +1703,7 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 485 before CSE, 322 after. */
+ * Operations: 203 before CSE, 77 after. */
 int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t y[SNAKEBOARD_NY])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
@@ -1960,27 +1718,20 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
     const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
     const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = -2*x_quat_x*x_quat_z + t1;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t t2 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_y*x_quat_y);
-    const real_t t7 = 2*t6;
-    const real_t t8 = (x_quat_x*x_quat_x);
-    const real_t t9 = 2*t8 - 1;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
     /* joint rotations iR_j(r_j) (eq. 1) */
@@ -1988,200 +1739,56 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
     const real_t s3 = SNAKEBOARD_SIN(x_phib);
-    const real_t t12 = p_hb*s2;
-    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b2_J0_3 = t12;
-    const real_t t13 = c2*p_hb;
-    const real_t b2_J1_3 = t13;
-    const real_t b2_J0_4 = -t13;
-    const real_t b2_J1_4 = t12;
-    const real_t b2_J0_5 = p_l*s2;
-    const real_t b2_J1_5 = c2*p_l;
-    const real_t t14 = p_hb*s3;
-    const real_t b3_J0_3 = t14;
-    const real_t t15 = c3*p_hb;
-    const real_t b3_J1_3 = t15;
-    const real_t b3_J0_4 = -t15;
-    const real_t b3_J1_4 = t14;
-    const real_t b3_J0_5 = -p_l*s3;
-    const real_t b3_J1_5 = -c3*p_l;
-    /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
-    const real_t t16 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t16;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
-    /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t16;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + t16 > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    /* contact points: the horizontal direction across each blade */
-    const real_t front_skate_latny = front_skate_k*up0_z;
-    const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    const real_t t17 = b2_upx*c2 - b2_upy*s2;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t front_skate_C0_0 = t17;
-    const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t t18 = b2_upx*s2 + b2_upy*c2;
-    const real_t front_skate_C0_1 = t18;
-    const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t19 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
-    const real_t front_skate_C0_3 = t19;
-    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-    const real_t t20 = p_l*up0_z;
-    const real_t t21 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
-    const real_t front_skate_C0_4 = -t20 + t21;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
-    const real_t t22 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t22;
-    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-    const real_t front_side_C0_0 = t17;
-    const real_t front_side_C0_1 = t18;
-    const real_t t23 = c2*p_sw;
-    const real_t front_side_C0_3 = t19 + t23*up0_z;
-    const real_t t24 = p_l - s2*p_sw;
-    const real_t front_side_C0_4 = t21 - t24*up0_z;
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t22;
-    const real_t front_side_C0_7 = -b2_upx*p_sw;
-    /* contact points: the horizontal direction across each blade */
-    const real_t back_skate_latny = back_skate_k*up0_z;
-    const real_t back_skate_latnz = -b3_upy*back_skate_k;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
-    const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
-    const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
-    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t20;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
-    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
-    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
-    const real_t t25 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t25;
-    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
-    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
-    const real_t lu_L4_0 = t25;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
-    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
-    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
-    const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
-    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
-    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
-    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
-    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
-    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
-    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
-    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
-    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
-    const real_t t26 = x_quat_z*t0;
-    const real_t t27 = 2*x_quat_x*x_quat_y;
-    const real_t t28 = t26 - t27;
+    const real_t t3 = 2*x_quat_w;
+    const real_t t4 = x_quat_z*t3;
+    const real_t t5 = 2*x_quat_x;
+    const real_t t6 = x_quat_y*t5;
+    const real_t t7 = t4 - t6;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t28;
-    const real_t t29 = 2*t11;
-    const real_t t30 = -t29 - t9;
-    const real_t Rsae11 = t30;
-    const real_t Rsae20 = t2;
-    const real_t Rsae21 = t5;
-    const real_t Rsae22 = t10;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD0;
-    const real_t v_V0z = vD1;
-    const real_t v_Omega0x = vD2;
-    const real_t v_Omega0y = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t31 = -t29 - t7 + 1;
-    const real_t t32 = p_l*t31;
-    const real_t t33 = p_hb*(x_quat_x*t4 + t1);
-    const real_t t34 = x_pos_x - t33;
-    const real_t t35 = t26 + t27;
-    const real_t t36 = p_l*t35;
-    const real_t t37 = p_hb*(2*x_quat_y*x_quat_z - t3);
-    const real_t t38 = x_pos_y - t37;
-    const real_t t39 = -t28;
-    const real_t t40 = -p_l - s3*p_sw;
-    const real_t t41 = c3*p_sw;
+    const real_t Rsae01 = t7;
+    const real_t t8 = 2*t2;
+    const real_t t9 = 2*t0 - 1;
+    const real_t t10 = -t8 - t9;
+    const real_t Rsae11 = t10;
+    const real_t t11 = x_quat_y*t3;
+    const real_t t12 = x_quat_z*t5;
+    const real_t Rsae20 = t11 - t12;
+    const real_t t13 = x_quat_w*t5;
+    const real_t Rsae21 = 2*x_quat_y*x_quat_z + t13;
+    const real_t t14 = 2*t1;
+    const real_t Rsae22 = -t14 - t9;
+    const real_t t15 = -t14 - t8 + 1;
+    const real_t t16 = p_l*t15;
+    const real_t t17 = p_hb*(t11 + t12);
+    const real_t t18 = x_pos_x - t17;
+    const real_t t19 = t4 + t6;
+    const real_t t20 = p_l*t19;
+    const real_t t21 = p_hb*(2*x_quat_y*x_quat_z - t13);
+    const real_t t22 = x_pos_y - t21;
+    const real_t t23 = p_l - s2*p_sw;
+    const real_t t24 = -t7;
+    const real_t t25 = c2*p_sw;
+    const real_t t26 = -p_l - s3*p_sw;
+    const real_t t27 = c3*p_sw;
     const real_t out0_ = SNAKEBOARD_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = SNAKEBOARD_ATAN2(Rsae21, SNAKEBOARD_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = SNAKEBOARD_ATAN2(-Rsae20, Rsae22);  /* pitch */
     const real_t out3_ = x_pos_x;  /* x */
     const real_t out4_ = x_pos_y;  /* y */
-    const real_t out5_ = t32 + t34;  /* front_skate_x */
-    const real_t out6_ = t36 + t38;  /* front_skate_y */
-    const real_t out7_ = t23*t39 + t24*t31 + t34;  /* front_side_x */
-    const real_t out8_ = t23*t30 + t24*t35 + t38;  /* front_side_y */
-    const real_t out9_ = x_pos_x - t32 - t33;  /* back_skate_x */
-    const real_t out10_ = x_pos_y - t36 - t37;  /* back_skate_y */
-    const real_t out11_ = t31*t40 + t34 + t39*t41;  /* back_side_x */
-    const real_t out12_ = t30*t41 + t35*t40 + t38;  /* back_side_y */
+    const real_t out5_ = t16 + t18;  /* front_skate_x */
+    const real_t out6_ = t20 + t22;  /* front_skate_y */
+    const real_t out7_ = t15*t23 + t18 + t24*t25;  /* front_side_x */
+    const real_t out8_ = t10*t25 + t19*t23 + t22;  /* front_side_y */
+    const real_t out9_ = x_pos_x - t16 - t17;  /* back_skate_x */
+    const real_t out10_ = x_pos_y - t20 - t21;  /* back_skate_y */
+    const real_t out11_ = t15*t26 + t18 + t24*t27;  /* back_side_x */
+    const real_t out12_ = t10*t27 + t19*t26 + t22;  /* back_side_y */
     const real_t out13_ = x_V0x;  /* V0x */
-    const real_t out14_ = v_V0y;  /* V0y */
-    const real_t out15_ = v_V0z;  /* V0z */
-    const real_t out16_ = v_Omega0x;  /* Omega0x */
-    const real_t out17_ = v_Omega0y;  /* Omega0y */
-    const real_t out18_ = v_Omega0z;  /* Omega0z */
+    const real_t out14_ = x_V0y;  /* V0y */
+    const real_t out15_ = x_V0z;  /* V0z */
+    const real_t out16_ = x_Omega0x;  /* Omega0x */
+    const real_t out17_ = x_Omega0y;  /* Omega0y */
+    const real_t out18_ = x_Omega0z;  /* Omega0z */
     const real_t out19_ = x_psidot;  /* psidot */
     const real_t out20_ = x_phifdot;  /* phifdot */
     const real_t out21_ = x_phibdot;  /* phibdot */
@@ -2214,6 +1821,1101 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     y[SNAKEBOARD_Y_PSIDOT] = out19_;
     y[SNAKEBOARD_Y_PHIFDOT] = out20_;
     y[SNAKEBOARD_Y_PHIBDOT] = out21_;
+    return SNAKEBOARD_OK;
+}
+
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 350 before CSE, 324 after. */
+static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t vD[SNAKEBOARD_ND])
+{
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t t1 = (x_quat_x*x_quat_x);
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c2 = SNAKEBOARD_COS(x_phif);
+    const real_t s2 = SNAKEBOARD_SIN(x_phif);
+    const real_t c3 = SNAKEBOARD_COS(x_phib);
+    const real_t s3 = SNAKEBOARD_SIN(x_phib);
+    const real_t t3 = p_hb*s2;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_3 = t3;
+    const real_t t4 = c2*p_hb;
+    const real_t b2_J1_3 = t4;
+    const real_t b2_J0_4 = -t4;
+    const real_t b2_J1_4 = t3;
+    const real_t b2_J0_5 = p_l*s2;
+    const real_t b2_J1_5 = c2*p_l;
+    const real_t t5 = p_hb*s3;
+    const real_t b3_J0_3 = t5;
+    const real_t t6 = c3*p_hb;
+    const real_t b3_J1_3 = t6;
+    const real_t b3_J0_4 = -t6;
+    const real_t b3_J1_4 = t5;
+    const real_t b3_J0_5 = -p_l*s3;
+    const real_t b3_J1_5 = -c3*p_l;
+    /* vertical, height and origin of each frame */
+    const real_t b2_upx = c2*up0_x + s2*up0_y;
+    const real_t b2_upy = c2*up0_y - s2*up0_x;
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t t7 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_latny = front_skate_k*up0_z;
+    const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t8 = b2_upx*c2 - b2_upy*s2;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_skate_C0_0 = t8;
+    const real_t front_skate_C1_0 = -front_skate_latny*s2;
+    const real_t t9 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t9;
+    const real_t front_skate_C1_1 = c2*front_skate_latny;
+    const real_t t10 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t10;
+    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    const real_t t11 = p_l*up0_z;
+    const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t11 + t12;
+    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t t13 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t13;
+    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+    const real_t front_side_C0_0 = t8;
+    const real_t front_side_C0_1 = t9;
+    const real_t front_side_C0_3 = c2*p_sw*up0_z + t10;
+    const real_t front_side_C0_4 = t12 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t13;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_latny = back_skate_k*up0_z;
+    const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C1_0 = -back_skate_latny*s3;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C1_1 = back_skate_latny*c3;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t11;
+    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_inv0 = (1.0/up0_z);
+    const real_t lu_row0 = (front_skate_C0_0*front_skate_C0_0) + (front_skate_C0_1*front_skate_C0_1) + (front_skate_C0_3*front_skate_C0_3) + (front_skate_C0_4*front_skate_C0_4) + (front_skate_C0_5*front_skate_C0_5) + t7;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
+    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
+    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
+    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
+    const real_t t14 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t14;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
+    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
+    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
+    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
+    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
+    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
+    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
+    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
+    const real_t lu_L4_0 = t14;
+    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
+    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
+    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
+    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_inv1 = (1.0/lu_a1_1_0);
+    const real_t lu_row1 = (back_skate_C1_0*back_skate_C1_0) + (back_skate_C1_1*back_skate_C1_1) + (back_skate_C1_3*back_skate_C1_3) + (back_skate_C1_4*back_skate_C1_4) + (back_skate_C1_5*back_skate_C1_5) + (back_skate_latnz*back_skate_latnz);
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
+    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
+    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
+    const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
+    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
+    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
+    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
+    const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
+    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
+    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
+    const real_t lu_inv2 = (1.0/lu_a2_2_1);
+    const real_t lu_row2 = (back_skate_C0_0*back_skate_C0_0) + (back_skate_C0_1*back_skate_C0_1) + (back_skate_C0_3*back_skate_C0_3) + (back_skate_C0_4*back_skate_C0_4) + (back_skate_C0_5*back_skate_C0_5) + t7;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
+    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
+    const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
+    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
+    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
+    const real_t lu_inv3 = (1.0/lu_a3_3_2);
+    const real_t lu_row3 = (front_skate_C1_0*front_skate_C1_0) + (front_skate_C1_1*front_skate_C1_1) + (front_skate_C1_3*front_skate_C1_3) + (front_skate_C1_4*front_skate_C1_4) + (front_skate_C1_5*front_skate_C1_5) + (front_skate_latnz*front_skate_latnz);
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
+    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
+    const real_t lu_inv4 = (1.0/lu_a4_4_3);
+    const real_t lu_row4 = (front_side_C0_0*front_side_C0_0) + (front_side_C0_1*front_side_C0_1) + (front_side_C0_3*front_side_C0_3) + (front_side_C0_4*front_side_C0_4) + (front_side_C0_5*front_side_C0_5) + (front_side_C0_7*front_side_C0_7) + t7;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
+    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
+    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
+    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_z4 = H0_y4*lu_inv4;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
+    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
+    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
+    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
+    const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+    const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
+    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
+    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
+    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
+    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
+    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
+    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
+    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    const real_t out3_ = vD3;
+    const real_t out4_ = vD4;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    vD[3] = out3_;
+    vD[4] = out4_;
+    return SNAKEBOARD_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 137 before CSE, 115 after. */
+static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL])
+{
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
+    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t t1 = (x_quat_x*x_quat_x);
+    const real_t t2 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c2 = SNAKEBOARD_COS(x_phif);
+    const real_t s2 = SNAKEBOARD_SIN(x_phif);
+    const real_t c3 = SNAKEBOARD_COS(x_phib);
+    const real_t s3 = SNAKEBOARD_SIN(x_phib);
+    const real_t t3 = p_hb*s2;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_3 = t3;
+    const real_t t4 = c2*p_hb;
+    const real_t b2_J1_3 = t4;
+    const real_t b2_J0_4 = -t4;
+    const real_t b2_J1_4 = t3;
+    const real_t b2_J0_5 = p_l*s2;
+    const real_t b2_J1_5 = c2*p_l;
+    const real_t t5 = p_hb*s3;
+    const real_t b3_J0_3 = t5;
+    const real_t t6 = c3*p_hb;
+    const real_t b3_J1_3 = t6;
+    const real_t b3_J0_4 = -t6;
+    const real_t b3_J1_4 = t5;
+    const real_t b3_J0_5 = -p_l*s3;
+    const real_t b3_J1_5 = -c3*p_l;
+    /* vertical, height and origin of each frame */
+    const real_t b2_upx = c2*up0_x + s2*up0_y;
+    const real_t b2_upy = c2*up0_y - s2*up0_x;
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t t7 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_latny = front_skate_k*up0_z;
+    const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t8 = b2_upx*c2 - b2_upy*s2;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_skate_C0_0 = t8;
+    const real_t front_skate_C1_0 = -front_skate_latny*s2;
+    const real_t t9 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t9;
+    const real_t front_skate_C1_1 = c2*front_skate_latny;
+    const real_t t10 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t10;
+    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    const real_t t11 = p_l*up0_z;
+    const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t11 + t12;
+    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t t13 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t13;
+    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+    const real_t front_side_C0_0 = t8;
+    const real_t front_side_C0_1 = t9;
+    const real_t front_side_C0_3 = c2*p_sw*up0_z + t10;
+    const real_t front_side_C0_4 = t12 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t13;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_latny = back_skate_k*up0_z;
+    const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C1_0 = -back_skate_latny*s3;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C1_1 = back_skate_latny*c3;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t11;
+    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+    const real_t out0_ = front_skate_C0_0;
+    const real_t out1_ = front_skate_C0_1;
+    const real_t out2_ = up0_z;
+    const real_t out3_ = front_skate_C0_3;
+    const real_t out4_ = front_skate_C0_4;
+    const real_t out5_ = front_skate_C0_5;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = front_skate_C1_0;
+    const real_t out10_ = front_skate_C1_1;
+    const real_t out11_ = front_skate_latnz;
+    const real_t out12_ = front_skate_C1_3;
+    const real_t out13_ = front_skate_C1_4;
+    const real_t out14_ = front_skate_C1_5;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = front_side_C0_0;
+    const real_t out19_ = front_side_C0_1;
+    const real_t out20_ = up0_z;
+    const real_t out21_ = front_side_C0_3;
+    const real_t out22_ = front_side_C0_4;
+    const real_t out23_ = front_side_C0_5;
+    const real_t out24_ = 0;
+    const real_t out25_ = front_side_C0_7;
+    const real_t out26_ = 0;
+    const real_t out27_ = back_skate_C0_0;
+    const real_t out28_ = back_skate_C0_1;
+    const real_t out29_ = up0_z;
+    const real_t out30_ = back_skate_C0_3;
+    const real_t out31_ = back_skate_C0_4;
+    const real_t out32_ = back_skate_C0_5;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = back_skate_C1_0;
+    const real_t out37_ = back_skate_C1_1;
+    const real_t out38_ = back_skate_latnz;
+    const real_t out39_ = back_skate_C1_3;
+    const real_t out40_ = back_skate_C1_4;
+    const real_t out41_ = back_skate_C1_5;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + out44_));
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    C[18] = out18_;
+    C[19] = out19_;
+    C[20] = out20_;
+    C[21] = out21_;
+    C[22] = out22_;
+    C[23] = out23_;
+    C[24] = out24_;
+    C[25] = out25_;
+    C[26] = out26_;
+    C[27] = out27_;
+    C[28] = out28_;
+    C[29] = out29_;
+    C[30] = out30_;
+    C[31] = out31_;
+    C[32] = out32_;
+    C[33] = out33_;
+    C[34] = out34_;
+    C[35] = out35_;
+    C[36] = out36_;
+    C[37] = out37_;
+    C[38] = out38_;
+    C[39] = out39_;
+    C[40] = out40_;
+    C[41] = out41_;
+    C[42] = out42_;
+    C[43] = out43_;
+    C[44] = out44_;
+    return SNAKEBOARD_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 633 before CSE, 458 after. */
+static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL], real_t g[SNAKEBOARD_NVEL], real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], real_t cdv[SNAKEBOARD_ND], real_t rates[SNAKEBOARD_NQ])
+{
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
+    const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
+    const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t pc = pw[SNAKEBOARD_PW_PC];
+    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    /* joint rotations iR_j(r_j) (eq. 1) */
+    const real_t c2 = SNAKEBOARD_COS(x_phif);
+    const real_t s2 = SNAKEBOARD_SIN(x_phif);
+    const real_t c3 = SNAKEBOARD_COS(x_phib);
+    const real_t s3 = SNAKEBOARD_SIN(x_phib);
+    const real_t t17 = p_hb*s2;
+    /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+    const real_t b2_J0_3 = t17;
+    const real_t t18 = c2*p_hb;
+    const real_t b2_J1_3 = t18;
+    const real_t b2_J0_4 = -t18;
+    const real_t b2_J1_4 = t17;
+    const real_t b2_J0_5 = p_l*s2;
+    const real_t b2_J1_5 = c2*p_l;
+    const real_t t20 = p_hb*s3;
+    const real_t b3_J0_3 = t20;
+    const real_t t21 = c3*p_hb;
+    const real_t b3_J1_3 = t21;
+    const real_t b3_J0_4 = -t21;
+    const real_t b3_J1_4 = t20;
+    const real_t b3_J0_5 = -p_l*s3;
+    const real_t b3_J1_5 = -c3*p_l;
+    /* vertical, height and origin of each frame */
+    const real_t b2_upx = c2*up0_x + s2*up0_y;
+    const real_t b2_upy = c2*up0_y - s2*up0_x;
+    const real_t b3_upx = c3*up0_x + s3*up0_y;
+    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
+    /* backward recursion: composite inertias M+ (Appendix A) */
+    const real_t c0_3_I00 = pc_6 + t34;
+    const real_t c0_3_I11 = pc_7 + t34;
+    const real_t t37 = p_Jwd*((c2*c2) + (s2*s2));
+    const real_t c0_2_I00 = c0_3_I00 + pc_8 + t37;
+    const real_t c0_2_I11 = c0_3_I11 + pc_9 + t37;
+    const real_t c0_1_I00 = b1_I00 + c0_2_I00;
+    const real_t c0_1_I11 = b1_I11 + c0_2_I11;
+    const real_t t40 = (up0_z*up0_z);
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
+    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
+    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+    /* contact points: the horizontal direction across each blade */
+    const real_t front_skate_latny = front_skate_k*up0_z;
+    const real_t front_skate_latnz = -b2_upy*front_skate_k;
+    const real_t t41 = b2_upx*c2 - b2_upy*s2;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t front_skate_C0_0 = t41;
+    const real_t front_skate_C1_0 = -front_skate_latny*s2;
+    const real_t t42 = b2_upx*s2 + b2_upy*c2;
+    const real_t front_skate_C0_1 = t42;
+    const real_t front_skate_C1_1 = c2*front_skate_latny;
+    const real_t t43 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t front_skate_C0_3 = t43;
+    const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+    const real_t t44 = p_l*up0_z;
+    const real_t t45 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t front_skate_C0_4 = -t44 + t45;
+    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t t46 = b2_J1_5*b2_upy;
+    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t46;
+    const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+    const real_t front_side_C0_0 = t41;
+    const real_t front_side_C0_1 = t42;
+    const real_t t47 = p_sw*up0_z;
+    const real_t front_side_C0_3 = c2*t47 + t43;
+    const real_t front_side_C0_4 = t45 + up0_z*(-p_l + s2*p_sw);
+    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t46;
+    const real_t front_side_C0_7 = -b2_upx*p_sw;
+    /* contact points: the horizontal direction across each blade */
+    const real_t back_skate_latny = back_skate_k*up0_z;
+    const real_t back_skate_latnz = -b3_upy*back_skate_k;
+    /* constraint rows (A, B) of eq. (10) */
+    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C1_0 = -back_skate_latny*s3;
+    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C1_1 = back_skate_latny*c3;
+    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t44;
+    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
+    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+    const real_t t12 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t13 = x_Omega0z*p_l;
+    const real_t t14 = x_Omega0x*p_hb + x_V0y;
+    const real_t t15 = t13 + t14;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b2_Vpx = c2*t12 + s2*t15;
+    const real_t b2_Vpy = c2*t15 - s2*t12;
+    const real_t t16 = x_Omega0y*p_l;
+    const real_t b2_Vpz = x_V0z - t16;
+    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
+    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wz = x_Omega0z + x_phifdot;
+    const real_t t19 = -t13 + t14;
+    const real_t b3_Vpx = c3*t12 + s3*t19;
+    const real_t b3_Vpy = c3*t19 - s3*t12;
+    const real_t b3_Vpz = x_V0z + t16;
+    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wz = x_Omega0z + x_phibdot;
+    /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+    const real_t b2_kvx = b2_Vpy*x_phifdot;
+    const real_t b2_kvy = -b2_Vpx*x_phifdot;
+    const real_t b2_kwx = b2_Wpy*x_phifdot;
+    const real_t b2_kwy = -b2_Wpx*x_phifdot;
+    const real_t b3_kvx = b3_Vpy*x_phibdot;
+    const real_t b3_kvy = -b3_Vpx*x_phibdot;
+    const real_t b3_kwx = b3_Wpy*x_phibdot;
+    const real_t b3_kwy = -b3_Wpx*x_phibdot;
+    const real_t t22 = x_Omega0x*pc + x_V0y;
+    const real_t t23 = x_Omega0y*x_V0z - x_Omega0z*t22;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc_0*t23;
+    const real_t t24 = x_Omega0y*pc_1 + x_V0x;
+    const real_t t25 = -x_Omega0x*x_V0z + x_Omega0z*t24;
+    const real_t b0_fvy = pc_0*t25;
+    const real_t b0_fvz = pc_0*(x_Omega0x*t22 - x_Omega0y*t24);
+    const real_t t26 = x_Omega0y*x_Omega0z;
+    const real_t b0_fwx = -b1_hz*t25 + t26*(b0_1_I22 + pc_2);
+    const real_t t27 = x_Omega0x*x_Omega0z;
+    const real_t b0_fwy = b1_hz*t23 + t27*(-b0_1_I22 + pc_3);
+    const real_t t28 = x_Omega0x*x_Omega0y;
+    const real_t b0_fwz = t28*(pc_4 + pc_5);
+    const real_t t29 = p_Jr*x_psidot;
+    const real_t b1_fwx = x_Omega0y*t29;
+    const real_t b1_fwy = -x_Omega0x*t29;
+    const real_t b2_fvx = p_mw*(-b2_Vpy*b2_Wz + b2_Vpz*b2_Wpy + b2_kvx);
+    const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
+    const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
+    const real_t t30 = b2_Wpy*b2_Wz;
+    const real_t b2_fwx = p_Jw*t30 + p_Jwd*(b2_kwx - t30);
+    const real_t t31 = b2_Wpx*b2_Wz;
+    const real_t b2_fwy = -p_Jw*t31 + p_Jwd*(b2_kwy + t31);
+    const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
+    const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
+    const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t t32 = b3_Wpy*b3_Wz;
+    const real_t b3_fwx = p_Jw*t32 + p_Jwd*(b3_kwx - t32);
+    const real_t t33 = b3_Wpx*b3_Wz;
+    const real_t b3_fwy = -p_Jw*t33 + p_Jwd*(b3_kwy + t33);
+    const real_t t35 = b3_fvx*c3 - b3_fvy*s3;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t c0_3_fvx = b0_fvx + t35;
+    const real_t t36 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t c0_3_fvy = b0_fvy + t36;
+    const real_t c0_3_fvz = b0_fvz + b3_fvz;
+    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t36;
+    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t35;
+    const real_t c0_3_fwz = b0_fwz - p_l*t36;
+    const real_t t38 = b2_fvx*c2 - b2_fvy*s2;
+    const real_t c0_2_fvx = c0_3_fvx + t38;
+    const real_t t39 = b2_fvx*s2 + b2_fvy*c2;
+    const real_t c0_2_fvy = c0_3_fvy + t39;
+    const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
+    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t39;
+    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t38;
+    const real_t c0_2_fwz = c0_3_fwz + p_l*t39;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
+    const real_t t48 = -b2_Wpy*up0_z + b2_Wz*b2_upy;
+    const real_t t49 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t50 = b2_Wpx*up0_z - b2_Wz*b2_upx;
+    const real_t t51 = b2_Vpy*t50 + b2_kvx*b2_upx + b2_kvy*b2_upy;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_front_skate_vP0 = b2_Vpx*t48 + b2_Vpz*t49 + t51;
+    const real_t t52 = 2*t49*up0_z;
+    const real_t dt_front_skate_lat2 = 2*b2_upy*t50 + t52;
+    const real_t dt_front_skate_k = -0.5*dt_front_skate_lat2/(front_skate_lat2*SNAKEBOARD_SQRT(front_skate_lat2));
+    const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t49;
+    const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t50;
+    const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
+    const real_t dt_front_side_vP0 = b2_kwx*t47 + t48*(b2_Vpx - b2_Wz*p_sw) + t49*(b2_Vpz + b2_Wpx*p_sw) + t51;
+    const real_t t53 = b3_Wpx*up0_z - b3_Wz*b3_upx;
+    const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t53 + b3_Vpz*t49 + b3_kvx*b3_upx + b3_kvy*b3_upy;
+    const real_t dt_back_skate_lat2 = 2*b3_upy*t53 + t52;
+    const real_t dt_back_skate_k = -0.5*dt_back_skate_lat2/(back_skate_lat2*SNAKEBOARD_SQRT(back_skate_lat2));
+    const real_t dt_back_skate_latny = back_skate_k*t49 + dt_back_skate_k*up0_z;
+    const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t53;
+    const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;
+    /* M H and F - tau */
+    const real_t g0 = c0_2_fvx + pc_11*up0_x;
+    const real_t g1 = c0_2_fvy + pc_11*up0_y;
+    const real_t g2 = c0_2_fvz + pc_11*up0_z;
+    const real_t g3 = c0_1_fwx + pc_12*up0_y;
+    const real_t g4 = c0_1_fwy + pc_13*up0_x + pc_14*up0_z;
+    const real_t g5 = c0_2_fwz + pc_15*up0_y;
+    const real_t g7 = p_kw*x_phif - u_tau_phif;
+    const real_t g8 = p_kw*x_phib - u_tau_phib;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t54 = -c0_1_hz;
+    const real_t t55 = -c0_2_hx;
+    const real_t t56 = x_quat_z*t0;
+    const real_t t57 = 2*t11;
+    const real_t out0_ = pc_10;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = c0_1_hz;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = pc_10;
+    const real_t out11_ = 0;
+    const real_t out12_ = t54;
+    const real_t out13_ = 0;
+    const real_t out14_ = c0_2_hx;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 0;
+    const real_t out19_ = 0;
+    const real_t out20_ = pc_10;
+    const real_t out21_ = 0;
+    const real_t out22_ = t55;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = t54;
+    const real_t out29_ = 0;
+    const real_t out30_ = c0_1_I00;
+    const real_t out31_ = 0;
+    const real_t out32_ = c0_2_I02;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = c0_1_hz;
+    const real_t out37_ = 0;
+    const real_t out38_ = t55;
+    const real_t out39_ = 0;
+    const real_t out40_ = c0_1_I11;
+    const real_t out41_ = 0;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = 0;
+    const real_t out46_ = c0_2_hx;
+    const real_t out47_ = 0;
+    const real_t out48_ = c0_2_I02;
+    const real_t out49_ = 0;
+    const real_t out50_ = c0_1_I22;
+    const real_t out51_ = p_Jr;
+    const real_t out52_ = p_Jw;
+    const real_t out53_ = p_Jw;
+    const real_t out54_ = 0;
+    const real_t out55_ = 0;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = 0;
+    const real_t out59_ = p_Jr;
+    const real_t out60_ = p_Jr;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = 0;
+    const real_t out64_ = 0;
+    const real_t out65_ = 0;
+    const real_t out66_ = 0;
+    const real_t out67_ = 0;
+    const real_t out68_ = p_Jw;
+    const real_t out69_ = 0;
+    const real_t out70_ = p_Jw;
+    const real_t out71_ = 0;
+    const real_t out72_ = 0;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = 0;
+    const real_t out76_ = 0;
+    const real_t out77_ = p_Jw;
+    const real_t out78_ = 0;
+    const real_t out79_ = 0;
+    const real_t out80_ = p_Jw;
+    const real_t out81_ = g0;
+    const real_t out82_ = g1;
+    const real_t out83_ = g2;
+    const real_t out84_ = g3;
+    const real_t out85_ = g4;
+    const real_t out86_ = g5;
+    const real_t out87_ = -u_tau_psi;
+    const real_t out88_ = g7;
+    const real_t out89_ = g8;
+    const real_t out90_ = front_skate_C0_0;
+    const real_t out91_ = front_skate_C0_1;
+    const real_t out92_ = up0_z;
+    const real_t out93_ = front_skate_C0_3;
+    const real_t out94_ = front_skate_C0_4;
+    const real_t out95_ = front_skate_C0_5;
+    const real_t out96_ = 0;
+    const real_t out97_ = 0;
+    const real_t out98_ = 0;
+    const real_t out99_ = front_skate_C1_0;
+    const real_t out100_ = front_skate_C1_1;
+    const real_t out101_ = front_skate_latnz;
+    const real_t out102_ = front_skate_C1_3;
+    const real_t out103_ = front_skate_C1_4;
+    const real_t out104_ = front_skate_C1_5;
+    const real_t out105_ = 0;
+    const real_t out106_ = 0;
+    const real_t out107_ = 0;
+    const real_t out108_ = front_side_C0_0;
+    const real_t out109_ = front_side_C0_1;
+    const real_t out110_ = up0_z;
+    const real_t out111_ = front_side_C0_3;
+    const real_t out112_ = front_side_C0_4;
+    const real_t out113_ = front_side_C0_5;
+    const real_t out114_ = 0;
+    const real_t out115_ = front_side_C0_7;
+    const real_t out116_ = 0;
+    const real_t out117_ = back_skate_C0_0;
+    const real_t out118_ = back_skate_C0_1;
+    const real_t out119_ = up0_z;
+    const real_t out120_ = back_skate_C0_3;
+    const real_t out121_ = back_skate_C0_4;
+    const real_t out122_ = back_skate_C0_5;
+    const real_t out123_ = 0;
+    const real_t out124_ = 0;
+    const real_t out125_ = 0;
+    const real_t out126_ = back_skate_C1_0;
+    const real_t out127_ = back_skate_C1_1;
+    const real_t out128_ = back_skate_latnz;
+    const real_t out129_ = back_skate_C1_3;
+    const real_t out130_ = back_skate_C1_4;
+    const real_t out131_ = back_skate_C1_5;
+    const real_t out132_ = 0;
+    const real_t out133_ = 0;
+    const real_t out134_ = 0;
+    const real_t out135_ = dt_front_skate_vP0;
+    const real_t out136_ = dt_front_skate_vP1;
+    const real_t out137_ = dt_front_side_vP0;
+    const real_t out138_ = dt_back_skate_vP0;
+    const real_t out139_ = dt_back_skate_vP1;
+    const real_t out140_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
+    const real_t out141_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
+    const real_t out142_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
+    const real_t out143_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
+    const real_t out144_ = x_V0x*(-t57 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t56) + x_V0z*(x_quat_x*t4 + t1);
+    const real_t out145_ = x_V0x*(2*x_quat_x*x_quat_y + t56) + x_V0y*(-t57 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
+    const real_t out146_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out147_ = x_psidot;
+    const real_t out148_ = x_phifdot;
+    const real_t out149_ = x_phibdot;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
+            (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_ + (out138_ + out139_) +
+            (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
+            (out148_ + out149_)));
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    M[36] = out36_;
+    M[37] = out37_;
+    M[38] = out38_;
+    M[39] = out39_;
+    M[40] = out40_;
+    M[41] = out41_;
+    M[42] = out42_;
+    M[43] = out43_;
+    M[44] = out44_;
+    M[45] = out45_;
+    M[46] = out46_;
+    M[47] = out47_;
+    M[48] = out48_;
+    M[49] = out49_;
+    M[50] = out50_;
+    M[51] = out51_;
+    M[52] = out52_;
+    M[53] = out53_;
+    M[54] = out54_;
+    M[55] = out55_;
+    M[56] = out56_;
+    M[57] = out57_;
+    M[58] = out58_;
+    M[59] = out59_;
+    M[60] = out60_;
+    M[61] = out61_;
+    M[62] = out62_;
+    M[63] = out63_;
+    M[64] = out64_;
+    M[65] = out65_;
+    M[66] = out66_;
+    M[67] = out67_;
+    M[68] = out68_;
+    M[69] = out69_;
+    M[70] = out70_;
+    M[71] = out71_;
+    M[72] = out72_;
+    M[73] = out73_;
+    M[74] = out74_;
+    M[75] = out75_;
+    M[76] = out76_;
+    M[77] = out77_;
+    M[78] = out78_;
+    M[79] = out79_;
+    M[80] = out80_;
+    g[0] = out81_;
+    g[1] = out82_;
+    g[2] = out83_;
+    g[3] = out84_;
+    g[4] = out85_;
+    g[5] = out86_;
+    g[6] = out87_;
+    g[7] = out88_;
+    g[8] = out89_;
+    C[0] = out90_;
+    C[1] = out91_;
+    C[2] = out92_;
+    C[3] = out93_;
+    C[4] = out94_;
+    C[5] = out95_;
+    C[6] = out96_;
+    C[7] = out97_;
+    C[8] = out98_;
+    C[9] = out99_;
+    C[10] = out100_;
+    C[11] = out101_;
+    C[12] = out102_;
+    C[13] = out103_;
+    C[14] = out104_;
+    C[15] = out105_;
+    C[16] = out106_;
+    C[17] = out107_;
+    C[18] = out108_;
+    C[19] = out109_;
+    C[20] = out110_;
+    C[21] = out111_;
+    C[22] = out112_;
+    C[23] = out113_;
+    C[24] = out114_;
+    C[25] = out115_;
+    C[26] = out116_;
+    C[27] = out117_;
+    C[28] = out118_;
+    C[29] = out119_;
+    C[30] = out120_;
+    C[31] = out121_;
+    C[32] = out122_;
+    C[33] = out123_;
+    C[34] = out124_;
+    C[35] = out125_;
+    C[36] = out126_;
+    C[37] = out127_;
+    C[38] = out128_;
+    C[39] = out129_;
+    C[40] = out130_;
+    C[41] = out131_;
+    C[42] = out132_;
+    C[43] = out133_;
+    C[44] = out134_;
+    cdv[0] = out135_;
+    cdv[1] = out136_;
+    cdv[2] = out137_;
+    cdv[3] = out138_;
+    cdv[4] = out139_;
+    rates[0] = out140_;
+    rates[1] = out141_;
+    rates[2] = out142_;
+    rates[3] = out143_;
+    rates[4] = out144_;
+    rates[5] = out145_;
+    rates[6] = out146_;
+    rates[7] = out147_;
+    rates[8] = out148_;
+    rates[9] = out149_;
+    return SNAKEBOARD_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 7 before CSE, 7 after. */
+static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND])
+{
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = 1;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = 0;
+    const real_t out12_ = 1;
+    const real_t out13_ = 0;
+    const real_t out14_ = 0;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 1;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 1;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_)));
+        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
+    T[9] = out9_;
+    T[10] = out10_;
+    T[11] = out11_;
+    T[12] = out12_;
+    T[13] = out13_;
+    T[14] = out14_;
+    T[15] = out15_;
+    T[16] = out16_;
+    T[17] = out17_;
+    T[18] = out18_;
+    T[19] = out19_;
+    T[20] = out20_;
+    T[21] = out21_;
+    T[22] = out22_;
+    T[23] = out23_;
+    T[24] = out24_;
+    T[25] = out25_;
+    T[26] = out26_;
+    T[27] = out27_;
+    T[28] = out28_;
+    T[29] = out29_;
     return SNAKEBOARD_OK;
 }
 
@@ -2259,8 +2961,9 @@ int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t 
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int snakeboard_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -2268,7 +2971,7 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (SNAKEBOARD_FABS(A[i * n + k]) > SNAKEBOARD_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(SNAKEBOARD_FABS(A[piv * n + k]) > SNAKEBOARD_TOL_SOLVE)) return 0;
+        if (!(SNAKEBOARD_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2287,6 +2990,172 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int snakeboard_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = SNAKEBOARD_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of snakeboard_cholesky. */
+static void snakeboard_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
+                 real_t out[SNAKEBOARD_NX], real_t mu[SNAKEBOARD_ND])
+{
+    real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL], g[SNAKEBOARD_NVEL], C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], cdv[SNAKEBOARD_ND], rates[SNAKEBOARD_NQ];
+    real_t S[SNAKEBOARD_ND * SNAKEBOARD_ND], s[SNAKEBOARD_NVEL + SNAKEBOARD_ND], a0[SNAKEBOARD_NVEL], z[SNAKEBOARD_NVEL], m[SNAKEBOARD_ND];
+    int i, j, k, st;
+    if ((st = snakeboard_motion_terms(x, u, pw, M, g, C, cdv, rates)) != SNAKEBOARD_OK) return st;
+    for (i = 0; i < SNAKEBOARD_NVEL; ++i) {
+        if (!(M[i * SNAKEBOARD_NVEL + i] > 0.0)) return SNAKEBOARD_ERR_MASS;
+        s[i] = 1.0 / SNAKEBOARD_SQRT(M[i * SNAKEBOARD_NVEL + i]);
+    }
+    for (i = 0; i < SNAKEBOARD_NVEL; ++i) {
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) M[i * SNAKEBOARD_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < SNAKEBOARD_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) {
+            C[k * SNAKEBOARD_NVEL + j] *= s[j];
+            n2 += C[k * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return SNAKEBOARD_ERR_SINGULAR;
+        s[SNAKEBOARD_NVEL + k] = 1.0 / SNAKEBOARD_SQRT(n2);
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) C[k * SNAKEBOARD_NVEL + j] *= s[SNAKEBOARD_NVEL + k];
+        m[k] = -s[SNAKEBOARD_NVEL + k] * cdv[k];
+    }
+    if (!snakeboard_cholesky(SNAKEBOARD_NVEL, M, SNAKEBOARD_TOL_RANK)) return SNAKEBOARD_ERR_MASS;
+    snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, a0);
+    for (k = 0; k < SNAKEBOARD_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) z[j] = C[k * SNAKEBOARD_NVEL + j];
+        snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
+        for (i = 0; i < SNAKEBOARD_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < SNAKEBOARD_NVEL; ++j) e += C[i * SNAKEBOARD_NVEL + j] * z[j];
+            S[i * SNAKEBOARD_ND + k] = e;
+        }
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) m[k] -= C[k * SNAKEBOARD_NVEL + j] * a0[j];
+    }
+    if (!snakeboard_cholesky(SNAKEBOARD_ND, S, SNAKEBOARD_TOL_RANK)) return SNAKEBOARD_ERR_SINGULAR;
+    snakeboard_cholesky_solve(SNAKEBOARD_ND, S, m);
+    for (j = 0; j < SNAKEBOARD_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < SNAKEBOARD_ND; ++k) z[j] += C[k * SNAKEBOARD_NVEL + j] * m[k];
+    }
+    snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
+    for (i = 0; i < SNAKEBOARD_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < SNAKEBOARD_NV; ++k) {
+        const int c = snakeboard_independent_[k];
+        out[SNAKEBOARD_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < SNAKEBOARD_ND; ++k) {
+        const int c = snakeboard_dependent_[k];
+        out[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < SNAKEBOARD_ND; ++k) mu[k] = s[SNAKEBOARD_NVEL + k] * m[k];
+    }
+    return SNAKEBOARD_OK;
+}
+
+/* xdot (and lambda, unless 0) from snakeboard_unreduced_solve, written only if all are finite. */
+static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
+                 real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
+{
+    real_t out[SNAKEBOARD_NX], mu[SNAKEBOARD_ND], lam[SNAKEBOARD_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = snakeboard_unreduced_solve(x, u, pw, out, mu)) != SNAKEBOARD_OK) return st;
+    for (i = 0; i < SNAKEBOARD_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND];
+        if ((st = snakeboard_multiplier_map(x, pw, T)) != SNAKEBOARD_OK) return st;
+        for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < SNAKEBOARD_ND; ++k) lam[i] += T[i * SNAKEBOARD_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return SNAKEBOARD_ERR_NONFINITE;
+    for (i = 0; i < SNAKEBOARD_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return SNAKEBOARD_OK;
+}
+
+int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
+{
+    real_t vD[SNAKEBOARD_ND];
+    int i, st;
+    if ((st = snakeboard_velocity_completion(x, pw, vD)) != SNAKEBOARD_OK) return st;
+    for (i = 0; i < SNAKEBOARD_NQ + SNAKEBOARD_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < SNAKEBOARD_ND; ++i) x_out[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i];
+    return SNAKEBOARD_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int snakeboard_project_velocity(real_t xw[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW])
+{
+    real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], v[SNAKEBOARD_NVEL], y[SNAKEBOARD_ND], A[SNAKEBOARD_ND * SNAKEBOARD_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = snakeboard_constraint_matrix(xw, pw, C)) != SNAKEBOARD_OK) return st;
+    for (k = 0; k < SNAKEBOARD_NV; ++k) v[snakeboard_independent_[k]] = xw[SNAKEBOARD_NQ + k];
+    for (k = 0; k < SNAKEBOARD_ND; ++k) v[snakeboard_dependent_[k]] = xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k];
+    for (i = 0; i < SNAKEBOARD_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) y[i] += C[i * SNAKEBOARD_NVEL + j] * v[j];
+        for (k = 0; k < SNAKEBOARD_ND; ++k) {
+            A[i * SNAKEBOARD_ND + k] = 0.0;
+            for (j = 0; j < SNAKEBOARD_NVEL; ++j) A[i * SNAKEBOARD_ND + k] += C[i * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j];
+        }
+        if (A[i * SNAKEBOARD_ND + i] > scale) scale = A[i * SNAKEBOARD_ND + i];
+    }
+    if (!snakeboard_solve_small(SNAKEBOARD_ND, A, y, SNAKEBOARD_TOL_RANK * scale)) return SNAKEBOARD_ERR_SINGULAR;
+    for (j = 0; j < SNAKEBOARD_NVEL; ++j) {
+        for (i = 0; i < SNAKEBOARD_ND; ++i) v[j] -= C[i * SNAKEBOARD_NVEL + j] * y[i];
+    }
+    for (k = 0; k < SNAKEBOARD_NV; ++k) xw[SNAKEBOARD_NQ + k] = v[snakeboard_independent_[k]];
+    for (k = 0; k < SNAKEBOARD_ND; ++k) xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = v[snakeboard_dependent_[k]];
+    return SNAKEBOARD_OK;
 }
 
 /* q <- q * (SNAKEBOARD_COS(a/2), SNAKEBOARD_SIN(a/2) e): rotate B0 about its body axis e. q is the
@@ -2346,7 +3215,7 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
                     A[j * SNAKEBOARD_NFREE + k] += jac[i * SNAKEBOARD_NFREE + j] * jac[i * SNAKEBOARD_NFREE + k];
             }
         }
-        if (!snakeboard_solve_small(SNAKEBOARD_NFREE, A, d)) return SNAKEBOARD_ERR_NEWTON;
+        if (!snakeboard_solve_small(SNAKEBOARD_NFREE, A, d, SNAKEBOARD_TOL_SOLVE)) return SNAKEBOARD_ERR_NEWTON;
         xw[SNAKEBOARD_X_POS_X] += d[0] * 0.0;
         xw[SNAKEBOARD_X_POS_Y] += d[0] * 0.0;
         xw[SNAKEBOARD_X_POS_Z] += d[0] * 1.0;
@@ -2369,8 +3238,33 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
             if (!(SNAKEBOARD_FABS(hol[i]) < SNAKEBOARD_TOL_ACCEPT)) return SNAKEBOARD_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[SNAKEBOARD_ND];
+        int st = snakeboard_velocity_completion(xw, pw, vD);
+        if (st == SNAKEBOARD_OK) {
+            for (i = 0; i < SNAKEBOARD_ND; ++i) xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i];
+        } else if (st == SNAKEBOARD_ERR_SINGULAR) {
+            if ((st = snakeboard_project_velocity(xw, pw)) != SNAKEBOARD_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < SNAKEBOARD_NX; ++i) x_out[i] = xw[i];
     return SNAKEBOARD_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void snakeboard_stage(real_t xt[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW])
+{
+    real_t vD[SNAKEBOARD_ND];
+    int i;
+    if (snakeboard_velocity_completion(xt, pw, vD) == SNAKEBOARD_OK) {
+        for (i = 0; i < SNAKEBOARD_ND; ++i) xt[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i];
+    }
 }
 
 int snakeboard_rk4_step(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
@@ -2380,10 +3274,13 @@ int snakeboard_rk4_step(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     int i, st;
     if ((st = snakeboard_rhs(x, u, pw, k1)) != SNAKEBOARD_OK) return st;
     for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    snakeboard_stage(xt, pw);
     if ((st = snakeboard_rhs(xt, u, pw, k2)) != SNAKEBOARD_OK) return st;
     for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    snakeboard_stage(xt, pw);
     if ((st = snakeboard_rhs(xt, u, pw, k3)) != SNAKEBOARD_OK) return st;
     for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + h * k3[i];
+    snakeboard_stage(xt, pw);
     if ((st = snakeboard_rhs(xt, u, pw, k4)) != SNAKEBOARD_OK) return st;
     for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return snakeboard_project(xt, pw, x_next);
@@ -2424,6 +3321,7 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < SNAKEBOARD_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    snakeboard_stage(xt, pw);
     /* E */
     if ((st = snakeboard_rhs(xt, u, pw, fp)) != SNAKEBOARD_OK) return st;
     /* C: Adams-Moulton, 5th order */

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, psidot, phifdot, phibdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): rotor.
- * Total operations after CSE (all functions): 2900.
+ * Total operations after CSE (all functions): 3186.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * SNAKEBOARD_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -29,9 +29,11 @@ extern "C" {
 typedef double snakeboard_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define SNAKEBOARD_NX 14          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define SNAKEBOARD_NX 19          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define SNAKEBOARD_NQ 10          /* configuration part of the state */
-#define SNAKEBOARD_NV 4          /* independent (reduced) velocities */
+#define SNAKEBOARD_NV 4          /* independent (reduced) velocities nu */
+#define SNAKEBOARD_ND 5          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define SNAKEBOARD_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define SNAKEBOARD_NIN 3         /* inputs: joint torques */
 #define SNAKEBOARD_NP 16          /* parameters */
 #define SNAKEBOARD_NPW 53         /* parameter workspace: the parameters, then their hoisted subexpressions */
@@ -43,8 +45,8 @@ typedef double snakeboard_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define SNAKEBOARD_OK 0  /* success */
-#define SNAKEBOARD_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define SNAKEBOARD_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define SNAKEBOARD_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define SNAKEBOARD_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define SNAKEBOARD_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define SNAKEBOARD_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define SNAKEBOARD_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -69,6 +71,11 @@ typedef double snakeboard_real;
  *    11  psidot               rad/s    independent velocity
  *    12  phifdot              rad/s    independent velocity
  *    13  phibdot              rad/s    independent velocity
+ *    14  V0y                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    15  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    16  Omega0x              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    17  Omega0y              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    18  Omega0z              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define SNAKEBOARD_X_QUAT_W 0
 #define SNAKEBOARD_X_QUAT_X 1
@@ -84,6 +91,11 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_X_PSIDOT 11
 #define SNAKEBOARD_X_PHIFDOT 12
 #define SNAKEBOARD_X_PHIBDOT 13
+#define SNAKEBOARD_X_V0Y 14
+#define SNAKEBOARD_X_V0Z 15
+#define SNAKEBOARD_X_OMEGA0X 16
+#define SNAKEBOARD_X_OMEGA0Y 17
+#define SNAKEBOARD_X_OMEGA0Z 18
 
 /* ---- inputs u[SNAKEBOARD_NIN] ----------------------------------------------------------------
  *     0  tau_psi              N m      torque of joint psi
@@ -288,19 +300,23 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 841. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 900. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int snakeboard_rhs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 939. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 978. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int snakeboard_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 399. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 149. */
 int snakeboard_energy(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 342. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 121. */
 int snakeboard_residuals(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real holonomic[SNAKEBOARD_NHOL], snakeboard_real velocity[SNAKEBOARD_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -308,7 +324,7 @@ int snakeboard_residuals(const snakeboard_real x[SNAKEBOARD_NX], const snakeboar
 int snakeboard_holonomic_jacobian(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real holonomic[SNAKEBOARD_NHOL], snakeboard_real jacobian[SNAKEBOARD_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 322. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 77. */
 int snakeboard_outputs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real y[SNAKEBOARD_NY]);
 
 /* snakeboard_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -330,9 +346,18 @@ int snakeboard_residuals_batch(int n, const snakeboard_real *x, int x_stride, co
 int snakeboard_outputs_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll).
- * x_out may alias x. */
+ * holonomic constraints (contact heights) over the free coordinates (height, pitch, roll),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int snakeboard_project(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * SNAKEBOARD_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int snakeboard_complete(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * snakeboard_project. x_next may alias x. */

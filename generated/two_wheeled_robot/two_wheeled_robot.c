@@ -71,8 +71,11 @@ static inline real_t two_wheeled_robot_sqrt(real_t x)
 #ifndef TWO_WHEELED_ROBOT_TOL_CONTACT
 #define TWO_WHEELED_ROBOT_TOL_CONTACT 1e-12  /* squared in-plane length of the vertical in a wheel frame below which the wheel lies flat */
 #endif
-#ifndef TWO_WHEELED_ROBOT_TOL_PIVOT2
-#define TWO_WHEELED_ROBOT_TOL_PIVOT2 1e-18  /* squared pivot of the dependent constraint block below which it is reported singular */
+#ifndef TWO_WHEELED_ROBOT_TOL_CHART2
+#define TWO_WHEELED_ROBOT_TOL_CHART2 1e-06  /* squared ratio of a pivot of the block C_D to the norm of its row below which the dynamics are solved without it, by the constrained system (9)-(10) itself */
+#endif
+#ifndef TWO_WHEELED_ROBOT_TOL_RANK
+#define TWO_WHEELED_ROBOT_TOL_RANK 1e-11  /* pivot of the scaled constrained system (9)-(10) below which the mechanics is singular (the contacts lose rank or the inertia vanishes on their kernel) */
 #endif
 #ifndef TWO_WHEELED_ROBOT_TOL_NEWTON
 #define TWO_WHEELED_ROBOT_TOL_NEWTON 1e-14  /* contact height (m) at which the projection stops iterating */
@@ -108,6 +111,16 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
     p[TWO_WHEELED_ROBOT_P_G] = 9.81;
 }
 
+/* The velocities in the order of (10): where nu and v_D sit in v = (eta0, rdot). */
+static const int two_wheeled_robot_independent_[TWO_WHEELED_ROBOT_NV] = { 4, 6, 7 };
+static const int two_wheeled_robot_dependent_[TWO_WHEELED_ROBOT_ND] = { 0, 1, 2, 3, 5 };
+
+static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
+                 real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA]);
+
+/* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
+#define TWO_WHEELED_ROBOT_LEAVE_CHART_ (-1)
+
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 124 before CSE, 79 after. */
@@ -125,6 +138,8 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
     const real_t p_g = p[TWO_WHEELED_ROBOT_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
+    if (!(p_mb > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(p_Ibx > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hz = p_l*p_mb;
     const real_t t0 = (p_l*p_l)*p_mb;
@@ -157,12 +172,8 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t7 = 2*p_d;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a2_2_1 = t7;
-    if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_a4_4_3 = t7;
-    if (!(-TWO_WHEELED_ROBOT_TOL_PIVOT2 + (lu_a4_4_3*lu_a4_4_3) > 0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
-    if (!(p_mb > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_Ibx > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t t8 = p_mb + 2*p_mw;
     const real_t t9 = (1.0/t8);
@@ -183,21 +194,21 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t15 = b0_2_I00 - t14*t8*(t12 + t13);
     const real_t pc_7 = t15;
     const real_t pc_8 = -t15;
-    const real_t pc_9 = -0.5*p_r;
-    const real_t pc_10 = p_g*t8;
+    const real_t pc_10 = -0.5*p_r;
+    const real_t pc_11 = p_g*t8;
     const real_t t16 = c0_1_hy*p_g;
-    const real_t pc_11 = t16;
+    const real_t pc_12 = t16;
     const real_t t17 = b0_hz*p_g;
-    const real_t pc_12 = -t17;
-    const real_t pc_13 = t17;
-    const real_t pc_14 = -t16;
+    const real_t pc_13 = -t17;
+    const real_t pc_14 = t17;
+    const real_t pc_15 = -t16;
     const real_t t18 = (0.5)*p_Ibz;
-    const real_t pc_15 = t18;
+    const real_t pc_16 = t18;
     const real_t t19 = (0.5)*p_Iwa;
-    const real_t pc_16 = t19;
-    const real_t pc_17 = (0.5)*p_mb;
-    const real_t pc_18 = (0.5)*p_mw;
-    const real_t pc_19 = p_g*p_mw;
+    const real_t pc_17 = t19;
+    const real_t pc_18 = (0.5)*p_mb;
+    const real_t pc_19 = (0.5)*p_mw;
+    const real_t pc_20 = p_g*p_mw;
     const real_t t20 = p_Ibx*p_Iby;
     if (!(t20 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     const real_t t21 = p_Ibz*t20;
@@ -271,17 +282,17 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t out28_ = pc_6;  /* pc_6 */
     const real_t out29_ = pc_7;  /* pc_7 */
     const real_t out30_ = pc_8;  /* pc_8 */
-    const real_t out31_ = pc_9;  /* pc_9 */
-    const real_t out32_ = pc_10;  /* pc_10 */
-    const real_t out33_ = pc_11;  /* pc_11 */
-    const real_t out34_ = pc_12;  /* pc_12 */
-    const real_t out35_ = pc_13;  /* pc_13 */
-    const real_t out36_ = pc_14;  /* pc_14 */
-    const real_t out37_ = pc_15;  /* pc_15 */
-    const real_t out38_ = pc_16;  /* pc_16 */
-    const real_t out39_ = pc_17;  /* pc_17 */
-    const real_t out40_ = pc_18;  /* pc_18 */
-    const real_t out41_ = pc_19;  /* pc_19 */
+    const real_t out31_ = pc_10;  /* pc_10 */
+    const real_t out32_ = pc_11;  /* pc_11 */
+    const real_t out33_ = pc_12;  /* pc_12 */
+    const real_t out34_ = pc_13;  /* pc_13 */
+    const real_t out35_ = pc_14;  /* pc_14 */
+    const real_t out36_ = pc_15;  /* pc_15 */
+    const real_t out37_ = pc_16;  /* pc_16 */
+    const real_t out38_ = pc_17;  /* pc_17 */
+    const real_t out39_ = pc_18;  /* pc_18 */
+    const real_t out40_ = pc_19;  /* pc_19 */
+    const real_t out41_ = pc_20;  /* pc_20 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -322,24 +333,25 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     pw[TWO_WHEELED_ROBOT_PW_PC_6] = out28_;
     pw[TWO_WHEELED_ROBOT_PW_PC_7] = out29_;
     pw[TWO_WHEELED_ROBOT_PW_PC_8] = out30_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_9] = out31_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_10] = out32_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_11] = out33_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_12] = out34_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_13] = out35_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_14] = out36_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_15] = out37_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_19] = out41_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_10] = out31_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_11] = out32_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_12] = out33_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_13] = out34_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_14] = out35_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_15] = out36_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_16] = out37_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_17] = out38_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_18] = out39_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_19] = out40_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_20] = out41_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 571 before CSE, 460 after. */
-int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
+ * Operations: 576 before CSE, 465 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
+static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
     const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
@@ -348,6 +360,11 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
     const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
     const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
     const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
@@ -371,12 +388,12 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
     const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
     const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
+    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -397,92 +414,79 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    const real_t t12 = (up0_x*up0_x) + (up0_z*up0_z);
+    const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t12;
+    const real_t left_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t12;
+    const real_t right_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y2 = -left_Py + right_Py;
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_y2 = -left_Py + right_Py;
+    const real_t t23 = -left_Px;
+    const real_t H0_z3 = -H0_z4*p_d - t23;
     const real_t H0_z2 = H0_y2*lu_inv2;
+    const real_t H0_z1 = H0_z2*p_d + left_Py;
     const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
     const real_t H1_z4 = left_Px*lu_inv4;
+    const real_t H1_z3 = -H1_z4*p_d - t23;
     const real_t H1_z2 = -left_Py*lu_inv2;
+    const real_t H1_z1 = H1_z2*p_d + left_Py;
     const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
     const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    const real_t t13 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t13;
-    const real_t H1_z3 = -H1_z4*p_d - t13;
     const real_t H2_z3 = -H2_z4*p_d;
-    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
-    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
+    const real_t H2_z2 = lu_inv2*right_Py;
     const real_t H2_z1 = H2_z2*p_d;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
+    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD1;
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t14 = pc*v_Omega0x + v_V0z;
-    const real_t t15 = pc_0*v_Omega0x + v_V0y;
-    const real_t t16 = x_Omega0y*t14 - t15*v_Omega0z;
+    const real_t t12 = x_Omega0x*pc + x_V0z;
+    const real_t t13 = x_Omega0x*pc_0 + x_V0y;
+    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_1*t16;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t t17 = x_Omega0y*pc_2 + pc_3*v_Omega0z + v_V0x;
-    const real_t t18 = -t14*v_Omega0x + t17*v_Omega0z;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvy = pc_1*t18;
-    const real_t t19 = -x_Omega0y*t17 + t15*v_Omega0x;
-    const real_t b0_fvz = pc_1*t19;
-    const real_t t20 = x_Omega0y*pc_5 + pc_4*v_Omega0z;
-    const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0z;
-    const real_t b0_fwx = x_Omega0y*t20 + b0_2_hy*t19 - b0_hz*t18 - t21*v_Omega0z;
-    const real_t b0_fwy = b0_hz*t16 + v_Omega0x*(pc_7*v_Omega0z - t20);
-    const real_t b0_fwz = -b0_2_hy*t16 + v_Omega0x*(x_Omega0y*pc_8 + t21);
-    const real_t t22 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -t22*v_Omega0z;
-    const real_t b1_fwy = -t22*v_Omega0x;
-    const real_t t23 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -t23*v_Omega0z;
-    const real_t b2_fwy = -t23*v_Omega0x;
+    const real_t b0_fvx = pc_1*t14;
+    const real_t t15 = x_Omega0y*pc_2 + x_Omega0z*pc_3 + x_V0x;
+    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t b0_fvy = pc_1*t16;
+    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t b0_fvz = pc_1*t17;
+    const real_t t18 = x_Omega0y*pc_5 + x_Omega0z*pc_4;
+    const real_t t19 = x_Omega0y*pc_6 + x_Omega0z*pc_5;
+    const real_t b0_fwx = x_Omega0y*t18 - x_Omega0z*t19 + b0_2_hy*t17 - b0_hz*t16;
+    const real_t b0_fwy = x_Omega0x*(x_Omega0z*pc_7 - t18) + b0_hz*t14;
+    const real_t b0_fwz = x_Omega0x*(x_Omega0y*pc_8 + t19) - b0_2_hy*t14;
+    const real_t t20 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -x_Omega0z*t20;
+    const real_t b1_fwy = -x_Omega0x*t20;
+    const real_t t21 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -x_Omega0z*t21;
+    const real_t b2_fwy = -x_Omega0x*t21;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_2_fwx = b0_fwx + b2_fwx;
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t24 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t25 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t24 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t26;
-    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_k = dt_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = dt_left_Px*v_Omega0z + dt_left_Py*v_Omega0x;
+    const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t26;
-    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_k = dt_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
@@ -514,15 +518,15 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = b0_fvx + pc_10*up0_x;
-    const real_t g1 = b0_fvy + pc_10*up0_y;
-    const real_t g2 = b0_fvz + pc_10*up0_z;
-    const real_t g3 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
-    const real_t g4 = b0_fwy + pc_13*up0_x;
-    const real_t g5 = c0_1_fwz + pc_14*up0_x;
+    const real_t g0 = b0_fvx + pc_11*up0_x;
+    const real_t g1 = b0_fvy + pc_11*up0_y;
+    const real_t g2 = b0_fvz + pc_11*up0_z;
+    const real_t g3 = c0_1_fwx + pc_12*up0_z + pc_13*up0_y;
+    const real_t g4 = b0_fwy + pc_14*up0_x;
+    const real_t g5 = c0_1_fwz + pc_15*up0_x;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
-    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
     const real_t Mr0_2 = H0_z0*MH1_2 + H0_z1*MH0_2 + H0_z2*MH5_2 + H0_z3*MH2_2 + H0_z4*MH3_2 + MH4_2;
     const real_t Mr1_1 = H1_z0*MH1_1 + H1_z1*MH0_1 + H1_z2*MH5_1 + H1_z3*MH2_1 + H1_z4*MH3_1 + p_Iwa;
@@ -536,40 +540,51 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+    const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
+    const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
+    const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
+    const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
+    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t27 = x_quat_z*t0;
     const real_t t28 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t28 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t27) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t27) + v_V0y*(-t28 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t28 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t27) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t27) + x_V0y*(-t28 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
     const real_t out9_ = nud_x0;  /* Omega0y */
     const real_t out10_ = nud_x1;  /* rLdot */
     const real_t out11_ = nud_x2;  /* rRdot */
+    const real_t out12_ = aD0;  /* V0x */
+    const real_t out13_ = aD1;  /* V0y */
+    const real_t out14_ = aD2;  /* V0z */
+    const real_t out15_ = aD3;  /* Omega0x */
+    const real_t out16_ = aD4;  /* Omega0z */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
     xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
@@ -584,13 +599,26 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
     xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
     xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
     xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
+    xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
+    xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
+    xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
+    xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
+    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
     return TWO_WHEELED_ROBOT_OK;
+}
+
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
+{
+    const int st = two_wheeled_robot_rhs_chart(x, u, pw, xdot);
+    return st == TWO_WHEELED_ROBOT_LEAVE_CHART_ ? two_wheeled_robot_unreduced(x, u, pw, xdot, 0) : st;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 649 before CSE, 526 after. */
-int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
+ * Operations: 624 before CSE, 501 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
+static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
     const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
@@ -599,6 +627,11 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
     const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
     const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
     const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
@@ -622,12 +655,12 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
     const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
     const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
+    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -648,92 +681,79 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    const real_t t12 = (up0_x*up0_x) + (up0_z*up0_z);
+    const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t12;
+    const real_t left_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t12;
+    const real_t right_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y2 = -left_Py + right_Py;
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_y2 = -left_Py + right_Py;
+    const real_t t23 = -left_Px;
+    const real_t H0_z3 = -H0_z4*p_d - t23;
     const real_t H0_z2 = H0_y2*lu_inv2;
+    const real_t H0_z1 = H0_z2*p_d + left_Py;
     const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
     const real_t H1_z4 = left_Px*lu_inv4;
+    const real_t H1_z3 = -H1_z4*p_d - t23;
     const real_t H1_z2 = -left_Py*lu_inv2;
+    const real_t H1_z1 = H1_z2*p_d + left_Py;
     const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
     const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    const real_t t13 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t13;
-    const real_t H1_z3 = -H1_z4*p_d - t13;
     const real_t H2_z3 = -H2_z4*p_d;
-    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
-    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
+    const real_t H2_z2 = lu_inv2*right_Py;
     const real_t H2_z1 = H2_z2*p_d;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
+    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD1;
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t14 = pc*v_Omega0x + v_V0z;
-    const real_t t15 = pc_0*v_Omega0x + v_V0y;
-    const real_t t16 = x_Omega0y*t14 - t15*v_Omega0z;
+    const real_t t12 = x_Omega0x*pc + x_V0z;
+    const real_t t13 = x_Omega0x*pc_0 + x_V0y;
+    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_1*t16;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t t17 = x_Omega0y*pc_2 + pc_3*v_Omega0z + v_V0x;
-    const real_t t18 = -t14*v_Omega0x + t17*v_Omega0z;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvy = pc_1*t18;
-    const real_t t19 = -x_Omega0y*t17 + t15*v_Omega0x;
-    const real_t b0_fvz = pc_1*t19;
-    const real_t t20 = x_Omega0y*pc_5 + pc_4*v_Omega0z;
-    const real_t t21 = x_Omega0y*pc_6 + pc_5*v_Omega0z;
-    const real_t b0_fwx = x_Omega0y*t20 + b0_2_hy*t19 - b0_hz*t18 - t21*v_Omega0z;
-    const real_t b0_fwy = b0_hz*t16 + v_Omega0x*(pc_7*v_Omega0z - t20);
-    const real_t b0_fwz = -b0_2_hy*t16 + v_Omega0x*(x_Omega0y*pc_8 + t21);
-    const real_t t22 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -t22*v_Omega0z;
-    const real_t b1_fwy = -t22*v_Omega0x;
-    const real_t t23 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -t23*v_Omega0z;
-    const real_t b2_fwy = -t23*v_Omega0x;
+    const real_t b0_fvx = pc_1*t14;
+    const real_t t15 = x_Omega0y*pc_2 + x_Omega0z*pc_3 + x_V0x;
+    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t b0_fvy = pc_1*t16;
+    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t b0_fvz = pc_1*t17;
+    const real_t t18 = x_Omega0y*pc_5 + x_Omega0z*pc_4;
+    const real_t t19 = x_Omega0y*pc_6 + x_Omega0z*pc_5;
+    const real_t b0_fwx = x_Omega0y*t18 - x_Omega0z*t19 + b0_2_hy*t17 - b0_hz*t16;
+    const real_t b0_fwy = x_Omega0x*(x_Omega0z*pc_7 - t18) + b0_hz*t14;
+    const real_t b0_fwz = x_Omega0x*(x_Omega0y*pc_8 + t19) - b0_2_hy*t14;
+    const real_t t20 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -x_Omega0z*t20;
+    const real_t b1_fwy = -x_Omega0x*t20;
+    const real_t t21 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -x_Omega0z*t21;
+    const real_t b2_fwy = -x_Omega0x*t21;
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_2_fwx = b0_fwx + b2_fwx;
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t24 = -x_Omega0y*up0_z + up0_y*v_Omega0z;
-    const real_t t25 = x_Omega0y*up0_x - up0_y*v_Omega0x;
+    const real_t t24 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t26;
-    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_k = dt_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = dt_left_Px*v_Omega0z + dt_left_Py*v_Omega0x;
+    const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t26;
-    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_k = dt_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
@@ -765,20 +785,20 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t t27 = b0_fvx + pc_10*up0_x;
+    const real_t t27 = b0_fvx + pc_11*up0_x;
     const real_t g0 = t27;
-    const real_t t28 = b0_fvy + pc_10*up0_y;
+    const real_t t28 = b0_fvy + pc_11*up0_y;
     const real_t g1 = t28;
-    const real_t t29 = b0_fvz + pc_10*up0_z;
+    const real_t t29 = b0_fvz + pc_11*up0_z;
     const real_t g2 = t29;
-    const real_t t30 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
+    const real_t t30 = c0_1_fwx + pc_12*up0_z + pc_13*up0_y;
     const real_t g3 = t30;
-    const real_t g4 = b0_fwy + pc_13*up0_x;
-    const real_t t31 = c0_1_fwz + pc_14*up0_x;
+    const real_t g4 = b0_fwy + pc_14*up0_x;
+    const real_t t31 = c0_1_fwz + pc_15*up0_x;
     const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
-    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
     const real_t Mr0_2 = H0_z0*MH1_2 + H0_z1*MH0_2 + H0_z2*MH5_2 + H0_z3*MH2_2 + H0_z4*MH3_2 + MH4_2;
     const real_t Mr1_1 = H1_z0*MH1_1 + H1_z1*MH0_1 + H1_z2*MH5_1 + H1_z3*MH2_1 + H1_z4*MH3_1 + p_Iwa;
@@ -792,28 +812,29 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
     const real_t nud_x2 = nud_Dinv2*nud_y2;
     const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
     const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*v_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*v_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
     const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
     const real_t res0 = aD0*pc_1 - aD4*c0_1_hy + b0_hz*nud_x0 + t27;
     const real_t res1 = aD1*pc_1 - aD3*b0_hz + t28;
     const real_t res2 = aD2*pc_1 + aD3*c0_1_hy + t29;
@@ -829,24 +850,30 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = v_V0x*(-t33 - t9) + v_V0y*(2*x_quat_x*x_quat_y - t32) + v_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = v_V0x*(2*x_quat_x*x_quat_y + t32) + v_V0y*(-t33 - t7 + 1) + v_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = t10*v_V0z + t2*v_V0x + t5*v_V0y;  /* pos_z */
+    const real_t out4_ = x_V0x*(-t33 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t32) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + x_V0y*(-t33 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
     const real_t out9_ = nud_x0;  /* Omega0y */
     const real_t out10_ = nud_x1;  /* rLdot */
     const real_t out11_ = nud_x2;  /* rRdot */
-    const real_t out12_ = lam_u1;  /* lambda1 */
-    const real_t out13_ = res1;  /* lambda2 */
-    const real_t out14_ = -lam_u3;  /* lambda3 */
-    const real_t out15_ = lam_w2;  /* lambda4 */
-    const real_t out16_ = 0;  /* lambda5 */
-    const real_t out17_ = -lam_w4;  /* lambda6 */
+    const real_t out12_ = aD0;  /* V0x */
+    const real_t out13_ = aD1;  /* V0y */
+    const real_t out14_ = aD2;  /* V0z */
+    const real_t out15_ = aD3;  /* Omega0x */
+    const real_t out16_ = aD4;  /* Omega0z */
+    const real_t out17_ = lam_u1;  /* lambda1 */
+    const real_t out18_ = res1;  /* lambda2 */
+    const real_t out19_ = -lam_u3;  /* lambda3 */
+    const real_t out20_ = lam_w2;  /* lambda4 */
+    const real_t out21_ = 0;  /* lambda5 */
+    const real_t out22_ = -lam_w4;  /* lambda6 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + out22_));
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
     xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
@@ -861,18 +888,30 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
     xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
     xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out12_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out13_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out14_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out15_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out16_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out17_;
+    xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
+    xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
+    xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
+    xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
+    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out17_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out18_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out19_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out20_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out21_;
+    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out22_;
     return TWO_WHEELED_ROBOT_OK;
+}
+
+/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
+{
+    const int st = two_wheeled_robot_dynamics_chart(x, u, pw, xdot, lambda);
+    return st == TWO_WHEELED_ROBOT_LEAVE_CHART_ ? two_wheeled_robot_unreduced(x, u, pw, xdot, lambda) : st;
 }
 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
- * Operations: 168 before CSE, 152 after. */
+ * Operations: 97 before CSE, 85 after. */
 int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t energy[3])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -883,95 +922,50 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
     const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
     const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_mb = pw[TWO_WHEELED_ROBOT_PW_P_MB];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     const real_t p_mw = pw[TWO_WHEELED_ROBOT_PW_P_MW];
     const real_t p_Iwd = pw[TWO_WHEELED_ROBOT_PW_P_IWD];
     const real_t p_g = pw[TWO_WHEELED_ROBOT_PW_P_G];
     const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
     const real_t b0_I00 = pw[TWO_WHEELED_ROBOT_PW_B0_I00];
     const real_t b0_I11 = pw[TWO_WHEELED_ROBOT_PW_B0_I11];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
     const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
     const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
     const real_t pc_19 = pw[TWO_WHEELED_ROBOT_PW_PC_19];
+    const real_t pc_20 = pw[TWO_WHEELED_ROBOT_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+    const real_t up0_y = 2*x_quat_w*x_quat_x + 2*x_quat_y*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    const real_t t7 = p_d*up0_y;
+    const real_t t4 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_z = t7;
-    const real_t b2_z = -t7;
-    const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t3;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t3;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
-    const real_t right_Py = right_k*up0_z;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t right_Px = -right_k*up0_x;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
-    const real_t H0_y4 = left_Px - right_Px;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t5 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t5;
-    const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t5;
-    const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z3 = -H2_z4*p_d;
-    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
-    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_Omega0z = vD4;
-    const real_t t4 = p_d*v_Omega0z;
+    const real_t b1_z = t4;
+    const real_t b2_z = -t4;
+    const real_t t2 = x_Omega0z*p_d;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = -t4 + v_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t t6 = p_d*v_Omega0x;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpy = -t6 - v_V0z;
+    const real_t b1_Vpx = x_V0x - t2;
+    const real_t t3 = x_Omega0x*p_d;
+    const real_t b1_Vpy = -x_V0z - t3;
     const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Vpx = t4 + v_V0x;
-    const real_t b2_Vpy = t6 - v_V0z;
+    const real_t b2_Vpx = x_V0x + t2;
+    const real_t b2_Vpy = -x_V0z + t3;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD1;
-    const real_t t8 = (v_Omega0z*v_Omega0z);
+    const real_t t5 = (x_Omega0z*x_Omega0z);
     /* energy */
-    const real_t T = p_Iwd*(t8 + (v_Omega0x*v_Omega0x)) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + b0_hz*v_V0x) + p_mw*(v_V0y*v_V0y) + pc_15*t8 + pc_16*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_17*(v_V0z*v_V0z) + pc_18*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)) + (0.5)*v_Omega0x*(b0_I00*v_Omega0x - b0_hz*v_V0y) + (0.5)*v_V0x*(x_Omega0y*b0_hz + p_mb*v_V0x) + (0.5)*v_V0y*(-b0_hz*v_Omega0x + p_mb*v_V0y);
-    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + b2_z + 2*x_pos_z);
+    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + t5) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mb) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_V0y*p_mb) + (x_V0z*x_V0z)*pc_18 + pc_16*t5 + pc_17*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_19*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy));
+    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_20*(b1_z + b2_z + 2*x_pos_z);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -988,7 +982,7 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 127 before CSE, 118 after. */
+ * Operations: 75 before CSE, 66 after. */
 int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t velocity[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -999,10 +993,13 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
     const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
     const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1014,73 +1011,39 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
     if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    const real_t t7 = p_d*up0_y;
+    const real_t t5 = p_d*up0_y;
     /* vertical, height and origin of each frame */
-    const real_t b1_z = t7;
-    const real_t b2_z = -t7;
-    const real_t t3 = (up0_x*up0_x) + (up0_z*up0_z);
+    const real_t b1_z = t5;
+    const real_t b2_z = -t5;
+    const real_t t6 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t3;
+    const real_t left_d2 = t6;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t3;
+    const real_t right_d2 = t6;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
-    const real_t right_Py = right_k*up0_z;
-    const real_t left_Px = -left_k*up0_x;
     const real_t right_Px = -right_k*up0_x;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
-    const real_t H0_y4 = left_Px - right_Px;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t5 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t5;
-    const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t5;
-    const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z3 = -H2_z4*p_d;
-    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
-    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_Omega0z = vD4;
-    const real_t t4 = p_d*v_Omega0z;
+    const real_t right_Py = right_k*up0_z;
+    const real_t t3 = x_Omega0z*p_d;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = -t4 + v_V0x;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t t6 = p_d*v_Omega0x;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpy = -t6 - v_V0z;
+    const real_t b1_Vpx = x_V0x - t3;
+    const real_t t4 = x_Omega0x*p_d;
+    const real_t b1_Vpy = -x_V0z - t4;
     const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Vpx = t4 + v_V0x;
-    const real_t b2_Vpy = t6 - v_V0z;
+    const real_t b2_Vpx = x_V0x + t3;
+    const real_t b2_Vpy = -x_V0z + t4;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     /* contact point velocities and heights */
     const real_t left_vPx = b1_Vpx - b1_Wz*left_Py;
     const real_t left_vPy = b1_Vpy + b1_Wz*left_Px;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0y = vD1;
-    /* contact point velocities and heights */
-    const real_t left_vPz = left_Px*v_Omega0z + left_Py*v_Omega0x + v_V0y;
+    const real_t left_vPz = x_Omega0x*left_Py + x_Omega0z*left_Px + x_V0y;
     const real_t left_height = b1_z + left_Px*up0_x - left_Py*up0_z + x_pos_z;
     const real_t right_vPx = b2_Vpx - b2_Wz*right_Py;
     const real_t right_vPy = b2_Vpy + b2_Wz*right_Px;
-    const real_t right_vPz = right_Px*v_Omega0z + right_Py*v_Omega0x + v_V0y;
+    const real_t right_vPz = x_Omega0x*right_Py + x_Omega0z*right_Px + x_V0y;
     const real_t right_height = b2_z + x_pos_z + right_Px*up0_x - right_Py*up0_z;
     const real_t out0_ = left_height;  /* height_left */
     const real_t out1_ = right_height;  /* height_right */
@@ -1118,7 +1081,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1154,13 +1117,13 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_b1_z = t5;
     const real_t t6 = -2*up0_y*up0_z;
     const real_t droll_left_d2 = t6;
-    const real_t droll_left_k = droll_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t droll_left_k = droll_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t droll_left_Px = -droll_left_k*up0_x;
     const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
     const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
     const real_t droll_b2_z = -t5;
     const real_t droll_right_d2 = t6;
-    const real_t droll_right_k = droll_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t droll_right_k = droll_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
     const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
@@ -1186,7 +1149,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 296 before CSE, 137 after. */
+ * Operations: 244 before CSE, 85 after. */
 int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t y[TWO_WHEELED_ROBOT_NY])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1198,10 +1161,13 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
     const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
     const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_y;
     const real_t t1 = x_quat_w*t0;
@@ -1230,81 +1196,49 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
-    const real_t t10 = -right_Py;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py - t10;
-    const real_t t11 = -right_Px;
-    const real_t H0_y4 = left_Px + t11;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t12 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t12;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
-    const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t12;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
-    const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z3 = -H2_z4*p_d;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
-    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
-    const real_t t13 = 2*x_quat_z;
-    const real_t t14 = x_quat_w*t13;
-    const real_t t15 = x_quat_x*t0;
-    const real_t t16 = t14 - t15;
+    const real_t t10 = 2*x_quat_z;
+    const real_t t11 = x_quat_w*t10;
+    const real_t t12 = x_quat_x*t0;
+    const real_t t13 = t11 - t12;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t16;
-    const real_t t17 = 2*t8;
-    const real_t t18 = -t17 - t6;
-    const real_t Rsae11 = t18;
+    const real_t Rsae01 = t13;
+    const real_t t14 = 2*t8;
+    const real_t t15 = -t14 - t6;
+    const real_t Rsae11 = t15;
     const real_t Rsae20 = t2;
-    const real_t t19 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t19;
+    const real_t t16 = 2*x_quat_w*x_quat_x;
+    const real_t Rsae21 = x_quat_z*t0 + t16;
     const real_t Rsae22 = t7;
-    /* the dependent velocities v_D, as the recursions name them (eq. 11) */
-    const real_t v_V0x = vD0;
-    const real_t v_V0y = vD1;
-    const real_t v_V0z = vD2;
-    const real_t v_Omega0x = vD3;
-    const real_t v_Omega0z = vD4;
-    const real_t t20 = -p_d*t16;
-    const real_t t21 = x_quat_x*t13 + t1;
-    const real_t t22 = -t17 - t4 + 1;
-    const real_t t23 = t14 + t15;
-    const real_t t24 = 2*x_quat_y*x_quat_z - t19;
-    const real_t t25 = p_d*t18;
-    const real_t t26 = (1.0/TWO_WHEELED_ROBOT_SQRT((t16*t16) + (t18*t18)));
-    const real_t t27 = t18*t26;
-    const real_t t28 = t16*t26;
+    const real_t t17 = -p_d*t13;
+    const real_t t18 = x_quat_x*t10 + t1;
+    const real_t t19 = -t14 - t4 + 1;
+    const real_t t20 = t11 + t12;
+    const real_t t21 = 2*x_quat_y*x_quat_z - t16;
+    const real_t t22 = p_d*t15;
+    const real_t t23 = (1.0/TWO_WHEELED_ROBOT_SQRT((t13*t13) + (t15*t15)));
+    const real_t t24 = t15*t23;
+    const real_t t25 = t13*t23;
     const real_t out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, t12) + 3.141592653589793;  /* psi_left */
-    const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(t10, t11) + 3.141592653589793;  /* psi_right */
+    const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, -left_Px) + 3.141592653589793;  /* psi_left */
+    const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(-right_Py, -right_Px) + 3.141592653589793;  /* psi_right */
     const real_t out5_ = x_pos_x;  /* x */
     const real_t out6_ = x_pos_y;  /* y */
-    const real_t out7_ = left_Px*t22 - left_Py*t21 + x_pos_x + t20;  /* left_x */
-    const real_t out8_ = left_Px*t23 - left_Py*t24 + x_pos_y + t25;  /* left_y */
-    const real_t out9_ = t27;  /* left_hx */
-    const real_t out10_ = t28;  /* left_hy */
-    const real_t out11_ = x_pos_x + right_Px*t22 - right_Py*t21 - t20;  /* right_x */
-    const real_t out12_ = x_pos_y + right_Px*t23 - right_Py*t24 - t25;  /* right_y */
-    const real_t out13_ = t27;  /* right_hx */
-    const real_t out14_ = t28;  /* right_hy */
-    const real_t out15_ = v_V0x;  /* V0x */
-    const real_t out16_ = v_V0y;  /* V0y */
-    const real_t out17_ = v_V0z;  /* V0z */
-    const real_t out18_ = v_Omega0x;  /* Omega0x */
+    const real_t out7_ = left_Px*t19 - left_Py*t18 + x_pos_x + t17;  /* left_x */
+    const real_t out8_ = left_Px*t20 - left_Py*t21 + x_pos_y + t22;  /* left_y */
+    const real_t out9_ = t24;  /* left_hx */
+    const real_t out10_ = t25;  /* left_hy */
+    const real_t out11_ = x_pos_x + right_Px*t19 - right_Py*t18 - t17;  /* right_x */
+    const real_t out12_ = x_pos_y + right_Px*t20 - right_Py*t21 - t22;  /* right_y */
+    const real_t out13_ = t24;  /* right_hx */
+    const real_t out14_ = t25;  /* right_hy */
+    const real_t out15_ = x_V0x;  /* V0x */
+    const real_t out16_ = x_V0y;  /* V0y */
+    const real_t out17_ = x_V0z;  /* V0z */
+    const real_t out18_ = x_Omega0x;  /* Omega0x */
     const real_t out19_ = x_Omega0y;  /* Omega0y */
-    const real_t out20_ = v_Omega0z;  /* Omega0z */
+    const real_t out20_ = x_Omega0z;  /* Omega0z */
     const real_t out21_ = x_rLdot;  /* rLdot */
     const real_t out22_ = x_rRdot;  /* rRdot */
     {
@@ -1337,6 +1271,712 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     y[TWO_WHEELED_ROBOT_Y_OMEGA0Z] = out20_;
     y[TWO_WHEELED_ROBOT_Y_RLDOT] = out21_;
     y[TWO_WHEELED_ROBOT_Y_RRDOT] = out22_;
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* The dependent velocities that the independent ones give (eq. 11).
+ * Implements v_D = -C_D^-1 C_I nu (eq. 11).
+ * Operations: 84 before CSE, 79 after. */
+static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t vD[TWO_WHEELED_ROBOT_ND])
+{
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t left_d2 = t2;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_Px = -left_k*up0_x;
+    const real_t left_Py = left_k*up0_z;
+    const real_t right_d2 = t2;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_Px = -right_k*up0_x;
+    const real_t right_Py = right_k*up0_z;
+    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+    const real_t H0_y2 = -left_Py + right_Py;
+    const real_t H0_y4 = left_Px - right_Px;
+    const real_t H0_z4 = H0_y4*lu_inv4;
+    const real_t t3 = -left_Px;
+    const real_t H0_z3 = -H0_z4*p_d - t3;
+    const real_t H0_z2 = H0_y2*lu_inv2;
+    const real_t H0_z1 = H0_z2*p_d + left_Py;
+    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
+    const real_t H1_z4 = left_Px*lu_inv4;
+    const real_t H1_z3 = -H1_z4*p_d - t3;
+    const real_t H1_z2 = -left_Py*lu_inv2;
+    const real_t H1_z1 = H1_z2*p_d + left_Py;
+    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
+    const real_t H2_z4 = -lu_inv4*right_Px;
+    const real_t H2_z3 = -H2_z4*p_d;
+    const real_t H2_z2 = lu_inv2*right_Py;
+    const real_t H2_z1 = H2_z2*p_d;
+    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
+    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
+    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
+    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
+    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
+    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
+    const real_t out0_ = vD0;
+    const real_t out1_ = vD1;
+    const real_t out2_ = vD2;
+    const real_t out3_ = vD3;
+    const real_t out4_ = vD4;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
+    vD[0] = out0_;
+    vD[1] = out1_;
+    vD[2] = out2_;
+    vD[3] = out3_;
+    vD[4] = out4_;
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
+ * Implements eq. (10).
+ * Operations: 32 before CSE, 27 after. */
+static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL])
+{
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t t0 = (x_quat_x*x_quat_x);
+    const real_t t1 = (x_quat_y*x_quat_y);
+    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t left_d2 = t2;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_Px = -left_k*up0_x;
+    const real_t left_Py = left_k*up0_z;
+    const real_t right_d2 = t2;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_Px = -right_k*up0_x;
+    const real_t right_Py = right_k*up0_z;
+    const real_t t3 = -left_Py;
+    const real_t t4 = -p_d;
+    const real_t t5 = -right_Py;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = t3;
+    const real_t out5_ = t4;
+    const real_t out6_ = t3;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = -1;
+    const real_t out11_ = t4;
+    const real_t out12_ = left_Px;
+    const real_t out13_ = 0;
+    const real_t out14_ = left_Px;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 1;
+    const real_t out18_ = 0;
+    const real_t out19_ = left_Py;
+    const real_t out20_ = 0;
+    const real_t out21_ = left_Px;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 1;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = t5;
+    const real_t out29_ = p_d;
+    const real_t out30_ = 0;
+    const real_t out31_ = t5;
+    const real_t out32_ = 0;
+    const real_t out33_ = 0;
+    const real_t out34_ = -1;
+    const real_t out35_ = p_d;
+    const real_t out36_ = right_Px;
+    const real_t out37_ = 0;
+    const real_t out38_ = 0;
+    const real_t out39_ = right_Px;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)));
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
+    C[0] = out0_;
+    C[1] = out1_;
+    C[2] = out2_;
+    C[3] = out3_;
+    C[4] = out4_;
+    C[5] = out5_;
+    C[6] = out6_;
+    C[7] = out7_;
+    C[8] = out8_;
+    C[9] = out9_;
+    C[10] = out10_;
+    C[11] = out11_;
+    C[12] = out12_;
+    C[13] = out13_;
+    C[14] = out14_;
+    C[15] = out15_;
+    C[16] = out16_;
+    C[17] = out17_;
+    C[18] = out18_;
+    C[19] = out19_;
+    C[20] = out20_;
+    C[21] = out21_;
+    C[22] = out22_;
+    C[23] = out23_;
+    C[24] = out24_;
+    C[25] = out25_;
+    C[26] = out26_;
+    C[27] = out27_;
+    C[28] = out28_;
+    C[29] = out29_;
+    C[30] = out30_;
+    C[31] = out31_;
+    C[32] = out32_;
+    C[33] = out33_;
+    C[34] = out34_;
+    C[35] = out35_;
+    C[36] = out36_;
+    C[37] = out37_;
+    C[38] = out38_;
+    C[39] = out39_;
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
+ * Implements eqs. (9), (10), (12) and (14).
+ * Operations: 301 before CSE, 190 after. */
+static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], real_t g[TWO_WHEELED_ROBOT_NVEL], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], real_t cdv[TWO_WHEELED_ROBOT_ND], real_t rates[TWO_WHEELED_ROBOT_NQ])
+{
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
+    const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
+    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
+    /* singular states are reported as soon as they show, never returned as NaN */
+    const real_t t0 = 2*x_quat_w;
+    const real_t t1 = x_quat_y*t0;
+    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t up0_x = t2;
+    const real_t t3 = x_quat_x*t0;
+    const real_t t4 = 2*x_quat_z;
+    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t up0_y = t5;
+    const real_t t6 = (x_quat_x*x_quat_x);
+    const real_t t7 = 2*t6;
+    const real_t t8 = (x_quat_y*x_quat_y);
+    const real_t t9 = 2*t8 - 1;
+    const real_t t10 = -t7 - t9;
+    const real_t up0_z = t10;
+    const real_t t11 = (x_quat_z*x_quat_z);
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
+    /* contact points: lowest point of each rim (eq. 17) */
+    const real_t left_d2 = t22;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_Px = -left_k*up0_x;
+    const real_t left_Py = left_k*up0_z;
+    const real_t right_d2 = t22;
+    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_Px = -right_k*up0_x;
+    const real_t right_Py = right_k*up0_z;
+    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+    const real_t b1_Wz = x_Omega0y + x_rLdot;
+    const real_t b2_Wz = x_Omega0y + x_rRdot;
+    const real_t t12 = x_Omega0x*pc + x_V0z;
+    const real_t t13 = x_Omega0x*pc_0 + x_V0y;
+    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+    const real_t b0_fvx = pc_1*t14;
+    const real_t t15 = x_Omega0y*pc_2 + x_Omega0z*pc_3 + x_V0x;
+    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t b0_fvy = pc_1*t16;
+    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t b0_fvz = pc_1*t17;
+    const real_t t18 = x_Omega0y*pc_5 + x_Omega0z*pc_4;
+    const real_t t19 = x_Omega0y*pc_6 + x_Omega0z*pc_5;
+    const real_t b0_fwx = x_Omega0y*t18 - x_Omega0z*t19 + b0_2_hy*t17 - b0_hz*t16;
+    const real_t b0_fwy = x_Omega0x*(x_Omega0z*pc_7 - t18) + b0_hz*t14;
+    const real_t b0_fwz = x_Omega0x*(x_Omega0y*pc_8 + t19) - b0_2_hy*t14;
+    const real_t t20 = p_Iwa*x_rLdot;
+    const real_t b1_fwx = -x_Omega0z*t20;
+    const real_t b1_fwy = -x_Omega0x*t20;
+    const real_t t21 = p_Iwa*x_rRdot;
+    const real_t b2_fwx = -x_Omega0z*t21;
+    const real_t b2_fwy = -x_Omega0x*t21;
+    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+    const real_t c0_2_fwx = b0_fwx + b2_fwx;
+    const real_t c0_2_fwz = b0_fwz - b2_fwy;
+    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+    const real_t t23 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t24 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t25 = 2*t23*up0_x + 2*t24*up0_z;
+    /* time derivatives along the motion, for Cdot v (eq. 12) */
+    const real_t dt_left_d2 = t25;
+    const real_t dt_left_k = dt_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t24;
+    const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
+    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t23;
+    const real_t dt_left_vPy = b1_Wz*dt_left_Px;
+    const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
+    const real_t dt_right_d2 = t25;
+    const real_t dt_right_k = dt_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t24;
+    const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
+    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t23;
+    const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+    /* M H and F - tau */
+    const real_t g0 = b0_fvx + pc_11*up0_x;
+    const real_t g1 = b0_fvy + pc_11*up0_y;
+    const real_t g2 = b0_fvz + pc_11*up0_z;
+    const real_t g3 = c0_1_fwx + pc_12*up0_z + pc_13*up0_y;
+    const real_t g4 = b0_fwy + pc_14*up0_x;
+    const real_t g5 = c0_1_fwz + pc_15*up0_x;
+    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+    const real_t half_Omega0x = (0.5)*x_Omega0x;
+    const real_t half_Omega0y = (0.5)*x_Omega0y;
+    const real_t half_Omega0z = (0.5)*x_Omega0z;
+    const real_t t26 = -c0_1_hy;
+    const real_t t27 = -b0_hz;
+    const real_t t28 = -left_Py;
+    const real_t t29 = -p_d;
+    const real_t t30 = -right_Py;
+    const real_t t31 = x_quat_z*t0;
+    const real_t t32 = 2*t11;
+    const real_t out0_ = pc_1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = b0_hz;
+    const real_t out5_ = t26;
+    const real_t out6_ = 0;
+    const real_t out7_ = 0;
+    const real_t out8_ = 0;
+    const real_t out9_ = pc_1;
+    const real_t out10_ = 0;
+    const real_t out11_ = t27;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = 0;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = pc_1;
+    const real_t out19_ = c0_1_hy;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = t27;
+    const real_t out26_ = c0_1_hy;
+    const real_t out27_ = c0_1_I00;
+    const real_t out28_ = 0;
+    const real_t out29_ = 0;
+    const real_t out30_ = 0;
+    const real_t out31_ = 0;
+    const real_t out32_ = b0_hz;
+    const real_t out33_ = 0;
+    const real_t out34_ = 0;
+    const real_t out35_ = 0;
+    const real_t out36_ = c0_1_I11;
+    const real_t out37_ = 0;
+    const real_t out38_ = p_Iwa;
+    const real_t out39_ = p_Iwa;
+    const real_t out40_ = t26;
+    const real_t out41_ = 0;
+    const real_t out42_ = 0;
+    const real_t out43_ = 0;
+    const real_t out44_ = 0;
+    const real_t out45_ = c0_1_I22;
+    const real_t out46_ = 0;
+    const real_t out47_ = 0;
+    const real_t out48_ = 0;
+    const real_t out49_ = 0;
+    const real_t out50_ = 0;
+    const real_t out51_ = 0;
+    const real_t out52_ = p_Iwa;
+    const real_t out53_ = 0;
+    const real_t out54_ = p_Iwa;
+    const real_t out55_ = 0;
+    const real_t out56_ = 0;
+    const real_t out57_ = 0;
+    const real_t out58_ = 0;
+    const real_t out59_ = 0;
+    const real_t out60_ = p_Iwa;
+    const real_t out61_ = 0;
+    const real_t out62_ = 0;
+    const real_t out63_ = p_Iwa;
+    const real_t out64_ = g0;
+    const real_t out65_ = g1;
+    const real_t out66_ = g2;
+    const real_t out67_ = g3;
+    const real_t out68_ = g4;
+    const real_t out69_ = g5;
+    const real_t out70_ = -u_tau_rL;
+    const real_t out71_ = -u_tau_rR;
+    const real_t out72_ = 1;
+    const real_t out73_ = 0;
+    const real_t out74_ = 0;
+    const real_t out75_ = 0;
+    const real_t out76_ = t28;
+    const real_t out77_ = t29;
+    const real_t out78_ = t28;
+    const real_t out79_ = 0;
+    const real_t out80_ = 0;
+    const real_t out81_ = 0;
+    const real_t out82_ = -1;
+    const real_t out83_ = t29;
+    const real_t out84_ = left_Px;
+    const real_t out85_ = 0;
+    const real_t out86_ = left_Px;
+    const real_t out87_ = 0;
+    const real_t out88_ = 0;
+    const real_t out89_ = 1;
+    const real_t out90_ = 0;
+    const real_t out91_ = left_Py;
+    const real_t out92_ = 0;
+    const real_t out93_ = left_Px;
+    const real_t out94_ = 0;
+    const real_t out95_ = 0;
+    const real_t out96_ = 1;
+    const real_t out97_ = 0;
+    const real_t out98_ = 0;
+    const real_t out99_ = 0;
+    const real_t out100_ = t30;
+    const real_t out101_ = p_d;
+    const real_t out102_ = 0;
+    const real_t out103_ = t30;
+    const real_t out104_ = 0;
+    const real_t out105_ = 0;
+    const real_t out106_ = -1;
+    const real_t out107_ = p_d;
+    const real_t out108_ = right_Px;
+    const real_t out109_ = 0;
+    const real_t out110_ = 0;
+    const real_t out111_ = right_Px;
+    const real_t out112_ = dt_left_vPx;
+    const real_t out113_ = dt_left_vPy;
+    const real_t out114_ = dt_left_vPz;
+    const real_t out115_ = dt_right_vPx;
+    const real_t out116_ = dt_right_vPy;
+    const real_t out117_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
+    const real_t out118_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
+    const real_t out119_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
+    const real_t out120_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
+    const real_t out121_ = x_V0x*(-t32 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t31) + x_V0z*(x_quat_x*t4 + t1);
+    const real_t out122_ = x_V0x*(2*x_quat_x*x_quat_y + t31) + x_V0y*(-t32 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
+    const real_t out123_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out124_ = x_rLdot;
+    const real_t out125_ = x_rRdot;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
+            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
+            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
+            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
+            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
+            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
+            (out124_ + out125_)))));
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
+    M[0] = out0_;
+    M[1] = out1_;
+    M[2] = out2_;
+    M[3] = out3_;
+    M[4] = out4_;
+    M[5] = out5_;
+    M[6] = out6_;
+    M[7] = out7_;
+    M[8] = out8_;
+    M[9] = out9_;
+    M[10] = out10_;
+    M[11] = out11_;
+    M[12] = out12_;
+    M[13] = out13_;
+    M[14] = out14_;
+    M[15] = out15_;
+    M[16] = out16_;
+    M[17] = out17_;
+    M[18] = out18_;
+    M[19] = out19_;
+    M[20] = out20_;
+    M[21] = out21_;
+    M[22] = out22_;
+    M[23] = out23_;
+    M[24] = out24_;
+    M[25] = out25_;
+    M[26] = out26_;
+    M[27] = out27_;
+    M[28] = out28_;
+    M[29] = out29_;
+    M[30] = out30_;
+    M[31] = out31_;
+    M[32] = out32_;
+    M[33] = out33_;
+    M[34] = out34_;
+    M[35] = out35_;
+    M[36] = out36_;
+    M[37] = out37_;
+    M[38] = out38_;
+    M[39] = out39_;
+    M[40] = out40_;
+    M[41] = out41_;
+    M[42] = out42_;
+    M[43] = out43_;
+    M[44] = out44_;
+    M[45] = out45_;
+    M[46] = out46_;
+    M[47] = out47_;
+    M[48] = out48_;
+    M[49] = out49_;
+    M[50] = out50_;
+    M[51] = out51_;
+    M[52] = out52_;
+    M[53] = out53_;
+    M[54] = out54_;
+    M[55] = out55_;
+    M[56] = out56_;
+    M[57] = out57_;
+    M[58] = out58_;
+    M[59] = out59_;
+    M[60] = out60_;
+    M[61] = out61_;
+    M[62] = out62_;
+    M[63] = out63_;
+    g[0] = out64_;
+    g[1] = out65_;
+    g[2] = out66_;
+    g[3] = out67_;
+    g[4] = out68_;
+    g[5] = out69_;
+    g[6] = out70_;
+    g[7] = out71_;
+    C[0] = out72_;
+    C[1] = out73_;
+    C[2] = out74_;
+    C[3] = out75_;
+    C[4] = out76_;
+    C[5] = out77_;
+    C[6] = out78_;
+    C[7] = out79_;
+    C[8] = out80_;
+    C[9] = out81_;
+    C[10] = out82_;
+    C[11] = out83_;
+    C[12] = out84_;
+    C[13] = out85_;
+    C[14] = out86_;
+    C[15] = out87_;
+    C[16] = out88_;
+    C[17] = out89_;
+    C[18] = out90_;
+    C[19] = out91_;
+    C[20] = out92_;
+    C[21] = out93_;
+    C[22] = out94_;
+    C[23] = out95_;
+    C[24] = out96_;
+    C[25] = out97_;
+    C[26] = out98_;
+    C[27] = out99_;
+    C[28] = out100_;
+    C[29] = out101_;
+    C[30] = out102_;
+    C[31] = out103_;
+    C[32] = out104_;
+    C[33] = out105_;
+    C[34] = out106_;
+    C[35] = out107_;
+    C[36] = out108_;
+    C[37] = out109_;
+    C[38] = out110_;
+    C[39] = out111_;
+    cdv[0] = out112_;
+    cdv[1] = out113_;
+    cdv[2] = out114_;
+    cdv[3] = out115_;
+    cdv[4] = out116_;
+    rates[0] = out117_;
+    rates[1] = out118_;
+    rates[2] = out119_;
+    rates[3] = out120_;
+    rates[4] = out121_;
+    rates[5] = out122_;
+    rates[6] = out123_;
+    rates[7] = out124_;
+    rates[8] = out125_;
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
+ * Implements lambda = T mu.
+ * Operations: 7 before CSE, 7 after. */
+static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND])
+{
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    (void)pw;
+    /* singular states are reported as soon as they show, never returned as NaN */
+    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    const real_t out0_ = 1;
+    const real_t out1_ = 0;
+    const real_t out2_ = 0;
+    const real_t out3_ = 0;
+    const real_t out4_ = 0;
+    const real_t out5_ = 0;
+    const real_t out6_ = 0;
+    const real_t out7_ = 1;
+    const real_t out8_ = 0;
+    const real_t out9_ = 0;
+    const real_t out10_ = 0;
+    const real_t out11_ = -1;
+    const real_t out12_ = 0;
+    const real_t out13_ = 0;
+    const real_t out14_ = 0;
+    const real_t out15_ = 0;
+    const real_t out16_ = 0;
+    const real_t out17_ = 0;
+    const real_t out18_ = 1;
+    const real_t out19_ = 0;
+    const real_t out20_ = 0;
+    const real_t out21_ = 0;
+    const real_t out22_ = 0;
+    const real_t out23_ = 0;
+    const real_t out24_ = 0;
+    const real_t out25_ = 0;
+    const real_t out26_ = 0;
+    const real_t out27_ = 0;
+    const real_t out28_ = 0;
+    const real_t out29_ = -1;
+    {
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
+            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
+            (out28_ + out29_)));
+        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
+    T[0] = out0_;
+    T[1] = out1_;
+    T[2] = out2_;
+    T[3] = out3_;
+    T[4] = out4_;
+    T[5] = out5_;
+    T[6] = out6_;
+    T[7] = out7_;
+    T[8] = out8_;
+    T[9] = out9_;
+    T[10] = out10_;
+    T[11] = out11_;
+    T[12] = out12_;
+    T[13] = out13_;
+    T[14] = out14_;
+    T[15] = out15_;
+    T[16] = out16_;
+    T[17] = out17_;
+    T[18] = out18_;
+    T[19] = out19_;
+    T[20] = out20_;
+    T[21] = out21_;
+    T[22] = out22_;
+    T[23] = out23_;
+    T[24] = out24_;
+    T[25] = out25_;
+    T[26] = out26_;
+    T[27] = out27_;
+    T[28] = out28_;
+    T[29] = out29_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -1382,8 +2022,9 @@ int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const 
     return failed;
 }
 
-/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if singular. */
-static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[])
+/* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
+ * magnitude is not above tol. */
+static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
     int i, j, k;
     for (k = 0; k < n; ++k) {
@@ -1391,7 +2032,7 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[])
         for (i = k + 1; i < n; ++i) {
             if (TWO_WHEELED_ROBOT_FABS(A[i * n + k]) > TWO_WHEELED_ROBOT_FABS(A[piv * n + k])) piv = i;
         }
-        if (!(TWO_WHEELED_ROBOT_FABS(A[piv * n + k]) > TWO_WHEELED_ROBOT_TOL_SOLVE)) return 0;
+        if (!(TWO_WHEELED_ROBOT_FABS(A[piv * n + k]) > tol)) return 0;
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -1410,6 +2051,172 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[])
         b[i] = s / A[i * n + i];
     }
     return 1;
+}
+
+/* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
+ * d_j of A = L L^T is above tol times A_jj (a relative test). */
+static int two_wheeled_robot_cholesky(int n, real_t A[], real_t tol)
+{
+    int i, j, k;
+    for (j = 0; j < n; ++j) {
+        real_t d = A[j * n + j];
+        const real_t scale = d;
+        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        A[j * n + j] = TWO_WHEELED_ROBOT_SQRT(d);
+        for (i = j + 1; i < n; ++i) {
+            real_t e = A[i * n + j];
+            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = e / A[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* b <- (L L^T)^-1 b for the factor of two_wheeled_robot_cholesky. */
+static void two_wheeled_robot_cholesky_solve(int n, const real_t L[], real_t b[])
+{
+    int i, k;
+    for (i = 0; i < n; ++i) {
+        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        b[i] /= L[i * n + i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        b[i] /= L[i * n + i];
+    }
+}
+
+/* The accelerations a and multipliers mu of the kept rows from the constrained system as it stands,
+ *     M a - C^T mu = -(F - tau)   (9),     C a = -Cdot v   (10, 12),
+ * for the state's whole velocity v, by the range-space method on its symmetric scaling (M to a
+ * unit diagonal, the rows of C to unit norm): a = a0 + M^-1 C^T mu with M a0 = -(F - tau), and
+ * (C M^-1 C^T) mu = -Cdot v - C a0, both by Cholesky. The pivots are relative: one below TOL_RANK
+ * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
+ * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
+ * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
+static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
+                 real_t out[TWO_WHEELED_ROBOT_NX], real_t mu[TWO_WHEELED_ROBOT_ND])
+{
+    real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], g[TWO_WHEELED_ROBOT_NVEL], C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], cdv[TWO_WHEELED_ROBOT_ND], rates[TWO_WHEELED_ROBOT_NQ];
+    real_t S[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND], s[TWO_WHEELED_ROBOT_NVEL + TWO_WHEELED_ROBOT_ND], a0[TWO_WHEELED_ROBOT_NVEL], z[TWO_WHEELED_ROBOT_NVEL], m[TWO_WHEELED_ROBOT_ND];
+    int i, j, k, st;
+    if ((st = two_wheeled_robot_motion_terms(x, u, pw, M, g, C, cdv, rates)) != TWO_WHEELED_ROBOT_OK) return st;
+    for (i = 0; i < TWO_WHEELED_ROBOT_NVEL; ++i) {
+        if (!(M[i * TWO_WHEELED_ROBOT_NVEL + i] > 0.0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+        s[i] = 1.0 / TWO_WHEELED_ROBOT_SQRT(M[i * TWO_WHEELED_ROBOT_NVEL + i]);
+    }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NVEL; ++i) {
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) M[i * TWO_WHEELED_ROBOT_NVEL + j] *= s[i] * s[j];
+        a0[i] = -s[i] * g[i];
+    }
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
+        real_t n2 = 0.0;
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {
+            C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[j];
+            n2 += C[k * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j];
+        }
+        if (!(n2 > 0.0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+        s[TWO_WHEELED_ROBOT_NVEL + k] = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[TWO_WHEELED_ROBOT_NVEL + k];
+        m[k] = -s[TWO_WHEELED_ROBOT_NVEL + k] * cdv[k];
+    }
+    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_NVEL, M, TWO_WHEELED_ROBOT_TOL_RANK)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, a0);
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) z[j] = C[k * TWO_WHEELED_ROBOT_NVEL + j];
+        two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
+            real_t e = 0.0;
+            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) e += C[i * TWO_WHEELED_ROBOT_NVEL + j] * z[j];
+            S[i * TWO_WHEELED_ROBOT_ND + k] = e;
+        }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) m[k] -= C[k * TWO_WHEELED_ROBOT_NVEL + j] * a0[j];
+    }
+    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_ND, S, TWO_WHEELED_ROBOT_TOL_RANK)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_ND, S, m);
+    for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
+        z[j] = 0.0;
+        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) z[j] += C[k * TWO_WHEELED_ROBOT_NVEL + j] * m[k];
+    }
+    two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
+    for (i = 0; i < TWO_WHEELED_ROBOT_NQ; ++i) out[i] = rates[i];
+    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) {
+        const int c = two_wheeled_robot_independent_[k];
+        out[TWO_WHEELED_ROBOT_NQ + k] = s[c] * (a0[c] + z[c]);
+    }
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
+        const int c = two_wheeled_robot_dependent_[k];
+        out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = s[c] * (a0[c] + z[c]);
+    }
+    if (mu) {
+        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) mu[k] = s[TWO_WHEELED_ROBOT_NVEL + k] * m[k];
+    }
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* xdot (and lambda, unless 0) from two_wheeled_robot_unreduced_solve, written only if all are finite. */
+static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
+                 real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
+{
+    real_t out[TWO_WHEELED_ROBOT_NX], mu[TWO_WHEELED_ROBOT_ND], lam[TWO_WHEELED_ROBOT_NLAMBDA];
+    real_t sum = 0.0;
+    int i, k, st;
+    if ((st = two_wheeled_robot_unreduced_solve(x, u, pw, out, mu)) != TWO_WHEELED_ROBOT_OK) return st;
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) sum += out[i];
+    if (lambda) {
+        real_t T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND];
+        if ((st = two_wheeled_robot_multiplier_map(x, pw, T)) != TWO_WHEELED_ROBOT_OK) return st;
+        for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) {
+            lam[i] = 0.0;
+            for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) lam[i] += T[i * TWO_WHEELED_ROBOT_ND + k] * mu[k];
+            sum += lam[i];
+        }
+    }
+    if (!(sum - sum == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xdot[i] = out[i];
+    if (lambda) {
+        for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) lambda[i] = lam[i];
+    }
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
+{
+    real_t vD[TWO_WHEELED_ROBOT_ND];
+    int i, st;
+    if ((st = two_wheeled_robot_velocity_completion(x, pw, vD)) != TWO_WHEELED_ROBOT_OK) return st;
+    for (i = 0; i < TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV; ++i) x_out[i] = x[i];
+    for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) x_out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i];
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
+ * the kept rows C of (10), at the configuration of xw (the projection's last part). */
+static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW])
+{
+    real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], v[TWO_WHEELED_ROBOT_NVEL], y[TWO_WHEELED_ROBOT_ND], A[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
+    real_t scale = 0.0;
+    int i, j, k, st;
+    if ((st = two_wheeled_robot_constraint_matrix(xw, pw, C)) != TWO_WHEELED_ROBOT_OK) return st;
+    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) v[two_wheeled_robot_independent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + k];
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) v[two_wheeled_robot_dependent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k];
+    for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
+        y[i] = 0.0;
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) y[i] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * v[j];
+        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
+            A[i * TWO_WHEELED_ROBOT_ND + k] = 0.0;
+            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) A[i * TWO_WHEELED_ROBOT_ND + k] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j];
+        }
+        if (A[i * TWO_WHEELED_ROBOT_ND + i] > scale) scale = A[i * TWO_WHEELED_ROBOT_ND + i];
+    }
+    if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_ND, A, y, TWO_WHEELED_ROBOT_TOL_RANK * scale)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) v[j] -= C[i * TWO_WHEELED_ROBOT_NVEL + j] * y[i];
+    }
+    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) xw[TWO_WHEELED_ROBOT_NQ + k] = v[two_wheeled_robot_independent_[k]];
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = v[two_wheeled_robot_dependent_[k]];
+    return TWO_WHEELED_ROBOT_OK;
 }
 
 /* q <- q * (TWO_WHEELED_ROBOT_COS(a/2), TWO_WHEELED_ROBOT_SIN(a/2) e): rotate B0 about its body axis e. q is the
@@ -1469,7 +2276,7 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
                     A[j * TWO_WHEELED_ROBOT_NFREE + k] += jac[i * TWO_WHEELED_ROBOT_NFREE + j] * jac[i * TWO_WHEELED_ROBOT_NFREE + k];
             }
         }
-        if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_NFREE, A, d)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
+        if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_NFREE, A, d, TWO_WHEELED_ROBOT_TOL_SOLVE)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
         xw[TWO_WHEELED_ROBOT_X_POS_X] += d[0] * 0.0;
         xw[TWO_WHEELED_ROBOT_X_POS_Y] += d[0] * 0.0;
         xw[TWO_WHEELED_ROBOT_X_POS_Z] += d[0] * 1.0;
@@ -1487,8 +2294,33 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
             if (!(TWO_WHEELED_ROBOT_FABS(hol[i]) < TWO_WHEELED_ROBOT_TOL_ACCEPT)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
         }
     }
+    {
+        /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
+         * elsewhere the least change of the whole v */
+        real_t vD[TWO_WHEELED_ROBOT_ND];
+        int st = two_wheeled_robot_velocity_completion(xw, pw, vD);
+        if (st == TWO_WHEELED_ROBOT_OK) {
+            for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i];
+        } else if (st == TWO_WHEELED_ROBOT_ERR_SINGULAR) {
+            if ((st = two_wheeled_robot_project_velocity(xw, pw)) != TWO_WHEELED_ROBOT_OK) return st;
+        } else {
+            return st;
+        }
+    }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) x_out[i] = xw[i];
     return TWO_WHEELED_ROBOT_OK;
+}
+
+/* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
+ * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
+ * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
+static void two_wheeled_robot_stage(real_t xt[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW])
+{
+    real_t vD[TWO_WHEELED_ROBOT_ND];
+    int i;
+    if (two_wheeled_robot_velocity_completion(xt, pw, vD) == TWO_WHEELED_ROBOT_OK) {
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) xt[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i];
+    }
 }
 
 int two_wheeled_robot_rk4_step(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
@@ -1498,10 +2330,13 @@ int two_wheeled_robot_rk4_step(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     int i, st;
     if ((st = two_wheeled_robot_rhs(x, u, pw, k1)) != TWO_WHEELED_ROBOT_OK) return st;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    two_wheeled_robot_stage(xt, pw);
     if ((st = two_wheeled_robot_rhs(xt, u, pw, k2)) != TWO_WHEELED_ROBOT_OK) return st;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    two_wheeled_robot_stage(xt, pw);
     if ((st = two_wheeled_robot_rhs(xt, u, pw, k3)) != TWO_WHEELED_ROBOT_OK) return st;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + h * k3[i];
+    two_wheeled_robot_stage(xt, pw);
     if ((st = two_wheeled_robot_rhs(xt, u, pw, k4)) != TWO_WHEELED_ROBOT_OK) return st;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return two_wheeled_robot_project(xt, pw, x_next);
@@ -1542,6 +2377,7 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    two_wheeled_robot_stage(xt, pw);
     /* E */
     if ((st = two_wheeled_robot_rhs(xt, u, pw, fp)) != TWO_WHEELED_ROBOT_OK) return st;
     /* C: Adams-Moulton, 5th order */

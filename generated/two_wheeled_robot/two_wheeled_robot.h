@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0y, rLdot, rRdot; dependent: V0x, V0y, V0z, Omega0x, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): wheel_left, wheel_right.
- * Total operations after CSE (all functions): 1464.
+ * Total operations after CSE (all functions): 1576.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -29,9 +29,11 @@ extern "C" {
 typedef double two_wheeled_robot_real;
 
 /* ---- sizes ------------------------------------------------------------------------------------ */
-#define TWO_WHEELED_ROBOT_NX 12          /* state: quaternion (4), position (3), joint angles, independent velocities */
+#define TWO_WHEELED_ROBOT_NX 17          /* state: quaternion (4), position (3), joint angles, independent velocities, dependent velocities */
 #define TWO_WHEELED_ROBOT_NQ 9          /* configuration part of the state */
-#define TWO_WHEELED_ROBOT_NV 3          /* independent (reduced) velocities */
+#define TWO_WHEELED_ROBOT_NV 3          /* independent (reduced) velocities nu */
+#define TWO_WHEELED_ROBOT_ND 5          /* dependent velocities v_D (eq. 11), last in the state; kept constraint rows */
+#define TWO_WHEELED_ROBOT_NVEL 8        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define TWO_WHEELED_ROBOT_NIN 2         /* inputs: joint torques */
 #define TWO_WHEELED_ROBOT_NP 11          /* parameters */
 #define TWO_WHEELED_ROBOT_NPW 42         /* parameter workspace: the parameters, then their hoisted subexpressions */
@@ -43,8 +45,8 @@ typedef double two_wheeled_robot_real;
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define TWO_WHEELED_ROBOT_OK 0  /* success */
-#define TWO_WHEELED_ROBOT_ERR_SINGULAR 1  /* the block of the constraint matrix that gives the dependent velocities is singular (the chosen independent velocities cannot describe this state) */
-#define TWO_WHEELED_ROBOT_ERR_MASS 2  /* the reduced inertia matrix H^T M H is not positive definite */
+#define TWO_WHEELED_ROBOT_ERR_SINGULAR 1  /* the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there) */
+#define TWO_WHEELED_ROBOT_ERR_MASS 2  /* the inertia matrix M of (9) is not positive definite (a body without mass or inertia) */
 #define TWO_WHEELED_ROBOT_ERR_CONTACT 3  /* a contact point is undefined (a wheel lies flat on the ground) */
 #define TWO_WHEELED_ROBOT_ERR_NONFINITE 4  /* an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too) */
 #define TWO_WHEELED_ROBOT_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
@@ -67,6 +69,11 @@ typedef double two_wheeled_robot_real;
  *     9  Omega0y              rad/s    independent velocity
  *    10  rLdot                rad/s    independent velocity
  *    11  rRdot                rad/s    independent velocity
+ *    12  V0x                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    13  V0y                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    14  V0z                  m/s      dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    15  Omega0x              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
+ *    16  Omega0z              rad/s    dependent velocity: follows from the independent ones through the contacts (eq. 11)
  */
 #define TWO_WHEELED_ROBOT_X_QUAT_W 0
 #define TWO_WHEELED_ROBOT_X_QUAT_X 1
@@ -80,6 +87,11 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_X_OMEGA0Y 9
 #define TWO_WHEELED_ROBOT_X_RLDOT 10
 #define TWO_WHEELED_ROBOT_X_RRDOT 11
+#define TWO_WHEELED_ROBOT_X_V0X 12
+#define TWO_WHEELED_ROBOT_X_V0Y 13
+#define TWO_WHEELED_ROBOT_X_V0Z 14
+#define TWO_WHEELED_ROBOT_X_OMEGA0X 15
+#define TWO_WHEELED_ROBOT_X_OMEGA0Z 16
 
 /* ---- inputs u[TWO_WHEELED_ROBOT_NIN] ----------------------------------------------------------------
  *     0  tau_rL               N m      torque of joint rL
@@ -186,17 +198,17 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_PW_PC_6 28
 #define TWO_WHEELED_ROBOT_PW_PC_7 29
 #define TWO_WHEELED_ROBOT_PW_PC_8 30
-#define TWO_WHEELED_ROBOT_PW_PC_9 31
-#define TWO_WHEELED_ROBOT_PW_PC_10 32
-#define TWO_WHEELED_ROBOT_PW_PC_11 33
-#define TWO_WHEELED_ROBOT_PW_PC_12 34
-#define TWO_WHEELED_ROBOT_PW_PC_13 35
-#define TWO_WHEELED_ROBOT_PW_PC_14 36
-#define TWO_WHEELED_ROBOT_PW_PC_15 37
-#define TWO_WHEELED_ROBOT_PW_PC_16 38
-#define TWO_WHEELED_ROBOT_PW_PC_17 39
-#define TWO_WHEELED_ROBOT_PW_PC_18 40
-#define TWO_WHEELED_ROBOT_PW_PC_19 41
+#define TWO_WHEELED_ROBOT_PW_PC_10 31
+#define TWO_WHEELED_ROBOT_PW_PC_11 32
+#define TWO_WHEELED_ROBOT_PW_PC_12 33
+#define TWO_WHEELED_ROBOT_PW_PC_13 34
+#define TWO_WHEELED_ROBOT_PW_PC_14 35
+#define TWO_WHEELED_ROBOT_PW_PC_15 36
+#define TWO_WHEELED_ROBOT_PW_PC_16 37
+#define TWO_WHEELED_ROBOT_PW_PC_17 38
+#define TWO_WHEELED_ROBOT_PW_PC_18 39
+#define TWO_WHEELED_ROBOT_PW_PC_19 40
+#define TWO_WHEELED_ROBOT_PW_PC_20 41
 
 /* ---- named outputs y[TWO_WHEELED_ROBOT_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -259,19 +271,23 @@ void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_R
 int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 460. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 465. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int two_wheeled_robot_rhs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 526. */
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 501. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
+ * stays regular wherever the mechanics is. */
 int two_wheeled_robot_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA]);
 
 /* Kinetic, potential and total mechanical energy.
- * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 152. */
+ * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j). Operations after CSE: 85. */
 int two_wheeled_robot_energy(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 118. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 66. */
 int two_wheeled_robot_residuals(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real velocity[TWO_WHEELED_ROBOT_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -279,7 +295,7 @@ int two_wheeled_robot_residuals(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT
 int two_wheeled_robot_holonomic_jacobian(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real jacobian[TWO_WHEELED_ROBOT_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 137. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 85. */
 int two_wheeled_robot_outputs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NY]);
 
 /* two_wheeled_robot_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
@@ -301,9 +317,18 @@ int two_wheeled_robot_residuals_batch(int n, const two_wheeled_robot_real *x, in
 int two_wheeled_robot_outputs_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
- * holonomic constraints (contact heights) over the free coordinates (height, roll).
- * x_out may alias x. */
+ * holonomic constraints (contact heights) over the free coordinates (height, roll),
+ * then the velocity constraints C v = 0 (10): v_D from nu (eq. 11), or, where nu does not fix the
+ * motion well (the block C_D near singular), the least change of the whole velocity. x_out may
+ * alias x and is written only on success. */
 int two_wheeled_robot_project(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
+
+/* Complete a state given by its independent velocities: x_out is x with the dependent velocities
+ * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
+ * TWO_WHEELED_ROBOT_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * alias x and is written only on success. */
+int two_wheeled_robot_complete(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * two_wheeled_robot_project. x_next may alias x. */

@@ -53,15 +53,36 @@ def chart_names(cm) -> list:
             + list(cm.meta["independent"]))
 
 
-def retract(cm, x0, z):
+def chart_size(cm) -> int:
+    """The chart's dimension: the state's, less the quaternion's norm and the dependent velocities
+    (which follow from nu through the contacts, eq. 11)."""
+    return cm.nx - 1 - cm.meta["sizes"]["ND"]
+
+
+def _end(cm) -> int:
+    """Where the independent velocities end in the state."""
+    return cm.meta["sizes"]["NQ"] + cm.meta["sizes"]["NV"]
+
+
+def completed(cm, X, p):
+    """The states (rows) with their dependent velocities from nu (<prefix>_complete)."""
+    X = np.array(X, dtype=float)
+    if cm.meta["sizes"]["ND"] == 0:
+        return X
+    for k in range(len(X)):
+        X[k] = cm.complete(X[k], p)
+    return X
+
+
+def retract(cm, x0, z, p=None):
     x = np.array(x0, dtype=float)
     th = z[:3]
     a = math.sqrt(float(th @ th))
     if a > 0:
         dq = np.concatenate([[math.cos(a / 2)], math.sin(a / 2) * th / a])
         x[QUAT] = quat_mul(x[QUAT], dq)
-    x[POS.start:] += z[3:]
-    return x
+    x[POS.start:_end(cm)] += z[3:]
+    return completed(cm, x[None], cm.parameters() if p is None else p)[0]
 
 
 def chart_rate(cm, x, xdot):
@@ -70,13 +91,14 @@ def chart_rate(cm, x, xdot):
     x, xdot = np.asarray(x, float), np.asarray(xdot, float)
     qc = x[..., QUAT] * np.array([1.0, -1.0, -1.0, -1.0])
     w = 2 * quat_mul(qc, xdot[..., QUAT])[..., 1:] / np.sum(x[..., QUAT] ** 2, axis=-1, keepdims=True)
-    return np.concatenate([w, xdot[..., POS.start:]], axis=-1)
+    return np.concatenate([w, xdot[..., POS.start:_end(cm)]], axis=-1)
 
 
-def stencil_states(cm, x0, step=STEP):
+def stencil_states(cm, x0, step=STEP, p=None):
     """x0, then the states retract(x0, o * step * e_j) of every stencil tap o along every chart
-    coordinate j, in that order (rotations about B0's axes, then additive coordinates)."""
-    n = cm.nx - 1
+    coordinate j, in that order (rotations about B0's axes, then additive coordinates), each with
+    the dependent velocities its nu and configuration give."""
+    n = chart_size(cm)
     offs = OFFSETS[STENCIL != 0] * step
     X = np.tile(np.asarray(x0, float), (1 + n * len(offs), 1))
     for j in range(n):
@@ -88,7 +110,7 @@ def stencil_states(cm, x0, step=STEP):
             X[rows, QUAT] = quat_mul(X[rows, QUAT], dq)
         else:
             X[rows, j + 1] += offs
-    return X
+    return completed(cm, X, cm.parameters() if p is None else p)
 
 
 def _batch_rates(cm, X, u, pw):
@@ -107,9 +129,9 @@ def linearise(cm, x0, u=None, p=None, step=STEP):
     whole stencil is evaluated by one call of <prefix>_rhs_batch and one of <prefix>_residuals_batch."""
     p = cm.parameters() if p is None else p
     u = np.zeros(cm.nin) if u is None else u
-    n = cm.nx - 1
+    n = chart_size(cm)
     taps = [(w, o) for w, o in zip(STENCIL, OFFSETS) if w != 0]
-    rates, hol = _batch_rates(cm, stencil_states(cm, x0, step), u, cm.workspace(p))
+    rates, hol = _batch_rates(cm, stencil_states(cm, x0, step, p), u, cm.workspace(p))
     f0 = rates[0]
     A = np.zeros((n, n))
     H = np.zeros((hol.shape[1], n))
@@ -183,7 +205,7 @@ def reduce(A, H, names, n_config, tol=1e-9, B=None, prefer=()):
 def input_matrix(cm, x0, p=None, step=STEP):
     """d (chart rates) / d u by the same 8th-order differences."""
     p = cm.parameters() if p is None else p
-    n = cm.nx - 1
+    n = chart_size(cm)
     B = np.zeros((n, cm.nin))
     for j in range(cm.nin):
         df = np.zeros(n)
@@ -211,7 +233,7 @@ def output_map(cm, lin: Linearisation, names, p=None, step=STEP):
         dy = np.zeros(len(names))
         for w, o in zip(STENCIL, OFFSETS):
             if w:
-                dy += w * cm.named_outputs(retract(cm, lin.x0, o * step * lin.basis[nm]), p)[idx]
+                dy += w * cm.named_outputs(retract(cm, lin.x0, o * step * lin.basis[nm], p), p)[idx]
         C[:, k] = dy / step
     return C
 

@@ -20,7 +20,7 @@ from .. import __version__
 from .. import layout
 from ..dynamics import STATUS, STATUS_DOC, Dynamics, Function, Quantity
 from ..tolerances import DOC as TOL_DOC
-from ..tolerances import TOL_CONTACT, TOL_PARAMETER, TOL_PIVOT2, VALUES
+from ..tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER, VALUES
 from .cse import count_ops, optimise
 from .printer import C_NAMES, CPrinter, _double
 
@@ -177,7 +177,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     names = dict(dyn.symbol_names)
     names[TOL_CONTACT] = f"{PREFIX}_TOL_CONTACT"
     names[TOL_PARAMETER] = f"{PREFIX}_TOL_PARAMETER"
-    names[TOL_PIVOT2] = f"{PREFIX}_TOL_PIVOT2"
+    names[TOL_CHART2] = f"{PREFIX}_TOL_CHART2"
     printer = CPrinter(names, real=real, macro_prefix=PREFIX)
     suffix = "f" if real == "float" else ""
     t0 = time.perf_counter()
@@ -205,7 +205,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                        "the parameter-only part of all functions, evaluated once per parameter set",
                        ["p"], [("pw", "NPW", params + frontier,
                                 [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in frontier])])
-    prepare_prog = scope.program(params + frontier)
+    prepare_prog = scope.program(params + frontier, guards=False)
     programs["prepare"] = (params + frontier, prepare_prog)
     functions, ops, ops_before, section_ops = [], {}, {}, {}
     for fn in [prepare] + list(dyn.functions.values()):
@@ -250,8 +250,14 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                 at = index[arg][i] if arg in index else str(i)
                 assigns.append((arg, at, printer.doprint(opt.outputs[k]), label))
                 k += 1
+        fallback = None
+        if fn.name in ("rhs", "dynamics") and "motion_terms" in dyn.functions:
+            # a chart test failing sends the call to the solve of (9)-(10) that needs no chart
+            fallback = f"{prefix}_unreduced(x, u, pw, xdot, {'lambda' if fn.name == 'dynamics' else '0'})"
         functions.append(dict(
             name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
+            internal=fn.internal, fallback=fallback,
+            call_args=", ".join(list(args) + [arg for arg, _, _, _ in fn.outputs]),
             outputs=[(arg, declared_size(size, PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
             aliases=aliases, literals=baked, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
@@ -272,7 +278,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         else:
             axis = model.reference.left if fc == "pitch" else model.reference.forward
             free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
-    sizes = dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent), NIN=len(dyn.inputs),
+    sizes = dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
+                 ND=len(dyn.dependent), NVEL=len(model.velocity_names), NIN=len(dyn.inputs),
                  NP=len(dyn.params), NPW=len(pw_names), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
                  NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
                  NY=len(dyn.outputs))
@@ -283,6 +290,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         lambdas=dyn.lambdas, holonomic=dyn.holonomic, outputs=dyn.outputs,
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
+        independent_index=dyn.independent, dependent_index=dyn.dependent,
+        unreduced="motion_terms" in dyn.functions,
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, index=index,
         workspace=list(zip(pw_names, index["pw"])), n_params=len(dyn.params),

@@ -97,6 +97,7 @@ int main(int argc, char **argv)
             st = F(holonomic_jacobian)(bad, p, hol, jac);
             untouched("holonomic_jacobian", st, hol, N(hol)); untouched("holonomic_jacobian J", st, jac, N(jac));
             fill(xn, M(NX)); untouched("project", F(project)(bad, p, xn), xn, M(NX));
+            fill(xn, M(NX)); untouched("complete", F(complete)(bad, p, xn), xn, M(NX));
             fill(xn, M(NX)); untouched("rk4_step", F(rk4_step)(bad, u, p, (real)1e-3, xn), xn, M(NX));
             /* a failed predictor-corrector step: neither x_next nor the history changes */
             before = s;
