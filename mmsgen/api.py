@@ -116,7 +116,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "params": [[p.name, p.default, p.unit] for p in model.parameters],
         "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
         "holonomic": [q.name for q in dyn.holonomic], "velocity_rows": [q.name for q in dyn.velocity_rows],
-        "outputs": [q.name for q in dyn.outputs],
+        "outputs": [q.name for q in dyn.outputs], "output_units": [q.unit for q in dyn.outputs],
         "independent": [model.velocity_names[i] for i in dyn.independent],
         "dependent": [model.velocity_names[i] for i in dyn.dependent],
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
@@ -574,6 +574,46 @@ class CompiledModel:
             raise StatusError(f"simulate at step {done[0]} (t = {done[0] * dt:g})", st)
         return np.arange(steps + 1) * dt, xs.astype(float), us.astype(float)
 
+    @staticmethod
+    def raise_status(function: str, status: int):
+        raise StatusError(function, status)
+
+    def friction(self, overrides: dict | None = None) -> dict:
+        """Coulomb coefficient of each contact that has one: the model's, then ``overrides``
+        (contact name -> mu; the key '*' gives every contact)."""
+        out = {c.name: c.friction for c in self.model.contacts if c.friction is not None}
+        names = [c.name for c in self.model.contacts]
+        for k, mu in (overrides or {}).items():
+            if k != "*" and k not in names:
+                raise UsageError(f"unknown contact '{k}' for --friction (contacts: {', '.join(names)})")
+            if not (mu > 0 and np.isfinite(mu)):
+                raise UsageError(f"friction of '{k}' must be a positive number, not {mu:g}")
+        if "*" in (overrides or {}):
+            out.update({n: float(overrides["*"]) for n in names})
+        out.update({k: float(v) for k, v in (overrides or {}).items() if k != "*"})
+        return out
+
+    def locate_events(self, t, xs, specs, friction=None, u=None, p=None, rtol=None, atol=None) -> list:
+        """The events of ``specs`` ('liftoff', 'slip', 'roll=1', '|roll|=1' or EventSpec) on the run
+        (t, xs), each located to ~1e-12 s by re-integrating from the sample before it (mmsgen.events)."""
+        from . import events
+        p = self.parameters() if p is None else p
+        friction = self.friction() if friction is None else friction
+        parsed = []
+        for sp_ in specs:
+            try:
+                parsed.append(sp_ if isinstance(sp_, events.EventSpec) else events.parse(sp_, self.outputs, friction))
+            except events.EventError as e:
+                raise UsageError(str(e)) from None
+        return events.locate(self, np.asarray(t), np.asarray(xs), parsed, friction, p, u, rtol, atol)
+
+    def validity(self, t, xs, friction=None, u=None, p=None, rtol=None, atol=None):
+        """(events that end the persistent-contact model's validity, flag per sample: 1 valid)."""
+        from . import events
+        p = self.parameters() if p is None else p
+        friction = self.friction() if friction is None else friction
+        return events.validity(self, np.asarray(t), np.asarray(xs), friction, p, u, rtol=rtol, atol=atol)
+
     def record(self, t, xs, u, p):
         cols = {"t": t}
         for i, nm in enumerate(self.states):
@@ -600,6 +640,11 @@ class CompiledModel:
             cols[nm] = V[:, i]
         for i, nm in enumerate(self.meta["lambdas"]):
             cols[nm] = L[:, i]
+        from .events import contact_forces
+        if self.model.contacts and len(xs):
+            N = np.array([contact_forces(self, x, lam)[0] for x, lam in zip(xs, L)])
+            for i, c in enumerate(self.model.contacts):
+                cols[f"normal_{c.name}"] = N[:, i]
         for i, nm in enumerate(self.outputs):
             if nm not in cols:
                 cols[nm] = Y[:, i]

@@ -169,6 +169,21 @@ def info(model_path):
         echo(f"  {p.name:10s} = {p.default!r:24s} {p.unit:8s} {p.description}")
 
 
+def _friction_overrides(items) -> dict:
+    """--friction MU (every contact) or CONTACT=MU."""
+    from . import api
+    out = {}
+    for item in items:
+        if "=" in item:
+            out.update(assignments([item], "--friction"))
+            continue
+        try:
+            out["*"] = float(item)
+        except ValueError:
+            raise api.UsageError(f"--friction {item!r}: expected MU or CONTACT=MU") from None
+    return out
+
+
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("--t-end", type=float, required=True, help="Duration (s).")
@@ -185,10 +200,19 @@ def info(model_path):
               help="Error-controlled integration (Dormand-Prince 5(4)) to this relative tolerance; --dt is "
                    "then the output interval and --stepper is not used.")
 @click.option("--atol", type=float, default=None, help="Absolute tolerance with --rtol (default: --rtol).")
+@click.option("--stop-at", "stop_at", multiple=True, metavar="EVENT",
+              help="End the run at the first EVENT, located to ~1e-12 s: liftoff (a normal force reaches zero), "
+                   "slip (a contact leaves its friction cone), NAME=VALUE or |NAME|=VALUE (an output reaches a "
+                   "bound, e.g. '|roll|=1').")
+@click.option("--friction", "friction", multiple=True, metavar="MU|CONTACT=MU",
+              help="Coulomb coefficient of every contact, or of one; the run then reports slip (the model's "
+                   "own 'friction' fields otherwise).")
 @click.option("-q", "--quiet", is_flag=True)
-def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, rtol, atol, quiet):
-    """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs)."""
-    from . import api
+def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, rtol, atol, stop_at, friction,
+             quiet):
+    """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs,
+    normal forces, and a 'valid' flag: 0 where the persistent-contact model stops being physics)."""
+    from . import api, events
     if not (dt > 0 and t_end > 0 and t_end / dt <= 1e7):
         raise click.UsageError("need --dt > 0, --t-end > 0 and at most 1e7 steps")
     if every < 1:
@@ -207,18 +231,43 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         if name not in names:
             raise api.UsageError(f"unknown input '{name}' (inputs: {', '.join(names)})")
         u[names.index(name)] = value
+    mu = cm.friction(_friction_overrides(friction))
+    try:
+        specs = [events.parse(e, cm.outputs, mu) for e in stop_at]
+    except events.EventError as e:
+        raise api.UsageError(f"--stop-at: {e}") from None
     t0 = time.perf_counter()
     try:
         run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False, rtol=rtol, atol=atol)
+        failure = None
     except api.RunFailed as exc:      # the steps before the failure are written, and the cause named
-        api.write_csv(out, cm.record(exc.t[::every], exc.xs[::every], u, p), api.run_description(cm))
+        run, failure = {"t": exc.t, "x": exc.xs}, exc
+    elapsed = time.perf_counter() - t0
+    t, xs = run["t"], run["x"]
+    stopped = cm.locate_events(t, xs, specs, mu, u, p, rtol, atol) if specs and len(t) > 1 else []
+    if stopped:                       # the run ends at the first event: its state is the last row
+        ev = stopped[0]
+        keep = int(np.searchsorted(t, ev.t, side="left"))
+        t, xs = np.append(t[:keep], ev.t), np.vstack([xs[:keep], ev.state])
+        failure = None
+    lost, flags = cm.validity(t, xs, mu, u, p, rtol, atol)
+    rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
+    cols = cm.record(t[rows], xs[rows], u, p)
+    cols["valid"] = flags[rows]
+    api.write_csv(out, cols, api.run_description(cm))
+    if failure is not None:           # one line: the cause, where, and since when the model was not physics
+        exc = failure
         raise api.StatusError("simulate", exc.status, message=(
             f"the {'adaptive' if rtol is not None else stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status)}; there "
-            f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}")) from None
-    elapsed = time.perf_counter() - t0
-    t, xs = run["t"][::every], run["x"][::every]
-    cols = cm.record(t, xs, u, p)
-    api.write_csv(out, cols, api.run_description(cm))
+            f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}"
+            + (f"; the persistent-contact model had stopped being physics at t = {lost[0].t:.10g} s "
+               f"({lost[0].what})" if lost else ""))) from None
+    if lost:                          # even with -q: never a run past its validity without a word
+        click.echo(f"mmsgen: warning: the persistent-contact model stops being physics: {lost[0]}"
+                   + (f" (then {'; '.join(str(e) for e in lost[1:3])})" if len(lost) > 1 else "")
+                   + f"; {int((flags == 0).sum())} of {len(flags)} rows have valid = 0 in {out}", err=True)
+    if stopped and not quiet:
+        click.echo(f"  stopped: {stopped[0]} (--stop-at {stopped[0].spec.text})", err=True)
     if not quiet:
         E = cols["energy"]
         W = api.input_work(cm, cols, u, p)
@@ -227,8 +276,10 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         what = "energy drift" if not np.any(W) else "energy balance |E - E0 - work of torques and dampers|"
         steps = (f"{cm.last_stats[0]} adaptive steps, {cm.last_stats[1]} rejected, rtol {rtol:g}" if rtol is not None
                  else f"{len(run['t']) - 1} {stepper} steps")
-        click.echo(f"  simulated {t_end:g} s in {elapsed:.3f} s ({steps}); "
-                   f"{what} {balance:.2e}, max height residual {hol:.1e} m; wrote {out}", err=True)
+        click.echo(f"  simulated {t[-1]:.10g} s in {elapsed:.3f} s ({steps}); "
+                   f"{what} {balance:.2e}, max height residual {hol:.1e} m; "
+                   + ("contacts valid throughout" if not lost else f"contacts valid until t = {lost[0].t:.10g} s")
+                   + f"; wrote {out}", err=True)
 
 
 @cli.command()

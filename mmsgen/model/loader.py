@@ -429,7 +429,10 @@ def read_contacts(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -
                 cdata[fname] = value
         angle = craw.get("angle_name", f"psi_{cname}")
         rd.name(angle, cpath + ("angle_name",), "angle name")
-        contacts.append(Contact(cname, craw["type"], bi, cdata, angle))
+        mu = craw.get("friction")
+        if mu is not None and not (isinstance(mu, (int, float)) and not isinstance(mu, bool) and 0 < mu < 1e6):
+            rd.fail(cpath + ("friction",), "friction must be a positive number (a Coulomb coefficient)")
+        contacts.append(Contact(cname, craw["type"], bi, cdata, angle, None if mu is None else float(mu)))
     return contacts
 
 

@@ -64,6 +64,7 @@ class Contact:
     body: int
     data: dict                  # contact-model specific fields (SymPy expressions)
     angle_name: str             # name of the contact-angle output (e.g. psi2)
+    friction: float | None = None   # Coulomb coefficient: the run reports where the contact would slip
 
 
 @dataclass(frozen=True)

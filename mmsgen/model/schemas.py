@@ -66,7 +66,7 @@ CONTACT = {"type": "object", "required": ["name", "type", "body"],
            "allOf": [{"if": {"properties": {"type": {"const": kind}}},
                       "then": {"additionalProperties": False, "required": required,
                                "properties": {"name": NAME, "type": {}, "body": NAME, "angle_name": NAME,
-                                              **fields}}}
+                                              "friction": {"type": "number"}, **fields}}}
                      for kind, (fields, required) in _CONTACT_FIELDS.items()]}
 
 COUPLING = {"type": "object", "additionalProperties": False, "required": ["name", "follower", "constraint"],

@@ -1,0 +1,244 @@
+"""Events of a run and the validity of the persistent-contact model (paper §2: every contact is
+persistent).
+
+The model is physics only while every contact pushes on the ground (its normal force, the
+multiplier of (9) along the vertical, is positive) and, given a friction coefficient mu, while no
+contact slips (its tangential force within the cone |T| <= mu N). Past either, the equations still
+integrate, but they describe a vehicle glued to the ground: the run's report says when and where
+that began, and ``--stop-at`` can end the run there.
+
+An event is the first time t at which a guard g(t) reaches zero from the side it started on:
+
+    an output reaching a bound     'roll=1'  g = roll - 1          '|roll|=1'  g = |roll| - 1
+    lift-off of a contact          'liftoff' g = N_c               (each contact)
+    slip onset                     'slip'    g = mu_c N_c - |T_c|  (each contact with a mu)
+
+It is found between two recorded states (a sign change of g), then located by Brent's method on
+g(x(t)), each x(t) integrated from the state before the change by the error-controlled integrator
+(<prefix>_adaptive, at the run's tolerance, or 1e-12 for a fixed-step run): to about 1e-12 s
+where g crosses zero transversally.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from .layout import QUAT
+from .rotations import quat_to_R
+
+KINDS = ("output", "liftoff", "slip")
+TIME_TOL = 1e-12          # Brent's method on t
+LOAD_TOL = 1e-9           # a normal force below this (N) at the start carries no load: no lift-off event
+
+
+class EventError(ValueError):
+    """An event that cannot be watched (unknown output, 'slip' without a friction coefficient)."""
+
+
+@dataclass(frozen=True)
+class EventSpec:
+    """What to watch, as the user wrote it."""
+    text: str
+    kind: str                     # 'output', 'liftoff', 'slip'
+    output: str | None = None
+    level: float = 0.0
+    absolute: bool = False
+
+
+@dataclass
+class Event:
+    """A located event, in the user's terms."""
+    spec: EventSpec
+    t: float
+    what: str                     # 'roll reached 1 rad', "the normal force on 'front' reached zero (lift-off)"
+    contact: str | None = None
+    state: np.ndarray = field(default=None, repr=False)
+
+    def __str__(self) -> str:
+        return f"{self.what} at t = {self.t:.10g} s"
+
+
+def parse(text: str, outputs: list, friction: dict) -> EventSpec:
+    """'liftoff', 'slip', 'NAME=VALUE' or '|NAME|=VALUE'; EventError names what is wrong."""
+    t = text.strip()
+    if t in ("liftoff", "slip"):
+        if t == "slip" and not friction:
+            raise EventError("'slip' needs a friction coefficient: give the contacts 'friction' in the model, or "
+                             "--friction MU (or CONTACT=MU)")
+        return EventSpec(t, t)
+    m = re.fullmatch(r"(\|?)([A-Za-z_][A-Za-z0-9_]*)(\|?)\s*=\s*(.+)", t)
+    if not m or m.group(1) != m.group(3):
+        raise EventError(f"event {text!r}: expected liftoff, slip, NAME=VALUE or |NAME|=VALUE")
+    name = m.group(2)
+    if name not in outputs:
+        raise EventError(f"event {text!r}: unknown output {name!r} (outputs: {', '.join(outputs)})")
+    try:
+        level = float(m.group(4))
+    except ValueError:
+        raise EventError(f"event {text!r}: {m.group(4)!r} is not a number") from None
+    if not math.isfinite(level) or (m.group(1) and level < 0):
+        raise EventError(f"event {text!r}: the bound must be a finite number" + (", at least 0" if m.group(1) else ""))
+    return EventSpec(t, "output", name, level, bool(m.group(1)))
+
+
+def contact_rows(cm) -> list:
+    """Per contact: (name, first multiplier row, its type's directions, number of rows)."""
+    from .contacts import CONTACT_TYPES
+    out, k = [], 0
+    for c in cm.model.contacts:
+        t = CONTACT_TYPES[c.type]
+        out.append((c.name, k, t.directions, len(t.rows)))
+        k += len(t.rows)
+    return out
+
+
+def contact_forces(cm, x, lam) -> tuple[np.ndarray, np.ndarray]:
+    """Normal and tangential ground force (N) on each contact: for a contact of three rows (in F0's
+    axes) N = lambda . up and T = |lambda - N up|, up the ground's vertical seen in F0; a skate's
+    rows are its normal and lateral forces; a point support slides freely (T = 0)."""
+    up0 = quat_to_R(np.asarray(x[QUAT], float)).T @ np.asarray(cm.meta["ground_up"], float)
+    up0 /= np.linalg.norm(up0)
+    normal, tangential = [], []
+    for _, k, directions, n in contact_rows(cm):
+        if directions == ("axes",):
+            f = np.asarray(lam[k:k + 3], float)
+            N = float(f @ up0)
+            normal.append(N)
+            tangential.append(float(np.linalg.norm(f - N * up0)))
+        else:
+            normal.append(float(lam[k]))
+            tangential.append(float(abs(lam[k + 1])) if n > 1 else 0.0)
+    return np.array(normal), np.array(tangential)
+
+
+def redundant_contacts(cm) -> set:
+    """Contacts with a dropped row: their forces are not unique, so lift-off and slip are not
+    decided for them."""
+    dropped = {lab.rsplit("_", 1)[0] for lab in cm.meta["redundant_rows"]}
+    return {c.name for c in cm.model.contacts if c.name in dropped}
+
+
+def guards(cm, spec: EventSpec, friction: dict, x, lam, y) -> list:
+    """(label, contact, g) of each guard of ``spec`` at one state."""
+    if spec.kind == "output":
+        v = float(y[cm.outputs.index(spec.output)])
+        return [(None, None, (abs(v) if spec.absolute else v) - spec.level)]
+    N, T = contact_forces(cm, x, lam)
+    skip = redundant_contacts(cm)
+    out = []
+    for (name, *_), n, t in zip(contact_rows(cm), N, T):
+        if name in skip:
+            continue
+        if spec.kind == "liftoff":
+            out.append(("liftoff", name, n))
+        elif name in friction:
+            out.append(("slip", name, friction[name] * n - t))
+    return out
+
+
+def describe(cm, spec: EventSpec, contact) -> str:
+    if spec.kind == "output":
+        unit = dict(zip(cm.outputs, cm.meta.get("output_units", []))).get(spec.output, "")
+        name = f"|{spec.output}|" if spec.absolute else spec.output
+        return f"{name} reached {spec.level:g}" + (f" {unit}" if unit else "")
+    if spec.kind == "liftoff":
+        return f"the normal force on '{contact}' reached zero (lift-off: the contact stops pushing)"
+    return f"the ground force on '{contact}' left its friction cone (slip onset)"
+
+
+def _sample(cm, x, u, p):
+    _, lam = cm.dynamics(x, u, p)
+    return lam, cm.named_outputs(x, p)
+
+
+def locate(cm, t, xs, specs, friction, p, u, rtol=None, atol=None, lams=None, ys=None) -> list:
+    """Every event of ``specs`` on the recorded run (t, xs), each at its first occurrence, sorted by
+    time. ``lams``, ``ys``: the multipliers and outputs at the samples, if already computed."""
+    u = np.zeros(cm.nin) if u is None else np.asarray(u, float)
+    n = len(t)
+    if n < 2:
+        return []
+    if lams is None or ys is None:
+        lams, ys = zip(*[_sample(cm, x, u, p) for x in xs])
+    rt = rtol if rtol is not None else 1e-12
+    at = atol if atol is not None else rt
+    events = []
+    for spec in specs:
+        first = {}
+        g0 = None
+        for k in range(n):
+            gs = guards(cm, spec, friction, xs[k], lams[k], ys[k])
+            if g0 is None:
+                g0 = {(lab, c): g for lab, c, g in gs}
+                continue
+            for lab, c, g in gs:
+                start = g0[(lab, c)]
+                if (lab, c) in first:
+                    continue
+                if spec.kind != "output" and start <= LOAD_TOL:
+                    continue         # carried no load (or slid) from the start: the flags say so
+                if spec.kind != "output" and g >= -LOAD_TOL * max(1.0, abs(start)):
+                    continue         # rounding about zero is not a crossing
+                if start == 0 or np.sign(g) != np.sign(start):
+                    first[(lab, c)] = k
+        for (lab, c), k in first.items():
+            events.append(_refine(cm, spec, friction, lab, c, t, xs, k, u, p, rt, at))
+    return sorted(events, key=lambda e: e.t)
+
+
+def _refine(cm, spec, friction, lab, contact, t, xs, k, u, p, rtol, atol) -> Event:
+    """The zero of the guard between samples k-1 and k, by Brent's method on states integrated from
+    sample k-1."""
+    t0, x0 = float(t[k - 1]), xs[k - 1]
+
+    def state_at(tau):
+        if tau <= t0:
+            return np.asarray(x0, float)
+        out, st, _ = cm.adaptive(x0, tau - t0, tau - t0, rtol, atol, u, p)
+        if st:
+            cm.raise_status("adaptive (locating an event)", st)
+        return out[-1]
+
+    def g(tau):
+        x = state_at(tau)
+        lam, y = _sample(cm, x, u, p)
+        for lb, c, v in guards(cm, spec, friction, x, lam, y):
+            if lb == lab and c == contact:
+                return v
+        raise AssertionError("guard vanished")
+
+    a, b = t0, float(t[k])
+    ga, gb = g(a), g(b)
+    if ga == 0:
+        te = a
+    elif np.sign(ga) == np.sign(gb):      # the recorded samples changed sign, a re-integration did not
+        te = b
+    else:
+        te = scipy.optimize.brentq(g, a, b, xtol=TIME_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
+    return Event(spec, te, describe(cm, spec, contact), contact, state_at(te))
+
+
+def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tuple[list, np.ndarray]:
+    """The events that end the model's validity (lift-off always, slip given mu) and a flag per
+    sample: 1 while every normal force pushes and every contact with mu keeps in its cone."""
+    specs = [EventSpec("liftoff", "liftoff")] + ([EventSpec("slip", "slip")] if friction else [])
+    u = np.zeros(cm.nin) if u is None else np.asarray(u, float)
+    if lams is None:
+        lams = [cm.dynamics(x, u, p)[1] for x in xs]
+    ys = [None] * len(xs)        # contact guards need no outputs
+    flags = np.ones(len(xs), dtype=int)
+    skip = redundant_contacts(cm)
+    for k, (x, lam) in enumerate(zip(xs, lams)):
+        N, T = contact_forces(cm, x, lam)
+        tol = LOAD_TOL * max(1.0, float(np.abs(N).max(initial=0.0)))     # rounding of a contact without load
+        for (name, *_), nk, tk in zip(contact_rows(cm), N, T):
+            if name in skip:
+                continue
+            if nk < -tol or (name in friction and tk > friction[name] * nk + tol):
+                flags[k] = 0
+    events = locate(cm, t, xs, specs, friction, p, u, rtol, atol, lams, ys) if not flags.all() else []
+    return events, flags

@@ -1,0 +1,132 @@
+"""Events and the validity of the persistent-contact model (issue: Trust, items 3 and 4): normal
+forces that carry the weight, lift-off located against the zero crossing of the multipliers of a
+fine fixed-step run, output bounds, --stop-at, and friction cones."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import scipy.interpolate
+import scipy.optimize
+
+from mmsgen import api, events
+
+from .conftest import MODELS, ROOT
+
+BIKE = MODELS / "bicycle_benchmark.yaml"
+
+
+@pytest.fixture(scope="module")
+def bike():
+    return api.open_model(BIKE)
+
+
+@pytest.mark.parametrize("stem", ["bicycle_benchmark", "chaplygin_sleigh", "rolling_disc"])
+def test_normal_forces_carry_the_weight_at_rest(stem):
+    """At rest on level ground the normal forces sum to m g (the model's masses, summed here)."""
+    model = api.load(MODELS / f"{stem}.yaml")
+    cm = api.compile(api.generate(model), model)
+    p = cm.parameters()
+    x = cm.initial_state({}, p)
+    _, lam = cm.dynamics(x, np.zeros(cm.nin), p)
+    N, T = events.contact_forces(cm, x, lam)
+    values = model.defaults()
+    mass = sum(float(b.mass.subs({s.symbol: values[s.name] for s in model.parameters})) for b in model.bodies)
+    assert abs(N.sum() - mass * values["g"]) < 1e-9 * mass * values["g"]
+    assert np.all(T < 1e-9 * mass * values["g"])
+
+
+def _fine_crossing(t, g):
+    """The first zero of the sampled g, by a cubic spline through the samples around its sign change."""
+    k = int(np.argmax(np.sign(g) != np.sign(g[0])))
+    sl = slice(max(k - 4, 0), k + 4)
+    s = scipy.interpolate.CubicSpline(t[sl], g[sl])
+    return scipy.optimize.brentq(s, t[k - 1], t[k], xtol=1e-15)
+
+
+def test_liftoff_agrees_with_the_multipliers_of_a_fine_fixed_step_run(bike):
+    """A bicycle kicked into a fast roll (1.5 rad/s at 2 m/s): its rear wheel stops pushing on the
+    ground after 0.38 s. The located lift-off time agrees with the zero crossing of that contact's
+    normal force interpolated from an RK4 run at 1e-4 s, and the flags mark the samples after it."""
+    cm = bike
+    p = cm.parameters()
+    x0 = cm.initial_state({"V0y": 2.0, "Omega0y": 1.5}, p)
+    run = cm.simulate(x0, 0.6, 1e-2, rtol=1e-10, record=False)
+    found = cm.locate_events(run["t"], run["x"], ["liftoff"], p=p, rtol=1e-10)
+    assert found, "no lift-off"
+    first = found[0]
+    fine = cm.simulate(x0, 0.6, 1e-4, "rk4")
+    g = fine[f"normal_{first.contact}"]
+    te = _fine_crossing(fine["t"], g)
+    assert abs(first.t - te) < 1e-7, (first.t, te)
+    # the located state: that normal force is zero there, to the accuracy of the located time
+    _, lam = cm.dynamics(first.state, np.zeros(cm.nin), p)
+    N = events.contact_forces(cm, first.state, lam)[0][[c.name for c in cm.model.contacts].index(first.contact)]
+    assert abs(N) < 1e-6
+    lost, flags = cm.validity(run["t"], run["x"], p=p, rtol=1e-10)
+    assert lost[0].t == pytest.approx(first.t, abs=1e-9)
+    assert flags[run["t"] < first.t - 1e-9].all() and not flags[run["t"] > first.t + 0.02].all()
+
+
+def test_an_output_bound_is_located_to_1e_10_s(bike):
+    """|roll| = 1 located by the events against the same crossing found on a dense adaptive run."""
+    cm = bike
+    p = cm.parameters()
+    x0 = cm.initial_state({"V0y": 0.5, "Omega0y": 0.05}, p)
+    run = cm.simulate(x0, 2.5, 1e-2, rtol=1e-11)
+    ev = cm.locate_events(run["t"], [np.array([run[n][k] for n in cm.states]) for k in range(len(run["t"]))],
+                          ["|roll|=1"], p=p, rtol=1e-11)[0]
+    dense = cm.simulate(x0, 2.5, 1e-4, rtol=1e-11)
+    assert abs(ev.t - _fine_crossing(dense["t"], np.abs(dense["roll"]) - 1.0)) < 1e-10
+    y = dict(zip(cm.outputs, cm.named_outputs(ev.state, p)))
+    assert abs(abs(y["roll"]) - 1.0) < 1e-9
+    assert "roll| reached 1 rad" in ev.what
+
+
+def _mmsgen(*args):
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args)], capture_output=True, text=True,
+                         cwd=ROOT)
+    return res.returncode, res.stdout, res.stderr
+
+
+def test_stop_at_ends_the_run_at_the_event(tmp_path):
+    out = tmp_path / "fall.csv"
+    code, _, err = _mmsgen("simulate", BIKE, "--t-end", "4", "--dt", "0.01", "-i", "V0y=0.5", "-i", "Omega0y=0.05",
+                           "--rtol", "1e-10", "--stop-at", "|roll|=1", "-o", out)
+    assert code == 0, err
+    assert "stopped: |roll| reached 1 rad at t = 1.678" in err
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    assert abs(abs(data["roll"][-1]) - 1.0) < 1e-9 and abs(data["t"][-1] - 1.678115) < 1e-5
+    assert np.all(np.diff(data["t"]) > 0) and data["valid"].all()
+
+
+def test_friction_reports_slip_and_bad_requests_are_refused(tmp_path):
+    out = tmp_path / "fall.csv"
+    code, _, err = _mmsgen("simulate", BIKE, "--t-end", "2.5", "--dt", "0.01", "-i", "V0y=0.5", "-i",
+                           "Omega0y=0.05", "--rtol", "1e-10", "--friction", "0.8", "-o", out)
+    assert code == 0, err
+    assert "left its friction cone (slip onset) at t = " in err and "valid = 0" in err
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    assert data["valid"][0] == 1 and data["valid"][-1] == 0
+    for args, msg in ((["--stop-at", "slip"], "needs a friction coefficient"),
+                      (["--stop-at", "rol=1"], "unknown output 'rol'"),
+                      (["--stop-at", "|roll|=x"], "is not a number"),
+                      (["--friction", "back=0.8"], "unknown contact 'back'"),
+                      (["--friction", "-1"], "must be a positive number")):
+        code, _, err = _mmsgen("simulate", BIKE, "--t-end", "0.1", "--dt", "0.01", "-o", out, "-q", *args)
+        assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_friction_in_the_model_file(tmp_path):
+    text = BIKE.read_text()
+    assert "type: disc_wheel, body: front_wheel" in text
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("type: disc_wheel, body: front_wheel", "type: disc_wheel, friction: -0.5, body: front_wheel"))
+    code, _, err = _mmsgen("info", bad)
+    assert code == 2 and "friction" in err and "bad.yaml" in err, err
+    good = tmp_path / "good.yaml"
+    good.write_text(text.replace("type: disc_wheel, body: front_wheel", "type: disc_wheel, friction: 0.8, body: front_wheel"))
+    model = api.load(good)
+    assert [c.friction for c in model.contacts].count(0.8) == 1
