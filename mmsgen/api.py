@@ -484,7 +484,15 @@ class CompiledModel:
         if len(h):
             x[layout.POS] -= up * float(np.mean(h))
         nu = x[self.independent_slice].copy()
-        x = self.project(x, p)
+        try:
+            x = self.project(x, p)
+        except StatusError as e:
+            if e.status != 5:
+                raise
+            raise StatusError("initial_state", 5, message=(
+                "no initial state: the contacts cannot all be brought onto the ground from this configuration "
+                "(the projection on the contact heights did not converge); check the contacts' heights and radii, "
+                "or give the reference body's roll and the joint angles of a configuration that stands")) from None
         x[self.independent_slice] = nu          # the velocities given are kept: v_D follows from them
         try:
             return self.complete(x, p)

@@ -60,7 +60,8 @@ def build(c_dir: str | Path, meta: dict, extra_flags=(), quiet=True):
     c_dir = Path(c_dir)
     prefix = meta["prefix"]
     src, hdr = (c_dir / f"{prefix}.c").read_bytes(), (c_dir / f"{prefix}.h").read_bytes()
-    flags = CFLAGS + list(extra_flags)
+    # MMSGEN_CFLAGS: more compiler flags, after the defaults (e.g. -O0 for a quick build while iterating)
+    flags = CFLAGS + os.environ.get("MMSGEN_CFLAGS", "").split() + list(extra_flags)
     cdef = cdef_from_header(hdr.decode())
     key = hashlib.sha256(src + b"\0" + hdr + b"\0" + " ".join(flags).encode() + cdef.encode()
                          + sys.version.encode()).hexdigest()[:16]

@@ -53,7 +53,16 @@ def cli():
 
 def speed_label(model) -> str:
     """The forward speed in the model's terms: its speed velocity, times the scale if one is given."""
+    if model.speed is None:
+        return "speed (none declared: rest only)"
     return model.speed if model.speed_scale == 1 else f"{model.speed_scale}*{model.speed}"
+
+
+def _require_speed(model, model_path, speeds) -> None:
+    """A model that declares no speed velocity is linearised at rest only."""
+    if model.speed is None and any(v != 0 for v in speeds):
+        raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity, so only speed 0 (rest) "
+                               "can be analysed (--speeds 0:0:1, --speed 0)")
 
 
 @cli.command()
@@ -296,8 +305,7 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
     from .analysis import linear
     grid = value_range(speeds, "--speeds")
     model, cm, p = _open(model_path, quiet or as_json, params)
-    if model.speed is None:
-        raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
+    _require_speed(model, model_path, grid)
     evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
     if plot_path:
         from .analysis import plots
@@ -335,8 +343,7 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
     model's minimal coordinates, and restricted to two named outputs and their rates."""
     from .analysis import linear
     model, cm, p = _open(model_path, quiet or as_json, params)
-    if model.speed is None:
-        raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity")
+    _require_speed(model, model_path, [speed])
     A, B, names, inputs = linear.state_space(cm, speed, p)
     result = {"speed": speed, "minimal": {"states": names, "inputs": inputs, "A": A.tolist(), "B": B.tolist()}}
     if outputs is None:
