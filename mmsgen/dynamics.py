@@ -167,8 +167,10 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     passive = ne.passive_torques(model, sy.coords, sy.v[6:])      # joint springs and dampers
     tau = [sp.Integer(0)] * 6 + [sy.taus[c] + f for c, f in zip(model.coordinates, passive)]
     Omega0 = free.bodies[0].frame_twist[1]   # the frame's rate: Omega0, less the spin of a non-spinning B0
+    sample = dict(zip(sy.q, part.sample[0])) | dict(zip((sy.coords[c] for c in model.coordinates), part.sample[1]))
     reduced = red.reduced_dynamics(scope, free, cons, part, sy.v, sy.dependent,
-                                   ne.configuration_rates(free.bodies, base.sigma, sy.coords, sy.v, Omega0), tau)
+                                   ne.configuration_rates(free.bodies, base.sigma, sy.coords, sy.v, Omega0), tau,
+                                   sample)
     lambdas = multipliers_in_F0(scope, cons, part.kept, reduced.multipliers)
     xdot = red.reconstruction(scope, base, Omega0, sy.v, reduced.nu_dot) + reduced.dependent_acc
     clock("reduction")

@@ -46,6 +46,7 @@ class Partition:
     pivots: tuple              # (rows, columns) of the LU of C_D, indices into kept and dependent
     free_coordinates: list     # what the projection on the holonomic constraints adjusts
     labels: list               # of every row: <contact>_<row label>
+    sample: tuple = ()         # the generic configuration: (quaternion of R_e0, joint coordinates)
 
     @property
     def rank(self) -> int:
@@ -221,11 +222,13 @@ def choose(model: Model, spin_free: bool = True) -> Partition:
     """The partition of ``model``: kept rows, independent and dependent velocities, the LU's pivots
     and the projection's free coordinates."""
     kin = kinematics(model, spin_free)
-    C_all = kin.rows_at(*sample_configuration(model, kin))
+    R, r = sample_configuration(model, kin)
+    C_all = kin.rows_at(R, r)
     kept = independent_rows(C_all)
     indep, dep = velocity_split(model, C_all[kept])
     pivots = choose_pivots(C_all[np.ix_(kept, dep)], kin.pattern[np.ix_(kept, dep)])
-    return Partition(indep, dep, kept, C_all, pivots, free_coordinates(model, kin), kin.labels)
+    return Partition(indep, dep, kept, C_all, pivots, free_coordinates(model, kin), kin.labels,
+                     (tuple(float(c) for c in rotation_to_quat(R)), tuple(float(c) for c in r)))
 
 
 def free_coordinates(model: Model, kin: Kinematics) -> list:

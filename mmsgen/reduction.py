@@ -86,15 +86,21 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
     return order_r, order_c
 
 
-def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU, full_rows=None) -> LU:
+def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU, full_rows=None, sample=None) -> LU:
     """P_r C P_c = L U of the square block C (static pivot order ``rows``, ``cols``). Each pivot that
     is not a constant is tested against the norm of its row of ``full_rows`` (the whole constraint
-    row, C_I's part included: a row of C_D that vanishes entirely is as singular as a small pivot)."""
+    row, C_I's part included: a row of C_D that vanishes entirely is as singular as a small pivot),
+    taken at the generic configuration ``sample`` (configuration symbol -> value) for the current
+    parameters: a parameter-only scale that <prefix>_prepare computes, so the test costs the rhs two
+    operations. A row's norm moves little with the configuration (its entries are directions and
+    lever arms of the vehicle's own size), and the test only chooses between two exact solves."""
     m = len(rows)
     a = [[C[rows[i]][cols[j]] for j in range(m)] for i in range(m)]
     L = [[sp.Integer(1 if i == j else 0) for j in range(m)] for i in range(m)]
     full = [full_rows[r] for r in rows] if full_rows is not None else a
     row_norm2 = [sum((e * e for e in row if e != 0), sp.Integer(0)) for row in full]
+    if sample is not None:
+        row_norm2 = [at_configuration(scope, e, sample) for e in row_norm2]
     inv = []
     for k in range(m):
         piv = a[k][k]
@@ -123,6 +129,15 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU, full_rows=None) 
             a[i][k] = sp.Integer(0)
     U = [[a[i][j] if j >= i else sp.Integer(0) for j in range(m)] for i in range(m)]
     return LU(list(rows), list(cols), L, U, inv)
+
+
+def at_configuration(scope: Scope, expr, sample: dict):
+    """``expr`` with the configuration symbols at the values of ``sample``, through every
+    definition it reads: an expression of the parameters alone."""
+    env = dict(sample)
+    for s, e in scope.program([expr]):
+        env[s] = e.xreplace(env)
+    return sp.sympify(expr).xreplace(env)
 
 
 def _cancels(x, y, piv) -> bool:
@@ -273,14 +288,14 @@ def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu:
 
 
 def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols: list, seeds: dict,
-                     tau: list) -> Reduced:
+                     tau: list, sample: dict | None = None) -> Reduced:
     """§5 on the kept rows of (10): C_D factored with the partition's pivots, D = -C_D^-1 C_I (11),
     Cdot v by forward mode along the motion (``seeds``: the rate of every configuration symbol, so
     the contact point follows its motion over the rim), then (12)-(16) and the multipliers. The
     velocity v is the state's, whole: v_D = D nu is only the completion of a state given by nu."""
     indep, dep = part.independent, part.dependent
     C = [cons.rows[i] for i in part.kept]       # redundant rows dropped: they follow from the kept ones
-    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots, full_rows=C)
+    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots, full_rows=C, sample=sample)
     D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
     Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
     nu_dot, dep_acc, multipliers, g = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)

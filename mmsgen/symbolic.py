@@ -231,10 +231,16 @@ class Scope:
                                  position.__getitem__)
         return [(s, self.defs[s]) for s in order]
 
-    def checks_for(self, program) -> list[tuple[sp.Expr, str]]:
+    def checks_for(self, program, leaves=frozenset(), guarded=True) -> list[tuple[sp.Expr, str]]:
+        """The checks whose every symbol the program defines or takes as an input (``leaves``: the
+        hoisted parameter-only quantities it reads from the workspace). A guard's test goes with
+        the quantity it guards, and none at all with ``guarded`` false (the parameters' own
+        program: a parameter-only pivot is a value there, not a chart to leave)."""
         defined = {s for s, _ in program}
+        guard_of = {e: g for e, g in self.guarded}
         return [(e, st) for e, st in self.checks
-                if all(f in defined or f not in self.defs for f in e.free_symbols)]
+                if all(f in defined or f in leaves or f not in self.defs for f in e.free_symbols)
+                and (e not in guard_of or (guarded and guard_of[e] in defined))]
 
     def guard(self, expr, status: str, guarded: sp.Symbol) -> None:
         """require_positive for a test that must run wherever ``guarded`` is computed, even if

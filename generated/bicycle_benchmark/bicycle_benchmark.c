@@ -138,7 +138,7 @@ static int bicycle_benchmark_unreduced(const real_t x[BICYCLE_BENCHMARK_NX], con
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 863 before CSE, 296 after. */
+ * Operations: 1419 before CSE, 413 after. */
 int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BICYCLE_BENCHMARK_NPW])
 {
     const real_t p_w = p[BICYCLE_BENCHMARK_P_W];
@@ -181,19 +181,22 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t b1_J2_1 = t6;
     const real_t b1_J5_3 = t4;
     const real_t b1_J5_4 = t6;
-    const real_t t7 = p_c*t5 + p_rF*t4;
-    const real_t t8 = t4*t7;
-    const real_t t9 = p_rR - t8;
-    const real_t t10 = -t9;
-    const real_t t11 = p_c - t5*t7 + p_w;
-    const real_t t12 = -t11;
-    const real_t b1_J2_5 = -t10*t5 + t12*t4;
-    const real_t t35 = p_c*t4 - p_rF*t5;
-    const real_t t36 = -t35;
-    const real_t b2_J2_6 = t36;
+    const real_t t7 = p_rF*t4;
+    const real_t t8 = p_c*t5 + t7;
+    const real_t t9 = t4*t8;
+    const real_t t10 = p_rR - t9;
+    const real_t t11 = -t10;
+    const real_t t12 = t11*t5;
+    const real_t t13 = p_c - t5*t8 + p_w;
+    const real_t t14 = -t13;
+    const real_t b1_J2_5 = -t12 + t14*t4;
+    const real_t t37 = p_c*t4;
+    const real_t t38 = -p_rF*t5 + t37;
+    const real_t t39 = -t38;
+    const real_t b2_J2_6 = t39;
     /* vertical, height and origin of each frame */
-    const real_t b1_O0x = t10;
-    const real_t b1_O0y = t11;
+    const real_t b1_O0x = t11;
+    const real_t b1_O0y = t13;
     const real_t t0 = -p_rR - p_zB;
     const real_t t1 = p_mB*t0;
     /* body inertias at the frame origins (eq. 7) */
@@ -205,294 +208,316 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t3 = (t0*t0);
     const real_t b0_I11 = p_IBxx + p_mB*t3;
     const real_t b0_I22 = p_IByy + p_mB*(t2 + t3);
-    const real_t t13 = -t8 - p_zH;
-    const real_t t14 = -t11 + p_xH;
-    const real_t t15 = t13*t5 + t14*t4;
-    const real_t t16 = p_mH*t15;
-    const real_t b1_hx = t16;
-    const real_t t17 = t13*t4 - t14*t5;
-    const real_t b1_hz = p_mH*t17;
-    const real_t t18 = (t17*t17);
-    const real_t t19 = t4*t5;
-    const real_t t20 = 2*p_IHxz*t19;
-    const real_t t21 = -t20;
-    const real_t t22 = (t4*t4);
-    const real_t t23 = p_IHxx*t22;
-    const real_t t24 = (t5*t5);
-    const real_t t25 = p_IHzz*t24;
-    const real_t t26 = t23 + t25;
-    const real_t t27 = t21 + t26;
-    const real_t b1_I00 = p_mH*t18 + t27;
-    const real_t t28 = p_IHxx*t19;
-    const real_t t29 = p_IHzz*t19;
-    const real_t t30 = p_IHxz*(-t22 + t24);
-    const real_t b1_I02 = -t16*t17 - t28 + t29 + t30;
-    const real_t t31 = (t15*t15);
-    const real_t b1_I11 = p_IHyy + p_mH*(t18 + t31);
-    const real_t t32 = p_IHxx*t24;
-    const real_t t33 = p_IHzz*t22;
-    const real_t t34 = t32 + t33;
-    const real_t b1_I22 = p_mH*t31 + t20 + t34;
-    const real_t t37 = p_mF*t36;
-    const real_t t38 = b1_hx + t37;
+    const real_t t15 = -t9 - p_zH;
+    const real_t t16 = -t13 + p_xH;
+    const real_t t17 = t15*t5 + t16*t4;
+    const real_t t18 = p_mH*t17;
+    const real_t b1_hx = t18;
+    const real_t t19 = t15*t4 - t16*t5;
+    const real_t b1_hz = p_mH*t19;
+    const real_t t20 = (t19*t19);
+    const real_t t21 = t4*t5;
+    const real_t t22 = 2*p_IHxz*t21;
+    const real_t t23 = -t22;
+    const real_t t24 = (t4*t4);
+    const real_t t25 = p_IHxx*t24;
+    const real_t t26 = (t5*t5);
+    const real_t t27 = p_IHzz*t26;
+    const real_t t28 = t25 + t27;
+    const real_t t29 = t23 + t28;
+    const real_t b1_I00 = p_mH*t20 + t29;
+    const real_t t30 = p_IHxx*t21;
+    const real_t t31 = p_IHzz*t21;
+    const real_t t32 = p_IHxz*(-t24 + t26);
+    const real_t b1_I02 = -t18*t19 - t30 + t31 + t32;
+    const real_t t33 = (t17*t17);
+    const real_t b1_I11 = p_IHyy + p_mH*(t20 + t33);
+    const real_t t34 = p_IHxx*t26;
+    const real_t t35 = p_IHzz*t24;
+    const real_t t36 = t34 + t35;
+    const real_t b1_I22 = p_mH*t33 + t22 + t36;
+    const real_t t40 = p_mF*t39;
+    const real_t t41 = b1_hx + t40;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
-    const real_t b1_2_hx = t38;
-    const real_t t39 = p_IFxx + b1_I00;
-    const real_t b1_2_I00 = t39;
-    const real_t t40 = -t35*t37;
-    const real_t t41 = p_IFyy + b1_I11 + t40;
-    const real_t b1_2_I11 = t41;
-    const real_t t42 = p_IFxx + b1_I22 + t40;
-    const real_t b1_2_I22 = t42;
-    const real_t t43 = p_IRxx + b0_I00;
-    const real_t b0_3_I00 = t43;
-    const real_t t44 = p_IRxx + b0_I11;
-    const real_t b0_3_I11 = t44;
-    const real_t t45 = p_IRyy + b0_I22;
-    const real_t b0_3_I22 = t45;
+    const real_t b1_2_hx = t41;
+    const real_t t42 = p_IFxx + b1_I00;
+    const real_t b1_2_I00 = t42;
+    const real_t t43 = -t38*t40;
+    const real_t t44 = p_IFyy + b1_I11 + t43;
+    const real_t b1_2_I11 = t44;
+    const real_t t45 = p_IFxx + b1_I22 + t43;
+    const real_t b1_2_I22 = t45;
+    const real_t t46 = p_IRxx + b0_I00;
+    const real_t b0_3_I00 = t46;
+    const real_t t47 = p_IRxx + b0_I11;
+    const real_t b0_3_I11 = t47;
+    const real_t t48 = p_IRyy + b0_I22;
+    const real_t b0_3_I22 = t48;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = t43;
-    const real_t c0_3_I11 = t44;
-    const real_t c0_3_I22 = t45;
-    const real_t c1_2_hx = t38;
-    const real_t c1_2_I00 = t39;
-    const real_t c1_2_I11 = t41;
-    const real_t c1_2_I22 = t42;
+    const real_t c0_3_I00 = t46;
+    const real_t c0_3_I11 = t47;
+    const real_t c0_3_I22 = t48;
+    const real_t c1_2_hx = t41;
+    const real_t c1_2_I00 = t42;
+    const real_t c1_2_I11 = t44;
+    const real_t c1_2_I22 = t45;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_row0 = 1.9999988174835124*(p_rR*p_rR) + 1;
+    const real_t t50 = 0.9968322326446296*t4 - 0.0007664976106117158*t5;
+    const real_t t51 = (t50*t50);
+    const real_t t49 = 0.0007453851103293199*t4 + 0.9693753684589537*t5 + 0.01853725138677366;
+    const real_t t52 = (t49*t49);
+    const real_t t53 = t51 + t52;
+    const real_t t54 = (1.0/BICYCLE_BENCHMARK_SQRT(t53));
+    const real_t t55 = p_rF*t54;
+    const real_t t56 = t49*t55;
+    const real_t t57 = t11*t4;
+    const real_t t58 = t14*t5;
+    const real_t t59 = t50*t54;
+    const real_t t60 = t59*t7;
+    const real_t t61 = p_rF*t5;
+    const real_t t62 = t49*t54;
+    const real_t t63 = t61*t62;
+    const real_t t64 = t5*t8;
+    const real_t t65 = 0.9724558824579418*t61;
+    const real_t t66 = t62*t7;
+    const real_t lu_row3 = 0.05432955667294562*t24 + 0.05432955667294562*t26 + ((-t38 - t56)*(-t38 - t56)) + ((0.23308701523882797*p_rF*t50*t54 - 0.23308701523882797*t57 - 0.23308701523882797*t58)*(0.23308701523882797*p_rF*t50*t54 - 0.23308701523882797*t57 - 0.23308701523882797*t58)) + ((0.9724558824579418*p_rR - t39*t5 + 0.9724558824579418*t60 + t63 - 0.9724558824579418*t9)*(0.9724558824579418*p_rR - t39*t5 + 0.9724558824579418*t60 + t63 - 0.9724558824579418*t9)) + ((0.9724558824579418*p_c + t39*t4 + t59*t65 - 0.9724558824579418*t64 - t66 + 0.9724558824579418*p_w)*(0.9724558824579418*p_c + t39*t4 + t59*t65 - 0.9724558824579418*t64 - t66 + 0.9724558824579418*p_w)) + 0.9456704433270543;
+    const real_t t67 = (p_rF*p_rF)/t53;
+    const real_t lu_row4 = t24 + t26 + t52*t67 + ((0.23308701523882797*t39*t4 - 0.23308701523882797*t66)*(0.23308701523882797*t39*t4 - 0.23308701523882797*t66)) + ((0.23308701523882797*t39*t5 - 0.23308701523882797*t63)*(0.23308701523882797*t39*t5 - 0.23308701523882797*t63)) + ((-t12 + t14*t4 + 0.9724558824579418*t37 + 0.9724558824579418*t56 - t65)*(-t12 + t14*t4 + 0.9724558824579418*t37 + 0.9724558824579418*t56 - t65));
+    const real_t lu_row5 = 0.9456704433270543*t24 + 0.9456704433270543*t26 + t51*t67 + ((0.23308701523882797*p_rR + 0.23308701523882797*t60 - 0.23308701523882797*t9)*(0.23308701523882797*p_rR + 0.23308701523882797*t60 - 0.23308701523882797*t9)) + ((-0.9724558824579418*t50*t55 + 0.9724558824579418*t57 + 0.9724558824579418*t58)*(-0.9724558824579418*t50*t55 + 0.9724558824579418*t57 + 0.9724558824579418*t58)) + ((0.23308701523882797*p_c + 0.23308701523882797*t59*t61 - 0.23308701523882797*t64 + 0.23308701523882797*p_w)*(0.23308701523882797*p_c + 0.23308701523882797*t59*t61 - 0.23308701523882797*t64 + 0.23308701523882797*p_w)) + 0.05432955667294562;
     /* parameter-only subexpressions */
     const real_t pc = t5;
     const real_t pc_0 = t6;
     const real_t pc_1 = t4;
     const real_t pc_2 = -t4;
-    const real_t pc_3 = t12;
-    const real_t pc_4 = t10;
-    const real_t pc_5 = t11;
-    const real_t pc_6 = t9;
-    const real_t t46 = t10*t4;
-    const real_t t47 = t12*t5 + t46;
-    const real_t pc_7 = t47;
-    const real_t pc_8 = -t47;
-    const real_t pc_9 = t35;
-    const real_t pc_10 = t36;
-    const real_t pc_11 = b1_J5_3*t36;
-    const real_t pc_12 = b1_J5_4*t36;
-    const real_t t48 = p_mB + p_mR;
-    const real_t t49 = (1.0/t48);
-    const real_t t50 = b0_hy*t49;
-    const real_t pc_13 = t50;
-    const real_t t51 = b0_hx*t49;
-    const real_t pc_14 = -t51;
-    const real_t pc_15 = t51;
-    const real_t pc_16 = t48;
-    const real_t pc_17 = -t50;
-    const real_t pc_18 = b0_I01 + b0_hx*t50;
-    const real_t t52 = (b0_hx*b0_hx);
-    const real_t pc_19 = b0_3_I11 - t49*t52;
-    const real_t t53 = (1.0/(t48*t48));
-    const real_t t54 = (b0_hy*b0_hy);
-    const real_t t55 = b0_3_I22 - t48*t53*(t52 + t54);
-    const real_t pc_20 = t55;
-    const real_t pc_21 = b0_3_I00 - t49*t54;
-    const real_t pc_22 = -t55;
-    const real_t t56 = p_mF + p_mH;
-    const real_t t57 = (1.0/t56);
-    const real_t t58 = b1_2_hx*t57;
-    const real_t pc_23 = -t58;
-    const real_t pc_24 = t58;
-    const real_t t59 = b1_hz*t57;
-    const real_t pc_25 = -t59;
-    const real_t pc_26 = t59;
-    const real_t pc_27 = t56;
-    const real_t pc_28 = b1_I02 + b1_hz*t58;
-    const real_t t60 = (b1_2_hx*b1_2_hx);
-    const real_t pc_29 = b1_2_I22 - t57*t60;
-    const real_t t61 = (b1_hz*b1_hz);
-    const real_t pc_30 = b1_2_I00 - t57*t61;
-    const real_t t62 = (1.0/(t56*t56));
-    const real_t t63 = b1_2_I11 - t56*t62*(t60 + t61);
-    const real_t pc_31 = -t63;
-    const real_t pc_32 = t63;
+    const real_t pc_3 = t14;
+    const real_t pc_4 = t11;
+    const real_t pc_5 = t13;
+    const real_t pc_6 = t10;
+    const real_t t68 = t57 + t58;
+    const real_t pc_7 = t68;
+    const real_t pc_8 = -t68;
+    const real_t pc_9 = t38;
+    const real_t pc_10 = t39;
+    const real_t pc_11 = b1_J5_3*t39;
+    const real_t pc_12 = b1_J5_4*t39;
+    const real_t t69 = p_mB + p_mR;
+    const real_t t70 = (1.0/t69);
+    const real_t t71 = b0_hy*t70;
+    const real_t pc_13 = t71;
+    const real_t t72 = b0_hx*t70;
+    const real_t pc_14 = -t72;
+    const real_t pc_15 = t72;
+    const real_t pc_16 = t69;
+    const real_t pc_17 = -t71;
+    const real_t pc_18 = b0_I01 + b0_hx*t71;
+    const real_t t73 = (b0_hx*b0_hx);
+    const real_t pc_19 = b0_3_I11 - t70*t73;
+    const real_t t74 = (1.0/(t69*t69));
+    const real_t t75 = (b0_hy*b0_hy);
+    const real_t t76 = b0_3_I22 - t69*t74*(t73 + t75);
+    const real_t pc_20 = t76;
+    const real_t pc_21 = b0_3_I00 - t70*t75;
+    const real_t pc_22 = -t76;
+    const real_t t77 = p_mF + p_mH;
+    const real_t t78 = (1.0/t77);
+    const real_t t79 = b1_2_hx*t78;
+    const real_t pc_23 = -t79;
+    const real_t pc_24 = t79;
+    const real_t t80 = b1_hz*t78;
+    const real_t pc_25 = -t80;
+    const real_t pc_26 = t80;
+    const real_t pc_27 = t77;
+    const real_t pc_28 = b1_I02 + b1_hz*t79;
+    const real_t t81 = (b1_2_hx*b1_2_hx);
+    const real_t pc_29 = b1_2_I22 - t78*t81;
+    const real_t t82 = (b1_hz*b1_hz);
+    const real_t pc_30 = b1_2_I00 - t78*t82;
+    const real_t t83 = (1.0/(t77*t77));
+    const real_t t84 = b1_2_I11 - t77*t83*(t81 + t82);
+    const real_t pc_31 = -t84;
+    const real_t pc_32 = t84;
     const real_t pc_33 = -p_IFyy*t5;
     const real_t pc_34 = -p_IFyy*t4;
     const real_t pc_35 = c1_2_hx*p_g;
-    const real_t t64 = c1_2_hx*t5;
-    const real_t pc_36 = -t64;
-    const real_t t65 = c1_2_hx*t4;
-    const real_t pc_37 = -t65;
-    const real_t t66 = b1_I02*t5;
-    const real_t pc_38 = t66;
-    const real_t pc_39 = c1_2_hx*t11;
+    const real_t t85 = c1_2_hx*t5;
+    const real_t pc_36 = -t85;
+    const real_t t86 = c1_2_hx*t4;
+    const real_t pc_37 = -t86;
+    const real_t t87 = b1_I02*t5;
+    const real_t pc_38 = t87;
+    const real_t pc_39 = c1_2_hx*t13;
     const real_t pc_40 = c1_2_I22*t4;
     const real_t pc_41 = b1_I02*t4;
-    const real_t pc_42 = -c1_2_hx*t10;
+    const real_t pc_42 = -c1_2_hx*t11;
     const real_t pc_43 = -c1_2_I22*t5;
-    const real_t pc_44 = t11*t64;
-    const real_t pc_45 = -c1_2_hx*t46;
-    const real_t pc_46 = t64;
-    const real_t t67 = b1_hz*t4;
-    const real_t t68 = t10*t56;
-    const real_t pc_47 = b0_hx + t67 + t68;
-    const real_t pc_48 = t65;
-    const real_t t69 = b1_hz*t5;
-    const real_t t70 = -t69;
-    const real_t t71 = t11*t56;
-    const real_t pc_49 = b0_hy + t70 + t71;
-    const real_t pc_50 = t69;
-    const real_t t72 = 2*p_c - 2*t5*t7 + 2*p_w;
-    const real_t pc_51 = -t72;
-    const real_t pc_52 = c0_3_I00 - t12*t71;
-    const real_t pc_53 = t67;
-    const real_t pc_54 = b0_I01 - t11*t68;
-    const real_t pc_55 = -t66;
-    const real_t t73 = 2*p_rR - 2*t4*t7;
-    const real_t pc_56 = -t73;
-    const real_t pc_57 = c0_3_I11 - t68*t9;
-    const real_t pc_58 = c1_2_hx*t12;
-    const real_t pc_59 = -t67;
-    const real_t pc_60 = t73;
-    const real_t pc_61 = t70;
-    const real_t pc_62 = t72;
-    const real_t pc_63 = c0_3_I22 - t56*(t10*t9 + t11*t12);
-    const real_t pc_64 = (b1_J2_0*b1_J2_0) + (b1_J2_1*b1_J2_1);
-    const real_t pc_65 = -0.5*p_rF;
-    const real_t pc_66 = -0.5*p_rR;
-    const real_t t74 = t48 + t56;
-    const real_t pc_67 = t74;
-    const real_t pc_68 = p_g*t74;
-    const real_t pc_69 = (0.5)*p_IFxx;
-    const real_t t75 = (0.5)*p_IFyy;
-    const real_t pc_70 = t75;
-    const real_t pc_71 = (0.5)*p_IRxx;
-    const real_t t76 = (0.5)*p_IRyy;
-    const real_t pc_72 = t76;
-    const real_t pc_73 = (0.5)*p_mF;
-    const real_t pc_74 = (0.5)*p_mR;
-    const real_t pc_75 = p_g*p_mF;
-    const real_t pc_76 = p_g*p_mR;
-    const real_t t77 = p_IBxx*p_IBzz;
-    const real_t t78 = (p_IBxz*p_IBxz);
-    const real_t t79 = -t78;
-    if (!(t77 + t79 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t80 = p_IByy*t77;
-    const real_t t81 = p_IByy*t78;
-    if (!(t80 - t81 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t82 = p_IBxx + p_IByy + p_IBzz;
-    const real_t t83 = BICYCLE_BENCHMARK_TOL_PARAMETER*t82;
-    const real_t t84 = (0.5)*p_IBxx;
-    const real_t t85 = (0.5)*p_IByy;
-    const real_t t86 = (0.5)*p_IBzz;
-    const real_t t87 = t84 + t85 - t86;
-    if (!(t83 + t87 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t88 = -t84 + t85 + t86;
-    if (!(t83 + t88 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t89 = t84 - t85 + t86;
-    if (!(t83 + t89 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t90 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t82*t82);
-    if (!(t79 + t87*t88 + t90 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t87*t89 + t90 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t88*t89 + t90 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t91 = (p_IByy*p_IByy);
-    const real_t t92 = (0.125)*p_IBxx;
-    const real_t t93 = (p_IBzz*p_IBzz);
-    const real_t t94 = (p_IBxx*p_IBxx);
-    const real_t t95 = (0.125)*p_IByy;
-    const real_t t96 = (0.125)*p_IBzz;
-    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t82*t82*t82) - t78*t84 - t78*t86 - 0.25*t80 + (0.5)*t81 + t91*t92 + t91*t96 + t92*t93 + t93*t95 + t94*t95 + t94*t96 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t pc_44 = t13*t85;
+    const real_t pc_45 = -c1_2_hx*t57;
+    const real_t pc_46 = t85;
+    const real_t t88 = b1_hz*t4;
+    const real_t t89 = t11*t77;
+    const real_t pc_47 = b0_hx + t88 + t89;
+    const real_t pc_48 = t86;
+    const real_t t90 = b1_hz*t5;
+    const real_t t91 = -t90;
+    const real_t t92 = t13*t77;
+    const real_t pc_49 = b0_hy + t91 + t92;
+    const real_t pc_50 = t90;
+    const real_t t93 = 2*p_c - 2*t5*t8 + 2*p_w;
+    const real_t pc_51 = -t93;
+    const real_t pc_52 = c0_3_I00 - t14*t92;
+    const real_t pc_53 = t88;
+    const real_t pc_54 = b0_I01 - t13*t89;
+    const real_t pc_55 = -t87;
+    const real_t t94 = 2*p_rR - 2*t4*t8;
+    const real_t pc_56 = -t94;
+    const real_t pc_57 = c0_3_I11 - t10*t89;
+    const real_t pc_58 = c1_2_hx*t14;
+    const real_t pc_59 = -t88;
+    const real_t pc_60 = t94;
+    const real_t pc_61 = t91;
+    const real_t pc_62 = t93;
+    const real_t pc_63 = c0_3_I22 - t77*(t10*t11 + t13*t14);
+    const real_t pc_64 = -0.5*p_rF;
+    const real_t pc_65 = -0.5*p_rR;
+    const real_t t95 = t69 + t77;
+    const real_t pc_66 = t95;
+    const real_t pc_67 = p_g*t95;
+    const real_t pc_68 = (0.5)*p_IFxx;
+    const real_t t96 = (0.5)*p_IFyy;
+    const real_t pc_69 = t96;
+    const real_t pc_70 = (0.5)*p_IRxx;
+    const real_t t97 = (0.5)*p_IRyy;
+    const real_t pc_71 = t97;
+    const real_t pc_72 = (0.5)*p_mF;
+    const real_t pc_73 = (0.5)*p_mR;
+    const real_t pc_74 = p_g*p_mF;
+    const real_t pc_75 = p_g*p_mR;
+    const real_t t99 = (p_IBxz*p_IBxz);
+    const real_t t100 = -t99;
+    const real_t t98 = p_IBxx*p_IBzz;
+    if (!(t100 + t98 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t101 = p_IByy*t98;
+    const real_t t102 = p_IByy*t99;
+    if (!(t101 - t102 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t103 = p_IBxx + p_IByy + p_IBzz;
+    const real_t t104 = BICYCLE_BENCHMARK_TOL_PARAMETER*t103;
+    const real_t t105 = (0.5)*p_IBxx;
+    const real_t t106 = (0.5)*p_IByy;
+    const real_t t107 = (0.5)*p_IBzz;
+    const real_t t108 = t105 + t106 - t107;
+    if (!(t104 + t108 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t109 = -t105 + t106 + t107;
+    if (!(t104 + t109 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t110 = t105 - t106 + t107;
+    if (!(t104 + t110 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t111 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t103*t103);
+    if (!(t100 + t108*t109 + t111 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t108*t110 + t111 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t109*t110 + t111 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t112 = (p_IByy*p_IByy);
+    const real_t t113 = (0.125)*p_IBxx;
+    const real_t t114 = (p_IBzz*p_IBzz);
+    const real_t t115 = (p_IBxx*p_IBxx);
+    const real_t t116 = (0.125)*p_IByy;
+    const real_t t117 = (0.125)*p_IBzz;
+    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t103*t103*t103) - 0.25*t101 + (0.5)*t102 - t105*t99 - t107*t99 + t112*t113 + t112*t117 + t113*t114 + t114*t116 + t115*t116 + t115*t117 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_mH > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t27 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(p_IHyy*t27 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t97 = p_IHxx*p_IHzz;
-    const real_t t98 = (t5*t5*t5*t5);
-    const real_t t99 = p_IHyy*t98;
-    const real_t t100 = t97*t99;
-    const real_t t101 = (t4*t4*t4*t4);
-    const real_t t102 = p_IHyy*t101;
-    const real_t t103 = t102*t97;
-    const real_t t104 = (p_IHxz*p_IHxz);
-    const real_t t105 = p_IHyy*t104;
-    const real_t t106 = t23*t25;
-    const real_t t107 = t22*t24;
-    const real_t t108 = t105*t107;
-    if (!(2*p_IHyy*t106 + t100 - t101*t105 + t103 - t105*t98 - 2*t108 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t109 = p_IHyy + t26 + t34;
-    const real_t t110 = BICYCLE_BENCHMARK_TOL_PARAMETER*t109;
-    const real_t t111 = (0.5)*p_IHyy;
-    const real_t t112 = (0.5)*t32;
-    const real_t t113 = (0.5)*t33;
-    const real_t t114 = t112 + t113;
-    const real_t t115 = (0.5)*t23;
-    const real_t t116 = (0.5)*t25;
-    const real_t t117 = -t115 - t116 + t20;
-    const real_t t118 = t111 + t114 + t117;
-    if (!(t110 + t118 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t119 = t115 + t116;
-    const real_t t120 = -t111 + t114;
-    const real_t t121 = t119 + t120;
-    if (!(t110 + t121 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t110 + t111 - t112 - t113 + t119 + t21 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t122 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t109*t109);
-    if (!(t118*t121 + t122 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t123 = -t117 - t120;
-    if (!(t118*t123 + t122 - ((t28 - t29 - t30)*(t28 - t29 - t30)) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t121*t123 + t122 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t124 = (t5*t5*t5*t5*t5*t5);
-    const real_t t125 = (p_IHxx*p_IHxx*p_IHxx);
-    const real_t t126 = (0.125)*t125;
-    const real_t t127 = (t4*t4*t4*t4*t4*t4);
-    const real_t t128 = (p_IHzz*p_IHzz*p_IHzz);
-    const real_t t129 = (0.125)*t128;
-    const real_t t130 = (0.5)*t104;
-    const real_t t131 = t124*t130;
-    const real_t t132 = p_IHxx*t127;
-    const real_t t133 = (0.125)*(p_IHyy*p_IHyy);
-    const real_t t134 = (p_IHzz*p_IHzz);
-    const real_t t135 = (0.125)*t134;
-    const real_t t136 = (p_IHxx*p_IHxx);
-    const real_t t137 = (0.125)*t136;
-    const real_t t138 = p_IHzz*t127;
-    const real_t t139 = t104*t111;
-    const real_t t140 = (0.375)*t125;
-    const real_t t141 = t101*t24;
-    const real_t t142 = t22*t98;
-    const real_t t143 = (0.375)*t128;
-    const real_t t144 = (1.5)*t104;
-    const real_t t145 = t101*t144;
-    const real_t t146 = t23*t98;
-    const real_t t147 = (0.375)*t134;
-    const real_t t148 = (0.25)*p_IHyy*t107;
-    const real_t t149 = (0.375)*t136;
-    const real_t t150 = t33*t98;
-    if (!(p_IHxx*t124*t135 - p_IHxx*t131 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t124*t137 - p_IHzz*t131 + BICYCLE_BENCHMARK_TOL_PARAMETER*(t109*t109*t109) - 0.25*t100 + t101*t139 + t101*t147*t32 + t101*t149*t25 + t102*t135 + t102*t137 - 0.25*t103 - t106*t111 + t108 - t124*t126 - t124*t129 - t126*t127 - t127*t129 - t130*t132 - t130*t138 + t132*t135 + t133*t23 + t133*t25 + t133*t32 + t133*t33 + t134*t148 + t135*t99 + t136*t148 + t137*t138 + t137*t99 + t139*t98 - t140*t141 - t140*t142 - t141*t143 - t142*t143 - t144*t146 - t144*t150 - t145*t25 - t145*t32 + t146*t147 + t149*t150 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t29 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IHyy*t29 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t119 = (t5*t5*t5*t5);
+    const real_t t118 = p_IHxx*p_IHzz;
+    const real_t t120 = p_IHyy*t119;
+    const real_t t121 = t118*t120;
+    const real_t t122 = (t4*t4*t4*t4);
+    const real_t t123 = p_IHyy*t122;
+    const real_t t124 = t118*t123;
+    const real_t t125 = (p_IHxz*p_IHxz);
+    const real_t t126 = p_IHyy*t125;
+    const real_t t127 = t25*t27;
+    const real_t t128 = t24*t26;
+    const real_t t129 = t126*t128;
+    if (!(2*p_IHyy*t127 - t119*t126 + t121 - t122*t126 + t124 - 2*t129 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t130 = p_IHyy + t28 + t36;
+    const real_t t131 = BICYCLE_BENCHMARK_TOL_PARAMETER*t130;
+    const real_t t132 = (0.5)*p_IHyy;
+    const real_t t133 = (0.5)*t34;
+    const real_t t134 = (0.5)*t35;
+    const real_t t135 = t133 + t134;
+    const real_t t136 = (0.5)*t25;
+    const real_t t137 = (0.5)*t27;
+    const real_t t138 = -t136 - t137 + t22;
+    const real_t t139 = t132 + t135 + t138;
+    if (!(t131 + t139 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t140 = t136 + t137;
+    const real_t t141 = -t132 + t135;
+    const real_t t142 = t140 + t141;
+    if (!(t131 + t142 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t131 + t132 - t133 - t134 + t140 + t23 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t143 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t130*t130);
+    if (!(t139*t142 + t143 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t144 = -t138 - t141;
+    if (!(t139*t144 + t143 - ((t30 - t31 - t32)*(t30 - t31 - t32)) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t142*t144 + t143 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t145 = (t5*t5*t5*t5*t5*t5);
+    const real_t t146 = (p_IHxx*p_IHxx*p_IHxx);
+    const real_t t147 = (0.125)*t146;
+    const real_t t148 = (t4*t4*t4*t4*t4*t4);
+    const real_t t149 = (p_IHzz*p_IHzz*p_IHzz);
+    const real_t t150 = (0.125)*t149;
+    const real_t t151 = (0.5)*t125;
+    const real_t t152 = t145*t151;
+    const real_t t153 = p_IHxx*t148;
+    const real_t t154 = (0.125)*(p_IHyy*p_IHyy);
+    const real_t t155 = (p_IHzz*p_IHzz);
+    const real_t t156 = (0.125)*t155;
+    const real_t t157 = (p_IHxx*p_IHxx);
+    const real_t t158 = (0.125)*t157;
+    const real_t t159 = p_IHzz*t148;
+    const real_t t160 = t125*t132;
+    const real_t t161 = (0.375)*t146;
+    const real_t t162 = t122*t26;
+    const real_t t163 = t119*t24;
+    const real_t t164 = (0.375)*t149;
+    const real_t t165 = (1.5)*t125;
+    const real_t t166 = t122*t165;
+    const real_t t167 = t119*t25;
+    const real_t t168 = (0.375)*t155;
+    const real_t t169 = (0.25)*p_IHyy*t128;
+    const real_t t170 = (0.375)*t157;
+    const real_t t171 = t119*t35;
+    if (!(p_IHxx*t145*t156 - p_IHxx*t152 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t145*t158 - p_IHzz*t152 + BICYCLE_BENCHMARK_TOL_PARAMETER*(t130*t130*t130) + t119*t160 + t120*t156 + t120*t158 - 0.25*t121 + t122*t160 + t122*t168*t34 + t122*t170*t27 + t123*t156 + t123*t158 - 0.25*t124 - t127*t132 + t129 - t145*t147 - t145*t150 - t147*t148 - t148*t150 - t151*t153 - t151*t159 + t153*t156 + t154*t25 + t154*t27 + t154*t34 + t154*t35 + t155*t169 + t157*t169 + t158*t159 - t161*t162 - t161*t163 - t162*t164 - t163*t164 - t165*t167 - t165*t171 - t166*t27 - t166*t34 + t167*t168 + t170*t171 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(BICYCLE_BENCHMARK_TOL_PARAMETER > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_mF > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_IFxx > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t151 = (p_IFxx*p_IFxx);
-    if (!(t151 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(p_IFyy*t151 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t152 = 2*p_IFxx + p_IFyy;
-    const real_t t153 = BICYCLE_BENCHMARK_TOL_PARAMETER*t152;
-    if (!(t153 + t75 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t154 = p_IFxx - t75;
-    if (!(t153 + t154 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t155 = (0.25)*(p_IFyy*p_IFyy);
-    const real_t t156 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t152*t152);
-    if (!(t155 + t156 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t154*t75 + t156 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(p_IFxx*t155 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t152*t152*t152) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t172 = (p_IFxx*p_IFxx);
+    if (!(t172 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IFyy*t172 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t173 = 2*p_IFxx + p_IFyy;
+    const real_t t174 = BICYCLE_BENCHMARK_TOL_PARAMETER*t173;
+    if (!(t174 + t96 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t175 = p_IFxx - t96;
+    if (!(t174 + t175 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t176 = (0.25)*(p_IFyy*p_IFyy);
+    const real_t t177 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t173*t173);
+    if (!(t176 + t177 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t175*t96 + t177 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IFxx*t176 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t173*t173*t173) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_mR > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_IRxx > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t157 = (p_IRxx*p_IRxx);
-    if (!(t157 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(p_IRyy*t157 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t158 = 2*p_IRxx + p_IRyy;
-    const real_t t159 = BICYCLE_BENCHMARK_TOL_PARAMETER*t158;
-    if (!(t159 + t76 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t160 = p_IRxx - t76;
-    if (!(t159 + t160 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    const real_t t161 = (0.25)*(p_IRyy*p_IRyy);
-    const real_t t162 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t158*t158);
-    if (!(t161 + t162 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(t160*t76 + t162 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
-    if (!(p_IRxx*t161 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t158*t158*t158) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t178 = (p_IRxx*p_IRxx);
+    if (!(t178 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IRyy*t178 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t179 = 2*p_IRxx + p_IRyy;
+    const real_t t180 = BICYCLE_BENCHMARK_TOL_PARAMETER*t179;
+    if (!(t180 + t97 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t181 = p_IRxx - t97;
+    if (!(t180 + t181 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    const real_t t182 = (0.25)*(p_IRyy*p_IRyy);
+    const real_t t183 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t179*t179);
+    if (!(t182 + t183 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(t181*t97 + t183 > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
+    if (!(p_IRxx*t182 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_BENCHMARK_TOL_PARAMETER*(t179*t179*t179) > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_rF > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(p_rR > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
     if (!(BICYCLE_BENCHMARK_TOL_PARAMETER + p_g > 0)) return BICYCLE_BENCHMARK_ERR_PARAMETER;
@@ -549,84 +574,87 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t out50_ = c1_2_I00;  /* c1_2_I00 */
     const real_t out51_ = c1_2_I11;  /* c1_2_I11 */
     const real_t out52_ = c1_2_I22;  /* c1_2_I22 */
-    const real_t out53_ = pc;  /* pc */
-    const real_t out54_ = pc_0;  /* pc_0 */
-    const real_t out55_ = pc_1;  /* pc_1 */
-    const real_t out56_ = pc_2;  /* pc_2 */
-    const real_t out57_ = pc_3;  /* pc_3 */
-    const real_t out58_ = pc_4;  /* pc_4 */
-    const real_t out59_ = pc_5;  /* pc_5 */
-    const real_t out60_ = pc_6;  /* pc_6 */
-    const real_t out61_ = pc_7;  /* pc_7 */
-    const real_t out62_ = pc_8;  /* pc_8 */
-    const real_t out63_ = pc_9;  /* pc_9 */
-    const real_t out64_ = pc_10;  /* pc_10 */
-    const real_t out65_ = pc_11;  /* pc_11 */
-    const real_t out66_ = pc_12;  /* pc_12 */
-    const real_t out67_ = pc_13;  /* pc_13 */
-    const real_t out68_ = pc_14;  /* pc_14 */
-    const real_t out69_ = pc_15;  /* pc_15 */
-    const real_t out70_ = pc_16;  /* pc_16 */
-    const real_t out71_ = pc_17;  /* pc_17 */
-    const real_t out72_ = pc_18;  /* pc_18 */
-    const real_t out73_ = pc_19;  /* pc_19 */
-    const real_t out74_ = pc_20;  /* pc_20 */
-    const real_t out75_ = pc_21;  /* pc_21 */
-    const real_t out76_ = pc_22;  /* pc_22 */
-    const real_t out77_ = pc_23;  /* pc_23 */
-    const real_t out78_ = pc_24;  /* pc_24 */
-    const real_t out79_ = pc_25;  /* pc_25 */
-    const real_t out80_ = pc_26;  /* pc_26 */
-    const real_t out81_ = pc_27;  /* pc_27 */
-    const real_t out82_ = pc_28;  /* pc_28 */
-    const real_t out83_ = pc_29;  /* pc_29 */
-    const real_t out84_ = pc_30;  /* pc_30 */
-    const real_t out85_ = pc_31;  /* pc_31 */
-    const real_t out86_ = pc_32;  /* pc_32 */
-    const real_t out87_ = pc_33;  /* pc_33 */
-    const real_t out88_ = pc_34;  /* pc_34 */
-    const real_t out89_ = pc_35;  /* pc_35 */
-    const real_t out90_ = pc_36;  /* pc_36 */
-    const real_t out91_ = pc_37;  /* pc_37 */
-    const real_t out92_ = pc_38;  /* pc_38 */
-    const real_t out93_ = pc_39;  /* pc_39 */
-    const real_t out94_ = pc_40;  /* pc_40 */
-    const real_t out95_ = pc_41;  /* pc_41 */
-    const real_t out96_ = pc_42;  /* pc_42 */
-    const real_t out97_ = pc_43;  /* pc_43 */
-    const real_t out98_ = pc_44;  /* pc_44 */
-    const real_t out99_ = pc_45;  /* pc_45 */
-    const real_t out100_ = pc_46;  /* pc_46 */
-    const real_t out101_ = pc_47;  /* pc_47 */
-    const real_t out102_ = pc_48;  /* pc_48 */
-    const real_t out103_ = pc_49;  /* pc_49 */
-    const real_t out104_ = pc_50;  /* pc_50 */
-    const real_t out105_ = pc_51;  /* pc_51 */
-    const real_t out106_ = pc_52;  /* pc_52 */
-    const real_t out107_ = pc_53;  /* pc_53 */
-    const real_t out108_ = pc_54;  /* pc_54 */
-    const real_t out109_ = pc_55;  /* pc_55 */
-    const real_t out110_ = pc_56;  /* pc_56 */
-    const real_t out111_ = pc_57;  /* pc_57 */
-    const real_t out112_ = pc_58;  /* pc_58 */
-    const real_t out113_ = pc_59;  /* pc_59 */
-    const real_t out114_ = pc_60;  /* pc_60 */
-    const real_t out115_ = pc_61;  /* pc_61 */
-    const real_t out116_ = pc_62;  /* pc_62 */
-    const real_t out117_ = pc_63;  /* pc_63 */
-    const real_t out118_ = pc_64;  /* pc_64 */
-    const real_t out119_ = pc_65;  /* pc_65 */
-    const real_t out120_ = pc_66;  /* pc_66 */
-    const real_t out121_ = pc_67;  /* pc_67 */
-    const real_t out122_ = pc_68;  /* pc_68 */
-    const real_t out123_ = pc_69;  /* pc_69 */
-    const real_t out124_ = pc_70;  /* pc_70 */
-    const real_t out125_ = pc_71;  /* pc_71 */
-    const real_t out126_ = pc_72;  /* pc_72 */
-    const real_t out127_ = pc_73;  /* pc_73 */
-    const real_t out128_ = pc_74;  /* pc_74 */
-    const real_t out129_ = pc_75;  /* pc_75 */
-    const real_t out130_ = pc_76;  /* pc_76 */
+    const real_t out53_ = lu_row0;  /* lu_row0 */
+    const real_t out54_ = lu_row3;  /* lu_row3 */
+    const real_t out55_ = lu_row4;  /* lu_row4 */
+    const real_t out56_ = lu_row5;  /* lu_row5 */
+    const real_t out57_ = pc;  /* pc */
+    const real_t out58_ = pc_0;  /* pc_0 */
+    const real_t out59_ = pc_1;  /* pc_1 */
+    const real_t out60_ = pc_2;  /* pc_2 */
+    const real_t out61_ = pc_3;  /* pc_3 */
+    const real_t out62_ = pc_4;  /* pc_4 */
+    const real_t out63_ = pc_5;  /* pc_5 */
+    const real_t out64_ = pc_6;  /* pc_6 */
+    const real_t out65_ = pc_7;  /* pc_7 */
+    const real_t out66_ = pc_8;  /* pc_8 */
+    const real_t out67_ = pc_9;  /* pc_9 */
+    const real_t out68_ = pc_10;  /* pc_10 */
+    const real_t out69_ = pc_11;  /* pc_11 */
+    const real_t out70_ = pc_12;  /* pc_12 */
+    const real_t out71_ = pc_13;  /* pc_13 */
+    const real_t out72_ = pc_14;  /* pc_14 */
+    const real_t out73_ = pc_15;  /* pc_15 */
+    const real_t out74_ = pc_16;  /* pc_16 */
+    const real_t out75_ = pc_17;  /* pc_17 */
+    const real_t out76_ = pc_18;  /* pc_18 */
+    const real_t out77_ = pc_19;  /* pc_19 */
+    const real_t out78_ = pc_20;  /* pc_20 */
+    const real_t out79_ = pc_21;  /* pc_21 */
+    const real_t out80_ = pc_22;  /* pc_22 */
+    const real_t out81_ = pc_23;  /* pc_23 */
+    const real_t out82_ = pc_24;  /* pc_24 */
+    const real_t out83_ = pc_25;  /* pc_25 */
+    const real_t out84_ = pc_26;  /* pc_26 */
+    const real_t out85_ = pc_27;  /* pc_27 */
+    const real_t out86_ = pc_28;  /* pc_28 */
+    const real_t out87_ = pc_29;  /* pc_29 */
+    const real_t out88_ = pc_30;  /* pc_30 */
+    const real_t out89_ = pc_31;  /* pc_31 */
+    const real_t out90_ = pc_32;  /* pc_32 */
+    const real_t out91_ = pc_33;  /* pc_33 */
+    const real_t out92_ = pc_34;  /* pc_34 */
+    const real_t out93_ = pc_35;  /* pc_35 */
+    const real_t out94_ = pc_36;  /* pc_36 */
+    const real_t out95_ = pc_37;  /* pc_37 */
+    const real_t out96_ = pc_38;  /* pc_38 */
+    const real_t out97_ = pc_39;  /* pc_39 */
+    const real_t out98_ = pc_40;  /* pc_40 */
+    const real_t out99_ = pc_41;  /* pc_41 */
+    const real_t out100_ = pc_42;  /* pc_42 */
+    const real_t out101_ = pc_43;  /* pc_43 */
+    const real_t out102_ = pc_44;  /* pc_44 */
+    const real_t out103_ = pc_45;  /* pc_45 */
+    const real_t out104_ = pc_46;  /* pc_46 */
+    const real_t out105_ = pc_47;  /* pc_47 */
+    const real_t out106_ = pc_48;  /* pc_48 */
+    const real_t out107_ = pc_49;  /* pc_49 */
+    const real_t out108_ = pc_50;  /* pc_50 */
+    const real_t out109_ = pc_51;  /* pc_51 */
+    const real_t out110_ = pc_52;  /* pc_52 */
+    const real_t out111_ = pc_53;  /* pc_53 */
+    const real_t out112_ = pc_54;  /* pc_54 */
+    const real_t out113_ = pc_55;  /* pc_55 */
+    const real_t out114_ = pc_56;  /* pc_56 */
+    const real_t out115_ = pc_57;  /* pc_57 */
+    const real_t out116_ = pc_58;  /* pc_58 */
+    const real_t out117_ = pc_59;  /* pc_59 */
+    const real_t out118_ = pc_60;  /* pc_60 */
+    const real_t out119_ = pc_61;  /* pc_61 */
+    const real_t out120_ = pc_62;  /* pc_62 */
+    const real_t out121_ = pc_63;  /* pc_63 */
+    const real_t out122_ = pc_64;  /* pc_64 */
+    const real_t out123_ = pc_65;  /* pc_65 */
+    const real_t out124_ = pc_66;  /* pc_66 */
+    const real_t out125_ = pc_67;  /* pc_67 */
+    const real_t out126_ = pc_68;  /* pc_68 */
+    const real_t out127_ = pc_69;  /* pc_69 */
+    const real_t out128_ = pc_70;  /* pc_70 */
+    const real_t out129_ = pc_71;  /* pc_71 */
+    const real_t out130_ = pc_72;  /* pc_72 */
+    const real_t out131_ = pc_73;  /* pc_73 */
+    const real_t out132_ = pc_74;  /* pc_74 */
+    const real_t out133_ = pc_75;  /* pc_75 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -643,7 +671,8 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
-            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + out130_);
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
+            (out132_ + out133_));
         if (!(sum_ - sum_ == 0)) return BICYCLE_BENCHMARK_ERR_NONFINITE;
     }
     pw[BICYCLE_BENCHMARK_PW_P_W] = out0_;
@@ -699,90 +728,93 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     pw[BICYCLE_BENCHMARK_PW_C1_2_I00] = out50_;
     pw[BICYCLE_BENCHMARK_PW_C1_2_I11] = out51_;
     pw[BICYCLE_BENCHMARK_PW_C1_2_I22] = out52_;
-    pw[BICYCLE_BENCHMARK_PW_PC] = out53_;
-    pw[BICYCLE_BENCHMARK_PW_PC_0] = out54_;
-    pw[BICYCLE_BENCHMARK_PW_PC_1] = out55_;
-    pw[BICYCLE_BENCHMARK_PW_PC_2] = out56_;
-    pw[BICYCLE_BENCHMARK_PW_PC_3] = out57_;
-    pw[BICYCLE_BENCHMARK_PW_PC_4] = out58_;
-    pw[BICYCLE_BENCHMARK_PW_PC_5] = out59_;
-    pw[BICYCLE_BENCHMARK_PW_PC_6] = out60_;
-    pw[BICYCLE_BENCHMARK_PW_PC_7] = out61_;
-    pw[BICYCLE_BENCHMARK_PW_PC_8] = out62_;
-    pw[BICYCLE_BENCHMARK_PW_PC_9] = out63_;
-    pw[BICYCLE_BENCHMARK_PW_PC_10] = out64_;
-    pw[BICYCLE_BENCHMARK_PW_PC_11] = out65_;
-    pw[BICYCLE_BENCHMARK_PW_PC_12] = out66_;
-    pw[BICYCLE_BENCHMARK_PW_PC_13] = out67_;
-    pw[BICYCLE_BENCHMARK_PW_PC_14] = out68_;
-    pw[BICYCLE_BENCHMARK_PW_PC_15] = out69_;
-    pw[BICYCLE_BENCHMARK_PW_PC_16] = out70_;
-    pw[BICYCLE_BENCHMARK_PW_PC_17] = out71_;
-    pw[BICYCLE_BENCHMARK_PW_PC_18] = out72_;
-    pw[BICYCLE_BENCHMARK_PW_PC_19] = out73_;
-    pw[BICYCLE_BENCHMARK_PW_PC_20] = out74_;
-    pw[BICYCLE_BENCHMARK_PW_PC_21] = out75_;
-    pw[BICYCLE_BENCHMARK_PW_PC_22] = out76_;
-    pw[BICYCLE_BENCHMARK_PW_PC_23] = out77_;
-    pw[BICYCLE_BENCHMARK_PW_PC_24] = out78_;
-    pw[BICYCLE_BENCHMARK_PW_PC_25] = out79_;
-    pw[BICYCLE_BENCHMARK_PW_PC_26] = out80_;
-    pw[BICYCLE_BENCHMARK_PW_PC_27] = out81_;
-    pw[BICYCLE_BENCHMARK_PW_PC_28] = out82_;
-    pw[BICYCLE_BENCHMARK_PW_PC_29] = out83_;
-    pw[BICYCLE_BENCHMARK_PW_PC_30] = out84_;
-    pw[BICYCLE_BENCHMARK_PW_PC_31] = out85_;
-    pw[BICYCLE_BENCHMARK_PW_PC_32] = out86_;
-    pw[BICYCLE_BENCHMARK_PW_PC_33] = out87_;
-    pw[BICYCLE_BENCHMARK_PW_PC_34] = out88_;
-    pw[BICYCLE_BENCHMARK_PW_PC_35] = out89_;
-    pw[BICYCLE_BENCHMARK_PW_PC_36] = out90_;
-    pw[BICYCLE_BENCHMARK_PW_PC_37] = out91_;
-    pw[BICYCLE_BENCHMARK_PW_PC_38] = out92_;
-    pw[BICYCLE_BENCHMARK_PW_PC_39] = out93_;
-    pw[BICYCLE_BENCHMARK_PW_PC_40] = out94_;
-    pw[BICYCLE_BENCHMARK_PW_PC_41] = out95_;
-    pw[BICYCLE_BENCHMARK_PW_PC_42] = out96_;
-    pw[BICYCLE_BENCHMARK_PW_PC_43] = out97_;
-    pw[BICYCLE_BENCHMARK_PW_PC_44] = out98_;
-    pw[BICYCLE_BENCHMARK_PW_PC_45] = out99_;
-    pw[BICYCLE_BENCHMARK_PW_PC_46] = out100_;
-    pw[BICYCLE_BENCHMARK_PW_PC_47] = out101_;
-    pw[BICYCLE_BENCHMARK_PW_PC_48] = out102_;
-    pw[BICYCLE_BENCHMARK_PW_PC_49] = out103_;
-    pw[BICYCLE_BENCHMARK_PW_PC_50] = out104_;
-    pw[BICYCLE_BENCHMARK_PW_PC_51] = out105_;
-    pw[BICYCLE_BENCHMARK_PW_PC_52] = out106_;
-    pw[BICYCLE_BENCHMARK_PW_PC_53] = out107_;
-    pw[BICYCLE_BENCHMARK_PW_PC_54] = out108_;
-    pw[BICYCLE_BENCHMARK_PW_PC_55] = out109_;
-    pw[BICYCLE_BENCHMARK_PW_PC_56] = out110_;
-    pw[BICYCLE_BENCHMARK_PW_PC_57] = out111_;
-    pw[BICYCLE_BENCHMARK_PW_PC_58] = out112_;
-    pw[BICYCLE_BENCHMARK_PW_PC_59] = out113_;
-    pw[BICYCLE_BENCHMARK_PW_PC_60] = out114_;
-    pw[BICYCLE_BENCHMARK_PW_PC_61] = out115_;
-    pw[BICYCLE_BENCHMARK_PW_PC_62] = out116_;
-    pw[BICYCLE_BENCHMARK_PW_PC_63] = out117_;
-    pw[BICYCLE_BENCHMARK_PW_PC_64] = out118_;
-    pw[BICYCLE_BENCHMARK_PW_PC_65] = out119_;
-    pw[BICYCLE_BENCHMARK_PW_PC_66] = out120_;
-    pw[BICYCLE_BENCHMARK_PW_PC_67] = out121_;
-    pw[BICYCLE_BENCHMARK_PW_PC_68] = out122_;
-    pw[BICYCLE_BENCHMARK_PW_PC_69] = out123_;
-    pw[BICYCLE_BENCHMARK_PW_PC_70] = out124_;
-    pw[BICYCLE_BENCHMARK_PW_PC_71] = out125_;
-    pw[BICYCLE_BENCHMARK_PW_PC_72] = out126_;
-    pw[BICYCLE_BENCHMARK_PW_PC_73] = out127_;
-    pw[BICYCLE_BENCHMARK_PW_PC_74] = out128_;
-    pw[BICYCLE_BENCHMARK_PW_PC_75] = out129_;
-    pw[BICYCLE_BENCHMARK_PW_PC_76] = out130_;
+    pw[BICYCLE_BENCHMARK_PW_LU_ROW0] = out53_;
+    pw[BICYCLE_BENCHMARK_PW_LU_ROW3] = out54_;
+    pw[BICYCLE_BENCHMARK_PW_LU_ROW4] = out55_;
+    pw[BICYCLE_BENCHMARK_PW_LU_ROW5] = out56_;
+    pw[BICYCLE_BENCHMARK_PW_PC] = out57_;
+    pw[BICYCLE_BENCHMARK_PW_PC_0] = out58_;
+    pw[BICYCLE_BENCHMARK_PW_PC_1] = out59_;
+    pw[BICYCLE_BENCHMARK_PW_PC_2] = out60_;
+    pw[BICYCLE_BENCHMARK_PW_PC_3] = out61_;
+    pw[BICYCLE_BENCHMARK_PW_PC_4] = out62_;
+    pw[BICYCLE_BENCHMARK_PW_PC_5] = out63_;
+    pw[BICYCLE_BENCHMARK_PW_PC_6] = out64_;
+    pw[BICYCLE_BENCHMARK_PW_PC_7] = out65_;
+    pw[BICYCLE_BENCHMARK_PW_PC_8] = out66_;
+    pw[BICYCLE_BENCHMARK_PW_PC_9] = out67_;
+    pw[BICYCLE_BENCHMARK_PW_PC_10] = out68_;
+    pw[BICYCLE_BENCHMARK_PW_PC_11] = out69_;
+    pw[BICYCLE_BENCHMARK_PW_PC_12] = out70_;
+    pw[BICYCLE_BENCHMARK_PW_PC_13] = out71_;
+    pw[BICYCLE_BENCHMARK_PW_PC_14] = out72_;
+    pw[BICYCLE_BENCHMARK_PW_PC_15] = out73_;
+    pw[BICYCLE_BENCHMARK_PW_PC_16] = out74_;
+    pw[BICYCLE_BENCHMARK_PW_PC_17] = out75_;
+    pw[BICYCLE_BENCHMARK_PW_PC_18] = out76_;
+    pw[BICYCLE_BENCHMARK_PW_PC_19] = out77_;
+    pw[BICYCLE_BENCHMARK_PW_PC_20] = out78_;
+    pw[BICYCLE_BENCHMARK_PW_PC_21] = out79_;
+    pw[BICYCLE_BENCHMARK_PW_PC_22] = out80_;
+    pw[BICYCLE_BENCHMARK_PW_PC_23] = out81_;
+    pw[BICYCLE_BENCHMARK_PW_PC_24] = out82_;
+    pw[BICYCLE_BENCHMARK_PW_PC_25] = out83_;
+    pw[BICYCLE_BENCHMARK_PW_PC_26] = out84_;
+    pw[BICYCLE_BENCHMARK_PW_PC_27] = out85_;
+    pw[BICYCLE_BENCHMARK_PW_PC_28] = out86_;
+    pw[BICYCLE_BENCHMARK_PW_PC_29] = out87_;
+    pw[BICYCLE_BENCHMARK_PW_PC_30] = out88_;
+    pw[BICYCLE_BENCHMARK_PW_PC_31] = out89_;
+    pw[BICYCLE_BENCHMARK_PW_PC_32] = out90_;
+    pw[BICYCLE_BENCHMARK_PW_PC_33] = out91_;
+    pw[BICYCLE_BENCHMARK_PW_PC_34] = out92_;
+    pw[BICYCLE_BENCHMARK_PW_PC_35] = out93_;
+    pw[BICYCLE_BENCHMARK_PW_PC_36] = out94_;
+    pw[BICYCLE_BENCHMARK_PW_PC_37] = out95_;
+    pw[BICYCLE_BENCHMARK_PW_PC_38] = out96_;
+    pw[BICYCLE_BENCHMARK_PW_PC_39] = out97_;
+    pw[BICYCLE_BENCHMARK_PW_PC_40] = out98_;
+    pw[BICYCLE_BENCHMARK_PW_PC_41] = out99_;
+    pw[BICYCLE_BENCHMARK_PW_PC_42] = out100_;
+    pw[BICYCLE_BENCHMARK_PW_PC_43] = out101_;
+    pw[BICYCLE_BENCHMARK_PW_PC_44] = out102_;
+    pw[BICYCLE_BENCHMARK_PW_PC_45] = out103_;
+    pw[BICYCLE_BENCHMARK_PW_PC_46] = out104_;
+    pw[BICYCLE_BENCHMARK_PW_PC_47] = out105_;
+    pw[BICYCLE_BENCHMARK_PW_PC_48] = out106_;
+    pw[BICYCLE_BENCHMARK_PW_PC_49] = out107_;
+    pw[BICYCLE_BENCHMARK_PW_PC_50] = out108_;
+    pw[BICYCLE_BENCHMARK_PW_PC_51] = out109_;
+    pw[BICYCLE_BENCHMARK_PW_PC_52] = out110_;
+    pw[BICYCLE_BENCHMARK_PW_PC_53] = out111_;
+    pw[BICYCLE_BENCHMARK_PW_PC_54] = out112_;
+    pw[BICYCLE_BENCHMARK_PW_PC_55] = out113_;
+    pw[BICYCLE_BENCHMARK_PW_PC_56] = out114_;
+    pw[BICYCLE_BENCHMARK_PW_PC_57] = out115_;
+    pw[BICYCLE_BENCHMARK_PW_PC_58] = out116_;
+    pw[BICYCLE_BENCHMARK_PW_PC_59] = out117_;
+    pw[BICYCLE_BENCHMARK_PW_PC_60] = out118_;
+    pw[BICYCLE_BENCHMARK_PW_PC_61] = out119_;
+    pw[BICYCLE_BENCHMARK_PW_PC_62] = out120_;
+    pw[BICYCLE_BENCHMARK_PW_PC_63] = out121_;
+    pw[BICYCLE_BENCHMARK_PW_PC_64] = out122_;
+    pw[BICYCLE_BENCHMARK_PW_PC_65] = out123_;
+    pw[BICYCLE_BENCHMARK_PW_PC_66] = out124_;
+    pw[BICYCLE_BENCHMARK_PW_PC_67] = out125_;
+    pw[BICYCLE_BENCHMARK_PW_PC_68] = out126_;
+    pw[BICYCLE_BENCHMARK_PW_PC_69] = out127_;
+    pw[BICYCLE_BENCHMARK_PW_PC_70] = out128_;
+    pw[BICYCLE_BENCHMARK_PW_PC_71] = out129_;
+    pw[BICYCLE_BENCHMARK_PW_PC_72] = out130_;
+    pw[BICYCLE_BENCHMARK_PW_PC_73] = out131_;
+    pw[BICYCLE_BENCHMARK_PW_PC_74] = out132_;
+    pw[BICYCLE_BENCHMARK_PW_PC_75] = out133_;
     return BICYCLE_BENCHMARK_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1175 before CSE, 919 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1138 before CSE, 884 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_benchmark_unreduced. */
 static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX])
 {
@@ -823,6 +855,10 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t c1_2_I00 = pw[BICYCLE_BENCHMARK_PW_C1_2_I00];
     const real_t c1_2_I11 = pw[BICYCLE_BENCHMARK_PW_C1_2_I11];
     const real_t c1_2_I22 = pw[BICYCLE_BENCHMARK_PW_C1_2_I22];
+    const real_t lu_row0 = pw[BICYCLE_BENCHMARK_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_BENCHMARK_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_BENCHMARK_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_BENCHMARK_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_BENCHMARK_PW_PC];
     const real_t pc_0 = pw[BICYCLE_BENCHMARK_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_BENCHMARK_PW_PC_1];
@@ -891,7 +927,6 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_BENCHMARK_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_BENCHMARK_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_BENCHMARK_PW_PC_68];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -987,6 +1022,7 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -1001,27 +1037,21 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
-    const real_t t58 = (rear_Px*rear_Px);
-    const real_t lu_row0 = 2*t58 + 1;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row0 + t58 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_row3 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_64;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Px*front_Px) + t47;
     if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
@@ -1118,23 +1148,23 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
     const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t59 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t60 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t59 + 2*b1_upz*t60;
-    const real_t dt_front_k = dt_front_d2*pc_65/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
-    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t59;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
+    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t60;
+    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
     const real_t dt_front_vPy = b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_66/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t62;
+    const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t61;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1148,37 +1178,37 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
     const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_67;
-    const real_t t63 = -c0_1_hz;
-    const real_t MH0_1 = -H1_z4*c0_1_hy - t63;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t t62 = -c0_1_hz;
+    const real_t MH0_1 = -H1_z4*c0_1_hy - t62;
     const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_67;
+    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z1*pc_67 + H0_z3*c0_1_hy;
-    const real_t MH2_1 = H1_z1*pc_67 + H1_z3*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z1*pc_67 + H2_z3*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t63;
+    const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
+    const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
+    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t62;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
-    const real_t t64 = H0_z0*p_IRyy;
-    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t64;
+    const real_t t63 = H0_z0*p_IRyy;
+    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t63;
     const real_t MH5_1 = H1_z3*c0_1_I02 + H1_z4*(-p_IRyy + c0_1_I22) + H1_z5*w2_0wz + c0_1_I12;
     const real_t MH5_2 = H2_z3*c0_1_I02 + H2_z4*(-p_IRyy + c0_1_I22) + H2_z5*w2_0wz + w1_0wz;
     const real_t MH6_2 = H2_z1*w1_0vz + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z3*w2_0wx + H0_z4*w2_0wz + H0_z5*p_IFyy;
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_IFyy + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_IFyy;
-    const real_t MH8_0 = H0_z4*p_IRyy + t64;
-    const real_t g0 = c0_1_fvx + pc_68*up0_x;
-    const real_t g1 = c0_1_fvy + pc_68*up0_y;
-    const real_t g2 = c0_1_fvz + pc_68*up0_z;
-    const real_t t65 = p_g*up0_z;
-    const real_t t66 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t65 - t66*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t65 + t66*up0_x;
+    const real_t MH8_0 = H0_z4*p_IRyy + t63;
+    const real_t g0 = c0_1_fvx + pc_67*up0_x;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t g2 = c0_1_fvz + pc_67*up0_z;
+    const real_t t64 = p_g*up0_z;
+    const real_t t65 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t64 + t65*up0_x;
     const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
@@ -1214,24 +1244,24 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t t67 = H1_z4*nud_x1;
-    const real_t t68 = H2_z4*nud_x2;
-    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t67 + t68;
+    const real_t t66 = H1_z4*nud_x1;
+    const real_t t67 = H2_z4*nud_x2;
+    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t66 + t67;
     const real_t aD4 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t67 - t68;
+    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t66 - t67;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t69 = x_quat_x*t5;
-    const real_t t70 = 2*t11;
+    const real_t t68 = x_quat_x*t5;
+    const real_t t69 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t70) + x_V0z*(2*x_quat_y*x_quat_z - t69);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t69) + x_V0z*(-t1 - t70 + 1);  /* pos_z */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t69) + x_V0z*(2*x_quat_y*x_quat_z - t68);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t68) + x_V0z*(-t1 - t69 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1281,7 +1311,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1297 before CSE, 1016 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1260 before CSE, 981 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_benchmark_unreduced. */
 static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX], real_t lambda[BICYCLE_BENCHMARK_NLAMBDA])
 {
@@ -1324,6 +1354,10 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t c1_2_I00 = pw[BICYCLE_BENCHMARK_PW_C1_2_I00];
     const real_t c1_2_I11 = pw[BICYCLE_BENCHMARK_PW_C1_2_I11];
     const real_t c1_2_I22 = pw[BICYCLE_BENCHMARK_PW_C1_2_I22];
+    const real_t lu_row0 = pw[BICYCLE_BENCHMARK_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_BENCHMARK_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_BENCHMARK_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_BENCHMARK_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_BENCHMARK_PW_PC];
     const real_t pc_0 = pw[BICYCLE_BENCHMARK_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_BENCHMARK_PW_PC_1];
@@ -1392,7 +1426,6 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_BENCHMARK_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_BENCHMARK_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_BENCHMARK_PW_PC_68];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1493,6 +1526,7 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -1507,27 +1541,21 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
-    const real_t t58 = (rear_Px*rear_Px);
-    const real_t lu_row0 = 2*t58 + 1;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row0 + t58 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_row3 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_64;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Px*front_Px) + t47;
     if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
@@ -1624,23 +1652,23 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
     const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t59 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t60 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t59 + 2*b1_upz*t60;
-    const real_t dt_front_k = dt_front_d2*pc_65/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
-    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t59;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
+    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t60;
+    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
     const real_t dt_front_vPy = b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_66/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t62;
+    const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t61;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1654,45 +1682,45 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
     const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_67;
-    const real_t t63 = -c0_1_hz;
-    const real_t MH0_1 = -H1_z4*c0_1_hy - t63;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t t62 = -c0_1_hz;
+    const real_t MH0_1 = -H1_z4*c0_1_hy - t62;
     const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_67;
+    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z1*pc_67 + H0_z3*c0_1_hy;
-    const real_t MH2_1 = H1_z1*pc_67 + H1_z3*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z1*pc_67 + H2_z3*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t63;
+    const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
+    const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
+    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t62;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
-    const real_t t64 = H0_z0*p_IRyy;
-    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t64;
+    const real_t t63 = H0_z0*p_IRyy;
+    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t63;
     const real_t MH5_1 = H1_z3*c0_1_I02 + H1_z4*(-p_IRyy + c0_1_I22) + H1_z5*w2_0wz + c0_1_I12;
     const real_t MH5_2 = H2_z3*c0_1_I02 + H2_z4*(-p_IRyy + c0_1_I22) + H2_z5*w2_0wz + w1_0wz;
     const real_t MH6_2 = H2_z1*w1_0vz + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z3*w2_0wx + H0_z4*w2_0wz + H0_z5*p_IFyy;
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_IFyy + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_IFyy;
-    const real_t MH8_0 = H0_z4*p_IRyy + t64;
-    const real_t t65 = c0_1_fvx + pc_68*up0_x;
-    const real_t g0 = t65;
-    const real_t g1 = c0_1_fvy + pc_68*up0_y;
-    const real_t t66 = c0_1_fvz + pc_68*up0_z;
-    const real_t g2 = t66;
-    const real_t t67 = p_g*up0_z;
-    const real_t t68 = c0_1_hz*p_g;
-    const real_t t69 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
-    const real_t g3 = t69;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
-    const real_t t70 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
-    const real_t g5 = t70;
+    const real_t MH8_0 = H0_z4*p_IRyy + t63;
+    const real_t t64 = c0_1_fvx + pc_67*up0_x;
+    const real_t g0 = t64;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t t65 = c0_1_fvz + pc_67*up0_z;
+    const real_t g2 = t65;
+    const real_t t66 = p_g*up0_z;
+    const real_t t67 = c0_1_hz*p_g;
+    const real_t t68 = c0_1_fwx + c0_1_hy*t66 - t67*up0_y;
+    const real_t g3 = t68;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t66 + t67*up0_x;
+    const real_t t69 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g5 = t69;
     const real_t g6 = Q1 - u_tau_r1;
-    const real_t t71 = Q2 - u_tau_r2;
-    const real_t g7 = t71;
+    const real_t t70 = Q2 - u_tau_r2;
+    const real_t g7 = t70;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
     if (!(Mr0_0 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
@@ -1725,23 +1753,23 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t t72 = H1_z4*nud_x1;
-    const real_t t73 = H2_z4*nud_x2;
-    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t72 + t73;
+    const real_t t71 = H1_z4*nud_x1;
+    const real_t t72 = H2_z4*nud_x2;
+    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t71 + t72;
     const real_t aD4 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t72 - t73;
+    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t71 - t72;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_67 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t65;
-    const real_t res1 = aD1*pc_67 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t66;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t69;
-    const real_t t74 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t70 + t74;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t71;
-    const real_t res5 = p_IRyy*aD3 + t74 - u_tau_r3;
+    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t64;
+    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t65;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t68;
+    const real_t t73 = p_IRyy*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t69 + t73;
+    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t70;
+    const real_t res5 = p_IRyy*aD3 + t73 - u_tau_r3;
     const real_t lam_w0 = lu_inv0*res5;
     const real_t lam_w3 = lu_inv3*(-rear_Py*res1 + res2);
     const real_t lam_w4 = lu_inv4*(-front_C2_5*lam_w3 - lam_w0*rear_Px + res3);
@@ -1749,21 +1777,21 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -b1_J0_0*lam_w5 - b1_J1_0*lam_u3 - b1_J2_0*lam_u4 + res0;
-    const real_t t75 = c1*lam_u3 + lam_w5*s1;
-    const real_t lam_u1 = res1 - t75;
+    const real_t t74 = c1*lam_u3 + lam_w5*s1;
+    const real_t lam_u1 = res1 - t74;
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0;
     const real_t lambdaF0_1 = b1_R000*lam_w5 + b1_R001*lam_u3 + b1_R002*lam_u4;
     const real_t lambdaF0_2 = b1_R010*lam_w5 + b1_R011*lam_u3 + b1_R012*lam_u4;
-    const real_t lambdaF0_3 = t75;
-    const real_t t76 = x_quat_x*t5;
-    const real_t t77 = 2*t11;
+    const real_t lambdaF0_3 = t74;
+    const real_t t75 = x_quat_x*t5;
+    const real_t t76 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t77) + x_V0z*(2*x_quat_y*x_quat_z - t76);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t76) + x_V0z*(-t1 - t77 + 1);  /* pos_z */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t76) + x_V0z*(2*x_quat_y*x_quat_z - t75);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t75) + x_V0z*(-t1 - t76 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1868,6 +1896,7 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t pc_6 = pw[BICYCLE_BENCHMARK_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_BENCHMARK_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_BENCHMARK_PW_PC_10];
+    const real_t pc_68 = pw[BICYCLE_BENCHMARK_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_BENCHMARK_PW_PC_69];
     const real_t pc_70 = pw[BICYCLE_BENCHMARK_PW_PC_70];
     const real_t pc_71 = pw[BICYCLE_BENCHMARK_PW_PC_71];
@@ -1875,7 +1904,6 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t pc_73 = pw[BICYCLE_BENCHMARK_PW_PC_73];
     const real_t pc_74 = pw[BICYCLE_BENCHMARK_PW_PC_74];
     const real_t pc_75 = pw[BICYCLE_BENCHMARK_PW_PC_75];
-    const real_t pc_76 = pw[BICYCLE_BENCHMARK_PW_PC_76];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -1913,8 +1941,8 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_70 + (b3_Wz*b3_Wz)*pc_72 + pc_69*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_71*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_73*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_74*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_75*(b2_z + x_pos_x) + pc_76*x_pos_x;
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -2061,7 +2089,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t pc_4 = pw[BICYCLE_BENCHMARK_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_BENCHMARK_PW_PC_5];
     const real_t pc_10 = pw[BICYCLE_BENCHMARK_PW_PC_10];
-    const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
+    const real_t pc_64 = pw[BICYCLE_BENCHMARK_PW_PC_64];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2104,7 +2132,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_65/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_64/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
@@ -2293,7 +2321,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 224 before CSE, 214 after. */
+ * Operations: 187 before CSE, 177 after. */
 static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t vD[BICYCLE_BENCHMARK_ND])
 {
     const real_t x_quat_w = x[BICYCLE_BENCHMARK_X_QUAT_W];
@@ -2312,6 +2340,10 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t b1_J5_4 = pw[BICYCLE_BENCHMARK_PW_B1_J5_4];
     const real_t b1_J2_5 = pw[BICYCLE_BENCHMARK_PW_B1_J2_5];
     const real_t b2_J2_6 = pw[BICYCLE_BENCHMARK_PW_B2_J2_6];
+    const real_t lu_row0 = pw[BICYCLE_BENCHMARK_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_BENCHMARK_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_BENCHMARK_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_BENCHMARK_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_BENCHMARK_PW_PC];
     const real_t pc_0 = pw[BICYCLE_BENCHMARK_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_BENCHMARK_PW_PC_1];
@@ -2323,7 +2355,6 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t pc_9 = pw[BICYCLE_BENCHMARK_PW_PC_9];
     const real_t pc_11 = pw[BICYCLE_BENCHMARK_PW_PC_11];
     const real_t pc_12 = pw[BICYCLE_BENCHMARK_PW_PC_12];
-    const real_t pc_64 = pw[BICYCLE_BENCHMARK_PW_PC_64];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2375,6 +2406,7 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     if (!(-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_BENCHMARK_ERR_CONTACT;
     const real_t rear_k = p_rR/BICYCLE_BENCHMARK_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -2389,27 +2421,21 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
-    const real_t t7 = (rear_Px*rear_Px);
-    const real_t lu_row0 = 2*t7 + 1;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row0 + t7 > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_row3 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (c1*c1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6);
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_64;
-    if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Px*front_Px) + (s1*s1);
     if (!(-BICYCLE_BENCHMARK_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_BENCHMARK_ERR_SINGULAR;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
@@ -2435,10 +2461,10 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t vD0 = x_V0y*lu_L2_0;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t t8 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + t8;
+    const real_t t7 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t7;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t vD5 = H0_z0*x_V0y - t8;
+    const real_t vD5 = H0_z0*x_V0y - t7;
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -2779,10 +2805,10 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t pc_61 = pw[BICYCLE_BENCHMARK_PW_PC_61];
     const real_t pc_62 = pw[BICYCLE_BENCHMARK_PW_PC_62];
     const real_t pc_63 = pw[BICYCLE_BENCHMARK_PW_PC_63];
+    const real_t pc_64 = pw[BICYCLE_BENCHMARK_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_BENCHMARK_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_BENCHMARK_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_BENCHMARK_PW_PC_68];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -2968,7 +2994,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_65/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
     const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
@@ -2977,16 +3003,16 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_66/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
+    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* M H and F - tau */
-    const real_t g0 = c0_1_fvx + pc_68*up0_x;
-    const real_t g1 = c0_1_fvy + pc_68*up0_y;
-    const real_t g2 = c0_1_fvz + pc_68*up0_z;
+    const real_t g0 = c0_1_fvx + pc_67*up0_x;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t g2 = c0_1_fvz + pc_67*up0_z;
     const real_t t62 = p_g*up0_z;
     const real_t t63 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t62 - t63*up0_y;
@@ -3004,7 +3030,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t t67 = -rear_Py;
     const real_t t68 = x_quat_x*t5;
     const real_t t69 = 2*t11;
-    const real_t out0_ = pc_67;
+    const real_t out0_ = pc_66;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -3014,7 +3040,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t out7_ = 0;
     const real_t out8_ = 0;
     const real_t out9_ = 0;
-    const real_t out10_ = pc_67;
+    const real_t out10_ = pc_66;
     const real_t out11_ = 0;
     const real_t out12_ = t65;
     const real_t out13_ = 0;
@@ -3024,7 +3050,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t out17_ = 0;
     const real_t out18_ = 0;
     const real_t out19_ = 0;
-    const real_t out20_ = pc_67;
+    const real_t out20_ = pc_66;
     const real_t out21_ = c0_1_hy;
     const real_t out22_ = t66;
     const real_t out23_ = 0;

@@ -138,7 +138,7 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 633 before CSE, 218 after. */
+ * Operations: 1189 before CSE, 338 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[BICYCLE_PAPER_P_W];
@@ -181,18 +181,21 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t b1_J2_1 = t5;
     const real_t b1_J5_3 = t3;
     const real_t b1_J5_4 = t5;
-    const real_t t6 = p_c*t4 + p_h2*t3;
-    const real_t t9 = p_c - t4*t6 + p_w;
-    const real_t t10 = -t9;
-    const real_t t7 = p_h3 - t3*t6;
-    const real_t t8 = -t7;
-    const real_t b1_J2_5 = t10*t3 - t4*t8;
-    const real_t t14 = p_c*t3 - p_h2*t4;
-    const real_t t15 = -t14;
-    const real_t b2_J2_6 = t15;
+    const real_t t6 = p_h2*t3;
+    const real_t t7 = p_c*t4 + t6;
+    const real_t t8 = p_h3 - t3*t7;
+    const real_t t9 = -t8;
+    const real_t t10 = t4*t9;
+    const real_t t11 = p_c - t4*t7 + p_w;
+    const real_t t12 = -t11;
+    const real_t b1_J2_5 = -t10 + t12*t3;
+    const real_t t16 = p_c*t3;
+    const real_t t17 = -p_h2*t4 + t16;
+    const real_t t18 = -t17;
+    const real_t b2_J2_6 = t18;
     /* vertical, height and origin of each frame */
-    const real_t b1_O0x = t8;
-    const real_t b1_O0y = t9;
+    const real_t b1_O0x = t9;
+    const real_t b1_O0y = t11;
     const real_t t0 = p_m0*p_x0;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -203,240 +206,265 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t t2 = (p_x0*p_x0);
     const real_t b0_I11 = p_I0yy + p_m0*t2;
     const real_t b0_I22 = p_I0zz + p_m0*(t1 + t2);
-    const real_t t11 = p_m1*p_x1;
-    const real_t b1_hx = t11;
+    const real_t t13 = p_m1*p_x1;
+    const real_t b1_hx = t13;
     const real_t b1_hz = p_m1*p_z1;
-    const real_t t12 = (p_z1*p_z1);
-    const real_t b1_I00 = p_I1xx + p_m1*t12;
-    const real_t b1_I02 = p_I1zx - t11*p_z1;
-    const real_t t13 = (p_x1*p_x1);
-    const real_t b1_I11 = p_I1yy + p_m1*(t12 + t13);
-    const real_t b1_I22 = p_I1zz + p_m1*t13;
-    const real_t t16 = p_m2*t15;
-    const real_t t17 = b1_hx + t16;
+    const real_t t14 = (p_z1*p_z1);
+    const real_t b1_I00 = p_I1xx + p_m1*t14;
+    const real_t b1_I02 = p_I1zx - t13*p_z1;
+    const real_t t15 = (p_x1*p_x1);
+    const real_t b1_I11 = p_I1yy + p_m1*(t14 + t15);
+    const real_t b1_I22 = p_I1zz + p_m1*t15;
+    const real_t t19 = p_m2*t18;
+    const real_t t20 = b1_hx + t19;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
-    const real_t b1_2_hx = t17;
-    const real_t t18 = p_I2xx + b1_I00;
-    const real_t b1_2_I00 = t18;
-    const real_t t19 = -t14*t16;
-    const real_t t20 = p_I2zz + b1_I11 + t19;
-    const real_t b1_2_I11 = t20;
-    const real_t t21 = p_I2xx + b1_I22 + t19;
-    const real_t b1_2_I22 = t21;
-    const real_t t22 = p_I3xx + b0_I00;
-    const real_t b0_3_I00 = t22;
-    const real_t t23 = p_I3xx + b0_I11;
-    const real_t b0_3_I11 = t23;
-    const real_t t24 = p_I3zz + b0_I22;
-    const real_t b0_3_I22 = t24;
+    const real_t b1_2_hx = t20;
+    const real_t t21 = p_I2xx + b1_I00;
+    const real_t b1_2_I00 = t21;
+    const real_t t22 = -t17*t19;
+    const real_t t23 = p_I2zz + b1_I11 + t22;
+    const real_t b1_2_I11 = t23;
+    const real_t t24 = p_I2xx + b1_I22 + t22;
+    const real_t b1_2_I22 = t24;
+    const real_t t25 = p_I3xx + b0_I00;
+    const real_t b0_3_I00 = t25;
+    const real_t t26 = p_I3xx + b0_I11;
+    const real_t b0_3_I11 = t26;
+    const real_t t27 = p_I3zz + b0_I22;
+    const real_t b0_3_I22 = t27;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = t22;
-    const real_t c0_3_I11 = t23;
-    const real_t c0_3_I22 = t24;
-    const real_t c1_2_hx = t17;
-    const real_t c1_2_I00 = t18;
-    const real_t c1_2_I11 = t20;
-    const real_t c1_2_I22 = t21;
+    const real_t c0_3_I00 = t25;
+    const real_t c0_3_I11 = t26;
+    const real_t c0_3_I22 = t27;
+    const real_t c1_2_hx = t20;
+    const real_t c1_2_I00 = t21;
+    const real_t c1_2_I11 = t23;
+    const real_t c1_2_I22 = t24;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_row0 = 1.9999988174835124*(p_h3*p_h3) + 1;
+    const real_t t28 = (t4*t4);
+    const real_t t29 = (t3*t3);
+    const real_t t31 = 0.9968322326446296*t3 - 0.0007664976106117158*t4;
+    const real_t t32 = (t31*t31);
+    const real_t t30 = 0.0007453851103293199*t3 + 0.9693753684589537*t4 + 0.01853725138677366;
+    const real_t t33 = (t30*t30);
+    const real_t t34 = t32 + t33;
+    const real_t t35 = (1.0/BICYCLE_PAPER_SQRT(t34));
+    const real_t t36 = p_h2*t35;
+    const real_t t37 = t30*t36;
+    const real_t t38 = t3*t9;
+    const real_t t39 = t12*t4;
+    const real_t t40 = t3*t7;
+    const real_t t41 = t31*t35;
+    const real_t t42 = t41*t6;
+    const real_t t43 = p_h2*t4;
+    const real_t t44 = t30*t35;
+    const real_t t45 = t43*t44;
+    const real_t t46 = t4*t7;
+    const real_t t47 = 0.9724558824579418*t43;
+    const real_t t48 = t44*t6;
+    const real_t lu_row3 = 0.05432955667294562*t28 + 0.05432955667294562*t29 + ((-t17 - t37)*(-t17 - t37)) + ((0.23308701523882797*p_h2*t31*t35 - 0.23308701523882797*t38 - 0.23308701523882797*t39)*(0.23308701523882797*p_h2*t31*t35 - 0.23308701523882797*t38 - 0.23308701523882797*t39)) + ((0.9724558824579418*p_h3 - t18*t4 - 0.9724558824579418*t40 + 0.9724558824579418*t42 + t45)*(0.9724558824579418*p_h3 - t18*t4 - 0.9724558824579418*t40 + 0.9724558824579418*t42 + t45)) + ((0.9724558824579418*p_c + t18*t3 + t41*t47 - 0.9724558824579418*t46 - t48 + 0.9724558824579418*p_w)*(0.9724558824579418*p_c + t18*t3 + t41*t47 - 0.9724558824579418*t46 - t48 + 0.9724558824579418*p_w)) + 0.9456704433270543;
+    const real_t t49 = (p_h2*p_h2)/t34;
+    const real_t lu_row4 = t28 + t29 + t33*t49 + ((0.23308701523882797*t18*t3 - 0.23308701523882797*t48)*(0.23308701523882797*t18*t3 - 0.23308701523882797*t48)) + ((0.23308701523882797*t18*t4 - 0.23308701523882797*t45)*(0.23308701523882797*t18*t4 - 0.23308701523882797*t45)) + ((-t10 + t12*t3 + 0.9724558824579418*t16 + 0.9724558824579418*t37 - t47)*(-t10 + t12*t3 + 0.9724558824579418*t16 + 0.9724558824579418*t37 - t47));
+    const real_t lu_row5 = 0.9456704433270543*t28 + 0.9456704433270543*t29 + t32*t49 + ((0.23308701523882797*p_h3 - 0.23308701523882797*t40 + 0.23308701523882797*t42)*(0.23308701523882797*p_h3 - 0.23308701523882797*t40 + 0.23308701523882797*t42)) + ((-0.9724558824579418*t31*t36 + 0.9724558824579418*t38 + 0.9724558824579418*t39)*(-0.9724558824579418*t31*t36 + 0.9724558824579418*t38 + 0.9724558824579418*t39)) + ((0.23308701523882797*p_c + 0.23308701523882797*t41*t43 - 0.23308701523882797*t46 + 0.23308701523882797*p_w)*(0.23308701523882797*p_c + 0.23308701523882797*t41*t43 - 0.23308701523882797*t46 + 0.23308701523882797*p_w)) + 0.05432955667294562;
     /* parameter-only subexpressions */
     const real_t pc = t4;
     const real_t pc_0 = t5;
     const real_t pc_1 = t3;
     const real_t pc_2 = -t3;
-    const real_t pc_3 = t10;
-    const real_t pc_4 = t8;
-    const real_t pc_5 = t9;
-    const real_t pc_6 = t7;
-    const real_t t25 = t3*t8;
-    const real_t t26 = t10*t4 + t25;
-    const real_t pc_7 = t26;
-    const real_t pc_8 = -t26;
-    const real_t pc_9 = t14;
-    const real_t pc_10 = t15;
-    const real_t pc_11 = b1_J5_3*t15;
-    const real_t pc_12 = b1_J5_4*t15;
-    const real_t t27 = p_m0 + p_m3;
-    const real_t t28 = (1.0/t27);
-    const real_t t29 = b0_hy*t28;
-    const real_t pc_13 = t29;
-    const real_t t30 = b0_hx*t28;
-    const real_t pc_14 = -t30;
-    const real_t pc_15 = t30;
-    const real_t pc_16 = t27;
-    const real_t pc_17 = -t29;
-    const real_t pc_18 = b0_I01 + b0_hx*t29;
-    const real_t t31 = (b0_hx*b0_hx);
-    const real_t pc_19 = b0_3_I11 - t28*t31;
-    const real_t t32 = (1.0/(t27*t27));
-    const real_t t33 = (b0_hy*b0_hy);
-    const real_t t34 = b0_3_I22 - t27*t32*(t31 + t33);
-    const real_t pc_20 = t34;
-    const real_t pc_21 = b0_3_I00 - t28*t33;
-    const real_t pc_22 = -t34;
-    const real_t t35 = p_m1 + p_m2;
-    const real_t t36 = (1.0/t35);
-    const real_t t37 = b1_2_hx*t36;
-    const real_t pc_23 = -t37;
-    const real_t pc_24 = t37;
-    const real_t t38 = b1_hz*t36;
-    const real_t pc_25 = -t38;
-    const real_t pc_26 = t38;
-    const real_t pc_27 = t35;
-    const real_t pc_28 = b1_I02 + b1_hz*t37;
-    const real_t t39 = (b1_2_hx*b1_2_hx);
-    const real_t pc_29 = b1_2_I22 - t36*t39;
-    const real_t t40 = (b1_hz*b1_hz);
-    const real_t pc_30 = b1_2_I00 - t36*t40;
-    const real_t t41 = (1.0/(t35*t35));
-    const real_t t42 = b1_2_I11 - t35*t41*(t39 + t40);
-    const real_t pc_31 = -t42;
-    const real_t pc_32 = t42;
+    const real_t pc_3 = t12;
+    const real_t pc_4 = t9;
+    const real_t pc_5 = t11;
+    const real_t pc_6 = t8;
+    const real_t t50 = t38 + t39;
+    const real_t pc_7 = t50;
+    const real_t pc_8 = -t50;
+    const real_t pc_9 = t17;
+    const real_t pc_10 = t18;
+    const real_t pc_11 = b1_J5_3*t18;
+    const real_t pc_12 = b1_J5_4*t18;
+    const real_t t51 = p_m0 + p_m3;
+    const real_t t52 = (1.0/t51);
+    const real_t t53 = b0_hy*t52;
+    const real_t pc_13 = t53;
+    const real_t t54 = b0_hx*t52;
+    const real_t pc_14 = -t54;
+    const real_t pc_15 = t54;
+    const real_t pc_16 = t51;
+    const real_t pc_17 = -t53;
+    const real_t pc_18 = b0_I01 + b0_hx*t53;
+    const real_t t55 = (b0_hx*b0_hx);
+    const real_t pc_19 = b0_3_I11 - t52*t55;
+    const real_t t56 = (1.0/(t51*t51));
+    const real_t t57 = (b0_hy*b0_hy);
+    const real_t t58 = b0_3_I22 - t51*t56*(t55 + t57);
+    const real_t pc_20 = t58;
+    const real_t pc_21 = b0_3_I00 - t52*t57;
+    const real_t pc_22 = -t58;
+    const real_t t59 = p_m1 + p_m2;
+    const real_t t60 = (1.0/t59);
+    const real_t t61 = b1_2_hx*t60;
+    const real_t pc_23 = -t61;
+    const real_t pc_24 = t61;
+    const real_t t62 = b1_hz*t60;
+    const real_t pc_25 = -t62;
+    const real_t pc_26 = t62;
+    const real_t pc_27 = t59;
+    const real_t pc_28 = b1_I02 + b1_hz*t61;
+    const real_t t63 = (b1_2_hx*b1_2_hx);
+    const real_t pc_29 = b1_2_I22 - t60*t63;
+    const real_t t64 = (b1_hz*b1_hz);
+    const real_t pc_30 = b1_2_I00 - t60*t64;
+    const real_t t65 = (1.0/(t59*t59));
+    const real_t t66 = b1_2_I11 - t59*t65*(t63 + t64);
+    const real_t pc_31 = -t66;
+    const real_t pc_32 = t66;
     const real_t pc_33 = -p_I2zz*t4;
     const real_t pc_34 = -p_I2zz*t3;
     const real_t pc_35 = c1_2_hx*p_g;
-    const real_t t43 = c1_2_hx*t4;
-    const real_t pc_36 = -t43;
-    const real_t t44 = c1_2_hx*t3;
-    const real_t pc_37 = -t44;
-    const real_t t45 = b1_I02*t4;
-    const real_t pc_38 = t45;
-    const real_t pc_39 = c1_2_hx*t9;
+    const real_t t67 = c1_2_hx*t4;
+    const real_t pc_36 = -t67;
+    const real_t t68 = c1_2_hx*t3;
+    const real_t pc_37 = -t68;
+    const real_t t69 = b1_I02*t4;
+    const real_t pc_38 = t69;
+    const real_t pc_39 = c1_2_hx*t11;
     const real_t pc_40 = c1_2_I22*t3;
     const real_t pc_41 = b1_I02*t3;
-    const real_t pc_42 = -c1_2_hx*t8;
+    const real_t pc_42 = -c1_2_hx*t9;
     const real_t pc_43 = -c1_2_I22*t4;
-    const real_t pc_44 = t43*t9;
-    const real_t pc_45 = -c1_2_hx*t25;
-    const real_t pc_46 = t43;
-    const real_t t46 = b1_hz*t3;
-    const real_t t47 = t35*t8;
-    const real_t pc_47 = b0_hx + t46 + t47;
-    const real_t pc_48 = t44;
-    const real_t t48 = b1_hz*t4;
-    const real_t t49 = -t48;
-    const real_t t50 = t35*t9;
-    const real_t pc_49 = b0_hy + t49 + t50;
-    const real_t pc_50 = t48;
-    const real_t t51 = 2*p_c - 2*t4*t6 + 2*p_w;
-    const real_t pc_51 = -t51;
-    const real_t pc_52 = c0_3_I00 - t10*t50;
-    const real_t pc_53 = t46;
-    const real_t pc_54 = b0_I01 - t47*t9;
-    const real_t pc_55 = -t45;
-    const real_t t52 = 2*p_h3 - 2*t3*t6;
-    const real_t pc_56 = -t52;
-    const real_t pc_57 = c0_3_I11 - t47*t7;
-    const real_t pc_58 = c1_2_hx*t10;
-    const real_t pc_59 = -t46;
-    const real_t pc_60 = t52;
-    const real_t pc_61 = t49;
-    const real_t pc_62 = t51;
-    const real_t pc_63 = c0_3_I22 - t35*(t10*t9 + t7*t8);
-    const real_t pc_64 = (b1_J2_0*b1_J2_0) + (b1_J2_1*b1_J2_1);
-    const real_t pc_65 = -0.5*p_h2;
-    const real_t pc_66 = -0.5*p_h3;
-    const real_t t53 = t27 + t35;
-    const real_t pc_67 = t53;
-    const real_t pc_68 = p_g*t53;
-    const real_t pc_69 = (0.5)*p_I2xx;
-    const real_t t54 = (0.5)*p_I2zz;
-    const real_t pc_70 = t54;
-    const real_t pc_71 = (0.5)*p_I3xx;
-    const real_t t55 = (0.5)*p_I3zz;
-    const real_t pc_72 = t55;
-    const real_t pc_73 = (0.5)*p_m2;
-    const real_t pc_74 = (0.5)*p_m3;
-    const real_t pc_75 = p_g*p_m2;
-    const real_t pc_76 = p_g*p_m3;
-    const real_t t56 = p_I0xx*p_I0yy;
-    const real_t t57 = (p_I0xy*p_I0xy);
-    const real_t t58 = -t57;
-    if (!(t56 + t58 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t59 = p_I0zz*t56;
-    const real_t t60 = p_I0zz*t57;
-    if (!(t59 - t60 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t61 = p_I0xx + p_I0yy + p_I0zz;
-    const real_t t62 = BICYCLE_PAPER_TOL_PARAMETER*t61;
-    const real_t t63 = (0.5)*p_I0xx;
-    const real_t t64 = (0.5)*p_I0yy;
-    const real_t t65 = (0.5)*p_I0zz;
-    const real_t t66 = -t63 + t64 + t65;
-    if (!(t62 + t66 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t67 = t63 - t64 + t65;
-    if (!(t62 + t67 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t68 = t63 + t64 - t65;
-    if (!(t62 + t68 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t69 = BICYCLE_PAPER_TOL_PARAMETER*(t61*t61);
-    if (!(t58 + t66*t67 + t69 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(t66*t68 + t69 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(t67*t68 + t69 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t70 = (p_I0yy*p_I0yy);
-    const real_t t71 = (0.125)*p_I0xx;
-    const real_t t72 = (p_I0zz*p_I0zz);
-    const real_t t73 = (p_I0xx*p_I0xx);
-    const real_t t74 = (0.125)*p_I0yy;
-    const real_t t75 = (0.125)*p_I0zz;
-    if (!(-0.125*(p_I0xx*p_I0xx*p_I0xx) - 0.125*(p_I0yy*p_I0yy*p_I0yy) - 0.125*(p_I0zz*p_I0zz*p_I0zz) + BICYCLE_PAPER_TOL_PARAMETER*(t61*t61*t61) - t57*t63 - t57*t64 - 0.25*t59 + (0.5)*t60 + t70*t71 + t70*t75 + t71*t72 + t72*t74 + t73*t74 + t73*t75 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t pc_44 = t11*t67;
+    const real_t pc_45 = -c1_2_hx*t38;
+    const real_t pc_46 = t67;
+    const real_t t70 = b1_hz*t3;
+    const real_t t71 = t59*t9;
+    const real_t pc_47 = b0_hx + t70 + t71;
+    const real_t pc_48 = t68;
+    const real_t t72 = b1_hz*t4;
+    const real_t t73 = -t72;
+    const real_t t74 = t11*t59;
+    const real_t pc_49 = b0_hy + t73 + t74;
+    const real_t pc_50 = t72;
+    const real_t t75 = 2*p_c - 2*t4*t7 + 2*p_w;
+    const real_t pc_51 = -t75;
+    const real_t pc_52 = c0_3_I00 - t12*t74;
+    const real_t pc_53 = t70;
+    const real_t pc_54 = b0_I01 - t11*t71;
+    const real_t pc_55 = -t69;
+    const real_t t76 = 2*p_h3 - 2*t3*t7;
+    const real_t pc_56 = -t76;
+    const real_t pc_57 = c0_3_I11 - t71*t8;
+    const real_t pc_58 = c1_2_hx*t12;
+    const real_t pc_59 = -t70;
+    const real_t pc_60 = t76;
+    const real_t pc_61 = t73;
+    const real_t pc_62 = t75;
+    const real_t pc_63 = c0_3_I22 - t59*(t11*t12 + t8*t9);
+    const real_t pc_64 = -0.5*p_h2;
+    const real_t pc_65 = -0.5*p_h3;
+    const real_t t77 = t51 + t59;
+    const real_t pc_66 = t77;
+    const real_t pc_67 = p_g*t77;
+    const real_t pc_68 = (0.5)*p_I2xx;
+    const real_t t78 = (0.5)*p_I2zz;
+    const real_t pc_69 = t78;
+    const real_t pc_70 = (0.5)*p_I3xx;
+    const real_t t79 = (0.5)*p_I3zz;
+    const real_t pc_71 = t79;
+    const real_t pc_72 = (0.5)*p_m2;
+    const real_t pc_73 = (0.5)*p_m3;
+    const real_t pc_74 = p_g*p_m2;
+    const real_t pc_75 = p_g*p_m3;
+    const real_t t80 = p_I0xx*p_I0yy;
+    const real_t t81 = (p_I0xy*p_I0xy);
+    const real_t t82 = -t81;
+    if (!(t80 + t82 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t83 = p_I0zz*t80;
+    const real_t t84 = p_I0zz*t81;
+    if (!(t83 - t84 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t85 = p_I0xx + p_I0yy + p_I0zz;
+    const real_t t86 = BICYCLE_PAPER_TOL_PARAMETER*t85;
+    const real_t t87 = (0.5)*p_I0xx;
+    const real_t t88 = (0.5)*p_I0yy;
+    const real_t t89 = (0.5)*p_I0zz;
+    const real_t t90 = -t87 + t88 + t89;
+    if (!(t86 + t90 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t91 = t87 - t88 + t89;
+    if (!(t86 + t91 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t92 = t87 + t88 - t89;
+    if (!(t86 + t92 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t93 = BICYCLE_PAPER_TOL_PARAMETER*(t85*t85);
+    if (!(t82 + t90*t91 + t93 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t90*t92 + t93 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t91*t92 + t93 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t94 = (p_I0yy*p_I0yy);
+    const real_t t95 = (0.125)*p_I0xx;
+    const real_t t96 = (p_I0zz*p_I0zz);
+    const real_t t97 = (p_I0xx*p_I0xx);
+    const real_t t98 = (0.125)*p_I0yy;
+    const real_t t99 = (0.125)*p_I0zz;
+    if (!(-0.125*(p_I0xx*p_I0xx*p_I0xx) - 0.125*(p_I0yy*p_I0yy*p_I0yy) - 0.125*(p_I0zz*p_I0zz*p_I0zz) + BICYCLE_PAPER_TOL_PARAMETER*(t85*t85*t85) - t81*t87 - t81*t88 - 0.25*t83 + (0.5)*t84 + t94*t95 + t94*t99 + t95*t96 + t96*t98 + t97*t98 + t97*t99 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_m1 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_I1xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t76 = p_I1xx*p_I1yy;
-    if (!(t76 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t77 = p_I1zz*t76;
-    const real_t t78 = (p_I1zx*p_I1zx);
-    const real_t t79 = p_I1yy*t78;
-    if (!(t77 - t79 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t80 = p_I1xx + p_I1yy + p_I1zz;
-    const real_t t81 = BICYCLE_PAPER_TOL_PARAMETER*t80;
-    const real_t t82 = (0.5)*p_I1xx;
-    const real_t t83 = (0.5)*p_I1yy;
-    const real_t t84 = (0.5)*p_I1zz;
-    const real_t t85 = -t82 + t83 + t84;
-    if (!(t81 + t85 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t86 = t82 - t83 + t84;
-    if (!(t81 + t86 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t87 = t82 + t83 - t84;
-    if (!(t81 + t87 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t88 = BICYCLE_PAPER_TOL_PARAMETER*(t80*t80);
-    if (!(t85*t86 + t88 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(-t78 + t85*t87 + t88 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(t86*t87 + t88 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t89 = (p_I1yy*p_I1yy);
-    const real_t t90 = (0.125)*p_I1xx;
-    const real_t t91 = (p_I1zz*p_I1zz);
-    const real_t t92 = (p_I1xx*p_I1xx);
-    const real_t t93 = (0.125)*p_I1yy;
-    const real_t t94 = (0.125)*p_I1zz;
-    if (!(-0.125*(p_I1xx*p_I1xx*p_I1xx) - 0.125*(p_I1yy*p_I1yy*p_I1yy) - 0.125*(p_I1zz*p_I1zz*p_I1zz) + BICYCLE_PAPER_TOL_PARAMETER*(t80*t80*t80) - 0.25*t77 - t78*t82 - t78*t84 + (0.5)*t79 + t89*t90 + t89*t94 + t90*t91 + t91*t93 + t92*t93 + t92*t94 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t100 = p_I1xx*p_I1yy;
+    if (!(t100 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t101 = p_I1zz*t100;
+    const real_t t102 = (p_I1zx*p_I1zx);
+    const real_t t103 = p_I1yy*t102;
+    if (!(t101 - t103 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t104 = p_I1xx + p_I1yy + p_I1zz;
+    const real_t t105 = BICYCLE_PAPER_TOL_PARAMETER*t104;
+    const real_t t106 = (0.5)*p_I1xx;
+    const real_t t107 = (0.5)*p_I1yy;
+    const real_t t108 = (0.5)*p_I1zz;
+    const real_t t109 = -t106 + t107 + t108;
+    if (!(t105 + t109 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t110 = t106 - t107 + t108;
+    if (!(t105 + t110 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t111 = t106 + t107 - t108;
+    if (!(t105 + t111 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t112 = BICYCLE_PAPER_TOL_PARAMETER*(t104*t104);
+    if (!(t109*t110 + t112 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(-t102 + t109*t111 + t112 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t110*t111 + t112 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t113 = (p_I1yy*p_I1yy);
+    const real_t t114 = (0.125)*p_I1xx;
+    const real_t t115 = (p_I1zz*p_I1zz);
+    const real_t t116 = (p_I1xx*p_I1xx);
+    const real_t t117 = (0.125)*p_I1yy;
+    const real_t t118 = (0.125)*p_I1zz;
+    if (!(-0.125*(p_I1xx*p_I1xx*p_I1xx) - 0.125*(p_I1yy*p_I1yy*p_I1yy) - 0.125*(p_I1zz*p_I1zz*p_I1zz) + BICYCLE_PAPER_TOL_PARAMETER*(t104*t104*t104) - 0.25*t101 - t102*t106 - t102*t108 + (0.5)*t103 + t113*t114 + t113*t118 + t114*t115 + t115*t117 + t116*t117 + t116*t118 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(BICYCLE_PAPER_TOL_PARAMETER > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_m2 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_I2xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t95 = (p_I2xx*p_I2xx);
-    if (!(t95 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(p_I2zz*t95 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t96 = 2*p_I2xx + p_I2zz;
-    const real_t t97 = BICYCLE_PAPER_TOL_PARAMETER*t96;
-    if (!(t54 + t97 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t98 = p_I2xx - t54;
-    if (!(t97 + t98 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t100 = BICYCLE_PAPER_TOL_PARAMETER*(t96*t96);
-    const real_t t99 = (0.25)*(p_I2zz*p_I2zz);
-    if (!(t100 + t99 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(t100 + t54*t98 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(p_I2xx*t99 - 0.125*(p_I2zz*p_I2zz*p_I2zz) + BICYCLE_PAPER_TOL_PARAMETER*(t96*t96*t96) > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t119 = (p_I2xx*p_I2xx);
+    if (!(t119 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I2zz*t119 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t120 = 2*p_I2xx + p_I2zz;
+    const real_t t121 = BICYCLE_PAPER_TOL_PARAMETER*t120;
+    if (!(t121 + t78 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t122 = p_I2xx - t78;
+    if (!(t121 + t122 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t123 = (0.25)*(p_I2zz*p_I2zz);
+    const real_t t124 = BICYCLE_PAPER_TOL_PARAMETER*(t120*t120);
+    if (!(t123 + t124 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t122*t78 + t124 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I2xx*t123 - 0.125*(p_I2zz*p_I2zz*p_I2zz) + BICYCLE_PAPER_TOL_PARAMETER*(t120*t120*t120) > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_m3 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_I3xx > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t101 = (p_I3xx*p_I3xx);
-    if (!(t101 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(p_I3zz*t101 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t102 = 2*p_I3xx + p_I3zz;
-    const real_t t103 = BICYCLE_PAPER_TOL_PARAMETER*t102;
-    if (!(t103 + t55 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t104 = p_I3xx - t55;
-    if (!(t103 + t104 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    const real_t t105 = (0.25)*(p_I3zz*p_I3zz);
-    const real_t t106 = BICYCLE_PAPER_TOL_PARAMETER*(t102*t102);
-    if (!(t105 + t106 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(t104*t55 + t106 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
-    if (!(p_I3xx*t105 - 0.125*(p_I3zz*p_I3zz*p_I3zz) + BICYCLE_PAPER_TOL_PARAMETER*(t102*t102*t102) > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t125 = (p_I3xx*p_I3xx);
+    if (!(t125 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I3zz*t125 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t126 = 2*p_I3xx + p_I3zz;
+    const real_t t127 = BICYCLE_PAPER_TOL_PARAMETER*t126;
+    if (!(t127 + t79 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t128 = p_I3xx - t79;
+    if (!(t127 + t128 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    const real_t t129 = (0.25)*(p_I3zz*p_I3zz);
+    const real_t t130 = BICYCLE_PAPER_TOL_PARAMETER*(t126*t126);
+    if (!(t129 + t130 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(t128*t79 + t130 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
+    if (!(p_I3xx*t129 - 0.125*(p_I3zz*p_I3zz*p_I3zz) + BICYCLE_PAPER_TOL_PARAMETER*(t126*t126*t126) > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_h2 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(p_h3 > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
     if (!(BICYCLE_PAPER_TOL_PARAMETER + p_g > 0)) return BICYCLE_PAPER_ERR_PARAMETER;
@@ -493,84 +521,87 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t out50_ = c1_2_I00;  /* c1_2_I00 */
     const real_t out51_ = c1_2_I11;  /* c1_2_I11 */
     const real_t out52_ = c1_2_I22;  /* c1_2_I22 */
-    const real_t out53_ = pc;  /* pc */
-    const real_t out54_ = pc_0;  /* pc_0 */
-    const real_t out55_ = pc_1;  /* pc_1 */
-    const real_t out56_ = pc_2;  /* pc_2 */
-    const real_t out57_ = pc_3;  /* pc_3 */
-    const real_t out58_ = pc_4;  /* pc_4 */
-    const real_t out59_ = pc_5;  /* pc_5 */
-    const real_t out60_ = pc_6;  /* pc_6 */
-    const real_t out61_ = pc_7;  /* pc_7 */
-    const real_t out62_ = pc_8;  /* pc_8 */
-    const real_t out63_ = pc_9;  /* pc_9 */
-    const real_t out64_ = pc_10;  /* pc_10 */
-    const real_t out65_ = pc_11;  /* pc_11 */
-    const real_t out66_ = pc_12;  /* pc_12 */
-    const real_t out67_ = pc_13;  /* pc_13 */
-    const real_t out68_ = pc_14;  /* pc_14 */
-    const real_t out69_ = pc_15;  /* pc_15 */
-    const real_t out70_ = pc_16;  /* pc_16 */
-    const real_t out71_ = pc_17;  /* pc_17 */
-    const real_t out72_ = pc_18;  /* pc_18 */
-    const real_t out73_ = pc_19;  /* pc_19 */
-    const real_t out74_ = pc_20;  /* pc_20 */
-    const real_t out75_ = pc_21;  /* pc_21 */
-    const real_t out76_ = pc_22;  /* pc_22 */
-    const real_t out77_ = pc_23;  /* pc_23 */
-    const real_t out78_ = pc_24;  /* pc_24 */
-    const real_t out79_ = pc_25;  /* pc_25 */
-    const real_t out80_ = pc_26;  /* pc_26 */
-    const real_t out81_ = pc_27;  /* pc_27 */
-    const real_t out82_ = pc_28;  /* pc_28 */
-    const real_t out83_ = pc_29;  /* pc_29 */
-    const real_t out84_ = pc_30;  /* pc_30 */
-    const real_t out85_ = pc_31;  /* pc_31 */
-    const real_t out86_ = pc_32;  /* pc_32 */
-    const real_t out87_ = pc_33;  /* pc_33 */
-    const real_t out88_ = pc_34;  /* pc_34 */
-    const real_t out89_ = pc_35;  /* pc_35 */
-    const real_t out90_ = pc_36;  /* pc_36 */
-    const real_t out91_ = pc_37;  /* pc_37 */
-    const real_t out92_ = pc_38;  /* pc_38 */
-    const real_t out93_ = pc_39;  /* pc_39 */
-    const real_t out94_ = pc_40;  /* pc_40 */
-    const real_t out95_ = pc_41;  /* pc_41 */
-    const real_t out96_ = pc_42;  /* pc_42 */
-    const real_t out97_ = pc_43;  /* pc_43 */
-    const real_t out98_ = pc_44;  /* pc_44 */
-    const real_t out99_ = pc_45;  /* pc_45 */
-    const real_t out100_ = pc_46;  /* pc_46 */
-    const real_t out101_ = pc_47;  /* pc_47 */
-    const real_t out102_ = pc_48;  /* pc_48 */
-    const real_t out103_ = pc_49;  /* pc_49 */
-    const real_t out104_ = pc_50;  /* pc_50 */
-    const real_t out105_ = pc_51;  /* pc_51 */
-    const real_t out106_ = pc_52;  /* pc_52 */
-    const real_t out107_ = pc_53;  /* pc_53 */
-    const real_t out108_ = pc_54;  /* pc_54 */
-    const real_t out109_ = pc_55;  /* pc_55 */
-    const real_t out110_ = pc_56;  /* pc_56 */
-    const real_t out111_ = pc_57;  /* pc_57 */
-    const real_t out112_ = pc_58;  /* pc_58 */
-    const real_t out113_ = pc_59;  /* pc_59 */
-    const real_t out114_ = pc_60;  /* pc_60 */
-    const real_t out115_ = pc_61;  /* pc_61 */
-    const real_t out116_ = pc_62;  /* pc_62 */
-    const real_t out117_ = pc_63;  /* pc_63 */
-    const real_t out118_ = pc_64;  /* pc_64 */
-    const real_t out119_ = pc_65;  /* pc_65 */
-    const real_t out120_ = pc_66;  /* pc_66 */
-    const real_t out121_ = pc_67;  /* pc_67 */
-    const real_t out122_ = pc_68;  /* pc_68 */
-    const real_t out123_ = pc_69;  /* pc_69 */
-    const real_t out124_ = pc_70;  /* pc_70 */
-    const real_t out125_ = pc_71;  /* pc_71 */
-    const real_t out126_ = pc_72;  /* pc_72 */
-    const real_t out127_ = pc_73;  /* pc_73 */
-    const real_t out128_ = pc_74;  /* pc_74 */
-    const real_t out129_ = pc_75;  /* pc_75 */
-    const real_t out130_ = pc_76;  /* pc_76 */
+    const real_t out53_ = lu_row0;  /* lu_row0 */
+    const real_t out54_ = lu_row3;  /* lu_row3 */
+    const real_t out55_ = lu_row4;  /* lu_row4 */
+    const real_t out56_ = lu_row5;  /* lu_row5 */
+    const real_t out57_ = pc;  /* pc */
+    const real_t out58_ = pc_0;  /* pc_0 */
+    const real_t out59_ = pc_1;  /* pc_1 */
+    const real_t out60_ = pc_2;  /* pc_2 */
+    const real_t out61_ = pc_3;  /* pc_3 */
+    const real_t out62_ = pc_4;  /* pc_4 */
+    const real_t out63_ = pc_5;  /* pc_5 */
+    const real_t out64_ = pc_6;  /* pc_6 */
+    const real_t out65_ = pc_7;  /* pc_7 */
+    const real_t out66_ = pc_8;  /* pc_8 */
+    const real_t out67_ = pc_9;  /* pc_9 */
+    const real_t out68_ = pc_10;  /* pc_10 */
+    const real_t out69_ = pc_11;  /* pc_11 */
+    const real_t out70_ = pc_12;  /* pc_12 */
+    const real_t out71_ = pc_13;  /* pc_13 */
+    const real_t out72_ = pc_14;  /* pc_14 */
+    const real_t out73_ = pc_15;  /* pc_15 */
+    const real_t out74_ = pc_16;  /* pc_16 */
+    const real_t out75_ = pc_17;  /* pc_17 */
+    const real_t out76_ = pc_18;  /* pc_18 */
+    const real_t out77_ = pc_19;  /* pc_19 */
+    const real_t out78_ = pc_20;  /* pc_20 */
+    const real_t out79_ = pc_21;  /* pc_21 */
+    const real_t out80_ = pc_22;  /* pc_22 */
+    const real_t out81_ = pc_23;  /* pc_23 */
+    const real_t out82_ = pc_24;  /* pc_24 */
+    const real_t out83_ = pc_25;  /* pc_25 */
+    const real_t out84_ = pc_26;  /* pc_26 */
+    const real_t out85_ = pc_27;  /* pc_27 */
+    const real_t out86_ = pc_28;  /* pc_28 */
+    const real_t out87_ = pc_29;  /* pc_29 */
+    const real_t out88_ = pc_30;  /* pc_30 */
+    const real_t out89_ = pc_31;  /* pc_31 */
+    const real_t out90_ = pc_32;  /* pc_32 */
+    const real_t out91_ = pc_33;  /* pc_33 */
+    const real_t out92_ = pc_34;  /* pc_34 */
+    const real_t out93_ = pc_35;  /* pc_35 */
+    const real_t out94_ = pc_36;  /* pc_36 */
+    const real_t out95_ = pc_37;  /* pc_37 */
+    const real_t out96_ = pc_38;  /* pc_38 */
+    const real_t out97_ = pc_39;  /* pc_39 */
+    const real_t out98_ = pc_40;  /* pc_40 */
+    const real_t out99_ = pc_41;  /* pc_41 */
+    const real_t out100_ = pc_42;  /* pc_42 */
+    const real_t out101_ = pc_43;  /* pc_43 */
+    const real_t out102_ = pc_44;  /* pc_44 */
+    const real_t out103_ = pc_45;  /* pc_45 */
+    const real_t out104_ = pc_46;  /* pc_46 */
+    const real_t out105_ = pc_47;  /* pc_47 */
+    const real_t out106_ = pc_48;  /* pc_48 */
+    const real_t out107_ = pc_49;  /* pc_49 */
+    const real_t out108_ = pc_50;  /* pc_50 */
+    const real_t out109_ = pc_51;  /* pc_51 */
+    const real_t out110_ = pc_52;  /* pc_52 */
+    const real_t out111_ = pc_53;  /* pc_53 */
+    const real_t out112_ = pc_54;  /* pc_54 */
+    const real_t out113_ = pc_55;  /* pc_55 */
+    const real_t out114_ = pc_56;  /* pc_56 */
+    const real_t out115_ = pc_57;  /* pc_57 */
+    const real_t out116_ = pc_58;  /* pc_58 */
+    const real_t out117_ = pc_59;  /* pc_59 */
+    const real_t out118_ = pc_60;  /* pc_60 */
+    const real_t out119_ = pc_61;  /* pc_61 */
+    const real_t out120_ = pc_62;  /* pc_62 */
+    const real_t out121_ = pc_63;  /* pc_63 */
+    const real_t out122_ = pc_64;  /* pc_64 */
+    const real_t out123_ = pc_65;  /* pc_65 */
+    const real_t out124_ = pc_66;  /* pc_66 */
+    const real_t out125_ = pc_67;  /* pc_67 */
+    const real_t out126_ = pc_68;  /* pc_68 */
+    const real_t out127_ = pc_69;  /* pc_69 */
+    const real_t out128_ = pc_70;  /* pc_70 */
+    const real_t out129_ = pc_71;  /* pc_71 */
+    const real_t out130_ = pc_72;  /* pc_72 */
+    const real_t out131_ = pc_73;  /* pc_73 */
+    const real_t out132_ = pc_74;  /* pc_74 */
+    const real_t out133_ = pc_75;  /* pc_75 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -587,7 +618,8 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
-            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + out130_);
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
+            (out132_ + out133_));
         if (!(sum_ - sum_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     }
     pw[BICYCLE_PAPER_PW_P_W] = out0_;
@@ -643,90 +675,93 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     pw[BICYCLE_PAPER_PW_C1_2_I00] = out50_;
     pw[BICYCLE_PAPER_PW_C1_2_I11] = out51_;
     pw[BICYCLE_PAPER_PW_C1_2_I22] = out52_;
-    pw[BICYCLE_PAPER_PW_PC] = out53_;
-    pw[BICYCLE_PAPER_PW_PC_0] = out54_;
-    pw[BICYCLE_PAPER_PW_PC_1] = out55_;
-    pw[BICYCLE_PAPER_PW_PC_2] = out56_;
-    pw[BICYCLE_PAPER_PW_PC_3] = out57_;
-    pw[BICYCLE_PAPER_PW_PC_4] = out58_;
-    pw[BICYCLE_PAPER_PW_PC_5] = out59_;
-    pw[BICYCLE_PAPER_PW_PC_6] = out60_;
-    pw[BICYCLE_PAPER_PW_PC_7] = out61_;
-    pw[BICYCLE_PAPER_PW_PC_8] = out62_;
-    pw[BICYCLE_PAPER_PW_PC_9] = out63_;
-    pw[BICYCLE_PAPER_PW_PC_10] = out64_;
-    pw[BICYCLE_PAPER_PW_PC_11] = out65_;
-    pw[BICYCLE_PAPER_PW_PC_12] = out66_;
-    pw[BICYCLE_PAPER_PW_PC_13] = out67_;
-    pw[BICYCLE_PAPER_PW_PC_14] = out68_;
-    pw[BICYCLE_PAPER_PW_PC_15] = out69_;
-    pw[BICYCLE_PAPER_PW_PC_16] = out70_;
-    pw[BICYCLE_PAPER_PW_PC_17] = out71_;
-    pw[BICYCLE_PAPER_PW_PC_18] = out72_;
-    pw[BICYCLE_PAPER_PW_PC_19] = out73_;
-    pw[BICYCLE_PAPER_PW_PC_20] = out74_;
-    pw[BICYCLE_PAPER_PW_PC_21] = out75_;
-    pw[BICYCLE_PAPER_PW_PC_22] = out76_;
-    pw[BICYCLE_PAPER_PW_PC_23] = out77_;
-    pw[BICYCLE_PAPER_PW_PC_24] = out78_;
-    pw[BICYCLE_PAPER_PW_PC_25] = out79_;
-    pw[BICYCLE_PAPER_PW_PC_26] = out80_;
-    pw[BICYCLE_PAPER_PW_PC_27] = out81_;
-    pw[BICYCLE_PAPER_PW_PC_28] = out82_;
-    pw[BICYCLE_PAPER_PW_PC_29] = out83_;
-    pw[BICYCLE_PAPER_PW_PC_30] = out84_;
-    pw[BICYCLE_PAPER_PW_PC_31] = out85_;
-    pw[BICYCLE_PAPER_PW_PC_32] = out86_;
-    pw[BICYCLE_PAPER_PW_PC_33] = out87_;
-    pw[BICYCLE_PAPER_PW_PC_34] = out88_;
-    pw[BICYCLE_PAPER_PW_PC_35] = out89_;
-    pw[BICYCLE_PAPER_PW_PC_36] = out90_;
-    pw[BICYCLE_PAPER_PW_PC_37] = out91_;
-    pw[BICYCLE_PAPER_PW_PC_38] = out92_;
-    pw[BICYCLE_PAPER_PW_PC_39] = out93_;
-    pw[BICYCLE_PAPER_PW_PC_40] = out94_;
-    pw[BICYCLE_PAPER_PW_PC_41] = out95_;
-    pw[BICYCLE_PAPER_PW_PC_42] = out96_;
-    pw[BICYCLE_PAPER_PW_PC_43] = out97_;
-    pw[BICYCLE_PAPER_PW_PC_44] = out98_;
-    pw[BICYCLE_PAPER_PW_PC_45] = out99_;
-    pw[BICYCLE_PAPER_PW_PC_46] = out100_;
-    pw[BICYCLE_PAPER_PW_PC_47] = out101_;
-    pw[BICYCLE_PAPER_PW_PC_48] = out102_;
-    pw[BICYCLE_PAPER_PW_PC_49] = out103_;
-    pw[BICYCLE_PAPER_PW_PC_50] = out104_;
-    pw[BICYCLE_PAPER_PW_PC_51] = out105_;
-    pw[BICYCLE_PAPER_PW_PC_52] = out106_;
-    pw[BICYCLE_PAPER_PW_PC_53] = out107_;
-    pw[BICYCLE_PAPER_PW_PC_54] = out108_;
-    pw[BICYCLE_PAPER_PW_PC_55] = out109_;
-    pw[BICYCLE_PAPER_PW_PC_56] = out110_;
-    pw[BICYCLE_PAPER_PW_PC_57] = out111_;
-    pw[BICYCLE_PAPER_PW_PC_58] = out112_;
-    pw[BICYCLE_PAPER_PW_PC_59] = out113_;
-    pw[BICYCLE_PAPER_PW_PC_60] = out114_;
-    pw[BICYCLE_PAPER_PW_PC_61] = out115_;
-    pw[BICYCLE_PAPER_PW_PC_62] = out116_;
-    pw[BICYCLE_PAPER_PW_PC_63] = out117_;
-    pw[BICYCLE_PAPER_PW_PC_64] = out118_;
-    pw[BICYCLE_PAPER_PW_PC_65] = out119_;
-    pw[BICYCLE_PAPER_PW_PC_66] = out120_;
-    pw[BICYCLE_PAPER_PW_PC_67] = out121_;
-    pw[BICYCLE_PAPER_PW_PC_68] = out122_;
-    pw[BICYCLE_PAPER_PW_PC_69] = out123_;
-    pw[BICYCLE_PAPER_PW_PC_70] = out124_;
-    pw[BICYCLE_PAPER_PW_PC_71] = out125_;
-    pw[BICYCLE_PAPER_PW_PC_72] = out126_;
-    pw[BICYCLE_PAPER_PW_PC_73] = out127_;
-    pw[BICYCLE_PAPER_PW_PC_74] = out128_;
-    pw[BICYCLE_PAPER_PW_PC_75] = out129_;
-    pw[BICYCLE_PAPER_PW_PC_76] = out130_;
+    pw[BICYCLE_PAPER_PW_LU_ROW0] = out53_;
+    pw[BICYCLE_PAPER_PW_LU_ROW3] = out54_;
+    pw[BICYCLE_PAPER_PW_LU_ROW4] = out55_;
+    pw[BICYCLE_PAPER_PW_LU_ROW5] = out56_;
+    pw[BICYCLE_PAPER_PW_PC] = out57_;
+    pw[BICYCLE_PAPER_PW_PC_0] = out58_;
+    pw[BICYCLE_PAPER_PW_PC_1] = out59_;
+    pw[BICYCLE_PAPER_PW_PC_2] = out60_;
+    pw[BICYCLE_PAPER_PW_PC_3] = out61_;
+    pw[BICYCLE_PAPER_PW_PC_4] = out62_;
+    pw[BICYCLE_PAPER_PW_PC_5] = out63_;
+    pw[BICYCLE_PAPER_PW_PC_6] = out64_;
+    pw[BICYCLE_PAPER_PW_PC_7] = out65_;
+    pw[BICYCLE_PAPER_PW_PC_8] = out66_;
+    pw[BICYCLE_PAPER_PW_PC_9] = out67_;
+    pw[BICYCLE_PAPER_PW_PC_10] = out68_;
+    pw[BICYCLE_PAPER_PW_PC_11] = out69_;
+    pw[BICYCLE_PAPER_PW_PC_12] = out70_;
+    pw[BICYCLE_PAPER_PW_PC_13] = out71_;
+    pw[BICYCLE_PAPER_PW_PC_14] = out72_;
+    pw[BICYCLE_PAPER_PW_PC_15] = out73_;
+    pw[BICYCLE_PAPER_PW_PC_16] = out74_;
+    pw[BICYCLE_PAPER_PW_PC_17] = out75_;
+    pw[BICYCLE_PAPER_PW_PC_18] = out76_;
+    pw[BICYCLE_PAPER_PW_PC_19] = out77_;
+    pw[BICYCLE_PAPER_PW_PC_20] = out78_;
+    pw[BICYCLE_PAPER_PW_PC_21] = out79_;
+    pw[BICYCLE_PAPER_PW_PC_22] = out80_;
+    pw[BICYCLE_PAPER_PW_PC_23] = out81_;
+    pw[BICYCLE_PAPER_PW_PC_24] = out82_;
+    pw[BICYCLE_PAPER_PW_PC_25] = out83_;
+    pw[BICYCLE_PAPER_PW_PC_26] = out84_;
+    pw[BICYCLE_PAPER_PW_PC_27] = out85_;
+    pw[BICYCLE_PAPER_PW_PC_28] = out86_;
+    pw[BICYCLE_PAPER_PW_PC_29] = out87_;
+    pw[BICYCLE_PAPER_PW_PC_30] = out88_;
+    pw[BICYCLE_PAPER_PW_PC_31] = out89_;
+    pw[BICYCLE_PAPER_PW_PC_32] = out90_;
+    pw[BICYCLE_PAPER_PW_PC_33] = out91_;
+    pw[BICYCLE_PAPER_PW_PC_34] = out92_;
+    pw[BICYCLE_PAPER_PW_PC_35] = out93_;
+    pw[BICYCLE_PAPER_PW_PC_36] = out94_;
+    pw[BICYCLE_PAPER_PW_PC_37] = out95_;
+    pw[BICYCLE_PAPER_PW_PC_38] = out96_;
+    pw[BICYCLE_PAPER_PW_PC_39] = out97_;
+    pw[BICYCLE_PAPER_PW_PC_40] = out98_;
+    pw[BICYCLE_PAPER_PW_PC_41] = out99_;
+    pw[BICYCLE_PAPER_PW_PC_42] = out100_;
+    pw[BICYCLE_PAPER_PW_PC_43] = out101_;
+    pw[BICYCLE_PAPER_PW_PC_44] = out102_;
+    pw[BICYCLE_PAPER_PW_PC_45] = out103_;
+    pw[BICYCLE_PAPER_PW_PC_46] = out104_;
+    pw[BICYCLE_PAPER_PW_PC_47] = out105_;
+    pw[BICYCLE_PAPER_PW_PC_48] = out106_;
+    pw[BICYCLE_PAPER_PW_PC_49] = out107_;
+    pw[BICYCLE_PAPER_PW_PC_50] = out108_;
+    pw[BICYCLE_PAPER_PW_PC_51] = out109_;
+    pw[BICYCLE_PAPER_PW_PC_52] = out110_;
+    pw[BICYCLE_PAPER_PW_PC_53] = out111_;
+    pw[BICYCLE_PAPER_PW_PC_54] = out112_;
+    pw[BICYCLE_PAPER_PW_PC_55] = out113_;
+    pw[BICYCLE_PAPER_PW_PC_56] = out114_;
+    pw[BICYCLE_PAPER_PW_PC_57] = out115_;
+    pw[BICYCLE_PAPER_PW_PC_58] = out116_;
+    pw[BICYCLE_PAPER_PW_PC_59] = out117_;
+    pw[BICYCLE_PAPER_PW_PC_60] = out118_;
+    pw[BICYCLE_PAPER_PW_PC_61] = out119_;
+    pw[BICYCLE_PAPER_PW_PC_62] = out120_;
+    pw[BICYCLE_PAPER_PW_PC_63] = out121_;
+    pw[BICYCLE_PAPER_PW_PC_64] = out122_;
+    pw[BICYCLE_PAPER_PW_PC_65] = out123_;
+    pw[BICYCLE_PAPER_PW_PC_66] = out124_;
+    pw[BICYCLE_PAPER_PW_PC_67] = out125_;
+    pw[BICYCLE_PAPER_PW_PC_68] = out126_;
+    pw[BICYCLE_PAPER_PW_PC_69] = out127_;
+    pw[BICYCLE_PAPER_PW_PC_70] = out128_;
+    pw[BICYCLE_PAPER_PW_PC_71] = out129_;
+    pw[BICYCLE_PAPER_PW_PC_72] = out130_;
+    pw[BICYCLE_PAPER_PW_PC_73] = out131_;
+    pw[BICYCLE_PAPER_PW_PC_74] = out132_;
+    pw[BICYCLE_PAPER_PW_PC_75] = out133_;
     return BICYCLE_PAPER_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1175 before CSE, 919 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1138 before CSE, 884 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
 static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
@@ -767,6 +802,10 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
     const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
     const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
+    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_PAPER_PW_PC];
     const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
@@ -835,7 +874,6 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -931,6 +969,7 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -945,27 +984,21 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
-    const real_t t58 = (rear_Px*rear_Px);
-    const real_t lu_row0 = 2*t58 + 1;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + t58 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_row3 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_64;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Px*front_Px) + t47;
     if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
@@ -1062,23 +1095,23 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
     const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t59 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t60 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t59 + 2*b1_upz*t60;
-    const real_t dt_front_k = dt_front_d2*pc_65/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
-    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t59;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t60;
+    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
     const real_t dt_front_vPy = b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_66/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t62;
+    const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t61;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1092,37 +1125,37 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
     const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_67;
-    const real_t t63 = -c0_1_hz;
-    const real_t MH0_1 = -H1_z4*c0_1_hy - t63;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t t62 = -c0_1_hz;
+    const real_t MH0_1 = -H1_z4*c0_1_hy - t62;
     const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_67;
+    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z1*pc_67 + H0_z3*c0_1_hy;
-    const real_t MH2_1 = H1_z1*pc_67 + H1_z3*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z1*pc_67 + H2_z3*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t63;
+    const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
+    const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
+    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t62;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
-    const real_t t64 = H0_z0*p_I3zz;
-    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t64;
+    const real_t t63 = H0_z0*p_I3zz;
+    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t63;
     const real_t MH5_1 = H1_z3*c0_1_I02 + H1_z4*(-p_I3zz + c0_1_I22) + H1_z5*w2_0wz + c0_1_I12;
     const real_t MH5_2 = H2_z3*c0_1_I02 + H2_z4*(-p_I3zz + c0_1_I22) + H2_z5*w2_0wz + w1_0wz;
     const real_t MH6_2 = H2_z1*w1_0vz + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z3*w2_0wx + H0_z4*w2_0wz + H0_z5*p_I2zz;
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_I2zz;
-    const real_t MH8_0 = H0_z4*p_I3zz + t64;
-    const real_t g0 = c0_1_fvx + pc_68*up0_x;
-    const real_t g1 = c0_1_fvy + pc_68*up0_y;
-    const real_t g2 = c0_1_fvz + pc_68*up0_z;
-    const real_t t65 = p_g*up0_z;
-    const real_t t66 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t65 - t66*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t65 + t66*up0_x;
+    const real_t MH8_0 = H0_z4*p_I3zz + t63;
+    const real_t g0 = c0_1_fvx + pc_67*up0_x;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t g2 = c0_1_fvz + pc_67*up0_z;
+    const real_t t64 = p_g*up0_z;
+    const real_t t65 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t64 + t65*up0_x;
     const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
@@ -1158,24 +1191,24 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t t67 = H1_z4*nud_x1;
-    const real_t t68 = H2_z4*nud_x2;
-    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t67 + t68;
+    const real_t t66 = H1_z4*nud_x1;
+    const real_t t67 = H2_z4*nud_x2;
+    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t66 + t67;
     const real_t aD4 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t67 - t68;
+    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t66 - t67;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t69 = x_quat_x*t5;
-    const real_t t70 = 2*t11;
+    const real_t t68 = x_quat_x*t5;
+    const real_t t69 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t70) + x_V0z*(2*x_quat_y*x_quat_z - t69);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t69) + x_V0z*(-t1 - t70 + 1);  /* pos_z */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t69) + x_V0z*(2*x_quat_y*x_quat_z - t68);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t68) + x_V0z*(-t1 - t69 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1225,7 +1258,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1297 before CSE, 1016 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1260 before CSE, 981 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
 static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
@@ -1268,6 +1301,10 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
     const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
     const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
+    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_PAPER_PW_PC];
     const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
@@ -1336,7 +1373,6 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1437,6 +1473,7 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -1451,27 +1488,21 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
-    const real_t t58 = (rear_Px*rear_Px);
-    const real_t lu_row0 = 2*t58 + 1;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + t58 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_row3 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_64;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Px*front_Px) + t47;
     if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
@@ -1568,23 +1599,23 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
     const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t59 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t60 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t59 + 2*b1_upz*t60;
-    const real_t dt_front_k = dt_front_d2*pc_65/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
-    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t59;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t60;
+    const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
     const real_t dt_front_vPy = b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_66/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
-    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t62;
+    const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t61;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1598,45 +1629,45 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
     const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_67;
-    const real_t t63 = -c0_1_hz;
-    const real_t MH0_1 = -H1_z4*c0_1_hy - t63;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t t62 = -c0_1_hz;
+    const real_t MH0_1 = -H1_z4*c0_1_hy - t62;
     const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_67;
+    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z1*pc_67 + H0_z3*c0_1_hy;
-    const real_t MH2_1 = H1_z1*pc_67 + H1_z3*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z1*pc_67 + H2_z3*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t63;
+    const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
+    const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
+    const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t62;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
     const real_t MH4_1 = -H1_z1*c0_1_hx + H1_z3*c0_1_I01 + H1_z4*c0_1_I12 + H1_z5*w2_0wy + c0_1_I11;
     const real_t MH4_2 = -H2_z1*c0_1_hx + H2_z3*c0_1_I01 + H2_z4*c0_1_I12 + H2_z5*w2_0wy + w1_0wy;
-    const real_t t64 = H0_z0*p_I3zz;
-    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t64;
+    const real_t t63 = H0_z0*p_I3zz;
+    const real_t MH5_0 = H0_z3*c0_1_I02 + H0_z4*c0_1_I22 + H0_z5*w2_0wz + c0_1_hx - c0_1_hy*lu_L2_0 + t63;
     const real_t MH5_1 = H1_z3*c0_1_I02 + H1_z4*(-p_I3zz + c0_1_I22) + H1_z5*w2_0wz + c0_1_I12;
     const real_t MH5_2 = H2_z3*c0_1_I02 + H2_z4*(-p_I3zz + c0_1_I22) + H2_z5*w2_0wz + w1_0wz;
     const real_t MH6_2 = H2_z1*w1_0vz + H2_z3*w1_0wx + H2_z4*w1_0wz + c1_2_I22;
     const real_t MH7_0 = H0_z3*w2_0wx + H0_z4*w2_0wz + H0_z5*p_I2zz;
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_I2zz;
-    const real_t MH8_0 = H0_z4*p_I3zz + t64;
-    const real_t t65 = c0_1_fvx + pc_68*up0_x;
-    const real_t g0 = t65;
-    const real_t g1 = c0_1_fvy + pc_68*up0_y;
-    const real_t t66 = c0_1_fvz + pc_68*up0_z;
-    const real_t g2 = t66;
-    const real_t t67 = p_g*up0_z;
-    const real_t t68 = c0_1_hz*p_g;
-    const real_t t69 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
-    const real_t g3 = t69;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
-    const real_t t70 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
-    const real_t g5 = t70;
+    const real_t MH8_0 = H0_z4*p_I3zz + t63;
+    const real_t t64 = c0_1_fvx + pc_67*up0_x;
+    const real_t g0 = t64;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t t65 = c0_1_fvz + pc_67*up0_z;
+    const real_t g2 = t65;
+    const real_t t66 = p_g*up0_z;
+    const real_t t67 = c0_1_hz*p_g;
+    const real_t t68 = c0_1_fwx + c0_1_hy*t66 - t67*up0_y;
+    const real_t g3 = t68;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t66 + t67*up0_x;
+    const real_t t69 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g5 = t69;
     const real_t g6 = Q1 - u_tau_r1;
-    const real_t t71 = Q2 - u_tau_r2;
-    const real_t g7 = t71;
+    const real_t t70 = Q2 - u_tau_r2;
+    const real_t g7 = t70;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH8_0 + H0_z1*MH2_0 + H0_z3*MH3_0 + H0_z4*MH5_0 + H0_z5*MH7_0 + MH0_0*lu_L2_0 + MH1_0;
     if (!(Mr0_0 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
@@ -1669,23 +1700,23 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t t72 = H1_z4*nud_x1;
-    const real_t t73 = H2_z4*nud_x2;
-    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t72 + t73;
+    const real_t t71 = H1_z4*nud_x1;
+    const real_t t72 = H2_z4*nud_x2;
+    const real_t aD3 = H0_z4*nud_x0 + Hd_z4 + t71 + t72;
     const real_t aD4 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t72 - t73;
+    const real_t aD5 = H0_z0*nud_x0 + Hd_z0 - t71 - t72;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_67 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t65;
-    const real_t res1 = aD1*pc_67 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t66;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t69;
-    const real_t t74 = p_I3zz*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t70 + t74;
-    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t71;
-    const real_t res5 = p_I3zz*aD3 + t74 - u_tau_r3;
+    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t64;
+    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t65;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t68;
+    const real_t t73 = p_I3zz*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t69 + t73;
+    const real_t res4 = p_I2zz*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t70;
+    const real_t res5 = p_I3zz*aD3 + t73 - u_tau_r3;
     const real_t lam_w0 = lu_inv0*res5;
     const real_t lam_w3 = lu_inv3*(-rear_Py*res1 + res2);
     const real_t lam_w4 = lu_inv4*(-front_C2_5*lam_w3 - lam_w0*rear_Px + res3);
@@ -1693,21 +1724,21 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t lam_u4 = lam_w4 - lam_w5*lu_L5_4;
     const real_t lam_u3 = -lam_u4*lu_L4_3 + lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -b1_J0_0*lam_w5 - b1_J1_0*lam_u3 - b1_J2_0*lam_u4 + res0;
-    const real_t t75 = c1*lam_u3 + lam_w5*s1;
-    const real_t lam_u1 = res1 - t75;
+    const real_t t74 = c1*lam_u3 + lam_w5*s1;
+    const real_t lam_u1 = res1 - t74;
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0;
     const real_t lambdaF0_1 = b1_R000*lam_w5 + b1_R001*lam_u3 + b1_R002*lam_u4;
     const real_t lambdaF0_2 = b1_R010*lam_w5 + b1_R011*lam_u3 + b1_R012*lam_u4;
-    const real_t lambdaF0_3 = t75;
-    const real_t t76 = x_quat_x*t5;
-    const real_t t77 = 2*t11;
+    const real_t lambdaF0_3 = t74;
+    const real_t t75 = x_quat_x*t5;
+    const real_t t76 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t77) + x_V0z*(2*x_quat_y*x_quat_z - t76);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t76) + x_V0z*(-t1 - t77 + 1);  /* pos_z */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t76) + x_V0z*(2*x_quat_y*x_quat_z - t75);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t75) + x_V0z*(-t1 - t76 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1812,6 +1843,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
+    const real_t pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_PAPER_PW_PC_69];
     const real_t pc_70 = pw[BICYCLE_PAPER_PW_PC_70];
     const real_t pc_71 = pw[BICYCLE_PAPER_PW_PC_71];
@@ -1819,7 +1851,6 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t pc_73 = pw[BICYCLE_PAPER_PW_PC_73];
     const real_t pc_74 = pw[BICYCLE_PAPER_PW_PC_74];
     const real_t pc_75 = pw[BICYCLE_PAPER_PW_PC_75];
-    const real_t pc_76 = pw[BICYCLE_PAPER_PW_PC_76];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -1857,8 +1888,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_m0) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_m0) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_m0) + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_70 + (b3_Wz*b3_Wz)*pc_72 + pc_69*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_71*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_73*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_74*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_m0*x_pos_x + p_m1*(b1_z + x_pos_x)) + pc_75*(b2_z + x_pos_x) + pc_76*x_pos_x;
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_m0) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_m0) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_m0) + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_m0*x_pos_x + p_m1*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -2005,7 +2036,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
+    const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2048,7 +2079,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_65/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
@@ -2237,7 +2268,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 224 before CSE, 214 after. */
+ * Operations: 187 before CSE, 177 after. */
 static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t vD[BICYCLE_PAPER_ND])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -2256,6 +2287,10 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
     const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
     const real_t b2_J2_6 = pw[BICYCLE_PAPER_PW_B2_J2_6];
+    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_PAPER_PW_PC];
     const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
@@ -2267,7 +2302,6 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
     const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2319,6 +2353,7 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
     const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
     const real_t rear_Px = -rear_k*up0_x;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -b1_J4_3*front_Py + b2_J0_3;
@@ -2333,27 +2368,21 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/rear_Px);
-    const real_t t7 = (rear_Px*rear_Px);
-    const real_t lu_row0 = 2*t7 + 1;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + t7 > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -c1*rear_Py + front_C2_3;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_a5_3_1 = front_C1_3 - rear_Py*s1;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t lu_row3 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (c1*c1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6);
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - front_C2_5*lu_L4_3;
+    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - front_C2_5*lu_L5_3;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_64;
-    if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + front_Py*lu_L5_4;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Px*front_Px) + (s1*s1);
     if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -b1_J1_0*lu_L2_0 - b1_J1_1;
     const real_t H0_y4 = -H0_y3*lu_L4_3 - b1_J2_0*lu_L2_0 - b1_J2_1;
@@ -2379,10 +2408,10 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t vD0 = x_V0y*lu_L2_0;
     const real_t vD1 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
     const real_t vD2 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t t8 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD3 = H0_z4*x_V0y + t8;
+    const real_t t7 = H1_z4*x_Omega0y + H2_z4*x_r1dot;
+    const real_t vD3 = H0_z4*x_V0y + t7;
     const real_t vD4 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t vD5 = H0_z0*x_V0y - t8;
+    const real_t vD5 = H0_z0*x_V0y - t7;
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -2723,10 +2752,10 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
     const real_t pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
+    const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -2912,7 +2941,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_65/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
     const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
@@ -2921,16 +2950,16 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_66/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* M H and F - tau */
-    const real_t g0 = c0_1_fvx + pc_68*up0_x;
-    const real_t g1 = c0_1_fvy + pc_68*up0_y;
-    const real_t g2 = c0_1_fvz + pc_68*up0_z;
+    const real_t g0 = c0_1_fvx + pc_67*up0_x;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t g2 = c0_1_fvz + pc_67*up0_z;
     const real_t t62 = p_g*up0_z;
     const real_t t63 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t62 - t63*up0_y;
@@ -2948,7 +2977,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t t67 = -rear_Py;
     const real_t t68 = x_quat_x*t5;
     const real_t t69 = 2*t11;
-    const real_t out0_ = pc_67;
+    const real_t out0_ = pc_66;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -2958,7 +2987,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t out7_ = 0;
     const real_t out8_ = 0;
     const real_t out9_ = 0;
-    const real_t out10_ = pc_67;
+    const real_t out10_ = pc_66;
     const real_t out11_ = 0;
     const real_t out12_ = t65;
     const real_t out13_ = 0;
@@ -2968,7 +2997,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t out17_ = 0;
     const real_t out18_ = 0;
     const real_t out19_ = 0;
-    const real_t out20_ = pc_67;
+    const real_t out20_ = pc_66;
     const real_t out21_ = c0_1_hy;
     const real_t out22_ = t66;
     const real_t out23_ = 0;

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3290.
+ * Total operations after CSE (all functions): 3183.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_PAPER_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define BICYCLE_PAPER_NIN 3         /* inputs: joint torques */
 #define BICYCLE_PAPER_NP 26          /* parameters */
-#define BICYCLE_PAPER_NPW 131         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_PAPER_NPW 134         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_PAPER_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_PAPER_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_PAPER_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -254,84 +254,87 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_PW_C1_2_I00 50
 #define BICYCLE_PAPER_PW_C1_2_I11 51
 #define BICYCLE_PAPER_PW_C1_2_I22 52
-#define BICYCLE_PAPER_PW_PC 53
-#define BICYCLE_PAPER_PW_PC_0 54
-#define BICYCLE_PAPER_PW_PC_1 55
-#define BICYCLE_PAPER_PW_PC_2 56
-#define BICYCLE_PAPER_PW_PC_3 57
-#define BICYCLE_PAPER_PW_PC_4 58
-#define BICYCLE_PAPER_PW_PC_5 59
-#define BICYCLE_PAPER_PW_PC_6 60
-#define BICYCLE_PAPER_PW_PC_7 61
-#define BICYCLE_PAPER_PW_PC_8 62
-#define BICYCLE_PAPER_PW_PC_9 63
-#define BICYCLE_PAPER_PW_PC_10 64
-#define BICYCLE_PAPER_PW_PC_11 65
-#define BICYCLE_PAPER_PW_PC_12 66
-#define BICYCLE_PAPER_PW_PC_13 67
-#define BICYCLE_PAPER_PW_PC_14 68
-#define BICYCLE_PAPER_PW_PC_15 69
-#define BICYCLE_PAPER_PW_PC_16 70
-#define BICYCLE_PAPER_PW_PC_17 71
-#define BICYCLE_PAPER_PW_PC_18 72
-#define BICYCLE_PAPER_PW_PC_19 73
-#define BICYCLE_PAPER_PW_PC_20 74
-#define BICYCLE_PAPER_PW_PC_21 75
-#define BICYCLE_PAPER_PW_PC_22 76
-#define BICYCLE_PAPER_PW_PC_23 77
-#define BICYCLE_PAPER_PW_PC_24 78
-#define BICYCLE_PAPER_PW_PC_25 79
-#define BICYCLE_PAPER_PW_PC_26 80
-#define BICYCLE_PAPER_PW_PC_27 81
-#define BICYCLE_PAPER_PW_PC_28 82
-#define BICYCLE_PAPER_PW_PC_29 83
-#define BICYCLE_PAPER_PW_PC_30 84
-#define BICYCLE_PAPER_PW_PC_31 85
-#define BICYCLE_PAPER_PW_PC_32 86
-#define BICYCLE_PAPER_PW_PC_33 87
-#define BICYCLE_PAPER_PW_PC_34 88
-#define BICYCLE_PAPER_PW_PC_35 89
-#define BICYCLE_PAPER_PW_PC_36 90
-#define BICYCLE_PAPER_PW_PC_37 91
-#define BICYCLE_PAPER_PW_PC_38 92
-#define BICYCLE_PAPER_PW_PC_39 93
-#define BICYCLE_PAPER_PW_PC_40 94
-#define BICYCLE_PAPER_PW_PC_41 95
-#define BICYCLE_PAPER_PW_PC_42 96
-#define BICYCLE_PAPER_PW_PC_43 97
-#define BICYCLE_PAPER_PW_PC_44 98
-#define BICYCLE_PAPER_PW_PC_45 99
-#define BICYCLE_PAPER_PW_PC_46 100
-#define BICYCLE_PAPER_PW_PC_47 101
-#define BICYCLE_PAPER_PW_PC_48 102
-#define BICYCLE_PAPER_PW_PC_49 103
-#define BICYCLE_PAPER_PW_PC_50 104
-#define BICYCLE_PAPER_PW_PC_51 105
-#define BICYCLE_PAPER_PW_PC_52 106
-#define BICYCLE_PAPER_PW_PC_53 107
-#define BICYCLE_PAPER_PW_PC_54 108
-#define BICYCLE_PAPER_PW_PC_55 109
-#define BICYCLE_PAPER_PW_PC_56 110
-#define BICYCLE_PAPER_PW_PC_57 111
-#define BICYCLE_PAPER_PW_PC_58 112
-#define BICYCLE_PAPER_PW_PC_59 113
-#define BICYCLE_PAPER_PW_PC_60 114
-#define BICYCLE_PAPER_PW_PC_61 115
-#define BICYCLE_PAPER_PW_PC_62 116
-#define BICYCLE_PAPER_PW_PC_63 117
-#define BICYCLE_PAPER_PW_PC_64 118
-#define BICYCLE_PAPER_PW_PC_65 119
-#define BICYCLE_PAPER_PW_PC_66 120
-#define BICYCLE_PAPER_PW_PC_67 121
-#define BICYCLE_PAPER_PW_PC_68 122
-#define BICYCLE_PAPER_PW_PC_69 123
-#define BICYCLE_PAPER_PW_PC_70 124
-#define BICYCLE_PAPER_PW_PC_71 125
-#define BICYCLE_PAPER_PW_PC_72 126
-#define BICYCLE_PAPER_PW_PC_73 127
-#define BICYCLE_PAPER_PW_PC_74 128
-#define BICYCLE_PAPER_PW_PC_75 129
-#define BICYCLE_PAPER_PW_PC_76 130
+#define BICYCLE_PAPER_PW_LU_ROW0 53
+#define BICYCLE_PAPER_PW_LU_ROW3 54
+#define BICYCLE_PAPER_PW_LU_ROW4 55
+#define BICYCLE_PAPER_PW_LU_ROW5 56
+#define BICYCLE_PAPER_PW_PC 57
+#define BICYCLE_PAPER_PW_PC_0 58
+#define BICYCLE_PAPER_PW_PC_1 59
+#define BICYCLE_PAPER_PW_PC_2 60
+#define BICYCLE_PAPER_PW_PC_3 61
+#define BICYCLE_PAPER_PW_PC_4 62
+#define BICYCLE_PAPER_PW_PC_5 63
+#define BICYCLE_PAPER_PW_PC_6 64
+#define BICYCLE_PAPER_PW_PC_7 65
+#define BICYCLE_PAPER_PW_PC_8 66
+#define BICYCLE_PAPER_PW_PC_9 67
+#define BICYCLE_PAPER_PW_PC_10 68
+#define BICYCLE_PAPER_PW_PC_11 69
+#define BICYCLE_PAPER_PW_PC_12 70
+#define BICYCLE_PAPER_PW_PC_13 71
+#define BICYCLE_PAPER_PW_PC_14 72
+#define BICYCLE_PAPER_PW_PC_15 73
+#define BICYCLE_PAPER_PW_PC_16 74
+#define BICYCLE_PAPER_PW_PC_17 75
+#define BICYCLE_PAPER_PW_PC_18 76
+#define BICYCLE_PAPER_PW_PC_19 77
+#define BICYCLE_PAPER_PW_PC_20 78
+#define BICYCLE_PAPER_PW_PC_21 79
+#define BICYCLE_PAPER_PW_PC_22 80
+#define BICYCLE_PAPER_PW_PC_23 81
+#define BICYCLE_PAPER_PW_PC_24 82
+#define BICYCLE_PAPER_PW_PC_25 83
+#define BICYCLE_PAPER_PW_PC_26 84
+#define BICYCLE_PAPER_PW_PC_27 85
+#define BICYCLE_PAPER_PW_PC_28 86
+#define BICYCLE_PAPER_PW_PC_29 87
+#define BICYCLE_PAPER_PW_PC_30 88
+#define BICYCLE_PAPER_PW_PC_31 89
+#define BICYCLE_PAPER_PW_PC_32 90
+#define BICYCLE_PAPER_PW_PC_33 91
+#define BICYCLE_PAPER_PW_PC_34 92
+#define BICYCLE_PAPER_PW_PC_35 93
+#define BICYCLE_PAPER_PW_PC_36 94
+#define BICYCLE_PAPER_PW_PC_37 95
+#define BICYCLE_PAPER_PW_PC_38 96
+#define BICYCLE_PAPER_PW_PC_39 97
+#define BICYCLE_PAPER_PW_PC_40 98
+#define BICYCLE_PAPER_PW_PC_41 99
+#define BICYCLE_PAPER_PW_PC_42 100
+#define BICYCLE_PAPER_PW_PC_43 101
+#define BICYCLE_PAPER_PW_PC_44 102
+#define BICYCLE_PAPER_PW_PC_45 103
+#define BICYCLE_PAPER_PW_PC_46 104
+#define BICYCLE_PAPER_PW_PC_47 105
+#define BICYCLE_PAPER_PW_PC_48 106
+#define BICYCLE_PAPER_PW_PC_49 107
+#define BICYCLE_PAPER_PW_PC_50 108
+#define BICYCLE_PAPER_PW_PC_51 109
+#define BICYCLE_PAPER_PW_PC_52 110
+#define BICYCLE_PAPER_PW_PC_53 111
+#define BICYCLE_PAPER_PW_PC_54 112
+#define BICYCLE_PAPER_PW_PC_55 113
+#define BICYCLE_PAPER_PW_PC_56 114
+#define BICYCLE_PAPER_PW_PC_57 115
+#define BICYCLE_PAPER_PW_PC_58 116
+#define BICYCLE_PAPER_PW_PC_59 117
+#define BICYCLE_PAPER_PW_PC_60 118
+#define BICYCLE_PAPER_PW_PC_61 119
+#define BICYCLE_PAPER_PW_PC_62 120
+#define BICYCLE_PAPER_PW_PC_63 121
+#define BICYCLE_PAPER_PW_PC_64 122
+#define BICYCLE_PAPER_PW_PC_65 123
+#define BICYCLE_PAPER_PW_PC_66 124
+#define BICYCLE_PAPER_PW_PC_67 125
+#define BICYCLE_PAPER_PW_PC_68 126
+#define BICYCLE_PAPER_PW_PC_69 127
+#define BICYCLE_PAPER_PW_PC_70 128
+#define BICYCLE_PAPER_PW_PC_71 129
+#define BICYCLE_PAPER_PW_PC_72 130
+#define BICYCLE_PAPER_PW_PC_73 131
+#define BICYCLE_PAPER_PW_PC_74 132
+#define BICYCLE_PAPER_PW_PC_75 133
 
 /* ---- named outputs y[BICYCLE_PAPER_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -394,17 +397,17 @@ void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 218. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 338. */
 int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 919. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 884. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_paper_rhs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1016. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 981. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_paper_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA]);

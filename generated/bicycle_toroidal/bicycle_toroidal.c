@@ -140,7 +140,7 @@ static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 869 before CSE, 302 after. */
+ * Operations: 1614 before CSE, 447 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[BICYCLE_TOROIDAL_P_W];
@@ -189,15 +189,17 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t8 = t4*t7;
     const real_t t9 = p_rR - t8;
     const real_t t10 = -t9;
-    const real_t t11 = p_c - t5*t7 + p_w;
-    const real_t t12 = -t11;
-    const real_t b1_J2_5 = -t10*t5 + t12*t4;
-    const real_t t35 = p_c*t4 - p_rF*t5;
-    const real_t t36 = -t35;
-    const real_t b2_J2_6 = t36;
+    const real_t t11 = t10*t5;
+    const real_t t12 = p_c - t5*t7 + p_w;
+    const real_t t13 = -t12;
+    const real_t b1_J2_5 = -t11 + t13*t4;
+    const real_t t36 = p_c*t4;
+    const real_t t37 = -p_rF*t5 + t36;
+    const real_t t38 = -t37;
+    const real_t b2_J2_6 = t38;
     /* vertical, height and origin of each frame */
     const real_t b1_O0x = t10;
-    const real_t b1_O0y = t11;
+    const real_t b1_O0y = t12;
     const real_t t0 = -p_rR - p_zB;
     const real_t t1 = p_mB*t0;
     /* body inertias at the frame origins (eq. 7) */
@@ -209,304 +211,330 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t3 = (t0*t0);
     const real_t b0_I11 = p_IBxx + p_mB*t3;
     const real_t b0_I22 = p_IByy + p_mB*(t2 + t3);
-    const real_t t13 = -t8 - p_zH;
-    const real_t t14 = -t11 + p_xH;
-    const real_t t15 = t13*t5 + t14*t4;
-    const real_t t16 = p_mH*t15;
-    const real_t b1_hx = t16;
-    const real_t t17 = t13*t4 - t14*t5;
-    const real_t b1_hz = p_mH*t17;
-    const real_t t18 = (t17*t17);
-    const real_t t19 = t4*t5;
-    const real_t t20 = 2*p_IHxz*t19;
-    const real_t t21 = -t20;
-    const real_t t22 = (t4*t4);
-    const real_t t23 = p_IHxx*t22;
-    const real_t t24 = (t5*t5);
-    const real_t t25 = p_IHzz*t24;
-    const real_t t26 = t23 + t25;
-    const real_t t27 = t21 + t26;
-    const real_t b1_I00 = p_mH*t18 + t27;
-    const real_t t28 = p_IHxx*t19;
-    const real_t t29 = p_IHzz*t19;
-    const real_t t30 = p_IHxz*(-t22 + t24);
-    const real_t b1_I02 = -t16*t17 - t28 + t29 + t30;
-    const real_t t31 = (t15*t15);
-    const real_t b1_I11 = p_IHyy + p_mH*(t18 + t31);
-    const real_t t32 = p_IHxx*t24;
-    const real_t t33 = p_IHzz*t22;
-    const real_t t34 = t32 + t33;
-    const real_t b1_I22 = p_mH*t31 + t20 + t34;
-    const real_t t37 = p_mF*t36;
-    const real_t t38 = b1_hx + t37;
+    const real_t t14 = -t8 - p_zH;
+    const real_t t15 = -t12 + p_xH;
+    const real_t t16 = t14*t5 + t15*t4;
+    const real_t t17 = p_mH*t16;
+    const real_t b1_hx = t17;
+    const real_t t18 = t14*t4 - t15*t5;
+    const real_t b1_hz = p_mH*t18;
+    const real_t t19 = (t18*t18);
+    const real_t t20 = t4*t5;
+    const real_t t21 = 2*p_IHxz*t20;
+    const real_t t22 = -t21;
+    const real_t t23 = (t4*t4);
+    const real_t t24 = p_IHxx*t23;
+    const real_t t25 = (t5*t5);
+    const real_t t26 = p_IHzz*t25;
+    const real_t t27 = t24 + t26;
+    const real_t t28 = t22 + t27;
+    const real_t b1_I00 = p_mH*t19 + t28;
+    const real_t t29 = p_IHxx*t20;
+    const real_t t30 = p_IHzz*t20;
+    const real_t t31 = p_IHxz*(-t23 + t25);
+    const real_t b1_I02 = -t17*t18 - t29 + t30 + t31;
+    const real_t t32 = (t16*t16);
+    const real_t b1_I11 = p_IHyy + p_mH*(t19 + t32);
+    const real_t t33 = p_IHxx*t25;
+    const real_t t34 = p_IHzz*t23;
+    const real_t t35 = t33 + t34;
+    const real_t b1_I22 = p_mH*t32 + t21 + t35;
+    const real_t t39 = p_mF*t38;
+    const real_t t40 = b1_hx + t39;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
-    const real_t b1_2_hx = t38;
-    const real_t t39 = p_IFxx + b1_I00;
-    const real_t b1_2_I00 = t39;
-    const real_t t40 = -t35*t37;
-    const real_t t41 = p_IFyy + b1_I11 + t40;
-    const real_t b1_2_I11 = t41;
-    const real_t t42 = p_IFxx + b1_I22 + t40;
-    const real_t b1_2_I22 = t42;
-    const real_t t43 = p_IRxx + b0_I00;
-    const real_t b0_3_I00 = t43;
-    const real_t t44 = p_IRxx + b0_I11;
-    const real_t b0_3_I11 = t44;
-    const real_t t45 = p_IRyy + b0_I22;
-    const real_t b0_3_I22 = t45;
+    const real_t b1_2_hx = t40;
+    const real_t t41 = p_IFxx + b1_I00;
+    const real_t b1_2_I00 = t41;
+    const real_t t42 = -t37*t39;
+    const real_t t43 = p_IFyy + b1_I11 + t42;
+    const real_t b1_2_I11 = t43;
+    const real_t t44 = p_IFxx + b1_I22 + t42;
+    const real_t b1_2_I22 = t44;
+    const real_t t45 = p_IRxx + b0_I00;
+    const real_t b0_3_I00 = t45;
+    const real_t t46 = p_IRxx + b0_I11;
+    const real_t b0_3_I11 = t46;
+    const real_t t47 = p_IRyy + b0_I22;
+    const real_t b0_3_I22 = t47;
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_3_I00 = t43;
-    const real_t c0_3_I11 = t44;
-    const real_t c0_3_I22 = t45;
-    const real_t c1_2_hx = t38;
-    const real_t c1_2_I00 = t39;
-    const real_t c1_2_I11 = t41;
-    const real_t c1_2_I22 = t42;
+    const real_t c0_3_I00 = t45;
+    const real_t c0_3_I11 = t46;
+    const real_t c0_3_I22 = t47;
+    const real_t c1_2_hx = t40;
+    const real_t c1_2_I00 = t41;
+    const real_t c1_2_I11 = t43;
+    const real_t c1_2_I22 = t44;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_row1 = 0.00637303866025908*(p_crR*p_crR) + 2*((0.003191611751860668*p_crR - 0.9999997576381494*p_rR)*(0.003191611751860668*p_crR - 0.9999997576381494*p_rR)) + 1;
+    const real_t t48 = -0.0001617621333332207*t4 - 0.23234303549038524*t5 + 0.07763243069225426;
+    const real_t t49 = 0.9968081458862887*t4 - 0.0006939989049474693*t5;
+    const real_t t50 = p_crF*t49;
+    const real_t t51 = 0.0006748833175355365*t4 + 0.9693519451491157*t5 + 0.018607642652185126;
+    const real_t t52 = -p_crF + p_rF;
+    const real_t t53 = t52/BICYCLE_TOROIDAL_SQRT((t49*t49) + (t51*t51));
+    const real_t t54 = t49*t53;
+    const real_t t55 = -t50 - t54;
+    const real_t t56 = p_crF*t48;
+    const real_t t57 = t5*t56;
+    const real_t t58 = 0.23308701523882797*t55;
+    const real_t t59 = t5*t7;
+    const real_t t60 = t4*t56;
+    const real_t lu_row2 = (p_crF*p_crF)*(t48*t48) + 0.9456704433270543*t23 + 0.9456704433270543*t25 + (t55*t55) + ((0.23308701523882797*p_rR - t4*t58 - t57 - 0.23308701523882797*t8)*(0.23308701523882797*p_rR - t4*t58 - t57 - 0.23308701523882797*t8)) + ((0.9724558824579418*t10*t4 + 0.9724558824579418*t13*t5 - 0.9724558824579418*t50 - 0.9724558824579418*t54)*(0.9724558824579418*t10*t4 + 0.9724558824579418*t13*t5 - 0.9724558824579418*t50 - 0.9724558824579418*t54)) + ((0.23308701523882797*p_c - t5*t58 - 0.23308701523882797*t59 + t60 + 0.23308701523882797*p_w)*(0.23308701523882797*p_c - t5*t58 - 0.23308701523882797*t59 + t60 + 0.23308701523882797*p_w)) + 0.05432955667294562;
+    const real_t t61 = p_crF*t51;
+    const real_t t62 = t51*t53;
+    const real_t t63 = t61 + t62;
+    const real_t t64 = -t63;
+    const real_t t65 = t38*t5;
+    const real_t t66 = t5*t64;
+    const real_t t67 = t38*t4;
+    const real_t t68 = t4*t64;
+    const real_t lu_row3 = t23 + t25 + (t64*t64) + ((-0.9724558824579418*t57 + 0.23308701523882797*t65 + 0.23308701523882797*t66)*(-0.9724558824579418*t57 + 0.23308701523882797*t65 + 0.23308701523882797*t66)) + ((-0.9724558824579418*t60 + 0.23308701523882797*t67 + 0.23308701523882797*t68)*(-0.9724558824579418*t60 + 0.23308701523882797*t67 + 0.23308701523882797*t68)) + ((-0.9724558824579418*p_rF*t5 - t11 + t13*t4 + 0.9724558824579418*t36 - 0.23308701523882797*t56 + 0.9724558824579418*t61 + 0.9724558824579418*t62)*(-0.9724558824579418*p_rF*t5 - t11 + t13*t4 + 0.9724558824579418*t36 - 0.23308701523882797*t56 + 0.9724558824579418*t61 + 0.9724558824579418*t62));
+    const real_t t69 = t10*t4;
+    const real_t t70 = t13*t5;
+    const real_t t71 = 0.9724558824579418*t55;
+    const real_t lu_row5 = 0.05432955667294562*t23 + 0.05432955667294562*t25 + ((-t37 - t63)*(-t37 - t63)) + ((0.23308701523882797*t50 + 0.23308701523882797*t54 - 0.23308701523882797*t69 - 0.23308701523882797*t70)*(0.23308701523882797*t50 + 0.23308701523882797*t54 - 0.23308701523882797*t69 - 0.23308701523882797*t70)) + ((0.9724558824579418*p_rR - t4*t71 - t65 - t66 - 0.9724558824579418*t8)*(0.9724558824579418*p_rR - t4*t71 - t65 - t66 - 0.9724558824579418*t8)) + ((0.9724558824579418*p_c - t5*t71 - 0.9724558824579418*t59 + t67 + t68 + 0.9724558824579418*p_w)*(0.9724558824579418*p_c - t5*t71 - 0.9724558824579418*t59 + t67 + t68 + 0.9724558824579418*p_w)) + 0.9456704433270543;
     /* parameter-only subexpressions */
     const real_t pc = t5;
     const real_t pc_0 = t6;
     const real_t pc_1 = t4;
     const real_t pc_2 = -t4;
-    const real_t pc_3 = t12;
+    const real_t pc_3 = t13;
     const real_t pc_4 = t10;
-    const real_t pc_5 = t11;
+    const real_t pc_5 = t12;
     const real_t pc_6 = t9;
-    const real_t t46 = t10*t4;
-    const real_t t47 = t12*t5 + t46;
-    const real_t pc_7 = t47;
-    const real_t pc_8 = -t47;
-    const real_t pc_9 = t35;
-    const real_t pc_10 = t36;
-    const real_t pc_11 = b1_J5_3*t36;
-    const real_t pc_12 = b1_J5_4*t36;
-    const real_t t48 = p_mB + p_mR;
-    const real_t t49 = (1.0/t48);
-    const real_t t50 = b0_hy*t49;
-    const real_t pc_13 = t50;
-    const real_t t51 = b0_hx*t49;
-    const real_t pc_14 = -t51;
-    const real_t pc_15 = t51;
-    const real_t pc_16 = t48;
-    const real_t pc_17 = -t50;
-    const real_t pc_18 = b0_I01 + b0_hx*t50;
-    const real_t t52 = (b0_hx*b0_hx);
-    const real_t pc_19 = b0_3_I11 - t49*t52;
-    const real_t t53 = (1.0/(t48*t48));
-    const real_t t54 = (b0_hy*b0_hy);
-    const real_t t55 = b0_3_I22 - t48*t53*(t52 + t54);
-    const real_t pc_20 = t55;
-    const real_t pc_21 = b0_3_I00 - t49*t54;
-    const real_t pc_22 = -t55;
-    const real_t t56 = p_mF + p_mH;
-    const real_t t57 = (1.0/t56);
-    const real_t t58 = b1_2_hx*t57;
-    const real_t pc_23 = -t58;
-    const real_t pc_24 = t58;
-    const real_t t59 = b1_hz*t57;
-    const real_t pc_25 = -t59;
-    const real_t pc_26 = t59;
-    const real_t pc_27 = t56;
-    const real_t pc_28 = b1_I02 + b1_hz*t58;
-    const real_t t60 = (b1_2_hx*b1_2_hx);
-    const real_t pc_29 = b1_2_I22 - t57*t60;
-    const real_t t61 = (b1_hz*b1_hz);
-    const real_t pc_30 = b1_2_I00 - t57*t61;
-    const real_t t62 = (1.0/(t56*t56));
-    const real_t t63 = b1_2_I11 - t56*t62*(t60 + t61);
-    const real_t pc_31 = -t63;
-    const real_t pc_32 = t63;
+    const real_t t72 = t69 + t70;
+    const real_t pc_7 = t72;
+    const real_t pc_8 = -t72;
+    const real_t pc_9 = t37;
+    const real_t pc_10 = t38;
+    const real_t pc_11 = b1_J5_3*t38;
+    const real_t pc_12 = b1_J5_4*t38;
+    const real_t t73 = p_mB + p_mR;
+    const real_t t74 = (1.0/t73);
+    const real_t t75 = b0_hy*t74;
+    const real_t pc_13 = t75;
+    const real_t t76 = b0_hx*t74;
+    const real_t pc_14 = -t76;
+    const real_t pc_15 = t76;
+    const real_t pc_16 = t73;
+    const real_t pc_17 = -t75;
+    const real_t pc_18 = b0_I01 + b0_hx*t75;
+    const real_t t77 = (b0_hx*b0_hx);
+    const real_t pc_19 = b0_3_I11 - t74*t77;
+    const real_t t78 = (1.0/(t73*t73));
+    const real_t t79 = (b0_hy*b0_hy);
+    const real_t t80 = b0_3_I22 - t73*t78*(t77 + t79);
+    const real_t pc_20 = t80;
+    const real_t pc_21 = b0_3_I00 - t74*t79;
+    const real_t pc_22 = -t80;
+    const real_t t81 = p_mF + p_mH;
+    const real_t t82 = (1.0/t81);
+    const real_t t83 = b1_2_hx*t82;
+    const real_t pc_23 = -t83;
+    const real_t pc_24 = t83;
+    const real_t t84 = b1_hz*t82;
+    const real_t pc_25 = -t84;
+    const real_t pc_26 = t84;
+    const real_t pc_27 = t81;
+    const real_t pc_28 = b1_I02 + b1_hz*t83;
+    const real_t t85 = (b1_2_hx*b1_2_hx);
+    const real_t pc_29 = b1_2_I22 - t82*t85;
+    const real_t t86 = (b1_hz*b1_hz);
+    const real_t pc_30 = b1_2_I00 - t82*t86;
+    const real_t t87 = (1.0/(t81*t81));
+    const real_t t88 = b1_2_I11 - t81*t87*(t85 + t86);
+    const real_t pc_31 = -t88;
+    const real_t pc_32 = t88;
     const real_t pc_33 = -p_IFyy*t5;
     const real_t pc_34 = -p_IFyy*t4;
     const real_t pc_35 = c1_2_hx*p_g;
-    const real_t t64 = c1_2_hx*t5;
-    const real_t pc_36 = -t64;
-    const real_t t65 = c1_2_hx*t4;
-    const real_t pc_37 = -t65;
-    const real_t t66 = b1_I02*t5;
-    const real_t pc_38 = t66;
-    const real_t pc_39 = c1_2_hx*t11;
+    const real_t t89 = c1_2_hx*t5;
+    const real_t pc_36 = -t89;
+    const real_t t90 = c1_2_hx*t4;
+    const real_t pc_37 = -t90;
+    const real_t t91 = b1_I02*t5;
+    const real_t pc_38 = t91;
+    const real_t pc_39 = c1_2_hx*t12;
     const real_t pc_40 = c1_2_I22*t4;
     const real_t pc_41 = b1_I02*t4;
     const real_t pc_42 = -c1_2_hx*t10;
     const real_t pc_43 = -c1_2_I22*t5;
-    const real_t pc_44 = t11*t64;
-    const real_t pc_45 = -c1_2_hx*t46;
-    const real_t pc_46 = t64;
-    const real_t t67 = b1_hz*t4;
-    const real_t t68 = t10*t56;
-    const real_t pc_47 = b0_hx + t67 + t68;
-    const real_t pc_48 = t65;
-    const real_t t69 = b1_hz*t5;
-    const real_t t70 = -t69;
-    const real_t t71 = t11*t56;
-    const real_t pc_49 = b0_hy + t70 + t71;
-    const real_t pc_50 = t69;
-    const real_t t72 = 2*p_c - 2*t5*t7 + 2*p_w;
-    const real_t pc_51 = -t72;
-    const real_t pc_52 = c0_3_I00 - t12*t71;
-    const real_t pc_53 = t67;
-    const real_t pc_54 = b0_I01 - t11*t68;
-    const real_t pc_55 = -t66;
-    const real_t t73 = 2*p_rR - 2*t4*t7;
-    const real_t pc_56 = -t73;
-    const real_t pc_57 = c0_3_I11 - t68*t9;
-    const real_t pc_58 = c1_2_hx*t12;
-    const real_t pc_59 = -t67;
-    const real_t pc_60 = t73;
-    const real_t pc_61 = t70;
-    const real_t pc_62 = t72;
-    const real_t pc_63 = c0_3_I22 - t56*(t10*t9 + t11*t12);
-    const real_t t74 = -p_crF + p_rF;
-    const real_t pc_64 = t74;
-    const real_t t75 = -p_crR + p_rR;
-    const real_t pc_65 = t75;
-    const real_t pc_66 = (b1_J2_0*b1_J2_0) + (b1_J2_1*b1_J2_1);
-    const real_t pc_67 = (0.5)*p_crF - 0.5*p_rF;
-    const real_t pc_68 = (0.5)*p_crR - 0.5*p_rR;
-    const real_t t76 = t48 + t56;
-    const real_t pc_69 = t76;
-    const real_t pc_70 = p_g*t76;
-    const real_t pc_71 = (0.5)*p_IFxx;
-    const real_t t77 = (0.5)*p_IFyy;
-    const real_t pc_72 = t77;
-    const real_t pc_73 = (0.5)*p_IRxx;
-    const real_t t78 = (0.5)*p_IRyy;
-    const real_t pc_74 = t78;
-    const real_t pc_75 = (0.5)*p_mF;
-    const real_t pc_76 = (0.5)*p_mR;
-    const real_t pc_77 = p_g*p_mF;
-    const real_t pc_78 = p_g*p_mR;
-    const real_t t79 = p_IBxx*p_IBzz;
-    const real_t t80 = (p_IBxz*p_IBxz);
-    const real_t t81 = -t80;
-    if (!(t79 + t81 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t82 = p_IByy*t79;
-    const real_t t83 = p_IByy*t80;
-    if (!(t82 - t83 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t84 = p_IBxx + p_IByy + p_IBzz;
-    const real_t t85 = BICYCLE_TOROIDAL_TOL_PARAMETER*t84;
-    const real_t t86 = (0.5)*p_IBxx;
-    const real_t t87 = (0.5)*p_IByy;
-    const real_t t88 = (0.5)*p_IBzz;
-    const real_t t89 = t86 + t87 - t88;
-    if (!(t85 + t89 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t90 = -t86 + t87 + t88;
-    if (!(t85 + t90 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t91 = t86 - t87 + t88;
-    if (!(t85 + t91 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t92 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t84*t84);
-    if (!(t81 + t89*t90 + t92 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t89*t91 + t92 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t90*t91 + t92 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t93 = (p_IByy*p_IByy);
-    const real_t t94 = (0.125)*p_IBxx;
-    const real_t t95 = (p_IBzz*p_IBzz);
-    const real_t t96 = (p_IBxx*p_IBxx);
-    const real_t t97 = (0.125)*p_IByy;
-    const real_t t98 = (0.125)*p_IBzz;
-    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t84*t84*t84) - t80*t86 - t80*t88 - 0.25*t82 + (0.5)*t83 + t93*t94 + t93*t98 + t94*t95 + t95*t97 + t96*t97 + t96*t98 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t pc_44 = t12*t89;
+    const real_t pc_45 = -c1_2_hx*t69;
+    const real_t pc_46 = t89;
+    const real_t t92 = b1_hz*t4;
+    const real_t t93 = t10*t81;
+    const real_t pc_47 = b0_hx + t92 + t93;
+    const real_t pc_48 = t90;
+    const real_t t94 = b1_hz*t5;
+    const real_t t95 = -t94;
+    const real_t t96 = t12*t81;
+    const real_t pc_49 = b0_hy + t95 + t96;
+    const real_t pc_50 = t94;
+    const real_t t97 = 2*p_c - 2*t5*t7 + 2*p_w;
+    const real_t pc_51 = -t97;
+    const real_t pc_52 = c0_3_I00 - t13*t96;
+    const real_t pc_53 = t92;
+    const real_t pc_54 = b0_I01 - t12*t93;
+    const real_t pc_55 = -t91;
+    const real_t t98 = 2*p_rR - 2*t4*t7;
+    const real_t pc_56 = -t98;
+    const real_t pc_57 = c0_3_I11 - t9*t93;
+    const real_t pc_58 = c1_2_hx*t13;
+    const real_t pc_59 = -t92;
+    const real_t pc_60 = t98;
+    const real_t pc_61 = t95;
+    const real_t pc_62 = t97;
+    const real_t pc_63 = c0_3_I22 - t81*(t10*t9 + t12*t13);
+    const real_t pc_64 = t52;
+    const real_t t99 = -p_crR + p_rR;
+    const real_t pc_65 = t99;
+    const real_t pc_66 = (0.5)*p_crF - 0.5*p_rF;
+    const real_t pc_67 = (0.5)*p_crR - 0.5*p_rR;
+    const real_t t100 = t73 + t81;
+    const real_t pc_68 = t100;
+    const real_t pc_69 = p_g*t100;
+    const real_t pc_70 = (0.5)*p_IFxx;
+    const real_t t101 = (0.5)*p_IFyy;
+    const real_t pc_71 = t101;
+    const real_t pc_72 = (0.5)*p_IRxx;
+    const real_t t102 = (0.5)*p_IRyy;
+    const real_t pc_73 = t102;
+    const real_t pc_74 = (0.5)*p_mF;
+    const real_t pc_75 = (0.5)*p_mR;
+    const real_t pc_76 = p_g*p_mF;
+    const real_t pc_77 = p_g*p_mR;
+    const real_t t103 = p_IBxx*p_IBzz;
+    const real_t t104 = (p_IBxz*p_IBxz);
+    const real_t t105 = -t104;
+    if (!(t103 + t105 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t106 = p_IByy*t103;
+    const real_t t107 = p_IByy*t104;
+    if (!(t106 - t107 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t108 = p_IBxx + p_IByy + p_IBzz;
+    const real_t t109 = BICYCLE_TOROIDAL_TOL_PARAMETER*t108;
+    const real_t t110 = (0.5)*p_IBxx;
+    const real_t t111 = (0.5)*p_IByy;
+    const real_t t112 = (0.5)*p_IBzz;
+    const real_t t113 = t110 + t111 - t112;
+    if (!(t109 + t113 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t114 = -t110 + t111 + t112;
+    if (!(t109 + t114 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t115 = t110 - t111 + t112;
+    if (!(t109 + t115 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t116 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108);
+    if (!(t105 + t113*t114 + t116 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t113*t115 + t116 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t114*t115 + t116 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t117 = (p_IByy*p_IByy);
+    const real_t t118 = (0.125)*p_IBxx;
+    const real_t t119 = (p_IBzz*p_IBzz);
+    const real_t t120 = (p_IBxx*p_IBxx);
+    const real_t t121 = (0.125)*p_IByy;
+    const real_t t122 = (0.125)*p_IBzz;
+    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108*t108) - t104*t110 - t104*t112 - 0.25*t106 + (0.5)*t107 + t117*t118 + t117*t122 + t118*t119 + t119*t121 + t120*t121 + t120*t122 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_mH > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t27 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IHyy*t27 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t100 = (t5*t5*t5*t5);
-    const real_t t101 = p_IHyy*t100;
-    const real_t t99 = p_IHxx*p_IHzz;
-    const real_t t102 = t101*t99;
-    const real_t t103 = (t4*t4*t4*t4);
-    const real_t t104 = p_IHyy*t103;
-    const real_t t105 = t104*t99;
-    const real_t t106 = (p_IHxz*p_IHxz);
-    const real_t t107 = p_IHyy*t106;
-    const real_t t108 = t23*t25;
-    const real_t t109 = t22*t24;
-    const real_t t110 = t107*t109;
-    if (!(2*p_IHyy*t108 - t100*t107 + t102 - t103*t107 + t105 - 2*t110 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t111 = p_IHyy + t26 + t34;
-    const real_t t112 = BICYCLE_TOROIDAL_TOL_PARAMETER*t111;
-    const real_t t113 = (0.5)*p_IHyy;
-    const real_t t114 = (0.5)*t32;
-    const real_t t115 = (0.5)*t33;
-    const real_t t116 = t114 + t115;
-    const real_t t117 = (0.5)*t23;
-    const real_t t118 = (0.5)*t25;
-    const real_t t119 = -t117 - t118 + t20;
-    const real_t t120 = t113 + t116 + t119;
-    if (!(t112 + t120 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t121 = t117 + t118;
-    const real_t t122 = -t113 + t116;
-    const real_t t123 = t121 + t122;
-    if (!(t112 + t123 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t112 + t113 - t114 - t115 + t121 + t21 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t124 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t111*t111);
-    if (!(t120*t123 + t124 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t125 = -t119 - t122;
-    if (!(t120*t125 + t124 - ((t28 - t29 - t30)*(t28 - t29 - t30)) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t123*t125 + t124 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t126 = (t5*t5*t5*t5*t5*t5);
-    const real_t t127 = (p_IHxx*p_IHxx*p_IHxx);
-    const real_t t128 = (0.125)*t127;
-    const real_t t129 = (t4*t4*t4*t4*t4*t4);
-    const real_t t130 = (p_IHzz*p_IHzz*p_IHzz);
-    const real_t t131 = (0.125)*t130;
-    const real_t t132 = (0.5)*t106;
-    const real_t t133 = t126*t132;
-    const real_t t134 = p_IHxx*t129;
-    const real_t t135 = (0.125)*(p_IHyy*p_IHyy);
-    const real_t t136 = (p_IHzz*p_IHzz);
-    const real_t t137 = (0.125)*t136;
-    const real_t t138 = (p_IHxx*p_IHxx);
-    const real_t t139 = (0.125)*t138;
-    const real_t t140 = p_IHzz*t129;
-    const real_t t141 = t106*t113;
-    const real_t t142 = (0.375)*t127;
-    const real_t t143 = t103*t24;
-    const real_t t144 = t100*t22;
-    const real_t t145 = (0.375)*t130;
-    const real_t t146 = (1.5)*t106;
-    const real_t t147 = t103*t146;
-    const real_t t148 = t100*t23;
-    const real_t t149 = (0.375)*t136;
-    const real_t t150 = (0.25)*p_IHyy*t109;
-    const real_t t151 = (0.375)*t138;
-    const real_t t152 = t100*t33;
-    if (!(p_IHxx*t126*t137 - p_IHxx*t133 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t126*t139 - p_IHzz*t133 + BICYCLE_TOROIDAL_TOL_PARAMETER*(t111*t111*t111) + t100*t141 + t101*t137 + t101*t139 - 0.25*t102 + t103*t141 + t103*t149*t32 + t103*t151*t25 + t104*t137 + t104*t139 - 0.25*t105 - t108*t113 + t110 - t126*t128 - t126*t131 - t128*t129 - t129*t131 - t132*t134 - t132*t140 + t134*t137 + t135*t23 + t135*t25 + t135*t32 + t135*t33 + t136*t150 + t138*t150 + t139*t140 - t142*t143 - t142*t144 - t143*t145 - t144*t145 - t146*t148 - t146*t152 - t147*t25 - t147*t32 + t148*t149 + t151*t152 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t28 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IHyy*t28 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t124 = (t5*t5*t5*t5);
+    const real_t t123 = p_IHxx*p_IHzz;
+    const real_t t125 = p_IHyy*t124;
+    const real_t t126 = t123*t125;
+    const real_t t127 = (t4*t4*t4*t4);
+    const real_t t128 = p_IHyy*t127;
+    const real_t t129 = t123*t128;
+    const real_t t130 = (p_IHxz*p_IHxz);
+    const real_t t131 = p_IHyy*t130;
+    const real_t t132 = t24*t26;
+    const real_t t133 = t23*t25;
+    const real_t t134 = t131*t133;
+    if (!(2*p_IHyy*t132 - t124*t131 + t126 - t127*t131 + t129 - 2*t134 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t135 = p_IHyy + t27 + t35;
+    const real_t t136 = BICYCLE_TOROIDAL_TOL_PARAMETER*t135;
+    const real_t t137 = (0.5)*p_IHyy;
+    const real_t t138 = (0.5)*t33;
+    const real_t t139 = (0.5)*t34;
+    const real_t t140 = t138 + t139;
+    const real_t t141 = (0.5)*t24;
+    const real_t t142 = (0.5)*t26;
+    const real_t t143 = -t141 - t142 + t21;
+    const real_t t144 = t137 + t140 + t143;
+    if (!(t136 + t144 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t145 = t141 + t142;
+    const real_t t146 = -t137 + t140;
+    const real_t t147 = t145 + t146;
+    if (!(t136 + t147 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t136 + t137 - t138 - t139 + t145 + t22 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t148 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135);
+    if (!(t144*t147 + t148 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t149 = -t143 - t146;
+    if (!(t144*t149 + t148 - ((t29 - t30 - t31)*(t29 - t30 - t31)) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t147*t149 + t148 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t150 = (t5*t5*t5*t5*t5*t5);
+    const real_t t151 = (p_IHxx*p_IHxx*p_IHxx);
+    const real_t t152 = (0.125)*t151;
+    const real_t t153 = (t4*t4*t4*t4*t4*t4);
+    const real_t t154 = (p_IHzz*p_IHzz*p_IHzz);
+    const real_t t155 = (0.125)*t154;
+    const real_t t156 = (0.5)*t130;
+    const real_t t157 = t150*t156;
+    const real_t t158 = p_IHxx*t153;
+    const real_t t159 = (0.125)*(p_IHyy*p_IHyy);
+    const real_t t160 = (p_IHzz*p_IHzz);
+    const real_t t161 = (0.125)*t160;
+    const real_t t162 = (p_IHxx*p_IHxx);
+    const real_t t163 = (0.125)*t162;
+    const real_t t164 = p_IHzz*t153;
+    const real_t t165 = t130*t137;
+    const real_t t166 = (0.375)*t151;
+    const real_t t167 = t127*t25;
+    const real_t t168 = t124*t23;
+    const real_t t169 = (0.375)*t154;
+    const real_t t170 = (1.5)*t130;
+    const real_t t171 = t127*t170;
+    const real_t t172 = t124*t24;
+    const real_t t173 = (0.375)*t160;
+    const real_t t174 = (0.25)*p_IHyy*t133;
+    const real_t t175 = (0.375)*t162;
+    const real_t t176 = t124*t34;
+    if (!(p_IHxx*t150*t161 - p_IHxx*t157 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t150*t163 - p_IHzz*t157 + BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135*t135) + t124*t165 + t125*t161 + t125*t163 - 0.25*t126 + t127*t165 + t127*t173*t33 + t127*t175*t26 + t128*t161 + t128*t163 - 0.25*t129 - t132*t137 + t134 - t150*t152 - t150*t155 - t152*t153 - t153*t155 - t156*t158 - t156*t164 + t158*t161 + t159*t24 + t159*t26 + t159*t33 + t159*t34 + t160*t174 + t162*t174 + t163*t164 - t166*t167 - t166*t168 - t167*t169 - t168*t169 - t170*t172 - t170*t176 - t171*t26 - t171*t33 + t172*t173 + t175*t176 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(BICYCLE_TOROIDAL_TOL_PARAMETER > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_mF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_IFxx > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t153 = (p_IFxx*p_IFxx);
-    if (!(t153 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IFyy*t153 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t154 = 2*p_IFxx + p_IFyy;
-    const real_t t155 = BICYCLE_TOROIDAL_TOL_PARAMETER*t154;
-    if (!(t155 + t77 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t156 = p_IFxx - t77;
-    if (!(t155 + t156 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t157 = (0.25)*(p_IFyy*p_IFyy);
-    const real_t t158 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t154*t154);
-    if (!(t157 + t158 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t156*t77 + t158 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IFxx*t157 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t154*t154*t154) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t177 = (p_IFxx*p_IFxx);
+    if (!(t177 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IFyy*t177 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t178 = 2*p_IFxx + p_IFyy;
+    const real_t t179 = BICYCLE_TOROIDAL_TOL_PARAMETER*t178;
+    if (!(t101 + t179 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t180 = p_IFxx - t101;
+    if (!(t179 + t180 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t181 = (0.25)*(p_IFyy*p_IFyy);
+    const real_t t182 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178);
+    if (!(t181 + t182 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t101*t180 + t182 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IFxx*t181 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178*t178) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_mR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_IRxx > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t159 = (p_IRxx*p_IRxx);
-    if (!(t159 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IRyy*t159 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t160 = 2*p_IRxx + p_IRyy;
-    const real_t t161 = BICYCLE_TOROIDAL_TOL_PARAMETER*t160;
-    if (!(t161 + t78 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t162 = p_IRxx - t78;
-    if (!(t161 + t162 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t163 = (0.25)*(p_IRyy*p_IRyy);
-    const real_t t164 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t160*t160);
-    if (!(t163 + t164 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t162*t78 + t164 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IRxx*t163 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t160*t160*t160) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t183 = (p_IRxx*p_IRxx);
+    if (!(t183 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IRyy*t183 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t184 = 2*p_IRxx + p_IRyy;
+    const real_t t185 = BICYCLE_TOROIDAL_TOL_PARAMETER*t184;
+    if (!(t102 + t185 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t186 = p_IRxx - t102;
+    if (!(t185 + t186 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    const real_t t187 = (0.25)*(p_IRyy*p_IRyy);
+    const real_t t188 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184);
+    if (!(t187 + t188 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t102*t186 + t188 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(p_IRxx*t187 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184*t184) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_rF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(BICYCLE_TOROIDAL_TOL_PARAMETER*p_rF + p_crF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t74 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t52 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(p_rR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR + p_crR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t75 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(t99 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     if (!(BICYCLE_TOROIDAL_TOL_PARAMETER + p_g > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
@@ -563,86 +591,89 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t out52_ = c1_2_I00;  /* c1_2_I00 */
     const real_t out53_ = c1_2_I11;  /* c1_2_I11 */
     const real_t out54_ = c1_2_I22;  /* c1_2_I22 */
-    const real_t out55_ = pc;  /* pc */
-    const real_t out56_ = pc_0;  /* pc_0 */
-    const real_t out57_ = pc_1;  /* pc_1 */
-    const real_t out58_ = pc_2;  /* pc_2 */
-    const real_t out59_ = pc_3;  /* pc_3 */
-    const real_t out60_ = pc_4;  /* pc_4 */
-    const real_t out61_ = pc_5;  /* pc_5 */
-    const real_t out62_ = pc_6;  /* pc_6 */
-    const real_t out63_ = pc_7;  /* pc_7 */
-    const real_t out64_ = pc_8;  /* pc_8 */
-    const real_t out65_ = pc_9;  /* pc_9 */
-    const real_t out66_ = pc_10;  /* pc_10 */
-    const real_t out67_ = pc_11;  /* pc_11 */
-    const real_t out68_ = pc_12;  /* pc_12 */
-    const real_t out69_ = pc_13;  /* pc_13 */
-    const real_t out70_ = pc_14;  /* pc_14 */
-    const real_t out71_ = pc_15;  /* pc_15 */
-    const real_t out72_ = pc_16;  /* pc_16 */
-    const real_t out73_ = pc_17;  /* pc_17 */
-    const real_t out74_ = pc_18;  /* pc_18 */
-    const real_t out75_ = pc_19;  /* pc_19 */
-    const real_t out76_ = pc_20;  /* pc_20 */
-    const real_t out77_ = pc_21;  /* pc_21 */
-    const real_t out78_ = pc_22;  /* pc_22 */
-    const real_t out79_ = pc_23;  /* pc_23 */
-    const real_t out80_ = pc_24;  /* pc_24 */
-    const real_t out81_ = pc_25;  /* pc_25 */
-    const real_t out82_ = pc_26;  /* pc_26 */
-    const real_t out83_ = pc_27;  /* pc_27 */
-    const real_t out84_ = pc_28;  /* pc_28 */
-    const real_t out85_ = pc_29;  /* pc_29 */
-    const real_t out86_ = pc_30;  /* pc_30 */
-    const real_t out87_ = pc_31;  /* pc_31 */
-    const real_t out88_ = pc_32;  /* pc_32 */
-    const real_t out89_ = pc_33;  /* pc_33 */
-    const real_t out90_ = pc_34;  /* pc_34 */
-    const real_t out91_ = pc_35;  /* pc_35 */
-    const real_t out92_ = pc_36;  /* pc_36 */
-    const real_t out93_ = pc_37;  /* pc_37 */
-    const real_t out94_ = pc_38;  /* pc_38 */
-    const real_t out95_ = pc_39;  /* pc_39 */
-    const real_t out96_ = pc_40;  /* pc_40 */
-    const real_t out97_ = pc_41;  /* pc_41 */
-    const real_t out98_ = pc_42;  /* pc_42 */
-    const real_t out99_ = pc_43;  /* pc_43 */
-    const real_t out100_ = pc_44;  /* pc_44 */
-    const real_t out101_ = pc_45;  /* pc_45 */
-    const real_t out102_ = pc_46;  /* pc_46 */
-    const real_t out103_ = pc_47;  /* pc_47 */
-    const real_t out104_ = pc_48;  /* pc_48 */
-    const real_t out105_ = pc_49;  /* pc_49 */
-    const real_t out106_ = pc_50;  /* pc_50 */
-    const real_t out107_ = pc_51;  /* pc_51 */
-    const real_t out108_ = pc_52;  /* pc_52 */
-    const real_t out109_ = pc_53;  /* pc_53 */
-    const real_t out110_ = pc_54;  /* pc_54 */
-    const real_t out111_ = pc_55;  /* pc_55 */
-    const real_t out112_ = pc_56;  /* pc_56 */
-    const real_t out113_ = pc_57;  /* pc_57 */
-    const real_t out114_ = pc_58;  /* pc_58 */
-    const real_t out115_ = pc_59;  /* pc_59 */
-    const real_t out116_ = pc_60;  /* pc_60 */
-    const real_t out117_ = pc_61;  /* pc_61 */
-    const real_t out118_ = pc_62;  /* pc_62 */
-    const real_t out119_ = pc_63;  /* pc_63 */
-    const real_t out120_ = pc_64;  /* pc_64 */
-    const real_t out121_ = pc_65;  /* pc_65 */
-    const real_t out122_ = pc_66;  /* pc_66 */
-    const real_t out123_ = pc_67;  /* pc_67 */
-    const real_t out124_ = pc_68;  /* pc_68 */
-    const real_t out125_ = pc_69;  /* pc_69 */
-    const real_t out126_ = pc_70;  /* pc_70 */
-    const real_t out127_ = pc_71;  /* pc_71 */
-    const real_t out128_ = pc_72;  /* pc_72 */
-    const real_t out129_ = pc_73;  /* pc_73 */
-    const real_t out130_ = pc_74;  /* pc_74 */
-    const real_t out131_ = pc_75;  /* pc_75 */
-    const real_t out132_ = pc_76;  /* pc_76 */
-    const real_t out133_ = pc_77;  /* pc_77 */
-    const real_t out134_ = pc_78;  /* pc_78 */
+    const real_t out55_ = lu_row1;  /* lu_row1 */
+    const real_t out56_ = lu_row2;  /* lu_row2 */
+    const real_t out57_ = lu_row3;  /* lu_row3 */
+    const real_t out58_ = lu_row5;  /* lu_row5 */
+    const real_t out59_ = pc;  /* pc */
+    const real_t out60_ = pc_0;  /* pc_0 */
+    const real_t out61_ = pc_1;  /* pc_1 */
+    const real_t out62_ = pc_2;  /* pc_2 */
+    const real_t out63_ = pc_3;  /* pc_3 */
+    const real_t out64_ = pc_4;  /* pc_4 */
+    const real_t out65_ = pc_5;  /* pc_5 */
+    const real_t out66_ = pc_6;  /* pc_6 */
+    const real_t out67_ = pc_7;  /* pc_7 */
+    const real_t out68_ = pc_8;  /* pc_8 */
+    const real_t out69_ = pc_9;  /* pc_9 */
+    const real_t out70_ = pc_10;  /* pc_10 */
+    const real_t out71_ = pc_11;  /* pc_11 */
+    const real_t out72_ = pc_12;  /* pc_12 */
+    const real_t out73_ = pc_13;  /* pc_13 */
+    const real_t out74_ = pc_14;  /* pc_14 */
+    const real_t out75_ = pc_15;  /* pc_15 */
+    const real_t out76_ = pc_16;  /* pc_16 */
+    const real_t out77_ = pc_17;  /* pc_17 */
+    const real_t out78_ = pc_18;  /* pc_18 */
+    const real_t out79_ = pc_19;  /* pc_19 */
+    const real_t out80_ = pc_20;  /* pc_20 */
+    const real_t out81_ = pc_21;  /* pc_21 */
+    const real_t out82_ = pc_22;  /* pc_22 */
+    const real_t out83_ = pc_23;  /* pc_23 */
+    const real_t out84_ = pc_24;  /* pc_24 */
+    const real_t out85_ = pc_25;  /* pc_25 */
+    const real_t out86_ = pc_26;  /* pc_26 */
+    const real_t out87_ = pc_27;  /* pc_27 */
+    const real_t out88_ = pc_28;  /* pc_28 */
+    const real_t out89_ = pc_29;  /* pc_29 */
+    const real_t out90_ = pc_30;  /* pc_30 */
+    const real_t out91_ = pc_31;  /* pc_31 */
+    const real_t out92_ = pc_32;  /* pc_32 */
+    const real_t out93_ = pc_33;  /* pc_33 */
+    const real_t out94_ = pc_34;  /* pc_34 */
+    const real_t out95_ = pc_35;  /* pc_35 */
+    const real_t out96_ = pc_36;  /* pc_36 */
+    const real_t out97_ = pc_37;  /* pc_37 */
+    const real_t out98_ = pc_38;  /* pc_38 */
+    const real_t out99_ = pc_39;  /* pc_39 */
+    const real_t out100_ = pc_40;  /* pc_40 */
+    const real_t out101_ = pc_41;  /* pc_41 */
+    const real_t out102_ = pc_42;  /* pc_42 */
+    const real_t out103_ = pc_43;  /* pc_43 */
+    const real_t out104_ = pc_44;  /* pc_44 */
+    const real_t out105_ = pc_45;  /* pc_45 */
+    const real_t out106_ = pc_46;  /* pc_46 */
+    const real_t out107_ = pc_47;  /* pc_47 */
+    const real_t out108_ = pc_48;  /* pc_48 */
+    const real_t out109_ = pc_49;  /* pc_49 */
+    const real_t out110_ = pc_50;  /* pc_50 */
+    const real_t out111_ = pc_51;  /* pc_51 */
+    const real_t out112_ = pc_52;  /* pc_52 */
+    const real_t out113_ = pc_53;  /* pc_53 */
+    const real_t out114_ = pc_54;  /* pc_54 */
+    const real_t out115_ = pc_55;  /* pc_55 */
+    const real_t out116_ = pc_56;  /* pc_56 */
+    const real_t out117_ = pc_57;  /* pc_57 */
+    const real_t out118_ = pc_58;  /* pc_58 */
+    const real_t out119_ = pc_59;  /* pc_59 */
+    const real_t out120_ = pc_60;  /* pc_60 */
+    const real_t out121_ = pc_61;  /* pc_61 */
+    const real_t out122_ = pc_62;  /* pc_62 */
+    const real_t out123_ = pc_63;  /* pc_63 */
+    const real_t out124_ = pc_64;  /* pc_64 */
+    const real_t out125_ = pc_65;  /* pc_65 */
+    const real_t out126_ = pc_66;  /* pc_66 */
+    const real_t out127_ = pc_67;  /* pc_67 */
+    const real_t out128_ = pc_68;  /* pc_68 */
+    const real_t out129_ = pc_69;  /* pc_69 */
+    const real_t out130_ = pc_70;  /* pc_70 */
+    const real_t out131_ = pc_71;  /* pc_71 */
+    const real_t out132_ = pc_72;  /* pc_72 */
+    const real_t out133_ = pc_73;  /* pc_73 */
+    const real_t out134_ = pc_74;  /* pc_74 */
+    const real_t out135_ = pc_75;  /* pc_75 */
+    const real_t out136_ = pc_76;  /* pc_76 */
+    const real_t out137_ = pc_77;  /* pc_77 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -660,7 +691,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
-            (out132_ + out133_ + out134_));
+            (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_));
         if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     }
     pw[BICYCLE_TOROIDAL_PW_P_W] = out0_;
@@ -718,92 +749,95 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     pw[BICYCLE_TOROIDAL_PW_C1_2_I00] = out52_;
     pw[BICYCLE_TOROIDAL_PW_C1_2_I11] = out53_;
     pw[BICYCLE_TOROIDAL_PW_C1_2_I22] = out54_;
-    pw[BICYCLE_TOROIDAL_PW_PC] = out55_;
-    pw[BICYCLE_TOROIDAL_PW_PC_0] = out56_;
-    pw[BICYCLE_TOROIDAL_PW_PC_1] = out57_;
-    pw[BICYCLE_TOROIDAL_PW_PC_2] = out58_;
-    pw[BICYCLE_TOROIDAL_PW_PC_3] = out59_;
-    pw[BICYCLE_TOROIDAL_PW_PC_4] = out60_;
-    pw[BICYCLE_TOROIDAL_PW_PC_5] = out61_;
-    pw[BICYCLE_TOROIDAL_PW_PC_6] = out62_;
-    pw[BICYCLE_TOROIDAL_PW_PC_7] = out63_;
-    pw[BICYCLE_TOROIDAL_PW_PC_8] = out64_;
-    pw[BICYCLE_TOROIDAL_PW_PC_9] = out65_;
-    pw[BICYCLE_TOROIDAL_PW_PC_10] = out66_;
-    pw[BICYCLE_TOROIDAL_PW_PC_11] = out67_;
-    pw[BICYCLE_TOROIDAL_PW_PC_12] = out68_;
-    pw[BICYCLE_TOROIDAL_PW_PC_13] = out69_;
-    pw[BICYCLE_TOROIDAL_PW_PC_14] = out70_;
-    pw[BICYCLE_TOROIDAL_PW_PC_15] = out71_;
-    pw[BICYCLE_TOROIDAL_PW_PC_16] = out72_;
-    pw[BICYCLE_TOROIDAL_PW_PC_17] = out73_;
-    pw[BICYCLE_TOROIDAL_PW_PC_18] = out74_;
-    pw[BICYCLE_TOROIDAL_PW_PC_19] = out75_;
-    pw[BICYCLE_TOROIDAL_PW_PC_20] = out76_;
-    pw[BICYCLE_TOROIDAL_PW_PC_21] = out77_;
-    pw[BICYCLE_TOROIDAL_PW_PC_22] = out78_;
-    pw[BICYCLE_TOROIDAL_PW_PC_23] = out79_;
-    pw[BICYCLE_TOROIDAL_PW_PC_24] = out80_;
-    pw[BICYCLE_TOROIDAL_PW_PC_25] = out81_;
-    pw[BICYCLE_TOROIDAL_PW_PC_26] = out82_;
-    pw[BICYCLE_TOROIDAL_PW_PC_27] = out83_;
-    pw[BICYCLE_TOROIDAL_PW_PC_28] = out84_;
-    pw[BICYCLE_TOROIDAL_PW_PC_29] = out85_;
-    pw[BICYCLE_TOROIDAL_PW_PC_30] = out86_;
-    pw[BICYCLE_TOROIDAL_PW_PC_31] = out87_;
-    pw[BICYCLE_TOROIDAL_PW_PC_32] = out88_;
-    pw[BICYCLE_TOROIDAL_PW_PC_33] = out89_;
-    pw[BICYCLE_TOROIDAL_PW_PC_34] = out90_;
-    pw[BICYCLE_TOROIDAL_PW_PC_35] = out91_;
-    pw[BICYCLE_TOROIDAL_PW_PC_36] = out92_;
-    pw[BICYCLE_TOROIDAL_PW_PC_37] = out93_;
-    pw[BICYCLE_TOROIDAL_PW_PC_38] = out94_;
-    pw[BICYCLE_TOROIDAL_PW_PC_39] = out95_;
-    pw[BICYCLE_TOROIDAL_PW_PC_40] = out96_;
-    pw[BICYCLE_TOROIDAL_PW_PC_41] = out97_;
-    pw[BICYCLE_TOROIDAL_PW_PC_42] = out98_;
-    pw[BICYCLE_TOROIDAL_PW_PC_43] = out99_;
-    pw[BICYCLE_TOROIDAL_PW_PC_44] = out100_;
-    pw[BICYCLE_TOROIDAL_PW_PC_45] = out101_;
-    pw[BICYCLE_TOROIDAL_PW_PC_46] = out102_;
-    pw[BICYCLE_TOROIDAL_PW_PC_47] = out103_;
-    pw[BICYCLE_TOROIDAL_PW_PC_48] = out104_;
-    pw[BICYCLE_TOROIDAL_PW_PC_49] = out105_;
-    pw[BICYCLE_TOROIDAL_PW_PC_50] = out106_;
-    pw[BICYCLE_TOROIDAL_PW_PC_51] = out107_;
-    pw[BICYCLE_TOROIDAL_PW_PC_52] = out108_;
-    pw[BICYCLE_TOROIDAL_PW_PC_53] = out109_;
-    pw[BICYCLE_TOROIDAL_PW_PC_54] = out110_;
-    pw[BICYCLE_TOROIDAL_PW_PC_55] = out111_;
-    pw[BICYCLE_TOROIDAL_PW_PC_56] = out112_;
-    pw[BICYCLE_TOROIDAL_PW_PC_57] = out113_;
-    pw[BICYCLE_TOROIDAL_PW_PC_58] = out114_;
-    pw[BICYCLE_TOROIDAL_PW_PC_59] = out115_;
-    pw[BICYCLE_TOROIDAL_PW_PC_60] = out116_;
-    pw[BICYCLE_TOROIDAL_PW_PC_61] = out117_;
-    pw[BICYCLE_TOROIDAL_PW_PC_62] = out118_;
-    pw[BICYCLE_TOROIDAL_PW_PC_63] = out119_;
-    pw[BICYCLE_TOROIDAL_PW_PC_64] = out120_;
-    pw[BICYCLE_TOROIDAL_PW_PC_65] = out121_;
-    pw[BICYCLE_TOROIDAL_PW_PC_66] = out122_;
-    pw[BICYCLE_TOROIDAL_PW_PC_67] = out123_;
-    pw[BICYCLE_TOROIDAL_PW_PC_68] = out124_;
-    pw[BICYCLE_TOROIDAL_PW_PC_69] = out125_;
-    pw[BICYCLE_TOROIDAL_PW_PC_70] = out126_;
-    pw[BICYCLE_TOROIDAL_PW_PC_71] = out127_;
-    pw[BICYCLE_TOROIDAL_PW_PC_72] = out128_;
-    pw[BICYCLE_TOROIDAL_PW_PC_73] = out129_;
-    pw[BICYCLE_TOROIDAL_PW_PC_74] = out130_;
-    pw[BICYCLE_TOROIDAL_PW_PC_75] = out131_;
-    pw[BICYCLE_TOROIDAL_PW_PC_76] = out132_;
-    pw[BICYCLE_TOROIDAL_PW_PC_77] = out133_;
-    pw[BICYCLE_TOROIDAL_PW_PC_78] = out134_;
+    pw[BICYCLE_TOROIDAL_PW_LU_ROW1] = out55_;
+    pw[BICYCLE_TOROIDAL_PW_LU_ROW2] = out56_;
+    pw[BICYCLE_TOROIDAL_PW_LU_ROW3] = out57_;
+    pw[BICYCLE_TOROIDAL_PW_LU_ROW5] = out58_;
+    pw[BICYCLE_TOROIDAL_PW_PC] = out59_;
+    pw[BICYCLE_TOROIDAL_PW_PC_0] = out60_;
+    pw[BICYCLE_TOROIDAL_PW_PC_1] = out61_;
+    pw[BICYCLE_TOROIDAL_PW_PC_2] = out62_;
+    pw[BICYCLE_TOROIDAL_PW_PC_3] = out63_;
+    pw[BICYCLE_TOROIDAL_PW_PC_4] = out64_;
+    pw[BICYCLE_TOROIDAL_PW_PC_5] = out65_;
+    pw[BICYCLE_TOROIDAL_PW_PC_6] = out66_;
+    pw[BICYCLE_TOROIDAL_PW_PC_7] = out67_;
+    pw[BICYCLE_TOROIDAL_PW_PC_8] = out68_;
+    pw[BICYCLE_TOROIDAL_PW_PC_9] = out69_;
+    pw[BICYCLE_TOROIDAL_PW_PC_10] = out70_;
+    pw[BICYCLE_TOROIDAL_PW_PC_11] = out71_;
+    pw[BICYCLE_TOROIDAL_PW_PC_12] = out72_;
+    pw[BICYCLE_TOROIDAL_PW_PC_13] = out73_;
+    pw[BICYCLE_TOROIDAL_PW_PC_14] = out74_;
+    pw[BICYCLE_TOROIDAL_PW_PC_15] = out75_;
+    pw[BICYCLE_TOROIDAL_PW_PC_16] = out76_;
+    pw[BICYCLE_TOROIDAL_PW_PC_17] = out77_;
+    pw[BICYCLE_TOROIDAL_PW_PC_18] = out78_;
+    pw[BICYCLE_TOROIDAL_PW_PC_19] = out79_;
+    pw[BICYCLE_TOROIDAL_PW_PC_20] = out80_;
+    pw[BICYCLE_TOROIDAL_PW_PC_21] = out81_;
+    pw[BICYCLE_TOROIDAL_PW_PC_22] = out82_;
+    pw[BICYCLE_TOROIDAL_PW_PC_23] = out83_;
+    pw[BICYCLE_TOROIDAL_PW_PC_24] = out84_;
+    pw[BICYCLE_TOROIDAL_PW_PC_25] = out85_;
+    pw[BICYCLE_TOROIDAL_PW_PC_26] = out86_;
+    pw[BICYCLE_TOROIDAL_PW_PC_27] = out87_;
+    pw[BICYCLE_TOROIDAL_PW_PC_28] = out88_;
+    pw[BICYCLE_TOROIDAL_PW_PC_29] = out89_;
+    pw[BICYCLE_TOROIDAL_PW_PC_30] = out90_;
+    pw[BICYCLE_TOROIDAL_PW_PC_31] = out91_;
+    pw[BICYCLE_TOROIDAL_PW_PC_32] = out92_;
+    pw[BICYCLE_TOROIDAL_PW_PC_33] = out93_;
+    pw[BICYCLE_TOROIDAL_PW_PC_34] = out94_;
+    pw[BICYCLE_TOROIDAL_PW_PC_35] = out95_;
+    pw[BICYCLE_TOROIDAL_PW_PC_36] = out96_;
+    pw[BICYCLE_TOROIDAL_PW_PC_37] = out97_;
+    pw[BICYCLE_TOROIDAL_PW_PC_38] = out98_;
+    pw[BICYCLE_TOROIDAL_PW_PC_39] = out99_;
+    pw[BICYCLE_TOROIDAL_PW_PC_40] = out100_;
+    pw[BICYCLE_TOROIDAL_PW_PC_41] = out101_;
+    pw[BICYCLE_TOROIDAL_PW_PC_42] = out102_;
+    pw[BICYCLE_TOROIDAL_PW_PC_43] = out103_;
+    pw[BICYCLE_TOROIDAL_PW_PC_44] = out104_;
+    pw[BICYCLE_TOROIDAL_PW_PC_45] = out105_;
+    pw[BICYCLE_TOROIDAL_PW_PC_46] = out106_;
+    pw[BICYCLE_TOROIDAL_PW_PC_47] = out107_;
+    pw[BICYCLE_TOROIDAL_PW_PC_48] = out108_;
+    pw[BICYCLE_TOROIDAL_PW_PC_49] = out109_;
+    pw[BICYCLE_TOROIDAL_PW_PC_50] = out110_;
+    pw[BICYCLE_TOROIDAL_PW_PC_51] = out111_;
+    pw[BICYCLE_TOROIDAL_PW_PC_52] = out112_;
+    pw[BICYCLE_TOROIDAL_PW_PC_53] = out113_;
+    pw[BICYCLE_TOROIDAL_PW_PC_54] = out114_;
+    pw[BICYCLE_TOROIDAL_PW_PC_55] = out115_;
+    pw[BICYCLE_TOROIDAL_PW_PC_56] = out116_;
+    pw[BICYCLE_TOROIDAL_PW_PC_57] = out117_;
+    pw[BICYCLE_TOROIDAL_PW_PC_58] = out118_;
+    pw[BICYCLE_TOROIDAL_PW_PC_59] = out119_;
+    pw[BICYCLE_TOROIDAL_PW_PC_60] = out120_;
+    pw[BICYCLE_TOROIDAL_PW_PC_61] = out121_;
+    pw[BICYCLE_TOROIDAL_PW_PC_62] = out122_;
+    pw[BICYCLE_TOROIDAL_PW_PC_63] = out123_;
+    pw[BICYCLE_TOROIDAL_PW_PC_64] = out124_;
+    pw[BICYCLE_TOROIDAL_PW_PC_65] = out125_;
+    pw[BICYCLE_TOROIDAL_PW_PC_66] = out126_;
+    pw[BICYCLE_TOROIDAL_PW_PC_67] = out127_;
+    pw[BICYCLE_TOROIDAL_PW_PC_68] = out128_;
+    pw[BICYCLE_TOROIDAL_PW_PC_69] = out129_;
+    pw[BICYCLE_TOROIDAL_PW_PC_70] = out130_;
+    pw[BICYCLE_TOROIDAL_PW_PC_71] = out131_;
+    pw[BICYCLE_TOROIDAL_PW_PC_72] = out132_;
+    pw[BICYCLE_TOROIDAL_PW_PC_73] = out133_;
+    pw[BICYCLE_TOROIDAL_PW_PC_74] = out134_;
+    pw[BICYCLE_TOROIDAL_PW_PC_75] = out135_;
+    pw[BICYCLE_TOROIDAL_PW_PC_76] = out136_;
+    pw[BICYCLE_TOROIDAL_PW_PC_77] = out137_;
     return BICYCLE_TOROIDAL_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1304 before CSE, 1046 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1263 before CSE, 1007 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
 static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
@@ -844,6 +878,10 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t c1_2_I00 = pw[BICYCLE_TOROIDAL_PW_C1_2_I00];
     const real_t c1_2_I11 = pw[BICYCLE_TOROIDAL_PW_C1_2_I11];
     const real_t c1_2_I22 = pw[BICYCLE_TOROIDAL_PW_C1_2_I22];
+    const real_t lu_row1 = pw[BICYCLE_TOROIDAL_PW_LU_ROW1];
+    const real_t lu_row2 = pw[BICYCLE_TOROIDAL_PW_LU_ROW2];
+    const real_t lu_row3 = pw[BICYCLE_TOROIDAL_PW_LU_ROW3];
+    const real_t lu_row5 = pw[BICYCLE_TOROIDAL_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
@@ -914,7 +952,6 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
-    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1011,6 +1048,8 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -1028,29 +1067,21 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
-    const real_t t58 = (rear_Px*rear_Px);
-    const real_t lu_row1 = (rear_Pz*rear_Pz) + 2*t58 + 1;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + t58 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
-    const real_t t59 = (front_Px*front_Px);
-    const real_t lu_row2 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Pz*front_Pz) + t47 + t59;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + t59 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_66;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
@@ -1151,27 +1182,27 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
     const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t60 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t61 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t60 + 2*b1_upz*t61;
-    const real_t dt_front_k = dt_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t62 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t60*t62;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t60 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t61*t62;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t63 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t64 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t63*up0_x + 2*t64*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_68/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t65 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t64*t65;
+    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t63 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t63*t65;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
     const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1186,40 +1217,40 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_69;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_69 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_69 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_69;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
     const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
     const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_69 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_69 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_69 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
-    const real_t t66 = H0_z1*p_IRyy;
-    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t66;
-    const real_t t67 = H1_z1*p_IRyy;
-    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t67;
-    const real_t t68 = H2_z1*p_IRyy;
-    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t68 + w1_0wz;
+    const real_t t64 = H0_z1*p_IRyy;
+    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
+    const real_t t65 = H1_z1*p_IRyy;
+    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
+    const real_t t66 = H2_z1*p_IRyy;
+    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
     const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
     const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
     const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
-    const real_t MH8_0 = H0_z3*p_IRyy + t66;
-    const real_t MH8_1 = H1_z3*p_IRyy + t67;
-    const real_t MH8_2 = H2_z3*p_IRyy + t68;
-    const real_t g0 = c0_1_fvx + pc_70*up0_x;
-    const real_t g1 = c0_1_fvy + pc_70*up0_y;
-    const real_t g2 = c0_1_fvz + pc_70*up0_z;
-    const real_t t69 = p_g*up0_z;
-    const real_t t70 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
+    const real_t MH8_0 = H0_z3*p_IRyy + t64;
+    const real_t MH8_1 = H1_z3*p_IRyy + t65;
+    const real_t MH8_2 = H2_z3*p_IRyy + t66;
+    const real_t g0 = c0_1_fvx + pc_69*up0_x;
+    const real_t g1 = c0_1_fvy + pc_69*up0_y;
+    const real_t g2 = c0_1_fvz + pc_69*up0_z;
+    const real_t t67 = p_g*up0_z;
+    const real_t t68 = c0_1_hz*p_g;
+    const real_t g3 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
     const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
@@ -1262,15 +1293,15 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t71 = x_quat_x*t5;
-    const real_t t72 = 2*t11;
+    const real_t t69 = x_quat_x*t5;
+    const real_t t70 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t72) + x_V0z*(2*x_quat_y*x_quat_z - t71);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t71) + x_V0z*(-t1 - t72 + 1);  /* pos_z */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t70) + x_V0z*(2*x_quat_y*x_quat_z - t69);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t69) + x_V0z*(-t1 - t70 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1320,7 +1351,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1430 before CSE, 1147 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1389 before CSE, 1108 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
 static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
@@ -1363,6 +1394,10 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t c1_2_I00 = pw[BICYCLE_TOROIDAL_PW_C1_2_I00];
     const real_t c1_2_I11 = pw[BICYCLE_TOROIDAL_PW_C1_2_I11];
     const real_t c1_2_I22 = pw[BICYCLE_TOROIDAL_PW_C1_2_I22];
+    const real_t lu_row1 = pw[BICYCLE_TOROIDAL_PW_LU_ROW1];
+    const real_t lu_row2 = pw[BICYCLE_TOROIDAL_PW_LU_ROW2];
+    const real_t lu_row3 = pw[BICYCLE_TOROIDAL_PW_LU_ROW3];
+    const real_t lu_row5 = pw[BICYCLE_TOROIDAL_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
@@ -1433,7 +1468,6 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
-    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1535,6 +1569,8 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -1552,29 +1588,21 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
-    const real_t t58 = (rear_Px*rear_Px);
-    const real_t lu_row1 = (rear_Pz*rear_Pz) + 2*t58 + 1;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + t58 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
-    const real_t t59 = (front_Px*front_Px);
-    const real_t lu_row2 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Pz*front_Pz) + t47 + t59;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + t59 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_66;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6) + t46;
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
@@ -1675,27 +1703,27 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
     const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
     const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t60 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t61 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
+    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t60 + 2*b1_upz*t61;
-    const real_t dt_front_k = dt_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
-    const real_t t62 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t60*t62;
+    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
+    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t t60 = -p_crF - front_k;
+    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
     const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t61*t62;
+    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
     const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t63 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t64 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t63*up0_x + 2*t64*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_68/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
-    const real_t t65 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t64*t65;
+    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
+    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t t63 = -p_crR - rear_k;
+    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
     const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t63*t65;
+    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
     const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1710,48 +1738,48 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_69;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_69 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_69 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_69;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
     const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
     const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_69 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_69 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_69 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
     const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
     const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
-    const real_t t66 = H0_z1*p_IRyy;
-    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t66;
-    const real_t t67 = H1_z1*p_IRyy;
-    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t67;
-    const real_t t68 = H2_z1*p_IRyy;
-    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t68 + w1_0wz;
+    const real_t t64 = H0_z1*p_IRyy;
+    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
+    const real_t t65 = H1_z1*p_IRyy;
+    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
+    const real_t t66 = H2_z1*p_IRyy;
+    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
     const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
     const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
     const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
     const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
-    const real_t MH8_0 = H0_z3*p_IRyy + t66;
-    const real_t MH8_1 = H1_z3*p_IRyy + t67;
-    const real_t MH8_2 = H2_z3*p_IRyy + t68;
-    const real_t t69 = c0_1_fvx + pc_70*up0_x;
-    const real_t g0 = t69;
-    const real_t g1 = c0_1_fvy + pc_70*up0_y;
-    const real_t t70 = c0_1_fvz + pc_70*up0_z;
-    const real_t g2 = t70;
-    const real_t t71 = p_g*up0_z;
-    const real_t t72 = c0_1_hz*p_g;
-    const real_t t73 = c0_1_fwx + c0_1_hy*t71 - t72*up0_y;
-    const real_t g3 = t73;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t71 + t72*up0_x;
-    const real_t t74 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
-    const real_t g5 = t74;
+    const real_t MH8_0 = H0_z3*p_IRyy + t64;
+    const real_t MH8_1 = H1_z3*p_IRyy + t65;
+    const real_t MH8_2 = H2_z3*p_IRyy + t66;
+    const real_t t67 = c0_1_fvx + pc_69*up0_x;
+    const real_t g0 = t67;
+    const real_t g1 = c0_1_fvy + pc_69*up0_y;
+    const real_t t68 = c0_1_fvz + pc_69*up0_z;
+    const real_t g2 = t68;
+    const real_t t69 = p_g*up0_z;
+    const real_t t70 = c0_1_hz*p_g;
+    const real_t t71 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
+    const real_t g3 = t71;
+    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
+    const real_t t72 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g5 = t72;
     const real_t g6 = Q1 - u_tau_r1;
-    const real_t t75 = Q2 - u_tau_r2;
-    const real_t g7 = t75;
+    const real_t t73 = Q2 - u_tau_r2;
+    const real_t g7 = t73;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
     if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
@@ -1792,13 +1820,13 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_69 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t69;
-    const real_t res1 = aD1*pc_69 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t70;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t73;
-    const real_t t76 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t74 + t76;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t75;
-    const real_t res5 = p_IRyy*aD3 + t76 - u_tau_r3;
+    const real_t res0 = aD0*pc_68 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
+    const real_t res1 = aD1*pc_68 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
+    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t71;
+    const real_t t74 = p_IRyy*aD5;
+    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t72 + t74;
+    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
+    const real_t res5 = p_IRyy*aD3 + t74 - u_tau_r3;
     const real_t lam_w1 = lu_inv1*res5;
     const real_t lam_w2 = lu_inv2*res4;
     const real_t lam_w3 = lu_inv3*(-front_C1_5*lam_w2 - lam_w1*rear_Px + res3);
@@ -1808,20 +1836,20 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t lam_u3 = lam_w3 - lam_w5*lu_L5_3;
     const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2;
     const real_t lam_u1 = -lam_u4*lu_L4_1 + lam_w1;
-    const real_t t77 = c1*lam_w5 + lam_u2*s1;
-    const real_t lam_u0 = res1 - t77;
+    const real_t t75 = c1*lam_w5 + lam_u2*s1;
+    const real_t lam_u0 = res1 - t75;
     const real_t lambdaF0_1 = b1_R000*lam_u2 + b1_R001*lam_w5 + b1_R002*lam_u3;
     const real_t lambdaF0_2 = b1_R010*lam_u2 + b1_R011*lam_w5 + b1_R012*lam_u3;
-    const real_t lambdaF0_3 = t77;
-    const real_t t78 = x_quat_x*t5;
-    const real_t t79 = 2*t11;
+    const real_t lambdaF0_3 = t75;
+    const real_t t76 = x_quat_x*t5;
+    const real_t t77 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
     const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t79) + x_V0z*(2*x_quat_y*x_quat_z - t78);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t78) + x_V0z*(-t1 - t79 + 1);  /* pos_z */
+    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t77) + x_V0z*(2*x_quat_y*x_quat_z - t76);  /* pos_y */
+    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t76) + x_V0z*(-t1 - t77 + 1);  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1926,6 +1954,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
+    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     const real_t pc_71 = pw[BICYCLE_TOROIDAL_PW_PC_71];
     const real_t pc_72 = pw[BICYCLE_TOROIDAL_PW_PC_72];
     const real_t pc_73 = pw[BICYCLE_TOROIDAL_PW_PC_73];
@@ -1933,7 +1962,6 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_75 = pw[BICYCLE_TOROIDAL_PW_PC_75];
     const real_t pc_76 = pw[BICYCLE_TOROIDAL_PW_PC_76];
     const real_t pc_77 = pw[BICYCLE_TOROIDAL_PW_PC_77];
-    const real_t pc_78 = pw[BICYCLE_TOROIDAL_PW_PC_78];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -1971,8 +1999,8 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_72 + (b3_Wz*b3_Wz)*pc_74 + pc_71*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_73*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_75*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_76*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_77*(b2_z + x_pos_x) + pc_78*x_pos_x;
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_76*(b2_z + x_pos_x) + pc_77*x_pos_x;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -2127,7 +2155,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
+    const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2174,7 +2202,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dpitch_front_k = dpitch_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t t6 = -p_crF - front_k;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k + dpitch_b1_upz*t6;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k + dpitch_b1_upx*t6;
@@ -2376,7 +2404,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 289 before CSE, 275 after. */
+ * Operations: 248 before CSE, 234 after. */
 static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t vD[BICYCLE_TOROIDAL_ND])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2395,6 +2423,10 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t b1_J5_4 = pw[BICYCLE_TOROIDAL_PW_B1_J5_4];
     const real_t b1_J2_5 = pw[BICYCLE_TOROIDAL_PW_B1_J2_5];
     const real_t b2_J2_6 = pw[BICYCLE_TOROIDAL_PW_B2_J2_6];
+    const real_t lu_row1 = pw[BICYCLE_TOROIDAL_PW_LU_ROW1];
+    const real_t lu_row2 = pw[BICYCLE_TOROIDAL_PW_LU_ROW2];
+    const real_t lu_row3 = pw[BICYCLE_TOROIDAL_PW_LU_ROW3];
+    const real_t lu_row5 = pw[BICYCLE_TOROIDAL_PW_LU_ROW5];
     const real_t pc = pw[BICYCLE_TOROIDAL_PW_PC];
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
@@ -2408,7 +2440,6 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2463,6 +2494,8 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
     const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -2480,29 +2513,21 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
     const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
-    const real_t t8 = (rear_Px*rear_Px);
-    const real_t lu_row1 = (rear_Pz*rear_Pz) + 2*t8 + 1;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + t8 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
-    const real_t t9 = (front_Px*front_Px);
-    const real_t lu_row2 = (b1_J0_0*b1_J0_0) + (b1_J0_1*b1_J0_1) + (front_C1_3*front_C1_3) + (front_C1_4*front_C1_4) + (front_C1_5*front_C1_5) + (front_Pz*front_Pz) + (s1*s1) + t9;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + t9 > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
+    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (front_C0_3*front_C0_3) + (front_C0_4*front_C0_4) + (front_C0_5*front_C0_5) + (front_Py*front_Py) + pc_66;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
     const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
     const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
     const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row5 = (b1_J1_0*b1_J1_0) + (b1_J1_1*b1_J1_1) + (c1*c1) + (front_C2_3*front_C2_3) + (front_C2_4*front_C2_4) + (front_C2_5*front_C2_5) + (front_C2_6*front_C2_6);
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
     const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
@@ -2883,10 +2908,10 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t pc_63 = pw[BICYCLE_TOROIDAL_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
+    const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
-    const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -3074,7 +3099,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_67/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
@@ -3085,7 +3110,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_68/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
@@ -3094,9 +3119,9 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* M H and F - tau */
-    const real_t g0 = c0_1_fvx + pc_70*up0_x;
-    const real_t g1 = c0_1_fvy + pc_70*up0_y;
-    const real_t g2 = c0_1_fvz + pc_70*up0_z;
+    const real_t g0 = c0_1_fvx + pc_69*up0_x;
+    const real_t g1 = c0_1_fvy + pc_69*up0_y;
+    const real_t g2 = c0_1_fvz + pc_69*up0_z;
     const real_t t64 = p_g*up0_z;
     const real_t t65 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
@@ -3114,7 +3139,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t69 = -rear_Py;
     const real_t t70 = x_quat_x*t5;
     const real_t t71 = 2*t11;
-    const real_t out0_ = pc_69;
+    const real_t out0_ = pc_68;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -3124,7 +3149,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out7_ = 0;
     const real_t out8_ = 0;
     const real_t out9_ = 0;
-    const real_t out10_ = pc_69;
+    const real_t out10_ = pc_68;
     const real_t out11_ = 0;
     const real_t out12_ = t67;
     const real_t out13_ = 0;
@@ -3134,7 +3159,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out17_ = 0;
     const real_t out18_ = 0;
     const real_t out19_ = 0;
-    const real_t out20_ = pc_69;
+    const real_t out20_ = pc_68;
     const real_t out21_ = c0_1_hy;
     const real_t out22_ = t68;
     const real_t out23_ = 0;

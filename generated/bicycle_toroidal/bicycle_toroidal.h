@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3736.
+ * Total operations after CSE (all functions): 3617.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define BICYCLE_TOROIDAL_NIN 3         /* inputs: joint torques */
 #define BICYCLE_TOROIDAL_NP 28          /* parameters */
-#define BICYCLE_TOROIDAL_NPW 135         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_TOROIDAL_NPW 138         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_TOROIDAL_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_TOROIDAL_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_TOROIDAL_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -260,86 +260,89 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_PW_C1_2_I00 52
 #define BICYCLE_TOROIDAL_PW_C1_2_I11 53
 #define BICYCLE_TOROIDAL_PW_C1_2_I22 54
-#define BICYCLE_TOROIDAL_PW_PC 55
-#define BICYCLE_TOROIDAL_PW_PC_0 56
-#define BICYCLE_TOROIDAL_PW_PC_1 57
-#define BICYCLE_TOROIDAL_PW_PC_2 58
-#define BICYCLE_TOROIDAL_PW_PC_3 59
-#define BICYCLE_TOROIDAL_PW_PC_4 60
-#define BICYCLE_TOROIDAL_PW_PC_5 61
-#define BICYCLE_TOROIDAL_PW_PC_6 62
-#define BICYCLE_TOROIDAL_PW_PC_7 63
-#define BICYCLE_TOROIDAL_PW_PC_8 64
-#define BICYCLE_TOROIDAL_PW_PC_9 65
-#define BICYCLE_TOROIDAL_PW_PC_10 66
-#define BICYCLE_TOROIDAL_PW_PC_11 67
-#define BICYCLE_TOROIDAL_PW_PC_12 68
-#define BICYCLE_TOROIDAL_PW_PC_13 69
-#define BICYCLE_TOROIDAL_PW_PC_14 70
-#define BICYCLE_TOROIDAL_PW_PC_15 71
-#define BICYCLE_TOROIDAL_PW_PC_16 72
-#define BICYCLE_TOROIDAL_PW_PC_17 73
-#define BICYCLE_TOROIDAL_PW_PC_18 74
-#define BICYCLE_TOROIDAL_PW_PC_19 75
-#define BICYCLE_TOROIDAL_PW_PC_20 76
-#define BICYCLE_TOROIDAL_PW_PC_21 77
-#define BICYCLE_TOROIDAL_PW_PC_22 78
-#define BICYCLE_TOROIDAL_PW_PC_23 79
-#define BICYCLE_TOROIDAL_PW_PC_24 80
-#define BICYCLE_TOROIDAL_PW_PC_25 81
-#define BICYCLE_TOROIDAL_PW_PC_26 82
-#define BICYCLE_TOROIDAL_PW_PC_27 83
-#define BICYCLE_TOROIDAL_PW_PC_28 84
-#define BICYCLE_TOROIDAL_PW_PC_29 85
-#define BICYCLE_TOROIDAL_PW_PC_30 86
-#define BICYCLE_TOROIDAL_PW_PC_31 87
-#define BICYCLE_TOROIDAL_PW_PC_32 88
-#define BICYCLE_TOROIDAL_PW_PC_33 89
-#define BICYCLE_TOROIDAL_PW_PC_34 90
-#define BICYCLE_TOROIDAL_PW_PC_35 91
-#define BICYCLE_TOROIDAL_PW_PC_36 92
-#define BICYCLE_TOROIDAL_PW_PC_37 93
-#define BICYCLE_TOROIDAL_PW_PC_38 94
-#define BICYCLE_TOROIDAL_PW_PC_39 95
-#define BICYCLE_TOROIDAL_PW_PC_40 96
-#define BICYCLE_TOROIDAL_PW_PC_41 97
-#define BICYCLE_TOROIDAL_PW_PC_42 98
-#define BICYCLE_TOROIDAL_PW_PC_43 99
-#define BICYCLE_TOROIDAL_PW_PC_44 100
-#define BICYCLE_TOROIDAL_PW_PC_45 101
-#define BICYCLE_TOROIDAL_PW_PC_46 102
-#define BICYCLE_TOROIDAL_PW_PC_47 103
-#define BICYCLE_TOROIDAL_PW_PC_48 104
-#define BICYCLE_TOROIDAL_PW_PC_49 105
-#define BICYCLE_TOROIDAL_PW_PC_50 106
-#define BICYCLE_TOROIDAL_PW_PC_51 107
-#define BICYCLE_TOROIDAL_PW_PC_52 108
-#define BICYCLE_TOROIDAL_PW_PC_53 109
-#define BICYCLE_TOROIDAL_PW_PC_54 110
-#define BICYCLE_TOROIDAL_PW_PC_55 111
-#define BICYCLE_TOROIDAL_PW_PC_56 112
-#define BICYCLE_TOROIDAL_PW_PC_57 113
-#define BICYCLE_TOROIDAL_PW_PC_58 114
-#define BICYCLE_TOROIDAL_PW_PC_59 115
-#define BICYCLE_TOROIDAL_PW_PC_60 116
-#define BICYCLE_TOROIDAL_PW_PC_61 117
-#define BICYCLE_TOROIDAL_PW_PC_62 118
-#define BICYCLE_TOROIDAL_PW_PC_63 119
-#define BICYCLE_TOROIDAL_PW_PC_64 120
-#define BICYCLE_TOROIDAL_PW_PC_65 121
-#define BICYCLE_TOROIDAL_PW_PC_66 122
-#define BICYCLE_TOROIDAL_PW_PC_67 123
-#define BICYCLE_TOROIDAL_PW_PC_68 124
-#define BICYCLE_TOROIDAL_PW_PC_69 125
-#define BICYCLE_TOROIDAL_PW_PC_70 126
-#define BICYCLE_TOROIDAL_PW_PC_71 127
-#define BICYCLE_TOROIDAL_PW_PC_72 128
-#define BICYCLE_TOROIDAL_PW_PC_73 129
-#define BICYCLE_TOROIDAL_PW_PC_74 130
-#define BICYCLE_TOROIDAL_PW_PC_75 131
-#define BICYCLE_TOROIDAL_PW_PC_76 132
-#define BICYCLE_TOROIDAL_PW_PC_77 133
-#define BICYCLE_TOROIDAL_PW_PC_78 134
+#define BICYCLE_TOROIDAL_PW_LU_ROW1 55
+#define BICYCLE_TOROIDAL_PW_LU_ROW2 56
+#define BICYCLE_TOROIDAL_PW_LU_ROW3 57
+#define BICYCLE_TOROIDAL_PW_LU_ROW5 58
+#define BICYCLE_TOROIDAL_PW_PC 59
+#define BICYCLE_TOROIDAL_PW_PC_0 60
+#define BICYCLE_TOROIDAL_PW_PC_1 61
+#define BICYCLE_TOROIDAL_PW_PC_2 62
+#define BICYCLE_TOROIDAL_PW_PC_3 63
+#define BICYCLE_TOROIDAL_PW_PC_4 64
+#define BICYCLE_TOROIDAL_PW_PC_5 65
+#define BICYCLE_TOROIDAL_PW_PC_6 66
+#define BICYCLE_TOROIDAL_PW_PC_7 67
+#define BICYCLE_TOROIDAL_PW_PC_8 68
+#define BICYCLE_TOROIDAL_PW_PC_9 69
+#define BICYCLE_TOROIDAL_PW_PC_10 70
+#define BICYCLE_TOROIDAL_PW_PC_11 71
+#define BICYCLE_TOROIDAL_PW_PC_12 72
+#define BICYCLE_TOROIDAL_PW_PC_13 73
+#define BICYCLE_TOROIDAL_PW_PC_14 74
+#define BICYCLE_TOROIDAL_PW_PC_15 75
+#define BICYCLE_TOROIDAL_PW_PC_16 76
+#define BICYCLE_TOROIDAL_PW_PC_17 77
+#define BICYCLE_TOROIDAL_PW_PC_18 78
+#define BICYCLE_TOROIDAL_PW_PC_19 79
+#define BICYCLE_TOROIDAL_PW_PC_20 80
+#define BICYCLE_TOROIDAL_PW_PC_21 81
+#define BICYCLE_TOROIDAL_PW_PC_22 82
+#define BICYCLE_TOROIDAL_PW_PC_23 83
+#define BICYCLE_TOROIDAL_PW_PC_24 84
+#define BICYCLE_TOROIDAL_PW_PC_25 85
+#define BICYCLE_TOROIDAL_PW_PC_26 86
+#define BICYCLE_TOROIDAL_PW_PC_27 87
+#define BICYCLE_TOROIDAL_PW_PC_28 88
+#define BICYCLE_TOROIDAL_PW_PC_29 89
+#define BICYCLE_TOROIDAL_PW_PC_30 90
+#define BICYCLE_TOROIDAL_PW_PC_31 91
+#define BICYCLE_TOROIDAL_PW_PC_32 92
+#define BICYCLE_TOROIDAL_PW_PC_33 93
+#define BICYCLE_TOROIDAL_PW_PC_34 94
+#define BICYCLE_TOROIDAL_PW_PC_35 95
+#define BICYCLE_TOROIDAL_PW_PC_36 96
+#define BICYCLE_TOROIDAL_PW_PC_37 97
+#define BICYCLE_TOROIDAL_PW_PC_38 98
+#define BICYCLE_TOROIDAL_PW_PC_39 99
+#define BICYCLE_TOROIDAL_PW_PC_40 100
+#define BICYCLE_TOROIDAL_PW_PC_41 101
+#define BICYCLE_TOROIDAL_PW_PC_42 102
+#define BICYCLE_TOROIDAL_PW_PC_43 103
+#define BICYCLE_TOROIDAL_PW_PC_44 104
+#define BICYCLE_TOROIDAL_PW_PC_45 105
+#define BICYCLE_TOROIDAL_PW_PC_46 106
+#define BICYCLE_TOROIDAL_PW_PC_47 107
+#define BICYCLE_TOROIDAL_PW_PC_48 108
+#define BICYCLE_TOROIDAL_PW_PC_49 109
+#define BICYCLE_TOROIDAL_PW_PC_50 110
+#define BICYCLE_TOROIDAL_PW_PC_51 111
+#define BICYCLE_TOROIDAL_PW_PC_52 112
+#define BICYCLE_TOROIDAL_PW_PC_53 113
+#define BICYCLE_TOROIDAL_PW_PC_54 114
+#define BICYCLE_TOROIDAL_PW_PC_55 115
+#define BICYCLE_TOROIDAL_PW_PC_56 116
+#define BICYCLE_TOROIDAL_PW_PC_57 117
+#define BICYCLE_TOROIDAL_PW_PC_58 118
+#define BICYCLE_TOROIDAL_PW_PC_59 119
+#define BICYCLE_TOROIDAL_PW_PC_60 120
+#define BICYCLE_TOROIDAL_PW_PC_61 121
+#define BICYCLE_TOROIDAL_PW_PC_62 122
+#define BICYCLE_TOROIDAL_PW_PC_63 123
+#define BICYCLE_TOROIDAL_PW_PC_64 124
+#define BICYCLE_TOROIDAL_PW_PC_65 125
+#define BICYCLE_TOROIDAL_PW_PC_66 126
+#define BICYCLE_TOROIDAL_PW_PC_67 127
+#define BICYCLE_TOROIDAL_PW_PC_68 128
+#define BICYCLE_TOROIDAL_PW_PC_69 129
+#define BICYCLE_TOROIDAL_PW_PC_70 130
+#define BICYCLE_TOROIDAL_PW_PC_71 131
+#define BICYCLE_TOROIDAL_PW_PC_72 132
+#define BICYCLE_TOROIDAL_PW_PC_73 133
+#define BICYCLE_TOROIDAL_PW_PC_74 134
+#define BICYCLE_TOROIDAL_PW_PC_75 135
+#define BICYCLE_TOROIDAL_PW_PC_76 136
+#define BICYCLE_TOROIDAL_PW_PC_77 137
 
 /* ---- named outputs y[BICYCLE_TOROIDAL_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -402,17 +405,17 @@ void bicycle_toroidal_default_parameters(bicycle_toroidal_real p[BICYCLE_TOROIDA
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 302. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 447. */
 int bicycle_toroidal_prepare(const bicycle_toroidal_real p[BICYCLE_TOROIDAL_NP], bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1046. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1007. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_toroidal_rhs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1147. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1108. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_toroidal_dynamics(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX], bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA]);

@@ -129,7 +129,7 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 217 before CSE, 127 after. */
+ * Operations: 271 before CSE, 168 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[CAR_ACKERMANN_P_MC];
@@ -205,120 +205,131 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t c0_2_I22 = c0_3_I22 + t5;
     const real_t c0_1_hy = c0_2_hy + t3;
     const real_t c0_1_I22 = c0_2_I22 + t5;
-    const real_t t14 = 2*p_d;
+    const real_t t14 = 0.9998950178092993*p_wb;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a5_5_4 = t14;
+    const real_t lu_row0 = ((-0.32776061075638385*p_d - t14)*(-0.32776061075638385*p_d - t14)) + ((-0.2987810758987616*p_d + t14)*(-0.2987810758987616*p_d + t14));
+    const real_t t15 = (p_r*p_r);
+    const real_t t16 = 2.0*t15;
+    const real_t t17 = t16 + 1.0;
+    const real_t lu_row1 = t17 + ((0.988459242439832*p_d + 0.15148704906781163*p_wb)*(0.988459242439832*p_d + 0.15148704906781163*p_wb));
+    const real_t t18 = t16 + t4 + 1;
+    const real_t lu_row2 = t18;
+    const real_t lu_row3 = t18;
+    const real_t t19 = 2*p_d;
+    const real_t lu_a5_5_4 = t19;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t t15 = p_mc + 2*p_mw;
-    const real_t t16 = (1.0/t15);
-    const real_t t17 = b0_2_hy*t16;
+    const real_t lu_row6 = 4.0463921346849486e-35*t15 + ((-p_d + 1.0546345187040077e-18*p_r)*(-p_d + 1.0546345187040077e-18*p_r)) + ((-6.273090735738441e-18*p_r + p_wb)*(-6.273090735738441e-18*p_r + p_wb)) + 1;
+    const real_t lu_row8 = 1.0*t15 + ((0.16579369016134968*p_d - 6.361125792408879e-18*p_r + 0.9861604597136727*p_wb)*(0.16579369016134968*p_d - 6.361125792408879e-18*p_r + 0.9861604597136727*p_wb)) + 1.0;
+    const real_t lu_row9 = t17 + ((-0.9861604597136727*p_d + 0.16579369016134968*p_wb)*(-0.9861604597136727*p_d + 0.16579369016134968*p_wb));
+    const real_t t20 = p_mc + 2*p_mw;
+    const real_t t21 = (1.0/t20);
+    const real_t t22 = b0_2_hy*t21;
     /* parameter-only subexpressions */
-    const real_t pc = t17;
-    const real_t t18 = b0_hx*t16;
-    const real_t pc_0 = -t18;
-    const real_t pc_1 = t18;
-    const real_t t19 = b0_hz*t16;
-    const real_t pc_2 = -t19;
-    const real_t pc_3 = t15;
-    const real_t pc_4 = t19;
-    const real_t pc_5 = -t17;
-    const real_t pc_6 = b0_I02 + b0_hz*t18;
-    const real_t t20 = (1.0/(t15*t15));
-    const real_t t21 = (b0_2_hy*b0_2_hy)*t20;
-    const real_t t22 = (b0_hx*b0_hx)*t20;
-    const real_t pc_7 = b0_2_I22 - t15*(t21 + t22);
-    const real_t pc_8 = b0_hz*t17;
-    const real_t t23 = (b0_hz*b0_hz)*t20;
-    const real_t pc_9 = b0_2_I11 - t15*(t22 + t23);
-    const real_t pc_10 = b0_hx*t17;
-    const real_t pc_11 = b0_2_I00 - t15*(t21 + t23);
+    const real_t pc = t22;
+    const real_t t23 = b0_hx*t21;
+    const real_t pc_0 = -t23;
+    const real_t pc_1 = t23;
+    const real_t t24 = b0_hz*t21;
+    const real_t pc_2 = -t24;
+    const real_t pc_3 = t20;
+    const real_t pc_4 = t24;
+    const real_t pc_5 = -t22;
+    const real_t pc_6 = b0_I02 + b0_hz*t23;
+    const real_t t25 = (1.0/(t20*t20));
+    const real_t t26 = (b0_2_hy*b0_2_hy)*t25;
+    const real_t t27 = (b0_hx*b0_hx)*t25;
+    const real_t pc_7 = b0_2_I22 - t20*(t26 + t27);
+    const real_t pc_8 = b0_hz*t22;
+    const real_t t28 = (b0_hz*b0_hz)*t25;
+    const real_t pc_9 = b0_2_I11 - t20*(t27 + t28);
+    const real_t pc_10 = b0_hx*t22;
+    const real_t pc_11 = b0_2_I00 - t20*(t26 + t28);
     const real_t pc_12 = t9;
-    const real_t t24 = t4*t9;
-    const real_t pc_13 = b0_I00 + t24;
-    const real_t t25 = p_d*t10;
-    const real_t pc_14 = t25;
-    const real_t t26 = t12*t9;
-    const real_t pc_15 = b0_I11 + t26;
-    const real_t pc_16 = t24;
-    const real_t pc_17 = -t25;
-    const real_t pc_18 = t26;
+    const real_t t29 = t4*t9;
+    const real_t pc_13 = b0_I00 + t29;
+    const real_t t30 = p_d*t10;
+    const real_t pc_14 = t30;
+    const real_t t31 = t12*t9;
+    const real_t pc_15 = b0_I11 + t31;
+    const real_t pc_16 = t29;
+    const real_t pc_17 = -t30;
+    const real_t pc_18 = t31;
     const real_t pc_19 = t5;
-    const real_t pc_20 = -t14;
-    const real_t pc_21 = t4 + 1;
-    const real_t pc_22 = -0.5*p_r;
-    const real_t pc_23 = t14;
-    const real_t t27 = p_mc + 2*p_mk + 4*p_mw;
-    const real_t pc_24 = t27;
-    const real_t pc_25 = p_g*t27;
-    const real_t t28 = c0_1_hy*p_g;
-    const real_t pc_26 = t28;
-    const real_t t29 = b0_hz*p_g;
-    const real_t pc_27 = -t29;
-    const real_t pc_28 = t29;
-    const real_t t30 = c0_3_hx*p_g;
-    const real_t pc_29 = -t30;
-    const real_t pc_30 = t30;
-    const real_t pc_31 = -t28;
-    const real_t t31 = (0.5)*p_Ik;
-    const real_t pc_32 = t31;
-    const real_t t32 = (0.5)*p_Iwa;
-    const real_t pc_33 = t32;
-    const real_t pc_34 = (0.5)*p_Iwd;
-    const real_t pc_35 = (0.5)*p_mk;
-    const real_t pc_36 = (0.5)*p_mw;
-    const real_t pc_37 = (0.5)*p_ks;
-    const real_t pc_38 = p_g*p_mk;
-    const real_t pc_39 = p_g*p_mw;
-    const real_t t33 = p_Icx*p_Icy;
-    if (!(t33 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t34 = p_Icz*t33;
-    if (!(t34 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t35 = p_Icx + p_Icy + p_Icz;
-    const real_t t36 = CAR_ACKERMANN_TOL_PARAMETER*t35;
-    const real_t t37 = (0.5)*p_Icx;
-    const real_t t38 = (0.5)*p_Icy;
-    const real_t t39 = (0.5)*p_Icz;
-    const real_t t40 = -t37 + t38 + t39;
-    if (!(t36 + t40 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t41 = t37 - t38 + t39;
-    if (!(t36 + t41 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t42 = t37 + t38 - t39;
-    if (!(t36 + t42 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t43 = CAR_ACKERMANN_TOL_PARAMETER*(t35*t35);
-    if (!(t40*t41 + t43 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(t40*t42 + t43 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(t41*t42 + t43 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t44 = (p_Icy*p_Icy);
-    const real_t t45 = (0.125)*p_Icx;
-    const real_t t46 = (p_Icz*p_Icz);
-    const real_t t47 = (p_Icx*p_Icx);
-    const real_t t48 = (0.125)*p_Icy;
-    const real_t t49 = (0.125)*p_Icz;
-    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CAR_ACKERMANN_TOL_PARAMETER*(t35*t35*t35) - 0.25*t34 + t44*t45 + t44*t49 + t45*t46 + t46*t48 + t47*t48 + t47*t49 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t pc_20 = -t19;
+    const real_t pc_21 = -0.5*p_r;
+    const real_t pc_22 = t19;
+    const real_t t32 = p_mc + 2*p_mk + 4*p_mw;
+    const real_t pc_23 = t32;
+    const real_t pc_24 = p_g*t32;
+    const real_t t33 = c0_1_hy*p_g;
+    const real_t pc_25 = t33;
+    const real_t t34 = b0_hz*p_g;
+    const real_t pc_26 = -t34;
+    const real_t pc_27 = t34;
+    const real_t t35 = c0_3_hx*p_g;
+    const real_t pc_28 = -t35;
+    const real_t pc_29 = t35;
+    const real_t pc_30 = -t33;
+    const real_t t36 = (0.5)*p_Ik;
+    const real_t pc_31 = t36;
+    const real_t t37 = (0.5)*p_Iwa;
+    const real_t pc_32 = t37;
+    const real_t pc_33 = (0.5)*p_Iwd;
+    const real_t pc_34 = (0.5)*p_mk;
+    const real_t pc_35 = (0.5)*p_mw;
+    const real_t pc_36 = (0.5)*p_ks;
+    const real_t pc_37 = p_g*p_mk;
+    const real_t pc_38 = p_g*p_mw;
+    const real_t t38 = p_Icx*p_Icy;
+    if (!(t38 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t39 = p_Icz*t38;
+    if (!(t39 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t40 = p_Icx + p_Icy + p_Icz;
+    const real_t t41 = CAR_ACKERMANN_TOL_PARAMETER*t40;
+    const real_t t42 = (0.5)*p_Icx;
+    const real_t t43 = (0.5)*p_Icy;
+    const real_t t44 = (0.5)*p_Icz;
+    const real_t t45 = -t42 + t43 + t44;
+    if (!(t41 + t45 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t46 = t42 - t43 + t44;
+    if (!(t41 + t46 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t47 = t42 + t43 - t44;
+    if (!(t41 + t47 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t48 = CAR_ACKERMANN_TOL_PARAMETER*(t40*t40);
+    if (!(t45*t46 + t48 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(t45*t47 + t48 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(t46*t47 + t48 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t49 = (p_Icy*p_Icy);
+    const real_t t50 = (0.125)*p_Icx;
+    const real_t t51 = (p_Icz*p_Icz);
+    const real_t t52 = (p_Icx*p_Icx);
+    const real_t t53 = (0.125)*p_Icy;
+    const real_t t54 = (0.125)*p_Icz;
+    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CAR_ACKERMANN_TOL_PARAMETER*(t40*t40*t40) - 0.25*t39 + t49*t50 + t49*t54 + t50*t51 + t51*t53 + t52*t53 + t52*t54 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(p_mw > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(p_Iwd > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t50 = (p_Iwd*p_Iwd);
-    if (!(t50 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Iwa*t50 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t51 = p_Iwa + 2*p_Iwd;
-    const real_t t52 = CAR_ACKERMANN_TOL_PARAMETER*t51;
-    if (!(t32 + t52 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Iwd - t32 + t52 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t53 = (0.25)*(p_Iwa*p_Iwa);
-    const real_t t54 = CAR_ACKERMANN_TOL_PARAMETER*(t51*t51);
-    if (!(t53 + t54 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(t32*(p_Iwd - t32) + t54 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t53 + CAR_ACKERMANN_TOL_PARAMETER*(t51*t51*t51) > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t55 = (p_Iwd*p_Iwd);
+    if (!(t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Iwa*t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t56 = p_Iwa + 2*p_Iwd;
+    const real_t t57 = CAR_ACKERMANN_TOL_PARAMETER*t56;
+    if (!(t37 + t57 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(p_Iwd - t37 + t57 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t58 = (0.25)*(p_Iwa*p_Iwa);
+    const real_t t59 = CAR_ACKERMANN_TOL_PARAMETER*(t56*t56);
+    if (!(t58 + t59 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(t37*(p_Iwd - t37) + t59 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t58 + CAR_ACKERMANN_TOL_PARAMETER*(t56*t56*t56) > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(CAR_ACKERMANN_TOL_PARAMETER > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(p_mk > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(p_Ik > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t55 = (p_Ik*p_Ik);
-    if (!(t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t56 = (p_Ik*p_Ik*p_Ik);
-    if (!(t56 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(3*p_Ik*CAR_ACKERMANN_TOL_PARAMETER + t31 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(9*CAR_ACKERMANN_TOL_PARAMETER*t55 + (0.25)*t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(27*CAR_ACKERMANN_TOL_PARAMETER*t56 + (0.125)*t56 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t60 = (p_Ik*p_Ik);
+    if (!(t60 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    const real_t t61 = (p_Ik*p_Ik*p_Ik);
+    if (!(t61 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(3*p_Ik*CAR_ACKERMANN_TOL_PARAMETER + t36 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(9*CAR_ACKERMANN_TOL_PARAMETER*t60 + (0.25)*t60 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(27*CAR_ACKERMANN_TOL_PARAMETER*t61 + (0.125)*t61 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(CAR_ACKERMANN_TOL_PARAMETER + p_ks > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(CAR_ACKERMANN_TOL_PARAMETER + p_cs > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     if (!(p_r > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
@@ -362,48 +373,54 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t out36_ = c0_3_hx;  /* c0_3_hx */
     const real_t out37_ = c0_1_hy;  /* c0_1_hy */
     const real_t out38_ = c0_1_I22;  /* c0_1_I22 */
-    const real_t out39_ = lu_inv5;  /* lu_inv5 */
-    const real_t out40_ = pc;  /* pc */
-    const real_t out41_ = pc_0;  /* pc_0 */
-    const real_t out42_ = pc_1;  /* pc_1 */
-    const real_t out43_ = pc_2;  /* pc_2 */
-    const real_t out44_ = pc_3;  /* pc_3 */
-    const real_t out45_ = pc_4;  /* pc_4 */
-    const real_t out46_ = pc_5;  /* pc_5 */
-    const real_t out47_ = pc_6;  /* pc_6 */
-    const real_t out48_ = pc_7;  /* pc_7 */
-    const real_t out49_ = pc_8;  /* pc_8 */
-    const real_t out50_ = pc_9;  /* pc_9 */
-    const real_t out51_ = pc_10;  /* pc_10 */
-    const real_t out52_ = pc_11;  /* pc_11 */
-    const real_t out53_ = pc_12;  /* pc_12 */
-    const real_t out54_ = pc_13;  /* pc_13 */
-    const real_t out55_ = pc_14;  /* pc_14 */
-    const real_t out56_ = pc_15;  /* pc_15 */
-    const real_t out57_ = pc_16;  /* pc_16 */
-    const real_t out58_ = pc_17;  /* pc_17 */
-    const real_t out59_ = pc_18;  /* pc_18 */
-    const real_t out60_ = pc_19;  /* pc_19 */
-    const real_t out61_ = pc_20;  /* pc_20 */
-    const real_t out62_ = pc_21;  /* pc_21 */
-    const real_t out63_ = pc_22;  /* pc_22 */
-    const real_t out64_ = pc_23;  /* pc_23 */
-    const real_t out65_ = pc_24;  /* pc_24 */
-    const real_t out66_ = pc_25;  /* pc_25 */
-    const real_t out67_ = pc_26;  /* pc_26 */
-    const real_t out68_ = pc_27;  /* pc_27 */
-    const real_t out69_ = pc_28;  /* pc_28 */
-    const real_t out70_ = pc_29;  /* pc_29 */
-    const real_t out71_ = pc_30;  /* pc_30 */
-    const real_t out72_ = pc_31;  /* pc_31 */
-    const real_t out73_ = pc_32;  /* pc_32 */
-    const real_t out74_ = pc_33;  /* pc_33 */
-    const real_t out75_ = pc_34;  /* pc_34 */
-    const real_t out76_ = pc_35;  /* pc_35 */
-    const real_t out77_ = pc_36;  /* pc_36 */
-    const real_t out78_ = pc_37;  /* pc_37 */
-    const real_t out79_ = pc_38;  /* pc_38 */
-    const real_t out80_ = pc_39;  /* pc_39 */
+    const real_t out39_ = lu_row0;  /* lu_row0 */
+    const real_t out40_ = lu_row1;  /* lu_row1 */
+    const real_t out41_ = lu_row2;  /* lu_row2 */
+    const real_t out42_ = lu_row3;  /* lu_row3 */
+    const real_t out43_ = lu_inv5;  /* lu_inv5 */
+    const real_t out44_ = lu_row6;  /* lu_row6 */
+    const real_t out45_ = lu_row8;  /* lu_row8 */
+    const real_t out46_ = lu_row9;  /* lu_row9 */
+    const real_t out47_ = pc;  /* pc */
+    const real_t out48_ = pc_0;  /* pc_0 */
+    const real_t out49_ = pc_1;  /* pc_1 */
+    const real_t out50_ = pc_2;  /* pc_2 */
+    const real_t out51_ = pc_3;  /* pc_3 */
+    const real_t out52_ = pc_4;  /* pc_4 */
+    const real_t out53_ = pc_5;  /* pc_5 */
+    const real_t out54_ = pc_6;  /* pc_6 */
+    const real_t out55_ = pc_7;  /* pc_7 */
+    const real_t out56_ = pc_8;  /* pc_8 */
+    const real_t out57_ = pc_9;  /* pc_9 */
+    const real_t out58_ = pc_10;  /* pc_10 */
+    const real_t out59_ = pc_11;  /* pc_11 */
+    const real_t out60_ = pc_12;  /* pc_12 */
+    const real_t out61_ = pc_13;  /* pc_13 */
+    const real_t out62_ = pc_14;  /* pc_14 */
+    const real_t out63_ = pc_15;  /* pc_15 */
+    const real_t out64_ = pc_16;  /* pc_16 */
+    const real_t out65_ = pc_17;  /* pc_17 */
+    const real_t out66_ = pc_18;  /* pc_18 */
+    const real_t out67_ = pc_19;  /* pc_19 */
+    const real_t out68_ = pc_20;  /* pc_20 */
+    const real_t out69_ = pc_21;  /* pc_21 */
+    const real_t out70_ = pc_22;  /* pc_22 */
+    const real_t out71_ = pc_23;  /* pc_23 */
+    const real_t out72_ = pc_24;  /* pc_24 */
+    const real_t out73_ = pc_25;  /* pc_25 */
+    const real_t out74_ = pc_26;  /* pc_26 */
+    const real_t out75_ = pc_27;  /* pc_27 */
+    const real_t out76_ = pc_28;  /* pc_28 */
+    const real_t out77_ = pc_29;  /* pc_29 */
+    const real_t out78_ = pc_30;  /* pc_30 */
+    const real_t out79_ = pc_31;  /* pc_31 */
+    const real_t out80_ = pc_32;  /* pc_32 */
+    const real_t out81_ = pc_33;  /* pc_33 */
+    const real_t out82_ = pc_34;  /* pc_34 */
+    const real_t out83_ = pc_35;  /* pc_35 */
+    const real_t out84_ = pc_36;  /* pc_36 */
+    const real_t out85_ = pc_37;  /* pc_37 */
+    const real_t out86_ = pc_38;  /* pc_38 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -414,7 +431,8 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
-            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + out80_);
+            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
+            (out82_ + out83_) + (out84_ + out85_ + out86_)));
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     pw[CAR_ACKERMANN_PW_P_MC] = out0_;
@@ -456,54 +474,60 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     pw[CAR_ACKERMANN_PW_C0_3_HX] = out36_;
     pw[CAR_ACKERMANN_PW_C0_1_HY] = out37_;
     pw[CAR_ACKERMANN_PW_C0_1_I22] = out38_;
-    pw[CAR_ACKERMANN_PW_LU_INV5] = out39_;
-    pw[CAR_ACKERMANN_PW_PC] = out40_;
-    pw[CAR_ACKERMANN_PW_PC_0] = out41_;
-    pw[CAR_ACKERMANN_PW_PC_1] = out42_;
-    pw[CAR_ACKERMANN_PW_PC_2] = out43_;
-    pw[CAR_ACKERMANN_PW_PC_3] = out44_;
-    pw[CAR_ACKERMANN_PW_PC_4] = out45_;
-    pw[CAR_ACKERMANN_PW_PC_5] = out46_;
-    pw[CAR_ACKERMANN_PW_PC_6] = out47_;
-    pw[CAR_ACKERMANN_PW_PC_7] = out48_;
-    pw[CAR_ACKERMANN_PW_PC_8] = out49_;
-    pw[CAR_ACKERMANN_PW_PC_9] = out50_;
-    pw[CAR_ACKERMANN_PW_PC_10] = out51_;
-    pw[CAR_ACKERMANN_PW_PC_11] = out52_;
-    pw[CAR_ACKERMANN_PW_PC_12] = out53_;
-    pw[CAR_ACKERMANN_PW_PC_13] = out54_;
-    pw[CAR_ACKERMANN_PW_PC_14] = out55_;
-    pw[CAR_ACKERMANN_PW_PC_15] = out56_;
-    pw[CAR_ACKERMANN_PW_PC_16] = out57_;
-    pw[CAR_ACKERMANN_PW_PC_17] = out58_;
-    pw[CAR_ACKERMANN_PW_PC_18] = out59_;
-    pw[CAR_ACKERMANN_PW_PC_19] = out60_;
-    pw[CAR_ACKERMANN_PW_PC_20] = out61_;
-    pw[CAR_ACKERMANN_PW_PC_21] = out62_;
-    pw[CAR_ACKERMANN_PW_PC_22] = out63_;
-    pw[CAR_ACKERMANN_PW_PC_23] = out64_;
-    pw[CAR_ACKERMANN_PW_PC_24] = out65_;
-    pw[CAR_ACKERMANN_PW_PC_25] = out66_;
-    pw[CAR_ACKERMANN_PW_PC_26] = out67_;
-    pw[CAR_ACKERMANN_PW_PC_27] = out68_;
-    pw[CAR_ACKERMANN_PW_PC_28] = out69_;
-    pw[CAR_ACKERMANN_PW_PC_29] = out70_;
-    pw[CAR_ACKERMANN_PW_PC_30] = out71_;
-    pw[CAR_ACKERMANN_PW_PC_31] = out72_;
-    pw[CAR_ACKERMANN_PW_PC_32] = out73_;
-    pw[CAR_ACKERMANN_PW_PC_33] = out74_;
-    pw[CAR_ACKERMANN_PW_PC_34] = out75_;
-    pw[CAR_ACKERMANN_PW_PC_35] = out76_;
-    pw[CAR_ACKERMANN_PW_PC_36] = out77_;
-    pw[CAR_ACKERMANN_PW_PC_37] = out78_;
-    pw[CAR_ACKERMANN_PW_PC_38] = out79_;
-    pw[CAR_ACKERMANN_PW_PC_39] = out80_;
+    pw[CAR_ACKERMANN_PW_LU_ROW0] = out39_;
+    pw[CAR_ACKERMANN_PW_LU_ROW1] = out40_;
+    pw[CAR_ACKERMANN_PW_LU_ROW2] = out41_;
+    pw[CAR_ACKERMANN_PW_LU_ROW3] = out42_;
+    pw[CAR_ACKERMANN_PW_LU_INV5] = out43_;
+    pw[CAR_ACKERMANN_PW_LU_ROW6] = out44_;
+    pw[CAR_ACKERMANN_PW_LU_ROW8] = out45_;
+    pw[CAR_ACKERMANN_PW_LU_ROW9] = out46_;
+    pw[CAR_ACKERMANN_PW_PC] = out47_;
+    pw[CAR_ACKERMANN_PW_PC_0] = out48_;
+    pw[CAR_ACKERMANN_PW_PC_1] = out49_;
+    pw[CAR_ACKERMANN_PW_PC_2] = out50_;
+    pw[CAR_ACKERMANN_PW_PC_3] = out51_;
+    pw[CAR_ACKERMANN_PW_PC_4] = out52_;
+    pw[CAR_ACKERMANN_PW_PC_5] = out53_;
+    pw[CAR_ACKERMANN_PW_PC_6] = out54_;
+    pw[CAR_ACKERMANN_PW_PC_7] = out55_;
+    pw[CAR_ACKERMANN_PW_PC_8] = out56_;
+    pw[CAR_ACKERMANN_PW_PC_9] = out57_;
+    pw[CAR_ACKERMANN_PW_PC_10] = out58_;
+    pw[CAR_ACKERMANN_PW_PC_11] = out59_;
+    pw[CAR_ACKERMANN_PW_PC_12] = out60_;
+    pw[CAR_ACKERMANN_PW_PC_13] = out61_;
+    pw[CAR_ACKERMANN_PW_PC_14] = out62_;
+    pw[CAR_ACKERMANN_PW_PC_15] = out63_;
+    pw[CAR_ACKERMANN_PW_PC_16] = out64_;
+    pw[CAR_ACKERMANN_PW_PC_17] = out65_;
+    pw[CAR_ACKERMANN_PW_PC_18] = out66_;
+    pw[CAR_ACKERMANN_PW_PC_19] = out67_;
+    pw[CAR_ACKERMANN_PW_PC_20] = out68_;
+    pw[CAR_ACKERMANN_PW_PC_21] = out69_;
+    pw[CAR_ACKERMANN_PW_PC_22] = out70_;
+    pw[CAR_ACKERMANN_PW_PC_23] = out71_;
+    pw[CAR_ACKERMANN_PW_PC_24] = out72_;
+    pw[CAR_ACKERMANN_PW_PC_25] = out73_;
+    pw[CAR_ACKERMANN_PW_PC_26] = out74_;
+    pw[CAR_ACKERMANN_PW_PC_27] = out75_;
+    pw[CAR_ACKERMANN_PW_PC_28] = out76_;
+    pw[CAR_ACKERMANN_PW_PC_29] = out77_;
+    pw[CAR_ACKERMANN_PW_PC_30] = out78_;
+    pw[CAR_ACKERMANN_PW_PC_31] = out79_;
+    pw[CAR_ACKERMANN_PW_PC_32] = out80_;
+    pw[CAR_ACKERMANN_PW_PC_33] = out81_;
+    pw[CAR_ACKERMANN_PW_PC_34] = out82_;
+    pw[CAR_ACKERMANN_PW_PC_35] = out83_;
+    pw[CAR_ACKERMANN_PW_PC_36] = out84_;
+    pw[CAR_ACKERMANN_PW_PC_37] = out85_;
+    pw[CAR_ACKERMANN_PW_PC_38] = out86_;
     return CAR_ACKERMANN_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1342 before CSE, 1067 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1294 before CSE, 1027 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
 static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
@@ -556,7 +580,14 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
     const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
     const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
     const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
     const real_t pc = pw[CAR_ACKERMANN_PW_PC];
     const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
     const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
@@ -589,7 +620,6 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
-    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -689,25 +719,18 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
     const real_t ackermann_C0_8 = t20*t53 + t55;
     const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t t56 = (ackermann_C0_9*ackermann_C0_9);
-    const real_t lu_row0 = (ackermann_C0_8*ackermann_C0_8) + t56;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + t56 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_inv1 = -1/fr_Py;
-    const real_t t57 = (fr_Py*fr_Py);
-    const real_t lu_row1 = (b4_J0_5*b4_J0_5) + (fr_C0_3*fr_C0_3) + (fr_C0_4*fr_C0_4) + t39 + t40 + t57;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + t57 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_inv2 = -1/rl_Py;
-    const real_t t58 = (rl_Py*rl_Py);
-    const real_t lu_row2 = pc_21 + 2*t58;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + t58 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
     const real_t lu_inv3 = -1/rr_Py;
-    const real_t t59 = (rr_Py*rr_Py);
-    const real_t lu_row3 = pc_21 + 2*t59;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + t59 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
@@ -721,10 +744,6 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t lu_L9_5 = fl_C0_3*lu_inv5;
     const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
     const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t t60 = (fl_C1_4*fl_C1_4);
-    const real_t t61 = (fl_Px*fl_Px);
-    const real_t lu_row6 = (fl_C1_3*fl_C1_3) + t60 + t61 + 1;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + t60 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L8_6 = fl_C2_4*lu_inv6;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
@@ -732,16 +751,13 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
     const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t t62 = t44 + t45;
-    const real_t lu_row8 = (fl_C2_3*fl_C2_3) + (fl_C2_4*fl_C2_4) + (fl_C2_5*fl_C2_5) + t61 + t62;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_row9 = (b3_J0_5*b3_J0_5) + (fl_C0_3*fl_C0_3) + (fl_C0_4*fl_C0_4) + (fl_Py*fl_Py) + t62;
     if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
     const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
@@ -754,9 +770,9 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
     const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
     const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t t63 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t63 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t63 - 1);
+    const real_t t56 = H0_z8*p_d;
+    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t56 - 1);
+    const real_t H0_z2 = -H0_z6 + lu_inv2*(t56 - 1);
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
@@ -872,41 +888,41 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t64 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t65 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t66 = 2*t65*up0_z;
-    const real_t t67 = 2*t64*up0_x + t66;
+    const real_t t57 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t58 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t59 = 2*t58*up0_z;
+    const real_t t60 = 2*t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t67;
-    const real_t dt_rl_k = dt_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t65;
+    const real_t dt_rl_d2 = t60;
+    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t64;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t67;
-    const real_t dt_rr_k = dt_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t65;
+    const real_t dt_rr_d2 = t60;
+    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t64;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t68 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t68 + t66;
-    const real_t dt_fl_k = dt_fl_d2*pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t65;
+    const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
+    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t68;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t66;
-    const real_t dt_fr_k = dt_fr_d2*pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t65;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
+    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
-    const real_t t69 = p_wb*CAR_ACKERMANN_SIN(t54);
-    const real_t t70 = t19*t53 + t69;
-    const real_t t71 = pc_23*t13*t20 - t69;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t71 + x_dFRdot*t70;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t70 + x_dFRdot*t71;
+    const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
+    const real_t t63 = t19*t53 + t62;
+    const real_t t64 = pc_22*t13*t20 - t62;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + x_dFRdot*t63;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + x_dFRdot*t64;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
@@ -921,48 +937,48 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
     const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
     const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
-    const real_t t72 = Hd_z8*p_d;
-    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t72);
-    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t72);
+    const real_t t65 = Hd_z8*p_d;
+    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t65);
+    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t65);
     const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_24;
+    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_23;
     const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_24 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_24 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_24 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_24 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
+    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_23 + H0_z8*c0_3_hx;
+    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_23 + H1_z8*c0_3_hx;
+    const real_t MH2_0 = H0_z4*pc_23 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
+    const real_t MH2_1 = H1_z4*pc_23 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
     const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
-    const real_t t73 = H0_z2*p_Iwa;
-    const real_t t74 = H0_z3*p_Iwa;
-    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t73 + t74;
-    const real_t t75 = H1_z2*p_Iwa;
-    const real_t t76 = H1_z3*p_Iwa;
-    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t75 + t76;
+    const real_t t66 = H0_z2*p_Iwa;
+    const real_t t67 = H0_z3*p_Iwa;
+    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t66 + t67;
+    const real_t t68 = H1_z2*p_Iwa;
+    const real_t t69 = H1_z3*p_Iwa;
+    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t68 + t69;
     const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
-    const real_t t77 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t77;
-    const real_t t78 = H0_z6*p_Iwa;
-    const real_t MH6_0 = t73 + t78;
-    const real_t t79 = H1_z6*p_Iwa;
-    const real_t MH6_1 = t75 + t79;
-    const real_t MH7_0 = t74 + t78;
-    const real_t MH7_1 = t76 + t79;
+    const real_t t70 = H1_z0*c4_6_I22;
+    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t70;
+    const real_t t71 = H0_z6*p_Iwa;
+    const real_t MH6_0 = t66 + t71;
+    const real_t t72 = H1_z6*p_Iwa;
+    const real_t MH6_1 = t68 + t72;
+    const real_t MH7_0 = t67 + t71;
+    const real_t MH7_1 = t69 + t72;
     const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
     const real_t MH9_0 = H0_z8*c4_6_I22;
-    const real_t MH9_1 = H1_z8*c4_6_I22 + t77;
+    const real_t MH9_1 = H1_z8*c4_6_I22 + t70;
     const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
     const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
     const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_25*up0_x;
-    const real_t g1 = c0_3_fvy + pc_25*up0_y;
-    const real_t g2 = c0_3_fvz + pc_25*up0_z;
-    const real_t g3 = c0_1_fwx + pc_26*up0_z + pc_27*up0_y;
-    const real_t g4 = c0_3_fwy + pc_28*up0_x + pc_29*up0_z;
-    const real_t g5 = c0_1_fwz + pc_30*up0_y + pc_31*up0_x;
+    const real_t g0 = c0_3_fvx + pc_24*up0_x;
+    const real_t g1 = c0_3_fvy + pc_24*up0_y;
+    const real_t g2 = c0_3_fvz + pc_24*up0_z;
+    const real_t g3 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
+    const real_t g4 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
+    const real_t g5 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
@@ -998,14 +1014,14 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t80 = x_quat_z*t0;
-    const real_t t81 = 2*t11;
+    const real_t t73 = x_quat_z*t0;
+    const real_t t74 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t81 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t80) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t80) + x_V0y*(-t7 - t81 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out4_ = x_V0x*(-t74 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t73) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t73) + x_V0y*(-t7 - t74 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = x_rRLdot;  /* rRL */
     const real_t out8_ = x_rRRdot;  /* rRR */
@@ -1069,7 +1085,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1509 before CSE, 1206 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1461 before CSE, 1166 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
 static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
@@ -1122,7 +1138,14 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
     const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
     const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
     const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
     const real_t pc = pw[CAR_ACKERMANN_PW_PC];
     const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
     const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
@@ -1155,7 +1178,6 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
-    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1255,25 +1277,18 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
     const real_t ackermann_C0_8 = t20*t53 + t55;
     const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t t56 = (ackermann_C0_9*ackermann_C0_9);
-    const real_t lu_row0 = (ackermann_C0_8*ackermann_C0_8) + t56;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + t56 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_inv1 = -1/fr_Py;
-    const real_t t57 = (fr_Py*fr_Py);
-    const real_t lu_row1 = (b4_J0_5*b4_J0_5) + (fr_C0_3*fr_C0_3) + (fr_C0_4*fr_C0_4) + t39 + t40 + t57;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + t57 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_inv2 = -1/rl_Py;
-    const real_t t58 = (rl_Py*rl_Py);
-    const real_t lu_row2 = pc_21 + 2*t58;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + t58 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
     const real_t lu_inv3 = -1/rr_Py;
-    const real_t t59 = (rr_Py*rr_Py);
-    const real_t lu_row3 = pc_21 + 2*t59;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + t59 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
@@ -1287,10 +1302,6 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t lu_L9_5 = fl_C0_3*lu_inv5;
     const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
     const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t t60 = (fl_C1_4*fl_C1_4);
-    const real_t t61 = (fl_Px*fl_Px);
-    const real_t lu_row6 = (fl_C1_3*fl_C1_3) + t60 + t61 + 1;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + t60 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L8_6 = fl_C2_4*lu_inv6;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
@@ -1298,16 +1309,13 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
     const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t t62 = t44 + t45;
-    const real_t lu_row8 = (fl_C2_3*fl_C2_3) + (fl_C2_4*fl_C2_4) + (fl_C2_5*fl_C2_5) + t61 + t62;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_row9 = (b3_J0_5*b3_J0_5) + (fl_C0_3*fl_C0_3) + (fl_C0_4*fl_C0_4) + (fl_Py*fl_Py) + t62;
     if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
     const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
@@ -1320,9 +1328,9 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
     const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
     const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t t63 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t63 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t63 - 1);
+    const real_t t56 = H0_z8*p_d;
+    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t56 - 1);
+    const real_t H0_z2 = -H0_z6 + lu_inv2*(t56 - 1);
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
@@ -1438,41 +1446,41 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t64 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t65 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t66 = 2*t65*up0_z;
-    const real_t t67 = 2*t64*up0_x + t66;
+    const real_t t57 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t58 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t59 = 2*t58*up0_z;
+    const real_t t60 = 2*t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t67;
-    const real_t dt_rl_k = dt_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t65;
+    const real_t dt_rl_d2 = t60;
+    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t64;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t67;
-    const real_t dt_rr_k = dt_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t65;
+    const real_t dt_rr_d2 = t60;
+    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t64;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t68 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t68 + t66;
-    const real_t dt_fl_k = dt_fl_d2*pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t65;
+    const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
+    const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
+    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t68;
+    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t66;
-    const real_t dt_fr_k = dt_fr_d2*pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t65;
+    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
+    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
-    const real_t t69 = p_wb*CAR_ACKERMANN_SIN(t54);
-    const real_t t70 = t19*t53 + t69;
-    const real_t t71 = pc_23*t13*t20 - t69;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t71 + x_dFRdot*t70;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t70 + x_dFRdot*t71;
+    const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
+    const real_t t63 = t19*t53 + t62;
+    const real_t t64 = pc_22*t13*t20 - t62;
+    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + x_dFRdot*t63;
+    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + x_dFRdot*t64;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
@@ -1487,60 +1495,60 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
     const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
     const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
-    const real_t t72 = Hd_z8*p_d;
-    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t72);
-    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t72);
+    const real_t t65 = Hd_z8*p_d;
+    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t65);
+    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t65);
     const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_24;
+    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_23;
     const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_24 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_24 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_24 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_24 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
+    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_23 + H0_z8*c0_3_hx;
+    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_23 + H1_z8*c0_3_hx;
+    const real_t MH2_0 = H0_z4*pc_23 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
+    const real_t MH2_1 = H1_z4*pc_23 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
     const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
-    const real_t t73 = H0_z2*p_Iwa;
-    const real_t t74 = H0_z3*p_Iwa;
-    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t73 + t74;
-    const real_t t75 = H1_z2*p_Iwa;
-    const real_t t76 = H1_z3*p_Iwa;
-    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t75 + t76;
+    const real_t t66 = H0_z2*p_Iwa;
+    const real_t t67 = H0_z3*p_Iwa;
+    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t66 + t67;
+    const real_t t68 = H1_z2*p_Iwa;
+    const real_t t69 = H1_z3*p_Iwa;
+    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t68 + t69;
     const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
-    const real_t t77 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t77;
-    const real_t t78 = H0_z6*p_Iwa;
-    const real_t MH6_0 = t73 + t78;
-    const real_t t79 = H1_z6*p_Iwa;
-    const real_t MH6_1 = t75 + t79;
-    const real_t MH7_0 = t74 + t78;
-    const real_t MH7_1 = t76 + t79;
+    const real_t t70 = H1_z0*c4_6_I22;
+    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t70;
+    const real_t t71 = H0_z6*p_Iwa;
+    const real_t MH6_0 = t66 + t71;
+    const real_t t72 = H1_z6*p_Iwa;
+    const real_t MH6_1 = t68 + t72;
+    const real_t MH7_0 = t67 + t71;
+    const real_t MH7_1 = t69 + t72;
     const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
     const real_t MH9_0 = H0_z8*c4_6_I22;
-    const real_t MH9_1 = H1_z8*c4_6_I22 + t77;
+    const real_t MH9_1 = H1_z8*c4_6_I22 + t70;
     const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
     const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
     const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_25*up0_x;
-    const real_t t80 = c0_3_fvy + pc_25*up0_y;
-    const real_t g1 = t80;
-    const real_t t81 = c0_3_fvz + pc_25*up0_z;
-    const real_t g2 = t81;
-    const real_t t82 = c0_1_fwx + pc_26*up0_z + pc_27*up0_y;
-    const real_t g3 = t82;
-    const real_t t83 = c0_3_fwy + pc_28*up0_x + pc_29*up0_z;
-    const real_t g4 = t83;
-    const real_t t84 = c0_1_fwz + pc_30*up0_y + pc_31*up0_x;
-    const real_t g5 = t84;
+    const real_t g0 = c0_3_fvx + pc_24*up0_x;
+    const real_t t73 = c0_3_fvy + pc_24*up0_y;
+    const real_t g1 = t73;
+    const real_t t74 = c0_3_fvz + pc_24*up0_z;
+    const real_t g2 = t74;
+    const real_t t75 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
+    const real_t g3 = t75;
+    const real_t t76 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
+    const real_t g4 = t76;
+    const real_t t77 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
+    const real_t g5 = t77;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
-    const real_t t85 = c4_6_fwz - u_tau_dFR;
-    const real_t g9 = t85;
-    const real_t t86 = Q5 - u_tau_rFL;
-    const real_t g10 = t86;
-    const real_t t87 = Q6 - u_tau_rFR;
-    const real_t g11 = t87;
+    const real_t t78 = c4_6_fwz - u_tau_dFR;
+    const real_t g9 = t78;
+    const real_t t79 = Q5 - u_tau_rFL;
+    const real_t g10 = t79;
+    const real_t t80 = Q6 - u_tau_rFR;
+    const real_t g11 = t80;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
     if (!(Mr0_0 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
@@ -1573,50 +1581,50 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_24 - aD2*b0_hz + aD4*c0_3_hx + t80;
-    const real_t res1 = aD1*pc_24 + aD2*c0_1_hy - aD3*c0_3_hx + t81;
-    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t82;
-    const real_t t88 = p_Iwa*aD5;
-    const real_t t89 = p_Iwa*aD6;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + t83 + t88 + t89;
-    const real_t t90 = aD7*c4_6_I22;
-    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t84 + t90;
-    const real_t t91 = p_Iwa*aD3;
-    const real_t res5 = t88 + t91 - u_tau_rRL;
-    const real_t res6 = t89 + t91 - u_tau_rRR;
-    const real_t res7 = aD4*c4_6_I22 + t85 + t90;
-    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t86;
-    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t87;
+    const real_t res0 = aD0*pc_23 - aD2*b0_hz + aD4*c0_3_hx + t73;
+    const real_t res1 = aD1*pc_23 + aD2*c0_1_hy - aD3*c0_3_hx + t74;
+    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t75;
+    const real_t t81 = p_Iwa*aD5;
+    const real_t t82 = p_Iwa*aD6;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + t76 + t81 + t82;
+    const real_t t83 = aD7*c4_6_I22;
+    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t77 + t83;
+    const real_t t84 = p_Iwa*aD3;
+    const real_t res5 = t81 + t84 - u_tau_rRL;
+    const real_t res6 = t82 + t84 - u_tau_rRR;
+    const real_t res7 = aD4*c4_6_I22 + t78 + t83;
+    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t79;
+    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t80;
     const real_t lam_w0 = lu_inv0*res7;
     const real_t lam_w1 = lu_inv1*res9;
     const real_t lam_w2 = lu_inv2*res5;
     const real_t lam_w3 = lu_inv3*res6;
     const real_t lam_w5 = lu_inv5*(-p_d*res1 - fr_C0_3*lam_w1 + res2);
     const real_t lam_w6 = lu_inv6*(-fr_C0_4*lam_w1 + lam_w2*rl_Py + lam_w3*rr_Py + res3);
-    const real_t t92 = lam_w1*s4;
-    const real_t lam_w7 = res0 - t92;
+    const real_t t85 = lam_w1*s4;
+    const real_t lam_w7 = res0 - t85;
     const real_t lam_w8 = lu_inv8*(-b4_J0_5*lam_w1 + p_d*(lam_w2 - lam_w3) - lam_w5*lu_a5_8_4 - lam_w6*lu_a6_8_5 - lam_w7*lu_a7_8_5 + lu_a4_8_2*res1 + res4);
     const real_t lam_w9 = lu_inv9*(-fl_Px*lam_w6 - lam_w8*lu_a8_9_6 + res8);
     const real_t lam_u8 = lam_w8 - lam_w9*lu_L9_8;
-    const real_t t93 = c3*lam_u8 + lam_w9*s3;
-    const real_t lam_u7 = lam_w7 - t93;
+    const real_t t86 = c3*lam_u8 + lam_w9*s3;
+    const real_t lam_u7 = lam_w7 - t86;
     const real_t lam_u6 = -lam_u8*lu_L8_6 + lam_w6 - lam_w9*lu_L9_6;
     const real_t lam_u5 = -lam_u6*lu_L6_5 - lam_u7*lu_L7_5 - lam_u8*lu_L8_5 + lam_w5 - lam_w9*lu_L9_5;
     const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
     const real_t lam_u3 = -lam_u5*lu_L5_3 + lam_w3;
     const real_t lam_u2 = -lam_u4*lu_L4_2 + lam_w2;
     const real_t lambdaF0_7 = c3*lam_w9 - lam_u8*s3;
-    const real_t lambdaF0_8 = t93;
+    const real_t lambdaF0_8 = t86;
     const real_t lambdaF0_10 = c4*lam_w1;
-    const real_t lambdaF0_11 = t92;
-    const real_t t94 = x_quat_z*t0;
-    const real_t t95 = 2*t11;
+    const real_t lambdaF0_11 = t85;
+    const real_t t87 = x_quat_z*t0;
+    const real_t t88 = 2*t11;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t9 - t95) + x_V0y*(2*x_quat_x*x_quat_y - t94) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t94) + x_V0y*(-t7 - t95 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out4_ = x_V0x*(-t88 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t87) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t87) + x_V0y*(-t7 - t88 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = x_rRLdot;  /* rRL */
     const real_t out8_ = x_rRRdot;  /* rRR */
@@ -1742,6 +1750,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
     const real_t b0_I11 = pw[CAR_ACKERMANN_PW_B0_I11];
     const real_t b0_I22 = pw[CAR_ACKERMANN_PW_B0_I22];
+    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     const real_t pc_32 = pw[CAR_ACKERMANN_PW_PC_32];
     const real_t pc_33 = pw[CAR_ACKERMANN_PW_PC_33];
     const real_t pc_34 = pw[CAR_ACKERMANN_PW_PC_34];
@@ -1749,7 +1758,6 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
     const real_t pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
     const real_t pc_38 = pw[CAR_ACKERMANN_PW_PC_38];
-    const real_t pc_39 = pw[CAR_ACKERMANN_PW_PC_39];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1812,10 +1820,10 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t20 = (b4_Wpx*b4_Wpx);
     const real_t t21 = (b4_Wz*b4_Wz);
     /* energy */
-    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + pc_32*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21) + pc_33*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_34*(t15 + t16 + t20 + t21) + pc_35*(t12 + t13 + t14 + t17 + t18 + t19) + pc_36*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19);
+    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + pc_31*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21) + pc_32*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_33*(t15 + t16 + t20 + t21) + pc_34*(t12 + t13 + t14 + t17 + t18 + t19) + pc_35*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19);
     const real_t t22 = b3_z + x_pos_z;
     const real_t t23 = b4_z + x_pos_z;
-    const real_t V = (x_dFL*x_dFL)*pc_37 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_38*(t22 + t23) + pc_39*(b1_z + b2_z + 2*x_pos_z + t22 + t23);
+    const real_t V = (x_dFL*x_dFL)*pc_36 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_37*(t22 + t23) + pc_38*(b1_z + b2_z + 2*x_pos_z + t22 + t23);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -2025,7 +2033,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2098,7 +2106,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t16 = 2*up0_z;
     const real_t t17 = -t16*up0_y;
     const real_t droll_rl_d2 = t17;
-    const real_t droll_rl_k = droll_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t droll_rl_k = droll_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -2108,7 +2116,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t18 = -t15;
     const real_t droll_b2_z = t18;
     const real_t droll_rr_d2 = t17;
-    const real_t droll_rr_k = droll_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t droll_rr_k = droll_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -2118,7 +2126,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t20 = 2*b3_upx;
     const real_t t21 = t16*up0_x;
     const real_t dpitch_fl_d2 = dpitch_b3_upx*t20 + t21;
-    const real_t t22 = pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t t22 = pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
     const real_t dpitch_fl_k = dpitch_fl_d2*t22;
     const real_t dpitch_fl_Px = -b3_upx*dpitch_fl_k - dpitch_b3_upx*fl_k;
     const real_t dpitch_fl_Py = dpitch_fl_k*up0_z + fl_k*up0_x;
@@ -2134,7 +2142,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dpitch_b4_z = t19;
     const real_t t23 = 2*b4_upx;
     const real_t dpitch_fr_d2 = dpitch_b4_upx*t23 + t21;
-    const real_t t24 = pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t t24 = pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
     const real_t dpitch_fr_k = dpitch_fr_d2*t24;
     const real_t dpitch_fr_Px = -b4_upx*dpitch_fr_k - dpitch_b4_upx*fr_k;
     const real_t dpitch_fr_Py = dpitch_fr_k*up0_z + fr_k*up0_x;
@@ -2412,7 +2420,7 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 296 before CSE, 274 after. */
+ * Operations: 248 before CSE, 230 after. */
 static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t vD[CAR_ACKERMANN_ND])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2426,9 +2434,15 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
     const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2493,25 +2507,18 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
     const real_t ackermann_C0_8 = pc_20*t3*t6 + t11;
     const real_t ackermann_C0_9 = pc_20*t4*t5 - t11;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t t12 = (ackermann_C0_9*ackermann_C0_9);
-    const real_t lu_row0 = (ackermann_C0_8*ackermann_C0_8) + t12;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + t12 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv1 = -1/fr_Py;
-    const real_t t13 = (fr_Py*fr_Py);
-    const real_t lu_row1 = (b4_J0_5*b4_J0_5) + (c4*c4) + (fr_C0_3*fr_C0_3) + (fr_C0_4*fr_C0_4) + (s4*s4) + t13;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + t13 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_inv2 = -1/rl_Py;
-    const real_t t14 = (rl_Py*rl_Py);
-    const real_t lu_row2 = pc_21 + 2*t14;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + t14 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
     const real_t lu_inv3 = -1/rr_Py;
-    const real_t t15 = (rr_Py*rr_Py);
-    const real_t lu_row3 = pc_21 + 2*t15;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + t15 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
@@ -2525,10 +2532,6 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t lu_L9_5 = fl_C0_3*lu_inv5;
     const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
     const real_t lu_inv6 = (1.0/fl_C1_4);
-    const real_t t16 = (fl_C1_4*fl_C1_4);
-    const real_t t17 = (fl_Px*fl_Px);
-    const real_t lu_row6 = (fl_C1_3*fl_C1_3) + t16 + t17 + 1;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + t16 > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_L8_6 = fl_C2_4*lu_inv6;
     const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
     const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
@@ -2536,16 +2539,13 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
     const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
     const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
+    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
-    const real_t t18 = (c3*c3) + (s3*s3);
-    const real_t lu_row8 = (fl_C2_3*fl_C2_3) + (fl_C2_4*fl_C2_4) + (fl_C2_5*fl_C2_5) + t17 + t18;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    const real_t lu_inv9 = (1.0/lu_a9_9_8);
-    const real_t lu_row9 = (b3_J0_5*b3_J0_5) + (fl_C0_3*fl_C0_3) + (fl_C0_4*fl_C0_4) + (fl_Py*fl_Py) + t18;
     if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
     const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
@@ -2558,9 +2558,9 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
     const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
     const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
-    const real_t t19 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t19 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t19 - 1);
+    const real_t t12 = H0_z8*p_d;
+    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t12 - 1);
+    const real_t H0_z2 = -H0_z6 + lu_inv2*(t12 - 1);
     const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
@@ -3030,6 +3030,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
     const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
     const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
     const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
     const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
@@ -3039,7 +3040,6 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
-    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -3248,43 +3248,43 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t59 = 2*t56*up0_x + t58;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t59;
-    const real_t dt_rl_k = dt_rl_d2*pc_22/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t59;
-    const real_t dt_rr_k = dt_rr_d2*pc_22/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t60 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
     const real_t dt_fl_d2 = 2*b3_upx*t60 + t58;
-    const real_t dt_fl_k = dt_fl_d2*pc_22/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t60;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
     const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t58;
-    const real_t dt_fr_k = dt_fr_d2*pc_22/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
     const real_t t61 = p_wb*CAR_ACKERMANN_SIN(t54);
     const real_t t62 = t19*t53 + t61;
-    const real_t t63 = pc_23*t13*t20 - t61;
+    const real_t t63 = pc_22*t13*t20 - t61;
     const real_t dt_ackermann_C0_8 = x_dFLdot*t63 + x_dFRdot*t62;
     const real_t dt_ackermann_C0_9 = x_dFLdot*t62 + x_dFRdot*t63;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
     /* M H and F - tau */
-    const real_t g0 = c0_3_fvx + pc_25*up0_x;
-    const real_t g1 = c0_3_fvy + pc_25*up0_y;
-    const real_t g2 = c0_3_fvz + pc_25*up0_z;
-    const real_t g3 = c0_1_fwx + pc_26*up0_z + pc_27*up0_y;
-    const real_t g4 = c0_3_fwy + pc_28*up0_x + pc_29*up0_z;
-    const real_t g5 = c0_1_fwz + pc_30*up0_y + pc_31*up0_x;
+    const real_t g0 = c0_3_fvx + pc_24*up0_x;
+    const real_t g1 = c0_3_fvy + pc_24*up0_y;
+    const real_t g2 = c0_3_fvz + pc_24*up0_z;
+    const real_t g3 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
+    const real_t g4 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
+    const real_t g5 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
@@ -3301,7 +3301,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t69 = -rr_Py;
     const real_t t70 = x_quat_z*t0;
     const real_t t71 = 2*t11;
-    const real_t out0_ = pc_24;
+    const real_t out0_ = pc_23;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -3314,7 +3314,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t out10_ = 0;
     const real_t out11_ = 0;
     const real_t out12_ = 0;
-    const real_t out13_ = pc_24;
+    const real_t out13_ = pc_23;
     const real_t out14_ = 0;
     const real_t out15_ = t65;
     const real_t out16_ = 0;
@@ -3327,7 +3327,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t out23_ = 0;
     const real_t out24_ = 0;
     const real_t out25_ = 0;
-    const real_t out26_ = pc_24;
+    const real_t out26_ = pc_23;
     const real_t out27_ = c0_1_hy;
     const real_t out28_ = t66;
     const real_t out29_ = 0;

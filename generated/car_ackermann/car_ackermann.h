@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, dFLdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, dFRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 3929.
+ * Total operations after CSE (all functions): 3805.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_NVEL 12        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CAR_ACKERMANN_NIN 6         /* inputs: joint torques */
 #define CAR_ACKERMANN_NP 17          /* parameters */
-#define CAR_ACKERMANN_NPW 81         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CAR_ACKERMANN_NPW 87         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CAR_ACKERMANN_NLAMBDA 13     /* constraint rows = Lagrange multipliers */
 #define CAR_ACKERMANN_NHOL 5        /* holonomic constraints (contact heights, couplings) */
 #define CAR_ACKERMANN_NFREE 4       /* free coordinates of the projection: height, pitch, roll, dFR */
@@ -269,48 +269,54 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_PW_C0_3_HX 36
 #define CAR_ACKERMANN_PW_C0_1_HY 37
 #define CAR_ACKERMANN_PW_C0_1_I22 38
-#define CAR_ACKERMANN_PW_LU_INV5 39
-#define CAR_ACKERMANN_PW_PC 40
-#define CAR_ACKERMANN_PW_PC_0 41
-#define CAR_ACKERMANN_PW_PC_1 42
-#define CAR_ACKERMANN_PW_PC_2 43
-#define CAR_ACKERMANN_PW_PC_3 44
-#define CAR_ACKERMANN_PW_PC_4 45
-#define CAR_ACKERMANN_PW_PC_5 46
-#define CAR_ACKERMANN_PW_PC_6 47
-#define CAR_ACKERMANN_PW_PC_7 48
-#define CAR_ACKERMANN_PW_PC_8 49
-#define CAR_ACKERMANN_PW_PC_9 50
-#define CAR_ACKERMANN_PW_PC_10 51
-#define CAR_ACKERMANN_PW_PC_11 52
-#define CAR_ACKERMANN_PW_PC_12 53
-#define CAR_ACKERMANN_PW_PC_13 54
-#define CAR_ACKERMANN_PW_PC_14 55
-#define CAR_ACKERMANN_PW_PC_15 56
-#define CAR_ACKERMANN_PW_PC_16 57
-#define CAR_ACKERMANN_PW_PC_17 58
-#define CAR_ACKERMANN_PW_PC_18 59
-#define CAR_ACKERMANN_PW_PC_19 60
-#define CAR_ACKERMANN_PW_PC_20 61
-#define CAR_ACKERMANN_PW_PC_21 62
-#define CAR_ACKERMANN_PW_PC_22 63
-#define CAR_ACKERMANN_PW_PC_23 64
-#define CAR_ACKERMANN_PW_PC_24 65
-#define CAR_ACKERMANN_PW_PC_25 66
-#define CAR_ACKERMANN_PW_PC_26 67
-#define CAR_ACKERMANN_PW_PC_27 68
-#define CAR_ACKERMANN_PW_PC_28 69
-#define CAR_ACKERMANN_PW_PC_29 70
-#define CAR_ACKERMANN_PW_PC_30 71
-#define CAR_ACKERMANN_PW_PC_31 72
-#define CAR_ACKERMANN_PW_PC_32 73
-#define CAR_ACKERMANN_PW_PC_33 74
-#define CAR_ACKERMANN_PW_PC_34 75
-#define CAR_ACKERMANN_PW_PC_35 76
-#define CAR_ACKERMANN_PW_PC_36 77
-#define CAR_ACKERMANN_PW_PC_37 78
-#define CAR_ACKERMANN_PW_PC_38 79
-#define CAR_ACKERMANN_PW_PC_39 80
+#define CAR_ACKERMANN_PW_LU_ROW0 39
+#define CAR_ACKERMANN_PW_LU_ROW1 40
+#define CAR_ACKERMANN_PW_LU_ROW2 41
+#define CAR_ACKERMANN_PW_LU_ROW3 42
+#define CAR_ACKERMANN_PW_LU_INV5 43
+#define CAR_ACKERMANN_PW_LU_ROW6 44
+#define CAR_ACKERMANN_PW_LU_ROW8 45
+#define CAR_ACKERMANN_PW_LU_ROW9 46
+#define CAR_ACKERMANN_PW_PC 47
+#define CAR_ACKERMANN_PW_PC_0 48
+#define CAR_ACKERMANN_PW_PC_1 49
+#define CAR_ACKERMANN_PW_PC_2 50
+#define CAR_ACKERMANN_PW_PC_3 51
+#define CAR_ACKERMANN_PW_PC_4 52
+#define CAR_ACKERMANN_PW_PC_5 53
+#define CAR_ACKERMANN_PW_PC_6 54
+#define CAR_ACKERMANN_PW_PC_7 55
+#define CAR_ACKERMANN_PW_PC_8 56
+#define CAR_ACKERMANN_PW_PC_9 57
+#define CAR_ACKERMANN_PW_PC_10 58
+#define CAR_ACKERMANN_PW_PC_11 59
+#define CAR_ACKERMANN_PW_PC_12 60
+#define CAR_ACKERMANN_PW_PC_13 61
+#define CAR_ACKERMANN_PW_PC_14 62
+#define CAR_ACKERMANN_PW_PC_15 63
+#define CAR_ACKERMANN_PW_PC_16 64
+#define CAR_ACKERMANN_PW_PC_17 65
+#define CAR_ACKERMANN_PW_PC_18 66
+#define CAR_ACKERMANN_PW_PC_19 67
+#define CAR_ACKERMANN_PW_PC_20 68
+#define CAR_ACKERMANN_PW_PC_21 69
+#define CAR_ACKERMANN_PW_PC_22 70
+#define CAR_ACKERMANN_PW_PC_23 71
+#define CAR_ACKERMANN_PW_PC_24 72
+#define CAR_ACKERMANN_PW_PC_25 73
+#define CAR_ACKERMANN_PW_PC_26 74
+#define CAR_ACKERMANN_PW_PC_27 75
+#define CAR_ACKERMANN_PW_PC_28 76
+#define CAR_ACKERMANN_PW_PC_29 77
+#define CAR_ACKERMANN_PW_PC_30 78
+#define CAR_ACKERMANN_PW_PC_31 79
+#define CAR_ACKERMANN_PW_PC_32 80
+#define CAR_ACKERMANN_PW_PC_33 81
+#define CAR_ACKERMANN_PW_PC_34 82
+#define CAR_ACKERMANN_PW_PC_35 83
+#define CAR_ACKERMANN_PW_PC_36 84
+#define CAR_ACKERMANN_PW_PC_37 85
+#define CAR_ACKERMANN_PW_PC_38 86
 
 /* ---- named outputs y[CAR_ACKERMANN_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -397,17 +403,17 @@ void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 127. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 168. */
 int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1067. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1027. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int car_ackermann_rhs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1206. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1166. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA]);

@@ -133,7 +133,7 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 253 before CSE, 152 after. */
+ * Operations: 292 before CSE, 166 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[CART4_P_MC];
@@ -212,137 +212,148 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t c0_3_I01 = c0_4_I01 + t12;
     const real_t c0_2_hy = c0_3_hy + t9;
     const real_t c0_1_hy = c0_2_hy + t6;
+    const real_t t16 = (p_r*p_r);
+    const real_t t17 = t7 + 1;
+    const real_t t18 = 2.0*t16 + t17;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_row0 = t18;
+    const real_t lu_row2 = t18;
+    const real_t t19 = ((-1.526511609820787e-17*p_r + p_wb)*(-1.526511609820787e-17*p_r + p_wb));
+    const real_t lu_row3 = 1.0*t16 + t19 + 1;
+    const real_t lu_row4 = t18;
+    const real_t lu_row5 = t18;
+    const real_t lu_row7 = 2.3302376949176503e-34*t16 + t17 + t19;
+    const real_t lu_row8 = 4.660475389835301e-34*t16 + t17;
     const real_t t0 = CART4_COS(p_slope);
     const real_t t1 = CART4_SIN(p_slope);
-    const real_t t16 = p_mc + 4*p_mw;
-    const real_t t17 = (1.0/t16);
-    const real_t t18 = b0_4_hy*t17;
+    const real_t t20 = p_mc + 4*p_mw;
+    const real_t t21 = (1.0/t20);
+    const real_t t22 = b0_4_hy*t21;
     /* parameter-only subexpressions */
-    const real_t pc = t18;
-    const real_t t19 = b0_4_hx*t17;
-    const real_t pc_0 = -t19;
-    const real_t pc_1 = t19;
-    const real_t t20 = b0_hz*t17;
-    const real_t pc_2 = -t20;
-    const real_t pc_3 = t16;
-    const real_t pc_4 = t20;
-    const real_t pc_5 = -t18;
-    const real_t pc_6 = b0_I02 + b0_hz*t19;
-    const real_t t21 = (1.0/(t16*t16));
-    const real_t t22 = (b0_4_hx*b0_4_hx)*t21;
-    const real_t t23 = (b0_4_hy*b0_4_hy)*t21;
-    const real_t pc_7 = b0_4_I22 - t16*(t22 + t23);
-    const real_t pc_8 = b0_hz*t18;
-    const real_t pc_9 = b0_4_I01 + b0_4_hx*t18;
-    const real_t t24 = (b0_hz*b0_hz)*t21;
-    const real_t pc_10 = b0_4_I11 - t16*(t22 + t24);
-    const real_t pc_11 = b0_4_I00 - t16*(t23 + t24);
-    const real_t t25 = (1.0/p_mp);
-    const real_t t26 = b5_hy*t25;
-    const real_t pc_12 = t26;
-    const real_t pc_13 = -t26;
-    const real_t t27 = -(b5_hy*b5_hy)*t25;
-    const real_t t28 = b5_I00 + t27;
-    const real_t pc_14 = t28;
-    const real_t t29 = b5_I22 + t27;
-    const real_t pc_15 = t29;
-    const real_t pc_16 = -t29;
-    const real_t pc_17 = -t28;
+    const real_t pc = t22;
+    const real_t t23 = b0_4_hx*t21;
+    const real_t pc_0 = -t23;
+    const real_t pc_1 = t23;
+    const real_t t24 = b0_hz*t21;
+    const real_t pc_2 = -t24;
+    const real_t pc_3 = t20;
+    const real_t pc_4 = t24;
+    const real_t pc_5 = -t22;
+    const real_t pc_6 = b0_I02 + b0_hz*t23;
+    const real_t t25 = (1.0/(t20*t20));
+    const real_t t26 = (b0_4_hx*b0_4_hx)*t25;
+    const real_t t27 = (b0_4_hy*b0_4_hy)*t25;
+    const real_t pc_7 = b0_4_I22 - t20*(t26 + t27);
+    const real_t pc_8 = b0_hz*t22;
+    const real_t pc_9 = b0_4_I01 + b0_4_hx*t22;
+    const real_t t28 = (b0_hz*b0_hz)*t25;
+    const real_t pc_10 = b0_4_I11 - t20*(t26 + t28);
+    const real_t pc_11 = b0_4_I00 - t20*(t27 + t28);
+    const real_t t29 = (1.0/p_mp);
+    const real_t t30 = b5_hy*t29;
+    const real_t pc_12 = t30;
+    const real_t pc_13 = -t30;
+    const real_t t31 = -(b5_hy*b5_hy)*t29;
+    const real_t t32 = b5_I00 + t31;
+    const real_t pc_14 = t32;
+    const real_t t33 = b5_I22 + t31;
+    const real_t pc_15 = t33;
+    const real_t pc_16 = -t33;
+    const real_t pc_17 = -t32;
     const real_t pc_18 = -b5_hy*p_g;
-    const real_t t30 = b5_hy*p_zp;
-    const real_t pc_19 = -t30;
-    const real_t t31 = b5_hy*p_xp;
-    const real_t pc_20 = -t31;
-    const real_t t32 = p_mp*p_xp;
-    const real_t pc_21 = b0_hx + t32;
+    const real_t t34 = b5_hy*p_zp;
+    const real_t pc_19 = -t34;
+    const real_t t35 = b5_hy*p_xp;
+    const real_t pc_20 = -t35;
+    const real_t t36 = p_mp*p_xp;
+    const real_t pc_21 = b0_hx + t36;
     const real_t pc_22 = b0_hz + p_mp*p_zp;
-    const real_t pc_23 = -2*t30;
-    const real_t t33 = (p_zp*p_zp);
-    const real_t pc_24 = b0_I00 + p_mp*t33;
-    const real_t pc_25 = t31;
-    const real_t pc_26 = t30;
-    const real_t pc_27 = b0_I02 - t32*p_zp;
-    const real_t pc_28 = -2*t31;
-    const real_t t34 = (p_xp*p_xp);
-    const real_t pc_29 = b0_I11 + b5_I22 - p_mp*(-t33 - t34);
-    const real_t pc_30 = b0_I22 + p_mp*t34;
+    const real_t pc_23 = -2*t34;
+    const real_t t37 = (p_zp*p_zp);
+    const real_t pc_24 = b0_I00 + p_mp*t37;
+    const real_t pc_25 = t35;
+    const real_t pc_26 = t34;
+    const real_t pc_27 = b0_I02 - t36*p_zp;
+    const real_t pc_28 = -2*t35;
+    const real_t t38 = (p_xp*p_xp);
+    const real_t pc_29 = b0_I11 + b5_I22 - p_mp*(-t37 - t38);
+    const real_t pc_30 = b0_I22 + p_mp*t38;
     const real_t pc_31 = t10;
     const real_t pc_32 = t8;
     const real_t pc_33 = t14;
     const real_t pc_34 = t15;
-    const real_t pc_35 = t7 + 1;
-    const real_t pc_36 = -0.5*p_r;
-    const real_t t35 = p_mp + t16;
-    const real_t pc_37 = t35;
-    const real_t pc_38 = p_g*t35;
-    const real_t t36 = c0_1_hy*p_g;
-    const real_t pc_39 = t36;
-    const real_t pc_40 = -t36;
-    const real_t t37 = (0.5)*p_Ip;
-    const real_t pc_41 = t37;
-    const real_t t38 = (0.5)*p_Iwa;
-    const real_t pc_42 = t38;
-    const real_t pc_43 = (0.5)*p_mp;
-    const real_t pc_44 = (0.5)*p_mw;
-    const real_t t39 = 2*p_Iwd;
-    const real_t pc_45 = t39;
-    const real_t pc_46 = p_g*p_mw;
-    const real_t pc_47 = t0;
-    const real_t pc_48 = (0.5)*p_kp;
-    const real_t pc_49 = -p_g*t1;
+    const real_t pc_35 = -0.5*p_r;
+    const real_t t39 = p_mp + t20;
+    const real_t pc_36 = t39;
+    const real_t pc_37 = p_g*t39;
+    const real_t t40 = c0_1_hy*p_g;
+    const real_t pc_38 = t40;
+    const real_t pc_39 = -t40;
+    const real_t t41 = (0.5)*p_Ip;
+    const real_t pc_40 = t41;
+    const real_t t42 = (0.5)*p_Iwa;
+    const real_t pc_41 = t42;
+    const real_t pc_42 = (0.5)*p_mp;
+    const real_t pc_43 = (0.5)*p_mw;
+    const real_t t43 = 2*p_Iwd;
+    const real_t pc_44 = t43;
+    const real_t pc_45 = p_g*p_mw;
+    const real_t pc_46 = t0;
+    const real_t pc_47 = (0.5)*p_kp;
+    const real_t pc_48 = -p_g*t1;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t incline_c = t0;
     const real_t incline_s = t1;
-    const real_t t40 = p_Icx*p_Icy;
-    if (!(t40 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t41 = p_Icz*t40;
-    if (!(t41 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t42 = p_Icx + p_Icy + p_Icz;
-    const real_t t43 = CART4_TOL_PARAMETER*t42;
-    const real_t t44 = (0.5)*p_Icx;
-    const real_t t45 = (0.5)*p_Icy;
-    const real_t t46 = (0.5)*p_Icz;
-    const real_t t47 = -t44 + t45 + t46;
-    if (!(t43 + t47 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t48 = t44 - t45 + t46;
-    if (!(t43 + t48 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t49 = t44 + t45 - t46;
-    if (!(t43 + t49 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t50 = CART4_TOL_PARAMETER*(t42*t42);
-    if (!(t47*t48 + t50 > 0)) return CART4_ERR_PARAMETER;
-    if (!(t47*t49 + t50 > 0)) return CART4_ERR_PARAMETER;
-    if (!(t48*t49 + t50 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t51 = (p_Icy*p_Icy);
-    const real_t t52 = (0.125)*p_Icx;
-    const real_t t53 = (p_Icz*p_Icz);
-    const real_t t54 = (p_Icx*p_Icx);
-    const real_t t55 = (0.125)*p_Icy;
-    const real_t t56 = (0.125)*p_Icz;
-    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CART4_TOL_PARAMETER*(t42*t42*t42) - 0.25*t41 + t51*t52 + t51*t56 + t52*t53 + t53*t55 + t54*t55 + t54*t56 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t44 = p_Icx*p_Icy;
+    if (!(t44 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t45 = p_Icz*t44;
+    if (!(t45 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t46 = p_Icx + p_Icy + p_Icz;
+    const real_t t47 = CART4_TOL_PARAMETER*t46;
+    const real_t t48 = (0.5)*p_Icx;
+    const real_t t49 = (0.5)*p_Icy;
+    const real_t t50 = (0.5)*p_Icz;
+    const real_t t51 = -t48 + t49 + t50;
+    if (!(t47 + t51 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t52 = t48 - t49 + t50;
+    if (!(t47 + t52 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t53 = t48 + t49 - t50;
+    if (!(t47 + t53 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t54 = CART4_TOL_PARAMETER*(t46*t46);
+    if (!(t51*t52 + t54 > 0)) return CART4_ERR_PARAMETER;
+    if (!(t51*t53 + t54 > 0)) return CART4_ERR_PARAMETER;
+    if (!(t52*t53 + t54 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t55 = (p_Icy*p_Icy);
+    const real_t t56 = (0.125)*p_Icx;
+    const real_t t57 = (p_Icz*p_Icz);
+    const real_t t58 = (p_Icx*p_Icx);
+    const real_t t59 = (0.125)*p_Icy;
+    const real_t t60 = (0.125)*p_Icz;
+    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CART4_TOL_PARAMETER*(t46*t46*t46) - 0.25*t45 + t55*t56 + t55*t60 + t56*t57 + t57*t59 + t58*t59 + t58*t60 > 0)) return CART4_ERR_PARAMETER;
     if (!(p_mw > 0)) return CART4_ERR_PARAMETER;
     if (!(p_Iwd > 0)) return CART4_ERR_PARAMETER;
-    const real_t t57 = (p_Iwd*p_Iwd);
-    if (!(t57 > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Iwa*t57 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t58 = p_Iwa + t39;
-    const real_t t59 = CART4_TOL_PARAMETER*t58;
-    if (!(t38 + t59 > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Iwd - t38 + t59 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t60 = (0.25)*(p_Iwa*p_Iwa);
-    const real_t t61 = CART4_TOL_PARAMETER*(t58*t58);
-    if (!(t60 + t61 > 0)) return CART4_ERR_PARAMETER;
-    if (!(t38*(p_Iwd - t38) + t61 > 0)) return CART4_ERR_PARAMETER;
-    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t60 + CART4_TOL_PARAMETER*(t58*t58*t58) > 0)) return CART4_ERR_PARAMETER;
+    const real_t t61 = (p_Iwd*p_Iwd);
+    if (!(t61 > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Iwa*t61 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t62 = p_Iwa + t43;
+    const real_t t63 = CART4_TOL_PARAMETER*t62;
+    if (!(t42 + t63 > 0)) return CART4_ERR_PARAMETER;
+    if (!(p_Iwd - t42 + t63 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t64 = (0.25)*(p_Iwa*p_Iwa);
+    const real_t t65 = CART4_TOL_PARAMETER*(t62*t62);
+    if (!(t64 + t65 > 0)) return CART4_ERR_PARAMETER;
+    if (!(t42*(p_Iwd - t42) + t65 > 0)) return CART4_ERR_PARAMETER;
+    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t64 + CART4_TOL_PARAMETER*(t62*t62*t62) > 0)) return CART4_ERR_PARAMETER;
     if (!(CART4_TOL_PARAMETER > 0)) return CART4_ERR_PARAMETER;
     if (!(p_mp > 0)) return CART4_ERR_PARAMETER;
     if (!(p_Ip > 0)) return CART4_ERR_PARAMETER;
-    const real_t t62 = (p_Ip*p_Ip);
-    if (!(t62 > 0)) return CART4_ERR_PARAMETER;
-    const real_t t63 = (p_Ip*p_Ip*p_Ip);
-    if (!(t63 > 0)) return CART4_ERR_PARAMETER;
-    if (!(3*p_Ip*CART4_TOL_PARAMETER + t37 > 0)) return CART4_ERR_PARAMETER;
-    if (!(9*CART4_TOL_PARAMETER*t62 + (0.25)*t62 > 0)) return CART4_ERR_PARAMETER;
-    if (!(27*CART4_TOL_PARAMETER*t63 + (0.125)*t63 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t66 = (p_Ip*p_Ip);
+    if (!(t66 > 0)) return CART4_ERR_PARAMETER;
+    const real_t t67 = (p_Ip*p_Ip*p_Ip);
+    if (!(t67 > 0)) return CART4_ERR_PARAMETER;
+    if (!(3*p_Ip*CART4_TOL_PARAMETER + t41 > 0)) return CART4_ERR_PARAMETER;
+    if (!(9*CART4_TOL_PARAMETER*t66 + (0.25)*t66 > 0)) return CART4_ERR_PARAMETER;
+    if (!(27*CART4_TOL_PARAMETER*t67 + (0.125)*t67 > 0)) return CART4_ERR_PARAMETER;
     if (!(CART4_TOL_PARAMETER + p_kp > 0)) return CART4_ERR_PARAMETER;
     if (!(CART4_TOL_PARAMETER + p_cp > 0)) return CART4_ERR_PARAMETER;
     if (!(p_r > 0)) return CART4_ERR_PARAMETER;
@@ -384,57 +395,63 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t out33_ = b0_4_hy;  /* b0_4_hy */
     const real_t out34_ = c0_3_I01;  /* c0_3_I01 */
     const real_t out35_ = c0_1_hy;  /* c0_1_hy */
-    const real_t out36_ = pc;  /* pc */
-    const real_t out37_ = pc_0;  /* pc_0 */
-    const real_t out38_ = pc_1;  /* pc_1 */
-    const real_t out39_ = pc_2;  /* pc_2 */
-    const real_t out40_ = pc_3;  /* pc_3 */
-    const real_t out41_ = pc_4;  /* pc_4 */
-    const real_t out42_ = pc_5;  /* pc_5 */
-    const real_t out43_ = pc_6;  /* pc_6 */
-    const real_t out44_ = pc_7;  /* pc_7 */
-    const real_t out45_ = pc_8;  /* pc_8 */
-    const real_t out46_ = pc_9;  /* pc_9 */
-    const real_t out47_ = pc_10;  /* pc_10 */
-    const real_t out48_ = pc_11;  /* pc_11 */
-    const real_t out49_ = pc_12;  /* pc_12 */
-    const real_t out50_ = pc_13;  /* pc_13 */
-    const real_t out51_ = pc_14;  /* pc_14 */
-    const real_t out52_ = pc_15;  /* pc_15 */
-    const real_t out53_ = pc_16;  /* pc_16 */
-    const real_t out54_ = pc_17;  /* pc_17 */
-    const real_t out55_ = pc_18;  /* pc_18 */
-    const real_t out56_ = pc_19;  /* pc_19 */
-    const real_t out57_ = pc_20;  /* pc_20 */
-    const real_t out58_ = pc_21;  /* pc_21 */
-    const real_t out59_ = pc_22;  /* pc_22 */
-    const real_t out60_ = pc_23;  /* pc_23 */
-    const real_t out61_ = pc_24;  /* pc_24 */
-    const real_t out62_ = pc_25;  /* pc_25 */
-    const real_t out63_ = pc_26;  /* pc_26 */
-    const real_t out64_ = pc_27;  /* pc_27 */
-    const real_t out65_ = pc_28;  /* pc_28 */
-    const real_t out66_ = pc_29;  /* pc_29 */
-    const real_t out67_ = pc_30;  /* pc_30 */
-    const real_t out68_ = pc_31;  /* pc_31 */
-    const real_t out69_ = pc_32;  /* pc_32 */
-    const real_t out70_ = pc_33;  /* pc_33 */
-    const real_t out71_ = pc_34;  /* pc_34 */
-    const real_t out72_ = pc_35;  /* pc_35 */
-    const real_t out73_ = pc_36;  /* pc_36 */
-    const real_t out74_ = pc_37;  /* pc_37 */
-    const real_t out75_ = pc_38;  /* pc_38 */
-    const real_t out76_ = pc_39;  /* pc_39 */
-    const real_t out77_ = pc_40;  /* pc_40 */
-    const real_t out78_ = pc_41;  /* pc_41 */
-    const real_t out79_ = pc_42;  /* pc_42 */
-    const real_t out80_ = pc_43;  /* pc_43 */
-    const real_t out81_ = pc_44;  /* pc_44 */
-    const real_t out82_ = pc_45;  /* pc_45 */
-    const real_t out83_ = pc_46;  /* pc_46 */
-    const real_t out84_ = pc_47;  /* pc_47 */
-    const real_t out85_ = pc_48;  /* pc_48 */
-    const real_t out86_ = pc_49;  /* pc_49 */
+    const real_t out36_ = lu_row0;  /* lu_row0 */
+    const real_t out37_ = lu_row2;  /* lu_row2 */
+    const real_t out38_ = lu_row3;  /* lu_row3 */
+    const real_t out39_ = lu_row4;  /* lu_row4 */
+    const real_t out40_ = lu_row5;  /* lu_row5 */
+    const real_t out41_ = lu_row7;  /* lu_row7 */
+    const real_t out42_ = lu_row8;  /* lu_row8 */
+    const real_t out43_ = pc;  /* pc */
+    const real_t out44_ = pc_0;  /* pc_0 */
+    const real_t out45_ = pc_1;  /* pc_1 */
+    const real_t out46_ = pc_2;  /* pc_2 */
+    const real_t out47_ = pc_3;  /* pc_3 */
+    const real_t out48_ = pc_4;  /* pc_4 */
+    const real_t out49_ = pc_5;  /* pc_5 */
+    const real_t out50_ = pc_6;  /* pc_6 */
+    const real_t out51_ = pc_7;  /* pc_7 */
+    const real_t out52_ = pc_8;  /* pc_8 */
+    const real_t out53_ = pc_9;  /* pc_9 */
+    const real_t out54_ = pc_10;  /* pc_10 */
+    const real_t out55_ = pc_11;  /* pc_11 */
+    const real_t out56_ = pc_12;  /* pc_12 */
+    const real_t out57_ = pc_13;  /* pc_13 */
+    const real_t out58_ = pc_14;  /* pc_14 */
+    const real_t out59_ = pc_15;  /* pc_15 */
+    const real_t out60_ = pc_16;  /* pc_16 */
+    const real_t out61_ = pc_17;  /* pc_17 */
+    const real_t out62_ = pc_18;  /* pc_18 */
+    const real_t out63_ = pc_19;  /* pc_19 */
+    const real_t out64_ = pc_20;  /* pc_20 */
+    const real_t out65_ = pc_21;  /* pc_21 */
+    const real_t out66_ = pc_22;  /* pc_22 */
+    const real_t out67_ = pc_23;  /* pc_23 */
+    const real_t out68_ = pc_24;  /* pc_24 */
+    const real_t out69_ = pc_25;  /* pc_25 */
+    const real_t out70_ = pc_26;  /* pc_26 */
+    const real_t out71_ = pc_27;  /* pc_27 */
+    const real_t out72_ = pc_28;  /* pc_28 */
+    const real_t out73_ = pc_29;  /* pc_29 */
+    const real_t out74_ = pc_30;  /* pc_30 */
+    const real_t out75_ = pc_31;  /* pc_31 */
+    const real_t out76_ = pc_32;  /* pc_32 */
+    const real_t out77_ = pc_33;  /* pc_33 */
+    const real_t out78_ = pc_34;  /* pc_34 */
+    const real_t out79_ = pc_35;  /* pc_35 */
+    const real_t out80_ = pc_36;  /* pc_36 */
+    const real_t out81_ = pc_37;  /* pc_37 */
+    const real_t out82_ = pc_38;  /* pc_38 */
+    const real_t out83_ = pc_39;  /* pc_39 */
+    const real_t out84_ = pc_40;  /* pc_40 */
+    const real_t out85_ = pc_41;  /* pc_41 */
+    const real_t out86_ = pc_42;  /* pc_42 */
+    const real_t out87_ = pc_43;  /* pc_43 */
+    const real_t out88_ = pc_44;  /* pc_44 */
+    const real_t out89_ = pc_45;  /* pc_45 */
+    const real_t out90_ = pc_46;  /* pc_46 */
+    const real_t out91_ = pc_47;  /* pc_47 */
+    const real_t out92_ = pc_48;  /* pc_48 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -446,7 +463,8 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
-            (out82_ + out83_) + (out84_ + out85_ + out86_)));
+            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
+            out91_) + out92_)));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     pw[CART4_PW_P_MC] = out0_;
@@ -485,63 +503,69 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     pw[CART4_PW_B0_4_HY] = out33_;
     pw[CART4_PW_C0_3_I01] = out34_;
     pw[CART4_PW_C0_1_HY] = out35_;
-    pw[CART4_PW_PC] = out36_;
-    pw[CART4_PW_PC_0] = out37_;
-    pw[CART4_PW_PC_1] = out38_;
-    pw[CART4_PW_PC_2] = out39_;
-    pw[CART4_PW_PC_3] = out40_;
-    pw[CART4_PW_PC_4] = out41_;
-    pw[CART4_PW_PC_5] = out42_;
-    pw[CART4_PW_PC_6] = out43_;
-    pw[CART4_PW_PC_7] = out44_;
-    pw[CART4_PW_PC_8] = out45_;
-    pw[CART4_PW_PC_9] = out46_;
-    pw[CART4_PW_PC_10] = out47_;
-    pw[CART4_PW_PC_11] = out48_;
-    pw[CART4_PW_PC_12] = out49_;
-    pw[CART4_PW_PC_13] = out50_;
-    pw[CART4_PW_PC_14] = out51_;
-    pw[CART4_PW_PC_15] = out52_;
-    pw[CART4_PW_PC_16] = out53_;
-    pw[CART4_PW_PC_17] = out54_;
-    pw[CART4_PW_PC_18] = out55_;
-    pw[CART4_PW_PC_19] = out56_;
-    pw[CART4_PW_PC_20] = out57_;
-    pw[CART4_PW_PC_21] = out58_;
-    pw[CART4_PW_PC_22] = out59_;
-    pw[CART4_PW_PC_23] = out60_;
-    pw[CART4_PW_PC_24] = out61_;
-    pw[CART4_PW_PC_25] = out62_;
-    pw[CART4_PW_PC_26] = out63_;
-    pw[CART4_PW_PC_27] = out64_;
-    pw[CART4_PW_PC_28] = out65_;
-    pw[CART4_PW_PC_29] = out66_;
-    pw[CART4_PW_PC_30] = out67_;
-    pw[CART4_PW_PC_31] = out68_;
-    pw[CART4_PW_PC_32] = out69_;
-    pw[CART4_PW_PC_33] = out70_;
-    pw[CART4_PW_PC_34] = out71_;
-    pw[CART4_PW_PC_35] = out72_;
-    pw[CART4_PW_PC_36] = out73_;
-    pw[CART4_PW_PC_37] = out74_;
-    pw[CART4_PW_PC_38] = out75_;
-    pw[CART4_PW_PC_39] = out76_;
-    pw[CART4_PW_PC_40] = out77_;
-    pw[CART4_PW_PC_41] = out78_;
-    pw[CART4_PW_PC_42] = out79_;
-    pw[CART4_PW_PC_43] = out80_;
-    pw[CART4_PW_PC_44] = out81_;
-    pw[CART4_PW_PC_45] = out82_;
-    pw[CART4_PW_PC_46] = out83_;
-    pw[CART4_PW_PC_47] = out84_;
-    pw[CART4_PW_PC_48] = out85_;
-    pw[CART4_PW_PC_49] = out86_;
+    pw[CART4_PW_LU_ROW0] = out36_;
+    pw[CART4_PW_LU_ROW2] = out37_;
+    pw[CART4_PW_LU_ROW3] = out38_;
+    pw[CART4_PW_LU_ROW4] = out39_;
+    pw[CART4_PW_LU_ROW5] = out40_;
+    pw[CART4_PW_LU_ROW7] = out41_;
+    pw[CART4_PW_LU_ROW8] = out42_;
+    pw[CART4_PW_PC] = out43_;
+    pw[CART4_PW_PC_0] = out44_;
+    pw[CART4_PW_PC_1] = out45_;
+    pw[CART4_PW_PC_2] = out46_;
+    pw[CART4_PW_PC_3] = out47_;
+    pw[CART4_PW_PC_4] = out48_;
+    pw[CART4_PW_PC_5] = out49_;
+    pw[CART4_PW_PC_6] = out50_;
+    pw[CART4_PW_PC_7] = out51_;
+    pw[CART4_PW_PC_8] = out52_;
+    pw[CART4_PW_PC_9] = out53_;
+    pw[CART4_PW_PC_10] = out54_;
+    pw[CART4_PW_PC_11] = out55_;
+    pw[CART4_PW_PC_12] = out56_;
+    pw[CART4_PW_PC_13] = out57_;
+    pw[CART4_PW_PC_14] = out58_;
+    pw[CART4_PW_PC_15] = out59_;
+    pw[CART4_PW_PC_16] = out60_;
+    pw[CART4_PW_PC_17] = out61_;
+    pw[CART4_PW_PC_18] = out62_;
+    pw[CART4_PW_PC_19] = out63_;
+    pw[CART4_PW_PC_20] = out64_;
+    pw[CART4_PW_PC_21] = out65_;
+    pw[CART4_PW_PC_22] = out66_;
+    pw[CART4_PW_PC_23] = out67_;
+    pw[CART4_PW_PC_24] = out68_;
+    pw[CART4_PW_PC_25] = out69_;
+    pw[CART4_PW_PC_26] = out70_;
+    pw[CART4_PW_PC_27] = out71_;
+    pw[CART4_PW_PC_28] = out72_;
+    pw[CART4_PW_PC_29] = out73_;
+    pw[CART4_PW_PC_30] = out74_;
+    pw[CART4_PW_PC_31] = out75_;
+    pw[CART4_PW_PC_32] = out76_;
+    pw[CART4_PW_PC_33] = out77_;
+    pw[CART4_PW_PC_34] = out78_;
+    pw[CART4_PW_PC_35] = out79_;
+    pw[CART4_PW_PC_36] = out80_;
+    pw[CART4_PW_PC_37] = out81_;
+    pw[CART4_PW_PC_38] = out82_;
+    pw[CART4_PW_PC_39] = out83_;
+    pw[CART4_PW_PC_40] = out84_;
+    pw[CART4_PW_PC_41] = out85_;
+    pw[CART4_PW_PC_42] = out86_;
+    pw[CART4_PW_PC_43] = out87_;
+    pw[CART4_PW_PC_44] = out88_;
+    pw[CART4_PW_PC_45] = out89_;
+    pw[CART4_PW_PC_46] = out90_;
+    pw[CART4_PW_PC_47] = out91_;
+    pw[CART4_PW_PC_48] = out92_;
     return CART4_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 934 before CSE, 668 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 911 before CSE, 646 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
 static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
@@ -587,6 +611,13 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
     const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
     const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
+    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
+    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
+    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
+    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
+    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
     const real_t pc = pw[CART4_PW_PC];
     const real_t pc_0 = pw[CART4_PW_PC_0];
     const real_t pc_1 = pw[CART4_PW_PC_1];
@@ -628,7 +659,6 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     const real_t pc_39 = pw[CART4_PW_PC_39];
-    const real_t pc_40 = pw[CART4_PW_PC_40];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -715,54 +745,43 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_LEAVE_CHART_;
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t49;
     const real_t fl_C2_5 = t49;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = -1/fr_Py;
-    const real_t t50 = (fr_Py*fr_Py);
-    const real_t lu_row0 = pc_35 + 2*t50;
-    if (!(-CART4_TOL_CHART2*lu_row0 + t50 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
+    if (!(-CART4_TOL_CHART2*lu_row4 + (rr_Py*rr_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!(-CART4_TOL_CHART2*lu_row5 + (fl_Py*fl_Py) > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1/rl_Py;
-    const real_t t51 = (rl_Py*rl_Py);
-    const real_t lu_row2 = pc_35 + 2*t51;
-    if (!(-CART4_TOL_CHART2*lu_row2 + t51 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t t52 = (fl_Py*fl_Py);
-    const real_t lu_row3 = (fl_C2_5*fl_C2_5) + t52 + 1;
-    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
-    const real_t t53 = p_d*lu_inv3;
-    const real_t lu_L4_3 = t53;
+    const real_t t50 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t50;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-    const real_t lu_L5_3 = -t53;
+    const real_t lu_L5_3 = -t50;
     const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
-    const real_t t54 = (rr_Py*rr_Py);
-    const real_t lu_row4 = pc_35 + 2*t54;
-    if (!(-CART4_TOL_CHART2*lu_row4 + t54 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_row5 = pc_35 + 2*t52;
-    if (!(-CART4_TOL_CHART2*lu_row5 + t52 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_row7 = (fl_C1_4*fl_C1_4) + (fl_Px*fl_Px) + pc_35;
-    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
-    const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_row8 = pc_35 + 2*(rr_Px*rr_Px);
     if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_LEAVE_CHART_;
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
@@ -772,10 +791,10 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t t55 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t55 - 1);
+    const real_t t51 = H0_z3*p_d;
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t51 - 1);
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t55 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t51 - 1);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
@@ -853,33 +872,33 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t58 = 2*t56*up0_x + 2*t57*up0_z;
+    const real_t t52 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t53 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t58;
-    const real_t dt_rl_k = dt_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
+    const real_t dt_rl_d2 = t54;
+    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t58;
-    const real_t dt_rr_k = dt_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
+    const real_t dt_rr_d2 = t54;
+    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t58;
-    const real_t dt_fl_k = dt_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
+    const real_t dt_fl_d2 = t54;
+    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t56;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
-    const real_t dt_fr_d2 = t58;
-    const real_t dt_fr_k = dt_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
+    const real_t dt_fr_d2 = t54;
+    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
@@ -894,39 +913,39 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
     const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
-    const real_t t59 = Hd_z3*p_d;
-    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t59);
+    const real_t t55 = Hd_z3*p_d;
+    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
     const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t59);
+    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_37;
-    const real_t MH1_0 = H0_z1*pc_37 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_37 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
+    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
     const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
-    const real_t t60 = H0_z0*p_Iwa;
-    const real_t t61 = H0_z2*p_Iwa;
-    const real_t t62 = H0_z4*p_Iwa;
-    const real_t t63 = H0_z5*p_Iwa;
-    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t60 + t61 + t62 + t63;
+    const real_t t56 = H0_z0*p_Iwa;
+    const real_t t57 = H0_z2*p_Iwa;
+    const real_t t58 = H0_z4*p_Iwa;
+    const real_t t59 = H0_z5*p_Iwa;
+    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
     const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
-    const real_t t64 = H0_z7*p_Iwa;
-    const real_t MH6_0 = t61 + t64;
-    const real_t MH7_0 = t62 + t64;
-    const real_t MH8_0 = t63 + t64;
-    const real_t MH9_0 = t60 + t64;
-    const real_t g0 = c0_5_fvx + lift0x*pc_38;
-    const real_t g1 = c0_5_fvy + lift0y*pc_38;
-    const real_t g2 = c0_5_fvz + lift0z*pc_38;
-    const real_t t65 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t65 + lift0z*pc_39;
-    const real_t t66 = c0_3_hx*p_g;
-    const real_t g4 = c0_5_fwy + lift0x*t65 - lift0z*t66;
-    const real_t g5 = c0_1_fwz + lift0x*pc_40 + lift0y*t66;
+    const real_t t60 = H0_z7*p_Iwa;
+    const real_t MH6_0 = t57 + t60;
+    const real_t MH7_0 = t58 + t60;
+    const real_t MH8_0 = t59 + t60;
+    const real_t MH9_0 = t56 + t60;
+    const real_t g0 = c0_5_fvx + lift0x*pc_37;
+    const real_t g1 = c0_5_fvy + lift0y*pc_37;
+    const real_t g2 = c0_5_fvz + lift0z*pc_37;
+    const real_t t61 = c0_5_hz*p_g;
+    const real_t g3 = c0_1_fwx - lift0y*t61 + lift0z*pc_38;
+    const real_t t62 = c0_3_hx*p_g;
+    const real_t g4 = c0_5_fwy + lift0x*t61 - lift0z*t62;
+    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t62;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
@@ -1022,7 +1041,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1068 before CSE, 774 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1045 before CSE, 752 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
 static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
@@ -1068,6 +1087,13 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
     const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
     const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
+    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
+    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
+    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
+    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
+    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
     const real_t pc = pw[CART4_PW_PC];
     const real_t pc_0 = pw[CART4_PW_PC_0];
     const real_t pc_1 = pw[CART4_PW_PC_1];
@@ -1109,7 +1135,6 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     const real_t pc_39 = pw[CART4_PW_PC_39];
-    const real_t pc_40 = pw[CART4_PW_PC_40];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1196,54 +1221,43 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_LEAVE_CHART_;
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t49;
     const real_t fl_C2_5 = t49;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = -1/fr_Py;
-    const real_t t50 = (fr_Py*fr_Py);
-    const real_t lu_row0 = pc_35 + 2*t50;
-    if (!(-CART4_TOL_CHART2*lu_row0 + t50 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
+    if (!(-CART4_TOL_CHART2*lu_row4 + (rr_Py*rr_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!(-CART4_TOL_CHART2*lu_row5 + (fl_Py*fl_Py) > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1/rl_Py;
-    const real_t t51 = (rl_Py*rl_Py);
-    const real_t lu_row2 = pc_35 + 2*t51;
-    if (!(-CART4_TOL_CHART2*lu_row2 + t51 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t t52 = (fl_Py*fl_Py);
-    const real_t lu_row3 = (fl_C2_5*fl_C2_5) + t52 + 1;
-    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
-    const real_t t53 = p_d*lu_inv3;
-    const real_t lu_L4_3 = t53;
+    const real_t t50 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t50;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-    const real_t lu_L5_3 = -t53;
+    const real_t lu_L5_3 = -t50;
     const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
-    const real_t t54 = (rr_Py*rr_Py);
-    const real_t lu_row4 = pc_35 + 2*t54;
-    if (!(-CART4_TOL_CHART2*lu_row4 + t54 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_row5 = pc_35 + 2*t52;
-    if (!(-CART4_TOL_CHART2*lu_row5 + t52 > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_row7 = (fl_C1_4*fl_C1_4) + (fl_Px*fl_Px) + pc_35;
-    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
-    const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_row8 = pc_35 + 2*(rr_Px*rr_Px);
     if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_LEAVE_CHART_;
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
@@ -1253,10 +1267,10 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t t55 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t55 - 1);
+    const real_t t51 = H0_z3*p_d;
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t51 - 1);
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t55 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t51 - 1);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
@@ -1334,33 +1348,33 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t58 = 2*t56*up0_x + 2*t57*up0_z;
+    const real_t t52 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t53 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t58;
-    const real_t dt_rl_k = dt_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
+    const real_t dt_rl_d2 = t54;
+    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
+    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t58;
-    const real_t dt_rr_k = dt_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
+    const real_t dt_rr_d2 = t54;
+    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
+    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t58;
-    const real_t dt_fl_k = dt_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
+    const real_t dt_fl_d2 = t54;
+    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t56;
+    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
-    const real_t dt_fr_d2 = t58;
-    const real_t dt_fr_k = dt_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
+    const real_t dt_fr_d2 = t54;
+    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
@@ -1375,44 +1389,44 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
     const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
     const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
-    const real_t t59 = Hd_z3*p_d;
-    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t59);
+    const real_t t55 = Hd_z3*p_d;
+    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
     const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t59);
+    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
     const real_t t14 = x_quat_z*t0;
     const real_t t15 = 2*x_quat_x*x_quat_y - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_37;
-    const real_t MH1_0 = H0_z1*pc_37 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_37 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
+    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
     const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
-    const real_t t60 = H0_z0*p_Iwa;
-    const real_t t61 = H0_z2*p_Iwa;
-    const real_t t62 = H0_z4*p_Iwa;
-    const real_t t63 = H0_z5*p_Iwa;
-    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t60 + t61 + t62 + t63;
+    const real_t t56 = H0_z0*p_Iwa;
+    const real_t t57 = H0_z2*p_Iwa;
+    const real_t t58 = H0_z4*p_Iwa;
+    const real_t t59 = H0_z5*p_Iwa;
+    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
     const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
-    const real_t t64 = H0_z7*p_Iwa;
-    const real_t MH6_0 = t61 + t64;
-    const real_t MH7_0 = t62 + t64;
-    const real_t MH8_0 = t63 + t64;
-    const real_t MH9_0 = t60 + t64;
-    const real_t g0 = c0_5_fvx + lift0x*pc_38;
-    const real_t t65 = c0_5_fvy + lift0y*pc_38;
-    const real_t g1 = t65;
-    const real_t t66 = c0_5_fvz + lift0z*pc_38;
-    const real_t g2 = t66;
-    const real_t t67 = c0_5_hz*p_g;
-    const real_t t68 = c0_1_fwx - lift0y*t67 + lift0z*pc_39;
-    const real_t g3 = t68;
-    const real_t t69 = c0_3_hx*p_g;
-    const real_t t70 = c0_5_fwy + lift0x*t67 - lift0z*t69;
-    const real_t g4 = t70;
-    const real_t t71 = c0_1_fwz + lift0x*pc_40 + lift0y*t69;
-    const real_t g5 = t71;
+    const real_t t60 = H0_z7*p_Iwa;
+    const real_t MH6_0 = t57 + t60;
+    const real_t MH7_0 = t58 + t60;
+    const real_t MH8_0 = t59 + t60;
+    const real_t MH9_0 = t56 + t60;
+    const real_t g0 = c0_5_fvx + lift0x*pc_37;
+    const real_t t61 = c0_5_fvy + lift0y*pc_37;
+    const real_t g1 = t61;
+    const real_t t62 = c0_5_fvz + lift0z*pc_37;
+    const real_t g2 = t62;
+    const real_t t63 = c0_5_hz*p_g;
+    const real_t t64 = c0_1_fwx - lift0y*t63 + lift0z*pc_38;
+    const real_t g3 = t64;
+    const real_t t65 = c0_3_hx*p_g;
+    const real_t t66 = c0_5_fwy + lift0x*t63 - lift0z*t65;
+    const real_t g4 = t66;
+    const real_t t67 = c0_1_fwz + lift0x*pc_39 + lift0y*t65;
+    const real_t g5 = t67;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
@@ -1444,20 +1458,20 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_37 - aD2*c0_5_hz + aD4*c0_3_hx + t65;
-    const real_t res1 = aD1*pc_37 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t66;
-    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t68;
-    const real_t t72 = p_Iwa*aD5;
-    const real_t t73 = p_Iwa*aD6;
-    const real_t t74 = p_Iwa*aD7;
-    const real_t t75 = p_Iwa*aD8;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t70 + t72 + t73 + t74 + t75;
-    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t71;
-    const real_t t76 = p_Iwa*aD3;
-    const real_t res5 = t72 + t76 - u_tau_rRL;
-    const real_t res6 = t73 + t76 - u_tau_rRR;
-    const real_t res7 = t74 + t76 - u_tau_rFL;
-    const real_t res8 = t75 + t76 - u_tau_rFR;
+    const real_t res0 = aD0*pc_36 - aD2*c0_5_hz + aD4*c0_3_hx + t61;
+    const real_t res1 = aD1*pc_36 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t62;
+    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t64;
+    const real_t t68 = p_Iwa*aD5;
+    const real_t t69 = p_Iwa*aD6;
+    const real_t t70 = p_Iwa*aD7;
+    const real_t t71 = p_Iwa*aD8;
+    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t66 + t68 + t69 + t70 + t71;
+    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t67;
+    const real_t t72 = p_Iwa*aD3;
+    const real_t res5 = t68 + t72 - u_tau_rRL;
+    const real_t res6 = t69 + t72 - u_tau_rRR;
+    const real_t res7 = t70 + t72 - u_tau_rFL;
+    const real_t res8 = t71 + t72 - u_tau_rFR;
     const real_t lam_w0 = lu_inv0*res8;
     const real_t lam_w2 = lu_inv2*res5;
     const real_t lam_w3 = lu_inv3*(p_d*(-lam_w0 + lam_w2) - res0*rl_Px + res4);
@@ -1599,6 +1613,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b5_hy = pw[CART4_PW_B5_HY];
     const real_t b5_I00 = pw[CART4_PW_B5_I00];
     const real_t b5_I22 = pw[CART4_PW_B5_I22];
+    const real_t pc_40 = pw[CART4_PW_PC_40];
     const real_t pc_41 = pw[CART4_PW_PC_41];
     const real_t pc_42 = pw[CART4_PW_PC_42];
     const real_t pc_43 = pw[CART4_PW_PC_43];
@@ -1607,7 +1622,6 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t pc_46 = pw[CART4_PW_PC_46];
     const real_t pc_47 = pw[CART4_PW_PC_47];
     const real_t pc_48 = pw[CART4_PW_PC_48];
-    const real_t pc_49 = pw[CART4_PW_PC_49];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1670,11 +1684,11 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
     const real_t fwd0_z = x_quat_x*t2 + t1;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_43 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_41 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + pc_42*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_44*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_45*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z));
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_42 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_40 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + pc_41*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_43*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_44*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z));
     const real_t t18 = p_d*fwd0_y;
     const real_t t19 = x_pos_x + t18;
     const real_t t20 = fwd0_x*p_wb;
-    const real_t V = pc_47*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_46*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_48*(x_rp*x_rp) + pc_49*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t18 + 2*t19 + 2*t20));
+    const real_t V = pc_46*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_45*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_47*(x_rp*x_rp) + pc_48*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t18 + 2*t19 + 2*t20));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1844,7 +1858,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    const real_t pc_36 = pw[CART4_PW_PC_36];
+    const real_t pc_35 = pw[CART4_PW_PC_35];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1905,7 +1919,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t droll_b1_z = t13;
     const real_t t14 = -2*up0_y*up0_z;
     const real_t droll_rl_d2 = t14;
-    const real_t droll_rl_k = droll_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t droll_rl_k = droll_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -1915,7 +1929,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
     const real_t droll_rr_d2 = t14;
-    const real_t droll_rr_k = droll_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t droll_rr_k = droll_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -1926,7 +1940,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fl_height = dpitch_b3_z + up0_x*(dpitch_fl_Px - fl_Py) + up0_z*(-dpitch_fl_Py - fl_Px);
     const real_t droll_b3_z = t13;
     const real_t droll_fl_d2 = t14;
-    const real_t droll_fl_k = droll_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t droll_fl_k = droll_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
     const real_t droll_fl_Px = -droll_fl_k*up0_x;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
     const real_t droll_fl_height = droll_b3_z + droll_fl_Px*up0_x - droll_fl_Py*up0_z + fl_Py*up0_y;
@@ -1936,7 +1950,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fr_height = dpitch_b4_z + up0_x*(dpitch_fr_Px - fr_Py) + up0_z*(-dpitch_fr_Py - fr_Px);
     const real_t droll_b4_z = t15;
     const real_t droll_fr_d2 = t14;
-    const real_t droll_fr_k = droll_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t droll_fr_k = droll_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
     const real_t droll_fr_height = droll_b4_z + droll_fr_Px*up0_x - droll_fr_Py*up0_z + fr_Py*up0_y;
@@ -2157,7 +2171,7 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 136 before CSE, 121 after. */
+ * Operations: 113 before CSE, 99 after. */
 static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t vD[CART4_ND])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2168,7 +2182,13 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
+    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
+    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
+    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
+    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
+    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
+    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
@@ -2199,54 +2219,43 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
     const real_t fr_k = p_r/CART4_SQRT(fr_d2);
     const real_t fr_Py = fr_k*up0_z;
+    if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t t3 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t3;
     const real_t fl_C2_5 = t3;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = -1/fr_Py;
-    const real_t t4 = (fr_Py*fr_Py);
-    const real_t lu_row0 = pc_35 + 2*t4;
-    if (!(-CART4_TOL_CHART2*lu_row0 + t4 > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_CHART2*lu_row4 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!(-CART4_TOL_CHART2*lu_row5 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1/rl_Py;
-    const real_t t5 = (rl_Py*rl_Py);
-    const real_t lu_row2 = pc_35 + 2*t5;
-    if (!(-CART4_TOL_CHART2*lu_row2 + t5 > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
-    const real_t t6 = (fl_Py*fl_Py);
-    const real_t lu_row3 = (fl_C2_5*fl_C2_5) + t6 + 1;
-    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    const real_t t7 = p_d*lu_inv3;
-    const real_t lu_L4_3 = t7;
+    const real_t t4 = p_d*lu_inv3;
+    const real_t lu_L4_3 = t4;
     const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-    const real_t lu_L5_3 = -t7;
+    const real_t lu_L5_3 = -t4;
     const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
     const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
     const real_t lu_inv4 = -1/rr_Py;
-    const real_t t8 = (rr_Py*rr_Py);
-    const real_t lu_row4 = pc_35 + 2*t8;
-    if (!(-CART4_TOL_CHART2*lu_row4 + t8 > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
     const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
     const real_t lu_inv5 = -1/fl_Py;
-    const real_t lu_row5 = pc_35 + 2*t6;
-    if (!(-CART4_TOL_CHART2*lu_row5 + t6 > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
+    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
     const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    const real_t lu_inv7 = (1.0/lu_a7_7_5);
-    const real_t lu_row7 = (fl_C1_4*fl_C1_4) + (fl_Px*fl_Px) + pc_35;
-    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_inv8 = (1.0/lu_a8_8_6);
-    const real_t lu_row8 = pc_35 + 2*(rr_Px*rr_Px);
     if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
+    const real_t lu_inv7 = (1.0/lu_a7_7_5);
+    const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
@@ -2256,10 +2265,10 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
     const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-    const real_t t9 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t9 - 1);
+    const real_t t5 = H0_z3*p_d;
+    const real_t H0_z2 = -H0_z7 + lu_inv2*(t5 - 1);
     const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t9 - 1);
+    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t5 - 1);
     const real_t vD0 = H0_z1*x_V0x;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
@@ -2645,11 +2654,11 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t pc_32 = pw[CART4_PW_PC_32];
     const real_t pc_33 = pw[CART4_PW_PC_33];
     const real_t pc_34 = pw[CART4_PW_PC_34];
+    const real_t pc_35 = pw[CART4_PW_PC_35];
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     const real_t pc_39 = pw[CART4_PW_PC_39];
-    const real_t pc_40 = pw[CART4_PW_PC_40];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -2822,27 +2831,27 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t52 = 2*t50*up0_x + 2*t51*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t52;
-    const real_t dt_rl_k = dt_rl_d2*pc_36/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t51;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t50;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t52;
-    const real_t dt_rr_k = dt_rr_d2*pc_36/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t51;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t50;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_d2 = t52;
-    const real_t dt_fl_k = dt_fl_d2*pc_36/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t51;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t50;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
     const real_t dt_fr_d2 = t52;
-    const real_t dt_fr_k = dt_fr_d2*pc_36/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t51;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     const real_t t14 = x_quat_z*t0;
@@ -2851,14 +2860,14 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t g0 = c0_5_fvx + lift0x*pc_38;
-    const real_t g1 = c0_5_fvy + lift0y*pc_38;
-    const real_t g2 = c0_5_fvz + lift0z*pc_38;
+    const real_t g0 = c0_5_fvx + lift0x*pc_37;
+    const real_t g1 = c0_5_fvy + lift0y*pc_37;
+    const real_t g2 = c0_5_fvz + lift0z*pc_37;
     const real_t t53 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t53 + lift0z*pc_39;
+    const real_t g3 = c0_1_fwx - lift0y*t53 + lift0z*pc_38;
     const real_t t54 = c0_3_hx*p_g;
     const real_t g4 = c0_5_fwy + lift0x*t53 - lift0z*t54;
-    const real_t g5 = c0_1_fwz + lift0x*pc_40 + lift0y*t54;
+    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t54;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
@@ -2872,7 +2881,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t60 = -rr_Py;
     const real_t t61 = -fl_Py;
     const real_t t62 = -fr_Py;
-    const real_t out0_ = pc_37;
+    const real_t out0_ = pc_36;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -2884,7 +2893,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out9_ = 0;
     const real_t out10_ = w5_0vx;
     const real_t out11_ = 0;
-    const real_t out12_ = pc_37;
+    const real_t out12_ = pc_36;
     const real_t out13_ = 0;
     const real_t out14_ = t56;
     const real_t out15_ = 0;
@@ -2896,7 +2905,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out21_ = 0;
     const real_t out22_ = 0;
     const real_t out23_ = 0;
-    const real_t out24_ = pc_37;
+    const real_t out24_ = pc_36;
     const real_t out25_ = c0_1_hy;
     const real_t out26_ = t57;
     const real_t out27_ = 0;

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2625.
+ * Total operations after CSE (all functions): 2559.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double cart4_real;
 #define CART4_NVEL 11        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CART4_NIN 5         /* inputs: joint torques */
 #define CART4_NP 21          /* parameters */
-#define CART4_NPW 87         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CART4_NPW 93         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CART4_NLAMBDA 12     /* constraint rows = Lagrange multipliers */
 #define CART4_NHOL 4        /* holonomic constraints (contact heights) */
 #define CART4_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -263,57 +263,63 @@ typedef double cart4_real;
 #define CART4_PW_B0_4_HY 33
 #define CART4_PW_C0_3_I01 34
 #define CART4_PW_C0_1_HY 35
-#define CART4_PW_PC 36
-#define CART4_PW_PC_0 37
-#define CART4_PW_PC_1 38
-#define CART4_PW_PC_2 39
-#define CART4_PW_PC_3 40
-#define CART4_PW_PC_4 41
-#define CART4_PW_PC_5 42
-#define CART4_PW_PC_6 43
-#define CART4_PW_PC_7 44
-#define CART4_PW_PC_8 45
-#define CART4_PW_PC_9 46
-#define CART4_PW_PC_10 47
-#define CART4_PW_PC_11 48
-#define CART4_PW_PC_12 49
-#define CART4_PW_PC_13 50
-#define CART4_PW_PC_14 51
-#define CART4_PW_PC_15 52
-#define CART4_PW_PC_16 53
-#define CART4_PW_PC_17 54
-#define CART4_PW_PC_18 55
-#define CART4_PW_PC_19 56
-#define CART4_PW_PC_20 57
-#define CART4_PW_PC_21 58
-#define CART4_PW_PC_22 59
-#define CART4_PW_PC_23 60
-#define CART4_PW_PC_24 61
-#define CART4_PW_PC_25 62
-#define CART4_PW_PC_26 63
-#define CART4_PW_PC_27 64
-#define CART4_PW_PC_28 65
-#define CART4_PW_PC_29 66
-#define CART4_PW_PC_30 67
-#define CART4_PW_PC_31 68
-#define CART4_PW_PC_32 69
-#define CART4_PW_PC_33 70
-#define CART4_PW_PC_34 71
-#define CART4_PW_PC_35 72
-#define CART4_PW_PC_36 73
-#define CART4_PW_PC_37 74
-#define CART4_PW_PC_38 75
-#define CART4_PW_PC_39 76
-#define CART4_PW_PC_40 77
-#define CART4_PW_PC_41 78
-#define CART4_PW_PC_42 79
-#define CART4_PW_PC_43 80
-#define CART4_PW_PC_44 81
-#define CART4_PW_PC_45 82
-#define CART4_PW_PC_46 83
-#define CART4_PW_PC_47 84
-#define CART4_PW_PC_48 85
-#define CART4_PW_PC_49 86
+#define CART4_PW_LU_ROW0 36
+#define CART4_PW_LU_ROW2 37
+#define CART4_PW_LU_ROW3 38
+#define CART4_PW_LU_ROW4 39
+#define CART4_PW_LU_ROW5 40
+#define CART4_PW_LU_ROW7 41
+#define CART4_PW_LU_ROW8 42
+#define CART4_PW_PC 43
+#define CART4_PW_PC_0 44
+#define CART4_PW_PC_1 45
+#define CART4_PW_PC_2 46
+#define CART4_PW_PC_3 47
+#define CART4_PW_PC_4 48
+#define CART4_PW_PC_5 49
+#define CART4_PW_PC_6 50
+#define CART4_PW_PC_7 51
+#define CART4_PW_PC_8 52
+#define CART4_PW_PC_9 53
+#define CART4_PW_PC_10 54
+#define CART4_PW_PC_11 55
+#define CART4_PW_PC_12 56
+#define CART4_PW_PC_13 57
+#define CART4_PW_PC_14 58
+#define CART4_PW_PC_15 59
+#define CART4_PW_PC_16 60
+#define CART4_PW_PC_17 61
+#define CART4_PW_PC_18 62
+#define CART4_PW_PC_19 63
+#define CART4_PW_PC_20 64
+#define CART4_PW_PC_21 65
+#define CART4_PW_PC_22 66
+#define CART4_PW_PC_23 67
+#define CART4_PW_PC_24 68
+#define CART4_PW_PC_25 69
+#define CART4_PW_PC_26 70
+#define CART4_PW_PC_27 71
+#define CART4_PW_PC_28 72
+#define CART4_PW_PC_29 73
+#define CART4_PW_PC_30 74
+#define CART4_PW_PC_31 75
+#define CART4_PW_PC_32 76
+#define CART4_PW_PC_33 77
+#define CART4_PW_PC_34 78
+#define CART4_PW_PC_35 79
+#define CART4_PW_PC_36 80
+#define CART4_PW_PC_37 81
+#define CART4_PW_PC_38 82
+#define CART4_PW_PC_39 83
+#define CART4_PW_PC_40 84
+#define CART4_PW_PC_41 85
+#define CART4_PW_PC_42 86
+#define CART4_PW_PC_43 87
+#define CART4_PW_PC_44 88
+#define CART4_PW_PC_45 89
+#define CART4_PW_PC_46 90
+#define CART4_PW_PC_47 91
+#define CART4_PW_PC_48 92
 
 /* ---- named outputs y[CART4_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -398,17 +404,17 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 152. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 166. */
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 668. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 646. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 774. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 752. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);

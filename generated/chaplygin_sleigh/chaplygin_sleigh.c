@@ -259,7 +259,7 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 492 before CSE, 356 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 462 before CSE, 341 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
 static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
@@ -316,47 +316,36 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t20 = (up0_z*up0_z);
-    const real_t t21 = t20 + (up0_y*up0_y);
     /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t21;
+    const real_t blade_lat2 = t20 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t22 = 0.25*up0_z;
+    const real_t t21 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t22;
-    const real_t t23 = -0.5*up0_z;
-    const real_t left_C0_4 = t23;
-    const real_t t24 = 0.25*up0_x;
-    const real_t left_C0_5 = -t24 + 0.5*up0_y;
-    const real_t right_C0_3 = -t22;
-    const real_t right_C0_4 = t23;
-    const real_t right_C0_5 = t24 + 0.5*up0_y;
+    const real_t left_C0_3 = t21;
+    const real_t t22 = -0.5*up0_z;
+    const real_t left_C0_4 = t22;
+    const real_t t23 = 0.25*up0_x;
+    const real_t left_C0_5 = -t23 + 0.5*up0_y;
+    const real_t right_C0_3 = -t21;
+    const real_t right_C0_4 = t22;
+    const real_t right_C0_5 = t23 + 0.5*up0_y;
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
-    const real_t t25 = t21 + (up0_x*up0_x);
-    const real_t lu_row0 = t25;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row0 + t20 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    const real_t t26 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t26;
-    const real_t lu_L3_0 = t26;
+    const real_t t24 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t24;
+    const real_t lu_L3_0 = t24;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_row1 = (blade_latny*blade_latny) + (blade_latnz*blade_latnz);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t t27 = (left_C0_4*left_C0_4);
-    const real_t lu_row2 = (left_C0_3*left_C0_3) + (left_C0_5*left_C0_5) + t25 + t27;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row2 + t27 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (right_C0_3*right_C0_3) + (right_C0_4*right_C0_4) + (right_C0_5*right_C0_5) + t25;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
     const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
@@ -383,22 +372,22 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
     const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
     const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
-    const real_t t28 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t29 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t t30 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t25 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t26 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t t27 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t28 + x_V0y*t29 + x_V0z*t30;
-    const real_t dt_blade_lat2 = 2*t29*up0_y + 2*t30*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t25 + x_V0y*t26 + x_V0z*t27;
+    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t30 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t29 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
-    const real_t t31 = 0.25*x_Omega0z;
-    const real_t t32 = t29*(0.5*x_Omega0z + x_V0y);
-    const real_t t33 = 0.25*x_Omega0x;
-    const real_t t34 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = t28*(x_V0x - t31) + t30*(x_V0z + t33 - t34) + t32;
-    const real_t dt_right_vP0 = t28*(x_V0x + t31) + t30*(x_V0z - t33 - t34) + t32;
+    const real_t t28 = 0.25*x_Omega0z;
+    const real_t t29 = t26*(0.5*x_Omega0z + x_V0y);
+    const real_t t30 = 0.25*x_Omega0x;
+    const real_t t31 = 0.5*x_Omega0y;
+    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(x_V0z + t30 - t31) + t29;
+    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(x_V0z - t30 - t31) + t29;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
     const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
@@ -427,7 +416,6 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
@@ -436,7 +424,6 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -450,14 +437,22 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t35 = x_quat_z*t0;
-    const real_t t36 = 2*t11;
+    const real_t t32 = x_quat_z*t0;
+    const real_t t33 = 2*t11;
+    const real_t t34 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+    if (!(t20 - t34 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!((lu_a1_1_0*lu_a1_1_0) - t34 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    const real_t t35 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+    if (!((left_C0_4*left_C0_4) - t35 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!((lu_a3_3_2*lu_a3_3_2) - t35 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t36 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t35) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t35) + x_V0y*(-t36 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out4_ = x_V0x*(-t33 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t32) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + x_V0y*(-t33 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
@@ -496,7 +491,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 540 before CSE, 394 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 510 before CSE, 379 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
 static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
@@ -553,47 +548,36 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t20 = (up0_z*up0_z);
-    const real_t t21 = t20 + (up0_y*up0_y);
     /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t21;
+    const real_t blade_lat2 = t20 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t22 = 0.25*up0_z;
+    const real_t t21 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t22;
-    const real_t t23 = -0.5*up0_z;
-    const real_t left_C0_4 = t23;
-    const real_t t24 = 0.25*up0_x;
-    const real_t left_C0_5 = -t24 + 0.5*up0_y;
-    const real_t right_C0_3 = -t22;
-    const real_t right_C0_4 = t23;
-    const real_t right_C0_5 = t24 + 0.5*up0_y;
+    const real_t left_C0_3 = t21;
+    const real_t t22 = -0.5*up0_z;
+    const real_t left_C0_4 = t22;
+    const real_t t23 = 0.25*up0_x;
+    const real_t left_C0_5 = -t23 + 0.5*up0_y;
+    const real_t right_C0_3 = -t21;
+    const real_t right_C0_4 = t22;
+    const real_t right_C0_5 = t23 + 0.5*up0_y;
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
-    const real_t t25 = t21 + (up0_x*up0_x);
-    const real_t lu_row0 = t25;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row0 + t20 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    const real_t t26 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t26;
-    const real_t lu_L3_0 = t26;
+    const real_t t24 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t24;
+    const real_t lu_L3_0 = t24;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_row1 = (blade_latny*blade_latny) + (blade_latnz*blade_latnz);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t t27 = (left_C0_4*left_C0_4);
-    const real_t lu_row2 = (left_C0_3*left_C0_3) + (left_C0_5*left_C0_5) + t25 + t27;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row2 + t27 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (right_C0_3*right_C0_3) + (right_C0_4*right_C0_4) + (right_C0_5*right_C0_5) + t25;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
     const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
@@ -620,22 +604,22 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
     const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
     const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
-    const real_t t28 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t29 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t t30 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t25 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
+    const real_t t26 = x_Omega0x*up0_z - x_Omega0z*up0_x;
+    const real_t t27 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t28 + x_V0y*t29 + x_V0z*t30;
-    const real_t dt_blade_lat2 = 2*t29*up0_y + 2*t30*up0_z;
+    const real_t dt_blade_vP0 = x_V0x*t25 + x_V0y*t26 + x_V0z*t27;
+    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
     const real_t dt_blade_k = -0.5*dt_blade_lat2/(blade_lat2*CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t dt_blade_latny = blade_k*t30 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t29 - dt_blade_k*up0_y;
+    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
+    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
-    const real_t t31 = 0.25*x_Omega0z;
-    const real_t t32 = t29*(0.5*x_Omega0z + x_V0y);
-    const real_t t33 = 0.25*x_Omega0x;
-    const real_t t34 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = t28*(x_V0x - t31) + t30*(x_V0z + t33 - t34) + t32;
-    const real_t dt_right_vP0 = t28*(x_V0x + t31) + t30*(x_V0z - t33 - t34) + t32;
+    const real_t t28 = 0.25*x_Omega0z;
+    const real_t t29 = t26*(0.5*x_Omega0z + x_V0y);
+    const real_t t30 = 0.25*x_Omega0x;
+    const real_t t31 = 0.5*x_Omega0y;
+    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(x_V0z + t30 - t31) + t29;
+    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(x_V0z - t30 - t31) + t29;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
     const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
@@ -657,18 +641,17 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t MH4_1 = H1_z2*b0_I11;
     const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
     const real_t g0 = b0_fvx + pc_8*up0_x;
-    const real_t t35 = b0_fvy + pc_8*up0_y;
-    const real_t g1 = t35;
-    const real_t t36 = b0_fvz + pc_8*up0_z;
-    const real_t g2 = t36;
-    const real_t t37 = b0_fwx + pc_9*up0_y;
-    const real_t g3 = t37;
-    const real_t t38 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
-    const real_t g4 = t38;
+    const real_t t32 = b0_fvy + pc_8*up0_y;
+    const real_t g1 = t32;
+    const real_t t33 = b0_fvz + pc_8*up0_z;
+    const real_t g2 = t33;
+    const real_t t34 = b0_fwx + pc_9*up0_y;
+    const real_t g3 = t34;
+    const real_t t35 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t g4 = t35;
     const real_t g5 = b0_fwz + pc_12*up0_y;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
@@ -677,7 +660,6 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = fr0*nud_L1_0 - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -692,24 +674,32 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t35;
-    const real_t res1 = aD1*p_m - aD3*b0_hx + t36;
-    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t37;
-    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t38;
+    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t32;
+    const real_t res1 = aD1*p_m - aD3*b0_hx + t33;
+    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t34;
+    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t35;
     const real_t lam_w0 = lu_inv0*res1;
     const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
     const real_t lam_w2 = lu_inv2*res3;
     const real_t lam_w3 = lu_inv3*(-lam_w2*left_C0_3 + res2);
     const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
     const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0 - lam_w1*lu_L1_0 - lam_w3*lu_L3_0;
-    const real_t t39 = x_quat_z*t0;
-    const real_t t40 = 2*t11;
+    const real_t t36 = x_quat_z*t0;
+    const real_t t37 = 2*t11;
+    const real_t t38 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+    if (!(t20 - t38 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!((lu_a1_1_0*lu_a1_1_0) - t38 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    const real_t t39 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+    if (!((left_C0_4*left_C0_4) - t39 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!((lu_a3_3_2*lu_a3_3_2) - t39 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
     const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t40 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t39) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t39) + x_V0y*(-t40 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
+    const real_t out4_ = x_V0x*(-t37 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t36) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
+    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t36) + x_V0y*(-t37 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
     const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
@@ -1030,7 +1020,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 111 before CSE, 91 after. */
+ * Operations: 81 before CSE, 76 after. */
 static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t vD[CHAPLYGIN_SLEIGH_ND])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -1052,47 +1042,36 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
     const real_t t3 = (up0_z*up0_z);
-    const real_t t4 = t3 + (up0_y*up0_y);
     /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t4;
+    const real_t blade_lat2 = t3 + (up0_y*up0_y);
     if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t5 = 0.25*up0_z;
+    const real_t t4 = 0.25*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t5;
-    const real_t t6 = -0.5*up0_z;
-    const real_t left_C0_4 = t6;
-    const real_t t7 = 0.25*up0_x;
-    const real_t left_C0_5 = -t7 + 0.5*up0_y;
-    const real_t right_C0_3 = -t5;
-    const real_t right_C0_4 = t6;
-    const real_t right_C0_5 = t7 + 0.5*up0_y;
+    const real_t left_C0_3 = t4;
+    const real_t t5 = -0.5*up0_z;
+    const real_t left_C0_4 = t5;
+    const real_t t6 = 0.25*up0_x;
+    const real_t left_C0_5 = -t6 + 0.5*up0_y;
+    const real_t right_C0_3 = -t4;
+    const real_t right_C0_4 = t5;
+    const real_t right_C0_5 = t6 + 0.5*up0_y;
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
-    const real_t t8 = t4 + (up0_x*up0_x);
-    const real_t lu_row0 = t8;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row0 + t3 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
     const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
-    const real_t t9 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t9;
-    const real_t lu_L3_0 = t9;
+    const real_t t7 = lu_inv0*up0_z;
+    const real_t lu_L2_0 = t7;
+    const real_t lu_L3_0 = t7;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_row1 = (blade_latny*blade_latny) + (blade_latnz*blade_latnz);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t t10 = (left_C0_4*left_C0_4);
-    const real_t lu_row2 = (left_C0_3*left_C0_3) + (left_C0_5*left_C0_5) + t10 + t8;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row2 + t10 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
     const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (right_C0_3*right_C0_3) + (right_C0_4*right_C0_4) + (right_C0_5*right_C0_5) + t8;
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
     const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
@@ -1108,6 +1087,12 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t vD1 = H0_z0*x_V0x;
     const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
     const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+    if (!(t3 - t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!((lu_a1_1_0*lu_a1_1_0) - t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+    if (!((left_C0_4*left_C0_4) - t9 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!((lu_a3_3_2*lu_a3_3_2) - t9 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;

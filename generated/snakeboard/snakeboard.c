@@ -128,7 +128,7 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 89 before CSE, 85 after. */
+ * Operations: 153 before CSE, 137 after. */
 int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 {
     const real_t p_mb = p[SNAKEBOARD_P_MB];
@@ -175,46 +175,54 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t c0_2_I22 = c0_3_I22 + t5;
     const real_t c0_1_hz = b1_hz + c0_2_hz;
     const real_t c0_1_I22 = p_Jr + c0_2_I22;
-    const real_t t6 = p_mb + p_mr;
-    const real_t t7 = (1.0/t6);
-    const real_t t8 = b1_hz*t7;
+    const real_t t6 = (p_hb*p_hb);
+    const real_t t7 = 1.0*p_l;
+    const real_t t8 = 1.2743551731759896e-17*p_hb + t7;
+    /* LU factorisation of the dependent constraint block C_D */
+    const real_t lu_row0 = 3.916587081655274e-33*t4 + 3.916587081655274e-33*t6 + (t8*t8) + 1.0;
+    const real_t lu_row1 = 0.9725124523026824*t4 + 0.9725124523026824*t6 + ((0.16579369016134968*p_hb + 6.382932748759078e-17*p_l)*(0.16579369016134968*p_hb + 6.382932748759078e-17*p_l)) + 1.0;
+    const real_t lu_row2 = 3.916587081655273e-33*t4 + 3.916587081655273e-33*t6 + ((-1.2743551731759894e-17*p_hb + t7)*(-1.2743551731759894e-17*p_hb + t7)) + 1.0;
+    const real_t lu_row3 = 0.968571826836104*t4 + 0.968571826836104*t6 + ((0.1772799288241506*p_hb - 6.385053820071781e-17*p_l)*(0.1772799288241506*p_hb - 6.385053820071781e-17*p_l)) + 0.9999999999999999;
+    const real_t lu_row4 = 2.0939638739911747e-36*(p_sw*p_sw) + ((-6.258264201562023e-17*p_hb + 0.9841604680315624*p_sw)*(-6.258264201562023e-17*p_hb + 0.9841604680315624*p_sw)) + ((-6.258264201562023e-17*p_l - 1.4470535145567957e-18*p_sw)*(-6.258264201562023e-17*p_l - 1.4470535145567957e-18*p_sw)) + ((0.1772799288241506*p_sw - t8)*(0.1772799288241506*p_sw - t8)) + 1.0;
+    const real_t t9 = p_mb + p_mr;
+    const real_t t10 = (1.0/t9);
+    const real_t t11 = b1_hz*t10;
     /* parameter-only subexpressions */
-    const real_t pc = -t8;
-    const real_t pc_0 = t6;
-    const real_t pc_1 = t8;
-    const real_t t9 = -(b1_hz*b1_hz)*t7;
-    const real_t t10 = b0_1_I11 + t9;
-    const real_t pc_2 = -t10;
-    const real_t t11 = b0_1_I00 + t9;
-    const real_t pc_3 = t11;
-    const real_t pc_4 = t10;
-    const real_t pc_5 = -t11;
-    const real_t t12 = (p_hb*p_hb);
-    const real_t t13 = p_mw*t12;
-    const real_t pc_6 = p_Ibx + t13;
-    const real_t t14 = -p_mw*(-t12 - t4);
-    const real_t pc_7 = p_Iby + t14;
-    const real_t pc_8 = t13;
-    const real_t pc_9 = t14;
-    const real_t t15 = 2*p_mw + t6;
-    const real_t pc_10 = t15;
-    const real_t pc_11 = p_g*t15;
-    const real_t t16 = c0_1_hz*p_g;
-    const real_t pc_12 = -t16;
-    const real_t pc_13 = t16;
-    const real_t t17 = c0_2_hx*p_g;
-    const real_t pc_14 = -t17;
-    const real_t pc_15 = t17;
-    const real_t t18 = (0.5)*p_Ibx;
-    const real_t pc_16 = t18;
-    const real_t t19 = (0.5)*p_Iby;
-    const real_t pc_17 = t19;
-    const real_t t20 = (0.5)*p_Ibz;
-    const real_t pc_18 = t20;
-    const real_t t21 = (0.5)*p_Jr;
-    const real_t pc_19 = t21;
-    const real_t t22 = (0.5)*p_Jw;
-    const real_t pc_20 = t22;
+    const real_t pc = -t11;
+    const real_t pc_0 = t9;
+    const real_t pc_1 = t11;
+    const real_t t12 = -(b1_hz*b1_hz)*t10;
+    const real_t t13 = b0_1_I11 + t12;
+    const real_t pc_2 = -t13;
+    const real_t t14 = b0_1_I00 + t12;
+    const real_t pc_3 = t14;
+    const real_t pc_4 = t13;
+    const real_t pc_5 = -t14;
+    const real_t t15 = p_mw*t6;
+    const real_t pc_6 = p_Ibx + t15;
+    const real_t t16 = -p_mw*(-t4 - t6);
+    const real_t pc_7 = p_Iby + t16;
+    const real_t pc_8 = t15;
+    const real_t pc_9 = t16;
+    const real_t t17 = 2*p_mw + t9;
+    const real_t pc_10 = t17;
+    const real_t pc_11 = p_g*t17;
+    const real_t t18 = c0_1_hz*p_g;
+    const real_t pc_12 = -t18;
+    const real_t pc_13 = t18;
+    const real_t t19 = c0_2_hx*p_g;
+    const real_t pc_14 = -t19;
+    const real_t pc_15 = t19;
+    const real_t t20 = (0.5)*p_Ibx;
+    const real_t pc_16 = t20;
+    const real_t t21 = (0.5)*p_Iby;
+    const real_t pc_17 = t21;
+    const real_t t22 = (0.5)*p_Ibz;
+    const real_t pc_18 = t22;
+    const real_t t23 = (0.5)*p_Jr;
+    const real_t pc_19 = t23;
+    const real_t t24 = (0.5)*p_Jw;
+    const real_t pc_20 = t24;
     const real_t pc_21 = (0.5)*p_Jwd;
     const real_t pc_22 = (0.5)*p_mb;
     const real_t pc_23 = (0.5)*p_mr;
@@ -222,58 +230,58 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t pc_25 = (0.5)*p_kw;
     const real_t pc_26 = p_g*p_mb;
     const real_t pc_27 = p_g*p_mw;
-    const real_t t23 = p_Ibx*p_Iby;
-    if (!(t23 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t24 = p_Ibz*t23;
-    if (!(t24 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t25 = p_Ibx + p_Iby + p_Ibz;
-    const real_t t26 = SNAKEBOARD_TOL_PARAMETER*t25;
-    const real_t t27 = -t18 + t19 + t20;
-    if (!(t26 + t27 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t28 = t18 - t19 + t20;
-    if (!(t26 + t28 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t29 = t18 + t19 - t20;
-    if (!(t26 + t29 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t30 = SNAKEBOARD_TOL_PARAMETER*(t25*t25);
-    if (!(t27*t28 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t27*t29 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t28*t29 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t31 = (p_Iby*p_Iby);
-    const real_t t32 = (0.125)*p_Ibx;
-    const real_t t33 = (p_Ibz*p_Ibz);
-    const real_t t34 = (p_Ibx*p_Ibx);
-    const real_t t35 = (0.125)*p_Iby;
-    const real_t t36 = (0.125)*p_Ibz;
-    if (!(-0.125*(p_Ibx*p_Ibx*p_Ibx) - 0.125*(p_Iby*p_Iby*p_Iby) - 0.125*(p_Ibz*p_Ibz*p_Ibz) + SNAKEBOARD_TOL_PARAMETER*(t25*t25*t25) - 0.25*t24 + t31*t32 + t31*t36 + t32*t33 + t33*t35 + t34*t35 + t34*t36 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t25 = p_Ibx*p_Iby;
+    if (!(t25 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t26 = p_Ibz*t25;
+    if (!(t26 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t27 = p_Ibx + p_Iby + p_Ibz;
+    const real_t t28 = SNAKEBOARD_TOL_PARAMETER*t27;
+    const real_t t29 = -t20 + t21 + t22;
+    if (!(t28 + t29 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t30 = t20 - t21 + t22;
+    if (!(t28 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t31 = t20 + t21 - t22;
+    if (!(t28 + t31 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t32 = SNAKEBOARD_TOL_PARAMETER*(t27*t27);
+    if (!(t29*t30 + t32 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t29*t31 + t32 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t30*t31 + t32 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t33 = (p_Iby*p_Iby);
+    const real_t t34 = (0.125)*p_Ibx;
+    const real_t t35 = (p_Ibz*p_Ibz);
+    const real_t t36 = (p_Ibx*p_Ibx);
+    const real_t t37 = (0.125)*p_Iby;
+    const real_t t38 = (0.125)*p_Ibz;
+    if (!(-0.125*(p_Ibx*p_Ibx*p_Ibx) - 0.125*(p_Iby*p_Iby*p_Iby) - 0.125*(p_Ibz*p_Ibz*p_Ibz) + SNAKEBOARD_TOL_PARAMETER*(t27*t27*t27) - 0.25*t26 + t33*t34 + t33*t38 + t34*t35 + t35*t37 + t36*t37 + t36*t38 > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(p_mr > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(p_Jrd > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t37 = (p_Jrd*p_Jrd);
-    if (!(t37 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jr*t37 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t38 = p_Jr + 2*p_Jrd;
-    const real_t t39 = SNAKEBOARD_TOL_PARAMETER*t38;
-    if (!(t21 + t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jrd - t21 + t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t40 = (0.25)*(p_Jr*p_Jr);
-    const real_t t41 = SNAKEBOARD_TOL_PARAMETER*(t38*t38);
-    if (!(t40 + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t21*(p_Jrd - t21) + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(-0.125*(p_Jr*p_Jr*p_Jr) + p_Jrd*t40 + SNAKEBOARD_TOL_PARAMETER*(t38*t38*t38) > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t39 = (p_Jrd*p_Jrd);
+    if (!(t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jr*t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t40 = p_Jr + 2*p_Jrd;
+    const real_t t41 = SNAKEBOARD_TOL_PARAMETER*t40;
+    if (!(t23 + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jrd - t23 + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t42 = (0.25)*(p_Jr*p_Jr);
+    const real_t t43 = SNAKEBOARD_TOL_PARAMETER*(t40*t40);
+    if (!(t42 + t43 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t23*(p_Jrd - t23) + t43 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(-0.125*(p_Jr*p_Jr*p_Jr) + p_Jrd*t42 + SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40) > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(SNAKEBOARD_TOL_PARAMETER > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(p_mw > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(p_Jwd > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t42 = (p_Jwd*p_Jwd);
-    if (!(t42 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jw*t42 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t43 = p_Jw + 2*p_Jwd;
-    const real_t t44 = SNAKEBOARD_TOL_PARAMETER*t43;
-    if (!(t22 + t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jwd - t22 + t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t45 = (0.25)*(p_Jw*p_Jw);
-    const real_t t46 = SNAKEBOARD_TOL_PARAMETER*(t43*t43);
-    if (!(t45 + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t22*(p_Jwd - t22) + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(-0.125*(p_Jw*p_Jw*p_Jw) + p_Jwd*t45 + SNAKEBOARD_TOL_PARAMETER*(t43*t43*t43) > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t44 = (p_Jwd*p_Jwd);
+    if (!(t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jw*t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t45 = p_Jw + 2*p_Jwd;
+    const real_t t46 = SNAKEBOARD_TOL_PARAMETER*t45;
+    if (!(t24 + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(p_Jwd - t24 + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    const real_t t47 = (0.25)*(p_Jw*p_Jw);
+    const real_t t48 = SNAKEBOARD_TOL_PARAMETER*(t45*t45);
+    if (!(t47 + t48 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(t24*(p_Jwd - t24) + t48 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(-0.125*(p_Jw*p_Jw*p_Jw) + p_Jwd*t47 + SNAKEBOARD_TOL_PARAMETER*(t45*t45*t45) > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(SNAKEBOARD_TOL_PARAMETER + p_kw > 0)) return SNAKEBOARD_ERR_PARAMETER;
     if (!(SNAKEBOARD_TOL_PARAMETER + p_g > 0)) return SNAKEBOARD_ERR_PARAMETER;
     const real_t out0_ = p_mb;  /* mb */
@@ -300,35 +308,40 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t out21_ = c0_2_I02;  /* c0_2_I02 */
     const real_t out22_ = c0_1_hz;  /* c0_1_hz */
     const real_t out23_ = c0_1_I22;  /* c0_1_I22 */
-    const real_t out24_ = pc;  /* pc */
-    const real_t out25_ = pc_0;  /* pc_0 */
-    const real_t out26_ = pc_1;  /* pc_1 */
-    const real_t out27_ = pc_2;  /* pc_2 */
-    const real_t out28_ = pc_3;  /* pc_3 */
-    const real_t out29_ = pc_4;  /* pc_4 */
-    const real_t out30_ = pc_5;  /* pc_5 */
-    const real_t out31_ = pc_6;  /* pc_6 */
-    const real_t out32_ = pc_7;  /* pc_7 */
-    const real_t out33_ = pc_8;  /* pc_8 */
-    const real_t out34_ = pc_9;  /* pc_9 */
-    const real_t out35_ = pc_10;  /* pc_10 */
-    const real_t out36_ = pc_11;  /* pc_11 */
-    const real_t out37_ = pc_12;  /* pc_12 */
-    const real_t out38_ = pc_13;  /* pc_13 */
-    const real_t out39_ = pc_14;  /* pc_14 */
-    const real_t out40_ = pc_15;  /* pc_15 */
-    const real_t out41_ = pc_16;  /* pc_16 */
-    const real_t out42_ = pc_17;  /* pc_17 */
-    const real_t out43_ = pc_18;  /* pc_18 */
-    const real_t out44_ = pc_19;  /* pc_19 */
-    const real_t out45_ = pc_20;  /* pc_20 */
-    const real_t out46_ = pc_21;  /* pc_21 */
-    const real_t out47_ = pc_22;  /* pc_22 */
-    const real_t out48_ = pc_23;  /* pc_23 */
-    const real_t out49_ = pc_24;  /* pc_24 */
-    const real_t out50_ = pc_25;  /* pc_25 */
-    const real_t out51_ = pc_26;  /* pc_26 */
-    const real_t out52_ = pc_27;  /* pc_27 */
+    const real_t out24_ = lu_row0;  /* lu_row0 */
+    const real_t out25_ = lu_row1;  /* lu_row1 */
+    const real_t out26_ = lu_row2;  /* lu_row2 */
+    const real_t out27_ = lu_row3;  /* lu_row3 */
+    const real_t out28_ = lu_row4;  /* lu_row4 */
+    const real_t out29_ = pc;  /* pc */
+    const real_t out30_ = pc_0;  /* pc_0 */
+    const real_t out31_ = pc_1;  /* pc_1 */
+    const real_t out32_ = pc_2;  /* pc_2 */
+    const real_t out33_ = pc_3;  /* pc_3 */
+    const real_t out34_ = pc_4;  /* pc_4 */
+    const real_t out35_ = pc_5;  /* pc_5 */
+    const real_t out36_ = pc_6;  /* pc_6 */
+    const real_t out37_ = pc_7;  /* pc_7 */
+    const real_t out38_ = pc_8;  /* pc_8 */
+    const real_t out39_ = pc_9;  /* pc_9 */
+    const real_t out40_ = pc_10;  /* pc_10 */
+    const real_t out41_ = pc_11;  /* pc_11 */
+    const real_t out42_ = pc_12;  /* pc_12 */
+    const real_t out43_ = pc_13;  /* pc_13 */
+    const real_t out44_ = pc_14;  /* pc_14 */
+    const real_t out45_ = pc_15;  /* pc_15 */
+    const real_t out46_ = pc_16;  /* pc_16 */
+    const real_t out47_ = pc_17;  /* pc_17 */
+    const real_t out48_ = pc_18;  /* pc_18 */
+    const real_t out49_ = pc_19;  /* pc_19 */
+    const real_t out50_ = pc_20;  /* pc_20 */
+    const real_t out51_ = pc_21;  /* pc_21 */
+    const real_t out52_ = pc_22;  /* pc_22 */
+    const real_t out53_ = pc_23;  /* pc_23 */
+    const real_t out54_ = pc_24;  /* pc_24 */
+    const real_t out55_ = pc_25;  /* pc_25 */
+    const real_t out56_ = pc_26;  /* pc_26 */
+    const real_t out57_ = pc_27;  /* pc_27 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -336,7 +349,8 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
-            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + out52_));
+            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
+            out55_)) + (out56_ + out57_)));
         if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
     }
     pw[SNAKEBOARD_PW_P_MB] = out0_;
@@ -363,41 +377,46 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     pw[SNAKEBOARD_PW_C0_2_I02] = out21_;
     pw[SNAKEBOARD_PW_C0_1_HZ] = out22_;
     pw[SNAKEBOARD_PW_C0_1_I22] = out23_;
-    pw[SNAKEBOARD_PW_PC] = out24_;
-    pw[SNAKEBOARD_PW_PC_0] = out25_;
-    pw[SNAKEBOARD_PW_PC_1] = out26_;
-    pw[SNAKEBOARD_PW_PC_2] = out27_;
-    pw[SNAKEBOARD_PW_PC_3] = out28_;
-    pw[SNAKEBOARD_PW_PC_4] = out29_;
-    pw[SNAKEBOARD_PW_PC_5] = out30_;
-    pw[SNAKEBOARD_PW_PC_6] = out31_;
-    pw[SNAKEBOARD_PW_PC_7] = out32_;
-    pw[SNAKEBOARD_PW_PC_8] = out33_;
-    pw[SNAKEBOARD_PW_PC_9] = out34_;
-    pw[SNAKEBOARD_PW_PC_10] = out35_;
-    pw[SNAKEBOARD_PW_PC_11] = out36_;
-    pw[SNAKEBOARD_PW_PC_12] = out37_;
-    pw[SNAKEBOARD_PW_PC_13] = out38_;
-    pw[SNAKEBOARD_PW_PC_14] = out39_;
-    pw[SNAKEBOARD_PW_PC_15] = out40_;
-    pw[SNAKEBOARD_PW_PC_16] = out41_;
-    pw[SNAKEBOARD_PW_PC_17] = out42_;
-    pw[SNAKEBOARD_PW_PC_18] = out43_;
-    pw[SNAKEBOARD_PW_PC_19] = out44_;
-    pw[SNAKEBOARD_PW_PC_20] = out45_;
-    pw[SNAKEBOARD_PW_PC_21] = out46_;
-    pw[SNAKEBOARD_PW_PC_22] = out47_;
-    pw[SNAKEBOARD_PW_PC_23] = out48_;
-    pw[SNAKEBOARD_PW_PC_24] = out49_;
-    pw[SNAKEBOARD_PW_PC_25] = out50_;
-    pw[SNAKEBOARD_PW_PC_26] = out51_;
-    pw[SNAKEBOARD_PW_PC_27] = out52_;
+    pw[SNAKEBOARD_PW_LU_ROW0] = out24_;
+    pw[SNAKEBOARD_PW_LU_ROW1] = out25_;
+    pw[SNAKEBOARD_PW_LU_ROW2] = out26_;
+    pw[SNAKEBOARD_PW_LU_ROW3] = out27_;
+    pw[SNAKEBOARD_PW_LU_ROW4] = out28_;
+    pw[SNAKEBOARD_PW_PC] = out29_;
+    pw[SNAKEBOARD_PW_PC_0] = out30_;
+    pw[SNAKEBOARD_PW_PC_1] = out31_;
+    pw[SNAKEBOARD_PW_PC_2] = out32_;
+    pw[SNAKEBOARD_PW_PC_3] = out33_;
+    pw[SNAKEBOARD_PW_PC_4] = out34_;
+    pw[SNAKEBOARD_PW_PC_5] = out35_;
+    pw[SNAKEBOARD_PW_PC_6] = out36_;
+    pw[SNAKEBOARD_PW_PC_7] = out37_;
+    pw[SNAKEBOARD_PW_PC_8] = out38_;
+    pw[SNAKEBOARD_PW_PC_9] = out39_;
+    pw[SNAKEBOARD_PW_PC_10] = out40_;
+    pw[SNAKEBOARD_PW_PC_11] = out41_;
+    pw[SNAKEBOARD_PW_PC_12] = out42_;
+    pw[SNAKEBOARD_PW_PC_13] = out43_;
+    pw[SNAKEBOARD_PW_PC_14] = out44_;
+    pw[SNAKEBOARD_PW_PC_15] = out45_;
+    pw[SNAKEBOARD_PW_PC_16] = out46_;
+    pw[SNAKEBOARD_PW_PC_17] = out47_;
+    pw[SNAKEBOARD_PW_PC_18] = out48_;
+    pw[SNAKEBOARD_PW_PC_19] = out49_;
+    pw[SNAKEBOARD_PW_PC_20] = out50_;
+    pw[SNAKEBOARD_PW_PC_21] = out51_;
+    pw[SNAKEBOARD_PW_PC_22] = out52_;
+    pw[SNAKEBOARD_PW_PC_23] = out53_;
+    pw[SNAKEBOARD_PW_PC_24] = out54_;
+    pw[SNAKEBOARD_PW_PC_25] = out55_;
+    pw[SNAKEBOARD_PW_PC_26] = out56_;
+    pw[SNAKEBOARD_PW_PC_27] = out57_;
     return SNAKEBOARD_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1080 before CSE, 900 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1023 before CSE, 846 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
 static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
@@ -435,6 +454,11 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
     const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
     const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
     const real_t pc = pw[SNAKEBOARD_PW_PC];
     const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
     const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
@@ -517,6 +541,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -562,10 +587,9 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_row0 = (front_skate_C0_0*front_skate_C0_0) + (front_skate_C0_1*front_skate_C0_1) + (front_skate_C0_3*front_skate_C0_3) + (front_skate_C0_4*front_skate_C0_4) + (front_skate_C0_5*front_skate_C0_5) + t40;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
@@ -586,10 +610,9 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_row1 = (back_skate_C1_0*back_skate_C1_0) + (back_skate_C1_1*back_skate_C1_1) + (back_skate_C1_3*back_skate_C1_3) + (back_skate_C1_4*back_skate_C1_4) + (back_skate_C1_5*back_skate_C1_5) + (back_skate_latnz*back_skate_latnz);
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -601,22 +624,18 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_row2 = (back_skate_C0_0*back_skate_C0_0) + (back_skate_C0_1*back_skate_C0_1) + (back_skate_C0_3*back_skate_C0_3) + (back_skate_C0_4*back_skate_C0_4) + (back_skate_C0_5*back_skate_C0_5) + t40;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (front_skate_C1_0*front_skate_C1_0) + (front_skate_C1_1*front_skate_C1_1) + (front_skate_C1_3*front_skate_C1_3) + (front_skate_C1_4*front_skate_C1_4) + (front_skate_C1_5*front_skate_C1_5) + (front_skate_latnz*front_skate_latnz);
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_side_C0_0*front_side_C0_0) + (front_side_C0_1*front_side_C0_1) + (front_side_C0_3*front_side_C0_3) + (front_side_C0_4*front_side_C0_4) + (front_side_C0_5*front_side_C0_5) + (front_side_C0_7*front_side_C0_7) + t40;
     if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
     const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
@@ -871,7 +890,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1171 before CSE, 978 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1114 before CSE, 924 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
 static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
@@ -909,6 +928,11 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
     const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
     const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
     const real_t pc = pw[SNAKEBOARD_PW_PC];
     const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
     const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
@@ -991,6 +1015,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -1036,10 +1061,9 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_row0 = (front_skate_C0_0*front_skate_C0_0) + (front_skate_C0_1*front_skate_C0_1) + (front_skate_C0_3*front_skate_C0_3) + (front_skate_C0_4*front_skate_C0_4) + (front_skate_C0_5*front_skate_C0_5) + t40;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
@@ -1060,10 +1084,9 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_row1 = (back_skate_C1_0*back_skate_C1_0) + (back_skate_C1_1*back_skate_C1_1) + (back_skate_C1_3*back_skate_C1_3) + (back_skate_C1_4*back_skate_C1_4) + (back_skate_C1_5*back_skate_C1_5) + (back_skate_latnz*back_skate_latnz);
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -1075,22 +1098,18 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_row2 = (back_skate_C0_0*back_skate_C0_0) + (back_skate_C0_1*back_skate_C0_1) + (back_skate_C0_3*back_skate_C0_3) + (back_skate_C0_4*back_skate_C0_4) + (back_skate_C0_5*back_skate_C0_5) + t40;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (front_skate_C1_0*front_skate_C1_0) + (front_skate_C1_1*front_skate_C1_1) + (front_skate_C1_3*front_skate_C1_3) + (front_skate_C1_4*front_skate_C1_4) + (front_skate_C1_5*front_skate_C1_5) + (front_skate_latnz*front_skate_latnz);
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_side_C0_0*front_side_C0_0) + (front_side_C0_1*front_side_C0_1) + (front_side_C0_3*front_side_C0_3) + (front_side_C0_4*front_side_C0_4) + (front_side_C0_5*front_side_C0_5) + (front_side_C0_7*front_side_C0_7) + t40;
     if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
     const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
@@ -1826,7 +1845,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 350 before CSE, 324 after. */
+ * Operations: 293 before CSE, 270 after. */
 static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t vD[SNAKEBOARD_ND])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
@@ -1840,6 +1859,11 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1887,6 +1911,7 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
     if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -1931,10 +1956,9 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_row0 = (front_skate_C0_0*front_skate_C0_0) + (front_skate_C0_1*front_skate_C0_1) + (front_skate_C0_3*front_skate_C0_3) + (front_skate_C0_4*front_skate_C0_4) + (front_skate_C0_5*front_skate_C0_5) + t7;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
     const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
     const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
@@ -1955,10 +1979,9 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
     const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_row1 = (back_skate_C1_0*back_skate_C1_0) + (back_skate_C1_1*back_skate_C1_1) + (back_skate_C1_3*back_skate_C1_3) + (back_skate_C1_4*back_skate_C1_4) + (back_skate_C1_5*back_skate_C1_5) + (back_skate_latnz*back_skate_latnz);
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
     const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -1970,22 +1993,18 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
     const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_row2 = (back_skate_C0_0*back_skate_C0_0) + (back_skate_C0_1*back_skate_C0_1) + (back_skate_C0_3*back_skate_C0_3) + (back_skate_C0_4*back_skate_C0_4) + (back_skate_C0_5*back_skate_C0_5) + t7;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
+    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
     const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    const real_t lu_row3 = (front_skate_C1_0*front_skate_C1_0) + (front_skate_C1_1*front_skate_C1_1) + (front_skate_C1_3*front_skate_C1_3) + (front_skate_C1_4*front_skate_C1_4) + (front_skate_C1_5*front_skate_C1_5) + (front_skate_latnz*front_skate_latnz);
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t lu_row4 = (front_side_C0_0*front_side_C0_0) + (front_side_C0_1*front_side_C0_1) + (front_side_C0_3*front_side_C0_3) + (front_side_C0_4*front_side_C0_4) + (front_side_C0_5*front_side_C0_5) + (front_side_C0_7*front_side_C0_7) + t7;
     if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
     const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;

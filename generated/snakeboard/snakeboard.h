@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, psidot, phifdot, phibdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): rotor.
- * Total operations after CSE (all functions): 3186.
+ * Total operations after CSE (all functions): 3024.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * SNAKEBOARD_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define SNAKEBOARD_NIN 3         /* inputs: joint torques */
 #define SNAKEBOARD_NP 16          /* parameters */
-#define SNAKEBOARD_NPW 53         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define SNAKEBOARD_NPW 58         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define SNAKEBOARD_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define SNAKEBOARD_NHOL 4        /* holonomic constraints (contact heights) */
 #define SNAKEBOARD_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -211,35 +211,40 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_PW_C0_2_I02 21
 #define SNAKEBOARD_PW_C0_1_HZ 22
 #define SNAKEBOARD_PW_C0_1_I22 23
-#define SNAKEBOARD_PW_PC 24
-#define SNAKEBOARD_PW_PC_0 25
-#define SNAKEBOARD_PW_PC_1 26
-#define SNAKEBOARD_PW_PC_2 27
-#define SNAKEBOARD_PW_PC_3 28
-#define SNAKEBOARD_PW_PC_4 29
-#define SNAKEBOARD_PW_PC_5 30
-#define SNAKEBOARD_PW_PC_6 31
-#define SNAKEBOARD_PW_PC_7 32
-#define SNAKEBOARD_PW_PC_8 33
-#define SNAKEBOARD_PW_PC_9 34
-#define SNAKEBOARD_PW_PC_10 35
-#define SNAKEBOARD_PW_PC_11 36
-#define SNAKEBOARD_PW_PC_12 37
-#define SNAKEBOARD_PW_PC_13 38
-#define SNAKEBOARD_PW_PC_14 39
-#define SNAKEBOARD_PW_PC_15 40
-#define SNAKEBOARD_PW_PC_16 41
-#define SNAKEBOARD_PW_PC_17 42
-#define SNAKEBOARD_PW_PC_18 43
-#define SNAKEBOARD_PW_PC_19 44
-#define SNAKEBOARD_PW_PC_20 45
-#define SNAKEBOARD_PW_PC_21 46
-#define SNAKEBOARD_PW_PC_22 47
-#define SNAKEBOARD_PW_PC_23 48
-#define SNAKEBOARD_PW_PC_24 49
-#define SNAKEBOARD_PW_PC_25 50
-#define SNAKEBOARD_PW_PC_26 51
-#define SNAKEBOARD_PW_PC_27 52
+#define SNAKEBOARD_PW_LU_ROW0 24
+#define SNAKEBOARD_PW_LU_ROW1 25
+#define SNAKEBOARD_PW_LU_ROW2 26
+#define SNAKEBOARD_PW_LU_ROW3 27
+#define SNAKEBOARD_PW_LU_ROW4 28
+#define SNAKEBOARD_PW_PC 29
+#define SNAKEBOARD_PW_PC_0 30
+#define SNAKEBOARD_PW_PC_1 31
+#define SNAKEBOARD_PW_PC_2 32
+#define SNAKEBOARD_PW_PC_3 33
+#define SNAKEBOARD_PW_PC_4 34
+#define SNAKEBOARD_PW_PC_5 35
+#define SNAKEBOARD_PW_PC_6 36
+#define SNAKEBOARD_PW_PC_7 37
+#define SNAKEBOARD_PW_PC_8 38
+#define SNAKEBOARD_PW_PC_9 39
+#define SNAKEBOARD_PW_PC_10 40
+#define SNAKEBOARD_PW_PC_11 41
+#define SNAKEBOARD_PW_PC_12 42
+#define SNAKEBOARD_PW_PC_13 43
+#define SNAKEBOARD_PW_PC_14 44
+#define SNAKEBOARD_PW_PC_15 45
+#define SNAKEBOARD_PW_PC_16 46
+#define SNAKEBOARD_PW_PC_17 47
+#define SNAKEBOARD_PW_PC_18 48
+#define SNAKEBOARD_PW_PC_19 49
+#define SNAKEBOARD_PW_PC_20 50
+#define SNAKEBOARD_PW_PC_21 51
+#define SNAKEBOARD_PW_PC_22 52
+#define SNAKEBOARD_PW_PC_23 53
+#define SNAKEBOARD_PW_PC_24 54
+#define SNAKEBOARD_PW_PC_25 55
+#define SNAKEBOARD_PW_PC_26 56
+#define SNAKEBOARD_PW_PC_27 57
 
 /* ---- named outputs y[SNAKEBOARD_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -296,17 +301,17 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 85. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 137. */
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 900. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 846. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int snakeboard_rhs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 978. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 924. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int snakeboard_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA]);

@@ -194,21 +194,21 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t15 = b0_2_I00 - t14*t8*(t12 + t13);
     const real_t pc_7 = t15;
     const real_t pc_8 = -t15;
-    const real_t pc_10 = -0.5*p_r;
-    const real_t pc_11 = p_g*t8;
+    const real_t pc_9 = -0.5*p_r;
+    const real_t pc_10 = p_g*t8;
     const real_t t16 = c0_1_hy*p_g;
-    const real_t pc_12 = t16;
+    const real_t pc_11 = t16;
     const real_t t17 = b0_hz*p_g;
-    const real_t pc_13 = -t17;
-    const real_t pc_14 = t17;
-    const real_t pc_15 = -t16;
+    const real_t pc_12 = -t17;
+    const real_t pc_13 = t17;
+    const real_t pc_14 = -t16;
     const real_t t18 = (0.5)*p_Ibz;
-    const real_t pc_16 = t18;
+    const real_t pc_15 = t18;
     const real_t t19 = (0.5)*p_Iwa;
-    const real_t pc_17 = t19;
-    const real_t pc_18 = (0.5)*p_mb;
-    const real_t pc_19 = (0.5)*p_mw;
-    const real_t pc_20 = p_g*p_mw;
+    const real_t pc_16 = t19;
+    const real_t pc_17 = (0.5)*p_mb;
+    const real_t pc_18 = (0.5)*p_mw;
+    const real_t pc_19 = p_g*p_mw;
     const real_t t20 = p_Ibx*p_Iby;
     if (!(t20 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     const real_t t21 = p_Ibz*t20;
@@ -282,17 +282,17 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t out28_ = pc_6;  /* pc_6 */
     const real_t out29_ = pc_7;  /* pc_7 */
     const real_t out30_ = pc_8;  /* pc_8 */
-    const real_t out31_ = pc_10;  /* pc_10 */
-    const real_t out32_ = pc_11;  /* pc_11 */
-    const real_t out33_ = pc_12;  /* pc_12 */
-    const real_t out34_ = pc_13;  /* pc_13 */
-    const real_t out35_ = pc_14;  /* pc_14 */
-    const real_t out36_ = pc_15;  /* pc_15 */
-    const real_t out37_ = pc_16;  /* pc_16 */
-    const real_t out38_ = pc_17;  /* pc_17 */
-    const real_t out39_ = pc_18;  /* pc_18 */
-    const real_t out40_ = pc_19;  /* pc_19 */
-    const real_t out41_ = pc_20;  /* pc_20 */
+    const real_t out31_ = pc_9;  /* pc_9 */
+    const real_t out32_ = pc_10;  /* pc_10 */
+    const real_t out33_ = pc_11;  /* pc_11 */
+    const real_t out34_ = pc_12;  /* pc_12 */
+    const real_t out35_ = pc_13;  /* pc_13 */
+    const real_t out36_ = pc_14;  /* pc_14 */
+    const real_t out37_ = pc_15;  /* pc_15 */
+    const real_t out38_ = pc_16;  /* pc_16 */
+    const real_t out39_ = pc_17;  /* pc_17 */
+    const real_t out40_ = pc_18;  /* pc_18 */
+    const real_t out41_ = pc_19;  /* pc_19 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -333,17 +333,17 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     pw[TWO_WHEELED_ROBOT_PW_PC_6] = out28_;
     pw[TWO_WHEELED_ROBOT_PW_PC_7] = out29_;
     pw[TWO_WHEELED_ROBOT_PW_PC_8] = out30_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_10] = out31_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_11] = out32_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_12] = out33_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_13] = out34_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_14] = out35_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_15] = out36_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_16] = out37_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_17] = out38_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_18] = out39_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_19] = out40_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_20] = out41_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_9] = out31_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_10] = out32_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_11] = out33_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_12] = out34_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_13] = out35_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_14] = out36_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_15] = out37_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
+    pw[TWO_WHEELED_ROBOT_PW_PC_19] = out41_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -388,12 +388,12 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
     const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
     const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
-    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -479,14 +479,14 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t26;
-    const real_t dt_left_k = dt_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t26;
-    const real_t dt_right_k = dt_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
@@ -518,12 +518,12 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = b0_fvx + pc_11*up0_x;
-    const real_t g1 = b0_fvy + pc_11*up0_y;
-    const real_t g2 = b0_fvz + pc_11*up0_z;
-    const real_t g3 = c0_1_fwx + pc_12*up0_z + pc_13*up0_y;
-    const real_t g4 = b0_fwy + pc_14*up0_x;
-    const real_t g5 = c0_1_fwz + pc_15*up0_x;
+    const real_t g0 = b0_fvx + pc_10*up0_x;
+    const real_t g1 = b0_fvy + pc_10*up0_y;
+    const real_t g2 = b0_fvz + pc_10*up0_z;
+    const real_t g3 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
+    const real_t g4 = b0_fwy + pc_13*up0_x;
+    const real_t g5 = c0_1_fwz + pc_14*up0_x;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
@@ -655,12 +655,12 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
     const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
     const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
-    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -746,14 +746,14 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t26;
-    const real_t dt_left_k = dt_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t26;
-    const real_t dt_right_k = dt_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
@@ -785,16 +785,16 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t t27 = b0_fvx + pc_11*up0_x;
+    const real_t t27 = b0_fvx + pc_10*up0_x;
     const real_t g0 = t27;
-    const real_t t28 = b0_fvy + pc_11*up0_y;
+    const real_t t28 = b0_fvy + pc_10*up0_y;
     const real_t g1 = t28;
-    const real_t t29 = b0_fvz + pc_11*up0_z;
+    const real_t t29 = b0_fvz + pc_10*up0_z;
     const real_t g2 = t29;
-    const real_t t30 = c0_1_fwx + pc_12*up0_z + pc_13*up0_y;
+    const real_t t30 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
     const real_t g3 = t30;
-    const real_t g4 = b0_fwy + pc_14*up0_x;
-    const real_t t31 = c0_1_fwz + pc_15*up0_x;
+    const real_t g4 = b0_fwy + pc_13*up0_x;
+    const real_t t31 = c0_1_fwz + pc_14*up0_x;
     const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
@@ -935,11 +935,11 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
     const real_t b0_I00 = pw[TWO_WHEELED_ROBOT_PW_B0_I00];
     const real_t b0_I11 = pw[TWO_WHEELED_ROBOT_PW_B0_I11];
+    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
     const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
     const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
     const real_t pc_19 = pw[TWO_WHEELED_ROBOT_PW_PC_19];
-    const real_t pc_20 = pw[TWO_WHEELED_ROBOT_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_y = 2*x_quat_w*x_quat_x + 2*x_quat_y*x_quat_z;
@@ -964,8 +964,8 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     const real_t t5 = (x_Omega0z*x_Omega0z);
     /* energy */
-    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + t5) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mb) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_V0y*p_mb) + (x_V0z*x_V0z)*pc_18 + pc_16*t5 + pc_17*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_19*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy));
-    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_20*(b1_z + b2_z + 2*x_pos_z);
+    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + t5) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mb) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_V0y*p_mb) + (x_V0z*x_V0z)*pc_17 + pc_15*t5 + pc_16*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_18*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy));
+    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + b2_z + 2*x_pos_z);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1081,7 +1081,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1117,13 +1117,13 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_b1_z = t5;
     const real_t t6 = -2*up0_y*up0_z;
     const real_t droll_left_d2 = t6;
-    const real_t droll_left_k = droll_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t droll_left_k = droll_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t droll_left_Px = -droll_left_k*up0_x;
     const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
     const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
     const real_t droll_b2_z = -t5;
     const real_t droll_right_d2 = t6;
-    const real_t droll_right_k = droll_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t droll_right_k = droll_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
     const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
@@ -1518,12 +1518,12 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
     const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
     const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
-    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1590,25 +1590,25 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t t25 = 2*t23*up0_x + 2*t24*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t25;
-    const real_t dt_left_k = dt_left_d2*pc_10/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t24;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t23;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t25;
-    const real_t dt_right_k = dt_right_d2*pc_10/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t24;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t23;
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* M H and F - tau */
-    const real_t g0 = b0_fvx + pc_11*up0_x;
-    const real_t g1 = b0_fvy + pc_11*up0_y;
-    const real_t g2 = b0_fvz + pc_11*up0_z;
-    const real_t g3 = c0_1_fwx + pc_12*up0_z + pc_13*up0_y;
-    const real_t g4 = b0_fwy + pc_14*up0_x;
-    const real_t g5 = c0_1_fwz + pc_15*up0_x;
+    const real_t g0 = b0_fvx + pc_10*up0_x;
+    const real_t g1 = b0_fvy + pc_10*up0_y;
+    const real_t g2 = b0_fvz + pc_10*up0_z;
+    const real_t g3 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
+    const real_t g4 = b0_fwy + pc_13*up0_x;
+    const real_t g5 = c0_1_fwz + pc_14*up0_x;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;

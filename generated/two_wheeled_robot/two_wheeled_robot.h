@@ -198,17 +198,17 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_PW_PC_6 28
 #define TWO_WHEELED_ROBOT_PW_PC_7 29
 #define TWO_WHEELED_ROBOT_PW_PC_8 30
-#define TWO_WHEELED_ROBOT_PW_PC_10 31
-#define TWO_WHEELED_ROBOT_PW_PC_11 32
-#define TWO_WHEELED_ROBOT_PW_PC_12 33
-#define TWO_WHEELED_ROBOT_PW_PC_13 34
-#define TWO_WHEELED_ROBOT_PW_PC_14 35
-#define TWO_WHEELED_ROBOT_PW_PC_15 36
-#define TWO_WHEELED_ROBOT_PW_PC_16 37
-#define TWO_WHEELED_ROBOT_PW_PC_17 38
-#define TWO_WHEELED_ROBOT_PW_PC_18 39
-#define TWO_WHEELED_ROBOT_PW_PC_19 40
-#define TWO_WHEELED_ROBOT_PW_PC_20 41
+#define TWO_WHEELED_ROBOT_PW_PC_9 31
+#define TWO_WHEELED_ROBOT_PW_PC_10 32
+#define TWO_WHEELED_ROBOT_PW_PC_11 33
+#define TWO_WHEELED_ROBOT_PW_PC_12 34
+#define TWO_WHEELED_ROBOT_PW_PC_13 35
+#define TWO_WHEELED_ROBOT_PW_PC_14 36
+#define TWO_WHEELED_ROBOT_PW_PC_15 37
+#define TWO_WHEELED_ROBOT_PW_PC_16 38
+#define TWO_WHEELED_ROBOT_PW_PC_17 39
+#define TWO_WHEELED_ROBOT_PW_PC_18 40
+#define TWO_WHEELED_ROBOT_PW_PC_19 41
 
 /* ---- named outputs y[TWO_WHEELED_ROBOT_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right

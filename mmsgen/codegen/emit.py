@@ -190,7 +190,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         outputs = [e for _, _, exprs, _ in fn.outputs for e in exprs]
         prog = scope.program(outputs + scope.global_checks, leaves=hoist)
         programs[fn.name] = (outputs, prog)
-        for e in [e for _, e in prog] + outputs + [c for c, _ in scope.checks_for(prog)]:
+        for e in [e for _, e in prog] + outputs + [c for c, _ in scope.checks_for(prog, hoist)]:
             frontier |= {f for f in sp.sympify(e).free_symbols if f in hoist}
     frontier = sorted(frontier, key=position.__getitem__)
     params = list(model.parameter_symbols)
@@ -211,7 +211,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     for fn in [prepare] + list(dyn.functions.values()):
         args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
         outputs, prog = programs[fn.name]
-        checks = scope.checks_for(prog) + (scope.prepare_checks if fn.name == "prepare" else [])
+        checks = (scope.checks_for(prog, hoist, guarded=fn.name != "prepare")
+                  + (scope.prepare_checks if fn.name == "prepare" else []))
         ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
         opt = optimise(prog, outputs, checks, use_cse=use_cse)
         ops[fn.name] = count_ops([e for _, e in opt.statements] + opt.outputs)
