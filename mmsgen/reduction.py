@@ -15,8 +15,10 @@ and the Lagrange multipliers of (9) follow from the dependent rows of M a + F - 
 lambda = C_D^{-T} (M a + F - tau)_D.
 
 C_D is factored once by a step-by-step LU with a fresh symbol per step and structural zeros skipped,
-with a static pivot order chosen at a sample configuration; the generated code checks every pivot
-and reports a singular block instead of dividing by zero.  H^T M H is solved by LDL^T.
+with a static pivot order chosen at a sample configuration. The generated code tests every pivot
+against its constraint row's norm (a relative test) and, below TOL_CHART2, leaves this chart for
+the constrained system (9)-(10) solved as it stands (the emitted <prefix>_unreduced), so that the
+dynamics stay regular wherever (A, B) keeps its rank.  H^T M H is solved by LDL^T.
 """
 from __future__ import annotations
 
@@ -100,7 +102,7 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU, full_rows=None, 
     full = [full_rows[r] for r in rows] if full_rows is not None else a
     row_norm2 = [sum((e * e for e in row if e != 0), sp.Integer(0)) for row in full]
     if sample is not None:
-        row_norm2 = [at_configuration(scope, e, sample) for e in row_norm2]
+        row_norm2 = at_configuration(scope, row_norm2, sample)
     inv = []
     for k in range(m):
         piv = a[k][k]
@@ -131,13 +133,13 @@ def lu_factor(scope: Scope, C, rows, cols, name="lu", eq=EQ.LU, full_rows=None, 
     return LU(list(rows), list(cols), L, U, inv)
 
 
-def at_configuration(scope: Scope, expr, sample: dict):
-    """``expr`` with the configuration symbols at the values of ``sample``, through every
-    definition it reads: an expression of the parameters alone."""
+def at_configuration(scope: Scope, exprs: list, sample: dict) -> list:
+    """``exprs`` with the configuration symbols at the values of ``sample``, through every
+    definition they read (one pass over them all): expressions of the parameters alone."""
     env = dict(sample)
-    for s, e in scope.program([expr]):
+    for s, e in scope.program(list(exprs)):
         env[s] = e.xreplace(env)
-    return sp.sympify(expr).xreplace(env)
+    return [sp.sympify(e).xreplace(env) for e in exprs]
 
 
 def _cancels(x, y, piv) -> bool:
