@@ -385,6 +385,51 @@ class CompiledModel:
         self._call("residuals", [x, p], h, v)
         return h, v
 
+    def holonomic_jacobian(self, x, p):
+        """(holonomic residuals, their derivatives along the free coordinates: NHOL x NFREE)."""
+        nh, nf = self.meta["sizes"]["NHOL"], self.meta["sizes"]["NFREE"]
+        h, J = np.zeros(nh), np.zeros(max(nh * nf, 1))
+        self._call("holonomic_jacobian", [x, p], h, J)
+        return h, J[:nh * nf].reshape(nh, nf)
+
+    def _onto_contacts(self, x, p, iterations=60):
+        """Damped Gauss-Newton on the contact heights over the free coordinates, from a start the
+        emitted projection's few plain Newton steps may not reach (a stranger's vehicle that must
+        tilt far to touch the ground with every contact). x is returned as far as it got."""
+        from .partition import perturb
+        free = self.meta["free_coordinates"]
+        if not free:
+            return x
+        x = np.array(x, float)
+
+        def moved(z, d):
+            q = z[:self.meta["sizes"]["NQ"]]
+            for fc, step in zip(free, d):
+                q = perturb(self.model, q, fc, float(step))
+            out = z.copy()
+            out[:len(q)] = q
+            return out
+
+        for _ in range(iterations):
+            h, J = self.holonomic_jacobian(x, p)
+            worst = float(np.abs(h).max(initial=0.0))
+            if worst < 1e-12:
+                break
+            d = np.linalg.lstsq(J, -h, rcond=None)[0]
+            scale = 1.0
+            while scale > 1e-4:           # halve the step until the worst height decreases
+                trial = moved(x, scale * d)
+                try:
+                    if float(np.abs(self.residuals(trial, p)[0]).max(initial=0.0)) < worst:
+                        x = trial
+                        break
+                except StatusError:
+                    pass
+                scale /= 2
+            else:
+                break
+        return x
+
     def named_outputs(self, x, p):
         y = np.zeros(self.meta["sizes"]["NY"])
         self._call("outputs", [x, p], y)
@@ -484,14 +529,21 @@ class CompiledModel:
         if len(h):
             x[layout.POS] -= up * float(np.mean(h))
         nu = x[self.independent_slice].copy()
+        x = self._onto_contacts(x, p)
         try:
             x = self.project(x, p)
         except StatusError as e:
             if e.status != 5:
                 raise
+            h = self.residuals(x, p)[0]
+            k = int(np.argmax(np.abs(h)))
+            names = self.meta["holonomic"]
+            nc, nf = len(h), len(self.meta["free_coordinates"])
+            over = (f" ({nc} heights on {nf} free coordinates: the extra contacts must touch the ground where the "
+                    "others put the body)" if nc > nf else "")
             raise StatusError("initial_state", 5, message=(
                 "no initial state: the contacts cannot all be brought onto the ground from this configuration "
-                "(the projection on the contact heights did not converge); check the contacts' heights and radii, "
+                f"(the closest found leaves {names[k]} = {h[k]:.3g}){over}; check the contacts' heights and radii, "
                 "or give the reference body's roll and the joint angles of a configuration that stands")) from None
         x[self.independent_slice] = nu          # the velocities given are kept: v_D follows from them
         try:
