@@ -31,12 +31,14 @@ PARAMS = ["WFrad", "WRrad", "htangle", "forkoffset", "forklength", "framelength"
           "Iframe31", "Ifork11", "Ifork22", "Ifork33", "Ifork31", "g", "mframe", "mfork", "mwf", "mwr"]
 
 
-def derive():
-    """Kane's equations of the bicycle: (M, f, q symbols, u symbols, parameter symbols)."""
+def whipple(P: dict):
+    """The Whipple bicycle of SymPy's test in Moore's coordinates, parameters P (name -> symbol or
+    number): (N, Y, bodies, forces, kinematic equations, front contact point, rear contact point,
+    q = (q1, q2, q4, q5), u = (u1..u6)). Shared with the independent long-run model of the tests
+    (tests/kane_bicycle.py), which keeps all six speeds instead of eliminating three."""
     q1, q2, q4, q5 = dynamicsymbols("q1 q2 q4 q5")
     q1d, q2d, q4d, q5d = dynamicsymbols("q1 q2 q4 q5", 1)
     u1, u2, u3, u4, u5, u6 = dynamicsymbols("u1:7")
-    P = {name: sp.Symbol(name) for name in PARAMS}
     N = ReferenceFrame("N")
     Y = N.orientnew("Y", "Axis", [q1, N.z])               # yaw about the vertical (z up)
     R = Y.orientnew("R", "Axis", [q2, Y.x])               # roll about the heading
@@ -78,6 +80,13 @@ def derive():
     forces = [(Frame_mc, -P["mframe"] * P["g"] * Y.z), (Fork_mc, -P["mfork"] * P["g"] * Y.z),
               (WF_mc, -P["mwf"] * P["g"] * Y.z), (WR_mc, -P["mwr"] * P["g"] * Y.z)]
     kd = [q1d - u1, q2d - u2, q4d - u4, q5d - u5]
+    return N, Y, bodies, forces, kd, WF_cont, WR_cont, [q1, q2, q4, q5], [u1, u2, u3, u4, u5, u6]
+
+
+def derive():
+    """Kane's equations of the bicycle: (M, f, q symbols, u symbols, parameter symbols)."""
+    P = {name: sp.Symbol(name) for name in PARAMS}
+    N, Y, bodies, forces, kd, WF_cont, WR_cont, (q1, q2, q4, q5), (u1, u2, u3, u4, u5, u6) = whipple(P)
     speed_constraints = [dot(WF_cont.vel(N), Y.x), dot(WF_cont.vel(N), Y.y), dot(WF_cont.vel(N), Y.z)]
     km = KanesMethod(N, q_ind=[q1, q2, q5], q_dependent=[q4],
                      configuration_constraints=[dot(WF_cont.pos_from(WR_cont), Y.z)],

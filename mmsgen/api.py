@@ -449,15 +449,11 @@ class CompiledModel:
 
     @property
     def independent_slice(self) -> slice:
-        return layout.velocities(self.model_joints, self.meta["sizes"]["NV"])
+        return layout.velocities(len(self.meta["coordinates"]), self.meta["sizes"]["NV"])
 
     @property
     def dependent_slice(self) -> slice:
-        return layout.dependent_velocities(self.model_joints, self.meta["sizes"]["NV"])
-
-    @property
-    def model_joints(self) -> int:
-        return len(self.meta["coordinates"])
+        return layout.dependent_velocities(len(self.meta["coordinates"]), self.meta["sizes"]["NV"])
 
     def state(self, **values) -> np.ndarray:
         x = np.zeros(self.nx)
@@ -667,14 +663,16 @@ class CompiledModel:
                 raise UsageError(str(e)) from None
         return events.locate(self, np.asarray(t), np.asarray(xs), parsed, friction, p, u, rtol, atol)
 
-    def validity(self, t, xs, friction=None, u=None, p=None, rtol=None, atol=None):
-        """(events that end the persistent-contact model's validity, flag per sample: 1 valid)."""
+    def validity(self, t, xs, friction=None, u=None, p=None, rtol=None, atol=None, lams=None):
+        """(events that end the persistent-contact model's validity, flag per sample: 1 valid);
+        ``lams``: the multipliers at the samples, if already computed."""
         from . import events
         p = self.parameters() if p is None else p
         friction = self.friction() if friction is None else friction
-        return events.validity(self, np.asarray(t), np.asarray(xs), friction, p, u, rtol=rtol, atol=atol)
+        return events.validity(self, np.asarray(t), np.asarray(xs), friction, p, u, lams=lams, rtol=rtol, atol=atol)
 
-    def record(self, t, xs, u, p):
+    def record(self, t, xs, u, p, lams=None):
+        """The CSV's columns at the states xs; ``lams``: their multipliers, if already computed."""
         cols = {"t": t}
         for i, nm in enumerate(self.states):
             cols[nm] = xs[:, i]
@@ -688,7 +686,7 @@ class CompiledModel:
             h, v = self.residuals(x, p)
             H.append(h)
             V.append(v)
-            L.append(self.dynamics(x, uk, p)[1])
+            L.append(self.dynamics(x, uk, p)[1] if lams is None else lams[len(L)])
             Y.append(self.named_outputs(x, p))
         E, H, V, L, Y = map(np.array, (E, H, V, L, Y))
         cols["energy"] = E[:, 2]

@@ -259,9 +259,10 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         keep = int(np.searchsorted(t, ev.t, side="left"))
         t, xs = np.append(t[:keep], ev.t), np.vstack([xs[:keep], ev.state])
         failure = None
-    lost, flags = cm.validity(t, xs, mu, u, p, rtol, atol)
+    lams = [cm.dynamics(x, u, p)[1] for x in xs]        # once: for the validity and for the CSV
+    lost, flags = cm.validity(t, xs, mu, u, p, rtol, atol, lams=lams)
     rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
-    cols = cm.record(t[rows], xs[rows], u, p)
+    cols = cm.record(t[rows], xs[rows], u, p, lams=[lams[i] for i in rows])
     cols["valid"] = flags[rows]
     api.write_csv(out, cols, api.run_description(cm))
     if failure is not None:           # one line: the cause, where, and since when the model was not physics

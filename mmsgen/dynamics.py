@@ -311,8 +311,7 @@ def unreduced_functions(dyn: Dynamics, xdot, reduced: red.Reduced, lam_map) -> d
     which <prefix>_rhs and <prefix>_dynamics get a and lambda where the chart nu leaves them (a block
     C_D near singularity). Internal: the template's own functions call them."""
     n_conf = layout.n_configuration(dyn.model.n_joints)
-    N, m = len(reduced.M), len(reduced.C)
-    if m == 0:
+    if not reduced.C:
         return {}
     q = []
     return {

@@ -213,13 +213,17 @@ def _refine(cm, spec, friction, lab, contact, t, xs, k, u, p, rtol, atol) -> Eve
 
     a, b = t0, float(t[k])
     ga, gb = g(a), g(b)
+    what = describe(cm, spec, contact)
     if ga == 0:
         te = a
-    elif np.sign(ga) == np.sign(gb):      # the recorded samples changed sign, a re-integration did not
+    elif np.sign(ga) == np.sign(gb):
+        # the recorded samples changed sign, the re-integration at the tolerance did not: the run is
+        # too coarse there to place the event better than its sample, and the report says so
         te = b
+        what += f" (not located: the run's samples bracket it, the re-integration does not; within {b - a:.3g} s)"
     else:
         te = scipy.optimize.brentq(g, a, b, xtol=TIME_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
-    return Event(spec, te, describe(cm, spec, contact), contact, state_at(te))
+    return Event(spec, te, what, contact, state_at(te))
 
 
 def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tuple[list, np.ndarray]:

@@ -217,12 +217,6 @@ class Reference:
         v[self.dependent] = x[dependent_velocities(n, p)]
         return v
 
-    def completed(self, x):
-        """x with its dependent velocities those that the contacts give for its nu (eq. 11)."""
-        y = np.array(x, dtype=float)
-        y[dependent_velocities(self.model.n_joints, len(self.independent))] = self.full_velocity(x)[self.dependent]
-        return y
-
     def full_velocity(self, x):
         """The velocity v of the contacts' kernel whose independent part is the state's nu."""
         q, pos, r, nu = self.split_state(x)

@@ -17,7 +17,6 @@ mmsgen: only the published parameters (tests/data/meijaard2007.json) and SymPy.
 """
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -27,72 +26,31 @@ import sympy as sp
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _benchmark_values():
-    import json
-    sys.path.insert(0, str(ROOT / "bench"))
+def _peer():
+    """bench/peer_kane.py: the Whipple bicycle's kinematics and the translation of Meijaard's
+    parameters (SymPy's own test, not mmsgen's)."""
+    if str(ROOT / "bench") not in sys.path:
+        sys.path.insert(0, str(ROOT / "bench"))
     import peer_kane
-    bench = json.loads((ROOT / "tests" / "data" / "meijaard2007.json").read_text())["parameters"]
-    return peer_kane.benchmark_values(bench)
+    return peer_kane
 
 
 class KaneBicycle:
     """x = (q1, q2, q4, q5, u1..u6); ``rhs(t, x)`` for scipy, with the front contact's constraints."""
 
     def __init__(self):
-        from sympy.physics.mechanics import (KanesMethod, Point, ReferenceFrame, RigidBody, dot,
-                                             dynamicsymbols, inertia)
-        q1, q2, q4, q5 = dynamicsymbols("q1 q2 q4 q5")
-        q1d, q2d, q4d, q5d = dynamicsymbols("q1 q2 q4 q5", 1)
-        u = dynamicsymbols("u1:7")
-        u1, u2, u3, u4, u5, u6 = u
-        values = _benchmark_values()
-        P = {k: sp.Float(v, 17) for k, v in values.items()}
-        N = ReferenceFrame("N")
-        Y = N.orientnew("Y", "Axis", [q1, N.z])
-        R = Y.orientnew("R", "Axis", [q2, Y.x])
-        Frame = R.orientnew("Frame", "Axis", [q4 + P["htangle"], R.y])
-        WR = ReferenceFrame("WR")
-        TempFrame = Frame.orientnew("TempFrame", "Axis", [-P["htangle"], Frame.y])
-        Fork = Frame.orientnew("Fork", "Axis", [q5, Frame.x])
-        TempFork = Fork.orientnew("TempFork", "Axis", [-P["htangle"], Fork.y])
-        WF = ReferenceFrame("WF")
-        WR_cont = Point("WR_cont")
-        WR_mc = WR_cont.locatenew("WR_mc", P["WRrad"] * R.z)
-        Steer = WR_mc.locatenew("Steer", P["framelength"] * Frame.z)
-        Frame_mc = WR_mc.locatenew("Frame_mc", -P["framecg1"] * Frame.x + P["framecg3"] * Frame.z)
-        Fork_mc = Steer.locatenew("Fork_mc", -P["forkcg1"] * Fork.x + P["forkcg3"] * Fork.z)
-        WF_mc = Steer.locatenew("WF_mc", P["forklength"] * Fork.x + P["forkoffset"] * Fork.z)
-        WF_cont = WF_mc.locatenew("WF_cont", P["WFrad"] * (dot(Fork.y, Y.z) * Fork.y - Y.z).normalize())
-        Y.set_ang_vel(N, u1 * Y.z)
-        R.set_ang_vel(Y, u2 * R.x)
-        WR.set_ang_vel(Frame, u3 * Frame.y)
-        Frame.set_ang_vel(R, u4 * Frame.y)
-        Fork.set_ang_vel(Frame, u5 * Fork.x)
-        WF.set_ang_vel(Fork, u6 * Fork.y)
-        WR_cont.set_vel(N, 0)
-        WR_mc.v2pt_theory(WR_cont, N, WR)
-        Steer.v2pt_theory(WR_mc, N, Frame)
-        Frame_mc.v2pt_theory(WR_mc, N, Frame)
-        Fork_mc.v2pt_theory(Steer, N, Fork)
-        WF_mc.v2pt_theory(Steer, N, Fork)
-        WF_cont.v2pt_theory(WF_mc, N, WF)
-        bodies = [
-            RigidBody("BodyFrame", Frame_mc, Frame, P["mframe"],
-                      (inertia(TempFrame, P["Iframe11"], P["Iframe22"], P["Iframe33"], 0, 0, P["Iframe31"]), Frame_mc)),
-            RigidBody("BodyFork", Fork_mc, Fork, P["mfork"],
-                      (inertia(TempFork, P["Ifork11"], P["Ifork22"], P["Ifork33"], 0, 0, P["Ifork31"]), Fork_mc)),
-            RigidBody("BodyWR", WR_mc, WR, P["mwr"], (inertia(Frame, P["Iwr11"], P["Iwr22"], P["Iwr11"]), WR_mc)),
-            RigidBody("BodyWF", WF_mc, WF, P["mwf"], (inertia(Fork, P["Iwf11"], P["Iwf22"], P["Iwf11"]), WF_mc)),
-        ]
-        g = P["g"]
-        forces = [(Frame_mc, -P["mframe"] * g * Y.z), (Fork_mc, -P["mfork"] * g * Y.z),
-                  (WF_mc, -P["mwf"] * g * Y.z), (WR_mc, -P["mwr"] * g * Y.z)]
-        kd = [q1d - u1, q2d - u2, q4d - u4, q5d - u5]
+        import json
+
+        from sympy.physics.mechanics import KanesMethod, dot, dynamicsymbols
+        peer = _peer()
+        bench = json.loads((ROOT / "tests" / "data" / "meijaard2007.json").read_text())["parameters"]
+        P = {k: sp.Float(v, 17) for k, v in peer.benchmark_values(bench).items()}
+        N, Y, bodies, forces, kd, WF_cont, WR_cont, qs, u = peer.whipple(P)
+        q1, q2, q4, q5 = qs
+        qdot = {q.diff(dynamicsymbols._t): w for q, w in zip(qs, (u[0], u[1], u[3], u[4]))}
         km = KanesMethod(N, q_ind=[q1, q2, q4, q5], u_ind=list(u), kd_eqs=kd)
         km.kanes_equations(bodies, forces)
-        qs = [q1, q2, q4, q5]
         plain = {s: sp.Symbol(f"z{k}") for k, s in enumerate(qs + list(u))}
-        qdot = {q1d: u1, q2d: u2, q4d: u4, q5d: u5}
         M = km.mass_matrix.xreplace(plain)
         f = km.forcing.xreplace(qdot).xreplace(plain)
         vc = sp.Matrix([dot(WF_cont.vel(N), Y.x), dot(WF_cont.vel(N), Y.y), dot(WF_cont.vel(N), Y.z)])
