@@ -148,8 +148,15 @@ class Scope:
             return sp.Integer(0)
         key = (tag, s)
         if key not in self._memo:
-            self._memo[key] = self.let(f"d{tag}_{s.name}", self.derivative(self.defs[s], seeds, tag, through_bound, eq),
-                                       eq)
+            d = self.defs[s]
+            if d.is_Pow and d.base.is_Symbol and d.exp in (sp.S.Half, -sp.S.Half):
+                # s = b^(+-1/2) differentiated in s itself: b^(-3/2) = s^3 and b^(-1/2) = 1/s, so
+                # the rate needs no second square root and, for the inverse norm, no division
+                db = self._rate(d.base, seeds, tag, through_bound, eq)
+                rate = (-s ** 3 / 2 if d.exp < 0 else 1 / (2 * s)) * db
+            else:
+                rate = self.derivative(d, seeds, tag, through_bound, eq)
+            self._memo[key] = self.let(f"d{tag}_{s.name}", rate, eq)
         return self._memo[key]
 
     # -- programs -------------------------------------------------------------------------------------

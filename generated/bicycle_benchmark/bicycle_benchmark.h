@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3183.
+ * Total operations after CSE (all functions): 3239.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define BICYCLE_BENCHMARK_NIN 3         /* inputs: joint torques */
 #define BICYCLE_BENCHMARK_NP 26          /* parameters */
-#define BICYCLE_BENCHMARK_NPW 134         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_BENCHMARK_NPW 132         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_BENCHMARK_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_BENCHMARK_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_BENCHMARK_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -333,8 +333,6 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_PW_PC_71 129
 #define BICYCLE_BENCHMARK_PW_PC_72 130
 #define BICYCLE_BENCHMARK_PW_PC_73 131
-#define BICYCLE_BENCHMARK_PW_PC_74 132
-#define BICYCLE_BENCHMARK_PW_PC_75 133
 
 /* ---- named outputs y[BICYCLE_BENCHMARK_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -397,17 +395,17 @@ void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCH
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 413. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 411. */
 int bicycle_benchmark_prepare(const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 884. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 903. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_benchmark_rhs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 981. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1000. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA]);
@@ -417,15 +415,15 @@ int bicycle_benchmark_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_
 int bicycle_benchmark_energy(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 114. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 116. */
 int bicycle_benchmark_residuals(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real velocity[BICYCLE_BENCHMARK_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 95. */
+ * Implements d height / d (height, pitch). Operations after CSE: 99. */
 int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real holonomic[BICYCLE_BENCHMARK_NHOL], bicycle_benchmark_real jacobian[BICYCLE_BENCHMARK_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 133. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 135. */
 int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
 /* bicycle_benchmark_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

@@ -138,7 +138,7 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 1189 before CSE, 338 after. */
+ * Operations: 1187 before CSE, 336 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[BICYCLE_PAPER_P_W];
@@ -244,9 +244,9 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t lu_row0 = 1.9999988174835124*(p_h3*p_h3) + 1;
     const real_t t28 = (t4*t4);
     const real_t t29 = (t3*t3);
-    const real_t t31 = 0.9968322326446296*t3 - 0.0007664976106117158*t4;
+    const real_t t31 = 0.9968322326441543*t3 - 0.000766497610720427*t4;
     const real_t t32 = (t31*t31);
-    const real_t t30 = 0.0007453851103293199*t3 + 0.9693753684589537*t4 + 0.01853725138677366;
+    const real_t t30 = 0.0007453851104350368*t3 + 0.9693753684584914*t4 + 0.018537251388162285;
     const real_t t33 = (t30*t30);
     const real_t t34 = t32 + t33;
     const real_t t35 = (1.0/BICYCLE_PAPER_SQRT(t34));
@@ -360,21 +360,19 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t pc_61 = t73;
     const real_t pc_62 = t75;
     const real_t pc_63 = c0_3_I22 - t59*(t11*t12 + t8*t9);
-    const real_t pc_64 = -0.5*p_h2;
-    const real_t pc_65 = -0.5*p_h3;
     const real_t t77 = t51 + t59;
-    const real_t pc_66 = t77;
-    const real_t pc_67 = p_g*t77;
-    const real_t pc_68 = (0.5)*p_I2xx;
+    const real_t pc_64 = t77;
+    const real_t pc_65 = p_g*t77;
+    const real_t pc_66 = (0.5)*p_I2xx;
     const real_t t78 = (0.5)*p_I2zz;
-    const real_t pc_69 = t78;
-    const real_t pc_70 = (0.5)*p_I3xx;
+    const real_t pc_67 = t78;
+    const real_t pc_68 = (0.5)*p_I3xx;
     const real_t t79 = (0.5)*p_I3zz;
-    const real_t pc_71 = t79;
-    const real_t pc_72 = (0.5)*p_m2;
-    const real_t pc_73 = (0.5)*p_m3;
-    const real_t pc_74 = p_g*p_m2;
-    const real_t pc_75 = p_g*p_m3;
+    const real_t pc_69 = t79;
+    const real_t pc_70 = (0.5)*p_m2;
+    const real_t pc_71 = (0.5)*p_m3;
+    const real_t pc_72 = p_g*p_m2;
+    const real_t pc_73 = p_g*p_m3;
     const real_t t80 = p_I0xx*p_I0yy;
     const real_t t81 = (p_I0xy*p_I0xy);
     const real_t t82 = -t81;
@@ -600,8 +598,6 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t out129_ = pc_71;  /* pc_71 */
     const real_t out130_ = pc_72;  /* pc_72 */
     const real_t out131_ = pc_73;  /* pc_73 */
-    const real_t out132_ = pc_74;  /* pc_74 */
-    const real_t out133_ = pc_75;  /* pc_75 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -618,8 +614,7 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
-            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
-            (out132_ + out133_));
+            (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_));
         if (!(sum_ - sum_ == 0)) return BICYCLE_PAPER_ERR_NONFINITE;
     }
     pw[BICYCLE_PAPER_PW_P_W] = out0_;
@@ -754,14 +749,12 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     pw[BICYCLE_PAPER_PW_PC_71] = out129_;
     pw[BICYCLE_PAPER_PW_PC_72] = out130_;
     pw[BICYCLE_PAPER_PW_PC_73] = out131_;
-    pw[BICYCLE_PAPER_PW_PC_74] = out132_;
-    pw[BICYCLE_PAPER_PW_PC_75] = out133_;
     return BICYCLE_PAPER_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1138 before CSE, 884 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1157 before CSE, 903 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
 static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
@@ -872,8 +865,6 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
-    const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -962,12 +953,14 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t rear_Py = -rear_k*up0_y;
@@ -1099,7 +1092,8 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_k = dt_front_inv*p_h2;
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
     const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
@@ -1108,7 +1102,8 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_k = dt_rear_inv*p_h3;
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
@@ -1125,16 +1120,16 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
     const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_64;
     const real_t t62 = -c0_1_hz;
     const real_t MH0_1 = -H1_z4*c0_1_hy - t62;
     const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
+    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_64;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
-    const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z1*pc_64 + H0_z3*c0_1_hy;
+    const real_t MH2_1 = H1_z1*pc_64 + H1_z3*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z1*pc_64 + H2_z3*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t62;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
@@ -1149,9 +1144,9 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_I2zz;
     const real_t MH8_0 = H0_z4*p_I3zz + t63;
-    const real_t g0 = c0_1_fvx + pc_67*up0_x;
-    const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t g2 = c0_1_fvz + pc_67*up0_z;
+    const real_t g0 = c0_1_fvx + pc_65*up0_x;
+    const real_t g1 = c0_1_fvy + pc_65*up0_y;
+    const real_t g2 = c0_1_fvz + pc_65*up0_z;
     const real_t t64 = p_g*up0_z;
     const real_t t65 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
@@ -1170,23 +1165,20 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_y2*MH0_0 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g0*lu_L2_0 + g1;
     const real_t fr1 = H1_z1*g2 + H1_z3*g3 + H1_z4*(g5 + u_tau_r3) + H1_z5*g7 + Hd_y2*MH0_1 + Hd_z1*MH2_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
     const real_t fr2 = H2_z1*g2 + H2_z3*g3 + H2_z4*(g5 + u_tau_r3) + H2_z5*g7 + Hd_y2*MH0_2 + Hd_z1*MH2_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
+    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
+    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
+    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
+    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
+    if (!(nud_det > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
+    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
@@ -1258,7 +1250,7 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1260 before CSE, 981 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1279 before CSE, 1000 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
 static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
@@ -1371,8 +1363,6 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
-    const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1466,12 +1456,14 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
     const real_t rear_Py = -rear_k*up0_y;
@@ -1603,7 +1595,8 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_k = dt_front_inv*p_h2;
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
     const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
@@ -1612,7 +1605,8 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_k = dt_rear_inv*p_h3;
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
@@ -1629,16 +1623,16 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t Hd_z1 = -Hd_z3*rear_Py - dt_rear_vPz;
     const real_t Hd_z0 = -Hd_z4 - dt_rear_vPy*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_66;
+    const real_t MH0_0 = -H0_z4*c0_1_hy + lu_L2_0*pc_64;
     const real_t t62 = -c0_1_hz;
     const real_t MH0_1 = -H1_z4*c0_1_hy - t62;
     const real_t MH0_2 = -H2_z4*c0_1_hy + w1_0vx;
-    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_66;
+    const real_t MH1_0 = -H0_z3*c0_1_hz + H0_z4*c0_1_hx + pc_64;
     const real_t MH1_1 = -H1_z3*c0_1_hz + H1_z4*c0_1_hx;
     const real_t MH1_2 = -H2_z3*c0_1_hz + H2_z4*c0_1_hx + w1_0vy;
-    const real_t MH2_0 = H0_z1*pc_66 + H0_z3*c0_1_hy;
-    const real_t MH2_1 = H1_z1*pc_66 + H1_z3*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z1*pc_66 + H2_z3*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z1*pc_64 + H0_z3*c0_1_hy;
+    const real_t MH2_1 = H1_z1*pc_64 + H1_z3*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z1*pc_64 + H2_z3*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z1*c0_1_hy + H0_z3*c0_1_I00 + H0_z4*c0_1_I02 + H0_z5*w2_0wx + t62;
     const real_t MH3_1 = H1_z1*c0_1_hy + H1_z3*c0_1_I00 + H1_z4*c0_1_I02 + H1_z5*w2_0wx + c0_1_I01;
     const real_t MH3_2 = H2_z1*c0_1_hy + H2_z3*c0_1_I00 + H2_z4*c0_1_I02 + H2_z5*w2_0wx + w1_0wx;
@@ -1653,10 +1647,10 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t MH7_1 = H1_z3*w2_0wx + H1_z4*w2_0wz + H1_z5*p_I2zz + w2_0wy;
     const real_t MH7_2 = H2_z3*w2_0wx + H2_z4*w2_0wz + H2_z5*p_I2zz;
     const real_t MH8_0 = H0_z4*p_I3zz + t63;
-    const real_t t64 = c0_1_fvx + pc_67*up0_x;
+    const real_t t64 = c0_1_fvx + pc_65*up0_x;
     const real_t g0 = t64;
-    const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t t65 = c0_1_fvz + pc_67*up0_z;
+    const real_t g1 = c0_1_fvy + pc_65*up0_y;
+    const real_t t65 = c0_1_fvz + pc_65*up0_z;
     const real_t g2 = t65;
     const real_t t66 = p_g*up0_z;
     const real_t t67 = c0_1_hz*p_g;
@@ -1679,23 +1673,20 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_y2*MH0_0 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g0*lu_L2_0 + g1;
     const real_t fr1 = H1_z1*g2 + H1_z3*g3 + H1_z4*(g5 + u_tau_r3) + H1_z5*g7 + Hd_y2*MH0_1 + Hd_z1*MH2_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
     const real_t fr2 = H2_z1*g2 + H2_z3*g3 + H2_z4*(g5 + u_tau_r3) + H2_z5*g7 + Hd_y2*MH0_2 + Hd_z1*MH2_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
+    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
+    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
+    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
+    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
+    if (!(nud_det > 0)) return BICYCLE_PAPER_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
+    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
@@ -1710,8 +1701,8 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t64;
-    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t65;
+    const real_t res0 = aD0*pc_64 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t64;
+    const real_t res1 = aD1*pc_64 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t65;
     const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t68;
     const real_t t73 = p_I3zz*aD5;
     const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t69 + t73;
@@ -1843,14 +1834,14 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
+    const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
+    const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
     const real_t pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
     const real_t pc_69 = pw[BICYCLE_PAPER_PW_PC_69];
     const real_t pc_70 = pw[BICYCLE_PAPER_PW_PC_70];
     const real_t pc_71 = pw[BICYCLE_PAPER_PW_PC_71];
     const real_t pc_72 = pw[BICYCLE_PAPER_PW_PC_72];
     const real_t pc_73 = pw[BICYCLE_PAPER_PW_PC_73];
-    const real_t pc_74 = pw[BICYCLE_PAPER_PW_PC_74];
-    const real_t pc_75 = pw[BICYCLE_PAPER_PW_PC_75];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -1888,8 +1879,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_m0) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_m0) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_m0) + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_m0*x_pos_x + p_m1*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_m0) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_m0) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_m0) + (0.5)*b1_Vpx*(b1_Vpx*p_m1 + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_m1 - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_m1 - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_67 + (b3_Wz*b3_Wz)*pc_69 + pc_66*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_68*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_70*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_71*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_m0*x_pos_x + p_m1*(b1_z + x_pos_x)) + pc_72*(b2_z + x_pos_x) + pc_73*x_pos_x;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1906,7 +1897,7 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 135 before CSE, 114 after. */
+ * Operations: 137 before CSE, 116 after. */
 int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -1957,12 +1948,14 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     const real_t t3 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
@@ -2017,7 +2010,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 106 before CSE, 95 after. */
+ * Operations: 110 before CSE, 99 after. */
 int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t jacobian[BICYCLE_PAPER_NHOL_JAC])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -2036,7 +2029,6 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2060,12 +2052,14 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t t4 = rear_k*up0_x;
     const real_t rear_Px = -t4;
     const real_t t5 = -rear_k*up0_y;
@@ -2079,7 +2073,8 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dpitch_front_inv = -0.5*dpitch_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dpitch_front_k = dpitch_front_inv*p_h2;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
     const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upz*front_Px + dpitch_b2_z;
@@ -2108,7 +2103,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 367 before CSE, 133 after. */
+ * Operations: 369 before CSE, 135 after. */
 int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -2175,12 +2170,14 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     const real_t t12 = x_quat_x*t5;
@@ -2268,7 +2265,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 187 before CSE, 177 after. */
+ * Operations: 189 before CSE, 179 after. */
 static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t vD[BICYCLE_PAPER_ND])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -2346,12 +2343,14 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     if (!(-BICYCLE_PAPER_TOL_CHART2*lu_row0 + (rear_Px*rear_Px) > 0)) return BICYCLE_PAPER_ERR_SINGULAR;
     const real_t rear_Py = -rear_k*up0_y;
@@ -2434,7 +2433,7 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
- * Operations: 91 before CSE, 84 after. */
+ * Operations: 93 before CSE, 86 after. */
 static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -2505,12 +2504,14 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
@@ -2648,7 +2649,7 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 738 before CSE, 491 after. */
+ * Operations: 744 before CSE, 497 after. */
 static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t M[BICYCLE_PAPER_NVEL * BICYCLE_PAPER_NVEL], real_t g[BICYCLE_PAPER_NVEL], real_t C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL], real_t cdv[BICYCLE_PAPER_ND], real_t rates[BICYCLE_PAPER_NQ])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
@@ -2754,8 +2755,6 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
-    const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -2844,12 +2843,14 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + front_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t front_k = p_h2/BICYCLE_PAPER_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+    const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_PAPER_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_PAPER_ERR_CONTACT;
-    const real_t rear_k = p_h3/BICYCLE_PAPER_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
@@ -2941,7 +2942,8 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_64/(front_d2*BICYCLE_PAPER_SQRT(front_d2));
+    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_k = dt_front_inv*p_h2;
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
     const real_t dt_front_Px = -b1_upz*dt_front_k - front_k*t59;
@@ -2950,16 +2952,17 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_65/(rear_d2*BICYCLE_PAPER_SQRT(rear_d2));
+    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_k = dt_rear_inv*p_h3;
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
     const real_t dt_rear_Px = -dt_rear_k*up0_x - rear_k*t60;
     const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* M H and F - tau */
-    const real_t g0 = c0_1_fvx + pc_67*up0_x;
-    const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t g2 = c0_1_fvz + pc_67*up0_z;
+    const real_t g0 = c0_1_fvx + pc_65*up0_x;
+    const real_t g1 = c0_1_fvy + pc_65*up0_y;
+    const real_t g2 = c0_1_fvz + pc_65*up0_z;
     const real_t t62 = p_g*up0_z;
     const real_t t63 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t62 - t63*up0_y;
@@ -2977,7 +2980,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t t67 = -rear_Py;
     const real_t t68 = x_quat_x*t5;
     const real_t t69 = 2*t11;
-    const real_t out0_ = pc_66;
+    const real_t out0_ = pc_64;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -2987,7 +2990,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t out7_ = 0;
     const real_t out8_ = 0;
     const real_t out9_ = 0;
-    const real_t out10_ = pc_66;
+    const real_t out10_ = pc_64;
     const real_t out11_ = 0;
     const real_t out12_ = t65;
     const real_t out13_ = 0;
@@ -2997,7 +3000,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t out17_ = 0;
     const real_t out18_ = 0;
     const real_t out19_ = 0;
-    const real_t out20_ = pc_66;
+    const real_t out20_ = pc_64;
     const real_t out21_ = c0_1_hy;
     const real_t out22_ = t66;
     const real_t out23_ = 0;

@@ -140,7 +140,7 @@ static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 1614 before CSE, 447 after. */
+ * Operations: 1608 before CSE, 441 after. */
 int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICYCLE_TOROIDAL_NPW])
 {
     const real_t p_w = p[BICYCLE_TOROIDAL_P_W];
@@ -265,11 +265,11 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t c1_2_I11 = t43;
     const real_t c1_2_I22 = t44;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_row1 = 0.00637303866025908*(p_crR*p_crR) + 2*((0.003191611751860668*p_crR - 0.9999997576381494*p_rR)*(0.003191611751860668*p_crR - 0.9999997576381494*p_rR)) + 1;
-    const real_t t48 = -0.0001617621333332207*t4 - 0.23234303549038524*t5 + 0.07763243069225426;
-    const real_t t49 = 0.9968081458862887*t4 - 0.0006939989049474693*t5;
+    const real_t lu_row1 = 0.006373038665975705*(p_crR*p_crR) + 2*((0.00319161175472793*p_crR - 0.9999997576381489*p_rR)*(0.00319161175472793*p_crR - 0.9999997576381489*p_rR)) + 1;
+    const real_t t48 = -0.00016176213347001773*t4 - 0.23234303548971677*t5 + 0.07763243072707246;
+    const real_t t49 = 0.9968081458834209*t4 - 0.0006939989055343618*t5;
     const real_t t50 = p_crF*t49;
-    const real_t t51 = 0.0006748833175355365*t4 + 0.9693519451491157*t5 + 0.018607642652185126;
+    const real_t t51 = 0.0006748833181062636*t4 + 0.9693519451463268*t5 + 0.01860764266053067;
     const real_t t52 = -p_crF + p_rF;
     const real_t t53 = t52/BICYCLE_TOROIDAL_SQRT((t49*t49) + (t51*t51));
     const real_t t54 = t49*t53;
@@ -389,21 +389,19 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_64 = t52;
     const real_t t99 = -p_crR + p_rR;
     const real_t pc_65 = t99;
-    const real_t pc_66 = (0.5)*p_crF - 0.5*p_rF;
-    const real_t pc_67 = (0.5)*p_crR - 0.5*p_rR;
     const real_t t100 = t73 + t81;
-    const real_t pc_68 = t100;
-    const real_t pc_69 = p_g*t100;
-    const real_t pc_70 = (0.5)*p_IFxx;
+    const real_t pc_66 = t100;
+    const real_t pc_67 = p_g*t100;
+    const real_t pc_68 = (0.5)*p_IFxx;
     const real_t t101 = (0.5)*p_IFyy;
-    const real_t pc_71 = t101;
-    const real_t pc_72 = (0.5)*p_IRxx;
+    const real_t pc_69 = t101;
+    const real_t pc_70 = (0.5)*p_IRxx;
     const real_t t102 = (0.5)*p_IRyy;
-    const real_t pc_73 = t102;
-    const real_t pc_74 = (0.5)*p_mF;
-    const real_t pc_75 = (0.5)*p_mR;
-    const real_t pc_76 = p_g*p_mF;
-    const real_t pc_77 = p_g*p_mR;
+    const real_t pc_71 = t102;
+    const real_t pc_72 = (0.5)*p_mF;
+    const real_t pc_73 = (0.5)*p_mR;
+    const real_t pc_74 = p_g*p_mF;
+    const real_t pc_75 = p_g*p_mR;
     const real_t t103 = p_IBxx*p_IBzz;
     const real_t t104 = (p_IBxz*p_IBxz);
     const real_t t105 = -t104;
@@ -672,8 +670,6 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t out133_ = pc_73;  /* pc_73 */
     const real_t out134_ = pc_74;  /* pc_74 */
     const real_t out135_ = pc_75;  /* pc_75 */
-    const real_t out136_ = pc_76;  /* pc_76 */
-    const real_t out137_ = pc_77;  /* pc_77 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -691,7 +687,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
-            (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_));
+            (out132_ + out133_ + (out134_ + out135_)));
         if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
     }
     pw[BICYCLE_TOROIDAL_PW_P_W] = out0_;
@@ -830,14 +826,12 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     pw[BICYCLE_TOROIDAL_PW_PC_73] = out133_;
     pw[BICYCLE_TOROIDAL_PW_PC_74] = out134_;
     pw[BICYCLE_TOROIDAL_PW_PC_75] = out135_;
-    pw[BICYCLE_TOROIDAL_PW_PC_76] = out136_;
-    pw[BICYCLE_TOROIDAL_PW_PC_77] = out137_;
     return BICYCLE_TOROIDAL_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1263 before CSE, 1007 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1282 before CSE, 1026 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
 static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
@@ -950,8 +944,6 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
-    const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1040,13 +1032,15 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
@@ -1186,7 +1180,8 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
@@ -1197,7 +1192,8 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
@@ -1217,15 +1213,15 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_66;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_66 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_66 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_66;
     const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
     const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_66 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_66 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_66 + H2_z5*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
@@ -1244,9 +1240,9 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t MH8_0 = H0_z3*p_IRyy + t64;
     const real_t MH8_1 = H1_z3*p_IRyy + t65;
     const real_t MH8_2 = H2_z3*p_IRyy + t66;
-    const real_t g0 = c0_1_fvx + pc_69*up0_x;
-    const real_t g1 = c0_1_fvy + pc_69*up0_y;
-    const real_t g2 = c0_1_fvz + pc_69*up0_z;
+    const real_t g0 = c0_1_fvx + pc_67*up0_x;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t g2 = c0_1_fvz + pc_67*up0_z;
     const real_t t67 = p_g*up0_z;
     const real_t t68 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
@@ -1265,23 +1261,20 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
     const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
     const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
+    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
+    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
+    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
+    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
+    if (!(nud_det > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
+    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -1351,7 +1344,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1389 before CSE, 1108 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1408 before CSE, 1127 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
 static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
@@ -1466,8 +1459,6 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
-    const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -1561,13 +1552,15 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
@@ -1707,7 +1700,8 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
@@ -1718,7 +1712,8 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
@@ -1738,15 +1733,15 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
     const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_68;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_68 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_68 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_68;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_66;
+    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_66 + c0_1_hz;
+    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_66 + w1_0vx;
+    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_66;
     const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
     const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_68 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_68 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_68 + H2_z5*c0_1_hy + w1_0vz;
+    const real_t MH2_0 = H0_z0*pc_66 + H0_z5*c0_1_hy;
+    const real_t MH2_1 = H1_z0*pc_66 + H1_z5*c0_1_hy - c0_1_hx;
+    const real_t MH2_2 = H2_z0*pc_66 + H2_z5*c0_1_hy + w1_0vz;
     const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
     const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
     const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
@@ -1765,10 +1760,10 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t MH8_0 = H0_z3*p_IRyy + t64;
     const real_t MH8_1 = H1_z3*p_IRyy + t65;
     const real_t MH8_2 = H2_z3*p_IRyy + t66;
-    const real_t t67 = c0_1_fvx + pc_69*up0_x;
+    const real_t t67 = c0_1_fvx + pc_67*up0_x;
     const real_t g0 = t67;
-    const real_t g1 = c0_1_fvy + pc_69*up0_y;
-    const real_t t68 = c0_1_fvz + pc_69*up0_z;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t t68 = c0_1_fvz + pc_67*up0_z;
     const real_t g2 = t68;
     const real_t t69 = p_g*up0_z;
     const real_t t70 = c0_1_hz*p_g;
@@ -1791,23 +1786,20 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
     const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
     const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
+    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
+    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
+    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
+    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
+    if (!(nud_det > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
+    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -1820,8 +1812,8 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_68 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
-    const real_t res1 = aD1*pc_68 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
+    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
+    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
     const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t71;
     const real_t t74 = p_IRyy*aD5;
     const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t72 + t74;
@@ -1954,14 +1946,14 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_6 = pw[BICYCLE_TOROIDAL_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_TOROIDAL_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
+    const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
+    const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
     const real_t pc_70 = pw[BICYCLE_TOROIDAL_PW_PC_70];
     const real_t pc_71 = pw[BICYCLE_TOROIDAL_PW_PC_71];
     const real_t pc_72 = pw[BICYCLE_TOROIDAL_PW_PC_72];
     const real_t pc_73 = pw[BICYCLE_TOROIDAL_PW_PC_73];
     const real_t pc_74 = pw[BICYCLE_TOROIDAL_PW_PC_74];
     const real_t pc_75 = pw[BICYCLE_TOROIDAL_PW_PC_75];
-    const real_t pc_76 = pw[BICYCLE_TOROIDAL_PW_PC_76];
-    const real_t pc_77 = pw[BICYCLE_TOROIDAL_PW_PC_77];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -1999,8 +1991,8 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_71 + (b3_Wz*b3_Wz)*pc_73 + pc_70*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_72*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_74*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_75*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_76*(b2_z + x_pos_x) + pc_77*x_pos_x;
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -2017,7 +2009,7 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 163 before CSE, 135 after. */
+ * Operations: 165 before CSE, 137 after. */
 int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t velocity[BICYCLE_TOROIDAL_NLAMBDA])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2072,13 +2064,15 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
@@ -2134,7 +2128,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 140 before CSE, 119 after. */
+ * Operations: 144 before CSE, 123 after. */
 int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t jacobian[BICYCLE_TOROIDAL_NHOL_JAC])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2155,7 +2149,6 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
@@ -2182,13 +2175,15 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
@@ -2202,7 +2197,8 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
     const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_k = dpitch_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dpitch_front_inv = -0.5*dpitch_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dpitch_front_k = dpitch_front_inv*pc_64;
     const real_t t6 = -p_crF - front_k;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k + dpitch_b1_upz*t6;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k + dpitch_b1_upx*t6;
@@ -2234,7 +2230,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 418 before CSE, 160 after. */
+ * Operations: 420 before CSE, 162 after. */
 int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t y[BICYCLE_TOROIDAL_NY])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2305,7 +2301,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t t13 = b1_upz*p_crF;
     const real_t front_Px = -b1_upz*front_k - t13;
     const real_t t14 = b1_upx*p_crF;
@@ -2313,7 +2310,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t t15 = p_crR*up0_x;
     const real_t rear_Px = -rear_k*up0_x - t15;
     const real_t t16 = p_crR*up0_y;
@@ -2404,7 +2402,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 248 before CSE, 234 after. */
+ * Operations: 250 before CSE, 236 after. */
 static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t vD[BICYCLE_TOROIDAL_ND])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2486,13 +2484,15 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
     if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
@@ -2582,7 +2582,7 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
- * Operations: 117 before CSE, 103 after. */
+ * Operations: 119 before CSE, 105 after. */
 static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2657,13 +2657,15 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
@@ -2802,7 +2804,7 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 780 before CSE, 527 after. */
+ * Operations: 786 before CSE, 533 after. */
 static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t M[BICYCLE_TOROIDAL_NVEL * BICYCLE_TOROIDAL_NVEL], real_t g[BICYCLE_TOROIDAL_NVEL], real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], real_t cdv[BICYCLE_TOROIDAL_ND], real_t rates[BICYCLE_TOROIDAL_NQ])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2910,8 +2912,6 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_TOROIDAL_PW_PC_68];
-    const real_t pc_69 = pw[BICYCLE_TOROIDAL_PW_PC_69];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2*t0;
@@ -3000,13 +3000,15 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t front_k = pc_64/BICYCLE_TOROIDAL_SQRT(front_d2);
+    const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
-    const real_t rear_k = pc_65/BICYCLE_TOROIDAL_SQRT(rear_d2);
+    const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
@@ -3099,7 +3101,8 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_k = dt_front_d2*pc_66/(front_d2*BICYCLE_TOROIDAL_SQRT(front_d2));
+    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
     const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
@@ -3110,7 +3113,8 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
     const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_k = dt_rear_d2*pc_67/(rear_d2*BICYCLE_TOROIDAL_SQRT(rear_d2));
+    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
     const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
@@ -3119,9 +3123,9 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
     const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
     /* M H and F - tau */
-    const real_t g0 = c0_1_fvx + pc_69*up0_x;
-    const real_t g1 = c0_1_fvy + pc_69*up0_y;
-    const real_t g2 = c0_1_fvz + pc_69*up0_z;
+    const real_t g0 = c0_1_fvx + pc_67*up0_x;
+    const real_t g1 = c0_1_fvy + pc_67*up0_y;
+    const real_t g2 = c0_1_fvz + pc_67*up0_z;
     const real_t t64 = p_g*up0_z;
     const real_t t65 = c0_1_hz*p_g;
     const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
@@ -3139,7 +3143,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t69 = -rear_Py;
     const real_t t70 = x_quat_x*t5;
     const real_t t71 = 2*t11;
-    const real_t out0_ = pc_68;
+    const real_t out0_ = pc_66;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -3149,7 +3153,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out7_ = 0;
     const real_t out8_ = 0;
     const real_t out9_ = 0;
-    const real_t out10_ = pc_68;
+    const real_t out10_ = pc_66;
     const real_t out11_ = 0;
     const real_t out12_ = t67;
     const real_t out13_ = 0;
@@ -3159,7 +3163,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out17_ = 0;
     const real_t out18_ = 0;
     const real_t out19_ = 0;
-    const real_t out20_ = pc_68;
+    const real_t out20_ = pc_66;
     const real_t out21_ = c0_1_hy;
     const real_t out22_ = t68;
     const real_t out23_ = 0;

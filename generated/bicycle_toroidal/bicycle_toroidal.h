@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3617.
+ * Total operations after CSE (all functions): 3673.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define BICYCLE_TOROIDAL_NIN 3         /* inputs: joint torques */
 #define BICYCLE_TOROIDAL_NP 28          /* parameters */
-#define BICYCLE_TOROIDAL_NPW 138         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_TOROIDAL_NPW 136         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_TOROIDAL_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_TOROIDAL_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_TOROIDAL_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -341,8 +341,6 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_PW_PC_73 133
 #define BICYCLE_TOROIDAL_PW_PC_74 134
 #define BICYCLE_TOROIDAL_PW_PC_75 135
-#define BICYCLE_TOROIDAL_PW_PC_76 136
-#define BICYCLE_TOROIDAL_PW_PC_77 137
 
 /* ---- named outputs y[BICYCLE_TOROIDAL_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -405,17 +403,17 @@ void bicycle_toroidal_default_parameters(bicycle_toroidal_real p[BICYCLE_TOROIDA
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 447. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 441. */
 int bicycle_toroidal_prepare(const bicycle_toroidal_real p[BICYCLE_TOROIDAL_NP], bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1007. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1026. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_toroidal_rhs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1108. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1127. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_toroidal_dynamics(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX], bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA]);
@@ -425,15 +423,15 @@ int bicycle_toroidal_dynamics(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX]
 int bicycle_toroidal_energy(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 135. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 137. */
 int bicycle_toroidal_residuals(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real holonomic[BICYCLE_TOROIDAL_NHOL], bicycle_toroidal_real velocity[BICYCLE_TOROIDAL_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch). Operations after CSE: 119. */
+ * Implements d height / d (height, pitch). Operations after CSE: 123. */
 int bicycle_toroidal_holonomic_jacobian(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real holonomic[BICYCLE_TOROIDAL_NHOL], bicycle_toroidal_real jacobian[BICYCLE_TOROIDAL_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 160. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 162. */
 int bicycle_toroidal_outputs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real y[BICYCLE_TOROIDAL_NY]);
 
 /* bicycle_toroidal_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

@@ -129,7 +129,7 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 271 before CSE, 168 after. */
+ * Operations: 270 before CSE, 167 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[CAR_ACKERMANN_P_MC];
@@ -218,8 +218,8 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t t19 = 2*p_d;
     const real_t lu_a5_5_4 = t19;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row6 = 4.0463921346849486e-35*t15 + ((-p_d + 1.0546345187040077e-18*p_r)*(-p_d + 1.0546345187040077e-18*p_r)) + ((-6.273090735738441e-18*p_r + p_wb)*(-6.273090735738441e-18*p_r + p_wb)) + 1;
-    const real_t lu_row8 = 1.0*t15 + ((0.16579369016134968*p_d - 6.361125792408879e-18*p_r + 0.9861604597136727*p_wb)*(0.16579369016134968*p_d - 6.361125792408879e-18*p_r + 0.9861604597136727*p_wb)) + 1.0;
+    const real_t lu_row6 = 1.7732039551714413e-34*t15 + ((-p_d + 2.2077370381195137e-18*p_r)*(-p_d + 2.2077370381195137e-18*p_r)) + ((-1.3131880774956015e-17*p_r + p_wb)*(-1.3131880774956015e-17*p_r + p_wb)) + 1;
+    const real_t lu_row8 = 1.0*t15 + ((0.16579369016134968*p_d - 1.3316170452391488e-17*p_r + 0.9861604597136727*p_wb)*(0.16579369016134968*p_d - 1.3316170452391488e-17*p_r + 0.9861604597136727*p_wb)) + 1.0;
     const real_t lu_row9 = t17 + ((-0.9861604597136727*p_d + 0.16579369016134968*p_wb)*(-0.9861604597136727*p_d + 0.16579369016134968*p_wb));
     const real_t t20 = p_mc + 2*p_mw;
     const real_t t21 = (1.0/t20);
@@ -256,30 +256,29 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_18 = t31;
     const real_t pc_19 = t5;
     const real_t pc_20 = -t19;
-    const real_t pc_21 = -0.5*p_r;
-    const real_t pc_22 = t19;
+    const real_t pc_21 = t19;
     const real_t t32 = p_mc + 2*p_mk + 4*p_mw;
-    const real_t pc_23 = t32;
-    const real_t pc_24 = p_g*t32;
+    const real_t pc_22 = t32;
+    const real_t pc_23 = p_g*t32;
     const real_t t33 = c0_1_hy*p_g;
-    const real_t pc_25 = t33;
+    const real_t pc_24 = t33;
     const real_t t34 = b0_hz*p_g;
-    const real_t pc_26 = -t34;
-    const real_t pc_27 = t34;
+    const real_t pc_25 = -t34;
+    const real_t pc_26 = t34;
     const real_t t35 = c0_3_hx*p_g;
-    const real_t pc_28 = -t35;
-    const real_t pc_29 = t35;
-    const real_t pc_30 = -t33;
+    const real_t pc_27 = -t35;
+    const real_t pc_28 = t35;
+    const real_t pc_29 = -t33;
     const real_t t36 = (0.5)*p_Ik;
-    const real_t pc_31 = t36;
+    const real_t pc_30 = t36;
     const real_t t37 = (0.5)*p_Iwa;
-    const real_t pc_32 = t37;
-    const real_t pc_33 = (0.5)*p_Iwd;
-    const real_t pc_34 = (0.5)*p_mk;
-    const real_t pc_35 = (0.5)*p_mw;
-    const real_t pc_36 = (0.5)*p_ks;
-    const real_t pc_37 = p_g*p_mk;
-    const real_t pc_38 = p_g*p_mw;
+    const real_t pc_31 = t37;
+    const real_t pc_32 = (0.5)*p_Iwd;
+    const real_t pc_33 = (0.5)*p_mk;
+    const real_t pc_34 = (0.5)*p_mw;
+    const real_t pc_35 = (0.5)*p_ks;
+    const real_t pc_36 = p_g*p_mk;
+    const real_t pc_37 = p_g*p_mw;
     const real_t t38 = p_Icx*p_Icy;
     if (!(t38 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
     const real_t t39 = p_Icz*t38;
@@ -420,7 +419,6 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t out83_ = pc_35;  /* pc_35 */
     const real_t out84_ = pc_36;  /* pc_36 */
     const real_t out85_ = pc_37;  /* pc_37 */
-    const real_t out86_ = pc_38;  /* pc_38 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -432,7 +430,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
-            (out82_ + out83_) + (out84_ + out85_ + out86_)));
+            (out82_ + out83_) + (out84_ + out85_)));
         if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
     }
     pw[CAR_ACKERMANN_PW_P_MC] = out0_;
@@ -521,13 +519,12 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     pw[CAR_ACKERMANN_PW_PC_35] = out83_;
     pw[CAR_ACKERMANN_PW_PC_36] = out84_;
     pw[CAR_ACKERMANN_PW_PC_37] = out85_;
-    pw[CAR_ACKERMANN_PW_PC_38] = out86_;
     return CAR_ACKERMANN_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1294 before CSE, 1027 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1307 before CSE, 1040 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
 static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
@@ -619,7 +616,6 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -685,22 +681,26 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
@@ -894,33 +894,37 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t60 = 2*t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t60;
-    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t60;
-    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
     const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
-    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
     const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
-    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
     const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
     const real_t t63 = t19*t53 + t62;
-    const real_t t64 = pc_22*t13*t20 - t62;
+    const real_t t64 = pc_21*t13*t20 - t62;
     const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + x_dFRdot*t63;
     const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + x_dFRdot*t64;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
@@ -943,12 +947,12 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_23;
+    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_22;
     const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_23 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_23 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_23 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_23 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
+    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_22 + H0_z8*c0_3_hx;
+    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_22 + H1_z8*c0_3_hx;
+    const real_t MH2_0 = H0_z4*pc_22 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
+    const real_t MH2_1 = H1_z4*pc_22 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
     const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
     const real_t t66 = H0_z2*p_Iwa;
@@ -973,12 +977,12 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
     const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_24*up0_x;
-    const real_t g1 = c0_3_fvy + pc_24*up0_y;
-    const real_t g2 = c0_3_fvz + pc_24*up0_z;
-    const real_t g3 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
-    const real_t g4 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
-    const real_t g5 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
+    const real_t g0 = c0_3_fvx + pc_23*up0_x;
+    const real_t g1 = c0_3_fvy + pc_23*up0_y;
+    const real_t g2 = c0_3_fvz + pc_23*up0_z;
+    const real_t g3 = c0_1_fwx + pc_24*up0_z + pc_25*up0_y;
+    const real_t g4 = c0_3_fwy + pc_26*up0_x + pc_27*up0_z;
+    const real_t g5 = c0_1_fwz + pc_28*up0_y + pc_29*up0_x;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
@@ -990,15 +994,12 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
     const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_det = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_det > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - Mr1_1*fr0);
+    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
     const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
@@ -1085,7 +1086,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1461 before CSE, 1166 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1474 before CSE, 1179 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
 static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
@@ -1177,7 +1178,6 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1243,22 +1243,26 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
@@ -1452,33 +1456,37 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t60 = 2*t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t60;
-    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t60;
-    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
     const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
-    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
     const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
-    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
     const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
     const real_t t63 = t19*t53 + t62;
-    const real_t t64 = pc_22*t13*t20 - t62;
+    const real_t t64 = pc_21*t13*t20 - t62;
     const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + x_dFRdot*t63;
     const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + x_dFRdot*t64;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
@@ -1501,12 +1509,12 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_23;
+    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_22;
     const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_23 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_23 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_23 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_23 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
+    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_22 + H0_z8*c0_3_hx;
+    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_22 + H1_z8*c0_3_hx;
+    const real_t MH2_0 = H0_z4*pc_22 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
+    const real_t MH2_1 = H1_z4*pc_22 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
     const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
     const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
     const real_t t66 = H0_z2*p_Iwa;
@@ -1531,16 +1539,16 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
     const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
     const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_24*up0_x;
-    const real_t t73 = c0_3_fvy + pc_24*up0_y;
+    const real_t g0 = c0_3_fvx + pc_23*up0_x;
+    const real_t t73 = c0_3_fvy + pc_23*up0_y;
     const real_t g1 = t73;
-    const real_t t74 = c0_3_fvz + pc_24*up0_z;
+    const real_t t74 = c0_3_fvz + pc_23*up0_z;
     const real_t g2 = t74;
-    const real_t t75 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
+    const real_t t75 = c0_1_fwx + pc_24*up0_z + pc_25*up0_y;
     const real_t g3 = t75;
-    const real_t t76 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
+    const real_t t76 = c0_3_fwy + pc_26*up0_x + pc_27*up0_z;
     const real_t g4 = t76;
-    const real_t t77 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
+    const real_t t77 = c0_1_fwz + pc_28*up0_y + pc_29*up0_x;
     const real_t g5 = t77;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
     const real_t t78 = c4_6_fwz - u_tau_dFR;
@@ -1556,15 +1564,12 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
     const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_det = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_det > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - Mr1_1*fr0);
+    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
     const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
@@ -1581,8 +1586,8 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_23 - aD2*b0_hz + aD4*c0_3_hx + t73;
-    const real_t res1 = aD1*pc_23 + aD2*c0_1_hy - aD3*c0_3_hx + t74;
+    const real_t res0 = aD0*pc_22 - aD2*b0_hz + aD4*c0_3_hx + t73;
+    const real_t res1 = aD1*pc_22 + aD2*c0_1_hy - aD3*c0_3_hx + t74;
     const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t75;
     const real_t t81 = p_Iwa*aD5;
     const real_t t82 = p_Iwa*aD6;
@@ -1750,6 +1755,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
     const real_t b0_I11 = pw[CAR_ACKERMANN_PW_B0_I11];
     const real_t b0_I22 = pw[CAR_ACKERMANN_PW_B0_I22];
+    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
     const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
     const real_t pc_32 = pw[CAR_ACKERMANN_PW_PC_32];
     const real_t pc_33 = pw[CAR_ACKERMANN_PW_PC_33];
@@ -1757,7 +1763,6 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t pc_35 = pw[CAR_ACKERMANN_PW_PC_35];
     const real_t pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
     const real_t pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
-    const real_t pc_38 = pw[CAR_ACKERMANN_PW_PC_38];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1820,10 +1825,10 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t20 = (b4_Wpx*b4_Wpx);
     const real_t t21 = (b4_Wz*b4_Wz);
     /* energy */
-    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + pc_31*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21) + pc_32*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_33*(t15 + t16 + t20 + t21) + pc_34*(t12 + t13 + t14 + t17 + t18 + t19) + pc_35*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19);
+    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + pc_30*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21) + pc_31*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_32*(t15 + t16 + t20 + t21) + pc_33*(t12 + t13 + t14 + t17 + t18 + t19) + pc_34*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19);
     const real_t t22 = b3_z + x_pos_z;
     const real_t t23 = b4_z + x_pos_z;
-    const real_t V = (x_dFL*x_dFL)*pc_36 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_37*(t22 + t23) + pc_38*(b1_z + b2_z + 2*x_pos_z + t22 + t23);
+    const real_t V = (x_dFL*x_dFL)*pc_35 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_36*(t22 + t23) + pc_37*(b1_z + b2_z + 2*x_pos_z + t22 + t23);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1840,7 +1845,7 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 210 before CSE, 167 after. */
+ * Operations: 214 before CSE, 171 after. */
 int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t velocity[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -1899,22 +1904,26 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t17;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t16;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t16;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t18 = pc_20*t15;
@@ -2019,7 +2028,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll, dFR).
- * Operations: 270 before CSE, 221 after. */
+ * Operations: 288 before CSE, 236 after. */
 int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t jacobian[CAR_ACKERMANN_NHOL_JAC])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2033,7 +2042,6 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2066,26 +2074,30 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t t9 = rl_k*up0_x;
     const real_t rl_Px = -t9;
     const real_t t10 = rl_k*up0_z;
     const real_t rl_Py = t10;
     const real_t rr_d2 = t8;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t t11 = rr_k*up0_x;
     const real_t rr_Px = -t11;
     const real_t t12 = rr_k*up0_z;
     const real_t rr_Py = t12;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
     /* contact point velocities and heights */
@@ -2106,7 +2118,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t16 = 2*up0_z;
     const real_t t17 = -t16*up0_y;
     const real_t droll_rl_d2 = t17;
-    const real_t droll_rl_k = droll_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t droll_rl_inv = -0.5*droll_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t droll_rl_k = droll_rl_inv*p_r;
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -2116,7 +2129,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t18 = -t15;
     const real_t droll_b2_z = t18;
     const real_t droll_rr_d2 = t17;
-    const real_t droll_rr_k = droll_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t droll_rr_inv = -0.5*droll_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t droll_rr_k = droll_rr_inv*p_r;
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -2126,15 +2140,17 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t20 = 2*b3_upx;
     const real_t t21 = t16*up0_x;
     const real_t dpitch_fl_d2 = dpitch_b3_upx*t20 + t21;
-    const real_t t22 = pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
-    const real_t dpitch_fl_k = dpitch_fl_d2*t22;
+    const real_t t22 = (0.5)*(fl_inv*fl_inv*fl_inv);
+    const real_t dpitch_fl_inv = -dpitch_fl_d2*t22;
+    const real_t dpitch_fl_k = dpitch_fl_inv*p_r;
     const real_t dpitch_fl_Px = -b3_upx*dpitch_fl_k - dpitch_b3_upx*fl_k;
     const real_t dpitch_fl_Py = dpitch_fl_k*up0_z + fl_k*up0_x;
     const real_t dpitch_fl_height = b3_upx*dpitch_fl_Px + dpitch_b3_upx*fl_Px + dpitch_b3_z - dpitch_fl_Py*up0_z - fl_Py*up0_x;
     const real_t droll_b3_upx = s3*up0_z;
     const real_t droll_b3_z = t15;
     const real_t droll_fl_d2 = droll_b3_upx*t20 + t17;
-    const real_t droll_fl_k = droll_fl_d2*t22;
+    const real_t droll_fl_inv = -droll_fl_d2*t22;
+    const real_t droll_fl_k = droll_fl_inv*p_r;
     const real_t droll_fl_Px = -b3_upx*droll_fl_k - droll_b3_upx*fl_k;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
     const real_t droll_fl_height = b3_upx*droll_fl_Px + droll_b3_upx*fl_Px + droll_b3_z - droll_fl_Py*up0_z + fl_Py*up0_y;
@@ -2142,15 +2158,17 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dpitch_b4_z = t19;
     const real_t t23 = 2*b4_upx;
     const real_t dpitch_fr_d2 = dpitch_b4_upx*t23 + t21;
-    const real_t t24 = pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
-    const real_t dpitch_fr_k = dpitch_fr_d2*t24;
+    const real_t t24 = (0.5)*(fr_inv*fr_inv*fr_inv);
+    const real_t dpitch_fr_inv = -dpitch_fr_d2*t24;
+    const real_t dpitch_fr_k = dpitch_fr_inv*p_r;
     const real_t dpitch_fr_Px = -b4_upx*dpitch_fr_k - dpitch_b4_upx*fr_k;
     const real_t dpitch_fr_Py = dpitch_fr_k*up0_z + fr_k*up0_x;
     const real_t dpitch_fr_height = b4_upx*dpitch_fr_Px + dpitch_b4_upx*fr_Px + dpitch_b4_z - dpitch_fr_Py*up0_z - fr_Py*up0_x;
     const real_t droll_b4_upx = s4*up0_z;
     const real_t droll_b4_z = t18;
     const real_t droll_fr_d2 = droll_b4_upx*t23 + t17;
-    const real_t droll_fr_k = droll_fr_d2*t24;
+    const real_t droll_fr_inv = -droll_fr_d2*t24;
+    const real_t droll_fr_k = droll_fr_inv*p_r;
     const real_t droll_fr_Px = -b4_upx*droll_fr_k - droll_b4_upx*fr_k;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
     const real_t droll_fr_height = b4_upx*droll_fr_Px + droll_b4_upx*fr_Px + droll_b4_z - droll_fr_Py*up0_z + fr_Py*up0_y;
@@ -2158,7 +2176,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dfree10_s4 = t5;
     const real_t dfree10_b4_upx = dfree10_c4*up0_x + dfree10_s4*up0_y;
     const real_t dfree10_fr_d2 = dfree10_b4_upx*t23;
-    const real_t dfree10_fr_k = dfree10_fr_d2*t24;
+    const real_t dfree10_fr_inv = -dfree10_fr_d2*t24;
+    const real_t dfree10_fr_k = dfree10_fr_inv*p_r;
     const real_t dfree10_fr_Px = -b4_upx*dfree10_fr_k - dfree10_b4_upx*fr_k;
     const real_t dfree10_fr_Py = dfree10_fr_k*up0_z;
     const real_t dfree10_fr_height = b4_upx*dfree10_fr_Px + dfree10_b4_upx*fr_Px - dfree10_fr_Py*up0_z;
@@ -2225,7 +2244,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 569 before CSE, 169 after. */
+ * Operations: 573 before CSE, 173 after. */
 int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t y[CAR_ACKERMANN_NY])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2284,22 +2303,26 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t13;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t13;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t12;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t12;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t14 = x_quat_z*t0;
@@ -2420,7 +2443,7 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 248 before CSE, 230 after. */
+ * Operations: 252 before CSE, 234 after. */
 static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t vD[CAR_ACKERMANN_ND])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2475,22 +2498,26 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t8;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t9 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
@@ -2613,7 +2640,7 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
- * Operations: 96 before CSE, 79 after. */
+ * Operations: 100 before CSE, 83 after. */
 static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2658,22 +2685,26 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t8;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t9 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
@@ -2956,7 +2987,7 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 795 before CSE, 537 after. */
+ * Operations: 807 before CSE, 549 after. */
 static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], real_t g[CAR_ACKERMANN_NVEL], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], real_t cdv[CAR_ACKERMANN_ND], real_t rates[CAR_ACKERMANN_NQ])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -3039,7 +3070,6 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -3105,22 +3135,26 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rl_k = p_r/CAR_ACKERMANN_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t rr_k = p_r/CAR_ACKERMANN_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fl_k = p_r/CAR_ACKERMANN_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
     if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
-    const real_t fr_k = p_r/CAR_ACKERMANN_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
@@ -3248,43 +3282,47 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t59 = 2*t56*up0_x + t58;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t59;
-    const real_t dt_rl_k = dt_rl_d2*pc_21/(rl_d2*CAR_ACKERMANN_SQRT(rl_d2));
+    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t59;
-    const real_t dt_rr_k = dt_rr_d2*pc_21/(rr_d2*CAR_ACKERMANN_SQRT(rr_d2));
+    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t60 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
     const real_t dt_fl_d2 = 2*b3_upx*t60 + t58;
-    const real_t dt_fl_k = dt_fl_d2*pc_21/(fl_d2*CAR_ACKERMANN_SQRT(fl_d2));
+    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t60;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
     const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t58;
-    const real_t dt_fr_k = dt_fr_d2*pc_21/(fr_d2*CAR_ACKERMANN_SQRT(fr_d2));
+    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
     const real_t t61 = p_wb*CAR_ACKERMANN_SIN(t54);
     const real_t t62 = t19*t53 + t61;
-    const real_t t63 = pc_22*t13*t20 - t61;
+    const real_t t63 = pc_21*t13*t20 - t61;
     const real_t dt_ackermann_C0_8 = x_dFLdot*t63 + x_dFRdot*t62;
     const real_t dt_ackermann_C0_9 = x_dFLdot*t62 + x_dFRdot*t63;
     const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
     /* M H and F - tau */
-    const real_t g0 = c0_3_fvx + pc_24*up0_x;
-    const real_t g1 = c0_3_fvy + pc_24*up0_y;
-    const real_t g2 = c0_3_fvz + pc_24*up0_z;
-    const real_t g3 = c0_1_fwx + pc_25*up0_z + pc_26*up0_y;
-    const real_t g4 = c0_3_fwy + pc_27*up0_x + pc_28*up0_z;
-    const real_t g5 = c0_1_fwz + pc_29*up0_y + pc_30*up0_x;
+    const real_t g0 = c0_3_fvx + pc_23*up0_x;
+    const real_t g1 = c0_3_fvy + pc_23*up0_y;
+    const real_t g2 = c0_3_fvz + pc_23*up0_z;
+    const real_t g3 = c0_1_fwx + pc_24*up0_z + pc_25*up0_y;
+    const real_t g4 = c0_3_fwy + pc_26*up0_x + pc_27*up0_z;
+    const real_t g5 = c0_1_fwz + pc_28*up0_y + pc_29*up0_x;
     const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
@@ -3301,7 +3339,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t69 = -rr_Py;
     const real_t t70 = x_quat_z*t0;
     const real_t t71 = 2*t11;
-    const real_t out0_ = pc_23;
+    const real_t out0_ = pc_22;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -3314,7 +3352,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t out10_ = 0;
     const real_t out11_ = 0;
     const real_t out12_ = 0;
-    const real_t out13_ = pc_23;
+    const real_t out13_ = pc_22;
     const real_t out14_ = 0;
     const real_t out15_ = t65;
     const real_t out16_ = 0;
@@ -3327,7 +3365,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t out23_ = 0;
     const real_t out24_ = 0;
     const real_t out25_ = 0;
-    const real_t out26_ = pc_23;
+    const real_t out26_ = pc_22;
     const real_t out27_ = c0_1_hy;
     const real_t out28_ = t66;
     const real_t out29_ = 0;

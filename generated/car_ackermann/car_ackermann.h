@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, dFLdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, dFRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 3805.
+ * Total operations after CSE (all functions): 3874.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_NVEL 12        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CAR_ACKERMANN_NIN 6         /* inputs: joint torques */
 #define CAR_ACKERMANN_NP 17          /* parameters */
-#define CAR_ACKERMANN_NPW 87         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CAR_ACKERMANN_NPW 86         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CAR_ACKERMANN_NLAMBDA 13     /* constraint rows = Lagrange multipliers */
 #define CAR_ACKERMANN_NHOL 5        /* holonomic constraints (contact heights, couplings) */
 #define CAR_ACKERMANN_NFREE 4       /* free coordinates of the projection: height, pitch, roll, dFR */
@@ -316,7 +316,6 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_PW_PC_35 83
 #define CAR_ACKERMANN_PW_PC_36 84
 #define CAR_ACKERMANN_PW_PC_37 85
-#define CAR_ACKERMANN_PW_PC_38 86
 
 /* ---- named outputs y[CAR_ACKERMANN_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -403,17 +402,17 @@ void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 168. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 167. */
 int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1027. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1040. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int car_ackermann_rhs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1166. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1179. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA]);
@@ -423,15 +422,15 @@ int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const c
 int car_ackermann_energy(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 167. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 171. */
 int car_ackermann_residuals(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real velocity[CAR_ACKERMANN_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch, roll, dFR). Operations after CSE: 221. */
+ * Implements d height / d (height, pitch, roll, dFR). Operations after CSE: 236. */
 int car_ackermann_holonomic_jacobian(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real jacobian[CAR_ACKERMANN_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 169. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 173. */
 int car_ackermann_outputs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real y[CAR_ACKERMANN_NY]);
 
 /* car_ackermann_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

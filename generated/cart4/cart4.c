@@ -133,7 +133,7 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 292 before CSE, 166 after. */
+ * Operations: 291 before CSE, 165 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[CART4_P_MC];
@@ -282,25 +282,24 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_32 = t8;
     const real_t pc_33 = t14;
     const real_t pc_34 = t15;
-    const real_t pc_35 = -0.5*p_r;
     const real_t t39 = p_mp + t20;
-    const real_t pc_36 = t39;
-    const real_t pc_37 = p_g*t39;
+    const real_t pc_35 = t39;
+    const real_t pc_36 = p_g*t39;
     const real_t t40 = c0_1_hy*p_g;
-    const real_t pc_38 = t40;
-    const real_t pc_39 = -t40;
+    const real_t pc_37 = t40;
+    const real_t pc_38 = -t40;
     const real_t t41 = (0.5)*p_Ip;
-    const real_t pc_40 = t41;
+    const real_t pc_39 = t41;
     const real_t t42 = (0.5)*p_Iwa;
-    const real_t pc_41 = t42;
-    const real_t pc_42 = (0.5)*p_mp;
-    const real_t pc_43 = (0.5)*p_mw;
+    const real_t pc_40 = t42;
+    const real_t pc_41 = (0.5)*p_mp;
+    const real_t pc_42 = (0.5)*p_mw;
     const real_t t43 = 2*p_Iwd;
-    const real_t pc_44 = t43;
-    const real_t pc_45 = p_g*p_mw;
-    const real_t pc_46 = t0;
-    const real_t pc_47 = (0.5)*p_kp;
-    const real_t pc_48 = -p_g*t1;
+    const real_t pc_43 = t43;
+    const real_t pc_44 = p_g*p_mw;
+    const real_t pc_45 = t0;
+    const real_t pc_46 = (0.5)*p_kp;
+    const real_t pc_47 = -p_g*t1;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t incline_c = t0;
     const real_t incline_s = t1;
@@ -451,7 +450,6 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t out89_ = pc_45;  /* pc_45 */
     const real_t out90_ = pc_46;  /* pc_46 */
     const real_t out91_ = pc_47;  /* pc_47 */
-    const real_t out92_ = pc_48;  /* pc_48 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -464,7 +462,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
-            out91_) + out92_)));
+            out91_))));
         if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
     }
     pw[CART4_PW_P_MC] = out0_;
@@ -559,13 +557,12 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     pw[CART4_PW_PC_45] = out89_;
     pw[CART4_PW_PC_46] = out90_;
     pw[CART4_PW_PC_47] = out91_;
-    pw[CART4_PW_PC_48] = out92_;
     return CART4_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 911 before CSE, 646 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 924 before CSE, 659 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
 static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
@@ -658,7 +655,6 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
-    const real_t pc_39 = pw[CART4_PW_PC_39];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -728,22 +724,26 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_LEAVE_CHART_;
     if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_LEAVE_CHART_;
@@ -877,27 +877,31 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
     const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -923,9 +927,9 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
-    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_35;
+    const real_t MH1_0 = H0_z1*pc_35 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_35 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
     const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
     const real_t t56 = H0_z0*p_Iwa;
     const real_t t57 = H0_z2*p_Iwa;
@@ -938,14 +942,14 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t MH7_0 = t58 + t60;
     const real_t MH8_0 = t59 + t60;
     const real_t MH9_0 = t56 + t60;
-    const real_t g0 = c0_5_fvx + lift0x*pc_37;
-    const real_t g1 = c0_5_fvy + lift0y*pc_37;
-    const real_t g2 = c0_5_fvz + lift0z*pc_37;
+    const real_t g0 = c0_5_fvx + lift0x*pc_36;
+    const real_t g1 = c0_5_fvy + lift0y*pc_36;
+    const real_t g2 = c0_5_fvz + lift0z*pc_36;
     const real_t t61 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t61 + lift0z*pc_38;
+    const real_t g3 = c0_1_fwx - lift0y*t61 + lift0z*pc_37;
     const real_t t62 = c0_3_hx*p_g;
     const real_t g4 = c0_5_fwy + lift0x*t61 - lift0z*t62;
-    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t62;
+    const real_t g5 = c0_1_fwz + lift0x*pc_38 + lift0y*t62;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
@@ -953,15 +957,12 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
-    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_det = Mr0_0*b5_I22 - (Mr0_1*Mr0_1);
+    if (!(nud_det > 0)) return CART4_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - b5_I22*fr0);
+    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
@@ -1041,7 +1042,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1045 before CSE, 752 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1058 before CSE, 765 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
 static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
@@ -1134,7 +1135,6 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
-    const real_t pc_39 = pw[CART4_PW_PC_39];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1204,22 +1204,26 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_LEAVE_CHART_;
     if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_LEAVE_CHART_;
@@ -1353,27 +1357,31 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
     const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
@@ -1399,9 +1407,9 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_36;
-    const real_t MH1_0 = H0_z1*pc_36 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_36 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
+    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_35;
+    const real_t MH1_0 = H0_z1*pc_35 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
+    const real_t MH2_0 = H0_z6*pc_35 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
     const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
     const real_t t56 = H0_z0*p_Iwa;
     const real_t t57 = H0_z2*p_Iwa;
@@ -1414,18 +1422,18 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t MH7_0 = t58 + t60;
     const real_t MH8_0 = t59 + t60;
     const real_t MH9_0 = t56 + t60;
-    const real_t g0 = c0_5_fvx + lift0x*pc_37;
-    const real_t t61 = c0_5_fvy + lift0y*pc_37;
+    const real_t g0 = c0_5_fvx + lift0x*pc_36;
+    const real_t t61 = c0_5_fvy + lift0y*pc_36;
     const real_t g1 = t61;
-    const real_t t62 = c0_5_fvz + lift0z*pc_37;
+    const real_t t62 = c0_5_fvz + lift0z*pc_36;
     const real_t g2 = t62;
     const real_t t63 = c0_5_hz*p_g;
-    const real_t t64 = c0_1_fwx - lift0y*t63 + lift0z*pc_38;
+    const real_t t64 = c0_1_fwx - lift0y*t63 + lift0z*pc_37;
     const real_t g3 = t64;
     const real_t t65 = c0_3_hx*p_g;
     const real_t t66 = c0_5_fwy + lift0x*t63 - lift0z*t65;
     const real_t g4 = t66;
-    const real_t t67 = c0_1_fwz + lift0x*pc_39 + lift0y*t65;
+    const real_t t67 = c0_1_fwz + lift0x*pc_38 + lift0y*t65;
     const real_t g5 = t67;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
@@ -1434,15 +1442,12 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
-    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_det = Mr0_0*b5_I22 - (Mr0_1*Mr0_1);
+    if (!(nud_det > 0)) return CART4_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - b5_I22*fr0);
+    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
@@ -1458,8 +1463,8 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_36 - aD2*c0_5_hz + aD4*c0_3_hx + t61;
-    const real_t res1 = aD1*pc_36 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t62;
+    const real_t res0 = aD0*pc_35 - aD2*c0_5_hz + aD4*c0_3_hx + t61;
+    const real_t res1 = aD1*pc_35 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t62;
     const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t64;
     const real_t t68 = p_Iwa*aD5;
     const real_t t69 = p_Iwa*aD6;
@@ -1613,6 +1618,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b5_hy = pw[CART4_PW_B5_HY];
     const real_t b5_I00 = pw[CART4_PW_B5_I00];
     const real_t b5_I22 = pw[CART4_PW_B5_I22];
+    const real_t pc_39 = pw[CART4_PW_PC_39];
     const real_t pc_40 = pw[CART4_PW_PC_40];
     const real_t pc_41 = pw[CART4_PW_PC_41];
     const real_t pc_42 = pw[CART4_PW_PC_42];
@@ -1621,7 +1627,6 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t pc_45 = pw[CART4_PW_PC_45];
     const real_t pc_46 = pw[CART4_PW_PC_46];
     const real_t pc_47 = pw[CART4_PW_PC_47];
-    const real_t pc_48 = pw[CART4_PW_PC_48];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1684,11 +1689,11 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
     const real_t fwd0_z = x_quat_x*t2 + t1;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_42 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_40 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + pc_41*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_43*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_44*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z));
+    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_41 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_39 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + pc_40*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_42*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_43*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z));
     const real_t t18 = p_d*fwd0_y;
     const real_t t19 = x_pos_x + t18;
     const real_t t20 = fwd0_x*p_wb;
-    const real_t V = pc_46*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_45*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_47*(x_rp*x_rp) + pc_48*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t18 + 2*t19 + 2*t20));
+    const real_t V = pc_45*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_44*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_46*(x_rp*x_rp) + pc_47*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t18 + 2*t19 + 2*t20));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -1705,7 +1710,7 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 139 before CSE, 112 after. */
+ * Operations: 143 before CSE, 116 after. */
 int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t velocity[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -1747,22 +1752,26 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t11;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t11;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t11;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t11;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -fr_k*up0_x;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t3 = x_Omega0z*p_d;
@@ -1847,7 +1856,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
- * Operations: 183 before CSE, 142 after. */
+ * Operations: 195 before CSE, 154 after. */
 int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t jacobian[CART4_NHOL_JAC])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -1858,7 +1867,6 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1880,28 +1888,32 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t4;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t t5 = rl_k*up0_x;
     const real_t rl_Px = -t5;
     const real_t t6 = rl_k*up0_z;
     const real_t rl_Py = t6;
     const real_t rr_d2 = t4;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t t7 = rr_k*up0_x;
     const real_t rr_Px = -t7;
     const real_t t8 = rr_k*up0_z;
     const real_t rr_Py = t8;
     const real_t fl_d2 = t4;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t t9 = fl_k*up0_x;
     const real_t fl_Px = -t9;
     const real_t t10 = fl_k*up0_z;
     const real_t fl_Py = t10;
     const real_t fr_d2 = t4;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t t11 = fr_k*up0_x;
     const real_t fr_Px = -t11;
     const real_t t12 = fr_k*up0_z;
@@ -1919,7 +1931,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t droll_b1_z = t13;
     const real_t t14 = -2*up0_y*up0_z;
     const real_t droll_rl_d2 = t14;
-    const real_t droll_rl_k = droll_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t droll_rl_inv = -0.5*droll_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t droll_rl_k = droll_rl_inv*p_r;
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
     const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
@@ -1929,7 +1942,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
     const real_t droll_rr_d2 = t14;
-    const real_t droll_rr_k = droll_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t droll_rr_inv = -0.5*droll_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t droll_rr_k = droll_rr_inv*p_r;
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
@@ -1940,7 +1954,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fl_height = dpitch_b3_z + up0_x*(dpitch_fl_Px - fl_Py) + up0_z*(-dpitch_fl_Py - fl_Px);
     const real_t droll_b3_z = t13;
     const real_t droll_fl_d2 = t14;
-    const real_t droll_fl_k = droll_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t droll_fl_inv = -0.5*droll_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t droll_fl_k = droll_fl_inv*p_r;
     const real_t droll_fl_Px = -droll_fl_k*up0_x;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
     const real_t droll_fl_height = droll_b3_z + droll_fl_Px*up0_x - droll_fl_Py*up0_z + fl_Py*up0_y;
@@ -1950,7 +1965,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fr_height = dpitch_b4_z + up0_x*(dpitch_fr_Px - fr_Py) + up0_z*(-dpitch_fr_Py - fr_Px);
     const real_t droll_b4_z = t15;
     const real_t droll_fr_d2 = t14;
-    const real_t droll_fr_k = droll_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t droll_fr_inv = -0.5*droll_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t droll_fr_k = droll_fr_inv*p_r;
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
     const real_t droll_fr_height = droll_b4_z + droll_fr_Px*up0_x - droll_fr_Py*up0_z + fr_Py*up0_y;
@@ -1997,7 +2013,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 440 before CSE, 115 after. */
+ * Operations: 444 before CSE, 119 after. */
 int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2040,22 +2056,26 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t9;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t9;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t9;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t9;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -fr_k*up0_x;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t10 = 2*x_quat_z;
@@ -2171,7 +2191,7 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 113 before CSE, 99 after. */
+ * Operations: 117 before CSE, 103 after. */
 static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t vD[CART4_ND])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2202,22 +2222,26 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t2;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t2;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t2;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t2;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
     if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
@@ -2306,7 +2330,7 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
- * Operations: 47 before CSE, 35 after. */
+ * Operations: 51 before CSE, 39 after. */
 static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t C[CART4_ND * CART4_NVEL])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2329,22 +2353,26 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t2;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t2;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t2;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t2;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t3 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
@@ -2573,7 +2601,7 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 664 before CSE, 409 after. */
+ * Operations: 676 before CSE, 421 after. */
 static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t M[CART4_NVEL * CART4_NVEL], real_t g[CART4_NVEL], real_t C[CART4_ND * CART4_NVEL], real_t cdv[CART4_ND], real_t rates[CART4_NQ])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2658,7 +2686,6 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
-    const real_t pc_39 = pw[CART4_PW_PC_39];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -2728,22 +2755,26 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rl_k = p_r/CART4_SQRT(rl_d2);
+    const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+    const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t rr_k = p_r/CART4_SQRT(rr_d2);
+    const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+    const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fl_k = p_r/CART4_SQRT(fl_d2);
+    const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+    const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
     if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
-    const real_t fr_k = p_r/CART4_SQRT(fr_d2);
+    const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+    const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
@@ -2831,27 +2862,31 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t52 = 2*t50*up0_x + 2*t51*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_d2 = t52;
-    const real_t dt_rl_k = dt_rl_d2*pc_35/(rl_d2*CART4_SQRT(rl_d2));
+    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t51;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t50;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
     const real_t dt_rr_d2 = t52;
-    const real_t dt_rr_k = dt_rr_d2*pc_35/(rr_d2*CART4_SQRT(rr_d2));
+    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t51;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t50;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_d2 = t52;
-    const real_t dt_fl_k = dt_fl_d2*pc_35/(fl_d2*CART4_SQRT(fl_d2));
+    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t51;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t50;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
     const real_t dt_fr_d2 = t52;
-    const real_t dt_fr_k = dt_fr_d2*pc_35/(fr_d2*CART4_SQRT(fr_d2));
+    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t51;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     const real_t t14 = x_quat_z*t0;
@@ -2860,14 +2895,14 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t fwd0_y = t15;
     const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
     /* M H and F - tau */
-    const real_t g0 = c0_5_fvx + lift0x*pc_37;
-    const real_t g1 = c0_5_fvy + lift0y*pc_37;
-    const real_t g2 = c0_5_fvz + lift0z*pc_37;
+    const real_t g0 = c0_5_fvx + lift0x*pc_36;
+    const real_t g1 = c0_5_fvy + lift0y*pc_36;
+    const real_t g2 = c0_5_fvz + lift0z*pc_36;
     const real_t t53 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t53 + lift0z*pc_38;
+    const real_t g3 = c0_1_fwx - lift0y*t53 + lift0z*pc_37;
     const real_t t54 = c0_3_hx*p_g;
     const real_t g4 = c0_5_fwy + lift0x*t53 - lift0z*t54;
-    const real_t g5 = c0_1_fwz + lift0x*pc_39 + lift0y*t54;
+    const real_t g5 = c0_1_fwz + lift0x*pc_38 + lift0y*t54;
     const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
@@ -2881,7 +2916,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t60 = -rr_Py;
     const real_t t61 = -fl_Py;
     const real_t t62 = -fr_Py;
-    const real_t out0_ = pc_36;
+    const real_t out0_ = pc_35;
     const real_t out1_ = 0;
     const real_t out2_ = 0;
     const real_t out3_ = 0;
@@ -2893,7 +2928,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out9_ = 0;
     const real_t out10_ = w5_0vx;
     const real_t out11_ = 0;
-    const real_t out12_ = pc_36;
+    const real_t out12_ = pc_35;
     const real_t out13_ = 0;
     const real_t out14_ = t56;
     const real_t out15_ = 0;
@@ -2905,7 +2940,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out21_ = 0;
     const real_t out22_ = 0;
     const real_t out23_ = 0;
-    const real_t out24_ = pc_36;
+    const real_t out24_ = pc_35;
     const real_t out25_ = c0_1_hy;
     const real_t out26_ = t57;
     const real_t out27_ = 0;

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2559.
+ * Total operations after CSE (all functions): 2625.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double cart4_real;
 #define CART4_NVEL 11        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define CART4_NIN 5         /* inputs: joint torques */
 #define CART4_NP 21          /* parameters */
-#define CART4_NPW 93         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define CART4_NPW 92         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define CART4_NLAMBDA 12     /* constraint rows = Lagrange multipliers */
 #define CART4_NHOL 4        /* holonomic constraints (contact heights) */
 #define CART4_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
@@ -319,7 +319,6 @@ typedef double cart4_real;
 #define CART4_PW_PC_45 89
 #define CART4_PW_PC_46 90
 #define CART4_PW_PC_47 91
-#define CART4_PW_PC_48 92
 
 /* ---- named outputs y[CART4_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -404,17 +403,17 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 166. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 165. */
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 646. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 659. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 752. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 765. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);
@@ -424,15 +423,15 @@ int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], 
 int cart4_energy(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 112. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 116. */
 int cart4_residuals(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real velocity[CART4_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, pitch, roll). Operations after CSE: 142. */
+ * Implements d height / d (height, pitch, roll). Operations after CSE: 154. */
 int cart4_holonomic_jacobian(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real jacobian[CART4_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 115. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 119. */
 int cart4_outputs(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real y[CART4_NY]);
 
 /* cart4_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

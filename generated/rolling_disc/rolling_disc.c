@@ -115,7 +115,7 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 15 before CSE, 26 after. */
+ * Operations: 14 before CSE, 25 after. */
 int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC_NPW])
 {
     const real_t p_r = p[ROLLING_DISC_P_R];
@@ -133,12 +133,11 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t t3 = (0.5)*p_m;
     const real_t b0_I22 = t0*t3;
     /* parameter-only subexpressions */
-    const real_t pc = -0.5*p_r;
-    const real_t pc_0 = p_g*p_m;
-    const real_t pc_1 = (0.5)*b0_I00;
-    const real_t pc_2 = (0.5)*b0_I11;
-    const real_t pc_3 = (0.5)*b0_I22;
-    const real_t pc_4 = t3;
+    const real_t pc = p_g*p_m;
+    const real_t pc_0 = (0.5)*b0_I00;
+    const real_t pc_1 = (0.5)*b0_I11;
+    const real_t pc_2 = (0.5)*b0_I22;
+    const real_t pc_3 = t3;
     const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
     const real_t t5 = (0.0625)*t4;
     if (!(t5 > 0)) return ROLLING_DISC_ERR_PARAMETER;
@@ -164,11 +163,10 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t out8_ = pc_1;  /* pc_1 */
     const real_t out9_ = pc_2;  /* pc_2 */
     const real_t out10_ = pc_3;  /* pc_3 */
-    const real_t out11_ = pc_4;  /* pc_4 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_));
+            out10_);
         if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
     }
     pw[ROLLING_DISC_PW_P_R] = out0_;
@@ -182,13 +180,12 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     pw[ROLLING_DISC_PW_PC_1] = out8_;
     pw[ROLLING_DISC_PW_PC_2] = out9_;
     pw[ROLLING_DISC_PW_PC_3] = out10_;
-    pw[ROLLING_DISC_PW_PC_4] = out11_;
     return ROLLING_DISC_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 204 before CSE, 159 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 214 before CSE, 169 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
 static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
@@ -209,7 +206,6 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -233,7 +229,8 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     const real_t t12 = x_V0z*p_m;
@@ -248,7 +245,8 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t t14 = 2*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
-    const real_t dt_rim_k = dt_rim_d2*pc/(rim_d2*ROLLING_DISC_SQRT(rim_d2));
+    const real_t dt_rim_inv = -0.5*dt_rim_d2*(rim_inv*rim_inv*rim_inv);
+    const real_t dt_rim_k = dt_rim_inv*p_r;
     const real_t t15 = rim_k*up0_z;
     const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
@@ -262,9 +260,9 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t MH1_2 = -t17;
     const real_t MH2_0 = -t16;
     const real_t MH2_1 = t17;
-    const real_t g0 = b0_fvx + pc_0*up0_x;
-    const real_t g1 = b0_fvy + pc_0*up0_y;
-    const real_t g2 = b0_fvz + pc_0*up0_z;
+    const real_t g0 = b0_fvx + pc*up0_x;
+    const real_t g1 = b0_fvy + pc*up0_y;
+    const real_t g2 = b0_fvz + pc*up0_z;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
     if (!(Mr0_0 > 0)) return ROLLING_DISC_LEAVE_CHART_;
@@ -274,18 +272,18 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
     const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
     const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_Dinv2 = (1.0/Mr2_2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x2 = -fr2*nud_Dinv2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2;
+    const real_t nud_C01 = -Mr0_1*Mr2_2;
+    const real_t nud_C11 = Mr0_0*Mr2_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01;
+    if (!(nud_det > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11);
+    const real_t nud_x2 = -fr2*nud_C22*nud_inv;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
     const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
@@ -339,7 +337,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 216 before CSE, 165 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 226 before CSE, 175 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
 static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
@@ -360,7 +358,6 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -384,7 +381,8 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     const real_t t12 = x_V0z*p_m;
@@ -399,7 +397,8 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t t14 = 2*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
-    const real_t dt_rim_k = dt_rim_d2*pc/(rim_d2*ROLLING_DISC_SQRT(rim_d2));
+    const real_t dt_rim_inv = -0.5*dt_rim_d2*(rim_inv*rim_inv*rim_inv);
+    const real_t dt_rim_k = dt_rim_inv*p_r;
     const real_t t15 = rim_k*up0_z;
     const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
@@ -413,11 +412,11 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t MH1_2 = -t17;
     const real_t MH2_0 = -t16;
     const real_t MH2_1 = t17;
-    const real_t t18 = b0_fvx + pc_0*up0_x;
+    const real_t t18 = b0_fvx + pc*up0_x;
     const real_t g0 = t18;
-    const real_t t19 = b0_fvy + pc_0*up0_y;
+    const real_t t19 = b0_fvy + pc*up0_y;
     const real_t g1 = t19;
-    const real_t t20 = b0_fvz + pc_0*up0_z;
+    const real_t t20 = b0_fvz + pc*up0_z;
     const real_t g2 = t20;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
@@ -428,18 +427,18 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
     const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
     const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_Dinv2 = (1.0/Mr2_2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_x2 = -fr2*nud_Dinv2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2;
+    const real_t nud_C01 = -Mr0_1*Mr2_2;
+    const real_t nud_C11 = Mr0_0*Mr2_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01;
+    if (!(nud_det > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11);
+    const real_t nud_x2 = -fr2*nud_C22*nud_inv;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
     const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
@@ -517,19 +516,19 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t x_V0x = x[ROLLING_DISC_X_V0X];
     const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
+    const real_t pc = pw[ROLLING_DISC_PW_PC];
     const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     const real_t pc_1 = pw[ROLLING_DISC_PW_PC_1];
     const real_t pc_2 = pw[ROLLING_DISC_PW_PC_2];
     const real_t pc_3 = pw[ROLLING_DISC_PW_PC_3];
-    const real_t pc_4 = pw[ROLLING_DISC_PW_PC_4];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
     if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
     if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
     /* energy */
-    const real_t T = (x_Omega0x*x_Omega0x)*pc_1 + (x_Omega0y*x_Omega0y)*pc_2 + (x_Omega0z*x_Omega0z)*pc_3 + pc_4*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = pc_0*x_pos_z;
+    const real_t T = (x_Omega0x*x_Omega0x)*pc_0 + (x_Omega0y*x_Omega0y)*pc_1 + (x_Omega0z*x_Omega0z)*pc_2 + pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t V = pc*x_pos_z;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -546,7 +545,7 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 36 before CSE, 35 after. */
+ * Operations: 37 before CSE, 36 after. */
 int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t velocity[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -572,7 +571,8 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     /* contact point velocities and heights */
@@ -598,7 +598,7 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height).
- * Operations: 28 before CSE, 27 after. */
+ * Operations: 29 before CSE, 28 after. */
 int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t jacobian[ROLLING_DISC_NHOL_JAC])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -618,7 +618,8 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     /* contact point velocities and heights */
@@ -637,7 +638,7 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 129 before CSE, 63 after. */
+ * Operations: 130 before CSE, 64 after. */
 int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t y[ROLLING_DISC_NY])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -674,7 +675,8 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     const real_t t11 = -t1 - t3;
@@ -733,7 +735,7 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 29 before CSE, 28 after. */
+ * Operations: 30 before CSE, 29 after. */
 static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t vD[ROLLING_DISC_ND])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -755,7 +757,8 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -778,7 +781,7 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
- * Operations: 24 before CSE, 23 after. */
+ * Operations: 25 before CSE, 24 after. */
 static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -797,7 +800,8 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     const real_t out0_ = 1;
@@ -847,7 +851,7 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 154 before CSE, 111 after. */
+ * Operations: 157 before CSE, 114 after. */
 static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], real_t g[ROLLING_DISC_NVEL], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], real_t cdv[ROLLING_DISC_ND], real_t rates[ROLLING_DISC_NQ])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -867,7 +871,6 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -891,7 +894,8 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
     if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
-    const real_t rim_k = p_r/ROLLING_DISC_SQRT(rim_d2);
+    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+    const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     const real_t t12 = x_V0z*p_m;
@@ -906,7 +910,8 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t t14 = 2*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
-    const real_t dt_rim_k = dt_rim_d2*pc/(rim_d2*ROLLING_DISC_SQRT(rim_d2));
+    const real_t dt_rim_inv = -0.5*dt_rim_d2*(rim_inv*rim_inv*rim_inv);
+    const real_t dt_rim_k = dt_rim_inv*p_r;
     const real_t t15 = rim_k*up0_z;
     const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
@@ -914,9 +919,9 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
     const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
     /* M H and F - tau */
-    const real_t g0 = b0_fvx + pc_0*up0_x;
-    const real_t g1 = b0_fvy + pc_0*up0_y;
-    const real_t g2 = b0_fvz + pc_0*up0_z;
+    const real_t g0 = b0_fvx + pc*up0_x;
+    const real_t g1 = b0_fvy + pc*up0_y;
+    const real_t g2 = b0_fvz + pc*up0_z;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;

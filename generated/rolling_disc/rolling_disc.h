@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0x, Omega0y, Omega0z; dependent: V0x, V0y, V0z.
  * Written in non-spinning frames (axisymmetric wheels): disc.
- * Total operations after CSE (all functions): 642.
+ * Total operations after CSE (all functions): 670.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * ROLLING_DISC_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_NVEL 6        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define ROLLING_DISC_NIN 0         /* inputs: joint torques */
 #define ROLLING_DISC_NP 3          /* parameters */
-#define ROLLING_DISC_NPW 12         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define ROLLING_DISC_NPW 11         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define ROLLING_DISC_NLAMBDA 3     /* constraint rows = Lagrange multipliers */
 #define ROLLING_DISC_NHOL 1        /* holonomic constraints (contact heights) */
 #define ROLLING_DISC_NFREE 1       /* free coordinates of the projection: height */
@@ -137,7 +137,6 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_PW_PC_1 8
 #define ROLLING_DISC_PW_PC_2 9
 #define ROLLING_DISC_PW_PC_3 10
-#define ROLLING_DISC_PW_PC_4 11
 
 /* ---- named outputs y[ROLLING_DISC_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -182,17 +181,17 @@ void rolling_disc_default_parameters(rolling_disc_real p[ROLLING_DISC_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 26. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 25. */
 int rolling_disc_prepare(const rolling_disc_real p[ROLLING_DISC_NP], rolling_disc_real pw[ROLLING_DISC_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 159. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 169. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int rolling_disc_rhs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 165. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 175. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int rolling_disc_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA]);
@@ -202,15 +201,15 @@ int rolling_disc_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const roll
 int rolling_disc_energy(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 35. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 36. */
 int rolling_disc_residuals(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real velocity[ROLLING_DISC_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height). Operations after CSE: 27. */
+ * Implements d height / d (height). Operations after CSE: 28. */
 int rolling_disc_holonomic_jacobian(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real jacobian[ROLLING_DISC_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 63. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 64. */
 int rolling_disc_outputs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real y[ROLLING_DISC_NY]);
 
 /* rolling_disc_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

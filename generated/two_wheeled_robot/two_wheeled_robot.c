@@ -123,7 +123,7 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 124 before CSE, 79 after. */
+ * Operations: 123 before CSE, 78 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[TWO_WHEELED_ROBOT_P_MB];
@@ -194,21 +194,20 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t15 = b0_2_I00 - t14*t8*(t12 + t13);
     const real_t pc_7 = t15;
     const real_t pc_8 = -t15;
-    const real_t pc_9 = -0.5*p_r;
-    const real_t pc_10 = p_g*t8;
+    const real_t pc_9 = p_g*t8;
     const real_t t16 = c0_1_hy*p_g;
-    const real_t pc_11 = t16;
+    const real_t pc_10 = t16;
     const real_t t17 = b0_hz*p_g;
-    const real_t pc_12 = -t17;
-    const real_t pc_13 = t17;
-    const real_t pc_14 = -t16;
+    const real_t pc_11 = -t17;
+    const real_t pc_12 = t17;
+    const real_t pc_13 = -t16;
     const real_t t18 = (0.5)*p_Ibz;
-    const real_t pc_15 = t18;
+    const real_t pc_14 = t18;
     const real_t t19 = (0.5)*p_Iwa;
-    const real_t pc_16 = t19;
-    const real_t pc_17 = (0.5)*p_mb;
-    const real_t pc_18 = (0.5)*p_mw;
-    const real_t pc_19 = p_g*p_mw;
+    const real_t pc_15 = t19;
+    const real_t pc_16 = (0.5)*p_mb;
+    const real_t pc_17 = (0.5)*p_mw;
+    const real_t pc_18 = p_g*p_mw;
     const real_t t20 = p_Ibx*p_Iby;
     if (!(t20 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
     const real_t t21 = p_Ibz*t20;
@@ -292,14 +291,13 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t out38_ = pc_16;  /* pc_16 */
     const real_t out39_ = pc_17;  /* pc_17 */
     const real_t out40_ = pc_18;  /* pc_18 */
-    const real_t out41_ = pc_19;  /* pc_19 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
-            out37_ + (out38_ + out39_)) + (out40_ + out41_));
+            out37_ + (out38_ + out39_)) + out40_);
         if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
     }
     pw[TWO_WHEELED_ROBOT_PW_P_MB] = out0_;
@@ -343,13 +341,12 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
     pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
     pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_19] = out41_;
     return TWO_WHEELED_ROBOT_OK;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 576 before CSE, 465 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 595 before CSE, 484 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
 static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
@@ -393,7 +390,6 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -418,12 +414,14 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -479,14 +477,16 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t26;
-    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_inv = -0.5*dt_left_d2*(left_inv*left_inv*left_inv);
+    const real_t dt_left_k = dt_left_inv*p_r;
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t26;
-    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_inv = -0.5*dt_right_d2*(right_inv*right_inv*right_inv);
+    const real_t dt_right_k = dt_right_inv*p_r;
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
@@ -518,12 +518,12 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = b0_fvx + pc_10*up0_x;
-    const real_t g1 = b0_fvy + pc_10*up0_y;
-    const real_t g2 = b0_fvz + pc_10*up0_z;
-    const real_t g3 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
-    const real_t g4 = b0_fwy + pc_13*up0_x;
-    const real_t g5 = c0_1_fwz + pc_14*up0_x;
+    const real_t g0 = b0_fvx + pc_9*up0_x;
+    const real_t g1 = b0_fvy + pc_9*up0_y;
+    const real_t g2 = b0_fvz + pc_9*up0_z;
+    const real_t g3 = c0_1_fwx + pc_10*up0_z + pc_11*up0_y;
+    const real_t g4 = b0_fwy + pc_12*up0_x;
+    const real_t g5 = c0_1_fwz + pc_13*up0_x;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
     if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
@@ -535,23 +535,20 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t fr0 = H0_z0*g1 + H0_z1*g0 + H0_z2*g5 + H0_z3*g2 + H0_z4*g3 + Hd_z0*MH1_0 + Hd_z1*MH0_0 + Hd_z2*MH5_0 + Hd_z3*MH2_0 + Hd_z4*MH3_0 + g4;
     const real_t fr1 = H1_z0*g1 + H1_z1*g0 + H1_z2*g5 + H1_z3*g2 + H1_z4*g3 + Hd_z0*MH1_1 + Hd_z1*MH0_1 + Hd_z2*MH5_1 + Hd_z3*MH2_1 + Hd_z4*MH3_1 - u_tau_rL;
     const real_t fr2 = H2_z0*g1 + H2_z1*g0 + H2_z2*g5 + H2_z3*g2 + H2_z4*g3 + Hd_z0*MH1_2 + Hd_z1*MH0_2 + Hd_z2*MH5_2 + Hd_z3*MH2_2 + Hd_z4*MH3_2 - u_tau_rR;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
+    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
+    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
+    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
+    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
+    if (!(nud_det > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
+    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -616,7 +613,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 624 before CSE, 501 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 643 before CSE, 520 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
 static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
@@ -660,7 +657,6 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -685,12 +681,14 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -746,14 +744,16 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t26;
-    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_inv = -0.5*dt_left_d2*(left_inv*left_inv*left_inv);
+    const real_t dt_left_k = dt_left_inv*p_r;
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t26;
-    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_inv = -0.5*dt_right_d2*(right_inv*right_inv*right_inv);
+    const real_t dt_right_k = dt_right_inv*p_r;
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
@@ -785,16 +785,16 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
     const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
     const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t t27 = b0_fvx + pc_10*up0_x;
+    const real_t t27 = b0_fvx + pc_9*up0_x;
     const real_t g0 = t27;
-    const real_t t28 = b0_fvy + pc_10*up0_y;
+    const real_t t28 = b0_fvy + pc_9*up0_y;
     const real_t g1 = t28;
-    const real_t t29 = b0_fvz + pc_10*up0_z;
+    const real_t t29 = b0_fvz + pc_9*up0_z;
     const real_t g2 = t29;
-    const real_t t30 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
+    const real_t t30 = c0_1_fwx + pc_10*up0_z + pc_11*up0_y;
     const real_t g3 = t30;
-    const real_t g4 = b0_fwy + pc_13*up0_x;
-    const real_t t31 = c0_1_fwz + pc_14*up0_x;
+    const real_t g4 = b0_fwy + pc_12*up0_x;
+    const real_t t31 = c0_1_fwz + pc_13*up0_x;
     const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
@@ -807,23 +807,20 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t fr0 = H0_z0*g1 + H0_z1*g0 + H0_z2*g5 + H0_z3*g2 + H0_z4*g3 + Hd_z0*MH1_0 + Hd_z1*MH0_0 + Hd_z2*MH5_0 + Hd_z3*MH2_0 + Hd_z4*MH3_0 + g4;
     const real_t fr1 = H1_z0*g1 + H1_z1*g0 + H1_z2*g5 + H1_z3*g2 + H1_z4*g3 + Hd_z0*MH1_1 + Hd_z1*MH0_1 + Hd_z2*MH5_1 + Hd_z3*MH2_1 + Hd_z4*MH3_1 - u_tau_rL;
     const real_t fr2 = H2_z0*g1 + H2_z1*g0 + H2_z2*g5 + H2_z3*g2 + H2_z4*g3 + Hd_z0*MH1_2 + Hd_z1*MH0_2 + Hd_z2*MH5_2 + Hd_z3*MH2_2 + Hd_z4*MH3_2 - u_tau_rR;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
+    if (!(nud_C22 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
+    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
+    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
+    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
+    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
+    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
+    if (!(nud_det > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_inv = (1.0/nud_det);
+    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
+    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
+    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -935,11 +932,11 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
     const real_t b0_I00 = pw[TWO_WHEELED_ROBOT_PW_B0_I00];
     const real_t b0_I11 = pw[TWO_WHEELED_ROBOT_PW_B0_I11];
+    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
     const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
     const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
     const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
     const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
-    const real_t pc_19 = pw[TWO_WHEELED_ROBOT_PW_PC_19];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_y = 2*x_quat_w*x_quat_x + 2*x_quat_y*x_quat_z;
@@ -964,8 +961,8 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     const real_t t5 = (x_Omega0z*x_Omega0z);
     /* energy */
-    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + t5) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mb) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_V0y*p_mb) + (x_V0z*x_V0z)*pc_17 + pc_15*t5 + pc_16*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_18*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy));
-    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_19*(b1_z + b2_z + 2*x_pos_z);
+    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + t5) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mb) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_V0y*p_mb) + (x_V0z*x_V0z)*pc_16 + pc_14*t5 + pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy));
+    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_18*(b1_z + b2_z + 2*x_pos_z);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
@@ -982,7 +979,7 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
- * Operations: 75 before CSE, 66 after. */
+ * Operations: 77 before CSE, 68 after. */
 int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t velocity[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1019,12 +1016,14 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t6;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t6;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     const real_t t3 = x_Omega0z*p_d;
@@ -1071,7 +1070,7 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, roll).
- * Operations: 81 before CSE, 71 after. */
+ * Operations: 87 before CSE, 77 after. */
 int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t jacobian[TWO_WHEELED_ROBOT_NHOL_JAC])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1081,7 +1080,6 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1101,12 +1099,14 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t4;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t4;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* contact point velocities and heights */
@@ -1117,13 +1117,15 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_b1_z = t5;
     const real_t t6 = -2*up0_y*up0_z;
     const real_t droll_left_d2 = t6;
-    const real_t droll_left_k = droll_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t droll_left_inv = -0.5*droll_left_d2*(left_inv*left_inv*left_inv);
+    const real_t droll_left_k = droll_left_inv*p_r;
     const real_t droll_left_Px = -droll_left_k*up0_x;
     const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
     const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
     const real_t droll_b2_z = -t5;
     const real_t droll_right_d2 = t6;
-    const real_t droll_right_k = droll_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t droll_right_inv = -0.5*droll_right_d2*(right_inv*right_inv*right_inv);
+    const real_t droll_right_k = droll_right_inv*p_r;
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
     const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
@@ -1149,7 +1151,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
- * Operations: 244 before CSE, 85 after. */
+ * Operations: 246 before CSE, 87 after. */
 int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t y[TWO_WHEELED_ROBOT_NY])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1188,12 +1190,14 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t9;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t9;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     const real_t t10 = 2*x_quat_z;
@@ -1276,7 +1280,7 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 84 before CSE, 79 after. */
+ * Operations: 86 before CSE, 81 after. */
 static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t vD[TWO_WHEELED_ROBOT_ND])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1303,12 +1307,14 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t2;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t2;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1355,7 +1361,7 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
- * Operations: 32 before CSE, 27 after. */
+ * Operations: 34 before CSE, 29 after. */
 static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1377,12 +1383,14 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t2;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t2;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     const real_t t3 = -left_Py;
@@ -1482,7 +1490,7 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 301 before CSE, 190 after. */
+ * Operations: 307 before CSE, 196 after. */
 static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], real_t g[TWO_WHEELED_ROBOT_NVEL], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], real_t cdv[TWO_WHEELED_ROBOT_ND], real_t rates[TWO_WHEELED_ROBOT_NQ])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1523,7 +1531,6 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = 2*x_quat_w;
     const real_t t1 = x_quat_y*t0;
@@ -1548,12 +1555,14 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t left_k = p_r/TWO_WHEELED_ROBOT_SQRT(left_d2);
+    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
     if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
-    const real_t right_k = p_r/TWO_WHEELED_ROBOT_SQRT(right_d2);
+    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
@@ -1590,25 +1599,27 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t t25 = 2*t23*up0_x + 2*t24*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_d2 = t25;
-    const real_t dt_left_k = dt_left_d2*pc_9/(left_d2*TWO_WHEELED_ROBOT_SQRT(left_d2));
+    const real_t dt_left_inv = -0.5*dt_left_d2*(left_inv*left_inv*left_inv);
+    const real_t dt_left_k = dt_left_inv*p_r;
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t24;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t23;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
     const real_t dt_right_d2 = t25;
-    const real_t dt_right_k = dt_right_d2*pc_9/(right_d2*TWO_WHEELED_ROBOT_SQRT(right_d2));
+    const real_t dt_right_inv = -0.5*dt_right_d2*(right_inv*right_inv*right_inv);
+    const real_t dt_right_k = dt_right_inv*p_r;
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t24;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
     const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t23;
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* M H and F - tau */
-    const real_t g0 = b0_fvx + pc_10*up0_x;
-    const real_t g1 = b0_fvy + pc_10*up0_y;
-    const real_t g2 = b0_fvz + pc_10*up0_z;
-    const real_t g3 = c0_1_fwx + pc_11*up0_z + pc_12*up0_y;
-    const real_t g4 = b0_fwy + pc_13*up0_x;
-    const real_t g5 = c0_1_fwz + pc_14*up0_x;
+    const real_t g0 = b0_fvx + pc_9*up0_x;
+    const real_t g1 = b0_fvy + pc_9*up0_y;
+    const real_t g2 = b0_fvz + pc_9*up0_z;
+    const real_t g3 = c0_1_fwx + pc_10*up0_z + pc_11*up0_y;
+    const real_t g4 = b0_fwy + pc_12*up0_x;
+    const real_t g5 = c0_1_fwz + pc_13*up0_x;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;

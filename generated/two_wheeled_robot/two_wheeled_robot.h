@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0y, rLdot, rRdot; dependent: V0x, V0y, V0z, Omega0x, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): wheel_left, wheel_right.
- * Total operations after CSE (all functions): 1576.
+ * Total operations after CSE (all functions): 1634.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -36,7 +36,7 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_NVEL 8        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define TWO_WHEELED_ROBOT_NIN 2         /* inputs: joint torques */
 #define TWO_WHEELED_ROBOT_NP 11          /* parameters */
-#define TWO_WHEELED_ROBOT_NPW 42         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define TWO_WHEELED_ROBOT_NPW 41         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define TWO_WHEELED_ROBOT_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define TWO_WHEELED_ROBOT_NHOL 2        /* holonomic constraints (contact heights) */
 #define TWO_WHEELED_ROBOT_NFREE 2       /* free coordinates of the projection: height, roll */
@@ -208,7 +208,6 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_PW_PC_16 38
 #define TWO_WHEELED_ROBOT_PW_PC_17 39
 #define TWO_WHEELED_ROBOT_PW_PC_18 40
-#define TWO_WHEELED_ROBOT_PW_PC_19 41
 
 /* ---- named outputs y[TWO_WHEELED_ROBOT_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -267,17 +266,17 @@ void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_R
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 79. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 78. */
 int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 465. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 484. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int two_wheeled_robot_rhs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 501. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 520. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int two_wheeled_robot_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA]);
@@ -287,15 +286,15 @@ int two_wheeled_robot_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_
 int two_wheeled_robot_energy(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real energy[3]);
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
- * Implements eq. (10) and the heights of the contact points. Operations after CSE: 66. */
+ * Implements eq. (10) and the heights of the contact points. Operations after CSE: 68. */
 int two_wheeled_robot_residuals(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real velocity[TWO_WHEELED_ROBOT_NLAMBDA]);
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
- * Implements d height / d (height, roll). Operations after CSE: 71. */
+ * Implements d height / d (height, roll). Operations after CSE: 77. */
 int two_wheeled_robot_holonomic_jacobian(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real jacobian[TWO_WHEELED_ROBOT_NHOL_JAC]);
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
- * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 85. */
+ * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 87. */
 int two_wheeled_robot_outputs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NY]);
 
 /* two_wheeled_robot_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

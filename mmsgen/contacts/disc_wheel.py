@@ -62,7 +62,8 @@ def wheel(scope, model, contact, states, height0, crown):
     d = scope.lets(f"{name}_d", S.sub(up, S.scale(ua, a)), "xyz", EQ.CONTACT_POINTS)
     d2 = scope.let(f"{name}_d2", S.dot(d, d), EQ.CONTACT_POINTS)
     scope.require_positive(d2 - TOL_CONTACT, "MMS_ERR_CONTACT")
-    k = scope.let(f"{name}_k", (r - crown) / sp.sqrt(d2), EQ.CONTACT_POINTS)
+    inv = scope.let(f"{name}_inv", 1 / sp.sqrt(d2), EQ.CONTACT_POINTS)   # 1/|d|: its rate reuses it
+    k = scope.let(f"{name}_k", (r - crown) * inv, EQ.CONTACT_POINTS)
     rim = S.sub(c, S.scale(k, d))                    # the lowest point of the crown circle
     P = scope.lets(f"{name}_P", S.sub(rim, S.scale(crown, up)), "xyz", EQ.CONTACT_POINTS)
     # rows: the three components of the contact point's velocity in the wheel's own (non-spinning)
