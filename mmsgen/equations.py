@@ -49,7 +49,7 @@ TIME_DERIVATIVES = Equation("time derivatives along the motion, for Cdot v (eq. 
 HDOT = Equation("Hdot nu = -C_D^-1 Cdot v (eq. 12)", 21)
 MH = Equation("M H and F - tau", 22)
 PROJECTION = Equation("projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16)", 23)
-REDUCED = Equation("reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13)", 24)
+REDUCED = Equation("reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13)", 24)
 RECONSTRUCTION = Equation("reconstruction (14): half the rotation rate, for the quaternion's rate", 25)
 DEPENDENT_ACCELERATIONS = Equation("dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12)", 24)
 MULTIPLIERS = Equation("Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)", 26)

@@ -18,8 +18,7 @@ C_D is factored once by a step-by-step LU with a fresh symbol per step and struc
 with a static pivot order chosen at a sample configuration. The generated code tests every pivot
 against its constraint row's norm (a relative test) and, below TOL_CHART2, leaves this chart for
 the constrained system (9)-(10) solved as it stands (the emitted <prefix>_unreduced), so that the
-dynamics stay regular wherever (A, B) keeps its rank.  H^T M H is solved by cofactors up to three
-degrees of freedom, by LDL^T above.
+dynamics stay regular wherever (A, B) keeps its rank.  H^T M H is solved by LDL^T.
 """
 from __future__ import annotations
 
@@ -199,46 +198,6 @@ def lu_solve_transpose(scope: Scope, lu: LU, c, name, eq=None) -> list:
     return z
 
 
-COFACTOR_MAX = 3   # up to this size the reduced inertia is solved by cofactors: one division
-
-
-def spd_solve(scope: Scope, A, b, name, eq=None) -> list:
-    """x with A x = b for a symmetric positive definite A (the reduced inertia of eq. 15).
-
-    Up to COFACTOR_MAX degrees of freedom: x = adj(A) b / det(A), one reciprocal where LDL^T
-    chains one per pivot (a division is the slowest operation of the rhs, and on a
-    microcontroller's soft double a hundred times a product). Positive definiteness is tested on
-    the leading principal minors (Sylvester's criterion), the products that LDL^T's pivots are
-    ratios of; above that size, LDL^T."""
-    p = len(A)
-    if p > COFACTOR_MAX:
-        return ldlt_solve(scope, A, b, name, eq)
-    if p == 1:
-        scope.require_positive(A[0][0], "MMS_ERR_MASS")
-        return [scope.let(f"{name}_x0", b[0] * scope.let(f"{name}_inv", 1 / A[0][0], eq), eq)]
-    scope.require_positive(A[0][0], "MMS_ERR_MASS")
-    if p == 2:
-        det = scope.let(f"{name}_det", A[0][0] * A[1][1] - A[0][1] * A[0][1], eq)
-        scope.require_positive(det, "MMS_ERR_MASS")
-        adj = [[A[1][1], -A[0][1]], [-A[0][1], A[0][0]]]
-    else:
-        def minor(i, j):     # the cofactor of A_ij: the determinant without row i and column j
-            r = [k for k in range(3) if k != i]
-            c = [k for k in range(3) if k != j]
-            return (-1) ** (i + j) * (A[r[0]][c[0]] * A[r[1]][c[1]] - A[r[0]][c[1]] * A[r[1]][c[0]])
-        m2 = scope.let(f"{name}_C22", minor(2, 2), eq)       # the second leading minor
-        scope.require_positive(m2, "MMS_ERR_MASS")
-        cof = {(0, 0): scope.let(f"{name}_C00", minor(0, 0), eq), (0, 1): scope.let(f"{name}_C01", minor(0, 1), eq),
-               (0, 2): scope.let(f"{name}_C02", minor(0, 2), eq), (1, 1): scope.let(f"{name}_C11", minor(1, 1), eq),
-               (1, 2): scope.let(f"{name}_C12", minor(1, 2), eq), (2, 2): m2}
-        det = scope.let(f"{name}_det", sum((A[0][j] * cof[(0, j)] for j in range(3)), sp.Integer(0)), eq)
-        scope.require_positive(det, "MMS_ERR_MASS")
-        adj = [[cof[(min(i, j), max(i, j))] for j in range(3)] for i in range(3)]
-    inv = scope.let(f"{name}_inv", 1 / det, eq)
-    return [scope.let(f"{name}_x{i}", inv * sum((adj[i][j] * b[j] for j in range(p)), sp.Integer(0)), eq)
-            for i in range(p)]
-
-
 def ldlt_solve(scope: Scope, A, b, name, eq=None) -> list:
     """x with A x = b for a symmetric positive definite A (the reduced inertia of eq. 15)."""
     p = len(A)
@@ -315,7 +274,7 @@ def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu:
     fr = [scope.let(f"fr{a}", g[independent[a]] + sum((D[k][a] * g[dependent[k]] for k in range(m) if D[k][a] != 0),
                                                        sp.Integer(0))
                     + sum((X[dependent[k]][a] * e[k] for k in range(m)), sp.Integer(0)), EQ.PROJECTION) for a in range(p)]
-    nu_dot = spd_solve(scope, Mr, [-x for x in fr], "nud", EQ.REDUCED)   # eq. (13)
+    nu_dot = ldlt_solve(scope, Mr, [-x for x in fr], "nud", EQ.REDUCED)   # eq. (13)
     acc = [sp.Integer(0)] * N
     for a in range(p):
         acc[independent[a]] = nu_dot[a]

@@ -153,7 +153,9 @@ class Scope:
                 # s = b^(+-1/2) differentiated in s itself: b^(-3/2) = s^3 and b^(-1/2) = 1/s, so
                 # the rate needs no second square root and, for the inverse norm, no division
                 db = self._rate(d.base, seeds, tag, through_bound, eq)
-                rate = (-s ** 3 / 2 if d.exp < 0 else 1 / (2 * s)) * db
+                # the rate of a norm's square is 2 (d . d'), inlined so that its 2 cancels the 1/2
+                content, rest = sp.sympify(self.defs.get(db, db)).as_content_primitive()
+                rate = (-content / 2 * s ** 3 if d.exp < 0 else content / (2 * s)) * rest
             else:
                 rate = self.derivative(d, seeds, tag, through_bound, eq)
             self._memo[key] = self.let(f"d{tag}_{s.name}", rate, eq)

@@ -807,7 +807,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1157 before CSE, 903 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1138 before CSE, 884 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_benchmark_unreduced. */
 static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX])
 {
@@ -1144,8 +1144,7 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
     const real_t dt_front_k = dt_front_inv*p_rF;
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
@@ -1154,8 +1153,7 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t60*up0_x + t61*up0_y);
     const real_t dt_rear_k = dt_rear_inv*p_rR;
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
@@ -1218,20 +1216,23 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_y2*MH0_0 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g0*lu_L2_0 + g1;
     const real_t fr1 = H1_z1*g2 + H1_z3*g3 + H1_z4*(g5 + u_tau_r3) + H1_z5*g7 + Hd_y2*MH0_1 + Hd_z1*MH2_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
     const real_t fr2 = H2_z1*g2 + H2_z3*g3 + H2_z4*(g5 + u_tau_r3) + H2_z5*g7 + Hd_y2*MH0_2 + Hd_z1*MH2_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
-    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
-    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
-    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
-    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
-    if (!(nud_det > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
-    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
+    const real_t nud_Dinv2 = (1.0/nud_D2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_x2 = nud_Dinv2*nud_y2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
@@ -1303,7 +1304,7 @@ int bicycle_benchmark_rhs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[B
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1279 before CSE, 1000 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1260 before CSE, 981 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_benchmark_unreduced. */
 static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t xdot[BICYCLE_BENCHMARK_NX], real_t lambda[BICYCLE_BENCHMARK_NLAMBDA])
 {
@@ -1647,8 +1648,7 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
     const real_t dt_front_k = dt_front_inv*p_rF;
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
@@ -1657,8 +1657,7 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t60*up0_x + t61*up0_y);
     const real_t dt_rear_k = dt_rear_inv*p_rR;
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
@@ -1726,20 +1725,23 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t fr0 = -H0_z0*u_tau_r3 + H0_z1*g2 + H0_z3*g3 + H0_z4*g5 + H0_z5*g7 + Hd_y2*MH0_0 + Hd_z0*MH8_0 + Hd_z1*MH2_0 + Hd_z3*MH3_0 + Hd_z4*MH5_0 + Hd_z5*MH7_0 + g0*lu_L2_0 + g1;
     const real_t fr1 = H1_z1*g2 + H1_z3*g3 + H1_z4*(g5 + u_tau_r3) + H1_z5*g7 + Hd_y2*MH0_1 + Hd_z1*MH2_1 + Hd_z3*MH3_1 + Hd_z4*MH5_1 + Hd_z5*MH7_1 + g4;
     const real_t fr2 = H2_z1*g2 + H2_z3*g3 + H2_z4*(g5 + u_tau_r3) + H2_z5*g7 + Hd_y2*MH0_2 + Hd_z1*MH2_2 + Hd_z3*MH3_2 + Hd_z4*MH5_2 + Hd_z5*MH7_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
-    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
-    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
-    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
-    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
-    if (!(nud_det > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
-    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_BENCHMARK_LEAVE_CHART_;
+    const real_t nud_Dinv2 = (1.0/nud_D2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_x2 = nud_Dinv2*nud_y2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = Hd_y2 + lu_L2_0*nud_x0;
     const real_t aD1 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
@@ -2063,7 +2065,7 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 110 before CSE, 99 after. */
+ * Operations: 107 before CSE, 96 after. */
 int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t holonomic[BICYCLE_BENCHMARK_NHOL], real_t jacobian[BICYCLE_BENCHMARK_NHOL_JAC])
 {
     const real_t x_quat_w = x[BICYCLE_BENCHMARK_X_QUAT_W];
@@ -2125,8 +2127,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t dpitch_b1_upz = t3;
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
-    const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_inv = -0.5*dpitch_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*dpitch_b1_upx + b1_upz*dpitch_b1_upz);
     const real_t dpitch_front_k = dpitch_front_inv*p_rF;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k - dpitch_b1_upz*front_k;
     const real_t dpitch_front_Py = -b1_upx*dpitch_front_k - dpitch_b1_upx*front_k;
@@ -2702,7 +2703,7 @@ static int bicycle_benchmark_constraint_matrix(const real_t x[BICYCLE_BENCHMARK_
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 744 before CSE, 497 after. */
+ * Operations: 738 before CSE, 491 after. */
 static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], const real_t u[BICYCLE_BENCHMARK_NIN], const real_t pw[BICYCLE_BENCHMARK_NPW], real_t M[BICYCLE_BENCHMARK_NVEL * BICYCLE_BENCHMARK_NVEL], real_t g[BICYCLE_BENCHMARK_NVEL], real_t C[BICYCLE_BENCHMARK_ND * BICYCLE_BENCHMARK_NVEL], real_t cdv[BICYCLE_BENCHMARK_ND], real_t rates[BICYCLE_BENCHMARK_NQ])
 {
     const real_t x_quat_w = x[BICYCLE_BENCHMARK_X_QUAT_W];
@@ -2994,8 +2995,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
     const real_t dt_front_k = dt_front_inv*p_rF;
     const real_t dt_front_Py = -b1_upx*dt_front_k - front_k*t58;
     const real_t dt_front_vPx = -b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
@@ -3004,8 +3004,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
     const real_t t60 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t61 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t60*up0_x + 2*t61*up0_y;
-    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t60*up0_x + t61*up0_y);
     const real_t dt_rear_k = dt_rear_inv*p_rR;
     const real_t dt_rear_Py = -dt_rear_k*up0_y - rear_k*t61;
     const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;

@@ -831,7 +831,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1282 before CSE, 1026 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1263 before CSE, 1007 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
 static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX])
 {
@@ -1179,8 +1179,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
     const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
@@ -1191,8 +1190,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t61*up0_x + t62*up0_y);
     const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
@@ -1261,20 +1259,23 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
     const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
     const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
-    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
-    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
-    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
-    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
-    if (!(nud_det > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
-    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_Dinv2 = (1.0/nud_D2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_x2 = nud_Dinv2*nud_y2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -1344,7 +1345,7 @@ int bicycle_toroidal_rhs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BIC
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1408 before CSE, 1127 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1389 before CSE, 1108 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_toroidal_unreduced. */
 static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
@@ -1699,8 +1700,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
     const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
@@ -1711,8 +1711,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t61*up0_x + t62*up0_y);
     const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
@@ -1786,20 +1785,23 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
     const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
     const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
-    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
-    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
-    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
-    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
-    if (!(nud_det > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
-    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_Dinv2 = (1.0/nud_D2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_x2 = nud_Dinv2*nud_y2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -2128,7 +2130,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
- * Operations: 144 before CSE, 123 after. */
+ * Operations: 141 before CSE, 120 after. */
 int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t holonomic[BICYCLE_TOROIDAL_NHOL], real_t jacobian[BICYCLE_TOROIDAL_NHOL_JAC])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -2196,8 +2198,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t dpitch_b1_upz = t3;
     const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
     const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
-    const real_t dpitch_front_d2 = 2*b1_upx*dpitch_b1_upx + 2*b1_upz*dpitch_b1_upz;
-    const real_t dpitch_front_inv = -0.5*dpitch_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*dpitch_b1_upx + b1_upz*dpitch_b1_upz);
     const real_t dpitch_front_k = dpitch_front_inv*pc_64;
     const real_t t6 = -p_crF - front_k;
     const real_t dpitch_front_Px = -b1_upz*dpitch_front_k + dpitch_b1_upz*t6;
@@ -2804,7 +2805,7 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 786 before CSE, 533 after. */
+ * Operations: 780 before CSE, 527 after. */
 static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t M[BICYCLE_TOROIDAL_NVEL * BICYCLE_TOROIDAL_NVEL], real_t g[BICYCLE_TOROIDAL_NVEL], real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], real_t cdv[BICYCLE_TOROIDAL_ND], real_t rates[BICYCLE_TOROIDAL_NQ])
 {
     const real_t x_quat_w = x[BICYCLE_TOROIDAL_X_QUAT_W];
@@ -3100,8 +3101,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
     const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_d2 = 2*b1_upx*t58 + 2*b1_upz*t59;
-    const real_t dt_front_inv = -0.5*dt_front_d2*(front_inv*front_inv*front_inv);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
     const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
     const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
@@ -3112,8 +3112,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
     const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_d2 = 2*t61*up0_x + 2*t62*up0_y;
-    const real_t dt_rear_inv = -0.5*dt_rear_d2*(rear_inv*rear_inv*rear_inv);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t61*up0_x + t62*up0_y);
     const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
     const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;

@@ -524,7 +524,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1307 before CSE, 1040 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1294 before CSE, 1031 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
 static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
@@ -890,35 +890,31 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t57 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t58 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t59 = 2*t58*up0_z;
-    const real_t t60 = 2*t57*up0_x + t59;
+    const real_t t59 = t58*up0_z;
+    const real_t t60 = t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t60;
-    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
     const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t60;
-    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
     const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
-    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*(b3_upx*t61 + t59);
     const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
-    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*(b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59);
     const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
@@ -994,12 +990,15 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
     const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_det = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_det > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - Mr1_1*fr0);
-    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
     const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
@@ -1086,7 +1085,7 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1474 before CSE, 1179 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1461 before CSE, 1170 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
 static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
@@ -1452,35 +1451,31 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t57 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t58 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t59 = 2*t58*up0_z;
-    const real_t t60 = 2*t57*up0_x + t59;
+    const real_t t59 = t58*up0_z;
+    const real_t t60 = t57*up0_x + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t60;
-    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
     const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t60;
-    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
     const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t61 + t59;
-    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*(b3_upx*t61 + t59);
     const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59;
-    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*(b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59);
     const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
@@ -1564,12 +1559,15 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
     const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
     const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_det = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_det > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - Mr1_1*fr0);
-    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
     const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
@@ -2028,7 +2026,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll, dFR).
- * Operations: 288 before CSE, 236 after. */
+ * Operations: 270 before CSE, 229 after. */
 int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t jacobian[CAR_ACKERMANN_NHOL_JAC])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -2115,10 +2113,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dpitch_rl_height = up0_x*(dpitch_rl_Px - rl_Py) + up0_z*(-dpitch_rl_Py - rl_Px);
     const real_t t15 = p_d*up0_z;
     const real_t droll_b1_z = t15;
-    const real_t t16 = 2*up0_z;
-    const real_t t17 = -t16*up0_y;
-    const real_t droll_rl_d2 = t17;
-    const real_t droll_rl_inv = -0.5*droll_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t t16 = up0_y*up0_z;
+    const real_t droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t16;
     const real_t droll_rl_k = droll_rl_inv*p_r;
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
@@ -2126,48 +2122,42 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dpitch_rr_Px = t12;
     const real_t dpitch_rr_Py = t11;
     const real_t dpitch_rr_height = up0_x*(dpitch_rr_Px - rr_Py) + up0_z*(-dpitch_rr_Py - rr_Px);
-    const real_t t18 = -t15;
-    const real_t droll_b2_z = t18;
-    const real_t droll_rr_d2 = t17;
-    const real_t droll_rr_inv = -0.5*droll_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t t17 = -t15;
+    const real_t droll_b2_z = t17;
+    const real_t droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t16;
     const real_t droll_rr_k = droll_rr_inv*p_r;
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
     const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
     const real_t dpitch_b3_upx = -c3*up0_z;
-    const real_t t19 = -up0_z*p_wb;
-    const real_t dpitch_b3_z = t19;
-    const real_t t20 = 2*b3_upx;
-    const real_t t21 = t16*up0_x;
-    const real_t dpitch_fl_d2 = dpitch_b3_upx*t20 + t21;
-    const real_t t22 = (0.5)*(fl_inv*fl_inv*fl_inv);
-    const real_t dpitch_fl_inv = -dpitch_fl_d2*t22;
+    const real_t t18 = -up0_z*p_wb;
+    const real_t dpitch_b3_z = t18;
+    const real_t t19 = (fl_inv*fl_inv*fl_inv);
+    const real_t t20 = up0_x*up0_z;
+    const real_t dpitch_fl_inv = -t19*(b3_upx*dpitch_b3_upx + t20);
     const real_t dpitch_fl_k = dpitch_fl_inv*p_r;
     const real_t dpitch_fl_Px = -b3_upx*dpitch_fl_k - dpitch_b3_upx*fl_k;
     const real_t dpitch_fl_Py = dpitch_fl_k*up0_z + fl_k*up0_x;
     const real_t dpitch_fl_height = b3_upx*dpitch_fl_Px + dpitch_b3_upx*fl_Px + dpitch_b3_z - dpitch_fl_Py*up0_z - fl_Py*up0_x;
     const real_t droll_b3_upx = s3*up0_z;
     const real_t droll_b3_z = t15;
-    const real_t droll_fl_d2 = droll_b3_upx*t20 + t17;
-    const real_t droll_fl_inv = -droll_fl_d2*t22;
+    const real_t t21 = -t16;
+    const real_t droll_fl_inv = -t19*(b3_upx*droll_b3_upx + t21);
     const real_t droll_fl_k = droll_fl_inv*p_r;
     const real_t droll_fl_Px = -b3_upx*droll_fl_k - droll_b3_upx*fl_k;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
     const real_t droll_fl_height = b3_upx*droll_fl_Px + droll_b3_upx*fl_Px + droll_b3_z - droll_fl_Py*up0_z + fl_Py*up0_y;
     const real_t dpitch_b4_upx = -c4*up0_z;
-    const real_t dpitch_b4_z = t19;
-    const real_t t23 = 2*b4_upx;
-    const real_t dpitch_fr_d2 = dpitch_b4_upx*t23 + t21;
-    const real_t t24 = (0.5)*(fr_inv*fr_inv*fr_inv);
-    const real_t dpitch_fr_inv = -dpitch_fr_d2*t24;
+    const real_t dpitch_b4_z = t18;
+    const real_t t22 = (fr_inv*fr_inv*fr_inv);
+    const real_t dpitch_fr_inv = -t22*(b4_upx*dpitch_b4_upx + t20);
     const real_t dpitch_fr_k = dpitch_fr_inv*p_r;
     const real_t dpitch_fr_Px = -b4_upx*dpitch_fr_k - dpitch_b4_upx*fr_k;
     const real_t dpitch_fr_Py = dpitch_fr_k*up0_z + fr_k*up0_x;
     const real_t dpitch_fr_height = b4_upx*dpitch_fr_Px + dpitch_b4_upx*fr_Px + dpitch_b4_z - dpitch_fr_Py*up0_z - fr_Py*up0_x;
     const real_t droll_b4_upx = s4*up0_z;
-    const real_t droll_b4_z = t18;
-    const real_t droll_fr_d2 = droll_b4_upx*t23 + t17;
-    const real_t droll_fr_inv = -droll_fr_d2*t24;
+    const real_t droll_b4_z = t17;
+    const real_t droll_fr_inv = -t22*(b4_upx*droll_b4_upx + t21);
     const real_t droll_fr_k = droll_fr_inv*p_r;
     const real_t droll_fr_Px = -b4_upx*droll_fr_k - droll_b4_upx*fr_k;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
@@ -2175,8 +2165,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t dfree10_c4 = -t6;
     const real_t dfree10_s4 = t5;
     const real_t dfree10_b4_upx = dfree10_c4*up0_x + dfree10_s4*up0_y;
-    const real_t dfree10_fr_d2 = dfree10_b4_upx*t23;
-    const real_t dfree10_fr_inv = -dfree10_fr_d2*t24;
+    const real_t dfree10_fr_inv = -b4_upx*dfree10_b4_upx*t22;
     const real_t dfree10_fr_k = dfree10_fr_inv*p_r;
     const real_t dfree10_fr_Px = -b4_upx*dfree10_fr_k - dfree10_b4_upx*fr_k;
     const real_t dfree10_fr_Py = dfree10_fr_k*up0_z;
@@ -2987,7 +2976,7 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 807 before CSE, 549 after. */
+ * Operations: 795 before CSE, 541 after. */
 static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], real_t g[CAR_ACKERMANN_NVEL], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], real_t cdv[CAR_ACKERMANN_ND], real_t rates[CAR_ACKERMANN_NQ])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
@@ -3278,35 +3267,31 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t58 = 2*t57*up0_z;
-    const real_t t59 = 2*t56*up0_x + t58;
+    const real_t t58 = t57*up0_z;
+    const real_t t59 = t56*up0_x + t58;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t59;
-    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t59;
     const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t59;
-    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t59;
     const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t t60 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_d2 = 2*b3_upx*t60 + t58;
-    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*(b3_upx*t60 + t58);
     const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
     const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t60;
     const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_d2 = 2*b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t58;
-    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*(b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t58);
     const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
     const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;

@@ -562,7 +562,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 924 before CSE, 659 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 911 before CSE, 652 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
 static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
@@ -874,33 +874,29 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t52 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t53 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
+    const real_t t54 = t52*up0_x + t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
     const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
     const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
     const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
-    const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
     const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
@@ -957,12 +953,15 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_det = Mr0_0*b5_I22 - (Mr0_1*Mr0_1);
-    if (!(nud_det > 0)) return CART4_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - b5_I22*fr0);
-    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
+    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
@@ -1042,7 +1041,7 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1058 before CSE, 765 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1045 before CSE, 758 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
 static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
@@ -1354,33 +1353,29 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t52 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t53 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t54 = 2*t52*up0_x + 2*t53*up0_z;
+    const real_t t54 = t52*up0_x + t53*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t54;
-    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
     const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t54;
-    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
     const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t54;
-    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
     const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
-    const real_t dt_fr_d2 = t54;
-    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
     const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
@@ -1442,12 +1437,15 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
     const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
     const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_det = Mr0_0*b5_I22 - (Mr0_1*Mr0_1);
-    if (!(nud_det > 0)) return CART4_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - b5_I22*fr0);
-    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
+    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
@@ -1856,7 +1854,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
- * Operations: 195 before CSE, 154 after. */
+ * Operations: 187 before CSE, 149 after. */
 int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t jacobian[CART4_NHOL_JAC])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -1929,9 +1927,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_rl_height = up0_x*(dpitch_rl_Px - rl_Py) + up0_z*(-dpitch_rl_Py - rl_Px);
     const real_t t13 = p_d*up0_z;
     const real_t droll_b1_z = t13;
-    const real_t t14 = -2*up0_y*up0_z;
-    const real_t droll_rl_d2 = t14;
-    const real_t droll_rl_inv = -0.5*droll_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t t14 = up0_y*up0_z;
+    const real_t droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t14;
     const real_t droll_rl_k = droll_rl_inv*p_r;
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
     const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
@@ -1941,8 +1938,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_rr_height = up0_x*(dpitch_rr_Px - rr_Py) + up0_z*(-dpitch_rr_Py - rr_Px);
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
-    const real_t droll_rr_d2 = t14;
-    const real_t droll_rr_inv = -0.5*droll_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t14;
     const real_t droll_rr_k = droll_rr_inv*p_r;
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
     const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
@@ -1953,8 +1949,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fl_Py = t9;
     const real_t dpitch_fl_height = dpitch_b3_z + up0_x*(dpitch_fl_Px - fl_Py) + up0_z*(-dpitch_fl_Py - fl_Px);
     const real_t droll_b3_z = t13;
-    const real_t droll_fl_d2 = t14;
-    const real_t droll_fl_inv = -0.5*droll_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t droll_fl_inv = (fl_inv*fl_inv*fl_inv)*t14;
     const real_t droll_fl_k = droll_fl_inv*p_r;
     const real_t droll_fl_Px = -droll_fl_k*up0_x;
     const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
@@ -1964,8 +1959,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t dpitch_fr_Py = t11;
     const real_t dpitch_fr_height = dpitch_b4_z + up0_x*(dpitch_fr_Px - fr_Py) + up0_z*(-dpitch_fr_Py - fr_Px);
     const real_t droll_b4_z = t15;
-    const real_t droll_fr_d2 = t14;
-    const real_t droll_fr_inv = -0.5*droll_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t droll_fr_inv = (fr_inv*fr_inv*fr_inv)*t14;
     const real_t droll_fr_k = droll_fr_inv*p_r;
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
     const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
@@ -2601,7 +2595,7 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 676 before CSE, 421 after. */
+ * Operations: 664 before CSE, 415 after. */
 static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t M[CART4_NVEL * CART4_NVEL], real_t g[CART4_NVEL], real_t C[CART4_ND * CART4_NVEL], real_t cdv[CART4_ND], real_t rates[CART4_NQ])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
@@ -2859,33 +2853,29 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t50 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t51 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t52 = 2*t50*up0_x + 2*t51*up0_z;
+    const real_t t52 = t50*up0_x + t51*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rl_d2 = t52;
-    const real_t dt_rl_inv = -0.5*dt_rl_d2*(rl_inv*rl_inv*rl_inv);
+    const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t52;
     const real_t dt_rl_k = dt_rl_inv*p_r;
     const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t51;
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
     const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t50;
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
     const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
-    const real_t dt_rr_d2 = t52;
-    const real_t dt_rr_inv = -0.5*dt_rr_d2*(rr_inv*rr_inv*rr_inv);
+    const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t52;
     const real_t dt_rr_k = dt_rr_inv*p_r;
     const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t51;
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
     const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t50;
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t dt_fl_d2 = t52;
-    const real_t dt_fl_inv = -0.5*dt_fl_d2*(fl_inv*fl_inv*fl_inv);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t52;
     const real_t dt_fl_k = dt_fl_inv*p_r;
     const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t51;
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
     const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t50;
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
     const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
-    const real_t dt_fr_d2 = t52;
-    const real_t dt_fr_inv = -0.5*dt_fr_d2*(fr_inv*fr_inv*fr_inv);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t52;
     const real_t dt_fr_k = dt_fr_inv*p_r;
     const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t51;
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;

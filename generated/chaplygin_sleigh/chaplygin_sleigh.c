@@ -259,7 +259,7 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 464 before CSE, 343 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 460 before CSE, 339 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
 static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
@@ -377,8 +377,7 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t t27 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_blade_vP0 = x_V0x*t25 + x_V0y*t26 + x_V0z*t27;
-    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
-    const real_t dt_blade_k = -0.5*(blade_k*blade_k*blade_k)*dt_blade_lat2;
+    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*(t26*up0_y + t27*up0_z);
     const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
     const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
@@ -420,11 +419,14 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
     const real_t fr1 = H1_z2*g4 + H1_z3*g3 + Hd_z0*MH2_1 + Hd_z1*MH1_1 + Hd_z2*MH4_1 + Hd_z3*MH3_1 + g5;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_det = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - Mr1_1*fr0);
-    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
@@ -443,7 +445,7 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     if (!((left_C0_4*left_C0_4) - t35 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     if (!((lu_a3_3_2*lu_a3_3_2) - t35 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!(nud_det > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -488,7 +490,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 512 before CSE, 381 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 508 before CSE, 377 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
 static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
@@ -606,8 +608,7 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t t27 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_blade_vP0 = x_V0x*t25 + x_V0y*t26 + x_V0z*t27;
-    const real_t dt_blade_lat2 = 2*t26*up0_y + 2*t27*up0_z;
-    const real_t dt_blade_k = -0.5*(blade_k*blade_k*blade_k)*dt_blade_lat2;
+    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*(t26*up0_y + t27*up0_z);
     const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
     const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
@@ -653,11 +654,14 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
     const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
     const real_t fr1 = H1_z2*g4 + H1_z3*g3 + Hd_z0*MH2_1 + Hd_z1*MH1_1 + Hd_z2*MH4_1 + Hd_z3*MH3_1 + g5;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_det = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(Mr0_1*fr1 - Mr1_1*fr0);
-    const real_t nud_x1 = nud_inv*(-Mr0_0*fr1 + Mr0_1*fr0);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
@@ -687,7 +691,7 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     if (!((left_C0_4*left_C0_4) - t39 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     if (!((lu_a3_3_2*lu_a3_3_2) - t39 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!(nud_det > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
     const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
     const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
     const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
@@ -1202,7 +1206,7 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 319 before CSE, 197 after. */
+ * Operations: 316 before CSE, 194 after. */
 static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL], real_t g[CHAPLYGIN_SLEIGH_NVEL], real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], real_t cdv[CHAPLYGIN_SLEIGH_ND], real_t rates[CHAPLYGIN_SLEIGH_NQ])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -1292,8 +1296,7 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_blade_vP0 = x_V0x*t23 + x_V0y*t24 + x_V0z*t25;
-    const real_t dt_blade_lat2 = 2*t24*up0_y + 2*t25*up0_z;
-    const real_t dt_blade_k = -0.5*(blade_k*blade_k*blade_k)*dt_blade_lat2;
+    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*(t24*up0_y + t25*up0_z);
     const real_t dt_blade_latny = blade_k*t25 + dt_blade_k*up0_z;
     const real_t dt_blade_latnz = -blade_k*t24 - dt_blade_k*up0_y;
     const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;

@@ -185,7 +185,7 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 214 before CSE, 169 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 204 before CSE, 160 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
 static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
@@ -242,15 +242,14 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
     const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-    const real_t t14 = 2*up0_z;
+    const real_t t14 = x_Omega0x*up0_z;
+    const real_t t15 = x_Omega0y*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
-    const real_t dt_rim_inv = -0.5*dt_rim_d2*(rim_inv*rim_inv*rim_inv);
+    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*(t14*up0_y - t15*up0_x);
     const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t t15 = rim_k*up0_z;
-    const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
+    const real_t dt_rim_Py = -dt_rim_k*up0_y - rim_k*t14;
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = x_Omega0y*t15 - dt_rim_k*up0_x;
+    const real_t dt_rim_Px = -dt_rim_k*up0_x + rim_k*t15;
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
     const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
     const real_t t16 = p_m*rim_Py;
@@ -272,18 +271,18 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
     const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
     const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2;
-    const real_t nud_C01 = -Mr0_1*Mr2_2;
-    const real_t nud_C11 = Mr0_0*Mr2_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01;
-    if (!(nud_det > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11);
-    const real_t nud_x2 = -fr2*nud_C22*nud_inv;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_Dinv2 = (1.0/Mr2_2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x2 = -fr2*nud_Dinv2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
     const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
@@ -337,7 +336,7 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 226 before CSE, 175 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 216 before CSE, 166 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
 static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
@@ -394,15 +393,14 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
     const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-    const real_t t14 = 2*up0_z;
+    const real_t t14 = x_Omega0x*up0_z;
+    const real_t t15 = x_Omega0y*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
-    const real_t dt_rim_inv = -0.5*dt_rim_d2*(rim_inv*rim_inv*rim_inv);
+    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*(t14*up0_y - t15*up0_x);
     const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t t15 = rim_k*up0_z;
-    const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
+    const real_t dt_rim_Py = -dt_rim_k*up0_y - rim_k*t14;
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = x_Omega0y*t15 - dt_rim_k*up0_x;
+    const real_t dt_rim_Px = -dt_rim_k*up0_x + rim_k*t15;
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
     const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
     const real_t t16 = p_m*rim_Py;
@@ -427,18 +425,18 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
     const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
     const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2;
-    const real_t nud_C01 = -Mr0_1*Mr2_2;
-    const real_t nud_C11 = Mr0_0*Mr2_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01;
-    if (!(nud_det > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11);
-    const real_t nud_x2 = -fr2*nud_C22*nud_inv;
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_Dinv2 = (1.0/Mr2_2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_x2 = -fr2*nud_Dinv2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
     const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
@@ -851,7 +849,7 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 157 before CSE, 114 after. */
+ * Operations: 154 before CSE, 112 after. */
 static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], real_t g[ROLLING_DISC_NVEL], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], real_t cdv[ROLLING_DISC_ND], real_t rates[ROLLING_DISC_NQ])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
@@ -907,15 +905,14 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
     const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-    const real_t t14 = 2*up0_z;
+    const real_t t14 = x_Omega0x*up0_z;
+    const real_t t15 = x_Omega0y*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_d2 = t14*(x_Omega0x*up0_y - x_Omega0y*up0_x);
-    const real_t dt_rim_inv = -0.5*dt_rim_d2*(rim_inv*rim_inv*rim_inv);
+    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*(t14*up0_y - t15*up0_x);
     const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t t15 = rim_k*up0_z;
-    const real_t dt_rim_Py = -x_Omega0x*t15 - dt_rim_k*up0_y;
+    const real_t dt_rim_Py = -dt_rim_k*up0_y - rim_k*t14;
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = x_Omega0y*t15 - dt_rim_k*up0_x;
+    const real_t dt_rim_Px = -dt_rim_k*up0_x + rim_k*t15;
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
     const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
     /* M H and F - tau */

@@ -416,7 +416,7 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1025 before CSE, 848 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1019 before CSE, 843 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
 static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
@@ -735,17 +735,15 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t t52 = b2_Vpy*t51 + b2_kvx*b2_upx + b2_kvy*b2_upy;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_skate_vP0 = b2_Vpx*t49 + b2_Vpz*t50 + t52;
-    const real_t t53 = 2*t50*up0_z;
-    const real_t dt_front_skate_lat2 = 2*b2_upy*t51 + t53;
-    const real_t dt_front_skate_k = -0.5*dt_front_skate_lat2*(front_skate_k*front_skate_k*front_skate_k);
+    const real_t t53 = t50*up0_z;
+    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*(b2_upy*t51 + t53);
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t50;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t51;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
     const real_t dt_front_side_vP0 = b2_kwx*t47 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
     const real_t t54 = b3_Wpx*up0_z - b3_Wz*b3_upx;
     const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t54 + b3_Vpz*t50 + b3_kvx*b3_upx + b3_kvy*b3_upy;
-    const real_t dt_back_skate_lat2 = 2*b3_upy*t54 + t53;
-    const real_t dt_back_skate_k = -0.5*(back_skate_k*back_skate_k*back_skate_k)*dt_back_skate_lat2;
+    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*(b3_upy*t54 + t53);
     const real_t dt_back_skate_latny = back_skate_k*t50 + dt_back_skate_k*up0_z;
     const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t54;
     const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;
@@ -795,7 +793,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t fr1 = Hd_z3*p_Jr - u_tau_psi;
     const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + Hd_z0*MH2_2 + Hd_z1*MH1_2 + Hd_z2*MH4_2 + Hd_z3*MH5_2 + Hd_z4*MH3_2 + g7;
     const real_t fr3 = Hd_z3*p_Jw + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
@@ -890,7 +888,7 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1116 before CSE, 926 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 1110 before CSE, 921 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
 static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
@@ -1209,17 +1207,15 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t t52 = b2_Vpy*t51 + b2_kvx*b2_upx + b2_kvy*b2_upy;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_skate_vP0 = b2_Vpx*t49 + b2_Vpz*t50 + t52;
-    const real_t t53 = 2*t50*up0_z;
-    const real_t dt_front_skate_lat2 = 2*b2_upy*t51 + t53;
-    const real_t dt_front_skate_k = -0.5*dt_front_skate_lat2*(front_skate_k*front_skate_k*front_skate_k);
+    const real_t t53 = t50*up0_z;
+    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*(b2_upy*t51 + t53);
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t50;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t51;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
     const real_t dt_front_side_vP0 = b2_kwx*t47 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
     const real_t t54 = b3_Wpx*up0_z - b3_Wz*b3_upx;
     const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t54 + b3_Vpz*t50 + b3_kvx*b3_upx + b3_kvy*b3_upy;
-    const real_t dt_back_skate_lat2 = 2*b3_upy*t54 + t53;
-    const real_t dt_back_skate_k = -0.5*(back_skate_k*back_skate_k*back_skate_k)*dt_back_skate_lat2;
+    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*(b3_upy*t54 + t53);
     const real_t dt_back_skate_latny = back_skate_k*t50 + dt_back_skate_k*up0_z;
     const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t54;
     const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;
@@ -1274,7 +1270,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t fr1 = Hd_z3*p_Jr - u_tau_psi;
     const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + Hd_z0*MH2_2 + Hd_z1*MH1_2 + Hd_z2*MH4_2 + Hd_z3*MH5_2 + Hd_z4*MH3_2 + g7;
     const real_t fr3 = Hd_z3*p_Jw + g8;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
@@ -2250,7 +2246,7 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 635 before CSE, 460 after. */
+ * Operations: 629 before CSE, 455 after. */
 static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL], real_t g[SNAKEBOARD_NVEL], real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], real_t cdv[SNAKEBOARD_ND], real_t rates[SNAKEBOARD_NQ])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
@@ -2496,17 +2492,15 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t t51 = b2_Vpy*t50 + b2_kvx*b2_upx + b2_kvy*b2_upy;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_front_skate_vP0 = b2_Vpx*t48 + b2_Vpz*t49 + t51;
-    const real_t t52 = 2*t49*up0_z;
-    const real_t dt_front_skate_lat2 = 2*b2_upy*t50 + t52;
-    const real_t dt_front_skate_k = -0.5*dt_front_skate_lat2*(front_skate_k*front_skate_k*front_skate_k);
+    const real_t t52 = t49*up0_z;
+    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*(b2_upy*t50 + t52);
     const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t49;
     const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t50;
     const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
     const real_t dt_front_side_vP0 = b2_kwx*t47 + t48*(b2_Vpx - b2_Wz*p_sw) + t49*(b2_Vpz + b2_Wpx*p_sw) + t51;
     const real_t t53 = b3_Wpx*up0_z - b3_Wz*b3_upx;
     const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t53 + b3_Vpz*t49 + b3_kvx*b3_upx + b3_kvy*b3_upy;
-    const real_t dt_back_skate_lat2 = 2*b3_upy*t53 + t52;
-    const real_t dt_back_skate_k = -0.5*(back_skate_k*back_skate_k*back_skate_k)*dt_back_skate_lat2;
+    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*(b3_upy*t53 + t52);
     const real_t dt_back_skate_latny = back_skate_k*t49 + dt_back_skate_k*up0_z;
     const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t53;
     const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;

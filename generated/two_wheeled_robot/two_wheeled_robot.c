@@ -346,7 +346,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 595 before CSE, 484 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 576 before CSE, 467 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
 static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
@@ -474,18 +474,16 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t24 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
+    const real_t t26 = t24*up0_x + t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t26;
-    const real_t dt_left_inv = -0.5*dt_left_d2*(left_inv*left_inv*left_inv);
+    const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
     const real_t dt_left_k = dt_left_inv*p_r;
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
-    const real_t dt_right_d2 = t26;
-    const real_t dt_right_inv = -0.5*dt_right_d2*(right_inv*right_inv*right_inv);
+    const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
     const real_t dt_right_k = dt_right_inv*p_r;
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
@@ -535,20 +533,23 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t fr0 = H0_z0*g1 + H0_z1*g0 + H0_z2*g5 + H0_z3*g2 + H0_z4*g3 + Hd_z0*MH1_0 + Hd_z1*MH0_0 + Hd_z2*MH5_0 + Hd_z3*MH2_0 + Hd_z4*MH3_0 + g4;
     const real_t fr1 = H1_z0*g1 + H1_z1*g0 + H1_z2*g5 + H1_z3*g2 + H1_z4*g3 + Hd_z0*MH1_1 + Hd_z1*MH0_1 + Hd_z2*MH5_1 + Hd_z3*MH2_1 + Hd_z4*MH3_1 - u_tau_rL;
     const real_t fr2 = H2_z0*g1 + H2_z1*g0 + H2_z2*g5 + H2_z3*g2 + H2_z4*g3 + Hd_z0*MH1_2 + Hd_z1*MH0_2 + Hd_z2*MH5_2 + Hd_z3*MH2_2 + Hd_z4*MH3_2 - u_tau_rR;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
-    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
-    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
-    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
-    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
-    if (!(nud_det > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
-    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_Dinv2 = (1.0/nud_D2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_x2 = nud_Dinv2*nud_y2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -613,7 +614,7 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
 
 /* State derivative and the Lagrange multipliers of the contacts.
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 643 before CSE, 520 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+ * Operations: 624 before CSE, 503 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
 static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
@@ -741,18 +742,16 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t24 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t26 = 2*t24*up0_x + 2*t25*up0_z;
+    const real_t t26 = t24*up0_x + t25*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t26;
-    const real_t dt_left_inv = -0.5*dt_left_d2*(left_inv*left_inv*left_inv);
+    const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
     const real_t dt_left_k = dt_left_inv*p_r;
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
-    const real_t dt_right_d2 = t26;
-    const real_t dt_right_inv = -0.5*dt_right_d2*(right_inv*right_inv*right_inv);
+    const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
     const real_t dt_right_k = dt_right_inv*p_r;
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
@@ -807,20 +806,23 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t fr0 = H0_z0*g1 + H0_z1*g0 + H0_z2*g5 + H0_z3*g2 + H0_z4*g3 + Hd_z0*MH1_0 + Hd_z1*MH0_0 + Hd_z2*MH5_0 + Hd_z3*MH2_0 + Hd_z4*MH3_0 + g4;
     const real_t fr1 = H1_z0*g1 + H1_z1*g0 + H1_z2*g5 + H1_z3*g2 + H1_z4*g3 + Hd_z0*MH1_1 + Hd_z1*MH0_1 + Hd_z2*MH5_1 + Hd_z3*MH2_1 + Hd_z4*MH3_1 - u_tau_rL;
     const real_t fr2 = H2_z0*g1 + H2_z1*g0 + H2_z2*g5 + H2_z3*g2 + H2_z4*g3 + Hd_z0*MH1_2 + Hd_z1*MH0_2 + Hd_z2*MH5_2 + Hd_z3*MH2_2 + Hd_z4*MH3_2 - u_tau_rR;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by cofactors or LDL^T (eq. 13) */
-    const real_t nud_C22 = Mr0_0*Mr1_1 - (Mr0_1*Mr0_1);
-    if (!(nud_C22 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_C00 = Mr1_1*Mr2_2 - (Mr1_2*Mr1_2);
-    const real_t nud_C01 = -Mr0_1*Mr2_2 + Mr0_2*Mr1_2;
-    const real_t nud_C02 = Mr0_1*Mr1_2 - Mr0_2*Mr1_1;
-    const real_t nud_C11 = Mr0_0*Mr2_2 - (Mr0_2*Mr0_2);
-    const real_t nud_C12 = -Mr0_0*Mr1_2 + Mr0_1*Mr0_2;
-    const real_t nud_det = Mr0_0*nud_C00 + Mr0_1*nud_C01 + Mr0_2*nud_C02;
-    if (!(nud_det > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t nud_inv = (1.0/nud_det);
-    const real_t nud_x0 = nud_inv*(-fr0*nud_C00 - fr1*nud_C01 - fr2*nud_C02);
-    const real_t nud_x1 = nud_inv*(-fr0*nud_C01 - fr1*nud_C11 - fr2*nud_C12);
-    const real_t nud_x2 = nud_inv*(-fr0*nud_C02 - fr1*nud_C12 - fr2*nud_C22);
+    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+    const real_t nud_Dinv0 = (1.0/Mr0_0);
+    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_Dinv1 = (1.0/nud_D1);
+    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
+    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_Dinv2 = (1.0/nud_D2);
+    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_x2 = nud_Dinv2*nud_y2;
+    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
+    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
     const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
     const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
@@ -1070,7 +1072,7 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, roll).
- * Operations: 87 before CSE, 77 after. */
+ * Operations: 83 before CSE, 74 after. */
 int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t jacobian[TWO_WHEELED_ROBOT_NHOL_JAC])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1115,16 +1117,14 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t t5 = p_d*up0_z;
     /* derivatives of the holonomic residuals along the free coordinates */
     const real_t droll_b1_z = t5;
-    const real_t t6 = -2*up0_y*up0_z;
-    const real_t droll_left_d2 = t6;
-    const real_t droll_left_inv = -0.5*droll_left_d2*(left_inv*left_inv*left_inv);
+    const real_t t6 = up0_y*up0_z;
+    const real_t droll_left_inv = (left_inv*left_inv*left_inv)*t6;
     const real_t droll_left_k = droll_left_inv*p_r;
     const real_t droll_left_Px = -droll_left_k*up0_x;
     const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
     const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
     const real_t droll_b2_z = -t5;
-    const real_t droll_right_d2 = t6;
-    const real_t droll_right_inv = -0.5*droll_right_d2*(right_inv*right_inv*right_inv);
+    const real_t droll_right_inv = (right_inv*right_inv*right_inv)*t6;
     const real_t droll_right_k = droll_right_inv*p_r;
     const real_t droll_right_Px = -droll_right_k*up0_x;
     const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
@@ -1490,7 +1490,7 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
- * Operations: 307 before CSE, 196 after. */
+ * Operations: 301 before CSE, 192 after. */
 static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], real_t g[TWO_WHEELED_ROBOT_NVEL], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], real_t cdv[TWO_WHEELED_ROBOT_ND], real_t rates[TWO_WHEELED_ROBOT_NQ])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
@@ -1596,18 +1596,16 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
     const real_t t23 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
     const real_t t24 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t25 = 2*t23*up0_x + 2*t24*up0_z;
+    const real_t t25 = t23*up0_x + t24*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_d2 = t25;
-    const real_t dt_left_inv = -0.5*dt_left_d2*(left_inv*left_inv*left_inv);
+    const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t25;
     const real_t dt_left_k = dt_left_inv*p_r;
     const real_t dt_left_Py = dt_left_k*up0_z + left_k*t24;
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
     const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t23;
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
     const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
-    const real_t dt_right_d2 = t25;
-    const real_t dt_right_inv = -0.5*dt_right_d2*(right_inv*right_inv*right_inv);
+    const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t25;
     const real_t dt_right_k = dt_right_inv*p_r;
     const real_t dt_right_Py = dt_right_k*up0_z + right_k*t24;
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
