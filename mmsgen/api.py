@@ -12,6 +12,7 @@ import hashlib
 import json
 import os
 import shutil
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ import numpy as np
 from . import __version__
 from . import layout
 from .build import build, cache_dir
+from .files import FileProblem, atomic_write, read_bounded, sha256, write_files
 from .codegen.emit import BATCHED
 from .model.loader import ModelError, load_model
 from .model.schema import Model
@@ -139,16 +141,23 @@ def _meta(dyn, rendered, prefix) -> dict:
 
 def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
              progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False,
-             scenario=None, jacobians: bool = False) -> Generated:
-    """Derive and emit the C of ``model``; reuse a cached result of the same model and generator."""
-    from .codegen.emit import render, write
+             scenario=None, jacobians: bool = False, force: bool = False) -> Generated:
+    """Derive and emit the C of ``model``; reuse a cached result of the same model and generator
+    (only after its files are verified against the hashes recorded with them). ``out_dir``: the
+    directory the .c and .h are also written to (:func:`mmsgen.files.write_files`: atomically,
+    never through a link, and a file mmsgen did not write there is replaced only with ``force``)."""
+    from .codegen.emit import render
     from .dynamics import derive
     prefix = prefix or model.name
-    key = hashlib.sha256(json.dumps([model.source_hash, prefix, use_cse, spin_free, real, fold_parameters,
-                                     scenario.source_hash if scenario else None, jacobians, generator_fingerprint()])
-                         .encode()).hexdigest()[:20]
-    cached = cache_dir() / "generated" / key
-    if not (use_cache and (cached / "meta.json").exists()):
+    # the file's name is in the key: the emitted header names it, so two files of the same content
+    # under different names must not share an entry (the output would depend on the cache's history)
+    key = hashlib.sha256(json.dumps([model.source_hash, Path(model.source).name, prefix, use_cse, spin_free, real,
+                                     fold_parameters, scenario.source_hash if scenario else None, jacobians,
+                                     generator_fingerprint()]).encode()).hexdigest()[:20]
+    root = cache_dir("generated")
+    cached = root / key
+    files = _verified_entry(cached, prefix) if use_cache else None
+    if files is None:
         t0 = time.perf_counter()
         dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters,
                      jacobians=jacobians)
@@ -159,25 +168,62 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
         meta["real"] = real
         meta["fold_parameters"] = fold_parameters
         meta["timings"]["total"] = time.perf_counter() - t0
-        tmp = cached.with_name(key + f".tmp{os.getpid()}")
-        write(rendered, tmp, prefix)
-        (tmp / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True))
-        if cached.exists():
-            shutil.rmtree(cached, ignore_errors=True)
-        try:
-            os.replace(tmp, cached)
-        except OSError:
-            shutil.rmtree(tmp, ignore_errors=True)
+        files = {f"{prefix}.h": rendered.header.encode(), f"{prefix}.c": rendered.source.encode(),
+                 "meta.json": json.dumps(meta, indent=1, sort_keys=True).encode()}
+        _publish_entry(root, cached, files)
     elif progress:
         progress("cached", 0.0)
-    meta = json.loads((cached / "meta.json").read_text())
+    meta = json.loads(files["meta.json"])
     directory = cached
     if out_dir is not None:
         directory = Path(out_dir)
-        directory.mkdir(parents=True, exist_ok=True)
-        for ext in ("h", "c"):
-            shutil.copy(cached / f"{prefix}.{ext}", directory / f"{prefix}.{ext}")
+        write_files(directory, {name: files[name] for name in (f"{prefix}.h", f"{prefix}.c")}, force=force)
     return Generated(directory, prefix, meta)
+
+
+ENTRY_HASHES = "hashes.json"
+
+
+def _verified_entry(directory: Path, prefix: str) -> dict | None:
+    """name -> bytes of a cached derivation whose every file hashes as recorded when it was made
+    (None when it is missing, incomplete or altered: then it is derived again, never used)."""
+    try:
+        recorded = json.loads(read_bounded(directory / ENTRY_HASHES, follow=False))
+        names = {f"{prefix}.h", f"{prefix}.c", "meta.json"}
+        if not isinstance(recorded, dict) or set(recorded) != names:
+            return None
+        files = {n: read_bounded(directory / n, 64 << 20, follow=False) for n in sorted(names)}
+    except (FileProblem, ValueError):
+        return None
+    return files if all(sha256(files[n]) == recorded[n] for n in files) else None
+
+
+def _publish_entry(root: Path, cached: Path, files: dict) -> None:
+    """Write a derivation into a fresh directory of a unique name and rename it into place. When
+    another process published the same entry first, its (verified) copy stays: an entry in use is
+    never deleted under a reader; one that fails verification is moved aside first."""
+    tmp = Path(tempfile.mkdtemp(prefix=f".{cached.name}.", dir=root))
+    try:
+        for name, data in files.items():
+            (tmp / name).write_bytes(data)
+        (tmp / ENTRY_HASHES).write_text(json.dumps({n: sha256(d) for n, d in sorted(files.items())}, indent=1))
+        try:
+            os.replace(tmp, cached)
+            return
+        except OSError:
+            pass
+        prefix = next(n[:-2] for n in files if n.endswith(".c"))
+        if _verified_entry(cached, prefix) is not None:
+            return                                  # the same derivation, published by another run
+        stale = Path(tempfile.mkdtemp(prefix=f".{cached.name}.stale.", dir=root))
+        try:
+            os.replace(cached, stale / "entry")
+            os.replace(tmp, cached)
+        except OSError:
+            pass                                    # another run replaced it meanwhile: theirs stays
+        shutil.rmtree(stale, ignore_errors=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _status_text():
@@ -734,14 +780,26 @@ def read_run_description(csv_path) -> dict:
 
 
 def write_csv(path, cols: dict, description: dict | None = None):
-    """The columns as CSV; ``description`` (run_description) goes to a sidecar <name>.json."""
-    if description is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).with_suffix(".json").write_text(json.dumps(description, indent=1, sort_keys=True) + "\n")
+    """The columns as CSV; ``description`` (run_description) goes to a sidecar <name>.json. Each
+    file is written under a temporary name and renamed into place (a link at the path is
+    replaced, never followed); a path that cannot be written is a FileProblem naming it."""
+    import io
+    path = Path(path)
     names = list(cols)
     data = np.column_stack([np.asarray(cols[n], float) for n in names])
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    text = io.StringIO()
+    np.savetxt(text, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    out = {path: text.getvalue().encode()}
+    if description is not None:
+        out[path.with_suffix(".json")] = (json.dumps(description, indent=1, sort_keys=True) + "\n").encode()
+    for target, payload in out.items():
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            if target.is_dir():
+                raise FileProblem(target, "is a directory")
+            atomic_write(target, payload)
+        except OSError as exc:
+            raise FileProblem(target, f"cannot write: {exc.strerror or exc}") from None
 
 
 __all__ = ["load", "generate", "compile", "open_model", "CompiledModel", "ModelError", "UsageError",

@@ -1,7 +1,11 @@
 """Compile emitted C with cffi into an importable module, cached by content hash.
 
 The module is rebuilt only when the C, the header or the compiler flags change; the cache lives in
-``$MMSGEN_CACHE`` (default ``~/.cache/mmsgen``).
+``$MMSGEN_CACHE`` (default ``~/.cache/mmsgen``), a private directory (:func:`mmsgen.files.private_directory`).
+The cache is trusted only after verification: a module is stored under the SHA-256 of its own
+bytes (``<name>-<sha>.so``, published by one rename), and is loaded only when its bytes hash to
+that name, from a private copy of the bytes just verified, so that a truncated, tampered or
+half-written file is rebuilt, never executed.
 """
 from __future__ import annotations
 
@@ -17,13 +21,54 @@ from pathlib import Path
 
 import cffi
 
+from .files import FileProblem, private_directory, read_bounded, sha256
+
 CFLAGS = ["-O2", "-std=c99", "-fno-strict-aliasing"]
 
 
-def cache_dir() -> Path:
-    path = Path(os.environ.get("MMSGEN_CACHE", Path.home() / ".cache" / "mmsgen"))
-    path.mkdir(parents=True, exist_ok=True)
+def cache_dir(*parts) -> Path:
+    """The cache root (or a subdirectory of it), private to the user: created 0700, refused when
+    another user owns it or others may write to it."""
+    path = private_directory(Path(os.environ.get("MMSGEN_CACHE", Path.home() / ".cache" / "mmsgen")))
+    for part in parts:
+        path = private_directory(path / part)
     return path
+
+
+MAX_MODULE_BYTES = 64 << 20
+
+
+def _verified_module(target: Path, name: str) -> bytes | None:
+    """The bytes of a cached module of ``name`` whose content hashes to the name it is stored
+    under; any other file of that name (truncated, tampered, half written) is removed."""
+    for path in sorted(target.glob(f"{name}-*.so")):
+        recorded = path.name[len(name) + 1:-3]
+        try:
+            data = read_bounded(path, MAX_MODULE_BYTES, follow=False)
+        except FileProblem:
+            data = None
+        if data is not None and sha256(data) == recorded:
+            return data
+        try:
+            path.unlink()
+        except OSError:
+            pass
+    return None
+
+
+def _load_module(name: str, data: bytes):
+    """Import the extension module ``name`` from ``data``, through a private copy (a file that
+    someone changes after it was verified is never the one loaded)."""
+    fd, tmp = tempfile.mkstemp(prefix=f"{name}-", suffix=".so", dir=cache_dir("loaded"))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        spec = importlib.util.spec_from_file_location(name, tmp)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        os.unlink(tmp)          # the loaded mapping stays valid
+    return module
 
 
 def cdef_from_header(header: str) -> str:
@@ -59,49 +104,52 @@ def build(c_dir: str | Path, meta: dict, extra_flags=(), quiet=True):
     """Compile ``<prefix>.c`` in ``c_dir`` and return the loaded cffi module (``.ffi``, ``.lib``)."""
     c_dir = Path(c_dir)
     prefix = meta["prefix"]
-    src, hdr = (c_dir / f"{prefix}.c").read_bytes(), (c_dir / f"{prefix}.h").read_bytes()
+    src, hdr = (c_dir / f"{prefix}.c").read_bytes(), (c_dir / f"{prefix}.h").read_bytes()   # compiled as read
     # MMSGEN_CFLAGS: more compiler flags, after the defaults (e.g. -O0 for a quick build while iterating)
     flags = CFLAGS + os.environ.get("MMSGEN_CFLAGS", "").split() + list(extra_flags)
     cdef = cdef_from_header(hdr.decode())
     key = hashlib.sha256(src + b"\0" + hdr + b"\0" + " ".join(flags).encode() + cdef.encode()
                          + sys.version.encode()).hexdigest()[:16]
     name = f"_mmsgen_{prefix}_{key}"
-    target = cache_dir() / "modules" / key
-    found = list(target.glob(f"{name}*.so")) if target.exists() else []
-    if not found:
-        work = Path(tempfile.mkdtemp(prefix="mmsgen-build-"))
-        try:
-            shutil.copy(c_dir / f"{prefix}.c", work / f"{prefix}.c")
-            shutil.copy(c_dir / f"{prefix}.h", work / f"{prefix}.h")
-            ffi = cffi.FFI()
-            ffi.cdef(cdef)
-            ffi.set_source(name, f'#include "{prefix}.h"', sources=[str(work / f"{prefix}.c")],
-                           include_dirs=[str(work)], extra_compile_args=flags, libraries=["m"])
-            if quiet:
-                devnull = os.open(os.devnull, os.O_WRONLY)
-                saved = os.dup(1), os.dup(2)
-                os.dup2(devnull, 1)
-                os.dup2(devnull, 2)
-            try:
-                so = ffi.compile(tmpdir=str(work), verbose=False)
-            finally:
-                if quiet:
-                    os.dup2(saved[0], 1)
-                    os.dup2(saved[1], 2)
-                    os.close(devnull)
-                    os.close(saved[0])
-                    os.close(saved[1])
-            target.mkdir(parents=True, exist_ok=True)
-            tmp = target / (Path(so).name + ".tmp")
-            shutil.copy(so, tmp)
-            os.replace(tmp, target / Path(so).name)
-            found = [target / Path(so).name]
-        finally:
-            shutil.rmtree(work, ignore_errors=True)
     if name in sys.modules:
         return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, str(found[0]))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    target = cache_dir("modules")
+    data = _verified_module(target, name)
+    if data is None:
+        data = _compile(name, prefix, src, hdr, cdef, flags, quiet)
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}-", suffix=".tmp", dir=target)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, target / f"{name}-{sha256(data)}.so")
+    module = _load_module(name, data)
     sys.modules[name] = module
     return module
+
+
+def _compile(name, prefix, src: bytes, hdr: bytes, cdef: str, flags, quiet) -> bytes:
+    """The bytes of the cffi extension module built from ``src`` and ``hdr`` in a fresh directory."""
+    work = Path(tempfile.mkdtemp(prefix="mmsgen-build-"))
+    try:
+        (work / f"{prefix}.c").write_bytes(src)
+        (work / f"{prefix}.h").write_bytes(hdr)
+        ffi = cffi.FFI()
+        ffi.cdef(cdef)
+        ffi.set_source(name, f'#include "{prefix}.h"', sources=[str(work / f"{prefix}.c")],
+                       include_dirs=[str(work)], extra_compile_args=flags, libraries=["m"])
+        if quiet:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            saved = os.dup(1), os.dup(2)
+            os.dup2(devnull, 1)
+            os.dup2(devnull, 2)
+        try:
+            so = ffi.compile(tmpdir=str(work), verbose=False)
+        finally:
+            if quiet:
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+                os.close(devnull)
+                os.close(saved[0])
+                os.close(saved[1])
+        return Path(so).read_bytes()
+    finally:
+        shutil.rmtree(work, ignore_errors=True)

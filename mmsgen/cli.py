@@ -75,8 +75,9 @@ def _require_speed(model, model_path, speeds) -> None:
               help="Bake the default parameter values into the C (firmware that never changes them); p is then ignored.")
 @click.option("--jacobians", is_flag=True, help="Also emit <prefix>_jacobian: exact d xdot/dx and d xdot/du.")
 @click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
+@click.option("--force", is_flag=True, help="Replace a .c or .h in DIR that mmsgen did not write (or that was edited since).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress output.")
-def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_cse, quiet):
+def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_cse, force, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
     from . import api
     from .codegen.emit import c_identifier_upper
@@ -86,7 +87,7 @@ def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_c
     model = api.load(model_path)
     prog.say(f"mmsgen {__version__}: generating {model.name}")
     gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real,
-                       fold_parameters=fold_parameters, jacobians=jacobians)
+                       fold_parameters=fold_parameters, jacobians=jacobians, force=force)
     ops = gen.meta["ops"]
     prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
              f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")
@@ -530,6 +531,7 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
 
 def main(argv=None):
     from .api import StatusError, UsageError
+    from .files import FileProblem
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv:
         click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))
@@ -538,6 +540,9 @@ def main(argv=None):
         cli.main(args=argv, prog_name="mmsgen", standalone_mode=False)
     except ModelError as exc:
         click.echo(f"mmsgen: {exc}", err=True)
+        sys.exit(2)
+    except FileProblem as exc:
+        click.echo(f"mmsgen: error: {exc}", err=True)
         sys.exit(2)
     except (UsageError, click.UsageError, click.BadParameter) as exc:
         msg = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import api
 from .analysis import linear
+from .analysis.plots import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,7 +35,7 @@ def plots(out: Path, run: dict, speeds, evs, ranges):
     ax[2].set_xlabel("time t (s)")
     fig.suptitle("Free benchmark bicycle (paper Fig. 5)")
     fig.tight_layout()
-    fig.savefig(out / "free_bicycle_rates.png", dpi=110)
+    save_figure(fig, out / "free_bicycle_rates.png")
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -44,7 +45,7 @@ def plots(out: Path, run: dict, speeds, evs, ranges):
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("Free benchmark bicycle: top view of O0 (paper Fig. 4)")
     fig.tight_layout()
-    fig.savefig(out / "free_bicycle_top_view.png", dpi=110)
+    save_figure(fig, out / "free_bicycle_top_view.png")
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -61,7 +62,7 @@ def plots(out: Path, run: dict, speeds, evs, ranges):
     ax.legend(loc="lower left")
     ax.set_title("Benchmark bicycle: eigenvalues against speed (Meijaard et al. 2007, Fig. 3)")
     fig.tight_layout()
-    fig.savefig(out / "eigenvalues.png", dpi=110)
+    save_figure(fig, out / "eigenvalues.png")
     plt.close(fig)
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .api import UsageError
-from .model.expr import ExprError, parse_expr
+from .model.expr import ExprError, float_value, parse_expr
 
 MAX_POINTS = 100000
 
@@ -18,9 +18,16 @@ MAX_POINTS = 100000
 def number(text: str, what: str) -> float:
     """A finite number, written as a safe expression (``0.3``, ``pi/10``, ``2*0.04``)."""
     try:
-        value = float(parse_expr(text, {}).evalf(17))
-    except (ExprError, TypeError, ValueError):
-        raise UsageError(f"{what}: '{text}' is not a number") from None
+        expr = parse_expr(text, {})
+    except ExprError as exc:
+        kind = "is not finite" if "finite" in str(exc) or "too large" in str(exc) else "is not a number"
+        raise UsageError(f"{what}: '{text}' {kind} ({exc})") from None
+    if expr.free_symbols:
+        raise UsageError(f"{what}: '{text}' is not a number (it names {', '.join(sorted(map(str, expr.free_symbols)))})")
+    try:
+        value = float_value(expr, {})
+    except ExprError as exc:
+        raise UsageError(f"{what}: '{text}' {exc}") from None
     if not math.isfinite(value):
         raise UsageError(f"{what}: '{text}' is not finite")
     return value

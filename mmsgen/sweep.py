@@ -66,15 +66,13 @@ def compiled(spec: ModelSpec):
         from .api import CompiledModel, Generated
         from .build import build, cache_dir
         from .model.loader import load_model
-        directory = cache_dir() / "sweep" / spec.key
-        directory.mkdir(parents=True, exist_ok=True)
+        from .files import atomic_write, private_directory
+        directory = private_directory(cache_dir("sweep") / spec.key)
         for name, text in ((spec.yaml_name, spec.yaml_text), (f"{spec.prefix}.c", spec.c_text),
                            (f"{spec.prefix}.h", spec.h_text)):
             path = directory / name
-            if not path.exists() or path.read_text() != text:
-                tmp = path.with_name(f"{name}.tmp{os.getpid()}")
-                tmp.write_text(text)
-                os.replace(tmp, path)
+            if path.is_symlink() or not path.exists() or path.read_text() != text:
+                atomic_write(path, text.encode())
         meta = json.loads(spec.meta_json)
         model = load_model(directory / spec.yaml_name)
         cm = CompiledModel(Generated(directory, spec.prefix, meta), build(directory, meta), model)

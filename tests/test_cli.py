@@ -23,7 +23,8 @@ def mmsgen(*args):
 
 def test_generate_writes_header_and_source(tmp_path):
     _, err = mmsgen("generate", BIKE, "-o", tmp_path / "c")
-    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["bicycle_benchmark.c", "bicycle_benchmark.h"]
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == [".mmsgen-manifest.json", "bicycle_benchmark.c",
+                                                                  "bicycle_benchmark.h"]
     assert "rhs" in err
     _, err = mmsgen("generate", BIKE, "-o", tmp_path / "q", "-q", "--prefix", "bike")
     assert err == "" and (tmp_path / "q" / "bike.h").exists()

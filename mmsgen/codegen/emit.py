@@ -308,14 +308,3 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     header = env.get_template("model.h.j2").render(**ctx)
     source = env.get_template("model.c.j2").render(**ctx)
     return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names), section_ops)
-
-
-def write(rendered: Rendered, directory: str | Path, prefix: str) -> list[Path]:
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext, text in (("h", rendered.header), ("c", rendered.source)):
-        path = directory / f"{prefix}.{ext}"
-        path.write_text(text)
-        paths.append(path)
-    return paths

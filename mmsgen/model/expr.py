@@ -5,6 +5,14 @@ A numeric field of a model may be a number or an expression of named parameters 
 walked against a whitelist (numbers, names, + - * / **, unary minus and a fixed set of functions),
 building SymPy objects directly.  Nothing is ever passed to ``eval``: an attribute access, a
 subscript, a lambda or a string literal is simply not in the grammar.
+
+Expressions are bounded before any work is spent on them: the text's length, the nesting depth,
+ASCII text only (Python folds look-alike letters such as a fullwidth 'm' into 'm'), numbers no
+larger than 1e300 (an integer power is refused before it is computed), and the size of the tree
+an expression stands for once derived entries are substituted (counted on the shared DAG, so a
+chain of doublings is refused in linear time). Values are computed in floating point
+(:func:`float_value`), which overflows where an arbitrary-precision evaluation of
+``exp(exp(exp(100)))`` would run for ever.
 """
 from __future__ import annotations
 
@@ -28,6 +36,8 @@ CONSTANTS = {"pi": sp.pi, "E": sp.E}
 MAX_LENGTH = 2000
 MAX_DEPTH = 60
 MAX_EXPONENT = 64
+MAX_MAGNITUDE = 1e300   # a number written or computed in an expression
+MAX_TREE = 20000        # operations an expression stands for once the derived entries it names are substituted
 
 
 _KW = "_kw_"  # prefix given to model names that are Python keywords (e.g. the tilt 'lambda')
@@ -96,7 +106,7 @@ class _Builder(ast.NodeVisitor):
             return self.symbols[name]
         if node.id in CONSTANTS:
             return CONSTANTS[node.id]
-        raise ExprError(f"unknown name '{node.id}'")
+        raise ExprError(f"unknown name '{name}'")
 
     def visit_UnaryOp(self, node):
         operand = self.visit(node.operand)
@@ -110,19 +120,23 @@ class _Builder(ast.NodeVisitor):
         left, right = self.visit(node.left), self.visit(node.right)
         op = node.op
         if isinstance(op, ast.Add):
-            return left + right
+            return _bounded(left + right)
         if isinstance(op, ast.Sub):
-            return left - right
+            return _bounded(left - right)
         if isinstance(op, ast.Mult):
-            return left * right
+            return _bounded(left * right)
         if isinstance(op, ast.Div):
             if right == 0:
                 raise ExprError("division by zero")
-            return left / right
+            return _bounded(left / right)
         if isinstance(op, ast.Pow):
             if right.is_number and (not right.is_finite or abs(float(right)) > MAX_EXPONENT):
                 raise ExprError("exponent is too large")
-            return left ** right
+            if left.is_Number and right.is_Number and left != 0:
+                # |left|^right estimated in logarithms before sympy computes it exactly
+                if abs(float(right) * math.log10(abs(float(left)) if abs(left) < 1e300 else 300.0)) > 300:
+                    raise ExprError("value is too large (beyond 1e300)")
+            return _bounded(left ** right)
         raise ExprError(f"operator '{type(op).__name__}' is not allowed")
 
     def visit_Compare(self, node):
@@ -162,9 +176,15 @@ class _Builder(ast.NodeVisitor):
             raise ExprError("keyword arguments are not allowed")
         args = [self.visit(a) for a in node.args]
         try:
-            return FUNCTIONS[node.func.id](*args)
-        except TypeError as exc:
-            raise ExprError(f"bad call of {node.func.id}: {exc}") from None
+            value = FUNCTIONS[node.func.id](*args)
+        except (TypeError, ValueError):
+            raise ExprError(f"bad call of {node.func.id} with {len(args)} argument{'s' * (len(args) != 1)}") from None
+        if all(sp.sympify(a).is_number for a in args):
+            try:                       # a constant call: its value now, in floating point
+                float_value(value, {})
+            except ExprError as exc:
+                raise ExprError(f"{node.func.id}(...): {exc}") from None
+        return value
 
 
 def parse_expr(text, symbols: dict[str, sp.Symbol], functions: dict | None = None,
@@ -179,6 +199,10 @@ def parse_expr(text, symbols: dict[str, sp.Symbol], functions: dict | None = Non
         raise ExprError(f"expression longer than {MAX_LENGTH} characters")
     if not text.strip():
         raise ExprError("empty expression")
+    odd = next((c for c in text if ord(c) > 126 or (ord(c) < 32 and c not in "\t\n")), None)
+    if odd is not None:
+        raise ExprError(f"character {odd!r} (U+{ord(odd):04X}) is not allowed: expressions are ASCII "
+                        "(names are letters, digits and _)")
     try:
         tree = ast.parse(_rename_keywords(text.strip().replace("^", "**")).strip(), mode="eval")
     except (SyntaxError, ValueError) as exc:
@@ -188,8 +212,115 @@ def parse_expr(text, symbols: dict[str, sp.Symbol], functions: dict | None = Non
     except RecursionError:
         raise ExprError("expression is nested too deeply") from None
     value = sp.sympify(value)
+    size = tree_size(value)
+    if size > MAX_TREE:
+        raise ExprError(f"expression stands for more than {MAX_TREE:,} operations once the derived entries it "
+                        "names are written out")
     if isinstance(value, (sp.logic.boolalg.Boolean, sp.core.relational.Relational)):
         return value
     if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
         raise ExprError(f"'{text}' is not finite")
     return value
+
+
+def _bounded(value):
+    """``value`` unless it is a number beyond MAX_MAGNITUDE (exact arithmetic would go on)."""
+    if value.is_Number and value.is_finite and value != 0 and not (abs(value) <= MAX_MAGNITUDE):
+        raise ExprError("value is too large (beyond 1e300)")
+    return value
+
+
+def tree_size(expr, limit: int = MAX_TREE) -> int:
+    """The number of nodes of ``expr`` as a tree (a shared subexpression counts each time it is
+    used), computed on the DAG in time linear in its distinct nodes; stops past ``limit``."""
+    return _size_iter(expr, limit)
+
+
+def _size_iter(expr, limit):
+    """tree_size without recursion (deep expressions): a post-order walk of the distinct nodes."""
+    memo = {}
+    stack = [(expr, False)]
+    while stack:
+        node, done = stack.pop()
+        if node in memo:
+            continue
+        if done:
+            memo[node] = min(1 + sum(memo[a] for a in node.args), limit + 1)
+        else:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args if a not in memo)
+    return memo[expr]
+
+
+_MATH = {sp.sin: math.sin, sp.cos: math.cos, sp.tan: math.tan, sp.asin: math.asin, sp.acos: math.acos,
+         sp.atan: math.atan, sp.sinh: math.sinh, sp.cosh: math.cosh, sp.tanh: math.tanh, sp.exp: math.exp,
+         sp.log: math.log, sp.Abs: abs, sp.sign: lambda v: float((v > 0) - (v < 0)), sp.atan2: math.atan2}
+
+
+def float_value(expr, values: dict) -> float:
+    """The value of ``expr`` in double precision, ``values`` giving its symbols (symbol -> float):
+    one pass over the distinct nodes, and an overflow, a complex value or a division by zero an
+    ExprError instead of a number (never an arbitrary-precision evaluation, which a nested
+    exponential keeps busy for ever)."""
+    memo = {}
+    stack = [(sp.sympify(expr), False)]
+    while stack:
+        node, done = stack.pop()
+        if node in memo:
+            continue
+        if not done:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args if a not in memo)
+            continue
+        memo[node] = _node_value(node, [memo[a] for a in node.args], values)
+    return memo[sp.sympify(expr)]
+
+
+def _node_value(node, args, values):
+    try:
+        if node.is_Symbol:
+            if node not in values:
+                raise ExprError(f"'{node}' has no value")
+            out = float(values[node])
+        elif node.is_Number or node in (sp.pi, sp.E):
+            out = float(node)
+        elif node.is_Add:
+            out = math.fsum(args)
+        elif node.is_Mul:
+            out = math.prod(args)
+        elif node.is_Pow:
+            base, exp = args
+            if base == 0 and exp < 0:
+                raise ExprError("divides by zero")
+            out = base ** exp
+            if isinstance(out, complex):
+                raise ExprError("not a real number (outside the function's domain)")
+        elif node.func in _MATH:
+            out = _MATH[node.func](*args)
+        elif node.func in (sp.Min, sp.Max):
+            out = (min if node.func is sp.Min else max)(args)
+        elif isinstance(node, sp.Piecewise):
+            out = next((v for v, c in args if c), math.nan)
+        elif isinstance(node, sp.functions.elementary.piecewise.ExprCondPair):
+            return tuple(args)
+        elif isinstance(node, sp.core.relational.Relational):
+            out = {"<": args[0] < args[1], "<=": args[0] <= args[1], ">": args[0] > args[1],
+                   ">=": args[0] >= args[1], "==": args[0] == args[1], "!=": args[0] != args[1]}[node.rel_op]
+        elif isinstance(node, (sp.And, sp.Or, sp.Not)) or node in (sp.true, sp.false):
+            out = (all(args) if isinstance(node, sp.And) else any(args) if isinstance(node, sp.Or)
+                   else (not args[0]) if isinstance(node, sp.Not) else bool(node))
+        elif isinstance(node, sp.core.containers.Tuple) or isinstance(node, sp.logic.boolalg.BooleanAtom):
+            out = bool(node)
+        else:
+            out = float(sp.N(node.func(*[sp.Float(a) for a in args]), 17))
+    except ExprError:
+        raise
+    except ZeroDivisionError:
+        raise ExprError("divides by zero") from None
+    except OverflowError:
+        raise ExprError("overflows: not finite") from None
+    except (ValueError, TypeError):
+        raise ExprError("not a real number (outside the function's domain)") from None
+    if isinstance(out, float) and not math.isfinite(out):
+        raise ExprError("not finite")
+    return out

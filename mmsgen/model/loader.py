@@ -23,7 +23,8 @@ from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
 from . import schemas
 from .configuration import CouplingError, generic_joint_angles
 from .errors import ModelError, field_name
-from .expr import ExprError, parse_expr
+from ..files import FileProblem, read_bounded
+from .expr import ExprError, float_value, parse_expr
 from .fixed import merge_fixed
 from .schema import Body, Contact, Coupling, Frame, Joint, Model, Output, Parameter
 
@@ -60,7 +61,7 @@ class _Doc:
             return out
         if isinstance(node, yaml.SequenceNode):
             return [self.convert(v, path + (i,)) for i, v in enumerate(node.value)]
-        return yaml.SafeLoader.construct_object(_SCALAR_LOADER, node)
+        return _scalar(node)
 
     def where(self, path):
         while path not in self.marks and path:
@@ -75,23 +76,73 @@ class _Doc:
         raise ModelError(self.file, line, col, field_name(path), message)
 
 
-_SCALAR_LOADER = yaml.SafeLoader("")
+MAX_FIELD = 1e6      # the largest magnitude of a field at the defaults (a mass of 9e16 kg is a typo or a 1/0)
+MAX_NODES = 100_000   # entries of a model or scenario file, counted as they are parsed
+
+
+class _Loader(yaml.SafeLoader):
+    """YAML 1.2's core schema and nothing else: no aliases (a 'billion laughs' file is refused
+    before anything is expanded), no tags (!!binary, !!python/...), at most MAX_NODES entries, and
+    the 1.2 scalars (1:30 is text, not 90; 017 is 17; yes is text, not true)."""
+    yaml_implicit_resolvers: dict = {}
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self.n_nodes = 0
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed", event.start_mark)
+        if getattr(event, "tag", None) is not None:
+            raise yaml.composer.ComposerError(None, None, f"tags ({event.tag.replace('tag:yaml.org,2002:', '!!')}) "
+                                              "are not allowed", event.start_mark)
+        self.n_nodes += 1
+        if self.n_nodes > MAX_NODES:
+            raise yaml.composer.ComposerError(None, None, f"more than {MAX_NODES:,} entries", event.start_mark)
+        return super().compose_node(parent, index)
+
+
+for _tag, _pattern, _first in (
+        ("bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
+        ("int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
+        ("float", r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+         "-+0123456789."),
+        ("null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""])):
+    _Loader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}", re.compile(_pattern), list(_first))
+
+
+def _scalar(node):
+    """A scalar of YAML 1.2's core schema as Python."""
+    value, kind = node.value, node.tag.rsplit(":", 1)[-1]
+    if kind == "null":
+        return None
+    if kind == "bool":
+        return value.lower() == "true"
+    if kind == "int":
+        return int(value[2:], 8) if value.startswith("0o") else int(value[2:], 16) if value.startswith("0x") \
+            else int(value, 10)
+    if kind == "float":
+        low = value.lower().lstrip("+")
+        return {".inf": math.inf, "-.inf": -math.inf, ".nan": math.nan}.get(low) or float(value)
+    return value
 
 
 def read_yaml(path: str | Path) -> tuple[_Doc, object, bytes]:
-    """Parse a YAML file; return the position index, the data and the raw bytes."""
+    """Parse a YAML file; return the position index, the data and the raw bytes. The file must be
+    a regular file of at most a megabyte, checked before it is read."""
     file = str(path)
     try:
-        raw = Path(path).read_bytes()
-    except OSError as exc:
-        raise ModelError(file, None, None, "", f"cannot read file: {exc.strerror}") from None
+        raw = read_bounded(path)
+    except FileProblem as exc:
+        raise ModelError(file, None, None, "", exc.reason) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise ModelError(file, None, None, "", "file is not UTF-8 text") from None
     doc = _Doc(file)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_Loader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line, col = (mark.line + 1, mark.column + 1) if mark else (None, None)
@@ -196,17 +247,12 @@ def _kind(value):
 
 
 def _numeric(expr, values: dict) -> float:
-    """The value of an expression of the parameters at ``values`` (exact-node replacement, then a
-    float evaluation: .subs is 100x slower and the loader evaluates every field)."""
-    expr = sp.sympify(expr)
-    if expr.free_symbols:
-        expr = expr.xreplace(values)
-        if expr.free_symbols:
-            raise ValueError("free symbols left")
-    val = complex(sp.N(expr, 17))
-    if abs(val.imag) > 1e-12 * max(1.0, abs(val.real)):
-        raise ValueError("complex value")
-    return val.real
+    """The value of an expression of the parameters at ``values``, in floating point (one pass over
+    its distinct nodes; an overflow or a division by zero is a ValueError, never a 9e16)."""
+    try:
+        return float_value(expr, {k: float(v) for k, v in values.items()})
+    except ExprError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def load_model(path: str | Path, parameters: dict | None = None) -> Model:
@@ -295,10 +341,13 @@ def _evaluator(rd: _Reader, defaults: dict):
     def num(expr, path, what):
         try:
             v = _numeric(expr, defaults)
-        except (ValueError, TypeError):
-            rd.fail(path, f"{what} does not evaluate to a real number with the default parameters")
+        except (ValueError, TypeError) as exc:
+            rd.fail(path, f"{what} does not evaluate to a real number with the default parameters ({exc})")
         if not math.isfinite(v):
             rd.fail(path, f"{what} is not finite with the default parameters")
+        if abs(v) > MAX_FIELD:
+            rd.fail(path, f"{what} is {v:.3g} with the default parameters, beyond the range accepted "
+                          f"(|value| <= {MAX_FIELD:g} in SI units: kg, m, kg m^2, rad)")
         return v
     return num
 

@@ -24,6 +24,12 @@ MATRIX = {"type": "array", "minItems": 3, "maxItems": 3,
           "expected": "a 3 x 3 matrix (3 lists of 3 numbers or expressions)"}
 
 
+# The most bodies a model may have: what the generator meets in a documented time. Measured
+# (README, "Limits"): the benchmark bicycle towing 20 trailers, 64 bodies, derives and emits in
+# 112 s on the bench machine (2-core Xeon); beyond, generation grows faster than quadratically.
+MAX_BODIES = 64
+
+
 def _quantity(value_key: str) -> dict:
     """A bare expression, or {<value_key>: expr, unit, description}."""
     return {"oneOf": [EXPR, {"type": "object", "required": [value_key], "additionalProperties": False,
@@ -79,7 +85,7 @@ MODEL = {
         "parameters": _table(_quantity("value")),
         "derived": _table(_quantity("expr")),
         "gravity": EXPR, "ground": GROUND, "reference": FRAME,
-        "bodies": {"type": "array", "items": BODY, "minItems": 1, "maxItems": 200},
+        "bodies": {"type": "array", "items": BODY, "minItems": 1, "maxItems": MAX_BODIES},
         "contacts": {"type": "array", "items": CONTACT, "maxItems": 100},
         "couplings": {"type": "array", "items": COUPLING, "maxItems": 100},
         "independent_velocities": {"oneOf": [{"const": "auto"},
