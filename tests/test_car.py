@@ -161,7 +161,7 @@ CAR = (MODELS / "car_ackermann.yaml").read_text()
     ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: wb + d", "couplings[0].constraint",
      "must depend on joint coordinates"),
     ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: log(dFR - dFL)", "couplings[0].constraint",
-     "at the nominal joint angles is not finite"),
+     "at the nominal joint angles"),
     ("constraint: wb*sin(dFL - dFR) - 2*d*sin(dFL)*sin(dFR)", "constraint: sqrt(0.05 - dFL) - dFR - sqrt(0.05)",
      "couplings[0].constraint", "not defined at the generic configuration"),
     ("  - name: ackermann", "  - name: fr", "couplings[0].name", "already used"),

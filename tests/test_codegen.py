@@ -69,7 +69,7 @@ def test_generation_is_byte_identical_across_hash_seeds(tmp_path):
         assert res.returncode == 0, res.stderr
         outputs.append({p.name: p.read_bytes() for p in sorted(out.iterdir())})
     assert outputs[0] == outputs[1] == outputs[2]
-    assert set(outputs[0]) == {"bicycle_benchmark.c", "bicycle_benchmark.h"}
+    assert set(outputs[0]) == {"bicycle_benchmark.c", "bicycle_benchmark.h", ".mmsgen-manifest.json"}
 
 
 def test_header_documents_every_index():

@@ -187,8 +187,11 @@ def test_mmsgen_check_reports_a_hand_edit(tmp_path):
     assert res.returncode == 1
     assert "-    p[BICYCLE_BENCHMARK_P_W] = 1.03;" in res.stdout and "+    p[BICYCLE_BENCHMARK_P_W] = 1.02;" in res.stdout
     assert "stale" in res.stderr
-    subprocess.run([sys.executable, "-m", "mmsgen.cli", "generate", str(MODELS / "bicycle_benchmark.yaml"), "-o",
-                    str(target), "-q"], check=True, cwd=ROOT)
+    # the hand-edited file is not replaced without --force (it is not what mmsgen wrote there)
+    regen = [sys.executable, "-m", "mmsgen.cli", "generate", str(MODELS / "bicycle_benchmark.yaml"), "-o", str(target), "-q"]
+    refused = subprocess.run(regen, capture_output=True, text=True, cwd=ROOT)
+    assert refused.returncode == 2 and "changed since mmsgen wrote it" in refused.stderr
+    subprocess.run(regen + ["--force"], check=True, cwd=ROOT)
     assert subprocess.run(mm, capture_output=True, cwd=ROOT).returncode == 0
     bad = subprocess.run([sys.executable, "-m", "mmsgen.cli", "check", str(tmp_path / "nope.yaml"), str(target)],
                          capture_output=True, text=True, cwd=ROOT)
