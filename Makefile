@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 MODELS := $(wildcard models/*.yaml)
 
-.PHONY: all venv demo test bench generated check-generated toolchain cross firmware clean
+.PHONY: all venv demo test bench generated check-generated toolchain cross firmware misra clean
 
 all: test
 
@@ -26,8 +26,15 @@ demo: $(STAMP)
 test: $(STAMP) toolchain check-generated
 	$(BIN)/python -m pytest -q
 
-## toolchain: arm-none-eabi-gcc and newlib from Debian's packages, when missing (needs root, as in CI)
+## toolchain: arm-none-eabi-gcc and newlib, and cppcheck (MISRA C:2012 addon), from Debian's packages,
+## when missing (needs root, as in CI)
 toolchain:
+	@command -v cppcheck >/dev/null 2>&1 || { \
+	  echo "installing cppcheck (Debian) for the MISRA C:2012 check"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq cppcheck >/dev/null \
+	  || echo "warning: could not install cppcheck; the MISRA tests will be skipped"; }
 	@command -v arm-none-eabi-gcc >/dev/null 2>&1 || { \
 	  echo "installing gcc-arm-none-eabi (Debian) for the Cortex-M builds"; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
@@ -41,6 +48,10 @@ check-generated: $(STAMP)
 	  stem=$$(basename $$m .yaml); \
 	  $(BIN)/mmsgen check $$m generated/$$stem || exit 1; \
 	done
+
+## misra: every shipped model in both real types against MISRA C:2012 (cppcheck's addon; about 15 min)
+misra: $(STAMP) toolchain
+	$(BIN)/python -m mmsgen.misra
 
 ## cross: build every shipped model for a Cortex-M4F (float and double); code size and stack use
 cross: $(STAMP) toolchain

@@ -6,6 +6,7 @@
 #include "bicycle_toroidal.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef bicycle_toroidal_real real_t;
 
@@ -172,8 +173,8 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t p_crR = p[BICYCLE_TOROIDAL_P_CRR];
     const real_t p_crF = p[BICYCLE_TOROIDAL_P_CRF];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_mB > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IBzz > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((p_mB) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_IBzz) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t4 = BICYCLE_TOROIDAL_COS(p_lambda);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t4;
@@ -185,16 +186,16 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t b1_J2_1 = t6;
     const real_t b1_J5_3 = t4;
     const real_t b1_J5_4 = t6;
-    const real_t t7 = p_c*t5 + p_rF*t4;
+    const real_t t7 = (p_c*t5) + (p_rF*t4);
     const real_t t8 = t4*t7;
     const real_t t9 = p_rR - t8;
     const real_t t10 = -t9;
     const real_t t11 = t10*t5;
-    const real_t t12 = p_c - t5*t7 + p_w;
+    const real_t t12 = p_c - (t5*t7) + p_w;
     const real_t t13 = -t12;
-    const real_t b1_J2_5 = -t11 + t13*t4;
+    const real_t b1_J2_5 = -t11 + (t13*t4);
     const real_t t36 = p_c*t4;
-    const real_t t37 = -p_rF*t5 + t36;
+    const real_t t37 = -(p_rF*t5) + t36;
     const real_t t38 = -t37;
     const real_t b2_J2_6 = t38;
     /* vertical, height and origin of each frame */
@@ -206,21 +207,21 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t b0_hx = t1;
     const real_t b0_hy = p_mB*p_xB;
     const real_t t2 = (p_xB*p_xB);
-    const real_t b0_I00 = p_IBzz + p_mB*t2;
-    const real_t b0_I01 = -p_IBxz - t1*p_xB;
+    const real_t b0_I00 = p_IBzz + (p_mB*t2);
+    const real_t b0_I01 = -p_IBxz - (t1*p_xB);
     const real_t t3 = (t0*t0);
-    const real_t b0_I11 = p_IBxx + p_mB*t3;
-    const real_t b0_I22 = p_IByy + p_mB*(t2 + t3);
+    const real_t b0_I11 = p_IBxx + (p_mB*t3);
+    const real_t b0_I22 = p_IByy + (p_mB*(t2 + t3));
     const real_t t14 = -t8 - p_zH;
     const real_t t15 = -t12 + p_xH;
-    const real_t t16 = t14*t5 + t15*t4;
+    const real_t t16 = (t14*t5) + (t15*t4);
     const real_t t17 = p_mH*t16;
     const real_t b1_hx = t17;
-    const real_t t18 = t14*t4 - t15*t5;
+    const real_t t18 = (t14*t4) - (t15*t5);
     const real_t b1_hz = p_mH*t18;
     const real_t t19 = (t18*t18);
     const real_t t20 = t4*t5;
-    const real_t t21 = 2*p_IHxz*t20;
+    const real_t t21 = 2.0*p_IHxz*t20;
     const real_t t22 = -t21;
     const real_t t23 = (t4*t4);
     const real_t t24 = p_IHxx*t23;
@@ -228,17 +229,17 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t26 = p_IHzz*t25;
     const real_t t27 = t24 + t26;
     const real_t t28 = t22 + t27;
-    const real_t b1_I00 = p_mH*t19 + t28;
+    const real_t b1_I00 = (p_mH*t19) + t28;
     const real_t t29 = p_IHxx*t20;
     const real_t t30 = p_IHzz*t20;
     const real_t t31 = p_IHxz*(-t23 + t25);
-    const real_t b1_I02 = -t17*t18 - t29 + t30 + t31;
+    const real_t b1_I02 = -(t17*t18) - t29 + t30 + t31;
     const real_t t32 = (t16*t16);
-    const real_t b1_I11 = p_IHyy + p_mH*(t19 + t32);
+    const real_t b1_I11 = p_IHyy + (p_mH*(t19 + t32));
     const real_t t33 = p_IHxx*t25;
     const real_t t34 = p_IHzz*t23;
     const real_t t35 = t33 + t34;
-    const real_t b1_I22 = p_mH*t32 + t21 + t35;
+    const real_t b1_I22 = (p_mH*t32) + t21 + t35;
     const real_t t39 = p_mF*t38;
     const real_t t40 = b1_hx + t39;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
@@ -265,11 +266,11 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t c1_2_I11 = t43;
     const real_t c1_2_I22 = t44;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_row1 = 0.006373038665975705*(p_crR*p_crR) + 2*((0.00319161175472793*p_crR - 0.9999997576381489*p_rR)*(0.00319161175472793*p_crR - 0.9999997576381489*p_rR)) + 1;
-    const real_t t48 = -0.00016176213347001773*t4 - 0.23234303548971677*t5 + 0.07763243072707246;
-    const real_t t49 = 0.9968081458834209*t4 - 0.0006939989055343618*t5;
+    const real_t lu_row1 = (0.006373038665975705*(p_crR*p_crR)) + (2.0*(((0.00319161175472793*p_crR) - (0.9999997576381489*p_rR))*((0.00319161175472793*p_crR) - (0.9999997576381489*p_rR)))) + 1.0;
+    const real_t t48 = -(0.00016176213347001773*t4) - (0.23234303548971677*t5) + 0.07763243072707246;
+    const real_t t49 = (0.9968081458834209*t4) - (0.0006939989055343618*t5);
     const real_t t50 = p_crF*t49;
-    const real_t t51 = 0.0006748833181062636*t4 + 0.9693519451463268*t5 + 0.01860764266053067;
+    const real_t t51 = (0.0006748833181062636*t4) + (0.9693519451463268*t5) + 0.01860764266053067;
     const real_t t52 = -p_crF + p_rF;
     const real_t t53 = t52/BICYCLE_TOROIDAL_SQRT((t49*t49) + (t51*t51));
     const real_t t54 = t49*t53;
@@ -279,7 +280,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t58 = 0.23308701523882797*t55;
     const real_t t59 = t5*t7;
     const real_t t60 = t4*t56;
-    const real_t lu_row2 = (p_crF*p_crF)*(t48*t48) + 0.9456704433270543*t23 + 0.9456704433270543*t25 + (t55*t55) + ((0.23308701523882797*p_rR - t4*t58 - t57 - 0.23308701523882797*t8)*(0.23308701523882797*p_rR - t4*t58 - t57 - 0.23308701523882797*t8)) + ((0.9724558824579418*t10*t4 + 0.9724558824579418*t13*t5 - 0.9724558824579418*t50 - 0.9724558824579418*t54)*(0.9724558824579418*t10*t4 + 0.9724558824579418*t13*t5 - 0.9724558824579418*t50 - 0.9724558824579418*t54)) + ((0.23308701523882797*p_c - t5*t58 - 0.23308701523882797*t59 + t60 + 0.23308701523882797*p_w)*(0.23308701523882797*p_c - t5*t58 - 0.23308701523882797*t59 + t60 + 0.23308701523882797*p_w)) + 0.05432955667294562;
+    const real_t lu_row2 = ((p_crF*p_crF)*(t48*t48)) + (0.9456704433270543*t23) + (0.9456704433270543*t25) + (t55*t55) + (((0.23308701523882797*p_rR) - (t4*t58) - t57 - (0.23308701523882797*t8))*((0.23308701523882797*p_rR) - (t4*t58) - t57 - (0.23308701523882797*t8))) + (((0.9724558824579418*t10*t4) + (0.9724558824579418*t13*t5) - (0.9724558824579418*t50) - (0.9724558824579418*t54))*((0.9724558824579418*t10*t4) + (0.9724558824579418*t13*t5) - (0.9724558824579418*t50) - (0.9724558824579418*t54))) + (((0.23308701523882797*p_c) - (t5*t58) - (0.23308701523882797*t59) + t60 + (0.23308701523882797*p_w))*((0.23308701523882797*p_c) - (t5*t58) - (0.23308701523882797*t59) + t60 + (0.23308701523882797*p_w))) + 0.05432955667294562;
     const real_t t61 = p_crF*t51;
     const real_t t62 = t51*t53;
     const real_t t63 = t61 + t62;
@@ -288,11 +289,11 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t66 = t5*t64;
     const real_t t67 = t38*t4;
     const real_t t68 = t4*t64;
-    const real_t lu_row3 = t23 + t25 + (t64*t64) + ((-0.9724558824579418*t57 + 0.23308701523882797*t65 + 0.23308701523882797*t66)*(-0.9724558824579418*t57 + 0.23308701523882797*t65 + 0.23308701523882797*t66)) + ((-0.9724558824579418*t60 + 0.23308701523882797*t67 + 0.23308701523882797*t68)*(-0.9724558824579418*t60 + 0.23308701523882797*t67 + 0.23308701523882797*t68)) + ((-0.9724558824579418*p_rF*t5 - t11 + t13*t4 + 0.9724558824579418*t36 - 0.23308701523882797*t56 + 0.9724558824579418*t61 + 0.9724558824579418*t62)*(-0.9724558824579418*p_rF*t5 - t11 + t13*t4 + 0.9724558824579418*t36 - 0.23308701523882797*t56 + 0.9724558824579418*t61 + 0.9724558824579418*t62));
+    const real_t lu_row3 = t23 + t25 + (t64*t64) + ((-(0.9724558824579418*t57) + (0.23308701523882797*t65) + (0.23308701523882797*t66))*(-(0.9724558824579418*t57) + (0.23308701523882797*t65) + (0.23308701523882797*t66))) + ((-(0.9724558824579418*t60) + (0.23308701523882797*t67) + (0.23308701523882797*t68))*(-(0.9724558824579418*t60) + (0.23308701523882797*t67) + (0.23308701523882797*t68))) + ((-(0.9724558824579418*p_rF*t5) - t11 + (t13*t4) + (0.9724558824579418*t36) - (0.23308701523882797*t56) + (0.9724558824579418*t61) + (0.9724558824579418*t62))*(-(0.9724558824579418*p_rF*t5) - t11 + (t13*t4) + (0.9724558824579418*t36) - (0.23308701523882797*t56) + (0.9724558824579418*t61) + (0.9724558824579418*t62)));
     const real_t t69 = t10*t4;
     const real_t t70 = t13*t5;
     const real_t t71 = 0.9724558824579418*t55;
-    const real_t lu_row5 = 0.05432955667294562*t23 + 0.05432955667294562*t25 + ((-t37 - t63)*(-t37 - t63)) + ((0.23308701523882797*t50 + 0.23308701523882797*t54 - 0.23308701523882797*t69 - 0.23308701523882797*t70)*(0.23308701523882797*t50 + 0.23308701523882797*t54 - 0.23308701523882797*t69 - 0.23308701523882797*t70)) + ((0.9724558824579418*p_rR - t4*t71 - t65 - t66 - 0.9724558824579418*t8)*(0.9724558824579418*p_rR - t4*t71 - t65 - t66 - 0.9724558824579418*t8)) + ((0.9724558824579418*p_c - t5*t71 - 0.9724558824579418*t59 + t67 + t68 + 0.9724558824579418*p_w)*(0.9724558824579418*p_c - t5*t71 - 0.9724558824579418*t59 + t67 + t68 + 0.9724558824579418*p_w)) + 0.9456704433270543;
+    const real_t lu_row5 = (0.05432955667294562*t23) + (0.05432955667294562*t25) + ((-t37 - t63)*(-t37 - t63)) + (((0.23308701523882797*t50) + (0.23308701523882797*t54) - (0.23308701523882797*t69) - (0.23308701523882797*t70))*((0.23308701523882797*t50) + (0.23308701523882797*t54) - (0.23308701523882797*t69) - (0.23308701523882797*t70))) + (((0.9724558824579418*p_rR) - (t4*t71) - t65 - t66 - (0.9724558824579418*t8))*((0.9724558824579418*p_rR) - (t4*t71) - t65 - t66 - (0.9724558824579418*t8))) + (((0.9724558824579418*p_c) - (t5*t71) - (0.9724558824579418*t59) + t67 + t68 + (0.9724558824579418*p_w))*((0.9724558824579418*p_c) - (t5*t71) - (0.9724558824579418*t59) + t67 + t68 + (0.9724558824579418*p_w))) + 0.9456704433270543;
     /* parameter-only subexpressions */
     const real_t pc = t5;
     const real_t pc_0 = t6;
@@ -318,14 +319,14 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_15 = t76;
     const real_t pc_16 = t73;
     const real_t pc_17 = -t75;
-    const real_t pc_18 = b0_I01 + b0_hx*t75;
+    const real_t pc_18 = b0_I01 + (b0_hx*t75);
     const real_t t77 = (b0_hx*b0_hx);
-    const real_t pc_19 = b0_3_I11 - t74*t77;
+    const real_t pc_19 = b0_3_I11 - (t74*t77);
     const real_t t78 = (1.0/(t73*t73));
     const real_t t79 = (b0_hy*b0_hy);
-    const real_t t80 = b0_3_I22 - t73*t78*(t77 + t79);
+    const real_t t80 = b0_3_I22 - (t73*t78*(t77 + t79));
     const real_t pc_20 = t80;
-    const real_t pc_21 = b0_3_I00 - t74*t79;
+    const real_t pc_21 = b0_3_I00 - (t74*t79);
     const real_t pc_22 = -t80;
     const real_t t81 = p_mF + p_mH;
     const real_t t82 = (1.0/t81);
@@ -336,13 +337,13 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t pc_25 = -t84;
     const real_t pc_26 = t84;
     const real_t pc_27 = t81;
-    const real_t pc_28 = b1_I02 + b1_hz*t83;
+    const real_t pc_28 = b1_I02 + (b1_hz*t83);
     const real_t t85 = (b1_2_hx*b1_2_hx);
-    const real_t pc_29 = b1_2_I22 - t82*t85;
+    const real_t pc_29 = b1_2_I22 - (t82*t85);
     const real_t t86 = (b1_hz*b1_hz);
-    const real_t pc_30 = b1_2_I00 - t82*t86;
+    const real_t pc_30 = b1_2_I00 - (t82*t86);
     const real_t t87 = (1.0/(t81*t81));
-    const real_t t88 = b1_2_I11 - t81*t87*(t85 + t86);
+    const real_t t88 = b1_2_I11 - (t81*t87*(t85 + t86));
     const real_t pc_31 = -t88;
     const real_t pc_32 = t88;
     const real_t pc_33 = -p_IFyy*t5;
@@ -371,21 +372,21 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t96 = t12*t81;
     const real_t pc_49 = b0_hy + t95 + t96;
     const real_t pc_50 = t94;
-    const real_t t97 = 2*p_c - 2*t5*t7 + 2*p_w;
+    const real_t t97 = (2.0*p_c) - (2.0*t5*t7) + (2.0*p_w);
     const real_t pc_51 = -t97;
-    const real_t pc_52 = c0_3_I00 - t13*t96;
+    const real_t pc_52 = c0_3_I00 - (t13*t96);
     const real_t pc_53 = t92;
-    const real_t pc_54 = b0_I01 - t12*t93;
+    const real_t pc_54 = b0_I01 - (t12*t93);
     const real_t pc_55 = -t91;
-    const real_t t98 = 2*p_rR - 2*t4*t7;
+    const real_t t98 = (2.0*p_rR) - (2.0*t4*t7);
     const real_t pc_56 = -t98;
-    const real_t pc_57 = c0_3_I11 - t9*t93;
+    const real_t pc_57 = c0_3_I11 - (t9*t93);
     const real_t pc_58 = c1_2_hx*t13;
     const real_t pc_59 = -t92;
     const real_t pc_60 = t98;
     const real_t pc_61 = t95;
     const real_t pc_62 = t97;
-    const real_t pc_63 = c0_3_I22 - t81*(t10*t9 + t12*t13);
+    const real_t pc_63 = c0_3_I22 - (t81*((t10*t9) + (t12*t13)));
     const real_t pc_64 = t52;
     const real_t t99 = -p_crR + p_rR;
     const real_t pc_65 = t99;
@@ -405,35 +406,35 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t103 = p_IBxx*p_IBzz;
     const real_t t104 = (p_IBxz*p_IBxz);
     const real_t t105 = -t104;
-    if (!(t103 + t105 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t103 + t105) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t106 = p_IByy*t103;
     const real_t t107 = p_IByy*t104;
-    if (!(t106 - t107 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t106 - t107) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t108 = p_IBxx + p_IByy + p_IBzz;
     const real_t t109 = BICYCLE_TOROIDAL_TOL_PARAMETER*t108;
     const real_t t110 = (0.5)*p_IBxx;
     const real_t t111 = (0.5)*p_IByy;
     const real_t t112 = (0.5)*p_IBzz;
     const real_t t113 = t110 + t111 - t112;
-    if (!(t109 + t113 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t109 + t113) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t114 = -t110 + t111 + t112;
-    if (!(t109 + t114 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t109 + t114) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t115 = t110 - t111 + t112;
-    if (!(t109 + t115 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t109 + t115) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t116 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108);
-    if (!(t105 + t113*t114 + t116 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t113*t115 + t116 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t114*t115 + t116 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t105 + (t113*t114) + t116) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t113*t115) + t116) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t114*t115) + t116) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t117 = (p_IByy*p_IByy);
     const real_t t118 = (0.125)*p_IBxx;
     const real_t t119 = (p_IBzz*p_IBzz);
     const real_t t120 = (p_IBxx*p_IBxx);
     const real_t t121 = (0.125)*p_IByy;
     const real_t t122 = (0.125)*p_IBzz;
-    if (!(-0.125*(p_IBxx*p_IBxx*p_IBxx) - 0.125*(p_IByy*p_IByy*p_IByy) - 0.125*(p_IBzz*p_IBzz*p_IBzz) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108*t108) - t104*t110 - t104*t112 - 0.25*t106 + (0.5)*t107 + t117*t118 + t117*t122 + t118*t119 + t119*t121 + t120*t121 + t120*t122 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_mH > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t28 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IHyy*t28 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((-(0.125*(p_IBxx*p_IBxx*p_IBxx)) - (0.125*(p_IByy*p_IByy*p_IByy)) - (0.125*(p_IBzz*p_IBzz*p_IBzz)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108*t108)) - (t104*t110) - (t104*t112) - (0.25*t106) + ((0.5)*t107) + (t117*t118) + (t117*t122) + (t118*t119) + (t119*t121) + (t120*t121) + (t120*t122)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_mH) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t28) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_IHyy*t28) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t124 = (t5*t5*t5*t5);
     const real_t t123 = p_IHxx*p_IHzz;
     const real_t t125 = p_IHyy*t124;
@@ -446,7 +447,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t132 = t24*t26;
     const real_t t133 = t23*t25;
     const real_t t134 = t131*t133;
-    if (!(2*p_IHyy*t132 - t124*t131 + t126 - t127*t131 + t129 - 2*t134 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(((2.0*p_IHyy*t132) - (t124*t131) + t126 - (t127*t131) + t129 - (2.0*t134)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t135 = p_IHyy + t27 + t35;
     const real_t t136 = BICYCLE_TOROIDAL_TOL_PARAMETER*t135;
     const real_t t137 = (0.5)*p_IHyy;
@@ -457,17 +458,17 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t142 = (0.5)*t26;
     const real_t t143 = -t141 - t142 + t21;
     const real_t t144 = t137 + t140 + t143;
-    if (!(t136 + t144 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t136 + t144) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t145 = t141 + t142;
     const real_t t146 = -t137 + t140;
     const real_t t147 = t145 + t146;
-    if (!(t136 + t147 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t136 + t137 - t138 - t139 + t145 + t22 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t136 + t147) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t136 + t137 - t138 - t139 + t145 + t22) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t148 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135);
-    if (!(t144*t147 + t148 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(((t144*t147) + t148) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t149 = -t143 - t146;
-    if (!(t144*t149 + t148 - ((t29 - t30 - t31)*(t29 - t30 - t31)) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t147*t149 + t148 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(((t144*t149) + t148 - ((t29 - t30 - t31)*(t29 - t30 - t31))) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t147*t149) + t148) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t150 = (t5*t5*t5*t5*t5*t5);
     const real_t t151 = (p_IHxx*p_IHxx*p_IHxx);
     const real_t t152 = (0.125)*t151;
@@ -495,45 +496,45 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t174 = (0.25)*p_IHyy*t133;
     const real_t t175 = (0.375)*t162;
     const real_t t176 = t124*t34;
-    if (!(p_IHxx*t150*t161 - p_IHxx*t157 - 0.125*(p_IHyy*p_IHyy*p_IHyy) + p_IHzz*t150*t163 - p_IHzz*t157 + BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135*t135) + t124*t165 + t125*t161 + t125*t163 - 0.25*t126 + t127*t165 + t127*t173*t33 + t127*t175*t26 + t128*t161 + t128*t163 - 0.25*t129 - t132*t137 + t134 - t150*t152 - t150*t155 - t152*t153 - t153*t155 - t156*t158 - t156*t164 + t158*t161 + t159*t24 + t159*t26 + t159*t33 + t159*t34 + t160*t174 + t162*t174 + t163*t164 - t166*t167 - t166*t168 - t167*t169 - t168*t169 - t170*t172 - t170*t176 - t171*t26 - t171*t33 + t172*t173 + t175*t176 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_mF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IFxx > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!(((p_IHxx*t150*t161) - (p_IHxx*t157) - (0.125*(p_IHyy*p_IHyy*p_IHyy)) + (p_IHzz*t150*t163) - (p_IHzz*t157) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135*t135)) + (t124*t165) + (t125*t161) + (t125*t163) - (0.25*t126) + (t127*t165) + (t127*t173*t33) + (t127*t175*t26) + (t128*t161) + (t128*t163) - (0.25*t129) - (t132*t137) + t134 - (t150*t152) - (t150*t155) - (t152*t153) - (t153*t155) - (t156*t158) - (t156*t164) + (t158*t161) + (t159*t24) + (t159*t26) + (t159*t33) + (t159*t34) + (t160*t174) + (t162*t174) + (t163*t164) - (t166*t167) - (t166*t168) - (t167*t169) - (t168*t169) - (t170*t172) - (t170*t176) - (t171*t26) - (t171*t33) + (t172*t173) + (t175*t176)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((BICYCLE_TOROIDAL_TOL_PARAMETER) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_mF) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_IFxx) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t177 = (p_IFxx*p_IFxx);
-    if (!(t177 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IFyy*t177 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t178 = 2*p_IFxx + p_IFyy;
+    if (!((t177) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_IFyy*t177) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    const real_t t178 = (2.0*p_IFxx) + p_IFyy;
     const real_t t179 = BICYCLE_TOROIDAL_TOL_PARAMETER*t178;
-    if (!(t101 + t179 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t101 + t179) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t180 = p_IFxx - t101;
-    if (!(t179 + t180 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t179 + t180) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t181 = (0.25)*(p_IFyy*p_IFyy);
     const real_t t182 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178);
-    if (!(t181 + t182 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t101*t180 + t182 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IFxx*t181 - 0.125*(p_IFyy*p_IFyy*p_IFyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178*t178) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_mR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IRxx > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t181 + t182) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t101*t180) + t182) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((p_IFxx*t181) - (0.125*(p_IFyy*p_IFyy*p_IFyy)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178*t178))) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_mR) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_IRxx) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t183 = (p_IRxx*p_IRxx);
-    if (!(t183 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IRyy*t183 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    const real_t t184 = 2*p_IRxx + p_IRyy;
+    if (!((t183) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_IRyy*t183) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    const real_t t184 = (2.0*p_IRxx) + p_IRyy;
     const real_t t185 = BICYCLE_TOROIDAL_TOL_PARAMETER*t184;
-    if (!(t102 + t185 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t102 + t185) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t186 = p_IRxx - t102;
-    if (!(t185 + t186 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t185 + t186) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t t187 = (0.25)*(p_IRyy*p_IRyy);
     const real_t t188 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184);
-    if (!(t187 + t188 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t102*t186 + t188 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_IRxx*t187 - 0.125*(p_IRyy*p_IRyy*p_IRyy) + BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184*t184) > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_rF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER*p_rF + p_crF > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t52 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(p_rR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR + p_crR > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(t99 > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
-    if (!(BICYCLE_TOROIDAL_TOL_PARAMETER + p_g > 0)) return BICYCLE_TOROIDAL_ERR_PARAMETER;
+    if (!((t187 + t188) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t102*t186) + t188) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((p_IRxx*t187) - (0.125*(p_IRyy*p_IRyy*p_IRyy)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184*t184))) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_rF) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rF) + p_crF) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t52) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((p_rR) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR) + p_crR) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t99) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((BICYCLE_TOROIDAL_TOL_PARAMETER + p_g) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -688,7 +689,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
             (out132_ + out133_ + (out134_ + out135_)));
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     pw[BICYCLE_TOROIDAL_PW_P_W] = out0_;
     pw[BICYCLE_TOROIDAL_PW_P_C] = out1_;
@@ -946,24 +947,24 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
-    const real_t t1 = 2*t0;
+    const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
-    const real_t t3 = 2*t2 - 1;
+    const real_t t3 = (2.0*t2) - 1.0;
     const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t4;
-    const real_t t5 = 2*x_quat_w;
+    const real_t t5 = 2.0*x_quat_w;
     const real_t t6 = x_quat_z*t5;
-    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t t7 = (2.0*x_quat_x*x_quat_y) - t6;
     const real_t up0_y = t7;
     const real_t t8 = x_quat_y*t5;
-    const real_t t9 = 2*x_quat_x;
-    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t t9 = 2.0*x_quat_x;
+    const real_t t10 = (x_quat_z*t9) + t8;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -990,13 +991,13 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t21 = pc*up0_x + pc_1*up0_y;
+    const real_t b2_J0_5 = b1_J2_5 + (c1*pc_9);
+    const real_t t21 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t21 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t21;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t t40 = c1*pc_38 + pc_40;
+    const real_t b1_upx = (c1*t21) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t21);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+    const real_t t40 = (c1*pc_38) + pc_40;
     const real_t t41 = c1*pc_41;
     const real_t t42 = pc_43 + t41;
     const real_t t43 = c1*pc_46;
@@ -1005,20 +1006,20 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t t44 = c1*pc_48;
     const real_t c0_1_hy = pc_49 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t45 = c1*pc_37 + pc_50;
+    const real_t t45 = (c1*pc_37) + pc_50;
     const real_t t46 = (c1*c1);
     const real_t t47 = (s1*s1);
-    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
-    const real_t t49 = pc*t48 + t41;
-    const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
+    const real_t t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
+    const real_t t49 = (pc*t48) + t41;
+    const real_t c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_51*t45) + pc_52;
     const real_t t50 = pc_53 + t43;
-    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t50 + pc_4*t45 + pc_54;
+    const real_t c0_1_I01 = (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + (pc_4*t45) + pc_54;
     const real_t t51 = c1*s1;
     const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
-    const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
-    const real_t c0_1_I11 = pc_0*t42 + pc_1*(c1*pc_55 + pc_1*t48) + pc_56*t50 + pc_57;
-    const real_t c0_1_I12 = pc_1*t52 + s1*(pc_55 + pc_58);
-    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t44) + pc_63;
+    const real_t c0_1_I02 = (pc*t52) + (s1*(pc_41 + pc_42));
+    const real_t c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_55) + (pc_1*t48))) + (pc_56*t50) + pc_57;
+    const real_t c0_1_I12 = (pc_1*t52) + (s1*(pc_55 + pc_58));
+    const real_t c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_60*((c1*pc_36) + pc_59)) + (pc_62*(pc_61 + t44)) + pc_63;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_33*s1;
     const real_t w2_0wy = pc_34*s1;
@@ -1026,94 +1027,94 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t w1_0vx = pc_36*s1;
     const real_t w1_0vy = pc_37*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_39 + t40;
-    const real_t w1_0wy = c1*pc_42 + t42;
+    const real_t w1_0wx = (c1*pc_39) + t40;
+    const real_t w1_0wy = (c1*pc_42) + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = (b1_J3_3*front_Pz) - (b1_J4_3*front_Py) + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px) - (b1_J5_3*front_Pz);
+    const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+    const real_t front_C0_4 = (b1_J3_4*front_Pz) - (b1_J4_4*front_Py) + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px) - (b1_J5_4*front_Pz);
+    const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - (c1*front_Py) + (front_Pz*s1);
+    const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+    const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - (rear_Py*s1);
+    const real_t lu_a5_5_0 = -(c1*rear_Py) + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a3_3_2 = front_C0_5 - (front_C1_5*lu_L3_2);
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    const real_t lu_a3_4_2 = -(b1_J0_0*lu_L3_2) + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - (lu_L3_2*lu_a2_5_0);
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t lu_a5_4_3 = b1_J1_0 - (lu_L5_3*lu_a3_4_2);
+    const real_t lu_a5_5_3 = -(lu_L5_3*lu_a3_5_2) + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -(lu_a4_5_1*lu_a5_4_3) + lu_a5_5_3;
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
+    const real_t H0_y3 = (b1_J0_1*lu_L3_2) - b1_J2_1;
+    const real_t H0_y5 = -(H0_y3*lu_L5_3) - b1_J1_1 - (lu_L4_1*lu_a5_4_3);
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H0_z4 = -(H0_z5*lu_a4_5_1) + lu_L4_1;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2) - (H0_z5*lu_a3_5_2));
+    const real_t H0_z2 = lu_inv2*(-(H0_z3*front_C1_5) - (H0_z4*b1_J0_0) - (H0_z5*lu_a2_5_0) - b1_J0_1);
+    const real_t H0_z1 = -H0_z3 + (lu_inv1*((H0_z5*rear_Pz) - 1.0));
     const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
+    const real_t H1_y2 = -front_C1_4 - (rear_Px*s1);
+    const real_t H1_y3 = -(H1_y2*lu_L3_2) - front_C0_4;
+    const real_t H1_y5 = -(H1_y3*lu_L5_3) - (c1*rear_Px) - front_C2_4 + (lu_a5_4_3*rear_Pz);
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H1_z4 = -(H1_z5*lu_a4_5_1) - rear_Pz;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_2) - (H1_z5*lu_a3_5_2));
+    const real_t H1_z2 = lu_inv2*(H1_y2 - (H1_z3*front_C1_5) - (H1_z4*b1_J0_0) - (H1_z5*lu_a2_5_0));
+    const real_t H1_z1 = -H1_z3 + (H1_z5*lu_inv1*rear_Pz);
+    const real_t H1_z0 = -(H1_z5*rear_Py) + rear_Px;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
+    const real_t H2_y5 = -(H2_y3*lu_L5_3) - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
+    const real_t H2_z3 = lu_inv3*(H2_y3 - (H2_z4*lu_a3_4_2) - (H2_z5*lu_a3_5_2));
+    const real_t H2_z2 = lu_inv2*(-(H2_z3*front_C1_5) - (H2_z4*b1_J0_0) - (H2_z5*lu_a2_5_0) + front_Pz);
+    const real_t H2_z1 = -H2_z3 + (H2_z5*lu_inv1*rear_Pz);
     const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t t12 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
-    const real_t t13 = x_Omega0z*pc_3 + x_V0x;
-    const real_t t14 = x_Omega0z*pc_4 + x_V0y;
-    const real_t t15 = pc*t13 + pc_1*t14;
+    const real_t t12 = (x_Omega0x*pc_5) + (x_Omega0y*pc_6) + x_V0z;
+    const real_t t13 = (x_Omega0z*pc_3) + x_V0x;
+    const real_t t14 = (x_Omega0z*pc_4) + x_V0y;
+    const real_t t15 = (pc*t13) + (pc_1*t14);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t15 + s1*t12;
-    const real_t b1_Vpy = c1*t12 - s1*t15;
-    const real_t b1_Vpz = pc_0*t14 + pc_1*t13;
-    const real_t t16 = x_Omega0x*pc + x_Omega0y*pc_1;
-    const real_t b1_Wpx = x_Omega0z*s1 + c1*t16;
-    const real_t b1_Wpy = x_Omega0z*c1 - s1*t16;
-    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
+    const real_t b1_Vpx = (c1*t15) + (s1*t12);
+    const real_t b1_Vpy = (c1*t12) - (s1*t15);
+    const real_t b1_Vpz = (pc_0*t14) + (pc_1*t13);
+    const real_t t16 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+    const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t16);
+    const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t16);
+    const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
@@ -1123,35 +1124,35 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t22 = x_Omega0z*pc_15 + x_V0y;
-    const real_t t23 = x_Omega0x*pc_13 + x_Omega0y*pc_14 + x_V0z;
-    const real_t t24 = x_Omega0y*t23 - x_Omega0z*t22;
+    const real_t t22 = (x_Omega0z*pc_15) + x_V0y;
+    const real_t t23 = (x_Omega0x*pc_13) + (x_Omega0y*pc_14) + x_V0z;
+    const real_t t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_16*t24;
-    const real_t t25 = x_Omega0z*pc_17 + x_V0x;
-    const real_t t26 = -x_Omega0x*t23 + x_Omega0z*t25;
+    const real_t t25 = (x_Omega0z*pc_17) + x_V0x;
+    const real_t t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
     const real_t b0_fvy = pc_16*t26;
-    const real_t t27 = x_Omega0x*t22 - x_Omega0y*t25;
+    const real_t t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
     const real_t b0_fvz = pc_16*t27;
-    const real_t t28 = x_Omega0x*pc_18 + x_Omega0y*pc_19;
-    const real_t b0_fwx = x_Omega0z*(x_Omega0y*pc_20 - t28) + b0_hy*t27;
-    const real_t t29 = x_Omega0x*pc_21 + x_Omega0y*pc_18;
-    const real_t b0_fwy = x_Omega0z*(x_Omega0x*pc_22 + t29) - b0_hx*t27;
-    const real_t b0_fwz = x_Omega0x*t28 - x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24;
-    const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
-    const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
-    const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
+    const real_t t28 = (x_Omega0x*pc_18) + (x_Omega0y*pc_19);
+    const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_20) - t28)) + (b0_hy*t27);
+    const real_t t29 = (x_Omega0x*pc_21) + (x_Omega0y*pc_18);
+    const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_22) + t29)) - (b0_hx*t27);
+    const real_t b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
+    const real_t t30 = b1_Vpz + (b1_Wpy*pc_23);
+    const real_t t31 = b1_Vpy + (b1_Wpx*pc_25) + (b1_Wz*pc_24);
+    const real_t t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_26);
     const real_t b1_fvx = pc_27*t32;
-    const real_t t33 = b1_Vpx + b1_Wpy*pc_26;
-    const real_t t34 = -b1_Wpx*t30 + b1_Wz*t33 + b1_kvy + b1_kwx*pc_25;
+    const real_t t33 = b1_Vpx + (b1_Wpy*pc_26);
+    const real_t t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_25);
     const real_t b1_fvy = pc_27*t34;
-    const real_t t35 = b1_Wpx*t31 - b1_Wpy*t33 + b1_kwy*pc_23;
+    const real_t t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_23);
     const real_t b1_fvz = pc_27*t35;
-    const real_t t36 = b1_Wpx*pc_28 + b1_Wz*pc_29;
-    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t36) - b1_hz*t34 + b1_kwx*pc_30;
-    const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
-    const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
-    const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
+    const real_t t36 = (b1_Wpx*pc_28) + (b1_Wz*pc_29);
+    const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_31) + t36)) - (b1_hz*t34) + (b1_kwx*pc_30);
+    const real_t t37 = (b1_Wpx*pc_30) + (b1_Wz*pc_28);
+    const real_t b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_32);
+    const real_t b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_32) - t37)) + (b1_kwx*pc_28);
     const real_t t38 = p_IFyy*x_r2dot;
     const real_t b2_fwx = b1_Wpx*t38;
     const real_t b2_fwy = -b1_Wz*t38;
@@ -1164,138 +1165,138 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t Q2 = p_IFyy*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t Q1 = b1_upy*pc_35 + c1_2_fwz;
-    const real_t t53 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t54 = b1_fvz*pc_1 + pc*t53;
+    const real_t Q1 = (b1_upy*pc_35) + c1_2_fwz;
+    const real_t t53 = (b1_fvx*c1) - (b1_fvy*s1);
+    const real_t t54 = (b1_fvz*pc_1) + (pc*t53);
     const real_t c0_1_fvx = b0_fvx + t54;
-    const real_t t55 = b1_fvz*pc_0 + pc_1*t53;
+    const real_t t55 = (b1_fvz*pc_0) + (pc_1*t53);
     const real_t c0_1_fvy = b0_fvy + t55;
-    const real_t t56 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t t56 = (b1_fvx*s1) + (b1_fvy*c1);
     const real_t c0_1_fvz = b0_fvz + t56;
-    const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+    const real_t c0_1_fwx = c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57) + (pc_5*t56);
+    const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_6*t56);
+    const real_t c0_1_fwz = b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54) + (pc_4*t55);
+    const real_t t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+    const real_t t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
     const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
-    const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
-    const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
-    const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
-    const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t61*up0_x + t62*up0_y);
+    const real_t dt_front_Py = -(b1_upx*dt_front_k) + (t58*t60);
+    const real_t dt_front_Pz = -p_crF*((b1_Wpx*b1_upz) - (b1_Wz*b1_upx));
+    const real_t dt_front_vPx = (b1_Wpx*dt_front_Pz) + (b1_kwx*front_Pz) - (b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+    const real_t dt_front_Px = -(b1_upz*dt_front_k) + (t59*t60);
+    const real_t dt_front_vPy = -(b1_Wz*dt_front_Pz) + b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+    const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+    const real_t t61 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t62 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t61*up0_x) + (t62*up0_y));
     const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
-    const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
-    const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
-    const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
-    const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
+    const real_t dt_rear_Py = -(dt_rear_k*up0_y) + (t62*t63);
+    const real_t dt_rear_Pz = -p_crR*(-(x_Omega0x*up0_y) + (x_Omega0y*up0_x));
+    const real_t dt_rear_vPx = (x_Omega0y*dt_rear_Pz) - (b3_Wz*dt_rear_Py);
+    const real_t dt_rear_Px = -(dt_rear_k*up0_x) + (t61*t63);
+    const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (b3_Wz*dt_rear_Px);
+    const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
-    const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
-    const real_t Hd_y4 = -dt_rear_vPx + dt_rear_vPy*lu_L4_1;
-    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_a5_4_3 + c1*dt_rear_vPz - dt_front_vPz;
+    const real_t Hd_y2 = -dt_front_vPy + (dt_rear_vPz*s1);
+    const real_t Hd_y3 = -(Hd_y2*lu_L3_2) - dt_front_vPx;
+    const real_t Hd_y4 = -dt_rear_vPx + (dt_rear_vPy*lu_L4_1);
+    const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_a5_4_3) + (c1*dt_rear_vPz) - dt_front_vPz;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
-    const real_t Hd_z4 = Hd_y4 - Hd_z5*lu_a4_5_1;
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2 - Hd_z5*lu_a3_5_2);
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*front_C1_5 - Hd_z4*b1_J0_0 - Hd_z5*lu_a2_5_0);
-    const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
-    const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
+    const real_t Hd_z4 = Hd_y4 - (Hd_z5*lu_a4_5_1);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2) - (Hd_z5*lu_a3_5_2));
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*front_C1_5) - (Hd_z4*b1_J0_0) - (Hd_z5*lu_a2_5_0));
+    const real_t Hd_z1 = -Hd_z3 + (lu_inv1*((Hd_z5*rear_Pz) - dt_rear_vPy));
+    const real_t Hd_z0 = -(Hd_z5*rear_Py) - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_66;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_66 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_66 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_66;
-    const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
-    const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_66 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_66 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_66 + H2_z5*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
-    const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
-    const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
-    const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
-    const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
+    const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z4*pc_66);
+    const real_t MH0_1 = -(H1_z3*c0_1_hy) + (H1_z4*pc_66) + c0_1_hz;
+    const real_t MH0_2 = -(H2_z3*c0_1_hy) + (H2_z4*pc_66) + w1_0vx;
+    const real_t MH1_0 = (H0_z3*c0_1_hx) - (H0_z5*c0_1_hz) + pc_66;
+    const real_t MH1_1 = (H1_z3*c0_1_hx) - (H1_z5*c0_1_hz);
+    const real_t MH1_2 = (H2_z3*c0_1_hx) - (H2_z5*c0_1_hz) + w1_0vy;
+    const real_t MH2_0 = (H0_z0*pc_66) + (H0_z5*c0_1_hy);
+    const real_t MH2_1 = (H1_z0*pc_66) + (H1_z5*c0_1_hy) - c0_1_hx;
+    const real_t MH2_2 = (H2_z0*pc_66) + (H2_z5*c0_1_hy) + w1_0vz;
+    const real_t MH3_0 = (H0_z0*c0_1_hy) + (H0_z2*w2_0wx) + (H0_z3*c0_1_I02) + (H0_z5*c0_1_I00) - c0_1_hz;
+    const real_t MH3_1 = (H1_z0*c0_1_hy) + (H1_z2*w2_0wx) + (H1_z3*c0_1_I02) + (H1_z5*c0_1_I00) + c0_1_I01;
+    const real_t MH3_2 = (H2_z0*c0_1_hy) + (H2_z2*w2_0wx) + (H2_z3*c0_1_I02) + (H2_z5*c0_1_I00) + w1_0wx;
+    const real_t MH4_1 = -(H1_z0*c0_1_hx) + (H1_z2*w2_0wy) + (H1_z3*c0_1_I12) + (H1_z4*c0_1_hz) + (H1_z5*c0_1_I01) + c0_1_I11;
+    const real_t MH4_2 = -(H2_z0*c0_1_hx) + (H2_z2*w2_0wy) + (H2_z3*c0_1_I12) + (H2_z4*c0_1_hz) + (H2_z5*c0_1_I01) + w1_0wy;
     const real_t t64 = H0_z1*p_IRyy;
-    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
+    const real_t MH5_0 = (H0_z2*w2_0wz) + (H0_z3*c0_1_I22) - (H0_z4*c0_1_hy) + (H0_z5*c0_1_I02) + c0_1_hx + t64;
     const real_t t65 = H1_z1*p_IRyy;
-    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
+    const real_t MH5_1 = (H1_z2*w2_0wz) + (H1_z3*c0_1_I22) - (H1_z4*c0_1_hy) + (H1_z5*c0_1_I02) + c0_1_I12 + t65;
     const real_t t66 = H2_z1*p_IRyy;
-    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
-    const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
-    const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
-    const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
-    const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
-    const real_t MH8_0 = H0_z3*p_IRyy + t64;
-    const real_t MH8_1 = H1_z3*p_IRyy + t65;
-    const real_t MH8_2 = H2_z3*p_IRyy + t66;
-    const real_t g0 = c0_1_fvx + pc_67*up0_x;
-    const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t g2 = c0_1_fvz + pc_67*up0_z;
+    const real_t MH5_2 = (H2_z2*w2_0wz) + (H2_z3*c0_1_I22) - (H2_z4*c0_1_hy) + (H2_z5*c0_1_I02) + t66 + w1_0wz;
+    const real_t MH6_2 = (H2_z0*w1_0vz) + (H2_z3*w1_0wz) + (H2_z4*w1_0vx) + (H2_z5*w1_0wx) + c1_2_I22;
+    const real_t MH7_0 = (H0_z2*p_IFyy) + (H0_z3*w2_0wz) + (H0_z5*w2_0wx);
+    const real_t MH7_1 = (H1_z2*p_IFyy) + (H1_z3*w2_0wz) + (H1_z5*w2_0wx) + w2_0wy;
+    const real_t MH7_2 = (H2_z2*p_IFyy) + (H2_z3*w2_0wz) + (H2_z5*w2_0wx);
+    const real_t MH8_0 = (H0_z3*p_IRyy) + t64;
+    const real_t MH8_1 = (H1_z3*p_IRyy) + t65;
+    const real_t MH8_2 = (H2_z3*p_IRyy) + t66;
+    const real_t g0 = c0_1_fvx + (pc_67*up0_x);
+    const real_t g1 = c0_1_fvy + (pc_67*up0_y);
+    const real_t g2 = c0_1_fvz + (pc_67*up0_z);
     const real_t t67 = p_g*up0_z;
     const real_t t68 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t67 - t68*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t67 + t68*up0_x;
-    const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g3 = c0_1_fwx + (c0_1_hy*t67) - (t68*up0_y);
+    const real_t g4 = c0_1_fwy - (c0_1_hx*t67) + (t68*up0_x);
+    const real_t g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
-    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
-    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
-    const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
-    const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH8_2 + H1_z2*MH7_2 + H1_z3*MH5_2 + H1_z4*MH0_2 + H1_z5*MH3_2 + MH4_2;
-    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH8_2 + H2_z2*MH7_2 + H2_z3*MH5_2 + H2_z4*MH0_2 + H2_z5*MH3_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
-    const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
-    const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
+    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH7_0) + (H0_z3*MH5_0) + (H0_z4*MH0_0) + (H0_z5*MH3_0) + MH1_0;
+    if (!((Mr0_0) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH7_1) + (H0_z3*MH5_1) + (H0_z4*MH0_1) + (H0_z5*MH3_1) + MH1_1;
+    const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH7_2) + (H0_z3*MH5_2) + (H0_z4*MH0_2) + (H0_z5*MH3_2) + MH1_2;
+    const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH7_1) + (H1_z3*MH5_1) + (H1_z4*MH0_1) + (H1_z5*MH3_1) + MH4_1;
+    const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH7_2) + (H1_z3*MH5_2) + (H1_z4*MH0_2) + (H1_z5*MH3_2) + MH4_2;
+    const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH7_2) + (H2_z3*MH5_2) + (H2_z4*MH0_2) + (H2_z5*MH3_2) + MH6_2;
+    const real_t fr0 = (H0_z0*g2) - (H0_z1*u_tau_r3) + (H0_z2*g7) + (H0_z3*g5) + (H0_z4*g0) + (H0_z5*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH7_0) + (Hd_z3*MH5_0) + (Hd_z4*MH0_0) + (Hd_z5*MH3_0) + g1;
+    const real_t fr1 = (H1_z0*g2) - (H1_z1*u_tau_r3) + (H1_z2*g7) + (H1_z3*g5) + (H1_z4*g0) + (H1_z5*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH7_1) + (Hd_z3*MH5_1) + (Hd_z4*MH0_1) + (Hd_z5*MH3_1) + g4;
+    const real_t fr2 = (H2_z0*g2) - (H2_z1*u_tau_r3) + (H2_z2*g7) + (H2_z3*g5) + (H2_z4*g0) + (H2_z5*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH7_2) + (Hd_z3*MH5_2) + (Hd_z4*MH0_2) + (Hd_z5*MH3_2) + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+    if (!((nud_D2) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
     const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
-    const real_t aD5 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
+    const real_t aD0 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+    const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+    const real_t aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
+    const real_t aD3 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+    const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
+    const real_t aD5 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t69 = x_quat_x*t5;
-    const real_t t70 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t70) + x_V0z*(2*x_quat_y*x_quat_z - t69);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t69) + x_V0z*(-t1 - t70 + 1);  /* pos_z */
+    const real_t t70 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);  /* pos_x */
+    const real_t out5_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t70)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t69));  /* pos_y */
+    const real_t out6_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t69)) + (x_V0z*(-t1 - t70 + 1.0));  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1312,7 +1313,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     xdot[BICYCLE_TOROIDAL_X_QUAT_W] = out0_;
     xdot[BICYCLE_TOROIDAL_X_QUAT_X] = out1_;
@@ -1462,24 +1463,24 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
-    const real_t t1 = 2*t0;
+    const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
-    const real_t t3 = 2*t2 - 1;
+    const real_t t3 = (2.0*t2) - 1.0;
     const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t4;
-    const real_t t5 = 2*x_quat_w;
+    const real_t t5 = 2.0*x_quat_w;
     const real_t t6 = x_quat_z*t5;
-    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t t7 = (2.0*x_quat_x*x_quat_y) - t6;
     const real_t up0_y = t7;
     const real_t t8 = x_quat_y*t5;
-    const real_t t9 = 2*x_quat_x;
-    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t t9 = 2.0*x_quat_x;
+    const real_t t10 = (x_quat_z*t9) + t8;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -1511,13 +1512,13 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t21 = pc*up0_x + pc_1*up0_y;
+    const real_t b2_J0_5 = b1_J2_5 + (c1*pc_9);
+    const real_t t21 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t21 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t21;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t t40 = c1*pc_38 + pc_40;
+    const real_t b1_upx = (c1*t21) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t21);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+    const real_t t40 = (c1*pc_38) + pc_40;
     const real_t t41 = c1*pc_41;
     const real_t t42 = pc_43 + t41;
     const real_t t43 = c1*pc_46;
@@ -1526,20 +1527,20 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t t44 = c1*pc_48;
     const real_t c0_1_hy = pc_49 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t45 = c1*pc_37 + pc_50;
+    const real_t t45 = (c1*pc_37) + pc_50;
     const real_t t46 = (c1*c1);
     const real_t t47 = (s1*s1);
-    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
-    const real_t t49 = pc*t48 + t41;
-    const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
+    const real_t t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
+    const real_t t49 = (pc*t48) + t41;
+    const real_t c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_51*t45) + pc_52;
     const real_t t50 = pc_53 + t43;
-    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t50 + pc_4*t45 + pc_54;
+    const real_t c0_1_I01 = (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + (pc_4*t45) + pc_54;
     const real_t t51 = c1*s1;
     const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
-    const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
-    const real_t c0_1_I11 = pc_0*t42 + pc_1*(c1*pc_55 + pc_1*t48) + pc_56*t50 + pc_57;
-    const real_t c0_1_I12 = pc_1*t52 + s1*(pc_55 + pc_58);
-    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t44) + pc_63;
+    const real_t c0_1_I02 = (pc*t52) + (s1*(pc_41 + pc_42));
+    const real_t c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_55) + (pc_1*t48))) + (pc_56*t50) + pc_57;
+    const real_t c0_1_I12 = (pc_1*t52) + (s1*(pc_55 + pc_58));
+    const real_t c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_60*((c1*pc_36) + pc_59)) + (pc_62*(pc_61 + t44)) + pc_63;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_33*s1;
     const real_t w2_0wy = pc_34*s1;
@@ -1547,94 +1548,94 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t w1_0vx = pc_36*s1;
     const real_t w1_0vy = pc_37*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_39 + t40;
-    const real_t w1_0wy = c1*pc_42 + t42;
+    const real_t w1_0wx = (c1*pc_39) + t40;
+    const real_t w1_0wy = (c1*pc_42) + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = (b1_J3_3*front_Pz) - (b1_J4_3*front_Py) + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px) - (b1_J5_3*front_Pz);
+    const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+    const real_t front_C0_4 = (b1_J3_4*front_Pz) - (b1_J4_4*front_Py) + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px) - (b1_J5_4*front_Pz);
+    const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - (c1*front_Py) + (front_Pz*s1);
+    const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+    const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - (rear_Py*s1);
+    const real_t lu_a5_5_0 = -(c1*rear_Py) + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a3_3_2 = front_C0_5 - (front_C1_5*lu_L3_2);
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    const real_t lu_a3_4_2 = -(b1_J0_0*lu_L3_2) + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - (lu_L3_2*lu_a2_5_0);
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t lu_a5_4_3 = b1_J1_0 - (lu_L5_3*lu_a3_4_2);
+    const real_t lu_a5_5_3 = -(lu_L5_3*lu_a3_5_2) + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -(lu_a4_5_1*lu_a5_4_3) + lu_a5_5_3;
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
+    const real_t H0_y3 = (b1_J0_1*lu_L3_2) - b1_J2_1;
+    const real_t H0_y5 = -(H0_y3*lu_L5_3) - b1_J1_1 - (lu_L4_1*lu_a5_4_3);
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H0_z4 = -(H0_z5*lu_a4_5_1) + lu_L4_1;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2) - (H0_z5*lu_a3_5_2));
+    const real_t H0_z2 = lu_inv2*(-(H0_z3*front_C1_5) - (H0_z4*b1_J0_0) - (H0_z5*lu_a2_5_0) - b1_J0_1);
+    const real_t H0_z1 = -H0_z3 + (lu_inv1*((H0_z5*rear_Pz) - 1.0));
     const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
+    const real_t H1_y2 = -front_C1_4 - (rear_Px*s1);
+    const real_t H1_y3 = -(H1_y2*lu_L3_2) - front_C0_4;
+    const real_t H1_y5 = -(H1_y3*lu_L5_3) - (c1*rear_Px) - front_C2_4 + (lu_a5_4_3*rear_Pz);
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H1_z4 = -(H1_z5*lu_a4_5_1) - rear_Pz;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_2) - (H1_z5*lu_a3_5_2));
+    const real_t H1_z2 = lu_inv2*(H1_y2 - (H1_z3*front_C1_5) - (H1_z4*b1_J0_0) - (H1_z5*lu_a2_5_0));
+    const real_t H1_z1 = -H1_z3 + (H1_z5*lu_inv1*rear_Pz);
+    const real_t H1_z0 = -(H1_z5*rear_Py) + rear_Px;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
+    const real_t H2_y5 = -(H2_y3*lu_L5_3) - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
+    const real_t H2_z3 = lu_inv3*(H2_y3 - (H2_z4*lu_a3_4_2) - (H2_z5*lu_a3_5_2));
+    const real_t H2_z2 = lu_inv2*(-(H2_z3*front_C1_5) - (H2_z4*b1_J0_0) - (H2_z5*lu_a2_5_0) + front_Pz);
+    const real_t H2_z1 = -H2_z3 + (H2_z5*lu_inv1*rear_Pz);
     const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t t16 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
-    const real_t t17 = x_Omega0z*pc_3 + x_V0x;
-    const real_t t18 = x_Omega0z*pc_4 + x_V0y;
-    const real_t t19 = pc*t17 + pc_1*t18;
+    const real_t t16 = (x_Omega0x*pc_5) + (x_Omega0y*pc_6) + x_V0z;
+    const real_t t17 = (x_Omega0z*pc_3) + x_V0x;
+    const real_t t18 = (x_Omega0z*pc_4) + x_V0y;
+    const real_t t19 = (pc*t17) + (pc_1*t18);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t19 + s1*t16;
-    const real_t b1_Vpy = c1*t16 - s1*t19;
-    const real_t b1_Vpz = pc_0*t18 + pc_1*t17;
-    const real_t t20 = x_Omega0x*pc + x_Omega0y*pc_1;
-    const real_t b1_Wpx = x_Omega0z*s1 + c1*t20;
-    const real_t b1_Wpy = x_Omega0z*c1 - s1*t20;
-    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
+    const real_t b1_Vpx = (c1*t19) + (s1*t16);
+    const real_t b1_Vpy = (c1*t16) - (s1*t19);
+    const real_t b1_Vpz = (pc_0*t18) + (pc_1*t17);
+    const real_t t20 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+    const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t20);
+    const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t20);
+    const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
@@ -1644,35 +1645,35 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t22 = x_Omega0z*pc_15 + x_V0y;
-    const real_t t23 = x_Omega0x*pc_13 + x_Omega0y*pc_14 + x_V0z;
-    const real_t t24 = x_Omega0y*t23 - x_Omega0z*t22;
+    const real_t t22 = (x_Omega0z*pc_15) + x_V0y;
+    const real_t t23 = (x_Omega0x*pc_13) + (x_Omega0y*pc_14) + x_V0z;
+    const real_t t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_16*t24;
-    const real_t t25 = x_Omega0z*pc_17 + x_V0x;
-    const real_t t26 = -x_Omega0x*t23 + x_Omega0z*t25;
+    const real_t t25 = (x_Omega0z*pc_17) + x_V0x;
+    const real_t t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
     const real_t b0_fvy = pc_16*t26;
-    const real_t t27 = x_Omega0x*t22 - x_Omega0y*t25;
+    const real_t t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
     const real_t b0_fvz = pc_16*t27;
-    const real_t t28 = x_Omega0x*pc_18 + x_Omega0y*pc_19;
-    const real_t b0_fwx = x_Omega0z*(x_Omega0y*pc_20 - t28) + b0_hy*t27;
-    const real_t t29 = x_Omega0x*pc_21 + x_Omega0y*pc_18;
-    const real_t b0_fwy = x_Omega0z*(x_Omega0x*pc_22 + t29) - b0_hx*t27;
-    const real_t b0_fwz = x_Omega0x*t28 - x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24;
-    const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
-    const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
-    const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
+    const real_t t28 = (x_Omega0x*pc_18) + (x_Omega0y*pc_19);
+    const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_20) - t28)) + (b0_hy*t27);
+    const real_t t29 = (x_Omega0x*pc_21) + (x_Omega0y*pc_18);
+    const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_22) + t29)) - (b0_hx*t27);
+    const real_t b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
+    const real_t t30 = b1_Vpz + (b1_Wpy*pc_23);
+    const real_t t31 = b1_Vpy + (b1_Wpx*pc_25) + (b1_Wz*pc_24);
+    const real_t t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_26);
     const real_t b1_fvx = pc_27*t32;
-    const real_t t33 = b1_Vpx + b1_Wpy*pc_26;
-    const real_t t34 = -b1_Wpx*t30 + b1_Wz*t33 + b1_kvy + b1_kwx*pc_25;
+    const real_t t33 = b1_Vpx + (b1_Wpy*pc_26);
+    const real_t t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_25);
     const real_t b1_fvy = pc_27*t34;
-    const real_t t35 = b1_Wpx*t31 - b1_Wpy*t33 + b1_kwy*pc_23;
+    const real_t t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_23);
     const real_t b1_fvz = pc_27*t35;
-    const real_t t36 = b1_Wpx*pc_28 + b1_Wz*pc_29;
-    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t36) - b1_hz*t34 + b1_kwx*pc_30;
-    const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
-    const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
-    const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
+    const real_t t36 = (b1_Wpx*pc_28) + (b1_Wz*pc_29);
+    const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_31) + t36)) - (b1_hz*t34) + (b1_kwx*pc_30);
+    const real_t t37 = (b1_Wpx*pc_30) + (b1_Wz*pc_28);
+    const real_t b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_32);
+    const real_t b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_32) - t37)) + (b1_kwx*pc_28);
     const real_t t38 = p_IFyy*x_r2dot;
     const real_t b2_fwx = b1_Wpx*t38;
     const real_t b2_fwy = -b1_Wz*t38;
@@ -1685,165 +1686,165 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t Q2 = p_IFyy*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t Q1 = b1_upy*pc_35 + c1_2_fwz;
-    const real_t t53 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t54 = b1_fvz*pc_1 + pc*t53;
+    const real_t Q1 = (b1_upy*pc_35) + c1_2_fwz;
+    const real_t t53 = (b1_fvx*c1) - (b1_fvy*s1);
+    const real_t t54 = (b1_fvz*pc_1) + (pc*t53);
     const real_t c0_1_fvx = b0_fvx + t54;
-    const real_t t55 = b1_fvz*pc_0 + pc_1*t53;
+    const real_t t55 = (b1_fvz*pc_0) + (pc_1*t53);
     const real_t c0_1_fvy = b0_fvy + t55;
-    const real_t t56 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t t56 = (b1_fvx*s1) + (b1_fvy*c1);
     const real_t c0_1_fvz = b0_fvz + t56;
-    const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+    const real_t c0_1_fwx = c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57) + (pc_5*t56);
+    const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_6*t56);
+    const real_t c0_1_fwz = b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54) + (pc_4*t55);
+    const real_t t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+    const real_t t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
     const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
-    const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
-    const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
-    const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
-    const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t61*up0_x + t62*up0_y);
+    const real_t dt_front_Py = -(b1_upx*dt_front_k) + (t58*t60);
+    const real_t dt_front_Pz = -p_crF*((b1_Wpx*b1_upz) - (b1_Wz*b1_upx));
+    const real_t dt_front_vPx = (b1_Wpx*dt_front_Pz) + (b1_kwx*front_Pz) - (b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+    const real_t dt_front_Px = -(b1_upz*dt_front_k) + (t59*t60);
+    const real_t dt_front_vPy = -(b1_Wz*dt_front_Pz) + b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+    const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+    const real_t t61 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t62 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t61*up0_x) + (t62*up0_y));
     const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
-    const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
-    const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
-    const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
-    const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
+    const real_t dt_rear_Py = -(dt_rear_k*up0_y) + (t62*t63);
+    const real_t dt_rear_Pz = -p_crR*(-(x_Omega0x*up0_y) + (x_Omega0y*up0_x));
+    const real_t dt_rear_vPx = (x_Omega0y*dt_rear_Pz) - (b3_Wz*dt_rear_Py);
+    const real_t dt_rear_Px = -(dt_rear_k*up0_x) + (t61*t63);
+    const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (b3_Wz*dt_rear_Px);
+    const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y2 = -dt_front_vPy + dt_rear_vPz*s1;
-    const real_t Hd_y3 = -Hd_y2*lu_L3_2 - dt_front_vPx;
-    const real_t Hd_y4 = -dt_rear_vPx + dt_rear_vPy*lu_L4_1;
-    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - Hd_y4*lu_a5_4_3 + c1*dt_rear_vPz - dt_front_vPz;
+    const real_t Hd_y2 = -dt_front_vPy + (dt_rear_vPz*s1);
+    const real_t Hd_y3 = -(Hd_y2*lu_L3_2) - dt_front_vPx;
+    const real_t Hd_y4 = -dt_rear_vPx + (dt_rear_vPy*lu_L4_1);
+    const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_a5_4_3) + (c1*dt_rear_vPz) - dt_front_vPz;
     const real_t Hd_z5 = Hd_y5*lu_inv5;
-    const real_t Hd_z4 = Hd_y4 - Hd_z5*lu_a4_5_1;
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2 - Hd_z5*lu_a3_5_2);
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*front_C1_5 - Hd_z4*b1_J0_0 - Hd_z5*lu_a2_5_0);
-    const real_t Hd_z1 = -Hd_z3 + lu_inv1*(Hd_z5*rear_Pz - dt_rear_vPy);
-    const real_t Hd_z0 = -Hd_z5*rear_Py - dt_rear_vPz;
+    const real_t Hd_z4 = Hd_y4 - (Hd_z5*lu_a4_5_1);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2) - (Hd_z5*lu_a3_5_2));
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*front_C1_5) - (Hd_z4*b1_J0_0) - (Hd_z5*lu_a2_5_0));
+    const real_t Hd_z1 = -Hd_z3 + (lu_inv1*((Hd_z5*rear_Pz) - dt_rear_vPy));
+    const real_t Hd_z0 = -(Hd_z5*rear_Py) - dt_rear_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z4*pc_66;
-    const real_t MH0_1 = -H1_z3*c0_1_hy + H1_z4*pc_66 + c0_1_hz;
-    const real_t MH0_2 = -H2_z3*c0_1_hy + H2_z4*pc_66 + w1_0vx;
-    const real_t MH1_0 = H0_z3*c0_1_hx - H0_z5*c0_1_hz + pc_66;
-    const real_t MH1_1 = H1_z3*c0_1_hx - H1_z5*c0_1_hz;
-    const real_t MH1_2 = H2_z3*c0_1_hx - H2_z5*c0_1_hz + w1_0vy;
-    const real_t MH2_0 = H0_z0*pc_66 + H0_z5*c0_1_hy;
-    const real_t MH2_1 = H1_z0*pc_66 + H1_z5*c0_1_hy - c0_1_hx;
-    const real_t MH2_2 = H2_z0*pc_66 + H2_z5*c0_1_hy + w1_0vz;
-    const real_t MH3_0 = H0_z0*c0_1_hy + H0_z2*w2_0wx + H0_z3*c0_1_I02 + H0_z5*c0_1_I00 - c0_1_hz;
-    const real_t MH3_1 = H1_z0*c0_1_hy + H1_z2*w2_0wx + H1_z3*c0_1_I02 + H1_z5*c0_1_I00 + c0_1_I01;
-    const real_t MH3_2 = H2_z0*c0_1_hy + H2_z2*w2_0wx + H2_z3*c0_1_I02 + H2_z5*c0_1_I00 + w1_0wx;
-    const real_t MH4_1 = -H1_z0*c0_1_hx + H1_z2*w2_0wy + H1_z3*c0_1_I12 + H1_z4*c0_1_hz + H1_z5*c0_1_I01 + c0_1_I11;
-    const real_t MH4_2 = -H2_z0*c0_1_hx + H2_z2*w2_0wy + H2_z3*c0_1_I12 + H2_z4*c0_1_hz + H2_z5*c0_1_I01 + w1_0wy;
+    const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z4*pc_66);
+    const real_t MH0_1 = -(H1_z3*c0_1_hy) + (H1_z4*pc_66) + c0_1_hz;
+    const real_t MH0_2 = -(H2_z3*c0_1_hy) + (H2_z4*pc_66) + w1_0vx;
+    const real_t MH1_0 = (H0_z3*c0_1_hx) - (H0_z5*c0_1_hz) + pc_66;
+    const real_t MH1_1 = (H1_z3*c0_1_hx) - (H1_z5*c0_1_hz);
+    const real_t MH1_2 = (H2_z3*c0_1_hx) - (H2_z5*c0_1_hz) + w1_0vy;
+    const real_t MH2_0 = (H0_z0*pc_66) + (H0_z5*c0_1_hy);
+    const real_t MH2_1 = (H1_z0*pc_66) + (H1_z5*c0_1_hy) - c0_1_hx;
+    const real_t MH2_2 = (H2_z0*pc_66) + (H2_z5*c0_1_hy) + w1_0vz;
+    const real_t MH3_0 = (H0_z0*c0_1_hy) + (H0_z2*w2_0wx) + (H0_z3*c0_1_I02) + (H0_z5*c0_1_I00) - c0_1_hz;
+    const real_t MH3_1 = (H1_z0*c0_1_hy) + (H1_z2*w2_0wx) + (H1_z3*c0_1_I02) + (H1_z5*c0_1_I00) + c0_1_I01;
+    const real_t MH3_2 = (H2_z0*c0_1_hy) + (H2_z2*w2_0wx) + (H2_z3*c0_1_I02) + (H2_z5*c0_1_I00) + w1_0wx;
+    const real_t MH4_1 = -(H1_z0*c0_1_hx) + (H1_z2*w2_0wy) + (H1_z3*c0_1_I12) + (H1_z4*c0_1_hz) + (H1_z5*c0_1_I01) + c0_1_I11;
+    const real_t MH4_2 = -(H2_z0*c0_1_hx) + (H2_z2*w2_0wy) + (H2_z3*c0_1_I12) + (H2_z4*c0_1_hz) + (H2_z5*c0_1_I01) + w1_0wy;
     const real_t t64 = H0_z1*p_IRyy;
-    const real_t MH5_0 = H0_z2*w2_0wz + H0_z3*c0_1_I22 - H0_z4*c0_1_hy + H0_z5*c0_1_I02 + c0_1_hx + t64;
+    const real_t MH5_0 = (H0_z2*w2_0wz) + (H0_z3*c0_1_I22) - (H0_z4*c0_1_hy) + (H0_z5*c0_1_I02) + c0_1_hx + t64;
     const real_t t65 = H1_z1*p_IRyy;
-    const real_t MH5_1 = H1_z2*w2_0wz + H1_z3*c0_1_I22 - H1_z4*c0_1_hy + H1_z5*c0_1_I02 + c0_1_I12 + t65;
+    const real_t MH5_1 = (H1_z2*w2_0wz) + (H1_z3*c0_1_I22) - (H1_z4*c0_1_hy) + (H1_z5*c0_1_I02) + c0_1_I12 + t65;
     const real_t t66 = H2_z1*p_IRyy;
-    const real_t MH5_2 = H2_z2*w2_0wz + H2_z3*c0_1_I22 - H2_z4*c0_1_hy + H2_z5*c0_1_I02 + t66 + w1_0wz;
-    const real_t MH6_2 = H2_z0*w1_0vz + H2_z3*w1_0wz + H2_z4*w1_0vx + H2_z5*w1_0wx + c1_2_I22;
-    const real_t MH7_0 = H0_z2*p_IFyy + H0_z3*w2_0wz + H0_z5*w2_0wx;
-    const real_t MH7_1 = H1_z2*p_IFyy + H1_z3*w2_0wz + H1_z5*w2_0wx + w2_0wy;
-    const real_t MH7_2 = H2_z2*p_IFyy + H2_z3*w2_0wz + H2_z5*w2_0wx;
-    const real_t MH8_0 = H0_z3*p_IRyy + t64;
-    const real_t MH8_1 = H1_z3*p_IRyy + t65;
-    const real_t MH8_2 = H2_z3*p_IRyy + t66;
-    const real_t t67 = c0_1_fvx + pc_67*up0_x;
+    const real_t MH5_2 = (H2_z2*w2_0wz) + (H2_z3*c0_1_I22) - (H2_z4*c0_1_hy) + (H2_z5*c0_1_I02) + t66 + w1_0wz;
+    const real_t MH6_2 = (H2_z0*w1_0vz) + (H2_z3*w1_0wz) + (H2_z4*w1_0vx) + (H2_z5*w1_0wx) + c1_2_I22;
+    const real_t MH7_0 = (H0_z2*p_IFyy) + (H0_z3*w2_0wz) + (H0_z5*w2_0wx);
+    const real_t MH7_1 = (H1_z2*p_IFyy) + (H1_z3*w2_0wz) + (H1_z5*w2_0wx) + w2_0wy;
+    const real_t MH7_2 = (H2_z2*p_IFyy) + (H2_z3*w2_0wz) + (H2_z5*w2_0wx);
+    const real_t MH8_0 = (H0_z3*p_IRyy) + t64;
+    const real_t MH8_1 = (H1_z3*p_IRyy) + t65;
+    const real_t MH8_2 = (H2_z3*p_IRyy) + t66;
+    const real_t t67 = c0_1_fvx + (pc_67*up0_x);
     const real_t g0 = t67;
-    const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t t68 = c0_1_fvz + pc_67*up0_z;
+    const real_t g1 = c0_1_fvy + (pc_67*up0_y);
+    const real_t t68 = c0_1_fvz + (pc_67*up0_z);
     const real_t g2 = t68;
     const real_t t69 = p_g*up0_z;
     const real_t t70 = c0_1_hz*p_g;
-    const real_t t71 = c0_1_fwx + c0_1_hy*t69 - t70*up0_y;
+    const real_t t71 = c0_1_fwx + (c0_1_hy*t69) - (t70*up0_y);
     const real_t g3 = t71;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t69 + t70*up0_x;
-    const real_t t72 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g4 = c0_1_fwy - (c0_1_hx*t69) + (t70*up0_x);
+    const real_t t72 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
     const real_t g5 = t72;
     const real_t g6 = Q1 - u_tau_r1;
     const real_t t73 = Q2 - u_tau_r2;
     const real_t g7 = t73;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH8_0 + H0_z2*MH7_0 + H0_z3*MH5_0 + H0_z4*MH0_0 + H0_z5*MH3_0 + MH1_0;
-    if (!(Mr0_0 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH8_1 + H0_z2*MH7_1 + H0_z3*MH5_1 + H0_z4*MH0_1 + H0_z5*MH3_1 + MH1_1;
-    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH8_2 + H0_z2*MH7_2 + H0_z3*MH5_2 + H0_z4*MH0_2 + H0_z5*MH3_2 + MH1_2;
-    const real_t Mr1_1 = H1_z0*MH2_1 + H1_z1*MH8_1 + H1_z2*MH7_1 + H1_z3*MH5_1 + H1_z4*MH0_1 + H1_z5*MH3_1 + MH4_1;
-    const real_t Mr1_2 = H1_z0*MH2_2 + H1_z1*MH8_2 + H1_z2*MH7_2 + H1_z3*MH5_2 + H1_z4*MH0_2 + H1_z5*MH3_2 + MH4_2;
-    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH8_2 + H2_z2*MH7_2 + H2_z3*MH5_2 + H2_z4*MH0_2 + H2_z5*MH3_2 + MH6_2;
-    const real_t fr0 = H0_z0*g2 - H0_z1*u_tau_r3 + H0_z2*g7 + H0_z3*g5 + H0_z4*g0 + H0_z5*g3 + Hd_z0*MH2_0 + Hd_z1*MH8_0 + Hd_z2*MH7_0 + Hd_z3*MH5_0 + Hd_z4*MH0_0 + Hd_z5*MH3_0 + g1;
-    const real_t fr1 = H1_z0*g2 - H1_z1*u_tau_r3 + H1_z2*g7 + H1_z3*g5 + H1_z4*g0 + H1_z5*g3 + Hd_z0*MH2_1 + Hd_z1*MH8_1 + Hd_z2*MH7_1 + Hd_z3*MH5_1 + Hd_z4*MH0_1 + Hd_z5*MH3_1 + g4;
-    const real_t fr2 = H2_z0*g2 - H2_z1*u_tau_r3 + H2_z2*g7 + H2_z3*g5 + H2_z4*g0 + H2_z5*g3 + Hd_z0*MH2_2 + Hd_z1*MH8_2 + Hd_z2*MH7_2 + Hd_z3*MH5_2 + Hd_z4*MH0_2 + Hd_z5*MH3_2 + g6;
+    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH7_0) + (H0_z3*MH5_0) + (H0_z4*MH0_0) + (H0_z5*MH3_0) + MH1_0;
+    if (!((Mr0_0) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH7_1) + (H0_z3*MH5_1) + (H0_z4*MH0_1) + (H0_z5*MH3_1) + MH1_1;
+    const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH7_2) + (H0_z3*MH5_2) + (H0_z4*MH0_2) + (H0_z5*MH3_2) + MH1_2;
+    const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH7_1) + (H1_z3*MH5_1) + (H1_z4*MH0_1) + (H1_z5*MH3_1) + MH4_1;
+    const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH7_2) + (H1_z3*MH5_2) + (H1_z4*MH0_2) + (H1_z5*MH3_2) + MH4_2;
+    const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH7_2) + (H2_z3*MH5_2) + (H2_z4*MH0_2) + (H2_z5*MH3_2) + MH6_2;
+    const real_t fr0 = (H0_z0*g2) - (H0_z1*u_tau_r3) + (H0_z2*g7) + (H0_z3*g5) + (H0_z4*g0) + (H0_z5*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH7_0) + (Hd_z3*MH5_0) + (Hd_z4*MH0_0) + (Hd_z5*MH3_0) + g1;
+    const real_t fr1 = (H1_z0*g2) - (H1_z1*u_tau_r3) + (H1_z2*g7) + (H1_z3*g5) + (H1_z4*g0) + (H1_z5*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH7_1) + (Hd_z3*MH5_1) + (Hd_z4*MH0_1) + (Hd_z5*MH3_1) + g4;
+    const real_t fr2 = (H2_z0*g2) - (H2_z1*u_tau_r3) + (H2_z2*g7) + (H2_z3*g5) + (H2_z4*g0) + (H2_z5*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH7_2) + (Hd_z3*MH5_2) + (Hd_z4*MH0_2) + (Hd_z5*MH3_2) + g6;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return BICYCLE_TOROIDAL_LEAVE_CHART_;
+    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+    if (!((nud_D2) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
     const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + H2_z5*nud_x2 + Hd_z5;
-    const real_t aD3 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
-    const real_t aD5 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
+    const real_t aD0 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+    const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+    const real_t aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
+    const real_t aD3 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+    const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
+    const real_t aD5 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_66 - aD3*c0_1_hy + c0_1_hz*nud_x1 + nud_x2*w1_0vx + t67;
-    const real_t res1 = aD1*pc_66 + aD2*c0_1_hy - c0_1_hx*nud_x1 + nud_x2*w1_0vz + t68;
-    const real_t res2 = aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_1_I02 + aD4*w2_0wx + c0_1_I01*nud_x1 - c0_1_hz*nud_x0 + nud_x2*w1_0wx + t71;
+    const real_t res0 = (aD0*pc_66) - (aD3*c0_1_hy) + (c0_1_hz*nud_x1) + (nud_x2*w1_0vx) + t67;
+    const real_t res1 = (aD1*pc_66) + (aD2*c0_1_hy) - (c0_1_hx*nud_x1) + (nud_x2*w1_0vz) + t68;
+    const real_t res2 = (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_1_I02) + (aD4*w2_0wx) + (c0_1_I01*nud_x1) - (c0_1_hz*nud_x0) + (nud_x2*w1_0wx) + t71;
     const real_t t74 = p_IRyy*aD5;
-    const real_t res3 = -aD0*c0_1_hy + aD2*c0_1_I02 + aD3*c0_1_I22 + aD4*w2_0wz + c0_1_I12*nud_x1 + c0_1_hx*nud_x0 + nud_x2*w1_0wz + t72 + t74;
-    const real_t res4 = p_IFyy*aD4 + aD2*w2_0wx + aD3*w2_0wz + nud_x1*w2_0wy + t73;
-    const real_t res5 = p_IRyy*aD3 + t74 - u_tau_r3;
+    const real_t res3 = -(aD0*c0_1_hy) + (aD2*c0_1_I02) + (aD3*c0_1_I22) + (aD4*w2_0wz) + (c0_1_I12*nud_x1) + (c0_1_hx*nud_x0) + (nud_x2*w1_0wz) + t72 + t74;
+    const real_t res4 = (p_IFyy*aD4) + (aD2*w2_0wx) + (aD3*w2_0wz) + (nud_x1*w2_0wy) + t73;
+    const real_t res5 = (p_IRyy*aD3) + t74 - u_tau_r3;
     const real_t lam_w1 = lu_inv1*res5;
     const real_t lam_w2 = lu_inv2*res4;
-    const real_t lam_w3 = lu_inv3*(-front_C1_5*lam_w2 - lam_w1*rear_Px + res3);
-    const real_t lam_w4 = -b1_J0_0*lam_w2 - lam_w3*lu_a3_4_2 + res0;
-    const real_t lam_w5 = lu_inv5*(lam_w1*rear_Pz - lam_w2*lu_a2_5_0 - lam_w3*lu_a3_5_2 - lam_w4*lu_a4_5_1 - rear_Py*res1 + res2);
-    const real_t lam_u4 = lam_w4 - lam_w5*lu_a5_4_3;
-    const real_t lam_u3 = lam_w3 - lam_w5*lu_L5_3;
-    const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2;
-    const real_t lam_u1 = -lam_u4*lu_L4_1 + lam_w1;
-    const real_t t75 = c1*lam_w5 + lam_u2*s1;
+    const real_t lam_w3 = lu_inv3*(-(front_C1_5*lam_w2) - (lam_w1*rear_Px) + res3);
+    const real_t lam_w4 = -(b1_J0_0*lam_w2) - (lam_w3*lu_a3_4_2) + res0;
+    const real_t lam_w5 = lu_inv5*((lam_w1*rear_Pz) - (lam_w2*lu_a2_5_0) - (lam_w3*lu_a3_5_2) - (lam_w4*lu_a4_5_1) - (rear_Py*res1) + res2);
+    const real_t lam_u4 = lam_w4 - (lam_w5*lu_a5_4_3);
+    const real_t lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
+    const real_t lam_u2 = -(lam_u3*lu_L3_2) + lam_w2;
+    const real_t lam_u1 = -(lam_u4*lu_L4_1) + lam_w1;
+    const real_t t75 = (c1*lam_w5) + (lam_u2*s1);
     const real_t lam_u0 = res1 - t75;
-    const real_t lambdaF0_1 = b1_R000*lam_u2 + b1_R001*lam_w5 + b1_R002*lam_u3;
-    const real_t lambdaF0_2 = b1_R010*lam_u2 + b1_R011*lam_w5 + b1_R012*lam_u3;
+    const real_t lambdaF0_1 = (b1_R000*lam_u2) + (b1_R001*lam_w5) + (b1_R002*lam_u3);
+    const real_t lambdaF0_2 = (b1_R010*lam_u2) + (b1_R011*lam_w5) + (b1_R012*lam_u3);
     const real_t lambdaF0_3 = t75;
     const real_t t76 = x_quat_x*t5;
-    const real_t t77 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;  /* pos_x */
-    const real_t out5_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t77) + x_V0z*(2*x_quat_y*x_quat_z - t76);  /* pos_y */
-    const real_t out6_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t76) + x_V0z*(-t1 - t77 + 1);  /* pos_z */
+    const real_t t77 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);  /* pos_x */
+    const real_t out5_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t77)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t76));  /* pos_y */
+    const real_t out6_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t76)) + (x_V0z*(-t1 - t77 + 1.0));  /* pos_z */
     const real_t out7_ = x_r1dot;  /* r1 */
     const real_t out8_ = x_r2dot;  /* r2 */
     const real_t out9_ = x_r3dot;  /* r3 */
@@ -1867,7 +1868,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     xdot[BICYCLE_TOROIDAL_X_QUAT_W] = out0_;
     xdot[BICYCLE_TOROIDAL_X_QUAT_X] = out1_;
@@ -1960,48 +1961,48 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*t0 - 2*t1 + 1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+    const real_t t2 = 2.0*x_quat_w;
+    const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+    const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*(pc*up0_x + pc_1*up0_y) + s1*up0_z;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_z = pc_4*up0_x + pc_5*up0_y;
-    const real_t b2_z = b1_upx*pc_10 + b1_z;
-    const real_t t3 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
-    const real_t t4 = x_Omega0z*pc_3 + x_V0x;
-    const real_t t5 = x_Omega0z*pc_4 + x_V0y;
-    const real_t t6 = pc*t4 + pc_1*t5;
+    const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+    const real_t b1_z = (pc_4*up0_x) + (pc_5*up0_y);
+    const real_t b2_z = (b1_upx*pc_10) + b1_z;
+    const real_t t3 = (x_Omega0x*pc_5) + (x_Omega0y*pc_6) + x_V0z;
+    const real_t t4 = (x_Omega0z*pc_3) + x_V0x;
+    const real_t t5 = (x_Omega0z*pc_4) + x_V0y;
+    const real_t t6 = (pc*t4) + (pc_1*t5);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t6 + s1*t3;
-    const real_t b1_Vpy = c1*t3 - s1*t6;
-    const real_t b1_Vpz = pc_0*t5 + pc_1*t4;
-    const real_t t7 = x_Omega0x*pc + x_Omega0y*pc_1;
-    const real_t b1_Wpx = x_Omega0z*s1 + c1*t7;
-    const real_t b1_Wpy = x_Omega0z*c1 - s1*t7;
-    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
+    const real_t b1_Vpx = (c1*t6) + (s1*t3);
+    const real_t b1_Vpy = (c1*t3) - (s1*t6);
+    const real_t b1_Vpz = (pc_0*t5) + (pc_1*t4);
+    const real_t t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+    const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t7);
+    const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t7);
+    const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
+    const real_t b2_Vpx = b1_Vpz + (b1_Wpy*pc_9);
+    const real_t b2_Vpz = b1_Vpy + (b1_Wz*pc_10);
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0y*b0_I01 + x_V0z*b0_hy) + (0.5)*x_Omega0y*(x_Omega0x*b0_I01 + x_Omega0y*b0_I11 - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0z*b0_I22 - x_V0x*b0_hy + x_V0y*b0_hx) + (0.5)*x_V0x*(-x_Omega0z*b0_hy + x_V0x*p_mB) + (0.5)*x_V0y*(x_Omega0z*b0_hx + x_V0y*p_mB) + (0.5)*x_V0z*(x_Omega0x*b0_hy - x_Omega0y*b0_hx + x_V0z*p_mB) + (0.5)*b1_Vpx*(b1_Vpx*p_mH + b1_Wpy*b1_hz) + (0.5)*b1_Vpy*(b1_Vpy*p_mH - b1_Wpx*b1_hz + b1_Wz*b1_hx) + (0.5)*b1_Vpz*(b1_Vpz*p_mH - b1_Wpy*b1_hx) + (0.5)*b1_Wpx*(b1_I00*b1_Wpx + b1_I02*b1_Wz - b1_Vpy*b1_hz) + (0.5)*b1_Wpy*(b1_I11*b1_Wpy + b1_Vpx*b1_hz - b1_Vpz*b1_hx) + (0.5)*b1_Wz*(b1_I02*b1_Wpx + b1_I22*b1_Wz + b1_Vpy*b1_hx) + (b2_Wz*b2_Wz)*pc_69 + (b3_Wz*b3_Wz)*pc_71 + pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz)) + pc_70*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y)) + pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz)) + pc_73*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
-    const real_t V = p_g*(b0_hx*up0_x + b0_hy*up0_y + b1_hx*b1_upx + b1_hz*b1_upz + p_mB*x_pos_x + p_mH*(b1_z + x_pos_x)) + pc_74*(b2_z + x_pos_x) + pc_75*x_pos_x;
+    const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0y*b0_I01) + (x_V0z*b0_hy))) + ((0.5)*x_Omega0y*((x_Omega0x*b0_I01) + (x_Omega0y*b0_I11) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0z*b0_I22) - (x_V0x*b0_hy) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*(-(x_Omega0z*b0_hy) + (x_V0x*p_mB))) + ((0.5)*x_V0y*((x_Omega0z*b0_hx) + (x_V0y*p_mB))) + ((0.5)*x_V0z*((x_Omega0x*b0_hy) - (x_Omega0y*b0_hx) + (x_V0z*p_mB))) + ((0.5)*b1_Vpx*((b1_Vpx*p_mH) + (b1_Wpy*b1_hz))) + ((0.5)*b1_Vpy*((b1_Vpy*p_mH) - (b1_Wpx*b1_hz) + (b1_Wz*b1_hx))) + ((0.5)*b1_Vpz*((b1_Vpz*p_mH) - (b1_Wpy*b1_hx))) + ((0.5)*b1_Wpx*((b1_I00*b1_Wpx) + (b1_I02*b1_Wz) - (b1_Vpy*b1_hz))) + ((0.5)*b1_Wpy*((b1_I11*b1_Wpy) + (b1_Vpx*b1_hz) - (b1_Vpz*b1_hx))) + ((0.5)*b1_Wz*((b1_I02*b1_Wpx) + (b1_I22*b1_Wz) + (b1_Vpy*b1_hx))) + ((b2_Wz*b2_Wz)*pc_69) + ((b3_Wz*b3_Wz)*pc_71) + (pc_68*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz))) + (pc_70*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y))) + (pc_72*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz))) + (pc_73*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
+    const real_t V = (p_g*((b0_hx*up0_x) + (b0_hy*up0_y) + (b1_hx*b1_upx) + (b1_hz*b1_upz) + (p_mB*x_pos_x) + (p_mH*(b1_z + x_pos_x)))) + (pc_74*(b2_z + x_pos_x)) + (pc_75*x_pos_x);
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     energy[BICYCLE_TOROIDAL_ENERGY_T] = out0_;
     energy[BICYCLE_TOROIDAL_ENERGY_V] = out1_;
@@ -2046,64 +2047,64 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*t0 - 2*t1 + 1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+    const real_t t2 = 2.0*x_quat_w;
+    const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+    const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t8 = pc*up0_x + pc_1*up0_y;
+    const real_t t8 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t8 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t8;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b1_z = pc_4*up0_x + pc_5*up0_y;
-    const real_t b2_z = b1_upx*pc_10 + b1_z;
+    const real_t b1_upx = (c1*t8) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t8);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+    const real_t b1_z = (pc_4*up0_x) + (pc_5*up0_y);
+    const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
-    const real_t t3 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
-    const real_t t4 = x_Omega0z*pc_3 + x_V0x;
-    const real_t t5 = x_Omega0z*pc_4 + x_V0y;
-    const real_t t6 = pc*t4 + pc_1*t5;
+    const real_t t3 = (x_Omega0x*pc_5) + (x_Omega0y*pc_6) + x_V0z;
+    const real_t t4 = (x_Omega0z*pc_3) + x_V0x;
+    const real_t t5 = (x_Omega0z*pc_4) + x_V0y;
+    const real_t t6 = (pc*t4) + (pc_1*t5);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t6 + s1*t3;
-    const real_t b1_Vpy = c1*t3 - s1*t6;
-    const real_t b1_Vpz = pc_0*t5 + pc_1*t4;
-    const real_t t7 = x_Omega0x*pc + x_Omega0y*pc_1;
-    const real_t b1_Wpx = x_Omega0z*s1 + c1*t7;
-    const real_t b1_Wpy = x_Omega0z*c1 - s1*t7;
-    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
+    const real_t b1_Vpx = (c1*t6) + (s1*t3);
+    const real_t b1_Vpy = (c1*t3) - (s1*t6);
+    const real_t b1_Vpz = (pc_0*t5) + (pc_1*t4);
+    const real_t t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+    const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t7);
+    const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t7);
+    const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
     const real_t b1_Wz = b1_Wpz + x_r1dot;
-    const real_t b2_Vpx = b1_Vpz + b1_Wpy*pc_9;
-    const real_t b2_Vpz = b1_Vpy + b1_Wz*pc_10;
+    const real_t b2_Vpx = b1_Vpz + (b1_Wpy*pc_9);
+    const real_t b2_Vpz = b1_Vpy + (b1_Wz*pc_10);
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
     /* contact point velocities and heights */
-    const real_t front_vPx = b1_Wpx*front_Pz + b2_Vpx - b2_Wz*front_Py;
-    const real_t front_vPy = b1_Vpx - b1_Wz*front_Pz + b2_Wz*front_Px;
-    const real_t front_vPz = -b1_Wpx*front_Px + b1_Wz*front_Py + b2_Vpz;
-    const real_t front_height = b1_upx*front_Py + b1_upy*front_Pz + b1_upz*front_Px + b2_z + x_pos_x;
-    const real_t rear_vPx = x_Omega0y*rear_Pz + x_V0x - b3_Wz*rear_Py;
-    const real_t rear_vPy = -x_Omega0x*rear_Pz + x_V0y + b3_Wz*rear_Px;
-    const real_t rear_vPz = x_Omega0x*rear_Py - x_Omega0y*rear_Px + x_V0z;
-    const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
+    const real_t front_vPx = (b1_Wpx*front_Pz) + b2_Vpx - (b2_Wz*front_Py);
+    const real_t front_vPy = b1_Vpx - (b1_Wz*front_Pz) + (b2_Wz*front_Px);
+    const real_t front_vPz = -(b1_Wpx*front_Px) + (b1_Wz*front_Py) + b2_Vpz;
+    const real_t front_height = (b1_upx*front_Py) + (b1_upy*front_Pz) + (b1_upz*front_Px) + b2_z + x_pos_x;
+    const real_t rear_vPx = (x_Omega0y*rear_Pz) + x_V0x - (b3_Wz*rear_Py);
+    const real_t rear_vPy = -(x_Omega0x*rear_Pz) + x_V0y + (b3_Wz*rear_Px);
+    const real_t rear_vPz = (x_Omega0x*rear_Py) - (x_Omega0y*rear_Px) + x_V0z;
+    const real_t rear_height = x_pos_x + (rear_Px*up0_x) + (rear_Py*up0_y) + (rear_Pz*up0_z);
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
     const real_t out2_ = front_vPx;  /* cv_front_x */
@@ -2115,7 +2116,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_REAR] = out1_;
@@ -2155,70 +2156,70 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*t0 - 2*t1 + 1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+    const real_t t2 = 2.0*x_quat_w;
+    const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+    const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
-    const real_t t3 = pc*up0_x + pc_1*up0_y;
+    const real_t t3 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t3 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t3;
+    const real_t b1_upx = (c1*t3) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t3);
     const real_t t4 = pc_0*up0_y;
     const real_t t5 = pc_1*up0_x;
     const real_t b1_upz = t4 + t5;
-    const real_t b1_z = pc_4*up0_x + pc_5*up0_y;
-    const real_t b2_z = b1_upx*pc_10 + b1_z;
+    const real_t b1_z = (pc_4*up0_x) + (pc_5*up0_y);
+    const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* contact point velocities and heights */
-    const real_t front_height = b1_upx*front_Py + b1_upy*front_Pz + b1_upz*front_Px + b2_z + x_pos_x;
-    const real_t rear_height = x_pos_x + rear_Px*up0_x + rear_Py*up0_y + rear_Pz*up0_z;
+    const real_t front_height = (b1_upx*front_Py) + (b1_upy*front_Pz) + (b1_upz*front_Px) + b2_z + x_pos_x;
+    const real_t rear_height = x_pos_x + (rear_Px*up0_x) + (rear_Py*up0_y) + (rear_Pz*up0_z);
     /* derivatives of the holonomic residuals along the free coordinates */
-    const real_t dpitch_b1_upx = c1*(pc*up0_y + pc_2*up0_x);
+    const real_t dpitch_b1_upx = c1*((pc*up0_y) + (pc_2*up0_x));
     const real_t dpitch_b1_upy = s1*(t4 + t5);
     const real_t dpitch_b1_upz = t3;
-    const real_t dpitch_b1_z = pc_3*up0_x + pc_4*up0_y;
-    const real_t dpitch_b2_z = dpitch_b1_upx*pc_10 + dpitch_b1_z;
-    const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*dpitch_b1_upx + b1_upz*dpitch_b1_upz);
+    const real_t dpitch_b1_z = (pc_3*up0_x) + (pc_4*up0_y);
+    const real_t dpitch_b2_z = (dpitch_b1_upx*pc_10) + dpitch_b1_z;
+    const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*dpitch_b1_upx) + (b1_upz*dpitch_b1_upz));
     const real_t dpitch_front_k = dpitch_front_inv*pc_64;
     const real_t t6 = -p_crF - front_k;
-    const real_t dpitch_front_Px = -b1_upz*dpitch_front_k + dpitch_b1_upz*t6;
-    const real_t dpitch_front_Py = -b1_upx*dpitch_front_k + dpitch_b1_upx*t6;
+    const real_t dpitch_front_Px = -(b1_upz*dpitch_front_k) + (dpitch_b1_upz*t6);
+    const real_t dpitch_front_Py = -(b1_upx*dpitch_front_k) + (dpitch_b1_upx*t6);
     const real_t dpitch_front_Pz = -p_crF*dpitch_b1_upy;
-    const real_t dpitch_front_height = b1_upx*dpitch_front_Py + b1_upy*dpitch_front_Pz + b1_upz*dpitch_front_Px + dpitch_b1_upx*front_Py + dpitch_b1_upy*front_Pz + dpitch_b1_upz*front_Px + dpitch_b2_z;
+    const real_t dpitch_front_height = (b1_upx*dpitch_front_Py) + (b1_upy*dpitch_front_Pz) + (b1_upz*dpitch_front_Px) + (dpitch_b1_upx*front_Py) + (dpitch_b1_upy*front_Pz) + (dpitch_b1_upz*front_Px) + dpitch_b2_z;
     const real_t t7 = -p_crR - rear_k;
     const real_t dpitch_rear_Px = t7*up0_y;
     const real_t dpitch_rear_Py = -t7*up0_x;
-    const real_t dpitch_rear_height = up0_x*(dpitch_rear_Px - rear_Py) + up0_y*(dpitch_rear_Py + rear_Px);
+    const real_t dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Py)) + (up0_y*(dpitch_rear_Py + rear_Px));
     const real_t out0_ = front_height;  /* height_front */
     const real_t out1_ = rear_height;  /* height_rear */
-    const real_t out2_ = 1;
+    const real_t out2_ = 1.0;
     const real_t out3_ = dpitch_front_height;
-    const real_t out4_ = 1;
+    const real_t out4_ = 1.0;
     const real_t out5_ = dpitch_rear_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_REAR] = out1_;
@@ -2265,24 +2266,24 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_z*x_quat_z);
-    const real_t t1 = 2*t0;
+    const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t t3 = 2*t2 - 1;
+    const real_t t3 = (2.0*t2) - 1.0;
     const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t4;
-    const real_t t5 = 2*x_quat_w;
+    const real_t t5 = 2.0*x_quat_w;
     const real_t t6 = x_quat_z*t5;
-    const real_t t7 = -2*x_quat_x*x_quat_y + t6;
+    const real_t t7 = -(2.0*x_quat_x*x_quat_y) + t6;
     const real_t up0_y = -t7;
     const real_t t8 = x_quat_y*t5;
-    const real_t t9 = 2*x_quat_x;
-    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t t9 = 2.0*x_quat_x;
+    const real_t t10 = (x_quat_z*t9) + t8;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2291,54 +2292,54 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t b1_R001 = pc_0*s1;
     const real_t b1_R010 = c1*pc_1;
     const real_t b1_R011 = pc_2*s1;
-    const real_t t12 = pc*up0_x + pc_1*up0_y;
+    const real_t t12 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t12 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t12;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t b2_O0x = b1_O0x + b1_R000*pc_10;
-    const real_t b2_O0y = b1_O0y + b1_R010*pc_10;
+    const real_t b1_upx = (c1*t12) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t12);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+    const real_t b2_O0x = b1_O0x + (b1_R000*pc_10);
+    const real_t b2_O0y = b1_O0y + (b1_R010*pc_10);
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t t13 = b1_upz*p_crF;
-    const real_t front_Px = -b1_upz*front_k - t13;
+    const real_t front_Px = -(b1_upz*front_k) - t13;
     const real_t t14 = b1_upx*p_crF;
-    const real_t front_Py = -b1_upx*front_k - t14;
+    const real_t front_Py = -(b1_upx*front_k) - t14;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t t15 = p_crR*up0_x;
-    const real_t rear_Px = -rear_k*up0_x - t15;
+    const real_t rear_Px = -(rear_k*up0_x) - t15;
     const real_t t16 = p_crR*up0_y;
-    const real_t rear_Py = -rear_k*up0_y - t16;
+    const real_t rear_Py = -(rear_k*up0_y) - t16;
     const real_t rear_Pz = -p_crR*up0_z;
     const real_t t17 = x_quat_x*t5;
-    const real_t t18 = 2*x_quat_y*x_quat_z;
+    const real_t t18 = 2.0*x_quat_y*x_quat_z;
     const real_t t19 = t17 - t18;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
     const real_t Rsae01 = t19;
-    const real_t t20 = 2*t11;
+    const real_t t20 = 2.0*t11;
     const real_t t21 = -t20 - t3;
     const real_t Rsae11 = t21;
     const real_t Rsae20 = t7;
     const real_t Rsae21 = t10;
     const real_t Rsae22 = t4;
-    const real_t t22 = b2_O0z + c1*front_Pz + front_Py*s1;
+    const real_t t22 = b2_O0z + (c1*front_Pz) + (front_Py*s1);
     const real_t t23 = -t19;
-    const real_t t24 = x_quat_y*t9 + t6;
-    const real_t t25 = b1_R000*front_Py + b1_R001*front_Pz + b1_R002*front_Px + b2_O0x;
-    const real_t t26 = b1_R010*front_Py + b1_R011*front_Pz + b1_R012*front_Px + b2_O0y;
-    const real_t t27 = -t1 - t20 + 1;
+    const real_t t24 = (x_quat_y*t9) + t6;
+    const real_t t25 = (b1_R000*front_Py) + (b1_R001*front_Pz) + (b1_R002*front_Px) + b2_O0x;
+    const real_t t26 = (b1_R010*front_Py) + (b1_R011*front_Pz) + (b1_R012*front_Px) + b2_O0y;
+    const real_t t27 = -t1 - t20 + 1.0;
     const real_t t28 = t17 + t18;
-    const real_t t29 = 2*x_quat_x*x_quat_z - t8;
-    const real_t t30 = b1_R001*t29 + b1_R011*t28 + c1*t21;
-    const real_t t31 = -b1_R001*t24 - b1_R011*t27 - c1*t23;
+    const real_t t29 = (2.0*x_quat_x*x_quat_z) - t8;
+    const real_t t30 = (b1_R001*t29) + (b1_R011*t28) + (c1*t21);
+    const real_t t31 = -(b1_R001*t24) - (b1_R011*t27) - (c1*t23);
     const real_t t32 = (1.0/BICYCLE_TOROIDAL_SQRT((t30*t30) + (t31*t31)));
     const real_t t33 = (1.0/BICYCLE_TOROIDAL_SQRT((t19*t19) + (t21*t21)));
     const real_t out0_ = BICYCLE_TOROIDAL_ATAN2(-Rsae01, Rsae11);  /* yaw */
@@ -2349,12 +2350,12 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t out5_ = BICYCLE_TOROIDAL_ATAN2(-rear_Py - t16, -rear_Px - t15) + 3.141592653589793;  /* psi3 */
     const real_t out6_ = x_pos_y;  /* x */
     const real_t out7_ = x_pos_z;  /* y */
-    const real_t out8_ = x_pos_y + t22*t23 + t24*t25 + t26*t27;  /* front_x */
-    const real_t out9_ = x_pos_z + t21*t22 + t25*t29 + t26*t28;  /* front_y */
+    const real_t out8_ = x_pos_y + (t22*t23) + (t24*t25) + (t26*t27);  /* front_x */
+    const real_t out9_ = x_pos_z + (t21*t22) + (t25*t29) + (t26*t28);  /* front_y */
     const real_t out10_ = t30*t32;  /* front_hx */
     const real_t out11_ = t31*t32;  /* front_hy */
-    const real_t out12_ = x_pos_y + rear_Px*t24 + rear_Py*t27 + rear_Pz*t23;  /* rear_x */
-    const real_t out13_ = x_pos_z + rear_Px*t29 + rear_Py*t28 + rear_Pz*t21;  /* rear_y */
+    const real_t out12_ = x_pos_y + (rear_Px*t24) + (rear_Py*t27) + (rear_Pz*t23);  /* rear_x */
+    const real_t out13_ = x_pos_z + (rear_Px*t29) + (rear_Py*t28) + (rear_Pz*t21);  /* rear_y */
     const real_t out14_ = t21*t33;  /* rear_hx */
     const real_t out15_ = t19*t33;  /* rear_hy */
     const real_t out16_ = x_V0x;  /* V0x */
@@ -2371,7 +2372,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     y[BICYCLE_TOROIDAL_Y_YAW] = out0_;
     y[BICYCLE_TOROIDAL_Y_ROLL] = out1_;
@@ -2443,13 +2444,13 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*t0 - 2*t1 + 1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+    const real_t t2 = 2.0*x_quat_w;
+    const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+    const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2476,91 +2477,91 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t7 = pc*up0_x + pc_1*up0_y;
+    const real_t b2_J0_5 = b1_J2_5 + (c1*pc_9);
+    const real_t t7 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t7 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t7;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t b1_upx = (c1*t7) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t7);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row1 + (rear_Px*rear_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row2 + (front_Px*front_Px) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = (b1_J3_3*front_Pz) - (b1_J4_3*front_Py) + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px) - (b1_J5_3*front_Pz);
+    const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+    const real_t front_C0_4 = (b1_J3_4*front_Pz) - (b1_J4_4*front_Py) + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px) - (b1_J5_4*front_Pz);
+    const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - (c1*front_Py) + (front_Pz*s1);
+    const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+    const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_5_0 = front_C1_3 - rear_Py*s1;
-    const real_t lu_a5_5_0 = -c1*rear_Py + front_C2_3;
+    const real_t lu_a2_5_0 = front_C1_3 - (rear_Py*s1);
+    const real_t lu_a5_5_0 = -(c1*rear_Py) + front_C2_3;
     const real_t lu_inv1 = (1.0/rear_Px);
     const real_t lu_L4_1 = -lu_inv1*rear_Py;
     const real_t lu_a4_5_1 = lu_L4_1*rear_Pz;
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
-    const real_t lu_a3_3_2 = front_C0_5 - front_C1_5*lu_L3_2;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
-    const real_t lu_a3_4_2 = -b1_J0_0*lu_L3_2 + b1_J2_0;
-    const real_t lu_a3_5_2 = front_C0_3 - lu_L3_2*lu_a2_5_0;
+    const real_t lu_a3_3_2 = front_C0_5 - (front_C1_5*lu_L3_2);
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
+    const real_t lu_a3_4_2 = -(b1_J0_0*lu_L3_2) + b1_J2_0;
+    const real_t lu_a3_5_2 = front_C0_3 - (lu_L3_2*lu_a2_5_0);
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L5_3 = front_C2_5*lu_inv3;
-    const real_t lu_a5_4_3 = b1_J1_0 - lu_L5_3*lu_a3_4_2;
-    const real_t lu_a5_5_3 = -lu_L5_3*lu_a3_5_2 + lu_a5_5_0;
-    const real_t lu_a5_5_4 = -lu_a4_5_1*lu_a5_4_3 + lu_a5_5_3;
-    if (!(-BICYCLE_TOROIDAL_TOL_CHART2*lu_row5 + (lu_a5_5_4*lu_a5_5_4) > 0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    const real_t lu_a5_4_3 = b1_J1_0 - (lu_L5_3*lu_a3_4_2);
+    const real_t lu_a5_5_3 = -(lu_L5_3*lu_a3_5_2) + lu_a5_5_0;
+    const real_t lu_a5_5_4 = -(lu_a4_5_1*lu_a5_4_3) + lu_a5_5_3;
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y3 = b1_J0_1*lu_L3_2 - b1_J2_1;
-    const real_t H0_y5 = -H0_y3*lu_L5_3 - b1_J1_1 - lu_L4_1*lu_a5_4_3;
+    const real_t H0_y3 = (b1_J0_1*lu_L3_2) - b1_J2_1;
+    const real_t H0_y5 = -(H0_y3*lu_L5_3) - b1_J1_1 - (lu_L4_1*lu_a5_4_3);
     const real_t H0_z5 = H0_y5*lu_inv5;
-    const real_t H0_z4 = -H0_z5*lu_a4_5_1 + lu_L4_1;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2 - H0_z5*lu_a3_5_2);
-    const real_t H0_z2 = lu_inv2*(-H0_z3*front_C1_5 - H0_z4*b1_J0_0 - H0_z5*lu_a2_5_0 - b1_J0_1);
-    const real_t H0_z1 = -H0_z3 + lu_inv1*(H0_z5*rear_Pz - 1);
+    const real_t H0_z4 = -(H0_z5*lu_a4_5_1) + lu_L4_1;
+    const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2) - (H0_z5*lu_a3_5_2));
+    const real_t H0_z2 = lu_inv2*(-(H0_z3*front_C1_5) - (H0_z4*b1_J0_0) - (H0_z5*lu_a2_5_0) - b1_J0_1);
+    const real_t H0_z1 = -H0_z3 + (lu_inv1*((H0_z5*rear_Pz) - 1.0));
     const real_t H0_z0 = -H0_z5*rear_Py;
-    const real_t H1_y2 = -front_C1_4 - rear_Px*s1;
-    const real_t H1_y3 = -H1_y2*lu_L3_2 - front_C0_4;
-    const real_t H1_y5 = -H1_y3*lu_L5_3 - c1*rear_Px - front_C2_4 + lu_a5_4_3*rear_Pz;
+    const real_t H1_y2 = -front_C1_4 - (rear_Px*s1);
+    const real_t H1_y3 = -(H1_y2*lu_L3_2) - front_C0_4;
+    const real_t H1_y5 = -(H1_y3*lu_L5_3) - (c1*rear_Px) - front_C2_4 + (lu_a5_4_3*rear_Pz);
     const real_t H1_z5 = H1_y5*lu_inv5;
-    const real_t H1_z4 = -H1_z5*lu_a4_5_1 - rear_Pz;
-    const real_t H1_z3 = lu_inv3*(H1_y3 - H1_z4*lu_a3_4_2 - H1_z5*lu_a3_5_2);
-    const real_t H1_z2 = lu_inv2*(H1_y2 - H1_z3*front_C1_5 - H1_z4*b1_J0_0 - H1_z5*lu_a2_5_0);
-    const real_t H1_z1 = -H1_z3 + H1_z5*lu_inv1*rear_Pz;
-    const real_t H1_z0 = -H1_z5*rear_Py + rear_Px;
+    const real_t H1_z4 = -(H1_z5*lu_a4_5_1) - rear_Pz;
+    const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_2) - (H1_z5*lu_a3_5_2));
+    const real_t H1_z2 = lu_inv2*(H1_y2 - (H1_z3*front_C1_5) - (H1_z4*b1_J0_0) - (H1_z5*lu_a2_5_0));
+    const real_t H1_z1 = -H1_z3 + (H1_z5*lu_inv1*rear_Pz);
+    const real_t H1_z0 = -(H1_z5*rear_Py) + rear_Px;
     const real_t H2_y3 = -front_Pz*lu_L3_2;
-    const real_t H2_y5 = -H2_y3*lu_L5_3 - front_C2_6;
+    const real_t H2_y5 = -(H2_y3*lu_L5_3) - front_C2_6;
     const real_t H2_z5 = H2_y5*lu_inv5;
     const real_t H2_z4 = -H2_z5*lu_a4_5_1;
-    const real_t H2_z3 = lu_inv3*(H2_y3 - H2_z4*lu_a3_4_2 - H2_z5*lu_a3_5_2);
-    const real_t H2_z2 = lu_inv2*(-H2_z3*front_C1_5 - H2_z4*b1_J0_0 - H2_z5*lu_a2_5_0 + front_Pz);
-    const real_t H2_z1 = -H2_z3 + H2_z5*lu_inv1*rear_Pz;
+    const real_t H2_z3 = lu_inv3*(H2_y3 - (H2_z4*lu_a3_4_2) - (H2_z5*lu_a3_5_2));
+    const real_t H2_z2 = lu_inv2*(-(H2_z3*front_C1_5) - (H2_z4*b1_J0_0) - (H2_z5*lu_a2_5_0) + front_Pz);
+    const real_t H2_z1 = -H2_z3 + (H2_z5*lu_inv1*rear_Pz);
     const real_t H2_z0 = -H2_z5*rear_Py;
-    const real_t vD0 = H0_z4*x_V0y + H1_z4*x_Omega0y + H2_z4*x_r1dot;
-    const real_t vD1 = H0_z0*x_V0y + H1_z0*x_Omega0y + H2_z0*x_r1dot;
-    const real_t vD2 = H0_z5*x_V0y + H1_z5*x_Omega0y + H2_z5*x_r1dot;
-    const real_t vD3 = H0_z3*x_V0y + H1_z3*x_Omega0y + H2_z3*x_r1dot;
-    const real_t vD4 = H0_z2*x_V0y + H1_z2*x_Omega0y + H2_z2*x_r1dot;
-    const real_t vD5 = H0_z1*x_V0y + H1_z1*x_Omega0y + H2_z1*x_r1dot;
+    const real_t vD0 = (H0_z4*x_V0y) + (H1_z4*x_Omega0y) + (H2_z4*x_r1dot);
+    const real_t vD1 = (H0_z0*x_V0y) + (H1_z0*x_Omega0y) + (H2_z0*x_r1dot);
+    const real_t vD2 = (H0_z5*x_V0y) + (H1_z5*x_Omega0y) + (H2_z5*x_r1dot);
+    const real_t vD3 = (H0_z3*x_V0y) + (H1_z3*x_Omega0y) + (H2_z3*x_r1dot);
+    const real_t vD4 = (H0_z2*x_V0y) + (H1_z2*x_Omega0y) + (H2_z2*x_r1dot);
+    const real_t vD5 = (H0_z1*x_V0y) + (H1_z1*x_Omega0y) + (H2_z1*x_r1dot);
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -2570,7 +2571,7 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2616,13 +2617,13 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*t0 - 2*t1 + 1;
-    const real_t t2 = 2*x_quat_w;
-    const real_t up0_y = 2*x_quat_x*x_quat_y - x_quat_z*t2;
-    const real_t up0_z = 2*x_quat_x*x_quat_z + x_quat_y*t2;
+    const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+    const real_t t2 = 2.0*x_quat_w;
+    const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+    const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2649,48 +2650,48 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t7 = pc*up0_x + pc_1*up0_y;
+    const real_t b2_J0_5 = b1_J2_5 + (c1*pc_9);
+    const real_t t7 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t7 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t7;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
+    const real_t b1_upx = (c1*t7) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t7);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = (b1_J3_3*front_Pz) - (b1_J4_3*front_Py) + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px) - (b1_J5_3*front_Pz);
+    const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+    const real_t front_C0_4 = (b1_J3_4*front_Pz) - (b1_J4_4*front_Py) + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px) - (b1_J5_4*front_Pz);
+    const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - (c1*front_Py) + (front_Pz*s1);
+    const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+    const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
     const real_t front_C2_6 = b2_J2_6 + front_Py;
     const real_t t8 = -rear_Py;
     const real_t out0_ = b1_J2_0;
     const real_t out1_ = b1_J2_1;
-    const real_t out2_ = 0;
+    const real_t out2_ = 0.0;
     const real_t out3_ = front_C0_3;
     const real_t out4_ = front_C0_4;
     const real_t out5_ = front_C0_5;
-    const real_t out6_ = 0;
+    const real_t out6_ = 0.0;
     const real_t out7_ = -front_Py;
-    const real_t out8_ = 0;
+    const real_t out8_ = 0.0;
     const real_t out9_ = b1_J0_0;
     const real_t out10_ = b1_J0_1;
     const real_t out11_ = s1;
@@ -2699,7 +2700,7 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t out14_ = front_C1_5;
     const real_t out15_ = -front_Pz;
     const real_t out16_ = front_Px;
-    const real_t out17_ = 0;
+    const real_t out17_ = 0.0;
     const real_t out18_ = b1_J1_0;
     const real_t out19_ = b1_J1_1;
     const real_t out20_ = c1;
@@ -2707,35 +2708,35 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t out22_ = front_C2_4;
     const real_t out23_ = front_C2_5;
     const real_t out24_ = front_C2_6;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 1;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 1.0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
     const real_t out31_ = rear_Pz;
     const real_t out32_ = t8;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
     const real_t out35_ = t8;
-    const real_t out36_ = 0;
-    const real_t out37_ = 1;
-    const real_t out38_ = 0;
+    const real_t out36_ = 0.0;
+    const real_t out37_ = 1.0;
+    const real_t out38_ = 0.0;
     const real_t out39_ = -rear_Pz;
-    const real_t out40_ = 0;
+    const real_t out40_ = 0.0;
     const real_t out41_ = rear_Px;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
     const real_t out44_ = rear_Px;
-    const real_t out45_ = 0;
-    const real_t out46_ = 0;
-    const real_t out47_ = 1;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = 0.0;
+    const real_t out47_ = 1.0;
     const real_t out48_ = rear_Py;
     const real_t out49_ = -rear_Px;
-    const real_t out50_ = 0;
-    const real_t out51_ = 0;
-    const real_t out52_ = 0;
-    const real_t out53_ = 0;
+    const real_t out50_ = 0.0;
+    const real_t out51_ = 0.0;
+    const real_t out52_ = 0.0;
+    const real_t out53_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -2744,7 +2745,7 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_)));
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2915,24 +2916,24 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
     /* singular states are reported as soon as they show, never returned as NaN */
     const real_t t0 = (x_quat_y*x_quat_y);
-    const real_t t1 = 2*t0;
+    const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
-    const real_t t3 = 2*t2 - 1;
+    const real_t t3 = (2.0*t2) - 1.0;
     const real_t t4 = -t1 - t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t4;
-    const real_t t5 = 2*x_quat_w;
+    const real_t t5 = 2.0*x_quat_w;
     const real_t t6 = x_quat_z*t5;
-    const real_t t7 = 2*x_quat_x*x_quat_y - t6;
+    const real_t t7 = (2.0*x_quat_x*x_quat_y) - t6;
     const real_t up0_y = t7;
     const real_t t8 = x_quat_y*t5;
-    const real_t t9 = 2*x_quat_x;
-    const real_t t10 = x_quat_z*t9 + t8;
+    const real_t t9 = 2.0*x_quat_x;
+    const real_t t10 = (x_quat_z*t9) + t8;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2959,13 +2960,13 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t b2_J2_3 = b1_J1_3 + pc_11;
     const real_t b2_J0_4 = b1_J4_4*pc_9;
     const real_t b2_J2_4 = b1_J1_4 + pc_12;
-    const real_t b2_J0_5 = b1_J2_5 + c1*pc_9;
-    const real_t t21 = pc*up0_x + pc_1*up0_y;
+    const real_t b2_J0_5 = b1_J2_5 + (c1*pc_9);
+    const real_t t21 = (pc*up0_x) + (pc_1*up0_y);
     /* vertical, height and origin of each frame */
-    const real_t b1_upx = c1*t21 + s1*up0_z;
-    const real_t b1_upy = c1*up0_z - s1*t21;
-    const real_t b1_upz = pc_0*up0_y + pc_1*up0_x;
-    const real_t t40 = c1*pc_38 + pc_40;
+    const real_t b1_upx = (c1*t21) + (s1*up0_z);
+    const real_t b1_upy = (c1*up0_z) - (s1*t21);
+    const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+    const real_t t40 = (c1*pc_38) + pc_40;
     const real_t t41 = c1*pc_41;
     const real_t t42 = pc_43 + t41;
     const real_t t43 = c1*pc_46;
@@ -2974,20 +2975,20 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t44 = c1*pc_48;
     const real_t c0_1_hy = pc_49 + t44;
     const real_t c0_1_hz = c1_2_hx*s1;
-    const real_t t45 = c1*pc_37 + pc_50;
+    const real_t t45 = (c1*pc_37) + pc_50;
     const real_t t46 = (c1*c1);
     const real_t t47 = (s1*s1);
-    const real_t t48 = c1_2_I00*t46 + c1_2_I11*t47;
-    const real_t t49 = pc*t48 + t41;
-    const real_t c0_1_I00 = pc*t49 + pc_1*t40 + pc_51*t45 + pc_52;
+    const real_t t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
+    const real_t t49 = (pc*t48) + t41;
+    const real_t c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_51*t45) + pc_52;
     const real_t t50 = pc_53 + t43;
-    const real_t c0_1_I01 = pc_0*t40 + pc_1*t49 + pc_3*t50 + pc_4*t45 + pc_54;
+    const real_t c0_1_I01 = (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + (pc_4*t45) + pc_54;
     const real_t t51 = c1*s1;
     const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
-    const real_t c0_1_I02 = pc*t52 + s1*(pc_41 + pc_42);
-    const real_t c0_1_I11 = pc_0*t42 + pc_1*(c1*pc_55 + pc_1*t48) + pc_56*t50 + pc_57;
-    const real_t c0_1_I12 = pc_1*t52 + s1*(pc_55 + pc_58);
-    const real_t c0_1_I22 = c1_2_I00*t47 + c1_2_I11*t46 + pc_60*(c1*pc_36 + pc_59) + pc_62*(pc_61 + t44) + pc_63;
+    const real_t c0_1_I02 = (pc*t52) + (s1*(pc_41 + pc_42));
+    const real_t c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_55) + (pc_1*t48))) + (pc_56*t50) + pc_57;
+    const real_t c0_1_I12 = (pc_1*t52) + (s1*(pc_55 + pc_58));
+    const real_t c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_60*((c1*pc_36) + pc_59)) + (pc_62*(pc_61 + t44)) + pc_63;
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w2_0wx = pc_33*s1;
     const real_t w2_0wy = pc_34*s1;
@@ -2995,47 +2996,47 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t w1_0vx = pc_36*s1;
     const real_t w1_0vy = pc_37*s1;
     const real_t w1_0vz = c1*c1_2_hx;
-    const real_t w1_0wx = c1*pc_39 + t40;
-    const real_t w1_0wy = c1*pc_42 + t42;
+    const real_t w1_0wx = (c1*pc_39) + t40;
+    const real_t w1_0wy = (c1*pc_42) + t42;
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2 > 0)) return BICYCLE_TOROIDAL_ERR_CONTACT;
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t front_C0_3 = b1_J3_3*front_Pz - b1_J4_3*front_Py + b2_J0_3;
-    const real_t front_C1_3 = b1_J0_3 + b1_J4_3*front_Px - b1_J5_3*front_Pz;
-    const real_t front_C2_3 = -b1_J3_3*front_Px + b1_J5_3*front_Py + b2_J2_3;
-    const real_t front_C0_4 = b1_J3_4*front_Pz - b1_J4_4*front_Py + b2_J0_4;
-    const real_t front_C1_4 = b1_J0_4 + b1_J4_4*front_Px - b1_J5_4*front_Pz;
-    const real_t front_C2_4 = -b1_J3_4*front_Px + b1_J5_4*front_Py + b2_J2_4;
-    const real_t front_C0_5 = b2_J0_5 - c1*front_Py + front_Pz*s1;
-    const real_t front_C1_5 = b1_J0_5 + c1*front_Px;
-    const real_t front_C2_5 = b1_J1_5 - front_Px*s1;
+    const real_t front_C0_3 = (b1_J3_3*front_Pz) - (b1_J4_3*front_Py) + b2_J0_3;
+    const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px) - (b1_J5_3*front_Pz);
+    const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+    const real_t front_C0_4 = (b1_J3_4*front_Pz) - (b1_J4_4*front_Py) + b2_J0_4;
+    const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px) - (b1_J5_4*front_Pz);
+    const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+    const real_t front_C0_5 = b2_J0_5 - (c1*front_Py) + (front_Pz*s1);
+    const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+    const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
     const real_t front_C2_6 = b2_J2_6 + front_Py;
-    const real_t t12 = x_Omega0x*pc_5 + x_Omega0y*pc_6 + x_V0z;
-    const real_t t13 = x_Omega0z*pc_3 + x_V0x;
-    const real_t t14 = x_Omega0z*pc_4 + x_V0y;
-    const real_t t15 = pc*t13 + pc_1*t14;
+    const real_t t12 = (x_Omega0x*pc_5) + (x_Omega0y*pc_6) + x_V0z;
+    const real_t t13 = (x_Omega0z*pc_3) + x_V0x;
+    const real_t t14 = (x_Omega0z*pc_4) + x_V0y;
+    const real_t t15 = (pc*t13) + (pc_1*t14);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = c1*t15 + s1*t12;
-    const real_t b1_Vpy = c1*t12 - s1*t15;
-    const real_t b1_Vpz = pc_0*t14 + pc_1*t13;
-    const real_t t16 = x_Omega0x*pc + x_Omega0y*pc_1;
-    const real_t b1_Wpx = x_Omega0z*s1 + c1*t16;
-    const real_t b1_Wpy = x_Omega0z*c1 - s1*t16;
-    const real_t b1_Wpz = x_Omega0x*pc_1 + x_Omega0y*pc_0;
+    const real_t b1_Vpx = (c1*t15) + (s1*t12);
+    const real_t b1_Vpy = (c1*t12) - (s1*t15);
+    const real_t b1_Vpz = (pc_0*t14) + (pc_1*t13);
+    const real_t t16 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+    const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t16);
+    const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t16);
+    const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
     const real_t b1_Wz = b1_Wpz + x_r1dot;
     const real_t b2_Wz = b1_Wpy + x_r2dot;
     const real_t b3_Wz = x_Omega0z + x_r3dot;
@@ -3045,35 +3046,35 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t b1_kwx = b1_Wpy*x_r1dot;
     const real_t b1_kwy = -b1_Wpx*x_r1dot;
     const real_t b2_kvx = b1_kwy*pc_9;
-    const real_t t22 = x_Omega0z*pc_15 + x_V0y;
-    const real_t t23 = x_Omega0x*pc_13 + x_Omega0y*pc_14 + x_V0z;
-    const real_t t24 = x_Omega0y*t23 - x_Omega0z*t22;
+    const real_t t22 = (x_Omega0z*pc_15) + x_V0y;
+    const real_t t23 = (x_Omega0x*pc_13) + (x_Omega0y*pc_14) + x_V0z;
+    const real_t t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_16*t24;
-    const real_t t25 = x_Omega0z*pc_17 + x_V0x;
-    const real_t t26 = -x_Omega0x*t23 + x_Omega0z*t25;
+    const real_t t25 = (x_Omega0z*pc_17) + x_V0x;
+    const real_t t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
     const real_t b0_fvy = pc_16*t26;
-    const real_t t27 = x_Omega0x*t22 - x_Omega0y*t25;
+    const real_t t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
     const real_t b0_fvz = pc_16*t27;
-    const real_t t28 = x_Omega0x*pc_18 + x_Omega0y*pc_19;
-    const real_t b0_fwx = x_Omega0z*(x_Omega0y*pc_20 - t28) + b0_hy*t27;
-    const real_t t29 = x_Omega0x*pc_21 + x_Omega0y*pc_18;
-    const real_t b0_fwy = x_Omega0z*(x_Omega0x*pc_22 + t29) - b0_hx*t27;
-    const real_t b0_fwz = x_Omega0x*t28 - x_Omega0y*t29 + b0_hx*t26 - b0_hy*t24;
-    const real_t t30 = b1_Vpz + b1_Wpy*pc_23;
-    const real_t t31 = b1_Vpy + b1_Wpx*pc_25 + b1_Wz*pc_24;
-    const real_t t32 = b1_Wpy*t30 - b1_Wz*t31 + b1_kvx + b1_kwy*pc_26;
+    const real_t t28 = (x_Omega0x*pc_18) + (x_Omega0y*pc_19);
+    const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_20) - t28)) + (b0_hy*t27);
+    const real_t t29 = (x_Omega0x*pc_21) + (x_Omega0y*pc_18);
+    const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_22) + t29)) - (b0_hx*t27);
+    const real_t b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
+    const real_t t30 = b1_Vpz + (b1_Wpy*pc_23);
+    const real_t t31 = b1_Vpy + (b1_Wpx*pc_25) + (b1_Wz*pc_24);
+    const real_t t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_26);
     const real_t b1_fvx = pc_27*t32;
-    const real_t t33 = b1_Vpx + b1_Wpy*pc_26;
-    const real_t t34 = -b1_Wpx*t30 + b1_Wz*t33 + b1_kvy + b1_kwx*pc_25;
+    const real_t t33 = b1_Vpx + (b1_Wpy*pc_26);
+    const real_t t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_25);
     const real_t b1_fvy = pc_27*t34;
-    const real_t t35 = b1_Wpx*t31 - b1_Wpy*t33 + b1_kwy*pc_23;
+    const real_t t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_23);
     const real_t b1_fvz = pc_27*t35;
-    const real_t t36 = b1_Wpx*pc_28 + b1_Wz*pc_29;
-    const real_t b1_fwx = b1_Wpy*(b1_Wz*pc_31 + t36) - b1_hz*t34 + b1_kwx*pc_30;
-    const real_t t37 = b1_Wpx*pc_30 + b1_Wz*pc_28;
-    const real_t b1_fwy = -b1_2_hx*t35 - b1_Wpx*t36 + b1_Wz*t37 + b1_hz*t32 + b1_kwy*pc_32;
-    const real_t b1_fwz = b1_2_hx*t34 + b1_Wpy*(b1_Wpx*pc_32 - t37) + b1_kwx*pc_28;
+    const real_t t36 = (b1_Wpx*pc_28) + (b1_Wz*pc_29);
+    const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_31) + t36)) - (b1_hz*t34) + (b1_kwx*pc_30);
+    const real_t t37 = (b1_Wpx*pc_30) + (b1_Wz*pc_28);
+    const real_t b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_32);
+    const real_t b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_32) - t37)) + (b1_kwx*pc_28);
     const real_t t38 = p_IFyy*x_r2dot;
     const real_t b2_fwx = b1_Wpx*t38;
     const real_t b2_fwy = -b1_Wz*t38;
@@ -3086,50 +3087,50 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t Q2 = p_IFyy*b1_kwy;
     const real_t c1_2_fwx = b1_fwx + b2_fwy;
     const real_t c1_2_fwz = b1_fwz + b2_fwx;
-    const real_t Q1 = b1_upy*pc_35 + c1_2_fwz;
-    const real_t t53 = b1_fvx*c1 - b1_fvy*s1;
-    const real_t t54 = b1_fvz*pc_1 + pc*t53;
+    const real_t Q1 = (b1_upy*pc_35) + c1_2_fwz;
+    const real_t t53 = (b1_fvx*c1) - (b1_fvy*s1);
+    const real_t t54 = (b1_fvz*pc_1) + (pc*t53);
     const real_t c0_1_fvx = b0_fvx + t54;
-    const real_t t55 = b1_fvz*pc_0 + pc_1*t53;
+    const real_t t55 = (b1_fvz*pc_0) + (pc_1*t53);
     const real_t c0_1_fvy = b0_fvy + t55;
-    const real_t t56 = b1_fvx*s1 + b1_fvy*c1;
+    const real_t t56 = (b1_fvx*s1) + (b1_fvy*c1);
     const real_t c0_1_fvz = b0_fvz + t56;
-    const real_t t57 = -b1_fwy*s1 + c1*c1_2_fwx;
-    const real_t c0_1_fwx = c0_3_fwx + c1_2_fwz*pc_1 + pc*t57 + pc_5*t56;
-    const real_t c0_1_fwy = c0_3_fwy + c1_2_fwz*pc_0 + pc_1*t57 + pc_6*t56;
-    const real_t c0_1_fwz = b0_fwz + b1_fwy*c1 + c1_2_fwx*s1 + pc_3*t54 + pc_4*t55;
-    const real_t t58 = -b1_Wpy*b1_upz + b1_Wz*b1_upy;
-    const real_t t59 = -b1_Wpx*b1_upy + b1_Wpy*b1_upx;
+    const real_t t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+    const real_t c0_1_fwx = c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57) + (pc_5*t56);
+    const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_6*t56);
+    const real_t c0_1_fwz = b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54) + (pc_4*t55);
+    const real_t t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+    const real_t t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*(b1_upx*t58 + b1_upz*t59);
+    const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
     const real_t dt_front_k = dt_front_inv*pc_64;
     const real_t t60 = -p_crF - front_k;
-    const real_t dt_front_Py = -b1_upx*dt_front_k + t58*t60;
-    const real_t dt_front_Pz = -p_crF*(b1_Wpx*b1_upz - b1_Wz*b1_upx);
-    const real_t dt_front_vPx = b1_Wpx*dt_front_Pz + b1_kwx*front_Pz - b1_kwy*front_Py - b2_Wz*dt_front_Py + b2_kvx;
-    const real_t dt_front_Px = -b1_upz*dt_front_k + t59*t60;
-    const real_t dt_front_vPy = -b1_Wz*dt_front_Pz + b1_kvx + b1_kwy*front_Px + b2_Wz*dt_front_Px;
-    const real_t dt_front_vPz = -b1_Wpx*dt_front_Px + b1_Wz*dt_front_Py + b1_kvy - b1_kwx*front_Px;
-    const real_t t61 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t62 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*(t61*up0_x + t62*up0_y);
+    const real_t dt_front_Py = -(b1_upx*dt_front_k) + (t58*t60);
+    const real_t dt_front_Pz = -p_crF*((b1_Wpx*b1_upz) - (b1_Wz*b1_upx));
+    const real_t dt_front_vPx = (b1_Wpx*dt_front_Pz) + (b1_kwx*front_Pz) - (b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+    const real_t dt_front_Px = -(b1_upz*dt_front_k) + (t59*t60);
+    const real_t dt_front_vPy = -(b1_Wz*dt_front_Pz) + b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+    const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+    const real_t t61 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t62 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+    const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t61*up0_x) + (t62*up0_y));
     const real_t dt_rear_k = dt_rear_inv*pc_65;
     const real_t t63 = -p_crR - rear_k;
-    const real_t dt_rear_Py = -dt_rear_k*up0_y + t62*t63;
-    const real_t dt_rear_Pz = -p_crR*(-x_Omega0x*up0_y + x_Omega0y*up0_x);
-    const real_t dt_rear_vPx = x_Omega0y*dt_rear_Pz - b3_Wz*dt_rear_Py;
-    const real_t dt_rear_Px = -dt_rear_k*up0_x + t61*t63;
-    const real_t dt_rear_vPy = -x_Omega0x*dt_rear_Pz + b3_Wz*dt_rear_Px;
-    const real_t dt_rear_vPz = x_Omega0x*dt_rear_Py - x_Omega0y*dt_rear_Px;
+    const real_t dt_rear_Py = -(dt_rear_k*up0_y) + (t62*t63);
+    const real_t dt_rear_Pz = -p_crR*(-(x_Omega0x*up0_y) + (x_Omega0y*up0_x));
+    const real_t dt_rear_vPx = (x_Omega0y*dt_rear_Pz) - (b3_Wz*dt_rear_Py);
+    const real_t dt_rear_Px = -(dt_rear_k*up0_x) + (t61*t63);
+    const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (b3_Wz*dt_rear_Px);
+    const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
     /* M H and F - tau */
-    const real_t g0 = c0_1_fvx + pc_67*up0_x;
-    const real_t g1 = c0_1_fvy + pc_67*up0_y;
-    const real_t g2 = c0_1_fvz + pc_67*up0_z;
+    const real_t g0 = c0_1_fvx + (pc_67*up0_x);
+    const real_t g1 = c0_1_fvy + (pc_67*up0_y);
+    const real_t g2 = c0_1_fvz + (pc_67*up0_z);
     const real_t t64 = p_g*up0_z;
     const real_t t65 = c0_1_hz*p_g;
-    const real_t g3 = c0_1_fwx + c0_1_hy*t64 - t65*up0_y;
-    const real_t g4 = c0_1_fwy - c0_1_hx*t64 + t65*up0_x;
-    const real_t g5 = c0_1_fwz + p_g*(c0_1_hx*up0_y - c0_1_hy*up0_x);
+    const real_t g3 = c0_1_fwx + (c0_1_hy*t64) - (t65*up0_y);
+    const real_t g4 = c0_1_fwy - (c0_1_hx*t64) + (t65*up0_x);
+    const real_t g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
     const real_t g6 = Q1 - u_tau_r1;
     const real_t g7 = Q2 - u_tau_r2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
@@ -3141,35 +3142,35 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t t68 = -c0_1_hx;
     const real_t t69 = -rear_Py;
     const real_t t70 = x_quat_x*t5;
-    const real_t t71 = 2*t11;
+    const real_t t71 = 2.0*t11;
     const real_t out0_ = pc_66;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = c0_1_hz;
     const real_t out5_ = t66;
     const real_t out6_ = w1_0vx;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
     const real_t out10_ = pc_66;
-    const real_t out11_ = 0;
+    const real_t out11_ = 0.0;
     const real_t out12_ = t67;
-    const real_t out13_ = 0;
+    const real_t out13_ = 0.0;
     const real_t out14_ = c0_1_hx;
     const real_t out15_ = w1_0vy;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
     const real_t out20_ = pc_66;
     const real_t out21_ = c0_1_hy;
     const real_t out22_ = t68;
-    const real_t out23_ = 0;
+    const real_t out23_ = 0.0;
     const real_t out24_ = w1_0vz;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
     const real_t out28_ = t67;
     const real_t out29_ = c0_1_hy;
     const real_t out30_ = c0_1_I00;
@@ -3177,19 +3178,19 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out32_ = c0_1_I02;
     const real_t out33_ = w1_0wx;
     const real_t out34_ = w2_0wx;
-    const real_t out35_ = 0;
+    const real_t out35_ = 0.0;
     const real_t out36_ = c0_1_hz;
-    const real_t out37_ = 0;
+    const real_t out37_ = 0.0;
     const real_t out38_ = t68;
     const real_t out39_ = c0_1_I01;
     const real_t out40_ = c0_1_I11;
     const real_t out41_ = c0_1_I12;
     const real_t out42_ = w1_0wy;
     const real_t out43_ = w2_0wy;
-    const real_t out44_ = 0;
+    const real_t out44_ = 0.0;
     const real_t out45_ = t66;
     const real_t out46_ = c0_1_hx;
-    const real_t out47_ = 0;
+    const real_t out47_ = 0.0;
     const real_t out48_ = c0_1_I02;
     const real_t out49_ = c0_1_I12;
     const real_t out50_ = c0_1_I22;
@@ -3203,25 +3204,25 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out58_ = w1_0wy;
     const real_t out59_ = w1_0wz;
     const real_t out60_ = c1_2_I22;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
-    const real_t out63_ = 0;
-    const real_t out64_ = 0;
-    const real_t out65_ = 0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
+    const real_t out63_ = 0.0;
+    const real_t out64_ = 0.0;
+    const real_t out65_ = 0.0;
     const real_t out66_ = w2_0wx;
     const real_t out67_ = w2_0wy;
     const real_t out68_ = w2_0wz;
-    const real_t out69_ = 0;
+    const real_t out69_ = 0.0;
     const real_t out70_ = p_IFyy;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
-    const real_t out75_ = 0;
-    const real_t out76_ = 0;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
+    const real_t out75_ = 0.0;
+    const real_t out76_ = 0.0;
     const real_t out77_ = p_IRyy;
-    const real_t out78_ = 0;
-    const real_t out79_ = 0;
+    const real_t out78_ = 0.0;
+    const real_t out79_ = 0.0;
     const real_t out80_ = p_IRyy;
     const real_t out81_ = g0;
     const real_t out82_ = g1;
@@ -3234,13 +3235,13 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out89_ = -u_tau_r3;
     const real_t out90_ = b1_J2_0;
     const real_t out91_ = b1_J2_1;
-    const real_t out92_ = 0;
+    const real_t out92_ = 0.0;
     const real_t out93_ = front_C0_3;
     const real_t out94_ = front_C0_4;
     const real_t out95_ = front_C0_5;
-    const real_t out96_ = 0;
+    const real_t out96_ = 0.0;
     const real_t out97_ = -front_Py;
-    const real_t out98_ = 0;
+    const real_t out98_ = 0.0;
     const real_t out99_ = b1_J0_0;
     const real_t out100_ = b1_J0_1;
     const real_t out101_ = s1;
@@ -3249,7 +3250,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out104_ = front_C1_5;
     const real_t out105_ = -front_Pz;
     const real_t out106_ = front_Px;
-    const real_t out107_ = 0;
+    const real_t out107_ = 0.0;
     const real_t out108_ = b1_J1_0;
     const real_t out109_ = b1_J1_1;
     const real_t out110_ = c1;
@@ -3257,48 +3258,48 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t out112_ = front_C2_4;
     const real_t out113_ = front_C2_5;
     const real_t out114_ = front_C2_6;
-    const real_t out115_ = 0;
-    const real_t out116_ = 0;
-    const real_t out117_ = 1;
-    const real_t out118_ = 0;
-    const real_t out119_ = 0;
-    const real_t out120_ = 0;
+    const real_t out115_ = 0.0;
+    const real_t out116_ = 0.0;
+    const real_t out117_ = 1.0;
+    const real_t out118_ = 0.0;
+    const real_t out119_ = 0.0;
+    const real_t out120_ = 0.0;
     const real_t out121_ = rear_Pz;
     const real_t out122_ = t69;
-    const real_t out123_ = 0;
-    const real_t out124_ = 0;
+    const real_t out123_ = 0.0;
+    const real_t out124_ = 0.0;
     const real_t out125_ = t69;
-    const real_t out126_ = 0;
-    const real_t out127_ = 1;
-    const real_t out128_ = 0;
+    const real_t out126_ = 0.0;
+    const real_t out127_ = 1.0;
+    const real_t out128_ = 0.0;
     const real_t out129_ = -rear_Pz;
-    const real_t out130_ = 0;
+    const real_t out130_ = 0.0;
     const real_t out131_ = rear_Px;
-    const real_t out132_ = 0;
-    const real_t out133_ = 0;
+    const real_t out132_ = 0.0;
+    const real_t out133_ = 0.0;
     const real_t out134_ = rear_Px;
-    const real_t out135_ = 0;
-    const real_t out136_ = 0;
-    const real_t out137_ = 1;
+    const real_t out135_ = 0.0;
+    const real_t out136_ = 0.0;
+    const real_t out137_ = 1.0;
     const real_t out138_ = rear_Py;
     const real_t out139_ = -rear_Px;
-    const real_t out140_ = 0;
-    const real_t out141_ = 0;
-    const real_t out142_ = 0;
-    const real_t out143_ = 0;
+    const real_t out140_ = 0.0;
+    const real_t out141_ = 0.0;
+    const real_t out142_ = 0.0;
+    const real_t out143_ = 0.0;
     const real_t out144_ = dt_front_vPx;
     const real_t out145_ = dt_front_vPy;
     const real_t out146_ = dt_front_vPz;
     const real_t out147_ = dt_rear_vPx;
     const real_t out148_ = dt_rear_vPy;
     const real_t out149_ = dt_rear_vPz;
-    const real_t out150_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
-    const real_t out151_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
-    const real_t out152_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
-    const real_t out153_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
-    const real_t out154_ = x_V0x*t4 + x_V0y*t7 + x_V0z*t10;
-    const real_t out155_ = x_V0x*(x_quat_y*t9 + t6) + x_V0y*(-t3 - t71) + x_V0z*(2*x_quat_y*x_quat_z - t70);
-    const real_t out156_ = x_V0x*(2*x_quat_x*x_quat_z - t8) + x_V0y*(2*x_quat_y*x_quat_z + t70) + x_V0z*(-t1 - t71 + 1);
+    const real_t out150_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+    const real_t out151_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+    const real_t out152_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+    const real_t out153_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+    const real_t out154_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);
+    const real_t out155_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t71)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t70));
+    const real_t out156_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t70)) + (x_V0z*(-t1 - t71 + 1.0));
     const real_t out157_ = x_r1dot;
     const real_t out158_ = x_r2dot;
     const real_t out159_ = x_r3dot;
@@ -3323,7 +3324,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
             (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
             (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
             (out156_ + out157_ + (out158_ + out159_)))));
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3507,8 +3508,8 @@ static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], 
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return BICYCLE_TOROIDAL_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -3520,46 +3521,46 @@ static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t out0_ = b1_R002;
     const real_t out1_ = b1_R000;
     const real_t out2_ = b1_R001;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
     const real_t out6_ = b1_R012;
     const real_t out7_ = b1_R010;
     const real_t out8_ = b1_R011;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 0.0;
     const real_t out13_ = s1;
     const real_t out14_ = c1;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 1;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
-    const real_t out28_ = 1;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 1;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 1.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
+    const real_t out28_ = 1.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 1.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
-        if (!(sum_ - sum_ == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -3605,11 +3606,12 @@ static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], 
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_TOROIDAL_OK. */
 int bicycle_toroidal_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_toroidal_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * BICYCLE_TOROIDAL_NX);
+        const int st = bicycle_toroidal_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * BICYCLE_TOROIDAL_NX]);
         status[k] = st;
-        failed += st != BICYCLE_TOROIDAL_OK;
+        if (st != BICYCLE_TOROIDAL_OK) { ++failed; }
     }
     return failed;
 }
@@ -3619,11 +3621,12 @@ int bicycle_toroidal_rhs_batch(int n, const real_t *x, int x_stride, const real_
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_TOROIDAL_OK. */
 int bicycle_toroidal_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_toroidal_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * BICYCLE_TOROIDAL_NHOL, velocity + (long)k * BICYCLE_TOROIDAL_NLAMBDA);
+        const int st = bicycle_toroidal_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * BICYCLE_TOROIDAL_NHOL], &velocity[(long)k * BICYCLE_TOROIDAL_NLAMBDA]);
         status[k] = st;
-        failed += st != BICYCLE_TOROIDAL_OK;
+        if (st != BICYCLE_TOROIDAL_OK) { ++failed; }
     }
     return failed;
 }
@@ -3633,11 +3636,12 @@ int bicycle_toroidal_residuals_batch(int n, const real_t *x, int x_stride, const
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_TOROIDAL_OK. */
 int bicycle_toroidal_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_toroidal_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * BICYCLE_TOROIDAL_NY);
+        const int st = bicycle_toroidal_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * BICYCLE_TOROIDAL_NY]);
         status[k] = st;
-        failed += st != BICYCLE_TOROIDAL_OK;
+        if (st != BICYCLE_TOROIDAL_OK) { ++failed; }
     }
     return failed;
 }
@@ -3646,13 +3650,15 @@ int bicycle_toroidal_outputs_batch(int n, const real_t *x, int x_stride, const r
  * magnitude is not above tol. */
 static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (BICYCLE_TOROIDAL_FABS(A[i * n + k]) > BICYCLE_TOROIDAL_FABS(A[piv * n + k])) piv = i;
+            if (BICYCLE_TOROIDAL_FABS(A[i * n + k]) > BICYCLE_TOROIDAL_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(BICYCLE_TOROIDAL_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(BICYCLE_TOROIDAL_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -3661,13 +3667,13 @@ static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[], real_t to
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -3677,16 +3683,18 @@ static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[], real_t to
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int bicycle_toroidal_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = BICYCLE_TOROIDAL_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -3696,13 +3704,14 @@ static int bicycle_toroidal_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of bicycle_toroidal_cholesky. */
 static void bicycle_toroidal_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -3718,16 +3727,28 @@ static void bicycle_toroidal_cholesky_solve(int n, const real_t L[], real_t b[])
 static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
                  real_t out[BICYCLE_TOROIDAL_NX], real_t mu[BICYCLE_TOROIDAL_ND])
 {
-    real_t M[BICYCLE_TOROIDAL_NVEL * BICYCLE_TOROIDAL_NVEL], g[BICYCLE_TOROIDAL_NVEL], C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], cdv[BICYCLE_TOROIDAL_ND], rates[BICYCLE_TOROIDAL_NQ];
-    real_t S[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_ND], s[BICYCLE_TOROIDAL_NVEL + BICYCLE_TOROIDAL_ND], a0[BICYCLE_TOROIDAL_NVEL], z[BICYCLE_TOROIDAL_NVEL], m[BICYCLE_TOROIDAL_ND];
-    int i, j, k, st;
-    if ((st = bicycle_toroidal_motion_terms(x, u, pw, M, g, C, cdv, rates)) != BICYCLE_TOROIDAL_OK) return st;
+    real_t M[BICYCLE_TOROIDAL_NVEL * BICYCLE_TOROIDAL_NVEL];
+    real_t g[BICYCLE_TOROIDAL_NVEL];
+    real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL];
+    real_t cdv[BICYCLE_TOROIDAL_ND];
+    real_t rates[BICYCLE_TOROIDAL_NQ];
+    real_t S[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_ND];
+    real_t s[BICYCLE_TOROIDAL_NVEL + BICYCLE_TOROIDAL_ND];
+    real_t a0[BICYCLE_TOROIDAL_NVEL];
+    real_t z[BICYCLE_TOROIDAL_NVEL];
+    real_t m[BICYCLE_TOROIDAL_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = bicycle_toroidal_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
     for (i = 0; i < BICYCLE_TOROIDAL_NVEL; ++i) {
-        if (!(M[i * BICYCLE_TOROIDAL_NVEL + i] > 0.0)) return BICYCLE_TOROIDAL_ERR_MASS;
+        if (!(M[i * BICYCLE_TOROIDAL_NVEL + i] > 0.0)) { return BICYCLE_TOROIDAL_ERR_MASS; }
         s[i] = 1.0 / BICYCLE_TOROIDAL_SQRT(M[i * BICYCLE_TOROIDAL_NVEL + i]);
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NVEL; ++i) {
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) M[i * BICYCLE_TOROIDAL_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { M[i * BICYCLE_TOROIDAL_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
@@ -3736,31 +3757,31 @@ static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX],
             C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[j];
             n2 += C[k * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j];
         }
-        if (!(n2 > 0.0)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
         s[BICYCLE_TOROIDAL_NVEL + k] = 1.0 / BICYCLE_TOROIDAL_SQRT(n2);
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[BICYCLE_TOROIDAL_NVEL + k];
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[BICYCLE_TOROIDAL_NVEL + k]; }
         m[k] = -s[BICYCLE_TOROIDAL_NVEL + k] * cdv[k];
     }
-    if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_NVEL, M, BICYCLE_TOROIDAL_TOL_RANK)) return BICYCLE_TOROIDAL_ERR_MASS;
+    if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_NVEL, M, BICYCLE_TOROIDAL_TOL_RANK)) { return BICYCLE_TOROIDAL_ERR_MASS; }
     bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, a0);
     for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) z[j] = C[k * BICYCLE_TOROIDAL_NVEL + j];
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { z[j] = C[k * BICYCLE_TOROIDAL_NVEL + j]; }
         bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, z);
         for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) e += C[i * BICYCLE_TOROIDAL_NVEL + j] * z[j];
+            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { e += C[i * BICYCLE_TOROIDAL_NVEL + j] * z[j]; }
             S[i * BICYCLE_TOROIDAL_ND + k] = e;
         }
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) m[k] -= C[k * BICYCLE_TOROIDAL_NVEL + j] * a0[j];
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { m[k] -= C[k * BICYCLE_TOROIDAL_NVEL + j] * a0[j]; }
     }
-    if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_ND, S, BICYCLE_TOROIDAL_TOL_RANK)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_ND, S, BICYCLE_TOROIDAL_TOL_RANK)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
     bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_ND, S, m);
     for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) z[j] += C[k * BICYCLE_TOROIDAL_NVEL + j] * m[k];
+        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { z[j] += C[k * BICYCLE_TOROIDAL_NVEL + j] * m[k]; }
     }
     bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, z);
-    for (i = 0; i < BICYCLE_TOROIDAL_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < BICYCLE_TOROIDAL_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) {
         const int c = bicycle_toroidal_independent_[k];
         out[BICYCLE_TOROIDAL_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -3769,8 +3790,8 @@ static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX],
         const int c = bicycle_toroidal_dependent_[k];
         out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) mu[k] = s[BICYCLE_TOROIDAL_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { mu[k] = s[BICYCLE_TOROIDAL_NVEL + k] * m[k]; }
     }
     return BICYCLE_TOROIDAL_OK;
 }
@@ -3779,24 +3800,30 @@ static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX],
 static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
                  real_t xdot[BICYCLE_TOROIDAL_NX], real_t lambda[BICYCLE_TOROIDAL_NLAMBDA])
 {
-    real_t out[BICYCLE_TOROIDAL_NX], mu[BICYCLE_TOROIDAL_ND], lam[BICYCLE_TOROIDAL_NLAMBDA];
+    real_t out[BICYCLE_TOROIDAL_NX];
+    real_t mu[BICYCLE_TOROIDAL_ND];
+    real_t lam[BICYCLE_TOROIDAL_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = bicycle_toroidal_unreduced_solve(x, u, pw, out, mu)) != BICYCLE_TOROIDAL_OK) return st;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = bicycle_toroidal_unreduced_solve(x, u, pw, out, mu);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[BICYCLE_TOROIDAL_NLAMBDA * BICYCLE_TOROIDAL_ND];
-        if ((st = bicycle_toroidal_multiplier_map(x, pw, T)) != BICYCLE_TOROIDAL_OK) return st;
+        st = bicycle_toroidal_multiplier_map(x, pw, T);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
         for (i = 0; i < BICYCLE_TOROIDAL_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) lam[i] += T[i * BICYCLE_TOROIDAL_ND + k] * mu[k];
+            for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { lam[i] += T[i * BICYCLE_TOROIDAL_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < BICYCLE_TOROIDAL_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < BICYCLE_TOROIDAL_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return BICYCLE_TOROIDAL_OK;
 }
@@ -3804,10 +3831,12 @@ static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const
 int bicycle_toroidal_complete(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t x_out[BICYCLE_TOROIDAL_NX])
 {
     real_t vD[BICYCLE_TOROIDAL_ND];
-    int i, st;
-    if ((st = bicycle_toroidal_velocity_completion(x, pw, vD)) != BICYCLE_TOROIDAL_OK) return st;
-    for (i = 0; i < BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) x_out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i];
+    int i;
+    int st;
+    st = bicycle_toroidal_velocity_completion(x, pw, vD);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { x_out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i]; }
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -3815,27 +3844,34 @@ int bicycle_toroidal_complete(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int bicycle_toroidal_project_velocity(real_t xw[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW])
 {
-    real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL], v[BICYCLE_TOROIDAL_NVEL], y[BICYCLE_TOROIDAL_ND], A[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_ND];
+    real_t C[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_NVEL];
+    real_t v[BICYCLE_TOROIDAL_NVEL];
+    real_t y[BICYCLE_TOROIDAL_ND];
+    real_t A[BICYCLE_TOROIDAL_ND * BICYCLE_TOROIDAL_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = bicycle_toroidal_constraint_matrix(xw, pw, C)) != BICYCLE_TOROIDAL_OK) return st;
-    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) v[bicycle_toroidal_independent_[k]] = xw[BICYCLE_TOROIDAL_NQ + k];
-    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) v[bicycle_toroidal_dependent_[k]] = xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = bicycle_toroidal_constraint_matrix(xw, pw, C);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) { v[bicycle_toroidal_independent_[k]] = xw[BICYCLE_TOROIDAL_NQ + k]; }
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { v[bicycle_toroidal_dependent_[k]] = xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k]; }
     for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) y[i] += C[i * BICYCLE_TOROIDAL_NVEL + j] * v[j];
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { y[i] += C[i * BICYCLE_TOROIDAL_NVEL + j] * v[j]; }
         for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
             A[i * BICYCLE_TOROIDAL_ND + k] = 0.0;
-            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) A[i * BICYCLE_TOROIDAL_ND + k] += C[i * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j];
+            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { A[i * BICYCLE_TOROIDAL_ND + k] += C[i * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j]; }
         }
-        if (A[i * BICYCLE_TOROIDAL_ND + i] > scale) scale = A[i * BICYCLE_TOROIDAL_ND + i];
+        if (A[i * BICYCLE_TOROIDAL_ND + i] > scale) { scale = A[i * BICYCLE_TOROIDAL_ND + i]; }
     }
-    if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_ND, A, y, BICYCLE_TOROIDAL_TOL_RANK * scale)) return BICYCLE_TOROIDAL_ERR_SINGULAR;
+    if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_ND, A, y, BICYCLE_TOROIDAL_TOL_RANK * scale)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
     for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {
-        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) v[j] -= C[i * BICYCLE_TOROIDAL_NVEL + j] * y[i];
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { v[j] -= C[i * BICYCLE_TOROIDAL_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) xw[BICYCLE_TOROIDAL_NQ + k] = v[bicycle_toroidal_independent_[k]];
-    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = v[bicycle_toroidal_dependent_[k]];
+    for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) { xw[BICYCLE_TOROIDAL_NQ + k] = v[bicycle_toroidal_independent_[k]]; }
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = v[bicycle_toroidal_dependent_[k]]; }
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -3843,9 +3879,15 @@ static int bicycle_toroidal_project_velocity(real_t xw[BICYCLE_TOROIDAL_NX], con
  * state's quaternion (w, x, y, z), BICYCLE_TOROIDAL_X_QUAT_W to BICYCLE_TOROIDAL_X_QUAT_Z, which are 0 to 3. */
 static void bicycle_toroidal_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = BICYCLE_TOROIDAL_COS(0.5 * angle), s = BICYCLE_TOROIDAL_SIN(0.5 * angle);
-    const real_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
+    const real_t c = BICYCLE_TOROIDAL_COS(0.5 * angle);
+    const real_t s = BICYCLE_TOROIDAL_SIN(0.5 * angle);
+    const real_t w = q[0];
+    const real_t x = q[1];
+    const real_t y = q[2];
+    const real_t z = q[3];
+    const real_t bx = s * e[0];
+    const real_t by = s * e[1];
+    const real_t bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
     q[1] = w * bx + x * c + y * bz - z * by;
     q[2] = w * by - x * bz + y * c + z * bx;
@@ -3862,25 +3904,31 @@ static void bicycle_toroidal_normalise(real_t x[BICYCLE_TOROIDAL_NX])
 int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw[BICYCLE_TOROIDAL_NPW], real_t x_out[BICYCLE_TOROIDAL_NX])
 {
     real_t xw[BICYCLE_TOROIDAL_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[BICYCLE_TOROIDAL_X_QUAT_W] * xw[BICYCLE_TOROIDAL_X_QUAT_W] + xw[BICYCLE_TOROIDAL_X_QUAT_X] * xw[BICYCLE_TOROIDAL_X_QUAT_X]
                           + xw[BICYCLE_TOROIDAL_X_QUAT_Y] * xw[BICYCLE_TOROIDAL_X_QUAT_Y] + xw[BICYCLE_TOROIDAL_X_QUAT_Z] * xw[BICYCLE_TOROIDAL_X_QUAT_Z];
-        if (!(n2 > BICYCLE_TOROIDAL_TOL_QUAT)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!(n2 > BICYCLE_TOROIDAL_TOL_QUAT)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     bicycle_toroidal_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[BICYCLE_TOROIDAL_NHOL], jac[BICYCLE_TOROIDAL_NHOL_JAC];
-        real_t A[BICYCLE_TOROIDAL_NFREE * BICYCLE_TOROIDAL_NFREE], d[BICYCLE_TOROIDAL_NFREE];
+        real_t hol[BICYCLE_TOROIDAL_NHOL];
+        real_t jac[BICYCLE_TOROIDAL_NHOL_JAC];
+        real_t A[BICYCLE_TOROIDAL_NFREE * BICYCLE_TOROIDAL_NFREE];
+        real_t d[BICYCLE_TOROIDAL_NFREE];
         real_t worst = 0.0;
-        int j, k, st = bicycle_toroidal_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != BICYCLE_TOROIDAL_OK) return st;
+        int j;
+        int k;
+        int st = bicycle_toroidal_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
         for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) {
-            if (BICYCLE_TOROIDAL_FABS(hol[i]) > worst) worst = BICYCLE_TOROIDAL_FABS(hol[i]);
+            if (BICYCLE_TOROIDAL_FABS(hol[i]) > worst) { worst = BICYCLE_TOROIDAL_FABS(hol[i]); }
         }
         if (worst < BICYCLE_TOROIDAL_TOL_NEWTON) {
             converged = 1;
@@ -3889,14 +3937,15 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_TOROIDAL_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) d[j] -= jac[i * BICYCLE_TOROIDAL_NFREE + j] * hol[i];
+            for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) { d[j] -= jac[i * BICYCLE_TOROIDAL_NFREE + j] * hol[i]; }
             for (k = 0; k < BICYCLE_TOROIDAL_NFREE; ++k) {
                 A[j * BICYCLE_TOROIDAL_NFREE + k] = 0.0;
-                for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i)
+                for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) {
                     A[j * BICYCLE_TOROIDAL_NFREE + k] += jac[i * BICYCLE_TOROIDAL_NFREE + j] * jac[i * BICYCLE_TOROIDAL_NFREE + k];
+                }
             }
         }
-        if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_NFREE, A, d, BICYCLE_TOROIDAL_TOL_SOLVE)) return BICYCLE_TOROIDAL_ERR_NEWTON;
+        if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_NFREE, A, d, BICYCLE_TOROIDAL_TOL_SOLVE)) { return BICYCLE_TOROIDAL_ERR_NEWTON; }
         xw[BICYCLE_TOROIDAL_X_POS_X] += d[0] * 1.0;
         xw[BICYCLE_TOROIDAL_X_POS_Y] += d[0] * 0.0;
         xw[BICYCLE_TOROIDAL_X_POS_Z] += d[0] * 0.0;
@@ -3907,11 +3956,12 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         }
     }
     if (!converged) {
-        real_t hol[BICYCLE_TOROIDAL_NHOL], vel[BICYCLE_TOROIDAL_NLAMBDA];
+        real_t hol[BICYCLE_TOROIDAL_NHOL];
+        real_t vel[BICYCLE_TOROIDAL_NLAMBDA];
         int st = bicycle_toroidal_residuals(xw, pw, hol, vel);
-        if (st != BICYCLE_TOROIDAL_OK) return st;
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
         for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) {
-            if (!(BICYCLE_TOROIDAL_FABS(hol[i]) < BICYCLE_TOROIDAL_TOL_ACCEPT)) return BICYCLE_TOROIDAL_ERR_NEWTON;
+            if (!(BICYCLE_TOROIDAL_FABS(hol[i]) < BICYCLE_TOROIDAL_TOL_ACCEPT)) { return BICYCLE_TOROIDAL_ERR_NEWTON; }
         }
     }
     {
@@ -3920,14 +3970,15 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         real_t vD[BICYCLE_TOROIDAL_ND];
         int st = bicycle_toroidal_velocity_completion(xw, pw, vD);
         if (st == BICYCLE_TOROIDAL_OK) {
-            for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i];
+            for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i]; }
         } else if (st == BICYCLE_TOROIDAL_ERR_SINGULAR) {
-            if ((st = bicycle_toroidal_project_velocity(xw, pw)) != BICYCLE_TOROIDAL_OK) return st;
+            st = bicycle_toroidal_project_velocity(xw, pw);
+            if (st != BICYCLE_TOROIDAL_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { x_out[i] = xw[i]; }
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -3939,26 +3990,35 @@ static void bicycle_toroidal_stage(real_t xt[BICYCLE_TOROIDAL_NX], const real_t 
     real_t vD[BICYCLE_TOROIDAL_ND];
     int i;
     if (bicycle_toroidal_velocity_completion(xt, pw, vD) == BICYCLE_TOROIDAL_OK) {
-        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) xt[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i];
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { xt[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i]; }
     }
 }
 
 int bicycle_toroidal_rk4_step(const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN], const real_t pw[BICYCLE_TOROIDAL_NPW],
                 real_t h, real_t x_next[BICYCLE_TOROIDAL_NX])
 {
-    real_t k1[BICYCLE_TOROIDAL_NX], k2[BICYCLE_TOROIDAL_NX], k3[BICYCLE_TOROIDAL_NX], k4[BICYCLE_TOROIDAL_NX], xt[BICYCLE_TOROIDAL_NX];
-    int i, st;
-    if ((st = bicycle_toroidal_rhs(x, u, pw, k1)) != BICYCLE_TOROIDAL_OK) return st;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[BICYCLE_TOROIDAL_NX];
+    real_t k2[BICYCLE_TOROIDAL_NX];
+    real_t k3[BICYCLE_TOROIDAL_NX];
+    real_t k4[BICYCLE_TOROIDAL_NX];
+    real_t xt[BICYCLE_TOROIDAL_NX];
+    int i;
+    int st;
+    st = bicycle_toroidal_rhs(x, u, pw, k1);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     bicycle_toroidal_stage(xt, pw);
-    if ((st = bicycle_toroidal_rhs(xt, u, pw, k2)) != BICYCLE_TOROIDAL_OK) return st;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = bicycle_toroidal_rhs(xt, u, pw, k2);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     bicycle_toroidal_stage(xt, pw);
-    if ((st = bicycle_toroidal_rhs(xt, u, pw, k3)) != BICYCLE_TOROIDAL_OK) return st;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = bicycle_toroidal_rhs(xt, u, pw, k3);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     bicycle_toroidal_stage(xt, pw);
-    if ((st = bicycle_toroidal_rhs(xt, u, pw, k4)) != BICYCLE_TOROIDAL_OK) return st;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = bicycle_toroidal_rhs(xt, u, pw, k4);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return bicycle_toroidal_project(xt, pw, x_next);
 }
 
@@ -3972,11 +4032,12 @@ void bicycle_toroidal_abm_init(bicycle_toroidal_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void bicycle_toroidal_abm_push(bicycle_toroidal_abm_state *s, const real_t fn[BICYCLE_TOROIDAL_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -3984,27 +4045,36 @@ static void bicycle_toroidal_abm_push(bicycle_toroidal_abm_state *s, const real_
 int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN],
                 const real_t pw[BICYCLE_TOROIDAL_NPW], real_t h, real_t x_next[BICYCLE_TOROIDAL_NX])
 {
-    real_t fn[BICYCLE_TOROIDAL_NX], xt[BICYCLE_TOROIDAL_NX], fp[BICYCLE_TOROIDAL_NX];
-    int i, st;
+    real_t fn[BICYCLE_TOROIDAL_NX];
+    real_t xt[BICYCLE_TOROIDAL_NX];
+    real_t fp[BICYCLE_TOROIDAL_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = bicycle_toroidal_rhs(x, u, pw, fn)) != BICYCLE_TOROIDAL_OK) return st;
+    st = bicycle_toroidal_rhs(x, u, pw, fn);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = bicycle_toroidal_rk4_step(x, u, pw, h, x_next)) != BICYCLE_TOROIDAL_OK) return st;
+        st = bicycle_toroidal_rk4_step(x, u, pw, h, x_next);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
         bicycle_toroidal_abm_push(s, fn, h, count + 1);
         return BICYCLE_TOROIDAL_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     bicycle_toroidal_stage(xt, pw);
     /* E */
-    if ((st = bicycle_toroidal_rhs(xt, u, pw, fp)) != BICYCLE_TOROIDAL_OK) return st;
+    st = bicycle_toroidal_rhs(xt, u, pw, fp);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = bicycle_toroidal_project(xt, pw, x_next)) != BICYCLE_TOROIDAL_OK) return st;
+    }
+    st = bicycle_toroidal_project(xt, pw, x_next);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
     bicycle_toroidal_abm_push(s, fn, h, count);
     return BICYCLE_TOROIDAL_OK;
 }
@@ -4012,15 +4082,17 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
 int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BICYCLE_TOROIDAL_NX], const real_t u[BICYCLE_TOROIDAL_NIN],
                   const real_t pw[BICYCLE_TOROIDAL_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return BICYCLE_TOROIDAL_ERR_ARGUMENT;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * BICYCLE_TOROIDAL_NX;
-        real_t *x_next = xs + (long)(k + 1) * BICYCLE_TOROIDAL_NX;
+        const real_t *x = &xs[(long)k * BICYCLE_TOROIDAL_NX];
+        real_t *x_next = &xs[((long)k + 1L) * BICYCLE_TOROIDAL_NX];
         st = stepper ? bicycle_toroidal_abm_step(s, x, u, pw, h, x_next) : bicycle_toroidal_rk4_step(x, u, pw, h, x_next);
-        if (st != BICYCLE_TOROIDAL_OK) return st;
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
         *done = k + 1;
     }
     return BICYCLE_TOROIDAL_OK;
@@ -4034,7 +4106,8 @@ static real_t bicycle_toroidal_error_norm(const real_t e[BICYCLE_TOROIDAL_NX], c
     real_t s = 0.0;
     int i;
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-        const real_t ax = BICYCLE_TOROIDAL_FABS(x[i]), ay = BICYCLE_TOROIDAL_FABS(y[i]);
+        const real_t ax = BICYCLE_TOROIDAL_FABS(x[i]);
+        const real_t ay = BICYCLE_TOROIDAL_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -4050,35 +4123,72 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[BICYCLE_TOROIDAL_NX], y[BICYCLE_TOROIDAL_NX], k1[BICYCLE_TOROIDAL_NX], k2[BICYCLE_TOROIDAL_NX], k3[BICYCLE_TOROIDAL_NX];
-    real_t k4[BICYCLE_TOROIDAL_NX], k5[BICYCLE_TOROIDAL_NX], k6[BICYCLE_TOROIDAL_NX], k7[BICYCLE_TOROIDAL_NX], xt[BICYCLE_TOROIDAL_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[BICYCLE_TOROIDAL_NX];
+    real_t y[BICYCLE_TOROIDAL_NX];
+    real_t k1[BICYCLE_TOROIDAL_NX];
+    real_t k2[BICYCLE_TOROIDAL_NX];
+    real_t k3[BICYCLE_TOROIDAL_NX];
+    real_t k4[BICYCLE_TOROIDAL_NX];
+    real_t k5[BICYCLE_TOROIDAL_NX];
+    real_t k6[BICYCLE_TOROIDAL_NX];
+    real_t k7[BICYCLE_TOROIDAL_NX];
+    real_t xt[BICYCLE_TOROIDAL_NX];
     real_t r5[BICYCLE_TOROIDAL_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return BICYCLE_TOROIDAL_ERR_ARGUMENT;
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = bicycle_toroidal_rhs(x, u, pw, k1)) != BICYCLE_TOROIDAL_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return BICYCLE_TOROIDAL_ERR_ARGUMENT;
+    }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = bicycle_toroidal_rhs(x, u, pw, k1);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
             const real_t sc = atol + rtol * BICYCLE_TOROIDAL_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -4086,7 +4196,7 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * BICYCLE_TOROIDAL_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -4098,48 +4208,63 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
             hh = left;
             last = 1;
         }
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = bicycle_toroidal_rhs(xt, u, pw, k2)) != BICYCLE_TOROIDAL_OK) return st;
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = bicycle_toroidal_rhs(xt, u, pw, k3)) != BICYCLE_TOROIDAL_OK) return st;
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = bicycle_toroidal_rhs(xt, u, pw, k4)) != BICYCLE_TOROIDAL_OK) return st;
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = bicycle_toroidal_rhs(xt, u, pw, k5)) != BICYCLE_TOROIDAL_OK) return st;
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = bicycle_toroidal_rhs(xt, u, pw, k2);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = bicycle_toroidal_rhs(xt, u, pw, k3);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = bicycle_toroidal_rhs(xt, u, pw, k4);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = bicycle_toroidal_rhs(xt, u, pw, k5);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = bicycle_toroidal_rhs(xt, u, pw, k6)) != BICYCLE_TOROIDAL_OK) return st;
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+        }
+        st = bicycle_toroidal_rhs(xt, u, pw, k6);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = bicycle_toroidal_rhs(y, u, pw, k7)) != BICYCLE_TOROIDAL_OK) return st;
+        }
+        st = bicycle_toroidal_rhs(y, u, pw, k7);
+        if (st != BICYCLE_TOROIDAL_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = bicycle_toroidal_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return BICYCLE_TOROIDAL_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i)
+            for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = bicycle_toroidal_project(xt, pw, xs + (long)next * BICYCLE_TOROIDAL_NX)) != BICYCLE_TOROIDAL_OK) return st;
+                st = bicycle_toroidal_project(xt, pw, &xs[(long)next * BICYCLE_TOROIDAL_NX]);
+                if (st != BICYCLE_TOROIDAL_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = bicycle_toroidal_project(y, pw, x)) != BICYCLE_TOROIDAL_OK) return st;
-            t = last ? t_end : t + hh;
+            st = bicycle_toroidal_project(y, pw, x);
+            if (st != BICYCLE_TOROIDAL_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = bicycle_toroidal_rhs(x, u, pw, k1)) != BICYCLE_TOROIDAL_OK) return st;
+                st = bicycle_toroidal_rhs(x, u, pw, k1);
+                if (st != BICYCLE_TOROIDAL_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -4149,13 +4274,13 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * BICYCLE_TOROIDAL_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return BICYCLE_TOROIDAL_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return BICYCLE_TOROIDAL_ERR_STEPSIZE; }
     }
     return BICYCLE_TOROIDAL_OK;
 }

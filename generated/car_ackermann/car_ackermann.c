@@ -6,6 +6,7 @@
 #include "car_ackermann.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef car_ackermann_real real_t;
 
@@ -150,23 +151,23 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t p_cs = p[CAR_ACKERMANN_P_CS];
     const real_t p_g = p[CAR_ACKERMANN_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_mc > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Icx > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((p_mc) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_Icx) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t0 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
     const real_t b0_hz = p_mc*p_zc;
     const real_t t1 = (p_zc*p_zc);
-    const real_t b0_I00 = p_Icx + p_mc*t1;
+    const real_t b0_I00 = p_Icx + (p_mc*t1);
     const real_t b0_I02 = -t0*p_zc;
     const real_t t2 = (p_xc*p_xc);
-    const real_t b0_I11 = p_Icy + p_mc*(t1 + t2);
-    const real_t b0_I22 = p_Icz + p_mc*t2;
+    const real_t b0_I11 = p_Icy + (p_mc*(t1 + t2));
+    const real_t b0_I22 = p_Icz + (p_mc*t2);
     const real_t t3 = p_d*p_mw;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
     const real_t b0_1_hy = t3;
     const real_t t4 = (p_d*p_d);
-    const real_t t5 = p_Iwd + p_mw*t4;
+    const real_t t5 = p_Iwd + (p_mw*t4);
     const real_t b0_1_I00 = b0_I00 + t5;
     const real_t b0_1_I11 = p_Iwa + b0_I11;
     const real_t b0_1_I22 = b0_I22 + t5;
@@ -207,21 +208,21 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t c0_1_I22 = c0_2_I22 + t5;
     const real_t t14 = 0.9998950178092993*p_wb;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_row0 = ((-0.32776061075638385*p_d - t14)*(-0.32776061075638385*p_d - t14)) + ((-0.2987810758987616*p_d + t14)*(-0.2987810758987616*p_d + t14));
+    const real_t lu_row0 = ((-(0.32776061075638385*p_d) - t14)*(-(0.32776061075638385*p_d) - t14)) + ((-(0.2987810758987616*p_d) + t14)*(-(0.2987810758987616*p_d) + t14));
     const real_t t15 = (p_r*p_r);
     const real_t t16 = 2.0*t15;
     const real_t t17 = t16 + 1.0;
-    const real_t lu_row1 = t17 + ((0.988459242439832*p_d + 0.15148704906781163*p_wb)*(0.988459242439832*p_d + 0.15148704906781163*p_wb));
-    const real_t t18 = t16 + t4 + 1;
+    const real_t lu_row1 = t17 + (((0.988459242439832*p_d) + (0.15148704906781163*p_wb))*((0.988459242439832*p_d) + (0.15148704906781163*p_wb)));
+    const real_t t18 = t16 + t4 + 1.0;
     const real_t lu_row2 = t18;
     const real_t lu_row3 = t18;
-    const real_t t19 = 2*p_d;
+    const real_t t19 = 2.0*p_d;
     const real_t lu_a5_5_4 = t19;
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
-    const real_t lu_row6 = 1.7732039551714413e-34*t15 + ((-p_d + 2.2077370381195137e-18*p_r)*(-p_d + 2.2077370381195137e-18*p_r)) + ((-1.3131880774956015e-17*p_r + p_wb)*(-1.3131880774956015e-17*p_r + p_wb)) + 1;
-    const real_t lu_row8 = 1.0*t15 + ((0.16579369016134968*p_d - 1.3316170452391488e-17*p_r + 0.9861604597136727*p_wb)*(0.16579369016134968*p_d - 1.3316170452391488e-17*p_r + 0.9861604597136727*p_wb)) + 1.0;
-    const real_t lu_row9 = t17 + ((-0.9861604597136727*p_d + 0.16579369016134968*p_wb)*(-0.9861604597136727*p_d + 0.16579369016134968*p_wb));
-    const real_t t20 = p_mc + 2*p_mw;
+    const real_t lu_row6 = (1.7732039551714413e-34*t15) + ((-p_d + (2.2077370381195137e-18*p_r))*(-p_d + (2.2077370381195137e-18*p_r))) + ((-(1.3131880774956015e-17*p_r) + p_wb)*(-(1.3131880774956015e-17*p_r) + p_wb)) + 1.0;
+    const real_t lu_row8 = (1.0*t15) + (((0.16579369016134968*p_d) - (1.3316170452391488e-17*p_r) + (0.9861604597136727*p_wb))*((0.16579369016134968*p_d) - (1.3316170452391488e-17*p_r) + (0.9861604597136727*p_wb))) + 1.0;
+    const real_t lu_row9 = t17 + ((-(0.9861604597136727*p_d) + (0.16579369016134968*p_wb))*(-(0.9861604597136727*p_d) + (0.16579369016134968*p_wb)));
+    const real_t t20 = p_mc + (2.0*p_mw);
     const real_t t21 = (1.0/t20);
     const real_t t22 = b0_2_hy*t21;
     /* parameter-only subexpressions */
@@ -234,16 +235,16 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_3 = t20;
     const real_t pc_4 = t24;
     const real_t pc_5 = -t22;
-    const real_t pc_6 = b0_I02 + b0_hz*t23;
+    const real_t pc_6 = b0_I02 + (b0_hz*t23);
     const real_t t25 = (1.0/(t20*t20));
     const real_t t26 = (b0_2_hy*b0_2_hy)*t25;
     const real_t t27 = (b0_hx*b0_hx)*t25;
-    const real_t pc_7 = b0_2_I22 - t20*(t26 + t27);
+    const real_t pc_7 = b0_2_I22 - (t20*(t26 + t27));
     const real_t pc_8 = b0_hz*t22;
     const real_t t28 = (b0_hz*b0_hz)*t25;
-    const real_t pc_9 = b0_2_I11 - t20*(t27 + t28);
+    const real_t pc_9 = b0_2_I11 - (t20*(t27 + t28));
     const real_t pc_10 = b0_hx*t22;
-    const real_t pc_11 = b0_2_I00 - t20*(t26 + t28);
+    const real_t pc_11 = b0_2_I00 - (t20*(t26 + t28));
     const real_t pc_12 = t9;
     const real_t t29 = t4*t9;
     const real_t pc_13 = b0_I00 + t29;
@@ -257,7 +258,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_19 = t5;
     const real_t pc_20 = -t19;
     const real_t pc_21 = t19;
-    const real_t t32 = p_mc + 2*p_mk + 4*p_mw;
+    const real_t t32 = p_mc + (2.0*p_mk) + (4.0*p_mw);
     const real_t pc_22 = t32;
     const real_t pc_23 = p_g*t32;
     const real_t t33 = c0_1_hy*p_g;
@@ -280,59 +281,59 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_36 = p_g*p_mk;
     const real_t pc_37 = p_g*p_mw;
     const real_t t38 = p_Icx*p_Icy;
-    if (!(t38 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t38) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t39 = p_Icz*t38;
-    if (!(t39 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t39) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t40 = p_Icx + p_Icy + p_Icz;
     const real_t t41 = CAR_ACKERMANN_TOL_PARAMETER*t40;
     const real_t t42 = (0.5)*p_Icx;
     const real_t t43 = (0.5)*p_Icy;
     const real_t t44 = (0.5)*p_Icz;
     const real_t t45 = -t42 + t43 + t44;
-    if (!(t41 + t45 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t41 + t45) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t46 = t42 - t43 + t44;
-    if (!(t41 + t46 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t41 + t46) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t47 = t42 + t43 - t44;
-    if (!(t41 + t47 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t41 + t47) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t48 = CAR_ACKERMANN_TOL_PARAMETER*(t40*t40);
-    if (!(t45*t46 + t48 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(t45*t47 + t48 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(t46*t47 + t48 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!(((t45*t46) + t48) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((t45*t47) + t48) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((t46*t47) + t48) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t49 = (p_Icy*p_Icy);
     const real_t t50 = (0.125)*p_Icx;
     const real_t t51 = (p_Icz*p_Icz);
     const real_t t52 = (p_Icx*p_Icx);
     const real_t t53 = (0.125)*p_Icy;
     const real_t t54 = (0.125)*p_Icz;
-    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CAR_ACKERMANN_TOL_PARAMETER*(t40*t40*t40) - 0.25*t39 + t49*t50 + t49*t54 + t50*t51 + t51*t53 + t52*t53 + t52*t54 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_mw > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Iwd > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((-(0.125*(p_Icx*p_Icx*p_Icx)) - (0.125*(p_Icy*p_Icy*p_Icy)) - (0.125*(p_Icz*p_Icz*p_Icz)) + (CAR_ACKERMANN_TOL_PARAMETER*(t40*t40*t40)) - (0.25*t39) + (t49*t50) + (t49*t54) + (t50*t51) + (t51*t53) + (t52*t53) + (t52*t54)) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_mw) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_Iwd) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t55 = (p_Iwd*p_Iwd);
-    if (!(t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Iwa*t55 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    const real_t t56 = p_Iwa + 2*p_Iwd;
+    if (!((t55) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_Iwa*t55) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    const real_t t56 = p_Iwa + (2.0*p_Iwd);
     const real_t t57 = CAR_ACKERMANN_TOL_PARAMETER*t56;
-    if (!(t37 + t57 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Iwd - t37 + t57 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t37 + t57) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_Iwd - t37 + t57) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t58 = (0.25)*(p_Iwa*p_Iwa);
     const real_t t59 = CAR_ACKERMANN_TOL_PARAMETER*(t56*t56);
-    if (!(t58 + t59 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(t37*(p_Iwd - t37) + t59 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t58 + CAR_ACKERMANN_TOL_PARAMETER*(t56*t56*t56) > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(CAR_ACKERMANN_TOL_PARAMETER > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_mk > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_Ik > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t58 + t59) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((t37*(p_Iwd - t37)) + t59) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t58) + (CAR_ACKERMANN_TOL_PARAMETER*(t56*t56*t56))) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_mk) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_Ik) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t60 = (p_Ik*p_Ik);
-    if (!(t60 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t60) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t t61 = (p_Ik*p_Ik*p_Ik);
-    if (!(t61 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(3*p_Ik*CAR_ACKERMANN_TOL_PARAMETER + t36 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(9*CAR_ACKERMANN_TOL_PARAMETER*t60 + (0.25)*t60 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(27*CAR_ACKERMANN_TOL_PARAMETER*t61 + (0.125)*t61 > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(CAR_ACKERMANN_TOL_PARAMETER + p_ks > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(CAR_ACKERMANN_TOL_PARAMETER + p_cs > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(p_r > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
-    if (!(CAR_ACKERMANN_TOL_PARAMETER + p_g > 0)) return CAR_ACKERMANN_ERR_PARAMETER;
+    if (!((t61) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((3.0*p_Ik*CAR_ACKERMANN_TOL_PARAMETER) + t36) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((9.0*CAR_ACKERMANN_TOL_PARAMETER*t60) + ((0.25)*t60)) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((27.0*CAR_ACKERMANN_TOL_PARAMETER*t61) + ((0.125)*t61)) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_ks) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_cs) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((p_r) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_g) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -431,7 +432,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_)));
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     pw[CAR_ACKERMANN_PW_P_MC] = out0_;
     pw[CAR_ACKERMANN_PW_P_XC] = out1_;
@@ -617,25 +618,25 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -646,27 +647,27 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
     const real_t s4 = t20;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+    const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+    const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_upy = c4*up0_y - s4*up0_x;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+    const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
     const real_t t39 = (c4*c4);
     const real_t t40 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t39 + c4_6_I11*t40 + pc_13;
+    const real_t c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
     const real_t t41 = c4*s4;
-    const real_t c0_4_I01 = pc_14 + t41*(c4_6_I00 - c4_6_I11);
-    const real_t c0_4_I11 = c4_6_I00*t40 + c4_6_I11*t39 + pc_15;
+    const real_t c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
+    const real_t c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
     const real_t t44 = (c3*c3);
     const real_t t45 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t44 + c3_5_I11*t45 + pc_16;
+    const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
     const real_t t46 = c3*s3;
-    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t46*(c3_5_I00 - c3_5_I11);
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t45 + c3_5_I11*t44 + pc_18;
+    const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
+    const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
     const real_t c0_2_I00 = c0_3_I00 + pc_19;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
     const real_t c0_1_I00 = c0_2_I00 + pc_19;
@@ -680,36 +681,36 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C0_3 = t51;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t fl_C1_3 = -p_d - (fl_Px*s3);
     const real_t t52 = c3*fl_Py;
     const real_t fl_C2_3 = t52;
     const real_t fl_C0_4 = -t52;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
     const real_t fl_C2_4 = t51;
     const real_t fl_C2_5 = b3_J1_5 + fl_Px;
     const real_t fr_C0_3 = fr_Py*s4;
@@ -717,94 +718,94 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t53 = pc_20*t12;
     const real_t t54 = x_dFL - x_dFR;
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
-    const real_t ackermann_C0_8 = t20*t53 + t55;
-    const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t ackermann_C0_8 = (t20*t53) + t55;
+    const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_inv1 = -1.0/fr_Py;
+    const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
+    const real_t lu_inv3 = -1.0/rr_Py;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
     const real_t lu_a6_5_4 = p_d + fl_C1_3;
     const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
+    const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
     const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
+    const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
     const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
+    const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
     const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
+    const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
     const real_t lu_inv6 = (1.0/fl_C1_4);
     const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
+    const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
     const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
     const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
+    const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+    const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+    const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
+    const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
     const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
+    const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+    const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
     const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+    const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+    const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+    const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+    const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
     const real_t t56 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t56 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t56 - 1);
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
+    const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t56 - 1.0));
+    const real_t H0_z2 = -H0_z6 + (lu_inv2*(t56 - 1.0));
+    const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
+    const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
     const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
+    const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
     const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
+    const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+    const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+    const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+    const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
     const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
-    const real_t t14 = x_Omega0z*p_wb + x_V0y;
+    const real_t t14 = (x_Omega0z*p_wb) + x_V0y;
     const real_t t15 = x_Omega0z*p_d;
     const real_t t16 = x_V0x - t15;
-    const real_t b3_Vpx = c3*t16 + s3*t14;
-    const real_t b3_Vpy = c3*t14 - s3*t16;
+    const real_t b3_Vpx = (c3*t16) + (s3*t14);
+    const real_t b3_Vpy = (c3*t14) - (s3*t16);
     const real_t t17 = x_Omega0x*p_d;
     const real_t t18 = x_Omega0y*p_wb;
     const real_t b3_Vpz = x_V0z + t17 - t18;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_dFLdot;
     const real_t t21 = x_V0x + t15;
-    const real_t b4_Vpx = c4*t21 + s4*t14;
-    const real_t b4_Vpy = c4*t14 - s4*t21;
+    const real_t b4_Vpx = (c4*t21) + (s4*t14);
+    const real_t b4_Vpy = (c4*t14) - (s4*t21);
     const real_t b4_Vpz = x_V0z - t17 - t18;
-    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
-    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+    const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
     const real_t b4_Wz = x_Omega0z + x_dFRdot;
     const real_t b5_Wz = b3_Wpy + x_rFLdot;
     const real_t b6_Wz = b4_Wpy + x_rFRdot;
@@ -817,43 +818,43 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t b4_kvy = -b4_Vpx*x_dFRdot;
     const real_t b4_kwx = b4_Wpy*x_dFRdot;
     const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-    const real_t t22 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
-    const real_t t23 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
-    const real_t t24 = x_Omega0y*t22 - x_Omega0z*t23;
+    const real_t t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+    const real_t t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+    const real_t t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_3*t24;
-    const real_t t25 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
-    const real_t t26 = -x_Omega0x*t22 + x_Omega0z*t25;
+    const real_t t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+    const real_t t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
     const real_t b0_fvy = pc_3*t26;
-    const real_t t27 = x_Omega0x*t23 - x_Omega0y*t25;
+    const real_t t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
     const real_t b0_fvz = pc_3*t27;
-    const real_t t28 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
-    const real_t t29 = x_Omega0x*pc_10 + x_Omega0y*pc_9 + x_Omega0z*pc_8;
-    const real_t b0_fwx = x_Omega0y*t28 - x_Omega0z*t29 + b0_2_hy*t27 - b0_hz*t26;
-    const real_t t30 = x_Omega0x*pc_11 + x_Omega0y*pc_10 + x_Omega0z*pc_6;
-    const real_t b0_fwy = -x_Omega0x*t28 + x_Omega0z*t30 - b0_hx*t27 + b0_hz*t24;
-    const real_t b0_fwz = x_Omega0x*t29 - x_Omega0y*t30 - b0_2_hy*t24 + b0_hx*t26;
+    const real_t t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+    const real_t t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+    const real_t b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
+    const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+    const real_t b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
+    const real_t b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
     const real_t t31 = p_Iwa*x_rRLdot;
     const real_t b1_fwx = -x_Omega0z*t31;
     const real_t b1_fwy = -x_Omega0x*t31;
     const real_t t32 = p_Iwa*x_rRRdot;
     const real_t b2_fwx = -x_Omega0z*t32;
     const real_t b2_fwy = -x_Omega0x*t32;
-    const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+    const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+    const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
     const real_t t33 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx + t33*(-b3_5_I11 + b3_5_I22);
+    const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
     const real_t t34 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I11*b3_kwy + t34*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
     const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-    const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
-    const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
-    const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
+    const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+    const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+    const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
     const real_t t35 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx + t35*(-b4_6_I11 + b4_6_I22);
+    const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
     const real_t t36 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I11*b4_kwy + t36*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
     const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
     const real_t t37 = p_Iwa*x_rFLdot;
     const real_t b5_fwx = -b3_Wz*t37;
@@ -868,161 +869,161 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t Q5 = p_Iwa*b3_kwy;
     const real_t c3_5_fwx = b3_fwx + b5_fwx;
     const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t42 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t t42 = (b4_fvx*c4) - (b4_fvy*s4);
     const real_t c0_4_fvx = b0_fvx + t42;
-    const real_t t43 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t t43 = (b4_fvx*s4) + (b4_fvy*c4);
     const real_t c0_4_fvy = b0_fvy + t43;
     const real_t c0_4_fvz = b0_fvz + b4_fvz;
-    const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
-    const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t42 + t43*p_wb;
-    const real_t t47 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+    const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
+    const real_t t47 = (b3_fvx*c3) - (b3_fvy*s3);
     const real_t c0_3_fvx = c0_4_fvx + t47;
-    const real_t t48 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t t48 = (b3_fvx*s3) + (b3_fvy*c3);
     const real_t c0_3_fvy = c0_4_fvy + t48;
     const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-    const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
-    const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t47 + t48*p_wb;
+    const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+    const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
     const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t57 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t58 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t57 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t58 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
     const real_t t59 = t58*up0_z;
-    const real_t t60 = t57*up0_x + t59;
+    const real_t t60 = (t57*up0_x) + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
     const real_t dt_rl_k = dt_rl_inv*p_r;
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
+    const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t58);
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
+    const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t57);
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
     const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
     const real_t dt_rr_k = dt_rr_inv*p_r;
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
+    const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t58);
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
+    const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t57);
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*(b3_upx*t61 + t59);
+    const real_t t61 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t61) + t59);
     const real_t dt_fl_k = dt_fl_inv*p_r;
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
-    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
-    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*(b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59);
+    const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t58);
+    const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+    const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t61);
+    const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+    const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t59);
     const real_t dt_fr_k = dt_fr_inv*p_r;
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
-    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
+    const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t58);
+    const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
     const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
-    const real_t t63 = t19*t53 + t62;
-    const real_t t64 = pc_21*t13*t20 - t62;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + x_dFRdot*t63;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + x_dFRdot*t64;
-    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
+    const real_t t63 = (t19*t53) + t62;
+    const real_t t64 = (pc_21*t13*t20) - t62;
+    const real_t dt_ackermann_C0_8 = (x_dFLdot*t64) + (x_dFRdot*t63);
+    const real_t dt_ackermann_C0_9 = (x_dFLdot*t63) + (x_dFRdot*t64);
+    const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
-    const real_t Hd_y5 = -Hd_y4 + dt_rr_vPx*lu_L5_3 - dt_rr_vPy;
-    const real_t Hd_y6 = -Hd_y4 - Hd_y5*lu_L6_5 - dt_fl_vPy;
-    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - dt_rl_vPz;
-    const real_t Hd_y8 = -Hd_y5*lu_L8_5 - Hd_y6*lu_L8_6 - Hd_y7*c3 - dt_fl_vPz;
-    const real_t Hd_y9 = -Hd_y5*lu_L9_5 - Hd_y6*lu_L9_6 - Hd_y7*s3 - Hd_y8*lu_L9_8 - dt_fl_vPx;
+    const real_t Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
+    const real_t Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
+    const real_t Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
+    const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
+    const real_t Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
+    const real_t Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
     const real_t Hd_z9 = Hd_y9*lu_inv9;
-    const real_t Hd_z8 = lu_inv8*(Hd_y8 - Hd_z9*lu_a8_9_6);
-    const real_t Hd_z7 = Hd_y7 - Hd_z8*lu_a7_8_5;
-    const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
-    const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
+    const real_t Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
+    const real_t Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
+    const real_t Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
+    const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
+    const real_t Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
     const real_t t65 = Hd_z8*p_d;
-    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t65);
-    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t65);
-    const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
+    const real_t Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t65));
+    const real_t Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t65));
+    const real_t Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_22;
-    const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_22 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_22 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_22 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_22 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
-    const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
-    const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
+    const real_t MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
+    const real_t MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
+    const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+    const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+    const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+    const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+    const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+    const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
     const real_t t66 = H0_z2*p_Iwa;
     const real_t t67 = H0_z3*p_Iwa;
-    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t66 + t67;
+    const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t66 + t67;
     const real_t t68 = H1_z2*p_Iwa;
     const real_t t69 = H1_z3*p_Iwa;
-    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t68 + t69;
-    const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
+    const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t68 + t69;
+    const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
     const real_t t70 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t70;
+    const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t70;
     const real_t t71 = H0_z6*p_Iwa;
     const real_t MH6_0 = t66 + t71;
     const real_t t72 = H1_z6*p_Iwa;
     const real_t MH6_1 = t68 + t72;
     const real_t MH7_0 = t67 + t71;
     const real_t MH7_1 = t69 + t72;
-    const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
+    const real_t MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
     const real_t MH9_0 = H0_z8*c4_6_I22;
-    const real_t MH9_1 = H1_z8*c4_6_I22 + t70;
-    const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
-    const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
-    const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
-    const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_23*up0_x;
-    const real_t g1 = c0_3_fvy + pc_23*up0_y;
-    const real_t g2 = c0_3_fvz + pc_23*up0_z;
-    const real_t g3 = c0_1_fwx + pc_24*up0_z + pc_25*up0_y;
-    const real_t g4 = c0_3_fwy + pc_26*up0_x + pc_27*up0_z;
-    const real_t g5 = c0_1_fwz + pc_28*up0_y + pc_29*up0_x;
-    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t MH9_1 = (H1_z8*c4_6_I22) + t70;
+    const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+    const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+    const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+    const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+    const real_t g0 = c0_3_fvx + (pc_23*up0_x);
+    const real_t g1 = c0_3_fvy + (pc_23*up0_y);
+    const real_t g2 = c0_3_fvz + (pc_23*up0_z);
+    const real_t g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+    const real_t g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
+    const real_t g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
+    const real_t g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
     const real_t g11 = Q6 - u_tau_rFR;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
-    const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
-    const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
-    const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
+    const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
+    if (!((Mr0_0) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
+    const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
+    const real_t fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
+    const real_t fr1 = (H1_z0*g9) + (H1_z1*g11) - (H1_z2*u_tau_rRL) - (H1_z3*u_tau_rRR) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*g10) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
-    const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
-    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + Hd_z5;
-    const real_t aD3 = H0_z6*nud_x0 + H1_z6*nud_x1 + Hd_z6;
-    const real_t aD4 = H0_z8*nud_x0 + H1_z8*nud_x1 + Hd_z8;
-    const real_t aD5 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
-    const real_t aD6 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
-    const real_t aD7 = H1_z0*nud_x1 + Hd_z0;
-    const real_t aD8 = H0_z9*nud_x0 + H1_z9*nud_x1 + Hd_z9;
-    const real_t aD9 = H0_z1*nud_x0 + H1_z1*nud_x1 + Hd_z1;
+    const real_t aD0 = (H0_z7*nud_x0) + (H1_z7*nud_x1) + Hd_z7;
+    const real_t aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + Hd_z4;
+    const real_t aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + Hd_z5;
+    const real_t aD3 = (H0_z6*nud_x0) + (H1_z6*nud_x1) + Hd_z6;
+    const real_t aD4 = (H0_z8*nud_x0) + (H1_z8*nud_x1) + Hd_z8;
+    const real_t aD5 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
+    const real_t aD6 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+    const real_t aD7 = (H1_z0*nud_x1) + Hd_z0;
+    const real_t aD8 = (H0_z9*nud_x0) + (H1_z9*nud_x1) + Hd_z9;
+    const real_t aD9 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + Hd_z1;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t73 = x_quat_z*t0;
-    const real_t t74 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t74 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t73) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t73) + x_V0y*(-t7 - t74 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t74 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t74 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t73)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t73)) + (x_V0y*(-t7 - t74 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_rRLdot;  /* rRL */
     const real_t out8_ = x_rRRdot;  /* rRR */
     const real_t out9_ = x_dFLdot;  /* dFL */
@@ -1046,7 +1047,7 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
     xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
@@ -1178,25 +1179,25 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -1207,27 +1208,27 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
     const real_t s4 = t20;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+    const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+    const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_upy = c4*up0_y - s4*up0_x;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+    const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
     const real_t t39 = (c4*c4);
     const real_t t40 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t39 + c4_6_I11*t40 + pc_13;
+    const real_t c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
     const real_t t41 = c4*s4;
-    const real_t c0_4_I01 = pc_14 + t41*(c4_6_I00 - c4_6_I11);
-    const real_t c0_4_I11 = c4_6_I00*t40 + c4_6_I11*t39 + pc_15;
+    const real_t c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
+    const real_t c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
     const real_t t44 = (c3*c3);
     const real_t t45 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t44 + c3_5_I11*t45 + pc_16;
+    const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
     const real_t t46 = c3*s3;
-    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t46*(c3_5_I00 - c3_5_I11);
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t45 + c3_5_I11*t44 + pc_18;
+    const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
+    const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
     const real_t c0_2_I00 = c0_3_I00 + pc_19;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
     const real_t c0_1_I00 = c0_2_I00 + pc_19;
@@ -1241,36 +1242,36 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C0_3 = t51;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t fl_C1_3 = -p_d - (fl_Px*s3);
     const real_t t52 = c3*fl_Py;
     const real_t fl_C2_3 = t52;
     const real_t fl_C0_4 = -t52;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
     const real_t fl_C2_4 = t51;
     const real_t fl_C2_5 = b3_J1_5 + fl_Px;
     const real_t fr_C0_3 = fr_Py*s4;
@@ -1278,94 +1279,94 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t53 = pc_20*t12;
     const real_t t54 = x_dFL - x_dFR;
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
-    const real_t ackermann_C0_8 = t20*t53 + t55;
-    const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t ackermann_C0_8 = (t20*t53) + t55;
+    const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_inv1 = -1.0/fr_Py;
+    const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
+    const real_t lu_inv3 = -1.0/rr_Py;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
     const real_t lu_a6_5_4 = p_d + fl_C1_3;
     const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
+    const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
     const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
+    const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
     const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
+    const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
     const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
+    const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
     const real_t lu_inv6 = (1.0/fl_C1_4);
     const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
+    const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
     const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
     const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
+    const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+    const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+    const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
+    const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
     const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
+    const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+    const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
     const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+    const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+    const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+    const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+    const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
     const real_t t56 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t56 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t56 - 1);
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
+    const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t56 - 1.0));
+    const real_t H0_z2 = -H0_z6 + (lu_inv2*(t56 - 1.0));
+    const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
+    const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
     const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
+    const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
     const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
+    const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+    const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+    const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+    const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
     const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
-    const real_t t14 = x_Omega0z*p_wb + x_V0y;
+    const real_t t14 = (x_Omega0z*p_wb) + x_V0y;
     const real_t t15 = x_Omega0z*p_d;
     const real_t t16 = x_V0x - t15;
-    const real_t b3_Vpx = c3*t16 + s3*t14;
-    const real_t b3_Vpy = c3*t14 - s3*t16;
+    const real_t b3_Vpx = (c3*t16) + (s3*t14);
+    const real_t b3_Vpy = (c3*t14) - (s3*t16);
     const real_t t17 = x_Omega0x*p_d;
     const real_t t18 = x_Omega0y*p_wb;
     const real_t b3_Vpz = x_V0z + t17 - t18;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_dFLdot;
     const real_t t21 = x_V0x + t15;
-    const real_t b4_Vpx = c4*t21 + s4*t14;
-    const real_t b4_Vpy = c4*t14 - s4*t21;
+    const real_t b4_Vpx = (c4*t21) + (s4*t14);
+    const real_t b4_Vpy = (c4*t14) - (s4*t21);
     const real_t b4_Vpz = x_V0z - t17 - t18;
-    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
-    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+    const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
     const real_t b4_Wz = x_Omega0z + x_dFRdot;
     const real_t b5_Wz = b3_Wpy + x_rFLdot;
     const real_t b6_Wz = b4_Wpy + x_rFRdot;
@@ -1378,43 +1379,43 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t b4_kvy = -b4_Vpx*x_dFRdot;
     const real_t b4_kwx = b4_Wpy*x_dFRdot;
     const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-    const real_t t22 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
-    const real_t t23 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
-    const real_t t24 = x_Omega0y*t22 - x_Omega0z*t23;
+    const real_t t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+    const real_t t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+    const real_t t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_3*t24;
-    const real_t t25 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
-    const real_t t26 = -x_Omega0x*t22 + x_Omega0z*t25;
+    const real_t t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+    const real_t t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
     const real_t b0_fvy = pc_3*t26;
-    const real_t t27 = x_Omega0x*t23 - x_Omega0y*t25;
+    const real_t t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
     const real_t b0_fvz = pc_3*t27;
-    const real_t t28 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
-    const real_t t29 = x_Omega0x*pc_10 + x_Omega0y*pc_9 + x_Omega0z*pc_8;
-    const real_t b0_fwx = x_Omega0y*t28 - x_Omega0z*t29 + b0_2_hy*t27 - b0_hz*t26;
-    const real_t t30 = x_Omega0x*pc_11 + x_Omega0y*pc_10 + x_Omega0z*pc_6;
-    const real_t b0_fwy = -x_Omega0x*t28 + x_Omega0z*t30 - b0_hx*t27 + b0_hz*t24;
-    const real_t b0_fwz = x_Omega0x*t29 - x_Omega0y*t30 - b0_2_hy*t24 + b0_hx*t26;
+    const real_t t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+    const real_t t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+    const real_t b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
+    const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+    const real_t b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
+    const real_t b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
     const real_t t31 = p_Iwa*x_rRLdot;
     const real_t b1_fwx = -x_Omega0z*t31;
     const real_t b1_fwy = -x_Omega0x*t31;
     const real_t t32 = p_Iwa*x_rRRdot;
     const real_t b2_fwx = -x_Omega0z*t32;
     const real_t b2_fwy = -x_Omega0x*t32;
-    const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+    const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+    const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
     const real_t t33 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx + t33*(-b3_5_I11 + b3_5_I22);
+    const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
     const real_t t34 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I11*b3_kwy + t34*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
     const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-    const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
-    const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
-    const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
+    const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+    const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+    const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
     const real_t t35 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx + t35*(-b4_6_I11 + b4_6_I22);
+    const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
     const real_t t36 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I11*b4_kwy + t36*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
     const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
     const real_t t37 = p_Iwa*x_rFLdot;
     const real_t b5_fwx = -b3_Wz*t37;
@@ -1429,123 +1430,123 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t Q5 = p_Iwa*b3_kwy;
     const real_t c3_5_fwx = b3_fwx + b5_fwx;
     const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t42 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t t42 = (b4_fvx*c4) - (b4_fvy*s4);
     const real_t c0_4_fvx = b0_fvx + t42;
-    const real_t t43 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t t43 = (b4_fvx*s4) + (b4_fvy*c4);
     const real_t c0_4_fvy = b0_fvy + t43;
     const real_t c0_4_fvz = b0_fvz + b4_fvz;
-    const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
-    const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t42 + t43*p_wb;
-    const real_t t47 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+    const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
+    const real_t t47 = (b3_fvx*c3) - (b3_fvy*s3);
     const real_t c0_3_fvx = c0_4_fvx + t47;
-    const real_t t48 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t t48 = (b3_fvx*s3) + (b3_fvy*c3);
     const real_t c0_3_fvy = c0_4_fvy + t48;
     const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-    const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
-    const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t47 + t48*p_wb;
+    const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+    const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
     const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t57 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t58 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t57 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t58 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
     const real_t t59 = t58*up0_z;
-    const real_t t60 = t57*up0_x + t59;
+    const real_t t60 = (t57*up0_x) + t59;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
     const real_t dt_rl_k = dt_rl_inv*p_r;
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t58;
+    const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t58);
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t57;
+    const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t57);
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
     const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
     const real_t dt_rr_k = dt_rr_inv*p_r;
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t58;
+    const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t58);
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t57;
+    const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t57);
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t61 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*(b3_upx*t61 + t59);
+    const real_t t61 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t61) + t59);
     const real_t dt_fl_k = dt_fl_inv*p_r;
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t58;
-    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t61;
-    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*(b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t59);
+    const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t58);
+    const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+    const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t61);
+    const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+    const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t59);
     const real_t dt_fr_k = dt_fr_inv*p_r;
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t58;
-    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
+    const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t58);
+    const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
     const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
-    const real_t t63 = t19*t53 + t62;
-    const real_t t64 = pc_21*t13*t20 - t62;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t64 + x_dFRdot*t63;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t63 + x_dFRdot*t64;
-    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
+    const real_t t63 = (t19*t53) + t62;
+    const real_t t64 = (pc_21*t13*t20) - t62;
+    const real_t dt_ackermann_C0_8 = (x_dFLdot*t64) + (x_dFRdot*t63);
+    const real_t dt_ackermann_C0_9 = (x_dFLdot*t63) + (x_dFRdot*t64);
+    const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y4 = dt_rl_vPx*lu_L4_2 - dt_rl_vPy;
-    const real_t Hd_y5 = -Hd_y4 + dt_rr_vPx*lu_L5_3 - dt_rr_vPy;
-    const real_t Hd_y6 = -Hd_y4 - Hd_y5*lu_L6_5 - dt_fl_vPy;
-    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - dt_rl_vPz;
-    const real_t Hd_y8 = -Hd_y5*lu_L8_5 - Hd_y6*lu_L8_6 - Hd_y7*c3 - dt_fl_vPz;
-    const real_t Hd_y9 = -Hd_y5*lu_L9_5 - Hd_y6*lu_L9_6 - Hd_y7*s3 - Hd_y8*lu_L9_8 - dt_fl_vPx;
+    const real_t Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
+    const real_t Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
+    const real_t Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
+    const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
+    const real_t Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
+    const real_t Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
     const real_t Hd_z9 = Hd_y9*lu_inv9;
-    const real_t Hd_z8 = lu_inv8*(Hd_y8 - Hd_z9*lu_a8_9_6);
-    const real_t Hd_z7 = Hd_y7 - Hd_z8*lu_a7_8_5;
-    const real_t Hd_z6 = lu_inv6*(Hd_y6 - Hd_z8*lu_a6_8_5 - Hd_z9*fl_Px);
-    const real_t Hd_z5 = lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_4);
-    const real_t Hd_z4 = -Hd_y4 - Hd_z5*p_d + Hd_z8*lu_a4_8_2;
+    const real_t Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
+    const real_t Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
+    const real_t Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
+    const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
+    const real_t Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
     const real_t t65 = Hd_z8*p_d;
-    const real_t Hd_z3 = -Hd_z6 + lu_inv3*(-dt_rr_vPx - t65);
-    const real_t Hd_z2 = -Hd_z6 + lu_inv2*(-dt_rl_vPx + t65);
-    const real_t Hd_z1 = lu_inv1*(-Hd_z5*fr_C0_3 - Hd_z6*fr_C0_4 - Hd_z7*s4 - Hd_z8*b4_J0_5 - dt_fr_vPx);
+    const real_t Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t65));
+    const real_t Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t65));
+    const real_t Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
     const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z6*b0_hz - H0_z8*c0_1_hy + pc_22;
-    const real_t MH0_1 = H1_z6*b0_hz - H1_z8*c0_1_hy;
-    const real_t MH1_0 = -H0_z5*b0_hz + H0_z7*pc_22 + H0_z8*c0_3_hx;
-    const real_t MH1_1 = -H1_z5*b0_hz + H1_z7*pc_22 + H1_z8*c0_3_hx;
-    const real_t MH2_0 = H0_z4*pc_22 + H0_z5*c0_1_hy - H0_z6*c0_3_hx;
-    const real_t MH2_1 = H1_z4*pc_22 + H1_z5*c0_1_hy - H1_z6*c0_3_hx;
-    const real_t MH3_0 = H0_z1*w6_0wx + H0_z4*c0_1_hy + H0_z5*c0_1_I00 + H0_z6*c0_3_I01 - H0_z7*b0_hz + H0_z8*b0_I02 + H0_z9*w5_0wx;
-    const real_t MH3_1 = H1_z1*w6_0wx + H1_z4*c0_1_hy + H1_z5*c0_1_I00 + H1_z6*c0_3_I01 - H1_z7*b0_hz + H1_z8*b0_I02 + H1_z9*w5_0wx;
+    const real_t MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
+    const real_t MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
+    const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+    const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+    const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+    const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+    const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+    const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
     const real_t t66 = H0_z2*p_Iwa;
     const real_t t67 = H0_z3*p_Iwa;
-    const real_t MH4_0 = H0_z1*w6_0wy - H0_z4*c0_3_hx + H0_z5*c0_3_I01 + H0_z6*c0_1_I11 + H0_z9*w5_0wy + b0_hz + t66 + t67;
+    const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t66 + t67;
     const real_t t68 = H1_z2*p_Iwa;
     const real_t t69 = H1_z3*p_Iwa;
-    const real_t MH4_1 = H1_z1*w6_0wy - H1_z4*c0_3_hx + H1_z5*c0_3_I01 + H1_z6*c0_1_I11 + H1_z9*w5_0wy + t68 + t69;
-    const real_t MH5_0 = H0_z5*b0_I02 + H0_z7*c0_3_hx + H0_z8*c0_1_I22 - c0_1_hy;
+    const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t68 + t69;
+    const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
     const real_t t70 = H1_z0*c4_6_I22;
-    const real_t MH5_1 = H1_z5*b0_I02 + H1_z7*c0_3_hx + H1_z8*c0_1_I22 + c3_5_I22 + t70;
+    const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t70;
     const real_t t71 = H0_z6*p_Iwa;
     const real_t MH6_0 = t66 + t71;
     const real_t t72 = H1_z6*p_Iwa;
     const real_t MH6_1 = t68 + t72;
     const real_t MH7_0 = t67 + t71;
     const real_t MH7_1 = t69 + t72;
-    const real_t MH8_1 = H1_z8*c3_5_I22 + c3_5_I22;
+    const real_t MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
     const real_t MH9_0 = H0_z8*c4_6_I22;
-    const real_t MH9_1 = H1_z8*c4_6_I22 + t70;
-    const real_t MH10_0 = H0_z5*w5_0wx + H0_z6*w5_0wy + H0_z9*p_Iwa;
-    const real_t MH10_1 = H1_z5*w5_0wx + H1_z6*w5_0wy + H1_z9*p_Iwa;
-    const real_t MH11_0 = H0_z1*p_Iwa + H0_z5*w6_0wx + H0_z6*w6_0wy;
-    const real_t MH11_1 = H1_z1*p_Iwa + H1_z5*w6_0wx + H1_z6*w6_0wy;
-    const real_t g0 = c0_3_fvx + pc_23*up0_x;
-    const real_t t73 = c0_3_fvy + pc_23*up0_y;
+    const real_t MH9_1 = (H1_z8*c4_6_I22) + t70;
+    const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+    const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+    const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+    const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+    const real_t g0 = c0_3_fvx + (pc_23*up0_x);
+    const real_t t73 = c0_3_fvy + (pc_23*up0_y);
     const real_t g1 = t73;
-    const real_t t74 = c0_3_fvz + pc_23*up0_z;
+    const real_t t74 = c0_3_fvz + (pc_23*up0_z);
     const real_t g2 = t74;
-    const real_t t75 = c0_1_fwx + pc_24*up0_z + pc_25*up0_y;
+    const real_t t75 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
     const real_t g3 = t75;
-    const real_t t76 = c0_3_fwy + pc_26*up0_x + pc_27*up0_z;
+    const real_t t76 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
     const real_t g4 = t76;
-    const real_t t77 = c0_1_fwz + pc_28*up0_y + pc_29*up0_x;
+    const real_t t77 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
     const real_t g5 = t77;
-    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
     const real_t t78 = c4_6_fwz - u_tau_dFR;
     const real_t g9 = t78;
     const real_t t79 = Q5 - u_tau_rFL;
@@ -1553,82 +1554,82 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t80 = Q6 - u_tau_rFR;
     const real_t g11 = t80;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z1*MH11_0 + H0_z2*MH6_0 + H0_z3*MH7_0 + H0_z4*MH2_0 + H0_z5*MH3_0 + H0_z6*MH4_0 + H0_z7*MH1_0 + H0_z8*MH5_0 + H0_z9*MH10_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z1*MH11_1 + H0_z2*MH6_1 + H0_z3*MH7_1 + H0_z4*MH2_1 + H0_z5*MH3_1 + H0_z6*MH4_1 + H0_z7*MH1_1 + H0_z8*MH5_1 + H0_z9*MH10_1 + MH0_1;
-    const real_t Mr1_1 = H1_z0*MH9_1 + H1_z1*MH11_1 + H1_z2*MH6_1 + H1_z3*MH7_1 + H1_z4*MH2_1 + H1_z5*MH3_1 + H1_z6*MH4_1 + H1_z7*MH1_1 + H1_z8*MH5_1 + H1_z9*MH10_1 + MH8_1;
-    const real_t fr0 = H0_z1*g11 - H0_z2*u_tau_rRL - H0_z3*u_tau_rRR + H0_z4*g2 + H0_z5*g3 + H0_z6*g4 + H0_z7*g1 + H0_z8*g5 + H0_z9*g10 + Hd_z0*MH9_0 + Hd_z1*MH11_0 + Hd_z2*MH6_0 + Hd_z3*MH7_0 + Hd_z4*MH2_0 + Hd_z5*MH3_0 + Hd_z6*MH4_0 + Hd_z7*MH1_0 + Hd_z8*MH5_0 + Hd_z9*MH10_0 + g0;
-    const real_t fr1 = H1_z0*g9 + H1_z1*g11 - H1_z2*u_tau_rRL - H1_z3*u_tau_rRR + H1_z4*g2 + H1_z5*g3 + H1_z6*g4 + H1_z7*g1 + H1_z8*g5 + H1_z9*g10 + Hd_z0*MH9_1 + Hd_z1*MH11_1 + Hd_z2*MH6_1 + Hd_z3*MH7_1 + Hd_z4*MH2_1 + Hd_z5*MH3_1 + Hd_z6*MH4_1 + Hd_z7*MH1_1 + Hd_z8*MH5_1 + Hd_z9*MH10_1 + g8;
+    const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
+    if (!((Mr0_0) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
+    const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
+    const real_t fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
+    const real_t fr1 = (H1_z0*g9) + (H1_z1*g11) - (H1_z2*u_tau_rRL) - (H1_z3*u_tau_rRR) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*g10) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return CAR_ACKERMANN_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z7*nud_x0 + H1_z7*nud_x1 + Hd_z7;
-    const real_t aD1 = H0_z4*nud_x0 + H1_z4*nud_x1 + Hd_z4;
-    const real_t aD2 = H0_z5*nud_x0 + H1_z5*nud_x1 + Hd_z5;
-    const real_t aD3 = H0_z6*nud_x0 + H1_z6*nud_x1 + Hd_z6;
-    const real_t aD4 = H0_z8*nud_x0 + H1_z8*nud_x1 + Hd_z8;
-    const real_t aD5 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
-    const real_t aD6 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
-    const real_t aD7 = H1_z0*nud_x1 + Hd_z0;
-    const real_t aD8 = H0_z9*nud_x0 + H1_z9*nud_x1 + Hd_z9;
-    const real_t aD9 = H0_z1*nud_x0 + H1_z1*nud_x1 + Hd_z1;
+    const real_t aD0 = (H0_z7*nud_x0) + (H1_z7*nud_x1) + Hd_z7;
+    const real_t aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + Hd_z4;
+    const real_t aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + Hd_z5;
+    const real_t aD3 = (H0_z6*nud_x0) + (H1_z6*nud_x1) + Hd_z6;
+    const real_t aD4 = (H0_z8*nud_x0) + (H1_z8*nud_x1) + Hd_z8;
+    const real_t aD5 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
+    const real_t aD6 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+    const real_t aD7 = (H1_z0*nud_x1) + Hd_z0;
+    const real_t aD8 = (H0_z9*nud_x0) + (H1_z9*nud_x1) + Hd_z9;
+    const real_t aD9 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + Hd_z1;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_22 - aD2*b0_hz + aD4*c0_3_hx + t73;
-    const real_t res1 = aD1*pc_22 + aD2*c0_1_hy - aD3*c0_3_hx + t74;
-    const real_t res2 = -aD0*b0_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*b0_I02 + aD8*w5_0wx + aD9*w6_0wx + t75;
+    const real_t res0 = (aD0*pc_22) - (aD2*b0_hz) + (aD4*c0_3_hx) + t73;
+    const real_t res1 = (aD1*pc_22) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + t74;
+    const real_t res2 = -(aD0*b0_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*b0_I02) + (aD8*w5_0wx) + (aD9*w6_0wx) + t75;
     const real_t t81 = p_Iwa*aD5;
     const real_t t82 = p_Iwa*aD6;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + aD8*w5_0wy + aD9*w6_0wy + b0_hz*nud_x0 + t76 + t81 + t82;
+    const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (aD8*w5_0wy) + (aD9*w6_0wy) + (b0_hz*nud_x0) + t76 + t81 + t82;
     const real_t t83 = aD7*c4_6_I22;
-    const real_t res4 = aD0*c0_3_hx + aD2*b0_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + c3_5_I22*nud_x1 + t77 + t83;
+    const real_t res4 = (aD0*c0_3_hx) + (aD2*b0_I02) + (aD4*c0_1_I22) - (c0_1_hy*nud_x0) + (c3_5_I22*nud_x1) + t77 + t83;
     const real_t t84 = p_Iwa*aD3;
     const real_t res5 = t81 + t84 - u_tau_rRL;
     const real_t res6 = t82 + t84 - u_tau_rRR;
-    const real_t res7 = aD4*c4_6_I22 + t78 + t83;
-    const real_t res8 = p_Iwa*aD8 + aD2*w5_0wx + aD3*w5_0wy + t79;
-    const real_t res9 = p_Iwa*aD9 + aD2*w6_0wx + aD3*w6_0wy + t80;
+    const real_t res7 = (aD4*c4_6_I22) + t78 + t83;
+    const real_t res8 = (p_Iwa*aD8) + (aD2*w5_0wx) + (aD3*w5_0wy) + t79;
+    const real_t res9 = (p_Iwa*aD9) + (aD2*w6_0wx) + (aD3*w6_0wy) + t80;
     const real_t lam_w0 = lu_inv0*res7;
     const real_t lam_w1 = lu_inv1*res9;
     const real_t lam_w2 = lu_inv2*res5;
     const real_t lam_w3 = lu_inv3*res6;
-    const real_t lam_w5 = lu_inv5*(-p_d*res1 - fr_C0_3*lam_w1 + res2);
-    const real_t lam_w6 = lu_inv6*(-fr_C0_4*lam_w1 + lam_w2*rl_Py + lam_w3*rr_Py + res3);
+    const real_t lam_w5 = lu_inv5*(-(p_d*res1) - (fr_C0_3*lam_w1) + res2);
+    const real_t lam_w6 = lu_inv6*(-(fr_C0_4*lam_w1) + (lam_w2*rl_Py) + (lam_w3*rr_Py) + res3);
     const real_t t85 = lam_w1*s4;
     const real_t lam_w7 = res0 - t85;
-    const real_t lam_w8 = lu_inv8*(-b4_J0_5*lam_w1 + p_d*(lam_w2 - lam_w3) - lam_w5*lu_a5_8_4 - lam_w6*lu_a6_8_5 - lam_w7*lu_a7_8_5 + lu_a4_8_2*res1 + res4);
-    const real_t lam_w9 = lu_inv9*(-fl_Px*lam_w6 - lam_w8*lu_a8_9_6 + res8);
-    const real_t lam_u8 = lam_w8 - lam_w9*lu_L9_8;
-    const real_t t86 = c3*lam_u8 + lam_w9*s3;
+    const real_t lam_w8 = lu_inv8*(-(b4_J0_5*lam_w1) + (p_d*(lam_w2 - lam_w3)) - (lam_w5*lu_a5_8_4) - (lam_w6*lu_a6_8_5) - (lam_w7*lu_a7_8_5) + (lu_a4_8_2*res1) + res4);
+    const real_t lam_w9 = lu_inv9*(-(fl_Px*lam_w6) - (lam_w8*lu_a8_9_6) + res8);
+    const real_t lam_u8 = lam_w8 - (lam_w9*lu_L9_8);
+    const real_t t86 = (c3*lam_u8) + (lam_w9*s3);
     const real_t lam_u7 = lam_w7 - t86;
-    const real_t lam_u6 = -lam_u8*lu_L8_6 + lam_w6 - lam_w9*lu_L9_6;
-    const real_t lam_u5 = -lam_u6*lu_L6_5 - lam_u7*lu_L7_5 - lam_u8*lu_L8_5 + lam_w5 - lam_w9*lu_L9_5;
+    const real_t lam_u6 = -(lam_u8*lu_L8_6) + lam_w6 - (lam_w9*lu_L9_6);
+    const real_t lam_u5 = -(lam_u6*lu_L6_5) - (lam_u7*lu_L7_5) - (lam_u8*lu_L8_5) + lam_w5 - (lam_w9*lu_L9_5);
     const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
-    const real_t lam_u3 = -lam_u5*lu_L5_3 + lam_w3;
-    const real_t lam_u2 = -lam_u4*lu_L4_2 + lam_w2;
-    const real_t lambdaF0_7 = c3*lam_w9 - lam_u8*s3;
+    const real_t lam_u3 = -(lam_u5*lu_L5_3) + lam_w3;
+    const real_t lam_u2 = -(lam_u4*lu_L4_2) + lam_w2;
+    const real_t lambdaF0_7 = (c3*lam_w9) - (lam_u8*s3);
     const real_t lambdaF0_8 = t86;
     const real_t lambdaF0_10 = c4*lam_w1;
     const real_t lambdaF0_11 = t85;
     const real_t t87 = x_quat_z*t0;
-    const real_t t88 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t88 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t87) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t87) + x_V0y*(-t7 - t88 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t88 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t88 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t87)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t87)) + (x_V0y*(-t7 - t88 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_rRLdot;  /* rRL */
     const real_t out8_ = x_rRRdot;  /* rRR */
     const real_t out9_ = x_dFLdot;  /* dFL */
@@ -1651,14 +1652,14 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t out26_ = lam_u7;  /* lambda2 */
     const real_t out27_ = -lam_u4;  /* lambda3 */
     const real_t out28_ = lam_u3;  /* lambda4 */
-    const real_t out29_ = 0;  /* lambda5 */
+    const real_t out29_ = 0.0;  /* lambda5 */
     const real_t out30_ = -lam_u5;  /* lambda6 */
     const real_t out31_ = lambdaF0_7;  /* lambda7 */
     const real_t out32_ = lambdaF0_8;  /* lambda8 */
     const real_t out33_ = -lam_u6;  /* lambda9 */
     const real_t out34_ = lambdaF0_10;  /* lambda10 */
     const real_t out35_ = lambdaF0_11;  /* lambda11 */
-    const real_t out36_ = 0;  /* lambda12 */
+    const real_t out36_ = 0.0;  /* lambda12 */
     const real_t out37_ = lam_w0;  /* lambda13 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
@@ -1667,7 +1668,7 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_));
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
     xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
@@ -1762,16 +1763,16 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
     const real_t pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
@@ -1781,8 +1782,8 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     /* vertical, height and origin of each frame */
     const real_t b1_z = t7;
     const real_t b2_z = -t7;
-    const real_t b3_z = t7 + up0_x*p_wb;
-    const real_t b4_z = -t7 + up0_x*p_wb;
+    const real_t b3_z = t7 + (up0_x*p_wb);
+    const real_t b4_z = -t7 + (up0_x*p_wb);
     const real_t t3 = x_Omega0z*p_d;
     const real_t t4 = x_V0x - t3;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
@@ -1796,19 +1797,19 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t9 = -x_V0z + t5;
     const real_t b2_Vpy = t9;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
-    const real_t t10 = x_Omega0z*p_wb + x_V0y;
-    const real_t b3_Vpx = c3*t4 + s3*t10;
-    const real_t b3_Vpy = c3*t10 - s3*t4;
+    const real_t t10 = (x_Omega0z*p_wb) + x_V0y;
+    const real_t b3_Vpx = (c3*t4) + (s3*t10);
+    const real_t b3_Vpy = (c3*t10) - (s3*t4);
     const real_t t11 = x_Omega0y*p_wb;
     const real_t b3_Vpz = -t11 + t6;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_dFLdot;
-    const real_t b4_Vpx = c4*t8 + s4*t10;
-    const real_t b4_Vpy = c4*t10 - s4*t8;
+    const real_t b4_Vpx = (c4*t8) + (s4*t10);
+    const real_t b4_Vpy = (c4*t10) - (s4*t8);
     const real_t b4_Vpz = -t11 - t9;
-    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
-    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+    const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
     const real_t b4_Wz = x_Omega0z + x_dFRdot;
     const real_t b5_Wz = b3_Wpy + x_rFLdot;
     const real_t b6_Wz = b4_Wpy + x_rFRdot;
@@ -1823,17 +1824,17 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t20 = (b4_Wpx*b4_Wpx);
     const real_t t21 = (b4_Wz*b4_Wz);
     /* energy */
-    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + pc_30*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21) + pc_31*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz)) + pc_32*(t15 + t16 + t20 + t21) + pc_33*(t12 + t13 + t14 + t17 + t18 + t19) + pc_34*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19);
+    const real_t T = (p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mc))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_mc))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_mc))) + (pc_30*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21)) + (pc_31*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz))) + (pc_32*(t15 + t16 + t20 + t21)) + (pc_33*(t12 + t13 + t14 + t17 + t18 + t19)) + (pc_34*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19));
     const real_t t22 = b3_z + x_pos_z;
     const real_t t23 = b4_z + x_pos_z;
-    const real_t V = (x_dFL*x_dFL)*pc_35 + p_g*(b0_hx*up0_x + b0_hz*up0_z + p_mc*x_pos_z) + pc_36*(t22 + t23) + pc_37*(b1_z + b2_z + 2*x_pos_z + t22 + t23);
+    const real_t V = ((x_dFL*x_dFL)*pc_35) + (p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_mc*x_pos_z))) + (pc_36*(t22 + t23)) + (pc_37*(b1_z + b2_z + (2.0*x_pos_z) + t22 + t23));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     energy[CAR_ACKERMANN_ENERGY_T] = out0_;
     energy[CAR_ACKERMANN_ENERGY_V] = out1_;
@@ -1870,16 +1871,16 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     const real_t t10 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t10;
@@ -1893,33 +1894,33 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     /* vertical, height and origin of each frame */
     const real_t b1_z = t7;
     const real_t b2_z = -t7;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_z = t7 + up0_x*p_wb;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_z = -t7 + up0_x*p_wb;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_z = t7 + (up0_x*p_wb);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+    const real_t b4_z = -t7 + (up0_x*p_wb);
     const real_t t16 = (up0_z*up0_z);
     const real_t t17 = t16 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t17;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t16;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t16;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
@@ -1928,8 +1929,8 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t t19 = x_dFL - x_dFR;
     const real_t t20 = p_wb*CAR_ACKERMANN_COS(t19);
     /* constraint rows (A, B) of eq. (10) */
-    const real_t ackermann_C0_8 = t10*t18 + t20;
-    const real_t ackermann_C0_9 = pc_20*t11*t14 - t20;
+    const real_t ackermann_C0_8 = (t10*t18) + t20;
+    const real_t ackermann_C0_9 = (pc_20*t11*t14) - t20;
     const real_t t3 = x_Omega0z*p_d;
     const real_t t4 = x_V0x - t3;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
@@ -1943,42 +1944,42 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t t9 = -x_V0z + t5;
     const real_t b2_Vpy = t9;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
-    const real_t t12 = x_Omega0z*p_wb + x_V0y;
-    const real_t b3_Vpx = c3*t4 + s3*t12;
-    const real_t b3_Vpy = c3*t12 - s3*t4;
+    const real_t t12 = (x_Omega0z*p_wb) + x_V0y;
+    const real_t b3_Vpx = (c3*t4) + (s3*t12);
+    const real_t b3_Vpy = (c3*t12) - (s3*t4);
     const real_t t13 = x_Omega0y*p_wb;
     const real_t b3_Vpz = -t13 + t6;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_dFLdot;
-    const real_t b4_Vpx = c4*t8 + s4*t12;
-    const real_t b4_Vpy = c4*t12 - s4*t8;
+    const real_t b4_Vpx = (c4*t8) + (s4*t12);
+    const real_t b4_Vpy = (c4*t12) - (s4*t8);
     const real_t b4_Vpz = -t13 - t9;
-    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
-    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+    const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
     const real_t b4_Wz = x_Omega0z + x_dFRdot;
     const real_t b5_Wz = b3_Wpy + x_rFLdot;
     const real_t b6_Wz = b4_Wpy + x_rFRdot;
     /* contact point velocities and heights */
-    const real_t rl_vPx = b1_Vpx - b1_Wz*rl_Py;
-    const real_t rl_vPy = b1_Vpy + b1_Wz*rl_Px;
-    const real_t rl_vPz = x_Omega0x*rl_Py + x_Omega0z*rl_Px + x_V0y;
-    const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
-    const real_t rr_vPx = b2_Vpx - b2_Wz*rr_Py;
-    const real_t rr_vPy = b2_Vpy + b2_Wz*rr_Px;
-    const real_t rr_vPz = x_Omega0x*rr_Py + x_Omega0z*rr_Px + x_V0y;
-    const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
-    const real_t fl_vPx = b3_Vpx - b5_Wz*fl_Py;
-    const real_t fl_vPy = -b3_Vpz + b5_Wz*fl_Px;
-    const real_t fl_vPz = b3_Vpy + b3_Wpx*fl_Py + b3_Wz*fl_Px;
-    const real_t fl_height = b3_upx*fl_Px + b3_z - fl_Py*up0_z + x_pos_z;
-    const real_t fr_vPx = b4_Vpx - b6_Wz*fr_Py;
-    const real_t fr_vPy = -b4_Vpz + b6_Wz*fr_Px;
-    const real_t fr_vPz = b4_Vpy + b4_Wpx*fr_Py + b4_Wz*fr_Px;
-    const real_t fr_height = b4_upx*fr_Px + b4_z - fr_Py*up0_z + x_pos_z;
+    const real_t rl_vPx = b1_Vpx - (b1_Wz*rl_Py);
+    const real_t rl_vPy = b1_Vpy + (b1_Wz*rl_Px);
+    const real_t rl_vPz = (x_Omega0x*rl_Py) + (x_Omega0z*rl_Px) + x_V0y;
+    const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+    const real_t rr_vPx = b2_Vpx - (b2_Wz*rr_Py);
+    const real_t rr_vPy = b2_Vpy + (b2_Wz*rr_Px);
+    const real_t rr_vPz = (x_Omega0x*rr_Py) + (x_Omega0z*rr_Px) + x_V0y;
+    const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+    const real_t fl_vPx = b3_Vpx - (b5_Wz*fl_Py);
+    const real_t fl_vPy = -b3_Vpz + (b5_Wz*fl_Px);
+    const real_t fl_vPz = b3_Vpy + (b3_Wpx*fl_Py) + (b3_Wz*fl_Px);
+    const real_t fl_height = (b3_upx*fl_Px) + b3_z - (fl_Py*up0_z) + x_pos_z;
+    const real_t fr_vPx = b4_Vpx - (b6_Wz*fr_Py);
+    const real_t fr_vPy = -b4_Vpz + (b6_Wz*fr_Px);
+    const real_t fr_vPz = b4_Vpy + (b4_Wpx*fr_Py) + (b4_Wz*fr_Px);
+    const real_t fr_height = (b4_upx*fr_Px) + b4_z - (fr_Py*up0_z) + x_pos_z;
     /* couplings: their residuals phi(r) and rates (d phi / d r) rdot */
-    const real_t ackermann_vphi = ackermann_C0_8*x_dFLdot + ackermann_C0_9*x_dFRdot;
-    const real_t ackermann_phi = t11*t18 + p_wb*CAR_ACKERMANN_SIN(t19);
+    const real_t ackermann_vphi = (ackermann_C0_8*x_dFLdot) + (ackermann_C0_9*x_dFRdot);
+    const real_t ackermann_phi = (t11*t18) + (p_wb*CAR_ACKERMANN_SIN(t19));
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -2001,7 +2002,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RL] = out0_;
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RR] = out1_;
@@ -2041,16 +2042,16 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
@@ -2063,15 +2064,15 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
     const real_t b2_z = -t3;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_z = t3 + up0_x*p_wb;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_z = -t3 + up0_x*p_wb;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_z = t3 + (up0_x*p_wb);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+    const real_t b4_z = -t3 + (up0_x*p_wb);
     const real_t t7 = (up0_z*up0_z);
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t t9 = rl_k*up0_x;
@@ -2079,7 +2080,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t10 = rl_k*up0_z;
     const real_t rl_Py = t10;
     const real_t rr_d2 = t8;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t t11 = rr_k*up0_x;
@@ -2087,121 +2088,121 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t12 = rr_k*up0_z;
     const real_t rr_Py = t12;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
     /* contact point velocities and heights */
-    const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
-    const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
-    const real_t fl_height = b3_upx*fl_Px + b3_z - fl_Py*up0_z + x_pos_z;
-    const real_t fr_height = b4_upx*fr_Px + b4_z - fr_Py*up0_z + x_pos_z;
+    const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+    const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+    const real_t fl_height = (b3_upx*fl_Px) + b3_z - (fl_Py*up0_z) + x_pos_z;
+    const real_t fr_height = (b4_upx*fr_Px) + b4_z - (fr_Py*up0_z) + x_pos_z;
     const real_t t13 = pc_20*t4;
     const real_t t14 = x_dFL - x_dFR;
     /* couplings: their residuals phi(r) and rates (d phi / d r) rdot */
-    const real_t ackermann_phi = t13*t6 + p_wb*CAR_ACKERMANN_SIN(t14);
+    const real_t ackermann_phi = (t13*t6) + (p_wb*CAR_ACKERMANN_SIN(t14));
     /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_rl_Px = t10;
     const real_t dpitch_rl_Py = t9;
-    const real_t dpitch_rl_height = up0_x*(dpitch_rl_Px - rl_Py) + up0_z*(-dpitch_rl_Py - rl_Px);
+    const real_t dpitch_rl_height = (up0_x*(dpitch_rl_Px - rl_Py)) + (up0_z*(-dpitch_rl_Py - rl_Px));
     const real_t t15 = p_d*up0_z;
     const real_t droll_b1_z = t15;
     const real_t t16 = up0_y*up0_z;
     const real_t droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t16;
     const real_t droll_rl_k = droll_rl_inv*p_r;
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
-    const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
-    const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
+    const real_t droll_rl_Py = (droll_rl_k*up0_z) - (rl_k*up0_y);
+    const real_t droll_rl_height = droll_b1_z + (droll_rl_Px*up0_x) - (droll_rl_Py*up0_z) + (rl_Py*up0_y);
     const real_t dpitch_rr_Px = t12;
     const real_t dpitch_rr_Py = t11;
-    const real_t dpitch_rr_height = up0_x*(dpitch_rr_Px - rr_Py) + up0_z*(-dpitch_rr_Py - rr_Px);
+    const real_t dpitch_rr_height = (up0_x*(dpitch_rr_Px - rr_Py)) + (up0_z*(-dpitch_rr_Py - rr_Px));
     const real_t t17 = -t15;
     const real_t droll_b2_z = t17;
     const real_t droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t16;
     const real_t droll_rr_k = droll_rr_inv*p_r;
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
-    const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
-    const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
+    const real_t droll_rr_Py = (droll_rr_k*up0_z) - (rr_k*up0_y);
+    const real_t droll_rr_height = droll_b2_z + (droll_rr_Px*up0_x) - (droll_rr_Py*up0_z) + (rr_Py*up0_y);
     const real_t dpitch_b3_upx = -c3*up0_z;
     const real_t t18 = -up0_z*p_wb;
     const real_t dpitch_b3_z = t18;
     const real_t t19 = (fl_inv*fl_inv*fl_inv);
     const real_t t20 = up0_x*up0_z;
-    const real_t dpitch_fl_inv = -t19*(b3_upx*dpitch_b3_upx + t20);
+    const real_t dpitch_fl_inv = -t19*((b3_upx*dpitch_b3_upx) + t20);
     const real_t dpitch_fl_k = dpitch_fl_inv*p_r;
-    const real_t dpitch_fl_Px = -b3_upx*dpitch_fl_k - dpitch_b3_upx*fl_k;
-    const real_t dpitch_fl_Py = dpitch_fl_k*up0_z + fl_k*up0_x;
-    const real_t dpitch_fl_height = b3_upx*dpitch_fl_Px + dpitch_b3_upx*fl_Px + dpitch_b3_z - dpitch_fl_Py*up0_z - fl_Py*up0_x;
+    const real_t dpitch_fl_Px = -(b3_upx*dpitch_fl_k) - (dpitch_b3_upx*fl_k);
+    const real_t dpitch_fl_Py = (dpitch_fl_k*up0_z) + (fl_k*up0_x);
+    const real_t dpitch_fl_height = (b3_upx*dpitch_fl_Px) + (dpitch_b3_upx*fl_Px) + dpitch_b3_z - (dpitch_fl_Py*up0_z) - (fl_Py*up0_x);
     const real_t droll_b3_upx = s3*up0_z;
     const real_t droll_b3_z = t15;
     const real_t t21 = -t16;
-    const real_t droll_fl_inv = -t19*(b3_upx*droll_b3_upx + t21);
+    const real_t droll_fl_inv = -t19*((b3_upx*droll_b3_upx) + t21);
     const real_t droll_fl_k = droll_fl_inv*p_r;
-    const real_t droll_fl_Px = -b3_upx*droll_fl_k - droll_b3_upx*fl_k;
-    const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
-    const real_t droll_fl_height = b3_upx*droll_fl_Px + droll_b3_upx*fl_Px + droll_b3_z - droll_fl_Py*up0_z + fl_Py*up0_y;
+    const real_t droll_fl_Px = -(b3_upx*droll_fl_k) - (droll_b3_upx*fl_k);
+    const real_t droll_fl_Py = (droll_fl_k*up0_z) - (fl_k*up0_y);
+    const real_t droll_fl_height = (b3_upx*droll_fl_Px) + (droll_b3_upx*fl_Px) + droll_b3_z - (droll_fl_Py*up0_z) + (fl_Py*up0_y);
     const real_t dpitch_b4_upx = -c4*up0_z;
     const real_t dpitch_b4_z = t18;
     const real_t t22 = (fr_inv*fr_inv*fr_inv);
-    const real_t dpitch_fr_inv = -t22*(b4_upx*dpitch_b4_upx + t20);
+    const real_t dpitch_fr_inv = -t22*((b4_upx*dpitch_b4_upx) + t20);
     const real_t dpitch_fr_k = dpitch_fr_inv*p_r;
-    const real_t dpitch_fr_Px = -b4_upx*dpitch_fr_k - dpitch_b4_upx*fr_k;
-    const real_t dpitch_fr_Py = dpitch_fr_k*up0_z + fr_k*up0_x;
-    const real_t dpitch_fr_height = b4_upx*dpitch_fr_Px + dpitch_b4_upx*fr_Px + dpitch_b4_z - dpitch_fr_Py*up0_z - fr_Py*up0_x;
+    const real_t dpitch_fr_Px = -(b4_upx*dpitch_fr_k) - (dpitch_b4_upx*fr_k);
+    const real_t dpitch_fr_Py = (dpitch_fr_k*up0_z) + (fr_k*up0_x);
+    const real_t dpitch_fr_height = (b4_upx*dpitch_fr_Px) + (dpitch_b4_upx*fr_Px) + dpitch_b4_z - (dpitch_fr_Py*up0_z) - (fr_Py*up0_x);
     const real_t droll_b4_upx = s4*up0_z;
     const real_t droll_b4_z = t17;
-    const real_t droll_fr_inv = -t22*(b4_upx*droll_b4_upx + t21);
+    const real_t droll_fr_inv = -t22*((b4_upx*droll_b4_upx) + t21);
     const real_t droll_fr_k = droll_fr_inv*p_r;
-    const real_t droll_fr_Px = -b4_upx*droll_fr_k - droll_b4_upx*fr_k;
-    const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
-    const real_t droll_fr_height = b4_upx*droll_fr_Px + droll_b4_upx*fr_Px + droll_b4_z - droll_fr_Py*up0_z + fr_Py*up0_y;
+    const real_t droll_fr_Px = -(b4_upx*droll_fr_k) - (droll_b4_upx*fr_k);
+    const real_t droll_fr_Py = (droll_fr_k*up0_z) - (fr_k*up0_y);
+    const real_t droll_fr_height = (b4_upx*droll_fr_Px) + (droll_b4_upx*fr_Px) + droll_b4_z - (droll_fr_Py*up0_z) + (fr_Py*up0_y);
     const real_t dfree10_c4 = -t6;
     const real_t dfree10_s4 = t5;
-    const real_t dfree10_b4_upx = dfree10_c4*up0_x + dfree10_s4*up0_y;
+    const real_t dfree10_b4_upx = (dfree10_c4*up0_x) + (dfree10_s4*up0_y);
     const real_t dfree10_fr_inv = -b4_upx*dfree10_b4_upx*t22;
     const real_t dfree10_fr_k = dfree10_fr_inv*p_r;
-    const real_t dfree10_fr_Px = -b4_upx*dfree10_fr_k - dfree10_b4_upx*fr_k;
+    const real_t dfree10_fr_Px = -(b4_upx*dfree10_fr_k) - (dfree10_b4_upx*fr_k);
     const real_t dfree10_fr_Py = dfree10_fr_k*up0_z;
-    const real_t dfree10_fr_height = b4_upx*dfree10_fr_Px + dfree10_b4_upx*fr_Px - dfree10_fr_Py*up0_z;
-    const real_t dfree10_ackermann_phi = t13*t5 - p_wb*CAR_ACKERMANN_COS(t14);
+    const real_t dfree10_fr_height = (b4_upx*dfree10_fr_Px) + (dfree10_b4_upx*fr_Px) - (dfree10_fr_Py*up0_z);
+    const real_t dfree10_ackermann_phi = (t13*t5) - (p_wb*CAR_ACKERMANN_COS(t14));
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
     const real_t out3_ = fr_height;  /* height_fr */
     const real_t out4_ = ackermann_phi;  /* phi_ackermann */
-    const real_t out5_ = 1;
+    const real_t out5_ = 1.0;
     const real_t out6_ = dpitch_rl_height;
     const real_t out7_ = droll_rl_height;
-    const real_t out8_ = 0;
-    const real_t out9_ = 1;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 1.0;
     const real_t out10_ = dpitch_rr_height;
     const real_t out11_ = droll_rr_height;
-    const real_t out12_ = 0;
-    const real_t out13_ = 1;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 1.0;
     const real_t out14_ = dpitch_fl_height;
     const real_t out15_ = droll_fl_height;
-    const real_t out16_ = 0;
-    const real_t out17_ = 1;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 1.0;
     const real_t out18_ = dpitch_fr_height;
     const real_t out19_ = droll_fr_height;
     const real_t out20_ = dfree10_fr_height;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
     const real_t out24_ = dfree10_ackermann_phi;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RL] = out0_;
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RR] = out1_;
@@ -2260,66 +2261,66 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = -2*x_quat_x*x_quat_z + t1;
+    const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_y*x_quat_y);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_x*x_quat_x);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
     const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
     const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
     const real_t t12 = (up0_z*up0_z);
     const real_t t13 = t12 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t13;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t13;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t12;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t12;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t14 = x_quat_z*t0;
-    const real_t t15 = 2*x_quat_x*x_quat_y;
+    const real_t t15 = 2.0*x_quat_x*x_quat_y;
     const real_t t16 = t14 - t15;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
     const real_t Rsae01 = t16;
-    const real_t t17 = 2*t11;
+    const real_t t17 = 2.0*t11;
     const real_t t18 = -t17 - t9;
     const real_t Rsae11 = t18;
     const real_t Rsae20 = t2;
@@ -2327,23 +2328,23 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t Rsae22 = t10;
     const real_t t19 = -t16;
     const real_t t20 = p_d*t19;
-    const real_t t21 = x_quat_x*t4 + t1;
-    const real_t t22 = -t17 - t7 + 1;
+    const real_t t21 = (x_quat_x*t4) + t1;
+    const real_t t22 = -t17 - t7 + 1.0;
     const real_t t23 = t14 + t15;
-    const real_t t24 = 2*x_quat_y*x_quat_z - t3;
+    const real_t t24 = (2.0*x_quat_y*x_quat_z) - t3;
     const real_t t25 = p_d*t18;
     const real_t t26 = (1.0/CAR_ACKERMANN_SQRT((t16*t16) + (t18*t18)));
     const real_t t27 = t18*t26;
     const real_t t28 = t16*t26;
-    const real_t t29 = p_d + fl_Px*s3;
-    const real_t t30 = c3*fl_Px + p_wb;
-    const real_t t31 = c3*t18 - s3*t23;
-    const real_t t32 = -c3*t19 + s3*t22;
+    const real_t t29 = p_d + (fl_Px*s3);
+    const real_t t30 = (c3*fl_Px) + p_wb;
+    const real_t t31 = (c3*t18) - (s3*t23);
+    const real_t t32 = -(c3*t19) + (s3*t22);
     const real_t t33 = (1.0/CAR_ACKERMANN_SQRT((t31*t31) + (t32*t32)));
-    const real_t t34 = -p_d + fr_Px*s4;
-    const real_t t35 = c4*fr_Px + p_wb;
-    const real_t t36 = c4*t18 - s4*t23;
-    const real_t t37 = -c4*t19 + s4*t22;
+    const real_t t34 = -p_d + (fr_Px*s4);
+    const real_t t35 = (c4*fr_Px) + p_wb;
+    const real_t t36 = (c4*t18) - (s4*t23);
+    const real_t t37 = -(c4*t19) + (s4*t22);
     const real_t t38 = (1.0/CAR_ACKERMANN_SQRT((t36*t36) + (t37*t37)));
     const real_t out0_ = CAR_ACKERMANN_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CAR_ACKERMANN_ATAN2(Rsae21, CAR_ACKERMANN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
@@ -2354,20 +2355,20 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t out6_ = CAR_ACKERMANN_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
     const real_t out7_ = x_pos_x;  /* x */
     const real_t out8_ = x_pos_y;  /* y */
-    const real_t out9_ = x_pos_x + rl_Px*t22 - rl_Py*t21 + t20;  /* rl_x */
-    const real_t out10_ = x_pos_y + rl_Px*t23 - rl_Py*t24 + t25;  /* rl_y */
+    const real_t out9_ = x_pos_x + (rl_Px*t22) - (rl_Py*t21) + t20;  /* rl_x */
+    const real_t out10_ = x_pos_y + (rl_Px*t23) - (rl_Py*t24) + t25;  /* rl_y */
     const real_t out11_ = t27;  /* rl_hx */
     const real_t out12_ = t28;  /* rl_hy */
-    const real_t out13_ = x_pos_x + rr_Px*t22 - rr_Py*t21 - t20;  /* rr_x */
-    const real_t out14_ = x_pos_y + rr_Px*t23 - rr_Py*t24 - t25;  /* rr_y */
+    const real_t out13_ = x_pos_x + (rr_Px*t22) - (rr_Py*t21) - t20;  /* rr_x */
+    const real_t out14_ = x_pos_y + (rr_Px*t23) - (rr_Py*t24) - t25;  /* rr_y */
     const real_t out15_ = t27;  /* rr_hx */
     const real_t out16_ = t28;  /* rr_hy */
-    const real_t out17_ = -fl_Py*t21 + x_pos_x + t19*t29 + t22*t30;  /* fl_x */
-    const real_t out18_ = -fl_Py*t24 + x_pos_y + t18*t29 + t23*t30;  /* fl_y */
+    const real_t out17_ = -(fl_Py*t21) + x_pos_x + (t19*t29) + (t22*t30);  /* fl_x */
+    const real_t out18_ = -(fl_Py*t24) + x_pos_y + (t18*t29) + (t23*t30);  /* fl_y */
     const real_t out19_ = t31*t33;  /* fl_hx */
     const real_t out20_ = t32*t33;  /* fl_hy */
-    const real_t out21_ = -fr_Py*t21 + x_pos_x + t19*t34 + t22*t35;  /* fr_x */
-    const real_t out22_ = -fr_Py*t24 + x_pos_y + t18*t34 + t23*t35;  /* fr_y */
+    const real_t out21_ = -(fr_Py*t21) + x_pos_x + (t19*t34) + (t22*t35);  /* fr_x */
+    const real_t out22_ = -(fr_Py*t24) + x_pos_y + (t18*t34) + (t23*t35);  /* fr_y */
     const real_t out23_ = t36*t38;  /* fr_hx */
     const real_t out24_ = t37*t38;  /* fr_hy */
     const real_t out25_ = x_V0x;  /* V0x */
@@ -2388,7 +2389,7 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + out36_);
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     y[CAR_ACKERMANN_Y_YAW] = out0_;
     y[CAR_ACKERMANN_Y_ROLL] = out1_;
@@ -2456,16 +2457,16 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t3;
@@ -2476,129 +2477,129 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
     const real_t s4 = t6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+    const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+    const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
     const real_t t7 = (up0_z*up0_z);
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t8;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t9 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C0_3 = t9;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t fl_C1_3 = -p_d - (fl_Px*s3);
     const real_t t10 = c3*fl_Py;
     const real_t fl_C2_3 = t10;
     const real_t fl_C0_4 = -t10;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
     const real_t fl_C2_4 = t9;
     const real_t fl_C2_5 = b3_J1_5 + fl_Px;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
     const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-    const real_t ackermann_C0_8 = pc_20*t3*t6 + t11;
-    const real_t ackermann_C0_9 = pc_20*t4*t5 - t11;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row0 + (ackermann_C0_9*ackermann_C0_9) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row1 + (fr_Py*fr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row3 + (rr_Py*rr_Py) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row6 + (fl_C1_4*fl_C1_4) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t ackermann_C0_8 = (pc_20*t3*t6) + t11;
+    const real_t ackermann_C0_9 = (pc_20*t4*t5) - t11;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
-    const real_t lu_inv1 = -1/fr_Py;
-    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_inv1 = -1.0/fr_Py;
+    const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L4_2 = lu_inv2*rl_Px;
     const real_t lu_a4_8_2 = p_d*lu_L4_2;
-    const real_t lu_inv3 = -1/rr_Py;
+    const real_t lu_inv3 = -1.0/rr_Py;
     const real_t lu_L5_3 = lu_inv3*rr_Px;
     const real_t lu_a5_8_3 = -p_d*lu_L5_3;
     const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
     const real_t lu_a6_5_4 = p_d + fl_C1_3;
     const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-    const real_t lu_a6_8_5 = -lu_L6_5*lu_a5_8_4 - lu_a4_8_2;
+    const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
     const real_t lu_L7_5 = lu_inv5*rl_Py;
-    const real_t lu_a7_8_5 = -lu_L7_5*lu_a5_8_4 + rl_Px;
+    const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
     const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-    const real_t lu_a8_8_5 = fl_C2_5 - lu_L8_5*lu_a5_8_4;
+    const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
     const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-    const real_t lu_a9_8_5 = b3_J0_5 - lu_L9_5*lu_a5_8_4;
+    const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
     const real_t lu_inv6 = (1.0/fl_C1_4);
     const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-    const real_t lu_a8_8_6 = -lu_L8_6*lu_a6_8_5 + lu_a8_8_5;
+    const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
     const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
     const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-    const real_t lu_a9_8_6 = -lu_L9_6*lu_a6_8_5 + lu_a9_8_5;
-    const real_t lu_a9_9_6 = -fl_Px*lu_L9_6 - fl_Py;
-    const real_t lu_a8_8_7 = -c3*lu_a7_8_5 + lu_a8_8_6;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row8 + (lu_a8_8_7*lu_a8_8_7) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
-    const real_t lu_a9_8_7 = -lu_a7_8_5*s3 + lu_a9_8_6;
+    const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+    const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+    const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-    const real_t lu_a9_9_8 = -lu_L9_8*lu_a8_9_6 + lu_a9_9_6;
-    if (!(-CAR_ACKERMANN_TOL_CHART2*lu_row9 + (lu_a9_9_8*lu_a9_9_8) > 0)) return CAR_ACKERMANN_ERR_SINGULAR;
+    const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-    const real_t H0_y6 = -H0_y5*lu_L6_5 - lu_L4_2;
+    const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
     const real_t H0_y7 = -H0_y5*lu_L7_5;
-    const real_t H0_y8 = -H0_y5*lu_L8_5 - H0_y6*lu_L8_6 - H0_y7*c3 + s3;
-    const real_t H0_y9 = -H0_y5*lu_L9_5 - H0_y6*lu_L9_6 - H0_y7*s3 - H0_y8*lu_L9_8 - c3;
+    const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+    const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
     const real_t H0_z9 = H0_y9*lu_inv9;
-    const real_t H0_z8 = lu_inv8*(H0_y8 - H0_z9*lu_a8_9_6);
-    const real_t H0_z7 = H0_y7 - H0_z8*lu_a7_8_5;
-    const real_t H0_z6 = lu_inv6*(H0_y6 - H0_z8*lu_a6_8_5 - H0_z9*fl_Px);
-    const real_t H0_z5 = lu_inv5*(H0_y5 - H0_z8*lu_a5_8_4);
-    const real_t H0_z4 = -H0_z5*p_d + H0_z8*lu_a4_8_2 - lu_L4_2;
+    const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+    const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+    const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+    const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+    const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
     const real_t t12 = H0_z8*p_d;
-    const real_t H0_z3 = -H0_z6 + lu_inv3*(-t12 - 1);
-    const real_t H0_z2 = -H0_z6 + lu_inv2*(t12 - 1);
-    const real_t H0_z1 = lu_inv1*(-H0_z5*fr_C0_3 - H0_z6*fr_C0_4 - H0_z7*s4 - H0_z8*b4_J0_5 - c4);
+    const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t12 - 1.0));
+    const real_t H0_z2 = -H0_z6 + (lu_inv2*(t12 - 1.0));
+    const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
     const real_t H1_y9 = fl_Px*lu_L9_8;
     const real_t H1_z9 = H1_y9*lu_inv9;
-    const real_t H1_z8 = lu_inv8*(-H1_z9*lu_a8_9_6 - fl_Px);
+    const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
     const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-    const real_t H1_z6 = lu_inv6*(-H1_z8*lu_a6_8_5 - H1_z9*fl_Px);
+    const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
     const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-    const real_t H1_z4 = -H1_z5*p_d + H1_z8*lu_a4_8_2;
-    const real_t H1_z3 = -H1_z6 - H1_z8*p_d*lu_inv3;
-    const real_t H1_z2 = -H1_z6 + H1_z8*p_d*lu_inv2;
-    const real_t H1_z1 = lu_inv1*(-H1_z5*fr_C0_3 - H1_z6*fr_C0_4 - H1_z7*s4 - H1_z8*b4_J0_5);
+    const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+    const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+    const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+    const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
     const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-    const real_t vD0 = H0_z7*x_V0x + H1_z7*x_dFLdot;
-    const real_t vD1 = H0_z4*x_V0x + H1_z4*x_dFLdot;
-    const real_t vD2 = H0_z5*x_V0x + H1_z5*x_dFLdot;
-    const real_t vD3 = H0_z6*x_V0x + H1_z6*x_dFLdot;
-    const real_t vD4 = H0_z8*x_V0x + H1_z8*x_dFLdot;
-    const real_t vD5 = H0_z2*x_V0x + H1_z2*x_dFLdot;
-    const real_t vD6 = H0_z3*x_V0x + H1_z3*x_dFLdot;
+    const real_t vD0 = (H0_z7*x_V0x) + (H1_z7*x_dFLdot);
+    const real_t vD1 = (H0_z4*x_V0x) + (H1_z4*x_dFLdot);
+    const real_t vD2 = (H0_z5*x_V0x) + (H1_z5*x_dFLdot);
+    const real_t vD3 = (H0_z6*x_V0x) + (H1_z6*x_dFLdot);
+    const real_t vD4 = (H0_z8*x_V0x) + (H1_z8*x_dFLdot);
+    const real_t vD5 = (H0_z2*x_V0x) + (H1_z2*x_dFLdot);
+    const real_t vD6 = (H0_z3*x_V0x) + (H1_z3*x_dFLdot);
     const real_t vD7 = H1_z0*x_dFLdot;
-    const real_t vD8 = H0_z9*x_V0x + H1_z9*x_dFLdot;
-    const real_t vD9 = H0_z1*x_V0x + H1_z1*x_dFLdot;
+    const real_t vD8 = (H0_z9*x_V0x) + (H1_z9*x_dFLdot);
+    const real_t vD9 = (H0_z1*x_V0x) + (H1_z1*x_dFLdot);
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -2612,7 +2613,7 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2643,16 +2644,16 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t3;
@@ -2663,176 +2664,176 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
     const real_t s4 = t6;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+    const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+    const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
     const real_t t7 = (up0_z*up0_z);
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t8;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t9 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C0_3 = t9;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t fl_C1_3 = -p_d - (fl_Px*s3);
     const real_t t10 = c3*fl_Py;
     const real_t fl_C2_3 = t10;
     const real_t fl_C0_4 = -t10;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
     const real_t fl_C2_4 = t9;
     const real_t fl_C2_5 = b3_J1_5 + fl_Px;
     const real_t fr_C0_3 = fr_Py*s4;
     const real_t fr_C0_4 = -c4*fr_Py;
     const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-    const real_t ackermann_C0_8 = pc_20*t3*t6 + t11;
-    const real_t ackermann_C0_9 = pc_20*t4*t5 - t11;
+    const real_t ackermann_C0_8 = (pc_20*t3*t6) + t11;
+    const real_t ackermann_C0_9 = (pc_20*t4*t5) - t11;
     const real_t t12 = -rl_Py;
     const real_t t13 = -p_d;
     const real_t t14 = -rr_Py;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = t12;
     const real_t out5_ = t13;
     const real_t out6_ = t12;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
-    const real_t out14_ = -1;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = -1.0;
     const real_t out15_ = t13;
     const real_t out16_ = rl_Px;
-    const real_t out17_ = 0;
+    const real_t out17_ = 0.0;
     const real_t out18_ = rl_Px;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 1;
-    const real_t out26_ = 0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 1.0;
+    const real_t out26_ = 0.0;
     const real_t out27_ = rl_Py;
-    const real_t out28_ = 0;
+    const real_t out28_ = 0.0;
     const real_t out29_ = rl_Px;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
-    const real_t out36_ = 1;
-    const real_t out37_ = 0;
-    const real_t out38_ = 0;
-    const real_t out39_ = 0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
+    const real_t out36_ = 1.0;
+    const real_t out37_ = 0.0;
+    const real_t out38_ = 0.0;
+    const real_t out39_ = 0.0;
     const real_t out40_ = t14;
     const real_t out41_ = p_d;
-    const real_t out42_ = 0;
+    const real_t out42_ = 0.0;
     const real_t out43_ = t14;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
-    const real_t out46_ = 0;
-    const real_t out47_ = 0;
-    const real_t out48_ = 0;
-    const real_t out49_ = 0;
-    const real_t out50_ = -1;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = 0.0;
+    const real_t out47_ = 0.0;
+    const real_t out48_ = 0.0;
+    const real_t out49_ = 0.0;
+    const real_t out50_ = -1.0;
     const real_t out51_ = p_d;
     const real_t out52_ = rr_Px;
-    const real_t out53_ = 0;
-    const real_t out54_ = 0;
+    const real_t out53_ = 0.0;
+    const real_t out54_ = 0.0;
     const real_t out55_ = rr_Px;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
-    const real_t out58_ = 0;
-    const real_t out59_ = 0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
+    const real_t out58_ = 0.0;
+    const real_t out59_ = 0.0;
     const real_t out60_ = c3;
     const real_t out61_ = s3;
-    const real_t out62_ = 0;
+    const real_t out62_ = 0.0;
     const real_t out63_ = fl_C0_3;
     const real_t out64_ = fl_C0_4;
     const real_t out65_ = b3_J0_5;
-    const real_t out66_ = 0;
-    const real_t out67_ = 0;
-    const real_t out68_ = 0;
-    const real_t out69_ = 0;
+    const real_t out66_ = 0.0;
+    const real_t out67_ = 0.0;
+    const real_t out68_ = 0.0;
+    const real_t out69_ = 0.0;
     const real_t out70_ = -fl_Py;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
-    const real_t out74_ = -1;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = -1.0;
     const real_t out75_ = fl_C1_3;
     const real_t out76_ = fl_C1_4;
-    const real_t out77_ = 0;
-    const real_t out78_ = 0;
-    const real_t out79_ = 0;
-    const real_t out80_ = 0;
-    const real_t out81_ = 0;
+    const real_t out77_ = 0.0;
+    const real_t out78_ = 0.0;
+    const real_t out79_ = 0.0;
+    const real_t out80_ = 0.0;
+    const real_t out81_ = 0.0;
     const real_t out82_ = fl_Px;
-    const real_t out83_ = 0;
+    const real_t out83_ = 0.0;
     const real_t out84_ = -s3;
     const real_t out85_ = c3;
-    const real_t out86_ = 0;
+    const real_t out86_ = 0.0;
     const real_t out87_ = fl_C2_3;
     const real_t out88_ = fl_C2_4;
     const real_t out89_ = fl_C2_5;
-    const real_t out90_ = 0;
-    const real_t out91_ = 0;
+    const real_t out90_ = 0.0;
+    const real_t out91_ = 0.0;
     const real_t out92_ = fl_Px;
-    const real_t out93_ = 0;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
+    const real_t out93_ = 0.0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
     const real_t out96_ = c4;
     const real_t out97_ = s4;
-    const real_t out98_ = 0;
+    const real_t out98_ = 0.0;
     const real_t out99_ = fr_C0_3;
     const real_t out100_ = fr_C0_4;
     const real_t out101_ = b4_J0_5;
-    const real_t out102_ = 0;
-    const real_t out103_ = 0;
-    const real_t out104_ = 0;
-    const real_t out105_ = 0;
-    const real_t out106_ = 0;
+    const real_t out102_ = 0.0;
+    const real_t out103_ = 0.0;
+    const real_t out104_ = 0.0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = 0.0;
     const real_t out107_ = -fr_Py;
-    const real_t out108_ = 0;
-    const real_t out109_ = 0;
-    const real_t out110_ = 0;
-    const real_t out111_ = 0;
-    const real_t out112_ = 0;
-    const real_t out113_ = 0;
-    const real_t out114_ = 0;
-    const real_t out115_ = 0;
+    const real_t out108_ = 0.0;
+    const real_t out109_ = 0.0;
+    const real_t out110_ = 0.0;
+    const real_t out111_ = 0.0;
+    const real_t out112_ = 0.0;
+    const real_t out113_ = 0.0;
+    const real_t out114_ = 0.0;
+    const real_t out115_ = 0.0;
     const real_t out116_ = ackermann_C0_8;
     const real_t out117_ = ackermann_C0_9;
-    const real_t out118_ = 0;
-    const real_t out119_ = 0;
+    const real_t out118_ = 0.0;
+    const real_t out119_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -2849,7 +2850,7 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)))));
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -3060,25 +3061,25 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -3089,27 +3090,27 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
     const real_t s4 = t20;
     /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-    const real_t b3_J0_5 = -c3*p_d + s3*p_wb;
-    const real_t b3_J1_5 = c3*p_wb + p_d*s3;
-    const real_t b4_J0_5 = c4*p_d + s4*p_wb;
+    const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+    const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+    const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
     /* vertical, height and origin of each frame */
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
-    const real_t b4_upx = c4*up0_x + s4*up0_y;
-    const real_t b4_upy = c4*up0_y - s4*up0_x;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
+    const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+    const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
     const real_t t39 = (c4*c4);
     const real_t t40 = (s4*s4);
     /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_4_I00 = c4_6_I00*t39 + c4_6_I11*t40 + pc_13;
+    const real_t c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
     const real_t t41 = c4*s4;
-    const real_t c0_4_I01 = pc_14 + t41*(c4_6_I00 - c4_6_I11);
-    const real_t c0_4_I11 = c4_6_I00*t40 + c4_6_I11*t39 + pc_15;
+    const real_t c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
+    const real_t c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
     const real_t t44 = (c3*c3);
     const real_t t45 = (s3*s3);
-    const real_t c0_3_I00 = c0_4_I00 + c3_5_I00*t44 + c3_5_I11*t45 + pc_16;
+    const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
     const real_t t46 = c3*s3;
-    const real_t c0_3_I01 = c0_4_I01 + pc_17 + t46*(c3_5_I00 - c3_5_I11);
-    const real_t c0_3_I11 = c0_4_I11 + c3_5_I00*t45 + c3_5_I11*t44 + pc_18;
+    const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
+    const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
     const real_t c0_2_I00 = c0_3_I00 + pc_19;
     const real_t c0_2_I11 = p_Iwa + c0_3_I11;
     const real_t c0_1_I00 = c0_2_I00 + pc_19;
@@ -3123,36 +3124,36 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + rr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fl_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-    if (!(-CAR_ACKERMANN_TOL_CONTACT + fr_d2 > 0)) return CAR_ACKERMANN_ERR_CONTACT;
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
     const real_t t51 = fl_Py*s3;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C0_3 = t51;
-    const real_t fl_C1_3 = -p_d - fl_Px*s3;
+    const real_t fl_C1_3 = -p_d - (fl_Px*s3);
     const real_t t52 = c3*fl_Py;
     const real_t fl_C2_3 = t52;
     const real_t fl_C0_4 = -t52;
-    const real_t fl_C1_4 = c3*fl_Px + p_wb;
+    const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
     const real_t fl_C2_4 = t51;
     const real_t fl_C2_5 = b3_J1_5 + fl_Px;
     const real_t fr_C0_3 = fr_Py*s4;
@@ -3160,28 +3161,28 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t53 = pc_20*t12;
     const real_t t54 = x_dFL - x_dFR;
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
-    const real_t ackermann_C0_8 = t20*t53 + t55;
-    const real_t ackermann_C0_9 = pc_20*t13*t19 - t55;
+    const real_t ackermann_C0_8 = (t20*t53) + t55;
+    const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
-    const real_t t14 = x_Omega0z*p_wb + x_V0y;
+    const real_t t14 = (x_Omega0z*p_wb) + x_V0y;
     const real_t t15 = x_Omega0z*p_d;
     const real_t t16 = x_V0x - t15;
-    const real_t b3_Vpx = c3*t16 + s3*t14;
-    const real_t b3_Vpy = c3*t14 - s3*t16;
+    const real_t b3_Vpx = (c3*t16) + (s3*t14);
+    const real_t b3_Vpy = (c3*t14) - (s3*t16);
     const real_t t17 = x_Omega0x*p_d;
     const real_t t18 = x_Omega0y*p_wb;
     const real_t b3_Vpz = x_V0z + t17 - t18;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_dFLdot;
     const real_t t21 = x_V0x + t15;
-    const real_t b4_Vpx = c4*t21 + s4*t14;
-    const real_t b4_Vpy = c4*t14 - s4*t21;
+    const real_t b4_Vpx = (c4*t21) + (s4*t14);
+    const real_t b4_Vpy = (c4*t14) - (s4*t21);
     const real_t b4_Vpz = x_V0z - t17 - t18;
-    const real_t b4_Wpx = x_Omega0x*c4 + x_Omega0y*s4;
-    const real_t b4_Wpy = -x_Omega0x*s4 + x_Omega0y*c4;
+    const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+    const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
     const real_t b4_Wz = x_Omega0z + x_dFRdot;
     const real_t b5_Wz = b3_Wpy + x_rFLdot;
     const real_t b6_Wz = b4_Wpy + x_rFRdot;
@@ -3194,43 +3195,43 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t b4_kvy = -b4_Vpx*x_dFRdot;
     const real_t b4_kwx = b4_Wpy*x_dFRdot;
     const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-    const real_t t22 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
-    const real_t t23 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
-    const real_t t24 = x_Omega0y*t22 - x_Omega0z*t23;
+    const real_t t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+    const real_t t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+    const real_t t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_3*t24;
-    const real_t t25 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
-    const real_t t26 = -x_Omega0x*t22 + x_Omega0z*t25;
+    const real_t t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+    const real_t t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
     const real_t b0_fvy = pc_3*t26;
-    const real_t t27 = x_Omega0x*t23 - x_Omega0y*t25;
+    const real_t t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
     const real_t b0_fvz = pc_3*t27;
-    const real_t t28 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
-    const real_t t29 = x_Omega0x*pc_10 + x_Omega0y*pc_9 + x_Omega0z*pc_8;
-    const real_t b0_fwx = x_Omega0y*t28 - x_Omega0z*t29 + b0_2_hy*t27 - b0_hz*t26;
-    const real_t t30 = x_Omega0x*pc_11 + x_Omega0y*pc_10 + x_Omega0z*pc_6;
-    const real_t b0_fwy = -x_Omega0x*t28 + x_Omega0z*t30 - b0_hx*t27 + b0_hz*t24;
-    const real_t b0_fwz = x_Omega0x*t29 - x_Omega0y*t30 - b0_2_hy*t24 + b0_hx*t26;
+    const real_t t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+    const real_t t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+    const real_t b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
+    const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+    const real_t b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
+    const real_t b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
     const real_t t31 = p_Iwa*x_rRLdot;
     const real_t b1_fwx = -x_Omega0z*t31;
     const real_t b1_fwy = -x_Omega0x*t31;
     const real_t t32 = p_Iwa*x_rRRdot;
     const real_t b2_fwx = -x_Omega0z*t32;
     const real_t b2_fwy = -x_Omega0x*t32;
-    const real_t b3_fvx = pc_12*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = pc_12*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = pc_12*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+    const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+    const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
     const real_t t33 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = b3_5_I00*b3_kwx + t33*(-b3_5_I11 + b3_5_I22);
+    const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
     const real_t t34 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = b3_5_I11*b3_kwy + t34*(b3_5_I00 - b3_5_I22);
+    const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
     const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-    const real_t b4_fvx = pc_12*(-b4_Vpy*b4_Wz + b4_Vpz*b4_Wpy + b4_kvx);
-    const real_t b4_fvy = pc_12*(b4_Vpx*b4_Wz - b4_Vpz*b4_Wpx + b4_kvy);
-    const real_t b4_fvz = pc_12*(-b4_Vpx*b4_Wpy + b4_Vpy*b4_Wpx);
+    const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+    const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+    const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
     const real_t t35 = b4_Wpy*b4_Wz;
-    const real_t b4_fwx = b4_6_I00*b4_kwx + t35*(-b4_6_I11 + b4_6_I22);
+    const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
     const real_t t36 = b4_Wpx*b4_Wz;
-    const real_t b4_fwy = b4_6_I11*b4_kwy + t36*(b4_6_I00 - b4_6_I22);
+    const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
     const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
     const real_t t37 = p_Iwa*x_rFLdot;
     const real_t b5_fwx = -b3_Wz*t37;
@@ -3245,70 +3246,70 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t Q5 = p_Iwa*b3_kwy;
     const real_t c3_5_fwx = b3_fwx + b5_fwx;
     const real_t c3_5_fwz = b3_fwz - b5_fwy;
-    const real_t t42 = b4_fvx*c4 - b4_fvy*s4;
+    const real_t t42 = (b4_fvx*c4) - (b4_fvy*s4);
     const real_t c0_4_fvx = b0_fvx + t42;
-    const real_t t43 = b4_fvx*s4 + b4_fvy*c4;
+    const real_t t43 = (b4_fvx*s4) + (b4_fvy*c4);
     const real_t c0_4_fvy = b0_fvy + t43;
     const real_t c0_4_fvz = b0_fvz + b4_fvz;
-    const real_t c0_4_fwx = b0_fwx - b4_fvz*p_d - b4_fwy*s4 + c4*c4_6_fwx;
-    const real_t c0_4_fwy = b0_fwy - b4_fvz*p_wb + b4_fwy*c4 + c4_6_fwx*s4;
-    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + p_d*t42 + t43*p_wb;
-    const real_t t47 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+    const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+    const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
+    const real_t t47 = (b3_fvx*c3) - (b3_fvy*s3);
     const real_t c0_3_fvx = c0_4_fvx + t47;
-    const real_t t48 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t t48 = (b3_fvx*s3) + (b3_fvy*c3);
     const real_t c0_3_fvy = c0_4_fvy + t48;
     const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-    const real_t c0_3_fwx = b3_fvz*p_d - b3_fwy*s3 + c0_4_fwx + c3*c3_5_fwx;
-    const real_t c0_3_fwy = -b3_fvz*p_wb + b3_fwy*c3 + c0_4_fwy + c3_5_fwx*s3;
-    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - p_d*t47 + t48*p_wb;
+    const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+    const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+    const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
     const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t56 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t57 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t56 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t57 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
     const real_t t58 = t57*up0_z;
-    const real_t t59 = t56*up0_x + t58;
+    const real_t t59 = (t56*up0_x) + t58;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t59;
     const real_t dt_rl_k = dt_rl_inv*p_r;
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t57;
+    const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t57);
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t56;
+    const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t56);
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
     const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t59;
     const real_t dt_rr_k = dt_rr_inv*p_r;
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t57;
+    const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t57);
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t56;
+    const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t56);
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-    const real_t t60 = -b3_Wpy*up0_z + b3_Wz*b3_upy;
-    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*(b3_upx*t60 + t58);
+    const real_t t60 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+    const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t60) + t58);
     const real_t dt_fl_k = dt_fl_inv*p_r;
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t57;
-    const real_t dt_fl_vPx = b3_kvx - b3_kwy*fl_Py - b5_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -b3_upx*dt_fl_k - fl_k*t60;
-    const real_t dt_fl_vPy = b3_kwy*fl_Px + b5_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = b3_Wpx*dt_fl_Py + b3_Wz*dt_fl_Px + b3_kvy + b3_kwx*fl_Py;
-    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*(b4_upx*(-b4_Wpy*up0_z + b4_Wz*b4_upy) + t58);
+    const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t57);
+    const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+    const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t60);
+    const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+    const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+    const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t58);
     const real_t dt_fr_k = dt_fr_inv*p_r;
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t57;
-    const real_t dt_fr_vPx = b4_kvx - b4_kwy*fr_Py - b6_Wz*dt_fr_Py;
+    const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t57);
+    const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
     const real_t t61 = p_wb*CAR_ACKERMANN_SIN(t54);
-    const real_t t62 = t19*t53 + t61;
-    const real_t t63 = pc_21*t13*t20 - t61;
-    const real_t dt_ackermann_C0_8 = x_dFLdot*t63 + x_dFRdot*t62;
-    const real_t dt_ackermann_C0_9 = x_dFLdot*t62 + x_dFRdot*t63;
-    const real_t dt_ackermann_vphi = x_dFLdot*dt_ackermann_C0_8 + x_dFRdot*dt_ackermann_C0_9;
+    const real_t t62 = (t19*t53) + t61;
+    const real_t t63 = (pc_21*t13*t20) - t61;
+    const real_t dt_ackermann_C0_8 = (x_dFLdot*t63) + (x_dFRdot*t62);
+    const real_t dt_ackermann_C0_9 = (x_dFLdot*t62) + (x_dFRdot*t63);
+    const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
     /* M H and F - tau */
-    const real_t g0 = c0_3_fvx + pc_23*up0_x;
-    const real_t g1 = c0_3_fvy + pc_23*up0_y;
-    const real_t g2 = c0_3_fvz + pc_23*up0_z;
-    const real_t g3 = c0_1_fwx + pc_24*up0_z + pc_25*up0_y;
-    const real_t g4 = c0_3_fwy + pc_26*up0_x + pc_27*up0_z;
-    const real_t g5 = c0_1_fwz + pc_28*up0_y + pc_29*up0_x;
-    const real_t g8 = c3_5_fwz + p_cs*x_dFLdot + x_dFL*p_ks - u_tau_dFL;
+    const real_t g0 = c0_3_fvx + (pc_23*up0_x);
+    const real_t g1 = c0_3_fvy + (pc_23*up0_y);
+    const real_t g2 = c0_3_fvz + (pc_23*up0_z);
+    const real_t g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+    const real_t g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
+    const real_t g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
+    const real_t g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
     const real_t g9 = c4_6_fwz - u_tau_dFR;
     const real_t g10 = Q5 - u_tau_rFL;
     const real_t g11 = Q6 - u_tau_rFR;
@@ -3323,150 +3324,150 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t68 = -p_d;
     const real_t t69 = -rr_Py;
     const real_t t70 = x_quat_z*t0;
-    const real_t t71 = 2*t11;
+    const real_t t71 = 2.0*t11;
     const real_t out0_ = pc_22;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = b0_hz;
     const real_t out5_ = t64;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 0.0;
     const real_t out13_ = pc_22;
-    const real_t out14_ = 0;
+    const real_t out14_ = 0.0;
     const real_t out15_ = t65;
-    const real_t out16_ = 0;
+    const real_t out16_ = 0.0;
     const real_t out17_ = c0_3_hx;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
     const real_t out26_ = pc_22;
     const real_t out27_ = c0_1_hy;
     const real_t out28_ = t66;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
-    const real_t out36_ = 0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
+    const real_t out36_ = 0.0;
     const real_t out37_ = t65;
     const real_t out38_ = c0_1_hy;
     const real_t out39_ = c0_1_I00;
     const real_t out40_ = c0_3_I01;
     const real_t out41_ = b0_I02;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
     const real_t out46_ = w5_0wx;
     const real_t out47_ = w6_0wx;
     const real_t out48_ = b0_hz;
-    const real_t out49_ = 0;
+    const real_t out49_ = 0.0;
     const real_t out50_ = t66;
     const real_t out51_ = c0_3_I01;
     const real_t out52_ = c0_1_I11;
-    const real_t out53_ = 0;
+    const real_t out53_ = 0.0;
     const real_t out54_ = p_Iwa;
     const real_t out55_ = p_Iwa;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
     const real_t out58_ = w5_0wy;
     const real_t out59_ = w6_0wy;
     const real_t out60_ = t64;
     const real_t out61_ = c0_3_hx;
-    const real_t out62_ = 0;
+    const real_t out62_ = 0.0;
     const real_t out63_ = b0_I02;
-    const real_t out64_ = 0;
+    const real_t out64_ = 0.0;
     const real_t out65_ = c0_1_I22;
-    const real_t out66_ = 0;
-    const real_t out67_ = 0;
+    const real_t out66_ = 0.0;
+    const real_t out67_ = 0.0;
     const real_t out68_ = c3_5_I22;
     const real_t out69_ = c4_6_I22;
-    const real_t out70_ = 0;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
-    const real_t out75_ = 0;
+    const real_t out70_ = 0.0;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
+    const real_t out75_ = 0.0;
     const real_t out76_ = p_Iwa;
-    const real_t out77_ = 0;
+    const real_t out77_ = 0.0;
     const real_t out78_ = p_Iwa;
-    const real_t out79_ = 0;
-    const real_t out80_ = 0;
-    const real_t out81_ = 0;
-    const real_t out82_ = 0;
-    const real_t out83_ = 0;
-    const real_t out84_ = 0;
-    const real_t out85_ = 0;
-    const real_t out86_ = 0;
-    const real_t out87_ = 0;
+    const real_t out79_ = 0.0;
+    const real_t out80_ = 0.0;
+    const real_t out81_ = 0.0;
+    const real_t out82_ = 0.0;
+    const real_t out83_ = 0.0;
+    const real_t out84_ = 0.0;
+    const real_t out85_ = 0.0;
+    const real_t out86_ = 0.0;
+    const real_t out87_ = 0.0;
     const real_t out88_ = p_Iwa;
-    const real_t out89_ = 0;
-    const real_t out90_ = 0;
+    const real_t out89_ = 0.0;
+    const real_t out90_ = 0.0;
     const real_t out91_ = p_Iwa;
-    const real_t out92_ = 0;
-    const real_t out93_ = 0;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
-    const real_t out96_ = 0;
-    const real_t out97_ = 0;
-    const real_t out98_ = 0;
-    const real_t out99_ = 0;
-    const real_t out100_ = 0;
+    const real_t out92_ = 0.0;
+    const real_t out93_ = 0.0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
+    const real_t out96_ = 0.0;
+    const real_t out97_ = 0.0;
+    const real_t out98_ = 0.0;
+    const real_t out99_ = 0.0;
+    const real_t out100_ = 0.0;
     const real_t out101_ = c3_5_I22;
-    const real_t out102_ = 0;
-    const real_t out103_ = 0;
+    const real_t out102_ = 0.0;
+    const real_t out103_ = 0.0;
     const real_t out104_ = c3_5_I22;
-    const real_t out105_ = 0;
-    const real_t out106_ = 0;
-    const real_t out107_ = 0;
-    const real_t out108_ = 0;
-    const real_t out109_ = 0;
-    const real_t out110_ = 0;
-    const real_t out111_ = 0;
-    const real_t out112_ = 0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = 0.0;
+    const real_t out107_ = 0.0;
+    const real_t out108_ = 0.0;
+    const real_t out109_ = 0.0;
+    const real_t out110_ = 0.0;
+    const real_t out111_ = 0.0;
+    const real_t out112_ = 0.0;
     const real_t out113_ = c4_6_I22;
-    const real_t out114_ = 0;
-    const real_t out115_ = 0;
-    const real_t out116_ = 0;
+    const real_t out114_ = 0.0;
+    const real_t out115_ = 0.0;
+    const real_t out116_ = 0.0;
     const real_t out117_ = c4_6_I22;
-    const real_t out118_ = 0;
-    const real_t out119_ = 0;
-    const real_t out120_ = 0;
-    const real_t out121_ = 0;
-    const real_t out122_ = 0;
+    const real_t out118_ = 0.0;
+    const real_t out119_ = 0.0;
+    const real_t out120_ = 0.0;
+    const real_t out121_ = 0.0;
+    const real_t out122_ = 0.0;
     const real_t out123_ = w5_0wx;
     const real_t out124_ = w5_0wy;
-    const real_t out125_ = 0;
-    const real_t out126_ = 0;
-    const real_t out127_ = 0;
-    const real_t out128_ = 0;
-    const real_t out129_ = 0;
+    const real_t out125_ = 0.0;
+    const real_t out126_ = 0.0;
+    const real_t out127_ = 0.0;
+    const real_t out128_ = 0.0;
+    const real_t out129_ = 0.0;
     const real_t out130_ = p_Iwa;
-    const real_t out131_ = 0;
-    const real_t out132_ = 0;
-    const real_t out133_ = 0;
-    const real_t out134_ = 0;
+    const real_t out131_ = 0.0;
+    const real_t out132_ = 0.0;
+    const real_t out133_ = 0.0;
+    const real_t out134_ = 0.0;
     const real_t out135_ = w6_0wx;
     const real_t out136_ = w6_0wy;
-    const real_t out137_ = 0;
-    const real_t out138_ = 0;
-    const real_t out139_ = 0;
-    const real_t out140_ = 0;
-    const real_t out141_ = 0;
-    const real_t out142_ = 0;
+    const real_t out137_ = 0.0;
+    const real_t out138_ = 0.0;
+    const real_t out139_ = 0.0;
+    const real_t out140_ = 0.0;
+    const real_t out141_ = 0.0;
+    const real_t out142_ = 0.0;
     const real_t out143_ = p_Iwa;
     const real_t out144_ = g0;
     const real_t out145_ = g1;
@@ -3480,126 +3481,126 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t out153_ = g9;
     const real_t out154_ = g10;
     const real_t out155_ = g11;
-    const real_t out156_ = 1;
-    const real_t out157_ = 0;
-    const real_t out158_ = 0;
-    const real_t out159_ = 0;
+    const real_t out156_ = 1.0;
+    const real_t out157_ = 0.0;
+    const real_t out158_ = 0.0;
+    const real_t out159_ = 0.0;
     const real_t out160_ = t67;
     const real_t out161_ = t68;
     const real_t out162_ = t67;
-    const real_t out163_ = 0;
-    const real_t out164_ = 0;
-    const real_t out165_ = 0;
-    const real_t out166_ = 0;
-    const real_t out167_ = 0;
-    const real_t out168_ = 0;
-    const real_t out169_ = 0;
-    const real_t out170_ = -1;
+    const real_t out163_ = 0.0;
+    const real_t out164_ = 0.0;
+    const real_t out165_ = 0.0;
+    const real_t out166_ = 0.0;
+    const real_t out167_ = 0.0;
+    const real_t out168_ = 0.0;
+    const real_t out169_ = 0.0;
+    const real_t out170_ = -1.0;
     const real_t out171_ = t68;
     const real_t out172_ = rl_Px;
-    const real_t out173_ = 0;
+    const real_t out173_ = 0.0;
     const real_t out174_ = rl_Px;
-    const real_t out175_ = 0;
-    const real_t out176_ = 0;
-    const real_t out177_ = 0;
-    const real_t out178_ = 0;
-    const real_t out179_ = 0;
-    const real_t out180_ = 0;
-    const real_t out181_ = 1;
-    const real_t out182_ = 0;
+    const real_t out175_ = 0.0;
+    const real_t out176_ = 0.0;
+    const real_t out177_ = 0.0;
+    const real_t out178_ = 0.0;
+    const real_t out179_ = 0.0;
+    const real_t out180_ = 0.0;
+    const real_t out181_ = 1.0;
+    const real_t out182_ = 0.0;
     const real_t out183_ = rl_Py;
-    const real_t out184_ = 0;
+    const real_t out184_ = 0.0;
     const real_t out185_ = rl_Px;
-    const real_t out186_ = 0;
-    const real_t out187_ = 0;
-    const real_t out188_ = 0;
-    const real_t out189_ = 0;
-    const real_t out190_ = 0;
-    const real_t out191_ = 0;
-    const real_t out192_ = 1;
-    const real_t out193_ = 0;
-    const real_t out194_ = 0;
-    const real_t out195_ = 0;
+    const real_t out186_ = 0.0;
+    const real_t out187_ = 0.0;
+    const real_t out188_ = 0.0;
+    const real_t out189_ = 0.0;
+    const real_t out190_ = 0.0;
+    const real_t out191_ = 0.0;
+    const real_t out192_ = 1.0;
+    const real_t out193_ = 0.0;
+    const real_t out194_ = 0.0;
+    const real_t out195_ = 0.0;
     const real_t out196_ = t69;
     const real_t out197_ = p_d;
-    const real_t out198_ = 0;
+    const real_t out198_ = 0.0;
     const real_t out199_ = t69;
-    const real_t out200_ = 0;
-    const real_t out201_ = 0;
-    const real_t out202_ = 0;
-    const real_t out203_ = 0;
-    const real_t out204_ = 0;
-    const real_t out205_ = 0;
-    const real_t out206_ = -1;
+    const real_t out200_ = 0.0;
+    const real_t out201_ = 0.0;
+    const real_t out202_ = 0.0;
+    const real_t out203_ = 0.0;
+    const real_t out204_ = 0.0;
+    const real_t out205_ = 0.0;
+    const real_t out206_ = -1.0;
     const real_t out207_ = p_d;
     const real_t out208_ = rr_Px;
-    const real_t out209_ = 0;
-    const real_t out210_ = 0;
+    const real_t out209_ = 0.0;
+    const real_t out210_ = 0.0;
     const real_t out211_ = rr_Px;
-    const real_t out212_ = 0;
-    const real_t out213_ = 0;
-    const real_t out214_ = 0;
-    const real_t out215_ = 0;
+    const real_t out212_ = 0.0;
+    const real_t out213_ = 0.0;
+    const real_t out214_ = 0.0;
+    const real_t out215_ = 0.0;
     const real_t out216_ = c3;
     const real_t out217_ = s3;
-    const real_t out218_ = 0;
+    const real_t out218_ = 0.0;
     const real_t out219_ = fl_C0_3;
     const real_t out220_ = fl_C0_4;
     const real_t out221_ = b3_J0_5;
-    const real_t out222_ = 0;
-    const real_t out223_ = 0;
-    const real_t out224_ = 0;
-    const real_t out225_ = 0;
+    const real_t out222_ = 0.0;
+    const real_t out223_ = 0.0;
+    const real_t out224_ = 0.0;
+    const real_t out225_ = 0.0;
     const real_t out226_ = -fl_Py;
-    const real_t out227_ = 0;
-    const real_t out228_ = 0;
-    const real_t out229_ = 0;
-    const real_t out230_ = -1;
+    const real_t out227_ = 0.0;
+    const real_t out228_ = 0.0;
+    const real_t out229_ = 0.0;
+    const real_t out230_ = -1.0;
     const real_t out231_ = fl_C1_3;
     const real_t out232_ = fl_C1_4;
-    const real_t out233_ = 0;
-    const real_t out234_ = 0;
-    const real_t out235_ = 0;
-    const real_t out236_ = 0;
-    const real_t out237_ = 0;
+    const real_t out233_ = 0.0;
+    const real_t out234_ = 0.0;
+    const real_t out235_ = 0.0;
+    const real_t out236_ = 0.0;
+    const real_t out237_ = 0.0;
     const real_t out238_ = fl_Px;
-    const real_t out239_ = 0;
+    const real_t out239_ = 0.0;
     const real_t out240_ = -s3;
     const real_t out241_ = c3;
-    const real_t out242_ = 0;
+    const real_t out242_ = 0.0;
     const real_t out243_ = fl_C2_3;
     const real_t out244_ = fl_C2_4;
     const real_t out245_ = fl_C2_5;
-    const real_t out246_ = 0;
-    const real_t out247_ = 0;
+    const real_t out246_ = 0.0;
+    const real_t out247_ = 0.0;
     const real_t out248_ = fl_Px;
-    const real_t out249_ = 0;
-    const real_t out250_ = 0;
-    const real_t out251_ = 0;
+    const real_t out249_ = 0.0;
+    const real_t out250_ = 0.0;
+    const real_t out251_ = 0.0;
     const real_t out252_ = c4;
     const real_t out253_ = s4;
-    const real_t out254_ = 0;
+    const real_t out254_ = 0.0;
     const real_t out255_ = fr_C0_3;
     const real_t out256_ = fr_C0_4;
     const real_t out257_ = b4_J0_5;
-    const real_t out258_ = 0;
-    const real_t out259_ = 0;
-    const real_t out260_ = 0;
-    const real_t out261_ = 0;
-    const real_t out262_ = 0;
+    const real_t out258_ = 0.0;
+    const real_t out259_ = 0.0;
+    const real_t out260_ = 0.0;
+    const real_t out261_ = 0.0;
+    const real_t out262_ = 0.0;
     const real_t out263_ = -fr_Py;
-    const real_t out264_ = 0;
-    const real_t out265_ = 0;
-    const real_t out266_ = 0;
-    const real_t out267_ = 0;
-    const real_t out268_ = 0;
-    const real_t out269_ = 0;
-    const real_t out270_ = 0;
-    const real_t out271_ = 0;
+    const real_t out264_ = 0.0;
+    const real_t out265_ = 0.0;
+    const real_t out266_ = 0.0;
+    const real_t out267_ = 0.0;
+    const real_t out268_ = 0.0;
+    const real_t out269_ = 0.0;
+    const real_t out270_ = 0.0;
+    const real_t out271_ = 0.0;
     const real_t out272_ = ackermann_C0_8;
     const real_t out273_ = ackermann_C0_9;
-    const real_t out274_ = 0;
-    const real_t out275_ = 0;
+    const real_t out274_ = 0.0;
+    const real_t out275_ = 0.0;
     const real_t out276_ = dt_rl_vPx;
     const real_t out277_ = dt_rl_vPy;
     const real_t out278_ = dt_rl_vPz;
@@ -3610,13 +3611,13 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t out283_ = dt_fl_vPz;
     const real_t out284_ = dt_fr_vPx;
     const real_t out285_ = dt_ackermann_vphi;
-    const real_t out286_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
-    const real_t out287_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
-    const real_t out288_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
-    const real_t out289_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
-    const real_t out290_ = x_V0x*(-t71 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t70) + x_V0z*(x_quat_x*t4 + t1);
-    const real_t out291_ = x_V0x*(2*x_quat_x*x_quat_y + t70) + x_V0y*(-t7 - t71 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
-    const real_t out292_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out286_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+    const real_t out287_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+    const real_t out288_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+    const real_t out289_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+    const real_t out290_ = (x_V0x*(-t71 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t70)) + (x_V0z*((x_quat_x*t4) + t1));
+    const real_t out291_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t70)) + (x_V0y*(-t7 - t71 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+    const real_t out292_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     const real_t out293_ = x_rRLdot;
     const real_t out294_ = x_rRRdot;
     const real_t out295_ = x_dFLdot;
@@ -3661,7 +3662,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
             (out276_ + out277_ + (out278_ + out279_)) + (out280_ + out281_ + (out282_ + out283_) +
             (out284_ + out285_ + (out286_ + out287_)))) + (out288_ + out289_ + (out290_ + out291_) +
             (out292_ + out293_ + (out294_ + out295_)) + (out296_ + out297_ + out298_)));
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3980,143 +3981,143 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return CAR_ACKERMANN_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CAR_ACKERMANN_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
     const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
     const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 1;
-    const real_t out13_ = 0;
-    const real_t out14_ = 0;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = -1;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 1;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
-    const real_t out36_ = 0;
-    const real_t out37_ = 0;
-    const real_t out38_ = 0;
-    const real_t out39_ = 0;
-    const real_t out40_ = 0;
-    const real_t out41_ = 0;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
-    const real_t out46_ = 0;
-    const real_t out47_ = 0;
-    const real_t out48_ = 0;
-    const real_t out49_ = 0;
-    const real_t out50_ = 0;
-    const real_t out51_ = 0;
-    const real_t out52_ = 0;
-    const real_t out53_ = 0;
-    const real_t out54_ = -1;
-    const real_t out55_ = 0;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
-    const real_t out58_ = 0;
-    const real_t out59_ = 0;
-    const real_t out60_ = 0;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
-    const real_t out63_ = 0;
-    const real_t out64_ = 0;
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 1.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 0.0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = -1.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 1.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
+    const real_t out36_ = 0.0;
+    const real_t out37_ = 0.0;
+    const real_t out38_ = 0.0;
+    const real_t out39_ = 0.0;
+    const real_t out40_ = 0.0;
+    const real_t out41_ = 0.0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = 0.0;
+    const real_t out47_ = 0.0;
+    const real_t out48_ = 0.0;
+    const real_t out49_ = 0.0;
+    const real_t out50_ = 0.0;
+    const real_t out51_ = 0.0;
+    const real_t out52_ = 0.0;
+    const real_t out53_ = 0.0;
+    const real_t out54_ = -1.0;
+    const real_t out55_ = 0.0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
+    const real_t out58_ = 0.0;
+    const real_t out59_ = 0.0;
+    const real_t out60_ = 0.0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
+    const real_t out63_ = 0.0;
+    const real_t out64_ = 0.0;
     const real_t out65_ = c3;
-    const real_t out66_ = 0;
+    const real_t out66_ = 0.0;
     const real_t out67_ = -s3;
-    const real_t out68_ = 0;
-    const real_t out69_ = 0;
-    const real_t out70_ = 0;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
+    const real_t out68_ = 0.0;
+    const real_t out69_ = 0.0;
+    const real_t out70_ = 0.0;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
     const real_t out75_ = s3;
-    const real_t out76_ = 0;
+    const real_t out76_ = 0.0;
     const real_t out77_ = c3;
-    const real_t out78_ = 0;
-    const real_t out79_ = 0;
-    const real_t out80_ = 0;
-    const real_t out81_ = 0;
-    const real_t out82_ = 0;
-    const real_t out83_ = 0;
-    const real_t out84_ = 0;
-    const real_t out85_ = 0;
-    const real_t out86_ = -1;
-    const real_t out87_ = 0;
-    const real_t out88_ = 0;
-    const real_t out89_ = 0;
-    const real_t out90_ = 0;
-    const real_t out91_ = 0;
-    const real_t out92_ = 0;
-    const real_t out93_ = 0;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
-    const real_t out96_ = 0;
-    const real_t out97_ = 0;
+    const real_t out78_ = 0.0;
+    const real_t out79_ = 0.0;
+    const real_t out80_ = 0.0;
+    const real_t out81_ = 0.0;
+    const real_t out82_ = 0.0;
+    const real_t out83_ = 0.0;
+    const real_t out84_ = 0.0;
+    const real_t out85_ = 0.0;
+    const real_t out86_ = -1.0;
+    const real_t out87_ = 0.0;
+    const real_t out88_ = 0.0;
+    const real_t out89_ = 0.0;
+    const real_t out90_ = 0.0;
+    const real_t out91_ = 0.0;
+    const real_t out92_ = 0.0;
+    const real_t out93_ = 0.0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
+    const real_t out96_ = 0.0;
+    const real_t out97_ = 0.0;
     const real_t out98_ = c4;
-    const real_t out99_ = 0;
-    const real_t out100_ = 0;
-    const real_t out101_ = 0;
-    const real_t out102_ = 0;
-    const real_t out103_ = 0;
-    const real_t out104_ = 0;
-    const real_t out105_ = 0;
-    const real_t out106_ = 0;
-    const real_t out107_ = 0;
+    const real_t out99_ = 0.0;
+    const real_t out100_ = 0.0;
+    const real_t out101_ = 0.0;
+    const real_t out102_ = 0.0;
+    const real_t out103_ = 0.0;
+    const real_t out104_ = 0.0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = 0.0;
+    const real_t out107_ = 0.0;
     const real_t out108_ = s4;
-    const real_t out109_ = 0;
-    const real_t out110_ = 0;
-    const real_t out111_ = 0;
-    const real_t out112_ = 0;
-    const real_t out113_ = 0;
-    const real_t out114_ = 0;
-    const real_t out115_ = 0;
-    const real_t out116_ = 0;
-    const real_t out117_ = 0;
-    const real_t out118_ = 0;
-    const real_t out119_ = 0;
-    const real_t out120_ = 0;
-    const real_t out121_ = 0;
-    const real_t out122_ = 0;
-    const real_t out123_ = 0;
-    const real_t out124_ = 0;
-    const real_t out125_ = 0;
-    const real_t out126_ = 0;
-    const real_t out127_ = 0;
-    const real_t out128_ = 0;
-    const real_t out129_ = 1;
+    const real_t out109_ = 0.0;
+    const real_t out110_ = 0.0;
+    const real_t out111_ = 0.0;
+    const real_t out112_ = 0.0;
+    const real_t out113_ = 0.0;
+    const real_t out114_ = 0.0;
+    const real_t out115_ = 0.0;
+    const real_t out116_ = 0.0;
+    const real_t out117_ = 0.0;
+    const real_t out118_ = 0.0;
+    const real_t out119_ = 0.0;
+    const real_t out120_ = 0.0;
+    const real_t out121_ = 0.0;
+    const real_t out122_ = 0.0;
+    const real_t out123_ = 0.0;
+    const real_t out124_ = 0.0;
+    const real_t out125_ = 0.0;
+    const real_t out126_ = 0.0;
+    const real_t out127_ = 0.0;
+    const real_t out128_ = 0.0;
+    const real_t out129_ = 1.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -4134,7 +4135,7 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_);
-        if (!(sum_ - sum_ == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -4274,11 +4275,12 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
 int car_ackermann_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = car_ackermann_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * CAR_ACKERMANN_NX);
+        const int st = car_ackermann_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * CAR_ACKERMANN_NX]);
         status[k] = st;
-        failed += st != CAR_ACKERMANN_OK;
+        if (st != CAR_ACKERMANN_OK) { ++failed; }
     }
     return failed;
 }
@@ -4288,11 +4290,12 @@ int car_ackermann_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
 int car_ackermann_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = car_ackermann_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * CAR_ACKERMANN_NHOL, velocity + (long)k * CAR_ACKERMANN_NLAMBDA);
+        const int st = car_ackermann_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * CAR_ACKERMANN_NHOL], &velocity[(long)k * CAR_ACKERMANN_NLAMBDA]);
         status[k] = st;
-        failed += st != CAR_ACKERMANN_OK;
+        if (st != CAR_ACKERMANN_OK) { ++failed; }
     }
     return failed;
 }
@@ -4302,11 +4305,12 @@ int car_ackermann_residuals_batch(int n, const real_t *x, int x_stride, const re
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
 int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = car_ackermann_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * CAR_ACKERMANN_NY);
+        const int st = car_ackermann_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * CAR_ACKERMANN_NY]);
         status[k] = st;
-        failed += st != CAR_ACKERMANN_OK;
+        if (st != CAR_ACKERMANN_OK) { ++failed; }
     }
     return failed;
 }
@@ -4315,13 +4319,15 @@ int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real
  * magnitude is not above tol. */
 static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (CAR_ACKERMANN_FABS(A[i * n + k]) > CAR_ACKERMANN_FABS(A[piv * n + k])) piv = i;
+            if (CAR_ACKERMANN_FABS(A[i * n + k]) > CAR_ACKERMANN_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(CAR_ACKERMANN_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(CAR_ACKERMANN_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -4330,13 +4336,13 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -4346,16 +4352,18 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int car_ackermann_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = CAR_ACKERMANN_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -4365,13 +4373,14 @@ static int car_ackermann_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of car_ackermann_cholesky. */
 static void car_ackermann_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -4387,16 +4396,28 @@ static void car_ackermann_cholesky_solve(int n, const real_t L[], real_t b[])
 static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
                  real_t out[CAR_ACKERMANN_NX], real_t mu[CAR_ACKERMANN_ND])
 {
-    real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], g[CAR_ACKERMANN_NVEL], C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], cdv[CAR_ACKERMANN_ND], rates[CAR_ACKERMANN_NQ];
-    real_t S[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND], s[CAR_ACKERMANN_NVEL + CAR_ACKERMANN_ND], a0[CAR_ACKERMANN_NVEL], z[CAR_ACKERMANN_NVEL], m[CAR_ACKERMANN_ND];
-    int i, j, k, st;
-    if ((st = car_ackermann_motion_terms(x, u, pw, M, g, C, cdv, rates)) != CAR_ACKERMANN_OK) return st;
+    real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL];
+    real_t g[CAR_ACKERMANN_NVEL];
+    real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL];
+    real_t cdv[CAR_ACKERMANN_ND];
+    real_t rates[CAR_ACKERMANN_NQ];
+    real_t S[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
+    real_t s[CAR_ACKERMANN_NVEL + CAR_ACKERMANN_ND];
+    real_t a0[CAR_ACKERMANN_NVEL];
+    real_t z[CAR_ACKERMANN_NVEL];
+    real_t m[CAR_ACKERMANN_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = car_ackermann_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != CAR_ACKERMANN_OK) { return st; }
     for (i = 0; i < CAR_ACKERMANN_NVEL; ++i) {
-        if (!(M[i * CAR_ACKERMANN_NVEL + i] > 0.0)) return CAR_ACKERMANN_ERR_MASS;
+        if (!(M[i * CAR_ACKERMANN_NVEL + i] > 0.0)) { return CAR_ACKERMANN_ERR_MASS; }
         s[i] = 1.0 / CAR_ACKERMANN_SQRT(M[i * CAR_ACKERMANN_NVEL + i]);
     }
     for (i = 0; i < CAR_ACKERMANN_NVEL; ++i) {
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) M[i * CAR_ACKERMANN_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { M[i * CAR_ACKERMANN_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
@@ -4405,31 +4426,31 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
             C[k * CAR_ACKERMANN_NVEL + j] *= s[j];
             n2 += C[k * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j];
         }
-        if (!(n2 > 0.0)) return CAR_ACKERMANN_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
         s[CAR_ACKERMANN_NVEL + k] = 1.0 / CAR_ACKERMANN_SQRT(n2);
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) C[k * CAR_ACKERMANN_NVEL + j] *= s[CAR_ACKERMANN_NVEL + k];
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { C[k * CAR_ACKERMANN_NVEL + j] *= s[CAR_ACKERMANN_NVEL + k]; }
         m[k] = -s[CAR_ACKERMANN_NVEL + k] * cdv[k];
     }
-    if (!car_ackermann_cholesky(CAR_ACKERMANN_NVEL, M, CAR_ACKERMANN_TOL_RANK)) return CAR_ACKERMANN_ERR_MASS;
+    if (!car_ackermann_cholesky(CAR_ACKERMANN_NVEL, M, CAR_ACKERMANN_TOL_RANK)) { return CAR_ACKERMANN_ERR_MASS; }
     car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, a0);
     for (k = 0; k < CAR_ACKERMANN_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) z[j] = C[k * CAR_ACKERMANN_NVEL + j];
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { z[j] = C[k * CAR_ACKERMANN_NVEL + j]; }
         car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
         for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) e += C[i * CAR_ACKERMANN_NVEL + j] * z[j];
+            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { e += C[i * CAR_ACKERMANN_NVEL + j] * z[j]; }
             S[i * CAR_ACKERMANN_ND + k] = e;
         }
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) m[k] -= C[k * CAR_ACKERMANN_NVEL + j] * a0[j];
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { m[k] -= C[k * CAR_ACKERMANN_NVEL + j] * a0[j]; }
     }
-    if (!car_ackermann_cholesky(CAR_ACKERMANN_ND, S, CAR_ACKERMANN_TOL_RANK)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!car_ackermann_cholesky(CAR_ACKERMANN_ND, S, CAR_ACKERMANN_TOL_RANK)) { return CAR_ACKERMANN_ERR_SINGULAR; }
     car_ackermann_cholesky_solve(CAR_ACKERMANN_ND, S, m);
     for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < CAR_ACKERMANN_ND; ++k) z[j] += C[k * CAR_ACKERMANN_NVEL + j] * m[k];
+        for (k = 0; k < CAR_ACKERMANN_ND; ++k) { z[j] += C[k * CAR_ACKERMANN_NVEL + j] * m[k]; }
     }
     car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
-    for (i = 0; i < CAR_ACKERMANN_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < CAR_ACKERMANN_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < CAR_ACKERMANN_NV; ++k) {
         const int c = car_ackermann_independent_[k];
         out[CAR_ACKERMANN_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -4438,8 +4459,8 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
         const int c = car_ackermann_dependent_[k];
         out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < CAR_ACKERMANN_ND; ++k) mu[k] = s[CAR_ACKERMANN_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < CAR_ACKERMANN_ND; ++k) { mu[k] = s[CAR_ACKERMANN_NVEL + k] * m[k]; }
     }
     return CAR_ACKERMANN_OK;
 }
@@ -4448,24 +4469,30 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
 static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
                  real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
-    real_t out[CAR_ACKERMANN_NX], mu[CAR_ACKERMANN_ND], lam[CAR_ACKERMANN_NLAMBDA];
+    real_t out[CAR_ACKERMANN_NX];
+    real_t mu[CAR_ACKERMANN_ND];
+    real_t lam[CAR_ACKERMANN_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = car_ackermann_unreduced_solve(x, u, pw, out, mu)) != CAR_ACKERMANN_OK) return st;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = car_ackermann_unreduced_solve(x, u, pw, out, mu);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND];
-        if ((st = car_ackermann_multiplier_map(x, pw, T)) != CAR_ACKERMANN_OK) return st;
+        st = car_ackermann_multiplier_map(x, pw, T);
+        if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < CAR_ACKERMANN_ND; ++k) lam[i] += T[i * CAR_ACKERMANN_ND + k] * mu[k];
+            for (k = 0; k < CAR_ACKERMANN_ND; ++k) { lam[i] += T[i * CAR_ACKERMANN_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return CAR_ACKERMANN_OK;
 }
@@ -4473,10 +4500,12 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
 int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
 {
     real_t vD[CAR_ACKERMANN_ND];
-    int i, st;
-    if ((st = car_ackermann_velocity_completion(x, pw, vD)) != CAR_ACKERMANN_OK) return st;
-    for (i = 0; i < CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < CAR_ACKERMANN_ND; ++i) x_out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i];
+    int i;
+    int st;
+    st = car_ackermann_velocity_completion(x, pw, vD);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < CAR_ACKERMANN_ND; ++i) { x_out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i]; }
     return CAR_ACKERMANN_OK;
 }
 
@@ -4484,27 +4513,34 @@ int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int car_ackermann_project_velocity(real_t xw[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW])
 {
-    real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], v[CAR_ACKERMANN_NVEL], y[CAR_ACKERMANN_ND], A[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
+    real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL];
+    real_t v[CAR_ACKERMANN_NVEL];
+    real_t y[CAR_ACKERMANN_ND];
+    real_t A[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = car_ackermann_constraint_matrix(xw, pw, C)) != CAR_ACKERMANN_OK) return st;
-    for (k = 0; k < CAR_ACKERMANN_NV; ++k) v[car_ackermann_independent_[k]] = xw[CAR_ACKERMANN_NQ + k];
-    for (k = 0; k < CAR_ACKERMANN_ND; ++k) v[car_ackermann_dependent_[k]] = xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = car_ackermann_constraint_matrix(xw, pw, C);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (k = 0; k < CAR_ACKERMANN_NV; ++k) { v[car_ackermann_independent_[k]] = xw[CAR_ACKERMANN_NQ + k]; }
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) { v[car_ackermann_dependent_[k]] = xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k]; }
     for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) y[i] += C[i * CAR_ACKERMANN_NVEL + j] * v[j];
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { y[i] += C[i * CAR_ACKERMANN_NVEL + j] * v[j]; }
         for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
             A[i * CAR_ACKERMANN_ND + k] = 0.0;
-            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) A[i * CAR_ACKERMANN_ND + k] += C[i * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j];
+            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { A[i * CAR_ACKERMANN_ND + k] += C[i * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j]; }
         }
-        if (A[i * CAR_ACKERMANN_ND + i] > scale) scale = A[i * CAR_ACKERMANN_ND + i];
+        if (A[i * CAR_ACKERMANN_ND + i] > scale) { scale = A[i * CAR_ACKERMANN_ND + i]; }
     }
-    if (!car_ackermann_solve_small(CAR_ACKERMANN_ND, A, y, CAR_ACKERMANN_TOL_RANK * scale)) return CAR_ACKERMANN_ERR_SINGULAR;
+    if (!car_ackermann_solve_small(CAR_ACKERMANN_ND, A, y, CAR_ACKERMANN_TOL_RANK * scale)) { return CAR_ACKERMANN_ERR_SINGULAR; }
     for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {
-        for (i = 0; i < CAR_ACKERMANN_ND; ++i) v[j] -= C[i * CAR_ACKERMANN_NVEL + j] * y[i];
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) { v[j] -= C[i * CAR_ACKERMANN_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < CAR_ACKERMANN_NV; ++k) xw[CAR_ACKERMANN_NQ + k] = v[car_ackermann_independent_[k]];
-    for (k = 0; k < CAR_ACKERMANN_ND; ++k) xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = v[car_ackermann_dependent_[k]];
+    for (k = 0; k < CAR_ACKERMANN_NV; ++k) { xw[CAR_ACKERMANN_NQ + k] = v[car_ackermann_independent_[k]]; }
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) { xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = v[car_ackermann_dependent_[k]]; }
     return CAR_ACKERMANN_OK;
 }
 
@@ -4512,9 +4548,15 @@ static int car_ackermann_project_velocity(real_t xw[CAR_ACKERMANN_NX], const rea
  * state's quaternion (w, x, y, z), CAR_ACKERMANN_X_QUAT_W to CAR_ACKERMANN_X_QUAT_Z, which are 0 to 3. */
 static void car_ackermann_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = CAR_ACKERMANN_COS(0.5 * angle), s = CAR_ACKERMANN_SIN(0.5 * angle);
-    const real_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
+    const real_t c = CAR_ACKERMANN_COS(0.5 * angle);
+    const real_t s = CAR_ACKERMANN_SIN(0.5 * angle);
+    const real_t w = q[0];
+    const real_t x = q[1];
+    const real_t y = q[2];
+    const real_t z = q[3];
+    const real_t bx = s * e[0];
+    const real_t by = s * e[1];
+    const real_t bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
     q[1] = w * bx + x * c + y * bz - z * by;
     q[2] = w * by - x * bz + y * c + z * bx;
@@ -4531,25 +4573,31 @@ static void car_ackermann_normalise(real_t x[CAR_ACKERMANN_NX])
 int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
 {
     real_t xw[CAR_ACKERMANN_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[CAR_ACKERMANN_X_QUAT_W] * xw[CAR_ACKERMANN_X_QUAT_W] + xw[CAR_ACKERMANN_X_QUAT_X] * xw[CAR_ACKERMANN_X_QUAT_X]
                           + xw[CAR_ACKERMANN_X_QUAT_Y] * xw[CAR_ACKERMANN_X_QUAT_Y] + xw[CAR_ACKERMANN_X_QUAT_Z] * xw[CAR_ACKERMANN_X_QUAT_Z];
-        if (!(n2 > CAR_ACKERMANN_TOL_QUAT)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!(n2 > CAR_ACKERMANN_TOL_QUAT)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     car_ackermann_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[CAR_ACKERMANN_NHOL], jac[CAR_ACKERMANN_NHOL_JAC];
-        real_t A[CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE], d[CAR_ACKERMANN_NFREE];
+        real_t hol[CAR_ACKERMANN_NHOL];
+        real_t jac[CAR_ACKERMANN_NHOL_JAC];
+        real_t A[CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE];
+        real_t d[CAR_ACKERMANN_NFREE];
         real_t worst = 0.0;
-        int j, k, st = car_ackermann_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != CAR_ACKERMANN_OK) return st;
+        int j;
+        int k;
+        int st = car_ackermann_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
-            if (CAR_ACKERMANN_FABS(hol[i]) > worst) worst = CAR_ACKERMANN_FABS(hol[i]);
+            if (CAR_ACKERMANN_FABS(hol[i]) > worst) { worst = CAR_ACKERMANN_FABS(hol[i]); }
         }
         if (worst < CAR_ACKERMANN_TOL_NEWTON) {
             converged = 1;
@@ -4558,14 +4606,15 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CAR_ACKERMANN_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) d[j] -= jac[i * CAR_ACKERMANN_NFREE + j] * hol[i];
+            for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) { d[j] -= jac[i * CAR_ACKERMANN_NFREE + j] * hol[i]; }
             for (k = 0; k < CAR_ACKERMANN_NFREE; ++k) {
                 A[j * CAR_ACKERMANN_NFREE + k] = 0.0;
-                for (i = 0; i < CAR_ACKERMANN_NHOL; ++i)
+                for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
                     A[j * CAR_ACKERMANN_NFREE + k] += jac[i * CAR_ACKERMANN_NFREE + j] * jac[i * CAR_ACKERMANN_NFREE + k];
+                }
             }
         }
-        if (!car_ackermann_solve_small(CAR_ACKERMANN_NFREE, A, d, CAR_ACKERMANN_TOL_SOLVE)) return CAR_ACKERMANN_ERR_NEWTON;
+        if (!car_ackermann_solve_small(CAR_ACKERMANN_NFREE, A, d, CAR_ACKERMANN_TOL_SOLVE)) { return CAR_ACKERMANN_ERR_NEWTON; }
         xw[CAR_ACKERMANN_X_POS_X] += d[0] * 0.0;
         xw[CAR_ACKERMANN_X_POS_Y] += d[0] * 0.0;
         xw[CAR_ACKERMANN_X_POS_Z] += d[0] * 1.0;
@@ -4582,11 +4631,12 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         xw[CAR_ACKERMANN_X_DFR] += d[3];   /* dFR, follower of a coupling */
     }
     if (!converged) {
-        real_t hol[CAR_ACKERMANN_NHOL], vel[CAR_ACKERMANN_NLAMBDA];
+        real_t hol[CAR_ACKERMANN_NHOL];
+        real_t vel[CAR_ACKERMANN_NLAMBDA];
         int st = car_ackermann_residuals(xw, pw, hol, vel);
-        if (st != CAR_ACKERMANN_OK) return st;
+        if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
-            if (!(CAR_ACKERMANN_FABS(hol[i]) < CAR_ACKERMANN_TOL_ACCEPT)) return CAR_ACKERMANN_ERR_NEWTON;
+            if (!(CAR_ACKERMANN_FABS(hol[i]) < CAR_ACKERMANN_TOL_ACCEPT)) { return CAR_ACKERMANN_ERR_NEWTON; }
         }
     }
     {
@@ -4595,14 +4645,15 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         real_t vD[CAR_ACKERMANN_ND];
         int st = car_ackermann_velocity_completion(xw, pw, vD);
         if (st == CAR_ACKERMANN_OK) {
-            for (i = 0; i < CAR_ACKERMANN_ND; ++i) xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i];
+            for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i]; }
         } else if (st == CAR_ACKERMANN_ERR_SINGULAR) {
-            if ((st = car_ackermann_project_velocity(xw, pw)) != CAR_ACKERMANN_OK) return st;
+            st = car_ackermann_project_velocity(xw, pw);
+            if (st != CAR_ACKERMANN_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { x_out[i] = xw[i]; }
     return CAR_ACKERMANN_OK;
 }
 
@@ -4614,26 +4665,35 @@ static void car_ackermann_stage(real_t xt[CAR_ACKERMANN_NX], const real_t pw[CAR
     real_t vD[CAR_ACKERMANN_ND];
     int i;
     if (car_ackermann_velocity_completion(xt, pw, vD) == CAR_ACKERMANN_OK) {
-        for (i = 0; i < CAR_ACKERMANN_ND; ++i) xt[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i];
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xt[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i]; }
     }
 }
 
 int car_ackermann_rk4_step(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
                 real_t h, real_t x_next[CAR_ACKERMANN_NX])
 {
-    real_t k1[CAR_ACKERMANN_NX], k2[CAR_ACKERMANN_NX], k3[CAR_ACKERMANN_NX], k4[CAR_ACKERMANN_NX], xt[CAR_ACKERMANN_NX];
-    int i, st;
-    if ((st = car_ackermann_rhs(x, u, pw, k1)) != CAR_ACKERMANN_OK) return st;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[CAR_ACKERMANN_NX];
+    real_t k2[CAR_ACKERMANN_NX];
+    real_t k3[CAR_ACKERMANN_NX];
+    real_t k4[CAR_ACKERMANN_NX];
+    real_t xt[CAR_ACKERMANN_NX];
+    int i;
+    int st;
+    st = car_ackermann_rhs(x, u, pw, k1);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     car_ackermann_stage(xt, pw);
-    if ((st = car_ackermann_rhs(xt, u, pw, k2)) != CAR_ACKERMANN_OK) return st;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = car_ackermann_rhs(xt, u, pw, k2);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     car_ackermann_stage(xt, pw);
-    if ((st = car_ackermann_rhs(xt, u, pw, k3)) != CAR_ACKERMANN_OK) return st;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = car_ackermann_rhs(xt, u, pw, k3);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     car_ackermann_stage(xt, pw);
-    if ((st = car_ackermann_rhs(xt, u, pw, k4)) != CAR_ACKERMANN_OK) return st;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = car_ackermann_rhs(xt, u, pw, k4);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return car_ackermann_project(xt, pw, x_next);
 }
 
@@ -4647,11 +4707,12 @@ void car_ackermann_abm_init(car_ackermann_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void car_ackermann_abm_push(car_ackermann_abm_state *s, const real_t fn[CAR_ACKERMANN_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -4659,27 +4720,36 @@ static void car_ackermann_abm_push(car_ackermann_abm_state *s, const real_t fn[C
 int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
                 const real_t pw[CAR_ACKERMANN_NPW], real_t h, real_t x_next[CAR_ACKERMANN_NX])
 {
-    real_t fn[CAR_ACKERMANN_NX], xt[CAR_ACKERMANN_NX], fp[CAR_ACKERMANN_NX];
-    int i, st;
+    real_t fn[CAR_ACKERMANN_NX];
+    real_t xt[CAR_ACKERMANN_NX];
+    real_t fp[CAR_ACKERMANN_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = car_ackermann_rhs(x, u, pw, fn)) != CAR_ACKERMANN_OK) return st;
+    st = car_ackermann_rhs(x, u, pw, fn);
+    if (st != CAR_ACKERMANN_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = car_ackermann_rk4_step(x, u, pw, h, x_next)) != CAR_ACKERMANN_OK) return st;
+        st = car_ackermann_rk4_step(x, u, pw, h, x_next);
+        if (st != CAR_ACKERMANN_OK) { return st; }
         car_ackermann_abm_push(s, fn, h, count + 1);
         return CAR_ACKERMANN_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i)
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     car_ackermann_stage(xt, pw);
     /* E */
-    if ((st = car_ackermann_rhs(xt, u, pw, fp)) != CAR_ACKERMANN_OK) return st;
+    st = car_ackermann_rhs(xt, u, pw, fp);
+    if (st != CAR_ACKERMANN_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i)
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = car_ackermann_project(xt, pw, x_next)) != CAR_ACKERMANN_OK) return st;
+    }
+    st = car_ackermann_project(xt, pw, x_next);
+    if (st != CAR_ACKERMANN_OK) { return st; }
     car_ackermann_abm_push(s, fn, h, count);
     return CAR_ACKERMANN_OK;
 }
@@ -4687,15 +4757,17 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
 int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
                   const real_t pw[CAR_ACKERMANN_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return CAR_ACKERMANN_ERR_ARGUMENT;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * CAR_ACKERMANN_NX;
-        real_t *x_next = xs + (long)(k + 1) * CAR_ACKERMANN_NX;
+        const real_t *x = &xs[(long)k * CAR_ACKERMANN_NX];
+        real_t *x_next = &xs[((long)k + 1L) * CAR_ACKERMANN_NX];
         st = stepper ? car_ackermann_abm_step(s, x, u, pw, h, x_next) : car_ackermann_rk4_step(x, u, pw, h, x_next);
-        if (st != CAR_ACKERMANN_OK) return st;
+        if (st != CAR_ACKERMANN_OK) { return st; }
         *done = k + 1;
     }
     return CAR_ACKERMANN_OK;
@@ -4709,7 +4781,8 @@ static real_t car_ackermann_error_norm(const real_t e[CAR_ACKERMANN_NX], const r
     real_t s = 0.0;
     int i;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-        const real_t ax = CAR_ACKERMANN_FABS(x[i]), ay = CAR_ACKERMANN_FABS(y[i]);
+        const real_t ax = CAR_ACKERMANN_FABS(x[i]);
+        const real_t ay = CAR_ACKERMANN_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -4725,35 +4798,72 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[CAR_ACKERMANN_NX], y[CAR_ACKERMANN_NX], k1[CAR_ACKERMANN_NX], k2[CAR_ACKERMANN_NX], k3[CAR_ACKERMANN_NX];
-    real_t k4[CAR_ACKERMANN_NX], k5[CAR_ACKERMANN_NX], k6[CAR_ACKERMANN_NX], k7[CAR_ACKERMANN_NX], xt[CAR_ACKERMANN_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[CAR_ACKERMANN_NX];
+    real_t y[CAR_ACKERMANN_NX];
+    real_t k1[CAR_ACKERMANN_NX];
+    real_t k2[CAR_ACKERMANN_NX];
+    real_t k3[CAR_ACKERMANN_NX];
+    real_t k4[CAR_ACKERMANN_NX];
+    real_t k5[CAR_ACKERMANN_NX];
+    real_t k6[CAR_ACKERMANN_NX];
+    real_t k7[CAR_ACKERMANN_NX];
+    real_t xt[CAR_ACKERMANN_NX];
     real_t r5[CAR_ACKERMANN_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return CAR_ACKERMANN_ERR_ARGUMENT;
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = car_ackermann_rhs(x, u, pw, k1)) != CAR_ACKERMANN_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return CAR_ACKERMANN_ERR_ARGUMENT;
+    }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = car_ackermann_rhs(x, u, pw, k1);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
             const real_t sc = atol + rtol * CAR_ACKERMANN_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -4761,7 +4871,7 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * CAR_ACKERMANN_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -4773,48 +4883,63 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
             hh = left;
             last = 1;
         }
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = car_ackermann_rhs(xt, u, pw, k2)) != CAR_ACKERMANN_OK) return st;
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = car_ackermann_rhs(xt, u, pw, k3)) != CAR_ACKERMANN_OK) return st;
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = car_ackermann_rhs(xt, u, pw, k4)) != CAR_ACKERMANN_OK) return st;
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = car_ackermann_rhs(xt, u, pw, k5)) != CAR_ACKERMANN_OK) return st;
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i)
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = car_ackermann_rhs(xt, u, pw, k2);
+        if (st != CAR_ACKERMANN_OK) { return st; }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = car_ackermann_rhs(xt, u, pw, k3);
+        if (st != CAR_ACKERMANN_OK) { return st; }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = car_ackermann_rhs(xt, u, pw, k4);
+        if (st != CAR_ACKERMANN_OK) { return st; }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = car_ackermann_rhs(xt, u, pw, k5);
+        if (st != CAR_ACKERMANN_OK) { return st; }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = car_ackermann_rhs(xt, u, pw, k6)) != CAR_ACKERMANN_OK) return st;
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i)
+        }
+        st = car_ackermann_rhs(xt, u, pw, k6);
+        if (st != CAR_ACKERMANN_OK) { return st; }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = car_ackermann_rhs(y, u, pw, k7)) != CAR_ACKERMANN_OK) return st;
+        }
+        st = car_ackermann_rhs(y, u, pw, k7);
+        if (st != CAR_ACKERMANN_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i)
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = car_ackermann_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return CAR_ACKERMANN_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < CAR_ACKERMANN_NX; ++i)
+            for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = car_ackermann_project(xt, pw, xs + (long)next * CAR_ACKERMANN_NX)) != CAR_ACKERMANN_OK) return st;
+                st = car_ackermann_project(xt, pw, &xs[(long)next * CAR_ACKERMANN_NX]);
+                if (st != CAR_ACKERMANN_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = car_ackermann_project(y, pw, x)) != CAR_ACKERMANN_OK) return st;
-            t = last ? t_end : t + hh;
+            st = car_ackermann_project(y, pw, x);
+            if (st != CAR_ACKERMANN_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = car_ackermann_rhs(x, u, pw, k1)) != CAR_ACKERMANN_OK) return st;
+                st = car_ackermann_rhs(x, u, pw, k1);
+                if (st != CAR_ACKERMANN_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -4824,13 +4949,13 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * CAR_ACKERMANN_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return CAR_ACKERMANN_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return CAR_ACKERMANN_ERR_STEPSIZE; }
     }
     return CAR_ACKERMANN_OK;
 }

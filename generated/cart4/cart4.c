@@ -6,6 +6,7 @@
 #include "cart4.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef cart4_real real_t;
 
@@ -158,27 +159,27 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t p_kp = p[CART4_P_KP];
     const real_t p_cp = p[CART4_P_CP];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_mc > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Icx > 0)) return CART4_ERR_PARAMETER;
+    if (!((p_mc) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_Icx) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t2 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t2;
     const real_t b0_hz = p_mc*p_zc;
     const real_t t3 = (p_zc*p_zc);
-    const real_t b0_I00 = p_Icx + p_mc*t3;
+    const real_t b0_I00 = p_Icx + (p_mc*t3);
     const real_t b0_I02 = -t2*p_zc;
     const real_t t4 = (p_xc*p_xc);
-    const real_t b0_I11 = p_Icy + p_mc*(t3 + t4);
-    const real_t b0_I22 = p_Icz + p_mc*t4;
+    const real_t b0_I11 = p_Icy + (p_mc*(t3 + t4));
+    const real_t b0_I22 = p_Icz + (p_mc*t4);
     const real_t b5_hy = p_L*p_mp;
-    const real_t t5 = p_Ip + (p_L*p_L)*p_mp;
+    const real_t t5 = p_Ip + ((p_L*p_L)*p_mp);
     const real_t b5_I00 = t5;
     const real_t b5_I22 = t5;
     const real_t t6 = p_d*p_mw;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
     const real_t b0_1_hy = t6;
     const real_t t7 = (p_d*p_d);
-    const real_t t8 = p_Iwd + p_mw*t7;
+    const real_t t8 = p_Iwd + (p_mw*t7);
     const real_t b0_1_I00 = b0_I00 + t8;
     const real_t b0_1_I11 = p_Iwa + b0_I11;
     const real_t b0_1_I22 = b0_I22 + t8;
@@ -195,9 +196,9 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t t12 = -t11;
     const real_t b0_3_I01 = t12;
     const real_t t13 = (p_wb*p_wb);
-    const real_t t14 = p_Iwa + p_mw*t13;
+    const real_t t14 = p_Iwa + (p_mw*t13);
     const real_t b0_3_I11 = b0_2_I11 + t14;
-    const real_t t15 = p_Iwd - p_mw*(-t13 - t7);
+    const real_t t15 = p_Iwd - (p_mw*(-t13 - t7));
     const real_t b0_3_I22 = b0_2_I22 + t15;
     const real_t b0_4_hx = b0_3_hx + t10;
     const real_t b0_4_hy = b0_3_hy + t9;
@@ -213,20 +214,20 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t c0_2_hy = c0_3_hy + t9;
     const real_t c0_1_hy = c0_2_hy + t6;
     const real_t t16 = (p_r*p_r);
-    const real_t t17 = t7 + 1;
-    const real_t t18 = 2.0*t16 + t17;
+    const real_t t17 = t7 + 1.0;
+    const real_t t18 = (2.0*t16) + t17;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_row0 = t18;
     const real_t lu_row2 = t18;
-    const real_t t19 = ((-1.526511609820787e-17*p_r + p_wb)*(-1.526511609820787e-17*p_r + p_wb));
-    const real_t lu_row3 = 1.0*t16 + t19 + 1;
+    const real_t t19 = ((-(1.526511609820787e-17*p_r) + p_wb)*(-(1.526511609820787e-17*p_r) + p_wb));
+    const real_t lu_row3 = (1.0*t16) + t19 + 1.0;
     const real_t lu_row4 = t18;
     const real_t lu_row5 = t18;
-    const real_t lu_row7 = 2.3302376949176503e-34*t16 + t17 + t19;
-    const real_t lu_row8 = 4.660475389835301e-34*t16 + t17;
+    const real_t lu_row7 = (2.3302376949176503e-34*t16) + t17 + t19;
+    const real_t lu_row8 = (4.660475389835301e-34*t16) + t17;
     const real_t t0 = CART4_COS(p_slope);
     const real_t t1 = CART4_SIN(p_slope);
-    const real_t t20 = p_mc + 4*p_mw;
+    const real_t t20 = p_mc + (4.0*p_mw);
     const real_t t21 = (1.0/t20);
     const real_t t22 = b0_4_hy*t21;
     /* parameter-only subexpressions */
@@ -239,16 +240,16 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_3 = t20;
     const real_t pc_4 = t24;
     const real_t pc_5 = -t22;
-    const real_t pc_6 = b0_I02 + b0_hz*t23;
+    const real_t pc_6 = b0_I02 + (b0_hz*t23);
     const real_t t25 = (1.0/(t20*t20));
     const real_t t26 = (b0_4_hx*b0_4_hx)*t25;
     const real_t t27 = (b0_4_hy*b0_4_hy)*t25;
-    const real_t pc_7 = b0_4_I22 - t20*(t26 + t27);
+    const real_t pc_7 = b0_4_I22 - (t20*(t26 + t27));
     const real_t pc_8 = b0_hz*t22;
-    const real_t pc_9 = b0_4_I01 + b0_4_hx*t22;
+    const real_t pc_9 = b0_4_I01 + (b0_4_hx*t22);
     const real_t t28 = (b0_hz*b0_hz)*t25;
-    const real_t pc_10 = b0_4_I11 - t20*(t26 + t28);
-    const real_t pc_11 = b0_4_I00 - t20*(t27 + t28);
+    const real_t pc_10 = b0_4_I11 - (t20*(t26 + t28));
+    const real_t pc_11 = b0_4_I00 - (t20*(t27 + t28));
     const real_t t29 = (1.0/p_mp);
     const real_t t30 = b5_hy*t29;
     const real_t pc_12 = t30;
@@ -267,17 +268,17 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_20 = -t35;
     const real_t t36 = p_mp*p_xp;
     const real_t pc_21 = b0_hx + t36;
-    const real_t pc_22 = b0_hz + p_mp*p_zp;
-    const real_t pc_23 = -2*t34;
+    const real_t pc_22 = b0_hz + (p_mp*p_zp);
+    const real_t pc_23 = -2.0*t34;
     const real_t t37 = (p_zp*p_zp);
-    const real_t pc_24 = b0_I00 + p_mp*t37;
+    const real_t pc_24 = b0_I00 + (p_mp*t37);
     const real_t pc_25 = t35;
     const real_t pc_26 = t34;
-    const real_t pc_27 = b0_I02 - t36*p_zp;
-    const real_t pc_28 = -2*t35;
+    const real_t pc_27 = b0_I02 - (t36*p_zp);
+    const real_t pc_28 = -2.0*t35;
     const real_t t38 = (p_xp*p_xp);
-    const real_t pc_29 = b0_I11 + b5_I22 - p_mp*(-t37 - t38);
-    const real_t pc_30 = b0_I22 + p_mp*t38;
+    const real_t pc_29 = b0_I11 + b5_I22 - (p_mp*(-t37 - t38));
+    const real_t pc_30 = b0_I22 + (p_mp*t38);
     const real_t pc_31 = t10;
     const real_t pc_32 = t8;
     const real_t pc_33 = t14;
@@ -294,7 +295,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t pc_40 = t42;
     const real_t pc_41 = (0.5)*p_mp;
     const real_t pc_42 = (0.5)*p_mw;
-    const real_t t43 = 2*p_Iwd;
+    const real_t t43 = 2.0*p_Iwd;
     const real_t pc_43 = t43;
     const real_t pc_44 = p_g*p_mw;
     const real_t pc_45 = t0;
@@ -304,60 +305,60 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t incline_c = t0;
     const real_t incline_s = t1;
     const real_t t44 = p_Icx*p_Icy;
-    if (!(t44 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t44) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t45 = p_Icz*t44;
-    if (!(t45 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t45) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t46 = p_Icx + p_Icy + p_Icz;
     const real_t t47 = CART4_TOL_PARAMETER*t46;
     const real_t t48 = (0.5)*p_Icx;
     const real_t t49 = (0.5)*p_Icy;
     const real_t t50 = (0.5)*p_Icz;
     const real_t t51 = -t48 + t49 + t50;
-    if (!(t47 + t51 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t47 + t51) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t52 = t48 - t49 + t50;
-    if (!(t47 + t52 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t47 + t52) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t53 = t48 + t49 - t50;
-    if (!(t47 + t53 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t47 + t53) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t54 = CART4_TOL_PARAMETER*(t46*t46);
-    if (!(t51*t52 + t54 > 0)) return CART4_ERR_PARAMETER;
-    if (!(t51*t53 + t54 > 0)) return CART4_ERR_PARAMETER;
-    if (!(t52*t53 + t54 > 0)) return CART4_ERR_PARAMETER;
+    if (!(((t51*t52) + t54) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((t51*t53) + t54) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((t52*t53) + t54) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t55 = (p_Icy*p_Icy);
     const real_t t56 = (0.125)*p_Icx;
     const real_t t57 = (p_Icz*p_Icz);
     const real_t t58 = (p_Icx*p_Icx);
     const real_t t59 = (0.125)*p_Icy;
     const real_t t60 = (0.125)*p_Icz;
-    if (!(-0.125*(p_Icx*p_Icx*p_Icx) - 0.125*(p_Icy*p_Icy*p_Icy) - 0.125*(p_Icz*p_Icz*p_Icz) + CART4_TOL_PARAMETER*(t46*t46*t46) - 0.25*t45 + t55*t56 + t55*t60 + t56*t57 + t57*t59 + t58*t59 + t58*t60 > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_mw > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Iwd > 0)) return CART4_ERR_PARAMETER;
+    if (!((-(0.125*(p_Icx*p_Icx*p_Icx)) - (0.125*(p_Icy*p_Icy*p_Icy)) - (0.125*(p_Icz*p_Icz*p_Icz)) + (CART4_TOL_PARAMETER*(t46*t46*t46)) - (0.25*t45) + (t55*t56) + (t55*t60) + (t56*t57) + (t57*t59) + (t58*t59) + (t58*t60)) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_mw) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_Iwd) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t61 = (p_Iwd*p_Iwd);
-    if (!(t61 > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Iwa*t61 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t61) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_Iwa*t61) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t62 = p_Iwa + t43;
     const real_t t63 = CART4_TOL_PARAMETER*t62;
-    if (!(t42 + t63 > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Iwd - t42 + t63 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t42 + t63) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_Iwd - t42 + t63) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t64 = (0.25)*(p_Iwa*p_Iwa);
     const real_t t65 = CART4_TOL_PARAMETER*(t62*t62);
-    if (!(t64 + t65 > 0)) return CART4_ERR_PARAMETER;
-    if (!(t42*(p_Iwd - t42) + t65 > 0)) return CART4_ERR_PARAMETER;
-    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t64 + CART4_TOL_PARAMETER*(t62*t62*t62) > 0)) return CART4_ERR_PARAMETER;
-    if (!(CART4_TOL_PARAMETER > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_mp > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_Ip > 0)) return CART4_ERR_PARAMETER;
+    if (!((t64 + t65) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((t42*(p_Iwd - t42)) + t65) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t64) + (CART4_TOL_PARAMETER*(t62*t62*t62))) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((CART4_TOL_PARAMETER) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_mp) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_Ip) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t66 = (p_Ip*p_Ip);
-    if (!(t66 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t66) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t t67 = (p_Ip*p_Ip*p_Ip);
-    if (!(t67 > 0)) return CART4_ERR_PARAMETER;
-    if (!(3*p_Ip*CART4_TOL_PARAMETER + t41 > 0)) return CART4_ERR_PARAMETER;
-    if (!(9*CART4_TOL_PARAMETER*t66 + (0.25)*t66 > 0)) return CART4_ERR_PARAMETER;
-    if (!(27*CART4_TOL_PARAMETER*t67 + (0.125)*t67 > 0)) return CART4_ERR_PARAMETER;
-    if (!(CART4_TOL_PARAMETER + p_kp > 0)) return CART4_ERR_PARAMETER;
-    if (!(CART4_TOL_PARAMETER + p_cp > 0)) return CART4_ERR_PARAMETER;
-    if (!(p_r > 0)) return CART4_ERR_PARAMETER;
-    if (!(CART4_TOL_PARAMETER + p_g > 0)) return CART4_ERR_PARAMETER;
-    if (!(t0 > 0)) return CART4_ERR_PARAMETER;
+    if (!((t67) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((3.0*p_Ip*CART4_TOL_PARAMETER) + t41) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((9.0*CART4_TOL_PARAMETER*t66) + ((0.25)*t66)) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((27.0*CART4_TOL_PARAMETER*t67) + ((0.125)*t67)) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((CART4_TOL_PARAMETER + p_kp) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((CART4_TOL_PARAMETER + p_cp) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((p_r) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((CART4_TOL_PARAMETER + p_g) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t0) > 0.0)) { return CART4_ERR_PARAMETER; }
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -463,7 +464,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
             out91_))));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     pw[CART4_PW_P_MC] = out0_;
     pw[CART4_PW_P_XC] = out1_;
@@ -656,38 +657,38 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
-    const real_t t12 = 2*t11;
+    const real_t t12 = 2.0*t11;
     const real_t t13 = -t12 - t9;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = t13;
-    const real_t t16 = x_quat_x*t4 + t1;
+    const real_t t16 = (x_quat_x*t4) + t1;
     const real_t fwd0_z = t16;
-    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
-    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
+    const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+    const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-    const real_t b5_liftx = c5*lift0x - lift0z*s5;
+    const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
     const real_t t39 = b5_hy*c5;
     const real_t t40 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
@@ -696,12 +697,12 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t t41 = c5*pc_23;
     const real_t t42 = (s5*s5);
     const real_t t43 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t42 + b5_I00*t43 + pc_24 + t41;
+    const real_t c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
     const real_t t44 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t44*(p_Ip - b5_I00);
+    const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
     const real_t t45 = pc_28*s5;
     const real_t c0_5_I11 = pc_29 + t41 + t45;
-    const real_t c0_5_I22 = p_Ip*t43 + b5_I00*t42 + pc_30 + t45;
+    const real_t c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -719,46 +720,46 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w5_0vx = -t39;
     const real_t w5_0vz = t40;
-    const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
+    const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
     const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_LEAVE_CHART_;
-    if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t49;
     const real_t fl_C2_5 = t49;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = -1/fr_Py;
+    const real_t lu_inv0 = -1.0/fr_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
-    if (!(-CART4_TOL_CHART2*lu_row4 + (rr_Py*rr_Py) > 0)) return CART4_LEAVE_CHART_;
-    if (!(-CART4_TOL_CHART2*lu_row5 + (fl_Py*fl_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
-    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
@@ -768,67 +769,67 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t lu_L5_3 = -t50;
     const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+    const real_t lu_inv4 = -1.0/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
-    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+    const real_t lu_inv5 = -1.0/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_LEAVE_CHART_;
+    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+    const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+    const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+    const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t t51 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t51 - 1);
-    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t51 - 1);
+    const real_t H0_z2 = -H0_z7 + (lu_inv2*(t51 - 1.0));
+    const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+    const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t51 - 1.0));
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
     const real_t b3_Wz = x_Omega0y + x_rFLdot;
     const real_t b4_Wz = x_Omega0y + x_rFRdot;
-    const real_t t17 = x_Omega0y*p_zp + x_V0x;
-    const real_t t18 = x_Omega0y*p_xp - x_V0z;
-    const real_t b5_Vpx = c5*t17 + s5*t18;
-    const real_t b5_Vpy = c5*t18 - s5*t17;
-    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
-    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
-    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t t17 = (x_Omega0y*p_zp) + x_V0x;
+    const real_t t18 = (x_Omega0y*p_xp) - x_V0z;
+    const real_t b5_Vpx = (c5*t17) + (s5*t18);
+    const real_t b5_Vpy = (c5*t18) - (s5*t17);
+    const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+    const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+    const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
     const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b5_kvx = b5_Vpy*x_rpdot;
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t19 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
-    const real_t t20 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
-    const real_t t21 = x_Omega0y*t19 - x_Omega0z*t20;
+    const real_t t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+    const real_t t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+    const real_t t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_3*t21;
-    const real_t t22 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
-    const real_t t23 = -x_Omega0x*t19 + x_Omega0z*t22;
+    const real_t t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+    const real_t t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
     const real_t b0_fvy = pc_3*t23;
-    const real_t t24 = x_Omega0x*t20 - x_Omega0y*t22;
+    const real_t t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
     const real_t b0_fvz = pc_3*t24;
-    const real_t t25 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
-    const real_t t26 = x_Omega0x*pc_9 + x_Omega0y*pc_10 + x_Omega0z*pc_8;
-    const real_t b0_fwx = x_Omega0y*t25 - x_Omega0z*t26 + b0_4_hy*t24 - b0_hz*t23;
-    const real_t t27 = x_Omega0x*pc_11 + x_Omega0y*pc_9 + x_Omega0z*pc_6;
-    const real_t b0_fwy = -x_Omega0x*t25 + x_Omega0z*t27 - b0_4_hx*t24 + b0_hz*t21;
-    const real_t b0_fwz = x_Omega0x*t26 - x_Omega0y*t27 + b0_4_hx*t23 - b0_4_hy*t21;
+    const real_t t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+    const real_t t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+    const real_t b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
+    const real_t t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+    const real_t b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
+    const real_t b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
     const real_t t28 = p_Iwa*x_rRLdot;
     const real_t b1_fwx = -x_Omega0z*t28;
     const real_t b1_fwy = -x_Omega0x*t28;
@@ -841,29 +842,29 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t t31 = p_Iwa*x_rFRdot;
     const real_t b4_fwx = -x_Omega0z*t31;
     const real_t b4_fwy = -x_Omega0x*t31;
-    const real_t t32 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t33 = -b5_Vpy*b5_Wz + b5_Wpy*t32 + b5_kvx;
+    const real_t t32 = b5_Vpz + (b5_Wpx*pc_12);
+    const real_t t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
     const real_t b5_fvx = p_mp*t33;
-    const real_t t34 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t32 + b5_Wz*t34 + b5_kvy);
-    const real_t t35 = b5_Vpy*b5_Wpx - b5_Wpy*t34 + b5_kwx*pc_12;
+    const real_t t34 = b5_Vpx + (b5_Wz*pc_13);
+    const real_t b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
+    const real_t t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
     const real_t b5_fvz = p_mp*t35;
     const real_t t36 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t35 + b5_kwx*pc_14 + t36*(-p_Ip + pc_15);
+    const real_t b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
     const real_t t37 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t37*(pc_14 + pc_16);
+    const real_t b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
     const real_t t38 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t33 + t38*(p_Ip + pc_17);
+    const real_t b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t46 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
+    const real_t t46 = (b5_fvx*c5) - (b5_fvy*s5);
     const real_t c0_5_fvx = b0_fvx + t46;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t47 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t t47 = (b5_fvx*s5) + (b5_fvy*c5);
     const real_t c0_5_fvz = b0_fvz - t47;
-    const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t46*p_zp + t47*p_xp;
-    const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
+    const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
+    const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
     const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
@@ -872,117 +873,117 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t52 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t53 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t54 = t52*up0_x + t53*up0_z;
+    const real_t t52 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t53 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t54 = (t52*up0_x) + (t53*up0_z);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
     const real_t dt_rl_k = dt_rl_inv*p_r;
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
+    const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t53);
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
+    const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t52);
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
     const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
     const real_t dt_rr_k = dt_rr_inv*p_r;
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
+    const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t53);
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
+    const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t52);
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
     const real_t dt_fl_k = dt_fl_inv*p_r;
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
+    const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t53);
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
+    const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t52);
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
+    const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
     const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
     const real_t dt_fr_k = dt_fr_inv*p_r;
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
+    const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t53);
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
-    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rr_vPx;
-    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - dt_fl_vPx;
-    const real_t Hd_y6 = -Hd_y3*lu_L6_3 + dt_rl_vPx*lu_L6_2 - dt_rl_vPy;
-    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - Hd_y6 - dt_fl_vPy;
-    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - dt_rr_vPy;
+    const real_t Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
+    const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
+    const real_t Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
+    const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
+    const real_t Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
     const real_t Hd_z8 = Hd_y8*lu_inv8;
-    const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_6);
-    const real_t Hd_z6 = -Hd_y6 + Hd_z8*lu_a6_8_3;
-    const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
-    const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
+    const real_t Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
+    const real_t Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
+    const real_t Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
+    const real_t Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
     const real_t t55 = Hd_z3*p_d;
-    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
-    const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
+    const real_t Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t55));
+    const real_t Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
+    const real_t Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t55));
     const real_t t14 = x_quat_z*t0;
-    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    const real_t t15 = (2.0*x_quat_x*x_quat_y) - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
-    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
+    const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_35;
-    const real_t MH1_0 = H0_z1*pc_35 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_35 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
-    const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
+    const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
+    const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+    const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+    const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
     const real_t t56 = H0_z0*p_Iwa;
     const real_t t57 = H0_z2*p_Iwa;
     const real_t t58 = H0_z4*p_Iwa;
     const real_t t59 = H0_z5*p_Iwa;
-    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
-    const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
+    const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t56 + t57 + t58 + t59;
+    const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
     const real_t t60 = H0_z7*p_Iwa;
     const real_t MH6_0 = t57 + t60;
     const real_t MH7_0 = t58 + t60;
     const real_t MH8_0 = t59 + t60;
     const real_t MH9_0 = t56 + t60;
-    const real_t g0 = c0_5_fvx + lift0x*pc_36;
-    const real_t g1 = c0_5_fvy + lift0y*pc_36;
-    const real_t g2 = c0_5_fvz + lift0z*pc_36;
+    const real_t g0 = c0_5_fvx + (lift0x*pc_36);
+    const real_t g1 = c0_5_fvy + (lift0y*pc_36);
+    const real_t g2 = c0_5_fvz + (lift0z*pc_36);
     const real_t t61 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t61 + lift0z*pc_37;
+    const real_t g3 = c0_1_fwx - (lift0y*t61) + (lift0z*pc_37);
     const real_t t62 = c0_3_hx*p_g;
-    const real_t g4 = c0_5_fwy + lift0x*t61 - lift0z*t62;
-    const real_t g5 = c0_1_fwz + lift0x*pc_38 + lift0y*t62;
-    const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
+    const real_t g4 = c0_5_fwy + (lift0x*t61) - (lift0z*t62);
+    const real_t g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t62);
+    const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CART4_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
-    const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
-    const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
+    const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
+    if (!((Mr0_0) > 0.0)) { return CART4_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
+    const real_t fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
+    const real_t fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
-    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
+    if (!((nud_D1) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
-    const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
-    const real_t aD2 = H0_z8*nud_x0 + Hd_z8;
-    const real_t aD3 = H0_z7*nud_x0 + Hd_z7;
-    const real_t aD4 = H0_z3*nud_x0 + Hd_z3;
-    const real_t aD5 = H0_z2*nud_x0 + Hd_z2;
-    const real_t aD6 = H0_z4*nud_x0 + Hd_z4;
-    const real_t aD7 = H0_z5*nud_x0 + Hd_z5;
-    const real_t aD8 = H0_z0*nud_x0 + Hd_z0;
+    const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
+    const real_t aD1 = (H0_z6*nud_x0) + Hd_z6;
+    const real_t aD2 = (H0_z8*nud_x0) + Hd_z8;
+    const real_t aD3 = (H0_z7*nud_x0) + Hd_z7;
+    const real_t aD4 = (H0_z3*nud_x0) + Hd_z3;
+    const real_t aD5 = (H0_z2*nud_x0) + Hd_z2;
+    const real_t aD6 = (H0_z4*nud_x0) + Hd_z4;
+    const real_t aD7 = (H0_z5*nud_x0) + Hd_z5;
+    const real_t aD8 = (H0_z0*nud_x0) + Hd_z0;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*t13 + x_V0y*t15 + x_V0z*t16;  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + x_V0y*(-t12 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_rRLdot;  /* rRL */
     const real_t out8_ = x_rRRdot;  /* rRR */
     const real_t out9_ = x_rFLdot;  /* rFL */
@@ -1004,7 +1005,7 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + out22_));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     xdot[CART4_X_QUAT_W] = out0_;
     xdot[CART4_X_QUAT_X] = out1_;
@@ -1135,38 +1136,38 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
-    const real_t t12 = 2*t11;
+    const real_t t12 = 2.0*t11;
     const real_t t13 = -t12 - t9;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = t13;
-    const real_t t16 = x_quat_x*t4 + t1;
+    const real_t t16 = (x_quat_x*t4) + t1;
     const real_t fwd0_z = t16;
-    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
-    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
+    const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+    const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-    const real_t b5_liftx = c5*lift0x - lift0z*s5;
+    const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
     const real_t t39 = b5_hy*c5;
     const real_t t40 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
@@ -1175,12 +1176,12 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t t41 = c5*pc_23;
     const real_t t42 = (s5*s5);
     const real_t t43 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t42 + b5_I00*t43 + pc_24 + t41;
+    const real_t c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
     const real_t t44 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t44*(p_Ip - b5_I00);
+    const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
     const real_t t45 = pc_28*s5;
     const real_t c0_5_I11 = pc_29 + t41 + t45;
-    const real_t c0_5_I22 = p_Ip*t43 + b5_I00*t42 + pc_30 + t45;
+    const real_t c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -1198,46 +1199,46 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w5_0vx = -t39;
     const real_t w5_0vz = t40;
-    const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
+    const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
     const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_LEAVE_CHART_;
-    if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t49;
     const real_t fl_C2_5 = t49;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = -1/fr_Py;
+    const real_t lu_inv0 = -1.0/fr_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_LEAVE_CHART_;
-    if (!(-CART4_TOL_CHART2*lu_row4 + (rr_Py*rr_Py) > 0)) return CART4_LEAVE_CHART_;
-    if (!(-CART4_TOL_CHART2*lu_row5 + (fl_Py*fl_Py) > 0)) return CART4_LEAVE_CHART_;
+    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
-    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
@@ -1247,67 +1248,67 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t lu_L5_3 = -t50;
     const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+    const real_t lu_inv4 = -1.0/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
-    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+    const real_t lu_inv5 = -1.0/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_LEAVE_CHART_;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_LEAVE_CHART_;
+    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+    const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+    const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+    const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t t51 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t51 - 1);
-    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t51 - 1);
+    const real_t H0_z2 = -H0_z7 + (lu_inv2*(t51 - 1.0));
+    const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+    const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t51 - 1.0));
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rRLdot;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
     const real_t b3_Wz = x_Omega0y + x_rFLdot;
     const real_t b4_Wz = x_Omega0y + x_rFRdot;
-    const real_t t17 = x_Omega0y*p_zp + x_V0x;
-    const real_t t18 = x_Omega0y*p_xp - x_V0z;
-    const real_t b5_Vpx = c5*t17 + s5*t18;
-    const real_t b5_Vpy = c5*t18 - s5*t17;
-    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
-    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
-    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t t17 = (x_Omega0y*p_zp) + x_V0x;
+    const real_t t18 = (x_Omega0y*p_xp) - x_V0z;
+    const real_t b5_Vpx = (c5*t17) + (s5*t18);
+    const real_t b5_Vpy = (c5*t18) - (s5*t17);
+    const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+    const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+    const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
     const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b5_kvx = b5_Vpy*x_rpdot;
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t19 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
-    const real_t t20 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
-    const real_t t21 = x_Omega0y*t19 - x_Omega0z*t20;
+    const real_t t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+    const real_t t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+    const real_t t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_3*t21;
-    const real_t t22 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
-    const real_t t23 = -x_Omega0x*t19 + x_Omega0z*t22;
+    const real_t t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+    const real_t t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
     const real_t b0_fvy = pc_3*t23;
-    const real_t t24 = x_Omega0x*t20 - x_Omega0y*t22;
+    const real_t t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
     const real_t b0_fvz = pc_3*t24;
-    const real_t t25 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
-    const real_t t26 = x_Omega0x*pc_9 + x_Omega0y*pc_10 + x_Omega0z*pc_8;
-    const real_t b0_fwx = x_Omega0y*t25 - x_Omega0z*t26 + b0_4_hy*t24 - b0_hz*t23;
-    const real_t t27 = x_Omega0x*pc_11 + x_Omega0y*pc_9 + x_Omega0z*pc_6;
-    const real_t b0_fwy = -x_Omega0x*t25 + x_Omega0z*t27 - b0_4_hx*t24 + b0_hz*t21;
-    const real_t b0_fwz = x_Omega0x*t26 - x_Omega0y*t27 + b0_4_hx*t23 - b0_4_hy*t21;
+    const real_t t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+    const real_t t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+    const real_t b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
+    const real_t t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+    const real_t b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
+    const real_t b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
     const real_t t28 = p_Iwa*x_rRLdot;
     const real_t b1_fwx = -x_Omega0z*t28;
     const real_t b1_fwy = -x_Omega0x*t28;
@@ -1320,29 +1321,29 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t t31 = p_Iwa*x_rFRdot;
     const real_t b4_fwx = -x_Omega0z*t31;
     const real_t b4_fwy = -x_Omega0x*t31;
-    const real_t t32 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t33 = -b5_Vpy*b5_Wz + b5_Wpy*t32 + b5_kvx;
+    const real_t t32 = b5_Vpz + (b5_Wpx*pc_12);
+    const real_t t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
     const real_t b5_fvx = p_mp*t33;
-    const real_t t34 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t32 + b5_Wz*t34 + b5_kvy);
-    const real_t t35 = b5_Vpy*b5_Wpx - b5_Wpy*t34 + b5_kwx*pc_12;
+    const real_t t34 = b5_Vpx + (b5_Wz*pc_13);
+    const real_t b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
+    const real_t t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
     const real_t b5_fvz = p_mp*t35;
     const real_t t36 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t35 + b5_kwx*pc_14 + t36*(-p_Ip + pc_15);
+    const real_t b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
     const real_t t37 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t37*(pc_14 + pc_16);
+    const real_t b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
     const real_t t38 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t33 + t38*(p_Ip + pc_17);
+    const real_t b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t46 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
+    const real_t t46 = (b5_fvx*c5) - (b5_fvy*s5);
     const real_t c0_5_fvx = b0_fvx + t46;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t47 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t t47 = (b5_fvx*s5) + (b5_fvy*c5);
     const real_t c0_5_fvz = b0_fvz - t47;
-    const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t46*p_zp + t47*p_xp;
-    const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
+    const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
+    const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
     const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
@@ -1351,125 +1352,125 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t52 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t53 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t54 = t52*up0_x + t53*up0_z;
+    const real_t t52 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t53 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t54 = (t52*up0_x) + (t53*up0_z);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
     const real_t dt_rl_k = dt_rl_inv*p_r;
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t53;
+    const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t53);
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t52;
+    const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t52);
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
     const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
     const real_t dt_rr_k = dt_rr_inv*p_r;
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t53;
+    const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t53);
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t52;
+    const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t52);
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
     const real_t dt_fl_k = dt_fl_inv*p_r;
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t53;
+    const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t53);
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t52;
+    const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t52);
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
+    const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
     const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
     const real_t dt_fr_k = dt_fr_inv*p_r;
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t53;
+    const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t53);
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
-    const real_t Hd_y4 = -Hd_y3*lu_L4_3 - dt_rr_vPx;
-    const real_t Hd_y5 = -Hd_y3*lu_L5_3 - dt_fl_vPx;
-    const real_t Hd_y6 = -Hd_y3*lu_L6_3 + dt_rl_vPx*lu_L6_2 - dt_rl_vPy;
-    const real_t Hd_y7 = -Hd_y5*lu_L7_5 - Hd_y6 - dt_fl_vPy;
-    const real_t Hd_y8 = -Hd_y4*lu_L8_4 - Hd_y6 - dt_rr_vPy;
+    const real_t Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
+    const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
+    const real_t Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
+    const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
+    const real_t Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
     const real_t Hd_z8 = Hd_y8*lu_inv8;
-    const real_t Hd_z7 = lu_inv7*(Hd_y7 - Hd_z8*lu_a7_8_6);
-    const real_t Hd_z6 = -Hd_y6 + Hd_z8*lu_a6_8_3;
-    const real_t Hd_z5 = -Hd_z7 + lu_inv5*(Hd_y5 - Hd_z8*lu_a5_8_3);
-    const real_t Hd_z4 = -Hd_z7 + lu_inv4*(Hd_y4 - Hd_z8*lu_a4_8_3);
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z8*lu_a3_8_1);
+    const real_t Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
+    const real_t Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
+    const real_t Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
+    const real_t Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
     const real_t t55 = Hd_z3*p_d;
-    const real_t Hd_z2 = -Hd_z7 + lu_inv2*(-dt_rl_vPx + t55);
-    const real_t Hd_z1 = -Hd_z3*rl_Px - Hd_z8*rl_Py - dt_rl_vPz;
-    const real_t Hd_z0 = -Hd_z7 + lu_inv0*(-dt_fr_vPx - t55);
+    const real_t Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t55));
+    const real_t Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
+    const real_t Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t55));
     const real_t t14 = x_quat_z*t0;
-    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    const real_t t15 = (2.0*x_quat_x*x_quat_y) - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
-    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
+    const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
     /* M H and F - tau */
-    const real_t MH0_0 = -H0_z3*c0_1_hy + H0_z7*c0_5_hz + pc_35;
-    const real_t MH1_0 = H0_z1*pc_35 + H0_z3*c0_3_hx - H0_z8*c0_5_hz;
-    const real_t MH2_0 = H0_z6*pc_35 - H0_z7*c0_3_hx + H0_z8*c0_1_hy;
-    const real_t MH3_0 = -H0_z1*c0_5_hz + H0_z3*c0_5_I02 + H0_z6*c0_1_hy + H0_z7*c0_3_I01 + H0_z8*c0_1_I00;
+    const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
+    const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+    const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+    const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
     const real_t t56 = H0_z0*p_Iwa;
     const real_t t57 = H0_z2*p_Iwa;
     const real_t t58 = H0_z4*p_Iwa;
     const real_t t59 = H0_z5*p_Iwa;
-    const real_t MH4_0 = -H0_z6*c0_3_hx + H0_z7*c0_1_I11 + H0_z8*c0_3_I01 + c0_5_hz + t56 + t57 + t58 + t59;
-    const real_t MH5_0 = H0_z1*c0_3_hx + H0_z3*c0_1_I22 + H0_z8*c0_5_I02 - c0_1_hy;
+    const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t56 + t57 + t58 + t59;
+    const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
     const real_t t60 = H0_z7*p_Iwa;
     const real_t MH6_0 = t57 + t60;
     const real_t MH7_0 = t58 + t60;
     const real_t MH8_0 = t59 + t60;
     const real_t MH9_0 = t56 + t60;
-    const real_t g0 = c0_5_fvx + lift0x*pc_36;
-    const real_t t61 = c0_5_fvy + lift0y*pc_36;
+    const real_t g0 = c0_5_fvx + (lift0x*pc_36);
+    const real_t t61 = c0_5_fvy + (lift0y*pc_36);
     const real_t g1 = t61;
-    const real_t t62 = c0_5_fvz + lift0z*pc_36;
+    const real_t t62 = c0_5_fvz + (lift0z*pc_36);
     const real_t g2 = t62;
     const real_t t63 = c0_5_hz*p_g;
-    const real_t t64 = c0_1_fwx - lift0y*t63 + lift0z*pc_37;
+    const real_t t64 = c0_1_fwx - (lift0y*t63) + (lift0z*pc_37);
     const real_t g3 = t64;
     const real_t t65 = c0_3_hx*p_g;
-    const real_t t66 = c0_5_fwy + lift0x*t63 - lift0z*t65;
+    const real_t t66 = c0_5_fwy + (lift0x*t63) - (lift0z*t65);
     const real_t g4 = t66;
-    const real_t t67 = c0_1_fwz + lift0x*pc_38 + lift0y*t65;
+    const real_t t67 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t65);
     const real_t g5 = t67;
-    const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
+    const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH9_0 + H0_z1*MH1_0 + H0_z2*MH6_0 + H0_z3*MH5_0 + H0_z4*MH7_0 + H0_z5*MH8_0 + H0_z6*MH2_0 + H0_z7*MH4_0 + H0_z8*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return CART4_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z6*w5_0vz + H0_z7*w5_0wy + w5_0vx;
-    const real_t fr0 = -H0_z0*u_tau_rFR + H0_z1*g1 - H0_z2*u_tau_rRL + H0_z3*g5 - H0_z4*u_tau_rRR - H0_z5*u_tau_rFL + H0_z6*g2 + H0_z7*g4 + H0_z8*g3 + Hd_z0*MH9_0 + Hd_z1*MH1_0 + Hd_z2*MH6_0 + Hd_z3*MH5_0 + Hd_z4*MH7_0 + Hd_z5*MH8_0 + Hd_z6*MH2_0 + Hd_z7*MH4_0 + Hd_z8*MH3_0 + g0;
-    const real_t fr1 = Hd_z6*w5_0vz + Hd_z7*w5_0wy + g10;
+    const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
+    if (!((Mr0_0) > 0.0)) { return CART4_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
+    const real_t fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
+    const real_t fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + b5_I22;
-    if (!(nud_D1 > 0)) return CART4_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
+    if (!((nud_D1) > 0.0)) { return CART4_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
-    const real_t aD1 = H0_z6*nud_x0 + Hd_z6;
-    const real_t aD2 = H0_z8*nud_x0 + Hd_z8;
-    const real_t aD3 = H0_z7*nud_x0 + Hd_z7;
-    const real_t aD4 = H0_z3*nud_x0 + Hd_z3;
-    const real_t aD5 = H0_z2*nud_x0 + Hd_z2;
-    const real_t aD6 = H0_z4*nud_x0 + Hd_z4;
-    const real_t aD7 = H0_z5*nud_x0 + Hd_z5;
-    const real_t aD8 = H0_z0*nud_x0 + Hd_z0;
+    const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
+    const real_t aD1 = (H0_z6*nud_x0) + Hd_z6;
+    const real_t aD2 = (H0_z8*nud_x0) + Hd_z8;
+    const real_t aD3 = (H0_z7*nud_x0) + Hd_z7;
+    const real_t aD4 = (H0_z3*nud_x0) + Hd_z3;
+    const real_t aD5 = (H0_z2*nud_x0) + Hd_z2;
+    const real_t aD6 = (H0_z4*nud_x0) + Hd_z4;
+    const real_t aD7 = (H0_z5*nud_x0) + Hd_z5;
+    const real_t aD8 = (H0_z0*nud_x0) + Hd_z0;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_35 - aD2*c0_5_hz + aD4*c0_3_hx + t61;
-    const real_t res1 = aD1*pc_35 + aD2*c0_1_hy - aD3*c0_3_hx + nud_x1*w5_0vz + t62;
-    const real_t res2 = -aD0*c0_5_hz + aD1*c0_1_hy + aD2*c0_1_I00 + aD3*c0_3_I01 + aD4*c0_5_I02 + t64;
+    const real_t res0 = (aD0*pc_35) - (aD2*c0_5_hz) + (aD4*c0_3_hx) + t61;
+    const real_t res1 = (aD1*pc_35) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + (nud_x1*w5_0vz) + t62;
+    const real_t res2 = -(aD0*c0_5_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*c0_5_I02) + t64;
     const real_t t68 = p_Iwa*aD5;
     const real_t t69 = p_Iwa*aD6;
     const real_t t70 = p_Iwa*aD7;
     const real_t t71 = p_Iwa*aD8;
-    const real_t res3 = -aD1*c0_3_hx + aD2*c0_3_I01 + aD3*c0_1_I11 + c0_5_hz*nud_x0 + nud_x1*w5_0wy + t66 + t68 + t69 + t70 + t71;
-    const real_t res4 = aD0*c0_3_hx + aD2*c0_5_I02 + aD4*c0_1_I22 - c0_1_hy*nud_x0 + t67;
+    const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (c0_5_hz*nud_x0) + (nud_x1*w5_0wy) + t66 + t68 + t69 + t70 + t71;
+    const real_t res4 = (aD0*c0_3_hx) + (aD2*c0_5_I02) + (aD4*c0_1_I22) - (c0_1_hy*nud_x0) + t67;
     const real_t t72 = p_Iwa*aD3;
     const real_t res5 = t68 + t72 - u_tau_rRL;
     const real_t res6 = t69 + t72 - u_tau_rRR;
@@ -1477,24 +1478,24 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t res8 = t71 + t72 - u_tau_rFR;
     const real_t lam_w0 = lu_inv0*res8;
     const real_t lam_w2 = lu_inv2*res5;
-    const real_t lam_w3 = lu_inv3*(p_d*(-lam_w0 + lam_w2) - res0*rl_Px + res4);
+    const real_t lam_w3 = lu_inv3*((p_d*(-lam_w0 + lam_w2)) - (res0*rl_Px) + res4);
     const real_t lam_w4 = lu_inv4*res6;
     const real_t lam_w5 = lu_inv5*res7;
-    const real_t lam_w7 = lu_inv7*(fl_Py*lam_w5 + fr_Py*lam_w0 + lam_w2*rl_Py + lam_w4*rr_Py + res3);
-    const real_t lam_w8 = lu_inv8*(-lam_w3*lu_a3_8_1 - lam_w4*lu_a4_8_3 - lam_w5*lu_a5_8_3 - lam_w7*lu_a7_8_6 + lu_a6_8_3*res1 - res0*rl_Py + res2);
+    const real_t lam_w7 = lu_inv7*((fl_Py*lam_w5) + (fr_Py*lam_w0) + (lam_w2*rl_Py) + (lam_w4*rr_Py) + res3);
+    const real_t lam_w8 = lu_inv8*(-(lam_w3*lu_a3_8_1) - (lam_w4*lu_a4_8_3) - (lam_w5*lu_a5_8_3) - (lam_w7*lu_a7_8_6) + (lu_a6_8_3*res1) - (res0*rl_Py) + res2);
     const real_t lam_u6 = -lam_w7 - lam_w8 - res1;
-    const real_t lam_u5 = lam_w5 - lam_w7*lu_L7_5;
-    const real_t lam_u4 = lam_w4 - lam_w8*lu_L8_4;
-    const real_t lam_u3 = -lam_u4*lu_L4_3 - lam_u5*lu_L5_3 - lam_u6*lu_L6_3 + lam_w3;
-    const real_t lam_u2 = -lam_u6*lu_L6_2 + lam_w2;
+    const real_t lam_u5 = lam_w5 - (lam_w7*lu_L7_5);
+    const real_t lam_u4 = lam_w4 - (lam_w8*lu_L8_4);
+    const real_t lam_u3 = -(lam_u4*lu_L4_3) - (lam_u5*lu_L5_3) - (lam_u6*lu_L6_3) + lam_w3;
+    const real_t lam_u2 = -(lam_u6*lu_L6_2) + lam_w2;
     const real_t lam_u1 = -lam_u3 + res0;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*t13 + x_V0y*t15 + x_V0z*t16;  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + x_V0y*(-t12 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_rRLdot;  /* rRL */
     const real_t out8_ = x_rRRdot;  /* rRR */
     const real_t out9_ = x_rFLdot;  /* rFL */
@@ -1515,21 +1516,21 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t out24_ = lam_u1;  /* lambda2 */
     const real_t out25_ = -lam_u6;  /* lambda3 */
     const real_t out26_ = lam_u4;  /* lambda4 */
-    const real_t out27_ = 0;  /* lambda5 */
+    const real_t out27_ = 0.0;  /* lambda5 */
     const real_t out28_ = -lam_w8;  /* lambda6 */
     const real_t out29_ = lam_u5;  /* lambda7 */
     const real_t out30_ = lam_u3;  /* lambda8 */
     const real_t out31_ = -lam_w7;  /* lambda9 */
     const real_t out32_ = lam_w0;  /* lambda10 */
-    const real_t out33_ = 0;  /* lambda11 */
-    const real_t out34_ = 0;  /* lambda12 */
+    const real_t out33_ = 0.0;  /* lambda11 */
+    const real_t out34_ = 0.0;  /* lambda12 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + out34_);
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     xdot[CART4_X_QUAT_W] = out0_;
     xdot[CART4_X_QUAT_X] = out1_;
@@ -1626,20 +1627,20 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t pc_46 = pw[CART4_PW_PC_46];
     const real_t pc_47 = pw[CART4_PW_PC_47];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - t1;
-    const real_t t2 = 2*x_quat_z;
-    const real_t up0_y = x_quat_x*t0 + x_quat_y*t2;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - t1;
+    const real_t t2 = 2.0*x_quat_z;
+    const real_t up0_y = (x_quat_x*t0) + (x_quat_y*t2);
     const real_t t3 = (x_quat_x*x_quat_x);
     const real_t t4 = (x_quat_y*x_quat_y);
-    const real_t t5 = 2*t4 - 1;
-    const real_t up0_z = -2*t3 - t5;
+    const real_t t5 = (2.0*t4) - 1.0;
+    const real_t up0_z = -(2.0*t3) - t5;
     const real_t t6 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -1647,10 +1648,10 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     /* vertical, height and origin of each frame */
     const real_t b1_z = t11;
     const real_t b2_z = -t11;
-    const real_t b3_z = t11 + up0_x*p_wb;
-    const real_t b4_z = -t11 + up0_x*p_wb;
-    const real_t b5_upy = -c5*up0_z - s5*up0_x;
-    const real_t b5_z = up0_x*p_xp + up0_z*p_zp;
+    const real_t b3_z = t11 + (up0_x*p_wb);
+    const real_t b4_z = -t11 + (up0_x*p_wb);
+    const real_t b5_upy = -(c5*up0_z) - (s5*up0_x);
+    const real_t b5_z = (up0_x*p_xp) + (up0_z*p_zp);
     const real_t t7 = x_Omega0z*p_d;
     const real_t t8 = x_V0x - t7;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
@@ -1666,39 +1667,39 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t b2_Vpy = t14;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
     const real_t b3_Vpx = t8;
-    const real_t b3_Vpy = x_Omega0y*p_wb - t10;
-    const real_t t15 = x_Omega0z*p_wb + x_V0y;
+    const real_t b3_Vpy = (x_Omega0y*p_wb) - t10;
+    const real_t t15 = (x_Omega0z*p_wb) + x_V0y;
     const real_t b3_Vpz = t15;
     const real_t b3_Wz = x_Omega0y + x_rFLdot;
     const real_t b4_Vpx = t12;
-    const real_t b4_Vpy = x_Omega0y*p_wb + t14;
+    const real_t b4_Vpy = (x_Omega0y*p_wb) + t14;
     const real_t b4_Vpz = t15;
     const real_t b4_Wz = x_Omega0y + x_rFRdot;
-    const real_t t16 = x_Omega0y*p_zp + x_V0x;
-    const real_t t17 = x_Omega0y*p_xp + t13;
-    const real_t b5_Vpx = c5*t16 + s5*t17;
-    const real_t b5_Vpy = c5*t17 - s5*t16;
-    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
-    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
-    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t t16 = (x_Omega0y*p_zp) + x_V0x;
+    const real_t t17 = (x_Omega0y*p_xp) + t13;
+    const real_t b5_Vpx = (c5*t16) + (s5*t17);
+    const real_t b5_Vpy = (c5*t17) - (s5*t16);
+    const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+    const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+    const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
     const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-    const real_t fwd0_x = -t5 - 2*t6;
-    const real_t fwd0_y = 2*x_quat_x*x_quat_y - x_quat_z*t0;
-    const real_t fwd0_z = x_quat_x*t2 + t1;
+    const real_t fwd0_x = -t5 - (2.0*t6);
+    const real_t fwd0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t0);
+    const real_t fwd0_z = (x_quat_x*t2) + t1;
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mc) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_mc) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_mc) + (0.5)*b5_Vpx*(b5_Vpx*p_mp - b5_Wz*b5_hy) + (b5_Vpy*b5_Vpy)*pc_41 + (0.5)*b5_Vpz*(b5_Vpz*p_mp + b5_Wpx*b5_hy) + (0.5)*b5_Wpx*(b5_I00*b5_Wpx + b5_Vpz*b5_hy) + (b5_Wpy*b5_Wpy)*pc_39 + (0.5)*b5_Wz*(b5_I22*b5_Wz - b5_Vpx*b5_hy) + pc_40*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz)) + pc_42*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz)) + pc_43*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z));
+    const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mc))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_mc))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_mc))) + ((0.5)*b5_Vpx*((b5_Vpx*p_mp) - (b5_Wz*b5_hy))) + ((b5_Vpy*b5_Vpy)*pc_41) + ((0.5)*b5_Vpz*((b5_Vpz*p_mp) + (b5_Wpx*b5_hy))) + ((0.5)*b5_Wpx*((b5_I00*b5_Wpx) + (b5_Vpz*b5_hy))) + ((b5_Wpy*b5_Wpy)*pc_39) + ((0.5)*b5_Wz*((b5_I22*b5_Wz) - (b5_Vpx*b5_hy))) + (pc_40*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz))) + (pc_42*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz))) + (pc_43*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)));
     const real_t t18 = p_d*fwd0_y;
     const real_t t19 = x_pos_x + t18;
     const real_t t20 = fwd0_x*p_wb;
-    const real_t V = pc_45*(p_g*(b0_hx*up0_x + b0_hz*up0_z + b5_hy*b5_upy + p_mc*x_pos_z + p_mp*(b5_z + x_pos_z)) + pc_44*(b1_z + b2_z + b3_z + b4_z + 4*x_pos_z)) + pc_46*(x_rp*x_rp) + pc_47*(b0_hx*fwd0_x + b0_hz*fwd0_z + b5_hy*(-c5*fwd0_z - fwd0_x*s5) + p_mc*x_pos_x + p_mp*(fwd0_x*p_xp + fwd0_z*p_zp + x_pos_x) + p_mw*(2*x_pos_x - 2*t18 + 2*t19 + 2*t20));
+    const real_t V = (pc_45*((p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (b5_hy*b5_upy) + (p_mc*x_pos_z) + (p_mp*(b5_z + x_pos_z)))) + (pc_44*(b1_z + b2_z + b3_z + b4_z + (4.0*x_pos_z))))) + (pc_46*(x_rp*x_rp)) + (pc_47*((b0_hx*fwd0_x) + (b0_hz*fwd0_z) + (b5_hy*(-(c5*fwd0_z) - (fwd0_x*s5))) + (p_mc*x_pos_x) + (p_mp*((fwd0_x*p_xp) + (fwd0_z*p_zp) + x_pos_x)) + (p_mw*((2.0*x_pos_x) - (2.0*t18) + (2.0*t19) + (2.0*t20)))));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     energy[CART4_ENERGY_T] = out0_;
     energy[CART4_ENERGY_V] = out1_;
@@ -1730,44 +1731,44 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t7;
     const real_t b2_z = -t7;
-    const real_t b3_z = t7 + up0_x*p_wb;
-    const real_t b4_z = -t7 + up0_x*p_wb;
+    const real_t b3_z = t7 + (up0_x*p_wb);
+    const real_t b4_z = -t7 + (up0_x*p_wb);
     const real_t t11 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t11;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t11;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t11;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t11;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -fr_k*up0_x;
@@ -1786,31 +1787,31 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t b2_Vpy = t9;
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
     const real_t b3_Vpx = t4;
-    const real_t b3_Vpy = x_Omega0y*p_wb - t6;
-    const real_t t10 = x_Omega0z*p_wb + x_V0y;
+    const real_t b3_Vpy = (x_Omega0y*p_wb) - t6;
+    const real_t t10 = (x_Omega0z*p_wb) + x_V0y;
     const real_t b3_Vpz = t10;
     const real_t b3_Wz = x_Omega0y + x_rFLdot;
     const real_t b4_Vpx = t8;
-    const real_t b4_Vpy = x_Omega0y*p_wb + t9;
+    const real_t b4_Vpy = (x_Omega0y*p_wb) + t9;
     const real_t b4_Vpz = t10;
     const real_t b4_Wz = x_Omega0y + x_rFRdot;
     /* contact point velocities and heights */
-    const real_t rl_vPx = b1_Vpx - b1_Wz*rl_Py;
-    const real_t rl_vPy = b1_Vpy + b1_Wz*rl_Px;
-    const real_t rl_vPz = x_Omega0x*rl_Py + x_Omega0z*rl_Px + x_V0y;
-    const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
-    const real_t rr_vPx = b2_Vpx - b2_Wz*rr_Py;
-    const real_t rr_vPy = b2_Vpy + b2_Wz*rr_Px;
-    const real_t rr_vPz = x_Omega0x*rr_Py + x_Omega0z*rr_Px + x_V0y;
-    const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
-    const real_t fl_vPx = b3_Vpx - b3_Wz*fl_Py;
-    const real_t fl_vPy = b3_Vpy + b3_Wz*fl_Px;
-    const real_t fl_vPz = x_Omega0x*fl_Py + x_Omega0z*fl_Px + b3_Vpz;
-    const real_t fl_height = b3_z + fl_Px*up0_x - fl_Py*up0_z + x_pos_z;
-    const real_t fr_vPx = b4_Vpx - b4_Wz*fr_Py;
-    const real_t fr_vPy = b4_Vpy + b4_Wz*fr_Px;
-    const real_t fr_vPz = x_Omega0x*fr_Py + x_Omega0z*fr_Px + b4_Vpz;
-    const real_t fr_height = b4_z + fr_Px*up0_x - fr_Py*up0_z + x_pos_z;
+    const real_t rl_vPx = b1_Vpx - (b1_Wz*rl_Py);
+    const real_t rl_vPy = b1_Vpy + (b1_Wz*rl_Px);
+    const real_t rl_vPz = (x_Omega0x*rl_Py) + (x_Omega0z*rl_Px) + x_V0y;
+    const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+    const real_t rr_vPx = b2_Vpx - (b2_Wz*rr_Py);
+    const real_t rr_vPy = b2_Vpy + (b2_Wz*rr_Px);
+    const real_t rr_vPz = (x_Omega0x*rr_Py) + (x_Omega0z*rr_Px) + x_V0y;
+    const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+    const real_t fl_vPx = b3_Vpx - (b3_Wz*fl_Py);
+    const real_t fl_vPy = b3_Vpy + (b3_Wz*fl_Px);
+    const real_t fl_vPz = (x_Omega0x*fl_Py) + (x_Omega0z*fl_Px) + b3_Vpz;
+    const real_t fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
+    const real_t fr_vPx = b4_Vpx - (b4_Wz*fr_Py);
+    const real_t fr_vPy = b4_Vpy + (b4_Wz*fr_Px);
+    const real_t fr_vPz = (x_Omega0x*fr_Py) + (x_Omega0z*fr_Px) + b4_Vpz;
+    const real_t fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
@@ -1831,7 +1832,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     holonomic[CART4_HOL_HEIGHT_RL] = out0_;
     holonomic[CART4_HOL_HEIGHT_RR] = out1_;
@@ -1866,26 +1867,26 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     const real_t t3 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
     const real_t b2_z = -t3;
-    const real_t b3_z = t3 + up0_x*p_wb;
-    const real_t b4_z = -t3 + up0_x*p_wb;
+    const real_t b3_z = t3 + (up0_x*p_wb);
+    const real_t b4_z = -t3 + (up0_x*p_wb);
     const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t4;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t t5 = rl_k*up0_x;
@@ -1893,7 +1894,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t6 = rl_k*up0_z;
     const real_t rl_Py = t6;
     const real_t rr_d2 = t4;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t t7 = rr_k*up0_x;
@@ -1901,7 +1902,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t8 = rr_k*up0_z;
     const real_t rr_Py = t8;
     const real_t fl_d2 = t4;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t t9 = fl_k*up0_x;
@@ -1909,7 +1910,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t10 = fl_k*up0_z;
     const real_t fl_Py = t10;
     const real_t fr_d2 = t4;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t t11 = fr_k*up0_x;
@@ -1917,74 +1918,74 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t12 = fr_k*up0_z;
     const real_t fr_Py = t12;
     /* contact point velocities and heights */
-    const real_t rl_height = b1_z + x_pos_z + rl_Px*up0_x - rl_Py*up0_z;
-    const real_t rr_height = b2_z + x_pos_z + rr_Px*up0_x - rr_Py*up0_z;
-    const real_t fl_height = b3_z + fl_Px*up0_x - fl_Py*up0_z + x_pos_z;
-    const real_t fr_height = b4_z + fr_Px*up0_x - fr_Py*up0_z + x_pos_z;
+    const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+    const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+    const real_t fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
+    const real_t fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
     /* derivatives of the holonomic residuals along the free coordinates */
     const real_t dpitch_rl_Px = t6;
     const real_t dpitch_rl_Py = t5;
-    const real_t dpitch_rl_height = up0_x*(dpitch_rl_Px - rl_Py) + up0_z*(-dpitch_rl_Py - rl_Px);
+    const real_t dpitch_rl_height = (up0_x*(dpitch_rl_Px - rl_Py)) + (up0_z*(-dpitch_rl_Py - rl_Px));
     const real_t t13 = p_d*up0_z;
     const real_t droll_b1_z = t13;
     const real_t t14 = up0_y*up0_z;
     const real_t droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t14;
     const real_t droll_rl_k = droll_rl_inv*p_r;
     const real_t droll_rl_Px = -droll_rl_k*up0_x;
-    const real_t droll_rl_Py = droll_rl_k*up0_z - rl_k*up0_y;
-    const real_t droll_rl_height = droll_b1_z + droll_rl_Px*up0_x - droll_rl_Py*up0_z + rl_Py*up0_y;
+    const real_t droll_rl_Py = (droll_rl_k*up0_z) - (rl_k*up0_y);
+    const real_t droll_rl_height = droll_b1_z + (droll_rl_Px*up0_x) - (droll_rl_Py*up0_z) + (rl_Py*up0_y);
     const real_t dpitch_rr_Px = t8;
     const real_t dpitch_rr_Py = t7;
-    const real_t dpitch_rr_height = up0_x*(dpitch_rr_Px - rr_Py) + up0_z*(-dpitch_rr_Py - rr_Px);
+    const real_t dpitch_rr_height = (up0_x*(dpitch_rr_Px - rr_Py)) + (up0_z*(-dpitch_rr_Py - rr_Px));
     const real_t t15 = -t13;
     const real_t droll_b2_z = t15;
     const real_t droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t14;
     const real_t droll_rr_k = droll_rr_inv*p_r;
     const real_t droll_rr_Px = -droll_rr_k*up0_x;
-    const real_t droll_rr_Py = droll_rr_k*up0_z - rr_k*up0_y;
-    const real_t droll_rr_height = droll_b2_z + droll_rr_Px*up0_x - droll_rr_Py*up0_z + rr_Py*up0_y;
+    const real_t droll_rr_Py = (droll_rr_k*up0_z) - (rr_k*up0_y);
+    const real_t droll_rr_height = droll_b2_z + (droll_rr_Px*up0_x) - (droll_rr_Py*up0_z) + (rr_Py*up0_y);
     const real_t t16 = -up0_z*p_wb;
     const real_t dpitch_b3_z = t16;
     const real_t dpitch_fl_Px = t10;
     const real_t dpitch_fl_Py = t9;
-    const real_t dpitch_fl_height = dpitch_b3_z + up0_x*(dpitch_fl_Px - fl_Py) + up0_z*(-dpitch_fl_Py - fl_Px);
+    const real_t dpitch_fl_height = dpitch_b3_z + (up0_x*(dpitch_fl_Px - fl_Py)) + (up0_z*(-dpitch_fl_Py - fl_Px));
     const real_t droll_b3_z = t13;
     const real_t droll_fl_inv = (fl_inv*fl_inv*fl_inv)*t14;
     const real_t droll_fl_k = droll_fl_inv*p_r;
     const real_t droll_fl_Px = -droll_fl_k*up0_x;
-    const real_t droll_fl_Py = droll_fl_k*up0_z - fl_k*up0_y;
-    const real_t droll_fl_height = droll_b3_z + droll_fl_Px*up0_x - droll_fl_Py*up0_z + fl_Py*up0_y;
+    const real_t droll_fl_Py = (droll_fl_k*up0_z) - (fl_k*up0_y);
+    const real_t droll_fl_height = droll_b3_z + (droll_fl_Px*up0_x) - (droll_fl_Py*up0_z) + (fl_Py*up0_y);
     const real_t dpitch_b4_z = t16;
     const real_t dpitch_fr_Px = t12;
     const real_t dpitch_fr_Py = t11;
-    const real_t dpitch_fr_height = dpitch_b4_z + up0_x*(dpitch_fr_Px - fr_Py) + up0_z*(-dpitch_fr_Py - fr_Px);
+    const real_t dpitch_fr_height = dpitch_b4_z + (up0_x*(dpitch_fr_Px - fr_Py)) + (up0_z*(-dpitch_fr_Py - fr_Px));
     const real_t droll_b4_z = t15;
     const real_t droll_fr_inv = (fr_inv*fr_inv*fr_inv)*t14;
     const real_t droll_fr_k = droll_fr_inv*p_r;
     const real_t droll_fr_Px = -droll_fr_k*up0_x;
-    const real_t droll_fr_Py = droll_fr_k*up0_z - fr_k*up0_y;
-    const real_t droll_fr_height = droll_b4_z + droll_fr_Px*up0_x - droll_fr_Py*up0_z + fr_Py*up0_y;
+    const real_t droll_fr_Py = (droll_fr_k*up0_z) - (fr_k*up0_y);
+    const real_t droll_fr_height = droll_b4_z + (droll_fr_Px*up0_x) - (droll_fr_Py*up0_z) + (fr_Py*up0_y);
     const real_t out0_ = rl_height;  /* height_rl */
     const real_t out1_ = rr_height;  /* height_rr */
     const real_t out2_ = fl_height;  /* height_fl */
     const real_t out3_ = fr_height;  /* height_fr */
-    const real_t out4_ = 1;
+    const real_t out4_ = 1.0;
     const real_t out5_ = dpitch_rl_height;
     const real_t out6_ = droll_rl_height;
-    const real_t out7_ = 1;
+    const real_t out7_ = 1.0;
     const real_t out8_ = dpitch_rr_height;
     const real_t out9_ = droll_rr_height;
-    const real_t out10_ = 1;
+    const real_t out10_ = 1.0;
     const real_t out11_ = dpitch_fl_height;
     const real_t out12_ = droll_fl_height;
-    const real_t out13_ = 1;
+    const real_t out13_ = 1.0;
     const real_t out14_ = dpitch_fr_height;
     const real_t out15_ = droll_fr_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     holonomic[CART4_HOL_HEIGHT_RL] = out0_;
     holonomic[CART4_HOL_HEIGHT_RR] = out1_;
@@ -2031,66 +2032,66 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_y;
+    const real_t t0 = 2.0*x_quat_y;
     const real_t t1 = x_quat_w*t0;
-    const real_t t2 = -2*x_quat_x*x_quat_z + t1;
+    const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -t2;
     const real_t t3 = (x_quat_y*x_quat_y);
-    const real_t t4 = 2*t3;
+    const real_t t4 = 2.0*t3;
     const real_t t5 = (x_quat_x*x_quat_x);
-    const real_t t6 = 2*t5 - 1;
+    const real_t t6 = (2.0*t5) - 1.0;
     const real_t t7 = -t4 - t6;
     const real_t up0_z = t7;
     const real_t t8 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t9;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t9;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t9;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t9;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -fr_k*up0_x;
     const real_t fr_Py = fr_k*up0_z;
-    const real_t t10 = 2*x_quat_z;
+    const real_t t10 = 2.0*x_quat_z;
     const real_t t11 = x_quat_w*t10;
     const real_t t12 = x_quat_x*t0;
     const real_t t13 = t11 - t12;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
     const real_t Rsae01 = t13;
-    const real_t t14 = 2*t8;
+    const real_t t14 = 2.0*t8;
     const real_t t15 = -t14 - t6;
     const real_t Rsae11 = t15;
     const real_t Rsae20 = t2;
-    const real_t t16 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t16;
+    const real_t t16 = 2.0*x_quat_w*x_quat_x;
+    const real_t Rsae21 = (x_quat_z*t0) + t16;
     const real_t Rsae22 = t7;
-    const real_t t17 = -t14 - t4 + 1;
-    const real_t t18 = x_quat_x*t10 + t1;
+    const real_t t17 = -t14 - t4 + 1.0;
+    const real_t t18 = (x_quat_x*t10) + t1;
     const real_t t19 = -p_d*t13;
     const real_t t20 = x_pos_x + t19;
     const real_t t21 = t11 + t12;
-    const real_t t22 = 2*x_quat_y*x_quat_z - t16;
+    const real_t t22 = (2.0*x_quat_y*x_quat_z) - t16;
     const real_t t23 = p_d*t15;
     const real_t t24 = x_pos_y + t23;
     const real_t t25 = (1.0/CART4_SQRT((t13*t13) + (t15*t15)));
@@ -2109,20 +2110,20 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t out6_ = CART4_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
     const real_t out7_ = x_pos_x;  /* x */
     const real_t out8_ = x_pos_y;  /* y */
-    const real_t out9_ = rl_Px*t17 - rl_Py*t18 + t20;  /* rl_x */
-    const real_t out10_ = rl_Px*t21 - rl_Py*t22 + t24;  /* rl_y */
+    const real_t out9_ = (rl_Px*t17) - (rl_Py*t18) + t20;  /* rl_x */
+    const real_t out10_ = (rl_Px*t21) - (rl_Py*t22) + t24;  /* rl_y */
     const real_t out11_ = t26;  /* rl_hx */
     const real_t out12_ = t27;  /* rl_hy */
-    const real_t out13_ = rr_Px*t17 - rr_Py*t18 - t28;  /* rr_x */
-    const real_t out14_ = rr_Px*t21 - rr_Py*t22 - t29;  /* rr_y */
+    const real_t out13_ = (rr_Px*t17) - (rr_Py*t18) - t28;  /* rr_x */
+    const real_t out14_ = (rr_Px*t21) - (rr_Py*t22) - t29;  /* rr_y */
     const real_t out15_ = t26;  /* rr_hx */
     const real_t out16_ = t27;  /* rr_hy */
-    const real_t out17_ = -fl_Py*t18 + t17*t30 + t20;  /* fl_x */
-    const real_t out18_ = -fl_Py*t22 + t21*t30 + t24;  /* fl_y */
+    const real_t out17_ = -(fl_Py*t18) + (t17*t30) + t20;  /* fl_x */
+    const real_t out18_ = -(fl_Py*t22) + (t21*t30) + t24;  /* fl_y */
     const real_t out19_ = t26;  /* fl_hx */
     const real_t out20_ = t27;  /* fl_hy */
-    const real_t out21_ = -fr_Py*t18 + t17*t31 - t28;  /* fr_x */
-    const real_t out22_ = -fr_Py*t22 + t21*t31 - t29;  /* fr_y */
+    const real_t out21_ = -(fr_Py*t18) + (t17*t31) - t28;  /* fr_x */
+    const real_t out22_ = -(fr_Py*t22) + (t21*t31) - t29;  /* fr_y */
     const real_t out23_ = t26;  /* fr_hx */
     const real_t out24_ = t27;  /* fr_hy */
     const real_t out25_ = x_V0x;  /* V0x */
@@ -2142,7 +2143,7 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     y[CART4_Y_YAW] = out0_;
     y[CART4_Y_ROLL] = out1_;
@@ -2205,52 +2206,52 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
-    if (!(-CART4_TOL_CHART2*lu_row0 + (fr_Py*fr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_CHART2*lu_row2 + (rl_Py*rl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
     const real_t t3 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t3;
     const real_t fl_C2_5 = t3;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = -1/fr_Py;
+    const real_t lu_inv0 = -1.0/fr_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!(-CART4_TOL_CHART2*lu_row3 + (lu_a3_3_1*lu_a3_3_1) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_CHART2*lu_row4 + (rr_Py*rr_Py) > 0)) return CART4_ERR_SINGULAR;
-    if (!(-CART4_TOL_CHART2*lu_row5 + (fl_Py*fl_Py) > 0)) return CART4_ERR_SINGULAR;
+    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
-    const real_t lu_inv2 = -1/rl_Py;
+    const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
     const real_t lu_a6_3_2 = p_d*lu_L6_2;
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
@@ -2260,33 +2261,33 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     const real_t lu_L5_3 = -t4;
     const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
     const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-    const real_t lu_a6_8_3 = -p_d - lu_L6_3*lu_a3_8_1;
-    const real_t lu_inv4 = -1/rr_Py;
+    const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+    const real_t lu_inv4 = -1.0/rr_Py;
     const real_t lu_L8_4 = lu_inv4*rr_Px;
-    const real_t lu_a8_8_4 = p_d - lu_L8_4*lu_a4_8_3;
-    const real_t lu_inv5 = -1/fl_Py;
+    const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+    const real_t lu_inv5 = -1.0/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
-    const real_t lu_a7_7_5 = fl_C1_4 + fl_Py*lu_L7_5;
-    if (!(-CART4_TOL_CHART2*lu_row7 + (lu_a7_7_5*lu_a7_7_5) > 0)) return CART4_ERR_SINGULAR;
-    const real_t lu_a7_8_5 = -p_d - lu_L7_5*lu_a5_8_3;
+    const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!(-CART4_TOL_CHART2*lu_row8 + (lu_a8_8_6*lu_a8_8_6) > 0)) return CART4_ERR_SINGULAR;
+    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { return CART4_ERR_SINGULAR; }
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
     const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
     const real_t H0_z8 = H0_y8*lu_inv8;
-    const real_t H0_z7 = lu_inv7*(H0_y7 - H0_z8*lu_a7_8_6);
-    const real_t H0_z6 = H0_z8*lu_a6_8_3 - lu_L6_2;
-    const real_t H0_z5 = -H0_z7 + lu_inv5*(-H0_z8*lu_a5_8_3 - 1);
-    const real_t H0_z4 = -H0_z7 + lu_inv4*(-H0_z8*lu_a4_8_3 - 1);
+    const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+    const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+    const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+    const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
     const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
     const real_t t5 = H0_z3*p_d;
-    const real_t H0_z2 = -H0_z7 + lu_inv2*(t5 - 1);
-    const real_t H0_z1 = -H0_z3*rl_Px - H0_z8*rl_Py;
-    const real_t H0_z0 = -H0_z7 + lu_inv0*(-t5 - 1);
+    const real_t H0_z2 = -H0_z7 + (lu_inv2*(t5 - 1.0));
+    const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+    const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t5 - 1.0));
     const real_t vD0 = H0_z1*x_V0x;
     const real_t vD1 = H0_z6*x_V0x;
     const real_t vD2 = H0_z8*x_V0x;
@@ -2308,7 +2309,7 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2336,35 +2337,35 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
     const real_t p_r = pw[CART4_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t2;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -2377,105 +2378,105 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
     const real_t t6 = -rr_Py;
     const real_t t7 = -fl_Py;
     const real_t t8 = -fr_Py;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = t4;
     const real_t out5_ = t5;
     const real_t out6_ = t4;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 0;
-    const real_t out13_ = -1;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = -1.0;
     const real_t out14_ = t5;
     const real_t out15_ = rl_Px;
-    const real_t out16_ = 0;
+    const real_t out16_ = 0.0;
     const real_t out17_ = rl_Px;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 1;
-    const real_t out24_ = 0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 1.0;
+    const real_t out24_ = 0.0;
     const real_t out25_ = rl_Py;
-    const real_t out26_ = 0;
+    const real_t out26_ = 0.0;
     const real_t out27_ = rl_Px;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 1;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
-    const real_t out36_ = 0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 1.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
+    const real_t out36_ = 0.0;
     const real_t out37_ = t6;
     const real_t out38_ = p_d;
-    const real_t out39_ = 0;
+    const real_t out39_ = 0.0;
     const real_t out40_ = t6;
-    const real_t out41_ = 0;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
-    const real_t out46_ = -1;
+    const real_t out41_ = 0.0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = -1.0;
     const real_t out47_ = p_d;
     const real_t out48_ = rr_Px;
-    const real_t out49_ = 0;
-    const real_t out50_ = 0;
+    const real_t out49_ = 0.0;
+    const real_t out50_ = 0.0;
     const real_t out51_ = rr_Px;
-    const real_t out52_ = 0;
-    const real_t out53_ = 0;
-    const real_t out54_ = 0;
-    const real_t out55_ = 1;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
-    const real_t out58_ = 0;
+    const real_t out52_ = 0.0;
+    const real_t out53_ = 0.0;
+    const real_t out54_ = 0.0;
+    const real_t out55_ = 1.0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
+    const real_t out58_ = 0.0;
     const real_t out59_ = t7;
     const real_t out60_ = t5;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
     const real_t out63_ = t7;
-    const real_t out64_ = 0;
-    const real_t out65_ = 0;
-    const real_t out66_ = 0;
-    const real_t out67_ = 0;
-    const real_t out68_ = -1;
+    const real_t out64_ = 0.0;
+    const real_t out65_ = 0.0;
+    const real_t out66_ = 0.0;
+    const real_t out67_ = 0.0;
+    const real_t out68_ = -1.0;
     const real_t out69_ = t5;
     const real_t out70_ = fl_C1_4;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
     const real_t out74_ = fl_Px;
-    const real_t out75_ = 0;
-    const real_t out76_ = 0;
-    const real_t out77_ = 0;
-    const real_t out78_ = 1;
-    const real_t out79_ = 0;
+    const real_t out75_ = 0.0;
+    const real_t out76_ = 0.0;
+    const real_t out77_ = 0.0;
+    const real_t out78_ = 1.0;
+    const real_t out79_ = 0.0;
     const real_t out80_ = fl_Py;
-    const real_t out81_ = 0;
+    const real_t out81_ = 0.0;
     const real_t out82_ = fl_C2_5;
-    const real_t out83_ = 0;
-    const real_t out84_ = 0;
-    const real_t out85_ = 0;
-    const real_t out86_ = 0;
-    const real_t out87_ = 0;
-    const real_t out88_ = 1;
-    const real_t out89_ = 0;
-    const real_t out90_ = 0;
-    const real_t out91_ = 0;
+    const real_t out83_ = 0.0;
+    const real_t out84_ = 0.0;
+    const real_t out85_ = 0.0;
+    const real_t out86_ = 0.0;
+    const real_t out87_ = 0.0;
+    const real_t out88_ = 1.0;
+    const real_t out89_ = 0.0;
+    const real_t out90_ = 0.0;
+    const real_t out91_ = 0.0;
     const real_t out92_ = t8;
     const real_t out93_ = p_d;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
-    const real_t out96_ = 0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
+    const real_t out96_ = 0.0;
     const real_t out97_ = t8;
-    const real_t out98_ = 0;
+    const real_t out98_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -2489,7 +2490,7 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
             out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + out98_));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2681,38 +2682,38 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
-    const real_t t12 = 2*t11;
+    const real_t t12 = 2.0*t11;
     const real_t t13 = -t12 - t9;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_x = t13;
-    const real_t t16 = x_quat_x*t4 + t1;
+    const real_t t16 = (x_quat_x*t4) + t1;
     const real_t fwd0_z = t16;
-    const real_t lift0x = -fwd0_x*incline_s + incline_c*up0_x;
-    const real_t lift0z = -fwd0_z*incline_s + incline_c*up0_z;
+    const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+    const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
     /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-    const real_t b5_liftx = c5*lift0x - lift0z*s5;
+    const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
     const real_t t39 = b5_hy*c5;
     const real_t t40 = b5_hy*s5;
     /* backward recursion: composite inertias M+ (Appendix A) */
@@ -2721,12 +2722,12 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t41 = c5*pc_23;
     const real_t t42 = (s5*s5);
     const real_t t43 = (c5*c5);
-    const real_t c0_5_I00 = p_Ip*t42 + b5_I00*t43 + pc_24 + t41;
+    const real_t c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
     const real_t t44 = c5*s5;
-    const real_t c0_5_I02 = c5*pc_25 + pc_26*s5 + pc_27 + t44*(p_Ip - b5_I00);
+    const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
     const real_t t45 = pc_28*s5;
     const real_t c0_5_I11 = pc_29 + t41 + t45;
-    const real_t c0_5_I22 = p_Ip*t43 + b5_I00*t42 + pc_30 + t45;
+    const real_t c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
     const real_t c0_4_hx = c0_5_hx + pc_31;
     const real_t c0_4_I00 = c0_5_I00 + pc_32;
     const real_t c0_4_I11 = c0_5_I11 + pc_33;
@@ -2744,29 +2745,29 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
     const real_t w5_0vx = -t39;
     const real_t w5_0vz = t40;
-    const real_t w5_0wy = b5_I22 + c5*pc_19 + pc_20*s5;
+    const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
     const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + rl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + rr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + fl_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
-    if (!(-CART4_TOL_CONTACT + fr_d2 > 0)) return CART4_ERR_CONTACT;
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -2779,35 +2780,35 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t b2_Wz = x_Omega0y + x_rRRdot;
     const real_t b3_Wz = x_Omega0y + x_rFLdot;
     const real_t b4_Wz = x_Omega0y + x_rFRdot;
-    const real_t t17 = x_Omega0y*p_zp + x_V0x;
-    const real_t t18 = x_Omega0y*p_xp - x_V0z;
-    const real_t b5_Vpx = c5*t17 + s5*t18;
-    const real_t b5_Vpy = c5*t18 - s5*t17;
-    const real_t b5_Vpz = -x_Omega0x*p_zp + x_Omega0z*p_xp + x_V0y;
-    const real_t b5_Wpx = x_Omega0x*c5 - x_Omega0z*s5;
-    const real_t b5_Wpy = -x_Omega0x*s5 - x_Omega0z*c5;
+    const real_t t17 = (x_Omega0y*p_zp) + x_V0x;
+    const real_t t18 = (x_Omega0y*p_xp) - x_V0z;
+    const real_t b5_Vpx = (c5*t17) + (s5*t18);
+    const real_t b5_Vpy = (c5*t18) - (s5*t17);
+    const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+    const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+    const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
     const real_t b5_Wz = x_Omega0y + x_rpdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b5_kvx = b5_Vpy*x_rpdot;
     const real_t b5_kvy = -b5_Vpx*x_rpdot;
     const real_t b5_kwx = b5_Wpy*x_rpdot;
     const real_t b5_kwy = -b5_Wpx*x_rpdot;
-    const real_t t19 = x_Omega0x*pc + x_Omega0y*pc_0 + x_V0z;
-    const real_t t20 = x_Omega0x*pc_2 + x_Omega0z*pc_1 + x_V0y;
-    const real_t t21 = x_Omega0y*t19 - x_Omega0z*t20;
+    const real_t t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+    const real_t t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+    const real_t t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_3*t21;
-    const real_t t22 = x_Omega0y*pc_4 + x_Omega0z*pc_5 + x_V0x;
-    const real_t t23 = -x_Omega0x*t19 + x_Omega0z*t22;
+    const real_t t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+    const real_t t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
     const real_t b0_fvy = pc_3*t23;
-    const real_t t24 = x_Omega0x*t20 - x_Omega0y*t22;
+    const real_t t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
     const real_t b0_fvz = pc_3*t24;
-    const real_t t25 = x_Omega0x*pc_6 + x_Omega0y*pc_8 + x_Omega0z*pc_7;
-    const real_t t26 = x_Omega0x*pc_9 + x_Omega0y*pc_10 + x_Omega0z*pc_8;
-    const real_t b0_fwx = x_Omega0y*t25 - x_Omega0z*t26 + b0_4_hy*t24 - b0_hz*t23;
-    const real_t t27 = x_Omega0x*pc_11 + x_Omega0y*pc_9 + x_Omega0z*pc_6;
-    const real_t b0_fwy = -x_Omega0x*t25 + x_Omega0z*t27 - b0_4_hx*t24 + b0_hz*t21;
-    const real_t b0_fwz = x_Omega0x*t26 - x_Omega0y*t27 + b0_4_hx*t23 - b0_4_hy*t21;
+    const real_t t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+    const real_t t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+    const real_t b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
+    const real_t t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+    const real_t b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
+    const real_t b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
     const real_t t28 = p_Iwa*x_rRLdot;
     const real_t b1_fwx = -x_Omega0z*t28;
     const real_t b1_fwy = -x_Omega0x*t28;
@@ -2820,29 +2821,29 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t31 = p_Iwa*x_rFRdot;
     const real_t b4_fwx = -x_Omega0z*t31;
     const real_t b4_fwy = -x_Omega0x*t31;
-    const real_t t32 = b5_Vpz + b5_Wpx*pc_12;
-    const real_t t33 = -b5_Vpy*b5_Wz + b5_Wpy*t32 + b5_kvx;
+    const real_t t32 = b5_Vpz + (b5_Wpx*pc_12);
+    const real_t t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
     const real_t b5_fvx = p_mp*t33;
-    const real_t t34 = b5_Vpx + b5_Wz*pc_13;
-    const real_t b5_fvy = p_mp*(-b5_Wpx*t32 + b5_Wz*t34 + b5_kvy);
-    const real_t t35 = b5_Vpy*b5_Wpx - b5_Wpy*t34 + b5_kwx*pc_12;
+    const real_t t34 = b5_Vpx + (b5_Wz*pc_13);
+    const real_t b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
+    const real_t t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
     const real_t b5_fvz = p_mp*t35;
     const real_t t36 = b5_Wpy*b5_Wz;
-    const real_t b5_fwx = b5_hy*t35 + b5_kwx*pc_14 + t36*(-p_Ip + pc_15);
+    const real_t b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
     const real_t t37 = b5_Wpx*b5_Wz;
-    const real_t b5_fwy = p_Ip*b5_kwy + t37*(pc_14 + pc_16);
+    const real_t b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
     const real_t t38 = b5_Wpx*b5_Wpy;
-    const real_t b5_fwz = -b5_hy*t33 + t38*(p_Ip + pc_17);
+    const real_t b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t Q5 = b5_fwz + b5_liftx*pc_18;
-    const real_t t46 = b5_fvx*c5 - b5_fvy*s5;
+    const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
+    const real_t t46 = (b5_fvx*c5) - (b5_fvy*s5);
     const real_t c0_5_fvx = b0_fvx + t46;
     const real_t c0_5_fvy = b0_fvy + b5_fvz;
-    const real_t t47 = b5_fvx*s5 + b5_fvy*c5;
+    const real_t t47 = (b5_fvx*s5) + (b5_fvy*c5);
     const real_t c0_5_fvz = b0_fvz - t47;
-    const real_t c0_5_fwx = b0_fwx - b5_fvz*p_zp + b5_fwx*c5 - b5_fwy*s5;
-    const real_t c0_5_fwy = b0_fwy + b5_fwz + t46*p_zp + t47*p_xp;
-    const real_t c0_5_fwz = b0_fwz + b5_fvz*p_xp - b5_fwx*s5 - b5_fwy*c5;
+    const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+    const real_t c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
+    const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
     const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
     const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
     const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
@@ -2851,49 +2852,49 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t50 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t51 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t52 = t50*up0_x + t51*up0_z;
+    const real_t t50 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t51 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t52 = (t50*up0_x) + (t51*up0_z);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t52;
     const real_t dt_rl_k = dt_rl_inv*p_r;
-    const real_t dt_rl_Py = dt_rl_k*up0_z + rl_k*t51;
+    const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t51);
     const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-    const real_t dt_rl_Px = -dt_rl_k*up0_x - rl_k*t50;
+    const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t50);
     const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-    const real_t dt_rl_vPz = x_Omega0x*dt_rl_Py + x_Omega0z*dt_rl_Px;
+    const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
     const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t52;
     const real_t dt_rr_k = dt_rr_inv*p_r;
-    const real_t dt_rr_Py = dt_rr_k*up0_z + rr_k*t51;
+    const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t51);
     const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-    const real_t dt_rr_Px = -dt_rr_k*up0_x - rr_k*t50;
+    const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t50);
     const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
     const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t52;
     const real_t dt_fl_k = dt_fl_inv*p_r;
-    const real_t dt_fl_Py = dt_fl_k*up0_z + fl_k*t51;
+    const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t51);
     const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-    const real_t dt_fl_Px = -dt_fl_k*up0_x - fl_k*t50;
+    const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t50);
     const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-    const real_t dt_fl_vPz = x_Omega0x*dt_fl_Py + x_Omega0z*dt_fl_Px;
+    const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
     const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t52;
     const real_t dt_fr_k = dt_fr_inv*p_r;
-    const real_t dt_fr_Py = dt_fr_k*up0_z + fr_k*t51;
+    const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t51);
     const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
     const real_t t14 = x_quat_z*t0;
-    const real_t t15 = 2*x_quat_x*x_quat_y - t14;
+    const real_t t15 = (2.0*x_quat_x*x_quat_y) - t14;
     /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
     const real_t fwd0_y = t15;
-    const real_t lift0y = -fwd0_y*incline_s + incline_c*up0_y;
+    const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
     /* M H and F - tau */
-    const real_t g0 = c0_5_fvx + lift0x*pc_36;
-    const real_t g1 = c0_5_fvy + lift0y*pc_36;
-    const real_t g2 = c0_5_fvz + lift0z*pc_36;
+    const real_t g0 = c0_5_fvx + (lift0x*pc_36);
+    const real_t g1 = c0_5_fvy + (lift0y*pc_36);
+    const real_t g2 = c0_5_fvz + (lift0z*pc_36);
     const real_t t53 = c0_5_hz*p_g;
-    const real_t g3 = c0_1_fwx - lift0y*t53 + lift0z*pc_37;
+    const real_t g3 = c0_1_fwx - (lift0y*t53) + (lift0z*pc_37);
     const real_t t54 = c0_3_hx*p_g;
-    const real_t g4 = c0_5_fwy + lift0x*t53 - lift0z*t54;
-    const real_t g5 = c0_1_fwz + lift0x*pc_38 + lift0y*t54;
-    const real_t g10 = Q5 + p_cp*x_rpdot + p_kp*x_rp - u_tau_rp;
+    const real_t g4 = c0_5_fwy + (lift0x*t53) - (lift0z*t54);
+    const real_t g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t54);
+    const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
@@ -2907,55 +2908,55 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t61 = -fl_Py;
     const real_t t62 = -fr_Py;
     const real_t out0_ = pc_35;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = c0_5_hz;
     const real_t out5_ = t55;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
     const real_t out10_ = w5_0vx;
-    const real_t out11_ = 0;
+    const real_t out11_ = 0.0;
     const real_t out12_ = pc_35;
-    const real_t out13_ = 0;
+    const real_t out13_ = 0.0;
     const real_t out14_ = t56;
-    const real_t out15_ = 0;
+    const real_t out15_ = 0.0;
     const real_t out16_ = c0_3_hx;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
     const real_t out24_ = pc_35;
     const real_t out25_ = c0_1_hy;
     const real_t out26_ = t57;
-    const real_t out27_ = 0;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
+    const real_t out27_ = 0.0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
     const real_t out32_ = w5_0vz;
-    const real_t out33_ = 0;
+    const real_t out33_ = 0.0;
     const real_t out34_ = t56;
     const real_t out35_ = c0_1_hy;
     const real_t out36_ = c0_1_I00;
     const real_t out37_ = c0_3_I01;
     const real_t out38_ = c0_5_I02;
-    const real_t out39_ = 0;
-    const real_t out40_ = 0;
-    const real_t out41_ = 0;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
+    const real_t out39_ = 0.0;
+    const real_t out40_ = 0.0;
+    const real_t out41_ = 0.0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
     const real_t out44_ = c0_5_hz;
-    const real_t out45_ = 0;
+    const real_t out45_ = 0.0;
     const real_t out46_ = t57;
     const real_t out47_ = c0_3_I01;
     const real_t out48_ = c0_1_I11;
-    const real_t out49_ = 0;
+    const real_t out49_ = 0.0;
     const real_t out50_ = p_Iwa;
     const real_t out51_ = p_Iwa;
     const real_t out52_ = p_Iwa;
@@ -2963,69 +2964,69 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out54_ = w5_0wy;
     const real_t out55_ = t55;
     const real_t out56_ = c0_3_hx;
-    const real_t out57_ = 0;
+    const real_t out57_ = 0.0;
     const real_t out58_ = c0_5_I02;
-    const real_t out59_ = 0;
+    const real_t out59_ = 0.0;
     const real_t out60_ = c0_1_I22;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
-    const real_t out63_ = 0;
-    const real_t out64_ = 0;
-    const real_t out65_ = 0;
-    const real_t out66_ = 0;
-    const real_t out67_ = 0;
-    const real_t out68_ = 0;
-    const real_t out69_ = 0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
+    const real_t out63_ = 0.0;
+    const real_t out64_ = 0.0;
+    const real_t out65_ = 0.0;
+    const real_t out66_ = 0.0;
+    const real_t out67_ = 0.0;
+    const real_t out68_ = 0.0;
+    const real_t out69_ = 0.0;
     const real_t out70_ = p_Iwa;
-    const real_t out71_ = 0;
+    const real_t out71_ = 0.0;
     const real_t out72_ = p_Iwa;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
-    const real_t out75_ = 0;
-    const real_t out76_ = 0;
-    const real_t out77_ = 0;
-    const real_t out78_ = 0;
-    const real_t out79_ = 0;
-    const real_t out80_ = 0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
+    const real_t out75_ = 0.0;
+    const real_t out76_ = 0.0;
+    const real_t out77_ = 0.0;
+    const real_t out78_ = 0.0;
+    const real_t out79_ = 0.0;
+    const real_t out80_ = 0.0;
     const real_t out81_ = p_Iwa;
-    const real_t out82_ = 0;
-    const real_t out83_ = 0;
+    const real_t out82_ = 0.0;
+    const real_t out83_ = 0.0;
     const real_t out84_ = p_Iwa;
-    const real_t out85_ = 0;
-    const real_t out86_ = 0;
-    const real_t out87_ = 0;
-    const real_t out88_ = 0;
-    const real_t out89_ = 0;
-    const real_t out90_ = 0;
-    const real_t out91_ = 0;
+    const real_t out85_ = 0.0;
+    const real_t out86_ = 0.0;
+    const real_t out87_ = 0.0;
+    const real_t out88_ = 0.0;
+    const real_t out89_ = 0.0;
+    const real_t out90_ = 0.0;
+    const real_t out91_ = 0.0;
     const real_t out92_ = p_Iwa;
-    const real_t out93_ = 0;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
+    const real_t out93_ = 0.0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
     const real_t out96_ = p_Iwa;
-    const real_t out97_ = 0;
-    const real_t out98_ = 0;
-    const real_t out99_ = 0;
-    const real_t out100_ = 0;
-    const real_t out101_ = 0;
-    const real_t out102_ = 0;
+    const real_t out97_ = 0.0;
+    const real_t out98_ = 0.0;
+    const real_t out99_ = 0.0;
+    const real_t out100_ = 0.0;
+    const real_t out101_ = 0.0;
+    const real_t out102_ = 0.0;
     const real_t out103_ = p_Iwa;
-    const real_t out104_ = 0;
-    const real_t out105_ = 0;
-    const real_t out106_ = 0;
-    const real_t out107_ = 0;
+    const real_t out104_ = 0.0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = 0.0;
+    const real_t out107_ = 0.0;
     const real_t out108_ = p_Iwa;
-    const real_t out109_ = 0;
+    const real_t out109_ = 0.0;
     const real_t out110_ = w5_0vx;
-    const real_t out111_ = 0;
+    const real_t out111_ = 0.0;
     const real_t out112_ = w5_0vz;
-    const real_t out113_ = 0;
+    const real_t out113_ = 0.0;
     const real_t out114_ = w5_0wy;
-    const real_t out115_ = 0;
-    const real_t out116_ = 0;
-    const real_t out117_ = 0;
-    const real_t out118_ = 0;
-    const real_t out119_ = 0;
+    const real_t out115_ = 0.0;
+    const real_t out116_ = 0.0;
+    const real_t out117_ = 0.0;
+    const real_t out118_ = 0.0;
+    const real_t out119_ = 0.0;
     const real_t out120_ = b5_I22;
     const real_t out121_ = g0;
     const real_t out122_ = g1;
@@ -3038,105 +3039,105 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out129_ = -u_tau_rFL;
     const real_t out130_ = -u_tau_rFR;
     const real_t out131_ = g10;
-    const real_t out132_ = 1;
-    const real_t out133_ = 0;
-    const real_t out134_ = 0;
-    const real_t out135_ = 0;
+    const real_t out132_ = 1.0;
+    const real_t out133_ = 0.0;
+    const real_t out134_ = 0.0;
+    const real_t out135_ = 0.0;
     const real_t out136_ = t58;
     const real_t out137_ = t59;
     const real_t out138_ = t58;
-    const real_t out139_ = 0;
-    const real_t out140_ = 0;
-    const real_t out141_ = 0;
-    const real_t out142_ = 0;
-    const real_t out143_ = 0;
-    const real_t out144_ = 0;
-    const real_t out145_ = -1;
+    const real_t out139_ = 0.0;
+    const real_t out140_ = 0.0;
+    const real_t out141_ = 0.0;
+    const real_t out142_ = 0.0;
+    const real_t out143_ = 0.0;
+    const real_t out144_ = 0.0;
+    const real_t out145_ = -1.0;
     const real_t out146_ = t59;
     const real_t out147_ = rl_Px;
-    const real_t out148_ = 0;
+    const real_t out148_ = 0.0;
     const real_t out149_ = rl_Px;
-    const real_t out150_ = 0;
-    const real_t out151_ = 0;
-    const real_t out152_ = 0;
-    const real_t out153_ = 0;
-    const real_t out154_ = 0;
-    const real_t out155_ = 1;
-    const real_t out156_ = 0;
+    const real_t out150_ = 0.0;
+    const real_t out151_ = 0.0;
+    const real_t out152_ = 0.0;
+    const real_t out153_ = 0.0;
+    const real_t out154_ = 0.0;
+    const real_t out155_ = 1.0;
+    const real_t out156_ = 0.0;
     const real_t out157_ = rl_Py;
-    const real_t out158_ = 0;
+    const real_t out158_ = 0.0;
     const real_t out159_ = rl_Px;
-    const real_t out160_ = 0;
-    const real_t out161_ = 0;
-    const real_t out162_ = 0;
-    const real_t out163_ = 0;
-    const real_t out164_ = 0;
-    const real_t out165_ = 1;
-    const real_t out166_ = 0;
-    const real_t out167_ = 0;
-    const real_t out168_ = 0;
+    const real_t out160_ = 0.0;
+    const real_t out161_ = 0.0;
+    const real_t out162_ = 0.0;
+    const real_t out163_ = 0.0;
+    const real_t out164_ = 0.0;
+    const real_t out165_ = 1.0;
+    const real_t out166_ = 0.0;
+    const real_t out167_ = 0.0;
+    const real_t out168_ = 0.0;
     const real_t out169_ = t60;
     const real_t out170_ = p_d;
-    const real_t out171_ = 0;
+    const real_t out171_ = 0.0;
     const real_t out172_ = t60;
-    const real_t out173_ = 0;
-    const real_t out174_ = 0;
-    const real_t out175_ = 0;
-    const real_t out176_ = 0;
-    const real_t out177_ = 0;
-    const real_t out178_ = -1;
+    const real_t out173_ = 0.0;
+    const real_t out174_ = 0.0;
+    const real_t out175_ = 0.0;
+    const real_t out176_ = 0.0;
+    const real_t out177_ = 0.0;
+    const real_t out178_ = -1.0;
     const real_t out179_ = p_d;
     const real_t out180_ = rr_Px;
-    const real_t out181_ = 0;
-    const real_t out182_ = 0;
+    const real_t out181_ = 0.0;
+    const real_t out182_ = 0.0;
     const real_t out183_ = rr_Px;
-    const real_t out184_ = 0;
-    const real_t out185_ = 0;
-    const real_t out186_ = 0;
-    const real_t out187_ = 1;
-    const real_t out188_ = 0;
-    const real_t out189_ = 0;
-    const real_t out190_ = 0;
+    const real_t out184_ = 0.0;
+    const real_t out185_ = 0.0;
+    const real_t out186_ = 0.0;
+    const real_t out187_ = 1.0;
+    const real_t out188_ = 0.0;
+    const real_t out189_ = 0.0;
+    const real_t out190_ = 0.0;
     const real_t out191_ = t61;
     const real_t out192_ = t59;
-    const real_t out193_ = 0;
-    const real_t out194_ = 0;
+    const real_t out193_ = 0.0;
+    const real_t out194_ = 0.0;
     const real_t out195_ = t61;
-    const real_t out196_ = 0;
-    const real_t out197_ = 0;
-    const real_t out198_ = 0;
-    const real_t out199_ = 0;
-    const real_t out200_ = -1;
+    const real_t out196_ = 0.0;
+    const real_t out197_ = 0.0;
+    const real_t out198_ = 0.0;
+    const real_t out199_ = 0.0;
+    const real_t out200_ = -1.0;
     const real_t out201_ = t59;
     const real_t out202_ = fl_C1_4;
-    const real_t out203_ = 0;
-    const real_t out204_ = 0;
-    const real_t out205_ = 0;
+    const real_t out203_ = 0.0;
+    const real_t out204_ = 0.0;
+    const real_t out205_ = 0.0;
     const real_t out206_ = fl_Px;
-    const real_t out207_ = 0;
-    const real_t out208_ = 0;
-    const real_t out209_ = 0;
-    const real_t out210_ = 1;
-    const real_t out211_ = 0;
+    const real_t out207_ = 0.0;
+    const real_t out208_ = 0.0;
+    const real_t out209_ = 0.0;
+    const real_t out210_ = 1.0;
+    const real_t out211_ = 0.0;
     const real_t out212_ = fl_Py;
-    const real_t out213_ = 0;
+    const real_t out213_ = 0.0;
     const real_t out214_ = fl_C2_5;
-    const real_t out215_ = 0;
-    const real_t out216_ = 0;
-    const real_t out217_ = 0;
-    const real_t out218_ = 0;
-    const real_t out219_ = 0;
-    const real_t out220_ = 1;
-    const real_t out221_ = 0;
-    const real_t out222_ = 0;
-    const real_t out223_ = 0;
+    const real_t out215_ = 0.0;
+    const real_t out216_ = 0.0;
+    const real_t out217_ = 0.0;
+    const real_t out218_ = 0.0;
+    const real_t out219_ = 0.0;
+    const real_t out220_ = 1.0;
+    const real_t out221_ = 0.0;
+    const real_t out222_ = 0.0;
+    const real_t out223_ = 0.0;
     const real_t out224_ = t62;
     const real_t out225_ = p_d;
-    const real_t out226_ = 0;
-    const real_t out227_ = 0;
-    const real_t out228_ = 0;
+    const real_t out226_ = 0.0;
+    const real_t out227_ = 0.0;
+    const real_t out228_ = 0.0;
     const real_t out229_ = t62;
-    const real_t out230_ = 0;
+    const real_t out230_ = 0.0;
     const real_t out231_ = dt_rl_vPx;
     const real_t out232_ = dt_rl_vPy;
     const real_t out233_ = dt_rl_vPz;
@@ -3146,13 +3147,13 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t out237_ = dt_fl_vPy;
     const real_t out238_ = dt_fl_vPz;
     const real_t out239_ = dt_fr_vPx;
-    const real_t out240_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
-    const real_t out241_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
-    const real_t out242_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
-    const real_t out243_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
-    const real_t out244_ = x_V0x*t13 + x_V0y*t15 + x_V0z*t16;
-    const real_t out245_ = x_V0x*(2*x_quat_x*x_quat_y + t14) + x_V0y*(-t12 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
-    const real_t out246_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out240_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+    const real_t out241_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+    const real_t out242_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+    const real_t out243_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+    const real_t out244_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);
+    const real_t out245_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+    const real_t out246_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     const real_t out247_ = x_rRLdot;
     const real_t out248_ = x_rRRdot;
     const real_t out249_ = x_rFLdot;
@@ -3190,7 +3191,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
             (out228_ + out229_ + (out230_ + out231_)) + (out232_ + out233_ + (out234_ + out235_) +
             (out236_ + out237_ + (out238_ + out239_))) + (out240_ + out241_ + (out242_ + out243_) +
             (out244_ + out245_ + (out246_ + out247_)) + (out248_ + out249_ + (out250_ + out251_))))));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3460,116 +3461,116 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return CART4_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CART4_ERR_STATE;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 1;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
-    const real_t out14_ = 0;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = -1;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
-    const real_t out30_ = 1;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
-    const real_t out36_ = 0;
-    const real_t out37_ = 0;
-    const real_t out38_ = 0;
-    const real_t out39_ = 0;
-    const real_t out40_ = 0;
-    const real_t out41_ = 0;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
-    const real_t out46_ = 0;
-    const real_t out47_ = 0;
-    const real_t out48_ = 0;
-    const real_t out49_ = -1;
-    const real_t out50_ = 0;
-    const real_t out51_ = 0;
-    const real_t out52_ = 0;
-    const real_t out53_ = 0;
-    const real_t out54_ = 0;
-    const real_t out55_ = 0;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
-    const real_t out58_ = 0;
-    const real_t out59_ = 1;
-    const real_t out60_ = 0;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
-    const real_t out63_ = 0;
-    const real_t out64_ = 0;
-    const real_t out65_ = 0;
-    const real_t out66_ = 0;
-    const real_t out67_ = 0;
-    const real_t out68_ = 0;
-    const real_t out69_ = 0;
-    const real_t out70_ = 1;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
-    const real_t out75_ = 0;
-    const real_t out76_ = 0;
-    const real_t out77_ = 0;
-    const real_t out78_ = -1;
-    const real_t out79_ = 0;
-    const real_t out80_ = 0;
-    const real_t out81_ = 0;
-    const real_t out82_ = 0;
-    const real_t out83_ = 0;
-    const real_t out84_ = 0;
-    const real_t out85_ = 0;
-    const real_t out86_ = 0;
-    const real_t out87_ = 0;
-    const real_t out88_ = 0;
-    const real_t out89_ = 1;
-    const real_t out90_ = 0;
-    const real_t out91_ = 0;
-    const real_t out92_ = 0;
-    const real_t out93_ = 0;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
-    const real_t out96_ = 0;
-    const real_t out97_ = 0;
-    const real_t out98_ = 0;
-    const real_t out99_ = 0;
-    const real_t out100_ = 0;
-    const real_t out101_ = 0;
-    const real_t out102_ = 0;
-    const real_t out103_ = 0;
-    const real_t out104_ = 0;
-    const real_t out105_ = 0;
-    const real_t out106_ = 0;
-    const real_t out107_ = 0;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 1.0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 0.0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = -1.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 1.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
+    const real_t out36_ = 0.0;
+    const real_t out37_ = 0.0;
+    const real_t out38_ = 0.0;
+    const real_t out39_ = 0.0;
+    const real_t out40_ = 0.0;
+    const real_t out41_ = 0.0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = 0.0;
+    const real_t out47_ = 0.0;
+    const real_t out48_ = 0.0;
+    const real_t out49_ = -1.0;
+    const real_t out50_ = 0.0;
+    const real_t out51_ = 0.0;
+    const real_t out52_ = 0.0;
+    const real_t out53_ = 0.0;
+    const real_t out54_ = 0.0;
+    const real_t out55_ = 0.0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
+    const real_t out58_ = 0.0;
+    const real_t out59_ = 1.0;
+    const real_t out60_ = 0.0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
+    const real_t out63_ = 0.0;
+    const real_t out64_ = 0.0;
+    const real_t out65_ = 0.0;
+    const real_t out66_ = 0.0;
+    const real_t out67_ = 0.0;
+    const real_t out68_ = 0.0;
+    const real_t out69_ = 0.0;
+    const real_t out70_ = 1.0;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
+    const real_t out75_ = 0.0;
+    const real_t out76_ = 0.0;
+    const real_t out77_ = 0.0;
+    const real_t out78_ = -1.0;
+    const real_t out79_ = 0.0;
+    const real_t out80_ = 0.0;
+    const real_t out81_ = 0.0;
+    const real_t out82_ = 0.0;
+    const real_t out83_ = 0.0;
+    const real_t out84_ = 0.0;
+    const real_t out85_ = 0.0;
+    const real_t out86_ = 0.0;
+    const real_t out87_ = 0.0;
+    const real_t out88_ = 0.0;
+    const real_t out89_ = 1.0;
+    const real_t out90_ = 0.0;
+    const real_t out91_ = 0.0;
+    const real_t out92_ = 0.0;
+    const real_t out93_ = 0.0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
+    const real_t out96_ = 0.0;
+    const real_t out97_ = 0.0;
+    const real_t out98_ = 0.0;
+    const real_t out99_ = 0.0;
+    const real_t out100_ = 0.0;
+    const real_t out101_ = 0.0;
+    const real_t out102_ = 0.0;
+    const real_t out103_ = 0.0;
+    const real_t out104_ = 0.0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = 0.0;
+    const real_t out107_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -3584,7 +3585,7 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
             out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_))));
-        if (!(sum_ - sum_ == 0)) return CART4_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -3702,11 +3703,12 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
 int cart4_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = cart4_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * CART4_NX);
+        const int st = cart4_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * CART4_NX]);
         status[k] = st;
-        failed += st != CART4_OK;
+        if (st != CART4_OK) { ++failed; }
     }
     return failed;
 }
@@ -3716,11 +3718,12 @@ int cart4_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
 int cart4_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = cart4_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * CART4_NHOL, velocity + (long)k * CART4_NLAMBDA);
+        const int st = cart4_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * CART4_NHOL], &velocity[(long)k * CART4_NLAMBDA]);
         status[k] = st;
-        failed += st != CART4_OK;
+        if (st != CART4_OK) { ++failed; }
     }
     return failed;
 }
@@ -3730,11 +3733,12 @@ int cart4_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
 int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = cart4_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * CART4_NY);
+        const int st = cart4_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * CART4_NY]);
         status[k] = st;
-        failed += st != CART4_OK;
+        if (st != CART4_OK) { ++failed; }
     }
     return failed;
 }
@@ -3743,13 +3747,15 @@ int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, 
  * magnitude is not above tol. */
 static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (CART4_FABS(A[i * n + k]) > CART4_FABS(A[piv * n + k])) piv = i;
+            if (CART4_FABS(A[i * n + k]) > CART4_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(CART4_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(CART4_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -3758,13 +3764,13 @@ static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -3774,16 +3780,18 @@ static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int cart4_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = CART4_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -3793,13 +3801,14 @@ static int cart4_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of cart4_cholesky. */
 static void cart4_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -3815,16 +3824,28 @@ static void cart4_cholesky_solve(int n, const real_t L[], real_t b[])
 static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
                  real_t out[CART4_NX], real_t mu[CART4_ND])
 {
-    real_t M[CART4_NVEL * CART4_NVEL], g[CART4_NVEL], C[CART4_ND * CART4_NVEL], cdv[CART4_ND], rates[CART4_NQ];
-    real_t S[CART4_ND * CART4_ND], s[CART4_NVEL + CART4_ND], a0[CART4_NVEL], z[CART4_NVEL], m[CART4_ND];
-    int i, j, k, st;
-    if ((st = cart4_motion_terms(x, u, pw, M, g, C, cdv, rates)) != CART4_OK) return st;
+    real_t M[CART4_NVEL * CART4_NVEL];
+    real_t g[CART4_NVEL];
+    real_t C[CART4_ND * CART4_NVEL];
+    real_t cdv[CART4_ND];
+    real_t rates[CART4_NQ];
+    real_t S[CART4_ND * CART4_ND];
+    real_t s[CART4_NVEL + CART4_ND];
+    real_t a0[CART4_NVEL];
+    real_t z[CART4_NVEL];
+    real_t m[CART4_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = cart4_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != CART4_OK) { return st; }
     for (i = 0; i < CART4_NVEL; ++i) {
-        if (!(M[i * CART4_NVEL + i] > 0.0)) return CART4_ERR_MASS;
+        if (!(M[i * CART4_NVEL + i] > 0.0)) { return CART4_ERR_MASS; }
         s[i] = 1.0 / CART4_SQRT(M[i * CART4_NVEL + i]);
     }
     for (i = 0; i < CART4_NVEL; ++i) {
-        for (j = 0; j < CART4_NVEL; ++j) M[i * CART4_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < CART4_NVEL; ++j) { M[i * CART4_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CART4_ND; ++k) {
@@ -3833,31 +3854,31 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
             C[k * CART4_NVEL + j] *= s[j];
             n2 += C[k * CART4_NVEL + j] * C[k * CART4_NVEL + j];
         }
-        if (!(n2 > 0.0)) return CART4_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return CART4_ERR_SINGULAR; }
         s[CART4_NVEL + k] = 1.0 / CART4_SQRT(n2);
-        for (j = 0; j < CART4_NVEL; ++j) C[k * CART4_NVEL + j] *= s[CART4_NVEL + k];
+        for (j = 0; j < CART4_NVEL; ++j) { C[k * CART4_NVEL + j] *= s[CART4_NVEL + k]; }
         m[k] = -s[CART4_NVEL + k] * cdv[k];
     }
-    if (!cart4_cholesky(CART4_NVEL, M, CART4_TOL_RANK)) return CART4_ERR_MASS;
+    if (!cart4_cholesky(CART4_NVEL, M, CART4_TOL_RANK)) { return CART4_ERR_MASS; }
     cart4_cholesky_solve(CART4_NVEL, M, a0);
     for (k = 0; k < CART4_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < CART4_NVEL; ++j) z[j] = C[k * CART4_NVEL + j];
+        for (j = 0; j < CART4_NVEL; ++j) { z[j] = C[k * CART4_NVEL + j]; }
         cart4_cholesky_solve(CART4_NVEL, M, z);
         for (i = 0; i < CART4_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < CART4_NVEL; ++j) e += C[i * CART4_NVEL + j] * z[j];
+            for (j = 0; j < CART4_NVEL; ++j) { e += C[i * CART4_NVEL + j] * z[j]; }
             S[i * CART4_ND + k] = e;
         }
-        for (j = 0; j < CART4_NVEL; ++j) m[k] -= C[k * CART4_NVEL + j] * a0[j];
+        for (j = 0; j < CART4_NVEL; ++j) { m[k] -= C[k * CART4_NVEL + j] * a0[j]; }
     }
-    if (!cart4_cholesky(CART4_ND, S, CART4_TOL_RANK)) return CART4_ERR_SINGULAR;
+    if (!cart4_cholesky(CART4_ND, S, CART4_TOL_RANK)) { return CART4_ERR_SINGULAR; }
     cart4_cholesky_solve(CART4_ND, S, m);
     for (j = 0; j < CART4_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < CART4_ND; ++k) z[j] += C[k * CART4_NVEL + j] * m[k];
+        for (k = 0; k < CART4_ND; ++k) { z[j] += C[k * CART4_NVEL + j] * m[k]; }
     }
     cart4_cholesky_solve(CART4_NVEL, M, z);
-    for (i = 0; i < CART4_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < CART4_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < CART4_NV; ++k) {
         const int c = cart4_independent_[k];
         out[CART4_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -3866,8 +3887,8 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
         const int c = cart4_dependent_[k];
         out[CART4_NQ + CART4_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < CART4_ND; ++k) mu[k] = s[CART4_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < CART4_ND; ++k) { mu[k] = s[CART4_NVEL + k] * m[k]; }
     }
     return CART4_OK;
 }
@@ -3876,24 +3897,30 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
 static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
                  real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
-    real_t out[CART4_NX], mu[CART4_ND], lam[CART4_NLAMBDA];
+    real_t out[CART4_NX];
+    real_t mu[CART4_ND];
+    real_t lam[CART4_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = cart4_unreduced_solve(x, u, pw, out, mu)) != CART4_OK) return st;
-    for (i = 0; i < CART4_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = cart4_unreduced_solve(x, u, pw, out, mu);
+    if (st != CART4_OK) { return st; }
+    for (i = 0; i < CART4_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[CART4_NLAMBDA * CART4_ND];
-        if ((st = cart4_multiplier_map(x, pw, T)) != CART4_OK) return st;
+        st = cart4_multiplier_map(x, pw, T);
+        if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < CART4_ND; ++k) lam[i] += T[i * CART4_ND + k] * mu[k];
+            for (k = 0; k < CART4_ND; ++k) { lam[i] += T[i * CART4_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return CART4_ERR_NONFINITE;
-    for (i = 0; i < CART4_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < CART4_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return CART4_ERR_NONFINITE; }
+    for (i = 0; i < CART4_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < CART4_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return CART4_OK;
 }
@@ -3901,10 +3928,12 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
 int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
 {
     real_t vD[CART4_ND];
-    int i, st;
-    if ((st = cart4_velocity_completion(x, pw, vD)) != CART4_OK) return st;
-    for (i = 0; i < CART4_NQ + CART4_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < CART4_ND; ++i) x_out[CART4_NQ + CART4_NV + i] = vD[i];
+    int i;
+    int st;
+    st = cart4_velocity_completion(x, pw, vD);
+    if (st != CART4_OK) { return st; }
+    for (i = 0; i < CART4_NQ + CART4_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < CART4_ND; ++i) { x_out[CART4_NQ + CART4_NV + i] = vD[i]; }
     return CART4_OK;
 }
 
@@ -3912,27 +3941,34 @@ int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t 
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int cart4_project_velocity(real_t xw[CART4_NX], const real_t pw[CART4_NPW])
 {
-    real_t C[CART4_ND * CART4_NVEL], v[CART4_NVEL], y[CART4_ND], A[CART4_ND * CART4_ND];
+    real_t C[CART4_ND * CART4_NVEL];
+    real_t v[CART4_NVEL];
+    real_t y[CART4_ND];
+    real_t A[CART4_ND * CART4_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = cart4_constraint_matrix(xw, pw, C)) != CART4_OK) return st;
-    for (k = 0; k < CART4_NV; ++k) v[cart4_independent_[k]] = xw[CART4_NQ + k];
-    for (k = 0; k < CART4_ND; ++k) v[cart4_dependent_[k]] = xw[CART4_NQ + CART4_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = cart4_constraint_matrix(xw, pw, C);
+    if (st != CART4_OK) { return st; }
+    for (k = 0; k < CART4_NV; ++k) { v[cart4_independent_[k]] = xw[CART4_NQ + k]; }
+    for (k = 0; k < CART4_ND; ++k) { v[cart4_dependent_[k]] = xw[CART4_NQ + CART4_NV + k]; }
     for (i = 0; i < CART4_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < CART4_NVEL; ++j) y[i] += C[i * CART4_NVEL + j] * v[j];
+        for (j = 0; j < CART4_NVEL; ++j) { y[i] += C[i * CART4_NVEL + j] * v[j]; }
         for (k = 0; k < CART4_ND; ++k) {
             A[i * CART4_ND + k] = 0.0;
-            for (j = 0; j < CART4_NVEL; ++j) A[i * CART4_ND + k] += C[i * CART4_NVEL + j] * C[k * CART4_NVEL + j];
+            for (j = 0; j < CART4_NVEL; ++j) { A[i * CART4_ND + k] += C[i * CART4_NVEL + j] * C[k * CART4_NVEL + j]; }
         }
-        if (A[i * CART4_ND + i] > scale) scale = A[i * CART4_ND + i];
+        if (A[i * CART4_ND + i] > scale) { scale = A[i * CART4_ND + i]; }
     }
-    if (!cart4_solve_small(CART4_ND, A, y, CART4_TOL_RANK * scale)) return CART4_ERR_SINGULAR;
+    if (!cart4_solve_small(CART4_ND, A, y, CART4_TOL_RANK * scale)) { return CART4_ERR_SINGULAR; }
     for (j = 0; j < CART4_NVEL; ++j) {
-        for (i = 0; i < CART4_ND; ++i) v[j] -= C[i * CART4_NVEL + j] * y[i];
+        for (i = 0; i < CART4_ND; ++i) { v[j] -= C[i * CART4_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < CART4_NV; ++k) xw[CART4_NQ + k] = v[cart4_independent_[k]];
-    for (k = 0; k < CART4_ND; ++k) xw[CART4_NQ + CART4_NV + k] = v[cart4_dependent_[k]];
+    for (k = 0; k < CART4_NV; ++k) { xw[CART4_NQ + k] = v[cart4_independent_[k]]; }
+    for (k = 0; k < CART4_ND; ++k) { xw[CART4_NQ + CART4_NV + k] = v[cart4_dependent_[k]]; }
     return CART4_OK;
 }
 
@@ -3940,9 +3976,15 @@ static int cart4_project_velocity(real_t xw[CART4_NX], const real_t pw[CART4_NPW
  * state's quaternion (w, x, y, z), CART4_X_QUAT_W to CART4_X_QUAT_Z, which are 0 to 3. */
 static void cart4_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = CART4_COS(0.5 * angle), s = CART4_SIN(0.5 * angle);
-    const real_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
+    const real_t c = CART4_COS(0.5 * angle);
+    const real_t s = CART4_SIN(0.5 * angle);
+    const real_t w = q[0];
+    const real_t x = q[1];
+    const real_t y = q[2];
+    const real_t z = q[3];
+    const real_t bx = s * e[0];
+    const real_t by = s * e[1];
+    const real_t bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
     q[1] = w * bx + x * c + y * bz - z * by;
     q[2] = w * by - x * bz + y * c + z * bx;
@@ -3959,25 +4001,31 @@ static void cart4_normalise(real_t x[CART4_NX])
 int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
 {
     real_t xw[CART4_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < CART4_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return CART4_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return CART4_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[CART4_X_QUAT_W] * xw[CART4_X_QUAT_W] + xw[CART4_X_QUAT_X] * xw[CART4_X_QUAT_X]
                           + xw[CART4_X_QUAT_Y] * xw[CART4_X_QUAT_Y] + xw[CART4_X_QUAT_Z] * xw[CART4_X_QUAT_Z];
-        if (!(n2 > CART4_TOL_QUAT)) return CART4_ERR_NONFINITE;
+        if (!(n2 > CART4_TOL_QUAT)) { return CART4_ERR_NONFINITE; }
     }
     cart4_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[CART4_NHOL], jac[CART4_NHOL_JAC];
-        real_t A[CART4_NFREE * CART4_NFREE], d[CART4_NFREE];
+        real_t hol[CART4_NHOL];
+        real_t jac[CART4_NHOL_JAC];
+        real_t A[CART4_NFREE * CART4_NFREE];
+        real_t d[CART4_NFREE];
         real_t worst = 0.0;
-        int j, k, st = cart4_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != CART4_OK) return st;
+        int j;
+        int k;
+        int st = cart4_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NHOL; ++i) {
-            if (CART4_FABS(hol[i]) > worst) worst = CART4_FABS(hol[i]);
+            if (CART4_FABS(hol[i]) > worst) { worst = CART4_FABS(hol[i]); }
         }
         if (worst < CART4_TOL_NEWTON) {
             converged = 1;
@@ -3986,14 +4034,15 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CART4_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < CART4_NHOL; ++i) d[j] -= jac[i * CART4_NFREE + j] * hol[i];
+            for (i = 0; i < CART4_NHOL; ++i) { d[j] -= jac[i * CART4_NFREE + j] * hol[i]; }
             for (k = 0; k < CART4_NFREE; ++k) {
                 A[j * CART4_NFREE + k] = 0.0;
-                for (i = 0; i < CART4_NHOL; ++i)
+                for (i = 0; i < CART4_NHOL; ++i) {
                     A[j * CART4_NFREE + k] += jac[i * CART4_NFREE + j] * jac[i * CART4_NFREE + k];
+                }
             }
         }
-        if (!cart4_solve_small(CART4_NFREE, A, d, CART4_TOL_SOLVE)) return CART4_ERR_NEWTON;
+        if (!cart4_solve_small(CART4_NFREE, A, d, CART4_TOL_SOLVE)) { return CART4_ERR_NEWTON; }
         xw[CART4_X_POS_X] += d[0] * 0.0;
         xw[CART4_X_POS_Y] += d[0] * 0.0;
         xw[CART4_X_POS_Z] += d[0] * 1.0;
@@ -4009,11 +4058,12 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         }
     }
     if (!converged) {
-        real_t hol[CART4_NHOL], vel[CART4_NLAMBDA];
+        real_t hol[CART4_NHOL];
+        real_t vel[CART4_NLAMBDA];
         int st = cart4_residuals(xw, pw, hol, vel);
-        if (st != CART4_OK) return st;
+        if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NHOL; ++i) {
-            if (!(CART4_FABS(hol[i]) < CART4_TOL_ACCEPT)) return CART4_ERR_NEWTON;
+            if (!(CART4_FABS(hol[i]) < CART4_TOL_ACCEPT)) { return CART4_ERR_NEWTON; }
         }
     }
     {
@@ -4022,14 +4072,15 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         real_t vD[CART4_ND];
         int st = cart4_velocity_completion(xw, pw, vD);
         if (st == CART4_OK) {
-            for (i = 0; i < CART4_ND; ++i) xw[CART4_NQ + CART4_NV + i] = vD[i];
+            for (i = 0; i < CART4_ND; ++i) { xw[CART4_NQ + CART4_NV + i] = vD[i]; }
         } else if (st == CART4_ERR_SINGULAR) {
-            if ((st = cart4_project_velocity(xw, pw)) != CART4_OK) return st;
+            st = cart4_project_velocity(xw, pw);
+            if (st != CART4_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < CART4_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < CART4_NX; ++i) { x_out[i] = xw[i]; }
     return CART4_OK;
 }
 
@@ -4041,26 +4092,35 @@ static void cart4_stage(real_t xt[CART4_NX], const real_t pw[CART4_NPW])
     real_t vD[CART4_ND];
     int i;
     if (cart4_velocity_completion(xt, pw, vD) == CART4_OK) {
-        for (i = 0; i < CART4_ND; ++i) xt[CART4_NQ + CART4_NV + i] = vD[i];
+        for (i = 0; i < CART4_ND; ++i) { xt[CART4_NQ + CART4_NV + i] = vD[i]; }
     }
 }
 
 int cart4_rk4_step(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
                 real_t h, real_t x_next[CART4_NX])
 {
-    real_t k1[CART4_NX], k2[CART4_NX], k3[CART4_NX], k4[CART4_NX], xt[CART4_NX];
-    int i, st;
-    if ((st = cart4_rhs(x, u, pw, k1)) != CART4_OK) return st;
-    for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[CART4_NX];
+    real_t k2[CART4_NX];
+    real_t k3[CART4_NX];
+    real_t k4[CART4_NX];
+    real_t xt[CART4_NX];
+    int i;
+    int st;
+    st = cart4_rhs(x, u, pw, k1);
+    if (st != CART4_OK) { return st; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     cart4_stage(xt, pw);
-    if ((st = cart4_rhs(xt, u, pw, k2)) != CART4_OK) return st;
-    for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = cart4_rhs(xt, u, pw, k2);
+    if (st != CART4_OK) { return st; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     cart4_stage(xt, pw);
-    if ((st = cart4_rhs(xt, u, pw, k3)) != CART4_OK) return st;
-    for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = cart4_rhs(xt, u, pw, k3);
+    if (st != CART4_OK) { return st; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     cart4_stage(xt, pw);
-    if ((st = cart4_rhs(xt, u, pw, k4)) != CART4_OK) return st;
-    for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = cart4_rhs(xt, u, pw, k4);
+    if (st != CART4_OK) { return st; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return cart4_project(xt, pw, x_next);
 }
 
@@ -4074,11 +4134,12 @@ void cart4_abm_init(cart4_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void cart4_abm_push(cart4_abm_state *s, const real_t fn[CART4_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < CART4_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < CART4_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < CART4_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < CART4_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -4086,27 +4147,36 @@ static void cart4_abm_push(cart4_abm_state *s, const real_t fn[CART4_NX], real_t
 int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[CART4_NIN],
                 const real_t pw[CART4_NPW], real_t h, real_t x_next[CART4_NX])
 {
-    real_t fn[CART4_NX], xt[CART4_NX], fp[CART4_NX];
-    int i, st;
+    real_t fn[CART4_NX];
+    real_t xt[CART4_NX];
+    real_t fp[CART4_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = cart4_rhs(x, u, pw, fn)) != CART4_OK) return st;
+    st = cart4_rhs(x, u, pw, fn);
+    if (st != CART4_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = cart4_rk4_step(x, u, pw, h, x_next)) != CART4_OK) return st;
+        st = cart4_rk4_step(x, u, pw, h, x_next);
+        if (st != CART4_OK) { return st; }
         cart4_abm_push(s, fn, h, count + 1);
         return CART4_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < CART4_NX; ++i)
+    for (i = 0; i < CART4_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     cart4_stage(xt, pw);
     /* E */
-    if ((st = cart4_rhs(xt, u, pw, fp)) != CART4_OK) return st;
+    st = cart4_rhs(xt, u, pw, fp);
+    if (st != CART4_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < CART4_NX; ++i)
+    for (i = 0; i < CART4_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = cart4_project(xt, pw, x_next)) != CART4_OK) return st;
+    }
+    st = cart4_project(xt, pw, x_next);
+    if (st != CART4_OK) { return st; }
     cart4_abm_push(s, fn, h, count);
     return CART4_OK;
 }
@@ -4114,15 +4184,17 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
 int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t u[CART4_NIN],
                   const real_t pw[CART4_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return CART4_ERR_ARGUMENT;
-    for (i = 0; i < CART4_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return CART4_ERR_ARGUMENT; }
+    for (i = 0; i < CART4_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * CART4_NX;
-        real_t *x_next = xs + (long)(k + 1) * CART4_NX;
+        const real_t *x = &xs[(long)k * CART4_NX];
+        real_t *x_next = &xs[((long)k + 1L) * CART4_NX];
         st = stepper ? cart4_abm_step(s, x, u, pw, h, x_next) : cart4_rk4_step(x, u, pw, h, x_next);
-        if (st != CART4_OK) return st;
+        if (st != CART4_OK) { return st; }
         *done = k + 1;
     }
     return CART4_OK;
@@ -4136,7 +4208,8 @@ static real_t cart4_error_norm(const real_t e[CART4_NX], const real_t x[CART4_NX
     real_t s = 0.0;
     int i;
     for (i = 0; i < CART4_NX; ++i) {
-        const real_t ax = CART4_FABS(x[i]), ay = CART4_FABS(y[i]);
+        const real_t ax = CART4_FABS(x[i]);
+        const real_t ay = CART4_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -4152,35 +4225,72 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[CART4_NX], y[CART4_NX], k1[CART4_NX], k2[CART4_NX], k3[CART4_NX];
-    real_t k4[CART4_NX], k5[CART4_NX], k6[CART4_NX], k7[CART4_NX], xt[CART4_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[CART4_NX];
+    real_t y[CART4_NX];
+    real_t k1[CART4_NX];
+    real_t k2[CART4_NX];
+    real_t k3[CART4_NX];
+    real_t k4[CART4_NX];
+    real_t k5[CART4_NX];
+    real_t k6[CART4_NX];
+    real_t k7[CART4_NX];
+    real_t xt[CART4_NX];
     real_t r5[CART4_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return CART4_ERR_ARGUMENT;
-    for (i = 0; i < CART4_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = cart4_rhs(x, u, pw, k1)) != CART4_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return CART4_ERR_ARGUMENT;
+    }
+    for (i = 0; i < CART4_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = cart4_rhs(x, u, pw, k1);
+    if (st != CART4_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < CART4_NX; ++i) {
             const real_t sc = atol + rtol * CART4_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -4188,7 +4298,7 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * CART4_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -4200,48 +4310,63 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
             hh = left;
             last = 1;
         }
-        for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = cart4_rhs(xt, u, pw, k2)) != CART4_OK) return st;
-        for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = cart4_rhs(xt, u, pw, k3)) != CART4_OK) return st;
-        for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = cart4_rhs(xt, u, pw, k4)) != CART4_OK) return st;
-        for (i = 0; i < CART4_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = cart4_rhs(xt, u, pw, k5)) != CART4_OK) return st;
-        for (i = 0; i < CART4_NX; ++i)
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = cart4_rhs(xt, u, pw, k2);
+        if (st != CART4_OK) { return st; }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = cart4_rhs(xt, u, pw, k3);
+        if (st != CART4_OK) { return st; }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = cart4_rhs(xt, u, pw, k4);
+        if (st != CART4_OK) { return st; }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = cart4_rhs(xt, u, pw, k5);
+        if (st != CART4_OK) { return st; }
+        for (i = 0; i < CART4_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = cart4_rhs(xt, u, pw, k6)) != CART4_OK) return st;
-        for (i = 0; i < CART4_NX; ++i)
+        }
+        st = cart4_rhs(xt, u, pw, k6);
+        if (st != CART4_OK) { return st; }
+        for (i = 0; i < CART4_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = cart4_rhs(y, u, pw, k7)) != CART4_OK) return st;
+        }
+        st = cart4_rhs(y, u, pw, k7);
+        if (st != CART4_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < CART4_NX; ++i)
+        for (i = 0; i < CART4_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = cart4_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return CART4_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return CART4_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < CART4_NX; ++i)
+            for (i = 0; i < CART4_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CART4_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = cart4_project(xt, pw, xs + (long)next * CART4_NX)) != CART4_OK) return st;
+                st = cart4_project(xt, pw, &xs[(long)next * CART4_NX]);
+                if (st != CART4_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = cart4_project(y, pw, x)) != CART4_OK) return st;
-            t = last ? t_end : t + hh;
+            st = cart4_project(y, pw, x);
+            if (st != CART4_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = cart4_rhs(x, u, pw, k1)) != CART4_OK) return st;
+                st = cart4_rhs(x, u, pw, k1);
+                if (st != CART4_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -4251,13 +4376,13 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * CART4_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return CART4_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return CART4_ERR_STEPSIZE; }
     }
     return CART4_OK;
 }

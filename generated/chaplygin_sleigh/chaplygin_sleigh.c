@@ -6,6 +6,7 @@
 #include "chaplygin_sleigh.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef chaplygin_sleigh_real real_t;
 
@@ -130,18 +131,18 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
     const real_t p_g = p[CHAPLYGIN_SLEIGH_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_m > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
-    if (!(p_Ixx > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((p_m) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((p_Ixx) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t0 = p_a*p_m;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
     const real_t b0_hz = p_hc*p_m;
     const real_t t1 = (p_hc*p_hc);
-    const real_t b0_I00 = p_Ixx + p_m*t1;
+    const real_t b0_I00 = p_Ixx + (p_m*t1);
     const real_t b0_I02 = -p_hc*t0;
     const real_t t2 = (p_a*p_a);
-    const real_t b0_I11 = p_Iyy + p_m*(t1 + t2);
-    const real_t b0_I22 = p_Izz + p_m*t2;
+    const real_t b0_I11 = p_Iyy + (p_m*(t1 + t2));
+    const real_t b0_I22 = p_Izz + (p_m*t2);
     const real_t t3 = (1.0/p_m);
     const real_t t4 = b0_hx*t3;
     /* parameter-only subexpressions */
@@ -150,14 +151,14 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t t5 = b0_hz*t3;
     const real_t pc_1 = -t5;
     const real_t pc_2 = t5;
-    const real_t pc_3 = b0_I02 + b0_hz*t4;
+    const real_t pc_3 = b0_I02 + (b0_hz*t4);
     const real_t t6 = (b0_hx*b0_hx);
-    const real_t pc_4 = b0_I22 - t3*t6;
+    const real_t pc_4 = b0_I22 - (t3*t6);
     const real_t t7 = (1.0/(p_m*p_m));
     const real_t t8 = (b0_hz*b0_hz);
-    const real_t t9 = b0_I11 - p_m*t7*(t6 + t8);
+    const real_t t9 = b0_I11 - (p_m*t7*(t6 + t8));
     const real_t pc_5 = -t9;
-    const real_t pc_6 = b0_I00 - t3*t8;
+    const real_t pc_6 = b0_I00 - (t3*t8);
     const real_t pc_7 = t9;
     const real_t pc_8 = p_g*p_m;
     const real_t t10 = b0_hz*p_g;
@@ -167,32 +168,32 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t pc_11 = -t11;
     const real_t pc_12 = t11;
     const real_t t12 = p_Ixx*p_Iyy;
-    if (!(t12 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((t12) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t13 = p_Izz*t12;
-    if (!(t13 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((t13) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t14 = p_Ixx + p_Iyy + p_Izz;
     const real_t t15 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t14;
     const real_t t16 = (0.5)*p_Ixx;
     const real_t t17 = (0.5)*p_Iyy;
     const real_t t18 = (0.5)*p_Izz;
     const real_t t19 = -t16 + t17 + t18;
-    if (!(t15 + t19 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((t15 + t19) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t20 = t16 - t17 + t18;
-    if (!(t15 + t20 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((t15 + t20) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t21 = t16 + t17 - t18;
-    if (!(t15 + t21 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((t15 + t21) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t22 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14);
-    if (!(t19*t20 + t22 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
-    if (!(t19*t21 + t22 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
-    if (!(t20*t21 + t22 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!(((t19*t20) + t22) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!(((t19*t21) + t22) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!(((t20*t21) + t22) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t t23 = (p_Iyy*p_Iyy);
     const real_t t24 = (0.125)*p_Ixx;
     const real_t t25 = (p_Izz*p_Izz);
     const real_t t26 = (p_Ixx*p_Ixx);
     const real_t t27 = (0.125)*p_Iyy;
     const real_t t28 = (0.125)*p_Izz;
-    if (!(-0.125*(p_Ixx*p_Ixx*p_Ixx) - 0.125*(p_Iyy*p_Iyy*p_Iyy) - 0.125*(p_Izz*p_Izz*p_Izz) + CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14) - 0.25*t13 + t23*t24 + t23*t28 + t24*t25 + t25*t27 + t26*t27 + t26*t28 > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
-    if (!(CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g > 0)) return CHAPLYGIN_SLEIGH_ERR_PARAMETER;
+    if (!((-(0.125*(p_Ixx*p_Ixx*p_Ixx)) - (0.125*(p_Iyy*p_Iyy*p_Iyy)) - (0.125*(p_Izz*p_Izz*p_Izz)) + (CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14)) - (0.25*t13) + (t23*t24) + (t23*t28) + (t24*t25) + (t25*t27) + (t26*t27) + (t26*t28)) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
     const real_t out0_ = p_m;  /* m */
     const real_t out1_ = p_a;  /* a */
     const real_t out2_ = p_hc;  /* hc */
@@ -225,7 +226,7 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     pw[CHAPLYGIN_SLEIGH_PW_P_M] = out0_;
     pw[CHAPLYGIN_SLEIGH_PW_P_A] = out1_;
@@ -296,29 +297,29 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     const real_t t20 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t20 + (up0_y*up0_y);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t21 = 0.25*up0_z;
@@ -327,132 +328,132 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t t22 = -0.5*up0_z;
     const real_t left_C0_4 = t22;
     const real_t t23 = 0.25*up0_x;
-    const real_t left_C0_5 = -t23 + 0.5*up0_y;
+    const real_t left_C0_5 = -t23 + (0.5*up0_y);
     const real_t right_C0_3 = -t21;
     const real_t right_C0_4 = t22;
-    const real_t right_C0_5 = t23 + 0.5*up0_y;
+    const real_t right_C0_5 = t23 + (0.5*up0_y);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
     const real_t t24 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t24;
     const real_t lu_L3_0 = t24;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+    const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
+    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
     const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
+    const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+    const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t t12 = x_Omega0y*pc + x_V0z;
-    const real_t t13 = x_Omega0x*pc_1 + x_Omega0z*pc_0 + x_V0y;
-    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+    const real_t t12 = (x_Omega0y*pc) + x_V0z;
+    const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = p_m*t14;
-    const real_t t15 = x_Omega0y*pc_2 + x_V0x;
-    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
+    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
     const real_t b0_fvy = p_m*t16;
-    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
     const real_t b0_fvz = p_m*t17;
-    const real_t t18 = x_Omega0x*pc_3 + x_Omega0z*pc_4;
-    const real_t b0_fwx = x_Omega0y*(x_Omega0z*pc_5 + t18) - b0_hz*t16;
-    const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
-    const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
-    const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
-    const real_t t25 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t26 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t t27 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+    const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+    const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+    const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+    const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+    const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+    const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t25 + x_V0y*t26 + x_V0z*t27;
-    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*(t26*up0_y + t27*up0_z);
-    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
-    const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
+    const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
+    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
+    const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
+    const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
+    const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
     const real_t t28 = 0.25*x_Omega0z;
-    const real_t t29 = t26*(0.5*x_Omega0z + x_V0y);
+    const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
     const real_t t30 = 0.25*x_Omega0x;
     const real_t t31 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(x_V0z + t30 - t31) + t29;
-    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(x_V0z - t30 - t31) + t29;
+    const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
+    const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
-    const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
-    const real_t Hd_y3 = -Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
+    const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+    const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+    const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
     const real_t Hd_z3 = Hd_y3*lu_inv3;
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
     const real_t Hd_z1 = Hd_y1*lu_inv1;
-    const real_t Hd_z0 = lu_inv0*(-Hd_z1*up0_y - dt_blade_vP0);
+    const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z2*b0_hz + p_m;
+    const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
     const real_t MH0_1 = H1_z2*b0_hz;
-    const real_t MH1_0 = H0_z1*p_m - H0_z3*b0_hz;
-    const real_t MH1_1 = -H1_z3*b0_hz + b0_hx;
-    const real_t MH2_0 = H0_z0*p_m - H0_z2*b0_hx;
+    const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+    const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+    const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
     const real_t MH2_1 = -H1_z2*b0_hx;
-    const real_t MH3_0 = -H0_z1*b0_hz + H0_z3*b0_I00;
-    const real_t MH3_1 = H1_z3*b0_I00 + b0_I02;
-    const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
+    const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+    const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
+    const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
-    const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
-    const real_t g0 = b0_fvx + pc_8*up0_x;
-    const real_t g1 = b0_fvy + pc_8*up0_y;
-    const real_t g2 = b0_fvz + pc_8*up0_z;
-    const real_t g3 = b0_fwx + pc_9*up0_y;
-    const real_t g4 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
-    const real_t g5 = b0_fwz + pc_12*up0_y;
+    const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
+    const real_t g0 = b0_fvx + (pc_8*up0_x);
+    const real_t g1 = b0_fvy + (pc_8*up0_y);
+    const real_t g2 = b0_fvz + (pc_8*up0_z);
+    const real_t g3 = b0_fwx + (pc_9*up0_y);
+    const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+    const real_t g5 = b0_fwz + (pc_12*up0_y);
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
-    const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
-    const real_t fr1 = H1_z2*g4 + H1_z3*g3 + Hd_z0*MH2_1 + Hd_z1*MH1_1 + Hd_z2*MH4_1 + Hd_z3*MH3_1 + g5;
+    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+    const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+    const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+    const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+    const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
-    const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
-    const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
+    const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
+    const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
+    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+    const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2*t11;
+    const real_t t33 = 2.0*t11;
     const real_t t34 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(t20 - t34 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!((lu_a1_1_0*lu_a1_1_0) - t34 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!((t20 - t34) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!(((lu_a1_1_0*lu_a1_1_0) - t34) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
     const real_t t35 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((left_C0_4*left_C0_4) - t35 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!((lu_a3_3_2*lu_a3_3_2) - t35 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t33 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t32) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + x_V0y*(-t33 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    if (!(((left_C0_4*left_C0_4) - t35) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!(((lu_a3_3_2*lu_a3_3_2) - t35) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
     const real_t out9_ = aD0;  /* V0y */
@@ -463,7 +464,7 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
@@ -527,29 +528,29 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     const real_t t20 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t20 + (up0_y*up0_y);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t21 = 0.25*up0_z;
@@ -558,147 +559,147 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t t22 = -0.5*up0_z;
     const real_t left_C0_4 = t22;
     const real_t t23 = 0.25*up0_x;
-    const real_t left_C0_5 = -t23 + 0.5*up0_y;
+    const real_t left_C0_5 = -t23 + (0.5*up0_y);
     const real_t right_C0_3 = -t21;
     const real_t right_C0_4 = t22;
-    const real_t right_C0_5 = t23 + 0.5*up0_y;
+    const real_t right_C0_5 = t23 + (0.5*up0_y);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
     const real_t t24 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t24;
     const real_t lu_L3_0 = t24;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+    const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
+    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
     const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
+    const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+    const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
-    const real_t t12 = x_Omega0y*pc + x_V0z;
-    const real_t t13 = x_Omega0x*pc_1 + x_Omega0z*pc_0 + x_V0y;
-    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+    const real_t t12 = (x_Omega0y*pc) + x_V0z;
+    const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = p_m*t14;
-    const real_t t15 = x_Omega0y*pc_2 + x_V0x;
-    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
+    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
     const real_t b0_fvy = p_m*t16;
-    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
     const real_t b0_fvz = p_m*t17;
-    const real_t t18 = x_Omega0x*pc_3 + x_Omega0z*pc_4;
-    const real_t b0_fwx = x_Omega0y*(x_Omega0z*pc_5 + t18) - b0_hz*t16;
-    const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
-    const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
-    const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
-    const real_t t25 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t26 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t t27 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+    const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+    const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+    const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+    const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+    const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+    const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t25 + x_V0y*t26 + x_V0z*t27;
-    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*(t26*up0_y + t27*up0_z);
-    const real_t dt_blade_latny = blade_k*t27 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t26 - dt_blade_k*up0_y;
-    const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
+    const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
+    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
+    const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
+    const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
+    const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
     const real_t t28 = 0.25*x_Omega0z;
-    const real_t t29 = t26*(0.5*x_Omega0z + x_V0y);
+    const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
     const real_t t30 = 0.25*x_Omega0x;
     const real_t t31 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = t25*(x_V0x - t28) + t27*(x_V0z + t30 - t31) + t29;
-    const real_t dt_right_vP0 = t25*(x_V0x + t28) + t27*(x_V0z - t30 - t31) + t29;
+    const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
+    const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = dt_blade_vP0*lu_L1_0 - dt_blade_vP1;
-    const real_t Hd_y2 = dt_blade_vP0*lu_L2_0 - dt_left_vP0;
-    const real_t Hd_y3 = -Hd_y2*lu_L3_2 + dt_blade_vP0*lu_L3_0 - dt_right_vP0;
+    const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+    const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+    const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
     const real_t Hd_z3 = Hd_y3*lu_inv3;
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*left_C0_3);
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
     const real_t Hd_z1 = Hd_y1*lu_inv1;
-    const real_t Hd_z0 = lu_inv0*(-Hd_z1*up0_y - dt_blade_vP0);
+    const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z2*b0_hz + p_m;
+    const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
     const real_t MH0_1 = H1_z2*b0_hz;
-    const real_t MH1_0 = H0_z1*p_m - H0_z3*b0_hz;
-    const real_t MH1_1 = -H1_z3*b0_hz + b0_hx;
-    const real_t MH2_0 = H0_z0*p_m - H0_z2*b0_hx;
+    const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+    const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+    const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
     const real_t MH2_1 = -H1_z2*b0_hx;
-    const real_t MH3_0 = -H0_z1*b0_hz + H0_z3*b0_I00;
-    const real_t MH3_1 = H1_z3*b0_I00 + b0_I02;
-    const real_t MH4_0 = -H0_z0*b0_hx + H0_z2*b0_I11 + b0_hz;
+    const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+    const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
+    const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
     const real_t MH4_1 = H1_z2*b0_I11;
-    const real_t MH5_1 = H1_z3*b0_I02 + b0_I22;
-    const real_t g0 = b0_fvx + pc_8*up0_x;
-    const real_t t32 = b0_fvy + pc_8*up0_y;
+    const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
+    const real_t g0 = b0_fvx + (pc_8*up0_x);
+    const real_t t32 = b0_fvy + (pc_8*up0_y);
     const real_t g1 = t32;
-    const real_t t33 = b0_fvz + pc_8*up0_z;
+    const real_t t33 = b0_fvz + (pc_8*up0_z);
     const real_t g2 = t33;
-    const real_t t34 = b0_fwx + pc_9*up0_y;
+    const real_t t34 = b0_fwx + (pc_9*up0_y);
     const real_t g3 = t34;
-    const real_t t35 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
+    const real_t t35 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
     const real_t g4 = t35;
-    const real_t g5 = b0_fwz + pc_12*up0_y;
+    const real_t g5 = b0_fwz + (pc_12*up0_y);
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH3_0 + MH0_0;
-    const real_t Mr0_1 = H0_z0*MH2_1 + H0_z1*MH1_1 + H0_z2*MH4_1 + H0_z3*MH3_1 + MH0_1;
-    const real_t Mr1_1 = H1_z2*MH4_1 + H1_z3*MH3_1 + MH5_1;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH3_0 + g0;
-    const real_t fr1 = H1_z2*g4 + H1_z3*g3 + Hd_z0*MH2_1 + Hd_z1*MH1_1 + Hd_z2*MH4_1 + Hd_z3*MH3_1 + g5;
+    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+    const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+    const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+    const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+    const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + Hd_z0;
-    const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + Hd_z3;
-    const real_t aD3 = H0_z2*nud_x0 + H1_z2*nud_x1 + Hd_z2;
+    const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
+    const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
+    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+    const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*p_m - aD2*b0_hz + b0_hx*nud_x1 + t32;
-    const real_t res1 = aD1*p_m - aD3*b0_hx + t33;
-    const real_t res2 = -aD0*b0_hz + aD2*b0_I00 + b0_I02*nud_x1 + t34;
-    const real_t res3 = -aD1*b0_hx + aD3*b0_I11 + b0_hz*nud_x0 + t35;
+    const real_t res0 = (aD0*p_m) - (aD2*b0_hz) + (b0_hx*nud_x1) + t32;
+    const real_t res1 = (aD1*p_m) - (aD3*b0_hx) + t33;
+    const real_t res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + t34;
+    const real_t res3 = -(aD1*b0_hx) + (aD3*b0_I11) + (b0_hz*nud_x0) + t35;
     const real_t lam_w0 = lu_inv0*res1;
-    const real_t lam_w1 = lu_inv1*(-lam_w0*up0_y + res0);
+    const real_t lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
     const real_t lam_w2 = lu_inv2*res3;
-    const real_t lam_w3 = lu_inv3*(-lam_w2*left_C0_3 + res2);
-    const real_t lam_u2 = lam_w2 - lam_w3*lu_L3_2;
-    const real_t lam_u0 = -lam_u2*lu_L2_0 + lam_w0 - lam_w1*lu_L1_0 - lam_w3*lu_L3_0;
+    const real_t lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
+    const real_t lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
+    const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
     const real_t t36 = x_quat_z*t0;
-    const real_t t37 = 2*t11;
+    const real_t t37 = 2.0*t11;
     const real_t t38 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(t20 - t38 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!((lu_a1_1_0*lu_a1_1_0) - t38 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
+    if (!((t20 - t38) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!(((lu_a1_1_0*lu_a1_1_0) - t38) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
     const real_t t39 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((left_C0_4*left_C0_4) - t39 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!((lu_a3_3_2*lu_a3_3_2) - t39 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!(Mr0_0 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    if (!(nud_D1 > 0)) return CHAPLYGIN_SLEIGH_LEAVE_CHART_;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t37 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t36) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t36) + x_V0y*(-t37 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    if (!(((left_C0_4*left_C0_4) - t39) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!(((lu_a3_3_2*lu_a3_3_2) - t39) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t37 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t36)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t36)) + (x_V0y*(-t37 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = nud_x0;  /* V0x */
     const real_t out8_ = nud_x1;  /* Omega0z */
     const real_t out9_ = aD0;  /* V0y */
@@ -713,7 +714,7 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
@@ -768,23 +769,23 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     /* energy */
-    const real_t T = (0.5)*x_Omega0x*(x_Omega0x*b0_I00 + x_Omega0z*b0_I02 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz - x_V0z*b0_hx) + (0.5)*x_Omega0z*(x_Omega0x*b0_I02 + x_Omega0z*b0_I22 + x_V0y*b0_hx) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_m) + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_Omega0z*b0_hx + x_V0y*p_m) + (0.5)*x_V0z*(-x_Omega0y*b0_hx + x_V0z*p_m);
-    const real_t V = p_g*(b0_hx*up0_x + b0_hz*up0_z + p_m*x_pos_z);
+    const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_m))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_m))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_m)));
+    const real_t V = p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_m*x_pos_z));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     energy[CHAPLYGIN_SLEIGH_ENERGY_T] = out0_;
     energy[CHAPLYGIN_SLEIGH_ENERGY_V] = out1_;
@@ -810,36 +811,36 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* contact point velocities and heights */
-    const real_t blade_vP0 = x_V0x*up0_x + x_V0y*up0_y + x_V0z*up0_z;
-    const real_t blade_vP1 = x_V0y*blade_latny + x_V0z*blade_latnz;
+    const real_t blade_vP0 = (x_V0x*up0_x) + (x_V0y*up0_y) + (x_V0z*up0_z);
+    const real_t blade_vP1 = (x_V0y*blade_latny) + (x_V0z*blade_latnz);
     const real_t t3 = 0.25*x_Omega0z;
-    const real_t t4 = up0_y*(0.5*x_Omega0z + x_V0y);
+    const real_t t4 = up0_y*((0.5*x_Omega0z) + x_V0y);
     const real_t t5 = 0.25*x_Omega0x;
     const real_t t6 = 0.5*x_Omega0y;
-    const real_t left_vP0 = t4 + up0_x*(x_V0x - t3) + up0_z*(x_V0z + t5 - t6);
+    const real_t left_vP0 = t4 + (up0_x*(x_V0x - t3)) + (up0_z*(x_V0z + t5 - t6));
     const real_t t7 = 0.25*up0_y;
-    const real_t t8 = x_pos_z + 0.5*up0_x;
+    const real_t t8 = x_pos_z + (0.5*up0_x);
     const real_t left_height = t7 + t8;
-    const real_t right_vP0 = t4 + up0_x*(x_V0x + t3) + up0_z*(x_V0z - t5 - t6);
+    const real_t right_vP0 = t4 + (up0_x*(x_V0x + t3)) + (up0_z*(x_V0z - t5 - t6));
     const real_t right_height = -t7 + t8;
     const real_t out0_ = x_pos_z;  /* height_blade */
     const real_t out1_ = left_height;  /* height_left */
@@ -851,7 +852,7 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
@@ -875,18 +876,18 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     const real_t t3 = 0.25*up0_y;
-    const real_t t4 = x_pos_z + 0.5*up0_x;
+    const real_t t4 = x_pos_z + (0.5*up0_x);
     /* contact point velocities and heights */
     const real_t left_height = t3 + t4;
     const real_t right_height = -t3 + t4;
@@ -900,20 +901,20 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t out0_ = x_pos_z;  /* height_blade */
     const real_t out1_ = left_height;  /* height_left */
     const real_t out2_ = right_height;  /* height_right */
-    const real_t out3_ = 1;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 1;
+    const real_t out3_ = 1.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 1.0;
     const real_t out7_ = dpitch_left_height;
     const real_t out8_ = droll_left_height;
-    const real_t out9_ = 1;
+    const real_t out9_ = 1.0;
     const real_t out10_ = dpitch_right_height;
     const real_t out11_ = droll_right_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_));
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
@@ -954,25 +955,25 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t t2 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t t3 = 2*x_quat_w;
-    const real_t t4 = 2*x_quat_x;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    const real_t t3 = 2.0*x_quat_w;
+    const real_t t4 = 2.0*x_quat_x;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = -x_quat_y*t4 + x_quat_z*t3;
-    const real_t t5 = 2*t0 - 1;
-    const real_t Rsae11 = -2*t2 - t5;
-    const real_t Rsae20 = x_quat_y*t3 - x_quat_z*t4;
-    const real_t Rsae21 = x_quat_w*t4 + 2*x_quat_y*x_quat_z;
-    const real_t Rsae22 = -2*t1 - t5;
-    const real_t t10 = x_pos_x - 1.0*t1 - 1.0*t2 + 0.5;
+    const real_t Rsae01 = -(x_quat_y*t4) + (x_quat_z*t3);
+    const real_t t5 = (2.0*t0) - 1.0;
+    const real_t Rsae11 = -(2.0*t2) - t5;
+    const real_t Rsae20 = (x_quat_y*t3) - (x_quat_z*t4);
+    const real_t Rsae21 = (x_quat_w*t4) + (2.0*x_quat_y*x_quat_z);
+    const real_t Rsae22 = -(2.0*t1) - t5;
+    const real_t t10 = x_pos_x - (1.0*t1) - (1.0*t2) + 0.5;
     const real_t t6 = x_quat_x*x_quat_y;
     const real_t t7 = 0.5*t6;
     const real_t t8 = x_quat_w*x_quat_z;
     const real_t t9 = 0.5*t8;
     const real_t t11 = 0.5*t0;
     const real_t t12 = 0.5*t2;
-    const real_t t13 = x_pos_y + 1.0*t6 + 1.0*t8;
+    const real_t t13 = x_pos_y + (1.0*t6) + (1.0*t8);
     const real_t out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
     const real_t out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */
@@ -994,7 +995,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     y[CHAPLYGIN_SLEIGH_Y_YAW] = out0_;
     y[CHAPLYGIN_SLEIGH_Y_ROLL] = out1_;
@@ -1029,20 +1030,20 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     const real_t t3 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t3 + (up0_y*up0_y);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t4 = 0.25*up0_z;
@@ -1051,46 +1052,46 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t t5 = -0.5*up0_z;
     const real_t left_C0_4 = t5;
     const real_t t6 = 0.25*up0_x;
-    const real_t left_C0_5 = -t6 + 0.5*up0_y;
+    const real_t left_C0_5 = -t6 + (0.5*up0_y);
     const real_t right_C0_3 = -t4;
     const real_t right_C0_4 = t5;
-    const real_t right_C0_5 = t6 + 0.5*up0_y;
+    const real_t right_C0_5 = t6 + (0.5*up0_y);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - lu_L1_0*up0_y;
+    const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
     const real_t t7 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t7;
     const real_t lu_L3_0 = t7;
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_inv2 = (1.0/left_C0_4);
     const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -left_C0_3*lu_L3_2 + right_C0_3;
+    const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = lu_L2_0*up0_x - up0_x;
-    const real_t H0_y3 = -H0_y2*lu_L3_2 + lu_L3_0*up0_x - up0_x;
+    const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+    const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
     const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*left_C0_3);
+    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
     const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-H0_z1*up0_y - up0_x);
-    const real_t H1_y3 = left_C0_5*lu_L3_2 - right_C0_5;
+    const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+    const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
     const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-H1_z3*left_C0_3 - left_C0_5);
+    const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
     const real_t vD0 = H0_z1*x_V0x;
     const real_t vD1 = H0_z0*x_V0x;
-    const real_t vD2 = H0_z3*x_V0x + H1_z3*x_Omega0z;
-    const real_t vD3 = H0_z2*x_V0x + H1_z2*x_Omega0z;
+    const real_t vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
+    const real_t vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
     const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(t3 - t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!((lu_a1_1_0*lu_a1_1_0) - t8 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!((t3 - t8) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
+    if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
     const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((left_C0_4*left_C0_4) - t9 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
-    if (!((lu_a3_3_2*lu_a3_3_2) - t9 > 0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
+    if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -1098,7 +1099,7 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -1118,19 +1119,19 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t3 = 0.25*up0_z;
@@ -1139,25 +1140,25 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
     const real_t t4 = -0.5*up0_z;
     const real_t left_C0_4 = t4;
     const real_t t5 = 0.25*up0_x;
-    const real_t left_C0_5 = -t5 + 0.5*up0_y;
+    const real_t left_C0_5 = -t5 + (0.5*up0_y);
     const real_t right_C0_3 = -t3;
     const real_t right_C0_4 = t4;
-    const real_t right_C0_5 = t5 + 0.5*up0_y;
+    const real_t right_C0_5 = t5 + (0.5*up0_y);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_latny = blade_k*up0_z;
     const real_t blade_latnz = -blade_k*up0_y;
     const real_t out0_ = up0_x;
     const real_t out1_ = up0_y;
     const real_t out2_ = up0_z;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
     const real_t out7_ = blade_latny;
     const real_t out8_ = blade_latnz;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
     const real_t out12_ = up0_x;
     const real_t out13_ = up0_y;
     const real_t out14_ = up0_z;
@@ -1175,7 +1176,7 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)));
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -1242,28 +1243,28 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!(-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2 > 0)) return CHAPLYGIN_SLEIGH_ERR_CONTACT;
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t20 = 0.25*up0_z;
@@ -1272,47 +1273,47 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t t21 = -0.5*up0_z;
     const real_t left_C0_4 = t21;
     const real_t t22 = 0.25*up0_x;
-    const real_t left_C0_5 = -t22 + 0.5*up0_y;
+    const real_t left_C0_5 = -t22 + (0.5*up0_y);
     const real_t right_C0_3 = -t20;
     const real_t right_C0_4 = t21;
-    const real_t right_C0_5 = t22 + 0.5*up0_y;
-    const real_t t12 = x_Omega0y*pc + x_V0z;
-    const real_t t13 = x_Omega0x*pc_1 + x_Omega0z*pc_0 + x_V0y;
-    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    const real_t right_C0_5 = t22 + (0.5*up0_y);
+    const real_t t12 = (x_Omega0y*pc) + x_V0z;
+    const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = p_m*t14;
-    const real_t t15 = x_Omega0y*pc_2 + x_V0x;
-    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
+    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
     const real_t b0_fvy = p_m*t16;
-    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
     const real_t b0_fvz = p_m*t17;
-    const real_t t18 = x_Omega0x*pc_3 + x_Omega0z*pc_4;
-    const real_t b0_fwx = x_Omega0y*(x_Omega0z*pc_5 + t18) - b0_hz*t16;
-    const real_t t19 = x_Omega0x*pc_6 + x_Omega0z*pc_3;
-    const real_t b0_fwy = -x_Omega0x*t18 + x_Omega0z*t19 - b0_hx*t17 + b0_hz*t14;
-    const real_t b0_fwz = x_Omega0y*(x_Omega0x*pc_7 - t19) + b0_hx*t16;
-    const real_t t23 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t24 = x_Omega0x*up0_z - x_Omega0z*up0_x;
-    const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
+    const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+    const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+    const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+    const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+    const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+    const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t24 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+    const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = x_V0x*t23 + x_V0y*t24 + x_V0z*t25;
-    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*(t24*up0_y + t25*up0_z);
-    const real_t dt_blade_latny = blade_k*t25 + dt_blade_k*up0_z;
-    const real_t dt_blade_latnz = -blade_k*t24 - dt_blade_k*up0_y;
-    const real_t dt_blade_vP1 = x_V0y*dt_blade_latny + x_V0z*dt_blade_latnz;
+    const real_t dt_blade_vP0 = (x_V0x*t23) + (x_V0y*t24) + (x_V0z*t25);
+    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t24*up0_y) + (t25*up0_z));
+    const real_t dt_blade_latny = (blade_k*t25) + (dt_blade_k*up0_z);
+    const real_t dt_blade_latnz = -(blade_k*t24) - (dt_blade_k*up0_y);
+    const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
     const real_t t26 = 0.25*x_Omega0z;
-    const real_t t27 = t24*(0.5*x_Omega0z + x_V0y);
+    const real_t t27 = t24*((0.5*x_Omega0z) + x_V0y);
     const real_t t28 = 0.25*x_Omega0x;
     const real_t t29 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = t23*(x_V0x - t26) + t25*(x_V0z + t28 - t29) + t27;
-    const real_t dt_right_vP0 = t23*(x_V0x + t26) + t25*(x_V0z - t28 - t29) + t27;
+    const real_t dt_left_vP0 = (t23*(x_V0x - t26)) + (t25*(x_V0z + t28 - t29)) + t27;
+    const real_t dt_right_vP0 = (t23*(x_V0x + t26)) + (t25*(x_V0z - t28 - t29)) + t27;
     /* M H and F - tau */
-    const real_t g0 = b0_fvx + pc_8*up0_x;
-    const real_t g1 = b0_fvy + pc_8*up0_y;
-    const real_t g2 = b0_fvz + pc_8*up0_z;
-    const real_t g3 = b0_fwx + pc_9*up0_y;
-    const real_t g4 = b0_fwy + pc_10*up0_x + pc_11*up0_z;
-    const real_t g5 = b0_fwz + pc_12*up0_y;
+    const real_t g0 = b0_fvx + (pc_8*up0_x);
+    const real_t g1 = b0_fvy + (pc_8*up0_y);
+    const real_t g2 = b0_fvz + (pc_8*up0_z);
+    const real_t g3 = b0_fwx + (pc_9*up0_y);
+    const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+    const real_t g5 = b0_fwz + (pc_12*up0_y);
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
@@ -1323,42 +1324,42 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t t30 = -b0_hz;
     const real_t t31 = -b0_hx;
     const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2*t11;
+    const real_t t33 = 2.0*t11;
     const real_t out0_ = p_m;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = b0_hz;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
     const real_t out7_ = p_m;
-    const real_t out8_ = 0;
+    const real_t out8_ = 0.0;
     const real_t out9_ = t30;
-    const real_t out10_ = 0;
+    const real_t out10_ = 0.0;
     const real_t out11_ = b0_hx;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
     const real_t out14_ = p_m;
-    const real_t out15_ = 0;
+    const real_t out15_ = 0.0;
     const real_t out16_ = t31;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
     const real_t out19_ = t30;
-    const real_t out20_ = 0;
+    const real_t out20_ = 0.0;
     const real_t out21_ = b0_I00;
-    const real_t out22_ = 0;
+    const real_t out22_ = 0.0;
     const real_t out23_ = b0_I02;
     const real_t out24_ = b0_hz;
-    const real_t out25_ = 0;
+    const real_t out25_ = 0.0;
     const real_t out26_ = t31;
-    const real_t out27_ = 0;
+    const real_t out27_ = 0.0;
     const real_t out28_ = b0_I11;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
     const real_t out31_ = b0_hx;
-    const real_t out32_ = 0;
+    const real_t out32_ = 0.0;
     const real_t out33_ = b0_I02;
-    const real_t out34_ = 0;
+    const real_t out34_ = 0.0;
     const real_t out35_ = b0_I22;
     const real_t out36_ = g0;
     const real_t out37_ = g1;
@@ -1369,15 +1370,15 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t out42_ = up0_x;
     const real_t out43_ = up0_y;
     const real_t out44_ = up0_z;
-    const real_t out45_ = 0;
-    const real_t out46_ = 0;
-    const real_t out47_ = 0;
-    const real_t out48_ = 0;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = 0.0;
+    const real_t out47_ = 0.0;
+    const real_t out48_ = 0.0;
     const real_t out49_ = blade_latny;
     const real_t out50_ = blade_latnz;
-    const real_t out51_ = 0;
-    const real_t out52_ = 0;
-    const real_t out53_ = 0;
+    const real_t out51_ = 0.0;
+    const real_t out52_ = 0.0;
+    const real_t out53_ = 0.0;
     const real_t out54_ = up0_x;
     const real_t out55_ = up0_y;
     const real_t out56_ = up0_z;
@@ -1394,13 +1395,13 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t out67_ = dt_blade_vP1;
     const real_t out68_ = dt_left_vP0;
     const real_t out69_ = dt_right_vP0;
-    const real_t out70_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
-    const real_t out71_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
-    const real_t out72_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
-    const real_t out73_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
-    const real_t out74_ = x_V0x*(-t33 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t32) + x_V0z*(x_quat_x*t4 + t1);
-    const real_t out75_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + x_V0y*(-t33 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
-    const real_t out76_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out70_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+    const real_t out71_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+    const real_t out72_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+    const real_t out73_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+    const real_t out74_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));
+    const real_t out75_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+    const real_t out76_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -1412,7 +1413,7 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + out76_));
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -1507,29 +1508,29 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return CHAPLYGIN_SLEIGH_ERR_STATE;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 1;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 1;
-    const real_t out11_ = 0;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
-    const real_t out14_ = 0;
-    const real_t out15_ = 1;
+    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 1.0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 1.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 0.0;
+    const real_t out15_ = 1.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!(sum_ - sum_ == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -1555,11 +1556,12 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
 int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = chaplygin_sleigh_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * CHAPLYGIN_SLEIGH_NX);
+        const int st = chaplygin_sleigh_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * CHAPLYGIN_SLEIGH_NX]);
         status[k] = st;
-        failed += st != CHAPLYGIN_SLEIGH_OK;
+        if (st != CHAPLYGIN_SLEIGH_OK) { ++failed; }
     }
     return failed;
 }
@@ -1569,11 +1571,12 @@ int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
 int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = chaplygin_sleigh_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * CHAPLYGIN_SLEIGH_NHOL, velocity + (long)k * CHAPLYGIN_SLEIGH_NLAMBDA);
+        const int st = chaplygin_sleigh_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * CHAPLYGIN_SLEIGH_NHOL], &velocity[(long)k * CHAPLYGIN_SLEIGH_NLAMBDA]);
         status[k] = st;
-        failed += st != CHAPLYGIN_SLEIGH_OK;
+        if (st != CHAPLYGIN_SLEIGH_OK) { ++failed; }
     }
     return failed;
 }
@@ -1583,11 +1586,12 @@ int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
 int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = chaplygin_sleigh_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * CHAPLYGIN_SLEIGH_NY);
+        const int st = chaplygin_sleigh_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * CHAPLYGIN_SLEIGH_NY]);
         status[k] = st;
-        failed += st != CHAPLYGIN_SLEIGH_OK;
+        if (st != CHAPLYGIN_SLEIGH_OK) { ++failed; }
     }
     return failed;
 }
@@ -1596,13 +1600,15 @@ int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const r
  * magnitude is not above tol. */
 static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (CHAPLYGIN_SLEIGH_FABS(A[i * n + k]) > CHAPLYGIN_SLEIGH_FABS(A[piv * n + k])) piv = i;
+            if (CHAPLYGIN_SLEIGH_FABS(A[i * n + k]) > CHAPLYGIN_SLEIGH_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(CHAPLYGIN_SLEIGH_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(CHAPLYGIN_SLEIGH_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -1611,13 +1617,13 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t to
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -1627,16 +1633,18 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t to
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int chaplygin_sleigh_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = CHAPLYGIN_SLEIGH_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -1646,13 +1654,14 @@ static int chaplygin_sleigh_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of chaplygin_sleigh_cholesky. */
 static void chaplygin_sleigh_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -1668,16 +1677,28 @@ static void chaplygin_sleigh_cholesky_solve(int n, const real_t L[], real_t b[])
 static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
                  real_t out[CHAPLYGIN_SLEIGH_NX], real_t mu[CHAPLYGIN_SLEIGH_ND])
 {
-    real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL], g[CHAPLYGIN_SLEIGH_NVEL], C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], cdv[CHAPLYGIN_SLEIGH_ND], rates[CHAPLYGIN_SLEIGH_NQ];
-    real_t S[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND], s[CHAPLYGIN_SLEIGH_NVEL + CHAPLYGIN_SLEIGH_ND], a0[CHAPLYGIN_SLEIGH_NVEL], z[CHAPLYGIN_SLEIGH_NVEL], m[CHAPLYGIN_SLEIGH_ND];
-    int i, j, k, st;
-    if ((st = chaplygin_sleigh_motion_terms(x, u, pw, M, g, C, cdv, rates)) != CHAPLYGIN_SLEIGH_OK) return st;
+    real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL];
+    real_t g[CHAPLYGIN_SLEIGH_NVEL];
+    real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL];
+    real_t cdv[CHAPLYGIN_SLEIGH_ND];
+    real_t rates[CHAPLYGIN_SLEIGH_NQ];
+    real_t S[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
+    real_t s[CHAPLYGIN_SLEIGH_NVEL + CHAPLYGIN_SLEIGH_ND];
+    real_t a0[CHAPLYGIN_SLEIGH_NVEL];
+    real_t z[CHAPLYGIN_SLEIGH_NVEL];
+    real_t m[CHAPLYGIN_SLEIGH_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = chaplygin_sleigh_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NVEL; ++i) {
-        if (!(M[i * CHAPLYGIN_SLEIGH_NVEL + i] > 0.0)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+        if (!(M[i * CHAPLYGIN_SLEIGH_NVEL + i] > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_MASS; }
         s[i] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(M[i * CHAPLYGIN_SLEIGH_NVEL + i]);
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NVEL; ++i) {
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) M[i * CHAPLYGIN_SLEIGH_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { M[i * CHAPLYGIN_SLEIGH_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
@@ -1686,31 +1707,31 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
             C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[j];
             n2 += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j];
         }
-        if (!(n2 > 0.0)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
         s[CHAPLYGIN_SLEIGH_NVEL + k] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[CHAPLYGIN_SLEIGH_NVEL + k];
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[CHAPLYGIN_SLEIGH_NVEL + k]; }
         m[k] = -s[CHAPLYGIN_SLEIGH_NVEL + k] * cdv[k];
     }
-    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_NVEL, M, CHAPLYGIN_SLEIGH_TOL_RANK)) return CHAPLYGIN_SLEIGH_ERR_MASS;
+    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_NVEL, M, CHAPLYGIN_SLEIGH_TOL_RANK)) { return CHAPLYGIN_SLEIGH_ERR_MASS; }
     chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, a0);
     for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) z[j] = C[k * CHAPLYGIN_SLEIGH_NVEL + j];
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { z[j] = C[k * CHAPLYGIN_SLEIGH_NVEL + j]; }
         chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
         for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) e += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * z[j];
+            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { e += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * z[j]; }
             S[i * CHAPLYGIN_SLEIGH_ND + k] = e;
         }
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) m[k] -= C[k * CHAPLYGIN_SLEIGH_NVEL + j] * a0[j];
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { m[k] -= C[k * CHAPLYGIN_SLEIGH_NVEL + j] * a0[j]; }
     }
-    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_ND, S, CHAPLYGIN_SLEIGH_TOL_RANK)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_ND, S, CHAPLYGIN_SLEIGH_TOL_RANK)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
     chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_ND, S, m);
     for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) z[j] += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * m[k];
+        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { z[j] += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * m[k]; }
     }
     chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) {
         const int c = chaplygin_sleigh_independent_[k];
         out[CHAPLYGIN_SLEIGH_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -1719,8 +1740,8 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
         const int c = chaplygin_sleigh_dependent_[k];
         out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) mu[k] = s[CHAPLYGIN_SLEIGH_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { mu[k] = s[CHAPLYGIN_SLEIGH_NVEL + k] * m[k]; }
     }
     return CHAPLYGIN_SLEIGH_OK;
 }
@@ -1729,24 +1750,30 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
 static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
                  real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
-    real_t out[CHAPLYGIN_SLEIGH_NX], mu[CHAPLYGIN_SLEIGH_ND], lam[CHAPLYGIN_SLEIGH_NLAMBDA];
+    real_t out[CHAPLYGIN_SLEIGH_NX];
+    real_t mu[CHAPLYGIN_SLEIGH_ND];
+    real_t lam[CHAPLYGIN_SLEIGH_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = chaplygin_sleigh_unreduced_solve(x, u, pw, out, mu)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = chaplygin_sleigh_unreduced_solve(x, u, pw, out, mu);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND];
-        if ((st = chaplygin_sleigh_multiplier_map(x, pw, T)) != CHAPLYGIN_SLEIGH_OK) return st;
+        st = chaplygin_sleigh_multiplier_map(x, pw, T);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) lam[i] += T[i * CHAPLYGIN_SLEIGH_ND + k] * mu[k];
+            for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { lam[i] += T[i * CHAPLYGIN_SLEIGH_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return CHAPLYGIN_SLEIGH_OK;
 }
@@ -1754,10 +1781,12 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
 int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
 {
     real_t vD[CHAPLYGIN_SLEIGH_ND];
-    int i, st;
-    if ((st = chaplygin_sleigh_velocity_completion(x, pw, vD)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) x_out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i];
+    int i;
+    int st;
+    st = chaplygin_sleigh_velocity_completion(x, pw, vD);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { x_out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i]; }
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1765,27 +1794,34 @@ int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int chaplygin_sleigh_project_velocity(real_t xw[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
-    real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], v[CHAPLYGIN_SLEIGH_NVEL], y[CHAPLYGIN_SLEIGH_ND], A[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
+    real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL];
+    real_t v[CHAPLYGIN_SLEIGH_NVEL];
+    real_t y[CHAPLYGIN_SLEIGH_ND];
+    real_t A[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = chaplygin_sleigh_constraint_matrix(xw, pw, C)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) v[chaplygin_sleigh_independent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + k];
-    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) v[chaplygin_sleigh_dependent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = chaplygin_sleigh_constraint_matrix(xw, pw, C);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) { v[chaplygin_sleigh_independent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + k]; }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { v[chaplygin_sleigh_dependent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k]; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) y[i] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * v[j];
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { y[i] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * v[j]; }
         for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
             A[i * CHAPLYGIN_SLEIGH_ND + k] = 0.0;
-            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) A[i * CHAPLYGIN_SLEIGH_ND + k] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j];
+            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { A[i * CHAPLYGIN_SLEIGH_ND + k] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j]; }
         }
-        if (A[i * CHAPLYGIN_SLEIGH_ND + i] > scale) scale = A[i * CHAPLYGIN_SLEIGH_ND + i];
+        if (A[i * CHAPLYGIN_SLEIGH_ND + i] > scale) { scale = A[i * CHAPLYGIN_SLEIGH_ND + i]; }
     }
-    if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_ND, A, y, CHAPLYGIN_SLEIGH_TOL_RANK * scale)) return CHAPLYGIN_SLEIGH_ERR_SINGULAR;
+    if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_ND, A, y, CHAPLYGIN_SLEIGH_TOL_RANK * scale)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
     for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {
-        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) v[j] -= C[i * CHAPLYGIN_SLEIGH_NVEL + j] * y[i];
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { v[j] -= C[i * CHAPLYGIN_SLEIGH_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) xw[CHAPLYGIN_SLEIGH_NQ + k] = v[chaplygin_sleigh_independent_[k]];
-    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = v[chaplygin_sleigh_dependent_[k]];
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) { xw[CHAPLYGIN_SLEIGH_NQ + k] = v[chaplygin_sleigh_independent_[k]]; }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = v[chaplygin_sleigh_dependent_[k]]; }
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1793,9 +1829,15 @@ static int chaplygin_sleigh_project_velocity(real_t xw[CHAPLYGIN_SLEIGH_NX], con
  * state's quaternion (w, x, y, z), CHAPLYGIN_SLEIGH_X_QUAT_W to CHAPLYGIN_SLEIGH_X_QUAT_Z, which are 0 to 3. */
 static void chaplygin_sleigh_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = CHAPLYGIN_SLEIGH_COS(0.5 * angle), s = CHAPLYGIN_SLEIGH_SIN(0.5 * angle);
-    const real_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
+    const real_t c = CHAPLYGIN_SLEIGH_COS(0.5 * angle);
+    const real_t s = CHAPLYGIN_SLEIGH_SIN(0.5 * angle);
+    const real_t w = q[0];
+    const real_t x = q[1];
+    const real_t y = q[2];
+    const real_t z = q[3];
+    const real_t bx = s * e[0];
+    const real_t by = s * e[1];
+    const real_t bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
     q[1] = w * bx + x * c + y * bz - z * by;
     q[2] = w * by - x * bz + y * c + z * bx;
@@ -1812,25 +1854,31 @@ static void chaplygin_sleigh_normalise(real_t x[CHAPLYGIN_SLEIGH_NX])
 int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
 {
     real_t xw[CHAPLYGIN_SLEIGH_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[CHAPLYGIN_SLEIGH_X_QUAT_W] * xw[CHAPLYGIN_SLEIGH_X_QUAT_W] + xw[CHAPLYGIN_SLEIGH_X_QUAT_X] * xw[CHAPLYGIN_SLEIGH_X_QUAT_X]
                           + xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] + xw[CHAPLYGIN_SLEIGH_X_QUAT_Z] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-        if (!(n2 > CHAPLYGIN_SLEIGH_TOL_QUAT)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!(n2 > CHAPLYGIN_SLEIGH_TOL_QUAT)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     chaplygin_sleigh_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[CHAPLYGIN_SLEIGH_NHOL], jac[CHAPLYGIN_SLEIGH_NHOL_JAC];
-        real_t A[CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE], d[CHAPLYGIN_SLEIGH_NFREE];
+        real_t hol[CHAPLYGIN_SLEIGH_NHOL];
+        real_t jac[CHAPLYGIN_SLEIGH_NHOL_JAC];
+        real_t A[CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE];
+        real_t d[CHAPLYGIN_SLEIGH_NFREE];
         real_t worst = 0.0;
-        int j, k, st = chaplygin_sleigh_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != CHAPLYGIN_SLEIGH_OK) return st;
+        int j;
+        int k;
+        int st = chaplygin_sleigh_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
-            if (CHAPLYGIN_SLEIGH_FABS(hol[i]) > worst) worst = CHAPLYGIN_SLEIGH_FABS(hol[i]);
+            if (CHAPLYGIN_SLEIGH_FABS(hol[i]) > worst) { worst = CHAPLYGIN_SLEIGH_FABS(hol[i]); }
         }
         if (worst < CHAPLYGIN_SLEIGH_TOL_NEWTON) {
             converged = 1;
@@ -1839,14 +1887,15 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CHAPLYGIN_SLEIGH_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) d[j] -= jac[i * CHAPLYGIN_SLEIGH_NFREE + j] * hol[i];
+            for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) { d[j] -= jac[i * CHAPLYGIN_SLEIGH_NFREE + j] * hol[i]; }
             for (k = 0; k < CHAPLYGIN_SLEIGH_NFREE; ++k) {
                 A[j * CHAPLYGIN_SLEIGH_NFREE + k] = 0.0;
-                for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i)
+                for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
                     A[j * CHAPLYGIN_SLEIGH_NFREE + k] += jac[i * CHAPLYGIN_SLEIGH_NFREE + j] * jac[i * CHAPLYGIN_SLEIGH_NFREE + k];
+                }
             }
         }
-        if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_NFREE, A, d, CHAPLYGIN_SLEIGH_TOL_SOLVE)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
+        if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_NFREE, A, d, CHAPLYGIN_SLEIGH_TOL_SOLVE)) { return CHAPLYGIN_SLEIGH_ERR_NEWTON; }
         xw[CHAPLYGIN_SLEIGH_X_POS_X] += d[0] * 0.0;
         xw[CHAPLYGIN_SLEIGH_X_POS_Y] += d[0] * 0.0;
         xw[CHAPLYGIN_SLEIGH_X_POS_Z] += d[0] * 1.0;
@@ -1862,11 +1911,12 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         }
     }
     if (!converged) {
-        real_t hol[CHAPLYGIN_SLEIGH_NHOL], vel[CHAPLYGIN_SLEIGH_NLAMBDA];
+        real_t hol[CHAPLYGIN_SLEIGH_NHOL];
+        real_t vel[CHAPLYGIN_SLEIGH_NLAMBDA];
         int st = chaplygin_sleigh_residuals(xw, pw, hol, vel);
-        if (st != CHAPLYGIN_SLEIGH_OK) return st;
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
-            if (!(CHAPLYGIN_SLEIGH_FABS(hol[i]) < CHAPLYGIN_SLEIGH_TOL_ACCEPT)) return CHAPLYGIN_SLEIGH_ERR_NEWTON;
+            if (!(CHAPLYGIN_SLEIGH_FABS(hol[i]) < CHAPLYGIN_SLEIGH_TOL_ACCEPT)) { return CHAPLYGIN_SLEIGH_ERR_NEWTON; }
         }
     }
     {
@@ -1875,14 +1925,15 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         real_t vD[CHAPLYGIN_SLEIGH_ND];
         int st = chaplygin_sleigh_velocity_completion(xw, pw, vD);
         if (st == CHAPLYGIN_SLEIGH_OK) {
-            for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i];
+            for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i]; }
         } else if (st == CHAPLYGIN_SLEIGH_ERR_SINGULAR) {
-            if ((st = chaplygin_sleigh_project_velocity(xw, pw)) != CHAPLYGIN_SLEIGH_OK) return st;
+            st = chaplygin_sleigh_project_velocity(xw, pw);
+            if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x_out[i] = xw[i]; }
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1894,26 +1945,35 @@ static void chaplygin_sleigh_stage(real_t xt[CHAPLYGIN_SLEIGH_NX], const real_t 
     real_t vD[CHAPLYGIN_SLEIGH_ND];
     int i;
     if (chaplygin_sleigh_velocity_completion(xt, pw, vD) == CHAPLYGIN_SLEIGH_OK) {
-        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) xt[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i];
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xt[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i]; }
     }
 }
 
 int chaplygin_sleigh_rk4_step(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
                 real_t h, real_t x_next[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t k1[CHAPLYGIN_SLEIGH_NX], k2[CHAPLYGIN_SLEIGH_NX], k3[CHAPLYGIN_SLEIGH_NX], k4[CHAPLYGIN_SLEIGH_NX], xt[CHAPLYGIN_SLEIGH_NX];
-    int i, st;
-    if ((st = chaplygin_sleigh_rhs(x, u, pw, k1)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[CHAPLYGIN_SLEIGH_NX];
+    real_t k2[CHAPLYGIN_SLEIGH_NX];
+    real_t k3[CHAPLYGIN_SLEIGH_NX];
+    real_t k4[CHAPLYGIN_SLEIGH_NX];
+    real_t xt[CHAPLYGIN_SLEIGH_NX];
+    int i;
+    int st;
+    st = chaplygin_sleigh_rhs(x, u, pw, k1);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     chaplygin_sleigh_stage(xt, pw);
-    if ((st = chaplygin_sleigh_rhs(xt, u, pw, k2)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = chaplygin_sleigh_rhs(xt, u, pw, k2);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     chaplygin_sleigh_stage(xt, pw);
-    if ((st = chaplygin_sleigh_rhs(xt, u, pw, k3)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = chaplygin_sleigh_rhs(xt, u, pw, k3);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     chaplygin_sleigh_stage(xt, pw);
-    if ((st = chaplygin_sleigh_rhs(xt, u, pw, k4)) != CHAPLYGIN_SLEIGH_OK) return st;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = chaplygin_sleigh_rhs(xt, u, pw, k4);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return chaplygin_sleigh_project(xt, pw, x_next);
 }
 
@@ -1927,11 +1987,12 @@ void chaplygin_sleigh_abm_init(chaplygin_sleigh_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void chaplygin_sleigh_abm_push(chaplygin_sleigh_abm_state *s, const real_t fn[CHAPLYGIN_SLEIGH_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -1939,27 +2000,36 @@ static void chaplygin_sleigh_abm_push(chaplygin_sleigh_abm_state *s, const real_
 int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
                 const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, real_t x_next[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t fn[CHAPLYGIN_SLEIGH_NX], xt[CHAPLYGIN_SLEIGH_NX], fp[CHAPLYGIN_SLEIGH_NX];
-    int i, st;
+    real_t fn[CHAPLYGIN_SLEIGH_NX];
+    real_t xt[CHAPLYGIN_SLEIGH_NX];
+    real_t fp[CHAPLYGIN_SLEIGH_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = chaplygin_sleigh_rhs(x, u, pw, fn)) != CHAPLYGIN_SLEIGH_OK) return st;
+    st = chaplygin_sleigh_rhs(x, u, pw, fn);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = chaplygin_sleigh_rk4_step(x, u, pw, h, x_next)) != CHAPLYGIN_SLEIGH_OK) return st;
+        st = chaplygin_sleigh_rk4_step(x, u, pw, h, x_next);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         chaplygin_sleigh_abm_push(s, fn, h, count + 1);
         return CHAPLYGIN_SLEIGH_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     chaplygin_sleigh_stage(xt, pw);
     /* E */
-    if ((st = chaplygin_sleigh_rhs(xt, u, pw, fp)) != CHAPLYGIN_SLEIGH_OK) return st;
+    st = chaplygin_sleigh_rhs(xt, u, pw, fp);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = chaplygin_sleigh_project(xt, pw, x_next)) != CHAPLYGIN_SLEIGH_OK) return st;
+    }
+    st = chaplygin_sleigh_project(xt, pw, x_next);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     chaplygin_sleigh_abm_push(s, fn, h, count);
     return CHAPLYGIN_SLEIGH_OK;
 }
@@ -1967,15 +2037,17 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
 int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
                   const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * CHAPLYGIN_SLEIGH_NX;
-        real_t *x_next = xs + (long)(k + 1) * CHAPLYGIN_SLEIGH_NX;
+        const real_t *x = &xs[(long)k * CHAPLYGIN_SLEIGH_NX];
+        real_t *x_next = &xs[((long)k + 1L) * CHAPLYGIN_SLEIGH_NX];
         st = stepper ? chaplygin_sleigh_abm_step(s, x, u, pw, h, x_next) : chaplygin_sleigh_rk4_step(x, u, pw, h, x_next);
-        if (st != CHAPLYGIN_SLEIGH_OK) return st;
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         *done = k + 1;
     }
     return CHAPLYGIN_SLEIGH_OK;
@@ -1989,7 +2061,8 @@ static real_t chaplygin_sleigh_error_norm(const real_t e[CHAPLYGIN_SLEIGH_NX], c
     real_t s = 0.0;
     int i;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-        const real_t ax = CHAPLYGIN_SLEIGH_FABS(x[i]), ay = CHAPLYGIN_SLEIGH_FABS(y[i]);
+        const real_t ax = CHAPLYGIN_SLEIGH_FABS(x[i]);
+        const real_t ay = CHAPLYGIN_SLEIGH_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -2005,35 +2078,72 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[CHAPLYGIN_SLEIGH_NX], y[CHAPLYGIN_SLEIGH_NX], k1[CHAPLYGIN_SLEIGH_NX], k2[CHAPLYGIN_SLEIGH_NX], k3[CHAPLYGIN_SLEIGH_NX];
-    real_t k4[CHAPLYGIN_SLEIGH_NX], k5[CHAPLYGIN_SLEIGH_NX], k6[CHAPLYGIN_SLEIGH_NX], k7[CHAPLYGIN_SLEIGH_NX], xt[CHAPLYGIN_SLEIGH_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[CHAPLYGIN_SLEIGH_NX];
+    real_t y[CHAPLYGIN_SLEIGH_NX];
+    real_t k1[CHAPLYGIN_SLEIGH_NX];
+    real_t k2[CHAPLYGIN_SLEIGH_NX];
+    real_t k3[CHAPLYGIN_SLEIGH_NX];
+    real_t k4[CHAPLYGIN_SLEIGH_NX];
+    real_t k5[CHAPLYGIN_SLEIGH_NX];
+    real_t k6[CHAPLYGIN_SLEIGH_NX];
+    real_t k7[CHAPLYGIN_SLEIGH_NX];
+    real_t xt[CHAPLYGIN_SLEIGH_NX];
     real_t r5[CHAPLYGIN_SLEIGH_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = chaplygin_sleigh_rhs(x, u, pw, k1)) != CHAPLYGIN_SLEIGH_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
+    }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = chaplygin_sleigh_rhs(x, u, pw, k1);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
             const real_t sc = atol + rtol * CHAPLYGIN_SLEIGH_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -2041,7 +2151,7 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * CHAPLYGIN_SLEIGH_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -2053,48 +2163,63 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
             hh = left;
             last = 1;
         }
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = chaplygin_sleigh_rhs(xt, u, pw, k2)) != CHAPLYGIN_SLEIGH_OK) return st;
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = chaplygin_sleigh_rhs(xt, u, pw, k3)) != CHAPLYGIN_SLEIGH_OK) return st;
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = chaplygin_sleigh_rhs(xt, u, pw, k4)) != CHAPLYGIN_SLEIGH_OK) return st;
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = chaplygin_sleigh_rhs(xt, u, pw, k5)) != CHAPLYGIN_SLEIGH_OK) return st;
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = chaplygin_sleigh_rhs(xt, u, pw, k2);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = chaplygin_sleigh_rhs(xt, u, pw, k3);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = chaplygin_sleigh_rhs(xt, u, pw, k4);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = chaplygin_sleigh_rhs(xt, u, pw, k5);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = chaplygin_sleigh_rhs(xt, u, pw, k6)) != CHAPLYGIN_SLEIGH_OK) return st;
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
+        }
+        st = chaplygin_sleigh_rhs(xt, u, pw, k6);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = chaplygin_sleigh_rhs(y, u, pw, k7)) != CHAPLYGIN_SLEIGH_OK) return st;
+        }
+        st = chaplygin_sleigh_rhs(y, u, pw, k7);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = chaplygin_sleigh_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i)
+            for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = chaplygin_sleigh_project(xt, pw, xs + (long)next * CHAPLYGIN_SLEIGH_NX)) != CHAPLYGIN_SLEIGH_OK) return st;
+                st = chaplygin_sleigh_project(xt, pw, &xs[(long)next * CHAPLYGIN_SLEIGH_NX]);
+                if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = chaplygin_sleigh_project(y, pw, x)) != CHAPLYGIN_SLEIGH_OK) return st;
-            t = last ? t_end : t + hh;
+            st = chaplygin_sleigh_project(y, pw, x);
+            if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = chaplygin_sleigh_rhs(x, u, pw, k1)) != CHAPLYGIN_SLEIGH_OK) return st;
+                st = chaplygin_sleigh_rhs(x, u, pw, k1);
+                if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -2104,13 +2229,13 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * CHAPLYGIN_SLEIGH_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return CHAPLYGIN_SLEIGH_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return CHAPLYGIN_SLEIGH_ERR_STEPSIZE; }
     }
     return CHAPLYGIN_SLEIGH_OK;
 }

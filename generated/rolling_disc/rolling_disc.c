@@ -6,6 +6,7 @@
 #include "rolling_disc.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef rolling_disc_real real_t;
 
@@ -122,11 +123,11 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t p_m = p[ROLLING_DISC_P_M];
     const real_t p_g = p[ROLLING_DISC_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_m > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!((p_m) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
     const real_t t0 = (p_r*p_r);
     const real_t t1 = p_m*t0;
     const real_t t2 = (0.25)*t1;
-    if (!(t2 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!((t2) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_I00 = t2;
     const real_t b0_I11 = t2;
@@ -140,18 +141,18 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t pc_3 = t3;
     const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
     const real_t t5 = (0.0625)*t4;
-    if (!(t5 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!((t5) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
     const real_t t6 = (p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r);
-    if (!((0.03125)*t6 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!(((0.03125)*t6) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
     const real_t t7 = ROLLING_DISC_TOL_PARAMETER*t1;
-    if (!(t2 + t7 > 0)) return ROLLING_DISC_ERR_PARAMETER;
-    if (!(t7 > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!((t2 + t7) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((t7) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
     const real_t t8 = ROLLING_DISC_TOL_PARAMETER*t4;
-    if (!(t5 + t8 > 0)) return ROLLING_DISC_ERR_PARAMETER;
-    if (!(t8 > 0)) return ROLLING_DISC_ERR_PARAMETER;
-    if (!(ROLLING_DISC_TOL_PARAMETER*t6 > 0)) return ROLLING_DISC_ERR_PARAMETER;
-    if (!(p_r > 0)) return ROLLING_DISC_ERR_PARAMETER;
-    if (!(ROLLING_DISC_TOL_PARAMETER + p_g > 0)) return ROLLING_DISC_ERR_PARAMETER;
+    if (!((t5 + t8) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((t8) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((p_r) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
     const real_t out0_ = p_r;  /* r */
     const real_t out1_ = p_m;  /* m */
     const real_t out2_ = p_g;  /* g */
@@ -167,7 +168,7 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             out10_);
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     pw[ROLLING_DISC_PW_P_R] = out0_;
     pw[ROLLING_DISC_PW_P_M] = out1_;
@@ -207,28 +208,28 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -237,7 +238,7 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
-    const real_t b0_fvz = p_m*(x_Omega0x*x_V0y - x_Omega0y*x_V0x);
+    const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -245,13 +246,13 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t t14 = x_Omega0x*up0_z;
     const real_t t15 = x_Omega0y*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*(t14*up0_y - t15*up0_x);
+    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
     const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t dt_rim_Py = -dt_rim_k*up0_y - rim_k*t14;
+    const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = -dt_rim_k*up0_x + rim_k*t15;
+    const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-    const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
+    const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
     const real_t t16 = p_m*rim_Py;
     /* M H and F - tau */
     const real_t MH0_2 = t16;
@@ -259,46 +260,46 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t MH1_2 = -t17;
     const real_t MH2_0 = -t16;
     const real_t MH2_1 = t17;
-    const real_t g0 = b0_fvx + pc*up0_x;
-    const real_t g1 = b0_fvy + pc*up0_y;
-    const real_t g2 = b0_fvz + pc*up0_z;
+    const real_t g0 = b0_fvx + (pc*up0_x);
+    const real_t g1 = b0_fvy + (pc*up0_y);
+    const real_t g2 = b0_fvz + (pc*up0_z);
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
-    if (!(Mr0_0 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+    if (!((Mr0_0) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
     const real_t Mr0_1 = -MH2_1*rim_Py;
-    const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
-    const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
-    const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
-    const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
-    const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
+    const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+    const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+    const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+    const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+    const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
+    if (!((Mr2_2) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x2 = -fr2*nud_Dinv2;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
-    const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
-    const real_t aD2 = -dt_rim_vPz - nud_x0*rim_Py + nud_x1*rim_Px;
+    const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
+    const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
+    const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t t18 = x_quat_z*t0;
-    const real_t t19 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t19 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t18) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t18) + x_V0y*(-t19 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t19 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t19 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t18)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t18)) + (x_V0y*(-t19 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
     const real_t out9_ = nud_x2;  /* Omega0z */
@@ -309,7 +310,7 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     xdot[ROLLING_DISC_X_QUAT_W] = out0_;
     xdot[ROLLING_DISC_X_QUAT_X] = out1_;
@@ -358,28 +359,28 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -388,7 +389,7 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
-    const real_t b0_fvz = p_m*(x_Omega0x*x_V0y - x_Omega0y*x_V0x);
+    const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -396,13 +397,13 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t t14 = x_Omega0x*up0_z;
     const real_t t15 = x_Omega0y*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*(t14*up0_y - t15*up0_x);
+    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
     const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t dt_rim_Py = -dt_rim_k*up0_y - rim_k*t14;
+    const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = -dt_rim_k*up0_x + rim_k*t15;
+    const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-    const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
+    const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
     const real_t t16 = p_m*rim_Py;
     /* M H and F - tau */
     const real_t MH0_2 = t16;
@@ -410,53 +411,53 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t MH1_2 = -t17;
     const real_t MH2_0 = -t16;
     const real_t MH2_1 = t17;
-    const real_t t18 = b0_fvx + pc*up0_x;
+    const real_t t18 = b0_fvx + (pc*up0_x);
     const real_t g0 = t18;
-    const real_t t19 = b0_fvy + pc*up0_y;
+    const real_t t19 = b0_fvy + (pc*up0_y);
     const real_t g1 = t19;
-    const real_t t20 = b0_fvz + pc*up0_z;
+    const real_t t20 = b0_fvz + (pc*up0_z);
     const real_t g2 = t20;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = -MH2_0*rim_Py + b0_I00;
-    if (!(Mr0_0 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+    if (!((Mr0_0) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
     const real_t Mr0_1 = -MH2_1*rim_Py;
-    const real_t Mr1_1 = MH2_1*rim_Px + b0_I11;
-    const real_t Mr2_2 = MH0_2*rim_Py - MH1_2*rim_Px + b0_I22;
-    const real_t fr0 = -MH2_0*dt_rim_vPz + b0_fwx - g2*rim_Py;
-    const real_t fr1 = -MH2_1*dt_rim_vPz + b0_fwy + g2*rim_Px;
-    const real_t fr2 = -MH0_2*dt_rim_vPx - MH1_2*dt_rim_vPy + b0_fwz + g0*rim_Py - g1*rim_Px;
+    const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+    const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+    const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+    const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+    const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return ROLLING_DISC_LEAVE_CHART_;
-    if (!(Mr2_2 > 0)) return ROLLING_DISC_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
+    if (!((Mr2_2) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x2 = -fr2*nud_Dinv2;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1;
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = -dt_rim_vPx + nud_x2*rim_Py;
-    const real_t aD1 = -dt_rim_vPy - nud_x2*rim_Px;
-    const real_t aD2 = -dt_rim_vPz - nud_x0*rim_Py + nud_x1*rim_Px;
+    const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
+    const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
+    const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*p_m + t18;
-    const real_t res1 = aD1*p_m + t19;
-    const real_t res2 = aD2*p_m + t20;
+    const real_t res0 = (aD0*p_m) + t18;
+    const real_t res1 = (aD1*p_m) + t19;
+    const real_t res2 = (aD2*p_m) + t20;
     const real_t t21 = x_quat_z*t0;
-    const real_t t22 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t22 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t21) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t21) + x_V0y*(-t22 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t22 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t22 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t21)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t21)) + (x_V0y*(-t22 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = nud_x0;  /* Omega0x */
     const real_t out8_ = nud_x1;  /* Omega0y */
     const real_t out9_ = nud_x2;  /* Omega0z */
@@ -470,7 +471,7 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     xdot[ROLLING_DISC_X_QUAT_W] = out0_;
     xdot[ROLLING_DISC_X_QUAT_X] = out1_;
@@ -522,10 +523,10 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* energy */
-    const real_t T = (x_Omega0x*x_Omega0x)*pc_0 + (x_Omega0y*x_Omega0y)*pc_1 + (x_Omega0z*x_Omega0z)*pc_2 + pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z));
+    const real_t T = ((x_Omega0x*x_Omega0x)*pc_0) + ((x_Omega0y*x_Omega0y)*pc_1) + ((x_Omega0z*x_Omega0z)*pc_2) + (pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
     const real_t V = pc*x_pos_z;
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
@@ -533,7 +534,7 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     energy[ROLLING_DISC_ENERGY_T] = out0_;
     energy[ROLLING_DISC_ENERGY_V] = out1_;
@@ -559,25 +560,25 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     /* contact point velocities and heights */
-    const real_t rim_vPx = -x_Omega0z*rim_Py + x_V0x;
-    const real_t rim_vPy = x_Omega0z*rim_Px + x_V0y;
-    const real_t rim_vPz = x_Omega0x*rim_Py - x_Omega0y*rim_Px + x_V0z;
-    const real_t rim_height = x_pos_z + rim_Px*up0_x + rim_Py*up0_y;
+    const real_t rim_vPx = -(x_Omega0z*rim_Py) + x_V0x;
+    const real_t rim_vPy = (x_Omega0z*rim_Px) + x_V0y;
+    const real_t rim_vPz = (x_Omega0x*rim_Py) - (x_Omega0y*rim_Px) + x_V0z;
+    const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
     const real_t out0_ = rim_height;  /* height_rim */
     const real_t out1_ = rim_vPx;  /* cv_rim_x */
     const real_t out2_ = rim_vPy;  /* cv_rim_y */
@@ -585,7 +586,7 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
     velocity[ROLLING_DISC_CV_RIM_X] = out1_;
@@ -606,28 +607,28 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
     /* contact point velocities and heights */
-    const real_t rim_height = x_pos_z + rim_Px*up0_x + rim_Py*up0_y;
+    const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
     const real_t out0_ = rim_height;  /* height_rim */
-    const real_t out1_ = 1;
+    const real_t out1_ = 1.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_;
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
     jacobian[0] = out1_;
@@ -653,9 +654,9 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_z;
+    const real_t t2 = 2.0*x_quat_z;
     const real_t t3 = x_quat_x*t2;
     const real_t t4 = -t1 + t3;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -668,11 +669,11 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t8 = (x_quat_x*x_quat_x);
     const real_t t9 = (x_quat_y*x_quat_y);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -683,12 +684,12 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t12 = -t5 + t6;
     const real_t Rsae11 = t12;
     const real_t Rsae20 = -t7;
-    const real_t t13 = 2*t8;
-    const real_t t14 = 2*t9 - 1;
+    const real_t t13 = 2.0*t8;
+    const real_t t14 = (2.0*t9) - 1.0;
     const real_t Rsae21 = -t13 - t14;
     const real_t Rsae22 = t4;
     const real_t t15 = x_quat_z*t0;
-    const real_t t16 = 2*t10;
+    const real_t t16 = 2.0*t10;
     const real_t t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
     const real_t out0_ = ROLLING_DISC_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = ROLLING_DISC_ATAN2(Rsae21, ROLLING_DISC_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
@@ -696,8 +697,8 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t out3_ = ROLLING_DISC_ATAN2(-rim_Py, -rim_Px) + 3.141592653589793;  /* psi */
     const real_t out4_ = x_pos_x;  /* x */
     const real_t out5_ = x_pos_y;  /* y */
-    const real_t out6_ = x_pos_x + rim_Px*(-t14 - t16) + rim_Py*(2*x_quat_x*x_quat_y - t15);  /* rim_x */
-    const real_t out7_ = x_pos_y + rim_Px*(2*x_quat_x*x_quat_y + t15) + rim_Py*(-t13 - t16 + 1);  /* rim_y */
+    const real_t out6_ = x_pos_x + (rim_Px*(-t14 - t16)) + (rim_Py*((2.0*x_quat_x*x_quat_y) - t15));  /* rim_x */
+    const real_t out7_ = x_pos_y + (rim_Px*((2.0*x_quat_x*x_quat_y) + t15)) + (rim_Py*(-t13 - t16 + 1.0));  /* rim_y */
     const real_t out8_ = t12*t17;  /* rim_hx */
     const real_t out9_ = t11*t17;  /* rim_hy */
     const real_t out10_ = x_V0x;  /* V0x */
@@ -710,7 +711,7 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     y[ROLLING_DISC_Y_YAW] = out0_;
     y[ROLLING_DISC_Y_ROLL] = out1_;
@@ -745,16 +746,16 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -762,14 +763,14 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t vD0 = x_Omega0z*rim_Py;
     const real_t vD1 = -x_Omega0z*rim_Px;
-    const real_t vD2 = -x_Omega0x*rim_Py + x_Omega0y*rim_Px;
+    const real_t vD2 = -(x_Omega0x*rim_Py) + (x_Omega0y*rim_Px);
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -788,43 +789,43 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
     const real_t rim_Py = -rim_k*up0_y;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
     const real_t out5_ = -rim_Py;
-    const real_t out6_ = 0;
-    const real_t out7_ = 1;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 1.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
     const real_t out11_ = rim_Px;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
-    const real_t out14_ = 1;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 1.0;
     const real_t out15_ = rim_Py;
     const real_t out16_ = -rim_Px;
-    const real_t out17_ = 0;
+    const real_t out17_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -870,28 +871,28 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!(-ROLLING_DISC_TOL_CONTACT + rim_d2 > 0)) return ROLLING_DISC_ERR_CONTACT;
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -900,7 +901,7 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = x_Omega0y*t12;
     const real_t b0_fvy = -x_Omega0x*t12;
-    const real_t b0_fvz = p_m*(x_Omega0x*x_V0y - x_Omega0y*x_V0x);
+    const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
     const real_t t13 = x_Omega0z*b0_I22;
     const real_t b0_fwx = x_Omega0y*t13;
     const real_t b0_fwy = -x_Omega0x*t13;
@@ -908,57 +909,57 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t t14 = x_Omega0x*up0_z;
     const real_t t15 = x_Omega0y*up0_z;
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*(t14*up0_y - t15*up0_x);
+    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
     const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t dt_rim_Py = -dt_rim_k*up0_y - rim_k*t14;
+    const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
     const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = -dt_rim_k*up0_x + rim_k*t15;
+    const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
     const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-    const real_t dt_rim_vPz = x_Omega0x*dt_rim_Py - x_Omega0y*dt_rim_Px;
+    const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
     /* M H and F - tau */
-    const real_t g0 = b0_fvx + pc*up0_x;
-    const real_t g1 = b0_fvy + pc*up0_y;
-    const real_t g2 = b0_fvz + pc*up0_z;
+    const real_t g0 = b0_fvx + (pc*up0_x);
+    const real_t g1 = b0_fvy + (pc*up0_y);
+    const real_t g2 = b0_fvz + (pc*up0_z);
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t t16 = x_quat_z*t0;
-    const real_t t17 = 2*t11;
+    const real_t t17 = 2.0*t11;
     const real_t out0_ = p_m;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
     const real_t out7_ = p_m;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
     const real_t out14_ = p_m;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
     const real_t out21_ = b0_I00;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
     const real_t out28_ = b0_I11;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
-    const real_t out32_ = 0;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
     const real_t out35_ = b0_I22;
     const real_t out36_ = g0;
     const real_t out37_ = g1;
@@ -966,34 +967,34 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t out39_ = b0_fwx;
     const real_t out40_ = b0_fwy;
     const real_t out41_ = b0_fwz;
-    const real_t out42_ = 1;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
-    const real_t out46_ = 0;
+    const real_t out42_ = 1.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
+    const real_t out46_ = 0.0;
     const real_t out47_ = -rim_Py;
-    const real_t out48_ = 0;
-    const real_t out49_ = 1;
-    const real_t out50_ = 0;
-    const real_t out51_ = 0;
-    const real_t out52_ = 0;
+    const real_t out48_ = 0.0;
+    const real_t out49_ = 1.0;
+    const real_t out50_ = 0.0;
+    const real_t out51_ = 0.0;
+    const real_t out52_ = 0.0;
     const real_t out53_ = rim_Px;
-    const real_t out54_ = 0;
-    const real_t out55_ = 0;
-    const real_t out56_ = 1;
+    const real_t out54_ = 0.0;
+    const real_t out55_ = 0.0;
+    const real_t out56_ = 1.0;
     const real_t out57_ = rim_Py;
     const real_t out58_ = -rim_Px;
-    const real_t out59_ = 0;
+    const real_t out59_ = 0.0;
     const real_t out60_ = dt_rim_vPx;
     const real_t out61_ = dt_rim_vPy;
     const real_t out62_ = dt_rim_vPz;
-    const real_t out63_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y;
-    const real_t out64_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z;
-    const real_t out65_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w;
-    const real_t out66_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x;
-    const real_t out67_ = x_V0x*(-t17 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t16) + x_V0z*(x_quat_x*t4 + t1);
-    const real_t out68_ = x_V0x*(2*x_quat_x*x_quat_y + t16) + x_V0y*(-t17 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
-    const real_t out69_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out63_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);
+    const real_t out64_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);
+    const real_t out65_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);
+    const real_t out66_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);
+    const real_t out67_ = (x_V0x*(-t17 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t16)) + (x_V0z*((x_quat_x*t4) + t1));
+    const real_t out68_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t16)) + (x_V0y*(-t17 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+    const real_t out69_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -1004,7 +1005,7 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_));
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -1092,21 +1093,21 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return ROLLING_DISC_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return ROLLING_DISC_ERR_STATE;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 1;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 1;
+    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 1.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 1.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
-        if (!(sum_ - sum_ == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -1125,11 +1126,12 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
 int rolling_disc_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = rolling_disc_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * ROLLING_DISC_NX);
+        const int st = rolling_disc_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * ROLLING_DISC_NX]);
         status[k] = st;
-        failed += st != ROLLING_DISC_OK;
+        if (st != ROLLING_DISC_OK) { ++failed; }
     }
     return failed;
 }
@@ -1139,11 +1141,12 @@ int rolling_disc_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
 int rolling_disc_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = rolling_disc_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * ROLLING_DISC_NHOL, velocity + (long)k * ROLLING_DISC_NLAMBDA);
+        const int st = rolling_disc_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k], &velocity[(long)k * ROLLING_DISC_NLAMBDA]);
         status[k] = st;
-        failed += st != ROLLING_DISC_OK;
+        if (st != ROLLING_DISC_OK) { ++failed; }
     }
     return failed;
 }
@@ -1153,11 +1156,12 @@ int rolling_disc_residuals_batch(int n, const real_t *x, int x_stride, const rea
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
 int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = rolling_disc_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * ROLLING_DISC_NY);
+        const int st = rolling_disc_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * ROLLING_DISC_NY]);
         status[k] = st;
-        failed += st != ROLLING_DISC_OK;
+        if (st != ROLLING_DISC_OK) { ++failed; }
     }
     return failed;
 }
@@ -1166,13 +1170,15 @@ int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_
  * magnitude is not above tol. */
 static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (ROLLING_DISC_FABS(A[i * n + k]) > ROLLING_DISC_FABS(A[piv * n + k])) piv = i;
+            if (ROLLING_DISC_FABS(A[i * n + k]) > ROLLING_DISC_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(ROLLING_DISC_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(ROLLING_DISC_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -1181,13 +1187,13 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -1197,16 +1203,18 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int rolling_disc_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = ROLLING_DISC_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -1216,13 +1224,14 @@ static int rolling_disc_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of rolling_disc_cholesky. */
 static void rolling_disc_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -1238,16 +1247,28 @@ static void rolling_disc_cholesky_solve(int n, const real_t L[], real_t b[])
 static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
                  real_t out[ROLLING_DISC_NX], real_t mu[ROLLING_DISC_ND])
 {
-    real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], g[ROLLING_DISC_NVEL], C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], cdv[ROLLING_DISC_ND], rates[ROLLING_DISC_NQ];
-    real_t S[ROLLING_DISC_ND * ROLLING_DISC_ND], s[ROLLING_DISC_NVEL + ROLLING_DISC_ND], a0[ROLLING_DISC_NVEL], z[ROLLING_DISC_NVEL], m[ROLLING_DISC_ND];
-    int i, j, k, st;
-    if ((st = rolling_disc_motion_terms(x, u, pw, M, g, C, cdv, rates)) != ROLLING_DISC_OK) return st;
+    real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL];
+    real_t g[ROLLING_DISC_NVEL];
+    real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL];
+    real_t cdv[ROLLING_DISC_ND];
+    real_t rates[ROLLING_DISC_NQ];
+    real_t S[ROLLING_DISC_ND * ROLLING_DISC_ND];
+    real_t s[ROLLING_DISC_NVEL + ROLLING_DISC_ND];
+    real_t a0[ROLLING_DISC_NVEL];
+    real_t z[ROLLING_DISC_NVEL];
+    real_t m[ROLLING_DISC_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = rolling_disc_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != ROLLING_DISC_OK) { return st; }
     for (i = 0; i < ROLLING_DISC_NVEL; ++i) {
-        if (!(M[i * ROLLING_DISC_NVEL + i] > 0.0)) return ROLLING_DISC_ERR_MASS;
+        if (!(M[i * ROLLING_DISC_NVEL + i] > 0.0)) { return ROLLING_DISC_ERR_MASS; }
         s[i] = 1.0 / ROLLING_DISC_SQRT(M[i * ROLLING_DISC_NVEL + i]);
     }
     for (i = 0; i < ROLLING_DISC_NVEL; ++i) {
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) M[i * ROLLING_DISC_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { M[i * ROLLING_DISC_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < ROLLING_DISC_ND; ++k) {
@@ -1256,31 +1277,31 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
             C[k * ROLLING_DISC_NVEL + j] *= s[j];
             n2 += C[k * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j];
         }
-        if (!(n2 > 0.0)) return ROLLING_DISC_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return ROLLING_DISC_ERR_SINGULAR; }
         s[ROLLING_DISC_NVEL + k] = 1.0 / ROLLING_DISC_SQRT(n2);
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) C[k * ROLLING_DISC_NVEL + j] *= s[ROLLING_DISC_NVEL + k];
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { C[k * ROLLING_DISC_NVEL + j] *= s[ROLLING_DISC_NVEL + k]; }
         m[k] = -s[ROLLING_DISC_NVEL + k] * cdv[k];
     }
-    if (!rolling_disc_cholesky(ROLLING_DISC_NVEL, M, ROLLING_DISC_TOL_RANK)) return ROLLING_DISC_ERR_MASS;
+    if (!rolling_disc_cholesky(ROLLING_DISC_NVEL, M, ROLLING_DISC_TOL_RANK)) { return ROLLING_DISC_ERR_MASS; }
     rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, a0);
     for (k = 0; k < ROLLING_DISC_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) z[j] = C[k * ROLLING_DISC_NVEL + j];
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { z[j] = C[k * ROLLING_DISC_NVEL + j]; }
         rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
         for (i = 0; i < ROLLING_DISC_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < ROLLING_DISC_NVEL; ++j) e += C[i * ROLLING_DISC_NVEL + j] * z[j];
+            for (j = 0; j < ROLLING_DISC_NVEL; ++j) { e += C[i * ROLLING_DISC_NVEL + j] * z[j]; }
             S[i * ROLLING_DISC_ND + k] = e;
         }
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) m[k] -= C[k * ROLLING_DISC_NVEL + j] * a0[j];
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { m[k] -= C[k * ROLLING_DISC_NVEL + j] * a0[j]; }
     }
-    if (!rolling_disc_cholesky(ROLLING_DISC_ND, S, ROLLING_DISC_TOL_RANK)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!rolling_disc_cholesky(ROLLING_DISC_ND, S, ROLLING_DISC_TOL_RANK)) { return ROLLING_DISC_ERR_SINGULAR; }
     rolling_disc_cholesky_solve(ROLLING_DISC_ND, S, m);
     for (j = 0; j < ROLLING_DISC_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < ROLLING_DISC_ND; ++k) z[j] += C[k * ROLLING_DISC_NVEL + j] * m[k];
+        for (k = 0; k < ROLLING_DISC_ND; ++k) { z[j] += C[k * ROLLING_DISC_NVEL + j] * m[k]; }
     }
     rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
-    for (i = 0; i < ROLLING_DISC_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < ROLLING_DISC_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < ROLLING_DISC_NV; ++k) {
         const int c = rolling_disc_independent_[k];
         out[ROLLING_DISC_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -1289,8 +1310,8 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
         const int c = rolling_disc_dependent_[k];
         out[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < ROLLING_DISC_ND; ++k) mu[k] = s[ROLLING_DISC_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < ROLLING_DISC_ND; ++k) { mu[k] = s[ROLLING_DISC_NVEL + k] * m[k]; }
     }
     return ROLLING_DISC_OK;
 }
@@ -1299,24 +1320,30 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
 static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
                  real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
-    real_t out[ROLLING_DISC_NX], mu[ROLLING_DISC_ND], lam[ROLLING_DISC_NLAMBDA];
+    real_t out[ROLLING_DISC_NX];
+    real_t mu[ROLLING_DISC_ND];
+    real_t lam[ROLLING_DISC_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = rolling_disc_unreduced_solve(x, u, pw, out, mu)) != ROLLING_DISC_OK) return st;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = rolling_disc_unreduced_solve(x, u, pw, out, mu);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND];
-        if ((st = rolling_disc_multiplier_map(x, pw, T)) != ROLLING_DISC_OK) return st;
+        st = rolling_disc_multiplier_map(x, pw, T);
+        if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < ROLLING_DISC_ND; ++k) lam[i] += T[i * ROLLING_DISC_ND + k] * mu[k];
+            for (k = 0; k < ROLLING_DISC_ND; ++k) { lam[i] += T[i * ROLLING_DISC_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return ROLLING_DISC_ERR_NONFINITE;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return ROLLING_DISC_OK;
 }
@@ -1324,10 +1351,12 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
 int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
 {
     real_t vD[ROLLING_DISC_ND];
-    int i, st;
-    if ((st = rolling_disc_velocity_completion(x, pw, vD)) != ROLLING_DISC_OK) return st;
-    for (i = 0; i < ROLLING_DISC_NQ + ROLLING_DISC_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < ROLLING_DISC_ND; ++i) x_out[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i];
+    int i;
+    int st;
+    st = rolling_disc_velocity_completion(x, pw, vD);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (i = 0; i < ROLLING_DISC_NQ + ROLLING_DISC_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < ROLLING_DISC_ND; ++i) { x_out[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i]; }
     return ROLLING_DISC_OK;
 }
 
@@ -1335,27 +1364,34 @@ int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLI
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int rolling_disc_project_velocity(real_t xw[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW])
 {
-    real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], v[ROLLING_DISC_NVEL], y[ROLLING_DISC_ND], A[ROLLING_DISC_ND * ROLLING_DISC_ND];
+    real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL];
+    real_t v[ROLLING_DISC_NVEL];
+    real_t y[ROLLING_DISC_ND];
+    real_t A[ROLLING_DISC_ND * ROLLING_DISC_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = rolling_disc_constraint_matrix(xw, pw, C)) != ROLLING_DISC_OK) return st;
-    for (k = 0; k < ROLLING_DISC_NV; ++k) v[rolling_disc_independent_[k]] = xw[ROLLING_DISC_NQ + k];
-    for (k = 0; k < ROLLING_DISC_ND; ++k) v[rolling_disc_dependent_[k]] = xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = rolling_disc_constraint_matrix(xw, pw, C);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (k = 0; k < ROLLING_DISC_NV; ++k) { v[rolling_disc_independent_[k]] = xw[ROLLING_DISC_NQ + k]; }
+    for (k = 0; k < ROLLING_DISC_ND; ++k) { v[rolling_disc_dependent_[k]] = xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k]; }
     for (i = 0; i < ROLLING_DISC_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) y[i] += C[i * ROLLING_DISC_NVEL + j] * v[j];
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { y[i] += C[i * ROLLING_DISC_NVEL + j] * v[j]; }
         for (k = 0; k < ROLLING_DISC_ND; ++k) {
             A[i * ROLLING_DISC_ND + k] = 0.0;
-            for (j = 0; j < ROLLING_DISC_NVEL; ++j) A[i * ROLLING_DISC_ND + k] += C[i * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j];
+            for (j = 0; j < ROLLING_DISC_NVEL; ++j) { A[i * ROLLING_DISC_ND + k] += C[i * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j]; }
         }
-        if (A[i * ROLLING_DISC_ND + i] > scale) scale = A[i * ROLLING_DISC_ND + i];
+        if (A[i * ROLLING_DISC_ND + i] > scale) { scale = A[i * ROLLING_DISC_ND + i]; }
     }
-    if (!rolling_disc_solve_small(ROLLING_DISC_ND, A, y, ROLLING_DISC_TOL_RANK * scale)) return ROLLING_DISC_ERR_SINGULAR;
+    if (!rolling_disc_solve_small(ROLLING_DISC_ND, A, y, ROLLING_DISC_TOL_RANK * scale)) { return ROLLING_DISC_ERR_SINGULAR; }
     for (j = 0; j < ROLLING_DISC_NVEL; ++j) {
-        for (i = 0; i < ROLLING_DISC_ND; ++i) v[j] -= C[i * ROLLING_DISC_NVEL + j] * y[i];
+        for (i = 0; i < ROLLING_DISC_ND; ++i) { v[j] -= C[i * ROLLING_DISC_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < ROLLING_DISC_NV; ++k) xw[ROLLING_DISC_NQ + k] = v[rolling_disc_independent_[k]];
-    for (k = 0; k < ROLLING_DISC_ND; ++k) xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = v[rolling_disc_dependent_[k]];
+    for (k = 0; k < ROLLING_DISC_NV; ++k) { xw[ROLLING_DISC_NQ + k] = v[rolling_disc_independent_[k]]; }
+    for (k = 0; k < ROLLING_DISC_ND; ++k) { xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = v[rolling_disc_dependent_[k]]; }
     return ROLLING_DISC_OK;
 }
 
@@ -1369,25 +1405,31 @@ static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
 int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
 {
     real_t xw[ROLLING_DISC_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[ROLLING_DISC_X_QUAT_W] * xw[ROLLING_DISC_X_QUAT_W] + xw[ROLLING_DISC_X_QUAT_X] * xw[ROLLING_DISC_X_QUAT_X]
                           + xw[ROLLING_DISC_X_QUAT_Y] * xw[ROLLING_DISC_X_QUAT_Y] + xw[ROLLING_DISC_X_QUAT_Z] * xw[ROLLING_DISC_X_QUAT_Z];
-        if (!(n2 > ROLLING_DISC_TOL_QUAT)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!(n2 > ROLLING_DISC_TOL_QUAT)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     rolling_disc_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[ROLLING_DISC_NHOL], jac[ROLLING_DISC_NHOL_JAC];
-        real_t A[ROLLING_DISC_NFREE * ROLLING_DISC_NFREE], d[ROLLING_DISC_NFREE];
+        real_t hol[ROLLING_DISC_NHOL];
+        real_t jac[ROLLING_DISC_NHOL_JAC];
+        real_t A[ROLLING_DISC_NFREE];
+        real_t d[ROLLING_DISC_NFREE];
         real_t worst = 0.0;
-        int j, k, st = rolling_disc_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != ROLLING_DISC_OK) return st;
+        int j;
+        int k;
+        int st = rolling_disc_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NHOL; ++i) {
-            if (ROLLING_DISC_FABS(hol[i]) > worst) worst = ROLLING_DISC_FABS(hol[i]);
+            if (ROLLING_DISC_FABS(hol[i]) > worst) { worst = ROLLING_DISC_FABS(hol[i]); }
         }
         if (worst < ROLLING_DISC_TOL_NEWTON) {
             converged = 1;
@@ -1396,24 +1438,26 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < ROLLING_DISC_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < ROLLING_DISC_NHOL; ++i) d[j] -= jac[i * ROLLING_DISC_NFREE + j] * hol[i];
+            for (i = 0; i < ROLLING_DISC_NHOL; ++i) { d[j] -= jac[i + j] * hol[i]; }
             for (k = 0; k < ROLLING_DISC_NFREE; ++k) {
-                A[j * ROLLING_DISC_NFREE + k] = 0.0;
-                for (i = 0; i < ROLLING_DISC_NHOL; ++i)
-                    A[j * ROLLING_DISC_NFREE + k] += jac[i * ROLLING_DISC_NFREE + j] * jac[i * ROLLING_DISC_NFREE + k];
+                A[j + k] = 0.0;
+                for (i = 0; i < ROLLING_DISC_NHOL; ++i) {
+                    A[j + k] += jac[i + j] * jac[i + k];
+                }
             }
         }
-        if (!rolling_disc_solve_small(ROLLING_DISC_NFREE, A, d, ROLLING_DISC_TOL_SOLVE)) return ROLLING_DISC_ERR_NEWTON;
+        if (!rolling_disc_solve_small(ROLLING_DISC_NFREE, A, d, ROLLING_DISC_TOL_SOLVE)) { return ROLLING_DISC_ERR_NEWTON; }
         xw[ROLLING_DISC_X_POS_X] += d[0] * 0.0;
         xw[ROLLING_DISC_X_POS_Y] += d[0] * 0.0;
         xw[ROLLING_DISC_X_POS_Z] += d[0] * 1.0;
     }
     if (!converged) {
-        real_t hol[ROLLING_DISC_NHOL], vel[ROLLING_DISC_NLAMBDA];
+        real_t hol[ROLLING_DISC_NHOL];
+        real_t vel[ROLLING_DISC_NLAMBDA];
         int st = rolling_disc_residuals(xw, pw, hol, vel);
-        if (st != ROLLING_DISC_OK) return st;
+        if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NHOL; ++i) {
-            if (!(ROLLING_DISC_FABS(hol[i]) < ROLLING_DISC_TOL_ACCEPT)) return ROLLING_DISC_ERR_NEWTON;
+            if (!(ROLLING_DISC_FABS(hol[i]) < ROLLING_DISC_TOL_ACCEPT)) { return ROLLING_DISC_ERR_NEWTON; }
         }
     }
     {
@@ -1422,14 +1466,15 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         real_t vD[ROLLING_DISC_ND];
         int st = rolling_disc_velocity_completion(xw, pw, vD);
         if (st == ROLLING_DISC_OK) {
-            for (i = 0; i < ROLLING_DISC_ND; ++i) xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i];
+            for (i = 0; i < ROLLING_DISC_ND; ++i) { xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i]; }
         } else if (st == ROLLING_DISC_ERR_SINGULAR) {
-            if ((st = rolling_disc_project_velocity(xw, pw)) != ROLLING_DISC_OK) return st;
+            st = rolling_disc_project_velocity(xw, pw);
+            if (st != ROLLING_DISC_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < ROLLING_DISC_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { x_out[i] = xw[i]; }
     return ROLLING_DISC_OK;
 }
 
@@ -1441,26 +1486,35 @@ static void rolling_disc_stage(real_t xt[ROLLING_DISC_NX], const real_t pw[ROLLI
     real_t vD[ROLLING_DISC_ND];
     int i;
     if (rolling_disc_velocity_completion(xt, pw, vD) == ROLLING_DISC_OK) {
-        for (i = 0; i < ROLLING_DISC_ND; ++i) xt[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i];
+        for (i = 0; i < ROLLING_DISC_ND; ++i) { xt[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i]; }
     }
 }
 
 int rolling_disc_rk4_step(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
                 real_t h, real_t x_next[ROLLING_DISC_NX])
 {
-    real_t k1[ROLLING_DISC_NX], k2[ROLLING_DISC_NX], k3[ROLLING_DISC_NX], k4[ROLLING_DISC_NX], xt[ROLLING_DISC_NX];
-    int i, st;
-    if ((st = rolling_disc_rhs(x, u, pw, k1)) != ROLLING_DISC_OK) return st;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[ROLLING_DISC_NX];
+    real_t k2[ROLLING_DISC_NX];
+    real_t k3[ROLLING_DISC_NX];
+    real_t k4[ROLLING_DISC_NX];
+    real_t xt[ROLLING_DISC_NX];
+    int i;
+    int st;
+    st = rolling_disc_rhs(x, u, pw, k1);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     rolling_disc_stage(xt, pw);
-    if ((st = rolling_disc_rhs(xt, u, pw, k2)) != ROLLING_DISC_OK) return st;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = rolling_disc_rhs(xt, u, pw, k2);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     rolling_disc_stage(xt, pw);
-    if ((st = rolling_disc_rhs(xt, u, pw, k3)) != ROLLING_DISC_OK) return st;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = rolling_disc_rhs(xt, u, pw, k3);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     rolling_disc_stage(xt, pw);
-    if ((st = rolling_disc_rhs(xt, u, pw, k4)) != ROLLING_DISC_OK) return st;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = rolling_disc_rhs(xt, u, pw, k4);
+    if (st != ROLLING_DISC_OK) { return st; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return rolling_disc_project(xt, pw, x_next);
 }
 
@@ -1474,11 +1528,12 @@ void rolling_disc_abm_init(rolling_disc_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void rolling_disc_abm_push(rolling_disc_abm_state *s, const real_t fn[ROLLING_DISC_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < ROLLING_DISC_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < ROLLING_DISC_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -1486,27 +1541,36 @@ static void rolling_disc_abm_push(rolling_disc_abm_state *s, const real_t fn[ROL
 int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC_NX], const real_t u[1],
                 const real_t pw[ROLLING_DISC_NPW], real_t h, real_t x_next[ROLLING_DISC_NX])
 {
-    real_t fn[ROLLING_DISC_NX], xt[ROLLING_DISC_NX], fp[ROLLING_DISC_NX];
-    int i, st;
+    real_t fn[ROLLING_DISC_NX];
+    real_t xt[ROLLING_DISC_NX];
+    real_t fp[ROLLING_DISC_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = rolling_disc_rhs(x, u, pw, fn)) != ROLLING_DISC_OK) return st;
+    st = rolling_disc_rhs(x, u, pw, fn);
+    if (st != ROLLING_DISC_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = rolling_disc_rk4_step(x, u, pw, h, x_next)) != ROLLING_DISC_OK) return st;
+        st = rolling_disc_rk4_step(x, u, pw, h, x_next);
+        if (st != ROLLING_DISC_OK) { return st; }
         rolling_disc_abm_push(s, fn, h, count + 1);
         return ROLLING_DISC_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < ROLLING_DISC_NX; ++i)
+    for (i = 0; i < ROLLING_DISC_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     rolling_disc_stage(xt, pw);
     /* E */
-    if ((st = rolling_disc_rhs(xt, u, pw, fp)) != ROLLING_DISC_OK) return st;
+    st = rolling_disc_rhs(xt, u, pw, fp);
+    if (st != ROLLING_DISC_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < ROLLING_DISC_NX; ++i)
+    for (i = 0; i < ROLLING_DISC_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = rolling_disc_project(xt, pw, x_next)) != ROLLING_DISC_OK) return st;
+    }
+    st = rolling_disc_project(xt, pw, x_next);
+    if (st != ROLLING_DISC_OK) { return st; }
     rolling_disc_abm_push(s, fn, h, count);
     return ROLLING_DISC_OK;
 }
@@ -1514,15 +1578,17 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
 int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DISC_NX], const real_t u[1],
                   const real_t pw[ROLLING_DISC_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return ROLLING_DISC_ERR_ARGUMENT;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * ROLLING_DISC_NX;
-        real_t *x_next = xs + (long)(k + 1) * ROLLING_DISC_NX;
+        const real_t *x = &xs[(long)k * ROLLING_DISC_NX];
+        real_t *x_next = &xs[((long)k + 1L) * ROLLING_DISC_NX];
         st = stepper ? rolling_disc_abm_step(s, x, u, pw, h, x_next) : rolling_disc_rk4_step(x, u, pw, h, x_next);
-        if (st != ROLLING_DISC_OK) return st;
+        if (st != ROLLING_DISC_OK) { return st; }
         *done = k + 1;
     }
     return ROLLING_DISC_OK;
@@ -1536,7 +1602,8 @@ static real_t rolling_disc_error_norm(const real_t e[ROLLING_DISC_NX], const rea
     real_t s = 0.0;
     int i;
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
-        const real_t ax = ROLLING_DISC_FABS(x[i]), ay = ROLLING_DISC_FABS(y[i]);
+        const real_t ax = ROLLING_DISC_FABS(x[i]);
+        const real_t ay = ROLLING_DISC_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -1552,35 +1619,72 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[ROLLING_DISC_NX], y[ROLLING_DISC_NX], k1[ROLLING_DISC_NX], k2[ROLLING_DISC_NX], k3[ROLLING_DISC_NX];
-    real_t k4[ROLLING_DISC_NX], k5[ROLLING_DISC_NX], k6[ROLLING_DISC_NX], k7[ROLLING_DISC_NX], xt[ROLLING_DISC_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[ROLLING_DISC_NX];
+    real_t y[ROLLING_DISC_NX];
+    real_t k1[ROLLING_DISC_NX];
+    real_t k2[ROLLING_DISC_NX];
+    real_t k3[ROLLING_DISC_NX];
+    real_t k4[ROLLING_DISC_NX];
+    real_t k5[ROLLING_DISC_NX];
+    real_t k6[ROLLING_DISC_NX];
+    real_t k7[ROLLING_DISC_NX];
+    real_t xt[ROLLING_DISC_NX];
     real_t r5[ROLLING_DISC_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return ROLLING_DISC_ERR_ARGUMENT;
-    for (i = 0; i < ROLLING_DISC_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = rolling_disc_rhs(x, u, pw, k1)) != ROLLING_DISC_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return ROLLING_DISC_ERR_ARGUMENT;
+    }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = rolling_disc_rhs(x, u, pw, k1);
+    if (st != ROLLING_DISC_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < ROLLING_DISC_NX; ++i) {
             const real_t sc = atol + rtol * ROLLING_DISC_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -1588,7 +1692,7 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * ROLLING_DISC_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -1600,48 +1704,63 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
             hh = left;
             last = 1;
         }
-        for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = rolling_disc_rhs(xt, u, pw, k2)) != ROLLING_DISC_OK) return st;
-        for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = rolling_disc_rhs(xt, u, pw, k3)) != ROLLING_DISC_OK) return st;
-        for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = rolling_disc_rhs(xt, u, pw, k4)) != ROLLING_DISC_OK) return st;
-        for (i = 0; i < ROLLING_DISC_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = rolling_disc_rhs(xt, u, pw, k5)) != ROLLING_DISC_OK) return st;
-        for (i = 0; i < ROLLING_DISC_NX; ++i)
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = rolling_disc_rhs(xt, u, pw, k2);
+        if (st != ROLLING_DISC_OK) { return st; }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = rolling_disc_rhs(xt, u, pw, k3);
+        if (st != ROLLING_DISC_OK) { return st; }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = rolling_disc_rhs(xt, u, pw, k4);
+        if (st != ROLLING_DISC_OK) { return st; }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = rolling_disc_rhs(xt, u, pw, k5);
+        if (st != ROLLING_DISC_OK) { return st; }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = rolling_disc_rhs(xt, u, pw, k6)) != ROLLING_DISC_OK) return st;
-        for (i = 0; i < ROLLING_DISC_NX; ++i)
+        }
+        st = rolling_disc_rhs(xt, u, pw, k6);
+        if (st != ROLLING_DISC_OK) { return st; }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = rolling_disc_rhs(y, u, pw, k7)) != ROLLING_DISC_OK) return st;
+        }
+        st = rolling_disc_rhs(y, u, pw, k7);
+        if (st != ROLLING_DISC_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < ROLLING_DISC_NX; ++i)
+        for (i = 0; i < ROLLING_DISC_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = rolling_disc_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return ROLLING_DISC_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < ROLLING_DISC_NX; ++i)
+            for (i = 0; i < ROLLING_DISC_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < ROLLING_DISC_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = rolling_disc_project(xt, pw, xs + (long)next * ROLLING_DISC_NX)) != ROLLING_DISC_OK) return st;
+                st = rolling_disc_project(xt, pw, &xs[(long)next * ROLLING_DISC_NX]);
+                if (st != ROLLING_DISC_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = rolling_disc_project(y, pw, x)) != ROLLING_DISC_OK) return st;
-            t = last ? t_end : t + hh;
+            st = rolling_disc_project(y, pw, x);
+            if (st != ROLLING_DISC_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = rolling_disc_rhs(x, u, pw, k1)) != ROLLING_DISC_OK) return st;
+                st = rolling_disc_rhs(x, u, pw, k1);
+                if (st != ROLLING_DISC_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -1651,13 +1770,13 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * ROLLING_DISC_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return ROLLING_DISC_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return ROLLING_DISC_ERR_STEPSIZE; }
     }
     return ROLLING_DISC_OK;
 }

@@ -6,6 +6,7 @@
 #include "snakeboard.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef snakeboard_real real_t;
 
@@ -148,11 +149,11 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t p_kw = p[SNAKEBOARD_P_KW];
     const real_t p_g = p[SNAKEBOARD_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_mb > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Ibx > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((p_mb) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Ibx) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     /* body inertias at the frame origins (eq. 7) */
     const real_t b1_hz = p_hr*p_mr;
-    const real_t t0 = p_Jrd + (p_hr*p_hr)*p_mr;
+    const real_t t0 = p_Jrd + ((p_hr*p_hr)*p_mr);
     const real_t b1_I00 = t0;
     const real_t b1_I11 = t0;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
@@ -167,7 +168,7 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t t3 = p_hb*t1;
     const real_t c0_3_I02 = -t3;
     const real_t t4 = (p_l*p_l);
-    const real_t t5 = p_Jw + p_mw*t4;
+    const real_t t5 = p_Jw + (p_mw*t4);
     const real_t c0_3_I22 = p_Ibz + t5;
     const real_t c0_2_hx = c0_3_hx + t1;
     const real_t c0_2_hz = c0_3_hz + t2;
@@ -177,13 +178,13 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t c0_1_I22 = p_Jr + c0_2_I22;
     const real_t t6 = (p_hb*p_hb);
     const real_t t7 = 1.0*p_l;
-    const real_t t8 = 1.2743551731759896e-17*p_hb + t7;
+    const real_t t8 = (1.2743551731759896e-17*p_hb) + t7;
     /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_row0 = 3.916587081655274e-33*t4 + 3.916587081655274e-33*t6 + (t8*t8) + 1.0;
-    const real_t lu_row1 = 0.9725124523026824*t4 + 0.9725124523026824*t6 + ((0.16579369016134968*p_hb + 6.382932748759078e-17*p_l)*(0.16579369016134968*p_hb + 6.382932748759078e-17*p_l)) + 1.0;
-    const real_t lu_row2 = 3.916587081655273e-33*t4 + 3.916587081655273e-33*t6 + ((-1.2743551731759894e-17*p_hb + t7)*(-1.2743551731759894e-17*p_hb + t7)) + 1.0;
-    const real_t lu_row3 = 0.968571826836104*t4 + 0.968571826836104*t6 + ((0.1772799288241506*p_hb - 6.385053820071781e-17*p_l)*(0.1772799288241506*p_hb - 6.385053820071781e-17*p_l)) + 0.9999999999999999;
-    const real_t lu_row4 = 2.0939638739911747e-36*(p_sw*p_sw) + ((-6.258264201562023e-17*p_hb + 0.9841604680315624*p_sw)*(-6.258264201562023e-17*p_hb + 0.9841604680315624*p_sw)) + ((-6.258264201562023e-17*p_l - 1.4470535145567957e-18*p_sw)*(-6.258264201562023e-17*p_l - 1.4470535145567957e-18*p_sw)) + ((0.1772799288241506*p_sw - t8)*(0.1772799288241506*p_sw - t8)) + 1.0;
+    const real_t lu_row0 = (3.916587081655274e-33*t4) + (3.916587081655274e-33*t6) + (t8*t8) + 1.0;
+    const real_t lu_row1 = (0.9725124523026824*t4) + (0.9725124523026824*t6) + (((0.16579369016134968*p_hb) + (6.382932748759078e-17*p_l))*((0.16579369016134968*p_hb) + (6.382932748759078e-17*p_l))) + 1.0;
+    const real_t lu_row2 = (3.916587081655273e-33*t4) + (3.916587081655273e-33*t6) + ((-(1.2743551731759894e-17*p_hb) + t7)*(-(1.2743551731759894e-17*p_hb) + t7)) + 1.0;
+    const real_t lu_row3 = (0.968571826836104*t4) + (0.968571826836104*t6) + (((0.1772799288241506*p_hb) - (6.385053820071781e-17*p_l))*((0.1772799288241506*p_hb) - (6.385053820071781e-17*p_l))) + 0.9999999999999999;
+    const real_t lu_row4 = (2.0939638739911747e-36*(p_sw*p_sw)) + ((-(6.258264201562023e-17*p_hb) + (0.9841604680315624*p_sw))*(-(6.258264201562023e-17*p_hb) + (0.9841604680315624*p_sw))) + ((-(6.258264201562023e-17*p_l) - (1.4470535145567957e-18*p_sw))*(-(6.258264201562023e-17*p_l) - (1.4470535145567957e-18*p_sw))) + (((0.1772799288241506*p_sw) - t8)*((0.1772799288241506*p_sw) - t8)) + 1.0;
     const real_t t9 = p_mb + p_mr;
     const real_t t10 = (1.0/t9);
     const real_t t11 = b1_hz*t10;
@@ -204,7 +205,7 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t pc_7 = p_Iby + t16;
     const real_t pc_8 = t15;
     const real_t pc_9 = t16;
-    const real_t t17 = 2*p_mw + t9;
+    const real_t t17 = (2.0*p_mw) + t9;
     const real_t pc_10 = t17;
     const real_t pc_11 = p_g*t17;
     const real_t t18 = c0_1_hz*p_g;
@@ -231,59 +232,59 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t pc_26 = p_g*p_mb;
     const real_t pc_27 = p_g*p_mw;
     const real_t t25 = p_Ibx*p_Iby;
-    if (!(t25 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t25) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t26 = p_Ibz*t25;
-    if (!(t26 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t26) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t27 = p_Ibx + p_Iby + p_Ibz;
     const real_t t28 = SNAKEBOARD_TOL_PARAMETER*t27;
     const real_t t29 = -t20 + t21 + t22;
-    if (!(t28 + t29 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t28 + t29) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t30 = t20 - t21 + t22;
-    if (!(t28 + t30 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t28 + t30) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t31 = t20 + t21 - t22;
-    if (!(t28 + t31 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t28 + t31) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t32 = SNAKEBOARD_TOL_PARAMETER*(t27*t27);
-    if (!(t29*t30 + t32 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t29*t31 + t32 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t30*t31 + t32 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!(((t29*t30) + t32) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!(((t29*t31) + t32) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!(((t30*t31) + t32) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t33 = (p_Iby*p_Iby);
     const real_t t34 = (0.125)*p_Ibx;
     const real_t t35 = (p_Ibz*p_Ibz);
     const real_t t36 = (p_Ibx*p_Ibx);
     const real_t t37 = (0.125)*p_Iby;
     const real_t t38 = (0.125)*p_Ibz;
-    if (!(-0.125*(p_Ibx*p_Ibx*p_Ibx) - 0.125*(p_Iby*p_Iby*p_Iby) - 0.125*(p_Ibz*p_Ibz*p_Ibz) + SNAKEBOARD_TOL_PARAMETER*(t27*t27*t27) - 0.25*t26 + t33*t34 + t33*t38 + t34*t35 + t35*t37 + t36*t37 + t36*t38 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_mr > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jrd > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (SNAKEBOARD_TOL_PARAMETER*(t27*t27*t27)) - (0.25*t26) + (t33*t34) + (t33*t38) + (t34*t35) + (t35*t37) + (t36*t37) + (t36*t38)) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_mr) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Jrd) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t39 = (p_Jrd*p_Jrd);
-    if (!(t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jr*t39 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t40 = p_Jr + 2*p_Jrd;
+    if (!((t39) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Jr*t39) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    const real_t t40 = p_Jr + (2.0*p_Jrd);
     const real_t t41 = SNAKEBOARD_TOL_PARAMETER*t40;
-    if (!(t23 + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jrd - t23 + t41 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t23 + t41) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Jrd - t23 + t41) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t42 = (0.25)*(p_Jr*p_Jr);
     const real_t t43 = SNAKEBOARD_TOL_PARAMETER*(t40*t40);
-    if (!(t42 + t43 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t23*(p_Jrd - t23) + t43 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(-0.125*(p_Jr*p_Jr*p_Jr) + p_Jrd*t42 + SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40) > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(SNAKEBOARD_TOL_PARAMETER > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_mw > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jwd > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t42 + t43) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!(((t23*(p_Jrd - t23)) + t43) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Jr*p_Jr*p_Jr)) + (p_Jrd*t42) + (SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40))) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((SNAKEBOARD_TOL_PARAMETER) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_mw) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Jwd) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t44 = (p_Jwd*p_Jwd);
-    if (!(t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jw*t44 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    const real_t t45 = p_Jw + 2*p_Jwd;
+    if (!((t44) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Jw*t44) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    const real_t t45 = p_Jw + (2.0*p_Jwd);
     const real_t t46 = SNAKEBOARD_TOL_PARAMETER*t45;
-    if (!(t24 + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(p_Jwd - t24 + t46 > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t24 + t46) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((p_Jwd - t24 + t46) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t t47 = (0.25)*(p_Jw*p_Jw);
     const real_t t48 = SNAKEBOARD_TOL_PARAMETER*(t45*t45);
-    if (!(t47 + t48 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(t24*(p_Jwd - t24) + t48 > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(-0.125*(p_Jw*p_Jw*p_Jw) + p_Jwd*t47 + SNAKEBOARD_TOL_PARAMETER*(t45*t45*t45) > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(SNAKEBOARD_TOL_PARAMETER + p_kw > 0)) return SNAKEBOARD_ERR_PARAMETER;
-    if (!(SNAKEBOARD_TOL_PARAMETER + p_g > 0)) return SNAKEBOARD_ERR_PARAMETER;
+    if (!((t47 + t48) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!(((t24*(p_Jwd - t24)) + t48) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Jw*p_Jw*p_Jw)) + (p_Jwd*t47) + (SNAKEBOARD_TOL_PARAMETER*(t45*t45*t45))) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((SNAKEBOARD_TOL_PARAMETER + p_kw) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((SNAKEBOARD_TOL_PARAMETER + p_g) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_Ibx;  /* Ibx */
     const real_t out2_ = p_Iby;  /* Iby */
@@ -351,7 +352,7 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
             out55_)) + (out56_ + out57_)));
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     pw[SNAKEBOARD_PW_P_MB] = out0_;
     pw[SNAKEBOARD_PW_P_IBX] = out1_;
@@ -477,25 +478,25 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
     const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -519,10 +520,10 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t b3_J0_5 = -p_l*s3;
     const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = pc_6 + t34;
@@ -535,140 +536,140 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    const real_t t41 = b2_upx*c2 - b2_upy*s2;
+    const real_t t41 = (b2_upx*c2) - (b2_upy*s2);
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_0 = t41;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t t42 = b2_upx*s2 + b2_upy*c2;
+    const real_t t42 = (b2_upx*s2) + (b2_upy*c2);
     const real_t front_skate_C0_1 = t42;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t43 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
     const real_t front_skate_C0_3 = t43;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t t44 = p_l*up0_z;
-    const real_t t45 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
     const real_t front_skate_C0_4 = -t44 + t45;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
     const real_t t46 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t46;
+    const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
     const real_t front_side_C0_0 = t41;
     const real_t front_side_C0_1 = t42;
     const real_t t47 = p_sw*up0_z;
-    const real_t front_side_C0_3 = c2*t47 + t43;
-    const real_t front_side_C0_4 = t45 + up0_z*(-p_l + s2*p_sw);
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t46;
+    const real_t front_side_C0_3 = (c2*t47) + t43;
+    const real_t front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
+    const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
     const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t44;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
+    const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+    const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
-    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
-    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
+    const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+    const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+    const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
     const real_t t48 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t48;
-    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+    const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+    const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+    const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
     const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
+    const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+    const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+    const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+    const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
     const real_t lu_L4_0 = t48;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+    const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+    const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+    const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
+    const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+    const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
+    const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+    const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+    const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
+    const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+    const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+    const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
+    const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
+    const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+    const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+    const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+    const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+    const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
-    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
+    const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+    const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+    const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
     const real_t H2_z4 = -front_side_C0_7*lu_inv4;
     const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
-    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t t12 = -x_Omega0y*p_hb + x_V0x;
+    const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+    const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+    const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+    const real_t t12 = -(x_Omega0y*p_hb) + x_V0x;
     const real_t t13 = x_Omega0z*p_l;
-    const real_t t14 = x_Omega0x*p_hb + x_V0y;
+    const real_t t14 = (x_Omega0x*p_hb) + x_V0y;
     const real_t t15 = t13 + t14;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t12 + s2*t15;
-    const real_t b2_Vpy = c2*t15 - s2*t12;
+    const real_t b2_Vpx = (c2*t12) + (s2*t15);
+    const real_t b2_Vpy = (c2*t15) - (s2*t12);
     const real_t t16 = x_Omega0y*p_l;
     const real_t b2_Vpz = x_V0z - t16;
-    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
-    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+    const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
     const real_t b2_Wz = x_Omega0z + x_phifdot;
     const real_t t19 = -t13 + t14;
-    const real_t b3_Vpx = c3*t12 + s3*t19;
-    const real_t b3_Vpy = c3*t19 - s3*t12;
+    const real_t b3_Vpx = (c3*t12) + (s3*t19);
+    const real_t b3_Vpy = (c3*t19) - (s3*t12);
     const real_t b3_Vpz = x_V0z + t16;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_phibdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b2_Vpy*x_phifdot;
@@ -679,166 +680,166 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
-    const real_t t22 = x_Omega0x*pc + x_V0y;
-    const real_t t23 = x_Omega0y*x_V0z - x_Omega0z*t22;
+    const real_t t22 = (x_Omega0x*pc) + x_V0y;
+    const real_t t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_0*t23;
-    const real_t t24 = x_Omega0y*pc_1 + x_V0x;
-    const real_t t25 = -x_Omega0x*x_V0z + x_Omega0z*t24;
+    const real_t t24 = (x_Omega0y*pc_1) + x_V0x;
+    const real_t t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
     const real_t b0_fvy = pc_0*t25;
-    const real_t b0_fvz = pc_0*(x_Omega0x*t22 - x_Omega0y*t24);
+    const real_t b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
     const real_t t26 = x_Omega0y*x_Omega0z;
-    const real_t b0_fwx = -b1_hz*t25 + t26*(b0_1_I22 + pc_2);
+    const real_t b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
     const real_t t27 = x_Omega0x*x_Omega0z;
-    const real_t b0_fwy = b1_hz*t23 + t27*(-b0_1_I22 + pc_3);
+    const real_t b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
     const real_t t28 = x_Omega0x*x_Omega0y;
     const real_t b0_fwz = t28*(pc_4 + pc_5);
     const real_t t29 = p_Jr*x_psidot;
     const real_t b1_fwx = x_Omega0y*t29;
     const real_t b1_fwy = -x_Omega0x*t29;
-    const real_t b2_fvx = p_mw*(-b2_Vpy*b2_Wz + b2_Vpz*b2_Wpy + b2_kvx);
-    const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
-    const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
+    const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+    const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+    const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
     const real_t t30 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t30 + p_Jwd*(b2_kwx - t30);
+    const real_t b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
     const real_t t31 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t31 + p_Jwd*(b2_kwy + t31);
-    const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
+    const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+    const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+    const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
     const real_t t32 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t32 + p_Jwd*(b3_kwx - t32);
+    const real_t b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
     const real_t t33 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t33 + p_Jwd*(b3_kwy + t33);
-    const real_t t35 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
+    const real_t t35 = (b3_fvx*c3) - (b3_fvy*s3);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t35;
-    const real_t t36 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t t36 = (b3_fvx*s3) + (b3_fvy*c3);
     const real_t c0_3_fvy = b0_fvy + t36;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
-    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t36;
-    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t35;
-    const real_t c0_3_fwz = b0_fwz - p_l*t36;
-    const real_t t38 = b2_fvx*c2 - b2_fvy*s2;
+    const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
+    const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
+    const real_t c0_3_fwz = b0_fwz - (p_l*t36);
+    const real_t t38 = (b2_fvx*c2) - (b2_fvy*s2);
     const real_t c0_2_fvx = c0_3_fvx + t38;
-    const real_t t39 = b2_fvx*s2 + b2_fvy*c2;
+    const real_t t39 = (b2_fvx*s2) + (b2_fvy*c2);
     const real_t c0_2_fvy = c0_3_fvy + t39;
     const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t39;
-    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t38;
-    const real_t c0_2_fwz = c0_3_fwz + p_l*t39;
+    const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
+    const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
+    const real_t c0_2_fwz = c0_3_fwz + (p_l*t39);
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-    const real_t t49 = -b2_Wpy*up0_z + b2_Wz*b2_upy;
-    const real_t t50 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t51 = b2_Wpx*up0_z - b2_Wz*b2_upx;
-    const real_t t52 = b2_Vpy*t51 + b2_kvx*b2_upx + b2_kvy*b2_upy;
+    const real_t t49 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+    const real_t t50 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t51 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+    const real_t t52 = (b2_Vpy*t51) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_skate_vP0 = b2_Vpx*t49 + b2_Vpz*t50 + t52;
+    const real_t dt_front_skate_vP0 = (b2_Vpx*t49) + (b2_Vpz*t50) + t52;
     const real_t t53 = t50*up0_z;
-    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*(b2_upy*t51 + t53);
-    const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t50;
-    const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t51;
-    const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
-    const real_t dt_front_side_vP0 = b2_kwx*t47 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
-    const real_t t54 = b3_Wpx*up0_z - b3_Wz*b3_upx;
-    const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t54 + b3_Vpz*t50 + b3_kvx*b3_upx + b3_kvy*b3_upy;
-    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*(b3_upy*t54 + t53);
-    const real_t dt_back_skate_latny = back_skate_k*t50 + dt_back_skate_k*up0_z;
-    const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t54;
-    const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;
+    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t51) + t53);
+    const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t50);
+    const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t51);
+    const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+    const real_t dt_front_side_vP0 = (b2_kwx*t47) + (t49*(b2_Vpx - (b2_Wz*p_sw))) + (t50*(b2_Vpz + (b2_Wpx*p_sw))) + t52;
+    const real_t t54 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+    const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t54) + (b3_Vpz*t50) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t54) + t53);
+    const real_t dt_back_skate_latny = (back_skate_k*t50) + (dt_back_skate_k*up0_z);
+    const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t54);
+    const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_back_skate_vP1 + dt_front_skate_vP0*lu_L1_0;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 - dt_back_skate_vP0 + dt_front_skate_vP0*lu_L2_0;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_front_skate_vP0*lu_L3_0 - dt_front_skate_vP1;
-    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 - dt_front_side_vP0 + dt_front_skate_vP0*lu_L4_0;
+    const real_t Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
+    const real_t Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
+    const real_t Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
+    const real_t Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
     const real_t Hd_z4 = Hd_y4*lu_inv4;
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2);
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z4*lu_a2_4_1);
-    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*lu_a1_2_0 - Hd_z3*lu_a1_3_0 - Hd_z4*lu_a1_4_0);
-    const real_t Hd_z0 = lu_inv0*(-Hd_z1*front_skate_C0_1 - Hd_z2*front_skate_C0_4 - Hd_z3*front_skate_C0_5 - Hd_z4*front_skate_C0_3 - dt_front_skate_vP0);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
+    const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
+    const real_t Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z2*c0_1_hz + pc_10;
+    const real_t MH0_0 = (H0_z2*c0_1_hz) + pc_10;
     const real_t MH0_2 = H2_z2*c0_1_hz;
-    const real_t MH1_0 = H0_z1*pc_10 + H0_z3*c0_2_hx - H0_z4*c0_1_hz;
-    const real_t MH1_2 = H2_z1*pc_10 + H2_z3*c0_2_hx - H2_z4*c0_1_hz;
-    const real_t MH2_0 = H0_z0*pc_10 - H0_z2*c0_2_hx;
-    const real_t MH2_2 = H2_z0*pc_10 - H2_z2*c0_2_hx;
-    const real_t MH3_0 = -H0_z1*c0_1_hz + H0_z3*c0_2_I02 + H0_z4*c0_1_I00;
-    const real_t MH3_2 = -H2_z1*c0_1_hz + H2_z3*c0_2_I02 + H2_z4*c0_1_I00;
-    const real_t MH4_0 = -H0_z0*c0_2_hx + H0_z2*c0_1_I11 + c0_1_hz;
-    const real_t MH4_2 = -H2_z0*c0_2_hx + H2_z2*c0_1_I11;
-    const real_t MH5_0 = H0_z1*c0_2_hx + H0_z3*c0_1_I22 + H0_z4*c0_2_I02;
-    const real_t MH5_2 = H2_z1*c0_2_hx + H2_z3*c0_1_I22 + H2_z4*c0_2_I02 + p_Jw;
+    const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+    const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+    const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+    const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+    const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+    const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+    const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+    const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+    const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+    const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
     const real_t MH6_2 = H2_z3*p_Jr;
     const real_t t55 = H2_z3*p_Jw;
     const real_t MH7_2 = p_Jw + t55;
-    const real_t g0 = c0_2_fvx + pc_11*up0_x;
-    const real_t g1 = c0_2_fvy + pc_11*up0_y;
-    const real_t g2 = c0_2_fvz + pc_11*up0_z;
-    const real_t g3 = c0_1_fwx + pc_12*up0_y;
-    const real_t g4 = c0_1_fwy + pc_13*up0_x + pc_14*up0_z;
-    const real_t g5 = c0_2_fwz + pc_15*up0_y;
-    const real_t g7 = p_kw*x_phif - u_tau_phif;
-    const real_t g8 = p_kw*x_phib - u_tau_phib;
+    const real_t g0 = c0_2_fvx + (pc_11*up0_x);
+    const real_t g1 = c0_2_fvy + (pc_11*up0_y);
+    const real_t g2 = c0_2_fvz + (pc_11*up0_z);
+    const real_t g3 = c0_1_fwx + (pc_12*up0_y);
+    const real_t g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
+    const real_t g5 = c0_2_fwz + (pc_15*up0_y);
+    const real_t g7 = (p_kw*x_phif) - u_tau_phif;
+    const real_t g8 = (p_kw*x_phib) - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
+    if (!((Mr0_0) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t Mr0_1 = H0_z3*p_Jr;
-    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
+    const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
-    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH1_2 + H2_z2*MH4_2 + H2_z3*MH5_2 + H2_z4*MH3_2 + MH7_2;
+    const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
     const real_t Mr2_3 = t55;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH5_0 + Hd_z4*MH3_0 + g0;
-    const real_t fr1 = Hd_z3*p_Jr - u_tau_psi;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + Hd_z0*MH2_2 + Hd_z1*MH1_2 + Hd_z2*MH4_2 + Hd_z3*MH5_2 + Hd_z4*MH3_2 + g7;
-    const real_t fr3 = Hd_z3*p_Jw + g8;
+    const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
+    const real_t fr1 = (Hd_z3*p_Jr) - u_tau_psi;
+    const real_t fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + g7;
+    const real_t fr3 = (Hd_z3*p_Jw) + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-    const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
-    if (!(nud_D1 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
+    if (!((nud_D1) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
+    const real_t nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+    if (!((nud_D2) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
+    const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-    const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
-    if (!(nud_D3 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
+    if (!((nud_D3) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t nud_Dinv3 = (1.0/nud_D3);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_y3 = fr0*nud_L3_0 - fr3 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+    const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
     const real_t nud_x3 = nud_Dinv3*nud_y3;
-    const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
+    const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
+    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + H2_z1*nud_x2 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z4*nud_x0 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD3 = H0_z2*nud_x0 + H2_z2*nud_x2 + Hd_z2;
-    const real_t aD4 = H0_z3*nud_x0 + H2_z3*nud_x2 + Hd_z3;
+    const real_t aD0 = (H0_z1*nud_x0) + (H2_z1*nud_x2) + Hd_z1;
+    const real_t aD1 = (H0_z0*nud_x0) + (H2_z0*nud_x2) + Hd_z0;
+    const real_t aD2 = (H0_z4*nud_x0) + (H2_z4*nud_x2) + Hd_z4;
+    const real_t aD3 = (H0_z2*nud_x0) + (H2_z2*nud_x2) + Hd_z2;
+    const real_t aD4 = (H0_z3*nud_x0) + (H2_z3*nud_x2) + Hd_z3;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t56 = x_quat_z*t0;
-    const real_t t57 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t57 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t56) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t56) + x_V0y*(-t57 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t57 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t57 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t56)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t56)) + (x_V0y*(-t57 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
     const real_t out9_ = x_phibdot;  /* phib */
@@ -855,7 +856,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     xdot[SNAKEBOARD_X_QUAT_W] = out0_;
     xdot[SNAKEBOARD_X_QUAT_X] = out1_;
@@ -949,25 +950,25 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
     const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -991,10 +992,10 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t b3_J0_5 = -p_l*s3;
     const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = pc_6 + t34;
@@ -1007,140 +1008,140 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t40 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    const real_t t41 = b2_upx*c2 - b2_upy*s2;
+    const real_t t41 = (b2_upx*c2) - (b2_upy*s2);
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_0 = t41;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t t42 = b2_upx*s2 + b2_upy*c2;
+    const real_t t42 = (b2_upx*s2) + (b2_upy*c2);
     const real_t front_skate_C0_1 = t42;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t43 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
     const real_t front_skate_C0_3 = t43;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t t44 = p_l*up0_z;
-    const real_t t45 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
     const real_t front_skate_C0_4 = -t44 + t45;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
     const real_t t46 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t46;
+    const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
     const real_t front_side_C0_0 = t41;
     const real_t front_side_C0_1 = t42;
     const real_t t47 = p_sw*up0_z;
-    const real_t front_side_C0_3 = c2*t47 + t43;
-    const real_t front_side_C0_4 = t45 + up0_z*(-p_l + s2*p_sw);
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t46;
+    const real_t front_side_C0_3 = (c2*t47) + t43;
+    const real_t front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
+    const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
     const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t44;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
+    const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+    const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_LEAVE_CHART_;
-    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
-    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
+    const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+    const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+    const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
     const real_t t48 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t48;
-    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+    const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+    const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+    const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
     const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
+    const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+    const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+    const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+    const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
     const real_t lu_L4_0 = t48;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+    const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+    const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+    const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_LEAVE_CHART_;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
+    const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+    const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
+    const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+    const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+    const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
+    const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+    const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+    const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_LEAVE_CHART_;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
+    const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
+    const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+    const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+    const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+    const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+    const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
-    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
+    const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+    const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+    const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
     const real_t H2_z4 = -front_side_C0_7*lu_inv4;
     const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
-    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t t12 = -x_Omega0y*p_hb + x_V0x;
+    const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+    const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+    const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+    const real_t t12 = -(x_Omega0y*p_hb) + x_V0x;
     const real_t t13 = x_Omega0z*p_l;
-    const real_t t14 = x_Omega0x*p_hb + x_V0y;
+    const real_t t14 = (x_Omega0x*p_hb) + x_V0y;
     const real_t t15 = t13 + t14;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t12 + s2*t15;
-    const real_t b2_Vpy = c2*t15 - s2*t12;
+    const real_t b2_Vpx = (c2*t12) + (s2*t15);
+    const real_t b2_Vpy = (c2*t15) - (s2*t12);
     const real_t t16 = x_Omega0y*p_l;
     const real_t b2_Vpz = x_V0z - t16;
-    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
-    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+    const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
     const real_t b2_Wz = x_Omega0z + x_phifdot;
     const real_t t19 = -t13 + t14;
-    const real_t b3_Vpx = c3*t12 + s3*t19;
-    const real_t b3_Vpy = c3*t19 - s3*t12;
+    const real_t b3_Vpx = (c3*t12) + (s3*t19);
+    const real_t b3_Vpy = (c3*t19) - (s3*t12);
     const real_t b3_Vpz = x_V0z + t16;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_phibdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b2_Vpy*x_phifdot;
@@ -1151,186 +1152,186 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
-    const real_t t22 = x_Omega0x*pc + x_V0y;
-    const real_t t23 = x_Omega0y*x_V0z - x_Omega0z*t22;
+    const real_t t22 = (x_Omega0x*pc) + x_V0y;
+    const real_t t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_0*t23;
-    const real_t t24 = x_Omega0y*pc_1 + x_V0x;
-    const real_t t25 = -x_Omega0x*x_V0z + x_Omega0z*t24;
+    const real_t t24 = (x_Omega0y*pc_1) + x_V0x;
+    const real_t t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
     const real_t b0_fvy = pc_0*t25;
-    const real_t b0_fvz = pc_0*(x_Omega0x*t22 - x_Omega0y*t24);
+    const real_t b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
     const real_t t26 = x_Omega0y*x_Omega0z;
-    const real_t b0_fwx = -b1_hz*t25 + t26*(b0_1_I22 + pc_2);
+    const real_t b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
     const real_t t27 = x_Omega0x*x_Omega0z;
-    const real_t b0_fwy = b1_hz*t23 + t27*(-b0_1_I22 + pc_3);
+    const real_t b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
     const real_t t28 = x_Omega0x*x_Omega0y;
     const real_t b0_fwz = t28*(pc_4 + pc_5);
     const real_t t29 = p_Jr*x_psidot;
     const real_t b1_fwx = x_Omega0y*t29;
     const real_t b1_fwy = -x_Omega0x*t29;
-    const real_t b2_fvx = p_mw*(-b2_Vpy*b2_Wz + b2_Vpz*b2_Wpy + b2_kvx);
-    const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
-    const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
+    const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+    const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+    const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
     const real_t t30 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t30 + p_Jwd*(b2_kwx - t30);
+    const real_t b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
     const real_t t31 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t31 + p_Jwd*(b2_kwy + t31);
-    const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
+    const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+    const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+    const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
     const real_t t32 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t32 + p_Jwd*(b3_kwx - t32);
+    const real_t b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
     const real_t t33 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t33 + p_Jwd*(b3_kwy + t33);
-    const real_t t35 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
+    const real_t t35 = (b3_fvx*c3) - (b3_fvy*s3);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t35;
-    const real_t t36 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t t36 = (b3_fvx*s3) + (b3_fvy*c3);
     const real_t c0_3_fvy = b0_fvy + t36;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
-    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t36;
-    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t35;
-    const real_t c0_3_fwz = b0_fwz - p_l*t36;
-    const real_t t38 = b2_fvx*c2 - b2_fvy*s2;
+    const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
+    const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
+    const real_t c0_3_fwz = b0_fwz - (p_l*t36);
+    const real_t t38 = (b2_fvx*c2) - (b2_fvy*s2);
     const real_t c0_2_fvx = c0_3_fvx + t38;
-    const real_t t39 = b2_fvx*s2 + b2_fvy*c2;
+    const real_t t39 = (b2_fvx*s2) + (b2_fvy*c2);
     const real_t c0_2_fvy = c0_3_fvy + t39;
     const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t39;
-    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t38;
-    const real_t c0_2_fwz = c0_3_fwz + p_l*t39;
+    const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
+    const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
+    const real_t c0_2_fwz = c0_3_fwz + (p_l*t39);
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-    const real_t t49 = -b2_Wpy*up0_z + b2_Wz*b2_upy;
-    const real_t t50 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t51 = b2_Wpx*up0_z - b2_Wz*b2_upx;
-    const real_t t52 = b2_Vpy*t51 + b2_kvx*b2_upx + b2_kvy*b2_upy;
+    const real_t t49 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+    const real_t t50 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t51 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+    const real_t t52 = (b2_Vpy*t51) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_skate_vP0 = b2_Vpx*t49 + b2_Vpz*t50 + t52;
+    const real_t dt_front_skate_vP0 = (b2_Vpx*t49) + (b2_Vpz*t50) + t52;
     const real_t t53 = t50*up0_z;
-    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*(b2_upy*t51 + t53);
-    const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t50;
-    const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t51;
-    const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
-    const real_t dt_front_side_vP0 = b2_kwx*t47 + t49*(b2_Vpx - b2_Wz*p_sw) + t50*(b2_Vpz + b2_Wpx*p_sw) + t52;
-    const real_t t54 = b3_Wpx*up0_z - b3_Wz*b3_upx;
-    const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t54 + b3_Vpz*t50 + b3_kvx*b3_upx + b3_kvy*b3_upy;
-    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*(b3_upy*t54 + t53);
-    const real_t dt_back_skate_latny = back_skate_k*t50 + dt_back_skate_k*up0_z;
-    const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t54;
-    const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;
+    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t51) + t53);
+    const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t50);
+    const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t51);
+    const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+    const real_t dt_front_side_vP0 = (b2_kwx*t47) + (t49*(b2_Vpx - (b2_Wz*p_sw))) + (t50*(b2_Vpz + (b2_Wpx*p_sw))) + t52;
+    const real_t t54 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+    const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t54) + (b3_Vpz*t50) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t54) + t53);
+    const real_t dt_back_skate_latny = (back_skate_k*t50) + (dt_back_skate_k*up0_z);
+    const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t54);
+    const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = -dt_back_skate_vP1 + dt_front_skate_vP0*lu_L1_0;
-    const real_t Hd_y2 = -Hd_y1*lu_L2_1 - dt_back_skate_vP0 + dt_front_skate_vP0*lu_L2_0;
-    const real_t Hd_y3 = -Hd_y1*lu_L3_1 - Hd_y2*lu_L3_2 + dt_front_skate_vP0*lu_L3_0 - dt_front_skate_vP1;
-    const real_t Hd_y4 = -Hd_y1*lu_L4_1 - Hd_y2*lu_L4_2 - Hd_y3*lu_L4_3 - dt_front_side_vP0 + dt_front_skate_vP0*lu_L4_0;
+    const real_t Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
+    const real_t Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
+    const real_t Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
+    const real_t Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
     const real_t Hd_z4 = Hd_y4*lu_inv4;
-    const real_t Hd_z3 = lu_inv3*(Hd_y3 - Hd_z4*lu_a3_4_2);
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - Hd_z3*lu_a2_3_1 - Hd_z4*lu_a2_4_1);
-    const real_t Hd_z1 = lu_inv1*(Hd_y1 - Hd_z2*lu_a1_2_0 - Hd_z3*lu_a1_3_0 - Hd_z4*lu_a1_4_0);
-    const real_t Hd_z0 = lu_inv0*(-Hd_z1*front_skate_C0_1 - Hd_z2*front_skate_C0_4 - Hd_z3*front_skate_C0_5 - Hd_z4*front_skate_C0_3 - dt_front_skate_vP0);
+    const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
+    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
+    const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
+    const real_t Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z2*c0_1_hz + pc_10;
+    const real_t MH0_0 = (H0_z2*c0_1_hz) + pc_10;
     const real_t MH0_2 = H2_z2*c0_1_hz;
-    const real_t MH1_0 = H0_z1*pc_10 + H0_z3*c0_2_hx - H0_z4*c0_1_hz;
-    const real_t MH1_2 = H2_z1*pc_10 + H2_z3*c0_2_hx - H2_z4*c0_1_hz;
-    const real_t MH2_0 = H0_z0*pc_10 - H0_z2*c0_2_hx;
-    const real_t MH2_2 = H2_z0*pc_10 - H2_z2*c0_2_hx;
-    const real_t MH3_0 = -H0_z1*c0_1_hz + H0_z3*c0_2_I02 + H0_z4*c0_1_I00;
-    const real_t MH3_2 = -H2_z1*c0_1_hz + H2_z3*c0_2_I02 + H2_z4*c0_1_I00;
-    const real_t MH4_0 = -H0_z0*c0_2_hx + H0_z2*c0_1_I11 + c0_1_hz;
-    const real_t MH4_2 = -H2_z0*c0_2_hx + H2_z2*c0_1_I11;
-    const real_t MH5_0 = H0_z1*c0_2_hx + H0_z3*c0_1_I22 + H0_z4*c0_2_I02;
-    const real_t MH5_2 = H2_z1*c0_2_hx + H2_z3*c0_1_I22 + H2_z4*c0_2_I02 + p_Jw;
+    const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+    const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+    const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+    const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+    const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+    const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+    const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+    const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+    const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+    const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
     const real_t MH6_2 = H2_z3*p_Jr;
     const real_t t55 = H2_z3*p_Jw;
     const real_t MH7_2 = p_Jw + t55;
-    const real_t g0 = c0_2_fvx + pc_11*up0_x;
-    const real_t t56 = c0_2_fvy + pc_11*up0_y;
+    const real_t g0 = c0_2_fvx + (pc_11*up0_x);
+    const real_t t56 = c0_2_fvy + (pc_11*up0_y);
     const real_t g1 = t56;
-    const real_t t57 = c0_2_fvz + pc_11*up0_z;
+    const real_t t57 = c0_2_fvz + (pc_11*up0_z);
     const real_t g2 = t57;
-    const real_t t58 = c0_1_fwx + pc_12*up0_y;
+    const real_t t58 = c0_1_fwx + (pc_12*up0_y);
     const real_t g3 = t58;
-    const real_t t59 = c0_1_fwy + pc_13*up0_x + pc_14*up0_z;
+    const real_t t59 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
     const real_t g4 = t59;
-    const real_t t60 = c0_2_fwz + pc_15*up0_y;
+    const real_t t60 = c0_2_fwz + (pc_15*up0_y);
     const real_t g5 = t60;
-    const real_t g7 = p_kw*x_phif - u_tau_phif;
-    const real_t g8 = p_kw*x_phib - u_tau_phib;
+    const real_t g7 = (p_kw*x_phif) - u_tau_phif;
+    const real_t g8 = (p_kw*x_phib) - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH2_0 + H0_z1*MH1_0 + H0_z2*MH4_0 + H0_z3*MH5_0 + H0_z4*MH3_0 + MH0_0;
-    if (!(Mr0_0 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
+    if (!((Mr0_0) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t Mr0_1 = H0_z3*p_Jr;
-    const real_t Mr0_2 = H0_z0*MH2_2 + H0_z1*MH1_2 + H0_z2*MH4_2 + H0_z3*MH5_2 + H0_z4*MH3_2 + MH0_2;
+    const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
-    const real_t Mr2_2 = H2_z0*MH2_2 + H2_z1*MH1_2 + H2_z2*MH4_2 + H2_z3*MH5_2 + H2_z4*MH3_2 + MH7_2;
+    const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
     const real_t Mr2_3 = t55;
-    const real_t fr0 = H0_z0*g2 + H0_z1*g1 + H0_z2*g4 + H0_z3*g5 + H0_z4*g3 + Hd_z0*MH2_0 + Hd_z1*MH1_0 + Hd_z2*MH4_0 + Hd_z3*MH5_0 + Hd_z4*MH3_0 + g0;
-    const real_t fr1 = Hd_z3*p_Jr - u_tau_psi;
-    const real_t fr2 = H2_z0*g2 + H2_z1*g1 + H2_z2*g4 + H2_z3*g5 + H2_z4*g3 + Hd_z0*MH2_2 + Hd_z1*MH1_2 + Hd_z2*MH4_2 + Hd_z3*MH5_2 + Hd_z4*MH3_2 + g7;
-    const real_t fr3 = Hd_z3*p_Jw + g8;
+    const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
+    const real_t fr1 = (Hd_z3*p_Jr) - u_tau_psi;
+    const real_t fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + g7;
+    const real_t fr3 = (Hd_z3*p_Jw) + g8;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-    const real_t nud_D1 = p_Jr - Mr0_1*nud_L1_0;
-    if (!(nud_D1 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
+    if (!((nud_D1) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = MH6_2 - Mr0_2*nud_L1_0;
+    const real_t nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+    if (!((nud_D2) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_E3_2 = -Mr0_3*nud_L2_0 + Mr2_3 - nud_E3_1*nud_L2_1;
+    const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-    const real_t nud_D3 = p_Jw - Mr0_3*nud_L3_0 - nud_E3_1*nud_L3_1 - nud_E3_2*nud_L3_2;
-    if (!(nud_D3 > 0)) return SNAKEBOARD_LEAVE_CHART_;
+    const real_t nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
+    if (!((nud_D3) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
     const real_t nud_Dinv3 = (1.0/nud_D3);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
-    const real_t nud_y3 = fr0*nud_L3_0 - fr3 - nud_L3_1*nud_y1 - nud_L3_2*nud_y2;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+    const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
     const real_t nud_x3 = nud_Dinv3*nud_y3;
-    const real_t nud_x2 = nud_Dinv2*nud_y2 - nud_L3_2*nud_x3;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2 - nud_L3_1*nud_x3;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2 - nud_L3_0*nud_x3;
+    const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
+    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + H2_z1*nud_x2 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z4*nud_x0 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD3 = H0_z2*nud_x0 + H2_z2*nud_x2 + Hd_z2;
-    const real_t aD4 = H0_z3*nud_x0 + H2_z3*nud_x2 + Hd_z3;
+    const real_t aD0 = (H0_z1*nud_x0) + (H2_z1*nud_x2) + Hd_z1;
+    const real_t aD1 = (H0_z0*nud_x0) + (H2_z0*nud_x2) + Hd_z0;
+    const real_t aD2 = (H0_z4*nud_x0) + (H2_z4*nud_x2) + Hd_z4;
+    const real_t aD3 = (H0_z2*nud_x0) + (H2_z2*nud_x2) + Hd_z2;
+    const real_t aD4 = (H0_z3*nud_x0) + (H2_z3*nud_x2) + Hd_z3;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_10 - aD2*c0_1_hz + aD4*c0_2_hx + t56;
-    const real_t res1 = aD1*pc_10 - aD3*c0_2_hx + t57;
-    const real_t res2 = -aD0*c0_1_hz + aD2*c0_1_I00 + aD4*c0_2_I02 + t58;
-    const real_t res3 = -aD1*c0_2_hx + aD3*c0_1_I11 + c0_1_hz*nud_x0 + t59;
-    const real_t res4 = p_Jr*nud_x1 + p_Jw*(nud_x2 + nud_x3) + aD0*c0_2_hx + aD2*c0_2_I02 + aD4*c0_1_I22 + t60;
+    const real_t res0 = (aD0*pc_10) - (aD2*c0_1_hz) + (aD4*c0_2_hx) + t56;
+    const real_t res1 = (aD1*pc_10) - (aD3*c0_2_hx) + t57;
+    const real_t res2 = -(aD0*c0_1_hz) + (aD2*c0_1_I00) + (aD4*c0_2_I02) + t58;
+    const real_t res3 = -(aD1*c0_2_hx) + (aD3*c0_1_I11) + (c0_1_hz*nud_x0) + t59;
+    const real_t res4 = (p_Jr*nud_x1) + (p_Jw*(nud_x2 + nud_x3)) + (aD0*c0_2_hx) + (aD2*c0_2_I02) + (aD4*c0_1_I22) + t60;
     const real_t lam_w0 = lu_inv0*res1;
-    const real_t lam_w1 = lu_inv1*(-front_skate_C0_1*lam_w0 + res0);
-    const real_t lam_w2 = lu_inv2*(-front_skate_C0_4*lam_w0 - lam_w1*lu_a1_2_0 + res3);
-    const real_t lam_w3 = lu_inv3*(-front_skate_C0_5*lam_w0 - lam_w1*lu_a1_3_0 - lam_w2*lu_a2_3_1 + res4);
-    const real_t lam_w4 = lu_inv4*(-front_skate_C0_3*lam_w0 - lam_w1*lu_a1_4_0 - lam_w2*lu_a2_4_1 - lam_w3*lu_a3_4_2 + res2);
-    const real_t lam_u3 = lam_w3 - lam_w4*lu_L4_3;
-    const real_t lam_u2 = -lam_u3*lu_L3_2 + lam_w2 - lam_w4*lu_L4_2;
-    const real_t lam_u1 = -lam_u2*lu_L2_1 - lam_u3*lu_L3_1 + lam_w1 - lam_w4*lu_L4_1;
-    const real_t lam_u0 = -lam_u1*lu_L1_0 - lam_u2*lu_L2_0 - lam_u3*lu_L3_0 + lam_w0 - lam_w4*lu_L4_0;
+    const real_t lam_w1 = lu_inv1*(-(front_skate_C0_1*lam_w0) + res0);
+    const real_t lam_w2 = lu_inv2*(-(front_skate_C0_4*lam_w0) - (lam_w1*lu_a1_2_0) + res3);
+    const real_t lam_w3 = lu_inv3*(-(front_skate_C0_5*lam_w0) - (lam_w1*lu_a1_3_0) - (lam_w2*lu_a2_3_1) + res4);
+    const real_t lam_w4 = lu_inv4*(-(front_skate_C0_3*lam_w0) - (lam_w1*lu_a1_4_0) - (lam_w2*lu_a2_4_1) - (lam_w3*lu_a3_4_2) + res2);
+    const real_t lam_u3 = lam_w3 - (lam_w4*lu_L4_3);
+    const real_t lam_u2 = -(lam_u3*lu_L3_2) + lam_w2 - (lam_w4*lu_L4_2);
+    const real_t lam_u1 = -(lam_u2*lu_L2_1) - (lam_u3*lu_L3_1) + lam_w1 - (lam_w4*lu_L4_1);
+    const real_t lam_u0 = -(lam_u1*lu_L1_0) - (lam_u2*lu_L2_0) - (lam_u3*lu_L3_0) + lam_w0 - (lam_w4*lu_L4_0);
     const real_t t61 = x_quat_z*t0;
-    const real_t t62 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t62 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t61) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t61) + x_V0y*(-t62 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t62 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t62 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t61)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t61)) + (x_V0y*(-t62 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_psidot;  /* psi */
     const real_t out8_ = x_phifdot;  /* phif */
     const real_t out9_ = x_phibdot;  /* phib */
@@ -1348,13 +1349,13 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t out21_ = lam_w4;  /* lambda3 */
     const real_t out22_ = lam_u2;  /* lambda4 */
     const real_t out23_ = lam_u1;  /* lambda5 */
-    const real_t out24_ = 0;  /* lambda6 */
+    const real_t out24_ = 0.0;  /* lambda6 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     xdot[SNAKEBOARD_X_QUAT_W] = out0_;
     xdot[SNAKEBOARD_X_QUAT_X] = out1_;
@@ -1433,13 +1434,13 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t pc_27 = pw[SNAKEBOARD_PW_PC_27];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1452,35 +1453,35 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t b3_z = -t7 - t8;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0z + x_psidot;
-    const real_t t2 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t2 = -(x_Omega0y*p_hb) + x_V0x;
     const real_t t3 = x_Omega0z*p_l;
-    const real_t t4 = x_Omega0x*p_hb + x_V0y;
+    const real_t t4 = (x_Omega0x*p_hb) + x_V0y;
     const real_t t5 = t3 + t4;
-    const real_t b2_Vpx = c2*t2 + s2*t5;
-    const real_t b2_Vpy = c2*t5 - s2*t2;
+    const real_t b2_Vpx = (c2*t2) + (s2*t5);
+    const real_t b2_Vpy = (c2*t5) - (s2*t2);
     const real_t t6 = x_Omega0y*p_l;
     const real_t b2_Vpz = x_V0z - t6;
-    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
-    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+    const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
     const real_t b2_Wz = x_Omega0z + x_phifdot;
     const real_t t9 = -t3 + t4;
-    const real_t b3_Vpx = c3*t2 + s3*t9;
-    const real_t b3_Vpy = c3*t9 - s3*t2;
+    const real_t b3_Vpx = (c3*t2) + (s3*t9);
+    const real_t b3_Vpy = (c3*t9) - (s3*t2);
     const real_t b3_Vpz = x_V0z + t6;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_phibdot;
     const real_t t10 = (x_V0z*x_V0z);
     /* energy */
-    const real_t T = (x_Omega0x*x_Omega0x)*pc_16 + (0.5)*x_Omega0x*(x_Omega0x*b1_I00 - x_V0y*b1_hz) + (x_Omega0y*x_Omega0y)*pc_17 + (0.5)*x_Omega0y*(x_Omega0y*b1_I11 + x_V0x*b1_hz) + (x_Omega0z*x_Omega0z)*pc_18 + (0.5)*x_V0x*(x_Omega0y*b1_hz + x_V0x*p_mr) + (0.5)*x_V0y*(-x_Omega0x*b1_hz + x_V0y*p_mr) + (b1_Wz*b1_Wz)*pc_19 + pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz)) + pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy)) + pc_22*((x_V0x*x_V0x) + (x_V0y*x_V0y) + t10) + pc_23*t10 + pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz));
-    const real_t V = p_g*(b1_hz*up0_z + p_mr*x_pos_z) + pc_25*((x_phib*x_phib) + (x_phif*x_phif)) + pc_26*x_pos_z + pc_27*(b2_z + b3_z + 2*x_pos_z);
+    const real_t T = ((x_Omega0x*x_Omega0x)*pc_16) + ((0.5)*x_Omega0x*((x_Omega0x*b1_I00) - (x_V0y*b1_hz))) + ((x_Omega0y*x_Omega0y)*pc_17) + ((0.5)*x_Omega0y*((x_Omega0y*b1_I11) + (x_V0x*b1_hz))) + ((x_Omega0z*x_Omega0z)*pc_18) + ((0.5)*x_V0x*((x_Omega0y*b1_hz) + (x_V0x*p_mr))) + ((0.5)*x_V0y*(-(x_Omega0x*b1_hz) + (x_V0y*p_mr))) + ((b1_Wz*b1_Wz)*pc_19) + (pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz))) + (pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy))) + (pc_22*((x_V0x*x_V0x) + (x_V0y*x_V0y) + t10)) + (pc_23*t10) + (pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz)));
+    const real_t V = (p_g*((b1_hz*up0_z) + (p_mr*x_pos_z))) + (pc_25*((x_phib*x_phib) + (x_phif*x_phif))) + (pc_26*x_pos_z) + (pc_27*(b2_z + b3_z + (2.0*x_pos_z)));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     energy[SNAKEBOARD_ENERGY_T] = out0_;
     energy[SNAKEBOARD_ENERGY_V] = out1_;
@@ -1512,80 +1513,80 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
     const real_t s3 = SNAKEBOARD_SIN(x_phib);
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
+    const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
     const real_t t8 = p_hb*up0_z;
     const real_t t9 = p_l*up0_x;
     const real_t b2_z = -t8 + t9;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t b3_z = -t8 - t9;
     const real_t t11 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t11;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t11;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-    const real_t t3 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t3 = -(x_Omega0y*p_hb) + x_V0x;
     const real_t t4 = x_Omega0z*p_l;
-    const real_t t5 = x_Omega0x*p_hb + x_V0y;
+    const real_t t5 = (x_Omega0x*p_hb) + x_V0y;
     const real_t t6 = t4 + t5;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t3 + s2*t6;
-    const real_t b2_Vpy = c2*t6 - s2*t3;
+    const real_t b2_Vpx = (c2*t3) + (s2*t6);
+    const real_t b2_Vpy = (c2*t6) - (s2*t3);
     const real_t t7 = x_Omega0y*p_l;
     const real_t b2_Vpz = x_V0z - t7;
-    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
+    const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
     const real_t b2_Wz = x_Omega0z + x_phifdot;
     const real_t t10 = -t4 + t5;
-    const real_t b3_Vpx = c3*t3 + s3*t10;
-    const real_t b3_Vpy = c3*t10 - s3*t3;
+    const real_t b3_Vpx = (c3*t3) + (s3*t10);
+    const real_t b3_Vpy = (c3*t10) - (s3*t3);
     const real_t b3_Vpz = x_V0z + t7;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
     const real_t b3_Wz = x_Omega0z + x_phibdot;
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
     const real_t t12 = b2_Vpy*b2_upy;
     /* contact point velocities and heights */
-    const real_t front_skate_vP0 = b2_Vpx*b2_upx + b2_Vpz*up0_z + t12;
-    const real_t front_skate_vP1 = b2_Vpy*front_skate_latny + b2_Vpz*front_skate_latnz;
+    const real_t front_skate_vP0 = (b2_Vpx*b2_upx) + (b2_Vpz*up0_z) + t12;
+    const real_t front_skate_vP1 = (b2_Vpy*front_skate_latny) + (b2_Vpz*front_skate_latnz);
     const real_t t13 = b2_z + x_pos_z;
     const real_t front_skate_height = t13;
-    const real_t front_side_vP0 = b2_upx*(b2_Vpx - b2_Wz*p_sw) + t12 + up0_z*(b2_Vpz + b2_Wpx*p_sw);
-    const real_t front_side_height = b2_upy*p_sw + t13;
+    const real_t front_side_vP0 = (b2_upx*(b2_Vpx - (b2_Wz*p_sw))) + t12 + (up0_z*(b2_Vpz + (b2_Wpx*p_sw)));
+    const real_t front_side_height = (b2_upy*p_sw) + t13;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     const real_t t14 = b3_Vpy*b3_upy;
     /* contact point velocities and heights */
-    const real_t back_skate_vP0 = b3_Vpx*b3_upx + b3_Vpz*up0_z + t14;
-    const real_t back_skate_vP1 = b3_Vpy*back_skate_latny + b3_Vpz*back_skate_latnz;
+    const real_t back_skate_vP0 = (b3_Vpx*b3_upx) + (b3_Vpz*up0_z) + t14;
+    const real_t back_skate_vP1 = (b3_Vpy*back_skate_latny) + (b3_Vpz*back_skate_latnz);
     const real_t t15 = b3_z + x_pos_z;
     const real_t back_skate_height = t15;
-    const real_t back_side_vP0 = b3_upx*(b3_Vpx - b3_Wz*p_sw) + t14 + up0_z*(b3_Vpz + b3_Wpx*p_sw);
-    const real_t back_side_height = b3_upy*p_sw + t15;
+    const real_t back_side_vP0 = (b3_upx*(b3_Vpx - (b3_Wz*p_sw))) + t14 + (up0_z*(b3_Vpz + (b3_Wpx*p_sw)));
+    const real_t back_side_height = (b3_upy*p_sw) + t15;
     const real_t out0_ = front_skate_height;  /* height_front_skate */
     const real_t out1_ = front_side_height;  /* height_front_side */
     const real_t out2_ = back_skate_height;  /* height_back_skate */
@@ -1599,7 +1600,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
@@ -1630,35 +1631,35 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
     const real_t s3 = SNAKEBOARD_SIN(x_phib);
     /* vertical, height and origin of each frame */
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
     const real_t t3 = p_hb*up0_z;
     const real_t t4 = p_l*up0_x;
     const real_t b2_z = -t3 + t4;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t b3_z = -t3 - t4;
     const real_t t5 = b2_z + x_pos_z;
     /* contact point velocities and heights */
     const real_t front_skate_height = t5;
-    const real_t front_side_height = b2_upy*p_sw + t5;
+    const real_t front_side_height = (b2_upy*p_sw) + t5;
     const real_t t6 = b3_z + x_pos_z;
     const real_t back_skate_height = t6;
-    const real_t back_side_height = b3_upy*p_sw + t6;
+    const real_t back_side_height = (b3_upy*p_sw) + t6;
     const real_t t7 = p_hb*up0_x;
     const real_t t8 = p_l*up0_z;
     /* derivatives of the holonomic residuals along the free coordinates */
@@ -1666,36 +1667,36 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t t9 = p_hb*up0_y;
     const real_t droll_b2_z = t9;
     const real_t dpitch_b2_upy = s2*up0_z;
-    const real_t dpitch_front_side_height = dpitch_b2_upy*p_sw + dpitch_b2_z;
+    const real_t dpitch_front_side_height = (dpitch_b2_upy*p_sw) + dpitch_b2_z;
     const real_t droll_b2_upy = c2*up0_z;
-    const real_t droll_front_side_height = droll_b2_upy*p_sw + droll_b2_z;
+    const real_t droll_front_side_height = (droll_b2_upy*p_sw) + droll_b2_z;
     const real_t dpitch_b3_z = -t7 + t8;
     const real_t droll_b3_z = t9;
     const real_t dpitch_b3_upy = s3*up0_z;
-    const real_t dpitch_back_side_height = dpitch_b3_upy*p_sw + dpitch_b3_z;
+    const real_t dpitch_back_side_height = (dpitch_b3_upy*p_sw) + dpitch_b3_z;
     const real_t droll_b3_upy = c3*up0_z;
-    const real_t droll_back_side_height = droll_b3_upy*p_sw + droll_b3_z;
+    const real_t droll_back_side_height = (droll_b3_upy*p_sw) + droll_b3_z;
     const real_t out0_ = front_skate_height;  /* height_front_skate */
     const real_t out1_ = front_side_height;  /* height_front_side */
     const real_t out2_ = back_skate_height;  /* height_back_skate */
     const real_t out3_ = back_side_height;  /* height_back_side */
-    const real_t out4_ = 1;
+    const real_t out4_ = 1.0;
     const real_t out5_ = dpitch_b2_z;
     const real_t out6_ = droll_b2_z;
-    const real_t out7_ = 1;
+    const real_t out7_ = 1.0;
     const real_t out8_ = dpitch_front_side_height;
     const real_t out9_ = droll_front_side_height;
-    const real_t out10_ = 1;
+    const real_t out10_ = 1.0;
     const real_t out11_ = dpitch_b3_z;
     const real_t out12_ = droll_b3_z;
-    const real_t out13_ = 1;
+    const real_t out13_ = 1.0;
     const real_t out14_ = dpitch_back_side_height;
     const real_t out15_ = droll_back_side_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
@@ -1747,43 +1748,43 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t t2 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
     const real_t c3 = SNAKEBOARD_COS(x_phib);
     const real_t s3 = SNAKEBOARD_SIN(x_phib);
-    const real_t t3 = 2*x_quat_w;
+    const real_t t3 = 2.0*x_quat_w;
     const real_t t4 = x_quat_z*t3;
-    const real_t t5 = 2*x_quat_x;
+    const real_t t5 = 2.0*x_quat_x;
     const real_t t6 = x_quat_y*t5;
     const real_t t7 = t4 - t6;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
     const real_t Rsae01 = t7;
-    const real_t t8 = 2*t2;
-    const real_t t9 = 2*t0 - 1;
+    const real_t t8 = 2.0*t2;
+    const real_t t9 = (2.0*t0) - 1.0;
     const real_t t10 = -t8 - t9;
     const real_t Rsae11 = t10;
     const real_t t11 = x_quat_y*t3;
     const real_t t12 = x_quat_z*t5;
     const real_t Rsae20 = t11 - t12;
     const real_t t13 = x_quat_w*t5;
-    const real_t Rsae21 = 2*x_quat_y*x_quat_z + t13;
-    const real_t t14 = 2*t1;
+    const real_t Rsae21 = (2.0*x_quat_y*x_quat_z) + t13;
+    const real_t t14 = 2.0*t1;
     const real_t Rsae22 = -t14 - t9;
-    const real_t t15 = -t14 - t8 + 1;
+    const real_t t15 = -t14 - t8 + 1.0;
     const real_t t16 = p_l*t15;
     const real_t t17 = p_hb*(t11 + t12);
     const real_t t18 = x_pos_x - t17;
     const real_t t19 = t4 + t6;
     const real_t t20 = p_l*t19;
-    const real_t t21 = p_hb*(2*x_quat_y*x_quat_z - t13);
+    const real_t t21 = p_hb*((2.0*x_quat_y*x_quat_z) - t13);
     const real_t t22 = x_pos_y - t21;
-    const real_t t23 = p_l - s2*p_sw;
+    const real_t t23 = p_l - (s2*p_sw);
     const real_t t24 = -t7;
     const real_t t25 = c2*p_sw;
-    const real_t t26 = -p_l - s3*p_sw;
+    const real_t t26 = -p_l - (s3*p_sw);
     const real_t t27 = c3*p_sw;
     const real_t out0_ = SNAKEBOARD_ATAN2(-Rsae01, Rsae11);  /* yaw */
     const real_t out1_ = SNAKEBOARD_ATAN2(Rsae21, SNAKEBOARD_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
@@ -1792,12 +1793,12 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t out4_ = x_pos_y;  /* y */
     const real_t out5_ = t16 + t18;  /* front_skate_x */
     const real_t out6_ = t20 + t22;  /* front_skate_y */
-    const real_t out7_ = t15*t23 + t18 + t24*t25;  /* front_side_x */
-    const real_t out8_ = t10*t25 + t19*t23 + t22;  /* front_side_y */
+    const real_t out7_ = (t15*t23) + t18 + (t24*t25);  /* front_side_x */
+    const real_t out8_ = (t10*t25) + (t19*t23) + t22;  /* front_side_y */
     const real_t out9_ = x_pos_x - t16 - t17;  /* back_skate_x */
     const real_t out10_ = x_pos_y - t20 - t21;  /* back_skate_y */
-    const real_t out11_ = t15*t26 + t18 + t24*t27;  /* back_side_x */
-    const real_t out12_ = t10*t27 + t19*t26 + t22;  /* back_side_y */
+    const real_t out11_ = (t15*t26) + t18 + (t24*t27);  /* back_side_x */
+    const real_t out12_ = (t10*t27) + (t19*t26) + t22;  /* back_side_y */
     const real_t out13_ = x_V0x;  /* V0x */
     const real_t out14_ = x_V0y;  /* V0y */
     const real_t out15_ = x_V0z;  /* V0z */
@@ -1812,7 +1813,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_));
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     y[SNAKEBOARD_Y_YAW] = out0_;
     y[SNAKEBOARD_Y_ROLL] = out1_;
@@ -1861,16 +1862,16 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
     const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1894,133 +1895,133 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t b3_J0_5 = -p_l*s3;
     const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t t7 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row0 + t7 > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t7) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    const real_t t8 = b2_upx*c2 - b2_upy*s2;
+    const real_t t8 = (b2_upx*c2) - (b2_upy*s2);
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_0 = t8;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t t9 = b2_upx*s2 + b2_upy*c2;
+    const real_t t9 = (b2_upx*s2) + (b2_upy*c2);
     const real_t front_skate_C0_1 = t9;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t10 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t10 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
     const real_t front_skate_C0_3 = t10;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t t11 = p_l*up0_z;
-    const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t t12 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
     const real_t front_skate_C0_4 = -t11 + t12;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
     const real_t t13 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t13;
+    const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t13;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
     const real_t front_side_C0_0 = t8;
     const real_t front_side_C0_1 = t9;
-    const real_t front_side_C0_3 = c2*p_sw*up0_z + t10;
-    const real_t front_side_C0_4 = t12 + up0_z*(-p_l + s2*p_sw);
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t13;
+    const real_t front_side_C0_3 = (c2*p_sw*up0_z) + t10;
+    const real_t front_side_C0_4 = t12 + (up0_z*(-p_l + (s2*p_sw)));
+    const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t13;
     const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t11;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t11;
+    const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+    const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = back_skate_C1_1 - front_skate_C0_1*lu_L1_0;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row1 + (lu_a1_1_0*lu_a1_1_0) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_a1_2_0 = back_skate_C1_4 - front_skate_C0_4*lu_L1_0;
-    const real_t lu_a1_3_0 = back_skate_C1_5 - front_skate_C0_5*lu_L1_0;
-    const real_t lu_a1_4_0 = back_skate_C1_3 - front_skate_C0_3*lu_L1_0;
+    const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+    const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+    const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
     const real_t t14 = lu_inv0*up0_z;
     const real_t lu_L2_0 = t14;
-    const real_t lu_a2_1_0 = back_skate_C0_1 - front_skate_C0_1*lu_L2_0;
-    const real_t lu_a2_2_0 = back_skate_C0_4 - front_skate_C0_4*lu_L2_0;
-    const real_t lu_a2_3_0 = back_skate_C0_5 - front_skate_C0_5*lu_L2_0;
-    const real_t lu_a2_4_0 = back_skate_C0_3 - front_skate_C0_3*lu_L2_0;
+    const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+    const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+    const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+    const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
     const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-    const real_t lu_a3_1_0 = -front_skate_C0_1*lu_L3_0 + front_skate_C1_1;
-    const real_t lu_a3_2_0 = -front_skate_C0_4*lu_L3_0 + front_skate_C1_4;
-    const real_t lu_a3_3_0 = -front_skate_C0_5*lu_L3_0 + front_skate_C1_5;
-    const real_t lu_a3_4_0 = -front_skate_C0_3*lu_L3_0 + front_skate_C1_3;
+    const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+    const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+    const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+    const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
     const real_t lu_L4_0 = t14;
-    const real_t lu_a4_1_0 = front_side_C0_1 - front_skate_C0_1*lu_L4_0;
-    const real_t lu_a4_2_0 = front_side_C0_4 - front_skate_C0_4*lu_L4_0;
-    const real_t lu_a4_3_0 = front_side_C0_5 - front_skate_C0_5*lu_L4_0;
-    const real_t lu_a4_4_0 = front_side_C0_3 - front_skate_C0_3*lu_L4_0;
+    const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+    const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+    const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+    const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-    const real_t lu_a2_2_1 = -lu_L2_1*lu_a1_2_0 + lu_a2_2_0;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row2 + (lu_a2_2_1*lu_a2_2_1) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_a2_3_1 = -lu_L2_1*lu_a1_3_0 + lu_a2_3_0;
-    const real_t lu_a2_4_1 = -lu_L2_1*lu_a1_4_0 + lu_a2_4_0;
+    const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+    const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-    const real_t lu_a3_2_1 = -lu_L3_1*lu_a1_2_0 + lu_a3_2_0;
-    const real_t lu_a3_3_1 = -lu_L3_1*lu_a1_3_0 + lu_a3_3_0;
-    const real_t lu_a3_4_1 = -lu_L3_1*lu_a1_4_0 + lu_a3_4_0;
+    const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+    const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+    const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
     const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-    const real_t lu_a4_2_1 = -lu_L4_1*lu_a1_2_0 + lu_a4_2_0;
-    const real_t lu_a4_3_1 = -lu_L4_1*lu_a1_3_0 + lu_a4_3_0;
-    const real_t lu_a4_4_1 = -lu_L4_1*lu_a1_4_0 + lu_a4_4_0;
+    const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+    const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+    const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-    const real_t lu_a3_3_2 = -lu_L3_2*lu_a2_3_1 + lu_a3_3_1;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row3 + (lu_a3_3_2*lu_a3_3_2) > 0)) return SNAKEBOARD_ERR_SINGULAR;
-    const real_t lu_a3_4_2 = -lu_L3_2*lu_a2_4_1 + lu_a3_4_1;
+    const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-    const real_t lu_a4_3_2 = -lu_L4_2*lu_a2_3_1 + lu_a4_3_1;
-    const real_t lu_a4_4_2 = -lu_L4_2*lu_a2_4_1 + lu_a4_4_1;
+    const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+    const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-    const real_t lu_a4_4_3 = -lu_L4_3*lu_a3_4_2 + lu_a4_4_2;
-    if (!(-SNAKEBOARD_TOL_CHART2*lu_row4 + (lu_a4_4_3*lu_a4_4_3) > 0)) return SNAKEBOARD_ERR_SINGULAR;
+    const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = -back_skate_C1_0 + front_skate_C0_0*lu_L1_0;
-    const real_t H0_y2 = -H0_y1*lu_L2_1 - back_skate_C0_0 + front_skate_C0_0*lu_L2_0;
-    const real_t H0_y3 = -H0_y1*lu_L3_1 - H0_y2*lu_L3_2 + front_skate_C0_0*lu_L3_0 - front_skate_C1_0;
-    const real_t H0_y4 = -H0_y1*lu_L4_1 - H0_y2*lu_L4_2 - H0_y3*lu_L4_3 - front_side_C0_0 + front_skate_C0_0*lu_L4_0;
+    const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+    const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+    const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+    const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
     const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t H0_z3 = lu_inv3*(H0_y3 - H0_z4*lu_a3_4_2);
-    const real_t H0_z2 = lu_inv2*(H0_y2 - H0_z3*lu_a2_3_1 - H0_z4*lu_a2_4_1);
-    const real_t H0_z1 = lu_inv1*(H0_y1 - H0_z2*lu_a1_2_0 - H0_z3*lu_a1_3_0 - H0_z4*lu_a1_4_0);
-    const real_t H0_z0 = lu_inv0*(-H0_z1*front_skate_C0_1 - H0_z2*front_skate_C0_4 - H0_z3*front_skate_C0_5 - H0_z4*front_skate_C0_3 - front_skate_C0_0);
+    const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+    const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+    const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
     const real_t H2_z4 = -front_side_C0_7*lu_inv4;
     const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-    const real_t H2_z2 = lu_inv2*(-H2_z3*lu_a2_3_1 - H2_z4*lu_a2_4_1);
-    const real_t H2_z1 = lu_inv1*(-H2_z2*lu_a1_2_0 - H2_z3*lu_a1_3_0 - H2_z4*lu_a1_4_0);
-    const real_t H2_z0 = lu_inv0*(-H2_z1*front_skate_C0_1 - H2_z2*front_skate_C0_4 - H2_z3*front_skate_C0_5 - H2_z4*front_skate_C0_3);
-    const real_t vD0 = H0_z1*x_V0x + H2_z1*x_phifdot;
-    const real_t vD1 = H0_z0*x_V0x + H2_z0*x_phifdot;
-    const real_t vD2 = H0_z4*x_V0x + H2_z4*x_phifdot;
-    const real_t vD3 = H0_z2*x_V0x + H2_z2*x_phifdot;
-    const real_t vD4 = H0_z3*x_V0x + H2_z3*x_phifdot;
+    const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+    const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+    const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+    const real_t vD0 = (H0_z1*x_V0x) + (H2_z1*x_phifdot);
+    const real_t vD1 = (H0_z0*x_V0x) + (H2_z0*x_phifdot);
+    const real_t vD2 = (H0_z4*x_V0x) + (H2_z4*x_phifdot);
+    const real_t vD3 = (H0_z2*x_V0x) + (H2_z2*x_phifdot);
+    const real_t vD4 = (H0_z3*x_V0x) + (H2_z3*x_phifdot);
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -2029,7 +2030,7 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2054,16 +2055,16 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -2087,60 +2088,60 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     const real_t b3_J0_5 = -p_l*s3;
     const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t t7 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    const real_t t8 = b2_upx*c2 - b2_upy*s2;
+    const real_t t8 = (b2_upx*c2) - (b2_upy*s2);
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_0 = t8;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t t9 = b2_upx*s2 + b2_upy*c2;
+    const real_t t9 = (b2_upx*s2) + (b2_upy*c2);
     const real_t front_skate_C0_1 = t9;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t10 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t10 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
     const real_t front_skate_C0_3 = t10;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t t11 = p_l*up0_z;
-    const real_t t12 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t t12 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
     const real_t front_skate_C0_4 = -t11 + t12;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
     const real_t t13 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t13;
+    const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t13;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
     const real_t front_side_C0_0 = t8;
     const real_t front_side_C0_1 = t9;
-    const real_t front_side_C0_3 = c2*p_sw*up0_z + t10;
-    const real_t front_side_C0_4 = t12 + up0_z*(-p_l + s2*p_sw);
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t13;
+    const real_t front_side_C0_3 = (c2*p_sw*up0_z) + t10;
+    const real_t front_side_C0_4 = t12 + (up0_z*(-p_l + (s2*p_sw)));
+    const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t13;
     const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t11;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t11;
+    const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+    const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
     const real_t out0_ = front_skate_C0_0;
     const real_t out1_ = front_skate_C0_1;
@@ -2148,45 +2149,45 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     const real_t out3_ = front_skate_C0_3;
     const real_t out4_ = front_skate_C0_4;
     const real_t out5_ = front_skate_C0_5;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
     const real_t out9_ = front_skate_C1_0;
     const real_t out10_ = front_skate_C1_1;
     const real_t out11_ = front_skate_latnz;
     const real_t out12_ = front_skate_C1_3;
     const real_t out13_ = front_skate_C1_4;
     const real_t out14_ = front_skate_C1_5;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
     const real_t out18_ = front_side_C0_0;
     const real_t out19_ = front_side_C0_1;
     const real_t out20_ = up0_z;
     const real_t out21_ = front_side_C0_3;
     const real_t out22_ = front_side_C0_4;
     const real_t out23_ = front_side_C0_5;
-    const real_t out24_ = 0;
+    const real_t out24_ = 0.0;
     const real_t out25_ = front_side_C0_7;
-    const real_t out26_ = 0;
+    const real_t out26_ = 0.0;
     const real_t out27_ = back_skate_C0_0;
     const real_t out28_ = back_skate_C0_1;
     const real_t out29_ = up0_z;
     const real_t out30_ = back_skate_C0_3;
     const real_t out31_ = back_skate_C0_4;
     const real_t out32_ = back_skate_C0_5;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
     const real_t out36_ = back_skate_C1_0;
     const real_t out37_ = back_skate_C1_1;
     const real_t out38_ = back_skate_latnz;
     const real_t out39_ = back_skate_C1_3;
     const real_t out40_ = back_skate_C1_4;
     const real_t out41_ = back_skate_C1_5;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
@@ -2194,7 +2195,7 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + out44_));
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2301,25 +2302,25 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
     const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -2343,10 +2344,10 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t b3_J0_5 = -p_l*s3;
     const real_t b3_J1_5 = -c3*p_l;
     /* vertical, height and origin of each frame */
-    const real_t b2_upx = c2*up0_x + s2*up0_y;
-    const real_t b2_upy = c2*up0_y - s2*up0_x;
-    const real_t b3_upx = c3*up0_x + s3*up0_y;
-    const real_t b3_upy = c3*up0_y - s3*up0_x;
+    const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+    const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+    const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+    const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
     const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
     /* backward recursion: composite inertias M+ (Appendix A) */
     const real_t c0_3_I00 = pc_6 + t34;
@@ -2359,73 +2360,73 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-    if (!(-SNAKEBOARD_TOL_CONTACT + front_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-    if (!(-SNAKEBOARD_TOL_CONTACT + back_skate_lat2 > 0)) return SNAKEBOARD_ERR_CONTACT;
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_latny = front_skate_k*up0_z;
     const real_t front_skate_latnz = -b2_upy*front_skate_k;
-    const real_t t41 = b2_upx*c2 - b2_upy*s2;
+    const real_t t41 = (b2_upx*c2) - (b2_upy*s2);
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_skate_C0_0 = t41;
     const real_t front_skate_C1_0 = -front_skate_latny*s2;
-    const real_t t42 = b2_upx*s2 + b2_upy*c2;
+    const real_t t42 = (b2_upx*s2) + (b2_upy*c2);
     const real_t front_skate_C0_1 = t42;
     const real_t front_skate_C1_1 = c2*front_skate_latny;
-    const real_t t43 = b2_J0_3*b2_upx + b2_J1_3*b2_upy;
+    const real_t t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
     const real_t front_skate_C0_3 = t43;
     const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
     const real_t t44 = p_l*up0_z;
-    const real_t t45 = b2_J0_4*b2_upx + b2_J1_4*b2_upy;
+    const real_t t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
     const real_t front_skate_C0_4 = -t44 + t45;
-    const real_t front_skate_C1_4 = b2_J1_4*front_skate_latny - front_skate_latnz*p_l;
+    const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
     const real_t t46 = b2_J1_5*b2_upy;
-    const real_t front_skate_C0_5 = b2_J0_5*b2_upx + t46;
+    const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
     const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
     const real_t front_side_C0_0 = t41;
     const real_t front_side_C0_1 = t42;
     const real_t t47 = p_sw*up0_z;
-    const real_t front_side_C0_3 = c2*t47 + t43;
-    const real_t front_side_C0_4 = t45 + up0_z*(-p_l + s2*p_sw);
-    const real_t front_side_C0_5 = b2_upx*(b2_J0_5 - p_sw) + t46;
+    const real_t front_side_C0_3 = (c2*t47) + t43;
+    const real_t front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
+    const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
     const real_t front_side_C0_7 = -b2_upx*p_sw;
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_latny = back_skate_k*up0_z;
     const real_t back_skate_latnz = -b3_upy*back_skate_k;
     /* constraint rows (A, B) of eq. (10) */
-    const real_t back_skate_C0_0 = b3_upx*c3 - b3_upy*s3;
+    const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
     const real_t back_skate_C1_0 = -back_skate_latny*s3;
-    const real_t back_skate_C0_1 = b3_upx*s3 + b3_upy*c3;
+    const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
     const real_t back_skate_C1_1 = back_skate_latny*c3;
-    const real_t back_skate_C0_3 = b3_J0_3*b3_upx + b3_J1_3*b3_upy;
+    const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
     const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-    const real_t back_skate_C0_4 = b3_J0_4*b3_upx + b3_J1_4*b3_upy + t44;
-    const real_t back_skate_C1_4 = b3_J1_4*back_skate_latny + back_skate_latnz*p_l;
-    const real_t back_skate_C0_5 = b3_J0_5*b3_upx + b3_J1_5*b3_upy;
+    const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
+    const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+    const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
     const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-    const real_t t12 = -x_Omega0y*p_hb + x_V0x;
+    const real_t t12 = -(x_Omega0y*p_hb) + x_V0x;
     const real_t t13 = x_Omega0z*p_l;
-    const real_t t14 = x_Omega0x*p_hb + x_V0y;
+    const real_t t14 = (x_Omega0x*p_hb) + x_V0y;
     const real_t t15 = t13 + t14;
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b2_Vpx = c2*t12 + s2*t15;
-    const real_t b2_Vpy = c2*t15 - s2*t12;
+    const real_t b2_Vpx = (c2*t12) + (s2*t15);
+    const real_t b2_Vpy = (c2*t15) - (s2*t12);
     const real_t t16 = x_Omega0y*p_l;
     const real_t b2_Vpz = x_V0z - t16;
-    const real_t b2_Wpx = x_Omega0x*c2 + x_Omega0y*s2;
-    const real_t b2_Wpy = -x_Omega0x*s2 + x_Omega0y*c2;
+    const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+    const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
     const real_t b2_Wz = x_Omega0z + x_phifdot;
     const real_t t19 = -t13 + t14;
-    const real_t b3_Vpx = c3*t12 + s3*t19;
-    const real_t b3_Vpy = c3*t19 - s3*t12;
+    const real_t b3_Vpx = (c3*t12) + (s3*t19);
+    const real_t b3_Vpy = (c3*t19) - (s3*t12);
     const real_t b3_Vpz = x_V0z + t16;
-    const real_t b3_Wpx = x_Omega0x*c3 + x_Omega0y*s3;
-    const real_t b3_Wpy = -x_Omega0x*s3 + x_Omega0y*c3;
+    const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+    const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
     const real_t b3_Wz = x_Omega0z + x_phibdot;
     /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
     const real_t b2_kvx = b2_Vpy*x_phifdot;
@@ -2436,83 +2437,83 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t b3_kvy = -b3_Vpx*x_phibdot;
     const real_t b3_kwx = b3_Wpy*x_phibdot;
     const real_t b3_kwy = -b3_Wpx*x_phibdot;
-    const real_t t22 = x_Omega0x*pc + x_V0y;
-    const real_t t23 = x_Omega0y*x_V0z - x_Omega0z*t22;
+    const real_t t22 = (x_Omega0x*pc) + x_V0y;
+    const real_t t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_0*t23;
-    const real_t t24 = x_Omega0y*pc_1 + x_V0x;
-    const real_t t25 = -x_Omega0x*x_V0z + x_Omega0z*t24;
+    const real_t t24 = (x_Omega0y*pc_1) + x_V0x;
+    const real_t t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
     const real_t b0_fvy = pc_0*t25;
-    const real_t b0_fvz = pc_0*(x_Omega0x*t22 - x_Omega0y*t24);
+    const real_t b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
     const real_t t26 = x_Omega0y*x_Omega0z;
-    const real_t b0_fwx = -b1_hz*t25 + t26*(b0_1_I22 + pc_2);
+    const real_t b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
     const real_t t27 = x_Omega0x*x_Omega0z;
-    const real_t b0_fwy = b1_hz*t23 + t27*(-b0_1_I22 + pc_3);
+    const real_t b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
     const real_t t28 = x_Omega0x*x_Omega0y;
     const real_t b0_fwz = t28*(pc_4 + pc_5);
     const real_t t29 = p_Jr*x_psidot;
     const real_t b1_fwx = x_Omega0y*t29;
     const real_t b1_fwy = -x_Omega0x*t29;
-    const real_t b2_fvx = p_mw*(-b2_Vpy*b2_Wz + b2_Vpz*b2_Wpy + b2_kvx);
-    const real_t b2_fvy = p_mw*(b2_Vpx*b2_Wz - b2_Vpz*b2_Wpx + b2_kvy);
-    const real_t b2_fvz = p_mw*(-b2_Vpx*b2_Wpy + b2_Vpy*b2_Wpx);
+    const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+    const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+    const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
     const real_t t30 = b2_Wpy*b2_Wz;
-    const real_t b2_fwx = p_Jw*t30 + p_Jwd*(b2_kwx - t30);
+    const real_t b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
     const real_t t31 = b2_Wpx*b2_Wz;
-    const real_t b2_fwy = -p_Jw*t31 + p_Jwd*(b2_kwy + t31);
-    const real_t b3_fvx = p_mw*(-b3_Vpy*b3_Wz + b3_Vpz*b3_Wpy + b3_kvx);
-    const real_t b3_fvy = p_mw*(b3_Vpx*b3_Wz - b3_Vpz*b3_Wpx + b3_kvy);
-    const real_t b3_fvz = p_mw*(-b3_Vpx*b3_Wpy + b3_Vpy*b3_Wpx);
+    const real_t b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
+    const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+    const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+    const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
     const real_t t32 = b3_Wpy*b3_Wz;
-    const real_t b3_fwx = p_Jw*t32 + p_Jwd*(b3_kwx - t32);
+    const real_t b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
     const real_t t33 = b3_Wpx*b3_Wz;
-    const real_t b3_fwy = -p_Jw*t33 + p_Jwd*(b3_kwy + t33);
-    const real_t t35 = b3_fvx*c3 - b3_fvy*s3;
+    const real_t b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
+    const real_t t35 = (b3_fvx*c3) - (b3_fvy*s3);
     /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
     const real_t c0_3_fvx = b0_fvx + t35;
-    const real_t t36 = b3_fvx*s3 + b3_fvy*c3;
+    const real_t t36 = (b3_fvx*s3) + (b3_fvy*c3);
     const real_t c0_3_fvy = b0_fvy + t36;
     const real_t c0_3_fvz = b0_fvz + b3_fvz;
-    const real_t c0_3_fwx = b0_fwx + b3_fwx*c3 - b3_fwy*s3 + p_hb*t36;
-    const real_t c0_3_fwy = b0_fwy + b3_fvz*p_l + b3_fwx*s3 + b3_fwy*c3 - p_hb*t35;
-    const real_t c0_3_fwz = b0_fwz - p_l*t36;
-    const real_t t38 = b2_fvx*c2 - b2_fvy*s2;
+    const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
+    const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
+    const real_t c0_3_fwz = b0_fwz - (p_l*t36);
+    const real_t t38 = (b2_fvx*c2) - (b2_fvy*s2);
     const real_t c0_2_fvx = c0_3_fvx + t38;
-    const real_t t39 = b2_fvx*s2 + b2_fvy*c2;
+    const real_t t39 = (b2_fvx*s2) + (b2_fvy*c2);
     const real_t c0_2_fvy = c0_3_fvy + t39;
     const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-    const real_t c0_2_fwx = b2_fwx*c2 - b2_fwy*s2 + c0_3_fwx + p_hb*t39;
-    const real_t c0_2_fwy = -b2_fvz*p_l + b2_fwx*s2 + b2_fwy*c2 + c0_3_fwy - p_hb*t38;
-    const real_t c0_2_fwz = c0_3_fwz + p_l*t39;
+    const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
+    const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
+    const real_t c0_2_fwz = c0_3_fwz + (p_l*t39);
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-    const real_t t48 = -b2_Wpy*up0_z + b2_Wz*b2_upy;
-    const real_t t49 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t50 = b2_Wpx*up0_z - b2_Wz*b2_upx;
-    const real_t t51 = b2_Vpy*t50 + b2_kvx*b2_upx + b2_kvy*b2_upy;
+    const real_t t48 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+    const real_t t49 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t50 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+    const real_t t51 = (b2_Vpy*t50) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_front_skate_vP0 = b2_Vpx*t48 + b2_Vpz*t49 + t51;
+    const real_t dt_front_skate_vP0 = (b2_Vpx*t48) + (b2_Vpz*t49) + t51;
     const real_t t52 = t49*up0_z;
-    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*(b2_upy*t50 + t52);
-    const real_t dt_front_skate_latny = dt_front_skate_k*up0_z + front_skate_k*t49;
-    const real_t dt_front_skate_latnz = -b2_upy*dt_front_skate_k - front_skate_k*t50;
-    const real_t dt_front_skate_vP1 = b2_Vpy*dt_front_skate_latny + b2_Vpz*dt_front_skate_latnz + b2_kvy*front_skate_latny;
-    const real_t dt_front_side_vP0 = b2_kwx*t47 + t48*(b2_Vpx - b2_Wz*p_sw) + t49*(b2_Vpz + b2_Wpx*p_sw) + t51;
-    const real_t t53 = b3_Wpx*up0_z - b3_Wz*b3_upx;
-    const real_t dt_back_skate_vP0 = b3_Vpx*(-b3_Wpy*up0_z + b3_Wz*b3_upy) + b3_Vpy*t53 + b3_Vpz*t49 + b3_kvx*b3_upx + b3_kvy*b3_upy;
-    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*(b3_upy*t53 + t52);
-    const real_t dt_back_skate_latny = back_skate_k*t49 + dt_back_skate_k*up0_z;
-    const real_t dt_back_skate_latnz = -b3_upy*dt_back_skate_k - back_skate_k*t53;
-    const real_t dt_back_skate_vP1 = b3_Vpy*dt_back_skate_latny + b3_Vpz*dt_back_skate_latnz + b3_kvy*back_skate_latny;
+    const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t50) + t52);
+    const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t49);
+    const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t50);
+    const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+    const real_t dt_front_side_vP0 = (b2_kwx*t47) + (t48*(b2_Vpx - (b2_Wz*p_sw))) + (t49*(b2_Vpz + (b2_Wpx*p_sw))) + t51;
+    const real_t t53 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+    const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t53) + (b3_Vpz*t49) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+    const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t53) + t52);
+    const real_t dt_back_skate_latny = (back_skate_k*t49) + (dt_back_skate_k*up0_z);
+    const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t53);
+    const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
     /* M H and F - tau */
-    const real_t g0 = c0_2_fvx + pc_11*up0_x;
-    const real_t g1 = c0_2_fvy + pc_11*up0_y;
-    const real_t g2 = c0_2_fvz + pc_11*up0_z;
-    const real_t g3 = c0_1_fwx + pc_12*up0_y;
-    const real_t g4 = c0_1_fwy + pc_13*up0_x + pc_14*up0_z;
-    const real_t g5 = c0_2_fwz + pc_15*up0_y;
-    const real_t g7 = p_kw*x_phif - u_tau_phif;
-    const real_t g8 = p_kw*x_phib - u_tau_phib;
+    const real_t g0 = c0_2_fvx + (pc_11*up0_x);
+    const real_t g1 = c0_2_fvy + (pc_11*up0_y);
+    const real_t g2 = c0_2_fvz + (pc_11*up0_z);
+    const real_t g3 = c0_1_fwx + (pc_12*up0_y);
+    const real_t g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
+    const real_t g5 = c0_2_fwz + (pc_15*up0_y);
+    const real_t g7 = (p_kw*x_phif) - u_tau_phif;
+    const real_t g8 = (p_kw*x_phib) - u_tau_phib;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
@@ -2520,87 +2521,87 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t t54 = -c0_1_hz;
     const real_t t55 = -c0_2_hx;
     const real_t t56 = x_quat_z*t0;
-    const real_t t57 = 2*t11;
+    const real_t t57 = 2.0*t11;
     const real_t out0_ = pc_10;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = c0_1_hz;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
     const real_t out10_ = pc_10;
-    const real_t out11_ = 0;
+    const real_t out11_ = 0.0;
     const real_t out12_ = t54;
-    const real_t out13_ = 0;
+    const real_t out13_ = 0.0;
     const real_t out14_ = c0_2_hx;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 0;
-    const real_t out19_ = 0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 0.0;
+    const real_t out19_ = 0.0;
     const real_t out20_ = pc_10;
-    const real_t out21_ = 0;
+    const real_t out21_ = 0.0;
     const real_t out22_ = t55;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
     const real_t out28_ = t54;
-    const real_t out29_ = 0;
+    const real_t out29_ = 0.0;
     const real_t out30_ = c0_1_I00;
-    const real_t out31_ = 0;
+    const real_t out31_ = 0.0;
     const real_t out32_ = c0_2_I02;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
     const real_t out36_ = c0_1_hz;
-    const real_t out37_ = 0;
+    const real_t out37_ = 0.0;
     const real_t out38_ = t55;
-    const real_t out39_ = 0;
+    const real_t out39_ = 0.0;
     const real_t out40_ = c0_1_I11;
-    const real_t out41_ = 0;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
-    const real_t out45_ = 0;
+    const real_t out41_ = 0.0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
+    const real_t out45_ = 0.0;
     const real_t out46_ = c0_2_hx;
-    const real_t out47_ = 0;
+    const real_t out47_ = 0.0;
     const real_t out48_ = c0_2_I02;
-    const real_t out49_ = 0;
+    const real_t out49_ = 0.0;
     const real_t out50_ = c0_1_I22;
     const real_t out51_ = p_Jr;
     const real_t out52_ = p_Jw;
     const real_t out53_ = p_Jw;
-    const real_t out54_ = 0;
-    const real_t out55_ = 0;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
-    const real_t out58_ = 0;
+    const real_t out54_ = 0.0;
+    const real_t out55_ = 0.0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
+    const real_t out58_ = 0.0;
     const real_t out59_ = p_Jr;
     const real_t out60_ = p_Jr;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
-    const real_t out63_ = 0;
-    const real_t out64_ = 0;
-    const real_t out65_ = 0;
-    const real_t out66_ = 0;
-    const real_t out67_ = 0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
+    const real_t out63_ = 0.0;
+    const real_t out64_ = 0.0;
+    const real_t out65_ = 0.0;
+    const real_t out66_ = 0.0;
+    const real_t out67_ = 0.0;
     const real_t out68_ = p_Jw;
-    const real_t out69_ = 0;
+    const real_t out69_ = 0.0;
     const real_t out70_ = p_Jw;
-    const real_t out71_ = 0;
-    const real_t out72_ = 0;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
-    const real_t out75_ = 0;
-    const real_t out76_ = 0;
+    const real_t out71_ = 0.0;
+    const real_t out72_ = 0.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
+    const real_t out75_ = 0.0;
+    const real_t out76_ = 0.0;
     const real_t out77_ = p_Jw;
-    const real_t out78_ = 0;
-    const real_t out79_ = 0;
+    const real_t out78_ = 0.0;
+    const real_t out79_ = 0.0;
     const real_t out80_ = p_Jw;
     const real_t out81_ = g0;
     const real_t out82_ = g1;
@@ -2617,57 +2618,57 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t out93_ = front_skate_C0_3;
     const real_t out94_ = front_skate_C0_4;
     const real_t out95_ = front_skate_C0_5;
-    const real_t out96_ = 0;
-    const real_t out97_ = 0;
-    const real_t out98_ = 0;
+    const real_t out96_ = 0.0;
+    const real_t out97_ = 0.0;
+    const real_t out98_ = 0.0;
     const real_t out99_ = front_skate_C1_0;
     const real_t out100_ = front_skate_C1_1;
     const real_t out101_ = front_skate_latnz;
     const real_t out102_ = front_skate_C1_3;
     const real_t out103_ = front_skate_C1_4;
     const real_t out104_ = front_skate_C1_5;
-    const real_t out105_ = 0;
-    const real_t out106_ = 0;
-    const real_t out107_ = 0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = 0.0;
+    const real_t out107_ = 0.0;
     const real_t out108_ = front_side_C0_0;
     const real_t out109_ = front_side_C0_1;
     const real_t out110_ = up0_z;
     const real_t out111_ = front_side_C0_3;
     const real_t out112_ = front_side_C0_4;
     const real_t out113_ = front_side_C0_5;
-    const real_t out114_ = 0;
+    const real_t out114_ = 0.0;
     const real_t out115_ = front_side_C0_7;
-    const real_t out116_ = 0;
+    const real_t out116_ = 0.0;
     const real_t out117_ = back_skate_C0_0;
     const real_t out118_ = back_skate_C0_1;
     const real_t out119_ = up0_z;
     const real_t out120_ = back_skate_C0_3;
     const real_t out121_ = back_skate_C0_4;
     const real_t out122_ = back_skate_C0_5;
-    const real_t out123_ = 0;
-    const real_t out124_ = 0;
-    const real_t out125_ = 0;
+    const real_t out123_ = 0.0;
+    const real_t out124_ = 0.0;
+    const real_t out125_ = 0.0;
     const real_t out126_ = back_skate_C1_0;
     const real_t out127_ = back_skate_C1_1;
     const real_t out128_ = back_skate_latnz;
     const real_t out129_ = back_skate_C1_3;
     const real_t out130_ = back_skate_C1_4;
     const real_t out131_ = back_skate_C1_5;
-    const real_t out132_ = 0;
-    const real_t out133_ = 0;
-    const real_t out134_ = 0;
+    const real_t out132_ = 0.0;
+    const real_t out133_ = 0.0;
+    const real_t out134_ = 0.0;
     const real_t out135_ = dt_front_skate_vP0;
     const real_t out136_ = dt_front_skate_vP1;
     const real_t out137_ = dt_front_side_vP0;
     const real_t out138_ = dt_back_skate_vP0;
     const real_t out139_ = dt_back_skate_vP1;
-    const real_t out140_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
-    const real_t out141_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
-    const real_t out142_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
-    const real_t out143_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
-    const real_t out144_ = x_V0x*(-t57 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t56) + x_V0z*(x_quat_x*t4 + t1);
-    const real_t out145_ = x_V0x*(2*x_quat_x*x_quat_y + t56) + x_V0y*(-t57 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
-    const real_t out146_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out140_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+    const real_t out141_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+    const real_t out142_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+    const real_t out143_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+    const real_t out144_ = (x_V0x*(-t57 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t56)) + (x_V0z*((x_quat_x*t4) + t1));
+    const real_t out145_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t56)) + (x_V0y*(-t57 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+    const real_t out146_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     const real_t out147_ = x_psidot;
     const real_t out148_ = x_phifdot;
     const real_t out149_ = x_phibdot;
@@ -2691,7 +2692,7 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
             (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_ + (out138_ + out139_) +
             (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
             (out148_ + out149_)));
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -2859,45 +2860,45 @@ static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return SNAKEBOARD_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return SNAKEBOARD_ERR_STATE;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 1;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = 0;
-    const real_t out12_ = 1;
-    const real_t out13_ = 0;
-    const real_t out14_ = 0;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 1;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 1;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
+    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 1.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = 0.0;
+    const real_t out12_ = 1.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 0.0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 1.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 1.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_)));
-        if (!(sum_ - sum_ == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -2937,11 +2938,12 @@ static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
 int snakeboard_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = snakeboard_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * SNAKEBOARD_NX);
+        const int st = snakeboard_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * SNAKEBOARD_NX]);
         status[k] = st;
-        failed += st != SNAKEBOARD_OK;
+        if (st != SNAKEBOARD_OK) { ++failed; }
     }
     return failed;
 }
@@ -2951,11 +2953,12 @@ int snakeboard_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, 
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
 int snakeboard_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = snakeboard_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * SNAKEBOARD_NHOL, velocity + (long)k * SNAKEBOARD_NLAMBDA);
+        const int st = snakeboard_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * SNAKEBOARD_NHOL], &velocity[(long)k * SNAKEBOARD_NLAMBDA]);
         status[k] = st;
-        failed += st != SNAKEBOARD_OK;
+        if (st != SNAKEBOARD_OK) { ++failed; }
     }
     return failed;
 }
@@ -2965,11 +2968,12 @@ int snakeboard_residuals_batch(int n, const real_t *x, int x_stride, const real_
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
 int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = snakeboard_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * SNAKEBOARD_NY);
+        const int st = snakeboard_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * SNAKEBOARD_NY]);
         status[k] = st;
-        failed += st != SNAKEBOARD_OK;
+        if (st != SNAKEBOARD_OK) { ++failed; }
     }
     return failed;
 }
@@ -2978,13 +2982,15 @@ int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t 
  * magnitude is not above tol. */
 static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (SNAKEBOARD_FABS(A[i * n + k]) > SNAKEBOARD_FABS(A[piv * n + k])) piv = i;
+            if (SNAKEBOARD_FABS(A[i * n + k]) > SNAKEBOARD_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(SNAKEBOARD_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(SNAKEBOARD_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2993,13 +2999,13 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -3009,16 +3015,18 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int snakeboard_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = SNAKEBOARD_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -3028,13 +3036,14 @@ static int snakeboard_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of snakeboard_cholesky. */
 static void snakeboard_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -3050,16 +3059,28 @@ static void snakeboard_cholesky_solve(int n, const real_t L[], real_t b[])
 static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
                  real_t out[SNAKEBOARD_NX], real_t mu[SNAKEBOARD_ND])
 {
-    real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL], g[SNAKEBOARD_NVEL], C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], cdv[SNAKEBOARD_ND], rates[SNAKEBOARD_NQ];
-    real_t S[SNAKEBOARD_ND * SNAKEBOARD_ND], s[SNAKEBOARD_NVEL + SNAKEBOARD_ND], a0[SNAKEBOARD_NVEL], z[SNAKEBOARD_NVEL], m[SNAKEBOARD_ND];
-    int i, j, k, st;
-    if ((st = snakeboard_motion_terms(x, u, pw, M, g, C, cdv, rates)) != SNAKEBOARD_OK) return st;
+    real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL];
+    real_t g[SNAKEBOARD_NVEL];
+    real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL];
+    real_t cdv[SNAKEBOARD_ND];
+    real_t rates[SNAKEBOARD_NQ];
+    real_t S[SNAKEBOARD_ND * SNAKEBOARD_ND];
+    real_t s[SNAKEBOARD_NVEL + SNAKEBOARD_ND];
+    real_t a0[SNAKEBOARD_NVEL];
+    real_t z[SNAKEBOARD_NVEL];
+    real_t m[SNAKEBOARD_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = snakeboard_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != SNAKEBOARD_OK) { return st; }
     for (i = 0; i < SNAKEBOARD_NVEL; ++i) {
-        if (!(M[i * SNAKEBOARD_NVEL + i] > 0.0)) return SNAKEBOARD_ERR_MASS;
+        if (!(M[i * SNAKEBOARD_NVEL + i] > 0.0)) { return SNAKEBOARD_ERR_MASS; }
         s[i] = 1.0 / SNAKEBOARD_SQRT(M[i * SNAKEBOARD_NVEL + i]);
     }
     for (i = 0; i < SNAKEBOARD_NVEL; ++i) {
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) M[i * SNAKEBOARD_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { M[i * SNAKEBOARD_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < SNAKEBOARD_ND; ++k) {
@@ -3068,31 +3089,31 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
             C[k * SNAKEBOARD_NVEL + j] *= s[j];
             n2 += C[k * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j];
         }
-        if (!(n2 > 0.0)) return SNAKEBOARD_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
         s[SNAKEBOARD_NVEL + k] = 1.0 / SNAKEBOARD_SQRT(n2);
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) C[k * SNAKEBOARD_NVEL + j] *= s[SNAKEBOARD_NVEL + k];
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { C[k * SNAKEBOARD_NVEL + j] *= s[SNAKEBOARD_NVEL + k]; }
         m[k] = -s[SNAKEBOARD_NVEL + k] * cdv[k];
     }
-    if (!snakeboard_cholesky(SNAKEBOARD_NVEL, M, SNAKEBOARD_TOL_RANK)) return SNAKEBOARD_ERR_MASS;
+    if (!snakeboard_cholesky(SNAKEBOARD_NVEL, M, SNAKEBOARD_TOL_RANK)) { return SNAKEBOARD_ERR_MASS; }
     snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, a0);
     for (k = 0; k < SNAKEBOARD_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) z[j] = C[k * SNAKEBOARD_NVEL + j];
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { z[j] = C[k * SNAKEBOARD_NVEL + j]; }
         snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
         for (i = 0; i < SNAKEBOARD_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < SNAKEBOARD_NVEL; ++j) e += C[i * SNAKEBOARD_NVEL + j] * z[j];
+            for (j = 0; j < SNAKEBOARD_NVEL; ++j) { e += C[i * SNAKEBOARD_NVEL + j] * z[j]; }
             S[i * SNAKEBOARD_ND + k] = e;
         }
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) m[k] -= C[k * SNAKEBOARD_NVEL + j] * a0[j];
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { m[k] -= C[k * SNAKEBOARD_NVEL + j] * a0[j]; }
     }
-    if (!snakeboard_cholesky(SNAKEBOARD_ND, S, SNAKEBOARD_TOL_RANK)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!snakeboard_cholesky(SNAKEBOARD_ND, S, SNAKEBOARD_TOL_RANK)) { return SNAKEBOARD_ERR_SINGULAR; }
     snakeboard_cholesky_solve(SNAKEBOARD_ND, S, m);
     for (j = 0; j < SNAKEBOARD_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < SNAKEBOARD_ND; ++k) z[j] += C[k * SNAKEBOARD_NVEL + j] * m[k];
+        for (k = 0; k < SNAKEBOARD_ND; ++k) { z[j] += C[k * SNAKEBOARD_NVEL + j] * m[k]; }
     }
     snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
-    for (i = 0; i < SNAKEBOARD_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < SNAKEBOARD_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < SNAKEBOARD_NV; ++k) {
         const int c = snakeboard_independent_[k];
         out[SNAKEBOARD_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -3101,8 +3122,8 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
         const int c = snakeboard_dependent_[k];
         out[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < SNAKEBOARD_ND; ++k) mu[k] = s[SNAKEBOARD_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < SNAKEBOARD_ND; ++k) { mu[k] = s[SNAKEBOARD_NVEL + k] * m[k]; }
     }
     return SNAKEBOARD_OK;
 }
@@ -3111,24 +3132,30 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
 static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
                  real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
-    real_t out[SNAKEBOARD_NX], mu[SNAKEBOARD_ND], lam[SNAKEBOARD_NLAMBDA];
+    real_t out[SNAKEBOARD_NX];
+    real_t mu[SNAKEBOARD_ND];
+    real_t lam[SNAKEBOARD_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = snakeboard_unreduced_solve(x, u, pw, out, mu)) != SNAKEBOARD_OK) return st;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = snakeboard_unreduced_solve(x, u, pw, out, mu);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND];
-        if ((st = snakeboard_multiplier_map(x, pw, T)) != SNAKEBOARD_OK) return st;
+        st = snakeboard_multiplier_map(x, pw, T);
+        if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < SNAKEBOARD_ND; ++k) lam[i] += T[i * SNAKEBOARD_ND + k] * mu[k];
+            for (k = 0; k < SNAKEBOARD_ND; ++k) { lam[i] += T[i * SNAKEBOARD_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return SNAKEBOARD_ERR_NONFINITE;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return SNAKEBOARD_OK;
 }
@@ -3136,10 +3163,12 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
 int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
 {
     real_t vD[SNAKEBOARD_ND];
-    int i, st;
-    if ((st = snakeboard_velocity_completion(x, pw, vD)) != SNAKEBOARD_OK) return st;
-    for (i = 0; i < SNAKEBOARD_NQ + SNAKEBOARD_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < SNAKEBOARD_ND; ++i) x_out[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i];
+    int i;
+    int st;
+    st = snakeboard_velocity_completion(x, pw, vD);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < SNAKEBOARD_NQ + SNAKEBOARD_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < SNAKEBOARD_ND; ++i) { x_out[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i]; }
     return SNAKEBOARD_OK;
 }
 
@@ -3147,27 +3176,34 @@ int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int snakeboard_project_velocity(real_t xw[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW])
 {
-    real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], v[SNAKEBOARD_NVEL], y[SNAKEBOARD_ND], A[SNAKEBOARD_ND * SNAKEBOARD_ND];
+    real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL];
+    real_t v[SNAKEBOARD_NVEL];
+    real_t y[SNAKEBOARD_ND];
+    real_t A[SNAKEBOARD_ND * SNAKEBOARD_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = snakeboard_constraint_matrix(xw, pw, C)) != SNAKEBOARD_OK) return st;
-    for (k = 0; k < SNAKEBOARD_NV; ++k) v[snakeboard_independent_[k]] = xw[SNAKEBOARD_NQ + k];
-    for (k = 0; k < SNAKEBOARD_ND; ++k) v[snakeboard_dependent_[k]] = xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = snakeboard_constraint_matrix(xw, pw, C);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (k = 0; k < SNAKEBOARD_NV; ++k) { v[snakeboard_independent_[k]] = xw[SNAKEBOARD_NQ + k]; }
+    for (k = 0; k < SNAKEBOARD_ND; ++k) { v[snakeboard_dependent_[k]] = xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k]; }
     for (i = 0; i < SNAKEBOARD_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) y[i] += C[i * SNAKEBOARD_NVEL + j] * v[j];
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { y[i] += C[i * SNAKEBOARD_NVEL + j] * v[j]; }
         for (k = 0; k < SNAKEBOARD_ND; ++k) {
             A[i * SNAKEBOARD_ND + k] = 0.0;
-            for (j = 0; j < SNAKEBOARD_NVEL; ++j) A[i * SNAKEBOARD_ND + k] += C[i * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j];
+            for (j = 0; j < SNAKEBOARD_NVEL; ++j) { A[i * SNAKEBOARD_ND + k] += C[i * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j]; }
         }
-        if (A[i * SNAKEBOARD_ND + i] > scale) scale = A[i * SNAKEBOARD_ND + i];
+        if (A[i * SNAKEBOARD_ND + i] > scale) { scale = A[i * SNAKEBOARD_ND + i]; }
     }
-    if (!snakeboard_solve_small(SNAKEBOARD_ND, A, y, SNAKEBOARD_TOL_RANK * scale)) return SNAKEBOARD_ERR_SINGULAR;
+    if (!snakeboard_solve_small(SNAKEBOARD_ND, A, y, SNAKEBOARD_TOL_RANK * scale)) { return SNAKEBOARD_ERR_SINGULAR; }
     for (j = 0; j < SNAKEBOARD_NVEL; ++j) {
-        for (i = 0; i < SNAKEBOARD_ND; ++i) v[j] -= C[i * SNAKEBOARD_NVEL + j] * y[i];
+        for (i = 0; i < SNAKEBOARD_ND; ++i) { v[j] -= C[i * SNAKEBOARD_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < SNAKEBOARD_NV; ++k) xw[SNAKEBOARD_NQ + k] = v[snakeboard_independent_[k]];
-    for (k = 0; k < SNAKEBOARD_ND; ++k) xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = v[snakeboard_dependent_[k]];
+    for (k = 0; k < SNAKEBOARD_NV; ++k) { xw[SNAKEBOARD_NQ + k] = v[snakeboard_independent_[k]]; }
+    for (k = 0; k < SNAKEBOARD_ND; ++k) { xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = v[snakeboard_dependent_[k]]; }
     return SNAKEBOARD_OK;
 }
 
@@ -3175,9 +3211,15 @@ static int snakeboard_project_velocity(real_t xw[SNAKEBOARD_NX], const real_t pw
  * state's quaternion (w, x, y, z), SNAKEBOARD_X_QUAT_W to SNAKEBOARD_X_QUAT_Z, which are 0 to 3. */
 static void snakeboard_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = SNAKEBOARD_COS(0.5 * angle), s = SNAKEBOARD_SIN(0.5 * angle);
-    const real_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
+    const real_t c = SNAKEBOARD_COS(0.5 * angle);
+    const real_t s = SNAKEBOARD_SIN(0.5 * angle);
+    const real_t w = q[0];
+    const real_t x = q[1];
+    const real_t y = q[2];
+    const real_t z = q[3];
+    const real_t bx = s * e[0];
+    const real_t by = s * e[1];
+    const real_t bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
     q[1] = w * bx + x * c + y * bz - z * by;
     q[2] = w * by - x * bz + y * c + z * bx;
@@ -3194,25 +3236,31 @@ static void snakeboard_normalise(real_t x[SNAKEBOARD_NX])
 int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
 {
     real_t xw[SNAKEBOARD_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[SNAKEBOARD_X_QUAT_W] * xw[SNAKEBOARD_X_QUAT_W] + xw[SNAKEBOARD_X_QUAT_X] * xw[SNAKEBOARD_X_QUAT_X]
                           + xw[SNAKEBOARD_X_QUAT_Y] * xw[SNAKEBOARD_X_QUAT_Y] + xw[SNAKEBOARD_X_QUAT_Z] * xw[SNAKEBOARD_X_QUAT_Z];
-        if (!(n2 > SNAKEBOARD_TOL_QUAT)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!(n2 > SNAKEBOARD_TOL_QUAT)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     snakeboard_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[SNAKEBOARD_NHOL], jac[SNAKEBOARD_NHOL_JAC];
-        real_t A[SNAKEBOARD_NFREE * SNAKEBOARD_NFREE], d[SNAKEBOARD_NFREE];
+        real_t hol[SNAKEBOARD_NHOL];
+        real_t jac[SNAKEBOARD_NHOL_JAC];
+        real_t A[SNAKEBOARD_NFREE * SNAKEBOARD_NFREE];
+        real_t d[SNAKEBOARD_NFREE];
         real_t worst = 0.0;
-        int j, k, st = snakeboard_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != SNAKEBOARD_OK) return st;
+        int j;
+        int k;
+        int st = snakeboard_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
-            if (SNAKEBOARD_FABS(hol[i]) > worst) worst = SNAKEBOARD_FABS(hol[i]);
+            if (SNAKEBOARD_FABS(hol[i]) > worst) { worst = SNAKEBOARD_FABS(hol[i]); }
         }
         if (worst < SNAKEBOARD_TOL_NEWTON) {
             converged = 1;
@@ -3221,14 +3269,15 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < SNAKEBOARD_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < SNAKEBOARD_NHOL; ++i) d[j] -= jac[i * SNAKEBOARD_NFREE + j] * hol[i];
+            for (i = 0; i < SNAKEBOARD_NHOL; ++i) { d[j] -= jac[i * SNAKEBOARD_NFREE + j] * hol[i]; }
             for (k = 0; k < SNAKEBOARD_NFREE; ++k) {
                 A[j * SNAKEBOARD_NFREE + k] = 0.0;
-                for (i = 0; i < SNAKEBOARD_NHOL; ++i)
+                for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
                     A[j * SNAKEBOARD_NFREE + k] += jac[i * SNAKEBOARD_NFREE + j] * jac[i * SNAKEBOARD_NFREE + k];
+                }
             }
         }
-        if (!snakeboard_solve_small(SNAKEBOARD_NFREE, A, d, SNAKEBOARD_TOL_SOLVE)) return SNAKEBOARD_ERR_NEWTON;
+        if (!snakeboard_solve_small(SNAKEBOARD_NFREE, A, d, SNAKEBOARD_TOL_SOLVE)) { return SNAKEBOARD_ERR_NEWTON; }
         xw[SNAKEBOARD_X_POS_X] += d[0] * 0.0;
         xw[SNAKEBOARD_X_POS_Y] += d[0] * 0.0;
         xw[SNAKEBOARD_X_POS_Z] += d[0] * 1.0;
@@ -3244,11 +3293,12 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         }
     }
     if (!converged) {
-        real_t hol[SNAKEBOARD_NHOL], vel[SNAKEBOARD_NLAMBDA];
+        real_t hol[SNAKEBOARD_NHOL];
+        real_t vel[SNAKEBOARD_NLAMBDA];
         int st = snakeboard_residuals(xw, pw, hol, vel);
-        if (st != SNAKEBOARD_OK) return st;
+        if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
-            if (!(SNAKEBOARD_FABS(hol[i]) < SNAKEBOARD_TOL_ACCEPT)) return SNAKEBOARD_ERR_NEWTON;
+            if (!(SNAKEBOARD_FABS(hol[i]) < SNAKEBOARD_TOL_ACCEPT)) { return SNAKEBOARD_ERR_NEWTON; }
         }
     }
     {
@@ -3257,14 +3307,15 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         real_t vD[SNAKEBOARD_ND];
         int st = snakeboard_velocity_completion(xw, pw, vD);
         if (st == SNAKEBOARD_OK) {
-            for (i = 0; i < SNAKEBOARD_ND; ++i) xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i];
+            for (i = 0; i < SNAKEBOARD_ND; ++i) { xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i]; }
         } else if (st == SNAKEBOARD_ERR_SINGULAR) {
-            if ((st = snakeboard_project_velocity(xw, pw)) != SNAKEBOARD_OK) return st;
+            st = snakeboard_project_velocity(xw, pw);
+            if (st != SNAKEBOARD_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < SNAKEBOARD_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { x_out[i] = xw[i]; }
     return SNAKEBOARD_OK;
 }
 
@@ -3276,26 +3327,35 @@ static void snakeboard_stage(real_t xt[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
     real_t vD[SNAKEBOARD_ND];
     int i;
     if (snakeboard_velocity_completion(xt, pw, vD) == SNAKEBOARD_OK) {
-        for (i = 0; i < SNAKEBOARD_ND; ++i) xt[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i];
+        for (i = 0; i < SNAKEBOARD_ND; ++i) { xt[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i]; }
     }
 }
 
 int snakeboard_rk4_step(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
                 real_t h, real_t x_next[SNAKEBOARD_NX])
 {
-    real_t k1[SNAKEBOARD_NX], k2[SNAKEBOARD_NX], k3[SNAKEBOARD_NX], k4[SNAKEBOARD_NX], xt[SNAKEBOARD_NX];
-    int i, st;
-    if ((st = snakeboard_rhs(x, u, pw, k1)) != SNAKEBOARD_OK) return st;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[SNAKEBOARD_NX];
+    real_t k2[SNAKEBOARD_NX];
+    real_t k3[SNAKEBOARD_NX];
+    real_t k4[SNAKEBOARD_NX];
+    real_t xt[SNAKEBOARD_NX];
+    int i;
+    int st;
+    st = snakeboard_rhs(x, u, pw, k1);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     snakeboard_stage(xt, pw);
-    if ((st = snakeboard_rhs(xt, u, pw, k2)) != SNAKEBOARD_OK) return st;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = snakeboard_rhs(xt, u, pw, k2);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     snakeboard_stage(xt, pw);
-    if ((st = snakeboard_rhs(xt, u, pw, k3)) != SNAKEBOARD_OK) return st;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = snakeboard_rhs(xt, u, pw, k3);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     snakeboard_stage(xt, pw);
-    if ((st = snakeboard_rhs(xt, u, pw, k4)) != SNAKEBOARD_OK) return st;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = snakeboard_rhs(xt, u, pw, k4);
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return snakeboard_project(xt, pw, x_next);
 }
 
@@ -3309,11 +3369,12 @@ void snakeboard_abm_init(snakeboard_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void snakeboard_abm_push(snakeboard_abm_state *s, const real_t fn[SNAKEBOARD_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < SNAKEBOARD_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < SNAKEBOARD_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -3321,27 +3382,36 @@ static void snakeboard_abm_push(snakeboard_abm_state *s, const real_t fn[SNAKEBO
 int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
                 const real_t pw[SNAKEBOARD_NPW], real_t h, real_t x_next[SNAKEBOARD_NX])
 {
-    real_t fn[SNAKEBOARD_NX], xt[SNAKEBOARD_NX], fp[SNAKEBOARD_NX];
-    int i, st;
+    real_t fn[SNAKEBOARD_NX];
+    real_t xt[SNAKEBOARD_NX];
+    real_t fp[SNAKEBOARD_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = snakeboard_rhs(x, u, pw, fn)) != SNAKEBOARD_OK) return st;
+    st = snakeboard_rhs(x, u, pw, fn);
+    if (st != SNAKEBOARD_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = snakeboard_rk4_step(x, u, pw, h, x_next)) != SNAKEBOARD_OK) return st;
+        st = snakeboard_rk4_step(x, u, pw, h, x_next);
+        if (st != SNAKEBOARD_OK) { return st; }
         snakeboard_abm_push(s, fn, h, count + 1);
         return SNAKEBOARD_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < SNAKEBOARD_NX; ++i)
+    for (i = 0; i < SNAKEBOARD_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     snakeboard_stage(xt, pw);
     /* E */
-    if ((st = snakeboard_rhs(xt, u, pw, fp)) != SNAKEBOARD_OK) return st;
+    st = snakeboard_rhs(xt, u, pw, fp);
+    if (st != SNAKEBOARD_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < SNAKEBOARD_NX; ++i)
+    for (i = 0; i < SNAKEBOARD_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = snakeboard_project(xt, pw, x_next)) != SNAKEBOARD_OK) return st;
+    }
+    st = snakeboard_project(xt, pw, x_next);
+    if (st != SNAKEBOARD_OK) { return st; }
     snakeboard_abm_push(s, fn, h, count);
     return SNAKEBOARD_OK;
 }
@@ -3349,15 +3419,17 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
 int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
                   const real_t pw[SNAKEBOARD_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return SNAKEBOARD_ERR_ARGUMENT;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * SNAKEBOARD_NX;
-        real_t *x_next = xs + (long)(k + 1) * SNAKEBOARD_NX;
+        const real_t *x = &xs[(long)k * SNAKEBOARD_NX];
+        real_t *x_next = &xs[((long)k + 1L) * SNAKEBOARD_NX];
         st = stepper ? snakeboard_abm_step(s, x, u, pw, h, x_next) : snakeboard_rk4_step(x, u, pw, h, x_next);
-        if (st != SNAKEBOARD_OK) return st;
+        if (st != SNAKEBOARD_OK) { return st; }
         *done = k + 1;
     }
     return SNAKEBOARD_OK;
@@ -3371,7 +3443,8 @@ static real_t snakeboard_error_norm(const real_t e[SNAKEBOARD_NX], const real_t 
     real_t s = 0.0;
     int i;
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
-        const real_t ax = SNAKEBOARD_FABS(x[i]), ay = SNAKEBOARD_FABS(y[i]);
+        const real_t ax = SNAKEBOARD_FABS(x[i]);
+        const real_t ay = SNAKEBOARD_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -3387,35 +3460,72 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[SNAKEBOARD_NX], y[SNAKEBOARD_NX], k1[SNAKEBOARD_NX], k2[SNAKEBOARD_NX], k3[SNAKEBOARD_NX];
-    real_t k4[SNAKEBOARD_NX], k5[SNAKEBOARD_NX], k6[SNAKEBOARD_NX], k7[SNAKEBOARD_NX], xt[SNAKEBOARD_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[SNAKEBOARD_NX];
+    real_t y[SNAKEBOARD_NX];
+    real_t k1[SNAKEBOARD_NX];
+    real_t k2[SNAKEBOARD_NX];
+    real_t k3[SNAKEBOARD_NX];
+    real_t k4[SNAKEBOARD_NX];
+    real_t k5[SNAKEBOARD_NX];
+    real_t k6[SNAKEBOARD_NX];
+    real_t k7[SNAKEBOARD_NX];
+    real_t xt[SNAKEBOARD_NX];
     real_t r5[SNAKEBOARD_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return SNAKEBOARD_ERR_ARGUMENT;
-    for (i = 0; i < SNAKEBOARD_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = snakeboard_rhs(x, u, pw, k1)) != SNAKEBOARD_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return SNAKEBOARD_ERR_ARGUMENT;
+    }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = snakeboard_rhs(x, u, pw, k1);
+    if (st != SNAKEBOARD_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < SNAKEBOARD_NX; ++i) {
             const real_t sc = atol + rtol * SNAKEBOARD_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -3423,7 +3533,7 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * SNAKEBOARD_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -3435,48 +3545,63 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
             hh = left;
             last = 1;
         }
-        for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = snakeboard_rhs(xt, u, pw, k2)) != SNAKEBOARD_OK) return st;
-        for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = snakeboard_rhs(xt, u, pw, k3)) != SNAKEBOARD_OK) return st;
-        for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = snakeboard_rhs(xt, u, pw, k4)) != SNAKEBOARD_OK) return st;
-        for (i = 0; i < SNAKEBOARD_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = snakeboard_rhs(xt, u, pw, k5)) != SNAKEBOARD_OK) return st;
-        for (i = 0; i < SNAKEBOARD_NX; ++i)
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = snakeboard_rhs(xt, u, pw, k2);
+        if (st != SNAKEBOARD_OK) { return st; }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = snakeboard_rhs(xt, u, pw, k3);
+        if (st != SNAKEBOARD_OK) { return st; }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = snakeboard_rhs(xt, u, pw, k4);
+        if (st != SNAKEBOARD_OK) { return st; }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = snakeboard_rhs(xt, u, pw, k5);
+        if (st != SNAKEBOARD_OK) { return st; }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = snakeboard_rhs(xt, u, pw, k6)) != SNAKEBOARD_OK) return st;
-        for (i = 0; i < SNAKEBOARD_NX; ++i)
+        }
+        st = snakeboard_rhs(xt, u, pw, k6);
+        if (st != SNAKEBOARD_OK) { return st; }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = snakeboard_rhs(y, u, pw, k7)) != SNAKEBOARD_OK) return st;
+        }
+        st = snakeboard_rhs(y, u, pw, k7);
+        if (st != SNAKEBOARD_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < SNAKEBOARD_NX; ++i)
+        for (i = 0; i < SNAKEBOARD_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = snakeboard_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return SNAKEBOARD_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < SNAKEBOARD_NX; ++i)
+            for (i = 0; i < SNAKEBOARD_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < SNAKEBOARD_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = snakeboard_project(xt, pw, xs + (long)next * SNAKEBOARD_NX)) != SNAKEBOARD_OK) return st;
+                st = snakeboard_project(xt, pw, &xs[(long)next * SNAKEBOARD_NX]);
+                if (st != SNAKEBOARD_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = snakeboard_project(y, pw, x)) != SNAKEBOARD_OK) return st;
-            t = last ? t_end : t + hh;
+            st = snakeboard_project(y, pw, x);
+            if (st != SNAKEBOARD_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = snakeboard_rhs(x, u, pw, k1)) != SNAKEBOARD_OK) return st;
+                st = snakeboard_rhs(x, u, pw, k1);
+                if (st != SNAKEBOARD_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -3486,13 +3611,13 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * SNAKEBOARD_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return SNAKEBOARD_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return SNAKEBOARD_ERR_STEPSIZE; }
     }
     return SNAKEBOARD_OK;
 }

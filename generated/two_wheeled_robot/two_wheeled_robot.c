@@ -6,6 +6,7 @@
 #include "two_wheeled_robot.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef two_wheeled_robot_real real_t;
 
@@ -138,8 +139,8 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
     const real_t p_g = p[TWO_WHEELED_ROBOT_P_G];
     /* singular states are reported as soon as they show, never returned as NaN */
-    if (!(p_mb > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_Ibx > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((p_mb) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((p_Ibx) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hz = p_l*p_mb;
     const real_t t0 = (p_l*p_l)*p_mb;
@@ -148,7 +149,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t t1 = p_d*p_mw;
     /* inertias of the bodies with the rotors they carry (eq. 7) */
     const real_t b0_1_hy = t1;
-    const real_t t2 = p_Iwd + (p_d*p_d)*p_mw;
+    const real_t t2 = p_Iwd + ((p_d*p_d)*p_mw);
     const real_t t3 = b0_I00 + t2;
     const real_t b0_1_I00 = t3;
     const real_t t4 = p_Iwa + b0_I11;
@@ -169,13 +170,13 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t c0_1_I00 = c0_2_I00 + t2;
     const real_t c0_1_I11 = p_Iwa + c0_2_I11;
     const real_t c0_1_I22 = c0_2_I22 + t2;
-    const real_t t7 = 2*p_d;
+    const real_t t7 = 2.0*p_d;
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_a2_2_1 = t7;
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_a4_4_3 = t7;
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t t8 = p_mb + 2*p_mw;
+    const real_t t8 = p_mb + (2.0*p_mw);
     const real_t t9 = (1.0/t8);
     const real_t t10 = b0_2_hy*t9;
     /* parameter-only subexpressions */
@@ -186,12 +187,12 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t pc_2 = t11;
     const real_t pc_3 = -t10;
     const real_t t12 = (b0_2_hy*b0_2_hy);
-    const real_t pc_4 = b0_2_I22 - t12*t9;
+    const real_t pc_4 = b0_2_I22 - (t12*t9);
     const real_t pc_5 = b0_hz*t10;
     const real_t t13 = (b0_hz*b0_hz);
-    const real_t pc_6 = b0_2_I11 - t13*t9;
+    const real_t pc_6 = b0_2_I11 - (t13*t9);
     const real_t t14 = (1.0/(t8*t8));
-    const real_t t15 = b0_2_I00 - t14*t8*(t12 + t13);
+    const real_t t15 = b0_2_I00 - (t14*t8*(t12 + t13));
     const real_t pc_7 = t15;
     const real_t pc_8 = -t15;
     const real_t pc_9 = p_g*t8;
@@ -209,47 +210,47 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t pc_17 = (0.5)*p_mw;
     const real_t pc_18 = p_g*p_mw;
     const real_t t20 = p_Ibx*p_Iby;
-    if (!(t20 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t20) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t21 = p_Ibz*t20;
-    if (!(t21 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t21) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t22 = p_Ibx + p_Iby + p_Ibz;
     const real_t t23 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t22;
     const real_t t24 = (0.5)*p_Ibx;
     const real_t t25 = (0.5)*p_Iby;
     const real_t t26 = t18 - t24 + t25;
-    if (!(t23 + t26 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t23 + t26) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t27 = t18 + t24 - t25;
-    if (!(t23 + t27 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t23 + t27) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t28 = -t18 + t24 + t25;
-    if (!(t23 + t28 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t23 + t28) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t29 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22);
-    if (!(t26*t27 + t29 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(t26*t28 + t29 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(t27*t28 + t29 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!(((t26*t27) + t29) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!(((t26*t28) + t29) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!(((t27*t28) + t29) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t30 = (p_Iby*p_Iby);
     const real_t t31 = (0.125)*p_Ibx;
     const real_t t32 = (p_Ibz*p_Ibz);
     const real_t t33 = (p_Ibx*p_Ibx);
     const real_t t34 = (0.125)*p_Iby;
     const real_t t35 = (0.125)*p_Ibz;
-    if (!(-0.125*(p_Ibx*p_Ibx*p_Ibx) - 0.125*(p_Iby*p_Iby*p_Iby) - 0.125*(p_Ibz*p_Ibz*p_Ibz) + TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22) - 0.25*t21 + t30*t31 + t30*t35 + t31*t32 + t32*t34 + t33*t34 + t33*t35 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_mw > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_Iwd > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22)) - (0.25*t21) + (t30*t31) + (t30*t35) + (t31*t32) + (t32*t34) + (t33*t34) + (t33*t35)) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((p_mw) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((p_Iwd) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t36 = (p_Iwd*p_Iwd);
-    if (!(t36 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_Iwa*t36 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    const real_t t37 = p_Iwa + 2*p_Iwd;
+    if (!((t36) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((p_Iwa*t36) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    const real_t t37 = p_Iwa + (2.0*p_Iwd);
     const real_t t38 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t37;
-    if (!(t19 + t38 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_Iwd - t19 + t38 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t19 + t38) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((p_Iwd - t19 + t38) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t t39 = (0.25)*(p_Iwa*p_Iwa);
     const real_t t40 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37);
-    if (!(t39 + t40 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(t19*(p_Iwd - t19) + t40 > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(-0.125*(p_Iwa*p_Iwa*p_Iwa) + p_Iwd*t39 + TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37) > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(TWO_WHEELED_ROBOT_TOL_PARAMETER > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(p_r > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
-    if (!(TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g > 0)) return TWO_WHEELED_ROBOT_ERR_PARAMETER;
+    if (!((t39 + t40) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!(((t19*(p_Iwd - t19)) + t40) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t39) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37))) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((p_r) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_l;  /* l */
     const real_t out2_ = p_Ibx;  /* Ibx */
@@ -298,7 +299,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + out40_);
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     pw[TWO_WHEELED_ROBOT_PW_P_MB] = out0_;
     pw[TWO_WHEELED_ROBOT_PW_P_L] = out1_;
@@ -391,35 +392,35 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -429,38 +430,38 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t t23 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t23;
+    const real_t H0_z3 = -(H0_z4*p_d) - t23;
     const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
+    const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+    const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
     const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t23;
+    const real_t H1_z3 = -(H1_z4*p_d) - t23;
     const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
+    const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+    const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
     const real_t H2_z4 = -lu_inv4*right_Px;
     const real_t H2_z3 = -H2_z4*p_d;
     const real_t H2_z2 = lu_inv2*right_Py;
     const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
+    const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t12 = x_Omega0x*pc + x_V0z;
-    const real_t t13 = x_Omega0x*pc_0 + x_V0y;
-    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    const real_t t12 = (x_Omega0x*pc) + x_V0z;
+    const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
+    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_1*t14;
-    const real_t t15 = x_Omega0y*pc_2 + x_Omega0z*pc_3 + x_V0x;
-    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
     const real_t b0_fvy = pc_1*t16;
-    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
     const real_t b0_fvz = pc_1*t17;
-    const real_t t18 = x_Omega0y*pc_5 + x_Omega0z*pc_4;
-    const real_t t19 = x_Omega0y*pc_6 + x_Omega0z*pc_5;
-    const real_t b0_fwx = x_Omega0y*t18 - x_Omega0z*t19 + b0_2_hy*t17 - b0_hz*t16;
-    const real_t b0_fwy = x_Omega0x*(x_Omega0z*pc_7 - t18) + b0_hz*t14;
-    const real_t b0_fwz = x_Omega0x*(x_Omega0y*pc_8 + t19) - b0_2_hy*t14;
+    const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+    const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+    const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+    const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+    const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
     const real_t t20 = p_Iwa*x_rLdot;
     const real_t b1_fwx = -x_Omega0z*t20;
     const real_t b1_fwy = -x_Omega0x*t20;
@@ -472,103 +473,103 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t24 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t26 = t24*up0_x + t25*up0_z;
+    const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t26 = (t24*up0_x) + (t25*up0_z);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
     const real_t dt_left_k = dt_left_inv*p_r;
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
+    const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
+    const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
+    const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
     const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
     const real_t dt_right_k = dt_right_inv*p_r;
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
+    const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
+    const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
     const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
     const real_t Hd_z4 = Hd_y4*lu_inv4;
-    const real_t Hd_z3 = -Hd_z4*p_d + dt_left_vPy;
+    const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
     const real_t Hd_z2 = Hd_y2*lu_inv2;
-    const real_t Hd_z1 = Hd_z2*p_d - dt_left_vPx;
-    const real_t Hd_z0 = -Hd_z2*left_Px - Hd_z4*left_Py - dt_left_vPz;
+    const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+    const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z1*pc_1 - H0_z2*c0_1_hy + b0_hz;
-    const real_t MH0_1 = H1_z1*pc_1 - H1_z2*c0_1_hy;
-    const real_t MH0_2 = H2_z1*pc_1 - H2_z2*c0_1_hy;
-    const real_t MH1_0 = H0_z0*pc_1 - H0_z4*b0_hz;
-    const real_t MH1_1 = H1_z0*pc_1 - H1_z4*b0_hz;
-    const real_t MH1_2 = H2_z0*pc_1 - H2_z4*b0_hz;
-    const real_t MH2_0 = H0_z3*pc_1 + H0_z4*c0_1_hy;
-    const real_t MH2_1 = H1_z3*pc_1 + H1_z4*c0_1_hy;
-    const real_t MH2_2 = H2_z3*pc_1 + H2_z4*c0_1_hy;
-    const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*c0_1_hy + H0_z4*c0_1_I00;
-    const real_t MH3_1 = -H1_z0*b0_hz + H1_z3*c0_1_hy + H1_z4*c0_1_I00;
-    const real_t MH3_2 = -H2_z0*b0_hz + H2_z3*c0_1_hy + H2_z4*c0_1_I00;
-    const real_t MH4_0 = H0_z1*b0_hz + c0_1_I11;
-    const real_t MH4_1 = H1_z1*b0_hz + p_Iwa;
-    const real_t MH4_2 = H2_z1*b0_hz + p_Iwa;
-    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
-    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
-    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t g0 = b0_fvx + pc_9*up0_x;
-    const real_t g1 = b0_fvy + pc_9*up0_y;
-    const real_t g2 = b0_fvz + pc_9*up0_z;
-    const real_t g3 = c0_1_fwx + pc_10*up0_z + pc_11*up0_y;
-    const real_t g4 = b0_fwy + pc_12*up0_x;
-    const real_t g5 = c0_1_fwz + pc_13*up0_x;
+    const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+    const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+    const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+    const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+    const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+    const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+    const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+    const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+    const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+    const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+    const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+    const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+    const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+    const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+    const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+    const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+    const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+    const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+    const real_t g0 = b0_fvx + (pc_9*up0_x);
+    const real_t g1 = b0_fvy + (pc_9*up0_y);
+    const real_t g2 = b0_fvz + (pc_9*up0_z);
+    const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+    const real_t g4 = b0_fwy + (pc_12*up0_x);
+    const real_t g5 = c0_1_fwz + (pc_13*up0_x);
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
-    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
-    const real_t Mr0_2 = H0_z0*MH1_2 + H0_z1*MH0_2 + H0_z2*MH5_2 + H0_z3*MH2_2 + H0_z4*MH3_2 + MH4_2;
-    const real_t Mr1_1 = H1_z0*MH1_1 + H1_z1*MH0_1 + H1_z2*MH5_1 + H1_z3*MH2_1 + H1_z4*MH3_1 + p_Iwa;
-    const real_t Mr1_2 = H1_z0*MH1_2 + H1_z1*MH0_2 + H1_z2*MH5_2 + H1_z3*MH2_2 + H1_z4*MH3_2;
-    const real_t Mr2_2 = H2_z0*MH1_2 + H2_z1*MH0_2 + H2_z2*MH5_2 + H2_z3*MH2_2 + H2_z4*MH3_2 + p_Iwa;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g0 + H0_z2*g5 + H0_z3*g2 + H0_z4*g3 + Hd_z0*MH1_0 + Hd_z1*MH0_0 + Hd_z2*MH5_0 + Hd_z3*MH2_0 + Hd_z4*MH3_0 + g4;
-    const real_t fr1 = H1_z0*g1 + H1_z1*g0 + H1_z2*g5 + H1_z3*g2 + H1_z4*g3 + Hd_z0*MH1_1 + Hd_z1*MH0_1 + Hd_z2*MH5_1 + Hd_z3*MH2_1 + Hd_z4*MH3_1 - u_tau_rL;
-    const real_t fr2 = H2_z0*g1 + H2_z1*g0 + H2_z2*g5 + H2_z3*g2 + H2_z4*g3 + Hd_z0*MH1_2 + Hd_z1*MH0_2 + Hd_z2*MH5_2 + Hd_z3*MH2_2 + Hd_z4*MH3_2 - u_tau_rR;
+    const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+    if (!((Mr0_0) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+    const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+    const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+    const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+    const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+    const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+    const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
+    const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+    if (!((nud_D2) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
     const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+    const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+    const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+    const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     const real_t t27 = x_quat_z*t0;
-    const real_t t28 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t28 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t27) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t27) + x_V0y*(-t28 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t28 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t28 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t27)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t27)) + (x_V0y*(-t28 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
     const real_t out9_ = nud_x0;  /* Omega0y */
@@ -583,7 +584,7 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
     xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
@@ -659,35 +660,35 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -697,38 +698,38 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t t23 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t23;
+    const real_t H0_z3 = -(H0_z4*p_d) - t23;
     const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
+    const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+    const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
     const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t23;
+    const real_t H1_z3 = -(H1_z4*p_d) - t23;
     const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
+    const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+    const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
     const real_t H2_z4 = -lu_inv4*right_Px;
     const real_t H2_z3 = -H2_z4*p_d;
     const real_t H2_z2 = lu_inv2*right_Py;
     const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
+    const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t12 = x_Omega0x*pc + x_V0z;
-    const real_t t13 = x_Omega0x*pc_0 + x_V0y;
-    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    const real_t t12 = (x_Omega0x*pc) + x_V0z;
+    const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
+    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_1*t14;
-    const real_t t15 = x_Omega0y*pc_2 + x_Omega0z*pc_3 + x_V0x;
-    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
     const real_t b0_fvy = pc_1*t16;
-    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
     const real_t b0_fvz = pc_1*t17;
-    const real_t t18 = x_Omega0y*pc_5 + x_Omega0z*pc_4;
-    const real_t t19 = x_Omega0y*pc_6 + x_Omega0z*pc_5;
-    const real_t b0_fwx = x_Omega0y*t18 - x_Omega0z*t19 + b0_2_hy*t17 - b0_hz*t16;
-    const real_t b0_fwy = x_Omega0x*(x_Omega0z*pc_7 - t18) + b0_hz*t14;
-    const real_t b0_fwz = x_Omega0x*(x_Omega0y*pc_8 + t19) - b0_2_hy*t14;
+    const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+    const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+    const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+    const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+    const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
     const real_t t20 = p_Iwa*x_rLdot;
     const real_t b1_fwx = -x_Omega0z*t20;
     const real_t b1_fwy = -x_Omega0x*t20;
@@ -740,118 +741,118 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t24 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t25 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t26 = t24*up0_x + t25*up0_z;
+    const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t26 = (t24*up0_x) + (t25*up0_z);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
     const real_t dt_left_k = dt_left_inv*p_r;
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t25;
+    const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t24;
+    const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
+    const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
     const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
     const real_t dt_right_k = dt_right_inv*p_r;
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t25;
+    const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t24;
+    const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
     const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
     const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
     const real_t Hd_z4 = Hd_y4*lu_inv4;
-    const real_t Hd_z3 = -Hd_z4*p_d + dt_left_vPy;
+    const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
     const real_t Hd_z2 = Hd_y2*lu_inv2;
-    const real_t Hd_z1 = Hd_z2*p_d - dt_left_vPx;
-    const real_t Hd_z0 = -Hd_z2*left_Px - Hd_z4*left_Py - dt_left_vPz;
+    const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+    const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
     /* M H and F - tau */
-    const real_t MH0_0 = H0_z1*pc_1 - H0_z2*c0_1_hy + b0_hz;
-    const real_t MH0_1 = H1_z1*pc_1 - H1_z2*c0_1_hy;
-    const real_t MH0_2 = H2_z1*pc_1 - H2_z2*c0_1_hy;
-    const real_t MH1_0 = H0_z0*pc_1 - H0_z4*b0_hz;
-    const real_t MH1_1 = H1_z0*pc_1 - H1_z4*b0_hz;
-    const real_t MH1_2 = H2_z0*pc_1 - H2_z4*b0_hz;
-    const real_t MH2_0 = H0_z3*pc_1 + H0_z4*c0_1_hy;
-    const real_t MH2_1 = H1_z3*pc_1 + H1_z4*c0_1_hy;
-    const real_t MH2_2 = H2_z3*pc_1 + H2_z4*c0_1_hy;
-    const real_t MH3_0 = -H0_z0*b0_hz + H0_z3*c0_1_hy + H0_z4*c0_1_I00;
-    const real_t MH3_1 = -H1_z0*b0_hz + H1_z3*c0_1_hy + H1_z4*c0_1_I00;
-    const real_t MH3_2 = -H2_z0*b0_hz + H2_z3*c0_1_hy + H2_z4*c0_1_I00;
-    const real_t MH4_0 = H0_z1*b0_hz + c0_1_I11;
-    const real_t MH4_1 = H1_z1*b0_hz + p_Iwa;
-    const real_t MH4_2 = H2_z1*b0_hz + p_Iwa;
-    const real_t MH5_0 = -H0_z1*c0_1_hy + H0_z2*c0_1_I22;
-    const real_t MH5_1 = -H1_z1*c0_1_hy + H1_z2*c0_1_I22;
-    const real_t MH5_2 = -H2_z1*c0_1_hy + H2_z2*c0_1_I22;
-    const real_t t27 = b0_fvx + pc_9*up0_x;
+    const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+    const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+    const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+    const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+    const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+    const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+    const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+    const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+    const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+    const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+    const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+    const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+    const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+    const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+    const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+    const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+    const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+    const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+    const real_t t27 = b0_fvx + (pc_9*up0_x);
     const real_t g0 = t27;
-    const real_t t28 = b0_fvy + pc_9*up0_y;
+    const real_t t28 = b0_fvy + (pc_9*up0_y);
     const real_t g1 = t28;
-    const real_t t29 = b0_fvz + pc_9*up0_z;
+    const real_t t29 = b0_fvz + (pc_9*up0_z);
     const real_t g2 = t29;
-    const real_t t30 = c0_1_fwx + pc_10*up0_z + pc_11*up0_y;
+    const real_t t30 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
     const real_t g3 = t30;
-    const real_t g4 = b0_fwy + pc_12*up0_x;
-    const real_t t31 = c0_1_fwz + pc_13*up0_x;
+    const real_t g4 = b0_fwy + (pc_12*up0_x);
+    const real_t t31 = c0_1_fwz + (pc_13*up0_x);
     const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = H0_z0*MH1_0 + H0_z1*MH0_0 + H0_z2*MH5_0 + H0_z3*MH2_0 + H0_z4*MH3_0 + MH4_0;
-    if (!(Mr0_0 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
-    const real_t Mr0_1 = H0_z0*MH1_1 + H0_z1*MH0_1 + H0_z2*MH5_1 + H0_z3*MH2_1 + H0_z4*MH3_1 + MH4_1;
-    const real_t Mr0_2 = H0_z0*MH1_2 + H0_z1*MH0_2 + H0_z2*MH5_2 + H0_z3*MH2_2 + H0_z4*MH3_2 + MH4_2;
-    const real_t Mr1_1 = H1_z0*MH1_1 + H1_z1*MH0_1 + H1_z2*MH5_1 + H1_z3*MH2_1 + H1_z4*MH3_1 + p_Iwa;
-    const real_t Mr1_2 = H1_z0*MH1_2 + H1_z1*MH0_2 + H1_z2*MH5_2 + H1_z3*MH2_2 + H1_z4*MH3_2;
-    const real_t Mr2_2 = H2_z0*MH1_2 + H2_z1*MH0_2 + H2_z2*MH5_2 + H2_z3*MH2_2 + H2_z4*MH3_2 + p_Iwa;
-    const real_t fr0 = H0_z0*g1 + H0_z1*g0 + H0_z2*g5 + H0_z3*g2 + H0_z4*g3 + Hd_z0*MH1_0 + Hd_z1*MH0_0 + Hd_z2*MH5_0 + Hd_z3*MH2_0 + Hd_z4*MH3_0 + g4;
-    const real_t fr1 = H1_z0*g1 + H1_z1*g0 + H1_z2*g5 + H1_z3*g2 + H1_z4*g3 + Hd_z0*MH1_1 + Hd_z1*MH0_1 + Hd_z2*MH5_1 + Hd_z3*MH2_1 + Hd_z4*MH3_1 - u_tau_rL;
-    const real_t fr2 = H2_z0*g1 + H2_z1*g0 + H2_z2*g5 + H2_z3*g2 + H2_z4*g3 + Hd_z0*MH1_2 + Hd_z1*MH0_2 + Hd_z2*MH5_2 + Hd_z3*MH2_2 + Hd_z4*MH3_2 - u_tau_rR;
+    const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+    if (!((Mr0_0) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+    const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+    const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+    const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+    const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+    const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+    const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
+    const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
     /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -Mr0_1*nud_L1_0 + Mr1_1;
-    if (!(nud_D1 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+    if (!((nud_D1) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -Mr0_2*nud_L1_0 + Mr1_2;
+    const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -Mr0_2*nud_L2_0 + Mr2_2 - nud_E2_1*nud_L2_1;
-    if (!(nud_D2 > 0)) return TWO_WHEELED_ROBOT_LEAVE_CHART_;
+    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+    if (!((nud_D2) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = fr0*nud_L1_0 - fr1;
-    const real_t nud_y2 = fr0*nud_L2_0 - fr2 - nud_L2_1*nud_y1;
+    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
     const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1 - nud_L2_1*nud_x2;
-    const real_t nud_x0 = -fr0*nud_Dinv0 - nud_L1_0*nud_x1 - nud_L2_0*nud_x2;
+    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
     /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = H0_z1*nud_x0 + H1_z1*nud_x1 + H2_z1*nud_x2 + Hd_z1;
-    const real_t aD1 = H0_z0*nud_x0 + H1_z0*nud_x1 + H2_z0*nud_x2 + Hd_z0;
-    const real_t aD2 = H0_z3*nud_x0 + H1_z3*nud_x1 + H2_z3*nud_x2 + Hd_z3;
-    const real_t aD3 = H0_z4*nud_x0 + H1_z4*nud_x1 + H2_z4*nud_x2 + Hd_z4;
-    const real_t aD4 = H0_z2*nud_x0 + H1_z2*nud_x1 + H2_z2*nud_x2 + Hd_z2;
+    const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+    const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+    const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+    const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
     const real_t half_Omega0z = (0.5)*x_Omega0z;
     /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = aD0*pc_1 - aD4*c0_1_hy + b0_hz*nud_x0 + t27;
-    const real_t res1 = aD1*pc_1 - aD3*b0_hz + t28;
-    const real_t res2 = aD2*pc_1 + aD3*c0_1_hy + t29;
-    const real_t res3 = -aD1*b0_hz + aD2*c0_1_hy + aD3*c0_1_I00 + t30;
-    const real_t res4 = -aD0*c0_1_hy + aD4*c0_1_I22 + t31;
-    const real_t lam_w2 = lu_inv2*(p_d*res0 - left_Px*res1 + res4);
-    const real_t lam_w4 = lu_inv4*(-p_d*res2 - left_Py*res1 + res3);
+    const real_t res0 = (aD0*pc_1) - (aD4*c0_1_hy) + (b0_hz*nud_x0) + t27;
+    const real_t res1 = (aD1*pc_1) - (aD3*b0_hz) + t28;
+    const real_t res2 = (aD2*pc_1) + (aD3*c0_1_hy) + t29;
+    const real_t res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + t30;
+    const real_t res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + t31;
+    const real_t lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
+    const real_t lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
     const real_t lam_u3 = -lam_w4 - res2;
     const real_t lam_u1 = -lam_w2 + res0;
     const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2*t11;
-    const real_t out0_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;  /* quat_w */
-    const real_t out1_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;  /* quat_x */
-    const real_t out2_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;  /* quat_y */
-    const real_t out3_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;  /* quat_z */
-    const real_t out4_ = x_V0x*(-t33 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t32) + x_V0z*(x_quat_x*t4 + t1);  /* pos_x */
-    const real_t out5_ = x_V0x*(2*x_quat_x*x_quat_y + t32) + x_V0y*(-t33 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);  /* pos_y */
-    const real_t out6_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;  /* pos_z */
+    const real_t t33 = 2.0*t11;
+    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+    const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
     const real_t out7_ = x_rLdot;  /* rL */
     const real_t out8_ = x_rRdot;  /* rR */
     const real_t out9_ = nud_x0;  /* Omega0y */
@@ -866,14 +867,14 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t out18_ = res1;  /* lambda2 */
     const real_t out19_ = -lam_u3;  /* lambda3 */
     const real_t out20_ = lam_w2;  /* lambda4 */
-    const real_t out21_ = 0;  /* lambda5 */
+    const real_t out21_ = 0.0;  /* lambda5 */
     const real_t out22_ = -lam_w4;  /* lambda6 */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + out22_));
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
     xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
@@ -941,13 +942,13 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_y = 2*x_quat_w*x_quat_x + 2*x_quat_y*x_quat_z;
+    const real_t up0_y = (2.0*x_quat_w*x_quat_x) + (2.0*x_quat_y*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t4 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t4;
@@ -963,15 +964,15 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     const real_t t5 = (x_Omega0z*x_Omega0z);
     /* energy */
-    const real_t T = p_Iwd*((x_Omega0x*x_Omega0x) + t5) + (0.5)*x_Omega0x*(x_Omega0x*b0_I00 - x_V0y*b0_hz) + (0.5)*x_Omega0y*(x_Omega0y*b0_I11 + x_V0x*b0_hz) + (0.5)*x_V0x*(x_Omega0y*b0_hz + x_V0x*p_mb) + (x_V0y*x_V0y)*p_mw + (0.5)*x_V0y*(-x_Omega0x*b0_hz + x_V0y*p_mb) + (x_V0z*x_V0z)*pc_16 + pc_14*t5 + pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz)) + pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy));
-    const real_t V = p_g*(b0_hz*up0_z + p_mb*x_pos_z) + pc_18*(b1_z + b2_z + 2*x_pos_z);
+    const real_t T = (p_Iwd*((x_Omega0x*x_Omega0x) + t5)) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mb))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_V0y*p_mb))) + ((x_V0z*x_V0z)*pc_16) + (pc_14*t5) + (pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz))) + (pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)));
+    const real_t V = (p_g*((b0_hz*up0_z) + (p_mb*x_pos_z))) + (pc_18*(b1_z + b2_z + (2.0*x_pos_z)));
     const real_t out0_ = T;  /* T */
     const real_t out1_ = V;  /* V */
     const real_t out2_ = T + V;  /* E */
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     energy[TWO_WHEELED_ROBOT_ENERGY_T] = out0_;
     energy[TWO_WHEELED_ROBOT_ENERGY_V] = out1_;
@@ -1000,16 +1001,16 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t5 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t5;
@@ -1017,13 +1018,13 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t t6 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t6;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t6;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1038,14 +1039,14 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t b2_Vpy = -x_V0z + t4;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
     /* contact point velocities and heights */
-    const real_t left_vPx = b1_Vpx - b1_Wz*left_Py;
-    const real_t left_vPy = b1_Vpy + b1_Wz*left_Px;
-    const real_t left_vPz = x_Omega0x*left_Py + x_Omega0z*left_Px + x_V0y;
-    const real_t left_height = b1_z + left_Px*up0_x - left_Py*up0_z + x_pos_z;
-    const real_t right_vPx = b2_Vpx - b2_Wz*right_Py;
-    const real_t right_vPy = b2_Vpy + b2_Wz*right_Px;
-    const real_t right_vPz = x_Omega0x*right_Py + x_Omega0z*right_Px + x_V0y;
-    const real_t right_height = b2_z + x_pos_z + right_Px*up0_x - right_Py*up0_z;
+    const real_t left_vPx = b1_Vpx - (b1_Wz*left_Py);
+    const real_t left_vPy = b1_Vpy + (b1_Wz*left_Px);
+    const real_t left_vPz = (x_Omega0x*left_Py) + (x_Omega0z*left_Px) + x_V0y;
+    const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
+    const real_t right_vPx = b2_Vpx - (b2_Wz*right_Py);
+    const real_t right_vPy = b2_Vpy + (b2_Wz*right_Px);
+    const real_t right_vPz = (x_Omega0x*right_Py) + (x_Omega0z*right_Px) + x_V0y;
+    const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
     const real_t out0_ = left_height;  /* height_left */
     const real_t out1_ = right_height;  /* height_right */
     const real_t out2_ = left_vPx;  /* cv_left_x */
@@ -1057,7 +1058,7 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
@@ -1083,16 +1084,16 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = 2*x_quat_x*x_quat_z - x_quat_y*t0;
-    const real_t up0_y = x_quat_x*t0 + 2*x_quat_y*x_quat_z;
+    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t t1 = (x_quat_x*x_quat_x);
     const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t1 - 2*t2 + 1;
+    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t3 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
@@ -1100,20 +1101,20 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t4;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t4;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
     /* contact point velocities and heights */
-    const real_t left_height = b1_z + left_Px*up0_x - left_Py*up0_z + x_pos_z;
-    const real_t right_height = b2_z + x_pos_z + right_Px*up0_x - right_Py*up0_z;
+    const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
+    const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
     const real_t t5 = p_d*up0_z;
     /* derivatives of the holonomic residuals along the free coordinates */
     const real_t droll_b1_z = t5;
@@ -1121,24 +1122,24 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t droll_left_inv = (left_inv*left_inv*left_inv)*t6;
     const real_t droll_left_k = droll_left_inv*p_r;
     const real_t droll_left_Px = -droll_left_k*up0_x;
-    const real_t droll_left_Py = droll_left_k*up0_z - left_k*up0_y;
-    const real_t droll_left_height = droll_b1_z + droll_left_Px*up0_x - droll_left_Py*up0_z + left_Py*up0_y;
+    const real_t droll_left_Py = (droll_left_k*up0_z) - (left_k*up0_y);
+    const real_t droll_left_height = droll_b1_z + (droll_left_Px*up0_x) - (droll_left_Py*up0_z) + (left_Py*up0_y);
     const real_t droll_b2_z = -t5;
     const real_t droll_right_inv = (right_inv*right_inv*right_inv)*t6;
     const real_t droll_right_k = droll_right_inv*p_r;
     const real_t droll_right_Px = -droll_right_k*up0_x;
-    const real_t droll_right_Py = droll_right_k*up0_z - right_k*up0_y;
-    const real_t droll_right_height = droll_b2_z + droll_right_Px*up0_x - droll_right_Py*up0_z + right_Py*up0_y;
+    const real_t droll_right_Py = (droll_right_k*up0_z) - (right_k*up0_y);
+    const real_t droll_right_height = droll_b2_z + (droll_right_Px*up0_x) - (droll_right_Py*up0_z) + (right_Py*up0_y);
     const real_t out0_ = left_height;  /* height_left */
     const real_t out1_ = right_height;  /* height_right */
-    const real_t out2_ = 1;
+    const real_t out2_ = 1.0;
     const real_t out3_ = droll_left_height;
-    const real_t out4_ = 1;
+    const real_t out4_ = 1.0;
     const real_t out5_ = droll_right_height;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
@@ -1171,53 +1172,53 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_y;
+    const real_t t0 = 2.0*x_quat_y;
     const real_t t1 = x_quat_w*t0;
-    const real_t t2 = -2*x_quat_x*x_quat_z + t1;
+    const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -t2;
     const real_t t3 = (x_quat_y*x_quat_y);
-    const real_t t4 = 2*t3;
+    const real_t t4 = 2.0*t3;
     const real_t t5 = (x_quat_x*x_quat_x);
-    const real_t t6 = 2*t5 - 1;
+    const real_t t6 = (2.0*t5) - 1.0;
     const real_t t7 = -t4 - t6;
     const real_t up0_z = t7;
     const real_t t8 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t9;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t9;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
     const real_t right_Py = right_k*up0_z;
-    const real_t t10 = 2*x_quat_z;
+    const real_t t10 = 2.0*x_quat_z;
     const real_t t11 = x_quat_w*t10;
     const real_t t12 = x_quat_x*t0;
     const real_t t13 = t11 - t12;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
     const real_t Rsae01 = t13;
-    const real_t t14 = 2*t8;
+    const real_t t14 = 2.0*t8;
     const real_t t15 = -t14 - t6;
     const real_t Rsae11 = t15;
     const real_t Rsae20 = t2;
-    const real_t t16 = 2*x_quat_w*x_quat_x;
-    const real_t Rsae21 = x_quat_z*t0 + t16;
+    const real_t t16 = 2.0*x_quat_w*x_quat_x;
+    const real_t Rsae21 = (x_quat_z*t0) + t16;
     const real_t Rsae22 = t7;
     const real_t t17 = -p_d*t13;
-    const real_t t18 = x_quat_x*t10 + t1;
-    const real_t t19 = -t14 - t4 + 1;
+    const real_t t18 = (x_quat_x*t10) + t1;
+    const real_t t19 = -t14 - t4 + 1.0;
     const real_t t20 = t11 + t12;
-    const real_t t21 = 2*x_quat_y*x_quat_z - t16;
+    const real_t t21 = (2.0*x_quat_y*x_quat_z) - t16;
     const real_t t22 = p_d*t15;
     const real_t t23 = (1.0/TWO_WHEELED_ROBOT_SQRT((t13*t13) + (t15*t15)));
     const real_t t24 = t15*t23;
@@ -1229,12 +1230,12 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(-right_Py, -right_Px) + 3.141592653589793;  /* psi_right */
     const real_t out5_ = x_pos_x;  /* x */
     const real_t out6_ = x_pos_y;  /* y */
-    const real_t out7_ = left_Px*t19 - left_Py*t18 + x_pos_x + t17;  /* left_x */
-    const real_t out8_ = left_Px*t20 - left_Py*t21 + x_pos_y + t22;  /* left_y */
+    const real_t out7_ = (left_Px*t19) - (left_Py*t18) + x_pos_x + t17;  /* left_x */
+    const real_t out8_ = (left_Px*t20) - (left_Py*t21) + x_pos_y + t22;  /* left_y */
     const real_t out9_ = t24;  /* left_hx */
     const real_t out10_ = t25;  /* left_hy */
-    const real_t out11_ = x_pos_x + right_Px*t19 - right_Py*t18 - t17;  /* right_x */
-    const real_t out12_ = x_pos_y + right_Px*t20 - right_Py*t21 - t22;  /* right_y */
+    const real_t out11_ = x_pos_x + (right_Px*t19) - (right_Py*t18) - t17;  /* right_x */
+    const real_t out12_ = x_pos_y + (right_Px*t20) - (right_Py*t21) - t22;  /* right_y */
     const real_t out13_ = t24;  /* right_hx */
     const real_t out14_ = t25;  /* right_hy */
     const real_t out15_ = x_V0x;  /* V0x */
@@ -1250,7 +1251,7 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + out22_));
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     y[TWO_WHEELED_ROBOT_Y_YAW] = out0_;
     y[TWO_WHEELED_ROBOT_Y_ROLL] = out1_;
@@ -1296,23 +1297,23 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t2;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t2;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1322,25 +1323,25 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     const real_t H0_y4 = left_Px - right_Px;
     const real_t H0_z4 = H0_y4*lu_inv4;
     const real_t t3 = -left_Px;
-    const real_t H0_z3 = -H0_z4*p_d - t3;
+    const real_t H0_z3 = -(H0_z4*p_d) - t3;
     const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = H0_z2*p_d + left_Py;
-    const real_t H0_z0 = -H0_z2*left_Px - H0_z4*left_Py;
+    const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+    const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
     const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -H1_z4*p_d - t3;
+    const real_t H1_z3 = -(H1_z4*p_d) - t3;
     const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = H1_z2*p_d + left_Py;
-    const real_t H1_z0 = -H1_z2*left_Px - H1_z4*left_Py;
+    const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+    const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
     const real_t H2_z4 = -lu_inv4*right_Px;
     const real_t H2_z3 = -H2_z4*p_d;
     const real_t H2_z2 = lu_inv2*right_Py;
     const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -H2_z2*left_Px - H2_z4*left_Py;
-    const real_t vD0 = H0_z1*x_Omega0y + H1_z1*x_rLdot + H2_z1*x_rRdot;
-    const real_t vD1 = H0_z0*x_Omega0y + H1_z0*x_rLdot + H2_z0*x_rRdot;
-    const real_t vD2 = H0_z3*x_Omega0y + H1_z3*x_rLdot + H2_z3*x_rRdot;
-    const real_t vD3 = H0_z4*x_Omega0y + H1_z4*x_rLdot + H2_z4*x_rRdot;
-    const real_t vD4 = H0_z2*x_Omega0y + H1_z2*x_rLdot + H2_z2*x_rRdot;
+    const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+    const real_t vD0 = (H0_z1*x_Omega0y) + (H1_z1*x_rLdot) + (H2_z1*x_rRdot);
+    const real_t vD1 = (H0_z0*x_Omega0y) + (H1_z0*x_rLdot) + (H2_z0*x_rRdot);
+    const real_t vD2 = (H0_z3*x_Omega0y) + (H1_z3*x_rLdot) + (H2_z3*x_rRdot);
+    const real_t vD3 = (H0_z4*x_Omega0y) + (H1_z4*x_rLdot) + (H2_z4*x_rRdot);
+    const real_t vD4 = (H0_z2*x_Omega0y) + (H1_z2*x_rLdot) + (H2_z2*x_rRdot);
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -1349,7 +1350,7 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -1372,23 +1373,23 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -2*x_quat_w*x_quat_y + 2*x_quat_x*x_quat_z;
+    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -2*t0 - 2*t1 + 1;
+    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t2;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t2;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1396,45 +1397,45 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
     const real_t t3 = -left_Py;
     const real_t t4 = -p_d;
     const real_t t5 = -right_Py;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = t3;
     const real_t out5_ = t4;
     const real_t out6_ = t3;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = -1;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = -1.0;
     const real_t out11_ = t4;
     const real_t out12_ = left_Px;
-    const real_t out13_ = 0;
+    const real_t out13_ = 0.0;
     const real_t out14_ = left_Px;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 1;
-    const real_t out18_ = 0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 1.0;
+    const real_t out18_ = 0.0;
     const real_t out19_ = left_Py;
-    const real_t out20_ = 0;
+    const real_t out20_ = 0.0;
     const real_t out21_ = left_Px;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 1;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 1.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
     const real_t out28_ = t5;
     const real_t out29_ = p_d;
-    const real_t out30_ = 0;
+    const real_t out30_ = 0.0;
     const real_t out31_ = t5;
-    const real_t out32_ = 0;
-    const real_t out33_ = 0;
-    const real_t out34_ = -1;
+    const real_t out32_ = 0.0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = -1.0;
     const real_t out35_ = p_d;
     const real_t out36_ = right_Px;
-    const real_t out37_ = 0;
-    const real_t out38_ = 0;
+    const real_t out37_ = 0.0;
+    const real_t out38_ = 0.0;
     const real_t out39_ = right_Px;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
@@ -1443,7 +1444,7 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)));
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -1532,35 +1533,35 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     /* singular states are reported as soon as they show, never returned as NaN */
-    const real_t t0 = 2*x_quat_w;
+    const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2*x_quat_x*x_quat_z - t1;
+    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = t2;
     const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2*x_quat_z;
-    const real_t t5 = x_quat_y*t4 + t3;
+    const real_t t4 = 2.0*x_quat_z;
+    const real_t t5 = (x_quat_y*t4) + t3;
     const real_t up0_y = t5;
     const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2*t6;
+    const real_t t7 = 2.0*t6;
     const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = 2*t8 - 1;
+    const real_t t9 = (2.0*t8) - 1.0;
     const real_t t10 = -t7 - t9;
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
     const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
-    if (!(-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2 > 0)) return TWO_WHEELED_ROBOT_ERR_CONTACT;
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1568,21 +1569,21 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
     const real_t b1_Wz = x_Omega0y + x_rLdot;
     const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t12 = x_Omega0x*pc + x_V0z;
-    const real_t t13 = x_Omega0x*pc_0 + x_V0y;
-    const real_t t14 = x_Omega0y*t12 - x_Omega0z*t13;
+    const real_t t12 = (x_Omega0x*pc) + x_V0z;
+    const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
+    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
     /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
     const real_t b0_fvx = pc_1*t14;
-    const real_t t15 = x_Omega0y*pc_2 + x_Omega0z*pc_3 + x_V0x;
-    const real_t t16 = -x_Omega0x*t12 + x_Omega0z*t15;
+    const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
     const real_t b0_fvy = pc_1*t16;
-    const real_t t17 = x_Omega0x*t13 - x_Omega0y*t15;
+    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
     const real_t b0_fvz = pc_1*t17;
-    const real_t t18 = x_Omega0y*pc_5 + x_Omega0z*pc_4;
-    const real_t t19 = x_Omega0y*pc_6 + x_Omega0z*pc_5;
-    const real_t b0_fwx = x_Omega0y*t18 - x_Omega0z*t19 + b0_2_hy*t17 - b0_hz*t16;
-    const real_t b0_fwy = x_Omega0x*(x_Omega0z*pc_7 - t18) + b0_hz*t14;
-    const real_t b0_fwz = x_Omega0x*(x_Omega0y*pc_8 + t19) - b0_2_hy*t14;
+    const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+    const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+    const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+    const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+    const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
     const real_t t20 = p_Iwa*x_rLdot;
     const real_t b1_fwx = -x_Omega0z*t20;
     const real_t b1_fwy = -x_Omega0x*t20;
@@ -1594,30 +1595,30 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t c0_2_fwz = b0_fwz - b2_fwy;
     const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
     const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t23 = -x_Omega0y*up0_z + x_Omega0z*up0_y;
-    const real_t t24 = -x_Omega0x*up0_y + x_Omega0y*up0_x;
-    const real_t t25 = t23*up0_x + t24*up0_z;
+    const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+    const real_t t24 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+    const real_t t25 = (t23*up0_x) + (t24*up0_z);
     /* time derivatives along the motion, for Cdot v (eq. 12) */
     const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t25;
     const real_t dt_left_k = dt_left_inv*p_r;
-    const real_t dt_left_Py = dt_left_k*up0_z + left_k*t24;
+    const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t24);
     const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -dt_left_k*up0_x - left_k*t23;
+    const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t23);
     const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = x_Omega0x*dt_left_Py + x_Omega0z*dt_left_Px;
+    const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
     const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t25;
     const real_t dt_right_k = dt_right_inv*p_r;
-    const real_t dt_right_Py = dt_right_k*up0_z + right_k*t24;
+    const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t24);
     const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -dt_right_k*up0_x - right_k*t23;
+    const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t23);
     const real_t dt_right_vPy = b2_Wz*dt_right_Px;
     /* M H and F - tau */
-    const real_t g0 = b0_fvx + pc_9*up0_x;
-    const real_t g1 = b0_fvy + pc_9*up0_y;
-    const real_t g2 = b0_fvz + pc_9*up0_z;
-    const real_t g3 = c0_1_fwx + pc_10*up0_z + pc_11*up0_y;
-    const real_t g4 = b0_fwy + pc_12*up0_x;
-    const real_t g5 = c0_1_fwz + pc_13*up0_x;
+    const real_t g0 = b0_fvx + (pc_9*up0_x);
+    const real_t g1 = b0_fvy + (pc_9*up0_y);
+    const real_t g2 = b0_fvz + (pc_9*up0_z);
+    const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+    const real_t g4 = b0_fwy + (pc_12*up0_x);
+    const real_t g5 = c0_1_fwz + (pc_13*up0_x);
     /* reconstruction (14): half the rotation rate, for the quaternion's rate */
     const real_t half_Omega0x = (0.5)*x_Omega0x;
     const real_t half_Omega0y = (0.5)*x_Omega0y;
@@ -1628,70 +1629,70 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t t29 = -p_d;
     const real_t t30 = -right_Py;
     const real_t t31 = x_quat_z*t0;
-    const real_t t32 = 2*t11;
+    const real_t t32 = 2.0*t11;
     const real_t out0_ = pc_1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
     const real_t out4_ = b0_hz;
     const real_t out5_ = t26;
-    const real_t out6_ = 0;
-    const real_t out7_ = 0;
-    const real_t out8_ = 0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 0.0;
+    const real_t out8_ = 0.0;
     const real_t out9_ = pc_1;
-    const real_t out10_ = 0;
+    const real_t out10_ = 0.0;
     const real_t out11_ = t27;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
-    const real_t out14_ = 0;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 0.0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
     const real_t out18_ = pc_1;
     const real_t out19_ = c0_1_hy;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
     const real_t out25_ = t27;
     const real_t out26_ = c0_1_hy;
     const real_t out27_ = c0_1_I00;
-    const real_t out28_ = 0;
-    const real_t out29_ = 0;
-    const real_t out30_ = 0;
-    const real_t out31_ = 0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = 0.0;
+    const real_t out30_ = 0.0;
+    const real_t out31_ = 0.0;
     const real_t out32_ = b0_hz;
-    const real_t out33_ = 0;
-    const real_t out34_ = 0;
-    const real_t out35_ = 0;
+    const real_t out33_ = 0.0;
+    const real_t out34_ = 0.0;
+    const real_t out35_ = 0.0;
     const real_t out36_ = c0_1_I11;
-    const real_t out37_ = 0;
+    const real_t out37_ = 0.0;
     const real_t out38_ = p_Iwa;
     const real_t out39_ = p_Iwa;
     const real_t out40_ = t26;
-    const real_t out41_ = 0;
-    const real_t out42_ = 0;
-    const real_t out43_ = 0;
-    const real_t out44_ = 0;
+    const real_t out41_ = 0.0;
+    const real_t out42_ = 0.0;
+    const real_t out43_ = 0.0;
+    const real_t out44_ = 0.0;
     const real_t out45_ = c0_1_I22;
-    const real_t out46_ = 0;
-    const real_t out47_ = 0;
-    const real_t out48_ = 0;
-    const real_t out49_ = 0;
-    const real_t out50_ = 0;
-    const real_t out51_ = 0;
+    const real_t out46_ = 0.0;
+    const real_t out47_ = 0.0;
+    const real_t out48_ = 0.0;
+    const real_t out49_ = 0.0;
+    const real_t out50_ = 0.0;
+    const real_t out51_ = 0.0;
     const real_t out52_ = p_Iwa;
-    const real_t out53_ = 0;
+    const real_t out53_ = 0.0;
     const real_t out54_ = p_Iwa;
-    const real_t out55_ = 0;
-    const real_t out56_ = 0;
-    const real_t out57_ = 0;
-    const real_t out58_ = 0;
-    const real_t out59_ = 0;
+    const real_t out55_ = 0.0;
+    const real_t out56_ = 0.0;
+    const real_t out57_ = 0.0;
+    const real_t out58_ = 0.0;
+    const real_t out59_ = 0.0;
     const real_t out60_ = p_Iwa;
-    const real_t out61_ = 0;
-    const real_t out62_ = 0;
+    const real_t out61_ = 0.0;
+    const real_t out62_ = 0.0;
     const real_t out63_ = p_Iwa;
     const real_t out64_ = g0;
     const real_t out65_ = g1;
@@ -1701,58 +1702,58 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t out69_ = g5;
     const real_t out70_ = -u_tau_rL;
     const real_t out71_ = -u_tau_rR;
-    const real_t out72_ = 1;
-    const real_t out73_ = 0;
-    const real_t out74_ = 0;
-    const real_t out75_ = 0;
+    const real_t out72_ = 1.0;
+    const real_t out73_ = 0.0;
+    const real_t out74_ = 0.0;
+    const real_t out75_ = 0.0;
     const real_t out76_ = t28;
     const real_t out77_ = t29;
     const real_t out78_ = t28;
-    const real_t out79_ = 0;
-    const real_t out80_ = 0;
-    const real_t out81_ = 0;
-    const real_t out82_ = -1;
+    const real_t out79_ = 0.0;
+    const real_t out80_ = 0.0;
+    const real_t out81_ = 0.0;
+    const real_t out82_ = -1.0;
     const real_t out83_ = t29;
     const real_t out84_ = left_Px;
-    const real_t out85_ = 0;
+    const real_t out85_ = 0.0;
     const real_t out86_ = left_Px;
-    const real_t out87_ = 0;
-    const real_t out88_ = 0;
-    const real_t out89_ = 1;
-    const real_t out90_ = 0;
+    const real_t out87_ = 0.0;
+    const real_t out88_ = 0.0;
+    const real_t out89_ = 1.0;
+    const real_t out90_ = 0.0;
     const real_t out91_ = left_Py;
-    const real_t out92_ = 0;
+    const real_t out92_ = 0.0;
     const real_t out93_ = left_Px;
-    const real_t out94_ = 0;
-    const real_t out95_ = 0;
-    const real_t out96_ = 1;
-    const real_t out97_ = 0;
-    const real_t out98_ = 0;
-    const real_t out99_ = 0;
+    const real_t out94_ = 0.0;
+    const real_t out95_ = 0.0;
+    const real_t out96_ = 1.0;
+    const real_t out97_ = 0.0;
+    const real_t out98_ = 0.0;
+    const real_t out99_ = 0.0;
     const real_t out100_ = t30;
     const real_t out101_ = p_d;
-    const real_t out102_ = 0;
+    const real_t out102_ = 0.0;
     const real_t out103_ = t30;
-    const real_t out104_ = 0;
-    const real_t out105_ = 0;
-    const real_t out106_ = -1;
+    const real_t out104_ = 0.0;
+    const real_t out105_ = 0.0;
+    const real_t out106_ = -1.0;
     const real_t out107_ = p_d;
     const real_t out108_ = right_Px;
-    const real_t out109_ = 0;
-    const real_t out110_ = 0;
+    const real_t out109_ = 0.0;
+    const real_t out110_ = 0.0;
     const real_t out111_ = right_Px;
     const real_t out112_ = dt_left_vPx;
     const real_t out113_ = dt_left_vPy;
     const real_t out114_ = dt_left_vPz;
     const real_t out115_ = dt_right_vPx;
     const real_t out116_ = dt_right_vPy;
-    const real_t out117_ = -half_Omega0x*x_quat_x - half_Omega0y*x_quat_y - half_Omega0z*x_quat_z;
-    const real_t out118_ = half_Omega0x*x_quat_w - half_Omega0y*x_quat_z + half_Omega0z*x_quat_y;
-    const real_t out119_ = half_Omega0x*x_quat_z + half_Omega0y*x_quat_w - half_Omega0z*x_quat_x;
-    const real_t out120_ = -half_Omega0x*x_quat_y + half_Omega0y*x_quat_x + half_Omega0z*x_quat_w;
-    const real_t out121_ = x_V0x*(-t32 - t9) + x_V0y*(2*x_quat_x*x_quat_y - t31) + x_V0z*(x_quat_x*t4 + t1);
-    const real_t out122_ = x_V0x*(2*x_quat_x*x_quat_y + t31) + x_V0y*(-t32 - t7 + 1) + x_V0z*(2*x_quat_y*x_quat_z - t3);
-    const real_t out123_ = x_V0x*t2 + x_V0y*t5 + x_V0z*t10;
+    const real_t out117_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+    const real_t out118_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+    const real_t out119_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+    const real_t out120_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+    const real_t out121_ = (x_V0x*(-t32 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t31)) + (x_V0z*((x_quat_x*t4) + t1));
+    const real_t out122_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t31)) + (x_V0y*(-t32 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+    const real_t out123_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     const real_t out124_ = x_rLdot;
     const real_t out125_ = x_rRdot;
     {
@@ -1772,7 +1773,7 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_)))));
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -1916,45 +1917,45 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
     /* singular states are reported as soon as they show, never returned as NaN */
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!(quat_n2 - 0.25 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    if (!(4 - quat_n2 > 0)) return TWO_WHEELED_ROBOT_ERR_STATE;
-    const real_t out0_ = 1;
-    const real_t out1_ = 0;
-    const real_t out2_ = 0;
-    const real_t out3_ = 0;
-    const real_t out4_ = 0;
-    const real_t out5_ = 0;
-    const real_t out6_ = 0;
-    const real_t out7_ = 1;
-    const real_t out8_ = 0;
-    const real_t out9_ = 0;
-    const real_t out10_ = 0;
-    const real_t out11_ = -1;
-    const real_t out12_ = 0;
-    const real_t out13_ = 0;
-    const real_t out14_ = 0;
-    const real_t out15_ = 0;
-    const real_t out16_ = 0;
-    const real_t out17_ = 0;
-    const real_t out18_ = 1;
-    const real_t out19_ = 0;
-    const real_t out20_ = 0;
-    const real_t out21_ = 0;
-    const real_t out22_ = 0;
-    const real_t out23_ = 0;
-    const real_t out24_ = 0;
-    const real_t out25_ = 0;
-    const real_t out26_ = 0;
-    const real_t out27_ = 0;
-    const real_t out28_ = 0;
-    const real_t out29_ = -1;
+    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    const real_t out0_ = 1.0;
+    const real_t out1_ = 0.0;
+    const real_t out2_ = 0.0;
+    const real_t out3_ = 0.0;
+    const real_t out4_ = 0.0;
+    const real_t out5_ = 0.0;
+    const real_t out6_ = 0.0;
+    const real_t out7_ = 1.0;
+    const real_t out8_ = 0.0;
+    const real_t out9_ = 0.0;
+    const real_t out10_ = 0.0;
+    const real_t out11_ = -1.0;
+    const real_t out12_ = 0.0;
+    const real_t out13_ = 0.0;
+    const real_t out14_ = 0.0;
+    const real_t out15_ = 0.0;
+    const real_t out16_ = 0.0;
+    const real_t out17_ = 0.0;
+    const real_t out18_ = 1.0;
+    const real_t out19_ = 0.0;
+    const real_t out20_ = 0.0;
+    const real_t out21_ = 0.0;
+    const real_t out22_ = 0.0;
+    const real_t out23_ = 0.0;
+    const real_t out24_ = 0.0;
+    const real_t out25_ = 0.0;
+    const real_t out26_ = 0.0;
+    const real_t out27_ = 0.0;
+    const real_t out28_ = 0.0;
+    const real_t out29_ = -1.0;
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_)));
-        if (!(sum_ - sum_ == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -1994,11 +1995,12 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
 int two_wheeled_robot_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = two_wheeled_robot_rhs(x + (long)k * x_stride, u + (long)k * u_stride, pw + (long)k * pw_stride, xdot + (long)k * TWO_WHEELED_ROBOT_NX);
+        const int st = two_wheeled_robot_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * TWO_WHEELED_ROBOT_NX]);
         status[k] = st;
-        failed += st != TWO_WHEELED_ROBOT_OK;
+        if (st != TWO_WHEELED_ROBOT_OK) { ++failed; }
     }
     return failed;
 }
@@ -2008,11 +2010,12 @@ int two_wheeled_robot_rhs_batch(int n, const real_t *x, int x_stride, const real
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
 int two_wheeled_robot_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = two_wheeled_robot_residuals(x + (long)k * x_stride, pw + (long)k * pw_stride, holonomic + (long)k * TWO_WHEELED_ROBOT_NHOL, velocity + (long)k * TWO_WHEELED_ROBOT_NLAMBDA);
+        const int st = two_wheeled_robot_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * TWO_WHEELED_ROBOT_NHOL], &velocity[(long)k * TWO_WHEELED_ROBOT_NLAMBDA]);
         status[k] = st;
-        failed += st != TWO_WHEELED_ROBOT_OK;
+        if (st != TWO_WHEELED_ROBOT_OK) { ++failed; }
     }
     return failed;
 }
@@ -2022,11 +2025,12 @@ int two_wheeled_robot_residuals_batch(int n, const real_t *x, int x_stride, cons
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
 int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
 {
-    int k, failed = 0;
+    int k;
+    int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = two_wheeled_robot_outputs(x + (long)k * x_stride, pw + (long)k * pw_stride, y + (long)k * TWO_WHEELED_ROBOT_NY);
+        const int st = two_wheeled_robot_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * TWO_WHEELED_ROBOT_NY]);
         status[k] = st;
-        failed += st != TWO_WHEELED_ROBOT_OK;
+        if (st != TWO_WHEELED_ROBOT_OK) { ++failed; }
     }
     return failed;
 }
@@ -2035,13 +2039,15 @@ int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const 
  * magnitude is not above tol. */
 static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (TWO_WHEELED_ROBOT_FABS(A[i * n + k]) > TWO_WHEELED_ROBOT_FABS(A[piv * n + k])) piv = i;
+            if (TWO_WHEELED_ROBOT_FABS(A[i * n + k]) > TWO_WHEELED_ROBOT_FABS(A[piv * n + k])) { piv = i; }
         }
-        if (!(TWO_WHEELED_ROBOT_FABS(A[piv * n + k]) > tol)) return 0;
+        if (!(TWO_WHEELED_ROBOT_FABS(A[piv * n + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
                 real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
@@ -2050,13 +2056,13 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t t
         }
         for (i = k + 1; i < n; ++i) {
             real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) s -= A[i * n + j] * b[j];
+        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
         b[i] = s / A[i * n + i];
     }
     return 1;
@@ -2066,16 +2072,18 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t t
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
 static int two_wheeled_robot_cholesky(int n, real_t A[], real_t tol)
 {
-    int i, j, k;
+    int i;
+    int j;
+    int k;
     for (j = 0; j < n; ++j) {
         real_t d = A[j * n + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > tol * scale) || !(scale > 0.0)) return 0;
+        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
+        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
         A[j * n + j] = TWO_WHEELED_ROBOT_SQRT(d);
         for (i = j + 1; i < n; ++i) {
             real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) e -= A[i * n + k] * A[j * n + k];
+            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
             A[i * n + j] = e / A[j * n + j];
         }
     }
@@ -2085,13 +2093,14 @@ static int two_wheeled_robot_cholesky(int n, real_t A[], real_t tol)
 /* b <- (L L^T)^-1 b for the factor of two_wheeled_robot_cholesky. */
 static void two_wheeled_robot_cholesky_solve(int n, const real_t L[], real_t b[])
 {
-    int i, k;
+    int i;
+    int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) b[i] -= L[i * n + k] * b[k];
+        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
         b[i] /= L[i * n + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) b[i] -= L[k * n + i] * b[k];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
         b[i] /= L[i * n + i];
     }
 }
@@ -2107,16 +2116,28 @@ static void two_wheeled_robot_cholesky_solve(int n, const real_t L[], real_t b[]
 static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
                  real_t out[TWO_WHEELED_ROBOT_NX], real_t mu[TWO_WHEELED_ROBOT_ND])
 {
-    real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], g[TWO_WHEELED_ROBOT_NVEL], C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], cdv[TWO_WHEELED_ROBOT_ND], rates[TWO_WHEELED_ROBOT_NQ];
-    real_t S[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND], s[TWO_WHEELED_ROBOT_NVEL + TWO_WHEELED_ROBOT_ND], a0[TWO_WHEELED_ROBOT_NVEL], z[TWO_WHEELED_ROBOT_NVEL], m[TWO_WHEELED_ROBOT_ND];
-    int i, j, k, st;
-    if ((st = two_wheeled_robot_motion_terms(x, u, pw, M, g, C, cdv, rates)) != TWO_WHEELED_ROBOT_OK) return st;
+    real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL];
+    real_t g[TWO_WHEELED_ROBOT_NVEL];
+    real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL];
+    real_t cdv[TWO_WHEELED_ROBOT_ND];
+    real_t rates[TWO_WHEELED_ROBOT_NQ];
+    real_t S[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
+    real_t s[TWO_WHEELED_ROBOT_NVEL + TWO_WHEELED_ROBOT_ND];
+    real_t a0[TWO_WHEELED_ROBOT_NVEL];
+    real_t z[TWO_WHEELED_ROBOT_NVEL];
+    real_t m[TWO_WHEELED_ROBOT_ND];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = two_wheeled_robot_motion_terms(x, u, pw, M, g, C, cdv, rates);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NVEL; ++i) {
-        if (!(M[i * TWO_WHEELED_ROBOT_NVEL + i] > 0.0)) return TWO_WHEELED_ROBOT_ERR_MASS;
+        if (!(M[i * TWO_WHEELED_ROBOT_NVEL + i] > 0.0)) { return TWO_WHEELED_ROBOT_ERR_MASS; }
         s[i] = 1.0 / TWO_WHEELED_ROBOT_SQRT(M[i * TWO_WHEELED_ROBOT_NVEL + i]);
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NVEL; ++i) {
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) M[i * TWO_WHEELED_ROBOT_NVEL + j] *= s[i] * s[j];
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { M[i * TWO_WHEELED_ROBOT_NVEL + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
@@ -2125,31 +2146,31 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
             C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[j];
             n2 += C[k * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j];
         }
-        if (!(n2 > 0.0)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+        if (!(n2 > 0.0)) { return TWO_WHEELED_ROBOT_ERR_SINGULAR; }
         s[TWO_WHEELED_ROBOT_NVEL + k] = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[TWO_WHEELED_ROBOT_NVEL + k];
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[TWO_WHEELED_ROBOT_NVEL + k]; }
         m[k] = -s[TWO_WHEELED_ROBOT_NVEL + k] * cdv[k];
     }
-    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_NVEL, M, TWO_WHEELED_ROBOT_TOL_RANK)) return TWO_WHEELED_ROBOT_ERR_MASS;
+    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_NVEL, M, TWO_WHEELED_ROBOT_TOL_RANK)) { return TWO_WHEELED_ROBOT_ERR_MASS; }
     two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, a0);
     for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) z[j] = C[k * TWO_WHEELED_ROBOT_NVEL + j];
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { z[j] = C[k * TWO_WHEELED_ROBOT_NVEL + j]; }
         two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
         for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) e += C[i * TWO_WHEELED_ROBOT_NVEL + j] * z[j];
+            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { e += C[i * TWO_WHEELED_ROBOT_NVEL + j] * z[j]; }
             S[i * TWO_WHEELED_ROBOT_ND + k] = e;
         }
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) m[k] -= C[k * TWO_WHEELED_ROBOT_NVEL + j] * a0[j];
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { m[k] -= C[k * TWO_WHEELED_ROBOT_NVEL + j] * a0[j]; }
     }
-    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_ND, S, TWO_WHEELED_ROBOT_TOL_RANK)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_ND, S, TWO_WHEELED_ROBOT_TOL_RANK)) { return TWO_WHEELED_ROBOT_ERR_SINGULAR; }
     two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_ND, S, m);
     for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) z[j] += C[k * TWO_WHEELED_ROBOT_NVEL + j] * m[k];
+        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { z[j] += C[k * TWO_WHEELED_ROBOT_NVEL + j] * m[k]; }
     }
     two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
-    for (i = 0; i < TWO_WHEELED_ROBOT_NQ; ++i) out[i] = rates[i];
+    for (i = 0; i < TWO_WHEELED_ROBOT_NQ; ++i) { out[i] = rates[i]; }
     for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) {
         const int c = two_wheeled_robot_independent_[k];
         out[TWO_WHEELED_ROBOT_NQ + k] = s[c] * (a0[c] + z[c]);
@@ -2158,8 +2179,8 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
         const int c = two_wheeled_robot_dependent_[k];
         out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = s[c] * (a0[c] + z[c]);
     }
-    if (mu) {
-        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) mu[k] = s[TWO_WHEELED_ROBOT_NVEL + k] * m[k];
+    if (mu != NULL) {
+        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { mu[k] = s[TWO_WHEELED_ROBOT_NVEL + k] * m[k]; }
     }
     return TWO_WHEELED_ROBOT_OK;
 }
@@ -2168,24 +2189,30 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
 static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
                  real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
-    real_t out[TWO_WHEELED_ROBOT_NX], mu[TWO_WHEELED_ROBOT_ND], lam[TWO_WHEELED_ROBOT_NLAMBDA];
+    real_t out[TWO_WHEELED_ROBOT_NX];
+    real_t mu[TWO_WHEELED_ROBOT_ND];
+    real_t lam[TWO_WHEELED_ROBOT_NLAMBDA];
     real_t sum = 0.0;
-    int i, k, st;
-    if ((st = two_wheeled_robot_unreduced_solve(x, u, pw, out, mu)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) sum += out[i];
-    if (lambda) {
+    int i;
+    int k;
+    int st;
+    st = two_wheeled_robot_unreduced_solve(x, u, pw, out, mu);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { sum += out[i]; }
+    if (lambda != NULL) {
         real_t T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND];
-        if ((st = two_wheeled_robot_multiplier_map(x, pw, T)) != TWO_WHEELED_ROBOT_OK) return st;
+        st = two_wheeled_robot_multiplier_map(x, pw, T);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) lam[i] += T[i * TWO_WHEELED_ROBOT_ND + k] * mu[k];
+            for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { lam[i] += T[i * TWO_WHEELED_ROBOT_ND + k] * mu[k]; }
             sum += lam[i];
         }
     }
-    if (!(sum - sum == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xdot[i] = out[i];
-    if (lambda) {
-        for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) lambda[i] = lam[i];
+    if (!((sum - sum) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xdot[i] = out[i]; }
+    if (lambda != NULL) {
+        for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) { lambda[i] = lam[i]; }
     }
     return TWO_WHEELED_ROBOT_OK;
 }
@@ -2193,10 +2220,12 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
 int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
 {
     real_t vD[TWO_WHEELED_ROBOT_ND];
-    int i, st;
-    if ((st = two_wheeled_robot_velocity_completion(x, pw, vD)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV; ++i) x_out[i] = x[i];
-    for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) x_out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i];
+    int i;
+    int st;
+    st = two_wheeled_robot_velocity_completion(x, pw, vD);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV; ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { x_out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i]; }
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -2204,27 +2233,34 @@ int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
 static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
-    real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], v[TWO_WHEELED_ROBOT_NVEL], y[TWO_WHEELED_ROBOT_ND], A[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
+    real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL];
+    real_t v[TWO_WHEELED_ROBOT_NVEL];
+    real_t y[TWO_WHEELED_ROBOT_ND];
+    real_t A[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
     real_t scale = 0.0;
-    int i, j, k, st;
-    if ((st = two_wheeled_robot_constraint_matrix(xw, pw, C)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) v[two_wheeled_robot_independent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + k];
-    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) v[two_wheeled_robot_dependent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k];
+    int i;
+    int j;
+    int k;
+    int st;
+    st = two_wheeled_robot_constraint_matrix(xw, pw, C);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) { v[two_wheeled_robot_independent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + k]; }
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { v[two_wheeled_robot_dependent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k]; }
     for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) y[i] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * v[j];
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { y[i] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * v[j]; }
         for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
             A[i * TWO_WHEELED_ROBOT_ND + k] = 0.0;
-            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) A[i * TWO_WHEELED_ROBOT_ND + k] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j];
+            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { A[i * TWO_WHEELED_ROBOT_ND + k] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j]; }
         }
-        if (A[i * TWO_WHEELED_ROBOT_ND + i] > scale) scale = A[i * TWO_WHEELED_ROBOT_ND + i];
+        if (A[i * TWO_WHEELED_ROBOT_ND + i] > scale) { scale = A[i * TWO_WHEELED_ROBOT_ND + i]; }
     }
-    if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_ND, A, y, TWO_WHEELED_ROBOT_TOL_RANK * scale)) return TWO_WHEELED_ROBOT_ERR_SINGULAR;
+    if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_ND, A, y, TWO_WHEELED_ROBOT_TOL_RANK * scale)) { return TWO_WHEELED_ROBOT_ERR_SINGULAR; }
     for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {
-        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) v[j] -= C[i * TWO_WHEELED_ROBOT_NVEL + j] * y[i];
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { v[j] -= C[i * TWO_WHEELED_ROBOT_NVEL + j] * y[i]; }
     }
-    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) xw[TWO_WHEELED_ROBOT_NQ + k] = v[two_wheeled_robot_independent_[k]];
-    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = v[two_wheeled_robot_dependent_[k]];
+    for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) { xw[TWO_WHEELED_ROBOT_NQ + k] = v[two_wheeled_robot_independent_[k]]; }
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = v[two_wheeled_robot_dependent_[k]]; }
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -2232,9 +2268,15 @@ static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], c
  * state's quaternion (w, x, y, z), TWO_WHEELED_ROBOT_X_QUAT_W to TWO_WHEELED_ROBOT_X_QUAT_Z, which are 0 to 3. */
 static void two_wheeled_robot_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = TWO_WHEELED_ROBOT_COS(0.5 * angle), s = TWO_WHEELED_ROBOT_SIN(0.5 * angle);
-    const real_t w = q[0], x = q[1], y = q[2], z = q[3];
-    const real_t bx = s * e[0], by = s * e[1], bz = s * e[2];
+    const real_t c = TWO_WHEELED_ROBOT_COS(0.5 * angle);
+    const real_t s = TWO_WHEELED_ROBOT_SIN(0.5 * angle);
+    const real_t w = q[0];
+    const real_t x = q[1];
+    const real_t y = q[2];
+    const real_t z = q[3];
+    const real_t bx = s * e[0];
+    const real_t by = s * e[1];
+    const real_t bz = s * e[2];
     q[0] = w * c - x * bx - y * by - z * bz;
     q[1] = w * bx + x * c + y * bz - z * by;
     q[2] = w * by - x * bz + y * c + z * bx;
@@ -2251,25 +2293,31 @@ static void two_wheeled_robot_normalise(real_t x[TWO_WHEELED_ROBOT_NX])
 int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
 {
     real_t xw[TWO_WHEELED_ROBOT_NX];     /* the state being projected: x_out is written only on success */
-    int i, it, converged = 0;
+    int i;
+    int it;
+    int converged = 0;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-        if (!(x[i] - x[i] == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((x[i] - x[i]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
         xw[i] = x[i];
     }
     {
         const real_t n2 = xw[TWO_WHEELED_ROBOT_X_QUAT_W] * xw[TWO_WHEELED_ROBOT_X_QUAT_W] + xw[TWO_WHEELED_ROBOT_X_QUAT_X] * xw[TWO_WHEELED_ROBOT_X_QUAT_X]
                           + xw[TWO_WHEELED_ROBOT_X_QUAT_Y] * xw[TWO_WHEELED_ROBOT_X_QUAT_Y] + xw[TWO_WHEELED_ROBOT_X_QUAT_Z] * xw[TWO_WHEELED_ROBOT_X_QUAT_Z];
-        if (!(n2 > TWO_WHEELED_ROBOT_TOL_QUAT)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!(n2 > TWO_WHEELED_ROBOT_TOL_QUAT)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     two_wheeled_robot_normalise(xw);
     for (it = 0; it < 12 && !converged; ++it) {
-        real_t hol[TWO_WHEELED_ROBOT_NHOL], jac[TWO_WHEELED_ROBOT_NHOL_JAC];
-        real_t A[TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE], d[TWO_WHEELED_ROBOT_NFREE];
+        real_t hol[TWO_WHEELED_ROBOT_NHOL];
+        real_t jac[TWO_WHEELED_ROBOT_NHOL_JAC];
+        real_t A[TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE];
+        real_t d[TWO_WHEELED_ROBOT_NFREE];
         real_t worst = 0.0;
-        int j, k, st = two_wheeled_robot_holonomic_jacobian(xw, pw, hol, jac);
-        if (st != TWO_WHEELED_ROBOT_OK) return st;
+        int j;
+        int k;
+        int st = two_wheeled_robot_holonomic_jacobian(xw, pw, hol, jac);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
-            if (TWO_WHEELED_ROBOT_FABS(hol[i]) > worst) worst = TWO_WHEELED_ROBOT_FABS(hol[i]);
+            if (TWO_WHEELED_ROBOT_FABS(hol[i]) > worst) { worst = TWO_WHEELED_ROBOT_FABS(hol[i]); }
         }
         if (worst < TWO_WHEELED_ROBOT_TOL_NEWTON) {
             converged = 1;
@@ -2278,14 +2326,15 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < TWO_WHEELED_ROBOT_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) d[j] -= jac[i * TWO_WHEELED_ROBOT_NFREE + j] * hol[i];
+            for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) { d[j] -= jac[i * TWO_WHEELED_ROBOT_NFREE + j] * hol[i]; }
             for (k = 0; k < TWO_WHEELED_ROBOT_NFREE; ++k) {
                 A[j * TWO_WHEELED_ROBOT_NFREE + k] = 0.0;
-                for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i)
+                for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
                     A[j * TWO_WHEELED_ROBOT_NFREE + k] += jac[i * TWO_WHEELED_ROBOT_NFREE + j] * jac[i * TWO_WHEELED_ROBOT_NFREE + k];
+                }
             }
         }
-        if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_NFREE, A, d, TWO_WHEELED_ROBOT_TOL_SOLVE)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
+        if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_NFREE, A, d, TWO_WHEELED_ROBOT_TOL_SOLVE)) { return TWO_WHEELED_ROBOT_ERR_NEWTON; }
         xw[TWO_WHEELED_ROBOT_X_POS_X] += d[0] * 0.0;
         xw[TWO_WHEELED_ROBOT_X_POS_Y] += d[0] * 0.0;
         xw[TWO_WHEELED_ROBOT_X_POS_Z] += d[0] * 1.0;
@@ -2296,11 +2345,12 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         }
     }
     if (!converged) {
-        real_t hol[TWO_WHEELED_ROBOT_NHOL], vel[TWO_WHEELED_ROBOT_NLAMBDA];
+        real_t hol[TWO_WHEELED_ROBOT_NHOL];
+        real_t vel[TWO_WHEELED_ROBOT_NLAMBDA];
         int st = two_wheeled_robot_residuals(xw, pw, hol, vel);
-        if (st != TWO_WHEELED_ROBOT_OK) return st;
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
-            if (!(TWO_WHEELED_ROBOT_FABS(hol[i]) < TWO_WHEELED_ROBOT_TOL_ACCEPT)) return TWO_WHEELED_ROBOT_ERR_NEWTON;
+            if (!(TWO_WHEELED_ROBOT_FABS(hol[i]) < TWO_WHEELED_ROBOT_TOL_ACCEPT)) { return TWO_WHEELED_ROBOT_ERR_NEWTON; }
         }
     }
     {
@@ -2309,14 +2359,15 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         real_t vD[TWO_WHEELED_ROBOT_ND];
         int st = two_wheeled_robot_velocity_completion(xw, pw, vD);
         if (st == TWO_WHEELED_ROBOT_OK) {
-            for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i];
+            for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i]; }
         } else if (st == TWO_WHEELED_ROBOT_ERR_SINGULAR) {
-            if ((st = two_wheeled_robot_project_velocity(xw, pw)) != TWO_WHEELED_ROBOT_OK) return st;
+            st = two_wheeled_robot_project_velocity(xw, pw);
+            if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         } else {
             return st;
         }
     }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) x_out[i] = xw[i];
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x_out[i] = xw[i]; }
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -2328,26 +2379,35 @@ static void two_wheeled_robot_stage(real_t xt[TWO_WHEELED_ROBOT_NX], const real_
     real_t vD[TWO_WHEELED_ROBOT_ND];
     int i;
     if (two_wheeled_robot_velocity_completion(xt, pw, vD) == TWO_WHEELED_ROBOT_OK) {
-        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) xt[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i];
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xt[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i]; }
     }
 }
 
 int two_wheeled_robot_rk4_step(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
                 real_t h, real_t x_next[TWO_WHEELED_ROBOT_NX])
 {
-    real_t k1[TWO_WHEELED_ROBOT_NX], k2[TWO_WHEELED_ROBOT_NX], k3[TWO_WHEELED_ROBOT_NX], k4[TWO_WHEELED_ROBOT_NX], xt[TWO_WHEELED_ROBOT_NX];
-    int i, st;
-    if ((st = two_wheeled_robot_rhs(x, u, pw, k1)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+    real_t k1[TWO_WHEELED_ROBOT_NX];
+    real_t k2[TWO_WHEELED_ROBOT_NX];
+    real_t k3[TWO_WHEELED_ROBOT_NX];
+    real_t k4[TWO_WHEELED_ROBOT_NX];
+    real_t xt[TWO_WHEELED_ROBOT_NX];
+    int i;
+    int st;
+    st = two_wheeled_robot_rhs(x, u, pw, k1);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
     two_wheeled_robot_stage(xt, pw);
-    if ((st = two_wheeled_robot_rhs(xt, u, pw, k2)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+    st = two_wheeled_robot_rhs(xt, u, pw, k2);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
     two_wheeled_robot_stage(xt, pw);
-    if ((st = two_wheeled_robot_rhs(xt, u, pw, k3)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + h * k3[i];
+    st = two_wheeled_robot_rhs(xt, u, pw, k3);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
     two_wheeled_robot_stage(xt, pw);
-    if ((st = two_wheeled_robot_rhs(xt, u, pw, k4)) != TWO_WHEELED_ROBOT_OK) return st;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    st = two_wheeled_robot_rhs(xt, u, pw, k4);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
     return two_wheeled_robot_project(xt, pw, x_next);
 }
 
@@ -2361,11 +2421,12 @@ void two_wheeled_robot_abm_init(two_wheeled_robot_abm_state *s)
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
 static void two_wheeled_robot_abm_push(two_wheeled_robot_abm_state *s, const real_t fn[TWO_WHEELED_ROBOT_NX], real_t h, int count)
 {
-    int i, j;
+    int i;
+    int j;
     for (j = 3; j > 0; --j) {
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) s->f[j][i] = s->f[j - 1][i];
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { s->f[j][i] = s->f[j - 1][i]; }
     }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) s->f[0][i] = fn[i];
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { s->f[0][i] = fn[i]; }
     s->h = h;
     s->count = count;
 }
@@ -2373,27 +2434,36 @@ static void two_wheeled_robot_abm_push(two_wheeled_robot_abm_state *s, const rea
 int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
                 const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, real_t x_next[TWO_WHEELED_ROBOT_NX])
 {
-    real_t fn[TWO_WHEELED_ROBOT_NX], xt[TWO_WHEELED_ROBOT_NX], fp[TWO_WHEELED_ROBOT_NX];
-    int i, st;
+    real_t fn[TWO_WHEELED_ROBOT_NX];
+    real_t xt[TWO_WHEELED_ROBOT_NX];
+    real_t fp[TWO_WHEELED_ROBOT_NX];
+    int i;
+    int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
-    if ((st = two_wheeled_robot_rhs(x, u, pw, fn)) != TWO_WHEELED_ROBOT_OK) return st;
+    st = two_wheeled_robot_rhs(x, u, pw, fn);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
-        if ((st = two_wheeled_robot_rk4_step(x, u, pw, h, x_next)) != TWO_WHEELED_ROBOT_OK) return st;
+        st = two_wheeled_robot_rk4_step(x, u, pw, h, x_next);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         two_wheeled_robot_abm_push(s, fn, h, count + 1);
         return TWO_WHEELED_ROBOT_OK;
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
         xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+    }
     two_wheeled_robot_stage(xt, pw);
     /* E */
-    if ((st = two_wheeled_robot_rhs(xt, u, pw, fp)) != TWO_WHEELED_ROBOT_OK) return st;
+    st = two_wheeled_robot_rhs(xt, u, pw, fp);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
         xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
                                     - 19.0 * s->f[2][i]);
-    if ((st = two_wheeled_robot_project(xt, pw, x_next)) != TWO_WHEELED_ROBOT_OK) return st;
+    }
+    st = two_wheeled_robot_project(xt, pw, x_next);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     two_wheeled_robot_abm_push(s, fn, h, count);
     return TWO_WHEELED_ROBOT_OK;
 }
@@ -2401,15 +2471,17 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
 int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
                   const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
 {
-    int i, k, st;
+    int i;
+    int k;
+    int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !(h - h == 0)) return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xs[i] = x0[i];
+    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = xs + (long)k * TWO_WHEELED_ROBOT_NX;
-        real_t *x_next = xs + (long)(k + 1) * TWO_WHEELED_ROBOT_NX;
+        const real_t *x = &xs[(long)k * TWO_WHEELED_ROBOT_NX];
+        real_t *x_next = &xs[((long)k + 1L) * TWO_WHEELED_ROBOT_NX];
         st = stepper ? two_wheeled_robot_abm_step(s, x, u, pw, h, x_next) : two_wheeled_robot_rk4_step(x, u, pw, h, x_next);
-        if (st != TWO_WHEELED_ROBOT_OK) return st;
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         *done = k + 1;
     }
     return TWO_WHEELED_ROBOT_OK;
@@ -2423,7 +2495,8 @@ static real_t two_wheeled_robot_error_norm(const real_t e[TWO_WHEELED_ROBOT_NX],
     real_t s = 0.0;
     int i;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-        const real_t ax = TWO_WHEELED_ROBOT_FABS(x[i]), ay = TWO_WHEELED_ROBOT_FABS(y[i]);
+        const real_t ax = TWO_WHEELED_ROBOT_FABS(x[i]);
+        const real_t ay = TWO_WHEELED_ROBOT_FABS(y[i]);
         const real_t sc = atol + rtol * (ax > ay ? ax : ay);
         /* no scale (atol 0 and x_i 0): any error there is too large */
         const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
@@ -2439,35 +2512,72 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
     static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075, A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777, A42 = -3.7333333333333334, A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035, A52 = -11.595793324188385, A53 = 9.822892851699436, A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526, A62 = -10.757575757575758, A63 = 8.906422717743473, A64 = 0.2784090909090909,
-                        A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333, B3 = 0.44923629829290207, B4 = 0.6510416666666666, B5 = -0.322376179245283, B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888, E3 = -0.0042527702905061394, E4 = 0.03697916666666667, E5 = -0.05086379716981132,
-                        E6 = 0.0419047619047619, E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835, D3 = 2.675424484351598,
-                        D4 = -5.685526961588504, D5 = 3.5219323679207912,
-                        D6 = -1.7672812570757455, D7 = 2.382468931778144;
-    real_t x[TWO_WHEELED_ROBOT_NX], y[TWO_WHEELED_ROBOT_NX], k1[TWO_WHEELED_ROBOT_NX], k2[TWO_WHEELED_ROBOT_NX], k3[TWO_WHEELED_ROBOT_NX];
-    real_t k4[TWO_WHEELED_ROBOT_NX], k5[TWO_WHEELED_ROBOT_NX], k6[TWO_WHEELED_ROBOT_NX], k7[TWO_WHEELED_ROBOT_NX], xt[TWO_WHEELED_ROBOT_NX];
+    static const real_t A31 = 0.075;
+    static const real_t A32 = 0.225;
+    static const real_t A41 = 0.9777777777777777;
+    static const real_t A42 = -3.7333333333333334;
+    static const real_t A43 = 3.5555555555555554;
+    static const real_t A51 = 2.9525986892242035;
+    static const real_t A52 = -11.595793324188385;
+    static const real_t A53 = 9.822892851699436;
+    static const real_t A54 = -0.2908093278463649;
+    static const real_t A61 = 2.8462752525252526;
+    static const real_t A62 = -10.757575757575758;
+    static const real_t A63 = 8.906422717743473;
+    static const real_t A64 = 0.2784090909090909;
+    static const real_t A65 = -0.2735313036020583;
+    static const real_t B1 = 0.09114583333333333;
+    static const real_t B3 = 0.44923629829290207;
+    static const real_t B4 = 0.6510416666666666;
+    static const real_t B5 = -0.322376179245283;
+    static const real_t B6 = 0.13095238095238096;
+    static const real_t E1 = 0.0012326388888888888;
+    static const real_t E3 = -0.0042527702905061394;
+    static const real_t E4 = 0.03697916666666667;
+    static const real_t E5 = -0.05086379716981132;
+    static const real_t E6 = 0.0419047619047619;
+    static const real_t E7 = -0.025;
+    static const real_t D1 = -1.1270175653862835;
+    static const real_t D3 = 2.675424484351598;
+    static const real_t D4 = -5.685526961588504;
+    static const real_t D5 = 3.5219323679207912;
+    static const real_t D6 = -1.7672812570757455;
+    static const real_t D7 = 2.382468931778144;
+    real_t x[TWO_WHEELED_ROBOT_NX];
+    real_t y[TWO_WHEELED_ROBOT_NX];
+    real_t k1[TWO_WHEELED_ROBOT_NX];
+    real_t k2[TWO_WHEELED_ROBOT_NX];
+    real_t k3[TWO_WHEELED_ROBOT_NX];
+    real_t k4[TWO_WHEELED_ROBOT_NX];
+    real_t k5[TWO_WHEELED_ROBOT_NX];
+    real_t k6[TWO_WHEELED_ROBOT_NX];
+    real_t k7[TWO_WHEELED_ROBOT_NX];
+    real_t xt[TWO_WHEELED_ROBOT_NX];
     real_t r5[TWO_WHEELED_ROBOT_NX];
-    real_t t, hh, t_end;
-    int i, st, next = 1;
+    real_t t;
+    real_t hh;
+    real_t t_end;
+    int i;
+    int st;
+    int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0) || !(dt_out - dt_out == 0) || !(rtol > 0) || !(atol >= 0) || !(t0 - t0 == 0)
-        || !(*h >= 0) || !(*h - *h == 0)) return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) x[i] = xs[i] = x0[i];
-    if ((st = two_wheeled_robot_rhs(x, u, pw, k1)) != TWO_WHEELED_ROBOT_OK) return st;
-    stats[0] = stats[1] = 0;
+    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
+        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+        return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
+    }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
+    st = two_wheeled_robot_rhs(x, u, pw, k1);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    stats[0] = 0;
+    stats[1] = 0;
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
     hh = *h > 0 ? *h : dt_out;
-    if (hh > dt_out) hh = dt_out;
+    if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0, d1 = 0.0;
+        real_t d0 = 0.0;
+        real_t d1 = 0.0;
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
             const real_t sc = atol + rtol * TWO_WHEELED_ROBOT_FABS(x[i]);
             d0 += (x[i] / sc) * (x[i] / sc);
@@ -2475,7 +2585,7 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
         }
         if (d0 > 1e-10 && d1 > 1e-10) {
             const real_t h0 = 0.01 * TWO_WHEELED_ROBOT_SQRT(d0 / d1);
-            if (h0 < hh) hh = h0;
+            if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
@@ -2487,48 +2597,63 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
             hh = left;
             last = 1;
         }
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + hh * A21 * k1[i];
-        if ((st = two_wheeled_robot_rhs(xt, u, pw, k2)) != TWO_WHEELED_ROBOT_OK) return st;
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]);
-        if ((st = two_wheeled_robot_rhs(xt, u, pw, k3)) != TWO_WHEELED_ROBOT_OK) return st;
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        if ((st = two_wheeled_robot_rhs(xt, u, pw, k4)) != TWO_WHEELED_ROBOT_OK) return st;
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        if ((st = two_wheeled_robot_rhs(xt, u, pw, k5)) != TWO_WHEELED_ROBOT_OK) return st;
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        st = two_wheeled_robot_rhs(xt, u, pw, k2);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        st = two_wheeled_robot_rhs(xt, u, pw, k3);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        st = two_wheeled_robot_rhs(xt, u, pw, k4);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        st = two_wheeled_robot_rhs(xt, u, pw, k5);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
             xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        if ((st = two_wheeled_robot_rhs(xt, u, pw, k6)) != TWO_WHEELED_ROBOT_OK) return st;
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
+        }
+        st = two_wheeled_robot_rhs(xt, u, pw, k6);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
             y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
-        if ((st = two_wheeled_robot_rhs(y, u, pw, k7)) != TWO_WHEELED_ROBOT_OK) return st;
+        }
+        st = two_wheeled_robot_rhs(y, u, pw, k7);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         stats[2] += 6;
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
             xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
         err = two_wheeled_robot_error_norm(xt, x, y, rtol, atol);
-        if (!(err - err == 0)) return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+        if (!((err - err) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
-            for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i)
+            for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
                 r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
             while (next <= n_out) {
                 const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
-                real_t th, th1;
-                if (!last && t_out > t + hh) break;
+                real_t th;
+                real_t th1;
+                if (!last && t_out > t + hh) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-                    const real_t d = y[i] - x[i], b = hh * k1[i] - d;
+                    const real_t d = y[i] - x[i];
+                    const real_t b = hh * k1[i] - d;
                     xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
                 }
-                if ((st = two_wheeled_robot_project(xt, pw, xs + (long)next * TWO_WHEELED_ROBOT_NX)) != TWO_WHEELED_ROBOT_OK) return st;
+                st = two_wheeled_robot_project(xt, pw, &xs[(long)next * TWO_WHEELED_ROBOT_NX]);
+                if (st != TWO_WHEELED_ROBOT_OK) { return st; }
                 *done = next;
                 next += 1;
             }
-            if ((st = two_wheeled_robot_project(y, pw, x)) != TWO_WHEELED_ROBOT_OK) return st;
-            t = last ? t_end : t + hh;
+            st = two_wheeled_robot_project(y, pw, x);
+            if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+            if (last != 0) { t = t_end; } else { t = t + hh; }
             stats[0] += 1;
             if (next <= n_out) {
-                if ((st = two_wheeled_robot_rhs(x, u, pw, k1)) != TWO_WHEELED_ROBOT_OK) return st;
+                st = two_wheeled_robot_rhs(x, u, pw, k1);
+                if (st != TWO_WHEELED_ROBOT_OK) { return st; }
                 stats[2] += 1;
             }
         } else {
@@ -2538,13 +2663,13 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
             real_t f = err > 0.0 ? 0.9 * TWO_WHEELED_ROBOT_POW(err, -0.2) : 5.0;
-            if (f > 5.0) f = 5.0;
-            if (f < 0.2) f = 0.2;
-            if (err > 1.0 && f > 1.0) f = 1.0;
-            if (!last || err > 1.0) hh *= f;
+            if (f > 5.0) { f = 5.0; }
+            if (f < 0.2) { f = 0.2; }
+            if (err > 1.0 && f > 1.0) { f = 1.0; }
+            if (!last || err > 1.0) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) return TWO_WHEELED_ROBOT_ERR_STEPSIZE;
+        if (next <= n_out && !(hh > floor)) { return TWO_WHEELED_ROBOT_ERR_STEPSIZE; }
     }
     return TWO_WHEELED_ROBOT_OK;
 }

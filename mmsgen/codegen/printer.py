@@ -57,7 +57,22 @@ class CPrinter(C99CodePrinter):
         return _double(float(expr), self.suffix)
 
     def _print_Integer(self, expr):
-        return str(int(expr))
+        # a real literal: every operand of an arithmetic operator has the real type (MISRA C:2012 10.4)
+        return _double(int(expr), self.suffix)
+
+    def _print_Add(self, expr, order=None):
+        """Terms joined by + and -, each term that has an operator of its own in parentheses:
+        the precedence is explicit (MISRA C:2012 12.1), and costs nothing at run time."""
+        out = ""
+        for k, term in enumerate(self._as_ordered_terms(expr, order=order)):
+            text = self._print(term)
+            negative = text.startswith("-")
+            if negative:
+                text = text[1:]
+            if _has_operator(text):
+                text = f"({text})"
+            out += ("-" if negative else "") + text if k == 0 else (" - " if negative else " + ") + text
+        return out
 
     def _print_Rational(self, expr):
         f = Fraction(int(expr.p), int(expr.q))
@@ -95,6 +110,19 @@ class CPrinter(C99CodePrinter):
             body = "*".join([b] * k + [root])
             return f"({body})" if exp > 0 else f"({one}/({body}))"
         return f"{self.math('pow')}({self._print(base)}, {self._print(exp)})"
+
+
+def _has_operator(text: str) -> bool:
+    """Whether C text has a binary operator outside parentheses (a leading sign is not one)."""
+    depth = 0
+    for i, c in enumerate(text):
+        if c == "(":
+            depth += 1
+        elif c == ")":
+            depth -= 1
+        elif depth == 0 and c in "+-*/" and i > 0 and text[i - 1] not in "eE(":
+            return True
+    return False
 
 
 def _math_printer(self, expr):

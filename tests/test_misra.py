@@ -1,0 +1,43 @@
+"""The emitted C against MISRA C:2012, checked by cppcheck's MISRA addon (not by us): no finding
+against a required or mandatory rule, and every advisory finding a documented deviation
+(mmsgen.misra.DEVIATIONS, docs/misra.md). The three smallest shipped models run here in both
+real types; cppcheck's value-flow analysis takes about a minute for each bicycle-sized file, so
+the whole set (every shipped model, both real types) is `make misra`."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from mmsgen import misra
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = ("rolling_disc", "chaplygin_sleigh", "two_wheeled_robot")
+
+needs_cppcheck = pytest.mark.skipif(misra.cppcheck() is None, reason="cppcheck is not installed (make toolchain)")
+
+
+@needs_cppcheck
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("stem", FAST)
+def test_no_required_rule_is_broken(stem, real, tmp_path):
+    source = misra.emit(ROOT / "models" / f"{stem}.yaml", real, tmp_path)
+    counts = misra.findings(source)
+    assert misra.unexplained(counts) == {}, counts
+    assert sum(counts.values()) > 0          # the addon ran and saw the file (15.5 at least is there)
+
+
+def test_deviations_are_advisory_and_explained():
+    assert set(misra.DEVIATIONS) <= misra.ADVISORY
+    assert all(len(reason) > 40 for reason in misra.DEVIATIONS.values())
+    doc = (ROOT / "docs" / "misra.md").read_text()
+    for rule in misra.DEVIATIONS:
+        assert f"Rule {rule}" in doc
+
+
+@needs_cppcheck
+def test_the_checker_sees_a_required_rule(tmp_path):
+    """A known violation of a required rule (10.4: an integer and a real operand) is found."""
+    c = tmp_path / "bad.c"
+    c.write_text("double f(double x);\ndouble f(double x)\n{\n    return x * 2;\n}\n")
+    assert "10.4" in misra.unexplained(misra.findings(c))
