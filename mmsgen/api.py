@@ -776,7 +776,13 @@ def run_description(cm: CompiledModel) -> dict:
 
 def read_run_description(csv_path) -> dict:
     path = Path(csv_path).with_suffix(".json")
-    return json.loads(path.read_text()) if path.exists() else {}
+    if not path.exists():
+        return {}
+    try:
+        data = json.loads(read_bounded(path))
+    except ValueError:
+        raise FileProblem(path, "not a run description (JSON)") from None
+    return data if isinstance(data, dict) else {}
 
 
 def write_csv(path, cols: dict, description: dict | None = None):

@@ -103,6 +103,7 @@ def check(model_path, directory, prefix, real):
     import difflib
     from pathlib import Path
     from . import api
+    from .files import read_bounded
     model = api.load(model_path)
     gen = api.generate(model, prefix=prefix, real=real)
     stale = False
@@ -110,7 +111,7 @@ def check(model_path, directory, prefix, real):
         name = f"{gen.prefix}.{ext}"
         fresh = (gen.directory / name).read_text()
         target = Path(directory) / name
-        old = target.read_text() if target.exists() else ""
+        old = read_bounded(target, 64 << 20).decode("utf-8", errors="replace") if target.exists() else ""
         if old != fresh:
             stale = True
             diff = difflib.unified_diff(old.splitlines(True), fresh.splitlines(True), str(target),

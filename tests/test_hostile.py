@@ -165,12 +165,18 @@ CASES = [
                                             "--dt", "0.01", "-o", "x.csv"], ["-p"]),
     ("param-power-tower", {"m.yaml": DISC}, ["simulate", "m.yaml", "-p", "r=((9**64)**64)**64", "--t-end", "0.1",
                                              "--dt", "0.01", "-o", "x.csv"], ["too large"]),
+    ("plot-dev-zero", {}, ["plot", "/dev/zero"], ["/dev/zero", "not a regular file"]),
+    ("plot-not-a-table", {"r.csv": "t,roll\nx,y\n"}, ["plot", "r.csv"], ["r.csv", "not a table"]),
+    ("check-against-a-fifo", {"m.yaml": DISC}, ["check", "m.yaml", "fifo_dir"], ["not a regular file"]),
     ("octal-is-decimal", {"m.yaml": disc(**{"  m: {value: 0.5,": "  m: {value: 017,"})}, ["info", "m.yaml"], None),
 ]
 
 
 @pytest.mark.parametrize("case, files, argv, needles", CASES, ids=[c[0] for c in CASES])
 def test_hostile_input(bounded, tmp_path, case, files, argv, needles):
+    if case == "check-against-a-fifo":
+        (tmp_path / "fifo_dir").mkdir()
+        os.mkfifo(tmp_path / "fifo_dir" / "rolling_disc.h")
     status, out, err = bounded(argv, files)
     assert not (tmp_path / "pwned").exists()
     if needles is None:

@@ -18,10 +18,22 @@ def _plt():
     return plt
 
 
+MAX_CSV_BYTES = 1 << 30
+
+
 def read_csv(path) -> dict:
-    with open(path) as f:
-        header = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    """The columns of a run's CSV: a regular file of at most a gigabyte (a device or FIFO is refused
+    before it is read); a file that is not such a table is a FileProblem naming it."""
+    import io
+    from ..files import FileProblem, read_bounded
+    text = read_bounded(path, MAX_CSV_BYTES).decode("utf-8", errors="replace")
+    header = text.split("\n", 1)[0].strip().split(",")
+    try:
+        data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as exc:
+        raise FileProblem(path, f"not a table of numbers under a header line ({' '.join(str(exc).split())[:80]})") from None
+    if data.shape[1] != len(header):
+        raise FileProblem(path, f"{data.shape[1]} columns of numbers under a header of {len(header)} names")
     return {name: data[:, k] for k, name in enumerate(header)}
 
 
