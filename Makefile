@@ -22,9 +22,9 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python -m mmsgen.demo out/demo
 
-## test: the whole suite (installs the Cortex-M cross toolchain first when it is missing)
+## test: the whole suite on two pytest workers (installs the Cortex-M cross toolchain and cppcheck first when missing)
 test: $(STAMP) toolchain check-generated
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 ## toolchain: arm-none-eabi-gcc and newlib, and cppcheck (MISRA C:2012 addon), from Debian's packages,
 ## when missing (needs root, as in CI)
