@@ -170,7 +170,7 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
         meta["timings"]["total"] = time.perf_counter() - t0
         files = {f"{prefix}.h": rendered.header.encode(), f"{prefix}.c": rendered.source.encode(),
                  "meta.json": json.dumps(meta, indent=1, sort_keys=True).encode()}
-        _publish_entry(root, cached, files)
+        _publish_entry(root, cached, files, prefix)
     elif progress:
         progress("cached", 0.0)
     meta = json.loads(files["meta.json"])
@@ -198,7 +198,7 @@ def _verified_entry(directory: Path, prefix: str) -> dict | None:
     return files if all(sha256(files[n]) == recorded[n] for n in files) else None
 
 
-def _publish_entry(root: Path, cached: Path, files: dict) -> None:
+def _publish_entry(root: Path, cached: Path, files: dict, prefix: str) -> None:
     """Write a derivation into a fresh directory of a unique name and rename it into place. When
     another process published the same entry first, its (verified) copy stays: an entry in use is
     never deleted under a reader; one that fails verification is moved aside first."""
@@ -212,7 +212,6 @@ def _publish_entry(root: Path, cached: Path, files: dict) -> None:
             return
         except OSError:
             pass
-        prefix = next(n[:-2] for n in files if n.endswith(".c"))
         if _verified_entry(cached, prefix) is not None:
             return                                  # the same derivation, published by another run
         stale = Path(tempfile.mkdtemp(prefix=f".{cached.name}.stale.", dir=root))
@@ -542,6 +541,7 @@ class CompiledModel:
     def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
         """A consistent state from independent velocities, joint angles and the reference body's x, y,
         yaw and roll (Meijaard's convention); height and pitch follow from the contacts."""
+        from .dynamics import STATUS
         from .rotations import axis_rot, frame_rotation, rotation_to_quat
         values = dict(values or {})
         p = self.parameters() if p is None else p
@@ -575,7 +575,7 @@ class CompiledModel:
         try:
             x = self.project(x, p)
         except StatusError as e:
-            if e.status != 5:
+            if e.status != STATUS["MMS_ERR_NEWTON"]:
                 raise
             h = self.residuals(x, p)[0]
             k = int(np.argmax(np.abs(h)))
@@ -583,7 +583,7 @@ class CompiledModel:
             nc, nf = len(h), len(self.meta["free_coordinates"])
             over = (f" ({nc} heights on {nf} free coordinates: the extra contacts must touch the ground where the "
                     "others put the body)" if nc > nf else "")
-            raise StatusError("initial_state", 5, message=(
+            raise StatusError("initial_state", STATUS["MMS_ERR_NEWTON"], message=(
                 "no initial state: the contacts cannot all be brought onto the ground from this configuration "
                 f"(the closest found leaves {names[k]} = {h[k]:.3g}){over}; check the contacts' heights and radii, "
                 "or give the reference body's roll and the joint angles of a configuration that stands")) from None
@@ -591,7 +591,7 @@ class CompiledModel:
         try:
             return self.complete(x, p)
         except StatusError as e:
-            if e.status != 1:
+            if e.status != STATUS["MMS_ERR_SINGULAR"]:
                 raise
             raise UsageError("the independent velocities " + ", ".join(self.meta["independent"]) + " do not "
                              "determine the motion at this configuration (the block of the constraints that "
@@ -801,11 +801,11 @@ def write_csv(path, cols: dict, description: dict | None = None):
     for target, payload in out.items():
         try:
             target.parent.mkdir(parents=True, exist_ok=True)
-            if target.is_dir():
-                raise FileProblem(target, "is a directory")
-            atomic_write(target, payload)
         except OSError as exc:
-            raise FileProblem(target, f"cannot write: {exc.strerror or exc}") from None
+            raise FileProblem(target.parent, f"cannot create directory: {exc.strerror or exc}") from None
+        if target.is_dir():
+            raise FileProblem(target, "is a directory")
+        atomic_write(target, payload)
 
 
 __all__ = ["load", "generate", "compile", "open_model", "CompiledModel", "ModelError", "UsageError",

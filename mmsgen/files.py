@@ -97,23 +97,40 @@ def private_directory(path) -> Path:
     return path
 
 
-def atomic_write(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a unique temporary file in the same directory, renamed
-    into place: a reader sees the old file or the new one, and a symbolic link at ``path`` is
-    replaced, never followed."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def _write_temp(directory: Path, name: str, data: bytes) -> str:
+    """``data`` in a new file of a unique name beside ``directory / name``, with the permissions a
+    plain write would give it; returns its path (the caller renames or removes it)."""
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.chmod(tmp, 0o644 & ~_umask())
-        os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        _remove(tmp)
         raise
+    return tmp
+
+
+def _remove(path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def atomic_write(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a unique temporary file in the same directory, renamed
+    into place: a reader sees the old file or the new one, and a symbolic link at ``path`` is
+    replaced, never followed. A path that cannot be written is a FileProblem naming it."""
+    path = Path(path)
+    tmp = None
+    try:
+        tmp = _write_temp(path.parent, path.name, data)
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None:
+            _remove(tmp)
+        raise FileProblem(path, f"cannot write: {_reason(exc)}") from None
 
 
 def _umask() -> int:
@@ -140,7 +157,7 @@ def _check_target(target: Path, data: bytes, written: dict, force: bool) -> None
     except FileNotFoundError:
         return
     except OSError as exc:
-        raise FileProblem(target, f"{_reason(exc)}") from None
+        raise FileProblem(target, _reason(exc)) from None
     if stat.S_ISLNK(st.st_mode):
         if not force:
             raise FileProblem(target, "is a symbolic link: mmsgen does not write through links "
@@ -184,22 +201,15 @@ def write_files(directory, files: dict, force: bool = False) -> list[Path]:
     temps = {}
     try:
         for name, data in files.items():
-            fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{name}.", suffix=".tmp")
-            temps[name] = tmp
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.chmod(tmp, 0o644 & ~_umask())
+            temps[name] = _write_temp(directory, name, data)
         for name, tmp in temps.items():
             os.replace(tmp, directory / name)
             written[name] = sha256(files[name])
-        atomic_write(directory / MANIFEST, (json.dumps({"written_by": "mmsgen", "files": dict(sorted(written.items()))},
-                                                       indent=1) + "\n").encode())
     except OSError as exc:
         raise FileProblem(directory, f"cannot write: {_reason(exc)}") from None
     finally:
         for tmp in temps.values():
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
+            _remove(tmp)                        # those renamed into place are gone already
+    atomic_write(directory / MANIFEST, (json.dumps({"written_by": "mmsgen", "files": dict(sorted(written.items()))},
+                                                   indent=1) + "\n").encode())
     return [directory / name for name in files]

@@ -3,7 +3,6 @@ sampling distributions. Every malformed spec raises ``UsageError`` with a one-li
 the option and what was expected (the CLI turns it into exit status 2)."""
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 
@@ -27,9 +26,7 @@ def number(text: str, what: str) -> float:
     try:
         value = float_value(expr, {})
     except ExprError as exc:
-        raise UsageError(f"{what}: '{text}' {exc}") from None
-    if not math.isfinite(value):
-        raise UsageError(f"{what}: '{text}' is not finite")
+        raise UsageError(f"{what}: '{text}' {exc}") from None    # "not finite", "divides by zero", ...
     return value
 
 

@@ -92,7 +92,7 @@ BILLION_LAUGHS = "".join([
     *[f"a{k}: &a{k} [" + ",".join([f"*a{k - 1}"] * 10) + "]\n" for k in range(1, 9)],
 ])
 
-# (case id, files, argv, substrings of the one error line; None: a correct result, exit 0)
+# (case id, files, argv, substrings of the one error line)
 CASES = [
     ("billion-laughs", {"m.yaml": BILLION_LAUGHS + DISC}, ["info", "m.yaml"], ["aliases"]),
     ("one-alias", {"m.yaml": disc(**{"  r: {value: 0.1, unit: m, description: radius}":
@@ -168,7 +168,6 @@ CASES = [
     ("plot-dev-zero", {}, ["plot", "/dev/zero"], ["/dev/zero", "not a regular file"]),
     ("plot-not-a-table", {"r.csv": "t,roll\nx,y\n"}, ["plot", "r.csv"], ["r.csv", "not a table"]),
     ("check-against-a-fifo", {"m.yaml": DISC}, ["check", "m.yaml", "fifo_dir"], ["not a regular file"]),
-    ("octal-is-decimal", {"m.yaml": disc(**{"  m: {value: 0.5,": "  m: {value: 017,"})}, ["info", "m.yaml"], None),
 ]
 
 
@@ -179,20 +178,17 @@ def test_hostile_input(bounded, tmp_path, case, files, argv, needles):
         os.mkfifo(tmp_path / "fifo_dir" / "rolling_disc.h")
     status, out, err = bounded(argv, files)
     assert not (tmp_path / "pwned").exists()
-    if needles is None:
-        assert status == 0, err
-        return
     one_error(status, err, *needles)
 
 
-def test_octal_reads_as_yaml_1_2(bounded):
-    """017 is seventeen in YAML 1.2 (YAML 1.1 read fifteen): the mass line says so."""
+def test_octal_reads_as_yaml_1_2(bounded, tmp_path):
+    """017 is seventeen in YAML 1.2 (YAML 1.1 read fifteen): the CLI takes the file, and the
+    parameter loads as 17."""
     text = disc(**{"  m: {value: 0.5,": "  m: {value: 017,"})
     status, out, err = bounded(["info", "m.yaml"], {"m.yaml": text})
     assert status == 0, err
     from mmsgen.model.loader import load_model
-    path = Path(os.environ["MMSGEN_CACHE"]).parent / "m.yaml"
-    assert next(p.default for p in load_model(path).parameters if p.name == "m") == 17.0
+    assert next(p.default for p in load_model(tmp_path / "m.yaml").parameters if p.name == "m") == 17.0
 
 
 def test_there_are_forty_cases():

@@ -89,14 +89,11 @@ def _save(plt, fig, path):
 def save_figure(fig, path, dpi=110):
     """A figure as PNG, rendered in memory and renamed into place (never written through a link)."""
     import io
-    from ..files import FileProblem, atomic_write
+    from ..files import atomic_write
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, dpi=dpi, format="png")
-    try:
-        atomic_write(path, buf.getvalue())
-    except OSError as exc:
-        raise FileProblem(path, f"cannot write: {exc.strerror or exc}") from None
+    atomic_write(path, buf.getvalue())
 
 
 def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=None, units=None) -> list:

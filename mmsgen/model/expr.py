@@ -230,14 +230,10 @@ def _bounded(value):
     return value
 
 
-def tree_size(expr, limit: int = MAX_TREE) -> int:
-    """The number of nodes of ``expr`` as a tree (a shared subexpression counts each time it is
-    used), computed on the DAG in time linear in its distinct nodes; stops past ``limit``."""
-    return _size_iter(expr, limit)
-
-
-def _size_iter(expr, limit):
-    """tree_size without recursion (deep expressions): a post-order walk of the distinct nodes."""
+def _postorder(expr, combine):
+    """``combine(node, values of its arguments)`` for every distinct node of ``expr``, children
+    first, without recursion (deep expressions) and once per node of the shared DAG; returns the
+    root's value."""
     memo = {}
     stack = [(expr, False)]
     while stack:
@@ -245,11 +241,17 @@ def _size_iter(expr, limit):
         if node in memo:
             continue
         if done:
-            memo[node] = min(1 + sum(memo[a] for a in node.args), limit + 1)
+            memo[node] = combine(node, [memo[a] for a in node.args])
         else:
             stack.append((node, True))
             stack.extend((a, False) for a in node.args if a not in memo)
     return memo[expr]
+
+
+def tree_size(expr, limit: int = MAX_TREE) -> int:
+    """The number of nodes of ``expr`` as a tree (a shared subexpression counts each time it is
+    used), computed on the DAG in time linear in its distinct nodes; stops past ``limit``."""
+    return _postorder(expr, lambda node, sizes: min(1 + sum(sizes), limit + 1))
 
 
 _MATH = {sp.sin: math.sin, sp.cos: math.cos, sp.tan: math.tan, sp.asin: math.asin, sp.acos: math.acos,
@@ -262,18 +264,7 @@ def float_value(expr, values: dict) -> float:
     one pass over the distinct nodes, and an overflow, a complex value or a division by zero an
     ExprError instead of a number (never an arbitrary-precision evaluation, which a nested
     exponential keeps busy for ever)."""
-    memo = {}
-    stack = [(sp.sympify(expr), False)]
-    while stack:
-        node, done = stack.pop()
-        if node in memo:
-            continue
-        if not done:
-            stack.append((node, True))
-            stack.extend((a, False) for a in node.args if a not in memo)
-            continue
-        memo[node] = _node_value(node, [memo[a] for a in node.args], values)
-    return memo[sp.sympify(expr)]
+    return _postorder(sp.sympify(expr), lambda node, args: _node_value(node, args, values))
 
 
 def _node_value(node, args, values):

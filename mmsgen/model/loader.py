@@ -247,12 +247,10 @@ def _kind(value):
 
 
 def _numeric(expr, values: dict) -> float:
-    """The value of an expression of the parameters at ``values``, in floating point (one pass over
-    its distinct nodes; an overflow or a division by zero is a ValueError, never a 9e16)."""
-    try:
-        return float_value(expr, {k: float(v) for k, v in values.items()})
-    except ExprError as exc:
-        raise ValueError(str(exc)) from None
+    """The value of an expression of the parameters at ``values`` (symbol -> float), in floating
+    point (one pass over its distinct nodes; an overflow or a division by zero is a ValueError,
+    never a 9e16)."""
+    return float_value(expr, values)          # an ExprError is a ValueError
 
 
 def load_model(path: str | Path, parameters: dict | None = None) -> Model:
@@ -338,13 +336,13 @@ def read_derived(rd: _Reader, data) -> None:
 
 def _evaluator(rd: _Reader, defaults: dict):
     """num(expr, path, what): the value of an expression at the default parameters, or a located error."""
+    values = {s: float(v) for s, v in defaults.items()}     # once, not per field
+
     def num(expr, path, what):
         try:
-            v = _numeric(expr, defaults)
+            v = _numeric(expr, values)                      # finite, or a ValueError saying why
         except (ValueError, TypeError) as exc:
             rd.fail(path, f"{what} does not evaluate to a real number with the default parameters ({exc})")
-        if not math.isfinite(v):
-            rd.fail(path, f"{what} is not finite with the default parameters")
         if abs(v) > MAX_FIELD:
             rd.fail(path, f"{what} is {v:.3g} with the default parameters, beyond the range accepted "
                           f"(|value| <= {MAX_FIELD:g} in SI units: kg, m, kg m^2, rad)")
