@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -23,8 +24,16 @@ CASES = 200
 
 
 def one_case(seed: int) -> dict:
-    os.environ["MMSGEN_CFLAGS"] = "-O0"
     d = Path(tempfile.mkdtemp(prefix=f"mmsgen-random{seed}-"))
+    os.environ["MMSGEN_CFLAGS"] = "-O0"
+    os.environ["MMSGEN_CACHE"] = str(d / "cache")     # its own, removed with it: 200 vehicles leave nothing
+    try:
+        return _one_case(seed, d)
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def _one_case(seed: int, d: Path) -> dict:
     path = d / f"v{seed}.yaml"
     path.write_text(vehicle(seed))
     codes, messages = [], []
