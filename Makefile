@@ -49,7 +49,7 @@ check-generated: $(STAMP)
 	  $(BIN)/mmsgen check $$m generated/$$stem || exit 1; \
 	done
 
-## misra: every shipped model in both real types against MISRA C:2012 (cppcheck's addon; about 15 min)
+## misra: every shipped model in both real types against MISRA C:2012 (cppcheck's addon; about 2 min)
 misra: $(STAMP) toolchain
 	$(BIN)/python -m mmsgen.misra
 

@@ -24,15 +24,16 @@ ADVISORY = {"1.2", "2.3", "2.4", "2.5", "2.6", "2.7", "4.2", "5.9", "8.7", "8.9"
 
 # Advisory rules the emitted C departs from, and why (docs/misra.md says more).
 DEVIATIONS = {
-    "15.5": "a function returns as soon as an input is found invalid or a quantity singular: the C contract "
-            "(outputs untouched on any error, never a NaN with an OK status) is kept by returning before any "
-            "output is written, which a single exit would turn into nesting a hundred levels deep",
+    "15.1": "each check of a generated function jumps forward to the function's one exit (done_:) as soon "
+            "as an input is found invalid or a quantity singular, before any output is written and before "
+            "the math library sees the invalid value; the jumps respect 15.2 and 15.3, and nesting the "
+            "straight-line code under every check instead would be a hundred levels deep",
+    "15.5": "the hand-written solvers and steppers of templates/model.c.j2 return as soon as a call fails "
+            "or a pivot is singular: the C contract (outputs untouched on any error, never a NaN with an OK "
+            "status) is kept by returning before any output is written",
     "8.7": "the functions with external linkage are the library's interface, called from the user's own "
            "translation units, which the check does not see",
     "2.5": "the size and index macros of the header are for the user's code (state layout, array sizes)",
-    "12.1": "in the hand-written solvers and steppers of templates/model.c.j2 (index arithmetic such as "
-            "i * n + j and the integrators' weighted sums) precedence is still C's own; the generated "
-            "arithmetic is parenthesised throughout",
 }
 
 FINDING = re.compile(r"^(?P<file>[^:]+):(?P<line>\d+):(?P<col>\d+): \w+: .*\[misra-c2012-(?P<rule>[\d.]+)\]")

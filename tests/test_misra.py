@@ -1,8 +1,7 @@
 """The emitted C against MISRA C:2012, checked by cppcheck's MISRA addon (not by us): no finding
 against a required or mandatory rule, and every advisory finding a documented deviation
-(mmsgen.misra.DEVIATIONS, docs/misra.md). The three smallest shipped models run here in both
-real types; cppcheck's value-flow analysis takes about a minute for each bicycle-sized file, so
-the whole set (every shipped model, both real types) is `make misra`."""
+(mmsgen.misra.DEVIATIONS, docs/misra.md). Every shipped model, in both real types (about 10 s of
+cppcheck for a bicycle-sized file)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,19 +11,19 @@ import pytest
 from mmsgen import misra
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST = ("rolling_disc", "chaplygin_sleigh", "two_wheeled_robot")
+SHIPPED = sorted(p.stem for p in (ROOT / "models").glob("*.yaml"))
 
 needs_cppcheck = pytest.mark.skipif(misra.cppcheck() is None, reason="cppcheck is not installed (make toolchain)")
 
 
 @needs_cppcheck
 @pytest.mark.parametrize("real", ["double", "float"])
-@pytest.mark.parametrize("stem", FAST)
+@pytest.mark.parametrize("stem", SHIPPED)
 def test_no_required_rule_is_broken(stem, real, tmp_path):
     source = misra.emit(ROOT / "models" / f"{stem}.yaml", real, tmp_path)
     counts = misra.findings(source)
     assert misra.unexplained(counts) == {}, counts
-    assert sum(counts.values()) > 0          # the addon ran and saw the file (15.5 at least is there)
+    assert sum(counts.values()) > 0          # the addon ran and saw the file (15.1 at least is there)
 
 
 def test_deviations_are_advisory_and_explained():

@@ -168,9 +168,11 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t p_mF = p[BICYCLE_BENCHMARK_P_MF];
     const real_t p_IFxx = p[BICYCLE_BENCHMARK_P_IFXX];
     const real_t p_IFyy = p[BICYCLE_BENCHMARK_P_IFYY];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_mB) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_IBzz) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
+    if (!((p_mB) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_IBzz) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t4 = BICYCLE_BENCHMARK_COS(p_lambda);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t4;
@@ -395,35 +397,35 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t99 = (p_IBxz*p_IBxz);
     const real_t t100 = -t99;
     const real_t t98 = p_IBxx*p_IBzz;
-    if (!((t100 + t98) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t100 + t98) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t101 = p_IByy*t98;
     const real_t t102 = p_IByy*t99;
-    if (!((t101 - t102) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t101 - t102) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t103 = p_IBxx + p_IByy + p_IBzz;
     const real_t t104 = BICYCLE_BENCHMARK_TOL_PARAMETER*t103;
     const real_t t105 = (0.5)*p_IBxx;
     const real_t t106 = (0.5)*p_IByy;
     const real_t t107 = (0.5)*p_IBzz;
     const real_t t108 = t105 + t106 - t107;
-    if (!((t104 + t108) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t104 + t108) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t109 = -t105 + t106 + t107;
-    if (!((t104 + t109) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t104 + t109) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t110 = t105 - t106 + t107;
-    if (!((t104 + t110) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t104 + t110) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t111 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t103*t103);
-    if (!((t100 + (t108*t109) + t111) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((t108*t110) + t111) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((t109*t110) + t111) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t100 + (t108*t109) + t111) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((t108*t110) + t111) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((t109*t110) + t111) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t112 = (p_IByy*p_IByy);
     const real_t t113 = (0.125)*p_IBxx;
     const real_t t114 = (p_IBzz*p_IBzz);
     const real_t t115 = (p_IBxx*p_IBxx);
     const real_t t116 = (0.125)*p_IByy;
     const real_t t117 = (0.125)*p_IBzz;
-    if (!((-(0.125*(p_IBxx*p_IBxx*p_IBxx)) - (0.125*(p_IByy*p_IByy*p_IByy)) - (0.125*(p_IBzz*p_IBzz*p_IBzz)) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t103*t103*t103)) - (0.25*t101) + ((0.5)*t102) - (t105*t99) - (t107*t99) + (t112*t113) + (t112*t117) + (t113*t114) + (t114*t116) + (t115*t116) + (t115*t117)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_mH) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((t29) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_IHyy*t29) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((-(0.125*(p_IBxx*p_IBxx*p_IBxx)) - (0.125*(p_IByy*p_IByy*p_IByy)) - (0.125*(p_IBzz*p_IBzz*p_IBzz)) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t103*t103*t103)) - (0.25*t101) + ((0.5)*t102) - (t105*t99) - (t107*t99) + (t112*t113) + (t112*t117) + (t113*t114) + (t114*t116) + (t115*t116) + (t115*t117)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_mH) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((t29) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_IHyy*t29) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t119 = (t5*t5*t5*t5);
     const real_t t118 = p_IHxx*p_IHzz;
     const real_t t120 = p_IHyy*t119;
@@ -436,7 +438,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t127 = t25*t27;
     const real_t t128 = t24*t26;
     const real_t t129 = t126*t128;
-    if (!(((2.0*p_IHyy*t127) - (t119*t126) + t121 - (t122*t126) + t124 - (2.0*t129)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!(((2.0*p_IHyy*t127) - (t119*t126) + t121 - (t122*t126) + t124 - (2.0*t129)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t130 = p_IHyy + t28 + t36;
     const real_t t131 = BICYCLE_BENCHMARK_TOL_PARAMETER*t130;
     const real_t t132 = (0.5)*p_IHyy;
@@ -447,17 +449,17 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t137 = (0.5)*t27;
     const real_t t138 = -t136 - t137 + t22;
     const real_t t139 = t132 + t135 + t138;
-    if (!((t131 + t139) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t131 + t139) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t140 = t136 + t137;
     const real_t t141 = -t132 + t135;
     const real_t t142 = t140 + t141;
-    if (!((t131 + t142) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((t131 + t132 - t133 - t134 + t140 + t23) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t131 + t142) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((t131 + t132 - t133 - t134 + t140 + t23) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t143 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t130*t130);
-    if (!(((t139*t142) + t143) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!(((t139*t142) + t143) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t144 = -t138 - t141;
-    if (!(((t139*t144) + t143 - ((t30 - t31 - t32)*(t30 - t31 - t32))) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((t142*t144) + t143) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!(((t139*t144) + t143 - ((t30 - t31 - t32)*(t30 - t31 - t32))) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((t142*t144) + t143) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t145 = (t5*t5*t5*t5*t5*t5);
     const real_t t146 = (p_IHxx*p_IHxx*p_IHxx);
     const real_t t147 = (0.125)*t146;
@@ -485,41 +487,41 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     const real_t t169 = (0.25)*p_IHyy*t128;
     const real_t t170 = (0.375)*t157;
     const real_t t171 = t119*t35;
-    if (!(((p_IHxx*t145*t156) - (p_IHxx*t152) - (0.125*(p_IHyy*p_IHyy*p_IHyy)) + (p_IHzz*t145*t158) - (p_IHzz*t152) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t130*t130*t130)) + (t119*t160) + (t120*t156) + (t120*t158) - (0.25*t121) + (t122*t160) + (t122*t168*t34) + (t122*t170*t27) + (t123*t156) + (t123*t158) - (0.25*t124) - (t127*t132) + t129 - (t145*t147) - (t145*t150) - (t147*t148) - (t148*t150) - (t151*t153) - (t151*t159) + (t153*t156) + (t154*t25) + (t154*t27) + (t154*t34) + (t154*t35) + (t155*t169) + (t157*t169) + (t158*t159) - (t161*t162) - (t161*t163) - (t162*t164) - (t163*t164) - (t165*t167) - (t165*t171) - (t166*t27) - (t166*t34) + (t167*t168) + (t170*t171)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((BICYCLE_BENCHMARK_TOL_PARAMETER) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_mF) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_IFxx) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!(((p_IHxx*t145*t156) - (p_IHxx*t152) - (0.125*(p_IHyy*p_IHyy*p_IHyy)) + (p_IHzz*t145*t158) - (p_IHzz*t152) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t130*t130*t130)) + (t119*t160) + (t120*t156) + (t120*t158) - (0.25*t121) + (t122*t160) + (t122*t168*t34) + (t122*t170*t27) + (t123*t156) + (t123*t158) - (0.25*t124) - (t127*t132) + t129 - (t145*t147) - (t145*t150) - (t147*t148) - (t148*t150) - (t151*t153) - (t151*t159) + (t153*t156) + (t154*t25) + (t154*t27) + (t154*t34) + (t154*t35) + (t155*t169) + (t157*t169) + (t158*t159) - (t161*t162) - (t161*t163) - (t162*t164) - (t163*t164) - (t165*t167) - (t165*t171) - (t166*t27) - (t166*t34) + (t167*t168) + (t170*t171)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((BICYCLE_BENCHMARK_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_mF) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_IFxx) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t172 = (p_IFxx*p_IFxx);
-    if (!((t172) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_IFyy*t172) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t172) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_IFyy*t172) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t173 = (2.0*p_IFxx) + p_IFyy;
     const real_t t174 = BICYCLE_BENCHMARK_TOL_PARAMETER*t173;
-    if (!((t174 + t96) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t174 + t96) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t175 = p_IFxx - t96;
-    if (!((t174 + t175) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t174 + t175) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t176 = (0.25)*(p_IFyy*p_IFyy);
     const real_t t177 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t173*t173);
-    if (!((t176 + t177) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((t175*t96) + t177) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((p_IFxx*t176) - (0.125*(p_IFyy*p_IFyy*p_IFyy)) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t173*t173*t173))) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_mR) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_IRxx) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t176 + t177) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((t175*t96) + t177) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((p_IFxx*t176) - (0.125*(p_IFyy*p_IFyy*p_IFyy)) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t173*t173*t173))) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_mR) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_IRxx) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t178 = (p_IRxx*p_IRxx);
-    if (!((t178) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_IRyy*t178) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t178) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_IRyy*t178) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t179 = (2.0*p_IRxx) + p_IRyy;
     const real_t t180 = BICYCLE_BENCHMARK_TOL_PARAMETER*t179;
-    if (!((t180 + t97) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t180 + t97) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t181 = p_IRxx - t97;
-    if (!((t180 + t181) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t180 + t181) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t t182 = (0.25)*(p_IRyy*p_IRyy);
     const real_t t183 = BICYCLE_BENCHMARK_TOL_PARAMETER*(t179*t179);
-    if (!((t182 + t183) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((t181*t97) + t183) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!(((p_IRxx*t182) - (0.125*(p_IRyy*p_IRyy*p_IRyy)) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t179*t179*t179))) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_rF) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((p_rR) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
-    if (!((BICYCLE_BENCHMARK_TOL_PARAMETER + p_g) > 0.0)) { return BICYCLE_BENCHMARK_ERR_PARAMETER; }
+    if (!((t182 + t183) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((t181*t97) + t183) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!(((p_IRxx*t182) - (0.125*(p_IRyy*p_IRyy*p_IRyy)) + (BICYCLE_BENCHMARK_TOL_PARAMETER*(t179*t179*t179))) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_rF) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((p_rR) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+    if (!((BICYCLE_BENCHMARK_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -669,7 +671,7 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     pw[BICYCLE_BENCHMARK_PW_P_W] = out0_;
     pw[BICYCLE_BENCHMARK_PW_P_C] = out1_;
@@ -803,7 +805,8 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
     pw[BICYCLE_BENCHMARK_PW_PC_71] = out129_;
     pw[BICYCLE_BENCHMARK_PW_PC_72] = out130_;
     pw[BICYCLE_BENCHMARK_PW_PC_73] = out131_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -919,7 +922,9 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t pc_63 = pw[BICYCLE_BENCHMARK_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_BENCHMARK_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -937,8 +942,8 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -1006,17 +1011,17 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
@@ -1033,18 +1038,18 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
@@ -1208,7 +1213,7 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
-    if (!((Mr0_0) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
     const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
     const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
@@ -1222,12 +1227,12 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1272,7 +1277,7 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     xdot[BICYCLE_BENCHMARK_X_QUAT_W] = out0_;
     xdot[BICYCLE_BENCHMARK_X_QUAT_X] = out1_;
@@ -1293,7 +1298,8 @@ static int bicycle_benchmark_rhs_chart(const real_t x[BICYCLE_BENCHMARK_NX], con
     xdot[BICYCLE_BENCHMARK_X_OMEGA0Z] = out16_;
     xdot[BICYCLE_BENCHMARK_X_R2DOT] = out17_;
     xdot[BICYCLE_BENCHMARK_X_R3DOT] = out18_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1418,7 +1424,9 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t pc_63 = pw[BICYCLE_BENCHMARK_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_BENCHMARK_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1436,8 +1444,8 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -1510,17 +1518,17 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
@@ -1537,18 +1545,18 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
@@ -1717,7 +1725,7 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t g7 = t70;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
-    if (!((Mr0_0) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
     const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
     const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
@@ -1731,12 +1739,12 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return BICYCLE_BENCHMARK_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = BICYCLE_BENCHMARK_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1809,7 +1817,7 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     xdot[BICYCLE_BENCHMARK_X_QUAT_W] = out0_;
     xdot[BICYCLE_BENCHMARK_X_QUAT_X] = out1_;
@@ -1836,7 +1844,8 @@ static int bicycle_benchmark_dynamics_chart(const real_t x[BICYCLE_BENCHMARK_NX]
     lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_X] = out22_;
     lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_Y] = out23_;
     lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_Z] = out24_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1898,7 +1907,9 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t pc_71 = pw[BICYCLE_BENCHMARK_PW_PC_71];
     const real_t pc_72 = pw[BICYCLE_BENCHMARK_PW_PC_72];
     const real_t pc_73 = pw[BICYCLE_BENCHMARK_PW_PC_73];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1907,8 +1918,8 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -1943,12 +1954,13 @@ int bicycle_benchmark_energy(const real_t x[BICYCLE_BENCHMARK_NX], const real_t 
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     energy[BICYCLE_BENCHMARK_ENERGY_T] = out0_;
     energy[BICYCLE_BENCHMARK_ENERGY_V] = out1_;
     energy[BICYCLE_BENCHMARK_ENERGY_E] = out2_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -1982,7 +1994,9 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t pc_6 = pw[BICYCLE_BENCHMARK_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_BENCHMARK_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_BENCHMARK_PW_PC_10];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1991,8 +2005,8 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2003,13 +2017,13 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -2051,7 +2065,7 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     holonomic[BICYCLE_BENCHMARK_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_BENCHMARK_HOL_HEIGHT_REAR] = out1_;
@@ -2061,7 +2075,8 @@ int bicycle_benchmark_residuals(const real_t x[BICYCLE_BENCHMARK_NX], const real
     velocity[BICYCLE_BENCHMARK_CV_REAR_X] = out5_;
     velocity[BICYCLE_BENCHMARK_CV_REAR_Y] = out6_;
     velocity[BICYCLE_BENCHMARK_CV_REAR_Z] = out7_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -2085,7 +2100,9 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t pc_4 = pw[BICYCLE_BENCHMARK_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_BENCHMARK_PW_PC_5];
     const real_t pc_10 = pw[BICYCLE_BENCHMARK_PW_PC_10];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2094,8 +2111,8 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2107,13 +2124,13 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t t4 = rear_k*up0_x;
@@ -2145,7 +2162,7 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     holonomic[BICYCLE_BENCHMARK_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_BENCHMARK_HOL_HEIGHT_REAR] = out1_;
@@ -2153,7 +2170,8 @@ int bicycle_benchmark_holonomic_jacobian(const real_t x[BICYCLE_BENCHMARK_NX], c
     jacobian[1] = out3_;
     jacobian[2] = out4_;
     jacobian[3] = out5_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -2188,7 +2206,9 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t pc_1 = pw[BICYCLE_BENCHMARK_PW_PC_1];
     const real_t pc_2 = pw[BICYCLE_BENCHMARK_PW_PC_2];
     const real_t pc_10 = pw[BICYCLE_BENCHMARK_PW_PC_10];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2206,8 +2226,8 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2224,13 +2244,13 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -2288,7 +2308,7 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     y[BICYCLE_BENCHMARK_Y_YAW] = out0_;
     y[BICYCLE_BENCHMARK_Y_ROLL] = out1_;
@@ -2315,7 +2335,8 @@ int bicycle_benchmark_outputs(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
     y[BICYCLE_BENCHMARK_Y_R1DOT] = out22_;
     y[BICYCLE_BENCHMARK_Y_R2DOT] = out23_;
     y[BICYCLE_BENCHMARK_Y_R3DOT] = out24_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -2354,7 +2375,9 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t pc_9 = pw[BICYCLE_BENCHMARK_PW_PC_9];
     const real_t pc_11 = pw[BICYCLE_BENCHMARK_PW_PC_11];
     const real_t pc_12 = pw[BICYCLE_BENCHMARK_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2363,8 +2386,8 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2397,17 +2420,17 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_SINGULAR; goto done_; }
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
@@ -2424,18 +2447,18 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_SINGULAR; goto done_; }
     const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_SINGULAR; goto done_; }
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
+    if (!((-(BICYCLE_BENCHMARK_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_SINGULAR; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
@@ -2475,7 +2498,7 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2483,7 +2506,8 @@ static int bicycle_benchmark_velocity_completion(const real_t x[BICYCLE_BENCHMAR
     vD[3] = out3_;
     vD[4] = out4_;
     vD[5] = out5_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -2515,7 +2539,9 @@ static int bicycle_benchmark_constraint_matrix(const real_t x[BICYCLE_BENCHMARK_
     const real_t pc_9 = pw[BICYCLE_BENCHMARK_PW_PC_9];
     const real_t pc_11 = pw[BICYCLE_BENCHMARK_PW_PC_11];
     const real_t pc_12 = pw[BICYCLE_BENCHMARK_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2524,8 +2550,8 @@ static int bicycle_benchmark_constraint_matrix(const real_t x[BICYCLE_BENCHMARK_
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2558,13 +2584,13 @@ static int bicycle_benchmark_constraint_matrix(const real_t x[BICYCLE_BENCHMARK_
     const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -2643,7 +2669,7 @@ static int bicycle_benchmark_constraint_matrix(const real_t x[BICYCLE_BENCHMARK_
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_)));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2699,7 +2725,8 @@ static int bicycle_benchmark_constraint_matrix(const real_t x[BICYCLE_BENCHMARK_
     C[51] = out51_;
     C[52] = out52_;
     C[53] = out53_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -2810,7 +2837,9 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t pc_63 = pw[BICYCLE_BENCHMARK_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_BENCHMARK_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_BENCHMARK_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -2828,8 +2857,8 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -2897,13 +2926,13 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_BENCHMARK_SQRT(front_d2));
     const real_t front_k = front_inv*p_rF;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_CONTACT; }
+    if (!((-BICYCLE_BENCHMARK_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_BENCHMARK_SQRT(rear_d2));
     const real_t rear_k = p_rR*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -3214,7 +3243,7 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
             (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
             (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
             (out156_ + out157_ + (out158_ + out159_)))));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3376,7 +3405,8 @@ static int bicycle_benchmark_motion_terms(const real_t x[BICYCLE_BENCHMARK_NX], 
     rates[7] = out157_;
     rates[8] = out158_;
     rates[9] = out159_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -3395,11 +3425,13 @@ static int bicycle_benchmark_multiplier_map(const real_t x[BICYCLE_BENCHMARK_NX]
     const real_t pc_0 = pw[BICYCLE_BENCHMARK_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_BENCHMARK_PW_PC_1];
     const real_t pc_2 = pw[BICYCLE_BENCHMARK_PW_PC_2];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_BENCHMARK_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_BENCHMARK_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_BENCHMARK_COS(x_r1);
     const real_t s1 = BICYCLE_BENCHMARK_SIN(x_r1);
@@ -3450,7 +3482,7 @@ static int bicycle_benchmark_multiplier_map(const real_t x[BICYCLE_BENCHMARK_NX]
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -3488,7 +3520,8 @@ static int bicycle_benchmark_multiplier_map(const real_t x[BICYCLE_BENCHMARK_NX]
     T[33] = out33_;
     T[34] = out34_;
     T[35] = out35_;
-    return BICYCLE_BENCHMARK_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -3499,7 +3532,7 @@ int bicycle_benchmark_rhs_batch(int n, const real_t *x, int x_stride, const real
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_benchmark_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * BICYCLE_BENCHMARK_NX]);
+        const int st = bicycle_benchmark_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_BENCHMARK_NX)]);
         status[k] = st;
         if (st != BICYCLE_BENCHMARK_OK) { ++failed; }
     }
@@ -3514,7 +3547,7 @@ int bicycle_benchmark_residuals_batch(int n, const real_t *x, int x_stride, cons
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_benchmark_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * BICYCLE_BENCHMARK_NHOL], &velocity[(long)k * BICYCLE_BENCHMARK_NLAMBDA]);
+        const int st = bicycle_benchmark_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_BENCHMARK_NHOL)], &velocity[((long)k * BICYCLE_BENCHMARK_NLAMBDA)]);
         status[k] = st;
         if (st != BICYCLE_BENCHMARK_OK) { ++failed; }
     }
@@ -3529,7 +3562,7 @@ int bicycle_benchmark_outputs_batch(int n, const real_t *x, int x_stride, const 
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_benchmark_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * BICYCLE_BENCHMARK_NY]);
+        const int st = bicycle_benchmark_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_BENCHMARK_NY)]);
         status[k] = st;
         if (st != BICYCLE_BENCHMARK_OK) { ++failed; }
     }
@@ -3546,25 +3579,25 @@ static int bicycle_benchmark_solve_small(int n, real_t A[], real_t b[], real_t t
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (BICYCLE_BENCHMARK_FABS(A[i * n + k]) > BICYCLE_BENCHMARK_FABS(A[piv * n + k])) { piv = i; }
+            if (BICYCLE_BENCHMARK_FABS(A[(i * n) + k]) > BICYCLE_BENCHMARK_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(BICYCLE_BENCHMARK_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(BICYCLE_BENCHMARK_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -3577,15 +3610,15 @@ static int bicycle_benchmark_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = BICYCLE_BENCHMARK_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = BICYCLE_BENCHMARK_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -3597,12 +3630,12 @@ static void bicycle_benchmark_cholesky_solve(int n, const real_t L[], real_t b[]
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -3634,41 +3667,41 @@ static int bicycle_benchmark_unreduced_solve(const real_t x[BICYCLE_BENCHMARK_NX
     st = bicycle_benchmark_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     for (i = 0; i < BICYCLE_BENCHMARK_NVEL; ++i) {
-        if (!(M[i * BICYCLE_BENCHMARK_NVEL + i] > 0.0)) { return BICYCLE_BENCHMARK_ERR_MASS; }
-        s[i] = 1.0 / BICYCLE_BENCHMARK_SQRT(M[i * BICYCLE_BENCHMARK_NVEL + i]);
+        if (!(M[(i * BICYCLE_BENCHMARK_NVEL) + i] > 0.0)) { return BICYCLE_BENCHMARK_ERR_MASS; }
+        s[i] = 1.0 / BICYCLE_BENCHMARK_SQRT(M[(i * BICYCLE_BENCHMARK_NVEL) + i]);
     }
     for (i = 0; i < BICYCLE_BENCHMARK_NVEL; ++i) {
-        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { M[i * BICYCLE_BENCHMARK_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { M[(i * BICYCLE_BENCHMARK_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) {
-            C[k * BICYCLE_BENCHMARK_NVEL + j] *= s[j];
-            n2 += C[k * BICYCLE_BENCHMARK_NVEL + j] * C[k * BICYCLE_BENCHMARK_NVEL + j];
+            C[(k * BICYCLE_BENCHMARK_NVEL) + j] *= s[j];
+            n2 += C[(k * BICYCLE_BENCHMARK_NVEL) + j] * C[(k * BICYCLE_BENCHMARK_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
         s[BICYCLE_BENCHMARK_NVEL + k] = 1.0 / BICYCLE_BENCHMARK_SQRT(n2);
-        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { C[k * BICYCLE_BENCHMARK_NVEL + j] *= s[BICYCLE_BENCHMARK_NVEL + k]; }
+        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { C[(k * BICYCLE_BENCHMARK_NVEL) + j] *= s[BICYCLE_BENCHMARK_NVEL + k]; }
         m[k] = -s[BICYCLE_BENCHMARK_NVEL + k] * cdv[k];
     }
     if (!bicycle_benchmark_cholesky(BICYCLE_BENCHMARK_NVEL, M, BICYCLE_BENCHMARK_TOL_RANK)) { return BICYCLE_BENCHMARK_ERR_MASS; }
     bicycle_benchmark_cholesky_solve(BICYCLE_BENCHMARK_NVEL, M, a0);
     for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { z[j] = C[k * BICYCLE_BENCHMARK_NVEL + j]; }
+        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { z[j] = C[(k * BICYCLE_BENCHMARK_NVEL) + j]; }
         bicycle_benchmark_cholesky_solve(BICYCLE_BENCHMARK_NVEL, M, z);
         for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { e += C[i * BICYCLE_BENCHMARK_NVEL + j] * z[j]; }
-            S[i * BICYCLE_BENCHMARK_ND + k] = e;
+            for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { e += C[(i * BICYCLE_BENCHMARK_NVEL) + j] * z[j]; }
+            S[(i * BICYCLE_BENCHMARK_ND) + k] = e;
         }
-        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { m[k] -= C[k * BICYCLE_BENCHMARK_NVEL + j] * a0[j]; }
+        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { m[k] -= C[(k * BICYCLE_BENCHMARK_NVEL) + j] * a0[j]; }
     }
     if (!bicycle_benchmark_cholesky(BICYCLE_BENCHMARK_ND, S, BICYCLE_BENCHMARK_TOL_RANK)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
     bicycle_benchmark_cholesky_solve(BICYCLE_BENCHMARK_ND, S, m);
     for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { z[j] += C[k * BICYCLE_BENCHMARK_NVEL + j] * m[k]; }
+        for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { z[j] += C[(k * BICYCLE_BENCHMARK_NVEL) + j] * m[k]; }
     }
     bicycle_benchmark_cholesky_solve(BICYCLE_BENCHMARK_NVEL, M, z);
     for (i = 0; i < BICYCLE_BENCHMARK_NQ; ++i) { out[i] = rates[i]; }
@@ -3678,7 +3711,7 @@ static int bicycle_benchmark_unreduced_solve(const real_t x[BICYCLE_BENCHMARK_NX
     }
     for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) {
         const int c = bicycle_benchmark_dependent_[k];
-        out[BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { mu[k] = s[BICYCLE_BENCHMARK_NVEL + k] * m[k]; }
@@ -3706,7 +3739,7 @@ static int bicycle_benchmark_unreduced(const real_t x[BICYCLE_BENCHMARK_NX], con
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
         for (i = 0; i < BICYCLE_BENCHMARK_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { lam[i] += T[i * BICYCLE_BENCHMARK_ND + k] * mu[k]; }
+            for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { lam[i] += T[(i * BICYCLE_BENCHMARK_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -3725,8 +3758,8 @@ int bicycle_benchmark_complete(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     int st;
     st = bicycle_benchmark_velocity_completion(x, pw, vD);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
-    for (i = 0; i < BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { x_out[BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV + i] = vD[i]; }
+    for (i = 0; i < (BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { x_out[(BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV) + i] = vD[i]; }
     return BICYCLE_BENCHMARK_OK;
 }
 
@@ -3746,22 +3779,22 @@ static int bicycle_benchmark_project_velocity(real_t xw[BICYCLE_BENCHMARK_NX], c
     st = bicycle_benchmark_constraint_matrix(xw, pw, C);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     for (k = 0; k < BICYCLE_BENCHMARK_NV; ++k) { v[bicycle_benchmark_independent_[k]] = xw[BICYCLE_BENCHMARK_NQ + k]; }
-    for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { v[bicycle_benchmark_dependent_[k]] = xw[BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV + k]; }
+    for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { v[bicycle_benchmark_dependent_[k]] = xw[(BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV) + k]; }
     for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { y[i] += C[i * BICYCLE_BENCHMARK_NVEL + j] * v[j]; }
+        for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { y[i] += C[(i * BICYCLE_BENCHMARK_NVEL) + j] * v[j]; }
         for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) {
-            A[i * BICYCLE_BENCHMARK_ND + k] = 0.0;
-            for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { A[i * BICYCLE_BENCHMARK_ND + k] += C[i * BICYCLE_BENCHMARK_NVEL + j] * C[k * BICYCLE_BENCHMARK_NVEL + j]; }
+            A[(i * BICYCLE_BENCHMARK_ND) + k] = 0.0;
+            for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) { A[(i * BICYCLE_BENCHMARK_ND) + k] += C[(i * BICYCLE_BENCHMARK_NVEL) + j] * C[(k * BICYCLE_BENCHMARK_NVEL) + j]; }
         }
-        if (A[i * BICYCLE_BENCHMARK_ND + i] > scale) { scale = A[i * BICYCLE_BENCHMARK_ND + i]; }
+        if (A[(i * BICYCLE_BENCHMARK_ND) + i] > scale) { scale = A[(i * BICYCLE_BENCHMARK_ND) + i]; }
     }
     if (!bicycle_benchmark_solve_small(BICYCLE_BENCHMARK_ND, A, y, BICYCLE_BENCHMARK_TOL_RANK * scale)) { return BICYCLE_BENCHMARK_ERR_SINGULAR; }
     for (j = 0; j < BICYCLE_BENCHMARK_NVEL; ++j) {
-        for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { v[j] -= C[i * BICYCLE_BENCHMARK_NVEL + j] * y[i]; }
+        for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { v[j] -= C[(i * BICYCLE_BENCHMARK_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < BICYCLE_BENCHMARK_NV; ++k) { xw[BICYCLE_BENCHMARK_NQ + k] = v[bicycle_benchmark_independent_[k]]; }
-    for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { xw[BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV + k] = v[bicycle_benchmark_dependent_[k]]; }
+    for (k = 0; k < BICYCLE_BENCHMARK_ND; ++k) { xw[(BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV) + k] = v[bicycle_benchmark_dependent_[k]]; }
     return BICYCLE_BENCHMARK_OK;
 }
 
@@ -3778,15 +3811,15 @@ static void bicycle_benchmark_rotate_body(real_t q[4], const real_t e[3], real_t
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void bicycle_benchmark_normalise(real_t x[BICYCLE_BENCHMARK_NX])
 {
-    const real_t n2 = x[BICYCLE_BENCHMARK_X_QUAT_W] * x[BICYCLE_BENCHMARK_X_QUAT_W] + x[BICYCLE_BENCHMARK_X_QUAT_X] * x[BICYCLE_BENCHMARK_X_QUAT_X] + x[BICYCLE_BENCHMARK_X_QUAT_Y] * x[BICYCLE_BENCHMARK_X_QUAT_Y] + x[BICYCLE_BENCHMARK_X_QUAT_Z] * x[BICYCLE_BENCHMARK_X_QUAT_Z];
+    const real_t n2 = (x[BICYCLE_BENCHMARK_X_QUAT_W] * x[BICYCLE_BENCHMARK_X_QUAT_W]) + (x[BICYCLE_BENCHMARK_X_QUAT_X] * x[BICYCLE_BENCHMARK_X_QUAT_X]) + (x[BICYCLE_BENCHMARK_X_QUAT_Y] * x[BICYCLE_BENCHMARK_X_QUAT_Y]) + (x[BICYCLE_BENCHMARK_X_QUAT_Z] * x[BICYCLE_BENCHMARK_X_QUAT_Z]);
     const real_t k = 1.0 / BICYCLE_BENCHMARK_SQRT(n2);
     x[BICYCLE_BENCHMARK_X_QUAT_W] *= k; x[BICYCLE_BENCHMARK_X_QUAT_X] *= k; x[BICYCLE_BENCHMARK_X_QUAT_Y] *= k; x[BICYCLE_BENCHMARK_X_QUAT_Z] *= k;
 }
@@ -3802,15 +3835,15 @@ int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[BICYCLE_BENCHMARK_X_QUAT_W] * xw[BICYCLE_BENCHMARK_X_QUAT_W] + xw[BICYCLE_BENCHMARK_X_QUAT_X] * xw[BICYCLE_BENCHMARK_X_QUAT_X]
-                          + xw[BICYCLE_BENCHMARK_X_QUAT_Y] * xw[BICYCLE_BENCHMARK_X_QUAT_Y] + xw[BICYCLE_BENCHMARK_X_QUAT_Z] * xw[BICYCLE_BENCHMARK_X_QUAT_Z];
+        const real_t n2 = (xw[BICYCLE_BENCHMARK_X_QUAT_W] * xw[BICYCLE_BENCHMARK_X_QUAT_W]) + (xw[BICYCLE_BENCHMARK_X_QUAT_X] * xw[BICYCLE_BENCHMARK_X_QUAT_X])
+                          + (xw[BICYCLE_BENCHMARK_X_QUAT_Y] * xw[BICYCLE_BENCHMARK_X_QUAT_Y]) + (xw[BICYCLE_BENCHMARK_X_QUAT_Z] * xw[BICYCLE_BENCHMARK_X_QUAT_Z]);
         if (!(n2 > BICYCLE_BENCHMARK_TOL_QUAT)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
     }
     bicycle_benchmark_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[BICYCLE_BENCHMARK_NHOL];
         real_t jac[BICYCLE_BENCHMARK_NHOL_JAC];
-        real_t A[BICYCLE_BENCHMARK_NFREE * BICYCLE_BENCHMARK_NFREE];
+        real_t A[(BICYCLE_BENCHMARK_NFREE * BICYCLE_BENCHMARK_NFREE)];
         real_t d[BICYCLE_BENCHMARK_NFREE];
         real_t worst = 0.0;
         int j;
@@ -3827,11 +3860,11 @@ int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_BENCHMARK_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) { d[j] -= jac[i * BICYCLE_BENCHMARK_NFREE + j] * hol[i]; }
+            for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) { d[j] -= jac[(i * BICYCLE_BENCHMARK_NFREE) + j] * hol[i]; }
             for (k = 0; k < BICYCLE_BENCHMARK_NFREE; ++k) {
-                A[j * BICYCLE_BENCHMARK_NFREE + k] = 0.0;
+                A[(j * BICYCLE_BENCHMARK_NFREE) + k] = 0.0;
                 for (i = 0; i < BICYCLE_BENCHMARK_NHOL; ++i) {
-                    A[j * BICYCLE_BENCHMARK_NFREE + k] += jac[i * BICYCLE_BENCHMARK_NFREE + j] * jac[i * BICYCLE_BENCHMARK_NFREE + k];
+                    A[(j * BICYCLE_BENCHMARK_NFREE) + k] += jac[(i * BICYCLE_BENCHMARK_NFREE) + j] * jac[(i * BICYCLE_BENCHMARK_NFREE) + k];
                 }
             }
         }
@@ -3860,7 +3893,7 @@ int bicycle_benchmark_project(const real_t x[BICYCLE_BENCHMARK_NX], const real_t
         real_t vD[BICYCLE_BENCHMARK_ND];
         int st = bicycle_benchmark_velocity_completion(xw, pw, vD);
         if (st == BICYCLE_BENCHMARK_OK) {
-            for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { xw[BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV + i] = vD[i]; }
+            for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { xw[(BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV) + i] = vD[i]; }
         } else if (st == BICYCLE_BENCHMARK_ERR_SINGULAR) {
             st = bicycle_benchmark_project_velocity(xw, pw);
             if (st != BICYCLE_BENCHMARK_OK) { return st; }
@@ -3880,7 +3913,7 @@ static void bicycle_benchmark_stage(real_t xt[BICYCLE_BENCHMARK_NX], const real_
     real_t vD[BICYCLE_BENCHMARK_ND];
     int i;
     if (bicycle_benchmark_velocity_completion(xt, pw, vD) == BICYCLE_BENCHMARK_OK) {
-        for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { xt[BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV + i] = vD[i]; }
+        for (i = 0; i < BICYCLE_BENCHMARK_ND; ++i) { xt[(BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV) + i] = vD[i]; }
     }
 }
 
@@ -3896,19 +3929,19 @@ int bicycle_benchmark_rk4_step(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     int st;
     st = bicycle_benchmark_rhs(x, u, pw, k1);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
-    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     bicycle_benchmark_stage(xt, pw);
     st = bicycle_benchmark_rhs(xt, u, pw, k2);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
-    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     bicycle_benchmark_stage(xt, pw);
     st = bicycle_benchmark_rhs(xt, u, pw, k3);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
-    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     bicycle_benchmark_stage(xt, pw);
     st = bicycle_benchmark_rhs(xt, u, pw, k4);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
-    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return bicycle_benchmark_project(xt, pw, x_next);
 }
 
@@ -3941,7 +3974,7 @@ int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BI
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = bicycle_benchmark_rhs(x, u, pw, fn);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -3952,7 +3985,7 @@ int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BI
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     bicycle_benchmark_stage(xt, pw);
     /* E */
@@ -3960,8 +3993,8 @@ int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BI
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = bicycle_benchmark_project(xt, pw, x_next);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
@@ -3976,7 +4009,7 @@ int bicycle_benchmark_integrate(bicycle_benchmark_abm_state *s, const real_t x0[
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_BENCHMARK_NX];
@@ -3998,9 +4031,9 @@ static real_t bicycle_benchmark_error_norm(const real_t e[BICYCLE_BENCHMARK_NX],
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
         const real_t ax = BICYCLE_BENCHMARK_FABS(x[i]);
         const real_t ay = BICYCLE_BENCHMARK_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return BICYCLE_BENCHMARK_SQRT(s / (real_t)BICYCLE_BENCHMARK_NX);
@@ -4062,8 +4095,8 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_BENCHMARK_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -4074,17 +4107,17 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-            const real_t sc = atol + rtol * BICYCLE_BENCHMARK_FABS(x[i]);
+            const real_t sc = atol + (rtol * BICYCLE_BENCHMARK_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * BICYCLE_BENCHMARK_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -4092,56 +4125,56 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = BICYCLE_BENCHMARK_TOL_STEP * (BICYCLE_BENCHMARK_FABS(t) > 1.0 ? BICYCLE_BENCHMARK_FABS(t) : 1.0);
+        const real_t floor = BICYCLE_BENCHMARK_TOL_STEP * ((BICYCLE_BENCHMARK_FABS(t) > 1.0) ? BICYCLE_BENCHMARK_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = bicycle_benchmark_rhs(xt, u, pw, k2);
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
-        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = bicycle_benchmark_rhs(xt, u, pw, k3);
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
-        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = bicycle_benchmark_rhs(xt, u, pw, k4);
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
-        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = bicycle_benchmark_rhs(xt, u, pw, k5);
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
         for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = bicycle_benchmark_rhs(xt, u, pw, k6);
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
         for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = bicycle_benchmark_rhs(y, u, pw, k7);
         if (st != BICYCLE_BENCHMARK_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = bicycle_benchmark_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = bicycle_benchmark_project(xt, pw, &xs[(long)next * BICYCLE_BENCHMARK_NX]);
                 if (st != BICYCLE_BENCHMARK_OK) { return st; }
@@ -4163,14 +4196,14 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * BICYCLE_BENCHMARK_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * BICYCLE_BENCHMARK_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return BICYCLE_BENCHMARK_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return BICYCLE_BENCHMARK_ERR_STEPSIZE; }
     }
     return BICYCLE_BENCHMARK_OK;
 }

@@ -168,9 +168,11 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t p_I2zz = p[BICYCLE_PAPER_P_I2ZZ];
     const real_t p_I3xx = p[BICYCLE_PAPER_P_I3XX];
     const real_t p_I3zz = p[BICYCLE_PAPER_P_I3ZZ];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_m0) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_I0xx) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
+    if (!((p_m0) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_I0xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t3 = BICYCLE_PAPER_COS(p_theta);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t3;
@@ -377,96 +379,96 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     const real_t t80 = p_I0xx*p_I0yy;
     const real_t t81 = (p_I0xy*p_I0xy);
     const real_t t82 = -t81;
-    if (!((t80 + t82) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t80 + t82) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t83 = p_I0zz*t80;
     const real_t t84 = p_I0zz*t81;
-    if (!((t83 - t84) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t83 - t84) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t85 = p_I0xx + p_I0yy + p_I0zz;
     const real_t t86 = BICYCLE_PAPER_TOL_PARAMETER*t85;
     const real_t t87 = (0.5)*p_I0xx;
     const real_t t88 = (0.5)*p_I0yy;
     const real_t t89 = (0.5)*p_I0zz;
     const real_t t90 = -t87 + t88 + t89;
-    if (!((t86 + t90) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t86 + t90) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t91 = t87 - t88 + t89;
-    if (!((t86 + t91) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t86 + t91) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t92 = t87 + t88 - t89;
-    if (!((t86 + t92) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t86 + t92) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t93 = BICYCLE_PAPER_TOL_PARAMETER*(t85*t85);
-    if (!((t82 + (t90*t91) + t93) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((t90*t92) + t93) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((t91*t92) + t93) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t82 + (t90*t91) + t93) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((t90*t92) + t93) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((t91*t92) + t93) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t94 = (p_I0yy*p_I0yy);
     const real_t t95 = (0.125)*p_I0xx;
     const real_t t96 = (p_I0zz*p_I0zz);
     const real_t t97 = (p_I0xx*p_I0xx);
     const real_t t98 = (0.125)*p_I0yy;
     const real_t t99 = (0.125)*p_I0zz;
-    if (!((-(0.125*(p_I0xx*p_I0xx*p_I0xx)) - (0.125*(p_I0yy*p_I0yy*p_I0yy)) - (0.125*(p_I0zz*p_I0zz*p_I0zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t85*t85*t85)) - (t81*t87) - (t81*t88) - (0.25*t83) + ((0.5)*t84) + (t94*t95) + (t94*t99) + (t95*t96) + (t96*t98) + (t97*t98) + (t97*t99)) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_m1) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_I1xx) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((-(0.125*(p_I0xx*p_I0xx*p_I0xx)) - (0.125*(p_I0yy*p_I0yy*p_I0yy)) - (0.125*(p_I0zz*p_I0zz*p_I0zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t85*t85*t85)) - (t81*t87) - (t81*t88) - (0.25*t83) + ((0.5)*t84) + (t94*t95) + (t94*t99) + (t95*t96) + (t96*t98) + (t97*t98) + (t97*t99)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_m1) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_I1xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t100 = p_I1xx*p_I1yy;
-    if (!((t100) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t100) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t101 = p_I1zz*t100;
     const real_t t102 = (p_I1zx*p_I1zx);
     const real_t t103 = p_I1yy*t102;
-    if (!((t101 - t103) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t101 - t103) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t104 = p_I1xx + p_I1yy + p_I1zz;
     const real_t t105 = BICYCLE_PAPER_TOL_PARAMETER*t104;
     const real_t t106 = (0.5)*p_I1xx;
     const real_t t107 = (0.5)*p_I1yy;
     const real_t t108 = (0.5)*p_I1zz;
     const real_t t109 = -t106 + t107 + t108;
-    if (!((t105 + t109) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t105 + t109) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t110 = t106 - t107 + t108;
-    if (!((t105 + t110) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t105 + t110) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t111 = t106 + t107 - t108;
-    if (!((t105 + t111) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t105 + t111) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t112 = BICYCLE_PAPER_TOL_PARAMETER*(t104*t104);
-    if (!(((t109*t110) + t112) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((-t102 + (t109*t111) + t112) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((t110*t111) + t112) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!(((t109*t110) + t112) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((-t102 + (t109*t111) + t112) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((t110*t111) + t112) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t113 = (p_I1yy*p_I1yy);
     const real_t t114 = (0.125)*p_I1xx;
     const real_t t115 = (p_I1zz*p_I1zz);
     const real_t t116 = (p_I1xx*p_I1xx);
     const real_t t117 = (0.125)*p_I1yy;
     const real_t t118 = (0.125)*p_I1zz;
-    if (!((-(0.125*(p_I1xx*p_I1xx*p_I1xx)) - (0.125*(p_I1yy*p_I1yy*p_I1yy)) - (0.125*(p_I1zz*p_I1zz*p_I1zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t104*t104*t104)) - (0.25*t101) - (t102*t106) - (t102*t108) + ((0.5)*t103) + (t113*t114) + (t113*t118) + (t114*t115) + (t115*t117) + (t116*t117) + (t116*t118)) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((BICYCLE_PAPER_TOL_PARAMETER) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_m2) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_I2xx) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((-(0.125*(p_I1xx*p_I1xx*p_I1xx)) - (0.125*(p_I1yy*p_I1yy*p_I1yy)) - (0.125*(p_I1zz*p_I1zz*p_I1zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t104*t104*t104)) - (0.25*t101) - (t102*t106) - (t102*t108) + ((0.5)*t103) + (t113*t114) + (t113*t118) + (t114*t115) + (t115*t117) + (t116*t117) + (t116*t118)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((BICYCLE_PAPER_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_m2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_I2xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t119 = (p_I2xx*p_I2xx);
-    if (!((t119) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_I2zz*t119) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t119) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_I2zz*t119) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t120 = (2.0*p_I2xx) + p_I2zz;
     const real_t t121 = BICYCLE_PAPER_TOL_PARAMETER*t120;
-    if (!((t121 + t78) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t121 + t78) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t122 = p_I2xx - t78;
-    if (!((t121 + t122) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t121 + t122) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t123 = (0.25)*(p_I2zz*p_I2zz);
     const real_t t124 = BICYCLE_PAPER_TOL_PARAMETER*(t120*t120);
-    if (!((t123 + t124) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((t122*t78) + t124) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((p_I2xx*t123) - (0.125*(p_I2zz*p_I2zz*p_I2zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t120*t120*t120))) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_m3) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_I3xx) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t123 + t124) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((t122*t78) + t124) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((p_I2xx*t123) - (0.125*(p_I2zz*p_I2zz*p_I2zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t120*t120*t120))) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_m3) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_I3xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t125 = (p_I3xx*p_I3xx);
-    if (!((t125) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_I3zz*t125) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t125) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_I3zz*t125) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t126 = (2.0*p_I3xx) + p_I3zz;
     const real_t t127 = BICYCLE_PAPER_TOL_PARAMETER*t126;
-    if (!((t127 + t79) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t127 + t79) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t128 = p_I3xx - t79;
-    if (!((t127 + t128) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t127 + t128) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t t129 = (0.25)*(p_I3zz*p_I3zz);
     const real_t t130 = BICYCLE_PAPER_TOL_PARAMETER*(t126*t126);
-    if (!((t129 + t130) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((t128*t79) + t130) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!(((p_I3xx*t129) - (0.125*(p_I3zz*p_I3zz*p_I3zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t126*t126*t126))) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_h2) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((p_h3) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
-    if (!((BICYCLE_PAPER_TOL_PARAMETER + p_g) > 0.0)) { return BICYCLE_PAPER_ERR_PARAMETER; }
+    if (!((t129 + t130) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((t128*t79) + t130) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!(((p_I3xx*t129) - (0.125*(p_I3zz*p_I3zz*p_I3zz)) + (BICYCLE_PAPER_TOL_PARAMETER*(t126*t126*t126))) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_h2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((p_h3) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+    if (!((BICYCLE_PAPER_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_theta;  /* theta */
@@ -616,7 +618,7 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     pw[BICYCLE_PAPER_PW_P_W] = out0_;
     pw[BICYCLE_PAPER_PW_P_C] = out1_;
@@ -750,7 +752,8 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     pw[BICYCLE_PAPER_PW_PC_71] = out129_;
     pw[BICYCLE_PAPER_PW_PC_72] = out130_;
     pw[BICYCLE_PAPER_PW_PC_73] = out131_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -866,7 +869,9 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -884,8 +889,8 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -953,17 +958,17 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
@@ -980,18 +985,18 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
@@ -1155,7 +1160,7 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
-    if (!((Mr0_0) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
     const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
     const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
@@ -1169,12 +1174,12 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1219,7 +1224,7 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     xdot[BICYCLE_PAPER_X_QUAT_W] = out0_;
     xdot[BICYCLE_PAPER_X_QUAT_X] = out1_;
@@ -1240,7 +1245,8 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     xdot[BICYCLE_PAPER_X_OMEGA0Z] = out16_;
     xdot[BICYCLE_PAPER_X_R2DOT] = out17_;
     xdot[BICYCLE_PAPER_X_R3DOT] = out18_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1365,7 +1371,9 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1383,8 +1391,8 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -1457,17 +1465,17 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
@@ -1484,18 +1492,18 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
@@ -1664,7 +1672,7 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t g7 = t70;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
-    if (!((Mr0_0) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
     const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
     const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
@@ -1678,12 +1686,12 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return BICYCLE_PAPER_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1756,7 +1764,7 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     xdot[BICYCLE_PAPER_X_QUAT_W] = out0_;
     xdot[BICYCLE_PAPER_X_QUAT_X] = out1_;
@@ -1783,7 +1791,8 @@ static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const 
     lambda[BICYCLE_PAPER_LAMBDA_REAR_X] = out22_;
     lambda[BICYCLE_PAPER_LAMBDA_REAR_Y] = out23_;
     lambda[BICYCLE_PAPER_LAMBDA_REAR_Z] = out24_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1845,7 +1854,9 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t pc_71 = pw[BICYCLE_PAPER_PW_PC_71];
     const real_t pc_72 = pw[BICYCLE_PAPER_PW_PC_72];
     const real_t pc_73 = pw[BICYCLE_PAPER_PW_PC_73];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1854,8 +1865,8 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -1890,12 +1901,13 @@ int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYC
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     energy[BICYCLE_PAPER_ENERGY_T] = out0_;
     energy[BICYCLE_PAPER_ENERGY_V] = out1_;
     energy[BICYCLE_PAPER_ENERGY_E] = out2_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -1929,7 +1941,9 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
     const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1938,8 +1952,8 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -1950,13 +1964,13 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -1998,7 +2012,7 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     holonomic[BICYCLE_PAPER_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_PAPER_HOL_HEIGHT_REAR] = out1_;
@@ -2008,7 +2022,8 @@ int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BI
     velocity[BICYCLE_PAPER_CV_REAR_X] = out5_;
     velocity[BICYCLE_PAPER_CV_REAR_Y] = out6_;
     velocity[BICYCLE_PAPER_CV_REAR_Z] = out7_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -2032,7 +2047,9 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
     const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2041,8 +2058,8 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2054,13 +2071,13 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t t4 = rear_k*up0_x;
@@ -2092,7 +2109,7 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     holonomic[BICYCLE_PAPER_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_PAPER_HOL_HEIGHT_REAR] = out1_;
@@ -2100,7 +2117,8 @@ int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const rea
     jacobian[1] = out3_;
     jacobian[2] = out4_;
     jacobian[3] = out5_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -2135,7 +2153,9 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
     const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
     const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2153,8 +2173,8 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2171,13 +2191,13 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -2235,7 +2255,7 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     y[BICYCLE_PAPER_Y_YAW] = out0_;
     y[BICYCLE_PAPER_Y_ROLL] = out1_;
@@ -2262,7 +2282,8 @@ int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     y[BICYCLE_PAPER_Y_R1DOT] = out22_;
     y[BICYCLE_PAPER_Y_R2DOT] = out23_;
     y[BICYCLE_PAPER_Y_R3DOT] = out24_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -2301,7 +2322,9 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
     const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2310,8 +2333,8 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2344,17 +2367,17 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_PAPER_ERR_SINGULAR; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
     const real_t rear_Py = -rear_k*up0_y;
     /* constraint rows (A, B) of eq. (10) */
     const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
@@ -2371,18 +2394,18 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     const real_t lu_inv0 = (1.0/rear_Px);
     const real_t lu_L2_0 = -lu_inv0*rear_Py;
     const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return BICYCLE_PAPER_ERR_SINGULAR; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
     const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
     const real_t lu_inv3 = (1.0/lu_a3_3_1);
     const real_t lu_L4_3 = front_C0_3*lu_inv3;
     const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return BICYCLE_PAPER_ERR_SINGULAR; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
     const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
     const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
     const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_PAPER_ERR_SINGULAR; }
+    if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
@@ -2422,7 +2445,7 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2430,7 +2453,8 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
     vD[3] = out3_;
     vD[4] = out4_;
     vD[5] = out5_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -2462,7 +2486,9 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
     const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
     const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2471,8 +2497,8 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2505,13 +2531,13 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
     const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -2590,7 +2616,7 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_)));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2646,7 +2672,8 @@ static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], con
     C[51] = out51_;
     C[52] = out52_;
     C[53] = out53_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -2757,7 +2784,9 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
     const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -2775,8 +2804,8 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -2844,13 +2873,13 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
     const real_t front_k = front_inv*p_h2;
     const real_t front_Px = -b1_upz*front_k;
     const real_t front_Py = -b1_upx*front_k;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_PAPER_ERR_CONTACT; }
+    if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
     const real_t rear_k = p_h3*rear_inv;
     const real_t rear_Px = -rear_k*up0_x;
@@ -3161,7 +3190,7 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
             (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
             (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
             (out156_ + out157_ + (out158_ + out159_)))));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3323,7 +3352,8 @@ static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const re
     rates[7] = out157_;
     rates[8] = out158_;
     rates[9] = out159_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -3342,11 +3372,13 @@ static int bicycle_paper_multiplier_map(const real_t x[BICYCLE_PAPER_NX], const 
     const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
     const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_PAPER_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_PAPER_COS(x_r1);
     const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
@@ -3397,7 +3429,7 @@ static int bicycle_paper_multiplier_map(const real_t x[BICYCLE_PAPER_NX], const 
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -3435,7 +3467,8 @@ static int bicycle_paper_multiplier_map(const real_t x[BICYCLE_PAPER_NX], const 
     T[33] = out33_;
     T[34] = out34_;
     T[35] = out35_;
-    return BICYCLE_PAPER_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -3446,7 +3479,7 @@ int bicycle_paper_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_paper_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * BICYCLE_PAPER_NX]);
+        const int st = bicycle_paper_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_PAPER_NX)]);
         status[k] = st;
         if (st != BICYCLE_PAPER_OK) { ++failed; }
     }
@@ -3461,7 +3494,7 @@ int bicycle_paper_residuals_batch(int n, const real_t *x, int x_stride, const re
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_paper_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * BICYCLE_PAPER_NHOL], &velocity[(long)k * BICYCLE_PAPER_NLAMBDA]);
+        const int st = bicycle_paper_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_PAPER_NHOL)], &velocity[((long)k * BICYCLE_PAPER_NLAMBDA)]);
         status[k] = st;
         if (st != BICYCLE_PAPER_OK) { ++failed; }
     }
@@ -3476,7 +3509,7 @@ int bicycle_paper_outputs_batch(int n, const real_t *x, int x_stride, const real
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_paper_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * BICYCLE_PAPER_NY]);
+        const int st = bicycle_paper_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_PAPER_NY)]);
         status[k] = st;
         if (st != BICYCLE_PAPER_OK) { ++failed; }
     }
@@ -3493,25 +3526,25 @@ static int bicycle_paper_solve_small(int n, real_t A[], real_t b[], real_t tol)
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (BICYCLE_PAPER_FABS(A[i * n + k]) > BICYCLE_PAPER_FABS(A[piv * n + k])) { piv = i; }
+            if (BICYCLE_PAPER_FABS(A[(i * n) + k]) > BICYCLE_PAPER_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(BICYCLE_PAPER_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(BICYCLE_PAPER_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -3524,15 +3557,15 @@ static int bicycle_paper_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = BICYCLE_PAPER_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = BICYCLE_PAPER_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -3544,12 +3577,12 @@ static void bicycle_paper_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -3581,41 +3614,41 @@ static int bicycle_paper_unreduced_solve(const real_t x[BICYCLE_PAPER_NX], const
     st = bicycle_paper_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != BICYCLE_PAPER_OK) { return st; }
     for (i = 0; i < BICYCLE_PAPER_NVEL; ++i) {
-        if (!(M[i * BICYCLE_PAPER_NVEL + i] > 0.0)) { return BICYCLE_PAPER_ERR_MASS; }
-        s[i] = 1.0 / BICYCLE_PAPER_SQRT(M[i * BICYCLE_PAPER_NVEL + i]);
+        if (!(M[(i * BICYCLE_PAPER_NVEL) + i] > 0.0)) { return BICYCLE_PAPER_ERR_MASS; }
+        s[i] = 1.0 / BICYCLE_PAPER_SQRT(M[(i * BICYCLE_PAPER_NVEL) + i]);
     }
     for (i = 0; i < BICYCLE_PAPER_NVEL; ++i) {
-        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { M[i * BICYCLE_PAPER_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { M[(i * BICYCLE_PAPER_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_PAPER_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) {
-            C[k * BICYCLE_PAPER_NVEL + j] *= s[j];
-            n2 += C[k * BICYCLE_PAPER_NVEL + j] * C[k * BICYCLE_PAPER_NVEL + j];
+            C[(k * BICYCLE_PAPER_NVEL) + j] *= s[j];
+            n2 += C[(k * BICYCLE_PAPER_NVEL) + j] * C[(k * BICYCLE_PAPER_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return BICYCLE_PAPER_ERR_SINGULAR; }
         s[BICYCLE_PAPER_NVEL + k] = 1.0 / BICYCLE_PAPER_SQRT(n2);
-        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { C[k * BICYCLE_PAPER_NVEL + j] *= s[BICYCLE_PAPER_NVEL + k]; }
+        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { C[(k * BICYCLE_PAPER_NVEL) + j] *= s[BICYCLE_PAPER_NVEL + k]; }
         m[k] = -s[BICYCLE_PAPER_NVEL + k] * cdv[k];
     }
     if (!bicycle_paper_cholesky(BICYCLE_PAPER_NVEL, M, BICYCLE_PAPER_TOL_RANK)) { return BICYCLE_PAPER_ERR_MASS; }
     bicycle_paper_cholesky_solve(BICYCLE_PAPER_NVEL, M, a0);
     for (k = 0; k < BICYCLE_PAPER_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { z[j] = C[k * BICYCLE_PAPER_NVEL + j]; }
+        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { z[j] = C[(k * BICYCLE_PAPER_NVEL) + j]; }
         bicycle_paper_cholesky_solve(BICYCLE_PAPER_NVEL, M, z);
         for (i = 0; i < BICYCLE_PAPER_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { e += C[i * BICYCLE_PAPER_NVEL + j] * z[j]; }
-            S[i * BICYCLE_PAPER_ND + k] = e;
+            for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { e += C[(i * BICYCLE_PAPER_NVEL) + j] * z[j]; }
+            S[(i * BICYCLE_PAPER_ND) + k] = e;
         }
-        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { m[k] -= C[k * BICYCLE_PAPER_NVEL + j] * a0[j]; }
+        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { m[k] -= C[(k * BICYCLE_PAPER_NVEL) + j] * a0[j]; }
     }
     if (!bicycle_paper_cholesky(BICYCLE_PAPER_ND, S, BICYCLE_PAPER_TOL_RANK)) { return BICYCLE_PAPER_ERR_SINGULAR; }
     bicycle_paper_cholesky_solve(BICYCLE_PAPER_ND, S, m);
     for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < BICYCLE_PAPER_ND; ++k) { z[j] += C[k * BICYCLE_PAPER_NVEL + j] * m[k]; }
+        for (k = 0; k < BICYCLE_PAPER_ND; ++k) { z[j] += C[(k * BICYCLE_PAPER_NVEL) + j] * m[k]; }
     }
     bicycle_paper_cholesky_solve(BICYCLE_PAPER_NVEL, M, z);
     for (i = 0; i < BICYCLE_PAPER_NQ; ++i) { out[i] = rates[i]; }
@@ -3625,7 +3658,7 @@ static int bicycle_paper_unreduced_solve(const real_t x[BICYCLE_PAPER_NX], const
     }
     for (k = 0; k < BICYCLE_PAPER_ND; ++k) {
         const int c = bicycle_paper_dependent_[k];
-        out[BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < BICYCLE_PAPER_ND; ++k) { mu[k] = s[BICYCLE_PAPER_NVEL + k] * m[k]; }
@@ -3653,7 +3686,7 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
         if (st != BICYCLE_PAPER_OK) { return st; }
         for (i = 0; i < BICYCLE_PAPER_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < BICYCLE_PAPER_ND; ++k) { lam[i] += T[i * BICYCLE_PAPER_ND + k] * mu[k]; }
+            for (k = 0; k < BICYCLE_PAPER_ND; ++k) { lam[i] += T[(i * BICYCLE_PAPER_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -3672,8 +3705,8 @@ int bicycle_paper_complete(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BIC
     int st;
     st = bicycle_paper_velocity_completion(x, pw, vD);
     if (st != BICYCLE_PAPER_OK) { return st; }
-    for (i = 0; i < BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < BICYCLE_PAPER_ND; ++i) { x_out[BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV + i] = vD[i]; }
+    for (i = 0; i < (BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < BICYCLE_PAPER_ND; ++i) { x_out[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
     return BICYCLE_PAPER_OK;
 }
 
@@ -3693,22 +3726,22 @@ static int bicycle_paper_project_velocity(real_t xw[BICYCLE_PAPER_NX], const rea
     st = bicycle_paper_constraint_matrix(xw, pw, C);
     if (st != BICYCLE_PAPER_OK) { return st; }
     for (k = 0; k < BICYCLE_PAPER_NV; ++k) { v[bicycle_paper_independent_[k]] = xw[BICYCLE_PAPER_NQ + k]; }
-    for (k = 0; k < BICYCLE_PAPER_ND; ++k) { v[bicycle_paper_dependent_[k]] = xw[BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV + k]; }
+    for (k = 0; k < BICYCLE_PAPER_ND; ++k) { v[bicycle_paper_dependent_[k]] = xw[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + k]; }
     for (i = 0; i < BICYCLE_PAPER_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { y[i] += C[i * BICYCLE_PAPER_NVEL + j] * v[j]; }
+        for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { y[i] += C[(i * BICYCLE_PAPER_NVEL) + j] * v[j]; }
         for (k = 0; k < BICYCLE_PAPER_ND; ++k) {
-            A[i * BICYCLE_PAPER_ND + k] = 0.0;
-            for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { A[i * BICYCLE_PAPER_ND + k] += C[i * BICYCLE_PAPER_NVEL + j] * C[k * BICYCLE_PAPER_NVEL + j]; }
+            A[(i * BICYCLE_PAPER_ND) + k] = 0.0;
+            for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { A[(i * BICYCLE_PAPER_ND) + k] += C[(i * BICYCLE_PAPER_NVEL) + j] * C[(k * BICYCLE_PAPER_NVEL) + j]; }
         }
-        if (A[i * BICYCLE_PAPER_ND + i] > scale) { scale = A[i * BICYCLE_PAPER_ND + i]; }
+        if (A[(i * BICYCLE_PAPER_ND) + i] > scale) { scale = A[(i * BICYCLE_PAPER_ND) + i]; }
     }
     if (!bicycle_paper_solve_small(BICYCLE_PAPER_ND, A, y, BICYCLE_PAPER_TOL_RANK * scale)) { return BICYCLE_PAPER_ERR_SINGULAR; }
     for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) {
-        for (i = 0; i < BICYCLE_PAPER_ND; ++i) { v[j] -= C[i * BICYCLE_PAPER_NVEL + j] * y[i]; }
+        for (i = 0; i < BICYCLE_PAPER_ND; ++i) { v[j] -= C[(i * BICYCLE_PAPER_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < BICYCLE_PAPER_NV; ++k) { xw[BICYCLE_PAPER_NQ + k] = v[bicycle_paper_independent_[k]]; }
-    for (k = 0; k < BICYCLE_PAPER_ND; ++k) { xw[BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV + k] = v[bicycle_paper_dependent_[k]]; }
+    for (k = 0; k < BICYCLE_PAPER_ND; ++k) { xw[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + k] = v[bicycle_paper_dependent_[k]]; }
     return BICYCLE_PAPER_OK;
 }
 
@@ -3725,15 +3758,15 @@ static void bicycle_paper_rotate_body(real_t q[4], const real_t e[3], real_t ang
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void bicycle_paper_normalise(real_t x[BICYCLE_PAPER_NX])
 {
-    const real_t n2 = x[BICYCLE_PAPER_X_QUAT_W] * x[BICYCLE_PAPER_X_QUAT_W] + x[BICYCLE_PAPER_X_QUAT_X] * x[BICYCLE_PAPER_X_QUAT_X] + x[BICYCLE_PAPER_X_QUAT_Y] * x[BICYCLE_PAPER_X_QUAT_Y] + x[BICYCLE_PAPER_X_QUAT_Z] * x[BICYCLE_PAPER_X_QUAT_Z];
+    const real_t n2 = (x[BICYCLE_PAPER_X_QUAT_W] * x[BICYCLE_PAPER_X_QUAT_W]) + (x[BICYCLE_PAPER_X_QUAT_X] * x[BICYCLE_PAPER_X_QUAT_X]) + (x[BICYCLE_PAPER_X_QUAT_Y] * x[BICYCLE_PAPER_X_QUAT_Y]) + (x[BICYCLE_PAPER_X_QUAT_Z] * x[BICYCLE_PAPER_X_QUAT_Z]);
     const real_t k = 1.0 / BICYCLE_PAPER_SQRT(n2);
     x[BICYCLE_PAPER_X_QUAT_W] *= k; x[BICYCLE_PAPER_X_QUAT_X] *= k; x[BICYCLE_PAPER_X_QUAT_Y] *= k; x[BICYCLE_PAPER_X_QUAT_Z] *= k;
 }
@@ -3749,15 +3782,15 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[BICYCLE_PAPER_X_QUAT_W] * xw[BICYCLE_PAPER_X_QUAT_W] + xw[BICYCLE_PAPER_X_QUAT_X] * xw[BICYCLE_PAPER_X_QUAT_X]
-                          + xw[BICYCLE_PAPER_X_QUAT_Y] * xw[BICYCLE_PAPER_X_QUAT_Y] + xw[BICYCLE_PAPER_X_QUAT_Z] * xw[BICYCLE_PAPER_X_QUAT_Z];
+        const real_t n2 = (xw[BICYCLE_PAPER_X_QUAT_W] * xw[BICYCLE_PAPER_X_QUAT_W]) + (xw[BICYCLE_PAPER_X_QUAT_X] * xw[BICYCLE_PAPER_X_QUAT_X])
+                          + (xw[BICYCLE_PAPER_X_QUAT_Y] * xw[BICYCLE_PAPER_X_QUAT_Y]) + (xw[BICYCLE_PAPER_X_QUAT_Z] * xw[BICYCLE_PAPER_X_QUAT_Z]);
         if (!(n2 > BICYCLE_PAPER_TOL_QUAT)) { return BICYCLE_PAPER_ERR_NONFINITE; }
     }
     bicycle_paper_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[BICYCLE_PAPER_NHOL];
         real_t jac[BICYCLE_PAPER_NHOL_JAC];
-        real_t A[BICYCLE_PAPER_NFREE * BICYCLE_PAPER_NFREE];
+        real_t A[(BICYCLE_PAPER_NFREE * BICYCLE_PAPER_NFREE)];
         real_t d[BICYCLE_PAPER_NFREE];
         real_t worst = 0.0;
         int j;
@@ -3774,11 +3807,11 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_PAPER_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) { d[j] -= jac[i * BICYCLE_PAPER_NFREE + j] * hol[i]; }
+            for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) { d[j] -= jac[(i * BICYCLE_PAPER_NFREE) + j] * hol[i]; }
             for (k = 0; k < BICYCLE_PAPER_NFREE; ++k) {
-                A[j * BICYCLE_PAPER_NFREE + k] = 0.0;
+                A[(j * BICYCLE_PAPER_NFREE) + k] = 0.0;
                 for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
-                    A[j * BICYCLE_PAPER_NFREE + k] += jac[i * BICYCLE_PAPER_NFREE + j] * jac[i * BICYCLE_PAPER_NFREE + k];
+                    A[(j * BICYCLE_PAPER_NFREE) + k] += jac[(i * BICYCLE_PAPER_NFREE) + j] * jac[(i * BICYCLE_PAPER_NFREE) + k];
                 }
             }
         }
@@ -3807,7 +3840,7 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         real_t vD[BICYCLE_PAPER_ND];
         int st = bicycle_paper_velocity_completion(xw, pw, vD);
         if (st == BICYCLE_PAPER_OK) {
-            for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xw[BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV + i] = vD[i]; }
+            for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xw[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
         } else if (st == BICYCLE_PAPER_ERR_SINGULAR) {
             st = bicycle_paper_project_velocity(xw, pw);
             if (st != BICYCLE_PAPER_OK) { return st; }
@@ -3827,7 +3860,7 @@ static void bicycle_paper_stage(real_t xt[BICYCLE_PAPER_NX], const real_t pw[BIC
     real_t vD[BICYCLE_PAPER_ND];
     int i;
     if (bicycle_paper_velocity_completion(xt, pw, vD) == BICYCLE_PAPER_OK) {
-        for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xt[BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV + i] = vD[i]; }
+        for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xt[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
     }
 }
 
@@ -3843,19 +3876,19 @@ int bicycle_paper_rk4_step(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     int st;
     st = bicycle_paper_rhs(x, u, pw, k1);
     if (st != BICYCLE_PAPER_OK) { return st; }
-    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     bicycle_paper_stage(xt, pw);
     st = bicycle_paper_rhs(xt, u, pw, k2);
     if (st != BICYCLE_PAPER_OK) { return st; }
-    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     bicycle_paper_stage(xt, pw);
     st = bicycle_paper_rhs(xt, u, pw, k3);
     if (st != BICYCLE_PAPER_OK) { return st; }
-    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     bicycle_paper_stage(xt, pw);
     st = bicycle_paper_rhs(xt, u, pw, k4);
     if (st != BICYCLE_PAPER_OK) { return st; }
-    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return bicycle_paper_project(xt, pw, x_next);
 }
 
@@ -3888,7 +3921,7 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = bicycle_paper_rhs(x, u, pw, fn);
     if (st != BICYCLE_PAPER_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -3899,7 +3932,7 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     bicycle_paper_stage(xt, pw);
     /* E */
@@ -3907,8 +3940,8 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
     if (st != BICYCLE_PAPER_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = bicycle_paper_project(xt, pw, x_next);
     if (st != BICYCLE_PAPER_OK) { return st; }
@@ -3923,7 +3956,7 @@ int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_PAPER_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_PAPER_NX];
@@ -3945,9 +3978,9 @@ static real_t bicycle_paper_error_norm(const real_t e[BICYCLE_PAPER_NX], const r
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
         const real_t ax = BICYCLE_PAPER_FABS(x[i]);
         const real_t ay = BICYCLE_PAPER_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return BICYCLE_PAPER_SQRT(s / (real_t)BICYCLE_PAPER_NX);
@@ -4009,8 +4042,8 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_PAPER_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -4021,17 +4054,17 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-            const real_t sc = atol + rtol * BICYCLE_PAPER_FABS(x[i]);
+            const real_t sc = atol + (rtol * BICYCLE_PAPER_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * BICYCLE_PAPER_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -4039,56 +4072,56 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = BICYCLE_PAPER_TOL_STEP * (BICYCLE_PAPER_FABS(t) > 1.0 ? BICYCLE_PAPER_FABS(t) : 1.0);
+        const real_t floor = BICYCLE_PAPER_TOL_STEP * ((BICYCLE_PAPER_FABS(t) > 1.0) ? BICYCLE_PAPER_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = bicycle_paper_rhs(xt, u, pw, k2);
         if (st != BICYCLE_PAPER_OK) { return st; }
-        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = bicycle_paper_rhs(xt, u, pw, k3);
         if (st != BICYCLE_PAPER_OK) { return st; }
-        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = bicycle_paper_rhs(xt, u, pw, k4);
         if (st != BICYCLE_PAPER_OK) { return st; }
-        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = bicycle_paper_rhs(xt, u, pw, k5);
         if (st != BICYCLE_PAPER_OK) { return st; }
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = bicycle_paper_rhs(xt, u, pw, k6);
         if (st != BICYCLE_PAPER_OK) { return st; }
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = bicycle_paper_rhs(y, u, pw, k7);
         if (st != BICYCLE_PAPER_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = bicycle_paper_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = bicycle_paper_project(xt, pw, &xs[(long)next * BICYCLE_PAPER_NX]);
                 if (st != BICYCLE_PAPER_OK) { return st; }
@@ -4110,14 +4143,14 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * BICYCLE_PAPER_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * BICYCLE_PAPER_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return BICYCLE_PAPER_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return BICYCLE_PAPER_ERR_STEPSIZE; }
     }
     return BICYCLE_PAPER_OK;
 }

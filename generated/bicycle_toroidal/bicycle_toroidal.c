@@ -172,9 +172,11 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t p_IFyy = p[BICYCLE_TOROIDAL_P_IFYY];
     const real_t p_crR = p[BICYCLE_TOROIDAL_P_CRR];
     const real_t p_crF = p[BICYCLE_TOROIDAL_P_CRF];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_mB) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_IBzz) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
+    if (!((p_mB) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_IBzz) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t4 = BICYCLE_TOROIDAL_COS(p_lambda);
     /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
     const real_t b1_R002 = t4;
@@ -406,35 +408,35 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t103 = p_IBxx*p_IBzz;
     const real_t t104 = (p_IBxz*p_IBxz);
     const real_t t105 = -t104;
-    if (!((t103 + t105) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t103 + t105) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t106 = p_IByy*t103;
     const real_t t107 = p_IByy*t104;
-    if (!((t106 - t107) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t106 - t107) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t108 = p_IBxx + p_IByy + p_IBzz;
     const real_t t109 = BICYCLE_TOROIDAL_TOL_PARAMETER*t108;
     const real_t t110 = (0.5)*p_IBxx;
     const real_t t111 = (0.5)*p_IByy;
     const real_t t112 = (0.5)*p_IBzz;
     const real_t t113 = t110 + t111 - t112;
-    if (!((t109 + t113) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t109 + t113) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t114 = -t110 + t111 + t112;
-    if (!((t109 + t114) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t109 + t114) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t115 = t110 - t111 + t112;
-    if (!((t109 + t115) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t109 + t115) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t116 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108);
-    if (!((t105 + (t113*t114) + t116) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((t113*t115) + t116) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((t114*t115) + t116) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t105 + (t113*t114) + t116) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((t113*t115) + t116) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((t114*t115) + t116) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t117 = (p_IByy*p_IByy);
     const real_t t118 = (0.125)*p_IBxx;
     const real_t t119 = (p_IBzz*p_IBzz);
     const real_t t120 = (p_IBxx*p_IBxx);
     const real_t t121 = (0.125)*p_IByy;
     const real_t t122 = (0.125)*p_IBzz;
-    if (!((-(0.125*(p_IBxx*p_IBxx*p_IBxx)) - (0.125*(p_IByy*p_IByy*p_IByy)) - (0.125*(p_IBzz*p_IBzz*p_IBzz)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108*t108)) - (t104*t110) - (t104*t112) - (0.25*t106) + ((0.5)*t107) + (t117*t118) + (t117*t122) + (t118*t119) + (t119*t121) + (t120*t121) + (t120*t122)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_mH) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((t28) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_IHyy*t28) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((-(0.125*(p_IBxx*p_IBxx*p_IBxx)) - (0.125*(p_IByy*p_IByy*p_IByy)) - (0.125*(p_IBzz*p_IBzz*p_IBzz)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t108*t108*t108)) - (t104*t110) - (t104*t112) - (0.25*t106) + ((0.5)*t107) + (t117*t118) + (t117*t122) + (t118*t119) + (t119*t121) + (t120*t121) + (t120*t122)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_mH) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((t28) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_IHyy*t28) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t124 = (t5*t5*t5*t5);
     const real_t t123 = p_IHxx*p_IHzz;
     const real_t t125 = p_IHyy*t124;
@@ -447,7 +449,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t132 = t24*t26;
     const real_t t133 = t23*t25;
     const real_t t134 = t131*t133;
-    if (!(((2.0*p_IHyy*t132) - (t124*t131) + t126 - (t127*t131) + t129 - (2.0*t134)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((2.0*p_IHyy*t132) - (t124*t131) + t126 - (t127*t131) + t129 - (2.0*t134)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t135 = p_IHyy + t27 + t35;
     const real_t t136 = BICYCLE_TOROIDAL_TOL_PARAMETER*t135;
     const real_t t137 = (0.5)*p_IHyy;
@@ -458,17 +460,17 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t142 = (0.5)*t26;
     const real_t t143 = -t141 - t142 + t21;
     const real_t t144 = t137 + t140 + t143;
-    if (!((t136 + t144) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t136 + t144) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t145 = t141 + t142;
     const real_t t146 = -t137 + t140;
     const real_t t147 = t145 + t146;
-    if (!((t136 + t147) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((t136 + t137 - t138 - t139 + t145 + t22) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t136 + t147) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((t136 + t137 - t138 - t139 + t145 + t22) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t148 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135);
-    if (!(((t144*t147) + t148) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t144*t147) + t148) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t149 = -t143 - t146;
-    if (!(((t144*t149) + t148 - ((t29 - t30 - t31)*(t29 - t30 - t31))) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((t147*t149) + t148) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((t144*t149) + t148 - ((t29 - t30 - t31)*(t29 - t30 - t31))) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((t147*t149) + t148) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t150 = (t5*t5*t5*t5*t5*t5);
     const real_t t151 = (p_IHxx*p_IHxx*p_IHxx);
     const real_t t152 = (0.125)*t151;
@@ -496,45 +498,45 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     const real_t t174 = (0.25)*p_IHyy*t133;
     const real_t t175 = (0.375)*t162;
     const real_t t176 = t124*t34;
-    if (!(((p_IHxx*t150*t161) - (p_IHxx*t157) - (0.125*(p_IHyy*p_IHyy*p_IHyy)) + (p_IHzz*t150*t163) - (p_IHzz*t157) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135*t135)) + (t124*t165) + (t125*t161) + (t125*t163) - (0.25*t126) + (t127*t165) + (t127*t173*t33) + (t127*t175*t26) + (t128*t161) + (t128*t163) - (0.25*t129) - (t132*t137) + t134 - (t150*t152) - (t150*t155) - (t152*t153) - (t153*t155) - (t156*t158) - (t156*t164) + (t158*t161) + (t159*t24) + (t159*t26) + (t159*t33) + (t159*t34) + (t160*t174) + (t162*t174) + (t163*t164) - (t166*t167) - (t166*t168) - (t167*t169) - (t168*t169) - (t170*t172) - (t170*t176) - (t171*t26) - (t171*t33) + (t172*t173) + (t175*t176)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((BICYCLE_TOROIDAL_TOL_PARAMETER) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_mF) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_IFxx) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!(((p_IHxx*t150*t161) - (p_IHxx*t157) - (0.125*(p_IHyy*p_IHyy*p_IHyy)) + (p_IHzz*t150*t163) - (p_IHzz*t157) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t135*t135*t135)) + (t124*t165) + (t125*t161) + (t125*t163) - (0.25*t126) + (t127*t165) + (t127*t173*t33) + (t127*t175*t26) + (t128*t161) + (t128*t163) - (0.25*t129) - (t132*t137) + t134 - (t150*t152) - (t150*t155) - (t152*t153) - (t153*t155) - (t156*t158) - (t156*t164) + (t158*t161) + (t159*t24) + (t159*t26) + (t159*t33) + (t159*t34) + (t160*t174) + (t162*t174) + (t163*t164) - (t166*t167) - (t166*t168) - (t167*t169) - (t168*t169) - (t170*t172) - (t170*t176) - (t171*t26) - (t171*t33) + (t172*t173) + (t175*t176)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((BICYCLE_TOROIDAL_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_mF) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_IFxx) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t177 = (p_IFxx*p_IFxx);
-    if (!((t177) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_IFyy*t177) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t177) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_IFyy*t177) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t178 = (2.0*p_IFxx) + p_IFyy;
     const real_t t179 = BICYCLE_TOROIDAL_TOL_PARAMETER*t178;
-    if (!((t101 + t179) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t101 + t179) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t180 = p_IFxx - t101;
-    if (!((t179 + t180) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t179 + t180) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t181 = (0.25)*(p_IFyy*p_IFyy);
     const real_t t182 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178);
-    if (!((t181 + t182) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((t101*t180) + t182) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((p_IFxx*t181) - (0.125*(p_IFyy*p_IFyy*p_IFyy)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178*t178))) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_mR) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_IRxx) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t181 + t182) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((t101*t180) + t182) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((p_IFxx*t181) - (0.125*(p_IFyy*p_IFyy*p_IFyy)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t178*t178*t178))) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_mR) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_IRxx) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t183 = (p_IRxx*p_IRxx);
-    if (!((t183) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_IRyy*t183) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t183) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_IRyy*t183) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t184 = (2.0*p_IRxx) + p_IRyy;
     const real_t t185 = BICYCLE_TOROIDAL_TOL_PARAMETER*t184;
-    if (!((t102 + t185) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t102 + t185) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t186 = p_IRxx - t102;
-    if (!((t185 + t186) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t185 + t186) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t t187 = (0.25)*(p_IRyy*p_IRyy);
     const real_t t188 = BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184);
-    if (!((t187 + t188) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((t102*t186) + t188) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((p_IRxx*t187) - (0.125*(p_IRyy*p_IRyy*p_IRyy)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184*t184))) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_rF) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rF) + p_crF) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((t52) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((p_rR) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR) + p_crR) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((t99) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
-    if (!((BICYCLE_TOROIDAL_TOL_PARAMETER + p_g) > 0.0)) { return BICYCLE_TOROIDAL_ERR_PARAMETER; }
+    if (!((t187 + t188) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((t102*t186) + t188) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((p_IRxx*t187) - (0.125*(p_IRyy*p_IRyy*p_IRyy)) + (BICYCLE_TOROIDAL_TOL_PARAMETER*(t184*t184*t184))) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_rF) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rF) + p_crF) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((t52) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((p_rR) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR) + p_crR) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((t99) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+    if (!((BICYCLE_TOROIDAL_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_w;  /* w */
     const real_t out1_ = p_c;  /* c */
     const real_t out2_ = p_lambda;  /* lambda */
@@ -689,7 +691,7 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_ + (out130_ + out131_) +
             (out132_ + out133_ + (out134_ + out135_)));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     pw[BICYCLE_TOROIDAL_PW_P_W] = out0_;
     pw[BICYCLE_TOROIDAL_PW_P_C] = out1_;
@@ -827,7 +829,8 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
     pw[BICYCLE_TOROIDAL_PW_PC_73] = out133_;
     pw[BICYCLE_TOROIDAL_PW_PC_74] = out134_;
     pw[BICYCLE_TOROIDAL_PW_PC_75] = out135_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -945,7 +948,9 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -963,8 +968,8 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -1032,19 +1037,19 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -1067,7 +1072,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - (front_C1_5*lu_L3_2);
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t lu_a3_4_2 = -(b1_J0_0*lu_L3_2) + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - (lu_L3_2*lu_a2_5_0);
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
@@ -1075,7 +1080,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t lu_a5_4_3 = b1_J1_0 - (lu_L5_3*lu_a3_4_2);
     const real_t lu_a5_5_3 = -(lu_L5_3*lu_a3_5_2) + lu_a5_5_0;
     const real_t lu_a5_5_4 = -(lu_a4_5_1*lu_a5_4_3) + lu_a5_5_3;
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = (b1_J0_1*lu_L3_2) - b1_J2_1;
@@ -1251,7 +1256,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t g7 = Q2 - u_tau_r2;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH7_0) + (H0_z3*MH5_0) + (H0_z4*MH0_0) + (H0_z5*MH3_0) + MH1_0;
-    if (!((Mr0_0) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH7_1) + (H0_z3*MH5_1) + (H0_z4*MH0_1) + (H0_z5*MH3_1) + MH1_1;
     const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH7_2) + (H0_z3*MH5_2) + (H0_z4*MH0_2) + (H0_z5*MH3_2) + MH1_2;
     const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH7_1) + (H1_z3*MH5_1) + (H1_z4*MH0_1) + (H1_z5*MH3_1) + MH4_1;
@@ -1265,12 +1270,12 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1313,7 +1318,7 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     xdot[BICYCLE_TOROIDAL_X_QUAT_W] = out0_;
     xdot[BICYCLE_TOROIDAL_X_QUAT_X] = out1_;
@@ -1334,7 +1339,8 @@ static int bicycle_toroidal_rhs_chart(const real_t x[BICYCLE_TOROIDAL_NX], const
     xdot[BICYCLE_TOROIDAL_X_OMEGA0Z] = out16_;
     xdot[BICYCLE_TOROIDAL_X_R2DOT] = out17_;
     xdot[BICYCLE_TOROIDAL_X_R3DOT] = out18_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1461,7 +1467,9 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -1479,8 +1487,8 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -1553,19 +1561,19 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -1588,7 +1596,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - (front_C1_5*lu_L3_2);
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t lu_a3_4_2 = -(b1_J0_0*lu_L3_2) + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - (lu_L3_2*lu_a2_5_0);
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
@@ -1596,7 +1604,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t lu_a5_4_3 = b1_J1_0 - (lu_L5_3*lu_a3_4_2);
     const real_t lu_a5_5_3 = -(lu_L5_3*lu_a3_5_2) + lu_a5_5_0;
     const real_t lu_a5_5_4 = -(lu_a4_5_1*lu_a5_4_3) + lu_a5_5_3;
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = (b1_J0_1*lu_L3_2) - b1_J2_1;
@@ -1777,7 +1785,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t g7 = t73;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH7_0) + (H0_z3*MH5_0) + (H0_z4*MH0_0) + (H0_z5*MH3_0) + MH1_0;
-    if (!((Mr0_0) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH7_1) + (H0_z3*MH5_1) + (H0_z4*MH0_1) + (H0_z5*MH3_1) + MH1_1;
     const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH7_2) + (H0_z3*MH5_2) + (H0_z4*MH0_2) + (H0_z5*MH3_2) + MH1_2;
     const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH7_1) + (H1_z3*MH5_1) + (H1_z4*MH0_1) + (H1_z5*MH3_1) + MH4_1;
@@ -1791,12 +1799,12 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return BICYCLE_TOROIDAL_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = BICYCLE_TOROIDAL_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1868,7 +1876,7 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     xdot[BICYCLE_TOROIDAL_X_QUAT_W] = out0_;
     xdot[BICYCLE_TOROIDAL_X_QUAT_X] = out1_;
@@ -1895,7 +1903,8 @@ static int bicycle_toroidal_dynamics_chart(const real_t x[BICYCLE_TOROIDAL_NX], 
     lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_X] = out22_;
     lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Y] = out23_;
     lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Z] = out24_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1957,7 +1966,9 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t pc_73 = pw[BICYCLE_TOROIDAL_PW_PC_73];
     const real_t pc_74 = pw[BICYCLE_TOROIDAL_PW_PC_74];
     const real_t pc_75 = pw[BICYCLE_TOROIDAL_PW_PC_75];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1966,8 +1977,8 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2002,12 +2013,13 @@ int bicycle_toroidal_energy(const real_t x[BICYCLE_TOROIDAL_NX], const real_t pw
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     energy[BICYCLE_TOROIDAL_ENERGY_T] = out0_;
     energy[BICYCLE_TOROIDAL_ENERGY_V] = out1_;
     energy[BICYCLE_TOROIDAL_ENERGY_E] = out2_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -2043,7 +2055,9 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2052,8 +2066,8 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2066,14 +2080,14 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
@@ -2116,7 +2130,7 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_REAR] = out1_;
@@ -2126,7 +2140,8 @@ int bicycle_toroidal_residuals(const real_t x[BICYCLE_TOROIDAL_NX], const real_t
     velocity[BICYCLE_TOROIDAL_CV_REAR_X] = out5_;
     velocity[BICYCLE_TOROIDAL_CV_REAR_Y] = out6_;
     velocity[BICYCLE_TOROIDAL_CV_REAR_Z] = out7_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -2152,7 +2167,9 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2161,8 +2178,8 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2177,14 +2194,14 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     const real_t b2_z = (b1_upx*pc_10) + b1_z;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
@@ -2219,7 +2236,7 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_FRONT] = out0_;
     holonomic[BICYCLE_TOROIDAL_HOL_HEIGHT_REAR] = out1_;
@@ -2227,7 +2244,8 @@ int bicycle_toroidal_holonomic_jacobian(const real_t x[BICYCLE_TOROIDAL_NX], con
     jacobian[1] = out3_;
     jacobian[2] = out4_;
     jacobian[3] = out5_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -2264,7 +2282,9 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t pc_10 = pw[BICYCLE_TOROIDAL_PW_PC_10];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_z*x_quat_z);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_y*x_quat_y);
@@ -2282,8 +2302,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2302,7 +2322,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t b2_O0z = pc_10*s1;
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t t13 = b1_upz*p_crF;
@@ -2311,7 +2331,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     const real_t front_Py = -(b1_upx*front_k) - t14;
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t t15 = p_crR*up0_x;
@@ -2372,7 +2392,7 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     y[BICYCLE_TOROIDAL_Y_YAW] = out0_;
     y[BICYCLE_TOROIDAL_Y_ROLL] = out1_;
@@ -2399,7 +2419,8 @@ int bicycle_toroidal_outputs(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     y[BICYCLE_TOROIDAL_Y_R1DOT] = out22_;
     y[BICYCLE_TOROIDAL_Y_R2DOT] = out23_;
     y[BICYCLE_TOROIDAL_Y_R3DOT] = out24_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -2440,7 +2461,9 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2449,8 +2472,8 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2485,19 +2508,19 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row1) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_SINGULAR; goto done_; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row2) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_SINGULAR; goto done_; }
     const real_t rear_Py = up0_y*(-p_crR - rear_k);
     const real_t rear_Pz = -p_crR*up0_z;
     /* constraint rows (A, B) of eq. (10) */
@@ -2520,7 +2543,7 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t lu_inv2 = (1.0/front_Px);
     const real_t lu_L3_2 = -front_Py*lu_inv2;
     const real_t lu_a3_3_2 = front_C0_5 - (front_C1_5*lu_L3_2);
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_SINGULAR; goto done_; }
     const real_t lu_a3_4_2 = -(b1_J0_0*lu_L3_2) + b1_J2_0;
     const real_t lu_a3_5_2 = front_C0_3 - (lu_L3_2*lu_a2_5_0);
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
@@ -2528,7 +2551,7 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     const real_t lu_a5_4_3 = b1_J1_0 - (lu_L5_3*lu_a3_4_2);
     const real_t lu_a5_5_3 = -(lu_L5_3*lu_a3_5_2) + lu_a5_5_0;
     const real_t lu_a5_5_4 = -(lu_a4_5_1*lu_a5_4_3) + lu_a5_5_3;
-    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
+    if (!((-(BICYCLE_TOROIDAL_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_SINGULAR; goto done_; }
     const real_t lu_inv5 = (1.0/lu_a5_5_4);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y3 = (b1_J0_1*lu_L3_2) - b1_J2_1;
@@ -2571,7 +2594,7 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2579,7 +2602,8 @@ static int bicycle_toroidal_velocity_completion(const real_t x[BICYCLE_TOROIDAL_
     vD[3] = out3_;
     vD[4] = out4_;
     vD[5] = out5_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -2613,7 +2637,9 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t pc_12 = pw[BICYCLE_TOROIDAL_PW_PC_12];
     const real_t pc_64 = pw[BICYCLE_TOROIDAL_PW_PC_64];
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -2622,8 +2648,8 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
     const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -2658,14 +2684,14 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
@@ -2745,7 +2771,7 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_)));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2801,7 +2827,8 @@ static int bicycle_toroidal_constraint_matrix(const real_t x[BICYCLE_TOROIDAL_NX
     C[51] = out51_;
     C[52] = out52_;
     C[53] = out53_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -2914,7 +2941,9 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t pc_65 = pw[BICYCLE_TOROIDAL_PW_PC_65];
     const real_t pc_66 = pw[BICYCLE_TOROIDAL_PW_PC_66];
     const real_t pc_67 = pw[BICYCLE_TOROIDAL_PW_PC_67];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     const real_t t0 = (x_quat_y*x_quat_y);
     const real_t t1 = 2.0*t0;
     const real_t t2 = (x_quat_z*x_quat_z);
@@ -2932,8 +2961,8 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_x*x_quat_x);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -3001,14 +3030,14 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     const real_t w1_0wz = s1*(b1_I02 + pc_44 + pc_45);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t front_inv = (1.0/BICYCLE_TOROIDAL_SQRT(front_d2));
     const real_t front_k = front_inv*pc_64;
     const real_t front_Px = b1_upz*(-p_crF - front_k);
     const real_t front_Py = b1_upx*(-p_crF - front_k);
     const real_t front_Pz = -b1_upy*p_crF;
     const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_CONTACT; }
+    if (!((-BICYCLE_TOROIDAL_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_CONTACT; goto done_; }
     const real_t rear_inv = (1.0/BICYCLE_TOROIDAL_SQRT(rear_d2));
     const real_t rear_k = pc_65*rear_inv;
     const real_t rear_Px = up0_x*(-p_crR - rear_k);
@@ -3324,7 +3353,7 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
             (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
             (out148_ + out149_ + (out150_ + out151_)) + (out152_ + out153_ + (out154_ + out155_) +
             (out156_ + out157_ + (out158_ + out159_)))));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3486,7 +3515,8 @@ static int bicycle_toroidal_motion_terms(const real_t x[BICYCLE_TOROIDAL_NX], co
     rates[7] = out157_;
     rates[8] = out158_;
     rates[9] = out159_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -3505,11 +3535,13 @@ static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], 
     const real_t pc_0 = pw[BICYCLE_TOROIDAL_PW_PC_0];
     const real_t pc_1 = pw[BICYCLE_TOROIDAL_PW_PC_1];
     const real_t pc_2 = pw[BICYCLE_TOROIDAL_PW_PC_2];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = BICYCLE_TOROIDAL_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return BICYCLE_TOROIDAL_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c1 = BICYCLE_TOROIDAL_COS(x_r1);
     const real_t s1 = BICYCLE_TOROIDAL_SIN(x_r1);
@@ -3560,7 +3592,7 @@ static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], 
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
-        if (!((sum_ - sum_) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -3598,7 +3630,8 @@ static int bicycle_toroidal_multiplier_map(const real_t x[BICYCLE_TOROIDAL_NX], 
     T[33] = out33_;
     T[34] = out34_;
     T[35] = out35_;
-    return BICYCLE_TOROIDAL_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -3609,7 +3642,7 @@ int bicycle_toroidal_rhs_batch(int n, const real_t *x, int x_stride, const real_
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_toroidal_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * BICYCLE_TOROIDAL_NX]);
+        const int st = bicycle_toroidal_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_TOROIDAL_NX)]);
         status[k] = st;
         if (st != BICYCLE_TOROIDAL_OK) { ++failed; }
     }
@@ -3624,7 +3657,7 @@ int bicycle_toroidal_residuals_batch(int n, const real_t *x, int x_stride, const
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_toroidal_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * BICYCLE_TOROIDAL_NHOL], &velocity[(long)k * BICYCLE_TOROIDAL_NLAMBDA]);
+        const int st = bicycle_toroidal_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_TOROIDAL_NHOL)], &velocity[((long)k * BICYCLE_TOROIDAL_NLAMBDA)]);
         status[k] = st;
         if (st != BICYCLE_TOROIDAL_OK) { ++failed; }
     }
@@ -3639,7 +3672,7 @@ int bicycle_toroidal_outputs_batch(int n, const real_t *x, int x_stride, const r
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = bicycle_toroidal_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * BICYCLE_TOROIDAL_NY]);
+        const int st = bicycle_toroidal_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_TOROIDAL_NY)]);
         status[k] = st;
         if (st != BICYCLE_TOROIDAL_OK) { ++failed; }
     }
@@ -3656,25 +3689,25 @@ static int bicycle_toroidal_solve_small(int n, real_t A[], real_t b[], real_t to
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (BICYCLE_TOROIDAL_FABS(A[i * n + k]) > BICYCLE_TOROIDAL_FABS(A[piv * n + k])) { piv = i; }
+            if (BICYCLE_TOROIDAL_FABS(A[(i * n) + k]) > BICYCLE_TOROIDAL_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(BICYCLE_TOROIDAL_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(BICYCLE_TOROIDAL_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -3687,15 +3720,15 @@ static int bicycle_toroidal_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = BICYCLE_TOROIDAL_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = BICYCLE_TOROIDAL_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -3707,12 +3740,12 @@ static void bicycle_toroidal_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -3744,41 +3777,41 @@ static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX],
     st = bicycle_toroidal_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     for (i = 0; i < BICYCLE_TOROIDAL_NVEL; ++i) {
-        if (!(M[i * BICYCLE_TOROIDAL_NVEL + i] > 0.0)) { return BICYCLE_TOROIDAL_ERR_MASS; }
-        s[i] = 1.0 / BICYCLE_TOROIDAL_SQRT(M[i * BICYCLE_TOROIDAL_NVEL + i]);
+        if (!(M[(i * BICYCLE_TOROIDAL_NVEL) + i] > 0.0)) { return BICYCLE_TOROIDAL_ERR_MASS; }
+        s[i] = 1.0 / BICYCLE_TOROIDAL_SQRT(M[(i * BICYCLE_TOROIDAL_NVEL) + i]);
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NVEL; ++i) {
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { M[i * BICYCLE_TOROIDAL_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { M[(i * BICYCLE_TOROIDAL_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {
-            C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[j];
-            n2 += C[k * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j];
+            C[(k * BICYCLE_TOROIDAL_NVEL) + j] *= s[j];
+            n2 += C[(k * BICYCLE_TOROIDAL_NVEL) + j] * C[(k * BICYCLE_TOROIDAL_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
         s[BICYCLE_TOROIDAL_NVEL + k] = 1.0 / BICYCLE_TOROIDAL_SQRT(n2);
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { C[k * BICYCLE_TOROIDAL_NVEL + j] *= s[BICYCLE_TOROIDAL_NVEL + k]; }
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { C[(k * BICYCLE_TOROIDAL_NVEL) + j] *= s[BICYCLE_TOROIDAL_NVEL + k]; }
         m[k] = -s[BICYCLE_TOROIDAL_NVEL + k] * cdv[k];
     }
     if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_NVEL, M, BICYCLE_TOROIDAL_TOL_RANK)) { return BICYCLE_TOROIDAL_ERR_MASS; }
     bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, a0);
     for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { z[j] = C[k * BICYCLE_TOROIDAL_NVEL + j]; }
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { z[j] = C[(k * BICYCLE_TOROIDAL_NVEL) + j]; }
         bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, z);
         for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { e += C[i * BICYCLE_TOROIDAL_NVEL + j] * z[j]; }
-            S[i * BICYCLE_TOROIDAL_ND + k] = e;
+            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { e += C[(i * BICYCLE_TOROIDAL_NVEL) + j] * z[j]; }
+            S[(i * BICYCLE_TOROIDAL_ND) + k] = e;
         }
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { m[k] -= C[k * BICYCLE_TOROIDAL_NVEL + j] * a0[j]; }
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { m[k] -= C[(k * BICYCLE_TOROIDAL_NVEL) + j] * a0[j]; }
     }
     if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_ND, S, BICYCLE_TOROIDAL_TOL_RANK)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
     bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_ND, S, m);
     for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { z[j] += C[k * BICYCLE_TOROIDAL_NVEL + j] * m[k]; }
+        for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { z[j] += C[(k * BICYCLE_TOROIDAL_NVEL) + j] * m[k]; }
     }
     bicycle_toroidal_cholesky_solve(BICYCLE_TOROIDAL_NVEL, M, z);
     for (i = 0; i < BICYCLE_TOROIDAL_NQ; ++i) { out[i] = rates[i]; }
@@ -3788,7 +3821,7 @@ static int bicycle_toroidal_unreduced_solve(const real_t x[BICYCLE_TOROIDAL_NX],
     }
     for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
         const int c = bicycle_toroidal_dependent_[k];
-        out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { mu[k] = s[BICYCLE_TOROIDAL_NVEL + k] * m[k]; }
@@ -3816,7 +3849,7 @@ static int bicycle_toroidal_unreduced(const real_t x[BICYCLE_TOROIDAL_NX], const
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
         for (i = 0; i < BICYCLE_TOROIDAL_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { lam[i] += T[i * BICYCLE_TOROIDAL_ND + k] * mu[k]; }
+            for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { lam[i] += T[(i * BICYCLE_TOROIDAL_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -3835,8 +3868,8 @@ int bicycle_toroidal_complete(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     int st;
     st = bicycle_toroidal_velocity_completion(x, pw, vD);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
-    for (i = 0; i < BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { x_out[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i]; }
+    for (i = 0; i < (BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { x_out[(BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV) + i] = vD[i]; }
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -3856,22 +3889,22 @@ static int bicycle_toroidal_project_velocity(real_t xw[BICYCLE_TOROIDAL_NX], con
     st = bicycle_toroidal_constraint_matrix(xw, pw, C);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) { v[bicycle_toroidal_independent_[k]] = xw[BICYCLE_TOROIDAL_NQ + k]; }
-    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { v[bicycle_toroidal_dependent_[k]] = xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k]; }
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { v[bicycle_toroidal_dependent_[k]] = xw[(BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV) + k]; }
     for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { y[i] += C[i * BICYCLE_TOROIDAL_NVEL + j] * v[j]; }
+        for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { y[i] += C[(i * BICYCLE_TOROIDAL_NVEL) + j] * v[j]; }
         for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) {
-            A[i * BICYCLE_TOROIDAL_ND + k] = 0.0;
-            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { A[i * BICYCLE_TOROIDAL_ND + k] += C[i * BICYCLE_TOROIDAL_NVEL + j] * C[k * BICYCLE_TOROIDAL_NVEL + j]; }
+            A[(i * BICYCLE_TOROIDAL_ND) + k] = 0.0;
+            for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) { A[(i * BICYCLE_TOROIDAL_ND) + k] += C[(i * BICYCLE_TOROIDAL_NVEL) + j] * C[(k * BICYCLE_TOROIDAL_NVEL) + j]; }
         }
-        if (A[i * BICYCLE_TOROIDAL_ND + i] > scale) { scale = A[i * BICYCLE_TOROIDAL_ND + i]; }
+        if (A[(i * BICYCLE_TOROIDAL_ND) + i] > scale) { scale = A[(i * BICYCLE_TOROIDAL_ND) + i]; }
     }
     if (!bicycle_toroidal_solve_small(BICYCLE_TOROIDAL_ND, A, y, BICYCLE_TOROIDAL_TOL_RANK * scale)) { return BICYCLE_TOROIDAL_ERR_SINGULAR; }
     for (j = 0; j < BICYCLE_TOROIDAL_NVEL; ++j) {
-        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { v[j] -= C[i * BICYCLE_TOROIDAL_NVEL + j] * y[i]; }
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { v[j] -= C[(i * BICYCLE_TOROIDAL_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < BICYCLE_TOROIDAL_NV; ++k) { xw[BICYCLE_TOROIDAL_NQ + k] = v[bicycle_toroidal_independent_[k]]; }
-    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + k] = v[bicycle_toroidal_dependent_[k]]; }
+    for (k = 0; k < BICYCLE_TOROIDAL_ND; ++k) { xw[(BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV) + k] = v[bicycle_toroidal_dependent_[k]]; }
     return BICYCLE_TOROIDAL_OK;
 }
 
@@ -3888,15 +3921,15 @@ static void bicycle_toroidal_rotate_body(real_t q[4], const real_t e[3], real_t 
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void bicycle_toroidal_normalise(real_t x[BICYCLE_TOROIDAL_NX])
 {
-    const real_t n2 = x[BICYCLE_TOROIDAL_X_QUAT_W] * x[BICYCLE_TOROIDAL_X_QUAT_W] + x[BICYCLE_TOROIDAL_X_QUAT_X] * x[BICYCLE_TOROIDAL_X_QUAT_X] + x[BICYCLE_TOROIDAL_X_QUAT_Y] * x[BICYCLE_TOROIDAL_X_QUAT_Y] + x[BICYCLE_TOROIDAL_X_QUAT_Z] * x[BICYCLE_TOROIDAL_X_QUAT_Z];
+    const real_t n2 = (x[BICYCLE_TOROIDAL_X_QUAT_W] * x[BICYCLE_TOROIDAL_X_QUAT_W]) + (x[BICYCLE_TOROIDAL_X_QUAT_X] * x[BICYCLE_TOROIDAL_X_QUAT_X]) + (x[BICYCLE_TOROIDAL_X_QUAT_Y] * x[BICYCLE_TOROIDAL_X_QUAT_Y]) + (x[BICYCLE_TOROIDAL_X_QUAT_Z] * x[BICYCLE_TOROIDAL_X_QUAT_Z]);
     const real_t k = 1.0 / BICYCLE_TOROIDAL_SQRT(n2);
     x[BICYCLE_TOROIDAL_X_QUAT_W] *= k; x[BICYCLE_TOROIDAL_X_QUAT_X] *= k; x[BICYCLE_TOROIDAL_X_QUAT_Y] *= k; x[BICYCLE_TOROIDAL_X_QUAT_Z] *= k;
 }
@@ -3912,15 +3945,15 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[BICYCLE_TOROIDAL_X_QUAT_W] * xw[BICYCLE_TOROIDAL_X_QUAT_W] + xw[BICYCLE_TOROIDAL_X_QUAT_X] * xw[BICYCLE_TOROIDAL_X_QUAT_X]
-                          + xw[BICYCLE_TOROIDAL_X_QUAT_Y] * xw[BICYCLE_TOROIDAL_X_QUAT_Y] + xw[BICYCLE_TOROIDAL_X_QUAT_Z] * xw[BICYCLE_TOROIDAL_X_QUAT_Z];
+        const real_t n2 = (xw[BICYCLE_TOROIDAL_X_QUAT_W] * xw[BICYCLE_TOROIDAL_X_QUAT_W]) + (xw[BICYCLE_TOROIDAL_X_QUAT_X] * xw[BICYCLE_TOROIDAL_X_QUAT_X])
+                          + (xw[BICYCLE_TOROIDAL_X_QUAT_Y] * xw[BICYCLE_TOROIDAL_X_QUAT_Y]) + (xw[BICYCLE_TOROIDAL_X_QUAT_Z] * xw[BICYCLE_TOROIDAL_X_QUAT_Z]);
         if (!(n2 > BICYCLE_TOROIDAL_TOL_QUAT)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     bicycle_toroidal_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[BICYCLE_TOROIDAL_NHOL];
         real_t jac[BICYCLE_TOROIDAL_NHOL_JAC];
-        real_t A[BICYCLE_TOROIDAL_NFREE * BICYCLE_TOROIDAL_NFREE];
+        real_t A[(BICYCLE_TOROIDAL_NFREE * BICYCLE_TOROIDAL_NFREE)];
         real_t d[BICYCLE_TOROIDAL_NFREE];
         real_t worst = 0.0;
         int j;
@@ -3937,11 +3970,11 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < BICYCLE_TOROIDAL_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) { d[j] -= jac[i * BICYCLE_TOROIDAL_NFREE + j] * hol[i]; }
+            for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) { d[j] -= jac[(i * BICYCLE_TOROIDAL_NFREE) + j] * hol[i]; }
             for (k = 0; k < BICYCLE_TOROIDAL_NFREE; ++k) {
-                A[j * BICYCLE_TOROIDAL_NFREE + k] = 0.0;
+                A[(j * BICYCLE_TOROIDAL_NFREE) + k] = 0.0;
                 for (i = 0; i < BICYCLE_TOROIDAL_NHOL; ++i) {
-                    A[j * BICYCLE_TOROIDAL_NFREE + k] += jac[i * BICYCLE_TOROIDAL_NFREE + j] * jac[i * BICYCLE_TOROIDAL_NFREE + k];
+                    A[(j * BICYCLE_TOROIDAL_NFREE) + k] += jac[(i * BICYCLE_TOROIDAL_NFREE) + j] * jac[(i * BICYCLE_TOROIDAL_NFREE) + k];
                 }
             }
         }
@@ -3970,7 +4003,7 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
         real_t vD[BICYCLE_TOROIDAL_ND];
         int st = bicycle_toroidal_velocity_completion(xw, pw, vD);
         if (st == BICYCLE_TOROIDAL_OK) {
-            for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { xw[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i]; }
+            for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { xw[(BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV) + i] = vD[i]; }
         } else if (st == BICYCLE_TOROIDAL_ERR_SINGULAR) {
             st = bicycle_toroidal_project_velocity(xw, pw);
             if (st != BICYCLE_TOROIDAL_OK) { return st; }
@@ -3990,7 +4023,7 @@ static void bicycle_toroidal_stage(real_t xt[BICYCLE_TOROIDAL_NX], const real_t 
     real_t vD[BICYCLE_TOROIDAL_ND];
     int i;
     if (bicycle_toroidal_velocity_completion(xt, pw, vD) == BICYCLE_TOROIDAL_OK) {
-        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { xt[BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV + i] = vD[i]; }
+        for (i = 0; i < BICYCLE_TOROIDAL_ND; ++i) { xt[(BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV) + i] = vD[i]; }
     }
 }
 
@@ -4006,19 +4039,19 @@ int bicycle_toroidal_rk4_step(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     int st;
     st = bicycle_toroidal_rhs(x, u, pw, k1);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     bicycle_toroidal_stage(xt, pw);
     st = bicycle_toroidal_rhs(xt, u, pw, k2);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     bicycle_toroidal_stage(xt, pw);
     st = bicycle_toroidal_rhs(xt, u, pw, k3);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     bicycle_toroidal_stage(xt, pw);
     st = bicycle_toroidal_rhs(xt, u, pw, k4);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
-    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return bicycle_toroidal_project(xt, pw, x_next);
 }
 
@@ -4051,7 +4084,7 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = bicycle_toroidal_rhs(x, u, pw, fn);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -4062,7 +4095,7 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     bicycle_toroidal_stage(xt, pw);
     /* E */
@@ -4070,8 +4103,8 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = bicycle_toroidal_project(xt, pw, x_next);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
@@ -4086,7 +4119,7 @@ int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BI
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_TOROIDAL_NX];
@@ -4108,9 +4141,9 @@ static real_t bicycle_toroidal_error_norm(const real_t e[BICYCLE_TOROIDAL_NX], c
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
         const real_t ax = BICYCLE_TOROIDAL_FABS(x[i]);
         const real_t ay = BICYCLE_TOROIDAL_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return BICYCLE_TOROIDAL_SQRT(s / (real_t)BICYCLE_TOROIDAL_NX);
@@ -4172,8 +4205,8 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_TOROIDAL_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -4184,17 +4217,17 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-            const real_t sc = atol + rtol * BICYCLE_TOROIDAL_FABS(x[i]);
+            const real_t sc = atol + (rtol * BICYCLE_TOROIDAL_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * BICYCLE_TOROIDAL_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -4202,56 +4235,56 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = BICYCLE_TOROIDAL_TOL_STEP * (BICYCLE_TOROIDAL_FABS(t) > 1.0 ? BICYCLE_TOROIDAL_FABS(t) : 1.0);
+        const real_t floor = BICYCLE_TOROIDAL_TOL_STEP * ((BICYCLE_TOROIDAL_FABS(t) > 1.0) ? BICYCLE_TOROIDAL_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = bicycle_toroidal_rhs(xt, u, pw, k2);
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = bicycle_toroidal_rhs(xt, u, pw, k3);
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = bicycle_toroidal_rhs(xt, u, pw, k4);
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
-        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = bicycle_toroidal_rhs(xt, u, pw, k5);
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
         for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = bicycle_toroidal_rhs(xt, u, pw, k6);
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
         for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = bicycle_toroidal_rhs(y, u, pw, k7);
         if (st != BICYCLE_TOROIDAL_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = bicycle_toroidal_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = bicycle_toroidal_project(xt, pw, &xs[(long)next * BICYCLE_TOROIDAL_NX]);
                 if (st != BICYCLE_TOROIDAL_OK) { return st; }
@@ -4273,14 +4306,14 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * BICYCLE_TOROIDAL_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * BICYCLE_TOROIDAL_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return BICYCLE_TOROIDAL_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return BICYCLE_TOROIDAL_ERR_STEPSIZE; }
     }
     return BICYCLE_TOROIDAL_OK;
 }

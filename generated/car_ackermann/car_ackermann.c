@@ -150,9 +150,11 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t p_ks = p[CAR_ACKERMANN_P_KS];
     const real_t p_cs = p[CAR_ACKERMANN_P_CS];
     const real_t p_g = p[CAR_ACKERMANN_P_G];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_mc) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_Icx) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
+    if (!((p_mc) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_Icx) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t0 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -281,59 +283,59 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     const real_t pc_36 = p_g*p_mk;
     const real_t pc_37 = p_g*p_mw;
     const real_t t38 = p_Icx*p_Icy;
-    if (!((t38) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t38) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t39 = p_Icz*t38;
-    if (!((t39) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t39) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t40 = p_Icx + p_Icy + p_Icz;
     const real_t t41 = CAR_ACKERMANN_TOL_PARAMETER*t40;
     const real_t t42 = (0.5)*p_Icx;
     const real_t t43 = (0.5)*p_Icy;
     const real_t t44 = (0.5)*p_Icz;
     const real_t t45 = -t42 + t43 + t44;
-    if (!((t41 + t45) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t41 + t45) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t46 = t42 - t43 + t44;
-    if (!((t41 + t46) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t41 + t46) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t47 = t42 + t43 - t44;
-    if (!((t41 + t47) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t41 + t47) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t48 = CAR_ACKERMANN_TOL_PARAMETER*(t40*t40);
-    if (!(((t45*t46) + t48) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!(((t45*t47) + t48) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!(((t46*t47) + t48) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!(((t45*t46) + t48) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!(((t45*t47) + t48) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!(((t46*t47) + t48) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t49 = (p_Icy*p_Icy);
     const real_t t50 = (0.125)*p_Icx;
     const real_t t51 = (p_Icz*p_Icz);
     const real_t t52 = (p_Icx*p_Icx);
     const real_t t53 = (0.125)*p_Icy;
     const real_t t54 = (0.125)*p_Icz;
-    if (!((-(0.125*(p_Icx*p_Icx*p_Icx)) - (0.125*(p_Icy*p_Icy*p_Icy)) - (0.125*(p_Icz*p_Icz*p_Icz)) + (CAR_ACKERMANN_TOL_PARAMETER*(t40*t40*t40)) - (0.25*t39) + (t49*t50) + (t49*t54) + (t50*t51) + (t51*t53) + (t52*t53) + (t52*t54)) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_mw) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_Iwd) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Icx*p_Icx*p_Icx)) - (0.125*(p_Icy*p_Icy*p_Icy)) - (0.125*(p_Icz*p_Icz*p_Icz)) + (CAR_ACKERMANN_TOL_PARAMETER*(t40*t40*t40)) - (0.25*t39) + (t49*t50) + (t49*t54) + (t50*t51) + (t51*t53) + (t52*t53) + (t52*t54)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_mw) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwd) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t55 = (p_Iwd*p_Iwd);
-    if (!((t55) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_Iwa*t55) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t55) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwa*t55) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t56 = p_Iwa + (2.0*p_Iwd);
     const real_t t57 = CAR_ACKERMANN_TOL_PARAMETER*t56;
-    if (!((t37 + t57) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_Iwd - t37 + t57) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t37 + t57) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwd - t37 + t57) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t58 = (0.25)*(p_Iwa*p_Iwa);
     const real_t t59 = CAR_ACKERMANN_TOL_PARAMETER*(t56*t56);
-    if (!((t58 + t59) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!(((t37*(p_Iwd - t37)) + t59) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t58) + (CAR_ACKERMANN_TOL_PARAMETER*(t56*t56*t56))) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((CAR_ACKERMANN_TOL_PARAMETER) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_mk) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_Ik) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t58 + t59) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!(((t37*(p_Iwd - t37)) + t59) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t58) + (CAR_ACKERMANN_TOL_PARAMETER*(t56*t56*t56))) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_mk) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_Ik) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t60 = (p_Ik*p_Ik);
-    if (!((t60) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t60) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t t61 = (p_Ik*p_Ik*p_Ik);
-    if (!((t61) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!(((3.0*p_Ik*CAR_ACKERMANN_TOL_PARAMETER) + t36) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!(((9.0*CAR_ACKERMANN_TOL_PARAMETER*t60) + ((0.25)*t60)) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!(((27.0*CAR_ACKERMANN_TOL_PARAMETER*t61) + ((0.125)*t61)) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_ks) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_cs) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((p_r) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
-    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_g) > 0.0)) { return CAR_ACKERMANN_ERR_PARAMETER; }
+    if (!((t61) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!(((3.0*p_Ik*CAR_ACKERMANN_TOL_PARAMETER) + t36) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!(((9.0*CAR_ACKERMANN_TOL_PARAMETER*t60) + ((0.25)*t60)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!(((27.0*CAR_ACKERMANN_TOL_PARAMETER*t61) + ((0.125)*t61)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_ks) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_cs) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((p_r) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+    if (!((CAR_ACKERMANN_TOL_PARAMETER + p_g) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -432,7 +434,7 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_)));
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     pw[CAR_ACKERMANN_PW_P_MC] = out0_;
     pw[CAR_ACKERMANN_PW_P_XC] = out1_;
@@ -520,7 +522,8 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     pw[CAR_ACKERMANN_PW_PC_35] = out83_;
     pw[CAR_ACKERMANN_PW_PC_36] = out84_;
     pw[CAR_ACKERMANN_PW_PC_37] = out85_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -617,7 +620,9 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -635,8 +640,8 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -681,25 +686,25 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -720,11 +725,11 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
     const real_t ackermann_C0_8 = (t20*t53) + t55;
     const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1.0/fr_Py;
@@ -752,12 +757,12 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
     const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
     const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
@@ -986,7 +991,7 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t g11 = Q6 - u_tau_rFR;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
-    if (!((Mr0_0) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
     const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
     const real_t fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
@@ -995,7 +1000,7 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -1047,7 +1052,7 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
     xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
@@ -1074,7 +1079,8 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
     xdot[CAR_ACKERMANN_X_DFRDOT] = out22_;
     xdot[CAR_ACKERMANN_X_RFLDOT] = out23_;
     xdot[CAR_ACKERMANN_X_RFRDOT] = out24_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1178,7 +1184,9 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -1196,8 +1204,8 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -1242,25 +1250,25 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -1281,11 +1289,11 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
     const real_t ackermann_C0_8 = (t20*t53) + t55;
     const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1.0/fr_Py;
@@ -1313,12 +1321,12 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
     const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
     const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
@@ -1555,7 +1563,7 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t g11 = t80;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
-    if (!((Mr0_0) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
     const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
     const real_t fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
@@ -1564,7 +1572,7 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return CAR_ACKERMANN_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -1668,7 +1676,7 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_));
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
     xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
@@ -1708,7 +1716,8 @@ static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const 
     lambda[CAR_ACKERMANN_LAMBDA_FR_Y] = out35_;
     lambda[CAR_ACKERMANN_LAMBDA_FR_Z] = out36_;
     lambda[CAR_ACKERMANN_LAMBDA_ACKERMANN_PHI] = out37_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1762,7 +1771,9 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t pc_35 = pw[CAR_ACKERMANN_PW_PC_35];
     const real_t pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
     const real_t pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1771,8 +1782,8 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
@@ -1834,12 +1845,13 @@ int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_A
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     energy[CAR_ACKERMANN_ENERGY_T] = out0_;
     energy[CAR_ACKERMANN_ENERGY_V] = out1_;
     energy[CAR_ACKERMANN_ENERGY_E] = out2_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -1870,7 +1882,9 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1879,8 +1893,8 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     const real_t t10 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t10;
@@ -1902,25 +1916,25 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     const real_t t17 = t16 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t17;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t17;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t16;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t16;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
@@ -2002,7 +2016,7 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RL] = out0_;
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RR] = out1_;
@@ -2022,7 +2036,8 @@ int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CA
     velocity[CAR_ACKERMANN_CV_FR_Y] = out15_;
     velocity[CAR_ACKERMANN_CV_FR_Z] = out16_;
     velocity[CAR_ACKERMANN_CV_ACKERMANN_PHI] = out17_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -2041,7 +2056,9 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -2050,8 +2067,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
@@ -2072,7 +2089,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t t9 = rl_k*up0_x;
@@ -2080,7 +2097,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t10 = rl_k*up0_z;
     const real_t rl_Py = t10;
     const real_t rr_d2 = t8;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t t11 = rr_k*up0_x;
@@ -2088,13 +2105,13 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     const real_t t12 = rr_k*up0_z;
     const real_t rr_Py = t12;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
@@ -2202,7 +2219,7 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RL] = out0_;
     holonomic[CAR_ACKERMANN_HOL_HEIGHT_RR] = out1_;
@@ -2229,7 +2246,8 @@ int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const rea
     jacobian[17] = out22_;
     jacobian[18] = out23_;
     jacobian[19] = out24_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -2260,7 +2278,9 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
@@ -2278,8 +2298,8 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
@@ -2292,25 +2312,25 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     const real_t t13 = t12 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t13;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t13;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t12;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t12;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -b4_upx*fr_k;
@@ -2389,7 +2409,7 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + out36_);
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     y[CAR_ACKERMANN_Y_YAW] = out0_;
     y[CAR_ACKERMANN_Y_ROLL] = out1_;
@@ -2428,7 +2448,8 @@ int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     y[CAR_ACKERMANN_Y_DFRDOT] = out34_;
     y[CAR_ACKERMANN_Y_RFLDOT] = out35_;
     y[CAR_ACKERMANN_Y_RFRDOT] = out36_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -2456,7 +2477,9 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
     const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -2465,8 +2488,8 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t3;
@@ -2487,25 +2510,25 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t8;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -2524,11 +2547,11 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
     const real_t ackermann_C0_8 = (pc_20*t3*t6) + t11;
     const real_t ackermann_C0_9 = (pc_20*t4*t5) - t11;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = (1.0/ackermann_C0_9);
     const real_t lu_inv1 = -1.0/fr_Py;
@@ -2556,12 +2579,12 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
     const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
     const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
     const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
     const real_t lu_inv8 = (1.0/lu_a8_8_7);
     const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
     const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
-    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
+    if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
     const real_t lu_inv9 = (1.0/lu_a9_9_8);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
@@ -2613,7 +2636,7 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2625,7 +2648,8 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
     vD[7] = out7_;
     vD[8] = out8_;
     vD[9] = out9_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -2643,7 +2667,9 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
     const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
     const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -2652,8 +2678,8 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t3;
@@ -2674,25 +2700,25 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     const real_t t8 = t7 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t8;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t8;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t7;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t7;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -2850,7 +2876,7 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)))));
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2972,7 +2998,8 @@ static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], con
     C[117] = out117_;
     C[118] = out118_;
     C[119] = out119_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -3060,7 +3087,9 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
     const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
     const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -3078,8 +3107,8 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = t12;
@@ -3124,25 +3153,25 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     const real_t t50 = t49 + (up0_x*up0_x);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t50;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t50;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -b3_upx*fl_k;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { return CAR_ACKERMANN_ERR_CONTACT; }
+    if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -3662,7 +3691,7 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
             (out276_ + out277_ + (out278_ + out279_)) + (out280_ + out281_ + (out282_ + out283_) +
             (out284_ + out285_ + (out286_ + out287_)))) + (out288_ + out289_ + (out290_ + out291_) +
             (out292_ + out293_ + (out294_ + out295_)) + (out296_ + out297_ + out298_)));
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3963,7 +3992,8 @@ static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const re
     rates[10] = out296_;
     rates[11] = out297_;
     rates[12] = out298_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -3978,11 +4008,13 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
     const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
     const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CAR_ACKERMANN_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
     const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
@@ -4135,7 +4167,7 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_ + (out126_ + out127_)))))) + (out128_ + out129_);
-        if (!((sum_ - sum_) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -4267,7 +4299,8 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
     T[127] = out127_;
     T[128] = out128_;
     T[129] = out129_;
-    return CAR_ACKERMANN_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -4278,7 +4311,7 @@ int car_ackermann_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = car_ackermann_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * CAR_ACKERMANN_NX]);
+        const int st = car_ackermann_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * CAR_ACKERMANN_NX)]);
         status[k] = st;
         if (st != CAR_ACKERMANN_OK) { ++failed; }
     }
@@ -4293,7 +4326,7 @@ int car_ackermann_residuals_batch(int n, const real_t *x, int x_stride, const re
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = car_ackermann_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * CAR_ACKERMANN_NHOL], &velocity[(long)k * CAR_ACKERMANN_NLAMBDA]);
+        const int st = car_ackermann_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * CAR_ACKERMANN_NHOL)], &velocity[((long)k * CAR_ACKERMANN_NLAMBDA)]);
         status[k] = st;
         if (st != CAR_ACKERMANN_OK) { ++failed; }
     }
@@ -4308,7 +4341,7 @@ int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = car_ackermann_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * CAR_ACKERMANN_NY]);
+        const int st = car_ackermann_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * CAR_ACKERMANN_NY)]);
         status[k] = st;
         if (st != CAR_ACKERMANN_OK) { ++failed; }
     }
@@ -4325,25 +4358,25 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (CAR_ACKERMANN_FABS(A[i * n + k]) > CAR_ACKERMANN_FABS(A[piv * n + k])) { piv = i; }
+            if (CAR_ACKERMANN_FABS(A[(i * n) + k]) > CAR_ACKERMANN_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(CAR_ACKERMANN_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(CAR_ACKERMANN_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -4356,15 +4389,15 @@ static int car_ackermann_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = CAR_ACKERMANN_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = CAR_ACKERMANN_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -4376,12 +4409,12 @@ static void car_ackermann_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -4413,41 +4446,41 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
     st = car_ackermann_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != CAR_ACKERMANN_OK) { return st; }
     for (i = 0; i < CAR_ACKERMANN_NVEL; ++i) {
-        if (!(M[i * CAR_ACKERMANN_NVEL + i] > 0.0)) { return CAR_ACKERMANN_ERR_MASS; }
-        s[i] = 1.0 / CAR_ACKERMANN_SQRT(M[i * CAR_ACKERMANN_NVEL + i]);
+        if (!(M[(i * CAR_ACKERMANN_NVEL) + i] > 0.0)) { return CAR_ACKERMANN_ERR_MASS; }
+        s[i] = 1.0 / CAR_ACKERMANN_SQRT(M[(i * CAR_ACKERMANN_NVEL) + i]);
     }
     for (i = 0; i < CAR_ACKERMANN_NVEL; ++i) {
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { M[i * CAR_ACKERMANN_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { M[(i * CAR_ACKERMANN_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {
-            C[k * CAR_ACKERMANN_NVEL + j] *= s[j];
-            n2 += C[k * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j];
+            C[(k * CAR_ACKERMANN_NVEL) + j] *= s[j];
+            n2 += C[(k * CAR_ACKERMANN_NVEL) + j] * C[(k * CAR_ACKERMANN_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return CAR_ACKERMANN_ERR_SINGULAR; }
         s[CAR_ACKERMANN_NVEL + k] = 1.0 / CAR_ACKERMANN_SQRT(n2);
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { C[k * CAR_ACKERMANN_NVEL + j] *= s[CAR_ACKERMANN_NVEL + k]; }
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { C[(k * CAR_ACKERMANN_NVEL) + j] *= s[CAR_ACKERMANN_NVEL + k]; }
         m[k] = -s[CAR_ACKERMANN_NVEL + k] * cdv[k];
     }
     if (!car_ackermann_cholesky(CAR_ACKERMANN_NVEL, M, CAR_ACKERMANN_TOL_RANK)) { return CAR_ACKERMANN_ERR_MASS; }
     car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, a0);
     for (k = 0; k < CAR_ACKERMANN_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { z[j] = C[k * CAR_ACKERMANN_NVEL + j]; }
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { z[j] = C[(k * CAR_ACKERMANN_NVEL) + j]; }
         car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
         for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { e += C[i * CAR_ACKERMANN_NVEL + j] * z[j]; }
-            S[i * CAR_ACKERMANN_ND + k] = e;
+            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { e += C[(i * CAR_ACKERMANN_NVEL) + j] * z[j]; }
+            S[(i * CAR_ACKERMANN_ND) + k] = e;
         }
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { m[k] -= C[k * CAR_ACKERMANN_NVEL + j] * a0[j]; }
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { m[k] -= C[(k * CAR_ACKERMANN_NVEL) + j] * a0[j]; }
     }
     if (!car_ackermann_cholesky(CAR_ACKERMANN_ND, S, CAR_ACKERMANN_TOL_RANK)) { return CAR_ACKERMANN_ERR_SINGULAR; }
     car_ackermann_cholesky_solve(CAR_ACKERMANN_ND, S, m);
     for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < CAR_ACKERMANN_ND; ++k) { z[j] += C[k * CAR_ACKERMANN_NVEL + j] * m[k]; }
+        for (k = 0; k < CAR_ACKERMANN_ND; ++k) { z[j] += C[(k * CAR_ACKERMANN_NVEL) + j] * m[k]; }
     }
     car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
     for (i = 0; i < CAR_ACKERMANN_NQ; ++i) { out[i] = rates[i]; }
@@ -4457,7 +4490,7 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
     }
     for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
         const int c = car_ackermann_dependent_[k];
-        out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < CAR_ACKERMANN_ND; ++k) { mu[k] = s[CAR_ACKERMANN_NVEL + k] * m[k]; }
@@ -4485,7 +4518,7 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
         if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < CAR_ACKERMANN_ND; ++k) { lam[i] += T[i * CAR_ACKERMANN_ND + k] * mu[k]; }
+            for (k = 0; k < CAR_ACKERMANN_ND; ++k) { lam[i] += T[(i * CAR_ACKERMANN_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -4504,8 +4537,8 @@ int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR
     int st;
     st = car_ackermann_velocity_completion(x, pw, vD);
     if (st != CAR_ACKERMANN_OK) { return st; }
-    for (i = 0; i < CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < CAR_ACKERMANN_ND; ++i) { x_out[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i]; }
+    for (i = 0; i < (CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < CAR_ACKERMANN_ND; ++i) { x_out[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
     return CAR_ACKERMANN_OK;
 }
 
@@ -4525,22 +4558,22 @@ static int car_ackermann_project_velocity(real_t xw[CAR_ACKERMANN_NX], const rea
     st = car_ackermann_constraint_matrix(xw, pw, C);
     if (st != CAR_ACKERMANN_OK) { return st; }
     for (k = 0; k < CAR_ACKERMANN_NV; ++k) { v[car_ackermann_independent_[k]] = xw[CAR_ACKERMANN_NQ + k]; }
-    for (k = 0; k < CAR_ACKERMANN_ND; ++k) { v[car_ackermann_dependent_[k]] = xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k]; }
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) { v[car_ackermann_dependent_[k]] = xw[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + k]; }
     for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { y[i] += C[i * CAR_ACKERMANN_NVEL + j] * v[j]; }
+        for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { y[i] += C[(i * CAR_ACKERMANN_NVEL) + j] * v[j]; }
         for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
-            A[i * CAR_ACKERMANN_ND + k] = 0.0;
-            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { A[i * CAR_ACKERMANN_ND + k] += C[i * CAR_ACKERMANN_NVEL + j] * C[k * CAR_ACKERMANN_NVEL + j]; }
+            A[(i * CAR_ACKERMANN_ND) + k] = 0.0;
+            for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { A[(i * CAR_ACKERMANN_ND) + k] += C[(i * CAR_ACKERMANN_NVEL) + j] * C[(k * CAR_ACKERMANN_NVEL) + j]; }
         }
-        if (A[i * CAR_ACKERMANN_ND + i] > scale) { scale = A[i * CAR_ACKERMANN_ND + i]; }
+        if (A[(i * CAR_ACKERMANN_ND) + i] > scale) { scale = A[(i * CAR_ACKERMANN_ND) + i]; }
     }
     if (!car_ackermann_solve_small(CAR_ACKERMANN_ND, A, y, CAR_ACKERMANN_TOL_RANK * scale)) { return CAR_ACKERMANN_ERR_SINGULAR; }
     for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {
-        for (i = 0; i < CAR_ACKERMANN_ND; ++i) { v[j] -= C[i * CAR_ACKERMANN_NVEL + j] * y[i]; }
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) { v[j] -= C[(i * CAR_ACKERMANN_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < CAR_ACKERMANN_NV; ++k) { xw[CAR_ACKERMANN_NQ + k] = v[car_ackermann_independent_[k]]; }
-    for (k = 0; k < CAR_ACKERMANN_ND; ++k) { xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + k] = v[car_ackermann_dependent_[k]]; }
+    for (k = 0; k < CAR_ACKERMANN_ND; ++k) { xw[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + k] = v[car_ackermann_dependent_[k]]; }
     return CAR_ACKERMANN_OK;
 }
 
@@ -4557,15 +4590,15 @@ static void car_ackermann_rotate_body(real_t q[4], const real_t e[3], real_t ang
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void car_ackermann_normalise(real_t x[CAR_ACKERMANN_NX])
 {
-    const real_t n2 = x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W] + x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X] + x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y] + x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t n2 = (x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W]) + (x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X]) + (x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y]) + (x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z]);
     const real_t k = 1.0 / CAR_ACKERMANN_SQRT(n2);
     x[CAR_ACKERMANN_X_QUAT_W] *= k; x[CAR_ACKERMANN_X_QUAT_X] *= k; x[CAR_ACKERMANN_X_QUAT_Y] *= k; x[CAR_ACKERMANN_X_QUAT_Z] *= k;
 }
@@ -4581,15 +4614,15 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[CAR_ACKERMANN_X_QUAT_W] * xw[CAR_ACKERMANN_X_QUAT_W] + xw[CAR_ACKERMANN_X_QUAT_X] * xw[CAR_ACKERMANN_X_QUAT_X]
-                          + xw[CAR_ACKERMANN_X_QUAT_Y] * xw[CAR_ACKERMANN_X_QUAT_Y] + xw[CAR_ACKERMANN_X_QUAT_Z] * xw[CAR_ACKERMANN_X_QUAT_Z];
+        const real_t n2 = (xw[CAR_ACKERMANN_X_QUAT_W] * xw[CAR_ACKERMANN_X_QUAT_W]) + (xw[CAR_ACKERMANN_X_QUAT_X] * xw[CAR_ACKERMANN_X_QUAT_X])
+                          + (xw[CAR_ACKERMANN_X_QUAT_Y] * xw[CAR_ACKERMANN_X_QUAT_Y]) + (xw[CAR_ACKERMANN_X_QUAT_Z] * xw[CAR_ACKERMANN_X_QUAT_Z]);
         if (!(n2 > CAR_ACKERMANN_TOL_QUAT)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     car_ackermann_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[CAR_ACKERMANN_NHOL];
         real_t jac[CAR_ACKERMANN_NHOL_JAC];
-        real_t A[CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE];
+        real_t A[(CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE)];
         real_t d[CAR_ACKERMANN_NFREE];
         real_t worst = 0.0;
         int j;
@@ -4606,11 +4639,11 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CAR_ACKERMANN_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) { d[j] -= jac[i * CAR_ACKERMANN_NFREE + j] * hol[i]; }
+            for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) { d[j] -= jac[(i * CAR_ACKERMANN_NFREE) + j] * hol[i]; }
             for (k = 0; k < CAR_ACKERMANN_NFREE; ++k) {
-                A[j * CAR_ACKERMANN_NFREE + k] = 0.0;
+                A[(j * CAR_ACKERMANN_NFREE) + k] = 0.0;
                 for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
-                    A[j * CAR_ACKERMANN_NFREE + k] += jac[i * CAR_ACKERMANN_NFREE + j] * jac[i * CAR_ACKERMANN_NFREE + k];
+                    A[(j * CAR_ACKERMANN_NFREE) + k] += jac[(i * CAR_ACKERMANN_NFREE) + j] * jac[(i * CAR_ACKERMANN_NFREE) + k];
                 }
             }
         }
@@ -4645,7 +4678,7 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         real_t vD[CAR_ACKERMANN_ND];
         int st = car_ackermann_velocity_completion(xw, pw, vD);
         if (st == CAR_ACKERMANN_OK) {
-            for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xw[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i]; }
+            for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xw[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
         } else if (st == CAR_ACKERMANN_ERR_SINGULAR) {
             st = car_ackermann_project_velocity(xw, pw);
             if (st != CAR_ACKERMANN_OK) { return st; }
@@ -4665,7 +4698,7 @@ static void car_ackermann_stage(real_t xt[CAR_ACKERMANN_NX], const real_t pw[CAR
     real_t vD[CAR_ACKERMANN_ND];
     int i;
     if (car_ackermann_velocity_completion(xt, pw, vD) == CAR_ACKERMANN_OK) {
-        for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xt[CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV + i] = vD[i]; }
+        for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xt[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
     }
 }
 
@@ -4681,19 +4714,19 @@ int car_ackermann_rk4_step(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     int st;
     st = car_ackermann_rhs(x, u, pw, k1);
     if (st != CAR_ACKERMANN_OK) { return st; }
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     car_ackermann_stage(xt, pw);
     st = car_ackermann_rhs(xt, u, pw, k2);
     if (st != CAR_ACKERMANN_OK) { return st; }
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     car_ackermann_stage(xt, pw);
     st = car_ackermann_rhs(xt, u, pw, k3);
     if (st != CAR_ACKERMANN_OK) { return st; }
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     car_ackermann_stage(xt, pw);
     st = car_ackermann_rhs(xt, u, pw, k4);
     if (st != CAR_ACKERMANN_OK) { return st; }
-    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return car_ackermann_project(xt, pw, x_next);
 }
 
@@ -4726,7 +4759,7 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = car_ackermann_rhs(x, u, pw, fn);
     if (st != CAR_ACKERMANN_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -4737,7 +4770,7 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     car_ackermann_stage(xt, pw);
     /* E */
@@ -4745,8 +4778,8 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
     if (st != CAR_ACKERMANN_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = car_ackermann_project(xt, pw, x_next);
     if (st != CAR_ACKERMANN_OK) { return st; }
@@ -4761,7 +4794,7 @@ int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKE
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return CAR_ACKERMANN_ERR_ARGUMENT; }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * CAR_ACKERMANN_NX];
@@ -4783,9 +4816,9 @@ static real_t car_ackermann_error_norm(const real_t e[CAR_ACKERMANN_NX], const r
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
         const real_t ax = CAR_ACKERMANN_FABS(x[i]);
         const real_t ay = CAR_ACKERMANN_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return CAR_ACKERMANN_SQRT(s / (real_t)CAR_ACKERMANN_NX);
@@ -4847,8 +4880,8 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return CAR_ACKERMANN_ERR_ARGUMENT;
     }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -4859,17 +4892,17 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-            const real_t sc = atol + rtol * CAR_ACKERMANN_FABS(x[i]);
+            const real_t sc = atol + (rtol * CAR_ACKERMANN_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * CAR_ACKERMANN_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -4877,56 +4910,56 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = CAR_ACKERMANN_TOL_STEP * (CAR_ACKERMANN_FABS(t) > 1.0 ? CAR_ACKERMANN_FABS(t) : 1.0);
+        const real_t floor = CAR_ACKERMANN_TOL_STEP * ((CAR_ACKERMANN_FABS(t) > 1.0) ? CAR_ACKERMANN_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = car_ackermann_rhs(xt, u, pw, k2);
         if (st != CAR_ACKERMANN_OK) { return st; }
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = car_ackermann_rhs(xt, u, pw, k3);
         if (st != CAR_ACKERMANN_OK) { return st; }
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = car_ackermann_rhs(xt, u, pw, k4);
         if (st != CAR_ACKERMANN_OK) { return st; }
-        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = car_ackermann_rhs(xt, u, pw, k5);
         if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = car_ackermann_rhs(xt, u, pw, k6);
         if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = car_ackermann_rhs(y, u, pw, k7);
         if (st != CAR_ACKERMANN_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = car_ackermann_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = car_ackermann_project(xt, pw, &xs[(long)next * CAR_ACKERMANN_NX]);
                 if (st != CAR_ACKERMANN_OK) { return st; }
@@ -4948,14 +4981,14 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * CAR_ACKERMANN_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * CAR_ACKERMANN_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return CAR_ACKERMANN_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return CAR_ACKERMANN_ERR_STEPSIZE; }
     }
     return CAR_ACKERMANN_OK;
 }

@@ -158,9 +158,11 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t p_slope = p[CART4_P_SLOPE];
     const real_t p_kp = p[CART4_P_KP];
     const real_t p_cp = p[CART4_P_CP];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_mc) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_Icx) > 0.0)) { return CART4_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
+    if (!((p_mc) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_Icx) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t2 = p_mc*p_xc;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t2;
@@ -305,60 +307,60 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     const real_t incline_c = t0;
     const real_t incline_s = t1;
     const real_t t44 = p_Icx*p_Icy;
-    if (!((t44) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t44) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t45 = p_Icz*t44;
-    if (!((t45) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t45) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t46 = p_Icx + p_Icy + p_Icz;
     const real_t t47 = CART4_TOL_PARAMETER*t46;
     const real_t t48 = (0.5)*p_Icx;
     const real_t t49 = (0.5)*p_Icy;
     const real_t t50 = (0.5)*p_Icz;
     const real_t t51 = -t48 + t49 + t50;
-    if (!((t47 + t51) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t47 + t51) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t52 = t48 - t49 + t50;
-    if (!((t47 + t52) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t47 + t52) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t53 = t48 + t49 - t50;
-    if (!((t47 + t53) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t47 + t53) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t54 = CART4_TOL_PARAMETER*(t46*t46);
-    if (!(((t51*t52) + t54) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!(((t51*t53) + t54) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!(((t52*t53) + t54) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!(((t51*t52) + t54) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!(((t51*t53) + t54) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!(((t52*t53) + t54) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t55 = (p_Icy*p_Icy);
     const real_t t56 = (0.125)*p_Icx;
     const real_t t57 = (p_Icz*p_Icz);
     const real_t t58 = (p_Icx*p_Icx);
     const real_t t59 = (0.125)*p_Icy;
     const real_t t60 = (0.125)*p_Icz;
-    if (!((-(0.125*(p_Icx*p_Icx*p_Icx)) - (0.125*(p_Icy*p_Icy*p_Icy)) - (0.125*(p_Icz*p_Icz*p_Icz)) + (CART4_TOL_PARAMETER*(t46*t46*t46)) - (0.25*t45) + (t55*t56) + (t55*t60) + (t56*t57) + (t57*t59) + (t58*t59) + (t58*t60)) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_mw) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_Iwd) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Icx*p_Icx*p_Icx)) - (0.125*(p_Icy*p_Icy*p_Icy)) - (0.125*(p_Icz*p_Icz*p_Icz)) + (CART4_TOL_PARAMETER*(t46*t46*t46)) - (0.25*t45) + (t55*t56) + (t55*t60) + (t56*t57) + (t57*t59) + (t58*t59) + (t58*t60)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_mw) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwd) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t61 = (p_Iwd*p_Iwd);
-    if (!((t61) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_Iwa*t61) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t61) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwa*t61) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t62 = p_Iwa + t43;
     const real_t t63 = CART4_TOL_PARAMETER*t62;
-    if (!((t42 + t63) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_Iwd - t42 + t63) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t42 + t63) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwd - t42 + t63) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t64 = (0.25)*(p_Iwa*p_Iwa);
     const real_t t65 = CART4_TOL_PARAMETER*(t62*t62);
-    if (!((t64 + t65) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!(((t42*(p_Iwd - t42)) + t65) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t64) + (CART4_TOL_PARAMETER*(t62*t62*t62))) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((CART4_TOL_PARAMETER) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_mp) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_Ip) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t64 + t65) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!(((t42*(p_Iwd - t42)) + t65) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t64) + (CART4_TOL_PARAMETER*(t62*t62*t62))) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((CART4_TOL_PARAMETER) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_mp) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_Ip) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t66 = (p_Ip*p_Ip);
-    if (!((t66) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t66) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t t67 = (p_Ip*p_Ip*p_Ip);
-    if (!((t67) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!(((3.0*p_Ip*CART4_TOL_PARAMETER) + t41) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!(((9.0*CART4_TOL_PARAMETER*t66) + ((0.25)*t66)) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!(((27.0*CART4_TOL_PARAMETER*t67) + ((0.125)*t67)) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((CART4_TOL_PARAMETER + p_kp) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((CART4_TOL_PARAMETER + p_cp) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((p_r) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((CART4_TOL_PARAMETER + p_g) > 0.0)) { return CART4_ERR_PARAMETER; }
-    if (!((t0) > 0.0)) { return CART4_ERR_PARAMETER; }
+    if (!((t67) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!(((3.0*p_Ip*CART4_TOL_PARAMETER) + t41) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!(((9.0*CART4_TOL_PARAMETER*t66) + ((0.25)*t66)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!(((27.0*CART4_TOL_PARAMETER*t67) + ((0.125)*t67)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((CART4_TOL_PARAMETER + p_kp) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((CART4_TOL_PARAMETER + p_cp) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((p_r) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((CART4_TOL_PARAMETER + p_g) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+    if (!((t0) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_mc;  /* mc */
     const real_t out1_ = p_xc;  /* xc */
     const real_t out2_ = p_zc;  /* zc */
@@ -464,7 +466,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
             out91_))));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     pw[CART4_PW_P_MC] = out0_;
     pw[CART4_PW_P_XC] = out1_;
@@ -558,7 +560,8 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     pw[CART4_PW_PC_45] = out89_;
     pw[CART4_PW_PC_46] = out90_;
     pw[CART4_PW_PC_47] = out91_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -656,7 +659,9 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -674,8 +679,8 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -724,30 +729,30 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
-    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
-    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t49;
@@ -755,9 +760,9 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = -1.0/fr_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return CART4_LEAVE_CHART_; }
-    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
-    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
@@ -776,11 +781,11 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t lu_inv5 = -1.0/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
-    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -950,7 +955,7 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
-    if (!((Mr0_0) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
     const real_t fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
     const real_t fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
@@ -958,7 +963,7 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
-    if (!((nud_D1) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -1005,7 +1010,7 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + out22_));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     xdot[CART4_X_QUAT_W] = out0_;
     xdot[CART4_X_QUAT_X] = out1_;
@@ -1030,7 +1035,8 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     xdot[CART4_X_RRRDOT] = out20_;
     xdot[CART4_X_RFLDOT] = out21_;
     xdot[CART4_X_RFRDOT] = out22_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1135,7 +1141,9 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -1153,8 +1161,8 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -1203,30 +1211,30 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
-    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
-    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t t49 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t49;
@@ -1234,9 +1242,9 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = -1.0/fr_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return CART4_LEAVE_CHART_; }
-    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
-    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
@@ -1255,11 +1263,11 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t lu_inv5 = -1.0/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
-    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -1434,7 +1442,7 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
-    if (!((Mr0_0) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
     const real_t fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
     const real_t fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
@@ -1442,7 +1450,7 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
-    if (!((nud_D1) > 0.0)) { return CART4_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_x1 = nud_Dinv1*nud_y1;
@@ -1530,7 +1538,7 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + out34_);
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     xdot[CART4_X_QUAT_W] = out0_;
     xdot[CART4_X_QUAT_X] = out1_;
@@ -1567,7 +1575,8 @@ static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_N
     lambda[CART4_LAMBDA_FR_X] = out32_;
     lambda[CART4_LAMBDA_FR_Y] = out33_;
     lambda[CART4_LAMBDA_FR_Z] = out34_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1626,7 +1635,9 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t pc_45 = pw[CART4_PW_PC_45];
     const real_t pc_46 = pw[CART4_PW_PC_46];
     const real_t pc_47 = pw[CART4_PW_PC_47];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
@@ -1639,8 +1650,8 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     const real_t up0_z = -(2.0*t3) - t5;
     const real_t t6 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -1699,12 +1710,13 @@ int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t en
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     energy[CART4_ENERGY_T] = out0_;
     energy[CART4_ENERGY_V] = out1_;
     energy[CART4_ENERGY_E] = out2_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -1730,7 +1742,9 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1739,8 +1753,8 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     const real_t t7 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t7;
@@ -1750,25 +1764,25 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     const real_t t11 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t11;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t11;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t11;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t11;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -fr_k*up0_x;
@@ -1832,7 +1846,7 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     holonomic[CART4_HOL_HEIGHT_RL] = out0_;
     holonomic[CART4_HOL_HEIGHT_RR] = out1_;
@@ -1850,7 +1864,8 @@ int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t
     velocity[CART4_CV_FR_X] = out13_;
     velocity[CART4_CV_FR_Y] = out14_;
     velocity[CART4_CV_FR_Z] = out15_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -1866,7 +1881,9 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1875,8 +1892,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     const real_t t3 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
@@ -1886,7 +1903,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t4;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t t5 = rl_k*up0_x;
@@ -1894,7 +1911,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t6 = rl_k*up0_z;
     const real_t rl_Py = t6;
     const real_t rr_d2 = t4;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t t7 = rr_k*up0_x;
@@ -1902,7 +1919,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t8 = rr_k*up0_z;
     const real_t rr_Py = t8;
     const real_t fl_d2 = t4;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t t9 = fl_k*up0_x;
@@ -1910,7 +1927,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     const real_t t10 = fl_k*up0_z;
     const real_t fl_Py = t10;
     const real_t fr_d2 = t4;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t t11 = fr_k*up0_x;
@@ -1985,7 +2002,7 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     holonomic[CART4_HOL_HEIGHT_RL] = out0_;
     holonomic[CART4_HOL_HEIGHT_RR] = out1_;
@@ -2003,7 +2020,8 @@ int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW
     jacobian[9] = out13_;
     jacobian[10] = out14_;
     jacobian[11] = out15_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -2031,7 +2049,9 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
@@ -2045,30 +2065,30 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     const real_t up0_z = t7;
     const real_t t8 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t9;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t9;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t9;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t9;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Px = -fr_k*up0_x;
@@ -2143,7 +2163,7 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     y[CART4_Y_YAW] = out0_;
     y[CART4_Y_ROLL] = out1_;
@@ -2181,7 +2201,8 @@ int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y
     y[CART4_Y_RFLDOT] = out33_;
     y[CART4_Y_RFRDOT] = out34_;
     y[CART4_Y_RPDOT] = out35_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -2204,42 +2225,44 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
     const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
     const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
-    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
-    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
     const real_t t3 = fl_Px + p_wb;
     /* constraint rows (A, B) of eq. (10) */
     const real_t fl_C1_4 = t3;
@@ -2247,9 +2270,9 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     /* LU factorisation of the dependent constraint block C_D */
     const real_t lu_inv0 = -1.0/fr_Py;
     const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { return CART4_ERR_SINGULAR; }
-    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
-    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+    if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
     const real_t lu_a3_8_1 = fl_Py - rl_Py;
     const real_t lu_inv2 = -1.0/rl_Py;
     const real_t lu_L6_2 = lu_inv2*rl_Px;
@@ -2268,11 +2291,11 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     const real_t lu_inv5 = -1.0/fl_Py;
     const real_t lu_L7_5 = fl_Px*lu_inv5;
     const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
-    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
     const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
     const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
     const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { return CART4_ERR_SINGULAR; }
+    if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
     const real_t lu_inv7 = (1.0/lu_a7_7_5);
     const real_t lu_inv8 = (1.0/lu_a8_8_6);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
@@ -2309,7 +2332,7 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
@@ -2320,7 +2343,8 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
     vD[6] = out6_;
     vD[7] = out7_;
     vD[8] = out8_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -2335,37 +2359,39 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
     const real_t p_wb = pw[CART4_PW_P_WB];
     const real_t p_d = pw[CART4_PW_P_D];
     const real_t p_r = pw[CART4_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t2;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -2490,7 +2516,7 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
             out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
             out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + out98_));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2591,7 +2617,8 @@ static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CAR
     C[96] = out96_;
     C[97] = out97_;
     C[98] = out98_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -2681,7 +2708,9 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t pc_36 = pw[CART4_PW_PC_36];
     const real_t pc_37 = pw[CART4_PW_PC_37];
     const real_t pc_38 = pw[CART4_PW_PC_38];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -2699,8 +2728,8 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c5 = CART4_COS(x_rp);
     const real_t s5 = CART4_SIN(x_rp);
@@ -2749,25 +2778,25 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rl_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
     const real_t rl_k = p_r*rl_inv;
     const real_t rl_Px = -rl_k*up0_x;
     const real_t rl_Py = rl_k*up0_z;
     const real_t rr_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
     const real_t rr_k = p_r*rr_inv;
     const real_t rr_Px = -rr_k*up0_x;
     const real_t rr_Py = rr_k*up0_z;
     const real_t fl_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
     const real_t fl_k = fl_inv*p_r;
     const real_t fl_Px = -fl_k*up0_x;
     const real_t fl_Py = fl_k*up0_z;
     const real_t fr_d2 = t48;
-    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { return CART4_ERR_CONTACT; }
+    if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
     const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
     const real_t fr_k = fr_inv*p_r;
     const real_t fr_Py = fr_k*up0_z;
@@ -3191,7 +3220,7 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
             (out228_ + out229_ + (out230_ + out231_)) + (out232_ + out233_ + (out234_ + out235_) +
             (out236_ + out237_ + (out238_ + out239_))) + (out240_ + out241_ + (out242_ + out243_) +
             (out244_ + out245_ + (out246_ + out247_)) + (out248_ + out249_ + (out250_ + out251_))))));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -3445,7 +3474,8 @@ static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN
     rates[9] = out249_;
     rates[10] = out250_;
     rates[11] = out251_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -3458,11 +3488,13 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
     const real_t x_quat_y = x[CART4_X_QUAT_Y];
     const real_t x_quat_z = x[CART4_X_QUAT_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CART4_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return CART4_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CART4_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
     const real_t out0_ = 1.0;
     const real_t out1_ = 0.0;
     const real_t out2_ = 0.0;
@@ -3585,7 +3617,7 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
             (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
             out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
             (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_))));
-        if (!((sum_ - sum_) == 0.0)) { return CART4_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -3695,7 +3727,8 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
     T[105] = out105_;
     T[106] = out106_;
     T[107] = out107_;
-    return CART4_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -3706,7 +3739,7 @@ int cart4_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = cart4_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * CART4_NX]);
+        const int st = cart4_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * CART4_NX)]);
         status[k] = st;
         if (st != CART4_OK) { ++failed; }
     }
@@ -3721,7 +3754,7 @@ int cart4_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = cart4_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * CART4_NHOL], &velocity[(long)k * CART4_NLAMBDA]);
+        const int st = cart4_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * CART4_NHOL)], &velocity[((long)k * CART4_NLAMBDA)]);
         status[k] = st;
         if (st != CART4_OK) { ++failed; }
     }
@@ -3736,7 +3769,7 @@ int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, 
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = cart4_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * CART4_NY]);
+        const int st = cart4_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * CART4_NY)]);
         status[k] = st;
         if (st != CART4_OK) { ++failed; }
     }
@@ -3753,25 +3786,25 @@ static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (CART4_FABS(A[i * n + k]) > CART4_FABS(A[piv * n + k])) { piv = i; }
+            if (CART4_FABS(A[(i * n) + k]) > CART4_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(CART4_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(CART4_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -3784,15 +3817,15 @@ static int cart4_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = CART4_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = CART4_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -3804,12 +3837,12 @@ static void cart4_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -3841,41 +3874,41 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
     st = cart4_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != CART4_OK) { return st; }
     for (i = 0; i < CART4_NVEL; ++i) {
-        if (!(M[i * CART4_NVEL + i] > 0.0)) { return CART4_ERR_MASS; }
-        s[i] = 1.0 / CART4_SQRT(M[i * CART4_NVEL + i]);
+        if (!(M[(i * CART4_NVEL) + i] > 0.0)) { return CART4_ERR_MASS; }
+        s[i] = 1.0 / CART4_SQRT(M[(i * CART4_NVEL) + i]);
     }
     for (i = 0; i < CART4_NVEL; ++i) {
-        for (j = 0; j < CART4_NVEL; ++j) { M[i * CART4_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < CART4_NVEL; ++j) { M[(i * CART4_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CART4_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < CART4_NVEL; ++j) {
-            C[k * CART4_NVEL + j] *= s[j];
-            n2 += C[k * CART4_NVEL + j] * C[k * CART4_NVEL + j];
+            C[(k * CART4_NVEL) + j] *= s[j];
+            n2 += C[(k * CART4_NVEL) + j] * C[(k * CART4_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return CART4_ERR_SINGULAR; }
         s[CART4_NVEL + k] = 1.0 / CART4_SQRT(n2);
-        for (j = 0; j < CART4_NVEL; ++j) { C[k * CART4_NVEL + j] *= s[CART4_NVEL + k]; }
+        for (j = 0; j < CART4_NVEL; ++j) { C[(k * CART4_NVEL) + j] *= s[CART4_NVEL + k]; }
         m[k] = -s[CART4_NVEL + k] * cdv[k];
     }
     if (!cart4_cholesky(CART4_NVEL, M, CART4_TOL_RANK)) { return CART4_ERR_MASS; }
     cart4_cholesky_solve(CART4_NVEL, M, a0);
     for (k = 0; k < CART4_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < CART4_NVEL; ++j) { z[j] = C[k * CART4_NVEL + j]; }
+        for (j = 0; j < CART4_NVEL; ++j) { z[j] = C[(k * CART4_NVEL) + j]; }
         cart4_cholesky_solve(CART4_NVEL, M, z);
         for (i = 0; i < CART4_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < CART4_NVEL; ++j) { e += C[i * CART4_NVEL + j] * z[j]; }
-            S[i * CART4_ND + k] = e;
+            for (j = 0; j < CART4_NVEL; ++j) { e += C[(i * CART4_NVEL) + j] * z[j]; }
+            S[(i * CART4_ND) + k] = e;
         }
-        for (j = 0; j < CART4_NVEL; ++j) { m[k] -= C[k * CART4_NVEL + j] * a0[j]; }
+        for (j = 0; j < CART4_NVEL; ++j) { m[k] -= C[(k * CART4_NVEL) + j] * a0[j]; }
     }
     if (!cart4_cholesky(CART4_ND, S, CART4_TOL_RANK)) { return CART4_ERR_SINGULAR; }
     cart4_cholesky_solve(CART4_ND, S, m);
     for (j = 0; j < CART4_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < CART4_ND; ++k) { z[j] += C[k * CART4_NVEL + j] * m[k]; }
+        for (k = 0; k < CART4_ND; ++k) { z[j] += C[(k * CART4_NVEL) + j] * m[k]; }
     }
     cart4_cholesky_solve(CART4_NVEL, M, z);
     for (i = 0; i < CART4_NQ; ++i) { out[i] = rates[i]; }
@@ -3885,7 +3918,7 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
     }
     for (k = 0; k < CART4_ND; ++k) {
         const int c = cart4_dependent_[k];
-        out[CART4_NQ + CART4_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(CART4_NQ + CART4_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < CART4_ND; ++k) { mu[k] = s[CART4_NVEL + k] * m[k]; }
@@ -3913,7 +3946,7 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
         if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < CART4_ND; ++k) { lam[i] += T[i * CART4_ND + k] * mu[k]; }
+            for (k = 0; k < CART4_ND; ++k) { lam[i] += T[(i * CART4_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -3932,8 +3965,8 @@ int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t 
     int st;
     st = cart4_velocity_completion(x, pw, vD);
     if (st != CART4_OK) { return st; }
-    for (i = 0; i < CART4_NQ + CART4_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < CART4_ND; ++i) { x_out[CART4_NQ + CART4_NV + i] = vD[i]; }
+    for (i = 0; i < (CART4_NQ + CART4_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < CART4_ND; ++i) { x_out[(CART4_NQ + CART4_NV) + i] = vD[i]; }
     return CART4_OK;
 }
 
@@ -3953,22 +3986,22 @@ static int cart4_project_velocity(real_t xw[CART4_NX], const real_t pw[CART4_NPW
     st = cart4_constraint_matrix(xw, pw, C);
     if (st != CART4_OK) { return st; }
     for (k = 0; k < CART4_NV; ++k) { v[cart4_independent_[k]] = xw[CART4_NQ + k]; }
-    for (k = 0; k < CART4_ND; ++k) { v[cart4_dependent_[k]] = xw[CART4_NQ + CART4_NV + k]; }
+    for (k = 0; k < CART4_ND; ++k) { v[cart4_dependent_[k]] = xw[(CART4_NQ + CART4_NV) + k]; }
     for (i = 0; i < CART4_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < CART4_NVEL; ++j) { y[i] += C[i * CART4_NVEL + j] * v[j]; }
+        for (j = 0; j < CART4_NVEL; ++j) { y[i] += C[(i * CART4_NVEL) + j] * v[j]; }
         for (k = 0; k < CART4_ND; ++k) {
-            A[i * CART4_ND + k] = 0.0;
-            for (j = 0; j < CART4_NVEL; ++j) { A[i * CART4_ND + k] += C[i * CART4_NVEL + j] * C[k * CART4_NVEL + j]; }
+            A[(i * CART4_ND) + k] = 0.0;
+            for (j = 0; j < CART4_NVEL; ++j) { A[(i * CART4_ND) + k] += C[(i * CART4_NVEL) + j] * C[(k * CART4_NVEL) + j]; }
         }
-        if (A[i * CART4_ND + i] > scale) { scale = A[i * CART4_ND + i]; }
+        if (A[(i * CART4_ND) + i] > scale) { scale = A[(i * CART4_ND) + i]; }
     }
     if (!cart4_solve_small(CART4_ND, A, y, CART4_TOL_RANK * scale)) { return CART4_ERR_SINGULAR; }
     for (j = 0; j < CART4_NVEL; ++j) {
-        for (i = 0; i < CART4_ND; ++i) { v[j] -= C[i * CART4_NVEL + j] * y[i]; }
+        for (i = 0; i < CART4_ND; ++i) { v[j] -= C[(i * CART4_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < CART4_NV; ++k) { xw[CART4_NQ + k] = v[cart4_independent_[k]]; }
-    for (k = 0; k < CART4_ND; ++k) { xw[CART4_NQ + CART4_NV + k] = v[cart4_dependent_[k]]; }
+    for (k = 0; k < CART4_ND; ++k) { xw[(CART4_NQ + CART4_NV) + k] = v[cart4_dependent_[k]]; }
     return CART4_OK;
 }
 
@@ -3985,15 +4018,15 @@ static void cart4_rotate_body(real_t q[4], const real_t e[3], real_t angle)
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void cart4_normalise(real_t x[CART4_NX])
 {
-    const real_t n2 = x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W] + x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X] + x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y] + x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z];
+    const real_t n2 = (x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W]) + (x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X]) + (x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y]) + (x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z]);
     const real_t k = 1.0 / CART4_SQRT(n2);
     x[CART4_X_QUAT_W] *= k; x[CART4_X_QUAT_X] *= k; x[CART4_X_QUAT_Y] *= k; x[CART4_X_QUAT_Z] *= k;
 }
@@ -4009,15 +4042,15 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[CART4_X_QUAT_W] * xw[CART4_X_QUAT_W] + xw[CART4_X_QUAT_X] * xw[CART4_X_QUAT_X]
-                          + xw[CART4_X_QUAT_Y] * xw[CART4_X_QUAT_Y] + xw[CART4_X_QUAT_Z] * xw[CART4_X_QUAT_Z];
+        const real_t n2 = (xw[CART4_X_QUAT_W] * xw[CART4_X_QUAT_W]) + (xw[CART4_X_QUAT_X] * xw[CART4_X_QUAT_X])
+                          + (xw[CART4_X_QUAT_Y] * xw[CART4_X_QUAT_Y]) + (xw[CART4_X_QUAT_Z] * xw[CART4_X_QUAT_Z]);
         if (!(n2 > CART4_TOL_QUAT)) { return CART4_ERR_NONFINITE; }
     }
     cart4_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[CART4_NHOL];
         real_t jac[CART4_NHOL_JAC];
-        real_t A[CART4_NFREE * CART4_NFREE];
+        real_t A[(CART4_NFREE * CART4_NFREE)];
         real_t d[CART4_NFREE];
         real_t worst = 0.0;
         int j;
@@ -4034,11 +4067,11 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CART4_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < CART4_NHOL; ++i) { d[j] -= jac[i * CART4_NFREE + j] * hol[i]; }
+            for (i = 0; i < CART4_NHOL; ++i) { d[j] -= jac[(i * CART4_NFREE) + j] * hol[i]; }
             for (k = 0; k < CART4_NFREE; ++k) {
-                A[j * CART4_NFREE + k] = 0.0;
+                A[(j * CART4_NFREE) + k] = 0.0;
                 for (i = 0; i < CART4_NHOL; ++i) {
-                    A[j * CART4_NFREE + k] += jac[i * CART4_NFREE + j] * jac[i * CART4_NFREE + k];
+                    A[(j * CART4_NFREE) + k] += jac[(i * CART4_NFREE) + j] * jac[(i * CART4_NFREE) + k];
                 }
             }
         }
@@ -4072,7 +4105,7 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         real_t vD[CART4_ND];
         int st = cart4_velocity_completion(xw, pw, vD);
         if (st == CART4_OK) {
-            for (i = 0; i < CART4_ND; ++i) { xw[CART4_NQ + CART4_NV + i] = vD[i]; }
+            for (i = 0; i < CART4_ND; ++i) { xw[(CART4_NQ + CART4_NV) + i] = vD[i]; }
         } else if (st == CART4_ERR_SINGULAR) {
             st = cart4_project_velocity(xw, pw);
             if (st != CART4_OK) { return st; }
@@ -4092,7 +4125,7 @@ static void cart4_stage(real_t xt[CART4_NX], const real_t pw[CART4_NPW])
     real_t vD[CART4_ND];
     int i;
     if (cart4_velocity_completion(xt, pw, vD) == CART4_OK) {
-        for (i = 0; i < CART4_ND; ++i) { xt[CART4_NQ + CART4_NV + i] = vD[i]; }
+        for (i = 0; i < CART4_ND; ++i) { xt[(CART4_NQ + CART4_NV) + i] = vD[i]; }
     }
 }
 
@@ -4108,19 +4141,19 @@ int cart4_rk4_step(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     int st;
     st = cart4_rhs(x, u, pw, k1);
     if (st != CART4_OK) { return st; }
-    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     cart4_stage(xt, pw);
     st = cart4_rhs(xt, u, pw, k2);
     if (st != CART4_OK) { return st; }
-    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     cart4_stage(xt, pw);
     st = cart4_rhs(xt, u, pw, k3);
     if (st != CART4_OK) { return st; }
-    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     cart4_stage(xt, pw);
     st = cart4_rhs(xt, u, pw, k4);
     if (st != CART4_OK) { return st; }
-    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return cart4_project(xt, pw, x_next);
 }
 
@@ -4153,7 +4186,7 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = cart4_rhs(x, u, pw, fn);
     if (st != CART4_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -4164,7 +4197,7 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CART4_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     cart4_stage(xt, pw);
     /* E */
@@ -4172,8 +4205,8 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
     if (st != CART4_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < CART4_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = cart4_project(xt, pw, x_next);
     if (st != CART4_OK) { return st; }
@@ -4188,7 +4221,7 @@ int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t 
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return CART4_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return CART4_ERR_ARGUMENT; }
     for (i = 0; i < CART4_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * CART4_NX];
@@ -4210,9 +4243,9 @@ static real_t cart4_error_norm(const real_t e[CART4_NX], const real_t x[CART4_NX
     for (i = 0; i < CART4_NX; ++i) {
         const real_t ax = CART4_FABS(x[i]);
         const real_t ay = CART4_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return CART4_SQRT(s / (real_t)CART4_NX);
@@ -4274,8 +4307,8 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return CART4_ERR_ARGUMENT;
     }
     for (i = 0; i < CART4_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -4286,17 +4319,17 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < CART4_NX; ++i) {
-            const real_t sc = atol + rtol * CART4_FABS(x[i]);
+            const real_t sc = atol + (rtol * CART4_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * CART4_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -4304,56 +4337,56 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = CART4_TOL_STEP * (CART4_FABS(t) > 1.0 ? CART4_FABS(t) : 1.0);
+        const real_t floor = CART4_TOL_STEP * ((CART4_FABS(t) > 1.0) ? CART4_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = cart4_rhs(xt, u, pw, k2);
         if (st != CART4_OK) { return st; }
-        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = cart4_rhs(xt, u, pw, k3);
         if (st != CART4_OK) { return st; }
-        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = cart4_rhs(xt, u, pw, k4);
         if (st != CART4_OK) { return st; }
-        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = cart4_rhs(xt, u, pw, k5);
         if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = cart4_rhs(xt, u, pw, k6);
         if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = cart4_rhs(y, u, pw, k7);
         if (st != CART4_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < CART4_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = cart4_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return CART4_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < CART4_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CART4_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = cart4_project(xt, pw, &xs[(long)next * CART4_NX]);
                 if (st != CART4_OK) { return st; }
@@ -4375,14 +4408,14 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * CART4_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * CART4_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return CART4_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return CART4_ERR_STEPSIZE; }
     }
     return CART4_OK;
 }

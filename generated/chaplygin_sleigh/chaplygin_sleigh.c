@@ -130,9 +130,11 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t p_Ixx = p[CHAPLYGIN_SLEIGH_P_IXX];
     const real_t p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
     const real_t p_g = p[CHAPLYGIN_SLEIGH_P_G];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_m) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
-    if (!((p_Ixx) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
+    if (!((p_m) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+    if (!((p_Ixx) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t0 = p_a*p_m;
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hx = t0;
@@ -168,32 +170,32 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t pc_11 = -t11;
     const real_t pc_12 = t11;
     const real_t t12 = p_Ixx*p_Iyy;
-    if (!((t12) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t13 = p_Izz*t12;
-    if (!((t13) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((t13) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t14 = p_Ixx + p_Iyy + p_Izz;
     const real_t t15 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t14;
     const real_t t16 = (0.5)*p_Ixx;
     const real_t t17 = (0.5)*p_Iyy;
     const real_t t18 = (0.5)*p_Izz;
     const real_t t19 = -t16 + t17 + t18;
-    if (!((t15 + t19) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((t15 + t19) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t20 = t16 - t17 + t18;
-    if (!((t15 + t20) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((t15 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t21 = t16 + t17 - t18;
-    if (!((t15 + t21) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((t15 + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t22 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14);
-    if (!(((t19*t20) + t22) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
-    if (!(((t19*t21) + t22) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
-    if (!(((t20*t21) + t22) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!(((t19*t20) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+    if (!(((t19*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+    if (!(((t20*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t t23 = (p_Iyy*p_Iyy);
     const real_t t24 = (0.125)*p_Ixx;
     const real_t t25 = (p_Izz*p_Izz);
     const real_t t26 = (p_Ixx*p_Ixx);
     const real_t t27 = (0.125)*p_Iyy;
     const real_t t28 = (0.125)*p_Izz;
-    if (!((-(0.125*(p_Ixx*p_Ixx*p_Ixx)) - (0.125*(p_Iyy*p_Iyy*p_Iyy)) - (0.125*(p_Izz*p_Izz*p_Izz)) + (CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14)) - (0.25*t13) + (t23*t24) + (t23*t28) + (t24*t25) + (t25*t27) + (t26*t27) + (t26*t28)) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
-    if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Ixx*p_Ixx*p_Ixx)) - (0.125*(p_Iyy*p_Iyy*p_Iyy)) - (0.125*(p_Izz*p_Izz*p_Izz)) + (CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14)) - (0.25*t13) + (t23*t24) + (t23*t28) + (t24*t25) + (t25*t27) + (t26*t27) + (t26*t28)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+    if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_m;  /* m */
     const real_t out1_ = p_a;  /* a */
     const real_t out2_ = p_hc;  /* hc */
@@ -226,7 +228,7 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     pw[CHAPLYGIN_SLEIGH_PW_P_M] = out0_;
     pw[CHAPLYGIN_SLEIGH_PW_P_A] = out1_;
@@ -255,7 +257,8 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     pw[CHAPLYGIN_SLEIGH_PW_PC_10] = out24_;
     pw[CHAPLYGIN_SLEIGH_PW_PC_11] = out25_;
     pw[CHAPLYGIN_SLEIGH_PW_PC_12] = out26_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -296,7 +299,9 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -314,12 +319,12 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     const real_t t20 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t20 + (up0_y*up0_y);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t21 = 0.25*up0_z;
@@ -440,13 +445,13 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t t32 = x_quat_z*t0;
     const real_t t33 = 2.0*t11;
     const real_t t34 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((t20 - t34) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!(((lu_a1_1_0*lu_a1_1_0) - t34) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!((t20 - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!(((lu_a1_1_0*lu_a1_1_0) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
     const real_t t35 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(((left_C0_4*left_C0_4) - t35) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!(((lu_a3_3_2*lu_a3_3_2) - t35) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!((Mr0_0) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!((nud_D1) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!(((left_C0_4*left_C0_4) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!(((lu_a3_3_2*lu_a3_3_2) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
     const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
     const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
     const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
@@ -464,7 +469,7 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
@@ -479,7 +484,8 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
     xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
     xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -527,7 +533,9 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -545,12 +553,12 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     const real_t t20 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t20 + (up0_y*up0_y);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t21 = 0.25*up0_z;
@@ -686,13 +694,13 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t t36 = x_quat_z*t0;
     const real_t t37 = 2.0*t11;
     const real_t t38 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((t20 - t38) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!(((lu_a1_1_0*lu_a1_1_0) - t38) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!((t20 - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!(((lu_a1_1_0*lu_a1_1_0) - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
     const real_t t39 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(((left_C0_4*left_C0_4) - t39) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!(((lu_a3_3_2*lu_a3_3_2) - t39) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!((Mr0_0) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
-    if (!((nud_D1) > 0.0)) { return CHAPLYGIN_SLEIGH_LEAVE_CHART_; }
+    if (!(((left_C0_4*left_C0_4) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!(((lu_a3_3_2*lu_a3_3_2) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+    if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
     const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
     const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
     const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
@@ -714,7 +722,7 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
     xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
@@ -733,7 +741,8 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
     lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out15_;
     lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out16_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -767,15 +776,17 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
     const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
     const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     /* energy */
     const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_m))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_m))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_m)));
     const real_t V = p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_m*x_pos_z));
@@ -785,12 +796,13 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     energy[CHAPLYGIN_SLEIGH_ENERGY_T] = out0_;
     energy[CHAPLYGIN_SLEIGH_ENERGY_V] = out1_;
     energy[CHAPLYGIN_SLEIGH_ENERGY_E] = out2_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -810,7 +822,9 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
     const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -819,11 +833,11 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -852,7 +866,7 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
@@ -861,7 +875,8 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     velocity[CHAPLYGIN_SLEIGH_CV_BLADE_LATERAL] = out4_;
     velocity[CHAPLYGIN_SLEIGH_CV_LEFT_NORMAL] = out5_;
     velocity[CHAPLYGIN_SLEIGH_CV_RIGHT_NORMAL] = out6_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -875,7 +890,9 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -884,8 +901,8 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     const real_t t3 = 0.25*up0_y;
     const real_t t4 = x_pos_z + (0.5*up0_x);
     /* contact point velocities and heights */
@@ -914,7 +931,7 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_));
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
     holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
@@ -928,7 +945,8 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     jacobian[6] = out9_;
     jacobian[7] = out10_;
     jacobian[8] = out11_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -949,14 +967,16 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
     const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t t2 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     const real_t t3 = 2.0*x_quat_w;
     const real_t t4 = 2.0*x_quat_x;
     /* attitude in Meijaard's axes (x forward, y right, z down) */
@@ -995,7 +1015,7 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     y[CHAPLYGIN_SLEIGH_Y_YAW] = out0_;
     y[CHAPLYGIN_SLEIGH_Y_ROLL] = out1_;
@@ -1014,7 +1034,8 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     y[CHAPLYGIN_SLEIGH_Y_OMEGA0X] = out14_;
     y[CHAPLYGIN_SLEIGH_Y_OMEGA0Y] = out15_;
     y[CHAPLYGIN_SLEIGH_Y_OMEGA0Z] = out16_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -1029,7 +1050,9 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1038,12 +1061,12 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     const real_t t3 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = t3 + (up0_y*up0_y);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t4 = 0.25*up0_z;
@@ -1087,11 +1110,11 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
     const real_t vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
     const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((t3 - t8) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
-    if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
+    if (!((t3 - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+    if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
     const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
-    if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
+    if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+    if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
     const real_t out0_ = vD0;
     const real_t out1_ = vD1;
     const real_t out2_ = vD2;
@@ -1099,13 +1122,14 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
     vD[2] = out2_;
     vD[3] = out3_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -1118,7 +1142,9 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
     const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1127,11 +1153,11 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t3 = 0.25*up0_z;
@@ -1176,7 +1202,7 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)));
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -1202,7 +1228,8 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
     C[21] = out21_;
     C[22] = out22_;
     C[23] = out23_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -1242,7 +1269,9 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -1260,11 +1289,11 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     /* contact points: the horizontal direction across each blade */
     const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_CONTACT; }
+    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
     const real_t t20 = 0.25*up0_z;
@@ -1413,7 +1442,7 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
             out73_ + (out74_ + out75_) + out76_));
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -1492,7 +1521,8 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     rates[4] = out74_;
     rates[5] = out75_;
     rates[6] = out76_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -1505,11 +1535,13 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
     const real_t out0_ = 1.0;
     const real_t out1_ = 0.0;
     const real_t out2_ = 0.0;
@@ -1530,7 +1562,7 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -1548,7 +1580,8 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     T[13] = out13_;
     T[14] = out14_;
     T[15] = out15_;
-    return CHAPLYGIN_SLEIGH_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -1559,7 +1592,7 @@ int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = chaplygin_sleigh_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * CHAPLYGIN_SLEIGH_NX]);
+        const int st = chaplygin_sleigh_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * CHAPLYGIN_SLEIGH_NX)]);
         status[k] = st;
         if (st != CHAPLYGIN_SLEIGH_OK) { ++failed; }
     }
@@ -1574,7 +1607,7 @@ int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = chaplygin_sleigh_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * CHAPLYGIN_SLEIGH_NHOL], &velocity[(long)k * CHAPLYGIN_SLEIGH_NLAMBDA]);
+        const int st = chaplygin_sleigh_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * CHAPLYGIN_SLEIGH_NHOL)], &velocity[((long)k * CHAPLYGIN_SLEIGH_NLAMBDA)]);
         status[k] = st;
         if (st != CHAPLYGIN_SLEIGH_OK) { ++failed; }
     }
@@ -1589,7 +1622,7 @@ int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const r
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = chaplygin_sleigh_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * CHAPLYGIN_SLEIGH_NY]);
+        const int st = chaplygin_sleigh_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * CHAPLYGIN_SLEIGH_NY)]);
         status[k] = st;
         if (st != CHAPLYGIN_SLEIGH_OK) { ++failed; }
     }
@@ -1606,25 +1639,25 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t to
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (CHAPLYGIN_SLEIGH_FABS(A[i * n + k]) > CHAPLYGIN_SLEIGH_FABS(A[piv * n + k])) { piv = i; }
+            if (CHAPLYGIN_SLEIGH_FABS(A[(i * n) + k]) > CHAPLYGIN_SLEIGH_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(CHAPLYGIN_SLEIGH_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(CHAPLYGIN_SLEIGH_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -1637,15 +1670,15 @@ static int chaplygin_sleigh_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = CHAPLYGIN_SLEIGH_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = CHAPLYGIN_SLEIGH_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -1657,12 +1690,12 @@ static void chaplygin_sleigh_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -1694,41 +1727,41 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
     st = chaplygin_sleigh_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NVEL; ++i) {
-        if (!(M[i * CHAPLYGIN_SLEIGH_NVEL + i] > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_MASS; }
-        s[i] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(M[i * CHAPLYGIN_SLEIGH_NVEL + i]);
+        if (!(M[(i * CHAPLYGIN_SLEIGH_NVEL) + i] > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_MASS; }
+        s[i] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(M[(i * CHAPLYGIN_SLEIGH_NVEL) + i]);
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NVEL; ++i) {
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { M[i * CHAPLYGIN_SLEIGH_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { M[(i * CHAPLYGIN_SLEIGH_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {
-            C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[j];
-            n2 += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j];
+            C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] *= s[j];
+            n2 += C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] * C[(k * CHAPLYGIN_SLEIGH_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
         s[CHAPLYGIN_SLEIGH_NVEL + k] = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { C[k * CHAPLYGIN_SLEIGH_NVEL + j] *= s[CHAPLYGIN_SLEIGH_NVEL + k]; }
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] *= s[CHAPLYGIN_SLEIGH_NVEL + k]; }
         m[k] = -s[CHAPLYGIN_SLEIGH_NVEL + k] * cdv[k];
     }
     if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_NVEL, M, CHAPLYGIN_SLEIGH_TOL_RANK)) { return CHAPLYGIN_SLEIGH_ERR_MASS; }
     chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, a0);
     for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { z[j] = C[k * CHAPLYGIN_SLEIGH_NVEL + j]; }
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { z[j] = C[(k * CHAPLYGIN_SLEIGH_NVEL) + j]; }
         chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
         for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { e += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * z[j]; }
-            S[i * CHAPLYGIN_SLEIGH_ND + k] = e;
+            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { e += C[(i * CHAPLYGIN_SLEIGH_NVEL) + j] * z[j]; }
+            S[(i * CHAPLYGIN_SLEIGH_ND) + k] = e;
         }
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { m[k] -= C[k * CHAPLYGIN_SLEIGH_NVEL + j] * a0[j]; }
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { m[k] -= C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] * a0[j]; }
     }
     if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_ND, S, CHAPLYGIN_SLEIGH_TOL_RANK)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
     chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_ND, S, m);
     for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { z[j] += C[k * CHAPLYGIN_SLEIGH_NVEL + j] * m[k]; }
+        for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { z[j] += C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] * m[k]; }
     }
     chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
     for (i = 0; i < CHAPLYGIN_SLEIGH_NQ; ++i) { out[i] = rates[i]; }
@@ -1738,7 +1771,7 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
     }
     for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
         const int c = chaplygin_sleigh_dependent_[k];
-        out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { mu[k] = s[CHAPLYGIN_SLEIGH_NVEL + k] * m[k]; }
@@ -1766,7 +1799,7 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { lam[i] += T[i * CHAPLYGIN_SLEIGH_ND + k] * mu[k]; }
+            for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { lam[i] += T[(i * CHAPLYGIN_SLEIGH_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -1785,8 +1818,8 @@ int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     int st;
     st = chaplygin_sleigh_velocity_completion(x, pw, vD);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { x_out[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i]; }
+    for (i = 0; i < (CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { x_out[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1806,22 +1839,22 @@ static int chaplygin_sleigh_project_velocity(real_t xw[CHAPLYGIN_SLEIGH_NX], con
     st = chaplygin_sleigh_constraint_matrix(xw, pw, C);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) { v[chaplygin_sleigh_independent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + k]; }
-    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { v[chaplygin_sleigh_dependent_[k]] = xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k]; }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { v[chaplygin_sleigh_dependent_[k]] = xw[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + k]; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { y[i] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * v[j]; }
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { y[i] += C[(i * CHAPLYGIN_SLEIGH_NVEL) + j] * v[j]; }
         for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
-            A[i * CHAPLYGIN_SLEIGH_ND + k] = 0.0;
-            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { A[i * CHAPLYGIN_SLEIGH_ND + k] += C[i * CHAPLYGIN_SLEIGH_NVEL + j] * C[k * CHAPLYGIN_SLEIGH_NVEL + j]; }
+            A[(i * CHAPLYGIN_SLEIGH_ND) + k] = 0.0;
+            for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { A[(i * CHAPLYGIN_SLEIGH_ND) + k] += C[(i * CHAPLYGIN_SLEIGH_NVEL) + j] * C[(k * CHAPLYGIN_SLEIGH_NVEL) + j]; }
         }
-        if (A[i * CHAPLYGIN_SLEIGH_ND + i] > scale) { scale = A[i * CHAPLYGIN_SLEIGH_ND + i]; }
+        if (A[(i * CHAPLYGIN_SLEIGH_ND) + i] > scale) { scale = A[(i * CHAPLYGIN_SLEIGH_ND) + i]; }
     }
     if (!chaplygin_sleigh_solve_small(CHAPLYGIN_SLEIGH_ND, A, y, CHAPLYGIN_SLEIGH_TOL_RANK * scale)) { return CHAPLYGIN_SLEIGH_ERR_SINGULAR; }
     for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {
-        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { v[j] -= C[i * CHAPLYGIN_SLEIGH_NVEL + j] * y[i]; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { v[j] -= C[(i * CHAPLYGIN_SLEIGH_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < CHAPLYGIN_SLEIGH_NV; ++k) { xw[CHAPLYGIN_SLEIGH_NQ + k] = v[chaplygin_sleigh_independent_[k]]; }
-    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + k] = v[chaplygin_sleigh_dependent_[k]]; }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) { xw[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + k] = v[chaplygin_sleigh_dependent_[k]]; }
     return CHAPLYGIN_SLEIGH_OK;
 }
 
@@ -1838,15 +1871,15 @@ static void chaplygin_sleigh_rotate_body(real_t q[4], const real_t e[3], real_t 
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void chaplygin_sleigh_normalise(real_t x[CHAPLYGIN_SLEIGH_NX])
 {
-    const real_t n2 = x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W] + x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X] + x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y] + x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t n2 = (x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z]);
     const real_t k = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
     x[CHAPLYGIN_SLEIGH_X_QUAT_W] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_X] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_Y] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_Z] *= k;
 }
@@ -1862,15 +1895,15 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[CHAPLYGIN_SLEIGH_X_QUAT_W] * xw[CHAPLYGIN_SLEIGH_X_QUAT_W] + xw[CHAPLYGIN_SLEIGH_X_QUAT_X] * xw[CHAPLYGIN_SLEIGH_X_QUAT_X]
-                          + xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] + xw[CHAPLYGIN_SLEIGH_X_QUAT_Z] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+        const real_t n2 = (xw[CHAPLYGIN_SLEIGH_X_QUAT_W] * xw[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (xw[CHAPLYGIN_SLEIGH_X_QUAT_X] * xw[CHAPLYGIN_SLEIGH_X_QUAT_X])
+                          + (xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (xw[CHAPLYGIN_SLEIGH_X_QUAT_Z] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Z]);
         if (!(n2 > CHAPLYGIN_SLEIGH_TOL_QUAT)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     chaplygin_sleigh_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[CHAPLYGIN_SLEIGH_NHOL];
         real_t jac[CHAPLYGIN_SLEIGH_NHOL_JAC];
-        real_t A[CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE];
+        real_t A[(CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE)];
         real_t d[CHAPLYGIN_SLEIGH_NFREE];
         real_t worst = 0.0;
         int j;
@@ -1887,11 +1920,11 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < CHAPLYGIN_SLEIGH_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) { d[j] -= jac[i * CHAPLYGIN_SLEIGH_NFREE + j] * hol[i]; }
+            for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) { d[j] -= jac[(i * CHAPLYGIN_SLEIGH_NFREE) + j] * hol[i]; }
             for (k = 0; k < CHAPLYGIN_SLEIGH_NFREE; ++k) {
-                A[j * CHAPLYGIN_SLEIGH_NFREE + k] = 0.0;
+                A[(j * CHAPLYGIN_SLEIGH_NFREE) + k] = 0.0;
                 for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
-                    A[j * CHAPLYGIN_SLEIGH_NFREE + k] += jac[i * CHAPLYGIN_SLEIGH_NFREE + j] * jac[i * CHAPLYGIN_SLEIGH_NFREE + k];
+                    A[(j * CHAPLYGIN_SLEIGH_NFREE) + k] += jac[(i * CHAPLYGIN_SLEIGH_NFREE) + j] * jac[(i * CHAPLYGIN_SLEIGH_NFREE) + k];
                 }
             }
         }
@@ -1925,7 +1958,7 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         real_t vD[CHAPLYGIN_SLEIGH_ND];
         int st = chaplygin_sleigh_velocity_completion(xw, pw, vD);
         if (st == CHAPLYGIN_SLEIGH_OK) {
-            for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xw[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i]; }
+            for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xw[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
         } else if (st == CHAPLYGIN_SLEIGH_ERR_SINGULAR) {
             st = chaplygin_sleigh_project_velocity(xw, pw);
             if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
@@ -1945,7 +1978,7 @@ static void chaplygin_sleigh_stage(real_t xt[CHAPLYGIN_SLEIGH_NX], const real_t 
     real_t vD[CHAPLYGIN_SLEIGH_ND];
     int i;
     if (chaplygin_sleigh_velocity_completion(xt, pw, vD) == CHAPLYGIN_SLEIGH_OK) {
-        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xt[CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV + i] = vD[i]; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xt[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
     }
 }
 
@@ -1961,19 +1994,19 @@ int chaplygin_sleigh_rk4_step(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     int st;
     st = chaplygin_sleigh_rhs(x, u, pw, k1);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     chaplygin_sleigh_stage(xt, pw);
     st = chaplygin_sleigh_rhs(xt, u, pw, k2);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     chaplygin_sleigh_stage(xt, pw);
     st = chaplygin_sleigh_rhs(xt, u, pw, k3);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     chaplygin_sleigh_stage(xt, pw);
     st = chaplygin_sleigh_rhs(xt, u, pw, k4);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return chaplygin_sleigh_project(xt, pw, x_next);
 }
 
@@ -2006,7 +2039,7 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = chaplygin_sleigh_rhs(x, u, pw, fn);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -2017,7 +2050,7 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     chaplygin_sleigh_stage(xt, pw);
     /* E */
@@ -2025,8 +2058,8 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = chaplygin_sleigh_project(xt, pw, x_next);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
@@ -2041,7 +2074,7 @@ int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CH
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * CHAPLYGIN_SLEIGH_NX];
@@ -2063,9 +2096,9 @@ static real_t chaplygin_sleigh_error_norm(const real_t e[CHAPLYGIN_SLEIGH_NX], c
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
         const real_t ax = CHAPLYGIN_SLEIGH_FABS(x[i]);
         const real_t ay = CHAPLYGIN_SLEIGH_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return CHAPLYGIN_SLEIGH_SQRT(s / (real_t)CHAPLYGIN_SLEIGH_NX);
@@ -2127,8 +2160,8 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -2139,17 +2172,17 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-            const real_t sc = atol + rtol * CHAPLYGIN_SLEIGH_FABS(x[i]);
+            const real_t sc = atol + (rtol * CHAPLYGIN_SLEIGH_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * CHAPLYGIN_SLEIGH_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -2157,56 +2190,56 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = CHAPLYGIN_SLEIGH_TOL_STEP * (CHAPLYGIN_SLEIGH_FABS(t) > 1.0 ? CHAPLYGIN_SLEIGH_FABS(t) : 1.0);
+        const real_t floor = CHAPLYGIN_SLEIGH_TOL_STEP * ((CHAPLYGIN_SLEIGH_FABS(t) > 1.0) ? CHAPLYGIN_SLEIGH_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = chaplygin_sleigh_rhs(xt, u, pw, k2);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = chaplygin_sleigh_rhs(xt, u, pw, k3);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = chaplygin_sleigh_rhs(xt, u, pw, k4);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
-        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = chaplygin_sleigh_rhs(xt, u, pw, k5);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = chaplygin_sleigh_rhs(xt, u, pw, k6);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = chaplygin_sleigh_rhs(y, u, pw, k7);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = chaplygin_sleigh_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = chaplygin_sleigh_project(xt, pw, &xs[(long)next * CHAPLYGIN_SLEIGH_NX]);
                 if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
@@ -2228,14 +2261,14 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * CHAPLYGIN_SLEIGH_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * CHAPLYGIN_SLEIGH_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return CHAPLYGIN_SLEIGH_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return CHAPLYGIN_SLEIGH_ERR_STEPSIZE; }
     }
     return CHAPLYGIN_SLEIGH_OK;
 }

@@ -122,12 +122,14 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t p_r = p[ROLLING_DISC_P_R];
     const real_t p_m = p[ROLLING_DISC_P_M];
     const real_t p_g = p[ROLLING_DISC_P_G];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_m) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
+    if (!((p_m) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
     const real_t t0 = (p_r*p_r);
     const real_t t1 = p_m*t0;
     const real_t t2 = (0.25)*t1;
-    if (!((t2) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((t2) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_I00 = t2;
     const real_t b0_I11 = t2;
@@ -141,18 +143,18 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t pc_3 = t3;
     const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
     const real_t t5 = (0.0625)*t4;
-    if (!((t5) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((t5) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
     const real_t t6 = (p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r);
-    if (!(((0.03125)*t6) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!(((0.03125)*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
     const real_t t7 = ROLLING_DISC_TOL_PARAMETER*t1;
-    if (!((t2 + t7) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
-    if (!((t7) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((t2 + t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+    if (!((t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
     const real_t t8 = ROLLING_DISC_TOL_PARAMETER*t4;
-    if (!((t5 + t8) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
-    if (!((t8) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
-    if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
-    if (!((p_r) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
-    if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { return ROLLING_DISC_ERR_PARAMETER; }
+    if (!((t5 + t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+    if (!((t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+    if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+    if (!((p_r) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+    if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_r;  /* r */
     const real_t out1_ = p_m;  /* m */
     const real_t out2_ = p_g;  /* g */
@@ -168,7 +170,7 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             out10_);
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     pw[ROLLING_DISC_PW_P_R] = out0_;
     pw[ROLLING_DISC_PW_P_M] = out1_;
@@ -181,7 +183,8 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     pw[ROLLING_DISC_PW_PC_1] = out8_;
     pw[ROLLING_DISC_PW_PC_2] = out9_;
     pw[ROLLING_DISC_PW_PC_3] = out10_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -207,7 +210,9 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -225,11 +230,11 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -265,7 +270,7 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t g2 = b0_fvz + (pc*up0_z);
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
-    if (!((Mr0_0) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
     const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
@@ -276,8 +281,8 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
-    if (!((Mr2_2) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+    if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
@@ -310,7 +315,7 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     xdot[ROLLING_DISC_X_QUAT_W] = out0_;
     xdot[ROLLING_DISC_X_QUAT_X] = out1_;
@@ -325,7 +330,8 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     xdot[ROLLING_DISC_X_V0X] = out10_;
     xdot[ROLLING_DISC_X_V0Y] = out11_;
     xdot[ROLLING_DISC_X_V0Z] = out12_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -358,7 +364,9 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -376,11 +384,11 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -419,7 +427,7 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t g2 = t20;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
-    if (!((Mr0_0) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = -MH2_1*rim_Py;
     const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
     const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
@@ -430,8 +438,8 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t nud_Dinv0 = (1.0/Mr0_0);
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
-    if (!((Mr2_2) > 0.0)) { return ROLLING_DISC_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+    if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_Dinv2 = (1.0/Mr2_2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
@@ -471,7 +479,7 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     xdot[ROLLING_DISC_X_QUAT_W] = out0_;
     xdot[ROLLING_DISC_X_QUAT_X] = out1_;
@@ -489,7 +497,8 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
     lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
     lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out15_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -520,11 +529,13 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t pc_1 = pw[ROLLING_DISC_PW_PC_1];
     const real_t pc_2 = pw[ROLLING_DISC_PW_PC_2];
     const real_t pc_3 = pw[ROLLING_DISC_PW_PC_3];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* energy */
     const real_t T = ((x_Omega0x*x_Omega0x)*pc_0) + ((x_Omega0y*x_Omega0y)*pc_1) + ((x_Omega0z*x_Omega0z)*pc_2) + (pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
     const real_t V = pc*x_pos_z;
@@ -534,12 +545,13 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     energy[ROLLING_DISC_ENERGY_T] = out0_;
     energy[ROLLING_DISC_ENERGY_V] = out1_;
     energy[ROLLING_DISC_ENERGY_E] = out2_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -559,17 +571,19 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
     const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -586,13 +600,14 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
     velocity[ROLLING_DISC_CV_RIM_X] = out1_;
     velocity[ROLLING_DISC_CV_RIM_Y] = out2_;
     velocity[ROLLING_DISC_CV_RIM_Z] = out3_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -606,17 +621,19 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
     const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -628,11 +645,12 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_;
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
     jacobian[0] = out1_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -653,7 +671,9 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = 2.0*x_quat_z;
@@ -669,11 +689,11 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t t8 = (x_quat_x*x_quat_x);
     const real_t t9 = (x_quat_y*x_quat_y);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -711,7 +731,7 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     y[ROLLING_DISC_Y_YAW] = out0_;
     y[ROLLING_DISC_Y_ROLL] = out1_;
@@ -729,7 +749,8 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     y[ROLLING_DISC_Y_OMEGA0X] = out13_;
     y[ROLLING_DISC_Y_OMEGA0Y] = out14_;
     y[ROLLING_DISC_Y_OMEGA0Z] = out15_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -745,17 +766,19 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
     const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -770,12 +793,13 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
     vD[2] = out2_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -788,17 +812,19 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
     const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
     const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -825,7 +851,7 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -845,7 +871,8 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
     C[15] = out15_;
     C[16] = out16_;
     C[17] = out17_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -870,7 +897,9 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -888,11 +917,11 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { return ROLLING_DISC_ERR_CONTACT; }
+    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
     const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
     const real_t rim_k = p_r*rim_inv;
     const real_t rim_Px = -rim_k*up0_x;
@@ -1005,7 +1034,7 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
             out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
             (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_));
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -1077,7 +1106,8 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     rates[4] = out67_;
     rates[5] = out68_;
     rates[6] = out69_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -1090,11 +1120,13 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
     const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = ROLLING_DISC_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return ROLLING_DISC_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
     const real_t out0_ = 1.0;
     const real_t out1_ = 0.0;
     const real_t out2_ = 0.0;
@@ -1107,7 +1139,7 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
-        if (!((sum_ - sum_) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -1118,7 +1150,8 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
     T[6] = out6_;
     T[7] = out7_;
     T[8] = out8_;
-    return ROLLING_DISC_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -1129,7 +1162,7 @@ int rolling_disc_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = rolling_disc_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * ROLLING_DISC_NX]);
+        const int st = rolling_disc_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * ROLLING_DISC_NX)]);
         status[k] = st;
         if (st != ROLLING_DISC_OK) { ++failed; }
     }
@@ -1144,7 +1177,7 @@ int rolling_disc_residuals_batch(int n, const real_t *x, int x_stride, const rea
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = rolling_disc_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k], &velocity[(long)k * ROLLING_DISC_NLAMBDA]);
+        const int st = rolling_disc_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k], &velocity[((long)k * ROLLING_DISC_NLAMBDA)]);
         status[k] = st;
         if (st != ROLLING_DISC_OK) { ++failed; }
     }
@@ -1159,7 +1192,7 @@ int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = rolling_disc_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * ROLLING_DISC_NY]);
+        const int st = rolling_disc_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * ROLLING_DISC_NY)]);
         status[k] = st;
         if (st != ROLLING_DISC_OK) { ++failed; }
     }
@@ -1176,25 +1209,25 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (ROLLING_DISC_FABS(A[i * n + k]) > ROLLING_DISC_FABS(A[piv * n + k])) { piv = i; }
+            if (ROLLING_DISC_FABS(A[(i * n) + k]) > ROLLING_DISC_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(ROLLING_DISC_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(ROLLING_DISC_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -1207,15 +1240,15 @@ static int rolling_disc_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = ROLLING_DISC_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = ROLLING_DISC_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -1227,12 +1260,12 @@ static void rolling_disc_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -1264,41 +1297,41 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
     st = rolling_disc_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != ROLLING_DISC_OK) { return st; }
     for (i = 0; i < ROLLING_DISC_NVEL; ++i) {
-        if (!(M[i * ROLLING_DISC_NVEL + i] > 0.0)) { return ROLLING_DISC_ERR_MASS; }
-        s[i] = 1.0 / ROLLING_DISC_SQRT(M[i * ROLLING_DISC_NVEL + i]);
+        if (!(M[(i * ROLLING_DISC_NVEL) + i] > 0.0)) { return ROLLING_DISC_ERR_MASS; }
+        s[i] = 1.0 / ROLLING_DISC_SQRT(M[(i * ROLLING_DISC_NVEL) + i]);
     }
     for (i = 0; i < ROLLING_DISC_NVEL; ++i) {
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { M[i * ROLLING_DISC_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { M[(i * ROLLING_DISC_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < ROLLING_DISC_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < ROLLING_DISC_NVEL; ++j) {
-            C[k * ROLLING_DISC_NVEL + j] *= s[j];
-            n2 += C[k * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j];
+            C[(k * ROLLING_DISC_NVEL) + j] *= s[j];
+            n2 += C[(k * ROLLING_DISC_NVEL) + j] * C[(k * ROLLING_DISC_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return ROLLING_DISC_ERR_SINGULAR; }
         s[ROLLING_DISC_NVEL + k] = 1.0 / ROLLING_DISC_SQRT(n2);
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { C[k * ROLLING_DISC_NVEL + j] *= s[ROLLING_DISC_NVEL + k]; }
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { C[(k * ROLLING_DISC_NVEL) + j] *= s[ROLLING_DISC_NVEL + k]; }
         m[k] = -s[ROLLING_DISC_NVEL + k] * cdv[k];
     }
     if (!rolling_disc_cholesky(ROLLING_DISC_NVEL, M, ROLLING_DISC_TOL_RANK)) { return ROLLING_DISC_ERR_MASS; }
     rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, a0);
     for (k = 0; k < ROLLING_DISC_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { z[j] = C[k * ROLLING_DISC_NVEL + j]; }
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { z[j] = C[(k * ROLLING_DISC_NVEL) + j]; }
         rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
         for (i = 0; i < ROLLING_DISC_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < ROLLING_DISC_NVEL; ++j) { e += C[i * ROLLING_DISC_NVEL + j] * z[j]; }
-            S[i * ROLLING_DISC_ND + k] = e;
+            for (j = 0; j < ROLLING_DISC_NVEL; ++j) { e += C[(i * ROLLING_DISC_NVEL) + j] * z[j]; }
+            S[(i * ROLLING_DISC_ND) + k] = e;
         }
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { m[k] -= C[k * ROLLING_DISC_NVEL + j] * a0[j]; }
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { m[k] -= C[(k * ROLLING_DISC_NVEL) + j] * a0[j]; }
     }
     if (!rolling_disc_cholesky(ROLLING_DISC_ND, S, ROLLING_DISC_TOL_RANK)) { return ROLLING_DISC_ERR_SINGULAR; }
     rolling_disc_cholesky_solve(ROLLING_DISC_ND, S, m);
     for (j = 0; j < ROLLING_DISC_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < ROLLING_DISC_ND; ++k) { z[j] += C[k * ROLLING_DISC_NVEL + j] * m[k]; }
+        for (k = 0; k < ROLLING_DISC_ND; ++k) { z[j] += C[(k * ROLLING_DISC_NVEL) + j] * m[k]; }
     }
     rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
     for (i = 0; i < ROLLING_DISC_NQ; ++i) { out[i] = rates[i]; }
@@ -1308,7 +1341,7 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
     }
     for (k = 0; k < ROLLING_DISC_ND; ++k) {
         const int c = rolling_disc_dependent_[k];
-        out[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < ROLLING_DISC_ND; ++k) { mu[k] = s[ROLLING_DISC_NVEL + k] * m[k]; }
@@ -1336,7 +1369,7 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
         if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < ROLLING_DISC_ND; ++k) { lam[i] += T[i * ROLLING_DISC_ND + k] * mu[k]; }
+            for (k = 0; k < ROLLING_DISC_ND; ++k) { lam[i] += T[(i * ROLLING_DISC_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -1355,8 +1388,8 @@ int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLI
     int st;
     st = rolling_disc_velocity_completion(x, pw, vD);
     if (st != ROLLING_DISC_OK) { return st; }
-    for (i = 0; i < ROLLING_DISC_NQ + ROLLING_DISC_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < ROLLING_DISC_ND; ++i) { x_out[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i]; }
+    for (i = 0; i < (ROLLING_DISC_NQ + ROLLING_DISC_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < ROLLING_DISC_ND; ++i) { x_out[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
     return ROLLING_DISC_OK;
 }
 
@@ -1376,28 +1409,28 @@ static int rolling_disc_project_velocity(real_t xw[ROLLING_DISC_NX], const real_
     st = rolling_disc_constraint_matrix(xw, pw, C);
     if (st != ROLLING_DISC_OK) { return st; }
     for (k = 0; k < ROLLING_DISC_NV; ++k) { v[rolling_disc_independent_[k]] = xw[ROLLING_DISC_NQ + k]; }
-    for (k = 0; k < ROLLING_DISC_ND; ++k) { v[rolling_disc_dependent_[k]] = xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k]; }
+    for (k = 0; k < ROLLING_DISC_ND; ++k) { v[rolling_disc_dependent_[k]] = xw[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + k]; }
     for (i = 0; i < ROLLING_DISC_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { y[i] += C[i * ROLLING_DISC_NVEL + j] * v[j]; }
+        for (j = 0; j < ROLLING_DISC_NVEL; ++j) { y[i] += C[(i * ROLLING_DISC_NVEL) + j] * v[j]; }
         for (k = 0; k < ROLLING_DISC_ND; ++k) {
-            A[i * ROLLING_DISC_ND + k] = 0.0;
-            for (j = 0; j < ROLLING_DISC_NVEL; ++j) { A[i * ROLLING_DISC_ND + k] += C[i * ROLLING_DISC_NVEL + j] * C[k * ROLLING_DISC_NVEL + j]; }
+            A[(i * ROLLING_DISC_ND) + k] = 0.0;
+            for (j = 0; j < ROLLING_DISC_NVEL; ++j) { A[(i * ROLLING_DISC_ND) + k] += C[(i * ROLLING_DISC_NVEL) + j] * C[(k * ROLLING_DISC_NVEL) + j]; }
         }
-        if (A[i * ROLLING_DISC_ND + i] > scale) { scale = A[i * ROLLING_DISC_ND + i]; }
+        if (A[(i * ROLLING_DISC_ND) + i] > scale) { scale = A[(i * ROLLING_DISC_ND) + i]; }
     }
     if (!rolling_disc_solve_small(ROLLING_DISC_ND, A, y, ROLLING_DISC_TOL_RANK * scale)) { return ROLLING_DISC_ERR_SINGULAR; }
     for (j = 0; j < ROLLING_DISC_NVEL; ++j) {
-        for (i = 0; i < ROLLING_DISC_ND; ++i) { v[j] -= C[i * ROLLING_DISC_NVEL + j] * y[i]; }
+        for (i = 0; i < ROLLING_DISC_ND; ++i) { v[j] -= C[(i * ROLLING_DISC_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < ROLLING_DISC_NV; ++k) { xw[ROLLING_DISC_NQ + k] = v[rolling_disc_independent_[k]]; }
-    for (k = 0; k < ROLLING_DISC_ND; ++k) { xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + k] = v[rolling_disc_dependent_[k]]; }
+    for (k = 0; k < ROLLING_DISC_ND; ++k) { xw[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + k] = v[rolling_disc_dependent_[k]]; }
     return ROLLING_DISC_OK;
 }
 
 static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
 {
-    const real_t n2 = x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W] + x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X] + x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y] + x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z];
+    const real_t n2 = (x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X]) + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]);
     const real_t k = 1.0 / ROLLING_DISC_SQRT(n2);
     x[ROLLING_DISC_X_QUAT_W] *= k; x[ROLLING_DISC_X_QUAT_X] *= k; x[ROLLING_DISC_X_QUAT_Y] *= k; x[ROLLING_DISC_X_QUAT_Z] *= k;
 }
@@ -1413,12 +1446,12 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[ROLLING_DISC_X_QUAT_W] * xw[ROLLING_DISC_X_QUAT_W] + xw[ROLLING_DISC_X_QUAT_X] * xw[ROLLING_DISC_X_QUAT_X]
-                          + xw[ROLLING_DISC_X_QUAT_Y] * xw[ROLLING_DISC_X_QUAT_Y] + xw[ROLLING_DISC_X_QUAT_Z] * xw[ROLLING_DISC_X_QUAT_Z];
+        const real_t n2 = (xw[ROLLING_DISC_X_QUAT_W] * xw[ROLLING_DISC_X_QUAT_W]) + (xw[ROLLING_DISC_X_QUAT_X] * xw[ROLLING_DISC_X_QUAT_X])
+                          + (xw[ROLLING_DISC_X_QUAT_Y] * xw[ROLLING_DISC_X_QUAT_Y]) + (xw[ROLLING_DISC_X_QUAT_Z] * xw[ROLLING_DISC_X_QUAT_Z]);
         if (!(n2 > ROLLING_DISC_TOL_QUAT)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     rolling_disc_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[ROLLING_DISC_NHOL];
         real_t jac[ROLLING_DISC_NHOL_JAC];
         real_t A[ROLLING_DISC_NFREE];
@@ -1466,7 +1499,7 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         real_t vD[ROLLING_DISC_ND];
         int st = rolling_disc_velocity_completion(xw, pw, vD);
         if (st == ROLLING_DISC_OK) {
-            for (i = 0; i < ROLLING_DISC_ND; ++i) { xw[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i]; }
+            for (i = 0; i < ROLLING_DISC_ND; ++i) { xw[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
         } else if (st == ROLLING_DISC_ERR_SINGULAR) {
             st = rolling_disc_project_velocity(xw, pw);
             if (st != ROLLING_DISC_OK) { return st; }
@@ -1486,7 +1519,7 @@ static void rolling_disc_stage(real_t xt[ROLLING_DISC_NX], const real_t pw[ROLLI
     real_t vD[ROLLING_DISC_ND];
     int i;
     if (rolling_disc_velocity_completion(xt, pw, vD) == ROLLING_DISC_OK) {
-        for (i = 0; i < ROLLING_DISC_ND; ++i) { xt[ROLLING_DISC_NQ + ROLLING_DISC_NV + i] = vD[i]; }
+        for (i = 0; i < ROLLING_DISC_ND; ++i) { xt[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
     }
 }
 
@@ -1502,19 +1535,19 @@ int rolling_disc_rk4_step(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     int st;
     st = rolling_disc_rhs(x, u, pw, k1);
     if (st != ROLLING_DISC_OK) { return st; }
-    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     rolling_disc_stage(xt, pw);
     st = rolling_disc_rhs(xt, u, pw, k2);
     if (st != ROLLING_DISC_OK) { return st; }
-    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     rolling_disc_stage(xt, pw);
     st = rolling_disc_rhs(xt, u, pw, k3);
     if (st != ROLLING_DISC_OK) { return st; }
-    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     rolling_disc_stage(xt, pw);
     st = rolling_disc_rhs(xt, u, pw, k4);
     if (st != ROLLING_DISC_OK) { return st; }
-    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return rolling_disc_project(xt, pw, x_next);
 }
 
@@ -1547,7 +1580,7 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = rolling_disc_rhs(x, u, pw, fn);
     if (st != ROLLING_DISC_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -1558,7 +1591,7 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     rolling_disc_stage(xt, pw);
     /* E */
@@ -1566,8 +1599,8 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
     if (st != ROLLING_DISC_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = rolling_disc_project(xt, pw, x_next);
     if (st != ROLLING_DISC_OK) { return st; }
@@ -1582,7 +1615,7 @@ int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DI
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return ROLLING_DISC_ERR_ARGUMENT; }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * ROLLING_DISC_NX];
@@ -1604,9 +1637,9 @@ static real_t rolling_disc_error_norm(const real_t e[ROLLING_DISC_NX], const rea
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
         const real_t ax = ROLLING_DISC_FABS(x[i]);
         const real_t ay = ROLLING_DISC_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return ROLLING_DISC_SQRT(s / (real_t)ROLLING_DISC_NX);
@@ -1668,8 +1701,8 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return ROLLING_DISC_ERR_ARGUMENT;
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -1680,17 +1713,17 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < ROLLING_DISC_NX; ++i) {
-            const real_t sc = atol + rtol * ROLLING_DISC_FABS(x[i]);
+            const real_t sc = atol + (rtol * ROLLING_DISC_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * ROLLING_DISC_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -1698,56 +1731,56 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = ROLLING_DISC_TOL_STEP * (ROLLING_DISC_FABS(t) > 1.0 ? ROLLING_DISC_FABS(t) : 1.0);
+        const real_t floor = ROLLING_DISC_TOL_STEP * ((ROLLING_DISC_FABS(t) > 1.0) ? ROLLING_DISC_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = rolling_disc_rhs(xt, u, pw, k2);
         if (st != ROLLING_DISC_OK) { return st; }
-        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = rolling_disc_rhs(xt, u, pw, k3);
         if (st != ROLLING_DISC_OK) { return st; }
-        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = rolling_disc_rhs(xt, u, pw, k4);
         if (st != ROLLING_DISC_OK) { return st; }
-        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = rolling_disc_rhs(xt, u, pw, k5);
         if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = rolling_disc_rhs(xt, u, pw, k6);
         if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = rolling_disc_rhs(y, u, pw, k7);
         if (st != ROLLING_DISC_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < ROLLING_DISC_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = rolling_disc_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return ROLLING_DISC_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < ROLLING_DISC_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < ROLLING_DISC_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = rolling_disc_project(xt, pw, &xs[(long)next * ROLLING_DISC_NX]);
                 if (st != ROLLING_DISC_OK) { return st; }
@@ -1769,14 +1802,14 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * ROLLING_DISC_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * ROLLING_DISC_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return ROLLING_DISC_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return ROLLING_DISC_ERR_STEPSIZE; }
     }
     return ROLLING_DISC_OK;
 }

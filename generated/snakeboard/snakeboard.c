@@ -148,9 +148,11 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t p_sw = p[SNAKEBOARD_P_SW];
     const real_t p_kw = p[SNAKEBOARD_P_KW];
     const real_t p_g = p[SNAKEBOARD_P_G];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_mb) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Ibx) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
+    if (!((p_mb) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Ibx) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     /* body inertias at the frame origins (eq. 7) */
     const real_t b1_hz = p_hr*p_mr;
     const real_t t0 = p_Jrd + ((p_hr*p_hr)*p_mr);
@@ -232,59 +234,59 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     const real_t pc_26 = p_g*p_mb;
     const real_t pc_27 = p_g*p_mw;
     const real_t t25 = p_Ibx*p_Iby;
-    if (!((t25) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t25) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t26 = p_Ibz*t25;
-    if (!((t26) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t26) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t27 = p_Ibx + p_Iby + p_Ibz;
     const real_t t28 = SNAKEBOARD_TOL_PARAMETER*t27;
     const real_t t29 = -t20 + t21 + t22;
-    if (!((t28 + t29) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t28 + t29) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t30 = t20 - t21 + t22;
-    if (!((t28 + t30) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t28 + t30) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t31 = t20 + t21 - t22;
-    if (!((t28 + t31) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t28 + t31) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t32 = SNAKEBOARD_TOL_PARAMETER*(t27*t27);
-    if (!(((t29*t30) + t32) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!(((t29*t31) + t32) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!(((t30*t31) + t32) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!(((t29*t30) + t32) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!(((t29*t31) + t32) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!(((t30*t31) + t32) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t33 = (p_Iby*p_Iby);
     const real_t t34 = (0.125)*p_Ibx;
     const real_t t35 = (p_Ibz*p_Ibz);
     const real_t t36 = (p_Ibx*p_Ibx);
     const real_t t37 = (0.125)*p_Iby;
     const real_t t38 = (0.125)*p_Ibz;
-    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (SNAKEBOARD_TOL_PARAMETER*(t27*t27*t27)) - (0.25*t26) + (t33*t34) + (t33*t38) + (t34*t35) + (t35*t37) + (t36*t37) + (t36*t38)) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_mr) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Jrd) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (SNAKEBOARD_TOL_PARAMETER*(t27*t27*t27)) - (0.25*t26) + (t33*t34) + (t33*t38) + (t34*t35) + (t35*t37) + (t36*t37) + (t36*t38)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_mr) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Jrd) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t39 = (p_Jrd*p_Jrd);
-    if (!((t39) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Jr*t39) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t39) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Jr*t39) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t40 = p_Jr + (2.0*p_Jrd);
     const real_t t41 = SNAKEBOARD_TOL_PARAMETER*t40;
-    if (!((t23 + t41) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Jrd - t23 + t41) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t23 + t41) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Jrd - t23 + t41) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t42 = (0.25)*(p_Jr*p_Jr);
     const real_t t43 = SNAKEBOARD_TOL_PARAMETER*(t40*t40);
-    if (!((t42 + t43) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!(((t23*(p_Jrd - t23)) + t43) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((-(0.125*(p_Jr*p_Jr*p_Jr)) + (p_Jrd*t42) + (SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40))) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((SNAKEBOARD_TOL_PARAMETER) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_mw) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Jwd) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t42 + t43) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!(((t23*(p_Jrd - t23)) + t43) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((-(0.125*(p_Jr*p_Jr*p_Jr)) + (p_Jrd*t42) + (SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40))) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((SNAKEBOARD_TOL_PARAMETER) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_mw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Jwd) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t44 = (p_Jwd*p_Jwd);
-    if (!((t44) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Jw*t44) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t44) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Jw*t44) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t45 = p_Jw + (2.0*p_Jwd);
     const real_t t46 = SNAKEBOARD_TOL_PARAMETER*t45;
-    if (!((t24 + t46) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((p_Jwd - t24 + t46) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t24 + t46) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((p_Jwd - t24 + t46) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t t47 = (0.25)*(p_Jw*p_Jw);
     const real_t t48 = SNAKEBOARD_TOL_PARAMETER*(t45*t45);
-    if (!((t47 + t48) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!(((t24*(p_Jwd - t24)) + t48) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((-(0.125*(p_Jw*p_Jw*p_Jw)) + (p_Jwd*t47) + (SNAKEBOARD_TOL_PARAMETER*(t45*t45*t45))) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((SNAKEBOARD_TOL_PARAMETER + p_kw) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
-    if (!((SNAKEBOARD_TOL_PARAMETER + p_g) > 0.0)) { return SNAKEBOARD_ERR_PARAMETER; }
+    if (!((t47 + t48) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!(((t24*(p_Jwd - t24)) + t48) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((-(0.125*(p_Jw*p_Jw*p_Jw)) + (p_Jwd*t47) + (SNAKEBOARD_TOL_PARAMETER*(t45*t45*t45))) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((SNAKEBOARD_TOL_PARAMETER + p_kw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+    if (!((SNAKEBOARD_TOL_PARAMETER + p_g) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_Ibx;  /* Ibx */
     const real_t out2_ = p_Iby;  /* Iby */
@@ -352,7 +354,7 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
             (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
             out55_)) + (out56_ + out57_)));
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     pw[SNAKEBOARD_PW_P_MB] = out0_;
     pw[SNAKEBOARD_PW_P_IBX] = out1_;
@@ -412,7 +414,8 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
     pw[SNAKEBOARD_PW_PC_25] = out55_;
     pw[SNAKEBOARD_PW_PC_26] = out56_;
     pw[SNAKEBOARD_PW_PC_27] = out57_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -477,7 +480,9 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
     const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
     const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -495,8 +500,8 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -536,13 +541,13 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -590,7 +595,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
     const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
     const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
@@ -613,7 +618,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
     const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -627,7 +632,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
@@ -635,7 +640,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
@@ -784,7 +789,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t g8 = (p_kw*x_phib) - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
-    if (!((Mr0_0) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
@@ -800,19 +805,19 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
-    if (!((nud_D1) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
     const real_t nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
-    if (!((nud_D3) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((nud_D3) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -856,7 +861,7 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     xdot[SNAKEBOARD_X_QUAT_W] = out0_;
     xdot[SNAKEBOARD_X_QUAT_X] = out1_;
@@ -877,7 +882,8 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     xdot[SNAKEBOARD_X_OMEGA0X] = out16_;
     xdot[SNAKEBOARD_X_OMEGA0Y] = out17_;
     xdot[SNAKEBOARD_X_OMEGA0Z] = out18_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -949,7 +955,9 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
     const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
     const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -967,8 +975,8 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1008,13 +1016,13 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -1062,7 +1070,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
     const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
     const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
@@ -1085,7 +1093,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
     const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -1099,7 +1107,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
@@ -1107,7 +1115,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
@@ -1261,7 +1269,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t g8 = (p_kw*x_phib) - u_tau_phib;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
-    if (!((Mr0_0) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = H0_z3*p_Jr;
     const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
     const real_t Mr0_3 = H0_z3*p_Jw;
@@ -1277,19 +1285,19 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
     const real_t nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
-    if (!((nud_D1) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
     const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
     const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
     const real_t nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
-    if (!((nud_D3) > 0.0)) { return SNAKEBOARD_LEAVE_CHART_; }
+    if (!((nud_D3) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv3 = (1.0/nud_D3);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -1355,7 +1363,7 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     xdot[SNAKEBOARD_X_QUAT_W] = out0_;
     xdot[SNAKEBOARD_X_QUAT_X] = out1_;
@@ -1382,7 +1390,8 @@ static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t
     lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL] = out22_;
     lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL] = out23_;
     lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL] = out24_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -1432,15 +1441,17 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     const real_t pc_25 = pw[SNAKEBOARD_PW_PC_25];
     const real_t pc_26 = pw[SNAKEBOARD_PW_PC_26];
     const real_t pc_27 = pw[SNAKEBOARD_PW_PC_27];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1481,12 +1492,13 @@ int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     energy[SNAKEBOARD_ENERGY_T] = out0_;
     energy[SNAKEBOARD_ENERGY_V] = out1_;
     energy[SNAKEBOARD_ENERGY_E] = out2_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -1512,7 +1524,9 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1521,8 +1535,8 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1540,12 +1554,12 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     const real_t t11 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t11;
-    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t11;
-    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     const real_t t3 = -(x_Omega0y*p_hb) + x_V0x;
@@ -1600,7 +1614,7 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
@@ -1612,7 +1626,8 @@ int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOA
     velocity[SNAKEBOARD_CV_BACK_SKATE_NORMAL] = out7_;
     velocity[SNAKEBOARD_CV_BACK_SKATE_LATERAL] = out8_;
     velocity[SNAKEBOARD_CV_BACK_SIDE_NORMAL] = out9_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -1630,7 +1645,9 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1639,8 +1656,8 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1696,7 +1713,7 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
     holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
@@ -1714,7 +1731,8 @@ int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw
     jacobian[9] = out13_;
     jacobian[10] = out14_;
     jacobian[11] = out15_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -1742,14 +1760,16 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t t2 = (x_quat_z*x_quat_z);
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1813,7 +1833,7 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_));
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     y[SNAKEBOARD_Y_YAW] = out0_;
     y[SNAKEBOARD_Y_ROLL] = out1_;
@@ -1837,7 +1857,8 @@ int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     y[SNAKEBOARD_Y_PSIDOT] = out19_;
     y[SNAKEBOARD_Y_PHIFDOT] = out20_;
     y[SNAKEBOARD_Y_PHIBDOT] = out21_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -1861,7 +1882,9 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
     const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
     const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1870,8 +1893,8 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -1902,13 +1925,13 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t t7 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
-    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
-    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t7) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t7) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -1955,7 +1978,7 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_inv0 = (1.0/up0_z);
     const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
     const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
     const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
     const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
     const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
@@ -1978,7 +2001,7 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_inv1 = (1.0/lu_a1_1_0);
     const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
     const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
     const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
     const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
     const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
@@ -1992,7 +2015,7 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_inv2 = (1.0/lu_a2_2_1);
     const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
     const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
     const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
     const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
     const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
@@ -2000,7 +2023,7 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     const real_t lu_inv3 = (1.0/lu_a3_3_2);
     const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
     const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
-    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
+    if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
     const real_t lu_inv4 = (1.0/lu_a4_4_3);
     /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
     const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
@@ -2030,14 +2053,15 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
     vD[2] = out2_;
     vD[3] = out3_;
     vD[4] = out4_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -2054,7 +2078,9 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     const real_t p_l = pw[SNAKEBOARD_PW_P_L];
     const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
     const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -2063,8 +2089,8 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -2095,12 +2121,12 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     const real_t t7 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
-    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
-    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -2195,7 +2221,7 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + out44_));
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -2242,7 +2268,8 @@ static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const rea
     C[42] = out42_;
     C[43] = out43_;
     C[44] = out44_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -2301,7 +2328,9 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
     const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
     const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -2319,8 +2348,8 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     /* joint rotations iR_j(r_j) (eq. 1) */
     const real_t c2 = SNAKEBOARD_COS(x_phif);
     const real_t s2 = SNAKEBOARD_SIN(x_phif);
@@ -2360,12 +2389,12 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     const real_t t40 = (up0_z*up0_z);
     /* contact points: the horizontal direction across each blade */
     const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
     /* contact points: the horizontal direction across each blade */
     const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { return SNAKEBOARD_ERR_CONTACT; }
+    if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
     /* contact points: the horizontal direction across each blade */
@@ -2692,7 +2721,7 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
             (out132_ + out133_ + (out134_ + out135_)) + (out136_ + out137_ + (out138_ + out139_) +
             (out140_ + out141_ + (out142_ + out143_))) + (out144_ + out145_ + (out146_ + out147_) +
             (out148_ + out149_)));
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -2844,7 +2873,8 @@ static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u
     rates[7] = out147_;
     rates[8] = out148_;
     rates[9] = out149_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -2857,11 +2887,13 @@ static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t
     const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
     const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = SNAKEBOARD_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return SNAKEBOARD_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
     const real_t out0_ = 1.0;
     const real_t out1_ = 0.0;
     const real_t out2_ = 0.0;
@@ -2898,7 +2930,7 @@ static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_)));
-        if (!((sum_ - sum_) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -2930,7 +2962,8 @@ static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t
     T[27] = out27_;
     T[28] = out28_;
     T[29] = out29_;
-    return SNAKEBOARD_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -2941,7 +2974,7 @@ int snakeboard_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, 
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = snakeboard_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * SNAKEBOARD_NX]);
+        const int st = snakeboard_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * SNAKEBOARD_NX)]);
         status[k] = st;
         if (st != SNAKEBOARD_OK) { ++failed; }
     }
@@ -2956,7 +2989,7 @@ int snakeboard_residuals_batch(int n, const real_t *x, int x_stride, const real_
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = snakeboard_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * SNAKEBOARD_NHOL], &velocity[(long)k * SNAKEBOARD_NLAMBDA]);
+        const int st = snakeboard_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * SNAKEBOARD_NHOL)], &velocity[((long)k * SNAKEBOARD_NLAMBDA)]);
         status[k] = st;
         if (st != SNAKEBOARD_OK) { ++failed; }
     }
@@ -2971,7 +3004,7 @@ int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t 
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = snakeboard_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * SNAKEBOARD_NY]);
+        const int st = snakeboard_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * SNAKEBOARD_NY)]);
         status[k] = st;
         if (st != SNAKEBOARD_OK) { ++failed; }
     }
@@ -2988,25 +3021,25 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (SNAKEBOARD_FABS(A[i * n + k]) > SNAKEBOARD_FABS(A[piv * n + k])) { piv = i; }
+            if (SNAKEBOARD_FABS(A[(i * n) + k]) > SNAKEBOARD_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(SNAKEBOARD_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(SNAKEBOARD_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -3019,15 +3052,15 @@ static int snakeboard_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = SNAKEBOARD_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = SNAKEBOARD_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -3039,12 +3072,12 @@ static void snakeboard_cholesky_solve(int n, const real_t L[], real_t b[])
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -3076,41 +3109,41 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
     st = snakeboard_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != SNAKEBOARD_OK) { return st; }
     for (i = 0; i < SNAKEBOARD_NVEL; ++i) {
-        if (!(M[i * SNAKEBOARD_NVEL + i] > 0.0)) { return SNAKEBOARD_ERR_MASS; }
-        s[i] = 1.0 / SNAKEBOARD_SQRT(M[i * SNAKEBOARD_NVEL + i]);
+        if (!(M[(i * SNAKEBOARD_NVEL) + i] > 0.0)) { return SNAKEBOARD_ERR_MASS; }
+        s[i] = 1.0 / SNAKEBOARD_SQRT(M[(i * SNAKEBOARD_NVEL) + i]);
     }
     for (i = 0; i < SNAKEBOARD_NVEL; ++i) {
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { M[i * SNAKEBOARD_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { M[(i * SNAKEBOARD_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < SNAKEBOARD_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < SNAKEBOARD_NVEL; ++j) {
-            C[k * SNAKEBOARD_NVEL + j] *= s[j];
-            n2 += C[k * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j];
+            C[(k * SNAKEBOARD_NVEL) + j] *= s[j];
+            n2 += C[(k * SNAKEBOARD_NVEL) + j] * C[(k * SNAKEBOARD_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return SNAKEBOARD_ERR_SINGULAR; }
         s[SNAKEBOARD_NVEL + k] = 1.0 / SNAKEBOARD_SQRT(n2);
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { C[k * SNAKEBOARD_NVEL + j] *= s[SNAKEBOARD_NVEL + k]; }
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { C[(k * SNAKEBOARD_NVEL) + j] *= s[SNAKEBOARD_NVEL + k]; }
         m[k] = -s[SNAKEBOARD_NVEL + k] * cdv[k];
     }
     if (!snakeboard_cholesky(SNAKEBOARD_NVEL, M, SNAKEBOARD_TOL_RANK)) { return SNAKEBOARD_ERR_MASS; }
     snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, a0);
     for (k = 0; k < SNAKEBOARD_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { z[j] = C[k * SNAKEBOARD_NVEL + j]; }
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { z[j] = C[(k * SNAKEBOARD_NVEL) + j]; }
         snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
         for (i = 0; i < SNAKEBOARD_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < SNAKEBOARD_NVEL; ++j) { e += C[i * SNAKEBOARD_NVEL + j] * z[j]; }
-            S[i * SNAKEBOARD_ND + k] = e;
+            for (j = 0; j < SNAKEBOARD_NVEL; ++j) { e += C[(i * SNAKEBOARD_NVEL) + j] * z[j]; }
+            S[(i * SNAKEBOARD_ND) + k] = e;
         }
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { m[k] -= C[k * SNAKEBOARD_NVEL + j] * a0[j]; }
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { m[k] -= C[(k * SNAKEBOARD_NVEL) + j] * a0[j]; }
     }
     if (!snakeboard_cholesky(SNAKEBOARD_ND, S, SNAKEBOARD_TOL_RANK)) { return SNAKEBOARD_ERR_SINGULAR; }
     snakeboard_cholesky_solve(SNAKEBOARD_ND, S, m);
     for (j = 0; j < SNAKEBOARD_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < SNAKEBOARD_ND; ++k) { z[j] += C[k * SNAKEBOARD_NVEL + j] * m[k]; }
+        for (k = 0; k < SNAKEBOARD_ND; ++k) { z[j] += C[(k * SNAKEBOARD_NVEL) + j] * m[k]; }
     }
     snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
     for (i = 0; i < SNAKEBOARD_NQ; ++i) { out[i] = rates[i]; }
@@ -3120,7 +3153,7 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
     }
     for (k = 0; k < SNAKEBOARD_ND; ++k) {
         const int c = snakeboard_dependent_[k];
-        out[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < SNAKEBOARD_ND; ++k) { mu[k] = s[SNAKEBOARD_NVEL + k] * m[k]; }
@@ -3148,7 +3181,7 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
         if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < SNAKEBOARD_ND; ++k) { lam[i] += T[i * SNAKEBOARD_ND + k] * mu[k]; }
+            for (k = 0; k < SNAKEBOARD_ND; ++k) { lam[i] += T[(i * SNAKEBOARD_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -3167,8 +3200,8 @@ int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
     int st;
     st = snakeboard_velocity_completion(x, pw, vD);
     if (st != SNAKEBOARD_OK) { return st; }
-    for (i = 0; i < SNAKEBOARD_NQ + SNAKEBOARD_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < SNAKEBOARD_ND; ++i) { x_out[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i]; }
+    for (i = 0; i < (SNAKEBOARD_NQ + SNAKEBOARD_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < SNAKEBOARD_ND; ++i) { x_out[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
     return SNAKEBOARD_OK;
 }
 
@@ -3188,22 +3221,22 @@ static int snakeboard_project_velocity(real_t xw[SNAKEBOARD_NX], const real_t pw
     st = snakeboard_constraint_matrix(xw, pw, C);
     if (st != SNAKEBOARD_OK) { return st; }
     for (k = 0; k < SNAKEBOARD_NV; ++k) { v[snakeboard_independent_[k]] = xw[SNAKEBOARD_NQ + k]; }
-    for (k = 0; k < SNAKEBOARD_ND; ++k) { v[snakeboard_dependent_[k]] = xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k]; }
+    for (k = 0; k < SNAKEBOARD_ND; ++k) { v[snakeboard_dependent_[k]] = xw[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + k]; }
     for (i = 0; i < SNAKEBOARD_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { y[i] += C[i * SNAKEBOARD_NVEL + j] * v[j]; }
+        for (j = 0; j < SNAKEBOARD_NVEL; ++j) { y[i] += C[(i * SNAKEBOARD_NVEL) + j] * v[j]; }
         for (k = 0; k < SNAKEBOARD_ND; ++k) {
-            A[i * SNAKEBOARD_ND + k] = 0.0;
-            for (j = 0; j < SNAKEBOARD_NVEL; ++j) { A[i * SNAKEBOARD_ND + k] += C[i * SNAKEBOARD_NVEL + j] * C[k * SNAKEBOARD_NVEL + j]; }
+            A[(i * SNAKEBOARD_ND) + k] = 0.0;
+            for (j = 0; j < SNAKEBOARD_NVEL; ++j) { A[(i * SNAKEBOARD_ND) + k] += C[(i * SNAKEBOARD_NVEL) + j] * C[(k * SNAKEBOARD_NVEL) + j]; }
         }
-        if (A[i * SNAKEBOARD_ND + i] > scale) { scale = A[i * SNAKEBOARD_ND + i]; }
+        if (A[(i * SNAKEBOARD_ND) + i] > scale) { scale = A[(i * SNAKEBOARD_ND) + i]; }
     }
     if (!snakeboard_solve_small(SNAKEBOARD_ND, A, y, SNAKEBOARD_TOL_RANK * scale)) { return SNAKEBOARD_ERR_SINGULAR; }
     for (j = 0; j < SNAKEBOARD_NVEL; ++j) {
-        for (i = 0; i < SNAKEBOARD_ND; ++i) { v[j] -= C[i * SNAKEBOARD_NVEL + j] * y[i]; }
+        for (i = 0; i < SNAKEBOARD_ND; ++i) { v[j] -= C[(i * SNAKEBOARD_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < SNAKEBOARD_NV; ++k) { xw[SNAKEBOARD_NQ + k] = v[snakeboard_independent_[k]]; }
-    for (k = 0; k < SNAKEBOARD_ND; ++k) { xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + k] = v[snakeboard_dependent_[k]]; }
+    for (k = 0; k < SNAKEBOARD_ND; ++k) { xw[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + k] = v[snakeboard_dependent_[k]]; }
     return SNAKEBOARD_OK;
 }
 
@@ -3220,15 +3253,15 @@ static void snakeboard_rotate_body(real_t q[4], const real_t e[3], real_t angle)
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void snakeboard_normalise(real_t x[SNAKEBOARD_NX])
 {
-    const real_t n2 = x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W] + x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X] + x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y] + x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z];
+    const real_t n2 = (x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W]) + (x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X]) + (x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y]) + (x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z]);
     const real_t k = 1.0 / SNAKEBOARD_SQRT(n2);
     x[SNAKEBOARD_X_QUAT_W] *= k; x[SNAKEBOARD_X_QUAT_X] *= k; x[SNAKEBOARD_X_QUAT_Y] *= k; x[SNAKEBOARD_X_QUAT_Z] *= k;
 }
@@ -3244,15 +3277,15 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[SNAKEBOARD_X_QUAT_W] * xw[SNAKEBOARD_X_QUAT_W] + xw[SNAKEBOARD_X_QUAT_X] * xw[SNAKEBOARD_X_QUAT_X]
-                          + xw[SNAKEBOARD_X_QUAT_Y] * xw[SNAKEBOARD_X_QUAT_Y] + xw[SNAKEBOARD_X_QUAT_Z] * xw[SNAKEBOARD_X_QUAT_Z];
+        const real_t n2 = (xw[SNAKEBOARD_X_QUAT_W] * xw[SNAKEBOARD_X_QUAT_W]) + (xw[SNAKEBOARD_X_QUAT_X] * xw[SNAKEBOARD_X_QUAT_X])
+                          + (xw[SNAKEBOARD_X_QUAT_Y] * xw[SNAKEBOARD_X_QUAT_Y]) + (xw[SNAKEBOARD_X_QUAT_Z] * xw[SNAKEBOARD_X_QUAT_Z]);
         if (!(n2 > SNAKEBOARD_TOL_QUAT)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     snakeboard_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[SNAKEBOARD_NHOL];
         real_t jac[SNAKEBOARD_NHOL_JAC];
-        real_t A[SNAKEBOARD_NFREE * SNAKEBOARD_NFREE];
+        real_t A[(SNAKEBOARD_NFREE * SNAKEBOARD_NFREE)];
         real_t d[SNAKEBOARD_NFREE];
         real_t worst = 0.0;
         int j;
@@ -3269,11 +3302,11 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < SNAKEBOARD_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < SNAKEBOARD_NHOL; ++i) { d[j] -= jac[i * SNAKEBOARD_NFREE + j] * hol[i]; }
+            for (i = 0; i < SNAKEBOARD_NHOL; ++i) { d[j] -= jac[(i * SNAKEBOARD_NFREE) + j] * hol[i]; }
             for (k = 0; k < SNAKEBOARD_NFREE; ++k) {
-                A[j * SNAKEBOARD_NFREE + k] = 0.0;
+                A[(j * SNAKEBOARD_NFREE) + k] = 0.0;
                 for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
-                    A[j * SNAKEBOARD_NFREE + k] += jac[i * SNAKEBOARD_NFREE + j] * jac[i * SNAKEBOARD_NFREE + k];
+                    A[(j * SNAKEBOARD_NFREE) + k] += jac[(i * SNAKEBOARD_NFREE) + j] * jac[(i * SNAKEBOARD_NFREE) + k];
                 }
             }
         }
@@ -3307,7 +3340,7 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         real_t vD[SNAKEBOARD_ND];
         int st = snakeboard_velocity_completion(xw, pw, vD);
         if (st == SNAKEBOARD_OK) {
-            for (i = 0; i < SNAKEBOARD_ND; ++i) { xw[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i]; }
+            for (i = 0; i < SNAKEBOARD_ND; ++i) { xw[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
         } else if (st == SNAKEBOARD_ERR_SINGULAR) {
             st = snakeboard_project_velocity(xw, pw);
             if (st != SNAKEBOARD_OK) { return st; }
@@ -3327,7 +3360,7 @@ static void snakeboard_stage(real_t xt[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
     real_t vD[SNAKEBOARD_ND];
     int i;
     if (snakeboard_velocity_completion(xt, pw, vD) == SNAKEBOARD_OK) {
-        for (i = 0; i < SNAKEBOARD_ND; ++i) { xt[SNAKEBOARD_NQ + SNAKEBOARD_NV + i] = vD[i]; }
+        for (i = 0; i < SNAKEBOARD_ND; ++i) { xt[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
     }
 }
 
@@ -3343,19 +3376,19 @@ int snakeboard_rk4_step(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     int st;
     st = snakeboard_rhs(x, u, pw, k1);
     if (st != SNAKEBOARD_OK) { return st; }
-    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     snakeboard_stage(xt, pw);
     st = snakeboard_rhs(xt, u, pw, k2);
     if (st != SNAKEBOARD_OK) { return st; }
-    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     snakeboard_stage(xt, pw);
     st = snakeboard_rhs(xt, u, pw, k3);
     if (st != SNAKEBOARD_OK) { return st; }
-    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     snakeboard_stage(xt, pw);
     st = snakeboard_rhs(xt, u, pw, k4);
     if (st != SNAKEBOARD_OK) { return st; }
-    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return snakeboard_project(xt, pw, x_next);
 }
 
@@ -3388,7 +3421,7 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = snakeboard_rhs(x, u, pw, fn);
     if (st != SNAKEBOARD_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -3399,7 +3432,7 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     snakeboard_stage(xt, pw);
     /* E */
@@ -3407,8 +3440,8 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
     if (st != SNAKEBOARD_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = snakeboard_project(xt, pw, x_next);
     if (st != SNAKEBOARD_OK) { return st; }
@@ -3423,7 +3456,7 @@ int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX]
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return SNAKEBOARD_ERR_ARGUMENT; }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * SNAKEBOARD_NX];
@@ -3445,9 +3478,9 @@ static real_t snakeboard_error_norm(const real_t e[SNAKEBOARD_NX], const real_t 
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
         const real_t ax = SNAKEBOARD_FABS(x[i]);
         const real_t ay = SNAKEBOARD_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return SNAKEBOARD_SQRT(s / (real_t)SNAKEBOARD_NX);
@@ -3509,8 +3542,8 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return SNAKEBOARD_ERR_ARGUMENT;
     }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -3521,17 +3554,17 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < SNAKEBOARD_NX; ++i) {
-            const real_t sc = atol + rtol * SNAKEBOARD_FABS(x[i]);
+            const real_t sc = atol + (rtol * SNAKEBOARD_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * SNAKEBOARD_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -3539,56 +3572,56 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = SNAKEBOARD_TOL_STEP * (SNAKEBOARD_FABS(t) > 1.0 ? SNAKEBOARD_FABS(t) : 1.0);
+        const real_t floor = SNAKEBOARD_TOL_STEP * ((SNAKEBOARD_FABS(t) > 1.0) ? SNAKEBOARD_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = snakeboard_rhs(xt, u, pw, k2);
         if (st != SNAKEBOARD_OK) { return st; }
-        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = snakeboard_rhs(xt, u, pw, k3);
         if (st != SNAKEBOARD_OK) { return st; }
-        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = snakeboard_rhs(xt, u, pw, k4);
         if (st != SNAKEBOARD_OK) { return st; }
-        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = snakeboard_rhs(xt, u, pw, k5);
         if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = snakeboard_rhs(xt, u, pw, k6);
         if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = snakeboard_rhs(y, u, pw, k7);
         if (st != SNAKEBOARD_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < SNAKEBOARD_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = snakeboard_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < SNAKEBOARD_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < SNAKEBOARD_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = snakeboard_project(xt, pw, &xs[(long)next * SNAKEBOARD_NX]);
                 if (st != SNAKEBOARD_OK) { return st; }
@@ -3610,14 +3643,14 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * SNAKEBOARD_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * SNAKEBOARD_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return SNAKEBOARD_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return SNAKEBOARD_ERR_STEPSIZE; }
     }
     return SNAKEBOARD_OK;
 }

@@ -138,9 +138,11 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t p_Iwd = p[TWO_WHEELED_ROBOT_P_IWD];
     const real_t p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
     const real_t p_g = p[TWO_WHEELED_ROBOT_P_G];
-    /* singular states are reported as soon as they show, never returned as NaN */
-    if (!((p_mb) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((p_Ibx) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
+    if (!((p_mb) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((p_Ibx) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     /* body inertias at the frame origins (eq. 7) */
     const real_t b0_hz = p_l*p_mb;
     const real_t t0 = (p_l*p_l)*p_mb;
@@ -210,47 +212,47 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t pc_17 = (0.5)*p_mw;
     const real_t pc_18 = p_g*p_mw;
     const real_t t20 = p_Ibx*p_Iby;
-    if (!((t20) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t21 = p_Ibz*t20;
-    if (!((t21) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t21) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t22 = p_Ibx + p_Iby + p_Ibz;
     const real_t t23 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t22;
     const real_t t24 = (0.5)*p_Ibx;
     const real_t t25 = (0.5)*p_Iby;
     const real_t t26 = t18 - t24 + t25;
-    if (!((t23 + t26) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t23 + t26) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t27 = t18 + t24 - t25;
-    if (!((t23 + t27) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t23 + t27) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t28 = -t18 + t24 + t25;
-    if (!((t23 + t28) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t23 + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t29 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22);
-    if (!(((t26*t27) + t29) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!(((t26*t28) + t29) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!(((t27*t28) + t29) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!(((t26*t27) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!(((t26*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!(((t27*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t30 = (p_Iby*p_Iby);
     const real_t t31 = (0.125)*p_Ibx;
     const real_t t32 = (p_Ibz*p_Ibz);
     const real_t t33 = (p_Ibx*p_Ibx);
     const real_t t34 = (0.125)*p_Iby;
     const real_t t35 = (0.125)*p_Ibz;
-    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22)) - (0.25*t21) + (t30*t31) + (t30*t35) + (t31*t32) + (t32*t34) + (t33*t34) + (t33*t35)) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((p_mw) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((p_Iwd) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22)) - (0.25*t21) + (t30*t31) + (t30*t35) + (t31*t32) + (t32*t34) + (t33*t34) + (t33*t35)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((p_mw) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwd) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t36 = (p_Iwd*p_Iwd);
-    if (!((t36) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((p_Iwa*t36) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwa*t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t37 = p_Iwa + (2.0*p_Iwd);
     const real_t t38 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t37;
-    if (!((t19 + t38) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((p_Iwd - t19 + t38) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((p_Iwd - t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t t39 = (0.25)*(p_Iwa*p_Iwa);
     const real_t t40 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37);
-    if (!((t39 + t40) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!(((t19*(p_Iwd - t19)) + t40) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t39) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37))) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((p_r) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
-    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_PARAMETER; }
+    if (!((t39 + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!(((t19*(p_Iwd - t19)) + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t39) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37))) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((p_r) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
     const real_t out0_ = p_mb;  /* mb */
     const real_t out1_ = p_l;  /* l */
     const real_t out2_ = p_Ibx;  /* Ibx */
@@ -299,7 +301,7 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)) + out40_);
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     pw[TWO_WHEELED_ROBOT_PW_P_MB] = out0_;
     pw[TWO_WHEELED_ROBOT_PW_P_L] = out1_;
@@ -342,7 +344,8 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
     pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
     pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
@@ -391,7 +394,9 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -409,18 +414,18 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -525,7 +530,7 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t g5 = c0_1_fwz + (pc_13*up0_x);
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
-    if (!((Mr0_0) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
     const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
     const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
@@ -539,12 +544,12 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -584,7 +589,7 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
     xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
@@ -603,7 +608,8 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
     xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
     xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -659,7 +665,9 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -677,18 +685,18 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -798,7 +806,7 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t g5 = t31;
     /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
     const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
-    if (!((Mr0_0) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
     const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
     const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
     const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
@@ -812,12 +820,12 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
     const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
     const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv1 = (1.0/nud_D1);
     const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
     const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
     const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { return TWO_WHEELED_ROBOT_LEAVE_CHART_; }
+    if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
     const real_t nud_Dinv2 = (1.0/nud_D2);
     const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
     const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
@@ -874,7 +882,7 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + out22_));
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
     xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
@@ -899,7 +907,8 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out20_;
     lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out21_;
     lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out22_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
@@ -940,15 +949,17 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
     const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
     const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_y = (2.0*x_quat_w*x_quat_x) + (2.0*x_quat_y*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t4 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t4;
@@ -972,12 +983,13 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     energy[TWO_WHEELED_ROBOT_ENERGY_T] = out0_;
     energy[TWO_WHEELED_ROBOT_ENERGY_V] = out1_;
     energy[TWO_WHEELED_ROBOT_ENERGY_E] = out2_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* Holonomic (heights) and velocity (C v) constraint residuals.
@@ -1000,7 +1012,9 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1009,8 +1023,8 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t5 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t5;
@@ -1018,13 +1032,13 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t t6 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t6;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t6;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1058,7 +1072,7 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
@@ -1068,7 +1082,8 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     velocity[TWO_WHEELED_ROBOT_CV_RIGHT_X] = out5_;
     velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Y] = out6_;
     velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Z] = out7_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
@@ -1083,7 +1098,9 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     const real_t t0 = 2.0*x_quat_w;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
@@ -1092,8 +1109,8 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t t2 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t3 = p_d*up0_y;
     /* vertical, height and origin of each frame */
     const real_t b1_z = t3;
@@ -1101,13 +1118,13 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t4;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t4;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1139,7 +1156,7 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
     holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
@@ -1147,7 +1164,8 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     jacobian[1] = out3_;
     jacobian[2] = out4_;
     jacobian[3] = out5_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
@@ -1171,7 +1189,9 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     const real_t t0 = 2.0*x_quat_y;
     const real_t t1 = x_quat_w*t0;
     const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
@@ -1185,18 +1205,18 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t up0_z = t7;
     const real_t t8 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t9;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t9;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1251,7 +1271,7 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + out22_));
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     y[TWO_WHEELED_ROBOT_Y_YAW] = out0_;
     y[TWO_WHEELED_ROBOT_Y_ROLL] = out1_;
@@ -1276,7 +1296,8 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     y[TWO_WHEELED_ROBOT_Y_OMEGA0Z] = out20_;
     y[TWO_WHEELED_ROBOT_Y_RLDOT] = out21_;
     y[TWO_WHEELED_ROBOT_Y_RRDOT] = out22_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* The dependent velocities that the independent ones give (eq. 11).
@@ -1295,25 +1316,27 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
     const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1350,14 +1373,15 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     {
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     vD[0] = out0_;
     vD[1] = out1_;
     vD[2] = out2_;
     vD[3] = out3_;
     vD[4] = out4_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
@@ -1371,25 +1395,27 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
     const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
     const real_t t0 = (x_quat_x*x_quat_x);
     const real_t t1 = (x_quat_y*x_quat_y);
     const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1444,7 +1470,7 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
             out37_ + (out38_ + out39_)));
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     C[0] = out0_;
     C[1] = out1_;
@@ -1486,7 +1512,8 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
     C[37] = out37_;
     C[38] = out38_;
     C[39] = out39_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
@@ -1532,7 +1559,9 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     const real_t t0 = 2.0*x_quat_w;
     const real_t t1 = x_quat_y*t0;
     const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
@@ -1550,18 +1579,18 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t up0_z = t10;
     const real_t t11 = (x_quat_z*x_quat_z);
     const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
     /* contact points: lowest point of each rim (eq. 17) */
     const real_t left_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
     const real_t left_k = left_inv*p_r;
     const real_t left_Px = -left_k*up0_x;
     const real_t left_Py = left_k*up0_z;
     const real_t right_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_CONTACT; }
+    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
     const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
     const real_t right_k = p_r*right_inv;
     const real_t right_Px = -right_k*up0_x;
@@ -1773,7 +1802,7 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
             (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
             (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
             (out124_ + out125_)))));
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     M[0] = out0_;
     M[1] = out1_;
@@ -1901,7 +1930,8 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     rates[6] = out123_;
     rates[7] = out124_;
     rates[8] = out125_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
@@ -1914,11 +1944,13 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
     const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
     (void)pw;
-    /* singular states are reported as soon as they show, never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
+     * they are written only when every check passed, and a singular state is never returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
     /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
     const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
-    if (!((4.0 - quat_n2) > 0.0)) { return TWO_WHEELED_ROBOT_ERR_STATE; }
+    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
     const real_t out0_ = 1.0;
     const real_t out1_ = 0.0;
     const real_t out2_ = 0.0;
@@ -1955,7 +1987,7 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
             out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
             (out28_ + out29_)));
-        if (!((sum_ - sum_) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
     }
     T[0] = out0_;
     T[1] = out1_;
@@ -1987,7 +2019,8 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
     T[27] = out27_;
     T[28] = out28_;
     T[29] = out29_;
-    return TWO_WHEELED_ROBOT_OK;
+done_:
+    return st_;
 }
 
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
@@ -1998,7 +2031,7 @@ int two_wheeled_robot_rhs_batch(int n, const real_t *x, int x_stride, const real
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = two_wheeled_robot_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[(long)k * TWO_WHEELED_ROBOT_NX]);
+        const int st = two_wheeled_robot_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * TWO_WHEELED_ROBOT_NX)]);
         status[k] = st;
         if (st != TWO_WHEELED_ROBOT_OK) { ++failed; }
     }
@@ -2013,7 +2046,7 @@ int two_wheeled_robot_residuals_batch(int n, const real_t *x, int x_stride, cons
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = two_wheeled_robot_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k * TWO_WHEELED_ROBOT_NHOL], &velocity[(long)k * TWO_WHEELED_ROBOT_NLAMBDA]);
+        const int st = two_wheeled_robot_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * TWO_WHEELED_ROBOT_NHOL)], &velocity[((long)k * TWO_WHEELED_ROBOT_NLAMBDA)]);
         status[k] = st;
         if (st != TWO_WHEELED_ROBOT_OK) { ++failed; }
     }
@@ -2028,7 +2061,7 @@ int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const 
     int k;
     int failed = 0;
     for (k = 0; k < n; ++k) {
-        const int st = two_wheeled_robot_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[(long)k * TWO_WHEELED_ROBOT_NY]);
+        const int st = two_wheeled_robot_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * TWO_WHEELED_ROBOT_NY)]);
         status[k] = st;
         if (st != TWO_WHEELED_ROBOT_OK) { ++failed; }
     }
@@ -2045,25 +2078,25 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t t
     for (k = 0; k < n; ++k) {
         int piv = k;
         for (i = k + 1; i < n; ++i) {
-            if (TWO_WHEELED_ROBOT_FABS(A[i * n + k]) > TWO_WHEELED_ROBOT_FABS(A[piv * n + k])) { piv = i; }
+            if (TWO_WHEELED_ROBOT_FABS(A[(i * n) + k]) > TWO_WHEELED_ROBOT_FABS(A[(piv * n) + k])) { piv = i; }
         }
-        if (!(TWO_WHEELED_ROBOT_FABS(A[piv * n + k]) > tol)) { return 0; }
+        if (!(TWO_WHEELED_ROBOT_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t;
+                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
             { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[i * n + k] / A[k * n + k];
-            for (j = k; j < n; ++j) { A[i * n + j] -= f * A[k * n + j]; }
+            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
         real_t s = b[i];
-        for (j = i + 1; j < n; ++j) { s -= A[i * n + j] * b[j]; }
-        b[i] = s / A[i * n + i];
+        for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
+        b[i] = s / A[(i * n) + i];
     }
     return 1;
 }
@@ -2076,15 +2109,15 @@ static int two_wheeled_robot_cholesky(int n, real_t A[], real_t tol)
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[j * n + j];
+        real_t d = A[(j * n) + j];
         const real_t scale = d;
-        for (k = 0; k < j; ++k) { d -= A[j * n + k] * A[j * n + k]; }
-        if (!(d > tol * scale) || !(scale > 0.0)) { return 0; }
-        A[j * n + j] = TWO_WHEELED_ROBOT_SQRT(d);
+        for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
+        if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
+        A[(j * n) + j] = TWO_WHEELED_ROBOT_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[i * n + j];
-            for (k = 0; k < j; ++k) { e -= A[i * n + k] * A[j * n + k]; }
-            A[i * n + j] = e / A[j * n + j];
+            real_t e = A[(i * n) + j];
+            for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
+            A[(i * n) + j] = e / A[(j * n) + j];
         }
     }
     return 1;
@@ -2096,12 +2129,12 @@ static void two_wheeled_robot_cholesky_solve(int n, const real_t L[], real_t b[]
     int i;
     int k;
     for (i = 0; i < n; ++i) {
-        for (k = 0; k < i; ++k) { b[i] -= L[i * n + k] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = 0; k < i; ++k) { b[i] -= L[(i * n) + k] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
     for (i = n - 1; i >= 0; --i) {
-        for (k = i + 1; k < n; ++k) { b[i] -= L[k * n + i] * b[k]; }
-        b[i] /= L[i * n + i];
+        for (k = i + 1; k < n; ++k) { b[i] -= L[(k * n) + i] * b[k]; }
+        b[i] /= L[(i * n) + i];
     }
 }
 
@@ -2133,41 +2166,41 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
     st = two_wheeled_robot_motion_terms(x, u, pw, M, g, C, cdv, rates);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NVEL; ++i) {
-        if (!(M[i * TWO_WHEELED_ROBOT_NVEL + i] > 0.0)) { return TWO_WHEELED_ROBOT_ERR_MASS; }
-        s[i] = 1.0 / TWO_WHEELED_ROBOT_SQRT(M[i * TWO_WHEELED_ROBOT_NVEL + i]);
+        if (!(M[(i * TWO_WHEELED_ROBOT_NVEL) + i] > 0.0)) { return TWO_WHEELED_ROBOT_ERR_MASS; }
+        s[i] = 1.0 / TWO_WHEELED_ROBOT_SQRT(M[(i * TWO_WHEELED_ROBOT_NVEL) + i]);
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NVEL; ++i) {
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { M[i * TWO_WHEELED_ROBOT_NVEL + j] *= s[i] * s[j]; }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { M[(i * TWO_WHEELED_ROBOT_NVEL) + j] *= s[i] * s[j]; }
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
         real_t n2 = 0.0;
         for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {
-            C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[j];
-            n2 += C[k * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j];
+            C[(k * TWO_WHEELED_ROBOT_NVEL) + j] *= s[j];
+            n2 += C[(k * TWO_WHEELED_ROBOT_NVEL) + j] * C[(k * TWO_WHEELED_ROBOT_NVEL) + j];
         }
         if (!(n2 > 0.0)) { return TWO_WHEELED_ROBOT_ERR_SINGULAR; }
         s[TWO_WHEELED_ROBOT_NVEL + k] = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { C[k * TWO_WHEELED_ROBOT_NVEL + j] *= s[TWO_WHEELED_ROBOT_NVEL + k]; }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { C[(k * TWO_WHEELED_ROBOT_NVEL) + j] *= s[TWO_WHEELED_ROBOT_NVEL + k]; }
         m[k] = -s[TWO_WHEELED_ROBOT_NVEL + k] * cdv[k];
     }
     if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_NVEL, M, TWO_WHEELED_ROBOT_TOL_RANK)) { return TWO_WHEELED_ROBOT_ERR_MASS; }
     two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, a0);
     for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {          /* column k of C M^-1 C^T, and m -= C a0 */
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { z[j] = C[k * TWO_WHEELED_ROBOT_NVEL + j]; }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { z[j] = C[(k * TWO_WHEELED_ROBOT_NVEL) + j]; }
         two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
         for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
             real_t e = 0.0;
-            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { e += C[i * TWO_WHEELED_ROBOT_NVEL + j] * z[j]; }
-            S[i * TWO_WHEELED_ROBOT_ND + k] = e;
+            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { e += C[(i * TWO_WHEELED_ROBOT_NVEL) + j] * z[j]; }
+            S[(i * TWO_WHEELED_ROBOT_ND) + k] = e;
         }
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { m[k] -= C[k * TWO_WHEELED_ROBOT_NVEL + j] * a0[j]; }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { m[k] -= C[(k * TWO_WHEELED_ROBOT_NVEL) + j] * a0[j]; }
     }
     if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_ND, S, TWO_WHEELED_ROBOT_TOL_RANK)) { return TWO_WHEELED_ROBOT_ERR_SINGULAR; }
     two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_ND, S, m);
     for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {        /* a = a0 + M^-1 C^T mu */
         z[j] = 0.0;
-        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { z[j] += C[k * TWO_WHEELED_ROBOT_NVEL + j] * m[k]; }
+        for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { z[j] += C[(k * TWO_WHEELED_ROBOT_NVEL) + j] * m[k]; }
     }
     two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
     for (i = 0; i < TWO_WHEELED_ROBOT_NQ; ++i) { out[i] = rates[i]; }
@@ -2177,7 +2210,7 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
     }
     for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
         const int c = two_wheeled_robot_dependent_[k];
-        out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = s[c] * (a0[c] + z[c]);
+        out[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + k] = s[c] * (a0[c] + z[c]);
     }
     if (mu != NULL) {
         for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { mu[k] = s[TWO_WHEELED_ROBOT_NVEL + k] * m[k]; }
@@ -2205,7 +2238,7 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) {
             lam[i] = 0.0;
-            for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { lam[i] += T[i * TWO_WHEELED_ROBOT_ND + k] * mu[k]; }
+            for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { lam[i] += T[(i * TWO_WHEELED_ROBOT_ND) + k] * mu[k]; }
             sum += lam[i];
         }
     }
@@ -2224,8 +2257,8 @@ int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     int st;
     st = two_wheeled_robot_velocity_completion(x, pw, vD);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV; ++i) { x_out[i] = x[i]; }
-    for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { x_out[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i]; }
+    for (i = 0; i < (TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV); ++i) { x_out[i] = x[i]; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { x_out[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -2245,22 +2278,22 @@ static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], c
     st = two_wheeled_robot_constraint_matrix(xw, pw, C);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) { v[two_wheeled_robot_independent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + k]; }
-    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { v[two_wheeled_robot_dependent_[k]] = xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k]; }
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { v[two_wheeled_robot_dependent_[k]] = xw[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + k]; }
     for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
         y[i] = 0.0;
-        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { y[i] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * v[j]; }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { y[i] += C[(i * TWO_WHEELED_ROBOT_NVEL) + j] * v[j]; }
         for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
-            A[i * TWO_WHEELED_ROBOT_ND + k] = 0.0;
-            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { A[i * TWO_WHEELED_ROBOT_ND + k] += C[i * TWO_WHEELED_ROBOT_NVEL + j] * C[k * TWO_WHEELED_ROBOT_NVEL + j]; }
+            A[(i * TWO_WHEELED_ROBOT_ND) + k] = 0.0;
+            for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { A[(i * TWO_WHEELED_ROBOT_ND) + k] += C[(i * TWO_WHEELED_ROBOT_NVEL) + j] * C[(k * TWO_WHEELED_ROBOT_NVEL) + j]; }
         }
-        if (A[i * TWO_WHEELED_ROBOT_ND + i] > scale) { scale = A[i * TWO_WHEELED_ROBOT_ND + i]; }
+        if (A[(i * TWO_WHEELED_ROBOT_ND) + i] > scale) { scale = A[(i * TWO_WHEELED_ROBOT_ND) + i]; }
     }
     if (!two_wheeled_robot_solve_small(TWO_WHEELED_ROBOT_ND, A, y, TWO_WHEELED_ROBOT_TOL_RANK * scale)) { return TWO_WHEELED_ROBOT_ERR_SINGULAR; }
     for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {
-        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { v[j] -= C[i * TWO_WHEELED_ROBOT_NVEL + j] * y[i]; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { v[j] -= C[(i * TWO_WHEELED_ROBOT_NVEL) + j] * y[i]; }
     }
     for (k = 0; k < TWO_WHEELED_ROBOT_NV; ++k) { xw[TWO_WHEELED_ROBOT_NQ + k] = v[two_wheeled_robot_independent_[k]]; }
-    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + k] = v[two_wheeled_robot_dependent_[k]]; }
+    for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) { xw[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + k] = v[two_wheeled_robot_dependent_[k]]; }
     return TWO_WHEELED_ROBOT_OK;
 }
 
@@ -2277,15 +2310,15 @@ static void two_wheeled_robot_rotate_body(real_t q[4], const real_t e[3], real_t
     const real_t bx = s * e[0];
     const real_t by = s * e[1];
     const real_t bz = s * e[2];
-    q[0] = w * c - x * bx - y * by - z * bz;
-    q[1] = w * bx + x * c + y * bz - z * by;
-    q[2] = w * by - x * bz + y * c + z * bx;
-    q[3] = w * bz + x * by - y * bx + z * c;
+    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
+    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
+    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
+    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
 }
 
 static void two_wheeled_robot_normalise(real_t x[TWO_WHEELED_ROBOT_NX])
 {
-    const real_t n2 = x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W] + x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X] + x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y] + x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t n2 = (x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W]) + (x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z]);
     const real_t k = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
     x[TWO_WHEELED_ROBOT_X_QUAT_W] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_X] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_Y] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_Z] *= k;
 }
@@ -2301,15 +2334,15 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         xw[i] = x[i];
     }
     {
-        const real_t n2 = xw[TWO_WHEELED_ROBOT_X_QUAT_W] * xw[TWO_WHEELED_ROBOT_X_QUAT_W] + xw[TWO_WHEELED_ROBOT_X_QUAT_X] * xw[TWO_WHEELED_ROBOT_X_QUAT_X]
-                          + xw[TWO_WHEELED_ROBOT_X_QUAT_Y] * xw[TWO_WHEELED_ROBOT_X_QUAT_Y] + xw[TWO_WHEELED_ROBOT_X_QUAT_Z] * xw[TWO_WHEELED_ROBOT_X_QUAT_Z];
+        const real_t n2 = (xw[TWO_WHEELED_ROBOT_X_QUAT_W] * xw[TWO_WHEELED_ROBOT_X_QUAT_W]) + (xw[TWO_WHEELED_ROBOT_X_QUAT_X] * xw[TWO_WHEELED_ROBOT_X_QUAT_X])
+                          + (xw[TWO_WHEELED_ROBOT_X_QUAT_Y] * xw[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (xw[TWO_WHEELED_ROBOT_X_QUAT_Z] * xw[TWO_WHEELED_ROBOT_X_QUAT_Z]);
         if (!(n2 > TWO_WHEELED_ROBOT_TOL_QUAT)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     two_wheeled_robot_normalise(xw);
-    for (it = 0; it < 12 && !converged; ++it) {
+    for (it = 0; (it < 12) && (!converged); ++it) {
         real_t hol[TWO_WHEELED_ROBOT_NHOL];
         real_t jac[TWO_WHEELED_ROBOT_NHOL_JAC];
-        real_t A[TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE];
+        real_t A[(TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE)];
         real_t d[TWO_WHEELED_ROBOT_NFREE];
         real_t worst = 0.0;
         int j;
@@ -2326,11 +2359,11 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         /* least squares J d = -h by the normal equations (square when NHOL == NFREE) */
         for (j = 0; j < TWO_WHEELED_ROBOT_NFREE; ++j) {
             d[j] = 0.0;
-            for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) { d[j] -= jac[i * TWO_WHEELED_ROBOT_NFREE + j] * hol[i]; }
+            for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) { d[j] -= jac[(i * TWO_WHEELED_ROBOT_NFREE) + j] * hol[i]; }
             for (k = 0; k < TWO_WHEELED_ROBOT_NFREE; ++k) {
-                A[j * TWO_WHEELED_ROBOT_NFREE + k] = 0.0;
+                A[(j * TWO_WHEELED_ROBOT_NFREE) + k] = 0.0;
                 for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
-                    A[j * TWO_WHEELED_ROBOT_NFREE + k] += jac[i * TWO_WHEELED_ROBOT_NFREE + j] * jac[i * TWO_WHEELED_ROBOT_NFREE + k];
+                    A[(j * TWO_WHEELED_ROBOT_NFREE) + k] += jac[(i * TWO_WHEELED_ROBOT_NFREE) + j] * jac[(i * TWO_WHEELED_ROBOT_NFREE) + k];
                 }
             }
         }
@@ -2359,7 +2392,7 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         real_t vD[TWO_WHEELED_ROBOT_ND];
         int st = two_wheeled_robot_velocity_completion(xw, pw, vD);
         if (st == TWO_WHEELED_ROBOT_OK) {
-            for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xw[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i]; }
+            for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xw[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
         } else if (st == TWO_WHEELED_ROBOT_ERR_SINGULAR) {
             st = two_wheeled_robot_project_velocity(xw, pw);
             if (st != TWO_WHEELED_ROBOT_OK) { return st; }
@@ -2379,7 +2412,7 @@ static void two_wheeled_robot_stage(real_t xt[TWO_WHEELED_ROBOT_NX], const real_
     real_t vD[TWO_WHEELED_ROBOT_ND];
     int i;
     if (two_wheeled_robot_velocity_completion(xt, pw, vD) == TWO_WHEELED_ROBOT_OK) {
-        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xt[TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV + i] = vD[i]; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xt[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
     }
 }
 
@@ -2395,19 +2428,19 @@ int two_wheeled_robot_rk4_step(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     int st;
     st = two_wheeled_robot_rhs(x, u, pw, k1);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + 0.5 * h * k1[i]; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
     two_wheeled_robot_stage(xt, pw);
     st = two_wheeled_robot_rhs(xt, u, pw, k2);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + 0.5 * h * k2[i]; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k2[i]); }
     two_wheeled_robot_stage(xt, pw);
     st = two_wheeled_robot_rhs(xt, u, pw, k3);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + h * k3[i]; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + (h * k3[i]); }
     two_wheeled_robot_stage(xt, pw);
     st = two_wheeled_robot_rhs(xt, u, pw, k4);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]); }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + ((h / 6.0) * (k1[i] + (2.0 * k2[i]) + (2.0 * k3[i]) + k4[i])); }
     return two_wheeled_robot_project(xt, pw, x_next);
 }
 
@@ -2440,7 +2473,7 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
-    const int count = (s->count > 0 && s->h != h) ? 0 : s->count;
+    const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
     st = two_wheeled_robot_rhs(x, u, pw, fn);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */
@@ -2451,7 +2484,7 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
     }
     /* P: Adams-Bashforth, 4th order, on f(x_n) and the three stored before it */
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-        xt[i] = x[i] + h / 24.0 * (55.0 * fn[i] - 59.0 * s->f[0][i] + 37.0 * s->f[1][i] - 9.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 24.0) * ((55.0 * fn[i]) - (59.0 * s->f[0][i]) + (37.0 * s->f[1][i]) - (9.0 * s->f[2][i])));
     }
     two_wheeled_robot_stage(xt, pw);
     /* E */
@@ -2459,8 +2492,8 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     /* C: Adams-Moulton, 5th order */
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-        xt[i] = x[i] + h / 720.0 * (251.0 * fp[i] + 646.0 * fn[i] - 264.0 * s->f[0][i] + 106.0 * s->f[1][i]
-                                    - 19.0 * s->f[2][i]);
+        xt[i] = x[i] + ((h / 720.0) * ((251.0 * fp[i]) + (646.0 * fn[i]) - (264.0 * s->f[0][i])
+                                          + (106.0 * s->f[1][i]) - (19.0 * s->f[2][i])));
     }
     st = two_wheeled_robot_project(xt, pw, x_next);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
@@ -2475,7 +2508,7 @@ int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[
     int k;
     int st;
     *done = 0;
-    if ((stepper != 0 && stepper != 1) || steps < 0 || !((h - h) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * TWO_WHEELED_ROBOT_NX];
@@ -2497,9 +2530,9 @@ static real_t two_wheeled_robot_error_norm(const real_t e[TWO_WHEELED_ROBOT_NX],
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
         const real_t ax = TWO_WHEELED_ROBOT_FABS(x[i]);
         const real_t ay = TWO_WHEELED_ROBOT_FABS(y[i]);
-        const real_t sc = atol + rtol * (ax > ay ? ax : ay);
+        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = sc > 0.0 ? e[i] / sc : (e[i] == 0.0 ? 0.0 : 1000000000000000.0);
+        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
     return TWO_WHEELED_ROBOT_SQRT(s / (real_t)TWO_WHEELED_ROBOT_NX);
@@ -2561,8 +2594,8 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     int st;
     int next = 1;
     *done = 0;
-    if (n_out < 0 || !(dt_out > 0.0) || !((dt_out - dt_out) == 0.0) || !(rtol > 0.0) || !(atol >= 0.0) || !((t0 - t0) == 0.0)
-        || !(*h >= 0.0) || !((*h - *h) == 0.0)) {
+    if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
+        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }
@@ -2573,17 +2606,17 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     stats[2] = 1;
     t = t0;
     t_end = t0 + (real_t)n_out * dt_out;
-    hh = *h > 0 ? *h : dt_out;
+    hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
         real_t d0 = 0.0;
         real_t d1 = 0.0;
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-            const real_t sc = atol + rtol * TWO_WHEELED_ROBOT_FABS(x[i]);
+            const real_t sc = atol + (rtol * TWO_WHEELED_ROBOT_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
-        if (d0 > 1e-10 && d1 > 1e-10) {
+        if ((d0 > 1e-10) && (d1 > 1e-10)) {
             const real_t h0 = 0.01 * TWO_WHEELED_ROBOT_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
@@ -2591,56 +2624,56 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     while (next <= n_out) {
         real_t err;
         const real_t left = t_end - t;
-        const real_t floor = TWO_WHEELED_ROBOT_TOL_STEP * (TWO_WHEELED_ROBOT_FABS(t) > 1.0 ? TWO_WHEELED_ROBOT_FABS(t) : 1.0);
+        const real_t floor = TWO_WHEELED_ROBOT_TOL_STEP * ((TWO_WHEELED_ROBOT_FABS(t) > 1.0) ? TWO_WHEELED_ROBOT_FABS(t) : 1.0);
         int last = 0;
-        if (hh >= left - floor) {      /* this step ends the run: never a sliver of a step after it */
+        if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
             last = 1;
         }
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * A21 * k1[i]; }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + ((hh * A21) * k1[i]); }
         st = two_wheeled_robot_rhs(xt, u, pw, k2);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * (A31 * k1[i] + A32 * k2[i]); }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + (hh * ((A31 * k1[i]) + (A32 * k2[i]))); }
         st = two_wheeled_robot_rhs(xt, u, pw, k3);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]); }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + (hh * ((A41 * k1[i]) + (A42 * k2[i]) + (A43 * k3[i]))); }
         st = two_wheeled_robot_rhs(xt, u, pw, k4);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + hh * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]); }
+        for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + (hh * ((A51 * k1[i]) + (A52 * k2[i]) + (A53 * k3[i]) + (A54 * k4[i]))); }
         st = two_wheeled_robot_rhs(xt, u, pw, k5);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-            xt[i] = x[i] + hh * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            xt[i] = x[i] + (hh * ((A61 * k1[i]) + (A62 * k2[i]) + (A63 * k3[i]) + (A64 * k4[i]) + (A65 * k5[i])));
         }
         st = two_wheeled_robot_rhs(xt, u, pw, k6);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-            y[i] = x[i] + hh * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+            y[i] = x[i] + (hh * ((B1 * k1[i]) + (B3 * k3[i]) + (B4 * k4[i]) + (B5 * k5[i]) + (B6 * k6[i])));
         }
         st = two_wheeled_robot_rhs(y, u, pw, k7);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         stats[2] += 6;
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-            xt[i] = hh * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            xt[i] = hh * ((E1 * k1[i]) + (E3 * k3[i]) + (E4 * k4[i]) + (E5 * k5[i]) + (E6 * k6[i]) + (E7 * k7[i]));
         }
         err = two_wheeled_robot_error_norm(xt, x, y, rtol, atol);
         if (!((err - err) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
         if (err <= 1.0) {
             /* accepted: the outputs inside the step from the continuous extension, each projected */
             for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-                r5[i] = hh * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = next == n_out ? t_end : t0 + (real_t)next * dt_out;
+                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
                 real_t th;
                 real_t th1;
-                if (!last && t_out > t + hh) { break; }
+                if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
                     const real_t d = y[i] - x[i];
-                    const real_t b = hh * k1[i] - d;
-                    xt[i] = x[i] + th * (d + th1 * (b + th * ((d - hh * k7[i] - b) + th1 * r5[i])));
+                    const real_t b = (hh * k1[i]) - d;
+                    xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = two_wheeled_robot_project(xt, pw, &xs[(long)next * TWO_WHEELED_ROBOT_NX]);
                 if (st != TWO_WHEELED_ROBOT_OK) { return st; }
@@ -2662,14 +2695,14 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = err > 0.0 ? 0.9 * TWO_WHEELED_ROBOT_POW(err, -0.2) : 5.0;
+            real_t f = (err > 0.0) ? (0.9 * TWO_WHEELED_ROBOT_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
-            if (err > 1.0 && f > 1.0) { f = 1.0; }
-            if (!last || err > 1.0) { hh *= f; }
+            if ((err > 1.0) && (f > 1.0)) { f = 1.0; }
+            if ((!last) || (err > 1.0)) { hh *= f; }
             *h = hh;
         }
-        if (next <= n_out && !(hh > floor)) { return TWO_WHEELED_ROBOT_ERR_STEPSIZE; }
+        if ((next <= n_out) && (!(hh > floor))) { return TWO_WHEELED_ROBOT_ERR_STEPSIZE; }
     }
     return TWO_WHEELED_ROBOT_OK;
 }

@@ -300,7 +300,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         batched=BATCHED, redundant=dyn.redundant, free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         # index * SIZE, or the index alone where SIZE is 1 (no operation without effect: MISRA C:2012 2.2)
-        times=lambda i, macro: i if sizes.get(macro.replace(f"{PREFIX}_", "", 1)) == 1 else f"{i} * {macro}",
+        times=lambda i, macro: i if sizes.get(macro.replace(f"{PREFIX}_", "", 1)) == 1 else f"({i} * {macro})",
         L=lambda v: _double(float(v), suffix),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
