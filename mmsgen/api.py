@@ -23,7 +23,7 @@ from . import __version__
 from . import layout
 from .build import build, cache_dir
 from .files import FileProblem, atomic_write, read_bounded, sha256, write_files
-from .codegen.emit import BATCHED
+from .codegen.emit import BATCHED, initial_values
 from .model.loader import ModelError, load_model
 from .model.schema import Model
 
@@ -134,8 +134,10 @@ def _meta(dyn, rendered, prefix) -> dict:
         "ops": rendered.ops, "ops_before_cse": rendered.ops_before, "section_ops": rendered.section_ops,
         "timings": {**dyn.timings, **rendered.timings},
         "ground_up": [float(c) for c in model.ground.up],
+        "ground_forward": [float(c) for c in model.ground.forward],
         "reference_left": [float(c) for c in model.reference.left],
         "reference_forward": [float(c) for c in model.reference.forward],
+        "initial": [[e["name"], e["default"]] for e in initial_values(dyn, "")],
     }
 
 
@@ -538,13 +540,16 @@ class CompiledModel:
                 out.append(f"{name}={value:g} was changed by the projection on the contacts: {name} = {used:.6g}")
         return out
 
-    def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
-        """A consistent state from independent velocities, joint angles and the reference body's x, y,
-        yaw and roll (Meijaard's convention); height and pitch follow from the contacts."""
-        from .dynamics import STATUS
-        from .rotations import axis_rot, frame_rotation, rotation_to_quat
-        values = dict(values or {})
-        p = self.parameters() if p is None else p
+    def initial_init(self, values: dict | None = None) -> np.ndarray:
+        """The input of the C's ``<prefix>_initial_state``: its defaults (0 and the joints' nominal
+        angles), with ``values`` (name -> value, as :meth:`initial_state` takes them) set."""
+        names = [e[0] for e in self.meta["initial"]]
+        init = np.array([e[1] for e in self.meta["initial"]], float)
+        for k, v in (values or {}).items():
+            init[names.index(k)] = v
+        return init
+
+    def _check_initial_names(self, values: dict) -> None:
         allowed = self.initial_names()
         for k in values:
             if k in self.followers():
@@ -552,11 +557,66 @@ class CompiledModel:
                                  "cannot be given")
             if k not in allowed:
                 raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")
+
+    def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
+        """A consistent state from initial values.
+
+        Parameters
+        ----------
+        values : dict, optional
+            Name -> value: the independent velocities, the joint angles (not a coupling's follower),
+            and the reference body's ``x``, ``y``, ``yaw``, ``roll`` and ``pitch`` (Meijaard's
+            convention; see the header's "frames" section). Missing entries are 0, or a joint's
+            nominal angle.
+        p : numpy.ndarray, optional
+            The parameters (default: the model's defaults).
+
+        Returns
+        -------
+        numpy.ndarray
+            The state (length ``nx``): on the contacts (height, pitch and the couplings' followers
+            solved) with the dependent velocities from the independent ones (eq. 11).
+
+        This is the emitted C's ``<prefix>_initial_state``; where its plain Newton steps cannot reach
+        the contacts (a vehicle that must tilt far to touch the ground with every contact), a damped
+        Gauss-Newton start is tried before giving up.
+
+        Examples
+        --------
+        >>> cm = open_model("models/rolling_disc.yaml")
+        >>> x = cm.initial_state({"roll": 0.1})
+        >>> bool(abs(cm.residuals(x, cm.parameters())[0]).max() < 1e-12)
+        True
+        """
+        from .dynamics import STATUS
+        values = dict(values or {})
+        self._check_initial_names(values)
+        p = self.parameters() if p is None else p
+        x = np.zeros(self.nx)
+        st = self._call("initial_state", [self.initial_init(values), p], x, check=False)
+        if st == STATUS["MMS_OK"]:
+            return x
+        if st == STATUS["MMS_ERR_NEWTON"]:
+            return self._initial_state_damped(values, p)
+        if st == STATUS["MMS_ERR_SINGULAR"]:
+            raise self._undetermined()
+        raise StatusError("initial_state", st)
+
+    def _undetermined(self) -> UsageError:
+        return UsageError("the independent velocities " + ", ".join(self.meta["independent"]) + " do not "
+                          "determine the motion at this configuration (the block of the constraints that "
+                          "gives the others from them is singular here): start a little away from it")
+
+    def start_state(self, values: dict, p) -> np.ndarray:
+        """The state ``initial_state`` starts its projection from, built here in Python from the
+        rotations of :mod:`mmsgen.rotations` (a computation independent of the C's): the attitude
+        R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0, the position, the joint angles and the
+        independent velocities, lowered by the mean contact height."""
+        from .rotations import axis_rot, frame_rotation, rotation_to_quat
         up = np.array(self.meta["ground_up"])
         model = self.model
         fwd = np.array([float(c) for c in model.ground.forward])
         left = np.cross(up, fwd)
-        # Meijaard: R = Rz(yaw) Rx(roll) Ry(pitch) in (forward, right, down) axes
         yaw, roll, pitch = values.get("yaw", 0.0), values.get("roll", 0.0), values.get("pitch", 0.0)
         R = axis_rot(-up, yaw) @ axis_rot(fwd, roll) @ axis_rot(-left, pitch)
         R = np.real(R) @ frame_rotation(model.reference, model.ground)
@@ -570,6 +630,13 @@ class CompiledModel:
         h = self.residuals(x, p)[0][:len(model.contacts)]      # contact heights (then the couplings)
         if len(h):
             x[layout.POS] -= up * float(np.mean(h))
+        return x
+
+    def _initial_state_damped(self, values: dict, p) -> np.ndarray:
+        """initial_state from a damped Gauss-Newton start on the contacts, where the C's plain Newton
+        steps from the mean height did not converge."""
+        from .dynamics import STATUS
+        x = self.start_state(values, p)
         nu = x[self.independent_slice].copy()
         x = self._onto_contacts(x, p)
         try:
@@ -593,9 +660,7 @@ class CompiledModel:
         except StatusError as e:
             if e.status != STATUS["MMS_ERR_SINGULAR"]:
                 raise
-            raise UsageError("the independent velocities " + ", ".join(self.meta["independent"]) + " do not "
-                             "determine the motion at this configuration (the block of the constraints that "
-                             "gives the others from them is singular here): start a little away from it") from None
+            raise self._undetermined() from None
 
     # -- simulation ------------------------------------------------------------------------------------
     def integrator(self, stepper="rk4", p=None, u=None):

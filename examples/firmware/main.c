@@ -63,16 +63,16 @@ int main(void)
 {
     plant_t plant = {{0}, {0}, {0}, {0}};
     measurement_t m;
+    bike_real init[BIKE_NINIT];
     bike_real worst_late_roll = 0.0f;
     int k, j, steps = (int)(DURATION / CONTROL_DT + 0.5f), st;
 
     bike_default_parameters(plant.p);
     if ((st = bike_prepare(plant.p, plant.pw)) != BIKE_OK) return 10 + st;
-    plant.x[BIKE_X_QUAT_W] = 1.0f;                 /* upright, heading along the ground's n axis */
-    plant.x[BIKE_X_POS_X] = plant.p[BIKE_P_RR];    /* rear hub at its radius above the ground */
-    plant.x[BIKE_X_V0Y] = DESIGN_SPEED;
-    plant.x[BIKE_X_OMEGA0Y] = 0.3f;                /* a push sideways */
-    if ((st = bike_project(plant.x, plant.pw, plant.x)) != BIKE_OK) return 10 + st;
+    bike_initial_defaults(init);                   /* upright at the origin, heading forward, at rest */
+    init[BIKE_INIT_V0Y] = DESIGN_SPEED;
+    init[BIKE_INIT_OMEGA0Y] = 0.3f;                /* a push sideways */
+    if ((st = bike_initial_state(init, plant.pw, plant.x)) != BIKE_OK) return 10 + st;   /* on the ground */
 
     for (k = 0; k < steps; ++k) {
         if ((st = sensor_read(&plant, &m)) != BIKE_OK) return 10 + st;

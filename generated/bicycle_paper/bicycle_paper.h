@@ -42,6 +42,7 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_NFREE 2       /* free coordinates of the projection: height, pitch */
 #define BICYCLE_PAPER_NHOL_JAC 4    /* NHOL x NFREE, row major */
 #define BICYCLE_PAPER_NY 25          /* named outputs */
+#define BICYCLE_PAPER_NINIT 11       /* initial values of bicycle_paper_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define BICYCLE_PAPER_OK 0  /* success */
@@ -387,6 +388,61 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_Y_R2DOT 23
 #define BICYCLE_PAPER_Y_R3DOT 24
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (1.0, 0.0, 0.0)   (gravity is -g up)
+ *     forward = (0.0, 1.0, 0.0)
+ *     left    = up x forward = (0.0, 0.0, 1.0)
+ * Orientation: x[BICYCLE_PAPER_X_QUAT_W .. BICYCLE_PAPER_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (1.0, 0.0, 0.0) and (0.0, 1.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * bicycle_paper_quat_from_attitude and bicycle_paper_attitude_from_quat convert; the named outputs
+ * BICYCLE_PAPER_Y_YAW, BICYCLE_PAPER_Y_ROLL and BICYCLE_PAPER_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void bicycle_paper_quat_from_attitude(const bicycle_paper_real attitude[3], bicycle_paper_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void bicycle_paper_attitude_from_quat(const bicycle_paper_real q[4], bicycle_paper_real attitude[3]);
+
+/* ---- initial values init[BICYCLE_PAPER_NINIT] of bicycle_paper_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  r1                   rad      0         joint angle
+ *     6  r2                   rad      0         joint angle
+ *     7  r3                   rad      0         joint angle
+ *     8  V0y                  m/s      0         independent velocity
+ *     9  Omega0y              rad/s    0         independent velocity
+ *    10  r1dot                rad/s    0         independent velocity
+ */
+#define BICYCLE_PAPER_INIT_X 0
+#define BICYCLE_PAPER_INIT_Y 1
+#define BICYCLE_PAPER_INIT_YAW 2
+#define BICYCLE_PAPER_INIT_ROLL 3
+#define BICYCLE_PAPER_INIT_PITCH 4
+#define BICYCLE_PAPER_INIT_R1 5
+#define BICYCLE_PAPER_INIT_R2 6
+#define BICYCLE_PAPER_INIT_R3 7
+#define BICYCLE_PAPER_INIT_V0Y 8
+#define BICYCLE_PAPER_INIT_OMEGA0Y 9
+#define BICYCLE_PAPER_INIT_R1DOT 10
+
 /* Fill p with the model's default parameter values. */
 void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
 
@@ -457,6 +513,22 @@ int bicycle_paper_project(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bi
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int bicycle_paper_complete(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real x_out[BICYCLE_PAPER_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void bicycle_paper_initial_defaults(bicycle_paper_real init[BICYCLE_PAPER_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with bicycle_paper_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given,
+ * then the height, the pitch and whatever else the contacts fix, by bicycle_paper_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call bicycle_paper_prepare first. Statuses:
+ * BICYCLE_PAPER_ERR_ARGUMENT (a value of init not finite), BICYCLE_PAPER_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), BICYCLE_PAPER_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * bicycle_paper_residuals or bicycle_paper_complete report. x_out is written only on success. */
+int bicycle_paper_initial_state(const bicycle_paper_real init[BICYCLE_PAPER_NINIT], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                      bicycle_paper_real x_out[BICYCLE_PAPER_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * bicycle_paper_project. x_next may alias x. */

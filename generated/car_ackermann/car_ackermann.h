@@ -42,6 +42,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_NFREE 4       /* free coordinates of the projection: height, pitch, roll, dFR */
 #define CAR_ACKERMANN_NHOL_JAC 20    /* NHOL x NFREE, row major */
 #define CAR_ACKERMANN_NY 37          /* named outputs */
+#define CAR_ACKERMANN_NINIT 12       /* initial values of car_ackermann_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CAR_ACKERMANN_OK 0  /* success */
@@ -394,6 +395,63 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_Y_RFLDOT 35
 #define CAR_ACKERMANN_Y_RFRDOT 36
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (0.0, 0.0, 1.0)   (gravity is -g up)
+ *     forward = (1.0, 0.0, 0.0)
+ *     left    = up x forward = (0.0, 1.0, 0.0)
+ * Orientation: x[CAR_ACKERMANN_X_QUAT_W .. CAR_ACKERMANN_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * car_ackermann_quat_from_attitude and car_ackermann_attitude_from_quat convert; the named outputs
+ * CAR_ACKERMANN_Y_YAW, CAR_ACKERMANN_Y_ROLL and CAR_ACKERMANN_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void car_ackermann_quat_from_attitude(const car_ackermann_real attitude[3], car_ackermann_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void car_ackermann_attitude_from_quat(const car_ackermann_real q[4], car_ackermann_real attitude[3]);
+
+/* ---- initial values init[CAR_ACKERMANN_NINIT] of car_ackermann_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  rRL                  rad      0         joint angle
+ *     6  rRR                  rad      0         joint angle
+ *     7  dFL                  rad      0         joint angle
+ *     8  rFL                  rad      0         joint angle
+ *     9  rFR                  rad      0         joint angle
+ *    10  V0x                  m/s      0         independent velocity
+ *    11  dFLdot               rad/s    0         independent velocity
+ */
+#define CAR_ACKERMANN_INIT_X 0
+#define CAR_ACKERMANN_INIT_Y 1
+#define CAR_ACKERMANN_INIT_YAW 2
+#define CAR_ACKERMANN_INIT_ROLL 3
+#define CAR_ACKERMANN_INIT_PITCH 4
+#define CAR_ACKERMANN_INIT_RRL 5
+#define CAR_ACKERMANN_INIT_RRR 6
+#define CAR_ACKERMANN_INIT_DFL 7
+#define CAR_ACKERMANN_INIT_RFL 8
+#define CAR_ACKERMANN_INIT_RFR 9
+#define CAR_ACKERMANN_INIT_V0X 10
+#define CAR_ACKERMANN_INIT_DFLDOT 11
+
 /* Fill p with the model's default parameter values. */
 void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
 
@@ -464,6 +522,22 @@ int car_ackermann_project(const car_ackermann_real x[CAR_ACKERMANN_NX], const ca
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int car_ackermann_complete(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void car_ackermann_initial_defaults(car_ackermann_real init[CAR_ACKERMANN_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with car_ackermann_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given (the couplings' followers dFR are solved),
+ * then the height, the pitch and whatever else the contacts fix, by car_ackermann_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call car_ackermann_prepare first. Statuses:
+ * CAR_ACKERMANN_ERR_ARGUMENT (a value of init not finite), CAR_ACKERMANN_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), CAR_ACKERMANN_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * car_ackermann_residuals or car_ackermann_complete report. x_out is written only on success. */
+int car_ackermann_initial_state(const car_ackermann_real init[CAR_ACKERMANN_NINIT], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                      car_ackermann_real x_out[CAR_ACKERMANN_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * car_ackermann_project. x_next may alias x. */

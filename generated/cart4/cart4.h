@@ -42,6 +42,7 @@ typedef double cart4_real;
 #define CART4_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
 #define CART4_NHOL_JAC 12    /* NHOL x NFREE, row major */
 #define CART4_NY 36          /* named outputs */
+#define CART4_NINIT 12       /* initial values of cart4_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CART4_OK 0  /* success */
@@ -395,6 +396,63 @@ typedef double cart4_real;
 #define CART4_Y_RFRDOT 34
 #define CART4_Y_RPDOT 35
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (0.0, 0.0, 1.0)   (gravity is -g up, tilted by the incline)
+ *     forward = (1.0, 0.0, 0.0)
+ *     left    = up x forward = (0.0, 1.0, 0.0)
+ * Orientation: x[CART4_X_QUAT_W .. CART4_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * cart4_quat_from_attitude and cart4_attitude_from_quat convert; the named outputs
+ * CART4_Y_YAW, CART4_Y_ROLL and CART4_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void cart4_quat_from_attitude(const cart4_real attitude[3], cart4_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void cart4_attitude_from_quat(const cart4_real q[4], cart4_real attitude[3]);
+
+/* ---- initial values init[CART4_NINIT] of cart4_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  rRL                  rad      0         joint angle
+ *     6  rRR                  rad      0         joint angle
+ *     7  rFL                  rad      0         joint angle
+ *     8  rFR                  rad      0         joint angle
+ *     9  rp                   rad      0         joint angle
+ *    10  V0x                  m/s      0         independent velocity
+ *    11  rpdot                rad/s    0         independent velocity
+ */
+#define CART4_INIT_X 0
+#define CART4_INIT_Y 1
+#define CART4_INIT_YAW 2
+#define CART4_INIT_ROLL 3
+#define CART4_INIT_PITCH 4
+#define CART4_INIT_RRL 5
+#define CART4_INIT_RRR 6
+#define CART4_INIT_RFL 7
+#define CART4_INIT_RFR 8
+#define CART4_INIT_RP 9
+#define CART4_INIT_V0X 10
+#define CART4_INIT_RPDOT 11
+
 /* Fill p with the model's default parameter values. */
 void cart4_default_parameters(cart4_real p[CART4_NP]);
 
@@ -465,6 +523,22 @@ int cart4_project(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], 
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int cart4_complete(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void cart4_initial_defaults(cart4_real init[CART4_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with cart4_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given,
+ * then the height, the pitch and whatever else the contacts fix, by cart4_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call cart4_prepare first. Statuses:
+ * CART4_ERR_ARGUMENT (a value of init not finite), CART4_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), CART4_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * cart4_residuals or cart4_complete report. x_out is written only on success. */
+int cart4_initial_state(const cart4_real init[CART4_NINIT], const cart4_real pw[CART4_NPW],
+                      cart4_real x_out[CART4_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * cart4_project. x_next may alias x. */

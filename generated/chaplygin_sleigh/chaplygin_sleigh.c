@@ -130,133 +130,134 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     const real_t p_Ixx = p[CHAPLYGIN_SLEIGH_P_IXX];
     const real_t p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
     const real_t p_g = p[CHAPLYGIN_SLEIGH_P_G];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    if (!((p_m) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    if (!((p_Ixx) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t0 = p_a*p_m;
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hx = t0;
-    const real_t b0_hz = p_hc*p_m;
-    const real_t t1 = (p_hc*p_hc);
-    const real_t b0_I00 = p_Ixx + (p_m*t1);
-    const real_t b0_I02 = -p_hc*t0;
-    const real_t t2 = (p_a*p_a);
-    const real_t b0_I11 = p_Iyy + (p_m*(t1 + t2));
-    const real_t b0_I22 = p_Izz + (p_m*t2);
-    const real_t t3 = (1.0/p_m);
-    const real_t t4 = b0_hx*t3;
-    /* parameter-only subexpressions */
-    const real_t pc = -t4;
-    const real_t pc_0 = t4;
-    const real_t t5 = b0_hz*t3;
-    const real_t pc_1 = -t5;
-    const real_t pc_2 = t5;
-    const real_t pc_3 = b0_I02 + (b0_hz*t4);
-    const real_t t6 = (b0_hx*b0_hx);
-    const real_t pc_4 = b0_I22 - (t3*t6);
-    const real_t t7 = (1.0/(p_m*p_m));
-    const real_t t8 = (b0_hz*b0_hz);
-    const real_t t9 = b0_I11 - (p_m*t7*(t6 + t8));
-    const real_t pc_5 = -t9;
-    const real_t pc_6 = b0_I00 - (t3*t8);
-    const real_t pc_7 = t9;
-    const real_t pc_8 = p_g*p_m;
-    const real_t t10 = b0_hz*p_g;
-    const real_t pc_9 = -t10;
-    const real_t pc_10 = t10;
-    const real_t t11 = b0_hx*p_g;
-    const real_t pc_11 = -t11;
-    const real_t pc_12 = t11;
-    const real_t t12 = p_Ixx*p_Iyy;
-    if (!((t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t13 = p_Izz*t12;
-    if (!((t13) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t14 = p_Ixx + p_Iyy + p_Izz;
-    const real_t t15 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t14;
-    const real_t t16 = (0.5)*p_Ixx;
-    const real_t t17 = (0.5)*p_Iyy;
-    const real_t t18 = (0.5)*p_Izz;
-    const real_t t19 = -t16 + t17 + t18;
-    if (!((t15 + t19) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t20 = t16 - t17 + t18;
-    if (!((t15 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t21 = t16 + t17 - t18;
-    if (!((t15 + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t22 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14);
-    if (!(((t19*t20) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    if (!(((t19*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    if (!(((t20*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t t23 = (p_Iyy*p_Iyy);
-    const real_t t24 = (0.125)*p_Ixx;
-    const real_t t25 = (p_Izz*p_Izz);
-    const real_t t26 = (p_Ixx*p_Ixx);
-    const real_t t27 = (0.125)*p_Iyy;
-    const real_t t28 = (0.125)*p_Izz;
-    if (!((-(0.125*(p_Ixx*p_Ixx*p_Ixx)) - (0.125*(p_Iyy*p_Iyy*p_Iyy)) - (0.125*(p_Izz*p_Izz*p_Izz)) + (CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14)) - (0.25*t13) + (t23*t24) + (t23*t28) + (t24*t25) + (t25*t27) + (t26*t27) + (t26*t28)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-    const real_t out0_ = p_m;  /* m */
-    const real_t out1_ = p_a;  /* a */
-    const real_t out2_ = p_hc;  /* hc */
-    const real_t out3_ = p_Izz;  /* Izz */
-    const real_t out4_ = p_Ixx;  /* Ixx */
-    const real_t out5_ = p_Iyy;  /* Iyy */
-    const real_t out6_ = p_g;  /* g */
-    const real_t out7_ = b0_hx;  /* b0_hx */
-    const real_t out8_ = b0_hz;  /* b0_hz */
-    const real_t out9_ = b0_I00;  /* b0_I00 */
-    const real_t out10_ = b0_I02;  /* b0_I02 */
-    const real_t out11_ = b0_I11;  /* b0_I11 */
-    const real_t out12_ = b0_I22;  /* b0_I22 */
-    const real_t out13_ = pc;  /* pc */
-    const real_t out14_ = pc_0;  /* pc_0 */
-    const real_t out15_ = pc_1;  /* pc_1 */
-    const real_t out16_ = pc_2;  /* pc_2 */
-    const real_t out17_ = pc_3;  /* pc_3 */
-    const real_t out18_ = pc_4;  /* pc_4 */
-    const real_t out19_ = pc_5;  /* pc_5 */
-    const real_t out20_ = pc_6;  /* pc_6 */
-    const real_t out21_ = pc_7;  /* pc_7 */
-    const real_t out22_ = pc_8;  /* pc_8 */
-    const real_t out23_ = pc_9;  /* pc_9 */
-    const real_t out24_ = pc_10;  /* pc_10 */
-    const real_t out25_ = pc_11;  /* pc_11 */
-    const real_t out26_ = pc_12;  /* pc_12 */
     {
+        if (!((p_m) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((p_Ixx) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t0 = p_a*p_m;
+        /* body inertias at the frame origins (eq. 7) */
+        const real_t b0_hx = t0;
+        const real_t b0_hz = p_hc*p_m;
+        const real_t t1 = (p_hc*p_hc);
+        const real_t b0_I00 = p_Ixx + (p_m*t1);
+        const real_t b0_I02 = -p_hc*t0;
+        const real_t t2 = (p_a*p_a);
+        const real_t b0_I11 = p_Iyy + (p_m*(t1 + t2));
+        const real_t b0_I22 = p_Izz + (p_m*t2);
+        const real_t t3 = (1.0/p_m);
+        const real_t t4 = b0_hx*t3;
+        /* parameter-only subexpressions */
+        const real_t pc = -t4;
+        const real_t pc_0 = t4;
+        const real_t t5 = b0_hz*t3;
+        const real_t pc_1 = -t5;
+        const real_t pc_2 = t5;
+        const real_t pc_3 = b0_I02 + (b0_hz*t4);
+        const real_t t6 = (b0_hx*b0_hx);
+        const real_t pc_4 = b0_I22 - (t3*t6);
+        const real_t t7 = (1.0/(p_m*p_m));
+        const real_t t8 = (b0_hz*b0_hz);
+        const real_t t9 = b0_I11 - (p_m*t7*(t6 + t8));
+        const real_t pc_5 = -t9;
+        const real_t pc_6 = b0_I00 - (t3*t8);
+        const real_t pc_7 = t9;
+        const real_t pc_8 = p_g*p_m;
+        const real_t t10 = b0_hz*p_g;
+        const real_t pc_9 = -t10;
+        const real_t pc_10 = t10;
+        const real_t t11 = b0_hx*p_g;
+        const real_t pc_11 = -t11;
+        const real_t pc_12 = t11;
+        const real_t t12 = p_Ixx*p_Iyy;
+        if (!((t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t13 = p_Izz*t12;
+        if (!((t13) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t14 = p_Ixx + p_Iyy + p_Izz;
+        const real_t t15 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t14;
+        const real_t t16 = (0.5)*p_Ixx;
+        const real_t t17 = (0.5)*p_Iyy;
+        const real_t t18 = (0.5)*p_Izz;
+        const real_t t19 = -t16 + t17 + t18;
+        if (!((t15 + t19) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t20 = t16 - t17 + t18;
+        if (!((t15 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t21 = t16 + t17 - t18;
+        if (!((t15 + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t22 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14);
+        if (!(((t19*t20) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!(((t19*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!(((t20*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t23 = (p_Iyy*p_Iyy);
+        const real_t t24 = (0.125)*p_Ixx;
+        const real_t t25 = (p_Izz*p_Izz);
+        const real_t t26 = (p_Ixx*p_Ixx);
+        const real_t t27 = (0.125)*p_Iyy;
+        const real_t t28 = (0.125)*p_Izz;
+        if (!((-(0.125*(p_Ixx*p_Ixx*p_Ixx)) - (0.125*(p_Iyy*p_Iyy*p_Iyy)) - (0.125*(p_Izz*p_Izz*p_Izz)) + (CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14)) - (0.25*t13) + (t23*t24) + (t23*t28) + (t24*t25) + (t25*t27) + (t26*t27) + (t26*t28)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t out0_ = p_m;  /* m */
+        const real_t out1_ = p_a;  /* a */
+        const real_t out2_ = p_hc;  /* hc */
+        const real_t out3_ = p_Izz;  /* Izz */
+        const real_t out4_ = p_Ixx;  /* Ixx */
+        const real_t out5_ = p_Iyy;  /* Iyy */
+        const real_t out6_ = p_g;  /* g */
+        const real_t out7_ = b0_hx;  /* b0_hx */
+        const real_t out8_ = b0_hz;  /* b0_hz */
+        const real_t out9_ = b0_I00;  /* b0_I00 */
+        const real_t out10_ = b0_I02;  /* b0_I02 */
+        const real_t out11_ = b0_I11;  /* b0_I11 */
+        const real_t out12_ = b0_I22;  /* b0_I22 */
+        const real_t out13_ = pc;  /* pc */
+        const real_t out14_ = pc_0;  /* pc_0 */
+        const real_t out15_ = pc_1;  /* pc_1 */
+        const real_t out16_ = pc_2;  /* pc_2 */
+        const real_t out17_ = pc_3;  /* pc_3 */
+        const real_t out18_ = pc_4;  /* pc_4 */
+        const real_t out19_ = pc_5;  /* pc_5 */
+        const real_t out20_ = pc_6;  /* pc_6 */
+        const real_t out21_ = pc_7;  /* pc_7 */
+        const real_t out22_ = pc_8;  /* pc_8 */
+        const real_t out23_ = pc_9;  /* pc_9 */
+        const real_t out24_ = pc_10;  /* pc_10 */
+        const real_t out25_ = pc_11;  /* pc_11 */
+        const real_t out26_ = pc_12;  /* pc_12 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        pw[CHAPLYGIN_SLEIGH_PW_P_M] = out0_;
+        pw[CHAPLYGIN_SLEIGH_PW_P_A] = out1_;
+        pw[CHAPLYGIN_SLEIGH_PW_P_HC] = out2_;
+        pw[CHAPLYGIN_SLEIGH_PW_P_IZZ] = out3_;
+        pw[CHAPLYGIN_SLEIGH_PW_P_IXX] = out4_;
+        pw[CHAPLYGIN_SLEIGH_PW_P_IYY] = out5_;
+        pw[CHAPLYGIN_SLEIGH_PW_P_G] = out6_;
+        pw[CHAPLYGIN_SLEIGH_PW_B0_HX] = out7_;
+        pw[CHAPLYGIN_SLEIGH_PW_B0_HZ] = out8_;
+        pw[CHAPLYGIN_SLEIGH_PW_B0_I00] = out9_;
+        pw[CHAPLYGIN_SLEIGH_PW_B0_I02] = out10_;
+        pw[CHAPLYGIN_SLEIGH_PW_B0_I11] = out11_;
+        pw[CHAPLYGIN_SLEIGH_PW_B0_I22] = out12_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC] = out13_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_0] = out14_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_1] = out15_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_2] = out16_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_3] = out17_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_4] = out18_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_5] = out19_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_6] = out20_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_7] = out21_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_8] = out22_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_9] = out23_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_10] = out24_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_11] = out25_;
+        pw[CHAPLYGIN_SLEIGH_PW_PC_12] = out26_;
     }
-    pw[CHAPLYGIN_SLEIGH_PW_P_M] = out0_;
-    pw[CHAPLYGIN_SLEIGH_PW_P_A] = out1_;
-    pw[CHAPLYGIN_SLEIGH_PW_P_HC] = out2_;
-    pw[CHAPLYGIN_SLEIGH_PW_P_IZZ] = out3_;
-    pw[CHAPLYGIN_SLEIGH_PW_P_IXX] = out4_;
-    pw[CHAPLYGIN_SLEIGH_PW_P_IYY] = out5_;
-    pw[CHAPLYGIN_SLEIGH_PW_P_G] = out6_;
-    pw[CHAPLYGIN_SLEIGH_PW_B0_HX] = out7_;
-    pw[CHAPLYGIN_SLEIGH_PW_B0_HZ] = out8_;
-    pw[CHAPLYGIN_SLEIGH_PW_B0_I00] = out9_;
-    pw[CHAPLYGIN_SLEIGH_PW_B0_I02] = out10_;
-    pw[CHAPLYGIN_SLEIGH_PW_B0_I11] = out11_;
-    pw[CHAPLYGIN_SLEIGH_PW_B0_I22] = out12_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC] = out13_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_0] = out14_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_1] = out15_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_2] = out16_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_3] = out17_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_4] = out18_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_5] = out19_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_6] = out20_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_7] = out21_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_8] = out22_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_9] = out23_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_10] = out24_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_11] = out25_;
-    pw[CHAPLYGIN_SLEIGH_PW_PC_12] = out26_;
 done_:
     return st_;
 }
@@ -299,191 +300,192 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    const real_t t20 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t20 + (up0_y*up0_y);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t21 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t21;
-    const real_t t22 = -0.5*up0_z;
-    const real_t left_C0_4 = t22;
-    const real_t t23 = 0.25*up0_x;
-    const real_t left_C0_5 = -t23 + (0.5*up0_y);
-    const real_t right_C0_3 = -t21;
-    const real_t right_C0_4 = t22;
-    const real_t right_C0_5 = t23 + (0.5*up0_y);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
-    const real_t t24 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t24;
-    const real_t lu_L3_0 = t24;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-    const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-    const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-    const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-    const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-    const real_t t12 = (x_Omega0y*pc) + x_V0z;
-    const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t14;
-    const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
-    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-    const real_t b0_fvy = p_m*t16;
-    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-    const real_t b0_fvz = p_m*t17;
-    const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-    const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
-    const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-    const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
-    const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
-    const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-    const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-    const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
-    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
-    const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
-    const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
-    const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-    const real_t t28 = 0.25*x_Omega0z;
-    const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
-    const real_t t30 = 0.25*x_Omega0x;
-    const real_t t31 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
-    const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
-    /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
-    const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
-    const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
-    const real_t Hd_z3 = Hd_y3*lu_inv3;
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
-    const real_t Hd_z1 = Hd_y1*lu_inv1;
-    const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
-    /* M H and F - tau */
-    const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
-    const real_t MH0_1 = H1_z2*b0_hz;
-    const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
-    const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
-    const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
-    const real_t MH2_1 = -H1_z2*b0_hx;
-    const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
-    const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
-    const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
-    const real_t MH4_1 = H1_z2*b0_I11;
-    const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
-    const real_t g0 = b0_fvx + (pc_8*up0_x);
-    const real_t g1 = b0_fvy + (pc_8*up0_y);
-    const real_t g2 = b0_fvz + (pc_8*up0_z);
-    const real_t g3 = b0_fwx + (pc_9*up0_y);
-    const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-    const real_t g5 = b0_fwz + (pc_12*up0_y);
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
-    const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
-    const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
-    const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
-    const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
-    const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
-    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
-    const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2.0*t11;
-    const real_t t34 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((t20 - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!(((lu_a1_1_0*lu_a1_1_0) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    const real_t t35 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(((left_C0_4*left_C0_4) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!(((lu_a3_3_2*lu_a3_3_2) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-    const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-    const real_t out7_ = nud_x0;  /* V0x */
-    const real_t out8_ = nud_x1;  /* Omega0z */
-    const real_t out9_ = aD0;  /* V0y */
-    const real_t out10_ = aD1;  /* V0z */
-    const real_t out11_ = aD2;  /* Omega0x */
-    const real_t out12_ = aD3;  /* Omega0y */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t20 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = t20 + (up0_y*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t21 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t21;
+        const real_t t22 = -0.5*up0_z;
+        const real_t left_C0_4 = t22;
+        const real_t t23 = 0.25*up0_x;
+        const real_t left_C0_5 = -t23 + (0.5*up0_y);
+        const real_t right_C0_3 = -t21;
+        const real_t right_C0_4 = t22;
+        const real_t right_C0_5 = t23 + (0.5*up0_y);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = blade_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const real_t t24 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t24;
+        const real_t lu_L3_0 = t24;
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_inv2 = (1.0/left_C0_4);
+        const real_t lu_L3_2 = lu_inv2*right_C0_4;
+        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = lu_L1_0*up0_x;
+        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const real_t H0_z3 = H0_y3*lu_inv3;
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const real_t H0_z1 = H0_y1*lu_inv1;
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const real_t H1_z3 = H1_y3*lu_inv3;
+        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const real_t t12 = (x_Omega0y*pc) + x_V0z;
+        const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = p_m*t14;
+        const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
+        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const real_t b0_fvy = p_m*t16;
+        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const real_t b0_fvz = p_m*t17;
+        const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+        const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
+        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
+        const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
+        const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
+        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const real_t t28 = 0.25*x_Omega0z;
+        const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
+        const real_t t30 = 0.25*x_Omega0x;
+        const real_t t31 = 0.5*x_Omega0y;
+        const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
+        const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+        const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+        const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
+        const real_t Hd_z3 = Hd_y3*lu_inv3;
+        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
+        const real_t Hd_z1 = Hd_y1*lu_inv1;
+        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
+        const real_t MH0_1 = H1_z2*b0_hz;
+        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const real_t MH2_1 = -H1_z2*b0_hx;
+        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const real_t MH4_1 = H1_z2*b0_I11;
+        const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
+        const real_t g0 = b0_fvx + (pc_8*up0_x);
+        const real_t g1 = b0_fvy + (pc_8*up0_y);
+        const real_t g2 = b0_fvz + (pc_8*up0_z);
+        const real_t g3 = b0_fwx + (pc_9*up0_y);
+        const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+        const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+        const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
+        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+        const real_t nud_Dinv0 = (1.0/Mr0_0);
+        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const real_t nud_Dinv1 = (1.0/nud_D1);
+        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+        const real_t nud_x1 = nud_Dinv1*nud_y1;
+        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+        const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
+        const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
+        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+        const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        const real_t t32 = x_quat_z*t0;
+        const real_t t33 = 2.0*t11;
+        const real_t t34 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!((t20 - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!(((lu_a1_1_0*lu_a1_1_0) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        const real_t t35 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const real_t out7_ = nud_x0;  /* V0x */
+        const real_t out8_ = nud_x1;  /* Omega0z */
+        const real_t out9_ = aD0;  /* V0y */
+        const real_t out10_ = aD1;  /* V0z */
+        const real_t out11_ = aD2;  /* Omega0x */
+        const real_t out12_ = aD3;  /* Omega0y */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
+        xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
+        xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
+        xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
+        xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
+        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
+        xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
+        xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
+        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
+        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
     }
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
-    xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
-    xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
-    xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
-    xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
-    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
-    xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
-    xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
-    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
-    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
 done_:
     return st_;
 }
@@ -533,214 +535,215 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    const real_t t20 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t20 + (up0_y*up0_y);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t21 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t21;
-    const real_t t22 = -0.5*up0_z;
-    const real_t left_C0_4 = t22;
-    const real_t t23 = 0.25*up0_x;
-    const real_t left_C0_5 = -t23 + (0.5*up0_y);
-    const real_t right_C0_3 = -t21;
-    const real_t right_C0_4 = t22;
-    const real_t right_C0_5 = t23 + (0.5*up0_y);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
-    const real_t t24 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t24;
-    const real_t lu_L3_0 = t24;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-    const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-    const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-    const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-    const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-    const real_t t12 = (x_Omega0y*pc) + x_V0z;
-    const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t14;
-    const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
-    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-    const real_t b0_fvy = p_m*t16;
-    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-    const real_t b0_fvz = p_m*t17;
-    const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-    const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
-    const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-    const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
-    const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
-    const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-    const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-    const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
-    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
-    const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
-    const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
-    const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-    const real_t t28 = 0.25*x_Omega0z;
-    const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
-    const real_t t30 = 0.25*x_Omega0x;
-    const real_t t31 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
-    const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
-    /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
-    const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
-    const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
-    const real_t Hd_z3 = Hd_y3*lu_inv3;
-    const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
-    const real_t Hd_z1 = Hd_y1*lu_inv1;
-    const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
-    /* M H and F - tau */
-    const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
-    const real_t MH0_1 = H1_z2*b0_hz;
-    const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
-    const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
-    const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
-    const real_t MH2_1 = -H1_z2*b0_hx;
-    const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
-    const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
-    const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
-    const real_t MH4_1 = H1_z2*b0_I11;
-    const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
-    const real_t g0 = b0_fvx + (pc_8*up0_x);
-    const real_t t32 = b0_fvy + (pc_8*up0_y);
-    const real_t g1 = t32;
-    const real_t t33 = b0_fvz + (pc_8*up0_z);
-    const real_t g2 = t33;
-    const real_t t34 = b0_fwx + (pc_9*up0_y);
-    const real_t g3 = t34;
-    const real_t t35 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-    const real_t g4 = t35;
-    const real_t g5 = b0_fwz + (pc_12*up0_y);
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
-    const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
-    const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
-    const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
-    const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
-    const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
-    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
-    const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = (aD0*p_m) - (aD2*b0_hz) + (b0_hx*nud_x1) + t32;
-    const real_t res1 = (aD1*p_m) - (aD3*b0_hx) + t33;
-    const real_t res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + t34;
-    const real_t res3 = -(aD1*b0_hx) + (aD3*b0_I11) + (b0_hz*nud_x0) + t35;
-    const real_t lam_w0 = lu_inv0*res1;
-    const real_t lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
-    const real_t lam_w2 = lu_inv2*res3;
-    const real_t lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
-    const real_t lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
-    const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
-    const real_t t36 = x_quat_z*t0;
-    const real_t t37 = 2.0*t11;
-    const real_t t38 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((t20 - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!(((lu_a1_1_0*lu_a1_1_0) - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    const real_t t39 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(((left_C0_4*left_C0_4) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!(((lu_a3_3_2*lu_a3_3_2) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-    const real_t out4_ = (x_V0x*(-t37 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t36)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t36)) + (x_V0y*(-t37 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-    const real_t out7_ = nud_x0;  /* V0x */
-    const real_t out8_ = nud_x1;  /* Omega0z */
-    const real_t out9_ = aD0;  /* V0y */
-    const real_t out10_ = aD1;  /* V0z */
-    const real_t out11_ = aD2;  /* Omega0x */
-    const real_t out12_ = aD3;  /* Omega0y */
-    const real_t out13_ = lam_u0;  /* lambda1 */
-    const real_t out14_ = lam_w1;  /* lambda2 */
-    const real_t out15_ = lam_u2;  /* lambda3 */
-    const real_t out16_ = lam_w3;  /* lambda4 */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t20 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = t20 + (up0_y*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t21 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t21;
+        const real_t t22 = -0.5*up0_z;
+        const real_t left_C0_4 = t22;
+        const real_t t23 = 0.25*up0_x;
+        const real_t left_C0_5 = -t23 + (0.5*up0_y);
+        const real_t right_C0_3 = -t21;
+        const real_t right_C0_4 = t22;
+        const real_t right_C0_5 = t23 + (0.5*up0_y);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = blade_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const real_t t24 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t24;
+        const real_t lu_L3_0 = t24;
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_inv2 = (1.0/left_C0_4);
+        const real_t lu_L3_2 = lu_inv2*right_C0_4;
+        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = lu_L1_0*up0_x;
+        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const real_t H0_z3 = H0_y3*lu_inv3;
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const real_t H0_z1 = H0_y1*lu_inv1;
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const real_t H1_z3 = H1_y3*lu_inv3;
+        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const real_t t12 = (x_Omega0y*pc) + x_V0z;
+        const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = p_m*t14;
+        const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
+        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const real_t b0_fvy = p_m*t16;
+        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const real_t b0_fvz = p_m*t17;
+        const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+        const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
+        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
+        const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
+        const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
+        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const real_t t28 = 0.25*x_Omega0z;
+        const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
+        const real_t t30 = 0.25*x_Omega0x;
+        const real_t t31 = 0.5*x_Omega0y;
+        const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
+        const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+        const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+        const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
+        const real_t Hd_z3 = Hd_y3*lu_inv3;
+        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
+        const real_t Hd_z1 = Hd_y1*lu_inv1;
+        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
+        const real_t MH0_1 = H1_z2*b0_hz;
+        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const real_t MH2_1 = -H1_z2*b0_hx;
+        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const real_t MH4_1 = H1_z2*b0_I11;
+        const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
+        const real_t g0 = b0_fvx + (pc_8*up0_x);
+        const real_t t32 = b0_fvy + (pc_8*up0_y);
+        const real_t g1 = t32;
+        const real_t t33 = b0_fvz + (pc_8*up0_z);
+        const real_t g2 = t33;
+        const real_t t34 = b0_fwx + (pc_9*up0_y);
+        const real_t g3 = t34;
+        const real_t t35 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const real_t g4 = t35;
+        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+        const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+        const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
+        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+        const real_t nud_Dinv0 = (1.0/Mr0_0);
+        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const real_t nud_Dinv1 = (1.0/nud_D1);
+        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+        const real_t nud_x1 = nud_Dinv1*nud_y1;
+        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+        const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
+        const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
+        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+        const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+        const real_t res0 = (aD0*p_m) - (aD2*b0_hz) + (b0_hx*nud_x1) + t32;
+        const real_t res1 = (aD1*p_m) - (aD3*b0_hx) + t33;
+        const real_t res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + t34;
+        const real_t res3 = -(aD1*b0_hx) + (aD3*b0_I11) + (b0_hz*nud_x0) + t35;
+        const real_t lam_w0 = lu_inv0*res1;
+        const real_t lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
+        const real_t lam_w2 = lu_inv2*res3;
+        const real_t lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
+        const real_t lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
+        const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
+        const real_t t36 = x_quat_z*t0;
+        const real_t t37 = 2.0*t11;
+        const real_t t38 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!((t20 - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!(((lu_a1_1_0*lu_a1_1_0) - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        const real_t t39 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const real_t out4_ = (x_V0x*(-t37 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t36)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t36)) + (x_V0y*(-t37 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const real_t out7_ = nud_x0;  /* V0x */
+        const real_t out8_ = nud_x1;  /* Omega0z */
+        const real_t out9_ = aD0;  /* V0y */
+        const real_t out10_ = aD1;  /* V0z */
+        const real_t out11_ = aD2;  /* Omega0x */
+        const real_t out12_ = aD3;  /* Omega0y */
+        const real_t out13_ = lam_u0;  /* lambda1 */
+        const real_t out14_ = lam_w1;  /* lambda2 */
+        const real_t out15_ = lam_u2;  /* lambda3 */
+        const real_t out16_ = lam_w3;  /* lambda4 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
+        xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
+        xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
+        xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
+        xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
+        xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
+        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
+        xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
+        xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
+        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
+        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
+        lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out13_;
+        lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
+        lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out15_;
+        lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out16_;
     }
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
-    xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
-    xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
-    xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
-    xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
-    xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
-    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
-    xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
-    xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
-    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
-    xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out13_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out15_;
-    lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out16_;
 done_:
     return st_;
 }
@@ -776,31 +779,32 @@ int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw
     const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
     const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
     const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-    const real_t t0 = (x_quat_x*x_quat_x);
-    const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    /* energy */
-    const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_m))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_m))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_m)));
-    const real_t V = p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_m*x_pos_z));
-    const real_t out0_ = T;  /* T */
-    const real_t out1_ = V;  /* V */
-    const real_t out2_ = T + V;  /* E */
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        /* energy */
+        const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_m))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_m))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_m)));
+        const real_t V = p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_m*x_pos_z));
+        const real_t out0_ = T;  /* T */
+        const real_t out1_ = V;  /* V */
+        const real_t out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        energy[CHAPLYGIN_SLEIGH_ENERGY_T] = out0_;
+        energy[CHAPLYGIN_SLEIGH_ENERGY_V] = out1_;
+        energy[CHAPLYGIN_SLEIGH_ENERGY_E] = out2_;
     }
-    energy[CHAPLYGIN_SLEIGH_ENERGY_T] = out0_;
-    energy[CHAPLYGIN_SLEIGH_ENERGY_V] = out1_;
-    energy[CHAPLYGIN_SLEIGH_ENERGY_E] = out2_;
 done_:
     return st_;
 }
@@ -822,59 +826,60 @@ int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
     const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
     const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    /* contact point velocities and heights */
-    const real_t blade_vP0 = (x_V0x*up0_x) + (x_V0y*up0_y) + (x_V0z*up0_z);
-    const real_t blade_vP1 = (x_V0y*blade_latny) + (x_V0z*blade_latnz);
-    const real_t t3 = 0.25*x_Omega0z;
-    const real_t t4 = up0_y*((0.5*x_Omega0z) + x_V0y);
-    const real_t t5 = 0.25*x_Omega0x;
-    const real_t t6 = 0.5*x_Omega0y;
-    const real_t left_vP0 = t4 + (up0_x*(x_V0x - t3)) + (up0_z*(x_V0z + t5 - t6));
-    const real_t t7 = 0.25*up0_y;
-    const real_t t8 = x_pos_z + (0.5*up0_x);
-    const real_t left_height = t7 + t8;
-    const real_t right_vP0 = t4 + (up0_x*(x_V0x + t3)) + (up0_z*(x_V0z - t5 - t6));
-    const real_t right_height = -t7 + t8;
-    const real_t out0_ = x_pos_z;  /* height_blade */
-    const real_t out1_ = left_height;  /* height_left */
-    const real_t out2_ = right_height;  /* height_right */
-    const real_t out3_ = blade_vP0;  /* cv_blade_normal */
-    const real_t out4_ = blade_vP1;  /* cv_blade_lateral */
-    const real_t out5_ = left_vP0;  /* cv_left_normal */
-    const real_t out6_ = right_vP0;  /* cv_right_normal */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        /* contact point velocities and heights */
+        const real_t blade_vP0 = (x_V0x*up0_x) + (x_V0y*up0_y) + (x_V0z*up0_z);
+        const real_t blade_vP1 = (x_V0y*blade_latny) + (x_V0z*blade_latnz);
+        const real_t t3 = 0.25*x_Omega0z;
+        const real_t t4 = up0_y*((0.5*x_Omega0z) + x_V0y);
+        const real_t t5 = 0.25*x_Omega0x;
+        const real_t t6 = 0.5*x_Omega0y;
+        const real_t left_vP0 = t4 + (up0_x*(x_V0x - t3)) + (up0_z*(x_V0z + t5 - t6));
+        const real_t t7 = 0.25*up0_y;
+        const real_t t8 = x_pos_z + (0.5*up0_x);
+        const real_t left_height = t7 + t8;
+        const real_t right_vP0 = t4 + (up0_x*(x_V0x + t3)) + (up0_z*(x_V0z - t5 - t6));
+        const real_t right_height = -t7 + t8;
+        const real_t out0_ = x_pos_z;  /* height_blade */
+        const real_t out1_ = left_height;  /* height_left */
+        const real_t out2_ = right_height;  /* height_right */
+        const real_t out3_ = blade_vP0;  /* cv_blade_normal */
+        const real_t out4_ = blade_vP1;  /* cv_blade_lateral */
+        const real_t out5_ = left_vP0;  /* cv_left_normal */
+        const real_t out6_ = right_vP0;  /* cv_right_normal */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
+        holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
+        holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT] = out2_;
+        velocity[CHAPLYGIN_SLEIGH_CV_BLADE_NORMAL] = out3_;
+        velocity[CHAPLYGIN_SLEIGH_CV_BLADE_LATERAL] = out4_;
+        velocity[CHAPLYGIN_SLEIGH_CV_LEFT_NORMAL] = out5_;
+        velocity[CHAPLYGIN_SLEIGH_CV_RIGHT_NORMAL] = out6_;
     }
-    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
-    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
-    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT] = out2_;
-    velocity[CHAPLYGIN_SLEIGH_CV_BLADE_NORMAL] = out3_;
-    velocity[CHAPLYGIN_SLEIGH_CV_BLADE_LATERAL] = out4_;
-    velocity[CHAPLYGIN_SLEIGH_CV_LEFT_NORMAL] = out5_;
-    velocity[CHAPLYGIN_SLEIGH_CV_RIGHT_NORMAL] = out6_;
 done_:
     return st_;
 }
@@ -890,61 +895,62 @@ int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], con
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    const real_t t3 = 0.25*up0_y;
-    const real_t t4 = x_pos_z + (0.5*up0_x);
-    /* contact point velocities and heights */
-    const real_t left_height = t3 + t4;
-    const real_t right_height = -t3 + t4;
-    const real_t t5 = -0.5*up0_z;
-    /* derivatives of the holonomic residuals along the free coordinates */
-    const real_t dpitch_left_height = t5;
-    const real_t t6 = 0.25*up0_z;
-    const real_t droll_left_height = t6;
-    const real_t dpitch_right_height = t5;
-    const real_t droll_right_height = -t6;
-    const real_t out0_ = x_pos_z;  /* height_blade */
-    const real_t out1_ = left_height;  /* height_left */
-    const real_t out2_ = right_height;  /* height_right */
-    const real_t out3_ = 1.0;
-    const real_t out4_ = 0.0;
-    const real_t out5_ = 0.0;
-    const real_t out6_ = 1.0;
-    const real_t out7_ = dpitch_left_height;
-    const real_t out8_ = droll_left_height;
-    const real_t out9_ = 1.0;
-    const real_t out10_ = dpitch_right_height;
-    const real_t out11_ = droll_right_height;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t3 = 0.25*up0_y;
+        const real_t t4 = x_pos_z + (0.5*up0_x);
+        /* contact point velocities and heights */
+        const real_t left_height = t3 + t4;
+        const real_t right_height = -t3 + t4;
+        const real_t t5 = -0.5*up0_z;
+        /* derivatives of the holonomic residuals along the free coordinates */
+        const real_t dpitch_left_height = t5;
+        const real_t t6 = 0.25*up0_z;
+        const real_t droll_left_height = t6;
+        const real_t dpitch_right_height = t5;
+        const real_t droll_right_height = -t6;
+        const real_t out0_ = x_pos_z;  /* height_blade */
+        const real_t out1_ = left_height;  /* height_left */
+        const real_t out2_ = right_height;  /* height_right */
+        const real_t out3_ = 1.0;
+        const real_t out4_ = 0.0;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 1.0;
+        const real_t out7_ = dpitch_left_height;
+        const real_t out8_ = droll_left_height;
+        const real_t out9_ = 1.0;
+        const real_t out10_ = dpitch_right_height;
+        const real_t out11_ = droll_right_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
+        holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
+        holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT] = out2_;
+        jacobian[0] = out3_;
+        jacobian[1] = out4_;
+        jacobian[2] = out5_;
+        jacobian[3] = out6_;
+        jacobian[4] = out7_;
+        jacobian[5] = out8_;
+        jacobian[6] = out9_;
+        jacobian[7] = out10_;
+        jacobian[8] = out11_;
     }
-    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
-    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
-    holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_RIGHT] = out2_;
-    jacobian[0] = out3_;
-    jacobian[1] = out4_;
-    jacobian[2] = out5_;
-    jacobian[3] = out6_;
-    jacobian[4] = out7_;
-    jacobian[5] = out8_;
-    jacobian[6] = out9_;
-    jacobian[7] = out10_;
-    jacobian[8] = out11_;
 done_:
     return st_;
 }
@@ -967,73 +973,74 @@ int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
     const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = (x_quat_x*x_quat_x);
-    const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t t2 = (x_quat_z*x_quat_z);
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    const real_t t3 = 2.0*x_quat_w;
-    const real_t t4 = 2.0*x_quat_x;
-    /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = -(x_quat_y*t4) + (x_quat_z*t3);
-    const real_t t5 = (2.0*t0) - 1.0;
-    const real_t Rsae11 = -(2.0*t2) - t5;
-    const real_t Rsae20 = (x_quat_y*t3) - (x_quat_z*t4);
-    const real_t Rsae21 = (x_quat_w*t4) + (2.0*x_quat_y*x_quat_z);
-    const real_t Rsae22 = -(2.0*t1) - t5;
-    const real_t t10 = x_pos_x - (1.0*t1) - (1.0*t2) + 0.5;
-    const real_t t6 = x_quat_x*x_quat_y;
-    const real_t t7 = 0.5*t6;
-    const real_t t8 = x_quat_w*x_quat_z;
-    const real_t t9 = 0.5*t8;
-    const real_t t11 = 0.5*t0;
-    const real_t t12 = 0.5*t2;
-    const real_t t13 = x_pos_y + (1.0*t6) + (1.0*t8);
-    const real_t out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
-    const real_t out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-    const real_t out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = x_pos_x;  /* x */
-    const real_t out4_ = x_pos_y;  /* y */
-    const real_t out5_ = x_pos_x;  /* blade_x */
-    const real_t out6_ = x_pos_y;  /* blade_y */
-    const real_t out7_ = t10 + t7 - t9;  /* left_x */
-    const real_t out8_ = -t11 - t12 + t13 + 0.25;  /* left_y */
-    const real_t out9_ = t10 - t7 + t9;  /* right_x */
-    const real_t out10_ = t11 + t12 + t13 - 0.25;  /* right_y */
-    const real_t out11_ = x_V0x;  /* V0x */
-    const real_t out12_ = x_V0y;  /* V0y */
-    const real_t out13_ = x_V0z;  /* V0z */
-    const real_t out14_ = x_Omega0x;  /* Omega0x */
-    const real_t out15_ = x_Omega0y;  /* Omega0y */
-    const real_t out16_ = x_Omega0z;  /* Omega0z */
     {
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t t2 = (x_quat_z*x_quat_z);
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t3 = 2.0*x_quat_w;
+        const real_t t4 = 2.0*x_quat_x;
+        /* attitude in Meijaard's axes (x forward, y right, z down) */
+        const real_t Rsae01 = -(x_quat_y*t4) + (x_quat_z*t3);
+        const real_t t5 = (2.0*t0) - 1.0;
+        const real_t Rsae11 = -(2.0*t2) - t5;
+        const real_t Rsae20 = (x_quat_y*t3) - (x_quat_z*t4);
+        const real_t Rsae21 = (x_quat_w*t4) + (2.0*x_quat_y*x_quat_z);
+        const real_t Rsae22 = -(2.0*t1) - t5;
+        const real_t t10 = x_pos_x - (1.0*t1) - (1.0*t2) + 0.5;
+        const real_t t6 = x_quat_x*x_quat_y;
+        const real_t t7 = 0.5*t6;
+        const real_t t8 = x_quat_w*x_quat_z;
+        const real_t t9 = 0.5*t8;
+        const real_t t11 = 0.5*t0;
+        const real_t t12 = 0.5*t2;
+        const real_t t13 = x_pos_y + (1.0*t6) + (1.0*t8);
+        const real_t out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const real_t out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const real_t out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const real_t out3_ = x_pos_x;  /* x */
+        const real_t out4_ = x_pos_y;  /* y */
+        const real_t out5_ = x_pos_x;  /* blade_x */
+        const real_t out6_ = x_pos_y;  /* blade_y */
+        const real_t out7_ = t10 + t7 - t9;  /* left_x */
+        const real_t out8_ = -t11 - t12 + t13 + 0.25;  /* left_y */
+        const real_t out9_ = t10 - t7 + t9;  /* right_x */
+        const real_t out10_ = t11 + t12 + t13 - 0.25;  /* right_y */
+        const real_t out11_ = x_V0x;  /* V0x */
+        const real_t out12_ = x_V0y;  /* V0y */
+        const real_t out13_ = x_V0z;  /* V0z */
+        const real_t out14_ = x_Omega0x;  /* Omega0x */
+        const real_t out15_ = x_Omega0y;  /* Omega0y */
+        const real_t out16_ = x_Omega0z;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        y[CHAPLYGIN_SLEIGH_Y_YAW] = out0_;
+        y[CHAPLYGIN_SLEIGH_Y_ROLL] = out1_;
+        y[CHAPLYGIN_SLEIGH_Y_PITCH] = out2_;
+        y[CHAPLYGIN_SLEIGH_Y_X] = out3_;
+        y[CHAPLYGIN_SLEIGH_Y_Y] = out4_;
+        y[CHAPLYGIN_SLEIGH_Y_BLADE_X] = out5_;
+        y[CHAPLYGIN_SLEIGH_Y_BLADE_Y] = out6_;
+        y[CHAPLYGIN_SLEIGH_Y_LEFT_X] = out7_;
+        y[CHAPLYGIN_SLEIGH_Y_LEFT_Y] = out8_;
+        y[CHAPLYGIN_SLEIGH_Y_RIGHT_X] = out9_;
+        y[CHAPLYGIN_SLEIGH_Y_RIGHT_Y] = out10_;
+        y[CHAPLYGIN_SLEIGH_Y_V0X] = out11_;
+        y[CHAPLYGIN_SLEIGH_Y_V0Y] = out12_;
+        y[CHAPLYGIN_SLEIGH_Y_V0Z] = out13_;
+        y[CHAPLYGIN_SLEIGH_Y_OMEGA0X] = out14_;
+        y[CHAPLYGIN_SLEIGH_Y_OMEGA0Y] = out15_;
+        y[CHAPLYGIN_SLEIGH_Y_OMEGA0Z] = out16_;
     }
-    y[CHAPLYGIN_SLEIGH_Y_YAW] = out0_;
-    y[CHAPLYGIN_SLEIGH_Y_ROLL] = out1_;
-    y[CHAPLYGIN_SLEIGH_Y_PITCH] = out2_;
-    y[CHAPLYGIN_SLEIGH_Y_X] = out3_;
-    y[CHAPLYGIN_SLEIGH_Y_Y] = out4_;
-    y[CHAPLYGIN_SLEIGH_Y_BLADE_X] = out5_;
-    y[CHAPLYGIN_SLEIGH_Y_BLADE_Y] = out6_;
-    y[CHAPLYGIN_SLEIGH_Y_LEFT_X] = out7_;
-    y[CHAPLYGIN_SLEIGH_Y_LEFT_Y] = out8_;
-    y[CHAPLYGIN_SLEIGH_Y_RIGHT_X] = out9_;
-    y[CHAPLYGIN_SLEIGH_Y_RIGHT_Y] = out10_;
-    y[CHAPLYGIN_SLEIGH_Y_V0X] = out11_;
-    y[CHAPLYGIN_SLEIGH_Y_V0Y] = out12_;
-    y[CHAPLYGIN_SLEIGH_Y_V0Z] = out13_;
-    y[CHAPLYGIN_SLEIGH_Y_OMEGA0X] = out14_;
-    y[CHAPLYGIN_SLEIGH_Y_OMEGA0Y] = out15_;
-    y[CHAPLYGIN_SLEIGH_Y_OMEGA0Z] = out16_;
 done_:
     return st_;
 }
@@ -1050,84 +1057,85 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
     const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
     const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    const real_t t3 = (up0_z*up0_z);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = t3 + (up0_y*up0_y);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t4 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t4;
-    const real_t t5 = -0.5*up0_z;
-    const real_t left_C0_4 = t5;
-    const real_t t6 = 0.25*up0_x;
-    const real_t left_C0_5 = -t6 + (0.5*up0_y);
-    const real_t right_C0_3 = -t4;
-    const real_t right_C0_4 = t5;
-    const real_t right_C0_5 = t6 + (0.5*up0_y);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_inv0 = (1.0/up0_z);
-    const real_t lu_L1_0 = blade_latnz*lu_inv0;
-    const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
-    const real_t t7 = lu_inv0*up0_z;
-    const real_t lu_L2_0 = t7;
-    const real_t lu_L3_0 = t7;
-    const real_t lu_inv1 = (1.0/lu_a1_1_0);
-    const real_t lu_inv2 = (1.0/left_C0_4);
-    const real_t lu_L3_2 = lu_inv2*right_C0_4;
-    const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-    const real_t lu_inv3 = (1.0/lu_a3_3_2);
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y1 = lu_L1_0*up0_x;
-    const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-    const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-    const real_t H0_z3 = H0_y3*lu_inv3;
-    const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-    const real_t H0_z1 = H0_y1*lu_inv1;
-    const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-    const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-    const real_t H1_z3 = H1_y3*lu_inv3;
-    const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-    const real_t vD0 = H0_z1*x_V0x;
-    const real_t vD1 = H0_z0*x_V0x;
-    const real_t vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
-    const real_t vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
-    const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!((t3 - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-    if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-    const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-    if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-    if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-    const real_t out0_ = vD0;
-    const real_t out1_ = vD1;
-    const real_t out2_ = vD2;
-    const real_t out3_ = vD3;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t3 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = t3 + (up0_y*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t4 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t4;
+        const real_t t5 = -0.5*up0_z;
+        const real_t left_C0_4 = t5;
+        const real_t t6 = 0.25*up0_x;
+        const real_t left_C0_5 = -t6 + (0.5*up0_y);
+        const real_t right_C0_3 = -t4;
+        const real_t right_C0_4 = t5;
+        const real_t right_C0_5 = t6 + (0.5*up0_y);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = blade_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const real_t t7 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t7;
+        const real_t lu_L3_0 = t7;
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_inv2 = (1.0/left_C0_4);
+        const real_t lu_L3_2 = lu_inv2*right_C0_4;
+        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = lu_L1_0*up0_x;
+        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const real_t H0_z3 = H0_y3*lu_inv3;
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const real_t H0_z1 = H0_y1*lu_inv1;
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const real_t H1_z3 = H1_y3*lu_inv3;
+        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const real_t vD0 = H0_z1*x_V0x;
+        const real_t vD1 = H0_z0*x_V0x;
+        const real_t vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
+        const real_t vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
+        const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!((t3 - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t out0_ = vD0;
+        const real_t out1_ = vD1;
+        const real_t out2_ = vD2;
+        const real_t out3_ = vD3;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        vD[0] = out0_;
+        vD[1] = out1_;
+        vD[2] = out2_;
+        vD[3] = out3_;
     }
-    vD[0] = out0_;
-    vD[1] = out1_;
-    vD[2] = out2_;
-    vD[3] = out3_;
 done_:
     return st_;
 }
@@ -1142,92 +1150,93 @@ static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX
     const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t3 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t3;
-    const real_t t4 = -0.5*up0_z;
-    const real_t left_C0_4 = t4;
-    const real_t t5 = 0.25*up0_x;
-    const real_t left_C0_5 = -t5 + (0.5*up0_y);
-    const real_t right_C0_3 = -t3;
-    const real_t right_C0_4 = t4;
-    const real_t right_C0_5 = t5 + (0.5*up0_y);
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    const real_t out0_ = up0_x;
-    const real_t out1_ = up0_y;
-    const real_t out2_ = up0_z;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = 0.0;
-    const real_t out5_ = 0.0;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = blade_latny;
-    const real_t out8_ = blade_latnz;
-    const real_t out9_ = 0.0;
-    const real_t out10_ = 0.0;
-    const real_t out11_ = 0.0;
-    const real_t out12_ = up0_x;
-    const real_t out13_ = up0_y;
-    const real_t out14_ = up0_z;
-    const real_t out15_ = left_C0_3;
-    const real_t out16_ = left_C0_4;
-    const real_t out17_ = left_C0_5;
-    const real_t out18_ = up0_x;
-    const real_t out19_ = up0_y;
-    const real_t out20_ = up0_z;
-    const real_t out21_ = right_C0_3;
-    const real_t out22_ = right_C0_4;
-    const real_t out23_ = right_C0_5;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t3 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t3;
+        const real_t t4 = -0.5*up0_z;
+        const real_t left_C0_4 = t4;
+        const real_t t5 = 0.25*up0_x;
+        const real_t left_C0_5 = -t5 + (0.5*up0_y);
+        const real_t right_C0_3 = -t3;
+        const real_t right_C0_4 = t4;
+        const real_t right_C0_5 = t5 + (0.5*up0_y);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        const real_t out0_ = up0_x;
+        const real_t out1_ = up0_y;
+        const real_t out2_ = up0_z;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = 0.0;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = blade_latny;
+        const real_t out8_ = blade_latnz;
+        const real_t out9_ = 0.0;
+        const real_t out10_ = 0.0;
+        const real_t out11_ = 0.0;
+        const real_t out12_ = up0_x;
+        const real_t out13_ = up0_y;
+        const real_t out14_ = up0_z;
+        const real_t out15_ = left_C0_3;
+        const real_t out16_ = left_C0_4;
+        const real_t out17_ = left_C0_5;
+        const real_t out18_ = up0_x;
+        const real_t out19_ = up0_y;
+        const real_t out20_ = up0_z;
+        const real_t out21_ = right_C0_3;
+        const real_t out22_ = right_C0_4;
+        const real_t out23_ = right_C0_5;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        C[0] = out0_;
+        C[1] = out1_;
+        C[2] = out2_;
+        C[3] = out3_;
+        C[4] = out4_;
+        C[5] = out5_;
+        C[6] = out6_;
+        C[7] = out7_;
+        C[8] = out8_;
+        C[9] = out9_;
+        C[10] = out10_;
+        C[11] = out11_;
+        C[12] = out12_;
+        C[13] = out13_;
+        C[14] = out14_;
+        C[15] = out15_;
+        C[16] = out16_;
+        C[17] = out17_;
+        C[18] = out18_;
+        C[19] = out19_;
+        C[20] = out20_;
+        C[21] = out21_;
+        C[22] = out22_;
+        C[23] = out23_;
     }
-    C[0] = out0_;
-    C[1] = out1_;
-    C[2] = out2_;
-    C[3] = out3_;
-    C[4] = out4_;
-    C[5] = out5_;
-    C[6] = out6_;
-    C[7] = out7_;
-    C[8] = out8_;
-    C[9] = out9_;
-    C[10] = out10_;
-    C[11] = out11_;
-    C[12] = out12_;
-    C[13] = out13_;
-    C[14] = out14_;
-    C[15] = out15_;
-    C[16] = out16_;
-    C[17] = out17_;
-    C[18] = out18_;
-    C[19] = out19_;
-    C[20] = out20_;
-    C[21] = out21_;
-    C[22] = out22_;
-    C[23] = out23_;
 done_:
     return st_;
 }
@@ -1269,258 +1278,259 @@ static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], co
     const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
     const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
     const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
-    if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-    const real_t t20 = 0.25*up0_z;
-    /* constraint rows (A, B) of eq. (10) */
-    const real_t left_C0_3 = t20;
-    const real_t t21 = -0.5*up0_z;
-    const real_t left_C0_4 = t21;
-    const real_t t22 = 0.25*up0_x;
-    const real_t left_C0_5 = -t22 + (0.5*up0_y);
-    const real_t right_C0_3 = -t20;
-    const real_t right_C0_4 = t21;
-    const real_t right_C0_5 = t22 + (0.5*up0_y);
-    const real_t t12 = (x_Omega0y*pc) + x_V0z;
-    const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = p_m*t14;
-    const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
-    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-    const real_t b0_fvy = p_m*t16;
-    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-    const real_t b0_fvz = p_m*t17;
-    const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-    const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
-    const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-    const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
-    const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
-    const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-    const real_t t24 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-    const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_blade_vP0 = (x_V0x*t23) + (x_V0y*t24) + (x_V0z*t25);
-    const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t24*up0_y) + (t25*up0_z));
-    const real_t dt_blade_latny = (blade_k*t25) + (dt_blade_k*up0_z);
-    const real_t dt_blade_latnz = -(blade_k*t24) - (dt_blade_k*up0_y);
-    const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-    const real_t t26 = 0.25*x_Omega0z;
-    const real_t t27 = t24*((0.5*x_Omega0z) + x_V0y);
-    const real_t t28 = 0.25*x_Omega0x;
-    const real_t t29 = 0.5*x_Omega0y;
-    const real_t dt_left_vP0 = (t23*(x_V0x - t26)) + (t25*(x_V0z + t28 - t29)) + t27;
-    const real_t dt_right_vP0 = (t23*(x_V0x + t26)) + (t25*(x_V0z - t28 - t29)) + t27;
-    /* M H and F - tau */
-    const real_t g0 = b0_fvx + (pc_8*up0_x);
-    const real_t g1 = b0_fvy + (pc_8*up0_y);
-    const real_t g2 = b0_fvz + (pc_8*up0_z);
-    const real_t g3 = b0_fwx + (pc_9*up0_y);
-    const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-    const real_t g5 = b0_fwz + (pc_12*up0_y);
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    /* contact points: the horizontal direction across each blade */
-    const real_t blade_latny = blade_k*up0_z;
-    const real_t blade_latnz = -blade_k*up0_y;
-    const real_t t30 = -b0_hz;
-    const real_t t31 = -b0_hx;
-    const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2.0*t11;
-    const real_t out0_ = p_m;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = b0_hz;
-    const real_t out5_ = 0.0;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = p_m;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = t30;
-    const real_t out10_ = 0.0;
-    const real_t out11_ = b0_hx;
-    const real_t out12_ = 0.0;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = p_m;
-    const real_t out15_ = 0.0;
-    const real_t out16_ = t31;
-    const real_t out17_ = 0.0;
-    const real_t out18_ = 0.0;
-    const real_t out19_ = t30;
-    const real_t out20_ = 0.0;
-    const real_t out21_ = b0_I00;
-    const real_t out22_ = 0.0;
-    const real_t out23_ = b0_I02;
-    const real_t out24_ = b0_hz;
-    const real_t out25_ = 0.0;
-    const real_t out26_ = t31;
-    const real_t out27_ = 0.0;
-    const real_t out28_ = b0_I11;
-    const real_t out29_ = 0.0;
-    const real_t out30_ = 0.0;
-    const real_t out31_ = b0_hx;
-    const real_t out32_ = 0.0;
-    const real_t out33_ = b0_I02;
-    const real_t out34_ = 0.0;
-    const real_t out35_ = b0_I22;
-    const real_t out36_ = g0;
-    const real_t out37_ = g1;
-    const real_t out38_ = g2;
-    const real_t out39_ = g3;
-    const real_t out40_ = g4;
-    const real_t out41_ = g5;
-    const real_t out42_ = up0_x;
-    const real_t out43_ = up0_y;
-    const real_t out44_ = up0_z;
-    const real_t out45_ = 0.0;
-    const real_t out46_ = 0.0;
-    const real_t out47_ = 0.0;
-    const real_t out48_ = 0.0;
-    const real_t out49_ = blade_latny;
-    const real_t out50_ = blade_latnz;
-    const real_t out51_ = 0.0;
-    const real_t out52_ = 0.0;
-    const real_t out53_ = 0.0;
-    const real_t out54_ = up0_x;
-    const real_t out55_ = up0_y;
-    const real_t out56_ = up0_z;
-    const real_t out57_ = left_C0_3;
-    const real_t out58_ = left_C0_4;
-    const real_t out59_ = left_C0_5;
-    const real_t out60_ = up0_x;
-    const real_t out61_ = up0_y;
-    const real_t out62_ = up0_z;
-    const real_t out63_ = right_C0_3;
-    const real_t out64_ = right_C0_4;
-    const real_t out65_ = right_C0_5;
-    const real_t out66_ = dt_blade_vP0;
-    const real_t out67_ = dt_blade_vP1;
-    const real_t out68_ = dt_left_vP0;
-    const real_t out69_ = dt_right_vP0;
-    const real_t out70_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-    const real_t out71_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-    const real_t out72_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-    const real_t out73_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-    const real_t out74_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));
-    const real_t out75_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-    const real_t out76_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t20 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t20;
+        const real_t t21 = -0.5*up0_z;
+        const real_t left_C0_4 = t21;
+        const real_t t22 = 0.25*up0_x;
+        const real_t left_C0_5 = -t22 + (0.5*up0_y);
+        const real_t right_C0_3 = -t20;
+        const real_t right_C0_4 = t21;
+        const real_t right_C0_5 = t22 + (0.5*up0_y);
+        const real_t t12 = (x_Omega0y*pc) + x_V0z;
+        const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = p_m*t14;
+        const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
+        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const real_t b0_fvy = p_m*t16;
+        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const real_t b0_fvz = p_m*t17;
+        const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+        const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t24 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_blade_vP0 = (x_V0x*t23) + (x_V0y*t24) + (x_V0z*t25);
+        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t24*up0_y) + (t25*up0_z));
+        const real_t dt_blade_latny = (blade_k*t25) + (dt_blade_k*up0_z);
+        const real_t dt_blade_latnz = -(blade_k*t24) - (dt_blade_k*up0_y);
+        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const real_t t26 = 0.25*x_Omega0z;
+        const real_t t27 = t24*((0.5*x_Omega0z) + x_V0y);
+        const real_t t28 = 0.25*x_Omega0x;
+        const real_t t29 = 0.5*x_Omega0y;
+        const real_t dt_left_vP0 = (t23*(x_V0x - t26)) + (t25*(x_V0z + t28 - t29)) + t27;
+        const real_t dt_right_vP0 = (t23*(x_V0x + t26)) + (t25*(x_V0z - t28 - t29)) + t27;
+        /* M H and F - tau */
+        const real_t g0 = b0_fvx + (pc_8*up0_x);
+        const real_t g1 = b0_fvy + (pc_8*up0_y);
+        const real_t g2 = b0_fvz + (pc_8*up0_z);
+        const real_t g3 = b0_fwx + (pc_9*up0_y);
+        const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        const real_t t30 = -b0_hz;
+        const real_t t31 = -b0_hx;
+        const real_t t32 = x_quat_z*t0;
+        const real_t t33 = 2.0*t11;
+        const real_t out0_ = p_m;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = b0_hz;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = p_m;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = t30;
+        const real_t out10_ = 0.0;
+        const real_t out11_ = b0_hx;
+        const real_t out12_ = 0.0;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = p_m;
+        const real_t out15_ = 0.0;
+        const real_t out16_ = t31;
+        const real_t out17_ = 0.0;
+        const real_t out18_ = 0.0;
+        const real_t out19_ = t30;
+        const real_t out20_ = 0.0;
+        const real_t out21_ = b0_I00;
+        const real_t out22_ = 0.0;
+        const real_t out23_ = b0_I02;
+        const real_t out24_ = b0_hz;
+        const real_t out25_ = 0.0;
+        const real_t out26_ = t31;
+        const real_t out27_ = 0.0;
+        const real_t out28_ = b0_I11;
+        const real_t out29_ = 0.0;
+        const real_t out30_ = 0.0;
+        const real_t out31_ = b0_hx;
+        const real_t out32_ = 0.0;
+        const real_t out33_ = b0_I02;
+        const real_t out34_ = 0.0;
+        const real_t out35_ = b0_I22;
+        const real_t out36_ = g0;
+        const real_t out37_ = g1;
+        const real_t out38_ = g2;
+        const real_t out39_ = g3;
+        const real_t out40_ = g4;
+        const real_t out41_ = g5;
+        const real_t out42_ = up0_x;
+        const real_t out43_ = up0_y;
+        const real_t out44_ = up0_z;
+        const real_t out45_ = 0.0;
+        const real_t out46_ = 0.0;
+        const real_t out47_ = 0.0;
+        const real_t out48_ = 0.0;
+        const real_t out49_ = blade_latny;
+        const real_t out50_ = blade_latnz;
+        const real_t out51_ = 0.0;
+        const real_t out52_ = 0.0;
+        const real_t out53_ = 0.0;
+        const real_t out54_ = up0_x;
+        const real_t out55_ = up0_y;
+        const real_t out56_ = up0_z;
+        const real_t out57_ = left_C0_3;
+        const real_t out58_ = left_C0_4;
+        const real_t out59_ = left_C0_5;
+        const real_t out60_ = up0_x;
+        const real_t out61_ = up0_y;
+        const real_t out62_ = up0_z;
+        const real_t out63_ = right_C0_3;
+        const real_t out64_ = right_C0_4;
+        const real_t out65_ = right_C0_5;
+        const real_t out66_ = dt_blade_vP0;
+        const real_t out67_ = dt_blade_vP1;
+        const real_t out68_ = dt_left_vP0;
+        const real_t out69_ = dt_right_vP0;
+        const real_t out70_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const real_t out71_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const real_t out72_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const real_t out73_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const real_t out74_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));
+        const real_t out75_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const real_t out76_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
-            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
-            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
-            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
-            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
-            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
-            out73_ + (out74_ + out75_) + out76_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
+            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
+            (out36_ + out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ +
+            out45_ + (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ +
+            (out54_ + out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ +
+            out63_))))) + (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ +
+            out71_)) + (out72_ + out73_ + (out74_ + out75_) + out76_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+        M[9] = out9_;
+        M[10] = out10_;
+        M[11] = out11_;
+        M[12] = out12_;
+        M[13] = out13_;
+        M[14] = out14_;
+        M[15] = out15_;
+        M[16] = out16_;
+        M[17] = out17_;
+        M[18] = out18_;
+        M[19] = out19_;
+        M[20] = out20_;
+        M[21] = out21_;
+        M[22] = out22_;
+        M[23] = out23_;
+        M[24] = out24_;
+        M[25] = out25_;
+        M[26] = out26_;
+        M[27] = out27_;
+        M[28] = out28_;
+        M[29] = out29_;
+        M[30] = out30_;
+        M[31] = out31_;
+        M[32] = out32_;
+        M[33] = out33_;
+        M[34] = out34_;
+        M[35] = out35_;
+        g[0] = out36_;
+        g[1] = out37_;
+        g[2] = out38_;
+        g[3] = out39_;
+        g[4] = out40_;
+        g[5] = out41_;
+        C[0] = out42_;
+        C[1] = out43_;
+        C[2] = out44_;
+        C[3] = out45_;
+        C[4] = out46_;
+        C[5] = out47_;
+        C[6] = out48_;
+        C[7] = out49_;
+        C[8] = out50_;
+        C[9] = out51_;
+        C[10] = out52_;
+        C[11] = out53_;
+        C[12] = out54_;
+        C[13] = out55_;
+        C[14] = out56_;
+        C[15] = out57_;
+        C[16] = out58_;
+        C[17] = out59_;
+        C[18] = out60_;
+        C[19] = out61_;
+        C[20] = out62_;
+        C[21] = out63_;
+        C[22] = out64_;
+        C[23] = out65_;
+        cdv[0] = out66_;
+        cdv[1] = out67_;
+        cdv[2] = out68_;
+        cdv[3] = out69_;
+        rates[0] = out70_;
+        rates[1] = out71_;
+        rates[2] = out72_;
+        rates[3] = out73_;
+        rates[4] = out74_;
+        rates[5] = out75_;
+        rates[6] = out76_;
     }
-    M[0] = out0_;
-    M[1] = out1_;
-    M[2] = out2_;
-    M[3] = out3_;
-    M[4] = out4_;
-    M[5] = out5_;
-    M[6] = out6_;
-    M[7] = out7_;
-    M[8] = out8_;
-    M[9] = out9_;
-    M[10] = out10_;
-    M[11] = out11_;
-    M[12] = out12_;
-    M[13] = out13_;
-    M[14] = out14_;
-    M[15] = out15_;
-    M[16] = out16_;
-    M[17] = out17_;
-    M[18] = out18_;
-    M[19] = out19_;
-    M[20] = out20_;
-    M[21] = out21_;
-    M[22] = out22_;
-    M[23] = out23_;
-    M[24] = out24_;
-    M[25] = out25_;
-    M[26] = out26_;
-    M[27] = out27_;
-    M[28] = out28_;
-    M[29] = out29_;
-    M[30] = out30_;
-    M[31] = out31_;
-    M[32] = out32_;
-    M[33] = out33_;
-    M[34] = out34_;
-    M[35] = out35_;
-    g[0] = out36_;
-    g[1] = out37_;
-    g[2] = out38_;
-    g[3] = out39_;
-    g[4] = out40_;
-    g[5] = out41_;
-    C[0] = out42_;
-    C[1] = out43_;
-    C[2] = out44_;
-    C[3] = out45_;
-    C[4] = out46_;
-    C[5] = out47_;
-    C[6] = out48_;
-    C[7] = out49_;
-    C[8] = out50_;
-    C[9] = out51_;
-    C[10] = out52_;
-    C[11] = out53_;
-    C[12] = out54_;
-    C[13] = out55_;
-    C[14] = out56_;
-    C[15] = out57_;
-    C[16] = out58_;
-    C[17] = out59_;
-    C[18] = out60_;
-    C[19] = out61_;
-    C[20] = out62_;
-    C[21] = out63_;
-    C[22] = out64_;
-    C[23] = out65_;
-    cdv[0] = out66_;
-    cdv[1] = out67_;
-    cdv[2] = out68_;
-    cdv[3] = out69_;
-    rates[0] = out70_;
-    rates[1] = out71_;
-    rates[2] = out72_;
-    rates[3] = out73_;
-    rates[4] = out74_;
-    rates[5] = out75_;
-    rates[6] = out76_;
 done_:
     return st_;
 }
@@ -1535,51 +1545,52 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
     const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-    const real_t out0_ = 1.0;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = 0.0;
-    const real_t out5_ = 1.0;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = 0.0;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = 0.0;
-    const real_t out10_ = 1.0;
-    const real_t out11_ = 0.0;
-    const real_t out12_ = 0.0;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = 0.0;
-    const real_t out15_ = 1.0;
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t out0_ = 1.0;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = 0.0;
+        const real_t out5_ = 1.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = 0.0;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = 0.0;
+        const real_t out10_ = 1.0;
+        const real_t out11_ = 0.0;
+        const real_t out12_ = 0.0;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = 0.0;
+        const real_t out15_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        T[0] = out0_;
+        T[1] = out1_;
+        T[2] = out2_;
+        T[3] = out3_;
+        T[4] = out4_;
+        T[5] = out5_;
+        T[6] = out6_;
+        T[7] = out7_;
+        T[8] = out8_;
+        T[9] = out9_;
+        T[10] = out10_;
+        T[11] = out11_;
+        T[12] = out12_;
+        T[13] = out13_;
+        T[14] = out14_;
+        T[15] = out15_;
     }
-    T[0] = out0_;
-    T[1] = out1_;
-    T[2] = out2_;
-    T[3] = out3_;
-    T[4] = out4_;
-    T[5] = out5_;
-    T[6] = out6_;
-    T[7] = out7_;
-    T[8] = out8_;
-    T[9] = out9_;
-    T[10] = out10_;
-    T[11] = out11_;
-    T[12] = out12_;
-    T[13] = out13_;
-    T[14] = out14_;
-    T[15] = out15_;
 done_:
     return st_;
 }
@@ -1968,6 +1979,130 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x_out[i] = xw[i]; }
     return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
+static void chaplygin_sleigh_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+{
+    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
+    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
+    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
+    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
+}
+
+void chaplygin_sleigh_quat_from_attitude(const real_t attitude[3], real_t q[4])
+{
+    /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
+    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const real_t cy = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[0]);
+    const real_t sy = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[0]);
+    const real_t cr = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[1]);
+    const real_t sr = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[1]);
+    const real_t cp = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[2]);
+    const real_t sp = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[2]);
+    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    real_t a[4];
+    real_t b[4];
+    int i;
+    chaplygin_sleigh_quat_mul(qy, qr, a);
+    chaplygin_sleigh_quat_mul(a, qp, b);
+    chaplygin_sleigh_quat_mul(b, q0, a);
+    for (i = 0; i < 4; ++i) { q[i] = (a[0] < 0.0) ? -a[i] : a[i]; }   /* the sign with w >= 0 */
+}
+
+void chaplygin_sleigh_attitude_from_quat(const real_t q[4], real_t attitude[3])
+{
+    /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
+    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const real_t B[3][3] = {
+        { 1.0, -0.0, -0.0 },
+        { 0.0, -1.0, -0.0 },
+        { 0.0, -0.0, -1.0 } };
+    real_t r[4];
+    real_t R[3][3];
+    real_t RB[3][3];
+    real_t M[3][3];
+    real_t n2;
+    real_t s;
+    int i;
+    int j;
+    int k;
+    chaplygin_sleigh_quat_mul(q, q0c, r);
+    n2 = (r[0] * r[0]) + (r[1] * r[1]) + (r[2] * r[2]) + (r[3] * r[3]);
+    s = 2.0 / n2;
+    R[0][0] = 1.0 - (s * ((r[2] * r[2]) + (r[3] * r[3])));
+    R[0][1] = s * ((r[1] * r[2]) - (r[0] * r[3]));
+    R[0][2] = s * ((r[1] * r[3]) + (r[0] * r[2]));
+    R[1][0] = s * ((r[1] * r[2]) + (r[0] * r[3]));
+    R[1][1] = 1.0 - (s * ((r[1] * r[1]) + (r[3] * r[3])));
+    R[1][2] = s * ((r[2] * r[3]) - (r[0] * r[1]));
+    R[2][0] = s * ((r[1] * r[3]) - (r[0] * r[2]));
+    R[2][1] = s * ((r[2] * r[3]) + (r[0] * r[1]));
+    R[2][2] = 1.0 - (s * ((r[1] * r[1]) + (r[2] * r[2])));
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            RB[i][j] = 0.0;
+            for (k = 0; k < 3; ++k) { RB[i][j] += R[i][k] * B[k][j]; }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            M[i][j] = 0.0;
+            for (k = 0; k < 3; ++k) { M[i][j] += B[k][i] * RB[k][j]; }
+        }
+    }
+    s = (M[2][1] > 1.0) ? 1.0 : ((M[2][1] < -1.0) ? -1.0 : M[2][1]);
+    attitude[0] = CHAPLYGIN_SLEIGH_ATAN2(-M[0][1], M[1][1]);
+    attitude[1] = CHAPLYGIN_SLEIGH_ASIN(s);
+    attitude[2] = CHAPLYGIN_SLEIGH_ATAN2(-M[2][0], M[2][2]);
+}
+
+void chaplygin_sleigh_initial_defaults(real_t init[CHAPLYGIN_SLEIGH_NINIT])
+{
+    init[CHAPLYGIN_SLEIGH_INIT_X] = 0.0;
+    init[CHAPLYGIN_SLEIGH_INIT_Y] = 0.0;
+    init[CHAPLYGIN_SLEIGH_INIT_YAW] = 0.0;
+    init[CHAPLYGIN_SLEIGH_INIT_ROLL] = 0.0;
+    init[CHAPLYGIN_SLEIGH_INIT_PITCH] = 0.0;
+    init[CHAPLYGIN_SLEIGH_INIT_V0X] = 0.0;
+    init[CHAPLYGIN_SLEIGH_INIT_OMEGA0Z] = 0.0;
+}
+
+int chaplygin_sleigh_initial_state(const real_t init[CHAPLYGIN_SLEIGH_NINIT], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
+{
+    real_t x[CHAPLYGIN_SLEIGH_NX];
+    int i;
+    int st;
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NINIT; ++i) {
+        if (!((init[i] - init[i]) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+    }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x[i] = 0.0; }
+    /* the attitude, then the position on the ground: x forward, y left */
+    chaplygin_sleigh_quat_from_attitude(&init[CHAPLYGIN_SLEIGH_INIT_YAW], &x[CHAPLYGIN_SLEIGH_X_QUAT_W]);
+    x[CHAPLYGIN_SLEIGH_X_POS_X] = init[CHAPLYGIN_SLEIGH_INIT_X];
+    x[CHAPLYGIN_SLEIGH_X_POS_Y] = init[CHAPLYGIN_SLEIGH_INIT_Y];
+    x[CHAPLYGIN_SLEIGH_X_V0X] = init[CHAPLYGIN_SLEIGH_INIT_V0X];
+    x[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = init[CHAPLYGIN_SLEIGH_INIT_OMEGA0Z];
+    {
+        /* a first height: the mean of the contacts' heights, taken off along up */
+        real_t hol[CHAPLYGIN_SLEIGH_NHOL];
+        real_t vel[CHAPLYGIN_SLEIGH_NLAMBDA];
+        real_t mean = 0.0;
+        st = chaplygin_sleigh_residuals(x, pw, hol, vel);
+        if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+        for (i = 0; i < 3; ++i) { mean += hol[i]; }
+        mean /= 3.0;
+        x[CHAPLYGIN_SLEIGH_X_POS_Z] -= mean;
+    }
+    /* onto the contacts (heights, pitch, followers), then the independent velocities as given and
+     * the dependent ones from them (eq. 11) */
+    st = chaplygin_sleigh_project(x, pw, x);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    x[CHAPLYGIN_SLEIGH_X_V0X] = init[CHAPLYGIN_SLEIGH_INIT_V0X];
+    x[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = init[CHAPLYGIN_SLEIGH_INIT_OMEGA0Z];
+    return chaplygin_sleigh_complete(x, pw, x_out);
 }
 
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the

@@ -41,6 +41,7 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
 #define CHAPLYGIN_SLEIGH_NHOL_JAC 9    /* NHOL x NFREE, row major */
 #define CHAPLYGIN_SLEIGH_NY 17          /* named outputs */
+#define CHAPLYGIN_SLEIGH_NINIT 7       /* initial values of chaplygin_sleigh_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CHAPLYGIN_SLEIGH_OK 0  /* success */
@@ -205,6 +206,53 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_Y_OMEGA0Y 15
 #define CHAPLYGIN_SLEIGH_Y_OMEGA0Z 16
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (0.0, 0.0, 1.0)   (gravity is -g up)
+ *     forward = (1.0, 0.0, 0.0)
+ *     left    = up x forward = (0.0, 1.0, 0.0)
+ * Orientation: x[CHAPLYGIN_SLEIGH_X_QUAT_W .. CHAPLYGIN_SLEIGH_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * chaplygin_sleigh_quat_from_attitude and chaplygin_sleigh_attitude_from_quat convert; the named outputs
+ * CHAPLYGIN_SLEIGH_Y_YAW, CHAPLYGIN_SLEIGH_Y_ROLL and CHAPLYGIN_SLEIGH_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void chaplygin_sleigh_quat_from_attitude(const chaplygin_sleigh_real attitude[3], chaplygin_sleigh_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void chaplygin_sleigh_attitude_from_quat(const chaplygin_sleigh_real q[4], chaplygin_sleigh_real attitude[3]);
+
+/* ---- initial values init[CHAPLYGIN_SLEIGH_NINIT] of chaplygin_sleigh_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  V0x                  m/s      0         independent velocity
+ *     6  Omega0z              rad/s    0         independent velocity
+ */
+#define CHAPLYGIN_SLEIGH_INIT_X 0
+#define CHAPLYGIN_SLEIGH_INIT_Y 1
+#define CHAPLYGIN_SLEIGH_INIT_YAW 2
+#define CHAPLYGIN_SLEIGH_INIT_ROLL 3
+#define CHAPLYGIN_SLEIGH_INIT_PITCH 4
+#define CHAPLYGIN_SLEIGH_INIT_V0X 5
+#define CHAPLYGIN_SLEIGH_INIT_OMEGA0Z 6
+
 /* Fill p with the model's default parameter values. */
 void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP]);
 
@@ -275,6 +323,22 @@ int chaplygin_sleigh_project(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX],
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int chaplygin_sleigh_complete(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void chaplygin_sleigh_initial_defaults(chaplygin_sleigh_real init[CHAPLYGIN_SLEIGH_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with chaplygin_sleigh_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given,
+ * then the height, the pitch and whatever else the contacts fix, by chaplygin_sleigh_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call chaplygin_sleigh_prepare first. Statuses:
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT (a value of init not finite), CHAPLYGIN_SLEIGH_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), CHAPLYGIN_SLEIGH_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * chaplygin_sleigh_residuals or chaplygin_sleigh_complete report. x_out is written only on success. */
+int chaplygin_sleigh_initial_state(const chaplygin_sleigh_real init[CHAPLYGIN_SLEIGH_NINIT], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                      chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * chaplygin_sleigh_project. x_next may alias x. */

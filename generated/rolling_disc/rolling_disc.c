@@ -122,67 +122,68 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     const real_t p_r = p[ROLLING_DISC_P_R];
     const real_t p_m = p[ROLLING_DISC_P_M];
     const real_t p_g = p[ROLLING_DISC_P_G];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    if (!((p_m) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    const real_t t0 = (p_r*p_r);
-    const real_t t1 = p_m*t0;
-    const real_t t2 = (0.25)*t1;
-    if (!((t2) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_I00 = t2;
-    const real_t b0_I11 = t2;
-    const real_t t3 = (0.5)*p_m;
-    const real_t b0_I22 = t0*t3;
-    /* parameter-only subexpressions */
-    const real_t pc = p_g*p_m;
-    const real_t pc_0 = (0.5)*b0_I00;
-    const real_t pc_1 = (0.5)*b0_I11;
-    const real_t pc_2 = (0.5)*b0_I22;
-    const real_t pc_3 = t3;
-    const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
-    const real_t t5 = (0.0625)*t4;
-    if (!((t5) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    const real_t t6 = (p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r);
-    if (!(((0.03125)*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    const real_t t7 = ROLLING_DISC_TOL_PARAMETER*t1;
-    if (!((t2 + t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    if (!((t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    const real_t t8 = ROLLING_DISC_TOL_PARAMETER*t4;
-    if (!((t5 + t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    if (!((t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    if (!((p_r) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-    const real_t out0_ = p_r;  /* r */
-    const real_t out1_ = p_m;  /* m */
-    const real_t out2_ = p_g;  /* g */
-    const real_t out3_ = b0_I00;  /* b0_I00 */
-    const real_t out4_ = b0_I11;  /* b0_I11 */
-    const real_t out5_ = b0_I22;  /* b0_I22 */
-    const real_t out6_ = pc;  /* pc */
-    const real_t out7_ = pc_0;  /* pc_0 */
-    const real_t out8_ = pc_1;  /* pc_1 */
-    const real_t out9_ = pc_2;  /* pc_2 */
-    const real_t out10_ = pc_3;  /* pc_3 */
     {
+        if (!((p_m) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        const real_t t0 = (p_r*p_r);
+        const real_t t1 = p_m*t0;
+        const real_t t2 = (0.25)*t1;
+        if (!((t2) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        /* body inertias at the frame origins (eq. 7) */
+        const real_t b0_I00 = t2;
+        const real_t b0_I11 = t2;
+        const real_t t3 = (0.5)*p_m;
+        const real_t b0_I22 = t0*t3;
+        /* parameter-only subexpressions */
+        const real_t pc = p_g*p_m;
+        const real_t pc_0 = (0.5)*b0_I00;
+        const real_t pc_1 = (0.5)*b0_I11;
+        const real_t pc_2 = (0.5)*b0_I22;
+        const real_t pc_3 = t3;
+        const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
+        const real_t t5 = (0.0625)*t4;
+        if (!((t5) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        const real_t t6 = (p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r);
+        if (!(((0.03125)*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        const real_t t7 = ROLLING_DISC_TOL_PARAMETER*t1;
+        if (!((t2 + t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        const real_t t8 = ROLLING_DISC_TOL_PARAMETER*t4;
+        if (!((t5 + t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((p_r) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        const real_t out0_ = p_r;  /* r */
+        const real_t out1_ = p_m;  /* m */
+        const real_t out2_ = p_g;  /* g */
+        const real_t out3_ = b0_I00;  /* b0_I00 */
+        const real_t out4_ = b0_I11;  /* b0_I11 */
+        const real_t out5_ = b0_I22;  /* b0_I22 */
+        const real_t out6_ = pc;  /* pc */
+        const real_t out7_ = pc_0;  /* pc_0 */
+        const real_t out8_ = pc_1;  /* pc_1 */
+        const real_t out9_ = pc_2;  /* pc_2 */
+        const real_t out10_ = pc_3;  /* pc_3 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             out10_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        pw[ROLLING_DISC_PW_P_R] = out0_;
+        pw[ROLLING_DISC_PW_P_M] = out1_;
+        pw[ROLLING_DISC_PW_P_G] = out2_;
+        pw[ROLLING_DISC_PW_B0_I00] = out3_;
+        pw[ROLLING_DISC_PW_B0_I11] = out4_;
+        pw[ROLLING_DISC_PW_B0_I22] = out5_;
+        pw[ROLLING_DISC_PW_PC] = out6_;
+        pw[ROLLING_DISC_PW_PC_0] = out7_;
+        pw[ROLLING_DISC_PW_PC_1] = out8_;
+        pw[ROLLING_DISC_PW_PC_2] = out9_;
+        pw[ROLLING_DISC_PW_PC_3] = out10_;
     }
-    pw[ROLLING_DISC_PW_P_R] = out0_;
-    pw[ROLLING_DISC_PW_P_M] = out1_;
-    pw[ROLLING_DISC_PW_P_G] = out2_;
-    pw[ROLLING_DISC_PW_B0_I00] = out3_;
-    pw[ROLLING_DISC_PW_B0_I11] = out4_;
-    pw[ROLLING_DISC_PW_B0_I22] = out5_;
-    pw[ROLLING_DISC_PW_PC] = out6_;
-    pw[ROLLING_DISC_PW_PC_0] = out7_;
-    pw[ROLLING_DISC_PW_PC_1] = out8_;
-    pw[ROLLING_DISC_PW_PC_2] = out9_;
-    pw[ROLLING_DISC_PW_PC_3] = out10_;
 done_:
     return st_;
 }
@@ -210,126 +211,127 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    const real_t t12 = x_V0z*p_m;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = x_Omega0y*t12;
-    const real_t b0_fvy = -x_Omega0x*t12;
-    const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-    const real_t t13 = x_Omega0z*b0_I22;
-    const real_t b0_fwx = x_Omega0y*t13;
-    const real_t b0_fwy = -x_Omega0x*t13;
-    const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-    const real_t t14 = x_Omega0x*up0_z;
-    const real_t t15 = x_Omega0y*up0_z;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
-    const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
-    const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
-    const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-    const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
-    const real_t t16 = p_m*rim_Py;
-    /* M H and F - tau */
-    const real_t MH0_2 = t16;
-    const real_t t17 = p_m*rim_Px;
-    const real_t MH1_2 = -t17;
-    const real_t MH2_0 = -t16;
-    const real_t MH2_1 = t17;
-    const real_t g0 = b0_fvx + (pc*up0_x);
-    const real_t g1 = b0_fvy + (pc*up0_y);
-    const real_t g2 = b0_fvz + (pc*up0_z);
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
-    if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-    const real_t Mr0_1 = -MH2_1*rim_Py;
-    const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
-    const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
-    const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
-    const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
-    const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-    if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_Dinv2 = (1.0/Mr2_2);
-    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-    const real_t nud_x2 = -fr2*nud_Dinv2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
-    const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
-    const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t t18 = x_quat_z*t0;
-    const real_t t19 = 2.0*t11;
-    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
-    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
-    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
-    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
-    const real_t out4_ = (x_V0x*(-t19 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t18)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t18)) + (x_V0y*(-t19 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-    const real_t out7_ = nud_x0;  /* Omega0x */
-    const real_t out8_ = nud_x1;  /* Omega0y */
-    const real_t out9_ = nud_x2;  /* Omega0z */
-    const real_t out10_ = aD0;  /* V0x */
-    const real_t out11_ = aD1;  /* V0y */
-    const real_t out12_ = aD2;  /* V0z */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t t12 = x_V0z*p_m;
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = x_Omega0y*t12;
+        const real_t b0_fvy = -x_Omega0x*t12;
+        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const real_t t13 = x_Omega0z*b0_I22;
+        const real_t b0_fwx = x_Omega0y*t13;
+        const real_t b0_fwy = -x_Omega0x*t13;
+        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const real_t t14 = x_Omega0x*up0_z;
+        const real_t t15 = x_Omega0y*up0_z;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
+        const real_t dt_rim_k = dt_rim_inv*p_r;
+        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
+        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
+        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        const real_t t16 = p_m*rim_Py;
+        /* M H and F - tau */
+        const real_t MH0_2 = t16;
+        const real_t t17 = p_m*rim_Px;
+        const real_t MH1_2 = -t17;
+        const real_t MH2_0 = -t16;
+        const real_t MH2_1 = t17;
+        const real_t g0 = b0_fvx + (pc*up0_x);
+        const real_t g1 = b0_fvy + (pc*up0_y);
+        const real_t g2 = b0_fvz + (pc*up0_z);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+        if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+        const real_t Mr0_1 = -MH2_1*rim_Py;
+        const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+        const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+        const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+        const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+        const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
+        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+        const real_t nud_Dinv0 = (1.0/Mr0_0);
+        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+        if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+        const real_t nud_Dinv1 = (1.0/nud_D1);
+        const real_t nud_Dinv2 = (1.0/Mr2_2);
+        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+        const real_t nud_x2 = -fr2*nud_Dinv2;
+        const real_t nud_x1 = nud_Dinv1*nud_y1;
+        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+        const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
+        const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
+        const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t t18 = x_quat_z*t0;
+        const real_t t19 = 2.0*t11;
+        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
+        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
+        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
+        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
+        const real_t out4_ = (x_V0x*(-t19 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t18)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t18)) + (x_V0y*(-t19 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const real_t out7_ = nud_x0;  /* Omega0x */
+        const real_t out8_ = nud_x1;  /* Omega0y */
+        const real_t out9_ = nud_x2;  /* Omega0z */
+        const real_t out10_ = aD0;  /* V0x */
+        const real_t out11_ = aD1;  /* V0y */
+        const real_t out12_ = aD2;  /* V0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        xdot[ROLLING_DISC_X_QUAT_W] = out0_;
+        xdot[ROLLING_DISC_X_QUAT_X] = out1_;
+        xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
+        xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
+        xdot[ROLLING_DISC_X_POS_X] = out4_;
+        xdot[ROLLING_DISC_X_POS_Y] = out5_;
+        xdot[ROLLING_DISC_X_POS_Z] = out6_;
+        xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
+        xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
+        xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
+        xdot[ROLLING_DISC_X_V0X] = out10_;
+        xdot[ROLLING_DISC_X_V0Y] = out11_;
+        xdot[ROLLING_DISC_X_V0Z] = out12_;
     }
-    xdot[ROLLING_DISC_X_QUAT_W] = out0_;
-    xdot[ROLLING_DISC_X_QUAT_X] = out1_;
-    xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
-    xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
-    xdot[ROLLING_DISC_X_POS_X] = out4_;
-    xdot[ROLLING_DISC_X_POS_Y] = out5_;
-    xdot[ROLLING_DISC_X_POS_Z] = out6_;
-    xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
-    xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
-    xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
-    xdot[ROLLING_DISC_X_V0X] = out10_;
-    xdot[ROLLING_DISC_X_V0Y] = out11_;
-    xdot[ROLLING_DISC_X_V0Z] = out12_;
 done_:
     return st_;
 }
@@ -364,139 +366,140 @@ static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const re
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    const real_t t12 = x_V0z*p_m;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = x_Omega0y*t12;
-    const real_t b0_fvy = -x_Omega0x*t12;
-    const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-    const real_t t13 = x_Omega0z*b0_I22;
-    const real_t b0_fwx = x_Omega0y*t13;
-    const real_t b0_fwy = -x_Omega0x*t13;
-    const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-    const real_t t14 = x_Omega0x*up0_z;
-    const real_t t15 = x_Omega0y*up0_z;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
-    const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
-    const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
-    const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-    const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
-    const real_t t16 = p_m*rim_Py;
-    /* M H and F - tau */
-    const real_t MH0_2 = t16;
-    const real_t t17 = p_m*rim_Px;
-    const real_t MH1_2 = -t17;
-    const real_t MH2_0 = -t16;
-    const real_t MH2_1 = t17;
-    const real_t t18 = b0_fvx + (pc*up0_x);
-    const real_t g0 = t18;
-    const real_t t19 = b0_fvy + (pc*up0_y);
-    const real_t g1 = t19;
-    const real_t t20 = b0_fvz + (pc*up0_z);
-    const real_t g2 = t20;
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
-    if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-    const real_t Mr0_1 = -MH2_1*rim_Py;
-    const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
-    const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
-    const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
-    const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
-    const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-    if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_Dinv2 = (1.0/Mr2_2);
-    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-    const real_t nud_x2 = -fr2*nud_Dinv2;
-    const real_t nud_x1 = nud_Dinv1*nud_y1;
-    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
-    const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
-    const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = (aD0*p_m) + t18;
-    const real_t res1 = (aD1*p_m) + t19;
-    const real_t res2 = (aD2*p_m) + t20;
-    const real_t t21 = x_quat_z*t0;
-    const real_t t22 = 2.0*t11;
-    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
-    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
-    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
-    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
-    const real_t out4_ = (x_V0x*(-t22 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t21)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t21)) + (x_V0y*(-t22 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-    const real_t out7_ = nud_x0;  /* Omega0x */
-    const real_t out8_ = nud_x1;  /* Omega0y */
-    const real_t out9_ = nud_x2;  /* Omega0z */
-    const real_t out10_ = aD0;  /* V0x */
-    const real_t out11_ = aD1;  /* V0y */
-    const real_t out12_ = aD2;  /* V0z */
-    const real_t out13_ = res0;  /* lambda1 */
-    const real_t out14_ = res1;  /* lambda2 */
-    const real_t out15_ = res2;  /* lambda3 */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t t12 = x_V0z*p_m;
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = x_Omega0y*t12;
+        const real_t b0_fvy = -x_Omega0x*t12;
+        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const real_t t13 = x_Omega0z*b0_I22;
+        const real_t b0_fwx = x_Omega0y*t13;
+        const real_t b0_fwy = -x_Omega0x*t13;
+        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const real_t t14 = x_Omega0x*up0_z;
+        const real_t t15 = x_Omega0y*up0_z;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
+        const real_t dt_rim_k = dt_rim_inv*p_r;
+        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
+        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
+        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        const real_t t16 = p_m*rim_Py;
+        /* M H and F - tau */
+        const real_t MH0_2 = t16;
+        const real_t t17 = p_m*rim_Px;
+        const real_t MH1_2 = -t17;
+        const real_t MH2_0 = -t16;
+        const real_t MH2_1 = t17;
+        const real_t t18 = b0_fvx + (pc*up0_x);
+        const real_t g0 = t18;
+        const real_t t19 = b0_fvy + (pc*up0_y);
+        const real_t g1 = t19;
+        const real_t t20 = b0_fvz + (pc*up0_z);
+        const real_t g2 = t20;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+        if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+        const real_t Mr0_1 = -MH2_1*rim_Py;
+        const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+        const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+        const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+        const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+        const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
+        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+        const real_t nud_Dinv0 = (1.0/Mr0_0);
+        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+        if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
+        const real_t nud_Dinv1 = (1.0/nud_D1);
+        const real_t nud_Dinv2 = (1.0/Mr2_2);
+        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+        const real_t nud_x2 = -fr2*nud_Dinv2;
+        const real_t nud_x1 = nud_Dinv1*nud_y1;
+        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+        const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
+        const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
+        const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+        const real_t res0 = (aD0*p_m) + t18;
+        const real_t res1 = (aD1*p_m) + t19;
+        const real_t res2 = (aD2*p_m) + t20;
+        const real_t t21 = x_quat_z*t0;
+        const real_t t22 = 2.0*t11;
+        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
+        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
+        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
+        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
+        const real_t out4_ = (x_V0x*(-t22 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t21)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t21)) + (x_V0y*(-t22 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const real_t out7_ = nud_x0;  /* Omega0x */
+        const real_t out8_ = nud_x1;  /* Omega0y */
+        const real_t out9_ = nud_x2;  /* Omega0z */
+        const real_t out10_ = aD0;  /* V0x */
+        const real_t out11_ = aD1;  /* V0y */
+        const real_t out12_ = aD2;  /* V0z */
+        const real_t out13_ = res0;  /* lambda1 */
+        const real_t out14_ = res1;  /* lambda2 */
+        const real_t out15_ = res2;  /* lambda3 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        xdot[ROLLING_DISC_X_QUAT_W] = out0_;
+        xdot[ROLLING_DISC_X_QUAT_X] = out1_;
+        xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
+        xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
+        xdot[ROLLING_DISC_X_POS_X] = out4_;
+        xdot[ROLLING_DISC_X_POS_Y] = out5_;
+        xdot[ROLLING_DISC_X_POS_Z] = out6_;
+        xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
+        xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
+        xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
+        xdot[ROLLING_DISC_X_V0X] = out10_;
+        xdot[ROLLING_DISC_X_V0Y] = out11_;
+        xdot[ROLLING_DISC_X_V0Z] = out12_;
+        lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
+        lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
+        lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out15_;
     }
-    xdot[ROLLING_DISC_X_QUAT_W] = out0_;
-    xdot[ROLLING_DISC_X_QUAT_X] = out1_;
-    xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
-    xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
-    xdot[ROLLING_DISC_X_POS_X] = out4_;
-    xdot[ROLLING_DISC_X_POS_Y] = out5_;
-    xdot[ROLLING_DISC_X_POS_Z] = out6_;
-    xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
-    xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
-    xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
-    xdot[ROLLING_DISC_X_V0X] = out10_;
-    xdot[ROLLING_DISC_X_V0Y] = out11_;
-    xdot[ROLLING_DISC_X_V0Z] = out12_;
-    lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
-    lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
-    lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out15_;
 done_:
     return st_;
 }
@@ -529,27 +532,28 @@ int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING
     const real_t pc_1 = pw[ROLLING_DISC_PW_PC_1];
     const real_t pc_2 = pw[ROLLING_DISC_PW_PC_2];
     const real_t pc_3 = pw[ROLLING_DISC_PW_PC_3];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* energy */
-    const real_t T = ((x_Omega0x*x_Omega0x)*pc_0) + ((x_Omega0y*x_Omega0y)*pc_1) + ((x_Omega0z*x_Omega0z)*pc_2) + (pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
-    const real_t V = pc*x_pos_z;
-    const real_t out0_ = T;  /* T */
-    const real_t out1_ = V;  /* V */
-    const real_t out2_ = T + V;  /* E */
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* energy */
+        const real_t T = ((x_Omega0x*x_Omega0x)*pc_0) + ((x_Omega0y*x_Omega0y)*pc_1) + ((x_Omega0z*x_Omega0z)*pc_2) + (pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
+        const real_t V = pc*x_pos_z;
+        const real_t out0_ = T;  /* T */
+        const real_t out1_ = V;  /* V */
+        const real_t out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        energy[ROLLING_DISC_ENERGY_T] = out0_;
+        energy[ROLLING_DISC_ENERGY_V] = out1_;
+        energy[ROLLING_DISC_ENERGY_E] = out2_;
     }
-    energy[ROLLING_DISC_ENERGY_T] = out0_;
-    energy[ROLLING_DISC_ENERGY_V] = out1_;
-    energy[ROLLING_DISC_ENERGY_E] = out2_;
 done_:
     return st_;
 }
@@ -571,41 +575,42 @@ int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLL
     const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    /* contact point velocities and heights */
-    const real_t rim_vPx = -(x_Omega0z*rim_Py) + x_V0x;
-    const real_t rim_vPy = (x_Omega0z*rim_Px) + x_V0y;
-    const real_t rim_vPz = (x_Omega0x*rim_Py) - (x_Omega0y*rim_Px) + x_V0z;
-    const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
-    const real_t out0_ = rim_height;  /* height_rim */
-    const real_t out1_ = rim_vPx;  /* cv_rim_x */
-    const real_t out2_ = rim_vPy;  /* cv_rim_y */
-    const real_t out3_ = rim_vPz;  /* cv_rim_z */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        /* contact point velocities and heights */
+        const real_t rim_vPx = -(x_Omega0z*rim_Py) + x_V0x;
+        const real_t rim_vPy = (x_Omega0z*rim_Px) + x_V0y;
+        const real_t rim_vPz = (x_Omega0x*rim_Py) - (x_Omega0y*rim_Px) + x_V0z;
+        const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
+        const real_t out0_ = rim_height;  /* height_rim */
+        const real_t out1_ = rim_vPx;  /* cv_rim_x */
+        const real_t out2_ = rim_vPy;  /* cv_rim_y */
+        const real_t out3_ = rim_vPz;  /* cv_rim_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
+        velocity[ROLLING_DISC_CV_RIM_X] = out1_;
+        velocity[ROLLING_DISC_CV_RIM_Y] = out2_;
+        velocity[ROLLING_DISC_CV_RIM_Z] = out3_;
     }
-    holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
-    velocity[ROLLING_DISC_CV_RIM_X] = out1_;
-    velocity[ROLLING_DISC_CV_RIM_Y] = out2_;
-    velocity[ROLLING_DISC_CV_RIM_Z] = out3_;
 done_:
     return st_;
 }
@@ -621,34 +626,35 @@ int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    /* contact point velocities and heights */
-    const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
-    const real_t out0_ = rim_height;  /* height_rim */
-    const real_t out1_ = 1.0;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        /* contact point velocities and heights */
+        const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
+        const real_t out0_ = rim_height;  /* height_rim */
+        const real_t out1_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
+        jacobian[0] = out1_;
     }
-    holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
-    jacobian[0] = out1_;
 done_:
     return st_;
 }
@@ -671,84 +677,85 @@ int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
     const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = 2.0*x_quat_z;
-    const real_t t3 = x_quat_x*t2;
-    const real_t t4 = -t1 + t3;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t4;
-    const real_t t5 = x_quat_x*t0;
-    const real_t t6 = x_quat_y*t2;
-    const real_t t7 = t5 + t6;
-    const real_t up0_y = t7;
-    const real_t t10 = (x_quat_z*x_quat_z);
-    const real_t t8 = (x_quat_x*x_quat_x);
-    const real_t t9 = (x_quat_y*x_quat_y);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    const real_t t11 = -t1 - t3;
-    /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t11;
-    const real_t t12 = -t5 + t6;
-    const real_t Rsae11 = t12;
-    const real_t Rsae20 = -t7;
-    const real_t t13 = 2.0*t8;
-    const real_t t14 = (2.0*t9) - 1.0;
-    const real_t Rsae21 = -t13 - t14;
-    const real_t Rsae22 = t4;
-    const real_t t15 = x_quat_z*t0;
-    const real_t t16 = 2.0*t10;
-    const real_t t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
-    const real_t out0_ = ROLLING_DISC_ATAN2(-Rsae01, Rsae11);  /* yaw */
-    const real_t out1_ = ROLLING_DISC_ATAN2(Rsae21, ROLLING_DISC_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-    const real_t out2_ = ROLLING_DISC_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = ROLLING_DISC_ATAN2(-rim_Py, -rim_Px) + 3.141592653589793;  /* psi */
-    const real_t out4_ = x_pos_x;  /* x */
-    const real_t out5_ = x_pos_y;  /* y */
-    const real_t out6_ = x_pos_x + (rim_Px*(-t14 - t16)) + (rim_Py*((2.0*x_quat_x*x_quat_y) - t15));  /* rim_x */
-    const real_t out7_ = x_pos_y + (rim_Px*((2.0*x_quat_x*x_quat_y) + t15)) + (rim_Py*(-t13 - t16 + 1.0));  /* rim_y */
-    const real_t out8_ = t12*t17;  /* rim_hx */
-    const real_t out9_ = t11*t17;  /* rim_hy */
-    const real_t out10_ = x_V0x;  /* V0x */
-    const real_t out11_ = x_V0y;  /* V0y */
-    const real_t out12_ = x_V0z;  /* V0z */
-    const real_t out13_ = x_Omega0x;  /* Omega0x */
-    const real_t out14_ = x_Omega0y;  /* Omega0y */
-    const real_t out15_ = x_Omega0z;  /* Omega0z */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = 2.0*x_quat_z;
+        const real_t t3 = x_quat_x*t2;
+        const real_t t4 = -t1 + t3;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t4;
+        const real_t t5 = x_quat_x*t0;
+        const real_t t6 = x_quat_y*t2;
+        const real_t t7 = t5 + t6;
+        const real_t up0_y = t7;
+        const real_t t10 = (x_quat_z*x_quat_z);
+        const real_t t8 = (x_quat_x*x_quat_x);
+        const real_t t9 = (x_quat_y*x_quat_y);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t t11 = -t1 - t3;
+        /* attitude in Meijaard's axes (x forward, y right, z down) */
+        const real_t Rsae01 = t11;
+        const real_t t12 = -t5 + t6;
+        const real_t Rsae11 = t12;
+        const real_t Rsae20 = -t7;
+        const real_t t13 = 2.0*t8;
+        const real_t t14 = (2.0*t9) - 1.0;
+        const real_t Rsae21 = -t13 - t14;
+        const real_t Rsae22 = t4;
+        const real_t t15 = x_quat_z*t0;
+        const real_t t16 = 2.0*t10;
+        const real_t t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
+        const real_t out0_ = ROLLING_DISC_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const real_t out1_ = ROLLING_DISC_ATAN2(Rsae21, ROLLING_DISC_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const real_t out2_ = ROLLING_DISC_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const real_t out3_ = ROLLING_DISC_ATAN2(-rim_Py, -rim_Px) + 3.141592653589793;  /* psi */
+        const real_t out4_ = x_pos_x;  /* x */
+        const real_t out5_ = x_pos_y;  /* y */
+        const real_t out6_ = x_pos_x + (rim_Px*(-t14 - t16)) + (rim_Py*((2.0*x_quat_x*x_quat_y) - t15));  /* rim_x */
+        const real_t out7_ = x_pos_y + (rim_Px*((2.0*x_quat_x*x_quat_y) + t15)) + (rim_Py*(-t13 - t16 + 1.0));  /* rim_y */
+        const real_t out8_ = t12*t17;  /* rim_hx */
+        const real_t out9_ = t11*t17;  /* rim_hy */
+        const real_t out10_ = x_V0x;  /* V0x */
+        const real_t out11_ = x_V0y;  /* V0y */
+        const real_t out12_ = x_V0z;  /* V0z */
+        const real_t out13_ = x_Omega0x;  /* Omega0x */
+        const real_t out14_ = x_Omega0y;  /* Omega0y */
+        const real_t out15_ = x_Omega0z;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        y[ROLLING_DISC_Y_YAW] = out0_;
+        y[ROLLING_DISC_Y_ROLL] = out1_;
+        y[ROLLING_DISC_Y_PITCH] = out2_;
+        y[ROLLING_DISC_Y_PSI] = out3_;
+        y[ROLLING_DISC_Y_X] = out4_;
+        y[ROLLING_DISC_Y_Y] = out5_;
+        y[ROLLING_DISC_Y_RIM_X] = out6_;
+        y[ROLLING_DISC_Y_RIM_Y] = out7_;
+        y[ROLLING_DISC_Y_RIM_HX] = out8_;
+        y[ROLLING_DISC_Y_RIM_HY] = out9_;
+        y[ROLLING_DISC_Y_V0X] = out10_;
+        y[ROLLING_DISC_Y_V0Y] = out11_;
+        y[ROLLING_DISC_Y_V0Z] = out12_;
+        y[ROLLING_DISC_Y_OMEGA0X] = out13_;
+        y[ROLLING_DISC_Y_OMEGA0Y] = out14_;
+        y[ROLLING_DISC_Y_OMEGA0Z] = out15_;
     }
-    y[ROLLING_DISC_Y_YAW] = out0_;
-    y[ROLLING_DISC_Y_ROLL] = out1_;
-    y[ROLLING_DISC_Y_PITCH] = out2_;
-    y[ROLLING_DISC_Y_PSI] = out3_;
-    y[ROLLING_DISC_Y_X] = out4_;
-    y[ROLLING_DISC_Y_Y] = out5_;
-    y[ROLLING_DISC_Y_RIM_X] = out6_;
-    y[ROLLING_DISC_Y_RIM_Y] = out7_;
-    y[ROLLING_DISC_Y_RIM_HX] = out8_;
-    y[ROLLING_DISC_Y_RIM_HY] = out9_;
-    y[ROLLING_DISC_Y_V0X] = out10_;
-    y[ROLLING_DISC_Y_V0Y] = out11_;
-    y[ROLLING_DISC_Y_V0Z] = out12_;
-    y[ROLLING_DISC_Y_OMEGA0X] = out13_;
-    y[ROLLING_DISC_Y_OMEGA0Y] = out14_;
-    y[ROLLING_DISC_Y_OMEGA0Z] = out15_;
 done_:
     return st_;
 }
@@ -766,38 +773,39 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
     const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
     const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t vD0 = x_Omega0z*rim_Py;
-    const real_t vD1 = -x_Omega0z*rim_Px;
-    const real_t vD2 = -(x_Omega0x*rim_Py) + (x_Omega0y*rim_Px);
-    const real_t out0_ = vD0;
-    const real_t out1_ = vD1;
-    const real_t out2_ = vD2;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t vD0 = x_Omega0z*rim_Py;
+        const real_t vD1 = -x_Omega0z*rim_Px;
+        const real_t vD2 = -(x_Omega0x*rim_Py) + (x_Omega0y*rim_Px);
+        const real_t out0_ = vD0;
+        const real_t out1_ = vD1;
+        const real_t out2_ = vD2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        vD[0] = out0_;
+        vD[1] = out1_;
+        vD[2] = out2_;
     }
-    vD[0] = out0_;
-    vD[1] = out1_;
-    vD[2] = out2_;
 done_:
     return st_;
 }
@@ -812,65 +820,66 @@ static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const
     const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    const real_t out0_ = 1.0;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = 0.0;
-    const real_t out5_ = -rim_Py;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = 1.0;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = 0.0;
-    const real_t out10_ = 0.0;
-    const real_t out11_ = rim_Px;
-    const real_t out12_ = 0.0;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = 1.0;
-    const real_t out15_ = rim_Py;
-    const real_t out16_ = -rim_Px;
-    const real_t out17_ = 0.0;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t out0_ = 1.0;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = 0.0;
+        const real_t out5_ = -rim_Py;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = 1.0;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = 0.0;
+        const real_t out10_ = 0.0;
+        const real_t out11_ = rim_Px;
+        const real_t out12_ = 0.0;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = 1.0;
+        const real_t out15_ = rim_Py;
+        const real_t out16_ = -rim_Px;
+        const real_t out17_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        C[0] = out0_;
+        C[1] = out1_;
+        C[2] = out2_;
+        C[3] = out3_;
+        C[4] = out4_;
+        C[5] = out5_;
+        C[6] = out6_;
+        C[7] = out7_;
+        C[8] = out8_;
+        C[9] = out9_;
+        C[10] = out10_;
+        C[11] = out11_;
+        C[12] = out12_;
+        C[13] = out13_;
+        C[14] = out14_;
+        C[15] = out15_;
+        C[16] = out16_;
+        C[17] = out17_;
     }
-    C[0] = out0_;
-    C[1] = out1_;
-    C[2] = out2_;
-    C[3] = out3_;
-    C[4] = out4_;
-    C[5] = out5_;
-    C[6] = out6_;
-    C[7] = out7_;
-    C[8] = out8_;
-    C[9] = out9_;
-    C[10] = out10_;
-    C[11] = out11_;
-    C[12] = out12_;
-    C[13] = out13_;
-    C[14] = out14_;
-    C[15] = out15_;
-    C[16] = out16_;
-    C[17] = out17_;
 done_:
     return st_;
 }
@@ -897,215 +906,216 @@ static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real
     const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
     const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-    if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-    const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-    const real_t rim_k = p_r*rim_inv;
-    const real_t rim_Px = -rim_k*up0_x;
-    const real_t rim_Py = -rim_k*up0_y;
-    const real_t t12 = x_V0z*p_m;
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = x_Omega0y*t12;
-    const real_t b0_fvy = -x_Omega0x*t12;
-    const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-    const real_t t13 = x_Omega0z*b0_I22;
-    const real_t b0_fwx = x_Omega0y*t13;
-    const real_t b0_fwy = -x_Omega0x*t13;
-    const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-    const real_t t14 = x_Omega0x*up0_z;
-    const real_t t15 = x_Omega0y*up0_z;
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
-    const real_t dt_rim_k = dt_rim_inv*p_r;
-    const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
-    const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-    const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
-    const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-    const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
-    /* M H and F - tau */
-    const real_t g0 = b0_fvx + (pc*up0_x);
-    const real_t g1 = b0_fvy + (pc*up0_y);
-    const real_t g2 = b0_fvz + (pc*up0_z);
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t t16 = x_quat_z*t0;
-    const real_t t17 = 2.0*t11;
-    const real_t out0_ = p_m;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = 0.0;
-    const real_t out5_ = 0.0;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = p_m;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = 0.0;
-    const real_t out10_ = 0.0;
-    const real_t out11_ = 0.0;
-    const real_t out12_ = 0.0;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = p_m;
-    const real_t out15_ = 0.0;
-    const real_t out16_ = 0.0;
-    const real_t out17_ = 0.0;
-    const real_t out18_ = 0.0;
-    const real_t out19_ = 0.0;
-    const real_t out20_ = 0.0;
-    const real_t out21_ = b0_I00;
-    const real_t out22_ = 0.0;
-    const real_t out23_ = 0.0;
-    const real_t out24_ = 0.0;
-    const real_t out25_ = 0.0;
-    const real_t out26_ = 0.0;
-    const real_t out27_ = 0.0;
-    const real_t out28_ = b0_I11;
-    const real_t out29_ = 0.0;
-    const real_t out30_ = 0.0;
-    const real_t out31_ = 0.0;
-    const real_t out32_ = 0.0;
-    const real_t out33_ = 0.0;
-    const real_t out34_ = 0.0;
-    const real_t out35_ = b0_I22;
-    const real_t out36_ = g0;
-    const real_t out37_ = g1;
-    const real_t out38_ = g2;
-    const real_t out39_ = b0_fwx;
-    const real_t out40_ = b0_fwy;
-    const real_t out41_ = b0_fwz;
-    const real_t out42_ = 1.0;
-    const real_t out43_ = 0.0;
-    const real_t out44_ = 0.0;
-    const real_t out45_ = 0.0;
-    const real_t out46_ = 0.0;
-    const real_t out47_ = -rim_Py;
-    const real_t out48_ = 0.0;
-    const real_t out49_ = 1.0;
-    const real_t out50_ = 0.0;
-    const real_t out51_ = 0.0;
-    const real_t out52_ = 0.0;
-    const real_t out53_ = rim_Px;
-    const real_t out54_ = 0.0;
-    const real_t out55_ = 0.0;
-    const real_t out56_ = 1.0;
-    const real_t out57_ = rim_Py;
-    const real_t out58_ = -rim_Px;
-    const real_t out59_ = 0.0;
-    const real_t out60_ = dt_rim_vPx;
-    const real_t out61_ = dt_rim_vPy;
-    const real_t out62_ = dt_rim_vPz;
-    const real_t out63_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);
-    const real_t out64_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);
-    const real_t out65_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);
-    const real_t out66_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);
-    const real_t out67_ = (x_V0x*(-t17 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t16)) + (x_V0z*((x_quat_x*t4) + t1));
-    const real_t out68_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t16)) + (x_V0y*(-t17 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-    const real_t out69_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t t12 = x_V0z*p_m;
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = x_Omega0y*t12;
+        const real_t b0_fvy = -x_Omega0x*t12;
+        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const real_t t13 = x_Omega0z*b0_I22;
+        const real_t b0_fwx = x_Omega0y*t13;
+        const real_t b0_fwy = -x_Omega0x*t13;
+        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const real_t t14 = x_Omega0x*up0_z;
+        const real_t t15 = x_Omega0y*up0_z;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
+        const real_t dt_rim_k = dt_rim_inv*p_r;
+        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
+        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
+        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        /* M H and F - tau */
+        const real_t g0 = b0_fvx + (pc*up0_x);
+        const real_t g1 = b0_fvy + (pc*up0_y);
+        const real_t g2 = b0_fvz + (pc*up0_z);
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t t16 = x_quat_z*t0;
+        const real_t t17 = 2.0*t11;
+        const real_t out0_ = p_m;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = 0.0;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = p_m;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = 0.0;
+        const real_t out10_ = 0.0;
+        const real_t out11_ = 0.0;
+        const real_t out12_ = 0.0;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = p_m;
+        const real_t out15_ = 0.0;
+        const real_t out16_ = 0.0;
+        const real_t out17_ = 0.0;
+        const real_t out18_ = 0.0;
+        const real_t out19_ = 0.0;
+        const real_t out20_ = 0.0;
+        const real_t out21_ = b0_I00;
+        const real_t out22_ = 0.0;
+        const real_t out23_ = 0.0;
+        const real_t out24_ = 0.0;
+        const real_t out25_ = 0.0;
+        const real_t out26_ = 0.0;
+        const real_t out27_ = 0.0;
+        const real_t out28_ = b0_I11;
+        const real_t out29_ = 0.0;
+        const real_t out30_ = 0.0;
+        const real_t out31_ = 0.0;
+        const real_t out32_ = 0.0;
+        const real_t out33_ = 0.0;
+        const real_t out34_ = 0.0;
+        const real_t out35_ = b0_I22;
+        const real_t out36_ = g0;
+        const real_t out37_ = g1;
+        const real_t out38_ = g2;
+        const real_t out39_ = b0_fwx;
+        const real_t out40_ = b0_fwy;
+        const real_t out41_ = b0_fwz;
+        const real_t out42_ = 1.0;
+        const real_t out43_ = 0.0;
+        const real_t out44_ = 0.0;
+        const real_t out45_ = 0.0;
+        const real_t out46_ = 0.0;
+        const real_t out47_ = -rim_Py;
+        const real_t out48_ = 0.0;
+        const real_t out49_ = 1.0;
+        const real_t out50_ = 0.0;
+        const real_t out51_ = 0.0;
+        const real_t out52_ = 0.0;
+        const real_t out53_ = rim_Px;
+        const real_t out54_ = 0.0;
+        const real_t out55_ = 0.0;
+        const real_t out56_ = 1.0;
+        const real_t out57_ = rim_Py;
+        const real_t out58_ = -rim_Px;
+        const real_t out59_ = 0.0;
+        const real_t out60_ = dt_rim_vPx;
+        const real_t out61_ = dt_rim_vPy;
+        const real_t out62_ = dt_rim_vPz;
+        const real_t out63_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);
+        const real_t out64_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);
+        const real_t out65_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);
+        const real_t out66_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);
+        const real_t out67_ = (x_V0x*(-t17 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t16)) + (x_V0z*((x_quat_x*t4) + t1));
+        const real_t out68_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t16)) + (x_V0y*(-t17 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const real_t out69_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
-            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
-            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
-            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
-            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
-            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
+            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
+            (out36_ + out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ +
+            out45_ + (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ +
+            (out54_ + out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ +
+            out63_))))) + (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_));
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+        M[9] = out9_;
+        M[10] = out10_;
+        M[11] = out11_;
+        M[12] = out12_;
+        M[13] = out13_;
+        M[14] = out14_;
+        M[15] = out15_;
+        M[16] = out16_;
+        M[17] = out17_;
+        M[18] = out18_;
+        M[19] = out19_;
+        M[20] = out20_;
+        M[21] = out21_;
+        M[22] = out22_;
+        M[23] = out23_;
+        M[24] = out24_;
+        M[25] = out25_;
+        M[26] = out26_;
+        M[27] = out27_;
+        M[28] = out28_;
+        M[29] = out29_;
+        M[30] = out30_;
+        M[31] = out31_;
+        M[32] = out32_;
+        M[33] = out33_;
+        M[34] = out34_;
+        M[35] = out35_;
+        g[0] = out36_;
+        g[1] = out37_;
+        g[2] = out38_;
+        g[3] = out39_;
+        g[4] = out40_;
+        g[5] = out41_;
+        C[0] = out42_;
+        C[1] = out43_;
+        C[2] = out44_;
+        C[3] = out45_;
+        C[4] = out46_;
+        C[5] = out47_;
+        C[6] = out48_;
+        C[7] = out49_;
+        C[8] = out50_;
+        C[9] = out51_;
+        C[10] = out52_;
+        C[11] = out53_;
+        C[12] = out54_;
+        C[13] = out55_;
+        C[14] = out56_;
+        C[15] = out57_;
+        C[16] = out58_;
+        C[17] = out59_;
+        cdv[0] = out60_;
+        cdv[1] = out61_;
+        cdv[2] = out62_;
+        rates[0] = out63_;
+        rates[1] = out64_;
+        rates[2] = out65_;
+        rates[3] = out66_;
+        rates[4] = out67_;
+        rates[5] = out68_;
+        rates[6] = out69_;
     }
-    M[0] = out0_;
-    M[1] = out1_;
-    M[2] = out2_;
-    M[3] = out3_;
-    M[4] = out4_;
-    M[5] = out5_;
-    M[6] = out6_;
-    M[7] = out7_;
-    M[8] = out8_;
-    M[9] = out9_;
-    M[10] = out10_;
-    M[11] = out11_;
-    M[12] = out12_;
-    M[13] = out13_;
-    M[14] = out14_;
-    M[15] = out15_;
-    M[16] = out16_;
-    M[17] = out17_;
-    M[18] = out18_;
-    M[19] = out19_;
-    M[20] = out20_;
-    M[21] = out21_;
-    M[22] = out22_;
-    M[23] = out23_;
-    M[24] = out24_;
-    M[25] = out25_;
-    M[26] = out26_;
-    M[27] = out27_;
-    M[28] = out28_;
-    M[29] = out29_;
-    M[30] = out30_;
-    M[31] = out31_;
-    M[32] = out32_;
-    M[33] = out33_;
-    M[34] = out34_;
-    M[35] = out35_;
-    g[0] = out36_;
-    g[1] = out37_;
-    g[2] = out38_;
-    g[3] = out39_;
-    g[4] = out40_;
-    g[5] = out41_;
-    C[0] = out42_;
-    C[1] = out43_;
-    C[2] = out44_;
-    C[3] = out45_;
-    C[4] = out46_;
-    C[5] = out47_;
-    C[6] = out48_;
-    C[7] = out49_;
-    C[8] = out50_;
-    C[9] = out51_;
-    C[10] = out52_;
-    C[11] = out53_;
-    C[12] = out54_;
-    C[13] = out55_;
-    C[14] = out56_;
-    C[15] = out57_;
-    C[16] = out58_;
-    C[17] = out59_;
-    cdv[0] = out60_;
-    cdv[1] = out61_;
-    cdv[2] = out62_;
-    rates[0] = out63_;
-    rates[1] = out64_;
-    rates[2] = out65_;
-    rates[3] = out66_;
-    rates[4] = out67_;
-    rates[5] = out68_;
-    rates[6] = out69_;
 done_:
     return st_;
 }
@@ -1120,36 +1130,37 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
     const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
     const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = ROLLING_DISC_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-    const real_t out0_ = 1.0;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = 1.0;
-    const real_t out5_ = 0.0;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = 0.0;
-    const real_t out8_ = 1.0;
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        const real_t out0_ = 1.0;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = 1.0;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = 0.0;
+        const real_t out8_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        T[0] = out0_;
+        T[1] = out1_;
+        T[2] = out2_;
+        T[3] = out3_;
+        T[4] = out4_;
+        T[5] = out5_;
+        T[6] = out6_;
+        T[7] = out7_;
+        T[8] = out8_;
     }
-    T[0] = out0_;
-    T[1] = out1_;
-    T[2] = out2_;
-    T[3] = out3_;
-    T[4] = out4_;
-    T[5] = out5_;
-    T[6] = out6_;
-    T[7] = out7_;
-    T[8] = out8_;
 done_:
     return st_;
 }
@@ -1509,6 +1520,133 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { x_out[i] = xw[i]; }
     return ROLLING_DISC_OK;
+}
+
+/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
+static void rolling_disc_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+{
+    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
+    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
+    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
+    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
+}
+
+void rolling_disc_quat_from_attitude(const real_t attitude[3], real_t q[4])
+{
+    /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
+    static const real_t q0[4] = { 0.5, -0.5, -0.5, -0.5 };
+    const real_t cy = ROLLING_DISC_COS(0.5 * attitude[0]);
+    const real_t sy = ROLLING_DISC_SIN(0.5 * attitude[0]);
+    const real_t cr = ROLLING_DISC_COS(0.5 * attitude[1]);
+    const real_t sr = ROLLING_DISC_SIN(0.5 * attitude[1]);
+    const real_t cp = ROLLING_DISC_COS(0.5 * attitude[2]);
+    const real_t sp = ROLLING_DISC_SIN(0.5 * attitude[2]);
+    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    real_t a[4];
+    real_t b[4];
+    int i;
+    rolling_disc_quat_mul(qy, qr, a);
+    rolling_disc_quat_mul(a, qp, b);
+    rolling_disc_quat_mul(b, q0, a);
+    for (i = 0; i < 4; ++i) { q[i] = (a[0] < 0.0) ? -a[i] : a[i]; }   /* the sign with w >= 0 */
+}
+
+void rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
+{
+    /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
+    static const real_t q0c[4] = { 0.5, 0.5, 0.5, 0.5 };
+    static const real_t B[3][3] = {
+        { 1.0, -0.0, -0.0 },
+        { 0.0, -1.0, -0.0 },
+        { 0.0, -0.0, -1.0 } };
+    real_t r[4];
+    real_t R[3][3];
+    real_t RB[3][3];
+    real_t M[3][3];
+    real_t n2;
+    real_t s;
+    int i;
+    int j;
+    int k;
+    rolling_disc_quat_mul(q, q0c, r);
+    n2 = (r[0] * r[0]) + (r[1] * r[1]) + (r[2] * r[2]) + (r[3] * r[3]);
+    s = 2.0 / n2;
+    R[0][0] = 1.0 - (s * ((r[2] * r[2]) + (r[3] * r[3])));
+    R[0][1] = s * ((r[1] * r[2]) - (r[0] * r[3]));
+    R[0][2] = s * ((r[1] * r[3]) + (r[0] * r[2]));
+    R[1][0] = s * ((r[1] * r[2]) + (r[0] * r[3]));
+    R[1][1] = 1.0 - (s * ((r[1] * r[1]) + (r[3] * r[3])));
+    R[1][2] = s * ((r[2] * r[3]) - (r[0] * r[1]));
+    R[2][0] = s * ((r[1] * r[3]) - (r[0] * r[2]));
+    R[2][1] = s * ((r[2] * r[3]) + (r[0] * r[1]));
+    R[2][2] = 1.0 - (s * ((r[1] * r[1]) + (r[2] * r[2])));
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            RB[i][j] = 0.0;
+            for (k = 0; k < 3; ++k) { RB[i][j] += R[i][k] * B[k][j]; }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            M[i][j] = 0.0;
+            for (k = 0; k < 3; ++k) { M[i][j] += B[k][i] * RB[k][j]; }
+        }
+    }
+    s = (M[2][1] > 1.0) ? 1.0 : ((M[2][1] < -1.0) ? -1.0 : M[2][1]);
+    attitude[0] = ROLLING_DISC_ATAN2(-M[0][1], M[1][1]);
+    attitude[1] = ROLLING_DISC_ASIN(s);
+    attitude[2] = ROLLING_DISC_ATAN2(-M[2][0], M[2][2]);
+}
+
+void rolling_disc_initial_defaults(real_t init[ROLLING_DISC_NINIT])
+{
+    init[ROLLING_DISC_INIT_X] = 0.0;
+    init[ROLLING_DISC_INIT_Y] = 0.0;
+    init[ROLLING_DISC_INIT_YAW] = 0.0;
+    init[ROLLING_DISC_INIT_ROLL] = 0.0;
+    init[ROLLING_DISC_INIT_PITCH] = 0.0;
+    init[ROLLING_DISC_INIT_OMEGA0X] = 0.0;
+    init[ROLLING_DISC_INIT_OMEGA0Y] = 0.0;
+    init[ROLLING_DISC_INIT_OMEGA0Z] = 0.0;
+}
+
+int rolling_disc_initial_state(const real_t init[ROLLING_DISC_NINIT], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
+{
+    real_t x[ROLLING_DISC_NX];
+    int i;
+    int st;
+    for (i = 0; i < ROLLING_DISC_NINIT; ++i) {
+        if (!((init[i] - init[i]) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }
+    }
+    for (i = 0; i < ROLLING_DISC_NX; ++i) { x[i] = 0.0; }
+    /* the attitude, then the position on the ground: x forward, y left */
+    rolling_disc_quat_from_attitude(&init[ROLLING_DISC_INIT_YAW], &x[ROLLING_DISC_X_QUAT_W]);
+    x[ROLLING_DISC_X_POS_X] = init[ROLLING_DISC_INIT_X];
+    x[ROLLING_DISC_X_POS_Y] = init[ROLLING_DISC_INIT_Y];
+    x[ROLLING_DISC_X_OMEGA0X] = init[ROLLING_DISC_INIT_OMEGA0X];
+    x[ROLLING_DISC_X_OMEGA0Y] = init[ROLLING_DISC_INIT_OMEGA0Y];
+    x[ROLLING_DISC_X_OMEGA0Z] = init[ROLLING_DISC_INIT_OMEGA0Z];
+    {
+        /* a first height: the mean of the contacts' heights, taken off along up */
+        real_t hol[ROLLING_DISC_NHOL];
+        real_t vel[ROLLING_DISC_NLAMBDA];
+        real_t mean = 0.0;
+        st = rolling_disc_residuals(x, pw, hol, vel);
+        if (st != ROLLING_DISC_OK) { return st; }
+        for (i = 0; i < 1; ++i) { mean += hol[i]; }
+        mean /= 1.0;
+        x[ROLLING_DISC_X_POS_Z] -= mean;
+    }
+    /* onto the contacts (heights, pitch, followers), then the independent velocities as given and
+     * the dependent ones from them (eq. 11) */
+    st = rolling_disc_project(x, pw, x);
+    if (st != ROLLING_DISC_OK) { return st; }
+    x[ROLLING_DISC_X_OMEGA0X] = init[ROLLING_DISC_INIT_OMEGA0X];
+    x[ROLLING_DISC_X_OMEGA0Y] = init[ROLLING_DISC_INIT_OMEGA0Y];
+    x[ROLLING_DISC_X_OMEGA0Z] = init[ROLLING_DISC_INIT_OMEGA0Z];
+    return rolling_disc_complete(x, pw, x_out);
 }
 
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the

@@ -42,6 +42,7 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_NFREE 1       /* free coordinates of the projection: height */
 #define ROLLING_DISC_NHOL_JAC 1    /* NHOL x NFREE, row major */
 #define ROLLING_DISC_NY 16          /* named outputs */
+#define ROLLING_DISC_NINIT 8       /* initial values of rolling_disc_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define ROLLING_DISC_OK 0  /* success */
@@ -173,6 +174,55 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_Y_OMEGA0Y 14
 #define ROLLING_DISC_Y_OMEGA0Z 15
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (0.0, 0.0, 1.0)   (gravity is -g up)
+ *     forward = (1.0, 0.0, 0.0)
+ *     left    = up x forward = (0.0, 1.0, 0.0)
+ * Orientation: x[ROLLING_DISC_X_QUAT_W .. ROLLING_DISC_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (1.0, 0.0, 0.0) and (0.0, 1.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * rolling_disc_quat_from_attitude and rolling_disc_attitude_from_quat convert; the named outputs
+ * ROLLING_DISC_Y_YAW, ROLLING_DISC_Y_ROLL and ROLLING_DISC_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void rolling_disc_quat_from_attitude(const rolling_disc_real attitude[3], rolling_disc_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void rolling_disc_attitude_from_quat(const rolling_disc_real q[4], rolling_disc_real attitude[3]);
+
+/* ---- initial values init[ROLLING_DISC_NINIT] of rolling_disc_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  Omega0x              rad/s    0         independent velocity
+ *     6  Omega0y              rad/s    0         independent velocity
+ *     7  Omega0z              rad/s    0         independent velocity
+ */
+#define ROLLING_DISC_INIT_X 0
+#define ROLLING_DISC_INIT_Y 1
+#define ROLLING_DISC_INIT_YAW 2
+#define ROLLING_DISC_INIT_ROLL 3
+#define ROLLING_DISC_INIT_PITCH 4
+#define ROLLING_DISC_INIT_OMEGA0X 5
+#define ROLLING_DISC_INIT_OMEGA0Y 6
+#define ROLLING_DISC_INIT_OMEGA0Z 7
+
 /* Fill p with the model's default parameter values. */
 void rolling_disc_default_parameters(rolling_disc_real p[ROLLING_DISC_NP]);
 
@@ -243,6 +293,22 @@ int rolling_disc_project(const rolling_disc_real x[ROLLING_DISC_NX], const rolli
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int rolling_disc_complete(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void rolling_disc_initial_defaults(rolling_disc_real init[ROLLING_DISC_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with rolling_disc_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given,
+ * then the height and whatever else the contacts fix, by rolling_disc_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call rolling_disc_prepare first. Statuses:
+ * ROLLING_DISC_ERR_ARGUMENT (a value of init not finite), ROLLING_DISC_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), ROLLING_DISC_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * rolling_disc_residuals or rolling_disc_complete report. x_out is written only on success. */
+int rolling_disc_initial_state(const rolling_disc_real init[ROLLING_DISC_NINIT], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                      rolling_disc_real x_out[ROLLING_DISC_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * rolling_disc_project. x_next may alias x. */

@@ -42,6 +42,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_NFREE 3       /* free coordinates of the projection: height, pitch, roll */
 #define SNAKEBOARD_NHOL_JAC 12    /* NHOL x NFREE, row major */
 #define SNAKEBOARD_NY 22          /* named outputs */
+#define SNAKEBOARD_NINIT 12       /* initial values of snakeboard_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define SNAKEBOARD_OK 0  /* success */
@@ -293,6 +294,63 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_Y_PHIFDOT 20
 #define SNAKEBOARD_Y_PHIBDOT 21
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (0.0, 0.0, 1.0)   (gravity is -g up)
+ *     forward = (1.0, 0.0, 0.0)
+ *     left    = up x forward = (0.0, 1.0, 0.0)
+ * Orientation: x[SNAKEBOARD_X_QUAT_W .. SNAKEBOARD_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * snakeboard_quat_from_attitude and snakeboard_attitude_from_quat convert; the named outputs
+ * SNAKEBOARD_Y_YAW, SNAKEBOARD_Y_ROLL and SNAKEBOARD_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void snakeboard_quat_from_attitude(const snakeboard_real attitude[3], snakeboard_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void snakeboard_attitude_from_quat(const snakeboard_real q[4], snakeboard_real attitude[3]);
+
+/* ---- initial values init[SNAKEBOARD_NINIT] of snakeboard_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  psi                  rad      0         joint angle
+ *     6  phif                 rad      0         joint angle
+ *     7  phib                 rad      0         joint angle
+ *     8  V0x                  m/s      0         independent velocity
+ *     9  psidot               rad/s    0         independent velocity
+ *    10  phifdot              rad/s    0         independent velocity
+ *    11  phibdot              rad/s    0         independent velocity
+ */
+#define SNAKEBOARD_INIT_X 0
+#define SNAKEBOARD_INIT_Y 1
+#define SNAKEBOARD_INIT_YAW 2
+#define SNAKEBOARD_INIT_ROLL 3
+#define SNAKEBOARD_INIT_PITCH 4
+#define SNAKEBOARD_INIT_PSI 5
+#define SNAKEBOARD_INIT_PHIF 6
+#define SNAKEBOARD_INIT_PHIB 7
+#define SNAKEBOARD_INIT_V0X 8
+#define SNAKEBOARD_INIT_PSIDOT 9
+#define SNAKEBOARD_INIT_PHIFDOT 10
+#define SNAKEBOARD_INIT_PHIBDOT 11
+
 /* Fill p with the model's default parameter values. */
 void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
 
@@ -363,6 +421,22 @@ int snakeboard_project(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int snakeboard_complete(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void snakeboard_initial_defaults(snakeboard_real init[SNAKEBOARD_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with snakeboard_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given,
+ * then the height, the pitch and whatever else the contacts fix, by snakeboard_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call snakeboard_prepare first. Statuses:
+ * SNAKEBOARD_ERR_ARGUMENT (a value of init not finite), SNAKEBOARD_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), SNAKEBOARD_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * snakeboard_residuals or snakeboard_complete report. x_out is written only on success. */
+int snakeboard_initial_state(const snakeboard_real init[SNAKEBOARD_NINIT], const snakeboard_real pw[SNAKEBOARD_NPW],
+                      snakeboard_real x_out[SNAKEBOARD_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * snakeboard_project. x_next may alias x. */

@@ -138,212 +138,213 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
     const real_t p_Iwd = p[TWO_WHEELED_ROBOT_P_IWD];
     const real_t p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
     const real_t p_g = p[TWO_WHEELED_ROBOT_P_G];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    if (!((p_mb) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((p_Ibx) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    /* body inertias at the frame origins (eq. 7) */
-    const real_t b0_hz = p_l*p_mb;
-    const real_t t0 = (p_l*p_l)*p_mb;
-    const real_t b0_I00 = p_Ibx + t0;
-    const real_t b0_I11 = p_Iby + t0;
-    const real_t t1 = p_d*p_mw;
-    /* inertias of the bodies with the rotors they carry (eq. 7) */
-    const real_t b0_1_hy = t1;
-    const real_t t2 = p_Iwd + ((p_d*p_d)*p_mw);
-    const real_t t3 = b0_I00 + t2;
-    const real_t b0_1_I00 = t3;
-    const real_t t4 = p_Iwa + b0_I11;
-    const real_t b0_1_I11 = t4;
-    const real_t t5 = p_Ibz + t2;
-    const real_t b0_1_I22 = t5;
-    const real_t t6 = -t1;
-    const real_t b0_2_hy = b0_1_hy + t6;
-    const real_t b0_2_I00 = b0_1_I00 + t2;
-    const real_t b0_2_I11 = p_Iwa + b0_1_I11;
-    const real_t b0_2_I22 = b0_1_I22 + t2;
-    /* backward recursion: composite inertias M+ (Appendix A) */
-    const real_t c0_2_hy = t6;
-    const real_t c0_2_I00 = t3;
-    const real_t c0_2_I11 = t4;
-    const real_t c0_2_I22 = t5;
-    const real_t c0_1_hy = c0_2_hy + t1;
-    const real_t c0_1_I00 = c0_2_I00 + t2;
-    const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-    const real_t c0_1_I22 = c0_2_I22 + t2;
-    const real_t t7 = 2.0*p_d;
-    /* LU factorisation of the dependent constraint block C_D */
-    const real_t lu_a2_2_1 = t7;
-    const real_t lu_inv2 = (1.0/lu_a2_2_1);
-    const real_t lu_a4_4_3 = t7;
-    const real_t lu_inv4 = (1.0/lu_a4_4_3);
-    const real_t t8 = p_mb + (2.0*p_mw);
-    const real_t t9 = (1.0/t8);
-    const real_t t10 = b0_2_hy*t9;
-    /* parameter-only subexpressions */
-    const real_t pc = t10;
-    const real_t t11 = b0_hz*t9;
-    const real_t pc_0 = -t11;
-    const real_t pc_1 = t8;
-    const real_t pc_2 = t11;
-    const real_t pc_3 = -t10;
-    const real_t t12 = (b0_2_hy*b0_2_hy);
-    const real_t pc_4 = b0_2_I22 - (t12*t9);
-    const real_t pc_5 = b0_hz*t10;
-    const real_t t13 = (b0_hz*b0_hz);
-    const real_t pc_6 = b0_2_I11 - (t13*t9);
-    const real_t t14 = (1.0/(t8*t8));
-    const real_t t15 = b0_2_I00 - (t14*t8*(t12 + t13));
-    const real_t pc_7 = t15;
-    const real_t pc_8 = -t15;
-    const real_t pc_9 = p_g*t8;
-    const real_t t16 = c0_1_hy*p_g;
-    const real_t pc_10 = t16;
-    const real_t t17 = b0_hz*p_g;
-    const real_t pc_11 = -t17;
-    const real_t pc_12 = t17;
-    const real_t pc_13 = -t16;
-    const real_t t18 = (0.5)*p_Ibz;
-    const real_t pc_14 = t18;
-    const real_t t19 = (0.5)*p_Iwa;
-    const real_t pc_15 = t19;
-    const real_t pc_16 = (0.5)*p_mb;
-    const real_t pc_17 = (0.5)*p_mw;
-    const real_t pc_18 = p_g*p_mw;
-    const real_t t20 = p_Ibx*p_Iby;
-    if (!((t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t21 = p_Ibz*t20;
-    if (!((t21) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t22 = p_Ibx + p_Iby + p_Ibz;
-    const real_t t23 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t22;
-    const real_t t24 = (0.5)*p_Ibx;
-    const real_t t25 = (0.5)*p_Iby;
-    const real_t t26 = t18 - t24 + t25;
-    if (!((t23 + t26) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t27 = t18 + t24 - t25;
-    if (!((t23 + t27) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t28 = -t18 + t24 + t25;
-    if (!((t23 + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t29 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22);
-    if (!(((t26*t27) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!(((t26*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!(((t27*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t30 = (p_Iby*p_Iby);
-    const real_t t31 = (0.125)*p_Ibx;
-    const real_t t32 = (p_Ibz*p_Ibz);
-    const real_t t33 = (p_Ibx*p_Ibx);
-    const real_t t34 = (0.125)*p_Iby;
-    const real_t t35 = (0.125)*p_Ibz;
-    if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22)) - (0.25*t21) + (t30*t31) + (t30*t35) + (t31*t32) + (t32*t34) + (t33*t34) + (t33*t35)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((p_mw) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((p_Iwd) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t36 = (p_Iwd*p_Iwd);
-    if (!((t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((p_Iwa*t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t37 = p_Iwa + (2.0*p_Iwd);
-    const real_t t38 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t37;
-    if (!((t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((p_Iwd - t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t t39 = (0.25)*(p_Iwa*p_Iwa);
-    const real_t t40 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37);
-    if (!((t39 + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!(((t19*(p_Iwd - t19)) + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t39) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37))) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((p_r) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-    const real_t out0_ = p_mb;  /* mb */
-    const real_t out1_ = p_l;  /* l */
-    const real_t out2_ = p_Ibx;  /* Ibx */
-    const real_t out3_ = p_Iby;  /* Iby */
-    const real_t out4_ = p_Ibz;  /* Ibz */
-    const real_t out5_ = p_d;  /* d */
-    const real_t out6_ = p_r;  /* r */
-    const real_t out7_ = p_mw;  /* mw */
-    const real_t out8_ = p_Iwd;  /* Iwd */
-    const real_t out9_ = p_Iwa;  /* Iwa */
-    const real_t out10_ = p_g;  /* g */
-    const real_t out11_ = b0_hz;  /* b0_hz */
-    const real_t out12_ = b0_I00;  /* b0_I00 */
-    const real_t out13_ = b0_I11;  /* b0_I11 */
-    const real_t out14_ = b0_2_hy;  /* b0_2_hy */
-    const real_t out15_ = c0_1_hy;  /* c0_1_hy */
-    const real_t out16_ = c0_1_I00;  /* c0_1_I00 */
-    const real_t out17_ = c0_1_I11;  /* c0_1_I11 */
-    const real_t out18_ = c0_1_I22;  /* c0_1_I22 */
-    const real_t out19_ = lu_inv2;  /* lu_inv2 */
-    const real_t out20_ = lu_inv4;  /* lu_inv4 */
-    const real_t out21_ = pc;  /* pc */
-    const real_t out22_ = pc_0;  /* pc_0 */
-    const real_t out23_ = pc_1;  /* pc_1 */
-    const real_t out24_ = pc_2;  /* pc_2 */
-    const real_t out25_ = pc_3;  /* pc_3 */
-    const real_t out26_ = pc_4;  /* pc_4 */
-    const real_t out27_ = pc_5;  /* pc_5 */
-    const real_t out28_ = pc_6;  /* pc_6 */
-    const real_t out29_ = pc_7;  /* pc_7 */
-    const real_t out30_ = pc_8;  /* pc_8 */
-    const real_t out31_ = pc_9;  /* pc_9 */
-    const real_t out32_ = pc_10;  /* pc_10 */
-    const real_t out33_ = pc_11;  /* pc_11 */
-    const real_t out34_ = pc_12;  /* pc_12 */
-    const real_t out35_ = pc_13;  /* pc_13 */
-    const real_t out36_ = pc_14;  /* pc_14 */
-    const real_t out37_ = pc_15;  /* pc_15 */
-    const real_t out38_ = pc_16;  /* pc_16 */
-    const real_t out39_ = pc_17;  /* pc_17 */
-    const real_t out40_ = pc_18;  /* pc_18 */
     {
+        if (!((p_mb) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Ibx) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        /* body inertias at the frame origins (eq. 7) */
+        const real_t b0_hz = p_l*p_mb;
+        const real_t t0 = (p_l*p_l)*p_mb;
+        const real_t b0_I00 = p_Ibx + t0;
+        const real_t b0_I11 = p_Iby + t0;
+        const real_t t1 = p_d*p_mw;
+        /* inertias of the bodies with the rotors they carry (eq. 7) */
+        const real_t b0_1_hy = t1;
+        const real_t t2 = p_Iwd + ((p_d*p_d)*p_mw);
+        const real_t t3 = b0_I00 + t2;
+        const real_t b0_1_I00 = t3;
+        const real_t t4 = p_Iwa + b0_I11;
+        const real_t b0_1_I11 = t4;
+        const real_t t5 = p_Ibz + t2;
+        const real_t b0_1_I22 = t5;
+        const real_t t6 = -t1;
+        const real_t b0_2_hy = b0_1_hy + t6;
+        const real_t b0_2_I00 = b0_1_I00 + t2;
+        const real_t b0_2_I11 = p_Iwa + b0_1_I11;
+        const real_t b0_2_I22 = b0_1_I22 + t2;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_2_hy = t6;
+        const real_t c0_2_I00 = t3;
+        const real_t c0_2_I11 = t4;
+        const real_t c0_2_I22 = t5;
+        const real_t c0_1_hy = c0_2_hy + t1;
+        const real_t c0_1_I00 = c0_2_I00 + t2;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const real_t c0_1_I22 = c0_2_I22 + t2;
+        const real_t t7 = 2.0*p_d;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_a2_2_1 = t7;
+        const real_t lu_inv2 = (1.0/lu_a2_2_1);
+        const real_t lu_a4_4_3 = t7;
+        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const real_t t8 = p_mb + (2.0*p_mw);
+        const real_t t9 = (1.0/t8);
+        const real_t t10 = b0_2_hy*t9;
+        /* parameter-only subexpressions */
+        const real_t pc = t10;
+        const real_t t11 = b0_hz*t9;
+        const real_t pc_0 = -t11;
+        const real_t pc_1 = t8;
+        const real_t pc_2 = t11;
+        const real_t pc_3 = -t10;
+        const real_t t12 = (b0_2_hy*b0_2_hy);
+        const real_t pc_4 = b0_2_I22 - (t12*t9);
+        const real_t pc_5 = b0_hz*t10;
+        const real_t t13 = (b0_hz*b0_hz);
+        const real_t pc_6 = b0_2_I11 - (t13*t9);
+        const real_t t14 = (1.0/(t8*t8));
+        const real_t t15 = b0_2_I00 - (t14*t8*(t12 + t13));
+        const real_t pc_7 = t15;
+        const real_t pc_8 = -t15;
+        const real_t pc_9 = p_g*t8;
+        const real_t t16 = c0_1_hy*p_g;
+        const real_t pc_10 = t16;
+        const real_t t17 = b0_hz*p_g;
+        const real_t pc_11 = -t17;
+        const real_t pc_12 = t17;
+        const real_t pc_13 = -t16;
+        const real_t t18 = (0.5)*p_Ibz;
+        const real_t pc_14 = t18;
+        const real_t t19 = (0.5)*p_Iwa;
+        const real_t pc_15 = t19;
+        const real_t pc_16 = (0.5)*p_mb;
+        const real_t pc_17 = (0.5)*p_mw;
+        const real_t pc_18 = p_g*p_mw;
+        const real_t t20 = p_Ibx*p_Iby;
+        if (!((t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t21 = p_Ibz*t20;
+        if (!((t21) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t22 = p_Ibx + p_Iby + p_Ibz;
+        const real_t t23 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t22;
+        const real_t t24 = (0.5)*p_Ibx;
+        const real_t t25 = (0.5)*p_Iby;
+        const real_t t26 = t18 - t24 + t25;
+        if (!((t23 + t26) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t27 = t18 + t24 - t25;
+        if (!((t23 + t27) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t28 = -t18 + t24 + t25;
+        if (!((t23 + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t29 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22);
+        if (!(((t26*t27) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((t26*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((t27*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t30 = (p_Iby*p_Iby);
+        const real_t t31 = (0.125)*p_Ibx;
+        const real_t t32 = (p_Ibz*p_Ibz);
+        const real_t t33 = (p_Ibx*p_Ibx);
+        const real_t t34 = (0.125)*p_Iby;
+        const real_t t35 = (0.125)*p_Ibz;
+        if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22)) - (0.25*t21) + (t30*t31) + (t30*t35) + (t31*t32) + (t32*t34) + (t33*t34) + (t33*t35)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_mw) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwd) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t36 = (p_Iwd*p_Iwd);
+        if (!((t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwa*t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t37 = p_Iwa + (2.0*p_Iwd);
+        const real_t t38 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t37;
+        if (!((t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwd - t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t39 = (0.25)*(p_Iwa*p_Iwa);
+        const real_t t40 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37);
+        if (!((t39 + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((t19*(p_Iwd - t19)) + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t39) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37))) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_r) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t out0_ = p_mb;  /* mb */
+        const real_t out1_ = p_l;  /* l */
+        const real_t out2_ = p_Ibx;  /* Ibx */
+        const real_t out3_ = p_Iby;  /* Iby */
+        const real_t out4_ = p_Ibz;  /* Ibz */
+        const real_t out5_ = p_d;  /* d */
+        const real_t out6_ = p_r;  /* r */
+        const real_t out7_ = p_mw;  /* mw */
+        const real_t out8_ = p_Iwd;  /* Iwd */
+        const real_t out9_ = p_Iwa;  /* Iwa */
+        const real_t out10_ = p_g;  /* g */
+        const real_t out11_ = b0_hz;  /* b0_hz */
+        const real_t out12_ = b0_I00;  /* b0_I00 */
+        const real_t out13_ = b0_I11;  /* b0_I11 */
+        const real_t out14_ = b0_2_hy;  /* b0_2_hy */
+        const real_t out15_ = c0_1_hy;  /* c0_1_hy */
+        const real_t out16_ = c0_1_I00;  /* c0_1_I00 */
+        const real_t out17_ = c0_1_I11;  /* c0_1_I11 */
+        const real_t out18_ = c0_1_I22;  /* c0_1_I22 */
+        const real_t out19_ = lu_inv2;  /* lu_inv2 */
+        const real_t out20_ = lu_inv4;  /* lu_inv4 */
+        const real_t out21_ = pc;  /* pc */
+        const real_t out22_ = pc_0;  /* pc_0 */
+        const real_t out23_ = pc_1;  /* pc_1 */
+        const real_t out24_ = pc_2;  /* pc_2 */
+        const real_t out25_ = pc_3;  /* pc_3 */
+        const real_t out26_ = pc_4;  /* pc_4 */
+        const real_t out27_ = pc_5;  /* pc_5 */
+        const real_t out28_ = pc_6;  /* pc_6 */
+        const real_t out29_ = pc_7;  /* pc_7 */
+        const real_t out30_ = pc_8;  /* pc_8 */
+        const real_t out31_ = pc_9;  /* pc_9 */
+        const real_t out32_ = pc_10;  /* pc_10 */
+        const real_t out33_ = pc_11;  /* pc_11 */
+        const real_t out34_ = pc_12;  /* pc_12 */
+        const real_t out35_ = pc_13;  /* pc_13 */
+        const real_t out36_ = pc_14;  /* pc_14 */
+        const real_t out37_ = pc_15;  /* pc_15 */
+        const real_t out38_ = pc_16;  /* pc_16 */
+        const real_t out39_ = pc_17;  /* pc_17 */
+        const real_t out40_ = pc_18;  /* pc_18 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
-            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
-            out37_ + (out38_ + out39_)) + out40_);
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
+            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
+            (out36_ + out37_ + (out38_ + out39_)) + out40_);
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        pw[TWO_WHEELED_ROBOT_PW_P_MB] = out0_;
+        pw[TWO_WHEELED_ROBOT_PW_P_L] = out1_;
+        pw[TWO_WHEELED_ROBOT_PW_P_IBX] = out2_;
+        pw[TWO_WHEELED_ROBOT_PW_P_IBY] = out3_;
+        pw[TWO_WHEELED_ROBOT_PW_P_IBZ] = out4_;
+        pw[TWO_WHEELED_ROBOT_PW_P_D] = out5_;
+        pw[TWO_WHEELED_ROBOT_PW_P_R] = out6_;
+        pw[TWO_WHEELED_ROBOT_PW_P_MW] = out7_;
+        pw[TWO_WHEELED_ROBOT_PW_P_IWD] = out8_;
+        pw[TWO_WHEELED_ROBOT_PW_P_IWA] = out9_;
+        pw[TWO_WHEELED_ROBOT_PW_P_G] = out10_;
+        pw[TWO_WHEELED_ROBOT_PW_B0_HZ] = out11_;
+        pw[TWO_WHEELED_ROBOT_PW_B0_I00] = out12_;
+        pw[TWO_WHEELED_ROBOT_PW_B0_I11] = out13_;
+        pw[TWO_WHEELED_ROBOT_PW_B0_2_HY] = out14_;
+        pw[TWO_WHEELED_ROBOT_PW_C0_1_HY] = out15_;
+        pw[TWO_WHEELED_ROBOT_PW_C0_1_I00] = out16_;
+        pw[TWO_WHEELED_ROBOT_PW_C0_1_I11] = out17_;
+        pw[TWO_WHEELED_ROBOT_PW_C0_1_I22] = out18_;
+        pw[TWO_WHEELED_ROBOT_PW_LU_INV2] = out19_;
+        pw[TWO_WHEELED_ROBOT_PW_LU_INV4] = out20_;
+        pw[TWO_WHEELED_ROBOT_PW_PC] = out21_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_0] = out22_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_1] = out23_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_2] = out24_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_3] = out25_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_4] = out26_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_5] = out27_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_6] = out28_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_7] = out29_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_8] = out30_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_9] = out31_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_10] = out32_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_11] = out33_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_12] = out34_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_13] = out35_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_14] = out36_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_15] = out37_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
+        pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
     }
-    pw[TWO_WHEELED_ROBOT_PW_P_MB] = out0_;
-    pw[TWO_WHEELED_ROBOT_PW_P_L] = out1_;
-    pw[TWO_WHEELED_ROBOT_PW_P_IBX] = out2_;
-    pw[TWO_WHEELED_ROBOT_PW_P_IBY] = out3_;
-    pw[TWO_WHEELED_ROBOT_PW_P_IBZ] = out4_;
-    pw[TWO_WHEELED_ROBOT_PW_P_D] = out5_;
-    pw[TWO_WHEELED_ROBOT_PW_P_R] = out6_;
-    pw[TWO_WHEELED_ROBOT_PW_P_MW] = out7_;
-    pw[TWO_WHEELED_ROBOT_PW_P_IWD] = out8_;
-    pw[TWO_WHEELED_ROBOT_PW_P_IWA] = out9_;
-    pw[TWO_WHEELED_ROBOT_PW_P_G] = out10_;
-    pw[TWO_WHEELED_ROBOT_PW_B0_HZ] = out11_;
-    pw[TWO_WHEELED_ROBOT_PW_B0_I00] = out12_;
-    pw[TWO_WHEELED_ROBOT_PW_B0_I11] = out13_;
-    pw[TWO_WHEELED_ROBOT_PW_B0_2_HY] = out14_;
-    pw[TWO_WHEELED_ROBOT_PW_C0_1_HY] = out15_;
-    pw[TWO_WHEELED_ROBOT_PW_C0_1_I00] = out16_;
-    pw[TWO_WHEELED_ROBOT_PW_C0_1_I11] = out17_;
-    pw[TWO_WHEELED_ROBOT_PW_C0_1_I22] = out18_;
-    pw[TWO_WHEELED_ROBOT_PW_LU_INV2] = out19_;
-    pw[TWO_WHEELED_ROBOT_PW_LU_INV4] = out20_;
-    pw[TWO_WHEELED_ROBOT_PW_PC] = out21_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_0] = out22_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_1] = out23_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_2] = out24_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_3] = out25_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_4] = out26_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_5] = out27_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_6] = out28_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_7] = out29_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_8] = out30_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_9] = out31_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_10] = out32_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_11] = out33_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_12] = out34_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_13] = out35_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_14] = out36_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_15] = out37_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_16] = out38_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_17] = out39_;
-    pw[TWO_WHEELED_ROBOT_PW_PC_18] = out40_;
 done_:
     return st_;
 }
@@ -394,220 +395,221 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_y4 = left_Px - right_Px;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t23 = -left_Px;
-    const real_t H0_z3 = -(H0_z4*p_d) - t23;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-    const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-    const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -(H1_z4*p_d) - t23;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-    const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-    const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z3 = -H2_z4*p_d;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t12 = (x_Omega0x*pc) + x_V0z;
-    const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
-    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_1*t14;
-    const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-    const real_t b0_fvy = pc_1*t16;
-    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-    const real_t b0_fvz = pc_1*t17;
-    const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-    const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-    const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
-    const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
-    const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
-    const real_t t20 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -x_Omega0z*t20;
-    const real_t b1_fwy = -x_Omega0x*t20;
-    const real_t t21 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -x_Omega0z*t21;
-    const real_t b2_fwy = -x_Omega0x*t21;
-    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t c0_2_fwx = b0_fwx + b2_fwx;
-    const real_t c0_2_fwz = b0_fwz - b2_fwy;
-    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-    const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-    const real_t t26 = (t24*up0_x) + (t25*up0_z);
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
-    const real_t dt_left_k = dt_left_inv*p_r;
-    const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
-    const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
-    const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-    const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
-    const real_t dt_right_k = dt_right_inv*p_r;
-    const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
-    const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
-    const real_t dt_right_vPy = b2_Wz*dt_right_Px;
-    /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
-    const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
-    const real_t Hd_z4 = Hd_y4*lu_inv4;
-    const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
-    const real_t Hd_z2 = Hd_y2*lu_inv2;
-    const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
-    const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
-    /* M H and F - tau */
-    const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
-    const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
-    const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
-    const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
-    const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
-    const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
-    const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
-    const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
-    const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
-    const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
-    const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
-    const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
-    const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
-    const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
-    const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
-    const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
-    const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
-    const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
-    const real_t g0 = b0_fvx + (pc_9*up0_x);
-    const real_t g1 = b0_fvy + (pc_9*up0_y);
-    const real_t g2 = b0_fvz + (pc_9*up0_z);
-    const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-    const real_t g4 = b0_fwy + (pc_12*up0_x);
-    const real_t g5 = c0_1_fwz + (pc_13*up0_x);
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
-    if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-    const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
-    const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
-    const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
-    const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
-    const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
-    const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
-    const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
-    const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
-    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
-    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
-    const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
-    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-    const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
-    const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t27 = x_quat_z*t0;
-    const real_t t28 = 2.0*t11;
-    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-    const real_t out4_ = (x_V0x*(-t28 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t27)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t27)) + (x_V0y*(-t28 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-    const real_t out7_ = x_rLdot;  /* rL */
-    const real_t out8_ = x_rRdot;  /* rR */
-    const real_t out9_ = nud_x0;  /* Omega0y */
-    const real_t out10_ = nud_x1;  /* rLdot */
-    const real_t out11_ = nud_x2;  /* rRdot */
-    const real_t out12_ = aD0;  /* V0x */
-    const real_t out13_ = aD1;  /* V0y */
-    const real_t out14_ = aD2;  /* V0z */
-    const real_t out15_ = aD3;  /* Omega0x */
-    const real_t out16_ = aD4;  /* Omega0z */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t22;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t22;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y2 = -left_Py + right_Py;
+        const real_t H0_y4 = left_Px - right_Px;
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t t23 = -left_Px;
+        const real_t H0_z3 = -(H0_z4*p_d) - t23;
+        const real_t H0_z2 = H0_y2*lu_inv2;
+        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const real_t H1_z4 = left_Px*lu_inv4;
+        const real_t H1_z3 = -(H1_z4*p_d) - t23;
+        const real_t H1_z2 = -left_Py*lu_inv2;
+        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const real_t H2_z4 = -lu_inv4*right_Px;
+        const real_t H2_z3 = -H2_z4*p_d;
+        const real_t H2_z2 = lu_inv2*right_Py;
+        const real_t H2_z1 = H2_z2*p_d;
+        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        const real_t t12 = (x_Omega0x*pc) + x_V0z;
+        const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
+        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_1*t14;
+        const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const real_t b0_fvy = pc_1*t16;
+        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const real_t b0_fvz = pc_1*t17;
+        const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
+        const real_t t20 = p_Iwa*x_rLdot;
+        const real_t b1_fwx = -x_Omega0z*t20;
+        const real_t b1_fwy = -x_Omega0x*t20;
+        const real_t t21 = p_Iwa*x_rRdot;
+        const real_t b2_fwx = -x_Omega0z*t21;
+        const real_t b2_fwy = -x_Omega0x*t21;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t c0_2_fwx = b0_fwx + b2_fwx;
+        const real_t c0_2_fwz = b0_fwz - b2_fwy;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t26 = (t24*up0_x) + (t25*up0_z);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
+        const real_t dt_left_k = dt_left_inv*p_r;
+        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
+        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
+        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
+        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
+        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
+        const real_t dt_right_k = dt_right_inv*p_r;
+        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
+        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
+        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
+        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
+        const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
+        const real_t Hd_z4 = Hd_y4*lu_inv4;
+        const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
+        const real_t Hd_z2 = Hd_y2*lu_inv2;
+        const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+        const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+        const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+        const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        const real_t g0 = b0_fvx + (pc_9*up0_x);
+        const real_t g1 = b0_fvy + (pc_9*up0_y);
+        const real_t g2 = b0_fvz + (pc_9*up0_z);
+        const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const real_t g4 = b0_fwy + (pc_12*up0_x);
+        const real_t g5 = c0_1_fwz + (pc_13*up0_x);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+        if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
+        const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+        const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+        const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+        const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+        const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+        const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+        const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
+        const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
+        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+        const real_t nud_Dinv0 = (1.0/Mr0_0);
+        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
+        const real_t nud_Dinv1 = (1.0/nud_D1);
+        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
+        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
+        const real_t nud_Dinv2 = (1.0/nud_D2);
+        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const real_t nud_x2 = nud_Dinv2*nud_y2;
+        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
+        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+        const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+        const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+        const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+        const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        const real_t t27 = x_quat_z*t0;
+        const real_t t28 = 2.0*t11;
+        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const real_t out4_ = (x_V0x*(-t28 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t27)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t27)) + (x_V0y*(-t28 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const real_t out7_ = x_rLdot;  /* rL */
+        const real_t out8_ = x_rRdot;  /* rR */
+        const real_t out9_ = nud_x0;  /* Omega0y */
+        const real_t out10_ = nud_x1;  /* rLdot */
+        const real_t out11_ = nud_x2;  /* rRdot */
+        const real_t out12_ = aD0;  /* V0x */
+        const real_t out13_ = aD1;  /* V0y */
+        const real_t out14_ = aD2;  /* V0z */
+        const real_t out15_ = aD3;  /* Omega0x */
+        const real_t out16_ = aD4;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
+        xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
+        xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
+        xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
+        xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
+        xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
+        xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
+        xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
+        xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
+        xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
+        xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
+        xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
+        xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
+        xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
     }
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
-    xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
-    xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
-    xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
-    xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
-    xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
-    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
-    xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
-    xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
-    xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
-    xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
-    xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
-    xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
-    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
 done_:
     return st_;
 }
@@ -665,248 +667,249 @@ static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_y4 = left_Px - right_Px;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t23 = -left_Px;
-    const real_t H0_z3 = -(H0_z4*p_d) - t23;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-    const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-    const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -(H1_z4*p_d) - t23;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-    const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-    const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z3 = -H2_z4*p_d;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t12 = (x_Omega0x*pc) + x_V0z;
-    const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
-    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_1*t14;
-    const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-    const real_t b0_fvy = pc_1*t16;
-    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-    const real_t b0_fvz = pc_1*t17;
-    const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-    const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-    const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
-    const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
-    const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
-    const real_t t20 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -x_Omega0z*t20;
-    const real_t b1_fwy = -x_Omega0x*t20;
-    const real_t t21 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -x_Omega0z*t21;
-    const real_t b2_fwy = -x_Omega0x*t21;
-    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t c0_2_fwx = b0_fwx + b2_fwx;
-    const real_t c0_2_fwz = b0_fwz - b2_fwy;
-    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-    const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-    const real_t t26 = (t24*up0_x) + (t25*up0_z);
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
-    const real_t dt_left_k = dt_left_inv*p_r;
-    const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
-    const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
-    const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-    const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
-    const real_t dt_right_k = dt_right_inv*p_r;
-    const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
-    const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
-    const real_t dt_right_vPy = b2_Wz*dt_right_Px;
-    /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-    const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
-    const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
-    const real_t Hd_z4 = Hd_y4*lu_inv4;
-    const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
-    const real_t Hd_z2 = Hd_y2*lu_inv2;
-    const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
-    const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
-    /* M H and F - tau */
-    const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
-    const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
-    const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
-    const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
-    const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
-    const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
-    const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
-    const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
-    const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
-    const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
-    const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
-    const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
-    const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
-    const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
-    const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
-    const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
-    const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
-    const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
-    const real_t t27 = b0_fvx + (pc_9*up0_x);
-    const real_t g0 = t27;
-    const real_t t28 = b0_fvy + (pc_9*up0_y);
-    const real_t g1 = t28;
-    const real_t t29 = b0_fvz + (pc_9*up0_z);
-    const real_t g2 = t29;
-    const real_t t30 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-    const real_t g3 = t30;
-    const real_t g4 = b0_fwy + (pc_12*up0_x);
-    const real_t t31 = c0_1_fwz + (pc_13*up0_x);
-    const real_t g5 = t31;
-    /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-    const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
-    if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-    const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
-    const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
-    const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
-    const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
-    const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
-    const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
-    const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
-    const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
-    /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-    const real_t nud_Dinv0 = (1.0/Mr0_0);
-    const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-    const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-    const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-    if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-    const real_t nud_Dinv1 = (1.0/nud_D1);
-    const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-    const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-    const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-    if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-    const real_t nud_Dinv2 = (1.0/nud_D2);
-    const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-    const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-    const real_t nud_x2 = nud_Dinv2*nud_y2;
-    const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
-    const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
-    /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-    const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
-    const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
-    const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-    const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
-    const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-    const real_t res0 = (aD0*pc_1) - (aD4*c0_1_hy) + (b0_hz*nud_x0) + t27;
-    const real_t res1 = (aD1*pc_1) - (aD3*b0_hz) + t28;
-    const real_t res2 = (aD2*pc_1) + (aD3*c0_1_hy) + t29;
-    const real_t res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + t30;
-    const real_t res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + t31;
-    const real_t lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
-    const real_t lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
-    const real_t lam_u3 = -lam_w4 - res2;
-    const real_t lam_u1 = -lam_w2 + res0;
-    const real_t t32 = x_quat_z*t0;
-    const real_t t33 = 2.0*t11;
-    const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-    const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-    const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-    const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-    const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-    const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-    const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-    const real_t out7_ = x_rLdot;  /* rL */
-    const real_t out8_ = x_rRdot;  /* rR */
-    const real_t out9_ = nud_x0;  /* Omega0y */
-    const real_t out10_ = nud_x1;  /* rLdot */
-    const real_t out11_ = nud_x2;  /* rRdot */
-    const real_t out12_ = aD0;  /* V0x */
-    const real_t out13_ = aD1;  /* V0y */
-    const real_t out14_ = aD2;  /* V0z */
-    const real_t out15_ = aD3;  /* Omega0x */
-    const real_t out16_ = aD4;  /* Omega0z */
-    const real_t out17_ = lam_u1;  /* lambda1 */
-    const real_t out18_ = res1;  /* lambda2 */
-    const real_t out19_ = -lam_u3;  /* lambda3 */
-    const real_t out20_ = lam_w2;  /* lambda4 */
-    const real_t out21_ = 0.0;  /* lambda5 */
-    const real_t out22_ = -lam_w4;  /* lambda6 */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t22;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t22;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y2 = -left_Py + right_Py;
+        const real_t H0_y4 = left_Px - right_Px;
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t t23 = -left_Px;
+        const real_t H0_z3 = -(H0_z4*p_d) - t23;
+        const real_t H0_z2 = H0_y2*lu_inv2;
+        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const real_t H1_z4 = left_Px*lu_inv4;
+        const real_t H1_z3 = -(H1_z4*p_d) - t23;
+        const real_t H1_z2 = -left_Py*lu_inv2;
+        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const real_t H2_z4 = -lu_inv4*right_Px;
+        const real_t H2_z3 = -H2_z4*p_d;
+        const real_t H2_z2 = lu_inv2*right_Py;
+        const real_t H2_z1 = H2_z2*p_d;
+        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        const real_t t12 = (x_Omega0x*pc) + x_V0z;
+        const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
+        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_1*t14;
+        const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const real_t b0_fvy = pc_1*t16;
+        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const real_t b0_fvz = pc_1*t17;
+        const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
+        const real_t t20 = p_Iwa*x_rLdot;
+        const real_t b1_fwx = -x_Omega0z*t20;
+        const real_t b1_fwy = -x_Omega0x*t20;
+        const real_t t21 = p_Iwa*x_rRdot;
+        const real_t b2_fwx = -x_Omega0z*t21;
+        const real_t b2_fwy = -x_Omega0x*t21;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t c0_2_fwx = b0_fwx + b2_fwx;
+        const real_t c0_2_fwz = b0_fwz - b2_fwy;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t26 = (t24*up0_x) + (t25*up0_z);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
+        const real_t dt_left_k = dt_left_inv*p_r;
+        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
+        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
+        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
+        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
+        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
+        const real_t dt_right_k = dt_right_inv*p_r;
+        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
+        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
+        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
+        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
+        const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
+        const real_t Hd_z4 = Hd_y4*lu_inv4;
+        const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
+        const real_t Hd_z2 = Hd_y2*lu_inv2;
+        const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+        const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+        const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+        const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        const real_t t27 = b0_fvx + (pc_9*up0_x);
+        const real_t g0 = t27;
+        const real_t t28 = b0_fvy + (pc_9*up0_y);
+        const real_t g1 = t28;
+        const real_t t29 = b0_fvz + (pc_9*up0_z);
+        const real_t g2 = t29;
+        const real_t t30 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const real_t g3 = t30;
+        const real_t g4 = b0_fwy + (pc_12*up0_x);
+        const real_t t31 = c0_1_fwz + (pc_13*up0_x);
+        const real_t g5 = t31;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+        if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
+        const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+        const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+        const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+        const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+        const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+        const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+        const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
+        const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
+        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
+        const real_t nud_Dinv0 = (1.0/Mr0_0);
+        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
+        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
+        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
+        const real_t nud_Dinv1 = (1.0/nud_D1);
+        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
+        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
+        const real_t nud_Dinv2 = (1.0/nud_D2);
+        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
+        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const real_t nud_x2 = nud_Dinv2*nud_y2;
+        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
+        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
+        const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+        const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+        const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+        const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+        const real_t res0 = (aD0*pc_1) - (aD4*c0_1_hy) + (b0_hz*nud_x0) + t27;
+        const real_t res1 = (aD1*pc_1) - (aD3*b0_hz) + t28;
+        const real_t res2 = (aD2*pc_1) + (aD3*c0_1_hy) + t29;
+        const real_t res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + t30;
+        const real_t res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + t31;
+        const real_t lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
+        const real_t lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
+        const real_t lam_u3 = -lam_w4 - res2;
+        const real_t lam_u1 = -lam_w2 + res0;
+        const real_t t32 = x_quat_z*t0;
+        const real_t t33 = 2.0*t11;
+        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const real_t out7_ = x_rLdot;  /* rL */
+        const real_t out8_ = x_rRdot;  /* rR */
+        const real_t out9_ = nud_x0;  /* Omega0y */
+        const real_t out10_ = nud_x1;  /* rLdot */
+        const real_t out11_ = nud_x2;  /* rRdot */
+        const real_t out12_ = aD0;  /* V0x */
+        const real_t out13_ = aD1;  /* V0y */
+        const real_t out14_ = aD2;  /* V0z */
+        const real_t out15_ = aD3;  /* Omega0x */
+        const real_t out16_ = aD4;  /* Omega0z */
+        const real_t out17_ = lam_u1;  /* lambda1 */
+        const real_t out18_ = res1;  /* lambda2 */
+        const real_t out19_ = -lam_u3;  /* lambda3 */
+        const real_t out20_ = lam_w2;  /* lambda4 */
+        const real_t out21_ = 0.0;  /* lambda5 */
+        const real_t out22_ = -lam_w4;  /* lambda6 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + out22_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + out22_));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
+        xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
+        xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
+        xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
+        xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
+        xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
+        xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
+        xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
+        xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
+        xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
+        xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
+        xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
+        xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
+        xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
+        xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
+        lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out17_;
+        lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out18_;
+        lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out19_;
+        lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out20_;
+        lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out21_;
+        lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out22_;
     }
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
-    xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
-    xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
-    xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
-    xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
-    xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
-    xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
-    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
-    xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
-    xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
-    xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
-    xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
-    xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
-    xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
-    xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out17_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out18_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out19_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out20_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out21_;
-    lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out22_;
 done_:
     return st_;
 }
@@ -949,45 +952,46 @@ int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t 
     const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
     const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
     const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_y = (2.0*x_quat_w*x_quat_x) + (2.0*x_quat_y*x_quat_z);
-    const real_t t0 = (x_quat_x*x_quat_x);
-    const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t4 = p_d*up0_y;
-    /* vertical, height and origin of each frame */
-    const real_t b1_z = t4;
-    const real_t b2_z = -t4;
-    const real_t t2 = x_Omega0z*p_d;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = x_V0x - t2;
-    const real_t t3 = x_Omega0x*p_d;
-    const real_t b1_Vpy = -x_V0z - t3;
-    const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Vpx = x_V0x + t2;
-    const real_t b2_Vpy = -x_V0z + t3;
-    const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t5 = (x_Omega0z*x_Omega0z);
-    /* energy */
-    const real_t T = (p_Iwd*((x_Omega0x*x_Omega0x) + t5)) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mb))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_V0y*p_mb))) + ((x_V0z*x_V0z)*pc_16) + (pc_14*t5) + (pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz))) + (pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)));
-    const real_t V = (p_g*((b0_hz*up0_z) + (p_mb*x_pos_z))) + (pc_18*(b1_z + b2_z + (2.0*x_pos_z)));
-    const real_t out0_ = T;  /* T */
-    const real_t out1_ = V;  /* V */
-    const real_t out2_ = T + V;  /* E */
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_y = (2.0*x_quat_w*x_quat_x) + (2.0*x_quat_y*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t4 = p_d*up0_y;
+        /* vertical, height and origin of each frame */
+        const real_t b1_z = t4;
+        const real_t b2_z = -t4;
+        const real_t t2 = x_Omega0z*p_d;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Vpx = x_V0x - t2;
+        const real_t t3 = x_Omega0x*p_d;
+        const real_t b1_Vpy = -x_V0z - t3;
+        const real_t b1_Wz = x_Omega0y + x_rLdot;
+        const real_t b2_Vpx = x_V0x + t2;
+        const real_t b2_Vpy = -x_V0z + t3;
+        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        const real_t t5 = (x_Omega0z*x_Omega0z);
+        /* energy */
+        const real_t T = (p_Iwd*((x_Omega0x*x_Omega0x) + t5)) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mb))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_V0y*p_mb))) + ((x_V0z*x_V0z)*pc_16) + (pc_14*t5) + (pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz))) + (pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)));
+        const real_t V = (p_g*((b0_hz*up0_z) + (p_mb*x_pos_z))) + (pc_18*(b1_z + b2_z + (2.0*x_pos_z)));
+        const real_t out0_ = T;  /* T */
+        const real_t out1_ = V;  /* V */
+        const real_t out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        energy[TWO_WHEELED_ROBOT_ENERGY_T] = out0_;
+        energy[TWO_WHEELED_ROBOT_ENERGY_V] = out1_;
+        energy[TWO_WHEELED_ROBOT_ENERGY_E] = out2_;
     }
-    energy[TWO_WHEELED_ROBOT_ENERGY_T] = out0_;
-    energy[TWO_WHEELED_ROBOT_ENERGY_V] = out1_;
-    energy[TWO_WHEELED_ROBOT_ENERGY_E] = out2_;
 done_:
     return st_;
 }
@@ -1012,76 +1016,77 @@ int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real
     const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t5 = p_d*up0_y;
-    /* vertical, height and origin of each frame */
-    const real_t b1_z = t5;
-    const real_t b2_z = -t5;
-    const real_t t6 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t6;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t6;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    const real_t t3 = x_Omega0z*p_d;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Vpx = x_V0x - t3;
-    const real_t t4 = x_Omega0x*p_d;
-    const real_t b1_Vpy = -x_V0z - t4;
-    const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Vpx = x_V0x + t3;
-    const real_t b2_Vpy = -x_V0z + t4;
-    const real_t b2_Wz = x_Omega0y + x_rRdot;
-    /* contact point velocities and heights */
-    const real_t left_vPx = b1_Vpx - (b1_Wz*left_Py);
-    const real_t left_vPy = b1_Vpy + (b1_Wz*left_Px);
-    const real_t left_vPz = (x_Omega0x*left_Py) + (x_Omega0z*left_Px) + x_V0y;
-    const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
-    const real_t right_vPx = b2_Vpx - (b2_Wz*right_Py);
-    const real_t right_vPy = b2_Vpy + (b2_Wz*right_Px);
-    const real_t right_vPz = (x_Omega0x*right_Py) + (x_Omega0z*right_Px) + x_V0y;
-    const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
-    const real_t out0_ = left_height;  /* height_left */
-    const real_t out1_ = right_height;  /* height_right */
-    const real_t out2_ = left_vPx;  /* cv_left_x */
-    const real_t out3_ = left_vPy;  /* cv_left_y */
-    const real_t out4_ = left_vPz;  /* cv_left_z */
-    const real_t out5_ = right_vPx;  /* cv_right_x */
-    const real_t out6_ = right_vPy;  /* cv_right_y */
-    const real_t out7_ = right_vPz;  /* cv_right_z */
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t5 = p_d*up0_y;
+        /* vertical, height and origin of each frame */
+        const real_t b1_z = t5;
+        const real_t b2_z = -t5;
+        const real_t t6 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t6;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t6;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        const real_t t3 = x_Omega0z*p_d;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Vpx = x_V0x - t3;
+        const real_t t4 = x_Omega0x*p_d;
+        const real_t b1_Vpy = -x_V0z - t4;
+        const real_t b1_Wz = x_Omega0y + x_rLdot;
+        const real_t b2_Vpx = x_V0x + t3;
+        const real_t b2_Vpy = -x_V0z + t4;
+        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        /* contact point velocities and heights */
+        const real_t left_vPx = b1_Vpx - (b1_Wz*left_Py);
+        const real_t left_vPy = b1_Vpy + (b1_Wz*left_Px);
+        const real_t left_vPz = (x_Omega0x*left_Py) + (x_Omega0z*left_Px) + x_V0y;
+        const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
+        const real_t right_vPx = b2_Vpx - (b2_Wz*right_Py);
+        const real_t right_vPy = b2_Vpy + (b2_Wz*right_Px);
+        const real_t right_vPz = (x_Omega0x*right_Py) + (x_Omega0z*right_Px) + x_V0y;
+        const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
+        const real_t out0_ = left_height;  /* height_left */
+        const real_t out1_ = right_height;  /* height_right */
+        const real_t out2_ = left_vPx;  /* cv_left_x */
+        const real_t out3_ = left_vPy;  /* cv_left_y */
+        const real_t out4_ = left_vPz;  /* cv_left_z */
+        const real_t out5_ = right_vPx;  /* cv_right_x */
+        const real_t out6_ = right_vPy;  /* cv_right_y */
+        const real_t out7_ = right_vPz;  /* cv_right_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
+        holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
+        velocity[TWO_WHEELED_ROBOT_CV_LEFT_X] = out2_;
+        velocity[TWO_WHEELED_ROBOT_CV_LEFT_Y] = out3_;
+        velocity[TWO_WHEELED_ROBOT_CV_LEFT_Z] = out4_;
+        velocity[TWO_WHEELED_ROBOT_CV_RIGHT_X] = out5_;
+        velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Y] = out6_;
+        velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Z] = out7_;
     }
-    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
-    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
-    velocity[TWO_WHEELED_ROBOT_CV_LEFT_X] = out2_;
-    velocity[TWO_WHEELED_ROBOT_CV_LEFT_Y] = out3_;
-    velocity[TWO_WHEELED_ROBOT_CV_LEFT_Z] = out4_;
-    velocity[TWO_WHEELED_ROBOT_CV_RIGHT_X] = out5_;
-    velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Y] = out6_;
-    velocity[TWO_WHEELED_ROBOT_CV_RIGHT_Z] = out7_;
 done_:
     return st_;
 }
@@ -1098,72 +1103,73 @@ int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], c
     const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-    const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-    const real_t t1 = (x_quat_x*x_quat_x);
-    const real_t t2 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t3 = p_d*up0_y;
-    /* vertical, height and origin of each frame */
-    const real_t b1_z = t3;
-    const real_t b2_z = -t3;
-    const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t4;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t4;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    /* contact point velocities and heights */
-    const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
-    const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
-    const real_t t5 = p_d*up0_z;
-    /* derivatives of the holonomic residuals along the free coordinates */
-    const real_t droll_b1_z = t5;
-    const real_t t6 = up0_y*up0_z;
-    const real_t droll_left_inv = (left_inv*left_inv*left_inv)*t6;
-    const real_t droll_left_k = droll_left_inv*p_r;
-    const real_t droll_left_Px = -droll_left_k*up0_x;
-    const real_t droll_left_Py = (droll_left_k*up0_z) - (left_k*up0_y);
-    const real_t droll_left_height = droll_b1_z + (droll_left_Px*up0_x) - (droll_left_Py*up0_z) + (left_Py*up0_y);
-    const real_t droll_b2_z = -t5;
-    const real_t droll_right_inv = (right_inv*right_inv*right_inv)*t6;
-    const real_t droll_right_k = droll_right_inv*p_r;
-    const real_t droll_right_Px = -droll_right_k*up0_x;
-    const real_t droll_right_Py = (droll_right_k*up0_z) - (right_k*up0_y);
-    const real_t droll_right_height = droll_b2_z + (droll_right_Px*up0_x) - (droll_right_Py*up0_z) + (right_Py*up0_y);
-    const real_t out0_ = left_height;  /* height_left */
-    const real_t out1_ = right_height;  /* height_right */
-    const real_t out2_ = 1.0;
-    const real_t out3_ = droll_left_height;
-    const real_t out4_ = 1.0;
-    const real_t out5_ = droll_right_height;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t3 = p_d*up0_y;
+        /* vertical, height and origin of each frame */
+        const real_t b1_z = t3;
+        const real_t b2_z = -t3;
+        const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t4;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t4;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* contact point velocities and heights */
+        const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
+        const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
+        const real_t t5 = p_d*up0_z;
+        /* derivatives of the holonomic residuals along the free coordinates */
+        const real_t droll_b1_z = t5;
+        const real_t t6 = up0_y*up0_z;
+        const real_t droll_left_inv = (left_inv*left_inv*left_inv)*t6;
+        const real_t droll_left_k = droll_left_inv*p_r;
+        const real_t droll_left_Px = -droll_left_k*up0_x;
+        const real_t droll_left_Py = (droll_left_k*up0_z) - (left_k*up0_y);
+        const real_t droll_left_height = droll_b1_z + (droll_left_Px*up0_x) - (droll_left_Py*up0_z) + (left_Py*up0_y);
+        const real_t droll_b2_z = -t5;
+        const real_t droll_right_inv = (right_inv*right_inv*right_inv)*t6;
+        const real_t droll_right_k = droll_right_inv*p_r;
+        const real_t droll_right_Px = -droll_right_k*up0_x;
+        const real_t droll_right_Py = (droll_right_k*up0_z) - (right_k*up0_y);
+        const real_t droll_right_height = droll_b2_z + (droll_right_Px*up0_x) - (droll_right_Py*up0_z) + (right_Py*up0_y);
+        const real_t out0_ = left_height;  /* height_left */
+        const real_t out1_ = right_height;  /* height_right */
+        const real_t out2_ = 1.0;
+        const real_t out3_ = droll_left_height;
+        const real_t out4_ = 1.0;
+        const real_t out5_ = droll_right_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
+        holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
+        jacobian[0] = out2_;
+        jacobian[1] = out3_;
+        jacobian[2] = out4_;
+        jacobian[3] = out5_;
     }
-    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
-    holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
-    jacobian[0] = out2_;
-    jacobian[1] = out3_;
-    jacobian[2] = out4_;
-    jacobian[3] = out5_;
 done_:
     return st_;
 }
@@ -1189,113 +1195,114 @@ int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    const real_t t0 = 2.0*x_quat_y;
-    const real_t t1 = x_quat_w*t0;
-    const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -t2;
-    const real_t t3 = (x_quat_y*x_quat_y);
-    const real_t t4 = 2.0*t3;
-    const real_t t5 = (x_quat_x*x_quat_x);
-    const real_t t6 = (2.0*t5) - 1.0;
-    const real_t t7 = -t4 - t6;
-    const real_t up0_z = t7;
-    const real_t t8 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t9;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t9;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    const real_t t10 = 2.0*x_quat_z;
-    const real_t t11 = x_quat_w*t10;
-    const real_t t12 = x_quat_x*t0;
-    const real_t t13 = t11 - t12;
-    /* attitude in Meijaard's axes (x forward, y right, z down) */
-    const real_t Rsae01 = t13;
-    const real_t t14 = 2.0*t8;
-    const real_t t15 = -t14 - t6;
-    const real_t Rsae11 = t15;
-    const real_t Rsae20 = t2;
-    const real_t t16 = 2.0*x_quat_w*x_quat_x;
-    const real_t Rsae21 = (x_quat_z*t0) + t16;
-    const real_t Rsae22 = t7;
-    const real_t t17 = -p_d*t13;
-    const real_t t18 = (x_quat_x*t10) + t1;
-    const real_t t19 = -t14 - t4 + 1.0;
-    const real_t t20 = t11 + t12;
-    const real_t t21 = (2.0*x_quat_y*x_quat_z) - t16;
-    const real_t t22 = p_d*t15;
-    const real_t t23 = (1.0/TWO_WHEELED_ROBOT_SQRT((t13*t13) + (t15*t15)));
-    const real_t t24 = t15*t23;
-    const real_t t25 = t13*t23;
-    const real_t out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
-    const real_t out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-    const real_t out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */
-    const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, -left_Px) + 3.141592653589793;  /* psi_left */
-    const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(-right_Py, -right_Px) + 3.141592653589793;  /* psi_right */
-    const real_t out5_ = x_pos_x;  /* x */
-    const real_t out6_ = x_pos_y;  /* y */
-    const real_t out7_ = (left_Px*t19) - (left_Py*t18) + x_pos_x + t17;  /* left_x */
-    const real_t out8_ = (left_Px*t20) - (left_Py*t21) + x_pos_y + t22;  /* left_y */
-    const real_t out9_ = t24;  /* left_hx */
-    const real_t out10_ = t25;  /* left_hy */
-    const real_t out11_ = x_pos_x + (right_Px*t19) - (right_Py*t18) - t17;  /* right_x */
-    const real_t out12_ = x_pos_y + (right_Px*t20) - (right_Py*t21) - t22;  /* right_y */
-    const real_t out13_ = t24;  /* right_hx */
-    const real_t out14_ = t25;  /* right_hy */
-    const real_t out15_ = x_V0x;  /* V0x */
-    const real_t out16_ = x_V0y;  /* V0y */
-    const real_t out17_ = x_V0z;  /* V0z */
-    const real_t out18_ = x_Omega0x;  /* Omega0x */
-    const real_t out19_ = x_Omega0y;  /* Omega0y */
-    const real_t out20_ = x_Omega0z;  /* Omega0z */
-    const real_t out21_ = x_rLdot;  /* rLdot */
-    const real_t out22_ = x_rRdot;  /* rRdot */
     {
+        const real_t t0 = 2.0*x_quat_y;
+        const real_t t1 = x_quat_w*t0;
+        const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -t2;
+        const real_t t3 = (x_quat_y*x_quat_y);
+        const real_t t4 = 2.0*t3;
+        const real_t t5 = (x_quat_x*x_quat_x);
+        const real_t t6 = (2.0*t5) - 1.0;
+        const real_t t7 = -t4 - t6;
+        const real_t up0_z = t7;
+        const real_t t8 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t9;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t9;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        const real_t t10 = 2.0*x_quat_z;
+        const real_t t11 = x_quat_w*t10;
+        const real_t t12 = x_quat_x*t0;
+        const real_t t13 = t11 - t12;
+        /* attitude in Meijaard's axes (x forward, y right, z down) */
+        const real_t Rsae01 = t13;
+        const real_t t14 = 2.0*t8;
+        const real_t t15 = -t14 - t6;
+        const real_t Rsae11 = t15;
+        const real_t Rsae20 = t2;
+        const real_t t16 = 2.0*x_quat_w*x_quat_x;
+        const real_t Rsae21 = (x_quat_z*t0) + t16;
+        const real_t Rsae22 = t7;
+        const real_t t17 = -p_d*t13;
+        const real_t t18 = (x_quat_x*t10) + t1;
+        const real_t t19 = -t14 - t4 + 1.0;
+        const real_t t20 = t11 + t12;
+        const real_t t21 = (2.0*x_quat_y*x_quat_z) - t16;
+        const real_t t22 = p_d*t15;
+        const real_t t23 = (1.0/TWO_WHEELED_ROBOT_SQRT((t13*t13) + (t15*t15)));
+        const real_t t24 = t15*t23;
+        const real_t t25 = t13*t23;
+        const real_t out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const real_t out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const real_t out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, -left_Px) + 3.141592653589793;  /* psi_left */
+        const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(-right_Py, -right_Px) + 3.141592653589793;  /* psi_right */
+        const real_t out5_ = x_pos_x;  /* x */
+        const real_t out6_ = x_pos_y;  /* y */
+        const real_t out7_ = (left_Px*t19) - (left_Py*t18) + x_pos_x + t17;  /* left_x */
+        const real_t out8_ = (left_Px*t20) - (left_Py*t21) + x_pos_y + t22;  /* left_y */
+        const real_t out9_ = t24;  /* left_hx */
+        const real_t out10_ = t25;  /* left_hy */
+        const real_t out11_ = x_pos_x + (right_Px*t19) - (right_Py*t18) - t17;  /* right_x */
+        const real_t out12_ = x_pos_y + (right_Px*t20) - (right_Py*t21) - t22;  /* right_y */
+        const real_t out13_ = t24;  /* right_hx */
+        const real_t out14_ = t25;  /* right_hy */
+        const real_t out15_ = x_V0x;  /* V0x */
+        const real_t out16_ = x_V0y;  /* V0y */
+        const real_t out17_ = x_V0z;  /* V0z */
+        const real_t out18_ = x_Omega0x;  /* Omega0x */
+        const real_t out19_ = x_Omega0y;  /* Omega0y */
+        const real_t out20_ = x_Omega0z;  /* Omega0z */
+        const real_t out21_ = x_rLdot;  /* rLdot */
+        const real_t out22_ = x_rRdot;  /* rRdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + out22_));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + out22_));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        y[TWO_WHEELED_ROBOT_Y_YAW] = out0_;
+        y[TWO_WHEELED_ROBOT_Y_ROLL] = out1_;
+        y[TWO_WHEELED_ROBOT_Y_PITCH] = out2_;
+        y[TWO_WHEELED_ROBOT_Y_PSI_LEFT] = out3_;
+        y[TWO_WHEELED_ROBOT_Y_PSI_RIGHT] = out4_;
+        y[TWO_WHEELED_ROBOT_Y_X] = out5_;
+        y[TWO_WHEELED_ROBOT_Y_Y] = out6_;
+        y[TWO_WHEELED_ROBOT_Y_LEFT_X] = out7_;
+        y[TWO_WHEELED_ROBOT_Y_LEFT_Y] = out8_;
+        y[TWO_WHEELED_ROBOT_Y_LEFT_HX] = out9_;
+        y[TWO_WHEELED_ROBOT_Y_LEFT_HY] = out10_;
+        y[TWO_WHEELED_ROBOT_Y_RIGHT_X] = out11_;
+        y[TWO_WHEELED_ROBOT_Y_RIGHT_Y] = out12_;
+        y[TWO_WHEELED_ROBOT_Y_RIGHT_HX] = out13_;
+        y[TWO_WHEELED_ROBOT_Y_RIGHT_HY] = out14_;
+        y[TWO_WHEELED_ROBOT_Y_V0X] = out15_;
+        y[TWO_WHEELED_ROBOT_Y_V0Y] = out16_;
+        y[TWO_WHEELED_ROBOT_Y_V0Z] = out17_;
+        y[TWO_WHEELED_ROBOT_Y_OMEGA0X] = out18_;
+        y[TWO_WHEELED_ROBOT_Y_OMEGA0Y] = out19_;
+        y[TWO_WHEELED_ROBOT_Y_OMEGA0Z] = out20_;
+        y[TWO_WHEELED_ROBOT_Y_RLDOT] = out21_;
+        y[TWO_WHEELED_ROBOT_Y_RRDOT] = out22_;
     }
-    y[TWO_WHEELED_ROBOT_Y_YAW] = out0_;
-    y[TWO_WHEELED_ROBOT_Y_ROLL] = out1_;
-    y[TWO_WHEELED_ROBOT_Y_PITCH] = out2_;
-    y[TWO_WHEELED_ROBOT_Y_PSI_LEFT] = out3_;
-    y[TWO_WHEELED_ROBOT_Y_PSI_RIGHT] = out4_;
-    y[TWO_WHEELED_ROBOT_Y_X] = out5_;
-    y[TWO_WHEELED_ROBOT_Y_Y] = out6_;
-    y[TWO_WHEELED_ROBOT_Y_LEFT_X] = out7_;
-    y[TWO_WHEELED_ROBOT_Y_LEFT_Y] = out8_;
-    y[TWO_WHEELED_ROBOT_Y_LEFT_HX] = out9_;
-    y[TWO_WHEELED_ROBOT_Y_LEFT_HY] = out10_;
-    y[TWO_WHEELED_ROBOT_Y_RIGHT_X] = out11_;
-    y[TWO_WHEELED_ROBOT_Y_RIGHT_Y] = out12_;
-    y[TWO_WHEELED_ROBOT_Y_RIGHT_HX] = out13_;
-    y[TWO_WHEELED_ROBOT_Y_RIGHT_HY] = out14_;
-    y[TWO_WHEELED_ROBOT_Y_V0X] = out15_;
-    y[TWO_WHEELED_ROBOT_Y_V0Y] = out16_;
-    y[TWO_WHEELED_ROBOT_Y_V0Z] = out17_;
-    y[TWO_WHEELED_ROBOT_Y_OMEGA0X] = out18_;
-    y[TWO_WHEELED_ROBOT_Y_OMEGA0Y] = out19_;
-    y[TWO_WHEELED_ROBOT_Y_OMEGA0Z] = out20_;
-    y[TWO_WHEELED_ROBOT_Y_RLDOT] = out21_;
-    y[TWO_WHEELED_ROBOT_Y_RRDOT] = out22_;
 done_:
     return st_;
 }
@@ -1316,70 +1323,71 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
     const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-    const real_t t0 = (x_quat_x*x_quat_x);
-    const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-    const real_t H0_y2 = -left_Py + right_Py;
-    const real_t H0_y4 = left_Px - right_Px;
-    const real_t H0_z4 = H0_y4*lu_inv4;
-    const real_t t3 = -left_Px;
-    const real_t H0_z3 = -(H0_z4*p_d) - t3;
-    const real_t H0_z2 = H0_y2*lu_inv2;
-    const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-    const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-    const real_t H1_z4 = left_Px*lu_inv4;
-    const real_t H1_z3 = -(H1_z4*p_d) - t3;
-    const real_t H1_z2 = -left_Py*lu_inv2;
-    const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-    const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-    const real_t H2_z4 = -lu_inv4*right_Px;
-    const real_t H2_z3 = -H2_z4*p_d;
-    const real_t H2_z2 = lu_inv2*right_Py;
-    const real_t H2_z1 = H2_z2*p_d;
-    const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
-    const real_t vD0 = (H0_z1*x_Omega0y) + (H1_z1*x_rLdot) + (H2_z1*x_rRdot);
-    const real_t vD1 = (H0_z0*x_Omega0y) + (H1_z0*x_rLdot) + (H2_z0*x_rRdot);
-    const real_t vD2 = (H0_z3*x_Omega0y) + (H1_z3*x_rLdot) + (H2_z3*x_rRdot);
-    const real_t vD3 = (H0_z4*x_Omega0y) + (H1_z4*x_rLdot) + (H2_z4*x_rRdot);
-    const real_t vD4 = (H0_z2*x_Omega0y) + (H1_z2*x_rLdot) + (H2_z2*x_rRdot);
-    const real_t out0_ = vD0;
-    const real_t out1_ = vD1;
-    const real_t out2_ = vD2;
-    const real_t out3_ = vD3;
-    const real_t out4_ = vD4;
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t2;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t2;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y2 = -left_Py + right_Py;
+        const real_t H0_y4 = left_Px - right_Px;
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t t3 = -left_Px;
+        const real_t H0_z3 = -(H0_z4*p_d) - t3;
+        const real_t H0_z2 = H0_y2*lu_inv2;
+        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const real_t H1_z4 = left_Px*lu_inv4;
+        const real_t H1_z3 = -(H1_z4*p_d) - t3;
+        const real_t H1_z2 = -left_Py*lu_inv2;
+        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const real_t H2_z4 = -lu_inv4*right_Px;
+        const real_t H2_z3 = -H2_z4*p_d;
+        const real_t H2_z2 = lu_inv2*right_Py;
+        const real_t H2_z1 = H2_z2*p_d;
+        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        const real_t vD0 = (H0_z1*x_Omega0y) + (H1_z1*x_rLdot) + (H2_z1*x_rRdot);
+        const real_t vD1 = (H0_z0*x_Omega0y) + (H1_z0*x_rLdot) + (H2_z0*x_rRdot);
+        const real_t vD2 = (H0_z3*x_Omega0y) + (H1_z3*x_rLdot) + (H2_z3*x_rRdot);
+        const real_t vD3 = (H0_z4*x_Omega0y) + (H1_z4*x_rLdot) + (H2_z4*x_rRdot);
+        const real_t vD4 = (H0_z2*x_Omega0y) + (H1_z2*x_rLdot) + (H2_z2*x_rRdot);
+        const real_t out0_ = vD0;
+        const real_t out1_ = vD1;
+        const real_t out2_ = vD2;
+        const real_t out3_ = vD3;
+        const real_t out4_ = vD4;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        vD[0] = out0_;
+        vD[1] = out1_;
+        vD[2] = out2_;
+        vD[3] = out3_;
+        vD[4] = out4_;
     }
-    vD[0] = out0_;
-    vD[1] = out1_;
-    vD[2] = out2_;
-    vD[3] = out3_;
-    vD[4] = out4_;
 done_:
     return st_;
 }
@@ -1395,123 +1403,124 @@ static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_
     const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
     const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
     const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-    const real_t t0 = (x_quat_x*x_quat_x);
-    const real_t t1 = (x_quat_y*x_quat_y);
-    const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t2;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    const real_t t3 = -left_Py;
-    const real_t t4 = -p_d;
-    const real_t t5 = -right_Py;
-    const real_t out0_ = 1.0;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = t3;
-    const real_t out5_ = t4;
-    const real_t out6_ = t3;
-    const real_t out7_ = 0.0;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = 0.0;
-    const real_t out10_ = -1.0;
-    const real_t out11_ = t4;
-    const real_t out12_ = left_Px;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = left_Px;
-    const real_t out15_ = 0.0;
-    const real_t out16_ = 0.0;
-    const real_t out17_ = 1.0;
-    const real_t out18_ = 0.0;
-    const real_t out19_ = left_Py;
-    const real_t out20_ = 0.0;
-    const real_t out21_ = left_Px;
-    const real_t out22_ = 0.0;
-    const real_t out23_ = 0.0;
-    const real_t out24_ = 1.0;
-    const real_t out25_ = 0.0;
-    const real_t out26_ = 0.0;
-    const real_t out27_ = 0.0;
-    const real_t out28_ = t5;
-    const real_t out29_ = p_d;
-    const real_t out30_ = 0.0;
-    const real_t out31_ = t5;
-    const real_t out32_ = 0.0;
-    const real_t out33_ = 0.0;
-    const real_t out34_ = -1.0;
-    const real_t out35_ = p_d;
-    const real_t out36_ = right_Px;
-    const real_t out37_ = 0.0;
-    const real_t out38_ = 0.0;
-    const real_t out39_ = right_Px;
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t2;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t2;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        const real_t t3 = -left_Py;
+        const real_t t4 = -p_d;
+        const real_t t5 = -right_Py;
+        const real_t out0_ = 1.0;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = t3;
+        const real_t out5_ = t4;
+        const real_t out6_ = t3;
+        const real_t out7_ = 0.0;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = 0.0;
+        const real_t out10_ = -1.0;
+        const real_t out11_ = t4;
+        const real_t out12_ = left_Px;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = left_Px;
+        const real_t out15_ = 0.0;
+        const real_t out16_ = 0.0;
+        const real_t out17_ = 1.0;
+        const real_t out18_ = 0.0;
+        const real_t out19_ = left_Py;
+        const real_t out20_ = 0.0;
+        const real_t out21_ = left_Px;
+        const real_t out22_ = 0.0;
+        const real_t out23_ = 0.0;
+        const real_t out24_ = 1.0;
+        const real_t out25_ = 0.0;
+        const real_t out26_ = 0.0;
+        const real_t out27_ = 0.0;
+        const real_t out28_ = t5;
+        const real_t out29_ = p_d;
+        const real_t out30_ = 0.0;
+        const real_t out31_ = t5;
+        const real_t out32_ = 0.0;
+        const real_t out33_ = 0.0;
+        const real_t out34_ = -1.0;
+        const real_t out35_ = p_d;
+        const real_t out36_ = right_Px;
+        const real_t out37_ = 0.0;
+        const real_t out38_ = 0.0;
+        const real_t out39_ = right_Px;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
-            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
-            out37_ + (out38_ + out39_)));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
+            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
+            (out36_ + out37_ + (out38_ + out39_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        C[0] = out0_;
+        C[1] = out1_;
+        C[2] = out2_;
+        C[3] = out3_;
+        C[4] = out4_;
+        C[5] = out5_;
+        C[6] = out6_;
+        C[7] = out7_;
+        C[8] = out8_;
+        C[9] = out9_;
+        C[10] = out10_;
+        C[11] = out11_;
+        C[12] = out12_;
+        C[13] = out13_;
+        C[14] = out14_;
+        C[15] = out15_;
+        C[16] = out16_;
+        C[17] = out17_;
+        C[18] = out18_;
+        C[19] = out19_;
+        C[20] = out20_;
+        C[21] = out21_;
+        C[22] = out22_;
+        C[23] = out23_;
+        C[24] = out24_;
+        C[25] = out25_;
+        C[26] = out26_;
+        C[27] = out27_;
+        C[28] = out28_;
+        C[29] = out29_;
+        C[30] = out30_;
+        C[31] = out31_;
+        C[32] = out32_;
+        C[33] = out33_;
+        C[34] = out34_;
+        C[35] = out35_;
+        C[36] = out36_;
+        C[37] = out37_;
+        C[38] = out38_;
+        C[39] = out39_;
     }
-    C[0] = out0_;
-    C[1] = out1_;
-    C[2] = out2_;
-    C[3] = out3_;
-    C[4] = out4_;
-    C[5] = out5_;
-    C[6] = out6_;
-    C[7] = out7_;
-    C[8] = out8_;
-    C[9] = out9_;
-    C[10] = out10_;
-    C[11] = out11_;
-    C[12] = out12_;
-    C[13] = out13_;
-    C[14] = out14_;
-    C[15] = out15_;
-    C[16] = out16_;
-    C[17] = out17_;
-    C[18] = out18_;
-    C[19] = out19_;
-    C[20] = out20_;
-    C[21] = out21_;
-    C[22] = out22_;
-    C[23] = out23_;
-    C[24] = out24_;
-    C[25] = out25_;
-    C[26] = out26_;
-    C[27] = out27_;
-    C[28] = out28_;
-    C[29] = out29_;
-    C[30] = out30_;
-    C[31] = out31_;
-    C[32] = out32_;
-    C[33] = out33_;
-    C[34] = out34_;
-    C[35] = out35_;
-    C[36] = out36_;
-    C[37] = out37_;
-    C[38] = out38_;
-    C[39] = out39_;
 done_:
     return st_;
 }
@@ -1559,377 +1568,378 @@ static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], 
     const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
     const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
     const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    const real_t t0 = 2.0*x_quat_w;
-    const real_t t1 = x_quat_y*t0;
-    const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t up0_x = t2;
-    const real_t t3 = x_quat_x*t0;
-    const real_t t4 = 2.0*x_quat_z;
-    const real_t t5 = (x_quat_y*t4) + t3;
-    const real_t up0_y = t5;
-    const real_t t6 = (x_quat_x*x_quat_x);
-    const real_t t7 = 2.0*t6;
-    const real_t t8 = (x_quat_y*x_quat_y);
-    const real_t t9 = (2.0*t8) - 1.0;
-    const real_t t10 = -t7 - t9;
-    const real_t up0_z = t10;
-    const real_t t11 = (x_quat_z*x_quat_z);
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
-    /* contact points: lowest point of each rim (eq. 17) */
-    const real_t left_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-    const real_t left_k = left_inv*p_r;
-    const real_t left_Px = -left_k*up0_x;
-    const real_t left_Py = left_k*up0_z;
-    const real_t right_d2 = t22;
-    if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-    const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-    const real_t right_k = p_r*right_inv;
-    const real_t right_Px = -right_k*up0_x;
-    const real_t right_Py = right_k*up0_z;
-    /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-    const real_t b1_Wz = x_Omega0y + x_rLdot;
-    const real_t b2_Wz = x_Omega0y + x_rRdot;
-    const real_t t12 = (x_Omega0x*pc) + x_V0z;
-    const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
-    const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-    /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-    const real_t b0_fvx = pc_1*t14;
-    const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-    const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-    const real_t b0_fvy = pc_1*t16;
-    const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-    const real_t b0_fvz = pc_1*t17;
-    const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-    const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-    const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
-    const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
-    const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
-    const real_t t20 = p_Iwa*x_rLdot;
-    const real_t b1_fwx = -x_Omega0z*t20;
-    const real_t b1_fwy = -x_Omega0x*t20;
-    const real_t t21 = p_Iwa*x_rRdot;
-    const real_t b2_fwx = -x_Omega0z*t21;
-    const real_t b2_fwy = -x_Omega0x*t21;
-    /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-    const real_t c0_2_fwx = b0_fwx + b2_fwx;
-    const real_t c0_2_fwz = b0_fwz - b2_fwy;
-    const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-    const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-    const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-    const real_t t24 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-    const real_t t25 = (t23*up0_x) + (t24*up0_z);
-    /* time derivatives along the motion, for Cdot v (eq. 12) */
-    const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t25;
-    const real_t dt_left_k = dt_left_inv*p_r;
-    const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t24);
-    const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-    const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t23);
-    const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-    const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-    const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t25;
-    const real_t dt_right_k = dt_right_inv*p_r;
-    const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t24);
-    const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-    const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t23);
-    const real_t dt_right_vPy = b2_Wz*dt_right_Px;
-    /* M H and F - tau */
-    const real_t g0 = b0_fvx + (pc_9*up0_x);
-    const real_t g1 = b0_fvy + (pc_9*up0_y);
-    const real_t g2 = b0_fvz + (pc_9*up0_z);
-    const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-    const real_t g4 = b0_fwy + (pc_12*up0_x);
-    const real_t g5 = c0_1_fwz + (pc_13*up0_x);
-    /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-    const real_t half_Omega0x = (0.5)*x_Omega0x;
-    const real_t half_Omega0y = (0.5)*x_Omega0y;
-    const real_t half_Omega0z = (0.5)*x_Omega0z;
-    const real_t t26 = -c0_1_hy;
-    const real_t t27 = -b0_hz;
-    const real_t t28 = -left_Py;
-    const real_t t29 = -p_d;
-    const real_t t30 = -right_Py;
-    const real_t t31 = x_quat_z*t0;
-    const real_t t32 = 2.0*t11;
-    const real_t out0_ = pc_1;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = b0_hz;
-    const real_t out5_ = t26;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = 0.0;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = pc_1;
-    const real_t out10_ = 0.0;
-    const real_t out11_ = t27;
-    const real_t out12_ = 0.0;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = 0.0;
-    const real_t out15_ = 0.0;
-    const real_t out16_ = 0.0;
-    const real_t out17_ = 0.0;
-    const real_t out18_ = pc_1;
-    const real_t out19_ = c0_1_hy;
-    const real_t out20_ = 0.0;
-    const real_t out21_ = 0.0;
-    const real_t out22_ = 0.0;
-    const real_t out23_ = 0.0;
-    const real_t out24_ = 0.0;
-    const real_t out25_ = t27;
-    const real_t out26_ = c0_1_hy;
-    const real_t out27_ = c0_1_I00;
-    const real_t out28_ = 0.0;
-    const real_t out29_ = 0.0;
-    const real_t out30_ = 0.0;
-    const real_t out31_ = 0.0;
-    const real_t out32_ = b0_hz;
-    const real_t out33_ = 0.0;
-    const real_t out34_ = 0.0;
-    const real_t out35_ = 0.0;
-    const real_t out36_ = c0_1_I11;
-    const real_t out37_ = 0.0;
-    const real_t out38_ = p_Iwa;
-    const real_t out39_ = p_Iwa;
-    const real_t out40_ = t26;
-    const real_t out41_ = 0.0;
-    const real_t out42_ = 0.0;
-    const real_t out43_ = 0.0;
-    const real_t out44_ = 0.0;
-    const real_t out45_ = c0_1_I22;
-    const real_t out46_ = 0.0;
-    const real_t out47_ = 0.0;
-    const real_t out48_ = 0.0;
-    const real_t out49_ = 0.0;
-    const real_t out50_ = 0.0;
-    const real_t out51_ = 0.0;
-    const real_t out52_ = p_Iwa;
-    const real_t out53_ = 0.0;
-    const real_t out54_ = p_Iwa;
-    const real_t out55_ = 0.0;
-    const real_t out56_ = 0.0;
-    const real_t out57_ = 0.0;
-    const real_t out58_ = 0.0;
-    const real_t out59_ = 0.0;
-    const real_t out60_ = p_Iwa;
-    const real_t out61_ = 0.0;
-    const real_t out62_ = 0.0;
-    const real_t out63_ = p_Iwa;
-    const real_t out64_ = g0;
-    const real_t out65_ = g1;
-    const real_t out66_ = g2;
-    const real_t out67_ = g3;
-    const real_t out68_ = g4;
-    const real_t out69_ = g5;
-    const real_t out70_ = -u_tau_rL;
-    const real_t out71_ = -u_tau_rR;
-    const real_t out72_ = 1.0;
-    const real_t out73_ = 0.0;
-    const real_t out74_ = 0.0;
-    const real_t out75_ = 0.0;
-    const real_t out76_ = t28;
-    const real_t out77_ = t29;
-    const real_t out78_ = t28;
-    const real_t out79_ = 0.0;
-    const real_t out80_ = 0.0;
-    const real_t out81_ = 0.0;
-    const real_t out82_ = -1.0;
-    const real_t out83_ = t29;
-    const real_t out84_ = left_Px;
-    const real_t out85_ = 0.0;
-    const real_t out86_ = left_Px;
-    const real_t out87_ = 0.0;
-    const real_t out88_ = 0.0;
-    const real_t out89_ = 1.0;
-    const real_t out90_ = 0.0;
-    const real_t out91_ = left_Py;
-    const real_t out92_ = 0.0;
-    const real_t out93_ = left_Px;
-    const real_t out94_ = 0.0;
-    const real_t out95_ = 0.0;
-    const real_t out96_ = 1.0;
-    const real_t out97_ = 0.0;
-    const real_t out98_ = 0.0;
-    const real_t out99_ = 0.0;
-    const real_t out100_ = t30;
-    const real_t out101_ = p_d;
-    const real_t out102_ = 0.0;
-    const real_t out103_ = t30;
-    const real_t out104_ = 0.0;
-    const real_t out105_ = 0.0;
-    const real_t out106_ = -1.0;
-    const real_t out107_ = p_d;
-    const real_t out108_ = right_Px;
-    const real_t out109_ = 0.0;
-    const real_t out110_ = 0.0;
-    const real_t out111_ = right_Px;
-    const real_t out112_ = dt_left_vPx;
-    const real_t out113_ = dt_left_vPy;
-    const real_t out114_ = dt_left_vPz;
-    const real_t out115_ = dt_right_vPx;
-    const real_t out116_ = dt_right_vPy;
-    const real_t out117_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-    const real_t out118_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-    const real_t out119_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-    const real_t out120_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-    const real_t out121_ = (x_V0x*(-t32 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t31)) + (x_V0z*((x_quat_x*t4) + t1));
-    const real_t out122_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t31)) + (x_V0y*(-t32 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-    const real_t out123_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
-    const real_t out124_ = x_rLdot;
-    const real_t out125_ = x_rRdot;
     {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = t2;
+        const real_t t3 = x_quat_x*t0;
+        const real_t t4 = 2.0*x_quat_z;
+        const real_t t5 = (x_quat_y*t4) + t3;
+        const real_t up0_y = t5;
+        const real_t t6 = (x_quat_x*x_quat_x);
+        const real_t t7 = 2.0*t6;
+        const real_t t8 = (x_quat_y*x_quat_y);
+        const real_t t9 = (2.0*t8) - 1.0;
+        const real_t t10 = -t7 - t9;
+        const real_t up0_z = t10;
+        const real_t t11 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t22;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t22;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        const real_t t12 = (x_Omega0x*pc) + x_V0z;
+        const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
+        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_1*t14;
+        const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const real_t b0_fvy = pc_1*t16;
+        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const real_t b0_fvz = pc_1*t17;
+        const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
+        const real_t t20 = p_Iwa*x_rLdot;
+        const real_t b1_fwx = -x_Omega0z*t20;
+        const real_t b1_fwy = -x_Omega0x*t20;
+        const real_t t21 = p_Iwa*x_rRdot;
+        const real_t b2_fwx = -x_Omega0z*t21;
+        const real_t b2_fwy = -x_Omega0x*t21;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t c0_2_fwx = b0_fwx + b2_fwx;
+        const real_t c0_2_fwz = b0_fwz - b2_fwy;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t24 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t25 = (t23*up0_x) + (t24*up0_z);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t25;
+        const real_t dt_left_k = dt_left_inv*p_r;
+        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t24);
+        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
+        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t23);
+        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
+        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t25;
+        const real_t dt_right_k = dt_right_inv*p_r;
+        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t24);
+        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
+        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t23);
+        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        /* M H and F - tau */
+        const real_t g0 = b0_fvx + (pc_9*up0_x);
+        const real_t g1 = b0_fvy + (pc_9*up0_y);
+        const real_t g2 = b0_fvz + (pc_9*up0_z);
+        const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const real_t g4 = b0_fwy + (pc_12*up0_x);
+        const real_t g5 = c0_1_fwz + (pc_13*up0_x);
+        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
+        const real_t half_Omega0x = (0.5)*x_Omega0x;
+        const real_t half_Omega0y = (0.5)*x_Omega0y;
+        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        const real_t t26 = -c0_1_hy;
+        const real_t t27 = -b0_hz;
+        const real_t t28 = -left_Py;
+        const real_t t29 = -p_d;
+        const real_t t30 = -right_Py;
+        const real_t t31 = x_quat_z*t0;
+        const real_t t32 = 2.0*t11;
+        const real_t out0_ = pc_1;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = b0_hz;
+        const real_t out5_ = t26;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = 0.0;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = pc_1;
+        const real_t out10_ = 0.0;
+        const real_t out11_ = t27;
+        const real_t out12_ = 0.0;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = 0.0;
+        const real_t out15_ = 0.0;
+        const real_t out16_ = 0.0;
+        const real_t out17_ = 0.0;
+        const real_t out18_ = pc_1;
+        const real_t out19_ = c0_1_hy;
+        const real_t out20_ = 0.0;
+        const real_t out21_ = 0.0;
+        const real_t out22_ = 0.0;
+        const real_t out23_ = 0.0;
+        const real_t out24_ = 0.0;
+        const real_t out25_ = t27;
+        const real_t out26_ = c0_1_hy;
+        const real_t out27_ = c0_1_I00;
+        const real_t out28_ = 0.0;
+        const real_t out29_ = 0.0;
+        const real_t out30_ = 0.0;
+        const real_t out31_ = 0.0;
+        const real_t out32_ = b0_hz;
+        const real_t out33_ = 0.0;
+        const real_t out34_ = 0.0;
+        const real_t out35_ = 0.0;
+        const real_t out36_ = c0_1_I11;
+        const real_t out37_ = 0.0;
+        const real_t out38_ = p_Iwa;
+        const real_t out39_ = p_Iwa;
+        const real_t out40_ = t26;
+        const real_t out41_ = 0.0;
+        const real_t out42_ = 0.0;
+        const real_t out43_ = 0.0;
+        const real_t out44_ = 0.0;
+        const real_t out45_ = c0_1_I22;
+        const real_t out46_ = 0.0;
+        const real_t out47_ = 0.0;
+        const real_t out48_ = 0.0;
+        const real_t out49_ = 0.0;
+        const real_t out50_ = 0.0;
+        const real_t out51_ = 0.0;
+        const real_t out52_ = p_Iwa;
+        const real_t out53_ = 0.0;
+        const real_t out54_ = p_Iwa;
+        const real_t out55_ = 0.0;
+        const real_t out56_ = 0.0;
+        const real_t out57_ = 0.0;
+        const real_t out58_ = 0.0;
+        const real_t out59_ = 0.0;
+        const real_t out60_ = p_Iwa;
+        const real_t out61_ = 0.0;
+        const real_t out62_ = 0.0;
+        const real_t out63_ = p_Iwa;
+        const real_t out64_ = g0;
+        const real_t out65_ = g1;
+        const real_t out66_ = g2;
+        const real_t out67_ = g3;
+        const real_t out68_ = g4;
+        const real_t out69_ = g5;
+        const real_t out70_ = -u_tau_rL;
+        const real_t out71_ = -u_tau_rR;
+        const real_t out72_ = 1.0;
+        const real_t out73_ = 0.0;
+        const real_t out74_ = 0.0;
+        const real_t out75_ = 0.0;
+        const real_t out76_ = t28;
+        const real_t out77_ = t29;
+        const real_t out78_ = t28;
+        const real_t out79_ = 0.0;
+        const real_t out80_ = 0.0;
+        const real_t out81_ = 0.0;
+        const real_t out82_ = -1.0;
+        const real_t out83_ = t29;
+        const real_t out84_ = left_Px;
+        const real_t out85_ = 0.0;
+        const real_t out86_ = left_Px;
+        const real_t out87_ = 0.0;
+        const real_t out88_ = 0.0;
+        const real_t out89_ = 1.0;
+        const real_t out90_ = 0.0;
+        const real_t out91_ = left_Py;
+        const real_t out92_ = 0.0;
+        const real_t out93_ = left_Px;
+        const real_t out94_ = 0.0;
+        const real_t out95_ = 0.0;
+        const real_t out96_ = 1.0;
+        const real_t out97_ = 0.0;
+        const real_t out98_ = 0.0;
+        const real_t out99_ = 0.0;
+        const real_t out100_ = t30;
+        const real_t out101_ = p_d;
+        const real_t out102_ = 0.0;
+        const real_t out103_ = t30;
+        const real_t out104_ = 0.0;
+        const real_t out105_ = 0.0;
+        const real_t out106_ = -1.0;
+        const real_t out107_ = p_d;
+        const real_t out108_ = right_Px;
+        const real_t out109_ = 0.0;
+        const real_t out110_ = 0.0;
+        const real_t out111_ = right_Px;
+        const real_t out112_ = dt_left_vPx;
+        const real_t out113_ = dt_left_vPy;
+        const real_t out114_ = dt_left_vPz;
+        const real_t out115_ = dt_right_vPx;
+        const real_t out116_ = dt_right_vPy;
+        const real_t out117_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const real_t out118_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const real_t out119_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const real_t out120_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const real_t out121_ = (x_V0x*(-t32 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t31)) + (x_V0z*((x_quat_x*t4) + t1));
+        const real_t out122_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t31)) + (x_V0y*(-t32 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const real_t out123_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const real_t out124_ = x_rLdot;
+        const real_t out125_ = x_rRdot;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
-            (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) + (out36_ +
-            out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ + out45_ +
-            (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ + (out54_ +
-            out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ + out63_))))) +
-            (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ + out71_)) + (out72_ +
-            out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_))) + (out80_ + out81_ +
-            (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_ + out89_ + (out90_ +
-            out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ + out97_ + (out98_ + out99_) +
-            (out100_ + out101_ + (out102_ + out103_)) + (out104_ + out105_ + (out106_ + out107_) +
-            (out108_ + out109_ + (out110_ + out111_))) + (out112_ + out113_ + (out114_ + out115_) +
-            (out116_ + out117_ + (out118_ + out119_)) + (out120_ + out121_ + (out122_ + out123_) +
-            (out124_ + out125_)))));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
+            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
+            (out36_ + out37_ + (out38_ + out39_)) + (out40_ + out41_ + (out42_ + out43_) + (out44_ +
+            out45_ + (out46_ + out47_))) + (out48_ + out49_ + (out50_ + out51_) + (out52_ + out53_ +
+            (out54_ + out55_)) + (out56_ + out57_ + (out58_ + out59_) + (out60_ + out61_ + (out62_ +
+            out63_))))) + (out64_ + out65_ + (out66_ + out67_) + (out68_ + out69_ + (out70_ +
+            out71_)) + (out72_ + out73_ + (out74_ + out75_) + (out76_ + out77_ + (out78_ + out79_)))
+            + (out80_ + out81_ + (out82_ + out83_) + (out84_ + out85_ + (out86_ + out87_)) + (out88_
+            + out89_ + (out90_ + out91_) + (out92_ + out93_ + (out94_ + out95_)))) + (out96_ +
+            out97_ + (out98_ + out99_) + (out100_ + out101_ + (out102_ + out103_)) + (out104_ +
+            out105_ + (out106_ + out107_) + (out108_ + out109_ + (out110_ + out111_))) + (out112_ +
+            out113_ + (out114_ + out115_) + (out116_ + out117_ + (out118_ + out119_)) + (out120_ +
+            out121_ + (out122_ + out123_) + (out124_ + out125_)))));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+        M[9] = out9_;
+        M[10] = out10_;
+        M[11] = out11_;
+        M[12] = out12_;
+        M[13] = out13_;
+        M[14] = out14_;
+        M[15] = out15_;
+        M[16] = out16_;
+        M[17] = out17_;
+        M[18] = out18_;
+        M[19] = out19_;
+        M[20] = out20_;
+        M[21] = out21_;
+        M[22] = out22_;
+        M[23] = out23_;
+        M[24] = out24_;
+        M[25] = out25_;
+        M[26] = out26_;
+        M[27] = out27_;
+        M[28] = out28_;
+        M[29] = out29_;
+        M[30] = out30_;
+        M[31] = out31_;
+        M[32] = out32_;
+        M[33] = out33_;
+        M[34] = out34_;
+        M[35] = out35_;
+        M[36] = out36_;
+        M[37] = out37_;
+        M[38] = out38_;
+        M[39] = out39_;
+        M[40] = out40_;
+        M[41] = out41_;
+        M[42] = out42_;
+        M[43] = out43_;
+        M[44] = out44_;
+        M[45] = out45_;
+        M[46] = out46_;
+        M[47] = out47_;
+        M[48] = out48_;
+        M[49] = out49_;
+        M[50] = out50_;
+        M[51] = out51_;
+        M[52] = out52_;
+        M[53] = out53_;
+        M[54] = out54_;
+        M[55] = out55_;
+        M[56] = out56_;
+        M[57] = out57_;
+        M[58] = out58_;
+        M[59] = out59_;
+        M[60] = out60_;
+        M[61] = out61_;
+        M[62] = out62_;
+        M[63] = out63_;
+        g[0] = out64_;
+        g[1] = out65_;
+        g[2] = out66_;
+        g[3] = out67_;
+        g[4] = out68_;
+        g[5] = out69_;
+        g[6] = out70_;
+        g[7] = out71_;
+        C[0] = out72_;
+        C[1] = out73_;
+        C[2] = out74_;
+        C[3] = out75_;
+        C[4] = out76_;
+        C[5] = out77_;
+        C[6] = out78_;
+        C[7] = out79_;
+        C[8] = out80_;
+        C[9] = out81_;
+        C[10] = out82_;
+        C[11] = out83_;
+        C[12] = out84_;
+        C[13] = out85_;
+        C[14] = out86_;
+        C[15] = out87_;
+        C[16] = out88_;
+        C[17] = out89_;
+        C[18] = out90_;
+        C[19] = out91_;
+        C[20] = out92_;
+        C[21] = out93_;
+        C[22] = out94_;
+        C[23] = out95_;
+        C[24] = out96_;
+        C[25] = out97_;
+        C[26] = out98_;
+        C[27] = out99_;
+        C[28] = out100_;
+        C[29] = out101_;
+        C[30] = out102_;
+        C[31] = out103_;
+        C[32] = out104_;
+        C[33] = out105_;
+        C[34] = out106_;
+        C[35] = out107_;
+        C[36] = out108_;
+        C[37] = out109_;
+        C[38] = out110_;
+        C[39] = out111_;
+        cdv[0] = out112_;
+        cdv[1] = out113_;
+        cdv[2] = out114_;
+        cdv[3] = out115_;
+        cdv[4] = out116_;
+        rates[0] = out117_;
+        rates[1] = out118_;
+        rates[2] = out119_;
+        rates[3] = out120_;
+        rates[4] = out121_;
+        rates[5] = out122_;
+        rates[6] = out123_;
+        rates[7] = out124_;
+        rates[8] = out125_;
     }
-    M[0] = out0_;
-    M[1] = out1_;
-    M[2] = out2_;
-    M[3] = out3_;
-    M[4] = out4_;
-    M[5] = out5_;
-    M[6] = out6_;
-    M[7] = out7_;
-    M[8] = out8_;
-    M[9] = out9_;
-    M[10] = out10_;
-    M[11] = out11_;
-    M[12] = out12_;
-    M[13] = out13_;
-    M[14] = out14_;
-    M[15] = out15_;
-    M[16] = out16_;
-    M[17] = out17_;
-    M[18] = out18_;
-    M[19] = out19_;
-    M[20] = out20_;
-    M[21] = out21_;
-    M[22] = out22_;
-    M[23] = out23_;
-    M[24] = out24_;
-    M[25] = out25_;
-    M[26] = out26_;
-    M[27] = out27_;
-    M[28] = out28_;
-    M[29] = out29_;
-    M[30] = out30_;
-    M[31] = out31_;
-    M[32] = out32_;
-    M[33] = out33_;
-    M[34] = out34_;
-    M[35] = out35_;
-    M[36] = out36_;
-    M[37] = out37_;
-    M[38] = out38_;
-    M[39] = out39_;
-    M[40] = out40_;
-    M[41] = out41_;
-    M[42] = out42_;
-    M[43] = out43_;
-    M[44] = out44_;
-    M[45] = out45_;
-    M[46] = out46_;
-    M[47] = out47_;
-    M[48] = out48_;
-    M[49] = out49_;
-    M[50] = out50_;
-    M[51] = out51_;
-    M[52] = out52_;
-    M[53] = out53_;
-    M[54] = out54_;
-    M[55] = out55_;
-    M[56] = out56_;
-    M[57] = out57_;
-    M[58] = out58_;
-    M[59] = out59_;
-    M[60] = out60_;
-    M[61] = out61_;
-    M[62] = out62_;
-    M[63] = out63_;
-    g[0] = out64_;
-    g[1] = out65_;
-    g[2] = out66_;
-    g[3] = out67_;
-    g[4] = out68_;
-    g[5] = out69_;
-    g[6] = out70_;
-    g[7] = out71_;
-    C[0] = out72_;
-    C[1] = out73_;
-    C[2] = out74_;
-    C[3] = out75_;
-    C[4] = out76_;
-    C[5] = out77_;
-    C[6] = out78_;
-    C[7] = out79_;
-    C[8] = out80_;
-    C[9] = out81_;
-    C[10] = out82_;
-    C[11] = out83_;
-    C[12] = out84_;
-    C[13] = out85_;
-    C[14] = out86_;
-    C[15] = out87_;
-    C[16] = out88_;
-    C[17] = out89_;
-    C[18] = out90_;
-    C[19] = out91_;
-    C[20] = out92_;
-    C[21] = out93_;
-    C[22] = out94_;
-    C[23] = out95_;
-    C[24] = out96_;
-    C[25] = out97_;
-    C[26] = out98_;
-    C[27] = out99_;
-    C[28] = out100_;
-    C[29] = out101_;
-    C[30] = out102_;
-    C[31] = out103_;
-    C[32] = out104_;
-    C[33] = out105_;
-    C[34] = out106_;
-    C[35] = out107_;
-    C[36] = out108_;
-    C[37] = out109_;
-    C[38] = out110_;
-    C[39] = out111_;
-    cdv[0] = out112_;
-    cdv[1] = out113_;
-    cdv[2] = out114_;
-    cdv[3] = out115_;
-    cdv[4] = out116_;
-    rates[0] = out117_;
-    rates[1] = out118_;
-    rates[2] = out119_;
-    rates[3] = out120_;
-    rates[4] = out121_;
-    rates[5] = out122_;
-    rates[6] = out123_;
-    rates[7] = out124_;
-    rates[8] = out125_;
 done_:
     return st_;
 }
@@ -1944,81 +1954,82 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
     const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
     const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
     (void)pw;
-    /* one exit (done_ below): a check that fails sets the status and jumps past the outputs, so
-     * they are written only when every check passed, and a singular state is never returned as NaN */
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
-    /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-    const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
-    if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-    const real_t out0_ = 1.0;
-    const real_t out1_ = 0.0;
-    const real_t out2_ = 0.0;
-    const real_t out3_ = 0.0;
-    const real_t out4_ = 0.0;
-    const real_t out5_ = 0.0;
-    const real_t out6_ = 0.0;
-    const real_t out7_ = 1.0;
-    const real_t out8_ = 0.0;
-    const real_t out9_ = 0.0;
-    const real_t out10_ = 0.0;
-    const real_t out11_ = -1.0;
-    const real_t out12_ = 0.0;
-    const real_t out13_ = 0.0;
-    const real_t out14_ = 0.0;
-    const real_t out15_ = 0.0;
-    const real_t out16_ = 0.0;
-    const real_t out17_ = 0.0;
-    const real_t out18_ = 1.0;
-    const real_t out19_ = 0.0;
-    const real_t out20_ = 0.0;
-    const real_t out21_ = 0.0;
-    const real_t out22_ = 0.0;
-    const real_t out23_ = 0.0;
-    const real_t out24_ = 0.0;
-    const real_t out25_ = 0.0;
-    const real_t out26_ = 0.0;
-    const real_t out27_ = 0.0;
-    const real_t out28_ = 0.0;
-    const real_t out29_ = -1.0;
     {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t out0_ = 1.0;
+        const real_t out1_ = 0.0;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = 0.0;
+        const real_t out4_ = 0.0;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = 1.0;
+        const real_t out8_ = 0.0;
+        const real_t out9_ = 0.0;
+        const real_t out10_ = 0.0;
+        const real_t out11_ = -1.0;
+        const real_t out12_ = 0.0;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = 0.0;
+        const real_t out15_ = 0.0;
+        const real_t out16_ = 0.0;
+        const real_t out17_ = 0.0;
+        const real_t out18_ = 1.0;
+        const real_t out19_ = 0.0;
+        const real_t out20_ = 0.0;
+        const real_t out21_ = 0.0;
+        const real_t out22_ = 0.0;
+        const real_t out23_ = 0.0;
+        const real_t out24_ = 0.0;
+        const real_t out25_ = 0.0;
+        const real_t out26_ = 0.0;
+        const real_t out27_ = 0.0;
+        const real_t out28_ = 0.0;
+        const real_t out29_ = -1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_ +
-            out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_) +
-            (out28_ + out29_)));
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
+            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
+            + (out28_ + out29_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        T[0] = out0_;
+        T[1] = out1_;
+        T[2] = out2_;
+        T[3] = out3_;
+        T[4] = out4_;
+        T[5] = out5_;
+        T[6] = out6_;
+        T[7] = out7_;
+        T[8] = out8_;
+        T[9] = out9_;
+        T[10] = out10_;
+        T[11] = out11_;
+        T[12] = out12_;
+        T[13] = out13_;
+        T[14] = out14_;
+        T[15] = out15_;
+        T[16] = out16_;
+        T[17] = out17_;
+        T[18] = out18_;
+        T[19] = out19_;
+        T[20] = out20_;
+        T[21] = out21_;
+        T[22] = out22_;
+        T[23] = out23_;
+        T[24] = out24_;
+        T[25] = out25_;
+        T[26] = out26_;
+        T[27] = out27_;
+        T[28] = out28_;
+        T[29] = out29_;
     }
-    T[0] = out0_;
-    T[1] = out1_;
-    T[2] = out2_;
-    T[3] = out3_;
-    T[4] = out4_;
-    T[5] = out5_;
-    T[6] = out6_;
-    T[7] = out7_;
-    T[8] = out8_;
-    T[9] = out9_;
-    T[10] = out10_;
-    T[11] = out11_;
-    T[12] = out12_;
-    T[13] = out13_;
-    T[14] = out14_;
-    T[15] = out15_;
-    T[16] = out16_;
-    T[17] = out17_;
-    T[18] = out18_;
-    T[19] = out19_;
-    T[20] = out20_;
-    T[21] = out21_;
-    T[22] = out22_;
-    T[23] = out23_;
-    T[24] = out24_;
-    T[25] = out25_;
-    T[26] = out26_;
-    T[27] = out27_;
-    T[28] = out28_;
-    T[29] = out29_;
 done_:
     return st_;
 }
@@ -2402,6 +2413,137 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x_out[i] = xw[i]; }
     return TWO_WHEELED_ROBOT_OK;
+}
+
+/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
+static void two_wheeled_robot_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+{
+    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
+    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
+    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
+    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
+}
+
+void two_wheeled_robot_quat_from_attitude(const real_t attitude[3], real_t q[4])
+{
+    /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
+    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const real_t cy = TWO_WHEELED_ROBOT_COS(0.5 * attitude[0]);
+    const real_t sy = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[0]);
+    const real_t cr = TWO_WHEELED_ROBOT_COS(0.5 * attitude[1]);
+    const real_t sr = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[1]);
+    const real_t cp = TWO_WHEELED_ROBOT_COS(0.5 * attitude[2]);
+    const real_t sp = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[2]);
+    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    real_t a[4];
+    real_t b[4];
+    int i;
+    two_wheeled_robot_quat_mul(qy, qr, a);
+    two_wheeled_robot_quat_mul(a, qp, b);
+    two_wheeled_robot_quat_mul(b, q0, a);
+    for (i = 0; i < 4; ++i) { q[i] = (a[0] < 0.0) ? -a[i] : a[i]; }   /* the sign with w >= 0 */
+}
+
+void two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
+{
+    /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
+    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const real_t B[3][3] = {
+        { 1.0, -0.0, -0.0 },
+        { 0.0, -1.0, -0.0 },
+        { 0.0, -0.0, -1.0 } };
+    real_t r[4];
+    real_t R[3][3];
+    real_t RB[3][3];
+    real_t M[3][3];
+    real_t n2;
+    real_t s;
+    int i;
+    int j;
+    int k;
+    two_wheeled_robot_quat_mul(q, q0c, r);
+    n2 = (r[0] * r[0]) + (r[1] * r[1]) + (r[2] * r[2]) + (r[3] * r[3]);
+    s = 2.0 / n2;
+    R[0][0] = 1.0 - (s * ((r[2] * r[2]) + (r[3] * r[3])));
+    R[0][1] = s * ((r[1] * r[2]) - (r[0] * r[3]));
+    R[0][2] = s * ((r[1] * r[3]) + (r[0] * r[2]));
+    R[1][0] = s * ((r[1] * r[2]) + (r[0] * r[3]));
+    R[1][1] = 1.0 - (s * ((r[1] * r[1]) + (r[3] * r[3])));
+    R[1][2] = s * ((r[2] * r[3]) - (r[0] * r[1]));
+    R[2][0] = s * ((r[1] * r[3]) - (r[0] * r[2]));
+    R[2][1] = s * ((r[2] * r[3]) + (r[0] * r[1]));
+    R[2][2] = 1.0 - (s * ((r[1] * r[1]) + (r[2] * r[2])));
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            RB[i][j] = 0.0;
+            for (k = 0; k < 3; ++k) { RB[i][j] += R[i][k] * B[k][j]; }
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            M[i][j] = 0.0;
+            for (k = 0; k < 3; ++k) { M[i][j] += B[k][i] * RB[k][j]; }
+        }
+    }
+    s = (M[2][1] > 1.0) ? 1.0 : ((M[2][1] < -1.0) ? -1.0 : M[2][1]);
+    attitude[0] = TWO_WHEELED_ROBOT_ATAN2(-M[0][1], M[1][1]);
+    attitude[1] = TWO_WHEELED_ROBOT_ASIN(s);
+    attitude[2] = TWO_WHEELED_ROBOT_ATAN2(-M[2][0], M[2][2]);
+}
+
+void two_wheeled_robot_initial_defaults(real_t init[TWO_WHEELED_ROBOT_NINIT])
+{
+    init[TWO_WHEELED_ROBOT_INIT_X] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_Y] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_YAW] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_ROLL] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_PITCH] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_RL] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_RR] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_OMEGA0Y] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_RLDOT] = 0.0;
+    init[TWO_WHEELED_ROBOT_INIT_RRDOT] = 0.0;
+}
+
+int two_wheeled_robot_initial_state(const real_t init[TWO_WHEELED_ROBOT_NINIT], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
+{
+    real_t x[TWO_WHEELED_ROBOT_NX];
+    int i;
+    int st;
+    for (i = 0; i < TWO_WHEELED_ROBOT_NINIT; ++i) {
+        if (!((init[i] - init[i]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+    }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x[i] = 0.0; }
+    /* the attitude, then the position on the ground: x forward, y left */
+    two_wheeled_robot_quat_from_attitude(&init[TWO_WHEELED_ROBOT_INIT_YAW], &x[TWO_WHEELED_ROBOT_X_QUAT_W]);
+    x[TWO_WHEELED_ROBOT_X_POS_X] = init[TWO_WHEELED_ROBOT_INIT_X];
+    x[TWO_WHEELED_ROBOT_X_POS_Y] = init[TWO_WHEELED_ROBOT_INIT_Y];
+    x[TWO_WHEELED_ROBOT_X_RL] = init[TWO_WHEELED_ROBOT_INIT_RL];
+    x[TWO_WHEELED_ROBOT_X_RR] = init[TWO_WHEELED_ROBOT_INIT_RR];
+    x[TWO_WHEELED_ROBOT_X_OMEGA0Y] = init[TWO_WHEELED_ROBOT_INIT_OMEGA0Y];
+    x[TWO_WHEELED_ROBOT_X_RLDOT] = init[TWO_WHEELED_ROBOT_INIT_RLDOT];
+    x[TWO_WHEELED_ROBOT_X_RRDOT] = init[TWO_WHEELED_ROBOT_INIT_RRDOT];
+    {
+        /* a first height: the mean of the contacts' heights, taken off along up */
+        real_t hol[TWO_WHEELED_ROBOT_NHOL];
+        real_t vel[TWO_WHEELED_ROBOT_NLAMBDA];
+        real_t mean = 0.0;
+        st = two_wheeled_robot_residuals(x, pw, hol, vel);
+        if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+        for (i = 0; i < 2; ++i) { mean += hol[i]; }
+        mean /= 2.0;
+        x[TWO_WHEELED_ROBOT_X_POS_Z] -= mean;
+    }
+    /* onto the contacts (heights, pitch, followers), then the independent velocities as given and
+     * the dependent ones from them (eq. 11) */
+    st = two_wheeled_robot_project(x, pw, x);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    x[TWO_WHEELED_ROBOT_X_OMEGA0Y] = init[TWO_WHEELED_ROBOT_INIT_OMEGA0Y];
+    x[TWO_WHEELED_ROBOT_X_RLDOT] = init[TWO_WHEELED_ROBOT_INIT_RLDOT];
+    x[TWO_WHEELED_ROBOT_X_RRDOT] = init[TWO_WHEELED_ROBOT_INIT_RRDOT];
+    return two_wheeled_robot_complete(x, pw, x_out);
 }
 
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the

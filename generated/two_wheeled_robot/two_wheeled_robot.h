@@ -42,6 +42,7 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_NFREE 2       /* free coordinates of the projection: height, roll */
 #define TWO_WHEELED_ROBOT_NHOL_JAC 4    /* NHOL x NFREE, row major */
 #define TWO_WHEELED_ROBOT_NY 23          /* named outputs */
+#define TWO_WHEELED_ROBOT_NINIT 10       /* initial values of two_wheeled_robot_initial_state */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define TWO_WHEELED_ROBOT_OK 0  /* success */
@@ -258,6 +259,59 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_Y_RLDOT 21
 #define TWO_WHEELED_ROBOT_Y_RRDOT 22
 
+/* ---- frames, units and the orientation ----------------------------------------------------------
+ * Units: SI throughout (m, kg, s, N, N m), angles in rad, angular rates in rad/s.
+ * Ground frame: the state's position and every ground vector are in the ground's axes (x, y, z), in
+ * which this model declares
+ *     up      = (0.0, 0.0, 1.0)   (gravity is -g up)
+ *     forward = (1.0, 0.0, 0.0)
+ *     left    = up x forward = (0.0, 1.0, 0.0)
+ * Orientation: x[TWO_WHEELED_ROBOT_X_QUAT_W .. TWO_WHEELED_ROBOT_X_QUAT_Z] (indices 0 to 3, in that order) is the unit
+ * quaternion q = (w, x, y, z) of the reference body B0: Hamilton's convention, R(q) maps B0's
+ * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
+ * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
+ * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
+ *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
+ * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
+ * the ground's (the attitude (0, 0, 0)). So yaw is the heading about the DOWN axis (positive turns
+ * forward towards the right, also for a z-up model), roll the lean about the yawed forward axis
+ * (positive leaning right), pitch the rotation about the rolled right axis (positive nose up).
+ * two_wheeled_robot_quat_from_attitude and two_wheeled_robot_attitude_from_quat convert; the named outputs
+ * TWO_WHEELED_ROBOT_Y_YAW, TWO_WHEELED_ROBOT_Y_ROLL and TWO_WHEELED_ROBOT_Y_PITCH give the same angles from a state.
+ */
+
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
+void two_wheeled_robot_quat_from_attitude(const two_wheeled_robot_real attitude[3], two_wheeled_robot_real q[4]);
+
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
+ * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
+void two_wheeled_robot_attitude_from_quat(const two_wheeled_robot_real q[4], two_wheeled_robot_real attitude[3]);
+
+/* ---- initial values init[TWO_WHEELED_ROBOT_NINIT] of two_wheeled_robot_initial_state ------------------------------
+ * index  name                 unit     default   meaning
+ *     0  x                    m        0         position of the reference body along the ground's forward axis
+ *     1  y                    m        0         position of the reference body along the ground's left axis
+ *     2  yaw                  rad      0         heading of the reference body about the down axis (positive turning right)
+ *     3  roll                 rad      0         lean of the reference body about its yawed forward axis (positive leaning right)
+ *     4  pitch                rad      0         pitch of the reference body about its right axis (positive nose up); the contacts usually fix it: it is then only the projection's start
+ *     5  rL                   rad      0         joint angle
+ *     6  rR                   rad      0         joint angle
+ *     7  Omega0y              rad/s    0         independent velocity
+ *     8  rLdot                rad/s    0         independent velocity
+ *     9  rRdot                rad/s    0         independent velocity
+ */
+#define TWO_WHEELED_ROBOT_INIT_X 0
+#define TWO_WHEELED_ROBOT_INIT_Y 1
+#define TWO_WHEELED_ROBOT_INIT_YAW 2
+#define TWO_WHEELED_ROBOT_INIT_ROLL 3
+#define TWO_WHEELED_ROBOT_INIT_PITCH 4
+#define TWO_WHEELED_ROBOT_INIT_RL 5
+#define TWO_WHEELED_ROBOT_INIT_RR 6
+#define TWO_WHEELED_ROBOT_INIT_OMEGA0Y 7
+#define TWO_WHEELED_ROBOT_INIT_RLDOT 8
+#define TWO_WHEELED_ROBOT_INIT_RRDOT 9
+
 /* Fill p with the model's default parameter values. */
 void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP]);
 
@@ -328,6 +382,22 @@ int two_wheeled_robot_project(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_N
  * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
  * alias x and is written only on success. */
 int two_wheeled_robot_complete(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
+
+/* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
+void two_wheeled_robot_initial_defaults(two_wheeled_robot_real init[TWO_WHEELED_ROBOT_NINIT]);
+
+/* A consistent initial state from the initial values (fill init with two_wheeled_robot_initial_defaults,
+ * then set what you need): the attitude and the position on the ground from init, the joint angles
+ * and independent velocities as given,
+ * then the height and whatever else the contacts fix, by two_wheeled_robot_project from the
+ * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
+ * solve mmsgen's Python API and command line use. Call two_wheeled_robot_prepare first. Statuses:
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT (a value of init not finite), TWO_WHEELED_ROBOT_ERR_NEWTON (the contacts cannot all
+ * be brought onto the ground from this attitude and these joint angles), TWO_WHEELED_ROBOT_ERR_SINGULAR (the
+ * independent velocities do not determine the others at this configuration), or what
+ * two_wheeled_robot_residuals or two_wheeled_robot_complete report. x_out is written only on success. */
+int two_wheeled_robot_initial_state(const two_wheeled_robot_real init[TWO_WHEELED_ROBOT_NINIT], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                      two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * two_wheeled_robot_project. x_next may alias x. */

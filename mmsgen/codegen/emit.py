@@ -167,6 +167,74 @@ def index_macros(dyn: Dynamics, PREFIX: str, pw_names: list) -> dict:
     return index
 
 
+ATTITUDE = ("yaw", "roll", "pitch")
+
+
+def scaled(name: str, v: float, suffix: str = "") -> str:
+    """``name`` times the constant ``v`` as C, with no operation where v is 0 or +-1 (MISRA C:2012
+    2.2: no operation without effect): 0.0, name, -(name) or (name * v)."""
+    v = float(v)
+    if v == 0:
+        return _double(0.0, suffix)
+    if v == 1:
+        return name
+    if v == -1:
+        return f"-({name})"
+    return f"({name} * {_double(v, suffix)})"
+
+
+def initial_names(dyn: Dynamics) -> list[str]:
+    """What <prefix>_initial_state takes, in its order: the reference body's x and y on the ground and
+    its yaw, roll and pitch (Meijaard's convention), the joint coordinates a coupling does not
+    determine, then the independent velocities."""
+    model = dyn.model
+    followers = {fc for fc in dyn.free_coordinates if fc in model.coordinates}
+    return (["x", "y", *ATTITUDE] + [c for c in model.coordinates if c not in followers]
+            + [model.velocity_names[i] for i in dyn.independent])
+
+
+def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
+    """The entries of <prefix>_initial_state's input, with their macro, default, unit and the state
+    entry each sets (None for x, y and the attitude, which set the position and the quaternion)."""
+    model = dyn.model
+    names = initial_names(dyn)
+    macros = [f"{PREFIX}_INIT_{c_identifier_upper(n)}" for n in names]
+    if len(set(macros)) != len(macros):
+        twice = sorted({m for m in macros if macros.count(m) > 1})
+        raise ValueError(f"an initial value's name is used twice (a joint or velocity named like x, y, yaw, roll "
+                         f"or pitch?): {', '.join(twice)}")
+    state = {q.name: (k, q) for k, q in enumerate(dyn.states)}
+    fixed = {"x": ("m", "position of the reference body along the ground's forward axis"),
+             "y": ("m", "position of the reference body along the ground's left axis"),
+             "yaw": ("rad", "heading of the reference body about the down axis (positive turning right)"),
+             "roll": ("rad", "lean of the reference body about its yawed forward axis (positive leaning right)"),
+             "pitch": ("rad", "pitch of the reference body about its right axis (positive nose up); the "
+                              "contacts usually fix it: it is then only the projection's start")}
+    out = []
+    for name, macro in zip(names, macros):
+        if name in fixed:
+            unit, doc = fixed[name]
+            out.append(dict(name=name, macro=macro, unit=unit, doc=doc, target=None, default=0.0))
+        else:
+            k, q = state[name]
+            out.append(dict(name=name, macro=macro, unit=q.unit, doc=q.doc, target=f"{PREFIX}_X_{c_identifier_upper(name)}",
+                            default=float(model.nominal.get(name, 0.0))))
+    return out
+
+
+def frame_conventions(model) -> dict:
+    """The numbers <prefix>_initial_state and the attitude helpers need: the ground's up, forward and
+    left axes, and the quaternion q0 of the rotation taking the reference body's (up, forward) axes
+    onto the ground's (the attitude (0, 0, 0))."""
+    from ..rotations import frame_rotation, rotation_to_quat
+    up = [float(c) for c in model.ground.up]
+    fwd = [float(c) for c in model.ground.forward]
+    left = [float(c) for c in model.ground.left]
+    q0 = [float(c) for c in rotation_to_quat(frame_rotation(model.reference, model.ground))]
+    return dict(up=up, forward=fwd, left=left, q0=q0, ref_up=[float(c) for c in model.reference.up],
+                ref_forward=[float(c) for c in model.reference.forward])
+
+
 def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None,
            real: str = "double", hoist_parameters: bool = True) -> Rendered:
     if real not in VALUES:
@@ -279,12 +347,19 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         else:
             axis = model.reference.left if fc == "pitch" else model.reference.forward
             free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
+    initial = initial_values(dyn, PREFIX)
+    conventions = frame_conventions(model)
+    # a coupling's followers start at their nominal values: the projection solves them
+    conventions["followers"] = [dict(index=f"{PREFIX}_X_{c_identifier_upper(fc)}", name=fc,
+                                     value=float(model.nominal.get(fc, 0.0)))
+                                for fc in dyn.free_coordinates if fc in model.coordinates]
     sizes = dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
                  ND=len(dyn.dependent), NVEL=len(model.velocity_names), NIN=len(dyn.inputs),
                  NP=len(dyn.params), NPW=len(pw_names), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
                  NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
-                 NY=len(dyn.outputs))
+                 NY=len(dyn.outputs), NINIT=len(initial))
     ctx = dict(
+        initial=initial, conventions=conventions, n_contacts=len(model.contacts),
         prefix=prefix, PREFIX=PREFIX, model=model, source_name=Path(model.source).name,
         source_hash=model.source_hash, version=__version__, sizes=sizes,
         states=dyn.states, inputs=dyn.inputs, params=list(zip(dyn.params, model.parameters)),
@@ -302,6 +377,9 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         # index * SIZE, or the index alone where SIZE is 1 (no operation without effect: MISRA C:2012 2.2)
         times=lambda i, macro: i if sizes.get(macro.replace(f"{PREFIX}_", "", 1)) == 1 else f"({i} * {macro})",
         L=lambda v: _double(float(v), suffix),
+        scaled=lambda name, v: scaled(name, v, suffix),
+        scaled_sum=lambda terms, array: " + ".join(
+            scaled(f"{array}[{m}]", v, suffix) for m, v in terms if v != 0),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
     )
