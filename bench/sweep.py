@@ -5,7 +5,7 @@ then the trail x steer-axis-tilt sweep of the README, with its heat-map, by the 
 Throughput is rhs evaluations per second (the rows of the linearisation stencils, see
 mmsgen/analysis/linear.py); the scaling efficiency is rate(2 workers) / (2 rate(1 worker)).
 Workers build their module in a warm-up study first, so the timed runs measure steady work.
-Writes bench/sweep.json and docs/sweep_trail_tilt.png.
+Writes bench/sweep.json and docs/figures/sweep_trail_tilt.png.
 """
 from __future__ import annotations
 
@@ -28,11 +28,11 @@ from mmsgen import sweep as sw  # noqa: E402
 REPEATS = 3
 GRID = ["c=0.04:0.11:0.01", "lambda=0.2:0.41:0.03"]                  # 8 x 8 points
 SPEEDS = "0:9.8:0.2"                                                  # 50 speeds
-FIGURE = ["--grid", "c=0:0.2:0.01", "--grid", "lambda=0:0.6:0.03", "--speeds", "0:10:0.2"]
+FIGURE = ["--grid", "c=0:0.2:0.01", "--grid", "lambda=0:0.6:0.03", "--speed", "0:10:0.2"]
 
 
 def study(grid=GRID):
-    return sw.Study(grid=[specs.grid_axis(g) for g in grid], speeds=specs.value_range(SPEEDS, "--speeds"))
+    return sw.Study(grid=[specs.grid_axis(g) for g in grid], speeds=specs.value_range(SPEEDS, "--speed"))
 
 
 def measure(run) -> dict:
@@ -99,17 +99,17 @@ def main():
 
     (ROOT / "out" / "sweep").mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, "-m", "mmsgen.cli", "sweep", "models/bicycle_benchmark.yaml", *FIGURE,
-           "--workers", "2", "-o", "out/sweep/trail_tilt.parquet", "--plot", "docs/sweep_trail_tilt.png", "-q"]
+           "--workers", "2", "-o", "out/sweep/trail_tilt.parquet", "--plot", "docs/figures/sweep_trail_tilt.png", "-q"]
     t0 = time.perf_counter()
     subprocess.run(cmd, cwd=ROOT, check=True)
     results["figure"] = {"command": "mmsgen sweep models/bicycle_benchmark.yaml " + " ".join(FIGURE)
-                         + " --workers 2 -o out/sweep/trail_tilt.parquet --plot docs/sweep_trail_tilt.png",
+                         + " --workers 2 -o out/sweep/trail_tilt.parquet --plot docs/figures/sweep_trail_tilt.png",
                          "seconds": time.perf_counter() - t0}
     cols, _ = sw.read_table(ROOT / "out" / "sweep" / "trail_tilt.parquet")
     results["figure"]["points"] = len(set(cols["point"]))
     results["figure"]["rows"] = len(cols["point"])
     print(f"  README sweep: {results['figure']['points']} points in {results['figure']['seconds']:.1f} s "
-          "(docs/sweep_trail_tilt.png)")
+          "(docs/figures/sweep_trail_tilt.png)")
     (ROOT / "bench" / "sweep.json").write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import textwrap
 import time
 
 import click
@@ -45,10 +46,73 @@ def _open(model_path, quiet, p_items=()):
     return model, cm, p
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="mmsgen")
+EXIT_CODES = [
+    (0, "success"),
+    (1, "`mmsgen check` found a difference (the diff is on stdout)"),
+    (2, "bad input: a model, scenario or CSV file, an option or a value (one line naming the file, "
+        "line and field, or the option)"),
+    (3, "numerical failure: a step, projection or solve failed (the steps before it are written, the "
+        "cause named)"),
+    (70, "internal error: a bug in mmsgen (MMSGEN_DEBUG=1 shows the traceback; please report it)"),
+]
+
+EPILOG = ("\b\nExit status:\n" + "\n".join(textwrap.fill(text, 76, initial_indent=f"  {code:<4d}",
+                                                            subsequent_indent=" " * 6) for code, text in EXIT_CODES)
+          + "\n\n\b\nShell completion (bash; zsh and fish likewise):\n"
+            "  eval \"$(_MMSGEN_COMPLETE=bash_source mmsgen)\"")
+
+# Old spellings of options, still taken for one release and hidden from --help: command -> old -> new.
+OLD_SPELLINGS = {
+    "simulate": {"--t-end": "--duration"},
+    "eig": {"--speeds": "--speed"},
+    "sweep": {"--speeds": "--speed", "--fixed": "--initial", "--init": "--initial-dist"},
+}
+
+
+class Option(click.Option):
+    """A click option whose old spellings (OLD_SPELLINGS) still parse but are not shown in --help."""
+
+    def get_help_record(self, ctx):
+        old = OLD_SPELLINGS.get(ctx.info_name, {})
+        shown, self.opts = self.opts, [o for o in self.opts if o not in old]
+        try:
+            return super().get_help_record(ctx)
+        finally:
+            self.opts = shown
+
+
+def option(*decls, **kw):
+    return click.option(*decls, cls=Option, **kw)
+
+
+def quiet_option(f):
+    return click.option("-q", "--quiet", is_flag=True, help="No progress output on stderr (warnings and errors "
+                        "are still printed).")(f)
+
+
+def params_option(help_text="Override a parameter (repeatable).", flag="-p"):
+    return click.option(flag, "--param", "params", multiple=True, metavar="NAME=VALUE", help=help_text)
+
+
+def _note_old_spellings(argv) -> None:
+    """One line on stderr for each old option spelling used: it still works, for one release."""
+    old = OLD_SPELLINGS.get(argv[0], {}) if argv else {}
+    for arg in argv[1:]:
+        name = arg.split("=", 1)[0]
+        if name in old:
+            click.echo(f"mmsgen: note: {argv[0]} {name} is now {old[name]} (the old spelling goes in the next "
+                       "release)", err=True)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]}, epilog=EPILOG)
+@click.version_option(__version__, "-V", "--version", prog_name="mmsgen", help="Print the version and exit.")
 def cli():
-    """Symbolic dynamics of mobile multibody systems with persistent contacts, emitted as C."""
+    """Symbolic dynamics of mobile multibody systems with persistent contacts, emitted as C.
+
+    A model file (YAML: bodies, joints, contacts, parameters) becomes standalone C99 with steppers;
+    the other commands compile it on the fly, simulate, linearise and sweep. `mmsgen COMMAND --help`
+    for each command's options.
+    """
 
 
 def speed_label(model) -> str:
@@ -58,11 +122,21 @@ def speed_label(model) -> str:
     return model.speed if model.speed_scale == 1 else f"{model.speed_scale}*{model.speed}"
 
 
+def _speeds(text: str) -> list:
+    """--speed START:STOP:STEP (a range) or VALUE (one speed)."""
+    if ":" not in text:
+        try:
+            return [float(text)]
+        except ValueError:
+            raise click.UsageError(f"--speed {text!r}: expected START:STOP:STEP or a number") from None
+    return value_range(text, "--speed")
+
+
 def _require_speed(model, model_path, speeds) -> None:
     """A model that declares no speed velocity is linearised at rest only."""
     if model.speed is None and any(v != 0 for v in speeds):
         raise click.UsageError(f"{model_path}: the model declares no 'speed' velocity, so only speed 0 (rest) "
-                               "can be analysed (--speeds 0:0:1, --speed 0)")
+                               "can be analysed (--speed 0)")
 
 
 @cli.command()
@@ -76,7 +150,7 @@ def _require_speed(model, model_path, speeds) -> None:
 @click.option("--jacobians", is_flag=True, help="Also emit <prefix>_jacobian: exact d xdot/dx and d xdot/du.")
 @click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
 @click.option("--force", is_flag=True, help="Replace a .c or .h in DIR that mmsgen did not write (or that was edited since).")
-@click.option("-q", "--quiet", is_flag=True, help="No progress output.")
+@quiet_option
 def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_cse, force, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
     from . import api
@@ -95,11 +169,12 @@ def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_c
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.argument("directory", metavar="DIR", type=click.Path(file_okay=False))
+@click.argument("directory", metavar="DIR", type=click.Path(file_okay=False, exists=True))
 @click.option("--prefix", default=None, help="Prefix the files were generated with (default: the model name).")
-@click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True)
+@click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True,
+              help="Real type the files were generated with (generate --real).")
 def check(model_path, directory, prefix, real):
-    """Exit 0 if DIR holds what `generate` emits now, 1 with a unified diff if not."""
+    """Exit 0 if DIR holds what `generate` emits now, 1 with a unified diff if not (2 if DIR does not exist)."""
     import difflib
     from pathlib import Path
     from . import api
@@ -197,15 +272,18 @@ def _friction_overrides(items) -> dict:
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.option("--t-end", type=float, required=True, help="Duration (s).")
-@click.option("--dt", type=float, required=True, help="Fixed step (s).")
+@option("--duration", "--t-end", "t_end", type=float, required=True, help="Length of the run (s).")
+@click.option("--dt", type=float, required=True, help="Fixed step (s); with --rtol, the output interval.")
 @click.option("--stepper", type=click.Choice(["rk4", "abm"]), default="rk4", show_default=True,
               help="rk4: classic Runge-Kutta; abm: Adams-Bashforth-Moulton predictor-corrector.")
-@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
-@click.option("-i", "initial", multiple=True, metavar="NAME=VALUE",
-              help="Initial independent velocity, joint angle, or x, y, yaw, roll of the reference body.")
-@click.option("-u", "inputs", multiple=True, metavar="NAME=VALUE", help="Constant joint torque (e.g. tau_r1=0.1).")
-@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="CSV file.")
+@params_option()
+@click.option("-i", "--initial", "initial", multiple=True, metavar="NAME=VALUE",
+              help="Initial value: an independent velocity, a joint angle, or x, y, yaw, roll, pitch of the "
+                   "reference body (repeatable; `mmsgen info` lists them).")
+@click.option("-u", "--input", "inputs", multiple=True, metavar="NAME=VALUE",
+              help="Constant joint torque (e.g. tau_r1=0.1; repeatable).")
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False),
+              help="CSV file of the run: one row a step (state, energy, residuals, multipliers, outputs).")
 @click.option("--every", type=int, default=1, show_default=True, help="Write every k-th step.")
 @click.option("--rtol", type=float, default=None,
               help="Error-controlled integration (Dormand-Prince 5(4)) to this relative tolerance; --dt is "
@@ -218,14 +296,14 @@ def _friction_overrides(items) -> dict:
 @click.option("--friction", "friction", multiple=True, metavar="MU|CONTACT=MU",
               help="Coulomb coefficient of every contact, or of one; the run then reports slip (the model's "
                    "own 'friction' fields otherwise).")
-@click.option("-q", "--quiet", is_flag=True)
+@quiet_option
 def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, rtol, atol, stop_at, friction,
              quiet):
     """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs,
     normal forces, and a 'valid' flag: 0 where the persistent-contact model stops being physics)."""
     from . import api, events
     if not (dt > 0 and t_end > 0 and t_end / dt <= 1e7):
-        raise click.UsageError("need --dt > 0, --t-end > 0 and at most 1e7 steps")
+        raise click.UsageError("need --dt > 0, --duration > 0 and at most 1e7 steps")
     if every < 1:
         raise click.UsageError("--every must be at least 1")
     api.steps_for(t_end, dt)
@@ -296,17 +374,18 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.option("--speeds", required=True, metavar="START:STOP:STEP",
-              help="Forward speeds: of the declared speed velocity, times its scale if the model gives one.")
-@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
-@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@option("--speed", "--speeds", "speeds", required=True, metavar="START:STOP:STEP|VALUE",
+       help="Forward speeds (a range, or one value): of the declared speed velocity, times its scale if the "
+            "model gives one.")
+@params_option()
+@click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout instead of the table.")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
               help="Write real and imaginary parts against speed, the stable range shaded (PNG).")
-@click.option("-q", "--quiet", is_flag=True)
+@quiet_option
 def eig(model_path, speeds, params, as_json, plot_path, quiet):
     """Eigenvalues of the linearised reduced dynamics about steady upright straight running."""
     from .analysis import linear
-    grid = value_range(speeds, "--speeds")
+    grid = _speeds(speeds)
     model, cm, p = _open(model_path, quiet or as_json, params)
     _require_speed(model, model_path, grid)
     evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
@@ -334,13 +413,13 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.option("--speed", type=float, required=True,
+@click.option("--speed", type=float, required=True, metavar="VALUE",
               help="Forward speed: the declared speed velocity, times its scale if the model gives one.")
-@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Override a parameter.")
-@click.option("--outputs", default=None,
+@params_option()
+@click.option("--outputs", default=None, metavar="Y1,Y2",
               help="Two named outputs for the restricted form (y, ydot); default roll,steer when the model has them.")
-@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-@click.option("-q", "--quiet", is_flag=True)
+@click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout instead of the matrices.")
+@quiet_option
 def linearize(model_path, speed, params, outputs, as_json, quiet):
     """State-space (A, B) of the reduced dynamics about steady upright straight running: in the
     model's minimal coordinates, and restricted to two named outputs and their rates."""
@@ -388,7 +467,7 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
 @click.argument("scenario_path", metavar="SCENARIO.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the CSV and plots.")
 @click.option("--no-plots", is_flag=True, help="Write the CSV only.")
-@click.option("-q", "--quiet", is_flag=True)
+@quiet_option
 def run(scenario_path, out_dir, no_plots, quiet):
     """Run a scenario entirely in C (input laws and stepper); write OUT/<name>.csv and its figures."""
     from pathlib import Path
@@ -415,7 +494,7 @@ def run(scenario_path, out_dir, no_plots, quiet):
     if not no_plots:
         standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
         files = plots.run_figures(cols, out, title=sc.name, standing=standing, rates=description["velocities"],
-                                  units=description["units"])
+                                  units=description["units"], labels=description["labels"])
     prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
              f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else ""))
 
@@ -438,7 +517,8 @@ def plot(csv_path, out_dir):
     standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
     description = api.read_run_description(csv_path)
     files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing,
-                              rates=description.get("velocities"), units=description.get("units"))
+                              rates=description.get("velocities"), units=description.get("units"),
+                              labels=description.get("labels"))
     click.echo(f"wrote {len(files)} figures", err=True)
 
 
@@ -446,20 +526,22 @@ def plot(csv_path, out_dir):
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("--grid", "grid", multiple=True, metavar="NAME=START:STOP:STEP",
               help="Sweep a parameter (repeat for a grid; the last varies fastest).")
-@click.option("--speeds", default=None, metavar="START:STOP:STEP",
-              help="Eigenvalue mode: the forward speeds (as for eig) at every grid point.")
-@click.option("--init", "init", multiple=True, metavar="NAME=normal(mu,sigma)|uniform(a,b)",
-              help="Sample mode: draw this initial value per run (repeatable).")
-@click.option("--fixed", multiple=True, metavar="NAME=VALUE", help="Sample mode: an initial value held fixed.")
+@option("--speed", "--speeds", "speeds", default=None, metavar="START:STOP:STEP|VALUE",
+       help="Eigenvalue mode: the forward speeds (as for eig) at every grid point.")
+@option("--initial-dist", "--init", "init", multiple=True, metavar="NAME=normal(mu,sigma)|uniform(a,b)",
+       help="Sample mode: draw this initial value per run (repeatable).")
+@option("-i", "--initial", "--fixed", "fixed", multiple=True, metavar="NAME=VALUE",
+       help="Sample mode: an initial value held fixed (repeatable; as simulate -i).")
 @click.option("--samples", type=int, default=0, help="Sample mode: runs per grid point.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the samples' draws.")
 @click.option("--duration", type=float, default=5.0, show_default=True, help="Sample mode: length of each run (s).")
 @click.option("--dt", type=float, default=0.005, show_default=True, help="Sample mode: fixed step (s).")
-@click.option("--stepper", type=click.Choice(["rk4", "abm"]), default="rk4", show_default=True)
+@click.option("--stepper", type=click.Choice(["rk4", "abm"]), default="rk4", show_default=True,
+              help="Sample mode: rk4 (classic Runge-Kutta) or abm (Adams-Bashforth-Moulton predictor-corrector).")
 @click.option("--bound", type=float, default=1.0, show_default=True,
               help="Sample mode: a run falls when |bound output| exceeds this (rad for roll).")
 @click.option("--bound-output", default="roll", show_default=True, help="Sample mode: the named output bounded.")
-@click.option("-p", "params", multiple=True, metavar="NAME=VALUE", help="Hold a parameter at a value.")
+@params_option("Hold a parameter at a value (repeatable).")
 @click.option("--scheduler", default=None, metavar="ADDRESS", help="An existing Dask scheduler (tcp://host:port).")
 @click.option("--connect-timeout", type=float, default=10.0, show_default=True, help="Seconds to reach --scheduler.")
 @click.option("--workers", type=int, default=None, help="Worker processes of the LocalCluster (default: one per core).")
@@ -469,18 +551,18 @@ def plot(csv_path, out_dir):
               help="The table: Parquet, or CSV when it ends in .csv (metadata then in a .json beside it).")
 @click.option("--plot", "plot_path", default=None, type=click.Path(dir_okay=False),
               help="Figure: stable-range width (or fraction upright) over one or two swept parameters.")
-@click.option("-q", "--quiet", is_flag=True)
+@quiet_option
 def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, stepper, bound, bound_output, params,
           scheduler, connect_timeout, workers, serial, batch_size, out_path, plot_path, quiet):
     """Eigenvalues over a parameter grid, or runs from sampled initial conditions, on Dask."""
     from . import sweep as sw
     from .specs import distribution, grid_axis
     study = sw.Study(grid=[grid_axis(g) for g in grid], params=assignments(params, "-p"),
-                     speeds=value_range(speeds, "--speeds") if speeds else [],
-                     init=[distribution(i) for i in init], fixed=assignments(fixed, "--fixed"), samples=samples,
+                     speeds=_speeds(speeds) if speeds else [],
+                     init=[distribution(i) for i in init], fixed=assignments(fixed, "--initial"), samples=samples,
                      seed=seed, duration=duration, step=dt, stepper=stepper, bound=bound, bound_output=bound_output)
     if study.init and speeds:
-        raise click.UsageError("--speeds (eigenvalue mode) and --init (sample mode) exclude each other")
+        raise click.UsageError("--speed (eigenvalue mode) and --initial-dist (sample mode) exclude each other")
     if serial and (scheduler or workers):
         raise click.UsageError("--serial runs without Dask: drop --scheduler and --workers")
     if scheduler and workers:
@@ -534,9 +616,10 @@ def main(argv=None):
     from .api import StatusError, UsageError
     from .files import FileProblem
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv:
+    if not argv and not os.environ.get("_MMSGEN_COMPLETE"):
         click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))
         return
+    _note_old_spellings(argv)
     try:
         cli.main(args=argv, prog_name="mmsgen", standalone_mode=False)
     except ModelError as exc:

@@ -43,6 +43,9 @@ class Scenario:
 
 def load_scenario(path) -> Scenario:
     doc, data, raw = read_yaml(path)
+    if isinstance(data, dict) and "bodies" in data and "model" not in data:
+        _Reader(doc, {}).fail(("bodies",), "this is a model file, not a scenario: a scenario names its model "
+                                           "(model: FILE.yaml); simulate a model with `mmsgen simulate`")
     schemas.check(doc, data, schemas.SCENARIO)
     rd = _Reader(doc, {})
     name = rd.name(data["name"], ("name",), "scenario name")

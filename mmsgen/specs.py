@@ -88,10 +88,10 @@ _DIST = re.compile(r"^\s*(normal|uniform)\s*\((.*)\)\s*$")
 
 
 def distribution(item: str) -> tuple[str, Distribution]:
-    """--init NAME=normal(mu,sigma) or NAME=uniform(a,b)."""
-    name, spec = split_assignment(item, "--init")
+    """--initial-dist NAME=normal(mu,sigma) or NAME=uniform(a,b)."""
+    name, spec = split_assignment(item, "--initial-dist")
     m = _DIST.match(spec)
-    what = f"--init {name}"
+    what = f"--initial-dist {name}"
     if not m:
         raise UsageError(f"{what}: '{spec}' must be normal(mu,sigma) or uniform(a,b)")
     args = [x for x in m.group(2).split(",")]

@@ -142,14 +142,14 @@ def check(study: Study, cm) -> None:
         if cm.meta["speed"] is None:
             raise UsageError("the model declares no 'speed' velocity, so it has no eigenvalues against speed")
         if not study.speeds:
-            raise UsageError("--speeds is needed without --init")
+            raise UsageError("--speed is needed without --initial-dist")
         return
     allowed = cm.initial_names()
     for name in [n for n, _ in study.init] + list(study.fixed):
         if name not in allowed:
-            raise UsageError(f"--init/--fixed: unknown initial value '{name}' (allowed: {', '.join(sorted(allowed))})")
+            raise UsageError(f"--initial-dist/--initial: unknown initial value '{name}' (allowed: {', '.join(sorted(allowed))})")
     if study.samples < 1:
-        raise UsageError("--samples must be at least 1 with --init")
+        raise UsageError("--samples must be at least 1 with --initial-dist")
     if study.bound_output not in cm.outputs:
         raise UsageError(f"--bound-output: unknown output '{study.bound_output}' (outputs: {', '.join(cm.outputs)})")
     if not (study.duration > 0 and study.step > 0 and study.duration / study.step <= 1e7):

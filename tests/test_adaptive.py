@@ -73,7 +73,7 @@ def test_cli_rtol(tmp_path):
     import sys
     from .conftest import MODELS, ROOT
     res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "simulate", str(MODELS / "bicycle_benchmark.yaml"),
-                          "--t-end", "2", "--dt", "0.01", "-i", "V0y=4.6", "-i", "Omega0y=0.5", "--rtol", "1e-9",
+                          "--duration", "2", "--dt", "0.01", "-i", "V0y=4.6", "-i", "Omega0y=0.5", "--rtol", "1e-9",
                           "-o", str(tmp_path / "a.csv")], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0, res.stderr
     assert "adaptive steps" in res.stderr and "rtol 1e-09" in res.stderr

@@ -34,7 +34,7 @@ def one_line_exit_2(proc, *needles):
 
 
 def simulate(cache, cwd, name="run.csv"):
-    return mmsgen("simulate", MODEL, "--t-end", "0.05", "--dt", "0.01", "-q", "-o", name, cache=cache, cwd=cwd)
+    return mmsgen("simulate", MODEL, "--duration", "0.05", "--dt", "0.01", "-q", "-o", name, cache=cache, cwd=cwd)
 
 
 @pytest.fixture(scope="module")

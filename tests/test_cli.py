@@ -41,7 +41,7 @@ def test_info_reports_structure():
 
 def test_simulate_csv(tmp_path):
     out = tmp_path / "run.csv"
-    mmsgen("simulate", BIKE, "--t-end", "0.5", "--dt", "0.005", "--stepper", "abm", "-i", "V0y=4.6", "-i", "Omega0y=0.5",
+    mmsgen("simulate", BIKE, "--duration", "0.5", "--dt", "0.005", "--stepper", "abm", "-i", "V0y=4.6", "-i", "Omega0y=0.5",
            "-i", "roll=0.05", "-i", "yaw=0.3", "-i", "x=2", "-i", "y=-1", "-p", "mB=80", "-o", out, "-q")
     with open(out) as f:
         rows = list(csv.reader(f))
@@ -82,10 +82,10 @@ def _mmsgen(*args):
 
 def test_a_run_ends_at_t_end_or_is_refused(tmp_path):
     """--t-end 1 --dt 0.3 would stop at 0.9 s: refused, with a step that divides it proposed."""
-    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "1", "--dt", "0.3", "-o",
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "1", "--dt", "0.3", "-o",
                            tmp_path / "o.csv", "-q")
     assert code == 2 and "does not divide" in err and "--dt 0.25" in err and len(err.strip().splitlines()) == 1
-    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "0.3", "--dt", "0.1", "-o",
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "0.3", "--dt", "0.1", "-o",
                            tmp_path / "o.csv", "-q")
     assert code == 0, err                      # 0.3 / 0.1 is 2.9999999999999996 steps: divides
 
@@ -95,7 +95,7 @@ def test_a_failed_run_keeps_its_good_steps_and_says_why(tmp_path):
     the message naming the time, the cause and where the vehicle was."""
     out = tmp_path / "fall.csv"
     out.write_text("stale\n")                  # a CSV of an earlier run is replaced, not left in place
-    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "6", "--dt", "0.001",
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "6", "--dt", "0.001",
                            "-i", "V0y=0.5", "-i", "Omega0y=0.05", "-o", out, "-q")
     assert code == 3 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     m = re.search(r"step from t = ([0-9.]+) s failed: .*; there roll .* rad.*; wrote the (\d+) steps before it", err)
@@ -109,7 +109,7 @@ def test_a_failed_run_keeps_its_good_steps_and_says_why(tmp_path):
 def test_the_energy_line_is_a_balance_with_the_work_of_the_torques(tmp_path):
     """With a steering torque the energy changes by the work it does: E - E0 - int tau rdot dt stays
     at the stepper's error, and the summary says it is a balance."""
-    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "2", "--dt", "0.001",
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "2", "--dt", "0.001",
                            "-i", "V0y=4.6", "-u", "tau_r1=0.2", "-o", tmp_path / "t.csv")
     assert code == 0, err
     m = re.search(r"energy balance \|E - E0 - work of torques and dampers\| ([0-9.e+-]+)", err)
@@ -125,7 +125,7 @@ def test_initial_values_not_taken_as_given_are_named(tmp_path):
     naming the value used; a value taken as given gets none."""
     def warnings(*given):
         args = [a for g in given for a in ("-i", g)]
-        code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "0.01", "--dt", "0.001",
+        code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "0.01", "--dt", "0.001",
                                *args, "-i", "V0y=4", "-o", tmp_path / "w.csv", "-q")
         assert code == 0, err
         return [line for line in err.splitlines() if "warning" in line]

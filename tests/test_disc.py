@@ -61,7 +61,7 @@ def test_mmsgen_eig_finds_the_critical_speed(overrides):
     pair: the disc is conservative)."""
     args = [a for k, v in overrides.items() for a in ("-p", f"{k}={v}")]
     res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "eig", MODELS / "rolling_disc.yaml",
-                          "--speeds", "0.2:2:0.2", "--json", *args], capture_output=True, text=True, cwd=ROOT)
+                          "--speed", "0.2:2:0.2", "--json", *args], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     r, g = overrides.get("r", 0.1), 9.81

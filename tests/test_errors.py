@@ -135,22 +135,22 @@ def test_too_many_constraints(tmp_path):
 
 
 def test_unknown_parameter_override():
-    code, _, err = mmsgen("eig", MODELS / "bicycle_benchmark.yaml", "--speeds", "0:1:1", "-p", "wheelbase=1", "-q")
+    code, _, err = mmsgen("eig", MODELS / "bicycle_benchmark.yaml", "--speed", "0:1:1", "-p", "wheelbase=1", "-q")
     assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert "unknown parameter 'wheelbase'" in err
 
 
 def test_unknown_initial_value(tmp_path):
-    code, _, err = mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "0.01", "--dt", "0.001",
+    code, _, err = mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "0.01", "--dt", "0.001",
                           "-i", "speed=3", "-o", tmp_path / "o.csv", "-q")
     assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert "unknown initial value 'speed'" in err
 
 
 def test_bad_values_on_the_command_line(tmp_path):
-    for args in (["eig", MODELS / "bicycle_benchmark.yaml", "--speeds", "0:10"],
-                 ["eig", MODELS / "bicycle_benchmark.yaml", "--speeds", "0:10:1", "-p", "w=abc"],
-                 ["simulate", MODELS / "bicycle_benchmark.yaml", "--t-end", "1", "--dt", "-1", "-o", tmp_path / "o.csv"],
+    for args in (["eig", MODELS / "bicycle_benchmark.yaml", "--speed", "0:10"],
+                 ["eig", MODELS / "bicycle_benchmark.yaml", "--speed", "0:10:1", "-p", "w=abc"],
+                 ["simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "1", "--dt", "-1", "-o", tmp_path / "o.csv"],
                  ["info", tmp_path / "missing.yaml"],
                  ["frobnicate"]):
         code, _, err = mmsgen(*args)

@@ -93,7 +93,7 @@ def _mmsgen(*args):
 
 def test_stop_at_ends_the_run_at_the_event(tmp_path):
     out = tmp_path / "fall.csv"
-    code, _, err = _mmsgen("simulate", BIKE, "--t-end", "4", "--dt", "0.01", "-i", "V0y=0.5", "-i", "Omega0y=0.05",
+    code, _, err = _mmsgen("simulate", BIKE, "--duration", "4", "--dt", "0.01", "-i", "V0y=0.5", "-i", "Omega0y=0.05",
                            "--rtol", "1e-10", "--stop-at", "|roll|=1", "-o", out)
     assert code == 0, err
     assert "stopped: |roll| reached 1 rad at t = 1.678" in err
@@ -104,7 +104,7 @@ def test_stop_at_ends_the_run_at_the_event(tmp_path):
 
 def test_friction_reports_slip_and_bad_requests_are_refused(tmp_path):
     out = tmp_path / "fall.csv"
-    code, _, err = _mmsgen("simulate", BIKE, "--t-end", "2.5", "--dt", "0.01", "-i", "V0y=0.5", "-i",
+    code, _, err = _mmsgen("simulate", BIKE, "--duration", "2.5", "--dt", "0.01", "-i", "V0y=0.5", "-i",
                            "Omega0y=0.05", "--rtol", "1e-10", "--friction", "0.8", "-o", out)
     assert code == 0, err
     assert "left its friction cone (slip onset) at t = " in err and "valid = 0" in err
@@ -115,7 +115,7 @@ def test_friction_reports_slip_and_bad_requests_are_refused(tmp_path):
                       (["--stop-at", "|roll|=x"], "is not a number"),
                       (["--friction", "back=0.8"], "unknown contact 'back'"),
                       (["--friction", "-1"], "must be a positive number")):
-        code, _, err = _mmsgen("simulate", BIKE, "--t-end", "0.1", "--dt", "0.01", "-o", out, "-q", *args)
+        code, _, err = _mmsgen("simulate", BIKE, "--duration", "0.1", "--dt", "0.01", "-o", out, "-q", *args)
         assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, err
 
 

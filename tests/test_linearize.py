@@ -115,7 +115,7 @@ def test_models_without_a_lean_mode_get_clean_output(tmp_path):
         "speed: {velocity: rLdot, scale: r}")
     path = tmp_path / "caster.yaml"
     path.write_text(text)
-    for args in (["eig", path, "--speeds", "0:2:0.5"], ["linearize", path, "--speed", "0"]):
+    for args in (["eig", path, "--speed", "0:2:0.5"], ["linearize", path, "--speed", "0"]):
         res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args), "-q"], capture_output=True,
                              text=True, cwd=ROOT)
         assert res.returncode == 0 and "internal error" not in res.stderr, res.stderr

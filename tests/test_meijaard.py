@@ -72,7 +72,7 @@ def eig_json(args, capsys):
 
 
 def test_cli_eig_json(meijaard, capsys):
-    data = eig_json([ "eig", str(MODELS / "bicycle_benchmark.yaml"), "--speeds", "0:10:1", "--json"], capsys)
+    data = eig_json([ "eig", str(MODELS / "bicycle_benchmark.yaml"), "--speed", "0:10:1", "--json"], capsys)
     assert data["speeds"] == [float(v) for v in range(11)]
     for row, ev in zip(meijaard["eigenvalue_table"], data["eigenvalues"]):
         got = nonzero(np.array([complex(a, b) for a, b in ev]))
@@ -91,9 +91,9 @@ def test_parameters_are_runtime_inputs(tmp_path, meijaard, capsys):
     assert changed != text
     copy = tmp_path / "bicycle_other.yaml"
     copy.write_text(changed)
-    other = eig_json(["eig", str(copy), "--speeds", "0:10:1", "--json", "-q"], capsys)
+    other = eig_json(["eig", str(copy), "--speed", "0:10:1", "--json", "-q"], capsys)
     values = [f"{k}={v['value']!r}" for k, v in meijaard["parameters"].items()]
-    args = ["eig", str(copy), "--speeds", "0:10:1", "--json"]
+    args = ["eig", str(copy), "--speed", "0:10:1", "--json"]
     for v in values:
         args += ["-p", v]
     data = eig_json(args, capsys)

@@ -84,13 +84,13 @@ def mmsgen(*args):
 
 def test_minus_p_gets_the_loaders_message(tmp_path):
     path = MODELS / "bicycle_benchmark.yaml"
-    code, _, err = mmsgen("simulate", path, "--t-end", "0.01", "--dt", "0.001", "-p", "mR=-2.1", "-o",
+    code, _, err = mmsgen("simulate", path, "--duration", "0.01", "--dt", "0.001", "-p", "mR=-2.1", "-o",
                           tmp_path / "o.csv", "-q")
     assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert "bicycle_benchmark.yaml:" in err and ".mass" in err and "mass must be positive" in err
     assert "with mR=-2.1" in err
     assert not (tmp_path / "o.csv").exists()
-    code, _, err = mmsgen("eig", path, "--speeds", "0:1:1", "-p", "IBzz=30", "-q")
+    code, _, err = mmsgen("eig", path, "--speed", "0:1:1", "-p", "IBzz=30", "-q")
     assert code == 2 and "triangle inequality" in err and "with IBzz=30" in err
-    code, _, err = mmsgen("eig", path, "--speeds", "0:1:1", "-p", "g=-9.81", "-q")
+    code, _, err = mmsgen("eig", path, "--speed", "0:1:1", "-p", "g=-9.81", "-q")
     assert code == 2 and "gravity" in err

@@ -38,8 +38,8 @@ def _one_case(seed: int, d: Path) -> dict:
     path.write_text(vehicle(seed))
     codes, messages = [], []
     for args in (["info", path], ["generate", path, "-o", d / "gen", "-q"],
-                 ["simulate", path, "--t-end", "0.05", "--dt", "0.01", "-o", d / "run.csv", "-q"],
-                 ["eig", path, "--speeds", "0:0:1", "-q"], ["linearize", path, "--speed", "0", "-q"]):
+                 ["simulate", path, "--duration", "0.05", "--dt", "0.01", "-o", d / "run.csv", "-q"],
+                 ["eig", path, "--speed", "0:0:1", "-q"], ["linearize", path, "--speed", "0", "-q"]):
         code, out = run_cli(args)
         codes.append(code)
         messages.append(out)

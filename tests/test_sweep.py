@@ -24,7 +24,7 @@ SPEEDS = "0:9.8:0.2"                                   # 50 speeds
 def study_6x6():
     # c = 0.04 + 2 * 0.02 and lambda = pi/10 are the benchmark's own values, exactly
     return sw.Study(grid=[specs.grid_axis("c=0.04:0.14:0.02"), specs.grid_axis("lambda=pi/10-0.1:pi/10+0.15:0.05")],
-                    speeds=specs.value_range(SPEEDS, "--speeds"))
+                    speeds=specs.value_range(SPEEDS, "--speed"))
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +166,7 @@ def run_cli(*args):
 
 
 def test_cli_serial_sweep_writes_table_and_heatmap(tmp_path):
-    res = run_cli("--grid", "c=0.06:0.1:0.02", "--grid", "lambda=0.3:0.34:0.02", "--speeds", "3:7:0.5", "--serial",
+    res = run_cli("--grid", "c=0.06:0.1:0.02", "--grid", "lambda=0.3:0.34:0.02", "--speed", "3:7:0.5", "--serial",
                   "-o", tmp_path / "s.parquet", "--plot", tmp_path / "s.png")
     assert res.returncode == 0, res.stderr
     assert "9 points" in res.stderr and (tmp_path / "s.png").stat().st_size > 10000
@@ -175,19 +175,19 @@ def test_cli_serial_sweep_writes_table_and_heatmap(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--grid", "c=0.1:0.0:0.01", "--speeds", "0:1:0.5"], "--grid c '0.1:0.0:0.01': need STEP > 0"),
-    (["--grid", "c0.1:0.2:0.1", "--speeds", "0:1:0.5"], "--grid 'c0.1:0.2:0.1' must be NAME=VALUE"),
-    (["--grid", "nope=0:1:0.5", "--speeds", "0:1:0.5"], "--grid: unknown parameter 'nope'"),
-    (["--grid", "c=0:1:0.5", "--speeds", "0:1"], "--speeds '0:1' must be START:STOP:STEP"),
-    (["--init", "roll=gauss(0,1)", "--samples", "3"], "must be normal(mu,sigma) or uniform(a,b)"),
-    (["--init", "roll=normal(0,-1)", "--samples", "3"], "needs sigma > 0"),
-    (["--init", "roll=uniform(1,0)", "--samples", "3"], "needs b > a"),
-    (["--init", "lean=normal(0,1)", "--samples", "3"], "unknown initial value 'lean'"),
-    (["--init", "roll=normal(0,1)"], "--samples must be at least 1"),
-    (["--grid", "c=0:0.1:0.05"], "--speeds is needed without --init"),
-    (["--speeds", "0:1:0.5", "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1"],
+    (["--grid", "c=0.1:0.0:0.01", "--speed", "0:1:0.5"], "--grid c '0.1:0.0:0.01': need STEP > 0"),
+    (["--grid", "c0.1:0.2:0.1", "--speed", "0:1:0.5"], "--grid 'c0.1:0.2:0.1' must be NAME=VALUE"),
+    (["--grid", "nope=0:1:0.5", "--speed", "0:1:0.5"], "--grid: unknown parameter 'nope'"),
+    (["--grid", "c=0:1:0.5", "--speed", "0:1"], "--speed '0:1' must be START:STOP:STEP"),
+    (["--initial-dist", "roll=gauss(0,1)", "--samples", "3"], "must be normal(mu,sigma) or uniform(a,b)"),
+    (["--initial-dist", "roll=normal(0,-1)", "--samples", "3"], "needs sigma > 0"),
+    (["--initial-dist", "roll=uniform(1,0)", "--samples", "3"], "needs b > a"),
+    (["--initial-dist", "lean=normal(0,1)", "--samples", "3"], "unknown initial value 'lean'"),
+    (["--initial-dist", "roll=normal(0,1)"], "--samples must be at least 1"),
+    (["--grid", "c=0:0.1:0.05"], "--speed is needed without --initial-dist"),
+    (["--speed", "0:1:0.5", "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1"],
      "--scheduler: cannot reach 'tcp://127.0.0.1:1'"),
-    (["--speeds", "0:1:0.5", "--scheduler", "nonsense"], "--scheduler: cannot reach 'nonsense'"),
+    (["--speed", "0:1:0.5", "--scheduler", "nonsense"], "--scheduler: cannot reach 'nonsense'"),
 ])
 def test_cli_bad_specs_one_line_exit_2(tmp_path, args, message):
     res = run_cli(*args, "-o", tmp_path / "x.parquet", "-q")

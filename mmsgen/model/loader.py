@@ -36,6 +36,8 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "sizeof", "char", "long", "short", "signed", "unsigned", "auto", "register", "extern",
             "inline", "restrict", "case", "switch", "default", "break", "continue", "goto", "do",
             "enum", "union", "typedef", "volatile"}
+# the reference body's attitude angles: initial values and outputs of every model
+ATTITUDE_NAMES = ("yaw", "roll", "pitch")
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
 
@@ -261,6 +263,8 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
     ``parameters`` (name -> number) replace the file's default values before any check, so other
     values (``-p`` on the command line) are checked exactly as the file's own are."""
     doc, data, raw = read_yaml(path)
+    if isinstance(data, dict) and "model" in data and "bodies" not in data:
+        _Reader(doc, {}).fail(("model",), "this is a scenario file, not a model file: run it with `mmsgen run`")
     schemas.check(doc, data, schemas.MODEL)
     rd = _Reader(doc, {})
     name = rd.name(data["name"], ("name",), "model name")
@@ -409,6 +413,9 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
             for key, nm in (() if joint.type == "fixed" else (("coordinate", joint.coordinate), ("rate", joint.rate))):
                 if nm in seen_coords or nm in rd.symbols or nm in seen_names:
                     rd.fail(bpath + ("joint", key), f"name '{nm}' is already used")
+                if nm in ATTITUDE_NAMES:
+                    rd.fail(bpath + ("joint", key), f"'{nm}' names the reference body's attitude (an initial value and "
+                                                    "an output): choose another name")
                 seen_coords[nm] = True
             if joint.type != "fixed":
                 velocity_names.append(joint.rate)
