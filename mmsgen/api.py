@@ -1,10 +1,15 @@
-"""The numpy-facing API: load, generate (cached), compile, simulate.
+"""The Python API: load a model file, generate its C (cached), compile it, and call it with numpy.
 
-    model = mmsgen.api.load("models/bicycle_benchmark.yaml")
-    gen = mmsgen.api.generate(model)              # C files + metadata, cached by content hash
-    cm = mmsgen.api.compile(gen)                  # cffi module wrapped for numpy
-    x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
-    run = cm.simulate(x0, t_end=10, dt=1e-3, stepper="rk4")
+Examples
+--------
+>>> from mmsgen import api
+>>> model = api.load("models/bicycle_benchmark.yaml")
+>>> gen = api.generate(model)                  # the C and its metadata, cached by content hash
+>>> cm = api.compile(gen, model)               # the C built with cffi, wrapped for numpy
+>>> x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
+>>> run = cm.simulate(x0, t_end=1.0, dt=1e-3, stepper="rk4")
+>>> round(float(run["t"][-1]), 6), len(run["t"])
+(1.0, 1001)
 """
 from __future__ import annotations
 
@@ -30,14 +35,39 @@ from .model.schema import Model
 PACKAGE = Path(__file__).resolve().parent
 
 
+__all__ = ["load", "generate", "compile", "open_model", "check_parameters", "Generated", "CompiledModel",
+           "UsageError", "StatusError", "RunFailed"]
+
+
 class UsageError(Exception):
     """A bad request from the user (unknown name, bad value): reported as one line, exit 2."""
 
 
-def load(path) -> Model:
-    """Read and check a model file: the loader's checks, then the mobility condition (the
-    constraints' rank at a generic configuration must leave motion and the declared independent
-    velocities). A bad file raises ModelError, located at file, line and field."""
+def load(path: str | os.PathLike) -> Model:
+    """Read and check a model file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The model file (YAML; the format is in docs/models.md).
+
+    Returns
+    -------
+    Model
+        The checked model: the loader's checks, then the mobility condition (the constraints' rank
+        at a generic configuration must leave motion and the declared independent velocities).
+
+    Raises
+    ------
+    ModelError
+        A bad file, located at file, line and field (``str(exc)`` is the one-line message).
+
+    Examples
+    --------
+    >>> model = load("models/rolling_disc.yaml")
+    >>> model.name, [c.name for c in model.contacts]
+    ('rolling_disc', ['rim'])
+    """
     from .partition import check_mobility
     model = load_model(path)
     check_mobility(model)
@@ -92,16 +122,20 @@ def add_inputs_function(dyn, scenario):
 
 @dataclass
 class Generated:
+    """What :func:`generate` made: the directory holding ``<prefix>.h`` and ``<prefix>.c``, the
+    prefix, and the metadata (sizes, names, operation counts)."""
     directory: Path
     prefix: str
     meta: dict
 
     @property
     def header(self) -> Path:
+        """The emitted header."""
         return self.directory / f"{self.prefix}.h"
 
     @property
     def source(self) -> Path:
+        """The emitted C source."""
         return self.directory / f"{self.prefix}.c"
 
 
@@ -144,10 +178,35 @@ def _meta(dyn, rendered, prefix) -> dict:
 def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
              progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False,
              scenario=None, jacobians: bool = False, force: bool = False) -> Generated:
-    """Derive and emit the C of ``model``; reuse a cached result of the same model and generator
-    (only after its files are verified against the hashes recorded with them). ``out_dir``: the
-    directory the .c and .h are also written to (:func:`mmsgen.files.write_files`: atomically,
-    never through a link, and a file mmsgen did not write there is replaced only with ``force``)."""
+    """Derive and emit the C of a model, or reuse a cached result of the same model and generator.
+
+    Parameters
+    ----------
+    model : Model
+        From :func:`load`.
+    out_dir : str or os.PathLike, optional
+        A directory the ``<prefix>.h`` and ``<prefix>.c`` are also written to: atomically, never
+        through a link, and a file mmsgen did not write there is replaced only with ``force``.
+    prefix : str, optional
+        Name of the files and prefix of every C symbol (default: the model's name).
+    real : {"double", "float"}
+        The C's real type.
+    fold_parameters : bool
+        Bake the default parameter values into the C.
+    jacobians : bool
+        Also emit ``<prefix>_jacobian``.
+    scenario : Scenario, optional
+        Emit the scenario's input laws as ``<prefix>_inputs`` and ``<prefix>_simulate``.
+    use_cse, spin_free, use_cache, force, progress
+        Common-subexpression elimination; the non-spinning wheel frames; the cache (its entries are
+        used only after their files hash as recorded); replacing foreign files in ``out_dir``; a
+        callable ``progress(stage, seconds)``.
+
+    Returns
+    -------
+    Generated
+        Where the files are (the cache's entry, or ``out_dir``), the prefix and the metadata.
+    """
     from .codegen.emit import render
     from .dynamics import derive
     prefix = prefix or model.name
@@ -260,7 +319,7 @@ def steps_for(t_end: float, dt: float) -> int:
     k = int(round(n))
     if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
         k = max(int(np.ceil(n)), 1)
-        raise UsageError(f"--dt {dt:g} does not divide --t-end {t_end:g} ({n:.4g} steps): the run would not end "
+        raise UsageError(f"--dt {dt:g} does not divide --duration {t_end:g} ({n:.4g} steps): the run would not end "
                          f"at {t_end:g} s; use for example --dt {t_end / k:.6g} ({k} steps)")
     return k
 
@@ -300,7 +359,23 @@ def describe_state(cm, x, p) -> str:
 
 
 class CompiledModel:
-    """The generated C of one model, callable with numpy arrays."""
+    """The generated C of one model, callable with numpy arrays.
+
+    Every method that takes parameters ``p`` takes the full parameter vector (:meth:`parameters`)
+    and fills the C's workspace from it (cached per value). A status other than OK from the C raises
+    :class:`StatusError`. States are laid out as the header says (``states`` names them): the
+    quaternion (w, x, y, z), the position, the joint coordinates, the independent velocities, then
+    the dependent ones.
+
+    Attributes
+    ----------
+    nx, nin, np : int
+        Sizes of the state, the inputs and the parameters.
+    states, outputs, param_names : list of str
+        Names of the state's entries, of the named outputs and of the parameters.
+    meta : dict
+        The generation's metadata (sizes, names, operation counts, timings).
+    """
 
     def __init__(self, gen: Generated, module, model: Model | None = None):
         self.gen, self.meta, self.module = gen, gen.meta, module
@@ -320,6 +395,15 @@ class CompiledModel:
 
     # -- parameters and states ----------------------------------------------------------------------
     def parameters(self, overrides: dict | None = None) -> np.ndarray:
+        """The parameter vector: the model's defaults, with ``overrides`` (name -> value) set.
+
+        Examples
+        --------
+        >>> cm = open_model("models/rolling_disc.yaml")
+        >>> p = cm.parameters({"m": 2.0})
+        >>> float(p[cm.param_names.index("m")])
+        2.0
+        """
         p = np.zeros(self.np)
         self._call_raw("default_parameters", None, p)
         for name, value in (overrides or {}).items():
@@ -379,7 +463,7 @@ class CompiledModel:
             raise StatusError(name, st)
         return st
 
-    def batch(self, name, rows, pw):
+    def batch(self, name: str, rows, pw) -> tuple[list[np.ndarray], np.ndarray]:
         """``<prefix>_<name>_batch`` over the rows of each input: ``rows`` holds one array per input
         before pw, either (n, size) or one row (size,) shared by all; ``pw`` is one workspace (shared)
         or (n, NPW). Returns (one (n, size) array per output, the (n,) status codes)."""
@@ -399,40 +483,47 @@ class CompiledModel:
             self.evaluations += n
         return [o[:, :size].astype(float) for o, (_, size) in zip(outs, f["outputs"])], status
 
-    def rhs_batch(self, X, u=None, p=None):
+    def rhs_batch(self, X, u=None, p=None) -> tuple[np.ndarray, np.ndarray]:
         """State derivatives at the rows of X (one parameter vector p, inputs u shared or per row)."""
         u = np.zeros(self.nin) if u is None else u
         (xd,), status = self.batch("rhs", [X, u], self.workspace(self.parameters() if p is None else p))
         return xd, status
 
-    def rhs(self, x, u, p):
+    def rhs(self, x, u, p) -> np.ndarray:
+        """The state's rate xdot = f(x, u) (``<prefix>_rhs``): the reduced dynamics (13)-(16) and the
+        reconstruction (14)."""
         out = np.zeros(self.nx)
         self.evaluations += 1
         self._call("rhs", [x, u, p], out)
         return out
 
-    def dynamics(self, x, u, p):
+    def dynamics(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
+        """(xdot, lambda): the state's rate and the Lagrange multipliers of (9), the constraint
+        forces, named by ``meta["lambdas"]``."""
         xd, lam = np.zeros(self.nx), np.zeros(self.meta["sizes"]["NLAMBDA"])
         self._call("dynamics", [x, u, p], xd, lam)
         return xd, lam
 
-    def jacobian(self, x, u, p):
+    def jacobian(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) = (d xdot/dx, d xdot/du) from the emitted exact Jacobian (generate with jacobians=True)."""
         A, B = np.zeros(self.nx * self.nx), np.zeros(self.nx * self.nin)
         self._call("jacobian", [x, u, p], A, B)
         return A.reshape(self.nx, self.nx), B.reshape(self.nx, self.nin)
 
-    def energy(self, x, p):
+    def energy(self, x, p) -> np.ndarray:
+        """(kinetic, potential, total) energy in J; potential counts gravity and joint springs."""
         e = np.zeros(3)
         self._call("energy", [x, p], e)
         return e
 
-    def residuals(self, x, p):
+    def residuals(self, x, p) -> tuple[np.ndarray, np.ndarray]:
+        """(holonomic, velocity) residuals: contact heights and couplings (``meta["holonomic"]``),
+        and C v of (10) (``meta["velocity_rows"]``); both zero on a consistent state."""
         h, v = np.zeros(self.meta["sizes"]["NHOL"]), np.zeros(self.meta["sizes"]["NLAMBDA"])
         self._call("residuals", [x, p], h, v)
         return h, v
 
-    def holonomic_jacobian(self, x, p):
+    def holonomic_jacobian(self, x, p) -> tuple[np.ndarray, np.ndarray]:
         """(holonomic residuals, their derivatives along the free coordinates: NHOL x NFREE)."""
         nh, nf = self.meta["sizes"]["NHOL"], self.meta["sizes"]["NFREE"]
         h, J = np.zeros(nh), np.zeros(max(nh * nf, 1))
@@ -477,18 +568,21 @@ class CompiledModel:
                 break
         return x
 
-    def named_outputs(self, x, p):
+    def named_outputs(self, x, p) -> np.ndarray:
+        """The named outputs at x (``outputs`` names them): yaw, roll, pitch in Meijaard's
+        convention, the contact angles, and the model file's outputs."""
         y = np.zeros(self.meta["sizes"]["NY"])
         self._call("outputs", [x, p], y)
         return y
 
-    def project(self, x, p):
-        """x on the contact manifold: heights, then the least change of the whole velocity."""
+    def project(self, x, p) -> np.ndarray:
+        """x on the contact manifold (``<prefix>_project``): the quaternion normalised, Newton on the
+        holonomic constraints over the free coordinates, then the velocity constraints."""
         out = np.zeros(self.nx)
         self._call("project", [x, p], out)
         return out
 
-    def complete(self, x, p):
+    def complete(self, x, p) -> np.ndarray:
         """x with the dependent velocities that its independent ones give (eq. 11)."""
         out = np.zeros(self.nx)
         self._call("complete", [x, p], out)
@@ -496,13 +590,17 @@ class CompiledModel:
 
     @property
     def independent_slice(self) -> slice:
+        """Where the independent velocities nu sit in the state."""
         return layout.velocities(len(self.meta["coordinates"]), self.meta["sizes"]["NV"])
 
     @property
     def dependent_slice(self) -> slice:
+        """Where the dependent velocities v_D sit in the state (last)."""
         return layout.dependent_velocities(len(self.meta["coordinates"]), self.meta["sizes"]["NV"])
 
     def state(self, **values) -> np.ndarray:
+        """A raw state: the identity quaternion, zeros, and ``values`` (state name -> value) set;
+        not projected on the contacts (:meth:`initial_state` gives a consistent one)."""
         x = np.zeros(self.nx)
         x[layout.QUAT.start] = 1.0           # the identity quaternion
         for k, v in values.items():
@@ -663,7 +761,7 @@ class CompiledModel:
             raise self._undetermined() from None
 
     # -- simulation ------------------------------------------------------------------------------------
-    def integrator(self, stepper="rk4", p=None, u=None):
+    def integrator(self, stepper: str = "rk4", p=None, u=None):
         """run(x, steps, h) -> (states, status): x and the states of up to ``steps`` steps of the
         emitted stepper with constant inputs, in one call of <prefix>_integrate; on a status other
         than OK the states stop at the last good one. The predictor-corrector's history carries
@@ -689,7 +787,8 @@ class CompiledModel:
             return xs[:n + 1].astype(float), st
         return run
 
-    def adaptive(self, x0, t_end, dt_out, rtol, atol=None, u=None, p=None, h0=0.0):
+    def adaptive(self, x0, t_end: float, dt_out: float, rtol: float, atol: float | None = None, u=None, p=None,
+                 h0: float = 0.0) -> tuple[np.ndarray, int, tuple[int, int, int]]:
         """Error-controlled integration (<prefix>_adaptive, Dormand-Prince 5(4) with dense output):
         (states every dt_out from 0 to t_end, status, (accepted, rejected, rhs evaluations)); on a
         status other than OK the states stop at the last output written."""
@@ -705,10 +804,47 @@ class CompiledModel:
         self.evaluations += int(stats[2])
         return xs[:done[0] + 1].astype(float), st, (int(stats[0]), int(stats[1]), int(stats[2]))
 
-    def simulate(self, x0, t_end, dt, stepper="rk4", u=None, p=None, record=True, rtol=None, atol=None):
-        """Integrate with the emitted stepper in C; returns a dict of columns (t, state, energy, ...).
-        With ``rtol`` (and ``atol``, default rtol) the error-controlled integrator runs and ``dt`` is
-        the output interval; otherwise ``stepper`` takes fixed steps of ``dt``."""
+    def simulate(self, x0, t_end: float, dt: float, stepper: str = "rk4", u=None, p=None, record: bool = True,
+                 rtol: float | None = None, atol: float | None = None) -> dict:
+        """Integrate with the emitted stepper in C.
+
+        Parameters
+        ----------
+        x0 : numpy.ndarray
+            The initial state (:meth:`initial_state`).
+        t_end, dt : float
+            Length of the run and step (s); ``dt`` must divide ``t_end``. With ``rtol``, ``dt`` is
+            the output interval.
+        stepper : {"rk4", "abm"}
+            Classic Runge-Kutta, or the paper's Adams-Bashforth-Moulton predictor-corrector.
+        u : numpy.ndarray, optional
+            Constant inputs (joint torques; default zero).
+        p : numpy.ndarray, optional
+            Parameters (default: the model's).
+        record : bool
+            The CSV's columns (energy, residuals, multipliers, outputs...) if true, else only
+            ``{"t", "x"}``.
+        rtol, atol : float, optional
+            Error-controlled integration (Dormand-Prince 5(4), dense output) to these tolerances.
+
+        Returns
+        -------
+        dict
+            Column name -> array over the samples.
+
+        Raises
+        ------
+        RunFailed
+            A step the C refused; ``exc.t`` and ``exc.xs`` hold the steps before it.
+
+        Examples
+        --------
+        >>> cm = open_model("models/rolling_disc.yaml")
+        >>> run = cm.simulate(cm.initial_state({"Omega0z": 10.0, "roll": 0.05}), 1.0, 1e-3)
+        >>> drift = abs(run["energy"][-1] - run["energy"][0]) / run["energy"][0]
+        >>> bool(drift < 1e-12)
+        True
+        """
         p = self.parameters() if p is None else np.asarray(p, float)
         u = np.zeros(self.nin) if u is None else np.asarray(u, float)
         steps = steps_for(t_end, dt)
@@ -725,8 +861,9 @@ class CompiledModel:
             return {"t": t, "x": xs}
         return self.record(t, xs, u, p)
 
-    def run_scenario(self, x0, t_end, dt, stepper="abm", p=None):
-        """Run the scenario's input laws and the stepper in C (<prefix>_simulate)."""
+    def run_scenario(self, x0, t_end: float, dt: float, stepper: str = "abm", p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, states, inputs): the scenario's input laws and the stepper run in C
+        (``<prefix>_simulate``; the module must be generated with the scenario)."""
         if not self.meta.get("has_inputs"):
             raise UsageError("this module was generated without a scenario")
         p = self.parameters() if p is None else np.asarray(p, float)
@@ -742,7 +879,8 @@ class CompiledModel:
         return np.arange(steps + 1) * dt, xs.astype(float), us.astype(float)
 
     @staticmethod
-    def raise_status(function: str, status: int):
+    def raise_status(function: str, status: int) -> None:
+        """Raise the StatusError of a C function's status."""
         raise StatusError(function, status)
 
     def friction(self, overrides: dict | None = None) -> dict:
@@ -774,15 +912,17 @@ class CompiledModel:
                 raise UsageError(str(e)) from None
         return events.locate(self, np.asarray(t), np.asarray(xs), parsed, friction, p, u, rtol, atol)
 
-    def validity(self, t, xs, friction=None, u=None, p=None, rtol=None, atol=None, lams=None):
-        """(events that end the persistent-contact model's validity, flag per sample: 1 valid);
-        ``lams``: the multipliers at the samples, if already computed."""
+    def validity(self, t, xs, friction: dict | None = None, u=None, p=None, rtol: float | None = None,
+                 atol: float | None = None, lams=None) -> tuple[list, np.ndarray]:
+        """(events that end the persistent-contact model's validity, flag per sample: 1 valid):
+        a normal force reaching zero (lift-off) or, with friction coefficients, a contact force
+        leaving its cone (slip). ``lams``: the multipliers at the samples, if already computed."""
         from . import events
         p = self.parameters() if p is None else p
         friction = self.friction() if friction is None else friction
         return events.validity(self, np.asarray(t), np.asarray(xs), friction, p, u, lams=lams, rtol=rtol, atol=atol)
 
-    def record(self, t, xs, u, p, lams=None):
+    def record(self, t, xs, u, p, lams=None) -> dict:
         """The CSV's columns at the states xs; ``lams``: their multipliers, if already computed."""
         cols = {"t": t}
         for i, nm in enumerate(self.states):
@@ -821,22 +961,77 @@ class CompiledModel:
 
 
 def compile(gen: Generated, model: Model | None = None) -> CompiledModel:  # noqa: A001 - the verb users expect
+    """Build the generated C with cffi (cached by content hash) and wrap it for numpy.
+
+    Parameters
+    ----------
+    gen : Generated
+        From :func:`generate`.
+    model : Model, optional
+        The model it was generated from: needed by :meth:`CompiledModel.initial_state`, the events
+        and the CSV's columns (:func:`open_model` passes it).
+
+    Returns
+    -------
+    CompiledModel
+    """
     module = build(gen.directory, gen.meta)
     return CompiledModel(gen, module, model)
 
 
-def open_model(path, progress=None) -> CompiledModel:
-    """Load, generate (cached) and compile a model file."""
+def open_model(path: str | os.PathLike, progress=None) -> CompiledModel:
+    """Load, generate (cached) and compile a model file: :func:`load`, :func:`generate` and
+    :func:`compile` in one call.
+
+    Examples
+    --------
+    >>> cm = open_model("models/rolling_disc.yaml")
+    >>> cm.nx, cm.meta["independent"]
+    (13, ['Omega0x', 'Omega0y', 'Omega0z'])
+    """
     model = load(path)
     gen = generate(model, progress=progress)
     return compile(gen, model)
 
 
+def column_labels(model: Model) -> dict:
+    """The physical name of each velocity and contact angle of the model, for the figures' axes:
+    B0's components along its forward, left and up axes are the forward, lateral and vertical speed
+    and the roll, pitch and yaw rate (the paper's names, about B0's own axes), a joint's rate is
+    named by its body, the declared speed velocity is the forward speed, and psi_k the angle of a
+    wheel's contact point on its rim (eq. 17)."""
+    ref = model.reference
+    axes = {tuple(float(c) for c in ref.forward): ("forward speed", "roll rate"),
+            tuple(float(c) for c in ref.left): ("lateral speed", "pitch rate"),
+            tuple(float(c) for c in ref.up): ("vertical speed", "yaw rate")}
+    names = list(model.velocity_names)
+    out = {}
+    for k in range(3):
+        e = tuple(1.0 if i == k else 0.0 for i in range(3))
+        minus = tuple(-c for c in e)
+        lin, ang = axes.get(e) or axes.get(minus) or (f"speed along B0's axis {'xyz'[k]}",
+                                                      f"angular rate about B0's axis {'xyz'[k]}")
+        sign = "" if e in axes or minus not in axes else "minus "
+        out[names[k]], out[names[3 + k]] = sign + lin, sign + ang
+    for b in model.bodies[1:]:
+        if b.joint.type != "fixed" and b.joint.rate in names:
+            out[b.joint.rate] = f"{b.name} joint rate"
+    if model.speed is not None:
+        out[model.speed] = ("forward speed" if model.speed_scale == 1
+                            else f"{out.get(model.speed, model.speed)} (forward speed / {model.speed_scale})")
+    for c in model.contacts:        # the angle of the contact point on a wheel's rim (eq. 17)
+        if getattr(c, "angle_name", None):
+            out[c.angle_name] = f"{c.name} contact angle"
+    return out
+
+
 def run_description(cm: CompiledModel) -> dict:
-    """What a run's CSV cannot say by itself: which columns are the model's velocities, and units."""
+    """What a run's CSV cannot say by itself: which columns are the model's velocities, their units
+    and their physical names."""
     names = cm.meta["velocity_names"]
     return {"model": cm.meta["model"], "velocities": list(cm.meta["independent"]),
-            "units": {v: "m/s" if names.index(v) < 3 else "rad/s" for v in names}}
+            "units": {v: "m/s" if names.index(v) < 3 else "rad/s" for v in names},
+            "labels": column_labels(cm.model) if cm.model is not None else {}}
 
 
 def read_run_description(csv_path) -> dict:

@@ -14,56 +14,9 @@ import numpy as np
 
 from . import api
 from .analysis import linear
-from .analysis.plots import save_figure
+from .analysis import plots
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def plots(out: Path, run: dict, speeds, evs, ranges):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = run["t"]
-    fig, ax = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
-    ax[0].plot(t, run["Omega0y"], label="Omega0y")
-    ax[0].set_ylabel("roll rate Omega0y (rad/s)")
-    ax[1].plot(t, run["V0y"], color="C1")
-    ax[1].set_ylabel("forward speed V0y (m/s)")
-    ax[2].plot(t, run["r1dot"], color="C2")
-    ax[2].set_ylabel("steer rate r1dot (rad/s)")
-    ax[2].set_xlabel("time t (s)")
-    fig.suptitle("Free benchmark bicycle (paper Fig. 5)")
-    fig.tight_layout()
-    save_figure(fig, out / "free_bicycle_rates.png")
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(run["x"], run["y"])
-    ax.set_xlabel("x: forward at t = 0 (m)")
-    ax.set_ylabel("y: left (m)")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title("Free benchmark bicycle: top view of O0 (paper Fig. 4)")
-    fig.tight_layout()
-    save_figure(fig, out / "free_bicycle_top_view.png")
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(7, 5))
-    E = np.array([[e for e in ev] for ev in evs])
-    for k in range(E.shape[1]):
-        ax.plot(speeds, E[:, k].real, "k.", ms=3)
-        ax.plot(speeds, np.abs(E[:, k].imag), ".", color="C0", ms=3)
-    for a, b in ranges:
-        ax.axvspan(a, b, color="C2", alpha=0.2, label=f"self-stable {a:.3f} < v < {b:.3f} m/s")
-    ax.axhline(0, color="grey", lw=0.5)
-    ax.set_ylim(-10, 10)
-    ax.set_xlabel("forward speed V0y (m/s)")
-    ax.set_ylabel("eigenvalues: real (black), |imaginary| (blue) (1/s)")
-    ax.legend(loc="lower left")
-    ax.set_title("Benchmark bicycle: eigenvalues against speed (Meijaard et al. 2007, Fig. 3)")
-    fig.tight_layout()
-    save_figure(fig, out / "eigenvalues.png")
-    plt.close(fig)
 
 
 def main(argv=None):
@@ -84,8 +37,8 @@ def main(argv=None):
     raw = cm.simulate(x0, 10.0, 1e-3, "rk4", record=False)
     t_sim = time.perf_counter() - t2
     run = cm.record(raw["t"][::10], raw["x"][::10], np.zeros(cm.nin), cm.parameters())
-    api.write_csv(out / "free_bicycle.csv", run)
-    plots(out, run, speeds, evs, ranges)
+    plots.eigen_figure(speeds, evs, ranges, out / "eigenvalues.png", speed_name="forward speed V0y",
+                       title="Benchmark bicycle: eigenvalues against speed (Meijaard et al. 2007, Fig. 3)")
     E = run["energy"]
     hol = max(np.max(np.abs(run[h])) for h in cm.meta["holonomic"])
     print()
@@ -98,7 +51,7 @@ def main(argv=None):
     print(f"  free bicycle, 10 s of RK4 at 1 ms in {t_sim:.3f} s: V0y {run['V0y'][0]:.4f} -> {run['V0y'][-1]:.4f} m/s, "
           f"roll rate {run['Omega0y'][0]:.3f} -> {run['Omega0y'][-1]:.2e} rad/s")
     print(f"  relative energy drift {(E.max() - E.min()) / E[0]:.1e}; max contact height residual {hol:.1e} m")
-    print(f"  plots and CSV in {out}/")
+    print(f"  eigenvalues against speed in {out}/eigenvalues.png")
     paper_table(out)
 
 
@@ -116,7 +69,6 @@ def turn_figures(cols, t1=0.0, t4=2.0):
 
 def paper_table(out: Path):
     """Run the paper's two experiments (scenarios/) in C and print them beside the paper's numbers."""
-    from .analysis import plots
     from .scenario import load_scenario
     rows = {}
     for name in ("free_bicycle", "turn"):
@@ -134,7 +86,7 @@ def paper_table(out: Path):
         description = api.run_description(cm)
         api.write_csv(out / name / f"{name}.csv", cols, description)
         plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
-                          rates=description["velocities"], units=description["units"])
+                          rates=description["velocities"], units=description["units"], labels=description["labels"])
         rows[name] = (cols, t5)
     free, t5 = rows["free_bicycle"]
     turn, _ = rows["turn"]

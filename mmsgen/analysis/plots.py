@@ -65,19 +65,85 @@ def ground_forces(cols, up, forward) -> dict:
     return out
 
 
-def _stacked(plt, t, cols, names, unit, path, title, references):
+def _stacked(plt, t, cols, names, unit, path, title, references, labels=None):
     """One panel per column against time, a dotted reference line where one is given; ``unit`` is
-    one unit for all panels or a mapping per column."""
+    one unit for all panels or a mapping per column, ``labels`` the physical name of each column
+    (the axis reads 'roll rate Omega0y (rad/s)'). A legend only where a panel has a reference
+    line, outside the axes, so that it never covers the curve."""
     fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.6 * len(names)), sharex=True, squeeze=False)
     for ax, c in zip(axes[:, 0], names):
         ax.plot(t, cols[c], label=c)
+        name = f"{labels[c]} {c}" if labels and labels.get(c) else c
+        ax.set_ylabel(f"{name} ({unit.get(c, '') if isinstance(unit, dict) else unit})")
         if references.get(c) is not None:
             ax.axhline(references[c], color="r", ls=":", label=f"standing value {references[c]:.4f}")
-        ax.set_ylabel(f"{c} ({unit.get(c, '') if isinstance(unit, dict) else unit})")
-        ax.legend(loc="upper right")
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     axes[-1, 0].set_xlabel("time t (s)")
     fig.suptitle(title)
     return _save(plt, fig, path)
+
+
+def _vehicle_size(cols, names) -> float:
+    """The span of the contacts at the start: a bicycle's wheelbase, a robot's track."""
+    xs = np.array([cols[f"{n}_x"][0] for n in names])
+    ys = np.array([cols[f"{n}_y"][0] for n in names])
+    return float(np.hypot(xs - xs.mean(), ys - ys.mean()).max() * 2)
+
+
+def _vehicle_scale(size: float, extent: float) -> float:
+    """How much the vehicle's outline is enlarged in a top view: 1 while it spans at least 6% of the
+    view, else the round factor (2, 5, 10, 20, ...) that makes it so."""
+    if size <= 0 or size >= 0.06 * extent:
+        return 1.0
+    need = 0.06 * extent / size
+    k = 1.0
+    while k < need:
+        k *= 2.5 if str(k)[0] == "2" else 2.0
+    return k
+
+
+def _widest_parting(cols, paths) -> int:
+    """The sample where the contacts' points lie farthest apart across the first path's heading
+    (in a turn, where the front contact runs outside the rear one)."""
+    x0, y0 = cols[f"{paths[0]}_x"], cols[f"{paths[0]}_y"]
+    hx, hy = np.gradient(x0), np.gradient(y0)
+    norm = np.hypot(hx, hy)
+    norm[norm == 0] = 1.0
+    across = np.zeros(len(x0))
+    for n in paths[1:]:
+        dx, dy = cols[f"{n}_x"] - x0, cols[f"{n}_y"] - y0
+        across = np.maximum(across, np.abs(dx * hy - dy * hx) / norm)
+    return int(np.argmax(across))
+
+
+def _top_view(ax, cols, paths, t, draw_every, scale, legend=True):
+    """Each contact's path in its own colour and line style, where it ends marked, and the vehicle
+    (the segment or polygon of its contacts, the first one marked for the heading) every
+    ``draw_every`` seconds, ``scale`` times enlarged about its centre."""
+    styles = ["-", "--", "-.", ":"]
+    for k, name in enumerate(paths):
+        x, y = cols[f"{name}_x"], cols[f"{name}_y"]
+        ax.plot(x, y, styles[k % len(styles)], color=f"C{k}", lw=1.4, label=f"{name} contact path", zorder=3)
+        ax.plot(x[-1], y[-1], "o", color=f"C{k}", ms=5, zorder=4)
+    if len(paths) >= 2:
+        step = max(1, int(round(draw_every / (t[1] - t[0])))) if len(t) > 1 else 1
+        drawn = f"the vehicle every {draw_every:g} s" + ("" if scale == 1 else f", drawn {scale:g}x enlarged")
+        for i in range(0, len(t), step):
+            xs = np.array([cols[f"{n}_x"][i] for n in paths])
+            ys = np.array([cols[f"{n}_y"][i] for n in paths])
+            cx, cy = xs.mean(), ys.mean()
+            xs, ys = cx + scale * (xs - cx), cy + scale * (ys - cy)
+            if len(paths) > 2:       # the support polygon: the contacts in turn around their centre
+                order = np.argsort(np.arctan2(ys - cy, xs - cx))
+                xs, ys = np.append(xs[order], xs[order[0]]), np.append(ys[order], ys[order[0]])
+            ax.plot(xs, ys, "o-", color="0.25", lw=3, ms=3, alpha=0.55, solid_capstyle="round",
+                    label=drawn if i == 0 else None, zorder=5)
+            ax.plot(xs[0], ys[0], "k^", ms=5, label="its first contact (the heading)" if i == 0 else None, zorder=6)
+    ax.set_xlabel("x: ground forward axis (m)")
+    ax.set_ylabel("y: ground left axis (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    if legend:
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.13), fontsize="small", ncol=2)
 
 
 def _save(plt, fig, path):
@@ -96,11 +162,12 @@ def save_figure(fig, path, dpi=110):
     atomic_write(path, buf.getvalue())
 
 
-def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=None, units=None) -> list:
+def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=None, units=None,
+                labels=None) -> list:
     """Top view, rates, contact angles, normal forces and torques; returns the files written.
 
     ``rates``: the velocity columns to plot against time (the model's independent velocities, as
-    written in the run's sidecar <name>.json), with their ``units``."""
+    written in the run's sidecar <name>.json), with their ``units`` and physical ``labels``."""
     plt = _plt()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -108,37 +175,43 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=No
     names = contacts(cols)
     files = []
 
-    fig, ax = plt.subplots(figsize=(8, 5))
-    for name in names:
-        if f"{name}_x" in cols:
-            ax.plot(cols[f"{name}_x"], cols[f"{name}_y"], lw=1, label=f"{name} contact")
-    step = max(1, int(round(draw_every / (t[1] - t[0])))) if len(t) > 1 else 1
-    if len(names) >= 2 and f"{names[0]}_x" in cols:
-        for i in range(0, len(t), step):
-            xs = np.array([cols[f"{n}_x"][i] for n in names])
-            ys = np.array([cols[f"{n}_y"][i] for n in names])
-            ax.plot(xs[0], ys[0], "ko", ms=3)              # the first contact, for the heading
-            if len(names) > 2:       # the support polygon: the contacts in turn around their centre
-                order = np.argsort(np.arctan2(ys - ys.mean(), xs - xs.mean()))
-                xs, ys = np.append(xs[order], xs[order[0]]), np.append(ys[order], ys[order[0]])
-            ax.plot(xs, ys, "k-", lw=2.5, alpha=0.6)
-    ax.set_xlabel("x: ground forward axis (m)")
-    ax.set_ylabel("y: ground left axis (m)")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(loc="best")
-    ax.set_title(f"{title}: top view, the vehicle drawn every {draw_every:g} s (paper Figs. 4, 9)")
+    paths = [n for n in names if f"{n}_x" in cols]
+    extent, scale = 1.0, 1.0
+    if len(paths) >= 2:
+        allx = np.concatenate([cols[f"{n}_x"] for n in paths])
+        ally = np.concatenate([cols[f"{n}_y"] for n in paths])
+        extent = max(float(np.ptp(allx)), float(np.ptp(ally)), 1e-9)
+        size = _vehicle_size(cols, paths)
+        scale = _vehicle_scale(size, extent)
+    if scale > 1:       # the whole run, the vehicle enlarged; beside it, where the paths part most, at scale
+        fig, (ax, zoom) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
+    else:
+        fig, ax = plt.subplots(figsize=(9, 5.5))
+        zoom = None
+    _top_view(ax, cols, paths, t, draw_every, scale)
+    ax.set_title(f"{title}: top view (paper Figs. 4, 9)")
+    if zoom is not None:
+        i = _widest_parting(cols, paths)
+        _top_view(zoom, cols, paths, t, draw_every, 1.0, legend=False)
+        cx, cy = np.mean([cols[f"{n}_x"][i] for n in paths]), np.mean([cols[f"{n}_y"][i] for n in paths])
+        half = 2.0 * size
+        zoom.set_aspect("equal", adjustable="box")
+        zoom.set_xlim(cx - half, cx + half)
+        zoom.set_ylim(cy - half, cy + half)
+        zoom.set_title(f"at true scale around t = {t[i]:.2f} s, where the paths part most")
+        ax.add_patch(plt.Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ls=":", color="grey"))
     files.append(_save(plt, fig, out_dir / "top_view.png"))
 
     rate_cols = [c for c in (rates or []) if c in cols]
     if rate_cols:
         files.append(_stacked(plt, t, cols, rate_cols, units or {}, out_dir / "rates.png",
-                              f"{title}: the independent velocities (paper Figs. 5, 10)", {}))
+                              f"{title}: the independent velocities (paper Figs. 5, 10)", {}, labels))
 
     psi = [c for c in cols if c.startswith("psi")]
     if psi:
         files.append(_stacked(plt, t, cols, psi, "rad", out_dir / "contact_angles.png",
                               f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)",
-                              standing or {}))
+                              standing or {}, labels))
 
     normals = [f"N_{n}" for n in names if f"N_{n}" in cols]
     if normals:
@@ -147,7 +220,7 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=No
             ax.plot(t, cols[c], label=f"{c[2:]}: along the ground normal")
         ax.set_xlabel("time t (s)")
         ax.set_ylabel("normal force (N)")
-        ax.legend(loc="best")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
         ax.set_title(f"{title}: normal contact forces (paper Fig. 8: the rear wheel's, lambda4)")
         files.append(_save(plt, fig, out_dir / "normal_forces.png"))
 
@@ -160,7 +233,7 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=No
 
 def eigen_figure(speeds, evs, ranges, path, title="eigenvalues against speed", speed_name="speed"):
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = plt.subplots(figsize=(7, 5.5))
     E = np.array([list(ev) + [np.nan] * (max(len(e) for e in evs) - len(ev)) for ev in evs])
     for k in range(E.shape[1]):
         ax.plot(speeds, E[:, k].real, "k.", ms=3, label="real part" if k == 0 else None)
@@ -171,7 +244,7 @@ def eigen_figure(speeds, evs, ranges, path, title="eigenvalues against speed", s
     ax.set_ylim(-10, 10)
     ax.set_xlabel(f"{speed_name} (m/s)")
     ax.set_ylabel("eigenvalue (1/s)")
-    ax.legend(loc="lower left")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize="small")
     ax.set_title(title)
     _save(plt, fig, path)
 
