@@ -5,14 +5,14 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 MODELS := $(wildcard models/*.yaml)
 
-.PHONY: all venv demo test bench generated check-generated toolchain cross firmware misra clean
+.PHONY: all venv demo test docs bench generated check-generated toolchain cross firmware misra clean
 
 all: test
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,sweep]'
+	$(BIN)/python -m pip install -q -e '.[test,sweep,docs]'
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -25,6 +25,11 @@ demo: $(STAMP)
 ## test: the whole suite on two pytest workers (installs the Cortex-M cross toolchain and cppcheck first when missing)
 test: $(STAMP) toolchain check-generated
 	$(BIN)/python -m pytest -q -n 2
+
+## docs: the manual (MkDocs, strict: no broken link, no page outside the navigation) into out/site
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict -q -d out/site
+	@echo "the manual is in out/site/index.html"
 
 ## toolchain: arm-none-eabi-gcc and newlib, and cppcheck (MISRA C:2012 addon), from Debian's packages,
 ## when missing (needs root, as in CI)

@@ -1,0 +1,155 @@
+"""The manual: it builds in strict mode (no broken link, no page left out of the navigation), and
+its examples run as written.
+
+Runnable blocks, in README.md and every page of docs/, in the order they appear (one scratch
+directory per file, where models/, scenarios/, examples/ and generated/ are the repository's):
+
+- ```console: each `$ command` runs in bash and must exit 0; the lines shown after it must all
+  appear in what it prints (a line `...` stands for lines not shown, `...` within a line for a
+  time or path that differs from machine to machine). `make ...` lines are the
+  set-up commands, run by CI itself, and are skipped.
+- ```sh: the block runs as one bash script and must exit 0.
+- ```c whose first line is `/* NAME.c ...`: written to NAME.c, for a later block to compile.
+- ```python: run with the Python of this venv; a block of `>>>` lines runs as a doctest.
+
+Other blocks (yaml, text, make, cmake, a c fragment) are illustrations and are not run.
+"""
+from __future__ import annotations
+
+import doctest
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
+FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
+SHARED = ("models", "scenarios", "examples", "generated", "tests")
+
+
+def blocks(page: Path):
+    return [(m[1], m[2]) for m in FENCE.finditer(page.read_text())]
+
+
+def console_commands(text: str):
+    """(command, expected output lines) of a console block."""
+    out, lines = [], text.splitlines()
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        if not line.startswith("$ "):
+            i += 1
+            continue
+        cmd = line[2:]
+        while cmd.rstrip().endswith("\\") and i + 1 < len(lines):
+            i += 1
+            cmd = cmd.rstrip()[:-1] + " " + lines[i].strip()
+        i += 1
+        expected = []
+        while i < len(lines) and not lines[i].startswith("$ "):
+            if lines[i].strip() and lines[i].strip() != "...":
+                expected.append(lines[i].strip())
+            i += 1
+        out.append((cmd, expected))
+    return out
+
+
+def shown(expected: str, printed: str) -> bool:
+    """A printed line is the one the page shows, where `...` inside a line stands for any text (a
+    time measured on the machine at hand)."""
+    if "..." not in expected:
+        return expected == printed
+    return re.fullmatch(".*".join(map(re.escape, expected.split("..."))), printed) is not None
+
+
+def scratch(tmp_path: Path) -> Path:
+    work = tmp_path / "work"
+    work.mkdir()
+    for name in SHARED:
+        (work / name).symlink_to(ROOT / name)
+    return work
+
+
+def bash(script: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+               PYTHONPATH=str(ROOT))
+    return subprocess.run(["bash", "-e", "-o", "pipefail", "-c", script], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=600)
+
+
+@pytest.mark.slow
+def test_the_manual_builds_in_strict_mode(tmp_path):
+    pytest.importorskip("mkdocs")
+    res = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(tmp_path / "site")],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    cli_page = (tmp_path / "site" / "cli" / "index.html").read_text()
+    assert "mmsgen simulate" in cli_page and "--duration" in cli_page          # generated, not written
+    api_page = (tmp_path / "site" / "python-api" / "index.html").read_text()
+    assert "initial_state" in api_page and "CompiledModel" in api_page
+    # every page is in the navigation (strict mode refuses a link to a page that is not)
+    nav = (ROOT / "mkdocs.yml").read_text()
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        assert page.name in nav, page.name
+
+
+def test_every_page_has_runnable_examples_or_none_that_look_runnable():
+    """A shell command written as a plain block would escape the runner: refused."""
+    for page in PAGES:
+        for lang, text in blocks(page):
+            if lang == "":
+                assert not re.search(r"^\$ |^mmsgen ", text, re.M), (page.name, text[:80])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_the_examples_run_as_written(page, tmp_path):
+    runnable = [(lang, text) for lang, text in blocks(page) if lang in ("console", "sh", "python")
+                or (lang == "c" and re.match(r"/\* \w+\.c", text))]
+    if not runnable:
+        pytest.skip("no runnable example on this page")
+    work = scratch(tmp_path)
+    for lang, text in runnable:
+        if lang == "c":
+            name = re.match(r"/\* (\w+\.c)", text)[1]
+            (work / name).write_text(text)
+        elif lang == "sh":
+            res = bash(text, work)
+            assert res.returncode == 0, f"{page.name}:\n{text}\n{res.stdout}{res.stderr}"
+        elif lang == "console":
+            for cmd, expected in console_commands(text):
+                if cmd.lstrip().startswith("make "):
+                    continue
+                res = bash(cmd, work)
+                printed = [line.strip() for line in (res.stdout + res.stderr).splitlines()]
+                assert res.returncode == 0, f"{page.name}: $ {cmd}\n{res.stdout}{res.stderr}"
+                for line in expected:
+                    assert any(shown(line, got) for got in printed), \
+                        f"{page.name}: $ {cmd}\nexpected: {line}\ngot:\n{res.stdout}{res.stderr}"
+        elif text.lstrip().startswith(">>>"):
+            old = Path.cwd()
+            os.chdir(work)
+            try:
+                parser = doctest.DocTestParser()
+                test = parser.get_doctest(text, {}, page.name, str(page), 0)
+                runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+                runner.run(test)
+                assert runner.failures == 0, f"{page.name}: a doctest failed"
+            finally:
+                os.chdir(old)
+        else:
+            res = subprocess.run([sys.executable, "-c", text], cwd=work, capture_output=True, text=True, timeout=600,
+                                 env=dict(os.environ, PYTHONPATH=str(ROOT)))
+            assert res.returncode == 0, f"{page.name}:\n{text}\n{res.stdout}{res.stderr}"
+
+
+def test_the_api_docstrings_run_as_doctests(monkeypatch):
+    from mmsgen import api
+    monkeypatch.chdir(ROOT)
+    failures, tried = doctest.testmod(api, optionflags=doctest.ELLIPSIS)
+    assert tried >= 10 and failures == 0
