@@ -158,6 +158,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "velocity_names": list(model.velocity_names), "coordinates": list(model.coordinates),
         "free_coordinates": dyn.free_coordinates, "spin_free": dyn.spin_free, "speed": model.speed,
         "speed_scale": str(model.speed_scale),
+        "derived": [[d.name, str(d.expr)] for d in model.derived],
         "has_inputs": "inputs" in dyn.functions,
         "redundant_rows": list(dyn.redundant),
         "batched": [name for name in BATCHED if name in dyn.functions],
@@ -332,7 +333,7 @@ def input_work(cm, cols: dict, u, p) -> np.ndarray:
     import sympy as sp
     t = np.asarray(cols["t"], float)
     model = cm.model
-    values = {q.symbol: sp.Float(float(v), 17) for q, v in zip(model.parameters, p)}
+    values = model.substitutions({q.name: float(v) for q, v in zip(model.parameters, p)})
     us = np.broadcast_to(np.asarray(u, float), (len(t), cm.nin)) if np.ndim(u) == 1 else np.asarray(u, float)
     power = np.zeros(len(t))
     for k, b in enumerate(model.bodies[1:]):
@@ -420,9 +421,20 @@ class CompiledModel:
             return 1.0
         if self._scale_fn is None:      # parsed once: eig calls this at every speed
             import sympy as sp
-            from .model.expr import parse_expr
-            symbols = [sp.Symbol(nm, real=True) for nm in self.param_names]
-            self._scale_fn = sp.lambdify([symbols], parse_expr(text, dict(zip(self.param_names, symbols))), "math")
+            from .model.expr import float_value, parse_expr
+            symbols = {nm: sp.Symbol(nm, real=True) for nm in self.param_names}
+            derived = []
+            for name, text_d in self.meta.get("derived", []):    # the scale may name derived quantities
+                derived.append((sp.Symbol(name, real=True), parse_expr(text_d, symbols)))
+                symbols[name] = derived[-1][0]
+            scale = parse_expr(text, symbols)
+
+            def value(pv):
+                values = {symbols[nm]: float(v) for nm, v in zip(self.param_names, pv)}
+                for sym, e in derived:
+                    values[sym] = float_value(e, values)
+                return float_value(scale, values)
+            self._scale_fn = value
         return float(self._scale_fn(list(map(float, self.parameters() if p is None else p))))
 
     def workspace(self, p) -> np.ndarray:

@@ -124,6 +124,8 @@ def symbols(model: Model, part: Partition) -> Symbols:
     c_names = {sym[nm]: f"x_{nm}" for nm in snames}
     for p in model.parameters:
         c_names[p.symbol] = f"p_{p.name}"
+    for d in model.derived:
+        c_names[d.symbol] = f"d_{d.name}"
     taus = {c: sp.Symbol(f"tau_{c}", real=True) for c in model.coordinates}
     for c, s in taus.items():
         c_names[s] = f"u_tau_{c}"
@@ -147,6 +149,13 @@ class _Clock:
             self.progress(name, self.timings[name])
 
 
+def adopt_derived(scope: Scope, model: Model) -> None:
+    """The model's derived quantities as the scope's first definitions: every expression keeps
+    them as symbols, and <prefix>_prepare computes them (they depend on the parameters alone)."""
+    for d in model.derived:
+        scope.adopt(d.symbol, d.expr, EQ.PARAMETERS)
+
+
 def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
            jacobians: bool = False) -> Dynamics:
     """Run the whole symbolic pipeline on ``model``: the paper's stages, then the emitted functions."""
@@ -156,6 +165,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     scope.reserve(sy.names.values())
     scope.reserve(s.name for s in sy.names)
+    adopt_derived(scope, model)
     for expr in validity.conditions(model):         # prepare refuses what the loader would
         scope.require_positive(expr, "MMS_ERR_PARAMETER", prepare=True)
     clock("load")

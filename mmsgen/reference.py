@@ -73,9 +73,7 @@ class Reference:
 
     def __init__(self, model: Model, params: dict | None = None, independent: list[str] | None = None):
         self.model = model
-        values = model.defaults()
-        values.update(params or {})
-        subs = {p.symbol: sp.Float(values[p.name], 17) for p in model.parameters}
+        subs = model.substitutions(params)          # the parameters, then the derived quantities
         self.g = _f(model.gravity, subs)
         self.up_e = np.array([_f(c, subs) for c in model.ground.up])
         self.fwd_e = np.array([_f(c, subs) for c in model.ground.forward])

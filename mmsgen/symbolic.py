@@ -55,6 +55,7 @@ class Scope:
     def __init__(self):
         self.defs: dict[sp.Symbol, sp.Expr] = {}
         self.opaque: set[sp.Symbol] = set()       # bound values that derivatives must not enter
+        self.adopted: set[sp.Symbol] = set()      # a model's derived quantities (Scope.adopt)
         self.checks: list[tuple[sp.Expr, str]] = []  # (quantity that must be > 0, status name)
         self.global_checks: list[sp.Expr] = []        # checked by every function
         self.prepare_checks: list[tuple[sp.Expr, str]] = []  # of the parameters alone: checked by prepare only
@@ -96,6 +97,16 @@ class Scope:
     def lets(self, name: str, exprs, suffixes=None, eq=None):
         suffixes = suffixes or [str(i) for i in range(len(exprs))]
         return tuple(self.let(f"{name}{s}", e, eq) for s, e in zip(suffixes, exprs))
+
+    def adopt(self, sym: sp.Symbol, expr, eq=None) -> None:
+        """Define an existing symbol (a model's derived quantity) by ``expr``: an intermediate like
+        those of :meth:`define` (hoistable, differentiated through its definition), under its own
+        name."""
+        self.defs[sym] = sp.sympify(expr)
+        self._names.add(sym.name)
+        self.adopted.add(sym)
+        if eq is not None:
+            self.equations[sym] = eq
 
     def bind(self, sym: sp.Symbol, expr, eq=None) -> None:
         """Give a placeholder symbol its value; derivatives treat it as a constant leaf."""
@@ -184,10 +195,12 @@ class Scope:
             return all(f in constants or f in const for f in fs)
 
         def hoisted(e):
-            if _is_trivial(e) or e.is_Atom:
+            # -d of an adopted (derived) quantity is hoisted as -(its expression) would be
+            negated_adopted = isinstance(e, sp.Mul) and any(a in self.adopted for a in e.args)
+            if e.is_Atom or (_is_trivial(e) and not negated_adopted):
                 return e
             if e not in memo:
-                sym = self.let("pc", e, eq)
+                sym = self.define("pc", e, eq) if negated_adopted else self.let("pc", e, eq)
                 memo[e] = sym
                 if isinstance(sym, sp.Symbol) and sym in self.defs:
                     const.add(sym)

@@ -5,6 +5,7 @@ kernel: os.wait4's resource usage), in one located line with exit status 2, or i
 result. Nothing here is a mock: the files are written as a stranger would write them."""
 from __future__ import annotations
 
+import math
 import os
 import resource
 import subprocess
@@ -105,9 +106,6 @@ CASES = [
     ("local-tag", {"m.yaml": disc(**{MASS: "    mass: !mine 3\n"})}, ["info", "m.yaml"], ["tags"]),
     ("sexagesimal", {"m.yaml": disc(**{MASS: "    mass: 1:30\n"})}, ["info", "m.yaml"], ["bodies[0].mass", "1:30"]),
     ("yes-is-text", {"m.yaml": disc(**{MASS: "    mass: yes\n"})}, ["info", "m.yaml"], ["unknown name 'yes'"]),
-    ("derived-doubling-chain", {"m.yaml": disc(**{"gravity: g\n": "derived:\n  d0: r\n" + "".join(
-        f"  d{k + 1}: sin(d{k}) + cos(d{k})\n" for k in range(24)) + "gravity: g\n"})},
-     ["info", "m.yaml"], ["derived.d", "operations"]),
     ("power-tower", {"m.yaml": disc(**{MASS: '    mass: "((((((9**64)**64)**64)**64)**64)**64)"\n'})},
      ["info", "m.yaml"], ["bodies[0].mass", "too large"]),
     ("power-right-assoc", {"m.yaml": disc(**{MASS: '    mass: "2**64**64"\n'})}, ["info", "m.yaml"], ["too large"]),
@@ -189,6 +187,30 @@ def test_octal_reads_as_yaml_1_2(bounded, tmp_path):
     assert status == 0, err
     from mmsgen.model.loader import load_model
     assert next(p.default for p in load_model(tmp_path / "m.yaml").parameters if p.name == "m") == 17.0
+
+
+def test_a_long_derived_chain_costs_linear_time(bounded, tmp_path):
+    """d{k+1} = sin(d{k}) + cos(d{k}) doubles the written-out expression at every link. Derived
+    quantities stay symbols (the C's prepare computes them once, in order), so 300 links load,
+    generate and simulate within the bounds; and the disc's mass, which names the last link, is
+    the value computed here link by link: its potential energy at rest is m g r."""
+    n = 300
+    chain = "derived:\n  d0: r\n" + "".join(f"  d{k + 1}: sin(d{k}) + cos(d{k})\n" for k in range(n))
+    text = disc(**{"gravity: g\n": chain + "gravity: g\n", MASS: f"    mass: m*(1 + 0.1*sin(d{n}))\n"})
+    status, out, err = bounded(["simulate", "m.yaml", "--duration", "0.1", "--dt", "0.01", "-i", "Omega0z=5",
+                                "-o", "run.csv", "-q"], {"m.yaml": text})
+    assert status == 0, err
+    from mmsgen import api
+    model = api.load(tmp_path / "m.yaml")
+    cm = api.compile(api.generate(model), model)
+    d = model.defaults()["r"]
+    for _ in range(n):
+        d = math.sin(d) + math.cos(d)
+    mass = model.defaults()["m"] * (1 + 0.1 * math.sin(d))
+    x = cm.initial_state({}, cm.parameters())
+    height = float(x[4:7] @ cm.meta["ground_up"])
+    V = cm.energy(x, cm.parameters())[1]
+    assert abs(V - mass * model.defaults()["g"] * height) < 1e-12 * abs(V)
 
 
 def test_there_are_forty_cases():

@@ -38,9 +38,10 @@ def test_nothing_reads_outside_the_repository():
 # -- imports -------------------------------------------------------------------------------------
 PACKAGE = ROOT / "mmsgen"
 # the numeric reference may read the model's data and the contact registry's declarations (plain
-# data), nothing of the derivation it checks
+# data), and evaluate the model's derived quantities (mmsgen.model.expr's double-precision walk of an
+# expression), nothing of the derivation it checks
 REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.contacts",
-                        "mmsgen.layout"}
+                        "mmsgen.layout", "mmsgen.model.expr"}
 # the derivation and the loader: what must never import the reference
 DERIVATION = ("mmsgen.dynamics", "mmsgen.partition", "mmsgen.newton_euler", "mmsgen.reduction", "mmsgen.constraints",
               "mmsgen.couplings", "mmsgen.spatial", "mmsgen.symbolic", "mmsgen.rotations", "mmsgen.tolerances",

@@ -40,7 +40,7 @@ def test_prepare_refuses_what_the_loader_refuses(bike, name, value):
 
 
 def _inertias(model, values):
-    subs = {p.symbol: sp.Float(values[p.name], 17) for p in model.parameters}
+    subs = model.substitutions(values)     # the parameters, then the derived quantities in order
     for b in model.bodies:
         yield np.array([[float(sp.sympify(c).xreplace(subs)) for c in row] for row in b.inertia]), \
             float(sp.sympify(b.mass).xreplace(subs))

@@ -36,7 +36,7 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_NVEL 9        /* the whole velocity v = (eta0, rdot) of eq. (10): NV + ND */
 #define BICYCLE_PAPER_NIN 3         /* inputs: joint torques */
 #define BICYCLE_PAPER_NP 26          /* parameters */
-#define BICYCLE_PAPER_NPW 132         /* parameter workspace: the parameters, then their hoisted subexpressions */
+#define BICYCLE_PAPER_NPW 129         /* parameter workspace: the parameters, then their hoisted subexpressions */
 #define BICYCLE_PAPER_NLAMBDA 6     /* constraint rows = Lagrange multipliers */
 #define BICYCLE_PAPER_NHOL 2        /* holonomic constraints (contact heights) */
 #define BICYCLE_PAPER_NFREE 2       /* free coordinates of the projection: height, pitch */
@@ -228,28 +228,28 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_PW_P_I2ZZ 23  /* the parameter I2zz */
 #define BICYCLE_PAPER_PW_P_I3XX 24  /* the parameter I3xx */
 #define BICYCLE_PAPER_PW_P_I3ZZ 25  /* the parameter I3zz */
-#define BICYCLE_PAPER_PW_B0_HX 26
-#define BICYCLE_PAPER_PW_B0_HY 27
-#define BICYCLE_PAPER_PW_B0_I00 28
-#define BICYCLE_PAPER_PW_B0_I01 29
-#define BICYCLE_PAPER_PW_B0_I11 30
-#define BICYCLE_PAPER_PW_B0_I22 31
-#define BICYCLE_PAPER_PW_B1_R002 32
-#define BICYCLE_PAPER_PW_B1_R012 33
-#define BICYCLE_PAPER_PW_B1_J2_0 34
-#define BICYCLE_PAPER_PW_B1_J2_1 35
-#define BICYCLE_PAPER_PW_B1_J5_3 36
-#define BICYCLE_PAPER_PW_B1_J5_4 37
-#define BICYCLE_PAPER_PW_B1_J2_5 38
-#define BICYCLE_PAPER_PW_B1_O0X 39
-#define BICYCLE_PAPER_PW_B1_O0Y 40
-#define BICYCLE_PAPER_PW_B1_HX 41
-#define BICYCLE_PAPER_PW_B1_HZ 42
-#define BICYCLE_PAPER_PW_B1_I00 43
-#define BICYCLE_PAPER_PW_B1_I02 44
-#define BICYCLE_PAPER_PW_B1_I11 45
-#define BICYCLE_PAPER_PW_B1_I22 46
-#define BICYCLE_PAPER_PW_B2_J2_6 47
+#define BICYCLE_PAPER_PW_D_O1S 26
+#define BICYCLE_PAPER_PW_D_O1N 27
+#define BICYCLE_PAPER_PW_D_FO 28
+#define BICYCLE_PAPER_PW_B0_HX 29
+#define BICYCLE_PAPER_PW_B0_HY 30
+#define BICYCLE_PAPER_PW_B0_I00 31
+#define BICYCLE_PAPER_PW_B0_I01 32
+#define BICYCLE_PAPER_PW_B0_I11 33
+#define BICYCLE_PAPER_PW_B0_I22 34
+#define BICYCLE_PAPER_PW_B1_R002 35
+#define BICYCLE_PAPER_PW_B1_R012 36
+#define BICYCLE_PAPER_PW_B1_J2_0 37
+#define BICYCLE_PAPER_PW_B1_J2_1 38
+#define BICYCLE_PAPER_PW_B1_J5_3 39
+#define BICYCLE_PAPER_PW_B1_J5_4 40
+#define BICYCLE_PAPER_PW_B1_J2_5 41
+#define BICYCLE_PAPER_PW_B1_HX 42
+#define BICYCLE_PAPER_PW_B1_HZ 43
+#define BICYCLE_PAPER_PW_B1_I00 44
+#define BICYCLE_PAPER_PW_B1_I02 45
+#define BICYCLE_PAPER_PW_B1_I11 46
+#define BICYCLE_PAPER_PW_B1_I22 47
 #define BICYCLE_PAPER_PW_B1_2_HX 48
 #define BICYCLE_PAPER_PW_C1_2_HX 49
 #define BICYCLE_PAPER_PW_C1_2_I00 50
@@ -331,9 +331,6 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_PW_PC_68 126
 #define BICYCLE_PAPER_PW_PC_69 127
 #define BICYCLE_PAPER_PW_PC_70 128
-#define BICYCLE_PAPER_PW_PC_71 129
-#define BICYCLE_PAPER_PW_PC_72 130
-#define BICYCLE_PAPER_PW_PC_73 131
 
 /* ---- named outputs y[BICYCLE_PAPER_NY] -----------------------------------------------------------
  *     0  yaw                  rad      yaw of the reference body about the vertical, positive turning right
@@ -451,7 +448,7 @@ void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 336. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 332. */
 int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

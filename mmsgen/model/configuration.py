@@ -37,9 +37,7 @@ def generic_angles(model: Model) -> tuple[np.ndarray, np.ndarray]:
 def coupling_functions(model: Model, params: dict | None = None) -> list:
     """(phi, d phi / d r, index of the follower) of each coupling, as numpy functions of r, with the
     parameters at their defaults (or ``params``)."""
-    values = model.defaults()
-    values.update(params or {})
-    subs = {p.symbol: sp.Float(values[p.name], 17) for p in model.parameters}
+    subs = model.substitutions(params)
     r_syms = [sp.Symbol(c, real=True) for c in model.coordinates]
     out = []
     for cp in model.couplings:

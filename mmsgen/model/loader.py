@@ -26,7 +26,7 @@ from .errors import ModelError, field_name
 from ..files import FileProblem, read_bounded
 from .expr import ExprError, float_value, parse_expr
 from .fixed import merge_fixed
-from .schema import Body, Contact, Coupling, Frame, Joint, Model, Output, Parameter
+from .schema import Body, Contact, Coupling, Derived, Frame, Joint, Model, Output, Parameter
 
 __all__ = ["ModelError", "load_model", "read_yaml"]
 
@@ -269,7 +269,7 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
     rd = _Reader(doc, {})
     name = rd.name(data["name"], ("name",), "model name")
     parameters, defaults = read_parameters(rd, data, parameters or {})
-    read_derived(rd, data)
+    derived = read_derived(rd, data, defaults)
     num = _evaluator(rd, defaults)
     gravity = read_gravity(rd, data, num)
     ground, reference = read_frame(rd, data, "ground", num), read_frame(rd, data, "reference", num)
@@ -291,6 +291,7 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
         gravity=gravity, ground=ground, reference=reference,
         velocity_names=tuple(tree.velocity_names), independent=independent, speed=speed,
         outputs=tuple(outputs), nominal=nominal, couplings=couplings, speed_scale=speed_scale,
+        derived=tuple(derived),
         locations=dict(doc.marks),
     )
     check_couplings_solvable(rd, model)
@@ -326,16 +327,32 @@ def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
     return parameters, defaults
 
 
-def read_derived(rd: _Reader, data) -> None:
-    """Derived quantities: expressions of the parameters, substituted wherever they are named."""
+def read_derived(rd: _Reader, data, defaults: dict) -> list[Derived]:
+    """Derived quantities: expressions of the parameters and of earlier derived quantities. Each
+    stays a symbol wherever it is named (a chain of them is linear in its length, however each
+    link uses the one before); its value at the defaults joins ``defaults`` (symbol -> Float)."""
+    out = []
+    values = {s: float(v) for s, v in defaults.items()}
     for dname, spec in (data.get("derived") or {}).items():
         dpath = ("derived", dname)
         rd.name(dname, dpath, "derived name")
         if dname in rd.symbols:
             rd.fail(dpath, f"'{dname}' is already defined")
+        unit = ""
         if isinstance(spec, dict):
+            unit = rd.text(spec.get("unit"), dpath + ("unit",))
             spec, dpath = spec["expr"], dpath + ("expr",)
-        rd.symbols[dname] = rd.expr(spec, dpath)
+        expr = rd.expr(spec, dpath)
+        try:
+            values_k = _numeric(expr, values)
+        except (ValueError, TypeError) as exc:
+            rd.fail(dpath, f"does not evaluate to a real number with the default parameters ({exc})")
+        sym = sp.Symbol(dname, real=True)
+        values[sym] = values_k
+        defaults[sym] = sp.Float(values_k, 17)
+        rd.symbols[dname] = sym
+        out.append(Derived(dname, sym, expr, unit))
+    return out
 
 
 def _evaluator(rd: _Reader, defaults: dict):

@@ -27,6 +27,17 @@ class Parameter:
 
 
 @dataclass(frozen=True)
+class Derived:
+    """A derived quantity: a name for an expression of the parameters and earlier derived
+    quantities. It stays a symbol in every other expression (so a chain of them costs linear
+    time), and the emitted <prefix>_prepare computes it once per parameter set."""
+    name: str
+    symbol: sp.Symbol
+    expr: sp.Expr
+    unit: str = ""
+
+
+@dataclass(frozen=True)
 class Joint:
     """The joint j between a body and its parent: ``i g_j(r_j)`` of eq. (1).
 
@@ -120,6 +131,7 @@ class Model:
     nominal: dict = field(default_factory=dict)   # nominal joint angles for linearisation
     couplings: tuple[Coupling, ...] = field(default_factory=tuple)
     speed_scale: object = 1                # forward speed = speed_scale * (the speed velocity)
+    derived: tuple[Derived, ...] = field(default_factory=tuple)   # in definition (dependency) order
     locations: dict = field(default_factory=dict, compare=False, repr=False)   # field path -> (line, column)
 
     def error(self, path: tuple, message: str) -> ModelError:
@@ -148,6 +160,19 @@ class Model:
 
     def defaults(self) -> dict[str, float]:
         return {p.name: p.default for p in self.parameters}
+
+    def values(self, overrides: dict | None = None) -> dict:
+        """symbol -> float of every parameter (its default, or ``overrides[name]``) and of every
+        derived quantity, evaluated in order (one pass over each definition's distinct nodes)."""
+        from .expr import float_value
+        values = {p.symbol: float((overrides or {}).get(p.name, p.default)) for p in self.parameters}
+        for d in self.derived:
+            values[d.symbol] = float_value(d.expr, values)
+        return values
+
+    def substitutions(self, overrides: dict | None = None, digits: int = 17) -> dict:
+        """:meth:`values` as SymPy Floats, for ``xreplace`` on the model's expressions."""
+        return {s: sp.Float(v, digits) for s, v in self.values(overrides).items()}
 
     def children(self, index: int) -> list[int]:
         return [b.index for b in self.bodies if b.parent == index]
