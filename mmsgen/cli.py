@@ -405,9 +405,11 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
     for b in bounds:
         click.echo(f"stability changes at {b['speed']:.14f} ({b['kind']}; {b['above']} above)")
     for a, b in ranges:
-        click.echo(f"stable for {a:.14f} < {speed_label(model)} < {b:.14f}")
+        if a != b:             # a single speed has only its summary line
+            click.echo(f"stable for {a:.14f} < {speed_label(model)} < {b:.14f}")
     for a, b in neutral:
-        click.echo(f"neutral for {a:.14f} < {speed_label(model)} < {b:.14f} (every real part zero)")
+        if a != b:
+            click.echo(f"neutral for {a:.14f} < {speed_label(model)} < {b:.14f} (every real part zero)")
     click.echo(linear.stability_summary(grid, evs, bounds, ranges, neutral, speed_label(model)))
 
 

@@ -122,3 +122,12 @@ def test_a_joint_named_like_an_attitude_angle_is_refused(tmp_path):
     bad.write_text(src.replace("coordinate: rL", "coordinate: roll", 1))
     code, _, err = mmsgen("info", bad)
     assert code == 2 and "'roll' names the reference body's attitude" in err and "robot.yaml:" in err, err
+
+
+def test_one_speed_gets_a_summary_in_its_own_terms():
+    """eig at a single speed: no degenerate range '2 < v < 2', one summary at that speed."""
+    code, out, _ = mmsgen("eig", MODELS / "bicycle_benchmark.yaml", "--speed", "5", "-q")
+    assert code == 0 and out.strip().splitlines()[-1] == "summary: stable at V0y = 5"
+    assert " < V0y < " not in out
+    code, out, _ = mmsgen("eig", MODELS / "bicycle_benchmark.yaml", "--speed", "2", "-q")
+    assert code == 0 and out.strip().splitlines()[-1] == "summary: unstable at V0y = 2 (no stable range)"

@@ -409,18 +409,26 @@ def stability(cm, speeds, p=None):
 
 
 
+def span(a: float, b: float, label: str) -> str:
+    """'for a <= label <= b', or 'at label = a' for a single speed."""
+    return f"at {label} = {a:g}" if a == b else f"for {a:g} <= {label} <= {b:g}"
+
+
 def stability_summary(speeds, evs, boundaries, ranges, neutral, label: str) -> str:
     """One line that says what the grid found, whatever it found."""
     a, b = speeds[0], speeds[-1]
+    where = span(a, b, label)
     if all(len(e) == 0 for e in evs):
-        return (f"summary: no non-trivial mode for {a:g} <= {label} <= {b:g}: every eigenvalue is a deflated zero "
+        return (f"summary: no non-trivial mode {where}: every eigenvalue is a deflated zero "
                 "(the steady motion is neutral)")
     if ranges:
         width = sum(hi - lo for lo, hi in ranges)
+        if a == b:
+            return f"summary: stable {where}"
         return (f"summary: stable on {len(ranges)} range(s) of {label} between {a:g} and {b:g} "
                 f"({width:.6g} in all); {len(boundaries)} change(s) of stability")
     if neutral and not boundaries:
-        return f"summary: neutral (every real part zero) for {a:g} <= {label} <= {b:g}"
+        return f"summary: neutral (every real part zero) {where}"
     if not boundaries and _status(evs[0]) == "unstable":
-        return f"summary: unstable at every speed for {a:g} <= {label} <= {b:g} (no stable range)"
-    return f"summary: no stable range for {a:g} <= {label} <= {b:g}; {len(boundaries)} change(s) of stability"
+        return f"summary: unstable {'at every speed ' if a != b else ''}{where} (no stable range)"
+    return f"summary: no stable range {where}; {len(boundaries)} change(s) of stability"
