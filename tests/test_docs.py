@@ -106,15 +106,16 @@ def test_every_page_has_runnable_examples_or_none_that_look_runnable():
                 assert not re.search(r"^\$ |^mmsgen ", text, re.M), (page.name, text[:80])
 
 
+def runnable(page: Path) -> list:
+    return [(lang, text) for lang, text in blocks(page) if lang in ("console", "sh", "python")
+            or (lang == "c" and re.match(r"/\* \w+\.c", text))]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+@pytest.mark.parametrize("page", [p for p in PAGES if runnable(p)], ids=lambda p: p.name)
 def test_the_examples_run_as_written(page, tmp_path):
-    runnable = [(lang, text) for lang, text in blocks(page) if lang in ("console", "sh", "python")
-                or (lang == "c" and re.match(r"/\* \w+\.c", text))]
-    if not runnable:
-        pytest.skip("no runnable example on this page")
     work = scratch(tmp_path)
-    for lang, text in runnable:
+    for lang, text in runnable(page):
         if lang == "c":
             name = re.match(r"/\* (\w+\.c)", text)[1]
             (work / name).write_text(text)
