@@ -36,7 +36,7 @@ PACKAGE = Path(__file__).resolve().parent
 
 
 __all__ = ["load", "generate", "compile", "open_model", "check_parameters", "Generated", "CompiledModel",
-           "UsageError", "StatusError", "RunFailed"]
+           "ModelError", "UsageError", "StatusError", "RunFailed", "write_csv"]
 
 
 class UsageError(Exception):
@@ -625,9 +625,9 @@ class CompiledModel:
 
     def initial_names(self) -> set:
         """What an initial state may be given: independent velocities, joint angles (but not a
-        coupling's follower), and the reference body's x, y, yaw, roll and pitch."""
-        return (set(self.meta["independent"]) | set(self.meta["coordinates"]) - set(self.followers())
-                | {"x", "y", "yaw", "roll", "pitch"})
+        coupling's follower), and the reference body's x, y, yaw, roll and pitch (the entries of the
+        C's <prefix>_initial_state, meta["initial"])."""
+        return {name for name, _ in self.meta["initial"]}
 
     def initial_adjustments(self, values: dict, x, p=None) -> list[str]:
         """What ``initial_state`` did not take as given, in the user's terms: an attitude outside
@@ -1032,7 +1032,7 @@ def column_labels(model: Model) -> dict:
         out[model.speed] = ("forward speed" if model.speed_scale == 1
                             else f"{out.get(model.speed, model.speed)} (forward speed / {model.speed_scale})")
     for c in model.contacts:        # the angle of the contact point on a wheel's rim (eq. 17)
-        if getattr(c, "angle_name", None):
+        if c.angle_name:
             out[c.angle_name] = f"{c.name} contact angle"
     return out
 
@@ -1079,6 +1079,3 @@ def write_csv(path, cols: dict, description: dict | None = None):
             raise FileProblem(target, "is a directory")
         atomic_write(target, payload)
 
-
-__all__ = ["load", "generate", "compile", "open_model", "CompiledModel", "ModelError", "UsageError",
-           "StatusError", "RunFailed", "write_csv"]

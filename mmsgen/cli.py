@@ -15,7 +15,7 @@ import click
 import numpy as np
 
 from . import __version__
-from .specs import assignments, value_range
+from .specs import assignments, speeds as speed_values
 from .model.loader import ModelError
 
 
@@ -90,8 +90,8 @@ def quiet_option(f):
                         "are still printed).")(f)
 
 
-def params_option(help_text="Override a parameter (repeatable).", flag="-p"):
-    return click.option(flag, "--param", "params", multiple=True, metavar="NAME=VALUE", help=help_text)
+def params_option(help_text="Override a parameter (repeatable)."):
+    return click.option("-p", "--param", "params", multiple=True, metavar="NAME=VALUE", help=help_text)
 
 
 def _note_old_spellings(argv) -> None:
@@ -120,16 +120,6 @@ def speed_label(model) -> str:
     if model.speed is None:
         return "speed (none declared: rest only)"
     return model.speed if model.speed_scale == 1 else f"{model.speed_scale}*{model.speed}"
-
-
-def _speeds(text: str) -> list:
-    """--speed START:STOP:STEP (a range) or VALUE (one speed)."""
-    if ":" not in text:
-        try:
-            return [float(text)]
-        except ValueError:
-            raise click.UsageError(f"--speed {text!r}: expected START:STOP:STEP or a number") from None
-    return value_range(text, "--speed")
 
 
 def _require_speed(model, model_path, speeds) -> None:
@@ -385,7 +375,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
 def eig(model_path, speeds, params, as_json, plot_path, quiet):
     """Eigenvalues of the linearised reduced dynamics about steady upright straight running."""
     from .analysis import linear
-    grid = _speeds(speeds)
+    grid = speed_values(speeds)
     model, cm, p = _open(model_path, quiet or as_json, params)
     _require_speed(model, model_path, grid)
     evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
@@ -560,7 +550,7 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
     from . import sweep as sw
     from .specs import distribution, grid_axis
     study = sw.Study(grid=[grid_axis(g) for g in grid], params=assignments(params, "-p"),
-                     speeds=_speeds(speeds) if speeds else [],
+                     speeds=speed_values(speeds) if speeds else [],
                      init=[distribution(i) for i in init], fixed=assignments(fixed, "--initial"), samples=samples,
                      seed=seed, duration=duration, step=dt, stepper=stepper, bound=bound, bound_output=bound_output)
     if study.init and speeds:

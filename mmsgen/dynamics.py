@@ -149,13 +149,6 @@ class _Clock:
             self.progress(name, self.timings[name])
 
 
-def adopt_derived(scope: Scope, model: Model) -> None:
-    """The model's derived quantities as the scope's first definitions: every expression keeps
-    them as symbols, and <prefix>_prepare computes them (they depend on the parameters alone)."""
-    for d in model.derived:
-        scope.adopt(d.symbol, d.expr, EQ.PARAMETERS)
-
-
 def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
            jacobians: bool = False) -> Dynamics:
     """Run the whole symbolic pipeline on ``model``: the paper's stages, then the emitted functions."""
@@ -165,7 +158,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     scope = Scope()
     scope.reserve(sy.names.values())
     scope.reserve(s.name for s in sy.names)
-    adopt_derived(scope, model)
+    scope.adopt_derived(model.derived, EQ.PARAMETERS)     # first: everything else may name them
     for expr in validity.conditions(model):         # prepare refuses what the loader would
         scope.require_positive(expr, "MMS_ERR_PARAMETER", prepare=True)
     clock("load")

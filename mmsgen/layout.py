@@ -18,6 +18,10 @@ from __future__ import annotations
 
 QUATERNION = ("quat_w", "quat_x", "quat_y", "quat_z")
 POSITION = ("pos_x", "pos_y", "pos_z")
+# what places the reference body, in the user's terms: its x and y on the ground, and its attitude
+# (yaw, roll, pitch in Meijaard's convention): initial values of every model, the attitude its outputs too
+ATTITUDE = ("yaw", "roll", "pitch")
+POSE = ("x", "y") + ATTITUDE
 QUAT = slice(0, 4)                 # the orientation of B0
 POS = slice(4, 7)                  # the position of O0
 FIRST_JOINT = 7                    # the joint coordinates follow

@@ -72,8 +72,7 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     """The forward recursion (eqs. 1, 2) and the constraint rows (10) in a scope of their own, with
     numeric functions of the configuration at the parameters' default values."""
     scope = Scope()
-    for d in model.derived:         # as the derivation has them (dynamics.adopt_derived)
-        scope.adopt(d.symbol, d.expr)
+    scope.adopt_derived(model.derived)          # as the derivation has them
     N = model.n_velocities
     q = [sp.Symbol(f"q{k}", real=True) for k in range(4)]
     pos = [sp.Symbol(f"pos{k}", real=True) for k in range(3)]

@@ -50,6 +50,13 @@ def assignments(items, what: str) -> dict:
     return out
 
 
+def speeds(text: str, what: str = "--speed") -> list:
+    """START:STOP:STEP (a range, as value_range) or VALUE (one speed)."""
+    if ":" in text:
+        return value_range(text, what)
+    return [number(text, what)]
+
+
 def value_range(text: str, what: str) -> list:
     """START:STOP:STEP, both ends included (STOP when it lies on the grid up to 1e-9 of a step)."""
     parts = text.split(":")

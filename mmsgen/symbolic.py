@@ -108,6 +108,13 @@ class Scope:
         if eq is not None:
             self.equations[sym] = eq
 
+    def adopt_derived(self, derived, eq=None) -> None:
+        """A model's derived quantities (``.symbol``, ``.expr``, in definition order) as the scope's
+        definitions: every expression keeps them as symbols, and being of the parameters alone
+        they are hoisted into <prefix>_prepare."""
+        for d in derived:
+            self.adopt(d.symbol, d.expr, eq)
+
     def bind(self, sym: sp.Symbol, expr, eq=None) -> None:
         """Give a placeholder symbol its value; derivatives treat it as a constant leaf."""
         self.defs[sym] = sp.sympify(expr)
@@ -195,12 +202,13 @@ class Scope:
             return all(f in constants or f in const for f in fs)
 
         def hoisted(e):
-            # -d of an adopted (derived) quantity is hoisted as -(its expression) would be
-            negated_adopted = isinstance(e, sp.Mul) and any(a in self.adopted for a in e.args)
-            if e.is_Atom or (_is_trivial(e) and not negated_adopted):
+            # -d of a derived quantity gets a definition of its own, as -(its expression) did when
+            # derived quantities were written out: a trivial negation otherwise
+            negated_derived = _is_trivial(e) and e.is_Mul and any(a in self.adopted for a in e.args)
+            if e.is_Atom or (_is_trivial(e) and not negated_derived):
                 return e
             if e not in memo:
-                sym = self.define("pc", e, eq) if negated_adopted else self.let("pc", e, eq)
+                sym = self.define("pc", e, eq) if negated_derived else self.let("pc", e, eq)
                 memo[e] = sym
                 if isinstance(sym, sp.Symbol) and sym in self.defs:
                     const.add(sym)

@@ -121,7 +121,8 @@ def test_a_joint_named_like_an_attitude_angle_is_refused(tmp_path):
     bad = tmp_path / "robot.yaml"
     bad.write_text(src.replace("coordinate: rL", "coordinate: roll", 1))
     code, _, err = mmsgen("info", bad)
-    assert code == 2 and "'roll' names the reference body's attitude" in err and "robot.yaml:" in err, err
+    assert code == 2 and "'roll' is a name of the state's layout or of the reference body's pose" in err, err
+    assert "robot.yaml:" in err and "bodies[1].joint.coordinate" in err
 
 
 def test_one_speed_gets_a_summary_in_its_own_terms():

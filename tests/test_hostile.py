@@ -128,6 +128,12 @@ CASES = [
     ("math-bold-letter", {"m.yaml": disc(**{"radius: r,": "radius: \U0001d42b,"})}, ["info", "m.yaml"], ["U+1D42B"]),
     ("unicode-name", {"m.yaml": disc(**{"  m: {value": "  \uff4d: {value"})}, ["info", "m.yaml"], ["identifier"]),
     ("keyword-name", {"m.yaml": disc(**{MASS: '    mass: "lambda*2"\n'})}, ["info", "m.yaml"], ["unknown name 'lambda'"]),
+    # names the emitted C's upper-case macros could not tell apart (they were an internal error)
+    ("case-only-parameters", {"m.yaml": disc(**{"  m: {value: 0.5,": "  M: {value: 1.0, unit: kg}\n  m: {value: 0.5,"})},
+     ["info", "m.yaml"], ["parameters.m", "differs from 'M' only in case"]),
+    ("velocity-named-like-the-pose", {"m.yaml": disc(**{"bodies:\n  - name: disc\n": "bodies:\n  - name: disc\n"
+                                                        "    velocity_names: [V0x, V0y, V0z, Omega0x, Roll, Omega0z]\n"})},
+     ["info", "m.yaml"], ["velocity_names[4]", "pose"]),
     ("import", {"m.yaml": disc(**{MASS: "    mass: \"__import__('os').system('touch pwned')\"\n"})},
      ["info", "m.yaml"], ["bodies[0].mass"]),
     ("attribute", {"m.yaml": disc(**{MASS: '    mass: "m.__class__"\n'})}, ["info", "m.yaml"], ["not allowed"]),

@@ -66,13 +66,28 @@ def test_attitude_helpers_against_rotation_matrices(stem):
     for _ in range(200):
         att = np.array([rng.uniform(-math.pi, math.pi), rng.uniform(-1.5, 1.5), rng.uniform(-math.pi, math.pi)])
         q = np.zeros(4)
-        getattr(cm.lib, f"{cm.prefix}_quat_from_attitude")(cm._ptr(cm._real(att)), cm._ptr(q))
+        assert getattr(cm.lib, f"{cm.prefix}_quat_from_attitude")(cm._ptr(cm._real(att)), cm._ptr(q)) == 0
         assert q[0] >= 0
         ref = python_quat(cm, *att)
         assert np.abs(q - ref).max() < 1e-14 or np.abs(quat_to_R(q) - quat_to_R(ref)).max() < 1e-14
         back = np.zeros(3)
-        getattr(cm.lib, f"{cm.prefix}_attitude_from_quat")(cm._ptr(cm._real(2.5 * q)), cm._ptr(back))
+        assert getattr(cm.lib, f"{cm.prefix}_attitude_from_quat")(cm._ptr(cm._real(1.5 * q)), cm._ptr(back)) == 0
         assert np.abs(back - att).max() < 1e-11
+
+
+def test_attitude_helpers_refuse_what_they_cannot_convert(bike):
+    """A zero, far-from-unit or NaN quaternion, or an angle that is not finite: an error status and
+    the output untouched, never a NaN with OK."""
+    to_att = getattr(bike.lib, f"{bike.prefix}_attitude_from_quat")
+    to_quat = getattr(bike.lib, f"{bike.prefix}_quat_from_attitude")
+    for q in ([0, 0, 0, 0], [3, 0, 0, 0], [np.nan, 0, 0, 0], [1, np.inf, 0, 0]):
+        out = np.full(3, 7.0)
+        assert to_att(bike._ptr(bike._real(np.array(q, float))), bike._ptr(out)) == STATUS["MMS_ERR_STATE"]
+        assert (out == 7.0).all()
+    for att in ([np.nan, 0, 0], [0, np.inf, 0]):
+        out = np.full(4, 7.0)
+        assert to_quat(bike._ptr(bike._real(np.array(att, float))), bike._ptr(out)) == STATUS["MMS_ERR_ARGUMENT"]
+        assert (out == 7.0).all()
 
 
 def test_attitude_from_quat_is_the_named_outputs(bike):
@@ -81,7 +96,7 @@ def test_attitude_from_quat_is_the_named_outputs(bike):
     x = bike.initial_state({"roll": -0.2, "yaw": 2.0, "r1": 0.4, "V0y": 3.0})
     y = dict(zip(bike.outputs, bike.named_outputs(x, p)))
     back = np.zeros(3)
-    getattr(bike.lib, f"{bike.prefix}_attitude_from_quat")(bike._ptr(bike._real(x[:4])), bike._ptr(back))
+    assert getattr(bike.lib, f"{bike.prefix}_attitude_from_quat")(bike._ptr(bike._real(x[:4])), bike._ptr(back)) == 0
     assert np.abs(back - [y["yaw"], y["roll"], y["pitch"]]).max() < 1e-12
 
 

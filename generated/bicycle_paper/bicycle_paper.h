@@ -407,12 +407,14 @@ typedef double bicycle_paper_real;
  * BICYCLE_PAPER_Y_YAW, BICYCLE_PAPER_Y_ROLL and BICYCLE_PAPER_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void bicycle_paper_quat_from_attitude(const bicycle_paper_real attitude[3], bicycle_paper_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * BICYCLE_PAPER_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int bicycle_paper_quat_from_attitude(const bicycle_paper_real attitude[3], bicycle_paper_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void bicycle_paper_attitude_from_quat(const bicycle_paper_real q[4], bicycle_paper_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. BICYCLE_PAPER_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int bicycle_paper_attitude_from_quat(const bicycle_paper_real q[4], bicycle_paper_real attitude[3]);
 
 /* ---- initial values init[BICYCLE_PAPER_NINIT] of bicycle_paper_initial_state ------------------------------
  * index  name                 unit     default   meaning

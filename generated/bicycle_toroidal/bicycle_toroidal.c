@@ -3864,23 +3864,25 @@ static int bicycle_toroidal_project_velocity(real_t xw[BICYCLE_TOROIDAL_NX], con
     return BICYCLE_TOROIDAL_OK;
 }
 
-/* q <- q * (BICYCLE_TOROIDAL_COS(a/2), BICYCLE_TOROIDAL_SIN(a/2) e): rotate B0 about its body axis e. q is the
+/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
+static void bicycle_toroidal_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+{
+    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
+    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
+    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
+    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
+}
+
+/* q <- q (BICYCLE_TOROIDAL_COS(a/2), BICYCLE_TOROIDAL_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), BICYCLE_TOROIDAL_X_QUAT_W to BICYCLE_TOROIDAL_X_QUAT_Z, which are 0 to 3. */
 static void bicycle_toroidal_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = BICYCLE_TOROIDAL_COS(0.5 * angle);
     const real_t s = BICYCLE_TOROIDAL_SIN(0.5 * angle);
-    const real_t w = q[0];
-    const real_t x = q[1];
-    const real_t y = q[2];
-    const real_t z = q[3];
-    const real_t bx = s * e[0];
-    const real_t by = s * e[1];
-    const real_t bz = s * e[2];
-    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
-    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
-    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
-    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
+    const real_t b[4] = { BICYCLE_TOROIDAL_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    real_t r[4];
+    int i;
+    bicycle_toroidal_quat_mul(q, b, r);
+    for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
 static void bicycle_toroidal_normalise(real_t x[BICYCLE_TOROIDAL_NX])
@@ -3971,16 +3973,7 @@ int bicycle_toroidal_project(const real_t x[BICYCLE_TOROIDAL_NX], const real_t p
     return BICYCLE_TOROIDAL_OK;
 }
 
-/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void bicycle_toroidal_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
-{
-    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
-    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
-    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
-    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
-}
-
-void bicycle_toroidal_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int bicycle_toroidal_quat_from_attitude(const real_t attitude[3], real_t q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
     static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
@@ -3996,13 +3989,18 @@ void bicycle_toroidal_quat_from_attitude(const real_t attitude[3], real_t q[4])
     real_t a[4];
     real_t b[4];
     int i;
+    if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
+          && ((attitude[2] - attitude[2]) == 0.0))) {
+        return BICYCLE_TOROIDAL_ERR_ARGUMENT;
+    }
     bicycle_toroidal_quat_mul(qy, qr, a);
     bicycle_toroidal_quat_mul(a, qp, b);
     bicycle_toroidal_quat_mul(b, q0, a);
     for (i = 0; i < 4; ++i) { q[i] = (a[0] < 0.0) ? -a[i] : a[i]; }   /* the sign with w >= 0 */
+    return BICYCLE_TOROIDAL_OK;
 }
 
-void bicycle_toroidal_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int bicycle_toroidal_attitude_from_quat(const real_t q[4], real_t attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
     static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
@@ -4019,8 +4017,9 @@ void bicycle_toroidal_attitude_from_quat(const real_t q[4], real_t attitude[3])
     int i;
     int j;
     int k;
+    n2 = (q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]);
+    if (!((n2 > 0.25) && (n2 < 4.0))) { return BICYCLE_TOROIDAL_ERR_STATE; }   /* as a state's test */
     bicycle_toroidal_quat_mul(q, q0c, r);
-    n2 = (r[0] * r[0]) + (r[1] * r[1]) + (r[2] * r[2]) + (r[3] * r[3]);
     s = 2.0 / n2;
     R[0][0] = 1.0 - (s * ((r[2] * r[2]) + (r[3] * r[3])));
     R[0][1] = s * ((r[1] * r[2]) - (r[0] * r[3]));
@@ -4047,6 +4046,7 @@ void bicycle_toroidal_attitude_from_quat(const real_t q[4], real_t attitude[3])
     attitude[0] = BICYCLE_TOROIDAL_ATAN2(-M[0][1], M[1][1]);
     attitude[1] = BICYCLE_TOROIDAL_ASIN(s);
     attitude[2] = BICYCLE_TOROIDAL_ATAN2(-M[2][0], M[2][2]);
+    return BICYCLE_TOROIDAL_OK;
 }
 
 void bicycle_toroidal_initial_defaults(real_t init[BICYCLE_TOROIDAL_NINIT])
@@ -4074,7 +4074,8 @@ int bicycle_toroidal_initial_state(const real_t init[BICYCLE_TOROIDAL_NINIT], co
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
-    bicycle_toroidal_quat_from_attitude(&init[BICYCLE_TOROIDAL_INIT_YAW], &x[BICYCLE_TOROIDAL_X_QUAT_W]);
+    st = bicycle_toroidal_quat_from_attitude(&init[BICYCLE_TOROIDAL_INIT_YAW], &x[BICYCLE_TOROIDAL_X_QUAT_W]);
+    if (st != BICYCLE_TOROIDAL_OK) { return st; }
     x[BICYCLE_TOROIDAL_X_POS_Y] = init[BICYCLE_TOROIDAL_INIT_X];
     x[BICYCLE_TOROIDAL_X_POS_Z] = init[BICYCLE_TOROIDAL_INIT_Y];
     x[BICYCLE_TOROIDAL_X_R1] = init[BICYCLE_TOROIDAL_INIT_R1];

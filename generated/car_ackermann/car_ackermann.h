@@ -417,12 +417,14 @@ typedef double car_ackermann_real;
  * CAR_ACKERMANN_Y_YAW, CAR_ACKERMANN_Y_ROLL and CAR_ACKERMANN_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void car_ackermann_quat_from_attitude(const car_ackermann_real attitude[3], car_ackermann_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * CAR_ACKERMANN_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int car_ackermann_quat_from_attitude(const car_ackermann_real attitude[3], car_ackermann_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void car_ackermann_attitude_from_quat(const car_ackermann_real q[4], car_ackermann_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. CAR_ACKERMANN_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int car_ackermann_attitude_from_quat(const car_ackermann_real q[4], car_ackermann_real attitude[3]);
 
 /* ---- initial values init[CAR_ACKERMANN_NINIT] of car_ackermann_initial_state ------------------------------
  * index  name                 unit     default   meaning

@@ -418,12 +418,14 @@ typedef double cart4_real;
  * CART4_Y_YAW, CART4_Y_ROLL and CART4_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void cart4_quat_from_attitude(const cart4_real attitude[3], cart4_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * CART4_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int cart4_quat_from_attitude(const cart4_real attitude[3], cart4_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void cart4_attitude_from_quat(const cart4_real q[4], cart4_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. CART4_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int cart4_attitude_from_quat(const cart4_real q[4], cart4_real attitude[3]);
 
 /* ---- initial values init[CART4_NINIT] of cart4_initial_state ------------------------------
  * index  name                 unit     default   meaning

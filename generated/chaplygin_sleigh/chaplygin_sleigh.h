@@ -228,12 +228,14 @@ typedef double chaplygin_sleigh_real;
  * CHAPLYGIN_SLEIGH_Y_YAW, CHAPLYGIN_SLEIGH_Y_ROLL and CHAPLYGIN_SLEIGH_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void chaplygin_sleigh_quat_from_attitude(const chaplygin_sleigh_real attitude[3], chaplygin_sleigh_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int chaplygin_sleigh_quat_from_attitude(const chaplygin_sleigh_real attitude[3], chaplygin_sleigh_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void chaplygin_sleigh_attitude_from_quat(const chaplygin_sleigh_real q[4], chaplygin_sleigh_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. CHAPLYGIN_SLEIGH_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int chaplygin_sleigh_attitude_from_quat(const chaplygin_sleigh_real q[4], chaplygin_sleigh_real attitude[3]);
 
 /* ---- initial values init[CHAPLYGIN_SLEIGH_NINIT] of chaplygin_sleigh_initial_state ------------------------------
  * index  name                 unit     default   meaning

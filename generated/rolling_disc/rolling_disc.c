@@ -1439,6 +1439,15 @@ static int rolling_disc_project_velocity(real_t xw[ROLLING_DISC_NX], const real_
     return ROLLING_DISC_OK;
 }
 
+/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
+static void rolling_disc_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+{
+    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
+    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
+    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
+    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
+}
+
 static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
 {
     const real_t n2 = (x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X]) + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]);
@@ -1522,16 +1531,7 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     return ROLLING_DISC_OK;
 }
 
-/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void rolling_disc_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
-{
-    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
-    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
-    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
-    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
-}
-
-void rolling_disc_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int rolling_disc_quat_from_attitude(const real_t attitude[3], real_t q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
     static const real_t q0[4] = { 0.5, -0.5, -0.5, -0.5 };
@@ -1547,13 +1547,18 @@ void rolling_disc_quat_from_attitude(const real_t attitude[3], real_t q[4])
     real_t a[4];
     real_t b[4];
     int i;
+    if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
+          && ((attitude[2] - attitude[2]) == 0.0))) {
+        return ROLLING_DISC_ERR_ARGUMENT;
+    }
     rolling_disc_quat_mul(qy, qr, a);
     rolling_disc_quat_mul(a, qp, b);
     rolling_disc_quat_mul(b, q0, a);
     for (i = 0; i < 4; ++i) { q[i] = (a[0] < 0.0) ? -a[i] : a[i]; }   /* the sign with w >= 0 */
+    return ROLLING_DISC_OK;
 }
 
-void rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
     static const real_t q0c[4] = { 0.5, 0.5, 0.5, 0.5 };
@@ -1570,8 +1575,9 @@ void rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
     int i;
     int j;
     int k;
+    n2 = (q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]);
+    if (!((n2 > 0.25) && (n2 < 4.0))) { return ROLLING_DISC_ERR_STATE; }   /* as a state's test */
     rolling_disc_quat_mul(q, q0c, r);
-    n2 = (r[0] * r[0]) + (r[1] * r[1]) + (r[2] * r[2]) + (r[3] * r[3]);
     s = 2.0 / n2;
     R[0][0] = 1.0 - (s * ((r[2] * r[2]) + (r[3] * r[3])));
     R[0][1] = s * ((r[1] * r[2]) - (r[0] * r[3]));
@@ -1598,6 +1604,7 @@ void rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
     attitude[0] = ROLLING_DISC_ATAN2(-M[0][1], M[1][1]);
     attitude[1] = ROLLING_DISC_ASIN(s);
     attitude[2] = ROLLING_DISC_ATAN2(-M[2][0], M[2][2]);
+    return ROLLING_DISC_OK;
 }
 
 void rolling_disc_initial_defaults(real_t init[ROLLING_DISC_NINIT])
@@ -1622,7 +1629,8 @@ int rolling_disc_initial_state(const real_t init[ROLLING_DISC_NINIT], const real
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
-    rolling_disc_quat_from_attitude(&init[ROLLING_DISC_INIT_YAW], &x[ROLLING_DISC_X_QUAT_W]);
+    st = rolling_disc_quat_from_attitude(&init[ROLLING_DISC_INIT_YAW], &x[ROLLING_DISC_X_QUAT_W]);
+    if (st != ROLLING_DISC_OK) { return st; }
     x[ROLLING_DISC_X_POS_X] = init[ROLLING_DISC_INIT_X];
     x[ROLLING_DISC_X_POS_Y] = init[ROLLING_DISC_INIT_Y];
     x[ROLLING_DISC_X_OMEGA0X] = init[ROLLING_DISC_INIT_OMEGA0X];

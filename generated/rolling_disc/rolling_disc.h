@@ -196,12 +196,14 @@ typedef double rolling_disc_real;
  * ROLLING_DISC_Y_YAW, ROLLING_DISC_Y_ROLL and ROLLING_DISC_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void rolling_disc_quat_from_attitude(const rolling_disc_real attitude[3], rolling_disc_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * ROLLING_DISC_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int rolling_disc_quat_from_attitude(const rolling_disc_real attitude[3], rolling_disc_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void rolling_disc_attitude_from_quat(const rolling_disc_real q[4], rolling_disc_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. ROLLING_DISC_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int rolling_disc_attitude_from_quat(const rolling_disc_real q[4], rolling_disc_real attitude[3]);
 
 /* ---- initial values init[ROLLING_DISC_NINIT] of rolling_disc_initial_state ------------------------------
  * index  name                 unit     default   meaning

@@ -316,12 +316,14 @@ typedef double snakeboard_real;
  * SNAKEBOARD_Y_YAW, SNAKEBOARD_Y_ROLL and SNAKEBOARD_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void snakeboard_quat_from_attitude(const snakeboard_real attitude[3], snakeboard_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * SNAKEBOARD_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int snakeboard_quat_from_attitude(const snakeboard_real attitude[3], snakeboard_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void snakeboard_attitude_from_quat(const snakeboard_real q[4], snakeboard_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. SNAKEBOARD_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int snakeboard_attitude_from_quat(const snakeboard_real q[4], snakeboard_real attitude[3]);
 
 /* ---- initial values init[SNAKEBOARD_NINIT] of snakeboard_initial_state ------------------------------
  * index  name                 unit     default   meaning

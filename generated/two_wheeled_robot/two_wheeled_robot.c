@@ -2308,23 +2308,25 @@ static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], c
     return TWO_WHEELED_ROBOT_OK;
 }
 
-/* q <- q * (TWO_WHEELED_ROBOT_COS(a/2), TWO_WHEELED_ROBOT_SIN(a/2) e): rotate B0 about its body axis e. q is the
+/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
+static void two_wheeled_robot_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+{
+    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
+    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
+    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
+    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
+}
+
+/* q <- q (TWO_WHEELED_ROBOT_COS(a/2), TWO_WHEELED_ROBOT_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), TWO_WHEELED_ROBOT_X_QUAT_W to TWO_WHEELED_ROBOT_X_QUAT_Z, which are 0 to 3. */
 static void two_wheeled_robot_rotate_body(real_t q[4], const real_t e[3], real_t angle)
 {
-    const real_t c = TWO_WHEELED_ROBOT_COS(0.5 * angle);
     const real_t s = TWO_WHEELED_ROBOT_SIN(0.5 * angle);
-    const real_t w = q[0];
-    const real_t x = q[1];
-    const real_t y = q[2];
-    const real_t z = q[3];
-    const real_t bx = s * e[0];
-    const real_t by = s * e[1];
-    const real_t bz = s * e[2];
-    q[0] = (w * c) - (x * bx) - (y * by) - (z * bz);
-    q[1] = (w * bx) + (x * c) + (y * bz) - (z * by);
-    q[2] = (w * by) - (x * bz) + (y * c) + (z * bx);
-    q[3] = (w * bz) + (x * by) - (y * bx) + (z * c);
+    const real_t b[4] = { TWO_WHEELED_ROBOT_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    real_t r[4];
+    int i;
+    two_wheeled_robot_quat_mul(q, b, r);
+    for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
 static void two_wheeled_robot_normalise(real_t x[TWO_WHEELED_ROBOT_NX])
@@ -2415,16 +2417,7 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     return TWO_WHEELED_ROBOT_OK;
 }
 
-/* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void two_wheeled_robot_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
-{
-    c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
-    c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
-    c[2] = (a[0] * b[2]) - (a[1] * b[3]) + (a[2] * b[0]) + (a[3] * b[1]);
-    c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
-}
-
-void two_wheeled_robot_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int two_wheeled_robot_quat_from_attitude(const real_t attitude[3], real_t q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
     static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
@@ -2440,13 +2433,18 @@ void two_wheeled_robot_quat_from_attitude(const real_t attitude[3], real_t q[4])
     real_t a[4];
     real_t b[4];
     int i;
+    if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
+          && ((attitude[2] - attitude[2]) == 0.0))) {
+        return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
+    }
     two_wheeled_robot_quat_mul(qy, qr, a);
     two_wheeled_robot_quat_mul(a, qp, b);
     two_wheeled_robot_quat_mul(b, q0, a);
     for (i = 0; i < 4; ++i) { q[i] = (a[0] < 0.0) ? -a[i] : a[i]; }   /* the sign with w >= 0 */
+    return TWO_WHEELED_ROBOT_OK;
 }
 
-void two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
     static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
@@ -2463,8 +2461,9 @@ void two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
     int i;
     int j;
     int k;
+    n2 = (q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]);
+    if (!((n2 > 0.25) && (n2 < 4.0))) { return TWO_WHEELED_ROBOT_ERR_STATE; }   /* as a state's test */
     two_wheeled_robot_quat_mul(q, q0c, r);
-    n2 = (r[0] * r[0]) + (r[1] * r[1]) + (r[2] * r[2]) + (r[3] * r[3]);
     s = 2.0 / n2;
     R[0][0] = 1.0 - (s * ((r[2] * r[2]) + (r[3] * r[3])));
     R[0][1] = s * ((r[1] * r[2]) - (r[0] * r[3]));
@@ -2491,6 +2490,7 @@ void two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
     attitude[0] = TWO_WHEELED_ROBOT_ATAN2(-M[0][1], M[1][1]);
     attitude[1] = TWO_WHEELED_ROBOT_ASIN(s);
     attitude[2] = TWO_WHEELED_ROBOT_ATAN2(-M[2][0], M[2][2]);
+    return TWO_WHEELED_ROBOT_OK;
 }
 
 void two_wheeled_robot_initial_defaults(real_t init[TWO_WHEELED_ROBOT_NINIT])
@@ -2517,7 +2517,8 @@ int two_wheeled_robot_initial_state(const real_t init[TWO_WHEELED_ROBOT_NINIT], 
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
-    two_wheeled_robot_quat_from_attitude(&init[TWO_WHEELED_ROBOT_INIT_YAW], &x[TWO_WHEELED_ROBOT_X_QUAT_W]);
+    st = two_wheeled_robot_quat_from_attitude(&init[TWO_WHEELED_ROBOT_INIT_YAW], &x[TWO_WHEELED_ROBOT_X_QUAT_W]);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     x[TWO_WHEELED_ROBOT_X_POS_X] = init[TWO_WHEELED_ROBOT_INIT_X];
     x[TWO_WHEELED_ROBOT_X_POS_Y] = init[TWO_WHEELED_ROBOT_INIT_Y];
     x[TWO_WHEELED_ROBOT_X_RL] = init[TWO_WHEELED_ROBOT_INIT_RL];

@@ -281,12 +281,14 @@ typedef double two_wheeled_robot_real;
  * TWO_WHEELED_ROBOT_Y_YAW, TWO_WHEELED_ROBOT_Y_ROLL and TWO_WHEELED_ROBOT_Y_PITCH give the same angles from a state.
  */
 
-/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0. */
-void two_wheeled_robot_quat_from_attitude(const two_wheeled_robot_real attitude[3], two_wheeled_robot_real q[4]);
+/* q from attitude = (yaw, roll, pitch) in rad, in the convention above, with w >= 0.
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT, and q untouched, for an angle that is not finite. */
+int two_wheeled_robot_quat_from_attitude(const two_wheeled_robot_real attitude[3], two_wheeled_robot_real q[4]);
 
-/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here; it must not be zero): yaw and
- * pitch in (-pi, pi], roll in [-pi/2, pi/2]. */
-void two_wheeled_robot_attitude_from_quat(const two_wheeled_robot_real q[4], two_wheeled_robot_real attitude[3]);
+/* attitude = (yaw, roll, pitch) of a quaternion q (normalised here): yaw and pitch in (-pi, pi],
+ * roll in [-pi/2, pi/2]. TWO_WHEELED_ROBOT_ERR_STATE, and attitude untouched, where |q|^2 is outside
+ * (0.25, 4) or not finite (as for a state's quaternion). */
+int two_wheeled_robot_attitude_from_quat(const two_wheeled_robot_real q[4], two_wheeled_robot_real attitude[3]);
 
 /* ---- initial values init[TWO_WHEELED_ROBOT_NINIT] of two_wheeled_robot_initial_state ------------------------------
  * index  name                 unit     default   meaning

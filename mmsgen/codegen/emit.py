@@ -167,9 +167,6 @@ def index_macros(dyn: Dynamics, PREFIX: str, pw_names: list) -> dict:
     return index
 
 
-ATTITUDE = ("yaw", "roll", "pitch")
-
-
 def scaled(name: str, v: float, suffix: str = "") -> str:
     """``name`` times the constant ``v`` as C, with no operation where v is 0 or +-1 (MISRA C:2012
     2.2: no operation without effect): 0.0, name, -(name) or (name * v)."""
@@ -189,7 +186,7 @@ def initial_names(dyn: Dynamics) -> list[str]:
     determine, then the independent velocities."""
     model = dyn.model
     followers = {fc for fc in dyn.free_coordinates if fc in model.coordinates}
-    return (["x", "y", *ATTITUDE] + [c for c in model.coordinates if c not in followers]
+    return (list(layout.POSE) + [c for c in model.coordinates if c not in followers]
             + [model.velocity_names[i] for i in dyn.independent])
 
 
@@ -203,7 +200,7 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
         twice = sorted({m for m in macros if macros.count(m) > 1})
         raise ValueError(f"an initial value's name is used twice (a joint or velocity named like x, y, yaw, roll "
                          f"or pitch?): {', '.join(twice)}")
-    state = {q.name: (k, q) for k, q in enumerate(dyn.states)}
+    state = {q.name: q for q in dyn.states}
     fixed = {"x": ("m", "position of the reference body along the ground's forward axis"),
              "y": ("m", "position of the reference body along the ground's left axis"),
              "yaw": ("rad", "heading of the reference body about the down axis (positive turning right)"),
@@ -216,7 +213,7 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
             unit, doc = fixed[name]
             out.append(dict(name=name, macro=macro, unit=unit, doc=doc, target=None, default=0.0))
         else:
-            k, q = state[name]
+            q = state[name]
             out.append(dict(name=name, macro=macro, unit=q.unit, doc=q.doc, target=f"{PREFIX}_X_{c_identifier_upper(name)}",
                             default=float(model.nominal.get(name, 0.0))))
     return out

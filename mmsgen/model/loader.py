@@ -23,6 +23,7 @@ from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
 from . import schemas
 from .configuration import CouplingError, generic_joint_angles
 from .errors import ModelError, field_name
+from .. import layout
 from ..files import FileProblem, read_bounded
 from .expr import ExprError, float_value, parse_expr
 from .fixed import merge_fixed
@@ -36,8 +37,6 @@ RESERVED = {"t", "x", "y", "p", "u", "h", "E", "pi", "status", "work", "real", "
             "sizeof", "char", "long", "short", "signed", "unsigned", "auto", "register", "extern",
             "inline", "restrict", "case", "switch", "default", "break", "continue", "goto", "do",
             "enum", "union", "typedef", "volatile"}
-# the reference body's attitude angles: initial values and outputs of every model
-ATTITUDE_NAMES = ("yaw", "roll", "pitch")
 AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1),
         "-x": (-1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1)}
 
@@ -241,6 +240,20 @@ class _Reader:
         return tuple(rows)
 
 
+def _one_macro_each(rd: _Reader, path, name: str, seen: dict, group: str) -> None:
+    """Refuse a name that the emitted C's upper-case macros (<PREFIX>_<GROUP>_<NAME>) cannot tell
+    from one already taken in the same group: ``seen`` maps an upper-case name to the name that took
+    it, or to None for the layout's own names (the quaternion, the position and the pose), which no
+    model name may take in any case."""
+    key = name.upper()
+    if key in seen and seen[key] != name:
+        taken = seen[key]
+        why = (f"is a name of the state's layout or of the reference body's pose ({', '.join(layout.POSE)}: "
+               "initial values and outputs)" if taken is None else f"differs from '{taken}' only in case")
+        rd.fail(path, f"'{name}' {why}: the emitted C's macro {group}_{key} would name both; choose another name")
+    seen[key] = name
+
+
 def _kind(value):
     if value is None:
         return "nothing"
@@ -301,10 +314,11 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
 def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
     """The named parameters with their default values (numbers; expressions go in 'derived'), or
     the values of ``overrides`` where it names them."""
-    parameters, defaults = [], {}
+    parameters, defaults, seen_macros = [], {}, {}
     for pname, spec in data["parameters"].items():          # shapes, keys and sizes: schemas.MODEL
         ppath = ("parameters", pname)
         rd.name(pname, ppath, "parameter name")
+        _one_macro_each(rd, ppath, pname, seen_macros, "P")
         if isinstance(spec, dict):
             value_raw, vpath = spec["value"], ppath + ("value",)
             unit, desc = rd.text(spec.get("unit"), ppath + ("unit",)), rd.text(spec.get("description"), ppath + ("description",))
@@ -331,16 +345,15 @@ def read_derived(rd: _Reader, data, defaults: dict) -> list[Derived]:
     """Derived quantities: expressions of the parameters and of earlier derived quantities. Each
     stays a symbol wherever it is named (a chain of them is linear in its length, however each
     link uses the one before); its value at the defaults joins ``defaults`` (symbol -> Float)."""
-    out = []
+    out, seen_macros = [], {}
     values = {s: float(v) for s, v in defaults.items()}
     for dname, spec in (data.get("derived") or {}).items():
         dpath = ("derived", dname)
         rd.name(dname, dpath, "derived name")
+        _one_macro_each(rd, dpath, dname, seen_macros, "PW_D")
         if dname in rd.symbols:
             rd.fail(dpath, f"'{dname}' is already defined")
-        unit = ""
         if isinstance(spec, dict):
-            unit = rd.text(spec.get("unit"), dpath + ("unit",))
             spec, dpath = spec["expr"], dpath + ("expr",)
         expr = rd.expr(spec, dpath)
         try:
@@ -351,7 +364,7 @@ def read_derived(rd: _Reader, data, defaults: dict) -> list[Derived]:
         values[sym] = values_k
         defaults[sym] = sp.Float(values_k, 17)
         rd.symbols[dname] = sym
-        out.append(Derived(dname, sym, expr, unit))
+        out.append(Derived(dname, sym, expr))
     return out
 
 
@@ -413,6 +426,7 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
     order = _tree_order(rd, entries, seen_names)
     index_of = {e[3]: i for i, e in enumerate(order)}
     bodies, velocity_names, coordinates, seen_coords = [], [], {}, {}
+    state_macros = dict.fromkeys(n.upper() for n in layout.QUATERNION + layout.POSITION + layout.POSE)  # X_, INIT_
     for i, (k, bpath, braw, bname) in enumerate(order):
         parent = braw.get("parent")
         joint = None
@@ -421,6 +435,8 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
                 rd.fail(bpath + ("joint",), "the reference body has no joint (it moves freely on SE(3))")
             vn = braw.get("velocity_names", ["V0x", "V0y", "V0z", "Omega0x", "Omega0y", "Omega0z"])
             velocity_names[:0] = [rd.name(v, bpath + ("velocity_names", j), "velocity name") for j, v in enumerate(vn)]
+            for j, v in enumerate(vn):
+                _one_macro_each(rd, bpath + ("velocity_names", j), v, state_macros, "X")
         else:
             if "velocity_names" in braw:
                 rd.fail(bpath + ("velocity_names",), "only the reference body names its velocity components")
@@ -430,9 +446,7 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
             for key, nm in (() if joint.type == "fixed" else (("coordinate", joint.coordinate), ("rate", joint.rate))):
                 if nm in seen_coords or nm in rd.symbols or nm in seen_names:
                     rd.fail(bpath + ("joint", key), f"name '{nm}' is already used")
-                if nm in ATTITUDE_NAMES:
-                    rd.fail(bpath + ("joint", key), f"'{nm}' names the reference body's attitude (an initial value and "
-                                                    "an output): choose another name")
+                _one_macro_each(rd, bpath + ("joint", key), nm, state_macros, "X")
                 seen_coords[nm] = True
             if joint.type != "fixed":
                 velocity_names.append(joint.rate)

@@ -34,7 +34,6 @@ class Derived:
     name: str
     symbol: sp.Symbol
     expr: sp.Expr
-    unit: str = ""
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ int main(int argc, char **argv)
     printf("%d\n", st);
     if (st != M(OK)) { return 0; }
     for (i = 0; i < M(NX); ++i) { printf("%.17g\n", (double)x[i]); }
-    F(attitude_from_quat)(&x[M(X_QUAT_W)], att);
+    st = F(attitude_from_quat)(&x[M(X_QUAT_W)], att);
+    if (st != M(OK)) { printf("attitude_from_quat: %d\n", st); return 1; }
     for (i = 0; i < 3; ++i) { printf("%.17g\n", (double)att[i]); }
     return 0;
 }
