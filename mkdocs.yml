@@ -31,6 +31,7 @@ nav:
   - Scenarios: scenarios.md
   - Design studies (sweeps): sweeps.md
   - Firmware: firmware.md
+  - FMU (FMI 2.0): fmu.md
   - MISRA C:2012: misra.md
   - Validation: validation.md
   - Performance: performance.md

@@ -148,7 +148,7 @@ def _meta(dyn, rendered, prefix) -> dict:
                       NHOL=len(dyn.holonomic), NFREE=len(dyn.free_coordinates), NY=len(dyn.outputs),
                       NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
                       ND=len(dyn.dependent)),
-        "states": [q.name for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
+        "states": [q.name for q in dyn.states], "state_units": [q.unit for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
         "params": [[p.name, p.default, p.unit] for p in model.parameters],
         "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
         "holonomic": [q.name for q in dyn.holonomic], "velocity_rows": [q.name for q in dyn.velocity_rows],

@@ -456,6 +456,36 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
 
 
 @cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), metavar="MODEL.fmu",
+              help="The FMU to write (FMI 2.0, Model Exchange and Co-Simulation).")
+@params_option("A parameter's start value in the FMU (repeatable; the FMU's user can still change it).")
+@click.option("--stepper", type=click.Choice(sorted(["rk4", "abm", "adaptive"])), default="rk4", show_default=True,
+              help="Co-simulation's default stepper (the FMU's solver.stepper): rk4, abm (predictor-corrector) "
+                   "or adaptive (Dormand-Prince 5(4) to solver.rtol).")
+@click.option("--rtol", type=float, default=1e-8, show_default=True,
+              help="Default tolerances of the adaptive stepper (solver.rtol and solver.atol).")
+@click.option("--force", is_flag=True, help="Replace a file at MODEL.fmu that is not an FMU mmsgen wrote.")
+@quiet_option
+def fmu(model_path, out, params, stepper, rtol, force, quiet):
+    """Pack MODEL.yaml as an FMI 2.0 FMU (Model Exchange and Co-Simulation): the emitted C, its FMI
+    interface and a binary for this platform; every parameter, initial value, input torque, named
+    output, multiplier and normal force is a variable of the FMU (docs/fmu.md)."""
+    from . import api
+    from . import fmu as fmu_mod
+    if not 0 < rtol < 1:
+        raise click.UsageError("--rtol must lie in (0, 1)")
+    prog = Progress(quiet)
+    model = api.load(model_path)
+    overrides = assignments(params, "-p")
+    api.check_parameters(model, overrides)
+    prog.say(f"mmsgen {__version__}: FMU of {model.name}")
+    gen = api.generate(model, progress=prog)
+    path = fmu_mod.write_fmu(out, gen, model, start=overrides, stepper=stepper, rtol=rtol, force=force)
+    prog.say(f"  wrote {path} (FMI 2.0, Model Exchange and Co-Simulation, binary for {fmu_mod.fmi_platform()})")
+
+
+@cli.command()
 @click.argument("scenario_path", metavar="SCENARIO.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the CSV and plots.")
 @click.option("--no-plots", is_flag=True, help="Write the CSV only.")

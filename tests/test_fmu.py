@@ -1,0 +1,199 @@
+"""`mmsgen fmu`: the FMI 2.0 FMU, checked by a client nobody here wrote (FMPy, from the Python
+registry): its validation of the archive and description, and its own simulation loops for Model
+Exchange (FMPy's CVode) and Co-Simulation, against `mmsgen simulate`'s CSV."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from mmsgen import api  # noqa: E402
+from mmsgen import fmu as F  # noqa: E402
+
+from .conftest import MODELS, ROOT  # noqa: E402
+
+SHIPPED = sorted(p.stem for p in MODELS.glob("*.yaml"))
+FREE = {"V0y": 4.6, "Omega0y": 0.5}            # scenarios/free_bicycle.yaml
+START = {f"initial.{k}": v for k, v in FREE.items()}
+
+
+def mmsgen(*args):
+    return subprocess.run([sys.executable, "-m", "mmsgen.cli", *args], capture_output=True, text=True, cwd=ROOT)
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    made = {}
+    root = tmp_path_factory.mktemp("fmu")
+
+    def get(stem):
+        if stem not in made:
+            path = root / f"{stem}.fmu"
+            r = mmsgen("fmu", str(MODELS / f"{stem}.yaml"), "-o", str(path), "-q")
+            assert r.returncode == 0, r.stderr
+            made[stem] = path
+        return made[stem]
+    return get
+
+
+def read_csv(path):
+    with open(path) as f:
+        names = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1)
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+@pytest.fixture(scope="session")
+def bike_model():
+    return api.load(MODELS / "bicycle_benchmark.yaml")
+
+
+@pytest.mark.parametrize("stem", SHIPPED)
+def test_fmpy_validates_the_fmu_of_every_shipped_model(fmus, stem):
+    path = fmus(stem)
+    assert validate_fmu(str(path)) == []
+    md = read_model_description(str(path))
+    model = api.load(MODELS / f"{stem}.yaml")
+    by_name = {v.name: v for v in md.modelVariables}
+    for p in model.parameters:                  # every parameter, with its default and unit
+        v = by_name[p.name]
+        assert v.causality == "parameter" and float(v.start) == pytest.approx(p.default, rel=1e-15)
+        assert (v.unit or "") == (p.unit or "")
+    gen = api.generate(model)
+    for n in gen.meta["inputs"]:
+        assert by_name[n].causality == "input"
+    for n in gen.meta["outputs"] + gen.meta["lambdas"] + [f"normal_{c.name}" for c in model.contacts]:
+        assert by_name[n].causality == "output"
+    states = [v for v in md.modelVariables if v.name.startswith("x.")]
+    assert [v.name for v in states] == [f"x.{n}" for n in gen.meta["states"]]
+    assert len(md.derivatives) == len(states)
+    assert md.modelExchange is not None and md.coSimulation is not None
+    # both interfaces run in FMPy's own loops
+    for kind in ("ModelExchange", "CoSimulation"):
+        r = simulate_fmu(str(path), fmi_type=kind, stop_time=0.05, output_interval=0.01)
+        assert len(r) == 6
+
+
+def run_csv(tmp_path, *extra):
+    out = tmp_path / "run.csv"
+    r = mmsgen("simulate", str(MODELS / "bicycle_benchmark.yaml"), "--duration", "10", "--dt", "0.005",
+               "-i", "V0y=4.6", "-i", "Omega0y=0.5", "-o", str(out), "-q", *extra)
+    assert r.returncode == 0, r.stderr
+    return read_csv(out)
+
+
+def states_of(result, names):
+    return np.column_stack([result[f"x.{n}"] for n in names])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stepper,code,tol", [("abm", 1, 1e-9), ("rk4", 0, 1e-9)])
+def test_cosimulation_follows_mmsgen_simulate_on_the_free_bicycle(fmus, bike_model, tmp_path, stepper, code, tol):
+    names = api.generate(bike_model).meta["states"]
+    csv = run_csv(tmp_path, "--stepper", stepper)
+    r = simulate_fmu(str(fmus("bicycle_benchmark")), fmi_type="CoSimulation", stop_time=10.0, output_interval=0.005,
+                     start_values={**START, "solver.stepper": code}, output=[f"x.{n}" for n in names])
+    assert np.allclose(r["time"], csv["t"], rtol=0, atol=1e-12)
+    diff = np.max(np.abs(states_of(r, names) - np.column_stack([csv[n] for n in names])))
+    assert diff < tol, diff
+
+
+@pytest.mark.slow
+def test_both_interfaces_agree_with_error_controlled_mmsgen_and_a_parameter_changed_in_fmpy(fmus, bike_model,
+                                                                                               tmp_path):
+    names = api.generate(bike_model).meta["states"]
+    csv = run_csv(tmp_path, "--rtol", "1e-12", "-p", "mR=3")
+    ref = np.column_stack([csv[n] for n in names])
+    outputs = [f"x.{n}" for n in names] + ["energy", "normal_rear", "normal_front", "roll"]
+    me = simulate_fmu(str(fmus("bicycle_benchmark")), fmi_type="ModelExchange", stop_time=10.0,
+                      output_interval=0.005, relative_tolerance=1e-12, start_values={**START, "mR": 3.0},
+                      output=outputs)
+    cs = simulate_fmu(str(fmus("bicycle_benchmark")), fmi_type="CoSimulation", stop_time=10.0, output_interval=0.005,
+                      start_values={**START, "mR": 3.0, "solver.stepper": 2, "solver.rtol": 1e-12,
+                                    "solver.atol": 1e-12}, output=outputs)
+    default = run_csv(tmp_path, "--rtol", "1e-12")
+    assert np.max(np.abs(np.column_stack([default[n] for n in names]) - ref)) > 1e-2   # mR matters
+    for r in (me, cs):
+        assert np.max(np.abs(states_of(r, names) - ref)) < 1e-9
+        for col in ("energy", "normal_rear", "normal_front", "roll"):
+            assert np.max(np.abs(r[col] - csv[col])) < 1e-9 * np.max(np.abs(csv[col])), col
+
+
+@pytest.mark.slow
+def test_the_fmus_outputs_are_the_csvs_columns_at_the_same_states(fmus, bike_model, tmp_path):
+    """The normal forces are computed in the FMU's C (lambda . up with up from the quaternion) and
+    in Python (mmsgen.events.contact_forces): two codes, the same numbers."""
+    gen = api.generate(bike_model)
+    csv = run_csv(tmp_path, "--stepper", "abm")
+    cols = gen.meta["outputs"] + gen.meta["lambdas"] + ["normal_rear", "normal_front", "energy", "kinetic",
+                                                         "potential"]
+    r = simulate_fmu(str(fmus("bicycle_benchmark")), fmi_type="CoSimulation", stop_time=10.0, output_interval=0.005,
+                     start_values={**START, "solver.stepper": 1}, output=cols)
+    for c in cols:
+        scale = max(np.max(np.abs(csv[c])), 1.0)
+        assert np.max(np.abs(r[c] - csv[c])) < 1e-11 * scale, c
+
+
+def test_a_failure_is_an_fmi_error_with_its_cause_and_nothing_silent(fmus):
+    path = str(fmus("bicycle_benchmark"))
+    said = []
+
+    def logger(env, name, status, category, message):
+        said.append((status, category.decode(), message.decode()))
+    with pytest.raises(Exception):
+        simulate_fmu(path, fmi_type="CoSimulation", stop_time=0.1, start_values={"mR": -1.0}, logger=logger)
+    assert any("the parameters" in m and "not physical" in m for _, _, m in said), said
+    said.clear()
+    # the bicycle at 0.5 m/s falls: the step where a contact starts pulling on the ground is a
+    # warning naming lift-off and its time, as `mmsgen simulate` warns (at 1.9596 s there)
+    r = simulate_fmu(path, fmi_type="CoSimulation", stop_time=3.0, output_interval=0.01, logger=logger,
+                     start_values={"initial.V0y": 0.5, "initial.Omega0y": 0.05, "solver.stepper": 2},
+                     output=["normal_rear", "normal_front"])
+    warned = [m for status, _, m in said if status == 1 and "lift-off" in m]
+    assert len(warned) == 1, said
+    k = int(np.argmax((r["normal_rear"] < 0) | (r["normal_front"] < 0)))
+    assert f"to {r['time'][k]:.10g} s" in warned[0]
+
+
+def test_the_archive_is_the_same_on_every_build_but_for_the_binary(bike_model):
+    gen = api.generate(bike_model)
+    a = F.fmu_entries(gen, bike_model, binary=False)
+    b = F.fmu_entries(gen, bike_model, binary=False)
+    assert a == b
+    assert F.archive(a) == F.archive(b)
+    assert set(a) == {"modelDescription.xml", "sources/bicycle_benchmark.c", "sources/bicycle_benchmark.h",
+                      "sources/bicycle_benchmark_fmi2.c"}
+    c = F.fmu_entries(gen, bike_model, start={"mR": 3.0}, binary=False)
+    assert c["modelDescription.xml"] != a["modelDescription.xml"]       # another FMU: another GUID too
+    guid = [line for line in a["modelDescription.xml"].decode().splitlines() if "guid=" in line]
+    assert guid and guid[0] not in c["modelDescription.xml"].decode()
+
+
+def test_the_sources_in_the_fmu_build_by_themselves(fmus, tmp_path):
+    """A user with the FMU alone rebuilds its binary from sources/ with strict warnings."""
+    with zipfile.ZipFile(fmus("rolling_disc")) as z:
+        z.extractall(tmp_path)
+    src = tmp_path / "sources"
+    r = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fPIC", "-shared",
+                        *map(str, sorted(src.glob("*.c"))), "-lm", "-o", str(tmp_path / "again.so")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_fmu_command_errors_are_one_line_and_exit_2(tmp_path):
+    foreign = tmp_path / "mine.fmu"
+    foreign.write_text("not an FMU")
+    r = mmsgen("fmu", str(MODELS / "rolling_disc.yaml"), "-o", str(foreign))
+    assert r.returncode == 2 and "not an FMU written by mmsgen" in r.stderr and "Traceback" not in r.stderr
+    assert foreign.read_text() == "not an FMU"
+    r = mmsgen("fmu", str(MODELS / "rolling_disc.yaml"), "-o", str(tmp_path / "d.fmu"), "-p", "m=-1")
+    assert r.returncode == 2 and "mass must be positive" in r.stderr
+    r = mmsgen("fmu", str(MODELS / "rolling_disc.yaml"), "-o", str(tmp_path / "d.fmu"), "-p", "nope=1")
+    assert r.returncode == 2 and "unknown parameter" in r.stderr
