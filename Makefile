@@ -12,7 +12,7 @@ all: test
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,sweep,docs]'
+	$(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf]'
 	touch $(STAMP)
 
 venv: $(STAMP)

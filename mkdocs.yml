@@ -32,6 +32,7 @@ nav:
   - Design studies (sweeps): sweeps.md
   - Firmware: firmware.md
   - FMU (FMI 2.0): fmu.md
+  - URDF import: urdf.md
   - MISRA C:2012: misra.md
   - Validation: validation.md
   - Performance: performance.md

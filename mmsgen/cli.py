@@ -455,6 +455,40 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
             click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
 
 
+@cli.command("import-urdf")
+@click.argument("urdf_path", metavar="ROBOT.urdf", type=click.Path(dir_okay=False))
+@click.option("--overlay", "overlay", required=True, type=click.Path(dir_okay=False), metavar="CONTACTS.yaml",
+              help="What URDF cannot say: the contacts with the ground (link, type, radius, axis), the base link, "
+                   "dropped links, couplings, independent velocities, speed, outputs (docs/urdf.md).")
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), metavar="MODEL.yaml",
+              help="The mmsgen model to write.")
+@click.option("--force", is_flag=True, help="Replace a file at MODEL.yaml that import-urdf did not write.")
+@quiet_option
+def import_urdf(urdf_path, overlay, out, force, quiet):
+    """Write an mmsgen model from a URDF robot (links, inertials, revolute, continuous, prismatic and
+    fixed joints) and an overlay naming its contacts with the ground; the model is loaded once to
+    check it."""
+    from pathlib import Path
+    from . import api
+    from . import urdf as urdf_mod
+    from .files import FileProblem, atomic_write
+    text = urdf_mod.import_urdf(urdf_path, overlay)
+    target = Path(out)
+    if target.is_dir():
+        raise FileProblem(target, "is a directory")
+    if target.exists() and not force and not target.read_bytes().startswith(b"# Imported by mmsgen import-urdf"):
+        raise FileProblem(target, "exists and was not written by mmsgen import-urdf (--force replaces it)")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FileProblem(target.parent, f"cannot create directory: {exc.strerror or exc}") from None
+    atomic_write(target, text.encode())
+    model = api.load(target)
+    if not quiet:
+        click.echo(f"mmsgen {__version__}: wrote {target}: {len(model.bodies)} bodies, {model.n_joints} joints, "
+                   f"{len(model.contacts)} contacts", err=True)
+
+
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), metavar="MODEL.fmu",
