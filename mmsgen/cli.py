@@ -455,6 +455,11 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
             click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
 
 
+def _starts_with(path, marker: bytes) -> bool:
+    with open(path, "rb") as f:
+        return f.read(len(marker)) == marker
+
+
 @cli.command("import-urdf")
 @click.argument("urdf_path", metavar="ROBOT.urdf", type=click.Path(dir_okay=False))
 @click.option("--overlay", "overlay", required=True, type=click.Path(dir_okay=False), metavar="CONTACTS.yaml",
@@ -476,7 +481,7 @@ def import_urdf(urdf_path, overlay, out, force, quiet):
     target = Path(out)
     if target.is_dir():
         raise FileProblem(target, "is a directory")
-    if target.exists() and not force and not target.read_bytes().startswith(b"# Imported by mmsgen import-urdf"):
+    if target.exists() and not force and not _starts_with(target, b"# Imported by mmsgen import-urdf"):
         raise FileProblem(target, "exists and was not written by mmsgen import-urdf (--force replaces it)")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)

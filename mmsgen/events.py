@@ -85,11 +85,11 @@ def parse(text: str, outputs: list, friction: dict) -> EventSpec:
     return EventSpec(t, "output", name, level, bool(m.group(1)))
 
 
-def contact_rows(cm) -> list:
-    """Per contact: (name, first multiplier row, its type's directions, number of rows)."""
+def contact_rows(model) -> list:
+    """Per contact of ``model``: (name, first multiplier row, its type's directions, number of rows)."""
     from .contacts import CONTACT_TYPES
     out, k = [], 0
-    for c in cm.model.contacts:
+    for c in model.contacts:
         t = CONTACT_TYPES[c.type]
         out.append((c.name, k, t.directions, len(t.rows)))
         k += len(t.rows)
@@ -103,7 +103,7 @@ def contact_forces(cm, x, lam) -> tuple[np.ndarray, np.ndarray]:
     up0 = quat_to_R(np.asarray(x[QUAT], float)).T @ np.asarray(cm.meta["ground_up"], float)
     up0 /= np.linalg.norm(up0)
     normal, tangential = [], []
-    for _, k, directions, n in contact_rows(cm):
+    for _, k, directions, n in contact_rows(cm.model):
         if directions == ("axes",):
             f = np.asarray(lam[k:k + 3], float)
             N = float(f @ up0)
@@ -130,7 +130,7 @@ def guards(cm, spec: EventSpec, friction: dict, x, lam, y) -> list:
     N, T = contact_forces(cm, x, lam)
     skip = redundant_contacts(cm)
     out = []
-    for (name, *_), n, t in zip(contact_rows(cm), N, T):
+    for (name, *_), n, t in zip(contact_rows(cm.model), N, T):
         if name in skip:
             continue
         if spec.kind == "liftoff":
@@ -239,7 +239,7 @@ def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tupl
     for k, (x, lam) in enumerate(zip(xs, lams)):
         N, T = contact_forces(cm, x, lam)
         tol = LOAD_TOL * max(1.0, float(np.abs(N).max(initial=0.0)))     # rounding of a contact without load
-        for (name, *_), nk, tk in zip(contact_rows(cm), N, T):
+        for (name, *_), nk, tk in zip(contact_rows(cm.model), N, T):
             if name in skip:
                 continue
             if nk < -tol or (name in friction and tk > friction[name] * nk + tol):

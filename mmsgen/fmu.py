@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import io
+import os
 import platform
 import subprocess
 import sys
@@ -68,9 +69,9 @@ def _number(v: float) -> str:
     return repr(float(v))
 
 
-def variables(gen: Generated, model, start: dict) -> tuple[list[Variable], dict]:
+def variables(gen: Generated, model, start: dict, stepper: int = 0, rtol: float = 1e-8) -> tuple[list[Variable], dict]:
     """The FMU's variables in value-reference order, and the first value reference of each range
-    (the C's VR_* macros)."""
+    (the C's VR_* macros); ``start``: parameters' start values other than the model's defaults."""
     meta = gen.meta
     state_units = dict(zip(meta["states"], meta.get("state_units", [""] * len(meta["states"]))))
     params = {p.name: p for p in model.parameters}
@@ -94,9 +95,9 @@ def variables(gen: Generated, model, start: dict) -> tuple[list[Variable], dict]
                          description="co-simulation: the fixed step of RK4 or the predictor-corrector (0: the "
                                      "communication step itself)"),
                     dict(name="solver.rtol", causality="parameter", variability="fixed", initial="exact",
-                         start=1e-8, description="co-simulation: relative tolerance of the error-controlled stepper"),
+                         start=rtol, description="co-simulation: relative tolerance of the error-controlled stepper"),
                     dict(name="solver.atol", causality="parameter", variability="fixed", initial="exact",
-                         start=1e-8, description="co-simulation: absolute tolerance of the error-controlled stepper")])
+                         start=rtol, description="co-simulation: absolute tolerance of the error-controlled stepper")])
     add("U0", [dict(name=n, causality="input", variability="continuous", start=0.0, unit="N m",
                     description="joint torque") for n in meta["inputs"]])
     add("Y0", [dict(name=n, causality="output", variability="continuous", unit=u or "",
@@ -118,7 +119,7 @@ def variables(gen: Generated, model, start: dict) -> tuple[list[Variable], dict]
                  for i, n in enumerate(meta["states"])])
     ranges["END"] = len(out)
     out.append(Variable(name="solver.stepper", vr=len(out), causality="parameter", variability="fixed",
-                        initial="exact", start=start.get("solver.stepper", 0), kind="Integer",
+                        initial="exact", start=stepper, kind="Integer",
                         description="co-simulation stepper: 0 RK4, 1 Adams-Bashforth-Moulton predictor-corrector, "
                                     "2 Dormand-Prince 5(4) with error control (solver.rtol, solver.atol)"))
     names = [v.name for v in out]
@@ -194,27 +195,22 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8") + b"\n"
 
 
-def wrapper_source(gen: Generated, model, vs: list[Variable], ranges: dict, guid: str, stepper: int,
-                   rtol: float) -> str:
+def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int, rtol: float) -> str:
     """<prefix>_fmi2.c from templates/fmi2.c.j2."""
     from .codegen.emit import TEMPLATES
+    from .dynamics import STATUS
     from .events import contact_rows
-
-    class _Rows:       # contact_rows wants the compiled model only for its model
-        pass
-    holder = _Rows()
-    holder.model = model
-    contacts = [dict(row=k, axes=1 if directions == ("axes",) else 0) for _, k, directions, _ in contact_rows(holder)]
+    from .tolerances import VALUES
+    contacts = [dict(row=k, axes=1 if directions == ("axes",) else 0) for _, k, directions, _ in contact_rows(model)]
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
-    codes = sorted(set(range(10)) | set())
-    texts = [status_text(c).replace("\\", "\\\\").replace('"', '\\"') for c in codes]
+    texts = [status_text(c).replace("\\", "\\\\").replace('"', '\\"') for c in range(max(STATUS.values()) + 1)]
     order = ["P0", "INIT0", "SOLVER0", "U0", "Y0", "ENERGY0", "LAMBDA0", "NORMAL0", "X0", "DER0", "END"]
     return env.get_template("fmi2.c.j2").render(
         prefix=gen.prefix, PREFIX=gen.prefix.upper(), version=__version__, guid=guid,
         ranges=[(k, ranges[k]) for k in order], vr_stepper=ranges["END"], contacts=contacts,
         ground_up=[_number(c) for c in gen.meta["ground_up"]], status_texts=texts,
-        default_stepper=stepper, default_rtol=_number(rtol))
+        default_stepper=stepper, default_rtol=_number(rtol), tol_accept=_number(VALUES["double"]["TOL_ACCEPT"]))
 
 
 def _guid(*parts: bytes) -> str:
@@ -255,29 +251,26 @@ def archive(entries: dict) -> bytes:
     return buf.getvalue()
 
 
+GUID_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
+
+
 def fmu_entries(gen: Generated, model, start: dict | None = None, stepper: str = "rk4", rtol: float = 1e-8,
-                cc: str = "cc", binary: bool = True) -> dict:
-    """The FMU's files (path in the archive -> bytes)."""
+                cc: str | None = None, binary: bool = True) -> dict:
+    """The FMU's files (path in the archive -> bytes). The GUID is the hash of the description
+    and the sources made with a placeholder in its place."""
     if gen.meta.get("real", "double") != "double":
         raise UsageError("an FMU computes in double (FMI 2.0's fmi2Real): generate with --real double")
-    start = dict(start or {})
-    vs, ranges = variables(gen, model, start)
+    vs, ranges = variables(gen, model, dict(start or {}), STEPPERS[stepper], rtol)
     c_src, h_src = gen.source.read_bytes(), gen.header.read_bytes()
-    draft = model_description(gen, model, vs, "{00000000-0000-0000-0000-000000000000}")
-    stepper_code = STEPPERS[stepper]
-    draft_c = wrapper_source(gen, model, vs, ranges, "", stepper_code, rtol).encode()
-    guid = _guid(draft, draft_c, c_src, h_src)
-    for v in vs:
-        if v.name == "solver.stepper":
-            v.start = stepper_code
-        if v.name in ("solver.rtol", "solver.atol"):
-            v.start = rtol
-    desc = model_description(gen, model, vs, guid)
-    wrapper = wrapper_source(gen, model, vs, ranges, guid, stepper_code, rtol).encode()
+    desc = model_description(gen, model, vs, GUID_PLACEHOLDER)
+    wrapper = wrapper_source(gen, model, ranges, GUID_PLACEHOLDER, STEPPERS[stepper], rtol).encode()
+    guid = _guid(desc, wrapper, c_src, h_src).encode()
+    desc, wrapper = (data.replace(GUID_PLACEHOLDER.encode(), guid) for data in (desc, wrapper))
     sources = {f"{gen.prefix}.c": c_src, f"{gen.prefix}.h": h_src, f"{gen.prefix}_fmi2.c": wrapper}
     entries = {"modelDescription.xml": desc, **{f"sources/{n}": b for n, b in sources.items()}}
     if binary:
-        entries[f"binaries/{fmi_platform()}/{gen.prefix}.so"] = build_binary(sources, gen.prefix, cc)
+        entries[f"binaries/{fmi_platform()}/{gen.prefix}.so"] = build_binary(sources, gen.prefix,
+                                                                             cc or os.environ.get("CC", "cc"))
     return entries
 
 
@@ -292,7 +285,7 @@ def _written_by_mmsgen(path: Path) -> bool:
 
 
 def write_fmu(path, gen: Generated, model, start: dict | None = None, stepper: str = "rk4", rtol: float = 1e-8,
-              cc: str = "cc", force: bool = False) -> Path:
+              cc: str | None = None, force: bool = False) -> Path:
     """Build the FMU and write it to ``path`` atomically; a file there that is not an FMU mmsgen
     wrote is replaced only with ``force``."""
     path = Path(path)

@@ -8,8 +8,9 @@ axes (in the child's frame). mmsgen's model says the same things the same way: a
 translation and rotation, its ``axis`` is the URDF axis, and a body's ``com`` and ``inertia`` are
 the inertial's, turned into the link's axes (I = R I_inertial R^T).
 
-Fixed joints are merged here (masses add, centres and inertias combine by parallel axes), so a
-massless frame link (base_footprint, a sensor's) costs nothing; a link that moves must have mass.
+Fixed joints are written as such: the loader merges them (mmsgen/model/fixed.py: masses add,
+centres and inertias combine by parallel axes), so a massless frame link (base_footprint, a
+sensor's) costs nothing; a link that moves, with the links fixed to it, must have mass.
 
 What URDF cannot say comes from the overlay file:
 
@@ -25,7 +26,7 @@ What URDF cannot say comes from the overlay file:
     couplings: ...                   # passed to the model as written (models.md)
     outputs: ...
 
-Masses become parameters ``m_<body>`` and contact radii ``r_<contact>``, so ``-p`` and the FMU
+Masses become parameters ``m_<link>`` and contact radii ``r_<contact>``, so ``-p`` and the FMU
 can vary them; every other number is written as URDF gives it.
 """
 from __future__ import annotations
@@ -47,10 +48,6 @@ JOINT_TYPES = {"revolute": "revolute", "continuous": "revolute", "prismatic": "p
 OVERLAY_FIELDS = ("name", "description", "base", "gravity", "ground", "reference", "drop", "contacts",
                   "independent_velocities", "speed", "couplings", "outputs", "nominal")
 CONTACT_FIELDS = ("name", "link", "type", "radius", "axis", "center", "angle_name", "crown", "friction")
-AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0),
-        "-x": (-1.0, 0.0, 0.0), "-y": (0.0, -1.0, 0.0), "-z": (0.0, 0.0, -1.0)}
-
-
 def identifier(name: str) -> str:
     """A URDF name as an mmsgen identifier: other characters become '_'."""
     out = re.sub(r"\W", "_", name, flags=re.ASCII)
@@ -86,15 +83,6 @@ class _Urdf:
         return {e.get("name"): e for e in self.root.findall(tag)}
 
 
-def _rpy_matrix(rpy) -> np.ndarray:
-    """URDF's fixed-axis roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp_, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
-                     [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
-                     [-sp_, cp * sr, cp * cr]])
-
-
 def _numbers(u: _Urdf, element, attr: str, n: int, default: str, field: str) -> list:
     text = element.get(attr, default) if element is not None else default
     try:
@@ -107,14 +95,12 @@ def _numbers(u: _Urdf, element, attr: str, n: int, default: str, field: str) -> 
     return values
 
 
-def _origin(u: _Urdf, element, field: str) -> np.ndarray:
-    """The 4x4 transform of an <origin> child of ``element`` (identity where there is none)."""
+def _check_origin(u: _Urdf, element, field: str) -> None:
+    """The <origin> child of ``element``, if any: its xyz and rpy are numbers."""
     o = element.find("origin")
-    T = np.eye(4)
     if o is not None:
-        T[:3, 3] = _numbers(u, o, "xyz", 3, "0 0 0", field + ".origin")
-        T[:3, :3] = _rpy_matrix(_numbers(u, o, "rpy", 3, "0 0 0", field + ".origin"))
-    return T
+        _numbers(u, o, "xyz", 3, "0 0 0", field + ".origin")
+        _numbers(u, o, "rpy", 3, "0 0 0", field + ".origin")
 
 
 def _parse(u: _Urdf, drop: set):
@@ -152,12 +138,12 @@ def _inertial_of(y_link) -> tuple[float, np.ndarray, np.ndarray]:
     return float(el.mass), T[:3, 3].copy(), R @ I @ R.T
 
 
-def _inertial(u: _Urdf, link) -> tuple[float, np.ndarray, np.ndarray]:
-    """Check a link's <inertial> (located errors); (mass, centre, inertia) as read here."""
+def _check_inertial(u: _Urdf, link) -> None:
+    """A link's <inertial>, if any: a mass >= 0, its origin and its six moments are numbers."""
     name = link.get("name")
     el = link.find("inertial")
     if el is None:
-        return 0.0, np.zeros(3), np.zeros((3, 3))
+        return
     field = f"link '{name}'.inertial"
     m_el = el.find("mass")
     if m_el is None:
@@ -165,31 +151,12 @@ def _inertial(u: _Urdf, link) -> tuple[float, np.ndarray, np.ndarray]:
     mass = _numbers(u, m_el, "value", 1, "", field + ".mass")[0]
     if mass < 0:
         u.fail(m_el, field + ".mass", f"mass must be >= 0, got {mass:g}")
-    T = _origin(u, el, field)
+    _check_origin(u, el, field)
     i_el = el.find("inertia")
     if i_el is None:
         u.fail(el, field, "missing <inertia>")
-    k = {a: _numbers(u, i_el, a, 1, "0", field + ".inertia")[0] for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-    I = np.array([[k["ixx"], k["ixy"], k["ixz"]], [k["ixy"], k["iyy"], k["iyz"]], [k["ixz"], k["iyz"], k["izz"]]])
-    R = T[:3, :3]
-    return mass, T[:3, 3].copy(), R @ I @ R.T
-
-
-def _merge(a, b, T):
-    """Body a and body b (in its own frame, placed by T in a's frame) as one body in a's frame."""
-    ma, ca, Ia = a
-    mb, cb, Ib = b
-    R = T[:3, :3]
-    cb = T[:3, :3] @ cb + T[:3, 3]
-    Ib = R @ Ib @ R.T
-    m = ma + mb
-    if m == 0:
-        return 0.0, np.zeros(3), np.zeros((3, 3))
-    c = (ma * ca + mb * cb) / m
-
-    def shift(I, mass, d):       # parallel axes: from the body's own centre to c
-        return I + mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-    return m, c, shift(Ia, ma, ca - c) + shift(Ib, mb, cb - c)
+    for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+        _numbers(u, i_el, a, 1, "0", field + ".inertia")
 
 
 def _clean(v: float) -> float:
@@ -204,6 +171,13 @@ def _vec(v) -> list:
 
 def _mat(M) -> list:
     return [[_clean(c) for c in row] for row in M]
+
+
+def _gravity(doc, ov) -> float:
+    g = ov.get("gravity", 9.81)
+    if not isinstance(g, (int, float)) or isinstance(g, bool) or not (math.isfinite(g) and g >= 0):
+        doc.fail(("gravity",), "expected a number >= 0 (m/s^2)")
+    return g
 
 
 def read_overlay(path) -> tuple[object, dict]:
@@ -231,9 +205,12 @@ def import_urdf(urdf_path, overlay_path) -> str:
     """The mmsgen model (YAML text) of a URDF robot with its overlay."""
     u = _Urdf(Path(urdf_path))
     doc, ov = read_overlay(overlay_path)
-    drop = set(ov.get("drop", []) or [])
+    drop_list = ov.get("drop") or []
+    if not isinstance(drop_list, list) or not all(isinstance(n, str) for n in drop_list):
+        doc.fail(("drop",), "expected a list of link names")
+    drop = set(drop_list)
     links, joints = u.named("link"), u.named("joint")
-    for k, name in enumerate(sorted(drop)):
+    for name in sorted(drop):
         if name not in links:
             doc.fail(("drop",), f"no link '{name}' in {u.file}")
     parent_of, children = {}, {}
@@ -267,97 +244,74 @@ def import_urdf(urdf_path, overlay_path) -> str:
     if base != roots[0]:
         doc.fail(("base",), f"the base must be the URDF's root link '{roots[0]}' (re-rooting the tree is not supported)")
     for ln in kept:                 # every number checked, located, before yourdfpy reads them
-        _inertial(u, links[ln])
+        _check_inertial(u, links[ln])
     for child, (jname, j, _) in parent_of.items():
-        _origin(u, j, f"joint '{jname}'")
+        _check_origin(u, j, f"joint '{jname}'")
         if j.find("axis") is not None:
             _numbers(u, j.find("axis"), "xyz", 3, "1 0 0", f"joint '{jname}'.axis")
     y_links, y_joints = _parse(u, drop)
-    # fixed joints merged: each link's body, and the link's frame in that body's frame
-    body_of = {base: (base, np.eye(4))}
-    inertials = {base: _inertial_of(y_links[base])}
-    moving = []                 # (link, joint name, joint element, parent body, T in the parent body's frame)
-    order = [base]
-    k = 0
+    order, k = [base], 0            # parents before children, as the model file wants them
     while k < len(order):
-        parent = order[k]
+        order.extend(children.get(order[k], []))
         k += 1
-        for child in children.get(parent, []):
-            jname, j, _ = parent_of[child]
-            pbody, Tp = body_of[parent]
-            T = Tp @ _transform(y_joints[jname].origin)
-            if y_joints[jname].type == "fixed":
-                body_of[child] = (pbody, T)
-                inertials[pbody] = _merge(inertials[pbody], _inertial_of(y_links[child]), T)
-            else:
-                body_of[child] = (child, np.eye(4))
-                inertials[child] = _inertial_of(y_links[child])
-                moving.append((child, jname, j, pbody, T))
-            order.append(child)
     seen = {}
-    for ln in [base] + [m[0] for m in moving]:
+    for ln in order:
         ident = identifier(ln)
         if ident in seen:
             u.fail(links[ln], f"link '{ln}'", f"its name and that of link '{seen[ident]}' both become '{ident}'")
         seen[ident] = ln
-    params, bodies = {}, []
-    g = ov.get("gravity", 9.81)
-    params["g"] = {"value": float(g), "unit": "m/s^2", "description": "gravity"}
-    for ln in [base] + [m[0] for m in moving]:
-        mass, com, I = inertials[ln]
-        if not mass > 0:
+    # the bodies as URDF has them, fixed joints included: the loader merges those (model/fixed.py)
+    params = {"g": {"value": float(_gravity(doc, ov)), "unit": "m/s^2", "description": "gravity"}}
+    inertial = {ln: _inertial_of(y_links[ln]) for ln in order}
+    carrier = {}                    # each link's nearest ancestor that moves (itself if it does)
+    for ln in order:
+        fixed = ln != base and y_joints[parent_of[ln][0]].type == "fixed"
+        carrier[ln] = carrier[parent_of[ln][2]] if fixed else ln
+    for ln in order:
+        if carrier[ln] == ln and not sum(inertial[o][0] for o in order if carrier[o] == ln) > 0:
             what = "the base" if ln == base else "a link that moves"
-            u.fail(links[ln], f"link '{ln}'.inertial", f"{what} needs a mass (its inertial, with those of the links "
-                                                       "fixed to it, has none)")
-        pname = f"m_{identifier(ln)}"
-        params[pname] = {"value": float(mass), "unit": "kg", "description": f"mass of link '{ln}'"
-                         + (" and the links fixed to it" if any(b == ln and lk != ln for lk, (b, _) in body_of.items())
-                            else "")}
+            u.fail(links[ln], f"link '{ln}'.inertial", f"{what} needs a mass (its inertial, with those of the "
+                                                       "links fixed to it, has none)")
+    bodies = []
+    for ln in order:
+        mass, com, I = inertial[ln]
         entry = {"name": identifier(ln)}
-        bodies.append((ln, entry, pname, com, I))
-    for child, jname, j, pbody, T in moving:
-        entry = next(e for ln, e, *_ in bodies if ln == child)
-        jt = JOINT_TYPES[y_joints[jname].type]
-        ax_el = j.find("axis")
-        axis = np.array([1.0, 0.0, 0.0] if y_joints[jname].axis is None else y_joints[jname].axis, float)
-        n = np.linalg.norm(axis)
-        if not n > 0:
-            u.fail(ax_el, f"joint '{jname}'.axis", "the axis is zero")
-        entry["parent"] = identifier(pbody)
-        entry["joint"] = {"type": jt, "coordinate": identifier(jname), "origin": _vec(T[:3, 3]),
-                          "rotation": _mat(T[:3, :3]), "axis": _vec(axis / n)}
-    body_list = []
-    for ln, entry, pname, com, I in bodies:
-        entry["mass"] = pname
+        if ln != base:
+            jname, j, parent = parent_of[ln]
+            yj = y_joints[jname]
+            T = _transform(yj.origin)
+            jt = JOINT_TYPES[yj.type]
+            entry["parent"] = identifier(parent)
+            entry["joint"] = {"type": jt, "origin": _vec(T[:3, 3]), "rotation": _mat(T[:3, :3])}
+            if jt != "fixed":
+                axis = np.array([1.0, 0.0, 0.0] if yj.axis is None else yj.axis, float)
+                n = np.linalg.norm(axis)
+                if not n > 0:
+                    u.fail(j.find("axis"), f"joint '{jname}'.axis", "the axis is zero")
+                entry["joint"] = {"type": jt, "coordinate": identifier(jname), **entry["joint"],
+                                  "axis": _vec(axis / n)}
+        if mass > 0:
+            pname = f"m_{identifier(ln)}"
+            params[pname] = {"value": mass, "unit": "kg", "description": f"mass of link '{ln}'"}
+            entry["mass"] = pname
+        else:                       # a frame link: the loader merges it into its carrier
+            entry["mass"] = 0
         entry["com"] = _vec(com)
         entry["inertia"] = _mat((I + I.T) / 2)
-        body_list.append(entry)
+        bodies.append(entry)
     contacts = []
     for k, c in enumerate(ov["contacts"]):
         ln = c["link"]
-        if ln not in body_of:
+        if ln not in seen.values():
             doc.fail(("contacts", k, "link"), f"no link '{ln}' in {u.file}" + (" (it is dropped)" if ln in drop else ""))
-        body, T = body_of[ln]
-        out = {"name": c["name"], "type": c["type"], "body": identifier(body)}
+        out = {"name": c["name"], "type": c["type"], "body": identifier(ln)}
         if "radius" in c:
-            rname = f"r_{identifier(str(c['name']))}"
-            try:
-                params[rname] = {"value": float(c["radius"]), "unit": "m", "description": f"radius of contact '{c['name']}'"}
-            except (TypeError, ValueError):
+            if not isinstance(c["radius"], (int, float)) or isinstance(c["radius"], bool):
                 doc.fail(("contacts", k, "radius"), "expected a number (m)")
+            rname = f"r_{identifier(str(c['name']))}"
+            params[rname] = {"value": float(c["radius"]), "unit": "m", "description": f"radius of contact '{c['name']}'"}
             out["radius"] = rname
-        R, t = T[:3, :3], T[:3, 3]
-        if "center" in c or body != ln:
-            center = np.array(c.get("center", [0, 0, 0]), float)
-            out["center"] = _vec(R @ center + t)
-        if "axis" in c or body != ln:
-            a = c.get("axis")
-            if a is None:           # the default, the joint's axis, is the body's: say it in the body's frame
-                out.pop("axis", None)
-            else:
-                av = np.array(AXES[a] if isinstance(a, str) and a in AXES else a, float)
-                out["axis"] = _vec(R @ av)
-        for key in ("angle_name", "crown", "friction"):
+        for key in ("center", "axis", "angle_name", "crown", "friction"):   # checked by the loader, in the link's frame
             if key in c:
                 out[key] = c[key]
         contacts.append(out)
@@ -366,13 +320,13 @@ def import_urdf(urdf_path, overlay_path) -> str:
              "parameters": params, "gravity": "g",
              "ground": ov.get("ground", {"up": "z", "forward": "x"}),
              "reference": ov.get("reference", ov.get("ground", {"up": "z", "forward": "x"})),
-             "bodies": body_list, "contacts": contacts}
+             "bodies": bodies, "contacts": contacts}
     for key in ("couplings", "independent_velocities", "speed", "outputs", "nominal"):
         if key in ov:
             model[key] = ov[key]
     head = (f"# Imported by mmsgen import-urdf from {Path(urdf_path).name} "
             f"(sha256 {hashlib.sha256(u.raw).hexdigest()[:16]}) and {Path(overlay_path).name}.\n"
-            "# Masses are parameters m_<body>, contact radii r_<contact>; fixed links are merged into their bodies.\n")
+            "# Masses are parameters m_<link>, contact radii r_<contact>; mmsgen merges the fixed links.\n")
     text = io.StringIO()
     yaml.safe_dump(model, text, sort_keys=False, default_flow_style=None, width=110)
     return head + text.getvalue()

@@ -106,3 +106,47 @@ def test_fixed_joint_errors(tmp_path, joint, message):
     with pytest.raises(api.ModelError) as err:
         api.load(path)
     assert message in str(err.value)
+
+
+def zero():
+    return [[0, 0, 0], [0, 0, 0], [0, 0, 0]]
+
+
+def test_a_massless_frame_welded_on_is_the_same_model(tmp_path):
+    """A frame without mass or inertia (a sensor mount, URDF's base_footprint) welded to a body
+    changes nothing, even as the root that carries the body."""
+    base = yaml.safe_load((MODELS / "two_wheeled_robot.yaml").read_text())
+    framed = yaml.safe_load(yaml.safe_dump(base))
+    framed["name"] = "robot_framed"
+    body = framed["bodies"][0]
+    framed["bodies"][0] = {"name": "footprint", "mass": 0, "inertia": zero()}      # the root, massless
+    body.update(parent="footprint", joint={"type": "fixed", "origin": [0, 0, 0]})
+    framed["bodies"].insert(1, body)
+    framed["bodies"].append({"name": "imu", "parent": "body", "joint": {"type": "fixed", "origin": [0.1, 0, 0.3]},
+                             "mass": 0, "inertia": zero()})
+    for b in framed["bodies"][2:4]:
+        b["parent"] = "body"
+    a, b = compile_text(tmp_path, "framed", framed), compile_text(tmp_path, "plain", base)
+    assert len(a.model.bodies) == 3
+    x = b.initial_state({"Omega0y": 0.3, "rLdot": 1.0, "rRdot": -0.5})
+    u = np.array([0.1, -0.2])
+    assert np.max(np.abs(a.rhs(x, u, a.parameters()) - b.rhs(x, u, b.parameters()))) < 1e-12
+
+
+@pytest.mark.parametrize("change, message", [
+    ("moving", "bodies[1].mass: mass must be positive, got 0"),
+    ("welded wheel", "contacts[0].axis: body 'wheel_left' is welded by a fixed joint"),
+])
+def test_massless_bodies_that_move_and_welded_wheels_are_refused(tmp_path, change, message):
+    base = yaml.safe_load((MODELS / "two_wheeled_robot.yaml").read_text())
+    wheel = base["bodies"][1]
+    if change == "moving":
+        wheel.update(mass=0, inertia=zero())
+    else:       # a wheel welded on has no joint axis for its axle to default to
+        wheel["joint"] = {"type": "fixed", "origin": wheel["joint"]["origin"]}
+        base["independent_velocities"] = ["Omega0y", "rRdot"]
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(base, sort_keys=False))
+    with pytest.raises(api.ModelError) as err:
+        api.load(path)
+    assert message in str(err.value)

@@ -152,14 +152,17 @@ def test_a_failure_is_an_fmi_error_with_its_cause_and_nothing_silent(fmus):
     assert any("the parameters" in m and "not physical" in m for _, _, m in said), said
     said.clear()
     # the bicycle at 0.5 m/s falls: the step where a contact starts pulling on the ground is a
-    # warning naming lift-off and its time, as `mmsgen simulate` warns (at 1.9596 s there)
-    r = simulate_fmu(path, fmi_type="CoSimulation", stop_time=3.0, output_interval=0.01, logger=logger,
-                     start_values={"initial.V0y": 0.5, "initial.Omega0y": 0.05, "solver.stepper": 2},
-                     output=["normal_rear", "normal_front"])
-    warned = [m for status, _, m in said if status == 1 and "lift-off" in m]
-    assert len(warned) == 1, said
-    k = int(np.argmax((r["normal_rear"] < 0) | (r["normal_front"] < 0)))
-    assert f"to {r['time'][k]:.10g} s" in warned[0]
+    # warning naming lift-off and its time, as `mmsgen simulate` warns (at 1.9596 s there), in
+    # both interfaces
+    for kind in ("CoSimulation", "ModelExchange"):
+        said.clear()
+        r = simulate_fmu(path, fmi_type=kind, stop_time=3.0, output_interval=0.01, logger=logger,
+                         start_values={"initial.V0y": 0.5, "initial.Omega0y": 0.05, "solver.stepper": 2},
+                         output=["normal_rear", "normal_front"], relative_tolerance=1e-10)
+        warned = [m for status, _, m in said if status == 1 and "lift-off" in m]
+        assert len(warned) == 1, (kind, said)
+        k = int(np.argmax((r["normal_rear"] < 0) | (r["normal_front"] < 0)))
+        assert f"to {r['time'][k]:.10g} s" in warned[0], (kind, warned, r["time"][k])
 
 
 def test_the_archive_is_the_same_on_every_build_but_for_the_binary(bike_model):

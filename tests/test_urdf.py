@@ -57,7 +57,7 @@ def test_a_urdf_of_the_benchmark_bicycle_reproduces_meijaards_eigenvalues(bicycl
 
 def test_husky_conserves_energy_holds_its_contacts_and_runs_straight(husky):
     model, cm = husky
-    assert len(model.bodies) == 5          # base_footprint with base_link and the plates merged, 4 wheels
+    assert len(model.bodies) == 5          # base_footprint with base_link and the plates merged by the loader, 4 wheels
     x0 = cm.initial_state({"V0x": 1.5, "yaw": 0.3})
     run = cm.simulate(x0, 10.0, 0.01)
     E = run["energy"]
@@ -65,10 +65,10 @@ def test_husky_conserves_energy_holds_its_contacts_and_runs_straight(husky):
     for h in cm.meta["holonomic"] + cm.meta["velocity_rows"]:
         assert np.max(np.abs(run[h])) < 1e-10, h
     # a robot on two fixed axles rolling without slip goes straight at constant speed along its yaw
-    dist = np.hypot(run["pos_x"][-1] - run["pos_x"][0], run["pos_y"][-1] - run["pos_y"][0])
-    assert dist == pytest.approx(15.0, rel=1e-9)
-    assert np.arctan2(run["pos_y"][-1], run["pos_x"][-1]) == pytest.approx(-0.3, abs=1e-9) or \
-        np.arctan2(run["pos_y"][-1], run["pos_x"][-1]) == pytest.approx(0.3, abs=1e-9)
+    # (yaw turns about the down axis, positive to the right: a heading of -0.3 rad from x towards y)
+    dx, dy = run["pos_x"][-1] - run["pos_x"][0], run["pos_y"][-1] - run["pos_y"][0]
+    assert np.hypot(dx, dy) == pytest.approx(15.0, rel=1e-9)
+    assert np.arctan2(dy, dx) == pytest.approx(-0.3, abs=1e-9)
 
 
 def test_husky_agrees_with_the_numeric_reference(husky):

@@ -290,6 +290,7 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
     constraint_names = {}                       # contacts and couplings share their row labels
     contacts = read_contacts(rd, data, tree, num, constraint_names)
     bodies, contacts = merge_fixed(tree.bodies, contacts)
+    check_carriers(rd, tree, bodies, num)
     independent = read_independent(rd, data, tree.velocity_names)
     speed, speed_scale = read_speed(rd, data, tree.velocity_names, independent, num)
     rd_out = _Reader(doc, {**rd.symbols, **tree.coordinates})     # outputs and couplings may use the joints
@@ -415,6 +416,7 @@ class _Tree:
     index_of: dict          # body name -> index
     velocity_names: list    # eta0's components, then each moving joint's rate
     coordinates: dict       # joint coordinate name -> symbol
+    paths: dict             # body name -> its entry's path in the file, for the checks after merging
 
 
 def read_bodies(rd: _Reader, data, num) -> _Tree:
@@ -453,17 +455,36 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
                 coordinates[joint.coordinate] = sp.Symbol(joint.coordinate, real=True)
         mass = rd.expr(braw["mass"], bpath + ("mass",))
         m_val = num(mass, bpath + ("mass",), "mass")
-        if not m_val > 0:
-            rd.fail(bpath + ("mass",), f"mass must be positive, got {m_val:g}")
         com = rd.vector(braw.get("com", [0, 0, 0]), bpath + ("com",))
         for j, c in enumerate(com):
             num(c, bpath + ("com", j), "com")
         inertia = rd.matrix(braw["inertia"], bpath + ("inertia",))
-        _check_inertia(rd, inertia, bpath + ("inertia",), num)
+        massless_frame = m_val == 0 and all(num(c, bpath + ("inertia",), "inertia") == 0 for row in inertia for c in row)
+        if massless_frame:  # a frame (a sensor mount): merged into its carrier, which is checked then
+            pass
+        elif not m_val > 0:
+            rd.fail(bpath + ("mass",), f"mass must be positive, got {m_val:g}")
+        else:
+            _check_inertia(rd, inertia, bpath + ("inertia",), num)
         bodies.append(Body(bname, i, None if parent is None else index_of[parent], joint, mass, com, inertia))
     if len(set(velocity_names)) != len(velocity_names):
         rd.fail(("bodies",), "velocity names must be distinct")
-    return _Tree(bodies, index_of, velocity_names, coordinates)
+    return _Tree(bodies, index_of, velocity_names, coordinates, {e[3]: e[1] for e in order})
+
+
+def check_carriers(rd: _Reader, tree: _Tree, merged: list, num) -> None:
+    """After the fixed joints are merged: every body that moves carries mass and an inertia the
+    loader accepts (a massless frame welded to a body is fine; a massless body that moves is not)."""
+    own = {b.name: b for b in tree.bodies}
+    for b in merged:
+        if b.mass == own[b.name].mass and b.inertia == own[b.name].inertia and num(b.mass, (), "mass") > 0:
+            continue            # nothing welded to it: already checked as written
+        path = tree.paths[b.name]
+        m_val = num(b.mass, path + ("mass",), "mass")
+        if not m_val > 0:
+            rd.fail(path + ("mass",), f"mass must be positive, got {m_val:g}"
+                    + (" (with the bodies fixed to it)" if b.mass != own[b.name].mass else ""))
+        _check_inertia(rd, b.inertia, path + ("inertia",), num)
 
 
 def _tree_order(rd: _Reader, entries, seen_names) -> list:
@@ -537,6 +558,9 @@ def _contact_field(rd: _Reader, craw, path, fname, kind, cdata, body, num):
     if kind == POINT:
         return rd.vector(craw.get(fname, [0, 0, 0]), path)
     if kind == AXLE and fname not in craw:        # default: the axle is the axis of the body's joint
+        if body.joint is not None and body.joint.type == "fixed":
+            rd.fail(path, f"body '{body.name}' is welded by a fixed joint, which has no axis to default to: "
+                          f"give the {fname}")
         return body.joint.axis if body.joint else (sp.Integer(0),) * 2 + (sp.Integer(1),)
     value = rd.vector(craw[fname], path)          # AXLE given, or UNIT (required by the schema)
     v = np.array([num(c, path, fname) for c in value])
