@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 MODELS := $(wildcard models/*.yaml)
 
-.PHONY: all venv demo test docs bench generated check-generated toolchain cross firmware misra clean
+.PHONY: all venv view browser demo test docs bench generated check-generated toolchain cross firmware misra clean
 
 all: test
 
@@ -17,13 +17,26 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+## view: bundle the 3D viewer (web/view.js) with three.js from its npm package (versions pinned in
+## web/package-lock.json, checked by npm) into mmsgen/web/view.js, three.js's licence beside it
+VIEW := mmsgen/web/view.js
+view: $(VIEW)
+$(VIEW): web/view.js web/package.json web/package-lock.json
+	@command -v npm >/dev/null 2>&1 || { echo "make view: needs Node.js and npm (Debian: apt-get install npm)"; exit 1; }
+	cd web && npm ci --no-audit --no-fund --loglevel=error
+	mkdir -p mmsgen/web
+	web/node_modules/.bin/esbuild web/view.js --bundle --minify --format=iife --target=es2020 \
+	  --legal-comments=eof --log-level=warning --outfile=$(VIEW).tmp
+	cp web/node_modules/three/LICENSE mmsgen/web/three.LICENSE.txt
+	mv $(VIEW).tmp $(VIEW)
+
 ## demo: generate, compile and simulate the benchmark bicycle, run the paper's two experiments
 ## (scenarios/), print a summary beside the paper's numbers and write plots to out/demo
-demo: $(STAMP)
+demo: $(STAMP) $(VIEW)
 	$(BIN)/python -m mmsgen.demo out/demo
 
 ## test: the whole suite on two pytest workers (installs the Cortex-M cross toolchain and cppcheck first when missing)
-test: $(STAMP) toolchain check-generated
+test: $(STAMP) $(VIEW) toolchain browser check-generated
 	$(BIN)/python -m pytest -q -n 2
 
 ## docs: the manual (MkDocs, strict: no broken link, no page outside the navigation) into out/site
@@ -46,6 +59,15 @@ toolchain:
 	  $$SUDO apt-get update -qq && \
 	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi >/dev/null \
 	  || echo "warning: could not install the cross toolchain; the Cortex-M tests will fail"; }
+
+## browser: Debian's Chromium, for the viewer's tests in a real browser (headless), when missing
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "installing chromium (Debian) for the 3D viewer's browser tests"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq chromium >/dev/null \
+	  || echo "warning: could not install chromium; the viewer's browser tests will fail"; }
 
 ## check-generated: generated/ is what `mmsgen generate` emits now (a diff and exit 1 otherwise)
 check-generated: $(STAMP)
@@ -82,4 +104,4 @@ generated: $(STAMP)
 	done
 
 clean:
-	rm -rf out build .pytest_cache
+	rm -rf out build .pytest_cache mmsgen/web web/node_modules

@@ -33,6 +33,7 @@ nav:
   - Firmware: firmware.md
   - FMU (FMI 2.0): fmu.md
   - URDF import: urdf.md
+  - 3D view: view.md
   - MISRA C:2012: misra.md
   - Validation: validation.md
   - Performance: performance.md

@@ -1037,13 +1037,18 @@ def column_labels(model: Model) -> dict:
     return out
 
 
-def run_description(cm: CompiledModel) -> dict:
+def run_description(cm: CompiledModel, p=None) -> dict:
     """What a run's CSV cannot say by itself: which columns are the model's velocities, their units
-    and their physical names."""
+    and their physical names, and (given the run's parameter vector ``p``) the scene that
+    ``mmsgen view`` draws: the model's bodies and contacts at those values (mmsgen.view.scene)."""
     names = cm.meta["velocity_names"]
-    return {"model": cm.meta["model"], "velocities": list(cm.meta["independent"]),
-            "units": {v: "m/s" if names.index(v) < 3 else "rad/s" for v in names},
-            "labels": column_labels(cm.model) if cm.model is not None else {}}
+    out = {"model": cm.meta["model"], "velocities": list(cm.meta["independent"]),
+           "units": {v: "m/s" if names.index(v) < 3 else "rad/s" for v in names},
+           "labels": column_labels(cm.model) if cm.model is not None else {}}
+    if p is not None and cm.model is not None:
+        from .view import scene
+        out["scene"] = scene(cm.model, dict(zip(cm.param_names, (float(v) for v in p))))
+    return out
 
 
 def read_run_description(csv_path) -> dict:

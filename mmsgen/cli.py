@@ -334,7 +334,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
     cols = cm.record(t[rows], xs[rows], u, p, lams=[lams[i] for i in rows])
     cols["valid"] = flags[rows]
-    api.write_csv(out, cols, api.run_description(cm))
+    api.write_csv(out, cols, api.run_description(cm, p))
     if failure is not None:           # one line: the cause, where, and since when the model was not physics
         exc = failure
         raise api.StatusError("simulate", exc.status, message=(
@@ -525,11 +525,38 @@ def fmu(model_path, out, params, stepper, rtol, force, quiet):
 
 
 @cli.command()
+@click.argument("csv_path", metavar="RUN.csv", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), metavar="RUN.html",
+              help="The page to write: one self-contained HTML file (no network needed).")
+@click.option("--model", "model_path", default=None, type=click.Path(dir_okay=False), metavar="MODEL.yaml",
+              help="The run's model, for a CSV without the run description simulate writes beside it.")
+@params_option("With --model: a parameter value the run used (repeatable).")
+@click.option("--force", is_flag=True, help="Replace a file at RUN.html that is not a view mmsgen wrote.")
+@quiet_option
+def view(csv_path, out, model_path, params, force, quiet):
+    """Write a 3D view of a run: a page that plays RUN.csv in the browser (bodies, wheels, the ground
+    and the contact paths; a time slider, play and pause, a speed, a camera following the vehicle)."""
+    from . import api
+    from . import view as view_mod
+    overrides = assignments(params, "-p")
+    if overrides and model_path is None:
+        raise click.UsageError("-p sets the parameters of --model: give the model too")
+    model = None
+    if model_path is not None:
+        model = api.load(model_path)
+        api.check_parameters(model, overrides)
+    path = view_mod.write_view(csv_path, out, model=model, overrides=overrides, force=force)
+    if not quiet:
+        click.echo(f"wrote {path}: open it in a browser", err=True)
+
+
+@cli.command()
 @click.argument("scenario_path", metavar="SCENARIO.yaml", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the CSV and plots.")
 @click.option("--no-plots", is_flag=True, help="Write the CSV only.")
+@click.option("--view", "with_view", is_flag=True, help="Also write OUT/<name>.html, the run's 3D view (as mmsgen view).")
 @quiet_option
-def run(scenario_path, out_dir, no_plots, quiet):
+def run(scenario_path, out_dir, no_plots, with_view, quiet):
     """Run a scenario entirely in C (input laws and stepper); write OUT/<name>.csv and its figures."""
     from pathlib import Path
     from . import api
@@ -549,15 +576,20 @@ def run(scenario_path, out_dir, no_plots, quiet):
     cols = cm.record(t, xs, us, p)
     cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
     out = Path(out_dir)
-    description = api.run_description(cm)
+    description = api.run_description(cm, p)
     api.write_csv(out / f"{sc.name}.csv", cols, description)
     files = []
     if not no_plots:
         standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
         files = plots.run_figures(cols, out, title=sc.name, standing=standing, rates=description["velocities"],
                                   units=description["units"], labels=description["labels"])
+    if with_view:
+        from .view import write_view
+        page = write_view(out / f"{sc.name}.csv", out / f"{sc.name}.html", model=model,
+                          overrides=dict(zip(cm.param_names, map(float, p))))
     prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
-             f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else ""))
+             f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else "")
+             + (f"; the 3D view: {page}" if with_view else ""))
 
 
 @cli.command()
@@ -676,6 +708,7 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
 def main(argv=None):
     from .api import StatusError, UsageError
     from .files import FileProblem
+    from .view import ViewError
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv and not os.environ.get("_MMSGEN_COMPLETE"):
         click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))
@@ -689,7 +722,7 @@ def main(argv=None):
     except FileProblem as exc:
         click.echo(f"mmsgen: error: {exc}", err=True)
         sys.exit(2)
-    except (UsageError, click.UsageError, click.BadParameter) as exc:
+    except (UsageError, ViewError, click.UsageError, click.BadParameter) as exc:
         msg = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
         click.echo(f"mmsgen: error: {' '.join(msg.split())}", err=True)
         sys.exit(2)

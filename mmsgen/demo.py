@@ -2,6 +2,7 @@
 
 Generates the C of models/bicycle_benchmark.yaml, compiles it, finds the self-stable speed range,
 simulates the free bicycle of the paper's §7.3 (V0y = 4.6 m/s, Omega0y = 0.5 rad/s, no torques),
+runs the paper's two scenarios with their 3D views (mmsgen.view),
 prints a summary and writes plots to the given directory.
 """
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 from . import api
 from .analysis import linear
 from .analysis import plots
+from .view import write_view
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -83,8 +85,9 @@ def paper_table(out: Path):
         t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
         cols = cm.record(t, xs, us, p)
         cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
-        description = api.run_description(cm)
+        description = api.run_description(cm, p)
         api.write_csv(out / name / f"{name}.csv", cols, description)
+        write_view(out / name / f"{name}.csv", out / name / f"{name}.html", force=True)
         plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
                           rates=description["velocities"], units=description["units"], labels=description["labels"])
         rows[name] = (cols, t5)
@@ -100,7 +103,8 @@ def paper_table(out: Path):
     print(f"    turn curvature, handlebar turned        : paper ~0.067 1/m      mmsgen {kappa:.4f} 1/m (mean over 0-2 s)")
     print(f"    forward migration of psi2 in the turn   : paper ~0.13 rad       mmsgen {migration:.4f} rad")
     print(f"    5 s of simulation at dt = 5 ms          : paper 2.6 s (Matlab)  mmsgen {t5 * 1e3:.2f} ms (C, predictor-corrector)")
-    print(f"  runs and figures in {out}/free_bicycle/ and {out}/turn/")
+    print(f"  runs, figures and 3D views (open {out}/free_bicycle/free_bicycle.html in a browser) "
+          f"in {out}/free_bicycle/ and {out}/turn/")
 
 
 if __name__ == "__main__":

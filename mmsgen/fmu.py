@@ -32,7 +32,6 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import jinja2
 
 from . import __version__
 from .api import Generated, UsageError, status_text
@@ -197,13 +196,12 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
 
 def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int, rtol: float) -> str:
     """<prefix>_fmi2.c from templates/fmi2.c.j2."""
-    from .codegen.emit import TEMPLATES
+    from .codegen.emit import environment
     from .dynamics import STATUS
     from .events import contact_rows
     from .tolerances import VALUES
     contacts = [dict(row=k, axes=1 if directions == ("axes",) else 0) for _, k, directions, _ in contact_rows(model)]
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+    env = environment()
     texts = [status_text(c).replace("\\", "\\\\").replace('"', '\\"') for c in range(max(STATUS.values()) + 1)]
     order = ["P0", "INIT0", "SOLVER0", "U0", "Y0", "ENERGY0", "LAMBDA0", "NORMAL0", "X0", "DER0", "END"]
     return env.get_template("fmi2.c.j2").render(

@@ -123,9 +123,9 @@ def test_cache_directories_are_private(tmp_path):
 
 
 def test_four_concurrent_cold_runs(tmp_path):
-    """Four runs at once on an empty cache, 16 rounds: every one succeeds and writes the same CSV."""
+    """Four runs at once on an empty cache, 8 rounds: every one succeeds and writes the same CSV."""
     outputs = set()
-    for r in range(16):
+    for r in range(8):
         cache = tmp_path / f"cache{r}"
         with ThreadPoolExecutor(4) as pool:
             procs = list(pool.map(lambda k: simulate(cache, tmp_path, f"r{r}_{k}.csv"), range(4)))

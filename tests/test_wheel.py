@@ -24,7 +24,8 @@ def wheel(tmp_path_factory):
     out = tmp_path_factory.mktemp("wheel")
     src = out / "src"                      # build from a copy: the build leaves nothing in the checkout
     shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".venv", ".git", "out", "build", "*.egg-info",
-                                                             "__pycache__", ".pytest_cache", ".mmsgen-cache"))
+                                                             "__pycache__", ".pytest_cache", ".mmsgen-cache",
+                                                             "node_modules"))
     res = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
                           str(src), "-w", str(out)], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
@@ -37,6 +38,8 @@ def test_wheel_ships_the_templates(wheel):
     for template in sorted(p.name for p in (ROOT / "templates").glob("*.j2")):
         assert f"mmsgen/templates/{template}" in names
     assert not [n for n in names if n.startswith(("tests/", "bench/", "models/"))]
+    # the 3D viewer's bundle (make view) and three.js's licence travel with it
+    assert "mmsgen/web/view.js" in names and "mmsgen/web/three.LICENSE.txt" in names
 
 
 @pytest.mark.slow

@@ -6,6 +6,7 @@ they cannot disagree.  Output is deterministic to the byte: no dates, no paths, 
 """
 from __future__ import annotations
 
+import functools
 import heapq
 import os
 import re
@@ -38,6 +39,14 @@ def templates_dir() -> Path:
 
 
 TEMPLATES = templates_dir()
+
+
+@functools.lru_cache(maxsize=None)
+def environment(directory: str = str(TEMPLATES)) -> jinja2.Environment:
+    """The Jinja2 environment of the C templates, made once per process: compiling model.c.j2 takes
+    a third of a second, which every generation in one process used to pay again."""
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(directory), undefined=jinja2.StrictUndefined,
+                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
 
 BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
 
@@ -380,8 +389,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
     )
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+    env = environment()
     header = env.get_template("model.h.j2").render(**ctx)
     source = env.get_template("model.c.j2").render(**ctx)
     return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names), section_ops)
