@@ -45,8 +45,8 @@ from .model.errors import ModelError
 from .model.loader import read_yaml
 
 JOINT_TYPES = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
-OVERLAY_FIELDS = ("name", "description", "base", "gravity", "ground", "reference", "drop", "contacts",
-                  "independent_velocities", "speed", "couplings", "outputs", "nominal")
+OVERLAY_FIELDS = ("name", "description", "base", "gravity", "ground", "reference", "drop", "snap_angles",
+                  "contacts", "independent_velocities", "speed", "couplings", "outputs", "nominal")
 CONTACT_FIELDS = ("name", "link", "type", "radius", "axis", "center", "angle_name", "crown", "friction")
 def identifier(name: str) -> str:
     """A URDF name as an mmsgen identifier: other characters become '_'."""
@@ -103,9 +103,27 @@ def _check_origin(u: _Urdf, element, field: str) -> None:
         _numbers(u, o, "rpy", 3, "0 0 0", field + ".origin")
 
 
-def _parse(u: _Urdf, drop: set):
-    """The robot as yourdfpy parses it (the dropped links and their joints left out): name -> link,
-    name -> joint. The numbers were checked first (located errors), so yourdfpy's parse succeeds."""
+def snapped(root, tol: float) -> int:
+    """Set every ``<origin rpy>`` angle within ``tol`` of a multiple of pi/2 to that multiple, in the
+    element tree ``root``; the number of angles changed. URDF files often write pi/2 as 1.5708, which
+    tilts an axle by 3.7e-6 rad: enough to make a rigid four-wheeled vehicle's rows independent, so
+    that it cannot roll without slipping (the overlay's ``snap_angles`` asks for this)."""
+    changed = 0
+    for o in root.iter("origin"):
+        if o.get("rpy") is None:
+            continue
+        angles = [float(a) for a in o.get("rpy").split()]
+        exact = [round(a / (math.pi / 2)) * (math.pi / 2) for a in angles]
+        new = [e if abs(a - e) <= tol else a for a, e in zip(angles, exact)]
+        changed += sum(n != a for n, a in zip(new, angles))
+        o.set("rpy", " ".join(repr(a) for a in new))
+    return changed
+
+
+def _parse(u: _Urdf, drop: set, snap: float | None = None):
+    """The robot as yourdfpy parses it (the dropped links and their joints left out, the rpy angles
+    snapped to multiples of pi/2 within ``snap``): name -> link, name -> joint, and how many angles
+    were snapped. The numbers were checked first (located errors), so yourdfpy's parse succeeds."""
     import copy
     try:
         import yourdfpy
@@ -118,9 +136,10 @@ def _parse(u: _Urdf, drop: set):
             root.remove(el)
         elif el.tag == "joint" and ({c.get("link") for c in el if c.tag in ("parent", "child")} & drop):
             root.remove(el)
+    n_snapped = snapped(root, snap) if snap is not None else 0
     robot = yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), build_scene_graph=False,
                                build_collision_scene_graph=False, load_meshes=False, load_collision_meshes=False)
-    return {l.name: l for l in robot.robot.links}, {j.name: j for j in robot.robot.joints}
+    return {l.name: l for l in robot.robot.links}, {j.name: j for j in robot.robot.joints}, n_snapped
 
 
 def _transform(origin) -> np.ndarray:
@@ -249,7 +268,10 @@ def import_urdf(urdf_path, overlay_path) -> str:
         _check_origin(u, j, f"joint '{jname}'")
         if j.find("axis") is not None:
             _numbers(u, j.find("axis"), "xyz", 3, "1 0 0", f"joint '{jname}'.axis")
-    y_links, y_joints = _parse(u, drop)
+    snap = ov.get("snap_angles")
+    if snap is not None and not (isinstance(snap, (int, float)) and not isinstance(snap, bool) and 0 < snap <= 0.01):
+        doc.fail(("snap_angles",), "expected a tolerance in (0, 0.01] rad")
+    y_links, y_joints, n_snapped = _parse(u, drop, snap)
     order, k = [base], 0            # parents before children, as the model file wants them
     while k < len(order):
         order.extend(children.get(order[k], []))
@@ -326,7 +348,9 @@ def import_urdf(urdf_path, overlay_path) -> str:
             model[key] = ov[key]
     head = (f"# Imported by mmsgen import-urdf from {Path(urdf_path).name} "
             f"(sha256 {hashlib.sha256(u.raw).hexdigest()[:16]}) and {Path(overlay_path).name}.\n"
-            "# Masses are parameters m_<link>, contact radii r_<contact>; mmsgen merges the fixed links.\n")
+            "# Masses are parameters m_<link>, contact radii r_<contact>; mmsgen merges the fixed links.\n"
+            + (f"# snap_angles {snap:g}: {n_snapped} rpy angles set to the multiple of pi/2 within {snap:g} rad "
+               "of them.\n" if snap is not None else ""))
     text = io.StringIO()
     yaml.safe_dump(model, text, sort_keys=False, default_flow_style=None, width=110)
     return head + text.getvalue()

@@ -126,3 +126,69 @@ def test_an_overlay_naming_an_unknown_link_is_located_in_the_overlay(tmp_path):
     overlay.write_text("drop: [imu_link]\ncontacts:\n  - {name: w, link: nowhere, type: disc_wheel, radius: 0.2}\n")
     r = mmsgen("import-urdf", URDF / "husky.urdf", "--overlay", overlay, "-o", tmp_path / "m.yaml")
     assert r.returncode == 2 and "o.yaml:3" in r.stderr and "no link 'nowhere'" in r.stderr, r.stderr
+
+
+# -- MIT's RACECAR (pybullet_data): Ackermann steering from the overlay ------------------------------
+WB, TRACK = 0.325, 0.2          # the steering hinges' and rear wheels' origins in racecar.urdf
+
+
+@pytest.fixture(scope="module")
+def racecar(tmp_path_factory):
+    return imported(tmp_path_factory, "racecar")
+
+
+def test_racecar_imports_with_its_right_angles_and_two_freedoms(racecar):
+    model, cm = racecar
+    text = import_urdf(URDF / "racecar.urdf", URDF / "racecar.overlay.yaml")
+    assert "snap_angles 0.0001: 6 rpy angles" in text                   # 1.5708 in six joint origins
+    assert len(model.bodies) == 7                    # base_link with the chassis, its inertia, laser and cameras
+    assert cm.meta["independent"] == ["V0x", "left_steering_hinge_jointdot"]
+
+
+@pytest.mark.parametrize("steer", [0.3, -0.15])
+def test_racecar_turns_on_the_circle_its_steering_geometry_predicts(racecar, steer):
+    """With no slip, all four axles meet at one centre on the rear axle line: at a left knuckle angle
+    d, O0 (the middle of the rear axle) runs on the circle of radius R = wb / tan d + track / 2 about
+    it, the right knuckle stands at atan(wb / (R + track / 2)), and the yaw rate is V / R."""
+    _, cm = racecar
+    V = 1.0
+    x0 = cm.initial_state({"V0x": V, "left_steering_hinge_joint": steer})
+    run = cm.simulate(x0, 10.0, 1e-3)
+    R = WB / np.tan(steer) + TRACK / 2
+    centre = np.array([0.0, R])                                          # yaw 0: x forward, y left
+    r = np.hypot(run["pos_x"] - centre[0], run["pos_y"] - centre[1])
+    assert np.max(np.abs(r - abs(R))) < 1e-9
+    assert np.max(np.abs(run["right_steering_hinge_joint"] - np.arctan(WB / (R + TRACK / 2)))) < 1e-12
+    assert np.max(np.abs(run["Omega0z"] - V / R)) < 1e-9
+    travelled = np.unwrap(np.arctan2(run["pos_y"] - R, run["pos_x"]) - np.arctan2(-R, 0.0))
+    assert travelled[-1] * R == pytest.approx(10.0 * V, rel=1e-9)        # the arc is the distance run
+
+
+def test_racecar_conserves_energy_and_holds_its_contacts_and_linkage(racecar):
+    _, cm = racecar
+    x0 = cm.initial_state({"V0x": 1.2, "left_steering_hinge_joint": 0.1, "left_steering_hinge_jointdot": 0.6})
+    run = cm.simulate(x0, 10.0, 1e-3)
+    E = run["energy"]
+    assert np.ptp(run["left_steering_hinge_joint"]) > 0.05              # not a steady turn: the steer moves
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+    for h in cm.meta["holonomic"] + cm.meta["velocity_rows"]:
+        assert np.max(np.abs(run[h])) < 1e-10, h
+
+
+def test_racecar_agrees_with_the_numeric_reference(racecar):
+    _, cm = racecar
+    rng = np.random.default_rng(11)
+    states = []
+    for _ in range(5):
+        x = cm.initial_state({"V0x": float(rng.uniform(-2, 2)), "left_steering_hinge_joint": float(rng.uniform(-0.6, 0.6)),
+                              "left_steering_hinge_jointdot": float(rng.uniform(-1, 1)), "yaw": float(rng.uniform(-3, 3))})
+        states.append((x, rng.uniform(-0.1, 0.1, cm.nin)))
+    assert_agrees_with_reference(cm, states, multipliers=None, forces=1e-9)
+
+
+@pytest.mark.parametrize("value", ["1", "-1e-4", "yes"])
+def test_a_bad_snap_tolerance_is_one_located_line(tmp_path, value):
+    overlay = tmp_path / "o.yaml"
+    overlay.write_text((URDF / "racecar.overlay.yaml").read_text().replace("snap_angles: 1.0e-4", f"snap_angles: {value}"))
+    r = mmsgen("import-urdf", URDF / "racecar.urdf", "--overlay", overlay, "-o", tmp_path / "m.yaml")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "snap_angles" in r.stderr and "o.yaml:" in r.stderr, r.stderr

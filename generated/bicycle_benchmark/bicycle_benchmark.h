@@ -444,7 +444,7 @@ void bicycle_benchmark_default_parameters(bicycle_benchmark_real p[BICYCLE_BENCH
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 412. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 355. */
 int bicycle_benchmark_prepare(const bicycle_benchmark_real p[BICYCLE_BENCHMARK_NP], bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

@@ -450,7 +450,7 @@ void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 332. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 318. */
 int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

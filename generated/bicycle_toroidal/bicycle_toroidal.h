@@ -452,7 +452,7 @@ void bicycle_toroidal_default_parameters(bicycle_toroidal_real p[BICYCLE_TOROIDA
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 441. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 384. */
 int bicycle_toroidal_prepare(const bicycle_toroidal_real p[BICYCLE_TOROIDAL_NP], bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

@@ -120,7 +120,7 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 51 before CSE, 54 after. */
+ * Operations: 51 before CSE, 48 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[CHAPLYGIN_SLEIGH_P_M];
@@ -173,30 +173,24 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
         const real_t pc_12 = t11;
         const real_t t12 = p_Ixx*p_Iyy;
         if (!((t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t13 = p_Izz*t12;
-        if (!((t13) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t14 = p_Ixx + p_Iyy + p_Izz;
-        const real_t t15 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t14;
-        const real_t t16 = (0.5)*p_Ixx;
-        const real_t t17 = (0.5)*p_Iyy;
-        const real_t t18 = (0.5)*p_Izz;
-        const real_t t19 = -t16 + t17 + t18;
-        if (!((t15 + t19) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t20 = t16 - t17 + t18;
-        if (!((t15 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t21 = t16 + t17 - t18;
-        if (!((t15 + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t22 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14);
-        if (!(((t19*t20) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        if (!(((t19*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        if (!(((t20*t21) + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t23 = (p_Iyy*p_Iyy);
-        const real_t t24 = (0.125)*p_Ixx;
-        const real_t t25 = (p_Izz*p_Izz);
-        const real_t t26 = (p_Ixx*p_Ixx);
-        const real_t t27 = (0.125)*p_Iyy;
-        const real_t t28 = (0.125)*p_Izz;
-        if (!((-(0.125*(p_Ixx*p_Ixx*p_Ixx)) - (0.125*(p_Iyy*p_Iyy*p_Iyy)) - (0.125*(p_Izz*p_Izz*p_Izz)) + (CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t14*t14*t14)) - (0.25*t13) + (t23*t24) + (t23*t28) + (t24*t25) + (t25*t27) + (t26*t27) + (t26*t28)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((p_Izz*t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t13 = p_Ixx + p_Iyy + p_Izz;
+        const real_t t14 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t13;
+        const real_t t15 = (0.5)*p_Ixx;
+        const real_t t16 = (0.5)*p_Iyy;
+        const real_t t17 = (0.5)*p_Izz;
+        const real_t t18 = -t15 + t16 + t17;
+        if (!((t14 + t18) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t19 = t15 - t16 + t17;
+        if (!((t14 + t19) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t20 = t15 + t16 - t17;
+        if (!((t14 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        const real_t t21 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t13*t13);
+        const real_t t22 = t18*t19;
+        if (!((t21 + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!(((t18*t20) + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!(((t19*t20) + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!(((CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t13*t13*t13)) + (t20*t22)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_m;  /* m */
         const real_t out1_ = p_a;  /* a */

@@ -263,7 +263,7 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 54. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 48. */
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

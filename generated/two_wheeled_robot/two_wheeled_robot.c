@@ -124,7 +124,7 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 123 before CSE, 78 after. */
+ * Operations: 123 before CSE, 73 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[TWO_WHEELED_ROBOT_P_MB];
@@ -215,43 +215,38 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
         const real_t pc_18 = p_g*p_mw;
         const real_t t20 = p_Ibx*p_Iby;
         if (!((t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t21 = p_Ibz*t20;
-        if (!((t21) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t22 = p_Ibx + p_Iby + p_Ibz;
-        const real_t t23 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t22;
-        const real_t t24 = (0.5)*p_Ibx;
-        const real_t t25 = (0.5)*p_Iby;
-        const real_t t26 = t18 - t24 + t25;
-        if (!((t23 + t26) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t27 = t18 + t24 - t25;
-        if (!((t23 + t27) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t28 = -t18 + t24 + t25;
-        if (!((t23 + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t29 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22);
-        if (!(((t26*t27) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((t26*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((t27*t28) + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t30 = (p_Iby*p_Iby);
-        const real_t t31 = (0.125)*p_Ibx;
-        const real_t t32 = (p_Ibz*p_Ibz);
-        const real_t t33 = (p_Ibx*p_Ibx);
-        const real_t t34 = (0.125)*p_Iby;
-        const real_t t35 = (0.125)*p_Ibz;
-        if (!((-(0.125*(p_Ibx*p_Ibx*p_Ibx)) - (0.125*(p_Iby*p_Iby*p_Iby)) - (0.125*(p_Ibz*p_Ibz*p_Ibz)) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t22*t22*t22)) - (0.25*t21) + (t30*t31) + (t30*t35) + (t31*t32) + (t32*t34) + (t33*t34) + (t33*t35)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Ibz*t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t21 = p_Ibx + p_Iby + p_Ibz;
+        const real_t t22 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t21;
+        const real_t t23 = (0.5)*p_Ibx;
+        const real_t t24 = (0.5)*p_Iby;
+        const real_t t25 = t18 - t23 + t24;
+        if (!((t22 + t25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t26 = t18 + t23 - t24;
+        if (!((t22 + t26) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t27 = -t18 + t23 + t24;
+        if (!((t22 + t27) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t28 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t21*t21);
+        const real_t t29 = t25*t26;
+        if (!((t28 + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((t25*t27) + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((t26*t27) + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((TWO_WHEELED_ROBOT_TOL_PARAMETER*(t21*t21*t21)) + (t27*t29)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t36 = (p_Iwd*p_Iwd);
-        if (!((t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwa*t36) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t37 = p_Iwa + (2.0*p_Iwd);
-        const real_t t38 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t37;
-        if (!((t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwd - t19 + t38) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t39 = (0.25)*(p_Iwa*p_Iwa);
-        const real_t t40 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37);
-        if (!((t39 + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((t19*(p_Iwd - t19)) + t40) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!((-(0.125*(p_Iwa*p_Iwa*p_Iwa)) + (p_Iwd*t39) + (TWO_WHEELED_ROBOT_TOL_PARAMETER*(t37*t37*t37))) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t30 = (p_Iwd*p_Iwd);
+        if (!((t30) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwa*t30) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t31 = p_Iwa + (2.0*p_Iwd);
+        const real_t t32 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t31;
+        if (!((t19 + t32) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwd - t19 + t32) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t33 = (0.25)*(p_Iwa*p_Iwa);
+        const real_t t34 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t31*t31);
+        if (!((t33 + t34) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t35 = p_Iwd - t19;
+        if (!(((t19*t35) + t34) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!(((TWO_WHEELED_ROBOT_TOL_PARAMETER*(t31*t31*t31)) + (t33*t35)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }

@@ -322,7 +322,7 @@ void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_R
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 78. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 73. */
 int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

@@ -20,8 +20,16 @@ def _minors(A) -> list:
     """The seven principal minors of a symmetric 3 x 3 matrix, with their order."""
     out = [(A[i][i], 1) for i in range(3)]
     out += [(A[i][i] * A[j][j] - A[i][j] * A[j][i], 2) for i, j in ((0, 1), (0, 2), (1, 2))]
-    out.append((sp.Matrix(A).det(), 3))
+    out.append((_det3(A), 3))
     return out
+
+
+def _det3(A) -> sp.Expr:
+    """det A by cofactors along the first row, unexpanded: sympy's Matrix.det expands its products,
+    which for a merged body (the parallel-axis terms of many fixed links, each with its mass
+    parameter) ran for more than ten minutes."""
+    return (A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0])
+            + A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]))
 
 
 def conditions(model: Model) -> list[sp.Expr]:
