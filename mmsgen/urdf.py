@@ -47,7 +47,8 @@ from .model.loader import read_yaml
 JOINT_TYPES = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
 OVERLAY_FIELDS = ("name", "description", "base", "gravity", "ground", "reference", "drop", "snap_angles",
                   "contacts", "independent_velocities", "speed", "couplings", "outputs", "nominal")
-CONTACT_FIELDS = ("name", "link", "type", "radius", "axis", "center", "angle_name", "crown", "friction")
+CONTACT_FIELDS = ("name", "link", "type", "radius", "axis", "center", "point", "direction", "angle_name", "crown",
+                  "friction")
 def identifier(name: str) -> str:
     """A URDF name as an mmsgen identifier: other characters become '_'."""
     out = re.sub(r"\W", "_", name, flags=re.ASCII)
@@ -67,6 +68,12 @@ class _Urdf:
             raw = read_bounded(path)
         except FileProblem as exc:
             raise ModelError(self.file, None, None, "", exc.reason) from None
+        self.raw = raw
+        self.lenient = []           # what was read more kindly than XML and URDF say (the model's header lists it)
+        declared = re.match(rb'\s*<\?xml\s+version\s*=\s*["\']([^"\']*)["\']', raw)
+        if declared and declared[1] != b"1.0":   # pybullet's bike.urdf declares version "0.0"
+            self.lenient.append(f"XML version '{declared[1].decode(errors='replace')}' read as 1.0")
+            raw = raw[:declared.start(1)] + b"1.0" + raw[declared.end(1):]
         try:
             self.root = etree.fromstring(raw, parser=etree.XMLParser(resolve_entities=False, no_network=True,
                                                                    huge_tree=False))
@@ -74,7 +81,15 @@ class _Urdf:
             raise ModelError(self.file, exc.lineno, None, "", f"invalid XML: {exc.msg}") from None
         if self.root.tag != "robot":
             raise ModelError(self.file, self.root.sourceline, None, "", "not a URDF file (no <robot> element)")
-        self.raw = raw
+        commas = 0
+        for el in self.root.iter("origin", "axis"):  # "0.07, 0, -0.69": pybullet's parser takes commas too
+            for attr in ("xyz", "rpy"):
+                text = el.get(attr)
+                if text is not None and "," in text:
+                    el.set(attr, text.replace(",", " "))
+                    commas += 1
+        if commas:
+            self.lenient.append(f"commas between the numbers of {commas} xyz or rpy lists read as spaces")
 
     def fail(self, element, field: str, message: str):
         raise ModelError(self.file, getattr(element, "sourceline", None), None, field, message)
@@ -220,6 +235,33 @@ def read_overlay(path) -> tuple[object, dict]:
     return doc, data
 
 
+def mimic_couplings(u: _Urdf, order, parent_of, y_joints, base) -> list:
+    """URDF's ``<mimic joint multiplier offset>`` as couplings (a gear, a linkage written as one
+    joint following another): q = multiplier q_other + offset, the mimicking joint the follower."""
+    out = []
+    for ln in order:
+        if ln == base:
+            continue
+        jname, j, _ = parent_of[ln]
+        m = j.find("mimic")
+        if m is None:
+            continue
+        field = f"joint '{jname}'.mimic"
+        other = m.get("joint")
+        moving = {parent_of[c][0] for c in order if c != base and y_joints[parent_of[c][0]].type != "fixed"}
+        if y_joints[jname].type == "fixed":
+            u.fail(m, field, "a fixed joint cannot follow another")
+        if other == jname or other not in moving:
+            u.fail(m, field, f"no moving joint '{other}' to follow" + (" (it is dropped or fixed)" if other in y_joints
+                                                                        or other in u.named("joint") else ""))
+        ratio = _numbers(u, m, "multiplier", 1, "1", field)[0]
+        offset = _numbers(u, m, "offset", 1, "0", field)[0]
+        me, leader = identifier(jname), identifier(other)
+        out.append({"name": f"mimic_{me}", "follower": me, "constraint": f"{me} - ({ratio!r})*{leader} - ({offset!r})",
+                    "description": f"URDF <mimic>: joint '{jname}' follows '{other}'"})
+    return out
+
+
 def import_urdf(urdf_path, overlay_path) -> str:
     """The mmsgen model (YAML text) of a URDF robot with its overlay."""
     u = _Urdf(Path(urdf_path))
@@ -268,6 +310,9 @@ def import_urdf(urdf_path, overlay_path) -> str:
         _check_origin(u, j, f"joint '{jname}'")
         if j.find("axis") is not None:
             _numbers(u, j.find("axis"), "xyz", 3, "1 0 0", f"joint '{jname}'.axis")
+        if j.find("mimic") is not None:
+            for attr, default in (("multiplier", "1"), ("offset", "0")):
+                _numbers(u, j.find("mimic"), attr, 1, default, f"joint '{jname}'.mimic")
     snap = ov.get("snap_angles")
     if snap is not None and not (isinstance(snap, (int, float)) and not isinstance(snap, bool) and 0 < snap <= 0.01):
         doc.fail(("snap_angles",), "expected a tolerance in (0, 0.01] rad")
@@ -333,7 +378,7 @@ def import_urdf(urdf_path, overlay_path) -> str:
             rname = f"r_{identifier(str(c['name']))}"
             params[rname] = {"value": float(c["radius"]), "unit": "m", "description": f"radius of contact '{c['name']}'"}
             out["radius"] = rname
-        for key in ("center", "axis", "angle_name", "crown", "friction"):   # checked by the loader, in the link's frame
+        for key in ("center", "axis", "point", "direction", "angle_name", "crown", "friction"):   # checked by the loader, in the link's frame
             if key in c:
                 out[key] = c[key]
         contacts.append(out)
@@ -343,14 +388,20 @@ def import_urdf(urdf_path, overlay_path) -> str:
              "ground": ov.get("ground", {"up": "z", "forward": "x"}),
              "reference": ov.get("reference", ov.get("ground", {"up": "z", "forward": "x"})),
              "bodies": bodies, "contacts": contacts}
-    for key in ("couplings", "independent_velocities", "speed", "outputs", "nominal"):
+    mimics = mimic_couplings(u, order, parent_of, y_joints, base)
+    if mimics or "couplings" in ov:
+        if "couplings" in ov and not isinstance(ov["couplings"], list):
+            doc.fail(("couplings",), "expected a list of couplings")
+        model["couplings"] = mimics + list(ov.get("couplings") or [])
+    for key in ("independent_velocities", "speed", "outputs", "nominal"):
         if key in ov:
             model[key] = ov[key]
     head = (f"# Imported by mmsgen import-urdf from {Path(urdf_path).name} "
             f"(sha256 {hashlib.sha256(u.raw).hexdigest()[:16]}) and {Path(overlay_path).name}.\n"
             "# Masses are parameters m_<link>, contact radii r_<contact>; mmsgen merges the fixed links.\n"
             + (f"# snap_angles {snap:g}: {n_snapped} rpy angles set to the multiple of pi/2 within {snap:g} rad "
-               "of them.\n" if snap is not None else ""))
+               "of them.\n" if snap is not None else "")
+            + "".join(f"# {Path(urdf_path).name}: {note}.\n" for note in u.lenient))
     text = io.StringIO()
     yaml.safe_dump(model, text, sort_keys=False, default_flow_style=None, width=110)
     return head + text.getvalue()

@@ -192,3 +192,62 @@ def test_a_bad_snap_tolerance_is_one_located_line(tmp_path, value):
     overlay.write_text((URDF / "racecar.overlay.yaml").read_text().replace("snap_angles: 1.0e-4", f"snap_angles: {value}"))
     r = mmsgen("import-urdf", URDF / "racecar.urdf", "--overlay", overlay, "-o", tmp_path / "m.yaml")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "snap_angles" in r.stderr and "o.yaml:" in r.stderr, r.stderr
+
+
+# -- pybullet's bicycle: a file written by others, read as leniently as pybullet reads it --------------
+@pytest.fixture(scope="module")
+def bike(tmp_path_factory):
+    return imported(tmp_path_factory, "bike")
+
+
+def test_pybullets_bike_imports_and_says_what_it_read_leniently(bike):
+    model, cm = bike
+    text = import_urdf(URDF / "bike.urdf", URDF / "bike.overlay.yaml")
+    assert "# bike.urdf: XML version '0.0' read as 1.0." in text
+    assert "# bike.urdf: commas between the numbers of 2 xyz or rpy lists read as spaces." in text
+    assert len(model.bodies) == 4 and cm.meta["independent"] == ["V0x", "Omega0x", "frame_to_handlebardot"]
+
+
+def test_pybullets_bike_conserves_energy_holds_its_contacts_and_agrees_with_the_reference(bike):
+    _, cm = bike
+    x0 = cm.initial_state({"V0x": 5.0, "Omega0x": 0.05})
+    run = cm.simulate(x0, 3.0, 1e-3)
+    assert np.ptp(run["roll"]) > 1e-3 and np.max(np.abs(run["roll"])) < 1.0     # it leans, it stays up
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+    for h in cm.meta["holonomic"] + cm.meta["velocity_rows"]:
+        assert np.max(np.abs(run[h])) < 1e-10, h
+    rng = np.random.default_rng(5)
+    states = [(cm.initial_state({"V0x": float(rng.uniform(-6, 6)), "Omega0x": float(rng.uniform(-1, 1)),
+                                 "frame_to_handlebardot": float(rng.uniform(-1, 1)), "roll": float(rng.uniform(-0.5, 0.5)),
+                                 "frame_to_handlebar": float(rng.uniform(-0.8, 0.8))}), rng.uniform(-1, 1, cm.nin))
+              for _ in range(5)]
+    assert_agrees_with_reference(cm, states)
+
+
+# -- URDF's <mimic>: a joint geared to another becomes a coupling ------------------------------------------
+def test_a_mimic_joint_gears_the_drive_onto_the_circle_it_predicts(tmp_path_factory):
+    """The right wheel mimics the left at half its rate (tests/data/urdf/mimic_drive.urdf): with no
+    slip, the wheels' speeds r w and r w / 2 on a 0.3 m axle turn the axle's middle on a circle of
+    radius 0.3 (1 + 1/2) / (2 (1 - 1/2)) = 0.45 m, towards the slower (right) wheel."""
+    model, cm = imported(tmp_path_factory, "mimic_drive")
+    assert [c.name for c in model.couplings] == ["mimic_right_wheel_joint"]
+    x0 = cm.initial_state({"V0x": 0.6})
+    run = cm.simulate(x0, 5.0, 1e-3)
+    assert np.max(np.abs(run["right_wheel_joint"] - 0.5 * run["left_wheel_joint"] - 0.1)) < 1e-10
+    assert np.max(np.abs(np.hypot(run["pos_x"], run["pos_y"] + 0.45) - 0.45)) < 1e-9
+    assert np.max(np.abs(run["Omega0z"] + 0.6 / 0.45)) < 1e-9
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+
+
+@pytest.mark.parametrize("mimic, words", [
+    ('<mimic joint="nowhere"/>', "no moving joint 'nowhere'"),
+    ('<mimic joint="left_wheel_joint" multiplier="half"/>', 'multiplier="half" is not 1 numbers'),
+])
+def test_a_bad_mimic_is_one_located_line(tmp_path, mimic, words):
+    urdf = tmp_path / "m.urdf"
+    urdf.write_text((URDF / "mimic_drive.urdf").read_text().replace(
+        '<mimic joint="left_wheel_joint" multiplier="0.5" offset="0.1"/>', mimic))
+    r = mmsgen("import-urdf", urdf, "--overlay", URDF / "mimic_drive.overlay.yaml", "-o", tmp_path / "m.yaml")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.urdf:" in r.stderr and words in r.stderr, r.stderr

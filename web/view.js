@@ -18,7 +18,7 @@
 // pixels with it). Nothing else is ever logged.
 import {
   AmbientLight, BoxGeometry, BufferAttribute, BufferGeometry, Color, CylinderGeometry, DirectionalLight,
-  DoubleSide, GridHelper, Group, Line, LineBasicMaterial, Matrix4, Mesh, MeshLambertMaterial, PerspectiveCamera,
+  DoubleSide, Group, Line, LineBasicMaterial, LineSegments, Matrix4, Mesh, MeshLambertMaterial, PerspectiveCamera,
   PlaneGeometry, Quaternion, Scene, SphereGeometry, TorusGeometry, Vector3, WebGLRenderer,
 } from "three";
 
@@ -135,13 +135,30 @@ S.contacts.forEach((c) => {
 const ext = F.extent;                                    // [xmin, xmax, ymin, ymax] of the paths (forward, left)
 const span = Math.max(ext[1] - ext[0], ext[3] - ext[2]) + 6 * size;
 const cx = 0.5 * (ext[0] + ext[1]), cy = 0.5 * (ext[2] + ext[3]);
-const plane = new Mesh(new PlaneGeometry(span, span), lambert("#d9dcd3"));
+// The plane is drawn first and writes no depth, so the grid and the paths lying on it always show:
+// a depth offset alone is below what a 16-bit depth buffer (software WebGL) resolves.
+const plane = new Mesh(new PlaneGeometry(span, span), lambert("#d9dcd3", { depthWrite: false }));
 plane.rotation.x = -Math.PI / 2;                        // into the world's x-z plane
-plane.position.set(cx, -0.001 * size, -cy);
+plane.position.set(cx, 0, -cy);
+plane.renderOrder = -2;
 scene.add(plane);
-const cell = Math.pow(10, Math.round(Math.log10(size)));
-const grid = new GridHelper(Math.ceil(span / cell) * cell, Math.ceil(span / cell), 0x9aa094, 0xb9beb2);
-grid.position.set(cx - (cx % cell), 0, -(cy - (cy % cell)));
+// The grid is short segments, one per cell side: a line as long as the grid that passes behind the
+// camera is dropped whole by some WebGL implementations (software rendering among them).
+let cell = Math.pow(10, Math.round(Math.log10(size)));
+while (span / cell > 160) cell *= span / cell > 800 ? 10 : 2;           // at most a few hundred cells a side
+const n = Math.ceil(span / cell), g0x = cx - (cx % cell) - 0.5 * n * cell, g0z = -(cy - (cy % cell)) - 0.5 * n * cell;
+const gridPts = new Float32Array(12 * n * (n + 1));
+let k = 0;
+for (let a = 0; a <= n; a++) {
+  for (let b = 0; b < n; b++) {                          // the side along x, then the side along z
+    gridPts.set([g0x + b * cell, 0, g0z + a * cell, g0x + (b + 1) * cell, 0, g0z + a * cell], k); k += 6;
+    gridPts.set([g0x + a * cell, 0, g0z + b * cell, g0x + a * cell, 0, g0z + (b + 1) * cell], k); k += 6;
+  }
+}
+const gridGeom = new BufferGeometry();
+gridGeom.setAttribute("position", new BufferAttribute(gridPts, 3));
+const grid = new LineSegments(gridGeom, new LineBasicMaterial({ color: 0xaeb3a7, depthWrite: false }));
+grid.renderOrder = -1;
 scene.add(grid);
 const paths = Object.entries(F.paths).map(([name, xy]) => {
   const pts = new Float32Array(3 * N);
@@ -150,7 +167,8 @@ const paths = Object.entries(F.paths).map(([name, xy]) => {
   }
   const geom = new BufferGeometry();
   geom.setAttribute("position", new BufferAttribute(pts, 3));
-  const line = new Line(geom, new LineBasicMaterial({ color: 0x30343a }));
+  const line = new Line(geom, new LineBasicMaterial({ color: 0x30343a, depthWrite: false }));
+  line.renderOrder = -1;
   line.name = name;
   scene.add(line);
   return geom;
@@ -188,7 +206,7 @@ function pose(t) {
 const canvas = document.getElementById("view");
 const renderer = new WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
 renderer.setPixelRatio(window.devicePixelRatio || 1);
-const camera = new PerspectiveCamera(40, 1, 0.01 * size, 400 * size + span);
+const camera = new PerspectiveCamera(40, 1, 0.05 * size, 400 * size + span);
 const heading = Math.atan2(F.heading[1], F.heading[0]);   // B0's initial heading (forward, left)
 const view = { azimuth: heading + Math.PI + 0.95, elevation: 0.42, distance: 4.2 * size };
 const target = new Vector3();
