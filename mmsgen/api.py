@@ -19,6 +19,7 @@ import os
 import shutil
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,7 +37,7 @@ PACKAGE = Path(__file__).resolve().parent
 
 
 __all__ = ["load", "generate", "compile", "open_model", "check_parameters", "Generated", "CompiledModel",
-           "ModelError", "UsageError", "StatusError", "RunFailed", "write_csv"]
+           "ModelError", "UsageError", "StatusError", "RunFailed", "ValidityWarning", "write_csv"]
 
 
 class UsageError(Exception):
@@ -304,6 +305,12 @@ class StatusError(RuntimeError):
         super().__init__(message or f"{function} returned status {status}: {status_text(status)}")
 
 
+class ValidityWarning(UserWarning):
+    """A run went on where the persistent-contact model is no longer physics (a contact would lift
+    off, or slip given its friction coefficient): its samples there have valid = 0, and
+    ``CompiledModel.last_events`` holds the located events."""
+
+
 class RunFailed(StatusError):
     """A simulation that stopped at a step the emitted code refused: ``t`` and ``xs`` hold the
     steps that succeeded (the initial state first), ``status`` why the next one failed."""
@@ -387,6 +394,7 @@ class CompiledModel:
         self.nx, self.nin, self.np = m["sizes"]["NX"], m["sizes"]["NIN"], m["sizes"]["NP"]
         self.states, self.outputs = m["states"], m["outputs"]
         self.param_names = [p[0] for p in m["params"]]
+        self.last_events = []           # the validity events of the last recorded simulate (ValidityWarning)
         self._workspaces = {}
         self.evaluations = 0     # rhs evaluations made through this object (rows, stepper stages)
         self._scale_fn = None    # the speed's scale as a function of p (speed_scale), parsed once
@@ -842,7 +850,9 @@ class CompiledModel:
         Returns
         -------
         dict
-            Column name -> array over the samples.
+            Column name -> array over the samples; with ``record``, ``valid`` is 0 where the
+            persistent-contact model is no longer physics, and a :class:`ValidityWarning` names
+            where that began (the located events in :attr:`last_events`).
 
         Raises
         ------
@@ -871,7 +881,16 @@ class CompiledModel:
         t = np.arange(steps + 1) * dt
         if not record:
             return {"t": t, "x": xs}
-        return self.record(t, xs, u, p)
+        lams = [self.dynamics(x, u, p)[1] for x in xs]         # once: for the validity and the columns
+        lost, flags = self.validity(t, xs, None, u, p, rtol, atol, lams=lams)
+        cols = self.record(t, xs, u, p, lams=lams)
+        cols["valid"] = flags
+        self.last_events = lost
+        if lost:            # never a run past its validity without a word
+            warnings.warn(ValidityWarning(f"the persistent-contact model stops being physics: {lost[0]}; "
+                                          f"{int((flags == 0).sum())} of {len(flags)} samples have valid = 0"),
+                          stacklevel=2)
+        return cols
 
     def run_scenario(self, x0, t_end: float, dt: float, stepper: str = "abm", p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(t, states, inputs): the scenario's input laws and the stepper run in C
@@ -1062,12 +1081,29 @@ def read_run_description(csv_path) -> dict:
     return data if isinstance(data, dict) else {}
 
 
-def write_csv(path, cols: dict, description: dict | None = None):
+def _ours(target: Path, marker: bytes) -> bool:
+    """Whether the regular file at ``target`` is one mmsgen writes (it starts with ``marker``)."""
+    try:
+        with open(target, "rb") as f:
+            return f.read(len(marker)) == marker
+    except OSError:
+        return False
+
+
+def write_csv(path, cols: dict, description: dict | None = None, force: bool = False):
     """The columns as CSV; ``description`` (run_description) goes to a sidecar <name>.json. Each
     file is written under a temporary name and renamed into place (a link at the path is
-    replaced, never followed); a path that cannot be written is a FileProblem naming it."""
+    replaced, never followed); a path that cannot be written is a FileProblem naming it. A regular
+    file already there that is not a run's CSV (or description) is kept, a FileProblem, unless
+    ``force``."""
     import io
     path = Path(path)
+    if not force:
+        for target, marker in ((path, b"t,"), (path.with_suffix(".json"), b'{\n "')):
+            if target.is_file() and not target.is_symlink() and not _ours(target, marker) \
+                    and (target == path or description is not None):
+                raise FileProblem(target, "exists and is not a run's " + ("CSV" if target == path else "description")
+                                  + " (--force replaces it)")
     names = list(cols)
     data = np.column_stack([np.asarray(cols[n], float) for n in names])
     text = io.StringIO()

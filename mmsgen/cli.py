@@ -286,9 +286,10 @@ def _friction_overrides(items) -> dict:
 @click.option("--friction", "friction", multiple=True, metavar="MU|CONTACT=MU",
               help="Coulomb coefficient of every contact, or of one; the run then reports slip (the model's "
                    "own 'friction' fields otherwise).")
+@click.option("--force", is_flag=True, help="Replace a file at OUT.csv (or its .json) that is not a run mmsgen wrote.")
 @quiet_option
 def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every, rtol, atol, stop_at, friction,
-             quiet):
+             force, quiet):
     """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs,
     normal forces, and a 'valid' flag: 0 where the persistent-contact model stops being physics)."""
     from . import api, events
@@ -334,7 +335,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
     cols = cm.record(t[rows], xs[rows], u, p, lams=[lams[i] for i in rows])
     cols["valid"] = flags[rows]
-    api.write_csv(out, cols, api.run_description(cm, p))
+    api.write_csv(out, cols, api.run_description(cm, p), force=force)
     if failure is not None:           # one line: the cause, where, and since when the model was not physics
         exc = failure
         raise api.StatusError("simulate", exc.status, message=(
@@ -555,8 +556,9 @@ def view(csv_path, out, model_path, params, force, quiet):
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Directory for the CSV and plots.")
 @click.option("--no-plots", is_flag=True, help="Write the CSV only.")
 @click.option("--view", "with_view", is_flag=True, help="Also write OUT/<name>.html, the run's 3D view (as mmsgen view).")
+@click.option("--force", is_flag=True, help="Replace files in OUT that are not the run's CSV, description or view.")
 @quiet_option
-def run(scenario_path, out_dir, no_plots, with_view, quiet):
+def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
     """Run a scenario entirely in C (input laws and stepper); write OUT/<name>.csv and its figures."""
     from pathlib import Path
     from . import api
@@ -577,7 +579,7 @@ def run(scenario_path, out_dir, no_plots, with_view, quiet):
     cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
     out = Path(out_dir)
     description = api.run_description(cm, p)
-    api.write_csv(out / f"{sc.name}.csv", cols, description)
+    api.write_csv(out / f"{sc.name}.csv", cols, description, force=force)
     files = []
     if not no_plots:
         standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
@@ -586,7 +588,7 @@ def run(scenario_path, out_dir, no_plots, with_view, quiet):
     if with_view:
         from .view import write_view
         page = write_view(out / f"{sc.name}.csv", out / f"{sc.name}.html", model=model,
-                          overrides=dict(zip(cm.param_names, map(float, p))))
+                          overrides=dict(zip(cm.param_names, map(float, p))), force=force)
     prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
              f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else "")
              + (f"; the 3D view: {page}" if with_view else ""))

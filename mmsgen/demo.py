@@ -86,7 +86,7 @@ def paper_table(out: Path):
         cols = cm.record(t, xs, us, p)
         cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
         description = api.run_description(cm, p)
-        api.write_csv(out / name / f"{name}.csv", cols, description)
+        api.write_csv(out / name / f"{name}.csv", cols, description, force=True)
         write_view(out / name / f"{name}.csv", out / name / f"{name}.html", force=True)
         plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
                           rates=description["velocities"], units=description["units"], labels=description["labels"])

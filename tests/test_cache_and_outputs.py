@@ -211,3 +211,17 @@ def test_a_csv_path_that_is_a_link_replaces_the_link(tmp_path):
 
 def test_a_csv_that_cannot_be_written(tmp_path):
     one_line_exit_2(simulate(tmp_path / "cache", tmp_path, "/proc/self/run.csv"), "/proc/self/run.csv")
+
+
+@pytest.mark.parametrize("target", ["notes.csv", "notes.json"])
+def test_simulate_keeps_a_file_it_did_not_write(tmp_path, target):
+    """-o notes.csv over someone's notes (or over the .json beside it) is refused with one line, and
+    the file kept; --force replaces it; a run's own CSV is replaced without asking."""
+    cache = tmp_path / "cache"
+    (tmp_path / target).write_text("my notes\n")
+    run = ["simulate", MODEL, "--duration", "0.1", "--dt", "0.01", "-o", tmp_path / "notes.csv", "-q"]
+    one_line_exit_2(mmsgen(*run, cache=cache), target, "not a run's")
+    assert (tmp_path / target).read_text() == "my notes\n"
+    assert mmsgen(*run, "--force", cache=cache).returncode == 0
+    assert (tmp_path / "notes.csv").read_text().startswith("t,")
+    assert mmsgen(*run, cache=cache).returncode == 0               # its own: replaced

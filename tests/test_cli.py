@@ -94,7 +94,7 @@ def test_a_failed_run_keeps_its_good_steps_and_says_why(tmp_path):
     """A slow bicycle falls: the run fails, exit 3, and the CSV holds every step before the failure,
     the message naming the time, the cause and where the vehicle was."""
     out = tmp_path / "fall.csv"
-    out.write_text("stale\n")                  # a CSV of an earlier run is replaced, not left in place
+    out.write_text("t,x\n0,0\n")               # a CSV of an earlier run is replaced, not left in place
     code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "6", "--dt", "0.001",
                            "-i", "V0y=0.5", "-i", "Omega0y=0.05", "-o", out, "-q")
     assert code == 3 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err

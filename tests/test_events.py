@@ -130,3 +130,23 @@ def test_friction_in_the_model_file(tmp_path):
     good.write_text(text.replace("type: disc_wheel, body: front_wheel", "type: disc_wheel, friction: 0.8, body: front_wheel"))
     model = api.load(good)
     assert [c.friction for c in model.contacts].count(0.8) == 1
+
+
+def test_the_python_api_says_when_a_run_leaves_the_models_validity():
+    """simulate() in Python: a falling bicycle's rear contact stops pushing; the run's columns flag
+    the samples (valid = 0), a ValidityWarning names the contact and the time, and last_events holds
+    the event; a run that stays valid says nothing."""
+    import warnings
+    from mmsgen import api
+    cm = api.open_model(ROOT / "models" / "bicycle_benchmark.yaml")
+    with pytest.warns(api.ValidityWarning, match=r"normal force on 'rear' reached zero.* samples have valid = 0"):
+        run = cm.simulate(cm.initial_state({"V0y": 1.0, "Omega0y": 0.5}), 0.8, 0.01)
+    assert run["valid"][0] == 1 and run["valid"][-1] == 0
+    assert cm.last_events and cm.last_events[0].contact == "rear"
+    lam_rear = run["normal_rear"]
+    first = int(np.argmax(run["valid"] == 0))
+    assert lam_rear[first - 1] > 0 >= lam_rear[first] - 1e-9      # the flag follows the normal force
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run = cm.simulate(cm.initial_state({"V0y": 4.6, "Omega0y": 0.5}), 2.0, 0.01)
+    assert run["valid"].all() and cm.last_events == []
