@@ -15,10 +15,12 @@ sensor's) costs nothing; a link that moves, with the links fixed to it, must hav
 What URDF cannot say comes from the overlay file:
 
     name: husky                      # optional: the model's name (default: the robot's)
-    base: base_link                  # optional: the root link (default: URDF's root)
+    base: base_link                  # optional: the base body (default: URDF's root; another link
+                                     # re-roots the tree there, joint_tree)
     gravity: 9.81                    # optional, m/s^2
     ground: {up: z, forward: x}      # optional (default REP 103: z up, x forward)
     drop: [imu_link]                 # optional: links left out with their joints (sensor frames)
+    snap_angles: 1.0e-4              # optional: rpy angles this close to a multiple of pi/2 become it
     contacts:                        # which links roll on the ground, and how
       - {name: front_left, link: front_left_wheel_link, type: disc_wheel, radius: 0.1651, axis: y}
     independent_velocities: [V0x, Omega0z]
@@ -26,8 +28,10 @@ What URDF cannot say comes from the overlay file:
     couplings: ...                   # passed to the model as written (models.md)
     outputs: ...
 
-Masses become parameters ``m_<link>`` and contact radii ``r_<contact>``, so ``-p`` and the FMU
-can vary them; every other number is written as URDF gives it.
+A ``<mimic>`` joint becomes a coupling (:func:`mimic_couplings`). Masses become parameters
+``m_<link>`` and contact radii ``r_<contact>``, so ``-p`` and the FMU can vary them; every other
+number is written as URDF gives it (snapped angles and leniently read lists are named in the
+written model's header).
 """
 from __future__ import annotations
 
@@ -40,6 +44,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .contacts import CONTACT_TYPES
 from .files import FileProblem, read_bounded
 from .model.errors import ModelError
 from .model.loader import read_yaml
@@ -157,6 +162,77 @@ def _parse(u: _Urdf, drop: set, snap: float | None = None):
     return {l.name: l for l in robot.robot.links}, {j.name: j for j in robot.robot.joints}, n_snapped
 
 
+def joint_tree(u: _Urdf, parent_of, y_joints, root, base):
+    """The tree rooted at ``base``: link -> (parent, joint name, type, T, unit axis or None), T the
+    pose of the link's frame in its parent's at zero joint coordinate; link -> E, the pose of a
+    link's new frame in its URDF frame, for the links whose frame re-rooting moves; and link -> the
+    axis of its own URDF joint in its new frame, for the links re-rooting turned around (a wheel's
+    axle, once its joint hangs the rest from it).
+
+    URDF's joint j sets child = parent . T_j . M_j(q), M_j the turn about (or slide along) a_j in
+    the child's frame. Re-rooted at ``base``, each joint on the path from base to the old root is
+    taken the other way: its URDF parent L' hangs from its URDF child L by M_j(q)^-1 T_j^-1. The
+    model's joints are a fixed pose followed by the motion, so L' gets the frame G' = L' . T_j (the
+    joint's frame, carried by L'); then G' = G . E_L^-1 . M_j(-q): the fixed pose E_L^-1 (E_L the
+    frame L itself was given, the identity at the base) and the motion about -a_j by the same
+    coordinate q, which keeps URDF's meaning and sign. What L' carries (its inertial, its other
+    children's joints, the overlay's contact points) is re-expressed in G'."""
+    up = {}
+    for child, (jname, j, parent) in parent_of.items():
+        yj = y_joints[jname]
+        jt = JOINT_TYPES[yj.type]
+        axis = None
+        if jt != "fixed":
+            axis = np.array([1.0, 0.0, 0.0] if yj.axis is None else yj.axis, float)
+            n = np.linalg.norm(axis)
+            if not n > 0:
+                u.fail(j.find("axis"), f"joint '{jname}'.axis", "the axis is zero")
+            axis = axis / n
+        up[child] = (parent, jname, jt, _transform(yj.origin), axis)
+    frame, own = {}, {}
+    if base == root:
+        return up, frame, own
+    path = [base]
+    while path[-1] != root:
+        path.append(up[path[-1]][0])
+    turned = {}
+    for lo, hi in zip(path, path[1:]):               # hi was lo's URDF parent
+        _, jname, jt, T, axis = up[lo]
+        frame[hi] = T
+        if axis is not None:                          # lo's own URDF joint axis, in lo's new frame
+            own[lo] = axis if lo == base else frame[lo][:3, :3].T @ axis
+        E_lo = frame.get(lo, np.eye(4))
+        turned[hi] = (lo, jname, jt, np.linalg.inv(E_lo), None if axis is None else -axis)
+    del up[base]
+    for ln, (parent, jname, jt, T, axis) in list(up.items()):
+        if parent in frame:                           # an off-path child of a moved frame
+            up[ln] = (parent, jname, jt, np.linalg.inv(frame[parent]) @ T, axis)
+    up.update(turned)
+    return up, frame, own
+
+
+def _reframed_inertial(inertial, E):
+    """(mass, centre, inertia at it) of a link, in its new frame E (pose in the URDF frame)."""
+    mass, com, I = inertial
+    if E is None:
+        return inertial
+    R, p = E[:3, :3], E[:3, 3]
+    return mass, R.T @ (com - p), R.T @ I @ R
+
+
+def _reframed(doc, path, value, E, is_point):
+    """An overlay point or direction given in a link's URDF frame, in the link's new frame E."""
+    from .model.loader import AXES
+    if isinstance(value, str) and value.strip() in AXES:
+        value = AXES[value.strip()]
+    if not (isinstance(value, (list, tuple)) and len(value) == 3
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in value)):
+        doc.fail(path, "with a re-rooted base, expected three numbers in the link's URDF frame")
+    v = np.asarray(value, float)
+    R, p = E[:3, :3], E[:3, 3]
+    return _vec(R.T @ (v - p) if is_point else R.T @ v)
+
+
 def _transform(origin) -> np.ndarray:
     return np.eye(4) if origin is None else np.asarray(origin, float)
 
@@ -235,20 +311,19 @@ def read_overlay(path) -> tuple[object, dict]:
     return doc, data
 
 
-def mimic_couplings(u: _Urdf, order, parent_of, y_joints, base) -> list:
+def mimic_couplings(u: _Urdf, jnames, y_joints) -> list:
     """URDF's ``<mimic joint multiplier offset>`` as couplings (a gear, a linkage written as one
-    joint following another): q = multiplier q_other + offset, the mimicking joint the follower."""
+    joint following another): q = multiplier q_other + offset, the mimicking joint the follower.
+    ``jnames``: the kept joints, in the order of the bodies."""
     out = []
-    for ln in order:
-        if ln == base:
-            continue
-        jname, j, _ = parent_of[ln]
-        m = j.find("mimic")
+    elements = u.named("joint")
+    moving = {jn for jn in jnames if y_joints[jn].type != "fixed"}
+    for jname in jnames:
+        m = elements[jname].find("mimic")
         if m is None:
             continue
         field = f"joint '{jname}'.mimic"
         other = m.get("joint")
-        moving = {parent_of[c][0] for c in order if c != base and y_joints[parent_of[c][0]].type != "fixed"}
         if y_joints[jname].type == "fixed":
             u.fail(m, field, "a fixed joint cannot follow another")
         if other == jname or other not in moving:
@@ -302,8 +377,8 @@ def import_urdf(urdf_path, overlay_path) -> str:
         u.fail(u.root, "robot", f"expected one root link, found {len(roots)}: {', '.join(roots) or 'none'} "
                                 "(a loop, or links that no joint connects)")
     base = ov.get("base", roots[0])
-    if base != roots[0]:
-        doc.fail(("base",), f"the base must be the URDF's root link '{roots[0]}' (re-rooting the tree is not supported)")
+    if not isinstance(base, str) or base not in kept:
+        doc.fail(("base",), f"no link '{base}' in {u.file}" + (" (it is dropped)" if base in drop else ""))
     for ln in kept:                 # every number checked, located, before yourdfpy reads them
         _check_inertial(u, links[ln])
     for child, (jname, j, _) in parent_of.items():
@@ -317,9 +392,13 @@ def import_urdf(urdf_path, overlay_path) -> str:
     if snap is not None and not (isinstance(snap, (int, float)) and not isinstance(snap, bool) and 0 < snap <= 0.01):
         doc.fail(("snap_angles",), "expected a tolerance in (0, 0.01] rad")
     y_links, y_joints, n_snapped = _parse(u, drop, snap)
+    up, frame, own_axis = joint_tree(u, parent_of, y_joints, roots[0], base)
+    below = {}
+    for ln, (parent, *_) in up.items():
+        below.setdefault(parent, []).append(ln)
     order, k = [base], 0            # parents before children, as the model file wants them
     while k < len(order):
-        order.extend(children.get(order[k], []))
+        order.extend(sorted(below.get(order[k], []), key=kept.index))
         k += 1
     seen = {}
     for ln in order:
@@ -329,11 +408,11 @@ def import_urdf(urdf_path, overlay_path) -> str:
         seen[ident] = ln
     # the bodies as URDF has them, fixed joints included: the loader merges those (model/fixed.py)
     params = {"g": {"value": float(_gravity(doc, ov)), "unit": "m/s^2", "description": "gravity"}}
-    inertial = {ln: _inertial_of(y_links[ln]) for ln in order}
+    inertial = {ln: _reframed_inertial(_inertial_of(y_links[ln]), frame.get(ln)) for ln in order}
     carrier = {}                    # each link's nearest ancestor that moves (itself if it does)
     for ln in order:
-        fixed = ln != base and y_joints[parent_of[ln][0]].type == "fixed"
-        carrier[ln] = carrier[parent_of[ln][2]] if fixed else ln
+        fixed = ln != base and up[ln][2] == "fixed"
+        carrier[ln] = carrier[up[ln][0]] if fixed else ln
     for ln in order:
         if carrier[ln] == ln and not sum(inertial[o][0] for o in order if carrier[o] == ln) > 0:
             what = "the base" if ln == base else "a link that moves"
@@ -344,19 +423,11 @@ def import_urdf(urdf_path, overlay_path) -> str:
         mass, com, I = inertial[ln]
         entry = {"name": identifier(ln)}
         if ln != base:
-            jname, j, parent = parent_of[ln]
-            yj = y_joints[jname]
-            T = _transform(yj.origin)
-            jt = JOINT_TYPES[yj.type]
+            parent, jname, jt, T, axis = up[ln]
             entry["parent"] = identifier(parent)
             entry["joint"] = {"type": jt, "origin": _vec(T[:3, 3]), "rotation": _mat(T[:3, :3])}
             if jt != "fixed":
-                axis = np.array([1.0, 0.0, 0.0] if yj.axis is None else yj.axis, float)
-                n = np.linalg.norm(axis)
-                if not n > 0:
-                    u.fail(j.find("axis"), f"joint '{jname}'.axis", "the axis is zero")
-                entry["joint"] = {"type": jt, "coordinate": identifier(jname), **entry["joint"],
-                                  "axis": _vec(axis / n)}
+                entry["joint"] = {"type": jt, "coordinate": identifier(jname), **entry["joint"], "axis": _vec(axis)}
         if mass > 0:
             pname = f"m_{identifier(ln)}"
             params[pname] = {"value": mass, "unit": "kg", "description": f"mass of link '{ln}'"}
@@ -381,6 +452,12 @@ def import_urdf(urdf_path, overlay_path) -> str:
         for key in ("center", "axis", "point", "direction", "angle_name", "crown", "friction"):   # checked by the loader, in the link's frame
             if key in c:
                 out[key] = c[key]
+        if "axis" not in c and ln in own_axis and c["type"] in CONTACT_TYPES and "axis" in CONTACT_TYPES[c["type"]].fields:
+            out["axis"] = _vec(own_axis[ln])         # a wheel's axle is its URDF joint's, which now points up the tree
+        if frame.get(ln) is not None:               # the link's frame moved by re-rooting: its points and axes follow
+            for key in ("center", "point", "axis", "direction"):
+                if key in c:
+                    out[key] = _reframed(doc, ("contacts", k, key), out[key], frame[ln], key in ("center", "point"))
         contacts.append(out)
     model = {"name": ov.get("name", identifier(u.root.get("name", "robot"))),
              "description": ov.get("description", f"imported from {Path(urdf_path).name} (URDF)"),
@@ -388,7 +465,7 @@ def import_urdf(urdf_path, overlay_path) -> str:
              "ground": ov.get("ground", {"up": "z", "forward": "x"}),
              "reference": ov.get("reference", ov.get("ground", {"up": "z", "forward": "x"})),
              "bodies": bodies, "contacts": contacts}
-    mimics = mimic_couplings(u, order, parent_of, y_joints, base)
+    mimics = mimic_couplings(u, [up[ln][1] for ln in order if ln != base], y_joints)
     if mimics or "couplings" in ov:
         if "couplings" in ov and not isinstance(ov["couplings"], list):
             doc.fail(("couplings",), "expected a list of couplings")

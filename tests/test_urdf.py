@@ -251,3 +251,49 @@ def test_a_bad_mimic_is_one_located_line(tmp_path, mimic, words):
         '<mimic joint="left_wheel_joint" multiplier="0.5" offset="0.1"/>', mimic))
     r = mmsgen("import-urdf", urdf, "--overlay", URDF / "mimic_drive.overlay.yaml", "-o", tmp_path / "m.yaml")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.urdf:" in r.stderr and words in r.stderr, r.stderr
+
+
+# -- re-rooting: the tree hung from another link ------------------------------------------------------------
+def test_the_bicycle_rerooted_at_its_front_wheel_is_the_same_machine(tmp_path_factory, bicycle):
+    """base: front_wheel turns two joints around (front_axle, steer). The same physical state, the
+    new base's pose and twist taken from the numeric reference's forward kinematics of the original,
+    has the same energy, and its joint coordinates (same names, signs and values) accelerate alike."""
+    from mmsgen.reference import Reference, quat_to_R
+    from mmsgen.rotations import rotation_to_quat
+    model1, cm1 = bicycle
+    d = tmp_path_factory.mktemp("reroot")
+    text = (URDF / "benchmark_bicycle.overlay.yaml").read_text()
+    text = text.replace("independent_velocities: [V0x, Omega0x, steerdot]\nspeed: V0x\n", "") + "base: front_wheel\n"
+    (d / "overlay.yaml").write_text(text)
+    r = mmsgen("import-urdf", URDF / "benchmark_bicycle.urdf", "--overlay", d / "overlay.yaml", "-o", d / "m.yaml", "-q")
+    assert r.returncode == 0, r.stderr
+    model2 = api.load(d / "m.yaml")
+    cm2 = api.compile(api.generate(model2), model2)
+    assert model2.bodies[0].name == "front_wheel" and [b.name for b in model2.bodies][1] == "fork"
+    ref = Reference(model1)
+    names1, names2 = cm1.states, cm2.states
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        x1 = cm1.initial_state({"V0x": float(rng.uniform(2, 6)), "Omega0x": float(rng.uniform(-0.5, 0.5)),
+                                "steerdot": float(rng.uniform(-1, 1)), "roll": float(rng.uniform(-0.3, 0.3)),
+                                "steer": float(rng.uniform(-0.5, 0.5)), "yaw": float(rng.uniform(-3, 3))})
+        s1 = dict(zip(names1, x1))
+        r_ = np.array([s1[c] for c in model1.coordinates])
+        v = np.array([s1[n] for n in model1.velocity_names])
+        (R, P), J = ref.poses(r_)[3], ref.jacobians(r_)[1][3]          # body 3: the front wheel
+        R_e0 = quat_to_R([s1[c] for c in ("quat_w", "quat_x", "quat_y", "quat_z")])
+        O0 = np.array([s1[c] for c in ("pos_x", "pos_y", "pos_z")])
+        twist = J @ v                                                   # (V, Omega) of the wheel, in its frame
+        s2 = dict(zip(("quat_w", "quat_x", "quat_y", "quat_z"), np.asarray(rotation_to_quat((R_e0 @ R).tolist()), float)))
+        s2.update(zip(("pos_x", "pos_y", "pos_z"), O0 + R_e0 @ P))
+        s2.update(zip(("V0x", "V0y", "V0z", "Omega0x", "Omega0y", "Omega0z"), twist))
+        for c in model1.coordinates:
+            s2[c], s2[c + "dot"] = s1[c], s1[c + "dot"]
+        x2 = np.array([s2[n] for n in names2], float)
+        p1, p2 = cm1.parameters(), cm2.parameters()
+        assert cm2.energy(x2, p2)[2] == pytest.approx(cm1.energy(x1, p1)[2], rel=1e-10)
+        h, vel = cm2.residuals(x2, p2)
+        assert np.max(np.abs(h)) < 1e-10 and np.max(np.abs(vel)) < 1e-9
+        xd1, xd2 = dict(zip(names1, cm1.rhs(x1, np.zeros(cm1.nin), p1))), dict(zip(names2, cm2.rhs(x2, np.zeros(cm2.nin), p2)))
+        for c in model1.coordinates:
+            assert xd2[c + "dot"] == pytest.approx(xd1[c + "dot"], rel=1e-8, abs=1e-8), c
