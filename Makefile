@@ -22,6 +22,10 @@ venv: $(STAMP)
 VIEW := mmsgen/web/view.js
 view: $(VIEW)
 $(VIEW): web/view.js web/package.json web/package-lock.json
+	@command -v npm >/dev/null 2>&1 || { \
+	  echo "installing nodejs and npm (Debian) to bundle the 3D viewer"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq nodejs npm >/dev/null; }
 	@command -v npm >/dev/null 2>&1 || { echo "make view: needs Node.js and npm (Debian: apt-get install npm)"; exit 1; }
 	cd web && npm ci --no-audit --no-fund --loglevel=error
 	mkdir -p mmsgen/web

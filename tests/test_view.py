@@ -241,3 +241,24 @@ def test_a_damaged_run_description_is_named_not_drawn(free_run, tmp_path, damage
     r = mmsgen("view", tmp_path / "run.csv", "-o", tmp_path / "run.html")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "run.json" in r.stderr and message in r.stderr, r.stderr
     assert not (tmp_path / "run.html").exists()
+
+
+def test_a_fall_is_flagged_on_the_page_where_the_csv_flags_it(tmp_path):
+    """A slow bicycle falls; once its rear contact stops pushing (the CSV's valid = 0), the page
+    shows its red banner over the view, and not before."""
+    r = mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", 0.8, "--dt", 0.01, "-i", "V0y=1",
+               "-i", "Omega0y=0.5", "-o", tmp_path / "fall.csv", "-q")
+    assert r.returncode == 0 and "stops being physics" in r.stderr, r.stderr
+    assert mmsgen("view", tmp_path / "fall.csv", "-o", tmp_path / "fall.html", "-q").returncode == 0
+    from mmsgen.analysis.plots import read_csv
+    cols = read_csv(tmp_path / "fall.csv")
+    bad = cols["t"][cols["valid"] == 0]
+    assert 0 < len(bad) < len(cols["t"])
+
+    def banner(img):          # the banner's red (#b3261e) in the page's top right corner
+        corner = img[5:40, -300:-10].reshape(-1, 3)
+        return int(np.sum((corner[:, 0] > 0.6) & (corner[:, 1] < 0.25) & (corner[:, 2] < 0.25)))
+    before, _, others = browse(tmp_path / "fall.html", tmp_path, float(cols["t"][5]))
+    after, _, more = browse(tmp_path / "fall.html", tmp_path, float(bad[-1]))
+    assert others == [] and more == []
+    assert banner(before) == 0 and banner(after) > 500
