@@ -78,7 +78,13 @@ def scene(model, overrides: dict | None = None) -> dict:
             entry[key] = _vec(val, values) if isinstance(val, tuple) else _num(val, values)
         entry.setdefault("crown", 0.0)
         contacts.append(entry)
+    readouts = [{"name": "roll", "unit": "rad"}, {"name": "pitch", "unit": "rad"}]
+    if model.speed is not None:
+        readouts.append({"name": model.speed, "unit": "m/s" if list(model.velocity_names).index(model.speed) < 3
+                         else "rad/s"})
+    readouts += [{"name": o.name, "unit": o.unit or ""} for o in model.outputs]
     return {"model": model.name, "bodies": bodies, "contacts": contacts, "size": _size(bodies, contacts),
+            "readouts": readouts,
             "ground": {"up": _vec(model.ground.up, values), "forward": _vec(model.ground.forward, values)},
             "reference_forward": _vec(model.reference.forward, values)}
 
@@ -135,6 +141,8 @@ def frames(cols: dict, sc: dict, source: str = "the run") -> dict:
            "heading": _heading(cols, sc)}
     if "valid" in cols:
         out["valid"] = [int(v) for v in np.asarray(cols["valid"])[rows]]
+    out["readouts"] = [{"name": r["name"], "unit": r["unit"], "values": _rounded(cols[r["name"]][rows])}
+                       for r in sc.get("readouts", []) if r["name"] in cols]      # shown beside the clock
     return out
 
 
@@ -249,6 +257,10 @@ def scene_problem(sc: dict) -> str | None:
     if not isinstance(sc.get("model"), str) or not isinstance(bodies, list) or not bodies \
             or not isinstance(contacts, list):
         return "needs 'model', a non-empty 'bodies' list and a 'contacts' list"
+    readouts = sc.get("readouts", [])
+    if not isinstance(readouts, list) or not all(isinstance(r, dict) and isinstance(r.get("name"), str)
+                                                  and isinstance(r.get("unit"), str) for r in readouts):
+        return "'readouts' must be a list of {name, unit}"
     if not (_finite(sc.get("size")) and sc["size"] > 0):
         return "'size' must be a positive number"
     ground = sc.get("ground")

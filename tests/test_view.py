@@ -262,3 +262,20 @@ def test_a_fall_is_flagged_on_the_page_where_the_csv_flags_it(tmp_path):
     after, _, more = browse(tmp_path / "fall.html", tmp_path, float(bad[-1]))
     assert others == [] and more == []
     assert banner(before) == 0 and banner(after) > 500
+
+
+def test_the_readouts_beside_the_clock_are_the_csvs(free_run, tmp_path):
+    """roll, pitch, the forward speed and the model's named outputs (steer) as the page shows them at
+    t = 2.5 s (the DOM after its script ran), against the CSV's columns."""
+    r = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}", "--window-size=900,600",
+                        "--dump-dom", f"{(free_run / 'free.html').resolve().as_uri()}#t=2.5"],
+                       capture_output=True, text=True, timeout=180)
+    hud = re.search(r'<div id="hud">([^<]*)</div>', r.stdout)
+    assert hud, r.stdout[-500:]
+    shown = {m[1]: float(m[2]) for m in re.finditer(r"(\w+) (-?[0-9.]+)", hud[1])}
+    from mmsgen.analysis.plots import read_csv
+    cols = read_csv(free_run / "free.csv")
+    i = int(np.argmin(abs(cols["t"] - 2.5)))
+    assert set(shown) == {"roll", "pitch", "V0y", "steer"}
+    for name, value in shown.items():
+        assert value == pytest.approx(cols[name][i], abs=5.1e-4), name

@@ -235,7 +235,7 @@ const hash = new URLSearchParams(window.location.hash.slice(1));
 // -- controls: slider, play and pause, speed ------------------------------------------------------------
 const slider = document.getElementById("time"), button = document.getElementById("play");
 const speedSel = document.getElementById("speed"), label = document.getElementById("clock");
-const invalid = document.getElementById("invalid");
+const invalid = document.getElementById("invalid"), hud = document.getElementById("hud");
 const t0 = F.t[0], t1 = F.t[N - 1];
 slider.min = t0; slider.max = t1; slider.step = (t1 - t0) / 2000 || 1;
 let now = t0, playing = true, last = null;
@@ -257,6 +257,11 @@ function show(t) {
   }
   slider.value = now;
   label.textContent = `t = ${now.toFixed(3)} s of ${t1.toFixed(3)} s`;
+  const [k, w] = frameAt(now);                           // the run's readouts at this time (roll, speed, outputs)
+  hud.textContent = F.readouts.map((r) => {
+    const v = lerp(r.values, k, w);
+    return `${r.name} ${(Math.abs(v) < 5e-4 ? 0 : v).toFixed(3)}${r.unit ? " " + r.unit : ""}`;
+  }).join(" \u00b7 ");
   invalid.hidden = !(F.valid && F.valid[i] === 0);
 }
 
