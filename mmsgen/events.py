@@ -10,7 +10,9 @@ that began, and ``--stop-at`` can end the run there.
 An event is the first time t at which a guard g(t) reaches zero from the side it started on:
 
     an output reaching a bound     'roll=1'  g = roll - 1          '|roll|=1'  g = |roll| - 1
-    lift-off of a contact          'liftoff' g = N_c               (each contact)
+    lift-off of a contact          'liftoff' g = N_c               (each contact; with redundant
+                                                                    rows, the best least N over the
+                                                                    admissible loads: load_margin)
     slip onset                     'slip'    g = mu_c N_c - |T_c|  (each contact with a mu)
 
 It is found between two recorded states (a sign change of g), then located by Brent's method on
@@ -27,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from .layout import QUAT
+from .layout import QUAT, joints
 from .rotations import quat_to_R
 
 KINDS = ("output", "liftoff", "slip")
@@ -116,19 +118,91 @@ def contact_forces(cm, x, lam) -> tuple[np.ndarray, np.ndarray]:
 
 
 def redundant_contacts(cm) -> set:
-    """Contacts with a dropped row: their forces are not unique, so lift-off and slip are not
-    decided for them."""
+    """Contacts with a dropped row: their forces are not unique, so slip is not decided for them
+    (lift-off is, by :func:`load_margin`)."""
     dropped = {lab.rsplit("_", 1)[0] for lab in cm.meta["redundant_rows"]}
     return {c.name for c in cm.model.contacts if c.name in dropped}
 
 
-def guards(cm, spec: EventSpec, friction: dict, x, lam, y) -> list:
-    """(label, contact, g) of each guard of ``spec`` at one state."""
+GROUP = "*"                    # the guard of every contact at once, where the multipliers are not unique
+
+
+def _normals_map(cm, x) -> np.ndarray:
+    """A with N = A lambda: each contact's normal force from the multipliers (contact_forces)."""
+    up0 = quat_to_R(np.asarray(x[QUAT], float)).T @ np.asarray(cm.meta["ground_up"], float)
+    up0 /= np.linalg.norm(up0)
+    A = np.zeros((len(cm.model.contacts), len(cm.meta["lambdas"])))
+    for i, (_, k, directions, _) in enumerate(contact_rows(cm.model)):
+        if directions == ("axes",):
+            A[i, k:k + 3] = up0
+        else:
+            A[i, k] = 1.0
+    return A
+
+
+def load_margin(cm, x, lam, p) -> tuple[float, str]:
+    """Where the contacts' multipliers are not unique (redundant rows), the largest least normal
+    force over every multiplier the constraints admit, and the contact that limits it.
+
+    The C reports one solution lambda_p of (9), zero on the dropped rows; every lambda_p + Z s with
+    G^T Z = 0 (G: the rows of (10) with the multipliers in F0's axes) exerts the same force on the
+    vehicle, and the rigid model cannot tell them apart. Lift-off is that none of them has every
+    normal force pushing: max over s of min_i N_i(lambda_p + Z s) < 0, a linear programme (closed
+    form when the normals vary along one direction, as for four wheels on a plane)."""
+    A = _normals_map(cm, x)
+    a = A @ np.asarray(lam, float)
+    kin = _kinematics(cm)
+    names = [c.name for c in cm.model.contacts]
+    values = [float(p[cm.param_names.index(q.name)]) for q in cm.model.parameters]
+    R = quat_to_R(np.asarray(x[QUAT], float))
+    r = np.asarray(x[joints(cm.model.n_joints)], float)
+    G = kin.rows_f0_at(R, r, values)
+    U, S, _ = np.linalg.svd(G)
+    rank = int(np.sum(S > S[0] * 1e-9)) if len(S) else 0
+    B = A @ U[:, rank:]                                   # how each normal moves along the null directions
+    scale = max(1.0, float(np.abs(a).max(initial=0.0)))
+    if B.size == 0 or np.abs(B).max() <= 1e-12:
+        i = int(np.argmin(a))
+        return float(a[i]), names[i]
+    u, sv, vt = np.linalg.svd(B, full_matrices=False)
+    keep = sv > sv[0] * 1e-9
+    B = u[:, keep] * sv[keep]                             # the directions that move the normals at all
+    if B.shape[1] == 1:                                   # max_s min_i (a_i + b_i s): at a crossing
+        b = B[:, 0]
+        best, s_best = -np.inf, 0.0
+        cands = [0.0] + [(a[j] - a[i]) / (b[i] - b[j]) for i in range(len(a)) for j in range(i)
+                         if abs(b[i] - b[j]) > 1e-12 * max(1.0, abs(b[i]), abs(b[j]))]
+        for s_ in cands:
+            v = float(np.min(a + b * s_))
+            if v > best:
+                best, s_best = v, s_
+        N = a + b * s_best
+    else:
+        k = B.shape[1]                                    # max t subject to a + B s >= t
+        res = scipy.optimize.linprog(np.r_[np.zeros(k), -1.0], A_ub=np.c_[-B, np.ones(len(a))], b_ub=a,
+                                     bounds=[(None, None)] * k + [(None, 10 * scale)], method="highs")
+        N = a + B @ res.x[:k] if res.status == 0 else a
+    i = int(np.argmin(N))
+    return float(N[i]), names[i]
+
+
+def _kinematics(cm):
+    """The numeric rows of (10) of cm's model (made once per compiled model; symbolic work)."""
+    if getattr(cm, "_rows_kinematics", None) is None:
+        from .partition import kinematics
+        cm._rows_kinematics = kinematics(cm.model)
+    return cm._rows_kinematics
+
+
+def guards(cm, spec: EventSpec, friction: dict, x, lam, y, p=None) -> list:
+    """(label, contact, g) of each guard of ``spec`` at one state (``p``: the run's parameters)."""
     if spec.kind == "output":
         v = float(y[cm.outputs.index(spec.output)])
         return [(None, None, (abs(v) if spec.absolute else v) - spec.level)]
     N, T = contact_forces(cm, x, lam)
     skip = redundant_contacts(cm)
+    if spec.kind == "liftoff" and skip:                  # one guard: can the contacts all push?
+        return [("liftoff", GROUP, load_margin(cm, x, lam, cm.parameters() if p is None else p)[0])]
     out = []
     for (name, *_), n, t in zip(contact_rows(cm.model), N, T):
         if name in skip:
@@ -171,7 +245,7 @@ def locate(cm, t, xs, specs, friction, p, u, rtol=None, atol=None, lams=None, ys
         first = {}
         g0 = None
         for k in range(n):
-            gs = guards(cm, spec, friction, xs[k], lams[k], ys[k])
+            gs = guards(cm, spec, friction, xs[k], lams[k], ys[k], p)
             if g0 is None:
                 g0 = {(lab, c): g for lab, c, g in gs}
                 continue
@@ -206,7 +280,7 @@ def _refine(cm, spec, friction, lab, contact, t, xs, k, u, p, rtol, atol) -> Eve
     def g(tau):
         x = state_at(tau)
         lam, y = _sample(cm, x, u, p)
-        for lb, c, v in guards(cm, spec, friction, x, lam, y):
+        for lb, c, v in guards(cm, spec, friction, x, lam, y, p):
             if lb == lab and c == contact:
                 return v
         raise AssertionError("guard vanished")
@@ -223,7 +297,12 @@ def _refine(cm, spec, friction, lab, contact, t, xs, k, u, p, rtol, atol) -> Eve
         what += f" (not located: the run's samples bracket it, the re-integration does not; within {b - a:.3g} s)"
     else:
         te = scipy.optimize.brentq(g, a, b, xtol=TIME_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
-    return Event(spec, te, what, contact, state_at(te))
+    xe = state_at(te)
+    if contact == GROUP:        # name the contact that can no longer push, however the load is shared
+        suffix = what[len(describe(cm, spec, GROUP)):]
+        contact = load_margin(cm, xe, _sample(cm, xe, u, p)[0], p)[1]
+        what = describe(cm, spec, contact) + " (however the redundant contacts share the load)" + suffix
+    return Event(spec, te, what, contact, xe)
 
 
 def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tuple[list, np.ndarray]:
@@ -239,10 +318,37 @@ def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tupl
     for k, (x, lam) in enumerate(zip(xs, lams)):
         N, T = contact_forces(cm, x, lam)
         tol = LOAD_TOL * max(1.0, float(np.abs(N).max(initial=0.0)))     # rounding of a contact without load
+        if skip and N.min(initial=0.0) < -tol and load_margin(cm, x, lam, p)[0] < -tol:
+            flags[k] = 0        # not one of the multipliers the redundant rows admit has every contact pushing
         for (name, *_), nk, tk in zip(contact_rows(cm.model), N, T):
             if name in skip:
                 continue
-            if nk < -tol or (name in friction and tk > friction[name] * nk + tol):
+            if (nk < -tol and not skip) or (name in friction and tk > friction[name] * nk + tol):
                 flags[k] = 0
     events = locate(cm, t, xs, specs, friction, p, u, rtol, atol, lams, ys) if not flags.all() else []
+    if not flags.all() and (not events or events[0].t > t[int(np.argmin(flags))]):
+        events.insert(0, _flagged(cm, t, xs, lams, flags, friction, p))
     return events, flags
+
+
+def _flagged(cm, t, xs, lams, flags, friction, p) -> Event:
+    """The first flagged sample as an event, where no guard crossed zero before it: a contact that
+    pulled (or slid) from the start of the run, or from a sample on."""
+    k = int(np.argmin(flags))
+    x, lam = xs[k], lams[k]
+    N, T = contact_forces(cm, x, lam)
+    spec = EventSpec("liftoff", "liftoff")
+    if redundant_contacts(cm) and N.min(initial=0.0) < 0:
+        contact = load_margin(cm, x, lam, p)[1]
+        what = describe(cm, spec, contact) + " (however the redundant contacts share the load)"
+    else:
+        names = [c.name for c in cm.model.contacts]
+        slipping = [n for n, nk, tk in zip(names, N, T) if n in friction and tk > friction[n] * nk]
+        if N.min(initial=0.0) >= 0 and slipping:
+            spec = EventSpec("slip", "slip")
+            contact = slipping[0]
+        else:
+            contact = names[int(np.argmin(N))]
+        what = describe(cm, spec, contact)
+    what += " (not located: " + ("from the start of the run)" if k == 0 else "no guard crossed zero before this sample)")
+    return Event(spec, float(t[k]), what, contact, np.asarray(x, float))

@@ -66,6 +66,8 @@ class Kinematics:
     rows_at: object            # (R_e0, r) -> the rows at that configuration (numpy, m x N)
     heights_at: object         # (R_e0, r) -> the contact heights above O0
     residuals_of: object       # state x -> the holonomic residuals (heights, then couplings' phi)
+    rows_f0_at: object = None  # (R_e0, r, parameter values) -> the rows with each contact's turned into F0's
+    #                            axes, as the multipliers lambda are reported (m x N)
 
 
 def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
@@ -89,6 +91,8 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     rows_f = scope.numeric([e for row in rows for e in row], list(sigma) + r_syms + params)
     heights_f = scope.numeric(holonomic[:len(model.contacts)], list(sigma) + r_syms + params + pos)
     residuals_f = scope.numeric(holonomic, q + pos + r_syms + params)
+    turns = [e for k in cons.kin if k.to_reference is not None for row in k.to_reference for e in row]
+    rows_f0_f = scope.numeric([e for row in rows for e in row] + turns, list(sigma) + r_syms + params)
     up = vector(model.ground.up)
     n = model.n_joints
 
@@ -101,8 +105,18 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     def residuals_of(x):
         x = np.asarray(x, dtype=float)
         return np.array(residuals_f(*x[QUAT], *x[POS], *x[joints(n)], *defaults), dtype=float)
+    def rows_f0_at(R, r, values):
+        out = np.array(rows_f0_f(*(R.T @ up), *r, *values), dtype=float)
+        C, j, k0 = out[:len(rows) * N].reshape(len(rows), N), len(rows) * N, 0
+        for k in cons.kin:          # lambda = to_reference mu, so G^T lambda = C^T mu for G = to_reference C
+            n_rows = len(k.rows)
+            if k.to_reference is not None:
+                C[k0:k0 + n_rows] = out[j:j + 9].reshape(3, 3) @ C[k0:k0 + n_rows]
+                j += 9
+            k0 += n_rows
+        return C
     pattern = np.array([[e != 0 for e in row] for row in rows], dtype=bool).reshape(len(rows), N)
-    return Kinematics(pattern, cons.labels, rows_at, heights_at, residuals_of)
+    return Kinematics(pattern, cons.labels, rows_at, heights_at, residuals_of, rows_f0_at)
 
 
 def sample_configuration(model: Model, kin: Kinematics):

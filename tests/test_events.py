@@ -150,3 +150,39 @@ def test_the_python_api_says_when_a_run_leaves_the_models_validity():
         warnings.simplefilter("error")
         run = cm.simulate(cm.initial_state({"V0y": 4.6, "Omega0y": 0.5}), 2.0, 0.01)
     assert run["valid"].all() and cm.last_events == []
+
+
+def test_liftoff_of_a_redundant_set_is_decided_over_every_load_sharing_it_admits():
+    """cart4 stands on four wheels (three of its twelve rows redundant): the multipliers the C
+    reports (zero on the dropped rows) are one of a family that exerts the same force. Lift-off is
+    that no member has every normal force pushing. The margin (the largest least normal force over
+    the family) against an independent computation: the numeric reference's own rows in F0's axes,
+    SciPy's null space of their transpose, and a dense scan along it; and the run is valid where the
+    reported solution alone had a wheel pulling."""
+    import scipy.linalg
+    from mmsgen.reference import Reference, quat_to_R
+    cm = api.open_model(ROOT / "models" / "cart4.yaml")
+    p = cm.parameters()
+    x0 = cm.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5}, p)
+    run = cm.simulate(x0, 2.0, 1e-3, record=False)
+    ref = Reference(cm.model)
+    up = np.array([float(c) for c in cm.model.ground.up])
+    pulled = 0
+    for x in run["x"][::40]:
+        lam = cm.dynamics(x, np.zeros(cm.nin), p)[1]
+        margin, _ = events.load_margin(cm, x, lam, p)
+        R = quat_to_R(x[:4])
+        C = ref.constraint_matrix(R, x[7:7 + cm.model.n_joints])
+        Z = scipy.linalg.null_space(C.T, rcond=1e-9)
+        up0 = R.T @ up
+        A = np.zeros((4, len(lam)))
+        for i in range(4):
+            A[i, 3 * i:3 * i + 3] = up0
+        a, B = A @ lam, A @ Z
+        d = np.linalg.svd(B)[2][0]                  # the one direction along which the normals move
+        b = B @ d
+        s = np.linspace(-1, 1, 200001) * 4 * np.abs(a).max() / max(np.abs(b).max(), 1e-300)
+        scanned = np.max(np.min(a[:, None] + b[:, None] * s[None, :], axis=0))
+        assert margin == pytest.approx(scanned, abs=1e-4 * np.abs(a).max()), (margin, scanned)
+        pulled += a.min() < -1e-6 * np.abs(a).max() and margin > 0
+    assert pulled > 0              # the old test, on the reported solution alone, flagged these states
