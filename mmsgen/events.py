@@ -338,17 +338,15 @@ def _flagged(cm, t, xs, lams, flags, friction, p) -> Event:
     x, lam = xs[k], lams[k]
     N, T = contact_forces(cm, x, lam)
     spec = EventSpec("liftoff", "liftoff")
-    if redundant_contacts(cm) and N.min(initial=0.0) < 0:
-        contact = load_margin(cm, x, lam, p)[1]
-        what = describe(cm, spec, contact) + " (however the redundant contacts share the load)"
+    when = "from the start of the run" if k == 0 else "from this sample on (no guard crossed zero before it)"
+    names = [c.name for c in cm.model.contacts]
+    slipping = [n for n, nk, tk in zip(names, N, T) if n in friction and tk > friction[n] * nk]
+    if N.min(initial=0.0) >= 0 and slipping:
+        spec, contact = EventSpec("slip", "slip"), slipping[0]
+        what = f"the ground force on '{contact}' is outside its friction cone {when} (slip)"
     else:
-        names = [c.name for c in cm.model.contacts]
-        slipping = [n for n, nk, tk in zip(names, N, T) if n in friction and tk > friction[n] * nk]
-        if N.min(initial=0.0) >= 0 and slipping:
-            spec = EventSpec("slip", "slip")
-            contact = slipping[0]
-        else:
-            contact = names[int(np.argmin(N))]
-        what = describe(cm, spec, contact)
-    what += " (not located: " + ("from the start of the run)" if k == 0 else "no guard crossed zero before this sample)")
+        shared = bool(redundant_contacts(cm))
+        contact = load_margin(cm, x, lam, p)[1] if shared else names[int(np.argmin(N))]
+        what = (f"the normal force on '{contact}' is below zero {when} (lift-off: the contact pulls on the ground"
+                + (", however the redundant contacts share the load)" if shared else ")"))
     return Event(spec, float(t[k]), what, contact, np.asarray(x, float))

@@ -186,3 +186,21 @@ def test_liftoff_of_a_redundant_set_is_decided_over_every_load_sharing_it_admits
         assert margin == pytest.approx(scanned, abs=1e-4 * np.abs(a).max()), (margin, scanned)
         pulled += a.min() < -1e-6 * np.abs(a).max() and margin > 0
     assert pulled > 0              # the old test, on the reported solution alone, flagged these states
+
+
+def test_a_contact_pulling_from_the_start_is_reported_not_called_valid(tmp_path):
+    """The snakeboard's swinging start (V0x 1, rotor 1 rad/s, platforms at 0.2 and -0.1) has a side
+    support pulling in every load sharing its redundant rows admit: no guard crosses zero, yet the
+    run is not physics from t = 0; the summary must not say 'valid throughout'."""
+    cm = api.open_model(MODELS / "snakeboard.yaml")
+    p = cm.parameters()
+    x0 = cm.initial_state({"V0x": 1.0, "psidot": 1.0, "phif": 0.2, "phib": -0.1}, p)
+    lam = cm.dynamics(x0, np.zeros(cm.nin), p)[1]
+    assert events.load_margin(cm, x0, lam, p)[0] < -1.0
+    with pytest.warns(api.ValidityWarning, match="below zero from the start of the run"):
+        run = cm.simulate(x0, 0.5, 1e-3)
+    assert run["valid"][0] == 0 and cm.last_events[0].t == 0.0
+    r = subprocess.run([sys.executable, "-m", "mmsgen.cli", "simulate", MODELS / "snakeboard.yaml", "--duration", "0.5",
+                        "--dt", "0.001", "-i", "V0x=1", "-i", "psidot=1", "-i", "phif=0.2", "-i", "phib=-0.1",
+                        "-o", tmp_path / "sb.csv"], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0 and "valid throughout" not in r.stderr and "contacts valid until t = 0 s" in r.stderr, r.stderr
