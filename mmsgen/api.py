@@ -28,7 +28,7 @@ import numpy as np
 from . import __version__
 from . import layout
 from .build import build, cache_dir
-from .files import FileProblem, atomic_write, read_bounded, sha256, write_files
+from .files import FileProblem, atomic_write, read_bounded, sha256, starts_with, write_files
 from .codegen.emit import BATCHED, initial_values
 from .model.loader import ModelError, load_model
 from .model.schema import Model
@@ -887,9 +887,8 @@ class CompiledModel:
         cols["valid"] = flags
         self.last_events = lost
         if lost:            # never a run past its validity without a word
-            warnings.warn(ValidityWarning(f"the persistent-contact model stops being physics: {lost[0]}; "
-                                          f"{int((flags == 0).sum())} of {len(flags)} samples have valid = 0"),
-                          stacklevel=2)
+            from .events import report
+            warnings.warn(ValidityWarning(report(lost, flags, "samples")), stacklevel=2)
         return cols
 
     def run_scenario(self, x0, t_end: float, dt: float, stepper: str = "abm", p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -944,14 +943,16 @@ class CompiledModel:
         return events.locate(self, np.asarray(t), np.asarray(xs), parsed, friction, p, u, rtol, atol)
 
     def validity(self, t, xs, friction: dict | None = None, u=None, p=None, rtol: float | None = None,
-                 atol: float | None = None, lams=None) -> tuple[list, np.ndarray]:
+                 atol: float | None = None, lams=None, located: bool = True) -> tuple[list, np.ndarray]:
         """(events that end the persistent-contact model's validity, flag per sample: 1 valid):
         a normal force reaching zero (lift-off) or, with friction coefficients, a contact force
-        leaving its cone (slip). ``lams``: the multipliers at the samples, if already computed."""
+        leaving its cone (slip). ``lams``: the multipliers at the samples, if already computed;
+        ``located=False`` for inputs that vary in time (the first flagged sample is the event)."""
         from . import events
         p = self.parameters() if p is None else p
         friction = self.friction() if friction is None else friction
-        return events.validity(self, np.asarray(t), np.asarray(xs), friction, p, u, lams=lams, rtol=rtol, atol=atol)
+        return events.validity(self, np.asarray(t), np.asarray(xs), friction, p, u, lams=lams, rtol=rtol, atol=atol,
+                               located=located)
 
     def record(self, t, xs, u, p, lams=None) -> dict:
         """The CSV's columns at the states xs; ``lams``: their multipliers, if already computed."""
@@ -1081,15 +1082,6 @@ def read_run_description(csv_path) -> dict:
     return data if isinstance(data, dict) else {}
 
 
-def _ours(target: Path, marker: bytes) -> bool:
-    """Whether the regular file at ``target`` is one mmsgen writes (it starts with ``marker``)."""
-    try:
-        with open(target, "rb") as f:
-            return f.read(len(marker)) == marker
-    except OSError:
-        return False
-
-
 def write_csv(path, cols: dict, description: dict | None = None, force: bool = False):
     """The columns as CSV; ``description`` (run_description) goes to a sidecar <name>.json. Each
     file is written under a temporary name and renamed into place (a link at the path is
@@ -1100,7 +1092,7 @@ def write_csv(path, cols: dict, description: dict | None = None, force: bool = F
     path = Path(path)
     if not force:
         for target, marker in ((path, b"t,"), (path.with_suffix(".json"), b'{\n "')):
-            if target.is_file() and not target.is_symlink() and not _ours(target, marker) \
+            if target.is_file() and not target.is_symlink() and not starts_with(target, marker) \
                     and (target == path or description is not None):
                 raise FileProblem(target, "exists and is not a run's " + ("CSV" if target == path else "description")
                                   + " (--force replaces it)")

@@ -344,9 +344,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
             + (f"; the persistent-contact model had stopped being physics at t = {lost[0].t:.10g} s "
                f"({lost[0].what})" if lost else ""))) from None
     if lost:                          # even with -q: never a run past its validity without a word
-        click.echo(f"mmsgen: warning: the persistent-contact model stops being physics: {lost[0]}"
-                   + (f" (then {'; '.join(str(e) for e in lost[1:3])})" if len(lost) > 1 else "")
-                   + f"; {int((flags == 0).sum())} of {len(flags)} rows have valid = 0 in {out}", err=True)
+        click.echo(f"mmsgen: warning: {events.report(lost, flags, f'rows in {out}')}", err=True)
     if stopped and not quiet:
         click.echo(f"  stopped: {stopped[0]} (--stop-at {stopped[0].spec.text})", err=True)
     if not quiet:
@@ -456,11 +454,6 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
             click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
 
 
-def _starts_with(path, marker: bytes) -> bool:
-    with open(path, "rb") as f:
-        return f.read(len(marker)) == marker
-
-
 @cli.command("import-urdf")
 @click.argument("urdf_path", metavar="ROBOT.urdf", type=click.Path(dir_okay=False))
 @click.option("--overlay", "overlay", required=True, type=click.Path(dir_okay=False), metavar="CONTACTS.yaml",
@@ -477,12 +470,12 @@ def import_urdf(urdf_path, overlay, out, force, quiet):
     from pathlib import Path
     from . import api
     from . import urdf as urdf_mod
-    from .files import FileProblem, atomic_write
+    from .files import FileProblem, atomic_write, starts_with
     text = urdf_mod.import_urdf(urdf_path, overlay)
     target = Path(out)
     if target.is_dir():
         raise FileProblem(target, "is a directory")
-    if target.exists() and not force and not _starts_with(target, b"# Imported by mmsgen import-urdf"):
+    if target.exists() and not force and not starts_with(target, b"# Imported by mmsgen import-urdf"):
         raise FileProblem(target, "exists and was not written by mmsgen import-urdf (--force replaces it)")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -575,7 +568,10 @@ def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
     t0 = time.perf_counter()
     t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
     elapsed = time.perf_counter() - t0
-    cols = cm.record(t, xs, us, p)
+    lams = [cm.dynamics(x, uk, p)[1] for x, uk in zip(xs, us)]     # once: for the validity and the CSV
+    lost, flags = cm.validity(t, xs, None, None, p, lams=lams, located=False)
+    cols = cm.record(t, xs, us, p, lams=lams)
+    cols["valid"] = flags
     cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
     out = Path(out_dir)
     description = api.run_description(cm, p)
@@ -589,6 +585,10 @@ def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
         from .view import write_view
         page = write_view(out / f"{sc.name}.csv", out / f"{sc.name}.html", model=model,
                           overrides=dict(zip(cm.param_names, map(float, p))), force=force)
+    if lost:                          # even with -q: never a run past its validity without a word
+        from .events import report
+        csv_path = out / f"{sc.name}.csv"
+        click.echo(f"mmsgen: warning: {report(lost, flags, f'rows in {csv_path}')}", err=True)
     prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
              f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else "")
              + (f"; the 3D view: {page}" if with_view else ""))

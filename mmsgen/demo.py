@@ -83,7 +83,13 @@ def paper_table(out: Path):
         t, xs, us = cm.run_scenario(x0, 5.0, 0.005, "abm", p)
         t5 = time.perf_counter() - t0
         t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
-        cols = cm.record(t, xs, us, p)
+        lams = [cm.dynamics(x, uk, p)[1] for x, uk in zip(xs, us)]
+        lost, flags = cm.validity(t, xs, None, None, p, lams=lams, located=False)
+        cols = cm.record(t, xs, us, p, lams=lams)
+        cols["valid"] = flags
+        if lost:
+            from .events import report
+            print(f"  warning: {name}: {report(lost, flags, 'rows')}")
         cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
         description = api.run_description(cm, p)
         api.write_csv(out / name / f"{name}.csv", cols, description, force=True)

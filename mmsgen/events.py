@@ -102,19 +102,16 @@ def contact_forces(cm, x, lam) -> tuple[np.ndarray, np.ndarray]:
     """Normal and tangential ground force (N) on each contact: for a contact of three rows (in F0's
     axes) N = lambda . up and T = |lambda - N up|, up the ground's vertical seen in F0; a skate's
     rows are its normal and lateral forces; a point support slides freely (T = 0)."""
-    up0 = quat_to_R(np.asarray(x[QUAT], float)).T @ np.asarray(cm.meta["ground_up"], float)
-    up0 /= np.linalg.norm(up0)
-    normal, tangential = [], []
-    for _, k, directions, n in contact_rows(cm.model):
+    lam = np.asarray(lam, float)
+    A, up0 = _normals_map(cm, x)
+    normal = A @ lam
+    tangential = []
+    for (_, k, directions, n), N in zip(contact_rows(cm.model), normal):
         if directions == ("axes",):
-            f = np.asarray(lam[k:k + 3], float)
-            N = float(f @ up0)
-            normal.append(N)
-            tangential.append(float(np.linalg.norm(f - N * up0)))
+            tangential.append(float(np.linalg.norm(lam[k:k + 3] - N * up0)))
         else:
-            normal.append(float(lam[k]))
             tangential.append(float(abs(lam[k + 1])) if n > 1 else 0.0)
-    return np.array(normal), np.array(tangential)
+    return normal, np.array(tangential)
 
 
 def redundant_contacts(cm) -> set:
@@ -127,8 +124,9 @@ def redundant_contacts(cm) -> set:
 GROUP = "*"                    # the guard of every contact at once, where the multipliers are not unique
 
 
-def _normals_map(cm, x) -> np.ndarray:
-    """A with N = A lambda: each contact's normal force from the multipliers (contact_forces)."""
+def _normals_map(cm, x) -> tuple[np.ndarray, np.ndarray]:
+    """A with N = A lambda, each contact's normal force from the multipliers, and the ground's
+    vertical up0 seen in F0."""
     up0 = quat_to_R(np.asarray(x[QUAT], float)).T @ np.asarray(cm.meta["ground_up"], float)
     up0 /= np.linalg.norm(up0)
     A = np.zeros((len(cm.model.contacts), len(cm.meta["lambdas"])))
@@ -137,7 +135,7 @@ def _normals_map(cm, x) -> np.ndarray:
             A[i, k:k + 3] = up0
         else:
             A[i, k] = 1.0
-    return A
+    return A, up0
 
 
 def load_margin(cm, x, lam, p) -> tuple[float, str]:
@@ -149,7 +147,7 @@ def load_margin(cm, x, lam, p) -> tuple[float, str]:
     vehicle, and the rigid model cannot tell them apart. Lift-off is that none of them has every
     normal force pushing: max over s of min_i N_i(lambda_p + Z s) < 0, a linear programme (closed
     form when the normals vary along one direction, as for four wheels on a plane)."""
-    A = _normals_map(cm, x)
+    A, _ = _normals_map(cm, x)
     a = A @ np.asarray(lam, float)
     kin = _kinematics(cm)
     names = [c.name for c in cm.model.contacts]
@@ -199,10 +197,10 @@ def guards(cm, spec: EventSpec, friction: dict, x, lam, y, p=None) -> list:
     if spec.kind == "output":
         v = float(y[cm.outputs.index(spec.output)])
         return [(None, None, (abs(v) if spec.absolute else v) - spec.level)]
-    N, T = contact_forces(cm, x, lam)
     skip = redundant_contacts(cm)
     if spec.kind == "liftoff" and skip:                  # one guard: can the contacts all push?
         return [("liftoff", GROUP, load_margin(cm, x, lam, cm.parameters() if p is None else p)[0])]
+    N, T = contact_forces(cm, x, lam)
     out = []
     for (name, *_), n, t in zip(contact_rows(cm.model), N, T):
         if name in skip:
@@ -305,9 +303,11 @@ def _refine(cm, spec, friction, lab, contact, t, xs, k, u, p, rtol, atol) -> Eve
     return Event(spec, te, what, contact, xe)
 
 
-def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tuple[list, np.ndarray]:
+def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None, located=True) -> tuple[list, np.ndarray]:
     """The events that end the model's validity (lift-off always, slip given mu) and a flag per
-    sample: 1 while every normal force pushes and every contact with mu keeps in its cone."""
+    sample: 1 while every normal force pushes and every contact with mu keeps in its cone. Without
+    ``located`` (inputs that vary in time, which the re-integration cannot follow), the first
+    flagged sample is the event."""
     specs = [EventSpec("liftoff", "liftoff")] + ([EventSpec("slip", "slip")] if friction else [])
     u = np.zeros(cm.nin) if u is None else np.asarray(u, float)
     if lams is None:
@@ -325,20 +325,30 @@ def validity(cm, t, xs, friction, p, u, lams=None, rtol=None, atol=None) -> tupl
                 continue
             if (nk < -tol and not skip) or (name in friction and tk > friction[name] * nk + tol):
                 flags[k] = 0
-    events = locate(cm, t, xs, specs, friction, p, u, rtol, atol, lams, ys) if not flags.all() else []
+    events = locate(cm, t, xs, specs, friction, p, u, rtol, atol, lams, ys) if located and not flags.all() else []
     if not flags.all() and (not events or events[0].t > t[int(np.argmin(flags))]):
-        events.insert(0, _flagged(cm, t, xs, lams, flags, friction, p))
+        events.insert(0, _flagged(cm, t, xs, lams, flags, friction, p, located))
     return events, flags
 
 
-def _flagged(cm, t, xs, lams, flags, friction, p) -> Event:
-    """The first flagged sample as an event, where no guard crossed zero before it: a contact that
-    pulled (or slid) from the start of the run, or from a sample on."""
+def report(events: list, flags: np.ndarray, where: str) -> str:
+    """The one line that says a run went past the model's validity: the first events and how many
+    of ``where`` ("rows in run.csv", "samples") are flagged."""
+    return (f"the persistent-contact model stops being physics: {events[0]}"
+            + (f" (then {'; '.join(str(e) for e in events[1:3])})" if len(events) > 1 else "")
+            + f"; {int((flags == 0).sum())} of {len(flags)} {where} have valid = 0")
+
+
+def _flagged(cm, t, xs, lams, flags, friction, p, located=True) -> Event:
+    """The first flagged sample as an event, where no guard crossed zero before it (a contact that
+    pulled, or slid, from the start of the run, or from a sample on), or where events are not
+    located."""
     k = int(np.argmin(flags))
     x, lam = xs[k], lams[k]
     N, T = contact_forces(cm, x, lam)
     spec = EventSpec("liftoff", "liftoff")
-    when = "from the start of the run" if k == 0 else "from this sample on (no guard crossed zero before it)"
+    when = ("from the start of the run" if k == 0 else "from this sample on" + (
+        " (no guard crossed zero before it)" if located else " (not located: the inputs vary in time)"))
     names = [c.name for c in cm.model.contacts]
     slipping = [n for n, nk, tk in zip(names, N, T) if n in friction and tk > friction[n] * nk]
     if N.min(initial=0.0) >= 0 and slipping:

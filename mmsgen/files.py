@@ -118,6 +118,16 @@ def _remove(path) -> None:
         pass
 
 
+def starts_with(path, marker: bytes) -> bool:
+    """Whether the file at ``path`` begins with ``marker`` (how mmsgen knows a file it wrote before
+    replacing it); a file that cannot be read does not."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(marker)) == marker
+    except OSError:
+        return False
+
+
 def atomic_write(path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a unique temporary file in the same directory, renamed
     into place: a reader sees the old file or the new one, and a symbolic link at ``path`` is

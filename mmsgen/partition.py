@@ -92,7 +92,7 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     heights_f = scope.numeric(holonomic[:len(model.contacts)], list(sigma) + r_syms + params + pos)
     residuals_f = scope.numeric(holonomic, q + pos + r_syms + params)
     turns = [e for k in cons.kin if k.to_reference is not None for row in k.to_reference for e in row]
-    rows_f0_f = scope.numeric([e for row in rows for e in row] + turns, list(sigma) + r_syms + params)
+    rows_f0_f = []              # made on first use (the lift-off margin): not every kinematics needs it
     up = vector(model.ground.up)
     n = model.n_joints
 
@@ -105,8 +105,11 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     def residuals_of(x):
         x = np.asarray(x, dtype=float)
         return np.array(residuals_f(*x[QUAT], *x[POS], *x[joints(n)], *defaults), dtype=float)
+
     def rows_f0_at(R, r, values):
-        out = np.array(rows_f0_f(*(R.T @ up), *r, *values), dtype=float)
+        if not rows_f0_f:
+            rows_f0_f.append(scope.numeric([e for row in rows for e in row] + turns, list(sigma) + r_syms + params))
+        out = np.array(rows_f0_f[0](*(R.T @ up), *r, *values), dtype=float)
         C, j, k0 = out[:len(rows) * N].reshape(len(rows), N), len(rows) * N, 0
         for k in cons.kin:          # lambda = to_reference mu, so G^T lambda = C^T mu for G = to_reference C
             n_rows = len(k.rows)

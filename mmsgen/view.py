@@ -31,7 +31,7 @@ import jinja2
 import numpy as np
 
 from . import __version__
-from .files import FileProblem, atomic_write, read_bounded
+from .files import FileProblem, atomic_write, read_bounded, starts_with
 from .layout import POSITION, QUATERNION
 from .rotations import quat_to_R
 
@@ -192,14 +192,6 @@ def page(sc: dict, fr: dict, title: str) -> str:
         script=jinja2.utils.markupsafe.Markup(code))
 
 
-def written_by_mmsgen(path: Path) -> bool:
-    try:
-        with open(path, "rb") as f:
-            return f.read(len(MARKER)) == MARKER
-    except OSError:
-        return False
-
-
 def write_view(csv_path, out_path, model=None, overrides: dict | None = None, force: bool = False) -> Path:
     """Write the view of the run ``csv_path`` to ``out_path``. The scene comes from the run's sidecar
     JSON, or from ``model`` (a loaded Model, with ``overrides``) when given. A file at ``out_path``
@@ -208,7 +200,7 @@ def write_view(csv_path, out_path, model=None, overrides: dict | None = None, fo
     csv_path, out = Path(csv_path), Path(out_path)
     if out.is_dir():
         raise FileProblem(out, "is a directory")
-    if out.exists() and not force and not written_by_mmsgen(out):
+    if out.exists() and not force and not starts_with(out, MARKER):
         raise FileProblem(out, "exists and is not a view written by mmsgen (--force replaces it)")
     cols = read_csv(csv_path)
     if model is not None:

@@ -137,3 +137,22 @@ def test_bad_scenarios(tmp_path, case):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     assert f"{bad}:" in lines[0] and field in lines[0] and words in lines[0], lines[0]
+
+
+def test_a_scenario_run_past_its_validity_says_so(tmp_path):
+    """`mmsgen run` of a slow throw that falls: the CSV flags the rows where a contact stops pushing
+    (valid, as simulate's does), and a one-line warning names it, even with -q."""
+    sc = tmp_path / "fall.yaml"
+    sc.write_text(f"name: fall\nmodel: {ROOT / 'models' / 'bicycle_benchmark.yaml'}\n"
+                  "initial: {V0y: 1.0, Omega0y: 0.5}\nduration: 0.8\nstep: 0.005\nstepper: rk4\n")
+    r = subprocess.run([sys.executable, "-m", "mmsgen.cli", "run", sc, "-o", tmp_path / "out", "--no-plots", "-q"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    import re
+    m = re.search(r"stops being physics: the normal force on '(\w+)' is below zero from this sample on \(not located: "
+                  r"the inputs vary in time\)", r.stderr)
+    assert m and r.stderr.count("\n") == 1, r.stderr
+    cols = read_csv(tmp_path / "out" / "fall.csv")
+    assert cols["valid"][0] == 1 and cols["valid"][-1] == 0
+    first = int(np.argmax(cols["valid"] == 0))
+    assert cols[f"normal_{m[1]}"][first] < 0 <= cols[f"normal_{m[1]}"][first - 1]   # the flag follows the force
