@@ -1,8 +1,9 @@
 """The constraint rows (A, B) of (10), paper §6.2: every contact's rows (its contact model, through
-the registry of :mod:`mmsgen.contacts`) and every coupling's (:mod:`mmsgen.couplings`), stacked in
-file order, with the velocity C v of each row (whose time derivative gives Cdot v, eq. 12) and the
-holonomic residuals the projection keeps at zero. The multipliers of the kept rows are turned back
-into forces in F0 here, since only the rows know their frames."""
+the registry of :mod:`mmsgen.contacts`), every coupling's (:mod:`mmsgen.couplings`) and every loop
+closure's (:mod:`mmsgen.loops`), stacked in file order, with the velocity C v of each row (whose time
+derivative gives Cdot v, eq. 12) and the holonomic residuals the projection keeps at zero. The
+multipliers of the kept rows are turned back into forces in F0 here, since only the rows know
+their frames."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -11,16 +12,17 @@ import sympy as sp
 
 from . import couplings as coupling_models
 from . import equations as EQ
+from . import loops as loop_models
 from . import spatial as S
 from .contacts import kinematics as contact_models
 
 
 @dataclass
 class Constraints:
-    kin: list          # ContactKinematics of each contact, then of each coupling
+    kin: list          # ContactKinematics of each contact, then of each coupling, then of each loop
     rows: list         # every row of (A, B): N coefficients of the full velocity v = (eta0, rdot)
     velocity: list     # C v, row by row
-    holonomic: list    # contact heights, then the couplings' phi
+    holonomic: list    # contact heights, then the couplings' phi, then the loops' gaps (and hinge axes)
 
     @property
     def labels(self) -> list:
@@ -28,10 +30,11 @@ class Constraints:
 
 
 def constraint_rows(scope, model, states, height0, coords: dict, v: list) -> Constraints:
-    """Eq. (10): the rows of the contacts (from the bodies' states of the forward recursion) and of
-    the couplings (from the joint coordinates)."""
+    """Eq. (10): the rows of the contacts (from the bodies' states of the forward recursion), of
+    the couplings (from the joint coordinates) and of the loop closures (from the bodies' states)."""
     kin = [contact_models.build(scope, model, c, states, height0) for c in model.contacts]
     kin += [coupling_models.build(scope, model, cp, coords, v) for cp in model.couplings]
+    kin += [loop_models.build(scope, model, lp, states, v) for lp in model.loops]
     return Constraints(kin, [row for k in kin for row in k.rows], [e for k in kin for e in k.velocity],
                        [h for k in kin for h in k.holonomic])
 

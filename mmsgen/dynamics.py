@@ -188,9 +188,9 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
                                                            [model.velocity_names[i] for i in part.dependent]),
         inputs=[Quantity(f"tau_{c}", "N m", f"torque of joint {c}") for c in model.coordinates],
         params=[Quantity(p.name, p.unit, p.description) for p in model.parameters],
-        lambdas=[Quantity(f"lambda{k + 1}", *_lambda_doc(kk, lab))
+        lambdas=[Quantity(f"lambda{k + 1}", *_lambda_doc(model, kk, lab))
                  for k, (kk, lab) in enumerate((kk, lab) for kk in cons.kin for lab in kk.row_labels)],
-        holonomic=[_holonomic_quantity(k) for k in cons.kin],
+        holonomic=[q for k in cons.kin for q in _holonomic_quantities(k)],
         velocity_rows=[_velocity_row_quantity(kk, lab) for kk in cons.kin for lab in kk.row_labels],
         outputs=out_q, independent=part.independent, dependent=part.dependent,
         free_coordinates=part.free_coordinates, symbol_names=sy.names, timings=clock.timings,
@@ -212,7 +212,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
 def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> list:
     """d (heights, phi) / d (free coordinates), by forward mode: height moves O0 along the vertical,
     pitch and roll turn B0 about its left and forward axes (the vertical seen in F0 turns the
-    other way), a coupling's follower is its joint coordinate. Rows: one per holonomic residual."""
+    other way), a coupling's follower and a loop's solved coordinates are joint coordinates. Rows:
+    one per holonomic residual."""
     up_e = tuple(model.ground.up)
     sigma = base.sigma
     directions = {
@@ -220,7 +221,8 @@ def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> li
         "pitch": {sigma[i]: e for i, e in enumerate(S.cross(sigma, tuple(model.reference.left)))},
         "roll": {sigma[i]: e for i, e in enumerate(S.cross(sigma, tuple(model.reference.forward)))},
     }
-    directions.update({cp.follower: {coords[cp.follower]: sp.Integer(1)} for cp in model.couplings})
+    directions.update({c: {coords[c]: sp.Integer(1)} for c in
+                       [cp.follower for cp in model.couplings] + [c for lp in model.loops for c in lp.solve_for]})
     tags = {fc: fc if fc in FREE_COORDINATES else f"free{layout.joint_index(model.coordinates, fc)}"
             for fc in free_coords}
     return [[scope.derivative(h, directions[fc], tags[fc], eq=EQ.HOLONOMIC_DERIVATIVES) for fc in free_coords]
@@ -387,26 +389,41 @@ def hoist_parameter_expressions(dyn: Dynamics) -> None:
         f.outputs = [(arg, size, [next(rewritten) for _ in exprs], qs) for arg, size, exprs, qs in f.outputs]
 
 
-def _lambda_doc(kin, label: str) -> tuple:
+def _lambda_doc(model, kin, label: str) -> tuple:
     """(unit, description) of the multiplier of one row."""
     contact, direction = label.rsplit("_", 1)
+    if kin.kind == "loop":
+        lp = next(lp for lp in model.loops if lp.name == contact)
+        a, b = model.bodies[lp.body].name, model.bodies[lp.other].name
     if kin.kind == "coupling":
         return "", (f"multiplier of the coupling '{contact}': the joints receive d phi / d r times it "
                     "(a torque per unit of phi on a revolute joint)")
+    if kin.kind == "loop" and direction in ("x", "y", "z"):
+        return "N", f"force of '{b}' on '{a}' at the loop '{contact}', along the {direction} axis of F0"
+    if kin.kind == "loop":
+        return "N m", (f"moment of '{b}' on '{a}' at the hinge '{contact}' about u x w{direction[1]} ({a}'s axis "
+                       f"times {b}'s normal w{direction[1]}, in F0)")
     if direction in ("x", "y", "z"):
         return "N", f"ground force on '{contact}' along the {direction} axis of F0"
     return "N", f"{direction} ground force on '{contact}'"
 
 
-def _holonomic_quantity(kin) -> Quantity:
+def _holonomic_quantities(kin) -> list:
     if kin.kind == "coupling":
-        return Quantity(f"phi_{kin.name}", "", f"residual of the coupling '{kin.name}' (phi = 0)")
-    return Quantity(f"height_{kin.name}", "m", f"height of the contact point of '{kin.name}' above the ground")
+        return [Quantity(f"phi_{kin.name}", "", f"residual of the coupling '{kin.name}' (phi = 0)")]
+    if kin.kind == "loop":
+        return [Quantity(f"gap_{kin.name}_{a}", "m", f"gap of the loop '{kin.name}' along the {a} axis of F0")
+                for a in "xyz"] + \
+               [Quantity(f"psi_{kin.name}_{k}", "", f"the hinge axis of '{kin.name}' along the other body's normal w{k}")
+                for k in range(1, len(kin.holonomic) - 2)]
+    return [Quantity(f"height_{kin.name}", "m", f"height of the contact point of '{kin.name}' above the ground")]
 
 
 def _velocity_row_quantity(kin, label) -> Quantity:
     if kin.kind == "coupling":
         return Quantity(f"cv_{label}", "", f"rate d phi / dt of the coupling '{kin.name}'")
+    if kin.kind == "loop":
+        return Quantity(f"cv_{label}", "m/s", f"rate of the gap of the loop '{kin.name}'")
     return Quantity(f"cv_{label}", "m/s", "velocity of the contact material point, wheel frame axes")
 
 

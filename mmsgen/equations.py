@@ -45,6 +45,7 @@ COMPOSITE_WRENCHES = Equation("backward recursion: bias wrenches F+ and joint fo
                               "(Appendix A)", 17)
 CONTACT_VELOCITIES = Equation("contact point velocities and heights", 18)
 COUPLINGS = Equation("couplings: their residuals phi(r) and rates (d phi / d r) rdot", 19)
+LOOPS = Equation("loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.loops)", 19)
 TIME_DERIVATIVES = Equation("time derivatives along the motion, for Cdot v (eq. 12)", 20)
 HDOT = Equation("Hdot nu = -C_D^-1 Cdot v (eq. 12)", 21)
 MH = Equation("M H and F - tau", 22)

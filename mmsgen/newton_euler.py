@@ -86,7 +86,7 @@ def root_spin_axis(model):
     (no children), symmetric about the axle of its wheels. Its frame then turns with Omega0 minus
     the spin, and the spin angle never enters (a rolling disc, a coin). A lone disc's spinning
     frame would make steady rolling unsteady in the state."""
-    if model.children(0) or not model.contacts:
+    if model.children(0) or not model.contacts or model.loops:
         return None
     axes = {tuple(sp.simplify(x) for x in c.data["axis"]) for c in model.contacts if "axis" in c.data}
     if len(axes) != 1:
@@ -98,6 +98,8 @@ def is_axisymmetric_leaf(model, body) -> bool:
     """True when B_j may be written in a non-spinning frame: a leaf on a revolute joint (with no
     spring: the angle would matter), symmetric about the joint's coordinate axis."""
     if body.joint is None or body.joint.type != "revolute" or model.children(body.index):
+        return False
+    if any(body.index in (lp.body, lp.other) for lp in model.loops):   # a loop's point turns with it
         return False
     if body.joint.stiffness != 0:
         return False

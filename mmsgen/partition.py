@@ -25,7 +25,7 @@ from . import newton_euler as ne
 from .layout import POS, QUAT, joint_index, joints, n_configuration
 from .constraints import constraint_rows
 from .contacts import n_rows
-from .model.configuration import generic_angles, onto_couplings
+from .model.configuration import generic_angles, onto_closures
 from .model.schema import Model
 from .reduction import choose_pivots
 from .rotations import axis_rot, frame_rotation, quat_mul, rotation_to_quat, vector
@@ -128,7 +128,7 @@ def sample_configuration(model: Model, kin: Kinematics):
     the rank of (A, B) on the contact manifold is what counts (four supports of a board give four
     vertical rows of rank three only when they all touch the ground)."""
     angles, r = generic_angles(model)
-    r = onto_couplings(model, r)
+    r = onto_closures(model, r)
     up, fwd = vector(model.ground.up), vector(model.ground.forward)
     left = np.cross(up, fwd)
     R = axis_rot(up, angles[0]) @ axis_rot(fwd, angles[1]) @ axis_rot(left, angles[2]) \
@@ -194,10 +194,10 @@ def check_mobility(model: Model) -> None:
     velocities as declared; a located ModelError otherwise. The rows are counted first; only when
     they do not fit is the rank taken at the generic configuration, since redundant rows (a cart on
     rigid axles) do not constrain."""
-    m = sum(n_rows(c.type) for c in model.contacts) + len(model.couplings)
+    m = sum(n_rows(c.type) for c in model.contacts) + len(model.couplings) + sum(lp.n_rows for lp in model.loops)
     n_vel = model.n_velocities
     n_ind = None if model.independent is None else len(model.independent)
-    if (m < n_vel and n_ind in (None, n_vel - m)) or not model.contacts:
+    if (m < n_vel and n_ind in (None, n_vel - m)) or not (model.contacts or model.loops):
         return
     rank = m
     try:
@@ -250,21 +250,25 @@ def choose(model: Model, spin_free: bool = True) -> Partition:
 
 
 def free_coordinates(model: Model, kin: Kinematics) -> list:
-    """Which of (height, pitch, roll) and the couplings' followers the projection adjusts: greedily,
-    while the holonomic Jacobian at the nominal configuration gains rank."""
-    nh = len(model.contacts) + len(model.couplings)
+    """Which of (height, pitch, roll), the couplings' followers and the loops' solved coordinates
+    the projection adjusts: greedily, while the holonomic Jacobian at the nominal configuration
+    gains rank (a planar loop's residuals have fewer independent directions than rows)."""
+    nh = len(model.contacts) + len(model.couplings) + sum(lp.n_rows for lp in model.loops)
     if nh == 0:
         return []
     x0 = nominal_configuration(model, kin)
     base = kin.residuals_of(x0)
-    cols, chosen = [], []
     eps = 1e-6
-    for fc in FREE_COORDINATES + tuple(cp.follower for cp in model.couplings):
-        col = (kin.residuals_of(perturb(model, x0, fc, eps)) - base) / eps
-        if np.linalg.matrix_rank(np.column_stack(cols + [col]), tol=1e-8) > len(cols):
-            cols.append(col)
+    candidates = FREE_COORDINATES + tuple(cp.follower for cp in model.couplings) + \
+        tuple(c for lp in model.loops for c in lp.solve_for)
+    columns = {fc: (kin.residuals_of(perturb(model, x0, fc, eps)) - base) / eps for fc in candidates}
+    target = min(nh, np.linalg.matrix_rank(np.column_stack(list(columns.values())), tol=1e-8))
+    cols, chosen = [], []
+    for fc in candidates:
+        if np.linalg.matrix_rank(np.column_stack(cols + [columns[fc]]), tol=1e-8) > len(cols):
+            cols.append(columns[fc])
             chosen.append(fc)
-        if len(chosen) == nh:
+        if len(chosen) == target:
             break
     return chosen
 

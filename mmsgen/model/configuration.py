@@ -9,6 +9,8 @@ be solved for its follower. Numbers only: this module knows the model's data, no
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import sympy as sp
 
@@ -77,5 +79,150 @@ def onto_couplings(model: Model, r, params: dict | None = None, iterations: int 
 
 
 def generic_joint_angles(model: Model) -> np.ndarray:
-    """The joint coordinates of the generic configuration, the couplings' followers solved."""
-    return onto_couplings(model, generic_angles(model)[1])
+    """The joint coordinates of the generic configuration, the couplings' followers and the loops'
+    solved coordinates adjusted."""
+    return onto_closures(model, generic_angles(model)[1])
+
+
+class LoopError(ValueError):
+    """A loop closure that cannot be closed at a configuration (``index``: which loop)."""
+
+    def __init__(self, index: int, what: str):
+        super().__init__(what)
+        self.index = index
+
+
+def _rotation(axis, angle) -> np.ndarray:
+    a = np.asarray(axis, dtype=float)
+    A = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * A + (1 - np.cos(angle)) * (A @ A)
+
+
+def body_poses(model: Model, params: dict | None = None):
+    """r -> [(0R_j, O_j in F0)] of every body, the joints of eq. (1) in numbers (a revolute turns
+    its child about the axis, a prismatic slides it along it)."""
+    subs = model.substitutions(params)
+
+    def num(e):
+        return float(sp.sympify(e).xreplace(subs))
+    joints = [None] + [(np.array([[num(c) for c in row] for row in b.joint.rotation]),
+                        np.array([num(c) for c in b.joint.origin]), np.array([num(c) for c in b.joint.axis]),
+                        b.joint.type == "prismatic", b.parent) for b in model.bodies[1:]]
+
+    def poses(r):
+        out = [(np.eye(3), np.zeros(3))]
+        for j, (R, P, a, prismatic, parent) in enumerate(joints[1:], start=1):
+            Rp, Op = out[parent]
+            if prismatic:
+                out.append((Rp @ R, Op + Rp @ (P + r[j - 1] * (R @ a))))
+            else:
+                out.append((Rp @ R @ _rotation(a, r[j - 1]), Op + Rp @ P))
+        return out
+    return poses
+
+
+def loop_functions(model: Model, params: dict | None = None):
+    """r -> the residuals of every loop closure, concatenated (mmsgen.loops): the gap between its
+    two points in F0, then for a hinge the components of its axis along the other's normals."""
+    if not model.loops:
+        return None
+    subs = model.substitutions(params)
+    poses = body_poses(model, params)
+
+    def vec(v):
+        return np.array([float(sp.sympify(c).xreplace(subs)) for c in v])
+    data = [(lp.body, vec(lp.point), lp.other, vec(lp.other_point),
+             None if lp.axis is None else vec(lp.axis), [vec(w) for w in lp.other_normals]) for lp in model.loops]
+
+    def residuals(r):
+        ps, out = poses(r), []
+        for a, pa, b, pb, ua, ws in data:
+            (Ra, Oa), (Rb, Ob) = ps[a], ps[b]
+            out += list(Oa + Ra @ pa - Ob - Rb @ pb)
+            out += [float((Ra @ ua) @ (Rb @ w)) for w in ws]
+        return np.array(out)
+    return residuals
+
+
+def onto_closures(model: Model, r, params: dict | None = None, iterations: int = 40) -> np.ndarray:
+    """r with the couplings' followers and the loops' solved coordinates adjusted (Gauss-Newton, the
+    least-squares step: a planar loop's rows are redundant) until every coupling and loop residual
+    vanishes; a CouplingError or LoopError names the first that cannot be closed."""
+    if not model.loops:
+        return onto_couplings(model, r, params, iterations)
+    r = np.array(r, dtype=float)
+    couplings, loops = coupling_functions(model, params), loop_functions(model, params)
+    coords = list(model.coordinates)
+    unknowns = [k for _, _, k in couplings] + [coords.index(c) for lp in model.loops for c in lp.solve_for]
+    owners = [("coupling", i) for i in range(len(couplings))] + \
+             [("loop", i) for i, lp in enumerate(model.loops) for _ in range(lp.n_rows)]
+
+    def residuals(r):
+        return np.concatenate([[phi(r) for phi, _, _ in couplings], loops(r)]).astype(float)
+
+    def blame(h, what):
+        kind, i = owners[int(np.argmax(np.where(np.isfinite(h), np.abs(h), np.inf)))]
+        raise (CouplingError if kind == "coupling" else LoopError)(i, what)
+    eps = 1e-7
+    for _ in range(iterations):
+        h = residuals(r)
+        if not np.all(np.isfinite(h)):
+            blame(h, "is not defined")
+        if np.max(np.abs(h)) < 1e-14:
+            return r
+        J = np.empty((len(h), len(unknowns)))
+        for col, k in enumerate(unknowns):
+            d = np.zeros_like(r)
+            d[k] = eps
+            J[:, col] = (residuals(r + d) - residuals(r - d)) / (2 * eps)
+        r[unknowns] -= np.linalg.lstsq(J, h, rcond=1e-10)[0]
+    h = residuals(r)
+    if np.max(np.abs(h)) < 1e-10:
+        return r
+    blame(h, "cannot be closed")
+
+
+def default_solve_for(model: Model, loop_index: int, taken: set, params: dict | None = None) -> tuple:
+    """The coordinates a loop's closure adjusts when the file does not say: along the tree from its
+    body up to the common ancestor, then from the other body, each that raises the rank of the
+    loop's residuals at the nominal joint angles (a coordinate already solved elsewhere excluded)."""
+    lp = model.loops[loop_index]
+    coords = list(model.coordinates)
+    path = loop_chain(model, lp)
+    one = replace(model, loops=(lp,))
+    residuals = loop_functions(one, params)
+    r0 = np.array([model.nominal.get(c, 0.0) for c in coords]) + 0.05
+    chosen, cols, eps = [], [], 1e-6
+    full = np.linalg.matrix_rank(np.column_stack([fd_column(residuals, r0, coords.index(model.bodies[j].joint.coordinate),
+                                                            eps) for j in path]), tol=1e-8) if path else 0
+    for j in path:
+        c = model.bodies[j].joint.coordinate
+        if c in taken:
+            continue
+        col = fd_column(residuals, r0, coords.index(c), eps)
+        if np.linalg.matrix_rank(np.column_stack(cols + [col]), tol=1e-8) > len(cols):
+            cols.append(col)
+            chosen.append(c)
+        if len(chosen) == full:
+            break
+    return tuple(chosen)
+
+
+def loop_chain(model: Model, lp) -> list:
+    """The bodies whose joints lie between a loop's two bodies: up from each to their common
+    ancestor (the body's side first, deepest first)."""
+    def up_from(j):
+        out = []
+        while j != 0:
+            out.append(j)
+            j = model.bodies[j].parent
+        return out
+    pa, pb = up_from(lp.body), up_from(lp.other)
+    return [j for j in pa if j not in pb] + [j for j in pb if j not in pa]
+
+
+def fd_column(residuals, r, k, eps=1e-6):
+    """d residuals / d r_k by central differences."""
+    d = np.zeros_like(r)
+    d[k] = eps
+    return (residuals(r + d) - residuals(r - d)) / (2 * eps)

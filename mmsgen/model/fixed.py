@@ -39,10 +39,11 @@ def _add(*Ms):
     return tuple(tuple(sp.expand(sum(M[i][j] for M in Ms)) for j in range(3)) for i in range(3))
 
 
-def merge_fixed(bodies: list, contacts: list) -> tuple[list, list]:
-    """(bodies, contacts) with every body on a fixed joint merged into the nearest moving ancestor."""
+def merge_fixed(bodies: list, contacts: list, loops: list = ()) -> tuple[list, list, list]:
+    """(bodies, contacts, loops) with every body on a fixed joint merged into the nearest moving
+    ancestor, the contacts' and loops' points and directions re-expressed in its frame."""
     if not any(b.joint is not None and b.joint.type == "fixed" for b in bodies):
-        return bodies, contacts
+        return bodies, contacts, list(loops)
     eye = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
     # carrier of each body and the pose of its frame in the carrier's: (carrier index, R, P)
     pose = {}
@@ -94,7 +95,17 @@ def merge_fixed(bodies: list, contacts: list) -> tuple[list, list]:
             if key in data:
                 data[key] = _mv(R, data[key])
         out.append(replace(ct, body=new_index[c], data=data))
-    return merged, out
+    moved = []
+    for lp in loops:
+        (c, R, P), (co, Ro, Po) = pose[lp.body], pose[lp.other]
+        moved.append(replace(
+            lp, body=new_index[c], other=new_index[co],
+            point=tuple(P[i] + _mv(R, lp.point)[i] for i in range(3)),
+            other_point=tuple(Po[i] + _mv(Ro, lp.other_point)[i] for i in range(3)),
+            axis=None if lp.axis is None else _mv(R, lp.axis),
+            other_axis=None if lp.other_axis is None else _mv(Ro, lp.other_axis),
+            other_normals=tuple(_mv(Ro, w) for w in lp.other_normals)))
+    return merged, out, moved
 
 
 __all__ = ["merge_fixed", "Contact"]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -21,13 +21,14 @@ import yaml
 
 from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
 from . import schemas
-from .configuration import CouplingError, generic_joint_angles
+from .configuration import (CouplingError, LoopError, default_solve_for, fd_column, generic_joint_angles,
+                            loop_chain, loop_functions, onto_closures)
 from .errors import ModelError, field_name
 from .. import layout
 from ..files import FileProblem, read_bounded
 from .expr import ExprError, float_value, parse_expr
 from .fixed import merge_fixed
-from .schema import Body, Contact, Coupling, Derived, Frame, Joint, Model, Output, Parameter
+from .schema import Body, Contact, Coupling, Derived, Frame, Joint, Loop, Model, Output, Parameter
 
 __all__ = ["ModelError", "load_model", "read_yaml"]
 
@@ -289,7 +290,9 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
     tree = read_bodies(rd, data, num)
     constraint_names = {}                       # contacts and couplings share their row labels
     contacts = read_contacts(rd, data, tree, num, constraint_names)
-    bodies, contacts = merge_fixed(tree.bodies, contacts)
+    loops = read_loops(rd, data, tree, num, constraint_names)
+    bodies, contacts, loops = merge_fixed(tree.bodies, contacts, loops)
+    check_loop_bodies(rd, tree, loops)
     check_carriers(rd, tree, bodies, num)
     independent = read_independent(rd, data, tree.velocity_names)
     speed, speed_scale = read_speed(rd, data, tree.velocity_names, independent, num)
@@ -304,10 +307,11 @@ def load_model(path: str | Path, parameters: dict | None = None) -> Model:
         parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
         gravity=gravity, ground=ground, reference=reference,
         velocity_names=tuple(tree.velocity_names), independent=independent, speed=speed,
-        outputs=tuple(outputs), nominal=nominal, couplings=couplings, speed_scale=speed_scale,
+        outputs=tuple(outputs), nominal=nominal, couplings=couplings, loops=tuple(loops), speed_scale=speed_scale,
         derived=tuple(derived),
         locations=dict(doc.marks),
     )
+    model = complete_loops(rd, model)
     check_couplings_solvable(rd, model)
     return model
 
@@ -627,11 +631,16 @@ def read_nominal(rd: _Reader, data, tree: _Tree, num) -> dict:
 def check_couplings_solvable(rd: _Reader, model: Model):
     """Each coupling must be solvable for its follower at the generic configuration where the rank
     of the constraints is taken (every joint 0.1 to 0.3 off nominal)."""
-    if not model.couplings:
+    if not model.couplings and not model.loops:
         return
     try:
         with np.errstate(all="ignore"):
             generic_joint_angles(model)
+    except LoopError as exc:
+        lp = model.loops[exc.index]
+        rd.fail(("loops", exc.index), f"the loop '{lp.name}' {exc} at the generic configuration where the rank is "
+                                      f"taken (each joint 0.1 to 0.3 off nominal) by adjusting "
+                                      f"{', '.join(lp.solve_for)}")
     except CouplingError as exc:
         cp = model.couplings[exc.index]
         rd.fail(("couplings", exc.index, "constraint"),
@@ -639,6 +648,128 @@ def check_couplings_solvable(rd: _Reader, model: Model):
                 f"0.3 off nominal); '{cp.follower}' cannot follow it there")
     except (ValueError, TypeError, ZeroDivisionError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
         pass      # the partition's checks say what is wrong
+
+
+def read_loops(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -> list:
+    """The loop closures between bodies (mmsgen.loops): two known, distinct bodies, a point of each,
+    for a hinge a unit axis of each, and the coordinates that close it (checked once the model
+    is whole: :func:`complete_loops`)."""
+    loops = []
+    for k, raw in enumerate(data.get("loops") or []):
+        lpath = ("loops", k)
+        name = rd.unique_name(raw["name"], lpath + ("name",), constraint_names, "loop")
+        ends = []
+        for key in ("body", "other"):
+            if raw[key] not in tree.index_of:
+                rd.fail(lpath + (key,), f"unknown body {raw[key]!r} (bodies: {', '.join(tree.index_of)})")
+            ends.append(tree.index_of[raw[key]])
+        if ends[0] == ends[1]:
+            rd.fail(lpath + ("other",), f"a loop joins two bodies: '{raw['other']}' is its body too")
+        points = [rd.vector(raw.get(key, [0, 0, 0]), lpath + (key,)) for key in ("point", "other_point")]
+        for key, pt in zip(("point", "other_point"), points):
+            for i, c in enumerate(pt):
+                num(c, lpath + (key, i), key)
+        axes = [None, None]
+        normals = ()
+        if raw["type"] == "hinge":
+            for i, key in enumerate(("axis", "other_axis")):
+                axes[i] = rd.vector(raw[key], lpath + (key,))
+                v = np.array([num(c, lpath + (key,), key) for c in axes[i]])
+                if abs(np.linalg.norm(v) - 1) > 1e-9:
+                    rd.fail(lpath + (key,), f"{key} must be a unit vector")
+            normals = _normals(axes[1], [num(c, lpath + ("other_axis",), "other_axis") for c in axes[1]])
+        solve = []
+        for j, c in enumerate(raw.get("solve_for") or []):
+            if c not in tree.coordinates:
+                rd.fail(lpath + ("solve_for", j), f"unknown joint coordinate {c!r} "
+                                                  f"(coordinates: {', '.join(tree.coordinates) or 'none'})")
+            if c in solve:
+                rd.fail(lpath + ("solve_for", j), f"'{c}' is listed twice")
+            solve.append(c)
+        loops.append(Loop(name, raw["type"], ends[0], points[0], ends[1], points[1], axes[0], axes[1], normals,
+                          tuple(solve), rd.text(raw.get("description"), lpath + ("description",))))
+    return loops
+
+
+def _normals(axis, values) -> tuple:
+    """Two unit vectors normal to a unit ``axis`` (and to each other): axis x e_k normalised, for the
+    coordinate axis e_k least along it, then axis times that."""
+    k = int(np.argmin(np.abs(values)))
+    e = [sp.Integer(int(i == k)) for i in range(3)]
+    c = [axis[1] * e[2] - axis[2] * e[1], axis[2] * e[0] - axis[0] * e[2], axis[0] * e[1] - axis[1] * e[0]]
+    n = sp.sqrt(sum(x * x for x in c))
+    w1 = tuple(sp.simplify(x / n) for x in c)
+    w2 = tuple(sp.simplify(x) for x in (axis[1] * w1[2] - axis[2] * w1[1], axis[2] * w1[0] - axis[0] * w1[2],
+                                         axis[0] * w1[1] - axis[1] * w1[0]))
+    return (w1, w2)
+
+
+def check_loop_bodies(rd: _Reader, tree: _Tree, loops: list) -> None:
+    """After fixed joints are merged, a loop's two bodies must still be two."""
+    for k, lp in enumerate(loops):
+        if lp.body == lp.other:
+            rd.fail(("loops", k, "other"), "the loop's two bodies are welded together by fixed joints: there is "
+                                           "no joint between them for the loop to close")
+
+
+def complete_loops(rd: _Reader, model: Model) -> Model:
+    """Each loop's coordinates to solve (given, or :func:`default_solve_for`), checked: on the chain
+    between its bodies, enough to close it, the chain left some motion, and closable from the
+    nominal joint angles."""
+    if not model.loops:
+        return model
+    taken = {cp.follower for cp in model.couplings} | {c for lp in model.loops for c in lp.solve_for}
+    loops = list(model.loops)
+    coords = list(model.coordinates)
+    for k, lp in enumerate(loops):
+        lpath = ("loops", k)
+        for j, c in enumerate(lp.solve_for):
+            if c in {cp.follower for cp in model.couplings} or any(c in o.solve_for for o in loops[:k]):
+                rd.fail(lpath + ("solve_for", j), f"'{c}' is already solved by another coupling or loop")
+        chain = loop_chain(model, lp)
+        names = [model.bodies[j].joint.coordinate for j in chain]
+        for j, c in enumerate(lp.solve_for):
+            if c not in names:
+                rd.fail(lpath + ("solve_for", j), f"'{c}' is not a joint between '{model.bodies[lp.body].name}' and "
+                                                  f"'{model.bodies[lp.other].name}' (those are: {', '.join(names)})")
+        one = replace(model, loops=(lp,))
+        try:
+            with np.errstate(all="ignore"):
+                residuals = loop_functions(one)
+                r0 = np.array([model.nominal.get(c, 0.0) for c in coords])
+                J = np.column_stack([fd_column(residuals, r0, coords.index(c)) for c in names])
+        except (ValueError, TypeError, ZeroDivisionError, OverflowError):
+            rd.fail(lpath, f"the loop '{lp.name}' is not defined at the nominal joint angles")
+        rank = np.linalg.matrix_rank(J, tol=1e-7) if names else 0
+        if rank >= len(names):
+            rd.fail(lpath, f"the loop '{lp.name}' is over-constrained: its {lp.n_rows} rows lock all "
+                           f"{len(names)} joints between '{model.bodies[lp.body].name}' and "
+                           f"'{model.bodies[lp.other].name}' ({', '.join(names) or 'none'}), leaving the chain no "
+                           "motion: weld those bodies with a fixed joint, or free a joint")
+        if not lp.solve_for:
+            lp = loops[k] = replace(lp, solve_for=default_solve_for(replace(model, loops=tuple(loops)), k, taken))
+            taken |= set(lp.solve_for)
+        have = np.linalg.matrix_rank(J[:, [names.index(c) for c in lp.solve_for]], tol=1e-7) if lp.solve_for else 0
+        if have < rank:
+            rd.fail(lpath + ("solve_for",), f"the loop '{lp.name}' needs {rank} of the coordinates "
+                                            f"{', '.join(names)} to close; {', '.join(lp.solve_for) or 'none'} "
+                                            f"give{'s' if len(lp.solve_for) == 1 else ''} {have}")
+        if len(lp.solve_for) > rank:
+            rd.fail(lpath + ("solve_for",), f"the loop '{lp.name}' fixes {rank} coordinate{'s' if rank != 1 else ''} "
+                                            f"of its chain, but solve_for lists {len(lp.solve_for)} "
+                                            f"({', '.join(lp.solve_for)}): keep {rank}, the others stay free")
+    model = replace(model, loops=tuple(loops))
+    try:
+        with np.errstate(all="ignore"):
+            onto_closures(model, [model.nominal.get(c, 0.0) for c in coords])
+    except LoopError as exc:
+        lp = model.loops[exc.index]
+        rd.fail(("loops", exc.index), f"the loop '{lp.name}' {exc} from the nominal joint angles by adjusting "
+                                      f"{', '.join(lp.solve_for)}: check the points it joins and give nominal angles near "
+                                      "a closed configuration")
+    except CouplingError:
+        pass                # check_couplings_solvable names it
+    return model
 
 
 def read_couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defaults, nominal) -> tuple:

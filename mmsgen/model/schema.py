@@ -90,6 +90,31 @@ class Coupling:
 
 
 @dataclass(frozen=True)
+class Loop:
+    """A loop closure between two bodies of the tree (mmsgen.loops): a point of ``body`` held on a
+    point of ``other`` (``spherical``: 3 rows), and for a ``hinge`` also ``axis`` of body held along
+    ``other_axis`` of other (2 more rows). Its rows join (10), its residuals the holonomic ones, its
+    multipliers are the force (and moment) ``other`` exerts on ``body``, in F0's axes; the projection
+    keeps it closed by adjusting ``solve_for``."""
+    name: str
+    type: str                   # 'spherical' or 'hinge'
+    body: int
+    point: tuple                # in body's frame
+    other: int
+    other_point: tuple          # in other's frame
+    axis: tuple | None = None   # hinge: in body's frame
+    other_axis: tuple | None = None
+    other_normals: tuple = ()   # hinge: two unit vectors of other's frame normal to other_axis (the
+    #                             rows hold axis normal to both)
+    solve_for: tuple = ()       # the joint coordinates the projection adjusts to close it
+    description: str = ""
+
+    @property
+    def n_rows(self) -> int:
+        return 3 if self.type == "spherical" else 5
+
+
+@dataclass(frozen=True)
 class Output:
     name: str
     expr: sp.Expr
@@ -129,6 +154,7 @@ class Model:
     outputs: tuple[Output, ...] = field(default_factory=tuple)
     nominal: dict = field(default_factory=dict)   # nominal joint angles for linearisation
     couplings: tuple[Coupling, ...] = field(default_factory=tuple)
+    loops: tuple[Loop, ...] = field(default_factory=tuple)   # loop closures between bodies
     speed_scale: object = 1                # forward speed = speed_scale * (the speed velocity)
     derived: tuple[Derived, ...] = field(default_factory=tuple)   # in definition (dependency) order
     locations: dict = field(default_factory=dict, compare=False, repr=False)   # field path -> (line, column)

@@ -78,6 +78,15 @@ CONTACT = {"type": "object", "required": ["name", "type", "body"],
 COUPLING = {"type": "object", "additionalProperties": False, "required": ["name", "follower", "constraint"],
             "properties": {"name": NAME, "follower": NAME, "constraint": EXPR, "description": TEXT}}
 
+_LOOP_COMMON = {"name": NAME, "type": {}, "body": NAME, "point": VECTOR, "other": NAME, "other_point": VECTOR,
+                "solve_for": {"type": "array", "items": NAME, "maxItems": 6}, "description": TEXT}
+LOOP = {"type": "object", "required": ["name", "type", "body", "other"],
+        "properties": {"type": {"enum": ["spherical", "hinge"]}},
+        "if": {"properties": {"type": {"const": "hinge"}}},
+        "then": {"additionalProperties": False, "required": ["axis", "other_axis"],
+                 "properties": {**_LOOP_COMMON, "axis": VECTOR, "other_axis": VECTOR}},
+        "else": {"additionalProperties": False, "properties": _LOOP_COMMON}}
+
 MODEL = {
     "type": "object", "additionalProperties": False, "required": ["name", "parameters", "bodies"],
     "properties": {
@@ -88,6 +97,7 @@ MODEL = {
         "bodies": {"type": "array", "items": BODY, "minItems": 1, "maxItems": MAX_BODIES},
         "contacts": {"type": "array", "items": CONTACT, "maxItems": 100},
         "couplings": {"type": "array", "items": COUPLING, "maxItems": 100},
+        "loops": {"type": "array", "items": LOOP, "maxItems": 100},
         "independent_velocities": {"oneOf": [{"const": "auto"},
                                              {"type": "array", "items": NAME, "minItems": 1, "maxItems": 400}],
                                    "expected": "auto or a list of velocity names"},
