@@ -228,6 +228,18 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
     return out
 
 
+def assembly_joints(model, initial: list, closing: set) -> list[dict]:
+    """The initial values that move a loop (its chain's joints, not those it solves for): the C's
+    initial_state walks them from their nominal values, so that it closes each loop in the nominal
+    angles' assembly (a four-bar's elbow up or down) rather than in whichever is nearest the
+    nominal solved coordinates."""
+    from ..model.configuration import loop_chain
+    on_chain = {model.bodies[j].joint.coordinate: model.bodies[j].joint.type
+                for lp in model.loops for j in loop_chain(model, lp)}
+    return [dict(e, revolute=on_chain[e["name"]] == "revolute") for e in initial
+            if e["target"] is not None and e["name"] in on_chain and e["name"] not in closing]
+
+
 def frame_conventions(model) -> dict:
     """The numbers <prefix>_initial_state and the attitude helpers need: the ground's up, forward and
     left axes, and the quaternion q0 of the rotation taking the reference body's (up, forward) axes
@@ -344,10 +356,12 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         progress("cse+printing", t_cse)
 
     up = [float(c) for c in model.ground.up]
+    closing = {c for lp in model.loops for c in lp.solve_for}
+    role = {fc: "closes a loop" if fc in closing else "follower of a coupling" for fc in model.coordinates}
     free = []
     for fc in dyn.free_coordinates:
-        if fc in model.coordinates:         # a coupling's follower: a joint coordinate of the state
-            free.append(dict(kind="joint", name=fc, index=f"{PREFIX}_X_{c_identifier_upper(fc)}"))
+        if fc in model.coordinates:         # a coupling's follower or a loop's: a joint coordinate of the state
+            free.append(dict(kind="joint", name=fc, index=f"{PREFIX}_X_{c_identifier_upper(fc)}", role=role[fc]))
         elif fc == "height":
             free.append(dict(kind="height", vec=up))
         else:
@@ -355,10 +369,13 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
     initial = initial_values(dyn, PREFIX)
     conventions = frame_conventions(model)
-    # a coupling's followers start at their nominal values: the projection solves them
+    # a coupling's or a loop's followers start at their nominal values: the projection solves them
     conventions["followers"] = [dict(index=f"{PREFIX}_X_{c_identifier_upper(fc)}", name=fc,
-                                     value=float(model.nominal.get(fc, 0.0)))
+                                     value=float(model.nominal.get(fc, 0.0)),
+                                     role="closes a loop" if fc in closing else "follows a coupling")
                                 for fc in dyn.free_coordinates if fc in model.coordinates]
+    conventions["loops"] = bool(model.loops)
+    conventions["assembly"] = assembly_joints(model, initial, closing)
     sizes = dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
                  ND=len(dyn.dependent), NVEL=len(model.velocity_names), NIN=len(dyn.inputs),
                  NP=len(dyn.params), NPW=len(pw_names), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
