@@ -9,7 +9,9 @@ the time derivatives Jdot v and Cdot v are taken by complex step along the motio
 contact constraints are projected out with a numerical (SVD) null space as the paper's Matlab did
 (§6.3): a = N w + a_p with C a_p = -Cdot v, N^T M N w = N^T (tau - F - M a_p), and the multipliers
 solve C^T lambda = M a + F - tau in the least-squares sense. A coupling phi(r) = 0 adds the row
-d phi / d r (its gradient by SymPy, evaluated by NumPy) on the joint rates.
+d phi / d r (its gradient by SymPy, evaluated by NumPy) on the joint rates; a loop closure adds the
+velocity of its point on body a relative to its point on body b (and a hinge the relative angular
+velocity about u_a x w_k), from the joint columns of the dense Jacobians.
 """
 from __future__ import annotations
 
@@ -115,7 +117,13 @@ class Reference:
             self.couplings.append((sp.lambdify([r_syms], phi, "numpy"),
                                    sp.lambdify([r_syms], [sp.diff(phi, s) for s in r_syms], "numpy"),
                                    list(model.coordinates).index(cp.follower)))
-        self.m = sum(len(CONTACT_TYPES[c["type"]].rows) for c in self.contacts) + len(self.couplings)
+        # loop closures: a point of body a on a point of body b (and a hinge's axis normal to b's w_k)
+        vec = lambda t: np.array([_f(c, subs) for c in t])      # noqa: E731
+        self.loops = [dict(a=lp.body, b=lp.other, Pa=vec(lp.point), Pb=vec(lp.other_point),
+                           ua=None if lp.axis is None else vec(lp.axis), w=[vec(w) for w in lp.other_normals])
+                      for lp in model.loops]
+        self.m = (sum(len(CONTACT_TYPES[c["type"]].rows) for c in self.contacts) + len(self.couplings)
+                  + sum(3 + len(lp["w"]) for lp in self.loops))
         names = list(model.velocity_names)
         indep = independent or model.independent
         self.independent = [names.index(v) for v in indep] if indep else None
@@ -197,7 +205,26 @@ class Reference:
         for _, grad, _ in self.couplings:        # (d phi / d r) rdot = 0
             C[row, 6:] = np.asarray(grad(r), dtype=C.dtype)
             row += 1
+        for lp in self.loops:                    # d/dt of the gap and of the hinge's u_a . w_k, in F0
+            (Ra, _), (Rb, _) = poses[lp["a"]], poses[lp["b"]]
+            Ja, Jb = Js[lp["a"]][:, 6:], Js[lp["b"]][:, 6:]    # joint columns: motion relative to F0
+            C[row:row + 3, 6:] = Ra @ (Ja[:3] - hat(lp["Pa"]) @ Ja[3:]) - Rb @ (Jb[:3] - hat(lp["Pb"]) @ Jb[3:])
+            row += 3
+            for w in lp["w"]:
+                n = np.cross(Ra @ lp["ua"], Rb @ w)
+                C[row, 6:] = n @ (Ra @ Ja[3:] - Rb @ Jb[3:])
+                row += 1
         return C
+
+    def loop_residuals(self, r):
+        """Each loop's gap O_a + R_a P_a - O_b - R_b P_b (F0 axes), then a hinge's (R_a u_a) . (R_b w_k)."""
+        poses = self.poses(r)
+        out = []
+        for lp in self.loops:
+            (Ra, Oa), (Rb, Ob) = poses[lp["a"]], poses[lp["b"]]
+            out += list(Oa + Ra @ lp["Pa"] - Ob - Rb @ lp["Pb"])
+            out += [(Ra @ lp["ua"]) @ (Rb @ w) for w in lp["w"]]
+        return np.array(out, dtype=np.result_type(r, float))
 
     def coupling_residuals(self, r):
         return np.array([phi(r) for phi, _, _ in self.couplings], dtype=np.result_type(r, float))
@@ -315,6 +342,6 @@ class Reference:
 
     def heights(self, x):
         """The holonomic residuals, as the generated code orders them: contact heights, then the
-        couplings' phi."""
-        r = self.split_state(x)[2]
-        return np.concatenate([self.contact_heights(x), self.coupling_residuals(np.asarray(r, float))])
+        couplings' phi, then the loops' gaps."""
+        r = np.asarray(self.split_state(x)[2], float)
+        return np.concatenate([self.contact_heights(x), self.coupling_residuals(r), self.loop_residuals(r)])
