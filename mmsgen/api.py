@@ -628,7 +628,7 @@ class CompiledModel:
         return x
 
     def followers(self) -> list:
-        """The joint coordinates that couplings determine (the projection solves them)."""
+        """The joint coordinates that couplings and loops determine (the projection solves them)."""
         return [fc for fc in self.meta["free_coordinates"] if fc in self.meta["coordinates"]]
 
     def initial_names(self) -> set:
@@ -671,8 +671,9 @@ class CompiledModel:
         allowed = self.initial_names()
         for k in values:
             if k in self.followers():
-                raise UsageError(f"'{k}' follows a coupling: it is solved from the other joint angles, so it "
-                                 "cannot be given")
+                closing = {c: lp.name for lp in self.model.loops for c in lp.solve_for}
+                what = f"closes the loop '{closing[k]}'" if k in closing else "follows a coupling"
+                raise UsageError(f"'{k}' {what}: it is solved from the other joint angles, so it cannot be given")
             if k not in allowed:
                 raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")
 

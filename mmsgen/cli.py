@@ -224,6 +224,15 @@ def info(model_path):
         for cp in model.couplings:
             echo(f"  {cp.name}: {cp.expr} = 0, follower {cp.follower}, 1 row"
                  + (f"; {cp.description}" if cp.description else ""))
+    if model.loops:
+        echo(f"loop closures ({len(model.loops)}):")
+        for lp in model.loops:
+            a, b = model.bodies[lp.body].name, model.bodies[lp.other].name
+            held = (f"point {list(map(str, lp.point))} of {a} on {list(map(str, lp.other_point))} of {b}"
+                    + (f", axis {list(map(str, lp.axis))} along {list(map(str, lp.other_axis))}"
+                       if lp.type == "hinge" else ""))
+            echo(f"  {lp.name}: {lp.type}, {held}, {lp.n_rows} rows, closed through {', '.join(lp.solve_for)}"
+                 + (f"; {lp.description}" if lp.description else ""))
     m = C.shape[0]
     echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
          + ("" if rank == m else f" (redundant: {m - rank} of them follow from the others)"))
