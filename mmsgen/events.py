@@ -117,8 +117,13 @@ def contact_forces(cm, x, lam) -> tuple[np.ndarray, np.ndarray]:
 def redundant_contacts(cm) -> set:
     """Contacts with a dropped row: their forces are not unique, so slip is not decided for them
     (lift-off is, by :func:`load_margin`)."""
-    dropped = {lab.rsplit("_", 1)[0] for lab in cm.meta["redundant_rows"]}
-    return {c.name for c in cm.model.contacts if c.name in dropped}
+    return redundant_contacts_of(cm.model, cm.meta["redundant_rows"])
+
+
+def redundant_contacts_of(model, redundant_rows) -> set:
+    """The contacts of ``model`` among the dropped rows' labels (``<contact>_<direction>``)."""
+    dropped = {lab.rsplit("_", 1)[0] for lab in redundant_rows}
+    return {c.name for c in model.contacts if c.name in dropped}
 
 
 GROUP = "*"                    # the guard of every contact at once, where the multipliers are not unique

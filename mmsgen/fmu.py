@@ -198,15 +198,19 @@ def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int,
     """<prefix>_fmi2.c from templates/fmi2.c.j2."""
     from .codegen.emit import environment
     from .dynamics import STATUS
-    from .events import contact_rows
+    from .events import contact_rows, redundant_contacts_of
     from .tolerances import VALUES
     contacts = [dict(row=k, axes=1 if directions == ("axes",) else 0) for _, k, directions, _ in contact_rows(model)]
+    # a redundant set of contacts (a dropped row: four wheels on a rigid cart) has normal forces that
+    # are not unique, the reported ones one sharing among many: their sign says nothing of lift-off
+    redundant = sorted(redundant_contacts_of(model, gen.meta["redundant_rows"]))
     env = environment()
     texts = [status_text(c).replace("\\", "\\\\").replace('"', '\\"') for c in range(max(STATUS.values()) + 1)]
     order = ["P0", "INIT0", "SOLVER0", "U0", "Y0", "ENERGY0", "LAMBDA0", "NORMAL0", "X0", "DER0", "END"]
     return env.get_template("fmi2.c.j2").render(
         prefix=gen.prefix, PREFIX=gen.prefix.upper(), version=__version__, guid=guid,
         ranges=[(k, ranges[k]) for k in order], vr_stepper=ranges["END"], contacts=contacts,
+        unjudged=", ".join(c.name for c in model.contacts) if redundant else "",
         ground_up=[_number(c) for c in gen.meta["ground_up"]], status_texts=texts,
         default_stepper=stepper, default_rtol=_number(rtol), tol_accept=_number(VALUES["double"]["TOL_ACCEPT"]))
 

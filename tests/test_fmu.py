@@ -78,7 +78,7 @@ def test_fmpy_validates_the_fmu_of_every_shipped_model(fmus, stem):
     # both interfaces run in FMPy's own loops
     for kind in ("ModelExchange", "CoSimulation"):
         r = simulate_fmu(str(path), fmi_type=kind, stop_time=0.05, output_interval=0.01)
-        assert len(r) == 6
+        assert np.unique(r["time"]).size == 6       # Model Exchange: also a row each side of an event
 
 
 def run_csv(tmp_path, *extra):
@@ -163,6 +163,21 @@ def test_a_failure_is_an_fmi_error_with_its_cause_and_nothing_silent(fmus):
         assert len(warned) == 1, (kind, said)
         k = int(np.argmax((r["normal_rear"] < 0) | (r["normal_front"] < 0)))
         assert f"to {r['time'][k]:.10g} s" in warned[0], (kind, warned, r["time"][k])
+
+
+def test_a_redundant_set_is_said_not_judged_rather_than_warned(fmus):
+    """The four-bar cart's wheels are a redundant set: the reported normal forces are one sharing
+    among many (one of them below zero at rest, while `mmsgen simulate` finds a sharing where all
+    push), so the FMU says once that it does not judge lift-off there, and warns nothing."""
+    said = []
+
+    def logger(env, name, status, category, message):
+        said.append((status, category.decode(), message.decode()))
+    r = simulate_fmu(str(fmus("fourbar_cart")), fmi_type="CoSimulation", stop_time=0.05, output_interval=0.01,
+                     logger=logger, debug_logging=True, output=["normal_rl"])
+    assert np.min(r["normal_rl"]) < 0                       # the sharing reported: not a lift-off
+    assert not [m for status, _, m in said if status != 0], said
+    assert sum("lift-off is not judged for the contacts rl, rr, fl, fr" in m for _, _, m in said) == 1, said
 
 
 def test_the_archive_is_the_same_on_every_build_but_for_the_binary(bike_model):
