@@ -192,7 +192,9 @@ def body_wrench(inertia, twist, bias_acc):
     I_G = I_O - m (|c|^2 1 - c c^T). Equal to the momentum form (M kappa plus
     (Omega x p, V x p + Omega x L_O)) term by term, without its two cross products V x p and
     h x V; c and I_G depend on the parameters alone."""
-    m, h, I = inertia                  # m > 0: the loader requires positive masses
+    m, h, I = inertia                  # m > 0, or a massless link (then no wrench of its own)
+    if m == 0:
+        return (0, 0, 0), (0, 0, 0)
     c = scale(1 / m, h)
     c2 = dot(c, c)
     IG = tuple(tuple(I[i][j] - m * ((c2 if i == j else 0) - c[i] * c[j]) for j in range(3)) for i in range(3))

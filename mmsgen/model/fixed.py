@@ -73,7 +73,8 @@ def merge_fixed(bodies: list, contacts: list, loops: list = ()) -> tuple[list, l
         c, R, P = pose[b.index]
         if c != b.index:
             continue
-        com = tuple(sp.simplify(moment[c][i] / mass[c]) for i in range(3))
+        # a massless link (a spherical joint's inner one) has no mass centre: keep the one written
+        com = b.com if sp.simplify(mass[c]) == 0 else tuple(sp.simplify(moment[c][i] / mass[c]) for i in range(3))
         I = _add(inertia_o[c], tuple(tuple(-x for x in row) for row in _shift(mass[c], com)))
         I = tuple(tuple(sp.simplify(x) for x in row) for row in I)
         joint, parent = b.joint, None

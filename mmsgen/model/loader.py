@@ -478,13 +478,24 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
 
 def check_carriers(rd: _Reader, tree: _Tree, merged: list, num) -> None:
     """After the fixed joints are merged: every body that moves carries mass and an inertia the
-    loader accepts (a massless frame welded to a body is fine; a massless body that moves is not)."""
+    loader accepts. A massless frame welded to a body is fine, and so is a massless link that moves
+    bodies with mass (a spherical shoulder written as three revolute joints: its two inner links
+    are massless, as a spherical joint's are); a massless body that moves nothing is not."""
     own = {b.name: b for b in tree.bodies}
+    massive = set()                                    # bodies with mass at or below them
+    for b in reversed(merged):
+        if b.index in massive or num(b.mass, (), "mass") > 0:
+            massive.add(b.index)
+            if b.parent is not None:
+                massive.add(b.parent)
     for b in merged:
         if b.mass == own[b.name].mass and b.inertia == own[b.name].inertia and num(b.mass, (), "mass") > 0:
             continue            # nothing welded to it: already checked as written
         path = tree.paths[b.name]
         m_val = num(b.mass, path + ("mass",), "mass")
+        if m_val == 0 and b.parent is not None and b.index in massive and \
+                all(num(c, path + ("inertia",), "inertia") == 0 for row in own[b.name].inertia for c in row):
+            continue            # a massless link carrying bodies with mass
         if not m_val > 0:
             rd.fail(path + ("mass",), f"mass must be positive, got {m_val:g}"
                     + (" (with the bodies fixed to it)" if b.mass != own[b.name].mass else ""))
