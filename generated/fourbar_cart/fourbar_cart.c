@@ -5798,7 +5798,7 @@ int fourbar_cart_initial_state(const real_t init[FOURBAR_CART_NINIT], const real
         d[0] = FOURBAR_CART_ATAN2(FOURBAR_CART_SIN(d[0]), FOURBAR_CART_COS(d[0]));
         x[FOURBAR_CART_X_TH1] = 1.5707963;
         if (FOURBAR_CART_FABS(d[0]) > big) { big = FOURBAR_CART_FABS(d[0]); }
-        while (((real_t)n * 0.05 < big) && (n < 200)) { ++n; }
+        while ((((real_t)n * 0.05) < big) && (n < 200)) { ++n; }
         st = fourbar_cart_project(x, pw, x);
         if (st != FOURBAR_CART_OK) { return st; }
         for (s = 1; s <= n; ++s) {
