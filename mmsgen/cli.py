@@ -5,11 +5,13 @@ errors one line, both with exit status 2.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
 import textwrap
 import time
+import warnings
 
 import click
 import numpy as np
@@ -386,7 +388,8 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
     grid = speed_values(speeds)
     model, cm, p = _open(model_path, quiet or as_json, params)
     _require_speed(model, model_path, grid)
-    evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
+    with unsteady_reported():
+        evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
     if plot_path:
         from .analysis import plots
         plots.eigen_figure(grid, evs, ranges, plot_path, title=f"{model.name}: eigenvalues against speed",
@@ -411,6 +414,22 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
     click.echo(linear.stability_summary(grid, evs, bounds, ranges, neutral, speed_label(model)))
 
 
+@contextlib.contextmanager
+def unsteady_reported():
+    """Linearisations about a state that is not steady, said once on stderr (never silently)."""
+    from .analysis.linear import UnsteadyWarning
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnsteadyWarning)
+        yield
+    said = [str(w.message) for w in caught if issubclass(w.category, UnsteadyWarning)]
+    for w in caught:
+        if not issubclass(w.category, UnsteadyWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if said:
+        more = f" (and at {len(said) - 1} more speeds examined)" if len(said) > 1 else ""
+        click.echo(f"mmsgen: warning: {said[0]}{more}", err=True)
+
+
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.option("--speed", type=float, required=True, metavar="VALUE",
@@ -426,7 +445,8 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
     from .analysis import linear
     model, cm, p = _open(model_path, quiet or as_json, params)
     _require_speed(model, model_path, [speed])
-    A, B, names, inputs = linear.state_space(cm, speed, p)
+    with unsteady_reported():
+        A, B, names, inputs = linear.state_space(cm, speed, p)
     result = {"speed": speed, "minimal": {"states": names, "inputs": inputs, "A": A.tolist(), "B": B.tolist()}}
     if outputs is None:
         outs = ["roll", "steer"] if {"roll", "steer"} <= set(cm.outputs) else []

@@ -20,13 +20,14 @@ block (for the bicycle: Meijaard's lean and steer, with their rates).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from ..rotations import quat_mul
+from ..rotations import quat_mul, quat_to_R
 from ..layout import POS, QUAT
 
 STENCIL = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
@@ -263,13 +264,41 @@ def steady_state(cm, speed, p=None, values=None):
     return cm.initial_state(vals, p)
 
 
+class UnsteadyWarning(UserWarning):
+    """The state linearised about is not a steady motion (its velocities change there): the
+    linearisation describes the motion only for the instant, and its eigenvalues are not those of
+    a steady motion's stability (nominal angles that are no equilibrium, a speed that one wheel
+    alone is given)."""
+
+
+def unsteadiness(cm, x0, speed, p) -> str | None:
+    """None for a steady state x0, else what changes there, in the user's terms."""
+    xd = cm.rhs(x0, np.zeros(cm.nin), p)
+    first = cm.states.index(cm.meta["independent"][0])
+    acc = xd[first:]
+    k = int(np.argmax(np.abs(acc)))
+    scale = max(1.0, float(np.max(np.abs(xd[:first]))))
+    if abs(acc[k]) <= 1e-8 * scale:
+        return None
+    return (f"the upright motion at speed {speed:g} from the nominal angles is not steady: {cm.states[first + k]} "
+            f"changes at {acc[k]:.3g} per second there, so the linearisation holds for that instant only (give "
+            "nominal angles of an equilibrium)")
+
+
 def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
     p = cm.parameters() if p is None else p
     x0 = steady_state(cm, speed, p)
+    why = unsteadiness(cm, x0, speed, p)
+    if why:
+        warnings.warn(why, UnsteadyWarning, stacklevel=2)
     A, H = linearise(cm, x0, p=p)
     names = chart_names(cm)
     n_config = 6 + len(cm.meta["coordinates"])
     B = input_matrix(cm, x0, p) if with_inputs else None
+    S, names = heading_chart(cm, x0, names)
+    if S is not None:            # the chart's rotations about the vertical and two horizontal axes
+        A, H = S.T @ A @ S, H @ S
+        B = None if B is None else S.T @ B
     out = reduce(A, H, names, n_config, B=B, prefer=cm.followers())
     red, rnames, removed, dep = out[:4]
     # each reduced coordinate as a direction of the chart: dependent ones follow the constraints
@@ -283,8 +312,29 @@ def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
         direction[ind[j]] = 1.0
         for a, d in enumerate(dep):
             direction[names.index(d)] = sol[a, j]
-        basis[nm] = direction
+        basis[nm] = direction if S is None else S @ direction       # back in the chart of B0's axes
     return Linearisation(A, H, names, red, rnames, removed, dep, x0, out[4] if with_inputs else None, basis)
+
+
+def heading_chart(cm, x0, names):
+    """(S, names): the chart's rotation block turned so that its first coordinate is the turn about
+    the ground's vertical, the heading, which a steady motion ignores and :func:`reduce` then
+    deflates as for any cyclic coordinate; S is None where the vertical is already one of B0's
+    axes (the chart's rotations are about B0's axes, so a reference body pitched at rest, such as
+    Moore's bicycle frame along its steer axis, would otherwise keep the heading as a zero
+    eigenvalue and call a stable motion neutral)."""
+    up = np.asarray(cm.meta["ground_up"], float)
+    sigma = quat_to_R(np.asarray(x0[QUAT], float)).T @ (up / np.linalg.norm(up))
+    if np.max(np.abs(sigma)) > 1 - 1e-12:
+        return None, names
+    k = int(np.argmin(np.abs(sigma)))                  # B0's axis the most nearly level
+    e = np.eye(3)[k]
+    level = e - (e @ sigma) * sigma
+    level /= np.linalg.norm(level)
+    Q = np.column_stack([sigma, level, np.cross(sigma, level)])
+    S = np.eye(len(names))
+    S[:3, :3] = Q
+    return S, ["rot_heading", f"rot_{'xyz'[k]}", "rot_horizontal"] + list(names[3:])
 
 
 def eigenvalues(cm, speed, p=None) -> np.ndarray:
