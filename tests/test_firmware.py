@@ -21,6 +21,9 @@ from .conftest import MODELS, ROOT
 STEMS = sorted(p.stem for p in MODELS.glob("*.yaml"))
 HOST = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2", "-fno-tree-loop-distribute-patterns"]
 CDIR = Path(__file__).parent / "c"
+# debug information for the sanitised builds; gcc notes (on stderr, which these builds keep empty)
+# that the largest models' functions exceed its variable-tracking limit before retrying without it
+DEBUG = ["-g", "-fno-var-tracking-assignments"]
 
 
 def need_toolchain():
@@ -46,7 +49,15 @@ def test_cortex_m4f_build(stem, real, tmp_path):
     if real == "float":
         assert all(u.endswith("f") for u in rep["undefined"]), rep["undefined"]
     worst = max(s["worst"] for s in rep["stack"].values())
-    assert worst < (4096 if real == "float" else 8192), rep["stack"]
+    assert worst < stack_budget(g.meta["sizes"], real), (stack_budget(g.meta["sizes"], real), rep["stack"])
+
+
+def stack_budget(sizes, real) -> int:
+    """The documented bound on any entry point's stack (docs/firmware.md), in bytes: the
+    error-controlled stepper's stages and the constrained solve's matrices, in reals."""
+    nvel, nd = sizes["NQ"] - 1, sizes["ND"]
+    reals = 40 * sizes["NX"] + nvel * nvel + nvel * nd + nd * nd + 256
+    return reals * (4 if real == "float" else 8)
 
 
 @pytest.mark.parametrize("real", ["float", "double"])
@@ -141,17 +152,19 @@ def probes(cm):
     return out
 
 
+AT_REST = {"bicycle_rider_arms"}      # unstable at every speed (mmsgen eig): runs from its equilibrium
+
+
 def moving(cm):
     """Initial values that set the model moving: the speed, or the first independent velocities.
-    4.4 m/s is self-stable for every shipped bicycle (benchmark 4.29-6.02, paper 4.30-6.04,
-    toroidal tyres 3.94-4.56), so 1e5 steps stay upright."""
+    4.4 m/s forward is self-stable for every shipped bicycle but the rider with arms (benchmark
+    4.29-6.02, paper 4.30-6.04, toroidal tyres 3.94-4.56, leaning rider 3.94-5.37, suspended fork
+    4.20-5.91), so 1e5 steps stay upright; that one stays at its equilibrium at rest."""
     speed = cm.meta["speed"]
+    if cm.model.name in AT_REST:
+        return {}
     if speed:
-        value = 4.4
-        if cm.meta["velocity_names"].index(speed) >= 3:      # a spin: 4.4 m/s at the rolling radius
-            import sympy as sp
-            from mmsgen.model.loader import _numeric
-            value /= _numeric(cm.model.contacts[0].data["radius"], {q.symbol: sp.Float(q.default) for q in cm.model.parameters})
+        value = 4.4 / cm.speed_scale(cm.parameters())     # forward, whatever the speed velocity's sign
         extra = {"Omega0y": 0.5} if "Omega0y" in cm.meta["independent"] and speed != "Omega0y" else {}
         return {speed: value} | extra
     return {v: 1.0 for v in cm.meta["independent"][:2]}
@@ -161,7 +174,7 @@ def moving(cm):
 def test_sanitised_runs(stem, tmp_path):
     g = gen(stem, tmp_path, "san")
     exe = build_c(tmp_path, CDIR / "sanitize.c", [g], tmp_path / "san",
-                  ["-DMODEL=san", "-DPFX=SAN", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+                  ["-DMODEL=san", "-DPFX=SAN", *DEBUG, "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
     model = api.load(MODELS / f"{stem}.yaml")
     cm = api.compile(api.generate(model), model)
     x0 = cm.initial_state(moving(cm))
@@ -208,7 +221,7 @@ def test_c_contract(stem, real, tmp_path):
     undisturbed run's; integrate refuses stepper 7, a negative step count and a NaN step."""
     g = gen(stem, tmp_path, "con", real)
     exe = build_c(tmp_path, CDIR / "contract.c", [g], tmp_path / "con",
-                  ["-DMODEL=con", "-DPFX=CON", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+                  ["-DMODEL=con", "-DPFX=CON", *DEBUG, "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
     model = api.load(MODELS / f"{stem}.yaml")
     cm = api.compile(api.generate(model), model)
     x0 = cm.initial_state(moving(cm))
