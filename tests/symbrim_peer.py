@@ -130,8 +130,10 @@ def _numpy_function(name: str, args: list, exprs: sp.Matrix) -> str:
     return "\n".join(lines) + "\n"
 
 
-def derive(kind: str) -> str:
-    """SymBRiM's equations of one model, as the text of a Python module."""
+def peer_system(kind: str):
+    """(bike, system): one model from SymBRiM's components, under gravity, its coordinates and
+    speeds split into independent and dependent ones (Moore's: the pitch, the rear contact's speeds,
+    the front wheel's, and whatever closes a loop)."""
     bike, system, (extra_q, extra_q_dep), (extra_u, extra_u_dep) = BUILDERS[kind]()
     g = sp.Symbol("g")
     system.apply_uniform_gravity(-g * bike.ground.get_normal(bike.ground.origin))
@@ -140,25 +142,36 @@ def derive(kind: str) -> str:
     system.u_ind = [bike.u[3], *bike.u[5:7], *extra_u]
     system.u_dep = [*bike.u[:3], bike.u[4], bike.u[7], *extra_u_dep]
     system.validate_system()
+    return bike, system
+
+
+def tree_with_constraints(system):
+    """Kane's equations of the tree with every speed independent (sympy.physics.mechanics on
+    SymBRiM's bodies, joints and loads), with SymBRiM's velocity constraints A u = 0 kept apart:
+    (M, F, A, Adot u, qdot, kinematic differential equations). The constrained system
+    M udot - A^T mu = F, A udot = -Adot u is then solved numerically: the symbolic elimination of
+    twelve dependent speeds, SymBRiM's own route, takes SymPy many minutes."""
+    from sympy.physics.mechanics import KanesMethod
+    loads = list(system.loads) + [load for act in system.actuators for load in act.to_loads()]
+    eom = KanesMethod(system.frame, q_ind=list(system.q), u_ind=list(system.u), kd_eqs=list(system.kdes),
+                      forcelist=loads, bodies=list(system.bodies), explicit_kinematics=True)
+    eom.kanes_equations(list(system.bodies), loads)
+    q_all, u_all = list(system.q), list(system.u)
+    qd = eom.kindiffdict()
+    A = sp.Matrix(system.velocity_constraints).xreplace(qd).jacobian(u_all)
+    tt = _time()
+    Adot_u = (A * sp.Matrix(u_all)).diff(tt).xreplace({u.diff(tt): 0 for u in u_all}).xreplace(qd)
+    return eom.mass_matrix, eom.forcing, A, Adot_u, sp.Matrix([qd[x.diff(tt)] for x in q_all]), qd
+
+
+def derive(kind: str) -> str:
+    """SymBRiM's equations of one model, as the text of a Python module."""
+    bike, system = peer_system(kind)
     kkt = METHOD[kind] == "kkt"
     if kkt:
-        # Kane's equations of the tree with every speed independent (sympy.physics.mechanics on
-        # SymBRiM's bodies, joints and loads), and SymBRiM's velocity constraints A u = 0 kept
-        # apart: the peer then solves M udot - A^T mu = F, A udot = -Adot u numerically (the symbolic
-        # elimination of twelve dependent speeds, SymBRiM's own route, takes SymPy many minutes)
-        from sympy.physics.mechanics import KanesMethod
-        loads = list(system.loads) + [load for act in system.actuators for load in act.to_loads()]
-        eom = KanesMethod(system.frame, q_ind=list(system.q), u_ind=list(system.u), kd_eqs=list(system.kdes),
-                          forcelist=loads, bodies=list(system.bodies), explicit_kinematics=True)
-        eom.kanes_equations(list(system.bodies), loads)
-        M_dyn, F_dyn = eom.mass_matrix, eom.forcing
+        *eoms, qd = tree_with_constraints(system)
+        eoms = tuple(eoms)
         q_all, u_all = list(system.q), list(system.u)
-        qd = eom.kindiffdict()
-        vc = sp.Matrix(system.velocity_constraints).xreplace(qd)
-        A = vc.jacobian(u_all)
-        tt = _time()
-        Adot_u = (A * sp.Matrix(u_all)).diff(tt).xreplace({u.diff(tt): 0 for u in u_all}).xreplace(qd)
-        eoms = (M_dyn, F_dyn, A, Adot_u, sp.Matrix([qd[x.diff(tt)] for x in q_all]))
     else:
         system.form_eoms(constraint_solver="CRAMER")
         q_all, u_all = list(system.q), list(system.u)      # the order of (qdot, udot) in Kane's equations
@@ -217,6 +230,9 @@ def cached_module(kind: str) -> dict:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")          # two test workers may derive it at once
         tmp.write_text(derive(kind))
         tmp.replace(path)
+        for stale in path.parent.glob(f"{kind}-*.py"):         # an older peer's or SymBRiM's derivation
+            if stale != path:
+                stale.unlink(missing_ok=True)
     namespace: dict = {}
     exec(compile(path.read_text(), str(path), "exec"), namespace)       # our own cache, private (0700)
     return namespace

@@ -173,8 +173,10 @@ def moving(cm):
 @pytest.mark.parametrize("stem", STEMS)
 def test_sanitised_runs(stem, tmp_path):
     g = gen(stem, tmp_path, "san")
+    n_steps = 10000 if stem in AT_REST else 100000      # its upright equilibrium holds ~15 s, then it falls
     exe = build_c(tmp_path, CDIR / "sanitize.c", [g], tmp_path / "san",
-                  ["-DMODEL=san", "-DPFX=SAN", *DEBUG, "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+                  ["-DMODEL=san", "-DPFX=SAN", *DEBUG, f"-DSTEPS={n_steps}", "-fsanitize=address,undefined",
+                   "-fno-sanitize-recover=all"])
     model = api.load(MODELS / f"{stem}.yaml")
     cm = api.compile(api.generate(model), model)
     x0 = cm.initial_state(moving(cm))
@@ -184,7 +186,7 @@ def test_sanitised_runs(stem, tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr
     assert "runtime error" not in res.stderr and "AddressSanitizer" not in res.stderr
     steps, n, errors, *hist = map(int, res.stdout.split())
-    assert steps == 100000 and n == len(probes(cm))
+    assert steps == n_steps and n == len(probes(cm))
     assert errors >= 4          # lying flat (2), a NaN velocity, a zero quaternion (an absurd speed may stay finite)
     assert hist[3] >= 2 and hist[4] >= 1 and hist[6] >= 1   # contact, non-finite, invalid state
 

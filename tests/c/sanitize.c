@@ -1,5 +1,5 @@
 /* Sanitised run of one generated model (compile with -fsanitize=address,undefined -DMODEL=<prefix>
- * -DPFX=<PREFIX>): 1e5 RK4 steps from the state in argv, then probes read from stdin (NX numbers
+ * -DPFX=<PREFIX>): STEPS steps (1e5) from the state in argv, then probes read from stdin (NX numbers
  * per line) through every function. A probe either gets an error status or finite outputs.
  * Prints: steps done, probes, probes with an error status, status histogram. */
 #include <math.h>
@@ -15,6 +15,10 @@ static int finite_all(const double *v, int n)
     return 1;
 }
 
+#ifndef STEPS
+#define STEPS 100000     /* RK4 and predictor-corrector steps of 1 ms, alternating */
+#endif
+
 int main(int argc, char **argv)
 {
     double x[M(NX)], xn[M(NX)], xd[M(NX)], u[M(NIN) + 1] = {0}, p0[M(NP)], p[M(NPW)], lam[M(NLAMBDA)], e[3], y[M(NY)];
@@ -26,7 +30,7 @@ int main(int argc, char **argv)
     F(default_parameters)(p0);
     if (F(prepare)(p0, p) != M(OK)) return 6;
     F(abm_init)(&s);
-    for (k = 0; k < 100000; ++k) {
+    for (k = 0; k < STEPS; ++k) {
         st = (k % 2) ? F(rk4_step)(x, u, p, 1e-3, xn) : F(abm_step)(&s, x, u, p, 1e-3, xn);
         if (st != M(OK)) { fprintf(stderr, "step %d: status %d\n", k, st); return 3; }
         if (!finite_all(xn, M(NX))) { fprintf(stderr, "NaN at step %d\n", k); return 4; }
