@@ -93,11 +93,13 @@ firmware: $(STAMP) toolchain
 	$(MAKE) -C examples/firmware MMSGEN=$(CURDIR)/$(BIN)/mmsgen run arm
 
 ## bench: generation time, operation counts and C timings against the Kane's-method peer, then the
-## scaling benchmark and the sweep throughput; writes bench/{results,scaling,sweep}.json
+## scaling benchmark, the sweep throughput and the bicycle-rider models against SymBRiM; writes
+## bench/{results,scaling,sweep,riders}.json
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/scaling.py
 	$(BIN)/python bench/sweep.py
+	$(BIN)/python bench/riders.py
 
 ## generated: rewrite the committed C of every shipped model (generated/<model>/)
 generated: $(STAMP)
