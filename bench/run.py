@@ -76,8 +76,17 @@ def bench_model(path):
     t_cc = time.perf_counter() - t1
     stages["compile (cffi, -O2)"] = t_cc
     speed = model.speed
-    x0 = cm.initial_state({speed: 4.6} if speed else {})
-    timing = time_c(gen, x0)
+    # 4.6 m/s forward (the speed velocity scaled, whatever its sign), which every shipped bicycle
+    # but the rider with arms rides stably through the harness's 5 s runs; that one, unstable at
+    # every speed, is timed from its equilibrium at rest
+    x0 = cm.initial_state({speed: 4.6 / cm.speed_scale()} if speed else {})
+    start = "4.6 m/s" if speed else "rest"
+    try:
+        timing = time_c(gen, x0)
+    except subprocess.CalledProcessError:
+        x0, start = cm.initial_state({}), "rest (it falls from 4.6 m/s within the 5 s runs)"
+        timing = time_c(gen, x0)
+    timing["start"] = start
     return {"model": model.name, "generation_s": t_gen, "generation_and_compile_s": t_gen + t_cc,
             "stages_s": stages, "ops_after_cse": gen.meta["ops"], "ops_before_cse": gen.meta["ops_before_cse"],
             "rhs_ops_by_section": gen.meta["section_ops"]["rhs"],
