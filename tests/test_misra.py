@@ -12,13 +12,17 @@ from mmsgen import misra
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.stem for p in (ROOT / "models").glob("*.yaml"))
+# the rider with arms emits 7,600 lines of C made of the same constructs as the others (fourbar_cart
+# covers the loops' code): cppcheck's MISRA addon takes 2.5 minutes a real type on it, so `make misra`
+# checks it rather than every `make test` (docs/misra.md)
+LARGE = {"bicycle_rider_arms"}
 
 needs_cppcheck = pytest.mark.skipif(misra.cppcheck() is None, reason="cppcheck is not installed (make toolchain)")
 
 
 @needs_cppcheck
 @pytest.mark.parametrize("real", ["double", "float"])
-@pytest.mark.parametrize("stem", SHIPPED)
+@pytest.mark.parametrize("stem", [s for s in SHIPPED if s not in LARGE])
 def test_no_required_rule_is_broken(stem, real, tmp_path):
     source = misra.emit(ROOT / "models" / f"{stem}.yaml", real, tmp_path)
     counts = misra.findings(source)
