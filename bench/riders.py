@@ -34,19 +34,14 @@ from run import build_harness, run_harness  # noqa: E402
 from tests import symbrim_peer as SP  # noqa: E402
 
 CC = os.environ.get("CC", "gcc")
-SP_PEER_ONLY = {"seat_T": 0.0, "front_frame_d9": 0.05}   # SymBRiM's symbols mmsgen has no use for
 ROUNDS = 5
 STATES = {     # a generic consistent state of each model, in SymBRiM's coordinates and speeds
     # 4.5 m/s forward (self-stable), slightly off upright: the harness's 5 s runs stay up
     "bicycle_rider_lean": ({"bike_q3": 0.3, "bike_q4": 0.01, "bike_q5": 0.314, "bike_q7": -0.01, "seat_q": 0.005},
                            {"bike_u4": 0.02, "bike_u6": -15.0, "bike_u7": -0.03, "seat_u": 0.01}),
-    # unstable at every speed: timed at its equilibrium at rest (its nominal angles), which holds
-    # through the harness's 5 s runs
-    "bicycle_rider_arms": ({"bike_q5": 0.314, "left_shoulder_q_rotation": -0.0877829629888745,
-                            "right_shoulder_q_rotation": -0.0877829629888745,
-                            **{f"{s}_{c}": v for s in ("left", "right") for c, v in
-                               (("shoulder_q_flexion", -0.16), ("shoulder_q_adduction", -0.02),
-                                ("arm_q_elbow_flexion", 1.29))}}, {}),
+    # unstable at every speed: timed at its equilibrium at rest, its nominal angles (added below),
+    # which holds through the harness's 5 s runs
+    "bicycle_rider_arms": ({"bike_q5": 0.314}, {}),
     "bicycle_suspension": ({"bike_q3": 0.3, "bike_q4": 0.01, "bike_q5": 0.314, "bike_q7": -0.01, "front_frame_q": 0.014},
                            {"bike_u4": 0.02, "bike_u6": -15.0, "bike_u7": -0.03, "front_frame_u": 0.01}),
 }
@@ -163,10 +158,10 @@ def bench_model(kind):
     model = api.load(ROOT / "models" / f"{kind}.yaml")
     gen = api.generate(model)
     cm = api.compile(gen, model)
-    values = {**SP_PEER_ONLY, **model.defaults()}
+    values = {**SP.PEER_ONLY, **model.defaults()}
     peer = SP.Peer(kind, values)
     qv, uv = STATES[kind]
-    q = peer.close(peer.coordinates(qv))
+    q = peer.close(peer.coordinates({**model.nominal, **qv}))
     u = peer.speeds(q, uv)
     x_ours = peer.mmsgen_state(cm, q, u, {c: c for c in model.coordinates})
     t0 = time.perf_counter()

@@ -104,6 +104,9 @@ def build_suspension():
 
 BUILDERS = {"bicycle_rider_lean": build_rider_lean, "bicycle_rider_arms": build_rider_arms,
             "bicycle_suspension": build_suspension}
+# SymBRiM's symbols mmsgen has no use for: a torque input's value, set per state; d9 places the
+# fork's collinear spring forces, which make no moment
+PEER_ONLY = {"seat_T": 0.0, "front_frame_d9": 0.05}
 # SymBRiM's own route (Kane's equations with the dependent speeds eliminated symbolically) where
 # SymPy does it in seconds; the constrained system solved numerically where it would take minutes
 METHOD = {"bicycle_rider_lean": "kane", "bicycle_rider_arms": "kkt", "bicycle_suspension": "kane"}

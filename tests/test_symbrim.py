@@ -13,18 +13,17 @@ from mmsgen.analysis import linear
 
 from .conftest import compiled
 
-from .symbrim_peer import Peer, rate_of, speed_of  # noqa: E402  (SymBRiM is a test dependency: no skip)
+from .symbrim_peer import PEER_ONLY, Peer, rate_of, speed_of  # noqa: E402  (SymBRiM is a test dependency: no skip)
 
-ARM_GUESS = {f"{side}_{c}": v for side in ("left", "right") for c, v in
-             (("shoulder_q_flexion", -0.17), ("shoulder_q_adduction", -0.11), ("arm_q_elbow_flexion", 1.29))}
 MODELS = {
     # mmsgen's model: (SymBRiM's independent speeds besides the rear wheel's, the coordinates a
-    # random state draws with their half ranges, SymBRiM's guesses of its dependent coordinates)
+    # random state draws with their half ranges, SymBRiM's guess of the pitch; the model's nominal
+    # angles are the guesses of the others, the arms' among them)
     "bicycle_rider_lean": (["bike_u4", "bike_u7", "seat_u"], {"bike_q4": 0.5, "bike_q7": 0.5, "seat_q": 0.5},
                            {"bike_q5": 0.314}),
     "bicycle_rider_arms": (["bike_u4", "bike_u7", "seat_u", "left_shoulder_u_rotation", "right_shoulder_u_rotation"],
                            {"bike_q4": 0.4, "bike_q7": 0.3, "seat_q": 0.2, "left_shoulder_q_rotation": 0.3,
-                            "right_shoulder_q_rotation": 0.3}, {"bike_q5": 0.314, **ARM_GUESS}),
+                            "right_shoulder_q_rotation": 0.3}, {"bike_q5": 0.314}),
     "bicycle_suspension": (["bike_u4", "bike_u7", "front_frame_u"], {"bike_q4": 0.5, "bike_q7": 0.5, "front_frame_q": 0.03},
                            {"bike_q5": 0.314}),
 }
@@ -32,9 +31,6 @@ MODELS = {
 LOADS = {"bicycle_rider_lean": (("seat_T", "tau_seat_q"), "seat_c", "seat_q"),
          "bicycle_rider_arms": (("seat_T", "tau_seat_q"), "seat_c", "seat_q"),
          "bicycle_suspension": (None, "front_frame_c", "front_frame_q")}
-PEER_ONLY = {"seat_T": 0.0, "front_frame_d9": 0.05}   # SymBRiM's symbols mmsgen has no use for (the
-#                                                       torque's value is set per state; d9 places the
-#                                                       fork's collinear spring forces, no moment)
 
 
 @pytest.fixture(scope="module", params=sorted(MODELS))
@@ -50,7 +46,7 @@ def joints_of(cm) -> list:
 def random_state(peer, cm, rng, spread=1.0):
     kind = cm.model.name
     speeds, angles, guesses = MODELS[kind]
-    values = {**guesses, "bike_q1": rng.normal(), "bike_q2": rng.normal(), "bike_q3": rng.uniform(-3, 3),
+    values = {**guesses, **cm.model.nominal, "bike_q1": rng.normal(), "bike_q2": rng.normal(), "bike_q3": rng.uniform(-3, 3),
               "bike_q6": rng.uniform(-3, 3), "bike_q8": rng.uniform(-3, 3)}
     for a, half in angles.items():
         values[a] = spread * rng.uniform(-half, half)
@@ -97,7 +93,8 @@ def peer_eigenvalues(peer, cm, v, h=1e-30):
     centre = {a: cm.model.nominal.get(a, 0.0) for a in angles}     # the arms' swivels at their equilibrium
 
     def f(z):
-        q = peer.close(peer.coordinates({**guesses, **{a: centre[a] + z[k] for k, a in enumerate(angles)}}))
+        q = peer.close(peer.coordinates({**guesses, **cm.model.nominal,
+                                         **{a: centre[a] + z[k] for k, a in enumerate(angles)}}))
         u = peer.speeds(q, {"bike_u6": -v / rr + 0j, **{s: z[n + k] for k, s in enumerate(speeds)}})
         qd, ud = peer.accelerations(q, u)
         return np.array([qd[peer.Q.index(a)] for a in angles] + [ud[peer.U.index(s)] for s in speeds])

@@ -14,6 +14,8 @@ from dataclasses import replace
 import numpy as np
 import sympy as sp
 
+from ..rotations import axis_rot
+
 from .schema import Model
 
 SEED = 12345
@@ -92,12 +94,6 @@ class LoopError(ValueError):
         self.index = index
 
 
-def _rotation(axis, angle) -> np.ndarray:
-    a = np.asarray(axis, dtype=float)
-    A = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + np.sin(angle) * A + (1 - np.cos(angle)) * (A @ A)
-
-
 def body_poses(model: Model, params: dict | None = None):
     """r -> [(0R_j, O_j in F0)] of every body, the joints of eq. (1) in numbers (a revolute turns
     its child about the axis, a prismatic slides it along it)."""
@@ -116,7 +112,7 @@ def body_poses(model: Model, params: dict | None = None):
             if prismatic:
                 out.append((Rp @ R, Op + Rp @ (P + r[j - 1] * (R @ a))))
             else:
-                out.append((Rp @ R @ _rotation(a, r[j - 1]), Op + Rp @ P))
+                out.append((Rp @ R @ axis_rot(a, r[j - 1]), Op + Rp @ P))
         return out
     return poses
 
@@ -170,11 +166,7 @@ def onto_closures(model: Model, r, params: dict | None = None, iterations: int =
             blame(h, "is not defined")
         if np.max(np.abs(h)) < 1e-14:
             return r
-        J = np.empty((len(h), len(unknowns)))
-        for col, k in enumerate(unknowns):
-            d = np.zeros_like(r)
-            d[k] = eps
-            J[:, col] = (residuals(r + d) - residuals(r - d)) / (2 * eps)
+        J = np.column_stack([fd_column(residuals, r, k, eps) for k in unknowns])
         r[unknowns] -= np.linalg.lstsq(J, h, rcond=1e-10)[0]
     h = residuals(r)
     if np.max(np.abs(h)) < 1e-10:
@@ -192,14 +184,13 @@ def default_solve_for(model: Model, loop_index: int, taken: set, params: dict | 
     one = replace(model, loops=(lp,))
     residuals = loop_functions(one, params)
     r0 = np.array([model.nominal.get(c, 0.0) for c in coords]) + 0.05
-    chosen, cols, eps = [], [], 1e-6
-    full = np.linalg.matrix_rank(np.column_stack([fd_column(residuals, r0, coords.index(model.bodies[j].joint.coordinate),
-                                                            eps) for j in path]), tol=1e-8) if path else 0
-    for j in path:
-        c = model.bodies[j].joint.coordinate
+    columns = {model.bodies[j].joint.coordinate: fd_column(residuals, r0, coords.index(model.bodies[j].joint.coordinate))
+               for j in path}
+    full = np.linalg.matrix_rank(np.column_stack(list(columns.values())), tol=1e-8) if path else 0
+    chosen, cols = [], []
+    for c, col in columns.items():
         if c in taken:
             continue
-        col = fd_column(residuals, r0, coords.index(c), eps)
         if np.linalg.matrix_rank(np.column_stack(cols + [col]), tol=1e-8) > len(cols):
             cols.append(col)
             chosen.append(c)
