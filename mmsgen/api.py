@@ -162,6 +162,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "derived": [[d.name, str(d.expr)] for d in model.derived],
         "has_inputs": "inputs" in dyn.functions,
         "redundant_rows": list(dyn.redundant),
+        "reduction": dyn.reduction,
         "batched": [name for name in BATCHED if name in dyn.functions],
         "functions": [{"name": "prepare", "args": ["p"], "outputs": [("pw", rendered.npw)]}] +
                      [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],
@@ -179,7 +180,7 @@ def _meta(dyn, rendered, prefix) -> dict:
 
 def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True, spin_free=True,
              progress=None, use_cache=True, real: str = "double", fold_parameters: bool = False,
-             scenario=None, jacobians: bool = False, force: bool = False) -> Generated:
+             scenario=None, jacobians: bool = False, force: bool = False, reduction: str = "auto") -> Generated:
     """Derive and emit the C of a model, or reuse a cached result of the same model and generator.
 
     Parameters
@@ -197,6 +198,10 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
         Bake the default parameter values into the C.
     jacobians : bool
         Also emit ``<prefix>_jacobian``.
+    reduction : {"auto", "tree", "dense"}
+        How §5 is carried out: by recursions over the tree (linear in the bodies; contacts only), by
+        a dense LU of C_D and the assembled inertia matrix (any model), or ``auto``: the tree for a
+        large model, whichever emits the cheaper rhs for a small one (mmsgen.dynamics.derive).
     scenario : Scenario, optional
         Emit the scenario's input laws as ``<prefix>_inputs`` and ``<prefix>_simulate``.
     use_cse, spin_free, use_cache, force, progress
@@ -216,14 +221,16 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
     # under different names must not share an entry (the output would depend on the cache's history)
     key = hashlib.sha256(json.dumps([model.source_hash, Path(model.source).name, prefix, use_cse, spin_free, real,
                                      fold_parameters, scenario.source_hash if scenario else None, jacobians,
-                                     generator_fingerprint()]).encode()).hexdigest()[:20]
+                                     reduction, generator_fingerprint()]).encode()).hexdigest()[:20]
     root = cache_dir("generated")
     cached = root / key
     files = _verified_entry(cached, prefix) if use_cache else None
     if files is None:
         t0 = time.perf_counter()
+        if reduction not in ("auto", "tree", "dense"):
+            raise UsageError(f"reduction must be auto, tree or dense, not {reduction!r}")
         dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters,
-                     jacobians=jacobians)
+                     jacobians=jacobians, reduction=reduction)
         if scenario is not None:
             add_inputs_function(dyn, scenario)
         rendered = render(dyn, prefix=prefix, use_cse=use_cse, progress=progress, real=real)

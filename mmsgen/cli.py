@@ -140,10 +140,13 @@ def _require_speed(model, model_path, speeds) -> None:
 @click.option("--fold-parameters", is_flag=True,
               help="Bake the default parameter values into the C (firmware that never changes them); p is then ignored.")
 @click.option("--jacobians", is_flag=True, help="Also emit <prefix>_jacobian: exact d xdot/dx and d xdot/du.")
+@click.option("--reduction", type=click.Choice(["auto", "tree", "dense"]), default="auto", show_default=True,
+              help="The reduction on the contacts' kernel: recursions over the tree (linear in the bodies), a dense "
+                   "LU, or whichever suits the model.")
 @click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
 @click.option("--force", is_flag=True, help="Replace a .c or .h in DIR that mmsgen did not write (or that was edited since).")
 @quiet_option
-def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_cse, force, quiet):
+def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, reduction, no_cse, force, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
     from . import api
     from .codegen.emit import c_identifier_upper
@@ -153,7 +156,7 @@ def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, no_c
     model = api.load(model_path)
     prog.say(f"mmsgen {__version__}: generating {model.name}")
     gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real,
-                       fold_parameters=fold_parameters, jacobians=jacobians, force=force)
+                       fold_parameters=fold_parameters, jacobians=jacobians, force=force, reduction=reduction)
     ops = gen.meta["ops"]
     prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
              f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")

@@ -25,6 +25,7 @@ from . import layout
 from . import newton_euler as ne
 from . import partition as partition_stage
 from . import reduction as red
+from . import tree_reduction as tree
 from . import spatial as S
 from .constraints import Constraints, constraint_rows, multiplier_map, multipliers_in_F0
 from .model import validity
@@ -96,6 +97,7 @@ class Dynamics:
     spin_free: list = field(default_factory=list)
     redundant: list = field(default_factory=list)   # constraint rows dropped as dependent (their multipliers 0)
     folded: bool = False             # parameters baked in: the workspace is printed as literals
+    reduction: str = "dense"         # how §5 was carried out: 'tree' (mmsgen.tree_reduction) or 'dense'
 
 
 def state_names(model: Model, independent_names, dependent_names=()) -> list[str]:
@@ -149,9 +151,26 @@ class _Clock:
             self.progress(name, self.timings[name])
 
 
+COMPARE_BELOW = 32     # velocities: below, both reductions are derived and the cheaper rhs is kept
+
+
 def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
-           jacobians: bool = False) -> Dynamics:
-    """Run the whole symbolic pipeline on ``model``: the paper's stages, then the emitted functions."""
+           jacobians: bool = False, reduction: str = "auto") -> Dynamics:
+    """Run the whole symbolic pipeline on ``model``: the paper's stages, then the emitted functions.
+
+    ``reduction``: 'tree' (recursions over the tree, linear in the bodies: mmsgen.tree_reduction;
+    models whose rows are all contacts), 'dense' (an LU of C_D and the assembled M: any model), or
+    'auto': the tree for a large model, and for a small one whichever of the two gives the rhs fewer
+    operations (a handful of bodies favours the dense one: the bicycle's 884 against 1,304)."""
+    if reduction == "auto":
+        if model.couplings or model.loops:
+            reduction = "dense"
+        elif model.n_velocities >= COMPARE_BELOW:
+            reduction = "tree"
+        else:
+            kw = dict(spin_free=spin_free, fold_parameters=fold_parameters, jacobians=jacobians)
+            both = [derive(model, progress=progress, reduction=r, **kw) for r in ("dense", "tree")]
+            return min(both, key=rhs_operations)
     clock = _Clock(progress)
     part = partition_stage.choose(model, spin_free)
     sy = symbols(model, part)
@@ -163,7 +182,8 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         scope.require_positive(expr, "MMS_ERR_PARAMETER", prepare=True)
     clock("load")
     base = ne.base_frame(scope, model, sy.q, sy.pos)
-    free = ne.free_dynamics(scope, model, base, sy.coords, sy.v, spin_free)
+    explicit = reduction == "dense" or not tree.tree_sized(model)     # Jacobians, rows and M, or the tree alone
+    free = ne.free_dynamics(scope, model, base, sy.coords, sy.v, spin_free, jacobians=explicit)
     clock("recursions")
     cons = constraint_rows(scope, model, free.bodies, base.height0, sy.coords, sy.v)
     clock("constraints")
@@ -171,9 +191,17 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     tau = [sp.Integer(0)] * 6 + [sy.taus[c] + f for c, f in zip(model.coordinates, passive)]
     Omega0 = free.bodies[0].frame_twist[1]   # the frame's rate: Omega0, less the spin of a non-spinning B0
     sample = dict(zip(sy.q, part.sample[0])) | dict(zip((sy.coords[c] for c in model.coordinates), part.sample[1]))
-    reduced = red.reduced_dynamics(scope, free, cons, part, sy.v, sy.dependent,
-                                   ne.configuration_rates(free.bodies, base.sigma, sy.coords, sy.v, Omega0), tau,
-                                   sample)
+    seeds = ne.configuration_rates(free.bodies, base.sigma, sy.coords, sy.v, Omega0)
+    plan = tree.plan_for(model, cons, part) if reduction == "tree" else None
+    if plan is None and not explicit:      # the tree cannot carry this partition: the dense way, slowly
+        return derive(model, spin_free, progress, fold_parameters, jacobians, reduction="dense")
+    if plan is not None:       # by recursions over the tree: linear in the bodies (mmsgen.tree_reduction)
+        reduced = red.unreduced_terms(scope, free, cons, part, seeds, tau, explicit)
+        tr = tree.tree_reduced_dynamics(scope, model, free, part, sy.v, tau, reduced.Cdot_v, model.gravity, plan)
+        reduced.nu_dot, reduced.dependent_acc, reduced.multipliers, reduced.completion = \
+            tr.nu_dot, tr.dependent_acc, tr.multipliers, tr.completion
+    else:                      # by a dense LU of C_D and the assembled M (mmsgen.reduction)
+        reduced = red.reduced_dynamics(scope, free, cons, part, sy.v, sy.dependent, seeds, tau, sample)
     lambdas = multipliers_in_F0(scope, cons, part.kept, reduced.multipliers)
     xdot = red.reconstruction(scope, base, Omega0, sy.v, reduced.nu_dot) + reduced.dependent_acc
     clock("reduction")
@@ -195,7 +223,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         outputs=out_q, independent=part.independent, dependent=part.dependent,
         free_coordinates=part.free_coordinates, symbol_names=sy.names, timings=clock.timings,
         spin_free=[b.name for b, st in zip(model.bodies, free.bodies) if st.spin_free],
-        redundant=part.redundant,
+        redundant=part.redundant, reduction="tree" if plan is not None else "dense",
     )
     dyn.functions = emitted_functions(dyn, xdot, lambdas, (T, Vg), cons, hjac, out_e)
     dyn.functions.update(unreduced_functions(dyn, xdot, reduced, multiplier_map(cons, part.kept)))
@@ -207,6 +235,17 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     hoist_parameter_expressions(dyn)
     clock("assembly")
     return dyn
+
+
+def rhs_operations(dyn: Dynamics) -> int:
+    """Operations of the rhs after CSE, the parameter-only ones left out (prepare computes them):
+    what decides between the reductions, the dense one on a tie."""
+    from .codegen.cse import count_ops, optimise
+    outputs = list(dyn.functions["rhs"].outputs[0][2])
+    hoisted = dyn.scope.constant_defs(dyn.model.parameter_symbols)
+    prog = [(s_, e) for s_, e in dyn.scope.program(outputs) if s_ not in hoisted]
+    opt = optimise(prog, outputs, [])
+    return count_ops([e for _, e in opt.statements] + opt.outputs) * 2 + (1 if dyn.reduction == "tree" else 0)
 
 
 def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> list:
@@ -221,8 +260,7 @@ def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> li
         "pitch": {sigma[i]: e for i, e in enumerate(S.cross(sigma, tuple(model.reference.left)))},
         "roll": {sigma[i]: e for i, e in enumerate(S.cross(sigma, tuple(model.reference.forward)))},
     }
-    directions.update({c: {coords[c]: sp.Integer(1)} for c in
-                       [cp.follower for cp in model.couplings] + [c for lp in model.loops for c in lp.solve_for]})
+    directions.update({c: {coords[c]: sp.Integer(1)} for c in model.coordinates})   # a follower, solved
     tags = {fc: fc if fc in FREE_COORDINATES else f"free{layout.joint_index(model.coordinates, fc)}"
             for fc in free_coords}
     return [[scope.derivative(h, directions[fc], tags[fc], eq=EQ.HOLONOMIC_DERIVATIVES) for fc in free_coords]
@@ -316,13 +354,16 @@ def unreduced_functions(dyn: Dynamics, xdot, reduced: red.Reduced, lam_map) -> d
     which <prefix>_rhs and <prefix>_dynamics get a and lambda where the chart nu leaves them (a block
     C_D near singularity). Internal: the template's own functions call them."""
     n_conf = layout.n_configuration(dyn.model.n_joints)
-    if not reduced.C:
+    if not reduced.completion:
         return {}
     q = []
-    return {
+    completion = {
         "velocity_completion": Function(
             "velocity_completion", "The dependent velocities that the independent ones give (eq. 11)",
-            "v_D = -C_D^-1 C_I nu (eq. 11)", ["x", "p"], [("vD", "ND", reduced.completion, q)], internal=True),
+            "v_D = -C_D^-1 C_I nu (eq. 11)", ["x", "p"], [("vD", "ND", reduced.completion, q)], internal=True)}
+    if reduced.M is None:       # the tree alone (mmsgen.tree_reduction.tree_sized): no dense solve
+        return completion
+    return completion | {
         "constraint_matrix": Function(
             "constraint_matrix", "The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL)",
             "eq. (10)", ["x", "p"], [("C", "ND * NVEL", [e for row in reduced.C for e in row], q)], internal=True),

@@ -35,6 +35,8 @@ CONTACT_POINTS = Equation("contact points: lowest point of each rim (eq. 17)", 1
 BLADE_DIRECTIONS = Equation("contact points: the horizontal direction across each blade", None)
 CONSTRAINT_ROWS = Equation("constraint rows (A, B) of eq. (10)", 11)
 LU = Equation("LU factorisation of the dependent constraint block C_D", 12)
+TREE_ROWS = Equation("the rows as wrenches on each body's twist, tip to root: each dependent joint rate solved from "
+                     "one row of its subtree, the others moved to the parent (eq. 11 by the tree)", 12)
 KERNEL = Equation("kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11)", 13)
 DEPENDENT_VELOCITIES = Equation("the dependent velocities v_D, as the recursions name them (eq. 11)", None)
 TWISTS = Equation("twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2)", 14)

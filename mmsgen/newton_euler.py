@@ -149,14 +149,18 @@ def base_frame(scope: Scope, model, q: list, pos: list) -> BaseFrame:
     return base
 
 
-def free_dynamics(scope: Scope, model, base: BaseFrame, coords: dict, v: list, spin_free: bool = True) -> FreeDynamics:
-    """The free dynamics (9): the forward recursion from B0 to the tips, then the backward one."""
-    states = forward(scope, model, coords, v, base.sigma, spin_free=spin_free, lift0=base.lift0)
+def free_dynamics(scope: Scope, model, base: BaseFrame, coords: dict, v: list, spin_free: bool = True,
+                  jacobians: bool = True) -> FreeDynamics:
+    """The free dynamics (9): the forward recursion from B0 to the tips, then the backward one (the
+    assembled M only with the Jacobians: the tree's reduction needs neither)."""
+    states = forward(scope, model, coords, v, base.sigma, spin_free=spin_free, lift0=base.lift0, jacobians=jacobians)
+    if not jacobians:
+        return FreeDynamics([], [], states)
     return backward(scope, model, states)
 
 
 def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool = True,
-            lift0: tuple | None = None) -> list[BodyState]:
+            lift0: tuple | None = None, jacobians: bool = True) -> list[BodyState]:
     """Forward recursion from B0 (eqs. 1, 2, 4, 5 and the Jacobians of §6.2).
 
     ``q`` maps joint coordinates to symbols, ``v`` is the full velocity (eta0, rdot) as symbols,
@@ -170,7 +174,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
     I3 = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
     b0 = model.bodies[0]
     twist0 = (tuple(v[0:3]), tuple(v[3:6]))
-    J0 = [[sp.Integer(1 if r == c else 0) for c in range(N)] for r in range(6)]
+    J0 = [[sp.Integer(1 if r == c else 0) for c in range(N)] for r in range(6)] if jacobians else None
     # gravity is an upward acceleration g * up of the base (Featherstone), the f_ext,j of eq. (6):
     # being the same for the whole tree, it acts on composite bodies (backward), not body by body
     acc0 = ((zero,) * 3, (zero,) * 3)
@@ -218,9 +222,9 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
             kv, kw = S.add(kv, S.scale(rdot, zv)), S.add(kw, S.scale(rdot, zw))
         bias_acc = (scope.lets(f"b{j}_kv", kv, "xyz", EQ.BIAS_ACCELERATIONS),
                     scope.lets(f"b{j}_kw", kw, "xyz", EQ.BIAS_ACCELERATIONS))
-        # Jacobian: J_j = Ad J_i + A_j e_j^T
-        J = [[zero] * N for _ in range(6)]
-        for c in range(N):
+        # Jacobian: J_j = Ad J_i + A_j e_j^T (6 (6 + n) entries a body: only where rows are explicit)
+        J = [[zero] * N for _ in range(6)] if jacobians else None
+        for c in range(N if jacobians else 0):
             colv = (tuple(par.jacobian[r][c] for r in range(3)), tuple(par.jacobian[r][c] for r in range(3, 6)))
             if all(e == 0 for e in colv[0] + colv[1]):
                 jv, jw = (zero,) * 3, (zero,) * 3

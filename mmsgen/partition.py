@@ -30,6 +30,7 @@ from .model.schema import Model
 from .reduction import choose_pivots
 from .rotations import axis_rot, frame_rotation, quat_mul, rotation_to_quat, vector
 from .symbolic import Scope
+from .tree_reduction import tree_sized
 
 FREE_COORDINATES = ("height", "pitch", "roll")
 RANK_TOL = 1e-9            # a row depends on those before it when its new part is below this of its norm
@@ -47,6 +48,7 @@ class Partition:
     free_coordinates: list     # what the projection on the holonomic constraints adjusts
     labels: list               # of every row: <contact>_<row label>
     sample: tuple = ()         # the generic configuration: (quaternion of R_e0, joint coordinates)
+    nominal_rows: np.ndarray | None = None   # the rows at the nominal configuration, on the contacts
 
     @property
     def rank(self) -> int:
@@ -70,9 +72,14 @@ class Kinematics:
     #                            axes, as the multipliers lambda are reported (m x N)
 
 
-def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
+def kinematics(model: Model, spin_free: bool = True, explicit: bool | None = None) -> Kinematics:
     """The forward recursion (eqs. 1, 2) and the constraint rows (10) in a scope of their own, with
-    numeric functions of the configuration at the parameters' default values."""
+    numeric functions of the configuration at the parameters' default values. The rows are the
+    explicit ones (through the Jacobians) for a model of few velocities, and for a large one the
+    rows' velocities C v evaluated at every unit velocity at once (C v is linear in v): the same
+    numbers with no Jacobian, linear in the bodies."""
+    if explicit is None:
+        explicit = not tree_sized(model)
     scope = Scope()
     scope.adopt_derived(model.derived)          # as the derivation has them
     N = model.n_velocities
@@ -82,13 +89,22 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     v = [sp.Symbol(f"v{k}", real=True) for k in range(N)]
     base = ne.base_frame(scope, model, q, pos)
     sigma = base.sigma
-    states = ne.forward(scope, model, coords, v, sigma, spin_free=spin_free)
+    states = ne.forward(scope, model, coords, v, sigma, spin_free=spin_free, jacobians=explicit)
     cons = constraint_rows(scope, model, states, base.height0, coords, v)
     rows, holonomic = cons.rows, cons.holonomic
     params = list(model.parameter_symbols)
     defaults = [p.default for p in model.parameters]
     r_syms = [coords[c] for c in model.coordinates]
-    rows_f = scope.numeric([e for row in rows for e in row], list(sigma) + r_syms + params)
+    if explicit:
+        rows_f = scope.numeric([e for row in rows for e in row], list(sigma) + r_syms + params)
+        pattern = np.array([[e != 0 for e in row] for row in rows], dtype=bool)
+    else:                       # C v at v = every unit vector: numpy arrays through the program
+        vel_f = scope.numeric(cons.velocity, list(sigma) + r_syms + params + v)
+        unit = list(np.eye(N))
+
+        def rows_f(*args):
+            return np.array([np.broadcast_to(np.asarray(e, dtype=float), (N,)) for e in vel_f(*args, *unit)]).reshape(-1)
+        pattern = None          # the rows' numeric non-zeros stand for it (partition.choose)
     heights_f = scope.numeric(holonomic[:len(model.contacts)], list(sigma) + r_syms + params + pos)
     residuals_f = scope.numeric(holonomic, q + pos + r_syms + params)
     turns = [e for k in cons.kin if k.to_reference is not None for row in k.to_reference for e in row]
@@ -108,9 +124,10 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
 
     def rows_f0_at(R, r, values):
         if not rows_f0_f:
-            rows_f0_f.append(scope.numeric([e for row in rows for e in row] + turns, list(sigma) + r_syms + params))
+            rows_f0_f.append(scope.numeric(turns, list(sigma) + r_syms + params))
         out = np.array(rows_f0_f[0](*(R.T @ up), *r, *values), dtype=float)
-        C, j, k0 = out[:len(rows) * N].reshape(len(rows), N), len(rows) * N, 0
+        C = np.array(rows_f(*(R.T @ up), *r, *values), dtype=float).reshape(len(rows), N)
+        j, k0 = 0, 0
         for k in cons.kin:          # lambda = to_reference mu, so G^T lambda = C^T mu for G = to_reference C
             n_rows = len(k.rows)
             if k.to_reference is not None:
@@ -118,7 +135,6 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
                 j += 9
             k0 += n_rows
         return C
-    pattern = np.array([[e != 0 for e in row] for row in rows], dtype=bool).reshape(len(rows), N)
     return Kinematics(pattern, cons.labels, rows_at, heights_at, residuals_of, rows_f0_at)
 
 
@@ -244,9 +260,25 @@ def choose(model: Model, spin_free: bool = True) -> Partition:
     C_all = kin.rows_at(R, r)
     kept = independent_rows(C_all)
     indep, dep = velocity_split(model, C_all[kept])
-    pivots = choose_pivots(C_all[np.ix_(kept, dep)], kin.pattern[np.ix_(kept, dep)])
+    pattern = kin.pattern if kin.pattern is not None else C_all != 0.0
+    # the dense LU's pivots (a large model is reduced by the tree, which chooses its own)
+    pivots = None if tree_sized(model) else choose_pivots(C_all[np.ix_(kept, dep)], pattern[np.ix_(kept, dep)])
     return Partition(indep, dep, kept, C_all, pivots, free_coordinates(model, kin), kin.labels,
-                     (tuple(float(c) for c in rotation_to_quat(R)), tuple(float(c) for c in r)))
+                     (tuple(float(c) for c in rotation_to_quat(R)), tuple(float(c) for c in r)),
+                     nominal_rows(model, kin))
+
+
+def nominal_rows(model: Model, kin: Kinematics) -> np.ndarray | None:
+    """The rows at the nominal configuration (upright, the nominal joint angles, on the contacts),
+    where a vehicle spends its time: the tree's pivots are chosen there first (mmsgen.tree_reduction).
+    None where it is not defined."""
+    try:
+        r = onto_closures(model, [model.nominal.get(c, 0.0) for c in model.coordinates])
+        R = onto_contacts(model, kin, frame_rotation(model.reference, model.ground), r)
+        rows = kin.rows_at(R, r)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    return rows if np.all(np.isfinite(rows)) else None
 
 
 def free_coordinates(model: Model, kin: Kinematics) -> list:
@@ -261,6 +293,9 @@ def free_coordinates(model: Model, kin: Kinematics) -> list:
     eps = 1e-6
     candidates = FREE_COORDINATES + tuple(cp.follower for cp in model.couplings) + \
         tuple(c for lp in model.loops for c in lp.solve_for)
+    # then any other joint that moves a contact up or down (a trailer's drawbar pitch), for the
+    # heights the reference body's pose cannot reach: the projection solves it like a follower
+    candidates += tuple(c for c in model.coordinates if c not in candidates)
     columns = {fc: (kin.residuals_of(perturb(model, x0, fc, eps)) - base) / eps for fc in candidates}
     target = min(nh, np.linalg.matrix_rank(np.column_stack(list(columns.values())), tol=1e-8))
     cols, chosen = [], []

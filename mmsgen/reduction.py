@@ -297,11 +297,27 @@ def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols:
     velocity v is the state's, whole: v_D = D nu is only the completion of a state given by nu."""
     indep, dep = part.independent, part.dependent
     C = [cons.rows[i] for i in part.kept]       # redundant rows dropped: they follow from the kept ones
-    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *part.pivots, full_rows=C, sample=sample)
+    pivots = part.pivots
+    if pivots is None:          # a model the tree would reduce, reduced densely after all
+        block = np.array(part.rows, dtype=float)[np.ix_(part.kept, dep)]
+        pivots = choose_pivots(block, block != 0.0)
+    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *pivots, full_rows=C, sample=sample)
     D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
     Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
     nu_dot, dep_acc, multipliers, g = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
     return Reduced(nu_dot, dep_acc, multipliers, vD, C, Cdot_v, free.M, g)
+
+
+def unreduced_terms(scope: Scope, free, cons, part, seeds: dict, tau: list, explicit: bool = True) -> Reduced:
+    """What the constrained system (9)-(10) is made of (the kept rows, their Cdot v, M and F - tau),
+    for a reduction that is not this module's; its own fields are filled by that one. Without the
+    explicit rows (``explicit`` false) only Cdot v: C, M and g are None."""
+    Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
+    if not explicit:
+        return Reduced([], [], [], [], None, Cdot_v, None, None)
+    C = [cons.rows[i] for i in part.kept]
+    g = [scope.let(f"g{r}", f - t, EQ.MH) for r, (f, t) in enumerate(zip(free.F, tau))]
+    return Reduced([], [], [], [], C, Cdot_v, free.M, g)
 
 
 def reconstruction(scope: Scope, base, Omega0, v: list, nu_dot: list) -> list:

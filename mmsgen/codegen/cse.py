@@ -89,6 +89,22 @@ def _symbol_factors(t):
     return set()
 
 
+STAGE = 1500     # statements: a longer program is eliminated stage by stage
+
+
+def stages(n_exprs: int, n_program: int) -> list[tuple[int, int]]:
+    """Consecutive slices of a program's expressions that CSE takes one at a time: the whole of a
+    program of up to STAGE statements, else STAGE statements at a time and the outputs and checks
+    last. The program's statements are named intermediates in dependency order (a body's quantities
+    together), so what two slices share is already a symbol; SymPy's cse grows faster than linearly
+    on one huge set (a 64-trailer rhs of 13,000 statements took minutes), stage by stage it is
+    linear."""
+    if n_program <= STAGE:
+        return [(0, n_exprs)]
+    cuts = list(range(0, n_program, STAGE)) + [n_program]
+    return [(a, b) for a, b in zip(cuts, cuts[1:])] + [(n_program, n_exprs)]
+
+
 def optimise(program, outputs, checks, use_cse=True) -> Program:
     """Apply CSE to ``program`` (from :meth:`Scope.program`), its outputs and its checks."""
     symbols = [s for s, _ in program]
@@ -96,7 +112,11 @@ def optimise(program, outputs, checks, use_cse=True) -> Program:
     if use_cse:
         taken = {s.name for s in symbols} | {s.name for e in exprs for s in sp.sympify(e).free_symbols}
         temps = (sp.Symbol(f"t{k}", real=True) for k in range(10**7) if f"t{k}" not in taken)
-        replacements, reduced = sp.cse(exprs, symbols=temps, order="canonical", list=True)
+        replacements, reduced = [], []
+        for lo, hi in stages(len(exprs), len(program)):
+            rep, red = sp.cse(exprs[lo:hi], symbols=temps, order="canonical", list=True)
+            replacements += rep
+            reduced += red
     else:
         replacements, reduced = [], exprs
     n = len(program)

@@ -357,7 +357,9 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
 
     up = [float(c) for c in model.ground.up]
     closing = {c for lp in model.loops for c in lp.solve_for}
-    role = {fc: "closes a loop" if fc in closing else "follower of a coupling" for fc in model.coordinates}
+    coupled = {cp.follower for cp in model.couplings}
+    role = {fc: "closes a loop" if fc in closing else "follower of a coupling" if fc in coupled
+            else "keeps the contacts on the ground" for fc in model.coordinates}
     free = []
     for fc in dyn.free_coordinates:
         if fc in model.coordinates:         # a coupling's follower or a loop's: a joint coordinate of the state
@@ -372,7 +374,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     # a coupling's or a loop's followers start at their nominal values: the projection solves them
     conventions["followers"] = [dict(index=f"{PREFIX}_X_{c_identifier_upper(fc)}", name=fc,
                                      value=float(model.nominal.get(fc, 0.0)),
-                                     role="closes a loop" if fc in closing else "follows a coupling")
+                                     role="closes a loop" if fc in closing else "follows a coupling"
+                                     if fc in coupled else "keeps the contacts on the ground")
                                 for fc in dyn.free_coordinates if fc in model.coordinates]
     conventions["loops"] = bool(model.loops)
     conventions["assembly"] = assembly_joints(model, initial, closing)
@@ -390,7 +393,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         independent_index=dyn.independent, dependent_index=dyn.dependent,
-        unreduced="motion_terms" in dyn.functions,
+        unreduced="motion_terms" in dyn.functions, completion="velocity_completion" in dyn.functions,
+        vprojection="constraint_matrix" in dyn.functions,
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
         total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, index=index,
         workspace=list(zip(pw_names, index["pw"])), n_params=len(dyn.params),

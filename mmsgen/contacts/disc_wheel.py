@@ -69,11 +69,11 @@ def wheel(scope, model, contact, states, height0, crown):
     # rows: the three components of the contact point's velocity in the wheel's own (non-spinning)
     # frame; they span the same constraints as the paper's rows in F0 (0R_j times these), cheaper
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
-    rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
+    rows, velocity, height, wrenches = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
     e1, e2 = _plane_axes(a)
     rel = S.sub(S.add(P, S.scale(crown, up)), c)     # P back up to the crown circle, relative to c
     # angle of P on the rim, from e1 towards e2, in [0, 2 pi): pi at the bottom when e1 is up
     angle = sp.atan2(-S.dot(rel, e2), -S.dot(rel, e1)) + sp.pi
-    return dict(name=name, rows=rows, velocity=velocity,
+    return dict(name=name, rows=rows, velocity=velocity, wrenches=wrenches,
                 holonomic=[height], angle=angle, angle_name=contact.angle_name, to_reference=st.R0,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

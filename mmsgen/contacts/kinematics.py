@@ -27,6 +27,8 @@ class ContactKinematics:
     to_reference: tuple   # rotation from the frame of the rows to F0 (for the multipliers)
     point0: tuple         # contact point in F0
     kind: str = "contact"  # or 'coupling' (mmsgen.couplings: a relation between joint coordinates)
+    wrenches: tuple | None = None   # (body j, [(force, moment) per row]): row = wrench . eta_j, or None
+    #                                 when a row is not linear in one body's twist (a coupling, a loop)
 
 
 def is_round(contact, axis) -> bool:

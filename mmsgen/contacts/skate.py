@@ -27,7 +27,7 @@ def build(scope, model, contact, states, height0):
     scope.require_positive(n2 - TOL_CONTACT, "MMS_ERR_CONTACT")
     k = scope.let(f"{name}_k", 1 / sp.sqrt(n2), EQ.CONTACT_POINTS)
     lat = scope.lets(f"{name}_latn", S.scale(k, lat), "xyz", EQ.BLADE_DIRECTIONS)
-    rows, velocity, height = point_rows(scope, model, st, name, P, [up, lat], height0)
-    return dict(name=name, rows=rows, velocity=velocity,
+    rows, velocity, height, wrenches = point_rows(scope, model, st, name, P, [up, lat], height0)
+    return dict(name=name, rows=rows, velocity=velocity, wrenches=wrenches,
                 holonomic=[height], angle=None, angle_name=contact.angle_name, to_reference=None,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

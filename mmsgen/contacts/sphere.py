@@ -19,7 +19,7 @@ def build(scope, model, contact, states, height0):
     r, c = contact.data["radius"], tuple(contact.data["center"])
     P = scope.lets(f"{name}_P", S.sub(c, S.scale(r, st.up)), "xyz", EQ.CONTACT_POINTS)
     axes = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
-    rows, velocity, height = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
-    return dict(name=name, rows=rows, velocity=velocity,
+    rows, velocity, height, wrenches = point_rows(scope, model, st, name, P, axes, height0, suffixes="xyz")
+    return dict(name=name, rows=rows, velocity=velocity, wrenches=wrenches,
                 holonomic=[height], angle=None, angle_name=contact.angle_name, to_reference=st.R0,
                 point0=S.add(st.origin0, S.matvec(st.R0, P)))

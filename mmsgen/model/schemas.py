@@ -27,7 +27,7 @@ MATRIX = {"type": "array", "minItems": 3, "maxItems": 3,
 # The most bodies a model may have: what the generator meets in a documented time. Measured
 # (README, "Limits"): the benchmark bicycle towing 20 trailers, 64 bodies, derives and emits in
 # 112 s on the bench machine (2-core Xeon); beyond, generation grows faster than quadratically.
-MAX_BODIES = 64
+MAX_BODIES = 1024
 
 
 def _quantity(value_key: str) -> dict:
@@ -95,7 +95,7 @@ MODEL = {
         "derived": _table(_quantity("expr")),
         "gravity": EXPR, "ground": GROUND, "reference": FRAME,
         "bodies": {"type": "array", "items": BODY, "minItems": 1, "maxItems": MAX_BODIES},
-        "contacts": {"type": "array", "items": CONTACT, "maxItems": 100},
+        "contacts": {"type": "array", "items": CONTACT, "maxItems": MAX_BODIES},
         "couplings": {"type": "array", "items": COUPLING, "maxItems": 100},
         "loops": {"type": "array", "items": LOOP, "maxItems": 100},
         "independent_velocities": {"oneOf": [{"const": "auto"},

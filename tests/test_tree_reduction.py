@@ -1,0 +1,120 @@
+"""The reduction by recursions over the tree (mmsgen.tree_reduction), which a large model gets and a
+small one gets when it is the cheaper: forced on the shipped models whose rows are all contacts,
+and on small members of the two scaling families (models/families.py), each against the
+independent numeric reference (dense Jacobians, SVD null space: mmsgen.reference), energy
+conservation and the constraint residuals."""
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mmsgen import api
+
+from .agreement import assert_agrees_with_reference
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("families", ROOT / "models" / "families.py")
+families = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(families)
+
+# the rolling disc is left to test_disc: its frame does not spin, so the reference's rates differ
+# by the spin (that test corrects them), and auto already reduces it by the tree
+CONTACT_ONLY = ["bicycle_benchmark", "bicycle_toroidal", "bicycle_suspension", "cart4", "chaplygin_sleigh",
+                "snakeboard", "two_wheeled_robot"]
+REDUNDANT = {"cart4", "snakeboard", "two_wheeled_robot"}     # lambda not unique: C^T lambda compared
+
+
+def tree_compiled(path):
+    model = api.load(path)
+    gen = api.generate(model, reduction="tree")
+    assert gen.meta["reduction"] == "tree"
+    return api.compile(gen, model)
+
+
+@pytest.fixture(scope="module")
+def family_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("families")
+    (d / "bicycle_trailers_2.yaml").write_text(families.trailers(2))
+    (d / "snake_3.yaml").write_text(families.snake(3))
+    return d
+
+
+def random_states(cm, rng, count, speed=2.0, moved=None):
+    """Joint angles near nominal (those of ``moved``, a predicate, or all), random independent
+    velocities and inputs."""
+    model = cm.model
+    for _ in range(count):
+        vals = {"yaw": rng.uniform(-np.pi, np.pi), "x": rng.normal(), "y": rng.normal()}
+        for c in model.coordinates:
+            if moved is None or moved(c):
+                vals[c] = model.nominal.get(c, 0.0) + rng.uniform(-0.4, 0.4)
+        for nm in cm.meta["independent"]:
+            vals[nm] = rng.normal() * speed
+        yield cm.initial_state(vals), rng.normal(size=cm.nin)
+
+
+@pytest.mark.parametrize("stem", CONTACT_ONLY)
+def test_shipped_models_by_the_tree_agree_with_reference(stem):
+    cm = tree_compiled(ROOT / "models" / f"{stem}.yaml")
+    redundant = stem in REDUNDANT
+    worst = assert_agrees_with_reference(cm, random_states(cm, np.random.default_rng(20), 60),
+                                         multipliers=None if redundant else 1e-9,
+                                         forces=1e-9 if redundant else None, rhs=1e-9)
+    assert worst["states"] == 60
+
+
+@pytest.mark.parametrize("name", ["bicycle_trailers_2", "snake_3"])
+def test_family_members_agree_with_reference(family_dir, name):
+    """The angles that leave every wheel on the ground as they are: the hitches' yaw and the wheels'
+    (a trailer's drawbar pitch follows the ground, which the projection does not solve), the snake's
+    yaw joints and wheels."""
+    cm = tree_compiled(family_dir / f"{name}.yaml")
+    import re
+    moved = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+)$").match
+    worst = assert_agrees_with_reference(cm, random_states(cm, np.random.default_rng(7), 60, moved=moved),
+                                         multipliers=None, forces=1e-9, rhs=1e-9)
+    assert worst["states"] == 60
+
+
+@pytest.mark.parametrize("name, start", [
+    ("bicycle_trailers_2", {"V0y": 5.0, "Omega0y": 0.1, "r1dot": 0.2}),      # forward, self-stable
+    ("snake_3", {"yaw1": 0.3, "yaw2": -0.2}),
+])
+def test_family_members_conserve_energy_and_hold_constraints(family_dir, name, start):
+    """10 s of free motion, RK4 at 1 ms (issue #20's figure): relative energy drift below 1e-9,
+    every holonomic and velocity residual below 1e-10."""
+    cm = tree_compiled(family_dir / f"{name}.yaml")
+    vals = dict(start)
+    if name.startswith("snake"):
+        vals.update({nm: 4.0 for nm in cm.meta["independent"]})    # the tail's wheels roll forward
+    x0 = cm.initial_state(vals)
+    run = cm.simulate(x0, 10.0, 1e-3, "rk4")
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+    for nm in cm.meta["holonomic"] + cm.meta["velocity_rows"]:
+        assert np.max(np.abs(run[nm])) < 1e-10, nm
+    assert np.ptp(run["x"]) + np.ptp(run["y"]) > 1.0         # it went somewhere
+
+
+def test_operations_grow_by_the_same_amount_per_unit(family_dir, tmp_path):
+    """The rhs of the tree reduction is linear in the bodies: one more trailer, or one more snake
+    module, adds the same number of operations each time (issue #20)."""
+    def ops(text, name):
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(text)
+        return api.generate(api.load(path), reduction="tree").meta["ops"]["rhs"]
+    t = [ops(families.trailers(n), f"bicycle_trailers_{n}") for n in (1, 2, 3)]
+    s = [ops(families.snake(n), f"snake_{n}") for n in (4, 5, 6)]    # from 4 on: the 2-module one differs
+    assert t[2] - t[1] == t[1] - t[0] > 0
+    assert abs((s[2] - s[1]) - (s[1] - s[0])) <= 0.02 * (s[1] - s[0])
+
+
+def test_reduction_is_chosen_by_cost_and_named(bike):
+    """auto keeps the dense reduction where it is the cheaper (the bicycle's 884 operations), and
+    the metadata says which one a file was made with."""
+    assert bike.meta["reduction"] == "dense"
+    with pytest.raises(api.UsageError):
+        api.generate(bike.model, reduction="sparse")
