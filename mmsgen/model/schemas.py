@@ -27,7 +27,7 @@ MATRIX = {"type": "array", "minItems": 3, "maxItems": 3,
 # The most bodies a model may have: what the generator meets in a documented time. Measured
 # (README, "Limits"): the benchmark bicycle towing 20 trailers, 64 bodies, derives and emits in
 # 112 s on the bench machine (2-core Xeon); beyond, generation grows faster than quadratically.
-MAX_BODIES = 1024
+MAX_BODIES = 400
 
 
 def _quantity(value_key: str) -> dict:
