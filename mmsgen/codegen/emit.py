@@ -253,6 +253,49 @@ def frame_conventions(model) -> dict:
                 ref_forward=[float(c) for c in model.reference.forward])
 
 
+LONG_FUNCTION = 5000   # statements: a longer function keeps its intermediates in an array of its own
+
+
+PART = 1000            # statements of such a function computed by one static function of its own
+
+
+def in_workspace(lines: list, assigns: list, inputs: dict) -> tuple[list, list, int]:
+    """A very long function as parts of PART statements, each a static function that keeps the
+    intermediates in w_, one array of the caller's: w_[k] instead of a named constant, and each
+    input (``inputs``: alias -> x[...], or a baked literal) read in place. A compiler allocates
+    registers over the live ranges of a function's values in more than linear time: a 64-trailer
+    rhs of 30,000 constants took gcc -O1 over 8 minutes, nearly all of it in register allocation,
+    and one array in one function does not help (the compiler forwards its stores to its loads).
+    Part by part, compiling is linear again; the code runs a little slower (a load and a store per
+    statement across parts), for models far beyond a microcontroller's anyway. Returns the parts'
+    lines, the outputs and the array's length."""
+    import re
+    slot = dict(inputs)
+    n = 0
+    for line in lines:
+        if line[0] == "let":
+            slot[line[1]] = f"w_[{n}]"
+            n += 1
+    ident = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+    def sub(text):
+        return ident.sub(lambda m: slot.get(m.group(0), m.group(0)), text)
+    parts, part, count = [], [], 0
+    for line in lines:
+        if line[0] == "let":
+            if count == PART:
+                parts.append(part)
+                part, count = [], 0
+            part.append(("store", slot[line[1]], sub(line[2])))
+            count += 1
+        elif line[0] == "check":
+            part.append(("check", sub(line[1]), line[2]))
+        else:
+            part.append(line)
+    parts.append(part)
+    return parts, [(arg, at, sub(expr), label) for arg, at, expr, label in assigns], n
+
+
 def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None,
            real: str = "double", hoist_parameters: bool = True) -> Rendered:
     if real not in VALUES:
@@ -337,6 +380,13 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                 at = index[arg][i] if arg in index else str(i)
                 assigns.append((arg, at, printer.doprint(opt.outputs[k]), label))
                 k += 1
+        workspace, parts = 0, []
+        if sum(1 for line in lines if line[0] == "let") > LONG_FUNCTION:
+            inputs = {nm: f"{arr}[{i}]" for arr, pairs in aliases.items() for nm, i in pairs}
+            inputs.update({nm: value for nm, value in baked})
+            parts, assigns, workspace = in_workspace(lines, assigns, inputs)
+            lines, baked = [], []
+            aliases = {arr: [] for arr in aliases}
         fallback = None
         if fn.name in ("rhs", "dynamics") and "motion_terms" in dyn.functions:
             # a chart test failing sends the call to the solve of (9)-(10) that needs no chart
@@ -349,7 +399,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             aliases=aliases, literals=baked, lines=lines,
             checks=[(printer.doprint(c), st) for c, st in opt.checks],
             assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
-            check_sum=finiteness_sum(len(opt.outputs)),
+            check_sum=finiteness_sum(len(opt.outputs)), workspace=workspace, parts=parts,
         ))
     t_cse = time.perf_counter() - t0
     if progress:
