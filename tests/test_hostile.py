@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from mmsgen.model.schemas import MAX_BODIES
+
 ROOT = Path(__file__).resolve().parents[1]
 DISC = (ROOT / "models" / "rolling_disc.yaml").read_text()
 CPU_LIMIT_S = 10.0
@@ -159,7 +161,7 @@ CASES = [
     ("negative-mass", {"m.yaml": disc(**{MASS: "    mass: -m\n"})}, ["info", "m.yaml"], ["positive"]),
     ("too-many-bodies", {"m.yaml": disc(**{"contacts:\n": "".join(
         f"  - {{name: b{k}, parent: {'disc' if k == 0 else f'b{k - 1}'}, mass: m, inertia: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],"
-        f" joint: {{type: revolute, axis: z, coordinate: j{k}}}}}\n" for k in range(80)) + "contacts:\n"})},
+        f" joint: {{type: revolute, axis: z, coordinate: j{k}}}}}\n" for k in range(MAX_BODIES)) + "contacts:\n"})},
      ["info", "m.yaml"], ["bodies", "at most"]),
     ("param-negative-mass", {"m.yaml": DISC}, ["simulate", "m.yaml", "-p", "m=-2", "--duration", "0.1", "--dt", "0.01", "-o", "x.csv"],
      ["m=-2"]),

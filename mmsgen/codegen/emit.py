@@ -269,7 +269,6 @@ def in_workspace(lines: list, assigns: list, inputs: dict) -> tuple[list, list, 
     Part by part, compiling is linear again; the code runs a little slower (a load and a store per
     statement across parts), for models far beyond a microcontroller's anyway. Returns the parts'
     lines, the outputs and the array's length."""
-    import re
     slot = dict(inputs)
     n = 0
     for line in lines:
@@ -343,7 +342,10 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         checks = (scope.checks_for(prog, hoist, guarded=fn.name != "prepare")
                   + (scope.prepare_checks if fn.name == "prepare" else []))
         ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
+        t_fn = time.perf_counter()
         opt = optimise(prog, outputs, checks, use_cse=use_cse)
+        if progress and time.perf_counter() - t_fn > 2.0:     # a long generation shows where it is
+            progress(f"cse {fn.name}", time.perf_counter() - t_fn)
         ops[fn.name] = count_ops([e for _, e in opt.statements] + opt.outputs)
         used = set()
         for _, e in opt.statements:

@@ -25,8 +25,8 @@ MATRIX = {"type": "array", "minItems": 3, "maxItems": 3,
 
 
 # The most bodies a model may have: what the generator meets in a documented time. Measured
-# (README, "Limits"): the benchmark bicycle towing 20 trailers, 64 bodies, derives and emits in
-# 112 s on the bench machine (2-core Xeon); beyond, generation grows faster than quadratically.
+# (docs/security.md): the benchmark bicycle towing 128 trailers, 388 bodies, derives and emits in
+# 133 s on a 2-core machine; generation is linear in the bodies there (the tree reduction).
 MAX_BODIES = 400
 
 
