@@ -13,6 +13,7 @@ log-log fit over all N, which would hide the growth behind the fixed part), the 
 memory, the energy drift and the constraint residuals. Writes bench/scaling.json.
 
     python bench/scaling.py            # both families
+    python bench/scaling.py --family snake     # one family, the other's results kept
     python bench/scaling.py --one trailers 8   # one member, as JSON on stdout
 """
 from __future__ import annotations
@@ -54,22 +55,34 @@ STARTS = {   # tried in turn: the first whose 10 s stay on the wheels is the one
 def start(family: str, cm, k: int):
     """A moving state: the bicycle forward, its first trailer's hitch bent (or a little roll rate):
     towing many trailers it is unstable at every speed, and the first start that stays on the
-    wheels for 10 s is kept; the snake's independent wheels at 4 rad/s with its joints bent."""
+    wheels for 10 s is kept; the snake's independent wheels (its tail's, as the partition chooses
+    them) at -4 rad/s, so that the tail leads, with its joints bent."""
     vals = dict(STARTS[family][k])
-    if family == "snake":
+    if family == "snake":      # the driven tail module leads: pushed from behind, the chain buckles
         vals = {c: 0.3 * (-1) ** i for i, c in enumerate(c for c in cm.model.coordinates if c.startswith("yaw"))}
-        vals.update({nm: 4.0 for nm in cm.meta["independent"]})
+        vals.update({nm: -4.0 for nm in cm.meta["independent"]})
     return cm.initial_state(vals)
 
 
 def ten_seconds(family: str, cm):
-    """(start index, run) of the first start that integrates for 10 s (RK4 at 1 ms)."""
+    """(start index, energies, residual, the time it fell or None): the first start that integrates
+    for 10 s (RK4 at 1 ms), else the one that stood longest, up to the step the C refused (towing
+    many trailers the bicycle falls at every speed tried; the balance is reported while it stands)."""
+    best = None
     for k in range(len(STARTS[family])):
         try:
-            return k, cm.simulate(start(family, cm, k), 10.0, 1e-3, "rk4")
+            run = cm.simulate(start(family, cm, k), 10.0, 1e-3, "rk4")
         except api.RunFailed as exc:
-            last = exc
-    raise last
+            if best is None or len(exc.xs) > len(best[1]):
+                best = (k, exc.xs, float(exc.t[-1]))
+            continue
+        residual = max(float(np.max(np.abs(run[nm]))) for nm in cm.meta["holonomic"] + cm.meta["velocity_rows"])
+        return k, run["energy"], residual, None
+    k, xs, fell = best
+    p = cm.parameters()
+    E = np.array([cm.energy(x, p)[2] for x in xs])
+    hol, vel = zip(*(cm.residuals(x, p) for x in xs))
+    return k, E, float(max(np.max(np.abs(hol)), np.max(np.abs(vel)))), fell
 
 
 def reference_error(cm, count=5) -> float:
@@ -101,15 +114,14 @@ def one(family: str, n: int) -> dict:
         t1 = time.perf_counter()
         cm = api.compile(gen, model)
         compile_s = time.perf_counter() - t1
-        k, run = ten_seconds(family, cm)
-        E = run["energy"]
-        residual = max(float(np.max(np.abs(run[nm]))) for nm in cm.meta["holonomic"] + cm.meta["velocity_rows"])
+        k, E, residual, fell = ten_seconds(family, cm)
         return {"N": n, "bodies": len(model.bodies), "velocities": model.n_velocities,
                 "dof": len(cm.meta["independent"]), "rows_kept": len(cm.meta["dependent"]),
                 "reduction": gen.meta["reduction"], "generation_s": total, "stages_s": stages,
                 "rhs_ops": gen.meta["ops"]["rhs"], "energy_ops": gen.meta["ops"]["energy"],
                 "peak_mib": peak, "compile_s": compile_s, "start": STARTS[family][k] or "joints bent, wheels at 4 rad/s",
                 "energy_drift": float(np.max(np.abs(E - E[0])) / abs(E[0])), "max_residual": residual,
+                "fell_at_s": fell,
                 "reference_error": reference_error(cm)}
 
 
@@ -128,25 +140,32 @@ def main():
     if len(sys.argv) == 4 and sys.argv[1] == "--one":
         print(json.dumps(one(sys.argv[2], int(sys.argv[3]))))
         return
-    report = {}
-    for family, sizes in SIZES.items():
+    out = ROOT / "bench" / "scaling.json"
+    chosen = sys.argv[2:] if len(sys.argv) > 2 and sys.argv[1] == "--family" else list(SIZES)
+    report = json.loads(out.read_text()) if chosen != list(SIZES) and out.exists() else {}
+    for family in chosen:
+        sizes = SIZES[family]
         rows = []
         for n in sizes:
-            res = subprocess.run([sys.executable, __file__, "--one", family, str(n)], capture_output=True, text=True,
-                                 check=True)
+            res = subprocess.run([sys.executable, __file__, "--one", family, str(n)], capture_output=True, text=True)
+            if res.returncode != 0:
+                last = (res.stderr.strip().splitlines() or ["no message"])[-1]
+                print(f"{family} N = {n:2d}: failed: {last}", flush=True)
+                rows.append({"N": n, "failed": last})
+                continue
             r = json.loads(res.stdout.strip().splitlines()[-1])
             rows.append(r)
             st = r["stages_s"]
             print(f"{family} N = {n:2d}: {r['bodies']:3d} bodies, {r['reduction']}, generation {r['generation_s']:6.1f} s "
                   f"(reduction {st.get('reduction', 0):.1f}, cse+printing {st.get('cse+printing', 0):.1f}), "
                   f"rhs {r['rhs_ops']} ops, peak {r['peak_mib']:.0f} MiB, drift {r['energy_drift']:.1e}, "
-                  f"residual {r['max_residual']:.1e}, vs reference {r['reference_error']:.1e}", flush=True)
-        m = marginal(rows)
+                  f"residual {r['max_residual']:.1e}, vs reference {r['reference_error']:.1e}"
+                  + (f", fell at {r['fell_at_s']:.2f} s" if r["fell_at_s"] is not None else ", 10 s"), flush=True)
+        m = marginal([r for r in rows if "failed" not in r])
         for d in m:
             print(f"  {family} {d['from']} -> {d['to']}: {d['rhs_ops_per_unit']:.0f} rhs ops and "
                   f"{d['generation_s_per_unit']:.2f} s a unit", flush=True)
         report[family] = {"rows": rows, "marginal": m}
-    out = ROOT / "bench" / "scaling.json"
     out.write_text(json.dumps(report, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")
 

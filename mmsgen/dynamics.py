@@ -151,7 +151,8 @@ class _Clock:
             self.progress(name, self.timings[name])
 
 
-COMPARE_BELOW = 32     # velocities: below, both reductions are derived and the cheaper rhs is kept
+DENSE_BELOW = 16       # velocities: below, the dense reduction (a few bodies: its LU and M are the cheaper)
+COMPARE_BELOW = 32     # velocities: from DENSE_BELOW to here both are derived and the cheaper rhs kept
 
 
 def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
@@ -160,10 +161,12 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
 
     ``reduction``: 'tree' (recursions over the tree, linear in the bodies: mmsgen.tree_reduction;
     models whose rows are all contacts), 'dense' (an LU of C_D and the assembled M: any model), or
-    'auto': the tree for a large model, and for a small one whichever of the two gives the rhs fewer
-    operations (a handful of bodies favours the dense one: the bicycle's 884 against 1,304)."""
+    'auto': the dense one for a handful of bodies (the bicycle's 884 operations against the
+    tree's 1,304; no shipped model of fewer than 16 velocities gains more than 9 by the tree),
+    the tree for a large model, and in between whichever of the two gives the rhs fewer operations
+    (the bicycle with 4 trailers, 21 velocities: the tree's 5,184 against 5,715)."""
     if reduction == "auto":
-        if model.couplings or model.loops:
+        if model.couplings or model.loops or model.n_velocities < DENSE_BELOW:
             reduction = "dense"
         elif model.n_velocities >= COMPARE_BELOW:
             reduction = "tree"

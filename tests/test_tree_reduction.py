@@ -20,11 +20,13 @@ _spec = importlib.util.spec_from_file_location("families", ROOT / "models" / "fa
 families = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(families)
 
-# the rolling disc is left to test_disc: its frame does not spin, so the reference's rates differ
-# by the spin (that test corrects them), and auto already reduces it by the tree
-CONTACT_ONLY = ["bicycle_benchmark", "bicycle_toroidal", "bicycle_suspension", "cart4", "chaplygin_sleigh",
-                "snakeboard", "two_wheeled_robot"]
-REDUNDANT = {"cart4", "snakeboard", "two_wheeled_robot"}     # lambda not unique: C^T lambda compared
+# one of each kind of row and tree: wheels on a steered fork, a redundant set on rigid axles, a
+# skate, and the snakeboard's skates on turning platforms (the toroidal tyre and the suspended
+# fork share the bicycle's code); the rolling disc is left to test_disc: its frame does
+# not spin, so the reference's rates differ by the spin (that test corrects them), and auto
+# already reduces it by the tree
+CONTACT_ONLY = ["bicycle_benchmark", "cart4", "chaplygin_sleigh", "snakeboard"]
+REDUNDANT = {"cart4", "snakeboard"}     # lambda not unique: C^T lambda compared
 
 
 def tree_compiled(path):
@@ -69,8 +71,8 @@ def test_shipped_models_by_the_tree_agree_with_reference(stem):
 @pytest.mark.parametrize("name", ["bicycle_trailers_2", "snake_3"])
 def test_family_members_agree_with_reference(family_dir, name):
     """The angles that leave every wheel on the ground as they are: the hitches' yaw and the wheels'
-    (a trailer's drawbar pitch follows the ground, which the projection does not solve), the snake's
-    yaw joints and wheels."""
+    (a trailer's drawbar pitch follows the ground: the projection solves it), the snake's yaw
+    joints and wheels."""
     cm = tree_compiled(family_dir / f"{name}.yaml")
     import re
     moved = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+)$").match
@@ -89,7 +91,7 @@ def test_family_members_conserve_energy_and_hold_constraints(family_dir, name, s
     cm = tree_compiled(family_dir / f"{name}.yaml")
     vals = dict(start)
     if name.startswith("snake"):
-        vals.update({nm: 4.0 for nm in cm.meta["independent"]})    # the tail's wheels roll forward
+        vals.update({nm: 4.0 for nm in cm.meta["independent"]})    # the head's wheels roll forward
     x0 = cm.initial_state(vals)
     run = cm.simulate(x0, 10.0, 1e-3, "rk4")
     E = run["energy"]
