@@ -173,7 +173,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
         else:
             kw = dict(spin_free=spin_free, fold_parameters=fold_parameters, jacobians=jacobians)
             both = [derive(model, progress=progress, reduction=r, **kw) for r in ("dense", "tree")]
-            return min(both, key=rhs_operations)
+            return min(both, key=lambda d: (rhs_operations(d), d.reduction == "tree"))   # a tie: dense
     clock = _Clock(progress)
     part = partition_stage.choose(model, spin_free)
     sy = symbols(model, part)
@@ -242,13 +242,13 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
 
 def rhs_operations(dyn: Dynamics) -> int:
     """Operations of the rhs after CSE, the parameter-only ones left out (prepare computes them):
-    what decides between the reductions, the dense one on a tie."""
+    what decides between the reductions."""
     from .codegen.cse import count_ops, optimise
     outputs = list(dyn.functions["rhs"].outputs[0][2])
     hoisted = dyn.scope.constant_defs(dyn.model.parameter_symbols)
     prog = [(s_, e) for s_, e in dyn.scope.program(outputs) if s_ not in hoisted]
     opt = optimise(prog, outputs, [])
-    return count_ops([e for _, e in opt.statements] + opt.outputs) * 2 + (1 if dyn.reduction == "tree" else 0)
+    return count_ops([e for _, e in opt.statements] + opt.outputs)
 
 
 def holonomic_jacobian(scope, model, base, coords, holonomic, free_coords) -> list:

@@ -72,14 +72,13 @@ class Kinematics:
     #                            axes, as the multipliers lambda are reported (m x N)
 
 
-def kinematics(model: Model, spin_free: bool = True, explicit: bool | None = None) -> Kinematics:
+def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     """The forward recursion (eqs. 1, 2) and the constraint rows (10) in a scope of their own, with
     numeric functions of the configuration at the parameters' default values. The rows are the
     explicit ones (through the Jacobians) for a model of few velocities, and for a large one the
     rows' velocities C v evaluated at every unit velocity at once (C v is linear in v): the same
     numbers with no Jacobian, linear in the bodies."""
-    if explicit is None:
-        explicit = not tree_sized(model)
+    explicit = not tree_sized(model)
     scope = Scope()
     scope.adopt_derived(model.derived)          # as the derivation has them
     N = model.n_velocities

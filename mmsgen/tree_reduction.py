@@ -61,8 +61,7 @@ class Solved:
     gp: tuple             # the pivot row's wrench on the parent's twist
     h: list
     beta: sp.Expr
-    pivot: sp.Expr        # A_j^T g of the pivot row
-    inv: sp.Expr
+    inv: sp.Expr          # 1 / (A_j^T g) of the pivot row
     updates: list = field(default_factory=list)   # (kept index, l) of the rows it was subtracted from
 
 
@@ -106,8 +105,8 @@ def tree_pivots(model, part, rows_body: list):
 
 def pivots_at(model, part, rows, rows_body: list):
     """The pivot of every dependent joint, tips first, and the root block's LU order, by the same
-    elimination carried out on the rows at the generic configuration (threshold pivoting, the
-    largest coefficient, ties to the lowest row). None if a dependent joint has no usable row in
+    elimination carried out on the numeric ``rows`` (partial pivoting: the largest coefficient,
+    ties to the lowest row). None if a dependent joint has no usable row in
     its subtree there (the tree cannot solve this partition: the dense reduction does)."""
     C = np.array(rows, dtype=float)[part.kept]
     sub = subtree_of(model)
@@ -194,7 +193,7 @@ def eliminate(scope: Scope, model, states, rows_body, wrenches, cdv, part, pivot
                 norm2 = sum((e * e for e in piv.g[0] + piv.g[1] + tuple(piv.h) if e != 0), ZERO)
                 scope.guard(c * c - TOL_CHART2 * scope.let(f"t{j}_n2", norm2, EQ.TREE_ROWS), "MMS_ERR_SINGULAR",
                             inv)
-            sv = Solved(j, piv.index, None, piv.h, piv.beta, c, inv)
+            sv = Solved(j, piv.index, None, piv.h, piv.beta, inv)
             rest = []
             for r in rows:
                 if r is piv:
@@ -225,13 +224,6 @@ def eliminate(scope: Scope, model, states, rows_body, wrenches, cdv, part, pivot
     return solved, root
 
 
-def _solve_root(scope, lu, root, rhs_rows, name, eq):
-    """B0's dependent components from the rows left at B0: LU of their block (eq. 11 at B0)."""
-    if lu is None:
-        return []
-    return lu_solve(scope, lu, rhs_rows, name, eq)
-
-
 def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity, plan) -> TreeReduced:
     """§5 by the recursions of this module (see its docstring), for the kept rows whose Cdot v is
     ``cdv``. ``plan`` is (rows' bodies, their wrenches, pivots, root LU order) from :func:`plan_for`."""
@@ -251,7 +243,7 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
     def root_twist(per_row, unit_col):
         """eta_0 for the rows' constant parts ``per_row`` (the independent component ``unit_col``
         set to 1, or none)."""
-        x = _solve_root(scope, lu, root, [-e for e in per_row], f"tr{unit_col}", EQ.KERNEL)
+        x = lu_solve(scope, lu, [-e for e in per_row], f"tr{unit_col}", EQ.KERNEL) if lu is not None else []
         flat = [ZERO] * 6
         for k, c in enumerate(root_cols):
             flat[c] = x[k]

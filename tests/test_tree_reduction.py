@@ -114,9 +114,9 @@ def test_operations_grow_by_the_same_amount_per_unit(family_dir, tmp_path):
     assert abs((s[2] - s[1]) - (s[1] - s[0])) <= 0.02 * (s[1] - s[0])
 
 
-def test_reduction_is_chosen_by_cost_and_named(bike):
-    """auto keeps the dense reduction where it is the cheaper (the bicycle's 884 operations), and
-    the metadata says which one a file was made with."""
+def test_reduction_is_named_and_checked(bike):
+    """auto keeps the dense reduction for a handful of bodies (the bicycle's 884 operations), the
+    metadata says which one a file was made with, and an unknown one is refused."""
     assert bike.meta["reduction"] == "dense"
     with pytest.raises(api.UsageError):
         api.generate(bike.model, reduction="sparse")
