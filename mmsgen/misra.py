@@ -45,8 +45,9 @@ def cppcheck() -> str | None:
 
 def findings(c_file: Path) -> Counter:
     """Rule -> number of findings of cppcheck's MISRA addon on ``c_file`` (one configuration: the
-    header's defaults)."""
-    proc = subprocess.run([cppcheck(), "--addon=misra", "--std=c99", "--max-configs=1", "-q", "--enable=style",
+    header's defaults). cppcheck's own style checkers are not run: the addon reads the dump, which
+    they do not change, and they cost a sixth of the time)."""
+    proc = subprocess.run([cppcheck(), "--addon=misra", "--std=c99", "--max-configs=1", "-q",
                            c_file.name], cwd=c_file.parent, capture_output=True, text=True)
     out = Counter()
     for line in proc.stderr.splitlines():

@@ -1,7 +1,10 @@
 """The emitted C against MISRA C:2012, checked by cppcheck's MISRA addon (not by us): no finding
 against a required or mandatory rule, and every advisory finding a documented deviation
-(mmsgen.misra.DEVIATIONS, docs/misra.md). Every shipped model, in both real types (about 10 s of
-cppcheck for a bicycle-sized file)."""
+(mmsgen.misra.DEVIATIONS, docs/misra.md); about 10 s of cppcheck for a bicycle-sized file.
+
+Every shipped model is checked as users get it by default (double); the float build, which differs
+by its type and its literals' suffix, is checked on the benchmark bicycle and on the four-bar cart
+(the loops' code) in `make test`, and on every model by `make misra`."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -20,9 +23,12 @@ LARGE = {"bicycle_rider_arms"}
 needs_cppcheck = pytest.mark.skipif(misra.cppcheck() is None, reason="cppcheck is not installed (make toolchain)")
 
 
+FLOAT = {"bicycle_benchmark", "fourbar_cart"}
+CASES = [(stem, "double") for stem in SHIPPED if stem not in LARGE] + [(stem, "float") for stem in sorted(FLOAT)]
+
+
 @needs_cppcheck
-@pytest.mark.parametrize("real", ["double", "float"])
-@pytest.mark.parametrize("stem", [s for s in SHIPPED if s not in LARGE])
+@pytest.mark.parametrize("stem, real", CASES)
 def test_no_required_rule_is_broken(stem, real, tmp_path):
     source = misra.emit(ROOT / "models" / f"{stem}.yaml", real, tmp_path)
     counts = misra.findings(source)

@@ -37,6 +37,19 @@ class CPrinter(C99CodePrinter):
         self.names = names or {}
         self.suffix = "f" if real == "float" else ""
         self.macro = macro_prefix
+        self._printed = {}
+
+    def doprint(self, expr, assign_to=None):
+        """The C text of ``expr``, printed once per printer: a function's statements, its checks and
+        its symbols' names are asked for again and again (by each function that uses them), and the
+        text depends on the expression alone."""
+        if assign_to is not None:
+            return super().doprint(expr, assign_to)
+        key = (type(expr), expr)      # 2.0 and 2 hash alike: the type keeps them apart
+        text = self._printed.get(key)
+        if text is None:
+            text = self._printed[key] = super().doprint(expr)
+        return text
 
     def math(self, name: str) -> str:
         return f"{self.macro}_{MATH[name]}"
