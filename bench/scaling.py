@@ -1,13 +1,15 @@
 """Scaling benchmark: two families that grow one unit at a time (models/families.py).
 
-- the benchmark bicycle towing N trailers (hitch, drawbar, wheel: three bodies, three joints and
-  three contact rows a trailer; 3 degrees of freedom at every N), N = 1 ... 64;
+- the benchmark bicycle towing N trailers (a ball hitch as three revolute joints, a drawbar on a
+  wheel and a frictionless skid: four bodies, four joints and four contact rows a trailer, which
+  stands on its own; 3 degrees of freedom at every N), N = 1 ... 64;
 - a wheeled snake of N modules on yaw joints, each on a pair of wheels (three bodies a module;
   2 degrees of freedom from N = 2), N = 2 ... 50.
 
 Each member is generated from scratch in a process of its own (so that its peak memory is its
 own), then compiled, integrated for 10 s (RK4 at 1 ms) and compared with the numeric reference at
-random states. Reported: the generation time and its stages, the rhs and energy operations, the
+random states; then the largest member of each family that the loader accepts (MAX_BODIES) is
+generated alone, for its time and memory. Reported: the generation time and its stages, the rhs and energy operations, the
 marginal cost of one more unit between consecutive members (operations and seconds a unit, not a
 log-log fit over all N, which would hide the growth behind the fixed part), the peak resident
 memory, the energy drift and the constraint residuals. Writes bench/scaling.json.
@@ -42,12 +44,12 @@ _spec.loader.exec_module(families)
 SIZES = {"trailers": (1, 2, 4, 8, 16, 32, 64), "snake": (2, 5, 10, 20, 30, 40, 50)}
 NAMES = {"trailers": "bicycle_trailers_{}", "snake": "snake_{}"}
 TEXT = {"trailers": families.trailers, "snake": families.snake}
-# the angles that leave every wheel on the ground (a trailer's drawbar pitch is solved)
+# the angles that leave every wheel on the ground (a trailer's drawbar pitch and roll are solved)
 MOVED = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+)$").match
 
 
 STARTS = {   # tried in turn: the first whose 10 s stay on the wheels is the one reported
-    "trailers": [{"V0y": 9.0, "h1": 0.05}, {"V0y": 9.0, "Omega0y": 1e-3}, {"V0y": 5.0, "Omega0y": 1e-3}],
+    "trailers": [{"V0y": 5.0, "Omega0y": 0.2, "h1": 0.05}],      # inside the self-stable speeds (4.6-5.8 m/s at every N)
     "snake": [{}],
 }
 
@@ -101,6 +103,27 @@ def reference_error(cm, count=5) -> float:
     return worst
 
 
+def largest(family: str) -> dict:
+    """The largest member the loader accepts (at most MAX_BODIES bodies), generated from scratch:
+    its time, stages and peak memory (not compiled: gcc takes minutes on it)."""
+    import yaml
+    from mmsgen.model.schemas import MAX_BODIES
+    n = 1
+    while len(yaml.safe_load(TEXT[family](n + 1))["bodies"]) <= MAX_BODIES:
+        n += 1
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{NAMES[family].format(n)}.yaml"
+        path.write_text(TEXT[family](n))
+        model = api.load(path)
+        stages = {}
+        t0 = time.perf_counter()
+        gen = api.generate(model, use_cache=False, progress=lambda s, d: stages.__setitem__(s, d))
+        total = time.perf_counter() - t0
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+        return {"N": n, "bodies": len(model.bodies), "max_bodies": MAX_BODIES, "velocities": model.n_velocities,
+                "generation_s": total, "stages_s": stages, "rhs_ops": gen.meta["ops"]["rhs"], "peak_mib": peak}
+
+
 def one(family: str, n: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{NAMES[family].format(n)}.yaml"
@@ -140,6 +163,9 @@ def main():
     if len(sys.argv) == 4 and sys.argv[1] == "--one":
         print(json.dumps(one(sys.argv[2], int(sys.argv[3]))))
         return
+    if len(sys.argv) == 3 and sys.argv[1] == "--largest":
+        print(json.dumps(largest(sys.argv[2])))
+        return
     out = ROOT / "bench" / "scaling.json"
     chosen = sys.argv[2:] if len(sys.argv) > 2 and sys.argv[1] == "--family" else list(SIZES)
     report = json.loads(out.read_text()) if chosen != list(SIZES) and out.exists() else {}
@@ -165,7 +191,15 @@ def main():
         for d in m:
             print(f"  {family} {d['from']} -> {d['to']}: {d['rhs_ops_per_unit']:.0f} rhs ops and "
                   f"{d['generation_s_per_unit']:.2f} s a unit", flush=True)
-        report[family] = {"rows": rows, "marginal": m}
+        res = subprocess.run([sys.executable, __file__, "--largest", family], capture_output=True, text=True)
+        if res.returncode == 0:
+            big = json.loads(res.stdout.strip().splitlines()[-1])
+            print(f"  {family} largest accepted, N = {big['N']} ({big['bodies']} bodies): generation "
+                  f"{big['generation_s']:.1f} s, rhs {big['rhs_ops']} ops, peak {big['peak_mib']:.0f} MiB", flush=True)
+        else:
+            big = {"failed": (res.stderr.strip().splitlines() or ["no message"])[-1]}
+            print(f"  {family} largest accepted: failed: {big['failed']}", flush=True)
+        report[family] = {"rows": rows, "marginal": m, "largest": big}
     out.write_text(json.dumps(report, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")
 

@@ -300,8 +300,23 @@ def _status_text():
     return {code: STATUS_DOC[name] for name, code in STATUS.items()}
 
 
-def status_text(status: int) -> str:
+def status_text(status: int, meta: dict | None = None) -> str:
+    """What a status means; with a generation's ``meta``, what it means for that model (a model
+    reduced by the tree alone has no fallback where a pivot of its elimination vanishes)."""
+    from .dynamics import STATUS
+    if meta is not None and status == STATUS["MMS_ERR_SINGULAR"] and not has_chart_fallback(meta):
+        return ("a pivot of the tree reduction's elimination vanished: the independent velocities "
+                + ", ".join(meta["independent"]) + " do not determine the others here, though the mechanics may "
+                "be regular (above 64 velocities the reduction by the tree has no fallback to the constrained "
+                "system (9)-(10)); choose other independent velocities (independent_velocities in the model "
+                "file), or generate with --reduction dense, which has one")
     return _status_text().get(status, f"unknown status {status}")
+
+
+def has_chart_fallback(meta: dict) -> bool:
+    """Whether the emitted rhs solves the constrained system (9)-(10) where its chart fails (every
+    model but those the tree alone reduces, above 64 velocities)."""
+    return any(f["name"] == "motion_terms" for f in meta.get("functions", [])) or not meta.get("functions")
 
 
 class StatusError(RuntimeError):
@@ -322,8 +337,8 @@ class RunFailed(StatusError):
     """A simulation that stopped at a step the emitted code refused: ``t`` and ``xs`` hold the
     steps that succeeded (the initial state first), ``status`` why the next one failed."""
 
-    def __init__(self, function, status, t, xs):
-        super().__init__(function, status)
+    def __init__(self, function, status, t, xs, message=None):
+        super().__init__(function, status, message)
         self.t, self.xs = t, xs
 
 
@@ -884,8 +899,9 @@ class CompiledModel:
         else:
             xs, st = self.integrator(stepper, p, u)(np.asarray(x0, float), steps, dt)
         if st:
-            raise RunFailed(f"{stepper}_step from t = {(len(xs) - 1) * dt:g} s", st,
-                            np.arange(len(xs)) * dt, xs)
+            where = f"{stepper}_step from t = {(len(xs) - 1) * dt:g} s"
+            raise RunFailed(where, st, np.arange(len(xs)) * dt, xs,
+                            message=f"{where} returned status {st}: {status_text(st, self.meta)}")
         t = np.arange(steps + 1) * dt
         if not record:
             return {"t": t, "x": xs}

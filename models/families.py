@@ -1,10 +1,12 @@
 """Model families that grow by one unit at a time, for the scaling benchmark (bench/scaling.py) and
 the tests of the tree reduction: YAML text built from the models of this directory.
 
-- ``trailers(n)``: the benchmark bicycle towing n trailers. Each trailer is a hitch (revolute about
-  the frame's axis x), a drawbar (revolute about its z, so the trailer can pitch to keep its wheel
-  on the ground) and a disc wheel: three joints and three contact rows, so the degrees of freedom
-  stay the bicycle's three while the tree grows by three bodies a trailer.
+- ``trailers(n)``: the benchmark bicycle towing n trailers, each hitched behind the one before.
+  A trailer stands on its own: a ball hitch (three revolute joints, yaw, pitch and roll, the inner
+  two links massless), a drawbar that carries a disc wheel on one side of its axle and a
+  frictionless skid on the other. Four joints and four contact rows (the wheel's three, the skid's
+  normal), so the degrees of freedom stay the bicycle's three while the tree grows by four bodies
+  a trailer; the trailers neither lean the bicycle nor fall.
 - ``snake(n)``: a wheeled snake robot of n modules in the manner of Hirose's active-cord
   mechanisms: the head is the two-wheeled robot's body on its axle, and every further module hangs
   behind the one before on an actuated yaw joint, on a pair of passive wheels of its own. The rigid
@@ -20,26 +22,34 @@ HERE = Path(__file__).resolve().parent
 def trailers(n: int) -> str:
     text = (HERE / "bicycle_benchmark.yaml").read_text()
     text = text.replace("name: bicycle_benchmark", f"name: bicycle_trailers_{n}")
+    text = text.replace("\nderived:", "\n  dT: {value: 0.3, unit: m, description: half the track of a trailer}\n"
+                        "\nderived:", 1)
     bodies, contacts, parent, offset = [], [], "frame", "-0.5"
     for k in range(1, n + 1):
-        bodies.append(f"""  - name: hitch{k}
+        bodies.append(f"""  - name: yaw{k}
     parent: {parent}
     joint: {{type: revolute, coordinate: h{k}, origin: [0, {offset}, 0], axis: x}}
-    mass: 0.5
-    inertia: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]]
-  - name: bar{k}
-    parent: hitch{k}
+    mass: 0
+    inertia: [[0, 0, 0], [0, 0, 0], [0, 0, 0]]
+  - name: pitch{k}
+    parent: yaw{k}
     joint: {{type: revolute, coordinate: b{k}, axis: z}}
+    mass: 0
+    inertia: [[0, 0, 0], [0, 0, 0], [0, 0, 0]]
+  - name: bar{k}
+    parent: pitch{k}
+    joint: {{type: revolute, coordinate: l{k}, axis: y}}
     mass: 10
     com: [0, -0.5, 0]
     inertia: [[0.6, 0, 0], [0, 0.3, 0], [0, 0, 0.6]]
   - name: wheel{k}
     parent: bar{k}
-    joint: {{type: revolute, coordinate: w{k}, origin: [0, -1.0, 0], axis: z}}
+    joint: {{type: revolute, coordinate: w{k}, origin: [0, -1.0, dT], axis: z}}
     mass: mR
     inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, IRyy]]
 """)
-        contacts.append(f"  - {{name: trailer{k}, type: disc_wheel, body: wheel{k}, radius: rR}}\n")
+        contacts.append(f"  - {{name: trailer{k}, type: disc_wheel, body: wheel{k}, radius: rR}}\n"
+                        f"  - {{name: skid{k}, type: point_support, body: bar{k}, point: [-rR, -1.0, -dT]}}\n")
         parent, offset = f"bar{k}", "-1.3"
     text = text.replace("\ncontacts:", "".join(bodies) + "\ncontacts:", 1)
     text = text.replace("angle_name: psi3}\n", "angle_name: psi3}\n" + "".join(contacts), 1)

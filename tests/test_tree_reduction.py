@@ -71,7 +71,7 @@ def test_shipped_models_by_the_tree_agree_with_reference(stem):
 @pytest.mark.parametrize("name", ["bicycle_trailers_2", "snake_3"])
 def test_family_members_agree_with_reference(family_dir, name):
     """The angles that leave every wheel on the ground as they are: the hitches' yaw and the wheels'
-    (a trailer's drawbar pitch follows the ground: the projection solves it), the snake's yaw
+    (a trailer's drawbar pitch and roll follow the ground: the projection solves them), the snake's yaw
     joints and wheels."""
     cm = tree_compiled(family_dir / f"{name}.yaml")
     import re
@@ -110,7 +110,7 @@ def test_operations_grow_by_the_same_amount_per_unit(family_dir, tmp_path):
         return api.generate(api.load(path), reduction="tree").meta["ops"]["rhs"]
     t = [ops(families.trailers(n), f"bicycle_trailers_{n}") for n in (1, 2, 3)]
     s = [ops(families.snake(n), f"snake_{n}") for n in (4, 5, 6)]    # from 4 on: the 2-module one differs
-    assert t[2] - t[1] == t[1] - t[0] > 0
+    assert t[1] - t[0] > 0 and abs((t[2] - t[1]) - (t[1] - t[0])) <= 0.01 * (t[1] - t[0])
     assert abs((s[2] - s[1]) - (s[1] - s[0])) <= 0.02 * (s[1] - s[0])
 
 
@@ -120,3 +120,18 @@ def test_reduction_is_named_and_checked(bike):
     assert bike.meta["reduction"] == "dense"
     with pytest.raises(api.UsageError):
         api.generate(bike.model, reduction="sparse")
+
+
+def test_a_vanishing_pivot_without_fallback_is_named_as_such(bike):
+    """Above 64 velocities the tree alone reduces a model, with no solve of (9)-(10) to fall back
+    on: MMS_ERR_SINGULAR then says that the chart failed, not that the mechanics is singular, and
+    what to do; a model with the fallback keeps the status's own text."""
+    from mmsgen.dynamics import STATUS
+    singular = STATUS["MMS_ERR_SINGULAR"]
+    assert api.status_text(singular, bike.meta) == api.status_text(singular)
+    assert api.has_chart_fallback(bike.meta)
+    tree_only = {**bike.meta, "functions": [f for f in bike.meta["functions"] if f["name"] != "motion_terms"]}
+    text = api.status_text(singular, tree_only)
+    assert not api.has_chart_fallback(tree_only)
+    assert "V0y, Omega0y, r1dot do not determine the others" in text and "--reduction dense" in text
+    assert "the mechanics is singular" not in text

@@ -76,8 +76,25 @@ def collect_factors(e):
 
 def _factored(e):
     """e with its common factors collected, where that saves operations."""
+    if not _collectable(e):
+        return e            # what collect_factors would rebuild unchanged, at a fraction of the cost
     f = collect_factors(e)
     return f if _ops(f) < _ops(e) else e
+
+
+def _collectable(e) -> bool:
+    """Whether some sum in e has two terms with a plain symbol factor in common: where there is
+    none, collect_factors rebuilds every node from the same arguments, so it returns e itself."""
+    if e.is_Atom:
+        return False
+    if isinstance(e, sp.Add):
+        seen = set()
+        for t in e.args:
+            factors = _symbol_factors(t)
+            if not seen.isdisjoint(factors):
+                return True
+            seen |= factors
+    return any(_collectable(a) for a in e.args)
 
 
 def _symbol_factors(t):
