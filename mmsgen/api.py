@@ -166,7 +166,9 @@ def _meta(dyn, rendered, prefix) -> dict:
         "batched": [name for name in BATCHED if name in dyn.functions],
         "functions": [{"name": "prepare", "args": ["p"], "outputs": [("pw", rendered.npw)]}] +
                      [{"name": f.name, "args": ["pw" if a == "p" else a for a in f.args],
-                       "outputs": [(arg, len(exprs)) for arg, _, exprs, _ in f.outputs]}
+                       "outputs": [(arg, len(dyn.holonomic) * len(dyn.free_coordinates)
+                                    if f.by_differences and arg == "jacobian" else len(exprs))
+                                   for arg, _, exprs, _ in f.outputs]}
                       for f in dyn.functions.values()],
         "ops": rendered.ops, "ops_before_cse": rendered.ops_before, "section_ops": rendered.section_ops,
         "timings": {**dyn.timings, **rendered.timings},

@@ -74,6 +74,7 @@ class Function:
     args: list                       # input arrays: 'x', 'u', 'p'
     outputs: list                    # [(arg name, size macro, [expr...], [Quantity...])]
     internal: bool = False           # static in the C file: called by the template's own functions
+    by_differences: bool = False     # written by the template from <prefix>_residuals, not derived
 
 
 @dataclass
@@ -211,7 +212,10 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     T, Vg = ne.energy(scope, model, free.bodies, model.gravity, base.height0,
                       None if base.phi is None else (base.incline, S.dot(tuple(model.ground.forward), sy.pos),
                                                      base.phi), sy.coords)
-    hjac = holonomic_jacobian(scope, model, base, sy.coords, cons.holonomic, part.free_coordinates)
+    # above 64 velocities the heights' derivatives are central differences in the C: the Jacobian
+    # is dense (a trailer's heights depend on every hitch before it), so derived it is quadratic
+    hjac = holonomic_jacobian(scope, model, base, sy.coords, cons.holonomic, part.free_coordinates) \
+        if explicit else None
     out_e, out_q = named_outputs(scope, model, base, cons, sy)
     clock("outputs")
     dyn = Dynamics(
@@ -341,9 +345,12 @@ def emitted_functions(dyn: Dynamics, xdot, lambdas, energy, cons: Constraints, h
         "holonomic_jacobian": Function("holonomic_jacobian",
                                        "Heights of the contact points and their derivatives with respect to "
                                        "the free coordinates of the projection",
-                                       "d height / d (" + ", ".join(dyn.free_coordinates) + ")",
+                                       "d height / d (" + ", ".join(dyn.free_coordinates) + ")"
+                                       + (" by central differences of the heights" if hjac is None else ""),
                                        [X, P], [("holonomic", "NHOL", cons.holonomic, dyn.holonomic),
-                                                ("jacobian", "NHOL_JAC", [e for row in hjac for e in row], [])]),
+                                                ("jacobian", "NHOL_JAC",
+                                                 [] if hjac is None else [e for row in hjac for e in row], [])],
+                                       by_differences=hjac is None),
         "outputs": Function("outputs", "Named outputs: attitude, model outputs, contact angles, position, velocities",
                             "Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles",
                             [X, P], [("y", "NY", out_e, dyn.outputs)]),

@@ -135,3 +135,40 @@ def test_a_vanishing_pivot_without_fallback_is_named_as_such(bike):
     assert not api.has_chart_fallback(tree_only)
     assert "V0y, Omega0y, r1dot do not determine the others" in text and "--reduction dense" in text
     assert "the mechanics is singular" not in text
+
+
+def test_the_tree_alone_as_above_64_velocities(family_dir, monkeypatch):
+    """What a model above 64 velocities gets, on two trailers (the threshold lowered, the cache
+    left alone): no Jacobians, no assembled M, no solve of (9)-(10), and the heights' Jacobian by
+    central differences in the C. That Jacobian agrees with differences taken here from the
+    residuals and mmsgen.partition.perturb (the projection's own moves, written in Python); the
+    projection brings a displaced state back onto the ground; 2 s conserve energy."""
+    from mmsgen import tree_reduction
+    from mmsgen.partition import perturb
+    monkeypatch.setattr(tree_reduction, "TREE_ONLY_ABOVE", 8)
+    model = api.load(family_dir / "bicycle_trailers_2.yaml")
+    gen = api.generate(model, use_cache=False)
+    names = {f["name"] for f in gen.meta["functions"]}
+    assert gen.meta["reduction"] == "tree" and "motion_terms" not in names and not api.has_chart_fallback(gen.meta)
+    assert "by central differences" in gen.source.read_text()
+    cm = api.compile(gen, model)
+    p = cm.parameters()
+    x = cm.initial_state({"V0y": 5.0, "Omega0y": 0.1, "h1": 0.2, "h2": -0.3})
+    free, nq = cm.meta["free_coordinates"], cm.meta["sizes"]["NQ"]
+    assert {"b1", "l1", "l2"} <= set(free)       # joint coordinates among them: the trailers touch down
+    h, J = cm.holonomic_jacobian(x, p)
+    ref = np.zeros_like(J)
+    for k, fc in enumerate(free):
+        hs = []
+        for step in (1e-6, -1e-6):
+            z = x.copy()
+            z[:nq] = perturb(model, x[:nq], fc, step)
+            hs.append(cm.residuals(z, p)[0])
+        ref[:, k] = (hs[0] - hs[1]) / 2e-6
+    assert np.abs(J - ref).max() < 1e-8 * max(1.0, np.abs(ref).max())
+    moved = x.copy()
+    moved[:nq] = perturb(model, x[:nq], "l2", 1e-3)           # the second trailer rolled off the ground
+    assert np.abs(cm.residuals(moved, p)[0]).max() > 1e-4
+    assert np.abs(cm.residuals(cm.project(moved, p), p)[0]).max() < 1e-12
+    E = cm.simulate(x, 2.0, 1e-3, "rk4")["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9

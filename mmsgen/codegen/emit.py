@@ -339,6 +339,15 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     for fn in [prepare] + list(dyn.functions.values()):
         args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
         outputs, prog = programs[fn.name]
+        if getattr(fn, "by_differences", False):      # the template writes it from <prefix>_residuals
+            ops[fn.name] = ops_before[fn.name] = 0
+            functions.append(dict(
+                name=fn.name, doc=fn.doc, equation=fn.equation, args=args, internal=fn.internal, fallback=None,
+                by_differences=True, outputs=[(arg, declared_size(size, PREFIX, 1))
+                                              for arg, size, exprs, _ in fn.outputs],
+                aliases={a: [] for a in args}, literals=[], lines=[], checks=[], assigns=[], parts=[], workspace=0,
+                ops=0, ops_before=0, check_sum="", call_args=""))
+            continue
         checks = (scope.checks_for(prog, hoist, guarded=fn.name != "prepare")
                   + (scope.prepare_checks if fn.name == "prepare" else []))
         ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
@@ -394,7 +403,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             # a chart test failing sends the call to the solve of (9)-(10) that needs no chart
             fallback = f"{prefix}_unreduced(x, u, pw, xdot, {'lambda' if fn.name == 'dynamics' else '0'})"
         functions.append(dict(
-            name=fn.name, doc=fn.doc, equation=fn.equation, args=args,
+            name=fn.name, doc=fn.doc, equation=fn.equation, args=args, by_differences=False,
             internal=fn.internal, fallback=fallback,
             call_args=", ".join(list(args) + [arg for arg, _, _, _ in fn.outputs]),
             outputs=[(arg, declared_size(size, PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
