@@ -61,14 +61,21 @@ def _one_case(seed: int, d: Path) -> dict:
     return {"seed": seed, "codes": codes, "messages": messages, "agree": agree}
 
 
-@pytest.fixture(scope="module")
-def results():
+def run_cases() -> list:
     workers = max(2, min(8, os.cpu_count() or 2))
     with multiprocessing.get_context("fork").Pool(workers) as pool:
         return pool.map(one_case, range(CASES), chunksize=4)
 
 
-def test_no_command_ends_in_an_internal_error(results):
+def test_random_vehicles_through_every_command():
+    """One test, so that the 200 cases run once: as two tests sharing a module fixture, pytest-xdist
+    may give them to both workers, and each computes the fixture (the suite ran them twice)."""
+    results = run_cases()
+    no_command_ends_in_an_internal_error(results)
+    most_vehicles_go_all_the_way_and_agree_with_the_reference(results)
+
+
+def no_command_ends_in_an_internal_error(results):
     assert len(results) == CASES
     for r in results:
         for code, out in zip(r["codes"], r["messages"]):
@@ -79,7 +86,7 @@ def test_no_command_ends_in_an_internal_error(results):
                 assert len(errors) == 1, (r["seed"], out)
 
 
-def test_most_vehicles_go_all_the_way_and_agree_with_the_reference(results):
+def most_vehicles_go_all_the_way_and_agree_with_the_reference(results):
     complete = [r for r in results if r["codes"] == [0, 0, 0, 0, 0]]
     assert len(complete) >= CASES // 2, len(complete)
     worst = max(r["agree"] for r in results if r["agree"] is not None)
