@@ -49,7 +49,8 @@ MOVED = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+)$").match
 
 
 STARTS = {   # tried in turn: the first whose 10 s stay on the wheels is the one reported
-    "trailers": [{"V0y": 5.0, "Omega0y": 0.2, "h1": 0.05}],      # inside the self-stable speeds (4.6-5.8 m/s at every N)
+    # inside the self-stable speeds (mmsgen eig: 4.5-5.8 m/s with 1 to 4 trailers, stable at 4.8-5.4 with 16)
+    "trailers": [{"V0y": 5.0, "Omega0y": 0.2, "h1": 0.05}],
     "snake": [{}],
 }
 
@@ -103,6 +104,19 @@ def reference_error(cm, count=5) -> float:
     return worst
 
 
+def generated(family: str, n: int, tmp: str):
+    """Member n of a family generated from scratch in ``tmp``: (model, generation, seconds, stages,
+    peak resident memory in MiB so far, Linux's ru_maxrss being in KiB)."""
+    path = Path(tmp) / f"{NAMES[family].format(n)}.yaml"
+    path.write_text(TEXT[family](n))
+    model = api.load(path)
+    stages = {}
+    t0 = time.perf_counter()
+    gen = api.generate(model, use_cache=False, progress=lambda s, d: stages.__setitem__(s, d))
+    total = time.perf_counter() - t0
+    return model, gen, total, stages, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def largest(family: str) -> dict:
     """The largest member the loader accepts (at most MAX_BODIES bodies), generated from scratch:
     its time, stages and peak memory (not compiled: gcc takes minutes on it)."""
@@ -112,28 +126,14 @@ def largest(family: str) -> dict:
     while len(yaml.safe_load(TEXT[family](n + 1))["bodies"]) <= MAX_BODIES:
         n += 1
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / f"{NAMES[family].format(n)}.yaml"
-        path.write_text(TEXT[family](n))
-        model = api.load(path)
-        stages = {}
-        t0 = time.perf_counter()
-        gen = api.generate(model, use_cache=False, progress=lambda s, d: stages.__setitem__(s, d))
-        total = time.perf_counter() - t0
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+        model, gen, total, stages, peak = generated(family, n, tmp)
         return {"N": n, "bodies": len(model.bodies), "max_bodies": MAX_BODIES, "velocities": model.n_velocities,
                 "generation_s": total, "stages_s": stages, "rhs_ops": gen.meta["ops"]["rhs"], "peak_mib": peak}
 
 
 def one(family: str, n: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / f"{NAMES[family].format(n)}.yaml"
-        path.write_text(TEXT[family](n))
-        model = api.load(path)
-        stages = {}
-        t0 = time.perf_counter()
-        gen = api.generate(model, use_cache=False, progress=lambda s, d: stages.__setitem__(s, d))
-        total = time.perf_counter() - t0
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0      # MiB (Linux: KiB)
+        model, gen, total, stages, peak = generated(family, n, tmp)
         t1 = time.perf_counter()
         cm = api.compile(gen, model)
         compile_s = time.perf_counter() - t1

@@ -318,7 +318,7 @@ def status_text(status: int, meta: dict | None = None) -> str:
 def has_chart_fallback(meta: dict) -> bool:
     """Whether the emitted rhs solves the constrained system (9)-(10) where its chart fails (every
     model but those the tree alone reduces, above 64 velocities)."""
-    return any(f["name"] == "motion_terms" for f in meta.get("functions", [])) or not meta.get("functions")
+    return any(f["name"] == "motion_terms" for f in meta["functions"])
 
 
 class StatusError(RuntimeError):
@@ -568,7 +568,9 @@ class CompiledModel:
         return h, v
 
     def holonomic_jacobian(self, x, p) -> tuple[np.ndarray, np.ndarray]:
-        """(holonomic residuals, their derivatives along the free coordinates: NHOL x NFREE)."""
+        """(holonomic residuals, their derivatives along the free coordinates: NHOL x NFREE). Above
+        64 velocities the derivatives are central differences in the C (steps of 1e-5 along the
+        projection's own moves, accurate to about 1e-10 relative), not derived."""
         nh, nf = self.meta["sizes"]["NHOL"], self.meta["sizes"]["NFREE"]
         h, J = np.zeros(nh), np.zeros(max(nh * nf, 1))
         self._call("holonomic_jacobian", [x, p], h, J)

@@ -339,7 +339,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     for fn in [prepare] + list(dyn.functions.values()):
         args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
         outputs, prog = programs[fn.name]
-        if getattr(fn, "by_differences", False):      # the template writes it from <prefix>_residuals
+        if fn.by_differences:      # the template writes it from <prefix>_residuals
             ops[fn.name] = ops_before[fn.name] = 0
             functions.append(dict(
                 name=fn.name, doc=fn.doc, equation=fn.equation, args=args, internal=fn.internal, fallback=None,
