@@ -35,6 +35,8 @@ from .tree_reduction import tree_sized
 FREE_COORDINATES = ("height", "pitch", "roll")
 RANK_TOL = 1e-9            # a row depends on those before it when its new part is below this of its norm
 COND_MAX = 1e10            # the dependent block must be well conditioned at the generic configuration
+FREE_COLUMN_MIN = 1e-7     # a coordinate moves no height when its column is below this of the largest
+FREE_SIGMA_MIN = 1e-6      # the projection's chart: the unit columns' smallest singular value stays above
 
 
 @dataclass
@@ -281,30 +283,48 @@ def nominal_rows(model: Model, kin: Kinematics) -> np.ndarray | None:
 
 
 def free_coordinates(model: Model, kin: Kinematics) -> list:
-    """Which of (height, pitch, roll), the couplings' followers and the loops' solved coordinates
-    the projection adjusts: greedily, while the holonomic Jacobian at the nominal configuration
-    gains rank (a planar loop's residuals have fewer independent directions than rows)."""
+    """Which of (height, pitch, roll), the couplings' followers, the loops' solved coordinates and
+    the other joints the projection on the holonomic constraints adjusts: greedily, in that order,
+    each one taken while it keeps the holonomic Jacobian at the nominal configuration well
+    conditioned (a planar loop's residuals, or a cart's rigid axles, have fewer independent
+    directions than rows). The reference body's roll (a bicycle's lean) is the state a user sets
+    most often and the one the motion is most sensitive to, so it is tried after every joint: the
+    projection turns it only where no joint reaches the heights (a trailer's own hitch does).
+    The list keeps the candidates' order."""
     nh = len(model.contacts) + len(model.couplings) + sum(lp.n_rows for lp in model.loops)
     if nh == 0:
         return []
-    x0 = nominal_configuration(model, kin)
-    base = kin.residuals_of(x0)
-    eps = 1e-6
     candidates = FREE_COORDINATES + tuple(cp.follower for cp in model.couplings) + \
         tuple(c for lp in model.loops for c in lp.solve_for)
     # then any other joint that moves a contact up or down (a trailer's drawbar pitch), for the
     # heights the reference body's pose cannot reach: the projection solves it like a follower
     candidates += tuple(c for c in model.coordinates if c not in candidates)
-    columns = {fc: (kin.residuals_of(perturb(model, x0, fc, eps)) - base) / eps for fc in candidates}
-    target = min(nh, np.linalg.matrix_rank(np.column_stack(list(columns.values())), tol=1e-8))
-    cols, chosen = [], []
-    for fc in candidates:
-        if np.linalg.matrix_rank(np.column_stack(cols + [columns[fc]]), tol=1e-8) > len(cols):
-            cols.append(columns[fc])
-            chosen.append(fc)
-        if len(chosen) == target:
+    columns = residual_derivatives(model, kin, candidates)
+    scale = max(np.linalg.norm(c) for c in columns.values())
+    chosen = []
+    for fc in [c for c in candidates if c != "roll"] + ["roll"]:
+        if len(chosen) == nh:
             break
-    return chosen
+        if np.linalg.norm(columns[fc]) > FREE_COLUMN_MIN * scale and \
+                smallest_singular_value([columns[c] for c in chosen + [fc]]) > FREE_SIGMA_MIN:
+            chosen.append(fc)
+    return [c for c in candidates if c in chosen]
+
+
+def residual_derivatives(model: Model, kin: Kinematics, coordinates) -> dict:
+    """d residuals / d coordinate at the nominal configuration, by central differences (their
+    error, ~1e-10, is far below the conditioning test they feed)."""
+    x0 = nominal_configuration(model, kin)
+    h = 1e-5
+    return {fc: (kin.residuals_of(perturb(model, x0, fc, h)) - kin.residuals_of(perturb(model, x0, fc, -h))) / (2 * h)
+            for fc in coordinates}
+
+
+def smallest_singular_value(columns: list) -> float:
+    """Of the columns scaled to unit length: 1 for orthogonal ones, 0 for dependent ones, whatever
+    their units (a height per metre, per radian)."""
+    A = np.column_stack([c / np.linalg.norm(c) for c in columns])
+    return float(np.linalg.svd(A, compute_uv=False)[-1])
 
 
 def nominal_configuration(model: Model, kin: Kinematics) -> np.ndarray:

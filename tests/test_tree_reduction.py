@@ -101,6 +101,32 @@ def test_family_members_conserve_energy_and_hold_constraints(family_dir, name, s
     assert np.ptp(run["x"]) + np.ptp(run["y"]) > 1.0         # it went somewhere
 
 
+def test_a_trailer_off_the_ground_is_put_back_by_its_own_hitch(family_dir):
+    """The projection's chart on a tree that grows: each trailer's contacts are brought down by its
+    own hitch (pitch b, roll l), never by the bicycle's lean, which the user set. Both trailers are
+    tipped by 0.05 rad (the chart once chosen was singular, cond 1e12, and failed from 0.01); the
+    state projected is on the ground by the independent reference's contact heights, and the
+    bicycle's lean, steer and the hitches' yaw are as given."""
+    from mmsgen.layout import joint_index
+    from mmsgen.partition import perturb
+    from mmsgen.reference import Reference
+    cm = tree_compiled(family_dir / "bicycle_trailers_2.yaml")
+    model, p, nq = cm.model, cm.parameters(), cm.meta["sizes"]["NQ"]
+    assert cm.meta["free_coordinates"] == ["height", "pitch", "b1", "l1", "b2", "l2"]
+    x = cm.initial_state({"roll": 0.1, "r1": 0.2, "h1": 0.3, "h2": -0.2, "V0y": 5.0})
+    moved = x.copy()
+    for fc, step in (("l1", 0.05), ("b2", -0.05), ("l2", 0.05)):
+        moved[:nq] = perturb(model, moved[:nq], fc, step)
+    ref = Reference(model, independent=cm.meta["independent"])
+    assert np.abs(ref.heights(moved)).max() > 1e-2
+    back = cm.project(moved, p)
+    assert np.abs(ref.heights(back)).max() < 1e-12
+    named = dict(zip(cm.outputs, cm.named_outputs(back, p))), dict(zip(cm.outputs, cm.named_outputs(x, p)))
+    assert abs(named[0]["roll"] - named[1]["roll"]) < 1e-12
+    for c in ("r1", "h1", "h2"):
+        assert back[joint_index(model.coordinates, c)] == x[joint_index(model.coordinates, c)], c
+
+
 def test_operations_grow_by_the_same_amount_per_unit(family_dir, tmp_path):
     """The rhs of the tree reduction is linear in the bodies: one more trailer, or one more snake
     module, adds the same number of operations each time (issue #20)."""
