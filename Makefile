@@ -39,9 +39,10 @@ $(VIEW): web/view.js web/package.json web/package-lock.json
 demo: $(STAMP) $(VIEW)
 	$(BIN)/python -m mmsgen.demo out/demo
 
-## test: the whole suite on two pytest workers (installs the Cortex-M cross toolchain and cppcheck first when missing)
+## test: the whole suite on two pytest workers (installs the Cortex-M cross toolchain and cppcheck first when missing);
+## a module whose fixtures derive a peer or import a robot runs on one worker (xdist_group), so they are made once
 test: $(STAMP) $(VIEW) toolchain browser check-generated
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
 ## docs: the manual (MkDocs, strict: no broken link, no page outside the navigation) into out/site
 docs: $(STAMP)

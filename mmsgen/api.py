@@ -654,13 +654,14 @@ class CompiledModel:
         return x
 
     def followers(self) -> list:
-        """The joint coordinates that couplings and loops determine (the projection solves them)."""
+        """The joint coordinates that the projection solves: couplings' followers, loops' solved
+        coordinates, and the joints that keep contacts on the ground (a trailer's hitch)."""
         return [fc for fc in self.meta["free_coordinates"] if fc in self.meta["coordinates"]]
 
     def initial_names(self) -> set:
-        """What an initial state may be given: independent velocities, joint angles (but not a
-        coupling's follower), and the reference body's x, y, yaw, roll and pitch (the entries of the
-        C's <prefix>_initial_state, meta["initial"])."""
+        """What an initial state may be given: independent velocities, joint angles (but not those
+        the projection solves, :meth:`followers`), and the reference body's x, y, yaw, roll and
+        pitch (the entries of the C's <prefix>_initial_state, meta["initial"])."""
         return {name for name, _ in self.meta["initial"]}
 
     def initial_adjustments(self, values: dict, x, p=None) -> list[str]:
@@ -698,7 +699,9 @@ class CompiledModel:
         for k in values:
             if k in self.followers():
                 closing = {c: lp.name for lp in self.model.loops for c in lp.solve_for}
-                what = f"closes the loop '{closing[k]}'" if k in closing else "follows a coupling"
+                coupled = {cp.follower for cp in self.model.couplings}
+                what = f"closes the loop '{closing[k]}'" if k in closing else "follows a coupling" if k in coupled \
+                    else "keeps the contacts on the ground (the projection's free coordinates, mmsgen info)"
                 raise UsageError(f"'{k}' {what}: it is solved from the other joint angles, so it cannot be given")
             if k not in allowed:
                 raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")
@@ -709,10 +712,10 @@ class CompiledModel:
         Parameters
         ----------
         values : dict, optional
-            Name -> value: the independent velocities, the joint angles (not a coupling's follower),
-            and the reference body's ``x``, ``y``, ``yaw``, ``roll`` and ``pitch`` (Meijaard's
-            convention; see the header's "frames" section). Missing entries are 0, or a joint's
-            nominal angle.
+            Name -> value: the independent velocities, the joint angles (not those the projection
+            solves, :meth:`followers`), and the reference body's ``x``, ``y``, ``yaw``, ``roll``
+            and ``pitch`` (Meijaard's convention; see the header's "frames" section). Missing
+            entries are 0, or a joint's nominal angle.
         p : numpy.ndarray, optional
             The parameters (default: the model's defaults).
 

@@ -249,6 +249,8 @@ def info(model_path):
     how = "declared" if model.independent else "chosen automatically (pivoted QR at a generic configuration)"
     echo(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")
     echo(f"dependent velocities: {', '.join(names[i] for i in dep)}")
+    if part.free_coordinates:       # what an initial state cannot be given: the projection solves it
+        echo(f"the projection on the holonomic constraints solves: {', '.join(part.free_coordinates)}")
     if model.speed:
         echo(f"forward speed: {speed_label(model)}")
     echo("state x (the dependent velocities last: they follow from the independent ones):")

@@ -123,9 +123,11 @@ def test_cache_directories_are_private(tmp_path):
 
 
 def test_four_concurrent_cold_runs(tmp_path):
-    """Four runs at once on an empty cache, 8 rounds: every one succeeds and writes the same CSV."""
+    """Four runs at once on an empty cache, 4 rounds: every one succeeds and writes the same CSV.
+    Each round is four cold derivations and compilations of the bicycle racing for the same cache
+    entries (the 8 rounds this test once had were a minute of the suite)."""
     outputs = set()
-    for r in range(8):
+    for r in range(4):
         cache = tmp_path / f"cache{r}"
         with ThreadPoolExecutor(4) as pool:
             procs = list(pool.map(lambda k: simulate(cache, tmp_path, f"r{r}_{k}.csv"), range(4)))

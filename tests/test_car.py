@@ -44,6 +44,8 @@ def test_info_reports_the_coupling_and_the_rank():
     assert "couplings (1):" in out and "ackermann:" in out and "follower dFR" in out
     assert "constraints: 13 rows, rank 10" in out and "not unique" in out
     assert "12 velocities - 10 constraints = 2" in out
+    # the car's body is levelled on its four wheels and the linkage closed by its follower
+    assert "the projection on the holonomic constraints solves: height, pitch, roll, dFR" in out
 
 
 def test_steady_turn_follows_ackermann_geometry(car):

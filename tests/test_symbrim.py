@@ -15,6 +15,10 @@ from .conftest import compiled
 
 from .symbrim_peer import PEER_ONLY, Peer, rate_of, speed_of  # noqa: E402  (SymBRiM is a test dependency: no skip)
 
+# one worker for the whole module: its module-scoped fixtures (tens of seconds each on a
+# cold cache) are made once, not once on each pytest-xdist worker (`make test` runs --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("symbrim")
+
 MODELS = {
     # mmsgen's model: (SymBRiM's independent speeds besides the rear wheel's, the coordinates a
     # random state draws with their half ranges, SymBRiM's guess of the pitch; the model's nominal

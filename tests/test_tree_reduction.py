@@ -113,6 +113,8 @@ def test_a_trailer_off_the_ground_is_put_back_by_its_own_hitch(family_dir):
     cm = tree_compiled(family_dir / "bicycle_trailers_2.yaml")
     model, p, nq = cm.model, cm.parameters(), cm.meta["sizes"]["NQ"]
     assert cm.meta["free_coordinates"] == ["height", "pitch", "b1", "l1", "b2", "l2"]
+    with pytest.raises(api.UsageError, match="'l2' keeps the contacts on the ground"):
+        cm.initial_state({"l2": 0.1})          # solved, so not given: said in the user's terms
     x = cm.initial_state({"roll": 0.1, "r1": 0.2, "h1": 0.3, "h2": -0.2, "V0y": 5.0})
     moved = x.copy()
     for fc, step in (("l1", 0.05), ("b2", -0.05), ("l2", 0.05)):

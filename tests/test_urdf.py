@@ -12,6 +12,10 @@ import pytest
 
 pytest.importorskip("yourdfpy")
 
+# one worker for the whole module: its module-scoped fixtures (tens of seconds each on a
+# cold cache) are made once, not once on each pytest-xdist worker (`make test` runs --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("urdf")
+
 from mmsgen import api  # noqa: E402
 from mmsgen.analysis import linear  # noqa: E402
 from mmsgen.urdf import import_urdf  # noqa: E402
