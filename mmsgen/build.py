@@ -23,7 +23,10 @@ import cffi
 
 from .files import FileProblem, private_directory, read_bounded, sha256
 
-CFLAGS = ["-O2", "-std=c99", "-fno-strict-aliasing"]
+# after Python's own (sysconfig's CFLAGS: -g -O3 ...), so these win: -g0 because the cached module's
+# debug information served no one and cost a fifth of gcc's time on a model (MMSGEN_CFLAGS=-g, which
+# comes after, brings it back; gcc's code is the same either way)
+CFLAGS = ["-O2", "-std=c99", "-fno-strict-aliasing", "-g0"]
 
 
 def cache_dir(*parts) -> Path:
