@@ -300,13 +300,16 @@ def free_coordinates(model: Model, kin: Kinematics) -> list:
     # heights the reference body's pose cannot reach: the projection solves it like a follower
     candidates += tuple(c for c in model.coordinates if c not in candidates)
     columns = residual_derivatives(model, kin, candidates)
-    scale = max(np.linalg.norm(c) for c in columns.values())
+    norms = {fc: float(np.linalg.norm(c)) for fc, c in columns.items()}
+    scale = max(norms.values())
+    # each column scaled to unit length once: the test is then the same whatever the units (a
+    # height per metre, per radian), 1 for orthogonal columns and 0 for dependent ones
+    unit = {fc: columns[fc] / norms[fc] for fc in candidates if norms[fc] > FREE_COLUMN_MIN * scale}
     chosen = []
     for fc in [c for c in candidates if c != "roll"] + ["roll"]:
         if len(chosen) == nh:
             break
-        if np.linalg.norm(columns[fc]) > FREE_COLUMN_MIN * scale and \
-                smallest_singular_value([columns[c] for c in chosen + [fc]]) > FREE_SIGMA_MIN:
+        if fc in unit and smallest_singular_value([unit[c] for c in chosen + [fc]]) > FREE_SIGMA_MIN:
             chosen.append(fc)
     return [c for c in candidates if c in chosen]
 
@@ -321,10 +324,7 @@ def residual_derivatives(model: Model, kin: Kinematics, coordinates) -> dict:
 
 
 def smallest_singular_value(columns: list) -> float:
-    """Of the columns scaled to unit length: 1 for orthogonal ones, 0 for dependent ones, whatever
-    their units (a height per metre, per radian)."""
-    A = np.column_stack([c / np.linalg.norm(c) for c in columns])
-    return float(np.linalg.svd(A, compute_uv=False)[-1])
+    return float(np.linalg.svd(np.column_stack(columns), compute_uv=False)[-1])
 
 
 def nominal_configuration(model: Model, kin: Kinematics) -> np.ndarray:
