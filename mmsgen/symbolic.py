@@ -214,9 +214,16 @@ class Scope:
                     const.add(sym)
             return memo[e]
 
+        rewritten: dict = {}
+
         def rewrite(e):
             if e.is_Atom:
                 return e
+            if e not in rewritten:
+                rewritten[e] = _rewrite(e)
+            return rewritten[e]
+
+        def _rewrite(e):
             if e.free_symbols and is_const(e):
                 return hoisted(e)
             if isinstance(e, (sp.Add, sp.Mul)):
@@ -224,8 +231,11 @@ class Scope:
                 others = [rewrite(a) for a in e.args if not is_const(a)]
                 if len([a for a in cargs if a.free_symbols]) and (len(cargs) >= 2 or not cargs[0].is_Atom):
                     return e.func(hoisted(e.func(*cargs)), *others)
-                return e.func(*(cargs + others))
-            return e.func(*[rewrite(a) for a in e.args])
+                args = cargs + others
+            else:
+                args = [rewrite(a) for a in e.args]
+            # nothing inside changed: e itself, not a rebuilt copy (SymPy's flatten is the cost)
+            return e if all(a is b for a, b in zip(args, e.args)) else e.func(*args)
 
         for sym in list(self.defs):
             if sym in const or sym in self.opaque:
