@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from mmsgen import api, firmware
+from mmsgen.codegen.emit import c_identifier_upper
 from mmsgen.reference import quat_mul
 
 from .conftest import MODELS, ROOT
@@ -101,6 +102,11 @@ def test_example_gains_are_current():
     assert np.all(closed.real < 0)
 
 
+def harness_names(prefix):
+    """tests/c/model.h's macros naming the generated model a harness is compiled against."""
+    return [f"-DMODEL={prefix}", f"-DPFX={c_identifier_upper(prefix)}"]
+
+
 def build_c(tmp_path, source, gens, out, extra=()):
     cmd = ["cc", *HOST, *extra, *(f"-I{g.directory}" for g in gens), str(source), *(str(g.source) for g in gens),
            "-lm", "-o", str(out)]
@@ -172,10 +178,10 @@ def moving(cm):
 
 @pytest.mark.parametrize("stem", STEMS)
 def test_sanitised_runs(stem, tmp_path):
-    g = gen(stem, tmp_path, "san")
+    g = gen(stem, tmp_path, stem)      # the files users get: the derivation the cache already holds
     n_steps = 10000 if stem in AT_REST else 100000      # its upright equilibrium holds ~15 s, then it falls
     exe = build_c(tmp_path, CDIR / "sanitize.c", [g], tmp_path / "san",
-                  ["-DMODEL=san", "-DPFX=SAN", *DEBUG, f"-DSTEPS={n_steps}", "-fsanitize=address,undefined",
+                  [*harness_names(stem), *DEBUG, f"-DSTEPS={n_steps}", "-fsanitize=address,undefined",
                    "-fno-sanitize-recover=all"])
     model = api.load(MODELS / f"{stem}.yaml")
     cm = api.compile(api.generate(model), model)
@@ -221,9 +227,9 @@ def test_c_contract(stem, real, tmp_path):
     error status and leaves its outputs as they were; prepare refuses a NaN parameter; a failed
     predictor-corrector step leaves its history, so the next good step is bit for bit an
     undisturbed run's; integrate refuses stepper 7, a negative step count and a NaN step."""
-    g = gen(stem, tmp_path, "con", real)
+    g = gen(stem, tmp_path, stem, real)     # as users get them: the derivations the cache holds
     exe = build_c(tmp_path, CDIR / "contract.c", [g], tmp_path / "con",
-                  ["-DMODEL=con", "-DPFX=CON", *DEBUG, "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
+                  [*harness_names(stem), *DEBUG, "-fsanitize=address,undefined", "-fno-sanitize-recover=all"])
     model = api.load(MODELS / f"{stem}.yaml")
     cm = api.compile(api.generate(model), model)
     x0 = cm.initial_state(moving(cm))
