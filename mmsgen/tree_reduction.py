@@ -1,6 +1,7 @@
 """The reduction of §5 by recursions over the tree: eqs. (11)-(16) and the multipliers of (9) with
 no body Jacobian, no dense C_D and no assembled M, in operations linear in the number of bodies
-for a fixed number k of degrees of freedom (O(n k^2) in general).
+for a fixed number k of degrees of freedom, and O(n k + k^3) in general (H^T M H by passes over
+the tree from PASSES_FROM degrees of freedom on).
 
 Every contact row is linear in one body's twist: C_r v = g_r . eta_b, g_r the unit force at the
 contact point along the row's direction, a wrench in F_b (mmsgen.contacts.point_support). With
@@ -16,7 +17,10 @@ its wrench moves to the parent as a force does, and the joint's rate only sees A
   root to tip   the twist of every body per unit nu_a (the columns of H, seen body by body) and
                 its acceleration at nu_dot = 0 (Hdot nu, eq. 12), from the solved rates.
   projection    H^T M H = sum_j T_j^T M_j T_j, H^T (M Hdot nu + F - tau) = sum_j T_j^T f_j - H^T tau,
-                with f_j body j's wrench at that acceleration, weight included.  (eqs. 13-16)
+                with f_j body j's wrench at that acceleration, weight included (eqs. 13-16);
+                for many degrees of freedom H^T M H column by column instead, as H^T of the
+                generalised force of the wrenches M_j T_j^b: the transposed elimination below
+                and one more pass, O(n) a column (reduced_inertia_by_passes).
   multipliers   C_D^T mu = (M a + F - tau)_D by the transposed elimination: the residual of each
                 dependent joint against the constraint wrenches of its subtree, tip to root, then
                 each pivot row's multiplier from those of the rows it modified, root to tip.
@@ -39,6 +43,10 @@ from .reduction import LU, choose_pivots, ldlt_solve, lu_factor, lu_solve, lu_so
 from .symbolic import Scope
 from .tolerances import TOL_CHART2
 
+# degrees of freedom: from here, H^T M H by passes over the tree. The emitted rhs of a mobile
+# manipulator (models/families.py, k = n + 3) by the sums against the passes: 4,083 / 4,552 ops at
+# k = 9, 13,468 / 13,729 at 15, 18,417 / 18,010 at 17, 24,584 / 22,872 at 19, 40,474 / 34,554 at 23
+PASSES_FROM = 16
 TREE_ONLY_ABOVE = 64   # velocities: above, no Jacobian, no assembled M, no dense fallback (generation time)
 ZERO = sp.Integer(0)
 ZERO3 = (ZERO, ZERO, ZERO)
@@ -224,12 +232,16 @@ def eliminate(scope: Scope, model, states, rows_body, wrenches, cdv, part, pivot
     return solved, root
 
 
-def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity, plan) -> TreeReduced:
+def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity, plan,
+                          passes: bool | None = None) -> TreeReduced:
     """§5 by the recursions of this module (see its docstring), for the kept rows whose Cdot v is
-    ``cdv``. ``plan`` is (rows' bodies, their wrenches, pivots, root LU order) from :func:`plan_for`."""
+    ``cdv``. ``plan`` is (rows' bodies, their wrenches, pivots, root LU order) from :func:`plan_for`.
+    ``passes``: H^T M H by passes over the tree, O(n k), rather than the sums over the bodies,
+    O(n k^2) (default: from PASSES_FROM degrees of freedom on)."""
     rows_body, wrenches, pivots, root_order = plan
     states = free.bodies
     nind = len(part.independent)
+    adjoint = nind >= PASSES_FROM if passes is None else passes
     ind = {c: a for a, c in enumerate(part.independent)}
     solved, root = eliminate(scope, model, states, rows_body, wrenches, cdv, part, pivots, nind)
     root_cols = [c for c in part.dependent if c < 6]
@@ -313,8 +325,11 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
             if j > 0 and tau[col] != 0 and rate[j][a] != 0:
                 term = term - rate[j][a] * tau[col]
             fr[a] = scope.let(f"fr{a}_{j}_", fr[a] + term, EQ.PROJECTION)
-            for b in range(a, nind):
-                Mr[a][b] = scope.let(f"Mr{a}_{b}_{j}_", Mr[a][b] + _pair(ITj[b], T[j][a]), EQ.PROJECTION)
+            if not adjoint:
+                for b in range(a, nind):
+                    Mr[a][b] = scope.let(f"Mr{a}_{b}_{j}_", Mr[a][b] + _pair(ITj[b], T[j][a]), EQ.PROJECTION)
+    if adjoint:
+        Mr = reduced_inertia_by_passes(scope, model, states, solved, root, lu, root_cols, part, plan, IT)
     for a in range(nind):
         for b in range(a, nind):
             Mr[a][b] = Mr[b][a] = scope.let(f"Mr{a}_{b}", Mr[a][b], EQ.PROJECTION)
@@ -342,6 +357,19 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
     resw = [_lets6(scope, f"fa{st.index}_", (S.add(wrench0[st.index][0], _sum_scaled([x[0] for x in IT[st.index]], nu_dot)),
                                              S.add(wrench0[st.index][1], _sum_scaled([x[1] for x in IT[st.index]], nu_dot))),
                    EQ.MULTIPLIERS) for st in states]
+    mu = transposed_elimination(scope, model, states, solved, root, lu, root_cols, len(part.kept), resw, tau, "",
+                                EQ.MULTIPLIERS)
+    multipliers = [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS) for k, x in enumerate(mu)]
+    return TreeReduced(nu_dot, dep_acc, multipliers, completion)
+
+
+def transposed_elimination(scope: Scope, model, states, solved, root, lu, root_cols, nrows, resw, tau, tag, eq) -> list:
+    """mu with C_D^T mu = Q_D, for the generalised force Q of the body wrenches ``resw`` (each in
+    its body's frame; summed over the subtrees in place, so that resw[j] ends as subtree j's) less
+    the joint torques ``tau``: the elimination of :func:`eliminate` transposed. Tip to root, each
+    dependent joint's residual against the constraint wrenches of its subtree gives its pivot row's
+    multiplier in the eliminated basis; B0's rows solve the transposed LU; root to tip, each pivot
+    row's multiplier from those of the rows it modified. Returns mu by row."""
     Wc = [None] * len(states)        # the constraint wrench pivoted below, at each frame
     w_of = {}
     for body in reversed(model.bodies[1:]):
@@ -354,30 +382,68 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
             up = S.wrench_to_parent(st.R, st.P, Wj)
         if sv is not None:
             resid = joint_component(joint, resw[j]) - tau[col]
-            w_of[j] = scope.let(f"mw{j}", (resid - joint_component(joint, Wj)) * sv.inv, EQ.MULTIPLIERS)
+            w_of[j] = scope.let(f"{tag}mw{j}", (resid - joint_component(joint, Wj)) * sv.inv, eq)
             up = (S.add(up[0], S.scale(w_of[j], sv.gp[0])), S.add(up[1], S.scale(w_of[j], sv.gp[1])))
         # the residual wrench of the subtree moves up too
         rp = S.wrench_to_parent(st.R, st.P, resw[j])
         i = body.parent
-        resw[i] = _lets6(scope, f"fa{i}_{j}_", (S.add(resw[i][0], rp[0]), S.add(resw[i][1], rp[1])), EQ.MULTIPLIERS)
+        resw[i] = _lets6(scope, f"{tag}fa{i}_{j}_", (S.add(resw[i][0], rp[0]), S.add(resw[i][1], rp[1])), eq)
         if Wc[j] is not None or sv is not None:
             prev = Wc[i] if Wc[i] is not None else (ZERO3, ZERO3)
-            Wc[i] = _lets6(scope, f"Wc{i}_{j}_", (S.add(prev[0], up[0]), S.add(prev[1], up[1])), EQ.MULTIPLIERS)
-    mu = [None] * len(part.kept)
+            Wc[i] = _lets6(scope, f"{tag}Wc{i}_{j}_", (S.add(prev[0], up[0]), S.add(prev[1], up[1])), eq)
+    mu = [None] * nrows
     if root_cols:
         W0 = Wc[0] if Wc[0] is not None else (ZERO3, ZERO3)
         r0 = [(resw[0][0] + resw[0][1])[c] - (W0[0] + W0[1])[c] for c in root_cols]
-        z = lu_solve_transpose(scope, lu, r0, "tlam", EQ.MULTIPLIERS)
+        z = lu_solve_transpose(scope, lu, r0, f"{tag}tlam", eq)
         for r, x in zip(root, z):
             mu[r.index] = x
     for body in model.bodies[1:]:          # root to tip: each pivot row's from the rows it modified
         sv = solved.get(body.index)
         if sv is None:
             continue
-        mu[sv.row] = scope.let(f"mu{sv.row}", w_of[body.index] - sum((l_ * mu[r] for r, l_ in sv.updates), ZERO),
-                               EQ.MULTIPLIERS)
-    multipliers = [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS) for k, x in enumerate(mu)]
-    return TreeReduced(nu_dot, dep_acc, multipliers, completion)
+        mu[sv.row] = scope.let(f"{tag}mu{sv.row}", w_of[body.index] - sum((l_ * mu[r] for r, l_ in sv.updates), ZERO),
+                               eq)
+    return mu
+
+
+def reduced_inertia_by_passes(scope: Scope, model, states, solved, root, lu, root_cols, part, plan, IT) -> list:
+    """H^T M H in O(n k) operations: its column b is H^T Q^b, Q^b = M H e_b the generalised force of
+    the body wrenches I_j T_j^b. H^T Q = Q_I - C_I^T mu with C_D^T mu = Q_D (H = [1; -C_D^-1 C_I],
+    eq. 11): mu by the transposed elimination, then Q_I and C_I^T mu together from the subtree sums
+    of I_j T_j^b - sum_r mu_r g_r (the rows of body j), tip to root. Three passes over the tree a
+    column against the k (k + 1) / 2 body sums of T_j^a . I_j T_j^b, so it pays for large k only
+    (PASSES_FROM)."""
+    rows_body, wrenches = plan[0], plan[1]
+    by_body = [[] for _ in model.bodies]
+    for r, b in enumerate(rows_body):
+        by_body[b].append(r)
+    nind = len(part.independent)
+    Mr = [[ZERO] * nind for _ in range(nind)]
+    for b in range(nind):
+        sums = [IT[j][b] for j in range(len(states))]
+        mu = transposed_elimination(scope, model, states, solved, root, lu, root_cols, len(part.kept), list(sums),
+                                    [ZERO] * (6 + len(model.bodies) - 1), f"p{b}_", EQ.PROJECTION)
+        resid = []
+        for st in states:       # I_j T_j^b less the constraint wrenches on body j
+            w = sums[st.index]
+            for r in by_body[st.index]:
+                w = (S.sub(w[0], S.scale(mu[r], wrenches[r][0])), S.sub(w[1], S.scale(mu[r], wrenches[r][1])))
+            resid.append(w)
+        for body in reversed(model.bodies[1:]):
+            j, st, i = body.index, states[body.index], body.parent
+            resid[j] = _lets6(scope, f"p{b}_R{j}_", resid[j], EQ.PROJECTION)
+            up = S.wrench_to_parent(st.R, st.P, resid[j])
+            resid[i] = (S.add(resid[i][0], up[0]), S.add(resid[i][1], up[1]))
+        resid[0] = _lets6(scope, f"p{b}_R0_", resid[0], EQ.PROJECTION)
+        for a, c in enumerate(part.independent):
+            if a > b:
+                break
+            if c < 6:
+                Mr[a][b] = (resid[0][0] + resid[0][1])[c]
+            else:
+                Mr[a][b] = joint_component(model.bodies[c - 5].joint, resid[c - 5])
+    return Mr
 
 
 def _dotn(a, b) -> sp.Expr:

@@ -11,6 +11,10 @@ the tests of the tree reduction: YAML text built from the models of this directo
   mechanisms: the head is the two-wheeled robot's body on its axle, and every further module hangs
   behind the one before on an actuated yaw joint, on a pair of passive wheels of its own. The rigid
   axles give redundant rows (mmsgen info names them); the degrees of freedom stay constant.
+- ``manipulator(n)``: a mobile manipulator, the two-wheeled robot carrying an arm of n links on
+  revolute joints about axes that alternate between pitch and yaw. No link touches the ground, so
+  each adds a degree of freedom: k = n + 3 for n + 3 bodies, the family on which the cost of the
+  reduction in the degrees of freedom shows (H^T M H, mmsgen.tree_reduction.PASSES_FROM).
 """
 from __future__ import annotations
 
@@ -110,3 +114,29 @@ bodies:
     text += "contacts:\n" + "".join(f"  - {{name: {s}{k}, type: disc_wheel, body: wheel{s}{k}, radius: r}}\n"
                                   for k in range(n) for s in "LR")
     return text
+
+
+def manipulator(n: int) -> str:
+    """n >= 1 links on the two-wheeled robot's body."""
+    text = (HERE / "two_wheeled_robot.yaml").read_text()
+    text = text.replace("name: two_wheeled_robot", f"name: manipulator_{n}")
+    text = text.replace("description: Two-wheeled self-balancing robot (inverted pendulum on a common wheel axle)",
+                        f"description: Mobile manipulator, an arm of {n} links on the two-wheeled robot")
+    text = text.replace("\ngravity:", "\n  ml:  {value: 1.0,  unit: kg,     description: mass of an arm link}\n"
+                        "  Ll:  {value: 0.25, unit: m,      description: length of an arm link}\n"
+                        "  Ila: {value: 0.001, unit: kg m^2, description: link inertia about its own axis}\n"
+                        "  Ilt: {value: 0.006, unit: kg m^2, description: link inertia about a transverse axis}\n"
+                        "gravity:", 1)
+    links, parent, origin = [], "body", "[0, 0, 2 * l]"
+    for k in range(1, n + 1):
+        links.append(f"""  - name: link{k}
+    parent: {parent}
+    joint: {{type: revolute, coordinate: a{k}, origin: {origin}, axis: {"yz"[k % 2]}}}
+    mass: ml
+    com: [0, 0, 0.5 * Ll]
+    inertia: [[Ilt, 0, 0], [0, Ilt, 0], [0, 0, Ila]]
+""")
+        parent, origin = f"link{k}", "[0, 0, Ll]"
+    text = text.replace("\ncontacts:", "\n" + "".join(links).rstrip("\n") + "\ncontacts:", 1)
+    return text.replace("independent_velocities: [Omega0y, rLdot, rRdot]",
+                        "independent_velocities: [Omega0y, rLdot, rRdot" + "".join(f", a{k}dot" for k in range(1, n + 1)) + "]")

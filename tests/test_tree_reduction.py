@@ -6,6 +6,7 @@ conservation and the constraint residuals."""
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +42,7 @@ def family_dir(tmp_path_factory):
     d = tmp_path_factory.mktemp("families")
     (d / "bicycle_trailers_2.yaml").write_text(families.trailers(2))
     (d / "snake_3.yaml").write_text(families.snake(3))
+    (d / "manipulator_4.yaml").write_text(families.manipulator(4))
     return d
 
 
@@ -74,7 +76,6 @@ def test_family_members_agree_with_reference(family_dir, name):
     (a trailer's drawbar pitch and roll follow the ground: the projection solves them), the snake's yaw
     joints and wheels."""
     cm = tree_compiled(family_dir / f"{name}.yaml")
-    import re
     moved = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+)$").match
     worst = assert_agrees_with_reference(cm, random_states(cm, np.random.default_rng(7), 60, moved=moved),
                                          multipliers=None, forces=1e-9, rhs=1e-9)
@@ -127,6 +128,39 @@ def test_a_trailer_off_the_ground_is_put_back_by_its_own_hitch(family_dir):
     assert abs(named[0]["roll"] - named[1]["roll"]) < 1e-12
     for c in ("r1", "h1", "h2"):
         assert back[joint_index(model.coordinates, c)] == x[joint_index(model.coordinates, c)], c
+
+
+
+@pytest.mark.parametrize("name", ["snake_3", "manipulator_4"])
+def test_reduced_inertia_by_passes_agrees_with_reference(name, family_dir, tmp_path, monkeypatch):
+    """H^T M H by passes over the tree (mmsgen.tree_reduction.reduced_inertia_by_passes, the form
+    taken from PASSES_FROM degrees of freedom on), forced here on a snake of three modules (rows
+    on every module of a chain: without its constraint wrenches the rhs is off by 1e2) and on a
+    mobile manipulator (k = 7): the rhs agrees with the independent reference at random states,
+    and the constraint forces (the rigid axles' rows are redundant); it is another form than the
+    sums over the bodies, the operations differ. On the manipulator a run conserves energy and
+    holds the constraints."""
+    import mmsgen.tree_reduction as TR
+    path = family_dir / f"{name}.yaml"
+    sums = api.generate(api.load(path), reduction="tree").meta["ops"]["rhs"]
+    monkeypatch.setenv("MMSGEN_CACHE", str(tmp_path / "cache"))     # the forced form stays out of the shared cache
+    monkeypatch.setattr(TR, "PASSES_FROM", 0)
+    cm = tree_compiled(path)
+    assert cm.meta["ops"]["rhs"] != sums
+    moved = re.compile(r"^(yaw\d+|w[LR]\d+|a\d+)$").match
+    worst = assert_agrees_with_reference(cm, random_states(cm, np.random.default_rng(11), 30, moved=moved),
+                                         multipliers=None, forces=1e-9, rhs=1e-9)
+    assert worst["states"] == 30
+    if name != "manipulator_4":
+        return
+    assert len(cm.meta["independent"]) == 7
+    vals = {c: 0.3 * (-1) ** i for i, c in enumerate(c for c in cm.model.coordinates if c.startswith("a"))}
+    # the robot falls and its light links whip round: 1 s at 0.1 ms for RK4's error to be below the check
+    run = cm.simulate(cm.initial_state(vals | {nm: 0.2 for nm in cm.meta["independent"]}), 1.0, 1e-4, "rk4")
+    E = run["energy"]
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
+    for nm in cm.meta["holonomic"] + cm.meta["velocity_rows"]:
+        assert np.max(np.abs(run[nm])) < 1e-10, nm
 
 
 def test_operations_grow_by_the_same_amount_per_unit(family_dir, tmp_path):
