@@ -1,20 +1,26 @@
-"""Scaling benchmark: two families that grow one unit at a time (models/families.py).
+"""Scaling benchmark: three families that grow one unit at a time (models/families.py).
 
 - the benchmark bicycle towing N trailers (a ball hitch as three revolute joints, a drawbar on a
   wheel and a frictionless skid: four bodies, four joints and four contact rows a trailer, which
   stands on its own; 3 degrees of freedom at every N), N = 1 ... 64;
 - a wheeled snake of N modules on yaw joints, each on a pair of wheels (three bodies a module;
-  2 degrees of freedom from N = 2), N = 2 ... 50.
+  2 degrees of freedom from N = 2), N = 2 ... 50;
+- a mobile manipulator, the two-wheeled robot carrying an arm of N free links (a body and a
+  degree of freedom a link: k = N + 3), N = 4 ... 24, by the tree reduction at every N (REDUCTION):
+  the cost in the degrees of freedom, where H^T M H goes from the sums over the bodies, O(n k^2),
+  to passes over the tree, O(n k), at PASSES_FROM (mmsgen.tree_reduction). Its largest member is not sought: the loader's body limit
+  is set by the families of few degrees of freedom, and an arm of 400 free links has 403.
 
 Each member is generated from scratch in a process of its own (so that its peak memory is its
-own), then compiled, integrated for 10 s (RK4 at 1 ms) and compared with the numeric reference at
-random states; then the largest member of each family that the loader accepts (MAX_BODIES) is
-generated alone, for its time and memory. Reported: the generation time and its stages, the rhs and energy operations, the
-marginal cost of one more unit between consecutive members (operations and seconds a unit, not a
-log-log fit over all N, which would hide the growth behind the fixed part), the peak resident
-memory, the energy drift and the constraint residuals. Writes bench/scaling.json.
+own), then compiled, integrated for 10 s (RK4 at 1 ms; the manipulator 1 s at 0.1 ms, RUN) and
+compared with the numeric reference at random states; then the largest member of the first two
+families that the loader accepts (MAX_BODIES) is generated alone, for its time and memory.
+Reported: the generation time and its stages, the rhs and energy operations, the marginal cost
+of one more unit between consecutive members (operations and seconds a unit, not a log-log fit
+over all N, which would hide the growth behind the fixed part), the peak resident memory, the
+energy drift and the constraint residuals. Writes bench/scaling.json.
 
-    python bench/scaling.py            # both families
+    python bench/scaling.py            # every family
     python bench/scaling.py --family snake     # one family, the other's results kept
     python bench/scaling.py --one trailers 8   # one member, as JSON on stdout
 """
@@ -41,18 +47,29 @@ _spec = importlib.util.spec_from_file_location("families", ROOT / "models" / "fa
 families = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(families)
 
-SIZES = {"trailers": (1, 2, 4, 8, 16, 32, 64), "snake": (2, 5, 10, 20, 30, 40, 50)}
-NAMES = {"trailers": "bicycle_trailers_{}", "snake": "snake_{}"}
-TEXT = {"trailers": families.trailers, "snake": families.snake}
+SIZES = {"trailers": (1, 2, 4, 8, 16, 32, 64), "snake": (2, 5, 10, 20, 30, 40, 50), "manipulator": (4, 8, 12, 16, 20, 24)}
+NAMES = {"trailers": "bicycle_trailers_{}", "snake": "snake_{}", "manipulator": "manipulator_{}"}
+TEXT = {"trailers": families.trailers, "snake": families.snake, "manipulator": families.manipulator}
+LARGEST = ("trailers", "snake")      # the families whose largest accepted member is generated
+# duration and step of the run (RK4): 10 s at 1 ms, but the manipulator falls and its light links
+# whip round, where RK4's own error at 1 ms is 1e-4 of the energy: 1 s at 0.1 ms, the same steps
+RUN = {"manipulator": (1.0, 1e-4)}
+# the manipulator by the tree reduction at every N, for its cost in the degrees of freedom (auto
+# would take the dense one below 16 velocities and derive both up to 31)
+REDUCTION = {"manipulator": "tree"}
 # the angles that leave every wheel on the ground (a trailer's drawbar pitch and roll are solved)
-MOVED = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+)$").match
+MOVED = re.compile(r"^(h\d+|w\d+|r2|r3|yaw\d+|w[LR]\d+|a\d+)$").match
 
 
 STARTS = {   # tried in turn: the first whose 10 s stay on the wheels is the one reported
     # inside the self-stable speeds (mmsgen eig: 4.5-5.8 m/s with 1 to 4 trailers, stable at 4.8-5.4 with 16)
     "trailers": [{"V0y": 5.0, "Omega0y": 0.2, "h1": 0.05}],
     "snake": [{}],
+    "manipulator": [{}],
 }
+
+
+START_TEXT = {"snake": "joints bent, wheels at 4 rad/s", "manipulator": "arm bent, every velocity 0.2"}
 
 
 def start(family: str, cm, k: int):
@@ -64,17 +81,21 @@ def start(family: str, cm, k: int):
     if family == "snake":      # the driven tail module leads: pushed from behind, the chain buckles
         vals = {c: 0.3 * (-1) ** i for i, c in enumerate(c for c in cm.model.coordinates if c.startswith("yaw"))}
         vals.update({nm: -4.0 for nm in cm.meta["independent"]})
+    if family == "manipulator":     # the arm bent to and fro, every joint and wheel turning
+        vals = {c: 0.3 * (-1) ** i for i, c in enumerate(c for c in cm.model.coordinates if c.startswith("a"))}
+        vals.update({nm: 0.2 for nm in cm.meta["independent"]})
     return cm.initial_state(vals)
 
 
 def ten_seconds(family: str, cm):
     """(start index, energies, residual, the time it fell or None): the first start that integrates
-    for 10 s (RK4 at 1 ms), else the one that stood longest, up to the step the C refused (towing
-    many trailers the bicycle falls at every speed tried; the balance is reported while it stands)."""
+    for 10 s (RK4 at 1 ms; RUN for a family that differs), else the one that stood longest, up to
+    the step the C refused (towing many trailers the bicycle falls at every speed tried; the
+    balance is reported while it stands)."""
     best = None
     for k in range(len(STARTS[family])):
         try:
-            run = cm.simulate(start(family, cm, k), 10.0, 1e-3, "rk4")
+            run = cm.simulate(start(family, cm, k), *RUN.get(family, (10.0, 1e-3)), "rk4")
         except api.RunFailed as exc:
             if best is None or len(exc.xs) > len(best[1]):
                 best = (k, exc.xs, float(exc.t[-1]))
@@ -112,7 +133,8 @@ def generated(family: str, n: int, tmp: str):
     model = api.load(path)
     stages = {}
     t0 = time.perf_counter()
-    gen = api.generate(model, use_cache=False, progress=lambda s, d: stages.__setitem__(s, d))
+    gen = api.generate(model, use_cache=False, progress=lambda s, d: stages.__setitem__(s, d),
+                       reduction=REDUCTION.get(family, "auto"))
     total = time.perf_counter() - t0
     return model, gen, total, stages, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -142,7 +164,8 @@ def one(family: str, n: int) -> dict:
                 "dof": len(cm.meta["independent"]), "rows_kept": len(cm.meta["dependent"]),
                 "reduction": gen.meta["reduction"], "generation_s": total, "stages_s": stages,
                 "rhs_ops": gen.meta["ops"]["rhs"], "energy_ops": gen.meta["ops"]["energy"],
-                "peak_mib": peak, "compile_s": compile_s, "start": STARTS[family][k] or "joints bent, wheels at 4 rad/s",
+                "rhs_ops_per_body_dof": gen.meta["ops"]["rhs"] / (len(model.bodies) * len(cm.meta["independent"])),
+                "peak_mib": peak, "compile_s": compile_s, "start": STARTS[family][k] or START_TEXT[family],
                 "energy_drift": float(np.max(np.abs(E - E[0])) / abs(E[0])), "max_residual": residual,
                 "fell_at_s": fell,
                 "reference_error": reference_error(cm)}
@@ -184,13 +207,17 @@ def main():
             st = r["stages_s"]
             print(f"{family} N = {n:2d}: {r['bodies']:3d} bodies, {r['reduction']}, generation {r['generation_s']:6.1f} s "
                   f"(reduction {st.get('reduction', 0):.1f}, cse+printing {st.get('cse+printing', 0):.1f}), "
-                  f"rhs {r['rhs_ops']} ops, peak {r['peak_mib']:.0f} MiB, drift {r['energy_drift']:.1e}, "
+                  f"rhs {r['rhs_ops']} ops ({r['rhs_ops_per_body_dof']:.0f} a body and freedom), peak {r['peak_mib']:.0f} MiB, drift {r['energy_drift']:.1e}, "
                   f"residual {r['max_residual']:.1e}, vs reference {r['reference_error']:.1e}"
-                  + (f", fell at {r['fell_at_s']:.2f} s" if r["fell_at_s"] is not None else ", 10 s"), flush=True)
+                  + (f", fell at {r['fell_at_s']:.2f} s" if r["fell_at_s"] is not None
+                     else f", {RUN.get(family, (10.0,))[0]:g} s"), flush=True)
         m = marginal([r for r in rows if "failed" not in r])
         for d in m:
             print(f"  {family} {d['from']} -> {d['to']}: {d['rhs_ops_per_unit']:.0f} rhs ops and "
                   f"{d['generation_s_per_unit']:.2f} s a unit", flush=True)
+        if family not in LARGEST:
+            report[family] = {"rows": rows, "marginal": m}
+            continue
         res = subprocess.run([sys.executable, __file__, "--largest", family], capture_output=True, text=True)
         if res.returncode == 0:
             big = json.loads(res.stdout.strip().splitlines()[-1])
