@@ -43,9 +43,12 @@ from .reduction import LU, choose_pivots, ldlt_solve, lu_factor, lu_solve, lu_so
 from .symbolic import Scope
 from .tolerances import TOL_CHART2
 
-# degrees of freedom: from here, H^T M H by passes over the tree. The emitted rhs of a mobile
-# manipulator (models/families.py, k = n + 3) by the sums against the passes: 4,083 / 4,552 ops at
-# k = 9, 13,468 / 13,729 at 15, 18,417 / 18,010 at 17, 24,584 / 22,872 at 19, 40,474 / 34,554 at 23
+# degrees of freedom: from here, H^T M H by passes over the tree. The emitted rhs by the sums
+# against the passes: a mobile manipulator (models/families.py, k = n + 3) 1,345 / 1,312 ops at
+# k = 5, 4,083 / 3,916 at 9, 13,468 / 10,927 at 15; three snake modules (k = 2, rows on every body)
+# 2,292 / 2,445. Where they cross depends on the tree's shape; 16 keeps every shipped model and the
+# bench's trailers and snakes on the sums, whose C is measured (choosing by the count, as auto does
+# between the dense and the tree reduction, is the better rule, not built)
 PASSES_FROM = 16
 TREE_ONLY_ABOVE = 64   # velocities: above, no Jacobian, no assembled M, no dense fallback (generation time)
 ZERO = sp.Integer(0)
@@ -410,8 +413,8 @@ def transposed_elimination(scope: Scope, model, states, solved, root, lu, root_c
 def reduced_inertia_by_passes(scope: Scope, model, states, solved, root, lu, root_cols, part, plan, IT) -> list:
     """H^T M H in O(n k) operations: its column b is H^T Q^b, Q^b = M H e_b the generalised force of
     the body wrenches I_j T_j^b. H^T Q = Q_I - C_I^T mu with C_D^T mu = Q_D (H = [1; -C_D^-1 C_I],
-    eq. 11): mu by the transposed elimination, then Q_I and C_I^T mu together from the subtree sums
-    of I_j T_j^b - sum_r mu_r g_r (the rows of body j), tip to root. Three passes over the tree a
+    eq. 11): mu and Q's subtree sums by the transposed elimination, then C_I^T mu from the subtree
+    sums of the constraint wrenches sum_r mu_r g_r, tip to root. Three passes over the tree a
     column against the k (k + 1) / 2 body sums of T_j^a . I_j T_j^b, so it pays for large k only
     (PASSES_FROM)."""
     rows_body, wrenches = plan[0], plan[1]
@@ -421,28 +424,25 @@ def reduced_inertia_by_passes(scope: Scope, model, states, solved, root, lu, roo
     nind = len(part.independent)
     Mr = [[ZERO] * nind for _ in range(nind)]
     for b in range(nind):
-        sums = [IT[j][b] for j in range(len(states))]
-        mu = transposed_elimination(scope, model, states, solved, root, lu, root_cols, len(part.kept), list(sums),
+        acc = [IT[j][b] for j in range(len(states))]     # summed over the subtrees by the elimination
+        mu = transposed_elimination(scope, model, states, solved, root, lu, root_cols, len(part.kept), acc,
                                     [ZERO] * (6 + len(model.bodies) - 1), f"p{b}_", EQ.PROJECTION)
-        resid = []
-        for st in states:       # I_j T_j^b less the constraint wrenches on body j
-            w = sums[st.index]
+        G = [(ZERO3, ZERO3) for _ in states]       # the constraint wrenches sum_r mu_r g_r, subtree by subtree
+        for st in states:
             for r in by_body[st.index]:
-                w = (S.sub(w[0], S.scale(mu[r], wrenches[r][0])), S.sub(w[1], S.scale(mu[r], wrenches[r][1])))
-            resid.append(w)
+                G[st.index] = (S.add(G[st.index][0], S.scale(mu[r], wrenches[r][0])),
+                               S.add(G[st.index][1], S.scale(mu[r], wrenches[r][1])))
         for body in reversed(model.bodies[1:]):
             j, st, i = body.index, states[body.index], body.parent
-            resid[j] = _lets6(scope, f"p{b}_R{j}_", resid[j], EQ.PROJECTION)
-            up = S.wrench_to_parent(st.R, st.P, resid[j])
-            resid[i] = (S.add(resid[i][0], up[0]), S.add(resid[i][1], up[1]))
-        resid[0] = _lets6(scope, f"p{b}_R0_", resid[0], EQ.PROJECTION)
-        for a, c in enumerate(part.independent):
-            if a > b:
-                break
+            G[j] = _lets6(scope, f"p{b}_G{j}_", G[j], EQ.PROJECTION)
+            up = S.wrench_to_parent(st.R, st.P, G[j])
+            G[i] = (S.add(G[i][0], up[0]), S.add(G[i][1], up[1]))
+        for a, c in enumerate(part.independent[:b + 1]):      # (Q - C^T mu)_I: the upper triangle
             if c < 6:
-                Mr[a][b] = (resid[0][0] + resid[0][1])[c]
+                Mr[a][b] = (acc[0][0] + acc[0][1])[c] - (G[0][0] + G[0][1])[c]
             else:
-                Mr[a][b] = joint_component(model.bodies[c - 5].joint, resid[c - 5])
+                joint = model.bodies[c - 5].joint
+                Mr[a][b] = joint_component(joint, acc[c - 5]) - joint_component(joint, G[c - 5])
     return Mr
 
 
