@@ -75,6 +75,22 @@ def load(path: str | os.PathLike) -> Model:
     return model
 
 
+def load_text(text: str, path: str | os.PathLike) -> Model:
+    """Check ``text`` as the model file ``path`` would be checked once written (:func:`load`),
+    without writing ``path``: it is read from a private temporary copy of the same name, and an
+    error names ``path`` and says that nothing was written. The model returned is for inspection
+    (its ``source`` is gone once this returns)."""
+    path = Path(path)
+    with tempfile.TemporaryDirectory(prefix="mmsgen-check-") as tmp:
+        copy = Path(tmp) / path.name
+        copy.write_text(text)
+        try:
+            return load(copy)
+        except ModelError as exc:
+            raise ModelError(str(path), exc.line, exc.column, exc.field,
+                             f"{exc.message} (in the model that would be written; nothing was written)") from None
+
+
 def check_parameters(model: Model, values: dict) -> None:
     """Parameter values (name -> number, e.g. from ``-p``) checked as the loader checks the file's
     own defaults: a UsageError for an unknown name or a value that is not a finite number, the
@@ -217,8 +233,11 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
         Where the files are (the cache's entry, or ``out_dir``), the prefix and the metadata.
     """
     from .codegen.emit import render
+    from .codegen.text import is_c_identifier
     from .dynamics import derive
     prefix = prefix or model.name
+    if not is_c_identifier(prefix):     # it names files and every C symbol
+        raise UsageError(f"prefix {prefix[:80]!r} is not a C identifier (letters, digits and _, not a digit first)")
     # the file's name is in the key: the emitted header names it, so two files of the same content
     # under different names must not share an entry (the output would depend on the cache's history)
     key = hashlib.sha256(json.dumps([model.source_hash, Path(model.source).name, prefix, use_cse, spin_free, real,

@@ -511,12 +511,12 @@ def import_urdf(urdf_path, overlay, out, force, quiet):
         raise FileProblem(target, "is a directory")
     if target.exists() and not force and not starts_with(target, b"# Imported by mmsgen import-urdf"):
         raise FileProblem(target, "exists and was not written by mmsgen import-urdf (--force replaces it)")
+    model = api.load_text(text, target)           # checked whole before anything is written
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise FileProblem(target.parent, f"cannot create directory: {exc.strerror or exc}") from None
     atomic_write(target, text.encode())
-    model = api.load(target)
     if not quiet:
         click.echo(f"mmsgen {__version__}: wrote {target}: {len(model.bodies)} bodies, {model.n_joints} joints, "
                    f"{len(model.contacts)} contacts", err=True)

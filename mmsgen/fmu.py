@@ -35,6 +35,7 @@ from pathlib import Path
 
 from . import __version__
 from .api import Generated, UsageError, status_text
+from .codegen.text import c_comment, c_macro_name, c_string, xml_text
 from .files import FileProblem, atomic_write
 
 STEPPERS = {"rk4": 0, "abm": 1, "adaptive": 2}
@@ -129,37 +130,49 @@ def variables(gen: Generated, model, start: dict, stepper: int = 0, rtol: float 
     return out, ranges
 
 
+def _element(parent, tag: str, attrs: dict | None = None) -> ET.Element:
+    """An element of modelDescription.xml whose every attribute value has passed text.xml_text (the
+    one way user text reaches the XML; ElementTree then escapes the markup)."""
+    attrs = {k: xml_text(v) for k, v in (attrs or {}).items()}
+    return ET.Element(tag, attrs) if parent is None else ET.SubElement(parent, tag, attrs)
+
+
+def first_line(text: str) -> str:
+    """The first line of ``text`` that is not blank, stripped ('' when there is none)."""
+    return next((line.strip() for line in (text or "").splitlines() if line.strip()), "")
+
+
 def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> bytes:
     """modelDescription.xml (FMI 2.0, section 2.2.1), deterministic."""
     prefix = gen.prefix
-    root = ET.Element("fmiModelDescription", {
+    root = _element(None, "fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": model.name, "guid": guid,
-        "description": (model.description or model.name).strip().splitlines()[0],
+        "description": first_line(model.description) or model.name,
         "generationTool": f"mmsgen {__version__}", "variableNamingConvention": "structured",
         "numberOfEventIndicators": "0"})
     sources = [f"{prefix}.c", f"{prefix}_fmi2.c"]
     for tag, extra in (("ModelExchange", {"completedIntegratorStepNotNeeded": "false"}),
                        ("CoSimulation", {"canHandleVariableCommunicationStepSize": "true",
                                          "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0"})):
-        el = ET.SubElement(root, tag, {"modelIdentifier": prefix, "needsExecutionTool": "false",
+        el = _element(root, tag, {"modelIdentifier": prefix, "needsExecutionTool": "false",
                                        "canBeInstantiatedOnlyOncePerProcess": "false",
                                        "canNotUseMemoryManagementFunctions": "false",
                                        "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false",
                                        "providesDirectionalDerivative": "false", **extra})
-        files = ET.SubElement(el, "SourceFiles")
+        files = _element(el, "SourceFiles")
         for name in sources:
-            ET.SubElement(files, "File", {"name": name})
+            _element(files, "File", {"name": name})
     units = sorted({v.unit for v in vs if v.unit})
     if units:
-        ud = ET.SubElement(root, "UnitDefinitions")
+        ud = _element(root, "UnitDefinitions")
         for u in units:
-            ET.SubElement(ud, "Unit", {"name": u})
-    cats = ET.SubElement(root, "LogCategories")
+            _element(ud, "Unit", {"name": u})
+    cats = _element(root, "LogCategories")
     for name, doc in (("logEvents", "lift-off and the projections on the contacts"),
                       ("logStatusWarning", "warnings"), ("logStatusError", "errors, with their cause")):
-        ET.SubElement(cats, "Category", {"name": name, "description": doc})
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "10.0"})
-    mv = ET.SubElement(root, "ModelVariables")
+        _element(cats, "Category", {"name": name, "description": doc})
+    _element(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "10.0"})
+    mv = _element(root, "ModelVariables")
     for v in vs:
         attrs = {"name": v.name, "valueReference": str(v.vr)}
         if v.description:
@@ -168,7 +181,7 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
         attrs["variability"] = v.variability
         if v.initial:
             attrs["initial"] = v.initial
-        sv = ET.SubElement(mv, "ScalarVariable", attrs)
+        sv = _element(mv, "ScalarVariable", attrs)
         tattrs = {}
         if v.kind == "Real":
             if v.unit:
@@ -179,17 +192,17 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
                 tattrs["start"] = _number(v.start)
         elif v.start is not None:
             tattrs["start"] = str(int(v.start))
-        ET.SubElement(sv, v.kind, tattrs)
-    ms = ET.SubElement(root, "ModelStructure")
+        _element(sv, v.kind, tattrs)
+    ms = _element(root, "ModelStructure")
     index = {v.name: i + 1 for i, v in enumerate(vs)}
     outputs = [index[v.name] for v in vs if v.causality == "output"]
     ders = [index[v.name] for v in vs if v.derivative is not None]
     states = [index[v.name] for v in vs if v.name.startswith("x.")]
     for tag, items in (("Outputs", outputs), ("Derivatives", ders), ("InitialUnknowns", sorted(outputs + ders + states))):
         if items:
-            el = ET.SubElement(ms, tag)
+            el = _element(ms, tag)
             for i in items:
-                ET.SubElement(el, "Unknown", {"index": str(i)})
+                _element(el, "Unknown", {"index": str(i)})
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8") + b"\n"
 
@@ -205,12 +218,13 @@ def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int,
     # are not unique, the reported ones one sharing among many: their sign says nothing of lift-off
     redundant = sorted(redundant_contacts_of(model, gen.meta["redundant_rows"]))
     env = environment()
-    texts = [status_text(c).replace("\\", "\\\\").replace('"', '\\"') for c in range(max(STATUS.values()) + 1)]
+    texts = [c_string(status_text(c)) for c in range(max(STATUS.values()) + 1)]
     order = ["P0", "INIT0", "SOLVER0", "U0", "Y0", "ENERGY0", "LAMBDA0", "NORMAL0", "X0", "DER0", "END"]
     return env.get_template("fmi2.c.j2").render(
-        prefix=gen.prefix, PREFIX=gen.prefix.upper(), version=__version__, guid=guid,
+        prefix=gen.prefix, PREFIX=c_macro_name(gen.prefix), version=__version__, guid=guid,
         ranges=[(k, ranges[k]) for k in order], vr_stepper=ranges["END"], contacts=contacts,
-        unjudged=", ".join(c.name for c in model.contacts) if redundant else "",
+        unjudged=bool(redundant), unjudged_comment=c_comment(", ".join(c.name for c in model.contacts)),
+        unjudged_string=c_string(", ".join(c.name for c in model.contacts)),
         ground_up=[_number(c) for c in gen.meta["ground_up"]], status_texts=texts,
         default_stepper=stepper, default_rtol=_number(rtol), tol_accept=_number(VALUES["double"]["TOL_ACCEPT"]))
 

@@ -47,6 +47,7 @@ import yaml
 from .contacts import CONTACT_TYPES
 from .files import FileProblem, read_bounded
 from .model.errors import ModelError
+from .codegen.text import yaml_comment
 from .model.loader import read_yaml
 
 JOINT_TYPES = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
@@ -84,6 +85,9 @@ class _Urdf:
                                                                    huge_tree=False))
         except etree.XMLSyntaxError as exc:
             raise ModelError(self.file, exc.lineno, None, "", f"invalid XML: {exc.msg}") from None
+        for node in self.root.iter(etree.Entity):   # never expanded (resolve_entities=False); refused, not dropped
+            raise ModelError(self.file, node.getparent().sourceline, None, "",
+                             f"entity reference {node.text}: not read (a URDF needs no entity; write the text itself)")
         if self.root.tag != "robot":
             raise ModelError(self.file, self.root.sourceline, None, "", "not a URDF file (no <robot> element)")
         commas = 0
@@ -95,6 +99,19 @@ class _Urdf:
                     commas += 1
         if commas:
             self.lenient.append(f"commas between the numbers of {commas} xyz or rpy lists read as spaces")
+        self._refuse_duplicates()
+
+    def _refuse_duplicates(self) -> None:
+        """Two links (or two joints) of one name: a parser keeps one silently (the last, in yourdfpy),
+        so a 0.5 kg wheel could become another's 5 kg; refused at the second one's line."""
+        for tag in ("link", "joint"):
+            first: dict = {}
+            for e in self.root.findall(tag):
+                name = e.get("name")
+                if name in first:
+                    self.fail(e, f"{tag} '{name}'", f"a second {tag} named '{name}' (the first is at line "
+                              f"{first[name]}): URDF names are unique")
+                first[name] = e.sourceline
 
     def fail(self, element, field: str, message: str):
         raise ModelError(self.file, getattr(element, "sourceline", None), None, field, message)
@@ -184,10 +201,11 @@ def joint_tree(u: _Urdf, parent_of, y_joints, root, base):
         axis = None
         if jt != "fixed":
             axis = np.array([1.0, 0.0, 0.0] if yj.axis is None else yj.axis, float)
-            n = np.linalg.norm(axis)
-            if not n > 0:
+            big = float(np.max(np.abs(axis)))   # scaled first: (1e308, 1e308, 0) is a direction, not an overflow
+            if not big > 0:
                 u.fail(j.find("axis"), f"joint '{jname}'.axis", "the axis is zero")
-            axis = axis / n
+            axis = axis / big
+            axis = axis / np.linalg.norm(axis)
         up[child] = (parent, jname, jt, _transform(yj.origin), axis)
     frame, own = {}, {}
     if base == root:
@@ -473,12 +491,13 @@ def import_urdf(urdf_path, overlay_path) -> str:
     for key in ("independent_velocities", "speed", "outputs", "nominal"):
         if key in ov:
             model[key] = ov[key]
-    head = (f"# Imported by mmsgen import-urdf from {Path(urdf_path).name} "
-            f"(sha256 {hashlib.sha256(u.raw).hexdigest()[:16]}) and {Path(overlay_path).name}.\n"
+    urdf_name, overlay_name = yaml_comment(Path(urdf_path).name), yaml_comment(Path(overlay_path).name)
+    head = (f"# Imported by mmsgen import-urdf from {urdf_name} "
+            f"(sha256 {hashlib.sha256(u.raw).hexdigest()[:16]}) and {overlay_name}.\n"
             "# Masses are parameters m_<link>, contact radii r_<contact>; mmsgen merges the fixed links.\n"
             + (f"# snap_angles {snap:g}: {n_snapped} rpy angles set to the multiple of pi/2 within {snap:g} rad "
                "of them.\n" if snap is not None else "")
-            + "".join(f"# {Path(urdf_path).name}: {note}.\n" for note in u.lenient))
+            + "".join(f"# {urdf_name}: {yaml_comment(note)}.\n" for note in u.lenient))
     text = io.StringIO()
     yaml.safe_dump(model, text, sort_keys=False, default_flow_style=None, width=110)
     return head + text.getvalue()

@@ -181,11 +181,12 @@ def script() -> tuple[str, str]:
 def page(sc: dict, fr: dict, title: str) -> str:
     """The HTML page: deterministic to the byte for the same scene, frames and title."""
     from .codegen.emit import templates_dir
+    from .codegen.text import script_json
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())), autoescape=True,
                              keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
     code, licence = script()
-    data = json.dumps({"scene": sc, "frames": fr}, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    data = data.replace("<", "\\u003c")            # nothing in the data can close its script element
+    # the page's two escaping points: Jinja2's autoescape for its text, script_json for its data
+    data = script_json({"scene": sc, "frames": fr})
     return env.get_template("view.html.j2").render(
         title=title, version=__version__, three_version=THREE_VERSION, three_licence=licence,
         contacts=sc["contacts"], data=jinja2.utils.markupsafe.Markup(data),

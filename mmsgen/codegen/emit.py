@@ -24,6 +24,7 @@ from ..tolerances import DOC as TOL_DOC
 from ..tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER, VALUES
 from .cse import count_ops, optimise
 from .printer import C_NAMES, CPrinter, _double
+from .text import c_comment, c_macro_name, is_c_identifier
 
 
 
@@ -46,7 +47,21 @@ def environment(directory: str = str(TEMPLATES)) -> jinja2.Environment:
     """The Jinja2 environment of the C templates, made once per process: compiling model.c.j2 takes
     a third of a second, which every generation in one process used to pay again."""
     return jinja2.Environment(loader=jinja2.FileSystemLoader(directory), undefined=jinja2.StrictUndefined,
-                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+                              finalize=plain_c)
+
+
+def plain_c(value):
+    """Every value a C template prints, checked: ASCII, no control character but the newline, no
+    trigraph. User text has none of these once through text.c_comment; anything else that has one
+    reached the template unescaped, a bug in mmsgen, stopped here rather than written."""
+    s = value if isinstance(value, str) else str(value)
+    if not s.isascii() or UNSAFE_IN_C.search(s):
+        raise ValueError(f"text reached a C template without mmsgen.codegen.text: {s[:60]!r}")
+    return s
+
+
+UNSAFE_IN_C = re.compile(r"[\x00-\x09\x0b-\x1f\x7f]|\?\?[=(/)'<!>-]")
 
 BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
 
@@ -145,8 +160,13 @@ def declared_size(size: str, PREFIX: str, count: int) -> str:
     return " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in (x.strip() for x in size.split("*")))
 
 
-def c_identifier_upper(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
+c_identifier_upper = c_macro_name     # the header's macros' tails (mmsgen.codegen.text)
+
+
+def commented(q: Quantity) -> Quantity:
+    """``q`` with its unit and its description as they may stand in a C comment (text.c_comment):
+    the only form in which a quantity's text reaches the templates."""
+    return Quantity(q.name, c_comment(q.unit), c_comment(q.doc))
 
 
 def index_macros(dyn: Dynamics, PREFIX: str, pw_names: list) -> dict:
@@ -223,7 +243,8 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
             out.append(dict(name=name, macro=macro, unit=unit, doc=doc, target=None, default=0.0))
         else:
             q = state[name]
-            out.append(dict(name=name, macro=macro, unit=q.unit, doc=q.doc, target=f"{PREFIX}_X_{c_identifier_upper(name)}",
+            out.append(dict(name=name, macro=macro, unit=c_comment(q.unit), doc=c_comment(q.doc),
+                            target=f"{PREFIX}_X_{c_identifier_upper(name)}",
                             default=float(model.nominal.get(name, 0.0))))
     return out
 
@@ -301,6 +322,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         raise ValueError(f"unknown real type {real!r} (double, float)")
     model = dyn.model
     prefix = prefix or model.name
+    if not is_c_identifier(prefix):
+        raise ValueError(f"prefix {prefix[:80]!r} is not a C identifier")
     PREFIX = c_identifier_upper(prefix)
     names = dict(dyn.symbol_names)
     names[TOL_CONTACT] = f"{PREFIX}_TOL_CONTACT"
@@ -342,7 +365,8 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         if fn.by_differences:      # the template writes it from <prefix>_residuals
             ops[fn.name] = ops_before[fn.name] = 0
             functions.append(dict(
-                name=fn.name, doc=fn.doc, equation=fn.equation, args=args, internal=fn.internal, fallback=None,
+                name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
+                internal=fn.internal, fallback=None,
                 by_differences=True, outputs=[(arg, declared_size(size, PREFIX, 1))
                                               for arg, size, exprs, _ in fn.outputs],
                 aliases={a: [] for a in args}, literals=[], lines=[], checks=[], assigns=[], parts=[], workspace=0,
@@ -403,7 +427,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
             # a chart test failing sends the call to the solve of (9)-(10) that needs no chart
             fallback = f"{prefix}_unreduced(x, u, pw, xdot, {'lambda' if fn.name == 'dynamics' else '0'})"
         functions.append(dict(
-            name=fn.name, doc=fn.doc, equation=fn.equation, args=args, by_differences=False,
+            name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args, by_differences=False,
             internal=fn.internal, fallback=fallback,
             call_args=", ".join(list(args) + [arg for arg, _, _, _ in fn.outputs]),
             outputs=[(arg, declared_size(size, PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
@@ -447,10 +471,15 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                  NY=len(dyn.outputs), NINIT=len(initial))
     ctx = dict(
         initial=initial, conventions=conventions, n_contacts=len(model.contacts),
-        prefix=prefix, PREFIX=PREFIX, model=model, source_name=Path(model.source).name,
+        # user text reaches the templates only through c_comment: the model itself is not passed
+        prefix=prefix, PREFIX=PREFIX, description=c_comment(model.description or model.name),
+        has_couplings=bool(model.couplings), has_loops=bool(model.loops), inclined=model.ground.incline != 0,
+        source_name=c_comment(Path(model.source).name),
         source_hash=model.source_hash, version=__version__, sizes=sizes,
-        states=dyn.states, inputs=dyn.inputs, params=list(zip(dyn.params, model.parameters)),
-        lambdas=dyn.lambdas, holonomic=dyn.holonomic, outputs=dyn.outputs,
+        states=[commented(q) for q in dyn.states], inputs=[commented(q) for q in dyn.inputs],
+        params=[(commented(q), par.default) for q, par in zip(dyn.params, model.parameters)],
+        lambdas=[commented(q) for q in dyn.lambdas], holonomic=[commented(q) for q in dyn.holonomic],
+        outputs=[commented(q) for q in dyn.outputs],
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
         free=free, independent=[model.velocity_names[i] for i in dyn.independent],
         independent_index=dyn.independent, dependent_index=dyn.dependent,
