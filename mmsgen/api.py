@@ -32,6 +32,7 @@ from .files import FileProblem, atomic_write, read_bounded, sha256, starts_with,
 from .codegen.emit import BATCHED, initial_values
 from .model.loader import ModelError, load_model
 from .model.schema import Model
+from .model.validity import MAX_VALUE
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -106,11 +107,16 @@ def check_parameters(model: Model, values: dict) -> None:
             raise UsageError(f"parameter '{name}' = {value}: not finite")
     if not values:
         return
+    given = ", ".join(f"{k}={v:g}" for k, v in values.items())
     try:
-        load_model(model.source, parameters=values)
+        checked = load_model(model.source, parameters=values)
     except ModelError as exc:
-        given = ", ".join(f"{k}={v:g}" for k, v in values.items())
         raise ModelError(exc.file, exc.line, exc.column, exc.field, f"{exc.message} (with {given})") from None
+    from .model.validity import failing
+    bad = failing(checked, checked.values())      # what <prefix>_prepare would refuse: the same test in double
+    if bad:
+        raise checked.error(("parameters",), f"not physical in double precision with {given}: {str(bad[0])[:200]} "
+                                             "is not positive (as <prefix>_prepare evaluates it)")
 
 
 def generator_fingerprint() -> str:
@@ -724,6 +730,10 @@ class CompiledModel:
                 raise UsageError(f"'{k}' {what}: it is solved from the other joint angles, so it cannot be given")
             if k not in allowed:
                 raise UsageError(f"unknown initial value '{k}' (allowed: {', '.join(sorted(allowed))})")
+            value = float(values[k])
+            if not (abs(value) <= MAX_VALUE):          # NaN fails too
+                raise UsageError(f"initial value {k} = {value:.6g}: not a finite number of at most {MAX_VALUE:g} "
+                                 "in magnitude (SI units: m, rad, m/s, rad/s)")
 
     def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
         """A consistent state from initial values.

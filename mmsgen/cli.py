@@ -673,6 +673,14 @@ def plot(csv_path, out_dir):
 @params_option("Hold a parameter at a value (repeatable).")
 @click.option("--scheduler", default=None, metavar="ADDRESS", help="An existing Dask scheduler (tcp://host:port).")
 @click.option("--connect-timeout", type=float, default=10.0, show_default=True, help="Seconds to reach --scheduler.")
+@click.option("--tls-ca-file", default=None, type=click.Path(dir_okay=False), metavar="PEM",
+              help="With --scheduler: the certificate authority of the cluster's TLS (Dask's tls_ca_file).")
+@click.option("--tls-cert", default=None, type=click.Path(dir_okay=False), metavar="PEM",
+              help="With --scheduler: this client's TLS certificate (Dask's tls_client_cert).")
+@click.option("--tls-key", default=None, type=click.Path(dir_okay=False), metavar="PEM",
+              help="With --scheduler: this client's TLS key (Dask's tls_client_key).")
+@click.option("--dashboard", default=None, metavar="ADDRESS",
+              help="Serve the local cluster's Dask dashboard at this address (default: none).")
 @click.option("--workers", type=int, default=None, help="Worker processes of the LocalCluster (default: one per core).")
 @click.option("--serial", is_flag=True, help="Run in this process, without Dask.")
 @click.option("--batch", "batch_size", type=int, default=None, help="Points per task (default: 8 tasks per worker).")
@@ -682,7 +690,7 @@ def plot(csv_path, out_dir):
               help="Figure: stable-range width (or fraction upright) over one or two swept parameters.")
 @quiet_option
 def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, stepper, bound, bound_output, params,
-          scheduler, connect_timeout, workers, serial, batch_size, out_path, plot_path, quiet):
+          scheduler, connect_timeout, tls_ca_file, tls_cert, tls_key, dashboard, workers, serial, batch_size, out_path, plot_path, quiet):
     """Eigenvalues over a parameter grid, or runs from sampled initial conditions, on Dask."""
     from . import sweep as sw
     from .specs import distribution, grid_axis
@@ -696,12 +704,18 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
         raise click.UsageError("--serial runs without Dask: drop --scheduler and --workers")
     if scheduler and workers:
         raise click.UsageError("--workers sizes a new LocalCluster: drop it with --scheduler")
+    tls = {k: v for k, v in (("ca_file", tls_ca_file), ("cert", tls_cert), ("key", tls_key)) if v}
+    if tls and not scheduler:
+        raise click.UsageError("--tls-ca-file, --tls-cert and --tls-key are for --scheduler (a local cluster makes its own)")
+    if dashboard and (scheduler or serial):
+        raise click.UsageError("--dashboard is the local cluster's: drop it with --scheduler or --serial")
     if workers is not None and not 1 <= workers <= 256:
         raise click.UsageError("--workers must be between 1 and 256")
     if batch_size is not None and batch_size < 1:
         raise click.UsageError("--batch must be at least 1")
     if plot_path and len(study.grid) not in (1, 2):
         raise click.UsageError("--plot needs one or two --grid parameters")
+    sw.check_size(study)                       # before the model is even opened
     model, cm, _ = _open(model_path, quiet)
     sw.check(study, cm)
     spec = sw.ModelSpec.of(cm)
@@ -718,7 +732,7 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
     if serial:
         outcome = sw.run_serial(spec, study, batch_size, progress)
     else:
-        client = sw.connect(scheduler, workers, connect_timeout)
+        client = sw.connect(scheduler, workers, connect_timeout, tls=tls, dashboard=dashboard)
         try:
             outcome = sw.run_dask(spec, study, client, batch_size, progress)
         finally:

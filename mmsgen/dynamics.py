@@ -52,7 +52,8 @@ STATUS_DOC = {
                         "count, a step or time that is not finite); nothing was computed",
     "MMS_ERR_PARAMETER": "the parameters are not physical (a mass, radius or principal inertia that is not "
                          "positive, an inertia that breaks the triangle inequality, negative gravity, spring or "
-                         "damping): the loader's checks, made by prepare for every parameter set",
+                         "damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every "
+                         "parameter set",
     "MMS_ERR_STEPSIZE": "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked "
                         "(the motion is too fast or singular there for that accuracy)",
 }

@@ -24,7 +24,7 @@ import sympy as sp
 from . import newton_euler as ne
 from .layout import POS, QUAT, joint_index, joints, n_configuration
 from .constraints import constraint_rows
-from .contacts import n_rows
+from .contacts import CONTACT_TYPES, n_rows
 from .model.configuration import generic_angles, onto_closures
 from .model.schema import Model
 from .reduction import choose_pivots
@@ -334,10 +334,30 @@ def nominal_configuration(model: Model, kin: Kinematics) -> np.ndarray:
     x[QUAT] = rotation_to_quat(frame_rotation(model.reference, model.ground))
     for c in model.coordinates:
         x[joint_index(model.coordinates, c)] = model.nominal.get(c, 0.0)
-    heights = kin.residuals_of(x)[:len(model.contacts)]
+    heights = contact_heights(model, kin, x)
     if len(heights):
         x[POS] -= vector(model.ground.up) * float(np.mean(heights))
     return x
+
+
+def contact_heights(model: Model, kin: Kinematics, x) -> np.ndarray:
+    """The contacts' heights at the upright nominal configuration ``x``; a located ModelError where a
+    contact has no lowest point there (a wheel lying flat, its axle along the ground's up, where
+    d = up - (up . a) a of the contact model vanishes), which no projection can mend."""
+    with np.errstate(all="ignore"):
+        try:
+            heights = np.asarray(kin.residuals_of(x)[:len(model.contacts)], dtype=float)
+        except (ZeroDivisionError, ValueError, OverflowError):
+            heights = np.full(len(model.contacts), np.nan)
+    if np.all(np.isfinite(heights)):
+        return heights
+    wheels = [c.name for c in model.contacts if CONTACT_TYPES[c.type].touch == "rim"]
+    which = (f"the wheel '{wheels[0]}' lies flat" if len(wheels) == 1 else
+             f"one of the wheels {', '.join(repr(w) for w in wheels)} lies flat" if wheels else
+             "a contact has no lowest point")
+    raise model.error(("reference",), f"at the nominal attitude (the reference body's up and forward on the "
+                                      f"ground's, the joints at their nominal angles) {which}, its axle along the "
+                                      "ground's up: give the reference body's axes so that the vehicle stands upright")
 
 
 def perturb(model: Model, x, coordinate: str, delta: float) -> np.ndarray:

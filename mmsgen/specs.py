@@ -10,12 +10,15 @@ import numpy as np
 
 from .api import UsageError
 from .model.expr import ExprError, float_value, parse_expr
+from .model.validity import MAX_VALUE
 
 MAX_POINTS = 100000
 
 
 def number(text: str, what: str) -> float:
-    """A finite number, written as a safe expression (``0.3``, ``pi/10``, ``2*0.04``)."""
+    """A finite number of at most MAX_VALUE in magnitude (the loader's bound on every value: a
+    parameter, an initial value, a speed, a sweep's axis), written as a safe expression (``0.3``,
+    ``pi/10``, ``2*0.04``)."""
     try:
         expr = parse_expr(text, {})
     except ExprError as exc:
@@ -27,6 +30,9 @@ def number(text: str, what: str) -> float:
         value = float_value(expr, {})
     except ExprError as exc:
         raise UsageError(f"{what}: '{text}' {exc}") from None    # "not finite", "divides by zero", ...
+    if not abs(value) <= MAX_VALUE:
+        raise UsageError(f"{what}: {text[:40]} is {value:.3g}, beyond the range accepted (|value| <= {MAX_VALUE:g} in "
+                         "SI units, as in model files)")
     return value
 
 
@@ -63,7 +69,7 @@ def value_range(text: str, what: str) -> list:
     if len(parts) != 3:
         raise UsageError(f"{what} '{text}' must be START:STOP:STEP")
     a, b, s = (number(x, what) for x in parts)
-    if not s > 0 or b < a or (b - a) / s > MAX_POINTS:
+    if not s > 0 or b < a or (b - a) / s > MAX_POINTS:     # (b - a) / s: at most 2e6 / a positive step
         raise UsageError(f"{what} '{text}': need STEP > 0, STOP >= START and at most {MAX_POINTS} points")
     n = int(np.floor((b - a) / s + 1e-9)) + 1
     return [a + k * s for k in range(n)]

@@ -125,6 +125,21 @@ class Study:
                 "bound": self.bound, "bound_output": self.bound_output}
 
 
+MAX_ROWS = 100_000     # rows of one sweep's table: every result is held until the table is written
+
+
+def check_size(study: Study) -> None:
+    """Refuse, before anything is computed or allocated, a study whose table would exceed MAX_ROWS:
+    the grid's points (the product of its axes, counted exactly) times the speeds or the samples."""
+    points = math.prod(len(values) for _, values in study.grid)
+    per, what = (len(study.speeds), "speeds") if study.mode == "eig" else (study.samples, "samples")
+    rows = points * max(per, 1)
+    if rows > MAX_ROWS:
+        axes = " x ".join(f"{len(v):,}" for _, v in study.grid) or "1"
+        raise UsageError(f"the sweep would have {rows:,} rows ({axes} grid points x {max(per, 1):,} {what}), more "
+                         f"than the {MAX_ROWS:,} one sweep may have: coarsen the grid or split the study")
+
+
 def check(study: Study, cm) -> None:
     """Refuse a study the model cannot run, before any work is sent anywhere."""
     for name in study.params:
@@ -282,24 +297,44 @@ def run_serial(spec: ModelSpec, study: Study, batch_size=None, progress=None) ->
     return Outcome(_ordered(results), time.perf_counter() - t0, 1, sum(r["evaluations"] for r in results))
 
 
-def connect(scheduler=None, workers=None, timeout=10.0):
+def connect(scheduler=None, workers=None, timeout=10.0, tls: dict | None = None, dashboard: str | None = None):
     """A dask.distributed Client: to the scheduler at ``scheduler``, or to a new LocalCluster of
-    ``workers`` single-threaded processes (default: one per core)."""
+    ``workers`` single-threaded processes (default: one per core).
+
+    A LocalCluster listens on the loopback only, speaks TLS with a key pair made for it alone
+    (Dask's ``Security.temporary()``, kept in memory), so another user of the machine can neither
+    connect to it nor read its traffic, and serves no dashboard unless ``dashboard`` gives its
+    address (Dask's scheduler always opens an HTTP listener: without a dashboard it is on a
+    random loopback port with no route at all). A remote ``scheduler`` is reached with Dask's TLS
+    options, ``tls`` = {"ca_file", "cert", "key"} (docs/threat-model.md)."""
     try:
         import logging
+        import dask
         from distributed import Client, LocalCluster
+        from distributed.security import Security
     except ImportError:
         raise UsageError("mmsgen sweep needs dask.distributed: pip install 'mmsgen[sweep]'") from None
     if scheduler:
+        security = None
+        if tls:
+            security = Security(tls_ca_file=tls.get("ca_file"), tls_client_cert=tls.get("cert"),
+                                tls_client_key=tls.get("key"), require_encryption=True)
         try:
-            return Client(scheduler, timeout=f"{timeout}s")
+            return Client(scheduler, timeout=f"{timeout}s", security=security)
         except Exception as exc:  # distributed raises OSError, TimeoutError or ValueError by address
             raise UsageError(f"--scheduler: cannot reach '{scheduler}' ({type(exc).__name__}: "
                              f"{' '.join(str(exc).split())[:200]})") from None
+    try:
+        security = Security.temporary()
+    except ImportError:
+        raise UsageError("mmsgen sweep's local cluster needs cryptography (TLS): pip install 'mmsgen[sweep]'") from None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
-    return Client(cluster)
+    routes = {} if dashboard else {"distributed.scheduler.http.routes": []}
+    with dask.config.set(routes):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               protocol="tls", security=security,
+                               dashboard_address=dashboard or "127.0.0.1:0", silence_logs=logging.ERROR)
+    return Client(cluster, security=security)
 
 
 def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=None) -> Outcome:

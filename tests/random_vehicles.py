@@ -71,6 +71,46 @@ def vehicle(seed: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def chain_vehicle(seed: int) -> str:
+    """The text of a random model file: a rolling disc, a ball or a sleigh on a skate carrying a chain
+    of 2 to 10 small links on revolute joints of random axes (each link on the previous one, or now
+    and then on the base), the reference body's axes sometimes laying the disc flat at the nominal
+    attitude (which must be refused in words, never an internal error)."""
+    rng = np.random.default_rng(10_000 + seed)
+    base = ("disc", "sphere", "skate")[seed % 3]
+    n_links = int(rng.integers(2, 11))
+    flat = base == "disc" and rng.random() < 0.25
+    reference = "{up: z, forward: x}" if (base != "disc" or flat) else "{up: x, forward: y}"
+    lines = [f"name: chain{seed}", f"description: a {base} carrying {n_links} links", "parameters:",
+             "  r: {value: 0.2, unit: m, description: radius of the base}",
+             "  g: {value: 9.81, unit: m/s^2, description: gravity}", "gravity: g",
+             "ground: {up: z, forward: x}", f"reference: {reference}", "bodies:", "  - name: base",
+             f"    mass: {rng.uniform(1, 5):.4g}"]
+    if base == "disc":
+        lines += ["    inertia: [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.02]]"]
+    else:
+        lines += [f"    com: [0, 0, {0.0 if base == 'sphere' else rng.uniform(0, 0.2):.4g}]",
+                  f"    inertia: {_inertia(rng, 0.2)}"]
+    for k in range(1, n_links + 1):
+        parent = "base" if k == 1 or rng.random() < 0.2 else f"l{k - 1}"
+        o = rng.uniform(-0.05, 0.05, 3)
+        lines += [f"  - name: l{k}", f"    parent: {parent}",
+                  f"    joint: {{type: revolute, coordinate: a{k}, origin: [{o[0]:.3g}, {o[1]:.3g}, {o[2]:.3g}], "
+                  f"axis: {rng.choice(list(AXES))}}}",
+                  f"    mass: {rng.uniform(0.005, 0.05):.3g}", f"    com: [{rng.uniform(0, 0.03):.3g}, 0, 0]",
+                  f"    inertia: {_inertia(rng, 1e-5)}"]
+    lines.append("contacts:")
+    if base == "disc":
+        lines.append("  - {name: rim, type: disc_wheel, body: base, radius: r, axis: z}")
+    elif base == "sphere":
+        lines.append("  - {name: ball, type: sphere, body: base, radius: r}")
+    else:
+        lines += ["  - {name: blade, type: skate, body: base, point: [0.3, 0, 0], direction: [1, 0, 0]}",
+                  "  - {name: foot_l, type: point_support, body: base, point: [-0.2, 0.2, 0]}",
+                  "  - {name: foot_r, type: point_support, body: base, point: [-0.2, -0.2, 0]}"]
+    return "\n".join(lines) + "\n"
+
+
 def run_cli(args) -> tuple[int, str]:
     """mmsgen's command line in this process (as `mmsgen ARGS` runs it): (exit status, stderr + stdout)."""
     import contextlib

@@ -18,9 +18,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .random_vehicles import run_cli, vehicle
+from .random_vehicles import chain_vehicle, run_cli, vehicle
 
 CASES = 200
+CHAINS = 24       # chain_vehicle: 2-10 links on a disc, a sphere, a sleigh's skate (8 of each)
 
 
 def one_case(seed: int) -> dict:
@@ -35,7 +36,7 @@ def one_case(seed: int) -> dict:
 
 def _one_case(seed: int, d: Path) -> dict:
     path = d / f"v{seed}.yaml"
-    path.write_text(vehicle(seed))
+    path.write_text(vehicle(seed) if seed < CASES else chain_vehicle(seed - CASES))
     codes, messages = [], []
     for args in (["info", path], ["generate", path, "-o", d / "gen", "-q"],
                  ["simulate", path, "--duration", "0.05", "--dt", "0.01", "-o", d / "run.csv", "-q"],
@@ -64,7 +65,7 @@ def _one_case(seed: int, d: Path) -> dict:
 def run_cases() -> list:
     workers = max(2, min(8, os.cpu_count() or 2))
     with multiprocessing.get_context("fork").Pool(workers) as pool:
-        return pool.map(one_case, range(CASES), chunksize=4)
+        return pool.map(one_case, range(CASES + CHAINS), chunksize=4)
 
 
 def test_random_vehicles_through_every_command():
@@ -76,7 +77,7 @@ def test_random_vehicles_through_every_command():
 
 
 def no_command_ends_in_an_internal_error(results):
-    assert len(results) == CASES
+    assert len(results) == CASES + CHAINS
     for r in results:
         for code, out in zip(r["codes"], r["messages"]):
             assert code in (0, 2, 3), (r["seed"], code, out[-500:])
@@ -89,5 +90,7 @@ def no_command_ends_in_an_internal_error(results):
 def most_vehicles_go_all_the_way_and_agree_with_the_reference(results):
     complete = [r for r in results if r["codes"] == [0, 0, 0, 0, 0]]
     assert len(complete) >= CASES // 2, len(complete)
+    chains = [r for r in results[CASES:] if r["codes"][:3] == [0, 0, 0]]
+    assert len(chains) >= CHAINS // 2, [(r["seed"], r["codes"]) for r in results[CASES:]]
     worst = max(r["agree"] for r in results if r["agree"] is not None)
     assert worst < 1e-9, worst

@@ -473,6 +473,32 @@ int bicycle_benchmark_prepare(const real_t p[BICYCLE_BENCHMARK_NP], real_t pw[BI
         if (!((p_rF) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
         if (!((p_rR) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_BENCHMARK_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_w)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_c)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_lambda)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_g)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_rR)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_mR)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IRxx)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IRyy)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_xB)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_zB)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_mB)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IBxx)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IByy)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IBzz)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IBxz)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_xH)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_zH)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_mH)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IHxx)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IHyy)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IHzz)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IHxz)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_rF)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_mF)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IFxx)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_BENCHMARK_FABS(p_IFyy)) > 0.0)) { st_ = BICYCLE_BENCHMARK_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_w;  /* w */
         const real_t out1_ = p_c;  /* c */
         const real_t out2_ = p_lambda;  /* lambda */
@@ -3448,6 +3474,9 @@ int bicycle_benchmark_rhs_batch(int n, const real_t *x, int x_stride, const real
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_benchmark_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_BENCHMARK_NX)]);
         status[k] = st;
@@ -3463,6 +3492,9 @@ int bicycle_benchmark_residuals_batch(int n, const real_t *x, int x_stride, cons
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_benchmark_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_BENCHMARK_NHOL)], &velocity[((long)k * BICYCLE_BENCHMARK_NLAMBDA)]);
         status[k] = st;
@@ -3478,6 +3510,9 @@ int bicycle_benchmark_outputs_batch(int n, const real_t *x, int x_stride, const 
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_benchmark_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_BENCHMARK_NY)]);
         status[k] = st;
@@ -3673,6 +3708,9 @@ int bicycle_benchmark_complete(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     real_t vD[BICYCLE_BENCHMARK_ND];
     int i;
     int st;
+    for (i = 0; i < (BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
+    }
     st = bicycle_benchmark_velocity_completion(x, pw, vD);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     for (i = 0; i < (BICYCLE_BENCHMARK_NQ + BICYCLE_BENCHMARK_NV); ++i) { x_out[i] = x[i]; }
@@ -3921,7 +3959,7 @@ int bicycle_benchmark_initial_state(const real_t init[BICYCLE_BENCHMARK_NINIT], 
     int i;
     int st;
     for (i = 0; i < BICYCLE_BENCHMARK_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
     }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -4059,8 +4097,12 @@ int bicycle_benchmark_integrate(bicycle_benchmark_abm_state *s, const real_t x0[
     int i;
     int k;
     int st;
+    if (done == NULL) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return BICYCLE_BENCHMARK_ERR_ARGUMENT;
+    }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_BENCHMARK_NX];
@@ -4145,9 +4187,13 @@ int bicycle_benchmark_adaptive(const real_t x0[BICYCLE_BENCHMARK_NX], const real
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return BICYCLE_BENCHMARK_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_BENCHMARK_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -455,6 +455,32 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
         if (!((p_h2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_h3) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_PAPER_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_w)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_c)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_theta)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_g)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_h2)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_h3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_x0)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_y0)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_x1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_z1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_m0)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_m1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_m2)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_m3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I0xx)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I0yy)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I0zz)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I0xy)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I1xx)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I1yy)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I1zz)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I1zx)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I2xx)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I2zz)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I3xx)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I3zz)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_w;  /* w */
         const real_t out1_ = p_c;  /* c */
         const real_t out2_ = p_theta;  /* theta */
@@ -3468,6 +3494,9 @@ int bicycle_paper_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_paper_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_PAPER_NX)]);
         status[k] = st;
@@ -3483,6 +3512,9 @@ int bicycle_paper_residuals_batch(int n, const real_t *x, int x_stride, const re
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_paper_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_PAPER_NHOL)], &velocity[((long)k * BICYCLE_PAPER_NLAMBDA)]);
         status[k] = st;
@@ -3498,6 +3530,9 @@ int bicycle_paper_outputs_batch(int n, const real_t *x, int x_stride, const real
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_paper_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_PAPER_NY)]);
         status[k] = st;
@@ -3693,6 +3728,9 @@ int bicycle_paper_complete(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BIC
     real_t vD[BICYCLE_PAPER_ND];
     int i;
     int st;
+    for (i = 0; i < (BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }
+    }
     st = bicycle_paper_velocity_completion(x, pw, vD);
     if (st != BICYCLE_PAPER_OK) { return st; }
     for (i = 0; i < (BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV); ++i) { x_out[i] = x[i]; }
@@ -3941,7 +3979,7 @@ int bicycle_paper_initial_state(const real_t init[BICYCLE_PAPER_NINIT], const re
     int i;
     int st;
     for (i = 0; i < BICYCLE_PAPER_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return BICYCLE_PAPER_ERR_ARGUMENT; }
     }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -4079,8 +4117,12 @@ int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_
     int i;
     int k;
     int st;
+    if (done == NULL) { return BICYCLE_PAPER_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_PAPER_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return BICYCLE_PAPER_ERR_ARGUMENT;
+    }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_PAPER_NX];
@@ -4165,9 +4207,13 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return BICYCLE_PAPER_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_PAPER_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -822,6 +822,95 @@ int bicycle_rider_arms_prepare(const real_t p[BICYCLE_RIDER_ARMS_NP], real_t pw[
         if (!((p_rear_wheel_r) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_r) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_RIDER_ARMS_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_g)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_wheel_r)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_wheel_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_wheel_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_wheel_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_wheel_r)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_wheel_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_wheel_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_wheel_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_d1)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_l1)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_l2)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_d4)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_d5)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_body_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_rear_frame_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_d2)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_d3)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_l3)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_l4)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_body_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_d6)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_d7)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_front_frame_d8)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_com_height)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_pelvis_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_sacrum_d_p_t)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_shoulder_height)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_shoulder_width)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_torso_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_l_upper_arm)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_l_upper_arm_com)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_l_forearm)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_l_forearm_com)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_upper_arm_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_left_arm_forearm_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_l_upper_arm)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_l_upper_arm_com)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_l_forearm)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_l_forearm_com)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_mass)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_upper_arm_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_izz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_right_arm_forearm_izx)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_seat_alpha)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_seat_k)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_seat_c)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_ARMS_FABS(p_seat_q_ref)) > 0.0)) { st_ = BICYCLE_RIDER_ARMS_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_g;  /* g */
         const real_t out1_ = p_rear_wheel_r;  /* rear_wheel_r */
         const real_t out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
@@ -10706,6 +10795,9 @@ int bicycle_rider_arms_rhs_batch(int n, const real_t *x, int x_stride, const rea
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_rider_arms_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_RIDER_ARMS_NX)]);
         status[k] = st;
@@ -10721,6 +10813,9 @@ int bicycle_rider_arms_residuals_batch(int n, const real_t *x, int x_stride, con
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_rider_arms_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_RIDER_ARMS_NHOL)], &velocity[((long)k * BICYCLE_RIDER_ARMS_NLAMBDA)]);
         status[k] = st;
@@ -10736,6 +10831,9 @@ int bicycle_rider_arms_outputs_batch(int n, const real_t *x, int x_stride, const
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_rider_arms_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_RIDER_ARMS_NY)]);
         status[k] = st;
@@ -10931,6 +11029,9 @@ int bicycle_rider_arms_complete(const real_t x[BICYCLE_RIDER_ARMS_NX], const rea
     real_t vD[BICYCLE_RIDER_ARMS_ND];
     int i;
     int st;
+    for (i = 0; i < (BICYCLE_RIDER_ARMS_NQ + BICYCLE_RIDER_ARMS_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }
+    }
     st = bicycle_rider_arms_velocity_completion(x, pw, vD);
     if (st != BICYCLE_RIDER_ARMS_OK) { return st; }
     for (i = 0; i < (BICYCLE_RIDER_ARMS_NQ + BICYCLE_RIDER_ARMS_NV); ++i) { x_out[i] = x[i]; }
@@ -11191,7 +11292,7 @@ int bicycle_rider_arms_initial_state(const real_t init[BICYCLE_RIDER_ARMS_NINIT]
     int i;
     int st;
     for (i = 0; i < BICYCLE_RIDER_ARMS_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }
     }
     for (i = 0; i < BICYCLE_RIDER_ARMS_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -11385,8 +11486,12 @@ int bicycle_rider_arms_integrate(bicycle_rider_arms_abm_state *s, const real_t x
     int i;
     int k;
     int st;
+    if (done == NULL) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return BICYCLE_RIDER_ARMS_ERR_ARGUMENT;
+    }
     for (i = 0; i < BICYCLE_RIDER_ARMS_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_RIDER_ARMS_NX];
@@ -11471,9 +11576,13 @@ int bicycle_rider_arms_adaptive(const real_t x0[BICYCLE_RIDER_ARMS_NX], const re
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return BICYCLE_RIDER_ARMS_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_RIDER_ARMS_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_RIDER_ARMS_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

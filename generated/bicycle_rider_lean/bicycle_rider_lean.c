@@ -468,6 +468,46 @@ int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[
         if (!((p_rear_wheel_r) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_r) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_RIDER_LEAN_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_g)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_wheel_r)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_wheel_mass)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_wheel_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_wheel_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_wheel_r)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_wheel_mass)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_wheel_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_wheel_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_d1)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_l1)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_l2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_d4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_d5)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_body_mass)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_izz)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_rear_frame_izx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_d2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_d3)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_l3)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_l4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_body_mass)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_izz)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_front_frame_izx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_mass)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_com_height)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_ixx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_iyy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_izz)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_iyz)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_pelvis_izx)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_alpha)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_k)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_c)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_q_ref)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_g;  /* g */
         const real_t out1_ = p_rear_wheel_r;  /* rear_wheel_r */
         const real_t out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
@@ -3721,6 +3761,9 @@ int bicycle_rider_lean_rhs_batch(int n, const real_t *x, int x_stride, const rea
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_rider_lean_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_RIDER_LEAN_NX)]);
         status[k] = st;
@@ -3736,6 +3779,9 @@ int bicycle_rider_lean_residuals_batch(int n, const real_t *x, int x_stride, con
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_rider_lean_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_RIDER_LEAN_NHOL)], &velocity[((long)k * BICYCLE_RIDER_LEAN_NLAMBDA)]);
         status[k] = st;
@@ -3751,6 +3797,9 @@ int bicycle_rider_lean_outputs_batch(int n, const real_t *x, int x_stride, const
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_rider_lean_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_RIDER_LEAN_NY)]);
         status[k] = st;
@@ -3946,6 +3995,9 @@ int bicycle_rider_lean_complete(const real_t x[BICYCLE_RIDER_LEAN_NX], const rea
     real_t vD[BICYCLE_RIDER_LEAN_ND];
     int i;
     int st;
+    for (i = 0; i < (BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
+    }
     st = bicycle_rider_lean_velocity_completion(x, pw, vD);
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     for (i = 0; i < (BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV); ++i) { x_out[i] = x[i]; }
@@ -4196,7 +4248,7 @@ int bicycle_rider_lean_initial_state(const real_t init[BICYCLE_RIDER_LEAN_NINIT]
     int i;
     int st;
     for (i = 0; i < BICYCLE_RIDER_LEAN_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
     }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -4337,8 +4389,12 @@ int bicycle_rider_lean_integrate(bicycle_rider_lean_abm_state *s, const real_t x
     int i;
     int k;
     int st;
+    if (done == NULL) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return BICYCLE_RIDER_LEAN_ERR_ARGUMENT;
+    }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_RIDER_LEAN_NX];
@@ -4423,9 +4479,13 @@ int bicycle_rider_lean_adaptive(const real_t x0[BICYCLE_RIDER_LEAN_NX], const re
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return BICYCLE_RIDER_LEAN_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_RIDER_LEAN_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -364,6 +364,34 @@ int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[
         if (!((p_rear_wheel_r) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_r) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_g)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_wheel_r)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_wheel_mass)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_wheel_ixx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_wheel_iyy)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_wheel_r)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_wheel_mass)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_wheel_ixx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_wheel_iyy)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_d1)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_l1)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_l2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_body_mass)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_ixx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_iyy)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_izz)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_rear_frame_izx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_d2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_d3)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_l3)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_l4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_k)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_c)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_body_mass)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_ixx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_iyy)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_izz)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_izx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_g;  /* g */
         const real_t out1_ = p_rear_wheel_r;  /* rear_wheel_r */
         const real_t out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
@@ -3320,6 +3348,9 @@ int bicycle_suspension_rhs_batch(int n, const real_t *x, int x_stride, const rea
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_suspension_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_SUSPENSION_NX)]);
         status[k] = st;
@@ -3335,6 +3366,9 @@ int bicycle_suspension_residuals_batch(int n, const real_t *x, int x_stride, con
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_suspension_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_SUSPENSION_NHOL)], &velocity[((long)k * BICYCLE_SUSPENSION_NLAMBDA)]);
         status[k] = st;
@@ -3350,6 +3384,9 @@ int bicycle_suspension_outputs_batch(int n, const real_t *x, int x_stride, const
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_suspension_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_SUSPENSION_NY)]);
         status[k] = st;
@@ -3545,6 +3582,9 @@ int bicycle_suspension_complete(const real_t x[BICYCLE_SUSPENSION_NX], const rea
     real_t vD[BICYCLE_SUSPENSION_ND];
     int i;
     int st;
+    for (i = 0; i < (BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
+    }
     st = bicycle_suspension_velocity_completion(x, pw, vD);
     if (st != BICYCLE_SUSPENSION_OK) { return st; }
     for (i = 0; i < (BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV); ++i) { x_out[i] = x[i]; }
@@ -3795,7 +3835,7 @@ int bicycle_suspension_initial_state(const real_t init[BICYCLE_SUSPENSION_NINIT]
     int i;
     int st;
     for (i = 0; i < BICYCLE_SUSPENSION_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
     }
     for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -3936,8 +3976,12 @@ int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const real_t x
     int i;
     int k;
     int st;
+    if (done == NULL) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return BICYCLE_SUSPENSION_ERR_ARGUMENT;
+    }
     for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_SUSPENSION_NX];
@@ -4022,9 +4066,13 @@ int bicycle_suspension_adaptive(const real_t x0[BICYCLE_SUSPENSION_NX], const re
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return BICYCLE_SUSPENSION_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_SUSPENSION_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -53,7 +53,7 @@ typedef double bicycle_suspension_real;
 #define BICYCLE_SUSPENSION_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define BICYCLE_SUSPENSION_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define BICYCLE_SUSPENSION_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define BICYCLE_SUSPENSION_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define BICYCLE_SUSPENSION_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define BICYCLE_SUSPENSION_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[BICYCLE_SUSPENSION_NX] ------------------------------------------------------------------
@@ -462,19 +462,22 @@ int bicycle_suspension_outputs(const bicycle_suspension_real x[BICYCLE_SUSPENSIO
 /* bicycle_suspension_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int bicycle_suspension_rhs_batch(int n, const bicycle_suspension_real *x, int x_stride, const bicycle_suspension_real *u, int u_stride, const bicycle_suspension_real *pw, int pw_stride, bicycle_suspension_real *xdot, int *status);
 
 /* bicycle_suspension_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int bicycle_suspension_residuals_batch(int n, const bicycle_suspension_real *x, int x_stride, const bicycle_suspension_real *pw, int pw_stride, bicycle_suspension_real *holonomic, bicycle_suspension_real *velocity, int *status);
 
 /* bicycle_suspension_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int bicycle_suspension_outputs_batch(int n, const bicycle_suspension_real *x, int x_stride, const bicycle_suspension_real *pw, int pw_stride, bicycle_suspension_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -487,7 +490,8 @@ int bicycle_suspension_project(const bicycle_suspension_real x[BICYCLE_SUSPENSIO
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * BICYCLE_SUSPENSION_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * BICYCLE_SUSPENSION_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int bicycle_suspension_complete(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real x_out[BICYCLE_SUSPENSION_NX]);
 
@@ -500,7 +504,7 @@ void bicycle_suspension_initial_defaults(bicycle_suspension_real init[BICYCLE_SU
  * then the height, the pitch and whatever else the contacts fix, by bicycle_suspension_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call bicycle_suspension_prepare first. Statuses:
- * BICYCLE_SUSPENSION_ERR_ARGUMENT (a value of init not finite), BICYCLE_SUSPENSION_ERR_NEWTON (the contacts cannot all
+ * BICYCLE_SUSPENSION_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), BICYCLE_SUSPENSION_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), BICYCLE_SUSPENSION_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * bicycle_suspension_residuals or bicycle_suspension_complete report. x_out is written only on success. */
@@ -533,7 +537,8 @@ int bicycle_suspension_abm_step(bicycle_suspension_abm_state *s, const bicycle_s
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * BICYCLE_SUSPENSION_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * BICYCLE_SUSPENSION_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done, u NULL, or s NULL for the predictor-corrector. */
 int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const bicycle_suspension_real x0[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN],
                   const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real h, int steps, int stepper, bicycle_suspension_real *xs, int *done);
 
@@ -545,7 +550,8 @@ int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const bicycle_
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). BICYCLE_SUSPENSION_ERR_STEPSIZE when the
  * step needed falls below BICYCLE_SUSPENSION_TOL_STEP max(1, |t|); BICYCLE_SUSPENSION_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int bicycle_suspension_adaptive(const bicycle_suspension_real x0[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
                  bicycle_suspension_real t0, bicycle_suspension_real dt_out, int n_out, bicycle_suspension_real rtol, bicycle_suspension_real atol,
                  bicycle_suspension_real *h, bicycle_suspension_real *xs, int *done, long stats[3]);

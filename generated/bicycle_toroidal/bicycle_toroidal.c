@@ -487,6 +487,34 @@ int bicycle_toroidal_prepare(const real_t p[BICYCLE_TOROIDAL_NP], real_t pw[BICY
         if (!(((BICYCLE_TOROIDAL_TOL_PARAMETER*p_rR) + p_crR) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
         if (!((t95) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_TOROIDAL_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_w)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_c)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_lambda)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_g)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_rR)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_mR)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IRxx)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IRyy)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_xB)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_zB)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_mB)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IBxx)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IByy)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IBzz)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IBxz)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_xH)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_zH)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_mH)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IHxx)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IHyy)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IHzz)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IHxz)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_rF)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_mF)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IFxx)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_IFyy)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_crR)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - BICYCLE_TOROIDAL_FABS(p_crF)) > 0.0)) { st_ = BICYCLE_TOROIDAL_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_w;  /* w */
         const real_t out1_ = p_c;  /* c */
         const real_t out2_ = p_lambda;  /* lambda */
@@ -3556,6 +3584,9 @@ int bicycle_toroidal_rhs_batch(int n, const real_t *x, int x_stride, const real_
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_toroidal_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * BICYCLE_TOROIDAL_NX)]);
         status[k] = st;
@@ -3571,6 +3602,9 @@ int bicycle_toroidal_residuals_batch(int n, const real_t *x, int x_stride, const
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_toroidal_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * BICYCLE_TOROIDAL_NHOL)], &velocity[((long)k * BICYCLE_TOROIDAL_NLAMBDA)]);
         status[k] = st;
@@ -3586,6 +3620,9 @@ int bicycle_toroidal_outputs_batch(int n, const real_t *x, int x_stride, const r
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = bicycle_toroidal_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * BICYCLE_TOROIDAL_NY)]);
         status[k] = st;
@@ -3781,6 +3818,9 @@ int bicycle_toroidal_complete(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     real_t vD[BICYCLE_TOROIDAL_ND];
     int i;
     int st;
+    for (i = 0; i < (BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
+    }
     st = bicycle_toroidal_velocity_completion(x, pw, vD);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     for (i = 0; i < (BICYCLE_TOROIDAL_NQ + BICYCLE_TOROIDAL_NV); ++i) { x_out[i] = x[i]; }
@@ -4029,7 +4069,7 @@ int bicycle_toroidal_initial_state(const real_t init[BICYCLE_TOROIDAL_NINIT], co
     int i;
     int st;
     for (i = 0; i < BICYCLE_TOROIDAL_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -4167,8 +4207,12 @@ int bicycle_toroidal_integrate(bicycle_toroidal_abm_state *s, const real_t x0[BI
     int i;
     int k;
     int st;
+    if (done == NULL) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return BICYCLE_TOROIDAL_ERR_ARGUMENT;
+    }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * BICYCLE_TOROIDAL_NX];
@@ -4253,9 +4297,13 @@ int bicycle_toroidal_adaptive(const real_t x0[BICYCLE_TOROIDAL_NX], const real_t
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return BICYCLE_TOROIDAL_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return BICYCLE_TOROIDAL_ERR_ARGUMENT;
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

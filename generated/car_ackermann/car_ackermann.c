@@ -333,6 +333,23 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
         if (!((CAR_ACKERMANN_TOL_PARAMETER + p_cs) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((CAR_ACKERMANN_TOL_PARAMETER + p_g) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_mc)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_xc)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_zc)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_Icx)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_Icy)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_Icz)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_wb)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_d)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_r)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_mw)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_Iwd)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_Iwa)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_mk)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_Ik)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_ks)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_cs)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CAR_ACKERMANN_FABS(p_g)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_mc;  /* mc */
         const real_t out1_ = p_xc;  /* xc */
         const real_t out2_ = p_zc;  /* zc */
@@ -4319,6 +4336,9 @@ int car_ackermann_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = car_ackermann_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * CAR_ACKERMANN_NX)]);
         status[k] = st;
@@ -4334,6 +4354,9 @@ int car_ackermann_residuals_batch(int n, const real_t *x, int x_stride, const re
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = car_ackermann_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * CAR_ACKERMANN_NHOL)], &velocity[((long)k * CAR_ACKERMANN_NLAMBDA)]);
         status[k] = st;
@@ -4349,6 +4372,9 @@ int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = car_ackermann_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * CAR_ACKERMANN_NY)]);
         status[k] = st;
@@ -4544,6 +4570,9 @@ int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR
     real_t vD[CAR_ACKERMANN_ND];
     int i;
     int st;
+    for (i = 0; i < (CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }
+    }
     st = car_ackermann_velocity_completion(x, pw, vD);
     if (st != CAR_ACKERMANN_OK) { return st; }
     for (i = 0; i < (CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV); ++i) { x_out[i] = x[i]; }
@@ -4799,7 +4828,7 @@ int car_ackermann_initial_state(const real_t init[CAR_ACKERMANN_NINIT], const re
     int i;
     int st;
     for (i = 0; i < CAR_ACKERMANN_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return CAR_ACKERMANN_ERR_ARGUMENT; }
     }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -4938,8 +4967,12 @@ int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKE
     int i;
     int k;
     int st;
+    if (done == NULL) { return CAR_ACKERMANN_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return CAR_ACKERMANN_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return CAR_ACKERMANN_ERR_ARGUMENT;
+    }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * CAR_ACKERMANN_NX];
@@ -5024,9 +5057,13 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return CAR_ACKERMANN_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return CAR_ACKERMANN_ERR_ARGUMENT;
     }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -53,7 +53,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define CAR_ACKERMANN_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define CAR_ACKERMANN_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define CAR_ACKERMANN_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define CAR_ACKERMANN_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define CAR_ACKERMANN_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[CAR_ACKERMANN_NX] ------------------------------------------------------------------
@@ -496,19 +496,22 @@ int car_ackermann_outputs(const car_ackermann_real x[CAR_ACKERMANN_NX], const ca
 /* car_ackermann_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int car_ackermann_rhs_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *u, int u_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *xdot, int *status);
 
 /* car_ackermann_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int car_ackermann_residuals_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *holonomic, car_ackermann_real *velocity, int *status);
 
 /* car_ackermann_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int car_ackermann_outputs_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -521,7 +524,8 @@ int car_ackermann_project(const car_ackermann_real x[CAR_ACKERMANN_NX], const ca
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * CAR_ACKERMANN_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * CAR_ACKERMANN_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int car_ackermann_complete(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX]);
 
@@ -534,7 +538,7 @@ void car_ackermann_initial_defaults(car_ackermann_real init[CAR_ACKERMANN_NINIT]
  * then the height, the pitch and whatever else the contacts fix, by car_ackermann_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call car_ackermann_prepare first. Statuses:
- * CAR_ACKERMANN_ERR_ARGUMENT (a value of init not finite), CAR_ACKERMANN_ERR_NEWTON (the contacts cannot all
+ * CAR_ACKERMANN_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), CAR_ACKERMANN_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), CAR_ACKERMANN_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * car_ackermann_residuals or car_ackermann_complete report. x_out is written only on success. */
@@ -567,7 +571,8 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const car_ackermann_real 
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * CAR_ACKERMANN_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * CAR_ACKERMANN_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done, u NULL, or s NULL for the predictor-corrector. */
 int car_ackermann_integrate(car_ackermann_abm_state *s, const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
                   const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, int steps, int stepper, car_ackermann_real *xs, int *done);
 
@@ -579,7 +584,8 @@ int car_ackermann_integrate(car_ackermann_abm_state *s, const car_ackermann_real
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). CAR_ACKERMANN_ERR_STEPSIZE when the
  * step needed falls below CAR_ACKERMANN_TOL_STEP max(1, |t|); CAR_ACKERMANN_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int car_ackermann_adaptive(const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
                  car_ackermann_real t0, car_ackermann_real dt_out, int n_out, car_ackermann_real rtol, car_ackermann_real atol,
                  car_ackermann_real *h, car_ackermann_real *xs, int *done, long stats[3]);

@@ -358,6 +358,27 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         if (!((p_r) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((CART4_TOL_PARAMETER + p_g) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((t0) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_mc)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_xc)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_zc)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_Icx)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_Icy)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_Icz)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_wb)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_d)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_r)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_mw)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_Iwd)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_Iwa)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_xp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_zp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_mp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_L)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_Ip)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_g)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_slope)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_kp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CART4_FABS(p_cp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_mc;  /* mc */
         const real_t out1_ = p_xc;  /* xc */
         const real_t out2_ = p_zc;  /* zc */
@@ -3747,6 +3768,9 @@ int cart4_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = cart4_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * CART4_NX)]);
         status[k] = st;
@@ -3762,6 +3786,9 @@ int cart4_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = cart4_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * CART4_NHOL)], &velocity[((long)k * CART4_NLAMBDA)]);
         status[k] = st;
@@ -3777,6 +3804,9 @@ int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, 
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = cart4_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * CART4_NY)]);
         status[k] = st;
@@ -3972,6 +4002,9 @@ int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t 
     real_t vD[CART4_ND];
     int i;
     int st;
+    for (i = 0; i < (CART4_NQ + CART4_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return CART4_ERR_ARGUMENT; }
+    }
     st = cart4_velocity_completion(x, pw, vD);
     if (st != CART4_OK) { return st; }
     for (i = 0; i < (CART4_NQ + CART4_NV); ++i) { x_out[i] = x[i]; }
@@ -4226,7 +4259,7 @@ int cart4_initial_state(const real_t init[CART4_NINIT], const real_t pw[CART4_NP
     int i;
     int st;
     for (i = 0; i < CART4_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return CART4_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return CART4_ERR_ARGUMENT; }
     }
     for (i = 0; i < CART4_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -4364,8 +4397,12 @@ int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t 
     int i;
     int k;
     int st;
+    if (done == NULL) { return CART4_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return CART4_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return CART4_ERR_ARGUMENT;
+    }
     for (i = 0; i < CART4_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * CART4_NX];
@@ -4450,9 +4487,13 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return CART4_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return CART4_ERR_ARGUMENT;
     }
     for (i = 0; i < CART4_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

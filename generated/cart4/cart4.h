@@ -53,7 +53,7 @@ typedef double cart4_real;
 #define CART4_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define CART4_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define CART4_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define CART4_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define CART4_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define CART4_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[CART4_NX] ------------------------------------------------------------------
@@ -497,19 +497,22 @@ int cart4_outputs(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], 
 /* cart4_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int cart4_rhs_batch(int n, const cart4_real *x, int x_stride, const cart4_real *u, int u_stride, const cart4_real *pw, int pw_stride, cart4_real *xdot, int *status);
 
 /* cart4_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int cart4_residuals_batch(int n, const cart4_real *x, int x_stride, const cart4_real *pw, int pw_stride, cart4_real *holonomic, cart4_real *velocity, int *status);
 
 /* cart4_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int cart4_outputs_batch(int n, const cart4_real *x, int x_stride, const cart4_real *pw, int pw_stride, cart4_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -522,7 +525,8 @@ int cart4_project(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], 
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * CART4_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * CART4_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int cart4_complete(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX]);
 
@@ -535,7 +539,7 @@ void cart4_initial_defaults(cart4_real init[CART4_NINIT]);
  * then the height, the pitch and whatever else the contacts fix, by cart4_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call cart4_prepare first. Statuses:
- * CART4_ERR_ARGUMENT (a value of init not finite), CART4_ERR_NEWTON (the contacts cannot all
+ * CART4_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), CART4_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), CART4_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * cart4_residuals or cart4_complete report. x_out is written only on success. */
@@ -568,7 +572,8 @@ int cart4_abm_step(cart4_abm_state *s, const cart4_real x[CART4_NX], const cart4
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * CART4_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * CART4_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done, u NULL, or s NULL for the predictor-corrector. */
 int cart4_integrate(cart4_abm_state *s, const cart4_real x0[CART4_NX], const cart4_real u[CART4_NIN],
                   const cart4_real pw[CART4_NPW], cart4_real h, int steps, int stepper, cart4_real *xs, int *done);
 
@@ -580,7 +585,8 @@ int cart4_integrate(cart4_abm_state *s, const cart4_real x0[CART4_NX], const car
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). CART4_ERR_STEPSIZE when the
  * step needed falls below CART4_TOL_STEP max(1, |t|); CART4_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int cart4_adaptive(const cart4_real x0[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
                  cart4_real t0, cart4_real dt_out, int n_out, cart4_real rtol, cart4_real atol,
                  cart4_real *h, cart4_real *xs, int *done, long stats[3]);

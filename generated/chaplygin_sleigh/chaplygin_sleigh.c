@@ -192,6 +192,13 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
         if (!(((t19*t20) + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!(((CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t13*t13*t13)) + (t20*t22)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_m)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_a)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_hc)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_Izz)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_Ixx)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_Iyy)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_g)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_m;  /* m */
         const real_t out1_ = p_a;  /* a */
         const real_t out2_ = p_hc;  /* hc */
@@ -1596,6 +1603,9 @@ int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = chaplygin_sleigh_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * CHAPLYGIN_SLEIGH_NX)]);
         status[k] = st;
@@ -1611,6 +1621,9 @@ int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = chaplygin_sleigh_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * CHAPLYGIN_SLEIGH_NHOL)], &velocity[((long)k * CHAPLYGIN_SLEIGH_NLAMBDA)]);
         status[k] = st;
@@ -1626,6 +1639,9 @@ int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const r
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = chaplygin_sleigh_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * CHAPLYGIN_SLEIGH_NY)]);
         status[k] = st;
@@ -1821,6 +1837,9 @@ int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     real_t vD[CHAPLYGIN_SLEIGH_ND];
     int i;
     int st;
+    for (i = 0; i < (CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+    }
     st = chaplygin_sleigh_velocity_completion(x, pw, vD);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (i = 0; i < (CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV); ++i) { x_out[i] = x[i]; }
@@ -2070,7 +2089,7 @@ int chaplygin_sleigh_initial_state(const real_t init[CHAPLYGIN_SLEIGH_NINIT], co
     int i;
     int st;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -2203,8 +2222,12 @@ int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CH
     int i;
     int k;
     int st;
+    if (done == NULL) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL))) {
+        return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
+    }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * CHAPLYGIN_SLEIGH_NX];
@@ -2289,9 +2312,13 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL)) {
+        return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

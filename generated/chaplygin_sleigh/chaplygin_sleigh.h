@@ -52,7 +52,7 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define CHAPLYGIN_SLEIGH_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define CHAPLYGIN_SLEIGH_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define CHAPLYGIN_SLEIGH_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define CHAPLYGIN_SLEIGH_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define CHAPLYGIN_SLEIGH_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[CHAPLYGIN_SLEIGH_NX] ------------------------------------------------------------------
@@ -297,19 +297,22 @@ int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX],
 /* chaplygin_sleigh_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int chaplygin_sleigh_rhs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *u, int u_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *xdot, int *status);
 
 /* chaplygin_sleigh_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int chaplygin_sleigh_residuals_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *holonomic, chaplygin_sleigh_real *velocity, int *status);
 
 /* chaplygin_sleigh_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int chaplygin_sleigh_outputs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -322,7 +325,8 @@ int chaplygin_sleigh_project(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX],
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * CHAPLYGIN_SLEIGH_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int chaplygin_sleigh_complete(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
 
@@ -335,7 +339,7 @@ void chaplygin_sleigh_initial_defaults(chaplygin_sleigh_real init[CHAPLYGIN_SLEI
  * then the height, the pitch and whatever else the contacts fix, by chaplygin_sleigh_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call chaplygin_sleigh_prepare first. Statuses:
- * CHAPLYGIN_SLEIGH_ERR_ARGUMENT (a value of init not finite), CHAPLYGIN_SLEIGH_ERR_NEWTON (the contacts cannot all
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), CHAPLYGIN_SLEIGH_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), CHAPLYGIN_SLEIGH_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * chaplygin_sleigh_residuals or chaplygin_sleigh_complete report. x_out is written only on success. */
@@ -368,7 +372,8 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const chaplygin_sle
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * CHAPLYGIN_SLEIGH_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done NULL, or s NULL for the predictor-corrector. */
 int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x0[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
                   const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, int steps, int stepper, chaplygin_sleigh_real *xs, int *done);
 
@@ -380,7 +385,8 @@ int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const chaplygin_sl
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). CHAPLYGIN_SLEIGH_ERR_STEPSIZE when the
  * step needed falls below CHAPLYGIN_SLEIGH_TOL_STEP max(1, |t|); CHAPLYGIN_SLEIGH_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int chaplygin_sleigh_adaptive(const chaplygin_sleigh_real x0[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                  chaplygin_sleigh_real t0, chaplygin_sleigh_real dt_out, int n_out, chaplygin_sleigh_real rtol, chaplygin_sleigh_real atol,
                  chaplygin_sleigh_real *h, chaplygin_sleigh_real *xs, int *done, long stats[3]);

@@ -461,6 +461,31 @@ int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART
         if (!(((FOURBAR_CART_TOL_PARAMETER*(t98*t98*t98)) + (t100*t93)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((FOURBAR_CART_TOL_PARAMETER + p_g) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_mc)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_xc)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_zc)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_Icx)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_Icy)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_Icz)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_wb)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_d)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_r)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_mw)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_Iwd)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_Iwa)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_xa)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_za)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_xd)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_zd)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_l1)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_l2)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_l3)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_m1)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_m2)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_m3)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_Ia)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_g)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - FOURBAR_CART_FABS(p_c1)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_mc;  /* mc */
         const real_t out1_ = p_xc;  /* xc */
         const real_t out2_ = p_zc;  /* zc */
@@ -5274,6 +5299,9 @@ int fourbar_cart_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = fourbar_cart_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * FOURBAR_CART_NX)]);
         status[k] = st;
@@ -5289,6 +5317,9 @@ int fourbar_cart_residuals_batch(int n, const real_t *x, int x_stride, const rea
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = fourbar_cart_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * FOURBAR_CART_NHOL)], &velocity[((long)k * FOURBAR_CART_NLAMBDA)]);
         status[k] = st;
@@ -5304,6 +5335,9 @@ int fourbar_cart_outputs_batch(int n, const real_t *x, int x_stride, const real_
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = fourbar_cart_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * FOURBAR_CART_NY)]);
         status[k] = st;
@@ -5499,6 +5533,9 @@ int fourbar_cart_complete(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURB
     real_t vD[FOURBAR_CART_ND];
     int i;
     int st;
+    for (i = 0; i < (FOURBAR_CART_NQ + FOURBAR_CART_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return FOURBAR_CART_ERR_ARGUMENT; }
+    }
     st = fourbar_cart_velocity_completion(x, pw, vD);
     if (st != FOURBAR_CART_OK) { return st; }
     for (i = 0; i < (FOURBAR_CART_NQ + FOURBAR_CART_NV); ++i) { x_out[i] = x[i]; }
@@ -5755,7 +5792,7 @@ int fourbar_cart_initial_state(const real_t init[FOURBAR_CART_NINIT], const real
     int i;
     int st;
     for (i = 0; i < FOURBAR_CART_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return FOURBAR_CART_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return FOURBAR_CART_ERR_ARGUMENT; }
     }
     for (i = 0; i < FOURBAR_CART_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -5918,8 +5955,12 @@ int fourbar_cart_integrate(fourbar_cart_abm_state *s, const real_t x0[FOURBAR_CA
     int i;
     int k;
     int st;
+    if (done == NULL) { return FOURBAR_CART_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return FOURBAR_CART_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return FOURBAR_CART_ERR_ARGUMENT;
+    }
     for (i = 0; i < FOURBAR_CART_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * FOURBAR_CART_NX];
@@ -6004,9 +6045,13 @@ int fourbar_cart_adaptive(const real_t x0[FOURBAR_CART_NX], const real_t u[FOURB
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return FOURBAR_CART_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return FOURBAR_CART_ERR_ARGUMENT;
     }
     for (i = 0; i < FOURBAR_CART_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -53,7 +53,7 @@ typedef double fourbar_cart_real;
 #define FOURBAR_CART_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define FOURBAR_CART_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define FOURBAR_CART_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define FOURBAR_CART_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define FOURBAR_CART_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define FOURBAR_CART_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[FOURBAR_CART_NX] ------------------------------------------------------------------
@@ -574,19 +574,22 @@ int fourbar_cart_outputs(const fourbar_cart_real x[FOURBAR_CART_NX], const fourb
 /* fourbar_cart_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int fourbar_cart_rhs_batch(int n, const fourbar_cart_real *x, int x_stride, const fourbar_cart_real *u, int u_stride, const fourbar_cart_real *pw, int pw_stride, fourbar_cart_real *xdot, int *status);
 
 /* fourbar_cart_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int fourbar_cart_residuals_batch(int n, const fourbar_cart_real *x, int x_stride, const fourbar_cart_real *pw, int pw_stride, fourbar_cart_real *holonomic, fourbar_cart_real *velocity, int *status);
 
 /* fourbar_cart_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int fourbar_cart_outputs_batch(int n, const fourbar_cart_real *x, int x_stride, const fourbar_cart_real *pw, int pw_stride, fourbar_cart_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -599,7 +602,8 @@ int fourbar_cart_project(const fourbar_cart_real x[FOURBAR_CART_NX], const fourb
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * FOURBAR_CART_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * FOURBAR_CART_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int fourbar_cart_complete(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real x_out[FOURBAR_CART_NX]);
 
@@ -614,7 +618,7 @@ void fourbar_cart_initial_defaults(fourbar_cart_real init[FOURBAR_CART_NINIT]);
  * closes in the assembly of the nominal angles (e.g. a four-bar's elbow up or down): the angles
  * th1 are walked from their nominal values to init's in steps of at most 0.05, projecting after each. It is the
  * solve mmsgen's Python API and command line use. Call fourbar_cart_prepare first. Statuses:
- * FOURBAR_CART_ERR_ARGUMENT (a value of init not finite), FOURBAR_CART_ERR_NEWTON (the contacts cannot all
+ * FOURBAR_CART_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), FOURBAR_CART_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), FOURBAR_CART_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * fourbar_cart_residuals or fourbar_cart_complete report. x_out is written only on success. */
@@ -647,7 +651,8 @@ int fourbar_cart_abm_step(fourbar_cart_abm_state *s, const fourbar_cart_real x[F
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * FOURBAR_CART_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * FOURBAR_CART_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done, u NULL, or s NULL for the predictor-corrector. */
 int fourbar_cart_integrate(fourbar_cart_abm_state *s, const fourbar_cart_real x0[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN],
                   const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real h, int steps, int stepper, fourbar_cart_real *xs, int *done);
 
@@ -659,7 +664,8 @@ int fourbar_cart_integrate(fourbar_cart_abm_state *s, const fourbar_cart_real x0
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). FOURBAR_CART_ERR_STEPSIZE when the
  * step needed falls below FOURBAR_CART_TOL_STEP max(1, |t|); FOURBAR_CART_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int fourbar_cart_adaptive(const fourbar_cart_real x0[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
                  fourbar_cart_real t0, fourbar_cart_real dt_out, int n_out, fourbar_cart_real rtol, fourbar_cart_real atol,
                  fourbar_cart_real *h, fourbar_cart_real *xs, int *done, long stats[3]);

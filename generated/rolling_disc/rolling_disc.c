@@ -157,6 +157,9 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
         if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - ROLLING_DISC_FABS(p_r)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - ROLLING_DISC_FABS(p_m)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - ROLLING_DISC_FABS(p_g)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_r;  /* r */
         const real_t out1_ = p_m;  /* m */
         const real_t out2_ = p_g;  /* g */
@@ -1172,6 +1175,9 @@ int rolling_disc_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = rolling_disc_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * ROLLING_DISC_NX)]);
         status[k] = st;
@@ -1187,6 +1193,9 @@ int rolling_disc_residuals_batch(int n, const real_t *x, int x_stride, const rea
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = rolling_disc_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[(long)k], &velocity[((long)k * ROLLING_DISC_NLAMBDA)]);
         status[k] = st;
@@ -1202,6 +1211,9 @@ int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = rolling_disc_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * ROLLING_DISC_NY)]);
         status[k] = st;
@@ -1397,6 +1409,9 @@ int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLI
     real_t vD[ROLLING_DISC_ND];
     int i;
     int st;
+    for (i = 0; i < (ROLLING_DISC_NQ + ROLLING_DISC_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }
+    }
     st = rolling_disc_velocity_completion(x, pw, vD);
     if (st != ROLLING_DISC_OK) { return st; }
     for (i = 0; i < (ROLLING_DISC_NQ + ROLLING_DISC_NV); ++i) { x_out[i] = x[i]; }
@@ -1625,7 +1640,7 @@ int rolling_disc_initial_state(const real_t init[ROLLING_DISC_NINIT], const real
     int i;
     int st;
     for (i = 0; i < ROLLING_DISC_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return ROLLING_DISC_ERR_ARGUMENT; }
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -1760,8 +1775,12 @@ int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DI
     int i;
     int k;
     int st;
+    if (done == NULL) { return ROLLING_DISC_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return ROLLING_DISC_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL))) {
+        return ROLLING_DISC_ERR_ARGUMENT;
+    }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * ROLLING_DISC_NX];
@@ -1846,9 +1865,13 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL)) {
+        return ROLLING_DISC_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return ROLLING_DISC_ERR_ARGUMENT;
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -53,7 +53,7 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define ROLLING_DISC_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define ROLLING_DISC_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define ROLLING_DISC_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define ROLLING_DISC_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define ROLLING_DISC_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[ROLLING_DISC_NX] ------------------------------------------------------------------
@@ -267,19 +267,22 @@ int rolling_disc_outputs(const rolling_disc_real x[ROLLING_DISC_NX], const rolli
 /* rolling_disc_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int rolling_disc_rhs_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *u, int u_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *xdot, int *status);
 
 /* rolling_disc_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int rolling_disc_residuals_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *holonomic, rolling_disc_real *velocity, int *status);
 
 /* rolling_disc_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int rolling_disc_outputs_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -292,7 +295,8 @@ int rolling_disc_project(const rolling_disc_real x[ROLLING_DISC_NX], const rolli
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * ROLLING_DISC_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * ROLLING_DISC_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int rolling_disc_complete(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX]);
 
@@ -305,7 +309,7 @@ void rolling_disc_initial_defaults(rolling_disc_real init[ROLLING_DISC_NINIT]);
  * then the height and whatever else the contacts fix, by rolling_disc_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call rolling_disc_prepare first. Statuses:
- * ROLLING_DISC_ERR_ARGUMENT (a value of init not finite), ROLLING_DISC_ERR_NEWTON (the contacts cannot all
+ * ROLLING_DISC_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), ROLLING_DISC_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), ROLLING_DISC_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * rolling_disc_residuals or rolling_disc_complete report. x_out is written only on success. */
@@ -338,7 +342,8 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const rolling_disc_real x[R
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * ROLLING_DISC_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * ROLLING_DISC_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done NULL, or s NULL for the predictor-corrector. */
 int rolling_disc_integrate(rolling_disc_abm_state *s, const rolling_disc_real x0[ROLLING_DISC_NX], const rolling_disc_real u[1],
                   const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real h, int steps, int stepper, rolling_disc_real *xs, int *done);
 
@@ -350,7 +355,8 @@ int rolling_disc_integrate(rolling_disc_abm_state *s, const rolling_disc_real x0
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). ROLLING_DISC_ERR_STEPSIZE when the
  * step needed falls below ROLLING_DISC_TOL_STEP max(1, |t|); ROLLING_DISC_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int rolling_disc_adaptive(const rolling_disc_real x0[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
                  rolling_disc_real t0, rolling_disc_real dt_out, int n_out, rolling_disc_real rtol, rolling_disc_real atol,
                  rolling_disc_real *h, rolling_disc_real *xs, int *done, long stats[3]);

@@ -285,6 +285,22 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         if (!(((SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40)) + (t42*t44)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER + p_kw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER + p_g) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_mb)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Ibx)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Iby)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Ibz)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_l)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_hb)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_mr)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_hr)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Jrd)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Jr)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_mw)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Jwd)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_Jw)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_sw)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_kw)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - SNAKEBOARD_FABS(p_g)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_mb;  /* mb */
         const real_t out1_ = p_Ibx;  /* Ibx */
         const real_t out2_ = p_Iby;  /* Iby */
@@ -2980,6 +2996,9 @@ int snakeboard_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, 
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = snakeboard_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * SNAKEBOARD_NX)]);
         status[k] = st;
@@ -2995,6 +3014,9 @@ int snakeboard_residuals_batch(int n, const real_t *x, int x_stride, const real_
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = snakeboard_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * SNAKEBOARD_NHOL)], &velocity[((long)k * SNAKEBOARD_NLAMBDA)]);
         status[k] = st;
@@ -3010,6 +3032,9 @@ int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t 
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = snakeboard_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * SNAKEBOARD_NY)]);
         status[k] = st;
@@ -3205,6 +3230,9 @@ int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
     real_t vD[SNAKEBOARD_ND];
     int i;
     int st;
+    for (i = 0; i < (SNAKEBOARD_NQ + SNAKEBOARD_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }
+    }
     st = snakeboard_velocity_completion(x, pw, vD);
     if (st != SNAKEBOARD_OK) { return st; }
     for (i = 0; i < (SNAKEBOARD_NQ + SNAKEBOARD_NV); ++i) { x_out[i] = x[i]; }
@@ -3459,7 +3487,7 @@ int snakeboard_initial_state(const real_t init[SNAKEBOARD_NINIT], const real_t p
     int i;
     int st;
     for (i = 0; i < SNAKEBOARD_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return SNAKEBOARD_ERR_ARGUMENT; }
     }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -3599,8 +3627,12 @@ int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX]
     int i;
     int k;
     int st;
+    if (done == NULL) { return SNAKEBOARD_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return SNAKEBOARD_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return SNAKEBOARD_ERR_ARGUMENT;
+    }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * SNAKEBOARD_NX];
@@ -3685,9 +3717,13 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return SNAKEBOARD_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return SNAKEBOARD_ERR_ARGUMENT;
     }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -53,7 +53,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define SNAKEBOARD_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define SNAKEBOARD_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define SNAKEBOARD_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define SNAKEBOARD_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define SNAKEBOARD_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[SNAKEBOARD_NX] ------------------------------------------------------------------
@@ -395,19 +395,22 @@ int snakeboard_outputs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_
 /* snakeboard_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int snakeboard_rhs_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *u, int u_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *xdot, int *status);
 
 /* snakeboard_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int snakeboard_residuals_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *holonomic, snakeboard_real *velocity, int *status);
 
 /* snakeboard_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int snakeboard_outputs_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -420,7 +423,8 @@ int snakeboard_project(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * SNAKEBOARD_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * SNAKEBOARD_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int snakeboard_complete(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX]);
 
@@ -433,7 +437,7 @@ void snakeboard_initial_defaults(snakeboard_real init[SNAKEBOARD_NINIT]);
  * then the height, the pitch and whatever else the contacts fix, by snakeboard_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call snakeboard_prepare first. Statuses:
- * SNAKEBOARD_ERR_ARGUMENT (a value of init not finite), SNAKEBOARD_ERR_NEWTON (the contacts cannot all
+ * SNAKEBOARD_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), SNAKEBOARD_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), SNAKEBOARD_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * snakeboard_residuals or snakeboard_complete report. x_out is written only on success. */
@@ -466,7 +470,8 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const snakeboard_real x[SNAKEBO
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * SNAKEBOARD_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * SNAKEBOARD_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done, u NULL, or s NULL for the predictor-corrector. */
 int snakeboard_integrate(snakeboard_abm_state *s, const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
                   const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, int steps, int stepper, snakeboard_real *xs, int *done);
 
@@ -478,7 +483,8 @@ int snakeboard_integrate(snakeboard_abm_state *s, const snakeboard_real x0[SNAKE
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). SNAKEBOARD_ERR_STEPSIZE when the
  * step needed falls below SNAKEBOARD_TOL_STEP max(1, |t|); SNAKEBOARD_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int snakeboard_adaptive(const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
                  snakeboard_real t0, snakeboard_real dt_out, int n_out, snakeboard_real rtol, snakeboard_real atol,
                  snakeboard_real *h, snakeboard_real *xs, int *done, long stats[3]);

@@ -250,6 +250,17 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_mb)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_l)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Ibx)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Iby)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Ibz)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_d)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_r)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_mw)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Iwd)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Iwa)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_g)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         const real_t out0_ = p_mb;  /* mb */
         const real_t out1_ = p_l;  /* l */
         const real_t out2_ = p_Ibx;  /* Ibx */
@@ -2036,6 +2047,9 @@ int two_wheeled_robot_rhs_batch(int n, const real_t *x, int x_stride, const real
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (u == NULL) || (u_stride < 0) || (pw == NULL) || (pw_stride < 0) || (xdot == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = two_wheeled_robot_rhs(&x[(long)k * x_stride], &u[(long)k * u_stride], &pw[(long)k * pw_stride], &xdot[((long)k * TWO_WHEELED_ROBOT_NX)]);
         status[k] = st;
@@ -2051,6 +2065,9 @@ int two_wheeled_robot_residuals_batch(int n, const real_t *x, int x_stride, cons
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (holonomic == NULL) || (velocity == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = two_wheeled_robot_residuals(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &holonomic[((long)k * TWO_WHEELED_ROBOT_NHOL)], &velocity[((long)k * TWO_WHEELED_ROBOT_NLAMBDA)]);
         status[k] = st;
@@ -2066,6 +2083,9 @@ int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const 
 {
     int k;
     int failed = 0;
+    if ((n < 0) || (status == NULL) || (x == NULL) || (x_stride < 0) || (pw == NULL) || (pw_stride < 0) || (y == NULL)) {
+        return -1;
+    }
     for (k = 0; k < n; ++k) {
         const int st = two_wheeled_robot_outputs(&x[(long)k * x_stride], &pw[(long)k * pw_stride], &y[((long)k * TWO_WHEELED_ROBOT_NY)]);
         status[k] = st;
@@ -2261,6 +2281,9 @@ int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     real_t vD[TWO_WHEELED_ROBOT_ND];
     int i;
     int st;
+    for (i = 0; i < (TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV); ++i) {     /* a position is no argument of v_D: checked here */
+        if (!((x[i] - x[i]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+    }
     st = two_wheeled_robot_velocity_completion(x, pw, vD);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (i = 0; i < (TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV); ++i) { x_out[i] = x[i]; }
@@ -2508,7 +2531,7 @@ int two_wheeled_robot_initial_state(const real_t init[TWO_WHEELED_ROBOT_NINIT], 
     int i;
     int st;
     for (i = 0; i < TWO_WHEELED_ROBOT_NINIT; ++i) {
-        if (!((init[i] - init[i]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+        if (!((init[i] <= 1000000.0) && (init[i] >= -1000000.0))) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x[i] = 0.0; }
     /* the attitude, then the position on the ground: x forward, y left */
@@ -2645,8 +2668,12 @@ int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[
     int i;
     int k;
     int st;
+    if (done == NULL) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
     *done = 0;
-    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0))) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+    if (((stepper != 0) && (stepper != 1)) || (steps < 0) || (!((h - h) == 0.0)) || (xs == NULL) || (x0 == NULL)
+        || (pw == NULL) || ((stepper == 1) && (s == NULL)) || (u == NULL)) {
+        return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
+    }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
         const real_t *x = &xs[(long)k * TWO_WHEELED_ROBOT_NX];
@@ -2731,9 +2758,13 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     int i;
     int st;
     int next = 1;
+    if ((done == NULL) || (h == NULL) || (xs == NULL) || (x0 == NULL) || (pw == NULL) || (stats == NULL) || (u == NULL)) {
+        return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
+    }
     *done = 0;
     if ((n_out < 0) || (!(dt_out > 0.0)) || (!((dt_out - dt_out) == 0.0)) || (!(rtol > 0.0))
-        || (!(atol >= 0.0)) || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
+        || (!((rtol - rtol) == 0.0)) || (!(atol >= 0.0)) || (!((atol - atol) == 0.0))
+        || (!((t0 - t0) == 0.0)) || (!(*h >= 0.0)) || (!((*h - *h) == 0.0))) {
         return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { x[i] = x0[i]; xs[i] = x0[i]; }

@@ -53,7 +53,7 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define TWO_WHEELED_ROBOT_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define TWO_WHEELED_ROBOT_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define TWO_WHEELED_ROBOT_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping): the loader's checks, made by prepare for every parameter set */
+#define TWO_WHEELED_ROBOT_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define TWO_WHEELED_ROBOT_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 
 /* ---- state x[TWO_WHEELED_ROBOT_NX] ------------------------------------------------------------------
@@ -356,19 +356,22 @@ int two_wheeled_robot_outputs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_N
 /* two_wheeled_robot_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int two_wheeled_robot_rhs_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *u, int u_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *xdot, int *status);
 
 /* two_wheeled_robot_residuals over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (holonomic, velocity) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int two_wheeled_robot_residuals_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *holonomic, two_wheeled_robot_real *velocity, int *status);
 
 /* two_wheeled_robot_outputs over n points, for sweeps: row k of each input (x, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (y) starts at k times its size and status[k] is that row's
- * return value. Returns the number of rows that failed. */
+ * return value. Returns the number of rows that failed, or -1, with nothing computed, for n < 0, a
+ * negative stride or a NULL array. */
 int two_wheeled_robot_outputs_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *y, int *status);
 
 /* Put a state back on the contact manifold: normalise the quaternion, then Newton iterations on the
@@ -381,7 +384,8 @@ int two_wheeled_robot_project(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_N
 /* Complete a state given by its independent velocities: x_out is x with the dependent velocities
  * v_D = -C_D^-1 C_I nu (eq. 11) at x's configuration (project first: on the contact manifold).
  * TWO_WHEELED_ROBOT_ERR_SINGULAR where nu does not determine them (the block C_D near singular, e.g. a
- * bicycle's steer near the angle where its front wheel rolls about the rear contact). x_out may
+ * bicycle's steer near the angle where its front wheel rolls about the rear contact);
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int two_wheeled_robot_complete(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
 
@@ -394,7 +398,7 @@ void two_wheeled_robot_initial_defaults(two_wheeled_robot_real init[TWO_WHEELED_
  * then the height and whatever else the contacts fix, by two_wheeled_robot_project from the
  * mean contact height, and the dependent velocities from the independent ones (eq. 11). It is the
  * solve mmsgen's Python API and command line use. Call two_wheeled_robot_prepare first. Statuses:
- * TWO_WHEELED_ROBOT_ERR_ARGUMENT (a value of init not finite), TWO_WHEELED_ROBOT_ERR_NEWTON (the contacts cannot all
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT (a value of init not finite or beyond 1e+06 in magnitude), TWO_WHEELED_ROBOT_ERR_NEWTON (the contacts cannot all
  * be brought onto the ground from this attitude and these joint angles), TWO_WHEELED_ROBOT_ERR_SINGULAR (the
  * independent velocities do not determine the others at this configuration), or what
  * two_wheeled_robot_residuals or two_wheeled_robot_complete report. x_out is written only on success. */
@@ -427,7 +431,8 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const two_wheeled
  * corrector, whose history s carries over from call to call: initialise it once with abm_init; RK4
  * ignores it). xs holds (steps + 1) * NX states, caller-owned: x0 first (x0 may be xs itself), then
  * each step's; *done counts the steps taken, so a status other than OK tells where it stopped.
- * TWO_WHEELED_ROBOT_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite. */
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT, and nothing written: a stepper other than 0 or 1, steps < 0, h not finite,
+ * xs, x0, pw, done, u NULL, or s NULL for the predictor-corrector. */
 int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x0[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
                   const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, int steps, int stepper, two_wheeled_robot_real *xs, int *done);
 
@@ -439,7 +444,8 @@ int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const two_wheele
  * and its rate) and, on return, the step the controller would take next; *done counts the outputs
  * written; stats = (accepted steps, rejected steps, rhs evaluations). TWO_WHEELED_ROBOT_ERR_STEPSIZE when the
  * step needed falls below TWO_WHEELED_ROBOT_TOL_STEP max(1, |t|); TWO_WHEELED_ROBOT_ERR_ARGUMENT for n_out < 0,
- * dt_out <= 0, rtol <= 0, atol < 0 or a value that is not finite. */
+ * dt_out <= 0, rtol <= 0, atol < 0, a value that is not finite (rtol and atol included) or a NULL
+ * pointer. */
 int two_wheeled_robot_adaptive(const two_wheeled_robot_real x0[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
                  two_wheeled_robot_real t0, two_wheeled_robot_real dt_out, int n_out, two_wheeled_robot_real rtol, two_wheeled_robot_real atol,
                  two_wheeled_robot_real *h, two_wheeled_robot_real *xs, int *done, long stats[3]);

@@ -19,6 +19,7 @@ import sympy as sp
 
 from .. import __version__
 from .. import layout
+from ..model.validity import MAX_VALUE
 from ..dynamics import STATUS, STATUS_DOC, Dynamics, Function, Quantity
 from ..tolerances import DOC as TOL_DOC
 from ..tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER, VALUES
@@ -497,7 +498,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         scaled=lambda name, v: scaled(name, v, suffix),
         scaled_sum=lambda terms, array: " + ".join(
             scaled(f"{array}[{m}]", v, suffix) for m, v in terms if v != 0),
-        math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))],
+        math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))], max_value=MAX_VALUE,
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
     )
     env = environment()

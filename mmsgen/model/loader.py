@@ -28,6 +28,7 @@ from .. import layout
 from ..files import FileProblem, read_bounded
 from .expr import ExprError, float_value, parse_expr
 from .fixed import merge_fixed
+from .validity import MAX_VALUE
 from .schema import Body, Contact, Coupling, Derived, Frame, Joint, Loop, Model, Output, Parameter
 
 __all__ = ["ModelError", "load_model", "read_yaml"]
@@ -78,7 +79,7 @@ class _Doc:
         raise ModelError(self.file, line, col, field_name(path), message)
 
 
-MAX_FIELD = 1e6      # the largest magnitude of a field at the defaults (a mass of 9e16 kg is a typo or a 1/0)
+MAX_FIELD = MAX_VALUE   # the largest magnitude of a field at the defaults (a mass of 9e16 kg is a typo or a 1/0)
 MAX_NODES = 100_000   # entries of a model or scenario file, counted as they are parsed
 
 
@@ -337,9 +338,13 @@ def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
             value = _numeric(value_expr, {})
         except (ValueError, TypeError):
             rd.fail(vpath, "a parameter's default must be a real number")
-        if not math.isfinite(value) or abs(value) > 1e12:
-            rd.fail(vpath, f"default value {value} is not a finite number of sensible size")
-        value = float(overrides.get(pname, value))
+        if not math.isfinite(value) or abs(value) > MAX_VALUE:
+            rd.fail(vpath, f"default value {value:.6g} is not a finite number of at most {MAX_VALUE:g} in magnitude")
+        if pname in overrides:
+            value = float(overrides[pname])
+            if not math.isfinite(value) or abs(value) > MAX_VALUE:
+                rd.fail(vpath, f"the value given, {value:.6g}, is not a finite number of at most {MAX_VALUE:g} "
+                               "in magnitude")
         parameters.append(Parameter(pname, sym, value, unit, desc))
         rd.symbols[pname] = sym
         defaults[sym] = sp.Float(value, 17)

@@ -16,6 +16,9 @@ from ..tolerances import TOL_PARAMETER as TOL      # relative: what rounding may
 from .schema import Model
 
 
+MAX_VALUE = 1e6    # |value| of every parameter and field in SI units (kg, m, kg m^2, rad): docs/security.md
+
+
 def _minors(A) -> list:
     """The seven principal minors of a symmetric 3 x 3 matrix, with their order."""
     out = [(A[i][i], 1) for i in range(3)]
@@ -58,4 +61,21 @@ def conditions(model: Model) -> list[sp.Expr]:
                 out += [crown + TOL * radius, radius - crown]
     out.append(sp.sympify(model.gravity) + TOL)                      # g >= 0 (its magnitude, along -up)
     out.append(sp.cos(model.ground.incline))                         # |incline| < pi/2
+    out += [MAX_VALUE - sp.Abs(p.symbol) for p in model.parameters]   # the loader's bound, for any values
     return list(dict.fromkeys(e for e in map(sp.sympify, out) if e.free_symbols))
+
+
+def failing(model: Model, values: dict) -> list[sp.Expr]:
+    """The conditions that do not hold, evaluated in double precision as <prefix>_prepare evaluates
+    them, at ``values`` (symbol -> float of every parameter and derived quantity, Model.values):
+    a mass of 1e-300 kg is positive, but its inertia's determinant underflows to zero."""
+    from .expr import float_value
+    out = []
+    for expr in conditions(model):
+        try:
+            ok = float_value(expr, values) > 0
+        except (ValueError, OverflowError, ZeroDivisionError):
+            ok = False
+        if not ok:
+            out.append(expr)
+    return out

@@ -65,6 +65,64 @@ int main(int argc, char **argv)
     if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "integrate took h = NaN (%d)\n", st); return 12; }
     untouched("integrate(h NaN)", st, xs, N(xs));
 
+    /* every argument documented is checked (issue 33, item 7) */
+    st = F(integrate)(&s, good, u, p, (real)1e-3, 2, 0, NULL, &done);
+    if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "integrate took xs = NULL (%d)\n", st); return 12; }
+    st = F(integrate)(NULL, good, u, p, (real)1e-3, 2, 1, xs, &done);
+    if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "integrate took s = NULL for the predictor-corrector (%d)\n", st); return 12; }
+    st = F(integrate)(&s, good, u, p, (real)1e-3, 2, 0, xs, NULL);
+    if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "integrate took done = NULL (%d)\n", st); return 12; }
+    untouched("integrate(NULL)", st, xs, N(xs));
+    {
+        real h = (real)0;
+        long stats[3] = {-1, -1, -1};
+        const real inf = (real)INFINITY;
+        fill(xs, N(xs));
+        st = F(adaptive)(good, u, p, (real)0, (real)1e-2, 2, inf, (real)1e-8, &h, xs, &done, stats);
+        if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "adaptive took rtol = inf (%d)\n", st); return 12; }
+        untouched("adaptive(rtol inf)", st, xs, N(xs));
+        st = F(adaptive)(good, u, p, (real)0, (real)1e-2, 2, (real)1e-8, inf, &h, xs, &done, stats);
+        if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "adaptive took atol = inf (%d)\n", st); return 12; }
+        untouched("adaptive(atol inf)", st, xs, N(xs));
+        st = F(adaptive)(good, u, p, (real)0, (real)1e-2, 2, (real)1e-8, (real)1e-8, &h, xs, NULL, stats);
+        if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "adaptive took done = NULL (%d)\n", st); return 12; }
+        /* complete: a position that is not finite (no argument of v_D, so it was passed through) */
+        for (i = 0; i < M(NX); ++i) bad[i] = good[i];
+        bad[M(X_POS_X)] = inf;
+        fill(xn, M(NX));
+        st = F(complete)(bad, p, xn);
+        if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "complete took an infinite position (%d)\n", st); return 12; }
+        untouched("complete(position inf)", st, xn, M(NX));
+        /* a batch with a negative stride or a NULL array reads nothing and computes nothing */
+        fill(outs, N(outs));
+        status[0] = status[1] = 99;
+        if (F(rhs_batch)(2, good, -M(NX), u, 0, p, 0, outs, status) != -1 || status[0] != 99) {
+            fprintf(stderr, "rhs_batch took a negative stride\n"); return 12;
+        }
+        if (F(rhs_batch)(2, good, M(NX), u, 0, p, 0, NULL, status) != -1 || F(rhs_batch)(-1, good, 0, u, 0, p, 0, outs, status) != -1) {
+            fprintf(stderr, "rhs_batch took a NULL output or n < 0\n"); return 12;
+        }
+        untouched("rhs_batch(stride -NX)", M(ERR_ARGUMENT), outs, N(outs));
+        /* prepare and initial_state refuse a value beyond the loader's bound (|value| <= 1e6) */
+        if (M(NP) > 0) {
+            for (i = 0; i < M(NP); ++i) pbad[i] = p0[i];
+            pbad[0] = (real)2e6;
+            fill(pw2, M(NPW));
+            st = F(prepare)(pbad, pw2);
+            if (st != M(ERR_PARAMETER)) { fprintf(stderr, "prepare took a parameter of 2e6 (%d)\n", st); return 12; }
+            untouched("prepare(2e6)", st, pw2, M(NPW));
+        }
+        {
+            real init[M(NINIT)];
+            F(initial_defaults)(init);
+            init[0] = (real)2e6;
+            fill(xn, M(NX));
+            st = F(initial_state)(init, p, xn);
+            if (st != M(ERR_ARGUMENT)) { fprintf(stderr, "initial_state took a value of 2e6 (%d)\n", st); return 12; }
+            untouched("initial_state(2e6)", st, xn, M(NX));
+        }
+    }
+
     /* a warm predictor-corrector history, and the next good step of an undisturbed run */
     F(abm_init)(&s);
     for (k = 0; k < 6; ++k) {
