@@ -316,13 +316,14 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     api.steps_for(t_end, dt)
     if rtol is not None and not (0 < rtol < 1) or atol is not None and (rtol is None or not atol >= 0):
         raise click.UsageError("--rtol must lie in (0, 1), and --atol (with --rtol) must be >= 0")
+    given = assignments(initial, "-i")                # every value checked before any work
+    given_inputs = assignments(inputs, "-u")
     model, cm, p = _open(model_path, quiet, params)
-    given = assignments(initial, "-i")
     x0 = cm.initial_state(given, p)
     for warning in cm.initial_adjustments(given, x0, p):      # never a value silently not taken
         click.echo(f"mmsgen: warning: -i {warning}", err=True)
     u = np.zeros(cm.nin)
-    for name, value in assignments(inputs, "-u").items():
+    for name, value in given_inputs.items():
         names = cm.meta["inputs"]
         if name not in names:
             raise api.UsageError(f"unknown input '{name}' (inputs: {', '.join(names)})")
@@ -719,7 +720,7 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
     model, cm, _ = _open(model_path, quiet)
     sw.check(study, cm)
     spec = sw.ModelSpec.of(cm)
-    n_items = len(study.tasks())
+    n_items = study.n_tasks()
     what = "points" if study.mode == "eig" else "runs"
     prog = Progress(quiet)
     last = [0.0]
@@ -729,29 +730,33 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
         if done == total or now - last[0] > 1.0:
             last[0] = now
             prog.say(f"  sweep          {done}/{total} {what} ({100 * done / total:.0f} %), {now:.1f} s")
-    if serial:
-        outcome = sw.run_serial(spec, study, batch_size, progress)
-    else:
-        client = sw.connect(scheduler, workers, connect_timeout, tls=tls, dashboard=dashboard)
-        try:
-            outcome = sw.run_dask(spec, study, client, batch_size, progress)
-        finally:
-            cluster = client.cluster
-            client.close()
-            if cluster is not None and not scheduler:
-                cluster.close()
-    cols = sw.table(study, outcome)
-    path = sw.write_table(cols, sw.metadata(cm, study), out_path)
+    stream = sw.TableStream(study, out_path, sw.metadata(cm, study))     # results to disk as they come
+    try:
+        if serial:
+            outcome = sw.run_serial(spec, study, batch_size, progress, sink=stream.add)
+        else:
+            client = sw.connect(scheduler, workers, connect_timeout, tls=tls, dashboard=dashboard)
+            try:
+                outcome = sw.run_dask(spec, study, client, batch_size, progress, sink=stream.add)
+            finally:
+                cluster = client.cluster
+                client.close()
+                if cluster is not None and not scheduler:
+                    cluster.close()
+    except BaseException:
+        stream.discard()
+        raise
+    path, rows, value = stream.finish()
     if plot_path:
         from .analysis import plots
-        points, value = sw.per_point(cols, study)
+        points = sorted(value)
         label = "width of the stable speed range" if study.mode == "eig" else "fraction of runs that stayed up"
         units = {name: unit for name, _, unit in cm.meta["params"]}
         axes = [(f"{name} ({units[name]})" if units.get(name) else name, vals) for name, vals in study.grid]
         plots.sweep_figure(axes, [value[pt] for pt in points], plot_path, label, title=model.name)
     rate = outcome.evaluations / outcome.seconds if outcome.seconds > 0 else float("nan")
     prog.say(f"  {n_items} {what} in {outcome.seconds:.2f} s on {outcome.workers} worker(s): "
-             f"{rate:,.0f} rhs evaluations/s; wrote {path} ({len(cols['point'])} rows)"
+             f"{rate:,.0f} rhs evaluations/s; wrote {path} ({rows} rows)"
              + (f" and {plot_path}" if plot_path else ""))
 
 

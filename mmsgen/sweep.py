@@ -111,11 +111,30 @@ class Study:
         combos = itertools.product(*[vals for _, vals in self.grid]) if self.grid else [()]
         return [(i, {**self.params, **dict(zip(names, c))}) for i, c in enumerate(combos)]
 
-    def tasks(self) -> list:
-        """The units of work: a grid point (eig) or a (grid point, sample) pair."""
+    def n_points(self) -> int:
+        return math.prod(len(values) for _, values in self.grid)
+
+    def point(self, index: int) -> dict:
+        """The parameters of grid point ``index`` (the last axis varying fastest), made on demand."""
+        pars, rest = {}, index
+        for name, values in reversed(self.grid):
+            rest, k = divmod(rest, len(values))
+            pars[name] = values[k]
+        return {**self.params, **dict(reversed(list(pars.items())))}
+
+    def n_tasks(self) -> int:
+        return self.n_points() * (1 if self.mode == "eig" else self.samples)
+
+    def task(self, j: int) -> tuple:
+        """Unit of work ``j``: a grid point (eig) or a (grid point, sample) pair, in table order."""
         if self.mode == "eig":
-            return [(i, pars, None) for i, pars in self.points()]
-        return [(i, pars, k) for i, pars in self.points() for k in range(self.samples)]
+            return (j, self.point(j), None)
+        i, k = divmod(j, self.samples)
+        return (i, self.point(i), k)
+
+    def tasks(self, start: int = 0, stop: int | None = None) -> list:
+        """The units of work ``start`` to ``stop`` (default: all), made on demand."""
+        return [self.task(j) for j in range(start, self.n_tasks() if stop is None else stop)]
 
     def describe(self) -> dict:
         return {"mode": self.mode, "grid": [[n, list(v)] for n, v in self.grid], "params": self.params,
@@ -125,7 +144,7 @@ class Study:
                 "bound": self.bound, "bound_output": self.bound_output}
 
 
-MAX_ROWS = 100_000     # rows of one sweep's table: every result is held until the table is written
+MAX_ROWS = 1_000_000   # rows of one sweep's table (written as they come: TableStream; a spill of ~1 kB a row)
 
 
 def check_size(study: Study) -> None:
@@ -253,9 +272,12 @@ def simulate_sample(cm, study: Study, index, pars, sample) -> dict:
     return out
 
 
-def run_batch(spec: ModelSpec, study: Study, batch: list) -> list:
-    """A task: the points (or samples) of ``batch`` on this process's module."""
+def run_batch(spec: ModelSpec, study: Study, batch) -> list:
+    """A task: the points (or samples) of ``batch`` (a list of tasks, or a range of their indices,
+    so that a million-point study ships no million-entry list) on this process's module."""
     cm = compiled(spec)
+    if isinstance(batch, range):
+        batch = [study.task(j) for j in batch]
     if study.mode == "eig":
         return [eig_point(cm, i, pars, study.speeds) for i, pars, _ in batch]
     return [simulate_sample(cm, study, i, pars, k) for i, pars, k in batch]
@@ -264,13 +286,17 @@ def run_batch(spec: ModelSpec, study: Study, batch: list) -> list:
 # -- executors --------------------------------------------------------------------------------------
 
 
-def batches(items: list, size: int) -> list:
+def batches(items, size: int) -> list:
+    """``items`` (a list, or a range of task indices) in consecutive slices of ``size``."""
     return [items[k:k + size] for k in range(0, len(items), size)]
 
 
+MAX_BATCH = 2000         # tasks in one batch at most: a batch's results are what one process holds
+
+
 def default_batch_size(n_items: int, workers: int) -> int:
-    """Enough tasks to balance the load (8 per worker), and no more."""
-    return max(1, math.ceil(n_items / (8 * max(workers, 1))))
+    """Enough tasks to balance the load (8 per worker), and no more, nor more than MAX_BATCH."""
+    return max(1, min(MAX_BATCH, math.ceil(n_items / (8 * max(workers, 1)))))
 
 
 @dataclass
@@ -285,16 +311,23 @@ def _ordered(results):
     return sorted(results, key=lambda r: (r["index"], r.get("sample") or 0))
 
 
-def run_serial(spec: ModelSpec, study: Study, batch_size=None, progress=None) -> Outcome:
+def run_serial(spec: ModelSpec, study: Study, batch_size=None, progress=None, sink=None) -> Outcome:
+    """The study in this process. With ``sink`` (a callable of (batch number, results)), each
+    batch's results go to it as they are made and the Outcome holds none of them."""
     t0 = time.perf_counter()
-    items = study.tasks()
-    done, results = 0, []
-    for b in batches(items, batch_size or default_batch_size(len(items), 1)):
-        results += run_batch(spec, study, b)
+    items = range(study.n_tasks())
+    done, results, evaluations = 0, [], 0
+    for k, b in enumerate(batches(items, batch_size or default_batch_size(len(items), 1))):
+        part = run_batch(spec, study, b)
+        evaluations += sum(r["evaluations"] for r in part)
+        if sink is None:
+            results += part
+        else:
+            sink(k, part)
         done += len(b)
         if progress:
             progress(done, len(items))
-    return Outcome(_ordered(results), time.perf_counter() - t0, 1, sum(r["evaluations"] for r in results))
+    return Outcome(_ordered(results), time.perf_counter() - t0, 1, evaluations)
 
 
 def connect(scheduler=None, workers=None, timeout=10.0, tls: dict | None = None, dashboard: str | None = None):
@@ -333,46 +366,62 @@ def connect(scheduler=None, workers=None, timeout=10.0, tls: dict | None = None,
     with dask.config.set(routes):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                protocol="tls", security=security,
-                               dashboard_address=dashboard or "127.0.0.1:0", silence_logs=logging.ERROR)
+                               dashboard_address=dashboard or "127.0.0.1:0", silence_logs=logging.ERROR,
+                               scheduler_kwargs=None if dashboard else {"dashboard": False})
     return Client(cluster, security=security)
 
 
-def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=None) -> Outcome:
-    """The study on a dask.distributed Client: one task per batch; the spec is sent once to every
-    worker. A task lost with its worker is rerun by the scheduler; the results are ordered by
-    grid index, so the table does not depend on which worker ran what."""
+def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=None, sink=None) -> Outcome:
+    """The study on a dask.distributed Client: one task per batch (a range of task indices); the
+    spec is sent once to every worker. A task lost with its worker is rerun by the scheduler; the
+    results are ordered by grid index, so the table does not depend on which worker ran what.
+    With ``sink``, each batch's results go to it as the batch completes, with its number."""
     from distributed import as_completed
     n_workers = max(len(client.scheduler_info().get("workers", {})), 1)
-    items = study.tasks()
+    items = range(study.n_tasks())
     t0 = time.perf_counter()
     spec_f = client.scatter(spec, broadcast=True, hash=False)
     parts = batches(items, batch_size or default_batch_size(len(items), n_workers))
     futures = [client.submit(run_batch, spec_f, study, b, pure=False) for b in parts]
-    sizes = {f.key: len(b) for f, b in zip(futures, parts)}
-    done, results = 0, []
+    number = {f.key: k for k, f in enumerate(futures)}
+    done, results, evaluations, counted, seen = 0, [], 0, 0, set()
     for fut in as_completed(futures):
-        results += fut.result()
-        done += sizes[fut.key]
+        part = fut.result()
+        k = number[fut.key]
+        if k in seen or len(part) != len(parts[k]):
+            raise RuntimeError(f"sweep lost or duplicated work in batch {k}")
+        seen.add(k)
+        evaluations += sum(r["evaluations"] for r in part)
+        counted += len(part)
+        fut.release()
+        if sink is None:
+            results += part
+        else:
+            sink(k, part)
+        done += len(parts[k])
         if progress:
             progress(done, len(items))
-    seen = {(r["index"], r.get("sample")) for r in results}
-    if len(seen) != len(results) or len(results) != len(items):
-        raise RuntimeError(f"sweep lost or duplicated work: {len(results)} results for {len(items)} items")
-    return Outcome(_ordered(results), time.perf_counter() - t0, n_workers,
-                   sum(r["evaluations"] for r in results))
+    if counted != len(items):
+        raise RuntimeError(f"sweep lost or duplicated work: {counted} results for {len(items)} items")
+    return Outcome(_ordered(results), time.perf_counter() - t0, n_workers, evaluations)
 
 
 # -- the table --------------------------------------------------------------------------------------
 
 
-def table(study: Study, outcome: Outcome) -> dict:
-    """Tidy columns: one row per grid point and speed (eig), or per sample."""
+def n_eigenvalues(results) -> int:
+    return max((len(ev) for r in results for ev in r["eigenvalues"]), default=0)
+
+
+def table(study: Study, outcome: Outcome, n_ev: int | None = None) -> dict:
+    """Tidy columns: one row per grid point and speed (eig), or per sample; ``n_ev`` eigenvalue
+    columns (default: as many as the results have)."""
     names = [n for n, _ in study.grid]
     cols: dict = {"point": []}
     for n in names:
         cols[n] = []
     if study.mode == "eig":
-        n_ev = max((len(ev) for r in outcome.results for ev in r["eigenvalues"]), default=0)
+        n_ev = n_eigenvalues(outcome.results) if n_ev is None else n_ev
         extra = ["speed", "max_real", "stable"] + [f"ev{k}_{part}" for k in range(n_ev) for part in ("re", "im")]
         extra += ["stable_from", "stable_to", "stable_width", "n_stable_ranges", "error"]
         for c in extra:
@@ -438,6 +487,88 @@ def write_table(cols: dict, meta: dict, path, fmt=None) -> Path:
         import pyarrow.parquet as pq
         pq.write_table(tbl, path)
     return path
+
+
+def schema(study: Study, n_ev: int, meta: dict):
+    """The table's column types, fixed before its first row is written (a batch whose column is all
+    None would otherwise be typed null, and the next batch's doubles could not follow it)."""
+    import pyarrow as pa
+    ints = {"point", "n_stable_ranges", "sample", "steps"}
+    bools = {"stable", "stayed_up"}
+    names = list(table(study, Outcome([], 0.0, 1, 0), n_ev))
+    fields = [pa.field(c, pa.int64() if c in ints else pa.bool_() if c in bools else
+                       pa.string() if c == "error" else pa.float64()) for c in names]
+    return pa.schema(fields, metadata={k: str(v) for k, v in meta.items()})
+
+
+class TableStream:
+    """The table written as the results come, in bounded memory: each batch of results is spilled
+    to a file of its own (in a private temporary directory beside the table), then the table is
+    written batch by batch in grid-index order, one row group each, with one schema
+    (:func:`schema`) and published by one rename; ``per_point`` keeps one number per grid point
+    for the figure. Parquet, or CSV (with ``meta`` in a .json beside it) for .csv or fmt='csv'."""
+
+    def __init__(self, study: Study, path, meta: dict, fmt=None):
+        import pickle
+        import tempfile
+        self._pickle = pickle
+        self.study, self.path, self.meta = study, Path(path), meta
+        self.fmt = fmt or ("csv" if self.path.suffix.lower() == ".csv" else "parquet")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._dir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=self.path.parent))
+        self.batches: set = set()
+        self.n_ev = 0
+        self.rows = 0
+
+    def add(self, k: int, results: list) -> None:
+        self.n_ev = max(self.n_ev, n_eigenvalues(results)) if self.study.mode == "eig" else 0
+        with open(self._dir / f"{k:09d}.pickle", "wb") as f:
+            self._pickle.dump(results, f, protocol=self._pickle.HIGHEST_PROTOCOL)
+        self.batches.add(k)
+
+    def finish(self) -> tuple[Path, int, dict]:
+        """Write the table; (its path, its rows, grid point -> the figure's value)."""
+        import pyarrow as pa
+        import shutil
+        value: dict = {}
+        ups: dict = {}
+        sch = schema(self.study, self.n_ev, self.meta)
+        tmp = self._dir / ("table" + self.path.suffix)
+        try:
+            writer = self._writer(tmp, sch)
+            try:
+                for k in sorted(self.batches):
+                    with open(self._dir / f"{k:09d}.pickle", "rb") as f:
+                        results = self._pickle.load(f)
+                    cols = table(self.study, Outcome(results, 0.0, 1, 0), self.n_ev)
+                    self.rows += len(cols["point"])
+                    writer.write_table(pa.Table.from_pydict(cols, schema=sch))
+                    if self.study.mode == "eig":
+                        value.update(zip(cols["point"], cols["stable_width"]))
+                    else:
+                        for pt, up in zip(cols["point"], cols["stayed_up"]):
+                            ups.setdefault(pt, [0, 0])[up] += 1
+            finally:
+                writer.close()
+            if self.fmt == "csv":
+                self.path.with_suffix(".json").write_text(json.dumps(self.meta, indent=1, sort_keys=True) + "\n")
+            os.replace(tmp, self.path)
+        finally:
+            shutil.rmtree(self._dir, ignore_errors=True)
+        if self.study.mode != "eig":
+            value = {pt: n_up / (n_up + n_down) for pt, (n_down, n_up) in ups.items()}
+        return self.path, self.rows, value
+
+    def discard(self) -> None:
+        import shutil
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+    def _writer(self, path: Path, sch):
+        if self.fmt == "csv":
+            import pyarrow.csv as pacsv
+            return pacsv.CSVWriter(str(path), sch)
+        import pyarrow.parquet as pq
+        return pq.ParquetWriter(str(path), sch)
 
 
 def read_table(path) -> tuple[dict, dict]:

@@ -215,3 +215,39 @@ def test_fmu_command_errors_are_one_line_and_exit_2(tmp_path):
     assert r.returncode == 2 and "mass must be positive" in r.stderr
     r = mmsgen("fmu", str(MODELS / "rolling_disc.yaml"), "-o", str(tmp_path / "d.fmu"), "-p", "nope=1")
     assert r.returncode == 2 and "unknown parameter" in r.stderr
+
+
+LOGGED: list = []
+
+
+def module_logger(env, name, status, category, message):
+    """A logger that lives as long as the module: FMPy's C logger proxy keeps the last logger given
+    in one static, so a logger that is garbage after its run (a lambda) is called by the next run
+    that logs, with FMPy's default callbacks, and the process crashes (FMPy's, not the FMU's)."""
+    LOGGED.append(message.decode() if isinstance(message, bytes) else str(message))
+
+
+@pytest.mark.parametrize("step, words", [(1e-9, "more than 1000000"), (1e-12, "more than 1000000"),
+                                         (float("inf"), "solver.step in [0, 1e6]")])
+def test_a_sub_step_too_small_is_an_error_at_once_never_a_hang_or_a_coarse_step(fmus, step, words):
+    """solver.step = 1e-9 with a 1 s communication step hung the host for minutes; below 5e-10 the
+    count overflowed an int (undefined behaviour) and one coarse step was taken with OK."""
+    import time
+    LOGGED.clear()
+    t0 = time.perf_counter()
+    with pytest.raises(Exception, match="fmi2|Error|error"):
+        simulate_fmu(str(fmus("rolling_disc")), stop_time=1.0, output_interval=1.0, fmi_type="CoSimulation",
+                     start_values={"solver.step": step, "initial.Omega0z": 20.0}, logger=module_logger)
+    assert time.perf_counter() - t0 < 20
+    assert any(words in m for m in LOGGED), LOGGED
+
+
+def test_an_fmu_refuses_a_parameter_beyond_the_loaders_bound(fmus):
+    """m = 1e300 initialised: prepare refuses it (the loader's |value| <= 1e6), an error, not a run;
+    likewise an initial value of 1e299."""
+    for start, words in (({"m": 1e300}, "not physical"), ({"initial.x": 1e299}, "the initial state")):
+        LOGGED.clear()
+        with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+            simulate_fmu(str(fmus("rolling_disc")), stop_time=0.1, output_interval=0.05,
+                         start_values={**start, "initial.Omega0z": 20.0}, logger=module_logger)
+        assert any(words in m for m in LOGGED), LOGGED

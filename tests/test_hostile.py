@@ -90,6 +90,7 @@ def disc(**edits) -> str:
 
 
 MASS = "    mass: m\n"
+SIM = ["--duration", "0.1", "--dt", "0.01", "-o", "x.csv"]
 BILLION_LAUGHS = "".join([
     'a0: &a0 ["x","x","x","x","x","x","x","x","x","x"]\n',
     *[f"a{k}: &a{k} [" + ",".join([f"*a{k - 1}"] * 10) + "]\n" for k in range(1, 9)],
@@ -174,6 +175,26 @@ CASES = [
     ("plot-dev-zero", {}, ["plot", "/dev/zero"], ["/dev/zero", "not a regular file"]),
     ("plot-not-a-table", {"r.csv": "t,roll\nx,y\n"}, ["plot", "r.csv"], ["r.csv", "not a table"]),
     ("check-against-a-fifo", {"m.yaml": DISC}, ["check", "m.yaml", "fifo_dir"], ["not a regular file"]),
+    # round 2 (issue 33): one set of bounds everywhere, sweeps refused by size, a wheel lying flat
+    ("param-tiny-mass", {"m.yaml": DISC}, ["simulate", "m.yaml", "-p", "m=1e-300", *SIM], ["not physical", "m=1e-300"]),
+    ("param-huge", {"m.yaml": DISC}, ["simulate", "m.yaml", "-p", "m=1e300", *SIM], ["-p m", "1e+06"]),
+    ("default-huge", {"m.yaml": disc(**{"  m: {value: 0.5,": "  m: {value: 1e11,"})}, ["info", "m.yaml"],
+     ["parameters.m.value", "at most 1e+06"]),
+    ("initial-huge-position", {"m.yaml": DISC}, ["simulate", "m.yaml", "-i", "x=1e299", *SIM], ["-i x", "1e+06"]),
+    ("initial-huge-rate", {"m.yaml": DISC}, ["simulate", "m.yaml", "-i", "Omega0z=1e150", *SIM], ["-i Omega0z"]),
+    ("sweep-grid-product", {"m.yaml": DISC}, ["sweep", "m.yaml", "--grid", "r=0.05:0.15:1e-6", "--grid",
+                                              "m=0.1:1:1e-5", "--speed", "1", "-o", "s.parquet"],
+     ["9,000,190,001 rows", "1,000,000"]),
+    ("sweep-samples", {"m.yaml": DISC}, ["sweep", "m.yaml", "--initial-dist", "Omega0x=normal(0,0.1)", "--samples",
+                                         "1000000000000", "-o", "s.parquet"], ["1,000,000,000,000 rows"]),
+    ("sweep-grid-huge", {"m.yaml": DISC}, ["sweep", "m.yaml", "--grid", "m=1e299:1e300:1e299", "--speed", "1",
+                                           "-o", "s.parquet"], ["--grid m", "beyond the range"]),
+    ("sweep-speed-huge", {"m.yaml": DISC}, ["sweep", "m.yaml", "--speed", "0:1e300:1e299", "-o", "s.parquet"],
+     ["--speed", "beyond the range"]),
+    ("disc-lying-flat", {"m.yaml": disc(**{"reference: {up: x, forward: y}": "reference: {up: z, forward: x}"})},
+     ["simulate", "m.yaml", *SIM, "-q"], ["reference", "'rim' lies flat"]),
+    ("long-integer-quoted-short", {"m.yaml": disc(**{MASS: "    mass: " + "9" * 1999 + "\n"})}, ["info", "m.yaml"],
+     ["(1,999 digits)"]),
 ]
 
 
@@ -184,7 +205,9 @@ def test_hostile_input(bounded, tmp_path, case, files, argv, needles):
         os.mkfifo(tmp_path / "fifo_dir" / "rolling_disc.h")
     status, out, err = bounded(argv, files)
     assert not (tmp_path / "pwned").exists()
-    one_error(status, err, *needles)
+    line = one_error(status, err, *needles)
+    assert len(line) < 600, line                       # a message, not a dump of the input
+    assert not {"x.csv", "s.parquet"} & {p.name for p in tmp_path.iterdir()}, "written on error"
 
 
 def test_octal_reads_as_yaml_1_2(bounded, tmp_path):

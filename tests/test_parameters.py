@@ -94,3 +94,25 @@ def test_minus_p_gets_the_loaders_message(tmp_path):
     assert code == 2 and "triangle inequality" in err and "with IBzz=30" in err
     code, _, err = mmsgen("eig", path, "--speed", "0:1:1", "-p", "g=-9.81", "-q")
     assert code == 2 and "gravity" in err
+
+
+def test_a_parameter_expression_is_its_double_value_and_the_c_holds_exactly_that(tmp_path):
+    """Issue 33, item 9: 'sin(1e300)' came out 0.985 (SymPy reduced the argument in 17 digits),
+    neither the double -0.8179 nor the exact 0.884, and that value was emitted. Numbers written
+    with a decimal point or an exponent are computed in double precision operation by operation
+    (docs/models.md), and the C's default is that double to the last bit."""
+    import math
+    import re as _re
+    from mmsgen.model.expr import float_value, parse_expr
+    assert float_value(parse_expr("sin(1e300)", {}), {}) == math.sin(1e300)
+    assert float_value(parse_expr("0.1 + 0.2", {}), {}) == 0.1 + 0.2
+    assert float_value(parse_expr("exp(0.5) * 3.7 / 1.1", {}), {}) == math.exp(0.5) * 3.7 / 1.1
+    text = (MODELS / "rolling_disc.yaml").read_text().replace(
+        "  r: {value: 0.1, unit: m, description: radius}", "  r: {value: 'abs(sin(1e300)) / 8', unit: m}")
+    (tmp_path / "rolling_disc.yaml").write_text(text)
+    model = api.load(tmp_path / "rolling_disc.yaml")
+    expected = abs(math.sin(1e300)) / 8
+    assert model.defaults()["r"] == expected
+    gen = api.generate(model, out_dir=tmp_path / "c")
+    literal = _re.search(r"p\[ROLLING_DISC_P_R\] = ([^;]+);", gen.source.read_text()).group(1)
+    assert float(literal) == expected

@@ -40,13 +40,63 @@ def serial(spec):
 
 @pytest.fixture(scope="module")
 def client():
-    distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                       silence_logs=50)
-    c = distributed.Client(cluster)
+    """The local cluster `mmsgen sweep` makes: TLS on the loopback, no dashboard."""
+    pytest.importorskip("distributed")
+    c = sw.connect(workers=2)
     yield c
+    cluster = c.cluster
     c.close()
     cluster.close()
+
+
+def test_the_local_cluster_takes_no_stranger_and_serves_no_dashboard(client):
+    """Issue 33, item 11: Dask's default LocalCluster took connections from any local user without
+    authentication and served a dashboard on 127.0.0.1:8787. The scheduler speaks TLS on the
+    loopback with a key pair of its own: a plain client and a TLS client without that certificate
+    are both refused; its HTTP listener (Dask always opens one) is on no fixed port and has no route."""
+    import urllib.error
+    import urllib.request
+    from distributed import Client
+    address = client.scheduler.address
+    assert address.startswith("tls://127.0.0.1:"), address
+    for stranger in (address.replace("tls://", "tcp://"), address):
+        with pytest.raises(Exception):
+            Client(stranger, timeout="3s")
+    port = client.scheduler_info()["services"].get("dashboard")
+    assert port != 8787
+    if port:
+        for route in ("/status", "/metrics", "/info/main/workers.html", "/json/identity.json"):
+            with pytest.raises(urllib.error.HTTPError) as err:
+                urllib.request.urlopen(f"http://127.0.0.1:{port}{route}", timeout=5)
+            assert err.value.code == 404, route
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "csv"])
+def test_the_streamed_table_is_the_table(serial, spec, bike, tmp_path, fmt):
+    """mmsgen sweep writes the results batch by batch as they come (TableStream: bounded memory); the
+    file holds exactly the table built in memory from the same results, and the run holds none."""
+    study, ref = serial
+    meta = sw.metadata(bike, study)
+    stream = sw.TableStream(study, tmp_path / f"s.{fmt}", meta)
+    out = sw.run_serial(spec, study, batch_size=5, sink=stream.add)
+    assert out.results == []
+    path, rows, value = stream.finish()
+    back, m = sw.read_table(path)
+    cols = sw.table(study, ref)
+    assert rows == len(cols["point"]) and list(back) == list(cols) and m["model_sha256"] == meta["model_sha256"]
+    for k in cols:
+        assert all(a == b or (a is None and b is None) or (a != a and b != b) or (a == "" and b is None)
+                   or (a is None and b == "") for a, b in zip(cols[k], back[k])), k
+    points, widths = sw.per_point(cols, study)
+    assert [value[pt] for pt in points] == [widths[pt] for pt in points]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([f"s.{fmt}"] + (["s.json"] if fmt == "csv" else []))
+
+
+def test_a_study_is_made_point_by_point_as_the_grid_says():
+    study = sw.Study(grid=[("a", [1.0, 2.0, 3.0]), ("b", [10.0, 20.0])], params={"c": 5.0},
+                     init=[specs.distribution("roll=normal(0,1)")], samples=2)
+    assert study.n_tasks() == 12 and [study.task(j) for j in range(12)] == [
+        (i, pars, k) for i, pars in study.points() for k in range(2)]
 
 
 def same_table(a: dict, b: dict):

@@ -301,3 +301,57 @@ def test_the_bicycle_rerooted_at_its_front_wheel_is_the_same_machine(tmp_path_fa
         xd1, xd2 = dict(zip(names1, cm1.rhs(x1, np.zeros(cm1.nin), p1))), dict(zip(names2, cm2.rhs(x2, np.zeros(cm2.nin), p2)))
         for c in model1.coordinates:
             assert xd2[c + "dot"] == pytest.approx(xd1[c + "dot"], rel=1e-8, abs=1e-8), c
+
+
+def _mimic_drive(**edits) -> str:
+    text = (URDF / "mimic_drive.urdf").read_text()
+    for old, new in edits.items():
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    return text
+
+
+def _duplicated(text: str, start: str, changes: dict) -> str:
+    """``text`` with the element that begins at ``start`` written twice, the copy changed."""
+    i = text.index(start)
+    tag = start.split()[0][1:]
+    j = text.index(f"</{tag}>", i) + len(tag) + 3
+    copy = text[i:j]
+    for old, new in changes.items():
+        copy = copy.replace(old, new)
+    return text[:j] + "\n  " + copy + text[j:]
+
+
+BAD_BEFORE_WRITING = {      # issue 33, items 5 and 6: each refused, and an earlier good import kept whole
+    "negative-inertia": (_mimic_drive(**{'ixx="0.02"': 'ixx="-0.02"'}), "positive definite"),
+    "huge-mass": (_mimic_drive(**{'<mass value="2.0"/>': '<mass value="1e300"/>'}), "at most 1e+06"),
+    "huge-axis-breaks-mobility": (_mimic_drive(**{'<axis xyz="0 1 0"/>': '<axis xyz="1e308 1e308 0"/>'}),
+                                  "mobility condition"),
+    "duplicate-link": (_duplicated(_mimic_drive(), '<link name="left_wheel">', {'value="0.2"': 'value="5.0"'}),
+                       "a second link named 'left_wheel'"),
+    "duplicate-joint": (_duplicated(_mimic_drive(), '<joint name="left_wheel_joint"', {"left_wheel\"/>": "right_wheel\"/>"}),
+                        "a second joint named 'left_wheel_joint'"),
+    "entity-reference": (_mimic_drive(**{'<robot name="mimic_drive">':
+                                         '<!DOCTYPE robot [<!ENTITY xxe "x">]>\n<robot name="mimic_drive">',
+                                         '<link name="left_wheel">': '<link name="left_wheel">&xxe;'}),
+                         "entity reference &xxe;"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_BEFORE_WRITING))
+def test_a_bad_urdf_is_refused_before_anything_is_written(tmp_path, case):
+    """The model is checked whole before it is written: the invalid result never reaches -o, so an
+    earlier good import at the same path (which import-urdf may replace without --force) stays."""
+    out = tmp_path / "robot.yaml"
+    good = mmsgen("import-urdf", URDF / "mimic_drive.urdf", "--overlay", URDF / "mimic_drive.overlay.yaml", "-o", out,
+                  "-q")
+    assert good.returncode == 0, good.stderr
+    before = out.read_bytes()
+    text, words = BAD_BEFORE_WRITING[case]
+    (tmp_path / "bad.urdf").write_text(text)
+    r = mmsgen("import-urdf", tmp_path / "bad.urdf", "--overlay", URDF / "mimic_drive.overlay.yaml", "-o", out)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1 and words in lines[0], r.stderr
+    assert "Traceback" not in r.stderr and "RuntimeWarning" not in r.stderr
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.urdf", "robot.yaml"]

@@ -20,6 +20,7 @@ import ast
 import io
 import keyword
 import math
+import operator
 import tokenize
 
 import sympy as sp
@@ -48,7 +49,7 @@ def _rename_keywords(text: str) -> str:
     try:
         tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
     except (tokenize.TokenError, IndentationError, SyntaxError) as exc:
-        raise ExprError(f"cannot parse '{text}': {exc}") from None
+        raise ExprError(f"cannot parse '{shortened(text)}': {exc}") from None
     out = []
     for tok in tokens:
         if tok.type == tokenize.NAME and keyword.iskeyword(tok.string) and tok.string not in ("and", "or", "not"):
@@ -61,18 +62,62 @@ class ExprError(ValueError):
     """The text is not an expression of the model language."""
 
 
+def shortened(text: str, limit: int = 80) -> str:
+    """``text`` as a message quotes it: whole up to ``limit`` characters, else its ends around
+    '...' and its length (a 2,000-character expression made a 2 kB error line)."""
+    text = str(text)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit // 2]}...{text[-(limit // 4):]} ({len(text):,} characters)"
+
+
 def _number(value):
     if isinstance(value, bool):
         raise ExprError("booleans are not numbers")
     if isinstance(value, int):
         if abs(value) > 10**30:
-            raise ExprError(f"integer {value} is too large")
+            digits = str(abs(value))       # quoted short: a 1,999-digit literal made a 2 KB message
+            raise ExprError(f"integer {'-' if value < 0 else ''}{digits[:6]}...{digits[-3:]} ({len(digits):,} digits) "
+                            "is too large")
         return sp.Integer(value)
     if isinstance(value, float):
         if not math.isfinite(value):
             raise ExprError("number is not finite")
         return sp.Float(repr(value), 17) if value != int(value) or abs(value) > 2**53 else sp.Integer(int(value))
     raise ExprError(f"unsupported literal {value!r}")
+
+
+def _inexact(*args) -> bool:
+    """Whether these operands are numbers, one of them written with a decimal point or an exponent
+    (a Float): such an operation is computed in double precision, as the loader computes every
+    value (docs/models.md), and its result stands for it. SymPy's own evaluation of a Float
+    carries 17 digits through the operation and reduces a trigonometric argument in that
+    precision: sin(1e300) came out 0.985, neither the double -0.818 nor the exact 0.884. Exact
+    numbers (17, 1/3, pi/10) stay exact."""
+    return bool(args) and all(sp.sympify(a).is_number for a in args) and any(sp.sympify(a).has(sp.Float)
+                                                                                for a in args)
+
+
+_DOUBLE_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
+               ast.Pow: operator.pow}
+
+
+def _in_double(compute, what: str = "") -> sp.Expr:
+    """The number ``compute()`` gives in double precision, as a literal of that exact value."""
+    prefix = f"{what}(...): " if what else ""
+    try:
+        value = compute()
+    except ZeroDivisionError:
+        raise ExprError(f"{prefix}division by zero") from None
+    except OverflowError:
+        raise ExprError(f"{prefix}value is too large (beyond 1e300)") from None
+    except ExprError as exc:
+        raise ExprError(f"{prefix}{exc}") from None
+    if isinstance(value, complex):
+        raise ExprError(f"{prefix}not a real number (outside the function's domain)")
+    if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
+        raise ExprError(f"{prefix}value is not finite or too large (beyond 1e300)")
+    return _number(value)
 
 
 class _Builder(ast.NodeVisitor):
@@ -119,6 +164,8 @@ class _Builder(ast.NodeVisitor):
     def visit_BinOp(self, node):
         left, right = self.visit(node.left), self.visit(node.right)
         op = node.op
+        if _inexact(left, right) and type(op) in _DOUBLE_OPS:
+            return _in_double(lambda: _DOUBLE_OPS[type(op)](float(left), float(right)))
         if isinstance(op, ast.Add):
             return _bounded(left + right)
         if isinstance(op, ast.Sub):
@@ -175,6 +222,12 @@ class _Builder(ast.NodeVisitor):
         if node.keywords:
             raise ExprError("keyword arguments are not allowed")
         args = [self.visit(a) for a in node.args]
+        if _inexact(*args):
+            try:
+                unevaluated = FUNCTIONS[node.func.id](*args, evaluate=False)
+            except (TypeError, ValueError):
+                raise ExprError(f"bad call of {node.func.id} with {len(args)} argument{'s' * (len(args) != 1)}") from None
+            return _in_double(lambda: float_value(unevaluated, {}), node.func.id)
         try:
             value = FUNCTIONS[node.func.id](*args)
         except (TypeError, ValueError):
@@ -206,7 +259,7 @@ def parse_expr(text, symbols: dict[str, sp.Symbol], functions: dict | None = Non
     try:
         tree = ast.parse(_rename_keywords(text.strip().replace("^", "**")).strip(), mode="eval")
     except (SyntaxError, ValueError) as exc:
-        raise ExprError(f"cannot parse '{text}': {getattr(exc, 'msg', exc)}") from None
+        raise ExprError(f"cannot parse '{shortened(text)}': {getattr(exc, 'msg', exc)}") from None
     try:
         value = _Builder(symbols, functions, conditions).visit(tree)
     except RecursionError:
@@ -219,7 +272,7 @@ def parse_expr(text, symbols: dict[str, sp.Symbol], functions: dict | None = Non
     if isinstance(value, (sp.logic.boolalg.Boolean, sp.core.relational.Relational)):
         return value
     if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
-        raise ExprError(f"'{text}' is not finite")
+        raise ExprError(f"'{shortened(text)}' is not finite")
     return value
 
 
