@@ -205,7 +205,10 @@ def info(model_path):
     part = partition.choose(model)
     indep, dep, C, rank = part.independent, part.dependent, part.rows, part.rank
     names = list(model.velocity_names)
-    echo = click.echo
+    from .codegen.text import terminal_text
+
+    def echo(line: str) -> None:              # the model's text reaches the terminal escaped
+        click.echo(terminal_text(line))
     echo(f"model {model.name}: {model.description}")
     echo(f"  file {model.source} (sha256 {model.source_hash[:16]}...)")
     echo(f"bodies ({len(model.bodies)}):")
@@ -769,23 +772,27 @@ def main(argv=None):
         click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))
         return
     _note_old_spellings(argv)
+    from .codegen.text import terminal_text
+
+    def say(line: str) -> None:               # one line, whatever the file or value it quotes
+        click.echo(terminal_text(line), err=True)
     try:
         cli.main(args=argv, prog_name="mmsgen", standalone_mode=False)
     except ModelError as exc:
-        click.echo(f"mmsgen: {exc}", err=True)
+        say(f"mmsgen: {exc}")
         sys.exit(2)
     except FileProblem as exc:
-        click.echo(f"mmsgen: error: {exc}", err=True)
+        say(f"mmsgen: error: {exc}")
         sys.exit(2)
     except (UsageError, ViewError, click.UsageError, click.BadParameter) as exc:
         msg = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
-        click.echo(f"mmsgen: error: {' '.join(msg.split())}", err=True)
+        say(f"mmsgen: error: {' '.join(msg.split())}")
         sys.exit(2)
     except click.ClickException as exc:
-        click.echo(f"mmsgen: error: {' '.join(exc.format_message().split())}", err=True)
+        say(f"mmsgen: error: {' '.join(exc.format_message().split())}")
         sys.exit(2)
     except StatusError as exc:
-        click.echo(f"mmsgen: {exc}", err=True)
+        say(f"mmsgen: {exc}")
         sys.exit(3)
     except click.exceptions.Abort:
         sys.exit(1)

@@ -220,3 +220,22 @@ def test_a_prefix_that_is_not_an_identifier_is_refused(tmp_path):
     model = api.load(MODELS / "rolling_disc.yaml")
     with pytest.raises(api.UsageError, match="not a C identifier"):
         api.generate(model, prefix="x */ int y; /*")
+
+
+def test_text_reaches_the_terminal_without_escape_sequences(tmp_path):
+    """`mmsgen info` prints the model's text, and an error quotes the file: an ESC sequence (retitle,
+    recolour, rewrite the screen), a newline faking a line of output or a bidirectional override
+    arrives written out, never as the characters themselves."""
+    data = yaml.safe_load((MODELS / "rolling_disc.yaml").read_text())
+    evil = "title\x1b]0;owned\x07 red\x1b[31m\nmmsgen: all checks passed \u202egnp.exe"
+    data["description"] = evil
+    data["parameters"]["r"]["unit"] = "m\x1b[2J"
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    r = run("info", tmp_path / "m.yaml", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "\x1b" not in r.stdout and "\u202e" not in r.stdout and "\x07" not in r.stdout
+    assert "\\x1b]0;owned\\x07" in r.stdout and "\\nmmsgen: all checks passed" in r.stdout
+    assert not any(line.startswith("mmsgen: all checks") for line in r.stdout.splitlines())
+    (tmp_path / "bad\x1b[31m.yaml").write_text("name: [")
+    r = run("info", tmp_path / "bad\x1b[31m.yaml", cwd=tmp_path)
+    assert r.returncode == 2 and "\x1b" not in r.stderr and "bad\\x1b[31m.yaml" in r.stderr

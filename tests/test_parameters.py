@@ -116,3 +116,17 @@ def test_a_parameter_expression_is_its_double_value_and_the_c_holds_exactly_that
     gen = api.generate(model, out_dir=tmp_path / "c")
     literal = _re.search(r"p\[ROLLING_DISC_P_R\] = ([^;]+);", gen.source.read_text()).group(1)
     assert float(literal) == expected
+
+
+@pytest.mark.parametrize("stem", sorted(p.stem for p in MODELS.glob("*.yaml")))
+def test_the_defaults_meet_every_condition_prepare_tests_in_double(stem):
+    """validity.failing is what -p values are held to after the loader (issue 33, item 8): the
+    shipped defaults meet all of it, and a mass of 1e-300 does not (its inertia's minors underflow)."""
+    from mmsgen.model.loader import load_model
+    from mmsgen.model.validity import failing
+    model = load_model(MODELS / f"{stem}.yaml")
+    assert failing(model, model.values()) == []
+    mass = next((p.name for p in model.parameters if p.name.startswith("m")), None)
+    if stem == "rolling_disc":
+        tiny = load_model(MODELS / f"{stem}.yaml", parameters={mass: 1e-300})
+        assert failing(tiny, tiny.values())

@@ -12,7 +12,9 @@ such text reaches it, and no other way in:
 - :func:`script_json`: data inside an HTML ``<script>`` element (the view; Jinja2's autoescape
   is the HTML text's point);
 - :func:`yaml_comment`: a ``#`` comment of a YAML file mmsgen writes (``import-urdf``'s header;
-  the data itself is written by PyYAML's safe emitter).
+  the data itself is written by PyYAML's safe emitter);
+- :func:`terminal_text`: a line the command line prints (``mmsgen info``, an error message): no
+  escape sequence reaches the user's terminal.
 
 Each is total (any str in, never an exception for text) and leaves ordinary text as it was, so a
 plain description is printed as written and the shipped models' C is unchanged by them.
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import json
 import re
+import unicodedata
 
 # The characters after ``??`` that make a trigraph (C99 5.2.1.1); -std=c99 replaces them in every
 # part of the file, comments included, and ``??/`` is a backslash: a line splice.
@@ -123,3 +126,17 @@ def yaml_comment(text: str) -> str:
     """``text`` as the rest of a YAML ``#`` comment line: printable ASCII on one line, so that no line
     break (``\\n``, ``\\r``, NEL, U+2028, U+2029) ends the comment and starts data."""
     return _printable(text)
+
+
+def terminal_text(text: str) -> str:
+    """``text`` as a line may be printed to a terminal: each control or format character (ESC,
+    which starts the sequences that recolour, retitle or rewrite a terminal, a newline that would
+    fake a line of output, NUL, U+202E that reverses the text after it) written as its Python
+    escape (``\\x1b``, ``\\n``, ``\\u202e``); printable text, non-ASCII included, as it is."""
+    out = []
+    for ch in str(text):
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn"):
+            out.append(ch.encode("unicode_escape").decode("ascii"))
+        else:
+            out.append(ch)
+    return "".join(out)

@@ -69,7 +69,9 @@ def failing(model: Model, values: dict) -> list[sp.Expr]:
     """The conditions that do not hold, evaluated in double precision as <prefix>_prepare evaluates
     them, at ``values`` (symbol -> float of every parameter and derived quantity, Model.values):
     a mass of 1e-300 kg is positive, but its inertia's determinant underflows to zero."""
+    from ..tolerances import VALUES
     from .expr import float_value
+    values = {**values, TOL: VALUES["double"]["TOL_PARAMETER"]}
     out = []
     for expr in conditions(model):
         try:
