@@ -371,11 +371,13 @@ def connect(scheduler=None, workers=None, timeout=10.0, tls: dict | None = None,
     return Client(cluster, security=security)
 
 
-def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=None, sink=None) -> Outcome:
+def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=None, sink=None,
+             timeout: float | None = None) -> Outcome:
     """The study on a dask.distributed Client: one task per batch (a range of task indices); the
     spec is sent once to every worker. A task lost with its worker is rerun by the scheduler; the
     results are ordered by grid index, so the table does not depend on which worker ran what.
-    With ``sink``, each batch's results go to it as the batch completes, with its number."""
+    With ``sink``, each batch's results go to it as the batch completes, with its number;
+    ``timeout`` (seconds, default none) bounds the whole study."""
     from distributed import as_completed
     n_workers = max(len(client.scheduler_info().get("workers", {})), 1)
     items = range(study.n_tasks())
@@ -385,7 +387,7 @@ def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=No
     futures = [client.submit(run_batch, spec_f, study, b, pure=False) for b in parts]
     number = {f.key: k for k, f in enumerate(futures)}
     done, results, evaluations, counted, seen = 0, [], 0, 0, set()
-    for fut in as_completed(futures):
+    for fut in as_completed(futures, timeout=timeout):
         part = fut.result()
         k = number[fut.key]
         if k in seen or len(part) != len(parts[k]):
@@ -393,7 +395,7 @@ def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=No
         seen.add(k)
         evaluations += sum(r["evaluations"] for r in part)
         counted += len(part)
-        fut.release()
+        futures[k] = None               # the last reference: Dask forgets the batch's result on its worker
         if sink is None:
             results += part
         else:

@@ -19,6 +19,7 @@ from .conftest import MODELS, ROOT
 
 BIKE = MODELS / "bicycle_benchmark.yaml"
 SPEEDS = "0:9.8:0.2"                                   # 50 speeds
+TIMEOUT = 240.0          # s: a distributed run that hangs fails its test instead of the suite
 
 
 def study_6x6():
@@ -40,16 +41,16 @@ def serial(spec):
 
 @pytest.fixture(scope="module")
 def client():
-    """The local cluster `mmsgen sweep` makes: TLS on the loopback, no dashboard."""
-    pytest.importorskip("distributed")
-    c = sw.connect(workers=2)
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                                       silence_logs=50)
+    c = distributed.Client(cluster)
     yield c
-    cluster = c.cluster
     c.close()
     cluster.close()
 
 
-def test_the_local_cluster_takes_no_stranger_and_serves_no_dashboard(client):
+def test_the_local_cluster_takes_no_stranger_and_serves_no_dashboard(spec):
     """Issue 33, item 11: Dask's default LocalCluster took connections from any local user without
     authentication and served a dashboard on 127.0.0.1:8787. The scheduler speaks TLS on the
     loopback with a key pair of its own: a plain client and a TLS client without that certificate
@@ -57,11 +58,24 @@ def test_the_local_cluster_takes_no_stranger_and_serves_no_dashboard(client):
     import urllib.error
     import urllib.request
     from distributed import Client
+    client = sw.connect(workers=1)          # the cluster `mmsgen sweep` makes, of its own here
+    try:
+        study = sw.Study(grid=[specs.grid_axis("c=0.06:0.08:0.02")], speeds=[5.0])
+        out = sw.run_dask(spec, study, client, timeout=TIMEOUT)       # it works for its owner
+        assert [r["index"] for r in out.results] == [0, 1] and not any(r["error"] for r in out.results)
+        _refuses_strangers(client, Client, urllib)
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+
+
+def _refuses_strangers(client, Client, urllib):
     address = client.scheduler.address
     assert address.startswith("tls://127.0.0.1:"), address
     for stranger in (address.replace("tls://", "tcp://"), address):
         with pytest.raises(Exception):
-            Client(stranger, timeout="3s")
+            Client(stranger, timeout="3s", set_as_default=False)
     port = client.scheduler_info()["services"].get("dashboard")
     assert port != 8787
     if port:
@@ -125,7 +139,7 @@ def test_benchmark_point_has_meijaards_stability_boundaries(serial, meijaard):
 
 def test_distributed_equals_serial(serial, spec, client):
     study, ref = serial
-    out = sw.run_dask(spec, study, client)
+    out = sw.run_dask(spec, study, client, timeout=TIMEOUT)
     assert out.workers == 2
     same_table(sw.table(study, out), sw.table(study, ref))
     # one module per worker process, however many tasks it ran
@@ -145,7 +159,7 @@ def test_killed_worker_loses_nothing(serial, spec, client):
         if not killed:
             os.kill(victim, signal.SIGKILL)
             killed.append(done)
-    out = sw.run_dask(spec, study, client, batch_size=1, progress=progress)
+    out = sw.run_dask(spec, study, client, batch_size=1, progress=progress, timeout=TIMEOUT)
     assert killed and killed[0] < 36
     assert victim not in client.run(os.getpid).values()        # the nanny started a new process
     assert [r["index"] for r in out.results] == list(range(36))
@@ -157,7 +171,7 @@ def test_samples_same_serial_and_distributed(spec, client):
                      specs.distribution("r1dot=uniform(-0.5,0.5)")], fixed={"V0y": 4.8}, samples=4, seed=7,
                      duration=1.0, step=0.01)
     a = sw.table(study, sw.run_serial(spec, study))
-    b = sw.table(study, sw.run_dask(spec, study, client, batch_size=3))
+    b = sw.table(study, sw.run_dask(spec, study, client, batch_size=3, timeout=TIMEOUT))
     same_table(a, b)
     assert a["sample"] == [0, 1, 2, 3] * 2 and len(set(a["roll"])) == 8
     # the draws depend on (seed, point, sample) only
