@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 MODELS := $(wildcard models/*.yaml)
 
-.PHONY: all venv view browser demo test docs bench generated check-generated toolchain cross firmware misra clean
+.PHONY: all venv view browser demo test docs reference bench generated check-generated toolchain cross firmware misra clean
 
 all: test
 
@@ -44,8 +44,12 @@ demo: $(STAMP) $(VIEW)
 test: $(STAMP) $(VIEW) toolchain browser check-generated
 	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
+## reference: rewrite the committed reference pages (docs/cli.md, docs/python-api.md) from the code
+reference: $(STAMP)
+	$(BIN)/python -m mmsgen.manual write
+
 ## docs: the manual (MkDocs, strict: no broken link, no page outside the navigation) into out/site
-docs: $(STAMP)
+docs: $(STAMP) reference
 	$(BIN)/mkdocs build --strict -q -d out/site
 	@echo "the manual is in out/site/index.html"
 

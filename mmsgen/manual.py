@@ -2,10 +2,14 @@
 command line from the click commands (options, defaults, help, the exit codes), and the Python API
 from the docstrings of :mod:`mmsgen.api`.
 
-MkDocs runs :func:`on_page_markdown` as a hook (``mkdocs.yml``): a page holding the marker
-``<!-- mmsgen:cli -->`` or ``<!-- mmsgen:python-api -->`` gets the reference in its place, and
-``<!-- mmsgen:readme -->`` the README (the manual's first page).
-``python -m mmsgen.manual cli|python-api`` prints either.
+The generated text is committed in ``docs/cli.md`` and ``docs/python-api.md``, between the markers
+``<!-- mmsgen:cli -->`` and ``<!-- /mmsgen:cli -->`` (likewise ``python-api``), so that a reader
+of the repository sees it; ``python -m mmsgen.manual write`` (``make reference``, and ``make docs``
+before it builds) rewrites it, and ``tests/test_docs.py`` fails when it is not current, as
+``make check-generated`` does for ``generated/``. MkDocs runs :func:`on_page_markdown` as a hook
+(``mkdocs.yml``): it fills the same regions afresh and puts the README (the manual's first page)
+in place of ``<!-- mmsgen:readme -->``. ``python -m mmsgen.manual cli|python-api`` prints either
+reference.
 """
 from __future__ import annotations
 
@@ -15,8 +19,49 @@ import sys
 
 import click
 
-MARKERS = {"<!-- mmsgen:cli -->": "cli", "<!-- mmsgen:python-api -->": "python-api",
-           "<!-- mmsgen:readme -->": "readme"}
+README_MARKER = "<!-- mmsgen:readme -->"
+REFERENCE_PAGES = {"cli": "cli.md", "python-api": "python-api.md"}     # region name -> page in docs/
+
+
+def filled(markdown: str, which: str, text: str) -> str:
+    """``markdown`` with the region ``which`` (between ``<!-- mmsgen:WHICH -->`` and
+    ``<!-- /mmsgen:WHICH -->``, or after a lone opening marker) holding ``text``."""
+    begin, end = f"<!-- mmsgen:{which} -->", f"<!-- /mmsgen:{which} -->"
+    if begin not in markdown:
+        return markdown
+    head, rest = markdown.split(begin, 1)
+    tail = rest.split(end, 1)[1] if end in rest else "\n"
+    return f"{head}{begin}\n\n{text.strip()}\n\n{end}{tail}"
+
+
+def reference(which: str) -> str:
+    return {"cli": cli_reference, "python-api": python_reference}[which]()
+
+
+def stale_pages(docs_dir) -> list:
+    """The committed reference pages whose generated region is not what the code gives now."""
+    from pathlib import Path
+    out = []
+    for which, name in REFERENCE_PAGES.items():
+        page = Path(docs_dir) / name
+        text = page.read_text()
+        if filled(text, which, reference(which)) != text:
+            out.append(page)
+    return out
+
+
+def write_pages(docs_dir) -> list:
+    """Rewrite the generated region of every reference page that is not current; the pages written."""
+    from pathlib import Path
+    written = []
+    for which, name in REFERENCE_PAGES.items():
+        page = Path(docs_dir) / name
+        text = page.read_text()
+        new = filled(text, which, reference(which))
+        if new != text:
+            page.write_text(new)
+            written.append(page)
+    return written
 
 
 def readme_page() -> str:
@@ -141,14 +186,33 @@ def python_reference() -> str:
 
 
 def on_page_markdown(markdown: str, page=None, config=None, files=None) -> str:
-    """MkDocs hook: the reference in place of its marker."""
-    for marker, which in MARKERS.items():
-        if marker in markdown:
-            text = {"cli": cli_reference, "python-api": python_reference, "readme": readme_page}[which]()
-            markdown = markdown.replace(marker, text)
+    """MkDocs hook: each reference region filled afresh, the README in place of its marker."""
+    for which in REFERENCE_PAGES:
+        if f"<!-- mmsgen:{which} -->" in markdown:
+            markdown = filled(markdown, which, reference(which))
+    if README_MARKER in markdown:
+        markdown = markdown.replace(README_MARKER, readme_page())
     return markdown
 
 
+def main(argv) -> int:
+    """``write``: rewrite the committed reference pages; ``check``: exit 1 naming the stale ones;
+    ``cli`` or ``python-api``: print that reference."""
+    from pathlib import Path
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    which = argv[0] if argv else "cli"
+    if which == "write":
+        for page in write_pages(docs):
+            print(f"wrote {page}")
+        return 0
+    if which == "check":
+        stale = stale_pages(docs)
+        for page in stale:
+            print(f"{page}: not current (make reference rewrites it)", file=sys.stderr)
+        return 1 if stale else 0
+    sys.stdout.write(reference(which))
+    return 0
+
+
 if __name__ == "__main__":
-    which = sys.argv[1] if len(sys.argv) > 1 else "cli"
-    sys.stdout.write(cli_reference() if which == "cli" else python_reference())
+    sys.exit(main(sys.argv[1:]))

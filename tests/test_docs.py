@@ -32,8 +32,14 @@ FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
 SHARED = ("models", "scenarios", "examples", "generated", "tests")
 
 
+GENERATED_REGION = re.compile(r"<!-- mmsgen:([\w-]+) -->.*?<!-- /mmsgen:\1 -->", re.S)
+
+
 def blocks(page: Path):
-    return [(m[1], m[2]) for m in FENCE.finditer(page.read_text())]
+    """The page's fenced blocks, but for those of a generated reference region: the Python API's
+    examples are its docstrings', which run as doctests (test_the_api_docstrings_run_as_doctests)."""
+    text = GENERATED_REGION.sub("", page.read_text())
+    return [(m[1], m[2]) for m in FENCE.finditer(text)]
 
 
 def console_commands(text: str):
@@ -154,3 +160,27 @@ def test_the_api_docstrings_run_as_doctests(monkeypatch):
     monkeypatch.chdir(ROOT)
     failures, tried = doctest.testmod(api, optionflags=doctest.ELLIPSIS)
     assert tried >= 10 and failures == 0
+
+
+def test_the_committed_reference_pages_are_current():
+    """docs/cli.md and docs/python-api.md hold the generated reference, committed so that a reader of
+    the repository sees the real pages: it is what the code gives now (`make reference` rewrites it),
+    as generated/ is what `mmsgen generate` emits (issue 34, item 5)."""
+    from mmsgen import manual
+    assert manual.stale_pages(ROOT / "docs") == []
+    for which, name in manual.REFERENCE_PAGES.items():
+        text = (ROOT / "docs" / name).read_text()
+        assert text.count(f"<!-- mmsgen:{which} -->") == 1 and text.count(f"<!-- /mmsgen:{which} -->") == 1
+    cli_page = (ROOT / "docs" / "cli.md").read_text()
+    assert "## mmsgen simulate" in cli_page and "--tls-ca-file" in cli_page
+    assert "## `generate(" in (ROOT / "docs" / "python-api.md").read_text()
+
+
+def test_no_build_artefact_is_committed():
+    """cppcheck's by-products (.ctu-info, .dump) and compiled objects are ignored, never committed."""
+    listed = subprocess.run(["git", "ls-files"], capture_output=True, text=True, cwd=ROOT)
+    if listed.returncode != 0:
+        pytest.skip("not a git checkout")
+    artefacts = [f for f in listed.stdout.splitlines()
+                 if f.endswith((".ctu-info", ".dump", ".o", ".so", ".pyc", ".analyzerinfo"))]
+    assert artefacts == []
