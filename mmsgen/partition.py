@@ -355,9 +355,13 @@ def contact_heights(model: Model, kin: Kinematics, x) -> np.ndarray:
     which = (f"the wheel '{wheels[0]}' lies flat" if len(wheels) == 1 else
              f"one of the wheels {', '.join(repr(w) for w in wheels)} lies flat" if wheels else
              "a contact has no lowest point")
+    # the residuals are evaluated together: a coupling's or a loop's may be the one that fails
+    other = " (or a coupling's or loop closure's expression has no value there)" if (model.couplings or
+                                                                                    model.loops) else ""
     raise model.error(("reference",), f"at the nominal attitude (the reference body's up and forward on the "
                                       f"ground's, the joints at their nominal angles) {which}, its axle along the "
-                                      "ground's up: give the reference body's axes so that the vehicle stands upright")
+                                      f"ground's up{other}: give the reference body's axes so that the vehicle "
+                                      "stands upright")
 
 
 def perturb(model: Model, x, coordinate: str, delta: float) -> np.ndarray:

@@ -16,7 +16,6 @@ scheduler.
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import math
 import os
@@ -107,9 +106,7 @@ class Study:
 
     def points(self) -> list:
         """(index, {parameter: value}) for every grid point, in grid-index order."""
-        names = [n for n, _ in self.grid]
-        combos = itertools.product(*[vals for _, vals in self.grid]) if self.grid else [()]
-        return [(i, {**self.params, **dict(zip(names, c))}) for i, c in enumerate(combos)]
+        return [(i, self.point(i)) for i in range(self.n_points())]
 
     def n_points(self) -> int:
         return math.prod(len(values) for _, values in self.grid)
@@ -150,7 +147,7 @@ MAX_ROWS = 1_000_000   # rows of one sweep's table (written as they come: TableS
 def check_size(study: Study) -> None:
     """Refuse, before anything is computed or allocated, a study whose table would exceed MAX_ROWS:
     the grid's points (the product of its axes, counted exactly) times the speeds or the samples."""
-    points = math.prod(len(values) for _, values in study.grid)
+    points = study.n_points()
     per, what = (len(study.speeds), "speeds") if study.mode == "eig" else (study.samples, "samples")
     rows = points * max(per, 1)
     if rows > MAX_ROWS:
@@ -473,22 +470,64 @@ def metadata(cm, study: Study) -> dict:
             "model_sha256": cm.meta["source_hash"], "study": json.dumps(study.describe(), sort_keys=True)}
 
 
+def _format(path: Path, fmt=None) -> str:
+    return fmt or ("csv" if path.suffix.lower() == ".csv" else "parquet")
+
+
+def _writer(path: Path, fmt: str, sch):
+    """A pyarrow writer of tables of schema ``sch`` into ``path``: Parquet, or CSV."""
+    if fmt == "csv":
+        import pyarrow.csv as pacsv
+        return pacsv.CSVWriter(str(path), sch)
+    import pyarrow.parquet as pq
+    return pq.ParquetWriter(str(path), sch)
+
+
+def _write_sidecar(path: Path, fmt: str, meta: dict) -> None:
+    """CSV keeps the metadata in <name>.json beside it (Parquet has it in its schema)."""
+    if fmt == "csv":
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")
+
+
 def write_table(cols: dict, meta: dict, path, fmt=None) -> Path:
     """Parquet (with ``meta`` in the schema's metadata) or, for .csv or fmt='csv', CSV with ``meta``
-    in a sidecar <name>.json."""
+    in a sidecar <name>.json: the table of :func:`table` at once (``mmsgen sweep`` streams it with
+    :class:`TableStream`)."""
     import pyarrow as pa
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fmt = fmt or ("csv" if path.suffix.lower() == ".csv" else "parquet")
+    fmt = _format(path, fmt)
     tbl = pa.table(cols).replace_schema_metadata({k: str(v) for k, v in meta.items()})
-    if fmt == "csv":
-        import pyarrow.csv as pacsv
-        pacsv.write_csv(tbl, path)
-        path.with_suffix(".json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")
-    else:
-        import pyarrow.parquet as pq
-        pq.write_table(tbl, path)
+    writer = _writer(path, fmt, tbl.schema)
+    try:
+        writer.write_table(tbl)
+    finally:
+        writer.close()
+    _write_sidecar(path, fmt, meta)
     return path
+
+
+class PointValues:
+    """One value per grid point for the figure, gathered table part by table part: the width of the
+    stable speed range (eig), or the fraction of samples that stayed up (samples; a point's
+    samples may span two parts)."""
+
+    def __init__(self, study: Study):
+        self.eig = study.mode == "eig"
+        self._width: dict = {}
+        self._ups: dict = {}            # point -> [runs that fell, runs that stayed up]
+
+    def add(self, cols: dict) -> None:
+        if self.eig:
+            self._width.update(zip(cols["point"], cols["stable_width"]))
+            return
+        for pt, up in zip(cols["point"], cols["stayed_up"]):
+            self._ups.setdefault(pt, [0, 0])[bool(up)] += 1
+
+    def values(self) -> dict:
+        if self.eig:
+            return dict(self._width)
+        return {pt: n_up / (n_down + n_up) for pt, (n_down, n_up) in self._ups.items()}
 
 
 def schema(study: Study, n_ev: int, meta: dict):
@@ -515,7 +554,7 @@ class TableStream:
         import tempfile
         self._pickle = pickle
         self.study, self.path, self.meta = study, Path(path), meta
-        self.fmt = fmt or ("csv" if self.path.suffix.lower() == ".csv" else "parquet")
+        self.fmt = _format(self.path, fmt)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._dir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=self.path.parent))
         self.batches: set = set()
@@ -532,12 +571,11 @@ class TableStream:
         """Write the table; (its path, its rows, grid point -> the figure's value)."""
         import pyarrow as pa
         import shutil
-        value: dict = {}
-        ups: dict = {}
+        figure = PointValues(self.study)
         sch = schema(self.study, self.n_ev, self.meta)
         tmp = self._dir / ("table" + self.path.suffix)
         try:
-            writer = self._writer(tmp, sch)
+            writer = _writer(tmp, self.fmt, sch)
             try:
                 for k in sorted(self.batches):
                     with open(self._dir / f"{k:09d}.pickle", "rb") as f:
@@ -545,32 +583,18 @@ class TableStream:
                     cols = table(self.study, Outcome(results, 0.0, 1, 0), self.n_ev)
                     self.rows += len(cols["point"])
                     writer.write_table(pa.Table.from_pydict(cols, schema=sch))
-                    if self.study.mode == "eig":
-                        value.update(zip(cols["point"], cols["stable_width"]))
-                    else:
-                        for pt, up in zip(cols["point"], cols["stayed_up"]):
-                            ups.setdefault(pt, [0, 0])[up] += 1
+                    figure.add(cols)
             finally:
                 writer.close()
-            if self.fmt == "csv":
-                self.path.with_suffix(".json").write_text(json.dumps(self.meta, indent=1, sort_keys=True) + "\n")
+            _write_sidecar(self.path, self.fmt, self.meta)
             os.replace(tmp, self.path)
         finally:
             shutil.rmtree(self._dir, ignore_errors=True)
-        if self.study.mode != "eig":
-            value = {pt: n_up / (n_up + n_down) for pt, (n_down, n_up) in ups.items()}
-        return self.path, self.rows, value
+        return self.path, self.rows, figure.values()
 
     def discard(self) -> None:
         import shutil
         shutil.rmtree(self._dir, ignore_errors=True)
-
-    def _writer(self, path: Path, sch):
-        if self.fmt == "csv":
-            import pyarrow.csv as pacsv
-            return pacsv.CSVWriter(str(path), sch)
-        import pyarrow.parquet as pq
-        return pq.ParquetWriter(str(path), sch)
 
 
 def read_table(path) -> tuple[dict, dict]:
@@ -589,16 +613,9 @@ def read_table(path) -> tuple[dict, dict]:
 
 
 def per_point(cols: dict, study: Study) -> tuple[list, dict]:
-    """One value per grid point for the figure: the width of the stable speed range (eig), or the
-    fraction of samples that stayed up (samples)."""
-    points = sorted(set(cols["point"]))
-    value = {}
-    if study.mode == "eig":
-        for pt, w in zip(cols["point"], cols["stable_width"]):
-            value[pt] = w
-    else:
-        ups: dict = {}
-        for pt, up in zip(cols["point"], cols["stayed_up"]):
-            ups.setdefault(pt, []).append(up)
-        value = {pt: float(np.mean(v)) for pt, v in ups.items()}
-    return points, value
+    """One value per grid point for the figure (:class:`PointValues`) of a whole table: (the points
+    in order, point -> value)."""
+    figure = PointValues(study)
+    figure.add(cols)
+    value = figure.values()
+    return sorted(value), value

@@ -11,7 +11,6 @@ host) on such a file must never run the injected function."""
 from __future__ import annotations
 
 import dataclasses
-import os
 import shutil
 import subprocess
 import sys
@@ -120,17 +119,13 @@ def test_text_fields_compile_to_the_object_code_of_plain_text(stem, marker, tmp_
     plain_model = api.load(MODELS / f"{stem}.yaml")
     plain_gen = api.generate(plain_model)
     guid = "{00000000-0000-4000-8000-000000000000}"
-    wrappers = []
-    for g, m in ((gen, model), (plain_gen, plain_model)):
-        vs, ranges = F.variables(g, m, {})
-        wrappers.append(F.wrapper_source(g, m, ranges, guid, 0, 1e-8))
-        desc = F.model_description(g, m, vs, guid)
+    wrappers = [F.wrapper_source(g, m, F.variables(g, m, {})[1], guid, 0, 1e-8)
+                for g, m in ((gen, model), (plain_gen, plain_model))]
     assert wrappers[0] == wrappers[1]
-    hostile_desc = ET.fromstring(F.model_description(gen, model, F.variables(gen, model, {})[0], guid))
+    hostile_desc = ET.fromstring(F.model_description(gen, model, F.variables(gen, model, {})[0], guid))  # parses
     described = [v.get("description") for v in hostile_desc.iter("ScalarVariable")]
     assert xml_text(text) in described
     assert hostile_desc.get("description") == xml_text(F.first_line(text))
-    assert ET.fromstring(desc) is not None
 
 
 def run(*args, cwd):
@@ -215,8 +210,7 @@ def test_ordinary_text_is_printed_as_written():
         assert c_comment(text) == text
 
 
-@pytest.mark.skipif(os.name != "posix", reason="file names with newlines")
-def test_a_prefix_that_is_not_an_identifier_is_refused(tmp_path):
+def test_a_prefix_that_is_not_an_identifier_is_refused():
     model = api.load(MODELS / "rolling_disc.yaml")
     with pytest.raises(api.UsageError, match="not a C identifier"):
         api.generate(model, prefix="x */ int y; /*")

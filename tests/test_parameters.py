@@ -126,7 +126,6 @@ def test_the_defaults_meet_every_condition_prepare_tests_in_double(stem):
     from mmsgen.model.validity import failing
     model = load_model(MODELS / f"{stem}.yaml")
     assert failing(model, model.values()) == []
-    mass = next((p.name for p in model.parameters if p.name.startswith("m")), None)
     if stem == "rolling_disc":
-        tiny = load_model(MODELS / f"{stem}.yaml", parameters={mass: 1e-300})
+        tiny = load_model(MODELS / f"{stem}.yaml", parameters={"m": 1e-300})
         assert failing(tiny, tiny.values())

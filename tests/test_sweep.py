@@ -109,8 +109,11 @@ def test_the_streamed_table_is_the_table(serial, spec, bike, tmp_path, fmt):
 def test_a_study_is_made_point_by_point_as_the_grid_says():
     study = sw.Study(grid=[("a", [1.0, 2.0, 3.0]), ("b", [10.0, 20.0])], params={"c": 5.0},
                      init=[specs.distribution("roll=normal(0,1)")], samples=2)
-    assert study.n_tasks() == 12 and [study.task(j) for j in range(12)] == [
-        (i, pars, k) for i, pars in study.points() for k in range(2)]
+    import itertools                    # the grid's order written out independently: the last axis fastest
+    expected = [(i, {"c": 5.0, "a": a, "b": b}, k)
+                for i, (a, b) in enumerate(itertools.product([1.0, 2.0, 3.0], [10.0, 20.0])) for k in range(2)]
+    assert study.n_tasks() == 12 and [study.task(j) for j in range(12)] == expected
+    assert study.points() == [(i, pars) for i, pars, k in expected if k == 0]
 
 
 def same_table(a: dict, b: dict):

@@ -244,8 +244,7 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
             out.append(dict(name=name, macro=macro, unit=unit, doc=doc, target=None, default=0.0))
         else:
             q = state[name]
-            out.append(dict(name=name, macro=macro, unit=c_comment(q.unit), doc=c_comment(q.doc),
-                            target=f"{PREFIX}_X_{c_identifier_upper(name)}",
+            out.append(dict(name=name, macro=macro, unit=q.unit, doc=q.doc, target=f"{PREFIX}_X_{c_identifier_upper(name)}",
                             default=float(model.nominal.get(name, 0.0))))
     return out
 
@@ -471,7 +470,7 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
                  NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
                  NY=len(dyn.outputs), NINIT=len(initial))
     ctx = dict(
-        initial=initial, conventions=conventions, n_contacts=len(model.contacts),
+        initial=[dict(e, unit=c_comment(e["unit"]), doc=c_comment(e["doc"])) for e in initial], conventions=conventions, n_contacts=len(model.contacts),
         # user text reaches the templates only through c_comment: the model itself is not passed
         prefix=prefix, PREFIX=PREFIX, description=c_comment(model.description or model.name),
         has_couplings=bool(model.couplings), has_loops=bool(model.loops), inclined=model.ground.incline != 0,

@@ -62,13 +62,13 @@ class ExprError(ValueError):
     """The text is not an expression of the model language."""
 
 
-def shortened(text: str, limit: int = 80) -> str:
+def shortened(text: str, limit: int = 80, unit: str = "characters") -> str:
     """``text`` as a message quotes it: whole up to ``limit`` characters, else its ends around
-    '...' and its length (a 2,000-character expression made a 2 kB error line)."""
+    '...' and its length in ``unit`` (a 2,000-character expression made a 2 kB error line)."""
     text = str(text)
     if len(text) <= limit:
         return text
-    return f"{text[:limit // 2]}...{text[-(limit // 4):]} ({len(text):,} characters)"
+    return f"{text[:limit // 2]}...{text[-(limit // 4):]} ({len(text):,} {unit})"
 
 
 def _number(value):
@@ -76,9 +76,7 @@ def _number(value):
         raise ExprError("booleans are not numbers")
     if isinstance(value, int):
         if abs(value) > 10**30:
-            digits = str(abs(value))       # quoted short: a 1,999-digit literal made a 2 KB message
-            raise ExprError(f"integer {'-' if value < 0 else ''}{digits[:6]}...{digits[-3:]} ({len(digits):,} digits) "
-                            "is too large")
+            raise ExprError(f"integer {shortened(str(value), 12, 'digits')} is too large")   # 1,999 digits: 2 kB
         return sp.Integer(value)
     if isinstance(value, float):
         if not math.isfinite(value):

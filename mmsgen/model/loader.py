@@ -79,7 +79,7 @@ class _Doc:
         raise ModelError(self.file, line, col, field_name(path), message)
 
 
-MAX_FIELD = MAX_VALUE   # the largest magnitude of a field at the defaults (a mass of 9e16 kg is a typo or a 1/0)
+MAX_FIELD = MAX_VALUE   # a field's largest magnitude at the defaults (validity.MAX_VALUE: a 9e16 kg mass is a typo or a 1/0)
 MAX_NODES = 100_000   # entries of a model or scenario file, counted as they are parsed
 
 
@@ -338,13 +338,10 @@ def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
             value = _numeric(value_expr, {})
         except (ValueError, TypeError):
             rd.fail(vpath, "a parameter's default must be a real number")
-        if not math.isfinite(value) or abs(value) > MAX_VALUE:
-            rd.fail(vpath, f"default value {value:.6g} is not a finite number of at most {MAX_VALUE:g} in magnitude")
-        if pname in overrides:
-            value = float(overrides[pname])
-            if not math.isfinite(value) or abs(value) > MAX_VALUE:
-                rd.fail(vpath, f"the value given, {value:.6g}, is not a finite number of at most {MAX_VALUE:g} "
-                               "in magnitude")
+        for what, v in (("default value", value), ("the value given,", overrides.get(pname))):
+            if v is not None and not abs(float(v)) <= MAX_VALUE:       # NaN and inf fail too
+                rd.fail(vpath, f"{what} {float(v):.6g} is not a finite number of at most {MAX_VALUE:g} in magnitude")
+        value = float(overrides.get(pname, value))
         parameters.append(Parameter(pname, sym, value, unit, desc))
         rd.symbols[pname] = sym
         defaults[sym] = sp.Float(value, 17)
