@@ -12,7 +12,7 @@ all: test
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf]'
+	$(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf,dev]'
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -46,7 +46,7 @@ test: $(STAMP) $(VIEW) toolchain browser check-generated
 
 ## reference: rewrite the committed reference pages (docs/cli.md, docs/python-api.md) from the code
 reference: $(STAMP)
-	$(BIN)/python -m mmsgen.manual write
+	$(BIN)/python -m tools.manual write
 
 ## docs: the manual (MkDocs, strict: no broken link, no page outside the navigation) into out/site
 docs: $(STAMP) reference
@@ -87,11 +87,11 @@ check-generated: $(STAMP)
 
 ## misra: every shipped model in both real types against MISRA C:2012 (cppcheck's addon; about 2 min)
 misra: $(STAMP) toolchain
-	$(BIN)/python -m mmsgen.misra
+	$(BIN)/python -m tools.misra
 
 ## cross: build every shipped model for a Cortex-M4F (float and double); code size and stack use
 cross: $(STAMP) toolchain
-	$(BIN)/python -m mmsgen.firmware
+	$(BIN)/python -m tools.firmware
 
 ## firmware: build and run the example firmware loop on the host, and build it for Cortex-M
 firmware: $(STAMP) toolchain

@@ -9,7 +9,7 @@ theme:
   name: mkdocs
   navigation_depth: 3
 hooks:
-  - mmsgen/manual.py
+  - tools/manual.py
 markdown_extensions:
   - toc:
       permalink: true

@@ -192,7 +192,7 @@ def generate(c_path):
     import sys
     from pathlib import Path
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from mmsgen.codegen.cse import count_ops
+    from mmsgen.derivation.cse import count_ops
     from mmsgen.codegen.printer import CPrinter
 
     t = {}

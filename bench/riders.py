@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from mmsgen import api  # noqa: E402
-from mmsgen.codegen.cse import count_ops  # noqa: E402
+from mmsgen.derivation.cse import count_ops  # noqa: E402
 from mmsgen.codegen.printer import CPrinter  # noqa: E402
 from run import build_harness, run_harness  # noqa: E402
 from tests import symbrim_peer as SP  # noqa: E402

@@ -8,7 +8,7 @@
 - a mobile manipulator, the two-wheeled robot carrying an arm of N free links (a body and a
   degree of freedom a link: k = N + 3), N = 4 ... 24, by the tree reduction at every N (REDUCTION):
   the cost in the degrees of freedom, where H^T M H goes from the sums over the bodies, O(n k^2),
-  to passes over the tree, O(n k), at PASSES_FROM (mmsgen.tree_reduction). Its largest member is not sought: the loader's body limit
+  to passes over the tree, O(n k), at PASSES_FROM (mmsgen.derivation.tree_reduction). Its largest member is not sought: the loader's body limit
   is set by the families of few degrees of freedom, and an arm of 400 free links has 403.
 
 Each member is generated from scratch in a process of its own (so that its peak memory is its
@@ -110,8 +110,8 @@ def ten_seconds(family: str, cm):
 
 
 def reference_error(cm, count=5) -> float:
-    """The worst relative difference of the rhs from mmsgen.reference at random states."""
-    from mmsgen.reference import Reference
+    """The worst relative difference of the rhs from mmsgen.analysis.reference at random states."""
+    from mmsgen.analysis.reference import Reference
     ref = Reference(cm.model, independent=cm.meta["independent"])
     p = cm.parameters()
     rng = np.random.default_rng(3)

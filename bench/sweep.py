@@ -22,8 +22,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mmsgen import api, specs  # noqa: E402
-from mmsgen import sweep as sw  # noqa: E402
+from mmsgen import api  # noqa: E402
+from mmsgen.model import specs  # noqa: E402
+from mmsgen.analysis import sweep as sw  # noqa: E402
 
 REPEATS = 3
 GRID = ["c=0.04:0.11:0.01", "lambda=0.2:0.41:0.03"]                  # 8 x 8 points

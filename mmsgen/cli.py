@@ -16,9 +16,9 @@ import warnings
 import click
 import numpy as np
 
-from . import __version__
-from .specs import assignments, speeds as speed_values
-from .model.loader import ModelError
+from mmsgen import __version__
+from mmsgen.model.specs import assignments, speeds as speed_values
+from mmsgen.core.errors import ModelError
 
 
 class Progress:
@@ -36,7 +36,7 @@ class Progress:
 
 
 def _open(model_path, quiet, p_items=()):
-    from . import api
+    from mmsgen import api
     overrides = assignments(p_items, "-p")
     prog = Progress(quiet)
     model = api.load(model_path)
@@ -148,8 +148,8 @@ def _require_speed(model, model_path, speeds) -> None:
 @quiet_option
 def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, reduction, no_cse, force, quiet):
     """Write the C of MODEL.yaml into DIR (<prefix>.h and <prefix>.c)."""
-    from . import api
-    from .codegen.emit import c_identifier_upper
+    from mmsgen import api
+    from mmsgen.codegen.emit import c_identifier_upper
     if prefix is not None and (not prefix.isidentifier() or not prefix.isascii()):
         raise click.UsageError(f"--prefix '{prefix}' must be a C identifier")
     prog = Progress(quiet)
@@ -157,9 +157,9 @@ def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, redu
     prog.say(f"mmsgen {__version__}: generating {model.name}")
     gen = api.generate(model, out_dir=out_dir, prefix=prefix, use_cse=not no_cse, progress=prog, real=real,
                        fold_parameters=fold_parameters, jacobians=jacobians, force=force, reduction=reduction)
-    ops = gen.meta["ops"]
+    ops = gen.interface.ops
     prog.say(f"  wrote {gen.header} and {gen.source}; rhs {ops['rhs']} operations "
-             f"({c_identifier_upper(gen.prefix)}_NX = {gen.meta['sizes']['NX']})")
+             f"({c_identifier_upper(gen.prefix)}_NX = {gen.interface.sizes.nx})")
 
 
 @cli.command()
@@ -172,8 +172,8 @@ def check(model_path, directory, prefix, real):
     """Exit 0 if DIR holds what `generate` emits now, 1 with a unified diff if not (2 if DIR does not exist)."""
     import difflib
     from pathlib import Path
-    from . import api
-    from .files import read_bounded
+    from mmsgen import api
+    from mmsgen.core.files import read_bounded
     model = api.load(model_path)
     gen = api.generate(model, prefix=prefix, real=real)
     stale = False
@@ -198,14 +198,15 @@ def check(model_path, directory, prefix, real):
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 def info(model_path):
     """Bodies, joints, contacts, constraints and their rank, degrees of freedom, state layout."""
-    from . import api, partition
-    from .contacts import n_rows
-    from .dynamics import state_names
+    from mmsgen import api
+    from mmsgen.derivation import partition
+    from mmsgen.model.contact_types import n_rows
+    from mmsgen.derivation.dynamics import state_names
     model = api.load(model_path)
     part = partition.choose(model)
     indep, dep, C, rank = part.independent, part.dependent, part.rows, part.rank
     names = list(model.velocity_names)
-    from .codegen.text import terminal_text
+    from mmsgen.core.text import terminal_text
 
     def echo(line: str) -> None:              # the model's text reaches the terminal escaped
         click.echo(terminal_text(line))
@@ -266,7 +267,7 @@ def info(model_path):
 
 def _friction_overrides(items) -> dict:
     """--friction MU (every contact) or CONTACT=MU."""
-    from . import api
+    from mmsgen import api
     out = {}
     for item in items:
         if "=" in item:
@@ -311,7 +312,9 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
              force, quiet):
     """Simulate with the emitted stepper and write a CSV (state, energy, residuals, multipliers, outputs,
     normal forces, and a 'valid' flag: 0 where the persistent-contact model stops being physics)."""
-    from . import api, events
+    from mmsgen import api
+    from mmsgen.runtime import events
+    from mmsgen.runtime import run as run_pipeline
     if not (dt > 0 and t_end > 0 and t_end / dt <= 1e7):
         raise click.UsageError("need --dt > 0, --duration > 0 and at most 1e7 steps")
     if every < 1:
@@ -327,7 +330,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         click.echo(f"mmsgen: warning: -i {warning}", err=True)
     u = np.zeros(cm.nin)
     for name, value in given_inputs.items():
-        names = cm.meta["inputs"]
+        names = cm.interface.inputs
         if name not in names:
             raise api.UsageError(f"unknown input '{name}' (inputs: {', '.join(names)})")
         u[names.index(name)] = value
@@ -338,28 +341,25 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         raise api.UsageError(f"--stop-at: {e}") from None
     t0 = time.perf_counter()
     try:
-        run = cm.simulate(x0, t_end, dt, stepper=stepper, u=u, p=p, record=False, rtol=rtol, atol=atol)
+        t, xs = run_pipeline.integrated(cm, x0, t_end, dt, stepper, u, p, rtol, atol)
         failure = None
     except api.RunFailed as exc:      # the steps before the failure are written, and the cause named
-        run, failure = {"t": exc.t, "x": exc.xs}, exc
+        t, xs, failure = exc.t, exc.xs, exc
     elapsed = time.perf_counter() - t0
-    t, xs = run["t"], run["x"]
+    n_steps = len(t) - 1
     stopped = cm.locate_events(t, xs, specs, mu, u, p, rtol, atol) if specs and len(t) > 1 else []
     if stopped:                       # the run ends at the first event: its state is the last row
         ev = stopped[0]
         keep = int(np.searchsorted(t, ev.t, side="left"))
         t, xs = np.append(t[:keep], ev.t), np.vstack([xs[:keep], ev.state])
         failure = None
-    lams = [cm.dynamics(x, u, p)[1] for x in xs]        # once: for the validity and for the CSV
-    lost, flags = cm.validity(t, xs, mu, u, p, rtol, atol, lams=lams)
     rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
-    cols = cm.record(t[rows], xs[rows], u, p, lams=[lams[i] for i in rows])
-    cols["valid"] = flags[rows]
-    api.write_csv(out, cols, api.run_description(cm, p), force=force)
+    cols, lost, flags = run_pipeline.recorded(cm, t, xs, u, p, mu, rtol, atol, rows=rows)
+    run_pipeline.written(out, cm, p, cols, force=force)
     if failure is not None:           # one line: the cause, where, and since when the model was not physics
         exc = failure
         raise api.StatusError("simulate", exc.status, message=(
-            f"the {'adaptive' if rtol is not None else stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status, cm.meta)}; there "
+            f"the {'adaptive' if rtol is not None else stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status, cm.interface)}; there "
             f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}"
             + (f"; the persistent-contact model had stopped being physics at t = {lost[0].t:.10g} s "
                f"({lost[0].what})" if lost else ""))) from None
@@ -370,11 +370,11 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     if not quiet:
         E = cols["energy"]
         W = api.input_work(cm, cols, u, p)
-        hol = max((np.max(np.abs(cols[h])) for h in cm.meta["holonomic"]), default=0.0)
+        hol = max((np.max(np.abs(cols[h])) for h in cm.interface.holonomic), default=0.0)
         balance = np.max(np.abs(E - E[0] - W)) / max(abs(E[0]), np.max(np.abs(W)), 1e-300)
         what = "energy drift" if not np.any(W) else "energy balance |E - E0 - work of torques and dampers|"
         steps = (f"{cm.last_stats[0]} adaptive steps, {cm.last_stats[1]} rejected, rtol {rtol:g}" if rtol is not None
-                 else f"{len(run['t']) - 1} {stepper} steps")
+                 else f"{n_steps} {stepper} steps")
         click.echo(f"  simulated {t[-1]:.10g} s in {elapsed:.3f} s ({steps}); "
                    f"{what} {balance:.2e}, max height residual {hol:.1e} m; "
                    + ("contacts valid throughout" if not lost else f"contacts valid until t = {lost[0].t:.10g} s")
@@ -393,14 +393,14 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
 @quiet_option
 def eig(model_path, speeds, params, as_json, plot_path, quiet):
     """Eigenvalues of the linearised reduced dynamics about steady upright straight running."""
-    from .analysis import linear
+    from mmsgen.analysis import linear
     grid = speed_values(speeds)
     model, cm, p = _open(model_path, quiet or as_json, params)
     _require_speed(model, model_path, grid)
     with unsteady_reported():
         evs, bounds, ranges, neutral = linear.stability(cm, grid, p)
     if plot_path:
-        from .analysis import plots
+        from mmsgen.analysis import plots
         plots.eigen_figure(grid, evs, ranges, plot_path, title=f"{model.name}: eigenvalues against speed",
                            speed_name=speed_label(model))
     if as_json:
@@ -426,7 +426,7 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
 @contextlib.contextmanager
 def unsteady_reported():
     """Linearisations about a state that is not steady, said once on stderr (never silently)."""
-    from .analysis.linear import UnsteadyWarning
+    from mmsgen.analysis.linear import UnsteadyWarning
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UnsteadyWarning)
         yield
@@ -451,7 +451,7 @@ def unsteady_reported():
 def linearize(model_path, speed, params, outputs, as_json, quiet):
     """State-space (A, B) of the reduced dynamics about steady upright straight running: in the
     model's minimal coordinates, and restricted to two named outputs and their rates."""
-    from .analysis import linear
+    from mmsgen.analysis import linear
     model, cm, p = _open(model_path, quiet or as_json, params)
     _require_speed(model, model_path, [speed])
     with unsteady_reported():
@@ -506,9 +506,9 @@ def import_urdf(urdf_path, overlay, out, force, quiet):
     fixed joints) and an overlay naming its contacts with the ground; the model is loaded once to
     check it."""
     from pathlib import Path
-    from . import api
-    from . import urdf as urdf_mod
-    from .files import FileProblem, atomic_write, starts_with
+    from mmsgen import api
+    from mmsgen.model import urdf as urdf_mod
+    from mmsgen.core.files import FileProblem, atomic_write, starts_with
     text = urdf_mod.import_urdf(urdf_path, overlay)
     target = Path(out)
     if target.is_dir():
@@ -542,8 +542,8 @@ def fmu(model_path, out, params, stepper, rtol, force, quiet):
     """Pack MODEL.yaml as an FMI 2.0 FMU (Model Exchange and Co-Simulation): the emitted C, its FMI
     interface and a binary for this platform; every parameter, initial value, input torque, named
     output, multiplier and normal force is a variable of the FMU (docs/fmu.md)."""
-    from . import api
-    from . import fmu as fmu_mod
+    from mmsgen import api
+    from mmsgen.export import fmu as fmu_mod
     if not 0 < rtol < 1:
         raise click.UsageError("--rtol must lie in (0, 1)")
     prog = Progress(quiet)
@@ -568,8 +568,8 @@ def fmu(model_path, out, params, stepper, rtol, force, quiet):
 def view(csv_path, out, model_path, params, force, quiet):
     """Write a 3D view of a run: a page that plays RUN.csv in the browser (bodies, wheels, the ground
     and the contact paths; a time slider, play and pause, a speed, a camera following the vehicle)."""
-    from . import api
-    from . import view as view_mod
+    from mmsgen import api
+    from mmsgen.export import view as view_mod
     overrides = assignments(params, "-p")
     if overrides and model_path is None:
         raise click.UsageError("-p sets the parameters of --model: give the model too")
@@ -592,9 +592,10 @@ def view(csv_path, out, model_path, params, force, quiet):
 def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
     """Run a scenario entirely in C (input laws and stepper); write OUT/<name>.csv and its figures."""
     from pathlib import Path
-    from . import api
-    from .analysis import plots
-    from .scenario import load_scenario
+    from mmsgen import api
+    from mmsgen.analysis import plots
+    from mmsgen.model.scenario import load_scenario
+    from mmsgen.runtime import run as run_pipeline
     prog = Progress(quiet)
     sc = load_scenario(scenario_path)
     model = api.load(sc.model_path)
@@ -602,32 +603,23 @@ def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
     gen = api.generate(model, scenario=sc, progress=prog)
     cm = api.compile(gen, model)
     p = cm.parameters(sc.parameters)
-    x0 = cm.initial_state(sc.initial, p)
-    t0 = time.perf_counter()
-    t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
-    elapsed = time.perf_counter() - t0
-    lams = [cm.dynamics(x, uk, p)[1] for x, uk in zip(xs, us)]     # once: for the validity and the CSV
-    lost, flags = cm.validity(t, xs, None, None, p, lams=lams, located=False)
-    cols = cm.record(t, xs, us, p, lams=lams)
-    cols["valid"] = flags
-    cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
+    cols, lost, flags, elapsed = run_pipeline.scenario_run(cm, sc, p)
     out = Path(out_dir)
-    description = api.run_description(cm, p)
-    api.write_csv(out / f"{sc.name}.csv", cols, description, force=force)
+    description = run_pipeline.written(out / f"{sc.name}.csv", cm, p, cols, force=force)
     files = []
     if not no_plots:
         standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
         files = plots.run_figures(cols, out, title=sc.name, standing=standing, rates=description["velocities"],
                                   units=description["units"], labels=description["labels"])
     if with_view:
-        from .view import write_view
+        from mmsgen.export.view import write_view
         page = write_view(out / f"{sc.name}.csv", out / f"{sc.name}.html", model=model,
                           overrides=dict(zip(cm.param_names, map(float, p))), force=force)
     if lost:                          # even with -q: never a run past its validity without a word
-        from .events import report
+        from mmsgen.runtime.events import report
         csv_path = out / f"{sc.name}.csv"
         click.echo(f"mmsgen: warning: {report(lost, flags, f'rows in {csv_path}')}", err=True)
-    prog.say(f"  ran {sc.duration:g} s ({len(t) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
+    prog.say(f"  ran {sc.duration:g} s ({len(cols['t']) - 1} {sc.stepper} steps of {sc.step:g} s) in {elapsed * 1e3:.1f} ms; "
              f"wrote {out / (sc.name + '.csv')}" + (f" and {len(files)} figures" if files else "")
              + (f"; the 3D view: {page}" if with_view else ""))
 
@@ -639,14 +631,15 @@ def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
 def plot(csv_path, out_dir):
     """Draw the figures of a run from its CSV."""
     from pathlib import Path
-    from .analysis import plots
+    from mmsgen.analysis import plots
+    from mmsgen.runtime.tables import read_csv
     try:
-        cols = plots.read_csv(csv_path)
+        cols = read_csv(csv_path)
     except (ValueError, OSError) as exc:
         raise click.UsageError(f"{csv_path}: not a run's CSV ({exc})") from None
     if "t" not in cols:
         raise click.UsageError(f"{csv_path}: not a run's CSV (no column 't')")
-    from . import api
+    from mmsgen import api
     standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
     description = api.read_run_description(csv_path)
     files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing,
@@ -696,8 +689,8 @@ def plot(csv_path, out_dir):
 def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, stepper, bound, bound_output, params,
           scheduler, connect_timeout, tls_ca_file, tls_cert, tls_key, dashboard, workers, serial, batch_size, out_path, plot_path, quiet):
     """Eigenvalues over a parameter grid, or runs from sampled initial conditions, on Dask."""
-    from . import sweep as sw
-    from .specs import distribution, grid_axis
+    from mmsgen.analysis import sweep as sw
+    from mmsgen.model.specs import distribution, grid_axis
     study = sw.Study(grid=[grid_axis(g) for g in grid], params=assignments(params, "-p"),
                      speeds=speed_values(speeds) if speeds else [],
                      init=[distribution(i) for i in init], fixed=assignments(fixed, "--initial"), samples=samples,
@@ -751,10 +744,10 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
         raise
     path, rows, value = stream.finish()
     if plot_path:
-        from .analysis import plots
+        from mmsgen.analysis import plots
         points = sorted(value)
         label = "width of the stable speed range" if study.mode == "eig" else "fraction of runs that stayed up"
-        units = {name: unit for name, _, unit in cm.meta["params"]}
+        units = {name: unit for name, _, unit in cm.interface.params}
         axes = [(f"{name} ({units[name]})" if units.get(name) else name, vals) for name, vals in study.grid]
         plots.sweep_figure(axes, [value[pt] for pt in points], plot_path, label, title=model.name)
     rate = outcome.evaluations / outcome.seconds if outcome.seconds > 0 else float("nan")
@@ -764,15 +757,15 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
 
 
 def main(argv=None):
-    from .api import StatusError, UsageError
-    from .files import FileProblem
-    from .view import ViewError
+    from mmsgen.api import StatusError, UsageError
+    from mmsgen.core.files import FileProblem
+    from mmsgen.export.view import ViewError
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv and not os.environ.get("_MMSGEN_COMPLETE"):
         click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))
         return
     _note_old_spellings(argv)
-    from .codegen.text import terminal_text
+    from mmsgen.core.text import terminal_text
 
     def say(line: str) -> None:               # one line, whatever the file or value it quotes
         click.echo(terminal_text(line), err=True)

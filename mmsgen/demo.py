@@ -2,7 +2,7 @@
 
 Generates the C of models/bicycle_benchmark.yaml, compiles it, finds the self-stable speed range,
 simulates the free bicycle of the paper's §7.3 (V0y = 4.6 m/s, Omega0y = 0.5 rad/s, no torques),
-runs the paper's two scenarios with their 3D views (mmsgen.view),
+runs the paper's two scenarios with their 3D views (mmsgen.export.view),
 prints a summary and writes plots to the given directory.
 """
 from __future__ import annotations
@@ -13,10 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import api
-from .analysis import linear
-from .analysis import plots
-from .view import write_view
+from mmsgen import api
+from mmsgen.analysis import linear
+from mmsgen.analysis import plots
+from mmsgen.export.view import write_view
+from mmsgen.runtime import run as run_pipeline
+from mmsgen.runtime.events import report
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,16 +38,19 @@ def main(argv=None):
     evs, bounds, ranges, _ = linear.stability(cm, speeds)
     x0 = cm.initial_state({"V0y": 4.6, "Omega0y": 0.5})
     t2 = time.perf_counter()
-    raw = cm.simulate(x0, 10.0, 1e-3, "rk4", record=False)
+    p, u = cm.parameters(), np.zeros(cm.nin)
+    t, xs = run_pipeline.integrated(cm, x0, 10.0, 1e-3, "rk4", u, p)
     t_sim = time.perf_counter() - t2
-    run = cm.record(raw["t"][::10], raw["x"][::10], np.zeros(cm.nin), cm.parameters())
+    run, lost, flags = run_pipeline.recorded(cm, t, xs, u, p, rows=range(0, len(t), 10))
+    if lost:
+        print(f"  warning: free bicycle: {report(lost, flags, 'samples')}")
     plots.eigen_figure(speeds, evs, ranges, out / "eigenvalues.png", speed_name="forward speed V0y",
                        title="Benchmark bicycle: eigenvalues against speed (Meijaard et al. 2007, Fig. 3)")
     E = run["energy"]
-    hol = max(np.max(np.abs(run[h])) for h in cm.meta["holonomic"])
+    hol = max(np.max(np.abs(run[h])) for h in cm.interface.holonomic)
     print()
     print(f"mmsgen demo: {model.name}")
-    print(f"  generated C in {t_gen:.2f} s (rhs {gen.meta['ops']['rhs']} operations after CSE), "
+    print(f"  generated C in {t_gen:.2f} s (rhs {gen.interface.ops['rhs']} operations after CSE), "
           f"compiled in {t_cc:.2f} s -> {gen.source}")
     for b in bounds:
         print(f"  stability boundary at V0y = {b['speed']:.12f} m/s ({b['kind']})")
@@ -71,7 +76,7 @@ def turn_figures(cols, t1=0.0, t4=2.0):
 
 def paper_table(out: Path):
     """Run the paper's two experiments (scenarios/) in C and print them beside the paper's numbers."""
-    from .scenario import load_scenario
+    from mmsgen.model.scenario import load_scenario
     rows = {}
     for name in ("free_bicycle", "turn"):
         sc = load_scenario(ROOT / "scenarios" / f"{name}.yaml")
@@ -80,19 +85,12 @@ def paper_table(out: Path):
         p = cm.parameters(sc.parameters)
         x0 = cm.initial_state(sc.initial, p)
         t0 = time.perf_counter()
-        t, xs, us = cm.run_scenario(x0, 5.0, 0.005, "abm", p)
+        cm.run_scenario(x0, 5.0, 0.005, "abm", p)
         t5 = time.perf_counter() - t0
-        t, xs, us = cm.run_scenario(x0, sc.duration, sc.step, sc.stepper, p)
-        lams = [cm.dynamics(x, uk, p)[1] for x, uk in zip(xs, us)]
-        lost, flags = cm.validity(t, xs, None, None, p, lams=lams, located=False)
-        cols = cm.record(t, xs, us, p, lams=lams)
-        cols["valid"] = flags
+        cols, lost, flags, _ = run_pipeline.scenario_run(cm, sc, p)
         if lost:
-            from .events import report
             print(f"  warning: {name}: {report(lost, flags, 'rows')}")
-        cols.update(plots.ground_forces(cols, cm.meta["ground_up"], [float(c) for c in model.ground.forward]))
-        description = api.run_description(cm, p)
-        api.write_csv(out / name / f"{name}.csv", cols, description, force=True)
+        description = run_pipeline.written(out / name / f"{name}.csv", cm, p, cols, force=True)
         write_view(out / name / f"{name}.csv", out / name / f"{name}.html", force=True)
         plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
                           rates=description["velocities"], units=description["units"], labels=description["labels"])

@@ -14,7 +14,7 @@ the tests of the tree reduction: YAML text built from the models of this directo
 - ``manipulator(n)``: a mobile manipulator, the two-wheeled robot carrying an arm of n links on
   revolute joints about axes that alternate between pitch and yaw. No link touches the ground, so
   each adds a degree of freedom: k = n + 3 for n + 3 bodies, the family on which the cost of the
-  reduction in the degrees of freedom shows (H^T M H, mmsgen.tree_reduction.PASSES_FROM).
+  reduction in the degrees of freedom shows (H^T M H, mmsgen.derivation.tree_reduction.PASSES_FROM).
 """
 from __future__ import annotations
 

@@ -1,13 +1,13 @@
 """One check for "the generated C agrees with the independent numeric reference": at each given
 state and input, the state derivative, the multipliers (or, where a redundant set of rows makes
 them not unique, the generalised constraint force C^T lambda, which is), the holonomic residuals
-and the energy, each against mmsgen.reference (which shares no code with the derivation)."""
+and the energy, each against mmsgen.analysis.reference (which shares no code with the derivation)."""
 from __future__ import annotations
 
 import numpy as np
 
-from mmsgen.layout import QUAT, joints
-from mmsgen.reference import Reference, quat_to_R
+from mmsgen.core.layout import QUAT, joints
+from mmsgen.analysis.reference import Reference, quat_to_R
 
 
 def relative(a, b) -> float:

@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from mmsgen.build import cache_dir
-from mmsgen.rotations import rotation_to_quat
+from mmsgen.runtime.build import cache_dir
+from mmsgen.core.rotations import rotation_to_quat
 
 HERE = Path(__file__)
 

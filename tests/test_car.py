@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference
+from mmsgen.analysis.reference import Reference
 
 from .agreement import assert_agrees_with_reference
 from .conftest import MODELS, ROOT, compiled, mmsgen_info

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from mmsgen.reference import quat_to_R
+from mmsgen.analysis.reference import quat_to_R
 
 from .conftest import MODELS, ROOT
 

@@ -111,8 +111,8 @@ def test_static_choices_do_not_depend_on_rounding():
     configuration; equal candidates (symmetric supports, equivalent rows) must be decided by their
     index, not by the last bits, which differ between BLAS builds: perturbing every value by
     1e-13 relative changes nothing."""
-    from mmsgen.partition import independent_rows, kinematics, sample_configuration
-    from mmsgen.reduction import choose_pivots
+    from mmsgen.derivation.partition import independent_rows, kinematics, sample_configuration
+    from mmsgen.derivation.reduction import choose_pivots
     rng = np.random.default_rng(0)
     tie = np.array([[1.0, 1.0, 0.0], [1.0, -1.0, 1.0], [0.0, 1.0, 1.0]])
     base = choose_pivots(tie, tie != 0)
@@ -139,7 +139,7 @@ def test_collected_factors_keep_the_value_and_never_cost_more():
     """The factor collection after CSE rewrites sums of products; at random points the rewritten
     expressions equal the originals, and their operation count is never higher."""
     import sympy as sp
-    from mmsgen.codegen.cse import _factored, _ops
+    from mmsgen.derivation.cse import _factored, _ops
     rng = np.random.default_rng(7)
     syms = sp.symbols("a b c d e f", real=True)
     for _ in range(200):
@@ -160,8 +160,8 @@ def test_lu_keeps_exact_cancellations_exact():
     second row's entry in that factor's other column is exactly zero, and the symbolic solve equals
     numpy's at random values."""
     import sympy as sp
-    from mmsgen import reduction as red
-    from mmsgen.symbolic import Scope
+    from mmsgen.derivation import reduction as red
+    from mmsgen.derivation.symbolic import Scope
     px, py, q, r_, s_ = sp.symbols("px py q r s", real=True)
     # unknowns (x0, x1, x2); rows: px (x1 + x2) + q x0, -py (x1 + x2) + x0, r x0 + s x1 + x2
     C = [[q, px, px], [1, -py, -py], [r_, s_, 1]]
@@ -221,7 +221,7 @@ def test_cffi_declarations_are_the_headers_for_both_real_types(bike):
     """The cffi declarations are read from the emitted header itself: every prototype the header
     declares is declared, in the header's real type; a float build loads and runs through the same
     numpy API as the double one and agrees with it to float precision."""
-    from mmsgen.build import cdef_from_header
+    from mmsgen.runtime.build import cdef_from_header
     for real in ("double", "float"):
         gen = api.generate(bike.model, real=real)
         header = gen.header.read_text()

@@ -20,7 +20,7 @@ import pytest
 import scipy.optimize
 
 from mmsgen.analysis import linear
-from mmsgen.reference import Reference, quat_to_R
+from mmsgen.analysis.reference import Reference, quat_to_R
 
 from .conftest import MODELS, ROOT, compiled
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import doctest
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -156,17 +155,24 @@ def test_the_examples_run_as_written(page, tmp_path):
 
 
 def test_the_api_docstrings_run_as_doctests(monkeypatch):
+    """The Python API's examples, wherever its layers write them, run with the API's names at hand."""
     from mmsgen import api
+    from mmsgen.codegen import generate
+    from mmsgen.runtime import compiled, initial, integrate, run, tables
     monkeypatch.chdir(ROOT)
-    failures, tried = doctest.testmod(api, optionflags=doctest.ELLIPSIS)
-    assert tried >= 10 and failures == 0
+    total = 0
+    for module in (api, generate, compiled, initial, integrate, run, tables):
+        failures, tried = doctest.testmod(module, optionflags=doctest.ELLIPSIS, extraglobs=vars(api))
+        assert failures == 0, module.__name__
+        total += tried
+    assert total >= 10
 
 
 def test_the_committed_reference_pages_are_current():
     """docs/cli.md and docs/python-api.md hold the generated reference, committed so that a reader of
     the repository sees the real pages: it is what the code gives now (`make reference` rewrites it),
     as generated/ is what `mmsgen generate` emits (issue 34, item 5)."""
-    from mmsgen import manual
+    from tools import manual
     assert manual.stale_pages(ROOT / "docs") == []
     for which, name in manual.REFERENCE_PAGES.items():
         text = (ROOT / "docs" / name).read_text()

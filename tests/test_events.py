@@ -11,7 +11,8 @@ import pytest
 import scipy.interpolate
 import scipy.optimize
 
-from mmsgen import api, events
+from mmsgen import api
+from mmsgen.runtime import events
 
 from .conftest import MODELS, ROOT
 
@@ -160,7 +161,7 @@ def test_liftoff_of_a_redundant_set_is_decided_over_every_load_sharing_it_admits
     SciPy's null space of their transpose, and a dense scan along it; and the run is valid where the
     reported solution alone had a wheel pulling."""
     import scipy.linalg
-    from mmsgen.reference import Reference, quat_to_R
+    from mmsgen.analysis.reference import Reference, quat_to_R
     cm = api.open_model(ROOT / "models" / "cart4.yaml")
     p = cm.parameters()
     x0 = cm.initial_state({"V0x": 1.0, "rp": 0.6, "rpdot": -0.5}, p)

@@ -10,7 +10,6 @@ contact's constraints appended, no block to invert), integrated by SciPy's DOP85
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest

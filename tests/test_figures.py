@@ -12,6 +12,7 @@ import pytest
 
 from mmsgen import api
 from mmsgen.analysis import plots
+from mmsgen.runtime.tables import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 UNIT = re.compile(r"\([^()]+\)$")
@@ -23,7 +24,7 @@ def turn(tmp_path_factory):
     res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "run", str(ROOT / "scenarios" / "turn.yaml"), "-o",
                           str(out), "--no-plots", "-q"], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0, res.stderr
-    return plots.read_csv(out / "turn.csv"), api.read_run_description(out / "turn.csv")
+    return read_csv(out / "turn.csv"), api.read_run_description(out / "turn.csv")
 
 
 @pytest.fixture

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mmsgen import api, firmware
+from mmsgen import api
+from tools import firmware
 from mmsgen.codegen.emit import c_identifier_upper
-from mmsgen.reference import quat_mul
+from mmsgen.analysis.reference import quat_mul
 
 from .conftest import MODELS, ROOT
 
@@ -151,10 +152,10 @@ def probes(cm):
             x = base.copy()
             x[cm.states.index("r1")] = r1
             out.append(x)
-    x = base.copy(); x[-1] = np.nan; out.append(x)
-    x = base.copy(); x[-2] = 1e300; out.append(x)
-    x = base.copy(); x[:4] = 0; out.append(x)
-    x = base.copy(); x[4] = np.inf; out.append(x)
+    for index, value in ((-1, np.nan), (-2, 1e300), (slice(0, 4), 0.0), (4, np.inf)):
+        x = base.copy()
+        x[index] = value
+        out.append(x)
     return out
 
 

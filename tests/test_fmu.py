@@ -15,7 +15,7 @@ from fmpy import read_model_description, simulate_fmu  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 from mmsgen import api  # noqa: E402
-from mmsgen import fmu as F  # noqa: E402
+from mmsgen.export import fmu as F  # noqa: E402
 
 from .conftest import MODELS, ROOT  # noqa: E402
 
@@ -129,7 +129,7 @@ def test_both_interfaces_agree_with_error_controlled_mmsgen_and_a_parameter_chan
 @pytest.mark.slow
 def test_the_fmus_outputs_are_the_csvs_columns_at_the_same_states(fmus, bike_model, tmp_path):
     """The normal forces are computed in the FMU's C (lambda . up with up from the quaternion) and
-    in Python (mmsgen.events.contact_forces): two codes, the same numbers."""
+    in Python (mmsgen.runtime.events.contact_forces): two codes, the same numbers."""
     gen = api.generate(bike_model)
     csv = run_csv(tmp_path, "--stepper", "abm")
     cols = gen.meta["outputs"] + gen.meta["lambdas"] + ["normal_rear", "normal_front", "energy", "kinetic",

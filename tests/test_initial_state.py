@@ -1,5 +1,5 @@
 """The C API's consistent initial state and attitude helpers, checked against computations the C
-does not share: the state built in Python from :mod:`mmsgen.rotations` and brought onto the
+does not share: the state built in Python from :mod:`mmsgen.core.rotations` and brought onto the
 contacts by a damped Gauss-Newton (``_initial_state_damped``), the model's own residuals, and the
 named outputs yaw, roll and pitch that the derivation emits symbolically."""
 from __future__ import annotations
@@ -13,8 +13,9 @@ import pytest
 
 from mmsgen import api
 from mmsgen.codegen.emit import c_identifier_upper
-from mmsgen.dynamics import STATUS
-from mmsgen.rotations import axis_rot, frame_rotation, quat_to_R, rotation_to_quat
+from mmsgen.core.interface import STATUS
+from mmsgen.core.rotations import axis_rot, frame_rotation, quat_to_R, rotation_to_quat
+from mmsgen.runtime import initial
 
 from .conftest import MODELS, compiled
 
@@ -35,7 +36,7 @@ def test_the_c_solve_agrees_with_an_independent_one(stem):
     p = cm.parameters()
     values = start_values(cm)
     x = cm.initial_state(values, p)                 # the C's <prefix>_initial_state
-    independent = cm._initial_state_damped(values, p)
+    independent = initial.damped_initial_state(cm, values, p)
     assert np.abs(x - independent).max() < 1e-12
     hol, vel = cm.residuals(x, p)
     assert np.abs(hol).max(initial=0) < 1e-12 and np.abs(vel).max(initial=0) < 1e-12
@@ -51,7 +52,7 @@ def test_the_c_solve_agrees_with_an_independent_one(stem):
 
 
 def python_quat(cm, yaw, roll, pitch):
-    """The attitude's quaternion built from rotation matrices (mmsgen.rotations), not quaternions."""
+    """The attitude's quaternion built from rotation matrices (mmsgen.core.rotations), not quaternions."""
     up = np.array(cm.meta["ground_up"])
     fwd = np.array(cm.meta["ground_forward"])
     left = np.cross(up, fwd)

@@ -1,4 +1,4 @@
-"""User text never changes what generated code means (docs/threat-model.md, mmsgen.codegen.text).
+"""User text never changes what generated code means (docs/threat-model.md, mmsgen.core.text).
 
 Every text field of a model file (its description, each parameter's and output's unit and
 description, each coupling's and loop's description), the model file's own name and every text
@@ -21,8 +21,8 @@ import pytest
 import yaml
 
 from mmsgen import api
-from mmsgen import fmu as F
-from mmsgen.codegen.text import c_comment, is_c_identifier, xml_text
+from mmsgen.export import fmu as F
+from mmsgen.core.text import c_comment, is_c_identifier, xml_text
 from mmsgen.model import schema
 
 from .conftest import MODELS, ROOT
@@ -155,7 +155,7 @@ def test_a_urdf_overlays_text_reaches_the_model_as_data_and_the_c_as_comment(mar
     """import-urdf writes the overlay's text into the model (YAML, by PyYAML's safe emitter) and the
     file names into its header comment: the text arrives whole, the header stays a comment, and
     the C is the plain import's to the byte of object code."""
-    from mmsgen import urdf
+    from mmsgen.model import urdf
     text = payload(marker)
     data = yaml.safe_load((ROOT / "tests/data/urdf/mimic_drive.overlay.yaml").read_text())
     plain_overlay = tmp_path / "plain.overlay.yaml"

@@ -38,15 +38,14 @@ def test_nothing_reads_outside_the_repository():
 # -- imports -------------------------------------------------------------------------------------
 PACKAGE = ROOT / "mmsgen"
 # the numeric reference may read the model's data and the contact registry's declarations (plain
-# data), and evaluate the model's derived quantities (mmsgen.model.expr's double-precision walk of an
-# expression), nothing of the derivation it checks
-REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.contacts",
-                        "mmsgen.layout", "mmsgen.model.expr"}
+# data), evaluate the model's derived quantities (mmsgen.model.expr's double-precision walk of an
+# expression) and raise the errors every layer raises (whose texts name the C's statuses): nothing
+# of the derivation it checks
+REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.core", "mmsgen.core.errors", "mmsgen.core.interface", "mmsgen.core.layout",
+                        "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.model.contact_types",
+                        "mmsgen.model.expr"}
 # the derivation and the loader: what must never import the reference
-DERIVATION = ("mmsgen.dynamics", "mmsgen.partition", "mmsgen.newton_euler", "mmsgen.reduction", "mmsgen.constraints",
-              "mmsgen.couplings", "mmsgen.spatial", "mmsgen.symbolic", "mmsgen.rotations", "mmsgen.tolerances",
-              "mmsgen.layout",
-              "mmsgen.contacts", "mmsgen.codegen", "mmsgen.model")
+DERIVATION = ("mmsgen.derivation", "mmsgen.core", "mmsgen.codegen", "mmsgen.model")
 
 
 def module_name(path: Path) -> str:
@@ -98,16 +97,16 @@ def in_derivation(name: str) -> bool:
 
 
 def test_the_reference_imports_nothing_of_the_derivation():
-    """mmsgen.reference checks the generated C; a mistake shared with the derivation (even in the
+    """mmsgen.analysis.reference checks the generated C; a mistake shared with the derivation (even in the
     spatial algebra) would pass unseen, so everything it imports, directly or not, is model data."""
-    assert reachable("mmsgen.reference") <= REFERENCE_MAY_IMPORT, \
-        sorted(reachable("mmsgen.reference") - REFERENCE_MAY_IMPORT)
+    assert reachable("mmsgen.analysis.reference") <= REFERENCE_MAY_IMPORT, \
+        sorted(reachable("mmsgen.analysis.reference") - REFERENCE_MAY_IMPORT)
 
 
 def test_nothing_of_the_derivation_or_the_loader_imports_the_reference():
     """The reference checks instead of deciding: the partition, the sample configuration and the
     loader's checks evaluate the symbolic rows themselves."""
-    users = sorted(m for m in GRAPH if in_derivation(m) and "mmsgen.reference" in reachable(m))
+    users = sorted(m for m in GRAPH if in_derivation(m) and "mmsgen.analysis.reference" in reachable(m))
     assert not users, users
 
 
@@ -130,7 +129,7 @@ def test_no_circle_of_imports():
 def test_the_rules_can_fail():
     """The graph is read right: the derivation imports what it evidently does, and an import
     inside a function (cli's commands import the stages they run) counts."""
-    assert "mmsgen.newton_euler" in reachable("mmsgen.dynamics")
-    assert "mmsgen.contacts.disc_wheel" in reachable("mmsgen.partition")
-    assert "mmsgen.partition" in GRAPH["mmsgen.cli"]       # imported in the body of `info` only
-    assert "mmsgen.contacts" in GRAPH["mmsgen.reference"]
+    assert "mmsgen.derivation.newton_euler" in reachable("mmsgen.derivation.dynamics")
+    assert "mmsgen.derivation.contacts.disc_wheel" in reachable("mmsgen.derivation.partition")
+    assert "mmsgen.derivation.partition" in GRAPH["mmsgen.cli"]       # imported in the body of `info` only
+    assert "mmsgen.model.contact_types" in GRAPH["mmsgen.analysis.reference"]

@@ -1,4 +1,4 @@
-"""Loop closures (mmsgen.loops): a four-bar linkage on a cart (a spherical loop) and a load on a
+"""Loop closures (mmsgen.derivation.loops): a four-bar linkage on a cart (a spherical loop) and a load on a
 gimbal held to a hinge (a hinge loop), each checked against something derived by hand — the
 four-bar's closure by intersecting two circles, its statics by the moments about the pivots, the
 gimbal's swing by cart4's formula with the rings' mass and inertia added — and against the
@@ -139,7 +139,7 @@ def test_c_agrees_with_reference(which, request):
 
 def test_the_loop_multipliers_are_unique_and_agree(fourbar):
     """The pin's x and z rows are not redundant with the wheels', so their multipliers are unique."""
-    from mmsgen.reference import Reference
+    from mmsgen.analysis.reference import Reference
     ref = Reference(fourbar.model, independent=fourbar.meta["independent"])
     p = fourbar.parameters()
     rows = pin_rows(fourbar, "xz")

@@ -1,6 +1,6 @@
 """The emitted C against MISRA C:2012, checked by cppcheck's MISRA addon (not by us): no finding
 against a required or mandatory rule, and every advisory finding a documented deviation
-(mmsgen.misra.DEVIATIONS, docs/misra.md); about 10 s of cppcheck for a bicycle-sized file.
+(tools.misra.DEVIATIONS, docs/misra.md); about 10 s of cppcheck for a bicycle-sized file.
 
 Every shipped model is checked as users get it by default (double); the float build, which differs
 by its type and its literals' suffix, is checked on the benchmark bicycle and on the four-bar cart
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from mmsgen import misra
+from tools import misra
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(p.stem for p in (ROOT / "models").glob("*.yaml"))

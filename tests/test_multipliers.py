@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mmsgen.reference import Reference, quat_to_R
+from mmsgen.analysis.reference import Reference, quat_to_R
 
 
 def weight_split(meijaard):

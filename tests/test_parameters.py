@@ -12,7 +12,7 @@ import pytest
 import sympy as sp
 
 from mmsgen import api
-from mmsgen.dynamics import STATUS
+from mmsgen.core.interface import STATUS
 
 from .conftest import MODELS, ROOT
 

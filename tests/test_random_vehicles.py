@@ -16,7 +16,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from .random_vehicles import chain_vehicle, run_cli, vehicle
 
@@ -49,7 +48,7 @@ def _one_case(seed: int, d: Path) -> dict:
     agree = None
     if codes[:3] == [0, 0, 0]:
         from mmsgen import api
-        from mmsgen.reference import Reference
+        from mmsgen.analysis.reference import Reference
         model = api.load(path)
         cm = api.compile(api.generate(model), model)
         p = cm.parameters()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mmsgen.reference import Reference, quat_to_R
+from mmsgen.analysis.reference import Reference, quat_to_R
 
 from .agreement import assert_agrees_with_reference
 

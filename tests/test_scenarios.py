@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from mmsgen import api
-from mmsgen.analysis.plots import read_csv
-from mmsgen.scenario import load_scenario
+from mmsgen.runtime.tables import read_csv
+from mmsgen.model.scenario import load_scenario
 
 from .conftest import ROOT
 from .test_multipliers import mass_centre
@@ -92,7 +92,7 @@ def test_turn_turns_and_recovers():
 
 def test_momentum_balance_along_the_turn():
     """Joint torques are internal: sum(lambda) + m g = m a_G holds along the controlled turn too."""
-    from mmsgen.reference import Reference, quat_to_R
+    from mmsgen.analysis.reference import Reference, quat_to_R
     sc, cm = compiled_scenario("turn")
     p = cm.parameters()
     dt = 1e-3

@@ -11,8 +11,8 @@ import sys
 import numpy as np
 import pytest
 
-from mmsgen import specs
-from mmsgen import sweep as sw
+from mmsgen.model import specs
+from mmsgen.analysis import sweep as sw
 from mmsgen.api import UsageError
 
 from .conftest import MODELS, ROOT
@@ -146,7 +146,7 @@ def test_distributed_equals_serial(serial, spec, client):
     assert out.workers == 2
     same_table(sw.table(study, out), sw.table(study, ref))
     # one module per worker process, however many tasks it ran
-    builds = client.run(lambda: __import__("mmsgen.sweep", fromlist=["BUILDS"]).BUILDS["count"])
+    builds = client.run(lambda: __import__("mmsgen.analysis.sweep", fromlist=["BUILDS"]).BUILDS["count"])
     assert len(builds) == 2 and all(n == 1 for n in builds.values()), builds
 
 

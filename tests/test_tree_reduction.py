@@ -1,7 +1,7 @@
-"""The reduction by recursions over the tree (mmsgen.tree_reduction), which a large model gets and a
+"""The reduction by recursions over the tree (mmsgen.derivation.tree_reduction), which a large model gets and a
 small one gets when it is the cheaper: forced on the shipped models whose rows are all contacts,
 and on small members of the two scaling families (models/families.py), each against the
-independent numeric reference (dense Jacobians, SVD null space: mmsgen.reference), energy
+independent numeric reference (dense Jacobians, SVD null space: mmsgen.analysis.reference), energy
 conservation and the constraint residuals."""
 from __future__ import annotations
 
@@ -108,9 +108,9 @@ def test_a_trailer_off_the_ground_is_put_back_by_its_own_hitch(family_dir):
     tipped by 0.05 rad (the chart once chosen was singular, cond 1e12, and failed from 0.01); the
     state projected is on the ground by the independent reference's contact heights, and the
     bicycle's lean, steer and the hitches' yaw are as given."""
-    from mmsgen.layout import joint_index
-    from mmsgen.partition import perturb
-    from mmsgen.reference import Reference
+    from mmsgen.core.layout import joint_index
+    from mmsgen.derivation.partition import perturb
+    from mmsgen.analysis.reference import Reference
     cm = tree_compiled(family_dir / "bicycle_trailers_2.yaml")
     model, p, nq = cm.model, cm.parameters(), cm.meta["sizes"]["NQ"]
     assert cm.meta["free_coordinates"] == ["height", "pitch", "b1", "l1", "b2", "l2"]
@@ -133,14 +133,14 @@ def test_a_trailer_off_the_ground_is_put_back_by_its_own_hitch(family_dir):
 
 @pytest.mark.parametrize("name", ["snake_3", "manipulator_4"])
 def test_reduced_inertia_by_passes_agrees_with_reference(name, family_dir, tmp_path, monkeypatch):
-    """H^T M H by passes over the tree (mmsgen.tree_reduction.reduced_inertia_by_passes, the form
+    """H^T M H by passes over the tree (mmsgen.derivation.tree_reduction.reduced_inertia_by_passes, the form
     taken from PASSES_FROM degrees of freedom on), forced here on a snake of three modules (rows
     on every module of a chain: without its constraint wrenches the rhs is off by 1e2) and on a
     mobile manipulator (k = 7): the rhs agrees with the independent reference at random states,
     and the constraint forces (the rigid axles' rows are redundant); it is another form than the
     sums over the bodies, the operations differ. On the manipulator a run conserves energy and
     holds the constraints."""
-    import mmsgen.tree_reduction as TR
+    import mmsgen.derivation.tree_reduction as TR
     path = family_dir / f"{name}.yaml"
     sums = api.generate(api.load(path), reduction="tree").meta["ops"]["rhs"]
     monkeypatch.setenv("MMSGEN_CACHE", str(tmp_path / "cache"))     # the forced form stays out of the shared cache
@@ -188,13 +188,13 @@ def test_a_vanishing_pivot_without_fallback_is_named_as_such(bike):
     """Above 64 velocities the tree alone reduces a model, with no solve of (9)-(10) to fall back
     on: MMS_ERR_SINGULAR then says that the chart failed, not that the mechanics is singular, and
     what to do; a model with the fallback keeps the status's own text."""
-    from mmsgen.dynamics import STATUS
+    from mmsgen.core.interface import STATUS, Interface
     singular = STATUS["MMS_ERR_SINGULAR"]
-    assert api.status_text(singular, bike.meta) == api.status_text(singular)
-    assert api.has_chart_fallback(bike.meta)
+    assert api.status_text(singular, bike.meta) == api.status_text(singular) == api.status_text(singular, bike.interface)
+    assert bike.interface.has_chart_fallback
     tree_only = {**bike.meta, "functions": [f for f in bike.meta["functions"] if f["name"] != "motion_terms"]}
     text = api.status_text(singular, tree_only)
-    assert not api.has_chart_fallback(tree_only)
+    assert not Interface.from_json(tree_only).has_chart_fallback and api.status_text(singular, Interface.from_json(tree_only)) == text
     assert "V0y, Omega0y, r1dot do not determine the others" in text and "--reduction dense" in text
     assert "the mechanics is singular" not in text
 
@@ -203,15 +203,15 @@ def test_the_tree_alone_as_above_64_velocities(family_dir, monkeypatch):
     """What a model above 64 velocities gets, on two trailers (the threshold lowered, the cache
     left alone): no Jacobians, no assembled M, no solve of (9)-(10), and the heights' Jacobian by
     central differences in the C. That Jacobian agrees with differences taken here from the
-    residuals and mmsgen.partition.perturb (the projection's own moves, written in Python); the
+    residuals and mmsgen.derivation.partition.perturb (the projection's own moves, written in Python); the
     projection brings a displaced state back onto the ground; 2 s conserve energy."""
-    from mmsgen import tree_reduction
-    from mmsgen.partition import perturb
+    from mmsgen.derivation import tree_reduction
+    from mmsgen.derivation.partition import perturb
     monkeypatch.setattr(tree_reduction, "TREE_ONLY_ABOVE", 8)
     model = api.load(family_dir / "bicycle_trailers_2.yaml")
     gen = api.generate(model, use_cache=False)
     names = {f["name"] for f in gen.meta["functions"]}
-    assert gen.meta["reduction"] == "tree" and "motion_terms" not in names and not api.has_chart_fallback(gen.meta)
+    assert gen.meta["reduction"] == "tree" and "motion_terms" not in names and not gen.interface.has_chart_fallback
     assert "by central differences" in gen.source.read_text()
     cm = api.compile(gen, model)
     p = cm.parameters()

@@ -18,7 +18,7 @@ pytestmark = pytest.mark.xdist_group("urdf")
 
 from mmsgen import api  # noqa: E402
 from mmsgen.analysis import linear  # noqa: E402
-from mmsgen.urdf import import_urdf  # noqa: E402
+from mmsgen.model.urdf import import_urdf  # noqa: E402
 
 from .agreement import assert_agrees_with_reference  # noqa: E402
 from .conftest import DATA, ROOT  # noqa: E402
@@ -262,8 +262,8 @@ def test_the_bicycle_rerooted_at_its_front_wheel_is_the_same_machine(tmp_path_fa
     """base: front_wheel turns two joints around (front_axle, steer). The same physical state, the
     new base's pose and twist taken from the numeric reference's forward kinematics of the original,
     has the same energy, and its joint coordinates (same names, signs and values) accelerate alike."""
-    from mmsgen.reference import Reference, quat_to_R
-    from mmsgen.rotations import rotation_to_quat
+    from mmsgen.analysis.reference import Reference, quat_to_R
+    from mmsgen.core.rotations import rotation_to_quat
     model1, cm1 = bicycle
     d = tmp_path_factory.mktemp("reroot")
     text = (URDF / "benchmark_bicycle.overlay.yaml").read_text()

@@ -4,7 +4,7 @@ Debian's Chromium (installed by `make test`, as the cross toolchain is) loads ea
 with every host name unresolvable, so that a page reaching for the network fails loudly; it must
 log nothing but the test's own probe line. The probe gives the matrix from ground coordinates to
 clip space, and the screenshot's pixels are checked where two computations nobody in the viewer
-made put the wheels: the hubs from the numeric reference's forward kinematics (mmsgen.reference,
+made put the wheels: the hubs from the numeric reference's forward kinematics (mmsgen.analysis.reference,
 its own numpy implementation of eq. (1)) at the CSV's pose and joint coordinates, and the contact
 points the emitted C wrote into the CSV.
 """
@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 
 from mmsgen import api
-from mmsgen import view as V
-from mmsgen.reference import Reference, quat_to_R
+from mmsgen.export import view as V
+from mmsgen.analysis.reference import Reference, quat_to_R
 
 from .conftest import MODELS, ROOT
 
@@ -97,7 +97,7 @@ def free_run(tmp_path_factory):
 def wheel_points(csv, t):
     """Each wheel contact's (hub, contact point) in ground coordinates at the CSV row of time t: the
     hub by the numeric reference's forward kinematics, the contact point as the emitted C wrote it."""
-    from mmsgen.analysis.plots import read_csv
+    from mmsgen.runtime.tables import read_csv
     cols = read_csv(csv)
     i = int(np.argmin(abs(cols["t"] - t)))
     assert abs(cols["t"][i] - t) < 1e-12
@@ -143,7 +143,7 @@ def test_the_contact_paths_are_traced_on_the_ground(free_run, tmp_path):
     ahead of the front wheel, where the bicycle has not been yet, nothing is drawn."""
     t = 3.0
     img, probe, _ = browse(free_run / "free.html", tmp_path, t)
-    from mmsgen.analysis.plots import read_csv
+    from mmsgen.runtime.tables import read_csv
     cols = read_csv(free_run / "free.csv")
     fwd, left = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])     # bicycle_benchmark: up x, forward y
 
@@ -189,7 +189,7 @@ def test_run_view_writes_the_page_beside_the_csv(tmp_path):
 
 
 def test_a_long_run_is_thinned_and_a_csv_without_its_description_needs_the_model(free_run, tmp_path):
-    from mmsgen.analysis.plots import read_csv
+    from mmsgen.runtime.tables import read_csv
     cols = read_csv(free_run / "free.csv")
     long = {k: np.concatenate([v, v[1:]]) for k, v in cols.items()}
     long["t"] = np.concatenate([cols["t"], cols["t"][1:] + cols["t"][-1]])
@@ -250,7 +250,7 @@ def test_a_fall_is_flagged_on_the_page_where_the_csv_flags_it(tmp_path):
                "-i", "Omega0y=0.5", "-o", tmp_path / "fall.csv", "-q")
     assert r.returncode == 0 and "stops being physics" in r.stderr, r.stderr
     assert mmsgen("view", tmp_path / "fall.csv", "-o", tmp_path / "fall.html", "-q").returncode == 0
-    from mmsgen.analysis.plots import read_csv
+    from mmsgen.runtime.tables import read_csv
     cols = read_csv(tmp_path / "fall.csv")
     bad = cols["t"][cols["valid"] == 0]
     assert 0 < len(bad) < len(cols["t"])
@@ -273,7 +273,7 @@ def test_the_readouts_beside_the_clock_are_the_csvs(free_run, tmp_path):
     hud = re.search(r'<div id="hud">([^<]*)</div>', r.stdout)
     assert hud, r.stdout[-500:]
     shown = {m[1]: float(m[2]) for m in re.finditer(r"(\w+) (-?[0-9.]+)", hud[1])}
-    from mmsgen.analysis.plots import read_csv
+    from mmsgen.runtime.tables import read_csv
     cols = read_csv(free_run / "free.csv")
     i = int(np.argmin(abs(cols["t"] - 2.5)))
     assert set(shown) == {"roll", "pitch", "V0y", "steer"}

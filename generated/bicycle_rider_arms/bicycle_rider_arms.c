@@ -5816,7 +5816,7 @@ int bicycle_rider_arms_residuals(const real_t x[BICYCLE_RIDER_ARMS_NX], const re
         const real_t front_vPy = -(b2_Wpx*front_Pz) + (b2_Wz*front_Px) + b3_Vpy;
         const real_t front_vPz = b3_Vpz - (b3_Wy*front_Px);
         const real_t front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t15;
-        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.loops) */
+        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.derivation.loops) */
         const real_t left_hand_gap0 = b8_O0x + (b8_R002*p_left_arm_l_forearm) - p_rear_frame_d1 - t18;
         const real_t left_hand_gap1 = b8_O0y + (b8_R012*p_left_arm_l_forearm) + t22;
         const real_t t23 = -p_front_frame_d8;
@@ -6069,7 +6069,7 @@ int bicycle_rider_arms_holonomic_jacobian(const real_t x[BICYCLE_RIDER_ARMS_NX],
         const real_t front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t22;
         const real_t t23 = c2*p_front_frame_d6;
         const real_t t24 = p_front_frame_d7*s2;
-        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.loops) */
+        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.derivation.loops) */
         const real_t left_hand_gap0 = b8_O0x + (b8_R002*p_left_arm_l_forearm) - p_rear_frame_d1 - t23 - t24;
         const real_t t25 = c2*p_front_frame_d7;
         const real_t t26 = -p_front_frame_d6*s2;

@@ -2562,7 +2562,7 @@ int fourbar_cart_residuals(const real_t x[FOURBAR_CART_NX], const real_t pw[FOUR
         const real_t fr_vPy = b4_Vpy + (b4_Wz*fr_Px);
         const real_t fr_vPz = (x_Omega0x*fr_Py) + (x_Omega0z*fr_Px) + b4_Vpz;
         const real_t fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
-        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.loops) */
+        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.derivation.loops) */
         const real_t pin_c_gap0 = b6_O0x + (b6_R000*p_l2) + t14 - p_xd;
         const real_t pin_c_gap2 = b6_O0z + (b6_R020*p_l2) - t15 - p_zd;
         const real_t pin_c_v0 = (pin_c_C0_10*x_th1dot) + (pin_c_C0_11*x_th2dot) + (pin_c_C0_12*x_th3dot);
@@ -2721,7 +2721,7 @@ int fourbar_cart_holonomic_jacobian(const real_t x[FOURBAR_CART_NX], const real_
         const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
         const real_t fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
         const real_t fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
-        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.loops) */
+        /* loop closures: the gap between their points, the hinge axes, and their rates (mmsgen.derivation.loops) */
         const real_t pin_c_gap0 = b6_O0x + (b6_R000*p_l2) - (c7*p_l3) - p_xd;
         const real_t pin_c_gap2 = b6_O0z + (b6_R020*p_l2) - (p_l3*s7) - p_zd;
         /* derivatives of the holonomic residuals along the free coordinates */

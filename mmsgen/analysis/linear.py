@@ -27,8 +27,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from ..rotations import quat_mul, quat_to_R
-from ..layout import POS, QUAT
+from mmsgen.core.rotations import quat_mul, quat_to_R
+from mmsgen.core.layout import POS, QUAT
 
 STENCIL = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
 OFFSETS = np.arange(-4, 5)
@@ -50,25 +50,25 @@ class Linearisation:
 
 
 def chart_names(cm) -> list:
-    return (["rot_x", "rot_y", "rot_z", "pos_x", "pos_y", "pos_z"] + list(cm.meta["coordinates"])
-            + list(cm.meta["independent"]))
+    return (["rot_x", "rot_y", "rot_z", "pos_x", "pos_y", "pos_z"] + list(cm.interface.coordinates)
+            + list(cm.interface.independent))
 
 
 def chart_size(cm) -> int:
     """The chart's dimension: the state's, less the quaternion's norm and the dependent velocities
     (which follow from nu through the contacts, eq. 11)."""
-    return cm.nx - 1 - cm.meta["sizes"]["ND"]
+    return cm.nx - 1 - cm.interface.sizes.nd
 
 
 def _end(cm) -> int:
     """Where the independent velocities end in the state."""
-    return cm.meta["sizes"]["NQ"] + cm.meta["sizes"]["NV"]
+    return cm.interface.sizes.nq + cm.interface.sizes.nv
 
 
 def completed(cm, X, p):
     """The states (rows) with their dependent velocities from nu (<prefix>_complete)."""
     X = np.array(X, dtype=float)
-    if cm.meta["sizes"]["ND"] == 0:
+    if cm.interface.sizes.nd == 0:
         return X
     for k in range(len(X)):
         X[k] = cm.complete(X[k], p)
@@ -120,7 +120,7 @@ def _batch_rates(cm, X, u, pw):
     (hol, _), st_h = cm.batch("residuals", [X], pw)
     bad = np.flatnonzero(st | st_h)
     if len(bad):
-        from ..api import StatusError
+        from mmsgen.core.errors import StatusError
         raise StatusError("rhs_batch (linearisation stencil)", int((st | st_h)[bad[0]]))
     return chart_rate(cm, X, xd), hol
 
@@ -222,7 +222,7 @@ def input_matrix(cm, x0, p=None, step=STEP):
 def state_space(cm, speed, p=None):
     """(A, B, state names, input names) of the non-trivial linear block about steady running."""
     lin = analyse(cm, speed, p, with_inputs=True)
-    return lin.reduced, lin.B, lin.reduced_names, list(cm.meta["inputs"])
+    return lin.reduced, lin.B, lin.reduced_names, list(cm.interface.inputs)
 
 
 def output_map(cm, lin: Linearisation, names, p=None, step=STEP):
@@ -248,13 +248,13 @@ def restricted_state_space(cm, speed, p=None, outputs=("roll", "steer")):
     C = output_map(cm, lin, list(outputs), p)
     T = np.vstack([C, C @ A])
     Ti = np.linalg.inv(T)
-    return T @ A @ Ti, T @ B, list(outputs) + [f"{o}_rate" for o in outputs], list(cm.meta["inputs"])
+    return T @ A @ Ti, T @ B, list(outputs) + [f"{o}_rate" for o in outputs], list(cm.interface.inputs)
 
 
 def steady_state(cm, speed, p=None, values=None):
     """Upright straight-ahead motion at the forward ``speed``: the model's speed velocity is speed
     over its scale (rest, for a model that declares none)."""
-    name = cm.meta["speed"]
+    name = cm.interface.speed
     vals = dict(values or {})
     if name is None:
         if speed != 0:
@@ -274,7 +274,7 @@ class UnsteadyWarning(UserWarning):
 def unsteadiness(cm, x0, speed, p) -> str | None:
     """None for a steady state x0, else what changes there, in the user's terms."""
     xd = cm.rhs(x0, np.zeros(cm.nin), p)
-    first = cm.states.index(cm.meta["independent"][0])
+    first = cm.states.index(cm.interface.independent[0])
     acc = xd[first:]
     k = int(np.argmax(np.abs(acc)))
     scale = max(1.0, float(np.max(np.abs(xd[:first]))))
@@ -293,7 +293,7 @@ def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
         warnings.warn(why, UnsteadyWarning, stacklevel=2)
     A, H = linearise(cm, x0, p=p)
     names = chart_names(cm)
-    n_config = 6 + len(cm.meta["coordinates"])
+    n_config = 6 + len(cm.interface.coordinates)
     B = input_matrix(cm, x0, p) if with_inputs else None
     S, names = heading_chart(cm, x0, names)
     if S is not None:            # the chart's rotations about the vertical and two horizontal axes
@@ -323,7 +323,7 @@ def heading_chart(cm, x0, names):
     axes (the chart's rotations are about B0's axes, so a reference body pitched at rest, such as
     Moore's bicycle frame along its steer axis, would otherwise keep the heading as a zero
     eigenvalue and call a stable motion neutral)."""
-    up = np.asarray(cm.meta["ground_up"], float)
+    up = np.asarray(cm.interface.ground_up, float)
     sigma = quat_to_R(np.asarray(x0[QUAT], float)).T @ (up / np.linalg.norm(up))
     if np.max(np.abs(sigma)) > 1 - 1e-12:
         return None, names

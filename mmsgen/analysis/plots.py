@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..rotations import quat_to_R
+from mmsgen.runtime.tables import contacts
 
 
 def _plt():
@@ -16,53 +16,6 @@ def _plt():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
-
-
-MAX_CSV_BYTES = 1 << 30
-
-
-def read_csv(path) -> dict:
-    """The columns of a run's CSV: a regular file of at most a gigabyte (a device or FIFO is refused
-    before it is read); a file that is not such a table is a FileProblem naming it."""
-    import io
-    from ..files import FileProblem, read_bounded
-    text = read_bounded(path, MAX_CSV_BYTES).decode("utf-8", errors="replace")
-    header = text.split("\n", 1)[0].strip().split(",")
-    try:
-        data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
-    except ValueError as exc:
-        raise FileProblem(path, f"not a table of numbers under a header line ({' '.join(str(exc).split())[:80]})") from None
-    if data.shape[1] != len(header):
-        raise FileProblem(path, f"{data.shape[1]} columns of numbers under a header of {len(header)} names")
-    return {name: data[:, k] for k, name in enumerate(header)}
-
-
-def contacts(cols) -> list:
-    return [c[len("height_"):] for c in cols if c.startswith("height_")]
-
-
-def ground_forces(cols, up, forward) -> dict:
-    """Each contact's force in the ground frame: normal (along up), forward and left components."""
-    up, forward = np.asarray(up, float), np.asarray(forward, float)
-    left = np.cross(up, forward)
-    out = {}
-    names = contacts(cols)
-    n = len(cols["t"])
-    if sum(1 for c in cols if c.startswith("lambda")) != 3 * len(names):
-        return out          # not all contacts are wheels with three rows
-    for k, name in enumerate(names):
-        F = np.zeros((n, 3))
-        for i in range(n):
-            R = quat_to_R([cols["quat_w"][i], cols["quat_x"][i], cols["quat_y"][i], cols["quat_z"][i]])
-            lam = np.array([cols[f"lambda{3 * k + j + 1}"][i] for j in range(3)])
-            F[i] = R @ lam
-        out[f"N_{name}"], out[f"Fx_{name}"], out[f"Fy_{name}"] = F @ up, F @ forward, F @ left
-        if f"{name}_hx" in cols:   # along the wheel's heading on the ground, and across it
-            head = np.outer(cols[f"{name}_hx"], forward) + np.outer(cols[f"{name}_hy"], left)
-            across = np.cross(up, head)
-            out[f"Flong_{name}"] = np.einsum("ij,ij->i", F, head)
-            out[f"Flat_{name}"] = np.einsum("ij,ij->i", F, across)
-    return out
 
 
 def _stacked(plt, t, cols, names, unit, path, title, references, labels=None):
@@ -155,7 +108,7 @@ def _save(plt, fig, path):
 def save_figure(fig, path, dpi=110):
     """A figure as PNG, rendered in memory and renamed into place (never written through a link)."""
     import io
-    from ..files import atomic_write
+    from mmsgen.core.files import atomic_write
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, dpi=dpi, format="png")

@@ -1,6 +1,6 @@
 """Emit the C of a derived model: ``<name>.h`` and ``<name>.c`` from the Jinja2 templates.
 
-Every function is described once (:class:`~mmsgen.dynamics.Function`); the header's prototypes,
+Every function is described once (:class:`~mmsgen.derivation.dynamics.Function`); the header's prototypes,
 size macros and index tables and the source's bodies are all rendered from that description, so
 they cannot disagree.  Output is deterministic to the byte: no dates, no paths, no hash order.
 """
@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import functools
 import heapq
-import os
 import re
 import time
 from dataclasses import dataclass
@@ -17,27 +16,25 @@ from pathlib import Path
 import jinja2
 import sympy as sp
 
-from .. import __version__
-from .. import layout
-from ..model.validity import MAX_VALUE
-from ..dynamics import STATUS, STATUS_DOC, Dynamics, Function, Quantity
-from ..tolerances import DOC as TOL_DOC
-from ..tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER, VALUES
-from .cse import count_ops, optimise
-from .printer import C_NAMES, CPrinter, _double
-from .text import c_comment, c_macro_name, is_c_identifier
+from mmsgen import __version__
+from mmsgen.core import layout
+from mmsgen.model.validity import MAX_VALUE
+from mmsgen.core.interface import BATCHED, STATUS, STATUS_DOC
+from mmsgen.derivation.dynamics import Dynamics, Function, Quantity
+from mmsgen.core.tolerances import DOC as TOL_DOC
+from mmsgen.core.tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER, VALUES
+from mmsgen.derivation.cse import count_ops, optimise
+from mmsgen.codegen.printer import C_NAMES, CPrinter, _double
+from mmsgen.core.text import c_comment, c_macro_name, is_c_identifier
 
 
 
 def templates_dir() -> Path:
-    """The Jinja2 templates: ``$MMSGEN_TEMPLATES``, else those shipped inside the installed package
-    (a wheel maps the repository's top-level ``templates/`` to ``mmsgen/templates``), else the
-    source tree's ``templates/`` (an editable install or a checkout)."""
-    if "MMSGEN_TEMPLATES" in os.environ:
-        return Path(os.environ["MMSGEN_TEMPLATES"])
-    package = Path(__file__).resolve().parents[1]
-    shipped = package / "templates"
-    return shipped if (shipped / "model.c.j2").is_file() else package.parent / "templates"
+    """The Jinja2 templates, found in one place: the package ``mmsgen.templates``, which the
+    repository's top-level ``templates/`` is (pyproject.toml maps it, for a wheel and an editable
+    install alike)."""
+    import importlib.resources
+    return Path(str(importlib.resources.files("mmsgen.templates")))
 
 
 TEMPLATES = templates_dir()
@@ -58,19 +55,18 @@ def plain_c(value):
     reached the template unescaped, a bug in mmsgen, stopped here rather than written."""
     s = value if isinstance(value, str) else str(value)
     if not s.isascii() or UNSAFE_IN_C.search(s):
-        raise ValueError(f"text reached a C template without mmsgen.codegen.text: {s[:60]!r}")
+        raise ValueError(f"text reached a C template without mmsgen.core.text: {s[:60]!r}")
     return s
 
 
 UNSAFE_IN_C = re.compile(r"[\x00-\x09\x0b-\x1f\x7f]|\?\?[=(/)'<!>-]")
 
-BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
 
 def grouped(statements, equations: dict):
     """The same statements in a dependency order that keeps each equation of the derivation
     together: Kahn's algorithm by (phase of the statement's equation tag, previous position);
     a statement without a phase (CSE temporaries, helpers) takes the phase of its first user, so
-    the emitted C reads equation by equation, in the order of the data flow (mmsgen.equations)."""
+    the emitted C reads equation by equation, in the order of the data flow (mmsgen.derivation.equations)."""
     index = {s: k for k, (s, _) in enumerate(statements)}
     deps = {s: [d for d in e.free_symbols if d in index] for s, e in statements}
     users = {s: [] for s, _ in statements}
@@ -161,7 +157,7 @@ def declared_size(size: str, PREFIX: str, count: int) -> str:
     return " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in (x.strip() for x in size.split("*")))
 
 
-c_identifier_upper = c_macro_name     # the header's macros' tails (mmsgen.codegen.text)
+c_identifier_upper = c_macro_name     # the header's macros' tails (mmsgen.core.text)
 
 
 def commented(q: Quantity) -> Quantity:
@@ -254,7 +250,7 @@ def assembly_joints(model, initial: list, closing: set) -> list[dict]:
     initial_state walks them from their nominal values, so that it closes each loop in the nominal
     angles' assembly (a four-bar's elbow up or down) rather than in whichever is nearest the
     nominal solved coordinates."""
-    from ..model.configuration import loop_chain
+    from mmsgen.model.configuration import loop_chain
     on_chain = {model.bodies[j].joint.coordinate: model.bodies[j].joint.type
                 for lp in model.loops for j in loop_chain(model, lp)}
     return [dict(e, revolute=on_chain[e["name"]] == "revolute") for e in initial
@@ -265,7 +261,7 @@ def frame_conventions(model) -> dict:
     """The numbers <prefix>_initial_state and the attitude helpers need: the ground's up, forward and
     left axes, and the quaternion q0 of the rotation taking the reference body's (up, forward) axes
     onto the ground's (the attitude (0, 0, 0))."""
-    from ..rotations import frame_rotation, rotation_to_quat
+    from mmsgen.core.rotations import frame_rotation, rotation_to_quat
     up = [float(c) for c in model.ground.up]
     fwd = [float(c) for c in model.ground.forward]
     left = [float(c) for c in model.ground.left]

@@ -14,9 +14,9 @@ from dataclasses import replace
 import numpy as np
 import sympy as sp
 
-from ..rotations import axis_rot
+from mmsgen.core.rotations import axis_rot
 
-from .schema import Model
+from mmsgen.model.schema import Model
 
 SEED = 12345
 
@@ -118,7 +118,7 @@ def body_poses(model: Model, params: dict | None = None):
 
 
 def loop_functions(model: Model, params: dict | None = None):
-    """r -> the residuals of every loop closure, concatenated (mmsgen.loops): the gap between its
+    """r -> the residuals of every loop closure, concatenated (mmsgen.derivation.loops): the gap between its
     two points in F0, then for a hinge the components of its axis along the other's normals."""
     if not model.loops:
         return None

@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import sympy as sp
 
-from .schema import Body, Contact
+from mmsgen.model.schema import Body, Contact
 
 POINT_FIELDS = ("center", "point")          # contact data that are points of the body
 DIRECTION_FIELDS = ("axis", "direction")    # and those that are directions

@@ -5,7 +5,7 @@ CLI can print one line and exit with status 2.  Checks: the YAML itself, unknown
 the tree (a single root, known parents, no cycles), positive masses, symmetric positive definite
 inertias that satisfy the triangle inequality, orthonormal joint rotations, unit axes, contacts on
 known bodies. The mobility condition m < 6 + n (paper §2) needs the constraints' rank, so the
-partition checks it (:func:`mmsgen.partition.check_mobility`).
+partition checks it (:func:`mmsgen.derivation.partition.check_mobility`).
 """
 from __future__ import annotations
 
@@ -19,17 +19,17 @@ import numpy as np
 import sympy as sp
 import yaml
 
-from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
-from . import schemas
-from .configuration import (CouplingError, LoopError, default_solve_for, fd_column, generic_joint_angles,
-                            loop_chain, loop_functions, onto_closures)
-from .errors import ModelError, field_name
-from .. import layout
-from ..files import FileProblem, read_bounded
-from .expr import ExprError, float_value, parse_expr
-from .fixed import merge_fixed
-from .validity import MAX_VALUE
-from .schema import Body, Contact, Coupling, Derived, Frame, Joint, Loop, Model, Output, Parameter
+from mmsgen.model.contact_types import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
+from mmsgen.model import schemas
+from mmsgen.model.configuration import (CouplingError, LoopError, default_solve_for, fd_column, generic_joint_angles, loop_chain, loop_functions, onto_closures)
+from mmsgen.core.errors import ModelError
+from mmsgen.model.errors import field_name
+from mmsgen.core import layout
+from mmsgen.core.files import FileProblem, read_bounded
+from mmsgen.model.expr import ExprError, float_value, parse_expr
+from mmsgen.model.fixed import merge_fixed
+from mmsgen.model.validity import MAX_VALUE
+from mmsgen.model.schema import Body, Contact, Coupling, Derived, Frame, Joint, Loop, Model, Output, Parameter
 
 __all__ = ["ModelError", "load_model", "read_yaml"]
 
@@ -273,7 +273,7 @@ def _numeric(expr, values: dict) -> float:
 def load_model(path: str | Path, parameters: dict | None = None) -> Model:
     """Read, parse and check a model file, one section of the file after the other. The checks that
     need the constraints' rank (the mobility condition) are the partition's
-    (:func:`mmsgen.partition.check_mobility`, which :func:`mmsgen.api.load` runs).
+    (:func:`mmsgen.derivation.partition.check_mobility`, which :func:`mmsgen.api.load` runs).
 
     ``parameters`` (name -> number) replace the file's default values before any check, so other
     values (``-p`` on the command line) are checked exactly as the file's own are."""
@@ -536,7 +536,7 @@ def _tree_order(rd: _Reader, entries, seen_names) -> list:
 
 def read_contacts(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -> list:
     """The contacts: each on a known body, its fields read and checked by the kind its contact
-    model declares (mmsgen.contacts.CONTACT_TYPES)."""
+    model declares (mmsgen.model.contact_types.CONTACT_TYPES)."""
     contacts = []
     for k, craw in enumerate(data.get("contacts") or []):
         cpath = ("contacts", k)
@@ -664,7 +664,7 @@ def check_couplings_solvable(rd: _Reader, model: Model):
 
 
 def read_loops(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -> list:
-    """The loop closures between bodies (mmsgen.loops): two known, distinct bodies, a point of each,
+    """The loop closures between bodies (mmsgen.derivation.loops): two known, distinct bodies, a point of each,
     for a hinge a unit axis of each, and the coordinates that close it (checked once the model
     is whole: :func:`complete_loops`)."""
     loops = []

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .errors import ModelError, field_name
+from mmsgen.core.errors import ModelError
+from mmsgen.model.errors import field_name
 
 Vec3 = tuple  # three SymPy expressions
 Mat3 = tuple  # three rows of three SymPy expressions
@@ -91,7 +92,7 @@ class Coupling:
 
 @dataclass(frozen=True)
 class Loop:
-    """A loop closure between two bodies of the tree (mmsgen.loops): a point of ``body`` held on a
+    """A loop closure between two bodies of the tree (mmsgen.derivation.loops): a point of ``body`` held on a
     point of ``other`` (``spherical``: 3 rows), and for a ``hinge`` also ``axis`` of body held along
     ``other_axis`` of other (2 more rows). Its rows join (10), its residuals the holonomic ones, its
     multipliers are the force (and moment) ``other`` exerts on ``body``, in F0's axes; the projection
@@ -189,7 +190,7 @@ class Model:
     def values(self, overrides: dict | None = None) -> dict:
         """symbol -> float of every parameter (its default, or ``overrides[name]``) and of every
         derived quantity, evaluated in order (one pass over each definition's distinct nodes)."""
-        from .expr import float_value
+        from mmsgen.model.expr import float_value
         values = {p.symbol: float((overrides or {}).get(p.name, p.default)) for p in self.parameters}
         for d in self.derived:
             values[d.symbol] = float_value(d.expr, values)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from jsonschema import Draft202012Validator
 from jsonschema.exceptions import best_match
 
-from ..contacts import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT, UNIT
+from mmsgen.model.contact_types import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT, UNIT
 
 NAME = {"type": "string", "pattern": r"^[A-Za-z_][A-Za-z0-9_]*$", "maxLength": 64,
         "expected": "an identifier (letters, digits, _)"}

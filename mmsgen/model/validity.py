@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..contacts import CONTACT_TYPES, CROWN, LENGTH
-from ..tolerances import TOL_PARAMETER as TOL      # relative: what rounding may leave of an equality
-from .schema import Model
+from mmsgen.model.contact_types import CONTACT_TYPES, CROWN, LENGTH
+from mmsgen.core.tolerances import TOL_PARAMETER as TOL      # relative: what rounding may leave of an equality
+from mmsgen.model.schema import Model
 
 
 MAX_VALUE = 1e6    # |value| of every parameter and field in SI units (kg, m, kg m^2, rad): docs/security.md
@@ -69,8 +69,8 @@ def failing(model: Model, values: dict) -> list[sp.Expr]:
     """The conditions that do not hold, evaluated in double precision as <prefix>_prepare evaluates
     them, at ``values`` (symbol -> float of every parameter and derived quantity, Model.values):
     a mass of 1e-300 kg is positive, but its inertia's determinant underflows to zero."""
-    from ..tolerances import VALUES
-    from .expr import float_value
+    from mmsgen.core.tolerances import VALUES
+    from mmsgen.model.expr import float_value
     values = {**values, TOL: VALUES["double"]["TOL_PARAMETER"]}
     out = []
     for expr in conditions(model):

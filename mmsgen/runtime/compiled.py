@@ -1,0 +1,332 @@
+"""The generated C of one model, called from numpy: cffi marshalling over the model's typed
+:class:`~mmsgen.core.interface.Interface` and nothing else. Arrays cross in the C's real type and
+come back as float64; a status other than OK raises :class:`~mmsgen.core.errors.StatusError`.
+
+What is computed with these calls lives in its own module: initial states (:mod:`.initial`),
+integration (:mod:`.integrate`), the run pipeline (:mod:`.run`), the validity events
+(:mod:`.events`); the methods of the same names here are one-line conveniences over them, kept as
+the Python API documents them.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mmsgen.core import layout
+from mmsgen.core.errors import StatusError, UsageError
+from mmsgen.core.interface import Interface
+from mmsgen.model.schema import Model
+from mmsgen.runtime import initial, integrate, run
+from mmsgen.runtime.build import build
+
+
+
+class CompiledModel:
+    """The generated C of one model, callable with numpy arrays.
+
+    Every method that takes parameters ``p`` takes the full parameter vector (:meth:`parameters`)
+    and fills the C's workspace from it (cached per value). A status other than OK from the C raises
+    :class:`StatusError`. States are laid out as the header says (``states`` names them): the
+    quaternion (w, x, y, z), the position, the joint coordinates, the independent velocities, then
+    the dependent ones.
+
+    Attributes
+    ----------
+    nx, nin, np : int
+        Sizes of the state, the inputs and the parameters.
+    states, outputs, param_names : list of str
+        Names of the state's entries, of the named outputs and of the parameters.
+    interface : Interface
+        The model's C interface, typed (sizes, index names, signatures, operation counts).
+    meta : dict
+        The same as the generation's ``meta.json`` holds it.
+    """
+
+    def __init__(self, gen, module, model: Model | None = None):
+        self.gen, self.meta, self.module = gen, gen.meta, module
+        self.interface = Interface.from_json(gen.meta)
+        self.ffi, self.lib = module.ffi, module.lib
+        self.model = model
+        self.prefix = gen.prefix
+        sizes = self.interface.sizes
+        self.nx, self.nin, self.np = sizes.nx, sizes.nin, sizes.np
+        self.states, self.outputs = list(self.interface.states), list(self.interface.outputs)
+        self.param_names = self.interface.param_names
+        self.last_events = []           # the validity events of the last recorded simulate (ValidityWarning)
+        self.last_stats = (0, 0, 0)     # (accepted, rejected, rhs evaluations) of the last adaptive simulate
+        self._workspaces = {}
+        self.evaluations = 0     # rhs evaluations made through this object (rows, stepper stages)
+        self._scale_fn = None    # the speed's scale as a function of p (speed_scale), parsed once
+        # the C's real type (mmsgen generate --real): arrays cross in it, results come back as float64
+        self.real = self.interface.real
+        self.dtype = np.dtype(np.float32 if self.real == "float" else np.float64)
+
+    # -- the C's functions ---------------------------------------------------------------------------
+    def parameters(self, overrides: dict | None = None) -> np.ndarray:
+        """The parameter vector: the model's defaults, with ``overrides`` (name -> value) set.
+
+        Examples
+        --------
+        >>> cm = open_model("models/rolling_disc.yaml")
+        >>> p = cm.parameters({"m": 2.0})
+        >>> float(p[cm.param_names.index("m")])
+        2.0
+        """
+        p = np.zeros(self.np)
+        self._call_raw("default_parameters", None, p)
+        for name, value in (overrides or {}).items():
+            if name not in self.param_names:
+                raise UsageError(f"unknown parameter '{name}' (parameters: {', '.join(self.param_names)})")
+            p[self.param_names.index(name)] = float(value)
+        return p
+
+    def speed_scale(self, p=None) -> float:
+        """k in 'forward speed = k x the speed velocity' (1 unless the model gives a scale, such as a
+        wheel radius), at the parameters p."""
+        text = self.interface.speed_scale
+        if text == "1":
+            return 1.0
+        if self._scale_fn is None:      # parsed once: eig calls this at every speed
+            import sympy as sp
+            from mmsgen.model.expr import float_value, parse_expr
+            symbols = {nm: sp.Symbol(nm, real=True) for nm in self.param_names}
+            derived = []
+            for name, text_d in self.interface.derived:    # the scale may name derived quantities
+                derived.append((sp.Symbol(name, real=True), parse_expr(text_d, symbols)))
+                symbols[name] = derived[-1][0]
+            scale = parse_expr(text, symbols)
+
+            def value(pv):
+                values = {symbols[nm]: float(v) for nm, v in zip(self.param_names, pv)}
+                for sym, e in derived:
+                    values[sym] = float_value(e, values)
+                return float_value(scale, values)
+            self._scale_fn = value
+        return float(self._scale_fn(list(map(float, self.parameters() if p is None else p))))
+
+    def workspace(self, p) -> np.ndarray:
+        """The parameter workspace of <prefix>_prepare for the parameters p (cached per value)."""
+        p = np.ascontiguousarray(p, dtype=float)
+        key = p.tobytes()
+        pw = self._workspaces.get(key)
+        if pw is None:
+            pw = np.zeros(self.interface.sizes.npw)
+            self._call_raw("prepare", [p], pw)
+            if len(self._workspaces) > 64:
+                self._workspaces.clear()
+            self._workspaces[key] = pw
+        return pw
+
+    def _ptr(self, a, ctype=None):
+        return self.ffi.from_buffer(ctype or f"{self.real}[]", a)
+
+    def _real(self, a) -> np.ndarray:
+        """``a`` as a contiguous array of the C's real type (no copy when it already is one)."""
+        return np.ascontiguousarray(a, dtype=self.dtype)
+
+    def _call(self, name, fn_args, *outs, check=True):
+        """Call a model function; its last input is the parameter vector p (turned into pw)."""
+        if fn_args:
+            fn_args = list(fn_args[:-1]) + [self.workspace(fn_args[-1])]
+        return self._call_raw(name, fn_args, *outs, check=check)
+
+    def _call_raw(self, name, fn_args, *outs, check=True):
+        f = getattr(self.lib, f"{self.prefix}_{name}")
+        args = [self._ptr(self._real(a)) for a in (fn_args or [])]
+        real_outs = [o if o.dtype == self.dtype else np.zeros(o.shape, self.dtype) for o in outs]
+        st = f(*args, *[self._ptr(o) for o in real_outs])
+        for o, r in zip(outs, real_outs):
+            if r is not o:
+                o[...] = r
+        if check and st:
+            raise StatusError(name, st)
+        return st
+
+    def batch(self, name: str, rows, pw) -> tuple[list[np.ndarray], np.ndarray]:
+        """``<prefix>_<name>_batch`` over the rows of each input: ``rows`` holds one array per input
+        before pw, either (n, size) or one row (size,) shared by all; ``pw`` is one workspace (shared)
+        or (n, NPW). Returns (one (n, size) array per output, the (n,) status codes)."""
+        if name not in self.interface.batched:
+            raise UsageError(f"{name} has no batch entry point")
+        f = self.interface.function(name)
+        arrays = [self._real(a) for a in list(rows) + [pw]]
+        n = max([len(a) for a in arrays if a.ndim == 2], default=1)
+        args = []
+        for a in arrays:
+            args += [self._ptr(a if a.size else np.zeros(1, self.dtype)), a.shape[1] if a.ndim == 2 else 0]
+        outs = [np.zeros((n, max(size, 1)), self.dtype) for _, size in f.outputs]
+        status = np.zeros(n, dtype=np.intc)
+        getattr(self.lib, f"{self.prefix}_{name}_batch")(n, *args, *[self._ptr(o) for o in outs],
+                                                          self.ffi.from_buffer("int[]", status))
+        if name == "rhs":
+            self.evaluations += n
+        return [o[:, :size].astype(float) for o, (_, size) in zip(outs, f.outputs)], status
+
+    def rhs_batch(self, X, u=None, p=None) -> tuple[np.ndarray, np.ndarray]:
+        """State derivatives at the rows of X (one parameter vector p, inputs u shared or per row)."""
+        u = np.zeros(self.nin) if u is None else u
+        (xd,), status = self.batch("rhs", [X, u], self.workspace(self.parameters() if p is None else p))
+        return xd, status
+
+    def rhs(self, x, u, p) -> np.ndarray:
+        """The state's rate xdot = f(x, u) (``<prefix>_rhs``): the reduced dynamics (13)-(16) and the
+        reconstruction (14)."""
+        out = np.zeros(self.nx)
+        self.evaluations += 1
+        self._call("rhs", [x, u, p], out)
+        return out
+
+    def dynamics(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
+        """(xdot, lambda): the state's rate and the Lagrange multipliers of (9), the constraint
+        forces, named by ``interface.lambdas``."""
+        xd, lam = np.zeros(self.nx), np.zeros(self.interface.sizes.nlambda)
+        self._call("dynamics", [x, u, p], xd, lam)
+        return xd, lam
+
+    def jacobian(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) = (d xdot/dx, d xdot/du) from the emitted exact Jacobian (generate with jacobians=True)."""
+        A, B = np.zeros(self.nx * self.nx), np.zeros(self.nx * self.nin)
+        self._call("jacobian", [x, u, p], A, B)
+        return A.reshape(self.nx, self.nx), B.reshape(self.nx, self.nin)
+
+    def energy(self, x, p) -> np.ndarray:
+        """(kinetic, potential, total) energy in J; potential counts gravity and joint springs."""
+        e = np.zeros(3)
+        self._call("energy", [x, p], e)
+        return e
+
+    def residuals(self, x, p) -> tuple[np.ndarray, np.ndarray]:
+        """(holonomic, velocity) residuals: contact heights and couplings (``interface.holonomic``),
+        and C v of (10) (``interface.velocity_rows``); both zero on a consistent state."""
+        h, v = np.zeros(self.interface.sizes.nhol), np.zeros(self.interface.sizes.nlambda)
+        self._call("residuals", [x, p], h, v)
+        return h, v
+
+    def holonomic_jacobian(self, x, p) -> tuple[np.ndarray, np.ndarray]:
+        """(holonomic residuals, their derivatives along the free coordinates: NHOL x NFREE). Above
+        64 velocities the derivatives are central differences in the C (steps of 1e-5 along the
+        projection's own moves, accurate to about 1e-10 relative), not derived."""
+        nh, nf = self.interface.sizes.nhol, self.interface.sizes.nfree
+        h, J = np.zeros(nh), np.zeros(max(nh * nf, 1))
+        self._call("holonomic_jacobian", [x, p], h, J)
+        return h, J[:nh * nf].reshape(nh, nf)
+
+    def named_outputs(self, x, p) -> np.ndarray:
+        """The named outputs at x (``outputs`` names them): yaw, roll, pitch in Meijaard's
+        convention, the contact angles, and the model file's outputs."""
+        y = np.zeros(self.interface.sizes.ny)
+        self._call("outputs", [x, p], y)
+        return y
+
+    def project(self, x, p) -> np.ndarray:
+        """x on the contact manifold (``<prefix>_project``): the quaternion normalised, Newton on the
+        holonomic constraints over the free coordinates, then the velocity constraints."""
+        out = np.zeros(self.nx)
+        self._call("project", [x, p], out)
+        return out
+
+    def complete(self, x, p) -> np.ndarray:
+        """x with the dependent velocities that its independent ones give (eq. 11)."""
+        out = np.zeros(self.nx)
+        self._call("complete", [x, p], out)
+        return out
+
+    @property
+    def independent_slice(self) -> slice:
+        """Where the independent velocities nu sit in the state."""
+        return layout.velocities(len(self.interface.coordinates), self.interface.sizes.nv)
+
+    @property
+    def dependent_slice(self) -> slice:
+        """Where the dependent velocities v_D sit in the state (last)."""
+        return layout.dependent_velocities(len(self.interface.coordinates), self.interface.sizes.nv)
+
+    def state(self, **values) -> np.ndarray:
+        """A raw state: the identity quaternion, zeros, and ``values`` (state name -> value) set;
+        not projected on the contacts (:meth:`initial_state` gives a consistent one)."""
+        x = np.zeros(self.nx)
+        x[layout.QUAT.start] = 1.0           # the identity quaternion
+        for k, v in values.items():
+            x[self.states.index(k)] = v
+        return x
+
+    @staticmethod
+    def raise_status(function: str, status: int) -> None:
+        """Raise the StatusError of a C function's status."""
+        raise StatusError(function, status)
+
+    # -- what is computed with them, each in its module (kept here as the Python API documents it) ----
+    def followers(self) -> list:
+        return initial.followers(self)
+
+    def initial_names(self) -> set:
+        return initial.initial_names(self)
+
+    def initial_init(self, values: dict | None = None) -> np.ndarray:
+        return initial.initial_init(self, values)
+
+    def initial_state(self, values: dict | None = None, p=None) -> np.ndarray:
+        return initial.initial_state(self, values, p)
+
+    def start_state(self, values: dict, p) -> np.ndarray:
+        return initial.start_state(self, values, p)
+
+    def initial_adjustments(self, values: dict, x, p=None) -> list[str]:
+        return initial.initial_adjustments(self, values, x, p)
+
+    def integrator(self, stepper: str = "rk4", p=None, u=None):
+        return integrate.integrator(self, stepper, p, u)
+
+    def adaptive(self, x0, t_end: float, dt_out: float, rtol: float, atol: float | None = None, u=None, p=None,
+                 h0: float = 0.0) -> tuple[np.ndarray, int, tuple[int, int, int]]:
+        return integrate.adaptive(self, x0, t_end, dt_out, rtol, atol, u, p, h0)
+
+    def run_scenario(self, x0, t_end: float, dt: float, stepper: str = "abm",
+                     p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return integrate.run_scenario(self, x0, t_end, dt, stepper, p)
+
+    def simulate(self, x0, t_end: float, dt: float, stepper: str = "rk4", u=None, p=None, record: bool = True,
+                 rtol: float | None = None, atol: float | None = None) -> dict:
+        return run.simulate(self, x0, t_end, dt, stepper, u, p, record, rtol, atol)
+
+    def friction(self, overrides: dict | None = None) -> dict:
+        return run.friction_coefficients(self, overrides)
+
+    def locate_events(self, t, xs, specs, friction=None, u=None, p=None, rtol=None, atol=None) -> list:
+        return run.locate_events(self, t, xs, specs, friction, u, p, rtol, atol)
+
+    def validity(self, t, xs, friction: dict | None = None, u=None, p=None, rtol: float | None = None,
+                 atol: float | None = None, lams=None, located: bool = True) -> tuple[list, np.ndarray]:
+        return run.validity(self, t, xs, friction, u, p, rtol, atol, lams, located)
+
+    def record(self, t, xs, u, p, lams=None) -> dict:
+        return run.record(self, t, xs, u, p, lams)
+
+
+# the conveniences carry their module's documentation
+for _name, _function in (("followers", initial.followers), ("initial_names", initial.initial_names),
+                         ("initial_init", initial.initial_init), ("initial_state", initial.initial_state),
+                         ("start_state", initial.start_state), ("initial_adjustments", initial.initial_adjustments),
+                         ("integrator", integrate.integrator), ("adaptive", integrate.adaptive),
+                         ("run_scenario", integrate.run_scenario), ("simulate", run.simulate),
+                         ("friction", run.friction_coefficients), ("locate_events", run.locate_events),
+                         ("validity", run.validity), ("record", run.record)):
+    getattr(CompiledModel, _name).__doc__ = _function.__doc__
+
+
+def compile(gen, model: Model | None = None) -> CompiledModel:  # noqa: A001 - the verb users expect
+    """Build the generated C with cffi (cached by content hash) and wrap it for numpy.
+
+    Parameters
+    ----------
+    gen : Generated
+        From :func:`mmsgen.codegen.generate.generate`.
+    model : Model, optional
+        The model it was generated from: needed by :meth:`CompiledModel.initial_state`, the events
+        and the CSV's columns (:func:`mmsgen.api.open_model` passes it).
+
+    Returns
+    -------
+    CompiledModel
+    """
+    module = build(gen.directory, gen.meta)
+    return CompiledModel(gen, module, model)
