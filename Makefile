@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 MODELS := $(wildcard models/*.yaml)
 
-.PHONY: all venv view browser demo test docs reference bench generated check-generated toolchain cross firmware misra clean
+.PHONY: all venv view browser demo check test docs reference bench generated check-generated toolchain cross firmware misra clean
 
 all: test
 
@@ -38,6 +38,13 @@ $(VIEW): web/view.js web/package.json web/package-lock.json
 ## (scenarios/), print a summary beside the paper's numbers and write plots to out/demo
 demo: $(STAMP) $(VIEW)
 	$(BIN)/python -m mmsgen.demo out/demo
+
+## check: the fast tier, well under two minutes: the linter (ruff) and the type checker (mypy) on
+## the package, then the unit tests of each stage on hand-worked cases and the layer rules (tests/unit)
+check: $(STAMP)
+	$(BIN)/ruff check mmsgen tools tests bench
+	$(BIN)/mypy mmsgen
+	$(BIN)/python -m pytest -q -p no:cacheprovider tests/unit
 
 ## test: the whole suite on two pytest workers (installs the Cortex-M cross toolchain and cppcheck first when missing);
 ## a module whose fixtures derive a peer or import a robot runs on one worker (xdist_group), so they are made once

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -188,6 +189,38 @@ def side_by_side(rounds):
     return ours, peer, ratios
 
 
+BASELINE = ROOT / "bench" / "baseline"     # the benchmark bicycle's C before issue 34 (its README)
+
+
+def lines_of(directory: Path) -> int:
+    return sum(len(p.read_text().splitlines()) for p in directory.glob("*.c"))
+
+
+def bench_baseline(bike_cm, bike_gen):
+    """The benchmark bicycle's rhs before issue 34 (its own body, next to a dynamics body nine
+    tenths the same) against the current one (a wrapper of the dynamics with lambda NULL), in
+    alternating rounds of the same run: its operations and time, and the C's lines before and after."""
+    x = bike_cm.initial_state({"V0y": 4.6})
+    rounds = []
+    with tempfile.TemporaryDirectory() as tmp:
+        old = Path(tmp) / "old"
+        new = Path(tmp) / "new"
+        before = api.Generated(BASELINE, "bicycle_benchmark", bike_gen.meta)
+        build_harness(before, old)
+        build_harness(bike_gen, new)
+        for _ in range(ROUNDS):
+            rounds.append({"before": run_harness(old, x)["rhs_ns"][1], "after": run_harness(new, x)["rhs_ns"][1]})
+    ratio = [r["after"] / r["before"] for r in rounds]
+    ops_before = int(re.search(r"reduced dynamics and reconstruction\.\n \* Implements [^\n]*\n \* Operations: \d+ before "
+                               r"CSE, (\d+) after", (BASELINE / "bicycle_benchmark.c").read_text()).group(1))
+    return {"rhs_ns_before": float(np.median([r["before"] for r in rounds])),
+            "rhs_ns_after": float(np.median([r["after"] for r in rounds])),
+            "rhs_ns_after_over_before": {"median": float(np.median(ratio)), "min": min(ratio), "max": max(ratio)},
+            "rhs_ops_before": ops_before, "rhs_ops_after": bike_gen.meta["ops"]["rhs"],
+            "c_lines_before": lines_of(BASELINE), "c_lines_after": len(bike_gen.source.read_text().splitlines()),
+            "rounds": rounds}
+
+
 def main():
     models = sorted((ROOT / "models").glob("*.yaml"))
     results = {"machine": machine(), "models": [bench_model(m) for m in models]}
@@ -195,6 +228,7 @@ def main():
     bike_gen = api.generate(model)
     bike = api.compile(bike_gen, model)
     results["peer"] = bench_peer(bike, bike_gen)
+    results["before_issue_34"] = bench_baseline(bike, bike_gen)
     print(f"machine: {results['machine']['cpu']} ({results['machine']['cores']} cores), {results['machine']['cc']}")
     print(f"{'model':22s} {'gen+cc s':>9s} {'rhs ops':>8s} {'rhs ns':>8s} {'rk4 ns':>8s} {'5 s abm ms':>11s} {'5 s rk4 ms':>11s}")
     for r in results["models"]:
@@ -242,6 +276,12 @@ def main():
     print(f"    agreement at a common state: steer acc {a['steer_acc_mmsgen']:.9f} vs {a['steer_acc_peer']:.9f}, "
           f"roll acc {a['roll_acc_mmsgen']:.9f} vs {a['roll_acc_peer']:.9f}")
     print("benchmark bicycle, mmsgen / peer: " + ", ".join(f"{k} {v:.3f}" for k, v in ratios.items()))
+    b = results["before_issue_34"]
+    print(f"benchmark bicycle's rhs before issue 34 (bench/baseline/) and now, {ROUNDS} alternating rounds: "
+          f"{b['rhs_ops_before']} and {b['rhs_ops_after']} operations, {b['rhs_ns_before']:.1f} and "
+          f"{b['rhs_ns_after']:.1f} ns (now / before {b['rhs_ns_after_over_before']['median']:.3f}, rounds "
+          f"{b['rhs_ns_after_over_before']['min']:.3f} to {b['rhs_ns_after_over_before']['max']:.3f}); "
+          f"the C {b['c_lines_before']} and {b['c_lines_after']} lines")
     out = ROOT / "bench" / "results.json"
     out.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")

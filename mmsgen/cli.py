@@ -357,10 +357,10 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     cols, lost, flags = run_pipeline.recorded(cm, t, xs, u, p, mu, rtol, atol, rows=rows)
     run_pipeline.written(out, cm, p, cols, force=force)
     if failure is not None:           # one line: the cause, where, and since when the model was not physics
-        exc = failure
-        raise api.StatusError("simulate", exc.status, message=(
-            f"the {'adaptive' if rtol is not None else stepper} step from t = {exc.t[-1]:.6g} s failed: {api.status_text(exc.status, cm.interface)}; there "
-            f"{api.describe_state(cm, exc.xs[-1], p)}; wrote the {len(exc.t) - 1} steps before it to {out}"
+        raise api.StatusError("simulate", failure.status, message=(
+            f"the {'adaptive' if rtol is not None else stepper} step from t = {failure.t[-1]:.6g} s failed: "
+            f"{api.status_text(failure.status, cm.interface)}; there "
+            f"{api.describe_state(cm, failure.xs[-1], p)}; wrote the {len(failure.t) - 1} steps before it to {out}"
             + (f"; the persistent-contact model had stopped being physics at t = {lost[0].t:.10g} s "
                f"({lost[0].what})" if lost else ""))) from None
     if lost:                          # even with -q: never a run past its validity without a word

@@ -1,6 +1,6 @@
 """The wheel is a complete product: built from pyproject.toml, installed (not editable) in a fresh
-virtual environment and run from another working directory, it generates a shipped model byte for
-byte as generated/ has it. The dependencies come from the project's own environment through a .pth
+virtual environment and run from another working directory, it generates every shipped model byte
+for byte as generated/ has it. The dependencies come from the project's own environment through a .pth
 file, so the test needs no network; the package itself comes from the wheel alone."""
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-STEM = "chaplygin_sleigh"            # the quickest shipped model to generate
+STEMS = sorted(p.stem for p in (ROOT / "models").glob("*.yaml"))
 
 
 @pytest.fixture(scope="module")
@@ -35,15 +35,19 @@ def wheel(tmp_path_factory):
 
 def test_wheel_ships_the_templates(wheel):
     names = zipfile.ZipFile(wheel).namelist()
-    for template in sorted(p.name for p in (ROOT / "templates").glob("*.j2")):
+    templates = sorted(p.relative_to(ROOT / "templates").as_posix() for p in (ROOT / "templates").rglob("*.j2"))
+    assert "runtime/steppers.c.j2" in templates and "kernels/functions.c.j2" in templates
+    for template in templates:
         assert f"mmsgen/templates/{template}" in names
-    assert not [n for n in names if n.startswith(("tests/", "bench/", "models/"))]
+    assert not [n for n in names if n.startswith(("tests/", "bench/", "models/", "tools/"))]
+    # the development tools are not installed (they live in tools/)
+    assert not {"mmsgen/misra.py", "mmsgen/firmware.py", "mmsgen/manual.py"} & set(names)
     # the 3D viewer's bundle (make view) and three.js's licence travel with it
     assert "mmsgen/web/view.js" in names and "mmsgen/web/three.LICENSE.txt" in names
 
 
 @pytest.mark.slow
-def test_installed_wheel_generates_a_shipped_model(wheel, tmp_path):
+def test_installed_wheel_generates_every_shipped_model(wheel, tmp_path):
     env_dir = tmp_path / "env"
     venv.EnvBuilder(with_pip=False).create(env_dir)
     python = env_dir / "bin" / "python"
@@ -56,16 +60,18 @@ def test_installed_wheel_generates_a_shipped_model(wheel, tmp_path):
     assert res.returncode == 0, res.stderr
     work = tmp_path / "elsewhere"
     work.mkdir()
-    shutil.copy(ROOT / "models" / f"{STEM}.yaml", work / f"{STEM}.yaml")
+    for stem in STEMS:
+        shutil.copy(ROOT / "models" / f"{stem}.yaml", work / f"{stem}.yaml")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MMSGEN_TEMPLATES")}
     env["MMSGEN_CACHE"] = str(tmp_path / "cache")
     where = subprocess.run([str(python), "-c", "import mmsgen, mmsgen.codegen.emit as e; print(mmsgen.__file__);"
                             " print(e.TEMPLATES)"], capture_output=True, text=True, cwd=work, env=env, check=True)
     package_file, templates = where.stdout.split()
     assert Path(package_file).is_relative_to(site) and Path(templates).is_relative_to(site), where.stdout
-    res = subprocess.run([str(python), "-m", "mmsgen.cli", "generate", f"{STEM}.yaml", "-o", "out", "-q"],
-                         capture_output=True, text=True, cwd=work, env=env)
-    assert res.returncode == 0, res.stderr
-    for ext in ("h", "c"):
-        assert (work / "out" / f"{STEM}.{ext}").read_bytes() == \
-            (ROOT / "generated" / STEM / f"{STEM}.{ext}").read_bytes(), ext
+    for stem in STEMS:          # every shipped model, byte for byte (issue 34: judged on all of generated/)
+        res = subprocess.run([str(python), "-m", "mmsgen.cli", "generate", f"{stem}.yaml", "-o", f"out/{stem}", "-q"],
+                             capture_output=True, text=True, cwd=work, env=env)
+        assert res.returncode == 0, res.stderr
+        for ext in ("h", "c"):
+            assert (work / "out" / stem / f"{stem}.{ext}").read_bytes() == \
+                (ROOT / "generated" / stem / f"{stem}.{ext}").read_bytes(), f"{stem}.{ext}"

@@ -761,11 +761,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1138 before CSE, 884 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: bicycle_paper_dynamics without its lambda, which it then never computes. */
+int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
+{
+    return bicycle_paper_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 1260 before CSE, 998 after (884 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
-static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
+static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
@@ -794,6 +801,8 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
     const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
     const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
     const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
+    const real_t b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
+    const real_t b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
     const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
     const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
     const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
@@ -1231,6 +1240,51 @@ static int bicycle_paper_rhs_chart(const real_t x[BICYCLE_PAPER_NX], const real_
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
+            const real_t b1_R000 = c1*pc;
+            const real_t b1_R001 = pc_0*s1;
+            const real_t b1_R010 = c1*pc_1;
+            const real_t b1_R011 = pc_2*s1;
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*pc_61) - (aD3*c0_1_hy) + c0_1_fvx + (c0_1_hz*nud_x1) + (nud_x2*w1_0vx) + (pc_62*up0_x);
+            const real_t res1 = (aD1*pc_61) + (aD2*c0_1_hy) + c0_1_fvz - (c0_1_hx*nud_x1) + (nud_x2*w1_0vz) + (pc_62*up0_z);
+            const real_t t70 = c0_1_hy*p_g;
+            const real_t t71 = p_g*up0_y;
+            const real_t res2 = (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_1_I02) + (aD4*w2_0wx) + (c0_1_I01*nud_x1) + c0_1_fwx + (c0_1_hz*(-nud_x0 - t71)) + (nud_x2*w1_0wx) + (t70*up0_z);
+            const real_t t72 = p_I3zz*aD5;
+            const real_t res3 = -(aD0*c0_1_hy) + (aD2*c0_1_I02) + (aD3*c0_1_I22) + (aD4*w2_0wz) + (c0_1_I12*nud_x1) + c0_1_fwz + (c0_1_hx*(nud_x0 + t71)) + (nud_x2*w1_0wz) - (t70*up0_x) + t72;
+            const real_t res4 = (p_I2zz*aD4) + Q2 + (aD2*w2_0wx) + (aD3*w2_0wz) + (nud_x1*w2_0wy) - u_tau_r2;
+            const real_t res5 = (p_I3zz*aD3) + t72 - u_tau_r3;
+            const real_t lam_w0 = lu_inv0*res5;
+            const real_t lam_w3 = lu_inv3*(-(rear_Py*res1) + res2);
+            const real_t lam_w4 = lu_inv4*(-(front_C2_5*lam_w3) - (lam_w0*rear_Px) + res3);
+            const real_t lam_w5 = lu_inv5*((front_Py*lam_w4) + res4);
+            const real_t lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
+            const real_t lam_u3 = -(lam_u4*lu_L4_3) + lam_w3 - (lam_w5*lu_L5_3);
+            const real_t lam_u2 = -(b1_J0_0*lam_w5) - (b1_J1_0*lam_u3) - (b1_J2_0*lam_u4) + res0;
+            const real_t t73 = (c1*lam_u3) + (lam_w5*s1);
+            const real_t lam_u1 = res1 - t73;
+            const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0;
+            const real_t lambdaF0_1 = (b1_R000*lam_w5) + (b1_R001*lam_u3) + (b1_R002*lam_u4);
+            const real_t lambdaF0_2 = (b1_R010*lam_w5) + (b1_R011*lam_u3) + (b1_R012*lam_u4);
+            const real_t lambdaF0_3 = t73;
+            const real_t out19_ = lambdaF0_1;  /* lambda1 */
+            const real_t out20_ = lambdaF0_2;  /* lambda2 */
+            const real_t out21_ = lambdaF0_3;  /* lambda3 */
+            const real_t out22_ = lam_u2;  /* lambda4 */
+            const real_t out23_ = lam_u0;  /* lambda5 */
+            const real_t out24_ = lam_u1;  /* lambda6 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out19_ + out20_ + (out21_ + out22_) + (out23_ + out24_);
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
+            lambda[BICYCLE_PAPER_LAMBDA_FRONT_X] = out19_;
+            lambda[BICYCLE_PAPER_LAMBDA_FRONT_Y] = out20_;
+            lambda[BICYCLE_PAPER_LAMBDA_FRONT_Z] = out21_;
+            lambda[BICYCLE_PAPER_LAMBDA_REAR_X] = out22_;
+            lambda[BICYCLE_PAPER_LAMBDA_REAR_Y] = out23_;
+            lambda[BICYCLE_PAPER_LAMBDA_REAR_Z] = out24_;
+        }
         xdot[BICYCLE_PAPER_X_QUAT_W] = out0_;
         xdot[BICYCLE_PAPER_X_QUAT_X] = out1_;
         xdot[BICYCLE_PAPER_X_QUAT_Y] = out2_;
@@ -1255,554 +1309,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
-{
-    const int st = bicycle_paper_rhs_chart(x, u, pw, xdot);
-    return st == BICYCLE_PAPER_LEAVE_CHART_ ? bicycle_paper_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1260 before CSE, 981 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
-static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
-{
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t u_tau_r1 = u[BICYCLE_PAPER_U_TAU_R1];
-    const real_t u_tau_r2 = u[BICYCLE_PAPER_U_TAU_R2];
-    const real_t u_tau_r3 = u[BICYCLE_PAPER_U_TAU_R3];
-    const real_t p_g = pw[BICYCLE_PAPER_PW_P_G];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
-    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
-    const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
-    const real_t b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
-    const real_t b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
-    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
-    const real_t b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
-    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
-    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
-    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
-    const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
-    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
-    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
-    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
-    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
-    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
-    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
-    const real_t pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = BICYCLE_PAPER_OK;
-    {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = 2.0*t0;
-        const real_t t2 = (x_quat_z*x_quat_z);
-        const real_t t3 = (2.0*t2) - 1.0;
-        const real_t t4 = -t1 - t3;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = 2.0*x_quat_w;
-        const real_t t6 = x_quat_z*t5;
-        const real_t t7 = (2.0*x_quat_x*x_quat_y) - t6;
-        const real_t up0_y = t7;
-        const real_t t8 = x_quat_y*t5;
-        const real_t t9 = 2.0*x_quat_x;
-        const real_t t10 = (x_quat_z*t9) + t8;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_x*x_quat_x);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
-        /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t12 = c1*pc;
-        /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
-        const real_t b1_R000 = t12;
-        const real_t t13 = pc_0*s1;
-        const real_t b1_R001 = t13;
-        const real_t t14 = c1*pc_1;
-        const real_t b1_R010 = t14;
-        const real_t t15 = pc_2*s1;
-        const real_t b1_R011 = t15;
-        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t12;
-        const real_t b1_J1_0 = t13;
-        const real_t b1_J0_1 = t14;
-        const real_t b1_J1_1 = t15;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t12;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t13;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t14;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t15;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
-        const real_t t21 = (pc*up0_x) + (pc_1*up0_y);
-        /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*t21) + (s1*up0_z);
-        const real_t b1_upy = (c1*up0_z) - (s1*t21);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t t40 = (c1*pc_36) + pc_37;
-        const real_t t41 = c1*pc_38;
-        const real_t t42 = pc_40 + t41;
-        const real_t t43 = c1*pc_43;
-        /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_1_hx = pc_44 + t43;
-        const real_t t44 = c1*pc_45;
-        const real_t c0_1_hy = pc_46 + t44;
-        const real_t c0_1_hz = c1_2_hx*s1;
-        const real_t t45 = (c1*pc_34) + pc_47;
-        const real_t t46 = (c1*c1);
-        const real_t t47 = (s1*s1);
-        const real_t t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
-        const real_t t49 = (pc*t48) + t41;
-        const real_t c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_48*t45) + pc_49;
-        const real_t t50 = pc_50 + t43;
-        const real_t c0_1_I01 = (d_O1s*t45) + (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + pc_51;
-        const real_t t51 = c1*s1;
-        const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
-        const real_t c0_1_I02 = (pc*t52) + (s1*(pc_38 + pc_39));
-        const real_t c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_52) + (pc_1*t48))) + (pc_53*t50) + pc_54;
-        const real_t c0_1_I12 = (pc_1*t52) + (s1*(pc_52 + pc_55));
-        const real_t c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t44)) + pc_60;
-        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w2_0wx = pc_30*s1;
-        const real_t w2_0wy = pc_31*s1;
-        const real_t w2_0wz = p_I2zz*c1;
-        const real_t w1_0vx = pc_33*s1;
-        const real_t w1_0vy = pc_34*s1;
-        const real_t w1_0vz = c1*c1_2_hx;
-        const real_t w1_0wx = (c1*pc_35) + t40;
-        const real_t w1_0wy = (c1*pc_39) + t42;
-        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
-        if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-        if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
-        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t rear_Py = -rear_k*up0_y;
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
-        /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/rear_Px);
-        const real_t lu_L2_0 = -lu_inv0*rear_Py;
-        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
-        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t lu_L4_3 = front_C0_3*lu_inv3;
-        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
-        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
-        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
-        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
-        const real_t H0_z1 = -H0_z3*rear_Py;
-        const real_t H0_z0 = -H0_z4 - lu_inv0;
-        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
-        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
-        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
-        const real_t H2_y4 = front_C2_6*lu_L4_3;
-        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
-        const real_t H2_z1 = -H2_z3*rear_Py;
-        const real_t t16 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
-        const real_t t17 = (x_Omega0z*pc_3) + x_V0x;
-        const real_t t18 = (d_O1s*x_Omega0z) + x_V0y;
-        const real_t t19 = (pc*t17) + (pc_1*t18);
-        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = (c1*t19) + (s1*t16);
-        const real_t b1_Vpy = (c1*t16) - (s1*t19);
-        const real_t b1_Vpz = (pc_0*t18) + (pc_1*t17);
-        const real_t t20 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
-        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t20);
-        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t20);
-        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
-        const real_t b1_Wz = b1_Wpz + x_r1dot;
-        const real_t b2_Wz = b1_Wpy + x_r2dot;
-        const real_t b3_Wz = x_Omega0z + x_r3dot;
-        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b1_kvx = b1_Vpy*x_r1dot;
-        const real_t b1_kvy = -b1_Vpx*x_r1dot;
-        const real_t b1_kwx = b1_Wpy*x_r1dot;
-        const real_t b1_kwy = -b1_Wpx*x_r1dot;
-        const real_t b2_kvx = b1_kwy*pc_7;
-        const real_t t22 = (x_Omega0z*pc_12) + x_V0y;
-        const real_t t23 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
-        const real_t t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_13*t24;
-        const real_t t25 = (x_Omega0z*pc_14) + x_V0x;
-        const real_t t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
-        const real_t b0_fvy = pc_13*t26;
-        const real_t t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
-        const real_t b0_fvz = pc_13*t27;
-        const real_t t28 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
-        const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t28)) + (b0_hy*t27);
-        const real_t t29 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
-        const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t29)) - (b0_hx*t27);
-        const real_t b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
-        const real_t t30 = b1_Vpz + (b1_Wpy*pc_20);
-        const real_t t31 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
-        const real_t t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_23);
-        const real_t b1_fvx = pc_24*t32;
-        const real_t t33 = b1_Vpx + (b1_Wpy*pc_23);
-        const real_t t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_22);
-        const real_t b1_fvy = pc_24*t34;
-        const real_t t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_20);
-        const real_t b1_fvz = pc_24*t35;
-        const real_t t36 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
-        const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t36)) - (b1_hz*t34) + (b1_kwx*pc_27);
-        const real_t t37 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
-        const real_t b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_29);
-        const real_t b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_29) - t37)) + (b1_kwx*pc_25);
-        const real_t t38 = p_I2zz*x_r2dot;
-        const real_t b2_fwx = b1_Wpx*t38;
-        const real_t b2_fwy = -b1_Wz*t38;
-        const real_t t39 = p_I3zz*x_r3dot;
-        const real_t b3_fwx = x_Omega0y*t39;
-        const real_t b3_fwy = -x_Omega0x*t39;
-        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fwx = b0_fwx + b3_fwx;
-        const real_t c0_3_fwy = b0_fwy + b3_fwy;
-        const real_t Q2 = p_I2zz*b1_kwy;
-        const real_t c1_2_fwx = b1_fwx + b2_fwy;
-        const real_t c1_2_fwz = b1_fwz + b2_fwx;
-        const real_t Q1 = (b1_upy*pc_32) + c1_2_fwz;
-        const real_t t53 = (b1_fvx*c1) - (b1_fvy*s1);
-        const real_t t54 = (b1_fvz*pc_1) + (pc*t53);
-        const real_t c0_1_fvx = b0_fvx + t54;
-        const real_t t55 = (b1_fvz*pc_0) + (pc_1*t53);
-        const real_t c0_1_fvy = b0_fvy + t55;
-        const real_t t56 = (b1_fvx*s1) + (b1_fvy*c1);
-        const real_t c0_1_fvz = b0_fvz + t56;
-        const real_t t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
-        const real_t c0_1_fwx = (d_O1n*t56) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57);
-        const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_4*t56);
-        const real_t c0_1_fwz = (d_O1s*t55) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54);
-        const real_t t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
-        const real_t t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
-        const real_t dt_front_k = dt_front_inv*p_h2;
-        const real_t dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t58);
-        const real_t dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
-        const real_t dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t59);
-        const real_t dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
-        const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
-        const real_t t60 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t61 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t60*up0_x) + (t61*up0_y));
-        const real_t dt_rear_k = dt_rear_inv*p_h3;
-        const real_t dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t61);
-        const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t60);
-        const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
-        const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y2 = -dt_rear_vPx + (dt_rear_vPy*lu_L2_0);
-        const real_t Hd_y3 = -(Hd_y2*b1_J1_0) + (c1*dt_rear_vPz) - dt_front_vPz;
-        const real_t Hd_y4 = -(Hd_y2*b1_J2_0) - (Hd_y3*lu_L4_3) - dt_front_vPx;
-        const real_t Hd_y5 = -(Hd_y2*b1_J0_0) - (Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) - dt_front_vPy + (dt_rear_vPz*s1);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Py));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*front_C2_5));
-        const real_t Hd_z1 = -(Hd_z3*rear_Py) - dt_rear_vPz;
-        const real_t Hd_z0 = -Hd_z4 - (dt_rear_vPy*lu_inv0);
-        /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
-        const real_t t62 = -c0_1_hz;
-        const real_t MH0_1 = -(H1_z4*c0_1_hy) - t62;
-        const real_t MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
-        const real_t MH1_0 = -(H0_z3*c0_1_hz) + (H0_z4*c0_1_hx) + pc_61;
-        const real_t MH1_1 = -(H1_z3*c0_1_hz) + (H1_z4*c0_1_hx);
-        const real_t MH1_2 = -(H2_z3*c0_1_hz) + (H2_z4*c0_1_hx) + w1_0vy;
-        const real_t MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
-        const real_t MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
-        const real_t MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
-        const real_t MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t62;
-        const real_t MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
-        const real_t MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
-        const real_t MH4_1 = -(H1_z1*c0_1_hx) + (H1_z3*c0_1_I01) + (H1_z4*c0_1_I12) + (H1_z5*w2_0wy) + c0_1_I11;
-        const real_t MH4_2 = -(H2_z1*c0_1_hx) + (H2_z3*c0_1_I01) + (H2_z4*c0_1_I12) + (H2_z5*w2_0wy) + w1_0wy;
-        const real_t t63 = H0_z0*p_I3zz;
-        const real_t MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t63;
-        const real_t MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
-        const real_t MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
-        const real_t MH6_2 = (H2_z1*w1_0vz) + (H2_z3*w1_0wx) + (H2_z4*w1_0wz) + c1_2_I22;
-        const real_t MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
-        const real_t MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
-        const real_t MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
-        const real_t MH8_0 = (H0_z4*p_I3zz) + t63;
-        const real_t t64 = c0_1_fvx + (pc_62*up0_x);
-        const real_t g0 = t64;
-        const real_t g1 = c0_1_fvy + (pc_62*up0_y);
-        const real_t t65 = c0_1_fvz + (pc_62*up0_z);
-        const real_t g2 = t65;
-        const real_t t66 = p_g*up0_z;
-        const real_t t67 = c0_1_hz*p_g;
-        const real_t t68 = c0_1_fwx + (c0_1_hy*t66) - (t67*up0_y);
-        const real_t g3 = t68;
-        const real_t g4 = c0_1_fwy - (c0_1_hx*t66) + (t67*up0_x);
-        const real_t t69 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
-        const real_t g5 = t69;
-        const real_t g6 = Q1 - u_tau_r1;
-        const real_t t70 = Q2 - u_tau_r2;
-        const real_t g7 = t70;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
-        if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
-        const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
-        const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
-        const real_t Mr1_2 = (H1_z1*MH2_2) + (H1_z3*MH3_2) + (H1_z4*MH5_2) + (H1_z5*MH7_2) + MH4_2;
-        const real_t Mr2_2 = (H2_z1*MH2_2) + (H2_z3*MH3_2) + (H2_z4*MH5_2) + (H2_z5*MH7_2) + MH6_2;
-        const real_t fr0 = -(H0_z0*u_tau_r3) + (H0_z1*g2) + (H0_z3*g3) + (H0_z4*g5) + (H0_z5*g7) + (Hd_y2*MH0_0) + (Hd_z0*MH8_0) + (Hd_z1*MH2_0) + (Hd_z3*MH3_0) + (Hd_z4*MH5_0) + (Hd_z5*MH7_0) + (g0*lu_L2_0) + g1;
-        const real_t fr1 = (H1_z1*g2) + (H1_z3*g3) + (H1_z4*(g5 + u_tau_r3)) + (H1_z5*g7) + (Hd_y2*MH0_1) + (Hd_z1*MH2_1) + (Hd_z3*MH3_1) + (Hd_z4*MH5_1) + (Hd_z5*MH7_1) + g4;
-        const real_t fr2 = (H2_z1*g2) + (H2_z3*g3) + (H2_z4*(g5 + u_tau_r3)) + (H2_z5*g7) + (Hd_y2*MH0_2) + (Hd_z1*MH2_2) + (Hd_z3*MH3_2) + (Hd_z4*MH5_2) + (Hd_z5*MH7_2) + g6;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        if (!((nud_D1) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-        if (!((nud_D2) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_x2 = nud_Dinv2*nud_y2;
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = Hd_y2 + (lu_L2_0*nud_x0);
-        const real_t aD1 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
-        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-        const real_t t71 = H1_z4*nud_x1;
-        const real_t t72 = H2_z4*nud_x2;
-        const real_t aD3 = (H0_z4*nud_x0) + Hd_z4 + t71 + t72;
-        const real_t aD4 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
-        const real_t aD5 = (H0_z0*nud_x0) + Hd_z0 - t71 - t72;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*pc_61) - (aD3*c0_1_hy) + (c0_1_hz*nud_x1) + (nud_x2*w1_0vx) + t64;
-        const real_t res1 = (aD1*pc_61) + (aD2*c0_1_hy) - (c0_1_hx*nud_x1) + (nud_x2*w1_0vz) + t65;
-        const real_t res2 = (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_1_I02) + (aD4*w2_0wx) + (c0_1_I01*nud_x1) - (c0_1_hz*nud_x0) + (nud_x2*w1_0wx) + t68;
-        const real_t t73 = p_I3zz*aD5;
-        const real_t res3 = -(aD0*c0_1_hy) + (aD2*c0_1_I02) + (aD3*c0_1_I22) + (aD4*w2_0wz) + (c0_1_I12*nud_x1) + (c0_1_hx*nud_x0) + (nud_x2*w1_0wz) + t69 + t73;
-        const real_t res4 = (p_I2zz*aD4) + (aD2*w2_0wx) + (aD3*w2_0wz) + (nud_x1*w2_0wy) + t70;
-        const real_t res5 = (p_I3zz*aD3) + t73 - u_tau_r3;
-        const real_t lam_w0 = lu_inv0*res5;
-        const real_t lam_w3 = lu_inv3*(-(rear_Py*res1) + res2);
-        const real_t lam_w4 = lu_inv4*(-(front_C2_5*lam_w3) - (lam_w0*rear_Px) + res3);
-        const real_t lam_w5 = lu_inv5*((front_Py*lam_w4) + res4);
-        const real_t lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
-        const real_t lam_u3 = -(lam_u4*lu_L4_3) + lam_w3 - (lam_w5*lu_L5_3);
-        const real_t lam_u2 = -(b1_J0_0*lam_w5) - (b1_J1_0*lam_u3) - (b1_J2_0*lam_u4) + res0;
-        const real_t t74 = (c1*lam_u3) + (lam_w5*s1);
-        const real_t lam_u1 = res1 - t74;
-        const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0;
-        const real_t lambdaF0_1 = (b1_R000*lam_w5) + (b1_R001*lam_u3) + (b1_R002*lam_u4);
-        const real_t lambdaF0_2 = (b1_R010*lam_w5) + (b1_R011*lam_u3) + (b1_R012*lam_u4);
-        const real_t lambdaF0_3 = t74;
-        const real_t t75 = x_quat_x*t5;
-        const real_t t76 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);  /* pos_x */
-        const real_t out5_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t76)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t75));  /* pos_y */
-        const real_t out6_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t75)) + (x_V0z*(-t1 - t76 + 1.0));  /* pos_z */
-        const real_t out7_ = x_r1dot;  /* r1 */
-        const real_t out8_ = x_r2dot;  /* r2 */
-        const real_t out9_ = x_r3dot;  /* r3 */
-        const real_t out10_ = nud_x0;  /* V0y */
-        const real_t out11_ = nud_x1;  /* Omega0y */
-        const real_t out12_ = nud_x2;  /* r1dot */
-        const real_t out13_ = aD0;  /* V0x */
-        const real_t out14_ = aD1;  /* V0z */
-        const real_t out15_ = aD2;  /* Omega0x */
-        const real_t out16_ = aD3;  /* Omega0z */
-        const real_t out17_ = aD4;  /* r2dot */
-        const real_t out18_ = aD5;  /* r3dot */
-        const real_t out19_ = lambdaF0_1;  /* lambda1 */
-        const real_t out20_ = lambdaF0_2;  /* lambda2 */
-        const real_t out21_ = lambdaF0_3;  /* lambda3 */
-        const real_t out22_ = lam_u2;  /* lambda4 */
-        const real_t out23_ = lam_u0;  /* lambda5 */
-        const real_t out24_ = lam_u1;  /* lambda6 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
-            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
-        xdot[BICYCLE_PAPER_X_QUAT_W] = out0_;
-        xdot[BICYCLE_PAPER_X_QUAT_X] = out1_;
-        xdot[BICYCLE_PAPER_X_QUAT_Y] = out2_;
-        xdot[BICYCLE_PAPER_X_QUAT_Z] = out3_;
-        xdot[BICYCLE_PAPER_X_POS_X] = out4_;
-        xdot[BICYCLE_PAPER_X_POS_Y] = out5_;
-        xdot[BICYCLE_PAPER_X_POS_Z] = out6_;
-        xdot[BICYCLE_PAPER_X_R1] = out7_;
-        xdot[BICYCLE_PAPER_X_R2] = out8_;
-        xdot[BICYCLE_PAPER_X_R3] = out9_;
-        xdot[BICYCLE_PAPER_X_V0Y] = out10_;
-        xdot[BICYCLE_PAPER_X_OMEGA0Y] = out11_;
-        xdot[BICYCLE_PAPER_X_R1DOT] = out12_;
-        xdot[BICYCLE_PAPER_X_V0X] = out13_;
-        xdot[BICYCLE_PAPER_X_V0Z] = out14_;
-        xdot[BICYCLE_PAPER_X_OMEGA0X] = out15_;
-        xdot[BICYCLE_PAPER_X_OMEGA0Z] = out16_;
-        xdot[BICYCLE_PAPER_X_R2DOT] = out17_;
-        xdot[BICYCLE_PAPER_X_R3DOT] = out18_;
-        lambda[BICYCLE_PAPER_LAMBDA_FRONT_X] = out19_;
-        lambda[BICYCLE_PAPER_LAMBDA_FRONT_Y] = out20_;
-        lambda[BICYCLE_PAPER_LAMBDA_FRONT_Z] = out21_;
-        lambda[BICYCLE_PAPER_LAMBDA_REAR_X] = out22_;
-        lambda[BICYCLE_PAPER_LAMBDA_REAR_Y] = out23_;
-        lambda[BICYCLE_PAPER_LAMBDA_REAR_Z] = out24_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const int st = bicycle_paper_dynamics_chart(x, u, pw, xdot, lambda);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: bike_u6, Omega0x, bike_u7, seat_u; dependent: V0x, V0y, V0z, Omega0y, Omega0z, bike_u8.
  * Written in non-spinning frames (axisymmetric wheels): rear_wheel, front_wheel.
- * Total operations after CSE (all functions): 3773.
+ * Total operations after CSE (all functions): 2663.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_RIDER_LEAN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -501,13 +501,11 @@ void bicycle_rider_lean_default_parameters(bicycle_rider_lean_real p[BICYCLE_RID
 int bicycle_rider_lean_prepare(const bicycle_rider_lean_real p[BICYCLE_RIDER_LEAN_NP], bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1125. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1125. */
 int bicycle_rider_lean_rhs(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1221. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1236. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_rider_lean_dynamics(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA]);

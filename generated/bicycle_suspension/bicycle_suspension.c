@@ -588,11 +588,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1257 before CSE, 1063 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: bicycle_suspension_dynamics without its lambda, which it then never computes. */
+int bicycle_suspension_rhs(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX])
+{
+    return bicycle_suspension_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 1368 before CSE, 1165 after (1063 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_suspension_unreduced. */
-static int bicycle_suspension_rhs_chart(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX])
+static int bicycle_suspension_dynamics_chart(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA])
 {
     const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
@@ -1075,6 +1082,45 @@ static int bicycle_suspension_rhs_chart(const real_t x[BICYCLE_SUSPENSION_NX], c
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + out20_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*pc_31) + (aD3*c0_2_hz) - (aD4*c0_2_hy) + c0_2_fvx + (nud_x2*w2_0vx) + (pc_32*up0_x);
+            const real_t res1 = (aD1*pc_31) + (aD4*c0_2_hx) + c0_2_fvy - (c0_2_hz*nud_x1) + (nud_x2*w2_0vy) + (pc_32*up0_y);
+            const real_t res2 = (aD2*pc_31) - (aD3*c0_2_hx) + c0_2_fvz + (c0_2_hy*nud_x1) - (p_front_wheel_mass*nud_x3) + (pc_32*up0_z);
+            const real_t t62 = p_g*up0_x;
+            const real_t t63 = c0_2_hx*p_g;
+            const real_t res3 = -(aD2*c0_2_hx) + (aD3*c0_1_I11) + (aD4*c0_2_I12) + (aD5*w4_0wy) + (c0_2_I01*nud_x1) + c0_2_fwy + (c0_2_hz*(aD0 + t62)) + (nud_x0*p_rear_wheel_iyy) + (nud_x2*w2_0wy) + (nud_x3*w3_0wy) - (t63*up0_z);
+            const real_t res4 = (aD1*c0_2_hx) + (aD3*c0_2_I12) + (aD4*c0_1_I22) + c0_1_fwz + (c0_2_I02*nud_x1) + (c0_2_hy*(-aD0 - t62)) + (nud_x2*w2_0wz) + (t63*up0_y);
+            const real_t res5 = Q4 + (aD3*w4_0wy) + (aD5*p_front_wheel_iyy) + (nud_x1*w4_0wx) - u_tau_bike_q8;
+            const real_t lam_w3 = lu_inv3*(-(rear_Px*res1) + res4);
+            const real_t lam_w4 = lu_inv4*(-(lam_w3*lu_a3_4_1) + (rear_Px*res2) - (rear_Pz*res0) + res3);
+            const real_t lam_w5 = lu_inv5*((front_Px*lam_w4) + res5);
+            const real_t lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
+            const real_t lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
+            const real_t t64 = (c2*lam_u3) + (lam_w5*s2);
+            const real_t lam_u2 = res1 - t64;
+            const real_t t65 = lam_u3*s2;
+            const real_t t66 = c2*lam_w5;
+            const real_t lam_u1 = res0 + t65 - t66;
+            const real_t lam_u0 = -lam_u4 + res2;
+            const real_t lambdaF0_4 = -t65 + t66;
+            const real_t lambdaF0_5 = t64;
+            const real_t out21_ = lam_u1;  /* lambda1 */
+            const real_t out22_ = lam_u2;  /* lambda2 */
+            const real_t out23_ = lam_u0;  /* lambda3 */
+            const real_t out24_ = lambdaF0_4;  /* lambda4 */
+            const real_t out25_ = lambdaF0_5;  /* lambda5 */
+            const real_t out26_ = lam_u4;  /* lambda6 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out21_ + out22_ + (out23_ + out24_) + (out25_ + out26_);
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
+            lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] = out21_;
+            lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] = out22_;
+            lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Z] = out23_;
+            lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_X] = out24_;
+            lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Y] = out25_;
+            lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Z] = out26_;
+        }
         xdot[BICYCLE_SUSPENSION_X_QUAT_W] = out0_;
         xdot[BICYCLE_SUSPENSION_X_QUAT_X] = out1_;
         xdot[BICYCLE_SUSPENSION_X_QUAT_Y] = out2_;
@@ -1101,565 +1147,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int bicycle_suspension_rhs(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX])
-{
-    const int st = bicycle_suspension_rhs_chart(x, u, pw, xdot);
-    return st == BICYCLE_SUSPENSION_LEAVE_CHART_ ? bicycle_suspension_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1368 before CSE, 1150 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: bicycle_suspension_unreduced. */
-static int bicycle_suspension_dynamics_chart(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA])
-{
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t u_tau_bike_q6 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q6];
-    const real_t u_tau_bike_q7 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q7];
-    const real_t u_tau_front_frame_q = u[BICYCLE_SUSPENSION_U_TAU_FRONT_FRAME_Q];
-    const real_t u_tau_bike_q8 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q8];
-    const real_t p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
-    const real_t p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
-    const real_t p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
-    const real_t b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
-    const real_t b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
-    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
-    const real_t b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
-    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
-    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
-    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
-    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
-    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
-    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_SUSPENSION_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = BICYCLE_SUSPENSION_OK;
-    {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_y*x_quat_y);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
-        /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
-        /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
-        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t15 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t15;
-        const real_t t16 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t16;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t16;
-        const real_t b3_J1_4 = t15;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
-        /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
-        const real_t t38 = (b3_Pz*b3_Pz);
-        const real_t c2_3_I00 = (p_front_wheel_mass*t38) + pc_20;
-        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
-        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t38)) + pc_23;
-        const real_t t39 = c2_3_hx*s2;
-        const real_t t40 = c2*c2_3_hx;
-        const real_t t41 = c2*c2_3_I02;
-        const real_t t42 = c2_3_I02*s2;
-        const real_t c0_2_hx = pc_26 + t40;
-        const real_t c0_2_hy = t39;
-        const real_t c0_2_hz = b0_hz + c2_3_hz;
-        const real_t t43 = (c2*c2);
-        const real_t t44 = (s2*s2);
-        const real_t c0_2_I00 = b0_I00 + (c2_3_I00*t43) + (c2_3_I11*t44);
-        const real_t t45 = c2*s2;
-        const real_t c0_2_I01 = (pc_27*s2) + (t45*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t41;
-        const real_t t46 = c2*pc_28;
-        const real_t c0_2_I11 = (c2_3_I00*t44) + (c2_3_I11*t43) + pc_29 + t46;
-        const real_t c0_2_I12 = t42;
-        const real_t c0_2_I22 = pc_30 + t46;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
-        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0wx = -p_front_wheel_iyy*s2;
-        const real_t w4_0wy = c2*p_front_wheel_iyy;
-        const real_t w3_0wx = -s2*w3_2wy;
-        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
-        const real_t w2_0vx = -t39;
-        const real_t w2_0vy = t40;
-        const real_t w2_0wx = t41;
-        const real_t w2_0wy = t42;
-        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
-        const real_t t48 = (up0_z*up0_z);
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t48 + (up0_x*up0_x);
-        if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t48;
-        if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t49 = -front_Pz*s2;
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t49;
-        const real_t t50 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t50;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t50;
-        const real_t front_C1_4 = b3_J1_4 + t49;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
-        /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
-        const real_t t51 = rear_Pz*s2;
-        const real_t lu_a3_4_1 = front_C1_4 + t51;
-        const real_t t52 = c2*rear_Pz;
-        const real_t lu_a5_4_1 = front_C0_4 - t52;
-        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
-        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
-        const real_t lu_inv4 = (1.0/lu_a4_4_0);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
-        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -t51;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t52;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
-        const real_t H0_z2 = -H0_z3*rear_Px;
-        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
-        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C1_3 - t52;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t51;
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
-        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
-        const real_t H1_z1 = -H1_z4*rear_Pz;
-        const real_t H1_z0 = H1_z4*rear_Px;
-        const real_t H2_y5 = front_C1_7*lu_L5_3;
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
-        const real_t H2_z2 = -H2_z3*rear_Px;
-        const real_t H2_z1 = -H2_z4*rear_Pz;
-        const real_t H2_z0 = H2_z4*rear_Px;
-        const real_t H3_z5 = -lu_L5_4*lu_inv5;
-        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
-        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
-        const real_t H3_z2 = -H3_z3*rear_Px;
-        const real_t H3_z1 = -H3_z4*rear_Pz;
-        const real_t H3_z0 = H3_z4*rear_Px;
-        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t14);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t14);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
-        const real_t b4_Wy = b2_Wpy + x_bike_u8;
-        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
-        const real_t b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t t17 = (x_Omega0y*pc) + x_V0z;
-        const real_t t18 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t19 = (x_Omega0y*t17) - (x_Omega0z*t18);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_2*t19;
-        const real_t t20 = (x_Omega0y*pc_3) + x_V0x;
-        const real_t t21 = -(x_Omega0x*t17) + (x_Omega0z*t20);
-        const real_t b0_fvy = pc_2*t21;
-        const real_t t22 = (x_Omega0x*t18) - (x_Omega0y*t20);
-        const real_t b0_fvz = pc_2*t22;
-        const real_t t23 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t23)) - (b0_hz*t21);
-        const real_t t24 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
-        const real_t b0_fwy = -(x_Omega0x*t23) + (x_Omega0z*t24) - (b0_hx*t22) + (b0_hz*t19);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t24)) + (b0_hx*t21);
-        const real_t t25 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t25;
-        const real_t b1_fwz = x_Omega0x*t25;
-        const real_t t26 = b2_Vpz + (b2_Wpy*pc_9);
-        const real_t t27 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
-        const real_t t28 = (b2_Wpy*t26) - (b2_Wz*t27) + b2_kvx + (b2_kwy*pc_12);
-        const real_t b2_fvx = p_front_frame_body_mass*t28;
-        const real_t t29 = b2_Vpx + (b2_Wpy*pc_12);
-        const real_t t30 = -(b2_Wpx*t26) + (b2_Wz*t29) + b2_kvy + (b2_kwx*pc_11);
-        const real_t b2_fvy = p_front_frame_body_mass*t30;
-        const real_t t31 = (b2_Wpx*t27) - (b2_Wpy*t29) + (b2_kwy*pc_9);
-        const real_t b2_fvz = p_front_frame_body_mass*t31;
-        const real_t t32 = b2_Wpy*b2_Wz;
-        const real_t t33 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
-        const real_t b2_fwx = (b2_Wpy*t33) - (b2_hz*t30) + (b2_kwx*pc_15) + (pc_16*t32);
-        const real_t t34 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
-        const real_t b2_fwy = -(b2_Wpx*t33) + (b2_Wz*t34) - (b2_hx*t31) + (b2_hz*t28) + (b2_kwy*pc_17);
-        const real_t t35 = b2_Wpx*b2_Wpy;
-        const real_t b2_fwz = -(b2_Wpy*t34) + (b2_hx*t30) + (b2_kwx*pc_13) + (pc_17*t35);
-        const real_t b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
-        const real_t b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
-        const real_t b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
-        const real_t b3_fwx = (p_front_wheel_ixx*(b2_kwx + t32)) - (p_front_wheel_iyy*t32);
-        const real_t t36 = b2_kwy*p_front_wheel_iyy;
-        const real_t b3_fwy = t36;
-        const real_t b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t35);
-        const real_t t37 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b4_fwx = -b2_Wz*t37;
-        const real_t b4_fwz = b2_Wpx*t37;
-        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = t36;
-        const real_t c3_4_fwx = b3_fwx + b4_fwx;
-        const real_t c3_4_fwz = b3_fwz + b4_fwz;
-        const real_t Q3 = -b3_fvz + (pc_18*up0_z);
-        const real_t c2_3_fvx = b2_fvx + b3_fvx;
-        const real_t c2_3_fvy = b2_fvy + b3_fvy;
-        const real_t c2_3_fvz = b2_fvz + b3_fvz;
-        const real_t c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
-        const real_t c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
-        const real_t c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
-        const real_t Q2 = (b2_upy*pc_24) + c2_3_fwz;
-        const real_t c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
-        const real_t t47 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
-        const real_t c0_2_fvy = b0_fvy + t47;
-        const real_t c0_2_fvz = b0_fvz + c2_3_fvz;
-        const real_t c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
-        const real_t c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t47);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t53 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t54 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t55 = t54*up0_z;
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t53*up0_x) + t55);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t54);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t53);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t56 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t56) + t55);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t54);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t56);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y3 = (c2*dt_rear_vPy) - dt_front_vPy - (dt_rear_vPx*s2);
-        const real_t t57 = -dt_rear_vPz;
-        const real_t Hd_y4 = -dt_front_vPz - t57;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) + (c2*dt_rear_vPx) - dt_front_vPx + (dt_rear_vPy*s2);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Px));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_1));
-        const real_t Hd_z2 = -(Hd_z3*rear_Px) - dt_rear_vPy;
-        const real_t Hd_z1 = -(Hd_z4*rear_Pz) - dt_rear_vPx;
-        const real_t Hd_z0 = (Hd_z4*rear_Px) + t57;
-        /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
-        const real_t MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
-        const real_t MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
-        const real_t MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
-        const real_t MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
-        const real_t MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
-        const real_t MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
-        const real_t MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
-        const real_t MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
-        const real_t MH3_1 = (H1_z0*c0_2_hy) - (H1_z2*c0_2_hz) + (H1_z3*c0_2_I02) + (H1_z4*c0_2_I01) + (H1_z5*w4_0wx) + c0_1_I00;
-        const real_t MH3_2 = (H2_z0*c0_2_hy) - (H2_z2*c0_2_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_2_I01) + (H2_z5*w4_0wx) + w2_0wx;
-        const real_t MH3_3 = (H3_z0*c0_2_hy) - (H3_z2*c0_2_hz) + (H3_z3*c0_2_I02) + (H3_z4*c0_2_I01) + (H3_z5*w4_0wx) + w3_0wx;
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
-        const real_t MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
-        const real_t MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
-        const real_t MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
-        const real_t MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
-        const real_t MH6_0 = (H0_z4*p_rear_wheel_iyy) + p_rear_wheel_iyy;
-        const real_t MH6_1 = H1_z4*p_rear_wheel_iyy;
-        const real_t MH6_2 = H2_z4*p_rear_wheel_iyy;
-        const real_t MH6_3 = H3_z4*p_rear_wheel_iyy;
-        const real_t MH7_2 = (H2_z1*w2_0vx) + (H2_z2*w2_0vy) + (H2_z3*w2_0wz) + (H2_z4*w2_0wy) + c2_3_I22;
-        const real_t MH7_3 = (H3_z1*w2_0vx) + (H3_z2*w2_0vy) + (H3_z3*w2_0wz) + (H3_z4*w2_0wy);
-        const real_t MH8_3 = -(H3_z0*p_front_wheel_mass) + (H3_z4*w3_0wy) + p_front_wheel_mass;
-        const real_t MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
-        const real_t MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
-        const real_t MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
-        const real_t MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
-        const real_t t58 = c0_2_fvx + (pc_32*up0_x);
-        const real_t g0 = t58;
-        const real_t t59 = c0_2_fvy + (pc_32*up0_y);
-        const real_t g1 = t59;
-        const real_t t60 = c0_2_fvz + (pc_32*up0_z);
-        const real_t g2 = t60;
-        const real_t t61 = p_g*up0_z;
-        const real_t t62 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t61) - (t62*up0_y);
-        const real_t t63 = c0_2_fwy - (c0_2_hx*t61) + (t62*up0_x);
-        const real_t g4 = t63;
-        const real_t t64 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t g5 = t64;
-        const real_t g7 = Q2 - u_tau_bike_q7;
-        const real_t g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q) - u_tau_front_frame_q;
-        const real_t t65 = Q4 - u_tau_bike_q8;
-        const real_t g9 = t65;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH0_0) + (H0_z2*MH1_0) + (H0_z3*MH5_0) + (H0_z4*MH4_0) + (H0_z5*MH9_0) + MH6_0;
-        if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH0_1) + (H0_z2*MH1_1) + (H0_z3*MH5_1) + (H0_z4*MH4_1) + (H0_z5*MH9_1) + MH6_1;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH0_2) + (H0_z2*MH1_2) + (H0_z3*MH5_2) + (H0_z4*MH4_2) + (H0_z5*MH9_2) + MH6_2;
-        const real_t Mr0_3 = (H0_z0*MH2_3) + (H0_z1*MH0_3) + (H0_z2*MH1_3) + (H0_z3*MH5_3) + (H0_z4*MH4_3) + (H0_z5*MH9_3) + MH6_3;
-        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH0_1) + (H1_z2*MH1_1) + (H1_z3*MH5_1) + (H1_z4*MH4_1) + (H1_z5*MH9_1) + MH3_1;
-        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH0_2) + (H1_z2*MH1_2) + (H1_z3*MH5_2) + (H1_z4*MH4_2) + (H1_z5*MH9_2) + MH3_2;
-        const real_t Mr1_3 = (H1_z0*MH2_3) + (H1_z1*MH0_3) + (H1_z2*MH1_3) + (H1_z3*MH5_3) + (H1_z4*MH4_3) + (H1_z5*MH9_3) + MH3_3;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH0_2) + (H2_z2*MH1_2) + (H2_z3*MH5_2) + (H2_z4*MH4_2) + (H2_z5*MH9_2) + MH7_2;
-        const real_t Mr2_3 = (H2_z0*MH2_3) + (H2_z1*MH0_3) + (H2_z2*MH1_3) + (H2_z3*MH5_3) + (H2_z4*MH4_3) + (H2_z5*MH9_3) + MH7_3;
-        const real_t Mr3_3 = (H3_z0*MH2_3) + (H3_z1*MH0_3) + (H3_z2*MH1_3) + (H3_z3*MH5_3) + (H3_z4*MH4_3) + (H3_z5*MH9_3) + MH8_3;
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g0) + (H0_z2*g1) + (H0_z3*g5) + (H0_z4*g4) + (H0_z5*g9) + (Hd_z0*MH2_0) + (Hd_z1*MH0_0) + (Hd_z2*MH1_0) + (Hd_z3*MH5_0) + (Hd_z4*MH4_0) + (Hd_z5*MH9_0) - u_tau_bike_q6;
-        const real_t fr1 = (H1_z0*g2) + (H1_z1*g0) + (H1_z2*g1) + (H1_z3*g5) + (H1_z4*g4) + (H1_z5*g9) + (Hd_z0*MH2_1) + (Hd_z1*MH0_1) + (Hd_z2*MH1_1) + (Hd_z3*MH5_1) + (Hd_z4*MH4_1) + (Hd_z5*MH9_1) + g3;
-        const real_t fr2 = (H2_z0*g2) + (H2_z1*g0) + (H2_z2*g1) + (H2_z3*g5) + (H2_z4*g4) + (H2_z5*g9) + (Hd_z0*MH2_2) + (Hd_z1*MH0_2) + (Hd_z2*MH1_2) + (Hd_z3*MH5_2) + (Hd_z4*MH4_2) + (Hd_z5*MH9_2) + g7;
-        const real_t fr3 = (H3_z0*g2) + (H3_z1*g0) + (H3_z2*g1) + (H3_z3*g5) + (H3_z4*g4) + (H3_z5*g9) + (Hd_z0*MH2_3) + (Hd_z1*MH0_3) + (Hd_z2*MH1_3) + (Hd_z3*MH5_3) + (Hd_z4*MH4_3) + (Hd_z5*MH9_3) + g8;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        if (!((nud_D1) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_E3_1 = -(Mr0_3*nud_L1_0) + Mr1_3;
-        const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-        if (!((nud_D2) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
-        const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-        const real_t nud_D3 = -(Mr0_3*nud_L3_0) + Mr3_3 - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
-        if (!((nud_D3) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv3 = (1.0/nud_D3);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
-        const real_t nud_x3 = nud_Dinv3*nud_y3;
-        const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + (H3_z1*nud_x3) + Hd_z1;
-        const real_t aD1 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + (H3_z2*nud_x3) + Hd_z2;
-        const real_t aD2 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + (H3_z0*nud_x3) + Hd_z0;
-        const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + (H3_z4*nud_x3) + Hd_z4;
-        const real_t aD4 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + (H3_z3*nud_x3) + Hd_z3;
-        const real_t aD5 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + (H3_z5*nud_x3) + Hd_z5;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*pc_31) + (aD3*c0_2_hz) - (aD4*c0_2_hy) + (nud_x2*w2_0vx) + t58;
-        const real_t res1 = (aD1*pc_31) + (aD4*c0_2_hx) - (c0_2_hz*nud_x1) + (nud_x2*w2_0vy) + t59;
-        const real_t res2 = (aD2*pc_31) - (aD3*c0_2_hx) + (c0_2_hy*nud_x1) - (p_front_wheel_mass*nud_x3) + t60;
-        const real_t res3 = (aD0*c0_2_hz) - (aD2*c0_2_hx) + (aD3*c0_1_I11) + (aD4*c0_2_I12) + (aD5*w4_0wy) + (c0_2_I01*nud_x1) + (nud_x0*p_rear_wheel_iyy) + (nud_x2*w2_0wy) + (nud_x3*w3_0wy) + t63;
-        const real_t res4 = -(aD0*c0_2_hy) + (aD1*c0_2_hx) + (aD3*c0_2_I12) + (aD4*c0_1_I22) + (c0_2_I02*nud_x1) + (nud_x2*w2_0wz) + t64;
-        const real_t res5 = (aD3*w4_0wy) + (aD5*p_front_wheel_iyy) + (nud_x1*w4_0wx) + t65;
-        const real_t lam_w3 = lu_inv3*(-(rear_Px*res1) + res4);
-        const real_t lam_w4 = lu_inv4*(-(lam_w3*lu_a3_4_1) + (rear_Px*res2) - (rear_Pz*res0) + res3);
-        const real_t lam_w5 = lu_inv5*((front_Px*lam_w4) + res5);
-        const real_t lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
-        const real_t lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
-        const real_t t66 = (c2*lam_u3) + (lam_w5*s2);
-        const real_t lam_u2 = res1 - t66;
-        const real_t t67 = lam_u3*s2;
-        const real_t t68 = c2*lam_w5;
-        const real_t lam_u1 = res0 + t67 - t68;
-        const real_t lam_u0 = -lam_u4 + res2;
-        const real_t lambdaF0_4 = -t67 + t68;
-        const real_t lambdaF0_5 = t66;
-        const real_t t69 = 2.0*x_quat_w*x_quat_z;
-        const real_t t70 = 2.0*t13;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t11 - t70)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t69)) + (x_V0z*(t1 + t3));  /* pos_x */
-        const real_t out5_ = (x_V0x*((x_quat_y*t2) + t69)) + (x_V0y*(-t70 - t9 + 1.0)) + (x_V0z*(-t5 + t6));  /* pos_y */
-        const real_t out6_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);  /* pos_z */
-        const real_t out7_ = x_bike_u6;  /* bike_q6 */
-        const real_t out8_ = x_bike_u7;  /* bike_q7 */
-        const real_t out9_ = x_front_frame_u;  /* front_frame_q */
-        const real_t out10_ = x_bike_u8;  /* bike_q8 */
-        const real_t out11_ = nud_x0;  /* bike_u6 */
-        const real_t out12_ = nud_x1;  /* Omega0x */
-        const real_t out13_ = nud_x2;  /* bike_u7 */
-        const real_t out14_ = nud_x3;  /* front_frame_u */
-        const real_t out15_ = aD0;  /* V0x */
-        const real_t out16_ = aD1;  /* V0y */
-        const real_t out17_ = aD2;  /* V0z */
-        const real_t out18_ = aD3;  /* Omega0y */
-        const real_t out19_ = aD4;  /* Omega0z */
-        const real_t out20_ = aD5;  /* bike_u8 */
-        const real_t out21_ = lam_u1;  /* lambda1 */
-        const real_t out22_ = lam_u2;  /* lambda2 */
-        const real_t out23_ = lam_u0;  /* lambda3 */
-        const real_t out24_ = lambdaF0_4;  /* lambda4 */
-        const real_t out25_ = lambdaF0_5;  /* lambda5 */
-        const real_t out26_ = lam_u4;  /* lambda6 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
-            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
-        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
-        xdot[BICYCLE_SUSPENSION_X_QUAT_W] = out0_;
-        xdot[BICYCLE_SUSPENSION_X_QUAT_X] = out1_;
-        xdot[BICYCLE_SUSPENSION_X_QUAT_Y] = out2_;
-        xdot[BICYCLE_SUSPENSION_X_QUAT_Z] = out3_;
-        xdot[BICYCLE_SUSPENSION_X_POS_X] = out4_;
-        xdot[BICYCLE_SUSPENSION_X_POS_Y] = out5_;
-        xdot[BICYCLE_SUSPENSION_X_POS_Z] = out6_;
-        xdot[BICYCLE_SUSPENSION_X_BIKE_Q6] = out7_;
-        xdot[BICYCLE_SUSPENSION_X_BIKE_Q7] = out8_;
-        xdot[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q] = out9_;
-        xdot[BICYCLE_SUSPENSION_X_BIKE_Q8] = out10_;
-        xdot[BICYCLE_SUSPENSION_X_BIKE_U6] = out11_;
-        xdot[BICYCLE_SUSPENSION_X_OMEGA0X] = out12_;
-        xdot[BICYCLE_SUSPENSION_X_BIKE_U7] = out13_;
-        xdot[BICYCLE_SUSPENSION_X_FRONT_FRAME_U] = out14_;
-        xdot[BICYCLE_SUSPENSION_X_V0X] = out15_;
-        xdot[BICYCLE_SUSPENSION_X_V0Y] = out16_;
-        xdot[BICYCLE_SUSPENSION_X_V0Z] = out17_;
-        xdot[BICYCLE_SUSPENSION_X_OMEGA0Y] = out18_;
-        xdot[BICYCLE_SUSPENSION_X_OMEGA0Z] = out19_;
-        xdot[BICYCLE_SUSPENSION_X_BIKE_U8] = out20_;
-        lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] = out21_;
-        lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] = out22_;
-        lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Z] = out23_;
-        lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_X] = out24_;
-        lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Y] = out25_;
-        lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Z] = out26_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int bicycle_suspension_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA])
 {
     const int st = bicycle_suspension_dynamics_chart(x, u, pw, xdot, lambda);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: bike_u6, Omega0x, bike_u7, front_frame_u; dependent: V0x, V0y, V0z, Omega0y, Omega0z, bike_u8.
  * Written in non-spinning frames (axisymmetric wheels): rear_wheel, front_wheel.
- * Total operations after CSE (all functions): 3405.
+ * Total operations after CSE (all functions): 2357.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_SUSPENSION_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -432,13 +432,11 @@ void bicycle_suspension_default_parameters(bicycle_suspension_real p[BICYCLE_SUS
 int bicycle_suspension_prepare(const bicycle_suspension_real p[BICYCLE_SUSPENSION_NP], bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1063. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1063. */
 int bicycle_suspension_rhs(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1150. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1165. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_suspension_dynamics(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX], bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA]);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 3626.
+ * Total operations after CSE (all functions): 2636.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -456,13 +456,11 @@ void bicycle_toroidal_default_parameters(bicycle_toroidal_real p[BICYCLE_TOROIDA
 int bicycle_toroidal_prepare(const bicycle_toroidal_real p[BICYCLE_TOROIDAL_NP], bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1007. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1007. */
 int bicycle_toroidal_rhs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1108. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1125. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int bicycle_toroidal_dynamics(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX], bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA]);

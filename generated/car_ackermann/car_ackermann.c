@@ -539,11 +539,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1294 before CSE, 1031 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: car_ackermann_dynamics without its lambda, which it then never computes. */
+int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
+{
+    return car_ackermann_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 1461 before CSE, 1189 after (1031 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
-static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
+static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
     const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
@@ -1067,6 +1074,75 @@ static int car_ackermann_rhs_chart(const real_t x[CAR_ACKERMANN_NX], const real_
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*pc_22) - (aD2*b0_hz) + (aD4*c0_3_hx) + c0_3_fvy + (pc_23*up0_y);
+            const real_t res1 = (aD1*pc_22) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + c0_3_fvz + (pc_23*up0_z);
+            const real_t res2 = -(aD0*b0_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*b0_I02) + (aD8*w5_0wx) + (aD9*w6_0wx) + c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+            const real_t t75 = p_Iwa*aD5;
+            const real_t t76 = p_Iwa*aD6;
+            const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (aD8*w5_0wy) + (aD9*w6_0wy) + (b0_hz*nud_x0) + c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z) + t75 + t76;
+            const real_t t77 = aD7*c4_6_I22;
+            const real_t res4 = (aD0*c0_3_hx) + (aD2*b0_I02) + (aD4*c0_1_I22) + c0_1_fwz - (c0_1_hy*nud_x0) + (c3_5_I22*nud_x1) + (pc_28*up0_y) + (pc_29*up0_x) + t77;
+            const real_t t78 = p_Iwa*aD3;
+            const real_t res5 = t75 + t78 - u_tau_rRL;
+            const real_t res6 = t76 + t78 - u_tau_rRR;
+            const real_t res7 = (aD4*c4_6_I22) + c4_6_fwz + t77 - u_tau_dFR;
+            const real_t res8 = (p_Iwa*aD8) + Q5 + (aD2*w5_0wx) + (aD3*w5_0wy) - u_tau_rFL;
+            const real_t res9 = (p_Iwa*aD9) + Q6 + (aD2*w6_0wx) + (aD3*w6_0wy) - u_tau_rFR;
+            const real_t lam_w0 = lu_inv0*res7;
+            const real_t lam_w1 = lu_inv1*res9;
+            const real_t lam_w2 = lu_inv2*res5;
+            const real_t lam_w3 = lu_inv3*res6;
+            const real_t lam_w5 = lu_inv5*(-(p_d*res1) - (fr_C0_3*lam_w1) + res2);
+            const real_t lam_w6 = lu_inv6*(-(fr_C0_4*lam_w1) + (lam_w2*rl_Py) + (lam_w3*rr_Py) + res3);
+            const real_t t79 = lam_w1*s4;
+            const real_t lam_w7 = res0 - t79;
+            const real_t lam_w8 = lu_inv8*(-(b4_J0_5*lam_w1) + (p_d*(lam_w2 - lam_w3)) - (lam_w5*lu_a5_8_4) - (lam_w6*lu_a6_8_5) - (lam_w7*lu_a7_8_5) + (lu_a4_8_2*res1) + res4);
+            const real_t lam_w9 = lu_inv9*(-(fl_Px*lam_w6) - (lam_w8*lu_a8_9_6) + res8);
+            const real_t lam_u8 = lam_w8 - (lam_w9*lu_L9_8);
+            const real_t t80 = (c3*lam_u8) + (lam_w9*s3);
+            const real_t lam_u7 = lam_w7 - t80;
+            const real_t lam_u6 = -(lam_u8*lu_L8_6) + lam_w6 - (lam_w9*lu_L9_6);
+            const real_t lam_u5 = -(lam_u6*lu_L6_5) - (lam_u7*lu_L7_5) - (lam_u8*lu_L8_5) + lam_w5 - (lam_w9*lu_L9_5);
+            const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
+            const real_t lam_u3 = -(lam_u5*lu_L5_3) + lam_w3;
+            const real_t lam_u2 = -(lam_u4*lu_L4_2) + lam_w2;
+            const real_t lambdaF0_7 = (c3*lam_w9) - (lam_u8*s3);
+            const real_t lambdaF0_8 = t80;
+            const real_t lambdaF0_10 = c4*lam_w1;
+            const real_t lambdaF0_11 = t79;
+            const real_t out25_ = lam_u2;  /* lambda1 */
+            const real_t out26_ = lam_u7;  /* lambda2 */
+            const real_t out27_ = -lam_u4;  /* lambda3 */
+            const real_t out28_ = lam_u3;  /* lambda4 */
+            const real_t out29_ = 0.0;  /* lambda5 */
+            const real_t out30_ = -lam_u5;  /* lambda6 */
+            const real_t out31_ = lambdaF0_7;  /* lambda7 */
+            const real_t out32_ = lambdaF0_8;  /* lambda8 */
+            const real_t out33_ = -lam_u6;  /* lambda9 */
+            const real_t out34_ = lambdaF0_10;  /* lambda10 */
+            const real_t out35_ = lambdaF0_11;  /* lambda11 */
+            const real_t out36_ = 0.0;  /* lambda12 */
+            const real_t out37_ = lam_w0;  /* lambda13 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out25_ + out26_ + (out27_ + out28_) + (out29_ + out30_ + (out31_ + out32_)) + (out33_ +
+                out34_ + (out35_ + out36_) + out37_);
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
+            lambda[CAR_ACKERMANN_LAMBDA_RL_X] = out25_;
+            lambda[CAR_ACKERMANN_LAMBDA_RL_Y] = out26_;
+            lambda[CAR_ACKERMANN_LAMBDA_RL_Z] = out27_;
+            lambda[CAR_ACKERMANN_LAMBDA_RR_X] = out28_;
+            lambda[CAR_ACKERMANN_LAMBDA_RR_Y] = out29_;
+            lambda[CAR_ACKERMANN_LAMBDA_RR_Z] = out30_;
+            lambda[CAR_ACKERMANN_LAMBDA_FL_X] = out31_;
+            lambda[CAR_ACKERMANN_LAMBDA_FL_Y] = out32_;
+            lambda[CAR_ACKERMANN_LAMBDA_FL_Z] = out33_;
+            lambda[CAR_ACKERMANN_LAMBDA_FR_X] = out34_;
+            lambda[CAR_ACKERMANN_LAMBDA_FR_Y] = out35_;
+            lambda[CAR_ACKERMANN_LAMBDA_FR_Z] = out36_;
+            lambda[CAR_ACKERMANN_LAMBDA_ACKERMANN_PHI] = out37_;
+        }
         xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
         xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
         xdot[CAR_ACKERMANN_X_QUAT_Y] = out2_;
@@ -1097,645 +1173,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
-{
-    const int st = car_ackermann_rhs_chart(x, u, pw, xdot);
-    return st == CAR_ACKERMANN_LEAVE_CHART_ ? car_ackermann_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1461 before CSE, 1170 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
-static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
-{
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
-    const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
-    const real_t u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
-    const real_t u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
-    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
-    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
-    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
-    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
-    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
-    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
-    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
-    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
-    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
-    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
-    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
-    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
-    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
-    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
-    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
-    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
-    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
-    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
-    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
-    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
-    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
-    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
-    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
-    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
-    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
-    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
-    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
-    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
-    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
-    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
-    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
-    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
-    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
-    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
-    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
-    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
-    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
-    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
-    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
-    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
-    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
-    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
-    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
-    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
-    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
-    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
-    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
-    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
-    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
-    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
-    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = CAR_ACKERMANN_OK;
-    {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
-        /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t12;
-        const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t13;
-        const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t19;
-        const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t20;
-        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
-        /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
-        const real_t t39 = (c4*c4);
-        const real_t t40 = (s4*s4);
-        /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
-        const real_t t41 = c4*s4;
-        const real_t c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
-        const real_t c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
-        const real_t t44 = (c3*c3);
-        const real_t t45 = (s3*s3);
-        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
-        const real_t t46 = c3*s3;
-        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
-        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
-        const real_t c0_2_I00 = c0_3_I00 + pc_19;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_1_I00 = c0_2_I00 + pc_19;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w6_0wx = -p_Iwa*s4;
-        const real_t w6_0wy = p_Iwa*c4;
-        const real_t w5_0wx = -p_Iwa*s3;
-        const real_t w5_0wy = p_Iwa*c3;
-        const real_t t49 = (up0_z*up0_z);
-        const real_t t50 = t49 + (up0_x*up0_x);
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t50;
-        if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t50;
-        if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t49;
-        if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t49;
-        if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t51 = fl_Py*s3;
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t51;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t52 = c3*fl_Py;
-        const real_t fl_C2_3 = t52;
-        const real_t fl_C0_4 = -t52;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t51;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t53 = pc_20*t12;
-        const real_t t54 = x_dFL - x_dFR;
-        const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
-        const real_t ackermann_C0_8 = (t20*t53) + t55;
-        const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/ackermann_C0_9);
-        const real_t lu_inv1 = -1.0/fr_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L4_2 = lu_inv2*rl_Px;
-        const real_t lu_a4_8_2 = p_d*lu_L4_2;
-        const real_t lu_inv3 = -1.0/rr_Py;
-        const real_t lu_L5_3 = lu_inv3*rr_Px;
-        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-        const real_t lu_a6_5_4 = p_d + fl_C1_3;
-        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
-        const real_t lu_L7_5 = lu_inv5*rl_Py;
-        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
-        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
-        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
-        const real_t lu_inv6 = (1.0/fl_C1_4);
-        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
-        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
-        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
-        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
-        const real_t lu_inv8 = (1.0/lu_a8_8_7);
-        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
-        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv9 = (1.0/lu_a9_9_8);
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
-        const real_t H0_y7 = -H0_y5*lu_L7_5;
-        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
-        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
-        const real_t H0_z9 = H0_y9*lu_inv9;
-        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
-        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
-        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
-        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
-        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
-        const real_t t56 = H0_z8*p_d;
-        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t56 - 1.0));
-        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t56 - 1.0));
-        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
-        const real_t H1_y9 = fl_Px*lu_L9_8;
-        const real_t H1_z9 = H1_y9*lu_inv9;
-        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
-        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
-        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
-        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
-        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
-        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
-        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t t14 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t t15 = x_Omega0z*p_d;
-        const real_t t16 = x_V0x - t15;
-        const real_t b3_Vpx = (c3*t16) + (s3*t14);
-        const real_t b3_Vpy = (c3*t14) - (s3*t16);
-        const real_t t17 = x_Omega0x*p_d;
-        const real_t t18 = x_Omega0y*p_wb;
-        const real_t b3_Vpz = x_V0z + t17 - t18;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_dFLdot;
-        const real_t t21 = x_V0x + t15;
-        const real_t b4_Vpx = (c4*t21) + (s4*t14);
-        const real_t b4_Vpy = (c4*t14) - (s4*t21);
-        const real_t b4_Vpz = x_V0z - t17 - t18;
-        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
-        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
-        const real_t b4_Wz = x_Omega0z + x_dFRdot;
-        const real_t b5_Wz = b3_Wpy + x_rFLdot;
-        const real_t b6_Wz = b4_Wpy + x_rFRdot;
-        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b3_kvx = b3_Vpy*x_dFLdot;
-        const real_t b3_kvy = -b3_Vpx*x_dFLdot;
-        const real_t b3_kwx = b3_Wpy*x_dFLdot;
-        const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-        const real_t b4_kvx = b4_Vpy*x_dFRdot;
-        const real_t b4_kvy = -b4_Vpx*x_dFRdot;
-        const real_t b4_kwx = b4_Wpy*x_dFRdot;
-        const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-        const real_t t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t24;
-        const real_t t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
-        const real_t b0_fvy = pc_3*t26;
-        const real_t t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
-        const real_t b0_fvz = pc_3*t27;
-        const real_t t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
-        const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
-        const real_t b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
-        const real_t t31 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t31;
-        const real_t b1_fwy = -x_Omega0x*t31;
-        const real_t t32 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t32;
-        const real_t b2_fwy = -x_Omega0x*t32;
-        const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t33 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
-        const real_t t34 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
-        const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-        const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
-        const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
-        const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
-        const real_t t35 = b4_Wpy*b4_Wz;
-        const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
-        const real_t t36 = b4_Wpx*b4_Wz;
-        const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
-        const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
-        const real_t t37 = p_Iwa*x_rFLdot;
-        const real_t b5_fwx = -b3_Wz*t37;
-        const real_t b5_fwy = -b3_Wpx*t37;
-        const real_t t38 = p_Iwa*x_rFRdot;
-        const real_t b6_fwx = -b4_Wz*t38;
-        const real_t b6_fwy = -b4_Wpx*t38;
-        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q6 = p_Iwa*b4_kwy;
-        const real_t c4_6_fwx = b4_fwx + b6_fwx;
-        const real_t c4_6_fwz = b4_fwz - b6_fwy;
-        const real_t Q5 = p_Iwa*b3_kwy;
-        const real_t c3_5_fwx = b3_fwx + b5_fwx;
-        const real_t c3_5_fwz = b3_fwz - b5_fwy;
-        const real_t t42 = (b4_fvx*c4) - (b4_fvy*s4);
-        const real_t c0_4_fvx = b0_fvx + t42;
-        const real_t t43 = (b4_fvx*s4) + (b4_fvy*c4);
-        const real_t c0_4_fvy = b0_fvy + t43;
-        const real_t c0_4_fvz = b0_fvz + b4_fvz;
-        const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
-        const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
-        const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
-        const real_t t47 = (b3_fvx*c3) - (b3_fvy*s3);
-        const real_t c0_3_fvx = c0_4_fvx + t47;
-        const real_t t48 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = c0_4_fvy + t48;
-        const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-        const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
-        const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
-        const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t57 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t58 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t59 = t58*up0_z;
-        const real_t t60 = (t57*up0_x) + t59;
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t58);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t57);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t58);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t57);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t t61 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t61) + t59);
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t58);
-        const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
-        const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t61);
-        const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
-        const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t59);
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t58);
-        const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
-        const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
-        const real_t t63 = (t19*t53) + t62;
-        const real_t t64 = (pc_21*t13*t20) - t62;
-        const real_t dt_ackermann_C0_8 = (x_dFLdot*t64) + (x_dFRdot*t63);
-        const real_t dt_ackermann_C0_9 = (x_dFLdot*t63) + (x_dFRdot*t64);
-        const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
-        const real_t Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
-        const real_t Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
-        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
-        const real_t Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
-        const real_t Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
-        const real_t Hd_z9 = Hd_y9*lu_inv9;
-        const real_t Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
-        const real_t Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
-        const real_t Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
-        const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
-        const real_t Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
-        const real_t t65 = Hd_z8*p_d;
-        const real_t Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t65));
-        const real_t Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t65));
-        const real_t Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
-        const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
-        /* M H and F - tau */
-        const real_t MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
-        const real_t MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
-        const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
-        const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
-        const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
-        const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
-        const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
-        const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
-        const real_t t66 = H0_z2*p_Iwa;
-        const real_t t67 = H0_z3*p_Iwa;
-        const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t66 + t67;
-        const real_t t68 = H1_z2*p_Iwa;
-        const real_t t69 = H1_z3*p_Iwa;
-        const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t68 + t69;
-        const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
-        const real_t t70 = H1_z0*c4_6_I22;
-        const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t70;
-        const real_t t71 = H0_z6*p_Iwa;
-        const real_t MH6_0 = t66 + t71;
-        const real_t t72 = H1_z6*p_Iwa;
-        const real_t MH6_1 = t68 + t72;
-        const real_t MH7_0 = t67 + t71;
-        const real_t MH7_1 = t69 + t72;
-        const real_t MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
-        const real_t MH9_0 = H0_z8*c4_6_I22;
-        const real_t MH9_1 = (H1_z8*c4_6_I22) + t70;
-        const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
-        const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
-        const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
-        const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
-        const real_t g0 = c0_3_fvx + (pc_23*up0_x);
-        const real_t t73 = c0_3_fvy + (pc_23*up0_y);
-        const real_t g1 = t73;
-        const real_t t74 = c0_3_fvz + (pc_23*up0_z);
-        const real_t g2 = t74;
-        const real_t t75 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
-        const real_t g3 = t75;
-        const real_t t76 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
-        const real_t g4 = t76;
-        const real_t t77 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
-        const real_t g5 = t77;
-        const real_t g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
-        const real_t t78 = c4_6_fwz - u_tau_dFR;
-        const real_t g9 = t78;
-        const real_t t79 = Q5 - u_tau_rFL;
-        const real_t g10 = t79;
-        const real_t t80 = Q6 - u_tau_rFR;
-        const real_t g11 = t80;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
-        if (!((Mr0_0) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
-        const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
-        const real_t fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
-        const real_t fr1 = (H1_z0*g9) + (H1_z1*g11) - (H1_z2*u_tau_rRL) - (H1_z3*u_tau_rRR) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*g10) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + g8;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        if (!((nud_D1) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z7*nud_x0) + (H1_z7*nud_x1) + Hd_z7;
-        const real_t aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + Hd_z4;
-        const real_t aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + Hd_z5;
-        const real_t aD3 = (H0_z6*nud_x0) + (H1_z6*nud_x1) + Hd_z6;
-        const real_t aD4 = (H0_z8*nud_x0) + (H1_z8*nud_x1) + Hd_z8;
-        const real_t aD5 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
-        const real_t aD6 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
-        const real_t aD7 = (H1_z0*nud_x1) + Hd_z0;
-        const real_t aD8 = (H0_z9*nud_x0) + (H1_z9*nud_x1) + Hd_z9;
-        const real_t aD9 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + Hd_z1;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*pc_22) - (aD2*b0_hz) + (aD4*c0_3_hx) + t73;
-        const real_t res1 = (aD1*pc_22) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + t74;
-        const real_t res2 = -(aD0*b0_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*b0_I02) + (aD8*w5_0wx) + (aD9*w6_0wx) + t75;
-        const real_t t81 = p_Iwa*aD5;
-        const real_t t82 = p_Iwa*aD6;
-        const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (aD8*w5_0wy) + (aD9*w6_0wy) + (b0_hz*nud_x0) + t76 + t81 + t82;
-        const real_t t83 = aD7*c4_6_I22;
-        const real_t res4 = (aD0*c0_3_hx) + (aD2*b0_I02) + (aD4*c0_1_I22) - (c0_1_hy*nud_x0) + (c3_5_I22*nud_x1) + t77 + t83;
-        const real_t t84 = p_Iwa*aD3;
-        const real_t res5 = t81 + t84 - u_tau_rRL;
-        const real_t res6 = t82 + t84 - u_tau_rRR;
-        const real_t res7 = (aD4*c4_6_I22) + t78 + t83;
-        const real_t res8 = (p_Iwa*aD8) + (aD2*w5_0wx) + (aD3*w5_0wy) + t79;
-        const real_t res9 = (p_Iwa*aD9) + (aD2*w6_0wx) + (aD3*w6_0wy) + t80;
-        const real_t lam_w0 = lu_inv0*res7;
-        const real_t lam_w1 = lu_inv1*res9;
-        const real_t lam_w2 = lu_inv2*res5;
-        const real_t lam_w3 = lu_inv3*res6;
-        const real_t lam_w5 = lu_inv5*(-(p_d*res1) - (fr_C0_3*lam_w1) + res2);
-        const real_t lam_w6 = lu_inv6*(-(fr_C0_4*lam_w1) + (lam_w2*rl_Py) + (lam_w3*rr_Py) + res3);
-        const real_t t85 = lam_w1*s4;
-        const real_t lam_w7 = res0 - t85;
-        const real_t lam_w8 = lu_inv8*(-(b4_J0_5*lam_w1) + (p_d*(lam_w2 - lam_w3)) - (lam_w5*lu_a5_8_4) - (lam_w6*lu_a6_8_5) - (lam_w7*lu_a7_8_5) + (lu_a4_8_2*res1) + res4);
-        const real_t lam_w9 = lu_inv9*(-(fl_Px*lam_w6) - (lam_w8*lu_a8_9_6) + res8);
-        const real_t lam_u8 = lam_w8 - (lam_w9*lu_L9_8);
-        const real_t t86 = (c3*lam_u8) + (lam_w9*s3);
-        const real_t lam_u7 = lam_w7 - t86;
-        const real_t lam_u6 = -(lam_u8*lu_L8_6) + lam_w6 - (lam_w9*lu_L9_6);
-        const real_t lam_u5 = -(lam_u6*lu_L6_5) - (lam_u7*lu_L7_5) - (lam_u8*lu_L8_5) + lam_w5 - (lam_w9*lu_L9_5);
-        const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
-        const real_t lam_u3 = -(lam_u5*lu_L5_3) + lam_w3;
-        const real_t lam_u2 = -(lam_u4*lu_L4_2) + lam_w2;
-        const real_t lambdaF0_7 = (c3*lam_w9) - (lam_u8*s3);
-        const real_t lambdaF0_8 = t86;
-        const real_t lambdaF0_10 = c4*lam_w1;
-        const real_t lambdaF0_11 = t85;
-        const real_t t87 = x_quat_z*t0;
-        const real_t t88 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t88 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t87)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t87)) + (x_V0y*(-t7 - t88 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_rRLdot;  /* rRL */
-        const real_t out8_ = x_rRRdot;  /* rRR */
-        const real_t out9_ = x_dFLdot;  /* dFL */
-        const real_t out10_ = x_dFRdot;  /* dFR */
-        const real_t out11_ = x_rFLdot;  /* rFL */
-        const real_t out12_ = x_rFRdot;  /* rFR */
-        const real_t out13_ = nud_x0;  /* V0x */
-        const real_t out14_ = nud_x1;  /* dFLdot */
-        const real_t out15_ = aD0;  /* V0y */
-        const real_t out16_ = aD1;  /* V0z */
-        const real_t out17_ = aD2;  /* Omega0x */
-        const real_t out18_ = aD3;  /* Omega0y */
-        const real_t out19_ = aD4;  /* Omega0z */
-        const real_t out20_ = aD5;  /* rRLdot */
-        const real_t out21_ = aD6;  /* rRRdot */
-        const real_t out22_ = aD7;  /* dFRdot */
-        const real_t out23_ = aD8;  /* rFLdot */
-        const real_t out24_ = aD9;  /* rFRdot */
-        const real_t out25_ = lam_u2;  /* lambda1 */
-        const real_t out26_ = lam_u7;  /* lambda2 */
-        const real_t out27_ = -lam_u4;  /* lambda3 */
-        const real_t out28_ = lam_u3;  /* lambda4 */
-        const real_t out29_ = 0.0;  /* lambda5 */
-        const real_t out30_ = -lam_u5;  /* lambda6 */
-        const real_t out31_ = lambdaF0_7;  /* lambda7 */
-        const real_t out32_ = lambdaF0_8;  /* lambda8 */
-        const real_t out33_ = -lam_u6;  /* lambda9 */
-        const real_t out34_ = lambdaF0_10;  /* lambda10 */
-        const real_t out35_ = lambdaF0_11;  /* lambda11 */
-        const real_t out36_ = 0.0;  /* lambda12 */
-        const real_t out37_ = lam_w0;  /* lambda13 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
-            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
-            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
-            (out36_ + out37_));
-        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
-        xdot[CAR_ACKERMANN_X_QUAT_W] = out0_;
-        xdot[CAR_ACKERMANN_X_QUAT_X] = out1_;
-        xdot[CAR_ACKERMANN_X_QUAT_Y] = out2_;
-        xdot[CAR_ACKERMANN_X_QUAT_Z] = out3_;
-        xdot[CAR_ACKERMANN_X_POS_X] = out4_;
-        xdot[CAR_ACKERMANN_X_POS_Y] = out5_;
-        xdot[CAR_ACKERMANN_X_POS_Z] = out6_;
-        xdot[CAR_ACKERMANN_X_RRL] = out7_;
-        xdot[CAR_ACKERMANN_X_RRR] = out8_;
-        xdot[CAR_ACKERMANN_X_DFL] = out9_;
-        xdot[CAR_ACKERMANN_X_DFR] = out10_;
-        xdot[CAR_ACKERMANN_X_RFL] = out11_;
-        xdot[CAR_ACKERMANN_X_RFR] = out12_;
-        xdot[CAR_ACKERMANN_X_V0X] = out13_;
-        xdot[CAR_ACKERMANN_X_DFLDOT] = out14_;
-        xdot[CAR_ACKERMANN_X_V0Y] = out15_;
-        xdot[CAR_ACKERMANN_X_V0Z] = out16_;
-        xdot[CAR_ACKERMANN_X_OMEGA0X] = out17_;
-        xdot[CAR_ACKERMANN_X_OMEGA0Y] = out18_;
-        xdot[CAR_ACKERMANN_X_OMEGA0Z] = out19_;
-        xdot[CAR_ACKERMANN_X_RRLDOT] = out20_;
-        xdot[CAR_ACKERMANN_X_RRRDOT] = out21_;
-        xdot[CAR_ACKERMANN_X_DFRDOT] = out22_;
-        xdot[CAR_ACKERMANN_X_RFLDOT] = out23_;
-        xdot[CAR_ACKERMANN_X_RFRDOT] = out24_;
-        lambda[CAR_ACKERMANN_LAMBDA_RL_X] = out25_;
-        lambda[CAR_ACKERMANN_LAMBDA_RL_Y] = out26_;
-        lambda[CAR_ACKERMANN_LAMBDA_RL_Z] = out27_;
-        lambda[CAR_ACKERMANN_LAMBDA_RR_X] = out28_;
-        lambda[CAR_ACKERMANN_LAMBDA_RR_Y] = out29_;
-        lambda[CAR_ACKERMANN_LAMBDA_RR_Z] = out30_;
-        lambda[CAR_ACKERMANN_LAMBDA_FL_X] = out31_;
-        lambda[CAR_ACKERMANN_LAMBDA_FL_Y] = out32_;
-        lambda[CAR_ACKERMANN_LAMBDA_FL_Z] = out33_;
-        lambda[CAR_ACKERMANN_LAMBDA_FR_X] = out34_;
-        lambda[CAR_ACKERMANN_LAMBDA_FR_Y] = out35_;
-        lambda[CAR_ACKERMANN_LAMBDA_FR_Z] = out36_;
-        lambda[CAR_ACKERMANN_LAMBDA_ACKERMANN_PHI] = out37_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const int st = car_ackermann_dynamics_chart(x, u, pw, xdot, lambda);

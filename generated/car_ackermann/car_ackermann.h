@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, dFLdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, dFRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 3841.
+ * Total operations after CSE (all functions): 2829.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -466,13 +466,11 @@ void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP]);
 int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1031. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1031. */
 int car_ackermann_rhs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1170. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1189. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA]);

@@ -581,11 +581,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 911 before CSE, 652 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: cart4_dynamics without its lambda, which it then never computes. */
+int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
+{
+    return cart4_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 1045 before CSE, 776 after (652 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
-static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
+static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
     const real_t x_quat_x = x[CART4_X_QUAT_X];
@@ -1029,6 +1036,66 @@ static int cart4_rhs_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + out22_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*pc_35) - (aD2*c0_5_hz) + (aD4*c0_3_hx) + c0_5_fvy + (lift0y*pc_36);
+            const real_t res1 = (aD1*pc_35) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + c0_5_fvz + (lift0z*pc_36) + (nud_x1*w5_0vz);
+            const real_t t63 = c0_5_hz*p_g;
+            const real_t res2 = -(aD0*c0_5_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*c0_5_I02) + c0_1_fwx - (lift0y*t63) + (lift0z*pc_37);
+            const real_t t64 = p_Iwa*aD5;
+            const real_t t65 = p_Iwa*aD6;
+            const real_t t66 = p_Iwa*aD7;
+            const real_t t67 = p_Iwa*aD8;
+            const real_t t68 = c0_3_hx*p_g;
+            const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + c0_5_fwy + (c0_5_hz*nud_x0) + (lift0x*t63) - (lift0z*t68) + (nud_x1*w5_0wy) + t64 + t65 + t66 + t67;
+            const real_t res4 = (aD0*c0_3_hx) + (aD2*c0_5_I02) + (aD4*c0_1_I22) + c0_1_fwz - (c0_1_hy*nud_x0) + (lift0x*pc_38) + (lift0y*t68);
+            const real_t t69 = p_Iwa*aD3;
+            const real_t res5 = t64 + t69 - u_tau_rRL;
+            const real_t res6 = t65 + t69 - u_tau_rRR;
+            const real_t res7 = t66 + t69 - u_tau_rFL;
+            const real_t res8 = t67 + t69 - u_tau_rFR;
+            const real_t lam_w0 = lu_inv0*res8;
+            const real_t lam_w2 = lu_inv2*res5;
+            const real_t lam_w3 = lu_inv3*((p_d*(-lam_w0 + lam_w2)) - (res0*rl_Px) + res4);
+            const real_t lam_w4 = lu_inv4*res6;
+            const real_t lam_w5 = lu_inv5*res7;
+            const real_t lam_w7 = lu_inv7*((fl_Py*lam_w5) + (fr_Py*lam_w0) + (lam_w2*rl_Py) + (lam_w4*rr_Py) + res3);
+            const real_t lam_w8 = lu_inv8*(-(lam_w3*lu_a3_8_1) - (lam_w4*lu_a4_8_3) - (lam_w5*lu_a5_8_3) - (lam_w7*lu_a7_8_6) + (lu_a6_8_3*res1) - (res0*rl_Py) + res2);
+            const real_t lam_u6 = -lam_w7 - lam_w8 - res1;
+            const real_t lam_u5 = lam_w5 - (lam_w7*lu_L7_5);
+            const real_t lam_u4 = lam_w4 - (lam_w8*lu_L8_4);
+            const real_t lam_u3 = -(lam_u4*lu_L4_3) - (lam_u5*lu_L5_3) - (lam_u6*lu_L6_3) + lam_w3;
+            const real_t lam_u2 = -(lam_u6*lu_L6_2) + lam_w2;
+            const real_t lam_u1 = -lam_u3 + res0;
+            const real_t out23_ = lam_u2;  /* lambda1 */
+            const real_t out24_ = lam_u1;  /* lambda2 */
+            const real_t out25_ = -lam_u6;  /* lambda3 */
+            const real_t out26_ = lam_u4;  /* lambda4 */
+            const real_t out27_ = 0.0;  /* lambda5 */
+            const real_t out28_ = -lam_w8;  /* lambda6 */
+            const real_t out29_ = lam_u5;  /* lambda7 */
+            const real_t out30_ = lam_u3;  /* lambda8 */
+            const real_t out31_ = -lam_w7;  /* lambda9 */
+            const real_t out32_ = lam_w0;  /* lambda10 */
+            const real_t out33_ = 0.0;  /* lambda11 */
+            const real_t out34_ = 0.0;  /* lambda12 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out23_ + out24_ + (out25_ + out26_) + (out27_ + out28_ + (out29_ + out30_)) + (out31_ +
+                out32_ + (out33_ + out34_));
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
+            lambda[CART4_LAMBDA_RL_X] = out23_;
+            lambda[CART4_LAMBDA_RL_Y] = out24_;
+            lambda[CART4_LAMBDA_RL_Z] = out25_;
+            lambda[CART4_LAMBDA_RR_X] = out26_;
+            lambda[CART4_LAMBDA_RR_Y] = out27_;
+            lambda[CART4_LAMBDA_RR_Z] = out28_;
+            lambda[CART4_LAMBDA_FL_X] = out29_;
+            lambda[CART4_LAMBDA_FL_Y] = out30_;
+            lambda[CART4_LAMBDA_FL_Z] = out31_;
+            lambda[CART4_LAMBDA_FR_X] = out32_;
+            lambda[CART4_LAMBDA_FR_Y] = out33_;
+            lambda[CART4_LAMBDA_FR_Z] = out34_;
+        }
         xdot[CART4_X_QUAT_W] = out0_;
         xdot[CART4_X_QUAT_X] = out1_;
         xdot[CART4_X_QUAT_Y] = out2_;
@@ -1057,548 +1124,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
-{
-    const int st = cart4_rhs_chart(x, u, pw, xdot);
-    return st == CART4_LEAVE_CHART_ ? cart4_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1045 before CSE, 758 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
-static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
-{
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_rp = x[CART4_X_RP];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_rpdot = x[CART4_X_RPDOT];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t u_tau_rRL = u[CART4_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CART4_U_TAU_RRR];
-    const real_t u_tau_rFL = u[CART4_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CART4_U_TAU_RFR];
-    const real_t u_tau_rp = u[CART4_U_TAU_RP];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
-    const real_t p_Iwa = pw[CART4_PW_P_IWA];
-    const real_t p_xp = pw[CART4_PW_P_XP];
-    const real_t p_zp = pw[CART4_PW_P_ZP];
-    const real_t p_mp = pw[CART4_PW_P_MP];
-    const real_t p_Ip = pw[CART4_PW_P_IP];
-    const real_t p_g = pw[CART4_PW_P_G];
-    const real_t p_kp = pw[CART4_PW_P_KP];
-    const real_t p_cp = pw[CART4_PW_P_CP];
-    const real_t incline_c = pw[CART4_PW_INCLINE_C];
-    const real_t incline_s = pw[CART4_PW_INCLINE_S];
-    const real_t b0_hz = pw[CART4_PW_B0_HZ];
-    const real_t b5_hy = pw[CART4_PW_B5_HY];
-    const real_t b5_I00 = pw[CART4_PW_B5_I00];
-    const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t b0_4_hx = pw[CART4_PW_B0_4_HX];
-    const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
-    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
-    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
-    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
-    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
-    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
-    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
-    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
-    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
-    const real_t pc = pw[CART4_PW_PC];
-    const real_t pc_0 = pw[CART4_PW_PC_0];
-    const real_t pc_1 = pw[CART4_PW_PC_1];
-    const real_t pc_2 = pw[CART4_PW_PC_2];
-    const real_t pc_3 = pw[CART4_PW_PC_3];
-    const real_t pc_4 = pw[CART4_PW_PC_4];
-    const real_t pc_5 = pw[CART4_PW_PC_5];
-    const real_t pc_6 = pw[CART4_PW_PC_6];
-    const real_t pc_7 = pw[CART4_PW_PC_7];
-    const real_t pc_8 = pw[CART4_PW_PC_8];
-    const real_t pc_9 = pw[CART4_PW_PC_9];
-    const real_t pc_10 = pw[CART4_PW_PC_10];
-    const real_t pc_11 = pw[CART4_PW_PC_11];
-    const real_t pc_12 = pw[CART4_PW_PC_12];
-    const real_t pc_13 = pw[CART4_PW_PC_13];
-    const real_t pc_14 = pw[CART4_PW_PC_14];
-    const real_t pc_15 = pw[CART4_PW_PC_15];
-    const real_t pc_16 = pw[CART4_PW_PC_16];
-    const real_t pc_17 = pw[CART4_PW_PC_17];
-    const real_t pc_18 = pw[CART4_PW_PC_18];
-    const real_t pc_19 = pw[CART4_PW_PC_19];
-    const real_t pc_20 = pw[CART4_PW_PC_20];
-    const real_t pc_21 = pw[CART4_PW_PC_21];
-    const real_t pc_22 = pw[CART4_PW_PC_22];
-    const real_t pc_23 = pw[CART4_PW_PC_23];
-    const real_t pc_24 = pw[CART4_PW_PC_24];
-    const real_t pc_25 = pw[CART4_PW_PC_25];
-    const real_t pc_26 = pw[CART4_PW_PC_26];
-    const real_t pc_27 = pw[CART4_PW_PC_27];
-    const real_t pc_28 = pw[CART4_PW_PC_28];
-    const real_t pc_29 = pw[CART4_PW_PC_29];
-    const real_t pc_30 = pw[CART4_PW_PC_30];
-    const real_t pc_31 = pw[CART4_PW_PC_31];
-    const real_t pc_32 = pw[CART4_PW_PC_32];
-    const real_t pc_33 = pw[CART4_PW_PC_33];
-    const real_t pc_34 = pw[CART4_PW_PC_34];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
-    const real_t pc_36 = pw[CART4_PW_PC_36];
-    const real_t pc_37 = pw[CART4_PW_PC_37];
-    const real_t pc_38 = pw[CART4_PW_PC_38];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = CART4_OK;
-    {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c5 = CART4_COS(x_rp);
-        const real_t s5 = CART4_SIN(x_rp);
-        const real_t t12 = 2.0*t11;
-        const real_t t13 = -t12 - t9;
-        /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_x = t13;
-        const real_t t16 = (x_quat_x*t4) + t1;
-        const real_t fwd0_z = t16;
-        const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
-        const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
-        /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-        const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
-        const real_t t39 = b5_hy*c5;
-        const real_t t40 = b5_hy*s5;
-        /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_5_hx = pc_21 - t40;
-        const real_t c0_5_hz = pc_22 - t39;
-        const real_t t41 = c5*pc_23;
-        const real_t t42 = (s5*s5);
-        const real_t t43 = (c5*c5);
-        const real_t c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
-        const real_t t44 = c5*s5;
-        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
-        const real_t t45 = pc_28*s5;
-        const real_t c0_5_I11 = pc_29 + t41 + t45;
-        const real_t c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
-        const real_t c0_4_hx = c0_5_hx + pc_31;
-        const real_t c0_4_I00 = c0_5_I00 + pc_32;
-        const real_t c0_4_I11 = c0_5_I11 + pc_33;
-        const real_t c0_4_I22 = c0_5_I22 + pc_34;
-        const real_t c0_3_hx = c0_4_hx + pc_31;
-        const real_t c0_3_I00 = c0_4_I00 + pc_32;
-        const real_t c0_3_I11 = c0_4_I11 + pc_33;
-        const real_t c0_3_I22 = c0_4_I22 + pc_34;
-        const real_t c0_2_I00 = c0_3_I00 + pc_32;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_2_I22 = c0_3_I22 + pc_32;
-        const real_t c0_1_I00 = c0_2_I00 + pc_32;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        const real_t c0_1_I22 = c0_2_I22 + pc_32;
-        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w5_0vx = -t39;
-        const real_t w5_0vz = t40;
-        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
-        const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t48;
-        if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t48;
-        if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t48;
-        if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t48;
-        if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t t49 = fl_Px + p_wb;
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t49;
-        const real_t fl_C2_5 = t49;
-        /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = -1.0/fr_Py;
-        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
-        if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t lu_a3_8_1 = fl_Py - rl_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L6_2 = lu_inv2*rl_Px;
-        const real_t lu_a6_3_2 = p_d*lu_L6_2;
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t t50 = p_d*lu_inv3;
-        const real_t lu_L4_3 = t50;
-        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-        const real_t lu_L5_3 = -t50;
-        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
-        const real_t lu_inv4 = -1.0/rr_Py;
-        const real_t lu_L8_4 = lu_inv4*rr_Px;
-        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
-        const real_t lu_inv5 = -1.0/fl_Py;
-        const real_t lu_L7_5 = fl_Px*lu_inv5;
-        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
-        if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
-        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
-        if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv7 = (1.0/lu_a7_7_5);
-        const real_t lu_inv8 = (1.0/lu_a8_8_6);
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-        const real_t H0_z8 = H0_y8*lu_inv8;
-        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
-        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
-        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
-        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
-        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-        const real_t t51 = H0_z3*p_d;
-        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t51 - 1.0));
-        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
-        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t51 - 1.0));
-        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t b3_Wz = x_Omega0y + x_rFLdot;
-        const real_t b4_Wz = x_Omega0y + x_rFRdot;
-        const real_t t17 = (x_Omega0y*p_zp) + x_V0x;
-        const real_t t18 = (x_Omega0y*p_xp) - x_V0z;
-        const real_t b5_Vpx = (c5*t17) + (s5*t18);
-        const real_t b5_Vpy = (c5*t18) - (s5*t17);
-        const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
-        const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
-        const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
-        const real_t b5_Wz = x_Omega0y + x_rpdot;
-        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b5_kvx = b5_Vpy*x_rpdot;
-        const real_t b5_kvy = -b5_Vpx*x_rpdot;
-        const real_t b5_kwx = b5_Wpy*x_rpdot;
-        const real_t b5_kwy = -b5_Wpx*x_rpdot;
-        const real_t t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t21;
-        const real_t t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
-        const real_t b0_fvy = pc_3*t23;
-        const real_t t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
-        const real_t b0_fvz = pc_3*t24;
-        const real_t t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
-        const real_t t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
-        const real_t b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
-        const real_t t28 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t28;
-        const real_t b1_fwy = -x_Omega0x*t28;
-        const real_t t29 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t29;
-        const real_t b2_fwy = -x_Omega0x*t29;
-        const real_t t30 = p_Iwa*x_rFLdot;
-        const real_t b3_fwx = -x_Omega0z*t30;
-        const real_t b3_fwy = -x_Omega0x*t30;
-        const real_t t31 = p_Iwa*x_rFRdot;
-        const real_t b4_fwx = -x_Omega0z*t31;
-        const real_t b4_fwy = -x_Omega0x*t31;
-        const real_t t32 = b5_Vpz + (b5_Wpx*pc_12);
-        const real_t t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
-        const real_t b5_fvx = p_mp*t33;
-        const real_t t34 = b5_Vpx + (b5_Wz*pc_13);
-        const real_t b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
-        const real_t t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
-        const real_t b5_fvz = p_mp*t35;
-        const real_t t36 = b5_Wpy*b5_Wz;
-        const real_t b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
-        const real_t t37 = b5_Wpx*b5_Wz;
-        const real_t b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
-        const real_t t38 = b5_Wpx*b5_Wpy;
-        const real_t b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
-        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
-        const real_t t46 = (b5_fvx*c5) - (b5_fvy*s5);
-        const real_t c0_5_fvx = b0_fvx + t46;
-        const real_t c0_5_fvy = b0_fvy + b5_fvz;
-        const real_t t47 = (b5_fvx*s5) + (b5_fvy*c5);
-        const real_t c0_5_fvz = b0_fvz - t47;
-        const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
-        const real_t c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
-        const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
-        const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
-        const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
-        const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
-        const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t52 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t53 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t54 = (t52*up0_x) + (t53*up0_z);
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t53);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t52);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t53);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t52);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t53);
-        const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-        const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t52);
-        const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-        const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t53);
-        const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
-        const real_t Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
-        const real_t Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
-        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
-        const real_t Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
-        const real_t Hd_z8 = Hd_y8*lu_inv8;
-        const real_t Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
-        const real_t Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
-        const real_t Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
-        const real_t Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
-        const real_t t55 = Hd_z3*p_d;
-        const real_t Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t55));
-        const real_t Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
-        const real_t Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t55));
-        const real_t t14 = x_quat_z*t0;
-        const real_t t15 = (2.0*x_quat_x*x_quat_y) - t14;
-        /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_y = t15;
-        const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
-        /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
-        const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
-        const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
-        const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
-        const real_t t56 = H0_z0*p_Iwa;
-        const real_t t57 = H0_z2*p_Iwa;
-        const real_t t58 = H0_z4*p_Iwa;
-        const real_t t59 = H0_z5*p_Iwa;
-        const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t56 + t57 + t58 + t59;
-        const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
-        const real_t t60 = H0_z7*p_Iwa;
-        const real_t MH6_0 = t57 + t60;
-        const real_t MH7_0 = t58 + t60;
-        const real_t MH8_0 = t59 + t60;
-        const real_t MH9_0 = t56 + t60;
-        const real_t g0 = c0_5_fvx + (lift0x*pc_36);
-        const real_t t61 = c0_5_fvy + (lift0y*pc_36);
-        const real_t g1 = t61;
-        const real_t t62 = c0_5_fvz + (lift0z*pc_36);
-        const real_t g2 = t62;
-        const real_t t63 = c0_5_hz*p_g;
-        const real_t t64 = c0_1_fwx - (lift0y*t63) + (lift0z*pc_37);
-        const real_t g3 = t64;
-        const real_t t65 = c0_3_hx*p_g;
-        const real_t t66 = c0_5_fwy + (lift0x*t63) - (lift0z*t65);
-        const real_t g4 = t66;
-        const real_t t67 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t65);
-        const real_t g5 = t67;
-        const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
-        if (!((Mr0_0) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
-        const real_t fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
-        const real_t fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
-        if (!((nud_D1) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
-        const real_t aD1 = (H0_z6*nud_x0) + Hd_z6;
-        const real_t aD2 = (H0_z8*nud_x0) + Hd_z8;
-        const real_t aD3 = (H0_z7*nud_x0) + Hd_z7;
-        const real_t aD4 = (H0_z3*nud_x0) + Hd_z3;
-        const real_t aD5 = (H0_z2*nud_x0) + Hd_z2;
-        const real_t aD6 = (H0_z4*nud_x0) + Hd_z4;
-        const real_t aD7 = (H0_z5*nud_x0) + Hd_z5;
-        const real_t aD8 = (H0_z0*nud_x0) + Hd_z0;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*pc_35) - (aD2*c0_5_hz) + (aD4*c0_3_hx) + t61;
-        const real_t res1 = (aD1*pc_35) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + (nud_x1*w5_0vz) + t62;
-        const real_t res2 = -(aD0*c0_5_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*c0_5_I02) + t64;
-        const real_t t68 = p_Iwa*aD5;
-        const real_t t69 = p_Iwa*aD6;
-        const real_t t70 = p_Iwa*aD7;
-        const real_t t71 = p_Iwa*aD8;
-        const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (c0_5_hz*nud_x0) + (nud_x1*w5_0wy) + t66 + t68 + t69 + t70 + t71;
-        const real_t res4 = (aD0*c0_3_hx) + (aD2*c0_5_I02) + (aD4*c0_1_I22) - (c0_1_hy*nud_x0) + t67;
-        const real_t t72 = p_Iwa*aD3;
-        const real_t res5 = t68 + t72 - u_tau_rRL;
-        const real_t res6 = t69 + t72 - u_tau_rRR;
-        const real_t res7 = t70 + t72 - u_tau_rFL;
-        const real_t res8 = t71 + t72 - u_tau_rFR;
-        const real_t lam_w0 = lu_inv0*res8;
-        const real_t lam_w2 = lu_inv2*res5;
-        const real_t lam_w3 = lu_inv3*((p_d*(-lam_w0 + lam_w2)) - (res0*rl_Px) + res4);
-        const real_t lam_w4 = lu_inv4*res6;
-        const real_t lam_w5 = lu_inv5*res7;
-        const real_t lam_w7 = lu_inv7*((fl_Py*lam_w5) + (fr_Py*lam_w0) + (lam_w2*rl_Py) + (lam_w4*rr_Py) + res3);
-        const real_t lam_w8 = lu_inv8*(-(lam_w3*lu_a3_8_1) - (lam_w4*lu_a4_8_3) - (lam_w5*lu_a5_8_3) - (lam_w7*lu_a7_8_6) + (lu_a6_8_3*res1) - (res0*rl_Py) + res2);
-        const real_t lam_u6 = -lam_w7 - lam_w8 - res1;
-        const real_t lam_u5 = lam_w5 - (lam_w7*lu_L7_5);
-        const real_t lam_u4 = lam_w4 - (lam_w8*lu_L8_4);
-        const real_t lam_u3 = -(lam_u4*lu_L4_3) - (lam_u5*lu_L5_3) - (lam_u6*lu_L6_3) + lam_w3;
-        const real_t lam_u2 = -(lam_u6*lu_L6_2) + lam_w2;
-        const real_t lam_u1 = -lam_u3 + res0;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_rRLdot;  /* rRL */
-        const real_t out8_ = x_rRRdot;  /* rRR */
-        const real_t out9_ = x_rFLdot;  /* rFL */
-        const real_t out10_ = x_rFRdot;  /* rFR */
-        const real_t out11_ = x_rpdot;  /* rp */
-        const real_t out12_ = nud_x0;  /* V0x */
-        const real_t out13_ = nud_x1;  /* rpdot */
-        const real_t out14_ = aD0;  /* V0y */
-        const real_t out15_ = aD1;  /* V0z */
-        const real_t out16_ = aD2;  /* Omega0x */
-        const real_t out17_ = aD3;  /* Omega0y */
-        const real_t out18_ = aD4;  /* Omega0z */
-        const real_t out19_ = aD5;  /* rRLdot */
-        const real_t out20_ = aD6;  /* rRRdot */
-        const real_t out21_ = aD7;  /* rFLdot */
-        const real_t out22_ = aD8;  /* rFRdot */
-        const real_t out23_ = lam_u2;  /* lambda1 */
-        const real_t out24_ = lam_u1;  /* lambda2 */
-        const real_t out25_ = -lam_u6;  /* lambda3 */
-        const real_t out26_ = lam_u4;  /* lambda4 */
-        const real_t out27_ = 0.0;  /* lambda5 */
-        const real_t out28_ = -lam_w8;  /* lambda6 */
-        const real_t out29_ = lam_u5;  /* lambda7 */
-        const real_t out30_ = lam_u3;  /* lambda8 */
-        const real_t out31_ = -lam_w7;  /* lambda9 */
-        const real_t out32_ = lam_w0;  /* lambda10 */
-        const real_t out33_ = 0.0;  /* lambda11 */
-        const real_t out34_ = 0.0;  /* lambda12 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
-            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
-            + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + out34_);
-        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
-        xdot[CART4_X_QUAT_W] = out0_;
-        xdot[CART4_X_QUAT_X] = out1_;
-        xdot[CART4_X_QUAT_Y] = out2_;
-        xdot[CART4_X_QUAT_Z] = out3_;
-        xdot[CART4_X_POS_X] = out4_;
-        xdot[CART4_X_POS_Y] = out5_;
-        xdot[CART4_X_POS_Z] = out6_;
-        xdot[CART4_X_RRL] = out7_;
-        xdot[CART4_X_RRR] = out8_;
-        xdot[CART4_X_RFL] = out9_;
-        xdot[CART4_X_RFR] = out10_;
-        xdot[CART4_X_RP] = out11_;
-        xdot[CART4_X_V0X] = out12_;
-        xdot[CART4_X_RPDOT] = out13_;
-        xdot[CART4_X_V0Y] = out14_;
-        xdot[CART4_X_V0Z] = out15_;
-        xdot[CART4_X_OMEGA0X] = out16_;
-        xdot[CART4_X_OMEGA0Y] = out17_;
-        xdot[CART4_X_OMEGA0Z] = out18_;
-        xdot[CART4_X_RRLDOT] = out19_;
-        xdot[CART4_X_RRRDOT] = out20_;
-        xdot[CART4_X_RFLDOT] = out21_;
-        xdot[CART4_X_RFRDOT] = out22_;
-        lambda[CART4_LAMBDA_RL_X] = out23_;
-        lambda[CART4_LAMBDA_RL_Y] = out24_;
-        lambda[CART4_LAMBDA_RL_Z] = out25_;
-        lambda[CART4_LAMBDA_RR_X] = out26_;
-        lambda[CART4_LAMBDA_RR_Y] = out27_;
-        lambda[CART4_LAMBDA_RR_Z] = out28_;
-        lambda[CART4_LAMBDA_FL_X] = out29_;
-        lambda[CART4_LAMBDA_FL_Y] = out30_;
-        lambda[CART4_LAMBDA_FL_Z] = out31_;
-        lambda[CART4_LAMBDA_FR_X] = out32_;
-        lambda[CART4_LAMBDA_FR_Y] = out33_;
-        lambda[CART4_LAMBDA_FR_Z] = out34_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
 {
     const int st = cart4_dynamics_chart(x, u, pw, xdot, lambda);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2600.
+ * Total operations after CSE (all functions): 1966.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -467,13 +467,11 @@ void cart4_default_parameters(cart4_real p[CART4_NP]);
 int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 652. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 652. */
 int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 758. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 776. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);

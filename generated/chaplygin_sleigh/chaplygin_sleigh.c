@@ -263,11 +263,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 460 before CSE, 339 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: chaplygin_sleigh_dynamics without its lambda, which it then never computes. */
+int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
+{
+    return chaplygin_sleigh_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 508 before CSE, 387 after (339 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
-static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
+static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
     const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
@@ -473,6 +480,30 @@ static int chaplygin_sleigh_rhs_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*p_m) - (aD2*b0_hz) + b0_fvy + (b0_hx*nud_x1) + (pc_8*up0_y);
+            const real_t res1 = (aD1*p_m) - (aD3*b0_hx) + b0_fvz + (pc_8*up0_z);
+            const real_t res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + b0_fwx + (pc_9*up0_y);
+            const real_t res3 = -(aD1*b0_hx) + (aD3*b0_I11) + b0_fwy + (b0_hz*nud_x0) + (pc_10*up0_x) + (pc_11*up0_z);
+            const real_t lam_w0 = lu_inv0*res1;
+            const real_t lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
+            const real_t lam_w2 = lu_inv2*res3;
+            const real_t lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
+            const real_t lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
+            const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
+            const real_t out13_ = lam_u0;  /* lambda1 */
+            const real_t out14_ = lam_w1;  /* lambda2 */
+            const real_t out15_ = lam_u2;  /* lambda3 */
+            const real_t out16_ = lam_w3;  /* lambda4 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out13_ + out14_ + (out15_ + out16_);
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+            lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out13_;
+            lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
+            lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out15_;
+            lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out16_;
+        }
         xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
         xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
         xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
@@ -491,265 +522,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
-{
-    const int st = chaplygin_sleigh_rhs_chart(x, u, pw, xdot);
-    return st == CHAPLYGIN_SLEIGH_LEAVE_CHART_ ? chaplygin_sleigh_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 508 before CSE, 377 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
-static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
-{
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
-    (void)u;
-    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
-    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
-    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
-    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
-    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
-    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
-    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
-    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
-    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
-    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
-    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
-    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
-    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
-    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
-    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
-    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
-    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
-    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
-    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
-    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
-    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = CHAPLYGIN_SLEIGH_OK;
-    {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t20 = (up0_z*up0_z);
-        /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = t20 + (up0_y*up0_y);
-        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t21 = 0.25*up0_z;
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t21;
-        const real_t t22 = -0.5*up0_z;
-        const real_t left_C0_4 = t22;
-        const real_t t23 = 0.25*up0_x;
-        const real_t left_C0_5 = -t23 + (0.5*up0_y);
-        const real_t right_C0_3 = -t21;
-        const real_t right_C0_4 = t22;
-        const real_t right_C0_5 = t23 + (0.5*up0_y);
-        /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
-        /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = blade_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
-        const real_t t24 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t24;
-        const real_t lu_L3_0 = t24;
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_inv2 = (1.0/left_C0_4);
-        const real_t lu_L3_2 = lu_inv2*right_C0_4;
-        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = lu_L1_0*up0_x;
-        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-        const real_t H0_z3 = H0_y3*lu_inv3;
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-        const real_t H0_z1 = H0_y1*lu_inv1;
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-        const real_t H1_z3 = H1_y3*lu_inv3;
-        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-        const real_t t12 = (x_Omega0y*pc) + x_V0z;
-        const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = p_m*t14;
-        const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
-        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-        const real_t b0_fvy = p_m*t16;
-        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-        const real_t b0_fvz = p_m*t17;
-        const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
-        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-        const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
-        const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
-        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
-        const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
-        const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
-        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-        const real_t t28 = 0.25*x_Omega0z;
-        const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
-        const real_t t30 = 0.25*x_Omega0x;
-        const real_t t31 = 0.5*x_Omega0y;
-        const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
-        const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
-        const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
-        const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
-        const real_t Hd_z3 = Hd_y3*lu_inv3;
-        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
-        const real_t Hd_z1 = Hd_y1*lu_inv1;
-        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
-        /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
-        const real_t MH0_1 = H1_z2*b0_hz;
-        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
-        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
-        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
-        const real_t MH2_1 = -H1_z2*b0_hx;
-        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
-        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
-        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
-        const real_t MH4_1 = H1_z2*b0_I11;
-        const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
-        const real_t g0 = b0_fvx + (pc_8*up0_x);
-        const real_t t32 = b0_fvy + (pc_8*up0_y);
-        const real_t g1 = t32;
-        const real_t t33 = b0_fvz + (pc_8*up0_z);
-        const real_t g2 = t33;
-        const real_t t34 = b0_fwx + (pc_9*up0_y);
-        const real_t g3 = t34;
-        const real_t t35 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-        const real_t g4 = t35;
-        const real_t g5 = b0_fwz + (pc_12*up0_y);
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
-        const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
-        const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
-        const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
-        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
-        const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*p_m) - (aD2*b0_hz) + (b0_hx*nud_x1) + t32;
-        const real_t res1 = (aD1*p_m) - (aD3*b0_hx) + t33;
-        const real_t res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + t34;
-        const real_t res3 = -(aD1*b0_hx) + (aD3*b0_I11) + (b0_hz*nud_x0) + t35;
-        const real_t lam_w0 = lu_inv0*res1;
-        const real_t lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
-        const real_t lam_w2 = lu_inv2*res3;
-        const real_t lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
-        const real_t lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
-        const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
-        const real_t t36 = x_quat_z*t0;
-        const real_t t37 = 2.0*t11;
-        const real_t t38 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!((t20 - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        if (!(((lu_a1_1_0*lu_a1_1_0) - t38) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        const real_t t39 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!(((left_C0_4*left_C0_4) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        if (!(((lu_a3_3_2*lu_a3_3_2) - t39) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t37 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t36)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t36)) + (x_V0y*(-t37 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = nud_x0;  /* V0x */
-        const real_t out8_ = nud_x1;  /* Omega0z */
-        const real_t out9_ = aD0;  /* V0y */
-        const real_t out10_ = aD1;  /* V0z */
-        const real_t out11_ = aD2;  /* Omega0x */
-        const real_t out12_ = aD3;  /* Omega0y */
-        const real_t out13_ = lam_u0;  /* lambda1 */
-        const real_t out14_ = lam_w1;  /* lambda2 */
-        const real_t out15_ = lam_u2;  /* lambda3 */
-        const real_t out16_ = lam_w3;  /* lambda4 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
-        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
-        xdot[CHAPLYGIN_SLEIGH_X_QUAT_W] = out0_;
-        xdot[CHAPLYGIN_SLEIGH_X_QUAT_X] = out1_;
-        xdot[CHAPLYGIN_SLEIGH_X_QUAT_Y] = out2_;
-        xdot[CHAPLYGIN_SLEIGH_X_QUAT_Z] = out3_;
-        xdot[CHAPLYGIN_SLEIGH_X_POS_X] = out4_;
-        xdot[CHAPLYGIN_SLEIGH_X_POS_Y] = out5_;
-        xdot[CHAPLYGIN_SLEIGH_X_POS_Z] = out6_;
-        xdot[CHAPLYGIN_SLEIGH_X_V0X] = out7_;
-        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = out8_;
-        xdot[CHAPLYGIN_SLEIGH_X_V0Y] = out9_;
-        xdot[CHAPLYGIN_SLEIGH_X_V0Z] = out10_;
-        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0X] = out11_;
-        xdot[CHAPLYGIN_SLEIGH_X_OMEGA0Y] = out12_;
-        lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out13_;
-        lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
-        lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL] = out15_;
-        lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL] = out16_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const int st = chaplygin_sleigh_dynamics_chart(x, u, pw, xdot, lambda);

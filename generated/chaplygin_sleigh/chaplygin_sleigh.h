@@ -9,7 +9,7 @@
  * Newton-Euler free dynamics (9), contact constraints (10), reduced dynamics (13)-(16) on the kernel
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, Omega0z; dependent: V0y, V0z, Omega0x, Omega0y.
- * Total operations after CSE (all functions): 1237.
+ * Total operations after CSE (all functions): 908.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -267,13 +267,11 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 339. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 339. */
 int chaplygin_sleigh_rhs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 377. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 387. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int chaplygin_sleigh_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, th1dot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot, th2dot, th3dot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 4040.
+ * Total operations after CSE (all functions): 2994.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * FOURBAR_CART_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -544,13 +544,11 @@ void fourbar_cart_default_parameters(fourbar_cart_real p[FOURBAR_CART_NP]);
 int fourbar_cart_prepare(const fourbar_cart_real p[FOURBAR_CART_NP], fourbar_cart_real pw[FOURBAR_CART_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1066. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 1066. */
 int fourbar_cart_rhs(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real xdot[FOURBAR_CART_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1204. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 1224. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int fourbar_cart_dynamics(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real xdot[FOURBAR_CART_NX], fourbar_cart_real lambda[FOURBAR_CART_NLAMBDA]);

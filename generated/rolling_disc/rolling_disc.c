@@ -191,11 +191,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 204 before CSE, 160 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: rolling_disc_dynamics without its lambda, which it then never computes. */
+int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
+{
+    return rolling_disc_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 216 before CSE, 172 after (160 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
-static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
+static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
     const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
@@ -321,6 +328,21 @@ static int rolling_disc_rhs_chart(const real_t x[ROLLING_DISC_NX], const real_t 
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*p_m) + b0_fvx + (pc*up0_x);
+            const real_t res1 = (aD1*p_m) + b0_fvy + (pc*up0_y);
+            const real_t res2 = (aD2*p_m) + b0_fvz + (pc*up0_z);
+            const real_t out13_ = res0;  /* lambda1 */
+            const real_t out14_ = res1;  /* lambda2 */
+            const real_t out15_ = res2;  /* lambda3 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out13_ + out14_ + out15_;
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+            lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
+            lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
+            lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out15_;
+        }
         xdot[ROLLING_DISC_X_QUAT_W] = out0_;
         xdot[ROLLING_DISC_X_QUAT_X] = out1_;
         xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
@@ -339,175 +361,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
-{
-    const int st = rolling_disc_rhs_chart(x, u, pw, xdot);
-    return st == ROLLING_DISC_LEAVE_CHART_ ? rolling_disc_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 216 before CSE, 166 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
-static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
-{
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
-    (void)u;
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
-    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
-    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
-    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
-    const real_t pc = pw[ROLLING_DISC_PW_PC];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = ROLLING_DISC_OK;
-    {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
-        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t t12 = x_V0z*p_m;
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = x_Omega0y*t12;
-        const real_t b0_fvy = -x_Omega0x*t12;
-        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-        const real_t t13 = x_Omega0z*b0_I22;
-        const real_t b0_fwx = x_Omega0y*t13;
-        const real_t b0_fwy = -x_Omega0x*t13;
-        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-        const real_t t14 = x_Omega0x*up0_z;
-        const real_t t15 = x_Omega0y*up0_z;
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
-        const real_t dt_rim_k = dt_rim_inv*p_r;
-        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
-        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
-        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
-        const real_t t16 = p_m*rim_Py;
-        /* M H and F - tau */
-        const real_t MH0_2 = t16;
-        const real_t t17 = p_m*rim_Px;
-        const real_t MH1_2 = -t17;
-        const real_t MH2_0 = -t16;
-        const real_t MH2_1 = t17;
-        const real_t t18 = b0_fvx + (pc*up0_x);
-        const real_t g0 = t18;
-        const real_t t19 = b0_fvy + (pc*up0_y);
-        const real_t g1 = t19;
-        const real_t t20 = b0_fvz + (pc*up0_z);
-        const real_t g2 = t20;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
-        if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = -MH2_1*rim_Py;
-        const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
-        const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
-        const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
-        const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
-        const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-        if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_Dinv2 = (1.0/Mr2_2);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x2 = -fr2*nud_Dinv2;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
-        const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
-        const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*p_m) + t18;
-        const real_t res1 = (aD1*p_m) + t19;
-        const real_t res2 = (aD2*p_m) + t20;
-        const real_t t21 = x_quat_z*t0;
-        const real_t t22 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t22 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t21)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t21)) + (x_V0y*(-t22 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = nud_x0;  /* Omega0x */
-        const real_t out8_ = nud_x1;  /* Omega0y */
-        const real_t out9_ = nud_x2;  /* Omega0z */
-        const real_t out10_ = aD0;  /* V0x */
-        const real_t out11_ = aD1;  /* V0y */
-        const real_t out12_ = aD2;  /* V0z */
-        const real_t out13_ = res0;  /* lambda1 */
-        const real_t out14_ = res1;  /* lambda2 */
-        const real_t out15_ = res2;  /* lambda3 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
-        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
-        xdot[ROLLING_DISC_X_QUAT_W] = out0_;
-        xdot[ROLLING_DISC_X_QUAT_X] = out1_;
-        xdot[ROLLING_DISC_X_QUAT_Y] = out2_;
-        xdot[ROLLING_DISC_X_QUAT_Z] = out3_;
-        xdot[ROLLING_DISC_X_POS_X] = out4_;
-        xdot[ROLLING_DISC_X_POS_Y] = out5_;
-        xdot[ROLLING_DISC_X_POS_Z] = out6_;
-        xdot[ROLLING_DISC_X_OMEGA0X] = out7_;
-        xdot[ROLLING_DISC_X_OMEGA0Y] = out8_;
-        xdot[ROLLING_DISC_X_OMEGA0Z] = out9_;
-        xdot[ROLLING_DISC_X_V0X] = out10_;
-        xdot[ROLLING_DISC_X_V0Y] = out11_;
-        xdot[ROLLING_DISC_X_V0Z] = out12_;
-        lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
-        lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
-        lambda[ROLLING_DISC_LAMBDA_RIM_Z] = out15_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
 {
     const int st = rolling_disc_dynamics_chart(x, u, pw, xdot, lambda);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0x, Omega0y, Omega0z; dependent: V0x, V0y, V0z.
  * Written in non-spinning frames (axisymmetric wheels): disc.
- * Total operations after CSE (all functions): 650.
+ * Total operations after CSE (all functions): 496.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * ROLLING_DISC_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -237,13 +237,11 @@ void rolling_disc_default_parameters(rolling_disc_real p[ROLLING_DISC_NP]);
 int rolling_disc_prepare(const rolling_disc_real p[ROLLING_DISC_NP], rolling_disc_real pw[ROLLING_DISC_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 160. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 160. */
 int rolling_disc_rhs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 166. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 172. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int rolling_disc_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA]);

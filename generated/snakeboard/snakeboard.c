@@ -431,11 +431,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 1019 before CSE, 843 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: snakeboard_dynamics without its lambda, which it then never computes. */
+int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
+{
+    return snakeboard_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 1110 before CSE, 933 after (843 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
-static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
+static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
     const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
@@ -876,6 +883,38 @@ static int snakeboard_rhs_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SN
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*pc_10) - (aD2*c0_1_hz) + (aD4*c0_2_hx) + c0_2_fvy + (pc_11*up0_y);
+            const real_t res1 = (aD1*pc_10) - (aD3*c0_2_hx) + c0_2_fvz + (pc_11*up0_z);
+            const real_t res2 = -(aD0*c0_1_hz) + (aD2*c0_1_I00) + (aD4*c0_2_I02) + c0_1_fwx + (pc_12*up0_y);
+            const real_t res3 = -(aD1*c0_2_hx) + (aD3*c0_1_I11) + c0_1_fwy + (c0_1_hz*nud_x0) + (pc_13*up0_x) + (pc_14*up0_z);
+            const real_t res4 = (p_Jr*nud_x1) + (p_Jw*(nud_x2 + nud_x3)) + (aD0*c0_2_hx) + (aD2*c0_2_I02) + (aD4*c0_1_I22) + c0_2_fwz + (pc_15*up0_y);
+            const real_t lam_w0 = lu_inv0*res1;
+            const real_t lam_w1 = lu_inv1*(-(front_skate_C0_1*lam_w0) + res0);
+            const real_t lam_w2 = lu_inv2*(-(front_skate_C0_4*lam_w0) - (lam_w1*lu_a1_2_0) + res3);
+            const real_t lam_w3 = lu_inv3*(-(front_skate_C0_5*lam_w0) - (lam_w1*lu_a1_3_0) - (lam_w2*lu_a2_3_1) + res4);
+            const real_t lam_w4 = lu_inv4*(-(front_skate_C0_3*lam_w0) - (lam_w1*lu_a1_4_0) - (lam_w2*lu_a2_4_1) - (lam_w3*lu_a3_4_2) + res2);
+            const real_t lam_u3 = lam_w3 - (lam_w4*lu_L4_3);
+            const real_t lam_u2 = -(lam_u3*lu_L3_2) + lam_w2 - (lam_w4*lu_L4_2);
+            const real_t lam_u1 = -(lam_u2*lu_L2_1) - (lam_u3*lu_L3_1) + lam_w1 - (lam_w4*lu_L4_1);
+            const real_t lam_u0 = -(lam_u1*lu_L1_0) - (lam_u2*lu_L2_0) - (lam_u3*lu_L3_0) + lam_w0 - (lam_w4*lu_L4_0);
+            const real_t out19_ = lam_u0;  /* lambda1 */
+            const real_t out20_ = lam_u3;  /* lambda2 */
+            const real_t out21_ = lam_w4;  /* lambda3 */
+            const real_t out22_ = lam_u2;  /* lambda4 */
+            const real_t out23_ = lam_u1;  /* lambda5 */
+            const real_t out24_ = 0.0;  /* lambda6 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out19_ + out20_ + (out21_ + out22_) + (out23_ + out24_);
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
+            lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL] = out19_;
+            lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL] = out20_;
+            lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL] = out21_;
+            lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL] = out22_;
+            lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL] = out23_;
+            lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL] = out24_;
+        }
         xdot[SNAKEBOARD_X_QUAT_W] = out0_;
         xdot[SNAKEBOARD_X_QUAT_X] = out1_;
         xdot[SNAKEBOARD_X_QUAT_Y] = out2_;
@@ -900,516 +939,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
-{
-    const int st = snakeboard_rhs_chart(x, u, pw, xdot);
-    return st == SNAKEBOARD_LEAVE_CHART_ ? snakeboard_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 1110 before CSE, 921 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
-static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
-{
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
-    const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
-    const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
-    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
-    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
-    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
-    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
-    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
-    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
-    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
-    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
-    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
-    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
-    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
-    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
-    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
-    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
-    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
-    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
-    const real_t pc = pw[SNAKEBOARD_PW_PC];
-    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
-    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
-    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
-    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
-    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
-    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
-    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
-    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
-    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
-    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
-    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
-    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
-    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
-    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
-    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
-    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = SNAKEBOARD_OK;
-    {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
-        /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t17 = p_hb*s2;
-        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t17;
-        const real_t t18 = c2*p_hb;
-        const real_t b2_J1_3 = t18;
-        const real_t b2_J0_4 = -t18;
-        const real_t b2_J1_4 = t17;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t20 = p_hb*s3;
-        const real_t b3_J0_3 = t20;
-        const real_t t21 = c3*p_hb;
-        const real_t b3_J1_3 = t21;
-        const real_t b3_J0_4 = -t21;
-        const real_t b3_J1_4 = t20;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
-        /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
-        /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_I00 = pc_6 + t34;
-        const real_t c0_3_I11 = pc_7 + t34;
-        const real_t t37 = p_Jwd*((c2*c2) + (s2*s2));
-        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t37;
-        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t37;
-        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
-        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-        const real_t t40 = (up0_z*up0_z);
-        /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
-        if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
-        /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
-        if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
-        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-        /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t41 = (b2_upx*c2) - (b2_upy*s2);
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t41;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t42 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t42;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t43;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t44 = p_l*up0_z;
-        const real_t t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t44 + t45;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t46 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t41;
-        const real_t front_side_C0_1 = t42;
-        const real_t t47 = p_sw*up0_z;
-        const real_t front_side_C0_3 = (c2*t47) + t43;
-        const real_t front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
-        /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
-        /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-        /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
-        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
-        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
-        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
-        const real_t t48 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t48;
-        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
-        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
-        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
-        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
-        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
-        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
-        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
-        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
-        const real_t lu_L4_0 = t48;
-        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
-        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
-        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
-        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
-        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
-        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
-        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
-        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
-        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
-        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
-        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
-        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
-        const real_t lu_inv2 = (1.0/lu_a2_2_1);
-        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
-        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
-        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
-        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
-        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
-        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
-        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
-        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
-        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
-        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
-        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
-        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
-        const real_t t12 = -(x_Omega0y*p_hb) + x_V0x;
-        const real_t t13 = x_Omega0z*p_l;
-        const real_t t14 = (x_Omega0x*p_hb) + x_V0y;
-        const real_t t15 = t13 + t14;
-        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b2_Vpx = (c2*t12) + (s2*t15);
-        const real_t b2_Vpy = (c2*t15) - (s2*t12);
-        const real_t t16 = x_Omega0y*p_l;
-        const real_t b2_Vpz = x_V0z - t16;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_phifdot;
-        const real_t t19 = -t13 + t14;
-        const real_t b3_Vpx = (c3*t12) + (s3*t19);
-        const real_t b3_Vpy = (c3*t19) - (s3*t12);
-        const real_t b3_Vpz = x_V0z + t16;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_phibdot;
-        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_phifdot;
-        const real_t b2_kvy = -b2_Vpx*x_phifdot;
-        const real_t b2_kwx = b2_Wpy*x_phifdot;
-        const real_t b2_kwy = -b2_Wpx*x_phifdot;
-        const real_t b3_kvx = b3_Vpy*x_phibdot;
-        const real_t b3_kvy = -b3_Vpx*x_phibdot;
-        const real_t b3_kwx = b3_Wpy*x_phibdot;
-        const real_t b3_kwy = -b3_Wpx*x_phibdot;
-        const real_t t22 = (x_Omega0x*pc) + x_V0y;
-        const real_t t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_0*t23;
-        const real_t t24 = (x_Omega0y*pc_1) + x_V0x;
-        const real_t t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
-        const real_t b0_fvy = pc_0*t25;
-        const real_t b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
-        const real_t t26 = x_Omega0y*x_Omega0z;
-        const real_t b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
-        const real_t t27 = x_Omega0x*x_Omega0z;
-        const real_t b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
-        const real_t t28 = x_Omega0x*x_Omega0y;
-        const real_t b0_fwz = t28*(pc_4 + pc_5);
-        const real_t t29 = p_Jr*x_psidot;
-        const real_t b1_fwx = x_Omega0y*t29;
-        const real_t b1_fwy = -x_Omega0x*t29;
-        const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
-        const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
-        const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
-        const real_t t30 = b2_Wpy*b2_Wz;
-        const real_t b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
-        const real_t t31 = b2_Wpx*b2_Wz;
-        const real_t b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
-        const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t32 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
-        const real_t t33 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
-        const real_t t35 = (b3_fvx*c3) - (b3_fvy*s3);
-        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fvx = b0_fvx + t35;
-        const real_t t36 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = b0_fvy + t36;
-        const real_t c0_3_fvz = b0_fvz + b3_fvz;
-        const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
-        const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
-        const real_t c0_3_fwz = b0_fwz - (p_l*t36);
-        const real_t t38 = (b2_fvx*c2) - (b2_fvy*s2);
-        const real_t c0_2_fvx = c0_3_fvx + t38;
-        const real_t t39 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_3_fvy + t39;
-        const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-        const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
-        const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
-        const real_t c0_2_fwz = c0_3_fwz + (p_l*t39);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-        const real_t t49 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t t50 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t51 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
-        const real_t t52 = (b2_Vpy*t51) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_skate_vP0 = (b2_Vpx*t49) + (b2_Vpz*t50) + t52;
-        const real_t t53 = t50*up0_z;
-        const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t51) + t53);
-        const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t50);
-        const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t51);
-        const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
-        const real_t dt_front_side_vP0 = (b2_kwx*t47) + (t49*(b2_Vpx - (b2_Wz*p_sw))) + (t50*(b2_Vpz + (b2_Wpx*p_sw))) + t52;
-        const real_t t54 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
-        const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t54) + (b3_Vpz*t50) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
-        const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t54) + t53);
-        const real_t dt_back_skate_latny = (back_skate_k*t50) + (dt_back_skate_k*up0_z);
-        const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t54);
-        const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
-        const real_t Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
-        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
-        const real_t Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
-        const real_t Hd_z4 = Hd_y4*lu_inv4;
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
-        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
-        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
-        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
-        /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*c0_1_hz) + pc_10;
-        const real_t MH0_2 = H2_z2*c0_1_hz;
-        const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
-        const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
-        const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
-        const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
-        const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
-        const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
-        const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
-        const real_t MH6_2 = H2_z3*p_Jr;
-        const real_t t55 = H2_z3*p_Jw;
-        const real_t MH7_2 = p_Jw + t55;
-        const real_t g0 = c0_2_fvx + (pc_11*up0_x);
-        const real_t t56 = c0_2_fvy + (pc_11*up0_y);
-        const real_t g1 = t56;
-        const real_t t57 = c0_2_fvz + (pc_11*up0_z);
-        const real_t g2 = t57;
-        const real_t t58 = c0_1_fwx + (pc_12*up0_y);
-        const real_t g3 = t58;
-        const real_t t59 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
-        const real_t g4 = t59;
-        const real_t t60 = c0_2_fwz + (pc_15*up0_y);
-        const real_t g5 = t60;
-        const real_t g7 = (p_kw*x_phif) - u_tau_phif;
-        const real_t g8 = (p_kw*x_phib) - u_tau_phib;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
-        if (!((Mr0_0) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = H0_z3*p_Jr;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
-        const real_t Mr0_3 = H0_z3*p_Jw;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
-        const real_t Mr2_3 = t55;
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
-        const real_t fr1 = (Hd_z3*p_Jr) - u_tau_psi;
-        const real_t fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + g7;
-        const real_t fr3 = (Hd_z3*p_Jw) + g8;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-        const real_t nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
-        if (!((nud_D1) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
-        const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-        if (!((nud_D2) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
-        const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-        const real_t nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
-        if (!((nud_D3) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv3 = (1.0/nud_D3);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
-        const real_t nud_x3 = nud_Dinv3*nud_y3;
-        const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + (H2_z1*nud_x2) + Hd_z1;
-        const real_t aD1 = (H0_z0*nud_x0) + (H2_z0*nud_x2) + Hd_z0;
-        const real_t aD2 = (H0_z4*nud_x0) + (H2_z4*nud_x2) + Hd_z4;
-        const real_t aD3 = (H0_z2*nud_x0) + (H2_z2*nud_x2) + Hd_z2;
-        const real_t aD4 = (H0_z3*nud_x0) + (H2_z3*nud_x2) + Hd_z3;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*pc_10) - (aD2*c0_1_hz) + (aD4*c0_2_hx) + t56;
-        const real_t res1 = (aD1*pc_10) - (aD3*c0_2_hx) + t57;
-        const real_t res2 = -(aD0*c0_1_hz) + (aD2*c0_1_I00) + (aD4*c0_2_I02) + t58;
-        const real_t res3 = -(aD1*c0_2_hx) + (aD3*c0_1_I11) + (c0_1_hz*nud_x0) + t59;
-        const real_t res4 = (p_Jr*nud_x1) + (p_Jw*(nud_x2 + nud_x3)) + (aD0*c0_2_hx) + (aD2*c0_2_I02) + (aD4*c0_1_I22) + t60;
-        const real_t lam_w0 = lu_inv0*res1;
-        const real_t lam_w1 = lu_inv1*(-(front_skate_C0_1*lam_w0) + res0);
-        const real_t lam_w2 = lu_inv2*(-(front_skate_C0_4*lam_w0) - (lam_w1*lu_a1_2_0) + res3);
-        const real_t lam_w3 = lu_inv3*(-(front_skate_C0_5*lam_w0) - (lam_w1*lu_a1_3_0) - (lam_w2*lu_a2_3_1) + res4);
-        const real_t lam_w4 = lu_inv4*(-(front_skate_C0_3*lam_w0) - (lam_w1*lu_a1_4_0) - (lam_w2*lu_a2_4_1) - (lam_w3*lu_a3_4_2) + res2);
-        const real_t lam_u3 = lam_w3 - (lam_w4*lu_L4_3);
-        const real_t lam_u2 = -(lam_u3*lu_L3_2) + lam_w2 - (lam_w4*lu_L4_2);
-        const real_t lam_u1 = -(lam_u2*lu_L2_1) - (lam_u3*lu_L3_1) + lam_w1 - (lam_w4*lu_L4_1);
-        const real_t lam_u0 = -(lam_u1*lu_L1_0) - (lam_u2*lu_L2_0) - (lam_u3*lu_L3_0) + lam_w0 - (lam_w4*lu_L4_0);
-        const real_t t61 = x_quat_z*t0;
-        const real_t t62 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t62 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t61)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t61)) + (x_V0y*(-t62 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_psidot;  /* psi */
-        const real_t out8_ = x_phifdot;  /* phif */
-        const real_t out9_ = x_phibdot;  /* phib */
-        const real_t out10_ = nud_x0;  /* V0x */
-        const real_t out11_ = nud_x1;  /* psidot */
-        const real_t out12_ = nud_x2;  /* phifdot */
-        const real_t out13_ = nud_x3;  /* phibdot */
-        const real_t out14_ = aD0;  /* V0y */
-        const real_t out15_ = aD1;  /* V0z */
-        const real_t out16_ = aD2;  /* Omega0x */
-        const real_t out17_ = aD3;  /* Omega0y */
-        const real_t out18_ = aD4;  /* Omega0z */
-        const real_t out19_ = lam_u0;  /* lambda1 */
-        const real_t out20_ = lam_u3;  /* lambda2 */
-        const real_t out21_ = lam_w4;  /* lambda3 */
-        const real_t out22_ = lam_u2;  /* lambda4 */
-        const real_t out23_ = lam_u1;  /* lambda5 */
-        const real_t out24_ = 0.0;  /* lambda6 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
-            + out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
-        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
-        xdot[SNAKEBOARD_X_QUAT_W] = out0_;
-        xdot[SNAKEBOARD_X_QUAT_X] = out1_;
-        xdot[SNAKEBOARD_X_QUAT_Y] = out2_;
-        xdot[SNAKEBOARD_X_QUAT_Z] = out3_;
-        xdot[SNAKEBOARD_X_POS_X] = out4_;
-        xdot[SNAKEBOARD_X_POS_Y] = out5_;
-        xdot[SNAKEBOARD_X_POS_Z] = out6_;
-        xdot[SNAKEBOARD_X_PSI] = out7_;
-        xdot[SNAKEBOARD_X_PHIF] = out8_;
-        xdot[SNAKEBOARD_X_PHIB] = out9_;
-        xdot[SNAKEBOARD_X_V0X] = out10_;
-        xdot[SNAKEBOARD_X_PSIDOT] = out11_;
-        xdot[SNAKEBOARD_X_PHIFDOT] = out12_;
-        xdot[SNAKEBOARD_X_PHIBDOT] = out13_;
-        xdot[SNAKEBOARD_X_V0Y] = out14_;
-        xdot[SNAKEBOARD_X_V0Z] = out15_;
-        xdot[SNAKEBOARD_X_OMEGA0X] = out16_;
-        xdot[SNAKEBOARD_X_OMEGA0Y] = out17_;
-        xdot[SNAKEBOARD_X_OMEGA0Z] = out18_;
-        lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL] = out19_;
-        lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL] = out20_;
-        lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL] = out21_;
-        lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL] = out22_;
-        lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL] = out23_;
-        lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL] = out24_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
 {
     const int st = snakeboard_dynamics_chart(x, u, pw, xdot, lambda);

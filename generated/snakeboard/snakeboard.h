@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, psidot, phifdot, phibdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): rotor.
- * Total operations after CSE (all functions): 3015.
+ * Total operations after CSE (all functions): 2184.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * SNAKEBOARD_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -365,13 +365,11 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 843. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 843. */
 int snakeboard_rhs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 921. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 933. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int snakeboard_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA]);

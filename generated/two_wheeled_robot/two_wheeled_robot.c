@@ -355,11 +355,18 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates.
- * Operations: 576 before CSE, 467 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: two_wheeled_robot_dynamics without its lambda, which it then never computes. */
+int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
+{
+    return two_wheeled_robot_dynamics(x, u, pw, xdot, NULL);
+}
+
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9).
+ * Operations: 624 before CSE, 515 after (467 without lambda).
+ * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
-static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
+static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
     const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
@@ -598,6 +605,33 @@ static int two_wheeled_robot_rhs_chart(const real_t x[TWO_WHEELED_ROBOT_NX], con
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        if (lambda != NULL) {     /* the lambda too: from the same statements */
+            /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
+            const real_t res0 = (aD0*pc_1) - (aD4*c0_1_hy) + b0_fvx + (b0_hz*nud_x0) + (pc_9*up0_x);
+            const real_t res1 = (aD1*pc_1) - (aD3*b0_hz) + b0_fvy + (pc_9*up0_y);
+            const real_t res2 = (aD2*pc_1) + (aD3*c0_1_hy) + b0_fvz + (pc_9*up0_z);
+            const real_t res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+            const real_t res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + c0_1_fwz + (pc_13*up0_x);
+            const real_t lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
+            const real_t lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
+            const real_t lam_u3 = -lam_w4 - res2;
+            const real_t lam_u1 = -lam_w2 + res0;
+            const real_t out17_ = lam_u1;  /* lambda1 */
+            const real_t out18_ = res1;  /* lambda2 */
+            const real_t out19_ = -lam_u3;  /* lambda3 */
+            const real_t out20_ = lam_w2;  /* lambda4 */
+            const real_t out21_ = 0.0;  /* lambda5 */
+            const real_t out22_ = -lam_w4;  /* lambda6 */
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_lambda_ = out17_ + out18_ + (out19_ + out20_) + (out21_ + out22_);
+            if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+            lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out17_;
+            lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out18_;
+            lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out19_;
+            lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out20_;
+            lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out21_;
+            lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out22_;
+        }
         xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
         xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
         xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
@@ -620,307 +654,7 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
-{
-    const int st = two_wheeled_robot_rhs_chart(x, u, pw, xdot);
-    return st == TWO_WHEELED_ROBOT_LEAVE_CHART_ ? two_wheeled_robot_unreduced(x, u, pw, xdot, 0) : st;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 624 before CSE, 503 after. * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
- * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
-static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
-{
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
-    const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
-    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
-    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
-    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
-    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
-    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
-    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
-    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
-    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
-    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
-    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
-    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
-    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
-    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
-    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
-    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
-    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
-    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
-    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
-    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
-    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
-     * the outputs, so they are written only when every check passed and a singular state is never
-     * returned as NaN */
-    int st_ = TWO_WHEELED_ROBOT_OK;
-    {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
-        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
-        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
-        /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t22;
-        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t22;
-        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
-        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y2 = -left_Py + right_Py;
-        const real_t H0_y4 = left_Px - right_Px;
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t t23 = -left_Px;
-        const real_t H0_z3 = -(H0_z4*p_d) - t23;
-        const real_t H0_z2 = H0_y2*lu_inv2;
-        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-        const real_t H1_z4 = left_Px*lu_inv4;
-        const real_t H1_z3 = -(H1_z4*p_d) - t23;
-        const real_t H1_z2 = -left_Py*lu_inv2;
-        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-        const real_t H2_z4 = -lu_inv4*right_Px;
-        const real_t H2_z3 = -H2_z4*p_d;
-        const real_t H2_z2 = lu_inv2*right_Py;
-        const real_t H2_z1 = H2_z2*p_d;
-        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
-        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRdot;
-        const real_t t12 = (x_Omega0x*pc) + x_V0z;
-        const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
-        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
-        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_1*t14;
-        const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-        const real_t b0_fvy = pc_1*t16;
-        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-        const real_t b0_fvz = pc_1*t17;
-        const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-        const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
-        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
-        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
-        const real_t t20 = p_Iwa*x_rLdot;
-        const real_t b1_fwx = -x_Omega0z*t20;
-        const real_t b1_fwy = -x_Omega0x*t20;
-        const real_t t21 = p_Iwa*x_rRdot;
-        const real_t b2_fwx = -x_Omega0z*t21;
-        const real_t b2_fwy = -x_Omega0x*t21;
-        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_2_fwx = b0_fwx + b2_fwx;
-        const real_t c0_2_fwz = b0_fwz - b2_fwy;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t26 = (t24*up0_x) + (t25*up0_z);
-        /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
-        const real_t dt_left_k = dt_left_inv*p_r;
-        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
-        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
-        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
-        const real_t dt_right_k = dt_right_inv*p_r;
-        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
-        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
-        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
-        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
-        const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
-        const real_t Hd_z4 = Hd_y4*lu_inv4;
-        const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
-        const real_t Hd_z2 = Hd_y2*lu_inv2;
-        const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
-        const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
-        /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
-        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
-        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
-        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
-        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
-        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
-        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
-        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
-        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
-        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
-        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
-        const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
-        const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
-        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
-        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
-        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
-        const real_t t27 = b0_fvx + (pc_9*up0_x);
-        const real_t g0 = t27;
-        const real_t t28 = b0_fvy + (pc_9*up0_y);
-        const real_t g1 = t28;
-        const real_t t29 = b0_fvz + (pc_9*up0_z);
-        const real_t g2 = t29;
-        const real_t t30 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-        const real_t g3 = t30;
-        const real_t g4 = b0_fwy + (pc_12*up0_x);
-        const real_t t31 = c0_1_fwz + (pc_13*up0_x);
-        const real_t g5 = t31;
-        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
-        if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
-        const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
-        const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
-        const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
-        const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
-        const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
-        const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
-        const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
-        /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
-        if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_x2 = nud_Dinv2*nud_y2;
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
-        /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
-        const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
-        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-        const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
-        const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
-        /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-        const real_t res0 = (aD0*pc_1) - (aD4*c0_1_hy) + (b0_hz*nud_x0) + t27;
-        const real_t res1 = (aD1*pc_1) - (aD3*b0_hz) + t28;
-        const real_t res2 = (aD2*pc_1) + (aD3*c0_1_hy) + t29;
-        const real_t res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + t30;
-        const real_t res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + t31;
-        const real_t lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
-        const real_t lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
-        const real_t lam_u3 = -lam_w4 - res2;
-        const real_t lam_u1 = -lam_w2 + res0;
-        const real_t t32 = x_quat_z*t0;
-        const real_t t33 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_rLdot;  /* rL */
-        const real_t out8_ = x_rRdot;  /* rR */
-        const real_t out9_ = nud_x0;  /* Omega0y */
-        const real_t out10_ = nud_x1;  /* rLdot */
-        const real_t out11_ = nud_x2;  /* rRdot */
-        const real_t out12_ = aD0;  /* V0x */
-        const real_t out13_ = aD1;  /* V0y */
-        const real_t out14_ = aD2;  /* V0z */
-        const real_t out15_ = aD3;  /* Omega0x */
-        const real_t out16_ = aD4;  /* Omega0z */
-        const real_t out17_ = lam_u1;  /* lambda1 */
-        const real_t out18_ = res1;  /* lambda2 */
-        const real_t out19_ = -lam_u3;  /* lambda3 */
-        const real_t out20_ = lam_w2;  /* lambda4 */
-        const real_t out21_ = 0.0;  /* lambda5 */
-        const real_t out22_ = -lam_w4;  /* lambda6 */
-        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
-            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
-            + out19_) + (out20_ + out21_ + out22_));
-        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
-        xdot[TWO_WHEELED_ROBOT_X_QUAT_W] = out0_;
-        xdot[TWO_WHEELED_ROBOT_X_QUAT_X] = out1_;
-        xdot[TWO_WHEELED_ROBOT_X_QUAT_Y] = out2_;
-        xdot[TWO_WHEELED_ROBOT_X_QUAT_Z] = out3_;
-        xdot[TWO_WHEELED_ROBOT_X_POS_X] = out4_;
-        xdot[TWO_WHEELED_ROBOT_X_POS_Y] = out5_;
-        xdot[TWO_WHEELED_ROBOT_X_POS_Z] = out6_;
-        xdot[TWO_WHEELED_ROBOT_X_RL] = out7_;
-        xdot[TWO_WHEELED_ROBOT_X_RR] = out8_;
-        xdot[TWO_WHEELED_ROBOT_X_OMEGA0Y] = out9_;
-        xdot[TWO_WHEELED_ROBOT_X_RLDOT] = out10_;
-        xdot[TWO_WHEELED_ROBOT_X_RRDOT] = out11_;
-        xdot[TWO_WHEELED_ROBOT_X_V0X] = out12_;
-        xdot[TWO_WHEELED_ROBOT_X_V0Y] = out13_;
-        xdot[TWO_WHEELED_ROBOT_X_V0Z] = out14_;
-        xdot[TWO_WHEELED_ROBOT_X_OMEGA0X] = out15_;
-        xdot[TWO_WHEELED_ROBOT_X_OMEGA0Z] = out16_;
-        lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out17_;
-        lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out18_;
-        lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] = out19_;
-        lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] = out20_;
-        lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] = out21_;
-        lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] = out22_;
-    }
-done_:
-    return st_;
-}
-
-/* State derivative and the Lagrange multipliers of the contacts: the chart's solve above, or, where it leaves the chart, the constrained system's. */
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
 int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const int st = two_wheeled_robot_dynamics_chart(x, u, pw, xdot, lambda);

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0y, rLdot, rRdot; dependent: V0x, V0y, V0z, Omega0x, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): wheel_left, wheel_right.
- * Total operations after CSE (all functions): 1593.
+ * Total operations after CSE (all functions): 1138.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -326,13 +326,11 @@ void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_R
 int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 467. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
- * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
- * stays regular wherever the mechanics is. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 467. */
 int two_wheeled_robot_rhs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX]);
 
-/* State derivative and the Lagrange multipliers of the contacts.
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 503. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+/* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 515. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int two_wheeled_robot_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA]);

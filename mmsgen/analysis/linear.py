@@ -46,7 +46,7 @@ class Linearisation:
     dependent: list           # configuration coordinates fixed by the holonomic constraints
     x0: object = None         # the steady state linearised about
     B: object = None          # input matrix of the reduced block
-    basis: dict = None        # reduced coordinate -> its direction in the full chart
+    basis: dict | None = None        # reduced coordinate -> its direction in the full chart
 
 
 def chart_names(cm) -> list:
@@ -230,6 +230,7 @@ def output_map(cm, lin: Linearisation, names, p=None, step=STEP):
     p = cm.parameters() if p is None else p
     idx = [cm.outputs.index(nm) for nm in names]
     C = np.zeros((len(names), len(lin.reduced_names)))
+    assert lin.basis is not None          # linearise always gives the reduced coordinates' directions
     for k, nm in enumerate(lin.reduced_names):
         dy = np.zeros(len(names))
         for w, o in zip(STENCIL, OFFSETS):
@@ -304,7 +305,7 @@ def analyse(cm, speed, p=None, with_inputs=False) -> Linearisation:
     # each reduced coordinate as a direction of the chart: dependent ones follow the constraints
     n = A.shape[0]
     ind = [i for i in range(n) if names[i] not in dep]
-    sol = -np.linalg.lstsq(H[:, [names.index(d) for d in dep]], H[:, ind], rcond=None)[0] if dep else None
+    sol = -np.linalg.lstsq(H[:, [names.index(d) for d in dep]], H[:, ind], rcond=None)[0] if dep else np.zeros((0, 0))
     basis = {}
     for nm in rnames:
         j = ind.index(names.index(nm))

@@ -360,7 +360,7 @@ def connect(scheduler=None, workers=None, timeout=10.0, tls: dict | None = None,
     except ImportError:
         raise UsageError("mmsgen sweep's local cluster needs cryptography (TLS): pip install 'mmsgen[sweep]'") from None
     n = workers or os.cpu_count() or 1
-    routes = {} if dashboard else {"distributed.scheduler.http.routes": []}
+    routes: dict = {} if dashboard else {"distributed.scheduler.http.routes": []}
     with dask.config.set(routes):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                protocol="tls", security=security,

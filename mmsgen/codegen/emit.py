@@ -10,8 +10,9 @@ import functools
 import heapq
 import re
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import jinja2
 import sympy as sp
@@ -19,13 +20,15 @@ import sympy as sp
 from mmsgen import __version__
 from mmsgen.core import layout
 from mmsgen.model.validity import MAX_VALUE
-from mmsgen.core.interface import BATCHED, STATUS, STATUS_DOC
+from mmsgen.core.interface import BATCHED, STATUS, STATUS_DOC, index_macro, prefix_macro
 from mmsgen.derivation.dynamics import Dynamics, Function, Quantity
 from mmsgen.core.tolerances import DOC as TOL_DOC
 from mmsgen.core.tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER, VALUES
 from mmsgen.derivation.cse import count_ops, optimise
 from mmsgen.codegen.printer import C_NAMES, CPrinter, _double
-from mmsgen.core.text import c_comment, c_macro_name, is_c_identifier
+from mmsgen.codegen.statements import Check, Comment, Let, Store
+from mmsgen.core.options import Options
+from mmsgen.core.text import c_comment, c_macro_name
 
 
 
@@ -69,12 +72,12 @@ def grouped(statements, equations: dict):
     the emitted C reads equation by equation, in the order of the data flow (mmsgen.derivation.equations)."""
     index = {s: k for k, (s, _) in enumerate(statements)}
     deps = {s: [d for d in e.free_symbols if d in index] for s, e in statements}
-    users = {s: [] for s, _ in statements}
+    users: dict = {s: [] for s, _ in statements}
     for s, ds in deps.items():
         for d in ds:
             users[d].append(s)
     last = 1 + max((eq.phase for eq in equations.values() if eq.phase is not None), default=0)
-    rank = {}
+    rank: dict = {}
     for s, _ in reversed(statements):          # users come later: ranks flow backwards
         eq = equations.get(s)
         r = eq.phase if eq is not None else None
@@ -105,7 +108,8 @@ class Rendered:
     ops_before: dict     # function -> operation count before CSE
     timings: dict
     npw: int = 0         # size of the parameter workspace
-    section_ops: dict = None   # function -> {section of the derivation: operations after CSE}
+    section_ops: dict = field(default_factory=dict)   # function -> {section of the derivation: operations after CSE}
+    sizes: dict = field(default_factory=dict)         # the header's size macros (sizes_of): NAME -> value
 
 
 def _checks_by_position(statements, checks) -> dict:
@@ -135,13 +139,13 @@ def _workspace_values(dyn: Dynamics, hoist: set, entries: list, printer) -> dict
     return {printer.doprint(e): printer.doprint(sp.Float(values[e], 17)) for e in entries}
 
 
-def finiteness_sum(n_outputs: int) -> str:
+def finiteness_sum(n_outputs: int, first: int = 0) -> str:
     """The sum whose finiteness tests every output at once, as a C expression over out<k>_: pairwise,
     out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + ..., so that the test
     waits on about log2(n) dependent additions after the last output rather than n - 1 (C adds
     left to right, so only a sum on the right is parenthesised). Summed left to right, the test
     cost the bicycle's rhs about 9 ns a call, 3% of a simulation step."""
-    level = [(f"out{k}_", False) for k in range(n_outputs)] or [("0", False)]
+    level = [(f"out{k}_", False) for k in range(first, first + n_outputs)] or [("0", False)]
     while len(level) > 1:
         pairs = [(f"{a} + ({b})" if b_sum else f"{a} + {b}", True)
                  for (a, _), (b, b_sum) in zip(level[0::2], level[1::2])]
@@ -172,20 +176,12 @@ def index_macros(dyn: Dynamics, PREFIX: str, pw_names: list) -> dict:
     workspace pw, multipliers lambda, velocity residuals, holonomic residuals, outputs y and energy.
     Arrays without one (the row-major Jacobians) are indexed by number. Two entries whose names
     differ only in case would get one macro: refused here, with their names."""
-    ident = c_identifier_upper
     rows = [q.name[len("cv_"):] for q in dyn.velocity_rows]
-    state = [f"{PREFIX}_X_{ident(q.name)}" for q in dyn.states]
-    index = {
-        "x": state, "xdot": state,
-        "u": [f"{PREFIX}_U_{ident(q.name)}" for q in dyn.inputs],
-        "p": [f"{PREFIX}_P_{ident(q.name)}" for q in dyn.params],
-        "pw": [f"{PREFIX}_PW_{ident(nm)}" for nm in pw_names],
-        "lambda": [f"{PREFIX}_LAMBDA_{ident(r)}" for r in rows],
-        "velocity": [f"{PREFIX}_CV_{ident(r)}" for r in rows],
-        "holonomic": [f"{PREFIX}_HOL_{ident(q.name)}" for q in dyn.holonomic],
-        "y": [f"{PREFIX}_Y_{ident(q.name)}" for q in dyn.outputs],
-        "energy": [f"{PREFIX}_ENERGY_{k}" for k in ("T", "V", "E")],
-    }
+    names = {"x": [q.name for q in dyn.states], "xdot": [q.name for q in dyn.states],
+             "u": [q.name for q in dyn.inputs], "p": [q.name for q in dyn.params], "pw": pw_names,
+             "lambda": rows, "velocity": rows, "holonomic": [q.name for q in dyn.holonomic],
+             "y": [q.name for q in dyn.outputs], "energy": ["T", "V", "E"]}
+    index = {arr: [index_macro(PREFIX, arr, n) for n in entries] for arr, entries in names.items()}
     for arr, macros in index.items():
         if len(set(macros)) != len(macros):
             twice = sorted({m for m in macros if macros.count(m) > 1})
@@ -221,7 +217,7 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
     entry each sets (None for x, y and the attitude, which set the position and the quaternion)."""
     model = dyn.model
     names = initial_names(dyn)
-    macros = [f"{PREFIX}_INIT_{c_identifier_upper(n)}" for n in names]
+    macros = [index_macro(PREFIX, "init", n) for n in names]
     if len(set(macros)) != len(macros):
         twice = sorted({m for m in macros if macros.count(m) > 1})
         raise ValueError(f"an initial value's name is used twice (a joint or velocity named like x, y, yaw, roll "
@@ -240,7 +236,7 @@ def initial_values(dyn: Dynamics, PREFIX: str) -> list[dict]:
             out.append(dict(name=name, macro=macro, unit=unit, doc=doc, target=None, default=0.0))
         else:
             q = state[name]
-            out.append(dict(name=name, macro=macro, unit=q.unit, doc=q.doc, target=f"{PREFIX}_X_{c_identifier_upper(name)}",
+            out.append(dict(name=name, macro=macro, unit=q.unit, doc=q.doc, target=index_macro(PREFIX, "x", name),
                             default=float(model.nominal.get(name, 0.0))))
     return out
 
@@ -276,7 +272,58 @@ LONG_FUNCTION = 5000   # statements: a longer function keeps its intermediates i
 PART = 1000            # statements of such a function computed by one static function of its own
 
 
-def in_workspace(lines: list, assigns: list, inputs: dict) -> tuple[list, list, int]:
+@dataclass
+class Body:
+    """The statements of one function, or of its optional outputs' block, ready to print: the
+    typed lines (:mod:`mmsgen.codegen.statements`), the output assignments (array, index macro,
+    expression, label) and the finiteness test over those outputs."""
+    lines: list
+    assigns: list
+    check_sum: str
+
+
+@dataclass
+class CFunction:
+    """What the templates print of one emitted function (``templates/kernels/functions.c.j2``)."""
+    name: str
+    doc: str
+    equation: str
+    args: list
+    outputs: list                   # (array, declared size)
+    internal: bool = False          # static: only the file's own functions call it
+    fallback: str | None = None     # the call that takes over where the chart is left
+    by_differences: bool = False    # written by the template from <prefix>_residuals
+    wraps: str | None = None        # a thin wrapper: this function's optional outputs NULL
+    aliases: dict = field(default_factory=dict)     # array -> [(name, index macro)] of the inputs it reads
+    literals: list = field(default_factory=list)    # --fold-parameters: (name, literal) of the workspace entries
+    body: Body = field(default_factory=lambda: Body([], [], ""))
+    optional: Body | None = None    # the block that computes the optional outputs, when given
+    optional_arg: str | None = None
+    parts: list = field(default_factory=list)       # a very long function: parts of statements into w_
+    workspace: int = 0
+    ops: int = 0
+    ops_before: int = 0
+    required_ops: int = 0           # of the required outputs alone (what a wrapper runs)
+
+    @property
+    def call_args(self) -> str:
+        return ", ".join(list(self.args) + [arg for arg, _ in self.outputs])
+
+    # the templates' historical names
+    @property
+    def lines(self) -> list:
+        return self.body.lines if self.body else []
+
+    @property
+    def assigns(self) -> list:
+        return self.body.assigns if self.body else []
+
+    @property
+    def check_sum(self) -> str:
+        return self.body.check_sum if self.body else ""
+
+
+def in_workspace(lines: list, assigns: list, inputs: dict, later=(), later_assigns=()) -> tuple:
     """A very long function as parts of PART statements, each a static function that keeps the
     intermediates in w_, one array of the caller's: w_[k] instead of a named constant, and each
     input (``inputs``: alias -> x[...], or a baked literal) read in place. A compiler allocates
@@ -285,42 +332,203 @@ def in_workspace(lines: list, assigns: list, inputs: dict) -> tuple[list, list, 
     and one array in one function does not help (the compiler forwards its stores to its loads).
     Part by part, compiling is linear again; the code runs a little slower (a load and a store per
     statement across parts), for models far beyond a microcontroller's anyway. Returns the parts'
-    lines, the outputs and the array's length."""
+    lines, the outputs, the array's length, and ``later`` and ``later_assigns`` (the optional
+    outputs' lines and assignments, which read the parts' intermediates) with the same names
+    replaced."""
     slot = dict(inputs)
     n = 0
     for line in lines:
-        if line[0] == "let":
-            slot[line[1]] = f"w_[{n}]"
+        if line.kind == "let":
+            slot[line.name] = f"w_[{n}]"
             n += 1
     ident = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
     def sub(text):
         return ident.sub(lambda m: slot.get(m.group(0), m.group(0)), text)
-    parts, part, count = [], [], 0
+    parts: list = []
+    part: list = []
+    count = 0
     for line in lines:
-        if line[0] == "let":
+        if line.kind == "let":
             if count == PART:
                 parts.append(part)
                 part, count = [], 0
-            part.append(("store", slot[line[1]], sub(line[2])))
+            part.append(Store(slot[line.name], sub(line.expr)))
             count += 1
-        elif line[0] == "check":
-            part.append(("check", sub(line[1]), line[2]))
+        elif line.kind == "check":
+            part.append(Check(sub(line.condition), line.status))
         else:
             part.append(line)
     parts.append(part)
-    return parts, [(arg, at, sub(expr), label) for arg, at, expr, label in assigns], n
+    renamed = [Let(x.name, sub(x.expr)) if x.kind == "let" else Check(sub(x.condition), x.status)
+               if x.kind == "check" else x for x in later]
+
+    def outputs(items):
+        return [(var, arg, at, sub(expr), label) for var, arg, at, expr, label in items]
+    return parts, outputs(assigns), n, renamed, outputs(later_assigns)
 
 
-def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progress=None,
-           real: str = "double", hoist_parameters: bool = True) -> Rendered:
-    if real not in VALUES:
-        raise ValueError(f"unknown real type {real!r} (double, float)")
+@dataclass
+class Emission:
+    """What every function of one model is emitted with: the printer, the index macros, the input
+    arrays' aliases, the hoisted parameter-only definitions and the workspace's literals."""
+    dyn: Dynamics
+    printer: CPrinter
+    PREFIX: str
+    prefix: str
+    index: dict
+    input_arrays: dict
+    hoist: set
+    literals: dict
+    use_cse: bool
+    progress: Any = None            # a callable (stage, seconds), or None
+
+
+def statements(em: Emission, opt, by_section: dict) -> list:
+    """The typed lines of a CSE'd program: its statements equation by equation (a comment where the
+    equation changes), each check right after the last statement it reads (nothing stays live to
+    the end for it)."""
+    printer, equations = em.printer, em.dyn.scope.equations
+    emitted = list(grouped(opt.statements, equations))
+    checks_after = _checks_by_position(emitted, opt.checks)
+    lines: list = [Check(printer.doprint(c), st) for c, st in checks_after.get(None, [])]
+    last = None
+    for sym, e in emitted:
+        eq = equations.get(sym)
+        sec = eq.comment if eq is not None else None
+        if sec and sec != last:
+            lines.append(Comment(sec))
+            last = sec
+        lines.append(Let(printer.doprint(sym), printer.doprint(e)))
+        lines += [Check(printer.doprint(c), st) for c, st in checks_after.get(sym, [])]
+        key = last or "inputs and first temporaries"
+        by_section[key] = by_section.get(key, 0) + count_ops([e])
+    return lines
+
+
+def assignments(em: Emission, outputs: list, exprs: list, first: int = 0) -> list:
+    """(variable, array, index macro, C expression, label) of each output, the variables out<k>_
+    numbered from ``first``."""
+    out, k = [], 0
+    for arg, _size, values, quantities in outputs:
+        for i, _ in enumerate(values):
+            label = quantities[i].name if i < len(quantities) else ""
+            at = em.index[arg][i] if arg in em.index else str(i)
+            out.append((f"out{first + k}_", arg, at, em.printer.doprint(exprs[k]), label))
+            k += 1
+    return out
+
+
+def optimised(em: Emission, name: str, prog, outputs, checks, reserved=()):
+    """CSE of one program (:func:`mmsgen.derivation.cse.optimise`), a long one reported."""
+    t_fn = time.perf_counter()
+    opt = optimise(prog, outputs, checks, use_cse=em.use_cse, reserved=reserved)
+    if em.progress and time.perf_counter() - t_fn > 2.0:     # a long generation shows where it is
+        em.progress(f"cse {name}", time.perf_counter() - t_fn)
+    return opt
+
+
+def read_names(em: Emission, *opts) -> set:
+    """The C names the optimised programs read."""
+    used = set()
+    for opt in opts:
+        for e in [e for _, e in opt.statements] + list(opt.outputs) + [c for c, _ in opt.checks]:
+            used |= {em.printer.doprint(f) for f in sp.sympify(e).free_symbols}
+    return used
+
+
+def emitted_function(em: Emission, fn: Function, outputs, prog, extra=None) -> tuple[CFunction, dict]:
+    """One function's C from its program: CSE'd, its inputs aliased, its statements typed, and, for
+    a function with optional outputs, ``extra`` = (their program, their expressions): their block
+    computed after the others, from the same statements, only when the caller asks for them.
+    Returns the function and its operation counts (after and before CSE, the required outputs'
+    alone)."""
+    dyn, scope = em.dyn, em.dyn.scope
+    args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
+    required = [o for o in fn.outputs if o[0] not in fn.optional]
+    if fn.by_differences:      # the template writes it from <prefix>_residuals
+        return CFunction(name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
+                         internal=fn.internal, by_differences=True, aliases={a: [] for a in args}, literals=[],
+                         outputs=[(arg, declared_size(size, em.PREFIX, 1)) for arg, size, _, _ in fn.outputs],
+                         body=Body([], [], ""), parts=[]), {"after": 0, "before": 0, "required": 0}
+    checks = (scope.checks_for(prog, em.hoist, guarded=fn.name != "prepare")
+              + (scope.prepare_checks if fn.name == "prepare" else []))
+    opt = optimised(em, fn.name, prog, outputs, checks)
+    ops = count_ops([e for _, e in opt.statements] + opt.outputs)
+    counts: dict[str, Any] = {"after": ops, "before": count_ops([e for _, e in prog] + outputs), "required": ops}
+    by_section: dict = {}
+    lines = statements(em, opt, by_section)
+    by_section["outputs"] = count_ops(opt.outputs)
+    assigns = assignments(em, required, opt.outputs)
+    body = Body(lines, assigns, finiteness_sum(len(opt.outputs)))
+    optional, opt2 = None, None
+    if extra is not None:
+        prog2, outputs2 = extra
+        defined = {s for s, _ in prog}
+        checks2 = [c for c in scope.checks_for(prog + prog2, em.hoist) if c not in checks]
+        reserved = {em.printer.doprint(s) for s, _ in opt.statements}
+        opt2 = optimised(em, f"{fn.name} ({', '.join(fn.optional)})", prog2, outputs2, checks2, reserved)
+        ops2 = count_ops([e for _, e in opt2.statements] + opt2.outputs)
+        counts["after"] += ops2
+        counts["before"] += count_ops([e for _, e in prog2] + outputs2)
+        optional_sections: dict = {}
+        lines2 = statements(em, opt2, optional_sections)
+        optional_sections["outputs"] = count_ops(opt2.outputs)
+        n_required = len(opt.outputs)
+        assigns2 = assignments(em, [o for o in fn.outputs if o[0] in fn.optional], opt2.outputs, n_required)
+        optional = Body(lines2, assigns2, finiteness_sum(len(opt2.outputs), first=n_required))
+        assert not defined & {s for s, _ in prog2}
+    counts["required_sections"] = dict(by_section)
+    if optional is not None:       # the optional block's sections added to the function's
+        for key, n in optional_sections.items():
+            by_section[key] = by_section.get(key, 0) + n
+    counts["sections"] = by_section
+    used = read_names(em, *([opt] + ([opt2] if opt2 is not None else [])))
+    aliases = {arr: [(nm, i) for nm, i in em.input_arrays[arr] if nm in used] for arr in args}
+    baked = []
+    if em.literals and fn.name != "prepare":       # --fold-parameters: the workspace as literals
+        baked = [(nm, em.literals[nm]) for nm, _ in aliases.get("pw", [])]
+        aliases["pw"] = []
+    workspace, parts = 0, []
+    if sum(1 for line in lines if line.kind == "let") > LONG_FUNCTION:
+        inputs = {nm: f"{arr}[{i}]" for arr, pairs in aliases.items() for nm, i in pairs}
+        inputs.update({nm: value for nm, value in baked})
+        parts, assigns, workspace, later, later_assigns = in_workspace(
+            lines, assigns, inputs, optional.lines if optional else (), optional.assigns if optional else ())
+        body = Body([], assigns, body.check_sum)
+        if optional is not None:
+            optional = Body(later, later_assigns, optional.check_sum)
+        baked = []
+        aliases = {arr: [] for arr in aliases}
+    fallback = None
+    if fn.name == "dynamics" and "motion_terms" in dyn.functions:
+        # a chart test failing sends the call to the solve of (9)-(10) that needs no chart
+        fallback = f"{em.prefix}_unreduced(x, u, pw, xdot, lambda)"
+    return CFunction(
+        name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args, internal=fn.internal,
+        fallback=fallback, outputs=[(arg, declared_size(size, em.PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
+        aliases=aliases, literals=baked, body=body, optional=optional,
+        optional_arg=fn.optional[0] if fn.optional else None, parts=parts, workspace=workspace,
+        ops=counts["after"], ops_before=counts["before"], required_ops=counts["required"]), counts
+
+
+def wrapper(em: Emission, fn: Function, wrapped: CFunction, ops: int) -> CFunction:
+    """A function that is another with its optional outputs left out (the rhs: the dynamics
+    without the multipliers): one call, no computation of its own."""
+    args = ["pw" if a == "p" else a for a in fn.args]
+    return CFunction(name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
+                     internal=fn.internal, wraps=fn.wrapper_of,
+                     outputs=[(arg, declared_size(size, em.PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
+                     aliases={a: [] for a in args}, literals=[], body=Body([], [], ""), parts=[], ops=ops,
+                     ops_before=wrapped.ops_before)
+
+
+def render(dyn: Dynamics, options: Options = Options(), progress=None, hoist_parameters: bool = True) -> Rendered:
+    """The header and the source of a derived model, as ``options`` asks (prefix, real type, CSE)."""
     model = dyn.model
-    prefix = prefix or model.name
-    if not is_c_identifier(prefix):
-        raise ValueError(f"prefix {prefix[:80]!r} is not a C identifier")
-    PREFIX = c_identifier_upper(prefix)
+    options = options.named(model.name)
+    prefix, real = options.prefix or model.name, options.real
+    PREFIX = prefix_macro(prefix)
     names = dict(dyn.symbol_names)
     names[TOL_CONTACT] = f"{PREFIX}_TOL_CONTACT"
     names[TOL_PARAMETER] = f"{PREFIX}_TOL_PARAMETER"
@@ -332,17 +540,26 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     position = {sym: k for k, sym in enumerate(scope.defs)}
     # parameter-only definitions are hoisted into <prefix>_prepare and read from the workspace pw
     hoist = scope.constant_defs(set(model.parameter_symbols)) if hoist_parameters else set()
-    programs, frontier = {}, set()
+    programs: dict = {}
+    frontier: set = set()
     for fn in dyn.functions.values():
-        outputs = [e for _, _, exprs, _ in fn.outputs for e in exprs]
-        prog = scope.program(outputs + scope.global_checks, leaves=hoist)
-        programs[fn.name] = (outputs, prog)
-        for e in [e for _, e in prog] + outputs + [c for c, _ in scope.checks_for(prog, hoist)]:
-            frontier |= {f for f in sp.sympify(e).free_symbols if f in hoist}
-    frontier = sorted(frontier, key=position.__getitem__)
+        if fn.wrapper_of:
+            continue
+        required = [e for arg, _, exprs, _ in fn.outputs if arg not in fn.optional for e in exprs]
+        prog = scope.program(required + scope.global_checks, leaves=hoist)
+        extra = None
+        if fn.optional:
+            optional = [e for arg, _, exprs, _ in fn.outputs if arg in fn.optional for e in exprs]
+            extra = (scope.program(optional, leaves=hoist | {s for s, _ in prog}), optional)
+        programs[fn.name] = (required, prog, extra)
+        for p_ in [prog] + ([extra[0]] if extra else []):
+            for e in [e for _, e in p_] + required + (extra[1] if extra else []) + \
+                     [c for c, _ in scope.checks_for(p_, hoist | {s for s, _ in prog})]:
+                frontier |= {f for f in sp.sympify(e).free_symbols if f in hoist}
+    hoisted = sorted(frontier, key=position.__getitem__)
     params = list(model.parameter_symbols)
-    pw_names = [f"p_{q.name}" for q in dyn.params] + [printer.doprint(f) for f in frontier]
-    literals = _workspace_values(dyn, hoist, params + frontier, printer) if dyn.folded else {}
+    pw_names = [f"p_{q.name}" for q in dyn.params] + [printer.doprint(f) for f in hoisted]
+    literals = _workspace_values(dyn, hoist, params + hoisted, printer) if dyn.folded else {}
     index = index_macros(dyn, PREFIX, pw_names)
     input_arrays = {arr: [(nm, index[arr][i]) for i, nm in enumerate(names_)] for arr, names_ in (
         ("x", [f"x_{q.name}" for q in dyn.states]), ("u", [f"u_{q.name}" for q in dyn.inputs]),
@@ -350,93 +567,49 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     input_arrays["t"] = []
     prepare = Function("prepare", "Parameter workspace: the parameters and every subexpression of them",
                        "the parameter-only part of all functions, evaluated once per parameter set",
-                       ["p"], [("pw", "NPW", params + frontier,
-                                [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in frontier])])
-    prepare_prog = scope.program(params + frontier, guards=False)
-    programs["prepare"] = (params + frontier, prepare_prog)
-    functions, ops, ops_before, section_ops = [], {}, {}, {}
+                       ["p"], [("pw", "NPW", params + hoisted,
+                                [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in hoisted])])
+    programs["prepare"] = (params + hoisted, scope.program(params + hoisted, guards=False), None)
+    em = Emission(dyn, printer, PREFIX, prefix, index, input_arrays, hoist, literals, options.use_cse, progress)
+    emitted: dict = {}
+    ops: dict = {}
+    ops_before: dict = {}
+    section_ops: dict = {}
+    required_ops: dict = {}
+    required_sections: dict = {}
     for fn in [prepare] + list(dyn.functions.values()):
-        args = ["p"] if fn.name == "prepare" else ["pw" if a == "p" else a for a in fn.args]
-        outputs, prog = programs[fn.name]
-        if fn.by_differences:      # the template writes it from <prefix>_residuals
-            ops[fn.name] = ops_before[fn.name] = 0
-            functions.append(dict(
-                name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
-                internal=fn.internal, fallback=None,
-                by_differences=True, outputs=[(arg, declared_size(size, PREFIX, 1))
-                                              for arg, size, exprs, _ in fn.outputs],
-                aliases={a: [] for a in args}, literals=[], lines=[], checks=[], assigns=[], parts=[], workspace=0,
-                ops=0, ops_before=0, check_sum="", call_args=""))
+        if fn.wrapper_of:
             continue
-        checks = (scope.checks_for(prog, hoist, guarded=fn.name != "prepare")
-                  + (scope.prepare_checks if fn.name == "prepare" else []))
-        ops_before[fn.name] = count_ops([e for _, e in prog] + outputs)
-        t_fn = time.perf_counter()
-        opt = optimise(prog, outputs, checks, use_cse=use_cse)
-        if progress and time.perf_counter() - t_fn > 2.0:     # a long generation shows where it is
-            progress(f"cse {fn.name}", time.perf_counter() - t_fn)
-        ops[fn.name] = count_ops([e for _, e in opt.statements] + opt.outputs)
-        used = set()
-        for _, e in opt.statements:
-            used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
-        for e in list(opt.outputs) + [c for c, _ in opt.checks]:
-            used |= {printer.doprint(f) for f in sp.sympify(e).free_symbols}
-        aliases = {arr: [(nm, i) for nm, i in input_arrays[arr] if nm in used] for arr in args}
-        lines, last = [], None
-        baked = []
-        if literals and fn.name != "prepare":       # --fold-parameters: the workspace as literals
-            baked = [(nm, literals[nm]) for nm, _ in aliases.get("pw", [])]
-            aliases["pw"] = []
-        by_section = section_ops.setdefault(fn.name, {})
-        emitted = list(grouped(opt.statements, scope.equations))
-        checks_after = _checks_by_position(emitted, opt.checks)
-        lines += [("check", printer.doprint(c), st) for c, st in checks_after.get(None, [])]
-        for sym, e in emitted:
-            eq = scope.equations.get(sym)
-            sec = eq.comment if eq is not None else None
-            if sec and sec != last:
-                lines.append(("comment", sec))
-                last = sec
-            lines.append(("let", printer.doprint(sym), printer.doprint(e)))
-            # a check right after what it tests: nothing stays live to the end for it
-            lines += [("check", printer.doprint(c), st) for c, st in checks_after.get(sym, [])]
-            key = last or "inputs and first temporaries"
-            by_section[key] = by_section.get(key, 0) + count_ops([e])
-        by_section["outputs"] = count_ops(opt.outputs)
-        assigns = []
-        k = 0
-        for arg, size, exprs, quantities in fn.outputs:
-            for i, _ in enumerate(exprs):
-                label = quantities[i].name if i < len(quantities) else ""
-                at = index[arg][i] if arg in index else str(i)
-                assigns.append((arg, at, printer.doprint(opt.outputs[k]), label))
-                k += 1
-        workspace, parts = 0, []
-        if sum(1 for line in lines if line[0] == "let") > LONG_FUNCTION:
-            inputs = {nm: f"{arr}[{i}]" for arr, pairs in aliases.items() for nm, i in pairs}
-            inputs.update({nm: value for nm, value in baked})
-            parts, assigns, workspace = in_workspace(lines, assigns, inputs)
-            lines, baked = [], []
-            aliases = {arr: [] for arr in aliases}
-        fallback = None
-        if fn.name in ("rhs", "dynamics") and "motion_terms" in dyn.functions:
-            # a chart test failing sends the call to the solve of (9)-(10) that needs no chart
-            fallback = f"{prefix}_unreduced(x, u, pw, xdot, {'lambda' if fn.name == 'dynamics' else '0'})"
-        functions.append(dict(
-            name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args, by_differences=False,
-            internal=fn.internal, fallback=fallback,
-            call_args=", ".join(list(args) + [arg for arg, _, _, _ in fn.outputs]),
-            outputs=[(arg, declared_size(size, PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
-            aliases=aliases, literals=baked, lines=lines,
-            checks=[(printer.doprint(c), st) for c, st in opt.checks],
-            assigns=assigns, ops=ops[fn.name], ops_before=ops_before[fn.name],
-            check_sum=finiteness_sum(len(opt.outputs)), workspace=workspace, parts=parts,
-        ))
+        outputs, prog, extra = programs[fn.name]
+        emitted[fn.name], counts = emitted_function(em, fn, outputs, prog, extra)
+        ops[fn.name], ops_before[fn.name] = counts["after"], counts["before"]
+        required_ops[fn.name] = counts["required"]
+        section_ops[fn.name] = counts.get("sections", {})
+        required_sections[fn.name] = counts.get("required_sections", {})
+    functions = []
+    for fn in [prepare] + list(dyn.functions.values()):
+        if fn.wrapper_of:       # the wrapped function's required outputs are all this one computes
+            wrapped = emitted[fn.wrapper_of]
+            ops[fn.name], ops_before[fn.name] = required_ops[fn.wrapper_of], ops_before[fn.wrapper_of]
+            section_ops[fn.name] = required_sections[fn.wrapper_of]
+            functions.append(wrapper(em, fn, wrapped, ops[fn.name]))
+        else:
+            functions.append(emitted[fn.name])
     t_cse = time.perf_counter() - t0
     if progress:
         progress("cse+printing", t_cse)
+    ctx = context(dyn, options, functions, ops, index, pw_names, suffix)
+    env = environment()
+    header = env.get_template("model.h.j2").render(**ctx)
+    source = env.get_template("model.c.j2").render(**ctx)
+    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names), section_ops,
+                    ctx["sizes"])
 
-    up = [float(c) for c in model.ground.up]
+
+def free_coordinates(dyn: Dynamics, PREFIX: str) -> list[dict]:
+    """How the projection moves each free coordinate: a joint coordinate of the state (with its
+    role), the height along the vertical, or a turn of B0 about a body axis."""
+    model = dyn.model
     closing = {c for lp in model.loops for c in lp.solve_for}
     coupled = {cp.follower for cp in model.couplings}
     role = {fc: "closes a loop" if fc in closing else "follower of a coupling" if fc in coupled
@@ -444,30 +617,55 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
     free = []
     for fc in dyn.free_coordinates:
         if fc in model.coordinates:         # a coupling's follower or a loop's: a joint coordinate of the state
-            free.append(dict(kind="joint", name=fc, index=f"{PREFIX}_X_{c_identifier_upper(fc)}", role=role[fc]))
+            free.append(dict(kind="joint", name=fc, index=index_macro(PREFIX, "x", fc), role=role[fc]))
         elif fc == "height":
-            free.append(dict(kind="height", vec=up))
+            free.append(dict(kind="height", vec=[float(c) for c in model.ground.up]))
         else:
             axis = model.reference.left if fc == "pitch" else model.reference.forward
             free.append(dict(kind="rotation", name=fc, vec=[float(c) for c in axis]))
-    initial = initial_values(dyn, PREFIX)
+    return free
+
+
+def initial_conventions(dyn: Dynamics, PREFIX: str, initial: list) -> dict:
+    """What <prefix>_initial_state needs beyond the frame conventions: the followers' nominal
+    values (the projection solves them), whether there are loops, and the loops' assembly."""
+    model = dyn.model
+    closing = {c for lp in model.loops for c in lp.solve_for}
+    coupled = {cp.follower for cp in model.couplings}
     conventions = frame_conventions(model)
     # a coupling's or a loop's followers start at their nominal values: the projection solves them
-    conventions["followers"] = [dict(index=f"{PREFIX}_X_{c_identifier_upper(fc)}", name=fc,
+    conventions["followers"] = [dict(index=index_macro(PREFIX, "x", fc), name=fc,
                                      value=float(model.nominal.get(fc, 0.0)),
                                      role="closes a loop" if fc in closing else "follows a coupling"
                                      if fc in coupled else "keeps the contacts on the ground")
                                 for fc in dyn.free_coordinates if fc in model.coordinates]
     conventions["loops"] = bool(model.loops)
     conventions["assembly"] = assembly_joints(model, initial, closing)
-    sizes = dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
-                 ND=len(dyn.dependent), NVEL=len(model.velocity_names), NIN=len(dyn.inputs),
-                 NP=len(dyn.params), NPW=len(pw_names), NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
-                 NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
-                 NY=len(dyn.outputs), NINIT=len(initial))
-    ctx = dict(
-        initial=[dict(e, unit=c_comment(e["unit"]), doc=c_comment(e["doc"])) for e in initial], conventions=conventions, n_contacts=len(model.contacts),
-        # user text reaches the templates only through c_comment: the model itself is not passed
+    return conventions
+
+
+def sizes_of(dyn: Dynamics, n_workspace: int, n_initial: int) -> dict:
+    """The header's size macros (NAME -> value)."""
+    model = dyn.model
+    return dict(NX=len(dyn.states), NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
+                ND=len(dyn.dependent), NVEL=len(model.velocity_names), NIN=len(dyn.inputs),
+                NP=len(dyn.params), NPW=n_workspace, NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
+                NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
+                NY=len(dyn.outputs), NINIT=n_initial)
+
+
+def context(dyn: Dynamics, options: Options, functions: list, ops: dict, index: dict, pw_names: list,
+            suffix: str) -> dict:
+    """The templates' context. User text reaches it only through c_comment: the model itself is
+    not passed."""
+    model = dyn.model
+    prefix, real = options.prefix or model.name, options.real
+    PREFIX = prefix_macro(prefix)
+    initial = initial_values(dyn, PREFIX)
+    sizes = sizes_of(dyn, len(pw_names), len(initial))
+    return dict(
+        initial=[dict(e, unit=c_comment(e["unit"]), doc=c_comment(e["doc"])) for e in initial],
+        conventions=initial_conventions(dyn, PREFIX, initial), n_contacts=len(model.contacts),
         prefix=prefix, PREFIX=PREFIX, description=c_comment(model.description or model.name),
         has_couplings=bool(model.couplings), has_loops=bool(model.loops), inclined=model.ground.incline != 0,
         source_name=c_comment(Path(model.source).name),
@@ -477,15 +675,18 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         lambdas=[commented(q) for q in dyn.lambdas], holonomic=[commented(q) for q in dyn.holonomic],
         outputs=[commented(q) for q in dyn.outputs],
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
-        free=free, independent=[model.velocity_names[i] for i in dyn.independent],
+        free=free_coordinates(dyn, PREFIX), independent=[model.velocity_names[i] for i in dyn.independent],
         independent_index=dyn.independent, dependent_index=dyn.dependent,
         unreduced="motion_terms" in dyn.functions, completion="velocity_completion" in dyn.functions,
         vprojection="constraint_matrix" in dyn.functions,
         dependent=[model.velocity_names[i] for i in dyn.dependent], spin_free=dyn.spin_free,
-        total_ops=sum(v for k, v in ops.items() if k != "prepare"), ident=c_identifier_upper, index=index,
+        # each computation once: a wrapper's operations are the wrapped function's
+        total_ops=sum(ops[f.name] for f in functions if f.name != "prepare" and not f.wraps),
+        ident=c_identifier_upper, index=index,
         workspace=list(zip(pw_names, index["pw"])), n_params=len(dyn.params),
         double=lambda v: _double(float(v)),
-        batched=BATCHED, redundant=dyn.redundant, free_names=dyn.free_coordinates, real=real, has_inputs="inputs" in dyn.functions,
+        batched=BATCHED, redundant=dyn.redundant, free_names=dyn.free_coordinates, real=real,
+        has_inputs="inputs" in dyn.functions,
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         # index * SIZE, or the index alone where SIZE is 1 (no operation without effect: MISRA C:2012 2.2)
         times=lambda i, macro: i if sizes.get(macro.replace(f"{PREFIX}_", "", 1)) == 1 else f"({i} * {macro})",
@@ -496,7 +697,3 @@ def render(dyn: Dynamics, prefix: str | None = None, use_cse: bool = True, progr
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))], max_value=MAX_VALUE,
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
     )
-    env = environment()
-    header = env.get_template("model.h.j2").render(**ctx)
-    source = env.get_template("model.c.j2").render(**ctx)
-    return Rendered(header, source, ops, ops_before, {"cse+printing": t_cse}, len(pw_names), section_ops)

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mmsgen import __version__
-from mmsgen.core import layout
-from mmsgen.core.errors import FileProblem, UsageError
+from mmsgen.core.errors import FileProblem
 from mmsgen.core.files import cache_dir, read_bounded, sha256, write_files
-from mmsgen.core.interface import BATCHED, Interface
+from mmsgen.core.interface import BATCHED, Interface, Sizes
+from mmsgen.core.options import Options
 from mmsgen.model.schema import Model
 
 PACKAGE = Path(__file__).resolve().parents[1]
@@ -92,11 +92,7 @@ def _meta(dyn, rendered, prefix) -> dict:
     model = dyn.model
     return {
         "prefix": prefix, "model": model.name, "source_hash": model.source_hash, "version": __version__,
-        "sizes": dict(NX=len(dyn.states), NIN=len(dyn.inputs), NP=len(dyn.params), NPW=rendered.npw,
-                      NLAMBDA=len(dyn.lambdas),
-                      NHOL=len(dyn.holonomic), NFREE=len(dyn.free_coordinates), NY=len(dyn.outputs),
-                      NQ=layout.n_configuration(model.n_joints), NV=len(dyn.independent),
-                      ND=len(dyn.dependent)),
+        "sizes": {k: rendered.sizes[k] for k in Sizes.KEYS},      # the header's, as the emitter made them
         "states": [q.name for q in dyn.states], "state_units": [q.unit for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
         "params": [[p.name, p.default, p.unit] for p in model.parameters],
         "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
@@ -165,28 +161,24 @@ def generate(model: Model, out_dir=None, prefix: str | None = None, use_cse=True
         Where the files are (the cache's entry, or ``out_dir``), the prefix and the metadata.
     """
     from mmsgen.codegen.emit import render
-    from mmsgen.core.text import is_c_identifier
     from mmsgen.derivation.dynamics import derive
-    prefix = prefix or model.name
-    if not is_c_identifier(prefix):     # it names files and every C symbol
-        raise UsageError(f"prefix {prefix[:80]!r} is not a C identifier (letters, digits and _, not a digit first)")
+    options = Options(prefix=prefix, real=real, use_cse=use_cse, spin_free=spin_free, fold_parameters=fold_parameters,
+                      jacobians=jacobians, reduction=reduction).named(model.name)
+    prefix = options.prefix or model.name
     # the file's name is in the key: the emitted header names it, so two files of the same content
     # under different names must not share an entry (the output would depend on the cache's history)
-    key = hashlib.sha256(json.dumps([model.source_hash, Path(model.source).name, prefix, use_cse, spin_free, real,
-                                     fold_parameters, scenario.source_hash if scenario else None, jacobians,
-                                     reduction, generator_fingerprint()]).encode()).hexdigest()[:20]
+    key = hashlib.sha256(json.dumps([model.source_hash, Path(model.source).name, *options.key(),
+                                     scenario.source_hash if scenario else None,
+                                     generator_fingerprint()]).encode()).hexdigest()[:20]
     root = cache_dir("generated")
     cached = root / key
     files = _verified_entry(cached, prefix) if use_cache else None
     if files is None:
         t0 = time.perf_counter()
-        if reduction not in ("auto", "tree", "dense"):
-            raise UsageError(f"reduction must be auto, tree or dense, not {reduction!r}")
-        dyn = derive(model, spin_free=spin_free, progress=progress, fold_parameters=fold_parameters,
-                     jacobians=jacobians, reduction=reduction)
+        dyn = derive(model, options, progress)
         if scenario is not None:
             add_inputs_function(dyn, scenario)
-        rendered = render(dyn, prefix=prefix, use_cse=use_cse, progress=progress, real=real)
+        rendered = render(dyn, options, progress)
         meta = _meta(dyn, rendered, prefix)
         meta["real"] = real
         meta["fold_parameters"] = fold_parameters

@@ -37,7 +37,7 @@ class CPrinter(C99CodePrinter):
         self.names = names or {}
         self.suffix = "f" if real == "float" else ""
         self.macro = macro_prefix
-        self._printed = {}
+        self._printed: dict = {}
 
     def doprint(self, expr, assign_to=None):
         """The C text of ``expr``, printed once per printer: a function's statements, its checks and

@@ -10,6 +10,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+from mmsgen.core.text import c_macro_name
+
 # the status codes every emitted function returns (the header's enum <prefix>_status)
 STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTACT": 3,
           "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6, "MMS_ERR_ARGUMENT": 7,
@@ -38,6 +40,26 @@ STATUS_DOC = {
 }
 
 BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows
+
+# the header's index macros, <PREFIX>_<GROUP>_<NAME>: the group of each array a function reads or writes
+MACRO_GROUPS = {"x": "X", "xdot": "X", "u": "U", "p": "P", "pw": "PW", "lambda": "LAMBDA", "velocity": "CV",
+                "holonomic": "HOL", "y": "Y", "energy": "ENERGY", "init": "INIT"}
+DERIVED_GROUP = "PW_D"        # a derived quantity's workspace entry (pw's d_<name>)
+
+
+def prefix_macro(prefix: str) -> str:
+    """The prefix of every macro of a model's header: its C prefix in upper case."""
+    return c_macro_name(prefix)
+
+
+def index_macro(PREFIX: str, array: str, name: str) -> str:
+    """The header's macro of the entry ``name`` of ``array``: <PREFIX>_X_V0Y for the state's V0y."""
+    return f"{PREFIX}_{MACRO_GROUPS[array]}_{c_macro_name(name)}"
+
+
+def macro_key(name: str) -> str:
+    """What two names must not share within one group (the loader refuses the second)."""
+    return c_macro_name(name)
 
 
 @dataclass(frozen=True)

@@ -56,8 +56,8 @@ def rotation_to_quat(R) -> np.ndarray:
     else:
         s = math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
         q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
-    return q / np.linalg.norm(q) * (1 if q[0] >= 0 else -1)
+    quat = np.array(q)
+    return quat / np.linalg.norm(quat) * (1 if quat[0] >= 0 else -1)
 
 
 def vector(v) -> np.ndarray:

@@ -88,7 +88,7 @@ def _collectable(e) -> bool:
     if e.is_Atom:
         return False
     if isinstance(e, sp.Add):
-        seen = set()
+        seen: set = set()
         for t in e.args:
             factors = _symbol_factors(t)
             if not seen.isdisjoint(factors):
@@ -122,12 +122,13 @@ def stages(n_exprs: int, n_program: int) -> list[tuple[int, int]]:
     return [(a, b) for a, b in zip(cuts, cuts[1:])] + [(n_program, n_exprs)]
 
 
-def optimise(program, outputs, checks, use_cse=True) -> Program:
-    """Apply CSE to ``program`` (from :meth:`Scope.program`), its outputs and its checks."""
+def optimise(program, outputs, checks, use_cse=True, reserved=()) -> Program:
+    """Apply CSE to ``program`` (from :meth:`Scope.program`), its outputs and its checks; the
+    temporaries take no name of ``reserved`` (those of an earlier program the same function runs)."""
     symbols = [s for s, _ in program]
     exprs = [e for _, e in program] + [sp.sympify(o) for o in outputs] + [c for c, _ in checks]
     if use_cse:
-        taken = {s.name for s in symbols} | {s.name for e in exprs for s in sp.sympify(e).free_symbols}
+        taken = {s.name for s in symbols} | {s.name for e in exprs for s in sp.sympify(e).free_symbols} | set(reserved)
         temps = (sp.Symbol(f"t{k}", real=True) for k in range(10**7) if f"t{k}" not in taken)
         replacements, reduced = [], []
         for lo, hi in stages(len(exprs), len(program)):

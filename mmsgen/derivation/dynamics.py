@@ -22,6 +22,7 @@ import sympy as sp
 
 from mmsgen.derivation import equations as EQ
 from mmsgen.core import layout
+from mmsgen.core.options import Options
 from mmsgen.derivation import newton_euler as ne
 from mmsgen.derivation import partition as partition_stage
 from mmsgen.derivation import reduction as red
@@ -52,6 +53,8 @@ class Function:
     outputs: list                    # [(arg name, size macro, [expr...], [Quantity...])]
     internal: bool = False           # static in the C file: called by the template's own functions
     by_differences: bool = False     # written by the template from <prefix>_residuals, not derived
+    optional: tuple = ()             # outputs a caller may leave out (NULL): computed after the others
+    wrapper_of: str | None = None    # the function this one is, with its optional outputs left out
 
 
 @dataclass
@@ -133,25 +136,27 @@ DENSE_BELOW = 16       # velocities: below, the dense reduction (a few bodies: i
 COMPARE_BELOW = 32     # velocities: from DENSE_BELOW to here both are derived and the cheaper rhs kept
 
 
-def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters: bool = False,
-           jacobians: bool = False, reduction: str = "auto") -> Dynamics:
-    """Run the whole symbolic pipeline on ``model``: the paper's stages, then the emitted functions.
+def derive(model: Model, options: Options = Options(), progress=None) -> Dynamics:
+    """Run the whole symbolic pipeline on ``model``: the paper's stages, then the emitted functions,
+    as ``options`` asks (:class:`~mmsgen.core.options.Options`: the wheel frames, the parameters
+    folded, the Jacobians, the reduction).
 
-    ``reduction``: 'tree' (recursions over the tree, linear in the bodies: mmsgen.derivation.tree_reduction;
+    ``options.reduction``: 'tree' (recursions over the tree, linear in the bodies: mmsgen.derivation.tree_reduction;
     models whose rows are all contacts), 'dense' (an LU of C_D and the assembled M: any model), or
     'auto': the dense one for a handful of bodies (the bicycle's 884 operations against the
     tree's 1,304; no shipped model of fewer than 16 velocities gains more than 9 by the tree),
     the tree for a large model, and in between whichever of the two gives the rhs fewer operations
     (the bicycle with 4 trailers, 21 velocities: the tree's 5,184 against 5,715)."""
-    if reduction == "auto":
+    if options.reduction == "auto":
         if model.couplings or model.loops or model.n_velocities < DENSE_BELOW:
-            reduction = "dense"
+            options = options.replace(reduction="dense")
         elif model.n_velocities >= COMPARE_BELOW:
-            reduction = "tree"
+            options = options.replace(reduction="tree")
         else:
-            kw = dict(spin_free=spin_free, fold_parameters=fold_parameters, jacobians=jacobians)
-            both = [derive(model, progress=progress, reduction=r, **kw) for r in ("dense", "tree")]
+            both = [derive(model, options.replace(reduction=r), progress) for r in ("dense", "tree")]
             return min(both, key=lambda d: (rhs_operations(d), d.reduction == "tree"))   # a tie: dense
+    spin_free, fold_parameters, jacobians, reduction = (options.spin_free, options.fold_parameters,
+                                                        options.jacobians, options.reduction)
     clock = _Clock(progress)
     part = partition_stage.choose(model, spin_free)
     sy = symbols(model, part)
@@ -175,7 +180,7 @@ def derive(model: Model, spin_free: bool = True, progress=None, fold_parameters:
     seeds = ne.configuration_rates(free.bodies, base.sigma, sy.coords, sy.v, Omega0)
     plan = tree.plan_for(model, cons, part) if reduction == "tree" else None
     if plan is None and not explicit:      # the tree cannot carry this partition: the dense way, slowly
-        return derive(model, spin_free, progress, fold_parameters, jacobians, reduction="dense")
+        return derive(model, options.replace(reduction="dense"), progress)
     if plan is not None:       # by recursions over the tree: linear in the bodies (mmsgen.derivation.tree_reduction)
         reduced = red.unreduced_terms(scope, free, cons, part, seeds, tau, explicit)
         tr = tree.tree_reduced_dynamics(scope, model, free, part, sy.v, tau, reduced.Cdot_v, model.gravity, plan)
@@ -306,11 +311,12 @@ def emitted_functions(dyn: Dynamics, xdot, lambdas, energy, cons: Constraints, h
     return {
         "rhs": Function("rhs", "State derivative xdot = f(x, u, p): reduced dynamics and reconstruction",
                         "eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates",
-                        [X, U, P], [("xdot", "NX", xdot, quantities)]),
-        "dynamics": Function("dynamics", "State derivative and the Lagrange multipliers of the contacts",
+                        [X, U, P], [("xdot", "NX", xdot, quantities)], wrapper_of="dynamics"),
+        "dynamics": Function("dynamics", "State derivative and the Lagrange multipliers of the contacts "
+                             "(lambda may be NULL: then the state derivative alone is computed, as the rhs does)",
                              "eqs. (13)-(16), (14) and lambda from (9)",
                              [X, U, P], [("xdot", "NX", xdot, quantities),
-                                         ("lambda", "NLAMBDA", lambdas, dyn.lambdas)]),
+                                         ("lambda", "NLAMBDA", lambdas, dyn.lambdas)], optional=("lambda",)),
         "energy": Function("energy", "Kinetic, potential and total mechanical energy",
                            "T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j)",
                            [X, P], [("energy", "3", [T, Vg, T + Vg],
@@ -343,12 +349,12 @@ def unreduced_functions(dyn: Dynamics, xdot, reduced: red.Reduced, lam_map) -> d
     n_conf = layout.n_configuration(dyn.model.n_joints)
     if not reduced.completion:
         return {}
-    q = []
+    q: list = []
     completion = {
         "velocity_completion": Function(
             "velocity_completion", "The dependent velocities that the independent ones give (eq. 11)",
             "v_D = -C_D^-1 C_I nu (eq. 11)", ["x", "p"], [("vD", "ND", reduced.completion, q)], internal=True)}
-    if reduced.M is None:       # the tree alone (mmsgen.derivation.tree_reduction.tree_sized): no dense solve
+    if reduced.M is None or reduced.C is None:   # the tree alone (tree_reduction.tree_sized): no dense solve
         return completion
     return completion | {
         "constraint_matrix": Function(

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import sympy as sp
+from typing import Any
 
 from mmsgen.derivation.contacts.kinematics import is_round
 from mmsgen.derivation import spatial as S
@@ -31,13 +32,13 @@ from mmsgen.derivation.symbolic import Scope
 class BodyState:
     """What the forward recursion knows of body j, in its (kinematic) frame F_j."""
     index: int
-    R: tuple            # iR_j (fixed part times the joint rotation), None for B0
-    P: tuple            # iP_j
+    R: Any              # iR_j (fixed part times the joint rotation, a tuple or S.Factors), None for B0
+    P: tuple | None     # iP_j
     R0: tuple           # 0R_j: the frame's axes in F0
     twist: tuple        # eta_j = (V_j, Omega_j)
     frame_twist: tuple  # twist of the frame itself (differs from eta_j for spin-free wheels)
     bias_acc: tuple     # acceleration of F_j when eta0_dot = 0 and r_ddot = 0, plus g * up
-    jacobian: list      # 6 rows x N columns: eta_j = J_j v
+    jacobian: Any       # 6 rows x N columns: eta_j = J_j v (None where the rows are not explicit)
     up: tuple           # the vertical s_e seen in F_j
     height: sp.Expr     # height of O_j above O_0 along the vertical
     inertia: tuple      # (m, h, I_O) in F_j
@@ -193,6 +194,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
         prismatic = joint.type == "prismatic"
         sf = spin_free and is_axisymmetric_leaf(model, body)
         P = tuple(joint.origin)
+        R: Any
         if sf:
             R = tuple(tuple(row) for row in joint.rotation)
         elif prismatic:        # iR_j = R0, iP_j(r) = P0 + r R0 a: the child slides along a
@@ -203,7 +205,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
             r = q[joint.coordinate]
             cr, sr = scope.let(f"c{j}", sp.cos(r), EQ.JOINT_ROTATIONS), scope.let(f"s{j}", sp.sin(r), EQ.JOINT_ROTATIONS)
             R = S.Factors(tuple(tuple(row) for row in joint.rotation), S.axis_rotation(a, cr, sr))
-        Rm = R.matrix() if isinstance(R, S.Factors) else R
+        Rm = R.matrix() if isinstance(R, S.Factors) else R    # R: a tuple, or S.Factors of a joint's turn
         R0 = tuple(scope.lets(f"b{j}_R0{i}", row, eq=EQ.FRAME_ORIENTATIONS) for i, row in enumerate(S.matmul(par.R0, Rm)))
         # eq. (2): eta_j = Ad eta_i + rdot_j A_j
         Vp, Wp = S.twist_to_child(R, P, par.twist)
@@ -223,7 +225,7 @@ def forward(scope: Scope, model, q: dict, v: list, up0: tuple, spin_free: bool =
         bias_acc = (scope.lets(f"b{j}_kv", kv, "xyz", EQ.BIAS_ACCELERATIONS),
                     scope.lets(f"b{j}_kw", kw, "xyz", EQ.BIAS_ACCELERATIONS))
         # Jacobian: J_j = Ad J_i + A_j e_j^T (6 (6 + n) entries a body: only where rows are explicit)
-        J = [[zero] * N for _ in range(6)] if jacobians else None
+        J: Any = [[zero] * N for _ in range(6)] if jacobians else None
         for c in range(N if jacobians else 0):
             colv = (tuple(par.jacobian[r][c] for r in range(3)), tuple(par.jacobian[r][c] for r in range(3, 6)))
             if all(e == 0 for e in colv[0] + colv[1]):

@@ -74,6 +74,7 @@ def choose_pivots(values: np.ndarray, pattern: np.ndarray) -> tuple[list, list]:
                     key = (mark, -round(float(sub[a, b] / big), 9), r, c)
                     if best is None or key < best[0]:
                         best = (key, r, c)
+        assert best is not None      # the block has full rank: a pivot above the threshold exists
         _, r, c = best
         order_r.append(r)
         order_c.append(c)
@@ -168,7 +169,7 @@ def _divide_out(lu: LU, i, rhs, known):
 def lu_solve(scope: Scope, lu: LU, b, name, eq=None) -> list:
     """x with C_D x = b."""
     m = len(lu.rows)
-    y = []
+    y: list = []
     for i in range(m):
         s = b[lu.rows[i]] - sum((lu.L[i][k] * y[k] for k in range(i) if lu.L[i][k] != 0), sp.Integer(0))
         y.append(scope.let(f"{name}_y{i}", s, eq))
@@ -213,7 +214,7 @@ def ldlt_solve(scope: Scope, A, b, name, eq=None) -> list:
             E[i][j] = scope.let(f"{name}_E{i}_{j}", A[i][j] - sum((E[i][k] * L[j][k] for k in range(j)), sp.Integer(0)),
                                 eq)
             L[i][j] = scope.let(f"{name}_L{i}_{j}", E[i][j] * Dinv[j], eq)
-    y = []
+    y: list = []
     for i in range(p):
         y.append(scope.let(f"{name}_y{i}", b[i] - sum((L[i][k] * y[k] for k in range(i)), sp.Integer(0)), eq))
     x = [sp.Integer(0)] * p
@@ -232,10 +233,10 @@ class Reduced:
     dependent_acc: list  # v_D dot = e + D nu_dot (the derivative of eq. 11)
     multipliers: list  # lambda of (9), one per kept row
     completion: list   # v_D = D nu (11): the dependent velocities that the state's nu gives
-    C: list            # the kept rows of (A, B)
+    C: list | None     # the kept rows of (A, B) (None: reduced by the tree alone)
     Cdot_v: list       # Cdot v (12)
-    M: list            # the mass matrix of (9)
-    g: list            # F - tau of (9)
+    M: list | None     # the mass matrix of (9)
+    g: list | None     # F - tau of (9)
 
 
 def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
@@ -301,7 +302,8 @@ def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols:
     if pivots is None:          # a model the tree would reduce, reduced densely after all
         block = np.array(part.rows, dtype=float)[np.ix_(part.kept, dep)]
         pivots = choose_pivots(block, block != 0.0)
-    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], *pivots, full_rows=C, sample=sample)
+    pivot_rows, pivot_cols = pivots
+    lu = lu_factor(scope, [[row[c] for c in dep] for row in C], pivot_rows, pivot_cols, full_rows=C, sample=sample)
     D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
     Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
     nu_dot, dep_acc, multipliers, g = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)

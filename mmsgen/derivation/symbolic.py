@@ -15,6 +15,7 @@ import itertools
 import re
 
 import sympy as sp
+from typing import Any
 
 _TRIVIAL_TYPES = (sp.Symbol, sp.Number, sp.NumberSymbol)
 
@@ -60,7 +61,7 @@ class Scope:
         self.global_checks: list[sp.Expr] = []        # checked by every function
         self.prepare_checks: list[tuple[sp.Expr, str]] = []  # of the parameters alone: checked by prepare only
         self.guarded: list[tuple[sp.Expr, sp.Symbol]] = []   # (check, the quantity it must accompany)
-        self.equations: dict[sp.Symbol, object] = {}  # the equation tag of each definition (mmsgen.derivation.equations)
+        self.equations: dict[sp.Symbol, Any] = {}  # the equation tag of each definition (mmsgen.derivation.equations)
         self._names: set[str] = set()
         self._memo: dict[tuple, sp.Expr] = {}
         self._counter = itertools.count()

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
+from typing import Any
 
 from mmsgen.derivation import equations as EQ
 from mmsgen.derivation import spatial as S
@@ -69,7 +70,7 @@ class Solved:
     """A dependent joint rate, solved from its pivot row: rdot_j = -inv (gp . eta_i + h . nu)."""
     body: int
     row: int              # the pivot row's kept index
-    gp: tuple             # the pivot row's wrench on the parent's twist
+    gp: tuple | None      # the pivot row's wrench on the parent's twist (None until it is known)
     h: list
     beta: sp.Expr
     inv: sp.Expr          # 1 / (A_j^T g) of the pivot row
@@ -86,10 +87,10 @@ def tree_sized(model) -> bool:
 
 def tree_rows(cons, kept: list) -> list | None:
     """(body, wrench) of every kept row, or None when one is not linear in a single body's twist."""
-    out = []
+    out: list[Any] = []
     for k in cons.kin:
         if k.wrenches is None:
-            out += [None] * len(k.rows)
+            out += [None] * len(k.rows)          # a row not of one body: no plan
         else:
             out += [(k.wrenches[0], w) for w in k.wrenches[1]]
     out = [out[i] for i in kept]
@@ -183,7 +184,7 @@ def eliminate(scope: Scope, model, states, rows_body, wrenches, cdv, part, pivot
     """Tip to root: each dependent joint rate solved from its pivot row (eq. 11 by the tree).
     Returns the solved joints and the rows left at B0."""
     ind = {c: a for a, c in enumerate(part.independent)}
-    pending = [[] for _ in model.bodies]
+    pending: list[list] = [[] for _ in model.bodies]
     for r, (b, w) in enumerate(zip(rows_body, wrenches)):
         pending[b].append(Row(r, w, [ZERO] * nind, cdv[r]))
     solved = {}
@@ -269,11 +270,11 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
     # root to tip: T_j^a (a column of H, body by body), psi_j (acceleration at nu_dot = 0 from the
     # dependent accelerations alone), and the completion's twists for the state's nu
     nu = [v[c] for c in part.independent]
-    T = [[None] * nind for _ in model.bodies]
+    T: list[list[Any]] = [[None] * nind for _ in model.bodies]
     rate = [[ZERO] * nind for _ in model.bodies]          # H: rdot_j per unit nu_a
     for a, c in enumerate(part.independent):
         T[0][a] = root_twist([r.h[a] for r in root], c)
-    psi = [root_twist([r.beta for r in root], None)]
+    psi: list[Any] = [root_twist([r.beta for r in root], None)]
     psi += [None] * (len(model.bodies) - 1)
     acc = [ZERO] * (len(model.bodies) - 1)                # rddot_j at nu_dot = 0
     comp0 = root_twist([_dotn(r.h, nu) for r in root], None)
@@ -281,7 +282,7 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
     for c in part.independent:
         if c < 6:
             flat[c] = v[c]
-    comp = [(tuple(flat[:3]), tuple(flat[3:]))] + [None] * (len(model.bodies) - 1)
+    comp: list[Any] = [(tuple(flat[:3]), tuple(flat[3:]))] + [None] * (len(model.bodies) - 1)
     comp_rate = {}
     for body in model.bodies[1:]:
         j, st, joint, i = body.index, states[body.index], body.joint, body.parent
@@ -418,7 +419,7 @@ def reduced_inertia_by_passes(scope: Scope, model, states, solved, root, lu, roo
     column against the k (k + 1) / 2 body sums of T_j^a . I_j T_j^b, so it pays for large k only
     (PASSES_FROM)."""
     rows_body, wrenches = plan[0], plan[1]
-    by_body = [[] for _ in model.bodies]
+    by_body: list[list] = [[] for _ in model.bodies]
     for r, b in enumerate(rows_body):
         by_body[b].append(r)
     nind = len(part.independent)

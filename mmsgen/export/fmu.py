@@ -76,7 +76,8 @@ def variables(gen: Generated, model, start: dict, stepper: int = 0, rtol: float 
     meta = gen.interface
     state_units = dict(zip(meta.states, meta.state_units or [""] * len(meta.states)))
     params = {p.name: p for p in model.parameters}
-    out, ranges = [], {}
+    out: list = []
+    ranges: dict = {}
 
     def add(range_name, items):
         ranges[range_name] = len(out)

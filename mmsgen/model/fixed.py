@@ -39,7 +39,7 @@ def _add(*Ms):
     return tuple(tuple(sp.expand(sum(M[i][j] for M in Ms)) for j in range(3)) for i in range(3))
 
 
-def merge_fixed(bodies: list, contacts: list, loops: list = ()) -> tuple[list, list, list]:
+def merge_fixed(bodies: list, contacts: list, loops: list | tuple = ()) -> tuple[list, list, list]:
     """(bodies, contacts, loops) with every body on a fixed joint merged into the nearest moving
     ancestor, the contacts' and loops' points and directions re-expressed in its frame."""
     if not any(b.joint is not None and b.joint.type == "fixed" for b in bodies):
@@ -64,7 +64,7 @@ def merge_fixed(bodies: list, contacts: list, loops: list = ()) -> tuple[list, l
         g = tuple(P[i] + _mv(R, b.com)[i] for i in range(3))
         moment[c] = tuple(moment[c][i] + b.mass * g[i] for i in range(3))
         inertia_o[c] = _add(inertia_o[c], _mm(_mm(R, b.inertia), _transpose(R)), _shift(b.mass, g))
-    new_index = {}
+    new_index: dict = {}
     for b in bodies:
         if pose[b.index][0] == b.index:
             new_index[b.index] = len(new_index)

@@ -10,10 +10,11 @@ partition checks it (:func:`mmsgen.derivation.partition.check_mobility`).
 from __future__ import annotations
 
 import hashlib
+import os
 import math
 import re
 from dataclasses import dataclass, replace
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -23,6 +24,7 @@ from mmsgen.model.contact_types import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
 from mmsgen.model import schemas
 from mmsgen.model.configuration import (CouplingError, LoopError, default_solve_for, fd_column, generic_joint_angles, loop_chain, loop_functions, onto_closures)
 from mmsgen.core.errors import ModelError
+from mmsgen.core.interface import DERIVED_GROUP, MACRO_GROUPS, macro_key
 from mmsgen.model.errors import field_name
 from mmsgen.core import layout
 from mmsgen.core.files import FileProblem, read_bounded
@@ -131,7 +133,7 @@ def _scalar(node):
     return value
 
 
-def read_yaml(path: str | Path) -> tuple[_Doc, object, bytes]:
+def read_yaml(path: str | os.PathLike) -> tuple[_Doc, Any, bytes]:
     """Parse a YAML file; return the position index, the data and the raw bytes. The file must be
     a regular file of at most a megabyte, checked before it is read."""
     file = str(path)
@@ -247,7 +249,7 @@ def _one_macro_each(rd: _Reader, path, name: str, seen: dict, group: str) -> Non
     from one already taken in the same group: ``seen`` maps an upper-case name to the name that took
     it, or to None for the layout's own names (the quaternion, the position and the pose), which no
     model name may take in any case."""
-    key = name.upper()
+    key = macro_key(name)
     if key in seen and seen[key] != name:
         taken = seen[key]
         why = (f"is a name of the state's layout or of the reference body's pose ({', '.join(layout.POSE)}: "
@@ -270,7 +272,7 @@ def _numeric(expr, values: dict) -> float:
     return float_value(expr, values)          # an ExprError is a ValueError
 
 
-def load_model(path: str | Path, parameters: dict | None = None) -> Model:
+def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model:
     """Read, parse and check a model file, one section of the file after the other. The checks that
     need the constraints' rank (the mobility condition) are the partition's
     (:func:`mmsgen.derivation.partition.check_mobility`, which :func:`mmsgen.api.load` runs).
@@ -324,7 +326,7 @@ def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
     for pname, spec in data["parameters"].items():          # shapes, keys and sizes: schemas.MODEL
         ppath = ("parameters", pname)
         rd.name(pname, ppath, "parameter name")
-        _one_macro_each(rd, ppath, pname, seen_macros, "P")
+        _one_macro_each(rd, ppath, pname, seen_macros, MACRO_GROUPS["p"])
         if isinstance(spec, dict):
             value_raw, vpath = spec["value"], ppath + ("value",)
             unit, desc = rd.text(spec.get("unit"), ppath + ("unit",)), rd.text(spec.get("description"), ppath + ("description",))
@@ -357,7 +359,7 @@ def read_derived(rd: _Reader, data, defaults: dict) -> list[Derived]:
     for dname, spec in (data.get("derived") or {}).items():
         dpath = ("derived", dname)
         rd.name(dname, dpath, "derived name")
-        _one_macro_each(rd, dpath, dname, seen_macros, "PW_D")
+        _one_macro_each(rd, dpath, dname, seen_macros, DERIVED_GROUP)
         if dname in rd.symbols:
             rd.fail(dpath, f"'{dname}' is already defined")
         if isinstance(spec, dict):
@@ -434,7 +436,7 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
     order = _tree_order(rd, entries, seen_names)
     index_of = {e[3]: i for i, e in enumerate(order)}
     bodies, velocity_names, coordinates, seen_coords = [], [], {}, {}
-    state_macros = dict.fromkeys(n.upper() for n in layout.QUATERNION + layout.POSITION + layout.POSE)  # X_, INIT_
+    state_macros = dict.fromkeys(macro_key(n) for n in layout.QUATERNION + layout.POSITION + layout.POSE)  # X_, INIT_
     for i, (k, bpath, braw, bname) in enumerate(order):
         parent = braw.get("parent")
         joint = None
@@ -444,7 +446,7 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
             vn = braw.get("velocity_names", ["V0x", "V0y", "V0z", "Omega0x", "Omega0y", "Omega0z"])
             velocity_names[:0] = [rd.name(v, bpath + ("velocity_names", j), "velocity name") for j, v in enumerate(vn)]
             for j, v in enumerate(vn):
-                _one_macro_each(rd, bpath + ("velocity_names", j), v, state_macros, "X")
+                _one_macro_each(rd, bpath + ("velocity_names", j), v, state_macros, MACRO_GROUPS["x"])
         else:
             if "velocity_names" in braw:
                 rd.fail(bpath + ("velocity_names",), "only the reference body names its velocity components")
@@ -454,7 +456,7 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
             for key, nm in (() if joint.type == "fixed" else (("coordinate", joint.coordinate), ("rate", joint.rate))):
                 if nm in seen_coords or nm in rd.symbols or nm in seen_names:
                     rd.fail(bpath + ("joint", key), f"name '{nm}' is already used")
-                _one_macro_each(rd, bpath + ("joint", key), nm, state_macros, "X")
+                _one_macro_each(rd, bpath + ("joint", key), nm, state_macros, MACRO_GROUPS["x"])
                 seen_coords[nm] = True
             if joint.type != "fixed":
                 velocity_names.append(joint.rate)

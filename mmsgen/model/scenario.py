@@ -13,6 +13,7 @@ import hashlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import sympy as sp
 
@@ -39,7 +40,7 @@ class Scenario:
     constants: dict
     functions: dict               # name -> (argument names, raw definition, path)
     laws: dict                    # input name -> (raw definition, path)
-    doc: object = field(repr=False, default=None)
+    doc: Any = field(repr=False, default=None)
 
 
 def load_scenario(path) -> Scenario:
@@ -148,7 +149,7 @@ def input_laws(scenario: Scenario, dyn) -> list:
             rd.fail(("constants", k), f"'{k}' is already a name of the model")
         names[k] = sp.Float(repr(v), 17)
     names["t"] = TIME
-    functions = {}
+    functions: dict = {}
     for fname, (args, spec, fpath) in scenario.functions.items():
         local = dict(names)
         arg_syms = [sp.Dummy(a) for a in args]

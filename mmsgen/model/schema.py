@@ -178,7 +178,7 @@ class Model:
 
     @property
     def coordinates(self) -> tuple[str, ...]:
-        return tuple(b.joint.coordinate for b in self.bodies[1:])
+        return tuple(b.joint.coordinate for b in self.bodies[1:] if b.joint is not None)
 
     @property
     def parameter_symbols(self) -> tuple[sp.Symbol, ...]:

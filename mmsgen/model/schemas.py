@@ -134,7 +134,7 @@ SCENARIO = {
     },
 }
 
-_VALIDATORS = {}
+_VALIDATORS: dict = {}
 _KINDS = {"number": "a number", "string": "text", "object": "a mapping", "array": "a list",
           "boolean": "a boolean", "null": "nothing", "integer": "an integer"}
 
@@ -144,7 +144,8 @@ def _kind(value) -> str:
         return "nothing"
     if isinstance(value, bool):
         return "a boolean"
-    return {dict: "a mapping", list: "a list", str: "text"}.get(type(value), "a number")
+    kinds: dict = {dict: "a mapping", list: "a list", str: "text"}
+    return kinds.get(type(value), "a number")
 
 
 def _explain(err) -> tuple[tuple, str]:
@@ -164,7 +165,7 @@ def _explain(err) -> tuple[tuple, str]:
         return path, f"expected {sch['expected']}, got {_kind(inst) if val != 'pattern' else repr(inst)[:60]}"
     if val == "type":
         types = err.validator_value if isinstance(err.validator_value, list) else [err.validator_value]
-        return path, f"expected {' or '.join(_KINDS.get(t, t) for t in types)}, got {_kind(inst)}"
+        return path, f"expected {' or '.join(str(_KINDS.get(t, t)) for t in types)}, got {_kind(inst)}"
     if val in ("enum", "const"):
         allowed = err.validator_value if val == "enum" else [err.validator_value]
         return path, f"expected one of: {', '.join(map(str, allowed))}; got {repr(inst)[:60]}"

@@ -40,6 +40,7 @@ import io
 import math
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -308,7 +309,7 @@ def _gravity(doc, ov) -> float:
     return g
 
 
-def read_overlay(path) -> tuple[object, dict]:
+def read_overlay(path) -> tuple[Any, dict]:
     doc, data, _ = read_yaml(path)
     if not isinstance(data, dict):
         doc.fail((), "the overlay must be a mapping")

@@ -58,6 +58,7 @@ def _load_module(name: str, data: bytes):
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         spec = importlib.util.spec_from_file_location(name, tmp)
+        assert spec is not None and spec.loader is not None     # an extension module's file: always a spec
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
     finally:

@@ -9,6 +9,8 @@ the Python API documents them.
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from mmsgen.core import layout
@@ -51,11 +53,11 @@ class CompiledModel:
         self.nx, self.nin, self.np = sizes.nx, sizes.nin, sizes.np
         self.states, self.outputs = list(self.interface.states), list(self.interface.outputs)
         self.param_names = self.interface.param_names
-        self.last_events = []           # the validity events of the last recorded simulate (ValidityWarning)
+        self.last_events: list = []           # the validity events of the last recorded simulate (ValidityWarning)
         self.last_stats = (0, 0, 0)     # (accepted, rejected, rhs evaluations) of the last adaptive simulate
-        self._workspaces = {}
+        self._workspaces: dict = {}
         self.evaluations = 0     # rhs evaluations made through this object (rows, stepper stages)
-        self._scale_fn = None    # the speed's scale as a function of p (speed_scale), parsed once
+        self._scale_fn: Any = None    # the speed's scale as a function of p (speed_scale), parsed once
         # the C's real type (mmsgen generate --real): arrays cross in it, results come back as float64
         self.real = self.interface.real
         self.dtype = np.dtype(np.float32 if self.real == "float" else np.float64)

@@ -60,7 +60,7 @@ class Event:
     t: float
     what: str                     # 'roll reached 1 rad', "the normal force on 'front' reached zero (lift-off)"
     contact: str | None = None
-    state: np.ndarray = field(default=None, repr=False)
+    state: np.ndarray | None = field(default=None, repr=False)
 
     def __str__(self) -> str:
         return f"{self.what} at t = {self.t:.10g} s"

@@ -1,7 +1,7 @@
 """The one run pipeline: integrate (:mod:`.integrate`), then the validity of the persistent-contact
 model over the run (lift-off, slip: :mod:`.events`), then the recorded columns (energy, residuals,
 multipliers, outputs, normal forces) with their ``valid`` flag, and the table written
-(:mod:`.tables`). The CLI's simulate and run, the demo, the Python API and the sweeps all go
+(:mod:`.tables`). The CLI's simulate and run, the demo and the Python API all go
 through it."""
 from __future__ import annotations
 
@@ -136,9 +136,10 @@ def friction_coefficients(cm, overrides: dict | None = None) -> dict:
             raise UsageError(f"unknown contact '{k}' for --friction (contacts: {', '.join(names)})")
         if not (mu > 0 and np.isfinite(mu)):
             raise UsageError(f"friction of '{k}' must be a positive number, not {mu:g}")
-    if "*" in (overrides or {}):
-        out.update({n: float(overrides["*"]) for n in names})
-    out.update({k: float(v) for k, v in (overrides or {}).items() if k != "*"})
+    given = overrides or {}
+    if "*" in given:
+        out.update({n: float(given["*"]) for n in names})
+    out.update({k: float(v) for k, v in given.items() if k != "*"})
     return out
 
 
@@ -177,15 +178,15 @@ def record(cm, t, xs, u, p, lams=None) -> dict:
     us = np.broadcast_to(us, (len(xs), cm.nin)) if us.ndim == 1 else us
     for i, nm in enumerate(cm.interface.inputs):
         cols[nm] = us[:, i]
-    E, H, V, L, Y = [], [], [], [], []
-    for x, uk in zip(xs, us):
-        E.append(cm.energy(x, p))
+    energies, holonomic, velocity, multipliers, outputs = [], [], [], [], []
+    for k, (x, uk) in enumerate(zip(xs, us)):
+        energies.append(cm.energy(x, p))
         h, v = cm.residuals(x, p)
-        H.append(h)
-        V.append(v)
-        L.append(cm.dynamics(x, uk, p)[1] if lams is None else lams[len(L)])
-        Y.append(cm.named_outputs(x, p))
-    E, H, V, L, Y = map(np.array, (E, H, V, L, Y))
+        holonomic.append(h)
+        velocity.append(v)
+        multipliers.append(cm.dynamics(x, uk, p)[1] if lams is None else lams[k])
+        outputs.append(cm.named_outputs(x, p))
+    E, H, V, L, Y = (np.array(a) for a in (energies, holonomic, velocity, multipliers, outputs))
     cols["energy"] = E[:, 2]
     cols["kinetic"] = E[:, 0]
     cols["potential"] = E[:, 1]

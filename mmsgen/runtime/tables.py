@@ -34,8 +34,9 @@ def column_labels(model: Model) -> dict:
         sign = "" if e in axes or minus not in axes else "minus "
         out[names[k]], out[names[3 + k]] = sign + lin, sign + ang
     for b in model.bodies[1:]:
-        if b.joint.type != "fixed" and b.joint.rate in names:
-            out[b.joint.rate] = f"{b.name} joint rate"
+        joint = b.joint
+        if joint is not None and joint.type != "fixed" and joint.rate in names:
+            out[joint.rate] = f"{b.name} joint rate"
     if model.speed is not None:
         out[model.speed] = ("forward speed" if model.speed_scale == 1
                             else f"{out.get(model.speed, model.speed)} (forward speed / {model.speed_scale})")
@@ -127,7 +128,7 @@ def ground_forces(cols, up, forward) -> dict:
     """Each contact's force in the ground frame: normal (along up), forward and left components."""
     up, forward = np.asarray(up, float), np.asarray(forward, float)
     left = np.cross(up, forward)
-    out = {}
+    out: dict = {}
     names = contacts(cols)
     n = len(cols["t"])
     if sum(1 for c in cols if c.startswith("lambda")) != 3 * len(names):

@@ -25,8 +25,8 @@ class ContactKinematics:
     holonomic: list       # residuals that must stay zero (heights above the ground)
     angle: object         # contact angle on the wheel (or None)
     angle_name: str
-    to_reference: tuple   # rotation from the frame of the rows to F0 (for the multipliers)
-    point0: tuple         # contact point in F0
+    to_reference: tuple | None   # rotation from the frame of the rows to F0 (for the multipliers)
+    point0: tuple | None  # contact point in F0
     kind: str = "contact"  # or 'coupling' (mmsgen.derivation.couplings: a relation between joint coordinates)
     wrenches: tuple | None = None   # (body j, [(force, moment) per row]): row = wrench . eta_j, or None
     #                                 when a row is not linear in one body's twist (a coupling, a loop)
