@@ -42,6 +42,7 @@ PACKAGE = ROOT / "mmsgen"
 # expression) and raise the errors every layer raises (whose texts name the C's statuses): nothing
 # of the derivation it checks
 REFERENCE_MAY_IMPORT = {"mmsgen", "mmsgen.core", "mmsgen.core.errors", "mmsgen.core.interface", "mmsgen.core.layout",
+                        "mmsgen.core.text",
                         "mmsgen.model", "mmsgen.model.schema", "mmsgen.model.errors", "mmsgen.model.contact_types",
                         "mmsgen.model.expr"}
 # the derivation and the loader: what must never import the reference

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[2] / "mmsgen"
+PACKAGE = Path(__file__).resolve().parents[1].parent / "mmsgen"     # tests/unit/ -> the repository
 LAYERS = {"core": 0, "model": 1, "derivation": 2, "codegen": 3, "runtime": 4, "analysis": 5, "export": 5,
           "api": 6, "cli": 6, "demo": 6}
 
